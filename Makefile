@@ -1,0 +1,43 @@
+# Two commands on a fresh machine: `make book` (every figure on the reduced profile + the HTML
+# book) and `make test` (the whole test suite). Both create .venv from environment.lock first.
+VENV    ?= .venv
+PY      := $(VENV)/bin/python
+PROFILE ?= reduced
+export PYTHONPATH := $(CURDIR)
+
+.PHONY: venv book figures test bench lock sysdeps clean
+
+$(VENV)/.installed: environment.lock
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.lock
+	touch $@
+
+venv: $(VENV)/.installed
+
+# System packages (headless Chromium for the browser test, EGL/OSMesa for MuJoCo rendering);
+# installs only what is missing. Needs root and Debian's apt.
+sysdeps:
+	bash .ci/sysdeps
+
+figures: venv
+	$(PY) cli.py figures --profile $(PROFILE)
+
+book: venv
+	$(PY) cli.py book --profile $(PROFILE)
+
+test: venv
+	$(PY) -m pytest
+
+bench: venv
+	$(PY) benchmarks/discrete_spectra.py
+
+lock:
+	rm -rf .lockvenv && python3 -m venv .lockvenv
+	.lockvenv/bin/pip install --quiet --disable-pip-version-check .
+	.lockvenv/bin/pip freeze --exclude-editable | grep -v '^fb-core' \
+	  | sed 's/^torch==2.13.0+cpu$$/torch==2.13.0/' > .lock.body
+	(sed -n '1,/^# ---$$/p' environment.lock; cat .lock.body) > environment.lock.new
+	mv environment.lock.new environment.lock && rm -rf .lockvenv .lock.body
+
+clean:
+	rm -rf _build book/*.ipynb
