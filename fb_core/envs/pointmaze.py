@@ -1,0 +1,364 @@
+"""OGBench's point maze, batched in torch.
+
+N environments are stepped at once as tensors (CPU or CUDA), with no Python loop over
+environments. The geometry and dynamics are OGBench 1.2.2's ``pointmaze`` (files
+``ogbench/locomaze/maze.py``, ``point.py``, ``assets/point.xml``; see
+``shared/reference/pointmaze.md``):
+
+- maze cell (i, j) is a square of side 4 centred at x = 4 j - 4, y = 4 i - 4; a wall cell is
+  a box of half-size 2; the ball has radius 0.7;
+- one step: the position moves by 0.2 * clip(a, -1, 1) (OGBench sets qpos += 0.2 a and
+  qvel = 0, then runs 5 MuJoCo steps; the motors are never used), then MuJoCo's soft contact
+  pushes the ball partly out of the walls it penetrates: a penetration p = 0.7 - dist (dist
+  from the ball centre to the closest point of a wall box) becomes c * p, c =
+  ``CONTACT_RESIDUAL``, along the contact normal. With several contacts (corners, seams
+  between boxes) the per-box corrections are combined with a per-axis max (largest push in
+  each direction), which matches MuJoCo better than their sum. One step moves the ball at
+  most 0.2 * sqrt(2) and the radius is below half a cell, so only the 3 x 3 cells around the
+  ball's cell can touch it;
+- success when ||xy - goal|| <= 1.0 after the step; reward 1 at success, else 0; the episode
+  ends at success (terminated) or after ``max_steps`` base steps (truncated);
+- reset: two distinct free cells drawn uniformly (start, goal), each plus uniform noise in
+  [-1, 1] per axis (OGBench's ``add_noise``: +-maze_unit / 4), drawn from the environment's
+  own ``torch.Generator``. (OGBench's own ``reset()`` picks one of 5 fixed task pairs; the
+  paper uses random start and goal, which OGBench supports through ``task_info``.)
+
+``tests/test_envs.py`` measures c in MuJoCo and checks this model against OGBench.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from fb_core.errors import UsageError
+from fb_core.maps import MAP_NAMES, free_cells, maze_map
+
+#: Side of a maze cell (OGBench ``maze_unit``).
+MAZE_UNIT = 4.0
+#: Cell (i, j) is centred at (MAZE_UNIT * j - OFFSET, MAZE_UNIT * i - OFFSET) (OGBench ``_offset_x/_y``).
+OFFSET = 4.0
+#: Radius of the point's sphere (``assets/point.xml``, geom ``pointbody``).
+BALL_RADIUS = 0.7
+#: Position increment per unit action (``point.py``: ``qpos += 0.2 * action``).
+ACTION_SCALE = 0.2
+#: Success radius around the goal (OGBench ``_goal_tol`` for the point agent).
+GOAL_TOL = 1.0
+#: Half-width of the uniform reset noise per axis (OGBench ``_noise * maze_unit / 4``).
+RESET_NOISE = 1.0
+#: Fraction of a wall penetration left after one step of MuJoCo's soft contact (mujoco 4.0.1,
+#: default solref/solimp, timestep 0.02 x 5, RK4). Measured in shared/reference/pointmaze.md;
+#: re-measured by ``tests/test_envs.py`` through ``ogbench_backend.measure_contact_residual``.
+CONTACT_RESIDUAL = 0.1772
+#: OGBench's time limit (gymnasium registration of ``pointmaze-*-v0``), in base steps.
+MAX_STEPS = 1000
+
+
+class StepResult(NamedTuple):
+    """What ``step`` returns; every field has the batch as first dimension."""
+
+    obs: torch.Tensor  # (N, 2) positions after the step, or the new episode's first one after auto-reset
+    final_obs: torch.Tensor  # (N, 2) true position reached by the step, before any auto-reset (replay next_state)
+    reward: torch.Tensor  # (N,) float: 1.0 at success, else 0.0
+    terminated: torch.Tensor  # (N,) bool: the episode ended at the goal (= success)
+    truncated: torch.Tensor  # (N,) bool: time limit reached without success
+    success: torch.Tensor  # (N,) bool: ||final_obs - goal|| <= 1.0
+    goal: torch.Tensor  # (N, 2) goal of the episode that produced this step
+
+
+def check_map_name(map_name: str) -> str:
+    if map_name not in MAP_NAMES:
+        raise UsageError(f"invalid env {map_name!r}: choose from {', '.join(map(repr, MAP_NAMES))}")
+    return map_name
+
+
+def cell_centres(cells: torch.Tensor) -> torch.Tensor:
+    """Maze cells (..., 2) long (i, j) -> their centres (..., 2) float (x, y)."""
+    ij = cells.to(torch.get_default_dtype() if not cells.is_floating_point() else cells.dtype)
+    return torch.stack([MAZE_UNIT * ij[..., 1] - OFFSET, MAZE_UNIT * ij[..., 0] - OFFSET], dim=-1)
+
+
+def map_extent(map_name: str) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) of the whole map, outer walls included."""
+    rows, cols = maze_map(map_name).shape
+    h = MAZE_UNIT / 2
+    return (-OFFSET - h, MAZE_UNIT * (cols - 1) - OFFSET + h, -OFFSET - h, MAZE_UNIT * (rows - 1) - OFFSET + h)
+
+
+def arena_bounds(map_name: str) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) of the arena: the rectangle enclosed by the outer wall ring
+    (free cells and inner walls). Every position the ball's centre can reach lies inside."""
+    rows, cols = maze_map(map_name).shape
+    h = MAZE_UNIT / 2
+    return (-OFFSET + MAZE_UNIT - h, MAZE_UNIT * (cols - 2) - OFFSET + h, -OFFSET + MAZE_UNIT - h, MAZE_UNIT * (rows - 2) - OFFSET + h)
+
+
+class PointMaze:
+    """N point-maze environments stepped at once.
+
+    Args:
+        map_name: 'four-rooms', 'maze' (OGBench medium) or 'large-maze' (OGBench large).
+        num_envs: N, the number of environments (1 to 1e5 and more).
+        device: torch device of every tensor.
+        seed: seed of the environment's own ``torch.Generator`` (resets, auto-resets).
+        max_steps: time limit in base steps (OGBench: 1000).
+        auto_reset: reset finished environments inside ``step`` (their ``obs`` is then the new
+            episode's first position; ``final_obs`` keeps the true last one). With False,
+            finished environments stay as they are until ``reset``/``reset_to``.
+        dtype: float dtype of positions (float32; float64 for agreement checks at 1e-6).
+        contact_residual: the contact factor c (see module docstring).
+    """
+
+    def __init__(
+        self,
+        map_name: str,
+        num_envs: int = 1,
+        device="cpu",
+        seed: int = 0,
+        max_steps: int = MAX_STEPS,
+        auto_reset: bool = True,
+        dtype: torch.dtype = torch.float32,
+        contact_residual: float = CONTACT_RESIDUAL,
+    ):
+        self.map_name = check_map_name(map_name)
+        if int(num_envs) < 1:
+            raise UsageError(f"invalid num_envs {num_envs!r}: must be an integer >= 1")
+        if int(max_steps) < 1:
+            raise UsageError(f"invalid max_steps {max_steps!r}: must be an integer >= 1")
+        self.num_envs = int(num_envs)
+        self.device = torch.device(device)
+        self.max_steps = int(max_steps)
+        self.auto_reset = bool(auto_reset)
+        self.dtype = dtype
+        self.contact_residual = float(contact_residual)
+        self.seed = int(seed)
+        self.generator = torch.Generator(device=self.device).manual_seed(self.seed)
+
+        grid = maze_map(map_name)
+        self.shape = grid.shape  # (rows, cols)
+        self.walls = torch.as_tensor(grid == 1, device=self.device)  # (R, C) bool
+        self.free_cells = torch.as_tensor(free_cells(map_name), dtype=torch.long, device=self.device)  # (F, 2)
+        self.bounds = arena_bounds(map_name)
+        self.extent = map_extent(map_name)
+        # The 3 x 3 neighbourhood offsets (di, dj).
+        d = torch.arange(-1, 2, device=self.device)
+        self._nbr = torch.stack(torch.meshgrid(d, d, indexing="ij"), dim=-1).reshape(9, 2)  # (9, 2)
+        # For every cell, which of its 8 neighbours are walls (L, R, D, U, LD, RD, LU, RU) as
+        # float (0/1), indexed by i * cols + j; cells off the map count as walls.
+        pad = np.pad(grid, 1, constant_values=1)
+        rows, cols = grid.shape
+        order = [(0, -1), (0, 1), (-1, 0), (1, 0), (-1, -1), (-1, 1), (1, -1), (1, 1)]  # (di, dj)
+        table = np.stack([pad[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols] for di, dj in order], axis=-1)
+        self._nbr_walls = torch.as_tensor(table.reshape(rows * cols, 8), dtype=dtype, device=self.device)  # (R*C, 8)
+        h = MAZE_UNIT / 2
+        self._corners = torch.tensor([[-h, -h], [h, -h], [-h, h], [h, h]], dtype=dtype, device=self.device)  # (4, 2)
+
+        n = self.num_envs
+        self.pos = torch.zeros(n, 2, dtype=dtype, device=self.device)  # (N, 2)
+        self.goal = torch.zeros(n, 2, dtype=dtype, device=self.device)  # (N, 2)
+        self.steps = torch.zeros(n, dtype=torch.long, device=self.device)  # (N,) base steps in the episode
+        self.reset()
+
+    # ----------------------------------------------------------------------------- geometry
+    def cell_of(self, xy: torch.Tensor) -> torch.Tensor:
+        """Positions (..., 2) -> maze cells (..., 2) long (i, j), as OGBench's ``xy_to_ij``."""
+        j = torch.floor((xy[..., 0] + OFFSET + MAZE_UNIT / 2) / MAZE_UNIT)
+        i = torch.floor((xy[..., 1] + OFFSET + MAZE_UNIT / 2) / MAZE_UNIT)
+        return torch.stack([i, j], dim=-1).long()
+
+    def in_wall(self, xy: torch.Tensor) -> torch.Tensor:
+        """(..., 2) -> (...,) bool: the point lies in a wall cell or outside the map."""
+        ij = self.cell_of(xy)
+        rows, cols = self.shape
+        inside = (ij[..., 0] >= 0) & (ij[..., 0] < rows) & (ij[..., 1] >= 0) & (ij[..., 1] < cols)
+        i = ij[..., 0].clamp(0, rows - 1)
+        j = ij[..., 1].clamp(0, cols - 1)
+        return ~inside | self.walls[i, j]
+
+    def physics(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """One base step of the dynamics, no bookkeeping: (M, 2), (M, 2) -> (M, 2).
+
+        Inside its cell the ball can touch the 4 side neighbours only on a face (a 1-D push
+        along x or y) and the 4 diagonal ones only at their corner (a push along the line from
+        the corner); ``self._nbr_walls`` says which of the 8 neighbours are walls."""
+        a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
+        p = pos + ACTION_SCALE * a  # (M, 2)
+        ij = self.cell_of(p)  # (M, 2)
+        rows, cols = self.shape
+        flat = ij[:, 0].clamp(0, rows - 1) * cols + ij[:, 1].clamp(0, cols - 1)  # (M,)
+        nb = self._nbr_walls.index_select(0, flat)  # (M, 8): L, R, D, U, LD, RD, LU, RU
+        centre = torch.stack([MAZE_UNIT * ij[:, 1] - OFFSET, MAZE_UNIT * ij[:, 0] - OFFSET], dim=-1).to(p.dtype)
+        loc = p - centre  # (M, 2) in [-2, 2)
+        h = MAZE_UNIT / 2
+        keep = 1.0 - self.contact_residual
+        # Faces: penetration into the left/right/down/up neighbour, 0 when not touching.
+        lo = (BALL_RADIUS - (loc + h)).clamp_min(0)  # (M, 2) into the left (x) / down (y) box
+        hi = (BALL_RADIUS - (h - loc)).clamp_min(0)  # (M, 2) into the right (x) / up (y) box
+        pos_push = keep * lo * nb[:, [0, 2]]  # (M, 2) pushes towards +x / +y
+        neg_push = -keep * hi * nb[:, [1, 3]]  # (M, 2) pushes towards -x / -y
+        # Corners of the diagonal neighbours at (sx * 2, sy * 2).
+        d = loc[:, None, :] - self._corners.to(p.dtype)  # (M, 4, 2)
+        dist = torch.linalg.vector_norm(d, dim=-1)  # (M, 4)
+        pen = (BALL_RADIUS - dist).clamp_min(0) * nb[:, 4:]  # (M, 4)
+        push = d * (keep * pen / dist.clamp_min(1e-12))[..., None]  # (M, 4, 2)
+        pos_push = torch.maximum(pos_push, push.clamp_min(0).amax(dim=1))
+        neg_push = torch.minimum(neg_push, push.clamp_max(0).amin(dim=1))
+        return p + pos_push + neg_push
+
+    def physics_generic(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The same step as ``physics``, written generically over the 3 x 3 neighbouring cells
+        (closest point of each wall box); slower, kept as a check of ``physics``."""
+        a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
+        p = pos + ACTION_SCALE * a  # (M, 2)
+        rows, cols = self.shape
+        cells = self.cell_of(p)[:, None, :] + self._nbr[None]  # (M, 9, 2)
+        inside = (cells[..., 0] >= 0) & (cells[..., 0] < rows) & (cells[..., 1] >= 0) & (cells[..., 1] < cols)
+        ci = cells[..., 0].clamp(0, rows - 1)
+        cj = cells[..., 1].clamp(0, cols - 1)
+        wall = self.walls[ci, cj] | ~inside  # (M, 9)
+        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(p.dtype)
+        h = MAZE_UNIT / 2
+        closest = torch.maximum(torch.minimum(p[:, None, :], centre + h), centre - h)  # (M, 9, 2)
+        diff = p[:, None, :] - closest  # (M, 9, 2)
+        dist = torch.linalg.vector_norm(diff, dim=-1)  # (M, 9)
+        pen = BALL_RADIUS - dist  # (M, 9)
+        active = wall & (pen > 0) & (dist > 0)
+        scale = torch.where(active, (1.0 - self.contact_residual) * pen / dist.clamp_min(1e-12), torch.zeros_like(pen))
+        push = diff * scale[..., None]  # (M, 9, 2) push-out per wall box
+        corr = push.clamp_min(0).amax(dim=1) + push.clamp_max(0).amin(dim=1)  # (M, 2) per-axis max
+        return p + corr
+
+    def contacts(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """(M, 2), (M, 2) -> (M,) long: number of wall boxes the ball penetrates after the
+        increment of this step (0: a free move). Used by the agreement tests."""
+        a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
+        p = pos + ACTION_SCALE * a
+        rows, cols = self.shape
+        cells = self.cell_of(p)[:, None, :] + self._nbr[None]
+        ci = cells[..., 0].clamp(0, rows - 1)
+        cj = cells[..., 1].clamp(0, cols - 1)
+        centre = torch.stack([MAZE_UNIT * cj - OFFSET, MAZE_UNIT * ci - OFFSET], dim=-1).to(p.dtype)
+        h = MAZE_UNIT / 2
+        closest = torch.maximum(torch.minimum(p[:, None, :], centre + h), centre - h)
+        dist = torch.linalg.vector_norm(p[:, None, :] - closest, dim=-1)
+        return (self.walls[ci, cj] & (dist < BALL_RADIUS)).sum(dim=1)
+
+    # ------------------------------------------------------------------------------- tasks
+    def sample_tasks(self, n: int, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """n (start, goal) pairs by the reset protocol: two distinct free cells drawn uniformly,
+        each plus U(-1, 1) noise per axis. Draws from ``generator`` (default: the env's own);
+        returns ((n, 2), (n, 2)) on the env's device."""
+        g = self.generator if generator is None else generator
+        gdev = g.device
+        nf = self.free_cells.shape[0]
+        a = torch.randint(nf, (n,), generator=g, device=gdev)
+        b = torch.randint(nf - 1, (n,), generator=g, device=gdev)
+        b = b + (b >= a).long()  # distinct from a, uniform over the other cells
+        noise = torch.rand(n, 4, generator=g, device=gdev, dtype=self.dtype) * (2 * RESET_NOISE) - RESET_NOISE
+        cells = self.free_cells.to(gdev)
+        start = cell_centres(cells[a]).to(self.dtype) + noise[:, :2]
+        goal = cell_centres(cells[b]).to(self.dtype) + noise[:, 2:]
+        return start.to(self.device), goal.to(self.device)
+
+    def reset(self) -> torch.Tensor:
+        """New random episodes for every environment; returns the positions (N, 2)."""
+        start, goal = self.sample_tasks(self.num_envs)
+        self.pos, self.goal = start, goal
+        self.steps = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        return self.pos.clone()
+
+    def reset_to(self, start_xy, goal_xy) -> torch.Tensor:
+        """Set every environment's episode: start (N, 2) (or (2,), broadcast), goal likewise.
+        The start must lie in a free cell. Returns the positions (N, 2)."""
+        start = torch.as_tensor(start_xy, dtype=self.dtype, device=self.device).expand(self.num_envs, 2).clone()
+        goal = torch.as_tensor(goal_xy, dtype=self.dtype, device=self.device).expand(self.num_envs, 2).clone()
+        if not torch.isfinite(start).all() or not torch.isfinite(goal).all():
+            raise UsageError("invalid start or goal: positions must be finite numbers")
+        bad = self.in_wall(start)
+        if bad.any():
+            xy = start[bad.nonzero()[0, 0]].tolist()
+            raise UsageError(f"invalid start {tuple(round(v, 4) for v in xy)}: inside a wall of {self.map_name!r}")
+        self.pos, self.goal = start, goal
+        self.steps = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        return self.pos.clone()
+
+    # -------------------------------------------------------------------------------- step
+    def step(self, action) -> StepResult:
+        """One base step of every environment; action (N, 2), clipped to [-1, 1]."""
+        return self.step_repeat(action, 1)
+
+    def step_repeat(self, action, k: int) -> StepResult:
+        """Apply ``action`` for up to k base steps (action repetition). An environment stops
+        early when its episode ends (success or time limit, counted in base steps); the
+        result describes the last state reached. k = 1 is ``step``."""
+        a = torch.as_tensor(action, device=self.device).to(self.dtype)
+        if a.shape != (self.num_envs, 2):
+            raise UsageError(f"invalid action shape {tuple(a.shape)}: expected ({self.num_envs}, 2)")
+        a = a.clamp(-1.0, 1.0)
+        pos, goal, steps = self.pos, self.goal, self.steps
+        active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)  # (N,)
+        success = torch.zeros_like(active)
+        truncated = torch.zeros_like(active)
+        for _ in range(int(k)):
+            pos = torch.where(active[:, None], self.physics(pos, a), pos)  # (N, 2)
+            steps = steps + active.long()
+            hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
+            out = active & ~hit & (steps >= self.max_steps)
+            success |= hit
+            truncated |= out
+            active = active & ~hit & ~out
+        final = pos
+        done = success | truncated
+        obs = final
+        if self.auto_reset:
+            if self.device.type == "cpu":  # draw only for the finished environments
+                idx = done.nonzero().squeeze(1)
+                if idx.numel():
+                    new_start, new_goal = self.sample_tasks(idx.numel())
+                    obs = final.index_put((idx,), new_start)
+                    self.goal = goal.index_put((idx,), new_goal)
+                    steps = steps.index_put((idx,), torch.zeros_like(idx))
+            else:  # draw for every environment each step: no host-device sync
+                new_start, new_goal = self.sample_tasks(self.num_envs)
+                obs = torch.where(done[:, None], new_start, final)
+                self.goal = torch.where(done[:, None], new_goal, goal)
+                steps = torch.where(done, torch.zeros_like(steps), steps)
+        self.pos, self.steps = obs, steps
+        return StepResult(
+            obs=obs.clone(),
+            final_obs=final,
+            reward=success.to(self.dtype),
+            terminated=success,
+            truncated=truncated,
+            success=success,
+            goal=goal,
+        )
+
+    def __repr__(self) -> str:
+        return f"PointMaze({self.map_name!r}, num_envs={self.num_envs}, device={str(self.device)!r})"
+
+
+class ActionRepeat:
+    """Action repetition: one agent step applies the action for k base steps of ``base_env``,
+    stops early at success (the reward is then 1) or at the time limit (counted in base
+    steps: 1000 for every k), and shows the agent only the state after the k-th (or last)
+    base step. Same API as ``PointMaze``."""
+
+    def __init__(self, base_env: PointMaze, k: int):
+        if int(k) < 1:
+            raise UsageError(f"invalid k {k!r}: must be an integer >= 1")
+        self.base_env = base_env
+        self.k = int(k)
+
+    def step(self, action) -> StepResult:
+        return self.base_env.step_repeat(action, self.k)
+
+    def __getattr__(self, name):
+        if name in ("base_env", "k"):
+            raise AttributeError(name)
+        return getattr(self.base_env, name)
+
+    def __repr__(self) -> str:
+        return f"ActionRepeat({self.base_env!r}, k={self.k})"
