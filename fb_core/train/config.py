@@ -1,0 +1,206 @@
+"""Training configuration: one frozen dataclass per run, JSON round-trip, population keys.
+
+A `TrainConfig` resolves everything a run needs. Values marked "paper" come from the
+appendix "Hyperparameters" of the paper (table tab:hyperparameters) or its experimental
+setup; "reference" from the public FB implementations (shared/reference/fb-algorithm.md);
+"ours" are our choices, and "reduced" marks the reduced profile's deviations (a 2-core CPU
+budget; a probe showed the paper's learning rates learn nothing within 10k updates).
+
+The architecture reading of the paper's "Hidden Layers (Forward, Backward, Actor) [256, 256]":
+width h = `hidden` for every network; B = Linear(in, h) -> LayerNorm -> tanh -> Linear(h, h) ->
+ReLU -> Linear(h, d) -> sqrt(d) sphere (two hidden layers of h); F and the actor = two
+embeddings Linear(in, h) -> LayerNorm -> tanh -> Linear(h, h/2) -> ReLU, concatenated (width h),
+then one hidden Linear(h, h) -> ReLU and the output layer (two hidden layers of h after the
+input embedding). See fb_core/fb/networks.py.
+
+Members of a population may differ only in the fields of `MEMBER_FIELDS` (seed, k, gamma,
+learning rates, divergence bound); every other field is part of `shape_key`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from fb_core import validate
+from fb_core.errors import UsageError
+
+ENVS = ("four-rooms", "maze", "large-maze")
+OBS_TYPES = ("state", "pixels")
+PROFILES = ("reduced", "full")
+CONFIG_VERSION = 1
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that defines one training run (flat, so `dataclasses.replace` is easy)."""
+
+    # --- task -------------------------------------------------------------------------------
+    env: str = "four-rooms"
+    """Maze map: 'four-rooms' | 'maze' | 'large-maze' (paper: the three OGBench-style tasks)."""
+    obs: str = "state"
+    """'state': (x, y) through the RBF encoder (paper, after Touati & Ollivier 2021);
+    'pixels': 64x64x3 top-down images through a DrQ-style CNN (paper, fig:ablations_extra a)."""
+    k: int = 10
+    """Action repetition: one agent step = k base steps (paper default 10)."""
+    max_steps: int = 1000
+    """Episode time limit in BASE environment steps, the same for every k (ours: so k does not
+    change the time the agent has; OGBench navigate tasks use 1000)."""
+    num_envs: int = 1
+    """Environments per agent during training (paper/probe: one environment per agent)."""
+    rbf_per_axis: int = 21
+    """RBF centres per axis, a grid over the arena (reference T21: 21 x 21 = 441 features;
+    reduced: 11 x 11)."""
+    pixel_size: int = 64
+    """Image side for obs='pixels' (paper: 64 x 64 x 3)."""
+
+    # --- FB objective ----------------------------------------------------------------------
+    gamma: float = 0.95
+    """NOMINAL discount, i.e. of the k-repeat MDP (paper, experimental setup: 0.95);
+    gamma_eff = gamma ** (1 / k)."""
+    d: int = 100
+    """Embedding dimension of F and B (paper default 100)."""
+    orth_coef: float = 1.0
+    """Coefficient of the orthonormality loss of B (paper: 1.0)."""
+    ensemble: int = 2
+    """Forward ensemble size; the target takes the min over members (paper: 2)."""
+    tau: float = 0.01
+    """Soft target update rate for F and B, every step (reference: 0.01)."""
+    z_buffer_ratio: float = 0.5
+    """Share of z drawn as proj(B(s)) of a replay state, the rest from the sqrt(d) sphere
+    (paper: 0.5)."""
+    z_hold: int = 10
+    """Agent steps the acting z is held before resampling; also resampled at episode start
+    (paper: 10)."""
+
+    # --- networks ------------------------------------------------------------------------
+    hidden: int = 256
+    """Width h of F, B and actor (paper: [256, 256]; see the module docstring for the
+    reading; reduced: 64)."""
+    actor_std: float = 0.2
+    """Std of the actor's exploration/target noise (reference: 0.2)."""
+    actor_clip: float = 0.3
+    """Clip of the actor noise (reference: 0.3)."""
+    cnn_channels: int = 32
+    """Channels of each of the 4 conv layers of the pixel encoder (reference, DrQ-v2: 32)."""
+    aug_pad: int = 4
+    """Random-shift augmentation padding for pixels (reference, DrQ-v2: 4)."""
+
+    # --- optimisation ----------------------------------------------------------------------
+    lr_f: float = 1e-5
+    """Adam learning rate of F (paper: 1e-5; reduced: 3e-4)."""
+    lr_b: float = 1e-6
+    """Adam learning rate of B (paper: 1e-6; reduced: 3e-4)."""
+    lr_actor: float = 1e-6
+    """Adam learning rate of the actor (paper: 1e-6; reduced: 3e-4)."""
+    batch_size: int = 512
+    """Transitions per gradient step (paper: 512 for states, 128 for images; reduced: 256)."""
+    replay_size: int = 1_000_000
+    """Replay capacity in transitions per agent (paper: 1e6)."""
+
+    # --- schedule --------------------------------------------------------------------------
+    steps: int = 1_000_000
+    """Gradient steps per agent; one k-repeat environment interaction per gradient step and
+    environment (paper: 1e6; reduced: 5000)."""
+    warmup_steps: int = 1000
+    """Agent steps of uniform random actions before the first update (ours; probe: 1000)."""
+    seed: int = 0
+    """Seed of this member: networks, data collection, sampling (paper: five seeds)."""
+    eval_interval: int = 20_000
+    """Gradient steps between evaluations/diagnostics; also the last step (ours)."""
+    eval_episodes: int = 50
+    """Evaluation episodes with distinct random start and goal cells, the same for every agent
+    (paper: 50)."""
+    eval_seed: int = 12345
+    """Seed of the evaluation episodes (ours; shared by all runs so episodes are identical)."""
+    checkpoint_interval: int = 20_000
+    """Gradient steps between checkpoints (ours); a checkpoint is also written at the end."""
+    divergence_bound: float = 1e5
+    """A run is marked diverged when a loss is non-finite or the batch mean |Q| exceeds this
+    (ours)."""
+    diag_batch: int = 512
+    """Replay transitions used for the Bellman errors and the spectral metrics (ours)."""
+
+    def __post_init__(self):
+        validate_config(self)
+
+
+# Fields in which members of one population may differ.
+MEMBER_FIELDS = ("seed", "k", "gamma", "lr_f", "lr_b", "lr_actor", "divergence_bound")
+
+
+def validate_config(cfg: TrainConfig) -> None:
+    """Raise UsageError on an invalid field (called by TrainConfig itself)."""
+    validate.choice("env", cfg.env, ENVS)
+    validate.choice("obs", cfg.obs, OBS_TYPES)
+    for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
+                 "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
+                 "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch"):
+        value = getattr(cfg, name)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise UsageError(f"invalid {name} {value!r}: must be an integer >= 1")
+        validate.positive_int(name, value)
+    for name in ("warmup_steps", "seed", "eval_seed", "aug_pad"):
+        value = getattr(cfg, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise UsageError(f"invalid {name} {value!r}: must be an integer >= 0")
+    if cfg.hidden % 2:
+        raise UsageError(f"invalid hidden {cfg.hidden!r}: must be even (embeddings of hidden/2)")
+    validate.discount(cfg.gamma)
+    validate.float_in("tau", cfg.tau, 0.0, 1.0, closed=True)
+    validate.float_in("z_buffer_ratio", cfg.z_buffer_ratio, 0.0, 1.0, closed=True)
+    for name in ("lr_f", "lr_b", "lr_actor", "divergence_bound"):
+        validate.float_in(name, getattr(cfg, name), 0.0, math.inf)
+    for name in ("orth_coef", "actor_std", "actor_clip"):
+        validate.float_in(name, getattr(cfg, name), 0.0, math.inf, closed=True)
+        if not math.isfinite(getattr(cfg, name)):
+            raise UsageError(f"invalid {name} {getattr(cfg, name)!r}: must be finite")
+
+
+def config_to_dict(cfg: TrainConfig) -> dict:
+    """JSON-able dict; `config_from_dict(config_to_dict(c)) == c` exactly (floats via repr)."""
+    return dataclasses.asdict(cfg)
+
+
+def config_from_dict(d: dict) -> TrainConfig:
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(d) - names)
+    if unknown:
+        raise UsageError(f"unknown config fields {unknown}: valid fields are {sorted(names)}")
+    return TrainConfig(**d)
+
+
+def shape_key(cfg: TrainConfig) -> tuple:
+    """Configs with equal shape_key can be trained together as one population: every field
+    except the per-member ones (`MEMBER_FIELDS`)."""
+    return tuple((f.name, getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
+                 if f.name not in MEMBER_FIELDS)
+
+
+# --- profiles ----------------------------------------------------------------------------
+# "full": the paper's table. "reduced": a 2-core CPU budget; the probe of
+# shared/reference/fb-algorithm.md learned at 5k updates with hidden 64, lr 3e-4, 121 RBF
+# features, batch 256, d 50 on Four-Rooms.
+_PROFILE_DEFAULTS = {
+    "full": dict(),
+    "reduced": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
+                    rbf_per_axis=11, steps=5000, replay_size=100_000, eval_interval=1000,
+                    checkpoint_interval=1000, d=50),
+}
+
+
+def profile_defaults(profile: str) -> dict:
+    """The field overrides of a profile (a copy)."""
+    validate.choice("profile", profile, PROFILES)
+    return dict(_PROFILE_DEFAULTS[profile])
+
+
+def make_config(profile: str = "reduced", **overrides) -> TrainConfig:
+    """A TrainConfig from a profile's defaults and explicit overrides. Image runs get the
+    paper's image batch size (128) unless batch_size is given."""
+    values = profile_defaults(profile)
+    if overrides.get("obs") == "pixels" and "batch_size" not in overrides:
+        values["batch_size"] = 128
+    values.update(overrides)
+    return config_from_dict({**config_to_dict(TrainConfig()), **values})
