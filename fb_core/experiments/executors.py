@@ -1,0 +1,266 @@
+"""Executors: who trains the missing runs of a sweep.
+
+The unit of work is a *population*: runs with one ``shape_key`` (at most ``max_population``
+of them), trained by one call of the trainer's ``train_runs`` as one batched model.
+``train_population`` is the function every executor runs (in this process, in a pool worker
+or in a Slurm job): it takes each run's lock, skips runs another process holds or has
+finished, wipes corrupted ones, trains the rest, and writes each completion marker last.
+
+- ``InlineExecutor``: in this process (notebooks, tests, ``--workers 0``).
+- ``LocalExecutor``: a bounded pool of worker processes (spawn context); a worker trains one
+  population at a time; torch threads are split between workers; a worker dies with its
+  parent (PR_SET_PDEATHSIG), so a SIGKILL of the sweep leaves no orphan holding locks.
+- ``SlurmExecutor``: submitit job arrays (``AutoExecutor``), several populations packed into
+  each job up to ``runs_per_job`` runs, logs folder, time limit and partition from the
+  command line. ``cluster='local'`` or ``'debug'`` runs the same path without Slurm (tests).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue as queue_mod
+import signal
+import threading
+import time
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import filelock
+
+from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, run_id
+from fb_core.experiments.store import RunStore
+
+
+# --- the work of one population ------------------------------------------------------------
+def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAULT_BACKEND,
+                     device: str = "cpu", progress: bool = False, log: Callable = print) -> list[dict]:
+    """Train the runs of one population into the store at `root`. Returns one outcome per
+    config: {'run_id', 'outcome': trained | resumed | retrained | done already | held by
+    another process | failed, 'detail'}. Never raises for a training failure (the outcome
+    says it; no marker is written, so the run stays missing)."""
+    store = RunStore(root)
+    outcomes, held, todo = [], [], []
+    try:
+        for cfg in configs:
+            rid = run_id(cfg)
+            if store.is_complete(rid):
+                outcomes.append({"run_id": rid, "outcome": "done already", "detail": ""})
+                continue
+            lock = store.lock(rid)
+            try:
+                lock.acquire()
+            except filelock.Timeout:
+                outcomes.append({"run_id": rid, "outcome": "held by another process", "detail": ""})
+                continue
+            held.append(lock)
+            if store.is_complete(rid):  # finished while we waited for the lock
+                outcomes.append({"run_id": rid, "outcome": "done already", "detail": ""})
+                continue
+            before = store.prepare(rid)
+            todo.append((rid, cfg, before))
+        if todo:
+            objs = [backend.from_dict(cfg) for _, cfg, _ in todo]
+            for (rid, cfg, _), obj in zip(todo, objs):
+                if backend.to_dict(obj) != dict(cfg):
+                    raise ValueError(f"run {rid}: the trainer resolves its configuration differently "
+                                     "now than when the sweep was planned (trainer defaults changed?)")
+            try:
+                backend.train()(objs, [store.run_dir(rid) for rid, _, _ in todo], device=device,
+                                progress=progress, log=log)
+            except Exception as exc:  # a failed population must not stop the sweep
+                tb = traceback.format_exc(limit=3)
+                log(f"population of {len(todo)} runs failed: {type(exc).__name__}: {exc}\n{tb}")
+                outcomes += [{"run_id": rid, "outcome": "failed", "detail": f"{type(exc).__name__}: {exc}"}
+                             for rid, _, _ in todo]
+                return outcomes
+            for rid, cfg, before in todo:
+                store.mark_complete(rid, cfg)
+                word = {"absent": "trained", "partial": "resumed"}.get(before, "retrained")
+                outcomes.append({"run_id": rid, "outcome": word, "detail": before})
+    finally:
+        for lock in held:
+            lock.release()
+    return outcomes
+
+
+def train_populations(root, populations: Sequence[Sequence[dict]], backend: Backend = DEFAULT_BACKEND,
+                      device: str = "cpu") -> list[dict]:
+    """Several populations one after the other (one Slurm job of the array)."""
+    out = []
+    for pop in populations:
+        out += train_population(root, pop, backend=backend, device=device, progress=False,
+                                log=lambda m: print(m, flush=True))
+    return out
+
+
+def plan_populations(configs: Sequence[dict], backend: Backend, max_population: int) -> list[list[dict]]:
+    """Group configs by the trainer's shape_key, keep the order of first appearance, and
+    split each group into chunks of at most max_population (as equal as possible)."""
+    groups: dict[tuple, list[dict]] = {}
+    for cfg in configs:
+        groups.setdefault(backend.key(cfg), []).append(cfg)
+    out = []
+    for members in groups.values():
+        n_chunks = -(-len(members) // max_population)
+        size = -(-len(members) // n_chunks)
+        out += [members[i:i + size] for i in range(0, len(members), size)]
+    return out
+
+
+# --- executors -------------------------------------------------------------------------------
+@dataclass
+class InlineExecutor:
+    """Trains the populations one after the other in this process."""
+
+    device: str = "cpu"
+
+    def run(self, root, populations, backend, *, on_done, log) -> None:
+        for pop in populations:
+            on_done(pop, train_population(root, pop, backend=backend, device=self.device, log=log))
+
+
+_worker_queue = None
+
+
+def _worker_init(log_queue, threads: int, parent_pid: int) -> None:
+    global _worker_queue
+    _worker_queue = log_queue
+    try:  # die with the parent (Linux): a SIGKILLed sweep leaves no worker holding locks
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    try:
+        import torch
+
+        torch.set_num_threads(threads)
+    except ImportError:
+        pass
+
+
+def _worker_log(message: str) -> None:
+    _worker_queue.put(f"[worker {os.getpid()}] {message}")
+
+
+def _worker_train(root, pop, backend, device) -> list[dict]:
+    return train_population(root, pop, backend=backend, device=device, log=_worker_log)
+
+
+@dataclass
+class LocalExecutor:
+    """A bounded pool of `workers` processes (spawn); each trains one population at a time."""
+
+    workers: int = 1
+    device: str = "cpu"
+
+    def run(self, root, populations, backend, *, on_done, log) -> None:
+        ctx = mp.get_context("spawn")
+        log_queue = ctx.Queue()
+        threads = max(1, (os.cpu_count() or 1) // self.workers)
+        stop = threading.Event()
+
+        def drain():
+            while not stop.is_set() or not log_queue.empty():
+                try:
+                    log(log_queue.get(timeout=0.2))
+                except queue_mod.Empty:
+                    pass
+                except (EOFError, OSError):
+                    return
+
+        drainer = threading.Thread(target=drain, daemon=True)
+        drainer.start()
+        try:
+            with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_worker_init,
+                                     initargs=(log_queue, threads, os.getpid())) as pool:
+                futures = {pool.submit(_worker_train, str(root), pop, backend, self.device): pop
+                           for pop in populations}
+                pending = set(futures)
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        pop = futures[fut]
+                        try:
+                            outcomes = fut.result()
+                        except Exception as exc:  # a worker crashed (e.g. killed for memory)
+                            outcomes = [{"run_id": run_id(c), "outcome": "failed",
+                                         "detail": f"worker: {type(exc).__name__}: {exc}"} for c in pop]
+                        on_done(pop, outcomes)
+        finally:
+            stop.set()
+            drainer.join(timeout=5)
+
+
+@dataclass
+class SlurmExecutor:
+    """submitit job arrays. `cluster=None` auto-detects Slurm; 'local'/'debug' for tests."""
+
+    logs_dir: Path
+    partition: str | None = None
+    time_min: int = 720
+    runs_per_job: int = 64
+    device: str = "cuda"
+    cpus_per_task: int = 8
+    mem_gb: float | None = None
+    array_parallelism: int = 64
+    cluster: str | None = None
+    wait: bool = False  # block until the jobs end (the debug/local clusters always wait)
+
+    def pack(self, populations) -> list[list[list[dict]]]:
+        """Consecutive populations into jobs of at most runs_per_job runs (at least one each)."""
+        jobs, current, count = [], [], 0
+        for pop in populations:
+            if current and count + len(pop) > self.runs_per_job:
+                jobs.append(current)
+                current, count = [], 0
+            current.append(pop)
+            count += len(pop)
+        if current:
+            jobs.append(current)
+        return jobs
+
+    def executor(self):
+        import submitit
+
+        ex = submitit.AutoExecutor(folder=str(self.logs_dir), cluster=self.cluster)
+        params = dict(timeout_min=int(self.time_min), cpus_per_task=int(self.cpus_per_task),
+                      name="fb-sweep", slurm_array_parallelism=int(self.array_parallelism))
+        if self.device == "cuda":
+            params["gpus_per_node"] = 1
+        if self.mem_gb:
+            params["mem_gb"] = float(self.mem_gb)
+        if self.partition:
+            params["slurm_partition"] = self.partition
+        ex.update_parameters(**params)
+        return ex
+
+    def submit(self, root, populations, backend):
+        jobs_args = self.pack(populations)
+        ex = self.executor()
+        n = len(jobs_args)
+        jobs = ex.map_array(train_populations, [str(root)] * n, jobs_args, [backend] * n, [self.device] * n)
+        return jobs, jobs_args
+
+    def run(self, root, populations, backend, *, on_done, log) -> None:
+        jobs, jobs_args = self.submit(root, populations, backend)
+        log(f"submitted {len(jobs)} job(s): {', '.join(j.job_id for j in jobs)}; logs in {self.logs_dir}")
+        if not (self.wait or self.cluster in ("local", "debug")):
+            log("not waiting: `python cli.py status --profile ...` shows progress; run `sweep` "
+                "again to resubmit what a timed-out or failed job left missing")
+            return
+        for job, pops in zip(jobs, jobs_args):
+            try:
+                outcomes = job.result()
+            except Exception as exc:
+                outcomes = [{"run_id": run_id(c), "outcome": "failed",
+                             "detail": f"job {job.job_id}: {type(exc).__name__}: {str(exc)[:200]}"}
+                            for pop in pops for c in pop]
+            allc = [c for pop in pops for c in pop]
+            on_done(allc, outcomes)

@@ -1,0 +1,130 @@
+"""Which runs each figure needs, as a function of the profile, and their deduplicated union.
+
+A figure declaration is a ``Figure``: the paper's label, the claims it supports, and a
+function ``points(profile) -> [(study, overrides, seed), ...]``. Most figures read whole
+studies of the profile (``from_studies``); fig:cover_full names its four panels' settings.
+``profile_runs`` resolves every point to the trainer's full configuration, gives it its run
+id (a hash of that configuration) and merges duplicates: a run several figures use appears
+once, with every figure and study that uses it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Iterable, Mapping, Sequence
+
+from fb_core.errors import UsageError
+from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, deep_merge, run_id
+from fb_core.experiments.profiles import Profile, get_profile
+
+
+@dataclass(frozen=True)
+class Figure:
+    label: str  # the paper's \label
+    title: str  # what it shows
+    claims: tuple  # claims (1-13) it supports
+    points: Callable  # profile -> list of (study name, config overrides, seed)
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """One run of a profile, resolved: what to train and who needs it."""
+
+    run_id: str  # hash of the resolved configuration
+    config: Mapping  # the resolved configuration (config_to_dict of the trainer's config)
+    studies: tuple  # studies of the profile that contain it
+    figures: tuple  # figure labels that need it
+    claims: tuple  # claims served (union over its studies)
+
+
+def from_studies(*names: str) -> Callable:
+    def points(profile: Profile) -> list:
+        return [(name, dict(p), seed) for name in names
+                for p in profile.study(name).points for seed in profile.study(name).seeds]
+    points.__doc__ = f"every point and seed of the studies {', '.join(names)}"
+    return points
+
+
+def _cover_points(profile: Profile) -> list:
+    """The four columns of the continuous half of fig:cover_full, first seed of study k."""
+    fd = profile.figure_defaults
+    seed = profile.study("k").seeds[0]
+    base = dict(k=1, gamma=fd["gamma"], d=fd["d"])
+    return [
+        ("k", base, seed),  # Baseline
+        ("k_x_d", {**base, "d": fd["low_rank_d"]}, seed),  # Low-Rank
+        ("k_x_gamma", {**base, "gamma": fd["high_gamma"]}, seed),  # High gamma
+        ("k", {**base, "k": fd["k"]}, seed),  # Temporal abstraction
+    ]
+
+
+COVER_COLUMNS = ("Baseline", "Low-Rank", "High gamma", "Temp. Abs.")
+
+FIGURES: dict[str, Figure] = {f.label: f for f in (
+    Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
+           "temporal abstraction", (4,), _cover_points),
+    Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
+           (4,), from_studies("k", "k_x_gamma")),
+    Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",
+           (5, 6, 7, 8), from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:bellman_ablations", "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
+           (7, 8, 9), from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:normalized_bellman_ablations", "normalised Bellman error vs d, gamma, k",
+           (7, 8, 9), from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:ablations_extra", "return for image and state inputs; return vs effective horizon",
+           (11, 12), from_studies("k", "pixels", "k_x_gamma")),
+    Figure("fig:k_z_gamma_heatmap", "return heatmaps k x d and k x gamma", (10,),
+           from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:supplement-parallel_plot", "parallel coordinates k, gamma, d -> return", (5, 8),
+           from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:supplement-training", "training curves of return varying d, gamma, k", (5, 6, 7, 8),
+           from_studies("k", "k_x_d", "k_x_gamma")),
+    Figure("fig:coverage", "states visited during training on Large-Maze for each k", (13,),
+           from_studies("coverage")),
+)}
+
+
+def figure_label(name: str) -> str:
+    """'coverage' or 'fig:coverage' -> 'fig:coverage'; UsageError on an unknown name."""
+    label = name if name.startswith("fig:") else f"fig:{name}"
+    if label not in FIGURES:
+        raise UsageError(f"invalid figure {name!r}: choose from {', '.join(map(repr, FIGURES))}")
+    return label
+
+
+def resolve(profile: Profile, overrides: Mapping, seed: int, backend: Backend = DEFAULT_BACKEND) -> dict:
+    """The trainer's full configuration of one point of a profile."""
+    values = deep_merge(deep_merge(dict(profile.overrides), dict(overrides)), {"seed": seed})
+    return backend.make(profile.train_profile, values)
+
+
+def profile_runs(profile, only: Sequence[str] | None = None,
+                 backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:
+    """Every run the figures of a profile need (or only those of the figures `only`),
+    deduplicated by run id, in a stable order (first appearance)."""
+    profile = get_profile(profile)
+    labels = [figure_label(n) for n in only] if only else list(FIGURES)
+    merged: dict[str, dict] = {}
+    for label in labels:
+        for study, overrides, seed in FIGURES[label].points(profile):
+            cfg = resolve(profile, overrides, seed, backend)
+            rid = run_id(cfg)
+            entry = merged.setdefault(rid, {"config": cfg, "studies": [], "figures": [], "claims": []})
+            for key, value in (("studies", study), ("figures", label)):
+                if value not in entry[key]:
+                    entry[key].append(value)
+            for c in profile.study(study).claims:
+                if c not in entry["claims"]:
+                    entry["claims"].append(c)
+    return [RunRequest(rid, e["config"], tuple(e["studies"]), tuple(e["figures"]), tuple(sorted(e["claims"])))
+            for rid, e in merged.items()]
+
+
+def figure_runs(label: str, profile, backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:
+    return profile_runs(profile, [label], backend)
+
+
+def estimate_cost(runs: Iterable[RunRequest], agent_updates_per_s: float) -> dict:
+    """Agent-updates and seconds of training at an assumed throughput."""
+    updates = sum(int(r.config["steps"]) for r in runs)
+    return {"agent_updates": updates, "seconds": updates / agent_updates_per_s}

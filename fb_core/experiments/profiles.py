@@ -1,0 +1,177 @@
+"""Profiles: which runs exist, as data. A profile is a set of *studies* (named groups of
+training points, each trained once per seed of the study) on top of the trainer's defaults
+for that profile (``fb_core.train.config.profile_defaults``), plus the reason for every
+deviation of the reduced profile from the paper.
+
+Every study is written down with the claims it serves and why its points were chosen.
+Figures (``fb_core.experiments.figures``) name the studies they read; the same study names
+exist in every profile (a study may be empty where a profile cannot afford it), so a figure
+is a function of the profile, not a code path.
+
+- ``full`` is the paper: the appendix's hyperparameter table, 1e6 gradient steps, five
+  seeds, k in {1, 3, 5, 10, 20, 50}, d in {25, 50, 100, 200, 400}, nominal gamma in
+  {0.9, 0.95, 0.99, 0.999} on Four-Rooms; Large-Maze and Maze for coverage; image runs.
+- ``reduced`` regenerates the whole book on a 2-core CPU: a sparse set of points, each chosen
+  for a claim, at the trainer's reduced settings (hidden 64, batch 256, d 50, lr 3e-4,
+  5000 updates), three seeds where a confidence interval is drawn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+from fb_core import validate
+
+#: Paper grids (experimental setup and figures; the gamma grid names 0.95 and 0.999 in the
+#: text, 0.9 and 0.99 are ours to fill the heatmap of fig:k_z_gamma_heatmap b).
+PAPER_K = (1, 3, 5, 10, 20, 50)
+PAPER_D = (25, 50, 100, 200, 400)
+PAPER_GAMMA = (0.9, 0.95, 0.99, 0.999)
+PAPER_SEEDS = (0, 1, 2, 3, 4)
+
+
+def _ro(d: Mapping) -> Mapping:
+    return MappingProxyType(dict(d))
+
+
+@dataclass(frozen=True)
+class Study:
+    """A group of training points, each trained once per seed."""
+
+    name: str  # one of STUDY_NAMES
+    points: tuple  # config overrides (env, obs, k, gamma, d, steps ...), one dict per point
+    seeds: tuple  # seeds of every point
+    claims: tuple  # the claims (1-13, shared/reference/figures.md) this study carries
+    why: str  # why these points (and, in the reduced profile, why so few)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A named budget: the trainer's defaults for it, extra overrides, and the studies."""
+
+    name: str  # 'reduced' | 'full'
+    train_profile: str  # key of fb_core.train.config.profile_defaults
+    description: str  # one line for the book ("profile and budget that built this page")
+    budget: str  # the compute budget it is sized for
+    studies: tuple  # Study objects, one per name of STUDY_NAMES
+    figure_defaults: Mapping  # the paper's defaults for this profile (k, gamma, d, env, obs)
+    overrides: Mapping = field(default_factory=lambda: _ro({}))  # applied to every run
+    reasons: Mapping = field(default_factory=lambda: _ro({}))  # deviation from full -> why
+    max_population: int = 64  # largest population trained as one batched model
+    agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
+
+    def study(self, name: str) -> Study:
+        for s in self.studies:
+            if s.name == name:
+                return s
+        raise KeyError(f"profile {self.name!r} has no study {name!r}")
+
+
+#: Every profile defines these studies (possibly empty).
+STUDY_NAMES = ("k", "k_x_d", "k_x_gamma", "pixels", "coverage")
+
+
+def _grid(**axes) -> tuple:
+    """Cartesian product of keyword axes -> tuple of dicts (the order of the arguments)."""
+    points = [{}]
+    for name, values in axes.items():
+        points = [{**p, name: v} for p in points for v in values]
+    return tuple(points)
+
+
+FULL = Profile(
+    name="full",
+    train_profile="full",
+    description="full: the paper's settings (appendix table), 1e6 gradient steps, five seeds",
+    budget="one H100 (about 12-24 GPU-hours) or a Slurm cluster; see docs/running-at-scale.md",
+    figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
+                             high_gamma=0.999)),
+    studies=(
+        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(100,)), PAPER_SEEDS, (4, 5, 6, 9, 10),
+              "the paper's default slice (Four-Rooms, gamma 0.95, d 100), every k"),
+        Study("k_x_d", _grid(k=PAPER_K, d=PAPER_D, gamma=(0.95,)), PAPER_SEEDS, (5, 7, 10),
+              "the k x d grid of fig:k_z_gamma_heatmap a at gamma 0.95"),
+        Study("k_x_gamma", _grid(k=PAPER_K, gamma=PAPER_GAMMA, d=(100,)), PAPER_SEEDS, (4, 5, 8, 10, 11),
+              "the k x gamma grid of fig:k_z_gamma_heatmap b at d 100; its (gamma, k) pairs give "
+              "fig:ablations_extra b"),
+        Study("pixels", _grid(obs=("pixels",), k=(1, 10), gamma=(0.95,), d=(100,)), PAPER_SEEDS, (12,),
+              "image inputs (CNN) at k = 1 and k = 10 (the paper does not list the k of its image "
+              "runs; ours); the state counterparts are in study k"),
+        Study("coverage", _grid(env=("large-maze", "maze"), k=PAPER_K, gamma=(0.95,), d=(100,)),
+              PAPER_SEEDS, (13,), "fig:coverage: Large-Maze (and Maze), every k"),
+    ),
+)
+
+REDUCED_SEEDS = (0, 1, 2)
+
+REDUCED = Profile(
+    name="reduced",
+    train_profile="reduced",
+    description=("reduced: a sparse set of runs at small sizes (hidden 64, batch 256, d 50, "
+                 "lr 3e-4, 5000 updates, 3 seeds) chosen claim by claim"),
+    budget="the whole book in at most 20 minutes on a 2-core CPU",
+    figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=50, low_rank_d=25,
+                             high_gamma=0.999)),
+    studies=(
+        Study("k", _grid(k=(1, 3, 10, 50), gamma=(0.95,), d=(50,)), REDUCED_SEEDS, (4, 5, 6, 9, 10),
+              "four k at the default slice: 1 (no abstraction), 3 (already helps in the paper), "
+              "10 (the paper's default and best region), 50 (past the optimum, claim 6); "
+              "5 and 20 dropped for budget"),
+        Study("k_x_d", _grid(k=(1,), d=(25, 100), gamma=(0.95,)), REDUCED_SEEDS, (7,),
+              "claim 7 at k = 1: d 25 and 100 beside study k's d 50 (three d values); 200 and 400 "
+              "dropped for budget (cost grows with d); no k x d grid"),
+        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
+                            {"k": 1, "gamma": 0.995, "d": 50}),
+              REDUCED_SEEDS, (5, 8, 11),
+              "gamma 0.999 at k = 1 and k = 10 (claims 5 and 8: high gamma alone is poor); k = 1 "
+              "at gamma 0.995 has the effective horizon of k = 10 at gamma 0.95 (200 against "
+              "195 base steps: claim 11), and with study k gives three gamma at k = 1 (claim 8). "
+              "k = 1 at 0.999 also matches k = 50 at 0.95 (horizon 1000 against 975)"),
+        Study("pixels", (), (0,), (12,),
+              "no image runs: a CNN update on 64x64 images costs tens of times a state update "
+              "on this CPU, beyond the budget (claim 12 is left to the full profile)"),
+        Study("coverage", _grid(env=("large-maze",), k=(1, 3, 10, 50), gamma=(0.95,), d=(50,),
+                                steps=(2000,)),
+              (0,), (13,),
+              "fig:coverage on Large-Maze with one seed and 2000 updates: exploration coverage is "
+              "a property of data collection, cheap to measure, and the scatter needs one run per k"),
+    ),
+    reasons=_ro({
+        "steps": "5000 updates (coverage runs 2000): the 2-core budget; a probe saw k = 10 beat "
+                 "k = 1 on this Four-Rooms at 5k-10k updates",
+        "hidden": "64 instead of 256: about 4x cheaper per update on 2 CPU cores; the probe "
+                  "learned with it",
+        "lr_f": "3e-4: the paper's 1e-5 / 1e-6 learned nothing within 10k updates in the probe; "
+                "3e-4 learned about twice as fast as 1e-4",
+        "lr_b": "3e-4: as lr_f (the paper's 1e-6 does not move B within the budget)",
+        "lr_actor": "3e-4: as lr_f",
+        "batch_size": "256 instead of 512: half the cost per update",
+        "rbf_per_axis": "11 x 11 = 121 RBF features instead of 21 x 21: a smaller first layer "
+                        "on a 9 x 9 map",
+        "replay_size": "1e5 instead of 1e6: holds every transition of a 5000-update run anyway",
+        "eval_interval": "every 1000 updates: five points per training curve",
+        "checkpoint_interval": "every 1000 updates: a killed sweep loses at most 1000 updates a run",
+        "d": "50 instead of 100 as the default slice: cheaper, the probe's setting",
+        "seeds": "3 seeds instead of 5: the fewest that give a Student-t interval with some "
+                 "meaning (t_0.975 = 4.3 at 2 degrees of freedom); coverage and images 1 seed",
+        "k values": "1, 3, 10, 50: one point below, in and past the paper's best region",
+        "d values": "25, 50, 100 and only at k = 1, where claim 7 is made",
+        "gamma values": "0.95, 0.995 (horizon match for claim 11) and 0.999; 0.9 and 0.99 dropped",
+        "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
+        "image runs": "none: too costly on this CPU",
+    }),
+    max_population=8,
+    agent_updates_per_s=167.0,
+)
+
+PROFILES: dict[str, Profile] = {"reduced": REDUCED, "full": FULL}
+
+
+def get_profile(name) -> Profile:
+    """'reduced' | 'full' -> the Profile (a Profile passes through); UsageError otherwise."""
+    if isinstance(name, Profile):
+        return name
+    validate.choice("profile", name, PROFILES)
+    return PROFILES[name]
