@@ -6,4 +6,5 @@ To add a command: write ``fb_core/commands/NAME.py`` with ``register`` and list 
 COMMAND_MODULES = [
     "fb_core.commands.discrete",  # spectra, mdp export
     "fb_core.commands.book",  # figures, book
+    "fb_core.commands.experiments",  # status, sweep, claims
 ]

@@ -34,6 +34,7 @@ def status(profile, store=None, only: Sequence[str] | None = None,
                      **{k: c.get(k) for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")},
                      "studies": list(req.studies), "figures": list(req.figures), "claims": list(req.claims),
                      "path": str(store.run_dir(req.run_id))})
+    rows.sort(key=lambda r: (r["env"], r["obs"], r["d"], r["gamma"], r["k"], r["seed"], r["steps"]))
     return rows
 
 

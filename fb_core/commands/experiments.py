@@ -1,0 +1,126 @@
+"""`status`, `sweep` and `claims`: the runs of a profile in the run store."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from fb_core import validate
+from fb_core.errors import UsageError
+
+PROFILE_HELP = "reduced (a sparse 2-core CPU budget) or full (the paper's settings; GPU or Slurm)"
+RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
+
+
+def register(sub) -> None:
+    s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing")
+    s.add_argument("--profile", required=True, help=PROFILE_HELP)
+    s.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures (e.g. fig:coverage)")
+    s.add_argument("--runs-dir", help=RUNS_DIR_HELP)
+    s.add_argument("--json", action="store_true", help="one JSON object: profile, counts, runs")
+    s.set_defaults(func=status_cmd)
+
+    w = sub.add_parser("sweep", help="train every missing run of a profile's figures (resumes, never retrains a finished run)")
+    w.add_argument("--profile", required=True, help=PROFILE_HELP)
+    w.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures")
+    w.add_argument("--runs-dir", help=RUNS_DIR_HELP)
+    w.add_argument("--executor", default="local", help="local (a pool of worker processes, default) or slurm (submitit job arrays)")
+    w.add_argument("--workers", default="1", help="local: worker processes (default 1; 0 = in this process)")
+    w.add_argument("--device", default="cpu", help="cpu (default) or cuda")
+    w.add_argument("--max-population", help="most runs trained as one batched population (default: the profile's)")
+    w.add_argument("--slurm-partition", help="slurm: partition")
+    w.add_argument("--slurm-time", default="720", help="slurm: time limit per job in minutes (default 720)")
+    w.add_argument("--slurm-logs", help="slurm: folder for submitit scripts and logs (default RUNS_DIR/_slurm)")
+    w.add_argument("--runs-per-job", default="64", help="slurm: runs packed into one job (default 64)")
+    w.add_argument("--slurm-cpus", default="8", help="slurm: CPUs per job (default 8)")
+    w.add_argument("--slurm-wait", action="store_true", help="slurm: wait for the jobs and report their outcomes")
+    w.add_argument("--slurm-cluster", default="slurm",
+                   help="slurm (default), or local / debug: run the same submitit path on this machine (testing)")
+    w.set_defaults(func=sweep_cmd)
+
+    c = sub.add_parser("claims", help="the verdict on each claim of the paper from the run store")
+    c.add_argument("--profile", required=True, help=PROFILE_HELP)
+    c.add_argument("--runs-dir", help=RUNS_DIR_HELP)
+    c.add_argument("--json", action="store_true", help="a JSON list of {claim, verdict, evidence}")
+    c.set_defaults(func=claims_cmd)
+
+
+def _common(args):
+    from fb_core.experiments import RunStore, default_runs_dir, figure_label, get_profile
+
+    profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full")))
+    only = [figure_label(n) for n in args.only] if getattr(args, "only", None) else None
+    runs_dir = validate.writable_dir("runs-dir", args.runs_dir) if args.runs_dir else default_runs_dir()
+    return profile, only, RunStore(runs_dir)
+
+
+def status_cmd(args) -> int:
+    from fb_core.experiments import status, status_counts
+
+    profile, only, store = _common(args)
+    rows = status(profile, store, only)
+    counts = status_counts(rows)
+    if args.json:
+        print(json.dumps({"profile": profile.name, "runs_dir": str(store.root), "counts": counts,
+                          "runs": rows}, indent=1))
+        return 0
+    print(f"profile {profile.name}: {len(rows)} runs in {store.root}")
+    print(f"{'run id':16}  {'status':8}  {'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
+    for r in rows:
+        print(f"{r['run_id']:16}  {r['status']:8}  {r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
+              f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
+    print(", ".join(f"{n} {s}" for s, n in counts.items()))
+    return 0
+
+
+def sweep_cmd(args) -> int:
+    from fb_core.experiments import LocalExecutor, SlurmExecutor, InlineExecutor, sweep
+
+    profile, only, store = _common(args)
+    kind = validate.choice("executor", args.executor, ("local", "slurm"))
+    device = validate.choice("device", args.device, ("cpu", "cuda"))
+    workers = validate.positive_int("workers", args.workers, minimum=0)
+    max_pop = validate.positive_int("max-population", args.max_population) if args.max_population else None
+    if kind == "local":
+        if device == "cuda":
+            import torch
+
+            if not torch.cuda.is_available():
+                raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
+        executor = InlineExecutor(device=device) if workers == 0 else LocalExecutor(workers=workers, device=device)
+    else:
+        cluster = validate.choice("slurm-cluster", args.slurm_cluster, ("slurm", "local", "debug"))
+        logs = validate.writable_dir("slurm-logs", args.slurm_logs) if args.slurm_logs else store.root / "_slurm"
+        executor = SlurmExecutor(
+            logs_dir=Path(logs), partition=args.slurm_partition,
+            time_min=validate.positive_int("slurm-time", args.slurm_time),
+            runs_per_job=validate.positive_int("runs-per-job", args.runs_per_job),
+            cpus_per_task=validate.positive_int("slurm-cpus", args.slurm_cpus), device=device,
+            cluster=None if cluster == "slurm" else cluster, wait=args.slurm_wait)
+        if cluster == "slurm":
+            import shutil
+
+            if shutil.which("sbatch") is None:
+                raise UsageError("invalid executor 'slurm': no sbatch on this machine; run it on a Slurm "
+                                 "login node, or use --slurm-cluster local to test the path here")
+    report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
+                   log=lambda m: print(m, flush=True))
+    counts = report.counts()
+    print(f"sweep {profile.name}: {report.planned} runs planned, {report.missing} were missing; "
+          + (", ".join(f"{n} {w}" for w, n in counts.items()) or "nothing to do")
+          + f" ({report.seconds:.0f} s)", flush=True)
+    return 1 if report.failed else 0
+
+
+def claims_cmd(args) -> int:
+    from fb_core.analysis.claims import all_claims
+
+    profile, _, store = _common(args)
+    rows = all_claims(store, profile)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    for r in rows:
+        print(f"claim {r['claim']:>2}: {r['verdict']}\n          {r['evidence']}")
+    return 0

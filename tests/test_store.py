@@ -1,0 +1,221 @@
+"""The run store and the executors, against the synthetic stand-in trainer (milliseconds)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from fb_core.errors import UsageError
+from fb_core.experiments import (SYNTHETIC_BACKEND, InlineExecutor, LocalExecutor, Profile, RunStore,
+                                 SlurmExecutor, Study, figure_label, plan_populations, profile_runs,
+                                 run_id, status, status_counts, sweep)
+from fb_core.experiments.executors import train_population
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def tiny_profile(steps: int = 20) -> Profile:
+    """Every study name, a few synthetic points; duplicates across studies on purpose."""
+    pts = lambda *ks, **kw: tuple({"k": k, "steps": steps, **kw} for k in ks)  # noqa: E731
+    return Profile(
+        name="tiny", train_profile="reduced", description="tiny", budget="tests",
+        figure_defaults={"k": 10, "gamma": 0.95, "d": 50, "low_rank_d": 25, "high_gamma": 0.999},
+        studies=(
+            Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
+            Study("k_x_d", pts(1, gamma=0.95, d=25) + pts(1, gamma=0.95, d=50), (0,), (7,), "test"),
+            Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
+            Study("pixels", (), (0,), (12,), "test"),
+            Study("coverage", pts(1, 10, env="large-maze", gamma=0.95, d=50), (0,), (13,), "test"),
+        ),
+        max_population=3,
+    )
+
+
+def summaries(store: RunStore) -> dict:
+    return {rid: store.summary(rid) for rid in store.complete_ids()}
+
+
+def test_run_id_is_a_hash_of_the_canonical_config():
+    a = {"k": 1, "gamma": 0.95, "nested": {"x": 1, "y": 2}}
+    b = {"nested": {"y": 2, "x": 1}, "gamma": 0.95, "k": 1}
+    assert run_id(a) == run_id(b) and len(run_id(a)) == 16
+    assert run_id(a) != run_id({**a, "k": 2})
+
+
+def test_figures_declare_runs_and_the_union_is_deduplicated():
+    prof = tiny_profile()
+    runs = profile_runs(prof, backend=SYNTHETIC_BACKEND)
+    ids = [r.run_id for r in runs]
+    assert len(ids) == len(set(ids))
+    # k: 2 points x 2 seeds; k_x_d: d25 new, d50 k1 seed0 duplicates k; k_x_gamma 2; coverage 2
+    assert len(runs) == 4 + 1 + 2 + 2
+    dup = next(r for r in runs if r.config["k"] == 1 and r.config["d"] == 50 and r.config["gamma"] == 0.95
+               and r.config["seed"] == 0 and r.config["env"] == "four-rooms")
+    assert set(dup.studies) == {"k", "k_x_d"} and "fig:cover_full" in dup.figures
+    cover = profile_runs(prof, ["cover_full"], backend=SYNTHETIC_BACKEND)
+    assert len(cover) == 4
+    assert figure_label("coverage") == "fig:coverage"
+    with pytest.raises(UsageError):
+        figure_label("fig:nope")
+
+
+def test_real_profiles_resolve_and_reduced_is_sparse():
+    reduced = profile_runs("reduced")
+    full = profile_runs("full")
+    assert 20 <= len(reduced) <= 40 and len(full) == 310
+    assert all(r.config["steps"] in (2000, 5000) for r in reduced)
+    assert all(r.config["steps"] == 1_000_000 for r in full)
+    assert {r.config["k"] for r in full} == {1, 3, 5, 10, 20, 50}
+    with pytest.raises(UsageError):
+        profile_runs("medium")
+
+
+def test_plan_populations_groups_by_shape_and_chunks():
+    cfgs = [r.config for r in profile_runs(tiny_profile(), backend=SYNTHETIC_BACKEND)]
+    pops = plan_populations(cfgs, SYNTHETIC_BACKEND, max_population=3)
+    assert sorted(len(c) for p in pops for c in [p]) and sum(len(p) for p in pops) == len(cfgs)
+    for p in pops:
+        assert len(p) <= 3 and len({SYNTHETIC_BACKEND.key(c) for c in p}) == 1
+
+
+def test_sweep_trains_once_then_nothing(tmp_path):
+    prof = tiny_profile()
+    store = RunStore(tmp_path / "runs")
+    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    assert status_counts(rows)["missing"] == len(rows)
+    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert rep.counts() == {"trained": len(rows)}
+    counts = status_counts(status(prof, store, backend=SYNTHETIC_BACKEND))
+    assert counts["done"] + counts["diverged"] == len(rows) and counts["diverged"] == 0
+    again = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert again.missing == 0 and again.outcomes == []
+
+
+def test_corrupted_run_is_detected_never_read_and_retrained(tmp_path):
+    prof = tiny_profile()
+    store = RunStore(tmp_path)
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    before = summaries(store)
+    rid = sorted(before)[0]
+    path = store.run_dir(rid) / "summary.json"
+    path.write_text(path.read_text().replace('"k"', '"K"'))  # same length, different bytes
+    assert store.state(rid).status == "missing" and store.state(rid).detail.startswith("corrupt")
+    with pytest.raises(FileNotFoundError):
+        store.summary(rid)
+    rid2 = sorted(before)[1]
+    (store.run_dir(rid2) / "summary.json").unlink()
+    assert "missing" in store.state(rid2).detail
+    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert rep.counts() == {"retrained": 2}
+    assert summaries(store) == before
+    calls = (store.run_dir(rid) / "train_calls.log").read_text().split()
+    assert calls == ["start", "0"]  # wiped and trained from scratch
+
+
+def test_partial_run_resumes_from_its_checkpoint(tmp_path):
+    prof = tiny_profile()
+    ref = RunStore(tmp_path / "ref")
+    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
+    store = RunStore(tmp_path / "s")
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rid = store.complete_ids()[0]
+    (store.run_dir(rid) / "COMPLETE.json").unlink()  # as if killed after the trainer's last write
+    assert store.state(rid).detail == "partial"
+    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert rep.counts() == {"resumed": 1}
+    assert summaries(store) == summaries(ref)
+
+
+def test_a_held_lock_means_running_and_is_not_trained_twice(tmp_path):
+    prof = tiny_profile()
+    store = RunStore(tmp_path)
+    req = profile_runs(prof, backend=SYNTHETIC_BACKEND)[0]
+    code = ("import sys, time, filelock; l = filelock.FileLock(sys.argv[1]); l.acquire(); "
+            "print('locked', flush=True); time.sleep(30)")
+    (tmp_path / ".locks").mkdir(parents=True)
+    holder = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / ".locks" / f"{req.run_id}.lock")],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        assert store.state(req.run_id).status == "running"
+        out = train_population(tmp_path, [req.config], backend=SYNTHETIC_BACKEND, log=lambda m: None)
+        assert out[0]["outcome"] == "held by another process"
+        rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+        assert req.run_id not in {o["run_id"] for o in rep.outcomes}  # planned as running, skipped
+    finally:
+        holder.kill()
+        holder.wait()
+    assert store.state(req.run_id).status == "missing"  # the kernel released the lock
+
+
+def test_local_pool_gives_the_same_numbers_as_inline(tmp_path):
+    prof = tiny_profile()
+    a, b = RunStore(tmp_path / "a"), RunStore(tmp_path / "b")
+    sweep(prof, store=a, backend=SYNTHETIC_BACKEND, progress=False)
+    lines = []
+    rep = sweep(prof, store=b, executor=LocalExecutor(workers=2), backend=SYNTHETIC_BACKEND, log=lines.append)
+    assert rep.counts() == {"trained": rep.missing} and not rep.failed
+    assert summaries(a) == summaries(b)
+    assert any("[worker" in m for m in lines) and any("runs]" in m for m in lines)
+
+
+def test_slurm_path_through_submitit_local_executor(tmp_path):
+    prof = tiny_profile()
+    ref = RunStore(tmp_path / "ref")
+    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
+    ex = SlurmExecutor(logs_dir=tmp_path / "logs", runs_per_job=4, time_min=5, device="cpu",
+                       cpus_per_task=1, cluster="local", partition="gpu")
+    pops = plan_populations([r.config for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)],
+                            SYNTHETIC_BACKEND, prof.max_population)
+    jobs = ex.pack(pops)
+    assert len(jobs) >= 2 and all(sum(map(len, j)) <= 4 for j in jobs)
+    store = RunStore(tmp_path / "s")
+    rep = sweep(prof, store=store, executor=ex, backend=SYNTHETIC_BACKEND, log=lambda m: None)
+    assert not rep.failed and rep.counts() == {"trained": rep.missing}
+    assert summaries(store) == summaries(ref)
+    assert any((tmp_path / "logs").iterdir())
+
+
+SWEEP_SCRIPT = """
+import sys
+from fb_core.experiments import SYNTHETIC_BACKEND, LocalExecutor, RunStore, sweep
+sys.path.insert(0, {tests!r})
+from test_store import tiny_profile
+sweep(tiny_profile(steps=40), store=RunStore(sys.argv[1]), executor=LocalExecutor(workers=1),
+      backend=SYNTHETIC_BACKEND, max_population=1, log=lambda m: print(m, flush=True))
+"""
+
+
+def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path):
+    prof = tiny_profile(steps=40)
+    ref = RunStore(tmp_path / "ref")
+    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
+    root = tmp_path / "killed"
+    env = {**os.environ, "FB_SYNTHETIC_STEP_SLEEP": "0.01", "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-c", SWEEP_SCRIPT.format(tests=str(REPO / "tests")), str(root)],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    store = RunStore(root)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(store.complete_ids()) < 2:
+        time.sleep(0.05)
+    time.sleep(0.2)  # into the middle of the next run
+    os.kill(proc.pid, signal.SIGKILL)  # the sweep process only: its worker must die with it
+    proc.wait()
+    finished = store.complete_ids()
+    assert 2 <= len(finished) < len(ref.complete_ids())
+    time.sleep(0.5)
+    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    assert status_counts(rows)["running"] == 0  # no orphan worker holds a lock
+    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert {o["run_id"] for o in rep.outcomes}.isdisjoint(finished)  # finished runs not retrained
+    assert "resumed" in rep.counts()
+    for rid in finished:
+        assert (store.run_dir(rid) / "train_calls.log").read_text().count("start") == 1
+    assert summaries(store) == summaries(ref)
