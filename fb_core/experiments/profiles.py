@@ -161,6 +161,9 @@ REDUCED = Profile(
         "gamma values": "0.95, 0.995 (horizon match for claim 11) and 0.999; 0.9 and 0.99 dropped",
         "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
         "image runs": "none: too costly on this CPU",
+        "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
+        "agent updates": "about 14 minutes of training at the 167 agent-updates/s a probe measured "
+                         "for small populations on this 2-core CPU",
     }),
     max_population=8,
     agent_updates_per_s=167.0,

@@ -1,0 +1,97 @@
+"""Tidy tables from the run store: one row per run (``runs_table``) or one row per run and
+evaluation step (``curves_table``). Only complete runs (a valid completion marker) are read.
+
+Columns of ``runs_table``: run_id, status (done | diverged), studies, figures, the point
+(env, obs, k, gamma, d, seed, steps), effective_discount = gamma ** (1 / k) and
+effective_horizon = 1 / (1 - gamma ** (1 / k)) in base environment steps, then every number
+of the trainer's summary.json (success_rate, random_success_rate, episodic_return, coverage,
+diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
+spectral_entropy, mean_abs_q, ...).
+
+A notebook gets the table of a figure with::
+
+    rows = figure_table("fig:abtations_k_vs_z_vs_gamma", profile)            # trains nothing
+    rows = figure_table("fig:abtations_k_vs_z_vs_gamma", profile, train_missing=True)
+    agg = aggregate(select(rows, gamma=0.95, d=50), by=["k"], value="episodic_return")
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
+from fb_core.experiments.figures import figure_label, profile_runs
+from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.store import RunStore
+
+POINT = ("env", "obs", "k", "gamma", "d", "seed", "steps")
+
+
+def _store(store) -> RunStore:
+    return store if isinstance(store, RunStore) else RunStore(store)
+
+
+def effective_discount(gamma: float, k: int) -> float:
+    return float(gamma) ** (1.0 / int(k))
+
+
+def effective_horizon(gamma: float, k: int) -> float:
+    """1 / (1 - gamma ** (1 / k)): the k-repeat MDP's horizon in base environment steps."""
+    return 1.0 / (1.0 - effective_discount(gamma, k))
+
+
+def _requests(profile, figures, backend):
+    return profile_runs(profile, [figure_label(f) for f in figures] if figures else None, backend)
+
+
+def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
+               studies: Sequence[str] | None = None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """One row per complete run of the profile (of `figures`, of `studies`)."""
+    store = _store(store)
+    rows = []
+    for req in _requests(profile, figures, backend):
+        if studies and not set(studies) & set(req.studies):
+            continue
+        state = store.state(req.run_id)
+        if state.status not in ("done", "diverged"):
+            continue
+        c = req.config
+        row = {"run_id": req.run_id, "status": state.status, "studies": list(req.studies),
+               "figures": list(req.figures), **{k: c[k] for k in POINT},
+               "effective_discount": effective_discount(c["gamma"], c["k"]),
+               "effective_horizon": effective_horizon(c["gamma"], c["k"])}
+        for key, value in store.summary(req.run_id).items():
+            row.setdefault(key, value)
+        rows.append(row)
+    return rows
+
+
+def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
+                 studies: Sequence[str] | None = None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """One row per complete run and logged step: the point columns, then the metric row."""
+    store = _store(store)
+    out = []
+    for run in runs_table(store, profile, figures, studies, backend):
+        for m in store.metrics(run["run_id"]):
+            out.append({"run_id": run["run_id"], **{k: run[k] for k in POINT}, **m})
+    return out
+
+
+def missing_runs(store=None, profile="reduced", figures: Sequence[str] | None = None,
+                 backend: Backend = DEFAULT_BACKEND) -> list[str]:
+    store = _store(store)
+    return [r.run_id for r in _requests(profile, figures, backend)
+            if store.state(r.run_id).status not in ("done", "diverged")]
+
+
+def figure_table(label: str, profile="reduced", store=None, *, train_missing: bool = False,
+                 device: str = "cpu", backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """The runs table of one figure. With train_missing=True, first trains (in this process,
+    through the sweep, no progress bars) whatever the figure needs and the store lacks."""
+    label = figure_label(label)
+    get_profile(profile)
+    if train_missing:
+        from fb_core.experiments.sweep import ensure_runs
+
+        ensure_runs(profile, [label], store, backend, device)
+    return runs_table(store, profile, [label], backend=backend)

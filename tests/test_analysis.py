@@ -1,0 +1,60 @@
+"""Tables from the store, statistics over seeds, the generated hyperparameter table."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from fb_core.analysis import aggregate, curves_table, effective_horizon, mean_ci, runs_table, select
+from fb_core.analysis.hyperparameters import hyperparameter_markdown, hyperparameter_table
+from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
+from fb_core.experiments.profiles import REDUCED
+
+from test_store import tiny_profile
+
+
+def test_mean_ci_is_the_student_t_interval():
+    x = [0.1, 0.4, 0.35]
+    got = mean_ci(x)
+    half = stats.t.ppf(0.975, 2) * np.std(x, ddof=1) / math.sqrt(3)
+    assert got["n"] == 3 and got["mean"] == pytest.approx(np.mean(x))
+    assert got["half_width"] == pytest.approx(half) and got["ci_low"] == pytest.approx(np.mean(x) - half)
+    assert math.isnan(mean_ci([1.0])["half_width"]) and mean_ci([])["n"] == 0
+    assert mean_ci([1.0, float("nan"), 3.0])["n"] == 2
+
+
+def test_effective_horizon():
+    assert effective_horizon(0.95, 1) == pytest.approx(20.0)
+    assert effective_horizon(0.95, 10) == pytest.approx(1 / (1 - 0.95 ** 0.1))
+
+
+def test_tables_from_the_store(tmp_path):
+    prof = tiny_profile()
+    store = RunStore(tmp_path)
+    assert runs_table(store, prof, backend=SYNTHETIC_BACKEND) == []  # nothing complete, nothing read
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rows = runs_table(store, prof, backend=SYNTHETIC_BACKEND)
+    assert len(rows) == 9 and {"success_rate", "effective_horizon", "k", "seed"} <= set(rows[0])
+    k_rows = runs_table(store, prof, studies=["k"], backend=SYNTHETIC_BACKEND)
+    agg = aggregate(select(k_rows, gamma=0.95, d=50), by=["k"], value="success_rate")
+    assert [a["k"] for a in agg] == [1, 10] and all(a["n"] == 2 for a in agg)
+    assert agg[1]["mean"] > agg[0]["mean"]
+    curves = curves_table(store, prof, figures=["fig:supplement-training"], backend=SYNTHETIC_BACKEND)
+    assert curves and {"step", "success_rate", "k"} <= set(curves[0])
+
+
+def test_hyperparameter_table_has_a_reason_for_every_deviation_and_only_those():
+    rows = hyperparameter_table()
+    by_field = {r["field"]: r for r in rows}
+    assert by_field["lr_f"]["full"] == "1e-05" and by_field["lr_b"]["full"] == "1e-06"
+    assert by_field["hidden"]["full"] == "[256, 256]" and by_field["batch_size"]["full"] == "512"
+    assert by_field["batch_size_image"]["full"] == "128" and by_field["steps"]["full"] == "1000000"
+    for r in rows:
+        assert (r["full"] != r["reduced"]) == bool(r["reason"]), r
+        assert r["reason"] != "(no reason recorded)", r
+    used = {r["field"] for r in rows if r["reason"]}
+    assert set(REDUCED.reasons) <= used | {"batch_size_image"}, set(REDUCED.reasons) - used
+    assert "| Learning rate (Forward) | 1e-05 |" in hyperparameter_markdown(rows)
