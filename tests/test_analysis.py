@@ -58,3 +58,19 @@ def test_hyperparameter_table_has_a_reason_for_every_deviation_and_only_those():
     used = {r["field"] for r in rows if r["reason"]}
     assert set(REDUCED.reasons) <= used | {"batch_size_image"}, set(REDUCED.reasons) - used
     assert "| Learning rate (Forward) | 1e-05 |" in hyperparameter_markdown(rows)
+
+
+def test_continuous_claims_are_computed_from_the_store(tmp_path):
+    from fb_core.analysis.claims import NOT_YET, continuous_claims
+
+    prof = tiny_profile()
+    store = RunStore(tmp_path)
+    pending = continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)
+    assert [c["claim"] for c in pending] == list(range(4, 14)) and {c["verdict"] for c in pending} == {NOT_YET}
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    res = {c["claim"]: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    allowed = {"holds", "does not hold", "not testable at this budget"}
+    assert all(c["verdict"] in allowed and c["evidence"] for c in res.values())
+    assert res[12]["verdict"] == "not testable at this budget"  # no image runs
+    assert res[5]["verdict"] == "holds"  # the synthetic target favours k = 10 over k = 1
+    assert "k=10" in res[5]["evidence"]

@@ -26,7 +26,7 @@ def tiny_profile(steps: int = 20) -> Profile:
     pts = lambda *ks, **kw: tuple({"k": k, "steps": steps, **kw} for k in ks)  # noqa: E731
     return Profile(
         name="tiny", train_profile="reduced", description="tiny", budget="tests",
-        figure_defaults={"k": 10, "gamma": 0.95, "d": 50, "low_rank_d": 25, "high_gamma": 0.999},
+        figure_defaults={"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50, "low_rank_d": 25, "high_gamma": 0.999},
         studies=(
             Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
             Study("k_x_d", pts(1, gamma=0.95, d=25) + pts(1, gamma=0.95, d=50), (0,), (7,), "test"),
