@@ -95,3 +95,38 @@ def figure_table(label: str, profile="reduced", store=None, *, train_missing: bo
 
         ensure_runs(profile, [label], store, backend, device)
     return runs_table(store, profile, [label], backend=backend)
+
+
+def free_cell_centres(env: str):
+    """(x, y) centres of a maze's free cells, (n_free, 2): cell (i, j) at x = 4 j - 4, y = 4 i - 4."""
+    import numpy as np
+
+    from fb_core.maps import free_cells
+
+    ij = free_cells(env)
+    return np.stack([4.0 * ij[:, 1] - 4.0, 4.0 * ij[:, 0] - 4.0], axis=1)
+
+
+def replay_positions(store, rid: str, name: str = "replay.pt"):
+    """The (x, y) positions of a complete run's replay subsample (``next_obs``, first two
+    columns), (N, 2) numpy; loaded with ``torch.load(weights_only=True)``."""
+    import torch
+
+    store = _store(store)
+    data = torch.load(store.artifact(rid, name), weights_only=True, map_location="cpu")
+    xy = data["next_obs"] if "next_obs" in data else data["obs"]
+    return xy[:, :2].double().numpy()
+
+
+def coverage_data(store=None, profile="reduced", backend: Backend = DEFAULT_BACKEND):
+    """The fig:coverage table, each run's visited positions and the maze's free cells:
+    (rows, {run_id: (N, 2)}, {env: (n_free, 2)})."""
+    rows = runs_table(store, profile, ["fig:coverage"], backend=backend)
+    positions = {}
+    for r in rows:
+        try:
+            positions[r["run_id"]] = replay_positions(store, r["run_id"])
+        except (FileNotFoundError, KeyError):
+            pass
+    cells = {env: free_cell_centres(env) for env in {r["env"] for r in rows}}
+    return rows, positions, cells

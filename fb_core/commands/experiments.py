@@ -107,6 +107,10 @@ def sweep_cmd(args) -> int:
     report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
                    log=lambda m: print(m, flush=True))
     counts = report.counts()
+    if report.missing and not report.outcomes:
+        print(f"sweep {profile.name}: {report.missing} missing runs handed to the {kind} executor "
+              "(not waited for)", flush=True)
+        return 0
     print(f"sweep {profile.name}: {report.planned} runs planned, {report.missing} were missing; "
           + (", ".join(f"{n} {w}" for w, n in counts.items()) or "nothing to do")
           + f" ({report.seconds:.0f} s)", flush=True)

@@ -169,6 +169,14 @@ class RunStore:
                 return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(fh)]
         return []
 
+    def artifact(self, rid: str, name: str) -> Path:
+        """The path of a file of a complete run (model.pt, replay.pt, ...); raises otherwise."""
+        self._require(rid)
+        path = self.run_dir(rid) / name
+        if not path.is_file():
+            raise FileNotFoundError(f"run {rid} has no {name}")
+        return path
+
     def complete_ids(self) -> list[str]:
         if not self.root.is_dir():
             return []

@@ -1,0 +1,299 @@
+"""Figures of the continuous half of the paper, from the tidy tables of
+``fb_core.analysis.tables`` (one dict per run, or per run and step for curves). Every bar or
+point is the mean over seeds with its 95 % Student-t interval (``fb_core.analysis.stats``);
+return figures draw each k's random-action baseline (same evaluation episodes) as a grey
+tick where the table has it (``random_<metric>``). Cells or bars with no runs in the profile
+are left empty: a reduced profile draws only the points it trained.
+
+``defaults`` is the profile's ``figure_defaults`` (k, gamma, d of the default slice)."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from fb_core.analysis.stats import aggregate, select
+from fb_core.analysis.tables import effective_horizon
+from fb_core.plots import style
+
+METRIC_LABELS = {
+    "episodic_return": "episodic return",
+    "success_rate": "success rate",
+    "bellman_error": "absolute Bellman error",
+    "normalized_bellman_error": "normalised Bellman error",
+    "stable_rank": "stable rank of F B^T",
+    "spectral_entropy": "normalised spectral entropy",
+    "coverage": "share of free cells visited",
+}
+
+
+def _label(metric):
+    return METRIC_LABELS.get(metric, metric)
+
+
+def _state(rows, defaults):
+    return [r for r in rows if r["env"] == defaults["env"] and r["obs"] == "state"]
+
+
+def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=0.8):
+    """groups: list of (x-label, [series aggregates...]) drawn as grouped bars with CI."""
+    n_series = max((len(s) for _, s in groups), default=1)
+    w = width / max(n_series, 1)
+    labelled = set()
+    for i, (xl, series) in enumerate(groups):
+        for j, agg in enumerate(series):
+            if agg is None or agg["n"] == 0:
+                continue
+            x = i - width / 2 + w * (j + 0.5)
+            err = agg["half_width"] if math.isfinite(agg["half_width"]) else 0.0
+            color = colors[j] if colors else "C0"
+            label = labels[j] if labels and j not in labelled else None
+            labelled.add(j)
+            ax.bar(x, agg["mean"], w * 0.9, yerr=err, color=color, capsize=2, label=label)
+            ax.plot(np.full(len(agg["values"]), x), agg["values"], ".", color="k", ms=2)
+            if baseline is not None and baseline[i][j] is not None and baseline[i][j]["n"]:
+                ax.hlines(baseline[i][j]["mean"], x - w * 0.45, x + w * 0.45, colors="0.4", linestyles="--", lw=1)
+    ax.set_xticks(range(len(groups)), [g for g, _ in groups])
+    ax.set_ylabel(_label(metric))
+
+
+def _agg_at(rows, metric, **where):
+    sel = select(rows, **where)
+    if not sel:
+        return None
+    return aggregate(sel, [], metric)[0]
+
+
+def _baseline_key(rows, metric):
+    key = f"random_{metric}"
+    return key if any(key in r for r in rows) else None
+
+
+def return_ablations(rows, defaults, metric: str = "episodic_return"):
+    """fig:abtations_k_vs_z_vs_gamma: (a) return vs k on the default slice; (b) vs k and d at
+    the default gamma; (c) vs k and gamma at the default d. Dashed grey: random actions held
+    for k steps (same episodes)."""
+    rows = _state(rows, defaults)
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    base = _baseline_key(rows, metric)
+    fig, axes = style.figure(1, 3, width=3.6, height=2.8)
+    ks = sorted({r["k"] for r in rows})
+    # (a)
+    groups = [(str(k), [_agg_at(rows, metric, k=k, gamma=g0, d=d0)]) for k in ks]
+    bl = [[_agg_at(rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
+    _bars(axes[0, 0], groups, metric, baseline=bl)
+    axes[0, 0].set(title=f"(a) vs k (gamma {g0:g}, d {d0})", xlabel="k")
+    # (b) and (c)
+    for ax, axis, fixed, title in ((axes[0, 1], "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
+                                   (axes[0, 2], "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
+        sel = select(rows, **fixed)
+        vals = sorted({r[axis] for r in sel})
+        colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
+        groups = [(str(k), [_agg_at(sel, metric, k=k, **{axis: v}) for v in vals]) for k in ks]
+        bl = [[_agg_at(sel, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
+        _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
+        ax.set(title=title, xlabel="k")
+        ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def bellman_ablations(rows, defaults, metric: str = "bellman_error"):
+    """fig:bellman_ablations (metric='bellman_error') and fig:normalized_bellman_ablations
+    (metric='normalized_bellman_error'): (a) vs d at k = 1; (b) vs gamma at k = 1; (c) vs k on
+    the default slice."""
+    rows = _state(rows, defaults)
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    fig, axes = style.figure(1, 3, width=3.0, height=2.6)
+    panels = ((axes[0, 0], "d", dict(k=1, gamma=g0), f"(a) vs d (k=1, gamma {g0:g})"),
+              (axes[0, 1], "gamma", dict(k=1, d=d0), f"(b) vs gamma (k=1, d {d0})"),
+              (axes[0, 2], "k", dict(gamma=g0, d=d0), f"(c) vs k (gamma {g0:g}, d {d0})"))
+    for ax, axis, fixed, title in panels:
+        sel = select(rows, **fixed)
+        vals = sorted({r[axis] for r in sel})
+        groups = [(f"{v:g}", [_agg_at(sel, metric, **{axis: v})]) for v in vals]
+        _bars(ax, groups, metric)
+        ax.set(title=title, xlabel=axis)
+    fig.tight_layout()
+    return fig
+
+
+def spectral_continuous(rows, defaults):
+    """Continuous row of fig:spectral_analysis: stable rank and normalised spectral entropy of
+    F B^T (a, b) against k on the default slice, (c, d) against gamma at k = 1; and, where
+    the summaries carry them (``singular_values``), the normalised spectra for several k."""
+    rows = _state(rows, defaults)
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    has_sv = any("singular_values" in r for r in rows)
+    fig, axes = style.figure(1, 5 if has_sv else 4, width=2.8, height=2.5)
+    axes = list(axes[0])
+    if has_sv:
+        ax = axes.pop(0)
+        sel = select(rows, gamma=g0, d=d0)
+        ks = sorted({r["k"] for r in sel})
+        for c, k in zip(style.sequential(len(ks)), ks):
+            svs = [np.asarray(r["singular_values"], float) for r in select(sel, k=k) if "singular_values" in r]
+            if svs:
+                sv = np.mean([s / s[0] for s in svs], axis=0)
+                ax.semilogy(np.arange(1, sv.size + 1), sv, color=c, label=f"k={k}")
+        ax.set(title="singular values (mean over seeds)", xlabel="index i", ylabel="sigma_i / sigma_1")
+        ax.legend(ncol=2)
+    for ax, axis, fixed, metric in ((axes[0], "k", dict(gamma=g0, d=d0), "stable_rank"),
+                                    (axes[1], "k", dict(gamma=g0, d=d0), "spectral_entropy"),
+                                    (axes[2], "gamma", dict(k=1, d=d0), "stable_rank"),
+                                    (axes[3], "gamma", dict(k=1, d=d0), "spectral_entropy")):
+        agg = aggregate(select(rows, **fixed), [axis], metric)
+        x = [a[axis] for a in agg]
+        y = [a["mean"] for a in agg]
+        e = [a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg]
+        ax.errorbar(x, y, yerr=e, fmt="o-", ms=3, capsize=2)
+        if axis == "k":
+            ax.set_xscale("log")
+        ax.set(xlabel=axis, ylabel=_label(metric),
+               title=f"{_label(metric)} vs {axis}" + (f" (gamma {g0:g})" if axis == "k" else " (k=1)"))
+    fig.tight_layout()
+    return fig
+
+
+def heatmaps(rows, defaults, metric: str = "episodic_return"):
+    """fig:k_z_gamma_heatmap: mean return over (a) k x d at the default gamma, (b) k x gamma at
+    the default d. Blank cells: not trained in this profile."""
+    rows = _state(rows, defaults)
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    fig, axes = style.figure(1, 2, width=3.6, height=3.0)
+    ks = sorted({r["k"] for r in rows})
+    all_vals = [r[metric] for r in rows if isinstance(r.get(metric), (int, float))]
+    vmin, vmax = (min(all_vals), max(all_vals)) if all_vals else (0, 1)
+    for ax, axis, fixed, title in ((axes[0, 0], "d", {"gamma": g0}, f"(a) k x d (gamma {g0:g})"),
+                                   (axes[0, 1], "gamma", {"d": d0}, f"(b) k x gamma (d {d0})")):
+        sel = select(rows, **fixed)
+        vals = sorted({r[axis] for r in sel})
+        grid = np.full((len(vals), len(ks)), np.nan)
+        for i, v in enumerate(vals):
+            for j, k in enumerate(ks):
+                a = _agg_at(sel, metric, k=k, **{axis: v})
+                if a is not None and a["n"]:
+                    grid[i, j] = a["mean"]
+                    ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=7, color="w")
+        im = ax.imshow(grid, origin="lower", cmap="magma", vmin=vmin, vmax=vmax, aspect="auto")
+        ax.set_xticks(range(len(ks)), [str(k) for k in ks])
+        ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
+        ax.set(title=title, xlabel="k", ylabel=axis)
+        fig.colorbar(im, ax=ax, label=_label(metric))
+    fig.tight_layout()
+    return fig
+
+
+def ablations_extra(rows, defaults, metric: str = "episodic_return"):
+    """fig:ablations_extra: (a) return for image (CNN) and state (RBF) inputs per k, default
+    gamma and d; (b) every (gamma, k) pair at the default d: effective horizon
+    1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return."""
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    env_rows = [r for r in rows if r["env"] == defaults["env"]]
+    fig, axes = style.figure(1, 2, width=3.8, height=3.0)
+    ax = axes[0, 0]
+    img = select([r for r in env_rows if r["obs"] == "pixels"], gamma=g0)
+    ks = sorted({r["k"] for r in img}) or sorted({r["k"] for r in env_rows})
+    st = select([r for r in env_rows if r["obs"] == "state"], gamma=g0, d=d0)
+    groups = [(str(k), [_agg_at(st, metric, k=k), _agg_at(img, metric, k=k)]) for k in ks]
+    _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
+    ax.set(title="(a) input type" + ("" if img else " (no image runs in this profile)"), xlabel="k")
+    ax.legend()
+    ax = axes[0, 1]
+    sel = select([r for r in env_rows if r["obs"] == "state"], d=d0)
+    agg = aggregate(sel, ["gamma", "k"], metric)
+    if agg:
+        means = np.array([a["mean"] for a in agg])
+        lo, hi = float(np.nanmin(means)), float(np.nanmax(means))
+        gammas = sorted({a["gamma"] for a in agg})
+        colors = dict(zip(gammas, style.sequential(len(gammas), "plasma")))
+        for a in agg:
+            size = 20 + 300 * ((a["mean"] - lo) / (hi - lo) if hi > lo else 0.5)
+            ax.scatter(a["k"], effective_horizon(a["gamma"], a["k"]), s=size, color=colors[a["gamma"]], alpha=0.7,
+                       edgecolor="k", lw=0.5)
+        for g in gammas:
+            ax.scatter([], [], color=colors[g], label=f"gamma={g:g}")
+        ax.legend()
+    ax.set(xscale="log", yscale="log", xlabel="k", ylabel="effective horizon (base steps)",
+           title=f"(b) area ~ {_label(metric)} (d {d0})")
+    fig.tight_layout()
+    return fig
+
+
+def parallel_plot(rows, defaults, metric: str = "episodic_return"):
+    """fig:supplement-parallel_plot: one line per run through k, gamma, d (ranks of the values
+    trained) to the final return, coloured by the return."""
+    rows = [r for r in _state(rows, defaults) if isinstance(r.get(metric), (int, float))]
+    fig, axes = style.figure(1, 1, width=6.0, height=3.0)
+    ax = axes[0, 0]
+    axes_names = ["k", "gamma", "d", metric]
+    if rows:
+        scales = {}
+        for a in axes_names[:-1]:
+            vals = sorted({r[a] for r in rows})
+            scales[a] = {v: (i / (len(vals) - 1) if len(vals) > 1 else 0.5) for i, v in enumerate(vals)}
+            for v, y in scales[a].items():
+                ax.text(axes_names.index(a), y, f" {v:g}", fontsize=7, va="center")
+        m = np.array([r[metric] for r in rows], float)
+        lo, hi = float(m.min()), float(m.max())
+        cmap = plt.get_cmap("viridis")
+        for r in rows:
+            t = (r[metric] - lo) / (hi - lo) if hi > lo else 0.5
+            ys = [scales[a][r[a]] for a in axes_names[:-1]] + [t]
+            ax.plot(range(4), ys, color=cmap(t), alpha=0.6, lw=1)
+        ax.text(3, 0, f" {lo:.2g}", fontsize=7, va="center")
+        ax.text(3, 1, f" {hi:.2g}", fontsize=7, va="center")
+    ax.set_xticks(range(4), ["k", "gamma", "d", _label(metric)])
+    ax.set_yticks([])
+    ax.set_title(f"every run: k, gamma, d -> {_label(metric)}")
+    fig.tight_layout()
+    return fig
+
+
+def training_curves(curves, defaults, metric: str = "episodic_return"):
+    """fig:supplement-training: mean (band: 95 % interval) over seeds of the return during
+    training: (a) k = 1, default gamma, varying d; (b) k = 1, default d, varying gamma; (c)
+    default gamma and d, varying k."""
+    curves = _state(curves, defaults)
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    fig, axes = style.figure(1, 3, width=3.2, height=2.6)
+    for ax, axis, fixed, title in ((axes[0, 0], "d", dict(k=1, gamma=g0), f"(a) k=1, gamma {g0:g}, vary d"),
+                                   (axes[0, 1], "gamma", dict(k=1, d=d0), f"(b) k=1, d {d0}, vary gamma"),
+                                   (axes[0, 2], "k", dict(gamma=g0, d=d0), f"(c) gamma {g0:g}, d {d0}, vary k")):
+        sel = [r for r in select(curves, **fixed) if metric in r]
+        vals = sorted({r[axis] for r in sel})
+        for c, v in zip(style.sequential(len(vals), "viridis" if axis != "gamma" else "plasma"), vals):
+            agg = aggregate(select(sel, **{axis: v}), ["step"], metric)
+            x = np.array([a["step"] for a in agg])
+            y = np.array([a["mean"] for a in agg])
+            h = np.array([a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg])
+            ax.plot(x, y, color=c, label=f"{axis}={v:g}")
+            ax.fill_between(x, y - h, y + h, color=c, alpha=0.2)
+        ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
+        if vals:
+            ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def coverage(rows, positions, free_cells=None):
+    """fig:coverage: states visited during training (replay positions, one panel per k), the
+    share of free cells visited in each title. `positions`: run_id -> (N, 2) array of (x, y);
+    `free_cells`: optional (M, 2) array of free-cell centres drawn as the maze's floor."""
+    rows = sorted(rows, key=lambda r: (r["k"], r["seed"]))
+    rows = [r for r in rows if r["run_id"] in positions]
+    n = max(len(rows), 1)
+    fig, axes = style.figure(1, n, width=2.4, height=2.2)
+    for ax, r in zip(axes[0], rows):
+        if free_cells is not None and len(free_cells):
+            fc = np.asarray(free_cells, float)
+            ax.scatter(fc[:, 0], fc[:, 1], s=120, marker="s", color="0.92", zorder=0)
+        xy = np.asarray(positions[r["run_id"]], float)
+        ax.scatter(xy[:, 0], xy[:, 1], s=1, alpha=0.3, color="C0")
+        cov = r.get("coverage")
+        ax.set(title=f"k={r['k']}" + (f": {100 * cov:.0f} % of cells" if isinstance(cov, float) else ""),
+               xticks=[], yticks=[], aspect="equal")
+    fig.tight_layout()
+    return fig

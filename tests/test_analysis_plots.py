@@ -1,0 +1,41 @@
+"""Every continuous plot function draws from a (synthetic) store's tables without error."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from fb_core.analysis import curves_table, runs_table  # noqa: E402
+from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep  # noqa: E402
+from fb_core.plots import continuous as cp  # noqa: E402
+
+from test_store import tiny_profile  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    prof = tiny_profile()
+    store = RunStore(tmp_path_factory.mktemp("runs"))
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rows = runs_table(store, prof, backend=SYNTHETIC_BACKEND)
+    curves = curves_table(store, prof, backend=SYNTHETIC_BACKEND)
+    return prof, rows, curves
+
+
+def test_every_plot_returns_a_figure(tables):
+    prof, rows, curves = tables
+    fd = dict(prof.figure_defaults)
+    figs = [cp.return_ablations(rows, fd), cp.bellman_ablations(rows, fd),
+            cp.bellman_ablations(rows, fd, "normalized_bellman_error"), cp.spectral_continuous(rows, fd),
+            cp.heatmaps(rows, fd), cp.ablations_extra(rows, fd), cp.parallel_plot(rows, fd),
+            cp.training_curves(curves, fd)]
+    cov = [r for r in rows if "coverage" in r["studies"]]
+    pos = {r["run_id"]: np.random.default_rng(0).uniform(0, 10, (50, 2)) for r in cov}
+    figs.append(cp.coverage(cov, pos, free_cells=np.array([[1.0, 1.0], [2.0, 2.0]])))
+    for f in figs:
+        assert isinstance(f, matplotlib.figure.Figure) and f.axes
+        plt.close(f)
