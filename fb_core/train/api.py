@@ -4,26 +4,60 @@ from __future__ import annotations
 
 import pathlib
 
+import torch
+
+from fb_core.io import read_json
 from fb_core.train.config import TrainConfig, shape_key
+
+
+def _checkpoint_state(run_dir: pathlib.Path) -> tuple[int, bool]:
+    """(step, finished) of a run dir's checkpoint; (0, False) when there is none."""
+    path = run_dir / "checkpoint.pt"
+    if not path.exists():
+        return 0, False
+    ck = torch.load(path, weights_only=True)
+    return int(ck["step"]), bool(ck["finished"])
 
 
 def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, device: str = "cpu",
                progress: bool = True, log=print) -> list[dict]:
     """Train these runs as one population (all share `shape_key`; ValueError otherwise).
 
-    Each run_dirs[i] receives (atomically): config.json, metrics.jsonl (diagnostics at each
-    eval interval), summary.json (final numbers), checkpoint.pt (periodically; resumed from
-    when present), and at the end model.pt (final weights), replay_xy.pt (a subsample of
-    visited positions). Returns the summaries (dicts, one per run, in order)."""
+    Each run_dirs[i] receives (atomically, fb_core.io): config.json; metrics.jsonl (one JSON
+    object per evaluation: step, success_rate, episodic_return, random_success_rate,
+    coverage, the training-loss means, the Bellman errors, stable_rank, spectral_entropy,
+    ...; the training curve); checkpoint.pt (every checkpoint_interval steps and at the end;
+    `torch.load(weights_only=True)`); at the end summary.json (final numbers), model.pt (final
+    weights, see fb_core/train/inference.py) and replay.pt (up to 20k replay transitions:
+    obs, action, next_obs positions, and the visited-cell map).
+
+    A run dir that already holds a checkpoint resumes from it (on CPU the run then ends with
+    the same numbers as an uninterrupted one); a finished one (final checkpoint and
+    summary.json) is not retrained, its summary is returned. Runs whose checkpoints are at
+    different steps are trained as separate populations (members are independent, so the
+    numbers do not change). Returns the summaries, in order."""
     configs = list(configs)
     run_dirs = [pathlib.Path(p) for p in run_dirs]
     if len(configs) != len(run_dirs) or not configs:
         raise ValueError(f"need one run_dir per config, got {len(configs)} configs and {len(run_dirs)} dirs")
+    if not all(isinstance(c, TrainConfig) for c in configs):
+        raise ValueError("configs must be fb_core.train.config.TrainConfig instances")
     keys = {shape_key(c) for c in configs}
     if len(keys) != 1:
         raise ValueError("configs of one population must share shape_key (they differ in "
                          "fields other than seed, k, gamma, learning rates, divergence_bound)")
-    from fb_core.train.trainer import PopulationTrainer
+    from fb_core.train.trainer import SUMMARY, PopulationTrainer
 
-    trainer = PopulationTrainer(configs, run_dirs, device=device, log=log)
-    return trainer.run(progress=progress)
+    summaries: list[dict | None] = [None] * len(configs)
+    groups: dict[int, list[int]] = {}
+    for i, d in enumerate(run_dirs):
+        step, finished = _checkpoint_state(d)
+        if finished and (d / SUMMARY).exists():
+            summaries[i] = read_json(d / SUMMARY)
+        else:
+            groups.setdefault(step, []).append(i)
+    for step, idx in sorted(groups.items()):
+        trainer = PopulationTrainer([configs[i] for i in idx], [run_dirs[i] for i in idx], device=device, log=log)
+        for i, s in zip(idx, trainer.run(progress=progress)):
+            summaries[i] = s
+    return summaries  # type: ignore[return-value]

@@ -1,0 +1,214 @@
+"""The FB training agent for a population of G members (Meta Motivo's split: the networks and
+inference live in `FBModel`, the losses and optimisers in `FBAgent`).
+
+One `FBAgent.update` is one gradient step of every active member:
+1. z_i = proj(N(0, I)) or, with probability `z_buffer_ratio`, B(s'_perm(i)) of another batch
+   state (online B, no gradient).
+2. Target T = min_k Fbar_k(s', a', z) . Bbar(s'_j), a' = mu(s', z) + clipped noise.
+3. FB loss + orth_coef * orthonormality loss (F, B, and the pixel encoder), actor loss (actor
+   only); one backward pass, separate Adam learning rates for F (and the encoder), B, actor.
+4. Divergence: a member whose loss is non-finite or whose batch mean |Q| (Q = min_k F_k . z
+   at the actor's actions) exceeds its bound becomes inactive: this update and every later
+   one leaves its parameters, moments and targets unchanged.
+5. Targets of F and B: soft update with tau.
+
+Goal-reaching terminations are NOT used to cut the discount: training is reward-free, the goal
+of an episode is unrelated to the z being trained, and the point keeps its dynamics after
+reaching it (gamma_i = gamma for every row).
+
+Every random number comes in the `noise` argument, drawn by the caller from per-member
+generators, so a member's numbers do not depend on the population around it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from fb_core.fb.layers import project
+from fb_core.fb.losses import fb_loss, measure, orth_loss
+from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
+                                 noisy_action, param_specs, q_value)
+from fb_core.fb.optim import BatchedAdam
+
+
+@dataclass(frozen=True)
+class AgentHParams:
+    """Settings shared by the population (shape-free ones may differ per member as tensors)."""
+
+    ensemble: int = 2
+    actor_std: float = 0.2
+    actor_clip: float = 0.3
+    orth_coef: float = 1.0
+    z_buffer_ratio: float = 0.5
+    tau: float = 0.01
+
+
+class FBModel:
+    """Inference model: parameters of enc (pixels), F, B, actor for G members, and the
+    functions of inference. `flat[group]` is the (G, P) parameter tensor of a group;
+    `params[group]` its named (G, K, ...) views."""
+
+    def __init__(self, shape: NetShape, flat: dict[str, torch.Tensor]):
+        self.shape = shape
+        self.specs = param_specs(shape)
+        self.flat = flat
+
+    @property
+    def params(self) -> dict[str, dict[str, torch.Tensor]]:
+        return {g: self.specs[g].views(t) for g, t in self.flat.items()}
+
+    def features(self, obs: torch.Tensor, enc: dict | None = None) -> torch.Tensor:
+        """(G, N, o) features (state) or (G, N, H, W, 3) images -> (G, N, o)."""
+        if self.shape.pixels:
+            return encode_pixels(self.params["enc"] if enc is None else enc, obs)
+        return obs
+
+    @torch.no_grad()
+    def goal_z(self, goal_feat: torch.Tensor) -> torch.Tensor:
+        """z = proj(B(goal)): goal features (G, N, o) -> (G, N, d)."""
+        return project(backward_net(self.params["B"], goal_feat))
+
+    @torch.no_grad()
+    def reward_z(self, feat: torch.Tensor, reward: torch.Tensor) -> torch.Tensor:
+        """Reward inference z_R = proj(sum_i r(s_i) B(s_i)): feat (G, N, o), reward (G, N) -> (G, d)."""
+        B = backward_net(self.params["B"], feat)  # (G, N, d)
+        return project((reward.unsqueeze(-1) * B).sum(1))
+
+    @torch.no_grad()
+    def act(self, feat: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """Deterministic action mu(s, z) (G, N, 2)."""
+        return actor_mean(self.params["actor"], feat, z)
+
+    @torch.no_grad()
+    def q(self, feat: torch.Tensor, action: torch.Tensor, z: torch.Tensor, agg: str = "min") -> torch.Tensor:
+        """Q(s, a, z) = agg_k F_k(s, a, z) . z -> (G, N)."""
+        return q_value(forward_net(self.params["F"], feat, action, z), z, agg)
+
+    @torch.no_grad()
+    def sr(self, feat: torch.Tensor, action: torch.Tensor, z: torch.Tensor, col_feat: torch.Tensor) -> torch.Tensor:
+        """Ensemble-mean F(s_i, a_i, z_i)^T B(s'_j): (G, N, o), (G, N, 2), (G, N, d), (G, M, o) -> (G, N, M)."""
+        F = forward_net(self.params["F"], feat, action, z)  # (G, K, N, d)
+        return measure(F, backward_net(self.params["B"], col_feat)).mean(1)
+
+
+class FBAgent:
+    """Training agent of a population: FBModel + targets + optimisers + the update step."""
+
+    def __init__(self, shape: NetShape, hp: AgentHParams, generators: list[torch.Generator], *,
+                 gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu"):
+        self.shape, self.hp, self.device = shape, hp, torch.device(device)
+        G = len(generators)
+        flat = init_params(shape, generators, device)  # group -> (G, P) leaves
+        for t in flat.values():
+            t.requires_grad_(True)
+        self.model = FBModel(shape, flat)
+        self.target_flat = {g: flat[g].detach().clone() for g in ("F", "B")}
+        vec = lambda x: torch.as_tensor(x, dtype=torch.float32, device=self.device).reshape(-1).expand(G).clone()  # noqa: E731
+        self.gamma = vec(gamma)  # (G,)
+        self.bound = vec(divergence_bound)  # (G,)
+        lr_f, lr_b, lr_actor = vec(lr_f), vec(lr_b), vec(lr_actor)
+        lrs = {"F": lr_f, "B": lr_b, "actor": lr_actor, "enc": lr_f}  # the encoder trains with F's rate
+        self.opt = {g: BatchedAdam({"flat": t}, lrs[g]) for g, t in flat.items()}
+        self.G = G
+
+    @property
+    def params(self):
+        return self.model.params
+
+    @property
+    def target(self) -> dict[str, dict[str, torch.Tensor]]:
+        return {g: self.model.specs[g].views(t) for g, t in self.target_flat.items()}
+
+    def noise_sizes(self, N: int) -> tuple[int, int]:
+        """(normals, uniforms) one update draws per member."""
+        return N * (self.shape.d + 4), 2 * N
+
+    def split_noise(self, normal: torch.Tensor, uniform: torch.Tensor, N: int) -> dict:
+        """normal (G, N*(d+4)), uniform (G, 2N) -> the named noise tensors."""
+        G, d = normal.shape[0], self.shape.d
+        z = normal[:, : N * d].reshape(G, N, d)
+        eps = normal[:, N * d:].reshape(G, N, 4)
+        return {"z_normal": z, "eps_target": eps[..., :2], "eps_actor": eps[..., 2:],
+                "u_mix": uniform[:, :N], "u_perm": uniform[:, N:]}
+
+    def sample_z(self, B_cols: torch.Tensor, z_normal: torch.Tensor, u_mix: torch.Tensor, u_perm: torch.Tensor) -> torch.Tensor:
+        """Training z (G, N, d): proj(normal), or with prob. z_buffer_ratio B of a batch state."""
+        N = B_cols.shape[1]
+        perm = (u_perm * N).long().clamp_max(N - 1)  # (G, N)
+        from_buffer = torch.gather(B_cols, 1, perm.unsqueeze(-1).expand(-1, -1, B_cols.shape[-1]))  # (G, N, d)
+        use = (u_mix < self.hp.z_buffer_ratio).unsqueeze(-1)  # (G, N, 1)
+        return torch.where(use, from_buffer, project(z_normal))
+
+    def update(self, obs: torch.Tensor, action: torch.Tensor, next_obs: torch.Tensor, noise: dict,
+               active: torch.Tensor) -> tuple[dict, torch.Tensor]:
+        """One gradient step. obs/next_obs: (G, N, o) features or (G, N, H, W, 3) images (already
+        augmented); action (G, N, 2); noise from `split_noise`; active (G,) bool.
+        Returns (metrics: name -> (G,) detached tensors, new active mask (G,))."""
+        p = self.params
+        hp = self.hp
+        enc = p.get("enc")
+        f_obs = self.model.features(obs, enc)  # (G, N, o)
+        f_next = self.model.features(next_obs, enc)  # (G, N, o)
+        N = f_obs.shape[1]
+        with torch.no_grad():
+            fn = f_next.detach()
+            z = self.sample_z(backward_net(p["B"], fn), noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (G, N, d)
+            a_next = noisy_action(actor_mean(p["actor"], fn, z), noise["eps_target"], hp.actor_std, hp.actor_clip)
+            Ft = forward_net(self.target["F"], fn, a_next, z)  # (G, K, N, d)
+            Bt = backward_net(self.target["B"], fn)  # (G, N, d)
+            T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
+        F = forward_net(p["F"], f_obs, action, z)  # (G, K, N, d)
+        Bn = backward_net(p["B"], f_next)  # (G, N, d)
+        M = measure(F, Bn)  # (G, K, N, N)
+        discount = self.gamma[:, None].expand(-1, N)  # (G, N)
+        l_fb, offdiag, diag = fb_loss(M, T, discount)
+        l_orth, orth_err = orth_loss(Bn)
+        # actor: F detached, features detached
+        fo = f_obs.detach()
+        a_pi = noisy_action(actor_mean(p["actor"], fo, z), noise["eps_actor"], hp.actor_std, hp.actor_clip)
+        F_pi = forward_net({n: t.detach() for n, t in p["F"].items()}, fo, a_pi, z)
+        q = q_value(F_pi, z, "min")  # (G, N)
+        l_actor = -q.mean(dim=1)  # (G,)
+        total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()
+        flat = self.model.flat
+        groups = list(flat)
+        grads = torch.autograd.grad(total, [flat[g] for g in groups])
+        with torch.no_grad():
+            abs_q = q.abs().mean(dim=1)  # (G,)
+            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= self.bound)
+            new_active = active & ok
+            for g, gr in zip(groups, grads):
+                self.opt[g].step({"flat": gr}, new_active)
+            tau = torch.where(new_active, torch.full_like(self.gamma, hp.tau), torch.zeros_like(self.gamma))
+            for g in ("F", "B"):
+                self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
+            Md = M.detach()
+            metrics = {
+                "loss_fb": l_fb.detach(), "fb_offdiag": offdiag.detach(), "fb_diag": diag.detach(),
+                "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "loss_actor": l_actor.detach(),
+                "train_mean_abs_q": abs_q, "fb_mean": Md.mean(dim=(1, 2, 3)),
+            }
+        return metrics, new_active
+
+    # ------------------------------------------------------------------ checkpoints
+    def member_state(self, g: int) -> dict:
+        """Member g's flat parameters, targets and optimiser moments (CPU tensors)."""
+        return {
+            "params": {grp: t[g].detach().cpu().clone() for grp, t in self.model.flat.items()},
+            "target": {grp: t[g].cpu().clone() for grp, t in self.target_flat.items()},
+            "opt": {grp: {"t": o.t[g].cpu().clone(), "m": o.m["flat"][g].cpu().clone(),
+                          "v": o.v["flat"][g].cpu().clone()} for grp, o in self.opt.items()},
+        }
+
+    @torch.no_grad()
+    def load_member_state(self, g: int, state: dict) -> None:
+        for grp, t in self.model.flat.items():
+            t[g] = state["params"][grp].to(t.device)
+        for grp, t in self.target_flat.items():
+            t[g] = state["target"][grp].to(t.device)
+        for grp, o in self.opt.items():
+            o.t[g] = state["opt"][grp]["t"].to(o.t.device)
+            o.m["flat"][g] = state["opt"][grp]["m"].to(o.t.device)
+            o.v["flat"][g] = state["opt"][grp]["v"].to(o.t.device)

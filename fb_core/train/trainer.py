@@ -1,0 +1,429 @@
+"""The population trainer: G FB agents with the same shape settings, trained in lockstep as
+one batched model, each with its own k-repeat environment(s), replay buffer, z's and random
+streams.
+
+Per agent step (all members at once):
+1. acting z: held for `z_hold` agent steps, redrawn at episode start; drawn like the training
+   z (proj(N(0, I)), or with prob. `z_buffer_ratio` B of a random replay state);
+2. actions: uniform random during the `warmup_steps` first agent steps, then the actor's mean
+   plus clipped Gaussian noise (std `actor_std`, clip `actor_clip`);
+3. one k-repeat environment step per environment; the transition (s, a, s') goes to the
+   member's replay (s' = the true next position, before any auto-reset);
+4. after warm-up, one gradient step (`FBAgent.update`) on `batch_size` replay transitions.
+
+Random numbers: member g has its own generators (network init, agent noise, environment,
+diagnostics), seeded from its `seed` only, and draws the same amounts whatever the
+population, so a member trained alone and in a population gives the same numbers (CPU).
+
+Every `eval_interval` gradient steps (and at the end): evaluation (fb_core/train/evaluation.py),
+diagnostics (fb_core/train/diagnostics.py), the means of the training losses since the last
+evaluation; appended to metrics.jsonl. Every `checkpoint_interval` steps (and at the end):
+checkpoint.pt with everything needed to resume exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+
+import torch
+
+from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
+from fb_core.fb.agent import AgentHParams, FBAgent
+from fb_core.fb.buffer import PopulationReplay
+from fb_core.fb.layers import project
+from fb_core.fb.networks import NetShape, backward_net, noisy_action
+from fb_core.io import atomic_torch_save, atomic_write_json, atomic_write_text
+from fb_core.train.config import TrainConfig, config_to_dict
+from fb_core.train.diagnostics import compute_diagnostics
+from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes
+
+CHECKPOINT = "checkpoint.pt"
+MODEL = "model.pt"
+REPLAY = "replay.pt"
+METRICS = "metrics.jsonl"
+SUMMARY = "summary.json"
+CONFIG = "config.json"
+REPLAY_SAMPLE = 20_000  # visited positions saved for the coverage scatter
+TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor",
+                 "train_mean_abs_q", "fb_mean")
+
+# Seeds of a member's independent random streams.
+_INIT, _AGENT, _ENV, _DIAG = 1, 2, 3, 4
+
+
+class Featurizer:
+    """Positions -> network inputs: RBF features (state) or rendered images (pixels)."""
+
+    def __init__(self, cfg: TrainConfig, device):
+        env = PointMaze(cfg.env, num_envs=1, seed=0)
+        self.bounds = env.bounds
+        self.pixels = cfg.obs == "pixels"
+        self.device = torch.device(device)
+        if self.pixels:
+            from fb_core.envs import PixelRenderer
+
+            self.renderer = PixelRenderer(cfg.env, size=cfg.pixel_size, device=self.device)
+            self.obs_dim = 0
+        else:
+            self.rbf = RBFEncoder(self.bounds, n_per_axis=cfg.rbf_per_axis).to(self.device)
+            self.obs_dim = self.rbf.out_dim
+
+    def __call__(self, xy: torch.Tensor) -> torch.Tensor:
+        """xy (..., 2) -> (..., o) float features or (..., H, W, 3) uint8 images."""
+        xy = xy.to(self.device)
+        if self.pixels:
+            lead = xy.shape[:-1]
+            img = self.renderer.render(xy.reshape(-1, 2))  # (M, H, W, 3)
+            return img.reshape(*lead, *img.shape[1:])
+        return self.rbf(xy)
+
+
+def random_shift(img: torch.Tensor, u: torch.Tensor, pad: int) -> torch.Tensor:
+    """DrQ random shift: img (M, H, W, 3), u (M, 2) uniforms -> shifted by up to +-pad pixels
+    (replicate padding)."""
+    if pad == 0:
+        return img
+    M, H, W, C = img.shape
+    x = img.permute(0, 3, 1, 2).float()
+    x = torch.nn.functional.pad(x, (pad, pad, pad, pad), mode="replicate")  # (M, C, H+2p, W+2p)
+    off = (u * (2 * pad + 1)).long().clamp_max(2 * pad)  # (M, 2)
+    rows = off[:, 0, None] + torch.arange(H, device=img.device)  # (M, H)
+    cols = off[:, 1, None] + torch.arange(W, device=img.device)  # (M, W)
+    m = torch.arange(M, device=img.device)[:, None, None]
+    out = x.permute(0, 2, 3, 1)[m, rows[:, :, None], cols[:, None, :]]  # (M, H, W, C)
+    return out
+
+
+class PopulationTrainer:
+    def __init__(self, configs: list[TrainConfig], run_dirs: list[pathlib.Path], device="cpu", log=print):
+        torch.set_flush_denormal(True)
+        self.cfgs = list(configs)
+        self.dirs = [pathlib.Path(p) for p in run_dirs]
+        self.device = torch.device(device)
+        self.log = log
+        c = self.cfgs[0]
+        self.c = c
+        self.G = G = len(self.cfgs)
+        self.feat = Featurizer(c, self.device)
+        self.shape = NetShape(obs_dim=self.feat.obs_dim, d=c.d, hidden=c.hidden, ensemble=c.ensemble,
+                              pixels=c.obs == "pixels", pixel_size=c.pixel_size, cnn_channels=c.cnn_channels)
+        hp = AgentHParams(ensemble=c.ensemble, actor_std=c.actor_std, actor_clip=c.actor_clip, orth_coef=c.orth_coef,
+                          z_buffer_ratio=c.z_buffer_ratio, tau=c.tau)
+        init_gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _INIT)) for cfg in self.cfgs]
+        self.agent = FBAgent(self.shape, hp, init_gens, gamma=[x.gamma for x in self.cfgs],
+                             lr_f=[x.lr_f for x in self.cfgs], lr_b=[x.lr_b for x in self.cfgs],
+                             lr_actor=[x.lr_actor for x in self.cfgs],
+                             divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device)
+        self.gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _AGENT)) for cfg in self.cfgs]
+        n = c.num_envs
+        self.envs = [ActionRepeat(PointMaze(c.env, num_envs=n, seed=derive_seed(cfg.seed, _ENV), max_steps=c.max_steps),
+                                  cfg.k) for cfg in self.cfgs]
+        cap = min(c.replay_size, (c.warmup_steps + c.steps) * n)
+        self.buffer = PopulationReplay(G, cap, {"obs": 2, "action": 2, "next_obs": 2}, device=self.device)
+        rows, cols = self.envs[0].shape
+        self.grid_shape = (rows, cols)
+        self.free = torch.zeros(rows * cols, dtype=torch.bool)
+        fc = self.envs[0].free_cells
+        self.free[fc[:, 0] * cols + fc[:, 1]] = True
+        self.eval_starts, self.eval_goals = eval_tasks(c.env, c.eval_episodes, c.eval_seed)
+        # mutable training state
+        self.step = 0  # gradient steps done
+        self.agent_step = 0  # agent (environment) steps done
+        self.obs_xy = torch.stack([e.pos.clone() for e in self.envs])  # (G, n, 2)
+        self.z_act = torch.zeros(G, n, c.d, device=self.device)  # (G, n, d)
+        self.hold = torch.zeros(G, n, dtype=torch.long)  # agent steps since z was drawn
+        self.new_episode = torch.ones(G, n, dtype=torch.bool)
+        self.visited = torch.zeros(G, rows * cols, dtype=torch.bool)
+        self._visit(self.obs_xy)
+        self.active = torch.ones(G, dtype=torch.bool, device=self.device)
+        self.diverged_step = torch.full((G,), -1, dtype=torch.long)
+        self.acc = {m: torch.zeros(G, dtype=torch.float64, device=self.device) for m in TRAIN_METRICS}
+        self.acc_n = 0
+        self.history: list[list[dict]] = [[] for _ in range(G)]
+        self.timing = {"collect": 0.0, "update": 0.0, "eval": 0.0, "checkpoint": 0.0}
+        self.finished = False
+
+    # ------------------------------------------------------------------ helpers
+    def _visit(self, xy: torch.Tensor) -> None:
+        cells = self.envs[0].cell_of(xy.cpu())  # (G, n, 2)
+        rows, cols = self.grid_shape
+        flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
+        self.visited.scatter_(1, flat, True)
+
+    def coverage(self) -> torch.Tensor:
+        """Share of free maze cells visited by each member's replay (G,)."""
+        return (self.visited & self.free).sum(1).float() / self.free.sum()
+
+    def _draw(self, n_normal: int, n_uniform: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """(G, n_normal) normals and (G, n_uniform) uniforms from the members' generators."""
+        nrm = torch.stack([torch.randn(n_normal, generator=g) for g in self.gens])
+        uni = torch.stack([torch.rand(n_uniform, generator=g, dtype=torch.float64) for g in self.gens])
+        return nrm.to(self.device, non_blocking=True), uni.to(self.device, non_blocking=True)
+
+    def _features(self, xy: torch.Tensor, u_shift: torch.Tensor | None = None) -> torch.Tensor:
+        """(G, N, 2) -> (G, N, o) RBF features, or (G, N, H, W, 3) (augmented if u_shift)."""
+        f = self.feat(xy)
+        if self.shape.pixels and u_shift is not None:
+            G, N = xy.shape[:2]
+            f = random_shift(f.reshape(G * N, *f.shape[2:]), u_shift.reshape(G * N, 2), self.c.aug_pad)
+            f = f.reshape(G, N, *f.shape[1:])
+        return f
+
+    # ------------------------------------------------------------------ one agent step
+    @torch.no_grad()
+    def collect(self) -> None:
+        c, G, n, d = self.c, self.G, self.c.num_envs, self.c.d
+        nrm, uni = self._draw(n * (d + 2), n * 4)
+        z_normal = nrm[:, : n * d].reshape(G, n, d)
+        eps = nrm[:, n * d:].reshape(G, n, 2)
+        u_mix, u_idx, u_act = uni[:, :n], uni[:, n: 2 * n], uni[:, 2 * n:].reshape(G, n, 2)
+        need = self.new_episode | (self.hold >= c.z_hold)  # (G, n)
+        z_new = project(z_normal)
+        if self.buffer.size > 0:
+            idx = self.buffer.indices(u_idx)  # (G, n)
+            zb = backward_net(self.agent.params["B"], self.model_features(self.buffer.gather("next_obs", idx)))
+            z_new = torch.where((u_mix < c.z_buffer_ratio).unsqueeze(-1), zb, z_new)
+        needd = need.to(self.device).unsqueeze(-1)
+        self.z_act = torch.where(needd, z_new, self.z_act)
+        self.hold = torch.where(need, torch.ones_like(self.hold), self.hold + 1)
+        obs = self.obs_xy.to(self.device)
+        if self.agent_step < c.warmup_steps:
+            action = (u_act * 2.0 - 1.0).float()
+        else:
+            mu = self.agent.model.act(self.model_features(obs), self.z_act)
+            action = noisy_action(mu, eps, c.actor_std, c.actor_clip)
+        a_cpu = action.cpu()
+        nxt, final, done = [], [], []
+        for g, env in enumerate(self.envs):
+            res = env.step(a_cpu[g])
+            nxt.append(res.obs)
+            final.append(res.final_obs)
+            done.append(res.terminated | res.truncated)
+        final = torch.stack(final)  # (G, n, 2)
+        self.buffer.add(obs=obs, action=action, next_obs=final.to(self.device))
+        self._visit(final)
+        self.obs_xy = torch.stack(nxt)
+        self._visit(self.obs_xy)
+        self.new_episode = torch.stack(done)
+        self.agent_step += 1
+
+    def model_features(self, xy: torch.Tensor) -> torch.Tensor:
+        """Positions (G, N, 2) -> the model's input features (G, N, o) (pixels: encoded)."""
+        f = self._features(xy)
+        return self.agent.model.features(f)
+
+    def update(self) -> None:
+        c, G, N = self.c, self.G, self.c.batch_size
+        nn_, nu = self.agent.noise_sizes(N)
+        n_shift = 4 * N if self.shape.pixels else 0
+        nrm, uni = self._draw(nn_, N + nu + n_shift)
+        idx = self.buffer.indices(uni[:, :N])
+        noise = self.agent.split_noise(nrm, uni[:, N: N + nu].float(), N)
+        obs_xy, action, next_xy = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
+        if self.shape.pixels:
+            sh = uni[:, N + nu:].float().reshape(G, N, 4)
+            obs, nxt = self._features(obs_xy, sh[..., :2]), self._features(next_xy, sh[..., 2:])
+        else:
+            obs, nxt = self._features(obs_xy), self._features(next_xy)
+        metrics, new_active = self.agent.update(obs, action, nxt, noise, self.active)
+        self.step += 1
+        newly = (self.active & ~new_active).cpu()
+        self.diverged_step = torch.where(newly, torch.full_like(self.diverged_step, self.step), self.diverged_step)
+        self.active = new_active
+        for m in TRAIN_METRICS:
+            self.acc[m] += metrics[m].double()
+        self.acc_n += 1
+
+    # ------------------------------------------------------------------ evaluation
+    @torch.no_grad()
+    def evaluate(self) -> list[dict]:
+        c, G = self.c, self.G
+        model = self.agent.model
+        goals = self.eval_goals.to(self.device).expand(G, -1, -1)  # (G, E, 2)
+        z_goal = model.goal_z(self.model_features(goals))  # (G, E, d)
+
+        def policy(t, obs, running):
+            return model.act(self.model_features(obs.to(self.device)), z_goal).cpu()
+
+        out = run_episodes(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals, policy)
+        # diagnostics batch: per member, seeded by (seed, step)
+        Nd = min(c.diag_batch, self.buffer.size)
+        dg = [torch.Generator().manual_seed(derive_seed(x.seed, _DIAG, self.step)) for x in self.cfgs]
+        u = torch.stack([torch.rand(Nd, generator=g, dtype=torch.float64) for g in dg]).to(self.device)
+        zn = torch.stack([torch.randn(c.d, generator=g) for g in dg]).to(self.device)
+        idx = self.buffer.indices(u)
+        o, a, s2 = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
+        diag = compute_diagnostics(model, self.agent.gamma, self.model_features(o), a, self.model_features(s2),
+                                   self.model_features(goals), zn)
+        cov = self.coverage()
+        train = {m: (self.acc[m] / max(self.acc_n, 1)).tolist() for m in TRAIN_METRICS}
+        diag = {k: v.tolist() for k, v in diag.items()}
+        rows = []
+        for g, cfg in enumerate(self.cfgs):
+            rb = random_baseline(c.env, cfg.k, c.max_steps, self.eval_starts, self.eval_goals, c.eval_seed)
+            row = {"step": self.step, "agent_steps": self.agent_step,
+                   "env_steps": self.agent_step * c.num_envs * cfg.k,
+                   "success_rate": float(out["success"][g].float().mean()),
+                   "episodic_return": float(out["ret"][g].mean()),
+                   "mean_episode_length": float(out["length"][g].float().mean()),
+                   **rb, "coverage": float(cov[g]),
+                   **{m: (train[m][g] if self.acc_n else None) for m in TRAIN_METRICS},
+                   **{k: v[g] for k, v in diag.items()}}
+            rows.append(row)
+        for m in TRAIN_METRICS:
+            self.acc[m].zero_()
+        self.acc_n = 0
+        return rows
+
+    # ------------------------------------------------------------------ checkpoints
+    def member_checkpoint(self, g: int) -> dict:
+        env = self.envs[g].base_env
+        return {
+            "version": 1, "config": config_to_dict(self.cfgs[g]), "step": self.step, "agent_step": self.agent_step,
+            "finished": self.finished,
+            "agent": self.agent.member_state(g), "buffer": self.buffer.state(g),
+            "gen": self.gens[g].get_state(),
+            "env": {"pos": env.pos.clone(), "goal": env.goal.clone(), "steps": env.steps.clone(),
+                    "gen": env.generator.get_state()},
+            "obs_xy": self.obs_xy[g].clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].clone(),
+            "new_episode": self.new_episode[g].clone(), "visited": self.visited[g].clone(),
+            "active": bool(self.active[g]), "diverged_step": int(self.diverged_step[g]),
+            "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS}, "acc_n": self.acc_n,
+            "history": self.history[g],
+        }
+
+    def load_member_checkpoint(self, g: int, ck: dict) -> None:
+        self.step, self.agent_step, self.finished = int(ck["step"]), int(ck["agent_step"]), bool(ck["finished"])
+        self.agent.load_member_state(g, ck["agent"])
+        self.buffer.load_state(g, ck["buffer"])
+        self.gens[g].set_state(ck["gen"])
+        env = self.envs[g].base_env
+        env.pos, env.goal, env.steps = ck["env"]["pos"].clone(), ck["env"]["goal"].clone(), ck["env"]["steps"].clone()
+        env.generator.set_state(ck["env"]["gen"])
+        self.obs_xy[g] = ck["obs_xy"]
+        self.z_act[g] = ck["z_act"].to(self.device)
+        self.hold[g] = ck["hold"]
+        self.new_episode[g] = ck["new_episode"]
+        self.visited[g] = ck["visited"]
+        self.active[g] = bool(ck["active"])
+        self.diverged_step[g] = int(ck["diverged_step"])
+        for m in TRAIN_METRICS:
+            self.acc[m][g] = float(ck["acc"][m])
+        self.acc_n = int(ck["acc_n"])
+        self.history[g] = list(ck["history"])
+
+    def save_checkpoints(self) -> None:
+        t0 = time.perf_counter()
+        for g, d in enumerate(self.dirs):
+            atomic_torch_save(d / CHECKPOINT, self.member_checkpoint(g))
+        self.timing["checkpoint"] += time.perf_counter() - t0
+
+    def write_metrics(self) -> None:
+        import json
+
+        for g, d in enumerate(self.dirs):
+            atomic_write_text(d / METRICS, "".join(json.dumps(r, sort_keys=True) + "\n" for r in self.history[g]))
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, progress: bool = True, stop_after: int | None = None) -> list[dict]:
+        """Train to the end (or, for tests, stop after `stop_after` gradient steps, right after
+        a checkpoint, returning []). Resumes from checkpoints found in the run dirs."""
+        c = self.c
+        for d, cfg in zip(self.dirs, self.cfgs):
+            d.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(d / CONFIG, config_to_dict(cfg))
+        cks = [d / CHECKPOINT for d in self.dirs]
+        if any(p.exists() for p in cks):
+            loaded = [torch.load(p, weights_only=True) if p.exists() else None for p in cks]
+            steps = {ck["step"] if ck else 0 for ck in loaded}
+            if len(steps) != 1 or any(ck is None for ck in loaded):
+                raise ValueError("run dirs of one population hold checkpoints of different steps; "
+                                 "train them in groups of equal step (fb_core.train.api.train_runs does)")
+            for g, ck in enumerate(loaded):
+                self.load_member_checkpoint(g, ck)
+            self.log(f"resumed {self.G} run(s) at step {self.step}")
+        total = c.warmup_steps + c.steps
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=c.steps, initial=self.step, desc=f"train G={self.G}", unit="upd")
+        t_start = time.perf_counter()
+        start_step = self.step
+        while not self.finished and self.agent_step < total:
+            if not bool(self.active.any()) and self.agent_step >= c.warmup_steps:
+                self.step = c.steps  # every member diverged: nothing left to train
+                self.agent_step = total
+                break
+            t0 = time.perf_counter()
+            self.collect()
+            t1 = time.perf_counter()
+            self.timing["collect"] += t1 - t0
+            if self.agent_step > c.warmup_steps:
+                self.update()
+                self.timing["update"] += time.perf_counter() - t1
+                if bar is not None:
+                    bar.update(1)
+                last = self.step == c.steps
+                if self.step % c.eval_interval == 0 and not last:
+                    self._eval_and_log()
+                if self.step % c.checkpoint_interval == 0 and not last:
+                    self.save_checkpoints()
+                    if stop_after is not None and self.step >= stop_after:
+                        if bar is not None:
+                            bar.close()
+                        return []
+        if bar is not None:
+            bar.close()
+        if not self.finished:
+            self._eval_and_log(final=True)
+            self.finished = True
+            self.save_checkpoints()
+        wall = time.perf_counter() - t_start
+        return self.finalise(wall, self.step - start_step)
+
+    def _eval_and_log(self, final: bool = False) -> None:
+        t0 = time.perf_counter()
+        rows = self.evaluate()
+        for g, row in enumerate(rows):
+            if final or bool(self.active[g]) or not self.history[g]:
+                row["diverged"] = self.diverged_step[g].item() >= 0
+                self.history[g].append(row)
+        self.write_metrics()
+        self.timing["eval"] += time.perf_counter() - t0
+
+    def finalise(self, wall: float, updates: int) -> list[dict]:
+        summaries = []
+        xy_all = None
+        for g, (cfg, d) in enumerate(zip(self.cfgs, self.dirs)):
+            last = self.history[g][-1]
+            summary = {
+                "env": cfg.env, "obs": cfg.obs, "k": cfg.k, "gamma": cfg.gamma, "d": cfg.d, "seed": cfg.seed,
+                "steps": cfg.steps, "gamma_eff": cfg.gamma ** (1.0 / cfg.k),
+                "effective_horizon": 1.0 / (1.0 - cfg.gamma ** (1.0 / cfg.k)),
+                "diverged": bool(self.diverged_step[g] >= 0),
+                "diverged_step": int(self.diverged_step[g]) if self.diverged_step[g] >= 0 else None,
+                "population_size": self.G,
+                "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
+                "timing_s": dict(self.timing),
+            }
+            for key in ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
+                        "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
+                        "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length"):
+                v = last.get(key)
+                summary[key] = None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+            # model weights and a replay subsample for the figures
+            sl = {grp: t[g].detach().cpu().clone() for grp, t in self.agent.model.flat.items()}  # group -> (P,)
+            atomic_torch_save(d / MODEL, {"version": 1, "config": config_to_dict(cfg), "flat_params": sl,
+                                          "obs_dim": self.shape.obs_dim})
+            size = self.buffer.size
+            gen = torch.Generator().manual_seed(derive_seed(cfg.seed, 5))
+            pick = torch.randperm(size, generator=gen)[: min(REPLAY_SAMPLE, size)].to(self.buffer.data["obs"].device)
+            rep = {k: self.buffer.data[k][g, pick].cpu().clone() for k in ("obs", "action", "next_obs")}
+            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape)})
+            # JSON cannot hold NaN/inf reliably across tools: map non-finite to None
+            atomic_write_json(d / SUMMARY, summary)
+            summaries.append(summary)
+        return summaries
