@@ -12,8 +12,9 @@ environments. The geometry and dynamics are OGBench 1.2.2's ``pointmaze`` (files
   pushes the ball partly out of the walls it penetrates: a penetration p = 0.7 - dist (dist
   from the ball centre to the closest point of a wall box) becomes c * p, c =
   ``CONTACT_RESIDUAL``, along the contact normal. With several contacts (corners, seams
-  between boxes) the per-box corrections are combined with a per-axis max (largest push in
-  each direction), which matches MuJoCo better than their sum. One step moves the ball at
+  between boxes) the push is the smallest one that gives each contact at least its
+  single-contact push along its normal (``PointMaze.physics``): the per-axis max of the
+  pushes in a concave corner, the face push alone at a seam. One step moves the ball at
   most 0.2 * sqrt(2) and the radius is below half a cell, so only the 3 x 3 cells around the
   ball's cell can touch it;
 - success when ||xy - goal|| <= 1.0 after the step; reward 1 at success, else 0; the episode
@@ -51,7 +52,7 @@ RESET_NOISE = 1.0
 #: Fraction of a wall penetration left after one step of MuJoCo's soft contact (mujoco 4.0.1,
 #: default solref/solimp, timestep 0.02 x 5, RK4). Measured in shared/reference/pointmaze.md;
 #: re-measured by ``tests/test_envs.py`` through ``ogbench_backend.measure_contact_residual``.
-CONTACT_RESIDUAL = 0.1772
+CONTACT_RESIDUAL = 0.1772152
 #: OGBench's time limit (gymnasium registration of ``pointmaze-*-v0``), in base steps.
 MAX_STEPS = 1000
 
@@ -93,6 +94,22 @@ def arena_bounds(map_name: str) -> tuple[float, float, float, float]:
     rows, cols = maze_map(map_name).shape
     h = MAZE_UNIT / 2
     return (-OFFSET + MAZE_UNIT - h, MAZE_UNIT * (cols - 2) - OFFSET + h, -OFFSET + MAZE_UNIT - h, MAZE_UNIT * (rows - 2) - OFFSET + h)
+
+
+def sample_tasks(free: torch.Tensor, n: int, generator: torch.Generator, dtype=torch.float32):
+    """The reset protocol: n (start, goal) pairs of two distinct free cells drawn uniformly
+    from ``free`` (F, 2), each plus U(-1, 1) noise per axis. All draws come from
+    ``generator``, on its device: ((n, 2), (n, 2))."""
+    gdev = generator.device
+    nf = free.shape[0]
+    a = torch.randint(nf, (n,), generator=generator, device=gdev)  # (n,) start cell
+    b = torch.randint(nf - 1, (n,), generator=generator, device=gdev)
+    b = b + (b >= a).long()  # (n,) goal cell: uniform over the other cells
+    noise = torch.rand(n, 4, generator=generator, device=gdev, dtype=dtype) * (2 * RESET_NOISE) - RESET_NOISE
+    cells = free.to(gdev)
+    start = cell_centres(cells[a]).to(dtype) + noise[:, :2]
+    goal = cell_centres(cells[b]).to(dtype) + noise[:, 2:]
+    return start, goal
 
 
 class PointMaze:
@@ -180,9 +197,16 @@ class PointMaze:
     def physics(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """One base step of the dynamics, no bookkeeping: (M, 2), (M, 2) -> (M, 2).
 
-        Inside its cell the ball can touch the 4 side neighbours only on a face (a 1-D push
-        along x or y) and the 4 diagonal ones only at their corner (a push along the line from
-        the corner); ``self._nbr_walls`` says which of the 8 neighbours are walls."""
+        Each wall box k the ball penetrates (by p_k, normal n_k pointing to the ball) asks for
+        a push d with n_k . d >= (1 - c) p_k: alone, the push is exactly (1 - c) p_k n_k, the
+        measured single-contact rule. With several contacts the push is the smallest d meeting
+        all of them (a tiny 2-D quadratic program). Inside its cell the ball touches the 4
+        side neighbours only on a face (an x or a y constraint: at most one of each) and the 4
+        diagonal ones only at their corner (at most one corner within reach), so the program
+        has at most 3 constraints and 4 candidate solutions, all computed in closed form. For
+        a concave corner (two faces) this is the per-axis max of the two pushes; at the seam
+        of two boxes forming a flat wall it is the face push alone, so the ball slides along
+        the wall as in MuJoCo, where a per-axis max with the seam corner would snag it."""
         a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
         p = pos + ACTION_SCALE * a  # (M, 2)
         ij = self.cell_of(p)  # (M, 2)
@@ -193,42 +217,90 @@ class PointMaze:
         loc = p - centre  # (M, 2) in [-2, 2)
         h = MAZE_UNIT / 2
         keep = 1.0 - self.contact_residual
-        # Faces: penetration into the left/right/down/up neighbour, 0 when not touching.
-        lo = (BALL_RADIUS - (loc + h)).clamp_min(0)  # (M, 2) into the left (x) / down (y) box
-        hi = (BALL_RADIUS - (h - loc)).clamp_min(0)  # (M, 2) into the right (x) / up (y) box
-        pos_push = keep * lo * nb[:, [0, 2]]  # (M, 2) pushes towards +x / +y
-        neg_push = -keep * hi * nb[:, [1, 3]]  # (M, 2) pushes towards -x / -y
-        # Corners of the diagonal neighbours at (sx * 2, sy * 2).
+        # Faces: push f (M, 2) out of the left/right (x) and down/up (y) neighbours.
+        lo = (BALL_RADIUS - (loc + h)).clamp_min(0) * nb[:, [0, 2]]  # (M, 2) into the left / down box
+        hi = (BALL_RADIUS - (h - loc)).clamp_min(0) * nb[:, [1, 3]]  # (M, 2) into the right / up box
+        f = keep * (lo - hi)  # (M, 2)
+        # The corner of the diagonal neighbour within reach, if any.
         d = loc[:, None, :] - self._corners.to(p.dtype)  # (M, 4, 2)
         dist = torch.linalg.vector_norm(d, dim=-1)  # (M, 4)
         pen = (BALL_RADIUS - dist).clamp_min(0) * nb[:, 4:]  # (M, 4)
-        push = d * (keep * pen / dist.clamp_min(1e-12))[..., None]  # (M, 4, 2)
-        pos_push = torch.maximum(pos_push, push.clamp_min(0).amax(dim=1))
-        neg_push = torch.minimum(neg_push, push.clamp_max(0).amin(dim=1))
-        return p + pos_push + neg_push
+        pen, k = pen.max(dim=1)  # (M,)
+        n = d.gather(1, k[:, None, None].expand(-1, 1, 2))[:, 0] / dist.gather(1, k[:, None]).clamp_min(1e-12)  # (M, 2)
+        b = keep * pen  # (M,) corner constraint n . push >= b
+        if not bool((b > 0).any()):
+            return p + f
+        ax, ay, ac = f[:, 0] != 0, f[:, 1] != 0, b > 0  # (M,) which constraints exist
+        tiny = torch.full_like(b, 1e-12)
+        ny = torch.where(n[:, 1].abs() > 1e-12, n[:, 1], tiny)
+        nx = torch.where(n[:, 0].abs() > 1e-12, n[:, 0], tiny)
+        cands = torch.stack(
+            [
+                f,  # the faces alone
+                b[:, None] * n,  # the corner alone
+                torch.stack([f[:, 0], (b - n[:, 0] * f[:, 0]) / ny], dim=-1),  # x face + corner
+                torch.stack([(b - n[:, 1] * f[:, 1]) / nx, f[:, 1]], dim=-1),  # y face + corner
+            ],
+            dim=1,
+        )  # (M, 4, 2)
+        eps = 100 * torch.finfo(p.dtype).eps  # rounding slack of the feasibility checks
+        ok = ~ax[:, None] | (cands[..., 0] * f[:, None, 0].sign() >= f[:, None, 0].abs() - eps)
+        ok &= ~ay[:, None] | (cands[..., 1] * f[:, None, 1].sign() >= f[:, None, 1].abs() - eps)
+        ok &= ~ac[:, None] | ((cands * n[:, None, :]).sum(-1) >= b[:, None] - eps)
+        ok &= torch.stack([torch.ones_like(ax), torch.ones_like(ax), ax, ay], dim=1)
+        size = torch.where(ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype))
+        best = size.argmin(dim=1)  # (M,)
+        return p + cands.gather(1, best[:, None, None].expand(-1, 1, 2))[:, 0]
 
     def physics_generic(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """The same step as ``physics``, written generically over the 3 x 3 neighbouring cells
-        (closest point of each wall box); slower, kept as a check of ``physics``."""
+        """The same step as ``physics``, written generically: every wall box among the 3 x 3
+        neighbouring cells gives a constraint n_k . d >= (1 - c) p_k (closest point of the
+        box), and the push d is the smallest one meeting all of them, found among the
+        candidates with at most two binding constraints. Slower; kept as a check of ``physics``."""
         a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
         p = pos + ACTION_SCALE * a  # (M, 2)
         rows, cols = self.shape
         cells = self.cell_of(p)[:, None, :] + self._nbr[None]  # (M, 9, 2)
         inside = (cells[..., 0] >= 0) & (cells[..., 0] < rows) & (cells[..., 1] >= 0) & (cells[..., 1] < cols)
-        ci = cells[..., 0].clamp(0, rows - 1)
-        cj = cells[..., 1].clamp(0, cols - 1)
-        wall = self.walls[ci, cj] | ~inside  # (M, 9)
+        wall = self.walls[cells[..., 0].clamp(0, rows - 1), cells[..., 1].clamp(0, cols - 1)] | ~inside  # (M, 9)
         centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(p.dtype)
         h = MAZE_UNIT / 2
         closest = torch.maximum(torch.minimum(p[:, None, :], centre + h), centre - h)  # (M, 9, 2)
         diff = p[:, None, :] - closest  # (M, 9, 2)
         dist = torch.linalg.vector_norm(diff, dim=-1)  # (M, 9)
-        pen = BALL_RADIUS - dist  # (M, 9)
-        active = wall & (pen > 0) & (dist > 0)
-        scale = torch.where(active, (1.0 - self.contact_residual) * pen / dist.clamp_min(1e-12), torch.zeros_like(pen))
-        push = diff * scale[..., None]  # (M, 9, 2) push-out per wall box
-        corr = push.clamp_min(0).amax(dim=1) + push.clamp_max(0).amin(dim=1)  # (M, 2) per-axis max
-        return p + corr
+        active = wall & (dist < BALL_RADIUS) & (dist > 0)  # (M, 9)
+        n = diff / dist.clamp_min(1e-12)[..., None]  # (M, 9, 2)
+        b = torch.where(active, (1.0 - self.contact_residual) * (BALL_RADIUS - dist), torch.zeros_like(dist))  # (M, 9)
+        # candidates: no push, one binding constraint (9), two binding constraints (36)
+        cands = [torch.zeros_like(p)[:, None, :], b[..., None] * n]
+        for k in range(9):
+            for l in range(k + 1, 9):
+                nk, nl = n[:, k], n[:, l]  # (M, 2)
+                det = nk[:, 0] * nl[:, 1] - nk[:, 1] * nl[:, 0]
+                det = torch.where(det.abs() > 1e-12, det, torch.full_like(det, 1e-12))
+                x = (b[:, k] * nl[:, 1] - b[:, l] * nk[:, 1]) / det
+                y = (nk[:, 0] * b[:, l] - nl[:, 0] * b[:, k]) / det
+                pair_ok = active[:, k] & active[:, l]
+                cands.append(torch.where(pair_ok[:, None], torch.stack([x, y], -1), torch.zeros_like(p))[:, None, :])
+        cands = torch.cat(cands, dim=1)  # (M, 46, 2)
+        meets = ((cands[:, :, None, :] * n[:, None, :, :]).sum(-1) >= b[:, None, :] - 100 * torch.finfo(p.dtype).eps) | ~active[:, None, :]
+        ok = meets.all(dim=-1)  # (M, 46)
+        size = torch.where(ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype))
+        best = size.argmin(dim=1)
+        return p + cands.gather(1, best[:, None, None].expand(-1, 1, 2))[:, 0]
+
+    def wall_distance(self, xy: torch.Tensor) -> torch.Tensor:
+        """(M, 2) -> (M,): distance from the point to the nearest wall box among the 3 x 3
+        cells around it (0 inside a wall)."""
+        rows, cols = self.shape
+        cells = self.cell_of(xy)[:, None, :] + self._nbr[None]  # (M, 9, 2)
+        inside = (cells[..., 0] >= 0) & (cells[..., 0] < rows) & (cells[..., 1] >= 0) & (cells[..., 1] < cols)
+        wall = self.walls[cells[..., 0].clamp(0, rows - 1), cells[..., 1].clamp(0, cols - 1)] | ~inside
+        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(xy.dtype)
+        h = MAZE_UNIT / 2
+        closest = torch.maximum(torch.minimum(xy[:, None, :], centre + h), centre - h)
+        dist = torch.linalg.vector_norm(xy[:, None, :] - closest, dim=-1)  # (M, 9)
+        return torch.where(wall, dist, torch.full_like(dist, float("inf"))).amin(dim=1)
 
     def contacts(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """(M, 2), (M, 2) -> (M,) long: number of wall boxes the ball penetrates after the
@@ -247,19 +319,10 @@ class PointMaze:
 
     # ------------------------------------------------------------------------------- tasks
     def sample_tasks(self, n: int, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """n (start, goal) pairs by the reset protocol: two distinct free cells drawn uniformly,
-        each plus U(-1, 1) noise per axis. Draws from ``generator`` (default: the env's own);
-        returns ((n, 2), (n, 2)) on the env's device."""
+        """n (start, goal) pairs by the reset protocol (``sample_tasks``), drawn from
+        ``generator`` (default: the env's own); ((n, 2), (n, 2)) on the env's device."""
         g = self.generator if generator is None else generator
-        gdev = g.device
-        nf = self.free_cells.shape[0]
-        a = torch.randint(nf, (n,), generator=g, device=gdev)
-        b = torch.randint(nf - 1, (n,), generator=g, device=gdev)
-        b = b + (b >= a).long()  # distinct from a, uniform over the other cells
-        noise = torch.rand(n, 4, generator=g, device=gdev, dtype=self.dtype) * (2 * RESET_NOISE) - RESET_NOISE
-        cells = self.free_cells.to(gdev)
-        start = cell_centres(cells[a]).to(self.dtype) + noise[:, :2]
-        goal = cell_centres(cells[b]).to(self.dtype) + noise[:, 2:]
+        start, goal = sample_tasks(self.free_cells, n, g, self.dtype)
         return start.to(self.device), goal.to(self.device)
 
     def reset(self) -> torch.Tensor:
