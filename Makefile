@@ -29,7 +29,7 @@ test: venv
 	$(PY) -m pytest
 
 bench: venv
-	$(PY) benchmarks/discrete_spectra.py
+	for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 lock:
 	rm -rf .lockvenv && python3 -m venv .lockvenv

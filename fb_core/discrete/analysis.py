@@ -60,3 +60,38 @@ def spectra_table(env="four-rooms", ks=(1,), gammas=(0.95,), resolution=DEFAULT_
                 )
             )
     return rows
+
+
+@dataclass(frozen=True)
+class CoverColumn:
+    """One column of the discrete half of fig:cover_full."""
+
+    title: str  # column title as in the paper
+    label: str  # the settings in words, including which gamma
+    sr: np.ndarray  # (rows, cols) SR row of the start state (NaN on walls)
+    q: np.ndarray  # (rows, cols) Q for the goal, mean over actions (NaN on walls)
+
+
+def cover_columns(settings) -> tuple[list[CoverColumn], tuple[float, float], tuple[float, float]]:
+    """The four columns (Baseline, Low-Rank, High gamma, Temp. Abs.) and the start and goal
+    positions on the fine grid (col, row) for the star markers."""
+    from fb_core.discrete.spectra import truncated_svd
+    from fb_core.discrete.sr import q_grid, sr_row_grid
+
+    mdp = make_grid_mdp(settings.env, settings.resolution, settings.slip)
+    pi = uniform_policy(mdp)
+    start = mdp.state_of_maze_cell(*settings.start_cell)
+    goal = mdp.state_of_maze_cell(*settings.goal_cell)
+    g = settings.gamma_default
+    P1 = policy_transition(repeat_transitions(mdp.P, 1), pi)
+    Pk = policy_transition(repeat_transitions(mdp.P, settings.k_default), pi)
+    M_base = successor_representation(P1, g)
+    variants = [
+        ("Baseline", f"k = 1, gamma = {g}", M_base),
+        ("Low-Rank", f"k = 1, gamma = {g}, SVD rank {settings.low_rank}", truncated_svd(M_base, settings.low_rank)),
+        ("High gamma", f"k = 1, gamma = {settings.gamma_high}", successor_representation(P1, settings.gamma_high)),
+        ("Temp. Abs.", f"k = {settings.k_default}, gamma = {g} (nominal; gamma_eff = {effective_discount(g, settings.k_default):.4f})", successor_representation(Pk, g)),
+    ]
+    cols = [CoverColumn(t, lab, sr_row_grid(M, mdp, start), q_grid(M, mdp, goal)) for t, lab, M in variants]
+    pos = lambda s: (float(mdp.cells[s, 1]), float(mdp.cells[s, 0]))  # noqa: E731 (x = col, y = row)
+    return cols, pos(start), pos(goal)

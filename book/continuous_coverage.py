@@ -1,0 +1,48 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Exploration coverage (fig:coverage)
+#
+# **Claim 13**: exploration coverage is not much affected by $k$. Each panel scatters the
+# positions in a subsample of one run's replay buffer on Large-Maze (grey squares: the free
+# cells); the title gives the share of free cells the training data visited. Coverage is
+# logged for every run (it is also in the tables of the return page), so the exploration
+# share of the $k$ effect can be read beside the return. Note that a run of $N$ agent steps
+# covers $N k$ base steps of the maze: at a small budget $k$ changes how far the data reaches.
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.analysis import aggregate, coverage_data, figure_table, page_header, table_text
+from fb_core.analysis.claims import continuous_claims
+from fb_core.experiments import FIGURES
+from fb_core.plots.continuous import coverage
+
+LABEL = "fig:coverage"
+figure_table(LABEL, profile, train_missing=True)
+rows, positions, cells = coverage_data(None, profile)
+print(page_header(LABEL, profile))
+for env in sorted(cells):
+    fig = coverage([r for r in rows if r["env"] == env], positions, cells[env])
+    fig.suptitle(env)
+
+# %%
+print(table_text(aggregate(rows, ["env", "k"], "coverage"), ["env", "k"]))
+
+# %% [markdown]
+# ## Verdict
+
+# %%
+for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
+    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")

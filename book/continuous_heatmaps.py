@@ -1,0 +1,46 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Heatmaps of return over k x d and k x gamma (fig:k_z_gamma_heatmap)
+#
+# **Claim 10**: the best $k$ lies around 5 to 10 across moderate $\gamma$ and $d$; once
+# temporal abstraction is in, the return is less sensitive to $d$ (a) than to $\gamma$ (b),
+# especially as $\gamma \to 1$. Each cell is the mean episodic return over seeds; a blank cell
+# was not trained in this profile (the reduced profile trains a sparse set of points, see
+# the hyperparameter page).
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.analysis import aggregate, figure_table, page_header, table_text
+from fb_core.analysis.claims import continuous_claims
+from fb_core.experiments import FIGURES, get_profile
+from fb_core.plots.continuous import heatmaps
+
+LABEL = "fig:k_z_gamma_heatmap"
+prof = get_profile(profile)
+rows = figure_table(LABEL, profile, train_missing=True)
+print(page_header(LABEL, profile))
+fig = heatmaps(rows, prof.figure_defaults)
+
+# %%
+state = [r for r in rows if r["obs"] == "state"]
+print(table_text(aggregate(state, ["gamma", "d", "k"], "episodic_return"), ["gamma", "d", "k"]))
+
+# %% [markdown]
+# ## Verdict
+
+# %%
+for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
+    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")

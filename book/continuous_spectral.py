@@ -1,0 +1,57 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Effective rank of F B^T (fig:spectral_analysis, continuous row)
+#
+# **Claim 4**: the spectral trends of the exact successor representation (discrete page) hold
+# for the learned one: the stable rank and the normalised spectral entropy of $F B^\top$ fall
+# as $k$ grows, and as $\gamma$ grows.
+#
+# The metric (paper, appendix "Spectral Metrics"; the trainer's `fb_core/train/diagnostics.py`):
+# on replay transitions collected by the training exploration protocol and one random $z$ shared
+# by all rows, $\hat M_{ij} = F(s_i, a_i, z)^\top B(s'_j)$; each row is softmax-normalised to sum
+# to $1 / (1 - \gamma)$; from its singular values $\sigma$, the stable rank
+# $\sum_i \sigma_i^2 / \sigma_1^2$ and the entropy of $p_i = \sigma_i^2 / \sum_j \sigma_j^2$
+# divided by its maximum. Values at the end of training, mean over seeds with the 95 %
+# Student-t interval.
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.analysis import aggregate, figure_table, page_header, select, table_text
+from fb_core.analysis.claims import continuous_claims
+from fb_core.experiments import FIGURES, get_profile
+from fb_core.plots.continuous import spectral_continuous
+
+LABEL = "fig:spectral_analysis"
+prof = get_profile(profile)
+fd = prof.figure_defaults
+rows = figure_table(LABEL, profile, train_missing=True)
+print(page_header(LABEL, profile))
+fig = spectral_continuous(rows, fd)
+
+# %%
+state = [r for r in rows if r["obs"] == "state" and r["env"] == fd["env"]]
+for metric in ("stable_rank", "spectral_entropy"):
+    print(f"{metric} against k (gamma {fd['gamma']}, d {fd['d']}):")
+    print(table_text(aggregate(select(state, gamma=float(fd["gamma"]), d=fd["d"]), ["k"], metric), ["k"]), "\n")
+    print(f"{metric} against gamma (k = 1, d {fd['d']}):")
+    print(table_text(aggregate(select(state, k=1, d=fd["d"]), ["gamma"], metric), ["gamma"]), "\n")
+
+# %% [markdown]
+# ## Verdict
+
+# %%
+for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
+    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")

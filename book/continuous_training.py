@@ -1,0 +1,38 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Training curves (fig:supplement-training)
+#
+# **Claims 5 to 8**, over training: (a) $k = 1$ at the default $\gamma$ with several $d$;
+# (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default $\gamma$ and $d$ with
+# several $k$. Without abstraction neither $d$ nor $\gamma$ helps; $k = 3$ already helps; $k = 50$
+# starts to hurt. Lines: mean episodic return over seeds at each evaluation (50 episodes with
+# random start and goal cells, the same for every run); bands: the 95 % Student-t interval.
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.analysis import curves_table, figure_table, page_header
+from fb_core.experiments import get_profile
+from fb_core.plots.continuous import training_curves
+
+LABEL = "fig:supplement-training"
+prof = get_profile(profile)
+figure_table(LABEL, profile, train_missing=True)
+curves = curves_table(None, profile, [LABEL])
+print(page_header(LABEL, profile))
+fig = training_curves(curves, prof.figure_defaults)
+
+# %%
+fig = training_curves(curves, prof.figure_defaults, "success_rate")

@@ -1,0 +1,37 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # The SR and its Q-function, discrete (fig:cover_full, top rows)
+#
+# The four columns of the paper's cover figure on the exact SR of the Four-Rooms gridworld
+# (uniform policy): **Baseline** ($k = 1$, $\gamma = 0.95$), **Low-Rank** (the baseline SR
+# truncated to rank 4 by SVD), **High $\gamma$** ($k = 1$, $\gamma = 0.999$) and **Temp. Abs.**
+# ($k = 10$, nominal $\gamma = 0.95$). Top: the SR row of the start state (the occupancy of every
+# state, mean over the start action). Bottom: $Q = M r$ for the reward 1 at the goal, mean over
+# the four actions. The star marks the start (SR) and the goal (Q). The continuous half of the
+# figure, from trained FB models, is on its own page.
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.discrete.analysis import cover_columns
+from fb_core.discrete.settings import discrete_settings
+from fb_core.plots.discrete import cover_discrete
+
+s = discrete_settings(profile)
+columns, start, goal = cover_columns(s)
+print(f"profile {profile}: {s.env}, resolution {s.resolution}, slip {s.slip}; start maze cell {s.start_cell}, goal maze cell {s.goal_cell}")
+for c in columns:
+    print(f"{c.title:>10}: {c.label}")
+fig = cover_discrete(columns, start, goal)

@@ -1,0 +1,72 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Theory: the two spectral bounds, checked numerically
+#
+# The paper's theory uses a base discount $\gamma$ and gives the $k$-repeat MDP the discount
+# $\gamma^k$, with $\tilde M = (I - \gamma^k \tilde P^\pi)^{-1}$. We check, on a discrete
+# Four-Rooms, across $k$ and $d$:
+#
+# 1. Lemma "Eigenvalue Contraction":
+#    $|\lambda_{d+1}(\tilde P^\pi)| \le C_\text{rep} |\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ with
+#    $C_\text{rep} = (2|S||A| - 1)\,\kappa(S)\,\kappa(U)\,\sqrt{|A|}$, where
+#    $\mathbf P_\mathcal A = \mathrm{diag}(P_{a_1}, \dots, P_{a_{|A|}})$, $S$ the eigenvector
+#    matrix of $\tilde P^\pi$ and $U$ that of $\mathbf P_\mathcal A$;
+# 2. step 1 of the proof of the optimality-gap lemma:
+#    $\sigma_{d+1}(\tilde M) \le \kappa(S) / (1 - \gamma^k |\lambda_{d+1}(\tilde P^\pi)|)$.
+#
+# Eigenvalues are ordered by modulus; $\kappa$ is the condition number of LAPACK's
+# eigenvector matrix (unit-norm columns). Where an assumption fails we say so: a defective
+# matrix (no invertible eigenvector matrix: $\kappa > 10^{12}$), or $d < |A|$, where
+# $\mathbf P_\mathcal A$ has $|A|$ unit eigenvalues and the lemma cannot decay with $k$.
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+import numpy as np
+
+from fb_core.analysis.claims_discrete import claim3
+from fb_core.discrete import check_bounds, make_grid_mdp
+from fb_core.discrete.settings import discrete_settings
+from fb_core.plots.discrete import theory_bounds
+
+s = discrete_settings(profile)
+mdp = make_grid_mdp(s.env, s.theory_resolution, s.slip)
+checks = check_bounds(mdp, s.theory_ks, s.theory_ds, s.theory_gamma)
+print(f"profile {profile}: {s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} actions; "
+      f"base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k)")
+fig = theory_bounds(checks)
+
+# %% [markdown]
+# Solid lines are measured, dashed lines the bounds' decay (left: the rate
+# $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ without its constant). The table below gives both
+# sides of both inequalities.
+
+# %%
+print(f"{'k':>3} {'d':>3} {'|l_d+1(P~)|':>11} {'|l_d+1(P_A)|':>12} {'kappa(S)':>9} {'C_rep':>9} {'lemma rhs':>9} ok "
+      f"{'sigma_d+1(M~)':>13} {'step-1 rhs':>10} ok  note")
+for c in checks:
+    note = ("d<|A|; " if c.d_below_actions else "") + ("S defective; " if c.defective_S else "") + ("U defective" if c.defective_U else "")
+    print(f"{c.k:>3} {c.d:>3} {c.lambda_pt:>11.4g} {c.lambda_pa:>12.6g} {c.kappa_S:>9.2g} {c.c_rep:>9.2g} {c.contraction_rhs:>9.2g} "
+          f"{'y' if c.contraction_holds else 'N'}  {c.sigma_m:>13.4g} {c.sigma_rhs:>10.3g} {'y' if c.sigma_holds else 'N'}   {note}")
+print()
+print(claim3(checks)["evidence"])
+
+# %% [markdown]
+# **Reading.** Both inequalities hold everywhere, but the worst-case constants make the
+# lemma uninformative here: $C_\text{rep}$ multiplies $(2|S||A|-1)$ by two eigenvector
+# condition numbers, so its right-hand side exceeds 1, the trivial bound of a stochastic
+# matrix. The measured $|\lambda_{d+1}(\tilde P^\pi)|$ decays with $k$ much faster than the
+# rate $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ (the one-step action blocks mix slowly), as the
+# paper expects ("significantly faster than suggested by the worst-case bound").

@@ -1,0 +1,34 @@
+"""`figures` and `book`: execute the book's notebooks (papermill) and build the HTML book."""
+
+from __future__ import annotations
+
+PROFILE_HELP = "reduced (every figure on a laptop CPU in minutes) or full (the paper's settings; GPU or cluster)"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("figures", help="execute the book's notebooks with papermill (regenerates every figure)")
+    p.add_argument("--profile", required=True, help=PROFILE_HELP)
+    p.add_argument("--only", nargs="+", metavar="NAME", help="only these notebooks (names of book/NAME.py)")
+    p.set_defaults(func=figures_cmd)
+    b = sub.add_parser("book", help="run the figures, then build the HTML book strictly (-W) into _build/html")
+    b.add_argument("--profile", required=True, help=PROFILE_HELP)
+    b.set_defaults(func=book_cmd)
+
+
+def _log(msg: str) -> None:
+    print(msg, flush=True)
+
+
+def figures_cmd(args) -> int:
+    from fb_core.booktools import run_figures
+
+    run_figures(args.profile, args.only, log=_log)
+    return 0
+
+
+def book_cmd(args) -> int:
+    from fb_core.booktools import build_book, run_figures
+
+    run_figures(args.profile, None, log=_log)
+    build_book(log=_log)
+    return 0

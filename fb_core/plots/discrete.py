@@ -1,0 +1,109 @@
+"""Figures of the discrete half of the paper: the top row of fig:spectral_analysis, the
+discrete half of fig:cover_full, and the theory checks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fb_core.plots import style
+
+
+def _select(rows, **where):
+    return [r for r in rows if all(np.isclose(getattr(r, k), v) for k, v in where.items())]
+
+
+def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: int = 1):
+    """Top row of fig:spectral_analysis from a `spectra_table`: (a) normalised singular values
+    sigma_i / sigma_1 for several k at nominal gamma = gamma_for_k; (b) for several nominal gamma
+    at k = k_for_gamma; (c) stable rank and (d) normalised spectral entropy against k, one line
+    per nominal gamma."""
+    ks = sorted({r.k for r in rows})
+    gammas = sorted({r.gamma for r in rows})
+    fig, axes = style.figure(1, 4, width=3.0, height=2.6)
+    axes = axes[0]
+    ax = axes[0]
+    for c, k in zip(style.sequential(len(ks)), ks):
+        (r,) = _select(rows, k=k, gamma=gamma_for_k)
+        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0], color=c, label=f"k={k}")
+    ax.set(title=f"(a) singular values, gamma={gamma_for_k}", xlabel="index i", ylabel="sigma_i / sigma_1")
+    ax.legend(ncol=2)
+    ax = axes[1]
+    for c, g in zip(style.sequential(len(gammas), "plasma"), gammas):
+        (r,) = _select(rows, k=k_for_gamma, gamma=g)
+        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0], color=c, label=f"gamma={g}")
+    ax.set(title=f"(b) singular values, k={k_for_gamma}", xlabel="index i", ylabel="sigma_i / sigma_1")
+    ax.legend()
+    for ax, attr, title in ((axes[2], "stable_rank", "(c) stable rank"), (axes[3], "nse", "(d) normalised spectral entropy")):
+        for c, g in zip(style.sequential(len(gammas), "plasma"), gammas):
+            sel = sorted(_select(rows, gamma=g), key=lambda r: r.k)
+            ax.plot([r.k for r in sel], [getattr(r, attr) for r in sel], "o-", color=c, ms=3, label=f"gamma={g}")
+        ax.set_xscale("log")
+        ax.set(title=title, xlabel="k (action repeats)")
+        ax.set_xticks(ks, [str(k) for k in ks])
+        ax.legend()
+    axes[2].set_yscale("log")
+    r0 = rows[0]
+    fig.suptitle(f"Exact SR of {r0.env} (resolution {r0.resolution}, slip {r0.slip}, {r0.num_states} states), nominal gamma", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def cover_discrete(columns, start_xy, goal_xy, power: float = 0.35):
+    """Discrete half of fig:cover_full: SR row of the start (top) and Q for the goal (bottom,
+    mean over the four actions) for the four columns; stars mark start (SR) and goal (Q).
+
+    Colours: each panel on its own scale with a power norm (value^power, negative values of the
+    truncated SVD clipped to 0), because the immediate term of the SR (t = 0, value 1 at the
+    start) would otherwise hide the spread of the future occupancy; walls are grey."""
+    from matplotlib import colors
+
+    cmap = plt_cmap()
+    fig, axes = style.figure(2, len(columns), width=2.5, height=2.5)
+    for j, col in enumerate(columns):
+        for i, (grid, star, name) in enumerate(((col.sr, start_xy, "SR"), (col.q, goal_xy, "Q"))):
+            ax = axes[i, j]
+            vals = np.clip(grid, 0, None)
+            ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap=cmap, interpolation="nearest",
+                      norm=colors.PowerNorm(power, vmin=0.0, vmax=float(np.nanmax(vals))))
+            ax.plot(*star, marker="*", color="red", ms=12, mec="white")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(f"{col.title}\n{col.label}", fontsize=7)
+            if j == 0:
+                ax.set_ylabel(f"discrete {name}")
+    fig.tight_layout()
+    return fig
+
+
+def plt_cmap():
+    import matplotlib.pyplot as plt
+
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("0.6")  # walls
+    return cmap
+
+
+def theory_bounds(checks):
+    """The two bounds across k, one line per d: (a) measured |lambda_{d+1}(P~^pi)| (solid) beside
+    the decay rate |lambda_{d+1}(P_A)|^k of the lemma without its constant (dashed); (b) how loose
+    the lemma is, C_rep |lambda_{d+1}(P_A)|^k / |lambda_{d+1}(P~^pi)|; (c) sigma_{d+1}(M~) (solid)
+    and the step-1 bound kappa(S) / (1 - gamma^k |lambda_{d+1}(P~^pi)|) (dashed)."""
+    ds = sorted({c.d for c in checks})
+    fig, axes = style.figure(1, 3, width=3.3, height=2.8)
+    for color, d in zip(style.sequential(len(ds)), ds):
+        sel = sorted((c for c in checks if c.d == d), key=lambda c: c.k)
+        k = [c.k for c in sel]
+        tag = f"d={d}" + (" (d<|A|)" if sel[0].d_below_actions else "")
+        axes[0, 0].plot(k, [c.lambda_pt for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0, 0].plot(k, [c.lambda_pa**c.k for c in sel], "--", color=color)
+        axes[0, 1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0, 2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0, 2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
+    axes[0, 0].set(title="(a) |lambda_{d+1}(P~)| and |lambda_{d+1}(P_A)|^k", xlabel="k", xscale="log", yscale="log")
+    axes[0, 1].set(title="(b) lemma slack: bound / measured", xlabel="k", xscale="log", yscale="log")
+    axes[0, 2].set(title="(c) sigma_{d+1}(M~) and step-1 bound", xlabel="k", xscale="log", yscale="log")
+    for ax in axes[0]:
+        ax.legend()
+    fig.tight_layout()
+    return fig
