@@ -50,7 +50,8 @@ def _fmt(s: dict) -> str:
         return "no runs"
     if s["n"] == 1 or not math.isfinite(s["half_width"]):
         return f"{s['mean']:.3g} (n=1)"
-    return f"{s['mean']:.3g} +- {s['half_width']:.2g} (n={s['n']})"
+    half = s["half_width"] if s["half_width"] > 1e-9 * abs(s["mean"]) else 0.0
+    return f"{s['mean']:.3g} +- {half:.2g} (n={s['n']})"
 
 
 def _by_k(rows, metric) -> dict:
@@ -300,21 +301,33 @@ CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: clai
                                         10: claim10, 11: claim11, 12: claim12, 13: claim13}
 
 
-def continuous_claims(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
-    """[{claim, verdict, evidence}] for claims 4-13 from the complete runs of the profile in
-    the store (None: the default store). A profile whose runs are not all in the store gets
+def claim_figures(n: int) -> list[str]:
+    """The figures whose runs claim n is judged on (those that list the claim)."""
+    from fb_core.experiments.figures import FIGURES
+
+    return [label for label, f in FIGURES.items() if n in f.claims]
+
+
+def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """[{claim, verdict, evidence}] for claims 4-13 (or those in `claims`) from the complete
+    runs of the profile in the store (None: the default store). Each claim is judged on the
+    runs of the figures that support it; while some of those are not in the store it gets
     "not yet reproduced" with the number missing (a verdict on a partial sweep would change
     as runs arrive)."""
     prof = get_profile(profile)
     store = store if isinstance(store, RunStore) else RunStore(store)
-    missing = missing_runs(store, prof, backend=backend)
-    if missing:
-        return [{"claim": n, "verdict": NOT_YET,
-                 "evidence": f"{len(missing)} runs of the {prof.name} profile are not in the store {store.root}; "
-                             f"run `python cli.py sweep --profile {prof.name}`"} for n in CLAIM_FUNCTIONS]
-    ctx = _Ctx(runs_table(store, prof, backend=backend), prof)
     out = []
     for n, fn in CLAIM_FUNCTIONS.items():
+        if claims is not None and n not in claims:
+            continue
+        figures = claim_figures(n)
+        missing = missing_runs(store, prof, figures, backend=backend)
+        if missing:
+            out.append({"claim": n, "verdict": NOT_YET,
+                        "evidence": f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the store "
+                                    f"{store.root}; run `python cli.py sweep --profile {prof.name}`"})
+            continue
+        ctx = _Ctx(runs_table(store, prof, figures, backend=backend), prof)
         try:
             res = fn(ctx)
         except KeyError as exc:  # a metric the trainer's summary does not have

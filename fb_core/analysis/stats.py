@@ -71,3 +71,16 @@ def welch_t(a: Sequence[float], b: Sequence[float]) -> dict:
         return {"diff": float(diff), "t": math.nan, "p_greater": math.nan}
     res = stats.ttest_ind(a, b, equal_var=False, alternative="greater")
     return {"diff": float(diff), "t": float(res.statistic), "p_greater": float(res.pvalue)}
+
+
+def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
+    """A plain-text table of `aggregate` rows: the by-columns, n, mean and the 95 % interval."""
+    head = [*by, "n", "mean", "95% CI"]
+    body = []
+    for a in aggs:
+        ci = (f"[{a['ci_low']:.{digits}g}, {a['ci_high']:.{digits}g}]" if math.isfinite(a["half_width"]) else "-")
+        body.append([*(f"{a[b]:g}" if isinstance(a[b], float) else str(a[b]) for b in by), str(a["n"]),
+                     f"{a['mean']:.{digits}g}", ci])
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
+    fmt = "  ".join(f"{{:>{w}}}" for w in widths)
+    return "\n".join(fmt.format(*row) for row in [head, *body])

@@ -130,3 +130,26 @@ def coverage_data(store=None, profile="reduced", backend: Backend = DEFAULT_BACK
             pass
     cells = {env: free_cell_centres(env) for env in {r["env"] for r in rows}}
     return rows, positions, cells
+
+
+def page_header(label: str, profile="reduced", store=None, backend: Backend = DEFAULT_BACKEND) -> str:
+    """The lines every figure page prints: the profile and its budget, the figure's runs and
+    their status in the store."""
+    from collections import Counter
+
+    from fb_core.experiments.figures import FIGURES
+
+    prof = get_profile(profile)
+    store = _store(store)
+    label = figure_label(label)
+    reqs = profile_runs(prof, [label], backend)
+    counts = Counter(store.state(r.run_id).status for r in reqs)
+    seeds = sorted({r.config["seed"] for r in reqs})
+    steps = sorted({r.config["steps"] for r in reqs})
+    return "\n".join([
+        f"profile: {prof.description}",
+        f"budget: {prof.budget}",
+        f"{label} ({FIGURES[label].title}): {len(reqs)} runs, seeds {seeds}, {'/'.join(map(str, steps))} "
+        f"gradient steps; " + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "diverged", "running", "missing")),
+        f"run store: {store.root}",
+    ])

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import matplotlib.pyplot as plt
+from matplotlib.patches import Rectangle
 import numpy as np
 
 from fb_core.analysis.stats import aggregate, select
@@ -281,15 +282,16 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
 def coverage(rows, positions, free_cells=None):
     """fig:coverage: states visited during training (replay positions, one panel per k), the
     share of free cells visited in each title. `positions`: run_id -> (N, 2) array of (x, y);
-    `free_cells`: optional (M, 2) array of free-cell centres drawn as the maze's floor."""
+    `free_cells`: optional (M, 2) array of free-cell centres (cells of 4 x 4 units, OGBench's
+    scale) drawn as the maze's floor."""
     rows = sorted(rows, key=lambda r: (r["k"], r["seed"]))
     rows = [r for r in rows if r["run_id"] in positions]
     n = max(len(rows), 1)
     fig, axes = style.figure(1, n, width=2.4, height=2.2)
     for ax, r in zip(axes[0], rows):
         if free_cells is not None and len(free_cells):
-            fc = np.asarray(free_cells, float)
-            ax.scatter(fc[:, 0], fc[:, 1], s=120, marker="s", color="0.92", zorder=0)
+            for x, y in np.asarray(free_cells, float):  # maze cells are 4 x 4 units
+                ax.add_patch(Rectangle((x - 2.0, y - 2.0), 4.0, 4.0, color="0.9", lw=0, zorder=0))
         xy = np.asarray(positions[r["run_id"]], float)
         ax.scatter(xy[:, 0], xy[:, 1], s=1, alpha=0.3, color="C0")
         cov = r.get("coverage")
