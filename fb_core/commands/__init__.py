@@ -7,4 +7,5 @@ COMMAND_MODULES = [
     "fb_core.commands.discrete",  # spectra, mdp export
     "fb_core.commands.book",  # figures, book
     "fb_core.commands.experiments",  # status, sweep, claims
+    "fb_core.commands.train",  # train, train bench
 ]

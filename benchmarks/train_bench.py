@@ -1,0 +1,9 @@
+"""Benchmark of the FB trainer: `python benchmarks/train_bench.py [--json] [--device cuda]`
+(the same as `python cli.py train bench`). See fb_core/train/bench.py for what is measured."""
+
+import sys
+
+from cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["train", "bench", *sys.argv[1:]]))

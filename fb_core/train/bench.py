@@ -1,0 +1,117 @@
+"""Throughput benchmark of the FB update and of the trainer (issue "Speed").
+
+agent-updates/s = G * gradient steps / wall time, for one agent alone and populations of
+8 and 32, at the reduced sizes (hidden 64, batch 256, d 50, 121 RBF features) and at the
+paper's sizes (hidden 256, batch 512, d 100, 441 RBF features), ensemble 2, on synthetic
+batches of RBF features of random arena positions (the update only). Then the whole trainer
+step (data collection + update) and one evaluation, timed separately, at the reduced sizes:
+where the remaining time goes. `population_speedup` = updates/s of 32 agents / of 1 agent
+(reduced sizes, this device). The load average is reported because on a shared machine other
+processes distort every number.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import tempfile
+import time
+
+import torch
+
+from fb_core.envs import PointMaze, RBFEncoder
+from fb_core.fb.agent import AgentHParams, FBAgent
+from fb_core.fb.networks import NetShape
+
+SIZES = {
+    "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
+    "paper": dict(hidden=256, batch=512, d=100, rbf=21),
+}
+
+
+def _sync(device):
+    if torch.device(device).type == "cuda":
+        torch.cuda.synchronize()
+
+
+def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50) -> dict:
+    s = SIZES[size]
+    env = PointMaze("four-rooms", num_envs=1, seed=0)
+    rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
+    shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
+    gens = [torch.Generator().manual_seed(i) for i in range(G)]
+    agent = FBAgent(shape, AgentHParams(), gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
+                    divergence_bound=1e9, device=device)
+    N = s["batch"]
+    gen = torch.Generator().manual_seed(0)
+    lo = torch.tensor([env.bounds[0], env.bounds[2]])
+    span = torch.tensor([env.bounds[1] - env.bounds[0], env.bounds[3] - env.bounds[2]])
+    xy = lambda: (lo + span * torch.rand(G, N, 2, generator=gen)).to(device)  # noqa: E731
+    obs, nxt = rbf(xy()), rbf(xy())
+    action = (torch.rand(G, N, 2, generator=gen) * 2 - 1).to(device)
+    nn_, nu = agent.noise_sizes(N)
+    noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
+    active = torch.ones(G, dtype=torch.bool, device=device)
+    for _ in range(2):
+        agent.update(obs, action, nxt, noise, active)
+    _sync(device)
+    reps, t0 = 0, time.perf_counter()
+    while reps < 2 or (time.perf_counter() - t0 < min_time and reps < max_reps):
+        agent.update(obs, action, nxt, noise, active)
+        reps += 1
+    _sync(device)
+    wall = time.perf_counter() - t0
+    return {"size": size, "G": G, "updates": reps, "wall_s": wall, "agent_updates_per_s": G * reps / wall,
+            "ms_per_agent_update": 1e3 * wall / (G * reps)}
+
+
+def bench_trainer(G: int, device="cpu", steps: int = 60) -> dict:
+    """Reduced-size trainer on Four-Rooms, k = 10: ms per agent step in collection, update,
+    and one evaluation (50 episodes) of the whole population."""
+    from fb_core.train.config import make_config
+    from fb_core.train.trainer import PopulationTrainer
+
+    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20) for i in range(G)]
+    with tempfile.TemporaryDirectory() as tmp:
+        tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None)
+        for _ in range(25):
+            tr.collect()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            tr.collect()
+        t1 = time.perf_counter()
+        for _ in range(steps):
+            tr.update()
+        _sync(device)
+        t2 = time.perf_counter()
+        tr.evaluate()
+        t3 = time.perf_counter()
+    return {"G": G, "collect_ms_per_step": 1e3 * (t1 - t0) / steps, "update_ms_per_step": 1e3 * (t2 - t1) / steps,
+            "eval_s": t3 - t2, "train_agent_updates_per_s": G * steps / (t2 - t0)}
+
+
+def run_bench(device="cpu", populations=(1, 8, 32), sizes=("reduced", "paper"), min_time: float = 1.0,
+              log=print) -> dict:
+    torch.set_flush_denormal(True)
+    out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+           "load_average_start": list(os.getloadavg()), "update": [], "trainer": []}
+    for size in sizes:
+        for G in populations:
+            r = bench_update(size, G, device, min_time)
+            log(f"update {size:7s} G={G:3d}: {r['agent_updates_per_s']:8.1f} agent-updates/s ({r['ms_per_agent_update']:.2f} ms/agent-update)")
+            out["update"].append(r)
+    for G in (1, 8):
+        r = bench_trainer(G, device)
+        log(f"trainer reduced G={G}: collect {r['collect_ms_per_step']:.1f} ms/step, update {r['update_ms_per_step']:.1f} ms/step, "
+            f"eval {r['eval_s']:.1f} s, {r['train_agent_updates_per_s']:.1f} agent-updates/s")
+        out["trainer"].append(r)
+    by = {(r["size"], r["G"]): r["agent_updates_per_s"] for r in out["update"]}
+    gmax = max(populations)
+    for size in sizes:
+        if (size, 1) in by and (size, gmax) in by:
+            key = "population_speedup" if size == "reduced" else f"population_speedup_{size}"
+            out[key] = by[(size, gmax)] / by[(size, 1)]
+    out["population_speedup_G"] = gmax
+    out["paper_updates_per_s_2080ti"] = 1e6 / (12 * 3600)
+    out["load_average_end"] = list(os.getloadavg())
+    return out
