@@ -23,7 +23,9 @@
 # to $1 / (1 - \gamma)$; from its singular values $\sigma$, the stable rank
 # $\sum_i \sigma_i^2 / \sigma_1^2$ and the entropy of $p_i = \sigma_i^2 / \sum_j \sigma_j^2$
 # divided by its maximum. Values at the end of training, mean over seeds with the 95 %
-# Student-t interval.
+# Student-t interval. The first panel shows the normalised singular values
+# $\sigma_i / \sigma_1$ for each $k$ (mean over seeds), recomputed from each final model on its
+# saved replay transitions.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -31,6 +33,7 @@ profile = "reduced"
 # %%
 from fb_core.analysis import aggregate, figure_table, page_header, select, table_text
 from fb_core.analysis.claims import continuous_claims
+from fb_core.analysis.models import add_spectra
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import spectral_continuous
 
@@ -38,6 +41,7 @@ LABEL = "fig:spectral_analysis"
 prof = get_profile(profile)
 fd = prof.figure_defaults
 rows = figure_table(LABEL, profile, train_missing=True)
+rows = add_spectra(None, rows)  # singular values of F B^T recomputed from each saved model
 print(page_header(LABEL, profile))
 fig = spectral_continuous(rows, fd)
 

@@ -299,3 +299,30 @@ def coverage(rows, positions, free_cells=None):
                xticks=[], yticks=[], aspect="equal")
     fig.tight_layout()
     return fig
+
+
+def cover_continuous(cover: dict, power: float = 0.35):
+    """Continuous half of fig:cover_full from ``fb_core.analysis.models.cover_grids``: the SR
+    slice F(s0, a, z)^T B(s') (top, star: the start s0) and Q for the goal (bottom, star: the
+    goal) for Baseline, Low-Rank, High gamma and Temp. Abs. Each panel on its own colour
+    scale (values clipped at 0, power norm, as the discrete half); walls are blank."""
+    from matplotlib import colors
+
+    cols = cover["columns"]
+    fig, axes = style.figure(2, len(cols), width=2.5, height=2.5)
+    for j, col in enumerate(cols):
+        for i, (grid, star, name) in enumerate(((col["sr"], cover["start"], "SR"), (col["q"], cover["goal"], "Q"))):
+            ax = axes[i, j]
+            vals = np.clip(np.asarray(grid, float), 0, None)
+            top = float(np.nanmax(vals)) if np.isfinite(vals).any() else 1.0
+            ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap="viridis", interpolation="nearest",
+                      extent=cover["extent"], norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)))
+            ax.plot(*star, marker="*", color="red", ms=12, mec="white")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(f"{col['title']}\n{col['label']}", fontsize=7)
+            if j == 0:
+                ax.set_ylabel(f"continuous {name}")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,62 @@
+"""Quantities computed from the saved models of complete runs (through the trainer's loading
+helpers, ``fb_core.train.inference``: ``torch.load(weights_only=True)``, never code): the SR
+slice and Q of fig:cover_full's continuous rows, and the singular values of F B^T."""
+
+from __future__ import annotations
+
+from fb_core.analysis.tables import _store
+from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, run_id
+from fb_core.experiments.figures import COVER_COLUMNS, FIGURES, resolve
+from fb_core.experiments.profiles import get_profile
+
+
+def cell_xy(cell) -> tuple[float, float]:
+    """Maze cell (i, j) -> its centre (x, y) = (4 j - 4, 4 i - 4) (OGBench's convention)."""
+    i, j = cell
+    return 4.0 * j - 4.0, 4.0 * i - 4.0
+
+
+def cover_grids(store=None, profile="reduced", n: int = 48, backend: Backend = DEFAULT_BACKEND) -> dict:
+    """The continuous half of fig:cover_full from the four cover runs (first seed): for each
+    column {title, label, run_id, sr, q} with sr = F(s0, a, z)^T B(s') over an n x n grid of s'
+    (z = proj(B(goal)), mean over the four cardinal actions) and q = min_k F_k(s, a, z)^T z
+    (mean over the four actions); NaN inside walls. Start and goal are the discrete pages'
+    cells (fb_core.discrete.settings), so both halves of the figure share them."""
+    from fb_core.discrete.settings import discrete_settings
+    from fb_core.train.inference import grid_points, load_run, q_grid, sr_slice_grid
+
+    prof = get_profile(profile)
+    store = _store(store)
+    ds = discrete_settings(prof.train_profile)  # same names: reduced, full
+    start, goal = cell_xy(ds.start_cell), cell_xy(ds.goal_cell)
+    columns = []
+    for title, (_, overrides, seed) in zip(COVER_COLUMNS, FIGURES["fig:cover_full"].points(prof)):
+        cfg = resolve(prof, overrides, seed, backend)
+        rid = run_id(cfg)
+        run = load_run(store.artifact(rid, "model.pt").parent)
+        label = f"k={cfg['k']}, gamma={cfg['gamma']:g}, d={cfg['d']}"
+        columns.append({"title": title, "label": label, "run_id": rid, "config": cfg,
+                        "sr": sr_slice_grid(run, start, goal_xy=goal, n=n), "q": q_grid(run, goal, n=n)})
+    xs, ys, _ = grid_points(prof.figure_defaults["env"], n)
+    dx, dy = xs[1] - xs[0], ys[1] - ys[0]
+    extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
+    return {"columns": columns, "start": start, "goal": goal, "extent": extent}
+
+
+def add_spectra(store, rows, n: int = 256) -> list[dict]:
+    """Copies of runs-table rows with ``singular_values`` of the row-normalised F B^T on n
+    saved replay transitions (the trainer's ``fb_spectrum``); rows without a model are kept
+    as they are."""
+    from fb_core.train.inference import fb_spectrum, load_run
+
+    store = _store(store)
+    out = []
+    for r in rows:
+        r = dict(r)
+        try:
+            run_dir = store.artifact(r["run_id"], "model.pt").parent
+            r["singular_values"] = fb_spectrum(load_run(run_dir), run_dir, n=n)["singular_values"].tolist()
+        except FileNotFoundError:
+            pass
+        out.append(r)
+    return out
