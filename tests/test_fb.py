@@ -1,0 +1,126 @@
+"""FB agent: batched layers, losses, batched Adam, member independence, divergence, and the
+tabular check against the exact SR (fb_core/fb/tabular.py)."""
+
+import numpy as np
+import pytest
+import torch
+
+from fb_core.fb.agent import AgentHParams, FBAgent
+from fb_core.fb.layers import ParamSpec, linear
+from fb_core.fb.losses import fb_loss, orth_loss
+from fb_core.fb.networks import NetShape
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    # On a loaded 2-core machine, 2 torch threads make tiny ops 10-30x slower.
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+def test_batched_linear_matches_per_network():
+    spec = ParamSpec()
+    spec.linear("l", 5, 3, copies=2)
+    gens = [torch.Generator().manual_seed(s) for s in range(3)]
+    flat = spec.init(gens)
+    p = spec.views(flat)
+    x = torch.randn(3, 2, 7, 5)  # (G, K, N, in)
+    y = linear(p, "l", x)
+    for g in range(3):
+        for k in range(2):
+            w, b = p["l.w"][g, k], p["l.b"][g, k]
+            torch.testing.assert_close(y[g, k], x[g, k] @ w + b)
+            # orthogonal init: W^T W = I (in >= out), bias zero
+            torch.testing.assert_close(w.T @ w, torch.eye(3), atol=1e-5, rtol=0)
+            assert torch.all(b == 0)
+    # a member's init depends only on its own generator
+    flat1 = spec.init([torch.Generator().manual_seed(1)])
+    assert torch.equal(flat1[0], flat[1])
+
+
+def test_fb_loss_and_orth_loss_match_loops():
+    G, K, N, d = 2, 2, 6, 3
+    M = torch.randn(G, K, N, N)
+    T = torch.randn(G, N, N)
+    disc = torch.full((G, N), 0.9)
+    loss, off, diag = fb_loss(M, T, disc)
+    for g in range(G):
+        tot = 0.0
+        for k in range(K):
+            o = sum((M[g, k, i, j] - 0.9 * T[g, i, j]) ** 2 for i in range(N) for j in range(N) if i != j) / (N * (N - 1))
+            tot += 0.5 * o - M[g, k].diagonal().mean()
+        assert float(loss[g]) == pytest.approx(float(tot), rel=1e-5)
+    B = torch.randn(G, N, d)
+    lo, err = orth_loss(B)
+    C = B[0] @ B[0].T
+    ref = sum(C[i, j] ** 2 for i in range(N) for j in range(N) if i != j) / (N * (N - 1)) - 2 * C.diagonal().mean()
+    assert float(lo[0]) == pytest.approx(float(ref), rel=1e-5)
+    assert float(err[0]) == pytest.approx(float(ref) + d, rel=1e-5)
+
+
+def _agent(seeds, gammas, lrs, bound=1e5):
+    shape = NetShape(obs_dim=9, d=4, hidden=8, ensemble=2)
+    gens = [torch.Generator().manual_seed(s) for s in seeds]
+    return FBAgent(shape, AgentHParams(), gens, gamma=gammas, lr_f=lrs, lr_b=lrs, lr_actor=lrs, divergence_bound=bound)
+
+
+def _batch(G, N, seed, agent):
+    g = torch.Generator().manual_seed(seed)
+    nn_, nu = agent.noise_sizes(N)
+    return (torch.rand(G, N, 9, generator=g), torch.rand(G, N, 2, generator=g) * 2 - 1, torch.rand(G, N, 9, generator=g),
+            agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N))
+
+
+def test_member_alone_equals_member_in_population():
+    """Member 1 (seed 7, gamma 0.9, lr 1e-3) trained alone and inside a population of 3
+    with other gammas/lrs: bit-for-bit equal parameters on CPU."""
+    pop = _agent([3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4])
+    alone = _agent([7], [0.9], [1e-3])
+    act3, act1 = torch.ones(3, dtype=torch.bool), torch.ones(1, dtype=torch.bool)
+    for step in range(4):
+        obs, a, nxt, noise = _batch(3, 16, step, pop)
+        m3, act3 = pop.update(obs, a, nxt, noise, act3)
+        m1, act1 = alone.update(obs[1:2], a[1:2], nxt[1:2], {k: v[1:2] for k, v in noise.items()}, act1)
+        assert torch.equal(m3["loss_fb"][1:2], m1["loss_fb"])
+    for g in pop.model.flat:
+        assert torch.equal(pop.model.flat[g][1], alone.model.flat[g][0]), g
+        assert torch.equal(pop.target_flat.get(g, pop.model.flat[g])[1], alone.target_flat.get(g, alone.model.flat[g])[0])
+
+
+def test_divergence_freezes_member():
+    agent = _agent([0, 1], [0.95, 0.95], [1e-3, 1e-3], bound=1e5)
+    agent.bound[1] = 1e-9  # member 1's |Q| is above this at once
+    before = {g: t.detach().clone() for g, t in agent.model.flat.items()}
+    obs, a, nxt, noise = _batch(2, 16, 0, agent)
+    _, active = agent.update(obs, a, nxt, noise, torch.ones(2, dtype=torch.bool))
+    assert active.tolist() == [True, False]
+    for g, t in agent.model.flat.items():
+        assert torch.equal(t[1], before[g][1])  # frozen
+        assert not torch.equal(t[0], before[g][0])  # trained
+    # a non-finite loss also stops a member
+    obs[0, 0, 0] = float("nan")
+    _, active = agent.update(obs, a, nxt, noise, active)
+    assert active.tolist() == [False, False]
+
+
+def test_fb_approaches_best_rank_d_approximation_of_exact_sr():
+    """Tabular FB on sampled transitions of the Four-Rooms grid (resolution 1, slip 0.1,
+    uniform policy, gamma 0.9, 160 state-action pairs), d = 16: the realisation error
+    ||F B^T diag(rho) - M||_2 - sigma_17(M) is below 8 % of ||M||_2 (measured: about 2-3 %;
+    an untrained model is at about 100 %)."""
+    from fb_core.discrete import make_grid_mdp, policy_transition, repeat_transitions, successor_representation, uniform_policy
+    from fb_core.fb.tabular import realisation_error, train_tabular_fb
+
+    mdp = make_grid_mdp("four-rooms", resolution=1, slip=0.1)
+    Pt = policy_transition(repeat_transitions(mdp.P, 1), uniform_policy(mdp))
+    gamma, d = 0.9, 16
+    M = successor_representation(Pt, gamma)
+    res = train_tabular_fb(Pt, gamma, d, steps=1000, batch=512, lr=2e-2, seed=0)
+    err = realisation_error(res.M_hat, M, d)
+    assert err["norm_M"] == pytest.approx(1 / (1 - gamma), rel=1e-6)  # row-stochastic chain
+    assert err["realisation_error"] >= -1e-6  # Eckart-Young: never below sigma_{d+1}
+    assert err["relative"] < 0.08, err
+    zero = realisation_error(np.zeros_like(M), M, d)
+    assert zero["relative"] > 0.7
