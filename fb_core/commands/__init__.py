@@ -4,6 +4,7 @@ code or None). Parsing stays here and in cli.py; the work is done by fb_core fun
 To add a command: write ``fb_core/commands/NAME.py`` with ``register`` and list it below."""
 
 COMMAND_MODULES = [
+    "fb_core.commands.envs",  # env show, env rollout, env bench
     "fb_core.commands.discrete",  # spectra, mdp export
     "fb_core.commands.book",  # figures, book
     "fb_core.commands.experiments",  # status, sweep, claims
