@@ -1,0 +1,72 @@
+"""`status`, `sweep` and `claims` on the command line: bad input gets one line and exit 2 with
+nothing written; status and claims read an (empty) store."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import cli
+
+
+@pytest.mark.parametrize("argv", [
+    ["status", "--profile", "medium"],
+    ["sweep", "--profile", "reduced", "--only", "fig:nope"],
+    ["sweep", "--profile", "reduced", "--workers", "two"],
+    ["sweep", "--profile", "reduced", "--workers", "-1"],
+    ["sweep", "--profile", "reduced", "--executor", "cloud"],
+    ["sweep", "--profile", "reduced", "--device", "tpu"],
+    ["sweep", "--profile", "reduced", "--max-population", "0"],
+    ["sweep", "--profile", "full", "--executor", "slurm", "--slurm-time", "0"],
+    ["sweep", "--profile", "full", "--executor", "slurm", "--runs-per-job", "x"],
+    ["sweep", "--profile", "full", "--executor", "slurm", "--slurm-cluster", "aws"],
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    assert cli.main([*argv, "--runs-dir", str(runs)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("cli.py: error: invalid") and "\n" not in err
+    assert not runs.exists()
+
+
+def test_slurm_without_sbatch_and_cuda_without_gpu_are_usage_errors(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    import torch
+
+    runs = tmp_path / "runs"
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert cli.main(["sweep", "--profile", "full", "--executor", "slurm", "--runs-dir", str(runs)]) == 2
+    assert "sbatch" in capsys.readouterr().err
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert cli.main(["sweep", "--profile", "reduced", "--device", "cuda", "--runs-dir", str(runs)]) == 2
+    assert "cuda" in capsys.readouterr().err
+    assert not runs.exists()
+
+
+def test_unwritable_runs_dir(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert cli.main(["status", "--profile", "reduced", "--runs-dir", str(blocker)]) == 2
+    assert "runs-dir" in capsys.readouterr().err
+
+
+def test_status_json_lists_every_run_as_missing(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    assert cli.main(["status", "--profile", "reduced", "--json", "--runs-dir", str(runs)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["profile"] == "reduced" and out["counts"]["missing"] == len(out["runs"]) > 0
+    assert {"run_id", "status", "k", "gamma", "d", "seed", "steps", "figures", "claims"} <= set(out["runs"][0])
+    assert cli.main(["status", "--profile", "full", "--only", "coverage", "--runs-dir", str(runs)]) == 0
+    text = capsys.readouterr().out
+    assert "large-maze" in text and "60 missing" in text
+    assert not runs.exists()
+
+
+def test_sweep_with_nothing_missing_trains_nothing(tmp_path, capsys, monkeypatch):
+    from fb_core.experiments.store import RunState, RunStore
+
+    monkeypatch.setattr(RunStore, "state", lambda self, rid: RunState(rid, "done", "complete"))
+    assert cli.main(["sweep", "--profile", "reduced", "--runs-dir", str(tmp_path / "r")]) == 0
+    assert "nothing to do" in capsys.readouterr().out
