@@ -5,7 +5,12 @@ pixel observations, and the real OGBench environment as the reference backend.
 only torch too. ``make_ogbench_env`` / ``OGBenchPointMaze`` import ogbench and mujoco lazily.
 """
 
-from fb_core.envs.pointmaze import (
+import os
+
+# MuJoCo picks its OpenGL backend when first imported: headless EGL unless the user chose one.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from fb_core.envs.pointmaze import (  # noqa: E402
     ACTION_SCALE,
     BALL_RADIUS,
     CONTACT_RESIDUAL,
@@ -17,7 +22,7 @@ from fb_core.envs.pointmaze import (
     arena_bounds,
     map_extent,
 )
-from fb_core.envs.rbf import RBFEncoder
+from fb_core.envs.rbf import RBFEncoder  # noqa: E402
 
 __all__ = [
     "ACTION_SCALE",

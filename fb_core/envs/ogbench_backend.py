@@ -25,7 +25,9 @@ from functools import lru_cache
 import numpy as np
 import torch
 
-from fb_core.envs.pointmaze import (
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported (fb_core.envs does it too)
+
+from fb_core.envs.pointmaze import (  # noqa: E402
     MAX_STEPS,
     StepResult,
     arena_bounds,
@@ -33,8 +35,8 @@ from fb_core.envs.pointmaze import (
     map_extent,
     sample_tasks,
 )
-from fb_core.errors import UsageError
-from fb_core.maps import OGBENCH_MAZE_TYPE, free_cells, maze_map
+from fb_core.errors import UsageError  # noqa: E402
+from fb_core.maps import OGBENCH_MAZE_TYPE, free_cells, maze_map  # noqa: E402
 
 
 @lru_cache(maxsize=None)
@@ -63,8 +65,6 @@ def make_raw_env(map_name: str, pixels: bool = False, size: int = 64):
     """The unwrapped OGBench MuJoCo env for a map; ``pixels`` gives a ``size`` x ``size``
     top-down camera (``ob_type='pixels'``)."""
     check_map_name(map_name)
-    if pixels:
-        os.environ.setdefault("MUJOCO_GL", "egl")
     kwargs = dict(ob_type="pixels", width=size, height=size) if pixels else {}
     maze_type = OGBENCH_MAZE_TYPE[map_name]
     if maze_type is None:

@@ -77,3 +77,21 @@ def backend_trajectories(map_name: str, trajectories: dict):
     ax.legend(loc="upper right", framealpha=0.9)
     fig.tight_layout()
     return fig
+
+
+def pixel_frames(rows: dict):
+    """Frames side by side: ``rows = {'OGBench (MuJoCo)': (F, H, W, 3) uint8, 'batched': ...}``,
+    one row per renderer, one column per position."""
+    names = list(rows)
+    n = len(next(iter(rows.values())))
+    fig, axes = style.figure(len(names), n, width=1.6, height=1.75)
+    for r, name in enumerate(names):
+        for c in range(n):
+            ax = axes[r][c]
+            ax.imshow(np.asarray(rows[name][c]), interpolation="nearest")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if c == 0:
+                ax.set_ylabel(name)
+    fig.tight_layout()
+    return fig

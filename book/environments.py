@@ -1,0 +1,130 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Environments: Four-Rooms, Maze and Large-Maze
+#
+# The continuous tasks are OGBench's point maze. The state is the ball's position $(x, y)$; an
+# action $a \in [-1, 1]^2$ moves it by $0.2\,a$, and MuJoCo's soft contact pushes it partly back
+# out of the walls it penetrates. Success is reaching within 1.0 of the goal (reward 1, the
+# episode ends); the time limit is 1000 base steps. Start and goal are two distinct free cells
+# drawn uniformly, each plus uniform noise of $\pm 1$ per axis.
+#
+# Training needs millions of steps, so `fb_core.envs.PointMaze` simulates the same dynamics
+# for $N$ environments at once in torch; the real OGBench environment
+# (`fb_core.envs.make_ogbench_env`) is the reference it is checked against, on this page and in
+# `tests/test_envs.py`. Maze and Large-Maze are OGBench's `medium` and `large` maps;
+# Four-Rooms is ours (OGBench has none): a 9 x 9 map whose 7 x 7 interior a plus-shaped wall
+# splits into four 3 x 3 rooms, one door in each arm (`fb_core/maps.py`, the same map as the
+# discrete pages).
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+import numpy as np
+import torch
+
+from fb_core.envs import CONTACT_RESIDUAL, PointMaze
+from fb_core.envs.agreement import held_random_actions, one_step_agreement, open_loop
+from fb_core.maps import MAP_NAMES
+from fb_core.plots.envs import backend_trajectories, environments
+
+# reduced: few samples, a few seconds; full: ten times more
+n_states, n_pairs = (600, 12) if profile == "reduced" else (6000, 30)
+print(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
+tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
+
+# %% [markdown]
+# **fig:environments.** The three mazes (walls grey) with a sample of random start (green)
+# and goal (red) pairs drawn by the reset protocol.
+
+# %%
+fig = environments(MAP_NAMES, tasks)
+
+# %% [markdown]
+# ## The dynamics, and how closely the batched model follows MuJoCo
+#
+# OGBench's step sets the position to $q + 0.2\,a$ and the velocity to 0, then runs five
+# MuJoCo steps: the motors are never used, MuJoCo only resolves contacts. For a ball of
+# radius 0.7 that penetrates a wall box by $p$ (0.7 minus the distance from its centre to the
+# box), one step leaves $c\,p$, with a constant $c$ measured from MuJoCo by
+# `fb_core.envs.ogbench_backend.measure_contact_residual` (and re-measured in a test). With
+# several contacts the batched model takes the smallest push that gives each contact its
+# single-contact push along its normal: in a concave corner the per-axis maximum of the two
+# pushes, at the seam of two boxes forming a flat wall the face push alone. (The per-axis
+# maximum of all pushes, the first rule we tried, snags the ball at such seams: 2 units off
+# MuJoCo's trajectory when sliding along a wall.) One step moves at most $0.2\sqrt{2}$, so only
+# the 3 x 3 cells around the ball can touch it.
+#
+# One step from the same states (half of them within 0.2 of a wall) with the same random
+# actions, max-norm error per number of wall boxes touched:
+
+# %%
+from fb_core.envs.ogbench_backend import measure_contact_residual
+
+c = measure_contact_residual()
+print(f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. {c['c_max']:.7f}); "
+      f"the torch model uses {CONTACT_RESIDUAL}")
+print(f"{'map':<11} {'contacts':>8} {'steps':>6} {'mean error':>11} {'max error':>10}")
+for name in MAP_NAMES:
+    for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items():
+        print(f"{name:<11} {label:>8} {count:>6} {mean:>11.2e} {worst:>10.2e}")
+
+# %% [markdown]
+# Free moves agree to rounding, single contacts to about $10^{-5}$ (the limit is the
+# accuracy of $c$ and of MuJoCo's solver). Corners and seams differ by about 0.005 on
+# average: MuJoCo solves the contacts jointly, with friction. Over long open-loop rollouts
+# these small differences may add up. Here are 1000 base steps of random actions held for 10
+# steps each, and a run that slides along walls into corners, from the same start in both
+# backends:
+
+# %%
+slide = torch.tensor([[1.0, 0.3], [0.2, 1.0], [-1.0, -0.4], [-0.3, 1.0], [1.0, -1.0], [-1.0, 1.0]], dtype=torch.float64)
+runs = {}
+starts = {"four-rooms": (4.0, 4.0), "maze": (0.0, 0.0), "large-maze": (12.0, 8.0)}
+for name in MAP_NAMES:
+    random_run = open_loop(name, starts[name], held_random_actions(1000, 10, seed=2))
+    sliding = open_loop(name, starts[name], torch.cat([slide.repeat_interleave(60, 0), held_random_actions(640, 10, seed=3)]))
+    runs[name] = sliding
+    print(f"{name:<11} largest distance between the backends over 1000 steps: random {random_run['max_distance']:.3f}, "
+          f"wall sliding {sliding['max_distance']:.3f}")
+
+# %%
+fig = backend_trajectories("maze", {"torch (batched)": runs["maze"]["torch"], "OGBench (MuJoCo)": runs["maze"]["ogbench"]})
+
+# %% [markdown]
+# ## Pixels
+#
+# OGBench's pixel observation is a 64 x 64 top-down render: the floor coloured by position,
+# grey walls, the goal hidden. Only the ball moves, so `PixelRenderer` keeps OGBench's own
+# render of the empty maze as a background and stamps a shaded disc where the camera sees the
+# ball, for $N$ positions at once. Top: MuJoCo; bottom: the batched renderer.
+
+# %%
+from fb_core.envs import PixelRenderer
+from fb_core.envs.ogbench_backend import render_ogbench
+from fb_core.plots.envs import pixel_frames
+
+xy = PointMaze("maze", num_envs=4, seed=3).pos
+ref = render_ogbench("maze", xy.double().numpy())
+ours = PixelRenderer("maze").render(xy).numpy()
+print(f"mean absolute difference over the frames: {np.abs(ours.astype(int) - ref.astype(int)).mean():.3f} of 255")
+fig = pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours})
+
+# %% [markdown]
+# ## Speed
+#
+# `python cli.py env bench` (or `benchmarks/env_bench.py`) measures base steps per second of
+# the batched model at $N$ = 1, 256 and 4096 next to one OGBench environment in the same run.
+# It is not run here (timings depend on the machine's load); on the 2-core development
+# machine, shared with other jobs, $N = 4096$ gave about 150 times one OGBench environment.
