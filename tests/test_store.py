@@ -219,3 +219,16 @@ def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path)
     for rid in finished:
         assert (store.run_dir(rid) / "train_calls.log").read_text().count("start") == 1
     assert summaries(store) == summaries(ref)
+
+
+def test_a_trainer_that_fails_leaves_runs_missing_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    prof = tiny_profile()
+    store = RunStore(tmp_path)
+    monkeypatch.setenv("FB_SYNTHETIC_FAIL_K", "10")
+    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    failed = {o["run_id"] for o in rep.failed}
+    assert failed and len(failed) < rep.missing
+    assert all(store.state(rid).status == "missing" for rid in failed)
+    monkeypatch.delenv("FB_SYNTHETIC_FAIL_K")
+    again = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    assert not again.failed and {o["run_id"] for o in again.outcomes} >= failed

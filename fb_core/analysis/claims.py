@@ -343,4 +343,4 @@ def all_claims(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dict]
     from fb_core.discrete.settings import discrete_settings
 
     prof = get_profile(profile)
-    return list(discrete_claims(discrete_settings(prof.name))) + continuous_claims(store, prof, backend)
+    return list(discrete_claims(discrete_settings(prof.name))) + continuous_claims(store, prof, backend=backend)

@@ -78,7 +78,12 @@ def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAUL
                              for rid, _, _ in todo]
                 return outcomes
             for rid, cfg, before in todo:
-                store.mark_complete(rid, cfg)
+                try:
+                    store.mark_complete(rid, cfg)
+                except (OSError, ValueError) as exc:  # no valid summary.json: stays missing
+                    outcomes.append({"run_id": rid, "outcome": "failed",
+                                     "detail": f"no valid summary after training: {type(exc).__name__}: {exc}"})
+                    continue
                 word = {"absent": "trained", "partial": "resumed"}.get(before, "retrained")
                 outcomes.append({"run_id": rid, "outcome": word, "detail": before})
     finally:

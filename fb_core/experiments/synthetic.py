@@ -5,7 +5,8 @@ networks. It is a real (if tiny) training loop: a seeded random walk of a "succe
 drifting towards a k-dependent target, checkpointed every ``checkpoint_every`` steps with
 its full RNG state, so that a killed run resumes to the same numbers as an uninterrupted one.
 
-Set ``FB_SYNTHETIC_STEP_SLEEP`` (seconds per step) to slow it down for kill tests; each
+Set ``FB_SYNTHETIC_STEP_SLEEP`` (seconds per step) to slow it down for kill tests, and
+``FB_SYNTHETIC_FAIL_K`` to a k to make runs with that k raise; each
 call appends a line to ``train_calls.log`` in the run folder so tests can count restarts."""
 
 from __future__ import annotations
@@ -78,6 +79,8 @@ def _train_one(cfg: SyntheticConfig, run_dir: Path, log) -> dict:
         fh.write(f"start {step}\n")
     sleep = float(os.environ.get("FB_SYNTHETIC_STEP_SLEEP", "0"))
     target = _target(cfg)
+    if os.environ.get("FB_SYNTHETIC_FAIL_K") == str(cfg.k):  # tests: a trainer that crashes
+        raise RuntimeError(f"synthetic failure at k={cfg.k}")
     while step < cfg.steps:
         value += 0.3 * (target - value) + 0.02 * float(rng.standard_normal())
         step += 1
