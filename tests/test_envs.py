@@ -277,3 +277,23 @@ def test_ogbench_backend_api_and_reset_protocol():
     assert torch.equal(ref.cell_of(ref.reset()), ours.cell_of(torch.as_tensor(ref.pos)))
     with pytest.raises(UsageError, match="inside a wall"):
         ref.reset_to(torch.tensor([[-4.0, 0.0]] * 3), torch.zeros(3, 2))
+
+
+def test_hundred_thousand_envs_in_one_step():
+    env = ActionRepeat(PointMaze("large-maze", num_envs=100_000, seed=0), 5)
+    res = env.step(torch.rand(100_000, 2, generator=torch.Generator().manual_seed(0)) * 2 - 1)
+    assert res.obs.shape == (100_000, 2) and res.reward.shape == (100_000,)
+    assert not env.in_wall(res.final_obs).any()
+
+
+def test_float32_default_close_to_float64():
+    e32 = PointMaze("maze", num_envs=2000, seed=9)
+    e64 = PointMaze("maze", num_envs=2000, seed=9, dtype=F64)
+    e64.reset_to(e32.pos.double(), e32.goal.double())
+    assert e32.pos.dtype == torch.float32 and e32.goal.dtype == torch.float32
+    for a in random_actions(2000, 50, seed=4, hold=10):
+        r32, r64 = e32.step(a), e64.step(a.double())
+        live = ~(r32.terminated | r32.truncated | r64.terminated | r64.truncated)
+        assert (r32.final_obs.double() - r64.final_obs)[live].abs().max() < 1e-3
+        e64.reset_to(e32.pos.double(), e32.goal.double())
+        e64.steps = e32.steps.clone()

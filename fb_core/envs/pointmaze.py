@@ -228,7 +228,7 @@ class PointMaze:
         pen, k = pen.max(dim=1)  # (M,)
         n = d.gather(1, k[:, None, None].expand(-1, 1, 2))[:, 0] / dist.gather(1, k[:, None]).clamp_min(1e-12)  # (M, 2)
         b = keep * pen  # (M,) corner constraint n . push >= b
-        if not bool((b > 0).any()):
+        if p.device.type == "cpu" and not bool((b > 0).any()):  # no corner: skip (no sync on GPU)
             return p + f
         ax, ay, ac = f[:, 0] != 0, f[:, 1] != 0, b > 0  # (M,) which constraints exist
         tiny = torch.full_like(b, 1e-12)
