@@ -256,7 +256,8 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
 def training_curves(curves, defaults, metric: str = "episodic_return"):
     """fig:supplement-training: mean (band: 95 % interval) over seeds of the return during
     training: (a) k = 1, default gamma, varying d; (b) k = 1, default d, varying gamma; (c)
-    default gamma and d, varying k."""
+    default gamma and d, varying k. Dashed: the random-action baseline of the same k (where the
+    metric rows carry ``random_<metric>``)."""
     curves = _state(curves, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.figure(1, 3, width=3.2, height=2.6)
@@ -272,6 +273,10 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
             h = np.array([a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg])
             ax.plot(x, y, color=c, label=f"{axis}={v:g}")
             ax.fill_between(x, y - h, y + h, color=c, alpha=0.2)
+            base = f"random_{metric}"
+            if any(base in r for r in select(sel, **{axis: v})):  # random actions held k steps
+                b = aggregate([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
+                ax.plot([a["step"] for a in b], [a["mean"] for a in b], color=c, ls="--", lw=0.8)
         ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
         if vals:
             ax.legend()
