@@ -164,6 +164,7 @@ class LocalExecutor:
 
     workers: int = 1
     device: str = "cpu"
+    heartbeat_s: float = 60.0  # a line every this many seconds while populations train
 
     def run(self, root, populations, backend, *, on_done, log) -> None:
         ctx = mp.get_context("spawn")
@@ -188,8 +189,11 @@ class LocalExecutor:
                 futures = {pool.submit(_worker_train, str(root), pop, backend, self.device): pop
                            for pop in populations}
                 pending = set(futures)
+                t0 = time.perf_counter()
                 while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    done, pending = wait(pending, timeout=self.heartbeat_s, return_when=FIRST_COMPLETED)
+                    if not done:
+                        log(f"{len(pending)} population(s) still to finish, {time.perf_counter() - t0:.0f} s elapsed")
                     for fut in done:
                         pop = futures[fut]
                         try:
