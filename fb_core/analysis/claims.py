@@ -137,6 +137,10 @@ def claim5(c: _Ctx) -> dict:
         best_default = max(s["mean"] for s in dflt.values())
         ok &= k1_best < best_default
         parts.append(f"best k=1 mean over all d and gamma {k1_best:.3g} vs best k>1 on the default slice {best_default:.3g}")
+    succ, rand = _by_k(c.default, "success_rate"), _by_k(c.default, "random_success_rate")
+    if any(s["n"] for s in rand.values()):  # how much of the effect random actions held k steps give
+        parts.append("default slice success vs random actions held k steps: " + ", ".join(
+            f"k={k}: {succ[k]['mean']:.2f} vs {rand[k]['mean']:.2f}" for k in succ if succ[k]["n"] and rand[k]["n"]))
     return _verdict(5, ok, "; ".join(parts))
 
 
