@@ -70,3 +70,15 @@ def test_sweep_with_nothing_missing_trains_nothing(tmp_path, capsys, monkeypatch
     monkeypatch.setattr(RunStore, "state", lambda self, rid: RunState(rid, "done", "complete"))
     assert cli.main(["sweep", "--profile", "reduced", "--runs-dir", str(tmp_path / "r")]) == 0
     assert "nothing to do" in capsys.readouterr().out
+
+
+def test_claims_json_lists_the_13_claims(tmp_path, capsys, monkeypatch):
+    import fb_core.analysis.claims_discrete as cd
+
+    monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
+        {"claim": n, "verdict": "holds", "evidence": "stub"} for n in (1, 2, 3)])
+    assert cli.main(["claims", "--profile", "reduced", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [c["claim"] for c in out] == list(range(1, 14))
+    assert all(set(c) == {"claim", "verdict", "evidence"} for c in out)
+    assert out[3]["verdict"] == "not yet reproduced" and "sweep --profile reduced" in out[3]["evidence"]
