@@ -74,6 +74,30 @@ def test_physics_equals_generic_3x3_form():
         assert torch.allclose(env.physics(xy, a), env.physics_generic(xy, a), atol=1e-12)
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, F64])
+def test_numpy_cpu_path_equals_torch_physics(dtype):
+    for map_name in MAP_NAMES:
+        env = PointMaze(map_name, num_envs=1, dtype=dtype)
+        xy, a = near_wall_states(env, 2000, seed=8)
+        xy, a = xy.to(dtype), a.to(dtype)
+        ours = torch.from_numpy(env.physics_numpy(xy.numpy(), a.numpy()))
+        assert ours.dtype == dtype
+        assert torch.allclose(ours, env.physics(xy, a), atol=1e-5 if dtype == torch.float32 else 1e-12)
+
+
+def test_numpy_and_torch_loops_give_the_same_episodes():
+    def run(numpy_on_cpu):
+        env = ActionRepeat(PointMaze("maze", num_envs=300, seed=2, max_steps=200, dtype=F64), 7)
+        env.base_env.numpy_on_cpu = numpy_on_cpu
+        out = []
+        for a in random_actions(300, 60, seed=3, dtype=F64):
+            r = env.step(a)
+            out.append(torch.cat([r.obs, r.final_obs, r.goal, r.reward[:, None], r.truncated[:, None].double()], 1))
+        return torch.stack(out)
+
+    assert torch.allclose(run(True), run(False), atol=1e-12)
+
+
 @pytest.mark.parametrize("map_name", MAP_NAMES)
 def test_reset_covers_every_free_cell_with_distinct_start_and_goal(map_name):
     env = PointMaze(map_name, num_envs=20000, seed=0)

@@ -128,6 +128,10 @@ class PointMaze:
         contact_residual: the contact factor c (see module docstring).
     """
 
+    #: On CPU, run the base-step loop through NumPy views (5-10x faster for small N); the torch
+    #: loop (used on GPU) gives the same numbers up to float rounding.
+    numpy_on_cpu = True
+
     def __init__(
         self,
         map_name: str,
@@ -171,6 +175,8 @@ class PointMaze:
         self._nbr_walls = torch.as_tensor(table.reshape(rows * cols, 8), dtype=dtype, device=self.device)  # (R*C, 8)
         h = MAZE_UNIT / 2
         self._corners = torch.tensor([[-h, -h], [h, -h], [-h, h], [h, h]], dtype=dtype, device=self.device)  # (4, 2)
+        self._nbr_walls_np = self._nbr_walls.cpu().numpy()
+        self._corners_np = self._corners.cpu().numpy()
 
         n = self.num_envs
         self.pos = torch.zeros(n, 2, dtype=dtype, device=self.device)  # (N, 2)
@@ -356,22 +362,25 @@ class PointMaze:
         """Apply ``action`` for up to k base steps (action repetition). An environment stops
         early when its episode ends (success or time limit, counted in base steps); the
         result describes the last state reached. k = 1 is ``step``."""
-        a = torch.as_tensor(action, device=self.device).to(self.dtype)
+        a = torch.as_tensor(action, device=self.device).detach().to(self.dtype)
         if a.shape != (self.num_envs, 2):
             raise UsageError(f"invalid action shape {tuple(a.shape)}: expected ({self.num_envs}, 2)")
         a = a.clamp(-1.0, 1.0)
         pos, goal, steps = self.pos, self.goal, self.steps
-        active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)  # (N,)
-        success = torch.zeros_like(active)
-        truncated = torch.zeros_like(active)
-        for _ in range(int(k)):
-            pos = torch.where(active[:, None], self.physics(pos, a), pos)  # (N, 2)
-            steps = steps + active.long()
-            hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
-            out = active & ~hit & (steps >= self.max_steps)
-            success |= hit
-            truncated |= out
-            active = active & ~hit & ~out
+        if self.device.type == "cpu" and self.numpy_on_cpu:  # the same loop in NumPy: less overhead per operation
+            pos, steps, success, truncated = self._repeat_numpy(pos, goal, steps, a, int(k))
+        else:
+            active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)  # (N,)
+            success = torch.zeros_like(active)
+            truncated = torch.zeros_like(active)
+            for _ in range(int(k)):
+                pos = torch.where(active[:, None], self.physics(pos, a), pos)  # (N, 2)
+                steps = steps + active.long()
+                hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
+                out = active & ~hit & (steps >= self.max_steps)
+                success |= hit
+                truncated |= out
+                active = active & ~hit & ~out
         final = pos
         done = success | truncated
         obs = final
@@ -398,6 +407,63 @@ class PointMaze:
             success=success,
             goal=goal,
         )
+
+    def _repeat_numpy(self, pos, goal, steps, a, k: int):
+        """``step_repeat``'s loop on CPU tensors through NumPy views (same numbers as the torch
+        loop up to float rounding; ``tests/test_envs.py`` checks it)."""
+        p, g, act = pos.numpy().copy(), goal.numpy(), a.numpy()
+        st = steps.numpy().copy()
+        n = p.shape[0]
+        active = np.ones(n, dtype=bool)
+        success = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        for _ in range(k):
+            idx = np.flatnonzero(active) if not active.all() else None
+            if idx is None:
+                p = self.physics_numpy(p, act)
+                st += 1
+                live_p, live_st = p, st
+            else:
+                if idx.size == 0:
+                    break
+                p[idx] = self.physics_numpy(p[idx], act[idx])
+                st[idx] += 1
+                live_p, live_st = p[idx], st[idx]
+            d = live_p - (g if idx is None else g[idx])
+            hit = (d * d).sum(axis=1) <= GOAL_TOL**2
+            out = ~hit & (live_st >= self.max_steps)
+            where = np.arange(n) if idx is None else idx
+            success[where[hit]] = True
+            truncated[where[out]] = True
+            active[where[hit | out]] = False
+        return torch.from_numpy(p), torch.from_numpy(st), torch.from_numpy(success), torch.from_numpy(truncated)
+
+    def physics_numpy(self, pos: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """``physics`` in NumPy (CPU): (M, 2), (M, 2) already clipped -> (M, 2)."""
+        dt = pos.dtype
+        p = pos + dt.type(ACTION_SCALE) * action
+        h = MAZE_UNIT / 2
+        j = np.floor((p[:, 0] + (OFFSET + h)) / MAZE_UNIT).astype(np.int64)
+        i = np.floor((p[:, 1] + (OFFSET + h)) / MAZE_UNIT).astype(np.int64)
+        rows, cols = self.shape
+        np.clip(i, 0, rows - 1, out=i)
+        np.clip(j, 0, cols - 1, out=j)
+        nb = self._nbr_walls_np[i * cols + j]  # (M, 8)
+        loc = p - np.stack([MAZE_UNIT * j - OFFSET, MAZE_UNIT * i - OFFSET], axis=1).astype(dt)  # (M, 2)
+        keep = dt.type(1.0 - self.contact_residual)
+        lo = np.maximum(BALL_RADIUS - (loc + h), 0) * nb[:, [0, 2]]
+        hi = np.maximum(BALL_RADIUS - (h - loc), 0) * nb[:, [1, 3]]
+        f = (keep * (lo - hi)).astype(dt)  # (M, 2) face pushes
+        d = loc[:, None, :] - self._corners_np  # (M, 4, 2)
+        dist = np.sqrt((d * d).sum(axis=-1))  # (M, 4)
+        pen = np.maximum(BALL_RADIUS - dist, 0) * nb[:, 4:]  # (M, 4)
+        rows_c = np.flatnonzero((pen > 0).any(axis=1))
+        out = p + f
+        if rows_c.size == 0:
+            return out.astype(dt)
+        # the few balls near a wall corner: the 2-D program of ``physics``
+        out[rows_c] = self.physics(torch.from_numpy(pos[rows_c]), torch.from_numpy(action[rows_c])).numpy()
+        return out.astype(dt)
 
     def __repr__(self) -> str:
         return f"PointMaze({self.map_name!r}, num_envs={self.num_envs}, device={str(self.device)!r})"
