@@ -273,11 +273,11 @@ def test_open_loop_1000_steps_with_wall_sliding_and_corners(map_name):
     ref.reset_to(torch.tensor([start], dtype=F64), far)
     traj_ours, traj_ref, contacts, one_step = [], [], [], []
     for a in actions:
-        prev_ref = ref.pos.copy()
+        prev_ref = ref.pos
         traj_ours.append(ours.step(a[None]).final_obs[0])
         traj_ref.append(ref.step(a[None]).final_obs[0])
         # one step of the torch model from MuJoCo's own state
-        p = torch.as_tensor(prev_ref, dtype=F64)
+        p = prev_ref
         one_step.append((ours.physics(p, a[None])[0] - traj_ref[-1]).abs().max().item())
         contacts.append(int(ours.contacts(p, a[None])[0]))
     traj_ours, traj_ref = torch.stack(traj_ours), torch.stack(traj_ref)

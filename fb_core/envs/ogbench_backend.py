@@ -108,13 +108,28 @@ class OGBenchPointMaze:
         self.extent = map_extent(map_name)
         self._walls = maze_map(map_name)
         self._pixel_env = None
-        self.pos = np.zeros((self.num_envs, 2))
-        self.goal = np.zeros((self.num_envs, 2))
-        self.steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._pos = np.zeros((self.num_envs, 2))
+        self._goal = np.zeros((self.num_envs, 2))
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self.reset()
 
+    @property
+    def pos(self) -> torch.Tensor:
+        """Current positions (N, 2)."""
+        return self._t(self._pos.copy())
+
+    @property
+    def goal(self) -> torch.Tensor:
+        """Current goals (N, 2)."""
+        return self._t(self._goal.copy())
+
+    @property
+    def steps(self) -> torch.Tensor:
+        """Base steps taken in the current episodes (N,)."""
+        return torch.as_tensor(self._steps.copy(), device=self.device)
+
     def _t(self, x) -> torch.Tensor:
-        return torch.as_tensor(np.asarray(x), dtype=self.dtype, device=self.device)
+        return torch.tensor(np.array(x), dtype=self.dtype, device=self.device)  # a copy
 
     def cell_of(self, xy) -> torch.Tensor:
         xy = torch.as_tensor(xy)
@@ -134,15 +149,15 @@ class OGBenchPointMaze:
         env.reset(options={"task_info": {"init_ij": (i, j), "goal_ij": (gi, gj)}})
         env.set_xy(start)
         env.set_goal(goal_xy=goal)
-        self.pos[n] = start
-        self.goal[n] = goal
-        self.steps[n] = 0
+        self._pos[n] = start
+        self._goal[n] = goal
+        self._steps[n] = 0
 
     def reset(self) -> torch.Tensor:
         start, goal = sample_tasks(self.free_cells.cpu(), self.num_envs, self.generator, torch.float64)
         for n in range(self.num_envs):
             self._set_episode(n, start[n].numpy(), goal[n].numpy())
-        return self._t(self.pos)
+        return self._t(self._pos)
 
     def reset_to(self, start_xy, goal_xy) -> torch.Tensor:
         start = np.broadcast_to(np.asarray(torch.as_tensor(start_xy, dtype=torch.float64).cpu()), (self.num_envs, 2))
@@ -154,7 +169,7 @@ class OGBenchPointMaze:
                 raise UsageError(f"invalid start {tuple(float(v) for v in xy)}: inside a wall of {self.map_name!r}")
         for n in range(self.num_envs):
             self._set_episode(n, start[n], goal[n])
-        return self._t(self.pos)
+        return self._t(self._pos)
 
     def step(self, action) -> StepResult:
         a = np.clip(np.asarray(torch.as_tensor(action, dtype=torch.float64).cpu()), -1.0, 1.0)
@@ -163,14 +178,14 @@ class OGBenchPointMaze:
         final = np.zeros((self.num_envs, 2))
         success = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
-        goal = self.goal.copy()
+        goal = self._goal.copy()
         for n, env in enumerate(self.envs):
             ob, reward, term, _, info = env.step(a[n])
             final[n] = ob
-            self.pos[n] = ob
-            self.steps[n] += 1
+            self._pos[n] = ob
+            self._steps[n] += 1
             success[n] = bool(info["success"])
-            truncated[n] = not success[n] and self.steps[n] >= self.max_steps
+            truncated[n] = not success[n] and self._steps[n] >= self.max_steps
         done = success | truncated
         if self.auto_reset and done.any():
             idx = np.nonzero(done)[0]
@@ -178,7 +193,7 @@ class OGBenchPointMaze:
             for m, n in enumerate(idx):
                 self._set_episode(n, start[m].numpy(), new_goal[m].numpy())
         return StepResult(
-            obs=self._t(self.pos.copy()),
+            obs=self._t(self._pos.copy()),
             final_obs=self._t(final),
             reward=self._t(success.astype(np.float64)),
             terminated=torch.as_tensor(success, device=self.device),
@@ -190,7 +205,7 @@ class OGBenchPointMaze:
     def render(self, xy=None, size: int = 64) -> torch.Tensor:
         """OGBench's 64 x 64 top-down pixel observation at positions xy (M, 2) (default: the
         current ones): (M, size, size, 3) uint8. Slow (MuJoCo on the CPU)."""
-        xy = self.pos if xy is None else np.asarray(torch.as_tensor(xy, dtype=torch.float64).cpu())
+        xy = self._pos if xy is None else np.asarray(torch.as_tensor(xy, dtype=torch.float64).cpu())
         return torch.as_tensor(render_ogbench(self.map_name, xy, size=size))
 
     def __repr__(self) -> str:

@@ -50,8 +50,8 @@ GOAL_TOL = 1.0
 #: Half-width of the uniform reset noise per axis (OGBench ``_noise * maze_unit / 4``).
 RESET_NOISE = 1.0
 #: Fraction of a wall penetration left after one step of MuJoCo's soft contact (mujoco 4.0.1,
-#: default solref/solimp, timestep 0.02 x 5, RK4). Measured in shared/reference/pointmaze.md;
-#: re-measured by ``tests/test_envs.py`` through ``ogbench_backend.measure_contact_residual``.
+#: default solref/solimp, timestep 0.02 x 5, RK4), measured by ``measure_contact_residual``: 0.1772152,
+#: the same for penetrations 0.01 to 0.28 (to 1e-13); re-measured in ``tests/test_envs.py``.
 CONTACT_RESIDUAL = 0.1772152
 #: OGBench's time limit (gymnasium registration of ``pointmaze-*-v0``), in base steps.
 MAX_STEPS = 1000
