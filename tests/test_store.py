@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from fb_core.errors import UsageError
-from fb_core.experiments import (SYNTHETIC_BACKEND, InlineExecutor, LocalExecutor, Profile, RunStore,
+from fb_core.experiments import (SYNTHETIC_BACKEND, LocalExecutor, Profile, RunStore,
                                  SlurmExecutor, Study, figure_label, plan_populations, profile_runs,
                                  run_id, status, status_counts, sweep)
 from fb_core.experiments.executors import train_population

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-import numpy as np
 from scipy import stats as sps
 
 from fb_core.analysis.stats import mean_ci, welch_t

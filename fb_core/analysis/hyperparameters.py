@@ -6,7 +6,6 @@ A test checks that every deviation has a reason and every reason a deviation."""
 
 from __future__ import annotations
 
-import dataclasses
 
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import profile_runs
