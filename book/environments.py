@@ -126,5 +126,6 @@ fig = pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours})
 #
 # `python cli.py env bench` (or `benchmarks/env_bench.py`) measures base steps per second of
 # the batched model at $N$ = 1, 256 and 4096 next to one OGBench environment in the same run.
-# It is not run here (timings depend on the machine's load); on the 2-core development
-# machine, shared with other jobs, $N = 4096$ gave about 150 times one OGBench environment.
+# It is not run here (timings depend on the machine's load). On the 2-core development
+# machine, shared with other jobs, $N = 4096$ gave 165 to 210 times the base steps per second
+# of one unwrapped OGBench environment (about 1.5 million against 7 to 8 thousand).

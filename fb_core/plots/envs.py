@@ -43,7 +43,10 @@ def _pairs(ax, starts, goals) -> None:
 def environments(map_names, tasks: dict | None = None):
     """fig:environments: one panel per map; ``tasks[name] = (starts (n, 2), goals (n, 2))``
     adds sample start/goal pairs (lines join each pair)."""
-    fig, axes = style.figure(1, len(map_names), width=3.0, height=3.0)
+    from fb_core.maps import maze_map
+
+    cols = [maze_map(name).shape[1] for name in map_names]
+    fig, axes = style.figure(1, len(map_names), width=3.0, height=3.0, gridspec_kw={"width_ratios": cols})
     for ax, name in zip(axes[0], map_names):
         draw_map(ax, name)
         if tasks and name in tasks:
