@@ -124,3 +124,37 @@ def test_fb_approaches_best_rank_d_approximation_of_exact_sr():
     assert err["relative"] < 0.08, err
     zero = realisation_error(np.zeros_like(M), M, d)
     assert zero["relative"] > 0.7
+
+
+def test_pixel_encoder_update_and_random_shift():
+    from fb_core.train.trainer import random_shift
+
+    shape = NetShape(obs_dim=0, d=4, hidden=8, ensemble=2, pixels=True, pixel_size=16, cnn_channels=4)
+    assert shape.feat_dim == 4 * 1 * 1
+    gens = [torch.Generator().manual_seed(s) for s in range(2)]
+    agent = FBAgent(shape, AgentHParams(), gens, gamma=0.95, lr_f=1e-3, lr_b=1e-3, lr_actor=1e-3, divergence_bound=1e5)
+    g = torch.Generator().manual_seed(0)
+    img = torch.randint(0, 256, (2 * 8, 16, 16, 3), generator=g, dtype=torch.uint8)
+    shifted = random_shift(img, torch.rand(16, 2, generator=g), pad=2)
+    assert shifted.shape == (16, 16, 16, 3)
+    centre = random_shift(img, torch.full((16, 2), 0.5), pad=2)  # offset 2 = no shift
+    assert torch.equal(centre, img.float())
+    obs = shifted.reshape(2, 8, 16, 16, 3)
+    nn_, nu = agent.noise_sizes(8)
+    noise = agent.split_noise(torch.randn(2, nn_, generator=g), torch.rand(2, nu, generator=g), 8)
+    enc0 = agent.model.flat["enc"].detach().clone()
+    m, active = agent.update(obs, torch.zeros(2, 8, 2), obs, noise, torch.ones(2, dtype=torch.bool))
+    assert active.all() and torch.isfinite(m["loss_fb"]).all()
+    assert not torch.equal(agent.model.flat["enc"], enc0)  # the FB loss trains the encoder
+
+
+def test_spectral_metrics_of_rank_one_and_identity():
+    from fb_core.train.diagnostics import spectral_metrics
+
+    gamma = torch.tensor([0.9, 0.9])
+    M = torch.stack([torch.zeros(6, 6), 50.0 * torch.eye(6)])  # rows: uniform softmax (rank 1) / one-hot (identity)
+    out = spectral_metrics(M, gamma)
+    assert float(out["stable_rank"][0]) == pytest.approx(1.0, abs=1e-6)
+    assert float(out["spectral_entropy"][0]) == pytest.approx(0.0, abs=1e-6)
+    assert float(out["stable_rank"][1]) == pytest.approx(6.0, rel=1e-4)
+    assert float(out["spectral_entropy"][1]) == pytest.approx(1.0, rel=1e-4)

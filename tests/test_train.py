@@ -158,3 +158,8 @@ def test_cli_trains_population_json(tmp_path):
     assert [x["k"] for x in rows] == [1, 3] and all(x["steps"] == 12 for x in rows)
     for key in ("success_rate", "random_success_rate", "episodic_return", "coverage", "diverged"):
         assert key in rows[0]
+
+
+def test_reward_inference_evaluation(tmp_path):
+    s = train_runs([tiny(seed=6, eval_z="reward", steps=12)], [tmp_path / "r"], progress=False)
+    assert 0.0 <= s[0]["success_rate"] <= 1.0

@@ -99,3 +99,21 @@ def realisation_error(M_hat: np.ndarray, M: np.ndarray, d: int) -> dict:
     err = float(np.linalg.norm(M_hat - M, 2))
     return {"error_2": err, "sigma_d1": s_next, "realisation_error": err - s_next,
             "norm_M": float(sigma[0]), "relative": (err - s_next) / float(sigma[0])}
+
+
+def realisation_sweep(env: str = "four-rooms", ds=(4, 8, 16, 32), ks=(1,), gamma: float = 0.9, resolution: int = 1,
+                      slip: float = 0.1, steps: int = 1000, batch: int = 512, lr: float = 2e-2, seed: int = 0) -> list[dict]:
+    """Tabular FB against the exact SR for every (k, d): one row per pair with
+    error_2 = ||M^ - M||_2, sigma_d1 = sigma_{d+1}(M), realisation_error, norm_M, relative."""
+    from fb_core.discrete import make_grid_mdp, policy_transition, repeat_transitions, successor_representation, uniform_policy
+
+    mdp = make_grid_mdp(env, resolution=resolution, slip=slip)
+    rows = []
+    for k in ks:
+        Pt = policy_transition(repeat_transitions(mdp.P, k), uniform_policy(mdp))
+        M = successor_representation(Pt, gamma)
+        for d in ds:
+            res = train_tabular_fb(Pt, gamma, d, steps=steps, batch=batch, lr=lr, seed=seed)
+            rows.append({"env": env, "k": int(k), "d": int(d), "gamma": float(gamma), "pairs": int(Pt.shape[0]),
+                         **realisation_error(res.M_hat, M, d)})
+    return rows

@@ -28,6 +28,7 @@ from fb_core.errors import UsageError
 
 ENVS = ("four-rooms", "maze", "large-maze")
 OBS_TYPES = ("state", "pixels")
+EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "full")
 CONFIG_VERSION = 1
 
@@ -112,6 +113,13 @@ class TrainConfig:
     eval_episodes: int = 50
     """Evaluation episodes with distinct random start and goal cells, the same for every agent
     (paper: 50)."""
+    eval_z: str = "goal"
+    """Task inference at evaluation: 'goal', z = proj(B(goal)) (ours; the paper's goal-reaching
+    tasks), or 'reward', z_R = proj(sum_i r(s_i) B(s_i)) over up to `reward_samples` replay states
+    with the sparse goal reward r (1 within the goal radius); falls back to 'goal' when no replay
+    state is rewarded."""
+    reward_samples: int = 10_000
+    """Replay states used for reward inference (ours)."""
     eval_seed: int = 12345
     """Seed of the evaluation episodes (ours; shared by all runs so episodes are identical)."""
     checkpoint_interval: int = 20_000
@@ -134,9 +142,10 @@ def validate_config(cfg: TrainConfig) -> None:
     """Raise UsageError on an invalid field (called by TrainConfig itself)."""
     validate.choice("env", cfg.env, ENVS)
     validate.choice("obs", cfg.obs, OBS_TYPES)
+    validate.choice("eval_z", cfg.eval_z, EVAL_Z)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
-                 "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch"):
+                 "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):
         value = getattr(cfg, name)
         if isinstance(value, bool) or not isinstance(value, int):
             raise UsageError(f"invalid {name} {value!r}: must be an integer >= 1")

@@ -243,6 +243,8 @@ class PopulationTrainer:
         model = self.agent.model
         goals = self.eval_goals.to(self.device).expand(G, -1, -1)  # (G, E, 2)
         z_goal = model.goal_z(self.model_features(goals))  # (G, E, d)
+        if c.eval_z == "reward":
+            z_goal = self.reward_z(goals, z_goal)
 
         def policy(t, obs, running):
             return model.act(self.model_features(obs.to(self.device)), z_goal).cpu()
@@ -276,6 +278,21 @@ class PopulationTrainer:
             self.acc[m].zero_()
         self.acc_n = 0
         return rows
+
+    @torch.no_grad()
+    def reward_z(self, goals: torch.Tensor, fallback: torch.Tensor) -> torch.Tensor:
+        """Reward inference z_R = proj(sum_i r(s_i) B(s_i)) over replay states s_i (a fixed
+        deterministic subsample), r = 1 within the goal radius: goals (G, E, 2) -> (G, E, d);
+        `fallback` where no replay state is rewarded."""
+        from fb_core.envs import GOAL_TOL
+
+        R = min(self.c.reward_samples, self.buffer.size)
+        idx = torch.linspace(0, self.buffer.size - 1, R, device=self.device).long().expand(self.G, R)
+        xy = self.buffer.gather("next_obs", idx)  # (G, R, 2)
+        B = backward_net(self.agent.params["B"], self.model_features(xy))  # (G, R, d)
+        r = (torch.cdist(goals, xy) <= GOAL_TOL).float()  # (G, E, R)
+        z = project(r @ B)  # (G, E, d)
+        return torch.where((r.sum(-1) > 0).unsqueeze(-1), z, fallback)
 
     # ------------------------------------------------------------------ checkpoints
     def member_checkpoint(self, g: int) -> dict:

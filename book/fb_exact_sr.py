@@ -1,0 +1,77 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # FB against the exact successor representation
+#
+# A correctness check of the FB losses used by the continuous agent (`fb_core/fb/losses.py`),
+# on a finite MDP where the SR is known exactly: the Four-Rooms gridworld
+# (`fb_core.discrete`, resolution 1, slip 0.1, four actions), the uniform random policy, the
+# $k$-repeat chain $\tilde P^\pi$ over state-action pairs and $M = (I - \gamma \tilde P^\pi)^{-1}$.
+#
+# **Setting.** One-hot inputs, so $F$ and $B$ are tables in $\mathbb{R}^{|S||A| \times d}$; no
+# actor and no $z$ (the policy is fixed). Transitions are *sampled*: $x_i \sim \rho$ (uniform
+# over pairs), $x'_i \sim \tilde P^\pi(x_i, \cdot)$. The loss is the agent's FB loss plus the
+# orthonormality loss (coefficient 1), with target networks (Polyak 0.05) and Adam; the columns
+# of the measure matrix are the sampled pairs themselves, so that its fixed point is
+# $M = I + \gamma \tilde P^\pi M$.
+#
+# **Data-distribution normalisation.** FB learns a density with respect to the data
+# distribution, $F(x)^\top B(y) \approx M(x, y) / \rho(y)$, so the model's SR matrix is
+# $\hat M = F B^\top \operatorname{diag}(\rho)$. The **realisation error** (paper, Definition
+# "FB Realization Error") is
+# $\epsilon_{\text{real}} = \|\hat M - M\|_2 - \sigma_{d+1}(M) \ge 0$:
+# how far FB is from the best rank-$d$ approximation (Eckart-Young-Mirsky: the truncated SVD
+# has spectral error exactly $\sigma_{d+1}$). With $\rho$ uniform the FB loss is a
+# (bootstrapped) Frobenius regression, whose direct optimum is that truncated SVD.
+#
+# The unit test `tests/test_fb.py::test_fb_approaches_best_rank_d_approximation_of_exact_sr`
+# asserts $\epsilon_{\text{real}} < 0.08\,\|M\|_2$ at $d = 16$, $\gamma = 0.9$ (measured
+# about 0.02-0.03).
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %%
+from fb_core.fb.tabular import realisation_sweep
+
+settings = {
+    "reduced": dict(ds=(4, 8, 16, 32), ks=(1,), steps=1000),
+    "full": dict(ds=(2, 4, 8, 16, 32, 64, 96), ks=(1, 5), steps=4000),
+}[profile]
+rows = realisation_sweep(gamma=0.9, **settings)
+print(f"profile: {profile}; gamma = 0.9, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 transitions")
+print(f"{'k':>3} {'d':>4} {'||M^-M||_2':>11} {'sigma_d+1':>10} {'eps_real':>9} {'eps/||M||':>10}")
+for r in rows:
+    print(f"{r['k']:>3} {r['d']:>4} {r['error_2']:>11.3f} {r['sigma_d1']:>10.3f} {r['realisation_error']:>9.3f} {r['relative']:>10.3f}")
+
+# %%
+import matplotlib.pyplot as plt
+
+fig, ax = plt.subplots(figsize=(4.2, 3.0))
+for k in sorted({r["k"] for r in rows}):
+    sel = [r for r in rows if r["k"] == k]
+    ds = [r["d"] for r in sel]
+    ax.plot(ds, [r["error_2"] for r in sel], "o-", label=f"FB $\\|\\hat M - M\\|_2$, k={k}")
+    ax.plot(ds, [r["sigma_d1"] for r in sel], "k--" if k == 1 else "k:", label=f"$\\sigma_{{d+1}}(M)$ (best rank d), k={k}")
+ax.set_xscale("log", base=2)
+ax.set_xlabel("embedding dimension d")
+ax.set_ylabel("spectral-norm error")
+ax.set_title(f"tabular FB vs exact SR ({profile} profile)")
+ax.legend(fontsize=7)
+fig.tight_layout()
+
+# %% [markdown]
+# FB's error follows the best rank-$d$ error $\sigma_{d+1}(M)$ closely; the gap is the
+# realisation error of the table above (a few percent of $\|M\|_2 = 1/(1-\gamma) = 10$). It
+# comes from the finite number of Adam steps, the sampled (noisy) batches and the bootstrapped
+# target: the FB loss regresses on its own target network rather than on $M$ itself.
