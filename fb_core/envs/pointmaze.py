@@ -14,7 +14,11 @@ environments. The geometry and dynamics are OGBench 1.2.2's ``pointmaze`` (files
   ``CONTACT_RESIDUAL``, along the contact normal. With several contacts (corners, seams
   between boxes) the push is the smallest one that gives each contact at least its
   single-contact push along its normal (``PointMaze.physics``): the per-axis max of the
-  pushes in a concave corner, the face push alone at a seam. One step moves the ball at
+  pushes in a concave corner, the face push alone at a seam. (A per-axis max over all
+  boxes, as first proposed in shared/reference/pointmaze.md, snags the ball on the corner of
+  the next box when it slides along a flat wall made of two boxes: 2.0 off MuJoCo's
+  trajectory within 60 steps; the minimal push stays within 0.16 over 1000 steps, and halves
+  the mean one-step error at multiple contacts, 0.005 against 0.011.) One step moves the ball at
   most 0.2 * sqrt(2) and the radius is below half a cell, so only the 3 x 3 cells around the
   ball's cell can touch it;
 - success when ||xy - goal|| <= 1.0 after the step; reward 1 at success, else 0; the episode
@@ -126,6 +130,13 @@ class PointMaze:
             finished environments stay as they are until ``reset``/``reset_to``.
         dtype: float dtype of positions (float32; float64 for agreement checks at 1e-6).
         contact_residual: the contact factor c (see module docstring).
+
+    Attributes: ``num_envs``, ``device``, ``map_name``, ``dtype``, ``max_steps``, ``shape``
+    (rows, cols), ``walls`` (R, C) bool, ``free_cells`` (F, 2) long, ``bounds`` (xmin, xmax,
+    ymin, ymax) of the arena enclosed by the outer wall ring (every reachable position lies
+    inside; the RBF grid spans it), ``extent`` the whole map with its outer walls, ``pos``
+    (N, 2), ``goal`` (N, 2), ``steps`` (N,) base steps of the current episodes, ``generator``.
+    ``truncated`` is set when the time limit is reached without success (success wins).
     """
 
     #: On CPU, run the base-step loop through NumPy views (5-10x faster for small N); the torch
