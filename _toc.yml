@@ -2,6 +2,7 @@
 format: jb-book
 root: book/intro
 chapters:
+  - file: book/environments
   - file: book/discrete_spectra
   - file: book/cover_discrete
   - file: book/theory
