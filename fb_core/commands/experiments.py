@@ -60,9 +60,12 @@ def status_cmd(args) -> int:
     profile, only, store = _common(args)
     rows = status(profile, store, only)
     counts = status_counts(rows)
+    todo = sum(r["steps"] for r in rows if r["status"] == "missing")
+    estimate = {"missing_agent_updates": todo, "assumed_agent_updates_per_s": profile.agent_updates_per_s,
+                "estimated_seconds": todo / profile.agent_updates_per_s}
     if args.json:
         print(json.dumps({"profile": profile.name, "runs_dir": str(store.root), "counts": counts,
-                          "runs": rows}, indent=1))
+                          "estimate": estimate, "runs": rows}, indent=1))
         return 0
     print(f"profile {profile.name}: {len(rows)} runs in {store.root}")
     print(f"{'run id':16}  {'status':8}  {'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
@@ -70,6 +73,9 @@ def status_cmd(args) -> int:
         print(f"{r['run_id']:16}  {r['status']:8}  {r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
     print(", ".join(f"{n} {s}" for s, n in counts.items()))
+    if todo:
+        print(f"missing: {todo:.3g} agent-updates, about {estimate['estimated_seconds'] / 60:.0f} min at "
+              f"{profile.agent_updates_per_s:g} agent-updates/s (the profile's assumed throughput)")
     return 0
 
 
