@@ -232,3 +232,33 @@ def test_a_trainer_that_fails_leaves_runs_missing_and_the_sweep_goes_on(tmp_path
     monkeypatch.delenv("FB_SYNTHETIC_FAIL_K")
     again = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
     assert not again.failed and {o["run_id"] for o in again.outcomes} >= failed
+
+
+CONCURRENT_SCRIPT = """
+import sys
+from fb_core.experiments import SYNTHETIC_BACKEND, InlineExecutor, RunStore, sweep
+sys.path.insert(0, {tests!r})
+from test_store import tiny_profile
+sweep(tiny_profile(steps=20), store=RunStore(sys.argv[1]), executor=InlineExecutor(),
+      backend=SYNTHETIC_BACKEND, max_population=1, progress=False)
+"""
+
+
+def test_two_concurrent_sweeps_train_every_run_exactly_once(tmp_path):
+    env = {**os.environ, "FB_SYNTHETIC_STEP_SLEEP": "0.005", "PYTHONPATH": str(REPO)}
+    cmd = [sys.executable, "-c", CONCURRENT_SCRIPT.format(tests=str(REPO / "tests")), str(tmp_path)]
+    procs = [subprocess.Popen(cmd, env=env) for _ in range(2)]
+    assert [p.wait(timeout=120) for p in procs] == [0, 0]
+    store = RunStore(tmp_path)
+    prof = tiny_profile(steps=20)
+    assert status_counts(status(prof, store, backend=SYNTHETIC_BACKEND))["done"] == len(store.complete_ids()) == 9
+    for rid in store.complete_ids():
+        assert (store.run_dir(rid) / "train_calls.log").read_text().count("start") == 1, rid
+
+
+def test_a_diverged_run_is_complete_and_reported_as_diverged(tmp_path):
+    cfg = SYNTHETIC_BACKEND.make("reduced", {"k": 1, "gamma": 0.999, "seed": 2, "steps": 10})
+    out = train_population(tmp_path, [cfg], backend=SYNTHETIC_BACKEND, log=lambda m: None)
+    assert out[0]["outcome"] == "trained"
+    state = RunStore(tmp_path).state(run_id(cfg))
+    assert state.status == "diverged" and state.detail == "complete"
