@@ -63,12 +63,12 @@ def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAUL
             before = store.prepare(rid)
             todo.append((rid, cfg, before))
         if todo:
-            objs = [backend.from_dict(cfg) for _, cfg, _ in todo]
-            for (rid, cfg, _), obj in zip(todo, objs):
-                if backend.to_dict(obj) != dict(cfg):
-                    raise ValueError(f"run {rid}: the trainer resolves its configuration differently "
-                                     "now than when the sweep was planned (trainer defaults changed?)")
             try:
+                objs = [backend.from_dict(cfg) for _, cfg, _ in todo]
+                for (rid, cfg, _), obj in zip(todo, objs):
+                    if backend.to_dict(obj) != dict(cfg):
+                        raise ValueError(f"run {rid}: the trainer resolves its configuration differently "
+                                         "now than when the sweep was planned (trainer code changed?)")
                 backend.train()(objs, [store.run_dir(rid) for rid, _, _ in todo], device=device,
                                 progress=progress, log=log)
             except Exception as exc:  # a failed population must not stop the sweep
