@@ -130,8 +130,9 @@ REDUCED = Profile(
               "195 base steps: claim 11), and with study k gives three gamma at k = 1 (claim 8). "
               "k = 1 at 0.999 also matches k = 50 at 0.95 (horizon 1000 against 975)"),
         Study("pixels", (), (0,), (12,),
-              "no image runs: a CNN update on 64x64 images costs tens of times a state update "
-              "on this CPU, beyond the budget (claim 12 is left to the full profile)"),
+              "no image runs: four conv layers over 64x64x3 images (forward and backward, for F, B "
+              "and the actor) cost far more per update than the small state networks, and this "
+              "budget has no room left (not measured; claim 12 is left to the full profile)"),
         Study("coverage", _grid(env=("large-maze",), k=(1, 3, 10, 50), gamma=(0.95,), d=(50,),
                                 steps=(2000,)),
               (0,), (13,),
@@ -160,7 +161,7 @@ REDUCED = Profile(
         "d values": "25, 50, 100 and only at k = 1, where claim 7 is made",
         "gamma values": "0.95, 0.995 (horizon match for claim 11) and 0.999; 0.9 and 0.99 dropped",
         "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
-        "image runs": "none: too costly on this CPU",
+        "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
         "agent updates": "about 14 minutes of training at the 167 agent-updates/s a probe measured "
                          "for small populations on this 2-core CPU",
