@@ -67,6 +67,7 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     store = RunStore(tmp_path)
     pending = continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)
     assert [c["claim"] for c in pending] == list(range(4, 14)) and {c["verdict"] for c in pending} == {NOT_YET}
+    assert [c["claim"] for c in continuous_claims(store, prof, claims=[5, 13], backend=SYNTHETIC_BACKEND)] == [5, 13]
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
     res = {c["claim"]: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     allowed = {"holds", "does not hold", "not testable at this budget"}
