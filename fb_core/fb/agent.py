@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import torch
 
 from fb_core.fb.layers import project
-from fb_core.fb.losses import fb_loss, measure, orth_loss
+from fb_core.fb.losses import fb_loss, measure, measure_diag, orth_loss
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
 from fb_core.fb.optim import BatchedAdam
@@ -159,11 +159,12 @@ class FBAgent:
             Ft = forward_net(self.target["F"], fn, a_next, z)  # (G, K, N, d)
             Bt = backward_net(self.target["B"], fn)  # (G, N, d)
             T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
+            T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
         F = forward_net(p["F"], f_obs, action, z)  # (G, K, N, d)
         Bn = backward_net(p["B"], f_next)  # (G, N, d)
         M = measure(F, Bn)  # (G, K, N, N)
         discount = self.gamma[:, None].expand(-1, N)  # (G, N)
-        l_fb, offdiag, diag = fb_loss(M, T, discount)
+        l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
         l_orth, orth_err = orth_loss(Bn)
         # actor: F detached, features detached
         fo = f_obs.detach()

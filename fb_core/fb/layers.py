@@ -99,6 +99,19 @@ def linear(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
     return y.view(G, K, -1, fout)
 
 
+def linear_shared(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
+    """The same input for all K copies: x (G, N, in) -> (G, K, N, out) with one (N, in) x
+    (in, K * out) product per member (no K-fold copy of the input)."""
+    w, b = p[f"{name}.w"], p[f"{name}.b"]
+    G, K, fin, fout = w.shape
+    if K == 1:
+        return linear(p, name, x.unsqueeze(1))
+    wk = w.permute(0, 2, 1, 3).reshape(G, fin, K * fout)  # (G, in, K*out)
+    bk = b.permute(0, 2, 1, 3).reshape(G, 1, K * fout)  # (G, 1, K*out)
+    y = torch.baddbmm(bk, x, wk)  # (G, N, K*out)
+    return y.view(G, -1, K, fout).transpose(1, 2)  # (G, K, N, out)
+
+
 def layernorm(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.Tensor:
     """LayerNorm over the last dim with per-network affine (G, K, 1, h)."""
     return nnf.layer_norm(x, x.shape[-1:], eps=eps) * p[f"{name}.g"] + p[f"{name}.b"]

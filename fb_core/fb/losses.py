@@ -22,19 +22,25 @@ from __future__ import annotations
 import torch
 
 
-def _offdiag_mask(N: int, device) -> torch.Tensor:
-    return ~torch.eye(N, dtype=torch.bool, device=device)  # (N, N)
-
-
-def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor):
-    """M (G, K, N, N) with grad, T (G, N, N) target, discount (G, N) per row.
+def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor, M_diag: torch.Tensor | None = None,
+            T_diag: torch.Tensor | None = None):
+    """M (G, K, N, N) with grad, T (G, N, N) target, discount (G, N) per row; optionally the
+    diagonals M_diag (G, K, N) (computed as F_i . B_i, cheaper to differentiate than
+    M.diagonal()) and T_diag (G, N).
     Returns (loss (G,), offdiag (G,), diag (G,)): offdiag and diag are the means over K of
-    1/2 mean_{i!=j}(M - gamma T)^2 and mean_i M_ii; loss = K * (offdiag - diag)."""
+    1/2 mean_{i!=j}(M - gamma T)^2 and mean_i M_ii; loss = K * (offdiag - diag).
+    The off-diagonal sum is computed as the full sum minus the diagonal's (no N x N mask)."""
     G, K, N, _ = M.shape
-    off = _offdiag_mask(N, M.device)
-    diff = M - discount[:, None, :, None] * T[:, None]  # (G, K, N, N)
-    offdiag = 0.5 * (diff.square() * off).sum(dim=(-2, -1)) / (N * (N - 1))  # (G, K)
-    diag = M.diagonal(dim1=-2, dim2=-1).mean(dim=-1)  # (G, K)
+    if M_diag is None:
+        M_diag = M.diagonal(dim1=-2, dim2=-1)
+    if T_diag is None:
+        T_diag = T.diagonal(dim1=-2, dim2=-1)
+    gT = discount[:, :, None] * T  # (G, N, N)
+    diff = M - gT[:, None]  # (G, K, N, N)
+    ddiff = M_diag - (discount * T_diag)[:, None]  # (G, K, N)
+    off_sum = diff.square().sum(dim=(-2, -1)) - ddiff.square().sum(dim=-1)  # (G, K)
+    offdiag = 0.5 * off_sum / (N * (N - 1))  # (G, K)
+    diag = M_diag.mean(dim=-1)  # (G, K)
     loss = (offdiag - diag).sum(dim=1)  # (G,)
     return loss, offdiag.mean(dim=1), diag.mean(dim=1)
 
@@ -43,13 +49,19 @@ def orth_loss(B: torch.Tensor):
     """B (G, N, d) -> (loss (G,), orth_error (G,)) as in the module docstring."""
     G, N, d = B.shape
     C = B @ B.transpose(1, 2)  # (G, N, N)
-    off = _offdiag_mask(N, B.device)
-    offdiag = (C.square() * off).sum(dim=(-2, -1)) / (N * (N - 1))  # (G,)
-    diag = C.diagonal(dim1=-2, dim2=-1).mean(dim=-1)  # (G,)
+    c_diag = B.square().sum(-1)  # (G, N) = C_ii
+    offdiag = (C.square().sum(dim=(-2, -1)) - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
+    diag = c_diag.mean(dim=-1)  # (G,)
     loss = offdiag - 2.0 * diag
     return loss, loss + d
 
 
 def measure(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     """F (G, K, N, d), B (G, M, d) -> (G, K, N, M), entries F_k(row i) . B(col j)."""
-    return torch.einsum("gknd,gmd->gknm", F, B)
+    G, K, N, d = F.shape
+    return torch.bmm(F.reshape(G, K * N, d), B.transpose(1, 2)).view(G, K, N, B.shape[1])
+
+
+def measure_diag(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
+    """The diagonal of `measure` for M = N: F (G, K, N, d), B (G, N, d) -> (G, K, N)."""
+    return (F * B.unsqueeze(1)).sum(-1)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import torch
 
-from fb_core.fb.layers import ParamSpec, conv2d, expand_k, layernorm, linear, project
+from fb_core.fb.layers import ParamSpec, conv2d, layernorm, linear, linear_shared, project
 
 ACTION_DIM = 2
 
@@ -59,7 +59,8 @@ def _embedding(spec: ParamSpec, name: str, fan_in: int, h: int, copies: int) -> 
 
 
 def _embed(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
-    return torch.relu(linear(p, f"{name}.l1", torch.tanh(layernorm(p, f"{name}.ln", linear(p, f"{name}.l0", x)))))
+    """x (G, N, in), shared by the K copies -> (G, K, N, h/2)."""
+    return torch.relu(linear(p, f"{name}.l1", torch.tanh(layernorm(p, f"{name}.ln", linear_shared(p, f"{name}.l0", x)))))
 
 
 def param_specs(shape: NetShape) -> dict[str, ParamSpec]:
@@ -123,9 +124,8 @@ def backward_net(p: dict, obs: torch.Tensor) -> torch.Tensor:
 
 def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
     """F: obs (G, N, o), action (G, N, 2), z (G, N, d) -> (G, K, N, d)."""
-    K = p["F.out.w"].shape[1]
-    sa = expand_k(torch.cat([obs, action], dim=-1), K)  # (G, K, N, o+2)
-    sz = expand_k(torch.cat([obs, z], dim=-1), K)  # (G, K, N, o+d)
+    sa = torch.cat([obs, action], dim=-1)  # (G, N, o+2)
+    sz = torch.cat([obs, z], dim=-1)  # (G, N, o+d)
     x = torch.cat([_embed(p, "F.sa", sa), _embed(p, "F.sz", sz)], dim=-1)  # (G, K, N, h)
     x = torch.relu(linear(p, "F.h0", x))
     return linear(p, "F.out", x)  # (G, K, N, d)
@@ -133,9 +133,8 @@ def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tenso
 
 def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
     """Deterministic action mu(s, z): obs (G, N, o), z (G, N, d) -> (G, N, 2) in [-1, 1]."""
-    s = obs.unsqueeze(1)  # (G, 1, N, o)
-    sz = torch.cat([obs, z], dim=-1).unsqueeze(1)  # (G, 1, N, o+d)
-    x = torch.cat([_embed(p, "A.s", s), _embed(p, "A.sz", sz)], dim=-1)  # (G, 1, N, h)
+    sz = torch.cat([obs, z], dim=-1)  # (G, N, o+d)
+    x = torch.cat([_embed(p, "A.s", obs), _embed(p, "A.sz", sz)], dim=-1)  # (G, 1, N, h)
     x = torch.relu(linear(p, "A.h0", x))
     return torch.tanh(linear(p, "A.out", x)).squeeze(1)  # (G, N, 2)
 

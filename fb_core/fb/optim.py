@@ -22,17 +22,24 @@ class BatchedAdam:
     @torch.no_grad()
     def step(self, grads: dict[str, torch.Tensor], active: torch.Tensor) -> None:
         """grads: name -> (G, K, ...); active (G,) bool."""
+        all_active = bool(active.all())  # fast path without masks (one host sync)
         self.t = self.t + active.to(self.t.dtype)
         bc1 = (1.0 - self.b1 ** self.t).clamp_min(1e-30)  # (G,)
         bc2 = (1.0 - self.b2 ** self.t).clamp_min(1e-30)  # (G,)
         for n, p in self.params.items():
             g = grads[n]
             view = (-1,) + (1,) * (p.dim() - 1)
-            a = active.view(view)
-            m = torch.where(a, self.b1 * self.m[n] + (1.0 - self.b1) * g, self.m[n])
-            v = torch.where(a, self.b2 * self.v[n] + (1.0 - self.b2) * g * g, self.v[n])
+            # the same arithmetic on both paths, so masking never changes an active member's numbers
+            m = self.m[n] * self.b1 + g * (1.0 - self.b1)
+            v = self.v[n] * self.b2 + (g * g) * (1.0 - self.b2)
             upd = (self.lr / bc1).view(view) * m / ((v / bc2.view(view)).sqrt() + self.eps)
-            p.copy_(torch.where(a, p - upd, p))
+            if all_active:
+                p.sub_(upd)
+            else:
+                a = active.view(view)
+                m = torch.where(a, m, self.m[n])
+                v = torch.where(a, v, self.v[n])
+                p.copy_(torch.where(a, p - upd, p))
             self.m[n], self.v[n] = m, v
 
     def state(self) -> dict:
