@@ -45,8 +45,8 @@ profile = "reduced"
 from fb_core.fb.tabular import realisation_sweep
 
 settings = {
-    "reduced": dict(ds=(4, 8, 16, 32), ks=(1,), steps=1000),
-    "full": dict(ds=(2, 4, 8, 16, 32, 64, 96), ks=(1, 5), steps=4000),
+    "reduced": dict(ds=(8, 16, 32), ks=(1,), steps=2000),
+    "full": dict(ds=(4, 8, 16, 32, 64), ks=(1, 5), steps=6000),
 }[profile]
 rows = realisation_sweep(gamma=0.9, **settings)
 print(f"profile: {profile}; gamma = 0.9, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 transitions")
@@ -71,7 +71,11 @@ ax.legend(fontsize=7)
 fig.tight_layout()
 
 # %% [markdown]
-# FB's error follows the best rank-$d$ error $\sigma_{d+1}(M)$ closely; the gap is the
-# realisation error of the table above (a few percent of $\|M\|_2 = 1/(1-\gamma) = 10$). It
-# comes from the finite number of Adam steps, the sampled (noisy) batches and the bootstrapped
-# target: the FB loss regresses on its own target network rather than on $M$ itself.
+# FB's spectral error follows the best rank-$d$ error $\sigma_{d+1}(M)$; the gap is the
+# realisation error of the table above, a few percent of $\|M\|_2 = 1/(1-\gamma) = 10$ or
+# less. Where it is larger it has two visible causes (measured while writing this page):
+# at small $d$ the bootstrapped loss converges slowly (at $d = 4$ the relative error was 0.48
+# after 1000 steps, 0.09 after 2500, 0.005 after 3000); at larger $d$ the small singular
+# directions are estimated from sampled batches with a constant Adam step, which leaves a
+# noise floor (at $d = 32$ about 0.06 after 1000 to 3000 steps, whatever the step count).
+# The test uses $d = 16$, where neither effect dominates.

@@ -48,8 +48,20 @@ class TabularFBResult:
 
 def train_tabular_fb(Pt: np.ndarray, gamma: float, d: int, *, steps: int = 3000, batch: int = 512,
                      lr: float = 1e-2, tau: float = 0.05, orth_coef: float = 1.0, seed: int = 0,
-                     rho: np.ndarray | None = None) -> TabularFBResult:
-    """Train tabular F, B on transitions sampled from the chain Pt (SA x SA, rows sum to 1)."""
+                     rho: np.ndarray | None = None, threads: int | None = 1) -> TabularFBResult:
+    """Train tabular F, B on transitions sampled from the chain Pt (SA x SA, rows sum to 1).
+    `threads`: torch CPU threads during training (restored after); the matrices are tiny, and
+    one thread is the fastest (on a loaded 2-core machine, two were 10x slower)."""
+    old_threads = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    try:
+        return _train_tabular_fb(Pt, gamma, d, steps, batch, lr, tau, orth_coef, seed, rho)
+    finally:
+        torch.set_num_threads(old_threads)
+
+
+def _train_tabular_fb(Pt, gamma, d, steps, batch, lr, tau, orth_coef, seed, rho) -> TabularFBResult:
     n = Pt.shape[0]
     gen = torch.Generator().manual_seed(int(seed))
     rho_t = torch.full((n,), 1.0 / n, dtype=torch.float64) if rho is None else torch.as_tensor(rho, dtype=torch.float64)
