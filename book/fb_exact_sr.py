@@ -79,3 +79,40 @@ fig.tight_layout()
 # directions are estimated from sampled batches with a constant Adam step, which leaves a
 # noise floor (at $d = 32$ about 0.06 after 1000 to 3000 steps, whatever the step count).
 # The test uses $d = 16$, where neither effect dominates.
+
+# %% [markdown]
+# ## Definitions used by the continuous FB runs
+#
+# The continuous trainer (`fb_core/train`) logs these at every evaluation; the code is the
+# reference (`fb_core/train/diagnostics.py`, `fb_core/fb/losses.py`). On a batch of $N$
+# replay transitions $(s_i, a_i, s'_i)$ of the member (its training exploration protocol):
+#
+# - **FB loss terms**: $\tfrac12 \operatorname{mean}_{i \ne j} (M_{ij} - \gamma T_{ij})^2$
+#   (off-diagonal) and $\operatorname{mean}_i M_{ii}$ (diagonal), with
+#   $M_{ij} = F(s_i, a_i, z_i)^\top B(s'_j)$ and the target
+#   $T_{ij} = \min_k \bar F_k(s'_i, a'_i, z_i)^\top \bar B(s'_j)$.
+# - **Orthonormality error**: $\operatorname{mean}_{i \ne j} (B_i^\top B_j)^2 - 2 \operatorname{mean}_i \|B_i\|^2 + d$,
+#   an unbiased estimate of $\|\mathbb{E}[B B^\top] - I\|_F^2$.
+# - **Bellman errors** for the evaluation goals: row $i$ gets $z_i = \operatorname{proj}(B(g_{i \bmod 50}))$,
+#   $Q(s, a) = \min_k F_k(s, a, z_i)^\top z_i$, FB's implicit reward
+#   $r_z(s') = B(s')^\top \Sigma^+ z$ with $\Sigma = \operatorname{mean}_j B(s'_j) B(s'_j)^\top$
+#   (the reward whose $\mathbb{E}_\rho[B r]$ is $z$), and
+#   $\delta_i = Q(s_i, a_i) - r_{z_i}(s'_i) - \gamma\, Q(s'_i, \mu(s'_i, z_i))$ with $\gamma$
+#   the nominal discount and $\mu$ the deterministic actor.
+#   *Absolute* Bellman error $= \operatorname{mean}_i |\delta_i|$;
+#   *normalised* $= \operatorname{mean}_i |\delta_i| / \operatorname{mean}_i |Q(s_i, a_i)|$.
+# - **Effective rank of $F B^\top$** (paper, appendix "Spectral Metrics"): one
+#   $z \sim \operatorname{proj}(\mathcal N(0, I))$ shared by all rows,
+#   $\hat M_{ij} = \operatorname{mean}_k F_k(s_i, a_i, z)^\top B(s'_j)$, each row
+#   softmax-normalised and scaled to sum to $1/(1-\gamma)$; stable rank
+#   $\sum_i \sigma_i^2 / \sigma_1^2$ and normalised spectral entropy
+#   $-\sum_i p_i \log p_i / \log \beta$ of its singular values ($\beta = N = 512$).
+# - **Coverage**: the share of free maze cells that contain a position of the member's
+#   replay buffer (states and next states, episode starts included).
+# - **Success rate / return**: 50 evaluation episodes with distinct random start and goal cells,
+#   the same for every run, deterministic actor with $z = \operatorname{proj}(B(\text{goal}))$,
+#   time limit 1000 base steps for every $k$; the **random baseline** of each $k$ plays uniform
+#   random actions (each held $k$ base steps) on the same episodes.
+# - **Divergence**: a member whose loss is non-finite, or whose batch mean $|Q|$ exceeds
+#   `divergence_bound` ($10^5$), stops training at that step (its parameters are frozen) and
+#   is reported as diverged with that step; what was logged is kept.

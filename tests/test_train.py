@@ -163,3 +163,14 @@ def test_cli_trains_population_json(tmp_path):
 def test_reward_inference_evaluation(tmp_path):
     s = train_runs([tiny(seed=6, eval_z="reward", steps=12)], [tmp_path / "r"], progress=False)
     assert 0.0 <= s[0]["success_rate"] <= 1.0
+
+
+def test_pixel_runs_and_member_independence(tmp_path):
+    kw = dict(steps=6, warmup_steps=4, hidden=16, d=8, batch_size=8, eval_interval=6, checkpoint_interval=6,
+              eval_episodes=2, diag_batch=8, max_steps=20, cnn_channels=4, obs="pixels")
+    a, b = make_config("reduced", seed=0, **kw), make_config("reduced", seed=1, k=3, **kw)
+    s = train_runs([a, b], [tmp_path / "a", tmp_path / "b"], progress=False)
+    alone = train_runs([b], [tmp_path / "alone"], progress=False)
+    assert stable(s[1]) == stable(alone[0])
+    for g, t in weights(tmp_path / "b").items():
+        assert torch.equal(t, weights(tmp_path / "alone")[g])

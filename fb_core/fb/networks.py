@@ -102,16 +102,29 @@ def init_params(shape: NetShape, generators: list[torch.Generator], device="cpu"
     return {group: spec.init(generators, device) for group, spec in specs.items()}
 
 
-def encode_pixels(p: dict, images: torch.Tensor) -> torch.Tensor:
-    """images (G, N, H, W, 3) uint8 (or float in [0, 255]) -> features (G, N, o)."""
+def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch.Tensor:
+    """images (G, N, H, W, 3) uint8 (or float in [0, 255]) -> features (G, N, o).
+
+    Default: one convolution chain per member (a member's numbers do not depend on the
+    population; grouped convolutions choose different algorithms for different G and differ
+    by about 1e-6). grouped=True runs all members as one grouped convolution (faster on GPU)."""
     G, N, H, W, C = images.shape
     x = images.to(torch.float32) / 255.0 - 0.5
-    x = x.permute(1, 0, 4, 2, 3).reshape(N, G * C, H, W)  # (N, G*3, H, W)
-    x = torch.relu(conv2d(p, "E.c0", x, stride=2))
-    for i in range(1, 4):
-        x = torch.relu(conv2d(p, f"E.c{i}", x))
-    x = x.reshape(N, G, -1).transpose(0, 1)  # (G, N, o)
-    return x
+    if grouped:
+        x = x.permute(1, 0, 4, 2, 3).reshape(N, G * C, H, W)  # (N, G*3, H, W)
+        x = torch.relu(conv2d(p, "E.c0", x, stride=2))
+        for i in range(1, 4):
+            x = torch.relu(conv2d(p, f"E.c{i}", x))
+        return x.reshape(N, G, -1).transpose(0, 1)  # (G, N, o)
+    x = x.permute(0, 1, 4, 2, 3)  # (G, N, 3, H, W)
+    out = []
+    for g in range(G):
+        h = x[g]  # (N, 3, H, W)
+        for i in range(4):
+            w, b = p[f"E.c{i}.w"][g, 0], p[f"E.c{i}.b"][g, 0]
+            h = torch.relu(torch.nn.functional.conv2d(h, w, b, stride=2 if i == 0 else 1))
+        out.append(h.reshape(N, -1))
+    return torch.stack(out)  # (G, N, o)
 
 
 def backward_net(p: dict, obs: torch.Tensor) -> torch.Tensor:
