@@ -160,16 +160,17 @@ class FBAgent:
             Bt = backward_net(self.target["B"], fn)  # (G, N, d)
             T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
             T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
-        F = forward_net(p["F"], f_obs, action, z)  # (G, K, N, d)
+        F, e_sz = forward_net(p["F"], f_obs, action, z, return_e_sz=True)  # (G, K, N, d)
         Bn = backward_net(p["B"], f_next)  # (G, N, d)
         M = measure(F, Bn)  # (G, K, N, N)
         discount = self.gamma[:, None].expand(-1, N)  # (G, N)
         l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
         l_orth, orth_err = orth_loss(Bn)
-        # actor: F detached, features detached
+        # actor: F's parameters and the features detached
         fo = f_obs.detach()
         a_pi = noisy_action(actor_mean(p["actor"], fo, z), noise["eps_actor"], hp.actor_std, hp.actor_clip)
-        F_pi = forward_net({n: t.detach() for n, t in p["F"].items()}, fo, a_pi, z)
+        # Emb(s ++ z) does not depend on the action: reuse the FB pass's, detached
+        F_pi = forward_net({n: t.detach() for n, t in p["F"].items()}, fo, a_pi, z, e_sz=e_sz.detach())
         q = q_value(F_pi, z, "min")  # (G, N)
         l_actor = -q.mean(dim=1)  # (G,)
         total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()

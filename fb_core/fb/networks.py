@@ -135,13 +135,18 @@ def backward_net(p: dict, obs: torch.Tensor) -> torch.Tensor:
     return project(linear(p, "B.out", x)).squeeze(1)  # (G, N, d)
 
 
-def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-    """F: obs (G, N, o), action (G, N, 2), z (G, N, d) -> (G, K, N, d)."""
+def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tensor, e_sz: torch.Tensor | None = None,
+                return_e_sz: bool = False):
+    """F: obs (G, N, o), action (G, N, 2), z (G, N, d) -> (G, K, N, d).
+    e_sz: a precomputed Emb(s ++ z) (G, K, N, h/2) to reuse (it does not depend on the action);
+    return_e_sz: also return it."""
     sa = torch.cat([obs, action], dim=-1)  # (G, N, o+2)
-    sz = torch.cat([obs, z], dim=-1)  # (G, N, o+d)
-    x = torch.cat([_embed(p, "F.sa", sa), _embed(p, "F.sz", sz)], dim=-1)  # (G, K, N, h)
+    if e_sz is None:
+        e_sz = _embed(p, "F.sz", torch.cat([obs, z], dim=-1))  # (G, K, N, h/2)
+    x = torch.cat([_embed(p, "F.sa", sa), e_sz], dim=-1)  # (G, K, N, h)
     x = torch.relu(linear(p, "F.h0", x))
-    return linear(p, "F.out", x)  # (G, K, N, d)
+    out = linear(p, "F.out", x)  # (G, K, N, d)
+    return (out, e_sz) if return_e_sz else out
 
 
 def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
