@@ -174,3 +174,10 @@ def test_pixel_runs_and_member_independence(tmp_path):
     assert stable(s[1]) == stable(alone[0])
     for g, t in weights(tmp_path / "b").items():
         assert torch.equal(t, weights(tmp_path / "alone")[g])
+
+
+def test_cli_bench_quick_json():
+    r = _cli("bench", "--quick", "--json", "--threads", "1")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["population_speedup"] > 0 and out["update"][0]["agent_updates_per_s"] > 0

@@ -34,6 +34,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, help="output folder (required unless 'bench')")
     p.add_argument("--json", action="store_true", help="print one JSON object per run, one a line (bench: one object)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quick", action="store_true", help="bench only: reduced sizes, populations of 1 and 2, a few updates (a smoke test)")
     p.set_defaults(func=train_cmd)
 
 
@@ -126,11 +127,13 @@ def train_cmd(args) -> int:
     if args.action == "bench":
         from fb_core.train.bench import run_bench
 
-        out = run_bench(device=device, log=(lambda *a: None) if args.json else print)
+        kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5) if args.quick else {}
+        out = run_bench(device=device, log=(lambda *a: None) if args.json else print, **kw)
         if args.json:
             print(json.dumps(out))
         else:
-            print(f"population_speedup (32 agents / 1 agent, reduced sizes, {device}): {out['population_speedup']:.2f}x")
+            print(f"population_speedup ({out['population_speedup_G']} agents / 1 agent, reduced sizes, {device}, "
+                  f"{out['torch_threads']} threads): {out['population_speedup']:.2f}x")
         return 0
     if args.out is None:
         raise UsageError("missing --out DIR: the folder that receives the runs")

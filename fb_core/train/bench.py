@@ -91,7 +91,7 @@ def bench_trainer(G: int, device="cpu", steps: int = 60) -> dict:
 
 
 def run_bench(device="cpu", populations=(1, 8, 32), sizes=("reduced", "paper"), min_time: float = 1.0,
-              log=print) -> dict:
+              log=print, trainer_populations=(1, 8), trainer_steps: int = 60) -> dict:
     torch.set_flush_denormal(True)
     out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
            "load_average_start": list(os.getloadavg()), "update": [], "trainer": []}
@@ -100,8 +100,8 @@ def run_bench(device="cpu", populations=(1, 8, 32), sizes=("reduced", "paper"), 
             r = bench_update(size, G, device, min_time)
             log(f"update {size:7s} G={G:3d}: {r['agent_updates_per_s']:8.1f} agent-updates/s ({r['ms_per_agent_update']:.2f} ms/agent-update)")
             out["update"].append(r)
-    for G in (1, 8):
-        r = bench_trainer(G, device)
+    for G in trainer_populations:
+        r = bench_trainer(G, device, trainer_steps)
         log(f"trainer reduced G={G}: collect {r['collect_ms_per_step']:.1f} ms/step, update {r['update_ms_per_step']:.1f} ms/step, "
             f"eval {r['eval_s']:.1f} s, {r['train_agent_updates_per_s']:.1f} agent-updates/s")
         out["trainer"].append(r)
