@@ -31,6 +31,21 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
     weights, see fb_core/train/inference.py) and replay.pt (up to 20k replay transitions:
     obs, action, next_obs positions, and the visited-cell map).
 
+    Divergence (a non-finite loss or a batch mean |Q| above divergence_bound) is a result: that
+    member's parameters are frozen from that step, its metrics rows stop there, and its
+    summary has diverged = True, diverged_step, and numbers from a final evaluation of the
+    frozen (last finite) parameters.
+
+    Summary keys: env, obs, k, gamma, gamma_eff, effective_horizon, d, seed, steps,
+    success_rate, random_success_rate, episodic_return, random_episodic_return, coverage,
+    diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
+    spectral_entropy, mean_abs_q, fb_row_mean, fb_diag_mean, orth_error, loss_fb,
+    mean_episode_length, population_size, wall_s, agent_updates_per_s, timing_s
+    (definitions: fb_core/train/diagnostics.py, fb_core/train/evaluation.py).
+
+    CPU threads: on a busy 2-core machine, torch's 2 threads made the updates 10-20x slower
+    than 1 thread (oversubscription); call torch.set_num_threads(1) in each worker there.
+
     A run dir that already holds a checkpoint resumes from it (on CPU the run then ends with
     the same numbers as an uninterrupted one); a finished one (final checkpoint and
     summary.json) is not retrained, its summary is returned. Runs whose checkpoints are at
