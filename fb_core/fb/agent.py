@@ -181,8 +181,9 @@ class FBAgent:
             abs_q = q.abs().mean(dim=1)  # (G,)
             ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= self.bound)
             new_active = active & ok
+            all_active = bool(new_active.all())  # one host sync per update
             for g, gr in zip(groups, grads):
-                self.opt[g].step({"flat": gr}, new_active)
+                self.opt[g].step({"flat": gr}, new_active, all_active)
             tau = torch.where(new_active, torch.full_like(self.gamma, hp.tau), torch.zeros_like(self.gamma))
             for g in ("F", "B"):
                 self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])

@@ -20,9 +20,11 @@ class BatchedAdam:
         self.v = {n: torch.zeros_like(p) for n, p in params.items()}
 
     @torch.no_grad()
-    def step(self, grads: dict[str, torch.Tensor], active: torch.Tensor) -> None:
-        """grads: name -> (G, K, ...); active (G,) bool."""
-        all_active = bool(active.all())  # fast path without masks (one host sync)
+    def step(self, grads: dict[str, torch.Tensor], active: torch.Tensor, all_active: bool | None = None) -> None:
+        """grads: name -> (G, K, ...); active (G,) bool; all_active: bool(active.all()) if the
+        caller knows it (saves a host-device sync per optimiser)."""
+        if all_active is None:
+            all_active = bool(active.all())  # fast path without masks
         self.t = self.t + active.to(self.t.dtype)
         bc1 = (1.0 - self.b1 ** self.t).clamp_min(1e-30)  # (G,)
         bc2 = (1.0 - self.b2 ** self.t).clamp_min(1e-30)  # (G,)
