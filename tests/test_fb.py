@@ -158,3 +158,19 @@ def test_spectral_metrics_of_rank_one_and_identity():
     assert float(out["spectral_entropy"][0]) == pytest.approx(0.0, abs=1e-6)
     assert float(out["stable_rank"][1]) == pytest.approx(6.0, rel=1e-4)
     assert float(out["spectral_entropy"][1]) == pytest.approx(1.0, rel=1e-4)
+
+
+def test_chunked_update_changes_no_number():
+    whole = _agent([3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4])
+    chunked = _agent([3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4])
+    chunked.chunk_size = lambda N: 2  # chunks of 2 and 1 members
+    act_w, act_c = torch.ones(3, dtype=torch.bool), torch.ones(3, dtype=torch.bool)
+    for step in range(3):
+        obs, a, nxt, noise = _batch(3, 16, step, whole)
+        mw, act_w = whole.update(obs, a, nxt, noise, act_w)
+        mc, act_c = chunked.update(obs, a, nxt, noise, act_c)
+        for k in mw:
+            assert torch.equal(mw[k], mc[k]), k
+    for g in whole.model.flat:
+        assert torch.equal(whole.model.flat[g], chunked.model.flat[g])
+        assert torch.equal(whole.opt[g].m["flat"], chunked.opt[g].m["flat"])

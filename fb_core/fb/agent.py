@@ -141,13 +141,60 @@ class FBAgent:
         use = (u_mix < self.hp.z_buffer_ratio).unsqueeze(-1)  # (G, N, 1)
         return torch.where(use, from_buffer, project(z_normal))
 
+    def chunk_size(self, N: int) -> int:
+        """Members per chunk of one update on CPU: about 4M entries per (chunk, K, N, N) tensor
+        (beyond that the N x N products and their elementwise ops fall out of cache; a probe at
+        the paper's sizes ran 2.3x slower per agent at G = 32 than at G = 8). No chunks on GPU.
+        Chunking changes no number: every member's arithmetic is the same."""
+        if self.device.type != "cpu":
+            return self.G
+        return max(1, min(self.G, (4 * 2**20) // (self.shape.ensemble * N * N)))
+
     def update(self, obs: torch.Tensor, action: torch.Tensor, next_obs: torch.Tensor, noise: dict,
                active: torch.Tensor) -> tuple[dict, torch.Tensor]:
         """One gradient step. obs/next_obs: (G, N, o) features or (G, N, H, W, 3) images (already
         augmented); action (G, N, 2); noise from `split_noise`; active (G,) bool.
         Returns (metrics: name -> (G,) detached tensors, new active mask (G,))."""
-        p = self.params
+        flat = self.model.flat
+        groups = list(flat)
+        N = action.shape[1]
+        c = self.chunk_size(N)
+        if c >= self.G:
+            leaves = flat
+            metrics, ok, grads = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise)
+            grads = dict(zip(groups, grads))
+        else:
+            grads = {g: torch.empty_like(t) for g, t in flat.items()}
+            parts, oks = [], []
+            for a in range(0, self.G, c):
+                sl = slice(a, min(a + c, self.G))
+                leaves = {g: t[sl].detach().requires_grad_(True) for g, t in flat.items()}
+                target = {g: t[sl] for g, t in self.target_flat.items()}
+                m, ok_c, gr = self._chunk(leaves, target, sl, obs[sl], action[sl], next_obs[sl],
+                                          {k: v[sl] for k, v in noise.items()})
+                for g, x in zip(groups, gr):
+                    grads[g][sl] = x
+                parts.append(m)
+                oks.append(ok_c)
+            metrics = {k: torch.cat([m[k] for m in parts]) for k in parts[0]}
+            ok = torch.cat(oks)
+        with torch.no_grad():
+            new_active = active & ok
+            all_active = bool(new_active.all())  # one host sync per update
+            for g in groups:
+                self.opt[g].step({"flat": grads[g]}, new_active, all_active)
+            tau = torch.where(new_active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))
+            for g in ("F", "B"):
+                self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
+        return metrics, new_active
+
+    def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise):
+        """Losses and gradients of the members in `sl` (their flat parameters `leaves`)."""
+        specs = self.model.specs
+        p = {g: specs[g].views(t) for g, t in leaves.items()}
+        target = {g: specs[g].views(t) for g, t in target_flat.items()}
         hp = self.hp
+        gamma, bound = self.gamma[sl], self.bound[sl]
         enc = p.get("enc")
         f_obs = self.model.features(obs, enc)  # (G, N, o)
         f_next = self.model.features(next_obs, enc)  # (G, N, o)
@@ -156,14 +203,14 @@ class FBAgent:
             fn = f_next.detach()
             z = self.sample_z(backward_net(p["B"], fn), noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (G, N, d)
             a_next = noisy_action(actor_mean(p["actor"], fn, z), noise["eps_target"], hp.actor_std, hp.actor_clip)
-            Ft = forward_net(self.target["F"], fn, a_next, z)  # (G, K, N, d)
-            Bt = backward_net(self.target["B"], fn)  # (G, N, d)
+            Ft = forward_net(target["F"], fn, a_next, z)  # (G, K, N, d)
+            Bt = backward_net(target["B"], fn)  # (G, N, d)
             T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
             T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
         F, e_sz = forward_net(p["F"], f_obs, action, z, return_e_sz=True)  # (G, K, N, d)
         Bn = backward_net(p["B"], f_next)  # (G, N, d)
         M = measure(F, Bn)  # (G, K, N, N)
-        discount = self.gamma[:, None].expand(-1, N)  # (G, N)
+        discount = gamma[:, None].expand(-1, N)  # (G, N)
         l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
         l_orth, orth_err = orth_loss(Bn)
         # actor: F's parameters and the features detached
@@ -174,26 +221,16 @@ class FBAgent:
         q = q_value(F_pi, z, "min")  # (G, N)
         l_actor = -q.mean(dim=1)  # (G,)
         total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()
-        flat = self.model.flat
-        groups = list(flat)
-        grads = torch.autograd.grad(total, [flat[g] for g in groups])
+        grads = torch.autograd.grad(total, list(leaves.values()))
         with torch.no_grad():
             abs_q = q.abs().mean(dim=1)  # (G,)
-            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= self.bound)
-            new_active = active & ok
-            all_active = bool(new_active.all())  # one host sync per update
-            for g, gr in zip(groups, grads):
-                self.opt[g].step({"flat": gr}, new_active, all_active)
-            tau = torch.where(new_active, torch.full_like(self.gamma, hp.tau), torch.zeros_like(self.gamma))
-            for g in ("F", "B"):
-                self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
-            Md = M.detach()
+            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= bound)
             metrics = {
                 "loss_fb": l_fb.detach(), "fb_offdiag": offdiag.detach(), "fb_diag": diag.detach(),
                 "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "loss_actor": l_actor.detach(),
-                "train_mean_abs_q": abs_q, "fb_mean": Md.mean(dim=(1, 2, 3)),
+                "train_mean_abs_q": abs_q, "fb_mean": M.detach().mean(dim=(1, 2, 3)),
             }
-        return metrics, new_active
+        return metrics, ok, grads
 
     # ------------------------------------------------------------------ checkpoints
     def member_state(self, g: int) -> dict:
