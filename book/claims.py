@@ -22,21 +22,16 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis.claims_discrete import CLAIMS, NOT_YET, discrete_claims
-from fb_core.discrete.settings import discrete_settings
+from fb_core.analysis.claims import all_claims
+from fb_core.analysis.claims_discrete import CLAIMS
 
-verdicts = {c["claim"]: c for c in discrete_claims(discrete_settings(profile))}
-try:  # the continuous claims, from the run store (fb_core.analysis.claims)
-    from fb_core.analysis.claims import continuous_claims
-except ImportError:
-    continuous_claims = None
-if continuous_claims is not None:
-    for c in continuous_claims(None, profile):
-        verdicts[c["claim"]] = c
-for n in CLAIMS:
-    verdicts.setdefault(n, {"claim": n, "verdict": NOT_YET, "evidence": "the continuous experiments are not part of the book yet"})
-
+verdicts = {c["claim"]: c for c in all_claims(None, profile)}  # None: the default run store
 print(f"profile: {profile}\n")
 for n, text in CLAIMS.items():
     v = verdicts[n]
     print(f"{n:>2}. [{v['verdict']}] {text}\n    evidence: {v['evidence']}\n")
+
+# %% [markdown]
+# The rules behind each verdict are the docstrings of `fb_core.analysis.claims_discrete`
+# (claims 1 to 3) and `fb_core.analysis.claims` (claims 4 to 13). The same table is printed
+# in a terminal by `python cli.py claims --profile reduced` (`--json` for a list of objects).

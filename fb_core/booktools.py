@@ -94,11 +94,30 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
     return NotebookResult(name, time.perf_counter() - t0, out)
 
 
-def run_figures(profile: str, only: list[str] | None = None, log=print) -> list[NotebookResult]:
-    """Execute the book's notebooks (all, or those named in ``only``) for a profile."""
+def train_runs_for_book(profile: str, workers: int | None = None, log=print):
+    """Train what the profile's figures need and the run store lacks (the sweep of
+    fb_core.experiments, a local pool of `workers` processes, one torch thread each by default
+    on 2 cores), so that the notebooks only read the store. A no-op when all runs are done."""
+    from fb_core.experiments import LocalExecutor, sweep
+
+    workers = workers or max(1, min(2, os.cpu_count() or 1))
+    report = sweep(profile, executor=LocalExecutor(workers=workers), log=log)
+    if report.failed:
+        raise RuntimeError(f"{len(report.failed)} run(s) failed to train: {report.failed[:3]}")
+    return report
+
+
+def run_figures(profile: str, only: list[str] | None = None, log=print, workers: int | None = None,
+                train: bool = True) -> list[NotebookResult]:
+    """Train the missing runs of the profile (unless train=False), then execute the book's
+    notebooks (all, or those named in ``only``)."""
     profile = validate.choice("profile", profile, PROFILE_NAMES)
     names = notebook_names()
     selected = validate.names("notebook", only, names) if only else names
+    if train:
+        t_train = time.perf_counter()
+        train_runs_for_book(profile, workers, log=log)
+        log(f"run store ready in {time.perf_counter() - t_train:.1f} s")
     results = []
     t0 = time.perf_counter()
     for i, name in enumerate(selected, 1):

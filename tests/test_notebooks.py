@@ -10,9 +10,18 @@ from fb_core import booktools
 NOTEBOOKS = booktools.notebook_names()
 
 
+@pytest.fixture(scope="module")
+def reduced_store():
+    """Train the reduced profile's missing runs first (as `cli.py figures` does), in a local
+    pool, so that the notebooks only read the store. A no-op when the store is complete."""
+    report = booktools.train_runs_for_book("reduced", log=lambda m: print(m, flush=True))
+    assert not report.failed
+    return report
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("name", NOTEBOOKS)
-def test_notebook_executes(name, tmp_path):
+def test_notebook_executes(name, tmp_path, reduced_store):
     # Output into book/ (what the book renders); cwd is a scratch folder so that a notebook
     # writing a stray file is caught by the check below.
     result = booktools.execute_notebook(name, "reduced", cwd=tmp_path)
@@ -27,7 +36,7 @@ def _executed_all():
 
 
 @pytest.mark.notebook
-def test_book_builds_strictly_and_works_in_a_browser():
+def test_book_builds_strictly_and_works_in_a_browser(reduced_store):
     if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
         pytest.fail("chromium is missing: `make sysdeps` (or .ci/run) installs it from Debian's packages")
     _executed_all()

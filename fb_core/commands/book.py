@@ -9,9 +9,11 @@ def register(sub) -> None:
     p = sub.add_parser("figures", help="execute the book's notebooks with papermill (regenerates every figure)")
     p.add_argument("--profile", required=True, help=PROFILE_HELP)
     p.add_argument("--only", nargs="+", metavar="NAME", help="only these notebooks (names of book/NAME.py)")
+    p.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
     p.set_defaults(func=figures_cmd)
     b = sub.add_parser("book", help="run the figures, then build the HTML book strictly (-W) into _build/html")
     b.add_argument("--profile", required=True, help=PROFILE_HELP)
+    b.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
     b.set_defaults(func=book_cmd)
 
 
@@ -19,16 +21,22 @@ def _log(msg: str) -> None:
     print(msg, flush=True)
 
 
+def _workers(args):
+    from fb_core import validate
+
+    return None if args.workers is None else validate.positive_int("workers", args.workers)
+
+
 def figures_cmd(args) -> int:
     from fb_core.booktools import run_figures
 
-    run_figures(args.profile, args.only, log=_log)
+    run_figures(args.profile, args.only, log=_log, workers=_workers(args))
     return 0
 
 
 def book_cmd(args) -> int:
     from fb_core.booktools import build_book, run_figures
 
-    run_figures(args.profile, None, log=_log)
+    run_figures(args.profile, None, log=_log, workers=_workers(args))
     build_book(log=_log)
     return 0
