@@ -119,16 +119,16 @@ REDUCED = Profile(
               "four k at the default slice: 1 (no abstraction), 3 (already helps in the paper), "
               "10 (the paper's default and best region), 50 (past the optimum, claim 6); "
               "5 and 20 dropped for budget"),
-        Study("k_x_d", _grid(k=(1,), d=(25, 100), gamma=(0.95,)), REDUCED_SEEDS, (7,),
-              "claim 7 at k = 1: d 25 and 100 beside study k's d 50 (three d values); 200 and 400 "
-              "dropped for budget (cost grows with d); no k x d grid"),
-        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
-                            {"k": 1, "gamma": 0.995, "d": 50}),
-              REDUCED_SEEDS, (5, 8, 11),
-              "gamma 0.999 at k = 1 and k = 10 (claims 5 and 8: high gamma alone is poor); k = 1 "
-              "at gamma 0.995 has the effective horizon of k = 10 at gamma 0.95 (200 against "
-              "195 base steps: claim 11), and with study k gives three gamma at k = 1 (claim 8). "
-              "k = 1 at 0.999 also matches k = 50 at 0.95 (horizon 1000 against 975)"),
+        Study("k_x_d", _grid(k=(1,), d=(25, 100), gamma=(0.95,)), REDUCED_SEEDS[:2], (7,),
+              "claim 7 at k = 1: d 25 and 100 beside study k's d 50 (three d values), two seeds "
+              "(the fewest with an interval); 200 and 400 dropped for budget (cost grows with d); "
+              "no k x d grid"),
+        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50}),
+              REDUCED_SEEDS[:2], (5, 8, 11),
+              "gamma 0.999 at k = 1 and k = 10, two seeds (claims 5 and 8: high gamma alone is "
+              "poor; with study k, two gamma at k = 1 and at k = 10). k = 1 at 0.999 has the "
+              "effective horizon of k = 50 at 0.95 (1000 against 975 base steps: claim 11). The "
+              "horizon match of k = 10 at 0.95 (k = 1 at 0.995) was dropped to fit the budget"),
         Study("pixels", (), (0,), (12,),
               "no image runs: four conv layers over 64x64x3 images (forward and backward, for F, B "
               "and the actor) cost far more per update than the small state networks, and this "
@@ -155,19 +155,20 @@ REDUCED = Profile(
         "eval_interval": "every 1000 updates: five points per training curve",
         "checkpoint_interval": "every 1000 updates: a killed sweep loses at most 1000 updates a run",
         "d": "50 instead of 100 as the default slice: cheaper, the probe's setting",
-        "seeds": "3 seeds instead of 5: the fewest that give a Student-t interval with some "
-                 "meaning (t_0.975 = 4.3 at 2 degrees of freedom); coverage and images 1 seed",
+        "seeds": "3 seeds instead of 5 for study k (t_0.975 = 4.3 at 2 degrees of freedom), 2 for "
+                 "the d and gamma points (the fewest that give an interval at all; t_0.975 = 12.7), "
+                 "1 for coverage: the 20-minute budget",
         "k values": "1, 3, 10, 50: one point below, in and past the paper's best region",
         "d values": "25, 50, 100 and only at k = 1, where claim 7 is made",
-        "gamma values": "0.95, 0.995 (horizon match for claim 11) and 0.999; 0.9 and 0.99 dropped",
+        "gamma values": "0.95 and 0.999; 0.9 and 0.99 dropped (and 0.995, the horizon match of k = 10)",
         "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
         "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
-        "agent updates": "about 14 minutes of training at the 167 agent-updates/s a probe measured "
-                         "for small populations on this 2-core CPU",
+        "agent updates": "23 runs, 1.1e5 agent-updates: about 14 minutes at the 130 agent-updates/s "
+                         "measured for this sweep with 2 worker processes on a 2-core CPU",
     }),
     max_population=8,
-    agent_updates_per_s=167.0,
+    agent_updates_per_s=130.0,
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "full": FULL}
