@@ -128,7 +128,7 @@ def spectral_continuous(rows, defaults):
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     has_sv = any("singular_values" in r for r in rows)
-    fig, axes = style.figure(1, 5 if has_sv else 4, width=2.8, height=2.5)
+    fig, axes = style.figure(1, 5 if has_sv else 4, width=3.1, height=2.6)
     axes = list(axes[0])
     if has_sv:
         ax = axes.pop(0)
@@ -139,12 +139,14 @@ def spectral_continuous(rows, defaults):
             if svs:
                 sv = np.mean([s / s[0] for s in svs], axis=0)
                 ax.semilogy(np.arange(1, sv.size + 1), sv, color=c, label=f"k={k}")
-        ax.set(title="singular values (mean over seeds)", xlabel="index i", ylabel="sigma_i / sigma_1")
+        ax.set(title=f"(a) singular values, gamma {g0:g}", xlabel="index i", ylabel="sigma_i / sigma_1 (seed mean)")
+        ax.set_ylim(bottom=1e-12)  # below: float64 round-off of an SVD of a rank-<=d matrix
         ax.legend(ncol=2)
-    for ax, axis, fixed, metric in ((axes[0], "k", dict(gamma=g0, d=d0), "stable_rank"),
-                                    (axes[1], "k", dict(gamma=g0, d=d0), "spectral_entropy"),
-                                    (axes[2], "gamma", dict(k=1, d=d0), "stable_rank"),
-                                    (axes[3], "gamma", dict(k=1, d=d0), "spectral_entropy")):
+    letters = "bcde" if has_sv else "abcd"
+    for i, (ax, axis, fixed, metric) in enumerate(((axes[0], "k", dict(gamma=g0, d=d0), "stable_rank"),
+                                                   (axes[1], "k", dict(gamma=g0, d=d0), "spectral_entropy"),
+                                                   (axes[2], "gamma", dict(k=1, d=d0), "stable_rank"),
+                                                   (axes[3], "gamma", dict(k=1, d=d0), "spectral_entropy"))):
         agg = aggregate(select(rows, **fixed), [axis], metric)
         x = [a[axis] for a in agg]
         y = [a["mean"] for a in agg]
@@ -152,8 +154,9 @@ def spectral_continuous(rows, defaults):
         ax.errorbar(x, y, yerr=e, fmt="o-", ms=3, capsize=2)
         if axis == "k":
             ax.set_xscale("log")
+        short = "stable rank" if metric == "stable_rank" else "entropy (NSE)"
         ax.set(xlabel=axis, ylabel=_label(metric),
-               title=f"{_label(metric)} vs {axis}" + (f" (gamma {g0:g})" if axis == "k" else " (k=1)"))
+               title=f"({letters[i]}) {short} vs {axis}" + (f", gamma {g0:g}" if axis == "k" else ", k=1"))
     fig.tight_layout()
     return fig
 
@@ -311,20 +314,13 @@ def cover_continuous(cover: dict, power: float = 0.35):
     slice F(s0, a, z)^T B(s') (top, star: the start s0) and Q for the goal (bottom, star: the
     goal) for Baseline, Low-Rank, High gamma and Temp. Abs. Each panel on its own colour
     scale (values clipped at 0, power norm, as the discrete half); walls are blank."""
-    from matplotlib import colors
 
     cols = cover["columns"]
     fig, axes = style.figure(2, len(cols), width=2.5, height=2.5)
     for j, col in enumerate(cols):
         for i, (grid, star, name) in enumerate(((col["sr"], cover["start"], "SR"), (col["q"], cover["goal"], "Q"))):
             ax = axes[i, j]
-            vals = np.clip(np.asarray(grid, float), 0, None)
-            top = float(np.nanmax(vals)) if np.isfinite(vals).any() else 1.0
-            ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap="viridis", interpolation="nearest",
-                      extent=cover["extent"], norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)))
-            ax.plot(*star, marker="*", color="red", ms=12, mec="white")
-            ax.set_xticks([])
-            ax.set_yticks([])
+            style.heatmap_panel(ax, grid, star, power, extent=cover["extent"])
             if i == 0:
                 ax.set_title(f"{col['title']}\n{col['label']}", fontsize=7)
             if j == 0:

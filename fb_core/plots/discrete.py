@@ -55,33 +55,17 @@ def cover_discrete(columns, start_xy, goal_xy, power: float = 0.35):
     Colours: each panel on its own scale with a power norm (value^power, negative values of the
     truncated SVD clipped to 0), because the immediate term of the SR (t = 0, value 1 at the
     start) would otherwise hide the spread of the future occupancy; walls are grey."""
-    from matplotlib import colors
-
-    cmap = plt_cmap()
     fig, axes = style.figure(2, len(columns), width=2.5, height=2.5)
     for j, col in enumerate(columns):
         for i, (grid, star, name) in enumerate(((col.sr, start_xy, "SR"), (col.q, goal_xy, "Q"))):
             ax = axes[i, j]
-            vals = np.clip(grid, 0, None)
-            ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap=cmap, interpolation="nearest",
-                      norm=colors.PowerNorm(power, vmin=0.0, vmax=float(np.nanmax(vals))))
-            ax.plot(*star, marker="*", color="red", ms=12, mec="white")
-            ax.set_xticks([])
-            ax.set_yticks([])
+            style.heatmap_panel(ax, grid, star, power)
             if i == 0:
                 ax.set_title(f"{col.title}\n{col.label}", fontsize=7)
             if j == 0:
                 ax.set_ylabel(f"discrete {name}")
     fig.tight_layout()
     return fig
-
-
-def plt_cmap():
-    import matplotlib.pyplot as plt
-
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.6")  # walls
-    return cmap
 
 
 def theory_bounds(checks):

@@ -32,3 +32,20 @@ def sequential(n: int, name: str = "viridis") -> list:
 def figure(nrows: int = 1, ncols: int = 1, *, width: float = 3.0, height: float = 2.6, **kw):
     apply()
     return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, **kw)
+
+
+def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
+    """An SR or Q map of the cover figures: values clipped at 0 (a truncated SVD can go
+    negative), a power norm on the panel's own scale (so the immediate term of the SR does not
+    hide the spread of the future occupancy), walls (NaN) grey, a red star at `star` (x, y)."""
+    from matplotlib import colors
+
+    vals = np.clip(np.asarray(grid, float), 0, None)
+    top = float(np.nanmax(vals)) if np.isfinite(vals).any() else 1.0
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("0.6")
+    ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap=cmap, interpolation="nearest", extent=extent,
+              norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)))
+    ax.plot(*star, marker="*", color="red", ms=12, mec="white")
+    ax.set_xticks([])
+    ax.set_yticks([])
