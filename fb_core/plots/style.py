@@ -42,8 +42,7 @@ def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
 
     vals = np.clip(np.asarray(grid, float), 0, None)
     top = float(np.nanmax(vals)) if np.isfinite(vals).any() else 1.0
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.6")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.6")  # walls grey
     ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap=cmap, interpolation="nearest", extent=extent,
               norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)))
     ax.plot(*star, marker="*", color="red", ms=12, mec="white")
