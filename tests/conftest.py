@@ -13,3 +13,15 @@ os.environ.setdefault("FB_PROGRESS", "0")
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+@pytest.fixture
+def torch_one_thread():
+    """One torch thread for the test: on a loaded 2-core machine, 2 threads make tiny ops
+    10-30x slower."""
+    import torch
+
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)

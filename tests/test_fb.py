@@ -11,13 +11,7 @@ from fb_core.fb.losses import fb_loss, orth_loss
 from fb_core.fb.networks import NetShape
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    # On a loaded 2-core machine, 2 torch threads make tiny ops 10-30x slower.
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 
 def test_batched_linear_matches_per_network():

@@ -19,12 +19,7 @@ TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interv
 VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "population_size")
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 
 def tiny(**kw):
