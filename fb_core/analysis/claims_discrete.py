@@ -55,11 +55,10 @@ def claim1(rows) -> dict:
 
 
 def claim2(rows) -> dict:
-    """Holds when (a) at k = 1 both metrics fall with gamma and the stable rank at the largest
-    gamma is within 10 % of 1 (near rank-one collapse), and (b) at the largest gamma the entropy
-    at k = 1 ... is compared with k: the 'controlled decay' part is read as: the k-sweep at the
-    default gamma keeps a higher entropy than the gamma-sweep at k = 1 reaches at its largest
-    gamma, at a comparable stable rank or above."""
+    """Holds when (a) at k = 1 both metrics fall monotonically with gamma, (b) the stable rank at
+    the largest gamma is below 1.1 (near rank-one collapse), and (c) "controlled decay with
+    higher entropy": along the k sweep at the default gamma (0.95) the entropy never drops to
+    the value the gamma sweep at k = 1 reaches at its largest gamma."""
     k1 = sorted(_by(rows, "k", 1), key=lambda r: r.gamma)
     g_hi = k1[-1]
     falls = all(np.diff([r.stable_rank for r in k1]) < 0) and all(np.diff([r.nse for r in k1]) < 0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 
 import numpy as np
@@ -62,15 +63,11 @@ def spectra_cmd(args) -> int:
 
 def export_cmd(args) -> int:
     from fb_core.discrete.gridworld import make_grid_mdp, uniform_policy
+    from fb_core.io import atomic_write_bytes
 
     env, resolution, slip = _validated_mdp_args(args)
     out = validate.writable_file("out", args.out)
     mdp = make_grid_mdp(env, resolution, slip)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    import io
-
-    from fb_core.io import atomic_write_bytes
-
     buf = io.BytesIO()
     np.savez(buf, P=mdp.P, pi=uniform_policy(mdp), cells=mdp.cells, grid_shape=np.array(mdp.grid_shape),
              resolution=np.array(resolution), slip=np.array(slip), env=np.array(env))

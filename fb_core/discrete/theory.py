@@ -62,7 +62,8 @@ def eigen(A: np.ndarray) -> Eigen:
 
 def block_eigen(P: np.ndarray) -> Eigen:
     """Eigen-decomposition of P_A = diag(P_a): the union of the blocks' eigenvalues, and
-    kappa(U) = max_a cond(U_a) / min_a ... computed exactly as cond of the block-diagonal U."""
+    kappa(U) of the block-diagonal U = diag(U_a), whose singular values are the union of the
+    blocks' (so kappa(U) = max over all blocks' singular values / min over them)."""
     values, singulars = [], []
     for Pa in P:
         w, V = scipy.linalg.eig(Pa, check_finite=False)
@@ -71,7 +72,7 @@ def block_eigen(P: np.ndarray) -> Eigen:
     w = np.concatenate(values)
     s = np.concatenate(singulars)  # the singular values of the block-diagonal U are the union
     order = np.argsort(-np.abs(w), kind="stable")
-    with np.errstate(all="ignore", divide="ignore"):
+    with np.errstate(all="ignore"):
         kappa = float(s.max() / s.min()) if s.min() > 0 else float("inf")
     return Eigen(values=w[order], kappa=kappa)
 

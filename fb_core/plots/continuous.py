@@ -315,15 +315,5 @@ def cover_continuous(cover: dict, power: float = 0.35):
     goal) for Baseline, Low-Rank, High gamma and Temp. Abs. Each panel on its own colour
     scale (values clipped at 0, power norm, as the discrete half); walls are blank."""
 
-    cols = cover["columns"]
-    fig, axes = style.figure(2, len(cols), width=2.5, height=2.5)
-    for j, col in enumerate(cols):
-        for i, (grid, star, name) in enumerate(((col["sr"], cover["start"], "SR"), (col["q"], cover["goal"], "Q"))):
-            ax = axes[i, j]
-            style.heatmap_panel(ax, grid, star, power, extent=cover["extent"])
-            if i == 0:
-                ax.set_title(f"{col['title']}\n{col['label']}", fontsize=7)
-            if j == 0:
-                ax.set_ylabel(f"continuous {name}")
-    fig.tight_layout()
-    return fig
+    return style.cover_grid(cover["columns"], cover["start"], cover["goal"], "continuous", power,
+                            extent=cover["extent"])

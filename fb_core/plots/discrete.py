@@ -55,17 +55,9 @@ def cover_discrete(columns, start_xy, goal_xy, power: float = 0.35):
     Colours: each panel on its own scale with a power norm (value^power, negative values of the
     truncated SVD clipped to 0), because the immediate term of the SR (t = 0, value 1 at the
     start) would otherwise hide the spread of the future occupancy; walls are grey."""
-    fig, axes = style.figure(2, len(columns), width=2.5, height=2.5)
-    for j, col in enumerate(columns):
-        for i, (grid, star, name) in enumerate(((col.sr, start_xy, "SR"), (col.q, goal_xy, "Q"))):
-            ax = axes[i, j]
-            style.heatmap_panel(ax, grid, star, power)
-            if i == 0:
-                ax.set_title(f"{col.title}\n{col.label}", fontsize=7)
-            if j == 0:
-                ax.set_ylabel(f"discrete {name}")
-    fig.tight_layout()
-    return fig
+    import dataclasses
+
+    return style.cover_grid([dataclasses.asdict(c) for c in columns], start_xy, goal_xy, "discrete", power)
 
 
 def theory_bounds(checks):

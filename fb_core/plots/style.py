@@ -48,3 +48,20 @@ def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
     ax.plot(*star, marker="*", color="red", ms=12, mec="white")
     ax.set_xticks([])
     ax.set_yticks([])
+
+
+def cover_grid(columns, start, goal, kind: str, power: float = 0.35, extent=None):
+    """The 2 x n grid of the cover figures (fig:cover_full): for each column (a mapping with
+    title, label, sr, q) the SR map with a star at `start` (top) and the Q map with a star at
+    `goal` (bottom); `kind` ('discrete' | 'continuous') labels the rows."""
+    fig, axes = figure(2, len(columns), width=2.5, height=2.5)
+    for j, col in enumerate(columns):
+        for i, (grid, star, name) in enumerate(((col["sr"], start, "SR"), (col["q"], goal, "Q"))):
+            ax = axes[i, j]
+            heatmap_panel(ax, grid, star, power, extent=extent)
+            if i == 0:
+                ax.set_title(f"{col['title']}\n{col['label']}", fontsize=7)
+            if j == 0:
+                ax.set_ylabel(f"{kind} {name}")
+    fig.tight_layout()
+    return fig
