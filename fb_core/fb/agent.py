@@ -30,7 +30,7 @@ from fb_core.fb.layers import project
 from fb_core.fb.losses import fb_loss, measure, measure_diag, orth_loss
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
-from fb_core.fb.optim import BatchedAdam
+from fb_core.fb.optim import BatchedAdam, foreach_step
 
 
 @dataclass(frozen=True)
@@ -50,10 +50,11 @@ class FBModel:
     functions of inference. `flat[group]` is the (G, P) parameter tensor of a group;
     `params[group]` its named (G, K, ...) views."""
 
-    def __init__(self, shape: NetShape, flat: dict[str, torch.Tensor]):
+    def __init__(self, shape: NetShape, flat: dict[str, torch.Tensor], grouped_conv: bool = False):
         self.shape = shape
         self.specs = param_specs(shape)
         self.flat = flat
+        self.grouped_conv = grouped_conv  # pixels: one grouped convolution for all members
 
     @property
     def params(self) -> dict[str, dict[str, torch.Tensor]]:
@@ -62,7 +63,7 @@ class FBModel:
     def features(self, obs: torch.Tensor, enc: dict | None = None) -> torch.Tensor:
         """(G, N, o) features (state) or (G, N, H, W, 3) images -> (G, N, o)."""
         if self.shape.pixels:
-            return encode_pixels(self.params["enc"] if enc is None else enc, obs)
+            return encode_pixels(self.params["enc"] if enc is None else enc, obs, grouped=self.grouped_conv)
         return obs
 
     @torch.no_grad()
@@ -97,13 +98,17 @@ class FBAgent:
     """Training agent of a population: FBModel + targets + optimisers + the update step."""
 
     def __init__(self, shape: NetShape, hp: AgentHParams, generators: list[torch.Generator], *,
-                 gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu"):
+                 gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu", lean_grads: bool = False,
+                 fused_adam: bool = False, grouped_conv: bool = False):
+        """lean_grads, fused_adam, grouped_conv: execution options (fb_core/train/options.py;
+        False = the baseline path)."""
         self.shape, self.hp, self.device = shape, hp, torch.device(device)
+        self.lean_grads, self.fused_adam = bool(lean_grads), bool(fused_adam)
         G = len(generators)
         flat = init_params(shape, generators, device)  # group -> (G, P) leaves
         for t in flat.values():
             t.requires_grad_(True)
-        self.model = FBModel(shape, flat)
+        self.model = FBModel(shape, flat, grouped_conv=grouped_conv)
         self.target_flat = {g: flat[g].detach().clone() for g in ("F", "B")}
         vec = lambda x: torch.as_tensor(x, dtype=torch.float32, device=self.device).reshape(-1).expand(G).clone()  # noqa: E731
         self.gamma = vec(gamma)  # (G,)
@@ -180,10 +185,16 @@ class FBAgent:
             ok = torch.cat(oks)
         with torch.no_grad():
             new_active = active & ok
+            tau = torch.where(new_active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))
+            if self.fused_adam:  # in place over all groups, no host sync
+                foreach_step([self.opt[g] for g in groups], [flat[g].detach() for g in groups],
+                             [grads[g] for g in groups], new_active)
+                torch._foreach_lerp_([self.target_flat[g] for g in ("F", "B")], [flat[g].detach() for g in ("F", "B")],
+                                     [tau[:, None]] * 2)
+                return metrics, new_active
             all_active = bool(new_active.all())  # one host sync per update
             for g in groups:
                 self.opt[g].step({"flat": grads[g]}, new_active, all_active)
-            tau = torch.where(new_active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))
             for g in ("F", "B"):
                 self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
         return metrics, new_active
@@ -191,7 +202,11 @@ class FBAgent:
     def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise):
         """Losses and gradients of the members in `sl` (their flat parameters `leaves`)."""
         specs = self.model.specs
-        p = {g: specs[g].views(t) for g, t in leaves.items()}
+        if self.lean_grads:  # one leaf per named tensor, a view of the flat storage: no zero-padded grads
+            p = {g: {n: v.detach().requires_grad_(True) for n, v in specs[g].views(t.detach()).items()}
+                 for g, t in leaves.items()}
+        else:
+            p = {g: specs[g].views(t) for g, t in leaves.items()}
         target = {g: specs[g].views(t) for g, t in target_flat.items()}
         hp = self.hp
         gamma, bound = self.gamma[sl], self.bound[sl]
@@ -221,7 +236,17 @@ class FBAgent:
         q = q_value(F_pi, z, "min")  # (G, N)
         l_actor = -q.mean(dim=1)  # (G,)
         total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()
-        grads = torch.autograd.grad(total, list(leaves.values()))
+        if self.lean_grads:
+            wrt = [x for grp in p.values() for x in grp.values()]
+            parts = torch.autograd.grad(total, wrt, allow_unused=True)
+            Gc, grads, i = obs.shape[0], [], 0
+            for grp in p.values():
+                n = len(grp)
+                grads.append(torch.cat([(x if x is not None else torch.zeros_like(w)).reshape(Gc, -1)
+                                        for x, w in zip(parts[i: i + n], wrt[i: i + n])], dim=1))  # (G, P)
+                i += n
+        else:
+            grads = torch.autograd.grad(total, list(leaves.values()))
         with torch.no_grad():
             abs_q = q.abs().mean(dim=1)  # (G,)
             ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= bound)

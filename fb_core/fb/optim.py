@@ -52,3 +52,54 @@ class BatchedAdam:
         for n in self.params:
             self.m[n] = state["m"][n].to(self.m[n].device)
             self.v[n] = state["v"][n].to(self.v[n].device)
+
+
+@torch.no_grad()
+def foreach_step(opts: list[BatchedAdam], params: list[torch.Tensor], grads: list[torch.Tensor],
+                 active: torch.Tensor) -> None:
+    """One Adam step of several `BatchedAdam`s at once, in place, with `torch._foreach_*`
+    over their (G, P) flat tensors `params` (the same objects as each optimiser's
+    params["flat"]) and `grads` (consumed: overwritten). The same arithmetic as
+    `BatchedAdam.step` for active members (bit for bit on CPU); a frozen member (active
+    False) keeps its parameters and moments: its gradient is zeroed and its coefficients are
+    (b1, 1 - b1) -> (1, 0), so m * 1 + 0 = m, and its update is zeroed. No host sync."""
+    o0 = opts[0]
+    b1, b2, eps = o0.b1, o0.b2, o0.eps
+    steps = [o.t for o in opts]
+    torch._foreach_add_(steps, [active.to(o0.t.dtype)] * len(steps))
+    bc1 = torch._foreach_pow(b1, steps)  # b1 ** t
+    bc2 = torch._foreach_pow(b2, steps)
+    torch._foreach_neg_(bc1)
+    torch._foreach_neg_(bc2)
+    torch._foreach_add_(bc1, 1.0)  # 1 - b1 ** t (negation and a sum: the same rounding)
+    torch._foreach_add_(bc2, 1.0)
+    torch._foreach_clamp_min_(bc1, 1e-30)
+    torch._foreach_clamp_min_(bc2, 1e-30)
+    a = active[:, None]  # (G, 1)
+    zero, one = torch.zeros((), device=a.device), torch.ones((), device=a.device)
+    c1 = torch.where(a, torch.full_like(zero, 1.0 - b1), zero)  # (G, 1)
+    d1 = torch.where(a, torch.full_like(one, b1), one)
+    c2 = torch.where(a, torch.full_like(zero, 1.0 - b2), zero)
+    d2 = torch.where(a, torch.full_like(one, b2), one)
+    n = len(opts)
+    frozen = ~a
+    for g in grads:
+        g.masked_fill_(frozen, 0.0)
+    m = [o.m["flat"] for o in opts]
+    v = [o.v["flat"] for o in opts]
+    gg = torch._foreach_mul(grads, grads)  # g * g
+    torch._foreach_mul_(grads, [c1] * n)  # g * (1 - b1)
+    torch._foreach_mul_(m, [d1] * n)
+    torch._foreach_add_(m, grads)  # m * b1 + g * (1 - b1)
+    torch._foreach_mul_(gg, [c2] * n)
+    torch._foreach_mul_(v, [d2] * n)
+    torch._foreach_add_(v, gg)  # v * b2 + g^2 * (1 - b2)
+    den = torch._foreach_div(v, [x[:, None] for x in bc2])  # v / bc2
+    torch._foreach_sqrt_(den)
+    torch._foreach_add_(den, eps)
+    scale = torch._foreach_div([o.lr for o in opts], bc1)  # lr / bc1 (G,)
+    upd = torch._foreach_mul(m, [s[:, None] for s in scale])
+    torch._foreach_div_(upd, den)
+    for u in upd:
+        u.masked_fill_(frozen, 0.0)
+    torch._foreach_sub_(params, upd)

@@ -1,0 +1,61 @@
+"""How the trainer executes (not what it computes): speed options of the population trainer.
+
+Every option changes no number of a run unless its docstring says so; the ones that do
+are part of the run's identity only through their effect on fp rounding on CUDA, which is
+never bit-for-bit reproducible anyway. `TrainerOptions.baseline()` turns every option off:
+the code path of CONFIG_VERSION 1, kept runnable side by side for the benchmark
+(`python cli.py train bench`) and for the equality tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+
+@dataclass(frozen=True)
+class TrainerOptions:
+    """Execution options of `FBAgent` / `PopulationTrainer` (all documented, all off = baseline)."""
+
+    lean_grads: bool = True
+    """Take the gradient with respect to each named parameter tensor (a leaf that is a view of
+    the flat (G, P) storage) instead of the flat tensor, so backward builds no full-size zero
+    tensor per view (about 40 per update) and adds none of them; the four gradients are
+    concatenated once into the flat layout. Bit-for-bit the same numbers (tested)."""
+    fused_adam: bool = True
+    """The batched Adam in place over the four parameter groups at once (`torch._foreach_*`),
+    the divergence mask folded into per-member coefficients (no host sync, no masked copies of
+    parameters and moments). The same arithmetic as the baseline Adam, so the same numbers
+    for active members (tested); a frozen member's parameters and moments stay unchanged."""
+    tf32: bool = False
+    """CUDA only: TF32 matmuls and convolutions (torch.backends 'high' precision). Changes the
+    numbers at about 1e-3 relative; off by default; no effect on CPU. Effect measured by the
+    device check (benchmarks/device_check.py), not on CPU."""
+    grouped_conv: str = "auto"
+    """Pixel encoder: 'loop' = one convolution chain per member (bit-for-bit member
+    independence on CPU), 'grouped' = one grouped convolution for the population (fewer
+    launches; the convolution algorithm depends on the number of groups, so a member's
+    numbers differ at about 1e-6 between population sizes), 'auto' = grouped on CUDA, loop
+    on CPU."""
+
+    @classmethod
+    def baseline(cls) -> "TrainerOptions":
+        """Every option off: today's (CONFIG_VERSION 1) code path."""
+        return cls(lean_grads=False, fused_adam=False, tf32=False, grouped_conv="loop")
+
+    def use_grouped_conv(self, device) -> bool:
+        import torch
+
+        if self.grouped_conv not in ("auto", "loop", "grouped"):
+            raise ValueError(f"invalid grouped_conv {self.grouped_conv!r}: choose from 'auto', 'loop', 'grouped'")
+        if self.grouped_conv == "auto":
+            return torch.device(device).type == "cuda"
+        return self.grouped_conv == "grouped"
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def replace(self, **kw) -> "TrainerOptions":
+        return replace(self, **kw)
+
+
+DEFAULT = TrainerOptions()
