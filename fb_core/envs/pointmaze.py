@@ -100,6 +100,15 @@ def arena_bounds(map_name: str) -> tuple[float, float, float, float]:
     return (-OFFSET + MAZE_UNIT - h, MAZE_UNIT * (cols - 2) - OFFSET + h, -OFFSET + MAZE_UNIT - h, MAZE_UNIT * (rows - 2) - OFFSET + h)
 
 
+def tasks_from_draws(free: torch.Tensor, cell_a: torch.Tensor, cell_b: torch.Tensor, noise: torch.Tensor):
+    """The reset protocol from given draws: cell_a (...,) uniform in [0, F), cell_b (...,)
+    uniform in [0, F - 1), noise (..., 4) uniform in [0, 1) -> (start (..., 2), goal (..., 2)),
+    two distinct free cells of ``free`` (F, 2) plus U(-1, 1) noise per axis."""
+    b = cell_b + (cell_b >= cell_a).long()
+    nz = noise * (2 * RESET_NOISE) - RESET_NOISE
+    return cell_centres(free[cell_a]).to(noise.dtype) + nz[..., :2], cell_centres(free[b]).to(noise.dtype) + nz[..., 2:]
+
+
 def sample_tasks(free: torch.Tensor, n: int, generator: torch.Generator, dtype=torch.float32):
     """The reset protocol: n (start, goal) pairs of two distinct free cells drawn uniformly
     from ``free`` (F, 2), each plus U(-1, 1) noise per axis. All draws come from
@@ -211,7 +220,7 @@ class PointMaze:
         j = ij[..., 1].clamp(0, cols - 1)
         return ~inside | self.walls[i, j]
 
-    def physics(self, pos: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def physics(self, pos: torch.Tensor, action: torch.Tensor, shortcut: bool = True) -> torch.Tensor:
         """One base step of the dynamics, no bookkeeping: (M, 2), (M, 2) -> (M, 2).
 
         Each wall box k the ball penetrates (by p_k, normal n_k pointing to the ball) asks for
@@ -223,7 +232,8 @@ class PointMaze:
         has at most 3 constraints and 4 candidate solutions, all computed in closed form. For
         a concave corner (two faces) this is the per-axis max of the two pushes; at the seam
         of two boxes forming a flat wall it is the face push alone, so the ball slides along
-        the wall as in MuJoCo, where a per-axis max with the seam corner would snag it."""
+        the wall as in MuJoCo, where a per-axis max with the seam corner would snag it.
+        shortcut=False: never skip the corner program on CPU (no data-dependent branch)."""
         a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
         p = pos + ACTION_SCALE * a  # (M, 2)
         ij = self.cell_of(p)  # (M, 2)
@@ -245,7 +255,7 @@ class PointMaze:
         pen, k = pen.max(dim=1)  # (M,)
         n = d.gather(1, k[:, None, None].expand(-1, 1, 2))[:, 0] / dist.gather(1, k[:, None]).clamp_min(1e-12)  # (M, 2)
         b = keep * pen  # (M,) corner constraint n . push >= b
-        if p.device.type == "cpu" and not bool((b > 0).any()):  # no corner: skip (no sync on GPU)
+        if shortcut and p.device.type == "cpu" and not bool((b > 0).any()):  # no corner: skip (no sync on GPU)
             return p + f
         ax, ay, ac = f[:, 0] != 0, f[:, 1] != 0, b > 0  # (M,) which constraints exist
         tiny = torch.full_like(b, 1e-12)
@@ -418,6 +428,39 @@ class PointMaze:
             success=success,
             goal=goal,
         )
+
+    def step_masked(self, action: torch.Tensor, k: torch.Tensor, kmax: int, max_steps: torch.Tensor,
+                    new_start: torch.Tensor | None = None, new_goal: torch.Tensor | None = None) -> StepResult:
+        """A per-environment action repeat with no host sync: environment m applies its action
+        for up to k[m] base steps (k (N,) long, kmax = max(k) a Python int), stops early at
+        success or at its time limit max_steps (N,) long, as ``step_repeat``; every
+        environment runs the same kmax masked base steps (the torch loop on every device).
+        Finished environments restart at new_start/new_goal (N, 2) (drawn by the caller for
+        every environment; None: no reset). Used by the device-resident trainer."""
+        a = action.detach().to(self.dtype).clamp(-1.0, 1.0)  # (N, 2)
+        pos, goal, steps = self.pos, self.goal, self.steps
+        active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        success = torch.zeros_like(active)
+        truncated = torch.zeros_like(active)
+        for j in range(int(kmax)):
+            active = active & (k > j)
+            pos = torch.where(active[:, None], self.physics(pos, a, shortcut=False), pos)
+            steps = steps + active.long()
+            hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
+            out = active & ~hit & (steps >= max_steps)
+            success = success | hit
+            truncated = truncated | out
+            active = active & ~hit & ~out
+        final = pos
+        done = success | truncated
+        obs = final
+        if new_start is not None:
+            obs = torch.where(done[:, None], new_start.to(self.dtype), final)
+            self.goal = torch.where(done[:, None], new_goal.to(self.dtype), goal)
+            steps = torch.where(done, torch.zeros_like(steps), steps)
+        self.pos, self.steps = obs, steps
+        return StepResult(obs=obs, final_obs=final, reward=success.to(self.dtype), terminated=success,
+                          truncated=truncated, success=success, goal=goal)
 
     def _repeat_numpy(self, pos, goal, steps, a, k: int):
         """``step_repeat``'s loop on CPU tensors through NumPy views (same numbers as the torch

@@ -17,8 +17,8 @@ class PopulationReplay:
     def add(self, **values: torch.Tensor) -> None:
         """values: name -> (G, n, f); n rows written at the pointer (wrapping)."""
         n = next(iter(values.values())).shape[1]
-        idx = (torch.arange(n) + self.ptr) % self.capacity
-        idx = idx.to(next(iter(self.data.values())).device)
+        dev = next(iter(self.data.values())).device
+        idx = (torch.arange(n, device=dev) + self.ptr) % self.capacity  # on the device: no copy
         for name, v in values.items():
             self.data[name].index_copy_(1, idx, v.to(self.data[name].dtype))
         self.ptr = (self.ptr + n) % self.capacity

@@ -30,7 +30,8 @@ ENVS = ("four-rooms", "maze", "large-maze")
 OBS_TYPES = ("state", "pixels")
 EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "full")
-CONFIG_VERSION = 1
+CONFIG_VERSION = 2  # 2: sim='device' (batched device environments, counter-based random streams)
+SIMS = ("device", "host")
 
 
 @dataclass(frozen=True)
@@ -129,6 +130,13 @@ class TrainConfig:
     (ours)."""
     diag_batch: int = 512
     """Replay transitions used for the Bellman errors and the spectral metrics (ours)."""
+    sim: str = "device"
+    """How environments and random numbers run (ours; it fixes the numbers, so it is part of
+    the run): 'device' = all members' environments batched in one PointMaze on the trainer's
+    device (per-member k by masking) and counter-based random streams per member on the device
+    (fb_core/train/rng.py), no host sync inside a training step (CONFIG_VERSION 2); 'host' =
+    one CPU PointMaze (NumPy loop) and CPU generators per member, the streams of
+    CONFIG_VERSION 1."""
 
     def __post_init__(self):
         validate_config(self)
@@ -143,6 +151,7 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("env", cfg.env, ENVS)
     validate.choice("obs", cfg.obs, OBS_TYPES)
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
+    validate.choice("sim", cfg.sim, SIMS)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
                  "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):

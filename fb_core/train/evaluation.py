@@ -64,6 +64,40 @@ def run_episodes(env_name: str, ks: list[int], max_steps: int, starts: torch.Ten
     return {"success": success, "ret": ret, "length": length}
 
 
+def run_episodes_device(env_name: str, ks: list[int], max_steps: int, starts: torch.Tensor, goals: torch.Tensor,
+                        policy, device="cpu", check_every: int = 16) -> dict[str, torch.Tensor]:
+    """`run_episodes` with every member's E episodes in one PointMaze of G * E environments on
+    `device`, stepped with a per-environment k by masking (`PointMaze.step_masked`): one
+    batched step for the population per agent step (no Python loop over members). The host
+    reads a value only every `check_every` agent steps (all episodes done: stop early).
+    policy(t, obs (G, E, 2), None) -> actions (G, E, 2) on the device. Returns success (G, E)
+    bool, ret (G, E) float, length (G, E) agent steps, on the device."""
+    device = torch.device(device)
+    G, E = len(ks), starts.shape[0]
+    env = PointMaze(env_name, num_envs=G * E, seed=0, max_steps=max_steps, auto_reset=False, device=device)
+    env.reset_to(starts.to(device).repeat(G, 1), goals.to(device).repeat(G, 1))
+    k_env = torch.tensor(ks, device=device).repeat_interleave(E)  # (G*E,)
+    horizon = torch.tensor([math.ceil(max_steps / k) for k in ks], device=device).repeat_interleave(E)  # (G*E,)
+    max_env = torch.full((G * E,), max_steps, dtype=torch.long, device=device)
+    done = torch.zeros(G * E, dtype=torch.bool, device=device)
+    success = torch.zeros_like(done)
+    ret = torch.zeros(G * E, device=device)
+    length = torch.zeros(G * E, dtype=torch.long, device=device)
+    obs = env.pos.reshape(G, E, 2)
+    for t in range(max(math.ceil(max_steps / k) for k in ks)):
+        live = ~done & (t < horizon)  # (G*E,)
+        act = policy(t, obs, None).reshape(G * E, 2)
+        res = env.step_masked(act, torch.where(live, k_env, torch.zeros_like(k_env)), max(ks), max_env)
+        ret += torch.where(live, res.reward, torch.zeros_like(res.reward))
+        success |= live & res.success
+        length += live.long()
+        done |= live & (res.terminated | res.truncated)
+        obs = res.final_obs.reshape(G, E, 2)
+        if (t + 1) % check_every == 0 and bool((done | (t + 1 >= horizon)).all()):
+            break
+    return {"success": success.reshape(G, E), "ret": ret.reshape(G, E), "length": length.reshape(G, E)}
+
+
 _RANDOM_CACHE: dict = {}
 
 

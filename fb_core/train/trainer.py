@@ -11,9 +11,25 @@ Per agent step (all members at once):
    member's replay (s' = the true next position, before any auto-reset);
 4. after warm-up, one gradient step (`FBAgent.update`) on `batch_size` replay transitions.
 
-Random numbers: member g has its own generators (network init, agent noise, environment,
+Random numbers: member g has its own streams (network init, agent noise, environment,
 diagnostics), seeded from its `seed` only, and draws the same amounts whatever the
 population, so a member trained alone and in a population gives the same numbers (CPU).
+
+Two simulations (TrainConfig.sim, part of the run):
+- 'device' (CONFIG_VERSION 2): all members' environments are one PointMaze of G * num_envs
+  environments on the trainer's device, stepped with a per-environment k by masking
+  (`PointMaze.step_masked`); the agent's and the environments' random numbers come from
+  counter-based streams on the device (fb_core/train/rng.py; the counter is the agent step or
+  the gradient step, so a resume needs no generator state); the replay, the visited cells
+  and the divergence bookkeeping stay on the device. A training step has no host sync and
+  no host-to-device copy: the host reads values only at evaluations, checkpoints and the
+  all-diverged check (made at each evaluation). Evaluation runs every member's episodes
+  in one batched PointMaze on the device too.
+- 'host' (CONFIG_VERSION 1): one CPU PointMaze per member (NumPy loop) and per-member CPU
+  generators whose draws are copied to the device.
+
+Execution options (fb_core/train/options.py: lean gradients, in-place Adam, TF32, grouped
+pixel convolutions) change how, not what, except TF32 on CUDA.
 
 Every `eval_interval` gradient steps (and at the end): evaluation (fb_core/train/evaluation.py),
 diagnostics (fb_core/train/diagnostics.py), the means of the training losses since the last
@@ -30,6 +46,7 @@ import time
 import torch
 
 from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
+from fb_core.envs.pointmaze import tasks_from_draws
 from fb_core.fb.agent import AgentHParams, FBAgent
 from fb_core.fb.buffer import PopulationReplay
 from fb_core.fb.layers import project
@@ -37,7 +54,10 @@ from fb_core.fb.networks import NetShape, backward_net, noisy_action
 from fb_core.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from fb_core.train.config import TrainConfig, config_to_dict
 from fb_core.train.diagnostics import compute_diagnostics
-from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes
+from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes, run_episodes_device
+from fb_core.train.options import TrainerOptions
+from fb_core.train.proxies import host_read
+from fb_core.train.rng import CounterRNG
 
 CHECKPOINT = "checkpoint.pt"
 MODEL = "model.pt"
@@ -51,6 +71,9 @@ TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", 
 
 # Seeds of a member's independent random streams.
 _INIT, _AGENT, _ENV, _DIAG = 1, 2, 3, 4
+# Streams of the counter-based generators (sim='device').
+S_ZACT, S_EPS, S_MIX, S_ZIDX, S_ACT, S_IDX, S_UPD_N, S_UPD_U = range(8)
+S_CELL_A, S_CELL_B, S_NOISE = range(3)
 
 
 class Featurizer:
@@ -97,8 +120,10 @@ def random_shift(img: torch.Tensor, u: torch.Tensor, pad: int) -> torch.Tensor:
 
 
 class PopulationTrainer:
-    def __init__(self, configs: list[TrainConfig], run_dirs: list[pathlib.Path], device="cpu", log=print):
+    def __init__(self, configs: list[TrainConfig], run_dirs: list[pathlib.Path], device="cpu", log=print,
+                 options: TrainerOptions | None = None):
         torch.set_flush_denormal(True)
+        self.opts = TrainerOptions() if options is None else options
         self.cfgs = list(configs)
         self.dirs = [pathlib.Path(p) for p in run_dirs]
         self.device = torch.device(device)
@@ -106,6 +131,10 @@ class PopulationTrainer:
         c = self.cfgs[0]
         self.c = c
         self.G = G = len(self.cfgs)
+        self.resident = c.sim == "device"
+        if self.device.type == "cuda":  # TF32 is process-wide in torch
+            torch.backends.cuda.matmul.allow_tf32 = bool(self.opts.tf32)
+            torch.backends.cudnn.allow_tf32 = bool(self.opts.tf32)
         self.feat = Featurizer(c, self.device)
         self.shape = NetShape(obs_dim=self.feat.obs_dim, d=c.d, hidden=c.hidden, ensemble=c.ensemble,
                               pixels=c.obs == "pixels", pixel_size=c.pixel_size, cnn_channels=c.cnn_channels)
@@ -115,30 +144,51 @@ class PopulationTrainer:
         self.agent = FBAgent(self.shape, hp, init_gens, gamma=[x.gamma for x in self.cfgs],
                              lr_f=[x.lr_f for x in self.cfgs], lr_b=[x.lr_b for x in self.cfgs],
                              lr_actor=[x.lr_actor for x in self.cfgs],
-                             divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device)
-        self.gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _AGENT)) for cfg in self.cfgs]
+                             divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device,
+                             lean_grads=self.opts.lean_grads, fused_adam=self.opts.fused_adam,
+                             grouped_conv=self.opts.use_grouped_conv(self.device))
         n = c.num_envs
-        self.envs = [ActionRepeat(PointMaze(c.env, num_envs=n, seed=derive_seed(cfg.seed, _ENV), max_steps=c.max_steps),
-                                  cfg.k) for cfg in self.cfgs]
+        sdev = self.device if self.resident else torch.device("cpu")  # where the simulation's state lives
+        if self.resident:
+            self.rng = CounterRNG([derive_seed(cfg.seed, _AGENT) for cfg in self.cfgs], self.device)
+            self.env_rng = CounterRNG([derive_seed(cfg.seed, _ENV) for cfg in self.cfgs], self.device)
+            self.env = PointMaze(c.env, num_envs=G * n, device=self.device, seed=0, max_steps=c.max_steps)
+            self.k_env = torch.tensor([cfg.k for cfg in self.cfgs], device=self.device).repeat_interleave(n)  # (G*n,)
+            self.kmax = max(cfg.k for cfg in self.cfgs)
+            self.max_steps_env = torch.full((G * n,), c.max_steps, dtype=torch.long, device=self.device)
+            start, goal = self._env_tasks(-1)
+            self.env.pos, self.env.goal = start, goal
+            self.env.steps = torch.zeros(G * n, dtype=torch.long, device=self.device)
+            geo = self.env
+        else:
+            self.gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _AGENT)) for cfg in self.cfgs]
+            self.envs = [ActionRepeat(PointMaze(c.env, num_envs=n, seed=derive_seed(cfg.seed, _ENV), max_steps=c.max_steps),
+                                      cfg.k) for cfg in self.cfgs]
+            geo = self.envs[0]
+        self.geo = geo
         cap = min(c.replay_size, (c.warmup_steps + c.steps) * n)
         self.buffer = PopulationReplay(G, cap, {"obs": 2, "action": 2, "next_obs": 2}, device=self.device)
-        rows, cols = self.envs[0].shape
+        rows, cols = geo.shape
         self.grid_shape = (rows, cols)
-        self.free = torch.zeros(rows * cols, dtype=torch.bool)
-        fc = self.envs[0].free_cells
+        self.free = torch.zeros(rows * cols, dtype=torch.bool, device=sdev)
+        fc = geo.free_cells.to(sdev)
         self.free[fc[:, 0] * cols + fc[:, 1]] = True
         self.eval_starts, self.eval_goals = eval_tasks(c.env, c.eval_episodes, c.eval_seed)
         # mutable training state
         self.step = 0  # gradient steps done
         self.agent_step = 0  # agent (environment) steps done
-        self.obs_xy = torch.stack([e.pos.clone() for e in self.envs])  # (G, n, 2)
+        if self.resident:
+            self.obs_xy = self.env.pos.reshape(G, n, 2).clone()  # (G, n, 2)
+        else:
+            self.obs_xy = torch.stack([e.pos.clone() for e in self.envs])  # (G, n, 2)
         self.z_act = torch.zeros(G, n, c.d, device=self.device)  # (G, n, d)
-        self.hold = torch.zeros(G, n, dtype=torch.long)  # agent steps since z was drawn
-        self.new_episode = torch.ones(G, n, dtype=torch.bool)
-        self.visited = torch.zeros(G, rows * cols, dtype=torch.bool)
+        self.hold = torch.zeros(G, n, dtype=torch.long, device=sdev)  # agent steps since z was drawn
+        self.new_episode = torch.ones(G, n, dtype=torch.bool, device=sdev)
+        self.visited = torch.zeros(G, rows * cols, dtype=torch.bool, device=sdev)
         self._visit(self.obs_xy)
         self.active = torch.ones(G, dtype=torch.bool, device=self.device)
-        self.diverged_step = torch.full((G,), -1, dtype=torch.long)
+        self.all_diverged = False  # sim='device': updated at each evaluation (a host read)
+        self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=sdev)
         self.acc = {m: torch.zeros(G, dtype=torch.float64, device=self.device) for m in TRAIN_METRICS}
         self.acc_n = 0
         self.history: list[list[dict]] = [[] for _ in range(G)]
@@ -146,8 +196,21 @@ class PopulationTrainer:
         self.finished = False
 
     # ------------------------------------------------------------------ helpers
+    def _env_tasks(self, t: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """sim='device': the reset draws of agent step t (for every environment; used where one
+        finishes): (start (G*n, 2), goal (G*n, 2)) from the members' environment streams."""
+        n, F = self.c.num_envs, self.env.free_cells.shape[0]
+        t = t + 1  # counter >= 0 (t = -1: the first episodes)
+        a = self.env_rng.index(S_CELL_A, t, n, F)  # (G, n)
+        b = self.env_rng.index(S_CELL_B, t, n, F - 1)
+        u = self.env_rng.uniform(S_NOISE, t, 4 * n).reshape(self.G, n, 4)
+        start, goal = tasks_from_draws(self.env.free_cells, a, b, u)  # (G, n, 2)
+        return start.reshape(-1, 2), goal.reshape(-1, 2)
+
     def _visit(self, xy: torch.Tensor) -> None:
-        cells = self.envs[0].cell_of(xy.cpu())  # (G, n, 2)
+        if not self.resident:
+            host_read(xy)
+        cells = self.geo.cell_of(xy if self.resident else xy.cpu())  # (G, n, 2)
         rows, cols = self.grid_shape
         flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
         self.visited.scatter_(1, flat, True)
@@ -174,6 +237,8 @@ class PopulationTrainer:
     # ------------------------------------------------------------------ one agent step
     @torch.no_grad()
     def collect(self) -> None:
+        if self.resident:
+            return self._collect_device()
         c, G, n, d = self.c, self.G, self.c.num_envs, self.c.d
         nrm, uni = self._draw(n * (d + 2), n * 4)
         z_normal = nrm[:, : n * d].reshape(G, n, d)
@@ -194,7 +259,7 @@ class PopulationTrainer:
         else:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
             action = noisy_action(mu, eps, c.actor_std, c.actor_clip)
-        a_cpu = action.cpu()
+        a_cpu = host_read(action).cpu()
         nxt, final, done = [], [], []
         for g, env in enumerate(self.envs):
             res = env.step(a_cpu[g])
@@ -209,6 +274,36 @@ class PopulationTrainer:
         self.new_episode = torch.stack(done)
         self.agent_step += 1
 
+    def _collect_device(self) -> None:
+        """One agent step of every member on the device (sim='device'): no host sync, no
+        host-to-device copy."""
+        c, G, n, d, t = self.c, self.G, self.c.num_envs, self.c.d, self.agent_step
+        rng = self.rng
+        need = self.new_episode | (self.hold >= c.z_hold)  # (G, n)
+        z_new = project(rng.normal(S_ZACT, t, n * d).reshape(G, n, d))
+        if self.buffer.size > 0:
+            idx = rng.index(S_ZIDX, t, n, self.buffer.size)  # (G, n)
+            zb = backward_net(self.agent.params["B"], self.model_features(self.buffer.gather("next_obs", idx)))
+            u_mix = rng.uniform(S_MIX, t, n)
+            z_new = torch.where((u_mix < c.z_buffer_ratio).unsqueeze(-1), zb, z_new)
+        self.z_act = torch.where(need.unsqueeze(-1), z_new, self.z_act)
+        self.hold = torch.where(need, torch.ones_like(self.hold), self.hold + 1)
+        obs = self.obs_xy
+        if t < c.warmup_steps:
+            action = rng.uniform(S_ACT, t, 2 * n).reshape(G, n, 2) * 2.0 - 1.0
+        else:
+            mu = self.agent.model.act(self.model_features(obs), self.z_act)
+            action = noisy_action(mu, rng.normal(S_EPS, t, 2 * n).reshape(G, n, 2), c.actor_std, c.actor_clip)
+        start, goal = self._env_tasks(t)
+        res = self.env.step_masked(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
+        final = res.final_obs.reshape(G, n, 2)
+        self.buffer.add(obs=obs, action=action, next_obs=final)
+        self._visit(final)
+        self.obs_xy = res.obs.reshape(G, n, 2)
+        self._visit(self.obs_xy)
+        self.new_episode = (res.terminated | res.truncated).reshape(G, n)
+        self.agent_step += 1
+
     def model_features(self, xy: torch.Tensor) -> torch.Tensor:
         """Positions (G, N, 2) -> the model's input features (G, N, o) (pixels: encoded)."""
         f = self._features(xy)
@@ -218,18 +313,27 @@ class PopulationTrainer:
         c, G, N = self.c, self.G, self.c.batch_size
         nn_, nu = self.agent.noise_sizes(N)
         n_shift = 4 * N if self.shape.pixels else 0
-        nrm, uni = self._draw(nn_, N + nu + n_shift)
-        idx = self.buffer.indices(uni[:, :N])
-        noise = self.agent.split_noise(nrm, uni[:, N: N + nu].float(), N)
+        if self.resident:
+            t = self.step
+            idx = self.rng.index(S_IDX, t, N, self.buffer.size)  # (G, N)
+            nrm = self.rng.normal(S_UPD_N, t, nn_)
+            uni = self.rng.uniform(S_UPD_U, t, nu + n_shift)
+        else:
+            nrm, uni = self._draw(nn_, N + nu + n_shift)
+            idx = self.buffer.indices(uni[:, :N])
+            uni = uni[:, N:]
+        noise = self.agent.split_noise(nrm, uni[:, :nu].float(), N)
         obs_xy, action, next_xy = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
         if self.shape.pixels:
-            sh = uni[:, N + nu:].float().reshape(G, N, 4)
+            sh = uni[:, nu:].float().reshape(G, N, 4)
             obs, nxt = self._features(obs_xy, sh[..., :2]), self._features(next_xy, sh[..., 2:])
         else:
             obs, nxt = self._features(obs_xy), self._features(next_xy)
         metrics, new_active = self.agent.update(obs, action, nxt, noise, self.active)
         self.step += 1
-        newly = (self.active & ~new_active).cpu()
+        newly = self.active & ~new_active
+        if not self.resident:
+            newly = host_read(newly).cpu()
         self.diverged_step = torch.where(newly, torch.full_like(self.diverged_step, self.step), self.diverged_step)
         self.active = new_active
         for m in TRAIN_METRICS:
@@ -246,10 +350,18 @@ class PopulationTrainer:
         if c.eval_z == "reward":
             z_goal = self.reward_z(goals, z_goal)
 
-        def policy(t, obs, running):
-            return model.act(self.model_features(obs.to(self.device)), z_goal).cpu()
+        if self.resident:
+            def policy(t, obs, running):
+                return model.act(self.model_features(obs), z_goal)
 
-        out = run_episodes(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals, policy)
+            out = run_episodes_device(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals,
+                                      policy, self.device)
+            out = {k: v.cpu() for k, v in out.items()}
+        else:
+            def policy(t, obs, running):
+                return model.act(self.model_features(obs.to(self.device)), z_goal).cpu()
+
+            out = run_episodes(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals, policy)
         # diagnostics batch: per member, seeded by (seed, step)
         Nd = min(c.diag_batch, self.buffer.size)
         dg = [torch.Generator().manual_seed(derive_seed(x.seed, _DIAG, self.step)) for x in self.cfgs]
@@ -259,7 +371,7 @@ class PopulationTrainer:
         o, a, s2 = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
         diag = compute_diagnostics(model, self.agent.gamma, self.model_features(o), a, self.model_features(s2),
                                    self.model_features(goals), zn)
-        cov = self.coverage()
+        cov = self.coverage().cpu()
         train = {m: (self.acc[m] / max(self.acc_n, 1)).tolist() for m in TRAIN_METRICS}
         diag = {k: v.tolist() for k, v in diag.items()}
         rows = []
@@ -295,17 +407,25 @@ class PopulationTrainer:
         return torch.where((r.sum(-1) > 0).unsqueeze(-1), z, fallback)
 
     # ------------------------------------------------------------------ checkpoints
-    def member_checkpoint(self, g: int) -> dict:
+    def _env_state(self, g: int) -> dict:
+        if self.resident:  # member g's rows of the batched environment; the streams are stateless
+            n = self.c.num_envs
+            sl = slice(g * n, (g + 1) * n)
+            return {"pos": self.env.pos[sl].cpu().clone(), "goal": self.env.goal[sl].cpu().clone(),
+                    "steps": self.env.steps[sl].cpu().clone()}
         env = self.envs[g].base_env
+        return {"pos": env.pos.clone(), "goal": env.goal.clone(), "steps": env.steps.clone(),
+                "gen": env.generator.get_state()}
+
+    def member_checkpoint(self, g: int) -> dict:
         return {
             "version": 1, "config": config_to_dict(self.cfgs[g]), "step": self.step, "agent_step": self.agent_step,
             "finished": self.finished,
             "agent": self.agent.member_state(g), "buffer": self.buffer.state(g),
-            "gen": self.gens[g].get_state(),
-            "env": {"pos": env.pos.clone(), "goal": env.goal.clone(), "steps": env.steps.clone(),
-                    "gen": env.generator.get_state()},
-            "obs_xy": self.obs_xy[g].clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].clone(),
-            "new_episode": self.new_episode[g].clone(), "visited": self.visited[g].clone(),
+            "gen": None if self.resident else self.gens[g].get_state(),
+            "env": self._env_state(g),
+            "obs_xy": self.obs_xy[g].cpu().clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].cpu().clone(),
+            "new_episode": self.new_episode[g].cpu().clone(), "visited": self.visited[g].cpu().clone(),
             "active": bool(self.active[g]), "diverged_step": int(self.diverged_step[g]),
             "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS}, "acc_n": self.acc_n,
             "history": self.history[g],
@@ -315,15 +435,24 @@ class PopulationTrainer:
         self.step, self.agent_step, self.finished = int(ck["step"]), int(ck["agent_step"]), bool(ck["finished"])
         self.agent.load_member_state(g, ck["agent"])
         self.buffer.load_state(g, ck["buffer"])
-        self.gens[g].set_state(ck["gen"])
-        env = self.envs[g].base_env
-        env.pos, env.goal, env.steps = ck["env"]["pos"].clone(), ck["env"]["goal"].clone(), ck["env"]["steps"].clone()
-        env.generator.set_state(ck["env"]["gen"])
-        self.obs_xy[g] = ck["obs_xy"]
+        if self.resident:
+            n = self.c.num_envs
+            sl = slice(g * n, (g + 1) * n)
+            for key in ("pos", "goal", "steps"):
+                t = getattr(self.env, key).clone()
+                t[sl] = ck["env"][key].to(t.device)
+                setattr(self.env, key, t)
+        else:
+            self.gens[g].set_state(ck["gen"])
+            env = self.envs[g].base_env
+            env.pos, env.goal, env.steps = ck["env"]["pos"].clone(), ck["env"]["goal"].clone(), ck["env"]["steps"].clone()
+            env.generator.set_state(ck["env"]["gen"])
+        dev = self.obs_xy.device
+        self.obs_xy[g] = ck["obs_xy"].to(dev)
         self.z_act[g] = ck["z_act"].to(self.device)
-        self.hold[g] = ck["hold"]
-        self.new_episode[g] = ck["new_episode"]
-        self.visited[g] = ck["visited"]
+        self.hold[g] = ck["hold"].to(dev)
+        self.new_episode[g] = ck["new_episode"].to(dev)
+        self.visited[g] = ck["visited"].to(dev)
         self.active[g] = bool(ck["active"])
         self.diverged_step[g] = int(ck["diverged_step"])
         for m in TRAIN_METRICS:
@@ -360,6 +489,7 @@ class PopulationTrainer:
                                  "train them in groups of equal step (fb_core.train.api.train_runs does)")
             for g, ck in enumerate(loaded):
                 self.load_member_checkpoint(g, ck)
+            self.all_diverged = not bool(self.active.any())
             self.log(f"resumed {self.G} run(s) at step {self.step}")
         total = c.warmup_steps + c.steps
         bar = None
@@ -370,7 +500,9 @@ class PopulationTrainer:
         t_start = time.perf_counter()
         start_step = self.step
         while not self.finished and self.agent_step < total:
-            if not bool(self.active.any()) and self.agent_step >= c.warmup_steps:
+            # all diverged: sim='device' checks at evaluations only (no host sync in a step)
+            stop = self.all_diverged if self.resident else not bool(self.active.any())
+            if stop and self.agent_step >= c.warmup_steps:
                 self.step = c.steps  # every member diverged: nothing left to train
                 self.agent_step = total
                 break
@@ -404,6 +536,7 @@ class PopulationTrainer:
     def _eval_and_log(self, final: bool = False) -> None:
         t0 = time.perf_counter()
         rows = self.evaluate()
+        self.all_diverged = not bool(self.active.any())
         for g, row in enumerate(rows):
             if final or bool(self.active[g]) or not self.history[g]:
                 row["diverged"] = self.diverged_step[g].item() >= 0
