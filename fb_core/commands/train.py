@@ -35,6 +35,9 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object per run, one a line (bench: one object)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--quick", action="store_true", help="bench only: reduced sizes, populations of 1 and 2, a few updates (a smoke test)")
+    p.add_argument("--populations", default=None,
+                   help="bench only: population sizes G, comma-separated (default 1,8,32,64; --quick: 1,2)")
+    p.add_argument("--sizes", default=None, help="bench only: reduced and/or paper, comma-separated (default both; --quick: reduced)")
     p.set_defaults(func=train_cmd)
 
 
@@ -128,12 +131,23 @@ def train_cmd(args) -> int:
         from fb_core.train.bench import run_bench
 
         kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5) if args.quick else {}
+        if args.populations is not None:
+            kw["populations"] = tuple(validate.int_list("populations", args.populations))
+        if args.sizes is not None:
+            from fb_core.train.bench import SIZES
+
+            kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
         out = run_bench(device=device, log=(lambda *a: None) if args.json else print, **kw)
         if args.json:
             print(json.dumps(out))
         else:
-            print(f"population_speedup ({out['population_speedup_G']} agents / 1 agent, reduced sizes, {device}, "
-                  f"{out['torch_threads']} threads): {out['population_speedup']:.2f}x")
+            for r in out["ratios"]:
+                print(f"lean / baseline, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
+                      f"bytes moved {r['bytes_moved_per_update']:.2f}x, bytes allocated {r['bytes_allocated_per_update']:.2f}x, "
+                      f"agent-updates/s {r['agent_updates_per_s']:.2f}x")
+            for key in [k for k in out if k.startswith("population_speedup") and k != "population_speedup_G"]:
+                print(f"{key} ({out['population_speedup_G']} agents / 1 agent, {device}, {out['torch_threads']} threads): "
+                      f"{out[key]:.2f}x")
         return 0
     if args.out is None:
         raise UsageError("missing --out DIR: the folder that receives the runs")

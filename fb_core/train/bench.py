@@ -1,4 +1,13 @@
-"""Throughput benchmark of the FB update and of the trainer (issue "Speed").
+"""Throughput benchmark of the FB update and of the trainer (issue "Speed"), and the
+hardware-free proxies of GPU cost (fb_core/train/proxies.py), for today's code path
+('baseline': every TrainerOptions off, sim='host') and the new one ('lean': the default
+options, sim='device') side by side in the same run:
+
+- per update (one gradient step of the whole population, counted once after warm-up): ops
+  (non-view aten operations = kernel launches on CUDA), bytes allocated and moved, host
+  syncs; and per agent-update (divided by G);
+- per training step (one agent step + one update of the trainer): host syncs;
+- CPU agent-updates/s of both paths.
 
 agent-updates/s = G * gradient steps / wall time, for one agent alone and populations of
 8 and 32, at the reduced sizes (hidden 64, batch 256, d 50, 121 RBF features) and at the
@@ -22,6 +31,11 @@ import torch
 from fb_core.envs import PointMaze, RBFEncoder
 from fb_core.fb.agent import AgentHParams, FBAgent
 from fb_core.fb.networks import NetShape
+from fb_core.train.options import TrainerOptions
+from fb_core.train.proxies import CostCounter
+
+PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions()}
+SIMS = {"baseline": "host", "lean": "device"}
 
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
@@ -34,14 +48,17 @@ def _sync(device):
         torch.cuda.synchronize()
 
 
-def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50) -> dict:
+def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50,
+                 path: str = "lean", warmup: int = 2) -> dict:
+    """Agent-updates/s and the proxies of one update of G agents at `size` on `path`."""
     s = SIZES[size]
+    opts = PATHS[path]
     env = PointMaze("four-rooms", num_envs=1, seed=0)
     rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
     shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
     agent = FBAgent(shape, AgentHParams(), gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
-                    divergence_bound=1e9, device=device)
+                    divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam)
     N = s["batch"]
     gen = torch.Generator().manual_seed(0)
     lo = torch.tensor([env.bounds[0], env.bounds[2]])
@@ -52,30 +69,43 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
     nn_, nu = agent.noise_sizes(N)
     noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
     active = torch.ones(G, dtype=torch.bool, device=device)
-    for _ in range(2):
+    for _ in range(warmup):
+        agent.update(obs, action, nxt, noise, active)
+    _sync(device)
+    with CostCounter() as cost:
         agent.update(obs, action, nxt, noise, active)
     _sync(device)
     reps, t0 = 0, time.perf_counter()
-    while reps < 2 or (time.perf_counter() - t0 < min_time and reps < max_reps):
+    while reps < 1 or (time.perf_counter() - t0 < min_time and reps < max_reps):
         agent.update(obs, action, nxt, noise, active)
         reps += 1
     _sync(device)
     wall = time.perf_counter() - t0
-    return {"size": size, "G": G, "updates": reps, "wall_s": wall, "agent_updates_per_s": G * reps / wall,
-            "ms_per_agent_update": 1e3 * wall / (G * reps)}
+    return {"size": size, "G": G, "path": path, "updates": reps, "wall_s": wall, "agent_updates_per_s": G * reps / wall,
+            "ms_per_agent_update": 1e3 * wall / (G * reps), "chunks": -(-G // agent.chunk_size(N)),
+            "ops_per_update": cost.ops, "bytes_allocated_per_update": cost.bytes_allocated,
+            "bytes_moved_per_update": cost.bytes_moved, "syncs_per_update": cost.syncs,
+            "bytes_moved_per_agent_update": cost.bytes_moved / G, "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
+            "ops_per_agent_update": cost.ops / G}
 
 
-def bench_trainer(G: int, device="cpu", steps: int = 60) -> dict:
+def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> dict:
     """Reduced-size trainer on Four-Rooms, k = 10: ms per agent step in collection, update,
-    and one evaluation (50 episodes) of the whole population."""
+    and one evaluation (50 episodes) of the whole population; host syncs (and ops) of one
+    training step (collect + update), counted."""
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20) for i in range(G)]
+    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, sim=SIMS[path]) for i in range(G)]
     with tempfile.TemporaryDirectory() as tmp:
-        tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None)
+        tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None,
+                               options=PATHS[path])
         for _ in range(25):
             tr.collect()
+        tr.update()
+        with CostCounter() as cost:
+            tr.collect()
+            tr.update()
         t0 = time.perf_counter()
         for _ in range(steps):
             tr.collect()
@@ -86,26 +116,42 @@ def bench_trainer(G: int, device="cpu", steps: int = 60) -> dict:
         t2 = time.perf_counter()
         tr.evaluate()
         t3 = time.perf_counter()
-    return {"G": G, "collect_ms_per_step": 1e3 * (t1 - t0) / steps, "update_ms_per_step": 1e3 * (t2 - t1) / steps,
-            "eval_s": t3 - t2, "train_agent_updates_per_s": G * steps / (t2 - t0)}
+    return {"G": G, "path": path, "collect_ms_per_step": 1e3 * (t1 - t0) / steps, "update_ms_per_step": 1e3 * (t2 - t1) / steps,
+            "eval_s": t3 - t2, "train_agent_updates_per_s": G * steps / (t2 - t0),
+            "syncs_per_training_step": cost.syncs, "sync_kinds": dict(cost.sync_names), "ops_per_training_step": cost.ops}
 
 
-def run_bench(device="cpu", populations=(1, 8, 32), sizes=("reduced", "paper"), min_time: float = 1.0,
-              log=print, trainer_populations=(1, 8), trainer_steps: int = 60) -> dict:
+def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper"), min_time: float = 1.0,
+              log=print, trainer_populations=(1, 8), trainer_steps: int = 60, paths=("baseline", "lean"),
+              warmup: int = 2) -> dict:
+    """Both paths side by side for every size and population; `ratios` holds lean / baseline
+    of every proxy and of the throughput per (size, G)."""
     torch.set_flush_denormal(True)
     out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-           "load_average_start": list(os.getloadavg()), "update": [], "trainer": []}
+           "load_average_start": list(os.getloadavg()), "paths": {p: PATHS[p].as_dict() | {"sim": SIMS[p]} for p in paths},
+           "update": [], "trainer": [], "ratios": []}
     for size in sizes:
         for G in populations:
-            r = bench_update(size, G, device, min_time)
-            log(f"update {size:7s} G={G:3d}: {r['agent_updates_per_s']:8.1f} agent-updates/s ({r['ms_per_agent_update']:.2f} ms/agent-update)")
-            out["update"].append(r)
+            rows = {}
+            for path in paths:  # interleaved: the same machine load for both paths
+                r = bench_update(size, G, device, min_time, path=path, warmup=warmup)
+                log(f"update {size:7s} G={G:3d} {path:8s}: {r['agent_updates_per_s']:8.1f} agent-updates/s, "
+                    f"{r['ops_per_update']:5d} ops, {r['bytes_moved_per_agent_update'] / 1e6:8.1f} MB moved and "
+                    f"{r['bytes_allocated_per_agent_update'] / 1e6:8.1f} MB allocated per agent-update, {r['syncs_per_update']} syncs")
+                out["update"].append(r)
+                rows[path] = r
+            if "baseline" in rows and "lean" in rows:
+                b, n = rows["baseline"], rows["lean"]
+                out["ratios"].append({"size": size, "G": G, **{k: n[k] / b[k] for k in (
+                    "ops_per_update", "bytes_moved_per_update", "bytes_allocated_per_update", "agent_updates_per_s")}})
     for G in trainer_populations:
-        r = bench_trainer(G, device, trainer_steps)
-        log(f"trainer reduced G={G}: collect {r['collect_ms_per_step']:.1f} ms/step, update {r['update_ms_per_step']:.1f} ms/step, "
-            f"eval {r['eval_s']:.1f} s, {r['train_agent_updates_per_s']:.1f} agent-updates/s")
-        out["trainer"].append(r)
-    by = {(r["size"], r["G"]): r["agent_updates_per_s"] for r in out["update"]}
+        for path in paths:
+            r = bench_trainer(G, device, trainer_steps, path=path)
+            log(f"trainer reduced G={G} {path:8s}: collect {r['collect_ms_per_step']:.1f} ms/step, update {r['update_ms_per_step']:.1f} ms/step, "
+                f"eval {r['eval_s']:.1f} s, {r['train_agent_updates_per_s']:.1f} agent-updates/s, "
+                f"{r['syncs_per_training_step']} host syncs per training step")
+            out["trainer"].append(r)
+    by = {(r["size"], r["G"]): r["agent_updates_per_s"] for r in out["update"] if r["path"] == paths[-1]}
     gmax = max(populations)
     for size in sizes:
         if (size, 1) in by and (size, gmax) in by:

@@ -59,6 +59,7 @@ class CostCounter(TorchDispatchMode):
         self.syncs = 0
         self.sync_names: dict[str, int] = {}
         self.by_op: dict[str, int] = {}
+        self.bytes_by_op: dict[str, int] = {}
 
     @property
     def bytes_moved(self) -> int:
@@ -87,8 +88,10 @@ class CostCounter(TorchDispatchMode):
         ins, _ = tree_flatten((args, kwargs))
         outs, _ = tree_flatten(out)
         inplace = name.endswith("_") or "out" in kwargs
-        self.bytes_read += sum(_nbytes(t) for t in ins)
+        r = sum(_nbytes(t) for t in ins)
+        self.bytes_read += r
         w = sum(_nbytes(t) for t in outs)
+        self.bytes_by_op[name] = self.bytes_by_op.get(name, 0) + r + w
         self.bytes_written += w
         if not inplace:
             self.bytes_allocated += w
