@@ -30,7 +30,7 @@ from fb_core.fb.layers import project
 from fb_core.fb.losses import fb_loss, measure, measure_diag, orth_loss
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
-from fb_core.fb.optim import BatchedAdam, foreach_step
+from fb_core.fb.optim import BatchedAdam, foreach_step, onepass_step
 
 
 @dataclass(frozen=True)
@@ -99,11 +99,14 @@ class FBAgent:
 
     def __init__(self, shape: NetShape, hp: AgentHParams, generators: list[torch.Generator], *,
                  gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu", lean_grads: bool = False,
-                 fused_adam: bool = False, grouped_conv: bool = False):
+                 fused_adam: bool = False, grouped_conv: bool = False, adam: str = "v1"):
         """lean_grads, fused_adam, grouped_conv: execution options (fb_core/train/options.py;
-        False = the baseline path)."""
+        False = the baseline path). adam: 'v1' (the arithmetic of CONFIG_VERSION 1) or
+        'onepass' (`fb_core.fb.optim.onepass_step`, fewer passes over memory; other roundings)."""
+        if adam not in ("v1", "onepass"):
+            raise ValueError(f"invalid adam {adam!r}: choose from 'v1', 'onepass'")
         self.shape, self.hp, self.device = shape, hp, torch.device(device)
-        self.lean_grads, self.fused_adam = bool(lean_grads), bool(fused_adam)
+        self.lean_grads, self.fused_adam, self.adam = bool(lean_grads), bool(fused_adam), adam
         G = len(generators)
         flat = init_params(shape, generators, device)  # group -> (G, P) leaves
         for t in flat.values():
@@ -164,10 +167,14 @@ class FBAgent:
         groups = list(flat)
         N = action.shape[1]
         c = self.chunk_size(N)
+        views = None  # lean, one chunk: per-tensor gradients (G, K, ...) of each group, no flat copy
         if c >= self.G:
             leaves = flat
             metrics, ok, grads = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise)
-            grads = dict(zip(groups, grads))
+            if self.lean_grads and self.adam == "onepass":
+                views = grads
+            else:
+                grads = dict(zip(groups, [self._flat_grad(x) for x in grads]))
         else:
             grads = {g: torch.empty_like(t) for g, t in flat.items()}
             parts, oks = [], []
@@ -178,7 +185,7 @@ class FBAgent:
                 m, ok_c, gr = self._chunk(leaves, target, sl, obs[sl], action[sl], next_obs[sl],
                                           {k: v[sl] for k, v in noise.items()})
                 for g, x in zip(groups, gr):
-                    grads[g][sl] = x
+                    grads[g][sl] = self._flat_grad(x)
                 parts.append(m)
                 oks.append(ok_c)
             metrics = {k: torch.cat([m[k] for m in parts]) for k in parts[0]}
@@ -186,6 +193,24 @@ class FBAgent:
         with torch.no_grad():
             new_active = active & ok
             tau = torch.where(new_active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))
+            if self.adam == "onepass":  # in place over every tensor of every group, no host sync
+                opts = [self.opt[g] for g in groups]
+                if views is None:  # the flat (G, P) tensors
+                    owner, ps, gs = list(range(len(groups))), [flat[g].detach() for g in groups], [grads[g] for g in groups]
+                    ms, vs = [o.m["flat"] for o in opts], [o.v["flat"] for o in opts]
+                else:
+                    owner, ps, gs, ms, vs = [], [], [], [], []
+                    specs = self.model.specs
+                    for i, (g, gr) in enumerate(zip(groups, views)):
+                        owner += [i] * len(gr)
+                        gs += list(gr)
+                        ps += list(specs[g].views(flat[g].detach()).values())
+                        ms += list(specs[g].views(opts[i].m["flat"]).values())
+                        vs += list(specs[g].views(opts[i].v["flat"]).values())
+                onepass_step(opts, owner, ps, gs, ms, vs, new_active)
+                torch._foreach_lerp_([self.target_flat[g] for g in ("F", "B")], [flat[g].detach() for g in ("F", "B")],
+                                     [tau[:, None]] * 2)
+                return metrics, new_active
             if self.fused_adam:  # in place over all groups, no host sync
                 foreach_step([self.opt[g] for g in groups], [flat[g].detach() for g in groups],
                              [grads[g] for g in groups], new_active)
@@ -214,16 +239,18 @@ class FBAgent:
         f_obs = self.model.features(obs, enc)  # (G, N, o)
         f_next = self.model.features(next_obs, enc)  # (G, N, o)
         N = f_obs.shape[1]
+        Bn = backward_net(p["B"], f_next)  # (G, N, d)
         with torch.no_grad():
             fn = f_next.detach()
-            z = self.sample_z(backward_net(p["B"], fn), noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (G, N, d)
+            # online B of the batch states: the same numbers as Bn (no second B pass when lean)
+            B_cols = Bn.detach() if self.lean_grads else backward_net(p["B"], fn)
+            z = self.sample_z(B_cols, noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (G, N, d)
             a_next = noisy_action(actor_mean(p["actor"], fn, z), noise["eps_target"], hp.actor_std, hp.actor_clip)
             Ft = forward_net(target["F"], fn, a_next, z)  # (G, K, N, d)
             Bt = backward_net(target["B"], fn)  # (G, N, d)
             T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
             T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
         F, e_sz = forward_net(p["F"], f_obs, action, z, return_e_sz=True)  # (G, K, N, d)
-        Bn = backward_net(p["B"], f_next)  # (G, N, d)
         M = measure(F, Bn)  # (G, K, N, N)
         discount = gamma[:, None].expand(-1, N)  # (G, N)
         l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
@@ -236,15 +263,14 @@ class FBAgent:
         q = q_value(F_pi, z, "min")  # (G, N)
         l_actor = -q.mean(dim=1)  # (G,)
         total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()
-        if self.lean_grads:
+        if self.lean_grads:  # per group, the list of per-tensor gradients
             wrt = [x for grp in p.values() for x in grp.values()]
             parts = torch.autograd.grad(total, wrt, allow_unused=True)
-            Gc, grads, i = obs.shape[0], [], 0
+            parts = [x if x is not None else torch.zeros_like(w) for x, w in zip(parts, wrt)]
+            grads, i = [], 0
             for grp in p.values():
-                n = len(grp)
-                grads.append(torch.cat([(x if x is not None else torch.zeros_like(w)).reshape(Gc, -1)
-                                        for x, w in zip(parts[i: i + n], wrt[i: i + n])], dim=1))  # (G, P)
-                i += n
+                grads.append(parts[i: i + len(grp)])
+                i += len(grp)
         else:
             grads = torch.autograd.grad(total, list(leaves.values()))
         with torch.no_grad():
@@ -256,6 +282,14 @@ class FBAgent:
                 "train_mean_abs_q": abs_q, "fb_mean": M.detach().mean(dim=(1, 2, 3)),
             }
         return metrics, ok, grads
+
+    @staticmethod
+    def _flat_grad(x):
+        """A group's gradient as one (G, P) tensor: the flat gradient itself, or the per-tensor
+        gradients (lean_grads) concatenated in the spec's order."""
+        if isinstance(x, torch.Tensor):
+            return x
+        return torch.cat([t.reshape(t.shape[0], -1) for t in x], dim=1)
 
     # ------------------------------------------------------------------ checkpoints
     def member_state(self, g: int) -> dict:

@@ -103,3 +103,52 @@ def foreach_step(opts: list[BatchedAdam], params: list[torch.Tensor], grads: lis
     for u in upd:
         u.masked_fill_(frozen, 0.0)
     torch._foreach_sub_(params, upd)
+
+
+@torch.no_grad()
+def onepass_step(opts: list[BatchedAdam], owner: list[int], params: list[torch.Tensor], grads: list[torch.Tensor],
+                 m: list[torch.Tensor], v: list[torch.Tensor], active: torch.Tensor) -> None:
+    """Adam (CONFIG_VERSION 2 arithmetic, PyTorch's foreach-Adam form) in place over lists of
+    tensors with a leading member dimension G (views into the optimisers' flat storage):
+    tensor i belongs to optimiser opts[owner[i]] (its learning rates (G,) and step counts).
+
+        m <- lerp(m, g, 1 - b1);  v <- v * b2 + (1 - b2) g^2
+        p <- p - (lr sqrt(bc2) / bc1) * m / (sqrt(v) + eps sqrt(bc2))
+
+    About 10 passes over the parameters' size (`foreach_step`: about 17, v1's arithmetic).
+    Elementwise per member; no host sync. A frozen member (active False): gradient zeroed,
+    lerp weight 0 and v factor 1 (moments unchanged), step 0 (the divisor becomes inf, so the
+    update is exactly 0)."""
+    o0 = opts[0]
+    b1, b2, eps = o0.b1, o0.b2, o0.eps
+    steps = [o.t for o in opts]
+    torch._foreach_add_(steps, [active.to(o0.t.dtype)] * len(steps))
+    bc1 = torch._foreach_pow(b1, steps)
+    bc2 = torch._foreach_pow(b2, steps)
+    torch._foreach_neg_(bc1)
+    torch._foreach_neg_(bc2)
+    torch._foreach_add_(bc1, 1.0)
+    torch._foreach_add_(bc2, 1.0)
+    torch._foreach_clamp_min_(bc1, 1e-30)
+    torch._foreach_clamp_min_(bc2, 1e-30)
+    sq2 = torch._foreach_sqrt(bc2)  # (G,) each
+    lr = [torch.where(active, o.lr, torch.zeros_like(o.lr)) for o in opts]
+    step = torch._foreach_div(torch._foreach_mul(lr, sq2), bc1)  # lr sqrt(bc2) / bc1, 0 if frozen
+    eps_eff = torch._foreach_mul(sq2, eps)
+    zero, one = torch.zeros((), device=active.device), torch.ones((), device=active.device)
+    c1 = torch.where(active, torch.full_like(zero, 1.0 - b1), zero)  # (G,)
+    d2 = torch.where(active, torch.full_like(one, b2), one)
+
+    def per(x, t):  # (G,) -> broadcastable to t (G, ...)
+        return x.view(-1, *([1] * (t.dim() - 1)))
+
+    frozen = ~active
+    for g in grads:
+        g.masked_fill_(per(frozen, g), 0.0)
+    torch._foreach_lerp_(m, grads, [per(c1, t) for t in m])
+    torch._foreach_mul_(v, [per(d2, t) for t in v])
+    torch._foreach_addcmul_(v, grads, grads, 1.0 - b2)
+    den = torch._foreach_sqrt(v)
+    torch._foreach_add_(den, [per(eps_eff[i], t) for i, t in zip(owner, den)])
+    torch._foreach_div_(den, [per(step[i], t) for i, t in zip(owner, den)])
+    torch._foreach_addcdiv_(params, m, den, -1.0)

@@ -1,7 +1,7 @@
 """Throughput benchmark of the FB update and of the trainer (issue "Speed"), and the
 hardware-free proxies of GPU cost (fb_core/train/proxies.py), for today's code path
-('baseline': every TrainerOptions off, sim='host') and the new one ('lean': the default
-options, sim='device') side by side in the same run:
+('baseline': every TrainerOptions off, sim='host', adam='v1') and the new one ('lean': the
+default options, sim='device', adam='onepass') side by side in the same run:
 
 - per update (one gradient step of the whole population, counted once after warm-up): ops
   (non-view aten operations = kernel launches on CUDA), bytes allocated and moved, host
@@ -36,6 +36,7 @@ from fb_core.train.proxies import CostCounter
 
 PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions()}
 SIMS = {"baseline": "host", "lean": "device"}
+ADAMS = {"baseline": "v1", "lean": "onepass"}
 
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
@@ -58,7 +59,8 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
     shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
     agent = FBAgent(shape, AgentHParams(), gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
-                    divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam)
+                    divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam,
+                    adam=ADAMS[path])
     N = s["batch"]
     gen = torch.Generator().manual_seed(0)
     lo = torch.tensor([env.bounds[0], env.bounds[2]])
@@ -96,7 +98,8 @@ def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> 
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, sim=SIMS[path]) for i in range(G)]
+    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, sim=SIMS[path],
+                        adam=ADAMS[path]) for i in range(G)]
     with tempfile.TemporaryDirectory() as tmp:
         tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None,
                                options=PATHS[path])
@@ -128,7 +131,7 @@ def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper
     of every proxy and of the throughput per (size, G)."""
     torch.set_flush_denormal(True)
     out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-           "load_average_start": list(os.getloadavg()), "paths": {p: PATHS[p].as_dict() | {"sim": SIMS[p]} for p in paths},
+           "load_average_start": list(os.getloadavg()), "paths": {p: PATHS[p].as_dict() | {"sim": SIMS[p], "adam": ADAMS[p]} for p in paths},
            "update": [], "trainer": [], "ratios": []}
     for size in sizes:
         for G in populations:

@@ -30,8 +30,10 @@ ENVS = ("four-rooms", "maze", "large-maze")
 OBS_TYPES = ("state", "pixels")
 EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "full")
-CONFIG_VERSION = 2  # 2: sim='device' (batched device environments, counter-based random streams)
+CONFIG_VERSION = 2  # 2: sim='device' (batched device environments, counter-based random streams), adam='onepass'
+# (sim='host', adam='v1' and fb_core.train.options.TrainerOptions.baseline() give CONFIG_VERSION 1's numbers)
 SIMS = ("device", "host")
+ADAMS = ("onepass", "v1")
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,10 @@ class TrainConfig:
     (ours)."""
     diag_batch: int = 512
     """Replay transitions used for the Bellman errors and the spectral metrics (ours)."""
+    adam: str = "onepass"
+    """Adam's arithmetic (ours; the same algorithm, other roundings): 'onepass' = PyTorch's
+    foreach-Adam form, in place over every parameter tensor (fb_core.fb.optim.onepass_step,
+    CONFIG_VERSION 2); 'v1' = m * b1 + g * (1 - b1), ... as in CONFIG_VERSION 1."""
     sim: str = "device"
     """How environments and random numbers run (ours; it fixes the numbers, so it is part of
     the run): 'device' = all members' environments batched in one PointMaze on the trainer's
@@ -152,6 +158,7 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("obs", cfg.obs, OBS_TYPES)
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
     validate.choice("sim", cfg.sim, SIMS)
+    validate.choice("adam", cfg.adam, ADAMS)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
                  "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):

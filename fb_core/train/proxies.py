@@ -5,8 +5,8 @@
   reshapes and other metadata-only operations launch nothing and are not counted);
 - bytes_allocated: bytes of the new tensors the counted operations return (in-place and
   `out=` results excluded);
-- bytes_moved: bytes read (tensor inputs) plus bytes written (tensor outputs) by the counted
-  operations, a lower bound of the memory traffic (no cache reuse assumed);
+- bytes_moved: bytes read (distinct tensor inputs) plus bytes written (tensor outputs) by
+  the counted operations: the memory traffic when nothing stays in cache;
 - syncs: operations that make the host wait for the device on CUDA: a tensor value read by
   the host (`aten._local_scalar_dense`: `item()`, `bool(t)`, `float(t)`, `if t:`) and
   data-dependent shapes (`nonzero`, `masked_select`, `unique`, ...), plus every host
@@ -88,7 +88,11 @@ class CostCounter(TorchDispatchMode):
         ins, _ = tree_flatten((args, kwargs))
         outs, _ = tree_flatten(out)
         inplace = name.endswith("_") or "out" in kwargs
-        r = sum(_nbytes(t) for t in ins)
+        seen, r = set(), 0
+        for t in ins:  # a tensor read twice by one kernel (g * g) is read once from memory
+            if isinstance(t, torch.Tensor) and (t.data_ptr(), t.numel(), t.dtype) not in seen:
+                seen.add((t.data_ptr(), t.numel(), t.dtype))
+                r += _nbytes(t)
         self.bytes_read += r
         w = sum(_nbytes(t) for t in outs)
         self.bytes_by_op[name] = self.bytes_by_op.get(name, 0) + r + w
