@@ -41,6 +41,7 @@ ADAMS = {"baseline": "v1", "lean": "onepass"}
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
     "paper": dict(hidden=256, batch=512, d=100, rbf=21),
+    "tiny": dict(hidden=16, batch=16, d=8, rbf=5),  # tests
 }
 
 
