@@ -1,0 +1,242 @@
+"""The lean, device-resident trainer (issue 12): the lean update gives the baseline's numbers
+bit for bit, the one-pass Adam is Adam (against torch.optim.Adam) and keeps members
+independent and frozen members frozen, the counter-based streams are independent of the
+population, the masked environment step equals the per-member one, a training step has no
+host sync, the cost proxies (counts, not timings) are at least halved in bytes, and the
+device check runs end to end at tiny sizes."""
+
+import json
+import pathlib
+
+import pytest
+import torch
+
+from fb_core.fb.agent import AgentHParams, FBAgent
+from fb_core.fb.networks import NetShape
+from fb_core.train.proxies import CostCounter, cuda_sync_debug
+
+pytestmark = pytest.mark.usefixtures("torch_one_thread")
+
+TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
+            eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
+SEEDS, GAMMAS, LRS = [3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4]
+
+
+def _agent(seeds=SEEDS, gammas=GAMMAS, lrs=LRS, **kw):
+    shape = NetShape(obs_dim=9, d=4, hidden=8, ensemble=2)
+    return FBAgent(shape, AgentHParams(), [torch.Generator().manual_seed(s) for s in seeds], gamma=gammas, lr_f=lrs,
+                   lr_b=lrs, lr_actor=lrs, divergence_bound=1e5, **kw)
+
+
+def _batch(G, N, seed, agent):
+    g = torch.Generator().manual_seed(seed)
+    nn_, nu = agent.noise_sizes(N)
+    return (torch.rand(G, N, 9, generator=g), torch.rand(G, N, 2, generator=g) * 2 - 1, torch.rand(G, N, 9, generator=g),
+            agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N))
+
+
+def _state(agent):
+    out = {}
+    for g, t in agent.model.flat.items():
+        out[g] = (t.detach().clone(), agent.opt[g].m["flat"].clone(), agent.opt[g].v["flat"].clone(), agent.opt[g].t.clone())
+    return out
+
+
+@pytest.mark.parametrize("chunk", [None, 2])
+def test_lean_grads_and_foreach_adam_equal_baseline_bit_for_bit(chunk):
+    """lean_grads + fused_adam (v1 arithmetic) == the baseline, with a member frozen at step 1;
+    whole and chunked (chunks of 2 and 1 members)."""
+    base, lean = _agent(), _agent(lean_grads=True, fused_adam=True)
+    if chunk:
+        base.chunk_size = lean.chunk_size = lambda N: chunk
+    base.bound[2] = lean.bound[2] = 1e-9  # member 2 diverges at once
+    ab = al = torch.ones(3, dtype=torch.bool)
+    for step in range(4):
+        b = _batch(3, 16, step, base)
+        mb, ab = base.update(*b, ab)
+        ml, al = lean.update(*b, al)
+        assert all(torch.equal(mb[k], ml[k]) for k in mb)
+    assert ab.tolist() == al.tolist() == [True, True, False]
+    sb, sl = _state(base), _state(lean)
+    for g in sb:
+        assert all(torch.equal(x, y) for x, y in zip(sb[g], sl[g])), g
+    for g in base.target_flat:
+        assert torch.equal(base.target_flat[g], lean.target_flat[g])
+
+
+def test_onepass_adam_is_adam():
+    """onepass_step on one member == torch.optim.Adam (foreach=False) on the same tensors
+    within float rounding; an independent implementation."""
+    from fb_core.fb.optim import BatchedAdam, onepass_step
+
+    g = torch.Generator().manual_seed(0)
+    p0 = torch.randn(1, 50, generator=g)
+    ref = p0.clone().requires_grad_(True)
+    opt_ref = torch.optim.Adam([ref], lr=1e-2, foreach=False)
+    p = p0.clone()
+    opt = BatchedAdam({"flat": p}, torch.tensor([1e-2]))
+    active = torch.ones(1, dtype=torch.bool)
+    for _ in range(20):
+        grad = torch.randn(1, 50, generator=g)
+        ref.grad = grad.clone()
+        opt_ref.step()
+        onepass_step([opt], [0], [p], [grad.clone()], [opt.m["flat"]], [opt.v["flat"]], active)
+    torch.testing.assert_close(p, ref.detach(), rtol=1e-5, atol=1e-7)
+
+
+def test_onepass_member_independence_and_frozen_member():
+    pop = _agent(adam="onepass", lean_grads=True, fused_adam=True)
+    alone = _agent(seeds=[7], gammas=[0.9], lrs=[1e-3], adam="onepass", lean_grads=True, fused_adam=True)
+    pop.bound[2] = 1e-9
+    a3, a1 = torch.ones(3, dtype=torch.bool), torch.ones(1, dtype=torch.bool)
+    frozen = None
+    for step in range(4):
+        obs, a, nxt, noise = _batch(3, 16, step, pop)
+        m3, a3 = pop.update(obs, a, nxt, noise, a3)
+        m1, a1 = alone.update(obs[1:2], a[1:2], nxt[1:2], {k: v[1:2] for k, v in noise.items()}, a1)
+        assert torch.equal(m3["loss_fb"][1:2], m1["loss_fb"])
+        if step == 0:
+            frozen = {g: tuple(x[2].clone() for x in s[:3]) for g, s in _state(pop).items()}
+    for g, s in _state(pop).items():
+        assert torch.equal(s[0][1], alone.model.flat[g][0].detach()), g
+        assert all(torch.equal(x[2], y) for x, y in zip(s[:3], frozen[g])), g  # parameters and moments frozen
+    # close to the v1 arithmetic (the same algorithm, other roundings)
+    v1 = _agent(seeds=[7], gammas=[0.9], lrs=[1e-3])
+    act = torch.ones(1, dtype=torch.bool)
+    for step in range(4):
+        obs, a, nxt, noise = _batch(3, 16, step, pop)
+        _, act = v1.update(obs[1:2], a[1:2], nxt[1:2], {k: v[1:2] for k, v in noise.items()}, act)
+    for g in v1.model.flat:
+        torch.testing.assert_close(v1.model.flat[g], alone.model.flat[g], rtol=1e-4, atol=1e-6)
+
+
+def test_counter_rng_independent_of_population_and_distributed():
+    from fb_core.train.rng import CounterRNG
+
+    pop, alone = CounterRNG([5, 99, 123456789012345]), CounterRNG([99])
+    for fn, args in ((CounterRNG.normal, (3, 17, 1001)), (CounterRNG.uniform, (1, 4, 77)),
+                     (CounterRNG.index, (2, 9, 33, 1000))):
+        assert torch.equal(fn(pop, *args)[1:2], fn(alone, *args)), fn.__name__
+    z = CounterRNG([1]).normal(0, 0, 200_000)[0].double()
+    assert abs(float(z.mean())) < 0.01 and abs(float(z.std()) - 1) < 0.01
+    assert abs(float((z.abs() < 1.96).double().mean()) - 0.95) < 0.005
+    u = CounterRNG([2]).uniform(0, 0, 100_000)[0]
+    assert 0 <= float(u.min()) and float(u.max()) < 1 and abs(float(u.mean()) - 0.5) < 0.005
+    i = CounterRNG([3]).index(0, 0, 100_000, 7)[0]
+    assert int(i.min()) == 0 and int(i.max()) == 6
+    assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(0, 1, 64))  # counters differ
+    assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(1, 0, 64))  # streams differ
+
+
+def test_masked_step_equals_per_member_action_repeat():
+    """One PointMaze with per-environment k (1, 4, 10) by masking == ActionRepeat's torch loop
+    for each k, bit for bit, through episodes ending at the goal and at the time limit."""
+    from fb_core.envs import PointMaze
+
+    ks, n = [1, 4, 10], 8
+    ref = []
+    for k in ks:
+        env = PointMaze("four-rooms", num_envs=n, seed=k, max_steps=30, auto_reset=False)
+        env.numpy_on_cpu = False
+        ref.append(env)
+    batched = PointMaze("four-rooms", num_envs=len(ks) * n, seed=0, max_steps=30, auto_reset=False)
+    batched.pos = torch.cat([e.pos for e in ref])
+    batched.goal = torch.cat([e.goal for e in ref])
+    batched.goal[0] = batched.pos[0] + 0.3  # one episode ends at the goal at once
+    ref[0].goal = batched.goal[:n].clone()
+    batched.steps = torch.zeros(len(ks) * n, dtype=torch.long)
+    k_env = torch.tensor(ks).repeat_interleave(n)
+    mx = torch.full((len(ks) * n,), 30, dtype=torch.long)
+    g = torch.Generator().manual_seed(0)
+    for _ in range(6):
+        act = torch.rand(len(ks) * n, 2, generator=g) * 2 - 1
+        res = batched.step_masked(act, k_env, max(ks), mx)
+        for i, (k, env) in enumerate(zip(ks, ref)):
+            r = env.step_repeat(act[i * n:(i + 1) * n], k)
+            sl = slice(i * n, (i + 1) * n)
+            assert torch.equal(r.final_obs, res.final_obs[sl]) and torch.equal(env.steps, batched.steps[sl])
+            assert torch.equal(r.terminated, res.terminated[sl]) and torch.equal(r.truncated, res.truncated[sl])
+    assert bool(res.truncated.any())
+
+
+def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu"):
+    from fb_core.train.config import make_config
+    from fb_core.train.trainer import PopulationTrainer
+
+    cfgs = [make_config("reduced", sim=sim, k=k, seed=i, **TINY) for i, k in enumerate(ks)]
+    return PopulationTrainer(cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None,
+                             device=device)
+
+
+def test_training_step_has_no_host_sync(tmp_path):
+    """sim='device': zero host syncs and host reads in a training step (collect + update),
+    after warm-up and with a replay to sample z from; on cuda also under
+    torch.cuda.set_sync_debug_mode('error'). The v1 path ('host') has them."""
+    from fb_core.train.options import TrainerOptions
+
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    tr = _trainer(tmp_path / "d", "device", device=device)
+    for _ in range(TINY["warmup_steps"] + 1):
+        tr.collect()
+    tr.update()
+    with CostCounter() as c, cuda_sync_debug(device):
+        for _ in range(3):
+            tr.collect()
+            tr.update()
+    assert c.syncs == 0, c.sync_names
+    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline())
+    for _ in range(TINY["warmup_steps"] + 1):
+        base.collect()
+    with CostCounter() as cb:
+        base.collect()
+        base.update()
+    assert cb.syncs >= 5, cb.sync_names  # action.cpu(), visits, .any(), all(), newly.cpu() ...
+
+
+def test_bench_proxies_bytes_halved_at_paper_sizes():
+    """Counted (deterministic) proxies of one update at the paper's sizes, G = 1: the lean path
+    moves at most 55 % and allocates at most half of the baseline's bytes, with fewer ops and
+    no host sync (run_bench side by side, as `train bench --json` reports them)."""
+    from fb_core.train.bench import run_bench
+
+    out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
+                    warmup=1)
+    r = out["ratios"][0]
+    assert r["bytes_moved_per_update"] <= 0.55 and r["bytes_allocated_per_update"] <= 0.5, r
+    assert r["ops_per_update"] < 0.9, r
+    rows = {x["path"]: x for x in out["update"]}
+    assert rows["lean"]["syncs_per_update"] == 0 and rows["baseline"]["syncs_per_update"] == 1
+
+
+def test_resume_equals_uninterrupted_device_sim(tmp_path):
+    from fb_core.train.api import train_runs
+    from fb_core.train.config import make_config
+    from fb_core.train.trainer import PopulationTrainer
+
+    cfgs = [make_config("reduced", k=3, seed=2, **TINY), make_config("reduced", k=1, seed=3, **TINY)]
+    assert cfgs[0].sim == "device" and cfgs[0].adam == "onepass"
+    full = train_runs(cfgs, [tmp_path / "u0", tmp_path / "u1"], progress=False)
+    dirs = [tmp_path / "r0", tmp_path / "r1"]
+    assert PopulationTrainer(cfgs, dirs).run(progress=False, stop_after=12) == []
+    resumed = train_runs(cfgs, dirs, progress=False)
+    for i in range(2):
+        assert resumed[i]["success_rate"] == full[i]["success_rate"] and resumed[i]["loss_fb"] == full[i]["loss_fb"]
+        a = torch.load(dirs[i] / "model.pt", weights_only=True)["flat_params"]
+        b = torch.load(tmp_path / f"u{i}" / "model.pt", weights_only=True)["flat_params"]
+        assert all(torch.equal(a[g], b[g]) for g in a)
+
+
+def test_device_check_runs_end_to_end_tiny(tmp_path):
+    from fb_core.train.device_check import run_check
+
+    out = tmp_path / "check.json"
+    res = run_check(out, device="cpu", tiny=True, log=lambda *a: None)
+    saved = json.loads(out.read_text())
+    assert saved["sections_done"] == ["agreement_update", "agreement_run", "throughput", "env", "projection"]
+    for name in saved["sections_done"]:
+        assert "error" not in saved[name], saved[name]
+    assert res["agreement_update"]["fp32"]["ok"] and res["agreement_run"]["fp32"]["ok"]  # CPU vs CPU: equal
+    proj = saved["projection"]
+    assert proj["runs"] == 310 and proj["complete"] and proj["gpu_hours"] > 0
+    assert sum(p["G"] for p in proj["populations"]) == 310
+    assert [r["G"] for r in saved["throughput"]["lean"]] == [1, 2] and saved["env"]["env_steps_per_s"] > 0
