@@ -17,4 +17,10 @@ if __name__ == "__main__":
     ap.add_argument("--budget-s", type=float, default=480.0, help="time budget; the projection stops measuring at 95%%")
     ap.add_argument("--tiny", action="store_true", help="tiny sizes (a smoke test on CPU)")
     args = ap.parse_args()
-    run_check(args.out, device=args.device, tiny=args.tiny, budget_s=args.budget_s)
+    import torch
+
+    tiny = args.tiny
+    if args.device is None and not torch.cuda.is_available() and not tiny:
+        print("no CUDA device here: running the tiny CPU smoke check (--device cpu for the paper's sizes on CPU)")
+        tiny = True
+    run_check(args.out, device=args.device, tiny=tiny, budget_s=args.budget_s)

@@ -171,8 +171,8 @@ class FBAgent:
         if c >= self.G:
             leaves = flat
             metrics, ok, grads = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise)
-            if self.lean_grads and self.adam == "onepass":
-                views = grads
+            if self.lean_grads and self.adam == "onepass" and self.device.type == "cuda":
+                views = grads  # multi-tensor kernels on CUDA; on CPU the 4 flat tensors are faster (per-tensor overhead)
             else:
                 grads = dict(zip(groups, [self._flat_grad(x) for x in grads]))
         else:
