@@ -144,7 +144,7 @@ def train_cmd(args) -> int:
             for r in out["ratios"]:
                 print(f"lean / baseline, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
                       f"bytes moved {r['bytes_moved_per_update']:.2f}x, bytes allocated {r['bytes_allocated_per_update']:.2f}x, "
-                      f"agent-updates/s {r['agent_updates_per_s']:.2f}x")
+                      f"agent-updates/s {r['agent_updates_per_s']:.2f}x (interleaved medians {r['agent_updates_per_s_interleaved']:.2f}x)")
             for key in [k for k in out if k.startswith("population_speedup") and k != "population_speedup_G"]:
                 print(f"{key} ({out['population_speedup_G']} agents / 1 agent, {device}, {out['torch_threads']} threads): "
                       f"{out[key]:.2f}x")

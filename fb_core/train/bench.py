@@ -50,9 +50,8 @@ def _sync(device):
         torch.cuda.synchronize()
 
 
-def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50,
-                 path: str = "lean", warmup: int = 2) -> dict:
-    """Agent-updates/s and the proxies of one update of G agents at `size` on `path`."""
+def _setup_update(size: str, G: int, device, path: str):
+    """An agent of `path` and a synthetic batch: (agent, (obs, action, next_obs, noise, active))."""
     s = SIZES[size]
     opts = PATHS[path]
     env = PointMaze("four-rooms", num_envs=1, seed=0)
@@ -72,6 +71,14 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
     nn_, nu = agent.noise_sizes(N)
     noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
     active = torch.ones(G, dtype=torch.bool, device=device)
+    return agent, (obs, action, nxt, noise, active)
+
+
+def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50,
+                 path: str = "lean", warmup: int = 2) -> dict:
+    """Agent-updates/s and the proxies of one update of G agents at `size` on `path`."""
+    agent, (obs, action, nxt, noise, active) = _setup_update(size, G, device, path)
+    N = action.shape[1]
     for _ in range(warmup):
         agent.update(obs, action, nxt, noise, active)
     _sync(device)
@@ -90,6 +97,29 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
             "bytes_moved_per_update": cost.bytes_moved, "syncs_per_update": cost.syncs,
             "bytes_moved_per_agent_update": cost.bytes_moved / G, "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
             "ops_per_agent_update": cost.ops / G}
+
+
+def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30) -> dict:
+    """Throughput ratio lean / baseline from alternating updates of the two paths (one each per
+    round, after one warm-up each): the median time per update of each path, so a load that
+    changes during the run (a shared machine) affects both alike."""
+    agents = {p: _setup_update(size, G, device, p) for p in ("baseline", "lean")}
+    times = {p: [] for p in agents}
+    for p, (a, args) in agents.items():
+        a.update(*args)
+    t_end = time.perf_counter() + min_time
+    rounds = 0
+    while rounds < 3 or (time.perf_counter() < t_end and rounds < max_rounds):
+        for p, (a, args) in agents.items():
+            _sync(device)
+            t0 = time.perf_counter()
+            a.update(*args)
+            _sync(device)
+            times[p].append(time.perf_counter() - t0)
+        rounds += 1
+    med = {p: sorted(t)[len(t) // 2] for p, t in times.items()}
+    return {"size": size, "G": G, "rounds": rounds, "median_s_per_update": med,
+            "agent_updates_per_s": {p: G / m for p, m in med.items()}, "speedup": med["baseline"] / med["lean"]}
 
 
 def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> dict:
@@ -146,8 +176,12 @@ def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper
                 rows[path] = r
             if "baseline" in rows and "lean" in rows:
                 b, n = rows["baseline"], rows["lean"]
+                ab = bench_interleaved(size, G, device, min_time)
+                log(f"interleaved {size:7s} G={G:3d}: lean / baseline throughput {ab['speedup']:.2f}x "
+                    f"({ab['rounds']} rounds, medians)")
                 out["ratios"].append({"size": size, "G": G, **{k: n[k] / b[k] for k in (
-                    "ops_per_update", "bytes_moved_per_update", "bytes_allocated_per_update", "agent_updates_per_s")}})
+                    "ops_per_update", "bytes_moved_per_update", "bytes_allocated_per_update", "agent_updates_per_s")},
+                    "agent_updates_per_s_interleaved": ab["speedup"]})
     for G in trainer_populations:
         for path in paths:
             r = bench_trainer(G, device, trainer_steps, path=path)
