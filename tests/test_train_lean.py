@@ -240,3 +240,40 @@ def test_device_check_runs_end_to_end_tiny(tmp_path):
     assert proj["runs"] == 310 and proj["complete"] and proj["gpu_hours"] > 0
     assert sum(p["G"] for p in proj["populations"]) == 310
     assert [r["G"] for r in saved["throughput"]["lean"]] == [1, 2] and saved["env"]["env_steps_per_s"] > 0
+
+
+def test_batched_evaluation_equals_per_member_loop(monkeypatch):
+    """run_episodes_device (one masked PointMaze for all members) == run_episodes (one
+    ActionRepeat per member, torch loop) for a fixed policy: success, return, length."""
+    from fb_core.envs import PointMaze
+    from fb_core.train.evaluation import eval_tasks, run_episodes, run_episodes_device
+
+    monkeypatch.setattr(PointMaze, "numpy_on_cpu", False)
+    starts, goals = eval_tasks("four-rooms", 6, 12345)
+    ks, max_steps = [1, 3, 10], 60
+
+    def policy(t, obs, running):  # towards the goal, deterministic
+        d = goals.to(obs.device)[None] - obs
+        return (d / d.norm(dim=-1, keepdim=True).clamp_min(1e-6)).clamp(-1, 1)
+
+    ref = run_episodes("four-rooms", ks, max_steps, starts, goals, policy)
+    got = run_episodes_device("four-rooms", ks, max_steps, starts, goals, policy, "cpu")
+    for key in ("success", "ret", "length"):
+        assert torch.equal(ref[key], got[key]), key
+    assert bool(ref["success"].any()) and not bool(ref["success"].all())
+
+
+def test_grouped_pixel_convolution_close_to_loop():
+    """The grouped convolution (the CUDA default) gives the per-member loop's features within
+    float rounding; the loop stays the CPU default for bit-for-bit member independence."""
+    from fb_core.fb.networks import encode_pixels, init_params, param_specs
+    from fb_core.train.options import TrainerOptions
+
+    shape = NetShape(obs_dim=0, d=4, hidden=8, ensemble=2, pixels=True, pixel_size=16, cnn_channels=4)
+
+    flat = init_params(shape, [torch.Generator().manual_seed(s) for s in range(3)])
+    p = param_specs(shape)["enc"].views(flat["enc"])
+    img = torch.randint(0, 256, (3, 5, 16, 16, 3), generator=torch.Generator().manual_seed(0), dtype=torch.uint8)
+    torch.testing.assert_close(encode_pixels(p, img, grouped=True), encode_pixels(p, img), rtol=1e-5, atol=1e-6)
+    assert not TrainerOptions().use_grouped_conv("cpu") and TrainerOptions().use_grouped_conv("cuda")
+    assert TrainerOptions(grouped_conv="grouped").use_grouped_conv("cpu")
