@@ -6,7 +6,6 @@ host sync, the cost proxies (counts, not timings) are at least halved in bytes, 
 device check runs end to end at tiny sizes."""
 
 import json
-import pathlib
 
 import pytest
 import torch
@@ -159,11 +158,11 @@ def test_masked_step_equals_per_member_action_repeat():
     assert bool(res.truncated.any())
 
 
-def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu"):
+def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu", adam="onepass"):
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", sim=sim, k=k, seed=i, **TINY) for i, k in enumerate(ks)]
+    cfgs = [make_config("reduced", sim=sim, adam=adam, k=k, seed=i, **TINY) for i, k in enumerate(ks)]
     return PopulationTrainer(cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None,
                              device=device)
 
@@ -184,13 +183,14 @@ def test_training_step_has_no_host_sync(tmp_path):
             tr.collect()
             tr.update()
     assert c.syncs == 0, c.sync_names
-    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline())
+    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline(), adam="v1")  # CONFIG_VERSION 1
     for _ in range(TINY["warmup_steps"] + 1):
         base.collect()
     with CostCounter() as cb:
         base.collect()
         base.update()
-    assert cb.syncs >= 5, cb.sync_names  # action.cpu(), visits, .any(), all(), newly.cpu() ...
+    # v1: action.cpu() for the CPU environments, bool(active.all()) in the update, newly.cpu()
+    assert cb.syncs == 3 and cb.sync_names == {"host_read": 2, "_local_scalar_dense": 1}, cb.sync_names
 
 
 def test_bench_proxies_bytes_halved_at_paper_sizes():

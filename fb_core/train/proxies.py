@@ -37,9 +37,26 @@ def host_read(x):
     """Mark a host read of a (possibly device) tensor: counted as one sync by the active
     counters; returns x unchanged (the caller then calls .cpu()/.tolist())."""
     for c in _active:
+        if c.paused:
+            continue
         c.syncs += 1
         c.sync_names["host_read"] = c.sync_names.get("host_read", 0) + 1
     return x
+
+
+@contextlib.contextmanager
+def host_side():
+    """A block that works on host (CPU) tensors by design, e.g. sim='host''s CPU
+    environments: its operations would not touch the device on CUDA, so the active counters
+    ignore it."""
+    paused = list(_active)
+    for c in paused:
+        c.paused += 1
+    try:
+        yield
+    finally:
+        for c in paused:
+            c.paused -= 1
 
 
 def _nbytes(t) -> int:
@@ -59,6 +76,7 @@ class CostCounter(TorchDispatchMode):
         self.syncs = 0
         self.sync_names: dict[str, int] = {}
         self.by_op: dict[str, int] = {}
+        self.paused = 0
         self.bytes_by_op: dict[str, int] = {}
 
     @property
@@ -76,6 +94,8 @@ class CostCounter(TorchDispatchMode):
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):
         kwargs = kwargs or {}
         out = func(*args, **kwargs)
+        if self.paused:
+            return out
         name = func.overloadpacket.__name__
         if name in _SYNC_OPS:
             self.syncs += 1

@@ -56,7 +56,7 @@ from fb_core.train.config import TrainConfig, config_to_dict
 from fb_core.train.diagnostics import compute_diagnostics
 from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes, run_episodes_device
 from fb_core.train.options import TrainerOptions
-from fb_core.train.proxies import host_read
+from fb_core.train.proxies import host_read, host_side
 from fb_core.train.rng import CounterRNG
 
 CHECKPOINT = "checkpoint.pt"
@@ -208,9 +208,7 @@ class PopulationTrainer:
         return start.reshape(-1, 2), goal.reshape(-1, 2)
 
     def _visit(self, xy: torch.Tensor) -> None:
-        if not self.resident:
-            host_read(xy)
-        cells = self.geo.cell_of(xy if self.resident else xy.cpu())  # (G, n, 2)
+        cells = self.geo.cell_of(xy)  # (G, n, 2), on the simulation's device (sim='host': CPU)
         rows, cols = self.grid_shape
         flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
         self.visited.scatter_(1, flat, True)
@@ -261,17 +259,19 @@ class PopulationTrainer:
             action = noisy_action(mu, eps, c.actor_std, c.actor_clip)
         a_cpu = host_read(action).cpu()
         nxt, final, done = [], [], []
-        for g, env in enumerate(self.envs):
-            res = env.step(a_cpu[g])
-            nxt.append(res.obs)
-            final.append(res.final_obs)
-            done.append(res.terminated | res.truncated)
-        final = torch.stack(final)  # (G, n, 2)
+        with host_side():  # CPU environments and bookkeeping, by design of sim='host'
+            for g, env in enumerate(self.envs):
+                res = env.step(a_cpu[g])
+                nxt.append(res.obs)
+                final.append(res.final_obs)
+                done.append(res.terminated | res.truncated)
+            final = torch.stack(final)  # (G, n, 2)
         self.buffer.add(obs=obs, action=action, next_obs=final.to(self.device))
-        self._visit(final)
-        self.obs_xy = torch.stack(nxt)
-        self._visit(self.obs_xy)
-        self.new_episode = torch.stack(done)
+        with host_side():
+            self._visit(final)
+            self.obs_xy = torch.stack(nxt)
+            self._visit(self.obs_xy)
+            self.new_episode = torch.stack(done)
         self.agent_step += 1
 
     def _collect_device(self) -> None:
