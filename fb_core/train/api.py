@@ -20,7 +20,7 @@ def _checkpoint_state(run_dir: pathlib.Path) -> tuple[int, bool]:
 
 
 def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, device: str = "cpu",
-               progress: bool = True, log=print) -> list[dict]:
+               progress: bool = True, log=print, options=None) -> list[dict]:
     """Train these runs as one population (all share `shape_key`; ValueError otherwise).
 
     Each run_dirs[i] receives (atomically, fb_core.io): config.json; metrics.jsonl (one JSON
@@ -50,7 +50,8 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
     the same numbers as an uninterrupted one); a finished one (final checkpoint and
     summary.json) is not retrained, its summary is returned. Runs whose checkpoints are at
     different steps are trained as separate populations (members are independent, so the
-    numbers do not change). Returns the summaries, in order."""
+    numbers do not change). `options`: fb_core.train.options.TrainerOptions (execution only;
+    default TrainerOptions()). Returns the summaries, in order."""
     configs = list(configs)
     run_dirs = [pathlib.Path(p) for p in run_dirs]
     if len(configs) != len(run_dirs) or not configs:
@@ -72,7 +73,8 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
         else:
             groups.setdefault(step, []).append(i)
     for step, idx in sorted(groups.items()):
-        trainer = PopulationTrainer([configs[i] for i in idx], [run_dirs[i] for i in idx], device=device, log=log)
+        trainer = PopulationTrainer([configs[i] for i in idx], [run_dirs[i] for i in idx], device=device, log=log,
+                                    options=options)
         for i, s in zip(idx, trainer.run(progress=progress)):
             summaries[i] = s
     return summaries  # type: ignore[return-value]

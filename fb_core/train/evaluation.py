@@ -84,10 +84,12 @@ def run_episodes_device(env_name: str, ks: list[int], max_steps: int, starts: to
     ret = torch.zeros(G * E, device=device)
     length = torch.zeros(G * E, dtype=torch.long, device=device)
     obs = env.pos.reshape(G, E, 2)
-    for t in range(max(math.ceil(max_steps / k) for k in ks)):
+    hs = [math.ceil(max_steps / k) for k in ks]
+    for t in range(max(hs)):
         live = ~done & (t < horizon)  # (G*E,)
         act = policy(t, obs, None).reshape(G * E, 2)
-        res = env.step_masked(act, torch.where(live, k_env, torch.zeros_like(k_env)), max(ks), max_env)
+        kmax = max(k for k, h in zip(ks, hs) if t < h)  # members past their horizon need no base step
+        res = env.step_masked(act, torch.where(live, k_env, torch.zeros_like(k_env)), kmax, max_env)
         ret += torch.where(live, res.reward, torch.zeros_like(res.reward))
         success |= live & res.success
         length += live.long()
