@@ -277,3 +277,26 @@ def test_grouped_pixel_convolution_close_to_loop():
     torch.testing.assert_close(encode_pixels(p, img, grouped=True), encode_pixels(p, img), rtol=1e-5, atol=1e-6)
     assert not TrainerOptions().use_grouped_conv("cpu") and TrainerOptions().use_grouped_conv("cuda")
     assert TrainerOptions(grouped_conv="grouped").use_grouped_conv("cpu")
+
+
+def test_compiled_update_traces_with_one_graph_break_and_same_numbers():
+    """TrainerOptions.compile: the losses and their backward trace under torch.compile
+    (backend 'eager': dynamo's tracing without code generation, quick on CPU) with the
+    gradient call as the only graph break, and give the eager update's numbers."""
+    import torch._dynamo
+
+    torch._dynamo.reset()
+    torch._dynamo.utils.counters.clear()
+    eager = _agent(lean_grads=True, fused_adam=True, adam="onepass")
+    comp = _agent(lean_grads=True, fused_adam=True, adam="onepass", compile_mode="default", compile_backend="eager")
+    act = torch.ones(3, dtype=torch.bool)
+    for step in range(2):
+        b = _batch(3, 16, step, eager)
+        me, _ = eager.update(*b, act)
+        mc, _ = comp.update(*b, act)
+        assert all(torch.equal(me[k], mc[k]) for k in me)
+    for g in eager.model.flat:
+        assert torch.equal(eager.model.flat[g], comp.model.flat[g])
+    breaks = list(torch._dynamo.utils.counters["graph_break"])
+    assert len(breaks) == 1 and "autograd.grad" in breaks[0], breaks
+    torch._dynamo.reset()

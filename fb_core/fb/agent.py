@@ -99,10 +99,14 @@ class FBAgent:
 
     def __init__(self, shape: NetShape, hp: AgentHParams, generators: list[torch.Generator], *,
                  gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu", lean_grads: bool = False,
-                 fused_adam: bool = False, grouped_conv: bool = False, adam: str = "v1"):
+                 fused_adam: bool = False, grouped_conv: bool = False, adam: str = "v1", compile_mode: str = "off",
+                 compile_backend: str = "inductor"):
         """lean_grads, fused_adam, grouped_conv: execution options (fb_core/train/options.py;
         False = the baseline path). adam: 'v1' (the arithmetic of CONFIG_VERSION 1) or
-        'onepass' (`fb_core.fb.optim.onepass_step`, fewer passes over memory; other roundings)."""
+        'onepass' (`fb_core.fb.optim.onepass_step`, fewer passes over memory; other roundings).
+        compile_mode: 'off', or a torch.compile mode ('default', 'reduce-overhead' = CUDA graphs,
+        'max-autotune') for the losses and their backward (`_chunk`; the gradient call itself
+        is the one graph break), with `compile_backend`."""
         if adam not in ("v1", "onepass"):
             raise ValueError(f"invalid adam {adam!r}: choose from 'v1', 'onepass'")
         self.shape, self.hp, self.device = shape, hp, torch.device(device)
@@ -112,6 +116,13 @@ class FBAgent:
         for t in flat.values():
             t.requires_grad_(True)
         self.model = FBModel(shape, flat, grouped_conv=grouped_conv)
+        self._chunk_fn = self._chunk
+        if compile_mode != "off":
+            if compile_mode not in ("default", "reduce-overhead", "max-autotune"):
+                raise ValueError(f"invalid compile_mode {compile_mode!r}: choose from 'off', 'default', "
+                                 "'reduce-overhead', 'max-autotune'")
+            self._chunk_fn = torch.compile(self._chunk, mode=None if compile_mode == "default" else compile_mode,
+                                           backend=compile_backend, dynamic=False)
         self.target_flat = {g: flat[g].detach().clone() for g in ("F", "B")}
         vec = lambda x: torch.as_tensor(x, dtype=torch.float32, device=self.device).reshape(-1).expand(G).clone()  # noqa: E731
         self.gamma = vec(gamma)  # (G,)
@@ -170,7 +181,8 @@ class FBAgent:
         views = None  # lean, one chunk: per-tensor gradients (G, K, ...) of each group, no flat copy
         if c >= self.G:
             leaves = flat
-            metrics, ok, grads = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise)
+            metrics, ok, grads = self._chunk_fn(self._leaves(leaves), self.target_flat, slice(None), obs, action,
+                                                next_obs, noise)
             if self.lean_grads and self.adam == "onepass" and self.device.type == "cuda":
                 views = grads  # multi-tensor kernels on CUDA; on CPU the 4 flat tensors are faster (per-tensor overhead)
             else:
@@ -182,7 +194,7 @@ class FBAgent:
                 sl = slice(a, min(a + c, self.G))
                 leaves = {g: t[sl].detach().requires_grad_(True) for g, t in flat.items()}
                 target = {g: t[sl] for g, t in self.target_flat.items()}
-                m, ok_c, gr = self._chunk(leaves, target, sl, obs[sl], action[sl], next_obs[sl],
+                m, ok_c, gr = self._chunk_fn(self._leaves(leaves), target, sl, obs[sl], action[sl], next_obs[sl],
                                           {k: v[sl] for k, v in noise.items()})
                 for g, x in zip(groups, gr):
                     grads[g][sl] = self._flat_grad(x)
@@ -224,12 +236,21 @@ class FBAgent:
                 self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
         return metrics, new_active
 
-    def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise):
-        """Losses and gradients of the members in `sl` (their flat parameters `leaves`)."""
+    def _leaves(self, flat: dict) -> dict:
+        """lean_grads: one leaf per named tensor, a view of the flat storage (no zero-padded
+        gradients); made outside `_chunk` so a compiled `_chunk` creates no leaf."""
+        if not self.lean_grads:
+            return flat
         specs = self.model.specs
-        if self.lean_grads:  # one leaf per named tensor, a view of the flat storage: no zero-padded grads
-            p = {g: {n: v.detach().requires_grad_(True) for n, v in specs[g].views(t.detach()).items()}
-                 for g, t in leaves.items()}
+        return {g: {n: v.detach().requires_grad_(True) for n, v in specs[g].views(t.detach()).items()}
+                for g, t in flat.items()}
+
+    def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise):
+        """Losses and gradients of the members in `sl` (their flat parameters `leaves`, or
+        their per-tensor leaves from `_leaves`)."""
+        specs = self.model.specs
+        if self.lean_grads:
+            p = leaves if isinstance(next(iter(leaves.values())), dict) else self._leaves(leaves)
         else:
             p = {g: specs[g].views(t) for g, t in leaves.items()}
         target = {g: specs[g].views(t) for g, t in target_flat.items()}

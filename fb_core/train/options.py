@@ -37,10 +37,16 @@ class TrainerOptions:
     numbers differ at about 1e-6 between population sizes), 'auto' = grouped on CUDA, loop
     on CPU."""
 
+    compile: str = "off"
+    """torch.compile of the losses and their backward (`FBAgent._chunk`): 'off', 'default',
+    'reduce-overhead' (CUDA graphs) or 'max-autotune'. Off by default (CPU: compile time
+    exceeds any gain at these sizes); the gradient call is the one graph break. Unmeasured
+    without a GPU; a test traces it (backend 'eager') and finds the same numbers."""
+
     @classmethod
     def baseline(cls) -> "TrainerOptions":
         """Every option off: today's (CONFIG_VERSION 1) code path."""
-        return cls(lean_grads=False, fused_adam=False, tf32=False, grouped_conv="loop")
+        return cls(lean_grads=False, fused_adam=False, tf32=False, grouped_conv="loop", compile="off")
 
     def use_grouped_conv(self, device) -> bool:
         import torch

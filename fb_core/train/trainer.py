@@ -146,7 +146,8 @@ class PopulationTrainer:
                              lr_actor=[x.lr_actor for x in self.cfgs],
                              divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device,
                              lean_grads=self.opts.lean_grads, fused_adam=self.opts.fused_adam,
-                             grouped_conv=self.opts.use_grouped_conv(self.device), adam=c.adam)
+                             grouped_conv=self.opts.use_grouped_conv(self.device), adam=c.adam,
+                             compile_mode=self.opts.compile)
         n = c.num_envs
         sdev = self.device if self.resident else torch.device("cpu")  # where the simulation's state lives
         if self.resident:
