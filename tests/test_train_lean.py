@@ -2,7 +2,7 @@
 bit for bit, the one-pass Adam is Adam (against torch.optim.Adam) and keeps members
 independent and frozen members frozen, the counter-based streams are independent of the
 population, the masked environment step equals the per-member one, a training step has no
-host sync, the cost proxies (counts, not timings) are at least halved in bytes, and the
+host sync, the cost proxies (counts, not timings) drop (bytes allocated at least halved, bytes moved to at most 55 %, fewer ops), and the
 device check runs end to end at tiny sizes."""
 
 import json
@@ -193,7 +193,7 @@ def test_training_step_has_no_host_sync(tmp_path):
     assert cb.syncs == 3 and cb.sync_names == {"host_read": 2, "_local_scalar_dense": 1}, cb.sync_names
 
 
-def test_bench_proxies_bytes_halved_at_paper_sizes():
+def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_55_percent():
     """Counted (deterministic) proxies of one update at the paper's sizes, G = 1: the lean path
     moves at most 55 % and allocates at most half of the baseline's bytes, with fewer ops and
     no host sync (run_bench side by side, as `train bench --json` reports them)."""
