@@ -2,8 +2,8 @@
 bit for bit, the one-pass Adam is Adam (against torch.optim.Adam) and keeps members
 independent and frozen members frozen, the counter-based streams are independent of the
 population, the masked environment step equals the per-member one, a training step has no
-host sync, the cost proxies (counts, not timings) drop (bytes allocated at least halved, bytes moved to at most 55 %, fewer ops), and the
-device check runs end to end at tiny sizes."""
+host sync, the cost proxies (counts, not timings) drop (bytes allocated at least halved,
+bytes moved to at most 55 %, fewer ops), and the device check runs end to end at tiny sizes."""
 
 import json
 
