@@ -300,3 +300,26 @@ def test_compiled_update_traces_with_one_graph_break_and_same_numbers():
     breaks = list(torch._dynamo.utils.counters["graph_break"])
     assert len(breaks) == 1 and "autograd.grad" in breaks[0], breaks
     torch._dynamo.reset()
+
+
+def test_compiled_trainer_step_same_numbers(tmp_path):
+    """TrainerOptions(compile=...) compiles the update and the masked environment step; traced
+    with the eager backend, a few training steps give the uncompiled trainer's numbers."""
+    import torch._dynamo
+
+    from fb_core.train.options import TrainerOptions
+
+    torch._dynamo.reset()
+    runs = {}
+    for name, opts in (("eager", TrainerOptions()), ("compiled", TrainerOptions(compile="default", compile_backend="eager"))):
+        tr = _trainer(tmp_path / name, "device", opts)
+        for _ in range(TINY["warmup_steps"] + 3):
+            tr.collect()
+            if tr.agent_step > TINY["warmup_steps"]:
+                tr.update()
+        runs[name] = tr
+    a, b = runs["eager"], runs["compiled"]
+    assert torch.equal(a.obs_xy, b.obs_xy) and torch.equal(a.buffer.data["next_obs"], b.buffer.data["next_obs"])
+    for g in a.agent.model.flat:
+        assert torch.equal(a.agent.model.flat[g], b.agent.model.flat[g])
+    torch._dynamo.reset()

@@ -38,10 +38,14 @@ class TrainerOptions:
     on CPU."""
 
     compile: str = "off"
-    """torch.compile of the losses and their backward (`FBAgent._chunk`): 'off', 'default',
+    """torch.compile of the losses and their backward (`FBAgent._chunk`) and, with
+    sim='device', of the masked environment step (`PointMaze.step_masked`: kmax x about 45
+    small kernels per agent step eagerly, launch-bound on a GPU): 'off', 'default',
     'reduce-overhead' (CUDA graphs) or 'max-autotune'. Off by default (CPU: compile time
-    exceeds any gain at these sizes); the gradient call is the one graph break. Unmeasured
-    without a GPU; a test traces it (backend 'eager') and finds the same numbers."""
+    exceeds any gain at these sizes); the gradient call is the one graph break of the update.
+    Unmeasured without a GPU; a test traces both (backend 'eager') and finds the same numbers."""
+    compile_backend: str = "inductor"
+    """The torch.compile backend of `compile` ('eager' traces without generating code: tests)."""
 
     @classmethod
     def baseline(cls) -> "TrainerOptions":

@@ -147,7 +147,7 @@ class PopulationTrainer:
                              divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device,
                              lean_grads=self.opts.lean_grads, fused_adam=self.opts.fused_adam,
                              grouped_conv=self.opts.use_grouped_conv(self.device), adam=c.adam,
-                             compile_mode=self.opts.compile)
+                             compile_mode=self.opts.compile, compile_backend=self.opts.compile_backend)
         n = c.num_envs
         sdev = self.device if self.resident else torch.device("cpu")  # where the simulation's state lives
         if self.resident:
@@ -161,6 +161,11 @@ class PopulationTrainer:
             self.env.pos, self.env.goal = start, goal
             self.env.steps = torch.zeros(G * n, dtype=torch.long, device=self.device)
             geo = self.env
+            self._env_step = self.env.step_masked
+            if self.opts.compile != "off":
+                mode = None if self.opts.compile == "default" else self.opts.compile
+                self._env_step = torch.compile(self.env.step_masked, mode=mode, backend=self.opts.compile_backend,
+                                               dynamic=False)
         else:
             self.gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _AGENT)) for cfg in self.cfgs]
             self.envs = [ActionRepeat(PointMaze(c.env, num_envs=n, seed=derive_seed(cfg.seed, _ENV), max_steps=c.max_steps),
@@ -296,7 +301,7 @@ class PopulationTrainer:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
             action = noisy_action(mu, rng.normal(S_EPS, t, 2 * n).reshape(G, n, 2), c.actor_std, c.actor_clip)
         start, goal = self._env_tasks(t)
-        res = self.env.step_masked(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
+        res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
         final = res.final_obs.reshape(G, n, 2)
         self.buffer.add(obs=obs, action=action, next_obs=final)
         self._visit(final)
