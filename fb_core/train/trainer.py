@@ -578,7 +578,7 @@ class PopulationTrainer:
             gen = torch.Generator().manual_seed(derive_seed(cfg.seed, 5))
             pick = torch.randperm(size, generator=gen)[: min(REPLAY_SAMPLE, size)].to(self.buffer.data["obs"].device)
             rep = {k: self.buffer.data[k][g, pick].cpu().clone() for k in ("obs", "action", "next_obs")}
-            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape)})
+            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape).cpu()})
             # JSON cannot hold NaN/inf reliably across tools: map non-finite to None
             atomic_write_json(d / SUMMARY, summary)
             summaries.append(summary)
