@@ -1,16 +1,44 @@
 """Verdicts on the continuous claims (4 to 13 of shared/reference/figures.md), computed from
-the run store, never typed by hand. ``continuous_claims(store, profile)`` returns one
-``{claim, verdict, evidence}`` per claim; the rule that decides each verdict is the
-docstring of its function, and the evidence gives the numbers (mean and 95 % Student-t
-interval over seeds, the number of seeds, Welch's one-sided p where two groups are compared).
+a per-run results table, never typed by hand. ``continuous_claims(store, profile)`` reads the
+table from the run store; ``judge_results(rows)`` judges any table of the same columns (e.g.
+runs of another FB implementation, ``python cli.py claims --results FILE.csv``).
 
-Verdicts: "holds", "does not hold", "not testable at this budget" (the profile has no runs
-that could test it; the evidence says which are lacking), and "not yet reproduced" (the
-profile has the runs but the store does not: run the sweep).
+Each claim returns ``{claim, verdict, reason, evidence, parts, budget}``: the verdict from the
+vocabulary of fb_core.analysis.verdicts, the reason of an "inconclusive", the evidence as
+text, every part's decision with its statistic, and the budget as data. The rule of each claim
+is the docstring of its function, written before the numbers were looked at: which groups are
+compared (pre-specified: never the best of several), by which test, and with what margin.
 
-Definitions used here: "return" is the summary's ``episodic_return`` on the trainer's
-evaluation episodes; the default slice is the profile's ``figure_defaults`` (Four-Rooms,
-state inputs, nominal gamma 0.95, d 100 in full and 50 in reduced); "mean" is over seeds.
+Statistics (fb_core.analysis.stats, where the choice of Welch's t for 2-5 seeds is argued):
+every part compares two groups of seeds by Welch's t at level ALPHA (one-sided), on the raw
+metric or on its logarithm (Bellman errors, stable ranks: positive and varying over orders of
+magnitude, so "raises" means a ratio). Margins, each with its reason:
+
+- RETURN_MARGIN = 0.10 for returns (= success rates here: reward 1 at the goal, the episode
+  ends there). With the trainer's eval_episodes = 50 evaluation episodes, one run's
+  success rate has a binomial standard error up to sqrt(0.25 / 50) = 0.07; a gain below 0.1
+  is within about 1.4 of them, too small for a claim about "improves" or "poor". A directional
+  claim (a > b) is decided against when the upper bound of the gain is below the margin.
+- COVERAGE_MARGIN = 0.10 for coverage (the share of free cells visited): "not much affected"
+  means two k differ by less than a tenth of the maze, about the share of one of Large-Maze's
+  corridors; a difference a reader sees in fig:coverage's scatter.
+- BELLMAN_LOG_MARGIN = log(1.25) for "does not raise the Bellman error": a rise of less than
+  25 %; the paper's Bellman figures show effects of several-fold, so a rise under a quarter is
+  "no rise" at the scale it draws.
+- HORIZON_TOLERANCE = 0.10: two (gamma, k) points "share an effective horizon" when
+  1 / (1 - gamma^(1/k)) agrees within 10 %; the paper plots return against the horizon on a
+  log scale, where 10 % is a small step.
+
+Budget: each verdict carries ``budget`` = {updates, paper_updates, base_env_steps (mean per k
+of the runs used), seeds (per group), statistic, alpha}. Claims the paper ties to long
+training (LONG_TRAINING: 6, 8, 10, 13) are "inconclusive (budget below what the effect needs)"
+unless the data decide for them, when the runs have fewer updates than the paper's (a decision
+against, or overlapping intervals; "too few seeds" and "too few settings" are kept, being the
+more basic obstacle).
+
+Definitions: "return" is the summary's ``episodic_return`` on the trainer's evaluation
+episodes; the default slice is the profile's ``figure_defaults`` (Four-Rooms, state inputs,
+nominal gamma 0.95, the profile's d); "seeds" are the runs of one group.
 """
 
 from __future__ import annotations
@@ -18,286 +46,357 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from scipy import stats as sps
-
-from fb_core.analysis.stats import mean_ci, welch_t
+from fb_core.analysis.stats import ALPHA, OVERLAP, mean_ci, success_ci
 from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
+from fb_core.analysis.verdicts import (BUDGET, FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS,
+                                       Part, combine, failed_parts)
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
-from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.profiles import FULL, Profile, get_profile
 from fb_core.experiments.store import RunStore
 
-HOLDS, FAILS, UNTESTABLE, NOT_YET = "holds", "does not hold", "not testable at this budget", "not yet reproduced"
-HORIZON_TOLERANCE = 0.10  # two (gamma, k) points have "the same" effective horizon within 10 %
-COVERAGE_SPREAD = 0.20  # claim 13: "not much affected" = spread of mean coverage over k <= 20 % of the max
+RETURN_MARGIN = 0.10
+COVERAGE_MARGIN = 0.10
+BELLMAN_LOG_MARGIN = math.log(1.25)
+HORIZON_TOLERANCE = 0.10
+REGION = (5, 10)  # claim 10: "around 5 to 10" is the closed interval [5, 10] of k
+MIN_SLICES = 2  # claim 10: "across moderate gamma and d" needs at least two (gamma, d) slices
+LONG_TRAINING = (6, 8, 10, 13)  # the claims whose effect the paper ties to long training
+STATISTIC = (f"Welch t, one-sided at level {ALPHA:g} per part ({100 * (1 - 2 * ALPHA):.0f} % two-sided interval of "
+             "each difference); a part against the claim at level alpha / (number of parts)")
 
 
-def _vals(rows, metric):
-    return [r[metric] for r in rows if isinstance(r.get(metric), (int, float)) and not isinstance(r.get(metric), bool)
-            and math.isfinite(r[metric])]
+def paper_updates() -> int:
+    """Gradient updates per run of the paper (the full profile's resolved configuration)."""
+    from fb_core.train.config import make_config
+
+    return int(make_config(FULL.train_profile).steps)
 
 
 def _sel(rows, **eq):
     out = []
     for r in rows:
-        if all((math.isclose(r[k], v, rel_tol=1e-9) if isinstance(v, float) else r[k] == v) for k, v in eq.items()):
+        if all((r.get(k) is not None and math.isclose(float(r[k]), float(v), rel_tol=1e-9)) if isinstance(v, float)
+               else r.get(k) == v for k, v in eq.items()):
             out.append(r)
     return out
 
 
-def _fmt(s: dict) -> str:
-    if s["n"] == 0:
-        return "no runs"
-    if s["n"] == 1 or not math.isfinite(s["half_width"]):
-        return f"{s['mean']:.3g} (n=1)"
-    half = s["half_width"] if s["half_width"] > 1e-9 * abs(s["mean"]) else 0.0
-    return f"{s['mean']:.3g} +- {half:.2g} (n={s['n']})"
+def _ks(rows) -> list:
+    return sorted({r["k"] for r in rows})
 
 
-def _by_k(rows, metric) -> dict:
-    return {k: mean_ci(_vals(_sel(rows, k=k), metric)) for k in sorted({r["k"] for r in rows})}
+class Ctx:
+    """The rows of a results table and the defaults they are judged at."""
 
+    def __init__(self, rows: list, defaults: dict, name: str = "results"):
+        self.rows, self.fd, self.name = rows, dict(defaults), name
+        self.state = [r for r in rows if r["env"] == self.fd["env"] and r["obs"] == "state"]
+        self.default = _sel(self.state, gamma=float(self.fd["gamma"]), d=self.fd["d"])
+        self.paper_updates = paper_updates()
 
-def _spearman(xs, ys) -> float:
-    if len(xs) < 3 or len(set(ys)) < 2:
-        return math.nan
-    return float(sps.spearmanr(xs, ys).statistic)
-
-
-class _Ctx:
-    def __init__(self, rows, profile):
-        fd = profile.figure_defaults
-        self.profile, self.fd = profile, fd
-        self.state = [r for r in rows if r["env"] == fd["env"] and r["obs"] == "state"]
-        self.default = _sel(self.state, gamma=float(fd["gamma"]), d=fd["d"])
-        self.rows = rows
-
-    def slices(self):
+    def slices(self) -> dict:
         """(gamma, d) -> rows on the default env with state inputs."""
         out = {}
         for r in self.state:
             out.setdefault((r["gamma"], r["d"]), []).append(r)
         return out
 
+    def below_budget(self, rows) -> bool:
+        return bool(rows) and max(r["steps"] for r in rows) < self.paper_updates
 
-def _verdict(n, ok, evidence):
-    return {"claim": n, "verdict": HOLDS if ok else FAILS, "evidence": evidence}
-
-
-def _untestable(n, why):
-    return {"claim": n, "verdict": UNTESTABLE, "evidence": why}
-
-
-def claim4(c: _Ctx) -> dict:
-    """Holds when, on the default slice, the per-k means of the stable rank and of the spectral
-    entropy of F B^T both fall with k (Spearman rho < 0 over at least three k, and the largest
-    k below k = 1); and, at k = 1 and the default d, the stable rank falls with gamma (largest
-    gamma below smallest) where at least two gamma were trained."""
-    parts, ok = [], True
-    for metric in ("stable_rank", "spectral_entropy"):
-        bk = {k: s for k, s in _by_k(c.default, metric).items() if s["n"]}
-        if len(bk) < 3:
-            return _untestable(4, f"fewer than three k with {metric} on the default slice")
-        ks = list(bk)
-        rho = _spearman(ks, [bk[k]["mean"] for k in ks])
-        good = rho < 0 and bk[ks[-1]]["mean"] < bk[ks[0]]["mean"]
-        ok &= good
-        parts.append(f"{metric} vs k: " + ", ".join(f"k={k}: {_fmt(bk[k])}" for k in ks) + f" (rho {rho:.2f})")
-    k1 = _sel(c.state, k=1, d=c.fd["d"])
-    gs = sorted({r["gamma"] for r in k1})
-    if len(gs) >= 2:
-        sr = {g: mean_ci(_vals(_sel(k1, gamma=g), "stable_rank")) for g in gs}
-        good = sr[gs[-1]]["mean"] < sr[gs[0]]["mean"]
-        ok &= good
-        parts.append("stable rank vs gamma at k=1: " + ", ".join(f"{g:g}: {_fmt(sr[g])}" for g in gs))
-    return _verdict(4, ok, "; ".join(parts))
+    def budget(self, parts: list) -> dict:
+        used = {}
+        for p in parts:
+            for r in [*p.rows_a, *p.rows_b]:
+                used[id(r)] = r
+        used = list(used.values())
+        steps = {}
+        for r in used:
+            if r.get("env_steps") is not None:
+                steps.setdefault(r["k"], []).append(r["env_steps"])
+        seeds = {}
+        for p in parts:
+            seeds[p.a_label] = len(p.values(p.rows_a))
+            seeds[p.b_label] = len(p.values(p.rows_b))
+        return {"updates": sorted({r["steps"] for r in used}), "paper_updates": self.paper_updates,
+                "base_env_steps": {str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
+                "seeds": seeds, "statistic": STATISTIC, "alpha": ALPHA}
 
 
-def claim5(c: _Ctx) -> dict:
-    """Holds when, in every (gamma, d) slice with k = 1 and some k > 1, the best k > 1 has a
-    higher mean return than k = 1; and the best k = 1 mean over all slices stays below the
-    best k > 1 mean of the default slice."""
-    parts, ok, tested = [], True, 0
+def _lab(**kv) -> str:
+    return ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in kv.items())
+
+
+def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None) -> dict:
+    """Combine the parts into the claim's verdict, apply the budget rule, write the evidence."""
+    if verdict is None:
+        verdict, reason, decided = combine(parts)
+    else:
+        decided = [p.decide(ALPHA, ALPHA / max(len(parts), 1)) for p in parts]
+    budget = c.budget(parts)
+    used = [r for p in parts for r in (*p.rows_a, *p.rows_b)]
+    if n in LONG_TRAINING and (verdict == FAILS or reason == OVERLAP) and c.below_budget(used):
+        if verdict == FAILS:
+            extra = (extra + "; " if extra else "") + "the data go against the claim, but at fewer updates than the paper's"
+        verdict, reason = INCONCLUSIVE, BUDGET
+    which = failed_parts(decided) if verdict != HOLDS else ""
+    upd = "/".join(f"{u:g}" for u in budget["updates"])
+    head = f"{upd} updates per run (paper {budget['paper_updates']:.0e})"
+    ev = "; ".join([*(d["text"] for d in decided), *( [extra] if extra else [])])
+    if which:
+        ev += f" [{which}]"
+    return {"claim": n, "verdict": verdict, "reason": reason, "evidence": f"{head}: {ev}", "parts": decided,
+            "budget": budget}
+
+
+def _untestable(n, why, c: Ctx | None = None) -> dict:
+    return {"claim": n, "verdict": NOT_TESTABLE, "reason": None, "evidence": why, "parts": [],
+            "budget": {"updates": [], "paper_updates": c.paper_updates if c else paper_updates(),
+                       "base_env_steps": {}, "seeds": {}, "statistic": STATISTIC, "alpha": ALPHA}}
+
+
+def _return_part(name, what, la, ra, lb, rb, kind="greater", margin=RETURN_MARGIN) -> Part:
+    return Part(name, what, "episodic_return", kind, la, lb, ra, rb, margin)
+
+
+def claim4(c: Ctx) -> dict:
+    """Holds when, on the default slice, (a) the stable rank and (b) the normalised spectral
+    entropy of F B^T are lower at the paper's default k (10) than at k = 1, and (c) at k = 1
+    and the default d the stable rank is lower at the high gamma (0.999) than at the default
+    gamma; (c) is dropped where no high-gamma run at k = 1 exists. Stable ranks are compared
+    as ratios (log scale); no margin: "lowers" is decided against by a significant rise."""
+    k0, g_hi = c.fd["k"], float(c.fd["high_gamma"])
+    k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
+    if not k1 or not kd:
+        return _untestable(4, f"the default slice lacks k = 1 or k = {k0}", c)
+    parts = [Part("(a)", "stable rank falls with k", "stable_rank", "greater", "k=1", f"k={k0}", k1, kd, 0.0, True),
+             Part("(b)", "spectral entropy falls with k", "spectral_entropy", "greater", "k=1", f"k={k0}", k1, kd)]
+    hi = _sel(c.state, k=1, d=c.fd["d"], gamma=g_hi)
+    if hi:
+        parts.append(Part("(c)", "stable rank falls with gamma at k=1", "stable_rank", "greater",
+                          f"gamma={c.fd['gamma']:g}", f"gamma={g_hi:g}", k1, hi, 0.0, True))
+    return _result(4, c, parts)
+
+
+def claim5(c: Ctx) -> dict:
+    """Pre-specified: (a) on the default slice, return at the paper's default k (10) is greater
+    than at k = 1; (b) "k = 1 is poor regardless of d and gamma": for every other (gamma, d)
+    with k = 1 runs, return at k = 1 there is below return at k = 10 on the default slice.
+    Directional parts are decided against when the gain's upper bound is below RETURN_MARGIN."""
+    k0 = c.fd["k"]
+    base, k1 = _sel(c.default, k=k0), _sel(c.default, k=1)
+    if not base or not k1:
+        return _untestable(5, f"the default slice lacks k = 1 or k = {k0}", c)
+    parts = [_return_part("(a)", "k > 1 improves return", f"k={k0}", base, "k=1", k1)]
+    letter = ord("b")
     for (g, d), rows in sorted(c.slices().items()):
-        bk = {k: s for k, s in _by_k(rows, "episodic_return").items() if s["n"]}
-        if 1 not in bk or len(bk) < 2:
+        if math.isclose(g, float(c.fd["gamma"])) and d == c.fd["d"]:
             continue
-        tested += 1
-        best = max((k for k in bk if k > 1), key=lambda k: bk[k]["mean"])
-        w = welch_t(_vals(_sel(rows, k=best), "episodic_return"), _vals(_sel(rows, k=1), "episodic_return"))
-        good = bk[best]["mean"] > bk[1]["mean"]
-        ok &= good
-        parts.append(f"gamma {g:g}, d {d}: k=1 {_fmt(bk[1])} vs k={best} {_fmt(bk[best])} (Welch p {w['p_greater']:.2g})")
-    if not tested:
-        return _untestable(5, "no slice has k = 1 beside a k > 1")
-    k1_best = max(mean_ci(_vals(_sel(rows, k=1), "episodic_return"))["mean"] for rows in c.slices().values()
-                  if _sel(rows, k=1))
-    dflt = {k: s for k, s in _by_k(c.default, "episodic_return").items() if s["n"] and k > 1}
-    if dflt:
-        best_default = max(s["mean"] for s in dflt.values())
-        ok &= k1_best < best_default
-        parts.append(f"best k=1 mean over all d and gamma {k1_best:.3g} vs best k>1 on the default slice {best_default:.3g}")
-    succ, rand = _by_k(c.default, "success_rate"), _by_k(c.default, "random_success_rate")
-    if any(s["n"] for s in rand.values()):  # how much of the effect random actions held k steps give
-        parts.append("default slice success vs random actions held k steps: " + ", ".join(
-            f"k={k}: {succ[k]['mean']:.2f} vs {rand[k]['mean']:.2f}" for k in succ if succ[k]["n"] and rand[k]["n"]))
-    return _verdict(5, ok, "; ".join(parts))
+        r1 = _sel(rows, k=1)
+        if r1:
+            parts.append(_return_part(f"({chr(letter)})", f"k=1 poor at gamma {g:g}, d {d}", f"k={k0} default", base,
+                                      f"k=1 gamma={g:g} d={d}", r1))
+            letter += 1
+    extra = ""
+    if any(r.get("random_success_rate") is not None for r in c.default):
+        eps = c.default[0].get("eval_episodes")
+        bits = []
+        for k in _ks(c.default):
+            rows = _sel(c.default, k=k)
+            s = [r.get("success_rate") for r in rows]
+            rnd = [r.get("random_success_rate") for r in rows]
+            if eps:
+                a, b = success_ci(s, int(eps)), success_ci(rnd, int(eps))
+                bits.append(f"k={k}: {a['mean']:.2f} [{a['ci_low']:.2f}, {a['ci_high']:.2f}] vs random "
+                            f"{b['mean']:.2f} [{b['ci_low']:.2f}, {b['ci_high']:.2f}]")
+        if bits:
+            extra = ("default slice success rate (Wilson 95 % over the pooled evaluation episodes) against random "
+                     "actions held k steps: " + ", ".join(bits))
+    return _result(5, c, parts, extra)
 
 
-def claim6(c: _Ctx) -> dict:
-    """Holds when, on the default slice, the mean return at the largest k (50 in both
-    profiles) is below the best mean return of a smaller k."""
-    bk = {k: s for k, s in _by_k(c.default, "episodic_return").items() if s["n"]}
-    if len(bk) < 3 or max(bk) < 20:
-        return _untestable(6, "the default slice lacks k >= 20 beside two smaller k")
-    kmax = max(bk)
-    best = max((k for k in bk if k < kmax), key=lambda k: bk[k]["mean"])
-    w = welch_t(_vals(_sel(c.default, k=best), "episodic_return"), _vals(_sel(c.default, k=kmax), "episodic_return"))
-    return _verdict(6, bk[kmax]["mean"] < bk[best]["mean"],
-                    f"default slice: k={kmax} {_fmt(bk[kmax])} vs best smaller k={best} {_fmt(bk[best])} "
-                    f"(Welch p {w['p_greater']:.2g})")
+def claim6(c: Ctx) -> dict:
+    """Pre-specified: on the default slice, return at the paper's default k (10) is greater
+    than at the largest k trained, which must be at least 50 (the paper's "k = 50"); decided
+    against when the gain's upper bound is below RETURN_MARGIN. Tied to long training."""
+    k0 = c.fd["k"]
+    ks = _ks(c.default)
+    if not ks or max(ks) < 50 or k0 not in ks:
+        return _untestable(6, f"the default slice lacks k = {k0} or a k >= 50", c)
+    kmax = max(ks)
+    return _result(6, c, [_return_part("(a)", f"return degrades past the optimum at k={kmax}", f"k={k0}",
+                                       _sel(c.default, k=k0), f"k={kmax}", _sel(c.default, k=kmax))])
 
 
-def claim7(c: _Ctx) -> dict:
-    """Holds when, at k = 1 and the default gamma, the largest d trained is not significantly
-    better in return than the smallest (Welch one-sided p >= 0.05, or a lower mean) and has
-    a higher mean absolute Bellman error."""
+def claim7(c: Ctx) -> dict:
+    """At k = 1 and the default gamma, smallest d trained against the largest: (a) "no gain":
+    return at the largest d is no better than at the smallest (upper bound of the gain below
+    RETURN_MARGIN; decided against by a significant gain), and (b) the absolute Bellman error
+    is higher at the largest d (a ratio: log scale, no margin)."""
     rows = _sel(c.state, k=1, gamma=float(c.fd["gamma"]))
     ds = sorted({r["d"] for r in rows})
     if len(ds) < 2:
-        return _untestable(7, "fewer than two d at k = 1")
+        return _untestable(7, "fewer than two d at k = 1", c)
     lo, hi = _sel(rows, d=ds[0]), _sel(rows, d=ds[-1])
-    w = welch_t(_vals(hi, "episodic_return"), _vals(lo, "episodic_return"))
-    no_gain = not (w["diff"] > 0 and w["p_greater"] < 0.05)
-    be_lo, be_hi = mean_ci(_vals(lo, "bellman_error")), mean_ci(_vals(hi, "bellman_error"))
-    ret = {d: mean_ci(_vals(_sel(rows, d=d), "episodic_return")) for d in ds}
-    note = "" if ds[-1] >= 400 else f" (d up to {ds[-1]} only; the paper goes to 400)"
-    return _verdict(7, no_gain and be_hi["mean"] > be_lo["mean"],
-                    "return at k=1: " + ", ".join(f"d={d}: {_fmt(ret[d])}" for d in ds)
-                    + f" (Welch p of d={ds[-1]} > d={ds[0]}: {w['p_greater']:.2g}); Bellman error d={ds[0]} "
-                    f"{_fmt(be_lo)} vs d={ds[-1]} {_fmt(be_hi)}{note}")
+    parts = [_return_part("(a)", "larger d brings no gain", f"d={ds[-1]}", hi, f"d={ds[0]}", lo, "no_gain"),
+             Part("(b)", "larger d raises the Bellman error", "bellman_error", "greater", f"d={ds[-1]}", f"d={ds[0]}",
+                  hi, lo, 0.0, True)]
+    note = "" if ds[-1] >= 400 else f"d up to {ds[-1]} only (the paper goes to 400)"
+    return _result(7, c, parts, note)
 
 
-def claim8(c: _Ctx) -> dict:
-    """Holds when (a) for every k trained at both, the mean return at gamma = 0.999 is below
-    that at the default gamma (same d), and (b) at k = 1 and the default d, the absolute
-    Bellman error is higher at the largest gamma than at the smallest and the normalised one
-    lower."""
-    hg, g0, d = float(c.fd["high_gamma"]), float(c.fd["gamma"]), c.fd["d"]
-    parts, ok, tested = [], True, False
-    for k in sorted({r["k"] for r in _sel(c.state, gamma=hg, d=d)}):
-        a, b = _sel(c.state, k=k, gamma=hg, d=d), _sel(c.state, k=k, gamma=g0, d=d)
-        if not b:
-            continue
-        tested = True
-        sa, sb = mean_ci(_vals(a, "episodic_return")), mean_ci(_vals(b, "episodic_return"))
-        ok &= sa["mean"] < sb["mean"]
-        parts.append(f"k={k}: return at gamma {hg:g} {_fmt(sa)} vs {g0:g} {_fmt(sb)}")
-    k1 = _sel(c.state, k=1, d=d)
-    gs = sorted({r["gamma"] for r in k1})
-    if not tested or len(gs) < 2:
-        return _untestable(8, "no gamma 0.999 run beside a default-gamma run, or fewer than two gamma at k = 1")
-    be = {g: mean_ci(_vals(_sel(k1, gamma=g), "bellman_error")) for g in gs}
-    nbe = {g: mean_ci(_vals(_sel(k1, gamma=g), "normalized_bellman_error")) for g in gs}
-    ok &= be[gs[-1]]["mean"] > be[gs[0]]["mean"] and nbe[gs[-1]]["mean"] < nbe[gs[0]]["mean"]
-    parts.append("k=1 Bellman error: " + ", ".join(f"{g:g}: {_fmt(be[g])}" for g in gs))
-    parts.append("normalised: " + ", ".join(f"{g:g}: {_fmt(nbe[g])}" for g in gs))
-    return _verdict(8, ok, "; ".join(parts))
+def claim8(c: Ctx) -> dict:
+    """At the default d: (a) return at the paper's default k (10) is lower at gamma = 0.999
+    than at the default gamma (pre-specified at k = 10, where the default gamma learns; at
+    k = 1 both are poor by claim 5); at k = 1, (b) the absolute Bellman error is higher at
+    0.999 and (c) the normalised one lower (ratios, log scale). Tied to long training."""
+    hg, g0, d, k0 = float(c.fd["high_gamma"]), float(c.fd["gamma"]), c.fd["d"], c.fd["k"]
+    a_hi, a_lo = _sel(c.state, k=k0, gamma=hg, d=d), _sel(c.state, k=k0, gamma=g0, d=d)
+    b_hi, b_lo = _sel(c.state, k=1, gamma=hg, d=d), _sel(c.state, k=1, gamma=g0, d=d)
+    if not (a_hi and a_lo and b_hi and b_lo):
+        return _untestable(8, f"no gamma {hg:g} runs at k = {k0} and k = 1 beside default-gamma runs", c)
+    parts = [_return_part("(a)", f"gamma {hg:g} gives poor return", f"k={k0} gamma={g0:g}", a_lo,
+                          f"k={k0} gamma={hg:g}", a_hi),
+             Part("(b)", "Bellman error grows with gamma", "bellman_error", "greater", f"k=1 gamma={hg:g}",
+                  f"k=1 gamma={g0:g}", b_hi, b_lo, 0.0, True),
+             Part("(c)", "normalised Bellman error falls with gamma", "normalized_bellman_error", "greater",
+                  f"k=1 gamma={g0:g}", f"k=1 gamma={hg:g}", b_lo, b_hi, 0.0, True)]
+    return _result(8, c, parts)
 
 
-def claim9(c: _Ctx) -> dict:
-    """Holds when, on the default slice over at least three k, the per-k mean absolute
-    Bellman error does not rise with k (Spearman rho <= 0) and the normalised one falls
-    (rho < 0)."""
-    be, nbe = _by_k(c.default, "bellman_error"), _by_k(c.default, "normalized_bellman_error")
-    ks = [k for k in be if be[k]["n"] and nbe[k]["n"]]
-    if len(ks) < 3:
-        return _untestable(9, "fewer than three k with Bellman errors on the default slice")
-    r1 = _spearman(ks, [be[k]["mean"] for k in ks])
-    r2 = _spearman(ks, [nbe[k]["mean"] for k in ks])
-    return _verdict(9, r1 <= 0 and r2 < 0,
-                    "Bellman error: " + ", ".join(f"k={k}: {_fmt(be[k])}" for k in ks) + f" (rho {r1:.2f}); "
-                    "normalised: " + ", ".join(f"k={k}: {_fmt(nbe[k])}" for k in ks) + f" (rho {r2:.2f})")
+def claim9(c: Ctx) -> dict:
+    """Pre-specified: on the default slice, k = 10 (the default) against k = 1: (a) the
+    absolute Bellman error does not rise (a ratio: the upper bound of log(BE_10 / BE_1) below
+    BELLMAN_LOG_MARGIN; decided against by a significant rise) and (b) the normalised one
+    falls (log scale, no margin). A flat trend cannot pass (b)."""
+    k0 = c.fd["k"]
+    k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
+    if not k1 or not kd:
+        return _untestable(9, f"the default slice lacks k = 1 or k = {k0}", c)
+    parts = [Part("(a)", "k does not raise the Bellman error", "bellman_error", "no_gain", f"k={k0}", "k=1", kd, k1,
+                  BELLMAN_LOG_MARGIN, True),
+             Part("(b)", "k lowers the normalised Bellman error", "normalized_bellman_error", "greater", "k=1",
+                  f"k={k0}", k1, kd, 0.0, True)]
+    return _result(9, c, parts)
 
 
-def claim10(c: _Ctx) -> dict:
-    """Holds when, in every (gamma, d) slice with at least three k including k = 1 and a
-    k > 10, the k of the best mean return lies in [5, 10]."""
-    parts, ok, tested = [], True, 0
+def claim10(c: Ctx) -> dict:
+    """"Around 5 to 10" is the interval REGION = [5, 10] of k. A (gamma, d) slice qualifies when
+    it has a k in the region and trained k below and above it; its in-region k is pre-specified
+    (the paper's default 10 if trained, else the largest in-region k). Per qualifying slice:
+    (a) the in-region k beats the smallest k and (b) the largest k (return, RETURN_MARGIN); and
+    no k outside the region significantly beats the in-region k (decided against). The claim
+    is "across moderate gamma and d": holds when every part holds on at least MIN_SLICES
+    slices; with fewer, the best it can be is "inconclusive (too few settings)". Tied to long
+    training. (Claim 6 is one of its parts on the default slice; the claim adds the location
+    of the optimum below and above, and the generality across slices.)"""
+    parts, against, slices = [], [], []
     for (g, d), rows in sorted(c.slices().items()):
-        bk = {k: s for k, s in _by_k(rows, "episodic_return").items() if s["n"]}
-        if len(bk) < 3 or 1 not in bk or max(bk) <= 10:
+        ks = _ks(rows)
+        inside = [k for k in ks if REGION[0] <= k <= REGION[1]]
+        if not inside or min(ks) >= REGION[0] or max(ks) <= REGION[1]:
             continue
-        tested += 1
-        best = max(bk, key=lambda k: bk[k]["mean"])
-        ok &= 5 <= best <= 10
-        parts.append(f"gamma {g:g}, d {d}: best k={best} ({_fmt(bk[best])}) among k={','.join(map(str, bk))}")
-    if not tested:
-        return _untestable(10, "no slice with three k spanning k = 1 to k > 10")
-    more = "" if tested > 1 else " (one slice only; the paper's claim spans several gamma and d)"
-    return _verdict(10, ok, "; ".join(parts) + more)
+        kin = c.fd["k"] if c.fd["k"] in inside else max(inside)
+        rin = _sel(rows, k=kin)
+        slices.append((g, d))
+        for side, kout in (("below", min(ks)), ("above", max(ks))):
+            parts.append(_return_part(f"({len(parts) + 1})", f"gamma {g:g}, d {d}: k={kin} beats k={kout} ({side})",
+                                      f"k={kin}", rin, f"k={kout}", _sel(rows, k=kout)))
+        for kout in ks:
+            if not REGION[0] <= kout <= REGION[1]:
+                against.append(Part("(x)", f"gamma {g:g}, d {d}: k={kout} outside [5, 10] beats k={kin}",
+                                    "episodic_return", "greater", f"k={kout}", f"k={kin}", _sel(rows, k=kout), rin))
+    if not slices:
+        return _untestable(10, "no (gamma, d) slice has a k in [5, 10] and trained k below and above it", c)
+    verdict, reason, decided = combine(parts)
+    m = max(len(against), 1)
+    beaten = [p for p in against if p.decide(ALPHA, ALPHA / m)["outcome"] == "for"]
+    if beaten:
+        verdict, reason = FAILS, None
+    elif verdict == FAILS:  # a part decided against = the in-region gain is below the margin
+        pass
+    extra = f"{len(slices)} qualifying slice(s): " + ", ".join(f"gamma {g:g}, d {d}" for g, d in slices)
+    if beaten:
+        extra += "; beaten by k outside [5, 10]: " + ", ".join(p.what for p in beaten)
+    if verdict == HOLDS and len(slices) < MIN_SLICES:
+        verdict, reason = INCONCLUSIVE, TOO_FEW_SETTINGS
+        extra += f" (holds on it, but the claim spans several gamma and d; at least {MIN_SLICES} needed)"
+    return _result(10, c, parts, extra, verdict, reason)
 
 
-def claim11(c: _Ctx) -> dict:
-    """Holds when, for every pair of trained (gamma, k) points at the same d whose effective
-    horizons 1 / (1 - gamma^(1/k)) agree within 10 %, the point with the larger k and lower
-    gamma has the higher mean return."""
+def claim11(c: Ctx) -> dict:
+    """Every pair of trained (gamma, k) groups at the same d whose effective horizons agree
+    within HORIZON_TOLERANCE, one with larger k and lower gamma than the other: the one with
+    the larger k has the greater return (RETURN_MARGIN). Every matched pair is a part (none is
+    chosen after the fact); pairs whose high-gamma side has k = 1 are listed but, where a pair
+    without k = 1 exists, only those decide, since against k = 1 the comparison restates claim
+    5's "k = 1 is poor"."""
     groups = {}
     for r in c.state:
         groups.setdefault((r["d"], r["gamma"], r["k"]), []).append(r)
-    parts, ok, tested = [], True, 0
-    for (d, g1, k1), a in groups.items():
-        for (d2, g2, k2), b in groups.items():
+    pairs = []
+    for (d, g1, k1), a in sorted(groups.items()):
+        for (d2, g2, k2), b in sorted(groups.items()):
             if d2 != d or not (k1 > k2 and g1 < g2):
                 continue
             h1, h2 = effective_horizon(g1, k1), effective_horizon(g2, k2)
             if abs(h1 - h2) > HORIZON_TOLERANCE * max(h1, h2):
                 continue
-            tested += 1
-            sa, sb = mean_ci(_vals(a, "episodic_return")), mean_ci(_vals(b, "episodic_return"))
-            ok &= sa["mean"] > sb["mean"]
-            parts.append(f"d {d}: k={k1}, gamma {g1:g} (horizon {h1:.0f}) {_fmt(sa)} vs k={k2}, gamma {g2:g} "
-                         f"(horizon {h2:.0f}) {_fmt(sb)}")
-    if not tested:
-        return _untestable(11, "no two trained (gamma, k) points share an effective horizon within 10 %")
-    return _verdict(11, ok, "; ".join(parts))
+            pairs.append(((d, g1, k1, h1), a, (g2, k2, h2), b))
+    if not pairs:
+        return _untestable(11, "no two trained (gamma, k) points share an effective horizon within 10 %", c)
+    deciding = [p for p in pairs if p[2][1] > 1] or pairs
+    parts = [_return_part(f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a,
+                          f"k={k2} gamma={g2:g}", b)
+             for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)]
+    rest = [p for p in pairs if p not in deciding]
+    extra = ""
+    if rest:
+        bits = []
+        for (d, g1, k1, h1), a, (g2, k2, h2), b in rest:
+            ma, mb = mean_ci([r["episodic_return"] for r in a]), mean_ci([r["episodic_return"] for r in b])
+            bits.append(f"k={k1} gamma={g1:g} {ma['mean']:.3g} (n={ma['n']}) vs k={k2} gamma={g2:g} {mb['mean']:.3g} "
+                        f"(n={mb['n']})")
+        extra = "pairs against k = 1 (not deciding; claim 5's effect): " + "; ".join(bits)
+    return _result(11, c, parts, extra)
 
 
-def claim12(c: _Ctx) -> dict:
-    """Holds when image runs exist at k = 1 and some k > 1 (default gamma and d) and the best
-    k > 1 has the higher mean return, as with state inputs."""
-    fd = c.fd
-    img = [r for r in c.rows if r["obs"] == "pixels" and r["env"] == fd["env"]]
-    img = _sel(img, gamma=float(fd["gamma"]))
-    bk = {k: s for k, s in _by_k(img, "episodic_return").items() if s["n"]}
-    if 1 not in bk or len(bk) < 2:
-        return _untestable(12, f"the {c.profile.name} profile has no image runs at k = 1 beside k > 1"
-                           + (f" ({c.profile.study('pixels').why})" if not c.profile.study("pixels").points else ""))
-    best = max((k for k in bk if k > 1), key=lambda k: bk[k]["mean"])
-    st = _by_k(c.default, "episodic_return")
-    return _verdict(12, bk[best]["mean"] > bk[1]["mean"],
-                    f"images: k=1 {_fmt(bk[1])} vs k={best} {_fmt(bk[best])}; state: "
-                    + ", ".join(f"k={k}: {_fmt(s)}" for k, s in st.items() if k in bk))
+def claim12(c: Ctx) -> dict:
+    """Holds when, with image inputs at the default gamma and d, return at the paper's default
+    k (10) is greater than at k = 1 (RETURN_MARGIN), as claim 5 (a) with state inputs."""
+    k0 = c.fd["k"]
+    img = _sel([r for r in c.rows if r["obs"] == "pixels" and r["env"] == c.fd["env"]], gamma=float(c.fd["gamma"]),
+               d=c.fd["d"])
+    if not _sel(img, k=1) or not _sel(img, k=k0):
+        return _untestable(12, f"no image runs at k = 1 beside k = {k0} ({c.name})", c)
+    return _result(12, c, [_return_part("(a)", "k improves return with images", f"images k={k0}", _sel(img, k=k0),
+                                        "images k=1", _sel(img, k=1))])
 
 
-def claim13(c: _Ctx) -> dict:
-    """Holds when, on the coverage study's maze, the spread (max - min) of the per-k mean
-    coverage (share of free cells visited) is at most 20 % of the largest."""
-    cov_rows = [r for r in c.rows if "coverage" in r["studies"]]
-    parts, ok, tested = [], True, 0
-    for env in sorted({r["env"] for r in cov_rows}):
-        bk = {k: s for k, s in _by_k([r for r in cov_rows if r["env"] == env], "coverage").items() if s["n"]}
-        if len(bk) < 2:
+def claim13(c: Ctx) -> dict:
+    """On each maze other than the default env (the coverage study's Large-Maze), coverage
+    (share of free cells visited during training) at every trained k is equivalent to that
+    at the paper's default k (10): TOST with COVERAGE_MARGIN, every k a part. Compared at equal
+    gradient updates (the paper's protocol: replay buffers at the end of equal training), not
+    at equal base steps: k multiplies the base steps per update, so with the same updates k = 1
+    has seen a k-th of the base steps of k, and equal base steps would need k = 1 to run 50x
+    the updates of k = 50 (its whole run has fewer base steps than k = 50's first
+    evaluation). The budget lists the base steps per k. Tied to long training (coverage
+    saturates with enough data at every k)."""
+    k0 = c.fd["k"]
+    parts = []
+    for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
+        rows = [r for r in c.rows if r["env"] == env and r["obs"] == "state"]
+        if k0 not in _ks(rows):
             continue
-        tested += 1
-        means = [s["mean"] for s in bk.values()]
-        spread = (max(means) - min(means)) / max(max(means), 1e-12)
-        ok &= spread <= COVERAGE_SPREAD
-        parts.append(f"{env}: " + ", ".join(f"k={k}: {_fmt(s)}" for k, s in bk.items())
-                     + f" (spread {100 * spread:.0f} % of the max)")
-    if not tested:
-        return _untestable(13, "no coverage runs at two k")
-    steps = sorted({r["steps"] for r in cov_rows})
-    return _verdict(13, ok, "; ".join(parts) + f"; after {','.join(map(str, steps))} updates")
+        ref = _sel(rows, k=k0)
+        for k in _ks(rows):
+            if k != k0:
+                parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected", "coverage",
+                                  "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), ref, COVERAGE_MARGIN))
+    if not parts:
+        return _untestable(13, f"no coverage runs at k = {k0} beside another k on a maze other than the default", c)
+    return _result(13, c, parts)
 
 
 CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: claim7, 8: claim8, 9: claim9,
@@ -311,30 +410,69 @@ def claim_figures(n: int) -> list[str]:
     return [label for label, f in FIGURES.items() if n in f.claims]
 
 
+def table_defaults(rows: list, profile: Profile | None = None) -> dict:
+    """The defaults a table is judged at: the profile's figure_defaults, or (no profile) the
+    paper's (full profile) with d replaced by the d that has the most k on Four-Rooms, state
+    inputs, gamma 0.95, when the paper's d was not trained (documented so that another
+    implementation's table is judged at its own default d)."""
+    fd = dict((profile or FULL).figure_defaults)
+    if profile is None:
+        sl = [r for r in rows if r["env"] == fd["env"] and r["obs"] == "state"
+              and math.isclose(r["gamma"], float(fd["gamma"]))]
+        by_d = {}
+        for r in sl:
+            by_d.setdefault(r["d"], set()).add(r["k"])
+        if by_d and fd["d"] not in by_d:
+            fd["d"] = max(sorted(by_d), key=lambda d: len(by_d[d]))
+    return fd
+
+
+def judge_results(rows: list, profile: Profile | str | None = None, claims=None, name: str = "results") -> list[dict]:
+    """Claims 4-13 (or those in `claims`) from a per-run results table alone (runs_table or
+    tables.read_results rows): no store, no training. Diverged runs count with the metrics
+    they have (divergence is a result)."""
+    prof = get_profile(profile) if profile is not None else None
+    c = Ctx(rows, table_defaults(rows, prof), name)
+    out = []
+    for n, fn in CLAIM_FUNCTIONS.items():
+        if claims is not None and n not in claims:
+            continue
+        try:
+            out.append(fn(c))
+        except KeyError as exc:  # a column the table does not have
+            out.append(_untestable(n, f"the table has no column {exc}", c))
+    return out
+
+
+def results_rows(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """The per-run table that claims 4-13 are judged on: every complete run of the figures
+    that carry them (the table `claims --export-results` writes)."""
+    prof = get_profile(profile)
+    store = store if isinstance(store, RunStore) else RunStore(store)
+    figures = sorted({f for n in CLAIM_FUNCTIONS for f in claim_figures(n)})
+    return runs_table(store, prof, figures, backend=backend)
+
+
 def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
-    """[{claim, verdict, evidence}] for claims 4-13 (or those in `claims`) from the complete
-    runs of the profile in the store (None: the default store). Each claim is judged on the
-    runs of the figures that support it; while some of those are not in the store it gets
-    "not yet reproduced" with the number missing (a verdict on a partial sweep would change
-    as runs arrive)."""
+    """Claims 4-13 (or those in `claims`) from the complete runs of the profile in the store
+    (None: the default store). Each claim is judged on the runs of the figures that support
+    it; while some of those are not in the store it gets "not yet reproduced" with the number
+    missing (a verdict on a partial sweep would change as runs arrive)."""
     prof = get_profile(profile)
     store = store if isinstance(store, RunStore) else RunStore(store)
     out = []
-    for n, fn in CLAIM_FUNCTIONS.items():
+    for n in CLAIM_FUNCTIONS:
         if claims is not None and n not in claims:
             continue
         figures = claim_figures(n)
         missing = missing_runs(store, prof, figures, backend=backend)
         if missing:
-            out.append({"claim": n, "verdict": NOT_YET,
+            out.append({"claim": n, "verdict": NOT_YET, "reason": None, "parts": [],
                         "evidence": f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the store "
-                                    f"{store.root}; run `python cli.py sweep --profile {prof.name}`"})
+                                    f"{store.root}; run `python cli.py sweep --profile {prof.name}`",
+                        "budget": _untestable(n, "")["budget"]})
             continue
-        ctx = _Ctx(runs_table(store, prof, figures, backend=backend), prof)
-        try:
-            res = fn(ctx)
-        except KeyError as exc:  # a metric the trainer's summary does not have
-            res = _untestable(n, f"the run summaries have no {exc}")
+        res = judge_results(runs_table(store, prof, figures, backend=backend), prof, [n], prof.name)[0]
         res["evidence"] = f"[{prof.name}] " + res["evidence"]
         out.append(res)
     return out

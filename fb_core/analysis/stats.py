@@ -84,3 +84,140 @@ def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
     return "\n".join(fmt.format(*row) for row in [head, *body])
+
+
+# ---------------------------------------------------------------------------------------------
+# Decisions with 2 to 5 seeds (the claims' tests, fb_core.analysis.claims)
+#
+# Why Welch's t and not a permutation test, a bootstrap or rliable's probability of improvement:
+# with n seeds per group a permutation test has at most C(2n, n) arrangements, so its smallest
+# one-sided p is 1 / C(2n, n): 1/6 at n = 2 and 1/20 at n = 3, never below 0.05, so it can
+# never decide anything at these sizes. A bootstrap over 2 or 3 seeds resamples from 2 or 3
+# values: its intervals are far too narrow (they ignore the sampling variance of the spread)
+# and undercover. rliable's stratified bootstrap and probability of improvement were designed
+# for many tasks x a few seeds; on one task with 2-3 seeds they inherit the bootstrap's
+# problem. Welch's t is exact under normal seeds with unequal variances, and at 1-4 degrees
+# of freedom its t quantiles are wide (6.3 at one degree of freedom, one-sided 5 %), which is
+# the honest price of few seeds: large effects are decided, small ones are left undecided.
+# ---------------------------------------------------------------------------------------------
+
+ALPHA = 0.05  # level of every one-sided decision (and 1 - 2 ALPHA two-sided intervals for TOST)
+
+
+def _finite(values) -> np.ndarray:
+    return np.asarray([float(v) for v in values if v is not None and math.isfinite(float(v))], dtype=float)
+
+
+def welch(a: Sequence[float], b: Sequence[float], log: bool = False, alpha: float = ALPHA) -> dict:
+    """Welch's unequal-variance t statistics of diff = mean(a) - mean(b) (of the logarithms with
+    log=True: a ratio test, for positive metrics that vary over orders of magnitude).
+
+    Returns n_a, n_b, mean_a, mean_b (of the raw values), diff, se, df (Welch-Satterthwaite),
+    t, p_greater (H1: diff > 0), p_less (H1: diff < 0), and lower / upper: the one-sided
+    (1 - alpha) confidence bounds of diff (together the two-sided 1 - 2 alpha interval). With
+    fewer than two values in a group everything but the means is NaN. Both groups without
+    spread is handled exactly (no division by zero, no warning): the bounds equal diff and the
+    p-values are 0 or 1 (0.5 each for no difference)."""
+    ra, rb = _finite(a), _finite(b)
+    if log:
+        ra, rb = ra[ra > 0], rb[rb > 0]
+    xa, xb = (np.log(ra), np.log(rb)) if log else (ra, rb)
+    out = {"n_a": int(xa.size), "n_b": int(xb.size),
+           "mean_a": float(ra.mean()) if ra.size else math.nan, "mean_b": float(rb.mean()) if rb.size else math.nan,
+           "diff": math.nan, "se": math.nan, "df": math.nan, "t": math.nan, "p_greater": math.nan,
+           "p_less": math.nan, "lower": math.nan, "upper": math.nan, "log": log, "alpha": alpha}
+    if xa.size and xb.size:
+        out["diff"] = float(xa.mean() - xb.mean())
+    if xa.size < 2 or xb.size < 2:
+        return out
+    va, vb = float(xa.var(ddof=1)) / xa.size, float(xb.var(ddof=1)) / xb.size
+    se = math.sqrt(va + vb)
+    diff = out["diff"]
+    if se <= 1e-12 * max(1.0, abs(diff)):
+        df = float(xa.size + xb.size - 2)
+        t = 0.0 if diff == 0 else math.copysign(math.inf, diff)
+        pg = 0.5 if diff == 0 else (0.0 if diff > 0 else 1.0)
+        out.update(se=0.0, df=df, t=t, p_greater=pg, p_less=1.0 - pg if diff != 0 else 0.5, lower=diff, upper=diff)
+        return out
+    df = (va + vb) ** 2 / (va**2 / (xa.size - 1) + vb**2 / (xb.size - 1))
+    t = diff / se
+    q = float(stats.t.ppf(1.0 - alpha, df))
+    out.update(se=se, df=float(df), t=float(t), p_greater=float(stats.t.sf(t, df)), p_less=float(stats.t.cdf(t, df)),
+               lower=diff - q * se, upper=diff + q * se)
+    return out
+
+
+FOR, AGAINST, UNDECIDED = "for", "against", "undecided"
+TOO_FEW_SEEDS, OVERLAP = "too few seeds", "intervals overlap"
+
+
+def _undecided(w: dict) -> tuple:
+    return UNDECIDED, (TOO_FEW_SEEDS if min(w["n_a"], w["n_b"]) < 2 else OVERLAP)
+
+
+def superiority(w: dict, margin: float = 0.0) -> tuple:
+    """Decision on "a is greater than b" from welch(a, b): FOR when the lower one-sided bound
+    of the difference is above 0 (Welch p_greater < alpha); AGAINST when the upper bound is
+    below `margin` (at level alpha the gain is smaller than the smallest effect the claim is
+    about; margin 0: a significant difference the other way); else UNDECIDED with the reason.
+    Returns (outcome, reason or None)."""
+    if not math.isfinite(w["lower"]):
+        return _undecided(w)
+    if w["lower"] > 0:
+        return FOR, None
+    if w["upper"] < margin:
+        return AGAINST, None
+    return _undecided(w)
+
+
+def no_gain(w: dict, margin: float) -> tuple:
+    """Decision on "a is no better than b" (a non-superiority claim) from welch(a, b): FOR when
+    the upper one-sided (1 - alpha) bound of the difference is below `margin` (any gain is
+    smaller than the margin, at level alpha); AGAINST when the lower bound is above 0 (a
+    significant gain of any size contradicts "no gain"); else UNDECIDED."""
+    if not math.isfinite(w["upper"]):
+        return _undecided(w)
+    if w["upper"] < margin:
+        return FOR, None
+    if w["lower"] > 0:
+        return AGAINST, None
+    return _undecided(w)
+
+
+def equivalence(w: dict, margin: float) -> tuple:
+    """Two one-sided tests (TOST, Schuirmann 1987) of |mean(a) - mean(b)| < margin from
+    welch(a, b): FOR when the two-sided 1 - 2 alpha interval lies inside (-margin, margin) (both
+    one-sided tests reject at alpha); AGAINST when it lies wholly outside (the difference exceeds
+    the margin at level alpha); else UNDECIDED. Absence of significance is never read as
+    equivalence."""
+    if not math.isfinite(w["lower"]):
+        return _undecided(w)
+    if -margin < w["lower"] and w["upper"] < margin:
+        return FOR, None
+    if w["lower"] > margin or w["upper"] < -margin:
+        return AGAINST, None
+    return _undecided(w)
+
+
+def proportion_ci(successes: int, trials: int, confidence: float = 0.95) -> tuple:
+    """Wilson score interval of a proportion (scipy.stats.binomtest): inside [0, 1] by
+    construction and with close to nominal coverage at small n and at p near 0 or 1, where the
+    normal interval leaves [0, 1] or collapses. (NaN, NaN) without trials."""
+    if trials <= 0:
+        return math.nan, math.nan
+    ci = stats.binomtest(int(successes), int(trials)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def success_ci(rates: Iterable[float], episodes: int, confidence: float = 0.95) -> dict:
+    """Mean success rate over seeds and its Wilson interval over the pooled evaluation
+    episodes (each run's rate times `episodes`, rounded to whole episodes). The interval stays
+    in [0, 1]; it treats episodes as independent, so it is narrower than a between-seed
+    interval when seeds differ: it describes the evaluation, and the claims decide on the
+    per-seed Welch tests instead."""
+    x = _finite(rates)
+    if not x.size:
+        return {"n": 0, "mean": math.nan, "ci_low": math.nan, "ci_high": math.nan, "episodes": 0}
+    succ = int(round(float(np.sum(x)) * episodes))
+    lo, hi = proportion_ci(succ, episodes * int(x.size), confidence)
+    return {"n": int(x.size), "mean": float(x.mean()), "ci_low": lo, "ci_high": hi, "episodes": episodes * int(x.size)}

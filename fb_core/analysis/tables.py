@@ -62,8 +62,120 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
                "effective_horizon": effective_horizon(c["gamma"], c["k"])}
         for key, value in store.summary(req.run_id).items():
             row.setdefault(key, value)
+        row.setdefault("eval_episodes", c.get("eval_episodes"))
+        if "env_steps" not in row:  # base environment steps of the run (its last metrics row)
+            last = store.metrics(req.run_id)[-1:] if hasattr(store, "metrics") else []
+            row["env_steps"] = last[0].get("env_steps") if last else None
         rows.append(row)
     return rows
+
+
+# ----------------------------------------------------------------------------- results tables
+#: Columns a results table must have: the point of each run, then every summary metric the
+#: continuous claims read (claims 4-13). Empty cells are allowed in metric columns (a metric
+#: not measured, e.g. after divergence); every other cell must parse.
+RESULT_POINT = POINT
+RESULT_METRICS = ("episodic_return", "success_rate", "coverage", "bellman_error", "normalized_bellman_error",
+                  "stable_rank", "spectral_entropy")
+#: Optional columns, read when present: base environment steps of the run, evaluation
+#: episodes per run, the success rate of random actions held k steps, the run's status.
+RESULT_OPTIONAL = ("env_steps", "eval_episodes", "random_success_rate", "status", "run_id")
+_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes")
+_OBS = ("state", "pixels")
+
+
+def export_results(rows: Sequence[dict], path) -> int:
+    """Write a per-run results table (``runs_table`` rows) as CSV: the point columns, the
+    optional columns, every summary metric of RESULT_METRICS and then the other numeric
+    summary fields. Floats are written with repr (exact round trip). Returns the rows written."""
+    import csv
+    import math
+
+    extra = sorted({k for r in rows for k, v in r.items()
+                    if isinstance(v, (int, float)) and not isinstance(v, bool)} - set(RESULT_POINT)
+                   - set(RESULT_METRICS) - set(RESULT_OPTIONAL))
+    cols = [*RESULT_POINT, *RESULT_OPTIONAL, *RESULT_METRICS, *extra]
+
+    def cell(v):
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
+            return ""
+        return repr(float(v)) if isinstance(v, float) else str(v)
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([cell(r.get(c)) for c in cols])
+    return len(rows)
+
+
+def read_results(path) -> list[dict]:
+    """Read and check a results table (CSV with a header). Returns one dict per row with the
+    point columns typed (k, d, seed, steps int; gamma float) and every other non-empty cell a
+    float (run_id and status stay text). Raises UsageError naming the row (1 = the first data
+    row) and the column on a missing column, an unparsable or non-finite number, an unknown
+    env or obs, or a k, d, steps or gamma out of range; and for an empty table."""
+    import csv
+    import math
+
+    from fb_core.errors import UsageError
+    from fb_core.maps import MAP_NAMES
+
+    try:
+        fh = open(path, newline="")
+    except OSError as exc:
+        raise UsageError(f"invalid results {str(path)!r}: cannot be read ({exc.strerror})") from None
+    with fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames or []
+        missing = [c for c in (*RESULT_POINT, *RESULT_METRICS) if c not in header]
+        if missing:
+            raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
+                             f"{', '.join(RESULT_POINT + RESULT_METRICS)})")
+        out = []
+        for i, raw in enumerate(reader, start=1):
+            def bad(col, why):
+                return UsageError(f"invalid results {str(path)!r}: row {i}, column {col!r}: {why}")
+
+            row: dict = {}
+            for col, text in raw.items():
+                if col is None:
+                    raise bad("(extra cell)", "more cells than header columns")
+                text = (text or "").strip()
+                if col in ("env", "obs", "run_id", "status"):
+                    row[col] = text
+                    continue
+                if text == "":
+                    if col in RESULT_POINT:
+                        raise bad(col, "empty")
+                    row[col] = None
+                    continue
+                try:
+                    v = float(text)
+                except ValueError:
+                    raise bad(col, f"{text!r} is not a number") from None
+                if not math.isfinite(v):
+                    raise bad(col, f"{text!r} is not finite (leave the cell empty for a missing value)")
+                if col in _INT_COLUMNS:
+                    if v != int(v):
+                        raise bad(col, f"{text!r} is not an integer")
+                    v = int(v)
+                row[col] = v
+            if row["env"] not in MAP_NAMES:
+                raise bad("env", f"unknown env {row['env']!r}: choose from {', '.join(MAP_NAMES)}")
+            if row["obs"] not in _OBS:
+                raise bad("obs", f"unknown obs {row['obs']!r}: choose from {', '.join(_OBS)}")
+            for col in ("k", "d", "steps"):
+                if row[col] < 1:
+                    raise bad(col, f"{row[col]} is below 1")
+            if not 0.0 < row["gamma"] < 1.0:
+                raise bad("gamma", f"{row['gamma']} is not in (0, 1)")
+            row["gamma"] = float(row["gamma"])
+            row["effective_horizon"] = effective_horizon(row["gamma"], row["k"])
+            out.append(row)
+    if not out:
+        raise UsageError(f"invalid results {str(path)!r}: no data rows")
+    return out
 
 
 def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,

@@ -38,10 +38,18 @@ def register(sub) -> None:
                    help="slurm (default), or local / debug: run the same submitit path on this machine (testing)")
     w.set_defaults(func=sweep_cmd)
 
-    c = sub.add_parser("claims", help="the verdict on each claim of the paper from the run store")
-    c.add_argument("--profile", required=True, help=PROFILE_HELP)
+    c = sub.add_parser("claims", help="the verdict on each claim of the paper from the run store, or on claims "
+                                      "4-13 from a results table (--results)")
+    c.add_argument("--profile", help=PROFILE_HELP + "; required unless --results is given (then it sets the "
+                                     "default slice; without it the paper's)")
     c.add_argument("--runs-dir", help=RUNS_DIR_HELP)
-    c.add_argument("--json", action="store_true", help="a JSON list of {claim, verdict, evidence}")
+    c.add_argument("--json", action="store_true",
+                   help="a JSON list of {claim, verdict, reason, evidence, parts, budget}")
+    c.add_argument("--export-results", metavar="FILE.csv",
+                   help="also write the store's per-run results table (one row per run) to FILE.csv")
+    c.add_argument("--results", metavar="FILE.csv",
+                   help="judge claims 4-13 from this results table alone (no store, no training); columns: "
+                        "env, obs, k, gamma, d, seed, steps and the summary metrics (see --export-results)")
     c.set_defaults(func=claims_cmd)
 
 
@@ -122,14 +130,51 @@ def sweep_cmd(args) -> int:
     return 1 if report.failed else 0
 
 
-def claims_cmd(args) -> int:
-    from fb_core.analysis.claims import all_claims
+def _jsonable(x):
+    """NaN and infinities as null (strict JSON); tuples as lists; numpy scalars as floats."""
+    import math
 
-    profile, _, store = _common(args)
-    rows = all_claims(store, profile)
-    if args.json:
-        print(json.dumps(rows, indent=1))
-        return 0
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, bool) or x is None or isinstance(x, (str, int)):
+        return x
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    return v if math.isfinite(v) else None
+
+
+def _print_claims(rows) -> None:
     for r in rows:
-        print(f"claim {r['claim']:>2}: {r['verdict']}\n          {r['evidence']}")
+        reason = f" ({r['reason']})" if r.get("reason") else ""
+        print(f"claim {r['claim']:>2}: {r['verdict']}{reason}\n          {r['evidence']}")
+
+
+def claims_cmd(args) -> int:
+    from fb_core.analysis.claims import all_claims, judge_results, results_rows
+    from fb_core.analysis.tables import export_results, read_results
+    from fb_core.experiments import get_profile
+
+    if args.results:
+        if args.export_results:
+            raise UsageError("invalid option --export-results: it exports a store's table; with --results the "
+                             "table is given")
+        profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full"))) if args.profile else None
+        rows = judge_results(read_results(args.results), profile, name=str(args.results))
+    else:
+        if not args.profile:
+            raise UsageError("missing --profile: choose 'reduced' or 'full' (or give --results FILE.csv)")
+        profile, _, store = _common(args)
+        out = validate.writable_file("export-results", args.export_results) if args.export_results else None
+        rows = all_claims(store, profile)
+        if out is not None:
+            n = export_results(results_rows(store, profile), out)
+            print(f"wrote {n} runs to {out}", file=__import__("sys").stderr)
+    if args.json:
+        print(json.dumps(_jsonable(rows), indent=1))
+        return 0
+    _print_claims(rows)
     return 0

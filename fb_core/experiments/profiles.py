@@ -12,8 +12,8 @@ is a function of the profile, not a code path.
   seeds, k in {1, 3, 5, 10, 20, 50}, d in {25, 50, 100, 200, 400}, nominal gamma in
   {0.9, 0.95, 0.99, 0.999} on Four-Rooms; Large-Maze and Maze for coverage; image runs.
 - ``reduced`` regenerates the whole book on a 2-core CPU: a sparse set of points, each chosen
-  for a claim, at the trainer's reduced settings (hidden 64, batch 256, d 50, lr 3e-4,
-  5000 updates), three seeds where a confidence interval is drawn.
+  for a claim, at the trainer's reduced settings (``fb_core.train.config.profile_defaults``)
+  and the seeds of each study below.
 """
 
 from __future__ import annotations
@@ -109,8 +109,8 @@ REDUCED_SEEDS = (0, 1, 2)
 REDUCED = Profile(
     name="reduced",
     train_profile="reduced",
-    description=("reduced: a sparse set of runs at small sizes (hidden 64, batch 256, d 50, "
-                 "lr 3e-4, 5000 updates, 3 seeds) chosen claim by claim"),
+    description=("reduced: a sparse set of runs at small sizes, chosen claim by claim (the "
+                 "hyperparameter page lists the settings against the paper's)"),
     budget="the whole book in at most 20 minutes on a 2-core CPU",
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=50, low_rank_d=25,
                              high_gamma=0.999)),
@@ -123,21 +123,27 @@ REDUCED = Profile(
               "claim 7 at k = 1: d 25 and 100 beside study k's d 50 (three d values), two seeds "
               "(the fewest with an interval); 200 and 400 dropped for budget (cost grows with d); "
               "no k x d grid"),
-        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50}),
+        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
+                            {"k": 10, "gamma": 0.99, "d": 50}),
               REDUCED_SEEDS[:2], (5, 8, 11),
               "gamma 0.999 at k = 1 and k = 10, two seeds (claims 5 and 8: high gamma alone is "
               "poor; with study k, two gamma at k = 1 and at k = 10). k = 1 at 0.999 has the "
-              "effective horizon of k = 50 at 0.95 (1000 against 975 base steps: claim 11). The "
-              "horizon match of k = 10 at 0.95 (k = 1 at 0.995) was dropped to fit the budget"),
+              "effective horizon of k = 50 at 0.95 (claim 11). k = 10 at 0.99 was added for claim "
+              "11: its effective horizon also matches k = 50 at 0.95, so claim 11 has a pair in "
+              "which neither side is k = 1 (a pair against k = 1 restates claim 5's 'k = 1 is "
+              "poor'), and it matches k = 1 at 0.999 too. The horizon match of k = 10 at 0.95 "
+              "(k = 1 at 0.995) was left out to fit the budget"),
         Study("pixels", (), (0,), (12,),
               "no image runs: four conv layers over 64x64x3 images (forward and backward, for F, B "
               "and the actor) cost far more per update than the small state networks, and this "
               "budget has no room left (not measured; claim 12 is left to the full profile)"),
         Study("coverage", _grid(env=("large-maze",), k=(1, 3, 10, 50), gamma=(0.95,), d=(50,),
                                 steps=(2000,)),
-              (0,), (13,),
-              "fig:coverage on Large-Maze with one seed and 2000 updates: exploration coverage is "
-              "a property of data collection, cheap to measure, and the scatter needs one run per k"),
+              REDUCED_SEEDS[:2], (13,),
+              "fig:coverage on Large-Maze with two seeds and 2000 updates: exploration coverage is "
+              "a property of data collection, cheap to measure; the scatter needs one run per k, "
+              "and claim 13's equivalence test needs a second seed for a variance (one seed "
+              "cannot decide 'not much affected')"),
     ),
     reasons=_ro({
         "steps": "5000 updates (coverage runs 2000): the 2-core budget; a probe saw k = 10 beat "
@@ -155,17 +161,19 @@ REDUCED = Profile(
         "eval_interval": "every 1000 updates: five points per training curve",
         "checkpoint_interval": "every 1000 updates: a killed sweep loses at most 1000 updates a run",
         "d": "50 instead of 100 as the default slice: cheaper, the probe's setting",
-        "seeds": "3 seeds instead of 5 for study k (t_0.975 = 4.3 at 2 degrees of freedom), 2 for "
-                 "the d and gamma points (the fewest that give an interval at all; t_0.975 = 12.7), "
-                 "1 for coverage: the 20-minute budget",
+        "seeds": "3 seeds instead of 5 for study k, 2 for the d and gamma points and the coverage "
+                 "runs (the fewest that give an interval at all, and a wide one: the claims page "
+                 "prints each interval with its n): the 20-minute budget",
         "k values": "1, 3, 10, 50: one point below, in and past the paper's best region",
         "d values": "25, 50, 100 and only at k = 1, where claim 7 is made",
-        "gamma values": "0.95 and 0.999; 0.9 and 0.99 dropped (and 0.995, the horizon match of k = 10)",
+        "gamma values": "0.95 and 0.999; 0.99 only at k = 10 (claim 11); 0.9 dropped (and 0.995, "
+                        "the horizon match of k = 10)",
         "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
         "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
-        "agent updates": "23 runs, 1.1e5 agent-updates: about 14 minutes at the 130 agent-updates/s "
-                         "measured for this sweep with 2 worker processes on a 2-core CPU",
+        "agent updates": "the sum over the studies above; `python cli.py status --profile reduced` "
+                         "counts the runs and estimates the time at agent_updates_per_s, the "
+                         "throughput measured for this sweep with 2 worker processes on a 2-core CPU",
     }),
     max_population=8,
     agent_updates_per_s=130.0,
