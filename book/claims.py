@@ -13,25 +13,47 @@
 # %% [markdown]
 # # The paper's claims, checked one by one
 #
-# Each verdict below is computed in this notebook from the data of the profile that built the
-# book (`fb_core.analysis`); none is typed by hand. Verdicts: *holds*, *does not hold*,
-# *not testable at this budget* (with the reason), or *not yet reproduced* (the code for that
-# part of the paper is not in the book yet).
+# Each verdict below is a statistical decision computed in this notebook from the data of the
+# profile that built the book (`fb_core.analysis.claims`); none is typed by hand. The rules
+# were written before the numbers were looked at and are one click away at the bottom. First,
+# the budget these verdicts rest on, against the paper's:
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %%
+from IPython.display import HTML, display
+
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
+from fb_core.analysis.claims_report import budget_html, claims_table_html, rules_html, vocabulary_html
 
-verdicts = {c["claim"]: c for c in all_claims(None, profile)}  # None: the default run store
-print(f"profile: {profile}\n")
-for n, text in CLAIMS.items():
-    v = verdicts[n]
-    print(f"{n:>2}. [{v['verdict']}] {text}\n    evidence: {v['evidence']}\n")
+display(HTML(budget_html(profile)))
 
 # %% [markdown]
-# The rules behind each verdict are the docstrings of `fb_core.analysis.claims_discrete`
-# (claims 1 to 3) and `fb_core.analysis.claims` (claims 4 to 13). The same table is printed
-# in a terminal by `python cli.py claims --profile reduced` (`--json` for a list of objects).
+# ## What a verdict means
+
+# %%
+display(HTML(vocabulary_html()))
+
+# %% [markdown]
+# ## The verdicts
+#
+# Claims 1-3 are exact computations on the discrete mazes (no seeds, no training). Claims
+# 4-13 compare groups of training runs: each row lists the pre-specified comparisons (the
+# *parts* of the claim), each with the group means, their number of seeds *n*, the
+# difference and its interval; the budget column gives the gradient updates per run against
+# the paper's, the seeds per group and the base environment steps per k.
+
+# %%
+verdicts = all_claims(None, profile)  # None: the default run store ($FB_RUNS_DIR)
+display(HTML(claims_table_html(verdicts, CLAIMS)))
+
+# %% [markdown]
+# The same verdicts, with every statistic, come from `python cli.py claims --profile reduced
+# --json`; `--export-results FILE.csv` writes the per-run table they are computed from, and
+# `python cli.py claims --results FILE.csv` judges claims 4-13 from such a table alone, e.g.
+# the runs of another FB implementation.
+
+# %%
+display(HTML(rules_html()))

@@ -70,8 +70,9 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     assert [c["claim"] for c in continuous_claims(store, prof, claims=[5, 13], backend=SYNTHETIC_BACKEND)] == [5, 13]
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
     res = {c["claim"]: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
-    allowed = {"holds", "does not hold", "not testable at this budget"}
-    assert all(c["verdict"] in allowed and c["evidence"] for c in res.values())
-    assert res[12]["verdict"] == "not testable at this budget"  # no image runs
-    assert res[5]["verdict"] == "holds"  # the synthetic target favours k = 10 over k = 1
+    from fb_core.analysis.verdicts import VERDICTS
+
+    assert all(c["verdict"] in VERDICTS and c["evidence"] for c in res.values())
+    assert res[12]["verdict"] == "not testable"  # no image runs
+    assert res[5]["parts"][0]["outcome"] == "for"  # the synthetic target favours k = 10 over k = 1
     assert "k=10" in res[5]["evidence"]

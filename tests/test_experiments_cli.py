@@ -80,5 +80,6 @@ def test_claims_json_lists_the_13_claims(tmp_path, capsys, monkeypatch):
     assert cli.main(["claims", "--profile", "reduced", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [c["claim"] for c in out] == list(range(1, 14))
-    assert all(set(c) == {"claim", "verdict", "evidence"} for c in out)
+    assert all({"claim", "verdict", "evidence"} <= set(c) for c in out)
+    assert all({"updates", "paper_updates", "base_env_steps", "seeds", "statistic"} <= set(c["budget"]) for c in out[3:])
     assert out[3]["verdict"] == "not yet reproduced" and "sweep --profile reduced" in out[3]["evidence"]

@@ -86,20 +86,19 @@ def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
     return "\n".join(fmt.format(*row) for row in [head, *body])
 
 
-# ---------------------------------------------------------------------------------------------
 # Decisions with 2 to 5 seeds (the claims' tests, fb_core.analysis.claims)
-#
-# Why Welch's t and not a permutation test, a bootstrap or rliable's probability of improvement:
-# with n seeds per group a permutation test has at most C(2n, n) arrangements, so its smallest
-# one-sided p is 1 / C(2n, n): 1/6 at n = 2 and 1/20 at n = 3, never below 0.05, so it can
-# never decide anything at these sizes. A bootstrap over 2 or 3 seeds resamples from 2 or 3
-# values: its intervals are far too narrow (they ignore the sampling variance of the spread)
-# and undercover. rliable's stratified bootstrap and probability of improvement were designed
-# for many tasks x a few seeds; on one task with 2-3 seeds they inherit the bootstrap's
-# problem. Welch's t is exact under normal seeds with unequal variances, and at 1-4 degrees
-# of freedom its t quantiles are wide (6.3 at one degree of freedom, one-sided 5 %), which is
-# the honest price of few seeds: large effects are decided, small ones are left undecided.
-# ---------------------------------------------------------------------------------------------
+WHY_WELCH = (
+    "Why Welch's t and not a permutation test, a bootstrap or rliable's probability of improvement: "
+    "with n seeds per group a permutation test has at most C(2n, n) arrangements, so its smallest "
+    "one-sided p is 1 / C(2n, n): 1/6 at n = 2 and 1/20 at n = 3, never below 0.05, so it can never "
+    "decide anything at these sizes. A bootstrap over 2 or 3 seeds resamples from 2 or 3 values: its "
+    "intervals are far too narrow (they ignore the sampling variance of the spread) and undercover. "
+    "rliable's stratified bootstrap and probability of improvement were designed for many tasks x a "
+    "few seeds; on one task with 2-3 seeds they inherit the bootstrap's problem. Welch's t is exact "
+    "under normal seeds with unequal variances, and at 1-4 degrees of freedom its t quantiles are "
+    f"wide ({stats.t.ppf(0.95, 1):.1f} at one degree of freedom, one-sided 5 %), which is the honest price of few seeds: "
+    "large effects are decided, small ones are left undecided."
+)
 
 ALPHA = 0.05  # level of every one-sided decision (and 1 - 2 ALPHA two-sided intervals for TOST)
 
