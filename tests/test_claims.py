@@ -277,3 +277,17 @@ def test_a_malformed_table_exits_2_naming_row_and_column(tmp_path, capsys, edit,
     assert cli.main(["claims", "--results", str(bad)]) == 2
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_the_claims_page_table_has_a_coloured_row_per_claim_and_the_rules_folded():
+    from fb_core.analysis.claims_discrete import CLAIMS
+    from fb_core.analysis.claims_report import COLOURS, budget_html, claims_table_html, rules_html, vocabulary_html
+
+    verdicts = C.judge_results(table(paper_world, noise=0.01), REDUCED)
+    page = claims_table_html(verdicts, CLAIMS)
+    assert page.count("<tr>") == 1 + len(verdicts) and COLOURS[HOLDS] in page and "n=3" in page
+    assert "paper 1e+06" in page
+    rules = rules_html()
+    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
+    assert all(v in vocabulary_html() for v in VERDICTS)
+    assert "full (the paper)" in budget_html("reduced")

@@ -1,8 +1,8 @@
 """The discrete pages' settings per profile (data, not code paths).
 
 The discrete SR is exact, so the profiles differ only in grid resolution: `reduced` uses the
-default resolution (160 states on Four-Rooms, seconds), `full` a finer grid (resolution 3,
-360 states, 1440 state-action pairs; about a minute)."""
+default resolution, `full` a finer grid (the book's spectra page prints the number of states
+of each)."""
 
 from __future__ import annotations
 
