@@ -377,12 +377,14 @@ def claim13(c: Ctx) -> dict:
     """On each maze other than the default env (the coverage study's Large-Maze), coverage
     (share of free cells visited during training) at every trained k is equivalent to that
     at the paper's default k (10): TOST with COVERAGE_MARGIN, every k a part. Compared at equal
-    gradient updates (the paper's protocol: replay buffers at the end of equal training), not
-    at equal base steps: k multiplies the base steps per update, so with the same updates k = 1
-    has seen a k-th of the base steps of k, and equal base steps would need k = 1 to run 50x
-    the updates of k = 50 (its whole run has fewer base steps than k = 50's first
-    evaluation). The budget lists the base steps per k. Tied to long training (coverage
-    saturates with enough data at every k)."""
+    gradient updates, the paper's protocol ("one interaction in the k-repeat environment per
+    training step, hence each agent visits one million states"), not at equal base steps: k
+    multiplies the base steps per update, so k = 1 has seen a k-th of the base steps of k.
+    Equal base steps would need coverage logged at a larger k after at most k = 1's total base
+    steps, i.e. an evaluation within the first (k = 1's updates) / k updates; the reduced
+    runs' first evaluation comes later, and a results table holds final values only. The
+    budget lists the base steps per k. Tied to long training (coverage saturates with enough
+    data at every k)."""
     k0 = c.fd["k"]
     parts = []
     for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
