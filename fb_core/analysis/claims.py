@@ -414,9 +414,9 @@ def claim_figures(n: int) -> list[str]:
 
 def table_defaults(rows: list, profile: Profile | None = None) -> dict:
     """The defaults a table is judged at: the profile's figure_defaults, or (no profile) the
-    paper's (full profile) with d replaced by the d that has the most k on Four-Rooms, state
-    inputs, gamma 0.95, when the paper's d was not trained (documented so that another
-    implementation's table is judged at its own default d)."""
+    paper's (full profile) with d the one that has the most k on Four-Rooms, state inputs,
+    gamma 0.95 (the paper's d on a tie), so that another implementation's table is judged at
+    its own default slice."""
     fd = dict((profile or FULL).figure_defaults)
     if profile is None:
         sl = [r for r in rows if r["env"] == fd["env"] and r["obs"] == "state"
@@ -424,8 +424,8 @@ def table_defaults(rows: list, profile: Profile | None = None) -> dict:
         by_d = {}
         for r in sl:
             by_d.setdefault(r["d"], set()).add(r["k"])
-        if by_d and fd["d"] not in by_d:
-            fd["d"] = max(sorted(by_d), key=lambda d: len(by_d[d]))
+        if by_d:  # the d with the most k (the paper's d on a tie)
+            fd["d"] = max(sorted(by_d), key=lambda d: (len(by_d[d]), d == fd["d"]))
     return fd
 
 

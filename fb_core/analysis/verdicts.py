@@ -98,7 +98,10 @@ class Part:
         else:
             wa = welch(a, b, self.log, alpha_against)
             out2, _ = KINDS[self.kind](wa, self.margin)
+        note = ""
         if outcome != FOR:
+            if outcome == AGAINST and out2 != AGAINST:
+                note = f"; against at level {alpha_for:g} but not at {alpha_against:.2g} (Bonferroni over the parts)"
             outcome, reason = (AGAINST, None) if out2 == AGAINST else (UNDECIDED, reason or (
                 TOO_FEW_SEEDS if min(w["n_a"], w["n_b"]) < 2 else OVERLAP))
         scale = "log " if self.log else ""
@@ -108,7 +111,7 @@ class Part:
             text += (f"{scale}difference {w['diff']:.3g}, {100 * (1 - 2 * alpha_for):.0f} % interval "
                      f"[{w['lower']:.3g}, {w['upper']:.3g}]"
                      + (f" (margin {self.margin:.3g})" if self.kind != "greater" or self.margin else "")
-                     + f", Welch t {w['t']:.3g}, df {w['df']:.2g}: {outcome}" + (f" ({reason})" if reason else ""))
+                     + f", Welch t {w['t']:.3g}, df {w['df']:.2g}: {outcome}" + (f" ({reason}{note})" if reason else ""))
         else:
             text += f"no interval: {reason}"
         return {"part": self.name, "what": self.what, "metric": self.metric, "test": self.kind,
