@@ -291,3 +291,19 @@ def test_the_claims_page_table_has_a_coloured_row_per_claim_and_the_rules_folded
     assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
     assert all(v in vocabulary_html() for v in VERDICTS)
     assert "full (the paper)" in budget_html("reduced")
+
+
+def test_cli_exports_the_store_table_and_refuses_an_unwritable_path(tmp_path, capsys, monkeypatch):
+    import fb_core.analysis.claims_discrete as cd
+
+    monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
+        {"claim": n, "verdict": "holds", "evidence": "stub"} for n in (1, 2, 3)])
+    out = tmp_path / "sub" / "r.csv"
+    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
+                     "--export-results", str(out)]) == 0
+    assert out.read_text().splitlines()[0].startswith("env,obs,k,gamma,d,seed,steps")
+    assert cli.main(["claims", "--results", str(out)]) == 2  # an empty store: no data rows
+    assert "no data rows" in capsys.readouterr().err
+    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
+                     "--export-results", "/proc/none/r.csv"]) == 2
+    assert cli.main(["claims"]) == 2

@@ -171,7 +171,11 @@ def claims_cmd(args) -> int:
         out = validate.writable_file("export-results", args.export_results) if args.export_results else None
         rows = all_claims(store, profile)
         if out is not None:
-            n = export_results(results_rows(store, profile), out)
+            try:
+                out.parent.mkdir(parents=True, exist_ok=True)
+                n = export_results(results_rows(store, profile), out)
+            except OSError as exc:
+                raise UsageError(f"invalid export-results {str(out)!r}: cannot be written ({exc.strerror})") from None
             print(f"wrote {n} runs to {out}", file=__import__("sys").stderr)
     if args.json:
         print(json.dumps(_jsonable(rows), indent=1))
