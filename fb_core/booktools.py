@@ -23,7 +23,7 @@ from fb_core import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 BOOK_DIR = ROOT / "book"
-PROFILE_NAMES = ("reduced", "full")
+PROFILE_NAMES = ("reduced", "extended", "full")
 HIDDEN_TAGS = ("parameters", "injected-parameters")
 
 

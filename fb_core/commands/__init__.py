@@ -9,4 +9,5 @@ COMMAND_MODULES = [
     "fb_core.commands.book",  # figures, book
     "fb_core.commands.experiments",  # status, sweep, claims
     "fb_core.commands.train",  # train, train bench
+    "fb_core.commands.results",  # results export, results import
 ]

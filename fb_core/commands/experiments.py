@@ -8,7 +8,8 @@ from pathlib import Path
 from fb_core import validate
 from fb_core.errors import UsageError
 
-PROFILE_HELP = "reduced (a sparse 2-core CPU budget) or full (the paper's settings; GPU or Slurm)"
+PROFILE_HELP = ("reduced (a sparse 2-core CPU budget), extended (reduced sizes, 4x the updates, more points; "
+                "about 2 hours on 2 CPU cores) or full (the paper's settings; GPU or Slurm)")
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
 
 
@@ -18,6 +19,11 @@ def register(sub) -> None:
     s.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures (e.g. fig:coverage)")
     s.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     s.add_argument("--json", action="store_true", help="one JSON object: profile, counts, runs")
+    s.add_argument("--measure", action="store_true",
+                   help="estimate the missing runs' cost on THIS machine: train the largest population the sweep "
+                        "would train for a few updates in a scratch folder (about a minute on 2 CPU cores)")
+    s.add_argument("--workers", default="1", help="with --measure: worker processes the sweep would use (default 1)")
+    s.add_argument("--device", default="cpu", help="with --measure: cpu (default) or cuda")
     s.set_defaults(func=status_cmd)
 
     w = sub.add_parser("sweep", help="train every missing run of a profile's figures (resumes, never retrains a finished run)")
@@ -48,7 +54,9 @@ def register(sub) -> None:
 def _common(args):
     from fb_core.experiments import RunStore, default_runs_dir, figure_label, get_profile
 
-    profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full")))
+    from fb_core.experiments.profiles import PROFILES
+
+    profile = get_profile(validate.choice("profile", args.profile, PROFILES))
     only = [figure_label(n) for n in args.only] if getattr(args, "only", None) else None
     runs_dir = validate.writable_dir("runs-dir", args.runs_dir) if args.runs_dir else default_runs_dir()
     return profile, only, RunStore(runs_dir)
@@ -58,11 +66,22 @@ def status_cmd(args) -> int:
     from fb_core.experiments import status, status_counts
 
     profile, only, store = _common(args)
+    workers = validate.positive_int("workers", args.workers)
+    device = validate.choice("device", args.device, ("cpu", "cuda"))
+    if args.measure and device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
     rows = status(profile, store, only)
     counts = status_counts(rows)
     todo = sum(r["steps"] for r in rows if r["status"] == "missing")
     estimate = {"missing_agent_updates": todo, "assumed_agent_updates_per_s": profile.agent_updates_per_s,
                 "estimated_seconds": todo / profile.agent_updates_per_s}
+    if args.measure and todo:
+        from fb_core.experiments.sweep import measure_throughput
+
+        estimate["measured"] = measure_throughput(profile, store, device=device, workers=workers)
     if args.json:
         print(json.dumps({"profile": profile.name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "runs": rows}, indent=1))
@@ -76,6 +95,11 @@ def status_cmd(args) -> int:
     if todo:
         print(f"missing: {todo:.3g} agent-updates, about {estimate['estimated_seconds'] / 60:.0f} min at "
               f"{profile.agent_updates_per_s:g} agent-updates/s (the profile's assumed throughput)")
+    if "measured" in estimate:
+        m = estimate["measured"]
+        print(f"measured on this machine ({m['device']}): {m['agent_updates_per_s']:.0f} agent-updates/s per "
+              f"worker for a population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per "
+              f"member evaluation: about {m['estimated_seconds'] / 60:.0f} min with {m['workers']} worker(s)")
     return 0
 
 

@@ -33,6 +33,7 @@ class DiscreteSettings:
 
 PROFILES: dict[str, DiscreteSettings] = {
     "reduced": DiscreteSettings(),
+    "extended": DiscreteSettings(),  # the exact SR costs seconds: the extended rung changes only training
     "full": DiscreteSettings(resolution=3, theory_resolution=2),
 }
 

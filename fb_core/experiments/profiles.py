@@ -51,7 +51,7 @@ class Study:
 class Profile:
     """A named budget: the trainer's defaults for it, extra overrides, and the studies."""
 
-    name: str  # 'reduced' | 'full'
+    name: str  # 'reduced' | 'extended' | 'full'
     train_profile: str  # key of fb_core.train.config.profile_defaults
     description: str  # one line for the book ("profile and budget that built this page")
     budget: str  # the compute budget it is sized for
@@ -171,11 +171,82 @@ REDUCED = Profile(
     agent_updates_per_s=130.0,
 )
 
-PROFILES: dict[str, Profile] = {"reduced": REDUCED, "full": FULL}
+#: The extended rung trains this many updates per run (4x the reduced 5000; see EXTENDED).
+EXTENDED_STEPS = 20_000
+#: Base environment steps of every coverage run of the extended profile (equal base steps).
+EXTENDED_COVERAGE_BASE_STEPS = 20_000
+
+
+def equal_base_steps(k: int, base_steps: int, warmup: int = 1000) -> dict:
+    """Overrides giving a run of action repeat k about `base_steps` base environment steps in
+    all: A = base_steps // k agent steps, of which min(warmup, A // 2) are the random warm-up
+    and the rest one gradient step each (k = 50 at 20k base steps: 200 + 200)."""
+    agent_steps = max(2, base_steps // k)
+    w = min(warmup, agent_steps // 2)
+    return {"k": k, "warmup_steps": w, "steps": agent_steps - w}
+
+
+EXTENDED = Profile(
+    name="extended",
+    train_profile="extended",
+    description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 4x the updates "
+                 "(20,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
+    budget="about 2 hours on a 2-core CPU (minutes on one GPU); the middle rung between reduced and full",
+    figure_defaults=REDUCED.figure_defaults,
+    studies=(
+        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,)) + _grid(env=("maze",), k=(1, 10, 50),
+                                                                   gamma=(0.95,), d=(50,)),
+              REDUCED_SEEDS, (4, 5, 6, 9, 10),
+              "(1) every paper k on the default Four-Rooms slice, three seeds: where the best k lies "
+              "(claims 6, 10); (2) k 1, 10 and 50 on Maze, three seeds: whether the best k moves "
+              "with the map's scale (the paper does not give its maps' sizes)"),
+        Study("k_x_d", (), REDUCED_SEEDS, (7,),
+              "(5) d 25 and 400 at k 1 and 10 did not fit: 12 runs at 20k updates (more at d 400) "
+              "would add about an hour; claim 7 keeps the reduced profile's points"),
+        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
+                            {"k": 1, "gamma": 0.995, "d": 50}),
+              REDUCED_SEEDS, (5, 8, 11),
+              "(3) gamma 0.999 at k 1 and 10 (claims 5, 8) and k = 1 at gamma 0.995, the horizon "
+              "match of k = 10 at 0.95 (effective horizons 1 / (1 - gamma^(1/k)) within 3 %: claim 11 "
+              "with k > 1 on the low-gamma side), three seeds"),
+        Study("pixels", (), (0,), (12,),
+              "(6) no image runs: a pixel update runs four conv layers over 64x64x3 images for F, B "
+              "and the actor, an order of magnitude more FLOPs than a state update "
+              "(`cli.py train bench` measures both), so two k at three seeds would cost more than "
+              "the whole rung on a CPU; claim 12 is left to the full profile"),
+        Study("coverage", tuple({"env": "large-maze", "gamma": 0.95, "d": 50,
+                                 **equal_base_steps(k, EXTENDED_COVERAGE_BASE_STEPS)}
+                                for k in (1, 3, 10, 50)),
+              REDUCED_SEEDS, (13,),
+              "(4) fig:coverage on Large-Maze at EQUAL BASE STEPS (20k base environment steps per "
+              "run, so k = 1 gets 19k updates and k = 50 200), three seeds: coverage compared at "
+              "the same amount of experience, not the same number of updates"),
+    ),
+    reasons=_ro({
+        **{k: v for k, v in REDUCED.reasons.items()
+           if k not in ("steps", "seeds", "k values", "gamma values", "environments", "image runs",
+                        "runs", "agent updates", "d values", "eval_interval", "checkpoint_interval")},
+        "steps": "20,000 updates (4x reduced): 6x (30,000) did not fit 2 hours once Maze and the "
+                 "horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs)",
+        "eval_interval": "every 2500 updates: eight points per training curve",
+        "checkpoint_interval": "every 2500 updates",
+        "seeds": "3 seeds for every point (t_0.975 = 4.3 at 2 degrees of freedom) instead of 5",
+        "k values": "every paper k (1, 3, 5, 10, 20, 50) on Four-Rooms; 1, 10, 50 on Maze",
+        "d values": "50 only (the d points of the ladder's order did not fit)",
+        "gamma values": "0.95, 0.995 (horizon match of k = 10) and 0.999",
+        "environments": "Four-Rooms, Maze (three k) and Large-Maze (coverage at equal base steps)",
+        "image runs": "none: beyond the 2-core budget (see the pixels study)",
+        "runs": "points chosen in the order of the budget ladder until the budget was spent",
+    }),
+    max_population=8,
+    agent_updates_per_s=130.0,
+)
+
+PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}
 
 
 def get_profile(name) -> Profile:
-    """'reduced' | 'full' -> the Profile (a Profile passes through); UsageError otherwise."""
+    """'reduced' | 'extended' | 'full' -> the Profile (a Profile passes through); UsageError otherwise."""
     if isinstance(name, Profile):
         return name
     validate.choice("profile", name, PROFILES)

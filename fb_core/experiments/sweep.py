@@ -135,3 +135,58 @@ def ensure_runs(profile, figures: Sequence[str] | None = None, store=None,
     the store lacks; a no-op when everything is done."""
     return sweep(profile, figures, store, InlineExecutor(device=device), backend, progress=False,
                  log=lambda m: None)
+
+
+def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
+                       updates: int = 200, workers: int = 1, log: Callable = lambda m: None) -> dict:
+    """Measure what the profile's missing runs would cost HERE: train the largest population
+    the sweep would train (at most the profile's max_population members, the profile's sizes)
+    for `updates` gradient steps in a scratch folder with the real trainer, and scale.
+
+    agent_updates_per_s = members x updates / (collection + update time) of that population
+    (one process, 1 torch thread, as each sweep worker runs); seconds per evaluation of one
+    member = its evaluation time / members. The estimate for the missing runs is
+    sum(steps) / (agent_updates_per_s x workers) + evaluations x seconds per evaluation /
+    workers: it assumes `workers` processes on as many free cores and ignores how the cost per
+    update changes with d, k or the environment across populations (a few tens of percent)."""
+    import copy
+    import tempfile
+
+    import torch
+
+    prof = get_profile(profile)
+    store = _store(store)
+    requests = profile_runs(prof, None, backend)
+    missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
+    pops = plan_populations([r.config for r in missing], backend, prof.max_population)
+    pop = max(pops, key=len)
+    probe = []
+    for cfg in pop:
+        c = copy.deepcopy(dict(cfg))
+        c.update(steps=updates, warmup_steps=min(int(c.get("warmup_steps", 0)), 50),
+                 eval_interval=updates, checkpoint_interval=updates)
+        probe.append(backend.from_dict(c))
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with tempfile.TemporaryDirectory(prefix="fb-measure-") as tmp:
+            dirs = [__import__("pathlib").Path(tmp) / str(i) for i in range(len(probe))]
+            summaries = backend.train()(probe, dirs, device=device, progress=False, log=lambda m: None)
+    finally:
+        torch.set_num_threads(old)
+    timing = summaries[0].get("timing_s") or {}
+    G = len(probe)
+    train_s = float(timing.get("collect", 0.0)) + float(timing.get("update", 0.0))
+    rate = G * updates / train_s if train_s > 0 else float(summaries[0].get("agent_updates_per_s") or 0)
+    eval_s = float(timing.get("eval", 0.0)) / G  # one final evaluation per member
+    todo = [r for r in requests if store.state(r.run_id).status == "missing"]
+    updates_todo = sum(int(r.config["steps"]) for r in todo)
+    evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
+    seconds = (updates_todo / rate + evals * eval_s) / max(1, workers) if rate > 0 else float("inf")
+    out = {"measured_population": G, "measured_updates": updates, "device": device,
+           "agent_updates_per_s": rate, "eval_s_per_member": eval_s, "workers": workers,
+           "missing_runs": len(todo), "missing_agent_updates": updates_todo, "evaluations": evals,
+           "estimated_seconds": seconds}
+    log(f"measured here: {rate:.0f} agent-updates/s for a population of {G} (1 thread), "
+        f"{eval_s:.2f} s per member evaluation")
+    return out

@@ -1,0 +1,195 @@
+"""Results bundles (fb_core/experiments/bundle.py) and `cli.py results`: a round trip gives the
+same runs, a damaged or foreign bundle imports nothing, stale runs are reported, and the
+extended profile is listed with a cost estimate."""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+import tarfile
+from dataclasses import asdict
+
+import pytest
+
+import cli
+from fb_core.experiments import SYNTHETIC_BACKEND, Backend, InlineExecutor, Profile, RunStore, Study, sweep
+from fb_core.experiments import synthetic
+from fb_core.experiments.bundle import (MANIFEST, PROVENANCE_FILE, BundleError, export_bundle, import_bundle,
+                                        provenance, read_bundle)
+from fb_core.experiments.figures import profile_runs
+
+
+def tiny_profile() -> Profile:
+    pts = lambda *ks, **kw: tuple({"k": k, "steps": 10, **kw} for k in ks)  # noqa: E731
+    return Profile(
+        name="tiny", train_profile="reduced", description="tiny", budget="tests",
+        figure_defaults={"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50,
+                         "low_rank_d": 25, "high_gamma": 0.999},
+        studies=(Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
+                 Study("k_x_d", pts(1, gamma=0.95, d=25), (0,), (7,), "test"),
+                 Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
+                 Study("pixels", (), (0,), (12,), "test"),
+                 Study("coverage", (), (0,), (13,), "test")),
+        max_population=4)
+
+
+@pytest.fixture
+def trained(tmp_path):
+    store = RunStore(tmp_path / "src")
+    prof = tiny_profile()
+    sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None)
+    return prof, store
+
+
+def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
+    prof, src = trained
+    ids = [r.run_id for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)]
+    assert set(src.complete_ids()) == set(ids)
+    path = tmp_path / "b.tar.gz"
+    rep = export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    assert sorted(rep.runs) == sorted(ids) and rep.missing == []
+    manifest, members = read_bundle(path)
+    assert manifest["profile"] == "tiny" and manifest["environment_lock_sha256"]
+    assert "commit" in manifest["code"] and "regenerate" in manifest
+    assert not any(name.endswith(("checkpoint.json", "checkpoint.pt", "train_calls.log")) for name in members)
+    dst = RunStore(tmp_path / "dst")
+    out = import_bundle(path, dst, backend=SYNTHETIC_BACKEND)
+    assert sorted(out.imported) == sorted(ids) and out.stale == [] and out.present == []
+    for rid in ids:
+        assert dst.summary(rid) == src.summary(rid) and dst.metrics(rid) == src.metrics(rid)
+        assert (dst.run_dir(rid) / PROVENANCE_FILE).is_file()
+    prov = provenance(dst, ids)
+    assert len(prov) == 1 and prov[0]["profile"] == "tiny" and prov[0]["bundle"] == "b.tar.gz"
+    assert provenance(src, ids) == []  # trained here: no bundle provenance
+    again = import_bundle(path, dst, backend=SYNTHETIC_BACKEND)  # idempotent
+    assert again.imported == [] and sorted(again.present) == sorted(ids)
+    # the same runs give the same bytes (no timestamps inside the archive but the manifest's)
+    path2 = tmp_path / "b2.tar.gz"
+    export_bundle(prof, src, path2, backend=SYNTHETIC_BACKEND)
+    assert read_bundle(path2)[1] == members
+
+
+def test_export_refuses_a_profile_with_missing_runs(tmp_path):
+    store = RunStore(tmp_path / "empty")
+    store.root.mkdir()
+    with pytest.raises(Exception, match="not complete"):
+        export_bundle(tiny_profile(), store, tmp_path / "b.tar.gz", backend=SYNTHETIC_BACKEND)
+    assert not (tmp_path / "b.tar.gz").exists()
+
+
+def _rewrite(path, out, edit):
+    """Copy the bundle at `path` to `out`, passing each (name, bytes) through edit (None drops)."""
+    with tarfile.open(path, "r:gz") as tar:
+        items = [(m.name, tar.extractfile(m).read()) for m in tar]
+    with tarfile.open(out, "w:gz") as tar:
+        for name, data in items:
+            r = edit(name, data)
+            if r is not None:
+                info = tarfile.TarInfo(r[0])
+                info.size = len(r[1])
+                tar.addfile(info, io.BytesIO(r[1]))
+
+
+def _flip_summary(name, data):
+    if name.endswith("summary.json"):
+        s = json.loads(data)
+        s["success_rate"] = 1.0
+        return name, json.dumps(s).encode()
+    return name, data
+
+
+@pytest.mark.parametrize("damage", ["truncated", "not_gzip", "checksum", "traversal", "unlisted", "no_manifest",
+                                    "foreign"])
+def test_a_damaged_or_foreign_bundle_imports_nothing(trained, tmp_path, damage):
+    prof, src = trained
+    good = tmp_path / "good.tar.gz"
+    export_bundle(prof, src, good, backend=SYNTHETIC_BACKEND)
+    bad = tmp_path / "bad.tar.gz"
+    if damage == "truncated":
+        bad.write_bytes(good.read_bytes()[:-200])
+    elif damage == "not_gzip":
+        bad.write_text("hello")
+    elif damage == "checksum":
+        _rewrite(good, bad, _flip_summary)
+    elif damage == "traversal":
+        _rewrite(good, bad, lambda n, d: (n.replace("runs/", "runs/../../", 1) if n.endswith("summary.json") else n, d))
+    elif damage == "unlisted":
+        _rewrite(good, bad, lambda n, d: (n.replace("config.json", "extra.json"), d) if n.endswith("config.json") else (n, d))
+    elif damage == "no_manifest":
+        _rewrite(good, bad, lambda n, d: None if n == MANIFEST else (n, d))
+    elif damage == "foreign":
+        _rewrite(good, bad, lambda n, d: (n, json.dumps({"kind": "something else"}).encode()) if n == MANIFEST else (n, d))
+    dst = RunStore(tmp_path / "dst")
+    with pytest.raises(BundleError):
+        import_bundle(bad, dst, backend=SYNTHETIC_BACKEND)
+    assert not dst.root.exists() or dst.complete_ids() == []
+
+
+# A "newer code" backend: the synthetic trainer whose resolved configs carry one more field, so
+# every config of an old bundle hashes to another id (as after a trainer-version bump).
+def config_to_dict_v2(cfg) -> dict:
+    return {**asdict(cfg), "trainer_version": 2}
+
+
+def config_from_dict_v2(d: dict):
+    d = {k: v for k, v in d.items() if k != "trainer_version"}
+    return synthetic.config_from_dict(d)
+
+
+NEWER = Backend(train_runs=SYNTHETIC_BACKEND.train_runs, config_to_dict=f"{__name__}:config_to_dict_v2",
+                config_from_dict=f"{__name__}:config_from_dict_v2", shape_key=SYNTHETIC_BACKEND.shape_key,
+                make_config=SYNTHETIC_BACKEND.make_config)
+
+
+def test_runs_stale_under_todays_code_are_reported_not_imported(trained, tmp_path):
+    prof, src = trained
+    path = tmp_path / "b.tar.gz"
+    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    dst = RunStore(tmp_path / "dst")
+    out = import_bundle(path, dst, backend=NEWER)
+    assert out.imported == [] and len(out.stale) == len(src.complete_ids())
+    assert "hashes to" in out.stale[0]["why"]
+    assert not dst.root.exists() or dst.complete_ids() == []
+
+
+# --- the command line ----------------------------------------------------------------------
+@pytest.mark.parametrize("argv", [
+    ["results", "export", "--profile", "medium", "X.tar.gz"],
+    ["results", "export", "--profile", "reduced", "/proc/nope/x.tar.gz"],
+    ["results", "export", "--profile", "reduced", "X.zip"],
+    ["results", "export", "--profile", "reduced", "X.tar.gz"],  # the store has no runs
+    ["results", "import", "nope.tar.gz"],
+])
+def test_results_cli_bad_input_is_one_line_exit_2(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    assert cli.main([*argv, "--runs-dir", str(runs)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("cli.py: error: invalid") and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"] and list(runs.iterdir()) == []
+
+
+def test_results_cli_import_of_a_damaged_bundle_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.tar.gz"
+    bad.write_bytes(gzip.compress(b"not a tar archive"))
+    runs = tmp_path / "runs"
+    assert cli.main(["results", "import", str(bad), "--runs-dir", str(runs)]) == 2
+    assert "invalid bundle" in capsys.readouterr().err
+    assert not runs.exists()
+
+
+def test_extended_profile_is_listed_with_a_cost(tmp_path, capsys):
+    assert cli.main(["status", "--profile", "extended", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["profile"] == "extended" and out["counts"]["missing"] == len(out["runs"]) > 0
+    assert out["estimate"]["missing_agent_updates"] > 0 and out["estimate"]["estimated_seconds"] > 0
+    ks = {r["k"] for r in out["runs"] if r["env"] == "four-rooms" and r["gamma"] == 0.95 and r["d"] == 50}
+    assert ks == {1, 3, 5, 10, 20, 50}
+    from fb_core.experiments.profiles import EXTENDED, EXTENDED_COVERAGE_BASE_STEPS
+
+    cov = EXTENDED.study("coverage").points
+    assert {p["k"] for p in cov} == {1, 3, 10, 50} and len(EXTENDED.study("coverage").seeds) == 3
+    for p in cov:  # equal base environment steps, warm-up included
+        assert abs(p["k"] * (p["warmup_steps"] + p["steps"]) - EXTENDED_COVERAGE_BASE_STEPS) <= p["k"]
