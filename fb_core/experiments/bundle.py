@@ -324,3 +324,27 @@ def provenance(store: RunStore, run_ids: Iterable[str]) -> list[dict]:
                 seen.add(key)
                 out.append(prov)
     return out
+
+
+#: Where the repository ships results bundles: results/PROFILE.tar.gz (committed).
+SHIPPED_DIR = REPO_ROOT / "results"
+
+
+def shipped_bundle(profile: str) -> Path | None:
+    """The committed bundle of a profile (results/PROFILE.tar.gz), or None."""
+    path = SHIPPED_DIR / f"{profile}.tar.gz"
+    return path if path.is_file() else None
+
+
+def import_shipped(profile: str, store: RunStore, *, backend: Backend = DEFAULT_BACKEND,
+                   log: Callable = lambda m: None) -> ImportReport | None:
+    """Import the profile's committed bundle into `store` if there is one (runs already there
+    are left alone, stale ones reported): `make book PROFILE=extended` builds from it without
+    training. None when the repository ships no bundle for the profile."""
+    path = shipped_bundle(profile)
+    if path is None:
+        return None
+    report = import_bundle(path, store, backend=backend, log=log)
+    for s in report.stale:
+        log(f"shipped bundle {path.name}: run {s['run_id']} is stale ({s['why']}); it will be retrained")
+    return report
