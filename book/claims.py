@@ -55,5 +55,20 @@ display(HTML(claims_table_html(verdicts, CLAIMS)))
 # `python cli.py claims --results FILE.csv` judges claims 4-13 from such a table alone, e.g.
 # the runs of another FB implementation.
 
+# %% [markdown]
+# ## Verdicts across budgets
+#
+# One column per profile of the budget ladder (reduced, extended, full) whose runs are all in
+# the run store: which claims hold at every budget, which appear only with longer training,
+# and which vanish. A profile appears once its sweep is complete (`python cli.py sweep
+# --profile extended`, or `python cli.py results import FILE` of a results bundle).
+
+# %%
+from fb_core.analysis.claims_report import complete_profiles, ladder_html, ladder_verdicts
+
+others = [n for n in complete_profiles(None) if n != profile]
+by_profile = {profile: verdicts, **ladder_verdicts(None, others)}
+display(HTML(ladder_html(by_profile, CLAIMS)))
+
 # %%
 display(HTML(rules_html()))

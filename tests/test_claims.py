@@ -307,3 +307,19 @@ def test_cli_exports_the_store_table_and_refuses_an_unwritable_path(tmp_path, ca
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", "/proc/none/r.csv"]) == 2
     assert cli.main(["claims"]) == 2
+
+
+def test_verdicts_across_budgets_table_has_one_column_per_profile(tmp_path):
+    """The claims page's ladder: one row per claim, one column per complete profile, each cell
+    a verdict of the vocabulary; an empty store has no complete profile."""
+    from fb_core.analysis.claims_discrete import CLAIMS
+    from fb_core.analysis.claims_report import complete_profiles, ladder_html
+    from fb_core.analysis.verdicts import VERDICTS
+
+    rows = read_results(DATA)
+    by = {"reduced": C.judge_results(rows, REDUCED), "extended": C.judge_results(rows, REDUCED)}
+    html = ladder_html(by, CLAIMS)
+    assert html.count("<tr>") == 1 + len(by["reduced"])
+    assert "reduced" in html and "extended" in html and "updates per run" in html
+    assert all(v["verdict"] in VERDICTS for v in by["reduced"])
+    assert complete_profiles(tmp_path / "empty") == []

@@ -143,3 +143,60 @@ def rules_html() -> str:
     why = _e(stats.WHY_WELCH)
     return (f"<details><summary><b>The rules, written before the numbers (click to open)</b></summary>{body}"
             f"<p><b>Why Welch's t for 2-5 seeds.</b> {why}</p>{common}</details>")
+
+
+#: The budget ladder, cheapest first: the profiles a claims page can put side by side.
+LADDER = ("reduced", "extended", "full")
+
+
+def complete_profiles(store=None, names=LADDER) -> list[str]:
+    """The profiles (of `names`, in ladder order) whose every run is complete in the store."""
+    from fb_core.analysis.tables import missing_runs
+
+    return [n for n in names if not missing_runs(store, n)]
+
+
+def _short(c: dict) -> str:
+    """The deciding numbers of a verdict in one cell: each part's difference and interval."""
+    parts = c.get("parts")
+    if not isinstance(parts, list) or not parts:
+        return ""
+    bits = []
+    for p in parts:
+        s = p["statistic"]
+        if s["lower"] is not None and math.isfinite(s["lower"]):
+            scale = "log " if p.get("log_scale") else ""
+            bits.append(f"{_e(p['part'])} {scale}{_num(s['diff'])} [{_num(s['lower'])}, {_num(s['upper'])}] "
+                        f"n={s['n_a']}/{s['n_b']}")
+    return "<br>".join(bits)
+
+
+def ladder_verdicts(store=None, profiles=None) -> dict:
+    """{profile: [verdict objects of claims 1-13]} for every complete profile of the ladder
+    (or the given ones)."""
+    from fb_core.analysis.claims import all_claims
+
+    names = complete_profiles(store) if profiles is None else list(profiles)
+    return {n: all_claims(store, n) for n in names}
+
+
+def ladder_html(by_profile: dict, claims_text: dict) -> str:
+    """One row per claim, one column per profile (ladder order): the verdict, colour-coded,
+    with each part's difference, interval and seeds, and the updates per run in the header,
+    so that a reader sees which claims hold at every budget, which appear only with longer
+    training and which vanish."""
+    from fb_core.experiments.figures import profile_runs
+
+    names = [n for n in LADDER if n in by_profile] + [n for n in by_profile if n not in LADDER]
+    if not names:
+        return "<p>No profile's runs are complete in this store.</p>"
+    head = "".join(
+        f"<th>{_e(n)}<br><small>{'/'.join(f'{s:.3g}' for s in sorted({r.config['steps'] for r in profile_runs(n)}))}"
+        f" updates per run</small></th>" for n in names)
+    rows = []
+    claims = [c["claim"] for c in by_profile[names[0]]]
+    for i, k in enumerate(claims):
+        cells = "".join(f"<td>{badge(by_profile[n][i]['verdict'], by_profile[n][i].get('reason'))}"
+                        f"<br><small>{_short(by_profile[n][i])}</small></td>" for n in names)
+        rows.append(f"<tr><td>{k}</td><td>{_e(claims_text.get(k, ''))}</td>{cells}</tr>")
+    return _STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th>{head}</tr>{"".join(rows)}</table>'
