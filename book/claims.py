@@ -35,3 +35,9 @@ for n, text in CLAIMS.items():
 # The rules behind each verdict are the docstrings of `fb_core.analysis.claims_discrete`
 # (claims 1 to 3) and `fb_core.analysis.claims` (claims 4 to 13). The same table is printed
 # in a terminal by `python cli.py claims --profile reduced` (`--json` for a list of objects).
+
+# %%
+from fb_core.analysis import runs_table
+from fb_core.booktools import provenance
+
+provenance("claims", profile, runs_table(None, profile))

@@ -31,31 +31,34 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, figure_table, page_header, select, table_text
+from fb_core.analysis import figure_table
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import bellman_ablations
 
 prof = get_profile(profile)
 fd = prof.figure_defaults
 rows = figure_table("fig:bellman_ablations", profile, train_missing=True)
-print(page_header("fig:bellman_ablations", profile))
-fig = bellman_ablations(rows, fd, "bellman_error")
+show_header("fig:bellman_ablations", profile)
+show_figure(bellman_ablations(rows, fd, "bellman_error"), rows, "Absolute Bellman error mean |delta| at the end of "
+            "training (fig:bellman_ablations): (a) against d at k = 1, (b) against gamma at k = 1, (c) against k on "
+            "the default slice; dots are the seeds.", name="continuous_bellman", profile=profile)
 
 # %%
-fig = bellman_ablations(rows, fd, "normalized_bellman_error")
+show_figure(bellman_ablations(rows, fd, "normalized_bellman_error"), rows, "Normalised Bellman error mean |delta| / "
+            "mean |Q| at the end of training (fig:normalized_bellman_ablations): (a) against d at k = 1, (b) against "
+            "gamma at k = 1, (c) against k on the default slice; dots are the seeds.",
+            name="continuous_bellman_normalized", profile=profile)
 
 # %%
 state = [r for r in rows if r["obs"] == "state" and r["env"] == fd["env"]]
-for metric in ("bellman_error", "normalized_bellman_error", "mean_abs_q"):
-    if any(metric in r for r in state):
-        print(f"{metric}:")
-        print(table_text(aggregate(state, ["gamma", "d", "k"], metric), ["gamma", "d", "k"]), "\n")
+show_summary(state, ["gamma", "d", "k"], ("bellman_error", "normalized_bellman_error", "mean_abs_q"))
 
 # %% [markdown]
 # ## Verdicts
 
 # %%
 claims = sorted(set(FIGURES["fig:bellman_ablations"].claims) | set(FIGURES["fig:normalized_bellman_ablations"].claims))
-for c in continuous_claims(None, profile, claims=claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=claims))
+provenance("continuous_bellman", profile, rows)

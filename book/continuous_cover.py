@@ -27,16 +27,23 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import figure_table, page_header
+from fb_core.analysis import figure_table
 from fb_core.analysis.models import cover_grids
+from fb_core.booktools import grid_records, provenance, show_figure, show_header, show_table
 from fb_core.plots.continuous import cover_continuous
 
 LABEL = "fig:cover_full"
 rows = figure_table(LABEL, profile, train_missing=True)
-print(page_header(LABEL, profile))
+show_header(LABEL, profile)
 cover = cover_grids(None, profile)
+used = []
 for c in cover["columns"]:
     r = next(x for x in rows if x["run_id"] == c["run_id"])
-    print(f"{c['title']:>10}: {c['label']}, seed {r['seed']}: return {r['episodic_return']:.3g}, "
-          f"success {r['success_rate']:.2f} (random actions held k steps: {r['random_success_rate']:.2f})")
-fig = cover_continuous(cover)
+    used.append({"column": c["title"], "setting": c["label"], "seed": r["seed"], "run_id": r["run_id"],
+                 "episodic_return": r["episodic_return"], "success_rate": r["success_rate"],
+                 "random_success_rate": r["random_success_rate"]})
+data = [{**g, "seed": u["seed"], "run_id": u["run_id"]} for u in used for g in grid_records([c for c in cover["columns"] if c["title"] == u["column"]])]
+show_figure(cover_continuous(cover), data, cover_continuous, name="continuous_cover", profile=profile, interval=None)
+show_table(used, ["column", "setting", "seed", "episodic_return", "success_rate", "random_success_rate"],
+           caption="the run behind each column (random_success_rate: uniform random actions held k steps)")
+provenance("continuous_cover", profile, rows)

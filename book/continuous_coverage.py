@@ -24,25 +24,28 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, coverage_data, figure_table, page_header, table_text
+from fb_core.analysis import coverage_data, figure_table
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary
 from fb_core.experiments import FIGURES
 from fb_core.plots.continuous import coverage
 
 LABEL = "fig:coverage"
 figure_table(LABEL, profile, train_missing=True)
 rows, positions, cells = coverage_data(None, profile)
-print(page_header(LABEL, profile))
+show_header(LABEL, profile)
 for env in sorted(cells):
-    fig = coverage([r for r in rows if r["env"] == env], positions, cells[env])
+    env_rows = [r for r in rows if r["env"] == env]
+    fig = coverage(env_rows, positions, cells[env])
     fig.suptitle(env)
+    show_figure(fig, env_rows, coverage, name=f"continuous_coverage_{env}", profile=profile, interval=None)
 
 # %%
-print(table_text(aggregate(rows, ["env", "k"], "coverage"), ["env", "k"]))
+show_summary(rows, ["env", "k"], ("coverage",))
 
 # %% [markdown]
 # ## Verdict
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_coverage", profile, rows)

@@ -24,28 +24,30 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, figure_table, page_header, table_text
+from fb_core.analysis import figure_table
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import ablations_extra
 
 LABEL = "fig:ablations_extra"
 prof = get_profile(profile)
 rows = figure_table(LABEL, profile, train_missing=True)
-print(page_header(LABEL, profile))
-fig = ablations_extra(rows, prof.figure_defaults)
+show_header(LABEL, profile)
+show_figure(ablations_extra(rows, prof.figure_defaults), rows, ablations_extra, name="continuous_extra", profile=profile)
 
 # %%
 state = [r for r in rows if r["obs"] == "state" and r["d"] == prof.figure_defaults["d"]]
-agg = aggregate(state, ["gamma", "k"], "episodic_return")
-for a in agg:
-    a["horizon"] = round(1.0 / (1.0 - a["gamma"] ** (1.0 / a["k"])))
-print(table_text(agg, ["gamma", "k", "horizon"]))
-print("image runs in this profile:", sum(r["obs"] == "pixels" for r in rows))
+for r in state:
+    r["horizon"] = round(r["effective_horizon"])
+n_img = sum(r["obs"] == "pixels" for r in rows)
+show_summary(state, ["gamma", "k", "horizon"], ("episodic_return", "success_rate"),
+             caption=f"state inputs at d {prof.figure_defaults['d']} (horizon: 1 / (1 - gamma^(1/k)) base steps); "
+                     f"image runs in this profile: {n_img}")
 
 # %% [markdown]
 # ## Verdicts
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_extra", profile, rows)

@@ -23,24 +23,26 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, figure_table, page_header, table_text
+from fb_core.analysis import figure_table
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import heatmaps
 
 LABEL = "fig:k_z_gamma_heatmap"
 prof = get_profile(profile)
 rows = figure_table(LABEL, profile, train_missing=True)
-print(page_header(LABEL, profile))
-fig = heatmaps(rows, prof.figure_defaults)
+show_header(LABEL, profile)
+show_figure(heatmaps(rows, prof.figure_defaults), rows, heatmaps, name="continuous_heatmaps", profile=profile,
+            interval="each cell is the mean over the seeds (intervals in the table below)")
 
 # %%
 state = [r for r in rows if r["obs"] == "state"]
-print(table_text(aggregate(state, ["gamma", "d", "k"], "episodic_return"), ["gamma", "d", "k"]))
+show_summary(state, ["gamma", "d", "k"], ("episodic_return",))
 
 # %% [markdown]
 # ## Verdict
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_heatmaps", profile, rows)

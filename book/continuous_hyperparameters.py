@@ -28,8 +28,8 @@ from IPython.display import Markdown, display
 from fb_core.analysis.hyperparameters import hyperparameter_markdown
 from fb_core.experiments import get_profile
 
-print(f"this book was built with the profile: {get_profile(profile).description}")
-display(Markdown(hyperparameter_markdown()))
+display(Markdown(f"This book was built with the profile: {get_profile(profile).description}\n\n"
+                 + hyperparameter_markdown()))
 
 # %% [markdown]
 # ## The runs of each profile, study by study
@@ -37,8 +37,10 @@ display(Markdown(hyperparameter_markdown()))
 # read, and a run several figures use is trained once.
 
 # %%
+from fb_core.booktools import provenance, show_table
+
 for name in ("reduced", "full"):
     p = get_profile(name)
-    print(f"== {name}: {p.budget}")
-    for s in p.studies:
-        print(f"  {s.name}: {len(s.points)} points x {len(s.seeds)} seeds, claims {list(s.claims)}\n    {s.why}")
+    show_table([{"study": s.name, "points": len(s.points), "seeds": len(s.seeds), "claims": ", ".join(map(str, s.claims)),
+                 "why": s.why} for s in p.studies], caption=f"{name}: {p.budget}")
+provenance("continuous_hyperparameters", profile)

@@ -22,20 +22,22 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import figure_table, page_header
+from fb_core.analysis import figure_table
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import parallel_plot
 
 LABEL = "fig:supplement-parallel_plot"
 prof = get_profile(profile)
 rows = figure_table(LABEL, profile, train_missing=True)
-print(page_header(LABEL, profile))
-fig = parallel_plot(rows, prof.figure_defaults)
+show_header(LABEL, profile)
+show_figure(parallel_plot(rows, prof.figure_defaults), rows, parallel_plot, name="continuous_parallel",
+            profile=profile, interval=None)
 
 # %% [markdown]
 # ## Verdicts
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_parallel", profile, rows)

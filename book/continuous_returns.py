@@ -30,8 +30,9 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, figure_table, page_header, select, table_text
+from fb_core.analysis import aggregate, figure_table, select
 from fb_core.analysis.claims import continuous_claims
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary, show_table
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import return_ablations
 
@@ -39,8 +40,8 @@ LABEL = "fig:abtations_k_vs_z_vs_gamma"
 prof = get_profile(profile)
 fd = prof.figure_defaults
 rows = figure_table(LABEL, profile, train_missing=True)
-print(page_header(LABEL, profile))
-fig = return_ablations(rows, fd)
+show_header(LABEL, profile)
+show_figure(return_ablations(rows, fd), rows, return_ablations, name="continuous_returns", profile=profile)
 
 # %% [markdown]
 # The numbers behind panel (a): return, success rate, the random-action baseline of each $k$
@@ -50,12 +51,14 @@ fig = return_ablations(rows, fd)
 # %%
 state = [r for r in rows if r["obs"] == "state" and r["env"] == fd["env"]]
 default = select(state, gamma=float(fd["gamma"]), d=fd["d"])
-for metric in ("episodic_return", "random_episodic_return", "success_rate", "random_success_rate", "coverage"):
-    if any(metric in r for r in default):
-        print(f"{metric} (gamma {fd['gamma']}, d {fd['d']}):")
-        print(table_text(aggregate(default, ["k"], metric), ["k"]), "\n")
-print("every point of this figure (return):")
-print(table_text(aggregate(state, ["gamma", "d", "k"], "episodic_return"), ["gamma", "d", "k"]))
+show_summary(default, ["k"], ("episodic_return", "random_episodic_return", "success_rate", "random_success_rate", "coverage"),
+             caption=f"gamma {fd['gamma']}, d {fd['d']}: mean over the seeds [95 % Student-t interval]")
+
+# %% [markdown]
+# Every point of this figure (return):
+
+# %%
+show_table(aggregate(state, ["gamma", "d", "k"], "episodic_return"), ["gamma", "d", "k"])
 
 # %% [markdown]
 # ## Verdicts
@@ -63,5 +66,5 @@ print(table_text(aggregate(state, ["gamma", "d", "k"], "episodic_return"), ["gam
 # of its function there); a claim judged on runs of other figures too waits for them.
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_returns", profile, rows)

@@ -31,9 +31,10 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import aggregate, figure_table, page_header, select, table_text
+from fb_core.analysis import figure_table, select
 from fb_core.analysis.claims import continuous_claims
 from fb_core.analysis.models import add_spectra
+from fb_core.booktools import provenance, show_claims, show_figure, show_header, show_summary
 from fb_core.experiments import FIGURES, get_profile
 from fb_core.plots.continuous import spectral_continuous
 
@@ -42,20 +43,19 @@ prof = get_profile(profile)
 fd = prof.figure_defaults
 rows = figure_table(LABEL, profile, train_missing=True)
 rows = add_spectra(None, rows)  # singular values of F B^T recomputed from each saved model
-print(page_header(LABEL, profile))
-fig = spectral_continuous(rows, fd)
+show_header(LABEL, profile)
+show_figure(spectral_continuous(rows, fd), rows, spectral_continuous, name="continuous_spectral", profile=profile)
 
 # %%
 state = [r for r in rows if r["obs"] == "state" and r["env"] == fd["env"]]
-for metric in ("stable_rank", "spectral_entropy"):
-    print(f"{metric} against k (gamma {fd['gamma']}, d {fd['d']}):")
-    print(table_text(aggregate(select(state, gamma=float(fd["gamma"]), d=fd["d"]), ["k"], metric), ["k"]), "\n")
-    print(f"{metric} against gamma (k = 1, d {fd['d']}):")
-    print(table_text(aggregate(select(state, k=1, d=fd["d"]), ["gamma"], metric), ["gamma"]), "\n")
+show_summary(select(state, gamma=float(fd["gamma"]), d=fd["d"]), ["k"], ("stable_rank", "spectral_entropy"),
+             caption=f"against k (gamma {fd['gamma']}, d {fd['d']}): mean over the seeds [95 % Student-t interval]")
+show_summary(select(state, k=1, d=fd["d"]), ["gamma"], ("stable_rank", "spectral_entropy"),
+             caption=f"against gamma (k = 1, d {fd['d']}): mean over the seeds [95 % Student-t interval]")
 
 # %% [markdown]
 # ## Verdict
 
 # %%
-for c in continuous_claims(None, profile, claims=FIGURES[LABEL].claims):
-    print(f"claim {c['claim']}: {c['verdict']}\n  {c['evidence']}\n")
+show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+provenance("continuous_spectral", profile, rows)

@@ -23,16 +23,24 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import curves_table, figure_table, page_header
+from fb_core.analysis import curves_table, figure_table
+from fb_core.booktools import provenance, show_figure, show_header
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import training_curves
 
 LABEL = "fig:supplement-training"
 prof = get_profile(profile)
-figure_table(LABEL, profile, train_missing=True)
+rows = figure_table(LABEL, profile, train_missing=True)
 curves = curves_table(None, profile, [LABEL])
-print(page_header(LABEL, profile))
-fig = training_curves(curves, prof.figure_defaults)
+show_header(LABEL, profile)
+show_figure(training_curves(curves, prof.figure_defaults), curves,
+            "Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
+            "d with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
+            "the same k.", name="continuous_training", profile=profile)
 
 # %%
-fig = training_curves(curves, prof.figure_defaults, "success_rate")
+show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), curves,
+            "Success rate during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default d "
+            "with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
+            "the same k.", name="continuous_training_success", profile=profile)
+provenance("continuous_training", profile, rows)

@@ -25,13 +25,16 @@
 profile = "reduced"
 
 # %%
+from fb_core.booktools import grid_records, provenance, show_figure, show_table
 from fb_core.discrete.analysis import cover_columns
 from fb_core.discrete.settings import discrete_settings
 from fb_core.plots.discrete import cover_discrete
 
 s = discrete_settings(profile)
 columns, start, goal = cover_columns(s)
-print(f"profile {profile}: {s.env}, resolution {s.resolution}, slip {s.slip}; start maze cell {s.start_cell}, goal maze cell {s.goal_cell}")
-for c in columns:
-    print(f"{c.title:>10}: {c.label}")
-fig = cover_discrete(columns, start, goal)
+show_figure(cover_discrete(columns, start, goal), grid_records(columns), cover_discrete, name="cover_discrete",
+            profile=profile, interval="exact")
+show_table([{"column": c.title, "setting": c.label} for c in columns],
+           caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}; start maze cell {s.start_cell}, "
+                   f"goal maze cell {s.goal_cell}")
+provenance("cover_discrete", profile)

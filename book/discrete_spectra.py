@@ -36,29 +36,31 @@ profile = "reduced"
 # %%
 import numpy as np
 
+from fb_core.booktools import provenance, show_figure, show_table
 from fb_core.discrete import spectra_table
 from fb_core.discrete.settings import discrete_settings
-from fb_core.plots.discrete import spectral_analysis_discrete
+from fb_core.plots.discrete import spectral_analysis_discrete, spectra_records
 
 s = discrete_settings(profile)
 rows = spectra_table(s.env, s.ks, s.gammas, s.resolution, s.slip)
-print(f"profile {profile}: {s.env}, resolution {s.resolution}, slip {s.slip}, "
-      f"{rows[0].num_states} states x {rows[0].num_actions} actions; nominal gamma")
-fig = spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_gamma=1)
+show_figure(spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_gamma=1), spectra_records(rows),
+            spectral_analysis_discrete, name="discrete_spectra", profile=profile, interval="exact")
 
 # %% [markdown]
 # The table: stable rank and normalised spectral entropy (NSE) for every $k$ and nominal
 # $\gamma$, with the effective discount $\gamma_\text{eff} = \gamma^{1/k}$ and horizon.
 
 # %%
-print(f"{'k':>3} {'gamma':>6} {'gamma_eff':>9} {'horizon':>8} {'stable rank':>11} {'NSE':>7}")
-for r in rows:
-    print(f"{r.k:>3} {r.gamma:>6} {r.gamma_eff:>9.5f} {r.horizon_eff:>8.1f} {r.stable_rank:>11.4f} {r.nse:>7.4f}")
+show_table([{"k": r.k, "gamma": r.gamma, "gamma_eff": r.gamma_eff, "horizon": r.horizon_eff,
+             "stable rank": r.stable_rank, "NSE": r.nse} for r in rows], digits=5,
+           caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}, {rows[0].num_states} states x "
+                   f"{rows[0].num_actions} actions")
 
 # %% [markdown]
 # **Why the slip.** Without it the SR stops changing once $k$ exceeds the room width:
 
 # %%
-for slip in (0.0, s.slip):
-    sat = spectra_table(s.env, (20, 50), (s.gamma_default,), s.resolution, slip)
-    print(f"slip {slip}: stable rank at k=20 {sat[0].stable_rank:.4f}, at k=50 {sat[1].stable_rank:.4f}")
+sat = {slip: spectra_table(s.env, (20, 50), (s.gamma_default,), s.resolution, slip) for slip in (0.0, s.slip)}
+show_table([{"slip": slip, "stable rank at k = 20": v[0].stable_rank, "stable rank at k = 50": v[1].stable_rank}
+            for slip, v in sat.items()], digits=5)
+provenance("discrete_spectra", profile)

@@ -37,19 +37,24 @@ import torch
 from fb_core.envs import CONTACT_RESIDUAL, PointMaze
 from fb_core.envs.agreement import held_random_actions, one_step_agreement, open_loop
 from fb_core.maps import MAP_NAMES
+from fb_core.booktools import provenance, show_figure, show_table
 from fb_core.plots.envs import backend_trajectories, environments
 
 # reduced: few samples, a few seconds; full: ten times more
 n_states, n_pairs = (600, 12) if profile == "reduced" else (6000, 30)
 print(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
 tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
+task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": float(st[i, 1]),
+              "goal_x": float(gl[i, 0]), "goal_y": float(gl[i, 1])}
+             for name, (st, gl) in tasks.items() for i in range(len(st))]
 
 # %% [markdown]
 # **fig:environments.** The three mazes (walls grey) with a sample of random start (green)
 # and goal (red) pairs drawn by the reset protocol.
 
 # %%
-fig = environments(MAP_NAMES, tasks)
+show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="environments", profile=profile,
+            interval="one sample of the reset protocol (seed 0): no interval")
 
 # %% [markdown]
 # ## The dynamics, and how closely the batched model follows MuJoCo
@@ -75,32 +80,34 @@ from fb_core.envs.ogbench_backend import measure_contact_residual
 c = measure_contact_residual()
 print(f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. {c['c_max']:.7f}); "
       f"the torch model uses {CONTACT_RESIDUAL}")
-print(f"{'map':<11} {'contacts':>8} {'steps':>6} {'mean error':>11} {'max error':>10}")
-for name in MAP_NAMES:
-    for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items():
-        print(f"{name:<11} {label:>8} {count:>6} {mean:>11.2e} {worst:>10.2e}")
+show_table([{"map": name, "contacts": label, "steps": count, "mean error": mean, "max error": worst}
+            for name in MAP_NAMES for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items()],
+           caption="one step from the same states with the same actions: max-norm distance between the backends")
 
 # %% [markdown]
-# Free moves agree to rounding, single contacts to about $10^{-5}$ (the limit is the
-# accuracy of $c$ and of MuJoCo's solver). Corners and seams differ by about 0.005 on
-# average: MuJoCo solves the contacts jointly, with friction. Over long open-loop rollouts
+# The table separates free moves, single contacts and multiple contacts: a single contact is
+# limited by the accuracy of $c$ and of MuJoCo's solver; at corners and seams MuJoCo solves
+# the contacts jointly, with friction, which the batched model does not. Over long open-loop rollouts
 # these small differences may add up. Here are 1000 base steps of random actions held for 10
 # steps each, and a run that slides along walls into corners, from the same start in both
 # backends:
 
 # %%
 slide = torch.tensor([[1.0, 0.3], [0.2, 1.0], [-1.0, -0.4], [-0.3, 1.0], [1.0, -1.0], [-1.0, 1.0]], dtype=torch.float64)
-runs = {}
+runs, drift = {}, []
 starts = {"four-rooms": (4.0, 4.0), "maze": (0.0, 0.0), "large-maze": (12.0, 8.0)}
 for name in MAP_NAMES:
     random_run = open_loop(name, starts[name], held_random_actions(1000, 10, seed=2))
     sliding = open_loop(name, starts[name], torch.cat([slide.repeat_interleave(60, 0), held_random_actions(640, 10, seed=3)]))
     runs[name] = sliding
-    print(f"{name:<11} largest distance between the backends over 1000 steps: random {random_run['max_distance']:.3f}, "
-          f"wall sliding {sliding['max_distance']:.3f}")
+    drift.append({"map": name, "random actions": random_run["max_distance"], "wall sliding": sliding["max_distance"]})
+show_table(drift, caption="largest distance between the backends over 1000 base steps")
 
 # %%
-fig = backend_trajectories("maze", {"torch (batched)": runs["maze"]["torch"], "OGBench (MuJoCo)": runs["maze"]["ogbench"]})
+traj = {"torch (batched)": runs["maze"]["torch"], "OGBench (MuJoCo)": runs["maze"]["ogbench"]}
+show_figure(backend_trajectories("maze", traj),
+            [{"backend": b, "step": t, "x": float(p[0]), "y": float(p[1])} for b, tr in traj.items() for t, p in enumerate(np.asarray(tr))],
+            backend_trajectories, name="environments_backends", profile=profile, interval="one rollout: no interval")
 
 # %% [markdown]
 # ## Pixels
@@ -119,13 +126,17 @@ xy = PointMaze("maze", num_envs=4, seed=3).pos
 ref = render_ogbench("maze", xy.double().numpy())
 ours = PixelRenderer("maze").render(xy).numpy()
 print(f"mean absolute difference over the frames: {np.abs(ours.astype(int) - ref.astype(int)).mean():.3f} of 255")
-fig = pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours})
+show_figure(pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours}),
+            [{"frame": i, "x": float(p[0]), "y": float(p[1]),
+              "mean_abs_difference": float(np.abs(ours[i].astype(int) - ref[i].astype(int)).mean())} for i, p in enumerate(xy.numpy())],
+            pixel_frames, name="environments_pixels", profile=profile, interval="one frame per position: no interval")
 
 # %% [markdown]
 # ## Speed
 #
 # `python cli.py env bench` (or `benchmarks/env_bench.py`) measures base steps per second of
 # the batched model at $N$ = 1, 256 and 4096 next to one OGBench environment in the same run.
-# It is not run here (timings depend on the machine's load). On the 2-core development
-# machine, shared with other jobs, $N = 4096$ gave 165 to 210 times the base steps per second
-# of one unwrapped OGBench environment (about 1.5 million against 7 to 8 thousand).
+# It is not run here: timings depend on the machine and its load, so the book reports none.
+
+# %%
+provenance("environments", profile)

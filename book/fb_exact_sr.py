@@ -35,50 +35,36 @@
 # (bootstrapped) Frobenius regression, whose direct optimum is that truncated SVD.
 #
 # The unit test `tests/test_fb.py::test_fb_approaches_best_rank_d_approximation_of_exact_sr`
-# asserts $\epsilon_{\text{real}} < 0.08\,\|M\|_2$ at $d = 16$, $\gamma = 0.9$ (measured
-# about 0.02-0.03).
+# asserts $\epsilon_{\text{real}} < 0.08\,\|M\|_2$ at $d = 16$, $\gamma = 0.9$.
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %%
+from fb_core.booktools import provenance, show_figure, show_table
 from fb_core.fb.tabular import realisation_sweep
+from fb_core.plots.discrete import realisation_errors
 
 settings = {
     "reduced": dict(ds=(8, 16, 32), ks=(1,), steps=2000),
     "full": dict(ds=(4, 8, 16, 32, 64), ks=(1, 5), steps=6000),
 }[profile]
 rows = realisation_sweep(gamma=0.9, **settings)
-print(f"profile: {profile}; gamma = 0.9, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 transitions")
-print(f"{'k':>3} {'d':>4} {'||M^-M||_2':>11} {'sigma_d+1':>10} {'eps_real':>9} {'eps/||M||':>10}")
-for r in rows:
-    print(f"{r['k']:>3} {r['d']:>4} {r['error_2']:>11.3f} {r['sigma_d1']:>10.3f} {r['realisation_error']:>9.3f} {r['relative']:>10.3f}")
+show_table(rows, ["k", "d", "error_2", "sigma_d1", "realisation_error", "relative"],
+           caption=f"gamma = 0.9, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 "
+                   "transitions (error_2 = ||M^ - M||_2, sigma_d1 = sigma_d+1(M), relative = realisation error / ||M||_2)")
 
 # %%
-import matplotlib.pyplot as plt
-
-fig, ax = plt.subplots(figsize=(4.2, 3.0))
-for k in sorted({r["k"] for r in rows}):
-    sel = [r for r in rows if r["k"] == k]
-    ds = [r["d"] for r in sel]
-    ax.plot(ds, [r["error_2"] for r in sel], "o-", label=f"FB $\\|\\hat M - M\\|_2$, k={k}")
-    ax.plot(ds, [r["sigma_d1"] for r in sel], "k--" if k == 1 else "k:", label=f"$\\sigma_{{d+1}}(M)$ (best rank d), k={k}")
-ax.set_xscale("log", base=2)
-ax.set_xlabel("embedding dimension d")
-ax.set_ylabel("spectral-norm error")
-ax.set_title(f"tabular FB vs exact SR ({profile} profile)")
-ax.legend(fontsize=7)
-fig.tight_layout()
+show_figure(realisation_errors(rows, profile), rows, realisation_errors, name="fb_exact_sr", profile=profile,
+            interval="one tabular FB training per point (the sweep's seed): no interval")
 
 # %% [markdown]
 # FB's spectral error follows the best rank-$d$ error $\sigma_{d+1}(M)$; the gap is the
-# realisation error of the table above, a few percent of $\|M\|_2 = 1/(1-\gamma) = 10$ or
-# less. Where it is larger it has two visible causes (measured while writing this page):
-# at small $d$ the bootstrapped loss converges slowly (at $d = 4$ the relative error was 0.48
-# after 1000 steps, 0.09 after 2500, 0.005 after 3000); at larger $d$ the small singular
+# realisation error of the table above, to be read against $\|M\|_2 = 1/(1-\gamma) = 10$.
+# Where it is larger it has two causes seen while writing this page (not re-measured here):
+# at small $d$ the bootstrapped loss converges slowly; at larger $d$ the small singular
 # directions are estimated from sampled batches with a constant Adam step, which leaves a
-# noise floor (at $d = 32$ about 0.06 after 1000 to 3000 steps, whatever the step count).
-# The test uses $d = 16$, where neither effect dominates.
+# noise floor whatever the step count. The test uses $d = 16$, where neither effect dominates.
 
 # %% [markdown]
 # ## Definitions used by the continuous FB runs
@@ -116,3 +102,6 @@ fig.tight_layout()
 # - **Divergence**: a member whose loss is non-finite, or whose batch mean $|Q|$ exceeds
 #   `divergence_bound` ($10^5$), stops training at that step (its parameters are frozen) and
 #   is reported as diverged with that step; what was logged is kept.
+
+# %%
+provenance("fb_exact_sr", profile)

@@ -58,7 +58,21 @@ profile = "reduced"
 # %%
 from fb_core.discrete.settings import discrete_settings
 
+from IPython.display import Markdown, display
+
+from fb_core.booktools import provenance, show_overview
+
 s = discrete_settings(profile)
-print(f"This book was built with the '{profile}' profile.")
-print(f"Discrete pages: {s.env}, resolution {s.resolution} grid cells per maze cell, slip {s.slip}, "
-      f"k in {list(s.ks)}, nominal gamma in {list(s.gammas)}.")
+display(Markdown(f"This book was built with the `{profile}` profile. Discrete pages: {s.env}, resolution "
+                 f"{s.resolution} grid cells per maze cell, slip {s.slip}, k in {list(s.ks)}, nominal "
+                 f"gamma in {list(s.gammas)}."))
+
+# %% [markdown]
+# ## Overview
+#
+# The figures (each links to its page), the pages with the profile each was executed with,
+# and how many of the paper's claims got each verdict on the [claims page](claims).
+
+# %%
+show_overview(profile)
+provenance("intro", profile)

@@ -43,10 +43,12 @@ from fb_core.plots.discrete import theory_bounds
 
 s = discrete_settings(profile)
 mdp = make_grid_mdp(s.env, s.theory_resolution, s.slip)
+from fb_core.booktools import provenance, show_figure, show_table
+
 checks = check_bounds(mdp, s.theory_ks, s.theory_ds, s.theory_gamma)
-print(f"profile {profile}: {s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} actions; "
+show_figure(theory_bounds(checks), checks, theory_bounds, name="theory", profile=profile, interval="exact")
+print(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} actions; "
       f"base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k)")
-fig = theory_bounds(checks)
 
 # %% [markdown]
 # Solid lines are measured, dashed lines the bounds' decay (left: the rate
@@ -54,18 +56,17 @@ fig = theory_bounds(checks)
 # sides of both inequalities.
 
 # %%
-print(f"{'k':>3} {'d':>3} {'|l_d+1(P~)|':>11} {'|l_d+1(P_A)|':>12} {'kappa(S)':>9} {'C_rep':>9} {'lemma rhs':>9} ok "
-      f"{'sigma_d+1(M~)':>13} {'step-1 rhs':>10} ok  note")
-for c in checks:
-    note = ("d<|A|; " if c.d_below_actions else "") + ("S defective; " if c.defective_S else "") + ("U defective" if c.defective_U else "")
-    print(f"{c.k:>3} {c.d:>3} {c.lambda_pt:>11.4g} {c.lambda_pa:>12.6g} {c.kappa_S:>9.2g} {c.c_rep:>9.2g} {c.contraction_rhs:>9.2g} "
-          f"{'y' if c.contraction_holds else 'N'}  {c.sigma_m:>13.4g} {c.sigma_rhs:>10.3g} {'y' if c.sigma_holds else 'N'}   {note}")
-print()
+show_table([{"k": c.k, "d": c.d, "|λ_d+1(P~)|": c.lambda_pt, "|λ_d+1(P_A)|": c.lambda_pa, "κ(S)": c.kappa_S,
+             "C_rep": c.c_rep, "lemma rhs": c.contraction_rhs, "lemma holds": c.contraction_holds,
+             "σ_d+1(M~)": c.sigma_m, "step-1 rhs": c.sigma_rhs, "step 1 holds": c.sigma_holds,
+             "note": ("d<|A|; " if c.d_below_actions else "") + ("S defective; " if c.defective_S else "")
+                     + ("U defective" if c.defective_U else "")} for c in checks], digits=4)
 print(claim3(checks)["evidence"])
+provenance("theory", profile)
 
 # %% [markdown]
-# **Reading.** Both inequalities hold everywhere, but the worst-case constants make the
-# lemma uninformative here: $C_\text{rep}$ multiplies $(2|S||A|-1)$ by two eigenvector
+# **Reading.** Where the table says both inequalities hold, the worst-case constants still
+# make the lemma uninformative: $C_\text{rep}$ multiplies $(2|S||A|-1)$ by two eigenvector
 # condition numbers, so its right-hand side exceeds 1, the trivial bound of a stochastic
 # matrix. The measured $|\lambda_{d+1}(\tilde P^\pi)|$ decays with $k$ much faster than the
 # rate $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ (the one-step action blocks mix slowly), as the

@@ -151,5 +151,4 @@ def page_header(label: str, profile="reduced", store=None, backend: Backend = DE
         f"budget: {prof.budget}",
         f"{label} ({FIGURES[label].title}): {len(reqs)} runs, seeds {seeds}, {'/'.join(map(str, steps))} "
         f"gradient steps; " + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "diverged", "running", "missing")),
-        f"run store: {store.root}",
-    ])
+    ])  # no path of the store: the book must not show the build machine's folders

@@ -79,16 +79,16 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     base = _baseline_key(rows, metric)
-    fig, axes = style.figure(1, 3, width=3.6, height=2.8)
+    fig, axes = style.panels(3, first_wide=True, height=3.0)
     ks = sorted({r["k"] for r in rows})
     # (a)
     groups = [(str(k), [_agg_at(rows, metric, k=k, gamma=g0, d=d0)]) for k in ks]
     bl = [[_agg_at(rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
-    _bars(axes[0, 0], groups, metric, baseline=bl)
-    axes[0, 0].set(title=f"(a) vs k (gamma {g0:g}, d {d0})", xlabel="k")
+    _bars(axes[0], groups, metric, baseline=bl)
+    axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0}); dashed: random actions held k steps", xlabel="k")
     # (b) and (c)
-    for ax, axis, fixed, title in ((axes[0, 1], "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
-                                   (axes[0, 2], "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
+    for ax, axis, fixed, title in ((axes[1], "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
+                                   (axes[2], "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
         sel = select(rows, **fixed)
         vals = sorted({r[axis] for r in sel})
         colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
@@ -96,8 +96,7 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
         bl = [[_agg_at(sel, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
         _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
         ax.set(title=title, xlabel="k")
-        ax.legend()
-    fig.tight_layout()
+        ax.legend(fontsize=8.5)
     return fig
 
 
@@ -107,17 +106,16 @@ def bellman_ablations(rows, defaults, metric: str = "bellman_error"):
     the default slice."""
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    fig, axes = style.figure(1, 3, width=3.0, height=2.6)
-    panels = ((axes[0, 0], "d", dict(k=1, gamma=g0), f"(a) vs d (k=1, gamma {g0:g})"),
-              (axes[0, 1], "gamma", dict(k=1, d=d0), f"(b) vs gamma (k=1, d {d0})"),
-              (axes[0, 2], "k", dict(gamma=g0, d=d0), f"(c) vs k (gamma {g0:g}, d {d0})"))
+    fig, axes = style.panels(3, height=2.9)
+    panels = ((axes[0], "d", dict(k=1, gamma=g0), f"(a) vs d (k=1, gamma {g0:g})"),
+              (axes[1], "gamma", dict(k=1, d=d0), f"(b) vs gamma (k=1, d {d0})"),
+              (axes[2], "k", dict(gamma=g0, d=d0), f"(c) vs k (gamma {g0:g}, d {d0})"))
     for ax, axis, fixed, title in panels:
         sel = select(rows, **fixed)
         vals = sorted({r[axis] for r in sel})
         groups = [(f"{v:g}", [_agg_at(sel, metric, **{axis: v})]) for v in vals]
         _bars(ax, groups, metric)
         ax.set(title=title, xlabel=axis)
-    fig.tight_layout()
     return fig
 
 
@@ -128,8 +126,7 @@ def spectral_continuous(rows, defaults):
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     has_sv = any("singular_values" in r for r in rows)
-    fig, axes = style.figure(1, 5 if has_sv else 4, width=3.1, height=2.6)
-    axes = list(axes[0])
+    fig, axes = style.panels(5 if has_sv else 4, first_wide=has_sv, height=2.9)
     if has_sv:
         ax = axes.pop(0)
         sel = select(rows, gamma=g0, d=d0)
@@ -157,7 +154,6 @@ def spectral_continuous(rows, defaults):
         short = "stable rank" if metric == "stable_rank" else "entropy (NSE)"
         ax.set(xlabel=axis, ylabel=_label(metric),
                title=f"({letters[i]}) {short} vs {axis}" + (f", gamma {g0:g}" if axis == "k" else ", k=1"))
-    fig.tight_layout()
     return fig
 
 
@@ -166,12 +162,12 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
     the default d. Blank cells: not trained in this profile."""
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    fig, axes = style.figure(1, 2, width=3.6, height=3.0)
+    fig, axes = style.panels(2, height=3.6)
     ks = sorted({r["k"] for r in rows})
     all_vals = [r[metric] for r in rows if isinstance(r.get(metric), (int, float))]
     vmin, vmax = (min(all_vals), max(all_vals)) if all_vals else (0, 1)
-    for ax, axis, fixed, title in ((axes[0, 0], "d", {"gamma": g0}, f"(a) k x d (gamma {g0:g})"),
-                                   (axes[0, 1], "gamma", {"d": d0}, f"(b) k x gamma (d {d0})")):
+    for ax, axis, fixed, title in ((axes[0], "d", {"gamma": g0}, f"(a) k x d (gamma {g0:g})"),
+                                   (axes[1], "gamma", {"d": d0}, f"(b) k x gamma (d {d0})")):
         sel = select(rows, **fixed)
         vals = sorted({r[axis] for r in sel})
         grid = np.full((len(vals), len(ks)), np.nan)
@@ -180,13 +176,12 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
                 a = _agg_at(sel, metric, k=k, **{axis: v})
                 if a is not None and a["n"]:
                     grid[i, j] = a["mean"]
-                    ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=7, color="w")
+                    ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=9, color="w")
         im = ax.imshow(grid, origin="lower", cmap="magma", vmin=vmin, vmax=vmax, aspect="auto")
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
         ax.set(title=title, xlabel="k", ylabel=axis)
         fig.colorbar(im, ax=ax, label=_label(metric))
-    fig.tight_layout()
     return fig
 
 
@@ -196,8 +191,8 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     env_rows = [r for r in rows if r["env"] == defaults["env"]]
-    fig, axes = style.figure(1, 2, width=3.8, height=3.0)
-    ax = axes[0, 0]
+    fig, axes = style.panels(2, height=3.6)
+    ax = axes[0]
     img = select([r for r in env_rows if r["obs"] == "pixels"], gamma=g0)
     ks = sorted({r["k"] for r in img}) or sorted({r["k"] for r in env_rows})
     st = select([r for r in env_rows if r["obs"] == "state"], gamma=g0, d=d0)
@@ -205,7 +200,7 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
     ax.set(title="(a) input type" + ("" if img else " (no image runs in this profile)"), xlabel="k")
     ax.legend()
-    ax = axes[0, 1]
+    ax = axes[1]
     sel = select([r for r in env_rows if r["obs"] == "state"], d=d0)
     agg = aggregate(sel, ["gamma", "k"], metric)
     if agg:
@@ -222,7 +217,6 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
         ax.legend()
     ax.set(xscale="log", yscale="log", xlabel="k", ylabel="effective horizon (base steps)",
            title=f"(b) area ~ {_label(metric)} (d {d0})")
-    fig.tight_layout()
     return fig
 
 
@@ -230,8 +224,7 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
     """fig:supplement-parallel_plot: one line per run through k, gamma, d (ranks of the values
     trained) to the final return, coloured by the return."""
     rows = [r for r in _state(rows, defaults) if isinstance(r.get(metric), (int, float))]
-    fig, axes = style.figure(1, 1, width=6.0, height=3.0)
-    ax = axes[0, 0]
+    fig, (ax,) = style.panels(1, ncols=1, height=3.8)
     axes_names = ["k", "gamma", "d", metric]
     if rows:
         scales = {}
@@ -239,7 +232,7 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
             vals = sorted({r[a] for r in rows})
             scales[a] = {v: (i / (len(vals) - 1) if len(vals) > 1 else 0.5) for i, v in enumerate(vals)}
             for v, y in scales[a].items():
-                ax.text(axes_names.index(a), y, f" {v:g}", fontsize=7, va="center")
+                ax.text(axes_names.index(a), y, f" {v:g}", fontsize=10, va="center")
         m = np.array([r[metric] for r in rows], float)
         lo, hi = float(m.min()), float(m.max())
         cmap = plt.get_cmap("viridis")
@@ -247,12 +240,11 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
             t = (r[metric] - lo) / (hi - lo) if hi > lo else 0.5
             ys = [scales[a][r[a]] for a in axes_names[:-1]] + [t]
             ax.plot(range(4), ys, color=cmap(t), alpha=0.6, lw=1)
-        ax.text(3, 0, f" {lo:.2g}", fontsize=7, va="center")
-        ax.text(3, 1, f" {hi:.2g}", fontsize=7, va="center")
+        ax.text(3, 0, f" {lo:.2g}", fontsize=10, va="center")
+        ax.text(3, 1, f" {hi:.2g}", fontsize=10, va="center")
     ax.set_xticks(range(4), ["k", "gamma", "d", _label(metric)])
     ax.set_yticks([])
     ax.set_title(f"every run: k, gamma, d -> {_label(metric)}")
-    fig.tight_layout()
     return fig
 
 
@@ -263,10 +255,10 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
     metric rows carry ``random_<metric>``)."""
     curves = _state(curves, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    fig, axes = style.figure(1, 3, width=3.2, height=2.6)
-    for ax, axis, fixed, title in ((axes[0, 0], "d", dict(k=1, gamma=g0), f"(a) k=1, gamma {g0:g}, vary d"),
-                                   (axes[0, 1], "gamma", dict(k=1, d=d0), f"(b) k=1, d {d0}, vary gamma"),
-                                   (axes[0, 2], "k", dict(gamma=g0, d=d0), f"(c) gamma {g0:g}, d {d0}, vary k")):
+    fig, axes = style.panels(3, height=2.9)
+    for ax, axis, fixed, title in ((axes[0], "d", dict(k=1, gamma=g0), f"(a) k=1, gamma {g0:g}, vary d"),
+                                   (axes[1], "gamma", dict(k=1, d=d0), f"(b) k=1, d {d0}, vary gamma"),
+                                   (axes[2], "k", dict(gamma=g0, d=d0), f"(c) gamma {g0:g}, d {d0}, vary k")):
         sel = [r for r in select(curves, **fixed) if metric in r]
         vals = sorted({r[axis] for r in sel})
         for c, v in zip(style.sequential(len(vals), "viridis" if axis != "gamma" else "plasma"), vals):
@@ -282,8 +274,7 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
                 ax.plot([a["step"] for a in b], [a["mean"] for a in b], color=c, ls="--", lw=0.8)
         ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
         if vals:
-            ax.legend()
-    fig.tight_layout()
+            ax.legend(fontsize=8.5)
     return fig
 
 
@@ -295,8 +286,9 @@ def coverage(rows, positions, free_cells=None):
     rows = sorted(rows, key=lambda r: (r["k"], r["seed"]))
     rows = [r for r in rows if r["run_id"] in positions]
     n = max(len(rows), 1)
-    fig, axes = style.figure(1, n, width=2.4, height=2.2)
-    for ax, r in zip(axes[0], rows):
+    ncols = min(n, 4)
+    fig, axes = style.panels(n, ncols=ncols, height=style.PAGE_WIDTH / ncols + 0.3)
+    for ax, r in zip(axes, rows):
         if free_cells is not None and len(free_cells):
             for x, y in np.asarray(free_cells, float):  # maze cells are 4 x 4 units
                 ax.add_patch(Rectangle((x - 2.0, y - 2.0), 4.0, 4.0, color="0.9", lw=0, zorder=0))
@@ -305,7 +297,6 @@ def coverage(rows, positions, free_cells=None):
         cov = r.get("coverage")
         ax.set(title=f"k={r['k']}" + (f": {100 * cov:.0f} % of cells" if isinstance(cov, float) else ""),
                xticks=[], yticks=[], aspect="equal")
-    fig.tight_layout()
     return fig
 
 

@@ -19,8 +19,7 @@ def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: 
     per nominal gamma."""
     ks = sorted({r.k for r in rows})
     gammas = sorted({r.gamma for r in rows})
-    fig, axes = style.figure(1, 4, width=3.0, height=2.6)
-    axes = axes[0]
+    fig, axes = style.panels(4, height=3.1)
     ax = axes[0]
     for c, k in zip(style.sequential(len(ks)), ks):
         (r,) = _select(rows, k=k, gamma=gamma_for_k)
@@ -43,8 +42,7 @@ def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: 
         ax.legend()
     axes[2].set_yscale("log")
     r0 = rows[0]
-    fig.suptitle(f"Exact SR of {r0.env} (resolution {r0.resolution}, slip {r0.slip}, {r0.num_states} states), nominal gamma", fontsize=9)
-    fig.tight_layout()
+    fig.suptitle(f"Exact SR of {r0.env} (resolution {r0.resolution}, slip {r0.slip}, {r0.num_states} states), nominal gamma")
     return fig
 
 
@@ -66,20 +64,49 @@ def theory_bounds(checks):
     the lemma is, C_rep |lambda_{d+1}(P_A)|^k / |lambda_{d+1}(P~^pi)|; (c) sigma_{d+1}(M~) (solid)
     and the step-1 bound kappa(S) / (1 - gamma^k |lambda_{d+1}(P~^pi)|) (dashed)."""
     ds = sorted({c.d for c in checks})
-    fig, axes = style.figure(1, 3, width=3.3, height=2.8)
+    fig, axes = style.panels(3, height=3.0)
+    axes = [axes]  # axes[0][i], as the panels are indexed below
     for color, d in zip(style.sequential(len(ds)), ds):
         sel = sorted((c for c in checks if c.d == d), key=lambda c: c.k)
         k = [c.k for c in sel]
         tag = f"d={d}" + (" (d<|A|)" if sel[0].d_below_actions else "")
-        axes[0, 0].plot(k, [c.lambda_pt for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0, 0].plot(k, [c.lambda_pa**c.k for c in sel], "--", color=color)
-        axes[0, 1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0, 2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0, 2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
-    axes[0, 0].set(title="(a) |lambda_{d+1}(P~)| and |lambda_{d+1}(P_A)|^k", xlabel="k", xscale="log", yscale="log")
-    axes[0, 1].set(title="(b) lemma slack: bound / measured", xlabel="k", xscale="log", yscale="log")
-    axes[0, 2].set(title="(c) sigma_{d+1}(M~) and step-1 bound", xlabel="k", xscale="log", yscale="log")
+        axes[0][0].plot(k, [c.lambda_pt for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0][0].plot(k, [c.lambda_pa**c.k for c in sel], "--", color=color)
+        axes[0][1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0][2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0][2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
+    axes[0][0].set(title="(a) |lambda_{d+1}(P~)| and |lambda_{d+1}(P_A)|^k", xlabel="k", xscale="log", yscale="log")
+    axes[0][1].set(title="(b) lemma slack: bound / measured", xlabel="k", xscale="log", yscale="log")
+    axes[0][2].set(title="(c) sigma_{d+1}(M~) and step-1 bound", xlabel="k", xscale="log", yscale="log")
     for ax in axes[0]:
-        ax.legend()
-    fig.tight_layout()
+        ax.legend(fontsize=8.5)
+    return fig
+
+
+def spectra_records(rows) -> list[dict]:
+    """The tidy data of ``spectral_analysis_discrete``: one row per (k, nominal gamma, index i)
+    with sigma_i / sigma_1, and the point's stable rank and normalised spectral entropy."""
+    out = []
+    for r in rows:
+        sv = np.asarray(r.singular_values, float)
+        for i, s in enumerate(sv, 1):
+            out.append({"env": r.env, "k": r.k, "gamma": r.gamma, "index": i, "sigma": float(s),
+                        "sigma_over_sigma1": float(s / sv[0]), "stable_rank": r.stable_rank, "nse": r.nse})
+    return out
+
+
+def realisation_errors(rows, profile: str):
+    """Tabular FB against the exact SR (``fb_core.fb.tabular.realisation_sweep`` rows): the
+    spectral-norm error of FB's SR against d, beside sigma_{d+1}(M), the error of the best
+    rank-d approximation, one pair of lines per k."""
+    fig, (ax,) = style.panels(1, ncols=1, height=4.0)
+    fig.set_size_inches(6.0, 4.0)
+    for k in sorted({r["k"] for r in rows}):
+        sel = [r for r in rows if r["k"] == k]
+        ds = [r["d"] for r in sel]
+        ax.plot(ds, [r["error_2"] for r in sel], "o-", label=f"FB ||M^ - M||_2, k={k}")
+        ax.plot(ds, [r["sigma_d1"] for r in sel], "k--" if k == 1 else "k:", label=f"sigma_d+1(M) (best rank d), k={k}")
+    ax.set_xscale("log", base=2)
+    ax.set(xlabel="embedding dimension d", ylabel="spectral-norm error", title=f"tabular FB vs exact SR ({profile} profile)")
+    ax.legend()
     return fig

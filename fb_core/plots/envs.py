@@ -46,7 +46,8 @@ def environments(map_names, tasks: dict | None = None):
     from fb_core.maps import maze_map
 
     cols = [maze_map(name).shape[1] for name in map_names]
-    fig, axes = style.figure(1, len(map_names), width=3.0, height=3.0, gridspec_kw={"width_ratios": cols})
+    fig, axes = style.figure(1, len(map_names), width=style.PAGE_WIDTH / len(map_names), height=3.4,
+                             gridspec_kw={"width_ratios": cols})
     for ax, name in zip(axes[0], map_names):
         draw_map(ax, name)
         if tasks and name in tasks:
@@ -68,7 +69,7 @@ def map_figure(map_name: str):
 def backend_trajectories(map_name: str, trajectories: dict):
     """Trajectories (T, 2) of several backends from one start, overlaid on the map
     (``trajectories = {'torch': ..., 'ogbench': ...}``)."""
-    fig, axes = style.figure(1, 1, width=3.6, height=3.6)
+    fig, axes = style.figure(1, 1, width=5.5, height=5.5)
     ax = axes[0][0]
     draw_map(ax, map_name, title=f"{map_name}: same actions, two backends")
     styles = [dict(color="#1c7ed6", lw=1.6), dict(color="#e8590c", lw=0.8, ls="--")]
@@ -87,7 +88,7 @@ def pixel_frames(rows: dict):
     one row per renderer, one column per position."""
     names = list(rows)
     n = len(next(iter(rows.values())))
-    fig, axes = style.figure(len(names), n, width=1.6, height=1.75)
+    fig, axes = style.figure(len(names), n, width=min(2.0, style.PAGE_WIDTH / n), height=2.1)
     for r, name in enumerate(names):
         for c in range(n):
             ax = axes[r][c]

@@ -6,13 +6,20 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
+#: Figure width in inches that fills the book's content column at 1280 px (about 800 px at
+#: figure.dpi); fonts are sized so that text in a figure is at least the page's small print.
+PAGE_WIDTH = 8.0
+
 RC = {
     "figure.dpi": 100,
     "savefig.dpi": 150,
-    "font.size": 9,
-    "axes.titlesize": 9,
-    "axes.labelsize": 9,
-    "legend.fontsize": 7,
+    "font.size": 11,
+    "axes.titlesize": 11,
+    "axes.labelsize": 11,
+    "xtick.labelsize": 10,
+    "ytick.labelsize": 10,
+    "legend.fontsize": 9.5,
+    "figure.titlesize": 12,
     "axes.spines.top": False,
     "axes.spines.right": False,
     "svg.hashsalt": "fb-core",
@@ -34,6 +41,24 @@ def figure(nrows: int = 1, ncols: int = 1, *, width: float = 3.0, height: float 
     return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, **kw)
 
 
+def panels(n: int, *, ncols: int = 2, height: float = 3.0, first_wide: bool = False):
+    """A page-wide figure with `n` panels in rows of `ncols` (2 x 2 for four); with
+    first_wide, panel 0 takes the whole first row. Returns (fig, [ax0, ax1, ...]); panels
+    left over in the last row are removed."""
+    apply()
+    rest = n - 1 if first_wide else n
+    rows = (1 if first_wide else 0) + -(-rest // ncols)
+    fig = plt.figure(figsize=(PAGE_WIDTH, height * rows), layout="constrained")
+    gs = fig.add_gridspec(rows, ncols)
+    axes = []
+    if first_wide:
+        axes.append(fig.add_subplot(gs[0, :]))
+    for i in range(rest):
+        r, c = divmod(i, ncols)
+        axes.append(fig.add_subplot(gs[r + (1 if first_wide else 0), c]))
+    return fig, axes
+
+
 def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
     """An SR or Q map of the cover figures: values clipped at 0 (a truncated SVD can go
     negative), a power norm on the panel's own scale (so the immediate term of the SR does not
@@ -50,17 +75,23 @@ def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
     ax.set_yticks([])
 
 
+def _wrap(text: str, width: int) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(str(text), width))
+
+
 def cover_grid(columns, start, goal, kind: str, power: float = 0.35, extent=None):
     """The 2 x n grid of the cover figures (fig:cover_full): for each column (a mapping with
     title, label, sr, q) the SR map with a star at `start` (top) and the Q map with a star at
     `goal` (bottom); `kind` ('discrete' | 'continuous') labels the rows."""
-    fig, axes = figure(2, len(columns), width=2.5, height=2.5)
+    fig, axes = figure(2, len(columns), width=PAGE_WIDTH / max(len(columns), 1), height=PAGE_WIDTH / max(len(columns), 1) + 0.2)
     for j, col in enumerate(columns):
         for i, (grid, star, name) in enumerate(((col["sr"], start, "SR"), (col["q"], goal, "Q"))):
             ax = axes[i, j]
             heatmap_panel(ax, grid, star, power, extent=extent)
             if i == 0:
-                ax.set_title(f"{col['title']}\n{col['label']}", fontsize=7)
+                ax.set_title(f"{col['title']}\n{_wrap(col['label'], 22)}", fontsize=9.5)
             if j == 0:
                 ax.set_ylabel(f"{kind} {name}")
     fig.tight_layout()
