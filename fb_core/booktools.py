@@ -67,6 +67,20 @@ def notebook_names(root: Path = ROOT) -> list[str]:
     return names
 
 
+def _ipc_kernel_manager():
+    """A local kernel manager on IPC sockets (files in Jupyter's runtime folder) instead of
+    TCP ports on 127.0.0.1: the kernel then starts without ipykernel's warning about
+    unencrypted TCP, which would otherwise land in the `figures` log."""
+    from jupyter_client.manager import KernelManager
+
+    class IPCKernelManager(KernelManager):
+        def __init__(self, **kwargs):
+            kwargs.setdefault("transport", "ipc")
+            super().__init__(**kwargs)
+
+    return IPCKernelManager
+
+
 @dataclass(frozen=True)
 class NotebookResult:
     name: str
@@ -97,6 +111,7 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
         pm.execute_notebook(
             jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
             kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
+            kernel_manager_class=_ipc_kernel_manager(),
         )
     finally:
         if env_before is None:

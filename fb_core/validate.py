@@ -72,34 +72,80 @@ def float_list(name: str, text, low: float, high: float) -> list[float]:
     return [float_in(name, t, low, high) for t in items]
 
 
-def writable_file(name: str, path) -> Path:
-    """A file path whose folder exists (or can be created) and is writable. Creates nothing."""
-    path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    probe = parent
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if path.is_dir():
-        raise UsageError(f"invalid {name} {str(path)!r}: is a folder, give a file path")
-    if not probe.is_dir() or not os.access(probe, os.W_OK):
-        raise UsageError(f"invalid {name} {str(path)!r}: folder {str(probe)!r} is not writable")
-    return path
+def _path(name: str, value) -> Path:
+    """A path argument that is not empty and holds no NUL byte."""
+    text = str(value) if value is not None else ""
+    if not text.strip() or "\x00" in text:
+        raise UsageError(f"invalid {name} {text!r}: give a file system path")
+    return Path(text)
 
 
-def writable_dir(name: str, path) -> Path:
-    """A folder that exists and is writable, or can be created. Creates nothing."""
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"invalid {name} {str(path)!r}: exists and is not a folder")
+def _creatable_in(name: str, path: Path, shown: Path | None = None) -> Path:
+    """The nearest existing folder at or above `path`'s missing part, checked by creating (and
+    at once removing) a temporary file in it: os.access says yes for root even on read-only or
+    virtual file systems such as /proc."""
+    import tempfile
+
     probe = path
     while not probe.exists():
         if probe.parent == probe:
             break
         probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK):
-        raise UsageError(f"invalid {name} {str(path)!r}: {str(probe)!r} is not a writable folder")
+    shown = path if shown is None else shown
+    if not probe.is_dir():
+        raise UsageError(f"invalid {name} {str(shown)!r}: {str(probe)!r} is not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        raise UsageError(f"invalid {name} {str(shown)!r}: cannot write in folder {str(probe)!r} "
+                         f"({exc.strerror or exc})") from None
+    return probe
+
+
+def writable_file(name: str, path) -> Path:
+    """A file path that is not a folder, whose folder exists and accepts files. Creates nothing."""
+    raw = str(path) if path is not None else ""
+    path = _path(name, path)
+    if path.is_dir() or raw.endswith(os.sep):
+        raise UsageError(f"invalid {name} {str(path)!r}: is a folder, give a file path")
+    if path.exists() and not path.is_file():
+        raise UsageError(f"invalid {name} {str(path)!r}: exists and is not a regular file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.exists():
+        raise UsageError(f"invalid {name} {str(path)!r}: folder {str(parent)!r} does not exist")
+    _creatable_in(name, parent, path)
+    return path
+
+
+def writable_dir(name: str, path) -> Path:
+    """A folder that exists and accepts files, or can be created. Creates nothing."""
+    path = _path(name, path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"invalid {name} {str(path)!r}: exists and is not a folder")
+    _creatable_in(name, path)
+    return path
+
+
+def existing_dir(name: str, path) -> Path:
+    """A folder that exists (an input: a run store to read)."""
+    path = _path(name, path)
+    if not path.exists():
+        raise UsageError(f"invalid {name} {str(path)!r}: no such folder")
+    if not path.is_dir():
+        raise UsageError(f"invalid {name} {str(path)!r}: exists and is not a folder")
+    return path
+
+
+def readable_file(name: str, path) -> Path:
+    """A regular file that exists and can be read (an input)."""
+    path = _path(name, path)
+    if not path.exists():
+        raise UsageError(f"invalid {name} {str(path)!r}: no such file")
+    if not path.is_file():
+        raise UsageError(f"invalid {name} {str(path)!r}: not a regular file")
+    if not os.access(path, os.R_OK):
+        raise UsageError(f"invalid {name} {str(path)!r}: not readable")
     return path
 
 

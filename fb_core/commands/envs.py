@@ -128,8 +128,9 @@ def rollout_cmd(args) -> int:
     start = parse_start(args.start)
     if PointMaze(env, num_envs=1).in_wall(torch.tensor([start])).item():
         raise UsageError(f"invalid start {args.start!r}: inside a wall (or outside) of {env!r}")
-    actions = load_actions(args.actions)
+    validate.readable_file("actions", args.actions)
     out = validate.writable_file("out", args.out)
+    actions = load_actions(args.actions)
     if out.suffix != ".npy":
         raise UsageError(f"invalid out {str(out)!r}: must end in .npy")
     traj = rollout(env, backend, start, actions)

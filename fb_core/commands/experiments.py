@@ -10,6 +10,20 @@ from fb_core.errors import UsageError
 
 PROFILE_HELP = "reduced (a sparse 2-core CPU budget) or full (the paper's settings; GPU or Slurm)"
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
+#: A local sweep estimated to take longer than this on its device (three working days) says
+#: so and needs --yes before it starts.
+LONG_SWEEP_HOURS = 24.0
+
+
+def assumed_throughput(device: str) -> tuple[float, str]:
+    """Agent-updates per second assumed for a local sweep on `device`, and where it comes from:
+    on a CPU the reduced profile's (measured on the project's 2-core machines), on a GPU the
+    full profile's (one H100)."""
+    from fb_core.experiments import get_profile
+
+    if device == "cpu":
+        return get_profile("reduced").agent_updates_per_s, "the reduced profile's 2-core CPU throughput"
+    return get_profile("full").agent_updates_per_s, "the full profile's one-GPU throughput"
 
 
 def register(sub) -> None:
@@ -36,6 +50,8 @@ def register(sub) -> None:
     w.add_argument("--slurm-wait", action="store_true", help="slurm: wait for the jobs and report their outcomes")
     w.add_argument("--slurm-cluster", default="slurm",
                    help="slurm (default), or local / debug: run the same submitit path on this machine (testing)")
+    w.add_argument("--yes", action="store_true",
+                   help=f"start even when the estimate on this device exceeds {LONG_SWEEP_HOURS:g} hours")
     w.set_defaults(func=sweep_cmd)
 
     c = sub.add_parser("claims", help="the verdict on each claim of the paper from the run store")
@@ -45,12 +61,20 @@ def register(sub) -> None:
     c.set_defaults(func=claims_cmd)
 
 
-def _common(args):
+def _common(args, *, writes: bool = False):
+    """Profile, figures and run store of a command; the store must exist unless the command
+    `writes` it (sweep), where it must be a folder that can be created and written."""
     from fb_core.experiments import RunStore, default_runs_dir, figure_label, get_profile
 
     profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full")))
     only = [figure_label(n) for n in args.only] if getattr(args, "only", None) else None
-    runs_dir = validate.writable_dir("runs-dir", args.runs_dir) if args.runs_dir else default_runs_dir()
+    if args.runs_dir is not None:
+        check = validate.writable_dir if writes else validate.existing_dir
+        runs_dir = check("runs-dir", args.runs_dir)
+    else:
+        runs_dir = default_runs_dir()
+        if writes:
+            validate.writable_dir("runs-dir (default)", runs_dir)
     return profile, only, RunStore(runs_dir)
 
 
@@ -82,7 +106,7 @@ def status_cmd(args) -> int:
 def sweep_cmd(args) -> int:
     from fb_core.experiments import LocalExecutor, SlurmExecutor, InlineExecutor, sweep
 
-    profile, only, store = _common(args)
+    profile, only, store = _common(args, writes=True)
     kind = validate.choice("executor", args.executor, ("local", "slurm"))
     device = validate.choice("device", args.device, ("cpu", "cuda"))
     workers = validate.positive_int("workers", args.workers, minimum=0)
@@ -109,6 +133,16 @@ def sweep_cmd(args) -> int:
             if shutil.which("sbatch") is None:
                 raise UsageError("invalid executor 'slurm': no sbatch on this machine; run it on a Slurm "
                                  "login node, or use --slurm-cluster local to test the path here")
+    if kind == "local":
+        from fb_core.experiments import status
+
+        todo = sum(r["steps"] for r in status(profile, store, only) if r["status"] == "missing")
+        rate, source = assumed_throughput(device)
+        hours = todo / rate / 3600.0
+        if hours > LONG_SWEEP_HOURS and not args.yes:
+            raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about {hours:,.0f} hours "
+                             f"({hours / 24:,.1f} days) at {rate:g} agent-updates/s ({source}), more than "
+                             f"{LONG_SWEEP_HOURS:g} hours; add --yes to start it anyway, or see docs/running-at-scale.md")
     report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
                    log=lambda m: print(m, flush=True))
     counts = report.counts()
