@@ -110,7 +110,7 @@ def sweep_cmd(args) -> int:
     kind = validate.choice("executor", args.executor, ("local", "slurm"))
     device = validate.choice("device", args.device, ("cpu", "cuda"))
     workers = validate.positive_int("workers", args.workers, minimum=0)
-    max_pop = validate.positive_int("max-population", args.max_population) if args.max_population else None
+    max_pop = validate.positive_int("max-population", args.max_population) if args.max_population is not None else None
     if kind == "local":
         if device == "cuda":
             import torch
