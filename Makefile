@@ -1,11 +1,13 @@
 # Two commands on a fresh machine: `make book` (every figure on the reduced profile + the HTML
-# book) and `make test` (the whole test suite). Both create .venv from environment.lock first.
+# book) and `make test` (the whole test suite). Both create .venv from environment.lock first
+# and install the missing system packages (Debian's chromium, EGL/OSMesa) when they can (root
+# and apt-get); where they cannot, one line says what is missing and how to install it.
 VENV    ?= .venv
 PY      := $(VENV)/bin/python
 PROFILE ?= reduced
 export PYTHONPATH := $(CURDIR)
 
-.PHONY: venv book figures test bench lock sysdeps clean
+.PHONY: venv book figures test bench lock sysdeps sysdeps-auto clean
 
 $(VENV)/.installed: environment.lock
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -19,13 +21,17 @@ venv: $(VENV)/.installed
 sysdeps:
 	bash .ci/sysdeps
 
+# The same, as a step of `make test` and `make book`: never fails, says what it cannot install.
+sysdeps-auto:
+	@bash .ci/sysdeps --auto
+
 figures: venv
 	$(PY) cli.py figures --profile $(PROFILE)
 
-book: venv
+book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
-test: venv
+test: venv sysdeps-auto
 	$(PY) -m pytest
 
 bench: venv

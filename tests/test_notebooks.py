@@ -1,7 +1,14 @@
 """Every notebook of the book executed through papermill on the reduced profile (the same code
-path as `cli.py figures`), then the book built strictly (-W) and checked in a real browser."""
+path as `cli.py figures`), then the book built strictly (-W) and checked in a real browser at
+1280 px as a reader sees it."""
 
+import csv
+import io
+import os
 import shutil
+import sys
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -20,7 +27,7 @@ def reduced_store():
 
 
 @pytest.mark.notebook
-@pytest.mark.parametrize("name", NOTEBOOKS)
+@pytest.mark.parametrize("name", booktools.execution_order(NOTEBOOKS))  # the intro last: it shows the others
 def test_notebook_executes(name, tmp_path, reduced_store):
     # Output into book/ (what the book renders); cwd is a scratch folder so that a notebook
     # writing a stray file is caught by the check below.
@@ -30,24 +37,58 @@ def test_notebook_executes(name, tmp_path, reduced_store):
 
 
 def _executed_all():
-    for name in NOTEBOOKS:
+    for name in booktools.execution_order(NOTEBOOKS):
         if not (booktools.BOOK_DIR / f"{name}.ipynb").exists():
             booktools.execute_notebook(name, "reduced")
 
 
+def _machine_paths() -> list[str]:
+    """Absolute paths of the machine that built the book, which no page may show."""
+    from fb_core.experiments import default_runs_dir
+
+    paths = {str(booktools.ROOT), sys.prefix, str(Path(sys.executable).parent), str(default_runs_dir()),
+             tempfile.gettempdir() + os.sep}
+    home = str(Path.home())
+    if home not in ("/", ""):
+        paths.add(home + os.sep)
+    return sorted(p for p in paths if len(p) > 1)
+
+
 @pytest.mark.notebook
-def test_book_builds_strictly_and_works_in_a_browser(reduced_store):
-    if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
-        pytest.fail("chromium is missing: `make sysdeps` (or .ci/run) installs it from Debian's packages")
+def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
+    if not Path(booktools.CHROMIUM).exists():
+        pytest.fail("chromium is missing: `make test` installs it when it runs as root with apt-get; "
+                    "otherwise `sudo make sysdeps`")
     _executed_all()
     html = booktools.build_book(log=lambda m: None)
-    report = booktools.check_book_in_browser(html)
+    report = booktools.check_book_in_browser(html, width=1280)
     pages = {r["page"] for r in report}
     assert {f"book/{n}.html" for n in NOTEBOOKS} <= pages
+    machine = _machine_paths()
     for r in report:
         assert r["status"] == 200, r
         assert r["broken_images"] == [], r
         assert r["typeset"] >= r["math"], r  # every math element typeset by the local MathJax
         assert r["external_requests"] == [], r  # works offline
+        assert r["overflow"] == [] and not r["page_scrolls_sideways"], (r["page"], r["overflow"])
+        assert r["noisy"] == [], (r["page"], r["noisy"])  # no Warning or Traceback in any output
+        text = (html / r["page"]).read_text()
+        assert [p for p in machine if p in text] == [], (r["page"], [p for p in machine if p in text])
+        for link in r["csv"]:  # every data link resolves and has the columns the page names
+            assert link["status"] == 200, (r["page"], link["href"])
+            rows = list(csv.reader(io.StringIO(link["text"])))
+            assert len(rows) >= 2 and set(link["columns"]) <= set(rows[0]), (r["page"], link["href"], rows[:1])
+        if Path(r["page"]).stem in NOTEBOOKS:
+            assert r["provenance"] == 1, r["page"]  # the provenance footer
+            if r["captions"] or r["figures"]:  # a figure page: code folded, a caption and a CSV under every figure
+                assert r["code_shown"] == [], (r["page"], r["code_shown"])
+                if r["page"] != "book/intro.html":  # the intro's images are thumbnails of the others
+                    assert r["captions"] >= r["figures"] and len(r["csv"]) == r["captions"], r["page"]
     assert sum(r["images"] for r in report) >= 3
     assert sum(r["math"] for r in report) > 0
+    assert sum(len(r["csv"]) for r in report) >= 10
+    shots = booktools.screenshots(html, tmp_path, log=lambda m: None)
+    assert len(shots) == 3
+    from PIL import Image
+
+    assert all(Image.open(p).size[0] == 1280 for p in shots)

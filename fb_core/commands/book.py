@@ -11,7 +11,8 @@ def register(sub) -> None:
     p.add_argument("--only", nargs="+", metavar="NAME", help="only these notebooks (names of book/NAME.py)")
     p.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
     p.set_defaults(func=figures_cmd)
-    b = sub.add_parser("book", help="run the figures, then build the HTML book strictly (-W) into _build/html")
+    b = sub.add_parser("book", help="run the figures, build the HTML book strictly (-W) into _build/html, and "
+                                    "screenshot three pages at 1280 px into _build/screenshots")
     b.add_argument("--profile", required=True, help=PROFILE_HELP)
     b.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
     b.set_defaults(func=book_cmd)
@@ -35,8 +36,13 @@ def figures_cmd(args) -> int:
 
 
 def book_cmd(args) -> int:
-    from fb_core.booktools import build_book, run_figures
+    import time
 
+    from fb_core.booktools import build_book, run_figures, screenshots
+
+    t0 = time.perf_counter()
     run_figures(args.profile, None, log=_log, workers=_workers(args))
-    build_book(log=_log)
+    html = build_book(log=_log)
+    screenshots(html, log=_log)
+    _log(f"book (profile {args.profile}) done in {time.perf_counter() - t0:.0f} s")
     return 0
