@@ -37,12 +37,12 @@ import torch
 from fb_core.envs import CONTACT_RESIDUAL, PointMaze
 from fb_core.envs.agreement import held_random_actions, one_step_agreement, open_loop
 from fb_core.maps import MAP_NAMES
-from fb_core.booktools import provenance, show_figure, show_table
+from fb_core.booktools import provenance, show_figure, show_table, show_text
 from fb_core.plots.envs import backend_trajectories, environments
 
 # reduced: few samples, a few seconds; full: ten times more
 n_states, n_pairs = (600, 12) if profile == "reduced" else (6000, 30)
-print(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
+show_text(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
 tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
 task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": float(st[i, 1]),
               "goal_x": float(gl[i, 0]), "goal_y": float(gl[i, 1])}
@@ -78,8 +78,8 @@ show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="envir
 from fb_core.envs.ogbench_backend import measure_contact_residual
 
 c = measure_contact_residual()
-print(f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. {c['c_max']:.7f}); "
-      f"the torch model uses {CONTACT_RESIDUAL}")
+show_text(f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. "
+          f"{c['c_max']:.7f}); the torch model uses {CONTACT_RESIDUAL}")
 show_table([{"map": name, "contacts": label, "steps": count, "mean error": mean, "max error": worst}
             for name in MAP_NAMES for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items()],
            caption="one step from the same states with the same actions: max-norm distance between the backends")
@@ -125,7 +125,7 @@ from fb_core.plots.envs import pixel_frames
 xy = PointMaze("maze", num_envs=4, seed=3).pos
 ref = render_ogbench("maze", xy.double().numpy())
 ours = PixelRenderer("maze").render(xy).numpy()
-print(f"mean absolute difference over the frames: {np.abs(ours.astype(int) - ref.astype(int)).mean():.3f} of 255")
+show_text(f"mean absolute difference over the frames: {np.abs(ours.astype(int) - ref.astype(int)).mean():.3f} of 255")
 show_figure(pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours}),
             [{"frame": i, "x": float(p[0]), "y": float(p[1]),
               "mean_abs_difference": float(np.abs(ours[i].astype(int) - ref[i].astype(int)).mean())} for i, p in enumerate(xy.numpy())],

@@ -43,12 +43,12 @@ from fb_core.plots.discrete import theory_bounds
 
 s = discrete_settings(profile)
 mdp = make_grid_mdp(s.env, s.theory_resolution, s.slip)
-from fb_core.booktools import provenance, show_figure, show_table
+from fb_core.booktools import provenance, show_figure, show_table, show_text
 
 checks = check_bounds(mdp, s.theory_ks, s.theory_ds, s.theory_gamma)
 show_figure(theory_bounds(checks), checks, theory_bounds, name="theory", profile=profile, interval="exact")
-print(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} actions; "
-      f"base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k)")
+show_text(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} "
+          f"actions; base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k)")
 
 # %% [markdown]
 # Solid lines are measured, dashed lines the bounds' decay (left: the rate
@@ -57,11 +57,14 @@ print(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_state
 
 # %%
 show_table([{"k": c.k, "d": c.d, "|λ_d+1(P~)|": c.lambda_pt, "|λ_d+1(P_A)|": c.lambda_pa, "κ(S)": c.kappa_S,
-             "C_rep": c.c_rep, "lemma rhs": c.contraction_rhs, "lemma holds": c.contraction_holds,
-             "σ_d+1(M~)": c.sigma_m, "step-1 rhs": c.sigma_rhs, "step 1 holds": c.sigma_holds,
+             "C_rep": c.c_rep, "lemma rhs": c.contraction_rhs, "holds": c.contraction_holds,
              "note": ("d<|A|; " if c.d_below_actions else "") + ("S defective; " if c.defective_S else "")
-                     + ("U defective" if c.defective_U else "")} for c in checks], digits=4)
-print(claim3(checks)["evidence"])
+                     + ("U defective" if c.defective_U else "")} for c in checks], digits=3,
+           caption="Lemma 'Eigenvalue Contraction': |λ_d+1(P~)| <= C_rep |λ_d+1(P_A)|^k")
+show_table([{"k": c.k, "d": c.d, "σ_d+1(M~)": c.sigma_m, "κ(S)": c.kappa_S, "step-1 rhs": c.sigma_rhs,
+             "holds": c.sigma_holds} for c in checks], digits=4,
+           caption="Step 1 of the optimality-gap lemma: σ_d+1(M~) <= κ(S) / (1 - γ^k |λ_d+1(P~)|)")
+show_text(claim3(checks)["evidence"])
 provenance("theory", profile)
 
 # %% [markdown]

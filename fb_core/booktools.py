@@ -405,6 +405,13 @@ def describe(what) -> str:
     return what if what.endswith(".") else what + "."
 
 
+def show_text(text: str) -> None:
+    """A line of prose computed in a notebook, shown as a paragraph (not monospace output)."""
+    from IPython.display import HTML, display
+
+    display(HTML(f"<p class='fb-text'>{_html_escape(text)}</p>"))
+
+
 def show_header(label: str, profile: str) -> None:
     """The figure's runs and their status in the store, and the profile's budget, as a note."""
     from IPython.display import HTML, display
@@ -415,7 +422,7 @@ def show_header(label: str, profile: str) -> None:
     display(HTML("<p class='fb-header'>" + "<br>".join(_html_escape(x) for x in lines) + "</p>"))
 
 
-def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = T95) -> dict:
+def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = T95) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
@@ -423,7 +430,7 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     and linked from the caption, which says what is plotted (`what`), the profile, the number
     of runs and seeds found in the data and what the interval is (`interval`: text for
     seed-averaged figures, None when every run is drawn on its own, "exact" for exact
-    computations). Returns {csv, columns, png}."""
+    computations). Returns None (a notebook's last expression would otherwise print it)."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from IPython.display import HTML, display
@@ -446,9 +453,7 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
                f"data-columns='{_html_escape(','.join(cols))}'>{csv.name}</a> ({len(frame)} rows; columns "
                f"{_html_escape(', '.join(cols))}).</p>")
     display(HTML(caption))
-    info = {"csv": csv.name, "columns": cols, "png": png.name, "what": what}
-    _PAGE["figures"].append(info)
-    return info
+    _PAGE["figures"].append({"csv": csv.name, "columns": cols, "png": png.name, "what": what})
 
 
 def _fmt(v, digits: int = 3):
@@ -489,7 +494,6 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
         styler = styler.set_caption(caption)
     _PAGE["tables"] += 1
     display(styler)
-    return frame
 
 
 def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, digits: int = 3):
@@ -516,7 +520,6 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
     styler = styler.set_caption(caption or "mean over the seeds [95 % Student-t interval]")
     _PAGE["tables"] += 1
     display(styler)
-    return frame
 
 
 def show_claims(claims) -> None:
@@ -565,14 +568,14 @@ def provenance_record(name: str, profile: str, rows=None, *, title: str | None =
             "figures": list(_PAGE["figures"])}
 
 
-def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> dict:
+def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> None:
     """The provenance footer every page ends with (`provenance_record`), shown as a note and
     saved as ``book/data/NAME.provenance.json`` for the intro page's list of pages."""
     from IPython.display import HTML, display
 
     from fb_core.io import atomic_write_text
 
-    rec = provenance_record(name, profile, rows, title=title)
+    rec = provenance_record(name, profile, rows, title=title or page_title(name))
     if rec["steps"]:
         budget = (f"{'/'.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
                   f"(the paper: {rec['paper_steps']:,})")
@@ -593,7 +596,6 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
     atomic_write_text(DATA_DIR / f"{name}.provenance.json", json.dumps(rec, indent=1))
     _PAGE["figures"] = []
     _PAGE["tables"] = 0
-    return rec
 
 
 def show_overview(profile: str) -> None:

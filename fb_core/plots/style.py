@@ -6,9 +6,10 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-#: Figure width in inches that fills the book's content column at 1280 px (about 800 px at
-#: figure.dpi); fonts are sized so that text in a figure is at least the page's small print.
-PAGE_WIDTH = 8.0
+#: Figure width in inches that fills the book's content column at 1280 px (about 690 px,
+#: measured in headless Chromium, at figure.dpi 100): a figure is shown at its own size, so a
+#: font of 10 to 11 pt is 14 to 15 px, the size of the page's small print.
+PAGE_WIDTH = 6.9
 
 RC = {
     "figure.dpi": 100,
