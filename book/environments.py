@@ -49,8 +49,7 @@ task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": flo
              for name, (st, gl) in tasks.items() for i in range(len(st))]
 
 # %% [markdown]
-# **fig:environments.** The three mazes (walls grey) with a sample of random start (green)
-# and goal (red) pairs drawn by the reset protocol.
+# ## The mazes (fig:environments)
 
 # %%
 show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="environments", profile=profile,
@@ -67,7 +66,7 @@ show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="envir
 # several contacts the batched model takes the smallest push that gives each contact its
 # single-contact push along its normal: in a concave corner the per-axis maximum of the two
 # pushes, at the seam of two boxes forming a flat wall the face push alone. (The per-axis
-# maximum of all pushes, the first rule we tried, snags the ball at such seams: 2 units off
+# maximum of all pushes, the first rule we tried, snags the ball at such seams and leaves
 # MuJoCo's trajectory when sliding along a wall.) One step moves at most $0.2\sqrt{2}$, so only
 # the 3 x 3 cells around the ball can touch it.
 #

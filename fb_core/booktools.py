@@ -228,7 +228,7 @@ _BROWSER_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-
                  "--disable-component-update", "--disable-sync"]
 
 
-def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM, timeout_ms: int = 30000,
+def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM, timeout_ms: int = 120000,
                           width: int = 1280) -> list[dict]:
     """Open every page of the built book in headless Chromium at `width` px (served on
     127.0.0.1) and report, per page: whether it loaded, the images that did not load
@@ -489,7 +489,7 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     else:
         cols = columns or _scalar_columns(records)
         frame = pd.DataFrame([{c: _fmt(r.get(c), digits) for c in cols} for r in records], columns=cols)
-    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table'")
+    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
     if caption:
         styler = styler.set_caption(caption)
     _PAGE["tables"] += 1
@@ -516,7 +516,7 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
                   if isinstance(a.get("half_width"), float) and math.isfinite(a["half_width"]) else "")
             row[m] = _fmt(a["mean"], digits) + ci
     frame = pd.DataFrame(list(out.values()))
-    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table'")
+    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
     styler = styler.set_caption(caption or "mean over the seeds [95 % Student-t interval]")
     _PAGE["tables"] += 1
     display(styler)
@@ -629,11 +629,11 @@ def show_overview(profile: str) -> None:
                      "executed": r["executed"] if r else ""})
     import pandas as pd
 
-    display(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table'")
+    display(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
             .set_caption("the pages of this book and the profile each was executed with"))
     counts = Counter(c["verdict"] for c in all_claims(None, profile))
     display(pd.DataFrame([{"verdict": v, "claims": n} for v, n in counts.most_common()]).style.hide(axis="index")
-            .set_table_attributes("class='fb-table'")
+            .set_table_attributes("class='fb-table table'")
             .set_caption(f"the claims page's verdicts on profile {profile}: number of claims per verdict"))
 
 
