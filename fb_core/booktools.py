@@ -44,7 +44,8 @@ def _toc_files(toc_path: Path) -> list[str]:
 
 def page_title(name: str) -> str:
     """The title of book/NAME.py: its first markdown heading."""
-    for line in (BOOK_DIR / f"{name}.py").read_text().splitlines():
+    src = BOOK_DIR / f"{name}.py"
+    for line in (src.read_text().splitlines() if src.exists() else []):
         if line.startswith("# # "):
             return line[4:].strip()
     return name
