@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Every run at once (fig:supplement-parallel_plot)
+# # Every run at once: parallel coordinates (fig:supplement-parallel_plot)
 #
 # **Claims 5 and 8**: parallel coordinates from $k$, $\gamma$ and $d$ to the final episodic
 # return, one line per run (each seed its own line), coloured by the return: $k = 1$ or

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Environments: Four-Rooms, Maze and Large-Maze
+# # The environments: Four-Rooms, Maze and Large-Maze (fig:environments)
 #
 # The continuous tasks are OGBench's point maze. The state is the ball's position $(x, y)$; an
 # action $a \in [-1, 1]^2$ moves it by $0.2\,a$, and MuJoCo's soft contact pushes it partly back
