@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Heatmaps of return over k x d and k x gamma (fig:k_z_gamma_heatmap)
+# # Return over k x d and k x gamma, as heatmaps (fig:k_z_gamma_heatmap)
 #
 # **Claim 10**: the best $k$ lies around 5 to 10 across moderate $\gamma$ and $d$; once
 # temporal abstraction is in, the return is less sensitive to $d$ (a) than to $\gamma$ (b),

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Discrete spectra (top row of fig:spectral_analysis)
+# # Spectra of the exact SR, discrete (fig:spectral_analysis, top row)
 #
 # The exact SR of the Four-Rooms gridworld under the uniform random policy, in the $k$-repeat
 # MDP: $M = (I - \gamma \tilde P^\pi)^{-1}$ with
