@@ -451,8 +451,8 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     what = describe(what)
     caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
                f"{_html_escape(seeds)}. Data: <a class='fb-csv' href='data/{csv.name}' download "
-               f"data-columns='{_html_escape(','.join(cols))}'>{csv.name}</a> ({len(frame)} rows; columns "
-               f"{_html_escape(', '.join(cols))}).</p>")
+               f"data-columns='{_html_escape(','.join(cols))}'>{csv.name}</a> ({len(frame)} rows, {len(cols)} columns: "
+               f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))}).</p>")
     display(HTML(caption))
     _PAGE["figures"].append({"csv": csv.name, "columns": cols, "png": png.name, "what": what})
 
@@ -465,6 +465,13 @@ def _fmt(v, digits: int = 3):
     if isinstance(v, float):
         return "" if math.isnan(v) else f"{v:.{digits}g}"
     return str(v)
+
+
+def _styled(frame):
+    """A DataFrame as a theme-styled HTML table without index; column names with spaces for
+    underscores, so that headers can wrap inside the page width."""
+    frame = frame.rename(columns=lambda c: str(c).replace("_", " "))
+    return frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
 
 
 def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3):
@@ -490,7 +497,7 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     else:
         cols = columns or _scalar_columns(records)
         frame = pd.DataFrame([{c: _fmt(r.get(c), digits) for c in cols} for r in records], columns=cols)
-    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
+    styler = _styled(frame)
     if caption:
         styler = styler.set_caption(caption)
     _PAGE["tables"] += 1
@@ -517,7 +524,7 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
                   if isinstance(a.get("half_width"), float) and math.isfinite(a["half_width"]) else "")
             row[m] = _fmt(a["mean"], digits) + ci
     frame = pd.DataFrame(list(out.values()))
-    styler = frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
+    styler = _styled(frame)
     styler = styler.set_caption(caption or "mean over the seeds [95 % Student-t interval]")
     _PAGE["tables"] += 1
     display(styler)

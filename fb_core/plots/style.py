@@ -92,7 +92,7 @@ def cover_grid(columns, start, goal, kind: str, power: float = 0.35, extent=None
             ax = axes[i, j]
             heatmap_panel(ax, grid, star, power, extent=extent)
             if i == 0:
-                ax.set_title(f"{col['title']}\n{_wrap(col['label'], 22)}", fontsize=9.5)
+                ax.set_title(f"{col['title']}\n{_wrap(col['label'], 15)}", fontsize=9.5)
             if j == 0:
                 ax.set_ylabel(f"{kind} {name}")
     fig.tight_layout()
