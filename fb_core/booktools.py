@@ -79,6 +79,14 @@ def _ipc_kernel_manager():
             kwargs.setdefault("transport", "ipc")
             super().__init__(**kwargs)
 
+        async def _async_interrupt_kernel(self) -> None:
+            # jupyter_client sends SIGINT before every shutdown; papermill shuts the kernel down
+            # idle, after the last cell, and the signal only makes the kernel log a
+            # "KeyboardInterrupt caught" error line when it lands in a message handler
+            if self.shutting_down:
+                return
+            await super()._async_interrupt_kernel()
+
     return IPCKernelManager
 
 
@@ -623,7 +631,7 @@ def show_overview(profile: str) -> None:
         for f in recs.get(n, {}).get("figures", []):
             if (DATA_DIR / f["png"]).exists():
                 thumbs.append(f"<a href='{n}.html' title='{_html_escape(page_title(n))}'>"
-                              f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}' loading='lazy'></a>")
+                              f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}'>/a>")
     style = ("<style>.fb-thumbs{display:grid;grid-template-columns:repeat(4,1fr);gap:8px;margin:0.5em 0}"
              ".fb-thumbs img{width:100%;height:120px;object-fit:contain;border:1px solid #ddd;background:#fff}</style>")
     display(HTML(style + "<div class='fb-thumbs'>" + "".join(thumbs) + "</div>" if thumbs else
