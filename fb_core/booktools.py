@@ -261,7 +261,10 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
             for rel in pages:
                 external.clear()
                 resp = page.goto(base + rel, wait_until="load", timeout=timeout_ms)
-                page.wait_for_load_state("networkidle", timeout=timeout_ms)  # index.html redirects to the root page
+                try:  # index.html redirects to the root page; on a loaded machine idleness may not come
+                    page.wait_for_load_state("networkidle", timeout=15000)
+                except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
+                    page.wait_for_load_state("load", timeout=timeout_ms)
                 n_math = page.evaluate("document.querySelectorAll('.math').length")
                 if n_math:  # MathJax 3: wait for its startup promise, then count typeset elements
                     page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise", timeout=timeout_ms)
@@ -304,7 +307,11 @@ def screenshots(html_dir: Path | None = None, out_dir: Path | None = None, pages
             for rel in pages:
                 if not (html_dir / rel).exists():
                     continue
-                page.goto(base + rel, wait_until="networkidle")
+                page.goto(base + rel, wait_until="load", timeout=120000)
+                try:
+                    page.wait_for_load_state("networkidle", timeout=15000)
+                except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
+                    pass
                 if page.evaluate("document.querySelectorAll('.math').length"):
                     page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise")
                     page.evaluate("MathJax.startup.promise")

@@ -65,25 +65,33 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
     pages = {r["page"] for r in report}
     assert {f"book/{n}.html" for n in NOTEBOOKS} <= pages
     machine = _machine_paths()
+    problems = []  # every problem of every page, so that one run lists them all
+
+    def check(ok, page, what):
+        if not ok:
+            problems.append((page, what))
+
     for r in report:
-        assert r["status"] == 200, r
-        assert r["broken_images"] == [], r
-        assert r["typeset"] >= r["math"], r  # every math element typeset by the local MathJax
-        assert r["external_requests"] == [], r  # works offline
-        assert r["overflow"] == [] and not r["page_scrolls_sideways"], (r["page"], r["overflow"])
-        assert r["noisy"] == [], (r["page"], r["noisy"])  # no Warning or Traceback in any output
-        text = (html / r["page"]).read_text()
-        assert [p for p in machine if p in text] == [], (r["page"], [p for p in machine if p in text])
+        p = r["page"]
+        check(r["status"] == 200, p, f"status {r['status']}")
+        check(r["broken_images"] == [], p, f"images that did not load: {r['broken_images']}")
+        check(r["typeset"] >= r["math"], p, "math not typeset by the local MathJax")
+        check(r["external_requests"] == [], p, f"requests leaving the machine: {r['external_requests']}")
+        check(r["overflow"] == [] and not r["page_scrolls_sideways"], p, f"wider than the page at 1280 px: {r['overflow']}")
+        check(r["noisy"] == [], p, f"Warning/Traceback in outputs: {[n[:120] for n in r['noisy']]}")
+        text = (html / p).read_text()
+        check(not [m for m in machine if m in text], p, f"paths of the build machine: {[m for m in machine if m in text]}")
         for link in r["csv"]:  # every data link resolves and has the columns the page names
-            assert link["status"] == 200, (r["page"], link["href"])
-            rows = list(csv.reader(io.StringIO(link["text"])))
-            assert len(rows) >= 2 and set(link["columns"]) <= set(rows[0]), (r["page"], link["href"], rows[:1])
-        if Path(r["page"]).stem in NOTEBOOKS:
-            assert r["provenance"] == 1, r["page"]  # the provenance footer
+            rows = list(csv.reader(io.StringIO(link["text"]))) if link["status"] == 200 else []
+            check(len(rows) >= 2 and set(link["columns"]) <= set(rows[0]), p, f"CSV {link['href']}: {link['status']}")
+        if Path(p).stem in NOTEBOOKS:
+            check(r["provenance"] == 1, p, "no provenance footer")
             if r["captions"] or r["figures"]:  # a figure page: code folded, a caption and a CSV under every figure
-                assert r["code_shown"] == [], (r["page"], r["code_shown"])
-                if r["page"] != "book/intro.html":  # the intro's images are thumbnails of the others
-                    assert r["captions"] >= r["figures"] and len(r["csv"]) == r["captions"], r["page"]
+                check(r["code_shown"] == [], p, f"code inputs not folded: {r['code_shown']}")
+                if p != "book/intro.html":  # the intro's images are thumbnails of the others
+                    check(r["captions"] >= r["figures"] and len(r["csv"]) == r["captions"], p,
+                          f"{r['figures']} figures, {r['captions']} captions, {len(r['csv'])} CSV links")
+    assert problems == [], "\n".join(f"{p}: {w}" for p, w in problems)
     assert sum(r["images"] for r in report) >= 3
     assert sum(r["math"] for r in report) > 0
     assert sum(len(r["csv"]) for r in report) >= 10
