@@ -127,13 +127,14 @@ def writable_dir(name: str, path) -> Path:
     return path
 
 
-def existing_dir(name: str, path) -> Path:
-    """A folder that exists (an input: a run store to read)."""
+def readable_dir(name: str, path) -> Path:
+    """A folder to read that may not exist yet (a run store nothing was written to reads as
+    empty), but is not a file, and is a well-formed path."""
     path = _path(name, path)
-    if not path.exists():
-        raise UsageError(f"invalid {name} {str(path)!r}: no such folder")
-    if not path.is_dir():
+    if path.exists() and not path.is_dir():
         raise UsageError(f"invalid {name} {str(path)!r}: exists and is not a folder")
+    if path.is_dir() and not os.access(path, os.R_OK | os.X_OK):
+        raise UsageError(f"invalid {name} {str(path)!r}: folder is not readable")
     return path
 
 

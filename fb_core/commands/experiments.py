@@ -62,14 +62,14 @@ def register(sub) -> None:
 
 
 def _common(args, *, writes: bool = False):
-    """Profile, figures and run store of a command; the store must exist unless the command
-    `writes` it (sweep), where it must be a folder that can be created and written."""
+    """Profile, figures and run store of a command: a store to read may be missing (it reads as
+    empty: every run missing), one the command `writes` (sweep) must be creatable and writable."""
     from fb_core.experiments import RunStore, default_runs_dir, figure_label, get_profile
 
     profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full")))
     only = [figure_label(n) for n in args.only] if getattr(args, "only", None) else None
     if args.runs_dir is not None:
-        check = validate.writable_dir if writes else validate.existing_dir
+        check = validate.writable_dir if writes else validate.readable_dir
         runs_dir = check("runs-dir", args.runs_dir)
     else:
         runs_dir = default_runs_dir()
