@@ -46,4 +46,4 @@ lock:
 	mv environment.lock.new environment.lock && rm -rf .lockvenv .lock.body
 
 clean:
-	rm -rf _build book/*.ipynb
+	rm -rf _build book/*.ipynb book/data
