@@ -72,3 +72,9 @@ display(HTML(ladder_html(by_profile, CLAIMS)))
 
 # %%
 display(HTML(rules_html()))
+
+# %%
+from fb_core.analysis import runs_table
+from fb_core.booktools import provenance
+
+provenance("claims", profile, runs_table(None, profile))
