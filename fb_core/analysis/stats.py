@@ -63,14 +63,10 @@ def select(rows: Sequence[dict], **equals) -> list[dict]:
 
 
 def welch_t(a: Sequence[float], b: Sequence[float]) -> dict:
-    """Welch's t-test of mean(a) > mean(b) (one-sided p); NaN where either has < 2 values."""
-    a = [float(v) for v in a if v is not None and math.isfinite(float(v))]
-    b = [float(v) for v in b if v is not None and math.isfinite(float(v))]
-    diff = (np.mean(a) - np.mean(b)) if a and b else math.nan
-    if len(a) < 2 or len(b) < 2:
-        return {"diff": float(diff), "t": math.nan, "p_greater": math.nan}
-    res = stats.ttest_ind(a, b, equal_var=False, alternative="greater")
-    return {"diff": float(diff), "t": float(res.statistic), "p_greater": float(res.pvalue)}
+    """Welch's t-test of mean(a) > mean(b) (one-sided p); NaN where either has < 2 values.
+    Computed by `welch` (groups without spread handled exactly, no scipy precision warning)."""
+    w = welch(a, b)
+    return {"diff": w["diff"], "t": w["t"], "p_greater": w["p_greater"]}
 
 
 def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
