@@ -142,9 +142,14 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
 def train_runs_for_book(profile: str, workers: int | None = None, log=print):
     """Train what the profile's figures need and the run store lacks (the sweep of
     fb_core.experiments, a local pool of `workers` processes, one torch thread each by default
-    on 2 cores), so that the notebooks only read the store. A no-op when all runs are done."""
-    from fb_core.experiments import LocalExecutor, sweep
+    on 2 cores), so that the notebooks only read the store. A no-op when all runs are done.
+    The repository's results bundle of the profile, if it ships one, is imported first."""
+    from fb_core.experiments import LocalExecutor, RunStore, sweep
+    from fb_core.experiments.bundle import import_shipped
 
+    # a committed results bundle (results/PROFILE.tar.gz) fills the store first: the book of
+    # that profile builds without training (stale runs in it are retrained, never used)
+    import_shipped(profile, RunStore(), log=log)
     workers = workers or max(1, min(2, os.cpu_count() or 1))
     report = sweep(profile, executor=LocalExecutor(workers=workers), log=log)
     if report.failed:
