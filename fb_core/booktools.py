@@ -557,23 +557,20 @@ def show_claims(claims) -> None:
 
 
 def _git_commit(root: Path = ROOT) -> str:
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=root, capture_output=True,
-                              text=True, timeout=10)
-        if head.returncode != 0:
-            return "unknown (not a git checkout)"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return head.stdout.strip() + (" (with uncommitted changes)" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown (git unavailable)"
+    """The checkout's commit (12 hex digits), marked when tracked files were modified."""
+    from fb_core.experiments.bundle import code_version
+
+    v = code_version(root)
+    if v["commit"] is None:
+        return "unknown (not a git checkout, or git unavailable)"
+    return v["commit"][:12] + (" (with uncommitted changes)" if v["dirty"] else "")
 
 
 def lock_hash(root: Path = ROOT) -> str:
     """The first 12 hex digits of the SHA-256 of environment.lock."""
-    import hashlib
+    from fb_core.experiments.bundle import lock_hash as full_lock_hash
 
-    return hashlib.sha256((root / "environment.lock").read_bytes()).hexdigest()[:12]
+    return (full_lock_hash(root) or "none")[:12]
 
 
 def provenance_record(name: str, profile: str, rows=None, *, title: str | None = None) -> dict:
@@ -593,7 +590,18 @@ def provenance_record(name: str, profile: str, rows=None, *, title: str | None =
             "steps": steps, "paper_steps": int(make_config("full").steps), "commit": _git_commit(),
             "environment_lock": lock_hash(),
             "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "figures": list(_PAGE["figures"])}
+            "figures": list(_PAGE["figures"]), "bundles": _bundles(runs)}
+
+
+def _bundles(run_ids) -> list[dict]:
+    """Where the page's runs came from when they were imported from a results bundle: the
+    bundle's file, commit, creation date, devices and the command that regenerates it."""
+    from fb_core.experiments import RunStore
+    from fb_core.experiments.bundle import provenance as bundle_provenance
+
+    return [{"bundle": b.get("bundle"), "commit": (b.get("code") or {}).get("commit"), "created": b.get("created"),
+             "devices": b.get("devices"), "regenerate": b.get("regenerate")}
+            for b in bundle_provenance(RunStore(), run_ids)]
 
 
 def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> None:
@@ -615,6 +623,11 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
              ("code", f"git commit <code>{_html_escape(rec['commit'])}</code>"),
              ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
              ("executed", _html_escape(rec["executed"]))]
+    for b in rec["bundles"]:
+        items.append(("runs from a results bundle",
+                      f"<code>{_html_escape(b['bundle'])}</code>, made {_html_escape(b['created'])} by commit "
+                      f"<code>{_html_escape(str(b['commit'])[:12])}</code> on {_html_escape(', '.join(b['devices'] or []))}; "
+                      f"regenerate: <code>{_html_escape(b['regenerate'])}</code>"))
     body = "".join(f"<li><b>{k}</b>: {v}</li>" for k, v in items)
     display(HTML(f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
                  f"<ul>{body}</ul></div>"))
@@ -643,7 +656,7 @@ def show_overview(profile: str) -> None:
         for f in recs.get(n, {}).get("figures", []):
             if (DATA_DIR / f["png"]).exists():
                 thumbs.append(f"<a href='{n}.html' title='{_html_escape(page_title(n))}'>"
-                              f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}'>/a>")
+                              f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}'></a>")
     style = ("<style>.fb-thumbs{display:grid;grid-template-columns:repeat(4,1fr);gap:8px;margin:0.5em 0}"
              ".fb-thumbs img{width:100%;height:120px;object-fit:contain;border:1px solid #ddd;background:#fff}</style>")
     display(HTML(style + "<div class='fb-thumbs'>" + "".join(thumbs) + "</div>" if thumbs else
