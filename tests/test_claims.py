@@ -300,6 +300,10 @@ def test_cli_exports_the_store_table_and_refuses_an_unwritable_path(tmp_path, ca
         {"claim": n, "verdict": "holds", "evidence": "stub"} for n in (1, 2, 3)])
     out = tmp_path / "sub" / "r.csv"
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
+                     "--export-results", str(out)]) == 2  # an output file's folder must exist
+    assert not out.parent.exists()
+    out.parent.mkdir()
+    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", str(out)]) == 0
     assert out.read_text().splitlines()[0].startswith("env,obs,k,gamma,d,seed,steps")
     assert cli.main(["claims", "--results", str(out)]) == 2  # an empty store: no data rows
