@@ -47,17 +47,21 @@ def test_fb_loss_and_orth_loss_match_loops():
             tot += 0.5 * o - M[g, k].diagonal().mean()
         assert float(loss[g]) == pytest.approx(float(tot), rel=1e-5)
     B = torch.randn(G, N, d)
-    lo, err = orth_loss(B)
     C = B[0] @ B[0].T
-    ref = sum(C[i, j] ** 2 for i in range(N) for j in range(N) if i != j) / (N * (N - 1)) - 2 * C.diagonal().mean()
+    off = sum(C[i, j] ** 2 for i in range(N) for j in range(N) if i != j) / (N * (N - 1))
+    ref = off - 2 * C.diagonal().mean()  # controllable_agent's form
+    lo, err = orth_loss(B, "controllable_agent")
     assert float(lo[0]) == pytest.approx(float(ref), rel=1e-5)
     assert float(err[0]) == pytest.approx(float(ref) + d, rel=1e-5)
+    lo_mm, err_mm = orth_loss(B, "metamotivo")  # Meta Motivo's: 1/2 offdiag - diag
+    assert float(lo_mm[0]) == pytest.approx(float(0.5 * off - C.diagonal().mean()), rel=1e-5)
+    assert torch.equal(err_mm, err)  # orth_error does not depend on the form
 
 
-def _agent(seeds, gammas, lrs, bound=1e5):
+def _agent(seeds, gammas, lrs, bound=1e5, **hp):
     shape = NetShape(obs_dim=9, d=4, hidden=8, ensemble=2)
     gens = [torch.Generator().manual_seed(s) for s in seeds]
-    return FBAgent(shape, AgentHParams(), gens, gamma=gammas, lr_f=lrs, lr_b=lrs, lr_actor=lrs, divergence_bound=bound)
+    return FBAgent(shape, AgentHParams(**hp), gens, gamma=gammas, lr_f=lrs, lr_b=lrs, lr_actor=lrs, divergence_bound=bound)
 
 
 def _batch(G, N, seed, agent):
@@ -83,16 +87,29 @@ def test_member_alone_equals_member_in_population():
         assert torch.equal(pop.target_flat.get(g, pop.model.flat[g])[1], alone.target_flat.get(g, alone.model.flat[g])[0])
 
 
-def test_divergence_freezes_member():
-    agent = _agent([0, 1], [0.95, 0.95], [1e-3, 1e-3], bound=1e5)
+@pytest.mark.parametrize("actor_update", ["after_f", "joint"])
+def test_divergence_freezes_member(actor_update):
+    """'joint': a member over its |Q| bound is frozen in this very update. 'after_f': |Q| is
+    known only after F's step, so F and B take that step, the actor and the targets do not;
+    every later update leaves the member unchanged."""
+    agent = _agent([0, 1], [0.95, 0.95], [1e-3, 1e-3], bound=1e5, actor_update=actor_update)
     agent.bound[1] = 1e-9  # member 1's |Q| is above this at once
     before = {g: t.detach().clone() for g, t in agent.model.flat.items()}
+    target_before = {g: t.clone() for g, t in agent.target_flat.items()}
     obs, a, nxt, noise = _batch(2, 16, 0, agent)
     _, active = agent.update(obs, a, nxt, noise, torch.ones(2, dtype=torch.bool))
     assert active.tolist() == [True, False]
     for g, t in agent.model.flat.items():
-        assert torch.equal(t[1], before[g][1])  # frozen
+        stepped = actor_update == "after_f" and g != "actor"
+        assert torch.equal(t[1], before[g][1]) != stepped, g  # frozen (or F / B stepped once)
         assert not torch.equal(t[0], before[g][0])  # trained
+    for g, t in agent.target_flat.items():
+        assert torch.equal(t[1], target_before[g][1])
+    after_first = {g: t.detach().clone() for g, t in agent.model.flat.items()}
+    obs, a, nxt, noise = _batch(2, 16, 1, agent)
+    _, active = agent.update(obs, a, nxt, noise, active)
+    for g, t in agent.model.flat.items():
+        assert torch.equal(t[1], after_first[g][1])  # frozen from then on
     # a non-finite loss also stops a member
     obs[0, 0, 0] = float("nan")
     _, active = agent.update(obs, a, nxt, noise, active)

@@ -3,18 +3,32 @@ inference live in `FBModel`, the losses and optimisers in `FBAgent`).
 
 One `FBAgent.update` is one gradient step of every active member:
 1. z_i = proj(N(0, I)) or, with probability `z_buffer_ratio`, B(s'_perm(i)) of another batch
-   state (online B, no gradient).
-2. Target T = min_k Fbar_k(s', a', z) . Bbar(s'_j), a' = mu(s', z) + clipped noise.
+   state (online B, no gradient); perm a random permutation of the batch (Meta Motivo) or,
+   legacy, independent uniform indices (`z_other_state`).
+2. Target T = agg_k Fbar_k(s', a', z) . Bbar(s'_j), a' = mu(s', z) + clipped noise, agg the
+   ensemble mean (Meta Motivo's configuration) or min (controllable_agent), `fb_target_agg`.
 3. FB loss + orth_coef * orthonormality loss (F, B, and the pixel encoder), actor loss (actor
-   only); one backward pass, separate Adam learning rates for F (and the encoder), B, actor.
+   only), separate Adam learning rates for F (and the encoder), B, actor. `actor_update`:
+   'after_f' (both references): F, B and the encoder take their Adam step first, then the
+   actor's loss is computed with the updated F (on the features computed before the step,
+   detached, as DrQ-v2 does for its encoder); 'joint' (our legacy): one backward pass, the
+   actor's loss uses F from before the step.
 4. Divergence: a member whose loss is non-finite or whose batch mean |Q| (Q = min_k F_k . z
-   at the actor's actions) exceeds its bound becomes inactive: this update and every later
-   one leaves its parameters, moments and targets unchanged.
-5. Targets of F and B: soft update with tau.
+   at the actor's actions) exceeds its bound becomes inactive: every later update leaves its
+   parameters, moments and targets unchanged, and so does this one in 'joint' mode; in
+   'after_f' mode a member stopped by its actor loss or |Q| (known only after F's step) has
+   already taken this update's F / B step, the actor's and the targets' are skipped.
+5. Targets of F and B: soft update with tau (target <- target + tau (online - target)).
 
-Goal-reaching terminations are NOT used to cut the discount: training is reward-free, the goal
-of an episode is unrelated to the z being trained, and the point keeps its dynamics after
-reaching it (gamma_i = gamma for every row).
+Goal-reaching terminations are NOT used to cut the discount: training is reward-free and the
+goal of an episode is unrelated to the z being trained. A training episode ends at its goal
+(and at the time limit) and the environment resets, but the point's dynamics do not stop
+there: from the stored s' (the true next position, before the reset) the point could move on
+as anywhere else, so bootstrapping from s' with gamma_i = gamma is right for every row. A
+k-step row that reaches the goal or the time limit within its k base steps is shorter than k
+base steps (its s' is where the episode ended; about 0.1-0.3 % of rows on the reduced
+Four-Rooms runs); it is kept with the same discount, as the references keep terminal rows of
+time limits.
 
 Every random number comes in the `noise` argument, drawn by the caller from per-member
 generators, so a member's numbers do not depend on the population around it.
@@ -27,22 +41,44 @@ from dataclasses import dataclass
 import torch
 
 from fb_core.fb.layers import project
-from fb_core.fb.losses import fb_loss, measure, measure_diag, orth_loss
+from fb_core.fb.losses import ORTH_FORMS, fb_loss, measure, measure_diag, orth_loss
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
 from fb_core.fb.optim import BatchedAdam
 
 
+FB_TARGET_AGGS = ("mean", "min")
+ACTOR_UPDATES = ("after_f", "joint")
+Z_OTHER_STATES = ("permutation", "with_replacement")
+
+
 @dataclass(frozen=True)
 class AgentHParams:
-    """Settings shared by the population (shape-free ones may differ per member as tensors)."""
+    """Settings shared by the population (shape-free ones may differ per member as tensors).
+    The defaults are Meta Motivo's conventions; fb_core/train/config.py documents each field
+    and its source (the `TrainConfig` fields of the same names)."""
 
     ensemble: int = 2
     actor_std: float = 0.2
-    actor_clip: float = 0.3
+    actor_clip: float = 0.3  # target-policy and actor-loss noise clip (both references)
     orth_coef: float = 1.0
     z_buffer_ratio: float = 0.5
     tau: float = 0.01
+    fb_target_agg: str = "mean"  # 'mean' | 'min'
+    orth_form: str = "metamotivo"  # 'metamotivo' | 'controllable_agent'
+    actor_update: str = "after_f"  # 'after_f' | 'joint'
+    straight_through: bool = True  # straight-through action clamp (False: plain clamp)
+    z_other_state: str = "permutation"  # 'permutation' | 'with_replacement'
+    f_init_gain: float = 2.0**0.5  # gain of F's orthogonal init (Meta Motivo: ReLU gain)
+    conv_init_gain: float = 2.0**0.5  # gain of the conv kernels' orthogonal init (DrQ-v2 / CA)
+
+    def __post_init__(self):
+        for name, value, valid in (("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
+                                   ("orth_form", self.orth_form, ORTH_FORMS),
+                                   ("actor_update", self.actor_update, ACTOR_UPDATES),
+                                   ("z_other_state", self.z_other_state, Z_OTHER_STATES)):
+            if value not in valid:
+                raise ValueError(f"invalid {name} {value!r}: choose from {valid}")
 
 
 class FBModel:
@@ -100,7 +136,7 @@ class FBAgent:
                  gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu"):
         self.shape, self.hp, self.device = shape, hp, torch.device(device)
         G = len(generators)
-        flat = init_params(shape, generators, device)  # group -> (G, P) leaves
+        flat = init_params(shape, generators, device, hp.f_init_gain, hp.conv_init_gain)  # group -> (G, P) leaves
         for t in flat.values():
             t.requires_grad_(True)
         self.model = FBModel(shape, flat)
@@ -134,9 +170,15 @@ class FBAgent:
                 "u_mix": uniform[:, :N], "u_perm": uniform[:, N:]}
 
     def sample_z(self, B_cols: torch.Tensor, z_normal: torch.Tensor, u_mix: torch.Tensor, u_perm: torch.Tensor) -> torch.Tensor:
-        """Training z (G, N, d): proj(normal), or with prob. z_buffer_ratio B of a batch state."""
+        """Training z (G, N, d): proj(normal), or with prob. z_buffer_ratio B of another batch
+        state. 'permutation': the other state of row i is perm(i), perm = argsort(u_perm) a
+        uniformly random permutation of the batch (Meta Motivo: next_obs[randperm(N)];
+        controllable_agent permutes obs); 'with_replacement': index floor(u_perm * N)."""
         N = B_cols.shape[1]
-        perm = (u_perm * N).long().clamp_max(N - 1)  # (G, N)
+        if self.hp.z_other_state == "permutation":
+            perm = torch.argsort(u_perm, dim=1)  # (G, N)
+        else:
+            perm = (u_perm * N).long().clamp_max(N - 1)  # (G, N)
         from_buffer = torch.gather(B_cols, 1, perm.unsqueeze(-1).expand(-1, -1, B_cols.shape[-1]))  # (G, N, d)
         use = (u_mix < self.hp.z_buffer_ratio).unsqueeze(-1)  # (G, N, 1)
         return torch.where(use, from_buffer, project(z_normal))
@@ -156,42 +198,84 @@ class FBAgent:
         augmented); action (G, N, 2); noise from `split_noise`; active (G,) bool.
         Returns (metrics: name -> (G,) detached tensors, new active mask (G,))."""
         flat = self.model.flat
-        groups = list(flat)
-        N = action.shape[1]
-        c = self.chunk_size(N)
-        if c >= self.G:
-            leaves = flat
-            metrics, ok, grads = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise)
-            grads = dict(zip(groups, grads))
-        else:
-            grads = {g: torch.empty_like(t) for g, t in flat.items()}
-            parts, oks = [], []
-            for a in range(0, self.G, c):
-                sl = slice(a, min(a + c, self.G))
-                leaves = {g: t[sl].detach().requires_grad_(True) for g, t in flat.items()}
-                target = {g: t[sl] for g, t in self.target_flat.items()}
-                m, ok_c, gr = self._chunk(leaves, target, sl, obs[sl], action[sl], next_obs[sl],
-                                          {k: v[sl] for k, v in noise.items()})
-                for g, x in zip(groups, gr):
-                    grads[g][sl] = x
-                parts.append(m)
-                oks.append(ok_c)
-            metrics = {k: torch.cat([m[k] for m in parts]) for k in parts[0]}
-            ok = torch.cat(oks)
+        joint = self.hp.actor_update == "joint"
+        groups = list(flat) if joint else [g for g in flat if g != "actor"]
+        metrics, ok, grads, carry = self._over_chunks(groups, obs, action, next_obs, noise, with_actor=joint)
         with torch.no_grad():
             new_active = active & ok
             all_active = bool(new_active.all())  # one host sync per update
             for g in groups:
                 self.opt[g].step({"flat": grads[g]}, new_active, all_active)
+        if not joint:  # the actor's step with the F just updated (both references)
+            m_actor, ok_actor, g_actor = self._actor_step(flat["actor"], *carry, noise["eps_actor"])
+            metrics.update(m_actor)
+            with torch.no_grad():
+                new_active = new_active & ok_actor
+                self.opt["actor"].step({"flat": g_actor}, new_active, bool(new_active.all()))
+        with torch.no_grad():
             tau = torch.where(new_active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))
             for g in ("F", "B"):
                 self.target_flat[g].lerp_(flat[g].detach(), tau[:, None])
         return metrics, new_active
 
-    def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise):
-        """Losses and gradients of the members in `sl` (their flat parameters `leaves`)."""
+    def _over_chunks(self, groups: list, obs, action, next_obs, noise, with_actor: bool):
+        """`_chunk` over chunks of members (`chunk_size`): (metrics, ok (G,), grads of `groups`,
+        carry = (detached features (G, N, o), z (G, N, d)))."""
+        flat = self.model.flat
+        N = action.shape[1]
+        c = self.chunk_size(N)
+        if c >= self.G:
+            leaves = {g: flat[g] for g in groups}
+            metrics, ok, gr, carry = self._chunk(leaves, self.target_flat, slice(None), obs, action, next_obs, noise,
+                                                 with_actor)
+            return metrics, ok, dict(zip(groups, gr)), carry
+        grads = {g: torch.empty_like(flat[g]) for g in groups}
+        parts, oks, carries = [], [], []
+        for a in range(0, self.G, c):
+            sl = slice(a, min(a + c, self.G))
+            leaves = {g: flat[g][sl].detach().requires_grad_(g in groups) for g in flat}
+            target = {g: t[sl] for g, t in self.target_flat.items()}
+            m, ok_c, gr, car = self._chunk(leaves, target, sl, obs[sl], action[sl], next_obs[sl],
+                                           {k: v[sl] for k, v in noise.items()}, with_actor, groups)
+            for g, x in zip(groups, gr):
+                grads[g][sl] = x
+            parts.append(m)
+            oks.append(ok_c)
+            carries.append(car)
+        metrics = {k: torch.cat([m[k] for m in parts]) for k in parts[0]}
+        carry = tuple(torch.cat([car[i] for car in carries]) for i in range(2))
+        return metrics, torch.cat(oks), grads, carry
+
+    def _actor_loss(self, p_actor: dict, p_F: dict, fo, z, eps, e_sz=None):
+        """Actor loss -mean_i min_k F_k(s_i, a_i, z_i) . z_i with a_i = noisy mu(s_i, z_i)
+        (reparameterised, clipped noise, the action clamp of `straight_through`); F's
+        parameters detached. Returns (loss (G,), q (G, N))."""
+        hp = self.hp
+        a_pi = noisy_action(actor_mean(p_actor, fo, z), eps, hp.actor_std, hp.actor_clip, hp.straight_through)
+        F_pi = forward_net({n: t.detach() for n, t in p_F.items()}, fo, a_pi, z, e_sz=e_sz)
+        q = q_value(F_pi, z, "min")  # (G, N)
+        return -q.mean(dim=1), q
+
+    def _actor_step(self, leaf: torch.Tensor, fo: torch.Tensor, z: torch.Tensor, eps: torch.Tensor):
+        """Actor gradient with the current (just updated) F: leaf (G, P_actor), fo (G, N, o)
+        detached features, z (G, N, d) -> (metrics, ok (G,), grad (G, P_actor))."""
+        p_actor = self.model.specs["actor"].views(leaf)
+        l_actor, q = self._actor_loss(p_actor, self.params["F"], fo, z, eps)
+        (grad,) = torch.autograd.grad(l_actor.sum(), [leaf])
+        with torch.no_grad():
+            abs_q = q.abs().mean(dim=1)  # (G,)
+            ok = torch.isfinite(l_actor) & (abs_q <= self.bound)
+        return {"loss_actor": l_actor.detach(), "train_mean_abs_q": abs_q}, ok, grad
+
+    def _chunk(self, leaves: dict, target_flat: dict, sl: slice, obs, action, next_obs, noise, with_actor: bool,
+               groups: list | None = None):
+        """Losses and gradients of the members in `sl` (their flat parameters `leaves`; gradients
+        of the groups `groups`, default all of `leaves`); the actor's loss too if with_actor."""
         specs = self.model.specs
+        groups = list(leaves) if groups is None else groups
         p = {g: specs[g].views(t) for g, t in leaves.items()}
+        if "actor" not in p:
+            p["actor"] = self.params["actor"] if sl == slice(None) else specs["actor"].views(self.model.flat["actor"][sl])
         target = {g: specs[g].views(t) for g, t in target_flat.items()}
         hp = self.hp
         gamma, bound = self.gamma[sl], self.bound[sl]
@@ -202,35 +286,39 @@ class FBAgent:
         with torch.no_grad():
             fn = f_next.detach()
             z = self.sample_z(backward_net(p["B"], fn), noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (G, N, d)
-            a_next = noisy_action(actor_mean(p["actor"], fn, z), noise["eps_target"], hp.actor_std, hp.actor_clip)
+            a_next = noisy_action(actor_mean(p["actor"], fn, z), noise["eps_target"], hp.actor_std, hp.actor_clip,
+                                  hp.straight_through)
             Ft = forward_net(target["F"], fn, a_next, z)  # (G, K, N, d)
             Bt = backward_net(target["B"], fn)  # (G, N, d)
-            T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
-            T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
+            if hp.fb_target_agg == "mean":  # mean_k Fbar_k . Bbar = (mean_k Fbar_k) . Bbar: one product
+                Fm = Ft.mean(dim=1, keepdim=True)  # (G, 1, N, d)
+                T, T_diag = measure(Fm, Bt)[:, 0], measure_diag(Fm, Bt)[:, 0]  # (G, N, N), (G, N)
+            else:
+                T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
+                T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
         F, e_sz = forward_net(p["F"], f_obs, action, z, return_e_sz=True)  # (G, K, N, d)
         Bn = backward_net(p["B"], f_next)  # (G, N, d)
         M = measure(F, Bn)  # (G, K, N, N)
         discount = gamma[:, None].expand(-1, N)  # (G, N)
         l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
-        l_orth, orth_err = orth_loss(Bn)
-        # actor: F's parameters and the features detached
+        l_orth, orth_err = orth_loss(Bn, hp.orth_form)
+        total = l_fb + hp.orth_coef * l_orth
         fo = f_obs.detach()
-        a_pi = noisy_action(actor_mean(p["actor"], fo, z), noise["eps_actor"], hp.actor_std, hp.actor_clip)
-        # Emb(s ++ z) does not depend on the action: reuse the FB pass's, detached
-        F_pi = forward_net({n: t.detach() for n, t in p["F"].items()}, fo, a_pi, z, e_sz=e_sz.detach())
-        q = q_value(F_pi, z, "min")  # (G, N)
-        l_actor = -q.mean(dim=1)  # (G,)
-        total = (l_fb + hp.orth_coef * l_orth + l_actor).sum()
-        grads = torch.autograd.grad(total, list(leaves.values()))
+        if with_actor:  # legacy 'joint': F from before this step; Emb(s ++ z) reused, detached
+            l_actor, q = self._actor_loss(p["actor"], p["F"], fo, z, noise["eps_actor"], e_sz=e_sz.detach())
+            total = total + l_actor
+        grads = torch.autograd.grad(total.sum(), [leaves[g] for g in groups])
         with torch.no_grad():
-            abs_q = q.abs().mean(dim=1)  # (G,)
-            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth) & torch.isfinite(l_actor) & (abs_q <= bound)
+            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth)
             metrics = {
                 "loss_fb": l_fb.detach(), "fb_offdiag": offdiag.detach(), "fb_diag": diag.detach(),
-                "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "loss_actor": l_actor.detach(),
-                "train_mean_abs_q": abs_q, "fb_mean": M.detach().mean(dim=(1, 2, 3)),
+                "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "fb_mean": M.detach().mean(dim=(1, 2, 3)),
             }
-        return metrics, ok, grads
+            if with_actor:
+                abs_q = q.abs().mean(dim=1)  # (G,)
+                ok = ok & torch.isfinite(l_actor) & (abs_q <= bound)
+                metrics.update(loss_actor=l_actor.detach(), train_mean_abs_q=abs_q)
+        return metrics, ok, grads, (fo, z)
 
     # ------------------------------------------------------------------ checkpoints
     def member_state(self, g: int) -> dict:

@@ -4,15 +4,19 @@ Notation: G members, K forward-ensemble copies, N batch rows; row i is a transit
 (s_i, a_i, s'_i) with its z_i; gamma_i the member's nominal discount (terminations are not
 cut: see fb_core/fb/agent.py).
 
-- M_k[i, j] = F_k(s_i, a_i, z_i) . B(s'_j); T[i, j] = min_k Fbar_k(s'_i, a'_i, z_i) . Bbar(s'_j)
-  with a'_i ~ pi(s'_i, z_i) (target networks, no gradient).
+- M_k[i, j] = F_k(s_i, a_i, z_i) . B(s'_j); T[i, j] = agg_k Fbar_k(s'_i, a'_i, z_i) . Bbar(s'_j)
+  with a'_i ~ pi(s'_i, z_i) (target networks, no gradient); agg = mean (Meta Motivo's
+  configuration) or min (controllable_agent), `AgentHParams.fb_target_agg`.
 - FB loss = sum_k [ 1/2 mean_{i != j} (M_k[i, j] - gamma_i T[i, j])^2 - mean_i M_k[i, i] ].
   Its minimiser satisfies F(x)^T B(y) rho(y) = P(y | x) + gamma E[Fbar(x')^T Bbar(y)] rho(y),
   i.e. M^ = F B^T diag(rho) is the successor measure of the next state under the data
-  distribution rho of the columns.
-- Orthonormality of B: C = B B^T (N x N), L_orth = mean_{i != j} C_ij^2 - 2 mean_i C_ii, an
-  unbiased estimate of ||E[B B^T] - I||_F^2 - d; we log `orth_error` = L_orth + d, the
-  estimate of ||E[B B^T] - I||_F^2 (0 when B is orthonormal under the data distribution).
+  distribution rho of the columns. (Meta Motivo's diagonal term is -mean_i (M_ii - gamma_i
+  T_ii): the same gradient, its value is higher by gamma mean_i T_ii per member.)
+- Orthonormality of B: C = B B^T (N x N). form 'controllable_agent': L_orth = mean_{i != j}
+  C_ij^2 - 2 mean_i C_ii, an unbiased estimate of ||E[B B^T] - I||_F^2 - d; form 'metamotivo'
+  (the paper's code base): half of it, 1/2 mean_{i != j} C_ij^2 - mean_i C_ii. We log
+  `orth_error`, the estimate of ||E[B B^T] - I||_F^2 (0 when B is orthonormal under the data
+  distribution), whatever the form.
 - Actor loss (TD3-style): -mean_i min_k F_k(s_i, a_i, z_i) . z_i, a_i ~ pi(s_i, z_i)
   reparameterised, F's parameters detached.
 """
@@ -45,15 +49,24 @@ def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor, M_diag: to
     return loss, offdiag.mean(dim=1), diag.mean(dim=1)
 
 
-def orth_loss(B: torch.Tensor):
+ORTH_FORMS = ("metamotivo", "controllable_agent")
+
+
+def orth_loss(B: torch.Tensor, form: str = "metamotivo"):
     """B (G, N, d) -> (loss (G,), orth_error (G,)) as in the module docstring."""
     G, N, d = B.shape
     C = B @ B.transpose(1, 2)  # (G, N, N)
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
     offdiag = (C.square().sum(dim=(-2, -1)) - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
     diag = c_diag.mean(dim=-1)  # (G,)
-    loss = offdiag - 2.0 * diag
-    return loss, loss + d
+    full = offdiag - 2.0 * diag  # controllable_agent's form
+    if form == "controllable_agent":
+        loss = full
+    elif form == "metamotivo":
+        loss = 0.5 * offdiag - diag
+    else:
+        raise ValueError(f"invalid orth form {form!r}: choose from {ORTH_FORMS}")
+    return loss, full.detach() + d
 
 
 def measure(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:

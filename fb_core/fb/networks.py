@@ -95,11 +95,24 @@ def param_specs(shape: NetShape) -> dict[str, ParamSpec]:
     return specs
 
 
-def init_params(shape: NetShape, generators: list[torch.Generator], device="cpu") -> dict[str, torch.Tensor]:
+def init_params(shape: NetShape, generators: list[torch.Generator], device="cpu", f_gain: float = 1.0,
+                conv_gain: float = 1.0) -> dict[str, torch.Tensor]:
     """group -> flat (G, P) parameters. Groups are initialised in a fixed order from each
-    member's generator (enc, F, B, actor)."""
+    member's generator (enc, F, B, actor): orthogonal weights, zero biases, LayerNorm 1 / 0.
+    f_gain scales every weight matrix of F (Meta Motivo: its ensemble layers, DenseParallel,
+    get the ReLU gain sqrt(2); controllable_agent's nn.Linear gain 1), conv_gain every conv
+    kernel of the pixel encoder (controllable_agent / DrQ-v2: sqrt(2)); B and the actor keep
+    gain 1 (both references). Scaling after the draw is what torch.nn.init.orthogonal_(gain=)
+    does, so the numbers are those of an init with that gain."""
     specs = param_specs(shape)
-    return {group: spec.init(generators, device) for group, spec in specs.items()}
+    flat = {group: spec.init(generators, device) for group, spec in specs.items()}
+    for group, gain in (("F", f_gain), ("enc", conv_gain)):
+        if group in flat and gain != 1.0:
+            views = specs[group].views(flat[group])
+            for name, _, kind, _ in specs[group].entries:
+                if kind.startswith("orthogonal"):
+                    views[name].mul_(gain)
+    return flat
 
 
 def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch.Tensor:
@@ -157,10 +170,29 @@ def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
     return torch.tanh(linear(p, "A.out", x)).squeeze(1)  # (G, N, 2)
 
 
-def noisy_action(mu: torch.Tensor, eps: torch.Tensor, std: float, clip: float) -> torch.Tensor:
-    """mu + clip(std * eps, -clip, clip), clamped to [-1, 1] (TD3-style truncated noise);
-    eps is standard normal noise of mu's shape, drawn by the caller from member generators."""
-    return (mu + (std * eps).clamp(-clip, clip)).clamp(-1.0, 1.0)
+#: Straight-through clamp bounds: both references clamp to [-1 + 1e-6, 1 - 1e-6]
+#: (TruncatedNormal._clamp, eps = 1e-6, in metamotivo/nn_models.py and controllable_agent's
+#: url_benchmark/utils.py).
+CLAMP_EPS = 1e-6
+
+
+def noisy_action(mu: torch.Tensor, eps: torch.Tensor, std: float, clip: float | None,
+                 straight_through: bool = True) -> torch.Tensor:
+    """mu + clip(std * eps, -clip, clip) (clip None: unclipped noise), kept in the action box.
+    eps is standard normal noise of mu's shape, drawn by the caller from member generators.
+
+    straight_through=True (both references' TruncatedNormal): the value is clamp(x, -1 + 1e-6,
+    1 - 1e-6) but the gradient is that of x (x - x.detach() + clamp(x).detach()), so a sample
+    that lands outside the box still passes the actor's gradient. straight_through=False (our
+    legacy): a plain clamp to [-1, 1], whose gradient is zero for every clamped sample."""
+    noise = std * eps
+    if clip is not None:
+        noise = noise.clamp(-clip, clip)
+    x = mu + noise
+    if not straight_through:
+        return x.clamp(-1.0, 1.0)
+    clamped = x.detach().clamp(-1.0 + CLAMP_EPS, 1.0 - CLAMP_EPS)
+    return x - x.detach() + clamped
 
 
 def q_value(F: torch.Tensor, z: torch.Tensor, agg: str = "min") -> torch.Tensor:

@@ -30,7 +30,7 @@ ENVS = ("four-rooms", "maze", "large-maze")
 OBS_TYPES = ("state", "pixels")
 EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "full")
-CONFIG_VERSION = 1
+CONFIG_VERSION = 2  # 2: FB conventions of Meta Motivo by default (issue 9)
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,9 @@ class TrainConfig:
     """'state': (x, y) through the RBF encoder (paper, after Touati & Ollivier 2021);
     'pixels': 64x64x3 top-down images through a DrQ-style CNN (paper, fig:ablations_extra a)."""
     k: int = 10
-    """Action repetition: one agent step = k base steps (paper default 10)."""
+    """Action repetition: one agent step = k base steps (paper default 10). A step that reaches
+    the goal or the time limit stops early, so such a row covers fewer than k base steps
+    (fb_core/fb/agent.py)."""
     max_steps: int = 1000
     """Episode time limit in BASE environment steps, the same for every k (ours: so k does not
     change the time the agent has; OGBench navigate tasks use 1000)."""
@@ -63,9 +65,11 @@ class TrainConfig:
     d: int = 100
     """Embedding dimension of F and B (paper default 100)."""
     orth_coef: float = 1.0
-    """Coefficient of the orthonormality loss of B (paper: 1.0)."""
+    """Coefficient of the orthonormality loss of B (paper: 1.0, Meta Motivo's ortho_coef = 1;
+    the loss it multiplies is set by `orth_form`)."""
     ensemble: int = 2
-    """Forward ensemble size; the target takes the min over members (paper: 2)."""
+    """Forward ensemble size (paper: 2); the FB target aggregates the members with
+    `fb_target_agg`, the actor's Q takes their min."""
     tau: float = 0.01
     """Soft target update rate for F and B, every step (reference: 0.01)."""
     z_buffer_ratio: float = 0.5
@@ -75,14 +79,60 @@ class TrainConfig:
     """Agent steps the acting z is held before resampling; also resampled at episode start
     (paper: 10)."""
 
+    # --- FB conventions (issue 9) ----------------------------------------------------------
+    # Where the two reference code bases differ, or where our first version differed from
+    # both. Default (the full profile): what Meta Motivo, the paper's code base, does
+    # (facebookresearch/metamotivo: metamotivo/fb/agent.py, metamotivo/nn_models.py, and its
+    # point-mass configuration examples/fb_train_dmc.py). controllable_agent =
+    # facebookresearch/controllable_agent url_benchmark/agent/fb_ddpg.py, url_benchmark/utils.py.
+    # `LEGACY_CONVENTIONS` below gives our version-1 choices.
+    fb_target_agg: str = "mean"
+    """Aggregate of the F ensemble in the FB target T = agg_k Fbar_k(s', a', z) . Bbar(s'_j):
+    'mean' (Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 in
+    examples/fb_train_dmc.py) | 'min' (controllable_agent: torch.min(target_M1, target_M2);
+    our legacy). The actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty
+    = 0.5 is the min for two members; controllable_agent: torch.min(Q1, Q2))."""
+    orth_form: str = "metamotivo"
+    """Orthonormality loss of B, C = B B^T over the batch: 'metamotivo' 1/2 mean_{i!=j} C_ij^2
+    - mean_i C_ii (Meta Motivo update_fb) | 'controllable_agent' mean_{i!=j} C_ij^2 - 2 mean_i
+    C_ii (fb_ddpg.py update_fb; our legacy): twice Meta Motivo's at the same orth_coef."""
+    actor_update: str = "after_f"
+    """'after_f': F, B (and the pixel encoder) take their Adam step, then the actor's loss uses
+    the updated F (both references: update_fb, then update_actor, in one update) | 'joint':
+    one backward pass, the actor's loss with F from before this step (our legacy)."""
+    f_init_gain: str = "relu"
+    """Gain of the orthogonal init of F's weights: 'relu' sqrt(2) (Meta Motivo: weight_init
+    gives its parallel ensemble layers, DenseParallel, calculate_gain('relu')) | 'linear' 1
+    (controllable_agent: nn.Linear, orthogonal gain 1; our legacy). B and the actor: gain 1
+    in both references."""
+    conv_init_gain: str = "relu"
+    """Gain of the orthogonal init of the pixel encoder's convolutions: 'relu' sqrt(2)
+    (controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2; Meta Motivo has no image
+    encoder) | 'linear' 1 (our legacy)."""
+    action_clamp: str = "straight_through"
+    """Clamp of noisy actions to the box (acting, target policy, actor's loss):
+    'straight_through' the value clamp(x, -1 + 1e-6, 1 - 1e-6), the gradient of x (both
+    references' TruncatedNormal._clamp) | 'plain' torch.clamp to [-1, 1] (our legacy: a clamped
+    sample passes no gradient to the actor)."""
+    acting_noise: str = "unclipped"
+    """Exploration noise when collecting data: 'unclipped' mu + actor_std * eps (both
+    references act with dist.sample(), clip = None) | 'clipped' noise clipped to +-actor_clip
+    (our legacy)."""
+    z_other_state: str = "permutation"
+    """The training z of a row drawn from the buffer is proj(B(s')) of another batch state:
+    'permutation' of the batch (Meta Motivo: next_obs[randperm]; controllable_agent permutes
+    obs instead of next_obs) | 'with_replacement' uniform indices (our legacy)."""
+
     # --- networks ------------------------------------------------------------------------
     hidden: int = 256
     """Width h of F, B and actor (paper: [256, 256]; see the module docstring for the
     reading; reduced: 64)."""
     actor_std: float = 0.2
-    """Std of the actor's exploration/target noise (reference: 0.2)."""
+    """Std of the actor's Gaussian noise when acting, in the target policy and in the actor's
+    loss (reference: 0.2, Meta Motivo's actor_std and controllable_agent's stddev_schedule)."""
     actor_clip: float = 0.3
-    """Clip of the actor noise (reference: 0.3)."""
+    """Clip of the target-policy and actor-loss noise (reference: 0.3, stddev_clip in both);
+    acting noise is clipped only if `acting_noise` = 'clipped'."""
     cnn_channels: int = 32
     """Channels of each of the 4 conv layers of the pixel encoder (reference, DrQ-v2: 32)."""
     aug_pad: int = 4
@@ -134,6 +184,30 @@ class TrainConfig:
         validate_config(self)
 
 
+#: Our version-1 conventions (before issue 9): `make_config(..., **LEGACY_CONVENTIONS)`.
+LEGACY_CONVENTIONS = dict(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
+                          f_init_gain="linear", conv_init_gain="linear", action_clamp="plain",
+                          acting_noise="clipped", z_other_state="with_replacement")
+#: The choices of each convention field (the first: Meta Motivo's, the full profile's default).
+CONVENTION_CHOICES = dict(fb_target_agg=("mean", "min"), orth_form=("metamotivo", "controllable_agent"),
+                          actor_update=("after_f", "joint"), f_init_gain=("relu", "linear"),
+                          conv_init_gain=("relu", "linear"), action_clamp=("straight_through", "plain"),
+                          acting_noise=("unclipped", "clipped"),
+                          z_other_state=("permutation", "with_replacement"))
+INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
+
+
+def agent_hparams(cfg: "TrainConfig"):
+    """The agent's settings (fb_core.fb.agent.AgentHParams) of a config."""
+    from fb_core.fb.agent import AgentHParams
+
+    return AgentHParams(ensemble=cfg.ensemble, actor_std=cfg.actor_std, actor_clip=cfg.actor_clip,
+                        orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
+                        fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
+                        straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
+                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain])
+
+
 # Fields in which members of one population may differ.
 MEMBER_FIELDS = ("seed", "k", "gamma", "lr_f", "lr_b", "lr_actor", "divergence_bound")
 
@@ -143,6 +217,8 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("env", cfg.env, ENVS)
     validate.choice("obs", cfg.obs, OBS_TYPES)
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
+    for name, choices in CONVENTION_CHOICES.items():
+        validate.choice(name, getattr(cfg, name), choices)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
                  "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):

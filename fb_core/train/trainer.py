@@ -6,7 +6,8 @@ Per agent step (all members at once):
 1. acting z: held for `z_hold` agent steps, redrawn at episode start; drawn like the training
    z (proj(N(0, I)), or with prob. `z_buffer_ratio` B of a random replay state);
 2. actions: uniform random during the `warmup_steps` first agent steps, then the actor's mean
-   plus clipped Gaussian noise (std `actor_std`, clip `actor_clip`);
+   plus Gaussian noise (std `actor_std`; unclipped as in both references, or clipped to
+   `actor_clip` if `acting_noise` = 'clipped'), clamped to the box (`action_clamp`);
 3. one k-repeat environment step per environment; the transition (s, a, s') goes to the
    member's replay (s' = the true next position, before any auto-reset);
 4. after warm-up, one gradient step (`FBAgent.update`) on `batch_size` replay transitions.
@@ -30,12 +31,12 @@ import time
 import torch
 
 from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
-from fb_core.fb.agent import AgentHParams, FBAgent
+from fb_core.fb.agent import FBAgent
 from fb_core.fb.buffer import PopulationReplay
 from fb_core.fb.layers import project
 from fb_core.fb.networks import NetShape, backward_net, noisy_action
 from fb_core.io import atomic_torch_save, atomic_write_json, atomic_write_text
-from fb_core.train.config import TrainConfig, config_to_dict
+from fb_core.train.config import TrainConfig, agent_hparams, config_to_dict
 from fb_core.train.diagnostics import compute_diagnostics
 from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes
 
@@ -109,8 +110,7 @@ class PopulationTrainer:
         self.feat = Featurizer(c, self.device)
         self.shape = NetShape(obs_dim=self.feat.obs_dim, d=c.d, hidden=c.hidden, ensemble=c.ensemble,
                               pixels=c.obs == "pixels", pixel_size=c.pixel_size, cnn_channels=c.cnn_channels)
-        hp = AgentHParams(ensemble=c.ensemble, actor_std=c.actor_std, actor_clip=c.actor_clip, orth_coef=c.orth_coef,
-                          z_buffer_ratio=c.z_buffer_ratio, tau=c.tau)
+        hp = agent_hparams(c)
         init_gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _INIT)) for cfg in self.cfgs]
         self.agent = FBAgent(self.shape, hp, init_gens, gamma=[x.gamma for x in self.cfgs],
                              lr_f=[x.lr_f for x in self.cfgs], lr_b=[x.lr_b for x in self.cfgs],
@@ -193,7 +193,8 @@ class PopulationTrainer:
             action = (u_act * 2.0 - 1.0).float()
         else:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
-            action = noisy_action(mu, eps, c.actor_std, c.actor_clip)
+            clip = c.actor_clip if c.acting_noise == "clipped" else None
+            action = noisy_action(mu, eps, c.actor_std, clip, c.action_clamp == "straight_through")
         a_cpu = action.cpu()
         nxt, final, done = [], [], []
         for g, env in enumerate(self.envs):
