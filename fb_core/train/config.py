@@ -33,6 +33,13 @@ PROFILES = ("reduced", "full")
 CONFIG_VERSION = 2  # 2: FB conventions of Meta Motivo by default (issue 9)
 
 
+def _convention(what: str, **choices: str) -> dict:
+    """Field metadata of an FB convention: what it is, and its choices (the first is the default
+    of the full profile, Meta Motivo's) with their sources. The last choice is our version-1
+    convention. Read by fb_core/analysis/hyperparameters.py (the book's conventions table)."""
+    return {"convention": what, "choices": dict(choices)}
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Everything that defines one training run (flat, so `dataclasses.replace` is easy)."""
@@ -86,42 +93,47 @@ class TrainConfig:
     # point-mass configuration examples/fb_train_dmc.py). controllable_agent =
     # facebookresearch/controllable_agent url_benchmark/agent/fb_ddpg.py, url_benchmark/utils.py.
     # `LEGACY_CONVENTIONS` below gives our version-1 choices.
-    fb_target_agg: str = "mean"
-    """Aggregate of the F ensemble in the FB target T = agg_k Fbar_k(s', a', z) . Bbar(s'_j):
-    'mean' (Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 in
-    examples/fb_train_dmc.py) | 'min' (controllable_agent: torch.min(target_M1, target_M2);
-    our legacy). The actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty
-    = 0.5 is the min for two members; controllable_agent: torch.min(Q1, Q2))."""
-    orth_form: str = "metamotivo"
-    """Orthonormality loss of B, C = B B^T over the batch: 'metamotivo' 1/2 mean_{i!=j} C_ij^2
-    - mean_i C_ii (Meta Motivo update_fb) | 'controllable_agent' mean_{i!=j} C_ij^2 - 2 mean_i
-    C_ii (fb_ddpg.py update_fb; our legacy): twice Meta Motivo's at the same orth_coef."""
-    actor_update: str = "after_f"
-    """'after_f': F, B (and the pixel encoder) take their Adam step, then the actor's loss uses
-    the updated F (both references: update_fb, then update_actor, in one update) | 'joint':
-    one backward pass, the actor's loss with F from before this step (our legacy)."""
-    f_init_gain: str = "relu"
-    """Gain of the orthogonal init of F's weights: 'relu' sqrt(2) (Meta Motivo: weight_init
-    gives its parallel ensemble layers, DenseParallel, calculate_gain('relu')) | 'linear' 1
-    (controllable_agent: nn.Linear, orthogonal gain 1; our legacy). B and the actor: gain 1
-    in both references."""
-    conv_init_gain: str = "relu"
-    """Gain of the orthogonal init of the pixel encoder's convolutions: 'relu' sqrt(2)
-    (controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2; Meta Motivo has no image
-    encoder) | 'linear' 1 (our legacy)."""
-    action_clamp: str = "straight_through"
-    """Clamp of noisy actions to the box (acting, target policy, actor's loss):
-    'straight_through' the value clamp(x, -1 + 1e-6, 1 - 1e-6), the gradient of x (both
-    references' TruncatedNormal._clamp) | 'plain' torch.clamp to [-1, 1] (our legacy: a clamped
-    sample passes no gradient to the actor)."""
-    acting_noise: str = "unclipped"
-    """Exploration noise when collecting data: 'unclipped' mu + actor_std * eps (both
-    references act with dist.sample(), clip = None) | 'clipped' noise clipped to +-actor_clip
-    (our legacy)."""
-    z_other_state: str = "permutation"
-    """The training z of a row drawn from the buffer is proj(B(s')) of another batch state:
-    'permutation' of the batch (Meta Motivo: next_obs[randperm]; controllable_agent permutes
-    obs instead of next_obs) | 'with_replacement' uniform indices (our legacy)."""
+    fb_target_agg: str = field(default="mean", metadata=_convention(
+        "FB target: aggregate of the F ensemble in T = agg_k Fbar_k(s', a', z) . Bbar(s'_j); the "
+        "actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty = 0.5 is the min "
+        "for two members; controllable_agent: torch.min(Q1, Q2))",
+        mean="Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 "
+             "(examples/fb_train_dmc.py)",
+        min="controllable_agent: torch.min(target_M1, target_M2) (fb_ddpg.py update_fb); our version 1"))
+    orth_form: str = field(default="metamotivo", metadata=_convention(
+        "Orthonormality loss of B, C = B B^T over the batch",
+        metamotivo="Meta Motivo update_fb: 1/2 mean_{i!=j} C_ij^2 - mean_i C_ii",
+        controllable_agent="controllable_agent update_fb: mean_{i!=j} C_ij^2 - 2 mean_i C_ii, twice "
+                           "Meta Motivo's at the same orth_coef; our version 1"))
+    actor_update: str = field(default="after_f", metadata=_convention(
+        "Order of the actor's update within one update step",
+        after_f="both references (update_fb, then update_actor): F, B and the pixel encoder take "
+                "their Adam step, then the actor's loss uses the updated F",
+        joint="one backward pass, the actor's loss with F from before the step; our version 1"))
+    f_init_gain: str = field(default="relu", metadata=_convention(
+        "Gain of the orthogonal init of F's weights (B and the actor: gain 1 in both references)",
+        relu="sqrt(2): Meta Motivo's weight_init gives its parallel ensemble layers (DenseParallel) "
+             "calculate_gain('relu')",
+        linear="1: controllable_agent (nn.Linear, orthogonal_ with gain 1); our version 1"))
+    conv_init_gain: str = field(default="relu", metadata=_convention(
+        "Gain of the orthogonal init of the pixel encoder's convolutions (Meta Motivo has none)",
+        relu="sqrt(2): controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2",
+        linear="1: our version 1"))
+    action_clamp: str = field(default="straight_through", metadata=_convention(
+        "Clamp of noisy actions to the box (acting, target policy, actor's loss)",
+        straight_through="both references (TruncatedNormal._clamp): the value clamp(x, -1 + 1e-6, "
+                         "1 - 1e-6), the gradient of x, so clamped samples still train the actor",
+        plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1"))
+    acting_noise: str = field(default="unclipped", metadata=_convention(
+        "Exploration noise when collecting data (target-policy and actor-loss noise: clipped to "
+        "actor_clip in both references)",
+        unclipped="both references act with dist.sample(), clip = None: mu + actor_std * eps",
+        clipped="noise clipped to +-actor_clip; our version 1"))
+    z_other_state: str = field(default="permutation", metadata=_convention(
+        "The other batch state whose B gives a training z (share z_buffer_ratio of the rows)",
+        permutation="a random permutation of the batch: Meta Motivo sample_mixed_z, "
+                    "B(next_obs[randperm]) (controllable_agent permutes obs instead of next_obs)",
+        with_replacement="independent uniform indices; our version 1"))
 
     # --- networks ------------------------------------------------------------------------
     hidden: int = 256
@@ -184,16 +196,12 @@ class TrainConfig:
         validate_config(self)
 
 
-#: Our version-1 conventions (before issue 9): `make_config(..., **LEGACY_CONVENTIONS)`.
-LEGACY_CONVENTIONS = dict(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
-                          f_init_gain="linear", conv_init_gain="linear", action_clamp="plain",
-                          acting_noise="clipped", z_other_state="with_replacement")
-#: The choices of each convention field (the first: Meta Motivo's, the full profile's default).
-CONVENTION_CHOICES = dict(fb_target_agg=("mean", "min"), orth_form=("metamotivo", "controllable_agent"),
-                          actor_update=("after_f", "joint"), f_init_gain=("relu", "linear"),
-                          conv_init_gain=("relu", "linear"), action_clamp=("straight_through", "plain"),
-                          acting_noise=("unclipped", "clipped"),
-                          z_other_state=("permutation", "with_replacement"))
+#: The FB convention fields -> their choices and sources (field metadata, see `_convention`).
+CONVENTION_CHOICES = {f.name: tuple(f.metadata["choices"]) for f in dataclasses.fields(TrainConfig)
+                      if "convention" in f.metadata}
+#: Our version-1 conventions (before issue 9), the last choice of each field:
+#: `make_config(..., **LEGACY_CONVENTIONS)` gives version 1's numbers bit for bit.
+LEGACY_CONVENTIONS = {name: choices[-1] for name, choices in CONVENTION_CHOICES.items()}
 INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
 
 

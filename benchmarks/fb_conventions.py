@@ -1,0 +1,97 @@
+#!/usr/bin/env python
+"""What the FB conventions of issue 9 change, measured once (reduced profile).
+
+Trains, at the reduced profile's settings, Four-Rooms k in {1, 10} x nominal gamma in
+{0.95, 0.999} x seeds {0, 1, 2} twice: with our version-1 conventions
+(`fb_core.train.config.LEGACY_CONVENTIONS`, every legacy option on) and with the new defaults
+(Meta Motivo's conventions) - 24 runs, one population per arm, one worker process per arm.
+The "new" runs at gamma 0.95 are exactly the runs of
+    python cli.py train --env four-rooms --k 1,10 --gamma 0.95 --seed 0,1,2 --profile reduced --json
+Writes the per-run summaries and the per-(arm, k, gamma) means to
+fb_core/experiments/data/fb_conventions.json (read by the hyperparameter page).
+
+Decision rules, written before the numbers were seen:
+- reduced profile's conventions: keep Meta Motivo's (the full profile's) unless the legacy arm
+  is better on the done-when metric (mean success at k = 10, gamma 0.95) with a Welch 95 %
+  interval of (legacy - new) entirely above 0; otherwise keep them ("not worse" is not
+  claimed: with 3 seeds the interval is wide).
+- issue 9's done-when on the new arm at gamma 0.95 (means of 3 seeds): success(k = 10) -
+  success(k = 1) >= 0.2 and success(k = 10) - random success(k = 10) >= 0.15.
+
+    nice -n 5 python benchmarks/fb_conventions.py [--out /tmp/fb_conventions_runs] [--workers 2]
+Heavy (about 15-25 minutes on a shared 2-core CPU): run it once, on nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+KS, GAMMAS, SEEDS = (1, 10), (0.95, 0.999), (0, 1, 2)
+ARMS = ("legacy", "new")
+COMMAND = "nice -n 5 python benchmarks/fb_conventions.py"
+
+
+def arm_configs(arm: str, steps: int | None = None):
+    from fb_core.train.config import LEGACY_CONVENTIONS, make_config
+
+    over = dict(LEGACY_CONVENTIONS) if arm == "legacy" else {}
+    if steps is not None:  # smoke test only
+        over.update(steps=steps, eval_interval=steps, checkpoint_interval=steps, warmup_steps=50, eval_episodes=4)
+    return [make_config("reduced", env="four-rooms", k=k, gamma=g, seed=s, **over)
+            for k in KS for g in GAMMAS for s in SEEDS]
+
+
+def _train_arm(arm: str, out: str, steps: int | None = None) -> list[dict]:
+    import torch
+
+    torch.set_num_threads(1)
+    from fb_core.train.api import train_runs
+
+    cfgs = arm_configs(arm, steps)
+    dirs = [Path(out) / arm / f"k{c.k}-g{c.gamma:g}-s{c.seed}" for c in cfgs]
+    t0 = time.perf_counter()
+    summaries = train_runs(cfgs, dirs, progress=False, log=lambda m: print(f"[{arm}] {m}", flush=True))
+    print(f"[{arm}] done in {time.perf_counter() - t0:.0f} s", flush=True)
+    keys = ("k", "gamma", "seed", "success_rate", "random_success_rate", "coverage", "stable_rank",
+            "spectral_entropy", "diverged", "orth_error", "mean_abs_q", "wall_s", "agent_updates_per_s")
+    return [{"arm": arm, **{k: s.get(k) for k in keys}} for s in summaries]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="/tmp/fb_conventions_runs", help="run folders (resumable)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (at most 2 arms)")
+    ap.add_argument("--steps", type=int, default=None, help="smoke test only: fewer updates")
+    ap.add_argument("--data", default=str(ROOT / "fb_core/experiments/data/fb_conventions.json"))
+    args = ap.parse_args(argv)
+    from fb_core.analysis.hyperparameters import summarise_conventions
+    from fb_core.io import atomic_write_json
+
+    t0 = time.perf_counter()
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(max(1, min(args.workers, len(ARMS)))) as pool:
+        parts = pool.starmap(_train_arm, [(arm, args.out, args.steps) for arm in ARMS])
+    runs = [r for part in parts for r in part]
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    data = {"command": COMMAND, "commit": commit, "profile": "reduced", "env": "four-rooms",
+            "ks": list(KS), "gammas": list(GAMMAS), "seeds": list(SEEDS),
+            "wall_s": time.perf_counter() - t0, "load_average": list(os.getloadavg()), "runs": runs}
+    data["summary"] = summarise_conventions(data)
+    Path(args.data).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(Path(args.data), data)
+    print(json.dumps(data["summary"], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
