@@ -75,3 +75,32 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     assert res[12]["verdict"] == "not testable at this budget"  # no image runs
     assert res[5]["verdict"] == "holds"  # the synthetic target favours k = 10 over k = 1
     assert "k=10" in res[5]["evidence"]
+
+
+def test_conventions_table_lists_every_convention_with_its_source():
+    """Every FB convention field of the trainer's config appears with all its choices, each with
+    a source; the full profile uses Meta Motivo's (the first) choice; the effect table reads the
+    committed measurement."""
+    import dataclasses
+
+    from fb_core.analysis.hyperparameters import (conventions_effect_markdown, conventions_markdown,
+                                                  conventions_table, load_conventions_measurement)
+    from fb_core.train.config import CONVENTION_CHOICES, LEGACY_CONVENTIONS, TrainConfig
+
+    rows = conventions_table()
+    fields = [f.name for f in dataclasses.fields(TrainConfig) if "convention" in f.metadata]
+    assert len(fields) >= 8 and {r["field"] for r in rows} == set(fields) == set(CONVENTION_CHOICES)
+    for name in fields:
+        mine = [r for r in rows if r["field"] == name]
+        assert [r["choice"] for r in mine] == list(CONVENTION_CHOICES[name])
+        assert all(r["source"] and r["what"] for r in mine)
+        assert [r["full"] for r in mine] == [True] + [False] * (len(mine) - 1)  # Meta Motivo's
+        assert sum(r["reduced"] for r in mine) == 1
+        assert LEGACY_CONVENTIONS[name] == mine[-1]["choice"]
+    assert "Meta Motivo" in conventions_markdown(rows)
+    m = load_conventions_measurement()
+    assert m is not None, "commit fb_core/experiments/data/fb_conventions.json (benchmarks/fb_conventions.py)"
+    assert len(m["runs"]) == 2 * len(m["ks"]) * len(m["gammas"]) * len(m["seeds"])
+    text = conventions_effect_markdown(m)
+    cell = m["summary"]["cells"][0]
+    assert f"{cell['success_rate']:.3f}" in text and m["commit"] in text

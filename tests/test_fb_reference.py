@@ -90,10 +90,12 @@ def _population(conv: dict, pixels: bool = False, saturate: bool = True, **hp):
     return agent
 
 
-def _reference(agent: FBAgent, g: int, conv: dict) -> ReferenceFB:
+def _reference(agent: FBAgent, g: int, conv: dict, gamma=None, lrs=None) -> ReferenceFB:
     s, hp = agent.shape, agent.hp
-    ref = ReferenceFB(s.feat_dim, s.d, s.hidden, s.ensemble, gamma=GAMMAS[g], lr_f=LRS[g], lr_b=LRS[g] / 2,
-                      lr_actor=LRS[g] * 2, tau=hp.tau, orth_coef=hp.orth_coef, z_ratio=hp.z_buffer_ratio,
+    gamma = GAMMAS[g] if gamma is None else gamma
+    lr_f, lr_b, lr_actor = (LRS[g], LRS[g] / 2, LRS[g] * 2) if lrs is None else lrs
+    ref = ReferenceFB(s.feat_dim, s.d, s.hidden, s.ensemble, gamma=gamma, lr_f=lr_f, lr_b=lr_b,
+                      lr_actor=lr_actor, tau=hp.tau, orth_coef=hp.orth_coef, z_ratio=hp.z_buffer_ratio,
                       std=hp.actor_std, clip=hp.actor_clip, pixels_channels=s.cnn_channels if s.pixels else None,
                       **{**dict(fb_target_agg="mean", orth_form="metamotivo", actor_update="after_f",
                                 straight_through=True, z_other_state="permutation"), **conv})
@@ -147,6 +149,39 @@ def test_population_equals_reference_member_by_member(case, updates):
                 assert float(metrics[key][g]) == pytest.approx(out[key], rel=2e-4, abs=2e-4), (key, g, step)
     for g, ref in enumerate(refs):
         assert_member_equal(ref, agent, g, atol=2e-5 * updates)
+
+
+@pytest.mark.parametrize("legacy", [False, True], ids=["metamotivo", "legacy"])
+def test_trainer_members_with_different_k_equal_reference(tmp_path, legacy):
+    """Inside the trainer (its own data collection, replay sampling and noise), members with
+    k = 1 and k = 10, different seeds, gammas and learning rates: the reference fed the
+    batches and noise the trainer hands to `FBAgent.update` ends with the same parameters."""
+    from fb_core.train.config import LEGACY_CONVENTIONS
+    from fb_core.train.trainer import PopulationTrainer
+
+    small = dict(steps=3, warmup_steps=30, eval_interval=3, checkpoint_interval=3, batch_size=16, eval_episodes=2,
+                 diag_batch=16, hidden=16, d=6, rbf_per_axis=5, **(LEGACY_CONVENTIONS if legacy else {}))
+    cfgs = [make_config("reduced", k=1, gamma=0.95, seed=0, lr_f=1e-3, **small),
+            make_config("reduced", k=10, gamma=0.99, seed=4, lr_b=1e-3, lr_actor=2e-3, **small)]
+    trainer = PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
+    agent, real, refs = trainer.agent, trainer.agent.update, []
+    conv = LEGACY if legacy else MM
+
+    def spy(obs, action, nxt, noise, active):
+        if not refs:
+            refs.extend(_reference(agent, g, conv, c.gamma, (c.lr_f, c.lr_b, c.lr_actor)) for g, c in enumerate(cfgs))
+        for g, ref in enumerate(refs):
+            ref.update(obs[g], action[g], nxt[g], _member_noise(noise, g))
+        return real(obs, action, nxt, noise, active)
+
+    agent.update = spy
+    for _ in range(cfgs[0].warmup_steps + cfgs[0].steps):
+        trainer.collect()
+        if trainer.agent_step > cfgs[0].warmup_steps:
+            trainer.update()
+    assert trainer.step == 3 and len(refs) == 2
+    for g, ref in enumerate(refs):
+        assert_member_equal(ref, agent, g, atol=1e-4)
 
 
 def test_the_action_clamp_passes_the_gradient():

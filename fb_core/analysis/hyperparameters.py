@@ -172,7 +172,7 @@ def conventions_table(measurement: dict | None = None) -> list[dict]:
         for choice, source in f.metadata["choices"].items():
             rows.append({"field": f.name, "what": f.metadata["convention"], "choice": choice, "source": source,
                          "full": getattr(full, f.name) == choice, "reduced": getattr(reduced, f.name) == choice,
-                         "reduced_reason": REDUCED.reasons.get("conventions", "")})
+                         "reduced_reason": REDUCED.conventions})
     return rows
 
 
@@ -185,6 +185,9 @@ def conventions_markdown(rows=None) -> str:
         last = r["field"]
         lines.append(f"| {name} | `{r['choice']}` | {r['source']} | {'yes' if r['full'] else ''} | "
                      f"{'yes' if r['reduced'] else ''} |")
+    full_why = FULL.conventions
+    if rows and (full_why or rows[0]["reduced_reason"]):
+        lines += ["", f"Full profile: {full_why}", "", f"Reduced profile: {rows[0]['reduced_reason']}"]
     return "\n".join(lines)
 
 

@@ -59,6 +59,7 @@ class Profile:
     figure_defaults: Mapping  # the paper's defaults for this profile (k, gamma, d, env, obs)
     overrides: Mapping = field(default_factory=lambda: _ro({}))  # applied to every run
     reasons: Mapping = field(default_factory=lambda: _ro({}))  # deviation from full -> why
+    conventions: str = ""  # why this profile's FB conventions (fb_core.train.config, issue 9) are what they are
     max_population: int = 64  # largest population trained as one batched model
     agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
 
@@ -86,6 +87,8 @@ FULL = Profile(
     train_profile="full",
     description="full: the paper's settings (appendix table), 1e6 gradient steps, five seeds",
     budget="one H100 (about 12-24 GPU-hours) or a Slurm cluster; see docs/running-at-scale.md",
+    conventions=("Meta Motivo's, the paper's code base (the first choice of every convention field): the "
+                 "paper takes its hyperparameters and its z sampling from Meta Motivo"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
                              high_gamma=0.999)),
     studies=(
