@@ -19,7 +19,13 @@ Decision rules, written before the numbers were seen:
   success(k = 1) >= 0.2 and success(k = 10) - random success(k = 10) >= 0.15.
 
     nice -n 5 python benchmarks/fb_conventions.py [--out /tmp/fb_conventions_runs] [--workers 2]
-Heavy (about 15-25 minutes on a shared 2-core CPU): run it once, on nothing else.
+Heavy (about 15-25 minutes on a free 2-core CPU): run it once, on nothing else.
+
+--before-store PATH: take the legacy runs from a run store of version 1 (the code before
+issue 9; `LEGACY_CONVENTIONS` reproduce its numbers bit for bit, checked in the tests' history
+and on the stored training curves), found by their version-1 run id (the resolved config
+without the convention fields), waiting up to --wait seconds for unfinished ones; legacy
+runs the store does not hold are trained here.
 """
 
 from __future__ import annotations
@@ -51,20 +57,34 @@ def arm_configs(arm: str, steps: int | None = None):
             for k in KS for g in GAMMAS for s in SEEDS]
 
 
-def _train_arm(arm: str, out: str, steps: int | None = None) -> list[dict]:
+KEYS = ("k", "gamma", "seed", "success_rate", "random_success_rate", "coverage", "stable_rank",
+        "spectral_entropy", "diverged", "orth_error", "mean_abs_q", "wall_s", "agent_updates_per_s")
+
+
+def _row(arm: str, summary: dict, source: str) -> dict:
+    return {"arm": arm, **{k: summary.get(k) for k in KEYS}, "source": source}
+
+
+def _train(arm: str, cfgs: list, out: str) -> list[dict]:
     import torch
 
     torch.set_num_threads(1)
     from fb_core.train.api import train_runs
 
-    cfgs = arm_configs(arm, steps)
     dirs = [Path(out) / arm / f"k{c.k}-g{c.gamma:g}-s{c.seed}" for c in cfgs]
     t0 = time.perf_counter()
     summaries = train_runs(cfgs, dirs, progress=False, log=lambda m: print(f"[{arm}] {m}", flush=True))
-    print(f"[{arm}] done in {time.perf_counter() - t0:.0f} s", flush=True)
-    keys = ("k", "gamma", "seed", "success_rate", "random_success_rate", "coverage", "stable_rank",
-            "spectral_entropy", "diverged", "orth_error", "mean_abs_q", "wall_s", "agent_updates_per_s")
-    return [{"arm": arm, **{k: s.get(k) for k in keys}} for s in summaries]
+    print(f"[{arm}] {len(cfgs)} runs done in {time.perf_counter() - t0:.0f} s", flush=True)
+    return [_row(arm, s, "trained here") for s in summaries]
+
+
+def version1_run_dir(store: Path, cfg) -> Path:
+    """The folder of cfg's run in a version-1 store: the run id of the resolved config without
+    the convention fields (version 1 had none)."""
+    from fb_core.experiments.backend import run_id
+    from fb_core.train.config import LEGACY_CONVENTIONS, config_to_dict
+
+    return store / run_id({k: v for k, v in config_to_dict(cfg).items() if k not in LEGACY_CONVENTIONS})
 
 
 def main(argv=None) -> int:
@@ -72,18 +92,40 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="/tmp/fb_conventions_runs", help="run folders (resumable)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes (at most 2 arms)")
     ap.add_argument("--steps", type=int, default=None, help="smoke test only: fewer updates")
+    ap.add_argument("--before-store", default=None, help="a version-1 run store to take the legacy runs from")
+    ap.add_argument("--wait", type=float, default=3600.0, help="seconds to wait for unfinished store runs")
     ap.add_argument("--data", default=str(ROOT / "fb_core/experiments/data/fb_conventions.json"))
     args = ap.parse_args(argv)
     from fb_core.analysis.hyperparameters import summarise_conventions
     from fb_core.io import atomic_write_json
 
     t0 = time.perf_counter()
+    tasks, stored = [], []
+    for arm in ("new", "legacy"):
+        cfgs = arm_configs(arm, args.steps)
+        if arm == "legacy" and args.before_store:
+            stored = [(c, version1_run_dir(Path(args.before_store), c)) for c in cfgs]
+            stored = [(c, d) for c, d in stored if (d / "config.json").exists()]
+            cfgs = [c for c in cfgs if all(c is not x for x, _ in stored)]
+        for g in GAMMAS:  # one task per (arm, gamma): balanced over the workers
+            part = [c for c in cfgs if c.gamma == g]
+            if part:
+                tasks.append((arm, part, args.out))
     ctx = mp.get_context("spawn")
-    with ctx.Pool(max(1, min(args.workers, len(ARMS)))) as pool:
-        parts = pool.starmap(_train_arm, [(arm, args.out, args.steps) for arm in ARMS])
+    with ctx.Pool(max(1, min(args.workers, len(tasks)))) as pool:
+        parts = pool.starmap(_train, tasks, chunksize=1)
     runs = [r for part in parts for r in part]
+    for c, d in stored:
+        deadline = time.time() + args.wait
+        while not (d / "summary.json").exists() and time.time() < deadline:
+            time.sleep(10)
+        if (d / "summary.json").exists():
+            runs.append(_row("legacy", json.loads((d / "summary.json").read_text()), f"version-1 store run {d.name}"))
+        else:
+            print(f"legacy run {d.name} (k {c.k}, gamma {c.gamma:g}, seed {c.seed}) unfinished in the store: left out")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    data = {"command": COMMAND, "commit": commit, "profile": "reduced", "env": "four-rooms",
+    command = COMMAND + (f" --before-store {args.before_store}" if args.before_store else "")
+    data = {"command": command, "commit": commit, "profile": "reduced", "env": "four-rooms",
             "ks": list(KS), "gammas": list(GAMMAS), "seeds": list(SEEDS),
             "wall_s": time.perf_counter() - t0, "load_average": list(os.getloadavg()), "runs": runs}
     data["summary"] = summarise_conventions(data)
