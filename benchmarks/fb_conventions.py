@@ -94,6 +94,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=None, help="smoke test only: fewer updates")
     ap.add_argument("--before-store", default=None, help="a version-1 run store to take the legacy runs from")
     ap.add_argument("--wait", type=float, default=3600.0, help="seconds to wait for unfinished store runs")
+    ap.add_argument("--collect-only", action="store_true", help="train nothing: collect the finished runs under --out")
     ap.add_argument("--data", default=str(ROOT / "fb_core/experiments/data/fb_conventions.json"))
     args = ap.parse_args(argv)
     from fb_core.analysis.hyperparameters import summarise_conventions
@@ -111,9 +112,14 @@ def main(argv=None) -> int:
             part = [c for c in cfgs if c.gamma == g]
             if part:
                 tasks.append((arm, part, args.out))
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(max(1, min(args.workers, len(tasks)))) as pool:
-        parts = pool.starmap(_train, tasks, chunksize=1)
+    if args.collect_only:  # no training: the finished runs under --out
+        parts = [[_row(arm, json.loads((d / "summary.json").read_text()), "trained here")
+                  for c in cfgs for d in [Path(out) / arm / f"k{c.k}-g{c.gamma:g}-s{c.seed}"]
+                  if (d / "summary.json").exists()] for arm, cfgs, out in tasks]
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(max(1, min(args.workers, len(tasks)))) as pool:
+            parts = pool.starmap(_train, tasks, chunksize=1)
     runs = [r for part in parts for r in part]
     for c, d in stored:
         deadline = time.time() + args.wait

@@ -211,8 +211,11 @@ def conventions_effect_markdown(measurement: dict | None = None) -> str:
                      f"{f(c['random_success_rate'])} | {f(c['coverage'], c['coverage_sd'])} | "
                      f"{f(c['stable_rank'], c['stable_rank_sd'])} | {c['diverged']}/{c['n']} |")
     rc, dw = s["reduced_choice"], s["done_when"]
+    legacy = [r for r in m["runs"] if r["arm"] == "legacy"]
+    from_store = sum(r.get("source", "").startswith("version-1 store") for r in legacy)
     lines += ["", f"Mean ± sd over seeds {m['seeds']} ({m['profile']} profile, commit {m['commit']}, "
-                  f"`{m['command']}`).",
+                  f"`{m['command']}`). Legacy runs: {from_store} of {len(legacy)} read from a run store of "
+                  f"version 1 (the same numbers as the legacy options), the others trained by the command.",
               f"Reduced profile's choice ({rc['metric']}): legacy - new = {rc['legacy_minus_new']:.3f}, "
               f"Welch 95 % interval [{rc['welch_ci95'][0]:.3f}, {rc['welch_ci95'][1]:.3f}] -> {rc['choice']}.",
               f"Issue 9's done-when on the new conventions at gamma {m['gammas'][0]:g}: k = 10 - k = 1 = "

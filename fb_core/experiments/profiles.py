@@ -170,6 +170,11 @@ REDUCED = Profile(
         "agent updates": "23 runs, 1.1e5 agent-updates: about 14 minutes at the 130 agent-updates/s "
                          "measured for this sweep with 2 worker processes on a 2-core CPU",
     }),
+    conventions=("Meta Motivo's, as the full profile: chosen by the rule written in "
+                 "benchmarks/fb_conventions.py before its numbers were seen (take version 1's conventions "
+                 "only if they beat these on mean success at k = 10, gamma 0.95, with a Welch 95 % interval "
+                 "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
+                 "the table below) did not find version 1's better"),
     max_population=8,
     agent_updates_per_s=130.0,
 )
