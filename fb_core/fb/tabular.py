@@ -6,7 +6,9 @@ tables F, B in R^{SA x d} (a linear layer on a one-hot is a row lookup). No acto
 the policy is fixed. Transitions are sampled: x_i ~ rho (the data distribution over pairs,
 uniform by default), x'_i ~ P~^pi(x_i, .).
 
-Loss: the same `fb_loss` and `orth_loss` as the agent (fb_core/fb/losses.py), with the
+Loss: the same `fb_loss` and `orth_loss` as the agent (fb_core/fb/losses.py; the orthonormality
+loss in controllable_agent's form, the unbiased estimate of ||E[B B^T] - I||_F^2 - d, as before
+issue 9: B is a free table here, not on the sphere, so the form's scale matters), with the
 columns being the sampled pairs themselves: M[i, j] = F(x_i) . B(x_j), target
 T[i, j] = Fbar(x'_i) . Bbar(x_j), positive pair the diagonal (x_i itself). Its fixed point is
 F B^T diag(rho) = I + gamma P~^pi F B^T diag(rho), i.e. the SR M = (I - gamma P~^pi)^-1 of the
@@ -88,7 +90,7 @@ def _train_tabular_fb(Pt, gamma, d, steps, batch, lr, tau, orth_coef, seed, rho)
         Bx = B[x]  # (N, d)
         M = (F[x] @ Bx.T)[None, None]  # (1, 1, N, N)
         l_fb, _, _ = fb_loss(M, T, disc)
-        l_orth, _ = orth_loss(Bx[None])
+        l_orth, _ = orth_loss(Bx[None], "controllable_agent")
         loss = (l_fb + orth_coef * l_orth).sum()
         opt.zero_grad(set_to_none=True)
         loss.backward()
