@@ -158,11 +158,11 @@ def test_masked_step_equals_per_member_action_repeat():
     assert bool(res.truncated.any())
 
 
-def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu", adam="onepass"):
+def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu", adam="onepass", **extra):
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", sim=sim, adam=adam, k=k, seed=i, **TINY) for i, k in enumerate(ks)]
+    cfgs = [make_config("reduced", sim=sim, adam=adam, k=k, seed=i, **TINY, **extra) for i, k in enumerate(ks)]
     return PopulationTrainer(cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None,
                              device=device)
 
@@ -183,7 +183,9 @@ def test_training_step_has_no_host_sync(tmp_path):
             tr.collect()
             tr.update()
     assert c.syncs == 0, c.sync_names
-    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline(), adam="v1")  # CONFIG_VERSION 1
+    from fb_core.train.config import LEGACY_CONVENTIONS
+
+    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline(), adam="v1", **LEGACY_CONVENTIONS)  # version 1
     for _ in range(TINY["warmup_steps"] + 1):
         base.collect()
     with CostCounter() as cb:
@@ -193,16 +195,19 @@ def test_training_step_has_no_host_sync(tmp_path):
     assert cb.syncs == 3 and cb.sync_names == {"host_read": 2, "_local_scalar_dense": 1}, cb.sync_names
 
 
-def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_55_percent():
-    """Counted (deterministic) proxies of one update at the paper's sizes, G = 1: the lean path
-    moves at most 55 % and allocates at most half of the baseline's bytes, with fewer ops and
-    no host sync (run_bench side by side, as `train bench --json` reports them)."""
+def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_60_percent():
+    """Counted (deterministic) proxies of one update at the paper's sizes, G = 1, today's code
+    (version 1: baseline options, version-1 FB conventions) against the default path (lean
+    options, Meta Motivo's conventions, whose actor step after F's costs a second pass through
+    F): the lean path allocates at most half of the baseline's bytes and moves at most 60 %,
+    with fewer ops and no host sync (run_bench side by side, as `train bench --json` reports
+    them). A regression guard: the issue's halving of bytes moved and ops is not met."""
     from fb_core.train.bench import run_bench
 
     out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
                     warmup=1)
     r = out["ratios"][0]
-    assert r["bytes_moved_per_update"] <= 0.55 and r["bytes_allocated_per_update"] <= 0.5, r
+    assert r["bytes_moved_per_update"] <= 0.6 and r["bytes_allocated_per_update"] <= 0.5, r
     assert r["ops_per_update"] < 0.9, r
     rows = {x["path"]: x for x in out["update"]}
     assert rows["lean"]["syncs_per_update"] == 0 and rows["baseline"]["syncs_per_update"] == 1

@@ -59,6 +59,7 @@ class Profile:
     figure_defaults: Mapping  # the paper's defaults for this profile (k, gamma, d, env, obs)
     overrides: Mapping = field(default_factory=lambda: _ro({}))  # applied to every run
     reasons: Mapping = field(default_factory=lambda: _ro({}))  # deviation from full -> why
+    conventions: str = ""  # why this profile's FB conventions (fb_core.train.config, issue 9) are what they are
     max_population: int = 64  # largest population trained as one batched model
     agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
 
@@ -86,6 +87,8 @@ FULL = Profile(
     train_profile="full",
     description="full: the paper's settings (appendix table), 1e6 gradient steps, five seeds",
     budget="one H100 (about 12-24 GPU-hours) or a Slurm cluster; see docs/running-at-scale.md",
+    conventions=("Meta Motivo's, the paper's code base (the first choice of every convention field): the "
+                 "paper takes its hyperparameters and its z sampling from Meta Motivo"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
                              high_gamma=0.999)),
     studies=(
@@ -175,6 +178,11 @@ REDUCED = Profile(
                          "counts the runs and estimates the time at agent_updates_per_s, the "
                          "throughput measured for this sweep with 2 worker processes on a 2-core CPU",
     }),
+    conventions=("Meta Motivo's, as the full profile: chosen by the rule written in "
+                 "benchmarks/fb_conventions.py before its numbers were seen (take version 1's conventions "
+                 "only if they beat these on mean success at k = 10, gamma 0.95, with a Welch 95 % interval "
+                 "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
+                 "the table below) did not find version 1's better"),
     max_population=8,
     agent_updates_per_s=130.0,
 )

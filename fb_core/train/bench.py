@@ -1,7 +1,8 @@
 """Throughput benchmark of the FB update and of the trainer (issue "Speed"), and the
 hardware-free proxies of GPU cost (fb_core/train/proxies.py), for today's code path
-('baseline': every TrainerOptions off, sim='host', adam='v1') and the new one ('lean': the
-default options, sim='device', adam='onepass') side by side in the same run:
+('baseline': every TrainerOptions off, sim='host', adam='v1', version-1 FB conventions) and the
+new one ('lean': the default options, sim='device', adam='onepass', Meta Motivo's conventions)
+side by side in the same run:
 
 - per update (one gradient step of the whole population, counted once after warm-up): ops
   (non-view aten operations = kernel launches on CUDA), bytes allocated and moved, host
@@ -37,6 +38,14 @@ from fb_core.train.proxies import CostCounter
 PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions()}
 SIMS = {"baseline": "host", "lean": "device"}
 ADAMS = {"baseline": "v1", "lean": "onepass"}
+# FB conventions: today's code before issues 9 and 12 (our version-1 conventions) against the
+# defaults (Meta Motivo's), so the baseline is exactly CONFIG_VERSION 1's update; Meta Motivo's
+# 'after_f' actor order costs a second pass through F (benchmarks/fb_conventions_speed.py
+# measures the conventions alone).
+HPARAMS = {"baseline": AgentHParams(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
+                                    straight_through=False, z_other_state="with_replacement", f_init_gain=1.0,
+                                    conv_init_gain=1.0),
+           "lean": AgentHParams()}
 
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
@@ -58,7 +67,7 @@ def _setup_update(size: str, G: int, device, path: str):
     rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
     shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
-    agent = FBAgent(shape, AgentHParams(), gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
+    agent = FBAgent(shape, HPARAMS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
                     divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam,
                     adam=ADAMS[path])
     N = s["batch"]

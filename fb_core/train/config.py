@@ -30,10 +30,19 @@ ENVS = ("four-rooms", "maze", "large-maze")
 OBS_TYPES = ("state", "pixels")
 EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "extended", "full")
-CONFIG_VERSION = 2  # 2: sim='device' (batched device environments, counter-based random streams), adam='onepass'
-# (sim='host', adam='v1' and fb_core.train.options.TrainerOptions.baseline() give CONFIG_VERSION 1's numbers)
+# 2: FB conventions of Meta Motivo by default (issue 9); sim='device' (batched device environments,
+# counter-based random streams) and adam='onepass' (issue 12). sim='host', adam='v1', the
+# LEGACY_CONVENTIONS and fb_core.train.options.TrainerOptions.baseline() give version 1's numbers.
+CONFIG_VERSION = 2
 SIMS = ("device", "host")
 ADAMS = ("onepass", "v1")
+
+
+def _convention(what: str, **choices: str) -> dict:
+    """Field metadata of an FB convention: what it is, and its choices (the first is the default
+    of the full profile, Meta Motivo's) with their sources. The last choice is our version-1
+    convention. Read by fb_core/analysis/hyperparameters.py (the book's conventions table)."""
+    return {"convention": what, "choices": dict(choices)}
 
 
 @dataclass(frozen=True)
@@ -47,7 +56,9 @@ class TrainConfig:
     """'state': (x, y) through the RBF encoder (paper, after Touati & Ollivier 2021);
     'pixels': 64x64x3 top-down images through a DrQ-style CNN (paper, fig:ablations_extra a)."""
     k: int = 10
-    """Action repetition: one agent step = k base steps (paper default 10)."""
+    """Action repetition: one agent step = k base steps (paper default 10). A step that reaches
+    the goal or the time limit stops early, so such a row covers fewer than k base steps
+    (fb_core/fb/agent.py)."""
     max_steps: int = 1000
     """Episode time limit in BASE environment steps, the same for every k (ours: so k does not
     change the time the agent has; OGBench navigate tasks use 1000)."""
@@ -66,9 +77,11 @@ class TrainConfig:
     d: int = 100
     """Embedding dimension of F and B (paper default 100)."""
     orth_coef: float = 1.0
-    """Coefficient of the orthonormality loss of B (paper: 1.0)."""
+    """Coefficient of the orthonormality loss of B (paper: 1.0, Meta Motivo's ortho_coef = 1;
+    the loss it multiplies is set by `orth_form`)."""
     ensemble: int = 2
-    """Forward ensemble size; the target takes the min over members (paper: 2)."""
+    """Forward ensemble size (paper: 2); the FB target aggregates the members with
+    `fb_target_agg`, the actor's Q takes their min."""
     tau: float = 0.01
     """Soft target update rate for F and B, every step (reference: 0.01)."""
     z_buffer_ratio: float = 0.5
@@ -78,14 +91,65 @@ class TrainConfig:
     """Agent steps the acting z is held before resampling; also resampled at episode start
     (paper: 10)."""
 
+    # --- FB conventions (issue 9) ----------------------------------------------------------
+    # Where the two reference code bases differ, or where our first version differed from
+    # both. Default (the full profile): what Meta Motivo, the paper's code base, does
+    # (facebookresearch/metamotivo: metamotivo/fb/agent.py, metamotivo/nn_models.py, and its
+    # point-mass configuration examples/fb_train_dmc.py). controllable_agent =
+    # facebookresearch/controllable_agent url_benchmark/agent/fb_ddpg.py, url_benchmark/utils.py.
+    # `LEGACY_CONVENTIONS` below gives our version-1 choices.
+    fb_target_agg: str = field(default="mean", metadata=_convention(
+        "FB target: aggregate of the F ensemble in T = agg_k Fbar_k(s', a', z) . Bbar(s'_j); the "
+        "actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty = 0.5 is the min "
+        "for two members; controllable_agent: torch.min(Q1, Q2))",
+        mean="Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 "
+             "(examples/fb_train_dmc.py)",
+        min="controllable_agent: torch.min(target_M1, target_M2) (fb_ddpg.py update_fb); our version 1"))
+    orth_form: str = field(default="metamotivo", metadata=_convention(
+        "Orthonormality loss of B, C = B B^T over the batch",
+        metamotivo="Meta Motivo update_fb: 1/2 mean_{i!=j} C_ij^2 - mean_i C_ii",
+        controllable_agent="controllable_agent update_fb: mean_{i!=j} C_ij^2 - 2 mean_i C_ii, twice "
+                           "Meta Motivo's at the same orth_coef; our version 1"))
+    actor_update: str = field(default="after_f", metadata=_convention(
+        "Order of the actor's update within one update step",
+        after_f="both references (update_fb, then update_actor): F, B and the pixel encoder take "
+                "their Adam step, then the actor's loss uses the updated F",
+        joint="one backward pass, the actor's loss with F from before the step; our version 1"))
+    f_init_gain: str = field(default="relu", metadata=_convention(
+        "Gain of the orthogonal init of F's weights (B and the actor: gain 1 in both references)",
+        relu="sqrt(2): Meta Motivo's weight_init gives its parallel ensemble layers (DenseParallel) "
+             "calculate_gain('relu')",
+        linear="1: controllable_agent (nn.Linear, orthogonal_ with gain 1); our version 1"))
+    conv_init_gain: str = field(default="relu", metadata=_convention(
+        "Gain of the orthogonal init of the pixel encoder's convolutions (Meta Motivo has none)",
+        relu="sqrt(2): controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2",
+        linear="1: our version 1"))
+    action_clamp: str = field(default="straight_through", metadata=_convention(
+        "Clamp of noisy actions to the box (acting, target policy, actor's loss)",
+        straight_through="both references (TruncatedNormal._clamp): the value clamp(x, -1 + 1e-6, "
+                         "1 - 1e-6), the gradient of x, so clamped samples still train the actor",
+        plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1"))
+    acting_noise: str = field(default="unclipped", metadata=_convention(
+        "Exploration noise when collecting data (target-policy and actor-loss noise: clipped to "
+        "actor_clip in both references)",
+        unclipped="both references act with dist.sample(), clip = None: mu + actor_std * eps",
+        clipped="noise clipped to +-actor_clip; our version 1"))
+    z_other_state: str = field(default="permutation", metadata=_convention(
+        "The other batch state whose B gives a training z (share z_buffer_ratio of the rows)",
+        permutation="a random permutation of the batch: Meta Motivo sample_mixed_z, "
+                    "B(next_obs[randperm]) (controllable_agent permutes obs instead of next_obs)",
+        with_replacement="independent uniform indices; our version 1"))
+
     # --- networks ------------------------------------------------------------------------
     hidden: int = 256
     """Width h of F, B and actor (paper: [256, 256]; see the module docstring for the
     reading; reduced: 64)."""
     actor_std: float = 0.2
-    """Std of the actor's exploration/target noise (reference: 0.2)."""
+    """Std of the actor's Gaussian noise when acting, in the target policy and in the actor's
+    loss (reference: 0.2, Meta Motivo's actor_std and controllable_agent's stddev_schedule)."""
     actor_clip: float = 0.3
-    """Clip of the actor noise (reference: 0.3)."""
+    """Clip of the target-policy and actor-loss noise (reference: 0.3, stddev_clip in both);
+    acting noise is clipped only if `acting_noise` = 'clipped'."""
     cnn_channels: int = 32
     """Channels of each of the 4 conv layers of the pixel encoder (reference, DrQ-v2: 32)."""
     aug_pad: int = 4
@@ -148,6 +212,26 @@ class TrainConfig:
         validate_config(self)
 
 
+#: The FB convention fields -> their choices and sources (field metadata, see `_convention`).
+CONVENTION_CHOICES = {f.name: tuple(f.metadata["choices"]) for f in dataclasses.fields(TrainConfig)
+                      if "convention" in f.metadata}
+#: Our version-1 conventions (before issue 9), the last choice of each field:
+#: `make_config(..., **LEGACY_CONVENTIONS)` gives version 1's numbers bit for bit.
+LEGACY_CONVENTIONS = {name: choices[-1] for name, choices in CONVENTION_CHOICES.items()}
+INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
+
+
+def agent_hparams(cfg: "TrainConfig"):
+    """The agent's settings (fb_core.fb.agent.AgentHParams) of a config."""
+    from fb_core.fb.agent import AgentHParams
+
+    return AgentHParams(ensemble=cfg.ensemble, actor_std=cfg.actor_std, actor_clip=cfg.actor_clip,
+                        orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
+                        fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
+                        straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
+                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain])
+
+
 # Fields in which members of one population may differ.
 MEMBER_FIELDS = ("seed", "k", "gamma", "lr_f", "lr_b", "lr_actor", "divergence_bound")
 
@@ -159,6 +243,8 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
+    for name, choices in CONVENTION_CHOICES.items():
+        validate.choice(name, getattr(cfg, name), choices)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
                  "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):

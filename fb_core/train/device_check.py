@@ -76,7 +76,9 @@ def agreement_update(device, tiny: bool) -> dict:
 
     def grads(a, dev):
         noise = a.split_noise(nrm.to(dev), uni.to(dev), N)
-        m, ok, gr = a._chunk(a.model.flat, a.target_flat, slice(None), obs.to(dev), act.to(dev), nxt.to(dev), noise)
+        # the losses of every group (the actor's too: with_actor) and their gradients, one pass
+        m, ok, gr, _ = a._chunk(a._leaves(dict(a.model.flat)), a.target_flat, slice(None), obs.to(dev), act.to(dev),
+                                nxt.to(dev), noise, True)
         return {k: v.detach().cpu() for k, v in m.items()}, [a._flat_grad(x).detach().cpu() for x in gr]
 
     m_cpu, g_cpu = grads(ref, "cpu")
