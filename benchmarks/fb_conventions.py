@@ -5,8 +5,9 @@ Trains, at the reduced profile's settings, Four-Rooms k in {1, 10} x nominal gam
 {0.95, 0.999} x seeds {0, 1, 2} twice: with our version-1 conventions
 (`fb_core.train.config.LEGACY_CONVENTIONS`, every legacy option on) and with the new defaults
 (Meta Motivo's conventions) - 24 runs, one population per arm, one worker process per arm.
-The "new" runs at gamma 0.95 are exactly the runs of
-    python cli.py train --env four-rooms --k 1,10 --gamma 0.95 --seed 0,1,2 --profile reduced --json
+Both arms run on the version-1 trainer (sim='host', adam='v1': CPU environments and generators,
+version 1's Adam arithmetic), so the measured difference is the conventions' alone; the
+default trainer since issue 12 (sim='device', adam='onepass') draws other random streams.
 Writes the per-run summaries and the per-(arm, k, gamma) means to
 fb_core/experiments/data/fb_conventions.json (read by the hyperparameter page).
 
@@ -45,12 +46,14 @@ sys.path.insert(0, str(ROOT))
 KS, GAMMAS, SEEDS = (1, 10), (0.95, 0.999), (0, 1, 2)
 ARMS = ("legacy", "new")
 COMMAND = "nice -n 5 python benchmarks/fb_conventions.py"
+TRAINER_V1 = {"sim": "host", "adam": "v1"}  # the trainer of version 1 (issue 12's options off)
 
 
 def arm_configs(arm: str, steps: int | None = None):
     from fb_core.train.config import LEGACY_CONVENTIONS, make_config
 
     over = dict(LEGACY_CONVENTIONS) if arm == "legacy" else {}
+    over.update(TRAINER_V1)
     if steps is not None:  # smoke test only
         over.update(steps=steps, eval_interval=steps, checkpoint_interval=steps, warmup_steps=50, eval_episodes=4)
     return [make_config("reduced", env="four-rooms", k=k, gamma=g, seed=s, **over)
@@ -80,11 +83,12 @@ def _train(arm: str, cfgs: list, out: str) -> list[dict]:
 
 def version1_run_dir(store: Path, cfg) -> Path:
     """The folder of cfg's run in a version-1 store: the run id of the resolved config without
-    the convention fields (version 1 had none)."""
+    the convention and trainer fields (version 1 had none)."""
     from fb_core.experiments.backend import run_id
     from fb_core.train.config import LEGACY_CONVENTIONS, config_to_dict
 
-    return store / run_id({k: v for k, v in config_to_dict(cfg).items() if k not in LEGACY_CONVENTIONS})
+    return store / run_id({k: v for k, v in config_to_dict(cfg).items()
+                           if k not in LEGACY_CONVENTIONS and k not in TRAINER_V1})
 
 
 def main(argv=None) -> int:
