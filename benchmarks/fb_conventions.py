@@ -88,7 +88,7 @@ def version1_run_dir(store: Path, cfg) -> Path:
     from fb_core.train.config import LEGACY_CONVENTIONS, config_to_dict
 
     return store / run_id({k: v for k, v in config_to_dict(cfg).items()
-                           if k not in LEGACY_CONVENTIONS and k not in TRAINER_V1})
+                           if k not in LEGACY_CONVENTIONS and k not in TRAINER_V1 and k != "trainer_version"})
 
 
 def main(argv=None) -> int:

@@ -207,6 +207,10 @@ class TrainConfig:
     (fb_core/train/rng.py), no host sync inside a training step (CONFIG_VERSION 2); 'host' =
     one CPU PointMaze (NumPy loop) and CPU generators per member, the streams of
     CONFIG_VERSION 1."""
+    trainer_version: int = CONFIG_VERSION
+    """The trainer's version (CONFIG_VERSION), part of the resolved config and so of the run
+    id: a run or bundle of another version never resolves to today's run id (reported stale,
+    retrained), and a config of another version is refused (ours)."""
 
     def __post_init__(self):
         validate_config(self)
@@ -241,6 +245,9 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("env", cfg.env, ENVS)
     validate.choice("obs", cfg.obs, OBS_TYPES)
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
+    if cfg.trainer_version != CONFIG_VERSION:
+        raise UsageError(f"invalid trainer_version {cfg.trainer_version!r}: this code is version {CONFIG_VERSION} "
+                         "(a run of another version cannot be resumed or reused; retrain it)")
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
     for name, choices in CONVENTION_CHOICES.items():
