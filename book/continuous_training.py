@@ -43,4 +43,22 @@ show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), curve
             "Success rate during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default d "
             "with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
             "the same k.", name="continuous_training_success", profile=profile)
+
+# %% [markdown]
+# ## The same curves up the budget ladder
+#
+# Success during training at the default slice for every profile of the ladder (reduced,
+# extended, full) whose runs are all in the store, one line style per profile: does a longer
+# budget continue the short curves, and does the order of the k change with training?
+
+# %%
+from fb_core.analysis.claims_report import complete_profiles
+from fb_core.plots.continuous import ladder_curves
+
+present = [p for p in complete_profiles(None) if p != profile] + [profile]
+ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
+show_figure(ladder_curves(ladder, prof.figure_defaults), ladder,
+            "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
+            "complete (line style: reduced solid, extended dashed, full dotted).", name="continuous_training_ladder",
+            profile=profile)
 provenance("continuous_training", profile, rows)

@@ -39,3 +39,17 @@ def test_every_plot_returns_a_figure(tables):
     for f in figs:
         assert isinstance(f, matplotlib.figure.Figure) and f.axes
         plt.close(f)
+
+
+def test_ladder_curves_draw_one_line_per_profile_and_k(tables):
+    prof, rows, curves = tables
+    fd = dict(prof.figure_defaults)
+    both = [{**r, "profile": "reduced"} for r in curves] + [{**r, "profile": "extended", "step": 4 * r["step"]}
+                                                             for r in curves]
+    sel_ks = {r["k"] for r in curves if r["env"] == fd["env"] and r["obs"] == "state"
+              and r["gamma"] == fd["gamma"] and r["d"] == fd["d"] and "success_rate" in r}
+    fig = cp.ladder_curves(both, fd)
+    lines = [ln for ln in fig.axes[0].get_lines()]
+    assert len(lines) == 2 * len(sel_ks) > 0
+    assert {ln.get_linestyle() for ln in lines} == {"-", "--"}
+    plt.close(fig)

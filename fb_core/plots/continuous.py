@@ -308,3 +308,37 @@ def cover_continuous(cover: dict, power: float = 0.35):
 
     return style.cover_grid(cover["columns"], cover["start"], cover["goal"], "continuous", power,
                             extent=cover["extent"])
+
+
+LADDER_STYLES = {"reduced": "-", "extended": "--", "full": ":"}
+
+
+def ladder_curves(curves, defaults, metric: str = "success_rate"):
+    """Training curves up the budget ladder: mean (band: 95 % interval) over seeds of `metric`
+    against gradient steps at the default slice (env, state inputs, gamma, d), one colour per
+    k and one line style per profile (`profile` column of the rows: reduced solid, extended
+    dashed, full dotted), so that a reader sees whether a longer budget continues the same
+    curve and whether the order of the k changes."""
+    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    sel = [r for r in select(_state(curves, defaults), gamma=g0, d=d0) if metric in r]
+    profiles = [p for p in LADDER_STYLES if any(r.get("profile") == p for r in sel)]
+    ks = sorted({r["k"] for r in sel})
+    fig, axes = style.panels(1, ncols=1, height=3.6)
+    ax = axes[0]
+    colours = dict(zip(ks, style.sequential(len(ks), "viridis")))
+    for p in profiles:
+        for k in ks:
+            rows = select([r for r in sel if r.get("profile") == p], k=k)
+            if not rows:
+                continue
+            agg = aggregate(rows, ["step"], metric)
+            x = np.array([a["step"] for a in agg])
+            y = np.array([a["mean"] for a in agg])
+            h = np.array([a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg])
+            ax.plot(x, y, color=colours[k], ls=LADDER_STYLES[p], label=f"k={k} ({p})")
+            ax.fill_between(x, y - h, y + h, color=colours[k], alpha=0.12)
+    ax.set(title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}", xlabel="gradient step",
+           ylabel=_label(metric))
+    if profiles:
+        ax.legend(fontsize=8, ncol=2 if len(ks) * len(profiles) > 6 else 1)
+    return fig
