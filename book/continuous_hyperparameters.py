@@ -65,7 +65,9 @@ display(Markdown(conventions_effect_markdown()))
 # %%
 from fb_core.booktools import provenance, show_table
 
-for name in ("reduced", "full"):
+from fb_core.experiments.profiles import PROFILES
+
+for name in PROFILES:
     p = get_profile(name)
     show_table([{"study": s.name, "points": len(s.points), "seeds": len(s.seeds), "claims": ", ".join(map(str, s.claims)),
                  "why": s.why} for s in p.studies], caption=f"{name}: {p.budget}")

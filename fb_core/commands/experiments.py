@@ -220,11 +220,13 @@ def claims_cmd(args) -> int:
         if args.export_results:
             raise UsageError("invalid option --export-results: it exports a store's table; with --results the "
                              "table is given")
-        profile = get_profile(validate.choice("profile", args.profile, ("reduced", "full"))) if args.profile else None
+        from fb_core.experiments.profiles import PROFILES
+
+        profile = get_profile(validate.choice("profile", args.profile, PROFILES)) if args.profile else None
         rows = judge_results(read_results(args.results), profile, name=str(args.results))
     else:
         if not args.profile:
-            raise UsageError("missing --profile: choose 'reduced' or 'full' (or give --results FILE.csv)")
+            raise UsageError("missing --profile: choose 'reduced', 'extended' or 'full' (or give --results FILE.csv)")
         profile, _, store = _common(args)
         out = validate.writable_file("export-results", args.export_results) if args.export_results else None
         rows = all_claims(store, profile)
