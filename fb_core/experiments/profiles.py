@@ -184,11 +184,12 @@ REDUCED = Profile(
                  "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
                  "the table below) did not find version 1's better"),
     max_population=8,
-    agent_updates_per_s=130.0,
+    agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
 )
 
-#: The extended rung trains this many updates per run (4x the reduced 5000; see EXTENDED).
-EXTENDED_STEPS = 20_000
+#: The extended rung trains this many updates per run (3x the reduced 5000; see EXTENDED;
+#: the trainer's profile defaults, fb_core/train/config.py, hold the same number).
+EXTENDED_STEPS = 15_000
 #: Base environment steps of every coverage run of the extended profile (equal base steps).
 EXTENDED_COVERAGE_BASE_STEPS = 20_000
 
@@ -205,8 +206,8 @@ def equal_base_steps(k: int, base_steps: int, warmup: int = 1000) -> dict:
 EXTENDED = Profile(
     name="extended",
     train_profile="extended",
-    description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 4x the updates "
-                 "(20,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
+    description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 3x the updates "
+                 "(15,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
     budget="about 2 hours on a 2-core CPU (minutes on one GPU); the middle rung between reduced and full",
     figure_defaults=REDUCED.figure_defaults,
     studies=(
@@ -242,9 +243,11 @@ EXTENDED = Profile(
         **{k: v for k, v in REDUCED.reasons.items()
            if k not in ("steps", "seeds", "k values", "gamma values", "environments", "image runs",
                         "runs", "agent updates", "d values", "eval_interval", "checkpoint_interval")},
-        "steps": "20,000 updates (4x reduced): 6x (30,000) did not fit 2 hours once Maze and the "
+        "steps": "15,000 updates (3x reduced): at the throughput measured for the reduced sweep with this "
+                 "trainer (agent_updates_per_s below) 4x (20,000) would take about 2.7 hours and 6x (30,000) did "
+                 "not fit 2 hours once Maze and the "
                  "horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs)",
-        "eval_interval": "every 2500 updates: eight points per training curve",
+        "eval_interval": "every 2500 updates: six points per training curve",
         "checkpoint_interval": "every 2500 updates",
         "seeds": "3 seeds for every point (t_0.975 = 4.3 at 2 degrees of freedom) instead of 5",
         "k values": "every paper k (1, 3, 5, 10, 20, 50) on Four-Rooms; 1, 10, 50 on Maze",
@@ -255,7 +258,7 @@ EXTENDED = Profile(
         "runs": "points chosen in the order of the budget ladder until the budget was spent",
     }),
     max_population=8,
-    agent_updates_per_s=130.0,
+    agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}

@@ -305,10 +305,10 @@ _PROFILE_DEFAULTS = {
     "reduced": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
                     rbf_per_axis=11, steps=5000, replay_size=100_000, eval_interval=1000,
                     checkpoint_interval=1000, d=50),
-    # "extended": the reduced sizes trained 4x longer (the budget ladder's middle rung; see
-    # fb_core/experiments/profiles.py EXTENDED for why 4x and not 6x).
+    # "extended": the reduced sizes trained 3x longer (the budget ladder's middle rung; see
+    # fb_core/experiments/profiles.py EXTENDED for why 3x and not 6x).
     "extended": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
-                     rbf_per_axis=11, steps=20_000, replay_size=100_000, eval_interval=2500,
+                     rbf_per_axis=11, steps=15_000, replay_size=100_000, eval_interval=2500,
                      checkpoint_interval=2500, d=50),
 }
 
