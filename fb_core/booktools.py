@@ -9,6 +9,7 @@ injected parameters; the ``parameters`` and ``injected-parameters`` cells are th
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -242,6 +243,39 @@ _BROWSER_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-
                  "--disable-component-update", "--disable-sync"]
 
 
+@contextlib.contextmanager
+def _book_browser(html_dir: Path, chromium: str, width: int):
+    """The built book served on 127.0.0.1 and one headless Chromium page at `width` px:
+    yields (page, base URL); closes both."""
+    from playwright.sync_api import sync_playwright
+
+    server, base = _serve(html_dir)
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=chromium, headless=True, args=_BROWSER_ARGS)
+            try:
+                yield browser.new_page(viewport={"width": width, "height": 900}), base
+            finally:
+                browser.close()
+    finally:
+        server.shutdown()
+
+
+def _open(page, url: str, timeout_ms: int):
+    """Load `url`, wait for the network to go quiet (softly: on a loaded machine it may not)
+    and for MathJax to finish. Returns (response, number of math elements)."""
+    resp = page.goto(url, wait_until="load", timeout=timeout_ms)
+    try:  # index.html redirects to the root page
+        page.wait_for_load_state("networkidle", timeout=15000)
+    except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
+        page.wait_for_load_state("load", timeout=timeout_ms)
+    n_math = page.evaluate("document.querySelectorAll('.math').length")
+    if n_math:  # MathJax 3: wait for its startup promise
+        page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise", timeout=timeout_ms)
+        page.evaluate("MathJax.startup.promise")
+    return resp, n_math
+
+
 def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM, timeout_ms: int = 120000,
                           width: int = 1280) -> list[dict]:
     """Open every page of the built book in headless Chromium at `width` px (served on
@@ -250,44 +284,27 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
     requests that left the machine, and what `_PAGE_CHECK_JS` finds (overflowing outputs,
     Warning/Traceback text, CSV links and their named columns, code inputs not folded).
     Uses Debian's chromium through playwright; nothing leaves the machine."""
-    from playwright.sync_api import sync_playwright
-
     html_dir = Path(html_dir or ROOT / "_build" / "html")
     pages = sorted(p.relative_to(html_dir).as_posix() for p in html_dir.glob("**/*.html")
                    if p.name not in ("genindex.html", "search.html") and "_static" not in p.parts)
-    server, base = _serve(html_dir)
     report = []
-    try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=chromium, headless=True, args=_BROWSER_ARGS)
-            page = browser.new_page(viewport={"width": width, "height": 900})
-            external = []
-            page.on("request", lambda r: external.append(r.url) if not r.url.startswith(base) and not r.url.startswith("data:") else None)
-            for rel in pages:
-                external.clear()
-                resp = page.goto(base + rel, wait_until="load", timeout=timeout_ms)
-                try:  # index.html redirects to the root page; on a loaded machine idleness may not come
-                    page.wait_for_load_state("networkidle", timeout=15000)
-                except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
-                    page.wait_for_load_state("load", timeout=timeout_ms)
-                n_math = page.evaluate("document.querySelectorAll('.math').length")
-                if n_math:  # MathJax 3: wait for its startup promise, then count typeset elements
-                    page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise", timeout=timeout_ms)
-                    page.evaluate("MathJax.startup.promise")
-                typeset = page.evaluate("document.querySelectorAll('.math mjx-container, mjx-container').length")
-                broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
-                n_img = page.evaluate("document.images.length")
-                checks = page.evaluate(_PAGE_CHECK_JS)
-                for link in checks["csv"]:  # fetch each CSV as the reader's browser would
-                    r = page.request.get(link["href"])
-                    link["status"] = r.status
-                    link["text"] = r.text() if r.ok else ""
-                report.append({"page": rel, "final_url": page.url[len(base):], "status": resp.status if resp else None,
-                               "images": n_img, "broken_images": broken, "math": n_math, "typeset": typeset,
-                               "external_requests": list(external), **checks})
-            browser.close()
-    finally:
-        server.shutdown()
+    with _book_browser(html_dir, chromium, width) as (page, base):
+        external = []
+        page.on("request", lambda r: external.append(r.url) if not r.url.startswith(base) and not r.url.startswith("data:") else None)
+        for rel in pages:
+            external.clear()
+            resp, n_math = _open(page, base + rel, timeout_ms)
+            typeset = page.evaluate("document.querySelectorAll('.math mjx-container, mjx-container').length")
+            broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
+            n_img = page.evaluate("document.images.length")
+            checks = page.evaluate(_PAGE_CHECK_JS)
+            for link in checks["csv"]:  # fetch each CSV as the reader's browser would
+                r = page.request.get(link["href"])
+                link["status"] = r.status
+                link["text"] = r.text() if r.ok else ""
+            report.append({"page": rel, "final_url": page.url[len(base):], "status": resp.status if resp else None,
+                           "images": n_img, "broken_images": broken, "math": n_math, "typeset": typeset,
+                           "external_requests": list(external), **checks})
     return report
 
 
@@ -300,32 +317,16 @@ def screenshots(html_dir: Path | None = None, out_dir: Path | None = None, pages
     if not Path(chromium).exists():
         log(f"no screenshots: {chromium} is missing (`make sysdeps` installs it)")
         return []
-    from playwright.sync_api import sync_playwright
-
     out_dir.mkdir(parents=True, exist_ok=True)
-    server, base = _serve(html_dir)
     written = []
-    try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=chromium, headless=True, args=_BROWSER_ARGS)
-            page = browser.new_page(viewport={"width": width, "height": 900})
-            for rel in pages:
-                if not (html_dir / rel).exists():
-                    continue
-                page.goto(base + rel, wait_until="load", timeout=120000)
-                try:
-                    page.wait_for_load_state("networkidle", timeout=15000)
-                except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
-                    pass
-                if page.evaluate("document.querySelectorAll('.math').length"):
-                    page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise")
-                    page.evaluate("MathJax.startup.promise")
-                path = out_dir / (Path(rel).stem + ".png")
-                page.screenshot(path=str(path), full_page=True)
-                written.append(path)
-            browser.close()
-    finally:
-        server.shutdown()
+    with _book_browser(html_dir, chromium, width) as (page, base):
+        for rel in pages:
+            if not (html_dir / rel).exists():
+                continue
+            _open(page, base + rel, 120000)
+            path = out_dir / (Path(rel).stem + ".png")
+            page.screenshot(path=str(path), full_page=True)
+            written.append(path)
     log(f"{len(written)} screenshots at {width} px in {out_dir.relative_to(ROOT) if out_dir.is_relative_to(ROOT) else out_dir}")
     return written
 

@@ -62,13 +62,12 @@ def export_cmd(args) -> int:
 
 
 def import_cmd(args) -> int:
-    from fb_core.experiments.bundle import import_bundle, read_bundle
+    from fb_core.experiments.bundle import import_bundle
 
     path = Path(args.file)
     if not path.is_file():
         raise UsageError(f"invalid FILE {args.file!r}: no such file")
-    store = _store(args)
-    read_bundle(path)  # the whole bundle checked before the store is touched
+    store = _store(args)  # import_bundle checks the whole bundle before it touches the store
     report = import_bundle(path, store, log=(lambda m: None) if args.json else print)
     if args.json:
         print(json.dumps({"imported": report.imported, "present": report.present, "stale": report.stale,

@@ -187,9 +187,6 @@ REDUCED = Profile(
     agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
 )
 
-#: The extended rung trains this many updates per run (3x the reduced 5000; see EXTENDED;
-#: the trainer's profile defaults, fb_core/train/config.py, hold the same number).
-EXTENDED_STEPS = 15_000
 #: Base environment steps of every coverage run of the extended profile (equal base steps).
 EXTENDED_COVERAGE_BASE_STEPS = 20_000
 

@@ -150,6 +150,7 @@ def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, 
     workers: it assumes `workers` processes on as many free cores and ignores how the cost per
     update changes with d, k or the environment across populations (a few tens of percent)."""
     import copy
+    import pathlib
     import tempfile
 
     import torch
@@ -170,7 +171,7 @@ def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, 
     torch.set_num_threads(1)
     try:
         with tempfile.TemporaryDirectory(prefix="fb-measure-") as tmp:
-            dirs = [__import__("pathlib").Path(tmp) / str(i) for i in range(len(probe))]
+            dirs = [pathlib.Path(tmp) / str(i) for i in range(len(probe))]
             summaries = backend.train()(probe, dirs, device=device, progress=False, log=lambda m: None)
     finally:
         torch.set_num_threads(old)

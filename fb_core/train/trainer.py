@@ -564,7 +564,7 @@ class PopulationTrainer:
                 "effective_horizon": 1.0 / (1.0 - cfg.gamma ** (1.0 / cfg.k)),
                 "diverged": bool(self.diverged_step[g] >= 0),
                 "diverged_step": int(self.diverged_step[g]) if self.diverged_step[g] >= 0 else None,
-                "population_size": self.G,
+                "population_size": self.G, "device": str(self.device),
                 "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
                 "timing_s": dict(self.timing),
             }
