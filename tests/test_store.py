@@ -85,6 +85,16 @@ def test_plan_populations_groups_by_shape_and_chunks():
         assert len(p) <= 3 and len({SYNTHETIC_BACKEND.key(c) for c in p}) == 1
 
 
+def test_plan_populations_orders_each_group_by_k():
+    """Chunks as k-homogeneous as the sizes allow (the batched simulation steps a population kmax
+    base steps per agent step): within a shape group, k never decreases from chunk to chunk."""
+    base = [r.config for r in profile_runs(tiny_profile(), backend=SYNTHETIC_BACKEND)][0]
+    cfgs = [{**base, "k": k, "seed": s} for s in range(3) for k in (50, 1, 10, 3)]  # mixed order
+    pops = plan_populations(cfgs, SYNTHETIC_BACKEND, max_population=6)
+    assert [[c["k"] for c in p] for p in pops] == [[1, 1, 1, 3, 3, 3], [10, 10, 10, 50, 50, 50]]
+    assert [c["seed"] for c in pops[0]] == [0, 1, 2, 0, 1, 2]  # stable within a k
+
+
 def test_sweep_trains_once_then_nothing(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path / "runs")

@@ -16,7 +16,7 @@ from fb_core.train.config import TrainConfig, config_from_dict, config_to_dict, 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
             eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
-VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "population_size")
+VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size")
 
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")

@@ -103,13 +103,22 @@ def train_populations(root, populations: Sequence[Sequence[dict]], backend: Back
 
 
 def plan_populations(configs: Sequence[dict], backend: Backend, max_population: int) -> list[list[dict]]:
-    """Group configs by the trainer's shape_key, keep the order of first appearance, and
-    split each group into chunks of at most max_population (as equal as possible)."""
+    """Group configs by the trainer's shape_key (groups in the order of first appearance),
+    order each group by action repeat k (stable), and split it into chunks of at most
+    max_population (as equal as possible).
+
+    Ordering by k makes each chunk as k-homogeneous as the sizes allow: the batched simulation
+    (sim='device') steps every environment of a population kmax base steps per agent step,
+    masking those of smaller k, so a chunk that mixes k = 1 and k = 50 pays 50 base steps for
+    its k = 1 members (measured on the reduced sweep: collection 224 s against 71 s for the
+    same 5000 steps of a population of 6, kmax 50 against kmax 10). A member's numbers do not
+    depend on its population (tested), so the plan changes the cost, never the results."""
     groups: dict[tuple, list[dict]] = {}
     for cfg in configs:
         groups.setdefault(backend.key(cfg), []).append(cfg)
     out = []
     for members in groups.values():
+        members = sorted(members, key=lambda c: int(c.get("k", 1)))
         n_chunks = -(-len(members) // max_population)
         size = -(-len(members) // n_chunks)
         out += [members[i:i + size] for i in range(0, len(members), size)]

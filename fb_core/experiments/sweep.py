@@ -103,6 +103,8 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     requests: list[RunRequest] = profile_runs(prof, only, backend)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"]
     pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population)
+    # longest first (members x updates), so that parallel workers finish together
+    pops.sort(key=lambda p: -sum(int(c.get("steps", 0)) for c in p))
     report = SweepReport(prof.name, len(requests), len(missing), len(pops))
     if not pops:
         if progress:

@@ -199,6 +199,10 @@ class PopulationTrainer:
         self.acc_n = 0
         self.history: list[list[dict]] = [[] for _ in range(G)]
         self.timing = {"collect": 0.0, "update": 0.0, "eval": 0.0, "checkpoint": 0.0}
+        # seconds per evaluation interval (collect, update, eval, checkpoint), for finding where
+        # and when a run slows down; in the summary and in one log line per evaluation
+        self.timing_intervals: list[dict] = []
+        self._timing_mark = dict(self.timing)
         self.finished = False
 
     # ------------------------------------------------------------------ helpers
@@ -552,6 +556,11 @@ class PopulationTrainer:
                 self.history[g].append(row)
         self.write_metrics()
         self.timing["eval"] += time.perf_counter() - t0
+        spent = {k: self.timing[k] - self._timing_mark[k] for k in self.timing}
+        self._timing_mark = dict(self.timing)
+        self.timing_intervals.append({"step": self.step, **{f"{k}_s": round(v, 3) for k, v in spent.items()}})
+        self.log(f"step {self.step}/{self.c.steps} (G={self.G}, kmax={max(x.k for x in self.cfgs)}): "
+                 + ", ".join(f"{k} {v:.1f} s" for k, v in spent.items()) + " since the last evaluation")
 
     def finalise(self, wall: float, updates: int) -> list[dict]:
         summaries = []
@@ -566,7 +575,7 @@ class PopulationTrainer:
                 "diverged_step": int(self.diverged_step[g]) if self.diverged_step[g] >= 0 else None,
                 "population_size": self.G, "device": str(self.device),
                 "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
-                "timing_s": dict(self.timing),
+                "timing_s": dict(self.timing), "timing_by_interval": list(self.timing_intervals),
             }
             for key in ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
                         "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
