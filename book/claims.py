@@ -61,7 +61,9 @@ display(HTML(claims_table_html(verdicts, CLAIMS)))
 # One column per profile of the budget ladder (reduced, extended, full) whose runs are all in
 # the run store: which claims hold at every budget, which appear only with longer training,
 # and which vanish. A profile appears once its sweep is complete (`python cli.py sweep
-# --profile extended`, or `python cli.py results import FILE` of a results bundle).
+# --profile extended`, or `python cli.py results import FILE` of a results bundle); the book
+# of a profile imports the committed bundles of the cheaper rungs (results/reduced.tar.gz for
+# the extended book), so their columns need no training.
 
 # %%
 from fb_core.analysis.claims_report import complete_profiles, ladder_html, ladder_verdicts
@@ -77,4 +79,5 @@ display(HTML(rules_html()))
 from fb_core.analysis import runs_table
 from fb_core.booktools import provenance
 
-provenance("claims", profile, runs_table(None, profile))
+# the runs of every column: the footer names each results bundle they were imported from
+provenance("claims", profile, [r for n in [profile, *others] for r in runs_table(None, n)])

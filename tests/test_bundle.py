@@ -9,6 +9,7 @@ import io
 import json
 import tarfile
 from dataclasses import asdict
+from types import SimpleNamespace
 
 import pytest
 
@@ -193,3 +194,40 @@ def test_extended_profile_is_listed_with_a_cost(tmp_path, capsys):
     assert {p["k"] for p in cov} == {1, 3, 10, 50} and len(EXTENDED.study("coverage").seeds) == 3
     for p in cov:  # equal base environment steps, warm-up included
         assert abs(p["k"] * (p["warmup_steps"] + p["steps"]) - EXTENDED_COVERAGE_BASE_STEPS) <= p["k"]
+
+
+def test_export_packs_the_large_files_only_for_the_figures_that_load_them(trained, tmp_path):
+    """model.pt / replay.pt travel only for runs of figures that declare them
+    (Figure.artifacts): fig:cover_full (model), fig:spectral_analysis (model, replay),
+    fig:coverage (replay)."""
+    prof, src = trained
+    reqs = profile_runs(prof, backend=SYNTHETIC_BACKEND)
+    for r in reqs:  # the synthetic trainer writes neither: give every run both
+        for name in ("model.pt", "replay.pt"):
+            (src.run_dir(r.run_id) / name).write_bytes(b"weights of " + r.run_id.encode())
+    path = tmp_path / "b.tar.gz"
+    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    manifest, _ = read_bundle(path)
+    cover_only = [r for r in reqs if r.figures == ("fig:cover_full",)]
+    assert cover_only and all(r.artifacts == ("model.pt",) for r in cover_only)
+    assert any(r.artifacts == () for r in reqs)  # e.g. the d = 25 run of the return figures
+    assert any(set(r.artifacts) == {"model.pt", "replay.pt"} for r in reqs)  # the spectral page's runs
+    for r in reqs:
+        packed = set(manifest["runs"][r.run_id]["files"]) & {"model.pt", "replay.pt"}
+        assert packed == set(r.artifacts), r.config
+
+
+@pytest.mark.parametrize("profile, imported", [("reduced", []), ("extended", ["reduced", "extended"]),
+                                               ("full", ["reduced", "extended", "full"])])
+def test_a_book_imports_the_bundles_of_the_cheaper_rungs(profile, imported, monkeypatch):
+    """The claims page shows every complete rung of the ladder: the extended book imports
+    results/reduced.tar.gz for its reduced column; the reduced book regenerates its runs."""
+    import fb_core.experiments as experiments
+    import fb_core.experiments.bundle as bundle
+    from fb_core import booktools
+
+    calls = []
+    monkeypatch.setattr(bundle, "import_shipped", lambda name, store, log=None: calls.append(name))
+    monkeypatch.setattr(experiments, "sweep", lambda *a, **k: SimpleNamespace(failed=[]))  # no training
+    booktools.train_runs_for_book(profile, workers=1, log=lambda m: None)
+    assert calls == imported

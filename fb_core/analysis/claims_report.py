@@ -12,6 +12,7 @@ import inspect
 import math
 
 from fb_core.analysis.stats import ALPHA
+from fb_core.experiments.profiles import LADDER
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY
 
 #: The paper's own words for each claim (quoted from the LaTeX source, shared/paper).
@@ -143,10 +144,6 @@ def rules_html() -> str:
     why = _e(stats.WHY_WELCH)
     return (f"<details><summary><b>The rules, written before the numbers (click to open)</b></summary>{body}"
             f"<p><b>Why Welch's t for 2-5 seeds.</b> {why}</p>{common}</details>")
-
-
-#: The budget ladder, cheapest first: the profiles a claims page can put side by side.
-LADDER = ("reduced", "extended", "full")
 
 
 def complete_profiles(store=None, names=LADDER) -> list[str]:

@@ -8,10 +8,10 @@ A bundle is a gzip-compressed tar archive holding
                             devices the runs were trained on, the command that regenerates the
                             runs) and, per run, the sha256 of every file packed
     runs/RUN_ID/NAME        per run: the store's completion marker (COMPLETE.json), config,
-                            summary, metrics and the small files figures load (model.pt, the
-                            weights only; replay.pt, the trainer's 20k-row subsample of the
-                            visited transitions). Never the resumable checkpoint (optimiser
-                            state and the whole replay buffer).
+                            summary, metrics and, only for the runs of figures that load them
+                            (``Figure.artifacts``), model.pt (the weights only) and replay.pt
+                            (the trainer's subsample of up to 20k visited transitions). Never
+                            the resumable checkpoint (optimiser state and the whole replay).
 
 Import never executes anything from the bundle: the manifest is JSON, members are read as
 bytes, only regular files under ``runs/RUN_ID/`` with plain names are accepted (no links, no
@@ -55,8 +55,11 @@ from fb_core.io import atomic_write_json
 BUNDLE_VERSION = 1
 MANIFEST = "MANIFEST.json"
 PROVENANCE_FILE = "BUNDLE.json"  # written into each imported run folder
-#: The files of a run that the book reads (besides the marker): the trainer's small outputs.
-PACKED_FILES = ("config.json", "summary.json", "metrics.jsonl", "metrics.csv", "model.pt", "replay.pt")
+#: The files of every run that the book reads (besides the marker): the trainer's small outputs.
+PACKED_FILES = ("config.json", "summary.json", "metrics.jsonl", "metrics.csv")
+#: The larger files, packed only for the runs of figures that load them (``Figure.artifacts``):
+#: the final weights (about 0.4 MB at the reduced sizes) and the replay subsample.
+ARTIFACT_FILES = ("model.pt", "replay.pt")
 _RID = re.compile(r"^[0-9a-f]{16}$")
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -134,7 +137,7 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
     for req in complete:
         run_dir = store.run_dir(req.run_id)
         files = {}
-        for name in (MARKER, *PACKED_FILES):
+        for name in (MARKER, *PACKED_FILES, *[a for a in ARTIFACT_FILES if a in req.artifacts]):
             p = run_dir / name
             if p.is_file():
                 data = p.read_bytes()

@@ -24,6 +24,9 @@ class Figure:
     title: str  # what it shows
     claims: tuple  # claims (1-13) it supports
     points: Callable  # profile -> list of (study name, config overrides, seed)
+    #: files of each of its runs, beyond config, summary and metrics, that the figure's page
+    #: loads (the trainer's model.pt and replay.pt); results bundles pack only these
+    artifacts: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,7 @@ class RunRequest:
     studies: tuple  # studies of the profile that contain it
     figures: tuple  # figure labels that need it
     claims: tuple  # claims served (union over its studies)
+    artifacts: tuple = ()  # files beyond config, summary and metrics that its figures load
 
 
 def from_studies(*names: str) -> Callable:
@@ -62,9 +66,9 @@ COVER_COLUMNS = ("Baseline", "Low-Rank", "High gamma", "Temp. Abs.")
 
 FIGURES: dict[str, Figure] = {f.label: f for f in (
     Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
-           "temporal abstraction", (4,), _cover_points),
+           "temporal abstraction", (4,), _cover_points, artifacts=("model.pt",)),
     Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
-           (4,), from_studies("k", "k_x_gamma")),
+           (4,), from_studies("k", "k_x_gamma"), artifacts=("model.pt", "replay.pt")),
     Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",
            (5, 6, 7, 8), from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:bellman_ablations", "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
@@ -80,7 +84,7 @@ FIGURES: dict[str, Figure] = {f.label: f for f in (
     Figure("fig:supplement-training", "training curves of return varying d, gamma, k", (5, 6, 7, 8),
            from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:coverage", "states visited during training on Large-Maze for each k", (13,),
-           from_studies("coverage")),
+           from_studies("coverage"), artifacts=("replay.pt",)),
 )}
 
 
@@ -109,15 +113,17 @@ def profile_runs(profile, only: Sequence[str] | None = None,
         for study, overrides, seed in FIGURES[label].points(profile):
             cfg = resolve(profile, overrides, seed, backend)
             rid = run_id(cfg)
-            entry = merged.setdefault(rid, {"config": cfg, "studies": [], "figures": [], "claims": []})
+            entry = merged.setdefault(rid, {"config": cfg, "studies": [], "figures": [], "claims": [],
+                                            "artifacts": []})
             for key, value in (("studies", study), ("figures", label)):
                 if value not in entry[key]:
                     entry[key].append(value)
+            entry["artifacts"] += [a for a in FIGURES[label].artifacts if a not in entry["artifacts"]]
             for c in profile.study(study).claims:
                 if c not in entry["claims"]:
                     entry["claims"].append(c)
-    return [RunRequest(rid, e["config"], tuple(e["studies"]), tuple(e["figures"]), tuple(sorted(e["claims"])))
-            for rid, e in merged.items()]
+    return [RunRequest(rid, e["config"], tuple(e["studies"]), tuple(e["figures"]), tuple(sorted(e["claims"])),
+                       tuple(sorted(e["artifacts"]))) for rid, e in merged.items()]
 
 
 def figure_runs(label: str, profile, backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:

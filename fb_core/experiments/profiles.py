@@ -61,6 +61,9 @@ class Profile:
     reasons: Mapping = field(default_factory=lambda: _ro({}))  # deviation from full -> why
     conventions: str = ""  # why this profile's FB conventions (fb_core.train.config, issue 9) are what they are
     max_population: int = 64  # largest population trained as one batched model
+    #: whether this profile's book imports its committed results bundle (results/NAME.tar.gz)
+    #: before training: False for reduced, the profile CI regenerates from nothing
+    book_uses_bundle: bool = True
     agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
 
     def study(self, name: str) -> Study:
@@ -185,6 +188,7 @@ REDUCED = Profile(
                  "the table below) did not find version 1's better"),
     max_population=8,
     agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
+    book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
 #: Base environment steps of every coverage run of the extended profile (equal base steps).
@@ -259,6 +263,17 @@ EXTENDED = Profile(
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}
+
+#: The budget ladder, cheapest first: the claims page of a profile's book shows a column for
+#: every rung whose runs are complete in the store, and the book of a rung imports the
+#: committed bundles of the rungs below it (results/NAME.tar.gz) for those columns.
+LADDER = ("reduced", "extended", "full")
+
+
+def rungs_below(name) -> tuple:
+    """The ladder's rungs cheaper than profile `name` ('extended' -> ('reduced',))."""
+    name = get_profile(name).name
+    return LADDER[:LADDER.index(name)] if name in LADDER else ()
 
 
 def get_profile(name) -> Profile:
