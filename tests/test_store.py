@@ -272,3 +272,19 @@ def test_a_diverged_run_is_complete_and_reported_as_diverged(tmp_path):
     assert out[0]["outcome"] == "trained"
     state = RunStore(tmp_path).state(run_id(cfg))
     assert state.status == "diverged" and state.detail == "complete"
+
+
+def test_population_timings_group_members_and_find_a_slowdown():
+    from fb_core.experiments.timing import population_timings
+
+    iv = [{"step": 100, "collect_s": 1.0, "update_s": 2.0, "eval_s": 0.1, "checkpoint_s": 0.0},
+          {"step": 200, "collect_s": 1.0, "update_s": 4.0, "eval_s": 0.1, "checkpoint_s": 0.0}]
+    other = [{"step": 100, "collect_s": 1.0, "update_s": 2.0, "eval_s": 0.1, "checkpoint_s": 0.0}]
+    sums = [{"env": "maze", "k": k, "population_size": 2, "timing_by_interval": iv, "wall_s": 8.0} for k in (1, 10)]
+    sums += [{"env": "maze", "k": 3, "population_size": 1, "timing_by_interval": other},
+             {"env": "maze", "k": 5, "population_size": 1}]  # trained before interval timings: skipped
+    rows = population_timings(sums)
+    assert [(r["G"], r["ks"]) for r in rows] == [(1, [3]), (2, [1, 10])]
+    two = rows[1]
+    assert two["update_ms_per_agent_update"] == [10.0, 20.0] and two["update_ratio_last_first"] == 2.0
+    assert two["train_ms_per_agent_update"] == [15.0, 25.0] and two["kmax"] == 10

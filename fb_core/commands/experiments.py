@@ -126,7 +126,8 @@ def status_cmd(args) -> int:
     print(", ".join(f"{n} {s}" for s, n in counts.items()))
     if todo:
         print(f"missing: {todo:.3g} agent-updates, about {estimate['estimated_seconds'] / 60:.0f} min at "
-              f"{profile.agent_updates_per_s:g} agent-updates/s (the profile's assumed throughput)")
+              f"{profile.agent_updates_per_s:g} agent-updates/s (the profile's throughput, measured for "
+              "its sweep on a 2-core CPU; --measure measures this machine)")
     if "measured" in estimate:
         m = estimate["measured"]
         print(f"measured on this machine ({m['device']}): {m['agent_updates_per_s']:.0f} agent-updates/s per "
