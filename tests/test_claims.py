@@ -327,3 +327,23 @@ def test_verdicts_across_budgets_table_has_one_column_per_profile(tmp_path):
     assert "reduced" in html and "extended" in html and "updates per run" in html
     assert all(v["verdict"] in VERDICTS for v in by["reduced"])
     assert complete_profiles(tmp_path / "empty") == []
+
+
+def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
+    """The extended profile's points (every paper k, Maze, the horizon-matched pair with k = 10
+    on the low-gamma side, coverage at equal base steps) reach each claim's rule: on a synthetic
+    store, no continuous claim but 7 (the extended profile trains d 50 only: the d points did not
+    fit its budget) and 12 (no image runs) is 'not testable'."""
+    from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
+    from fb_core.experiments.profiles import EXTENDED
+
+    from dataclasses import replace
+
+    prof = replace(EXTENDED, overrides={"eval_every": 1000, "checkpoint_every": 5000})  # few synthetic rows
+    store = RunStore(tmp_path / "runs")
+    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    out = {c["claim"]: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    assert sorted(out) == list(range(4, 14))
+    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [7, 12]
+    # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
+    assert len(out[13]["parts"]) == 3 and all(p["what"].startswith("large-maze") for p in out[13]["parts"])

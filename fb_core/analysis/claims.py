@@ -383,8 +383,11 @@ def claim13(c: Ctx) -> dict:
     Equal base steps would need coverage logged at a larger k after at most k = 1's total base
     steps, i.e. an evaluation within the first (k = 1's updates) / k updates; the reduced
     runs' first evaluation comes later, and a results table holds final values only. The
-    budget lists the base steps per k. Tied to long training (coverage saturates with enough
-    data at every k)."""
+    budget lists the base steps per k. The extended profile's coverage study uses the other
+    protocol, EQUAL BASE STEPS (about 20k per run, so k = 1 has the most updates), judged by
+    the same test; its budget's base steps per k show it. Only the coverage study's runs
+    (fig:coverage) are judged, not the Maze runs of study k. Tied to long training (coverage
+    saturates with enough data at every k)."""
     k0 = c.fd["k"]
     parts = []
     for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):

@@ -34,6 +34,7 @@ class SyntheticConfig:
     steps: int = 20  # training steps
     checkpoint_every: int = 5  # steps between checkpoints
     eval_every: int = 5  # steps between metric rows
+    warmup_steps: int = 0  # accepted for the profiles' points (equal_base_steps); not simulated
 
 
 def config_to_dict(cfg: SyntheticConfig) -> dict:
