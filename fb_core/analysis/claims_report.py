@@ -188,7 +188,7 @@ def ladder_html(by_profile: dict, claims_text: dict) -> str:
     if not names:
         return "<p>No profile's runs are complete in this store.</p>"
     head = "".join(
-        f"<th>{_e(n)}<br><small>{'/'.join(f'{s:.3g}' for s in sorted({r.config['steps'] for r in profile_runs(n)}))}"
+        f"<th>{_e(n)}<br><small>{' / '.join(f'{int(s):,}' for s in sorted({r.config['steps'] for r in profile_runs(n)}))}"
         f" updates per run</small></th>" for n in names)
     rows = []
     claims = [c["claim"] for c in by_profile[names[0]]]
