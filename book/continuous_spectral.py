@@ -25,7 +25,8 @@
 # divided by its maximum. Values at the end of training, mean over seeds with the 95 %
 # Student-t interval. The first panel shows the normalised singular values
 # $\sigma_i / \sigma_1$ for each $k$ (mean over seeds), recomputed from each final model on its
-# saved replay transitions.
+# saved replay transitions (for runs imported from a results bundle: the singular values the
+# exporter computed from that model and replay with the same function, `run_spectrum`).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -42,7 +43,7 @@ LABEL = "fig:spectral_analysis"
 prof = get_profile(profile)
 fd = prof.figure_defaults
 rows = figure_table(LABEL, profile, train_missing=True)
-rows = add_spectra(None, rows)  # singular values of F B^T recomputed from each saved model
+rows = add_spectra(None, rows)  # singular values of F B^T from each saved model (a bundle's spectrum.json)
 show_header(LABEL, profile)
 show_figure(spectral_continuous(rows, fd), rows, spectral_continuous, name="continuous_spectral", profile=profile)
 

@@ -32,3 +32,28 @@ def test_cover_grids_and_spectra_from_trained_models(tmp_path):
     rows = add_spectra(store, runs_table(store, prof, ["fig:cover_full"]), n=16)
     assert all(len(r["singular_values"]) == 16 for r in rows)
     plt.close(spectral_continuous(rows, dict(prof.figure_defaults)))
+
+
+@pytest.mark.slow
+def test_a_bundles_spectrum_json_gives_the_spectra_of_the_models(tmp_path):
+    """The spectral page reads a bundle's spectrum.json (computed at export) where an imported
+    run has no model: the same singular values as computed from the model and replay."""
+    from fb_core.analysis.models import SPECTRUM_FILE, SPECTRUM_N
+    from fb_core.experiments.bundle import export_bundle, import_bundle, read_bundle
+
+    prof = real_tiny_profile()
+    src = RunStore(tmp_path / "src")
+    sweep(prof, ["fig:cover_full"], src, progress=False)
+    path = tmp_path / "b.tar.gz"
+    export_bundle(prof, src, path, allow_missing=True)
+    manifest, _ = read_bundle(path)
+    with_spectrum = [rid for rid, e in manifest["runs"].items() if SPECTRUM_FILE in e["files"]]
+    assert with_spectrum  # the k = 1 and k = 10 cover runs are in study k, read by the spectral page
+    dst = RunStore(tmp_path / "dst")
+    import_bundle(path, dst)
+    for rid in with_spectrum:
+        (dst.run_dir(rid) / "model.pt").unlink(missing_ok=True)  # as for a run that carries no weights
+    rows = [r for r in runs_table(src, prof, ["fig:cover_full"]) if r["run_id"] in with_spectrum]
+    ref = add_spectra(src, rows, n=SPECTRUM_N)
+    got = add_spectra(dst, rows, n=SPECTRUM_N)
+    assert [r["singular_values"] for r in got] == [r["singular_values"] for r in ref]

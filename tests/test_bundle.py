@@ -198,22 +198,30 @@ def test_extended_profile_is_listed_with_a_cost(tmp_path, capsys):
 
 def test_export_packs_the_large_files_only_for_the_figures_that_load_them(trained, tmp_path):
     """model.pt / replay.pt travel only for runs of figures that declare them
-    (Figure.artifacts): fig:cover_full (model), fig:spectral_analysis (model, replay),
-    fig:coverage (replay)."""
+    (Figure.artifacts): fig:cover_full (model), fig:coverage (replay); the spectral page's
+    runs carry spectrum.json (derived at export; its equality with the page's own computation
+    is tested on a real run in test_analysis_models.py)."""
     prof, src = trained
     reqs = profile_runs(prof, backend=SYNTHETIC_BACKEND)
-    for r in reqs:  # the synthetic trainer writes neither: give every run both
+    for r in reqs:  # the synthetic trainer writes neither: give every run both, and a spectrum
         for name in ("model.pt", "replay.pt"):
             (src.run_dir(r.run_id) / name).write_bytes(b"weights of " + r.run_id.encode())
     path = tmp_path / "b.tar.gz"
-    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    import fb_core.experiments.bundle as bundle
+
+    real = bundle._spectrum_bytes
+    bundle._spectrum_bytes = lambda run_dir: b'{"n": 256, "singular_values": [1.0]}'  # no real model here
+    try:
+        export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    finally:
+        bundle._spectrum_bytes = real
     manifest, _ = read_bundle(path)
     cover_only = [r for r in reqs if r.figures == ("fig:cover_full",)]
     assert cover_only and all(r.artifacts == ("model.pt",) for r in cover_only)
     assert any(r.artifacts == () for r in reqs)  # e.g. the d = 25 run of the return figures
-    assert any(set(r.artifacts) == {"model.pt", "replay.pt"} for r in reqs)  # the spectral page's runs
+    assert any(r.artifacts == ("spectrum.json",) for r in reqs)  # the spectral page's runs
     for r in reqs:
-        packed = set(manifest["runs"][r.run_id]["files"]) & {"model.pt", "replay.pt"}
+        packed = set(manifest["runs"][r.run_id]["files"]) & {"model.pt", "replay.pt", "spectrum.json"}
         assert packed == set(r.artifacts), r.config
 
 

@@ -43,11 +43,28 @@ def cover_grids(store=None, profile="reduced", n: int = 48, backend: Backend = D
     return {"columns": columns, "start": start, "goal": goal, "extent": extent}
 
 
-def add_spectra(store, rows, n: int = 256) -> list[dict]:
-    """Copies of runs-table rows with ``singular_values`` of the row-normalised F B^T on n
-    saved replay transitions (the trainer's ``fb_spectrum``); rows without a model are kept
-    as they are."""
+#: The spectral page's sample: singular values of F B^T on this many saved replay transitions.
+SPECTRUM_N = 256
+#: A run's singular values as a small JSON file (``run_spectrum``): what a results bundle carries
+#: for the spectral page instead of the model weights and the replay subsample.
+SPECTRUM_FILE = "spectrum.json"
+
+
+def run_spectrum(run_dir, n: int = SPECTRUM_N) -> dict:
+    """{'n', 'singular_values'} of the row-normalised F B^T of a run's final model on n of its
+    saved replay transitions (the trainer's ``fb_spectrum``; deterministic)."""
     from fb_core.train.inference import fb_spectrum, load_run
+
+    sv = fb_spectrum(load_run(run_dir), run_dir, n=n)["singular_values"]
+    return {"n": int(n), "singular_values": [float(x) for x in sv]}
+
+
+def add_spectra(store, rows, n: int = SPECTRUM_N) -> list[dict]:
+    """Copies of runs-table rows with ``singular_values`` of the row-normalised F B^T on n
+    saved replay transitions (``run_spectrum``), computed from the run's model and replay, or,
+    for a run imported from a results bundle without them, read from the spectrum.json the
+    exporter computed with the same function; rows with neither are kept as they are."""
+    import json
 
     store = _store(store)
     out = []
@@ -55,8 +72,12 @@ def add_spectra(store, rows, n: int = 256) -> list[dict]:
         r = dict(r)
         try:
             run_dir = store.artifact(r["run_id"], "model.pt").parent
-            r["singular_values"] = fb_spectrum(load_run(run_dir), run_dir, n=n)["singular_values"].tolist()
+            r["singular_values"] = run_spectrum(run_dir, n)["singular_values"]
         except FileNotFoundError:
-            pass
+            path = store.run_dir(r["run_id"]) / SPECTRUM_FILE
+            if store.is_complete(r["run_id"]) and path.is_file():
+                saved = json.loads(path.read_text(encoding="utf-8"))
+                if saved.get("n") == n:
+                    r["singular_values"] = [float(x) for x in saved["singular_values"]]
         out.append(r)
     return out

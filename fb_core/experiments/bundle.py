@@ -9,9 +9,11 @@ A bundle is a gzip-compressed tar archive holding
                             runs) and, per run, the sha256 of every file packed
     runs/RUN_ID/NAME        per run: the store's completion marker (COMPLETE.json), config,
                             summary, metrics and, only for the runs of figures that load them
-                            (``Figure.artifacts``), model.pt (the weights only) and replay.pt
-                            (the trainer's subsample of up to 20k visited transitions). Never
-                            the resumable checkpoint (optimiser state and the whole replay).
+                            (``Figure.artifacts``), model.pt (the weights only), replay.pt
+                            (the trainer's subsample of up to 20k visited transitions) or
+                            spectrum.json (the spectral page's singular values, computed at
+                            export from model.pt and replay.pt by the page's own function).
+                            Never the resumable checkpoint (optimiser state, the whole replay).
 
 Import never executes anything from the bundle: the manifest is JSON, members are read as
 bytes, only regular files under ``runs/RUN_ID/`` with plain names are accepted (no links, no
@@ -60,6 +62,9 @@ PACKED_FILES = ("config.json", "summary.json", "metrics.jsonl", "metrics.csv")
 #: The larger files, packed only for the runs of figures that load them (``Figure.artifacts``):
 #: the final weights (about 0.4 MB at the reduced sizes) and the replay subsample.
 ARTIFACT_FILES = ("model.pt", "replay.pt")
+#: Derived at export from model.pt and replay.pt (or carried over from an imported run):
+#: the spectral page's singular values, a few kB instead of both files.
+DERIVED_FILES = ("spectrum.json",)
 _RID = re.compile(r"^[0-9a-f]{16}$")
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -143,6 +148,11 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
                 data = p.read_bytes()
                 files[name] = _sha256(data)
                 payload.append((f"runs/{req.run_id}/{name}", data))
+        if "spectrum.json" in req.artifacts:
+            data = _spectrum_bytes(run_dir)
+            if data is not None:
+                files["spectrum.json"] = _sha256(data)
+                payload.append((f"runs/{req.run_id}/spectrum.json", data))
         summary = store.summary(req.run_id)
         devices.add(str(summary.get("device", "unrecorded")))
         runs[req.run_id] = {"files": files, "studies": list(req.studies)}
@@ -176,6 +186,18 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
         raise
     log(f"bundle {path}: {len(runs)} runs of profile {prof.name} ({path.stat().st_size / 1e6:.2f} MB)")
     return ExportReport(path, list(runs), [r.run_id for r in missing], path.stat().st_size)
+
+
+def _spectrum_bytes(run_dir: Path) -> bytes | None:
+    """spectrum.json of a run: computed from its model.pt and replay.pt (the spectral page's
+    function, fb_core.analysis.models.run_spectrum), or the one it was imported with; None
+    if it has neither."""
+    from fb_core.analysis.models import SPECTRUM_FILE, run_spectrum
+
+    if (run_dir / "model.pt").is_file() and (run_dir / "replay.pt").is_file():
+        return json.dumps(run_spectrum(run_dir), sort_keys=True).encode("utf-8")
+    p = run_dir / SPECTRUM_FILE
+    return p.read_bytes() if p.is_file() else None
 
 
 def _add(tar: tarfile.TarFile, name: str, data: bytes) -> None:

@@ -25,7 +25,9 @@ class Figure:
     claims: tuple  # claims (1-13) it supports
     points: Callable  # profile -> list of (study name, config overrides, seed)
     #: files of each of its runs, beyond config, summary and metrics, that the figure's page
-    #: loads (the trainer's model.pt and replay.pt); results bundles pack only these
+    #: loads: the trainer's model.pt and replay.pt, or spectrum.json (the singular values the
+    #: spectral page computes from model and replay, fb_core.analysis.models.run_spectrum);
+    #: results bundles pack only these
     artifacts: tuple = ()
 
 
@@ -68,7 +70,7 @@ FIGURES: dict[str, Figure] = {f.label: f for f in (
     Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
            "temporal abstraction", (4,), _cover_points, artifacts=("model.pt",)),
     Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
-           (4,), from_studies("k", "k_x_gamma"), artifacts=("model.pt", "replay.pt")),
+           (4,), from_studies("k", "k_x_gamma"), artifacts=("spectrum.json",)),
     Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",
            (5, 6, 7, 8), from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:bellman_ablations", "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
