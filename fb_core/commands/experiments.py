@@ -9,7 +9,7 @@ from fb_core import validate
 from fb_core.errors import UsageError
 
 PROFILE_HELP = ("reduced (a sparse 2-core CPU budget), extended (reduced sizes, 3x the updates, more points; "
-                "about 2 hours on 2 CPU cores) or full (the paper's settings; GPU or Slurm)")
+                "87 min measured on 2 CPU cores) or full (the paper's settings; GPU or Slurm)")
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
 #: A local sweep estimated to take longer than this on its device (three working days) says
 #: so and needs --yes before it starts.

@@ -209,7 +209,8 @@ EXTENDED = Profile(
     train_profile="extended",
     description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 3x the updates "
                  "(15,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
-    budget="about 2 hours on a 2-core CPU (minutes on one GPU); the middle rung between reduced and full",
+    budget=("at most 2 hours on a 2-core CPU (measured: 87 min for the 49 runs with 2 workers, 2026-12-15; "
+            "not yet timed on a GPU); the middle rung between reduced and full"),
     figure_defaults=REDUCED.figure_defaults,
     studies=(
         Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,)) + _grid(env=("maze",), k=(1, 10, 50),
@@ -244,10 +245,10 @@ EXTENDED = Profile(
         **{k: v for k, v in REDUCED.reasons.items()
            if k not in ("steps", "seeds", "k values", "gamma values", "environments", "image runs",
                         "runs", "agent updates", "d values", "eval_interval", "checkpoint_interval")},
-        "steps": "15,000 updates (3x reduced): at the throughput measured for the reduced sweep with this "
-                 "trainer (agent_updates_per_s below) 4x (20,000) would take about 2.7 hours and 6x (30,000) did "
-                 "not fit 2 hours once Maze and the "
-                 "horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs)",
+        "steps": "15,000 updates (3x reduced), chosen at the 84 agent-updates/s then measured for the reduced "
+                 "sweep: 4x (20,000) would have taken about 2.7 hours and 6x (30,000) did not fit 2 hours once Maze "
+                 "and the horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs). The sweep then "
+                 "ran at 121 agent-updates/s (populations ordered by k): 87 min",
         "eval_interval": "every 2500 updates: six points per training curve",
         "checkpoint_interval": "every 2500 updates",
         "seeds": "3 seeds for every point (t_0.975 = 4.3 at 2 degrees of freedom) instead of 5",
@@ -259,7 +260,9 @@ EXTENDED = Profile(
         "runs": "points chosen in the order of the budget ladder until the budget was spent",
     }),
     max_population=8,
-    agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
+    # measured: this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, 2 workers,
+    # 2-core CPU, populations ordered by k (2026-12-15; results/extended.tar.gz)
+    agent_updates_per_s=121.0,
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}
