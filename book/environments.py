@@ -35,13 +35,13 @@ import numpy as np
 import torch
 
 from fb_core.envs import CONTACT_RESIDUAL, PointMaze
-from fb_core.envs.agreement import held_random_actions, one_step_agreement, open_loop
+from fb_core.envs.agreement import agreement_settings, held_random_actions, one_step_agreement, open_loop
 from fb_core.maps import MAP_NAMES
 from fb_core.booktools import provenance, show_figure, show_table, show_text
 from fb_core.plots.envs import backend_trajectories, environments
 
-# reduced: few samples, a few seconds; full: ten times more
-n_states, n_pairs = (600, 12) if profile == "reduced" else (6000, 30)
+# the profile's sample sizes (fb_core.envs.agreement.AGREEMENT_SETTINGS)
+n_states, n_pairs = agreement_settings(profile).n_states, agreement_settings(profile).n_pairs
 show_text(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
 tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
 task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": float(st[i, 1]),

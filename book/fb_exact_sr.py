@@ -45,10 +45,10 @@ from fb_core.booktools import provenance, show_figure, show_table
 from fb_core.fb.tabular import realisation_sweep
 from fb_core.plots.discrete import realisation_errors
 
-settings = {
-    "reduced": dict(ds=(8, 16, 32), ks=(1,), steps=2000),
-    "full": dict(ds=(4, 8, 16, 32, 64), ks=(1, 5), steps=6000),
-}[profile]
+from fb_core.discrete.settings import discrete_settings
+
+ds_ = discrete_settings(profile)  # the profile's sweep (fb_core/discrete/settings.py)
+settings = dict(ds=ds_.realisation_ds, ks=ds_.realisation_ks, steps=ds_.realisation_steps)
 rows = realisation_sweep(gamma=0.9, **settings)
 show_table(rows, ["k", "d", "error_2", "sigma_d1", "realisation_error", "relative"],
            caption=f"gamma = 0.9, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 "

@@ -29,12 +29,16 @@ class DiscreteSettings:
     theory_gamma: float = 0.95  # base discount of the theory page (the k-repeat MDP uses gamma^k)
     theory_ks: tuple[int, ...] = (1, 2, 3, 5, 10, 20, 50)
     theory_ds: tuple[int, ...] = (2, 4, 8, 16, 32)  # d = 2 < |A| shows where the lemma is vacuous
+    realisation_ds: tuple[int, ...] = (8, 16, 32)  # the exact-SR page's tabular FB: embedding sizes d
+    realisation_ks: tuple[int, ...] = (1,)  # ... and action repeats k
+    realisation_steps: int = 2000  # ... Adam steps of 512 transitions per point
 
 
 PROFILES: dict[str, DiscreteSettings] = {
     "reduced": DiscreteSettings(),
     "extended": DiscreteSettings(),  # the exact SR costs seconds: the extended rung changes only training
-    "full": DiscreteSettings(resolution=3, theory_resolution=2),
+    "full": DiscreteSettings(resolution=3, theory_resolution=2, realisation_ds=(4, 8, 16, 32, 64),
+                             realisation_ks=(1, 5), realisation_steps=6000),
 }
 
 PROFILE_NAMES = tuple(PROFILES)

@@ -3,10 +3,31 @@ book page; ``tests/test_envs.py`` asserts the same quantities)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 
 from fb_core.envs.pointmaze import CONTACT_RESIDUAL, PointMaze
+
+
+@dataclass(frozen=True)
+class AgreementSettings:
+    """The environments page's sample sizes per profile (data, not code paths)."""
+
+    n_states: int  # one-step checks against MuJoCo per map
+    n_pairs: int  # start / goal pairs drawn per map for the figure
+
+
+#: reduced and extended: a few seconds; full: ten times more states
+AGREEMENT_SETTINGS = {"reduced": AgreementSettings(600, 12), "extended": AgreementSettings(600, 12),
+                      "full": AgreementSettings(6000, 30)}
+
+
+def agreement_settings(profile: str) -> AgreementSettings:
+    from fb_core import validate
+
+    return AGREEMENT_SETTINGS[validate.choice("profile", profile, tuple(AGREEMENT_SETTINGS))]
 
 F64 = torch.float64
 
