@@ -239,3 +239,32 @@ def test_a_book_imports_the_bundles_of_the_cheaper_rungs(profile, imported, monk
     monkeypatch.setattr(experiments, "sweep", lambda *a, **k: SimpleNamespace(failed=[]))  # no training
     booktools.train_runs_for_book(profile, workers=1, log=lambda m: None)
     assert calls == imported
+
+
+@pytest.mark.parametrize("profile", ["reduced", "extended"])
+def test_the_committed_bundles_import_cleanly_into_an_empty_store(profile, tmp_path):
+    """results/PROFILE.tar.gz holds every run of the profile and none is stale under today's
+    code (a trainer change that alters the numbers must come with new bundles)."""
+    from fb_core.experiments.bundle import shipped_bundle
+
+    path = shipped_bundle(profile)
+    assert path is not None, f"results/{profile}.tar.gz is not committed"
+    store = RunStore(tmp_path / "runs")
+    rep = import_bundle(path, store)
+    assert rep.stale == [], rep.stale[:3]
+    want = {r.run_id for r in profile_runs(profile)}
+    assert set(rep.imported) == want
+
+
+def test_the_extended_books_claims_page_has_both_rungs_from_the_bundles(tmp_path, monkeypatch):
+    """`make book PROFILE=extended` from a fresh clone: the bundles fill the store (no training)
+    and the claims page's ladder has a reduced and an extended column."""
+    from fb_core import booktools
+    from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts
+
+    monkeypatch.setenv("FB_RUNS_DIR", str(tmp_path / "runs"))
+    rep = booktools.train_runs_for_book("extended", workers=1, log=lambda m: None)
+    assert rep.missing == 0  # nothing trained
+    assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended"]
+    by = ladder_verdicts(RunStore(tmp_path / "runs"))
+    assert [c["claim"] for c in by["extended"]] == list(range(1, 14))
