@@ -41,7 +41,8 @@ from fb_core.booktools import provenance, show_figure, show_table, show_text
 from fb_core.plots.envs import backend_trajectories, environments
 
 # the profile's sample sizes (fb_core.envs.agreement.AGREEMENT_SETTINGS)
-n_states, n_pairs = agreement_settings(profile).n_states, agreement_settings(profile).n_pairs
+ag = agreement_settings(profile)
+n_states, n_pairs = ag.n_states, ag.n_pairs
 show_text(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
 tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
 task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": float(st[i, 1]),

@@ -196,7 +196,7 @@ def test_extended_profile_is_listed_with_a_cost(tmp_path, capsys):
         assert abs(p["k"] * (p["warmup_steps"] + p["steps"]) - EXTENDED_COVERAGE_BASE_STEPS) <= p["k"]
 
 
-def test_export_packs_the_large_files_only_for_the_figures_that_load_them(trained, tmp_path):
+def test_export_packs_the_large_files_only_for_the_figures_that_load_them(trained, tmp_path, monkeypatch):
     """model.pt / replay.pt travel only for runs of figures that declare them
     (Figure.artifacts): fig:cover_full (model), fig:coverage (replay); the spectral page's
     runs carry spectrum.json (derived at export; its equality with the page's own computation
@@ -209,12 +209,8 @@ def test_export_packs_the_large_files_only_for_the_figures_that_load_them(traine
     path = tmp_path / "b.tar.gz"
     import fb_core.experiments.bundle as bundle
 
-    real = bundle._spectrum_bytes
-    bundle._spectrum_bytes = lambda run_dir: b'{"n": 256, "singular_values": [1.0]}'  # no real model here
-    try:
-        export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
-    finally:
-        bundle._spectrum_bytes = real
+    monkeypatch.setattr(bundle, "_spectrum_bytes", lambda run_dir: b'{"n": 256, "singular_values": [1.0]}')  # no model
+    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
     manifest, _ = read_bundle(path)
     cover_only = [r for r in reqs if r.figures == ("fig:cover_full",)]
     assert cover_only and all(r.artifacts == ("model.pt",) for r in cover_only)
