@@ -70,7 +70,7 @@ def test_real_profiles_resolve_and_reduced_is_sparse():
     reduced = profile_runs("reduced")
     full = profile_runs("full")
     assert 20 <= len(reduced) <= 40 and len(full) == 310
-    assert all(r.config["steps"] in (2000, 5000) for r in reduced)
+    assert all(r.config["steps"] in (2000, 3000) for r in reduced)
     assert all(r.config["steps"] == 1_000_000 for r in full)
     assert {r.config["k"] for r in full} == {1, 3, 5, 10, 20, 50}
     with pytest.raises(UsageError):

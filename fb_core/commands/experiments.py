@@ -8,7 +8,7 @@ from pathlib import Path
 from fb_core import validate
 from fb_core.errors import UsageError
 
-PROFILE_HELP = ("reduced (a sparse 2-core CPU budget), extended (reduced sizes, 3x the updates, more points; "
+PROFILE_HELP = ("reduced (a sparse 2-core CPU budget), extended (reduced sizes, 15,000 updates a run, more points; "
                 "87 min measured on 2 CPU cores) or full (the paper's settings; GPU or Slurm)")
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
 #: A local sweep estimated to take longer than this on its device (three working days) says

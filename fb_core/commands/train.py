@@ -26,7 +26,7 @@ def register(sub) -> None:
     p.add_argument("--d", default=None, help="embedding dimensions, integers >= 1, comma-separated (default: the profile's)")
     p.add_argument("--steps", default=None, help="gradient steps per run, integer >= 1 (default: the profile's)")
     p.add_argument("--seed", default="0", help="seeds, integers >= 0, comma-separated (default 0)")
-    p.add_argument("--profile", default="reduced", help="defaults: reduced (2-core CPU budget), extended (the reduced sizes, 3x the updates) or full (the paper) (default reduced)")
+    p.add_argument("--profile", default="reduced", help="defaults: reduced (2-core CPU budget), extended (the reduced sizes, 15,000 updates a run) or full (the paper) (default reduced)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any TrainConfig field, e.g. --set hidden=128 --set lr_f=1e-4 (repeatable)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")

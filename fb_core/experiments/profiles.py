@@ -117,7 +117,8 @@ REDUCED = Profile(
     train_profile="reduced",
     description=("reduced: a sparse set of runs at small sizes, chosen claim by claim (the "
                  "hyperparameter page lists the settings against the paper's)"),
-    budget="the whole book in at most 20 minutes on a 2-core CPU",
+    budget=("the whole book in at most 20 minutes on a 2-core CPU (measured: the sweep 13 min from an "
+            "empty store with 2 workers, 2026-12-15)"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=50, low_rank_d=25,
                              high_gamma=0.999)),
     studies=(
@@ -152,8 +153,14 @@ REDUCED = Profile(
               "cannot decide 'not much affected')"),
     ),
     reasons=_ro({
-        "steps": "5000 updates (coverage runs 2000): the 2-core budget; a probe saw k = 10 beat "
-                 "k = 1 on this Four-Rooms at 5k-10k updates",
+        "steps": "3000 updates (coverage runs 2000): the CI budget (the whole test suite, which trains "
+                 "this rung from an empty store, well under 30 minutes on 2 cores). Until 2026-12-15 the "
+                 "rung trained 5000 updates, and its sweep alone took 27 minutes of a 35-minute "
+                 "`make test`; the update, not the code around it, is the cost (CPU-bound matmuls at "
+                 "these sizes). A run's first 3000 updates do not depend on its length, so the 5000-update "
+                 "runs' evaluations at step 3000 are this rung's numbers (checked when it was cut). A probe "
+                 "saw k = 10 beat k = 1 on this Four-Rooms at 5k-10k updates; the extended rung (15,000) "
+                 "is where the ladder starts to say more",
         "hidden": "64 instead of 256: about 4x cheaper per update on 2 CPU cores; the probe "
                   "learned with it",
         "lr_f": "3e-4: the paper's 1e-5 / 1e-6 learned nothing within 10k updates in the probe; "
@@ -163,8 +170,9 @@ REDUCED = Profile(
         "batch_size": "256 instead of 512: half the cost per update",
         "rbf_per_axis": "11 x 11 = 121 RBF features instead of 21 x 21: a smaller first layer "
                         "on a 9 x 9 map",
-        "replay_size": "1e5 instead of 1e6: holds every transition of a 5000-update run anyway",
-        "eval_interval": "every 1000 updates: five points per training curve",
+        "replay_size": "1e5 instead of 1e6: holds every transition of a run anyway (at most 4000 agent "
+                        "steps: 1000 warm-up + 3000)",
+        "eval_interval": "every 1000 updates: three points per training curve",
         "checkpoint_interval": "every 1000 updates: a killed sweep loses at most 1000 updates a run",
         "d": "50 instead of 100 as the default slice: cheaper, the probe's setting",
         "seeds": "3 seeds instead of 5 for study k, 2 for the d and gamma points and the coverage "
@@ -187,7 +195,9 @@ REDUCED = Profile(
                  "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
                  "the table below) did not find version 1's better"),
     max_population=8,
-    agent_updates_per_s=84.0,  # measured: the reduced sweep from an empty store, 2 workers, 2-core CPU (2026-12-14)
+    # measured: this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, 2 workers,
+    # 2-core CPU (2026-12-15, 3000-update runs; the 5000-update rung ran at 84/s on 2026-12-14)
+    agent_updates_per_s=107.0,
     book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
@@ -207,8 +217,8 @@ def equal_base_steps(k: int, base_steps: int, warmup: int = 1000) -> dict:
 EXTENDED = Profile(
     name="extended",
     train_profile="extended",
-    description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 3x the updates "
-                 "(15,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
+    description=("extended: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at 5x the reduced "
+                 "rung's updates (15,000 per run), every paper k, Maze, the horizon-matched pair, three seeds"),
     budget=("at most 2 hours on a 2-core CPU (measured: 87 min for the 49 runs with 2 workers, 2026-12-15; "
             "not yet timed on a GPU); the middle rung between reduced and full"),
     figure_defaults=REDUCED.figure_defaults,
@@ -245,7 +255,7 @@ EXTENDED = Profile(
         **{k: v for k, v in REDUCED.reasons.items()
            if k not in ("steps", "seeds", "k values", "gamma values", "environments", "image runs",
                         "runs", "agent updates", "d values", "eval_interval", "checkpoint_interval")},
-        "steps": "15,000 updates (3x reduced), chosen at the 84 agent-updates/s then measured for the reduced "
+        "steps": "15,000 updates (then 3x the reduced rung's 5000, now 5x its 3000), chosen at the 84 agent-updates/s then measured for the reduced "
                  "sweep: 4x (20,000) would have taken about 2.7 hours and 6x (30,000) did not fit 2 hours once Maze "
                  "and the horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs). The sweep then "
                  "ran at 121 agent-updates/s (populations ordered by k): 87 min",

@@ -170,7 +170,7 @@ class TrainConfig:
     # --- schedule --------------------------------------------------------------------------
     steps: int = 1_000_000
     """Gradient steps per agent; one k-repeat environment interaction per gradient step and
-    environment (paper: 1e6; reduced: 5000)."""
+    environment (paper: 1e6; reduced: 3000; extended: 15,000)."""
     warmup_steps: int = 1000
     """Agent steps of uniform random actions before the first update (ours; probe: 1000)."""
     seed: int = 0
@@ -299,14 +299,15 @@ def shape_key(cfg: TrainConfig) -> tuple:
 # --- profiles ----------------------------------------------------------------------------
 # "full": the paper's table. "reduced": a 2-core CPU budget; the probe of
 # shared/reference/fb-algorithm.md learned at 5k updates with hidden 64, lr 3e-4, 121 RBF
-# features, batch 256, d 50 on Four-Rooms.
+# features, batch 256, d 50 on Four-Rooms; the reduced rung trains 3000 of them (the CI budget,
+# fb_core/experiments/profiles.py REDUCED.reasons['steps']).
 _PROFILE_DEFAULTS = {
     "full": dict(),
     "reduced": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
-                    rbf_per_axis=11, steps=5000, replay_size=100_000, eval_interval=1000,
+                    rbf_per_axis=11, steps=3000, replay_size=100_000, eval_interval=1000,
                     checkpoint_interval=1000, d=50),
-    # "extended": the reduced sizes trained 3x longer (the budget ladder's middle rung; see
-    # fb_core/experiments/profiles.py EXTENDED for why 3x and not 6x).
+    # "extended": the reduced sizes at 15,000 updates, 5x the reduced rung's 3000 (the budget
+    # ladder's middle rung; fb_core/experiments/profiles.py EXTENDED says why 15,000).
     "extended": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
                      rbf_per_axis=11, steps=15_000, replay_size=100_000, eval_interval=2500,
                      checkpoint_interval=2500, d=50),
