@@ -3,7 +3,8 @@ bit for bit, the one-pass Adam is Adam (against torch.optim.Adam) and keeps memb
 independent and frozen members frozen, the counter-based streams are independent of the
 population, the masked environment step equals the per-member one, a training step has no
 host sync, the cost proxies (counts, not timings) drop (bytes allocated at least halved,
-bytes moved to at most 55 %, fewer ops), and the device check runs end to end at tiny sizes."""
+bytes moved to at most 55 %, fewer ops), compiled with inductor the launches and bytes at
+most half the baseline's, and the device check runs end to end at tiny sizes."""
 
 import json
 
@@ -285,9 +286,10 @@ def test_grouped_pixel_convolution_close_to_loop():
 
 
 def test_compiled_update_traces_with_one_graph_break_and_same_numbers():
-    """TrainerOptions.compile: the losses and their backward trace under torch.compile
-    (backend 'eager': dynamo's tracing without code generation, quick on CPU) with the
-    gradient call as the only graph break, and give the eager update's numbers."""
+    """TrainerOptions.compile: the losses and their backward, the actor's step and the
+    one-pass Adam trace under torch.compile (backend 'eager': dynamo's tracing without code
+    generation, quick on CPU) with the two gradient calls (losses, actor) as the only graph
+    breaks, and give the eager update's numbers."""
     import torch._dynamo
 
     torch._dynamo.reset()
@@ -302,8 +304,8 @@ def test_compiled_update_traces_with_one_graph_break_and_same_numbers():
         assert all(torch.equal(me[k], mc[k]) for k in me)
     for g in eager.model.flat:
         assert torch.equal(eager.model.flat[g], comp.model.flat[g])
-    breaks = list(torch._dynamo.utils.counters["graph_break"])
-    assert len(breaks) == 1 and "autograd.grad" in breaks[0], breaks
+    breaks = torch._dynamo.utils.counters["graph_break"]
+    assert breaks and all("autograd.grad" in b for b in breaks), dict(breaks)  # no other break
     torch._dynamo.reset()
 
 
@@ -327,4 +329,44 @@ def test_compiled_trainer_step_same_numbers(tmp_path):
     assert torch.equal(a.obs_xy, b.obs_xy) and torch.equal(a.buffer.data["next_obs"], b.buffer.data["next_obs"])
     for g in a.agent.model.flat:
         assert torch.equal(a.agent.model.flat[g], b.agent.model.flat[g])
+    torch._dynamo.reset()
+
+
+def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
+    """The profiler-based launch count (the one that also sees compiled code) gives
+    CostCounter's op count on the eager update, within 5 % (it counts a composite op once)."""
+    from fb_core.train import bench
+    from fb_core.train.proxies import profiled_launches
+
+    for path in ("baseline", "lean"):
+        agent, args = bench._setup_update("tiny", 2, "cpu", path)
+        agent.update(*args)
+        with CostCounter() as cost:
+            agent.update(*args)
+        n = profiled_launches(lambda: agent.update(*args))
+        assert n["generated_kernels"] == 0 and abs(n["launches"] - cost.ops) <= 0.05 * cost.ops, (path, n["launches"], cost.ops)
+
+
+def test_inductor_compiled_update_halves_launches_and_bytes_and_stays_close():
+    """TrainerOptions.compile with inductor (C++ kernels on CPU, compiled here: about 20 s):
+    the lean update's kernel launches and bytes moved per update at most half the
+    baseline's (the issue's target; eager lean alone: 0.84 and 0.56 at the paper's sizes),
+    no recompilation on the next update, and the compiled update's numbers within fp32
+    rounding of the eager ones after three updates (fusion reorders the arithmetic)."""
+    import torch._dynamo
+
+    from fb_core.train import bench
+
+    r = bench.bench_compiled("tiny", 1, log=lambda *a: None)
+    assert r["ratio_compiled"] <= 0.5 and r["bytes_ratio_compiled"] <= 0.5 and not r["recompiled"], r
+    assert r["launches_compiled"]["generated_kernels"] > 0
+    eager, args = bench._setup_update("tiny", 1, "cpu", "lean")
+    comp, _ = bench._setup_update("tiny", 1, "cpu", "lean", compile_mode="default")
+    for _ in range(3):
+        me, _ = eager.update(*args)
+        mc, _ = comp.update(*args)
+    for k in me:
+        torch.testing.assert_close(mc[k], me[k], rtol=1e-3, atol=1e-4)
+    for g in eager.model.flat:
+        torch.testing.assert_close(comp.model.flat[g], eager.model.flat[g], rtol=1e-4, atol=1e-5)
     torch._dynamo.reset()

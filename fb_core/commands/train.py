@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="bench only: reduced sizes, populations of 1 and 2, a few updates (a smoke test)")
     p.add_argument("--populations", default=None,
                    help="bench only: population sizes G, comma-separated (default 1,8,32,64; --quick: 1,2)")
+    p.add_argument("--compiled", action="store_true",
+                   help="bench only: also count the kernel launches of the lean update under torch.compile (inductor) at "
+                        "G = 1 for each size, beside eager and the baseline (compiles C++: about a minute per size on CPU)")
     p.add_argument("--sizes", default=None, help="bench only: reduced and/or paper, comma-separated (default both; --quick: reduced)")
     p.set_defaults(func=train_cmd)
 
@@ -137,7 +140,12 @@ def train_cmd(args) -> int:
             from fb_core.train.bench import SIZES
 
             kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
-        out = run_bench(device=device, log=(lambda *a: None) if args.json else print, **kw)
+        log = (lambda *a: None) if args.json else print
+        out = run_bench(device=device, log=log, **kw)
+        if args.compiled:
+            from fb_core.train.bench import bench_compiled
+
+            out["compiled"] = [bench_compiled(size, 1, device, log=log) for size in kw.get("sizes", ("reduced", "paper"))]
         if args.json:
             print(json.dumps(out))
         else:

@@ -141,8 +141,8 @@ class FBAgent:
         False = the baseline path). adam: 'v1' (the arithmetic of CONFIG_VERSION 1) or
         'onepass' (`fb_core.fb.optim.onepass_step`, fewer passes over memory; other roundings).
         compile_mode: 'off', or a torch.compile mode ('default', 'reduce-overhead' = CUDA graphs,
-        'max-autotune') for the losses and their backward (`_chunk`; the gradient call itself
-        is the one graph break), with `compile_backend`."""
+        'max-autotune') for the losses and their backward (`_chunk`), the actor's step and the
+        one-pass Adam (the two gradient calls are the graph breaks), with `compile_backend`."""
         if adam not in ("v1", "onepass"):
             raise ValueError(f"invalid adam {adam!r}: choose from 'v1', 'onepass'")
         self.shape, self.hp, self.device = shape, hp, torch.device(device)
@@ -152,13 +152,17 @@ class FBAgent:
         for t in flat.values():
             t.requires_grad_(True)
         self.model = FBModel(shape, flat, grouped_conv=grouped_conv)
-        self._chunk_fn = self._chunk
+        self._chunk_fn, self._actor_fn, self._onepass_fn = self._chunk, self._actor_step, onepass_step
         if compile_mode != "off":
             if compile_mode not in ("default", "reduce-overhead", "max-autotune"):
                 raise ValueError(f"invalid compile_mode {compile_mode!r}: choose from 'off', 'default', "
                                  "'reduce-overhead', 'max-autotune'")
-            self._chunk_fn = torch.compile(self._chunk, mode=None if compile_mode == "default" else compile_mode,
-                                           backend=compile_backend, dynamic=False)
+            kw = dict(mode=None if compile_mode == "default" else compile_mode, backend=compile_backend, dynamic=False)
+            # the losses and their backward; the actor's step (after_f); the one-pass Adam (its
+            # foreach ops fuse into a few kernels). Each gradient call is a graph break.
+            self._chunk_fn = torch.compile(self._chunk, **kw)
+            self._actor_fn = torch.compile(self._actor_step, **kw)
+            self._onepass_fn = torch.compile(onepass_step, **kw)
         self.target_flat = {g: flat[g].detach().clone() for g in ("F", "B")}
         vec = lambda x: torch.as_tensor(x, dtype=torch.float32, device=self.device).reshape(-1).expand(G).clone()  # noqa: E731
         self.gamma = vec(gamma)  # (G,)
@@ -224,7 +228,8 @@ class FBAgent:
             new_active = active & ok
             self._adam_step(groups, grads, views, new_active)
         if not joint:  # the actor's step with the F just updated (both references)
-            m_actor, ok_actor, g_actor = self._actor_step(flat["actor"], *carry, noise["eps_actor"])
+            leaf = self._leaves({"actor": flat["actor"]})["actor"]  # outside the compiled region, as for _chunk
+            m_actor, ok_actor, g_actor = self._actor_fn(leaf, *carry, noise["eps_actor"])
             metrics.update(m_actor)
             with torch.no_grad():
                 new_active = new_active & ok_actor
@@ -260,7 +265,7 @@ class FBAgent:
                     ps += list(specs[g].views(flat[g].detach()).values())
                     ms += list(specs[g].views(opts[i].m["flat"]).values())
                     vs += list(specs[g].views(opts[i].v["flat"]).values())
-            onepass_step(opts, owner, ps, gs, ms, vs, active)
+            self._onepass_fn(opts, owner, ps, gs, ms, vs, active)
         elif self.fused_adam:
             foreach_step(opts, [flat[g].detach() for g in groups], [grads[g] for g in groups], active)
         else:
@@ -329,10 +334,11 @@ class FBAgent:
         return -q.mean(dim=1), q
 
     def _actor_step(self, leaf: torch.Tensor, fo: torch.Tensor, z: torch.Tensor, eps: torch.Tensor):
-        """Actor gradient with the current (just updated) F: leaf (G, P_actor), fo (G, N, o)
-        detached features, z (G, N, d) -> (metrics, ok (G,), grad (G, P_actor))."""
+        """Actor gradient with the current (just updated) F: leaf (G, P_actor) (lean_grads: the
+        per-tensor leaves of `_leaves`, name -> view), fo (G, N, o) detached features,
+        z (G, N, d) -> (metrics, ok (G,), grad (G, P_actor))."""
         if self.lean_grads:  # per-tensor leaves: no zero-padded flat gradient
-            p_actor = self._leaves({"actor": leaf})["actor"]
+            p_actor = leaf
             l_actor, q = self._actor_loss(p_actor, self.params["F"], fo, z, eps)
             grad = self._flat_grad(torch.autograd.grad(l_actor.sum(), list(p_actor.values())))
         else:

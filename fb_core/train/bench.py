@@ -8,7 +8,11 @@ side by side in the same run:
   (non-view aten operations = kernel launches on CUDA), bytes allocated and moved, host
   syncs; and per agent-update (divided by G);
 - per training step (one agent step + one update of the trainer): host syncs;
-- CPU agent-updates/s of both paths.
+- CPU agent-updates/s of both paths;
+- with `bench_compiled` (`train bench --compiled`): the lean update under torch.compile
+  (inductor), its kernel launches counted from the profiler (generated kernels + aten ops)
+  and its bytes from inductor's own per-graph count, beside eager lean and the baseline
+  counted the same way.
 
 agent-updates/s = G * gradient steps / wall time, for one agent alone and populations of
 8 and 32, at the reduced sizes (hidden 64, batch 256, d 50, 121 RBF features) and at the
@@ -59,7 +63,7 @@ def _sync(device):
         torch.cuda.synchronize()
 
 
-def _setup_update(size: str, G: int, device, path: str):
+def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off", compile_backend: str = "inductor"):
     """An agent of `path` and a synthetic batch: (agent, (obs, action, next_obs, noise, active))."""
     s = SIZES[size]
     opts = PATHS[path]
@@ -69,7 +73,7 @@ def _setup_update(size: str, G: int, device, path: str):
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
     agent = FBAgent(shape, HPARAMS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
                     divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam,
-                    adam=ADAMS[path])
+                    adam=ADAMS[path], compile_mode=compile_mode, compile_backend=compile_backend)
     N = s["batch"]
     gen = torch.Generator().manual_seed(0)
     lo = torch.tensor([env.bounds[0], env.bounds[2]])
@@ -106,6 +110,90 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
             "bytes_moved_per_update": cost.bytes_moved, "syncs_per_update": cost.syncs,
             "bytes_moved_per_agent_update": cost.bytes_moved / G, "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
             "ops_per_agent_update": cost.ops / G}
+
+
+def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "default", backend: str = "inductor",
+                   log=print) -> dict:
+    """Kernel launches per update of the lean path compiled with torch.compile (`compile_mode`:
+    the losses and their backward, the actor's step, the one-pass Adam) beside the same path
+    eager and the baseline, all counted the same way (`proxies.profiled_launches`: generated
+    kernels + aten operations outside them), plus the compile time and agent-updates/s.
+    Bytes moved: CostCounter's for the eager paths; for the compiled one, inductor's count of
+    each compiled graph's buffer reads and writes (its `inductor_metrics`, per graph, summed
+    over the graphs of one update: at G = 1 each runs once) plus the profiler's estimate of
+    the aten operations outside the graphs (`profiled_launches`). Agent-updates/s of eager
+    lean and compiled, timed one after the other in this call. Slow on CPU: inductor compiles
+    C++ for every graph (about a minute at the paper's sizes), so `train bench` runs it only
+    with --compiled."""
+
+    def per_s(agent, args):
+        reps, t0 = 0, time.perf_counter()
+        while reps < 3 or (time.perf_counter() - t0 < 1.0 and reps < 50):
+            agent.update(*args)
+            reps += 1
+        _sync(device)
+        return G * reps / (time.perf_counter() - t0)
+
+    import logging
+
+    import torch._dynamo
+    import torch._inductor.config as inductor_config
+    from torch._inductor import compile_fx
+    from torch._functorch import config as functorch_config
+    from torch._inductor import metrics as inductor_metrics
+
+    from fb_core.train.proxies import profiled_launches
+
+    out = {"size": size, "G": G, "device": str(device), "mode": mode, "backend": backend}
+    for name in ("baseline", "lean"):
+        agent, args = _setup_update(size, G, device, name)
+        for _ in range(2):
+            agent.update(*args)
+        out[f"launches_{name}"] = profiled_launches(lambda: agent.update(*args))
+        with CostCounter() as cost:
+            agent.update(*args)
+        out[f"ops_{name}"] = cost.ops
+        out[f"bytes_moved_{name}"] = cost.bytes_moved
+        out[f"agent_updates_per_s_{name}"] = per_s(agent, args)
+    torch._dynamo.reset()
+    metrics_log = compile_fx.inductor_metrics_log  # INFO on: inductor counts each graph's bytes
+    saved = (metrics_log.level, metrics_log.propagate, list(metrics_log.handlers))
+    metrics_log.setLevel(logging.INFO)
+    metrics_log.propagate, metrics_log.handlers = False, [logging.NullHandler()]
+    try:
+        # no cached graphs: a cache hit skips the lowering that counts the bytes
+        with inductor_config.patch({"cpp.enable_kernel_profile": True, "fx_graph_cache": False}), \
+                functorch_config.patch(enable_autograd_cache=False):
+            inductor_metrics.reset()
+            agent, args = _setup_update(size, G, device, "lean", compile_mode=mode, compile_backend=backend)
+            t0 = time.perf_counter()
+            agent.update(*args)
+            _sync(device)
+            out["compile_s"] = time.perf_counter() - t0
+            graphs_bytes = inductor_metrics.num_bytes_accessed
+            agent.update(*args)
+            out["recompiled"] = inductor_metrics.num_bytes_accessed != graphs_bytes
+            out["launches_compiled"] = profiled_launches(lambda: agent.update(*args))
+    finally:
+        metrics_log.setLevel(saved[0])
+        metrics_log.propagate, metrics_log.handlers = saved[1], saved[2]
+    out["bytes_moved_compiled_graphs"] = graphs_bytes
+    out["bytes_moved_compiled"] = graphs_bytes + out["launches_compiled"]["bytes_outside_graphs"]
+    out["agent_updates_per_s_compiled"] = per_s(agent, args)
+    torch._dynamo.reset()
+    b = out["launches_baseline"]["launches"]
+    out["ratio_compiled"] = out["launches_compiled"]["launches"] / b
+    out["ratio_lean"] = out["launches_lean"]["launches"] / b
+    out["bytes_ratio_compiled"] = out["bytes_moved_compiled"] / out["bytes_moved_baseline"]
+    out["bytes_ratio_lean"] = out["bytes_moved_lean"] / out["bytes_moved_baseline"]
+    log(f"compiled {size} G={G} ({backend}, {mode}): launches per update baseline {b}, lean eager "
+        f"{out['launches_lean']['launches']} ({out['ratio_lean']:.2f}x), lean compiled "
+        f"{out['launches_compiled']['launches']} ({out['ratio_compiled']:.2f}x: "
+        f"{out['launches_compiled']['generated_kernels']} generated kernels + {out['launches_compiled']['aten_ops']} aten ops); "
+        f"bytes moved baseline {out['bytes_moved_baseline'] / 1e6:.1f} MB, lean eager {out['bytes_moved_lean'] / 1e6:.1f} MB "
+        f"({out['bytes_ratio_lean']:.2f}x), lean compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
+        f"({out['bytes_ratio_compiled']:.2f}x); compile {out['compile_s']:.0f} s")
+    return out
 
 
 def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30) -> dict:

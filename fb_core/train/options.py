@@ -38,12 +38,16 @@ class TrainerOptions:
     on CPU."""
 
     compile: str = "off"
-    """torch.compile of the losses and their backward (`FBAgent._chunk`) and, with
-    sim='device', of the masked environment step (`PointMaze.step_masked`: kmax x about 45
-    small kernels per agent step eagerly, launch-bound on a GPU): 'off', 'default',
-    'reduce-overhead' (CUDA graphs) or 'max-autotune'. Off by default (CPU: compile time
-    exceeds any gain at these sizes); the gradient call is the one graph break of the update.
-    Unmeasured without a GPU; a test traces both (backend 'eager') and finds the same numbers."""
+    """torch.compile of the update (the losses and their backward, `FBAgent._chunk`; the
+    actor's step; the one-pass Adam) and, with sim='device', of the masked environment step
+    (`PointMaze.step_masked`: kmax x about 45 small kernels per agent step eagerly,
+    launch-bound on a GPU): 'off', 'default', 'reduce-overhead' (CUDA graphs) or
+    'max-autotune'. The two gradient calls are the only graph breaks. Counted on CPU with
+    inductor at the paper's sizes, G = 1 (`python cli.py train bench --compiled`): 161 kernel
+    launches and about 421 MB moved per update against the baseline's 517 and 916 MB (eager
+    lean: 436 and 513 MB). Off by default: on CPU it compiles for about a minute and ran
+    slower than eager lean (6.7 against 9.6 agent-updates/s); its GPU speed is unmeasured.
+    Changes the numbers at fp32 rounding (fusion reorders arithmetic; tested against eager)."""
     compile_backend: str = "inductor"
     """The torch.compile backend of `compile` ('eager' traces without generating code: tests)."""
 

@@ -141,3 +141,83 @@ def cuda_sync_debug(device):
         yield
     finally:
         torch.cuda.set_sync_debug_mode(old)
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernel launches from the profiler: works for compiled code too (CostCounter cannot: an active
+# TorchDispatchMode makes torch.compile fall back to eager).
+
+#: aten operations that launch no kernel (metadata, allocation, host-side dtype logic)
+_NO_KERNEL = {"view", "reshape", "as_strided", "slice", "detach", "expand", "transpose", "unsqueeze", "squeeze",
+              "permute", "select", "t", "alias", "_unsafe_view", "empty", "empty_strided", "empty_like",
+              "resolve_conj", "resolve_neg", "lift_fresh", "result_type", "split", "unbind", "narrow", "view_as",
+              "expand_as", "_reshape_alias", "chunk", "contiguous", "to", "type_as", "flatten", "unflatten",
+              "movedim", "diagonal", "split_with_sizes", "_local_scalar_dense", "item", "is_nonzero",
+              "set_", "resize_", "lift_fresh_copy", "_to_copy_noop", "size", "stride", "numel", "dim"}
+
+
+def _kernel_event(name: str) -> bool:
+    """An inductor-generated kernel (recorded with torch._inductor.config.cpp.enable_kernel_profile)."""
+    return "cpp_fused" in name or name.startswith("triton_")
+
+
+def _elements(shapes) -> list[int]:
+    """Element counts of the tensors in a profiler event's input_shapes (nested for lists)."""
+    out = []
+    for sh in shapes:
+        if isinstance(sh, (list, tuple)) and sh and all(isinstance(x, int) for x in sh):
+            n = 1
+            for x in sh:
+                n *= x
+            out.append(n)
+        elif isinstance(sh, (list, tuple)) and sh:
+            out += _elements(sh)
+    return out
+
+
+def profiled_launches(fn) -> dict:
+    """Kernel launches of one call of fn(), from torch.profiler's CPU events: every
+    inductor-generated kernel (compile with torch._inductor.config.cpp.enable_kernel_profile
+    on, so that each records an event) plus every aten operation that is neither a view nor an
+    allocation and is not called from inside another counted operation (a composite op is one
+    launch, its internals are not; `contiguous` and `to` are free unless they copy, and then
+    their copy_ counts). On the eager path this is CostCounter's `ops` up to the ops the
+    dispatch mode sees below a composite; `tests/test_train_lean.py` compares the two.
+    `bytes_outside_graphs` estimates the memory traffic of the counted aten operations that
+    run outside compiled graphs, from their recorded input shapes at 4 bytes an element (reads:
+    every input; writes: the first input for an in-place op, else the largest input); the
+    traffic inside compiled graphs is inductor's count (`bench_compiled`).
+    Returns {"launches", "generated_kernels", "aten_ops", "by_name", "bytes_outside_graphs"}."""
+    from collections import Counter
+
+    from torch.profiler import ProfilerActivity, profile
+
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
+        fn()
+    by = Counter()
+    kernels, outside = 0, 0
+    for e in prof.events():
+        name = e.name
+        if _kernel_event(name):
+            kernels += 1
+            continue
+        if not name.startswith("aten::") or name[6:] in _NO_KERNEL:
+            continue
+        parent, nested, in_graph = e.cpu_parent, False, False
+        while parent is not None:
+            pn = parent.name
+            if (pn.startswith("aten::") and pn[6:] not in _NO_KERNEL) or _kernel_event(pn):
+                nested = True
+                break
+            in_graph = in_graph or "CompiledFxGraph" in pn
+            parent = parent.cpu_parent
+        if nested:
+            continue
+        by[name[6:]] += 1
+        if not in_graph:
+            sizes = _elements(e.input_shapes or [])
+            if sizes:
+                outside += 4 * (sum(sizes) + (sizes[0] if name.endswith("_") else max(sizes)))
+    aten = sum(by.values())
+    return {"launches": kernels + aten, "generated_kernels": kernels, "aten_ops": aten, "by_name": dict(by),
+            "bytes_outside_graphs": outside}
