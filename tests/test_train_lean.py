@@ -238,7 +238,9 @@ def test_device_check_runs_end_to_end_tiny(tmp_path):
     out = tmp_path / "check.json"
     res = run_check(out, device="cpu", tiny=True, log=lambda *a: None)
     saved = json.loads(out.read_text())
-    assert saved["sections_done"] == ["agreement_update", "agreement_run", "throughput", "env", "projection"]
+    assert saved["sections_done"] == ["agreement_update", "agreement_run", "throughput", "env", "throughput_compiled",
+                                     "projection"]
+    assert saved["throughput_compiled"]["agent_updates_per_s"] > 0
     for name in saved["sections_done"]:
         assert "error" not in saved[name], saved[name]
     assert res["agreement_update"]["fp32"]["ok"] and res["agreement_run"]["fp32"]["ok"]  # CPU vs CPU: equal

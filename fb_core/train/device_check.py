@@ -15,6 +15,8 @@ Sections:
    paper's sizes, with the baseline path at G = 8 beside it; peak device memory.
 4. `env`: base environment steps/s of the batched PointMaze at N = 65536 (k = 1 steps of
    `step_masked`, every environment active).
+4b. `throughput_compiled`: agent-updates/s of the lean update under torch.compile
+   (inductor, mode 'default') at G = 64, paper sizes, and its compile time.
 5. `projection`: for every population of the full profile (as the sweep plans them, at
    most 64 members), a few trainer steps of that very population (its k's, d, obs), one
    evaluation and one checkpoint, timed; projected hours = warm-up collection + steps x
@@ -141,6 +143,35 @@ def throughput(device, tiny: bool, populations=(1, 8, 32, 64), min_time: float =
     keep = ("G", "path", "agent_updates_per_s", "ms_per_agent_update", "ops_per_update", "bytes_moved_per_agent_update")
     return {"size": size, "lean": [{k: r[k] for k in keep} for r in rows], "baseline": {k: base[k] for k in keep},
             "peak_memory_bytes": peak}
+
+
+def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", min_time: float = 2.0) -> dict:
+    """Agent-updates/s of the lean update under torch.compile (TrainerOptions.compile: the
+    losses and their backward, the actor's step, the one-pass Adam) at the paper's sizes,
+    and the compile time (the first update). Tiny: traced with the 'eager' backend (the code
+    path, no code generation); otherwise inductor."""
+    import torch._dynamo
+
+    from fb_core.train import bench
+
+    size, backend = ("tiny", "eager") if tiny else ("paper", "inductor")
+    torch._dynamo.reset()
+    agent, args = bench._setup_update(size, G, device, "lean", compile_mode=mode, compile_backend=backend)
+    t0 = time.perf_counter()
+    agent.update(*args)
+    _sync(device)
+    compile_s = time.perf_counter() - t0
+    agent.update(*args)
+    _sync(device)
+    reps, t0 = 0, time.perf_counter()
+    while reps < 3 or (time.perf_counter() - t0 < min_time and reps < 200):
+        agent.update(*args)
+        reps += 1
+    _sync(device)
+    rate = G * reps / (time.perf_counter() - t0)
+    torch._dynamo.reset()
+    return {"size": size, "G": G, "mode": mode, "backend": backend, "compile_s": compile_s, "updates": reps,
+            "agent_updates_per_s": rate}
 
 
 def env_rate(device, tiny: bool, steps: int = 50) -> dict:
@@ -271,6 +302,8 @@ def run_check(out_path, device=None, tiny: bool = False, budget_s: float = 480.0
     section("throughput", lambda: throughput(device, tiny, populations=(1, 2) if tiny else (1, 8, 32, 64),
                                              min_time=0.0 if tiny else 2.0))
     section("env", lambda: env_rate(device, tiny, steps=5 if tiny else 50))
+    section("throughput_compiled", lambda: throughput_compiled(device, tiny, G=2 if tiny else 64,
+                                                               min_time=0.0 if tiny else 2.0))
     section("projection", lambda: projection(device, tiny, deadline=t_start + budget_s * 0.95,
                                              max_measured=2 if tiny else None))
     return res
