@@ -121,18 +121,11 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     Bytes moved: CostCounter's for the eager paths; for the compiled one, inductor's count of
     each compiled graph's buffer reads and writes (its `inductor_metrics`, per graph, summed
     over the graphs of one update: at G = 1 each runs once) plus the profiler's estimate of
-    the aten operations outside the graphs (`profiled_launches`). Agent-updates/s of eager
-    lean and compiled, timed one after the other in this call. Slow on CPU: inductor compiles
-    C++ for every graph (about a minute at the paper's sizes), so `train bench` runs it only
-    with --compiled."""
-
-    def per_s(agent, args):
-        reps, t0 = 0, time.perf_counter()
-        while reps < 3 or (time.perf_counter() - t0 < 1.0 and reps < 50):
-            agent.update(*args)
-            reps += 1
-        _sync(device)
-        return G * reps / (time.perf_counter() - t0)
+    the aten operations outside the graphs (`profiled_launches`). Agent-updates/s of the three
+    from interleaved rounds (one update of each per round, medians: a changing machine load
+    affects all three alike). Slow on CPU: inductor compiles C++ for every graph (about a
+    minute at the paper's sizes), so `train bench` runs it only with --compiled."""
+    agents = {}
 
     import logging
 
@@ -154,7 +147,7 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
             agent.update(*args)
         out[f"ops_{name}"] = cost.ops
         out[f"bytes_moved_{name}"] = cost.bytes_moved
-        out[f"agent_updates_per_s_{name}"] = per_s(agent, args)
+        agents[name] = (agent, args)
     torch._dynamo.reset()
     metrics_log = compile_fx.inductor_metrics_log  # INFO on: inductor counts each graph's bytes
     saved = (metrics_log.level, metrics_log.propagate, list(metrics_log.handlers))
@@ -179,7 +172,20 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
         metrics_log.propagate, metrics_log.handlers = saved[1], saved[2]
     out["bytes_moved_compiled_graphs"] = graphs_bytes
     out["bytes_moved_compiled"] = graphs_bytes + out["launches_compiled"]["bytes_outside_graphs"]
-    out["agent_updates_per_s_compiled"] = per_s(agent, args)
+    agents["compiled"] = (agent, args)
+    times = {name: [] for name in agents}
+    t_end, rounds = time.perf_counter() + 3.0, 0
+    while rounds < 3 or (time.perf_counter() < t_end and rounds < 30):
+        for name, (a, a_args) in agents.items():
+            _sync(device)
+            t0 = time.perf_counter()
+            a.update(*a_args)
+            _sync(device)
+            times[name].append(time.perf_counter() - t0)
+        rounds += 1
+    for name, t in times.items():
+        out[f"agent_updates_per_s_{name}"] = G / sorted(t)[len(t) // 2]
+    out["throughput_rounds"] = rounds
     torch._dynamo.reset()
     b = out["launches_baseline"]["launches"]
     out["ratio_compiled"] = out["launches_compiled"]["launches"] / b
@@ -192,7 +198,9 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
         f"{out['launches_compiled']['generated_kernels']} generated kernels + {out['launches_compiled']['aten_ops']} aten ops); "
         f"bytes moved baseline {out['bytes_moved_baseline'] / 1e6:.1f} MB, lean eager {out['bytes_moved_lean'] / 1e6:.1f} MB "
         f"({out['bytes_ratio_lean']:.2f}x), lean compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
-        f"({out['bytes_ratio_compiled']:.2f}x); compile {out['compile_s']:.0f} s")
+        f"({out['bytes_ratio_compiled']:.2f}x); compile {out['compile_s']:.0f} s; agent-updates/s (interleaved "
+        f"medians) baseline {out['agent_updates_per_s_baseline']:.1f}, lean eager {out['agent_updates_per_s_lean']:.1f}, "
+        f"lean compiled {out['agent_updates_per_s_compiled']:.1f}")
     return out
 
 

@@ -45,8 +45,9 @@ class TrainerOptions:
     'max-autotune'. The two gradient calls are the only graph breaks. Counted on CPU with
     inductor at the paper's sizes, G = 1 (`python cli.py train bench --compiled`): 161 kernel
     launches and about 421 MB moved per update against the baseline's 517 and 916 MB (eager
-    lean: 436 and 513 MB). Off by default: on CPU it compiles for about a minute and ran
-    slower than eager lean (6.7 against 9.6 agent-updates/s); its GPU speed is unmeasured.
+    lean: 436 and 513 MB), at 12.9 agent-updates/s against 9.9 (baseline) and 12.2 (eager
+    lean), interleaved medians. Off by default: on CPU it compiles for a minute or more per
+    population shape for a few percent, and its GPU speed is unmeasured.
     Changes the numbers at fp32 rounding (fusion reorders arithmetic; tested against eager)."""
     compile_backend: str = "inductor"
     """The torch.compile backend of `compile` ('eager' traces without generating code: tests)."""
