@@ -173,19 +173,9 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     out["bytes_moved_compiled_graphs"] = graphs_bytes
     out["bytes_moved_compiled"] = graphs_bytes + out["launches_compiled"]["bytes_outside_graphs"]
     agents["compiled"] = (agent, args)
-    times = {name: [] for name in agents}
-    t_end, rounds = time.perf_counter() + 3.0, 0
-    while rounds < 3 or (time.perf_counter() < t_end and rounds < 30):
-        for name, (a, a_args) in agents.items():
-            _sync(device)
-            t0 = time.perf_counter()
-            a.update(*a_args)
-            _sync(device)
-            times[name].append(time.perf_counter() - t0)
-        rounds += 1
-    for name, t in times.items():
-        out[f"agent_updates_per_s_{name}"] = G / sorted(t)[len(t) // 2]
-    out["throughput_rounds"] = rounds
+    med, out["throughput_rounds"] = _interleaved_medians(agents, device, min_time=3.0)
+    for name, m in med.items():
+        out[f"agent_updates_per_s_{name}"] = G / m
     torch._dynamo.reset()
     b = out["launches_baseline"]["launches"]
     out["ratio_compiled"] = out["launches_compiled"]["launches"] / b
@@ -204,25 +194,31 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     return out
 
 
+def _interleaved_medians(agents: dict, device, min_time: float, max_rounds: int = 30) -> tuple[dict, int]:
+    """name -> (agent, args): one update of each per round (at least 3 rounds, then until
+    min_time or max_rounds), so that a load changing during the run affects all alike.
+    Returns (name -> median seconds per update, rounds)."""
+    times = {name: [] for name in agents}
+    t_end, rounds = time.perf_counter() + min_time, 0
+    while rounds < 3 or (time.perf_counter() < t_end and rounds < max_rounds):
+        for name, (a, args) in agents.items():
+            _sync(device)
+            t0 = time.perf_counter()
+            a.update(*args)
+            _sync(device)
+            times[name].append(time.perf_counter() - t0)
+        rounds += 1
+    return {name: sorted(t)[len(t) // 2] for name, t in times.items()}, rounds
+
+
 def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30) -> dict:
     """Throughput ratio lean / baseline from alternating updates of the two paths (one each per
     round, after one warm-up each): the median time per update of each path, so a load that
     changes during the run (a shared machine) affects both alike."""
     agents = {p: _setup_update(size, G, device, p) for p in ("baseline", "lean")}
-    times = {p: [] for p in agents}
-    for p, (a, args) in agents.items():
+    for a, args in agents.values():
         a.update(*args)
-    t_end = time.perf_counter() + min_time
-    rounds = 0
-    while rounds < 3 or (time.perf_counter() < t_end and rounds < max_rounds):
-        for p, (a, args) in agents.items():
-            _sync(device)
-            t0 = time.perf_counter()
-            a.update(*args)
-            _sync(device)
-            times[p].append(time.perf_counter() - t0)
-        rounds += 1
-    med = {p: sorted(t)[len(t) // 2] for p, t in times.items()}
+    med, rounds = _interleaved_medians(agents, device, min_time, max_rounds)
     return {"size": size, "G": G, "rounds": rounds, "median_s_per_update": med,
             "agent_updates_per_s": {p: G / m for p, m in med.items()}, "speedup": med["baseline"] / med["lean"]}
 
