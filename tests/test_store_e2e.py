@@ -16,7 +16,7 @@ from fb_core.experiments import Profile, RunStore, Study, status, status_counts,
 
 REPO = Path(__file__).resolve().parents[1]
 ONLY = ["fig:abtations_k_vs_z_vs_gamma"]
-TIMING_KEYS = {"wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size"}
+TIMING_KEYS = {"wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads"}
 
 
 def real_tiny_profile() -> Profile:

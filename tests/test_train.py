@@ -16,7 +16,7 @@ from fb_core.train.config import TrainConfig, config_from_dict, config_to_dict, 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
             eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
-VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size")
+VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
 
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")
@@ -75,6 +75,31 @@ def test_population_member_equals_member_alone(tmp_path):
     # finished runs are not retrained
     again = train_runs([a], [tmp_path / "p0"], progress=False)
     assert again[0] == json.loads((tmp_path / "p0" / "summary.json").read_text())
+
+
+def test_a_runs_numbers_do_not_depend_on_its_plan_threads_or_population(tmp_path):
+    """The run id promises one result whatever plan trains it: one run trained alone at 1 and
+    at 2 torch threads and in a population of 2 at 2 threads gives the same summary, metrics
+    and weights. At the reduced sizes (not tiny: tiny tensors never reach torch's parallel
+    code paths), 40 updates with an evaluation at 20: before the orthogonal init's QR and the
+    diagnostics' SVD ran on one thread, the 2-thread run's Bellman error differed already."""
+    kw = dict(steps=40, warmup_steps=30, eval_interval=20, checkpoint_interval=40, eval_episodes=10)
+    a, b = make_config("reduced", k=1, seed=0, **kw), make_config("reduced", k=10, seed=1, **kw)
+    old = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        one = train_runs([b], [tmp_path / "t1"], progress=False)[0]
+        torch.set_num_threads(2)
+        two = train_runs([b], [tmp_path / "t2"], progress=False)[0]
+        pop = train_runs([a, b], [tmp_path / "pa", tmp_path / "pb"], progress=False)[1]
+    finally:
+        torch.set_num_threads(old)
+    assert (one["torch_threads"], two["torch_threads"], pop["torch_threads"]) == (1, 2, 2)
+    assert (one["population_size"], pop["population_size"]) == (1, 2)
+    assert stable(one) == stable(two) == stable(pop)
+    assert metrics(tmp_path / "t1") == metrics(tmp_path / "t2") == metrics(tmp_path / "pb")
+    for g, t in weights(tmp_path / "t1").items():
+        assert torch.equal(t, weights(tmp_path / "t2")[g]) and torch.equal(t, weights(tmp_path / "pb")[g])
 
 
 def test_resume_equals_uninterrupted(tmp_path):

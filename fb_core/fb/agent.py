@@ -41,7 +41,9 @@ from dataclasses import dataclass
 import torch
 
 from fb_core.fb.layers import project
-from fb_core.fb.losses import ORTH_FORMS, fb_loss, measure, measure_diag, orth_loss
+from fb_core.fb.layers import PRECISIONS, matmul_precision
+from fb_core.fb.losses import (LOSS_FORMS, ORTH_FORMS, fb_loss, fb_loss_gram, measure, measure_diag, orth_loss,
+                              orth_loss_gram)
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
 from fb_core.fb.optim import BatchedAdam, foreach_step, onepass_step
@@ -71,10 +73,14 @@ class AgentHParams:
     z_other_state: str = "permutation"  # 'permutation' | 'with_replacement'
     f_init_gain: float = 2.0**0.5  # gain of F's orthogonal init (Meta Motivo: ReLU gain)
     conv_init_gain: float = 2.0**0.5  # gain of the conv kernels' orthogonal init (DrQ-v2 / CA)
+    loss_form: str = "gram"  # 'gram' (no N x N matrices with the mean target) | 'dense' (CONFIG_VERSION 2)
+    precision: str = "fp32"  # the update's matrix products: 'fp32' | 'bf16' (fb_core.fb.layers.matmul_precision)
 
     def __post_init__(self):
         for name, value, valid in (("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
                                    ("orth_form", self.orth_form, ORTH_FORMS),
+                                   ("loss_form", self.loss_form, LOSS_FORMS),
+                                   ("precision", self.precision, PRECISIONS),
                                    ("actor_update", self.actor_update, ACTOR_UPDATES),
                                    ("z_other_state", self.z_other_state, Z_OTHER_STATES)):
             if value not in valid:
@@ -220,6 +226,10 @@ class FBAgent:
         """One gradient step. obs/next_obs: (G, N, o) features or (G, N, H, W, 3) images (already
         augmented); action (G, N, 2); noise from `split_noise`; active (G,) bool.
         Returns (metrics: name -> (G,) detached tensors, new active mask (G,))."""
+        with matmul_precision(self.hp.precision):
+            return self._update(obs, action, next_obs, noise, active)
+
+    def _update(self, obs, action, next_obs, noise, active):
         flat = self.model.flat
         joint = self.hp.actor_update == "joint"
         groups = list(flat) if joint else [g for g in flat if g != "actor"]
@@ -376,17 +386,25 @@ class FBAgent:
                                   hp.straight_through)
             Ft = forward_net(target["F"], fn, a_next, z)  # (G, K, N, d)
             Bt = backward_net(target["B"], fn)  # (G, N, d)
-            if hp.fb_target_agg == "mean":  # mean_k Fbar_k . Bbar = (mean_k Fbar_k) . Bbar: one product
+            gram = hp.fb_target_agg == "mean" and hp.loss_form == "gram"
+            if gram:  # no N x N matrix (fb_loss_gram)
+                Fm = Ft.mean(dim=1)  # (G, N, d)
+            elif hp.fb_target_agg == "mean":  # mean_k Fbar_k . Bbar = (mean_k Fbar_k) . Bbar: one product
                 Fm = Ft.mean(dim=1, keepdim=True)  # (G, 1, N, d)
                 T, T_diag = measure(Fm, Bt)[:, 0], measure_diag(Fm, Bt)[:, 0]  # (G, N, N), (G, N)
             else:
                 T = measure(Ft, Bt).amin(dim=1)  # (G, N, N)
                 T_diag = measure_diag(Ft, Bt).amin(dim=1)  # (G, N)
         F, e_sz = forward_net(p["F"], f_obs, action, z, return_e_sz=True)  # (G, K, N, d)
-        M = measure(F, Bn)  # (G, K, N, N)
         discount = gamma[:, None].expand(-1, N)  # (G, N)
-        l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
-        l_orth, orth_err = orth_loss(Bn, hp.orth_form)
+        if gram:
+            l_fb, offdiag, diag, fb_mean = fb_loss_gram(F, Bn, Fm, Bt, discount)
+            l_orth, orth_err = orth_loss_gram(Bn, hp.orth_form)
+        else:
+            M = measure(F, Bn)  # (G, K, N, N)
+            l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
+            l_orth, orth_err = orth_loss(Bn, hp.orth_form)
+            fb_mean = M.detach().mean(dim=(1, 2, 3))
         total = l_fb + hp.orth_coef * l_orth
         fo = f_obs.detach()
         if with_actor:  # legacy 'joint': F from before this step; Emb(s ++ z) reused, detached
@@ -406,7 +424,7 @@ class FBAgent:
             ok = torch.isfinite(l_fb) & torch.isfinite(l_orth)
             metrics = {
                 "loss_fb": l_fb.detach(), "fb_offdiag": offdiag.detach(), "fb_diag": diag.detach(),
-                "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "fb_mean": M.detach().mean(dim=(1, 2, 3)),
+                "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "fb_mean": fb_mean,
             }
             if with_actor:
                 abs_q = q.abs().mean(dim=1)  # (G,)

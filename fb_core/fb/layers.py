@@ -15,8 +15,31 @@ depend on the population it is trained in.
 
 from __future__ import annotations
 
+import contextlib
+
 import torch
 import torch.nn.functional as nnf
+
+
+@contextlib.contextmanager
+def one_thread():
+    """Run the block with one torch thread (then restore the count). For the LAPACK calls
+    (QR of the orthogonal init, SVD and pseudo-inverse of the diagnostics): MKL's QR gives
+    other roundings with 1 and 2 threads (measured: orthogonal_ of a 256 x 441 weight differs
+    by 2e-7), which made a run's initial weights, and so all its numbers, depend on the
+    thread count. The update's own operations (matmuls, reductions, elementwise) give the same
+    bits with 1 and 2 threads at the reduced and paper sizes (checked operation by operation;
+    tests/test_train.py trains one run at 1 and 2 threads)."""
+    old = torch.get_num_threads()
+    if old == 1:
+        yield
+        return
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(old)
+
 
 
 class ParamSpec:
@@ -65,6 +88,11 @@ class ParamSpec:
         G = len(generators)
         flat = torch.empty(G, self.numel())
         views = self.views(flat)
+        with one_thread():  # QR's roundings depend on the thread count
+            self._fill(views, generators)
+        return flat.to(device)
+
+    def _fill(self, views: dict, generators: list[torch.Generator]) -> None:
         for g, gen in enumerate(generators):
             for name, shape, kind, K in self.entries:
                 for k in range(K):
@@ -83,7 +111,114 @@ class ParamSpec:
                         t.copy_(w)
                     else:  # pragma: no cover
                         raise ValueError(kind)
-        return flat.to(device)
+
+
+# ------------------------------------------------------------------ batched matrix products
+#: Products in bf16: on the matrix units (AMX / AVX512-BF16 on a CPU, tensor cores on CUDA)
+#: where there are some; elsewhere emulated with the same numbers up to the order of the fp32
+#: accumulation (exact bf16 x bf16 products summed in fp32, then rounded to bf16).
+PRECISIONS = ("fp32", "bf16")
+_precision = "fp32"  # set by matmul_precision (a plain global: torch.compile traces and guards it)
+#: CPU BLAS (MKL) rounds a member's product differently when its block of the batched output
+#: does not start on a 64-byte boundary (measured: (1 x 64) @ (64 x 50) products of the odd
+#: members of a population differ from the member alone in the last bit), so a product whose
+#: per-member output block is not a multiple of 64 bytes is written into storage padded to it:
+#: every member's block then starts where it would alone.
+_ALIGN_BYTES = 64
+
+
+@contextlib.contextmanager
+def matmul_precision(precision: str):
+    """Within the block, `bmm` (every linear layer, F B^T, the Gram matrices of the losses)
+    multiplies in `precision`: 'fp32', or 'bf16' = operands rounded to bfloat16, products
+    accumulated in fp32, the result rounded to bfloat16 and returned as fp32 (what the matrix
+    units compute). Every elementwise operation, the losses, the parameters, their gradients
+    and Adam stay fp32; the products of the backward pass are bf16 products as well."""
+    global _precision
+    if precision not in PRECISIONS:
+        raise ValueError(f"invalid precision {precision!r}: choose from {PRECISIONS}")
+    old, _precision = _precision, precision
+    try:
+        yield
+    finally:
+        _precision = old
+
+
+def has_bf16_units(device) -> bool:
+    """Whether bf16 products run on matrix units on `device`: CUDA, or a CPU with AMX or
+    AVX512-BF16 (torch.cpu's checks)."""
+    dev = torch.device(device)
+    if dev.type == "cuda":
+        return True
+    if dev.type != "cpu":
+        return False
+    cpu = torch.cpu
+    return bool(getattr(cpu, "_is_amx_tile_supported", lambda: False)()
+                or getattr(cpu, "_is_avx512_bf16_supported", lambda: False)())
+
+
+def round_bf16(x: torch.Tensor) -> torch.Tensor:
+    """x rounded to the nearest bfloat16, as float32 (differentiable: the gradient is rounded too)."""
+    return x.to(torch.bfloat16).to(torch.float32)
+
+
+def _aligned(a: torch.Tensor, N: int) -> bool:
+    return a.device.type != "cpu" or (a.shape[1] * N * a.element_size()) % _ALIGN_BYTES == 0
+
+
+def _bmm_padded(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+    """a (B, M, K) @ b (B, K, N) (+ bias (B, 1, N)) into storage whose member blocks start on
+    64-byte boundaries (a (B, M, N) view). No autograd."""
+    B, M, _ = a.shape
+    N = b.shape[-1]
+    per = _ALIGN_BYTES // a.element_size()
+    S = -(-(M * N) // per) * per
+    out = torch.empty(B, S, dtype=a.dtype, device=a.device)[:, : M * N].view(B, M, N)
+    if bias is None:
+        torch.bmm(a, b, out=out)
+    else:
+        torch.baddbmm(bias, a, b, out=out)
+    return out
+
+
+class _PaddedBmm(torch.autograd.Function):
+    """`_bmm_padded` with its gradients (padded as well)."""
+
+    @staticmethod
+    def forward(ctx, a, b, bias):
+        ctx.save_for_backward(a, b)
+        ctx.has_bias = bias is not None
+        return _bmm_padded(a, b, bias)
+
+    @staticmethod
+    def backward(ctx, g):
+        a, b = ctx.saved_tensors
+        ga = _bmm_fp(g, b.transpose(1, 2), None) if ctx.needs_input_grad[0] else None
+        gb = _bmm_fp(a.transpose(1, 2), g, None) if ctx.needs_input_grad[1] else None
+        gbias = g.sum(1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
+        return ga, gb, gbias
+
+
+def _bmm_fp(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+    """The product in a's dtype, member-aligned on CPU."""
+    if _aligned(a, b.shape[-1]):
+        return torch.bmm(a, b) if bias is None else torch.baddbmm(bias, a, b)
+    if torch.is_grad_enabled() and any(t is not None and t.requires_grad for t in (a, b, bias)):
+        return _PaddedBmm.apply(a, b, bias)
+    return _bmm_padded(a, b, bias)
+
+
+def bmm(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None = None, fp32: bool = False) -> torch.Tensor:
+    """Batched a (B, M, K) @ b (B, K, N) (+ bias (B, 1, N)): a member's result does not depend
+    on the batch around it (CPU: see `_ALIGN_BYTES`), in the precision set by
+    `matmul_precision` (fp32 outside it, and with fp32=True)."""
+    if fp32 or _precision == "fp32" or a.dtype != torch.float32:
+        return _bmm_fp(a, b, bias)
+    if has_bf16_units(a.device):  # bf16 operands on the matrix units, fp32 accumulation, bf16 result
+        y = _bmm_fp(a.to(torch.bfloat16), b.to(torch.bfloat16), None).to(torch.float32)
+    else:  # the same numbers without them
+        y = round_bf16(_bmm_fp(round_bf16(a), round_bf16(b), None))
+    return y if bias is None else y + bias
 
 
 def expand_k(x: torch.Tensor, K: int) -> torch.Tensor:
@@ -95,7 +230,7 @@ def linear(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
     """x (G, K, N, in) -> (G, K, N, out) with weight (G, K, in, out), bias (G, K, 1, out)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, fin, fout = w.shape
-    y = torch.baddbmm(b.reshape(G * K, 1, fout), x.reshape(G * K, -1, fin), w.reshape(G * K, fin, fout))
+    y = bmm(x.reshape(G * K, -1, fin), w.reshape(G * K, fin, fout), b.reshape(G * K, 1, fout))
     return y.view(G, K, -1, fout)
 
 
@@ -108,7 +243,7 @@ def linear_shared(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
         return linear(p, name, x.unsqueeze(1))
     wk = w.permute(0, 2, 1, 3).reshape(G, fin, K * fout)  # (G, in, K*out)
     bk = b.permute(0, 2, 1, 3).reshape(G, 1, K * fout)  # (G, 1, K*out)
-    y = torch.baddbmm(bk, x, wk)  # (G, N, K*out)
+    y = bmm(x, wk, bk)  # (G, N, K*out)
     return y.view(G, -1, K, fout).transpose(1, 2)  # (G, K, N, out)
 
 
@@ -117,12 +252,24 @@ def layernorm(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.T
     return nnf.layer_norm(x, x.shape[-1:], eps=eps) * p[f"{name}.g"] + p[f"{name}.b"]
 
 
+def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1) -> torch.Tensor:
+    """nnf.conv2d in the precision of `matmul_precision` (as `bmm`: bf16 operands and result,
+    fp32 accumulation; the bias added in fp32)."""
+    if _precision == "fp32" or x.dtype != torch.float32:
+        return nnf.conv2d(x, w, b, stride=stride, groups=groups)
+    if has_bf16_units(x.device):
+        y = nnf.conv2d(x.to(torch.bfloat16), w.to(torch.bfloat16), None, stride=stride, groups=groups).to(torch.float32)
+    else:
+        y = round_bf16(nnf.conv2d(round_bf16(x), round_bf16(w), None, stride=stride, groups=groups))
+    return y if b is None else y + b.view(1, -1, 1, 1)
+
+
 def conv2d(p: dict, name: str, x: torch.Tensor, stride: int = 1) -> torch.Tensor:
     """Grouped convolution of G * K networks: x (N, G*K*c_in, H, W) -> (N, G*K*c_out, H', W');
     weight (G, K, c_out, c_in, k, k)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, co, ci, kh, kw = w.shape
-    return nnf.conv2d(x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K)
+    return conv(x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K)
 
 
 def project(x: torch.Tensor) -> torch.Tensor:

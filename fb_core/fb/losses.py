@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import torch
 
+from fb_core.fb.layers import bmm
+
 
 def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor, M_diag: torch.Tensor | None = None,
             T_diag: torch.Tensor | None = None):
@@ -55,7 +57,7 @@ ORTH_FORMS = ("metamotivo", "controllable_agent")
 def orth_loss(B: torch.Tensor, form: str = "metamotivo"):
     """B (G, N, d) -> (loss (G,), orth_error (G,)) as in the module docstring."""
     G, N, d = B.shape
-    C = B @ B.transpose(1, 2)  # (G, N, N)
+    C = bmm(B, B.transpose(1, 2))  # (G, N, N)
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
     offdiag = (C.square().sum(dim=(-2, -1)) - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
     diag = c_diag.mean(dim=-1)  # (G,)
@@ -72,9 +74,68 @@ def orth_loss(B: torch.Tensor, form: str = "metamotivo"):
 def measure(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     """F (G, K, N, d), B (G, M, d) -> (G, K, N, M), entries F_k(row i) . B(col j)."""
     G, K, N, d = F.shape
-    return torch.bmm(F.reshape(G, K * N, d), B.transpose(1, 2)).view(G, K, N, B.shape[1])
+    return bmm(F.reshape(G, K * N, d), B.transpose(1, 2)).view(G, K, N, B.shape[1])
 
 
 def measure_diag(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     """The diagonal of `measure` for M = N: F (G, K, N, d), B (G, N, d) -> (G, K, N)."""
     return (F * B.unsqueeze(1)).sum(-1)
+
+
+
+LOSS_FORMS = ("gram", "dense")
+
+
+def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.Tensor, discount: torch.Tensor):
+    """`fb_loss` for the ensemble-mean target T = Ft Bt^T (fb_target_agg 'mean') without an
+    N x N matrix. With M_k = F_k B^T and D = diag(discount),
+
+        sum_ij (M_k - D T)_ij^2 = <F_k^T F_k, B^T B> - 2 <F_k^T D Ft, B^T Bt> + <Ft^T D^2 Ft, Bt^T Bt>
+
+    (<X, Y> = sum_ab X_ab Y_ab over d x d Gram matrices): O(N d^2) work instead of O(N^2 d),
+    and no elementwise pass over N x N entries (at the reduced sizes, G = 7, the loss and its
+    backward took 26 ms in the N x N form and 8 ms in this one). The same loss and gradient in
+    exact arithmetic; other fp32 roundings (about 1e-7 relative, tests/test_fb.py). The Gram
+    matrices are fp32 products whatever `matmul_precision` says: the three terms nearly cancel.
+
+    F (G, K, N, d) and B (G, N, d) with grad; Ft (G, N, d) the ensemble mean of the target F,
+    Bt (G, N, d) the target B (no grad); discount (G, N). Returns (loss (G,), offdiag (G,),
+    diag (G,), the mean of M over k, i, j (G,)) as `fb_loss` (+ the logged `fb_mean`)."""
+    G, K, N, d = F.shape
+    Ft_d = discount[:, :, None] * Ft  # (G, N, d) rows of D Ft
+    Bt_T = Bt.transpose(1, 2)  # (G, d, N)
+    F2 = F.reshape(G * K, N, d)
+    gF = bmm(F2.transpose(1, 2), F2, fp32=True).view(G, K, d, d)  # F_k^T F_k
+    gFD = bmm(F.transpose(2, 3).reshape(G, K * d, N), Ft_d, fp32=True).view(G, K, d, d)  # F_k^T D Ft
+    gB = bmm(B.transpose(1, 2), B, fp32=True)  # (G, d, d) B^T B
+    gBBt = bmm(B.transpose(1, 2), Bt, fp32=True)  # (G, d, d) B^T Bt
+    gT = bmm(Ft_d.transpose(1, 2), Ft_d, fp32=True) * bmm(Bt_T, Bt, fp32=True)  # (G, d, d), sums to ||D T||^2
+    full = (gF * gB[:, None]).sum(dim=(-2, -1)) - 2.0 * (gFD * gBBt[:, None]).sum(dim=(-2, -1)) \
+        + gT.sum(dim=(-2, -1))[:, None]  # (G, K) sum_ij (M_k - D T)_ij^2
+    M_diag = (F * B.unsqueeze(1)).sum(-1)  # (G, K, N)
+    ddiff = M_diag - (discount * (Ft * Bt).sum(-1))[:, None]  # (G, K, N)
+    off_sum = full - ddiff.square().sum(dim=-1)  # (G, K)
+    offdiag = 0.5 * off_sum / (N * (N - 1))  # (G, K)
+    diag = M_diag.mean(dim=-1)  # (G, K)
+    loss = (offdiag - diag).sum(dim=1)  # (G,)
+    with torch.no_grad():
+        m_mean = (F.sum(2) * B.sum(1).unsqueeze(1)).sum(-1).mean(1) / (N * N)  # (G,) mean of M
+    return loss, offdiag.mean(dim=1), diag.mean(dim=1), m_mean
+
+
+def orth_loss_gram(B: torch.Tensor, form: str = "metamotivo"):
+    """`orth_loss` without the N x N matrix C = B B^T: sum_ij C_ij^2 = ||B^T B||_F^2 (fp32
+    products, as in `fb_loss_gram`)."""
+    G, N, d = B.shape
+    c_diag = B.square().sum(-1)  # (G, N) = C_ii
+    c2 = bmm(B.transpose(1, 2), B, fp32=True).square().sum(dim=(-2, -1))  # (G,) sum_ij C_ij^2
+    offdiag = (c2 - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
+    diag = c_diag.mean(dim=-1)  # (G,)
+    full = offdiag - 2.0 * diag  # controllable_agent's form
+    if form == "controllable_agent":
+        loss = full
+    elif form == "metamotivo":
+        loss = 0.5 * offdiag - diag
+    else:
+        raise ValueError(f"invalid orth form {form!r}: choose from {ORTH_FORMS}")
+    return loss, full.detach() + d

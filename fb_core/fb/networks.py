@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import torch
 
-from fb_core.fb.layers import ParamSpec, conv2d, layernorm, linear, linear_shared, project
+from fb_core.fb.layers import ParamSpec, conv, conv2d, layernorm, linear, linear_shared, project
 
 ACTION_DIM = 2
 
@@ -135,7 +135,7 @@ def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch
         h = x[g]  # (N, 3, H, W)
         for i in range(4):
             w, b = p[f"E.c{i}.w"][g, 0], p[f"E.c{i}.b"][g, 0]
-            h = torch.relu(torch.nn.functional.conv2d(h, w, b, stride=2 if i == 0 else 1))
+            h = torch.relu(conv(h, w, b, stride=2 if i == 0 else 1))
         out.append(h.reshape(N, -1))
     return torch.stack(out)  # (G, N, o)
 

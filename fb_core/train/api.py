@@ -40,8 +40,8 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
     success_rate, random_success_rate, episodic_return, random_episodic_return, coverage,
     diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
     spectral_entropy, mean_abs_q, fb_row_mean, fb_diag_mean, orth_error, loss_fb,
-    mean_episode_length, population_size, device, wall_s, agent_updates_per_s, timing_s
-    (definitions: fb_core/train/diagnostics.py, fb_core/train/evaluation.py).
+    mean_episode_length, population_size, device, torch_threads (the CPU threads it trained
+    with), wall_s, agent_updates_per_s, timing_s (definitions: fb_core/train/diagnostics.py, fb_core/train/evaluation.py).
 
     CPU threads: on a busy 2-core machine, torch's 2 threads made the updates 10-20x slower
     than 1 thread (oversubscription); call torch.set_num_threads(1) in each worker there.

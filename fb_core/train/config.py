@@ -33,9 +33,16 @@ PROFILES = ("reduced", "extended", "full")
 # 2: FB conventions of Meta Motivo by default (issue 9); sim='device' (batched device environments,
 # counter-based random streams) and adam='onepass' (issue 12). sim='host', adam='v1', the
 # LEGACY_CONVENTIONS and fb_core.train.options.TrainerOptions.baseline() give version 1's numbers.
-CONFIG_VERSION = 2
+# 3 (issue 18): a run's numbers no longer depend on how it is trained (threads, population,
+# position in it: fb_core/fb/layers.py one_thread and _ALIGN_BYTES), loss_form='gram' (the FB and
+# orthonormality losses without N x N matrices) and the precision field. loss_form='dense' gives
+# version 2's update arithmetic (the collection of a population's non-first members differed by
+# the alignment fix: version 2 gave a member other numbers at other positions of a population).
+CONFIG_VERSION = 3
 SIMS = ("device", "host")
 ADAMS = ("onepass", "v1")
+LOSS_FORMS = ("gram", "dense")
+PRECISIONS = ("fp32", "bf16")
 
 
 def _convention(what: str, **choices: str) -> dict:
@@ -200,6 +207,17 @@ class TrainConfig:
     """Adam's arithmetic (ours; the same algorithm, other roundings): 'onepass' = PyTorch's
     foreach-Adam form, in place over every parameter tensor (fb_core.fb.optim.onepass_step,
     CONFIG_VERSION 2); 'v1' = m * b1 + g * (1 - b1), ... as in CONFIG_VERSION 1."""
+    loss_form: str = "gram"
+    """How the update computes the FB and orthonormality losses (ours; the same losses, other
+    roundings): 'gram' = from d x d Gram matrices, no N x N matrix (fb_core.fb.losses.fb_loss_gram;
+    with fb_target_agg 'mean', CONFIG_VERSION 3; 'min' needs the N x N target and stays dense);
+    'dense' = from the N x N matrices F B^T, as in CONFIG_VERSION 2."""
+    precision: str = "fp32"
+    """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
+    fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
+    AVX512-BF16 CPUs, CUDA; emulated with the same numbers elsewhere: slower than fp32 there);
+    parameters, Adam, losses, gradients and every elementwise operation stay fp32, and
+    collection, evaluation and diagnostics run in fp32 (fb_core.fb.layers.matmul_precision)."""
     sim: str = "device"
     """How environments and random numbers run (ours; it fixes the numbers, so it is part of
     the run): 'device' = all members' environments batched in one PointMaze on the trainer's
@@ -233,7 +251,8 @@ def agent_hparams(cfg: "TrainConfig"):
                         orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
                         fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
                         straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
-                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain])
+                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
+                        loss_form=cfg.loss_form, precision=cfg.precision)
 
 
 # Fields in which members of one population may differ.
@@ -250,6 +269,8 @@ def validate_config(cfg: TrainConfig) -> None:
                          "(a run of another version cannot be resumed or reused; retrain it)")
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
+    validate.choice("loss_form", cfg.loss_form, LOSS_FORMS)
+    validate.choice("precision", cfg.precision, PRECISIONS)
     for name, choices in CONVENTION_CHOICES.items():
         validate.choice(name, getattr(cfg, name), choices)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import torch
 
-from fb_core.fb.layers import project
+from fb_core.fb.layers import bmm, one_thread, project
 from fb_core.fb.losses import measure
 from fb_core.fb.networks import actor_mean, backward_net, forward_net, q_value
 
@@ -39,7 +39,8 @@ def spectral_metrics(M: torch.Tensor, gamma: torch.Tensor) -> dict[str, torch.Te
     """M (G, N, N) raw F B^T, gamma (G,) -> stable rank and normalised entropy (G,) of the
     row-softmax-normalised matrix (rows summing to 1 / (1 - gamma))."""
     Mn = torch.softmax(M.double(), dim=-1) / (1.0 - gamma.double())[:, None, None]
-    sigma = torch.linalg.svdvals(Mn)  # (G, N) descending
+    with one_thread():  # LAPACK's roundings depend on the thread count
+        sigma = torch.linalg.svdvals(Mn)  # (G, N) descending
     s2 = sigma.square()
     stable = s2.sum(-1) / s2[:, 0]
     p = s2 / s2.sum(-1, keepdim=True)
@@ -62,8 +63,9 @@ def compute_diagnostics(model, gamma: torch.Tensor, obs_f: torch.Tensor, action:
     a_next = actor_mean(p["actor"], next_f, z)  # (G, N, 2)
     q_next = q_value(forward_net(p["F"], next_f, a_next, z), z, "min")  # (G, N)
     Bn = backward_net(p["B"], next_f).double()  # (G, N, d)
-    sigma = Bn.transpose(1, 2) @ Bn / N  # (G, d, d)
-    w = torch.linalg.pinv(sigma, hermitian=True) @ z.double().transpose(1, 2)  # (G, d, N)
+    sigma = bmm(Bn.transpose(1, 2), Bn) / N  # (G, d, d)
+    with one_thread():  # LAPACK's roundings depend on the thread count
+        w = bmm(torch.linalg.pinv(sigma, hermitian=True), z.double().transpose(1, 2))  # (G, d, N)
     r = (Bn * w.transpose(1, 2)).sum(-1).float()  # (G, N) r_{z_i}(s'_i)
     delta = q_sa - r - gamma[:, None] * q_next
     abs_q = q_sa.abs().mean(-1)

@@ -16,7 +16,7 @@ import torch
 
 from fb_core.envs import PointMaze
 from fb_core.fb.agent import FBModel
-from fb_core.fb.layers import project
+from fb_core.fb.layers import one_thread, project
 from fb_core.fb.networks import NetShape
 from fb_core.train.config import TrainConfig, config_from_dict
 from fb_core.train.diagnostics import spectral_metrics
@@ -133,7 +133,8 @@ def fb_spectrum(run: LoadedRun, run_dir, n: int = 512, seed: int = 0) -> dict:
     gamma = torch.tensor([run.cfg.gamma])
     Mn = torch.softmax(M.double(), -1) / (1 - gamma.double())[:, None, None]
     out = {k: float(v[0]) for k, v in spectral_metrics(M, gamma).items()}
-    out["singular_values"] = torch.linalg.svdvals(Mn)[0].numpy()
+    with one_thread():  # LAPACK's roundings depend on the thread count
+        out["singular_values"] = torch.linalg.svdvals(Mn)[0].numpy()
     return out
 
 

@@ -50,7 +50,7 @@ from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
 from fb_core.envs.pointmaze import tasks_from_draws
 from fb_core.fb.agent import FBAgent
 from fb_core.fb.buffer import PopulationReplay
-from fb_core.fb.layers import project
+from fb_core.fb.layers import bmm, one_thread, project
 from fb_core.fb.networks import NetShape, backward_net, noisy_action
 from fb_core.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from fb_core.train.config import TrainConfig, agent_hparams, config_to_dict
@@ -244,6 +244,7 @@ class PopulationTrainer:
 
     # ------------------------------------------------------------------ one agent step
     @torch.no_grad()
+    @one_thread()  # small products whose MKL roundings depend on the thread count; too small to gain from 2
     def collect(self) -> None:
         if self.resident:
             return self._collect_device()
@@ -355,6 +356,7 @@ class PopulationTrainer:
 
     # ------------------------------------------------------------------ evaluation
     @torch.no_grad()
+    @one_thread()  # as collect: MKL rounds the (E x h) products of the episodes differently with 2 threads
     def evaluate(self) -> list[dict]:
         c, G = self.c, self.G
         model = self.agent.model
@@ -415,8 +417,9 @@ class PopulationTrainer:
         idx = torch.linspace(0, self.buffer.size - 1, R, device=self.device).long().expand(self.G, R)
         xy = self.buffer.gather("next_obs", idx)  # (G, R, 2)
         B = backward_net(self.agent.params["B"], self.model_features(xy))  # (G, R, d)
-        r = (torch.cdist(goals, xy) <= GOAL_TOL).float()  # (G, E, R)
-        z = project(r @ B)  # (G, E, d)
+        # squared distances elementwise (cdist's matrix product would round by position in the batch)
+        r = ((goals[:, :, None, :] - xy[:, None, :, :]).square().sum(-1) <= GOAL_TOL**2).float()  # (G, E, R)
+        z = project(bmm(r, B))  # (G, E, d)
         return torch.where((r.sum(-1) > 0).unsqueeze(-1), z, fallback)
 
     # ------------------------------------------------------------------ checkpoints
@@ -573,7 +576,8 @@ class PopulationTrainer:
                 "effective_horizon": 1.0 / (1.0 - cfg.gamma ** (1.0 / cfg.k)),
                 "diverged": bool(self.diverged_step[g] >= 0),
                 "diverged_step": int(self.diverged_step[g]) if self.diverged_step[g] >= 0 else None,
-                "population_size": self.G, "device": str(self.device),
+                # the plan that trained it (none of it changes the numbers on CPU: tests/test_train.py)
+                "population_size": self.G, "device": str(self.device), "torch_threads": torch.get_num_threads(),
                 "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
                 "timing_s": dict(self.timing), "timing_by_interval": list(self.timing_intervals),
             }
