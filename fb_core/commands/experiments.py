@@ -16,15 +16,17 @@ RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the reposit
 LONG_SWEEP_HOURS = 24.0
 
 
-def assumed_throughput(device: str) -> tuple[float, str]:
-    """Agent-updates per second assumed for a local sweep on `device`, and where it comes from:
-    on a CPU the reduced profile's (measured on the project's 2-core machines), on a GPU the
-    full profile's (one H100)."""
+def assumed_throughput(profile, device: str):
+    """The measured rate a cost estimate of `profile` on `device` uses (a
+    fb_core.experiments.profiles.Throughput, which names its measurement), or None where this
+    profile was never measured on that kind of device."""
     from fb_core.experiments import get_profile
 
-    if device == "cpu":
-        return get_profile("reduced").agent_updates_per_s, "the reduced profile's 2-core CPU throughput"
-    return get_profile("full").agent_updates_per_s, "the full profile's one-GPU throughput"
+    return get_profile(profile).throughput(device)
+
+
+def _rate_words(t) -> str:
+    return f"{t.agent_updates_per_s:g} agent-updates/s (measured: {t.measured})"
 
 
 def register(sub) -> None:
@@ -35,9 +37,13 @@ def register(sub) -> None:
     s.add_argument("--json", action="store_true", help="one JSON object: profile, counts, runs")
     s.add_argument("--measure", action="store_true",
                    help="estimate the missing runs' cost on THIS machine: train the largest population the sweep "
-                        "would train for a few updates in a scratch folder (about a minute on 2 CPU cores)")
-    s.add_argument("--workers", default="1", help="with --measure: worker processes the sweep would use (default 1)")
-    s.add_argument("--device", default="cpu", help="with --measure: cpu (default) or cuda")
+                        "would train for a few updates in scratch folders under each candidate plan (worker "
+                        "processes x threads x population size, the workers running at once) and name the fastest "
+                        "(about a minute per plan on 2 CPU cores)")
+    s.add_argument("--workers", default="auto",
+                   help="with --measure: 'auto' (default: compare the candidate plans) or the worker processes "
+                        "to measure (one thread each)")
+    s.add_argument("--device", default="cpu", help="the device of the estimate (and of --measure): cpu (default) or cuda")
     s.set_defaults(func=status_cmd)
 
     w = sub.add_parser("sweep", help="train every missing run of a profile's figures (resumes, never retrains a finished run)")
@@ -45,7 +51,12 @@ def register(sub) -> None:
     w.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures")
     w.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     w.add_argument("--executor", default="local", help="local (a pool of worker processes, default) or slurm (submitit job arrays)")
-    w.add_argument("--workers", default="1", help="local: worker processes (default 1; 0 = in this process)")
+    w.add_argument("--workers", default="1",
+                   help="local: worker processes (default 1; 0 = in this process), or 'auto': measure the candidate "
+                        "plans first (as status --measure) and use the fastest (its workers, threads and population size)")
+    w.add_argument("--threads", default=None,
+                   help="local: torch threads per worker (default: the cores split between the workers); a run's "
+                        "numbers do not depend on it")
     w.add_argument("--device", default="cpu", help="cpu (default) or cuda")
     w.add_argument("--max-population", help="most runs trained as one batched population (default: the profile's)")
     w.add_argument("--slurm-partition", help="slurm: partition")
@@ -57,7 +68,8 @@ def register(sub) -> None:
     w.add_argument("--slurm-cluster", default="slurm",
                    help="slurm (default), or local / debug: run the same submitit path on this machine (testing)")
     w.add_argument("--yes", action="store_true",
-                   help=f"start even when the estimate on this device exceeds {LONG_SWEEP_HOURS:g} hours")
+                   help=f"start even when the estimate on this device exceeds {LONG_SWEEP_HOURS:g} hours, or when "
+                        "this profile's rate on this device is unmeasured (no estimate)")
     w.set_defaults(func=sweep_cmd)
 
     c = sub.add_parser("claims", help="the verdict on each claim of the paper from the run store, or on claims "
@@ -94,11 +106,17 @@ def _common(args, *, writes: bool = False):
     return profile, only, RunStore(runs_dir)
 
 
+def _measure_workers(text):
+    if str(text).strip().lower() == "auto":
+        return "auto"
+    return validate.positive_int("workers", text)
+
+
 def status_cmd(args) -> int:
     from fb_core.experiments import status, status_counts
 
     profile, only, store = _common(args)
-    workers = validate.positive_int("workers", args.workers)
+    workers = _measure_workers(args.workers)
     device = validate.choice("device", args.device, ("cpu", "cuda"))
     if args.measure and device == "cuda":
         import torch
@@ -108,12 +126,24 @@ def status_cmd(args) -> int:
     rows = status(profile, store, only)
     counts = status_counts(rows)
     todo = sum(r["steps"] for r in rows if r["status"] == "missing")
-    estimate = {"missing_agent_updates": todo, "assumed_agent_updates_per_s": profile.agent_updates_per_s,
-                "estimated_seconds": todo / profile.agent_updates_per_s}
+    rate = assumed_throughput(profile, device)
+    estimate = {"missing_agent_updates": todo, "device": device,
+                "assumed_agent_updates_per_s": rate.agent_updates_per_s if rate else None,
+                "rate_measured": rate.measured if rate else None,
+                "estimated_seconds": todo / rate.agent_updates_per_s if rate else None}
     if args.measure and todo:
-        from fb_core.experiments.sweep import measure_throughput
+        from fb_core.experiments.sweep import Plan, measure_plans
 
-        estimate["measured"] = measure_throughput(profile, store, device=device, workers=workers)
+        log = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+        plans = None if workers == "auto" else [Plan(workers, 1, profile.max_population)]
+        m = measure_plans(profile, store, device=device, plans=plans, log=log)
+        estimate["measured"] = {
+            "plans": [{**{k: v for k, v in x.items() if k != "plan"}, "workers": x["plan"].workers,
+                       "threads": x["plan"].threads, "max_population": x["plan"].max_population} for x in m["plans"]],
+            "best": {"workers": m["best"]["plan"].workers, "threads": m["best"]["plan"].threads,
+                     "max_population": m["best"]["plan"].max_population,
+                     "agent_updates_per_s": m["best"]["agent_updates_per_s"]},
+            **m["estimate"]}
     if args.json:
         print(json.dumps({"profile": profile.name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "runs": rows}, indent=1))
@@ -124,16 +154,27 @@ def status_cmd(args) -> int:
         print(f"{r['run_id']:16}  {r['status']:8}  {r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
     print(", ".join(f"{n} {s}" for s, n in counts.items()))
-    if todo:
-        print(f"missing: {todo:.3g} agent-updates, about {estimate['estimated_seconds'] / 60:.0f} min at "
-              f"{profile.agent_updates_per_s:g} agent-updates/s (the profile's throughput, measured for "
-              "its sweep on a 2-core CPU; --measure measures this machine)")
+    if todo and rate:
+        print(f"missing: {todo:.3g} agent-updates, about {_duration(estimate['estimated_seconds'])} on {device} at "
+              f"{_rate_words(rate)}; --measure measures this machine")
+    elif todo:
+        print(f"missing: {todo:.3g} agent-updates; no estimate on {device}: this profile's rate there is unmeasured "
+              "(--measure measures this machine)")
     if "measured" in estimate:
-        m = estimate["measured"]
-        print(f"measured on this machine ({m['device']}): {m['agent_updates_per_s']:.0f} agent-updates/s per "
-              f"worker for a population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per "
-              f"member evaluation: about {m['estimated_seconds'] / 60:.0f} min with {m['workers']} worker(s)")
+        m, b = estimate["measured"], estimate["measured"]["best"]
+        print(f"fastest plan measured here ({device}): {b['workers']} worker(s) x {b['threads']} thread(s), populations "
+              f"of at most {b['max_population']}: {b['agent_updates_per_s']:.0f} agent-updates/s in all, about "
+              f"{_duration(m['estimated_seconds'])} for the missing runs: python cli.py sweep --profile {profile.name} "
+              f"--workers {b['workers']} --threads {b['threads']} --max-population {b['max_population']}")
     return 0
+
+
+def _duration(seconds: float) -> str:
+    minutes = seconds / 60.0
+    if minutes < 120:
+        return f"{minutes:.0f} min"
+    hours = minutes / 60.0
+    return f"{hours:,.0f} hours ({hours / 24:,.1f} days)" if hours >= 48 else f"{hours:.1f} hours"
 
 
 def sweep_cmd(args) -> int:
@@ -142,7 +183,9 @@ def sweep_cmd(args) -> int:
     profile, only, store = _common(args, writes=True)
     kind = validate.choice("executor", args.executor, ("local", "slurm"))
     device = validate.choice("device", args.device, ("cpu", "cuda"))
-    workers = validate.positive_int("workers", args.workers, minimum=0)
+    auto = str(args.workers).strip().lower() == "auto"
+    workers = None if auto else validate.positive_int("workers", args.workers, minimum=0)
+    threads = validate.positive_int("threads", args.threads) if args.threads is not None else None
     max_pop = validate.positive_int("max-population", args.max_population) if args.max_population is not None else None
     if kind == "local":
         if device == "cuda":
@@ -150,7 +193,12 @@ def sweep_cmd(args) -> int:
 
             if not torch.cuda.is_available():
                 raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
-        executor = InlineExecutor(device=device) if workers == 0 else LocalExecutor(workers=workers, device=device)
+        if auto:
+            executor = None  # chosen after the estimate below, by measurement
+        elif workers == 0:
+            executor = InlineExecutor(device=device)
+        else:
+            executor = LocalExecutor(workers=workers, device=device, threads=threads)
     else:
         cluster = validate.choice("slurm-cluster", args.slurm_cluster, ("slurm", "local", "debug"))
         logs = validate.writable_dir("slurm-logs", args.slurm_logs) if args.slurm_logs else store.root / "_slurm"
@@ -170,12 +218,30 @@ def sweep_cmd(args) -> int:
         from fb_core.experiments import status
 
         todo = sum(r["steps"] for r in status(profile, store, only) if r["status"] == "missing")
-        rate, source = assumed_throughput(device)
-        hours = todo / rate / 3600.0
-        if hours > LONG_SWEEP_HOURS and not args.yes:
-            raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about {hours:,.0f} hours "
-                             f"({hours / 24:,.1f} days) at {rate:g} agent-updates/s ({source}), more than "
-                             f"{LONG_SWEEP_HOURS:g} hours; add --yes to start it anyway, or see docs/running-at-scale.md")
+        rate = assumed_throughput(profile, device)
+        if rate is None:
+            if todo and not args.yes:
+                raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates and no estimate (this "
+                                 f"profile's rate on {device} is unmeasured; status --profile {profile.name} --device "
+                                 f"{device} --measure measures it); add --yes to start it anyway")
+        else:
+            hours = todo / rate.agent_updates_per_s / 3600.0
+            if hours > LONG_SWEEP_HOURS and not args.yes:
+                raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about "
+                                 f"{_duration(hours * 3600)} at {_rate_words(rate)}, more than {LONG_SWEEP_HOURS:g} "
+                                 "hours; add --yes to start it anyway, or see docs/running-at-scale.md")
+        if auto and todo:
+            from fb_core.experiments.sweep import measure_plans
+
+            m = measure_plans(profile, store, device=device, log=lambda x: print(x, flush=True))
+            plan = m["best"]["plan"]
+            print(f"sweep {profile.name}: the fastest plan measured here is {plan.describe()} "
+                  f"({m['best']['agent_updates_per_s']:.0f} agent-updates/s in all, about "
+                  f"{_duration(m['estimate']['estimated_seconds'])})", flush=True)
+            executor = LocalExecutor(workers=plan.workers, device=device, threads=threads or plan.threads)
+            max_pop = max_pop or plan.max_population
+        elif auto:
+            executor = LocalExecutor(workers=1, device=device, threads=threads)
     report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
                    log=lambda m: print(m, flush=True))
     counts = report.counts()

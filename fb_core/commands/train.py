@@ -41,7 +41,34 @@ def register(sub) -> None:
                    help="bench only: also count the kernel launches of the lean update under torch.compile (inductor) at "
                         "G = 1 for each size, beside eager and the baseline (compiles C++: about a minute per size on CPU)")
     p.add_argument("--sizes", default=None, help="bench only: reduced and/or paper, comma-separated (default both; --quick: reduced)")
+    p.add_argument("--ceiling", default=None, metavar="SIZE:G:THREADS,...",
+                   help="bench only: the settings of the matrix-unit ceiling table (each path's update beside its own "
+                        "products and convolutions replayed alone in fp32 and bf16; paths v2 = CONFIG_VERSION 2's update, "
+                        "lean = the default, bf16 = precision bf16), e.g. reduced:7:1,paper:8:2; sizes reduced, paper, "
+                        "pixels, tiny (default: reduced:7:1,reduced:14:2,reduced:32:2,paper:8:2,pixels:1:2; --quick: "
+                        "tiny:2:1; 'none': no table)")
+    p.add_argument("--ceiling-only", action="store_true",
+                   help="bench only: the ceiling table alone (not the per-population proxies and the trainer)")
     p.set_defaults(func=train_cmd)
+
+
+def _ceiling_settings(text) -> tuple:
+    """'reduced:7:1,paper:8:2' -> (('reduced', 7, 1), ('paper', 8, 2)); 'none' -> ()."""
+    from fb_core.train.bench import SIZES
+
+    if str(text).strip().lower() == "none":
+        return ()
+    sizes = [k for k in SIZES if not k.endswith("-tiny")]
+    out = []
+    for item in str(text).split(","):
+        parts = item.strip().split(":")
+        if len(parts) != 3:
+            raise UsageError(f"invalid ceiling {item.strip()!r}: use SIZE:G:THREADS with SIZE one of {', '.join(sizes)}, "
+                             "e.g. reduced:7:1")
+        size = validate.choice("ceiling size", parts[0].strip(), sizes)
+        out.append((size, validate.positive_int("ceiling G", parts[1].strip()),
+                    validate.positive_int("ceiling threads", parts[2].strip())))
+    return tuple(out)
 
 
 def _seeds(text) -> list[int]:
@@ -133,13 +160,21 @@ def train_cmd(args) -> int:
     if args.action == "bench":
         from fb_core.train.bench import run_bench
 
-        kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5) if args.quick else {}
+        from fb_core.train.bench import CEILING_SETTINGS
+
+        kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5,
+                  ceiling_settings=(("tiny", 2, 1),), ceiling_time=0.2) if args.quick else \
+            dict(ceiling_settings=CEILING_SETTINGS)
         if args.populations is not None:
             kw["populations"] = tuple(validate.int_list("populations", args.populations))
         if args.sizes is not None:
             from fb_core.train.bench import SIZES
 
             kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
+        if args.ceiling is not None:
+            kw["ceiling_settings"] = _ceiling_settings(args.ceiling)
+        if args.ceiling_only:
+            kw.update(populations=(), trainer_populations=())
         log = (lambda *a: None) if args.json else print
         out = run_bench(device=device, log=log, **kw)
         if args.compiled:

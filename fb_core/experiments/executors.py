@@ -169,16 +169,19 @@ def _worker_train(root, pop, backend, device) -> list[dict]:
 
 @dataclass
 class LocalExecutor:
-    """A bounded pool of `workers` processes (spawn); each trains one population at a time."""
+    """A bounded pool of `workers` processes (spawn); each trains one population at a time with
+    `threads` torch threads (default: the cores split between the workers). The plan changes
+    the time, never a run's numbers (tests/test_train.py)."""
 
     workers: int = 1
     device: str = "cpu"
     heartbeat_s: float = 60.0  # a line every this many seconds while populations train
+    threads: int | None = None
 
     def run(self, root, populations, backend, *, on_done, log) -> None:
         ctx = mp.get_context("spawn")
         log_queue = ctx.Queue()
-        threads = max(1, (os.cpu_count() or 1) // self.workers)
+        threads = self.threads or max(1, (os.cpu_count() or 1) // self.workers)
         stop = threading.Event()
 
         def drain():

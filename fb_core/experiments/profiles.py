@@ -48,6 +48,16 @@ class Study:
 
 
 @dataclass(frozen=True)
+class Throughput:
+    """A measured rate of a profile's runs on one kind of device: what cost estimates use, with
+    what was measured (a whole sweep, or the update alone), where and when."""
+
+    device: str  # 'cpu' | 'cuda'
+    agent_updates_per_s: float
+    measured: str  # what was timed, on which machine, with which plan, when (printed beside every estimate)
+
+
+@dataclass(frozen=True)
 class Profile:
     """A named budget: the trainer's defaults for it, extra overrides, and the studies."""
 
@@ -64,7 +74,16 @@ class Profile:
     #: whether this profile's book imports its committed results bundle (results/NAME.tar.gz)
     #: before training: False for reduced, the profile CI regenerates from nothing
     book_uses_bundle: bool = True
-    agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
+    #: measured rates, at most one per device kind; a device without one has no estimate (said so)
+    throughputs: tuple = ()
+
+    def throughput(self, device: str) -> "Throughput | None":
+        """The measured rate of this profile's runs on `device` ('cpu' | 'cuda'), or None."""
+        kind = "cuda" if str(device).startswith("cuda") else "cpu"
+        for t in self.throughputs:
+            if t.device == kind:
+                return t
+        return None
 
     def study(self, name: str) -> Study:
         for s in self.studies:
@@ -195,9 +214,9 @@ REDUCED = Profile(
                  "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
                  "the table below) did not find version 1's better"),
     max_population=8,
-    # measured: this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, 2 workers,
-    # 2-core CPU (2026-12-15, 3000-update runs; the 5000-update rung ran at 84/s on 2026-12-14)
-    agent_updates_per_s=107.0,
+    throughputs=(Throughput("cpu", 107.0, "this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, "
+                                          "2 workers x 1 thread, populations of at most 8, on this project's 2-core "
+                                          "CPU (Xeon), CONFIG_VERSION 2, 2026-12-15"),),
     book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
@@ -270,9 +289,10 @@ EXTENDED = Profile(
         "runs": "points chosen in the order of the budget ladder until the budget was spent",
     }),
     max_population=8,
-    # measured: this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, 2 workers,
-    # 2-core CPU, populations ordered by k (2026-12-15; results/extended.tar.gz)
-    agent_updates_per_s=121.0,
+    throughputs=(Throughput("cpu", 121.0, "this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, "
+                                          "2 workers x 1 thread, populations of at most 8 ordered by k, on this "
+                                          "project's 2-core CPU (Xeon), CONFIG_VERSION 2, 2026-12-15 "
+                                          "(results/extended.tar.gz)"),),
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}

@@ -4,6 +4,7 @@ The CLI (`status`, `sweep`), the notebooks (``ensure_runs``) and the tests use t
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections import Counter
@@ -139,57 +140,152 @@ def ensure_runs(profile, figures: Sequence[str] | None = None, store=None,
                  log=lambda m: None)
 
 
-def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
-                       updates: int = 200, workers: int = 1, log: Callable = lambda m: None) -> dict:
-    """Measure what the profile's missing runs would cost HERE: train the largest population
-    the sweep would train (at most the profile's max_population members, the profile's sizes)
-    for `updates` gradient steps in a scratch folder with the real trainer, and scale.
+@dataclass(frozen=True)
+class Plan:
+    """How a local sweep uses the machine: `workers` processes of `threads` torch threads, each
+    training populations of at most `max_population` runs. It changes the time only: a run's
+    numbers do not depend on its plan (tests/test_train.py)."""
 
-    agent_updates_per_s = members x updates / (collection + update time) of that population
-    (one process, 1 torch thread, as each sweep worker runs); seconds per evaluation of one
-    member = its evaluation time / members. The estimate for the missing runs is
-    sum(steps) / (agent_updates_per_s x workers) + evaluations x seconds per evaluation /
-    workers: it assumes `workers` processes on as many free cores and ignores how the cost per
-    update changes with d, k or the environment across populations (a few tens of percent)."""
-    import copy
+    workers: int
+    threads: int
+    max_population: int
+
+    def describe(self) -> str:
+        return (f"{self.workers} worker(s) x {self.threads} thread(s), populations of at most "
+                f"{self.max_population}")
+
+
+def candidate_plans(profile, cpus: int | None = None) -> list[Plan]:
+    """The plans `measure_plans` compares: one worker per core (1 thread each) and one worker
+    with every core (and half as many workers as cores where there are 4 or more), each at the
+    profile's max_population and at twice it."""
+    prof = get_profile(profile)
+    cpus = max(1, cpus or os.cpu_count() or 1)
+    workers = sorted({cpus, 1} | ({cpus // 2} if cpus >= 4 else set()), reverse=True)
+    return [Plan(w, max(1, cpus // w), m) for w in workers for m in (prof.max_population, 2 * prof.max_population)]
+
+
+def _probe_process(queue, barrier, cfg_dicts, backend, device, threads, tmp) -> None:
+    """One worker of a plan's probe (a spawned process): train the probe population after every
+    worker of the plan is ready, report its collection, update and evaluation seconds."""
     import pathlib
-    import tempfile
 
     import torch
 
-    prof = get_profile(profile)
-    store = _store(store)
-    requests = profile_runs(prof, None, backend)
-    missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
-    pops = plan_populations([r.config for r in missing], backend, prof.max_population)
-    pop = max(pops, key=len)
+    torch.set_num_threads(threads)
+    try:
+        objs = [backend.from_dict(c) for c in cfg_dicts]
+        dirs = [pathlib.Path(tmp) / str(i) for i in range(len(objs))]
+        barrier.wait(timeout=600)
+        summaries = backend.train()(objs, dirs, device=device, progress=False, log=lambda m: None)
+        queue.put({"ok": True, "timing": summaries[0].get("timing_s") or {}})
+    except Exception as exc:  # reported, never raised in the parent's place
+        queue.put({"ok": False, "error": f"{type(exc).__name__}: {exc}"})
+
+
+def _probe_configs(pop: list[dict], updates: int, backend: Backend) -> list[dict]:
+    import copy
+
     probe = []
     for cfg in pop:
         c = copy.deepcopy(dict(cfg))
         c.update(steps=updates, warmup_steps=min(int(c.get("warmup_steps", 0)), 50),
                  eval_interval=updates, checkpoint_interval=updates)
-        probe.append(backend.from_dict(c))
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        with tempfile.TemporaryDirectory(prefix="fb-measure-") as tmp:
-            dirs = [pathlib.Path(tmp) / str(i) for i in range(len(probe))]
-            summaries = backend.train()(probe, dirs, device=device, progress=False, log=lambda m: None)
-    finally:
-        torch.set_num_threads(old)
-    timing = summaries[0].get("timing_s") or {}
+        probe.append(backend.to_dict(backend.from_dict(c)))
+    return probe
+
+
+def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
+                 updates: int = 200) -> dict:
+    """Train, in `plan.workers` processes at once (`plan.threads` threads each), the largest
+    population the sweep would train under the plan (the profile's sizes, `updates` gradient
+    steps, in scratch folders) and return the aggregate rate: the sum over the workers of
+    members x updates / (collection + update seconds), and the seconds of one member's
+    evaluation. The workers run together, so the rate includes what they cost each other."""
+    import multiprocessing as mp
+    import tempfile
+
+    prof = get_profile(profile)
+    store = _store(store)
+    requests = profile_runs(prof, None, backend)
+    missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
+    pops = plan_populations([r.config for r in missing], backend, plan.max_population)
+    probe = _probe_configs(max(pops, key=len), updates, backend)
     G = len(probe)
-    train_s = float(timing.get("collect", 0.0)) + float(timing.get("update", 0.0))
-    rate = G * updates / train_s if train_s > 0 else float(summaries[0].get("agent_updates_per_s") or 0)
-    eval_s = float(timing.get("eval", 0.0)) / G  # one final evaluation per member
-    todo = [r for r in requests if store.state(r.run_id).status == "missing"]
+    ctx = mp.get_context("spawn")
+    queue, barrier = ctx.Queue(), ctx.Barrier(plan.workers)
+    with tempfile.TemporaryDirectory(prefix="fb-measure-") as tmp:
+        procs = [ctx.Process(target=_probe_process, args=(queue, barrier, probe, backend, device, plan.threads,
+                                                          os.path.join(tmp, str(w))), daemon=True)
+                 for w in range(plan.workers)]
+        for p in procs:
+            p.start()
+        results = [queue.get(timeout=3600) for _ in procs]
+        for p in procs:
+            p.join(timeout=60)
+    failed = [r["error"] for r in results if not r["ok"]]
+    if failed:
+        raise RuntimeError(f"measuring {plan.describe()} failed: {failed[0]}")
+    rates, evals = [], []
+    for r in results:
+        t = r["timing"]
+        train_s = float(t.get("collect", 0.0)) + float(t.get("update", 0.0))
+        rates.append(G * updates / train_s if train_s > 0 else 0.0)
+        evals.append(float(t.get("eval", 0.0)) / G)  # one final evaluation per member
+    return {"plan": plan, "measured_population": G, "measured_updates": updates, "device": device,
+            "agent_updates_per_s": sum(rates), "agent_updates_per_s_per_worker": rates,
+            "eval_s_per_member": sum(evals) / len(evals)}
+
+
+def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: int, store=None,
+                     backend: Backend = DEFAULT_BACKEND) -> dict:
+    """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan):
+    sum(steps) / rate + evaluations x seconds per member evaluation / workers. It ignores how
+    the cost per update changes with d, k or the environment across populations (a few tens of
+    percent) and the last populations' imbalance between workers."""
+    store = _store(store)
+    todo = [r for r in profile_runs(profile, None, backend) if store.state(r.run_id).status == "missing"]
     updates_todo = sum(int(r.config["steps"]) for r in todo)
     evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
-    seconds = (updates_todo / rate + evals * eval_s) / max(1, workers) if rate > 0 else float("inf")
-    out = {"measured_population": G, "measured_updates": updates, "device": device,
-           "agent_updates_per_s": rate, "eval_s_per_member": eval_s, "workers": workers,
-           "missing_runs": len(todo), "missing_agent_updates": updates_todo, "evaluations": evals,
-           "estimated_seconds": seconds}
-    log(f"measured here: {rate:.0f} agent-updates/s for a population of {G} (1 thread), "
-        f"{eval_s:.2f} s per member evaluation")
-    return out
+    seconds = (updates_todo / rate + evals * eval_s_per_member / max(1, workers)) if rate > 0 else float("inf")
+    return {"missing_runs": len(todo), "missing_agent_updates": updates_todo, "evaluations": evals,
+            "estimated_seconds": seconds}
+
+
+def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu", updates: int = 200,
+                  plans: Sequence[Plan] | None = None, log: Callable = lambda m: None) -> dict:
+    """`measure_plan` for every candidate plan (`candidate_plans`; on a GPU one worker of one
+    thread at the profile's population and twice it), one after the other, and the fastest:
+    {'plans': [measurements, fastest first], 'best': the fastest, 'estimate': the missing runs'
+    cost under it (`estimate_seconds`)}."""
+    prof = get_profile(profile)
+    if plans is None:
+        plans = candidate_plans(prof) if device == "cpu" else [Plan(1, 1, m) for m in (prof.max_population,
+                                                                                     2 * prof.max_population)]
+    out = []
+    for plan in plans:
+        m = measure_plan(prof, plan, store, backend, device, updates)
+        log(f"measured {plan.describe()}: {m['agent_updates_per_s']:.0f} agent-updates/s in all "
+            f"(population of {m['measured_population']}, {updates} updates), "
+            f"{m['eval_s_per_member']:.2f} s per member evaluation")
+        out.append(m)
+    out.sort(key=lambda m: -m["agent_updates_per_s"])
+    best = out[0]
+    est = estimate_seconds(prof, best["agent_updates_per_s"], best["eval_s_per_member"], best["plan"].workers, store,
+                           backend)
+    return {"plans": out, "best": best, "estimate": est}
+
+
+def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
+                       updates: int = 200, workers: int = 1, log: Callable = lambda m: None) -> dict:
+    """The cost of the profile's missing runs HERE with `workers` processes of one thread each
+    at the profile's max_population (`measure_plan`, its workers running together), in the
+    flat form `status --measure --json` reported before plans were measured."""
+    prof = get_profile(profile)
+    m = measure_plan(prof, Plan(workers, 1, prof.max_population), store, backend, device, updates)
+    est = estimate_seconds(prof, m["agent_updates_per_s"], m["eval_s_per_member"], workers, store, backend)
+    log(f"measured here: {m['agent_updates_per_s']:.0f} agent-updates/s for {workers} worker(s) of 1 thread, "
+        f"population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per member evaluation")
+    return {"measured_population": m["measured_population"], "measured_updates": updates, "device": device,
+            "agent_updates_per_s": m["agent_updates_per_s"], "eval_s_per_member": m["eval_s_per_member"],
+            "workers": workers, **est}

@@ -39,9 +39,9 @@ from fb_core.fb.networks import NetShape
 from fb_core.train.options import TrainerOptions
 from fb_core.train.proxies import CostCounter
 
-PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions()}
-SIMS = {"baseline": "host", "lean": "device"}
-ADAMS = {"baseline": "v1", "lean": "onepass"}
+PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions(), "v2": TrainerOptions(), "bf16": TrainerOptions()}
+SIMS = {"baseline": "host", "lean": "device", "v2": "device", "bf16": "device"}
+ADAMS = {"baseline": "v1", "lean": "onepass", "v2": "onepass", "bf16": "onepass"}
 # FB conventions: today's code before issues 9 and 12 (our version-1 conventions) against the
 # defaults (Meta Motivo's), so the baseline is exactly CONFIG_VERSION 1's update; Meta Motivo's
 # 'after_f' actor order costs a second pass through F (benchmarks/fb_conventions_speed.py
@@ -49,13 +49,26 @@ ADAMS = {"baseline": "v1", "lean": "onepass"}
 HPARAMS = {"baseline": AgentHParams(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
                                     straight_through=False, z_other_state="with_replacement", f_init_gain=1.0,
                                     conv_init_gain=1.0),
-           "lean": AgentHParams()}
+           "lean": AgentHParams(),
+           # CONFIG_VERSION 2's update (issue 12's lean path: the N x N losses), for before / after
+           "v2": AgentHParams(loss_form="dense"),
+           # the default with precision='bf16' (bf16 products on the matrix units, or emulated)
+           "bf16": AgentHParams(precision="bf16")}
 
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
     "paper": dict(hidden=256, batch=512, d=100, rbf=21),
     "tiny": dict(hidden=16, batch=16, d=8, rbf=5),  # tests
+    # image observations at the reduced sizes: 64x64x3, the paper's image batch 128, hidden 64, d 50
+    "pixels": dict(hidden=64, batch=128, d=50, pixels=True, pixel_size=64, cnn_channels=32),
+    "pixels-tiny": dict(hidden=16, batch=8, d=8, pixels=True, pixel_size=16, cnn_channels=4),  # tests
 }
+
+#: Operations the matrix units do (products and convolutions, forward and backward).
+MATMUL_OPS = ("bmm", "baddbmm", "mm", "addmm", "convolution", "convolution_backward")
+#: The settings of issue 18's table: (size, G, torch threads); `train bench` measures these.
+CEILING_SETTINGS = (("reduced", 7, 1), ("reduced", 14, 2), ("reduced", 32, 2), ("paper", 8, 2), ("pixels", 1, 2))
+CEILING_PATHS = ("v2", "lean", "bf16")
 
 
 def _sync(device):
@@ -68,18 +81,25 @@ def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off
     s = SIZES[size]
     opts = PATHS[path]
     env = PointMaze("four-rooms", num_envs=1, seed=0)
-    rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
-    shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
+    N = s["batch"]
+    gen = torch.Generator().manual_seed(0)
+    if s.get("pixels"):  # augmented images as the trainer passes them: float (G, N, H, W, 3) in [0, 255]
+        shape = NetShape(obs_dim=0, d=s["d"], hidden=s["hidden"], ensemble=2, pixels=True, pixel_size=s["pixel_size"],
+                         cnn_channels=s["cnn_channels"])
+        img = lambda: torch.randint(0, 256, (G, N, s["pixel_size"], s["pixel_size"], 3), generator=gen).float().to(device)  # noqa: E731
+        obs, nxt = img(), img()
+    else:
+        rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
+        shape = NetShape(obs_dim=rbf.out_dim, d=s["d"], hidden=s["hidden"], ensemble=2)
+        lo = torch.tensor([env.bounds[0], env.bounds[2]])
+        span = torch.tensor([env.bounds[1] - env.bounds[0], env.bounds[3] - env.bounds[2]])
+        xy = lambda: (lo + span * torch.rand(G, N, 2, generator=gen)).to(device)  # noqa: E731
+        obs, nxt = rbf(xy()), rbf(xy())
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
     agent = FBAgent(shape, HPARAMS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
                     divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam,
-                    adam=ADAMS[path], compile_mode=compile_mode, compile_backend=compile_backend)
-    N = s["batch"]
-    gen = torch.Generator().manual_seed(0)
-    lo = torch.tensor([env.bounds[0], env.bounds[2]])
-    span = torch.tensor([env.bounds[1] - env.bounds[0], env.bounds[3] - env.bounds[2]])
-    xy = lambda: (lo + span * torch.rand(G, N, 2, generator=gen)).to(device)  # noqa: E731
-    obs, nxt = rbf(xy()), rbf(xy())
+                    grouped_conv=opts.use_grouped_conv(device), adam=ADAMS[path], compile_mode=compile_mode,
+                    compile_backend=compile_backend)
     action = (torch.rand(G, N, 2, generator=gen) * 2 - 1).to(device)
     nn_, nu = agent.noise_sizes(N)
     noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
@@ -258,10 +278,18 @@ def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> 
 
 def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper"), min_time: float = 1.0,
               log=print, trainer_populations=(1, 8), trainer_steps: int = 60, paths=("baseline", "lean"),
-              warmup: int = 2) -> dict:
+              warmup: int = 2, ceiling_settings=(), ceiling_paths=CEILING_PATHS, ceiling_time: float = 3.0) -> dict:
     """Both paths side by side for every size and population; `ratios` holds lean / baseline
-    of every proxy and of the throughput per (size, G)."""
+    of every proxy and of the throughput per (size, G). `ceiling_settings` ((size, G, threads),
+    ...): `bench_ceiling` of `ceiling_paths` for each, in `ceiling` (`train bench` measures
+    CEILING_SETTINGS)."""
     torch.set_flush_denormal(True)
+    if not populations and not trainer_populations:  # the ceiling alone
+        out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+               "load_average_start": list(os.getloadavg()), "update": [], "trainer": [], "ratios": []}
+        out["ceiling"] = _ceilings(ceiling_settings, device, ceiling_paths, ceiling_time, log)
+        out["load_average_end"] = list(os.getloadavg())
+        return out
     out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
            "load_average_start": list(os.getloadavg()), "paths": {p: PATHS[p].as_dict() | {"sim": SIMS[p], "adam": ADAMS[p]} for p in paths},
            "update": [], "trainer": [], "ratios": []}
@@ -298,5 +326,146 @@ def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper
             out[key] = by[(size, gmax)] / by[(size, 1)]
     out["population_speedup_G"] = gmax
     out["paper_updates_per_s_2080ti"] = 1e6 / (12 * 3600)
+    out["ceiling"] = _ceilings(ceiling_settings, device, ceiling_paths, ceiling_time, log)
     out["load_average_end"] = list(os.getloadavg())
     return out
+
+
+def _ceilings(settings, device, paths, min_time, log) -> list:
+    res = []
+    for size, G, threads in settings:
+        r = bench_ceiling(size, G, threads, device, paths, min_time=min_time)
+        format_ceiling(r, log)
+        res.append(r)
+    return res
+
+
+# ------------------------------------------------------------------ the matrix units' ceiling
+
+
+def _op_flops(name: str, args: list, out) -> float:
+    """FLOPs (2 per multiply-add) of a recorded product or convolution."""
+    if name in ("bmm", "baddbmm", "mm", "addmm"):
+        a, b = (args[0], args[1]) if name in ("bmm", "mm") else (args[1], args[2])
+        M, K = a.shape[-2], a.shape[-1]
+        batch = a.shape[0] if a.dim() == 3 else 1
+        return 2.0 * batch * M * K * b.shape[-1]
+    if name == "convolution":  # (input, weight, bias, stride, padding, dilation, transposed, output_padding, groups)
+        w = args[1]  # (c_out, c_in / groups, k, k)
+        return 2.0 * out.numel() * w.shape[1] * w.shape[2] * w.shape[3]
+    if name == "convolution_backward":  # (grad_out, input, weight, ..., output_mask): grad input + grad weight
+        g, w, mask = args[0], args[2], args[-1]
+        per = 2.0 * g.numel() * w.shape[1] * w.shape[2] * w.shape[3]
+        return per * (int(bool(mask[0])) + int(bool(mask[1])))
+    return 0.0
+
+
+class _MatmulRecorder:
+    """Records the products and convolutions of one update (tensor shapes, strides, dtypes and
+    the other arguments) through a TorchDispatchMode (forward and backward alike)."""
+
+    def __init__(self):
+        from torch.utils._python_dispatch import TorchDispatchMode
+
+        rec = self
+
+        class Mode(TorchDispatchMode):
+            def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+                out = func(*args, **(kwargs or {}))
+                name = func.__name__.split(".")[0]
+                if name in MATMUL_OPS and not kwargs:
+                    rec.calls.append((func, [(tuple(a.shape), a.stride(), a.dtype) if isinstance(a, torch.Tensor) else a
+                                             for a in args], _op_flops(name, list(args), out)))
+                return out
+
+        self.calls: list = []
+        self.mode = Mode()
+
+    def __enter__(self):
+        self.mode.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.mode.__exit__(*exc)
+
+    @property
+    def flops(self) -> float:
+        return sum(f for _, _, f in self.calls)
+
+
+class _Replay:
+    """The recorded products again, alone, on fresh tensors of the same shapes and strides, in
+    `dtype` (float32 or bfloat16): the time of an update's matrix work without anything else."""
+
+    def __init__(self, calls: list, dtype, device):
+        self.items = []
+        gen = torch.Generator().manual_seed(0)
+        for func, args, _ in calls:
+            built = []
+            for a in args:
+                if isinstance(a, tuple) and len(a) == 3 and isinstance(a[2], torch.dtype):
+                    shape, stride, dt = a
+                    size = 1 + sum((n - 1) * st for n, st in zip(shape, stride)) if all(shape) else 0
+                    base = torch.randn(max(size, 1), generator=gen).to(dtype if dt.is_floating_point else dt)
+                    built.append(torch.as_strided(base.to(device), shape, stride))
+                else:
+                    built.append(a)
+            self.items.append((func, built))
+
+    def update(self, *args) -> None:  # the interface of _interleaved_medians
+        for func, built in self.items:
+            func(*built)
+
+
+def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_PATHS, min_time: float = 3.0,
+                  max_rounds: int = 30) -> dict:
+    """Each path's update beside its own products and convolutions replayed alone in fp32 and in
+    bf16 (`_Replay`), all in interleaved rounds (medians) with `threads` torch threads. Per path:
+    agent-updates/s, the matrix work's GFLOP per update, achieved GFLOP/s (that work / the update's
+    time) and the fraction of each ceiling: replay time / update time = achieved GFLOP/s over the
+    GFLOP/s of the same products alone. Ceiling agent-updates/s = G / replay time: the rate if
+    everything but the matrix work cost nothing."""
+    from fb_core.fb.layers import has_bf16_units
+
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        runners, flops = {}, {}
+        for path in paths:
+            agent, args = _setup_update(size, G, device, path)
+            agent.update(*args)
+            with _MatmulRecorder() as rec:
+                agent.update(*args)
+            flops[path] = rec.flops
+            runners[path] = (agent, args)
+            runners[f"{path}:mm_fp32"] = (_Replay(rec.calls, torch.float32, device), ())
+            runners[f"{path}:mm_bf16"] = (_Replay(rec.calls, torch.bfloat16, device), ())
+        for r, a in runners.values():  # one warm-up each
+            r.update(*a)
+        med, rounds = _interleaved_medians(runners, device, min_time, max_rounds)
+    finally:
+        torch.set_num_threads(old)
+    rows = []
+    for path in paths:
+        t, t32, t16 = med[path], med[f"{path}:mm_fp32"], med[f"{path}:mm_bf16"]
+        rows.append({"size": size, "G": G, "threads": threads, "path": path, "ms_per_update": 1e3 * t,
+                     "agent_updates_per_s": G / t, "matmul_gflop_per_update": flops[path] / 1e9,
+                     "achieved_gflops": flops[path] / t / 1e9,
+                     "ceiling_gflops_fp32": flops[path] / t32 / 1e9, "ceiling_gflops_bf16": flops[path] / t16 / 1e9,
+                     "fraction_of_fp32_ceiling": t32 / t, "fraction_of_bf16_ceiling": t16 / t,
+                     "ceiling_agent_updates_per_s_fp32": G / t32, "ceiling_agent_updates_per_s_bf16": G / t16})
+    return {"size": size, "G": G, "threads": threads, "rounds": rounds, "bf16_units": has_bf16_units(device),
+            "load_average": list(os.getloadavg()), "rows": rows}
+
+
+def format_ceiling(res: dict, log=print) -> None:
+    """One line per path of a `bench_ceiling` result."""
+    units = "bf16 matrix units" if res["bf16_units"] else "NO bf16 matrix units (bf16 emulated, its replay on the slow path)"
+    log(f"ceiling {res['size']} G={res['G']} {res['threads']} thread(s) ({res['rounds']} interleaved rounds, medians; "
+        f"load {res['load_average'][0]:.1f}; {units}):")
+    for r in res["rows"]:
+        log(f"  {r['path']:5s} {r['ms_per_update']:8.1f} ms/update {r['agent_updates_per_s']:7.1f} agent-updates/s | "
+            f"products {r['matmul_gflop_per_update']:6.2f} GFLOP/update at {r['achieved_gflops']:6.1f} GFLOP/s | "
+            f"fp32 ceiling {r['ceiling_gflops_fp32']:6.1f} GFLOP/s ({r['fraction_of_fp32_ceiling']:4.0%} of it, "
+            f"{r['ceiling_agent_updates_per_s_fp32']:7.1f}/s) | bf16 ceiling {r['ceiling_gflops_bf16']:7.1f} GFLOP/s "
+            f"({r['fraction_of_bf16_ceiling']:4.0%}, {r['ceiling_agent_updates_per_s_bf16']:7.1f}/s)")
