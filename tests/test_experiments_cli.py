@@ -83,3 +83,20 @@ def test_claims_json_lists_the_13_claims(tmp_path, capsys, monkeypatch):
     assert all({"claim", "verdict", "evidence"} <= set(c) for c in out)
     assert all({"updates", "paper_updates", "base_env_steps", "seeds", "statistic"} <= set(c["budget"]) for c in out[3:])
     assert out[3]["verdict"] == "not yet reproduced" and "sweep --profile reduced" in out[3]["evidence"]
+
+
+def test_estimates_name_their_measured_rate_or_say_it_is_unmeasured(tmp_path, capsys):
+    """status uses a rate measured for the profile on that kind of device and names the
+    measurement; where there is none it says the rate is unmeasured (the full profile's former
+    7000/s was never measured); a sweep without an estimate needs --yes and writes nothing."""
+    runs = tmp_path / "runs"
+    assert cli.main(["status", "--profile", "extended", "--runs-dir", str(runs)]) == 0
+    out = capsys.readouterr().out
+    assert "at 121 agent-updates/s (measured: this profile's sweep from an empty store" in out
+    assert cli.main(["status", "--profile", "extended", "--device", "cuda", "--runs-dir", str(runs)]) == 0
+    assert "unmeasured" in capsys.readouterr().out
+    assert cli.main(["status", "--profile", "full", "--json", "--runs-dir", str(runs)]) == 0
+    est = json.loads(capsys.readouterr().out)["estimate"]
+    assert est["assumed_agent_updates_per_s"] != 7000 and "paper" in est["rate_measured"]
+    assert cli.main(["sweep", "--profile", "extended", "--device", "cuda", "--runs-dir", str(runs)]) == 2
+    assert not runs.exists()

@@ -52,7 +52,8 @@ def test_fb_loss_and_orth_loss_match_loops():
     ref = off - 2 * C.diagonal().mean()  # controllable_agent's form
     lo, err = orth_loss(B, "controllable_agent")
     assert float(lo[0]) == pytest.approx(float(ref), rel=1e-5)
-    assert float(err[0]) == pytest.approx(float(ref) + d, rel=1e-5)
+    # err = (off - 2 diag) + d cancels to about 0.04 here: compare at the size of the terms' rounding
+    assert float(err[0]) == pytest.approx(float(ref) + d, abs=1e-5)
     lo_mm, err_mm = orth_loss(B, "metamotivo")  # Meta Motivo's: 1/2 offdiag - diag
     assert float(lo_mm[0]) == pytest.approx(float(0.5 * off - C.diagonal().mean()), rel=1e-5)
     assert torch.equal(err_mm, err)  # orth_error does not depend on the form
@@ -185,3 +186,99 @@ def test_chunked_update_changes_no_number():
     for g in whole.model.flat:
         assert torch.equal(whole.model.flat[g], chunked.model.flat[g])
         assert torch.equal(whole.opt[g].m["flat"], chunked.opt[g].m["flat"])
+
+
+def test_member_products_do_not_depend_on_the_batch_around_them():
+    """MKL rounds a member's product by where its output block lies (a (1 x 64) @ (64 x 50)
+    product of an odd member differs from the member alone, torch.baddbmm); layers.bmm gives
+    every member its alone bits, forward and backward (tests/test_train.py trains whole runs)."""
+    from fb_core.fb.layers import bmm
+
+    g = torch.Generator().manual_seed(0)
+    for M, K, N in ((1, 64, 50), (3, 64, 50), (50, 64, 50), (256, 64, 50)):
+        a = torch.randn(8, M, K, generator=g).requires_grad_()
+        w = torch.randn(8, K, N, generator=g).requires_grad_()
+        c = torch.randn(8, 1, N, generator=g).requires_grad_()
+        y = bmm(a, w, c)
+        ga, gw, gc = torch.autograd.grad(y.square().sum(), [a, w, c])
+        for j in range(8):
+            aj, wj, cj = (t[j:j + 1].detach().clone().requires_grad_() for t in (a, w, c))
+            yj = bmm(aj, wj, cj)
+            assert torch.equal(yj, y[j:j + 1]), (M, K, N, j)
+            for x, xj in zip((ga, gw, gc), torch.autograd.grad(yj.square().sum(), [aj, wj, cj])):
+                assert torch.equal(x[j:j + 1], xj), (M, K, N, j)
+
+
+def test_gram_losses_equal_the_dense_ones_within_rounding():
+    """fb_loss_gram / orth_loss_gram (arith 'v3') against fb_loss / orth_loss on the N x N
+    matrices (arith 'v2'): values and gradients within fp32 rounding."""
+    from fb_core.fb.losses import fb_loss_gram, measure, measure_diag, orth_loss_gram
+
+    g = torch.Generator().manual_seed(1)
+    G, K, N, d = 3, 2, 64, 10
+    F = torch.randn(G, K, N, d, generator=g).requires_grad_()
+    B = torch.randn(G, N, d, generator=g).requires_grad_()
+    Ft, Bt = torch.randn(G, N, d, generator=g), torch.randn(G, N, d, generator=g)
+    disc = torch.rand(G, N, generator=g)
+    T, Td = measure(Ft[:, None], Bt)[:, 0], measure_diag(Ft[:, None], Bt)[:, 0]
+    M = measure(F, B)
+    dense = fb_loss(M, T, disc, measure_diag(F, B), Td) + (M.mean(dim=(1, 2, 3)),)
+    gram = fb_loss_gram(F, B, Ft, Bt, disc)
+    for a, b in zip(dense, gram):
+        torch.testing.assert_close(b, a, rtol=1e-5, atol=1e-5)
+    for form in ("metamotivo", "controllable_agent"):
+        for a, b in zip(orth_loss(B, form), orth_loss_gram(B, form)):
+            torch.testing.assert_close(b, a, rtol=1e-5, atol=1e-4)
+    g_dense = torch.autograd.grad(dense[0].sum() + orth_loss(B)[0].sum(), [F, B])
+    g_gram = torch.autograd.grad(gram[0].sum() + orth_loss_gram(B)[0].sum(), [F, B])
+    for a, b in zip(g_dense, g_gram):
+        torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-6)
+
+
+def test_v3_tanh_and_layernorm_close_to_torch_and_v2_is_torch():
+    from fb_core.fb.layers import arith, layernorm, tanh
+
+    x = (torch.randn(4096, generator=torch.Generator().manual_seed(2)) * 3).requires_grad_()
+    y = tanh(x)
+    assert (y - torch.tanh(x)).abs().max() <= 2.5e-7 and y.abs().max() <= 1
+    (gx,) = torch.autograd.grad(y.sum(), [x])
+    torch.testing.assert_close(gx, 1 - torch.tanh(x).detach() ** 2, rtol=0, atol=1e-6)
+    p = {"n.g": torch.rand(1, 1, 1, 8) + 0.5, "n.b": torch.randn(1, 1, 1, 8)}
+    h = torch.randn(1, 1, 5, 8)
+    ref = torch.nn.functional.layer_norm(h, (8,)) * p["n.g"] + p["n.b"]
+    torch.testing.assert_close(layernorm(p, "n", h), ref, rtol=1e-6, atol=1e-6)
+    with arith("v2"):
+        assert torch.equal(tanh(x), torch.tanh(x)) and torch.equal(layernorm(p, "n", h), ref)
+
+
+def test_bf16_update_stays_close_to_fp32_over_a_few_updates():
+    """precision 'bf16' (bf16 products, fp32 everything else) against 'fp32' from the same
+    initial weights at tiny sizes: the bf16 products really are bf16 (not equal to fp32, equal
+    to bf16 operands multiplied and rounded to bf16 within rounding); the first update's
+    gradients within 10 % of fp32's in norm for every member and group (measured 0.4-6 %: the
+    actor's, through F and Q, the least precise); over 4 updates the losses within 3 %."""
+    from fb_core.fb.layers import bmm, matmul_precision, round_bf16
+
+    g = torch.Generator().manual_seed(3)
+    a, b = torch.randn(2, 16, 32, generator=g), torch.randn(2, 32, 8, generator=g)
+    with matmul_precision("bf16"):
+        y16 = bmm(a, b)
+    assert not torch.equal(y16, bmm(a, b))
+    torch.testing.assert_close(y16, round_bf16(round_bf16(a) @ round_bf16(b)), rtol=1e-2, atol=1e-2)
+    fp, bf = (_agent([0, 1], [0.95, 0.9], [1e-3, 3e-3], precision=p) for p in ("fp32", "bf16"))
+    obs, action, nxt, noise = _batch(2, 32, 0, fp)
+    grads = {}
+    for name, ag in (("fp32", fp), ("bf16", bf)):
+        with matmul_precision(ag.hp.precision):
+            _, _, gr, _, carry = ag._over_chunks(["F", "B"], obs, action, nxt, noise, with_actor=False)
+            leaf = ag._leaves({"actor": ag.model.flat["actor"]})["actor"]
+            grads[name] = {**gr, "actor": ag._actor_step(leaf, *carry, noise["eps_actor"])[2]}
+    for k, g32 in grads["fp32"].items():
+        assert ((grads["bf16"][k] - g32).norm(dim=1) <= 0.1 * g32.norm(dim=1)).all(), k
+    act = torch.ones(2, dtype=torch.bool)
+    for step in range(4):
+        batch = _batch(2, 32, step, fp)
+        m32, _ = fp.update(*batch, act)
+        m16, _ = bf.update(*batch, act)
+        for k in ("loss_fb", "loss_orth", "loss_actor"):
+            torch.testing.assert_close(m16[k], m32[k], rtol=3e-2, atol=3e-2)

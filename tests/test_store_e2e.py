@@ -87,3 +87,24 @@ def test_real_trainer_sigkill_then_resume_matches_uninterrupted(tmp_path):
     assert "resumed" in rep.counts(), rep.outcomes
     assert {rid: (store.run_dir(rid) / "COMPLETE.json").stat().st_mtime_ns for rid in finished} == marker_times
     assert numbers(store) == numbers(ref)
+
+
+@pytest.mark.slow
+def test_plans_are_measured_with_their_workers_running_at_once(tmp_path):
+    """measure_plans trains the probe population in each plan's worker processes at once and
+    names the fastest; the estimate uses its aggregate rate (real trainer, toy sizes)."""
+    from fb_core.experiments.sweep import Plan, measure_plans
+
+    m = measure_plans(real_tiny_profile(), tmp_path / "store", updates=10,
+                      plans=[Plan(1, 1, 2), Plan(2, 1, 2), Plan(1, 1, 1)])
+    assert len(m["plans"]) == 3 and m["best"] is m["plans"][0]
+    assert [x["agent_updates_per_s"] for x in m["plans"]] == sorted((x["agent_updates_per_s"] for x in m["plans"]),
+                                                                    reverse=True)
+    two = next(x for x in m["plans"] if x["plan"].workers == 2)
+    assert len(two["agent_updates_per_s_per_worker"]) == 2 and two["measured_population"] == 2
+    assert next(x for x in m["plans"] if x["plan"].max_population == 1)["measured_population"] == 1
+    from fb_core.experiments import profile_runs
+
+    assert m["estimate"]["missing_runs"] == len(profile_runs(real_tiny_profile()))
+    assert 0 < m["estimate"]["estimated_seconds"] < float("inf")
+    assert not (tmp_path / "store").exists()

@@ -202,14 +202,18 @@ def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_60_perc
     options, Meta Motivo's conventions, whose actor step after F's costs a second pass through
     F): the lean path allocates at most half of the baseline's bytes and moves at most 60 %,
     with fewer ops and no host sync (run_bench side by side, as `train bench --json` reports
-    them). A regression guard: the issue's halving of bytes moved and ops is not met."""
+    them). A regression guard: the issue's halving of bytes moved and ops is not met. Since
+    CONFIG_VERSION 3 (issue 18) the default path has about 60 more ops than version 2's on CPU
+    (445 -> 504 at these sizes: tanh in three passes, the Gram losses' small products; on CUDA
+    tanh stays one kernel), traded for CPU time (1.07x at these sizes, 1.34x at the reduced
+    sizes with 7 agents): still fewer ops than the baseline, fewer bytes allocated."""
     from fb_core.train.bench import run_bench
 
     out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
                     warmup=1)
     r = out["ratios"][0]
     assert r["bytes_moved_per_update"] <= 0.6 and r["bytes_allocated_per_update"] <= 0.5, r
-    assert r["ops_per_update"] < 0.9, r
+    assert r["ops_per_update"] < 1.0, r
     rows = {x["path"]: x for x in out["update"]}
     assert rows["lean"]["syncs_per_update"] == 0 and rows["baseline"]["syncs_per_update"] == 1
 

@@ -108,7 +108,13 @@ FULL = Profile(
     name="full",
     train_profile="full",
     description="full: the paper's settings (appendix table), 1e6 gradient steps, five seeds",
-    budget="one H100 (about 12-24 GPU-hours) or a Slurm cluster; see docs/running-at-scale.md",
+    budget="one H100 (about 12-24 GPU-hours, not yet measured) or a Slurm cluster; see docs/running-at-scale.md",
+    # No GPU rate: none has been measured (benchmarks/device_check.py measures one); estimates on
+    # cuda say so. The CPU rate is this profile's real trainer at the paper's sizes.
+    throughputs=(Throughput("cpu", 12.3, "status --measure's probe at the paper's sizes: a population of 8 runs "
+                                         "in each of 2 workers x 1 thread at once, 20 updates after a 50-step "
+                                         "warm-up, on this project's 2-core CPU (AMD EPYC, AVX2), CONFIG_VERSION 3, "
+                                         "2026-12-17"),),
     conventions=("Meta Motivo's, the paper's code base (the first choice of every convention field): the "
                  "paper takes its hyperparameters and its z sampling from Meta Motivo"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
@@ -205,8 +211,9 @@ REDUCED = Profile(
         "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
         "agent updates": "the sum over the studies above; `python cli.py status --profile reduced` "
-                         "counts the runs and estimates the time at agent_updates_per_s, the "
-                         "throughput measured for this sweep with 2 worker processes on a 2-core CPU",
+                         "counts the runs and estimates the time at the rate measured for this sweep "
+                         "(Profile.throughputs, which names the measurement); --measure measures the "
+                         "machine it runs on",
     }),
     conventions=("Meta Motivo's, as the full profile: chosen by the rule written in "
                  "benchmarks/fb_conventions.py before its numbers were seen (take version 1's conventions "

@@ -5,6 +5,7 @@ The CLI (`status`, `sweep`), the notebooks (``ensure_runs``) and the tests use t
 from __future__ import annotations
 
 import os
+import queue as queue_mod
 import sys
 import time
 from collections import Counter
@@ -220,7 +221,16 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
                  for w in range(plan.workers)]
         for p in procs:
             p.start()
-        results = [queue.get(timeout=3600) for _ in procs]
+        results = []
+        while len(results) < len(procs):  # a worker that dies without a report fails the measurement
+            try:
+                results.append(queue.get(timeout=5))
+            except queue_mod.Empty:
+                dead = [p.exitcode for p in procs if not p.is_alive() and p.exitcode not in (0, None)]
+                if dead:
+                    for p in procs:
+                        p.kill()
+                    raise RuntimeError(f"measuring {plan.describe()}: a worker exited with code {dead[0]}")
         for p in procs:
             p.join(timeout=60)
     failed = [r["error"] for r in results if not r["ok"]]

@@ -41,8 +41,8 @@ from dataclasses import dataclass
 import torch
 
 from fb_core.fb.layers import project
-from fb_core.fb.layers import PRECISIONS, matmul_precision
-from fb_core.fb.losses import (LOSS_FORMS, ORTH_FORMS, fb_loss, fb_loss_gram, measure, measure_diag, orth_loss,
+from fb_core.fb.layers import ARITHS, PRECISIONS, arith, matmul_precision
+from fb_core.fb.losses import (ORTH_FORMS, fb_loss, fb_loss_gram, measure, measure_diag, orth_loss,
                               orth_loss_gram)
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
@@ -73,13 +73,13 @@ class AgentHParams:
     z_other_state: str = "permutation"  # 'permutation' | 'with_replacement'
     f_init_gain: float = 2.0**0.5  # gain of F's orthogonal init (Meta Motivo: ReLU gain)
     conv_init_gain: float = 2.0**0.5  # gain of the conv kernels' orthogonal init (DrQ-v2 / CA)
-    loss_form: str = "gram"  # 'gram' (no N x N matrices with the mean target) | 'dense' (CONFIG_VERSION 2)
+    arith: str = "v3"  # networks' and losses' arithmetic: 'v3' | 'v2' (CONFIG_VERSION 2's; fb_core.fb.layers.arith)
     precision: str = "fp32"  # the update's matrix products: 'fp32' | 'bf16' (fb_core.fb.layers.matmul_precision)
 
     def __post_init__(self):
         for name, value, valid in (("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
                                    ("orth_form", self.orth_form, ORTH_FORMS),
-                                   ("loss_form", self.loss_form, LOSS_FORMS),
+                                   ("arith", self.arith, ARITHS),
                                    ("precision", self.precision, PRECISIONS),
                                    ("actor_update", self.actor_update, ACTOR_UPDATES),
                                    ("z_other_state", self.z_other_state, Z_OTHER_STATES)):
@@ -92,15 +92,22 @@ class FBModel:
     functions of inference. `flat[group]` is the (G, P) parameter tensor of a group;
     `params[group]` its named (G, K, ...) views."""
 
-    def __init__(self, shape: NetShape, flat: dict[str, torch.Tensor], grouped_conv: bool = False):
+    def __init__(self, shape: NetShape, flat: dict[str, torch.Tensor], grouped_conv: bool = False,
+                 arith_name: str = "v3"):
         self.shape = shape
         self.specs = param_specs(shape)
         self.flat = flat
         self.grouped_conv = grouped_conv  # pixels: one grouped convolution for all members
+        self.arith = arith_name  # the networks' arithmetic (TrainConfig.arith)
 
     @property
     def params(self) -> dict[str, dict[str, torch.Tensor]]:
         return {g: self.specs[g].views(t) for g, t in self.flat.items()}
+
+    def numerics(self):
+        """The context of this model's arithmetic, for callers of the network functions
+        (the trainer's collection and evaluation, the diagnostics); inference in fp32."""
+        return arith(self.arith)
 
     def features(self, obs: torch.Tensor, enc: dict | None = None) -> torch.Tensor:
         """(G, N, o) features (state) or (G, N, H, W, 3) images -> (G, N, o)."""
@@ -111,29 +118,34 @@ class FBModel:
     @torch.no_grad()
     def goal_z(self, goal_feat: torch.Tensor) -> torch.Tensor:
         """z = proj(B(goal)): goal features (G, N, o) -> (G, N, d)."""
-        return project(backward_net(self.params["B"], goal_feat))
+        with self.numerics():
+            return project(backward_net(self.params["B"], goal_feat))
 
     @torch.no_grad()
     def reward_z(self, feat: torch.Tensor, reward: torch.Tensor) -> torch.Tensor:
         """Reward inference z_R = proj(sum_i r(s_i) B(s_i)): feat (G, N, o), reward (G, N) -> (G, d)."""
-        B = backward_net(self.params["B"], feat)  # (G, N, d)
+        with self.numerics():
+            B = backward_net(self.params["B"], feat)  # (G, N, d)
         return project((reward.unsqueeze(-1) * B).sum(1))
 
     @torch.no_grad()
     def act(self, feat: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """Deterministic action mu(s, z) (G, N, 2)."""
-        return actor_mean(self.params["actor"], feat, z)
+        with self.numerics():
+            return actor_mean(self.params["actor"], feat, z)
 
     @torch.no_grad()
     def q(self, feat: torch.Tensor, action: torch.Tensor, z: torch.Tensor, agg: str = "min") -> torch.Tensor:
         """Q(s, a, z) = agg_k F_k(s, a, z) . z -> (G, N)."""
-        return q_value(forward_net(self.params["F"], feat, action, z), z, agg)
+        with self.numerics():
+            return q_value(forward_net(self.params["F"], feat, action, z), z, agg)
 
     @torch.no_grad()
     def sr(self, feat: torch.Tensor, action: torch.Tensor, z: torch.Tensor, col_feat: torch.Tensor) -> torch.Tensor:
         """Ensemble-mean F(s_i, a_i, z_i)^T B(s'_j): (G, N, o), (G, N, 2), (G, N, d), (G, M, o) -> (G, N, M)."""
-        F = forward_net(self.params["F"], feat, action, z)  # (G, K, N, d)
-        return measure(F, backward_net(self.params["B"], col_feat)).mean(1)
+        with self.numerics():
+            F = forward_net(self.params["F"], feat, action, z)  # (G, K, N, d)
+            return measure(F, backward_net(self.params["B"], col_feat)).mean(1)
 
 
 class FBAgent:
@@ -157,7 +169,7 @@ class FBAgent:
         flat = init_params(shape, generators, device, hp.f_init_gain, hp.conv_init_gain)  # group -> (G, P) leaves
         for t in flat.values():
             t.requires_grad_(True)
-        self.model = FBModel(shape, flat, grouped_conv=grouped_conv)
+        self.model = FBModel(shape, flat, grouped_conv=grouped_conv, arith_name=hp.arith)
         self._chunk_fn, self._actor_fn, self._onepass_fn = self._chunk, self._actor_step, onepass_step
         if compile_mode != "off":
             if compile_mode not in ("default", "reduce-overhead", "max-autotune"):
@@ -226,7 +238,7 @@ class FBAgent:
         """One gradient step. obs/next_obs: (G, N, o) features or (G, N, H, W, 3) images (already
         augmented); action (G, N, 2); noise from `split_noise`; active (G,) bool.
         Returns (metrics: name -> (G,) detached tensors, new active mask (G,))."""
-        with matmul_precision(self.hp.precision):
+        with matmul_precision(self.hp.precision), arith(self.hp.arith):
             return self._update(obs, action, next_obs, noise, active)
 
     def _update(self, obs, action, next_obs, noise, active):
@@ -386,7 +398,7 @@ class FBAgent:
                                   hp.straight_through)
             Ft = forward_net(target["F"], fn, a_next, z)  # (G, K, N, d)
             Bt = backward_net(target["B"], fn)  # (G, N, d)
-            gram = hp.fb_target_agg == "mean" and hp.loss_form == "gram"
+            gram = hp.fb_target_agg == "mean" and hp.arith == "v3"
             if gram:  # no N x N matrix (fb_loss_gram)
                 Fm = Ft.mean(dim=1)  # (G, N, d)
             elif hp.fb_target_agg == "mean":  # mean_k Fbar_k . Bbar = (mean_k Fbar_k) . Bbar: one product

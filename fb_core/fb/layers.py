@@ -119,6 +119,9 @@ class ParamSpec:
 #: accumulation (exact bf16 x bf16 products summed in fp32, then rounded to bf16).
 PRECISIONS = ("fp32", "bf16")
 _precision = "fp32"  # set by matmul_precision (a plain global: torch.compile traces and guards it)
+#: The networks' and losses' arithmetic (TrainConfig.arith): 'v3' or 'v2' (CONFIG_VERSION 2's).
+ARITHS = ("v3", "v2")
+_arith = "v3"  # set by `arith`
 #: CPU BLAS (MKL) rounds a member's product differently when its block of the batched output
 #: does not start on a 64-byte boundary (measured: (1 x 64) @ (64 x 50) products of the odd
 #: members of a population differ from the member alone in the last bit), so a product whose
@@ -142,6 +145,51 @@ def matmul_precision(precision: str):
         yield
     finally:
         _precision = old
+
+
+@contextlib.contextmanager
+def arith(name: str):
+    """Within the block the networks and losses use arithmetic `name` (TrainConfig.arith): 'v3'
+    = tanh as 2 sigmoid(2x) - 1 (`tanh`), LayerNorm's affine in one addcmul, the FB and
+    orthonormality losses from Gram matrices (fb_core/fb/losses.py); 'v2' = CONFIG_VERSION 2's
+    (torch.tanh, a multiply and an add, the N x N losses). The same functions, other roundings."""
+    global _arith
+    if name not in ARITHS:
+        raise ValueError(f"invalid arith {name!r}: choose from {ARITHS}")
+    old, _arith = _arith, name
+    try:
+        yield
+    finally:
+        _arith = old
+
+
+def current_arith() -> str:
+    return _arith
+
+
+class _Tanh(torch.autograd.Function):
+    """tanh(x) = 2 sigmoid(2x) - 1 in three passes (on this project's AVX2 CPU torch.tanh took
+    4.4 ns per float32, this 1.7 ns; absolute error at most 2e-7, about 2 ulp of 1), backward
+    (1 - y^2) g as torch's."""
+
+    @staticmethod
+    def forward(ctx, x):
+        y = torch.sigmoid(x * 2.0).mul_(2.0).sub_(1.0)
+        ctx.save_for_backward(y)
+        return y
+
+    @staticmethod
+    def backward(ctx, g):
+        (y,) = ctx.saved_tensors
+        return torch.ops.aten.tanh_backward(g, y)
+
+
+def tanh(x: torch.Tensor) -> torch.Tensor:
+    """The networks' tanh in the arithmetic of `arith` (on CUDA torch's: one kernel launch
+    instead of four, and CUDA's roundings are not CPU's anyway)."""
+    if _arith == "v2" or x.dtype != torch.float32 or x.device.type != "cpu":
+        return torch.tanh(x)
+    return _Tanh.apply(x)
 
 
 def has_bf16_units(device) -> bool:
@@ -181,6 +229,19 @@ def _bmm_padded(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None) -> 
     return out
 
 
+def _aligned_copy(t: torch.Tensor) -> torch.Tensor:
+    """t (B, X, Y), row-major within a member, with every member's block on a 64-byte boundary
+    (a copy into padded storage where it is not)."""
+    per = _ALIGN_BYTES // t.element_size()
+    B, X, Y = t.shape
+    if t.stride(2) == 1 and t.stride(1) == Y and t.stride(0) % per == 0 and t.storage_offset() % per == 0:
+        return t
+    S = -(-(X * Y) // per) * per
+    out = torch.empty(B, S, dtype=t.dtype, device=t.device)[:, : X * Y].view(B, X, Y)
+    out.copy_(t)
+    return out
+
+
 class _PaddedBmm(torch.autograd.Function):
     """`_bmm_padded` with its gradients (padded as well)."""
 
@@ -193,6 +254,7 @@ class _PaddedBmm(torch.autograd.Function):
     @staticmethod
     def backward(ctx, g):
         a, b = ctx.saved_tensors
+        g = _aligned_copy(g)  # the incoming gradient's member blocks are where the padded output's were not
         ga = _bmm_fp(g, b.transpose(1, 2), None) if ctx.needs_input_grad[0] else None
         gb = _bmm_fp(a.transpose(1, 2), g, None) if ctx.needs_input_grad[1] else None
         gbias = g.sum(1, keepdim=True) if ctx.has_bias and ctx.needs_input_grad[2] else None
@@ -248,13 +310,49 @@ def linear_shared(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
 
 
 def layernorm(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.Tensor:
-    """LayerNorm over the last dim with per-network affine (G, K, 1, h)."""
-    return nnf.layer_norm(x, x.shape[-1:], eps=eps) * p[f"{name}.g"] + p[f"{name}.b"]
+    """LayerNorm over the last dim with per-network affine (G, K, 1, h) (v3: one addcmul)."""
+    y = nnf.layer_norm(x, x.shape[-1:], eps=eps)
+    if _arith == "v2":
+        return y * p[f"{name}.g"] + p[f"{name}.b"]
+    return torch.addcmul(p[f"{name}.b"], y, p[f"{name}.g"])
+
+
+class _AffineTanh(torch.autograd.Function):
+    """tanh(y * g + b) (v3) as 2 sigmoid(2 (y * g + b)) - 1 in place after one addcmul: the same
+    bits as `tanh(torch.addcmul(b, y, g))` with one temporary instead of three. y (..., h)
+    normalised activations, g and b broadcastable to y."""
+
+    @staticmethod
+    def forward(ctx, y, g, b):
+        out = torch.addcmul(b, y, g).mul_(2.0).sigmoid_().mul_(2.0).sub_(1.0)
+        ctx.save_for_backward(y, g, out)
+        ctx.shapes = (g.shape, b.shape)
+        return out
+
+    @staticmethod
+    def backward(ctx, grad):
+        y, g, out = ctx.saved_tensors
+        gv = torch.ops.aten.tanh_backward(grad, out)  # d/d(y g + b)
+        gy = gv * g if ctx.needs_input_grad[0] else None
+        gg = (gv * y).sum_to_size(ctx.shapes[0]) if ctx.needs_input_grad[1] else None
+        gb = gv.sum_to_size(ctx.shapes[1]) if ctx.needs_input_grad[2] else None
+        return gy, gg, gb
+
+
+def layernorm_tanh(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.Tensor:
+    """tanh(layernorm(x)) (every LayerNorm of the networks is followed by tanh)."""
+    if _arith == "v2" or x.dtype != torch.float32 or x.device.type != "cpu":
+        return tanh(layernorm(p, name, x, eps))
+    return _AffineTanh.apply(nnf.layer_norm(x, x.shape[-1:], eps=eps), p[f"{name}.g"], p[f"{name}.b"])
 
 
 def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1) -> torch.Tensor:
     """nnf.conv2d in the precision of `matmul_precision` (as `bmm`: bf16 operands and result,
-    fp32 accumulation; the bias added in fp32)."""
+    fp32 accumulation; the bias added in fp32). v3: the kernel in channels-last layout like the
+    images (the encoder's input is a channels-last view of (N, H, W, 3) frames): measured 4-5 %
+    faster for the encoder's forward and backward at batch 128 and 256 on 2 CPU threads."""
+    if _arith == "v3" and x.dim() == 4 and x.is_contiguous(memory_format=torch.channels_last):
+        w = w.contiguous(memory_format=torch.channels_last)
     if _precision == "fp32" or x.dtype != torch.float32:
         return nnf.conv2d(x, w, b, stride=stride, groups=groups)
     if has_bf16_units(x.device):

@@ -83,9 +83,6 @@ def measure_diag(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
 
 
 
-LOSS_FORMS = ("gram", "dense")
-
-
 def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.Tensor, discount: torch.Tensor):
     """`fb_loss` for the ensemble-mean target T = Ft Bt^T (fb_target_agg 'mean') without an
     N x N matrix. With M_k = F_k B^T and D = diag(discount),

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import torch
 
-from fb_core.fb.layers import ParamSpec, conv, conv2d, layernorm, linear, linear_shared, project
+from fb_core.fb.layers import ParamSpec, conv, conv2d, layernorm_tanh, linear, linear_shared, project, tanh
 
 ACTION_DIM = 2
 
@@ -60,7 +60,7 @@ def _embedding(spec: ParamSpec, name: str, fan_in: int, h: int, copies: int) -> 
 
 def _embed(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
     """x (G, N, in), shared by the K copies -> (G, K, N, h/2)."""
-    return torch.relu(linear(p, f"{name}.l1", torch.tanh(layernorm(p, f"{name}.ln", linear_shared(p, f"{name}.l0", x)))))
+    return torch.relu(linear(p, f"{name}.l1", layernorm_tanh(p, f"{name}.ln", linear_shared(p, f"{name}.l0", x))))
 
 
 def param_specs(shape: NetShape) -> dict[str, ParamSpec]:
@@ -143,7 +143,7 @@ def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch
 def backward_net(p: dict, obs: torch.Tensor) -> torch.Tensor:
     """B: obs (G, N, o) -> (G, N, d) on the sqrt(d) sphere."""
     x = obs.unsqueeze(1)  # (G, 1, N, o)
-    x = torch.tanh(layernorm(p, "B.ln", linear(p, "B.l0", x)))
+    x = layernorm_tanh(p, "B.ln", linear(p, "B.l0", x))
     x = torch.relu(linear(p, "B.l1", x))
     return project(linear(p, "B.out", x)).squeeze(1)  # (G, N, d)
 
@@ -167,7 +167,7 @@ def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
     sz = torch.cat([obs, z], dim=-1)  # (G, N, o+d)
     x = torch.cat([_embed(p, "A.s", obs), _embed(p, "A.sz", sz)], dim=-1)  # (G, 1, N, h)
     x = torch.relu(linear(p, "A.h0", x))
-    return torch.tanh(linear(p, "A.out", x)).squeeze(1)  # (G, N, 2)
+    return tanh(linear(p, "A.out", x)).squeeze(1)  # (G, N, 2)
 
 
 #: Straight-through clamp bounds: both references clamp to [-1 + 1e-6, 1 - 1e-6]

@@ -48,10 +48,10 @@ ADAMS = {"baseline": "v1", "lean": "onepass", "v2": "onepass", "bf16": "onepass"
 # measures the conventions alone).
 HPARAMS = {"baseline": AgentHParams(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
                                     straight_through=False, z_other_state="with_replacement", f_init_gain=1.0,
-                                    conv_init_gain=1.0),
+                                    conv_init_gain=1.0, arith="v2"),
            "lean": AgentHParams(),
-           # CONFIG_VERSION 2's update (issue 12's lean path: the N x N losses), for before / after
-           "v2": AgentHParams(loss_form="dense"),
+           # CONFIG_VERSION 2's update arithmetic (issue 12's lean path), for before / after
+           "v2": AgentHParams(arith="v2"),
            # the default with precision='bf16' (bf16 products on the matrix units, or emulated)
            "bf16": AgentHParams(precision="bf16")}
 
@@ -430,7 +430,7 @@ def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_P
     old = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
-        runners, flops = {}, {}
+        runners, slow, flops = {}, {}, {}
         for path in paths:
             agent, args = _setup_update(size, G, device, path)
             agent.update(*args)
@@ -439,10 +439,15 @@ def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_P
             flops[path] = rec.flops
             runners[path] = (agent, args)
             runners[f"{path}:mm_fp32"] = (_Replay(rec.calls, torch.float32, device), ())
-            runners[f"{path}:mm_bf16"] = (_Replay(rec.calls, torch.bfloat16, device), ())
+            slow[f"{path}:mm_bf16"] = (_Replay(rec.calls, torch.bfloat16, device), ())
+        units = has_bf16_units(device)
+        if units:  # in the rounds; without bf16 units these replays are 20-50x slower: timed apart, 3 times
+            runners.update(slow)
         for r, a in runners.values():  # one warm-up each
             r.update(*a)
         med, rounds = _interleaved_medians(runners, device, min_time, max_rounds)
+        if not units:
+            med.update(_interleaved_medians(slow, device, 0.0, 3)[0])
     finally:
         torch.set_num_threads(old)
     rows = []
@@ -454,18 +459,21 @@ def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_P
                      "ceiling_gflops_fp32": flops[path] / t32 / 1e9, "ceiling_gflops_bf16": flops[path] / t16 / 1e9,
                      "fraction_of_fp32_ceiling": t32 / t, "fraction_of_bf16_ceiling": t16 / t,
                      "ceiling_agent_updates_per_s_fp32": G / t32, "ceiling_agent_updates_per_s_bf16": G / t16})
-    return {"size": size, "G": G, "threads": threads, "rounds": rounds, "bf16_units": has_bf16_units(device),
+    return {"size": size, "G": G, "threads": threads, "rounds": rounds, "bf16_units": units,
             "load_average": list(os.getloadavg()), "rows": rows}
 
 
 def format_ceiling(res: dict, log=print) -> None:
     """One line per path of a `bench_ceiling` result."""
-    units = "bf16 matrix units" if res["bf16_units"] else "NO bf16 matrix units (bf16 emulated, its replay on the slow path)"
+    units = ("bf16 matrix units" if res["bf16_units"] else
+             "NO bf16 matrix units here: the bf16 path is emulated in fp32, the bf16 ceiling is torch's slow bf16 path, "
+             "timed apart from the rounds")
     log(f"ceiling {res['size']} G={res['G']} {res['threads']} thread(s) ({res['rounds']} interleaved rounds, medians; "
         f"load {res['load_average'][0]:.1f}; {units}):")
     for r in res["rows"]:
+        bf = (f"{r['fraction_of_bf16_ceiling']:4.0%} of it, {r['ceiling_agent_updates_per_s_bf16']:7.1f}/s" if res["bf16_units"]
+              else f"the products alone {r['fraction_of_bf16_ceiling']:.0f}x this update's time")
         log(f"  {r['path']:5s} {r['ms_per_update']:8.1f} ms/update {r['agent_updates_per_s']:7.1f} agent-updates/s | "
             f"products {r['matmul_gflop_per_update']:6.2f} GFLOP/update at {r['achieved_gflops']:6.1f} GFLOP/s | "
             f"fp32 ceiling {r['ceiling_gflops_fp32']:6.1f} GFLOP/s ({r['fraction_of_fp32_ceiling']:4.0%} of it, "
-            f"{r['ceiling_agent_updates_per_s_fp32']:7.1f}/s) | bf16 ceiling {r['ceiling_gflops_bf16']:7.1f} GFLOP/s "
-            f"({r['fraction_of_bf16_ceiling']:4.0%}, {r['ceiling_agent_updates_per_s_bf16']:7.1f}/s)")
+            f"{r['ceiling_agent_updates_per_s_fp32']:7.1f}/s) | bf16 ceiling {r['ceiling_gflops_bf16']:7.1f} GFLOP/s ({bf})")

@@ -34,14 +34,15 @@ PROFILES = ("reduced", "extended", "full")
 # counter-based random streams) and adam='onepass' (issue 12). sim='host', adam='v1', the
 # LEGACY_CONVENTIONS and fb_core.train.options.TrainerOptions.baseline() give version 1's numbers.
 # 3 (issue 18): a run's numbers no longer depend on how it is trained (threads, population,
-# position in it: fb_core/fb/layers.py one_thread and _ALIGN_BYTES), loss_form='gram' (the FB and
-# orthonormality losses without N x N matrices) and the precision field. loss_form='dense' gives
-# version 2's update arithmetic (the collection of a population's non-first members differed by
-# the alignment fix: version 2 gave a member other numbers at other positions of a population).
+# position in it: fb_core/fb/layers.py one_thread and _ALIGN_BYTES), arith='v3' (the losses
+# without N x N matrices, a faster tanh, one addcmul per LayerNorm) and the precision field.
+# arith='v2' gives version 2's arithmetic (version 2 itself gave a member other numbers at other
+# positions of a population and with other thread counts; version 3 gives the member-alone,
+# one-thread numbers whatever the plan).
 CONFIG_VERSION = 3
 SIMS = ("device", "host")
 ADAMS = ("onepass", "v1")
-LOSS_FORMS = ("gram", "dense")
+ARITHS = ("v3", "v2")
 PRECISIONS = ("fp32", "bf16")
 
 
@@ -207,11 +208,12 @@ class TrainConfig:
     """Adam's arithmetic (ours; the same algorithm, other roundings): 'onepass' = PyTorch's
     foreach-Adam form, in place over every parameter tensor (fb_core.fb.optim.onepass_step,
     CONFIG_VERSION 2); 'v1' = m * b1 + g * (1 - b1), ... as in CONFIG_VERSION 1."""
-    loss_form: str = "gram"
-    """How the update computes the FB and orthonormality losses (ours; the same losses, other
-    roundings): 'gram' = from d x d Gram matrices, no N x N matrix (fb_core.fb.losses.fb_loss_gram;
-    with fb_target_agg 'mean', CONFIG_VERSION 3; 'min' needs the N x N target and stays dense);
-    'dense' = from the N x N matrices F B^T, as in CONFIG_VERSION 2."""
+    arith: str = "v3"
+    """The networks' and losses' arithmetic (ours; the same functions, other roundings): 'v3'
+    (CONFIG_VERSION 3) = the FB and orthonormality losses from d x d Gram matrices, no N x N
+    matrix (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N
+    target and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the
+    LayerNorm affine in one addcmul (fb_core.fb.layers.arith); 'v2' = CONFIG_VERSION 2's."""
     precision: str = "fp32"
     """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
     fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
@@ -252,7 +254,7 @@ def agent_hparams(cfg: "TrainConfig"):
                         fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
                         straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
                         f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
-                        loss_form=cfg.loss_form, precision=cfg.precision)
+                        arith=cfg.arith, precision=cfg.precision)
 
 
 # Fields in which members of one population may differ.
@@ -269,7 +271,7 @@ def validate_config(cfg: TrainConfig) -> None:
                          "(a run of another version cannot be resumed or reused; retrain it)")
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
-    validate.choice("loss_form", cfg.loss_form, LOSS_FORMS)
+    validate.choice("arith", cfg.arith, ARITHS)
     validate.choice("precision", cfg.precision, PRECISIONS)
     for name, choices in CONVENTION_CHOICES.items():
         validate.choice(name, getattr(cfg, name), choices)

@@ -246,6 +246,10 @@ class PopulationTrainer:
     @torch.no_grad()
     @one_thread()  # small products whose MKL roundings depend on the thread count; too small to gain from 2
     def collect(self) -> None:
+        with self.agent.model.numerics():
+            self._collect()
+
+    def _collect(self) -> None:
         if self.resident:
             return self._collect_device()
         c, G, n, d = self.c, self.G, self.c.num_envs, self.c.d
@@ -358,6 +362,10 @@ class PopulationTrainer:
     @torch.no_grad()
     @one_thread()  # as collect: MKL rounds the (E x h) products of the episodes differently with 2 threads
     def evaluate(self) -> list[dict]:
+        with self.agent.model.numerics():
+            return self._evaluate()
+
+    def _evaluate(self) -> list[dict]:
         c, G = self.c, self.G
         model = self.agent.model
         goals = self.eval_goals.to(self.device).expand(G, -1, -1)  # (G, E, 2)
