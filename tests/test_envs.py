@@ -74,6 +74,20 @@ def test_physics_equals_generic_3x3_form():
         assert torch.allclose(env.physics(xy, a), env.physics_generic(xy, a), atol=1e-12)
 
 
+def test_corner_shortcut_gives_the_same_bits():
+    """physics(shortcut=True) skips the corner program when no environment of the batch touches
+    a corner (the masked step of the trainer does so on CPU since CONFIG_VERSION 3): in chunks
+    of 4 near-wall states (some with, most without a corner contact) the result equals the
+    full program's bit for bit, float32 as the trainer."""
+    for map_name in MAP_NAMES:
+        env = PointMaze(map_name, num_envs=1)
+        xy, a = near_wall_states(env, 2000, seed=11)
+        xy, a = xy.float(), a.float()
+        full = env.physics(xy, a, shortcut=False)
+        short = torch.cat([env.physics(xy[i:i + 4], a[i:i + 4], shortcut=True) for i in range(0, len(xy), 4)])
+        assert torch.equal(short, full), map_name
+
+
 @pytest.mark.parametrize("dtype", [torch.float32, F64])
 def test_numpy_cpu_path_equals_torch_physics(dtype):
     for map_name in MAP_NAMES:

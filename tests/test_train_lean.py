@@ -126,6 +126,12 @@ def test_counter_rng_independent_of_population_and_distributed():
     assert int(i.min()) == 0 and int(i.max()) == 6
     assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(0, 1, 64))  # counters differ
     assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(1, 0, 64))  # streams differ
+    # several draws at once (the trainer's collection and update) give each one's numbers
+    req = [("normal", 0, 7, 50), ("uniform", 4, 7, 2), ("index", 3, 7, 1, 777), ("normal", 6, 7, 13_824),
+           ("index", 5, 7, 256, 99_999)]
+    for a, q in zip(pop.draws(req), req):
+        one = {"normal": pop.normal, "uniform": pop.uniform, "index": pop.index}[q[0]](*q[1:])
+        assert torch.equal(a, one), q
 
 
 def test_masked_step_equals_per_member_action_repeat():
@@ -176,6 +182,7 @@ def test_training_step_has_no_host_sync(tmp_path):
 
     device = "cuda" if torch.cuda.is_available() else "cpu"
     tr = _trainer(tmp_path / "d", "device", device=device)
+    tr.env.cpu_corner_shortcut = False  # the GPU's branch-free path (the CPU's skip is one free host read)
     for _ in range(TINY["warmup_steps"] + 1):
         tr.collect()
     tr.update()

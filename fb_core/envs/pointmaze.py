@@ -151,6 +151,10 @@ class PointMaze:
     #: On CPU, run the base-step loop through NumPy views (5-10x faster for small N); the torch
     #: loop (used on GPU) gives the same numbers up to float rounding.
     numpy_on_cpu = True
+    #: On CPU, `step_masked` skips the corner program of a base step where no environment
+    #: touches a corner (one host read per base step, free on CPU; the same bits); False runs
+    #: the GPU's branch-free path (the no-host-sync test counts that path's syncs on CPU).
+    cpu_corner_shortcut = True
 
     def __init__(
         self,
@@ -442,9 +446,13 @@ class PointMaze:
         active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
         success = torch.zeros_like(active)
         truncated = torch.zeros_like(active)
+        # On CPU (a data-dependent branch costs no device sync) skip the corner program of a base
+        # step where no environment touches a corner: the same bits (tests/test_envs.py), about
+        # half the operations of most base steps; never while torch.compile traces.
+        shortcut = self.cpu_corner_shortcut and self.device.type == "cpu" and not torch.compiler.is_compiling()
         for j in range(int(kmax)):
             active = active & (k > j)
-            pos = torch.where(active[:, None], self.physics(pos, a, shortcut=False), pos)
+            pos = torch.where(active[:, None], self.physics(pos, a, shortcut=shortcut), pos)
             steps = steps + active.long()
             hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
             out = active & ~hit & (steps >= max_steps)

@@ -102,7 +102,18 @@ class FBModel:
 
     @property
     def params(self) -> dict[str, dict[str, torch.Tensor]]:
-        return {g: self.specs[g].views(t) for g, t in self.flat.items()}
+        """group -> name -> (G, K, ...) views of the flat parameters, detached (inference, the
+        target policy, F inside the actor's loss: never differentiated through), made once per
+        flat tensor (the parameters change in place; a new tensor gets new views)."""
+        cache = self.__dict__.setdefault("_views", {})
+        out = {}
+        for g, t in self.flat.items():
+            hit = cache.get(g)
+            if hit is None or hit[0] is not t:
+                hit = (t, self.specs[g].views(t.detach()))
+                cache[g] = hit
+            out[g] = hit[1]
+        return out
 
     def numerics(self):
         """The context of this model's arithmetic, for callers of the network functions

@@ -58,6 +58,51 @@ class CounterRNG:
         idx = torch.arange(n, device=self.device, dtype=torch.long)
         return _mix(_mix(idx[None, :] ^ key[:, None]) ^ key2[:, None])  # (G, n)
 
+    def bits_many(self, requests: list[tuple[int, int, int]]) -> list[torch.Tensor]:
+        """`bits` of several (stream, counter, n) requests of one counter in one pass of integer
+        operations (elementwise and exact: the same numbers as one `bits` call per request, in
+        a few dozen operations instead of about 80 per request). The streams' offsets and the
+        index vectors are made once per request layout and kept on the device, so a call makes
+        no host-to-device copy and no host sync."""
+        counter = int(requests[0][1])
+        if any(int(c) != counter for _, c, _ in requests) or any(not 0 <= int(st) < 1024 for st, _, _ in requests):
+            raise ValueError("bits_many: one counter, streams in [0, 1024)")
+        layout = tuple((int(st), int(n)) for st, _, n in requests)
+        cache = self.__dict__.setdefault("_layouts", {})
+        if layout not in cache:
+            sizes = [n for _, n in layout]
+            streams = torch.tensor([st for st, _ in layout], dtype=torch.long)
+            seg = torch.repeat_interleave(torch.arange(len(sizes)), torch.tensor(sizes))
+            idx = torch.cat([torch.arange(n, dtype=torch.long) for n in sizes])
+            cache[layout] = (sizes, streams.to(self.device), seg.to(self.device), idx.to(self.device))
+        sizes, streams, seg, idx = cache[layout]
+        # c = (counter * 1024 + stream) mod 2^62: the stream only fills the 10 low bits (no carry)
+        base = (counter * 1024) & ((1 << 62) - 1)
+        k = self.keys
+        lo = streams + (base & _M32)  # (S,)
+        hi = _mix(torch.full_like(k[:, :1], (base >> 32) & _M32))  # (G, 1), the same for every stream
+        key = _mix(k[:, :1] ^ _mix(lo[None, :] ^ hi))  # (G, S)
+        key2 = _mix(k[:, 1:] ^ key)  # (G, S)
+        out = _mix(_mix(idx[None, :] ^ key[:, seg]) ^ key2[:, seg])  # (G, T)
+        return list(out.split(sizes, dim=1))
+
+    def draws(self, requests: list[tuple]) -> list[torch.Tensor]:
+        """Several draws at once, as `uniform`, `index` and `normal` would give them one by one:
+        requests ('uniform', stream, counter, n), ('index', stream, counter, n, size) or
+        ('normal', stream, counter, n)."""
+        spec = [(r[1], r[2], 2 * _pad(-(-int(r[3]) // 2)) if r[0] == "normal" else int(r[3])) for r in requests]
+        out = []
+        for r, b in zip(requests, self.bits_many(spec)):
+            if r[0] == "uniform":
+                out.append((b >> 8).to(torch.float32) * (2.0 ** -24))
+            elif r[0] == "index":
+                out.append((b * int(r[4])) >> 32)
+            elif r[0] == "normal":
+                out.append(self._box_muller(b, int(r[3])))
+            else:
+                raise ValueError(f"invalid draw {r[0]!r}: choose from 'uniform', 'index', 'normal'")
+        return out
+
     def uniform(self, stream: int, counter: int, n: int) -> torch.Tensor:
         """(G, n) float32 uniforms in [0, 1), 24 bits."""
         return (self.bits(stream, counter, n) >> 8).to(torch.float32) * (2.0 ** -24)
@@ -69,7 +114,12 @@ class CounterRNG:
     def normal(self, stream: int, counter: int, n: int) -> torch.Tensor:
         """(G, n) float32 standard normals (Box-Muller)."""
         half = _pad(-(-n // 2))
-        b = self.bits(stream, counter, 2 * half)
+        return self._box_muller(self.bits(stream, counter, 2 * half), n)
+
+    @staticmethod
+    def _box_muller(b: torch.Tensor, n: int) -> torch.Tensor:
+        """(G, 2 * half) bits -> (G, n) normals."""
+        half = b.shape[1] // 2
         u1 = ((b[:, :half] >> 8).to(torch.float32) + 1.0) * (2.0 ** -24)  # (0, 1]
         u2 = (b[:, half:] >> 8).to(torch.float32) * (2.0 ** -24)
         r = torch.sqrt(-2.0 * torch.log(u1))

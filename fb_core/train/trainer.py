@@ -211,9 +211,9 @@ class PopulationTrainer:
         finishes): (start (G*n, 2), goal (G*n, 2)) from the members' environment streams."""
         n, F = self.c.num_envs, self.env.free_cells.shape[0]
         t = t + 1  # counter >= 0 (t = -1: the first episodes)
-        a = self.env_rng.index(S_CELL_A, t, n, F)  # (G, n)
-        b = self.env_rng.index(S_CELL_B, t, n, F - 1)
-        u = self.env_rng.uniform(S_NOISE, t, 4 * n).reshape(self.G, n, 4)
+        a, b, u = self.env_rng.draws([("index", S_CELL_A, t, n, F), ("index", S_CELL_B, t, n, F - 1),
+                                      ("uniform", S_NOISE, t, 4 * n)])  # (G, n), (G, n), (G, 4n)
+        u = u.reshape(self.G, n, 4)
         start, goal = tasks_from_draws(self.env.free_cells, a, b, u)  # (G, n, 2)
         return start.reshape(-1, 2), goal.reshape(-1, 2)
 
@@ -294,24 +294,27 @@ class PopulationTrainer:
         """One agent step of every member on the device (sim='device'): no host sync, no
         host-to-device copy."""
         c, G, n, d, t = self.c, self.G, self.c.num_envs, self.c.d, self.agent_step
-        rng = self.rng
         need = self.new_episode | (self.hold >= c.z_hold)  # (G, n)
-        z_new = project(rng.normal(S_ZACT, t, n * d).reshape(G, n, d))
+        warm = t < c.warmup_steps
+        # every draw of this step at once (CounterRNG.draws: the numbers of one call each)
+        req = [("normal", S_ZACT, t, n * d), ("uniform", S_ACT, t, 2 * n) if warm else ("normal", S_EPS, t, 2 * n)]
         if self.buffer.size > 0:
-            idx = rng.index(S_ZIDX, t, n, self.buffer.size)  # (G, n)
+            req += [("index", S_ZIDX, t, n, self.buffer.size), ("uniform", S_MIX, t, n)]
+        drawn = self.rng.draws(req)
+        z_new = project(drawn[0].reshape(G, n, d))
+        if self.buffer.size > 0:
+            idx, u_mix = drawn[2], drawn[3]  # (G, n), (G, n)
             zb = backward_net(self.agent.params["B"], self.model_features(self.buffer.gather("next_obs", idx)))
-            u_mix = rng.uniform(S_MIX, t, n)
             z_new = torch.where((u_mix < c.z_buffer_ratio).unsqueeze(-1), zb, z_new)
         self.z_act = torch.where(need.unsqueeze(-1), z_new, self.z_act)
         self.hold = torch.where(need, torch.ones_like(self.hold), self.hold + 1)
         obs = self.obs_xy
-        if t < c.warmup_steps:
-            action = rng.uniform(S_ACT, t, 2 * n).reshape(G, n, 2) * 2.0 - 1.0
+        if warm:
+            action = drawn[1].reshape(G, n, 2) * 2.0 - 1.0
         else:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
             clip = c.actor_clip if c.acting_noise == "clipped" else None
-            action = noisy_action(mu, rng.normal(S_EPS, t, 2 * n).reshape(G, n, 2), c.actor_std, clip,
-                                  c.action_clamp == "straight_through")
+            action = noisy_action(mu, drawn[1].reshape(G, n, 2), c.actor_std, clip, c.action_clamp == "straight_through")
         start, goal = self._env_tasks(t)
         res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
         final = res.final_obs.reshape(G, n, 2)
@@ -333,9 +336,8 @@ class PopulationTrainer:
         n_shift = 4 * N if self.shape.pixels else 0
         if self.resident:
             t = self.step
-            idx = self.rng.index(S_IDX, t, N, self.buffer.size)  # (G, N)
-            nrm = self.rng.normal(S_UPD_N, t, nn_)
-            uni = self.rng.uniform(S_UPD_U, t, nu + n_shift)
+            idx, nrm, uni = self.rng.draws([("index", S_IDX, t, N, self.buffer.size), ("normal", S_UPD_N, t, nn_),
+                                            ("uniform", S_UPD_U, t, nu + n_shift)])  # (G, N), (G, nn_), (G, nu')
         else:
             nrm, uni = self._draw(nn_, N + nu + n_shift)
             idx = self.buffer.indices(uni[:, :N])
