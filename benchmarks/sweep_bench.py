@@ -4,6 +4,7 @@
 1. End to end (default): the sweep of a profile (reduced) into a fresh run store through the
    local executor: wall time, runs, agent-updates, agent-updates per second.
        python benchmarks/sweep_bench.py [--profile reduced] [--only FIGURE ...] [--workers 1]
+           [--threads T] [--max-population M]   (the plan; default: cores / workers, the profile's)
 2. Projection (--project): the throughput of ONE population of the full profile's shape
    (paper sizes: hidden 256, batch 512, d 100, 441 RBF features, ensemble 2, the whole
    trainer: collection, updates, diagnostics), measured as the difference of two short runs
@@ -35,16 +36,19 @@ from fb_core.experiments import InlineExecutor, LocalExecutor, RunStore, get_pro
 PAPER_SECONDS_PER_RUN = 12 * 3600.0  # the paper: about 12 hours per 1e6-step run on an RTX 2080 Ti
 
 
-def end_to_end(profile: str, only, workers: int, runs_dir) -> dict:
+def end_to_end(profile: str, only, workers: int, runs_dir, threads: int | None = None,
+               max_population: int | None = None) -> dict:
     prof = get_profile(profile)
     runs = profile_runs(prof, only)
     updates = sum(r.config["steps"] for r in runs)
     root = Path(runs_dir) if runs_dir else Path(tempfile.mkdtemp(prefix="sweep-bench-"))
-    ex = InlineExecutor() if workers == 0 else LocalExecutor(workers=workers)
+    ex = InlineExecutor() if workers == 0 else LocalExecutor(workers=workers, threads=threads)
     t0 = time.perf_counter()
-    rep = sweep(prof, only, RunStore(root), ex, log=lambda m: print(m, file=sys.stderr, flush=True))
+    rep = sweep(prof, only, RunStore(root), ex, max_population=max_population,
+                log=lambda m: print(m, file=sys.stderr, flush=True))
     wall = time.perf_counter() - t0
-    return {"mode": "end-to-end", "profile": prof.name, "only": only, "runs": len(runs), "trained": rep.missing,
+    return {"mode": "end-to-end", "profile": prof.name, "only": only, "workers": workers, "threads": threads,
+            "max_population": max_population or prof.max_population, "runs": len(runs), "trained": rep.missing,
             "agent_updates": updates, "wall_s": wall, "agent_updates_per_s": updates / wall if rep.missing else None,
             "outcomes": rep.counts(), "runs_dir": str(root), "load_avg": os.getloadavg()}
 
@@ -86,6 +90,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="+")
     ap.add_argument("--workers", default="1")
     ap.add_argument("--runs-dir")
+    ap.add_argument("--threads", default=None)
+    ap.add_argument("--max-population", default=None)
     ap.add_argument("--project", action="store_true")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--population", default="64")
@@ -95,7 +101,9 @@ def main(argv=None) -> int:
         out = project(validate.choice("device", a.device, ("cpu", "cuda")),
                       validate.positive_int("population", a.population), validate.positive_int("steps", a.steps))
     else:
-        out = end_to_end(a.profile, a.only, validate.positive_int("workers", a.workers, 0), a.runs_dir)
+        out = end_to_end(a.profile, a.only, validate.positive_int("workers", a.workers, 0), a.runs_dir,
+                         validate.positive_int("threads", a.threads) if a.threads else None,
+                         validate.positive_int("max-population", a.max_population) if a.max_population else None)
     print(json.dumps(out, indent=1))
     return 0
 

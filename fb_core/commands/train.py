@@ -40,7 +40,7 @@ def register(sub) -> None:
     p.add_argument("--compiled", action="store_true",
                    help="bench only: also count the kernel launches of the lean update under torch.compile (inductor) at "
                         "G = 1 for each size, beside eager and the baseline (compiles C++: about a minute per size on CPU)")
-    p.add_argument("--sizes", default=None, help="bench only: reduced and/or paper, comma-separated (default both; --quick: reduced)")
+    p.add_argument("--sizes", default=None, help="bench only: reduced, paper and/or pixels, comma-separated (default reduced,paper; --quick: reduced)")
     p.add_argument("--ceiling", default=None, metavar="SIZE:G:THREADS,...",
                    help="bench only: the settings of the matrix-unit ceiling table (each path's update beside its own "
                         "products and convolutions replayed alone in fp32 and bf16; paths v2 = CONFIG_VERSION 2's update, "
