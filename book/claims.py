@@ -13,10 +13,10 @@
 # %% [markdown]
 # # The paper's claims, checked one by one
 #
-# Each verdict below is a statistical decision computed in this notebook from the data of the
-# profile that built the book (`fb_core.analysis.claims`); none is typed by hand. The rules
-# were written before the numbers were looked at and are one click away at the bottom. First,
-# the budget these verdicts rest on, against the paper's:
+# Each verdict below is a statistical decision computed in this notebook from the runs in the
+# store (`fb_core.analysis.claims`); none is typed by hand. A verdict is always a verdict *at
+# its budget*: the updates per run and the seeds per group stand beside it, for every outcome.
+# The rules, with their version and a hash of their definitions, are at the bottom.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -26,9 +26,33 @@ from IPython.display import HTML, display
 
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
-from fb_core.analysis.claims_report import budget_html, claims_table_html, rules_html, vocabulary_html
+from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_numbers_html, complete_profiles, glance_html,
+                                            ladder_verdicts, oc_curves, oc_summary, rules_html, strongest,
+                                            summary_text, thresholds_html, vocabulary_html)
+from fb_core.booktools import show_figure, show_table, show_text
+from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
-display(HTML(budget_html(profile)))
+others = [n for n in complete_profiles(None) if n != profile]
+by_profile = {profile: all_claims(None, profile), **ladder_verdicts(None, others)}  # None: the default store
+for sentence in summary_text(by_profile):
+    show_text(sentence)
+
+# %% [markdown]
+# ## At a glance
+#
+# One row per claim; one column per rung of the budget ladder whose runs are all in the store
+# (the book imports the committed results bundles), with the seeds per group under each
+# verdict. The numbers behind each verdict are in the claim's section below.
+
+# %% tags=["full-width"]
+display(HTML(glance_html(by_profile, CLAIMS)))
+
+# %% [markdown]
+# The budget of each rung against the paper's: updates per run, seeds, and the step-size budget
+# (learning rate times updates) of F, B and the actor.
+
+# %%
+display(HTML(budget_html(profile, others)))
 
 # %% [markdown]
 # ## What a verdict means
@@ -37,43 +61,60 @@ display(HTML(budget_html(profile)))
 display(HTML(vocabulary_html()))
 
 # %% [markdown]
-# ## The verdicts
+# ## Claim by claim
 #
 # Claims 1-3 are exact computations on the discrete mazes (no seeds, no training). Claims
-# 4-13 compare groups of training runs: each row lists the pre-specified comparisons (the
-# *parts* of the claim), each with the group means, their number of seeds *n*, the
-# difference and its interval; the budget column gives the gradient updates per run against
-# the paper's, the seeds per group and the base environment steps per k.
+# 4-13 compare groups of training runs: each *part* of a claim is one pre-specified comparison
+# of two groups of seeds. Its forest plot shows every part's effect and 95 % interval divided
+# by the part's threshold (the smallest effect of interest), one marker per rung: a part that
+# says "greater" is for the claim when its interval lies right of the dashed line at 1, a "no
+# gain" part when it lies left of it, an equivalence when it lies between -1 and 1. Under each
+# plot: the group means with their seeds, the effect, its interval and, for an undecided part,
+# how many seeds per group would give an 80 % chance of a decision at the effect and spread
+# observed.
 
 # %%
-verdicts = all_claims(None, profile)  # None: the default run store ($FB_RUNS_DIR)
-display(HTML(claims_table_html(verdicts, CLAIMS)))
+for n in sorted(CLAIMS):
+    display(HTML(claim_head_html(n, CLAIMS)))
+    rows = forest_rows(by_profile, n)
+    if rows:
+        show_figure(forest(rows, f"claim {n}"), rows, "Each part's effect divided by the part's threshold, per rung "
+                    "of the ladder; colour: the part's outcome.", name=f"claims_forest_{n}", profile=profile,
+                    interval="lines: the 95 % interval over seeds of each part's effect")
+    display(HTML(claim_numbers_html(n, by_profile)))
+
+# %% [markdown]
+# ## How the rules behave
+#
+# A rule that cannot fail is no test. The operating characteristic below is computed by
+# simulating each claim's rule itself (the same code as the verdicts), with the spread of its
+# first part observed on the strongest rung: the chance that the claim holds (solid) or does
+# not hold (dashed) against the true effect in units of the part's threshold, with 3, 5 and 10
+# seeds per group. Every part of a claim is given the same effect.
+
+# %%
+curves = oc_curves(by_profile[strongest(by_profile)])
+show_figure(operating_characteristics(curves), curves, "P(holds) and P(does not hold) of each claim's rule against "
+            "the true effect, by simulation of the rule (2,000 repetitions per point).", name="claims_oc",
+            profile=profile, interval=None)
+show_table(oc_summary(curves), caption="claims 5, 6 and 13: the chance of each verdict at no effect, at the "
+           "threshold and at twice the threshold")
+
+# %% [markdown]
+# ## The rules
+#
+# The smallest effect of interest of each metric, used on both sides of every comparison:
+
+# %%
+display(HTML(thresholds_html()))
+display(HTML(rules_html()))
 
 # %% [markdown]
 # The same verdicts, with every statistic, come from `python cli.py claims --profile reduced
-# --json`; `--export-results FILE.csv` writes the per-run table they are computed from, and
-# `python cli.py claims --results FILE.csv` judges claims 4-13 from such a table alone, e.g.
-# the runs of another FB implementation.
-
-# %% [markdown]
-# ## Verdicts across budgets
-#
-# One column per profile of the budget ladder (reduced, extended, full) whose runs are all in
-# the run store: which claims hold at every budget, which appear only with longer training,
-# and which vanish. A profile appears once its sweep is complete (`python cli.py sweep
-# --profile extended`, or `python cli.py results import FILE` of a results bundle); the book
-# of a profile imports the committed bundles of the cheaper rungs (results/reduced.tar.gz for
-# the extended book), so their columns need no training.
-
-# %%
-from fb_core.analysis.claims_report import complete_profiles, ladder_html, ladder_verdicts
-
-others = [n for n in complete_profiles(None) if n != profile]
-by_profile = {profile: verdicts, **ladder_verdicts(None, others)}
-display(HTML(ladder_html(by_profile, CLAIMS)))
-
-# %%
-display(HTML(rules_html()))
+# --json`; `--export-results FILE.csv` writes the decision table (one row per run and claim
+# it is judged for), and `python cli.py claims --results FILE.csv` judges claims 4-13 from such
+# a table alone, e.g. the runs of another FB implementation (a table with only some metrics
+# makes the claims that need the others "not testable").
 
 # %%
 from fb_core.analysis import runs_table

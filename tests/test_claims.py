@@ -1,15 +1,24 @@
-"""The claims' rules on synthetic results tables: each rule can give holds, does not hold and
-inconclusive; a null table (no effect anywhere, noisy seeds) never gives holds for claims
-4-11; shuffled k labels on the reduced results give no holds for claims 5, 6, 9, 10, 11; a
-clear k effect gives holds for claim 5; the results table round-trips through CSV; the CLI
-judges a table and rejects a malformed one with exit code 2 naming row and column."""
+"""The claims' rules (fb_core.analysis.decide, verdicts, claims).
+
+- The statistics: paired and Welch intervals against scipy, the error floor (identical seeds
+  are not certainty), the decision regions, Holm against a direct step-down, the power
+  formula against a simulation of the rule.
+- The operating characteristic: a true effect beyond the threshold in the claim's direction
+  converges to "holds" as seeds grow, one against it to "does not hold", and no effect size
+  flips between the two; at the threshold "holds" stays at the level.
+- The committed bundles: their exported decision table alone gives the page's verdicts; the
+  golden file (results/verdicts.json) is up to date; tables crafted so the data clearly go
+  against claims 6, 8, 10 and 13 give "does not hold" at the bundles' budgets; null tables (k
+  labels shuffled within strata) give "holds" at most at the stated level for every claim.
+- Synthetic tables: every rule can hold, fail (at any budget) and be inconclusive; partial
+  tables make the claims that need a missing metric "not testable", naming it; CSV and CLI.
+"""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -18,48 +27,134 @@ from scipy import stats
 
 import cli
 from fb_core.analysis import claims as C
-from fb_core.analysis.stats import equivalence, no_gain, proportion_ci, success_ci, superiority, welch
+from fb_core.analysis import decide as D
+from fb_core.analysis.stats import proportion_ci, success_ci, welch
 from fb_core.analysis.tables import export_results, read_results
-from fb_core.analysis.verdicts import (BUDGET, FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, OVERLAP, TOO_FEW_SEEDS,
-                                       TOO_FEW_SETTINGS, VERDICTS)
+from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, OVERLAP, TOO_FEW_SEEDS,
+                                       TOO_FEW_SETTINGS, VACUOUS, VERDICTS, rules_hash)
 from fb_core.experiments.profiles import REDUCED
 
 DATA = Path(__file__).parent / "data" / "reduced_results.csv"
 PAPER = C.paper_updates()
+ALPHA = D.ALPHA
 
 
 # ------------------------------------------------------------------------------ statistics
-def test_welch_matches_scipy_and_handles_degenerate_groups_without_warnings():
-    a, b = [0.5, 0.7, 0.65], [0.1, 0.3]
-    w = welch(a, b)
-    ref = stats.ttest_ind(a, b, equal_var=False, alternative="greater")
-    assert math.isclose(w["p_greater"], ref.pvalue, rel_tol=1e-9) and math.isclose(w["t"], ref.statistic)
-    lo = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.90).low
-    assert math.isclose(w["lower"], lo, rel_tol=1e-9)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert welch([0, 0], [0, 0])["upper"] == 0.0
-        assert welch([1, 1], [0, 0])["lower"] == 1.0
-        assert math.isnan(welch([1.0], [0.0, 0.1])["lower"])
-        assert welch([1e-3, 2e-3], [1.0, 2.0], log=True)["p_less"] < 0.05
-    assert superiority(welch([0.9, 0.92, 0.91], [0.1, 0.12, 0.11]))[0] == "for"
-    assert superiority(welch([0.1, 0.12, 0.11], [0.1, 0.12, 0.11]), 0.1)[0] == "against"
-    assert superiority(welch([0.5, 0.1], [0.3, 0.2]), 0.1) == ("undecided", OVERLAP)
-    assert superiority(welch([0.5], [0.3, 0.2]), 0.1) == ("undecided", TOO_FEW_SEEDS)
-    assert equivalence(welch([0.5, 0.51, 0.5], [0.5, 0.49, 0.5]), 0.1)[0] == "for"
-    assert equivalence(welch([0.9, 0.91, 0.9], [0.5, 0.49, 0.5]), 0.1)[0] == "against"
-    assert no_gain(welch([0.5, 0.51, 0.5], [0.5, 0.49, 0.5]), 0.1)[0] == "for"
+def _rows(metric, values, seeds=None, **kw):
+    return [{metric: v, "seed": s, "eval_episodes": 50, **kw}
+            for v, s in zip(values, seeds if seeds is not None else range(len(values)))]
 
 
-def test_success_intervals_stay_inside_0_1():
-    for s, n in ((0, 50), (1, 50), (50, 50), (3, 100)):
-        lo, hi = proportion_ci(s, n)
-        assert 0.0 <= lo <= s / n <= hi <= 1.0
-    ci = success_ci([0.0, 0.02, 0.0], 50)
-    assert ci["ci_low"] >= 0 and ci["episodes"] == 150
+def test_paired_and_welch_intervals_match_scipy_when_the_floor_does_not_bind():
+    a, b = [0.31, 0.52, 0.74, 0.41], [0.12, 0.45, 0.33, 0.05]
+    s = D.compare(_rows("spectral_entropy", a), _rows("spectral_entropy", b), "spectral_entropy", paired=True)
+    ref = stats.ttest_rel(a, b).confidence_interval(D.LEVEL)
+    assert s["paired"] and not s["floored"]
+    assert math.isclose(s["lower"], ref.low, rel_tol=1e-9) and math.isclose(s["upper"], ref.high, rel_tol=1e-9)
+    ref = stats.ttest_ind(a, b, equal_var=False).confidence_interval(D.LEVEL)
+    for seeds_b in ([5, 6, 7, 8], None):  # different seeds, or the rules' default (unpaired: PAIRED is False)
+        s = D.compare(_rows("spectral_entropy", a), _rows("spectral_entropy", b, seeds=seeds_b), "spectral_entropy")
+        assert not s["paired"] and math.isclose(s["lower"], ref.low, rel_tol=1e-9)
+    w = welch(a, b)  # the descriptive Welch of stats, at the same level
+    assert math.isclose(w["lower"], ref.low, rel_tol=1e-9)
+    # log metrics are compared as ratios
+    s = D.compare(_rows("bellman_error", [2.0, 4.0, 3.0]), _rows("bellman_error", [1.0, 1.5, 1.2]), "bellman_error")
+    ref = stats.ttest_ind(np.log([2.0, 4.0, 3.0]), np.log([1.0, 1.5, 1.2]), equal_var=False).confidence_interval(D.LEVEL)
+    assert s["log"] and math.isclose(s["lower"], ref.low, rel_tol=1e-9)
 
 
-# ---------------------------------------------------------------------- synthetic tables
+def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_standard_error():
+    s = D.compare(_rows("episodic_return", [0.22] * 3), _rows("episodic_return", [0.20] * 3), "episodic_return")
+    assert s["floored"] and s["se"] > 0.03  # about the binomial error of 50-episode rates
+    assert D.decide(s, "greater", 0.05)[0] == D.UNDECIDED
+    # the crafted claim-6 table of the issue: k = 10 at 0.22 x 3 against k = 50 at 0.20 x 3 is not "holds"
+    rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k]) for k in (1, 10, 50) for sd in (0, 1, 2)]
+    assert judge(rows)[6]["verdict"] != HOLDS
+    # coverage at its ceiling everywhere cannot fail: vacuous, not "holds"
+    cov = [_row(k, sd, env="large-maze", cov=1.0) for k in (1, 3, 10) for sd in (0, 1, 2)]
+    assert judge(cov + rows)[13]["verdict"] == VACUOUS
+    # a success rate of 0 everywhere says nothing about "k improves return"
+    zero = [_row(k, sd, ret=0.0) for k in (1, 10) for sd in (0, 1, 2)]
+    res = judge(zero)[5]
+    assert res["verdict"] == INCONCLUSIVE and "not informative" in res["reason"]
+
+
+@pytest.mark.parametrize("kind, lower, upper, margin, expected", [
+    ("greater", 0.2, 0.5, 0.1, "for"), ("greater", -0.3, 0.05, 0.1, "against"), ("greater", 0.0, 0.2, 0.1, "undecided"),
+    ("no_gain", -0.3, 0.05, 0.1, "for"), ("no_gain", 0.2, 0.5, 0.1, "against"), ("no_gain", 0.0, 0.2, 0.1, "undecided"),
+    ("equivalent", -0.05, 0.05, 0.1, "for"), ("equivalent", 0.15, 0.3, 0.1, "against"),
+    ("equivalent", -0.3, -0.15, 0.1, "against"), ("equivalent", 0.05, 0.15, 0.1, "undecided"),
+])
+def test_decision_regions(kind, lower, upper, margin, expected):
+    assert str(D.region(kind, lower, upper, margin)) == expected
+
+
+def test_p_values_agree_with_the_interval_rule():
+    rng = np.random.default_rng(1)
+    for kind in D.KINDS:
+        for _ in range(200):
+            diff, se, df, m = rng.normal(0, 1), rng.uniform(0.1, 1), rng.integers(1, 8), rng.uniform(0.1, 1)
+            q = stats.t.ppf(1 - ALPHA, df)
+            out = str(D.region(kind, diff - q * se, diff + q * se, m))
+            pf, pa = D.p_values(kind, diff, se, df, m)
+            assert (out == "for") == (pf < ALPHA) and (out == "against") == (pa < ALPHA), (kind, diff, se, df, m)
+
+
+def test_holm_matches_a_direct_step_down():
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        p = rng.uniform(0, 0.06, size=rng.integers(1, 6))
+        order = np.argsort(p)
+        expect = np.zeros(p.size, bool)
+        for i, j in enumerate(order):
+            if p[j] < ALPHA / (p.size - i):
+                expect[j] = True
+            else:
+                break
+        assert (D.holm(p) == expect).all()
+
+
+def test_the_power_formula_agrees_with_a_simulation_of_the_rule():
+    for kind, effect, sd, m in (("greater", 0.2, 0.1, 0.05), ("no_gain", 0.0, 0.1, 0.05),
+                                ("equivalent", 0.0, 0.1, 0.1), ("equivalent", 0.3, 0.1, 0.1)):
+        for n in (3, 5, 10):
+            p = D.decision_probability(kind, effect, sd, m, n)
+            oc = D.operating_characteristic(kind, m, sd, [effect], seeds=(n,), reps=20000)[0]
+            assert abs(p - (1 - oc["inconclusive"])) < 0.02, (kind, effect, n, p, oc)
+    need = D.seeds_for_decision("greater", 0.2, 0.1, 0.05)
+    assert D.decision_probability("greater", 0.2, 0.1, 0.05, need) >= 0.8 > \
+        D.decision_probability("greater", 0.2, 0.1, 0.05, need - 1)
+    assert D.seeds_for_decision("greater", 0.05, 0.1, 0.05) is None  # at the threshold: never
+
+
+# ------------------------------------------------------------------ operating characteristic
+@pytest.mark.parametrize("kind", D.KINDS)
+def test_a_true_effect_converges_to_one_decision_and_none_flips(kind):
+    """Margin 1, spread 1 per seed: effects on the claim's side of the threshold go to holds as
+    seeds grow, effects on the other side to does not hold; no effect has P(holds) > 1/2 at one
+    number of seeds and P(does not hold) > 1/2 at another; at the threshold "holds" stays at
+    the level whatever the seeds."""
+    effects = np.linspace(-3, 3, 25)
+    oc = D.operating_characteristic(kind, 1.0, 1.0, effects, seeds=(3, 10, 40), reps=3000)
+    near = {"equivalent": lambda e: abs(abs(e) - 1) < 0.6}.get(kind, lambda e: abs(e - 1) < 0.6)
+    at = lambda e, n: next(r for r in oc if r["seeds"] == n and abs(r["effect"] - e) < 1e-9)  # noqa: E731
+    holds_side = {"greater": lambda e: e > 1, "no_gain": lambda e: e < 1, "equivalent": lambda e: abs(e) < 1}[kind]
+    for e in effects:
+        if near(e):
+            continue  # near the threshold convergence is slow (the effect is small against the spread)
+        win = "holds" if holds_side(e) else "fails"
+        ps = [at(e, n)[win] for n in (3, 10, 40)]
+        assert ps[-1] > 0.9 and ps[0] <= ps[1] + 0.02 <= ps[2] + 0.04, (kind, e, ps)
+    for e in effects:
+        h = max(at(e, n)["holds"] for n in (3, 10, 40))
+        f = max(at(e, n)["fails"] for n in (3, 10, 40))
+        assert not (h > 0.5 and f > 0.5), (kind, e, h, f)
+    for edge in ((1.0,) if kind != "equivalent" else (1.0, -1.0)):
+        row = D.operating_characteristic(kind, 1.0, 1.0, [edge], seeds=(3, 10, 40), reps=6000)
+        assert all(r["holds"] <= ALPHA + 0.01 for r in row), row
+
+
+# ----------------------------------------------------------------------- synthetic tables
 def _row(k, seed, *, env="four-rooms", obs="state", gamma=0.95, d=50, steps=5000, ret=0.0, cov=0.5, be=1.0,
          nbe=0.5, sr=5.0, ent=0.6):
     return {"env": env, "obs": obs, "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
@@ -74,7 +169,7 @@ POINTS = ([dict(k=k) for k in (1, 3, 10, 50)] + [dict(k=1, d=25), dict(k=1, d=10
 COVER = [dict(k=k, env="large-maze") for k in (1, 3, 10, 50)]
 
 
-def table(fn, seeds=(0, 1, 2), steps=5000, noise=0.0, rng=None, extra_slices=False) -> list:
+def table(fn, seeds=(0, 1, 2, 3, 4), steps=5000, noise=0.0, rng=None, extra_slices=False) -> list:
     """One row per point and seed; fn(point) -> metric overrides (means); Gaussian noise of sd
     `noise` (relative for the positive metrics) added per run."""
     rng = rng or np.random.default_rng(0)
@@ -94,8 +189,8 @@ def table(fn, seeds=(0, 1, 2), steps=5000, noise=0.0, rng=None, extra_slices=Fal
     return rows
 
 
-def judge(rows, profile=REDUCED) -> dict:
-    return {c["claim"]: c for c in C.judge_results(rows, profile)}
+def judge(rows, profile=REDUCED, power=True) -> dict:
+    return {c["claim"]: c for c in C.judge_results(rows, profile, power=power)}
 
 
 def paper_world(p):
@@ -105,12 +200,12 @@ def paper_world(p):
     if g == 0.999:
         ret = 0.05 if k == 1 else 0.3
     if g == 0.99:
-        ret = 0.3  # k = 10 at 0.99 (horizon 995) below k = 50 at 0.95 (horizon 975)
+        ret = 0.15  # k = 10 at 0.99 (horizon 995) below k = 50 at 0.95 (horizon 975)
     if p.get("env") == "large-maze":
         return {"cov": 0.8}
     return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
             "nbe": (0.5 / k) * (0.2 if g == 0.999 else 1.0), "sr": 10.0 / k * (0.3 if g == 0.999 else 1.0),
-            "ent": 0.8 - 0.02 * k ** 0.5}
+            "ent": 0.8 - 0.05 * k ** 0.5}
 
 
 def anti_world(p):
@@ -137,16 +232,20 @@ def test_every_rule_can_hold():
     assert judge(img)[12]["verdict"] == HOLDS
 
 
-def test_every_rule_can_fail_at_the_papers_budget_and_is_inconclusive_below_it():
-    res = judge(table(anti_world, noise=0.01, steps=PAPER, extra_slices=True))
+@pytest.mark.parametrize("steps", [3000, 15_000, PAPER])
+def test_every_rule_can_fail_at_every_budget_and_says_its_budget(steps):
+    res = judge(table(anti_world, noise=0.01, steps=steps, extra_slices=True))
     for n in (4, 5, 6, 7, 8, 9, 10, 11, 13):
         assert res[n]["verdict"] == FAILS, (n, res[n]["evidence"])
         assert "decided against" in res[n]["evidence"]  # the failing part is named
-    short = judge(table(anti_world, noise=0.01, extra_slices=True))
-    for n in C.LONG_TRAINING:
-        assert short[n]["verdict"] == INCONCLUSIVE and short[n]["reason"] == BUDGET, n
-    for n in (4, 5, 7, 9, 11):  # not tied to long training: the budget does not excuse them
-        assert short[n]["verdict"] == FAILS, n
+        assert res[n]["budget_text"].startswith(f"at {steps:,} updates per run")
+        assert f"at {steps:,} updates" in res[n]["evidence"]
+
+
+def test_a_flat_trend_fails_a_lowers_or_raises_part():
+    res = judge(table(lambda p: {}, noise=0.01))  # no effect anywhere, tiny noise
+    for n in (4, 8, 9):
+        assert res[n]["verdict"] == FAILS, (n, res[n]["evidence"])
 
 
 def test_every_rule_can_be_inconclusive():
@@ -157,35 +256,18 @@ def test_every_rule_can_be_inconclusive():
     assert any(noisy[n]["verdict"] == INCONCLUSIVE and noisy[n]["reason"] == OVERLAP for n in (4, 5, 7, 9, 11))
     one_slice = judge(table(paper_world, noise=0.01))  # claim 10 holds on one slice only
     assert one_slice[10]["verdict"] == INCONCLUSIVE and one_slice[10]["reason"] == TOO_FEW_SETTINGS
+    # an undecided part says how many seeds a decision would need
+    parts = [p for c in noisy.values() for p in c["parts"] if p["reason"] == OVERLAP]
+    assert parts and all(p["seeds_needed"] is None or p["seeds_needed"] >= 2 for p in parts)
+    assert any("seeds per group would give an 80 % chance" in p["text"] for p in parts)
 
 
-def test_a_null_table_never_holds_for_claims_4_to_11():
-    """A single null table must not hold; since each claim is a level-5 % test, some null
-    tables do hold by chance (e.g. default_rng(7) gives claim 11 at p < 0.05), so the rate over
-    100 null tables is checked too: it must stay near the level."""
-    def null(p):
-        return {}
+def test_claim10_fails_when_a_k_outside_the_region_is_clearly_better():
+    def k50_best(p):
+        return {"ret": {1: 0.05, 3: 0.3, 10: 0.5, 50: 0.95}[p["k"]]} if p.get("gamma", 0.95) == 0.95 else {}
 
-    rows = table(null, noise=0.15, rng=np.random.default_rng(0), extra_slices=True)
-    res = judge(rows)
-    assert all(res[n]["verdict"] != HOLDS for n in range(4, 12)), {n: res[n]["verdict"] for n in range(4, 12)}
-    # and across many null tables "holds" stays at the test's level (5 %), with binomial slack
-    counts = {n: 0 for n in range(4, 12)}
-    reps = 100
-    for i in range(reps):
-        res = judge(table(null, noise=0.15, rng=np.random.default_rng(100 + i), extra_slices=True))
-        for n in counts:
-            counts[n] += res[n]["verdict"] == HOLDS
-    assert all(c <= 0.12 * reps for c in counts.values()), counts
-
-
-def test_every_continuous_verdict_carries_its_budget():
-    res = judge(table(paper_world, noise=0.01))
-    for n in range(4, 14):
-        b = res[n]["budget"]
-        assert {"updates", "paper_updates", "base_env_steps", "seeds", "statistic", "alpha"} <= set(b), n
-        assert b["paper_updates"] == PAPER and res[n]["verdict"] in VERDICTS
-    assert res[5]["budget"]["base_env_steps"]["10"] == 10 * 6000 and res[5]["budget"]["seeds"]["k=1"] == 3
+    res = judge(table(k50_best, noise=0.01, extra_slices=True))[10]
+    assert res["verdict"] == FAILS and "k=50" in res["evidence"]
 
 
 def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
@@ -196,38 +278,158 @@ def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
     assert res[5]["verdict"] != HOLDS and res[5]["parts"][0]["a"] == "k=10"
 
 
-# --------------------------------------------------------------- the reduced results table
-def _reduced_rows():
-    return read_results(DATA)
+def test_every_continuous_verdict_carries_its_budget():
+    res = judge(table(paper_world, noise=0.01))
+    for n in range(4, 14):
+        b = res[n]["budget"]
+        assert {"updates", "paper_updates", "paper_seeds", "base_env_steps", "seeds", "statistic", "level"} <= set(b), n
+        assert b["paper_updates"] == PAPER and res[n]["verdict"] in VERDICTS
+    assert res[5]["budget"]["base_env_steps"]["10"] == 10 * 6000 and res[5]["budget"]["seeds"]["k=1"] == 5
 
 
-def test_shuffled_k_labels_on_the_reduced_results_never_hold():
-    rows = _reduced_rows()
-    rng = np.random.default_rng(0)
-    for rep in range(5):
-        fr = [r for r in rows if r["env"] == "four-rooms"]
-        ks = [r["k"] for r in fr]
-        rng.shuffle(ks)
-        shuffled = [dict(r) for r in rows]
-        it = iter(ks)
-        for r in shuffled:
-            if r["env"] == "four-rooms":
-                r["k"] = next(it)
-                r["effective_horizon"] = 1 / (1 - r["gamma"] ** (1 / r["k"]))
-        res = judge(shuffled)
-        assert all(res[n]["verdict"] != HOLDS for n in (5, 6, 9, 10, 11)), (rep, {n: res[n]["verdict"] for n in res})
+# --------------------------------------------------------------------- the committed bundles
+@pytest.fixture(scope="module")
+def bundles(tmp_path_factory):
+    """{profile: (decision table, page verdicts)} of every committed bundle, each imported into
+    its own temporary store."""
+    from fb_core.analysis.golden import committed_bundles
+    from fb_core.experiments.bundle import import_bundle, read_bundle
+    from fb_core.experiments.store import RunStore
+
+    out = {}
+    for path in committed_bundles():
+        profile = read_bundle(path)[0]["profile"]
+        store = RunStore(tmp_path_factory.mktemp(profile) / "runs")
+        report = import_bundle(path, store)
+        assert not report.stale, report.stale
+        out[profile] = (C.results_rows(store, profile), C.continuous_claims(store, profile))
+    assert {"reduced", "extended"} <= set(out)
+    return out
 
 
-def test_a_clear_k10_effect_on_the_reduced_results_holds_for_claim5():
-    rows = [dict(r) for r in _reduced_rows()]
+def _key(vs):
+    return [(v["claim"], v["verdict"], v["reason"], [(p["part"], p["outcome"]) for p in v["parts"]]) for v in vs]
+
+
+def test_the_exported_decision_table_alone_gives_the_page_verdicts(bundles, tmp_path):
+    for profile, (rows, page) in bundles.items():
+        path = tmp_path / f"{profile}.csv"
+        export_results(rows, path)
+        back = read_results(path)
+        assert {r["claim"] for r in back} == set(range(4, 14)) and {r["profile"] for r in back} == {profile}
+        assert {r["rules_hash"] for r in back} == {rules_hash()}
+        assert _key(C.judge_results(back)) == _key(page), profile  # no --profile: the table names it
+
+
+def test_the_golden_file_holds_the_verdicts_of_every_committed_bundle():
+    from fb_core.analysis.golden import golden_differences
+
+    diffs = golden_differences()
+    assert diffs == [], ("results/verdicts.json is out of date; if the rule change is meant, run "
+                         "`python cli.py claims --write-golden` and commit it with the reason: " + "; ".join(diffs))
+
+
+def _edit(rows, fn):
+    out = []
     for r in rows:
-        if r["env"] == "four-rooms":
-            r["episodic_return"] = (0.9 + 0.01 * r["seed"]) if r["k"] == 10 and r["gamma"] == 0.95 else \
-                (0.05 + 0.01 * r["seed"] if r["k"] == 1 else r["episodic_return"])
-    assert judge(rows)[5]["verdict"] == HOLDS
+        r = dict(r)
+        fn(r)
+        out.append(r)
+    return out
 
 
-# --------------------------------------------------------------------------- CSV and CLI
+def _ret(r, value):
+    r["episodic_return"] = r["success_rate"] = float(np.clip(value + 0.01 * r["seed"], 0, 1))
+
+
+AGAINST_TABLES = {
+    6: lambda r: _ret(r, 0.9 if r["k"] == 50 else 0.2) if r["env"] == "four-rooms" and r["k"] in (10, 50) else None,
+    8: lambda r: _ret(r, 0.9 if r["gamma"] == 0.999 else 0.1) if r["env"] == "four-rooms" and r["k"] == 10 else None,
+    10: lambda r: _ret(r, 0.05 + 0.018 * r["k"]) if r["env"] == "four-rooms" else None,
+    13: lambda r: r.update(coverage=(0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"]) if r["env"] == "large-maze" else None,
+}
+
+
+@pytest.mark.parametrize("claim", sorted(AGAINST_TABLES))
+def test_tables_crafted_against_the_claim_do_not_hold_at_the_bundles_budgets(bundles, claim):
+    for profile, (rows, _) in bundles.items():
+        res = judge(_edit(rows, AGAINST_TABLES[claim]), None)[claim]
+        assert res["verdict"] == FAILS, (profile, claim, res["evidence"])
+        assert res["budget_text"] and "updates per run" in res["budget_text"]
+
+
+def _shuffled(rows, rng):
+    """k labels permuted within strata (claim, env, obs, gamma, d): no effect of k by construction."""
+    strata = {}
+    for i, r in enumerate(rows):
+        strata.setdefault((r["claim"], r["env"], r["obs"], r["gamma"], r["d"]), []).append(i)
+    out = [dict(r) for r in rows]
+    for idx in strata.values():
+        ks = [rows[i]["k"] for i in idx]
+        rng.shuffle(ks)
+        for i, k in zip(idx, ks):
+            out[i]["k"] = k
+            out[i]["effective_horizon"] = 1 / (1 - out[i]["gamma"] ** (1 / k))
+    return out
+
+
+def test_null_tables_hold_at_most_at_the_stated_level(bundles):
+    """Shuffled k labels: for every claim whose parts say "greater" (all but 13) "holds" stays
+    at or under the level (one-sided 2.5 % per part) with binomial slack. Claim 13 is an
+    equivalence, which a table without any k effect satisfies; its null is an effect AT the
+    threshold: the k = 1 coverage moved by the threshold, where "holds" must stay at the level
+    too."""
+    reps = 150
+    slack = lambda n: ALPHA * n + 3 * math.sqrt(ALPHA * (1 - ALPHA) * n) + 1  # noqa: E731
+    for profile, (rows, _) in bundles.items():
+        rng = np.random.default_rng(0)
+        counts = {n: 0 for n in range(4, 14)}
+        for _ in range(reps):
+            res = judge(_shuffled(rows, rng), None, power=False)
+            for n in counts:
+                counts[n] += res[n]["verdict"] == HOLDS
+        assert all(counts[n] <= slack(reps) for n in range(4, 13)), (profile, counts)
+        # claim 13 at its threshold: each seed's k = 1 coverage 0.10 above the seed's k = 10 coverage
+        ref = {(r["seed"]): r["coverage"] for r in rows if r["claim"] == 13 and r["k"] == 10}
+        held = 0
+        for i in range(reps):
+            r2 = np.random.default_rng(1000 + i)
+            edited = _edit(rows, lambda r: r.update(coverage=min(1.0, ref[r["seed"]] + 0.10 + 0.03 * r2.standard_normal()))
+                           if r["claim"] == 13 and r["k"] != 10 else None)
+            held += judge(edited, None, power=False)[13]["verdict"] == HOLDS
+        assert held <= slack(reps), (profile, held)
+
+
+# -------------------------------------------------------------------- partial tables, CSV, CLI
+def _write(path, header, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def test_a_partial_table_makes_the_claims_that_need_a_missing_metric_not_testable(tmp_path, capsys):
+    """As another FB implementation's table: success rates at k 1 and 10, three seeds, no
+    diagnostics and no coverage."""
+    path = tmp_path / "mm.csv"
+    header = ["env", "obs", "k", "gamma", "d", "seed", "steps", "episodic_return", "success_rate"]
+    _write(path, header, [["four-rooms", "state", k, 0.95, 50, s, 5000, v, v]
+                          for k, vals in ((1, (0.04, 0.06, 0.1)), (10, (0.5, 0.62, 0.55))) for s, v in enumerate(vals)])
+    assert cli.main(["claims", "--results", str(path), "--json"]) == 0
+    out = {c["claim"]: c for c in json.loads(capsys.readouterr().out)}
+    assert out[5]["verdict"] == HOLDS
+    for n, col in ((4, "stable_rank"), (9, "bellman_error"), (13, "coverage"), (8, "bellman_error")):
+        assert out[n]["verdict"] == NOT_TESTABLE and repr(col) in out[n]["evidence"], (n, out[n])
+
+
+def test_success_intervals_stay_inside_0_1():
+    for s, n in ((0, 50), (1, 50), (50, 50), (3, 100)):
+        lo, hi = proportion_ci(s, n)
+        assert 0.0 <= lo <= s / n <= hi <= 1.0
+    ci = success_ci([0.0, 0.02, 0.0], 50)
+    assert ci["ci_low"] >= 0 and ci["episodes"] == 150
+
+
 def test_export_then_judge_gives_the_store_verdicts(tmp_path):
     from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
 
@@ -240,10 +442,8 @@ def test_export_then_judge_gives_the_store_verdicts(tmp_path):
     path = tmp_path / "r.csv"
     export_results(C.results_rows(store, prof, backend=SYNTHETIC_BACKEND), path)
     from_csv = C.judge_results(read_results(path), prof)
-    assert [(c["claim"], c["verdict"], c["reason"]) for c in from_store] == \
-           [(c["claim"], c["verdict"], c["reason"]) for c in from_csv]
-    # and the reduced table exported from the real store reads back to itself
-    rows = _reduced_rows()
+    assert _key(from_store) == _key(from_csv)
+    rows = read_results(DATA)  # a table without the optional columns reads back to itself
     export_results(rows, tmp_path / "again.csv")
     assert read_results(tmp_path / "again.csv") == rows
 
@@ -253,13 +453,6 @@ def test_cli_judges_a_results_table(capsys):
     out = json.loads(capsys.readouterr().out)
     assert [c["claim"] for c in out] == list(range(4, 14))
     assert all({"claim", "verdict", "evidence", "budget"} <= set(c) and c["verdict"] in VERDICTS for c in out)
-
-
-def _write(path, header, rows):
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
 
 
 @pytest.mark.parametrize("edit, needle", [
@@ -279,25 +472,11 @@ def test_a_malformed_table_exits_2_naming_row_and_column(tmp_path, capsys, edit,
     assert needle in err and len(err.strip().splitlines()) == 1, err
 
 
-def test_the_claims_page_table_has_a_coloured_row_per_claim_and_the_rules_folded():
-    from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.analysis.claims_report import COLOURS, budget_html, claims_table_html, rules_html, vocabulary_html
-
-    verdicts = C.judge_results(table(paper_world, noise=0.01), REDUCED)
-    page = claims_table_html(verdicts, CLAIMS)
-    assert page.count("<tr>") == 1 + len(verdicts) and COLOURS[HOLDS] in page and "n=3" in page
-    assert "paper 1e+06" in page
-    rules = rules_html()
-    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
-    assert all(v in vocabulary_html() for v in VERDICTS)
-    assert "full (the paper)" in budget_html("reduced")
-
-
-def test_cli_exports_the_store_table_and_refuses_an_unwritable_path(tmp_path, capsys, monkeypatch):
+def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path, capsys, monkeypatch):
     import fb_core.analysis.claims_discrete as cd
 
     monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
-        {"claim": n, "verdict": "holds", "evidence": "stub"} for n in (1, 2, 3)])
+        {"claim": n, "verdict": "holds", "evidence": "exact"} for n in (1, 2, 3)])
     out = tmp_path / "sub" / "r.csv"
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", str(out)]) == 2  # an output file's folder must exist
@@ -313,37 +492,53 @@ def test_cli_exports_the_store_table_and_refuses_an_unwritable_path(tmp_path, ca
     assert cli.main(["claims"]) == 2
 
 
-def test_verdicts_across_budgets_table_has_one_column_per_profile(tmp_path):
-    """The claims page's ladder: one row per claim, one column per complete profile, each cell
-    a verdict of the vocabulary; an empty store has no complete profile."""
+# ------------------------------------------------------------------------------- the page
+def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.analysis.claims_report import complete_profiles, ladder_html
-    from fb_core.analysis.verdicts import VERDICTS
+    from fb_core.analysis.claims_report import (COLOURS, budget_html, claim_numbers_html, glance_html, oc_curves,
+                                                oc_summary, rules_html, summary_text, vocabulary_html)
+    from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
-    rows = read_results(DATA)
-    by = {"reduced": C.judge_results(rows, REDUCED), "extended": C.judge_results(rows, REDUCED)}
-    html = ladder_html(by, CLAIMS)
-    assert html.count("<tr>") == 1 + len(by["reduced"])
-    assert "reduced" in html and "extended" in html and "updates per run" in html
-    assert all(v["verdict"] in VERDICTS for v in by["reduced"])
-    assert complete_profiles(tmp_path / "empty") == []
+    good = C.judge_results(table(paper_world, noise=0.01, extra_slices=True), REDUCED)
+    bad = C.judge_results(table(anti_world, noise=0.01, steps=15_000, extra_slices=True), REDUCED)
+    by = {"reduced": good, "extended": bad}
+    page = glance_html(by, CLAIMS)
+    assert page.count("<tr>") == 1 + len(good) and COLOURS[HOLDS] in page and COLOURS[FAILS] in page
+    assert "href='#claim-5'" in page and "15,000 updates per run" in page
+    text = summary_text(by)
+    assert text[0].startswith("On the extended rung (15,000 updates per run)") and "does not hold" in text[0] \
+        or "do not hold" in text[0]
+    assert "holds" in claim_numbers_html(5, by) and "does not hold" in claim_numbers_html(5, by)
+    rows = forest_rows(by, 5)
+    assert {r["rung"] for r in rows} == {"reduced", "extended"} and all(
+        math.isclose(r["effect_over_threshold"] * r["threshold"], r["effect"]) for r in rows)
+    assert forest(rows).axes
+    curves = oc_curves(good, seeds=(3, 5), reps=300)
+    assert {c["claim"] for c in curves} >= {5, 6, 13} and operating_characteristics(curves).axes
+    summ = oc_summary(curves)
+    assert {(s["claim"], s["seeds"]) for s in summ} == {(n, s) for n in (5, 6, 13) for s in (3, 5)}
+    rules = rules_html()
+    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
+    assert rules_hash() in rules
+    assert all(v in vocabulary_html() for v in VERDICTS)
+    assert "full (the paper)" in budget_html("reduced") and "10 / 1 / 1" in budget_html("reduced")
 
 
 def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
-    """The extended profile's points (every paper k, Maze, the horizon-matched pair with k = 10
-    on the low-gamma side, coverage at equal base steps) reach each claim's rule: on a synthetic
-    store, no continuous claim but 7 (the extended profile trains d 50 only: the d points did not
-    fit its budget) and 12 (no image runs) is 'not testable'."""
+    """The extended profile's points reach each claim's rule: on a synthetic store, no
+    continuous claim but 12 (no image runs) is 'not testable', and claim 10 has the two
+    qualifying slices its rule needs."""
+    from dataclasses import replace
+
     from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
     from fb_core.experiments.profiles import EXTENDED
-
-    from dataclasses import replace
 
     prof = replace(EXTENDED, overrides={"eval_every": 1000, "checkpoint_every": 5000})  # few synthetic rows
     store = RunStore(tmp_path / "runs")
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
     out = {c["claim"]: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     assert sorted(out) == list(range(4, 14))
-    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [7, 12]
+    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [12]
+    assert "2 qualifying slice(s)" in out[10]["evidence"]
     # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
     assert len(out[13]["parts"]) == 3 and all(p["what"].startswith("large-maze") for p in out[13]["parts"])

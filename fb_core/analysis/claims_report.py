@@ -1,8 +1,10 @@
-"""The claims page as HTML: the budget of a profile against the paper's, the verdict
-vocabulary, one table row per claim (claim, the paper's words, verdict colour-coded, the
-deciding numbers with interval and n, the budget) and the rules in a folded section.
+"""The claims page as HTML and figure data: a plain summary and an at-a-glance table (claim,
+the paper's words, a verdict per rung of the budget ladder with its budget beside it), one
+section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
+need), the rules' operating characteristic, the budget of each rung against the paper's, the
+verdict vocabulary and the rules with their version and hash.
 
-Every function returns an HTML string built from the verdict objects of
+Every function returns an HTML string or rows built from the verdict objects of
 fb_core.analysis.claims (nothing is typed here but the paper's quotations)."""
 
 from __future__ import annotations
@@ -11,9 +13,10 @@ import html
 import inspect
 import math
 
-from fb_core.analysis.stats import ALPHA
+from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T, operating_characteristic
+from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY,
+                                       rules_hash, RULES_VERSION, threshold_text)
 from fb_core.experiments.profiles import LADDER
-from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY
 
 #: The paper's own words for each claim (quoted from the LaTeX source, shared/paper).
 PAPER_WORDS: dict[int, str] = {
@@ -40,91 +43,235 @@ PAPER_WORDS: dict[int, str] = {
 
 COLOURS = {HOLDS: "#1a7f37", FAILS: "#cf222e", INCONCLUSIVE: "#9a6700", NOT_TESTABLE: "#6e7781", VACUOUS: "#8250df",
            NOT_YET: "#6e7781"}
-_STYLE = ("<style>.fbc{border-collapse:collapse;font-size:0.85em;width:100%}.fbc td,.fbc th{border:1px solid #d0d7de;"
-          "padding:4px 6px;vertical-align:top;text-align:left}.fbc th{background:#f6f8fa}"
-          ".fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;font-weight:600}"
-          ".fbc ul{margin:0;padding-left:1.1em}</style>")
+_STYLE = ("<style>.fbc{border-collapse:collapse;font-size:0.85em;width:100%;table-layout:auto}"
+          ".fbc td,.fbc th{border:1px solid #d0d7de;padding:4px 6px;vertical-align:top;text-align:left}"
+          ".fbc th{background:#f6f8fa}.fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;"
+          "font-weight:600}.fbc ul{margin:0;padding-left:1.1em}.fbc small{color:#444}</style>")
 
 
 def _e(x) -> str:
     return html.escape(str(x))
 
 
-def badge(verdict: str, reason: str | None = None) -> str:
+def badge(verdict: str, reason: str | None = None, budget: str | None = None) -> str:
+    """A verdict's coloured badge, its reason and (when given) its budget under it."""
     col = COLOURS.get(verdict, "#6e7781")
     r = f"<br><small>{_e(reason)}</small>" if reason else ""
-    return f'<span class="fbv" style="background:{col}">{_e(verdict)}</span>{r}'
+    b = f"<br><small>{_e(budget)}</small>" if budget else ""
+    return f'<span class="fbv" style="background:{col}">{_e(verdict)}</span>{r}{b}'
 
 
 def _num(x, fmt=".3g") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
-def _parts_cell(c: dict) -> str:
-    parts = c.get("parts")
-    if not isinstance(parts, list) or not parts:
-        return f"<small>{_e(c['evidence'])}</small>"
+def verdict_line(v: dict) -> str:
+    """A verdict at its budget, in words: "does not hold at 15,000 updates per run (...)"."""
+    reason = f" ({v['reason']})" if v.get("reason") else ""
+    bt = v.get("budget_text") or ""
+    return f"{v['verdict']}{reason}" + (f" {bt}" if bt else "")
+
+
+def main_updates(verdicts: list) -> list:
+    """The updates per run of the claims' deciding runs, most used first (the coverage runs of
+    some rungs train other budgets)."""
+    from collections import Counter
+
+    c = Counter(u for v in verdicts for u in (v.get("budget") or {}).get("updates", []))
+    return [u for u, _ in c.most_common()]
+
+
+def rung_names(by_profile: dict) -> list:
+    return [n for n in LADDER if n in by_profile] + [n for n in by_profile if n not in LADDER]
+
+
+def strongest(by_profile: dict) -> str:
+    """The rung with the most updates per run (the last of the ladder present)."""
+    return rung_names(by_profile)[-1]
+
+
+def summary_text(by_profile: dict) -> list[str]:
+    """The plain summary at the top of the page, one sentence per rung (strongest first):
+    which claims hold, which go against the paper, which the data cannot decide, at what
+    budget."""
+    out = []
+    for name in reversed(rung_names(by_profile)):
+        vs = by_profile[name]
+        ups = main_updates(vs)
+        groups = {}
+        for v in vs:
+            groups.setdefault(v["verdict"], []).append(v["claim"])
+        bits = []
+        for verdict, words in ((HOLDS, "hold"), (FAILS, "do not hold (against the paper)"),
+                               (INCONCLUSIVE, "are inconclusive"), (VACUOUS, "are vacuous"),
+                               (NOT_TESTABLE, "are not testable"), (NOT_YET, "are not yet reproduced")):
+            if groups.get(verdict):
+                ns = groups[verdict]
+                bits.append(f"claim{'s' if len(ns) > 1 else ''} {', '.join(map(str, ns))} "
+                            f"{words if len(ns) > 1 else _singular(words)}")
+        budget = (f"{int(ups[0]):,} updates per run" + (f", coverage runs {' / '.join(f'{int(u):,}' for u in sorted(ups[1:]))}"
+                                                          if len(ups) > 1 else "") if ups else "no training runs")
+        out.append(f"On the {name} rung ({budget}): " + "; ".join(bits) + ".")
+    return out
+
+
+def _singular(words: str) -> str:
+    return {"hold": "holds", "do not hold (against the paper)": "does not hold (against the paper)",
+            "are inconclusive": "is inconclusive", "are vacuous": "is vacuous", "are not testable": "is not testable",
+            "are not yet reproduced": "is not yet reproduced"}[words]
+
+
+def glance_html(by_profile: dict, claims_text: dict) -> str:
+    """The at-a-glance table: one row per claim (linking to its section), the paper's words
+    and one column per rung (ladder order), each cell the verdict with its budget."""
+    names = rung_names(by_profile)
+    if not names:
+        return "<p>No profile's runs are complete in this store.</p>"
+    head = "".join(f"<th>{_e(n)}<br><small>{int((main_updates(by_profile[n]) or [0])[0]):,} updates per run</small></th>"
+                   for n in names)
+    rows = []
+    for i, v0 in enumerate(by_profile[names[0]]):
+        k = v0["claim"]
+        cells = "".join(f"<td>{badge(by_profile[n][i]['verdict'], by_profile[n][i].get('reason'), _short_budget(by_profile[n][i]))}</td>"
+                        for n in names)
+        rows.append(f"<tr><td><a href='#claim-{k}'>{k}</a></td><td>{_e(claims_text.get(k, ''))}</td>"
+                    f"<td><i>{_e(PAPER_WORDS.get(k, ''))}</i></td>{cells}</tr>")
+    return (_STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th><th>the paper\'s words</th>{head}</tr>'
+            f'{"".join(rows)}</table>')
+
+
+def _short_budget(v: dict) -> str:
+    b = v.get("budget") or {}
+    if not b.get("updates"):
+        return "exact (no seeds)" if v["claim"] <= 3 else ""
+    seeds = sorted(set(b.get("seeds", {}).values()))
+    return f"{'/'.join(map(str, seeds))} seeds per group"
+
+
+def parts_html(v: dict) -> str:
+    """The deciding numbers of one verdict: each part's groups (mean, n), the effect and its
+    95 % interval against the threshold, the outcome, and for an undecided part the seeds per
+    group that would give an 80 % chance of a decision."""
+    parts = _stat_parts(v)
+    if not parts:
+        return f"<p><small>{_e(v['evidence'])}</small></p>"
     items = []
     for p in parts:
         s = p["statistic"]
         scale = "log " if p.get("log_scale") else ""
-        ci = (f"{scale}diff {_num(s['diff'])} [{_num(s['lower'])}, {_num(s['upper'])}]"
-              if s["lower"] is not None and math.isfinite(s["lower"]) else "no interval")
-        items.append(f"<li>{_e(p['part'])} {_e(p['what'])}: {_e(p['a'])} {_num(s['mean_a'])} (n={s['n_a']}) vs "
-                     f"{_e(p['b'])} {_num(s['mean_b'])} (n={s['n_b']}); {ci}: <b>{_e(p['outcome'])}</b></li>")
+        if s["lower"] is not None and math.isfinite(s["lower"]):
+            ci = (f"{scale}effect {_num(s['diff'])}, {100 * LEVEL:.0f} % interval [{_num(s['lower'])}, "
+                  f"{_num(s['upper'])}] ({'paired by seed' if s.get('paired') else 'Welch'}), threshold "
+                  f"{_e(threshold_text(p['metric'], p['margin']))}")
+        else:
+            ci = "no interval"
+        out = f"<b>{_e(p['outcome'])}</b>" + (f" ({_e(p['reason'])})" if p.get("reason") else "")
+        if p["outcome"] == UNDECIDED and p.get("reason") == OVERLAP:
+            need = p.get("seeds_needed")
+            out += (f"; about {need} seeds per group for an 80 % chance of a decision" if need else
+                    "; at the threshold: more than 200 seeds for an 80 % chance of a decision")
+        items.append(f"<li>{_e(p['part'])} {_e(p['what'])} [{_e(p['metric'])}]: {_e(p['a'])} {_num(s['mean_a'])} "
+                     f"(n={s['n_a']}) vs {_e(p['b'])} {_num(s['mean_b'])} (n={s['n_b']}); {ci}: {out}</li>")
     return "<ul>" + "".join(items) + "</ul>"
 
 
-def _budget_cell(c: dict) -> str:
-    b = c.get("budget")
-    if not b:
-        return "exact (no training, no seeds)"
-    if not b["updates"]:
-        return "-"
-    upd = "/".join(f"{u:.3g}" for u in b["updates"])
-    steps = ", ".join(f"k={k}: {v:.2g}" for k, v in b["base_env_steps"].items())
-    seeds = sorted(set(b["seeds"].values()))
-    return (f"{upd} updates (paper {b['paper_updates']:.0e}); seeds per group {'/'.join(map(str, seeds))}"
-            + (f"; base env steps {steps}" if steps else ""))
+def claim_head_html(n: int, claims_text: dict) -> str:
+    """The heading of claim n's section (an anchor the at-a-glance table links to) and the
+    paper's words."""
+    return (f"<h3 id='claim-{n}' style='font-size:1.15em;margin-top:1.6em'>Claim {n}: {_e(claims_text.get(n, ''))}</h3>"
+            f"<p><i>The paper: \u201c{_e(PAPER_WORDS.get(n, ''))}\u201d</i></p>")
 
 
-def claims_table_html(verdicts: list, claims_text: dict) -> str:
-    """One row per claim: number, claim (as the book states it), the paper's words, verdict,
-    deciding numbers (each part: means, n, the difference and its interval, the outcome), budget."""
-    rows = []
-    for c in verdicts:
-        n = c["claim"]
-        rows.append(f"<tr><td>{n}</td><td>{_e(claims_text.get(n, ''))}</td><td><i>{_e(PAPER_WORDS.get(n, ''))}</i></td>"
-                    f"<td>{badge(c['verdict'], c.get('reason'))}</td><td>{_parts_cell(c)}</td>"
-                    f"<td><small>{_e(_budget_cell(c))}</small></td></tr>")
-    head = ("<tr><th>#</th><th>claim</th><th>the paper's words</th><th>verdict</th>"
-            f"<th>deciding numbers (mean, n; difference and its {100 * (1 - 2 * ALPHA):.0f} % interval)</th>"
-            "<th>budget</th></tr>")
-    return _STYLE + f'<table class="fbc">{head}{"".join(rows)}</table>'
+def claim_numbers_html(n: int, by_profile: dict) -> str:
+    """Claim n's verdict on every rung (strongest first) with the deciding numbers; rungs with
+    the same evidence (the exact discrete claims) are shown once."""
+    out, seen = [], {}
+    for name in reversed(rung_names(by_profile)):
+        v = next(x for x in by_profile[name] if x["claim"] == n)
+        key = (v["verdict"], v.get("reason"), v["evidence"].split("] ", 1)[-1])
+        if key in seen:
+            seen[key].append(name)
+            continue
+        seen[key] = [name]
+        out.append((key, v))
+    html_ = []
+    for key, v in out:
+        names = " and ".join(seen[key])
+        html_.append(f"<p><b>{_e(names)}</b>: {badge(v['verdict'], v.get('reason'))} "
+                     f"<small>{_e(v.get('budget_text') or '')}</small></p>" + parts_html(v))
+    return _STYLE + "".join(html_)
 
 
-def budget_html(profile) -> str:
-    """The profile's budget against the paper's: updates per run, seeds, runs (computed)."""
+def oc_curves(verdicts: list, seeds=(3, 5, 10), reps: int = 2000) -> list[dict]:
+    """The operating characteristic of each continuous claim's rule with the spread these
+    verdicts' runs show: the rule of the claim's first part (its kind and threshold, the
+    observed per-seed spread of its effect, floored), over as many parts as the claim has (all
+    given the same true effect and spread), simulated by fb_core.analysis.decide."""
+    from fb_core.plots.claims import effect_grid
+
+    out = []
+    for v in verdicts:
+        parts = [p for p in _stat_parts(v) if p["statistic"].get("sd") is not None
+                 and math.isfinite(p["statistic"]["sd"]) and p["statistic"]["sd"] > 0]
+        if not parts:
+            continue
+        p = parts[0]
+        m, sd = p["margin"], p["statistic"]["sd"]
+        grid = effect_grid(p["test"])
+        title = (f"claim {v['claim']}: {p['part']} {p['what']} ({p['test']}, {len(v['parts'])} part"
+                 f"{'s' if len(v['parts']) > 1 else ''}, spread {sd:.2g})")
+        for row in operating_characteristic(p["test"], m, sd, grid * m, seeds, parts=len(v["parts"]), reps=reps):
+            out.append({**row, "claim": v["claim"], "test": p["test"], "threshold": m, "sd": sd,
+                        "effect_over_threshold": row["effect"] / m, "title": title, "metric": p["metric"]})
+    return out
+
+
+def oc_summary(curves: list[dict], claims=(5, 6, 13), seeds=(3, 5)) -> list[dict]:
+    """P(holds) and P(does not hold) of some claims at a true effect of 0 (no effect), at the
+    threshold, and at twice the threshold (for the text beside the plot)."""
+    out = []
+    for n in claims:
+        for s in seeds:
+            for at in (0.0, 1.0, 2.0):
+                rows = [c for c in curves if c["claim"] == n and c["seeds"] == s]
+                if not rows:
+                    continue
+                r = min(rows, key=lambda c: abs(c["effect_over_threshold"] - at))
+                out.append({"claim": n, "seeds": s, "effect / threshold": round(r["effect_over_threshold"], 2),
+                            "P(holds)": r["holds"], "P(does not hold)": r["fails"],
+                            "P(inconclusive)": r["inconclusive"]})
+    return out
+
+
+def budget_html(profile, others=()) -> str:
+    """Each rung's budget against the paper's: runs, updates per run (and their share of the
+    paper's), seeds per point, updates in all, and learning rate x updates for F, B and the
+    actor (the step-size budget: the paper's F gets 1e-5 x 1e6 = 10)."""
     from fb_core.analysis.claims import paper_updates
     from fb_core.experiments.figures import profile_runs
     from fb_core.experiments.profiles import FULL, get_profile
+    from fb_core.train.config import make_config
 
-    prof = get_profile(profile)
-
-    def summary(p):
+    def row(p, label):
         runs = profile_runs(p)
         steps = sorted({r.config["steps"] for r in runs})
         seeds = sorted({len(s.seeds) for s in p.studies if s.points})
-        return len(runs), steps, seeds, sum(r.config["steps"] for r in runs)
+        total = sum(r.config["steps"] for r in runs)
+        cfg = make_config(p.train_profile)
+        main = max(steps, key=lambda s: sum(r.config["steps"] == s for r in runs)) if steps else cfg.steps
+        lr = " / ".join(f"{getattr(cfg, f) * main:.3g}" for f in ("lr_f", "lr_b", "lr_actor"))
+        share = " / ".join(f"{100 * s / paper_updates():.2g} %" for s in steps)
+        return (f"<tr><td>{_e(label)}</td><td>{len(runs)}</td><td>{'/'.join(f'{s:,}' for s in steps)}<br>"
+                f"<small>{share} of the paper's</small></td><td>{'/'.join(map(str, seeds))}</td>"
+                f"<td>{total:.2g}</td><td>{lr}</td></tr>")
 
-    n, steps, seeds, total = summary(prof)
-    fn, fsteps, fseeds, ftotal = summary(FULL)
-    row = lambda name, n, st, se, tot: (f"<tr><td>{name}</td><td>{n}</td><td>{'/'.join(f'{s:.3g}' for s in st)}</td>"  # noqa: E731
-                                        f"<td>{'/'.join(map(str, se))}</td><td>{tot:.2g}</td></tr>")
-    return (_STYLE + '<table class="fbc"><tr><th>profile</th><th>runs</th><th>gradient updates per run</th>'
-            "<th>seeds per point</th><th>updates in all</th></tr>"
-            + row(f"{prof.name} (this book)", n, steps, seeds, total) + row("full (the paper)", fn, fsteps, fseeds, ftotal)
-            + f"</table><p><small>The paper trains {paper_updates():.0e} updates per run; this profile's budget: "
+    prof = get_profile(profile)
+    names = [prof.name, *[o for o in others if o != prof.name]]
+    body = "".join(row(get_profile(n), n + (" (this book)" if n == prof.name else "")) for n in names)
+    return (_STYLE + '<table class="fbc"><tr><th>rung</th><th>runs</th><th>gradient updates per run</th>'
+            "<th>seeds per point</th><th>updates in all</th><th>learning rate x updates (F / B / actor)</th></tr>"
+            + body + row(FULL, "full (the paper)")
+            + f"</table><p><small>The paper trains {paper_updates():,} updates per run; this book's profile: "
               f"{_e(prof.budget)}.</small></p>")
 
 
@@ -133,17 +280,26 @@ def vocabulary_html() -> str:
     return f"<ul style='list-style:none;padding-left:0'>{items}</ul>"
 
 
+def thresholds_html() -> str:
+    from fb_core.analysis.claims import metric_thresholds
+
+    rows = "".join(f"<tr><td>{_e(r['metric'])}</td><td>{_e(r['scale'])}</td><td>{_e(r['threshold'])}</td>"
+                   f"<td><small>{_e(r['why'])}</small></td></tr>" for r in metric_thresholds())
+    return (_STYLE + "<table class='fbc'><tr><th>metric</th><th>compared as</th><th>smallest effect of interest</th>"
+            f"<th>why</th></tr>{rows}</table>")
+
+
 def rules_html() -> str:
-    """Each claim's rule (its function's docstring) and the shared definitions, folded."""
-    from fb_core.analysis import claims, claims_discrete, stats, verdicts
+    """Each claim's rule (its function's docstring), the shared definitions and the rules'
+    version and hash, folded."""
+    from fb_core.analysis import claims, claims_discrete, decide, verdicts
 
     fns = {1: claims_discrete.claim1, 2: claims_discrete.claim2, 3: claims_discrete.claim3, **claims.CLAIM_FUNCTIONS}
     body = "".join(f"<p><b>Claim {n}.</b> {_e(inspect.getdoc(f))}</p>" for n, f in fns.items())
     common = "".join(f"<pre style='white-space:pre-wrap;font-size:0.85em'>{_e(inspect.getdoc(m))}</pre>"
-                     for m in (claims, verdicts))
-    why = _e(stats.WHY_WELCH)
-    return (f"<details><summary><b>The rules, written before the numbers (click to open)</b></summary>{body}"
-            f"<p><b>Why Welch's t for 2-5 seeds.</b> {why}</p>{common}</details>")
+                     for m in (decide, verdicts, claims))
+    return (f"<details><summary><b>The rules (version {RULES_VERSION}, hash {rules_hash()}; click to open)</b>"
+            f"</summary>{body}<p><b>Why Student's t over seeds.</b> {_e(WHY_T)}</p>{common}</details>")
 
 
 def complete_profiles(store=None, names=LADDER) -> list[str]:
@@ -151,21 +307,6 @@ def complete_profiles(store=None, names=LADDER) -> list[str]:
     from fb_core.analysis.tables import missing_runs
 
     return [n for n in names if not missing_runs(store, n)]
-
-
-def _short(c: dict) -> str:
-    """The deciding numbers of a verdict in one cell: each part's difference and interval."""
-    parts = c.get("parts")
-    if not isinstance(parts, list) or not parts:
-        return ""
-    bits = []
-    for p in parts:
-        s = p["statistic"]
-        if s["lower"] is not None and math.isfinite(s["lower"]):
-            scale = "log " if p.get("log_scale") else ""
-            bits.append(f"{_e(p['part'])} {scale}{_num(s['diff'])} [{_num(s['lower'])}, {_num(s['upper'])}] "
-                        f"n={s['n_a']}/{s['n_b']}")
-    return "<br>".join(bits)
 
 
 def ladder_verdicts(store=None, profiles=None) -> dict:
@@ -177,23 +318,8 @@ def ladder_verdicts(store=None, profiles=None) -> dict:
     return {n: all_claims(store, n) for n in names}
 
 
-def ladder_html(by_profile: dict, claims_text: dict) -> str:
-    """One row per claim, one column per profile (ladder order): the verdict, colour-coded,
-    with each part's difference, interval and seeds, and the updates per run in the header,
-    so that a reader sees which claims hold at every budget, which appear only with longer
-    training and which vanish."""
-    from fb_core.experiments.figures import profile_runs
 
-    names = [n for n in LADDER if n in by_profile] + [n for n in by_profile if n not in LADDER]
-    if not names:
-        return "<p>No profile's runs are complete in this store.</p>"
-    head = "".join(
-        f"<th>{_e(n)}<br><small>{' / '.join(f'{int(s):,}' for s in sorted({r.config['steps'] for r in profile_runs(n)}))}"
-        f" updates per run</small></th>" for n in names)
-    rows = []
-    claims = [c["claim"] for c in by_profile[names[0]]]
-    for i, k in enumerate(claims):
-        cells = "".join(f"<td>{badge(by_profile[n][i]['verdict'], by_profile[n][i].get('reason'))}"
-                        f"<br><small>{_short(by_profile[n][i])}</small></td>" for n in names)
-        rows.append(f"<tr><td>{k}</td><td>{_e(claims_text.get(k, ''))}</td>{cells}</tr>")
-    return _STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th>{head}</tr>{"".join(rows)}</table>'
+def _stat_parts(v: dict) -> list:
+    """The parts of a verdict that are statistical comparisons (the continuous claims'; the
+    discrete claims' parts are exact checks in words)."""
+    return [p for p in (v.get("parts") or []) if isinstance(p, dict) and "statistic" in p]

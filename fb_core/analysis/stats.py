@@ -1,4 +1,6 @@
-"""Statistics over seeds: mean and Student-t confidence interval (scipy), grouped aggregates."""
+"""Statistics over seeds: mean and Student-t confidence interval (scipy), grouped aggregates,
+Welch's t and the Wilson interval of a proportion. The claims' decision rule is
+fb_core.analysis.decide."""
 
 from __future__ import annotations
 
@@ -82,21 +84,8 @@ def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
     return "\n".join(fmt.format(*row) for row in [head, *body])
 
 
-# Decisions with 2 to 5 seeds (the claims' tests, fb_core.analysis.claims)
-WHY_WELCH = (
-    "Why Welch's t and not a permutation test, a bootstrap or rliable's probability of improvement: "
-    "with n seeds per group a permutation test has at most C(2n, n) arrangements, so its smallest "
-    "one-sided p is 1 / C(2n, n): 1/6 at n = 2 and 1/20 at n = 3, never below 0.05, so it can never "
-    "decide anything at these sizes. A bootstrap over 2 or 3 seeds resamples from 2 or 3 values: its "
-    "intervals are far too narrow (they ignore the sampling variance of the spread) and undercover. "
-    "rliable's stratified bootstrap and probability of improvement were designed for many tasks x a "
-    "few seeds; on one task with 2-3 seeds they inherit the bootstrap's problem. Welch's t is exact "
-    "under normal seeds with unequal variances, and at 1-4 degrees of freedom its t quantiles are "
-    f"wide ({stats.t.ppf(0.95, 1):.1f} at one degree of freedom, one-sided 5 %), which is the honest price of few seeds: "
-    "large effects are decided, small ones are left undecided."
-)
-
-ALPHA = 0.05  # level of every one-sided decision (and 1 - 2 ALPHA two-sided intervals for TOST)
+# Welch's t (descriptive; the claims' decisions are fb_core.analysis.decide)
+ALPHA = 0.025  # one-sided level of welch()'s bounds: together the two-sided 95 % interval
 
 
 def _finite(values) -> np.ndarray:
@@ -140,58 +129,6 @@ def welch(a: Sequence[float], b: Sequence[float], log: bool = False, alpha: floa
     out.update(se=se, df=float(df), t=float(t), p_greater=float(stats.t.sf(t, df)), p_less=float(stats.t.cdf(t, df)),
                lower=diff - q * se, upper=diff + q * se)
     return out
-
-
-FOR, AGAINST, UNDECIDED = "for", "against", "undecided"
-TOO_FEW_SEEDS, OVERLAP = "too few seeds", "intervals overlap"
-
-
-def _undecided(w: dict) -> tuple:
-    return UNDECIDED, (TOO_FEW_SEEDS if min(w["n_a"], w["n_b"]) < 2 else OVERLAP)
-
-
-def superiority(w: dict, margin: float = 0.0) -> tuple:
-    """Decision on "a is greater than b" from welch(a, b): FOR when the lower one-sided bound
-    of the difference is above 0 (Welch p_greater < alpha); AGAINST when the upper bound is
-    below `margin` (at level alpha the gain is smaller than the smallest effect the claim is
-    about; margin 0: a significant difference the other way); else UNDECIDED with the reason.
-    Returns (outcome, reason or None)."""
-    if not math.isfinite(w["lower"]):
-        return _undecided(w)
-    if w["lower"] > 0:
-        return FOR, None
-    if w["upper"] < margin:
-        return AGAINST, None
-    return _undecided(w)
-
-
-def no_gain(w: dict, margin: float) -> tuple:
-    """Decision on "a is no better than b" (a non-superiority claim) from welch(a, b): FOR when
-    the upper one-sided (1 - alpha) bound of the difference is below `margin` (any gain is
-    smaller than the margin, at level alpha); AGAINST when the lower bound is above 0 (a
-    significant gain of any size contradicts "no gain"); else UNDECIDED."""
-    if not math.isfinite(w["upper"]):
-        return _undecided(w)
-    if w["upper"] < margin:
-        return FOR, None
-    if w["lower"] > 0:
-        return AGAINST, None
-    return _undecided(w)
-
-
-def equivalence(w: dict, margin: float) -> tuple:
-    """Two one-sided tests (TOST, Schuirmann 1987) of |mean(a) - mean(b)| < margin from
-    welch(a, b): FOR when the two-sided 1 - 2 alpha interval lies inside (-margin, margin) (both
-    one-sided tests reject at alpha); AGAINST when it lies wholly outside (the difference exceeds
-    the margin at level alpha); else UNDECIDED. Absence of significance is never read as
-    equivalence."""
-    if not math.isfinite(w["lower"]):
-        return _undecided(w)
-    if -margin < w["lower"] and w["upper"] < margin:
-        return FOR, None
-    if w["lower"] > margin or w["upper"] < -margin:
-        return AGAINST, None
-    return _undecided(w)
 
 
 def proportion_ci(successes: int, trials: int, confidence: float = 0.95) -> tuple:

@@ -71,16 +71,21 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
 
 
 # ----------------------------------------------------------------------------- results tables
-#: Columns a results table must have: the point of each run, then every summary metric the
-#: continuous claims read (claims 4-13). Empty cells are allowed in metric columns (a metric
-#: not measured, e.g. after divergence); every other cell must parse.
+#: Columns a results table must have: the point of each run. The summary metrics the
+#: continuous claims read (claims 4-13) are optional: a table may carry only some of them (a
+#: claim whose metric has no values is "not testable", naming the column), and empty cells are
+#: allowed (a metric not measured, e.g. after divergence); every other cell must parse.
 RESULT_POINT = POINT
 RESULT_METRICS = ("episodic_return", "success_rate", "coverage", "bellman_error", "normalized_bellman_error",
                   "stable_rank", "spectral_entropy")
-#: Optional columns, read when present: base environment steps of the run, evaluation
+#: Optional columns, read when present: the claim a row is judged for (the decision table
+#: of ``claims --export-results``), the profile whose defaults it is judged at, the rules'
+#: version and hash it was exported under, base environment steps of the run, evaluation
 #: episodes per run, the success rate of random actions held k steps, the run's status.
-RESULT_OPTIONAL = ("env_steps", "eval_episodes", "random_success_rate", "status", "run_id")
-_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes")
+RESULT_OPTIONAL = ("claim", "profile", "rules_version", "rules_hash", "env_steps", "eval_episodes",
+                   "random_success_rate", "status", "run_id")
+_TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash")
+_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version")
 _OBS = ("state", "pixels")
 
 
@@ -94,7 +99,8 @@ def export_results(rows: Sequence[dict], path) -> int:
     extra = sorted({k for r in rows for k, v in r.items()
                     if isinstance(v, (int, float)) and not isinstance(v, bool)} - set(RESULT_POINT)
                    - set(RESULT_METRICS) - set(RESULT_OPTIONAL))
-    cols = [*RESULT_POINT, *RESULT_OPTIONAL, *RESULT_METRICS, *extra]
+    optional = [c for c in RESULT_OPTIONAL if any(r.get(c) is not None for r in rows)]
+    cols = [*RESULT_POINT, *optional, *RESULT_METRICS, *extra]
 
     def cell(v):
         if v is None or (isinstance(v, float) and not math.isfinite(v)):
@@ -128,10 +134,10 @@ def read_results(path) -> list[dict]:
     with fh:
         reader = csv.DictReader(fh)
         header = reader.fieldnames or []
-        missing = [c for c in (*RESULT_POINT, *RESULT_METRICS) if c not in header]
+        missing = [c for c in RESULT_POINT if c not in header]
         if missing:
             raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
-                             f"{', '.join(RESULT_POINT + RESULT_METRICS)})")
+                             f"{', '.join(RESULT_POINT)}; optional: {', '.join(RESULT_METRICS + RESULT_OPTIONAL)})")
         out = []
         for i, raw in enumerate(reader, start=1):
             def bad(col, why):
@@ -142,8 +148,8 @@ def read_results(path) -> list[dict]:
                 if col is None:
                     raise bad("(extra cell)", "more cells than header columns")
                 text = (text or "").strip()
-                if col in ("env", "obs", "run_id", "status"):
-                    row[col] = text
+                if col in _TEXT_COLUMNS:
+                    row[col] = text or None if col not in ("env", "obs") else text
                     continue
                 if text == "":
                     if col in RESULT_POINT:

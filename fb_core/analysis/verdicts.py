@@ -1,62 +1,99 @@
-"""The verdict vocabulary of the claims, defined once, and the machinery that turns
-pre-specified comparisons into a verdict (used by fb_core.analysis.claims and
+"""The verdict vocabulary of the claims, defined once, the rules' version, and the machinery
+that turns pre-specified comparisons into a verdict (used by fb_core.analysis.claims and
 fb_core.analysis.claims_discrete).
 
 Vocabulary (``VOCABULARY`` holds the definitions the claims page prints):
 
 - **holds**: the data decide for the claim at the stated level (every part of it).
-- **does not hold**: the data decide against the claim (some part of it) at the stated level.
-- **inconclusive**: neither, with the reason: *too few seeds* (a group has fewer than two
-  seeds, so no interval exists), *intervals overlap* (the interval of a difference contains
-  both the claim's effect and its absence), *budget below what the effect needs* (the
-  claim is one the paper ties to long training and the runs have fewer updates than the
-  paper's: only a decision for the claim is reported as such, a decision against or no
-  decision is "inconclusive at this budget"), or *too few settings* (the claim is about
+- **does not hold**: the data decide against the claim (some part of it, after Holm's
+  correction over its parts).
+- **inconclusive**: neither, with the reason the data give: *too few seeds* (a group has
+  fewer than two seeds, so no interval exists), *intervals overlap* (the interval of an effect
+  contains the part's threshold), *not informative* (every run of both groups sits at the
+  same bound of the metric, e.g. a success rate of 0), or *too few settings* (the claim spans
   several settings and fewer were trained).
-- **not testable**: the profile has no runs of the kind the claim needs (the evidence says which).
-- **vacuous**: a bound that holds but cannot fail where it was checked (e.g. a bound on an
-  eigenvalue modulus that is >= 1 for a stochastic matrix).
+- **not testable**: the table has no runs of the kind the claim needs, or no values of a
+  metric it needs (the evidence names the column).
+- **vacuous**: a check that holds but cannot fail where it was made (a bound on an
+  eigenvalue modulus that is >= 1 for a stochastic matrix; an equivalence of coverages that
+  are all at the ceiling 1).
 - *not yet reproduced* is not a verdict: the profile has the runs but the store does not (yet).
 
+Every verdict is a verdict *at its budget*: the budget (updates per run against the paper's
+1e6, seeds per group against its 5) is printed beside it, the same way for every outcome; the
+budget never turns a decision into "inconclusive". Whether a verdict changes with training is
+what the budget ladder's columns show.
+
 A claim is a conjunction of parts; each part is one pre-specified comparison of two groups of
-runs (``Part``). The claim holds when every part is decided for it at level ALPHA; by the
-intersection-union principle (Berger 1982) this conjunction test has level ALPHA without a
-multiplicity correction. It does not hold when some part is decided against it at level
-ALPHA / m (Bonferroni over the m parts, so that a claim with more parts is not more likely
-to be rejected by chance). Otherwise it is inconclusive.
+runs (``Part``; its decision rule is fb_core.analysis.decide). The claim holds when every
+part is decided for it at level ALPHA; by the intersection-union principle (Berger 1982) this
+conjunction test has level ALPHA without a multiplicity correction. It does not hold when some
+part is decided against it by Holm's step-down procedure over the m parts at family level
+ALPHA, so that a claim with more parts is not more likely to be rejected by chance.
+Otherwise it is inconclusive.
+
+RULES_VERSION counts the versions of these rules; ``rules_hash()`` is a hash of the files that
+define them (this module, fb_core.analysis.decide, fb_core.analysis.claims,
+fb_core.analysis.claims_discrete). Both are printed on the claims page and stored with every
+results export and bundle; results/verdicts.json holds the verdicts every committed bundle
+gets under them, and a test fails when the rules change without that file (so a rule change
+shows its effect as a diff, with its reason in the commit).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 
-from fb_core.analysis.stats import (AGAINST, ALPHA, FOR, OVERLAP, TOO_FEW_SEEDS, UNDECIDED, equivalence, no_gain,
-                                    superiority, welch)
+import numpy as np
+
+from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, TOO_FEW_SEEDS, UNDECIDED,
+                                     compare, decide, holm, p_values, seeds_for_decision)
 
 HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS = "holds", "does not hold", "inconclusive", "not testable", "vacuous"
 NOT_YET = "not yet reproduced"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS)
-BUDGET, TOO_FEW_SETTINGS = "budget below what the effect needs", "too few settings"
-REASONS = (TOO_FEW_SEEDS, OVERLAP, BUDGET, TOO_FEW_SETTINGS)
+TOO_FEW_SETTINGS = "too few settings"
+REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
+
+#: Version 1: Welch's t at one-sided 5 % with a margin on the "against" side only and a budget
+#: gate on claims 6, 8, 10, 13 (until 2026-12-17). Version 2: this module's rules (issue 17).
+RULES_VERSION = 2
+_RULE_FILES = ("verdicts.py", "decide.py", "claims.py", "claims_discrete.py")
+
+
+def rules_hash() -> str:
+    """sha256 (first 16 hex digits) of the files that define the rules, in a fixed order."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _RULE_FILES:
+        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def rules_id() -> dict:
+    return {"rules_version": RULES_VERSION, "rules_hash": rules_hash()}
+
 
 VOCABULARY: dict[str, str] = {
-    HOLDS: f"the data decide for the claim: every part of it passes a one-sided test at level {ALPHA:g}",
-    FAILS: f"the data decide against the claim: some part of it is rejected at level {ALPHA:g} / (number of parts)",
+    HOLDS: f"the data decide for the claim: every part's {100 * LEVEL:.0f} % interval lies on the claim's side of "
+           "its threshold",
+    FAILS: f"the data decide against the claim: some part's interval lies on the other side of its threshold "
+           f"(Holm's correction over the parts, family level {ALPHA:g})",
     INCONCLUSIVE: "the data cannot decide; the reason is one of: " + "; ".join([
         f"{TOO_FEW_SEEDS} (a group has fewer than two seeds, so it has no interval)",
-        f"{OVERLAP} (the interval of a difference contains both the effect and its absence)",
-        f"{BUDGET} (the paper ties the effect to long training and the runs are shorter than its: "
-        "only a decision for the claim counts)",
+        f"{OVERLAP} (the interval of an effect contains the part's threshold)",
+        f"{AT_BOUND}: every run of both groups at the same bound, e.g. a success rate of 0",
         f"{TOO_FEW_SETTINGS} (the claim spans several settings and fewer were trained)"]),
-    NOT_TESTABLE: "the profile has no runs of the kind the claim needs",
-    VACUOUS: "a bound that holds but cannot fail where it was checked",
+    NOT_TESTABLE: "the table has no runs of the kind the claim needs, or no values of a metric it needs",
+    VACUOUS: "a check that holds but cannot fail where it was made",
     NOT_YET: "(not a verdict) the profile has the runs but the store does not yet",
 }
 
-#: The tests the parts use (stats.superiority, stats.no_gain, stats.equivalence).
-KINDS = {"greater": superiority, "no_gain": no_gain, "equivalent": equivalence}
-KIND_TEXT = {"greater": "{a} > {b}", "no_gain": "{a} no better than {b}", "equivalent": "{a} equivalent to {b}"}
+KIND_TEXT = {"greater": "{a} exceeds {b} by at least the threshold", "no_gain": "{a} no better than {b} by the threshold",
+             "equivalent": "{a} within the threshold of {b}"}
 
 
 def _rng(values) -> str:
@@ -66,11 +103,16 @@ def _rng(values) -> str:
     return f"{min(v):.3g}..{max(v):.3g}" if len(v) > 1 else f"{v[0]:.3g}"
 
 
+def threshold_text(metric: str, margin: float) -> str:
+    return f"ratio {math.exp(margin):.3g} (log {margin:.3g})" if METRICS[metric].log else f"{margin:.3g}"
+
+
 @dataclass
 class Part:
     """One pre-specified comparison: is group a <kind> than group b in `metric`? (kind
-    'greater', 'no_gain' or 'equivalent'; see fb_core.analysis.stats). `margin` is on the
-    metric's scale (of its logarithm with log=True); `rows_a` and `rows_b` are the runs."""
+    'greater', 'no_gain' or 'equivalent'; the rule is fb_core.analysis.decide). `margin`, the
+    smallest effect of interest on the metric's compared scale, defaults to the metric's
+    (decide.METRICS); `rows_a` and `rows_b` are the runs."""
 
     name: str  # "(a)", "(b)" ... as the claim's docstring names them
     what: str  # what the part claims, in words
@@ -80,61 +122,93 @@ class Part:
     b_label: str
     rows_a: list
     rows_b: list
-    margin: float = 0.0
-    log: bool = False
-    episodes: dict = field(default_factory=dict)  # label -> Wilson interval (success-like metrics)
+    margin: float | None = None
+
+    def __post_init__(self):
+        if self.margin is None:
+            self.margin = METRICS[self.metric].sesoi
 
     def values(self, rows):
         return [r.get(self.metric) for r in rows if isinstance(r.get(self.metric), (int, float))
                 and math.isfinite(r.get(self.metric))]
 
-    def decide(self, alpha_for: float, alpha_against: float) -> dict:
-        a, b = self.values(self.rows_a), self.values(self.rows_b)
-        w = welch(a, b, self.log, alpha_for)
-        outcome, reason = KINDS[self.kind](w, self.margin)
-        if outcome == FOR or alpha_against == alpha_for:
-            wa = w
-            out2 = outcome
-        else:
-            wa = welch(a, b, self.log, alpha_against)
-            out2, _ = KINDS[self.kind](wa, self.margin)
-        note = ""
-        if outcome != FOR:
-            if outcome == AGAINST and out2 != AGAINST:
-                note = f"; against at level {alpha_for:g} but not at {alpha_against:.2g} (Bonferroni over the parts)"
-            outcome, reason = (AGAINST, None) if out2 == AGAINST else (UNDECIDED, reason or (
-                TOO_FEW_SEEDS if min(w["n_a"], w["n_b"]) < 2 else OVERLAP))
-        scale = "log " if self.log else ""
-        text = (f"{self.name} {self.what}: {self.a_label} {w['mean_a']:.3g} (seeds {_rng(a)}, n={w['n_a']}) vs "
-                f"{self.b_label} {w['mean_b']:.3g} (seeds {_rng(b)}, n={w['n_b']}); ")
-        if math.isfinite(w["lower"]):
-            text += (f"{scale}difference {w['diff']:.3g}, {100 * (1 - 2 * alpha_for):.0f} % interval "
-                     f"[{w['lower']:.3g}, {w['upper']:.3g}]"
-                     + (f" (margin {self.margin:.3g})" if self.kind != "greater" or self.margin else "")
-                     + f", Welch t {w['t']:.3g}, df {w['df']:.2g}: {outcome}" + (f" ({reason}{note})" if reason else ""))
-        else:
-            text += f"no interval: {reason}"
+    def decide(self, power: bool = True) -> dict:
+        """The part's statistic and its outcome at level ALPHA before Holm's correction (see
+        `combine`), with the seeds per group a decision would need when it is undecided (unless
+        power=False: the simulations of the rules skip it)."""
+        s = compare(self.rows_a, self.rows_b, self.metric)
+        outcome, reason = decide(s, self.kind, self.margin)
+        p_for = p_against = math.nan
+        if math.isfinite(s["lower"]) and not s["at_bound"]:  # a part at the bound decides nothing
+            pf, pa = p_values(self.kind, s["diff"], s["se"], s["df"], self.margin)
+            p_for, p_against = float(pf), float(pa)
+        need = None
+        if power and outcome == UNDECIDED and reason == OVERLAP:
+            need = seeds_for_decision(self.kind, s["diff"], s["sd"], self.margin, s["paired"])
         return {"part": self.name, "what": self.what, "metric": self.metric, "test": self.kind,
                 "a": self.a_label, "b": self.b_label, "outcome": outcome, "reason": reason,
-                "margin": self.margin, "log_scale": self.log,
-                "statistic": {k: w[k] for k in ("n_a", "n_b", "mean_a", "mean_b", "diff", "se", "df", "t",
-                                                "p_greater", "p_less", "lower", "upper")},
-                "alpha_for": alpha_for, "alpha_against": alpha_against, "text": text}
+                "margin": self.margin, "log_scale": s["log"], "p_for": p_for, "p_against": p_against,
+                "seeds_needed": need, "statistic": {k: s.get(k) for k in (
+                    "n_a", "n_b", "mean_a", "mean_b", "diff", "se", "df", "t", "lower", "upper", "paired",
+                    "floored", "at_bound", "sd")},
+                "seeds_a": _rng(self.values(self.rows_a)), "seeds_b": _rng(self.values(self.rows_b))}
 
 
-def combine(parts: list, alpha: float = ALPHA) -> tuple:
-    """Decide every part (for at alpha, against at alpha / m) and combine: (verdict, reason,
-    decided parts). Holds when all parts are FOR; does not hold when some part is AGAINST;
-    else inconclusive with the reason of the first undecided part (too few seeds first)."""
-    m = max(len(parts), 1)
-    decided = [p.decide(alpha, alpha / m) for p in parts]
+def part_text(d: dict) -> str:
+    """One decided part in words: the groups, the effect and its interval against the
+    threshold, the outcome (and, undecided, the seeds a decision would need)."""
+    s = d["statistic"]
+    scale = "log " if d["log_scale"] else ""
+    text = (f"{d['part']} {d['what']}: {d['a']} {s['mean_a']:.3g} (seeds {d['seeds_a']}, n={s['n_a']}) vs "
+            f"{d['b']} {s['mean_b']:.3g} (seeds {d['seeds_b']}, n={s['n_b']}); ")
+    if s["lower"] is not None and math.isfinite(s["lower"]):
+        how = "paired by seed" if s["paired"] else "Welch"
+        text += (f"{scale}difference {s['diff']:.3g}, {100 * LEVEL:.0f} % interval [{s['lower']:.3g}, {s['upper']:.3g}] "
+                 f"({how}{', error floor binding' if s['floored'] else ''}), threshold "
+                 f"{threshold_text(d['metric'], d['margin'])}: {d['outcome']}")
+        if d.get("reason"):
+            text += f" ({d['reason']})"
+        if d.get("note"):
+            text += f" ({d['note']})"
+        if d["outcome"] == UNDECIDED and d.get("reason") == OVERLAP:
+            need = d.get("seeds_needed")
+            text += (f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and "
+                     "spread" if need else "; the effect sits at the threshold: no number of seeds up to 200 gives "
+                     "an 80 % chance of a decision")
+    else:
+        text += f"no interval: {d['reason']}"
+    return text
+
+
+def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
+    """Decide every part and combine: (verdict, reason, decided parts). Holds when all parts
+    are for; does not hold when Holm's step-down procedure over the parts' against-p-values
+    rejects some part at family level alpha; vacuous when every part is for or at the metric's
+    bound and the parts at the bound are equivalences; else inconclusive with the reason
+    (too few seeds first, then not informative, then intervals overlap)."""
+    decided = [p.decide(power) for p in parts]
+    pa = np.array([d["p_against"] if math.isfinite(d["p_against"]) else 1.0 for d in decided])
+    rejected = holm(pa, alpha) if len(pa) else np.zeros(0, dtype=bool)
+    for d, rej in zip(decided, rejected):
+        if d["outcome"] == AGAINST and not rej:
+            d["outcome"], d["reason"] = UNDECIDED, OVERLAP
+            d["note"] = f"against at level {alpha:g} alone, not after Holm's correction over {len(decided)} parts"
+        elif rej:
+            d["outcome"], d["reason"] = AGAINST, None
+        d["text"] = part_text(d)
     outs = [d["outcome"] for d in decided]
-    if all(o == FOR for o in outs):
+    if decided and all(o == FOR for o in outs):
         return HOLDS, None, decided
     if any(o == AGAINST for o in outs):
         return FAILS, None, decided
     reasons = [d["reason"] for d in decided if d["outcome"] == UNDECIDED]
-    return INCONCLUSIVE, (TOO_FEW_SEEDS if TOO_FEW_SEEDS in reasons else OVERLAP), decided
+    if decided and all(d["outcome"] == FOR or (d["reason"] == AT_BOUND and d["test"] == "equivalent")
+                       for d in decided):
+        return VACUOUS, None, decided
+    for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP):
+        if r in reasons:
+            return INCONCLUSIVE, r, decided
+    return INCONCLUSIVE, OVERLAP, decided
 
 
 def failed_parts(decided: list) -> str:

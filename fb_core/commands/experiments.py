@@ -70,8 +70,16 @@ def register(sub) -> None:
     c.add_argument("--export-results", metavar="FILE.csv",
                    help="also write the store's per-run results table (one row per run) to FILE.csv")
     c.add_argument("--results", metavar="FILE.csv",
-                   help="judge claims 4-13 from this results table alone (no store, no training); columns: "
-                        "env, obs, k, gamma, d, seed, steps and the summary metrics (see --export-results)")
+                   help="judge claims 4-13 from this results table alone (no store, no training); required columns: "
+                        "env, obs, k, gamma, d, seed, steps; then any of the summary metrics (a claim whose metric "
+                        "has no values is 'not testable'); a 'claim' column (as --export-results writes) judges "
+                        "each claim on its own rows")
+    c.add_argument("--write-golden", action="store_true",
+                   help="rewrite results/verdicts.json: the verdicts every committed bundle gets under today's rules "
+                        "(commit it with the rule change that moved them)")
+    c.add_argument("--check-golden", action="store_true",
+                   help="compare results/verdicts.json with today's verdicts of the committed bundles; exit 1 if "
+                        "they differ")
     c.set_defaults(func=claims_cmd)
 
 
@@ -217,6 +225,19 @@ def claims_cmd(args) -> int:
     from fb_core.analysis.tables import export_results, read_results
     from fb_core.experiments import get_profile
 
+    if args.write_golden or args.check_golden:
+        from fb_core.analysis.golden import GOLDEN, golden_differences, write_golden
+
+        if args.write_golden:
+            rec = write_golden()
+            print(f"wrote {GOLDEN.name}: rules version {rec['rules_version']}, hash {rec['rules_hash']}, "
+                  f"{len(rec['bundles'])} bundle(s)")
+            return 0
+        diffs = golden_differences()
+        for d in diffs:
+            print(d)
+        print(f"{GOLDEN.name}: " + ("up to date" if not diffs else f"{len(diffs)} difference(s)"))
+        return 1 if diffs else 0
     if args.results:
         if args.export_results:
             raise UsageError("invalid option --export-results: it exports a store's table; with --results the "
@@ -224,7 +245,7 @@ def claims_cmd(args) -> int:
         from fb_core.experiments.profiles import PROFILES
 
         profile = get_profile(validate.choice("profile", args.profile, PROFILES)) if args.profile else None
-        rows = judge_results(read_results(args.results), profile, name=str(args.results))
+        rows = judge_results(read_results(args.results), profile, name=Path(args.results).name)
     else:
         if not args.profile:
             raise UsageError("missing --profile: choose 'reduced', 'extended' or 'full' (or give --results FILE.csv)")

@@ -229,9 +229,11 @@ EXTENDED = Profile(
               "(1) every paper k on the default Four-Rooms slice, three seeds: where the best k lies "
               "(claims 6, 10); (2) k 1, 10 and 50 on Maze, three seeds: whether the best k moves "
               "with the map's scale (the paper does not give its maps' sizes)"),
-        Study("k_x_d", (), REDUCED_SEEDS, (7,),
-              "(5) d 25 and 400 at k 1 and 10 did not fit: 12 runs at 20k updates (more at d 400) "
-              "would add about an hour; claim 7 keeps the reduced profile's points"),
+        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)), REDUCED_SEEDS, (7, 10),
+              "(5) d 25 at k 1, 10 and 50, three seeds: a second (gamma, d) slice with k below, in and "
+              "above [5, 10], which claim 10 ('across moderate gamma and d') needs to be decidable, and a "
+              "second d at k = 1 for claim 7 (d 25 against study k's 50; the paper goes to 400, which did "
+              "not fit: d 400 costs several times d 50 per update)"),
         Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
                             {"k": 1, "gamma": 0.995, "d": 50}),
               REDUCED_SEEDS, (5, 8, 11),
@@ -263,7 +265,8 @@ EXTENDED = Profile(
         "checkpoint_interval": "every 2500 updates",
         "seeds": "3 seeds for every point (t_0.975 = 4.3 at 2 degrees of freedom) instead of 5",
         "k values": "every paper k (1, 3, 5, 10, 20, 50) on Four-Rooms; 1, 10, 50 on Maze",
-        "d values": "50 only (the d points of the ladder's order did not fit)",
+        "d values": "50, and 25 at k 1, 10 and 50 (claim 10's second slice, claim 7's second d); 100 to 400 "
+                    "did not fit",
         "gamma values": "0.95, 0.995 (horizon match of k = 10) and 0.999",
         "environments": "Four-Rooms, Maze (three k) and Large-Maze (coverage at equal base steps)",
         "image runs": "none: beyond the 2-core budget (see the pixels study)",

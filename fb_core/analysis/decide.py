@@ -1,0 +1,409 @@
+"""The decision rule of every continuous claim's part, its power and its operating
+characteristic: one place, vectorised over repetitions, so that the verdicts on the page and
+the simulations that check them run the same code.
+
+The rule (written down before any number of the new rules was seen; RULES_VERSION in
+fb_core.analysis.verdicts):
+
+- **Unit.** The seed. A group is the runs of one training point, one value per seed. The
+  evaluation task set is fixed (the trainer's ``eval_episodes`` = 50 (start, goal) pairs drawn
+  from ``eval_seed`` 12345, the same for every run), so the only independent replication is
+  the seed.
+- **Unpaired, and why.** Runs of the same seed share their random streams (network
+  initialisation, exploration noise, replay sampling are all derived from the seed alone), so
+  a pairing by seed is possible. It helps only if the seed's effect carries over from one
+  training point to another: a different k or gamma changes every trajectory from the first
+  step on, so only the initial weights stay shared. The committed runs show no such carry-over:
+  the within-seed correlation between two training points, pooled over every pair of points
+  that share their seeds (``seed_pairing_correlation``, computed on the claims page), is near
+  zero. A paired test would then halve the degrees of freedom (1 instead of about 2 with two
+  seeds, 2 instead of about 4 with three) for no gain in precision, so every comparison is
+  unpaired: Welch's t on the two groups' seeds (``PAIRED = False``; the paired path is kept,
+  and tested against scipy, for a rules version that decides otherwise).
+- **A floor on the standard error.** A run's value is itself measured with error: a success
+  rate over E evaluation episodes has a binomial error, coverage counts whole cells, the
+  diagnostics are computed on a 512-transition sample. Identical seeds therefore do not mean
+  certainty: every per-run variance is at least the metric's measurement variance
+  (``Metric.floor_var``), so the standard error of a difference is at least that of the
+  evaluation itself. k = 10 at 0.22 x 3 seeds against k = 50 at 0.20 x 3 is then a 0.02 gap
+  with a standard error of about 0.05, undecided.
+- **One smallest effect of interest, used on both sides.** Each part has a threshold Delta on
+  its scale (``Metric.sesoi``: 0.10 of success rate, 0.10 of coverage, 0.05 of normalised
+  entropy, a factor 1.25 for Bellman errors and stable ranks). With the 95 % interval
+  [lower, upper] of the effect theta (two-sided; each bound is a one-sided 2.5 % test):
+
+  ==============  =======================  =========================  ====================
+  kind            the part says            for (holds)                against
+  ==============  =======================  =========================  ====================
+  greater         theta >= Delta           lower > Delta              upper < Delta
+  no_gain         theta < Delta            upper < Delta              lower > Delta
+  equivalent      abs(theta) < Delta       -Delta < lower, upper <    lower > Delta or
+                                           Delta                      upper < -Delta
+  ==============  =======================  =========================  ====================
+
+  Otherwise the part is undecided. The for and against regions of theta touch only at the
+  threshold, so as seeds grow every true effect converges to one decision and none flips
+  between the two; a flat trend (theta = 0) is "against" a part that says "greater", and a
+  gain smaller than Delta is against it too (an effect too small to be the one the claim is
+  about).
+- **At a bound.** When every run of both groups sits at the same bound of the metric (a
+  success rate of 0 everywhere, coverage 1 everywhere), the part is *not informative*: the
+  metric cannot show a difference there, whatever the claim.
+- **Combination** (fb_core.analysis.verdicts.combine): a claim holds when every part is for
+  (intersection-union test, level 2.5 % without correction); it does not hold when some part
+  is against after Holm's step-down correction over its parts (level 2.5 % for the family);
+  otherwise it is inconclusive, with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+LEVEL = 0.95  # every interval on the claims page and the figure pages: two-sided 95 %
+ALPHA = (1.0 - LEVEL) / 2.0  # each one-sided decision: 2.5 %
+FOR, AGAINST, UNDECIDED = "for", "against", "undecided"
+TOO_FEW_SEEDS, OVERLAP, AT_BOUND = "too few seeds", "intervals overlap", "not informative (both groups at the metric's bound)"
+KINDS = ("greater", "no_gain", "equivalent")
+PAIRED = False  # compare two groups paired by seed (module doc: unpaired, and why)
+POWER_TARGET = 0.8  # "seeds for an 80 % chance of a decision"
+POWER_MAX_SEEDS = 200
+
+
+@dataclass(frozen=True)
+class Metric:
+    """How one summary metric is compared: its scale, bounds, threshold and measurement floor."""
+
+    name: str
+    log: bool  # compared as ratios: the effect is log(a) - log(b)
+    low: float | None  # the metric's lower bound (None: unbounded)
+    high: float | None  # the metric's upper bound
+    sesoi: float  # the smallest effect of interest, on the compared scale (log scale when log)
+    floor_sd: float  # per-run measurement standard deviation on the compared scale (non-binomial metrics)
+    binomial: bool = False  # a rate over the run's evaluation episodes: binomial floor instead of floor_sd
+    why: str = ""
+
+    def floor_var(self, value: float, row: dict | None = None) -> float:
+        """The per-run measurement variance of one run's value, on the compared scale."""
+        if self.binomial:
+            episodes = int((row or {}).get("eval_episodes") or DEFAULT_EPISODES)
+            x = round(float(value) * episodes)
+            p = (x + 2.0) / (episodes + 4.0)  # Agresti-Coull: never 0 at a rate of 0 or 1
+            return p * (1.0 - p) / (episodes + 4.0)
+        if self.name == "coverage" and row and row.get("env"):
+            return (1.0 / _free_cells(row["env"])) ** 2  # one free cell
+        return self.floor_sd ** 2
+
+
+DEFAULT_EPISODES = 50  # the paper's evaluation episodes, assumed where a table does not say
+
+
+def _free_cells(env: str) -> int:
+    from fb_core.maps import free_cells
+
+    return int(len(free_cells(env)))
+
+
+_RATE = ("a success rate over the run's evaluation episodes (reward 1 at the goal, the episode ends "
+         "there, so the return is the success rate): 0.10 is 5 of 50 episodes, about 1.4 binomial standard "
+         "errors of one run's rate at 0.5, so a smaller difference cannot be resolved run by run; the paper's "
+         "return bars differ by tenths")
+METRICS: dict[str, Metric] = {m.name: m for m in (
+    Metric("episodic_return", False, 0.0, 1.0, 0.10, 0.0, True, _RATE),
+    Metric("success_rate", False, 0.0, 1.0, 0.10, 0.0, True, _RATE),
+    Metric("coverage", False, 0.0, 1.0, 0.10, 0.0, False,
+           "the share of a maze's free cells visited: 'not much affected' is a difference below a tenth of "
+           "the maze, about one of Large-Maze's corridors; the per-run floor is one cell"),
+    Metric("bellman_error", True, 0.0, None, math.log(1.25), 0.01, False,
+           "a ratio: the paper's Bellman figures show several-fold effects, so a change below a quarter is "
+           "'no change' at the scale it draws; computed on 512 replay transitions, floor 1 % per run"),
+    Metric("normalized_bellman_error", True, 0.0, None, math.log(1.25), 0.01, False,
+           "as the Bellman error"),
+    Metric("stable_rank", True, 1.0, None, math.log(1.25), 0.01, False,
+           "a ratio (stable rank >= 1, rank one at the bound): a change below a quarter is not the "
+           "collapse or spread the spectral figures show; floor 1 % per run"),
+    Metric("spectral_entropy", False, 0.0, 1.0, 0.05, 0.01, False,
+           "normalised entropy in [0, 1]: 0.05 is a twentieth of its range; floor 0.01 per run"),
+)}
+
+
+def metric(name: str) -> Metric:
+    return METRICS[name]
+
+
+# ----------------------------------------------------------------------------- statistics
+def _t(q, df):
+    return stats.t.ppf(q, df)
+
+
+def compare_arrays(xa: np.ndarray, xb: np.ndarray, fa: np.ndarray, fb: np.ndarray, paired: bool,
+                   alpha: float = ALPHA) -> dict:
+    """Vectorised over leading axes: xa (..., n_a), xb (..., n_b) values on the compared scale,
+    fa, fb their per-run floor variances (same shapes). Paired: n_a == n_b, seed-aligned.
+    Returns arrays: diff, se, df, lower, upper (the 1 - 2 alpha interval), var_a, var_b (the
+    per-run variances used: observed, floored), floored (the floor was binding)."""
+    xa, xb, fa, fb = (np.asarray(v, dtype=float) for v in (xa, xb, fa, fb))
+    na, nb = xa.shape[-1], xb.shape[-1]
+    diff = xa.mean(-1) - xb.mean(-1)
+    if paired:
+        d = xa - xb  # (..., n)
+        obs = d.var(-1, ddof=1)
+        flo = (fa + fb).mean(-1)
+        var = np.maximum(obs, flo)
+        se = np.sqrt(var / na)
+        df = np.full(diff.shape, na - 1.0)
+        va = vb = var / 2.0
+        floored = flo > obs
+    else:
+        oa, ob = xa.var(-1, ddof=1), xb.var(-1, ddof=1)
+        va, vb = np.maximum(oa, fa.mean(-1)), np.maximum(ob, fb.mean(-1))
+        floored = (fa.mean(-1) > oa) | (fb.mean(-1) > ob)
+        se = np.sqrt(va / na + vb / nb)
+        df = (va / na + vb / nb) ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
+    q = _t(1.0 - alpha, df)
+    return {"diff": diff, "se": se, "df": df, "lower": diff - q * se, "upper": diff + q * se,
+            "var_a": va, "var_b": vb, "floored": floored}
+
+
+def region(kind: str, lower, upper, margin: float):
+    """Outcome arrays ('for' / 'against' / 'undecided') of the decision regions (module doc)."""
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if kind == "greater":
+        f, a = lower > margin, upper < margin
+    elif kind == "no_gain":
+        f, a = upper < margin, lower > margin
+    elif kind == "equivalent":
+        f, a = (lower > -margin) & (upper < margin), (lower > margin) | (upper < -margin)
+    else:
+        raise ValueError(f"unknown kind {kind!r}: choose from {', '.join(KINDS)}")
+    return np.where(f, FOR, np.where(a, AGAINST, UNDECIDED))
+
+
+def p_values(kind: str, diff, se, df, margin: float) -> tuple:
+    """(p_for, p_against): the one-sided p-values whose rejection at alpha is the interval
+    rule of `region` (p_for < alpha <=> for; p_against < alpha <=> against), for Holm."""
+    diff, se, df = (np.asarray(v, dtype=float) for v in (diff, se, df))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = (diff - margin) / se  # > 0: above the threshold
+        lo = (diff + margin) / se
+    if kind == "greater":
+        return stats.t.sf(up, df), stats.t.cdf(up, df)
+    if kind == "no_gain":
+        return stats.t.cdf(up, df), stats.t.sf(up, df)
+    return np.maximum(stats.t.cdf(up, df), stats.t.sf(lo, df)), np.minimum(stats.t.sf(up, df), stats.t.cdf(lo, df))
+
+
+def holm(p: np.ndarray, alpha: float = ALPHA) -> np.ndarray:
+    """Holm's step-down rejections along the last axis: p (..., m) -> bool (..., m)."""
+    p = np.asarray(p, dtype=float)
+    m = p.shape[-1]
+    order = np.argsort(p, axis=-1)
+    ps = np.take_along_axis(p, order, -1)
+    ok = ps < alpha / (m - np.arange(m))  # (..., m)
+    keep = np.cumprod(ok, axis=-1).astype(bool)  # stop at the first non-rejection
+    out = np.zeros_like(keep)
+    np.put_along_axis(out, order, keep, -1)
+    return out
+
+
+# --------------------------------------------------------------------------- one comparison
+def _finite_pairs(rows, name, log):
+    vals, seeds, floors = [], [], []
+    m = METRICS.get(name)
+    for r in rows:
+        v = r.get(name)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            continue
+        if log and v <= 0:
+            continue
+        vals.append(float(v))
+        seeds.append(r.get("seed"))
+        floors.append(m.floor_var(v, r) if m else 0.0)
+    return vals, seeds, floors
+
+
+def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None = None) -> dict:
+    """One comparison of two groups of runs in metric `name` (its scale and floor from
+    METRICS): Welch's t, or (paired=True, default PAIRED) paired by seed when both groups have
+    the same distinct seeds.
+    Returns n_a, n_b, mean_a, mean_b (raw scale), diff, se, df, lower, upper (compared scale),
+    paired, floored, at_bound, var_a, var_b, sd (per-seed spread of the effect: the paired
+    differences' standard deviation, or the pooled one)."""
+    m = METRICS[name]
+    va, sa, fa = _finite_pairs(rows_a, name, m.log)
+    vb, sb, fb = _finite_pairs(rows_b, name, m.log)
+    out = {"n_a": len(va), "n_b": len(vb), "mean_a": float(np.mean(va)) if va else math.nan,
+           "mean_b": float(np.mean(vb)) if vb else math.nan, "diff": math.nan, "se": math.nan, "df": math.nan,
+           "t": math.nan, "lower": math.nan, "upper": math.nan, "paired": False, "floored": False,
+           "at_bound": False, "sd": math.nan, "log": m.log}
+    bound = [b for b in (m.low, m.high) if b is not None]
+    out["at_bound"] = bool(va and vb and any(all(abs(x - b) <= 1e-9 for x in va + vb) for b in bound))
+    tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
+    if va and vb:
+        out["diff"] = float(np.mean(tx(va)) - np.mean(tx(vb)))
+    if len(va) < 2 or len(vb) < 2:
+        return out
+    paired = (PAIRED if paired is None else paired) and (None not in sa and sorted(sa) == sorted(sb)
+                                                          and len(set(sa)) == len(sa))
+    if paired:
+        ia, ib = np.argsort(sa), np.argsort(sb)
+        xa, xb = tx(np.asarray(va)[ia]), tx(np.asarray(vb)[ib])
+        ffa, ffb = np.asarray(fa)[ia], np.asarray(fb)[ib]
+    else:
+        xa, xb, ffa, ffb = tx(np.asarray(va)), tx(np.asarray(vb)), np.asarray(fa), np.asarray(fb)
+    r = compare_arrays(xa, xb, ffa, ffb, paired, alpha)
+    n = len(va)
+    sd = math.sqrt(2.0 * float(r["var_a"])) if paired else math.sqrt((float(r["var_a"]) + float(r["var_b"])) / 2.0)
+    out.update(diff=float(r["diff"]), se=float(r["se"]), df=float(r["df"]),
+               t=float(r["diff"] / r["se"]) if r["se"] > 0 else math.nan, lower=float(r["lower"]),
+               upper=float(r["upper"]), paired=bool(paired), floored=bool(r["floored"]), sd=sd,
+               var_a=float(r["var_a"]), var_b=float(r["var_b"]), n=n)
+    return out
+
+
+def decide(stat: dict, kind: str, margin: float) -> tuple:
+    """(outcome, reason) of one comparison at level ALPHA (before Holm's correction)."""
+    if stat["at_bound"]:
+        return UNDECIDED, AT_BOUND
+    if not math.isfinite(stat["lower"]):
+        return UNDECIDED, TOO_FEW_SEEDS
+    out = str(region(kind, stat["lower"], stat["upper"], margin))
+    return out, (OVERLAP if out == UNDECIDED else None)
+
+
+# --------------------------------------------------------------------------------- power
+def decision_probability(kind: str, effect: float, sd: float, margin: float, n: int, paired: bool | None = None,
+                         alpha: float = ALPHA, nodes: int = 400) -> float:
+    """P(the part is decided, for or against) with n seeds per group, a true effect `effect`
+    and a per-seed spread `sd` of the effect (the paired differences' sd; for unpaired groups
+    the per-group sd), under the normal model the t interval assumes: the estimate is
+    N(effect, se^2) and, independently, the estimated se is se * sqrt(chi2_df / df); the
+    probability is averaged over `nodes` quantiles of that chi-square (exact up to the
+    quadrature; checked against simulation of the rule in the tests)."""
+    if n < 2 or not math.isfinite(sd) or sd <= 0:
+        return math.nan
+    paired = PAIRED if paired is None else paired
+    if paired:  # the paired differences' variance: sd^2 chi2_{n-1} / (n - 1)
+        se = sd / math.sqrt(n)
+        df = n - 1.0
+        u = np.sqrt(stats.chi2.ppf((np.arange(nodes) + 0.5) / nodes, df) / df)  # estimated se / true se
+        h = float(_t(1.0 - alpha, df)) * u  # half width of the interval in units of the true se
+    else:  # Welch: two independent sample variances, each sd^2 chi2_{n-1} / (n - 1), and its own df
+        se = sd * math.sqrt(2.0 / n)
+        k = int(math.sqrt(nodes * 10))
+        v = stats.chi2.ppf((np.arange(k) + 0.5) / k, n - 1.0) / (n - 1.0)  # s^2 / sd^2 of one group
+        va, vb = np.meshgrid(v, v)
+        u = np.sqrt((va + vb) / 2.0).ravel()
+        dfw = ((va + vb) ** 2 / ((va ** 2 + vb ** 2) / (n - 1.0))).ravel()
+        h = _t(1.0 - alpha, dfw) * u
+    a, m = effect / se, margin / se
+    cdf = stats.norm.cdf
+    if kind in ("greater", "no_gain"):  # decided when the interval excludes the threshold
+        p = cdf(a - m - h) + cdf(m - a - h)
+    else:  # for: inside (-m, m); against: wholly above m or below -m
+        p_for = np.clip(cdf(m - h - a) - cdf(-m + h - a), 0.0, None)
+        p = p_for + cdf(a - m - h) + cdf(-m - a - h)
+    return float(np.clip(p, 0.0, 1.0).mean())
+
+
+def seeds_for_decision(kind: str, effect: float, sd: float, margin: float, paired: bool | None = None,
+                       target: float = POWER_TARGET, alpha: float = ALPHA) -> int | None:
+    """The fewest seeds per group giving a `target` chance of a decision at this effect and
+    spread; None if more than POWER_MAX_SEEDS (the effect sits at the threshold)."""
+    if not (math.isfinite(effect) and math.isfinite(sd)):
+        return None
+
+    def ok(n):
+        p = decision_probability(kind, effect, sd, margin, n, paired, alpha)
+        return math.isfinite(p) and p >= target
+
+    if not ok(POWER_MAX_SEEDS):
+        return None
+    lo, hi = 1, POWER_MAX_SEEDS  # the chance of a decision grows with n: bisect for the first n that reaches it
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+# ------------------------------------------------------------------ operating characteristic
+def operating_characteristic(kind: str, margin: float, sd: float, effects, seeds=(3, 5, 10), parts: int = 1,
+                             floor_var: float = 0.0, reps: int = 4000, seed: int = 0) -> list[dict]:
+    """P(holds), P(does not hold), P(inconclusive) of a claim of `parts` parts of one kind,
+    each with the same true effect, against the true effect, by simulation of the rule itself
+    (compare_arrays, region, p_values, holm): per seed the two groups' values ~ N(effect, sd^2)
+    and N(0, sd^2), compared as the rule compares them (PAIRED), with a per-run floor variance
+    `floor_var`. One row per (seeds, effect)."""
+    rng = np.random.default_rng(seed)
+    effects = np.asarray(list(effects), dtype=float)
+    out = []
+    for n in seeds:
+        shape = (effects.size, reps, parts, n)
+        if PAIRED:  # (E, reps, parts, n) per-seed differences; b = 0
+            a, b = effects[:, None, None, None] + sd * rng.standard_normal(shape), np.zeros(shape)
+        else:  # two independent groups of n seeds
+            a = effects[:, None, None, None] + sd * rng.standard_normal(shape)
+            b = sd * rng.standard_normal(shape)
+        fl = np.full(shape, floor_var)
+        r = compare_arrays(a, b, fl, fl, PAIRED)
+        outc = region(kind, r["lower"], r["upper"], margin)  # (E, reps, parts)
+        holds = (outc == FOR).all(-1)
+        pf, pa = p_values(kind, r["diff"], r["se"], r["df"], margin)
+        fails = holm(pa).any(-1) & ~holds
+        for i, e in enumerate(effects):
+            ph, pfl = float(holds[i].mean()), float(fails[i].mean())
+            out.append({"seeds": int(n), "effect": float(e), "holds": ph, "fails": pfl,
+                        "inconclusive": 1.0 - ph - pfl})
+    return out
+
+
+WHY_T = (
+    "Why Student's t over seeds and not a permutation test, a bootstrap or rliable's probability of improvement: "
+    "with n seeds per group a permutation test has at most C(2n, n) arrangements (2^n sign flips paired), so its "
+    "smallest one-sided p is 1/20 at n = 3 unpaired and 1/8 paired, never below 2.5 %: it can never decide anything "
+    "at these sizes. A bootstrap over 2 to 5 seeds resamples from 2 to 5 values: its intervals are too narrow (they "
+    "ignore the sampling variance of the spread) and undercover. rliable's stratified bootstrap was designed for "
+    "many tasks x a few seeds; on one task it inherits the bootstrap's problem. The t interval is exact for normal "
+    "seeds and its quantiles are wide at few degrees of freedom "
+    f"({stats.t.ppf(1 - ALPHA, 2):.1f} at two, {stats.t.ppf(1 - ALPHA, 4):.1f} at four): the honest price of few "
+    "seeds, large effects decided and small ones left undecided."
+)
+
+
+def seed_pairing_correlation(rows: list, metrics=None) -> list[dict]:
+    """The within-seed correlation between two training points that share their seeds, pooled
+    over every such pair of points (same env and obs) of a runs table: per metric, the values of
+    each point centred on its mean (log scale for the ratio metrics), then
+    sum(a_s b_s) / sqrt(sum a_s^2 sum b_s^2) over all pairs and seeds. Near zero, pairing by seed
+    would gain nothing (module doc)."""
+    import itertools
+
+    groups = {}
+    for r in rows:
+        key = (r["env"], r["obs"], r["k"], r["gamma"], r["d"], r["steps"])
+        groups.setdefault(key, {})[r["seed"]] = r
+    out = []
+    for name in metrics or [m for m in METRICS if m != "success_rate"]:
+        m = METRICS[name]
+        num = da = db = 0.0
+        pairs = 0
+        for (ka, a), (kb, b) in itertools.combinations(sorted(groups.items(), key=lambda x: str(x[0])), 2):
+            if ka[:2] != kb[:2]:
+                continue
+            common = sorted(set(a) & set(b))
+            xa = np.array([a[s].get(name) for s in common], dtype=float)
+            xb = np.array([b[s].get(name) for s in common], dtype=float)
+            ok = np.isfinite(xa) & np.isfinite(xb) & ((xa > 0) & (xb > 0) if m.log else True)
+            xa, xb = xa[ok], xb[ok]
+            if xa.size < 2:
+                continue
+            if m.log:
+                xa, xb = np.log(xa), np.log(xb)
+            xa, xb = xa - xa.mean(), xb - xb.mean()
+            num, da, db, pairs = num + float(xa @ xb), da + float(xa @ xa), db + float(xb @ xb), pairs + 1
+        if pairs and da > 0 and db > 0:
+            out.append({"metric": name, "pairs of points": pairs, "correlation": num / math.sqrt(da * db)})
+    return out
