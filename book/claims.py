@@ -24,6 +24,7 @@ profile = "reduced"
 # %%
 from IPython.display import HTML, display
 
+from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
 from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_numbers_html, complete_profiles, glance_html,
@@ -53,6 +54,18 @@ display(HTML(glance_html(by_profile, CLAIMS)))
 
 # %%
 display(HTML(budget_html(profile, others)))
+
+# %% [markdown]
+# The unit of analysis is the seed: every interval is over the seeds of a group, and the
+# evaluation tasks are the same for every run, so they are not a source of replication:
+
+# %%
+from fb_core.train.config import make_config
+
+cfg = make_config(profile)
+show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal) tasks, drawn once from the "
+          f"evaluation seed {cfg.eval_seed}; a run's success rate over them has a binomial error, which sets the "
+          "floor of every standard error of a success rate (the identical-seeds case is not certainty).")
 
 # %% [markdown]
 # ## What a verdict means
@@ -107,6 +120,18 @@ show_table(oc_summary(curves), caption="claims 5, 6 and 13: the chance of each v
 
 # %%
 display(HTML(thresholds_html()))
+
+# %% [markdown]
+# The comparisons are unpaired (Welch's t), although runs of one seed share their random
+# streams: pairing by seed gains precision only if a seed's effect carries over from one
+# training point to another. The within-seed correlation between two training points, pooled
+# over every pair of points that share their seeds, measured on the runs of this page:
+
+# %%
+from fb_core.analysis.decide import seed_pairing_correlation
+
+show_table([{"rung": n, **c} for n in [profile, *others] for c in seed_pairing_correlation(runs_table(None, n))],
+           caption="pooled within-seed correlation between training points (0: pairing by seed gains nothing)")
 display(HTML(rules_html()))
 
 # %% [markdown]
@@ -117,7 +142,6 @@ display(HTML(rules_html()))
 # makes the claims that need the others "not testable").
 
 # %%
-from fb_core.analysis import runs_table
 from fb_core.booktools import provenance
 
 # the runs of every column: the footer names each results bundle they were imported from

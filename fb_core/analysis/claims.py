@@ -230,8 +230,7 @@ def claim6(c: Ctx) -> dict:
 
 def claim7(c: Ctx) -> dict:
     """At k = 1 and the default gamma, smallest d trained against the largest: (a) "no gain":
-    return at the largest d exceeds return at the smallest by less than the threshold
-    (no_gain), and (b) the absolute Bellman error is higher at the largest d by at least the
+    return at the largest d exceeds return at the smallest by less than the threshold, and (b) the absolute Bellman error is higher at the largest d by at least the
     threshold (a ratio)."""
     rows = _sel(c.state, k=1, gamma=float(c.fd["gamma"]))
     ds = sorted({r["d"] for r in rows})
@@ -267,8 +266,8 @@ def claim8(c: Ctx) -> dict:
 
 def claim9(c: Ctx) -> dict:
     """Pre-specified: on the default slice, k = 10 (the default) against k = 1: (a) the
-    absolute Bellman error does not rise by the threshold or more (no_gain of the ratio
-    BE_10 / BE_1) and (b) the normalised one falls by at least the threshold (a ratio)."""
+    absolute Bellman error does not rise by the threshold or more (the ratio of the error at
+    k = 10 to the error at k = 1 stays below the threshold ratio) and (b) the normalised one falls by at least the threshold (a ratio)."""
     k0 = c.fd["k"]
     k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
     if not k1 or not kd:
@@ -280,14 +279,14 @@ def claim9(c: Ctx) -> dict:
 
 
 def claim10(c: Ctx) -> dict:
-    """"Around 5 to 10" is the interval REGION = [5, 10] of k. A (gamma, d) slice qualifies when
+    """"Around 5 to 10" is the closed interval [5, 10] of k. A (gamma, d) slice qualifies when
     it has a k in the region and trained k below and above it; its in-region k is pre-specified
     (the paper's default 10 if trained, else the largest in-region k). Per qualifying slice:
     the in-region k's return exceeds (1) the smallest k's and (2) the largest k's by at least
     the threshold, and (3...) every other k outside the region is no better than the in-region
-    k by the threshold (no_gain). All parts of all slices are one family: Holm's correction
+    k by the threshold. All parts of all slices are one family: Holm's correction
     over them decides "does not hold". The claim is "across moderate gamma and d": it holds
-    when every part is for on at least MIN_SLICES slices; with fewer the best it can be is
+    when every part is for on at least two slices; with fewer the best it can be is
     "inconclusive (too few settings)", while one slice against it is enough to refute it."""
     parts, slices = [], []
     for (g, d), rows in sorted(c.slices().items()):
@@ -318,7 +317,8 @@ def claim10(c: Ctx) -> dict:
 
 def claim11(c: Ctx) -> dict:
     """Every pair of trained (gamma, k) groups at the same d whose effective horizons agree
-    within HORIZON_TOLERANCE, one with larger k and lower gamma than the other: the one with
+    within 10 % (the paper plots return against the horizon on a log scale, where 10 % is a small
+    step), one with larger k and lower gamma than the other: the one with
     the larger k has the greater return, by at least the threshold. Every matched pair is a
     part (none is chosen after the fact); pairs whose high-gamma side has k = 1 are listed but,
     where a pair without k = 1 exists, only those decide, since against k = 1 the comparison
@@ -373,7 +373,7 @@ def claim13(c: Ctx) -> dict:
     visits every cell (coverage 1), the part cannot fail: "vacuous". The reduced rung compares
     at equal gradient updates, the paper's protocol ("one interaction in the k-repeat
     environment per training step"), under which k = 1 sees a k-th of the base steps of k; the
-    extended rung's coverage study compares at EQUAL BASE STEPS (about 20k per run); the
+    extended rung's coverage study compares at equal base steps (about 20k per run); the
     budget's base steps per k show which."""
     k0 = c.fd["k"]
     parts = []

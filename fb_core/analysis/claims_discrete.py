@@ -50,7 +50,7 @@ def _falls(ks, v) -> tuple:
 
 
 def claim1(rows, gamma_default: float = 0.95) -> dict:
-    """Judged at the paper's gamma (`gamma_default`, 0.95): holds when both the stable rank and
+    """Judged at the paper's gamma (0.95): holds when both the stable rank and
     the normalised spectral entropy fall with k (lower at the largest k than at k = 1, and a
     negative Spearman rho over k; monotonicity is reported, not required); does not hold when
     either does not. The other gammas (the book's additions) are reported per series in
@@ -93,9 +93,10 @@ def _entropy_at_rank(sweep, rank: float) -> float:
 
 def claim2(rows, gamma_default: float = 0.95) -> dict:
     """Three parts, each reported: (a) at k = 1 both metrics fall monotonically with gamma;
-    (b) near rank-one collapse: the stable rank at the largest gamma is below NEAR_RANK_ONE;
+    (b) near rank-one collapse: the stable rank at the largest gamma is below 1.1 (every
+    direction but the first together carries less than a tenth of the first one's energy);
     (c) "controlled decay with higher entropy", judged at matched effective rank: at every k of
-    the k sweep (at `gamma_default`) whose stable rank lies within the range the gamma sweep at
+    the k sweep (at the paper's gamma, 0.95) whose stable rank lies within the range the gamma sweep at
     k = 1 spans, the k sweep's entropy is higher than the gamma sweep's at the same stable rank
     (interpolated in log stable rank). Comparing against the collapsed end of the gamma sweep
     would be unfair (it cannot fail); matching the rank compares the two decays where they

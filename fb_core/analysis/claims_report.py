@@ -218,8 +218,8 @@ def oc_curves(verdicts: list, seeds=(3, 5, 10), reps: int = 2000) -> list[dict]:
         p = parts[0]
         m, sd = p["margin"], p["statistic"]["sd"]
         grid = effect_grid(p["test"])
-        title = (f"claim {v['claim']}: {p['part']} {p['what']} ({p['test']}, {len(v['parts'])} part"
-                 f"{'s' if len(v['parts']) > 1 else ''}, spread {sd:.2g})")
+        title = (f"claim {v['claim']}: {p['a']} vs {p['b']}\n{p['test']}, {len(v['parts'])} part"
+                 f"{'s' if len(v['parts']) > 1 else ''}, spread {sd:.2g}")
         for row in operating_characteristic(p["test"], m, sd, grid * m, seeds, parts=len(v["parts"]), reps=reps):
             out.append({**row, "claim": v["claim"], "test": p["test"], "threshold": m, "sd": sd,
                         "effect_over_threshold": row["effect"] / m, "title": title, "metric": p["metric"]})

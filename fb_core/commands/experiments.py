@@ -215,6 +215,9 @@ def _jsonable(x):
 
 
 def _print_claims(rows) -> None:
+    from fb_core.analysis.verdicts import RULES_VERSION, rules_hash
+
+    print(f"rules version {RULES_VERSION} (hash {rules_hash()}); every interval 95 %, over seeds")
     for r in rows:
         reason = f" ({r['reason']})" if r.get("reason") else ""
         print(f"claim {r['claim']:>2}: {r['verdict']}{reason}\n          {r['evidence']}")

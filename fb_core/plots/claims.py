@@ -103,7 +103,7 @@ def operating_characteristics(curves: list[dict]):
         if rows and rows[0].get("test") == "equivalent":
             ax.axvline(-1.0, color="0.5", lw=0.8, ls=":")
         ax.set_ylim(-0.02, 1.02)
-        ax.set_title(rows[0]["title"] if rows else f"claim {n}", fontsize=9, loc="left")
+        ax.set_title(rows[0]["title"] if rows else f"claim {n}", fontsize=8.5, loc="left")
         ax.set_xlabel("true effect / threshold", fontsize=9)
         ax.set_ylabel("probability", fontsize=9)
     if axes:
@@ -113,6 +113,6 @@ def operating_characteristics(curves: list[dict]):
 
 def effect_grid(test: str, lo: float = -1.0, hi: float = 3.0, n: int = 33) -> np.ndarray:
     """The true effects (in units of the threshold) the operating characteristic is drawn at."""
-    if test == "equivalent":
-        return np.linspace(-2.5, 2.5, n)
+    if test == "equivalent":  # steps of 1/8 of the threshold: 0, +-1 and +-2 are on the grid
+        return np.linspace(-2.5, 2.5, 41)
     return np.linspace(lo, hi, n)
