@@ -39,7 +39,7 @@ def test_a_bundles_spectrum_json_gives_the_spectra_of_the_models(tmp_path):
     """The spectral page reads a bundle's spectrum.json (computed at export) where an imported
     run has no model: the same singular values as computed from the model and replay."""
     from fb_core.analysis.models import SPECTRUM_FILE, SPECTRUM_N
-    from fb_core.experiments.bundle import export_bundle, import_bundle, read_bundle
+    from fb_core.results.bundle import export_bundle, import_bundle, read_bundle
 
     prof = real_tiny_profile()
     src = RunStore(tmp_path / "src")

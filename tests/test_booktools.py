@@ -1,4 +1,4 @@
-"""The page helpers of fb_core.booktools: captions and CSVs generated from the rows a figure
+"""The display kit and the page records of fb_core.booktools: captions and CSVs generated from the rows a figure
 was drawn from, HTML tables, the provenance record."""
 
 import csv
@@ -12,11 +12,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 from fb_core import booktools  # noqa: E402
+from fb_core.booktools import build  # noqa: E402
 
 
 @pytest.fixture
 def data_dir(tmp_path, monkeypatch):
-    monkeypatch.setattr(booktools, "DATA_DIR", tmp_path)
+    monkeypatch.setattr(build, "DATA_DIR", tmp_path)
     return tmp_path
 
 

@@ -1,4 +1,4 @@
-"""Results bundles (fb_core/experiments/bundle.py) and `cli.py results`: a round trip gives the
+"""Results bundles (fb_core/results/bundle.py) and `cli.py results`: a round trip gives the
 same runs, a damaged or foreign bundle imports nothing, stale runs are reported, and the
 extended profile is listed with a cost estimate."""
 
@@ -16,7 +16,7 @@ import pytest
 import cli
 from fb_core.experiments import SYNTHETIC_BACKEND, Backend, InlineExecutor, Profile, RunStore, Study, sweep
 from fb_core.experiments import synthetic
-from fb_core.experiments.bundle import (MANIFEST, PROVENANCE_FILE, BundleError, export_bundle, import_bundle,
+from fb_core.results.bundle import (MANIFEST, PROVENANCE_FILE, BundleError, export_bundle, import_bundle,
                                         provenance, read_bundle)
 from fb_core.experiments.figures import profile_runs
 
@@ -207,7 +207,7 @@ def test_export_packs_the_large_files_only_for_the_figures_that_load_them(traine
         for name in ("model.pt", "replay.pt"):
             (src.run_dir(r.run_id) / name).write_bytes(b"weights of " + r.run_id.encode())
     path = tmp_path / "b.tar.gz"
-    import fb_core.experiments.bundle as bundle
+    import fb_core.results.bundle as bundle
 
     monkeypatch.setattr(bundle, "_spectrum_bytes", lambda run_dir: b'{"n": 256, "singular_values": [1.0]}')  # no model
     export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
@@ -227,13 +227,13 @@ def test_a_book_imports_the_bundles_of_the_cheaper_rungs(profile, imported, monk
     """The claims page shows every complete rung of the ladder: the extended book imports
     results/reduced.tar.gz for its reduced column; the reduced book regenerates its runs."""
     import fb_core.experiments as experiments
-    import fb_core.experiments.bundle as bundle
-    from fb_core import booktools
+    import fb_core.results.bundle as bundle
+    from fb_core.booktools import build
 
     calls = []
     monkeypatch.setattr(bundle, "import_shipped", lambda name, store, log=None: calls.append(name))
     monkeypatch.setattr(experiments, "sweep", lambda *a, **k: SimpleNamespace(failed=[]))  # no training
-    booktools.train_runs_for_book(profile, workers=1, log=lambda m: None)
+    build.train_runs_for_book(profile, workers=1, log=lambda m: None)
     assert calls == imported
 
 
@@ -241,7 +241,7 @@ def test_a_book_imports_the_bundles_of_the_cheaper_rungs(profile, imported, monk
 def test_the_committed_bundles_import_cleanly_into_an_empty_store(profile, tmp_path):
     """results/PROFILE.tar.gz holds every run of the profile and none is stale under today's
     code (a trainer change that alters the numbers must come with new bundles)."""
-    from fb_core.experiments.bundle import shipped_bundle
+    from fb_core.results.bundle import shipped_bundle
 
     path = shipped_bundle(profile)
     assert path is not None, f"results/{profile}.tar.gz is not committed"
@@ -255,11 +255,11 @@ def test_the_committed_bundles_import_cleanly_into_an_empty_store(profile, tmp_p
 def test_the_extended_books_claims_page_has_both_rungs_from_the_bundles(tmp_path, monkeypatch):
     """`make book PROFILE=extended` from a fresh clone: the bundles fill the store (no training)
     and the claims page's ladder has a reduced and an extended column."""
-    from fb_core import booktools
+    from fb_core.booktools import build
     from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts
 
     monkeypatch.setenv("FB_RUNS_DIR", str(tmp_path / "runs"))
-    rep = booktools.train_runs_for_book("extended", workers=1, log=lambda m: None)
+    rep = build.train_runs_for_book("extended", workers=1, log=lambda m: None)
     assert rep.missing == 0  # nothing trained
     assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended"]
     by = ladder_verdicts(RunStore(tmp_path / "runs"))

@@ -12,41 +12,41 @@ from pathlib import Path
 
 import pytest
 
-from fb_core import booktools
+from fb_core.booktools import browser, build
 
-NOTEBOOKS = booktools.notebook_names()
+NOTEBOOKS = build.notebook_names()
 
 
 @pytest.fixture(scope="module")
 def reduced_store():
     """Train the reduced profile's missing runs first (as `cli.py figures` does), in a local
     pool, so that the notebooks only read the store. A no-op when the store is complete."""
-    report = booktools.train_runs_for_book("reduced", log=lambda m: print(m, flush=True))
+    report = build.train_runs_for_book("reduced", log=lambda m: print(m, flush=True))
     assert not report.failed
     return report
 
 
 @pytest.mark.notebook
-@pytest.mark.parametrize("name", booktools.execution_order(NOTEBOOKS))  # the intro last: it shows the others
+@pytest.mark.parametrize("name", build.execution_order(NOTEBOOKS))  # the intro last: it shows the others
 def test_notebook_executes(name, tmp_path, reduced_store):
     # Output into book/ (what the book renders); cwd is a scratch folder so that a notebook
     # writing a stray file is caught by the check below.
-    result = booktools.execute_notebook(name, "reduced", cwd=tmp_path)
+    result = build.execute_notebook(name, "reduced", cwd=tmp_path)
     assert result.output.exists()
     assert list(tmp_path.iterdir()) == [], f"{name} wrote files into its working folder"
 
 
 def _executed_all():
-    for name in booktools.execution_order(NOTEBOOKS):
-        if not (booktools.BOOK_DIR / f"{name}.ipynb").exists():
-            booktools.execute_notebook(name, "reduced")
+    for name in build.execution_order(NOTEBOOKS):
+        if not (build.BOOK_DIR / f"{name}.ipynb").exists():
+            build.execute_notebook(name, "reduced")
 
 
 def _machine_paths() -> list[str]:
     """Absolute paths of the machine that built the book, which no page may show."""
     from fb_core.experiments import default_runs_dir
 
-    paths = {str(booktools.ROOT), sys.prefix, str(Path(sys.executable).parent), str(default_runs_dir()),
+    paths = {str(build.ROOT), sys.prefix, str(Path(sys.executable).parent), str(default_runs_dir()),
              tempfile.gettempdir() + os.sep}
     home = str(Path.home())
     if home not in ("/", ""):
@@ -56,12 +56,12 @@ def _machine_paths() -> list[str]:
 
 @pytest.mark.notebook
 def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
-    if not Path(booktools.CHROMIUM).exists():
+    if not Path(browser.CHROMIUM).exists():
         pytest.fail("chromium is missing: `make test` installs it when it runs as root with apt-get; "
                     "otherwise `sudo make sysdeps`")
     _executed_all()
-    html = booktools.build_book(log=lambda m: None)
-    report = booktools.check_book_in_browser(html, width=1280)
+    html = build.build_book(log=lambda m: None)
+    report = browser.check_book_in_browser(html, width=1280)
     pages = {r["page"] for r in report}
     assert {f"book/{n}.html" for n in NOTEBOOKS} <= pages
     machine = _machine_paths()
@@ -95,7 +95,7 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
     assert sum(r["images"] for r in report) >= 3
     assert sum(r["math"] for r in report) > 0
     assert sum(len(r["csv"]) for r in report) >= 10
-    shots = booktools.screenshots(html, tmp_path, log=lambda m: None)
+    shots = browser.screenshots(html, tmp_path, log=lambda m: None)
     assert len(shots) == 3
     from PIL import Image
 

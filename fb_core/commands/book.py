@@ -29,7 +29,7 @@ def _workers(args):
 
 
 def figures_cmd(args) -> int:
-    from fb_core.booktools import run_figures
+    from fb_core.booktools.build import run_figures
 
     run_figures(args.profile, args.only, log=_log, workers=_workers(args))
     return 0
@@ -38,7 +38,8 @@ def figures_cmd(args) -> int:
 def book_cmd(args) -> int:
     import time
 
-    from fb_core.booktools import build_book, run_figures, screenshots
+    from fb_core.booktools.browser import screenshots
+    from fb_core.booktools.build import build_book, run_figures
 
     t0 = time.perf_counter()
     run_figures(args.profile, None, log=_log, workers=_workers(args))

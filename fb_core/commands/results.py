@@ -1,4 +1,4 @@
-"""`results export` and `results import`: results bundles (fb_core/experiments/bundle.py), so
+"""`results export` and `results import`: results bundles (fb_core/results/bundle.py), so
 that a book can be built from runs trained elsewhere, without training."""
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def _store(args):
 
 
 def export_cmd(args) -> int:
-    from fb_core.experiments.bundle import export_bundle
+    from fb_core.results.bundle import export_bundle
     from fb_core.experiments.profiles import PROFILES, get_profile
 
     profile = get_profile(validate.choice("profile", args.profile, PROFILES))
@@ -62,7 +62,7 @@ def export_cmd(args) -> int:
 
 
 def import_cmd(args) -> int:
-    from fb_core.experiments.bundle import import_bundle
+    from fb_core.results.bundle import import_bundle
 
     path = Path(args.file)
     if not path.is_file():

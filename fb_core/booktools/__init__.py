@@ -1,0 +1,16 @@
+"""The book's machinery, one job per module:
+
+- ``build``: the table of contents, executing the notebooks with papermill, the training a
+  book needs first, and the strict jupyter-book build (``run_figures``, ``build_book``);
+- ``browser``: the built book in headless Chromium: the reader's checks and screenshots;
+- ``display``: the display kit the notebooks call (figures with captions and CSVs, HTML
+  tables, computed text, the Paper / Here results and departures from the paper);
+- ``records``: provenance: the footer every page ends with and the page records.
+
+The notebooks' kit is offered here too (``from fb_core.booktools import show_figure,
+provenance``); the CLI and the tests import ``build`` and ``browser`` by name.
+"""
+
+from fb_core.booktools.display import (describe, grid_records, show_claims, show_figure, show_header,  # noqa: F401
+                                       show_overview, show_summary, show_table, show_text)
+from fb_core.booktools.records import page_records, provenance, provenance_record, tidy_records  # noqa: F401

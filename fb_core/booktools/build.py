@@ -1,0 +1,207 @@
+"""The book's pages, executed and built: the table of contents, papermill runs of the
+notebooks, the training a book needs first, and the strict jupyter-book 1 build.
+
+The sources are jupytext py:percent files ``book/NAME.py`` with a cell tagged ``parameters``;
+papermill writes the executed notebook to ``book/NAME.ipynb`` (ignored by git) with the
+injected parameters; the ``parameters`` and ``injected-parameters`` cells are then tagged
+``remove-cell`` so that the book hides them. The book renders executed notebooks as they are
+(``execute_notebooks: "off"`` in _config.yml).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from fb_core import validate
+
+ROOT = Path(__file__).resolve().parents[2]
+BOOK_DIR = ROOT / "book"
+#: What the pages write: each figure's CSV and thumbnail, each page's provenance record; the
+#: build copies it into _build/html/book/data (display and records read it at call time, so
+#: that a test can point it elsewhere).
+DATA_DIR = BOOK_DIR / "data"
+PROFILE_NAMES = ("reduced", "extended", "full")
+HIDDEN_TAGS = ("parameters", "injected-parameters")
+
+
+def _toc_files(toc_path: Path) -> list[str]:
+    toc = yaml.safe_load(toc_path.read_text())
+    files = [toc["root"]]
+
+    def walk(node):
+        for key in ("chapters", "sections", "parts"):
+            for child in node.get(key, []) or []:
+                if "file" in child:
+                    files.append(child["file"])
+                walk(child)
+
+    walk(toc)
+    return files
+
+
+def page_title(name: str) -> str:
+    """The title of book/NAME.py: its first markdown heading."""
+    src = BOOK_DIR / f"{name}.py"
+    for line in (src.read_text().splitlines() if src.exists() else []):
+        if line.startswith("# # "):
+            return line[4:].strip()
+    return name
+
+
+def execution_order(names: list[str]) -> list[str]:
+    """The order the notebooks run in: the table of contents, the intro last (its overview
+    reads what the other pages recorded)."""
+    first = [n for n in names if n != "intro"]
+    return first + [n for n in names if n == "intro"]
+
+
+def notebook_names(root: Path = ROOT) -> list[str]:
+    """The book's notebooks in table-of-contents order: toc entries with a ``book/NAME.py``."""
+    names = []
+    for f in _toc_files(root / "_toc.yml"):
+        p = Path(f)
+        if p.parent.name == "book" and (root / "book" / f"{p.stem}.py").exists():
+            names.append(p.stem)
+    return names
+
+
+def _ipc_kernel_manager():
+    """A local kernel manager on IPC sockets (files in Jupyter's runtime folder) instead of
+    TCP ports on 127.0.0.1: the kernel then starts without ipykernel's warning about
+    unencrypted TCP, which would otherwise land in the `figures` log."""
+    from jupyter_client.manager import KernelManager
+
+    class IPCKernelManager(KernelManager):
+        def __init__(self, **kwargs):
+            kwargs.setdefault("transport", "ipc")
+            super().__init__(**kwargs)
+
+        async def _async_interrupt_kernel(self) -> None:
+            # jupyter_client sends SIGINT before every shutdown; papermill shuts the kernel down
+            # idle, after the last cell, and the signal only makes the kernel log a
+            # "KeyboardInterrupt caught" error line when it lands in a message handler
+            if self.shutting_down:
+                return
+            await super()._async_interrupt_kernel()
+
+    return IPCKernelManager
+
+
+@dataclass(frozen=True)
+class NotebookResult:
+    name: str
+    seconds: float
+    output: Path
+
+
+def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cwd: Path | None = None,
+                     extra_parameters: dict | None = None) -> NotebookResult:
+    """Execute ``book/NAME.py`` with papermill (parameters: profile, plus extra_parameters) into
+    ``out_dir/NAME.ipynb``; a failing cell raises papermill's PapermillExecutionError with its traceback."""
+    import jupytext
+    import nbformat
+    import papermill as pm
+
+    src = BOOK_DIR / f"{name}.py"
+    out_dir = BOOK_DIR if out_dir is None else Path(out_dir)
+    out = out_dir / f"{name}.ipynb"
+    env_before = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = str(ROOT) + (os.pathsep + env_before if env_before else "")
+    os.environ.setdefault("FB_PROGRESS", "0")  # no progress bars inside the book
+    os.environ.pop("MPLBACKEND", None)  # keep the inline backend: Agg would drop every image
+    # ipykernel's debugger warns at start-up that frozen modules may break breakpoints: the book
+    # does not debug, and the warning would land in the `figures` log
+    os.environ.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
+    t0 = time.perf_counter()
+    try:
+        pm.execute_notebook(
+            jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
+            kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
+            kernel_manager_class=_ipc_kernel_manager(),
+        )
+    finally:
+        if env_before is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = env_before
+    nb = nbformat.read(out, as_version=4)
+    for cell in nb.cells:
+        tags = cell.metadata.setdefault("tags", [])
+        if any(t in tags for t in HIDDEN_TAGS) and "remove-cell" not in tags:
+            tags.append("remove-cell")
+        # code is folded by default (a toggle shows it); a cell tagged show-input teaches the API
+        if cell.cell_type == "code" and not {"show-input", "remove-cell", "remove-input", "hide-input"} & set(tags):
+            tags.append("hide-input")
+    nbformat.write(nb, out)
+    return NotebookResult(name, time.perf_counter() - t0, out)
+
+
+def train_runs_for_book(profile: str, workers: int | None = None, log=print):
+    """Train what the profile's figures need and the run store lacks (the sweep of
+    fb_core.experiments, a local pool of `workers` processes, one torch thread each by default
+    on 2 cores), so that the notebooks only read the store. A no-op when all runs are done.
+    First the repository's results bundles are imported: those of the ladder's rungs below the
+    profile (the claims page's columns for the cheaper budgets) and, unless the profile
+    regenerates its runs (``Profile.book_uses_bundle``, False for reduced), its own."""
+    from fb_core.experiments import LocalExecutor, RunStore, get_profile, sweep
+    from fb_core.results.bundle import import_shipped
+    from fb_core.experiments.profiles import rungs_below
+
+    # committed results bundles (results/NAME.tar.gz) fill the store first: the book of a
+    # shipped profile builds without training (stale runs in a bundle are retrained, never used)
+    prof = get_profile(profile)
+    for name in rungs_below(prof) + ((prof.name,) if prof.book_uses_bundle else ()):
+        import_shipped(name, RunStore(), log=log)
+    workers = workers or max(1, min(2, os.cpu_count() or 1))
+    report = sweep(profile, executor=LocalExecutor(workers=workers), log=log)
+    if report.failed:
+        raise RuntimeError(f"{len(report.failed)} run(s) failed to train: {report.failed[:3]}")
+    return report
+
+
+def run_figures(profile: str, only: list[str] | None = None, log=print, workers: int | None = None,
+                train: bool = True) -> list[NotebookResult]:
+    """Train the missing runs of the profile (unless train=False), then execute the book's
+    notebooks (all, or those named in ``only``)."""
+    profile = validate.choice("profile", profile, PROFILE_NAMES)
+    names = notebook_names()
+    selected = validate.names("notebook", only, names) if only else names
+    if train:
+        t_train = time.perf_counter()
+        train_runs_for_book(profile, workers, log=log)
+        log(f"run store ready in {time.perf_counter() - t_train:.1f} s")
+    results = []
+    t0 = time.perf_counter()
+    for i, name in enumerate(execution_order(selected), 1):
+        log(f"[{i}/{len(selected)}] {name} (profile {profile}) ...")
+        r = execute_notebook(name, profile)
+        log(f"[{i}/{len(selected)}] {name} done in {r.seconds:.1f} s -> {r.output.relative_to(ROOT)}")
+        results.append(r)
+    log(f"{len(results)} notebook(s) executed in {time.perf_counter() - t0:.1f} s (profile {profile})")
+    return results
+
+
+def build_book(root: Path = ROOT, log=print) -> Path:
+    """``jupyter-book build . -W -n --keep-going``: strict, any Sphinx warning fails the build."""
+    exe = Path(sys.executable).parent / "jupyter-book"
+    cmd = [str(exe), "build", str(root), "-W", "-n", "--keep-going"]
+    log("building the HTML book: " + " ".join(cmd[1:]))
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stdout[-20000:] + proc.stderr[-20000:])
+        raise RuntimeError(f"jupyter-book build failed (exit {proc.returncode})")
+    out = root / "_build" / "html"
+    data = root / "book" / "data"
+    if data.is_dir():  # the figures' CSVs and the intro's thumbnails, linked as book/data/NAME
+        shutil.copytree(data, out / "book" / "data", dirs_exist_ok=True)
+    log(f"book built in {time.perf_counter() - t0:.1f} s: {(out / 'index.html').relative_to(root)}")
+    return out

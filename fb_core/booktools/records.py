@@ -1,0 +1,137 @@
+"""Provenance: what built a page (profile, runs and seeds, budget against the paper's, git
+commit, environment.lock hash, execution time, the results bundles its runs came from, the
+figures it showed), shown as the footer every page ends with and saved as
+``book/data/NAME.provenance.json`` for the intro's list of pages (``page_records``)."""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+from fb_core import validate
+from fb_core.booktools import build
+from fb_core.booktools.build import PROFILE_NAMES, ROOT, notebook_names, page_title
+
+#: What the current page has shown so far (display.show_figure and the tables add to it); the
+#: footer records it and starts the next page afresh.
+PAGE: dict = {"figures": [], "tables": 0}
+
+
+def note_figure(entry: dict) -> None:
+    PAGE["figures"].append(entry)
+
+
+def note_table() -> None:
+    PAGE["tables"] += 1
+
+
+def _e(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def tidy_records(data) -> list[dict]:
+    """Rows of a figure's data as plain dicts: a list of dicts, of dataclasses, or a DataFrame."""
+    import dataclasses
+
+    if hasattr(data, "to_dict") and hasattr(data, "columns"):  # pandas DataFrame
+        return data.to_dict("records")
+    out = []
+    for r in data:
+        if dataclasses.is_dataclass(r):
+            r = dataclasses.asdict(r)
+        out.append(dict(r))
+    return out
+
+
+def _git_commit(root: Path = ROOT) -> str:
+    """The checkout's commit (12 hex digits), marked when tracked files were modified."""
+    from fb_core.results.bundle import code_version
+
+    v = code_version(root)
+    if v["commit"] is None:
+        return "unknown (not a git checkout, or git unavailable)"
+    return v["commit"][:12] + (" (with uncommitted changes)" if v["dirty"] else "")
+
+
+def lock_hash(root: Path = ROOT) -> str:
+    """The first 12 hex digits of the SHA-256 of environment.lock."""
+    from fb_core.results.bundle import lock_hash as full_lock_hash
+
+    return (full_lock_hash(root) or "none")[:12]
+
+
+def provenance_record(name: str, profile: str, rows=None, *, title: str | None = None) -> dict:
+    """What built a page: profile, runs and seeds behind it (from `rows`, the tidy run rows the
+    page read; None for a page without training runs), gradient steps per run against the
+    paper's, git commit, environment.lock hash, execution time (UTC) and the figures shown."""
+    from datetime import datetime, timezone
+
+    from fb_core.train.config import make_config
+
+    validate.choice("profile", profile, PROFILE_NAMES)
+    records = tidy_records(rows) if rows is not None else []
+    runs = sorted({r["run_id"] for r in records if r.get("run_id")})
+    seeds = sorted({r["seed"] for r in records if r.get("seed") is not None})
+    steps = sorted({int(r["steps"]) for r in records if r.get("steps") is not None})
+    return {"page": name, "title": title or name, "profile": profile, "runs": len(runs), "seeds": seeds,
+            "steps": steps, "paper_steps": int(make_config("full").steps), "commit": _git_commit(),
+            "environment_lock": lock_hash(),
+            "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "figures": list(PAGE["figures"]), "bundles": _bundles(runs)}
+
+
+def _bundles(run_ids) -> list[dict]:
+    """Where the page's runs came from when they were imported from a results bundle: the
+    bundle's file, commit, creation date, devices and the command that regenerates it."""
+    from fb_core.experiments import RunStore
+    from fb_core.results.bundle import provenance as bundle_provenance
+
+    return [{"bundle": b.get("bundle"), "commit": (b.get("code") or {}).get("commit"), "created": b.get("created"),
+             "devices": b.get("devices"), "regenerate": b.get("regenerate")}
+            for b in bundle_provenance(RunStore(), run_ids)]
+
+
+def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> None:
+    """The provenance footer every page ends with (`provenance_record`), shown as a note and
+    saved as ``book/data/NAME.provenance.json`` for the intro page's list of pages."""
+    from IPython.display import HTML, display
+
+    from fb_core.io import atomic_write_text
+
+    rec = provenance_record(name, profile, rows, title=title or page_title(name))
+    if rec["steps"]:
+        budget = (f"{'/'.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
+                  f"(the paper: {rec['paper_steps']:,})")
+        runs = f"{rec['runs']} training runs, seeds {', '.join(map(str, rec['seeds']))}"
+    else:
+        budget = "no training runs on this page"
+        runs = "exact or closed-form computations only (no seeds)"
+    items = [("profile", f"<code>{rec['profile']}</code>"), ("runs", _e(runs)), ("budget", _e(budget)),
+             ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
+             ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
+             ("executed", _e(rec["executed"]))]
+    for b in rec["bundles"]:
+        items.append(("runs from a results bundle",
+                      f"<code>{_e(b['bundle'])}</code>, made {_e(b['created'])} by commit "
+                      f"<code>{_e(str(b['commit'])[:12])}</code> on {_e(', '.join(b['devices'] or []))}; "
+                      f"regenerate: <code>{_e(b['regenerate'])}</code>"))
+    body = "".join(f"<li><b>{k}</b>: {v}</li>" for k, v in items)
+    display(HTML(f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
+                 f"<ul>{body}</ul></div>"))
+    build.DATA_DIR.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(build.DATA_DIR / f"{name}.provenance.json", json.dumps(rec, indent=1))
+    PAGE["figures"] = []
+    PAGE["tables"] = 0
+
+
+def page_records(names: list[str] | None = None) -> list[dict]:
+    """The saved provenance records of the book's pages (table-of-contents order), for the pages
+    executed so far."""
+    out = []
+    for n in names or notebook_names():
+        p = build.DATA_DIR / f"{n}.provenance.json"
+        if p.exists():
+            out.append(json.loads(p.read_text()))
+    return out
+
