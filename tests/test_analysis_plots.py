@@ -35,7 +35,7 @@ def test_every_plot_returns_a_figure(tables):
             cp.training_curves(curves, fd)]
     cov = [r for r in rows if "coverage" in r["studies"]]
     pos = {r["run_id"]: np.random.default_rng(0).uniform(0, 10, (50, 2)) for r in cov}
-    figs.append(cp.coverage(cov, pos, free_cells=np.array([[1.0, 1.0], [2.0, 2.0]])))
+    figs.append(cp.coverage(cov, pos, "large-maze"))
     for f in figs:
         assert isinstance(f, matplotlib.figure.Figure) and f.axes
         plt.close(f)

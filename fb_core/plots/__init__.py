@@ -21,23 +21,25 @@ CAPTIONS = {
                        "proportional to its mean return.",
     "parallel_plot": "Every run as one line from its k, gamma and d (the values trained, evenly spaced) to its final "
                      "episodic return, coloured by the return.",
-    "training_curves": "Mean over seeds during training, with the 95 % interval as a band: (a) k = 1 at the default "
+    "training_curves": "Mean over seeds during training, with the seed interval as a band: (a) k = 1 at the default "
                        "gamma with several d, (b) k = 1 at the default d with several gamma, (c) the default gamma and "
                        "d with several k; dashed: the random-action baseline of the same k.",
-    "coverage": "Positions in a subsample of each run's replay buffer on the maze (grey: free cells), one panel per "
-                "run, with the share of free cells the training data visited.",
+    "coverage": "Positions in a subsample of each run's replay buffer on the maze (walls grey, as on the "
+                "environments page), one panel per run, with the share of free cells the training data visited.",
     "cover_continuous": "From the first seed's final FB model: the SR slice F(s0, a, z)^T B(s') from the start s0 "
                         "(top, star) and Q for the goal (bottom, star), mean over the four cardinal actions, for "
                         "Baseline, Low-Rank, High gamma and Temp. Abs.; each panel on its own colour scale.",
     "spectral_analysis_discrete": "Exact SR of the Four-Rooms gridworld under the uniform policy: normalised singular "
-                                  "values for several k (a) and several nominal gamma (b), and the stable rank (c) and "
-                                  "normalised spectral entropy (d) against k, one line per nominal gamma.",
+                                  "values of the state-action SR for several k (a) and several nominal gamma (b), and the "
+                                  "stable rank (c) and normalised spectral entropy (d) against k, one line per nominal "
+                                  "gamma.",
     "cover_discrete": "Exact SR row of the start state (top) and Q = M r for the reward 1 at the goal (bottom, mean "
                       "over the four actions) for Baseline, Low-Rank, High gamma and Temp. Abs.; stars mark start and "
                       "goal, each panel on its own colour scale.",
-    "theory_bounds": "The two spectral bounds across k, one line per d: (a) the measured |lambda_{d+1}| of the k-repeat "
-                     "chain (solid) beside the lemma's decay rate (dashed); (b) the lemma's slack, bound over measured; "
-                     "(c) sigma_{d+1} of the SR (solid) and the step-1 bound (dashed).",
+    "theory_bounds": "The two spectral bounds across k, one line per d: (a) the measured modulus of the (d+1)-th "
+                     "eigenvalue of the k-repeat chain (solid) beside the lemma's decay rate without its constant "
+                     "(dashed); (b) the lemma's slack, its bound over the measured value; (c) the (d+1)-th singular "
+                     "value of the SR (solid) and the step-1 bound (dashed).",
     "realisation_errors": "Tabular FB on the Four-Rooms gridworld: the spectral-norm error of FB's SR against the "
                           "exact SR (solid) beside sigma_{d+1}(M), the error of the best rank-d approximation "
                           "(dashed), against the embedding dimension d.",

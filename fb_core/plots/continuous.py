@@ -1,7 +1,10 @@
 """Figures of the continuous half of the paper, from the tidy tables of
 ``fb_core.analysis.tables`` (one dict per run, or per run and step for curves). Every bar or
-point is the mean over seeds with its 95 % Student-t interval (``fb_core.analysis.stats``);
-return figures draw each k's random-action baseline (same evaluation episodes) as a grey
+point is the mean over seeds with its seed interval (``fb_core.analysis.intervals``: a 95 %
+t-interval on the metric's unbounded scale with 3 or more seeds, the seeds' range with 2),
+inside the metric's range; every interval drawn is also recorded on the figure as
+``fig.fb_intervals`` (rows: panel, the group, metric, n, mean, ci_low, ci_high, rule), which
+the book writes beside the figure's data; return figures draw each k's random-action baseline (same evaluation episodes) as a grey
 tick where the table has it (``random_<metric>``). Cells or bars with no runs in the profile
 are left empty: a reduced profile draws only the points it trained.
 
@@ -12,10 +15,10 @@ from __future__ import annotations
 import math
 
 import matplotlib.pyplot as plt
-from matplotlib.patches import Rectangle
 import numpy as np
 
-from fb_core.analysis.stats import aggregate, select
+from fb_core.analysis.intervals import error_bar, summarise
+from fb_core.analysis.stats import select
 from fb_core.analysis.tables import effective_horizon
 from fb_core.plots import style
 
@@ -48,7 +51,7 @@ def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=
             if agg is None or agg["n"] == 0:
                 continue
             x = i - width / 2 + w * (j + 0.5)
-            err = agg["half_width"] if math.isfinite(agg["half_width"]) else 0.0
+            err = np.array(error_bar(agg)).reshape(2, 1)
             color = colors[j] if colors else "C0"
             label = labels[j] if labels and j not in labelled else None
             labelled.add(j)
@@ -60,11 +63,27 @@ def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=
     ax.set_ylabel(_label(metric))
 
 
-def _agg_at(rows, metric, **where):
+def _record(ax, panel: str, agg: dict, **where) -> None:
+    """Note an interval drawn on `ax` (its figure's ``fb_intervals``)."""
+    if agg is None or not agg["n"]:
+        return
+    fig = ax.figure
+    if not hasattr(fig, "fb_intervals"):
+        fig.fb_intervals = []
+    fig.fb_intervals.append({"panel": panel, **where, **{k: agg[k] for k in ("metric", "n", "mean", "ci_low",
+                                                                               "ci_high", "rule")}})
+
+
+def _agg_at(rows, metric, ax=None, panel: str = "", **where):
+    """The seed interval of `metric` over the rows matching `where` (None without rows),
+    recorded on `ax`'s figure when given."""
     sel = select(rows, **where)
     if not sel:
         return None
-    return aggregate(sel, [], metric)[0]
+    agg = summarise(sel, [], metric)[0]
+    if ax is not None:
+        _record(ax, panel, agg, **where)
+    return agg
 
 
 def _baseline_key(rows, metric):
@@ -82,7 +101,7 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
     fig, axes = style.panels(3, first_wide=True, height=3.0)
     ks = sorted({r["k"] for r in rows})
     # (a)
-    groups = [(str(k), [_agg_at(rows, metric, k=k, gamma=g0, d=d0)]) for k in ks]
+    groups = [(str(k), [_agg_at(rows, metric, axes[0], "(a)", k=k, gamma=g0, d=d0)]) for k in ks]
     bl = [[_agg_at(rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
     _bars(axes[0], groups, metric, baseline=bl)
     axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0}); dashed: random actions held k steps", xlabel="k")
@@ -92,7 +111,7 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
         sel = select(rows, **fixed)
         vals = sorted({r[axis] for r in sel})
         colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
-        groups = [(str(k), [_agg_at(sel, metric, k=k, **{axis: v}) for v in vals]) for k in ks]
+        groups = [(str(k), [_agg_at(sel, metric, ax, title[:3], k=k, **fixed, **{axis: v}) for v in vals]) for k in ks]
         bl = [[_agg_at(sel, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
         _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
         ax.set(title=title, xlabel="k")
@@ -106,14 +125,14 @@ def bellman_ablations(rows, defaults, metric: str = "bellman_error"):
     the default slice."""
     rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    fig, axes = style.panels(3, height=2.9)
+    fig, axes = style.panels(3, height=2.9, last_wide=True)
     panels = ((axes[0], "d", dict(k=1, gamma=g0), f"(a) vs d (k=1, gamma {g0:g})"),
               (axes[1], "gamma", dict(k=1, d=d0), f"(b) vs gamma (k=1, d {d0})"),
               (axes[2], "k", dict(gamma=g0, d=d0), f"(c) vs k (gamma {g0:g}, d {d0})"))
     for ax, axis, fixed, title in panels:
         sel = select(rows, **fixed)
         vals = sorted({r[axis] for r in sel})
-        groups = [(f"{v:g}", [_agg_at(sel, metric, **{axis: v})]) for v in vals]
+        groups = [(f"{v:g}", [_agg_at(sel, metric, ax, title[:3], **fixed, **{axis: v})]) for v in vals]
         _bars(ax, groups, metric)
         ax.set(title=title, xlabel=axis)
     return fig
@@ -144,11 +163,13 @@ def spectral_continuous(rows, defaults):
                                                    (axes[1], "k", dict(gamma=g0, d=d0), "spectral_entropy"),
                                                    (axes[2], "gamma", dict(k=1, d=d0), "stable_rank"),
                                                    (axes[3], "gamma", dict(k=1, d=d0), "spectral_entropy"))):
-        agg = aggregate(select(rows, **fixed), [axis], metric)
+        agg = summarise(select(rows, **fixed), [axis], metric)
         x = [a[axis] for a in agg]
         y = [a["mean"] for a in agg]
-        e = [a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg]
+        e = np.array([error_bar(a) for a in agg]).T.reshape(2, -1)
         ax.errorbar(x, y, yerr=e, fmt="o-", ms=3, capsize=2)
+        for a in agg:
+            _record(ax, f"({letters[i]})", a, **fixed, **{axis: a[axis]})
         if axis == "k":
             ax.set_xscale("log")
         short = "stable rank" if metric == "stable_rank" else "entropy (NSE)"
@@ -188,21 +209,24 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
 def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     """fig:ablations_extra: (a) return for image (CNN) and state (RBF) inputs per k, default
     gamma and d; (b) every (gamma, k) pair at the default d: effective horizon
-    1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return."""
+    1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return. Without
+    image runs panel (a) is left out (it would repeat the return figure's state bars)."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     env_rows = [r for r in rows if r["env"] == defaults["env"]]
-    fig, axes = style.panels(2, height=3.6)
-    ax = axes[0]
     img = select([r for r in env_rows if r["obs"] == "pixels"], gamma=g0)
-    ks = sorted({r["k"] for r in img}) or sorted({r["k"] for r in env_rows})
-    st = select([r for r in env_rows if r["obs"] == "state"], gamma=g0, d=d0)
-    groups = [(str(k), [_agg_at(st, metric, k=k), _agg_at(img, metric, k=k)]) for k in ks]
-    _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
-    ax.set(title="(a) input type" + ("" if img else " (no image runs in this profile)"), xlabel="k")
-    ax.legend()
-    ax = axes[1]
+    fig, axes = style.panels(2 if img else 1, ncols=2 if img else 1, height=3.6)
+    if img:
+        ax = axes.pop(0)
+        ks = sorted({r["k"] for r in img})
+        st = select([r for r in env_rows if r["obs"] == "state"], gamma=g0, d=d0)
+        groups = [(str(k), [_agg_at(st, metric, ax, "(a)", k=k, obs="state"),
+                            _agg_at(img, metric, ax, "(a)", k=k, obs="pixels")]) for k in ks]
+        _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
+        ax.set(title="(a) input type", xlabel="k")
+        ax.legend()
+    ax = axes[0]
     sel = select([r for r in env_rows if r["obs"] == "state"], d=d0)
-    agg = aggregate(sel, ["gamma", "k"], metric)
+    agg = summarise(sel, ["gamma", "k"], metric)
     if agg:
         means = np.array([a["mean"] for a in agg])
         lo, hi = float(np.nanmin(means)), float(np.nanmax(means))
@@ -248,29 +272,39 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
     return fig
 
 
+def _band(agg):
+    """x, mean, lower and upper edge of a curve's band from its per-step seed intervals (the
+    mean itself where a step has no interval)."""
+    x = np.array([a["step"] for a in agg])
+    y = np.array([a["mean"] for a in agg])
+    lo = np.array([a["ci_low"] if math.isfinite(a["ci_low"]) else a["mean"] for a in agg])
+    hi = np.array([a["ci_high"] if math.isfinite(a["ci_high"]) else a["mean"] for a in agg])
+    return x, y, lo, hi
+
+
 def training_curves(curves, defaults, metric: str = "episodic_return"):
-    """fig:supplement-training: mean (band: 95 % interval) over seeds of the return during
+    """fig:supplement-training: mean (band: the seed interval) over seeds of the return during
     training: (a) k = 1, default gamma, varying d; (b) k = 1, default d, varying gamma; (c)
     default gamma and d, varying k. Dashed: the random-action baseline of the same k (where the
     metric rows carry ``random_<metric>``)."""
     curves = _state(curves, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    fig, axes = style.panels(3, height=2.9)
+    fig, axes = style.panels(3, height=2.9, last_wide=True)
     for ax, axis, fixed, title in ((axes[0], "d", dict(k=1, gamma=g0), f"(a) k=1, gamma {g0:g}, vary d"),
                                    (axes[1], "gamma", dict(k=1, d=d0), f"(b) k=1, d {d0}, vary gamma"),
                                    (axes[2], "k", dict(gamma=g0, d=d0), f"(c) gamma {g0:g}, d {d0}, vary k")):
         sel = [r for r in select(curves, **fixed) if metric in r]
         vals = sorted({r[axis] for r in sel})
         for c, v in zip(style.sequential(len(vals), "viridis" if axis != "gamma" else "plasma"), vals):
-            agg = aggregate(select(sel, **{axis: v}), ["step"], metric)
-            x = np.array([a["step"] for a in agg])
-            y = np.array([a["mean"] for a in agg])
-            h = np.array([a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg])
+            agg = summarise(select(sel, **{axis: v}), ["step"], metric)
+            x, y, lo, hi = _band(agg)
             ax.plot(x, y, color=c, label=f"{axis}={v:g}")
-            ax.fill_between(x, y - h, y + h, color=c, alpha=0.2)
+            ax.fill_between(x, lo, hi, color=c, alpha=0.2)
+            for a in agg:
+                _record(ax, title[:3], a, **fixed, **{axis: v, "step": a["step"]})
             base = f"random_{metric}"
             if any(base in r for r in select(sel, **{axis: v})):  # random actions held k steps
-                b = aggregate([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
+                b = summarise([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
                 ax.plot([a["step"] for a in b], [a["mean"] for a in b], color=c, ls="--", lw=0.8)
         ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
         if vals:
@@ -278,25 +312,26 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
     return fig
 
 
-def coverage(rows, positions, free_cells=None):
-    """fig:coverage: states visited during training (replay positions, one panel per k), the
-    share of free cells visited in each title. `positions`: run_id -> (N, 2) array of (x, y);
-    `free_cells`: optional (M, 2) array of free-cell centres (cells of 4 x 4 units, OGBench's
-    scale) drawn as the maze's floor."""
+def coverage(rows, positions, env: str | None = None):
+    """fig:coverage: states visited during training (replay positions, one panel per run),
+    the share of free cells visited in each title. `positions`: run_id -> (N, 2) array of
+    (x, y); `env`: the maze, drawn as on the environments page (walls grey, floor light)."""
+    from fb_core.plots.envs import draw_map
+
     rows = sorted(rows, key=lambda r: (r["k"], r["seed"]))
     rows = [r for r in rows if r["run_id"] in positions]
     n = max(len(rows), 1)
     ncols = min(n, 4)
     fig, axes = style.panels(n, ncols=ncols, height=style.PAGE_WIDTH / ncols + 0.3)
     for ax, r in zip(axes, rows):
-        if free_cells is not None and len(free_cells):
-            for x, y in np.asarray(free_cells, float):  # maze cells are 4 x 4 units
-                ax.add_patch(Rectangle((x - 2.0, y - 2.0), 4.0, 4.0, color="0.9", lw=0, zorder=0))
-        xy = np.asarray(positions[r["run_id"]], float)
-        ax.scatter(xy[:, 0], xy[:, 1], s=1, alpha=0.3, color="C0")
         cov = r.get("coverage")
-        ax.set(title=f"k={r['k']}" + (f": {100 * cov:.0f} % of cells" if isinstance(cov, float) else ""),
-               xticks=[], yticks=[], aspect="equal")
+        title = f"k={r['k']}, seed {r['seed']}" + (f": {100 * cov:.0f} %" if isinstance(cov, float) else "")
+        if env:
+            draw_map(ax, env, title=title)
+        else:
+            ax.set(title=title, xticks=[], yticks=[], aspect="equal")
+        xy = np.asarray(positions[r["run_id"]], float)
+        ax.scatter(xy[:, 0], xy[:, 1], s=1, alpha=0.3, color="C0", zorder=2)
     return fig
 
 
@@ -314,7 +349,7 @@ LADDER_STYLES = {"reduced": "-", "extended": "--", "full": ":"}
 
 
 def ladder_curves(curves, defaults, metric: str = "success_rate"):
-    """Training curves up the budget ladder: mean (band: 95 % interval) over seeds of `metric`
+    """Training curves up the budget ladder: mean (band: the seed interval) over seeds of `metric`
     against gradient steps at the default slice (env, state inputs, gamma, d), one colour per
     k and one line style per profile (`profile` column of the rows: reduced solid, extended
     dashed, full dotted), so that a reader sees whether a longer budget continues the same
@@ -331,12 +366,12 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
             rows = select([r for r in sel if r.get("profile") == p], k=k)
             if not rows:
                 continue
-            agg = aggregate(rows, ["step"], metric)
-            x = np.array([a["step"] for a in agg])
-            y = np.array([a["mean"] for a in agg])
-            h = np.array([a["half_width"] if math.isfinite(a["half_width"]) else 0.0 for a in agg])
+            agg = summarise(rows, ["step"], metric)
+            x, y, lo, hi = _band(agg)
             ax.plot(x, y, color=colours[k], ls=LADDER_STYLES[p], label=f"k={k} ({p})")
-            ax.fill_between(x, y - h, y + h, color=colours[k], alpha=0.12)
+            ax.fill_between(x, lo, hi, color=colours[k], alpha=0.12)
+            for a in agg:
+                _record(ax, "", a, profile=p, k=k, gamma=g0, d=d0, step=a["step"])
     ax.set(title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}", xlabel="gradient step",
            ylabel=_label(metric))
     if profiles:

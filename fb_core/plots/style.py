@@ -42,13 +42,15 @@ def figure(nrows: int = 1, ncols: int = 1, *, width: float = 3.0, height: float 
     return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, **kw)
 
 
-def panels(n: int, *, ncols: int = 2, height: float = 3.0, first_wide: bool = False):
+def panels(n: int, *, ncols: int = 2, height: float = 3.0, first_wide: bool = False, last_wide: bool = False):
     """A page-wide figure with `n` panels in rows of `ncols` (2 x 2 for four); with
-    first_wide, panel 0 takes the whole first row. Returns (fig, [ax0, ax1, ...]); panels
-    left over in the last row are removed."""
+    first_wide, panel 0 takes the whole first row; with last_wide, the last panel takes the
+    whole last row (three panels in two columns without an empty slot). Returns
+    (fig, [ax0, ax1, ...])."""
     apply()
-    rest = n - 1 if first_wide else n
-    rows = (1 if first_wide else 0) + -(-rest // ncols)
+    wide = int(first_wide) + int(last_wide and n > 1)
+    rest = n - wide
+    rows = wide + -(-rest // ncols)
     fig = plt.figure(figsize=(PAGE_WIDTH, height * rows), layout="constrained")
     gs = fig.add_gridspec(rows, ncols)
     axes = []
@@ -57,6 +59,8 @@ def panels(n: int, *, ncols: int = 2, height: float = 3.0, first_wide: bool = Fa
     for i in range(rest):
         r, c = divmod(i, ncols)
         axes.append(fig.add_subplot(gs[r + (1 if first_wide else 0), c]))
+    if last_wide and n > 1:
+        axes.append(fig.add_subplot(gs[rows - 1, :]))
     return fig, axes
 
 
