@@ -31,19 +31,43 @@ def _displayed(monkeypatch):
 
 
 def test_caption_and_csv_come_from_the_rows(data_dir, monkeypatch):
+    from fb_core.plots.continuous import return_ablations
+
     shown = _displayed(monkeypatch)
-    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "episodic_return": 0.1 * k + s, "studies": ["k"]}
-            for s in (0, 1, 2) for k in (1, 10)]
-    fig, ax = plt.subplots()
+    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50,
+             "episodic_return": 0.1 * k / 10 + 0.01 * s, "studies": ["k"]}
+            for s in (0, 1, 2) for k in (1, 10)] + [
+            {"run_id": f"q{s}", "seed": s, "k": 1, "env": "four-rooms", "obs": "state", "gamma": 0.999, "d": 50,
+             "episodic_return": 0.02 * s, "studies": ["k_x_gamma"]} for s in (0, 1)]
+    fig = return_ablations(rows, {"env": "four-rooms", "gamma": 0.95, "d": 50})
     booktools.show_figure(fig, rows, "Return against k.", name="unit", profile="reduced")
     caption = next(o.data for o in shown if hasattr(o, "data") and "fb-caption" in o.data)
-    assert "6 runs, 3 seeds (0, 1, 2)" in caption and "95 % Student-t interval" in caption
-    assert "Profile <code>reduced</code>" in caption
-    cols = re.search(r"data-columns='([^']*)'", caption).group(1).split(",")
+    assert "8 runs, 3 seeds (0, 1, 2)" in caption and "Profile <code>reduced</code>" in caption
+    assert "95 % Student-t interval" in caption and "with 2 seeds the range of the two" in caption
+    cols = re.search(r"data-kind='rows' href='data/unit.csv' download data-columns='([^']*)'", caption).group(1)
     with open(data_dir / "unit.csv") as f:
         table = list(csv.DictReader(f))
-    assert len(table) == 6 and set(cols) == set(table[0]) == {"run_id", "seed", "k", "episodic_return"}
+    assert len(table) == 8 and set(cols.split(",")) == set(table[0])
+    assert "studies" not in table[0]  # list columns are left out
     assert (data_dir / "unit.png").exists()
+    with open(data_dir / "unit.intervals.csv") as f:  # every interval drawn, inside the metric's range
+        drawn = list(csv.DictReader(f))
+    assert "unit.intervals.csv" in caption and {"panel", "metric", "n", "mean", "ci_low", "ci_high", "rule"} <= set(drawn[0])
+    assert all(0.0 <= float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) <= 1.0 for r in drawn)
+    assert {r["rule"] for r in drawn} == {"t", "range"}
+
+
+def test_tables_show_seed_intervals(data_dir, monkeypatch):
+    from fb_core.analysis.intervals import summarise
+
+    shown = _displayed(monkeypatch)
+    rows = [{"k": 1, "success_rate": v} for v in (0.02, 0.06)] + [{"k": 10, "success_rate": v} for v in (0.2, 0.25, 0.3)]
+    booktools.show_table(summarise(rows, ["k"], "success_rate"), ["k"])
+    booktools.show_summary(rows, ["k"], ("success_rate",))
+    for styler in shown:
+        html = styler.to_html()
+        assert "0.02 to 0.06 (2 seeds)" in html and re.search(r"\[0\.1\d*, 0\.3\d*\]", html), html
+        assert "95 % Student-t interval" in html
 
 
 def test_one_seed_and_exact_figures_say_there_is_no_interval(data_dir, monkeypatch):

@@ -82,7 +82,10 @@ def _open(page, url: str, timeout_ms: int):
     except Exception:  # noqa: BLE001 - playwright's TimeoutError: the load event has fired
         page.wait_for_load_state("load", timeout=timeout_ms)
     n_math = page.evaluate("document.querySelectorAll('.math').length")
-    if n_math:  # MathJax 3: wait for its startup promise
+    # MathJax 3: wait for its startup promise; a page with math but without MathJax (Sphinx
+    # loads it only where a page's own content has math: math in another page's title, shown
+    # in the sidebar, is not typeset) is reported by the typeset count instead of waited for
+    if n_math and page.evaluate("typeof window.MathJax !== 'undefined'"):
         page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise", timeout=timeout_ms)
         page.evaluate("MathJax.startup.promise")
     return resp, n_math

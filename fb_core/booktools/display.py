@@ -1,7 +1,8 @@
 """The display kit the notebooks call: a figure with a caption generated from the rows it was
 drawn from and its data as CSV (``show_figure``), HTML tables (``show_table``,
-``show_summary``, ``show_claims``), computed prose (``show_text``), the figure's run header
-(``show_header``) and the intro's overview. What a page shows is noted for its provenance
+``show_summary``), computed prose (``show_text``), the figure's run header (``show_header``),
+the "Paper / Here" result under a figure (``show_paper_here``, ``show_landscape``), the
+departures from the paper (``show_departures``) and the intro's overview. What a page shows is noted for its provenance
 record (fb_core.booktools.records); nothing here prints a path of the build machine."""
 
 from __future__ import annotations
@@ -47,13 +48,20 @@ def grid_records(columns, value_names=("sr", "q")) -> list[dict]:
     return rows
 
 
-def _seed_text(records: list[dict], interval: str | None) -> tuple[str, int | None]:
+def _seed_text(records: list[dict], interval: str | None, drawn: list[dict] | None = None) -> str:
+    """The caption's runs, seeds and interval part. `interval`: SEEDS (the figure's recorded
+    seed intervals say how they were made), None (every run drawn on its own), "exact", or text."""
+    from fb_core.analysis.intervals import describe_rule
+
     seeds = sorted({r["seed"] for r in records if r.get("seed") is not None})
     runs = len({r["run_id"] for r in records if r.get("run_id")})
     if interval == "exact":
-        return "exact computation (no training, no seeds): no interval", None
+        return "exact computation (no training, no seeds): no interval"
+    if interval == SEEDS:
+        interval = ("bars, points and lines: the mean over the seeds; intervals and bands: "
+                    + describe_rule(a["n"] for a in drawn) if drawn else "no interval drawn")
     if not seeds:
-        return (interval or "no interval"), None
+        return interval or "no interval"
     n = len(seeds)
     where = f"{runs} runs, " if runs else ""
     if interval is None:
@@ -62,10 +70,12 @@ def _seed_text(records: list[dict], interval: str | None) -> tuple[str, int | No
         text = "one seed per point: no interval"
     else:
         text = interval
-    return f"{where}{n} seed{'s' if n != 1 else ''} ({', '.join(map(str, seeds))}); {text}", n
+    return f"{where}{n} seed{'s' if n != 1 else ''} ({', '.join(map(str, seeds))}); {text}"
 
 
-T95 = "bars, lines and bands: the mean over the seeds with its 95 % Student-t interval"
+#: show_figure's default interval: the seed intervals the plot function recorded on the figure
+#: (``fig.fb_intervals``, fb_core.analysis.intervals) describe themselves in the caption.
+SEEDS = "seeds"
 
 
 def describe(what) -> str:
@@ -102,15 +112,25 @@ def show_header(label: str, profile: str) -> None:
     display(HTML("<p class='fb-header'>" + "<br>".join(_html_escape(x) for x in lines) + "</p>"))
 
 
-def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = T95) -> None:
+def _csv_link(path, frame, kind: str) -> str:
+    cols = [str(c) for c in frame.columns]
+    return (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
+            f"data-columns='{_html_escape(','.join(cols))}'>{path.name}</a> ({len(frame)} rows, {len(cols)} columns: "
+            f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})")
+
+
+def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
     discrete figures); written to ``book/data/NAME.csv`` (copied into the HTML by the build)
     and linked from the caption, which says what is plotted (`what`), the profile, the number
-    of runs and seeds found in the data and what the interval is (`interval`: text for
-    seed-averaged figures, None when every run is drawn on its own, "exact" for exact
-    computations). Returns None (a notebook's last expression would otherwise print it)."""
+    of runs and seeds found in the data and what the interval is (`interval`: SEEDS, the
+    default, for seed-averaged figures, whose plot function records every interval it draws
+    as ``fig.fb_intervals``: they are written to ``book/data/NAME.intervals.csv``, linked too,
+    and the caption says how they were made; None when every run is drawn on its own,
+    "exact" for exact computations, or text). Returns None (a notebook's last expression would
+    otherwise print it)."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from IPython.display import HTML, display
@@ -122,16 +142,22 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     csv = build.DATA_DIR / f"{name}.csv"
     frame = pd.DataFrame([{c: r.get(c) for c in cols} for r in records], columns=cols)
     frame.to_csv(csv, index=False)
+    links = [_csv_link(csv, frame, "rows")]
+    drawn = list(getattr(fig, "fb_intervals", []))
+    if drawn:
+        icsv = build.DATA_DIR / f"{name}.intervals.csv"
+        icols = _scalar_columns(drawn)
+        iframe = pd.DataFrame([{c: r.get(c) for c in icols} for r in drawn], columns=icols)
+        iframe.to_csv(icsv, index=False)
+        links.append("the intervals drawn: " + _csv_link(icsv, iframe, "intervals"))
     png = build.DATA_DIR / f"{name}.png"  # the intro page's thumbnail
     fig.savefig(png, dpi=40, bbox_inches="tight")
     display(fig)
     plt.close(fig)
-    seeds, _ = _seed_text(records, interval)
+    seeds = _seed_text(records, interval, drawn)
     what = describe(what)
     caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
-               f"{_html_escape(seeds)}. Data: <a class='fb-csv' href='data/{csv.name}' download "
-               f"data-columns='{_html_escape(','.join(cols))}'>{csv.name}</a> ({len(frame)} rows, {len(cols)} columns: "
-               f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))}).</p>")
+               f"{_html_escape(seeds)}. Data: {'; '.join(links)}.</p>")
     display(HTML(caption))
     note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what})
 
@@ -139,6 +165,9 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
 def _fmt(v, digits: int = 3):
     import math
 
+    if isinstance(v, dict) and "rule" in v:  # a seed interval (fb_core.analysis.intervals)
+        ci = _interval_text(v, digits)
+        return _fmt(v["mean"], digits) + (f" ({ci})" if "seeds" in ci else f" {ci}" if ci else "")
     if isinstance(v, bool) or v is None:
         return "" if v is None else str(v)
     if isinstance(v, float):
@@ -153,26 +182,42 @@ def _styled(frame):
     return frame.style.hide(axis="index").set_table_attributes("class='fb-table table'")
 
 
-def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3):
-    """Display rows as a rendered HTML table (pandas Styler, no index). ``aggregate`` rows (with
-    mean, ci_low, ci_high, n) show their grouping columns, n, the mean and the 95 % interval;
-    other rows show `columns` (default: every scalar column)."""
+def _interval_text(a: dict, digits: int) -> str:
+    """A seed interval as a table cell: [low, high] (t), the two seeds' range, or nothing."""
     import math
 
+    from fb_core.analysis.intervals import RANGE_RULE
+
+    if not math.isfinite(a.get("ci_low", math.nan)):
+        return ""
+    if a.get("rule") == RANGE_RULE:
+        return f"{_fmt(a['ci_low'], digits)} to {_fmt(a['ci_high'], digits)} (2 seeds)"
+    return f"[{_fmt(a['ci_low'], digits)}, {_fmt(a['ci_high'], digits)}]"
+
+
+def _interval_caption(ns) -> str:
+    from fb_core.analysis.intervals import describe_rule
+
+    return "mean over the seeds; interval: " + describe_rule(ns)
+
+
+def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3):
+    """Display rows as a rendered HTML table (pandas Styler, no index). Seed-interval rows
+    (``fb_core.analysis.intervals.summarise``: n, mean, ci_low, ci_high, rule) show their
+    grouping columns (`columns`, default: the others), the seeds, the mean and the interval,
+    with a caption saying how the intervals were made; other rows show `columns` (default:
+    every scalar column)."""
     import pandas as pd
     from IPython.display import display
 
     records = tidy_records(rows)
-    if records and {"mean", "ci_low", "ci_high", "n"} <= set(records[0]):
-        by = columns or [c for c in records[0] if c not in ("metric", "n", "mean", "std", "sem", "half_width",
-                                                            "ci_low", "ci_high", "values")]
-        out = []
-        for a in records:
-            ci = (f"[{_fmt(a['ci_low'], digits)}, {_fmt(a['ci_high'], digits)}]"
-                  if isinstance(a.get("half_width"), float) and math.isfinite(a["half_width"]) else "–")
-            out.append({**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"], "mean": _fmt(a["mean"], digits),
-                        "95 % interval": ci})
-        frame = pd.DataFrame(out)
+    if records and {"mean", "ci_low", "ci_high", "n", "rule"} <= set(records[0]):
+        by = columns or [c for c in records[0] if c not in ("metric", "n", "mean", "ci_low", "ci_high", "rule",
+                                                            "values")]
+        frame = pd.DataFrame([{**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"], "mean": _fmt(a["mean"], digits),
+                               "interval": _interval_text(a, digits)} for a in records])
+        rule = _interval_caption(a["n"] for a in records)
+        caption = f"{caption}; {rule}" if caption else rule
     else:
         cols = columns or _scalar_columns(records)
         frame = pd.DataFrame([{c: _fmt(r.get(c), digits) for c in cols} for r in records], columns=cols)
@@ -185,34 +230,81 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
 
 def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, digits: int = 3):
     """One HTML table of several metrics over seeds: a row per group of `by`, the number of
-    seeds, and for each metric present in `rows` its mean with the 95 % Student-t interval."""
-    import math
-
+    seeds, and for each metric present in `rows` its mean with its seed interval
+    (``fb_core.analysis.intervals``: inside the metric's range; the two seeds' range with 2)."""
     import pandas as pd
     from IPython.display import display
 
-    from fb_core.analysis.stats import aggregate
+    from fb_core.analysis.intervals import summarise
 
     records = tidy_records(rows)
     present = [m for m in metrics if any(isinstance(r.get(m), (int, float)) for r in records)]
     out: dict[tuple, dict] = {}
+    ns = []
     for m in present:
-        for a in aggregate(records, by, m):
+        for a in summarise(records, by, m):
             row = out.setdefault(tuple(a[b] for b in by), {**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"]})
-            ci = (f" [{_fmt(a['ci_low'], digits)}, {_fmt(a['ci_high'], digits)}]"
-                  if isinstance(a.get("half_width"), float) and math.isfinite(a["half_width"]) else "")
-            row[m] = _fmt(a["mean"], digits) + ci
+            row[m] = _fmt(a, digits)
+            ns.append(a["n"])
     frame = pd.DataFrame(list(out.values()))
     styler = _styled(frame)
-    styler = styler.set_caption(caption or "mean over the seeds [95 % Student-t interval]")
+    rule = _interval_caption(ns)
+    styler = styler.set_caption(f"{caption}; {rule}" if caption else rule)
     note_table()
     display(styler)
 
 
-def show_claims(claims) -> None:
-    """The verdicts of `claims` (dicts with claim, verdict, evidence) as an HTML table."""
-    show_table([{"claim": c["claim"], "verdict": c["verdict"], "evidence": c["evidence"]} for c in claims],
-               ["claim", "verdict", "evidence"])
+def show_paper_here(verdicts) -> None:
+    """The "Paper / Here" result of the claims a figure carries, from their verdict objects
+    (fb_core.analysis.paper_here): the paper's sentence, then this profile's verdict with the
+    budget and the deciding numbers; a link to the claims page, where every rule is written."""
+    from IPython.display import HTML, display
+
+    from fb_core.analysis.paper_here import paper_here, paper_here_html
+
+    entries = paper_here(verdicts)
+    if not entries:
+        display(HTML("<p class='fb-text'>This figure carries none of the paper's claims that the book checks.</p>"))
+        return
+    display(HTML(paper_here_html(entries) + "<p class='fb-text'><small>The rule of each verdict, written before the "
+                 "numbers were seen, is on the <a href='claims.html'>claims page</a>.</small></p>"))
+
+
+def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
+    """The cover figures' "Paper / Here": the paper's sentence on the `kind` ('discrete' |
+    'continuous') half of its cover figure, then the Q landscape of each column
+    (fb_core.analysis.landscape.cover_landscapes rows) as a table."""
+    from IPython.display import HTML, display
+
+    from fb_core.analysis.landscape import PAPER_COVER
+    from fb_core.analysis.paper_here import STYLE
+
+    display(HTML(STYLE + f"<div class='fb-paper-here'><p><b>Paper</b> (appendix, the cover figure's {kind} rows): "
+                 f"<i>\u201c{_html_escape(PAPER_COVER[kind])}\u201d</i></p><p><b>Here</b> ({_html_escape(what)}): the Q map "
+                 "of each column, counted as a policy climbing it meets it (none of the 13 claims is judged on this "
+                 "figure).</p></div>"))
+    show_table([{"column": r["column"], "setting": r["setting"], "free grid cells": r["free_cells"],
+                 "local maxima of Q": r["local_maxima"], "cells whose ascent ends at the goal": f"{100 * r['reach']:.0f} %",
+                 "largest Q at the goal": "yes" if r["max_at_goal"] else "no"} for r in landscapes],
+               caption="local maxima: free cells above every free 4-neighbour; ascent: steepest ascent over free "
+                       "4-neighbours, ending within the goal's radius")
+
+
+def show_departures(profile: str, label: str | None = None, rows=None, *, top: int | None = None) -> None:
+    """Where this profile's runs of figure `label` (every figure with None) depart from the
+    paper's (fb_core.analysis.departures), as an HTML table: the setting, the paper's value,
+    this profile's, and the recorded reason; `top` keeps the first ones (the intro's five)."""
+    from fb_core.analysis.departures import departures
+
+    validate.choice("profile", profile, PROFILE_NAMES)
+    deps = departures(profile, label, rows)[:top]
+    if not deps:
+        show_text(f"The {profile} profile uses the paper's settings: no departures.")
+        return
+    show_table([{"setting": d["what"], "the paper": d["paper"], profile: d["here"], "why": d["why"]} for d in deps],
+               ["setting", "the paper", profile, "why"],
+               caption=f"where the {profile} profile departs from the paper"
+                       + (f" in the runs of {label}" if label else "") + " (every setting: the hyperparameters page)")
 
 
 def show_overview(profile: str) -> None:

@@ -66,9 +66,22 @@ def _cover_points(profile: Profile) -> list:
 
 COVER_COLUMNS = ("Baseline", "Low-Rank", "High gamma", "Temp. Abs.")
 
+#: The paper's figure and table numbers, in the order of its LaTeX source (figures 1-9 in the
+#: main text and the appendix's first sections, 10-12 after them; one table). The book's page
+#: titles use them ("Fig. 4: ..."), with the label in small type.
+PAPER_NUMBERS = {
+    "fig:cover": "Fig. 1", "fig:spectral_analysis": "Fig. 2", "fig:environments": "Fig. 3",
+    "fig:abtations_k_vs_z_vs_gamma": "Fig. 4", "fig:bellman_ablations": "Fig. 5", "fig:ablations_extra": "Fig. 6",
+    "fig:k_z_gamma_heatmap": "Fig. 7", "fig:supplement-parallel_plot": "Fig. 8", "fig:supplement-training": "Fig. 9",
+    "fig:cover_full": "Fig. 10", "fig:normalized_bellman_ablations": "Fig. 11", "fig:coverage": "Fig. 12",
+    "tab:hyperparameters": "Table 1",
+}
+
 FIGURES: dict[str, Figure] = {f.label: f for f in (
+    # the cover figure carries none of the 13 claims: its reading (the Q landscape) is checked on
+    # its own page (fb_core.analysis.landscape)
     Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
-           "temporal abstraction", (4,), _cover_points, artifacts=("model.pt",)),
+           "temporal abstraction", (), _cover_points, artifacts=("model.pt",)),
     Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
            (4,), from_studies("k", "k_x_gamma"), artifacts=("spectrum.json",)),
     Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",

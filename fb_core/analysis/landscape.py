@@ -1,0 +1,92 @@
+"""What a policy that climbs a Q map meets: the cover figures' "Paper / Here" (fig:cover_full).
+
+The paper reads its cover figure as a statement about the Q landscape: with temporal
+abstraction the Q values fall off smoothly away from the goal, so that a policy following Q
+reaches it, while a high gamma leaves local maxima that trap it. On a map of Q over grid
+cells (NaN: a wall) this is counted directly:
+
+- local maxima: free cells whose Q exceeds that of every free 4-neighbour;
+- reach: the share of free cells from which steepest ascent (move to the best free
+  4-neighbour while it is higher) ends at the goal: within `radius` grid cells of the goal's
+  cell (the discrete maps: 1, its 4-neighbours; the continuous ones: the environment's
+  success distance, GOAL_TOL = 1.0, in grid cells);
+- whether the map's largest value lies at the goal (within the same radius).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: The paper's sentences on the cover figure (LaTeX source, appendix "SR and its Q-function for
+#: discrete and continuous Four-Rooms environment").
+PAPER_COVER = {
+    "discrete": "In the absence of function approximation and bootstrapping all three paths lead to an overall similar "
+                "result where a low-rank structure can remove the high frequency dynamical modes and create shared "
+                "future topology (rooms, corridors,...) where states with similar reachability are grouped together "
+                "and have similar values.",
+    "continuous": "only temporal abstraction can smoothly distribute the Q values as the states move away from the "
+                  "goal (start marker). The policy based on increased gamma will be stuck in local maxima while the "
+                  "policy based on increased k can follow the Q gradients to the goal.",
+}
+
+_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1))
+
+
+def goal_cell(shape, star, extent=None) -> tuple[int, int]:
+    """The (row, column) of the grid cell that holds `star` (x, y), for a map drawn by
+    matplotlib's imshow with origin 'lower' (pixel coordinates, or `extent` = (x0, x1, y0, y1))."""
+    rows, cols = shape
+    x, y = star
+    if extent is None:
+        return int(min(max(round(y), 0), rows - 1)), int(min(max(round(x), 0), cols - 1))
+    x0, x1, y0, y1 = extent
+    c = int(math.floor((x - x0) / (x1 - x0) * cols))
+    r = int(math.floor((y - y0) / (y1 - y0) * rows))
+    return min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)
+
+
+def _neighbours(q, r, c):
+    for dr, dc in _STEPS:
+        rr, cc = r + dr, c + dc
+        if 0 <= rr < q.shape[0] and 0 <= cc < q.shape[1] and np.isfinite(q[rr, cc]):
+            yield rr, cc
+
+
+def q_landscape(q, goal: tuple[int, int], radius: float = 1.0) -> dict:
+    """{free_cells, local_maxima, reach, max_at_goal} of a Q map (module docstring); `goal` is
+    the goal's (row, column), `radius` in grid cells."""
+    q = np.asarray(q, float)
+    free = [(r, c) for r in range(q.shape[0]) for c in range(q.shape[1]) if np.isfinite(q[r, c])]
+    near = {p for p in free if math.hypot(p[0] - goal[0], p[1] - goal[1]) <= radius + 1e-9}
+    maxima = [p for p in free if all(q[p] > q[n] for n in _neighbours(q, *p))]
+    reached = 0
+    for p in free:
+        seen = set()
+        while p not in seen:
+            seen.add(p)
+            best = max(_neighbours(q, *p), key=lambda n: q[n], default=None)
+            if best is None or q[best] <= q[p]:
+                break
+            p = best
+        reached += p in near
+    top = max(free, key=lambda p: q[p]) if free else None
+    return {"free_cells": len(free), "local_maxima": len(maxima), "reach": reached / len(free) if free else math.nan,
+            "max_at_goal": bool(top in near) if top else False}
+
+
+def cover_landscapes(columns, goal_xy, extent=None) -> list[dict]:
+    """One row per cover column (mappings or objects with title, label, q): the column, its
+    setting and its ``q_landscape`` at the goal. With `extent` (a continuous map) the goal's
+    radius is the environment's success distance in grid cells, else one cell."""
+    from fb_core.envs.pointmaze import GOAL_TOL
+
+    out = []
+    for col in columns:
+        get = (lambda k: col[k]) if isinstance(col, dict) else (lambda k: getattr(col, k))
+        q = np.asarray(get("q"), float)
+        radius = 1.0 if extent is None else GOAL_TOL / ((extent[1] - extent[0]) / q.shape[1])
+        out.append({"column": get("title"), "setting": get("label"),
+                    **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius)})
+    return out

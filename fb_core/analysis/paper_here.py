@@ -1,0 +1,124 @@
+"""The "Paper / Here" result under every figure: the paper's sentence for each claim the figure
+carries, then what this profile's data show, the verdict and the numbers that decided it.
+
+Everything is read from the verdict objects of fb_core.analysis.claims (``continuous_claims``,
+``all_claims``) and fb_core.analysis.claims_discrete, the same objects the claims page shows,
+through these keys only: ``claim``, ``verdict``, ``reason``, ``evidence``, ``parts`` (each
+with ``part``, ``what``, ``metric``, ``a``, ``b``, ``outcome`` and ``statistic`` = n_a, n_b,
+mean_a, mean_b, diff, lower, upper) and ``budget`` (updates, paper_updates, seeds per group).
+A discrete claim (exact computations) has no parts and no budget: its evidence is shown.
+Nothing here is typed but the words around the numbers.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+
+from fb_core.analysis.claims_report import PAPER_WORDS, badge
+
+NOT_YET = "not yet reproduced"
+
+
+def _e(x) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _num(x) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.3g}"
+
+
+def paper_seeds() -> int:
+    """Seeds per point of the paper (the full profile's studies)."""
+    from fb_core.experiments.profiles import FULL
+
+    return max(len(s.seeds) for s in FULL.studies if s.points)
+
+
+def _updates(n) -> str:
+    return f"{n:,}" if n < 1e5 else f"{n:.0e}".replace("e+0", "e")
+
+
+def budget_text(budget: dict | None, seeds_paper: int) -> str:
+    """'3,000 updates per run, 2-3 seeds; the paper: 1e6 updates, 5 seeds' from a verdict's
+    budget; 'exact computation (no training, no seeds)' without one."""
+    if not budget or not budget.get("updates"):
+        return "exact computation, no training and no seeds" if not budget else "no runs judged"
+    upd = "/".join(_updates(u) for u in budget["updates"])
+    ns = sorted(set(budget.get("seeds", {}).values()))
+    seeds = (f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}-{ns[-1]}") if ns else "?"
+    return (f"{upd} updates per run, {seeds} seed{'s' if ns != [1] else ''}; the paper: "
+            f"{_updates(budget['paper_updates'])} updates, {seeds_paper} seeds")
+
+
+def part_text(p: dict) -> str:
+    """One deciding comparison: what it tests, the two group means with their seeds, the
+    difference and its interval, the outcome."""
+    s = p["statistic"]
+    scale = "log " if p.get("log_scale") else ""
+    level = p.get("alpha_for")
+    interval = f"{100 * (1 - 2 * level):.0f} % interval" if isinstance(level, float) else "interval"
+    head = (f"{p['part']} {p['what']} ({p['metric'].replace('_', ' ')}): {p['a']} {_num(s['mean_a'])} (n={s['n_a']}) "
+            f"vs {p['b']} {_num(s['mean_b'])} (n={s['n_b']})")
+    if s.get("lower") is not None and math.isfinite(s["lower"]):
+        return f"{head}; {scale}difference {_num(s['diff'])}, {interval} [{_num(s['lower'])}, {_num(s['upper'])}]: {p['outcome']}"
+    return f"{head}; no interval: {p['outcome']}"
+
+
+def paper_here(verdicts: list[dict], seeds_paper: int | None = None) -> list[dict]:
+    """One entry per verdict: {claim, paper, budget, verdict, reason, numbers, note}, where
+    `paper` is the paper's sentence, `budget` the 'Here (...)' text, `numbers` the deciding
+    comparisons as text (one per part) and `note` the evidence where there are no parts (a
+    discrete claim, a claim not testable on this profile), or what is missing."""
+    seeds_paper = paper_seeds() if seeds_paper is None else seeds_paper
+    out = []
+    for v in verdicts:
+        parts = v.get("parts")
+        parts = parts if isinstance(parts, list) else []
+        budget = v.get("budget")
+        if v["verdict"] == NOT_YET:  # its evidence names the store's folder: not for a page
+            note, btext = "the run store lacks runs of this claim; `python cli.py sweep` trains them", "no runs judged"
+        else:
+            note = "" if parts else v.get("evidence", "")
+            btext = budget_text(budget, seeds_paper)
+        out.append({"claim": v["claim"], "paper": PAPER_WORDS.get(v["claim"], ""), "budget": btext,
+                    "verdict": v["verdict"], "reason": v.get("reason"), "numbers": [part_text(p) for p in parts],
+                    "note": note})
+    return out
+
+
+def paper_here_text(entry: dict) -> str:
+    """An entry of ``paper_here`` as plain text: 'Paper: ... Here (...): verdict (reason); numbers'."""
+    verdict = entry["verdict"] + (f" ({entry['reason']})" if entry["reason"] else "")
+    tail = "; ".join(entry["numbers"]) or entry["note"]
+    return (f"Paper (claim {entry['claim']}): \u201c{entry['paper']}\u201d Here ({entry['budget']}): {verdict}"
+            + (f". {tail}" if tail else "."))
+
+
+STYLE = ("<style>.fb-paper-here{border-left:4px solid #d0d7de;padding:0.2em 0 0.2em 0.8em;margin:0.8em 0}"
+         ".fb-paper-here p{margin:0.25em 0}.fb-paper-here ul{margin:0.2em 0 0.4em 0;font-size:0.9em}"
+         ".fb-paper-here .fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;font-weight:600}"
+         "</style>")
+
+
+def paper_here_html(entries: list[dict]) -> str:
+    """The entries of ``paper_here`` as the HTML block shown under a figure."""
+    blocks = []
+    for e in entries:
+        items = "".join(f"<li>{_e(n)}</li>" for n in e["numbers"])
+        note = f"<p><small>{_e(e['note'])}</small></p>" if e["note"] else ""
+        blocks.append(f"<div class='fb-paper-here'><p><b>Paper</b> (claim {e['claim']}): <i>\u201c{_e(e['paper'])}"
+                      f"\u201d</i></p><p><b>Here</b> ({_e(e['budget'])}): {badge(e['verdict'])}"
+                      + (f" <small>{_e(e['reason'])}</small>" if e["reason"] else "")
+                      + (f"</p><ul>{items}</ul>" if items else "</p>") + f"{note}</div>")
+    return STYLE + "".join(blocks)
+
+
+def figure_verdicts(label: str, profile, store=None) -> list[dict]:
+    """The verdicts of the claims a figure carries (``FIGURES[label].claims``), from the run
+    store (None: the default one), as the claims page computes them."""
+    from fb_core.analysis.claims import continuous_claims
+    from fb_core.experiments.figures import FIGURES, figure_label
+
+    claims = FIGURES[figure_label(label)].claims
+    return continuous_claims(store, profile, claims=claims) if claims else []
