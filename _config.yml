@@ -1,5 +1,5 @@
 # jupyter-book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html)
-title: "Temporal abstraction and the spectra of FB representations: a reproduction"
+title: "Spectral Alignment in FB Representations: a reproduction"
 author: fb-core contributors
 copyright: "2026"
 only_build_toc_files: true

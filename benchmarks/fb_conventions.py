@@ -134,7 +134,8 @@ def main(argv=None) -> int:
         else:
             print(f"legacy run {d.name} (k {c.k}, gamma {c.gamma:g}, seed {c.seed}) unfinished in the store: left out")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    command = COMMAND + (f" --before-store {args.before_store}" if args.before_store else "")
+    # the store's folder is the measuring machine's: the committed command names its role, not its path
+    command = COMMAND + (" --before-store VERSION1_STORE" if args.before_store else "")
     data = {"command": command, "commit": commit, "profile": "reduced", "env": "four-rooms",
             "ks": list(KS), "gammas": list(GAMMAS), "seeds": list(SEEDS),
             "wall_s": time.perf_counter() - t0, "load_average": list(os.getloadavg()), "runs": runs}

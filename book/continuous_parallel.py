@@ -11,11 +11,11 @@
 # ---
 
 # %% [markdown]
-# # Every run at once: parallel coordinates (fig:supplement-parallel_plot)
+# # Fig. 8: Parallel coordinates
+# <small>paper label: fig:supplement-parallel_plot</small>
 #
-# **Claims 5 and 8**: parallel coordinates from $k$, $\gamma$ and $d$ to the final episodic
-# return, one line per run (each seed its own line), coloured by the return: $k = 1$ or
-# $\gamma = 0.999$ gives a poor return in most combinations. The axes show the values this
+# Parallel coordinates from $k$, $\gamma$ and $d$ to the final episodic return, one line
+# per run (each seed its own line), coloured by the return. The axes show the values this
 # profile trained, evenly spaced.
 
 # %% tags=["parameters"]
@@ -23,9 +23,9 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
-from fb_core.analysis.claims import continuous_claims
-from fb_core.booktools import provenance, show_claims, show_figure, show_header
-from fb_core.experiments import FIGURES, get_profile
+from fb_core.analysis.paper_here import figure_verdicts
+from fb_core.booktools import provenance, show_departures, show_figure, show_header, show_paper_here
+from fb_core.experiments import get_profile
 from fb_core.plots.continuous import parallel_plot
 
 LABEL = "fig:supplement-parallel_plot"
@@ -36,8 +36,14 @@ show_figure(parallel_plot(rows, prof.figure_defaults), rows, parallel_plot, name
             profile=profile, interval=None)
 
 # %% [markdown]
-# ## Verdicts
+# ## Paper / Here
 
 # %%
-show_claims(continuous_claims(None, profile, claims=FIGURES[LABEL].claims))
+show_paper_here(figure_verdicts(LABEL, profile))
+
+# %% [markdown]
+# ## Departures from the paper
+
+# %%
+show_departures(profile, LABEL, rows)
 provenance("continuous_parallel", profile, rows)

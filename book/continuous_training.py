@@ -11,20 +11,23 @@
 # ---
 
 # %% [markdown]
-# # Training curves (fig:supplement-training)
+# # Fig. 9: Training curves
+# <small>paper label: fig:supplement-training</small>
 #
-# **Claims 5 to 8**, over training: (a) $k = 1$ at the default $\gamma$ with several $d$;
-# (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default $\gamma$ and $d$ with
-# several $k$. Without abstraction neither $d$ nor $\gamma$ helps; $k = 3$ already helps; $k = 50$
-# starts to hurt. Lines: mean episodic return over seeds at each evaluation (50 episodes with
-# random start and goal cells, the same for every run); bands: the 95 % Student-t interval.
+# Episodic return and success rate during training: (a) $k = 1$ at the default $\gamma$
+# with several $d$; (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default
+# $\gamma$ and $d$ with several $k$. Lines: the mean over seeds at each evaluation (50
+# episodes with random start and goal cells, the same for every run); bands: the seed
+# interval (the caption says how it was made); dashed: the random-action baseline of the
+# same $k$.
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %%
 from fb_core.analysis import curves_table, figure_table
-from fb_core.booktools import provenance, show_figure, show_header
+from fb_core.analysis.paper_here import figure_verdicts
+from fb_core.booktools import provenance, show_departures, show_figure, show_header, show_paper_here
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import training_curves
 
@@ -45,11 +48,26 @@ show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), curve
             "the same k.", name="continuous_training_success", profile=profile)
 
 # %% [markdown]
+# ## Paper / Here
+# The claims this figure carries, judged on the values of its runs at the end of training
+# (the curves' last evaluation):
+
+# %%
+show_paper_here(figure_verdicts(LABEL, profile))
+
+# %% [markdown]
+# ## Departures from the paper
+
+# %%
+show_departures(profile, LABEL, rows)
+
+# %% [markdown]
 # ## The same curves up the budget ladder
 #
 # Success during training at the default slice for every profile of the ladder (reduced,
-# extended, full) whose runs are all in the store, one line style per profile: does a longer
-# budget continue the short curves, and does the order of the k change with training?
+# extended, full) whose runs are all in the store, one line style per profile: whether a
+# longer budget continues the short curves, and whether the order of the $k$ changes with
+# training.
 
 # %%
 from fb_core.analysis.claims_report import complete_profiles

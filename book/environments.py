@@ -11,7 +11,8 @@
 # ---
 
 # %% [markdown]
-# # The environments: Four-Rooms, Maze and Large-Maze (fig:environments)
+# # Fig. 3: The environments
+# <small>paper label: fig:environments</small>
 #
 # The continuous tasks are OGBench's point maze. The state is the ball's position $(x, y)$; an
 # action $a \in [-1, 1]^2$ moves it by $0.2\,a$, and MuJoCo's soft contact pushes it partly back
@@ -19,13 +20,12 @@
 # episode ends); the time limit is 1000 base steps. Start and goal are two distinct free cells
 # drawn uniformly, each plus uniform noise of $\pm 1$ per axis.
 #
-# Training needs millions of steps, so `fb_core.envs.PointMaze` simulates the same dynamics
-# for $N$ environments at once in torch; the real OGBench environment
-# (`fb_core.envs.make_ogbench_env`) is the reference it is checked against, on this page and in
-# `tests/test_envs.py`. Maze and Large-Maze are OGBench's `medium` and `large` maps;
+# Training needs millions of steps, so the book's batched point maze simulates the same
+# dynamics for $N$ environments at once in torch; the real OGBench environment is the
+# reference it is checked against, on this page and in the test suite. Maze and Large-Maze
+# are OGBench's `medium` and `large` maps;
 # Four-Rooms is ours (OGBench has none): a 9 x 9 map whose 7 x 7 interior a plus-shaped wall
-# splits into four 3 x 3 rooms, one door in each arm (`fb_core/maps.py`, the same map as the
-# discrete pages).
+# splits into four 3 x 3 rooms, one door in each arm (the same map as the discrete pages).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -50,7 +50,7 @@ task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": flo
              for name, (st, gl) in tasks.items() for i in range(len(st))]
 
 # %% [markdown]
-# ## The mazes (fig:environments)
+# ## The mazes
 
 # %%
 show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="environments", profile=profile,
@@ -62,8 +62,8 @@ show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="envir
 # OGBench's step sets the position to $q + 0.2\,a$ and the velocity to 0, then runs five
 # MuJoCo steps: the motors are never used, MuJoCo only resolves contacts. For a ball of
 # radius 0.7 that penetrates a wall box by $p$ (0.7 minus the distance from its centre to the
-# box), one step leaves $c\,p$, with a constant $c$ measured from MuJoCo by
-# `fb_core.envs.ogbench_backend.measure_contact_residual` (and re-measured in a test). With
+# box), one step leaves $c\,p$, with a constant $c$ measured from MuJoCo (below, and
+# re-measured in a test). With
 # several contacts the batched model takes the smallest push that gives each contact its
 # single-contact push along its normal: in a concave corner the per-axis maximum of the two
 # pushes, at the seam of two boxes forming a flat wall the face push alone. (The per-axis
@@ -87,7 +87,7 @@ show_table([{"map": name, "contacts": label, "steps": count, "mean error": mean,
 # %% [markdown]
 # The table separates free moves, single contacts and multiple contacts: a single contact is
 # limited by the accuracy of $c$ and of MuJoCo's solver; at corners and seams MuJoCo solves
-# the contacts jointly, with friction, which the batched model does not. Over long open-loop rollouts
+# the contacts jointly, with friction, which the batched model leaves out. Over long open-loop rollouts
 # these small differences may add up. Here are 1000 base steps of random actions held for 10
 # steps each, and a run that slides along walls into corners, from the same start in both
 # backends:
@@ -113,7 +113,7 @@ show_figure(backend_trajectories("maze", traj),
 # ## Pixels
 #
 # OGBench's pixel observation is a 64 x 64 top-down render: the floor coloured by position,
-# grey walls, the goal hidden. Only the ball moves, so `PixelRenderer` keeps OGBench's own
+# grey walls, the goal hidden. Only the ball moves, so the batched renderer keeps OGBench's own
 # render of the empty maze as a background and stamps a shaded disc where the camera sees the
 # ball, for $N$ positions at once. Top: MuJoCo; bottom: the batched renderer.
 
@@ -134,7 +134,7 @@ show_figure(pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours}),
 # %% [markdown]
 # ## Speed
 #
-# `python cli.py env bench` (or `benchmarks/env_bench.py`) measures base steps per second of
+# `python cli.py env bench` measures base steps per second of
 # the batched model at $N$ = 1, 256 and 4096 next to one OGBench environment in the same run.
 # It is not run here: timings depend on the machine and its load, so the book reports none.
 

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Theory: the two spectral bounds, checked numerically
+# # Theory: two spectral bounds
 #
 # The paper's theory uses a base discount $\gamma$ and gives the $k$-repeat MDP the discount
 # $\gamma^k$, with $\tilde M = (I - \gamma^k \tilde P^\pi)^{-1}$. We check, on a discrete
@@ -34,26 +34,35 @@
 profile = "reduced"
 
 # %%
-import numpy as np
-
 from fb_core.analysis.claims_discrete import claim3
+from fb_core.booktools import provenance, show_figure, show_paper_here, show_table, show_text
 from fb_core.discrete import check_bounds, make_grid_mdp
 from fb_core.discrete.settings import discrete_settings
 from fb_core.plots.discrete import theory_bounds
 
 s = discrete_settings(profile)
 mdp = make_grid_mdp(s.env, s.theory_resolution, s.slip)
-from fb_core.booktools import provenance, show_figure, show_table, show_text
-
 checks = check_bounds(mdp, s.theory_ks, s.theory_ds, s.theory_gamma)
-show_figure(theory_bounds(checks), checks, theory_bounds, name="theory", profile=profile, interval="exact")
 show_text(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} "
-          f"actions; base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k)")
+          f"actions; base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k); k in {list(s.theory_ks)}, "
+          f"d in {list(s.theory_ds)}.")
+show_figure(theory_bounds(checks), checks, theory_bounds, name="theory", profile=profile, interval="exact")
 
 # %% [markdown]
-# Solid lines are measured, dashed lines the bounds' decay (left: the rate
-# $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ without its constant). The table below gives both
-# sides of both inequalities.
+# **Reading.** Solid lines are measured, dashed lines the bounds (in (a), the lemma's rate
+# $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ without its constant). An eigenvalue of a
+# stochastic matrix has modulus at most 1, so the lemma says something only where its
+# right-hand side is below 1; $C_\text{rep}$ multiplies $2|S||A|-1$ by two eigenvector
+# condition numbers. The paper expects the measured decay to be faster than the worst-case
+# bound; the result below compares the measured decay per unit $k$ with the bound's rate.
+#
+# ## Paper / Here
+
+# %%
+show_paper_here([claim3(checks)])
+
+# %% [markdown]
+# ## Both sides of both inequalities
 
 # %%
 show_table([{"k": c.k, "d": c.d, "|λ_d+1(P~)|": c.lambda_pt, "|λ_d+1(P_A)|": c.lambda_pa, "κ(S)": c.kappa_S,
@@ -64,13 +73,4 @@ show_table([{"k": c.k, "d": c.d, "|λ_d+1(P~)|": c.lambda_pt, "|λ_d+1(P_A)|": c
 show_table([{"k": c.k, "d": c.d, "σ_d+1(M~)": c.sigma_m, "κ(S)": c.kappa_S, "step-1 rhs": c.sigma_rhs,
              "holds": c.sigma_holds} for c in checks], digits=4,
            caption="Step 1 of the optimality-gap lemma: σ_d+1(M~) <= κ(S) / (1 - γ^k |λ_d+1(P~)|)")
-show_text(claim3(checks)["evidence"])
 provenance("theory", profile)
-
-# %% [markdown]
-# **Reading.** Where the table says both inequalities hold, the worst-case constants still
-# make the lemma uninformative: $C_\text{rep}$ multiplies $(2|S||A|-1)$ by two eigenvector
-# condition numbers, so its right-hand side exceeds 1, the trivial bound of a stochastic
-# matrix. The measured $|\lambda_{d+1}(\tilde P^\pi)|$ decays with $k$ much faster than the
-# rate $|\lambda_{d+1}(\mathbf P_\mathcal A)|^k$ (the one-step action blocks mix slowly), as the
-# paper expects ("significantly faster than suggested by the worst-case bound").

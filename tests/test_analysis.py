@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 from scipy import stats
 
 from fb_core.analysis import aggregate, curves_table, effective_horizon, mean_ci, runs_table, select
-from fb_core.analysis.hyperparameters import hyperparameter_markdown, hyperparameter_table
+from fb_core.analysis.hyperparameters import hyperparameter_sections, hyperparameter_table
 from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
 from fb_core.experiments.profiles import REDUCED
 
@@ -57,7 +58,12 @@ def test_hyperparameter_table_has_a_reason_for_every_deviation_and_only_those():
         assert r["reason"] != "(no reason recorded)", r
     used = {r["field"] for r in rows if r["reason"]}
     assert set(REDUCED.reasons) <= used | {"batch_size_image"}, set(REDUCED.reasons) - used
-    assert "| Learning rate (Forward) | 1e-05 |" in hyperparameter_markdown(rows)
+    sections = hyperparameter_sections("reduced")
+    assert list(sections) == ["paper table", "other settings", "sweep"]
+    lr = next(r for r in sections["paper table"] if r["parameter"] == "Learning rate (Forward)")
+    assert lr["full (the paper)"] == "1e-05" and lr["reduced"] == "0.0003" and lr["why"].startswith("3e-4")
+    ext = hyperparameter_sections("extended")["paper table"]
+    assert next(r for r in ext if r["parameter"].startswith("Training steps"))["extended"] == "15000"
 
 
 def test_continuous_claims_are_computed_from_the_store(tmp_path):
@@ -84,7 +90,7 @@ def test_conventions_table_lists_every_convention_with_its_source():
     committed measurement."""
     import dataclasses
 
-    from fb_core.analysis.hyperparameters import (conventions_effect_markdown, conventions_markdown,
+    from fb_core.analysis.hyperparameters import (EFFECT_METRICS, conventions_display, conventions_effect,
                                                   conventions_table, load_conventions_measurement)
     from fb_core.train.config import CONVENTION_CHOICES, LEGACY_CONVENTIONS, TrainConfig
 
@@ -98,10 +104,19 @@ def test_conventions_table_lists_every_convention_with_its_source():
         assert [r["full"] for r in mine] == [True] + [False] * (len(mine) - 1)  # Meta Motivo's
         assert sum(r["reduced"] for r in mine) == 1
         assert LEGACY_CONVENTIONS[name] == mine[-1]["choice"]
-    assert "Meta Motivo" in conventions_markdown(rows)
+    shown, notes = conventions_display(rows)
+    assert len(shown) == len(rows) and any("Meta Motivo" in n for n in notes)
     m = load_conventions_measurement()
     assert m is not None, "commit fb_core/experiments/data/fb_conventions.json (benchmarks/fb_conventions.py)"
     assert len(m["runs"]) == 2 * len(m["ks"]) * len(m["gammas"]) * len(m["seeds"])
-    text = conventions_effect_markdown(m)
-    cell = m["summary"]["cells"][0]
-    assert f"{cell['success_rate']:.3f}" in text and m["commit"] in text
+    assert not re.search(r"(^|\s)/[\w.-]+/", m["command"]), m["command"]  # no path of the measuring machine
+    effect, notes = conventions_effect(m)
+    cells = {(c["arm"], c["k"], c["gamma"]): c for c in m["summary"]["cells"]}
+    assert len(effect) == len(cells)
+    for row in effect:  # the means the benchmark summarised, now with seed intervals inside [0, 1]
+        cell = cells[(row["arm"], row["k"], row["gamma"])]
+        for metric, column in EFFECT_METRICS.items():
+            if cell[metric] is not None:
+                assert row[column]["mean"] == pytest.approx(cell[metric])
+        assert 0.0 <= row["success"]["ci_low"] <= row["success"]["ci_high"] <= 1.0
+    assert any(m["commit"] in n for n in notes) and any("acceptance check" in n for n in notes)

@@ -91,19 +91,22 @@ def hyperparameter_table(full: Profile = FULL, reduced: Profile = REDUCED,
     return rows
 
 
-def hyperparameter_markdown(rows=None) -> str:
-    rows = rows if rows is not None else hyperparameter_table()
-    lines = ["| parameter | full (paper) | reduced | why the reduced value |", "|---|---|---|---|"]
-    section = None
-    for r in rows:
-        if r["section"] != section:
-            section = r["section"]
-            lines.append(f"| **{section}** | | | |")
-        lines.append(f"| {r['parameter']} | {r['full']} | {r['reduced']} | {r['reason']} |")
-    return "\n".join(lines)
+def hyperparameter_sections(profile="reduced", backend: Backend = DEFAULT_BACKEND) -> dict:
+    """{section: [{parameter, full (the paper), <profile's name>, why}]}: the rows of
+    ``hyperparameter_table`` of the full profile against `profile` (the reduced one for the
+    full book), one HTML table per section."""
+    from fb_core.experiments.profiles import get_profile
+
+    prof = get_profile(profile)
+    other = REDUCED if prof.name == FULL.name else prof
+    out: dict = {}
+    for r in hyperparameter_table(FULL, other, backend):
+        out.setdefault(r["section"], []).append({"parameter": r["parameter"], "full (the paper)": r["full"],
+                                                 other.name: r["reduced"], "why": r["reason"]})
+    return out
 
 
-# ------------------------------------------------------------------ FB conventions (issue 9)
+# ------------------------------------------------------------------ FB conventions
 #: The measurement of benchmarks/fb_conventions.py (regenerate: its `COMMAND`).
 CONVENTIONS_DATA = Path(__file__).resolve().parents[1] / "experiments" / "data" / "fb_conventions.json"
 
@@ -111,8 +114,8 @@ CONVENTIONS_DATA = Path(__file__).resolve().parents[1] / "experiments" / "data" 
 def summarise_conventions(data: dict) -> dict:
     """Per (arm, k, gamma): n, mean and sd over seeds of success, random success, coverage and
     the stable rank of F B^T; the decision rule for the reduced profile's conventions and
-    issue 9's done-when check (both written in benchmarks/fb_conventions.py before the
-    numbers were seen)."""
+    the acceptance check of the new conventions (both written in benchmarks/fb_conventions.py
+    before the numbers were seen)."""
     rows = data["runs"]
     cells = []
     for arm in ("legacy", "new"):
@@ -176,49 +179,61 @@ def conventions_table(measurement: dict | None = None) -> list[dict]:
     return rows
 
 
-def conventions_markdown(rows=None) -> str:
+def conventions_display(rows=None) -> tuple[list[dict], list[str]]:
+    """The conventions table as display rows {field, choice, source, full, <profile>} (the
+    field named once, on its first choice) and the sentences saying why each profile uses
+    its conventions."""
     rows = rows if rows is not None else conventions_table()
-    lines = ["| field | choice | source | full | reduced |", "|---|---|---|---|---|"]
-    last = None
+    out, last = [], None
     for r in rows:
-        name = f"`{r['field']}`" if r["field"] != last else ""
+        out.append({"field": r["field"] if r["field"] != last else "", "choice": r["choice"], "source": r["source"],
+                    "full": "yes" if r["full"] else "", "reduced": "yes" if r["reduced"] else ""})
         last = r["field"]
-        lines.append(f"| {name} | `{r['choice']}` | {r['source']} | {'yes' if r['full'] else ''} | "
-                     f"{'yes' if r['reduced'] else ''} |")
-    full_why = FULL.conventions
-    if rows and (full_why or rows[0]["reduced_reason"]):
-        lines += ["", f"Full profile: {full_why}", "", f"Reduced profile: {rows[0]['reduced_reason']}"]
-    return "\n".join(lines)
+    notes = []
+    if FULL.conventions:
+        notes.append(f"Full profile: {FULL.conventions}.")
+    if rows and rows[0]["reduced_reason"]:
+        notes.append(f"Reduced profile: {rows[0]['reduced_reason']}.")
+    return out, notes
 
 
-def conventions_effect_markdown(measurement: dict | None = None) -> str:
+#: The measured metrics and their column names in the effect table.
+EFFECT_METRICS = {"success_rate": "success", "random_success_rate": "random", "coverage": "coverage",
+                  "stable_rank": "stable rank"}
+
+
+def conventions_effect(measurement: dict | None = None) -> tuple[list[dict], list[str]]:
     """The measured effect of all legacy conventions together against the new defaults (the
-    committed measurement; every number read from its JSON)."""
+    committed measurement, every number read from its JSON): per (conventions, k, gamma) the
+    seeds, diverged runs, and each metric's mean over the seeds with its seed interval
+    (fb_core.analysis.intervals), and the sentences of the two decisions written before the
+    numbers were seen (columns: arm (legacy: version 1's conventions; new), k, gamma, diverged and EFFECT_METRICS' names).
+    ([], [why]) when no measurement is committed."""
+    from fb_core.analysis.intervals import describe_rule, summarise
+
     m = measurement if measurement is not None else load_conventions_measurement()
     if m is None:
-        return "(no measurement committed: run `python benchmarks/fb_conventions.py`)"
-    s = m["summary"]
-    lines = ["| conventions | k | gamma | success | random (held k) | coverage | stable rank of F B^T | diverged |",
-             "|---|---|---|---|---|---|---|---|"]
-
-    def f(x, sd=None):
-        if x is None:
-            return "n/a"
-        return f"{x:.3f}" + (f" ± {sd:.3f}" if sd is not None else "")
-
-    for c in s["cells"]:
-        lines.append(f"| {c['arm']} | {c['k']} | {c['gamma']:g} | {f(c['success_rate'], c['success_rate_sd'])} | "
-                     f"{f(c['random_success_rate'])} | {f(c['coverage'], c['coverage_sd'])} | "
-                     f"{f(c['stable_rank'], c['stable_rank_sd'])} | {c['diverged']}/{c['n']} |")
-    rc, dw = s["reduced_choice"], s["done_when"]
-    legacy = [r for r in m["runs"] if r["arm"] == "legacy"]
+        return [], ["no measurement committed: run python benchmarks/fb_conventions.py"]
+    runs = m["runs"]
+    rows: dict = {}
+    ns = []
+    for metric in EFFECT_METRICS:
+        for a in summarise(runs, ["arm", "k", "gamma"], metric):
+            key = (a["arm"], a["k"], a["gamma"])
+            sel = [r for r in runs if (r["arm"], r["k"], r["gamma"]) == key]
+            row = rows.setdefault(key, {"arm": a["arm"], "k": a["k"], "gamma": a["gamma"],
+                                        "diverged": f"{sum(bool(r['diverged']) for r in sel)} of {len(sel)}"})
+            row[EFFECT_METRICS[metric]] = a
+            ns.append(a["n"])
+    rc, dw = m["summary"]["reduced_choice"], m["summary"]["done_when"]
+    legacy = [r for r in runs if r["arm"] == "legacy"]
     from_store = sum(r.get("source", "").startswith("version-1 store") for r in legacy)
-    lines += ["", f"Mean ± sd over seeds {m['seeds']} ({m['profile']} profile, commit {m['commit']}, "
-                  f"`{m['command']}`). Legacy runs: {from_store} of {len(legacy)} read from a run store of "
-                  f"version 1 (the same numbers as the legacy options), the others trained by the command.",
-              f"Reduced profile's choice ({rc['metric']}): legacy - new = {rc['legacy_minus_new']:.3f}, "
-              f"Welch 95 % interval [{rc['welch_ci95'][0]:.3f}, {rc['welch_ci95'][1]:.3f}] -> {rc['choice']}.",
-              f"Issue 9's done-when on the new conventions at gamma {m['gammas'][0]:g}: k = 10 - k = 1 = "
-              f"{dw['k10_minus_k1']:.3f} (needs >= 0.2), k = 10 - random = {dw['k10_minus_random']:.3f} "
-              f"(needs >= 0.15): {'holds' if dw['holds'] else 'does not hold'}."]
-    return "\n".join(lines)
+    notes = [f"Seeds {', '.join(map(str, m['seeds']))} ({m['profile']} profile, commit {m['commit']}, "
+             f"command: {m['command']}); interval: {describe_rule(ns)}. Legacy runs: {from_store} of {len(legacy)} read from "
+             "a run store of version 1 (the same numbers as the legacy options), the others trained by the command.",
+             f"The reduced profile's choice ({rc['metric']}): legacy - new = {rc['legacy_minus_new']:.3f}, Welch 95 % "
+             f"interval [{rc['welch_ci95'][0]:.3f}, {rc['welch_ci95'][1]:.3f}], so {rc['choice']}.",
+             f"The acceptance check of the new conventions at gamma {m['gammas'][0]:g}: k = 10 - k = 1 = "
+             f"{dw['k10_minus_k1']:.3f} (needs >= 0.2), k = 10 - random = {dw['k10_minus_random']:.3f} (needs >= 0.15): "
+             f"{'met' if dw['holds'] else 'not met'}."]
+    return list(rows.values()), notes

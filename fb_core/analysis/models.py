@@ -19,8 +19,8 @@ def cell_xy(cell) -> tuple[float, float]:
 def cover_grids(store=None, profile="reduced", n: int = 48, backend: Backend = DEFAULT_BACKEND) -> dict:
     """The continuous half of fig:cover_full from the four cover runs (first seed): for each
     column {title, label, run_id, sr, q} with sr = F(s0, a, z)^T B(s') over an n x n grid of s'
-    (z = proj(B(goal)), mean over the four cardinal actions) and q = min_k F_k(s, a, z)^T z
-    (mean over the four actions); NaN inside walls. Start and goal are the discrete pages'
+    (z = proj(B(goal)), mean over the four cardinal actions) and q = min_e F_e(s, a, z)^T z (e: the
+    members of the forward ensemble; mean over the four actions); NaN inside walls. Start and goal are the discrete pages'
     cells (fb_core.discrete.settings), so both halves of the figure share them."""
     from fb_core.discrete.settings import discrete_settings
     from fb_core.train.inference import grid_points, load_run, q_grid, sr_slice_grid

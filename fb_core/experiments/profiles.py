@@ -190,10 +190,10 @@ REDUCED = Profile(
                          "throughput measured for this sweep with 2 worker processes on a 2-core CPU",
     }),
     conventions=("Meta Motivo's, as the full profile: chosen by the rule written in "
-                 "benchmarks/fb_conventions.py before its numbers were seen (take version 1's conventions "
+                 "the conventions benchmark before its numbers were seen (take version 1's conventions "
                  "only if they beat these on mean success at k = 10, gamma 0.95, with a Welch 95 % interval "
-                 "of the difference above 0); the measurement (fb_core/experiments/data/fb_conventions.json, "
-                 "the table below) did not find version 1's better"),
+                 "of the difference above 0); the committed measurement (the table below) did not find "
+                 "version 1's better"),
     max_population=8,
     # measured: this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, 2 workers,
     # 2-core CPU (2026-12-15, 3000-update runs; the 5000-update rung ran at 84/s on 2026-12-14)

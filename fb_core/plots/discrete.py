@@ -16,33 +16,42 @@ def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: 
     """Top row of fig:spectral_analysis from a `spectra_table`: (a) normalised singular values
     sigma_i / sigma_1 for several k at nominal gamma = gamma_for_k; (b) for several nominal gamma
     at k = k_for_gamma; (c) stable rank and (d) normalised spectral entropy against k, one line
-    per nominal gamma."""
+    per nominal gamma. The legends sit outside the panels (k above, gamma below), so that no
+    curve is hidden; the index i runs over the |S| |A| singular values of the state-action SR."""
     ks = sorted({r.k for r in rows})
     gammas = sorted({r.gamma for r in rows})
-    fig, axes = style.panels(4, height=3.1)
-    ax = axes[0]
-    for c, k in zip(style.sequential(len(ks)), ks):
-        (r,) = _select(rows, k=k, gamma=gamma_for_k)
-        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0], color=c, label=f"k={k}")
-    ax.set(title=f"(a) singular values, gamma={gamma_for_k}", xlabel="index i", ylabel="sigma_i / sigma_1")
-    ax.legend(ncol=2)
-    ax = axes[1]
-    for c, g in zip(style.sequential(len(gammas), "plasma"), gammas):
-        (r,) = _select(rows, k=k_for_gamma, gamma=g)
-        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0], color=c, label=f"gamma={g}")
-    ax.set(title=f"(b) singular values, k={k_for_gamma}", xlabel="index i", ylabel="sigma_i / sigma_1")
-    ax.legend()
-    for ax, attr, title in ((axes[2], "stable_rank", "(c) stable rank"), (axes[3], "nse", "(d) normalised spectral entropy")):
-        for c, g in zip(style.sequential(len(gammas), "plasma"), gammas):
-            sel = sorted(_select(rows, gamma=g), key=lambda r: r.k)
-            ax.plot([r.k for r in sel], [getattr(r, attr) for r in sel], "o-", color=c, ms=3, label=f"gamma={g}")
-        ax.set_xscale("log")
-        ax.set(title=title, xlabel="k (action repeats)")
-        ax.set_xticks(ks, [str(k) for k in ks])
-        ax.legend()
-    axes[2].set_yscale("log")
     r0 = rows[0]
-    fig.suptitle(f"Exact SR of {r0.env} (resolution {r0.resolution}, slip {r0.slip}, {r0.num_states} states), nominal gamma")
+    pairs = f"index i of {r0.num_states} x {r0.num_actions} state-action pairs"
+    fig, axes = style.panels(4, height=3.0)
+    k_colours = dict(zip(ks, style.sequential(len(ks))))
+    g_colours = dict(zip(gammas, style.sequential(len(gammas), "plasma")))
+    ax = axes[0]
+    for k in ks:
+        (r,) = _select(rows, k=k, gamma=gamma_for_k)
+        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0],
+                    color=k_colours[k], label=f"k={k}")
+    ax.set(title=f"(a) singular values, gamma {gamma_for_k:g}", xlabel=pairs,
+           ylabel=r"$\sigma_i / \sigma_1$")
+    ax = axes[1]
+    for g in gammas:
+        (r,) = _select(rows, k=k_for_gamma, gamma=g)
+        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0],
+                    color=g_colours[g], label=f"gamma={g:g}")
+    ax.set(title=f"(b) singular values, k = {k_for_gamma}", xlabel=pairs,
+           ylabel=r"$\sigma_i / \sigma_1$")
+    for ax, attr, title, ylabel in ((axes[2], "stable_rank", "(c) stable rank", "stable rank"),
+                                    (axes[3], "nse", "(d) normalised spectral entropy", "entropy (NSE)")):
+        for g in gammas:
+            sel = sorted(_select(rows, gamma=g), key=lambda r: r.k)
+            ax.plot([r.k for r in sel], [getattr(r, attr) for r in sel], "o-", color=g_colours[g], ms=3)
+        ax.set_xscale("log")
+        ax.set(title=title, xlabel="k (action repeats)", ylabel=ylabel)
+        ax.set_xticks(ks, [str(k) for k in ks])
+    axes[2].set_yscale("log")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=len(ks), fontsize=9,
+               title=f"(a): action repeat k at gamma {gamma_for_k:g}", title_fontsize=9)
+    fig.legend(*axes[1].get_legend_handles_labels(), loc="outside lower center", ncol=len(gammas), fontsize=9,
+               title="(b), (c), (d): nominal gamma", title_fontsize=9)
     return fig
 
 
@@ -62,24 +71,26 @@ def theory_bounds(checks):
     """The two bounds across k, one line per d: (a) measured |lambda_{d+1}(P~^pi)| (solid) beside
     the decay rate |lambda_{d+1}(P_A)|^k of the lemma without its constant (dashed); (b) how loose
     the lemma is, C_rep |lambda_{d+1}(P_A)|^k / |lambda_{d+1}(P~^pi)|; (c) sigma_{d+1}(M~) (solid)
-    and the step-1 bound kappa(S) / (1 - gamma^k |lambda_{d+1}(P~^pi)|) (dashed)."""
+    and the step-1 bound kappa(S) / (1 - gamma^k |lambda_{d+1}(P~^pi)|) (dashed). Panel (a) takes
+    the first row; one legend for d below the panels."""
     ds = sorted({c.d for c in checks})
-    fig, axes = style.panels(3, height=3.0)
-    axes = [axes]  # axes[0][i], as the panels are indexed below
+    fig, axes = style.panels(3, first_wide=True, height=2.8)
     for color, d in zip(style.sequential(len(ds)), ds):
         sel = sorted((c for c in checks if c.d == d), key=lambda c: c.k)
         k = [c.k for c in sel]
-        tag = f"d={d}" + (" (d<|A|)" if sel[0].d_below_actions else "")
-        axes[0][0].plot(k, [c.lambda_pt for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0][0].plot(k, [c.lambda_pa**c.k for c in sel], "--", color=color)
-        axes[0][1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0][2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3, label=tag)
-        axes[0][2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
-    axes[0][0].set(title="(a) |lambda_{d+1}(P~)| and |lambda_{d+1}(P_A)|^k", xlabel="k", xscale="log", yscale="log")
-    axes[0][1].set(title="(b) lemma slack: bound / measured", xlabel="k", xscale="log", yscale="log")
-    axes[0][2].set(title="(c) sigma_{d+1}(M~) and step-1 bound", xlabel="k", xscale="log", yscale="log")
-    for ax in axes[0]:
-        ax.legend(fontsize=8.5)
+        tag = f"d={d}" + (" (d < |A|)" if sel[0].d_below_actions else "")
+        axes[0].plot(k, [c.lambda_pt for c in sel], "o-", color=color, ms=3, label=tag)
+        axes[0].plot(k, [c.lambda_pa**c.k for c in sel], "--", color=color)
+        axes[1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3)
+        axes[2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3)
+        axes[2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
+    axes[0].set(title=r"(a) measured $|\lambda_{d+1}(\tilde P^\pi)|$ (solid), rate $|\lambda_{d+1}(P_A)|^k$ (dashed)",
+                ylabel="eigenvalue modulus")
+    axes[1].set(title="(b) lemma: bound / measured", ylabel="slack (ratio)")
+    axes[2].set(title=r"(c) $\sigma_{d+1}(\tilde M)$ (solid), step-1 bound (dashed)", ylabel="singular value")
+    for ax in axes:
+        ax.set(xlabel="k", xscale="log", yscale="log")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=len(ds), fontsize=9)
     return fig
 
 
