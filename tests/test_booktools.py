@@ -96,3 +96,29 @@ def test_bad_profile_is_a_usage_error(data_dir):
 
     with pytest.raises(UsageError):
         booktools.provenance("x", "huge")
+
+
+def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
+    """What the book's browser test relies on, on two crafted pages: markdown table text that
+    was never rendered (as Sphinx's smartquotes pass leaves it, |—|), an absolute path of any
+    machine, a link into the file system; and a clean page with fractions and URLs."""
+    from pathlib import Path
+
+    from fb_core.booktools import browser
+
+    if not Path(browser.CHROMIUM).exists():
+        pytest.fail("chromium is missing: `sudo make sysdeps` installs it")
+    (tmp_path / "bad.html").write_text(
+        "<html><head><meta charset='utf-8'></head><body><p>| field | choice | |\u2014|\u2014| | a | b |</p>"
+        "<p>| x | |---|</p>"
+        "<p>regenerate with --before-store /work/store-v0 or C:\\\\runs\\\\x</p>"
+        "<a href='/etc/passwd'>x</a><img src='file:///tmp/a.png'></body></html>")
+    (tmp_path / "good.html").write_text(
+        "<html><body><p>horizon 1 / (1 - gamma^(1/k)), 3 agent-updates/s, see "
+        "<a href='https://example.org/a/b'>https://example.org/a/b</a> and book/data/x.csv</p></body></html>")
+    report = {r["page"]: r for r in browser.check_book_in_browser(tmp_path, timeout_ms=30000)}
+    bad, good = report["bad.html"], report["good.html"]
+    assert len(bad["raw_markdown_tables"]) >= 2
+    assert "/work/store-v0" in bad["absolute_paths"] and any(p.startswith("C:") for p in bad["absolute_paths"])
+    assert bad["file_links"] == ["/etc/passwd", "file:///tmp/a.png"]
+    assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == []

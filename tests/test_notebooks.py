@@ -1,6 +1,7 @@
 """Every notebook of the book executed through papermill on the reduced profile (the same code
 path as `cli.py figures`), then the book built strictly (-W) and checked in a real browser at
-1280 px as a reader sees it."""
+1280 px as a reader sees it: no raw markdown table text, no absolute path of any machine, and
+every interval in the figures' CSVs inside its metric's range."""
 
 import csv
 import io
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from fb_core.analysis.intervals import out_of_range
 from fb_core.booktools import browser, build
 
 NOTEBOOKS = build.notebook_names()
@@ -81,22 +83,35 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
         check(r["noisy"] == [], p, f"Warning/Traceback in outputs: {[n[:120] for n in r['noisy']]}")
         text = (html / p).read_text()
         check(not [m for m in machine if m in text], p, f"paths of the build machine: {[m for m in machine if m in text]}")
+        check(r["raw_markdown_tables"] == [], p, f"markdown table text not rendered: {r['raw_markdown_tables']}")
+        check(r["absolute_paths"] == [], p, f"absolute paths on the page: {r['absolute_paths']}")
+        check(r["file_links"] == [] and "file://" not in text, p, f"links into the file system: {r['file_links']}")
         for link in r["csv"]:  # every data link resolves and has the columns the page names
             rows = list(csv.reader(io.StringIO(link["text"]))) if link["status"] == 200 else []
             check(len(rows) >= 2 and set(link["columns"]) <= set(rows[0]), p, f"CSV {link['href']}: {link['status']}")
+            if rows and {"metric", "ci_low", "ci_high"} <= set(rows[0]):
+                bad = out_of_range(csv.DictReader(io.StringIO(link["text"])))
+                check(bad == [], p, f"intervals outside their metric's range in {link['href']}: {bad[:3]}")
         if Path(p).stem in NOTEBOOKS:
             check(r["provenance"] == 1, p, "no provenance footer")
             if r["captions"] or r["figures"]:  # a figure page: code folded, a caption and a CSV under every figure
                 check(r["code_shown"] == [], p, f"code inputs not folded: {r['code_shown']}")
                 if p != "book/intro.html":  # the intro's images are thumbnails of the others
-                    check(r["captions"] >= r["figures"] and len(r["csv"]) == r["captions"], p,
-                          f"{r['figures']} figures, {r['captions']} captions, {len(r['csv'])} CSV links")
+                    rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
+                    check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
+                          f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+    for path in sorted((html / "book" / "data").glob("*.csv")):  # every figure CSV, linked or not
+        with open(path, newline="") as fh:
+            table = list(csv.DictReader(fh))
+        if table and {"metric", "ci_low", "ci_high"} <= set(table[0]):
+            bad = out_of_range(table)
+            check(bad == [], path.name, f"intervals outside their metric's range: {bad[:3]}")
     assert problems == [], "\n".join(f"{p}: {w}" for p, w in problems)
     assert sum(r["images"] for r in report) >= 3
     assert sum(r["math"] for r in report) > 0
     assert sum(len(r["csv"]) for r in report) >= 10
     shots = browser.screenshots(html, tmp_path, log=lambda m: None)
-    assert len(shots) == 3
+    assert len(shots) == len(browser.SCREENSHOT_PAGES)
     from PIL import Image
 
     assert all(Image.open(p).size[0] == 1280 for p in shots)

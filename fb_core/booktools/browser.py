@@ -11,11 +11,16 @@ from pathlib import Path
 from fb_core.booktools.build import ROOT
 
 CHROMIUM = "/usr/bin/chromium"
-SCREENSHOT_PAGES = ("book/intro.html", "book/continuous_returns.html", "book/claims.html")
+#: The pages `make book` screenshots for a reviewer without a browser.
+SCREENSHOT_PAGES = ("book/intro.html", "book/continuous_hyperparameters.html", "book/continuous_returns.html",
+                    "book/continuous_training.html", "book/theory.html", "book/claims.html")
 
 # Evaluated in each page: what a reader would see wrong. Output cells (.cell_output) and their
 # tables/pre blocks wider than their box, text matching Warning/Traceback in outputs, the CSV
-# links with the columns the page names, images that did not load, code inputs shown unfolded.
+# links with the columns the page names, images that did not load, code inputs shown unfolded,
+# markdown table syntax that was not rendered (a row separator |---| or, after the smartquotes
+# pass, |—|), absolute paths in the visible text (any, not only the build machine's) and
+# links or sources that point at the file system.
 _PAGE_CHECK_JS = r"""() => {
   const outs = Array.from(document.querySelectorAll('.cell_output'));
   const overflow = [];
@@ -26,11 +31,19 @@ _PAGE_CHECK_JS = r"""() => {
     }
   }
   const noisy = outs.map(o => o.innerText).filter(t => /Warning|Traceback/.test(t)).map(t => t.slice(0, 200));
-  const csv = Array.from(document.querySelectorAll('a.fb-csv')).map(a => ({href: a.href, columns: (a.dataset.columns || '').split(',')}));
+  const csv = Array.from(document.querySelectorAll('a.fb-csv')).map(a => ({href: a.href, kind: a.dataset.kind || 'rows',
+                                                                         columns: (a.dataset.columns || '').split(',')}));
+  const text = document.body.innerText;
+  const rawTables = (text.match(/\|\s*[-\u2012\u2013\u2014:]+\s*\|/g) || []).slice(0, 5);
+  const paths = Array.from(text.matchAll(/(?:^|[\s(\[{'"=,;])((?:\/[A-Za-z0-9_.+~-]+){2,}\/?)/g)).map(m => m[1])
+    .concat(text.match(/\b[A-Za-z]:\\[^\s]+/g) || []).slice(0, 5);
+  const fileLinks = Array.from(document.querySelectorAll('[href],[src]')).map(e => e.getAttribute('href') || e.getAttribute('src'))
+    .filter(v => /^(\/(?!\/)|file:)/i.test(v)).slice(0, 5);
   const inputs = Array.from(document.querySelectorAll('.cell .cell_input'));
   const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null).map(i => i.innerText.slice(0, 80));
   const docWide = document.documentElement.scrollWidth > document.documentElement.clientWidth + 1;
-  return {overflow, noisy, csv, code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
+  return {overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, file_links: fileLinks,
+          code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
           captions: document.querySelectorAll('.fb-caption').length,
           figures: Array.from(document.querySelectorAll('.cell_output img')).length};
@@ -97,7 +110,8 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
     127.0.0.1) and report, per page: whether it loaded, the images that did not load
     (naturalWidth == 0), the number of math elements and how many of them MathJax typeset, the
     requests that left the machine, and what `_PAGE_CHECK_JS` finds (overflowing outputs,
-    Warning/Traceback text, CSV links and their named columns, code inputs not folded).
+    Warning/Traceback text, CSV links with their kind and named columns, fetched, code inputs
+    not folded, raw markdown table text, absolute paths, links into the file system).
     Uses Debian's chromium through playwright; nothing leaves the machine."""
     html_dir = Path(html_dir or ROOT / "_build" / "html")
     pages = sorted(p.relative_to(html_dir).as_posix() for p in html_dir.glob("**/*.html")

@@ -183,12 +183,13 @@ def _styled(frame):
 
 
 def _interval_text(a: dict, digits: int) -> str:
-    """A seed interval as a table cell: [low, high] (t), the two seeds' range, or nothing."""
+    """A seed interval as a table cell: [low, high] (t), the two seeds' range, or nothing (one
+    seed, or seeds without spread: the mean is every seed's value)."""
     import math
 
-    from fb_core.analysis.intervals import RANGE_RULE
+    from fb_core.analysis.intervals import EQUAL_RULE, RANGE_RULE
 
-    if not math.isfinite(a.get("ci_low", math.nan)):
+    if not math.isfinite(a.get("ci_low", math.nan)) or a.get("rule") == EQUAL_RULE:  # no spread: the value
         return ""
     if a.get("rule") == RANGE_RULE:
         return f"{_fmt(a['ci_low'], digits)} to {_fmt(a['ci_high'], digits)} (2 seeds)"
