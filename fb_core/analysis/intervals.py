@@ -50,9 +50,11 @@ METRIC_RANGES: dict[str, tuple] = {
 }
 
 #: How far inside the range a value on its edge is moved before the transform, as a share of
-#: the range (bounded metrics) or of the largest value (metrics bounded below): half an
-#: evaluation episode in 100 for a success rate.
-EDGE = 0.005
+#: the range (bounded metrics) or of the largest value (metrics bounded below): for a success
+#: rate, half an episode of the trainer's 50 evaluation episodes (a continuity correction; a
+#: smaller one would put a run with no success further from the others on the logit scale
+#: than its episodes can tell apart).
+EDGE = 0.01
 
 T_RULE = "t"  # n >= 3: Student-t on the metric's unbounded scale
 RANGE_RULE = "range"  # n = 2: the two seeds' range

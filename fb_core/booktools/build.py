@@ -190,9 +190,10 @@ def run_figures(profile: str, only: list[str] | None = None, log=print, workers:
 
 
 def build_book(root: Path = ROOT, log=print) -> Path:
-    """``jupyter-book build . -W -n --keep-going``: strict, any Sphinx warning fails the build."""
+    """``jupyter-book build . --all -W -n --keep-going``: strict, any Sphinx warning fails the build."""
     exe = Path(sys.executable).parent / "jupyter-book"
-    cmd = [str(exe), "build", str(root), "-W", "-n", "--keep-going"]
+    # --all: every page is rewritten, so that a changed title reaches every page's sidebar
+    cmd = [str(exe), "build", str(root), "--all", "-W", "-n", "--keep-going"]
     log("building the HTML book: " + " ".join(cmd[1:]))
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
