@@ -1,4 +1,4 @@
-"""The page helpers of fb_core.booktools: captions and CSVs generated from the rows a figure
+"""The display kit and the page records of fb_core.booktools: captions and CSVs generated from the rows a figure
 was drawn from, HTML tables, the provenance record."""
 
 import csv
@@ -12,11 +12,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 from fb_core import booktools  # noqa: E402
+from fb_core.booktools import build  # noqa: E402
 
 
 @pytest.fixture
 def data_dir(tmp_path, monkeypatch):
-    monkeypatch.setattr(booktools, "DATA_DIR", tmp_path)
+    monkeypatch.setattr(build, "DATA_DIR", tmp_path)
     return tmp_path
 
 
@@ -30,19 +31,43 @@ def _displayed(monkeypatch):
 
 
 def test_caption_and_csv_come_from_the_rows(data_dir, monkeypatch):
+    from fb_core.plots.continuous import return_ablations
+
     shown = _displayed(monkeypatch)
-    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "episodic_return": 0.1 * k + s, "studies": ["k"]}
-            for s in (0, 1, 2) for k in (1, 10)]
-    fig, ax = plt.subplots()
+    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50,
+             "episodic_return": 0.1 * k / 10 + 0.01 * s, "studies": ["k"]}
+            for s in (0, 1, 2) for k in (1, 10)] + [
+            {"run_id": f"q{s}", "seed": s, "k": 1, "env": "four-rooms", "obs": "state", "gamma": 0.999, "d": 50,
+             "episodic_return": 0.02 * s, "studies": ["k_x_gamma"]} for s in (0, 1)]
+    fig = return_ablations(rows, {"env": "four-rooms", "gamma": 0.95, "d": 50})
     booktools.show_figure(fig, rows, "Return against k.", name="unit", profile="reduced")
     caption = next(o.data for o in shown if hasattr(o, "data") and "fb-caption" in o.data)
-    assert "6 runs, 3 seeds (0, 1, 2)" in caption and "95 % Student-t interval" in caption
-    assert "Profile <code>reduced</code>" in caption
-    cols = re.search(r"data-columns='([^']*)'", caption).group(1).split(",")
+    assert "8 runs, 3 seeds (0, 1, 2)" in caption and "Profile <code>reduced</code>" in caption
+    assert "95 % Student-t interval" in caption and "with 2 seeds the range of the two" in caption
+    cols = re.search(r"data-kind='rows' href='data/unit.csv' download data-columns='([^']*)'", caption).group(1)
     with open(data_dir / "unit.csv") as f:
         table = list(csv.DictReader(f))
-    assert len(table) == 6 and set(cols) == set(table[0]) == {"run_id", "seed", "k", "episodic_return"}
+    assert len(table) == 8 and set(cols.split(",")) == set(table[0])
+    assert "studies" not in table[0]  # list columns are left out
     assert (data_dir / "unit.png").exists()
+    with open(data_dir / "unit.intervals.csv") as f:  # every interval drawn, inside the metric's range
+        drawn = list(csv.DictReader(f))
+    assert "unit.intervals.csv" in caption and {"panel", "metric", "n", "mean", "ci_low", "ci_high", "rule"} <= set(drawn[0])
+    assert all(0.0 <= float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) <= 1.0 for r in drawn)
+    assert {r["rule"] for r in drawn} == {"t", "range"}
+
+
+def test_tables_show_seed_intervals(data_dir, monkeypatch):
+    from fb_core.analysis.intervals import summarise
+
+    shown = _displayed(monkeypatch)
+    rows = [{"k": 1, "success_rate": v} for v in (0.02, 0.06)] + [{"k": 10, "success_rate": v} for v in (0.2, 0.25, 0.3)]
+    booktools.show_table(summarise(rows, ["k"], "success_rate"), ["k"])
+    booktools.show_summary(rows, ["k"], ("success_rate",))
+    for styler in shown:
+        html = styler.to_html()
+        assert "0.02 to 0.06 (2 seeds)" in html and re.search(r"\[0\.1\d*, 0\.3\d*\]", html), html
+        assert "95 % Student-t interval" in html
 
 
 def test_one_seed_and_exact_figures_say_there_is_no_interval(data_dir, monkeypatch):
@@ -71,3 +96,29 @@ def test_bad_profile_is_a_usage_error(data_dir):
 
     with pytest.raises(UsageError):
         booktools.provenance("x", "huge")
+
+
+def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
+    """What the book's browser test relies on, on two crafted pages: markdown table text that
+    was never rendered (as Sphinx's smartquotes pass leaves it, |—|), an absolute path of any
+    machine, a link into the file system; and a clean page with fractions and URLs."""
+    from pathlib import Path
+
+    from fb_core.booktools import browser
+
+    if not Path(browser.CHROMIUM).exists():
+        pytest.fail("chromium is missing: `sudo make sysdeps` installs it")
+    (tmp_path / "bad.html").write_text(
+        "<html><head><meta charset='utf-8'></head><body><p>| field | choice | |\u2014|\u2014| | a | b |</p>"
+        "<p>| x | |---|</p>"
+        "<p>regenerate with --before-store /work/store-v0 or C:\\\\runs\\\\x</p>"
+        "<a href='/etc/passwd'>x</a><img src='file:///tmp/a.png'></body></html>")
+    (tmp_path / "good.html").write_text(
+        "<html><body><p>horizon 1 / (1 - gamma^(1/k)), 3 agent-updates/s, see "
+        "<a href='https://example.org/a/b'>https://example.org/a/b</a> and book/data/x.csv</p></body></html>")
+    report = {r["page"]: r for r in browser.check_book_in_browser(tmp_path, timeout_ms=30000)}
+    bad, good = report["bad.html"], report["good.html"]
+    assert len(bad["raw_markdown_tables"]) >= 2
+    assert "/work/store-v0" in bad["absolute_paths"] and any(p.startswith("C:") for p in bad["absolute_paths"])
+    assert bad["file_links"] == ["/etc/passwd", "file:///tmp/a.png"]
+    assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == []
