@@ -293,7 +293,7 @@ def bundles(tmp_path_factory):
     """{profile: (decision table, page verdicts)} of every committed bundle, each imported into
     its own temporary store."""
     from fb_core.analysis.golden import committed_bundles
-    from fb_core.experiments.bundle import import_bundle, read_bundle
+    from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
     out = {}

@@ -44,7 +44,7 @@ def committed_bundles(root: Path = BUNDLE_DIR) -> list[Path]:
 def bundle_verdicts(path) -> tuple[str, list[dict]]:
     """(profile, verdicts of claims 4-13) of one bundle, judged in a temporary store."""
     from fb_core.analysis.claims import continuous_claims
-    from fb_core.experiments.bundle import import_bundle, read_bundle
+    from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
     manifest, _ = read_bundle(path)

@@ -16,6 +16,7 @@ import html
 import math
 
 from fb_core.analysis.claims_report import PAPER_WORDS, badge
+from fb_core.analysis.verdicts import threshold_text
 
 NOT_YET = "not yet reproduced"
 
@@ -56,12 +57,14 @@ def part_text(p: dict) -> str:
     difference and its interval, the outcome."""
     s = p["statistic"]
     scale = "log " if p.get("log_scale") else ""
-    level = p.get("alpha_for")
-    interval = f"{100 * (1 - 2 * level):.0f} % interval" if isinstance(level, float) else "interval"
+    level = p.get("level")
+    interval = f"{100 * level:.0f} % interval" if isinstance(level, float) else "interval"
     head = (f"{p['part']} {p['what']} ({p['metric'].replace('_', ' ')}): {p['a']} {_num(s['mean_a'])} (n={s['n_a']}) "
             f"vs {p['b']} {_num(s['mean_b'])} (n={s['n_b']})")
     if s.get("lower") is not None and math.isfinite(s["lower"]):
-        return f"{head}; {scale}difference {_num(s['diff'])}, {interval} [{_num(s['lower'])}, {_num(s['upper'])}]: {p['outcome']}"
+        thr = f", threshold {threshold_text(p['metric'], p['margin'])}" if p.get("margin") is not None else ""
+        return (f"{head}; {scale}difference {_num(s['diff'])}, {interval} [{_num(s['lower'])}, {_num(s['upper'])}]"
+                f"{thr}: {p['outcome']}")
     return f"{head}; no interval: {p['outcome']}"
 
 

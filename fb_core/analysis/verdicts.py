@@ -147,7 +147,7 @@ class Part:
             need = seeds_for_decision(self.kind, s["diff"], s["sd"], self.margin, s["paired"])
         return {"part": self.name, "what": self.what, "metric": self.metric, "test": self.kind,
                 "a": self.a_label, "b": self.b_label, "outcome": outcome, "reason": reason,
-                "margin": self.margin, "log_scale": s["log"], "p_for": p_for, "p_against": p_against,
+                "margin": self.margin, "log_scale": s["log"], "level": LEVEL, "p_for": p_for, "p_against": p_against,
                 "seeds_needed": need, "statistic": {k: s.get(k) for k in (
                     "n_a", "n_b", "mean_a", "mean_b", "diff", "se", "df", "t", "lower", "upper", "paired",
                     "floored", "at_bound", "sd")},
