@@ -53,6 +53,8 @@ def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
     manifest, members = read_bundle(path)
     assert manifest["profile"] == "tiny" and manifest["environment_lock_sha256"]
     assert "commit" in manifest["code"] and "regenerate" in manifest
+    from fb_core.analysis.verdicts import rules_id
+    assert manifest["claims_rules"] == rules_id()  # the claims' rules version and hash travel with the runs
     assert not any(name.endswith(("checkpoint.json", "checkpoint.pt", "train_calls.log")) for name in members)
     dst = RunStore(tmp_path / "dst")
     out = import_bundle(path, dst, backend=SYNTHETIC_BACKEND)

@@ -79,12 +79,17 @@ class Metric:
 
     name: str
     log: bool  # compared as ratios: the effect is log(a) - log(b)
-    low: float | None  # the metric's lower bound (None: unbounded)
-    high: float | None  # the metric's upper bound
     sesoi: float  # the smallest effect of interest, on the compared scale (log scale when log)
     floor_sd: float  # per-run measurement standard deviation on the compared scale (non-binomial metrics)
     binomial: bool = False  # a rate over the run's evaluation episodes: binomial floor instead of floor_sd
     why: str = ""
+
+    @property
+    def bounds(self) -> tuple:
+        """(lowest, highest) the metric can take (fb_core.analysis.intervals.METRIC_RANGES)."""
+        from fb_core.analysis.intervals import metric_range
+
+        return metric_range(self.name)
 
     def floor_var(self, value: float, row: dict | None = None) -> float:
         """The per-run measurement variance of one run's value, on the compared scale."""
@@ -112,20 +117,20 @@ _RATE = ("a success rate over the run's evaluation episodes (reward 1 at the goa
          "errors of one run's rate at 0.5, so a smaller difference cannot be resolved run by run; the paper's "
          "return bars differ by tenths")
 METRICS: dict[str, Metric] = {m.name: m for m in (
-    Metric("episodic_return", False, 0.0, 1.0, 0.10, 0.0, True, _RATE),
-    Metric("success_rate", False, 0.0, 1.0, 0.10, 0.0, True, _RATE),
-    Metric("coverage", False, 0.0, 1.0, 0.10, 0.0, False,
+    Metric("episodic_return", False, 0.10, 0.0, True, _RATE),
+    Metric("success_rate", False, 0.10, 0.0, True, _RATE),
+    Metric("coverage", False, 0.10, 0.0, False,
            "the share of a maze's free cells visited: 'not much affected' is a difference below a tenth of "
            "the maze, about one of Large-Maze's corridors; the per-run floor is one cell"),
-    Metric("bellman_error", True, 0.0, None, math.log(1.25), 0.01, False,
+    Metric("bellman_error", True, math.log(1.25), 0.01, False,
            "a ratio: the paper's Bellman figures show several-fold effects, so a change below a quarter is "
            "'no change' at the scale it draws; computed on 512 replay transitions, floor 1 % per run"),
-    Metric("normalized_bellman_error", True, 0.0, None, math.log(1.25), 0.01, False,
+    Metric("normalized_bellman_error", True, math.log(1.25), 0.01, False,
            "as the Bellman error"),
-    Metric("stable_rank", True, 1.0, None, math.log(1.25), 0.01, False,
+    Metric("stable_rank", True, math.log(1.25), 0.01, False,
            "a ratio (stable rank >= 1, rank one at the bound): a change below a quarter is not the "
            "collapse or spread the spectral figures show; floor 1 % per run"),
-    Metric("spectral_entropy", False, 0.0, 1.0, 0.05, 0.01, False,
+    Metric("spectral_entropy", False, 0.05, 0.01, False,
            "normalised entropy in [0, 1]: 0.05 is a twentieth of its range; floor 0.01 per run"),
 )}
 
@@ -239,7 +244,7 @@ def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None
            "mean_b": float(np.mean(vb)) if vb else math.nan, "diff": math.nan, "se": math.nan, "df": math.nan,
            "t": math.nan, "lower": math.nan, "upper": math.nan, "paired": False, "floored": False,
            "at_bound": False, "sd": math.nan, "log": m.log}
-    bound = [b for b in (m.low, m.high) if b is not None]
+    bound = [b for b in m.bounds if b is not None]
     out["at_bound"] = bool(va and vb and any(all(abs(x - b) <= 1e-9 for x in va + vb) for b in bound))
     tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
     if va and vb:

@@ -97,6 +97,12 @@ def code_version(root: Path = REPO_ROOT) -> dict:
     return {"commit": commit, "dirty": dirty}
 
 
+def _rules_id() -> dict:
+    from fb_core.analysis.verdicts import rules_id
+
+    return rules_id()
+
+
 def _trainer_version():
     try:
         from fb_core.train.config import CONFIG_VERSION
@@ -163,6 +169,7 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "code": code_version(),
         "trainer_version": _trainer_version(),
+        "claims_rules": _rules_id(),  # the claims' rules the exporting code judged with (fb_core.analysis.verdicts)
         "environment_lock_sha256": lock_hash(),
         "devices": sorted(devices),
         "exported_on": {"machine": platform.machine(), "python": platform.python_version()},
