@@ -112,6 +112,24 @@ def show_header(label: str, profile: str) -> None:
     display(HTML("<p class='fb-header'>" + "<br>".join(_html_escape(x) for x in lines) + "</p>"))
 
 
+def show_rung(labels, rung: str, profile: str) -> None:
+    """Which rung of the budget ladder the page leads with (fb_core.analysis.rungs.lead_rung),
+    its budget, and where the rung the book regenerated is shown."""
+    from IPython.display import HTML, display
+
+    from fb_core.analysis.rungs import rung_text
+
+    labels = [labels] if isinstance(labels, str) else list(labels)
+    if rung == profile:
+        text = (f"This page shows {rung_text(rung, labels)}: the rung this book built. No longer rung of the ladder "
+                "has every run of this figure in the store.")
+    else:
+        text = (f"This page leads with {rung_text(rung, labels)}, the longest rung of the ladder whose runs of this "
+                f"figure are all in the store (imported from its committed results bundle). The {profile} rung this "
+                "book regenerated is at the bottom of the page.")
+    display(HTML(f"<div class='admonition note'><p>{_html_escape(text)}</p></div>"))
+
+
 def _csv_link(path, frame, kind: str) -> str:
     cols = [str(c) for c in frame.columns]
     return (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
@@ -267,8 +285,8 @@ def show_paper_here(verdicts) -> None:
     if not entries:
         display(HTML("<p class='fb-text'>This figure carries none of the paper's claims that the book checks.</p>"))
         return
-    display(HTML(paper_here_html(entries) + "<p class='fb-text'><small>The rule of each verdict, written before the "
-                 "numbers were seen, is on the <a href='claims.html'>claims page</a>.</small></p>"))
+    display(HTML(paper_here_html(entries) + "<p class='fb-text'><small>The rule of each verdict, with its version and a hash of "
+                 "its definition, is on the <a href='claims.html'>claims page</a>.</small></p>"))
 
 
 def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:

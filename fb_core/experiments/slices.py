@@ -1,0 +1,123 @@
+"""Slices: a long rung of the budget ladder trained and committed piece by piece.
+
+A profile may list ``slices`` (``Slice``): named lists of whole runs, each small enough to
+train in one sitting (about 2 hours on 2 CPU cores) and committed as its own results bundle,
+``results/SLICE.tar.gz``. A run belongs to the first slice whose ``match`` it satisfies (every
+listed config field takes one of the listed values); every run of the profile belongs to
+exactly one slice (``check_slices``, a test). The rung is complete, and the book uses it,
+once every slice's runs are in the store; ``slice_status`` says which slices are committed,
+which are in the store and what the missing ones cost.
+
+A profile without slices is one bundle, ``results/PROFILE.tar.gz``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+from fb_core.errors import UsageError
+from fb_core.experiments.figures import RunRequest, profile_runs
+from fb_core.experiments.profiles import get_profile
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SHIPPED_DIR = REPO_ROOT / "results"
+
+
+@dataclass(frozen=True)
+class Slice:
+    """One slice of a profile: the runs whose config matches, trained and committed together."""
+
+    name: str  # its bundle is results/NAME.tar.gz
+    match: Mapping  # config field -> tuple of values a run of the slice takes
+    why: str  # what the slice holds and why it was sized so
+
+
+def _matches(config: dict, match: Mapping) -> bool:
+    for key, values in match.items():
+        v = config.get(key)
+        if not any((isinstance(x, float) or isinstance(v, float)) and v is not None and math.isclose(float(v), float(x))
+                   or v == x for x in values):
+            return False
+    return True
+
+
+def slice_of(profile, req: RunRequest) -> str | None:
+    """The name of the slice run `req` belongs to (None: the profile has no slices)."""
+    prof = get_profile(profile)
+    for s in getattr(prof, "slices", ()):
+        if _matches(req.config, s.match):
+            return s.name
+    return None
+
+
+def slice_names(profile) -> list[str]:
+    return [s.name for s in getattr(get_profile(profile), "slices", ())]
+
+
+def get_slice(profile, name: str) -> Slice:
+    """The profile's slice `name`; UsageError naming the valid ones otherwise."""
+    prof = get_profile(profile)
+    names = slice_names(prof)
+    if not names:
+        raise UsageError(f"invalid slice {name!r}: profile {prof.name!r} has no slices")
+    for s in prof.slices:
+        if s.name == name:
+            return s
+    raise UsageError(f"invalid slice {name!r}: profile {prof.name!r} has the slices {', '.join(names)}")
+
+
+def slice_runs(profile, name: str, backend=None) -> list[RunRequest]:
+    """The runs of one slice."""
+    from fb_core.experiments.backend import DEFAULT_BACKEND
+
+    get_slice(profile, name)
+    return [r for r in profile_runs(profile, backend=backend or DEFAULT_BACKEND) if slice_of(profile, r) == name]
+
+
+def check_slices(profile) -> list[str]:
+    """The problems of a profile's slices: runs in no slice, empty slices (empty: none)."""
+    prof = get_profile(profile)
+    if not getattr(prof, "slices", ()):
+        return []
+    problems, counts = [], {s.name: 0 for s in prof.slices}
+    for r in profile_runs(prof):
+        name = slice_of(prof, r)
+        if name is None:
+            problems.append(f"run {r.run_id} ({r.config['env']}, k {r.config['k']}, d {r.config['d']}, gamma "
+                            f"{r.config['gamma']}, seed {r.config['seed']}) is in no slice")
+        else:
+            counts[name] += 1
+    problems += [f"slice {n} has no runs" for n, c in counts.items() if c == 0]
+    return problems
+
+
+def bundle_path(name: str, root: Path = SHIPPED_DIR) -> Path:
+    """Where a profile's or slice's committed bundle lives: results/NAME.tar.gz."""
+    return root / f"{name}.tar.gz"
+
+
+def shipped_bundles(profile, root: Path = SHIPPED_DIR) -> list[Path]:
+    """The committed bundles of a profile: one per slice that is committed, or the profile's own."""
+    prof = get_profile(profile)
+    names = slice_names(prof) or [prof.name]
+    return [p for p in (bundle_path(n, root) for n in names) if p.is_file()]
+
+
+def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED_DIR) -> list[dict]:
+    """One row per slice: name, runs, done (complete in the store), committed (its bundle is
+    in results/), agent-updates, and the estimated hours at `rate` agent-updates/s (None: not
+    estimated)."""
+    from fb_core.experiments.store import RunStore
+
+    store = store if isinstance(store, RunStore) else RunStore(store)
+    prof = get_profile(profile)
+    out = []
+    for s in getattr(prof, "slices", ()):
+        runs = slice_runs(prof, s.name)
+        done = sum(store.state(r.run_id).status in ("done", "diverged") for r in runs)
+        updates = sum(int(r.config["steps"]) for r in runs)
+        out.append({"slice": s.name, "runs": len(runs), "done": done, "committed": bundle_path(s.name, root).is_file(),
+                    "agent_updates": updates, "hours": updates / rate / 3600 if rate else None, "why": s.why})
+    return out
