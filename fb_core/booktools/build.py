@@ -28,7 +28,7 @@ BOOK_DIR = ROOT / "book"
 #: build copies it into _build/html/book/data (display and records read it at call time, so
 #: that a test can point it elsewhere).
 DATA_DIR = BOOK_DIR / "data"
-PROFILE_NAMES = ("reduced", "extended", "full")
+PROFILE_NAMES = ("reduced", "extended", "long", "full")
 HIDDEN_TAGS = ("parameters", "injected-parameters")
 
 

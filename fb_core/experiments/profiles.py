@@ -48,6 +48,16 @@ class Study:
 
 
 @dataclass(frozen=True)
+class Slice:
+    """One slice of a long rung (fb_core.experiments.slices): the runs whose config matches,
+    trained and committed together as results/NAME.tar.gz."""
+
+    name: str  # its bundle is results/NAME.tar.gz
+    match: Mapping  # config field -> tuple of values a run of the slice takes (the first matching slice wins)
+    why: str  # what the slice holds and why it was sized so
+
+
+@dataclass(frozen=True)
 class Profile:
     """A named budget: the trainer's defaults for it, extra overrides, and the studies."""
 
@@ -65,6 +75,9 @@ class Profile:
     #: before training: False for reduced, the profile CI regenerates from nothing
     book_uses_bundle: bool = True
     agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
+    #: a long rung's slices (fb_core.experiments.slices.Slice): lists of whole runs, each trained and
+    #: committed as its own bundle (results/SLICE.tar.gz); empty: one bundle, results/NAME.tar.gz
+    slices: tuple = ()
 
     def study(self, name: str) -> Study:
         for s in self.studies:
@@ -278,12 +291,84 @@ EXTENDED = Profile(
     agent_updates_per_s=121.0,
 )
 
-PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "full": FULL}
+#: Updates per run of the long rung's state runs: 3x the extended rung's 15,000 (issue 19: whether
+#: k = 10 overtakes k = 50 past 15,000 is the open question of the k study).
+LONG_STEPS = 45_000
+LONG_SEEDS = (0, 1, 2, 3, 4)  # the paper's five: the power figures of the extended rung ask for 5 or more
+LONG_COVERAGE_BASE_STEPS = 60_000  # equal base steps per coverage run, 3x the extended rung's
+
+
+def _slices(*slices) -> tuple:
+    return tuple(Slice(name, _ro(match), why) for name, match, why in slices)
+
+
+LONG = Profile(
+    name="long",
+    train_profile="extended",
+    description=(f"long: the reduced sizes (hidden 64, batch 256, d 50, lr 3e-4) at {LONG_STEPS:,} updates per run "
+                 "(3x the extended rung), five seeds, trained and committed in slices"),
+    budget=("several hours on a 2-core CPU, trained in slices of at most about 2 hours each "
+            "(`python cli.py status --profile long` lists the slices, which are committed and what the rest "
+            "costs)"),
+    figure_defaults=REDUCED.figure_defaults,
+    overrides=_ro({"steps": LONG_STEPS, "eval_interval": 5000, "checkpoint_interval": 5000}),
+    studies=(
+        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,)), LONG_SEEDS, (4, 5, 6, 9, 10),
+              "every paper k on the default Four-Rooms slice, five seeds, 3x extended's updates: the open "
+              "question whether k = 10 overtakes k = 50 with training (claims 6, 10), and the spectral and "
+              "Bellman claims with the seeds their power asks for (extended: claim 6 needs about 6 seeds, claim "
+              "4 (b) 5, at the effects and spreads seen at 15,000 updates)"),
+        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)) + _grid(k=(1, 10), d=(100, 400), gamma=(0.95,)),
+              LONG_SEEDS, (7, 10),
+              "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 100 and 400 at k 1 and 10 (claim 7: "
+              "d from 25 to 400 at k = 1, and the same d at k = 10)"),
+        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
+                            {"k": 1, "gamma": 0.995, "d": 50}),
+              LONG_SEEDS, (5, 8, 11),
+              "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect) "
+              "and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claim 11)"),
+        Study("pixels", (), (0,), (12,),
+              "no image runs in this rung: see the profile's reasons ('image runs') for the measured cost"),
+        Study("coverage", tuple({"env": "large-maze", "gamma": 0.95, "d": 50,
+                                 **equal_base_steps(k, LONG_COVERAGE_BASE_STEPS)} for k in (1, 3, 10, 50)),
+              LONG_SEEDS, (13,),
+              "fig:coverage on Large-Maze at equal base steps (60k per run), five seeds (extended: claim 13's "
+              "parts need 11 or more seeds at their spread)"),
+    ),
+    slices=_slices(
+        ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,)},
+         "the default Four-Rooms slice, every paper k, five seeds (30 runs): the k study"),
+        ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25, 100)},
+         "d 25 at k 1, 10, 50 and d 100 at k 1, 10, five seeds (25 runs)"),
+        ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
+         "d 400 at k 1 and 10, five seeds (10 runs; d 400 costs several times d 50 per update)"),
+        ("long-4", {"env": ("four-rooms", "large-maze")},
+         "gamma 0.999 at k 1 and 10, k = 1 at gamma 0.995, and the Large-Maze coverage study, five seeds"),
+    ),
+    reasons=_ro({
+        **{k: v for k, v in EXTENDED.reasons.items() if k in ("hidden", "lr_f", "lr_b", "lr_actor", "batch_size",
+                                                                   "rbf_per_axis", "replay_size", "d")},
+        "steps": f"{LONG_STEPS:,} updates per run (3x the extended rung): the extended rung's best k moved from 50 at "
+                 "5,000 updates to 20 at 15,000 and k = 10 gained most; whether the order settles is the question",
+        "seeds": "five seeds per point, the paper's: the extended rung's intervals ask for 5 or more where a claim "
+                 "is close to a decision (the claims page gives the seeds each undecided part needs)",
+        "k values": "every paper k on the default slice; 1, 10, 50 at d 25; 1 and 10 elsewhere",
+        "d values": "25, 50, 100 and 400 (claim 7's range)",
+        "gamma values": "0.95, 0.995 (horizon match of k = 10) and 0.999",
+        "environments": "Four-Rooms and Large-Maze (coverage at equal base steps)",
+        "image runs": "none: the pixel update's measured cost on this CPU (`python cli.py train bench --sizes pixels`) "
+                      "puts two k at five seeds far past a slice",
+        "runs": "the points each claim needs, at five seeds, in four slices",
+    }),
+    max_population=8,
+)
+
+PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "long": LONG, "full": FULL}
 
 #: The budget ladder, cheapest first: the claims page of a profile's book shows a column for
 #: every rung whose runs are complete in the store, and the book of a rung imports the
-#: committed bundles of the rungs below it (results/NAME.tar.gz) for those columns.
-LADDER = ("reduced", "extended", "full")
+#: committed bundles of the rungs below it (results/NAME.tar.gz, or one per slice) for those columns.
+LADDER = ("reduced", "extended", "long", "full")
 
 
 def rungs_below(name) -> tuple:
@@ -293,7 +378,7 @@ def rungs_below(name) -> tuple:
 
 
 def get_profile(name) -> Profile:
-    """'reduced' | 'extended' | 'full' -> the Profile (a Profile passes through); UsageError otherwise."""
+    """'reduced' | 'extended' | 'long' | 'full' -> the Profile (a Profile passes through); UsageError otherwise."""
     if isinstance(name, Profile):
         return name
     validate.choice("profile", name, PROFILES)

@@ -13,25 +13,15 @@ A profile without slices is one bundle, ``results/PROFILE.tar.gz``."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
 from fb_core.errors import UsageError
 from fb_core.experiments.figures import RunRequest, profile_runs
-from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.profiles import Slice, get_profile  # noqa: F401 (Slice: the data, defined with the profiles)
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SHIPPED_DIR = REPO_ROOT / "results"
-
-
-@dataclass(frozen=True)
-class Slice:
-    """One slice of a profile: the runs whose config matches, trained and committed together."""
-
-    name: str  # its bundle is results/NAME.tar.gz
-    match: Mapping  # config field -> tuple of values a run of the slice takes
-    why: str  # what the slice holds and why it was sized so
 
 
 def _matches(config: dict, match: Mapping) -> bool:

@@ -345,7 +345,7 @@ def cover_continuous(cover: dict, power: float = 0.35):
                             extent=cover["extent"])
 
 
-LADDER_STYLES = {"reduced": "-", "extended": "--", "full": ":"}
+LADDER_STYLES = {"reduced": "-", "extended": "--", "long": "-.", "full": ":"}
 
 
 def ladder_curves(curves, defaults, metric: str = "success_rate"):
