@@ -11,54 +11,90 @@
 # ---
 
 # %% [markdown]
-# # Training curves (fig:supplement-training)
+# # Fig. 9: Training curves
+# <small>paper label: fig:supplement-training</small>
 #
-# **Claims 5 to 8**, over training: (a) $k = 1$ at the default $\gamma$ with several $d$;
-# (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default $\gamma$ and $d$ with
-# several $k$. Without abstraction neither $d$ nor $\gamma$ helps; $k = 3$ already helps; $k = 50$
-# starts to hurt. Lines: mean episodic return over seeds at each evaluation (50 episodes with
-# random start and goal cells, the same for every run); bands: the 95 % Student-t interval.
+# Episodic return and success rate during training: (a) $k = 1$ at the default $\gamma$
+# with several $d$; (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default
+# $\gamma$ and $d$ with several $k$. Lines: the mean over seeds at each evaluation (50
+# episodes with random start and goal cells, the same for every run); bands: the seed
+# interval (the caption says how it was made); dashed: the random-action baseline of the
+# same $k$.
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %%
 from fb_core.analysis import curves_table, figure_table
-from fb_core.booktools import provenance, show_figure, show_header
+from fb_core.analysis.paper_here import figure_verdicts
+from fb_core.analysis.rungs import lead_rung
+from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
+                               show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import training_curves
 
 LABEL = "fig:supplement-training"
-prof = get_profile(profile)
-rows = figure_table(LABEL, profile, train_missing=True)
-curves = curves_table(None, profile, [LABEL])
-show_header(LABEL, profile)
-show_figure(training_curves(curves, prof.figure_defaults), curves,
-            "Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
-            "d with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
-            "the same k.", name="continuous_training", profile=profile)
+built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
+rung = lead_rung(LABEL, profile)  # the longest rung with every run of this figure in the store
+show_rung(LABEL, rung, profile)
+prof = get_profile(rung)
+rows = figure_table(LABEL, rung)
+curves = curves_table(None, rung, [LABEL])
+show_header(LABEL, rung)
+RETURN = ("Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
+          "d with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
+          "the same k.")
+show_figure(training_curves(curves, prof.figure_defaults), curves, RETURN, name="continuous_training", profile=rung)
 
 # %%
 show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), curves,
             "Success rate during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default d "
             "with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
-            "the same k.", name="continuous_training_success", profile=profile)
+            "the same k.", name="continuous_training_success", profile=rung)
+
+# %% [markdown]
+# ## Paper / Here
+# The claims this figure carries, judged on the values of its runs at the end of training
+# (the curves' last evaluation):
+
+# %%
+show_paper_here(figure_verdicts(LABEL, rung))
+
+# %% [markdown]
+# ## Departures from the paper
+
+# %%
+show_departures(rung, LABEL, rows)
 
 # %% [markdown]
 # ## The same curves up the budget ladder
 #
 # Success during training at the default slice for every profile of the ladder (reduced,
-# extended, full) whose runs are all in the store, one line style per profile: does a longer
-# budget continue the short curves, and does the order of the k change with training?
+# extended, full) whose runs are all in the store, one line style per profile: whether a
+# longer budget continues the short curves, and whether the order of the $k$ changes with
+# training.
 
 # %%
-from fb_core.analysis.claims_report import complete_profiles
+from fb_core.analysis.rungs import complete_for
+from fb_core.experiments.profiles import LADDER
 from fb_core.plots.continuous import ladder_curves
 
-present = [p for p in complete_profiles(None) if p != profile] + [profile]
+present = [p for p in LADDER if complete_for(p, [LABEL])]  # every rung with all of this figure's runs
 ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
 show_figure(ladder_curves(ladder, prof.figure_defaults), ladder,
             "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
             "complete (line style: reduced solid, extended dashed, full dotted).", name="continuous_training_ladder",
             profile=profile)
-provenance("continuous_training", profile, rows)
+
+# %% [markdown]
+# ## The rung this book regenerated
+
+# %%
+if rung != profile:
+    built_curves = curves_table(None, profile, [LABEL])
+    show_figure(training_curves(built_curves, get_profile(profile).figure_defaults), built_curves, RETURN,
+                name=f"continuous_training_{profile}", profile=profile)
+    show_paper_here(figure_verdicts(LABEL, profile))
+else:
+    show_text(f"The figure above is the {profile} rung, regenerated by this build.")
+provenance("continuous_training", profile, rows + (built if rung != profile else []))
