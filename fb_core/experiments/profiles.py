@@ -48,6 +48,16 @@ class Study:
 
 
 @dataclass(frozen=True)
+class Throughput:
+    """A measured rate of a profile's runs on one kind of device: what cost estimates use, with
+    what was measured (a whole sweep, or the update alone), where and when."""
+
+    device: str  # 'cpu' | 'cuda'
+    agent_updates_per_s: float
+    measured: str  # what was timed, on which machine, with which plan, when (printed beside every estimate)
+
+
+@dataclass(frozen=True)
 class Slice:
     """One slice of a long rung (fb_core.experiments.slices): the runs whose config matches,
     trained and committed together as results/NAME.tar.gz."""
@@ -74,10 +84,19 @@ class Profile:
     #: whether this profile's book imports its committed results bundle (results/NAME.tar.gz)
     #: before training: False for reduced, the profile CI regenerates from nothing
     book_uses_bundle: bool = True
-    agent_updates_per_s: float = 7000.0  # throughput assumed for cost estimates (see budget)
     #: a long rung's slices (fb_core.experiments.slices.Slice): lists of whole runs, each trained and
     #: committed as its own bundle (results/SLICE.tar.gz); empty: one bundle, results/NAME.tar.gz
     slices: tuple = ()
+    #: measured rates, at most one per device kind; a device without one has no estimate (said so)
+    throughputs: tuple = ()
+
+    def throughput(self, device: str) -> "Throughput | None":
+        """The measured rate of this profile's runs on `device` ('cpu' | 'cuda'), or None."""
+        kind = "cuda" if str(device).startswith("cuda") else "cpu"
+        for t in self.throughputs:
+            if t.device == kind:
+                return t
+        return None
 
     def study(self, name: str) -> Study:
         for s in self.studies:
@@ -102,7 +121,13 @@ FULL = Profile(
     name="full",
     train_profile="full",
     description="full: the paper's settings (appendix table), 1e6 gradient steps, five seeds",
-    budget="one H100 (about 12-24 GPU-hours) or a Slurm cluster; see docs/running-at-scale.md",
+    budget="one H100 (about 12-24 GPU-hours, not yet measured) or a Slurm cluster; see docs/running-at-scale.md",
+    # No GPU rate: none has been measured (benchmarks/device_check.py measures one); estimates on
+    # cuda say so. The CPU rate is this profile's real trainer at the paper's sizes.
+    throughputs=(Throughput("cpu", 12.3, "status --measure's probe at the paper's sizes: a population of 8 runs "
+                                         "in each of 2 workers x 1 thread at once, 20 updates after a 50-step "
+                                         "warm-up, on this project's 2-core CPU (AMD EPYC, AVX2), CONFIG_VERSION 3, "
+                                         "2026-12-17"),),
     conventions=("Meta Motivo's, the paper's code base (the first choice of every convention field): the "
                  "paper takes its hyperparameters and its z sampling from Meta Motivo"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
@@ -199,8 +224,9 @@ REDUCED = Profile(
         "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "a sparse set of points chosen claim by claim (the studies above say which)",
         "agent updates": "the sum over the studies above; `python cli.py status --profile reduced` "
-                         "counts the runs and estimates the time at agent_updates_per_s, the "
-                         "throughput measured for this sweep with 2 worker processes on a 2-core CPU",
+                         "counts the runs and estimates the time at the rate measured for this sweep "
+                         "(Profile.throughputs, which names the measurement); --measure measures the "
+                         "machine it runs on",
     }),
     conventions=("Meta Motivo's, as the full profile: chosen by the rule written in "
                  "the conventions benchmark before its numbers were seen (take version 1's conventions "
@@ -208,9 +234,9 @@ REDUCED = Profile(
                  "of the difference above 0); the committed measurement (the table below) did not find "
                  "version 1's better"),
     max_population=8,
-    # measured: this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, 2 workers,
-    # 2-core CPU (2026-12-15, 3000-update runs; the 5000-update rung ran at 84/s on 2026-12-14)
-    agent_updates_per_s=107.0,
+    throughputs=(Throughput("cpu", 107.0, "this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, "
+                                          "2 workers x 1 thread, populations of at most 8, on this project's 2-core "
+                                          "CPU (Xeon), CONFIG_VERSION 2, 2026-12-15"),),
     book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
@@ -286,9 +312,10 @@ EXTENDED = Profile(
         "runs": "points chosen in the order of the budget ladder until the budget was spent",
     }),
     max_population=8,
-    # measured: this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, 2 workers,
-    # 2-core CPU, populations ordered by k (2026-12-15; results/extended.tar.gz)
-    agent_updates_per_s=121.0,
+    throughputs=(Throughput("cpu", 121.0, "this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, "
+                                          "2 workers x 1 thread, populations of at most 8 ordered by k, on this "
+                                          "project's 2-core CPU (Xeon), CONFIG_VERSION 2, 2026-12-15 "
+                                          "(results/extended.tar.gz)"),),
 )
 
 #: Updates per run of the long rung's state runs: 3x the extended rung's 15,000 (issue 19: whether

@@ -33,9 +33,17 @@ PROFILES = ("reduced", "extended", "full")
 # 2: FB conventions of Meta Motivo by default (issue 9); sim='device' (batched device environments,
 # counter-based random streams) and adam='onepass' (issue 12). sim='host', adam='v1', the
 # LEGACY_CONVENTIONS and fb_core.train.options.TrainerOptions.baseline() give version 1's numbers.
-CONFIG_VERSION = 2
+# 3 (issue 18): a run's numbers no longer depend on how it is trained (threads, population,
+# position in it: fb_core/fb/layers.py one_thread and _ALIGN_BYTES), arith='v3' (the losses
+# without N x N matrices, a faster tanh, one addcmul per LayerNorm) and the precision field.
+# arith='v2' gives version 2's arithmetic (version 2 itself gave a member other numbers at other
+# positions of a population and with other thread counts; version 3 gives the member-alone,
+# one-thread numbers whatever the plan).
+CONFIG_VERSION = 3
 SIMS = ("device", "host")
 ADAMS = ("onepass", "v1")
+ARITHS = ("v3", "v2")
+PRECISIONS = ("fp32", "bf16")
 
 
 def _convention(what: str, **choices: str) -> dict:
@@ -200,6 +208,18 @@ class TrainConfig:
     """Adam's arithmetic (ours; the same algorithm, other roundings): 'onepass' = PyTorch's
     foreach-Adam form, in place over every parameter tensor (fb_core.fb.optim.onepass_step,
     CONFIG_VERSION 2); 'v1' = m * b1 + g * (1 - b1), ... as in CONFIG_VERSION 1."""
+    arith: str = "v3"
+    """The networks' and losses' arithmetic (ours; the same functions, other roundings): 'v3'
+    (CONFIG_VERSION 3) = the FB and orthonormality losses from d x d Gram matrices, no N x N
+    matrix (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N
+    target and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the
+    LayerNorm affine in one addcmul (fb_core.fb.layers.arith); 'v2' = CONFIG_VERSION 2's."""
+    precision: str = "fp32"
+    """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
+    fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
+    AVX512-BF16 CPUs, CUDA; emulated with the same numbers elsewhere: slower than fp32 there);
+    parameters, Adam, losses, gradients and every elementwise operation stay fp32, and
+    collection, evaluation and diagnostics run in fp32 (fb_core.fb.layers.matmul_precision)."""
     sim: str = "device"
     """How environments and random numbers run (ours; it fixes the numbers, so it is part of
     the run): 'device' = all members' environments batched in one PointMaze on the trainer's
@@ -233,7 +253,8 @@ def agent_hparams(cfg: "TrainConfig"):
                         orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
                         fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
                         straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
-                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain])
+                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
+                        arith=cfg.arith, precision=cfg.precision)
 
 
 # Fields in which members of one population may differ.
@@ -250,6 +271,8 @@ def validate_config(cfg: TrainConfig) -> None:
                          "(a run of another version cannot be resumed or reused; retrain it)")
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
+    validate.choice("arith", cfg.arith, ARITHS)
+    validate.choice("precision", cfg.precision, PRECISIONS)
     for name, choices in CONVENTION_CHOICES.items():
         validate.choice(name, getattr(cfg, name), choices)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
