@@ -40,13 +40,14 @@
 # python cli.py book --profile full
 # ```
 #
-# ## Three profiles
+# ## The budget ladder
 #
-# * `reduced` regenerates every figure on a laptop CPU in minutes (CI runs it).
-# * `extended` is the middle rung: the reduced sizes with more updates per run, every paper
-#   $k$, three seeds.
-# * `full` is the paper's settings (finer discrete grids; $10^6$ gradient steps, five seeds
-#   and the full grids for the continuous runs), for a GPU or a Slurm cluster.
+# Profiles form a budget ladder. `reduced` regenerates every figure on a laptop CPU in
+# minutes, and CI runs it. The longer rungs ship as committed results bundles, which this
+# book imports. `full` is the paper's settings, for a GPU or a Slurm cluster. Each figure page
+# leads with the longest rung that has all of that figure's runs. The claims page shows how
+# each verdict moves up the ladder. The table of the rungs, computed from the profiles and
+# the run store, follows the notation below.
 #
 # ## Notation: nominal and effective discount
 #
@@ -62,7 +63,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
-from fb_core.booktools import provenance, show_departures, show_overview, show_text
+from fb_core.booktools import provenance, show_departures, show_ladder, show_overview, show_text
 from fb_core.discrete.settings import discrete_settings
 from fb_core.experiments import profile_runs
 
@@ -71,6 +72,12 @@ runs = profile_runs(profile)
 show_text(f"This book was built with the {profile} profile: {len(runs)} training runs, of which "
           f"{sum(r.config['obs'] == 'pixels' for r in runs)} with image inputs. Discrete pages: {s.env}, resolution "
           f"{s.resolution} grid cells per maze cell, slip {s.slip}, k in {list(s.ks)}, nominal gamma in {list(s.gammas)}.")
+
+# %% [markdown]
+# ## The rungs of the ladder
+
+# %%
+show_ladder(profile)
 
 # %% [markdown]
 # ## The departures from the paper that matter most

@@ -223,11 +223,13 @@ def test_export_packs_the_large_files_only_for_the_figures_that_load_them(traine
         assert packed == set(r.artifacts), r.config
 
 
-@pytest.mark.parametrize("profile, imported", [("reduced", []), ("extended", ["reduced", "extended"]),
-                                               ("full", ["reduced", "extended", "full"])])
-def test_a_book_imports_the_bundles_of_the_cheaper_rungs(profile, imported, monkeypatch):
-    """The claims page shows every complete rung of the ladder: the extended book imports
-    results/reduced.tar.gz for its reduced column; the reduced book regenerates its runs."""
+@pytest.mark.parametrize("profile, imported", [("reduced", ["extended", "long", "full"]),
+                                               ("extended", ["reduced", "extended", "long", "full"]),
+                                               ("full", ["reduced", "extended", "long", "full"])])
+def test_a_book_imports_every_committed_bundle(profile, imported, monkeypatch):
+    """The pages lead with the longest complete rung: every book imports the committed bundles
+    of every rung (import_shipped of a rung without one is a no-op); the reduced book
+    regenerates its own runs instead of importing them (what CI checks)."""
     import fb_core.experiments as experiments
     import fb_core.results.bundle as bundle
     from fb_core.booktools import build

@@ -49,8 +49,52 @@ def rung_budget(rung: str, labels=None) -> dict:
             "seeds": sorted(seeds)}
 
 
+#: The paper's budget per run: 1e6 updates, F at lr 1e-5, B and the actor at 1e-6 (the full
+#: profile's defaults, fb_core.train.config).
+def paper_budget() -> dict:
+    from fb_core.experiments.figures import resolve
+
+    cfg = resolve(get_profile("full"), {}, 0)
+    return {"updates": int(cfg["steps"]), **{n: float(cfg[n]) for n in ("lr_f", "lr_b", "lr_actor")}}
+
+
+def step_budget(rung: str, labels=None) -> dict:
+    """Learning rate x updates of a rung's most common run length, per network, beside the
+    paper's: {'updates', 'percent', 'lr_f': (ours, paper's), 'lr_b': ..., 'lr_actor': ...}.
+    By step size times steps the extended rung (3e-4 x 15,000 = 4.5) is about half the
+    paper's F budget (1e-5 x 1e6 = 10) and several times its B budget (1e-6 x 1e6 = 1), which
+    its 1.5 % of the paper's updates hides."""
+    runs = profile_runs(rung, [figure_label(x) for x in labels] if labels else None)
+    paper = paper_budget()
+    if not runs:
+        return {}
+    b = rung_budget(rung, labels)
+    steps = int(b["updates"][0])
+    cfg = next(r.config for r in runs if int(r.config["steps"]) == steps)
+    out = {"updates": steps, "percent": 100.0 * steps / paper["updates"]}
+    for n in ("lr_f", "lr_b", "lr_actor"):
+        out[n] = (float(cfg[n]) * steps, paper[n] * paper["updates"])
+    return out
+
+
+def _pct(p: float) -> str:
+    return f"{p:.2g} %" if p < 10 else f"{p:.0f} %"
+
+
+def step_text(rung: str, labels=None) -> str:
+    """'1.5 % of the paper's updates; lr x updates: F 4.5 (paper 10), B 4.5 (paper 1), actor
+    4.5 (paper 1)'."""
+    sb = step_budget(rung, labels)
+    if not sb:
+        return ""
+    parts = ", ".join(f"{name} {sb[key][0]:.3g} (paper {sb[key][1]:.3g})"
+                      for name, key in (("F", "lr_f"), ("B", "lr_b"), ("actor", "lr_actor")))
+    return f"{_pct(sb['percent'])} of the paper's updates per run; lr x updates: {parts}"
+
+
 def rung_text(rung: str, labels=None) -> str:
-    """'the extended rung: 15,000 updates per run, 3 seeds per point, 58 runs'."""
+    """'the extended rung: 15,000 updates per run, 3 seeds per point, 58 runs (1.5 % of the
+    paper's updates per run; lr x updates: F 4.5 (paper 10), ...)'."""
     b = rung_budget(rung, labels)
     if not b["runs"]:
         return f"the {rung} rung: no runs"
@@ -58,4 +102,29 @@ def rung_text(rung: str, labels=None) -> str:
     upd = f"{int(ups[0]):,} updates per run" + (f" (some runs {', '.join(f'{int(u):,}' for u in ups[1:])})"
                                                  if len(ups) > 1 else "")
     seeds = "/".join(map(str, b["seeds"]))
-    return f"the {rung} rung: {upd}, {seeds} seeds per point, {b['runs']} runs"
+    return f"the {rung} rung: {upd}, {seeds} seeds per point, {b['runs']} runs ({step_text(rung, labels)})"
+
+
+def ladder_rows(store=None) -> list[dict]:
+    """One row per rung of the ladder: its runs, updates per run, seeds per point, the share
+    of the paper's updates and lr x updates, its committed bundles (slices), how many of its
+    runs are complete in the store, and the measured cost of training it here."""
+    from fb_core.experiments.slices import bundle_path, slice_names
+    from fb_core.experiments.store import RunStore
+
+    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
+    rows = []
+    for rung in LADDER:
+        prof = get_profile(rung)
+        runs = profile_runs(rung)
+        b = rung_budget(rung)
+        names = slice_names(prof) or [prof.name]
+        committed = [n for n in names if bundle_path(n).is_file()]
+        rate = prof.throughput("cpu")
+        todo = sum(int(r.config["steps"]) for r in runs)
+        rows.append({"rung": rung, "runs": len(runs), "updates": b["updates"], "seeds": b["seeds"],
+                     "budget": step_text(rung), "bundles": names, "committed": committed,
+                     "complete": sum(store.is_complete(r.run_id) for r in runs),
+                     "agent_updates": todo,
+                     "cpu_hours": todo / rate.agent_updates_per_s / 3600 if rate else None})
+    return rows

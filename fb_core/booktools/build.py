@@ -148,18 +148,21 @@ def train_runs_for_book(profile: str, workers: int | None = None, log=print):
     """Train what the profile's figures need and the run store lacks (the sweep of
     fb_core.experiments, a local pool of `workers` processes, one torch thread each by default
     on 2 cores), so that the notebooks only read the store. A no-op when all runs are done.
-    First the repository's results bundles are imported: those of the ladder's rungs below the
-    profile (the claims page's columns for the cheaper budgets) and, unless the profile
-    regenerates its runs (``Profile.book_uses_bundle``, False for reduced), its own."""
+    First every results bundle the repository commits is imported (results/NAME.tar.gz, one
+    per rung or per slice of a sliced rung): the pages lead with the longest rung whose runs are
+    all in the store and show the others beside it. The profile's own bundle is left out when
+    the profile regenerates its runs (``Profile.book_uses_bundle``, False for reduced: CI
+    checks that the reduced runs train from nothing)."""
     from fb_core.experiments import LocalExecutor, RunStore, get_profile, sweep
     from fb_core.results.bundle import import_shipped
-    from fb_core.experiments.profiles import rungs_below
+    from fb_core.experiments.profiles import LADDER
 
     # committed results bundles (results/NAME.tar.gz) fill the store first: the book of a
     # shipped profile builds without training (stale runs in a bundle are retrained, never used)
     prof = get_profile(profile)
-    for name in rungs_below(prof) + ((prof.name,) if prof.book_uses_bundle else ()):
-        import_shipped(name, RunStore(), log=log)
+    for name in LADDER:
+        if name != prof.name or prof.book_uses_bundle:
+            import_shipped(name, RunStore(), log=log)
     workers = workers or max(1, min(2, os.cpu_count() or 1))
     report = sweep(profile, executor=LocalExecutor(workers=workers), log=log)
     if report.failed:

@@ -130,6 +130,39 @@ def show_rung(labels, rung: str, profile: str) -> None:
     display(HTML(f"<div class='admonition note'><p>{_html_escape(text)}</p></div>"))
 
 
+def show_ladder(profile: str) -> None:
+    """The budget ladder as a table (fb_core.analysis.rungs.ladder_rows): each rung's runs,
+    updates per run, seeds, its share of the paper's updates and lr x updates, its committed
+    bundles, how many of its runs this book has, and what training it costs on this CPU."""
+    from IPython.display import HTML, display
+
+    from fb_core.analysis.rungs import ladder_rows
+    from fb_core.experiments.profiles import get_profile
+
+    rows = ladder_rows()
+    head = ("<tr><th>rung</th><th>what it is</th><th>runs</th><th>updates per run</th><th>seeds per point</th>"
+            "<th>budget against the paper's</th><th>committed bundles</th><th>runs in this book</th>"
+            "<th>training cost on 2 CPU cores</th></tr>")
+    body = []
+    for r in rows:
+        prof = get_profile(r["rung"])
+        ups = ", ".join(f"{int(u):,}" for u in r["updates"][:3]) + (" ..." if len(r["updates"]) > 3 else "")
+        com = (", ".join(f"results/{n}.tar.gz" for n in r["committed"]) or "none") + (
+            f" (of {len(r['bundles'])} slices)" if len(r["bundles"]) > 1 else "")
+        if r["rung"] == profile:
+            com += "; this book regenerates it"
+        cost = "unmeasured" if r["cpu_hours"] is None else (
+            f"{r['cpu_hours'] * 60:.0f} min" if r["cpu_hours"] < 2 else f"{r['cpu_hours']:,.1f} hours")
+        body.append(f"<tr><td>{r['rung']}</td><td>{_html_escape(prof.description)}</td><td>{r['runs']}</td>"
+                    f"<td>{ups}</td><td>{'/'.join(map(str, r['seeds']))}</td><td>{_html_escape(r['budget'])}</td>"
+                    f"<td>{_html_escape(com)}</td><td>{r['complete']} of {r['runs']}</td><td>{cost}</td></tr>")
+    note_table()
+    display(HTML("<table class='fb-ladder'>" + head + "".join(body) + "</table>"
+                 "<p>The cost is the rung's agent-updates at its measured sweep rate on this project's 2-core CPU "
+                 "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
+                 "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"))
+
+
 def _csv_link(path, frame, kind: str) -> str:
     cols = [str(c) for c in frame.columns]
     return (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "

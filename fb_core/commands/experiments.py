@@ -8,8 +8,9 @@ from pathlib import Path
 from fb_core import validate
 from fb_core.errors import UsageError
 
-PROFILE_HELP = ("reduced (a sparse 2-core CPU budget), extended (reduced sizes, 15,000 updates a run, more points; "
-                "87 min measured on 2 CPU cores) or full (the paper's settings; GPU or Slurm)")
+PROFILE_HELP = ("the budget: reduced (a sparse 2-core CPU budget, what CI trains), extended and long (the reduced "
+                "sizes, more updates, seeds and points; long in slices) or full (the paper's settings; GPU or Slurm); "
+                "`status --profile P` lists a profile's runs and what the missing ones cost")
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
 #: A local sweep estimated to take longer than this on its device (three working days) says
 #: so and needs --yes before it starts.
@@ -33,6 +34,8 @@ def register(sub) -> None:
     s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing")
     s.add_argument("--profile", required=True, help=PROFILE_HELP)
     s.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures (e.g. fig:coverage)")
+    s.add_argument("--slice", help="only the runs of this slice of a sliced profile (the long rung: long-1, ...; status --profile long "
+                        "lists them)")
     s.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     s.add_argument("--json", action="store_true", help="one JSON object: profile, counts, runs")
     s.add_argument("--measure", action="store_true",
@@ -49,6 +52,8 @@ def register(sub) -> None:
     w = sub.add_parser("sweep", help="train every missing run of a profile's figures (resumes, never retrains a finished run)")
     w.add_argument("--profile", required=True, help=PROFILE_HELP)
     w.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures")
+    w.add_argument("--slice", help="only the runs of this slice of a sliced profile (the long rung: long-1, ...; status --profile long "
+                        "lists them)")
     w.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     w.add_argument("--executor", default="local", help="local (a pool of worker processes, default) or slurm (submitit job arrays)")
     w.add_argument("--workers", default="1",
@@ -111,6 +116,10 @@ def _common(args, *, writes: bool = False):
         runs_dir = default_runs_dir()
         if writes:
             validate.writable_dir("runs-dir (default)", runs_dir)
+    if getattr(args, "slice", None) is not None:
+        from fb_core.experiments.slices import get_slice
+
+        get_slice(profile, args.slice)  # a UsageError naming the profile's slices
     return profile, only, RunStore(runs_dir)
 
 
@@ -131,10 +140,15 @@ def status_cmd(args) -> int:
 
         if not torch.cuda.is_available():
             raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
-    rows = status(profile, store, only)
+    slice_name = getattr(args, "slice", None)
+    rows = status(profile, store, only, slice_name=slice_name)
     counts = status_counts(rows)
     todo = sum(r["steps"] for r in rows if r["status"] == "missing")
     rate = assumed_throughput(profile, device)
+    if slice_name is not None:
+        from fb_core.experiments.slices import get_slice
+
+        rate = get_slice(profile, slice_name).throughput or rate
     estimate = {"missing_agent_updates": todo, "device": device,
                 "assumed_agent_updates_per_s": rate.agent_updates_per_s if rate else None,
                 "rate_measured": rate.measured if rate else None,
@@ -144,7 +158,7 @@ def status_cmd(args) -> int:
 
         log = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
         plans = None if workers == "auto" else [Plan(workers, 1, profile.max_population)]
-        m = measure_plans(profile, store, device=device, plans=plans, log=log)
+        m = measure_plans(profile, store, device=device, plans=plans, log=log, slice_name=slice_name)
         estimate["measured"] = {
             "plans": [{**{k: v for k, v in x.items() if k != "plan"}, "workers": x["plan"].workers,
                        "threads": x["plan"].threads, "max_population": x["plan"].max_population} for x in m["plans"]],
@@ -152,16 +166,34 @@ def status_cmd(args) -> int:
                      "max_population": m["best"]["plan"].max_population,
                      "agent_updates_per_s": m["best"]["agent_updates_per_s"]},
             **m["estimate"]}
+    from fb_core.experiments.slices import slice_status
+
+    slices = slice_status(profile, store, rate.agent_updates_per_s if rate and device == "cpu" else None) \
+        if profile.slices else []
     if args.json:
-        print(json.dumps({"profile": profile.name, "runs_dir": str(store.root), "counts": counts,
-                          "estimate": estimate, "runs": rows}, indent=1))
+        print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
+                          "estimate": estimate, "slices": slices, "runs": rows}, indent=1))
         return 0
-    print(f"profile {profile.name}: {len(rows)} runs in {store.root}")
+    print(f"profile {profile.name}" + (f", slice {slice_name}" if slice_name else "") + f": {len(rows)} runs in {store.root}")
     print(f"{'run id':16}  {'status':8}  {'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
     for r in rows:
         print(f"{r['run_id']:16}  {r['status']:8}  {r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
     print(", ".join(f"{n} {s}" for s, n in counts.items()))
+    if slices:
+        print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; the book uses the rung once "
+              "every slice's runs are in the store):")
+        print(f"  {'slice':8} {'runs':>4} {'in store':>8}  {'committed':9} {'agent-updates':>13}  {'cost (cpu)':>12}  holds")
+        for sl in slices:
+            cost = _duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"
+            print(f"  {sl['slice']:8} {sl['runs']:>4} {sl['done']:>8}  {'yes' if sl['committed'] else 'no':9} "
+                  f"{sl['agent_updates']:>13.3g}  {cost:>12}  {sl['why']}")
+        own = [sl for sl in slices if sl["rate_measured"]]
+        if rate and device == "cpu":
+            print(f"  cost at {_rate_words(rate)}" + ("; " if own else ""), end="")
+        for sl in own:
+            print(f"  {sl['slice']}: its own rate (measured: {sl['rate_measured']})", end="")
+        print()
     if todo and rate:
         print(f"missing: {todo:.3g} agent-updates, about {_duration(estimate['estimated_seconds'])} on {device} at "
               f"{_rate_words(rate)}; --measure measures this machine")
@@ -225,8 +257,12 @@ def sweep_cmd(args) -> int:
     if kind == "local":
         from fb_core.experiments import status
 
-        todo = sum(r["steps"] for r in status(profile, store, only) if r["status"] == "missing")
+        todo = sum(r["steps"] for r in status(profile, store, only, slice_name=args.slice) if r["status"] == "missing")
         rate = assumed_throughput(profile, device)
+        if args.slice is not None:
+            from fb_core.experiments.slices import get_slice
+
+            rate = get_slice(profile, args.slice).throughput or rate
         if rate is None:
             if todo and not args.yes:
                 raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates and no estimate (this "
@@ -241,7 +277,7 @@ def sweep_cmd(args) -> int:
         if auto and todo:
             from fb_core.experiments.sweep import measure_plans
 
-            m = measure_plans(profile, store, device=device, log=lambda x: print(x, flush=True))
+            m = measure_plans(profile, store, device=device, log=lambda x: print(x, flush=True), slice_name=args.slice)
             plan = m["best"]["plan"]
             print(f"sweep {profile.name}: the fastest plan measured here is {plan.describe()} "
                   f"({m['best']['agent_updates_per_s']:.0f} agent-updates/s in all, about "
@@ -251,7 +287,7 @@ def sweep_cmd(args) -> int:
         elif auto:
             executor = LocalExecutor(workers=1, device=device, threads=threads)
     report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
-                   log=lambda m: print(m, flush=True))
+                   log=lambda m: print(m, flush=True), slice_name=args.slice)
     counts = report.counts()
     if report.missing and not report.outcomes:
         print(f"sweep {profile.name}: {report.missing} missing runs handed to the {kind} executor "

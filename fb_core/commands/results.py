@@ -25,6 +25,8 @@ def register(sub) -> None:
     e.add_argument("file", metavar="FILE", help="the bundle to write (e.g. results/extended.tar.gz)")
     e.add_argument("--profile", required=True, help="the profile whose runs are packed (see `cli.py status --help`)")
     e.add_argument("--runs-dir", help=RUNS_DIR_HELP)
+    e.add_argument("--slice", help="only the runs of this slice of a sliced profile (`cli.py status --profile long` "
+                                   "lists them); its bundle is results/SLICE.tar.gz")
     e.add_argument("--allow-missing", action="store_true", help="pack the complete runs even if some are missing")
     e.add_argument("--json", action="store_true", help="one JSON object: file, runs, missing, bytes")
     e.set_defaults(func=export_cmd)
@@ -46,14 +48,18 @@ def export_cmd(args) -> int:
     from fb_core.results.bundle import export_bundle
     from fb_core.experiments.profiles import PROFILES, get_profile
 
+    from fb_core.experiments.slices import get_slice
+
     profile = get_profile(validate.choice("profile", args.profile, PROFILES))
+    if args.slice is not None:
+        get_slice(profile, args.slice)
     path = validate.writable_file("FILE", args.file)
     if not str(path).endswith((".tar.gz", ".tgz")):
         raise UsageError(f"invalid FILE {args.file!r}: a bundle is a gzip tar archive, name it NAME.tar.gz")
     store = _store(args)
     if not store.root.is_dir():
         raise UsageError(f"invalid runs-dir {str(store.root)!r}: no run store there")
-    report = export_bundle(profile, store, path, allow_missing=args.allow_missing,
+    report = export_bundle(profile, store, path, allow_missing=args.allow_missing, slice_name=args.slice,
                            log=(lambda m: None) if args.json else print)
     if args.json:
         print(json.dumps({"file": str(report.path), "runs": report.runs, "missing": report.missing,

@@ -65,6 +65,7 @@ class Slice:
     name: str  # its bundle is results/NAME.tar.gz
     match: Mapping  # config field -> tuple of values a run of the slice takes (the first matching slice wins)
     why: str  # what the slice holds and why it was sized so
+    throughput: "Throughput | None" = None  # its own measured rate on the CPU, where its sizes differ from the profile's
 
 
 @dataclass(frozen=True)
@@ -362,16 +363,29 @@ LONG = Profile(
               "fig:coverage on Large-Maze at equal base steps (60k per run), five seeds (extended: claim 13's "
               "parts need 11 or more seeds at their spread)"),
     ),
+    # slices of at most about 2 hours each at the extended rung's measured sweep rate on 2 cores
+    # (`status --profile long` prints each slice's agent-updates and cost)
     slices=_slices(
-        ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,)},
-         "the default Four-Rooms slice, every paper k, five seeds (30 runs): the k study"),
-        ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25, 100)},
-         "d 25 at k 1, 10, 50 and d 100 at k 1, 10, five seeds (25 runs)"),
-        ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
-         "d 400 at k 1 and 10, five seeds (10 runs; d 400 costs several times d 50 per update)"),
-        ("long-4", {"env": ("four-rooms", "large-maze")},
-         "gamma 0.999 at k 1 and 10, k = 1 at gamma 0.995, and the Large-Maze coverage study, five seeds"),
+        ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50)},
+         "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
+         "and claims 4, 5, 9 at five seeds"),
+        ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,)},
+         "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10)"),
+        ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
+         "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d"),
+        ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (100,)},
+         "d 100 at k 1 and 10 (claim 7)"),
+        ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
+         "d 400 at k 1 and 10 (claim 7; d 400 costs more per update than d 50)"),
+        ("long-6", {"env": ("four-rooms",)},
+         "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11)"),
+        ("long-7", {"env": ("large-maze",)},
+         "the Large-Maze coverage study at equal base steps (claim 13)"),
     ),
+    # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
+    # sweep rate is this rung's estimate, except where a slice measured its own (d 400)
+    throughputs=tuple(Throughput(t.device, t.agent_updates_per_s, "the extended rung's, at the same sizes: "
+                                 + t.measured) for t in EXTENDED.throughputs),
     reasons=_ro({
         **{k: v for k, v in EXTENDED.reasons.items() if k in ("hidden", "lr_f", "lr_b", "lr_actor", "batch_size",
                                                                    "rbf_per_axis", "replay_size", "d")},
@@ -385,7 +399,7 @@ LONG = Profile(
         "environments": "Four-Rooms and Large-Maze (coverage at equal base steps)",
         "image runs": "none: the pixel update's measured cost on this CPU (`python cli.py train bench --sizes pixels`) "
                       "puts two k at five seeds far past a slice",
-        "runs": "the points each claim needs, at five seeds, in four slices",
+        "runs": "the points each claim needs, at five seeds, in slices of at most about 2 hours each",
     }),
     max_population=8,
 )

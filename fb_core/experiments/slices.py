@@ -66,6 +66,15 @@ def slice_runs(profile, name: str, backend=None) -> list[RunRequest]:
     return [r for r in profile_runs(profile, backend=backend or DEFAULT_BACKEND) if slice_of(profile, r) == name]
 
 
+def select(profile, requests, name: str | None) -> list[RunRequest]:
+    """The requests of slice `name` (all of them when name is None); UsageError naming the
+    profile's slices when `name` is not one of them."""
+    if name is None:
+        return list(requests)
+    get_slice(profile, name)
+    return [r for r in requests if slice_of(profile, r) == name]
+
+
 def check_slices(profile) -> list[str]:
     """The problems of a profile's slices: runs in no slice, empty slices (empty: none)."""
     prof = get_profile(profile)
@@ -98,7 +107,7 @@ def shipped_bundles(profile, root: Path = SHIPPED_DIR) -> list[Path]:
 def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED_DIR) -> list[dict]:
     """One row per slice: name, runs, done (complete in the store), committed (its bundle is
     in results/), agent-updates, and the estimated hours at `rate` agent-updates/s (None: not
-    estimated)."""
+    estimated; a slice's own measured rate, ``Slice.throughput``, wins over `rate`)."""
     from fb_core.experiments.store import RunStore
 
     store = store if isinstance(store, RunStore) else RunStore(store)
@@ -108,6 +117,9 @@ def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED
         runs = slice_runs(prof, s.name)
         done = sum(store.state(r.run_id).status in ("done", "diverged") for r in runs)
         updates = sum(int(r.config["steps"]) for r in runs)
+        own = getattr(s, "throughput", None)
+        r = own.agent_updates_per_s if own else rate
         out.append({"slice": s.name, "runs": len(runs), "done": done, "committed": bundle_path(s.name, root).is_file(),
-                    "agent_updates": updates, "hours": updates / rate / 3600 if rate else None, "why": s.why})
+                    "agent_updates": updates, "hours": updates / r / 3600 if r else None,
+                    "rate_measured": own.measured if own else None, "why": s.why})
     return out

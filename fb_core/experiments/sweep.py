@@ -23,13 +23,22 @@ def _store(store) -> RunStore:
     return store if isinstance(store, RunStore) else RunStore(store)
 
 
+def _requests(profile, only, backend, slice_name):
+    requests = profile_runs(profile, only, backend)
+    if slice_name is None:
+        return requests
+    from fb_core.experiments.slices import select
+
+    return select(profile, requests, slice_name)
+
+
 def status(profile, store=None, only: Sequence[str] | None = None,
-           backend: Backend = DEFAULT_BACKEND) -> list[dict]:
-    """One row per run of the profile: run_id, status, detail, the point (env, obs, k, gamma,
-    d, seed, steps), its studies, figures and claims."""
+           backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None) -> list[dict]:
+    """One row per run of the profile (or of its slice `slice_name`): run_id, status, detail,
+    the point (env, obs, k, gamma, d, seed, steps), its studies, figures and claims."""
     store = _store(store)
     rows = []
-    for req in profile_runs(profile, only, backend):
+    for req in _requests(profile, only, backend, slice_name):
         st = store.state(req.run_id)
         c = req.config
         rows.append({"run_id": req.run_id, "status": st.status, "detail": st.detail,
@@ -94,15 +103,16 @@ class _Progress:
 
 def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
           backend: Backend = DEFAULT_BACKEND, max_population: int | None = None,
-          progress: bool = True, log: Callable = print) -> SweepReport:
-    """Train every missing run of the profile's figures (or of `only`). Runs that are done,
+          progress: bool = True, log: Callable = print, slice_name: str | None = None) -> SweepReport:
+    """Train every missing run of the profile's figures (or of `only`, or of the profile's
+    slice `slice_name`, fb_core.experiments.slices). Runs that are done,
     diverged, or running elsewhere are left alone; partial ones resume; corrupted ones are
     retrained. `executor` defaults to InlineExecutor() (this process)."""
     prof = get_profile(profile)
     store = _store(store)
     executor = executor or InlineExecutor()
     t0 = time.perf_counter()
-    requests: list[RunRequest] = profile_runs(prof, only, backend)
+    requests: list[RunRequest] = _requests(prof, only, backend, slice_name)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"]
     pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population)
     # longest first (members x updates), so that parallel workers finish together
@@ -197,7 +207,7 @@ def _probe_configs(pop: list[dict], updates: int, backend: Backend) -> list[dict
 
 
 def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
-                 updates: int = 200) -> dict:
+                 updates: int = 200, slice_name: str | None = None) -> dict:
     """Train, in `plan.workers` processes at once (`plan.threads` threads each), the largest
     population the sweep would train under the plan (the profile's sizes, `updates` gradient
     steps, in scratch folders) and return the aggregate rate: the sum over the workers of
@@ -208,7 +218,7 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
 
     prof = get_profile(profile)
     store = _store(store)
-    requests = profile_runs(prof, None, backend)
+    requests = _requests(prof, None, backend, slice_name)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
     pops = plan_populations([r.config for r in missing], backend, plan.max_population)
     probe = _probe_configs(max(pops, key=len), updates, backend)
@@ -248,13 +258,13 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
 
 
 def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: int, store=None,
-                     backend: Backend = DEFAULT_BACKEND) -> dict:
+                     backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None) -> dict:
     """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan):
     sum(steps) / rate + evaluations x seconds per member evaluation / workers. It ignores how
     the cost per update changes with d, k or the environment across populations (a few tens of
     percent) and the last populations' imbalance between workers."""
     store = _store(store)
-    todo = [r for r in profile_runs(profile, None, backend) if store.state(r.run_id).status == "missing"]
+    todo = [r for r in _requests(profile, None, backend, slice_name) if store.state(r.run_id).status == "missing"]
     updates_todo = sum(int(r.config["steps"]) for r in todo)
     evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
     seconds = (updates_todo / rate + evals * eval_s_per_member / max(1, workers)) if rate > 0 else float("inf")
@@ -263,7 +273,8 @@ def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: in
 
 
 def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu", updates: int = 200,
-                  plans: Sequence[Plan] | None = None, log: Callable = lambda m: None) -> dict:
+                  plans: Sequence[Plan] | None = None, log: Callable = lambda m: None,
+                  slice_name: str | None = None) -> dict:
     """`measure_plan` for every candidate plan (`candidate_plans`; on a GPU one worker of one
     thread at the profile's population and twice it), one after the other, and the fastest:
     {'plans': [measurements, fastest first], 'best': the fastest, 'estimate': the missing runs'
@@ -274,7 +285,7 @@ def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, devic
                                                                                      2 * prof.max_population)]
     out = []
     for plan in plans:
-        m = measure_plan(prof, plan, store, backend, device, updates)
+        m = measure_plan(prof, plan, store, backend, device, updates, slice_name)
         log(f"measured {plan.describe()}: {m['agent_updates_per_s']:.0f} agent-updates/s in all "
             f"(population of {m['measured_population']}, {updates} updates), "
             f"{m['eval_s_per_member']:.2f} s per member evaluation")
@@ -282,7 +293,7 @@ def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, devic
     out.sort(key=lambda m: -m["agent_updates_per_s"])
     best = out[0]
     est = estimate_seconds(prof, best["agent_updates_per_s"], best["eval_s_per_member"], best["plan"].workers, store,
-                           backend)
+                           backend, slice_name)
     return {"plans": out, "best": best, "estimate": est}
 
 

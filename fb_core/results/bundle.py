@@ -128,21 +128,27 @@ class ImportReport:
 
 
 def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_BACKEND,
-                  allow_missing: bool = False, log: Callable = lambda m: None) -> ExportReport:
-    """Pack the complete runs of `profile` from `store` into the bundle file `path` (written
-    atomically). Raises UsageError if some of the profile's runs are not complete, unless
-    allow_missing (then they are left out and listed)."""
+                  allow_missing: bool = False, log: Callable = lambda m: None,
+                  slice_name: str | None = None) -> ExportReport:
+    """Pack the complete runs of `profile` (or of its slice `slice_name`,
+    fb_core.experiments.slices) from `store` into the bundle file `path` (written atomically).
+    Raises UsageError if some of those runs are not complete, unless allow_missing (then they
+    are left out and listed)."""
+    from fb_core.experiments.slices import select
+
     prof = get_profile(profile)
-    requests = profile_runs(prof, backend=backend)
+    requests = select(prof, profile_runs(prof, backend=backend), slice_name)
+    what = f"slice {slice_name!r} of profile {prof.name!r}" if slice_name else f"profile {prof.name!r}"
+    flag = f" --slice {slice_name}" if slice_name else ""
     complete, missing = [], []
     for req in requests:
         (complete if store.is_complete(req.run_id) else missing).append(req)
     if missing and not allow_missing:
-        raise UsageError(f"invalid profile {prof.name!r} for export: {len(missing)} of its {len(requests)} "
-                         f"runs are not complete in {store.root} (run `cli.py sweep --profile {prof.name}` "
+        raise UsageError(f"invalid {what} for export: {len(missing)} of its {len(requests)} "
+                         f"runs are not complete in {store.root} (run `cli.py sweep --profile {prof.name}{flag}` "
                          "first, or pass --allow-missing)")
     if not complete:
-        raise UsageError(f"invalid profile {prof.name!r} for export: no complete run in {store.root}")
+        raise UsageError(f"invalid {what} for export: no complete run in {store.root}")
     runs, devices = {}, set()
     payload: list[tuple[str, bytes]] = []
     for req in complete:
@@ -166,6 +172,7 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
         "bundle_version": BUNDLE_VERSION,
         "kind": "fb-core results bundle",
         "profile": prof.name,
+        "slice": slice_name,  # None: the whole profile
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "code": code_version(),
         "trainer_version": _trainer_version(),
@@ -173,8 +180,8 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
         "environment_lock_sha256": lock_hash(),
         "devices": sorted(devices),
         "exported_on": {"machine": platform.machine(), "python": platform.python_version()},
-        "regenerate": f"python cli.py sweep --profile {prof.name} && "
-                      f"python cli.py results export --profile {prof.name} FILE",
+        "regenerate": f"python cli.py sweep --profile {prof.name}{flag} && "
+                      f"python cli.py results export --profile {prof.name}{flag} FILE",
         "runs": runs,
         "missing": [r.run_id for r in missing],
     }
@@ -191,7 +198,7 @@ def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    log(f"bundle {path}: {len(runs)} runs of profile {prof.name} ({path.stat().st_size / 1e6:.2f} MB)")
+    log(f"bundle {path}: {len(runs)} runs of {what} ({path.stat().st_size / 1e6:.2f} MB)")
     return ExportReport(path, list(runs), [r.run_id for r in missing], path.stat().st_size)
 
 
@@ -370,13 +377,22 @@ def shipped_bundle(profile: str) -> Path | None:
 
 def import_shipped(profile: str, store: RunStore, *, backend: Backend = DEFAULT_BACKEND,
                    log: Callable = lambda m: None) -> ImportReport | None:
-    """Import the profile's committed bundle into `store` if there is one (runs already there
-    are left alone, stale ones reported): `make book PROFILE=extended` builds from it without
-    training. None when the repository ships no bundle for the profile."""
-    path = shipped_bundle(profile)
-    if path is None:
-        return None
-    report = import_bundle(path, store, backend=backend, log=log)
-    for s in report.stale:
-        log(f"shipped bundle {path.name}: run {s['run_id']} is stale ({s['why']}); it will be retrained")
-    return report
+    """Import the profile's committed bundles into `store` (results/PROFILE.tar.gz, or one
+    results/SLICE.tar.gz per committed slice of a sliced profile; runs already there are left
+    alone, stale ones reported): `make book PROFILE=extended` builds from it without training.
+    None when the repository ships no bundle for the profile; else the last bundle's report,
+    its ``imported`` and ``stale`` lists holding those of every bundle."""
+    from fb_core.experiments.slices import shipped_bundles
+
+    last = None
+    imported, stale = [], []
+    for path in shipped_bundles(profile, SHIPPED_DIR):
+        report = import_bundle(path, store, backend=backend, log=log)
+        for s in report.stale:
+            log(f"shipped bundle {path.name}: run {s['run_id']} is stale ({s['why']}); it will be retrained")
+        imported += list(report.imported)
+        stale += list(report.stale)
+        last = report
+    if last is not None:
+        last.imported, last.stale = imported, stale
+    return last

@@ -1,0 +1,114 @@
+"""Slices of a long rung (fb_core.experiments.slices) and the ladder the intro page shows
+(fb_core.analysis.rungs): every run of the long rung is in exactly one slice, each slice fits
+about 2 hours at the measured rate, `--slice` selects a slice's runs in status, sweep and
+results export (and names the valid slices on bad input), a slice's bundle imports with the
+rung's other bundles, and the budget lines give lr x updates against the paper's."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+import cli
+from fb_core.experiments import SYNTHETIC_BACKEND, InlineExecutor, RunStore, sweep
+from fb_core.experiments import slices as S
+from fb_core.experiments.figures import profile_runs
+from fb_core.experiments.profiles import LONG, Slice
+from fb_core.results.bundle import export_bundle, import_shipped, read_bundle
+
+
+def test_every_run_of_the_long_rung_is_in_exactly_one_slice():
+    assert S.check_slices(LONG) == []
+    runs = profile_runs(LONG)
+    names = [S.slice_of(LONG, r) for r in runs]
+    assert None not in names and set(names) == set(S.slice_names(LONG))
+    assert sum(len(S.slice_runs(LONG, n)) for n in S.slice_names(LONG)) == len(runs)
+
+
+def test_each_slice_fits_about_two_hours_at_the_measured_rate(tmp_path):
+    rows = S.slice_status(LONG, RunStore(tmp_path / "r"), LONG.throughput("cpu").agent_updates_per_s)
+    assert rows and all(r["hours"] is not None and r["hours"] <= 2.25 for r in rows), rows
+    assert all(r["done"] == 0 and not r["committed"] for r in rows if r["slice"] not in
+               [p.name.split(".")[0] for p in S.shipped_bundles(LONG)])
+
+
+def test_a_crafted_profile_with_a_run_in_no_slice_is_reported():
+    bad = replace(LONG, slices=(Slice("only-maze", {"env": ("large-maze",)}, "test"),))
+    problems = S.check_slices(bad)
+    assert any("no slice" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("argv", [
+    ["status", "--profile", "long", "--slice", "long-99"],
+    ["sweep", "--profile", "long", "--slice", "nope"],
+    ["status", "--profile", "extended", "--slice", "long-1"],
+])
+def test_a_bad_slice_is_one_line_naming_the_valid_ones_exit_2(argv, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    assert cli.main(argv + ["--runs-dir", str(runs)]) == 2
+    err = capsys.readouterr().err
+    assert "invalid slice" in err and ("long-1" in err or "has no slices" in err) and len(err.strip().splitlines()) == 1
+    assert not runs.exists()
+
+
+def test_status_lists_the_slices_with_their_cost(tmp_path, capsys):
+    assert cli.main(["status", "--profile", "long", "--runs-dir", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    for name in S.slice_names(LONG):
+        assert f"  {name} " in out
+    assert "measured:" in out
+    assert cli.main(["status", "--profile", "long", "--slice", "long-5", "--json",
+                     "--runs-dir", str(tmp_path / "r")]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["slice"] == "long-5" and {r["d"] for r in js["runs"]} == {400}
+    assert len(js["runs"]) == len(S.slice_runs(LONG, "long-5"))
+    assert [s["slice"] for s in js["slices"]] == S.slice_names(LONG)
+
+
+def _sliced_tiny():
+    from tests.test_bundle import tiny_profile
+
+    return replace(tiny_profile(), slices=(Slice("tiny-1", {"gamma": (0.95,)}, "gamma 0.95"),
+                                           Slice("tiny-2", {"gamma": (0.999,)}, "gamma 0.999")))
+
+
+def test_a_slice_sweeps_exports_and_imports_on_its_own(tmp_path, monkeypatch):
+    prof = _sliced_tiny()
+    store = RunStore(tmp_path / "src")
+    rep = sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None,
+                slice_name="tiny-1")
+    one = {r.run_id for r in S.select(prof, profile_runs(prof, backend=SYNTHETIC_BACKEND), "tiny-1")}
+    assert rep.missing == len(one) and set(store.complete_ids()) == one
+    with pytest.raises(Exception, match="slice 'tiny-2'.*not complete"):
+        export_bundle(prof, store, tmp_path / "x.tar.gz", backend=SYNTHETIC_BACKEND, slice_name="tiny-2")
+    path = tmp_path / "results" / "tiny-1.tar.gz"
+    export_bundle(prof, store, path, backend=SYNTHETIC_BACKEND, slice_name="tiny-1")
+    manifest, _ = read_bundle(path)
+    assert manifest["slice"] == "tiny-1" and set(manifest["runs"]) == one and "--slice tiny-1" in manifest["regenerate"]
+    # the shipped bundles of a sliced profile are its committed slices
+    import fb_core.experiments.profiles as P
+    import fb_core.results.bundle as B
+
+    monkeypatch.setitem(P.PROFILES, "tiny", prof)
+    monkeypatch.setattr(B, "SHIPPED_DIR", tmp_path / "results")
+    assert S.shipped_bundles("tiny", tmp_path / "results") == [path]
+    dst = RunStore(tmp_path / "dst")
+    out = import_shipped("tiny", dst, backend=SYNTHETIC_BACKEND)
+    assert set(out.imported) == one and set(dst.complete_ids()) == one
+
+
+def test_budget_lines_give_lr_times_updates_against_the_papers():
+    from fb_core.analysis.rungs import ladder_rows, paper_budget, rung_text, step_budget
+
+    paper = paper_budget()
+    assert paper["updates"] == 1_000_000 and paper["lr_f"] == pytest.approx(1e-5) and paper["lr_b"] == pytest.approx(1e-6)
+    ext = step_budget("extended")
+    assert ext["updates"] == 15_000 and ext["percent"] == pytest.approx(1.5)
+    assert ext["lr_f"] == pytest.approx((4.5, 10.0)) and ext["lr_b"] == pytest.approx((4.5, 1.0))
+    text = rung_text("extended")
+    assert "1.5 % of the paper's updates" in text and "F 4.5 (paper 10)" in text and "B 4.5 (paper 1)" in text
+    rows = {r["rung"]: r for r in ladder_rows(RunStore("/nonexistent-store"))}
+    assert list(rows) == ["reduced", "extended", "long", "full"]
+    assert rows["long"]["bundles"] == S.slice_names(LONG) and rows["full"]["budget"].startswith("100 %")
