@@ -92,7 +92,10 @@ def test_estimates_name_their_measured_rate_or_say_it_is_unmeasured(tmp_path, ca
     runs = tmp_path / "runs"
     assert cli.main(["status", "--profile", "extended", "--runs-dir", str(runs)]) == 0
     out = capsys.readouterr().out
-    assert "at 121 agent-updates/s (measured: this profile's sweep from an empty store" in out
+    from fb_core.experiments.profiles import EXTENDED
+
+    rate = EXTENDED.throughput("cpu")
+    assert f"at {rate.agent_updates_per_s:g} agent-updates/s (measured: the extended profile's sweep from an empty store" in out
     assert cli.main(["status", "--profile", "extended", "--device", "cuda", "--runs-dir", str(runs)]) == 0
     assert "unmeasured" in capsys.readouterr().out
     assert cli.main(["status", "--profile", "full", "--json", "--runs-dir", str(runs)]) == 0

@@ -234,10 +234,12 @@ REDUCED = Profile(
                  "only if they beat these on mean success at k = 10, gamma 0.95, with a Welch 95 % interval "
                  "of the difference above 0); the committed measurement (the table below) did not find "
                  "version 1's better"),
-    max_population=8,
-    throughputs=(Throughput("cpu", 107.0, "this profile's sweep from an empty store, 8.2e4 agent-updates in 766 s, "
-                                          "2 workers x 1 thread, populations of at most 8, on this project's 2-core "
-                                          "CPU (Xeon), CONFIG_VERSION 2, 2026-12-15"),),
+    max_population=16,  # the fastest plan measured on 2 cores: 2 workers x 1 thread, populations of at most 16
+    # measured: `time python cli.py sweep --profile reduced --workers 2 --threads 1 --max-population 16` from an
+    # empty store (CONFIG_VERSION 2 before it: 107/s, 8.2e4 agent-updates in 766 s, 2 x 1 x 8, Xeon)
+    throughputs=(Throughput("cpu", 140.0, "the reduced profile's sweep from an empty store, 8.2e4 agent-updates in "
+                                          "586 s, 2 workers x 1 thread, populations of at most 16, on this project's "
+                                          "2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18"),),
     book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
@@ -300,7 +302,8 @@ EXTENDED = Profile(
         "steps": "15,000 updates (then 3x the reduced rung's 5000, now 5x its 3000), chosen at the 84 agent-updates/s then measured for the reduced "
                  "sweep: 4x (20,000) would have taken about 2.7 hours and 6x (30,000) did not fit 2 hours once Maze "
                  "and the horizon-matched pair were in (every paper k at 3 seeds alone is 18 runs). The sweep then "
-                 "ran at 121 agent-updates/s (populations ordered by k): 87 min",
+                 "ran at 121 agent-updates/s (populations ordered by k): 87 min; under CONFIG_VERSION 3, with d 25 at "
+                 "k 1, 10 and 50 added, at 171/s (`cli.py status --profile extended` names the measurement)",
         "eval_interval": "every 2500 updates: six points per training curve",
         "checkpoint_interval": "every 2500 updates",
         "seeds": "3 seeds for every point (t_0.975 = 4.3 at 2 degrees of freedom) instead of 5",
@@ -312,10 +315,12 @@ EXTENDED = Profile(
         "image runs": "none: beyond the 2-core budget (see the pixels study)",
         "runs": "points chosen in the order of the budget ladder until the budget was spent",
     }),
-    max_population=8,
-    throughputs=(Throughput("cpu", 121.0, "this profile's sweep from an empty store, 6.33e5 agent-updates in 5231 s, "
-                                          "2 workers x 1 thread, populations of at most 8 ordered by k, on this "
-                                          "project's 2-core CPU (Xeon), CONFIG_VERSION 2, 2026-12-15 "
+    max_population=16,  # the fastest plan measured on 2 cores: 2 workers x 1 thread, populations of at most 16
+    # measured: `time python cli.py sweep --profile extended --workers 2 --threads 1 --max-population 16`
+    # from an empty store (CONFIG_VERSION 2 before it: 121/s, 6.33e5 agent-updates in 5231 s, 2 x 1 x 8, Xeon)
+    throughputs=(Throughput("cpu", 171.0, "the extended profile's sweep from an empty store, 7.53e5 agent-updates in "
+                                          "4400 s, 2 workers x 1 thread, populations of at most 16, on this "
+                                          "project's 2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18 "
                                           "(results/extended.tar.gz)"),),
 )
 
@@ -401,7 +406,7 @@ LONG = Profile(
                       "puts two k at five seeds far past a slice",
         "runs": "the points each claim needs, at five seeds, in slices of at most about 2 hours each",
     }),
-    max_population=8,
+    max_population=16,  # the fastest plan measured on 2 cores: 2 workers x 1 thread, populations of at most 16
 )
 
 PROFILES: dict[str, Profile] = {"reduced": REDUCED, "extended": EXTENDED, "long": LONG, "full": FULL}
