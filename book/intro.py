@@ -76,7 +76,7 @@ show_text(f"This book was built with the {profile} profile: {len(runs)} training
 # %% [markdown]
 # ## The rungs of the ladder
 
-# %%
+# %% tags=["full-width"]
 show_ladder(profile)
 
 # %% [markdown]

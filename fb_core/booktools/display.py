@@ -139,25 +139,33 @@ def show_ladder(profile: str) -> None:
     from fb_core.analysis.rungs import ladder_rows
     from fb_core.experiments.profiles import get_profile
 
+    from fb_core.analysis.rungs import paper_budget, step_budget
+
     rows = ladder_rows()
-    head = ("<tr><th>rung</th><th>what it is</th><th>runs</th><th>updates per run</th><th>seeds per point</th>"
-            "<th>budget against the paper's</th><th>committed bundles</th><th>runs in this book</th>"
-            "<th>training cost on 2 CPU cores</th></tr>")
-    body = []
+    pb = paper_budget()
+    paper_lr = " / ".join(f"{pb[k] * pb['updates']:.2g}" for k in ("lr_f", "lr_b", "lr_actor"))
+    head = ("<tr><th>rung</th><th>runs</th><th>updates per run</th><th>seeds</th><th>of the paper's updates</th>"
+            f"<th>lr x updates, F / B / actor (paper {paper_lr})</th><th>committed bundles</th><th>in this book</th>"
+            "<th>cost, 2 CPU cores</th></tr>")
+    body, words = [], []
     for r in rows:
         prof = get_profile(r["rung"])
-        ups = ", ".join(f"{int(u):,}" for u in r["updates"][:3]) + (" ..." if len(r["updates"]) > 3 else "")
-        com = (", ".join(f"results/{n}.tar.gz" for n in r["committed"]) or "none") + (
-            f" (of {len(r['bundles'])} slices)" if len(r["bundles"]) > 1 else "")
+        sb = step_budget(r["rung"])
+        ups = ", ".join(f"{int(u):,}" for u in r["updates"][:2]) + (" ..." if len(r["updates"]) > 2 else "")
+        lr = " / ".join(f"{sb[k][0]:.3g}" for k in ("lr_f", "lr_b", "lr_actor")) if sb else ""
+        pct = (f"{sb['percent']:.2g} %" if sb["percent"] < 10 else f"{sb['percent']:.0f} %") if sb else ""
+        com = (", ".join(r["committed"]) or "none") + (f" (of {len(r['bundles'])} slices)" if len(r["bundles"]) > 1 else "")
         if r["rung"] == profile:
-            com += "; this book regenerates it"
+            com += "; regenerated here"
         cost = "unmeasured" if r["cpu_hours"] is None else (
-            f"{r['cpu_hours'] * 60:.0f} min" if r["cpu_hours"] < 2 else f"{r['cpu_hours']:,.1f} hours")
-        body.append(f"<tr><td>{r['rung']}</td><td>{_html_escape(prof.description)}</td><td>{r['runs']}</td>"
-                    f"<td>{ups}</td><td>{'/'.join(map(str, r['seeds']))}</td><td>{_html_escape(r['budget'])}</td>"
-                    f"<td>{_html_escape(com)}</td><td>{r['complete']} of {r['runs']}</td><td>{cost}</td></tr>")
+            f"{r['cpu_hours'] * 60:.0f} min" if r["cpu_hours"] < 2 else f"{r['cpu_hours']:,.1f} h")
+        body.append(f"<tr><td>{r['rung']}</td><td>{r['runs']}</td><td>{ups}</td><td>{'/'.join(map(str, r['seeds']))}"
+                    f"</td><td>{pct}</td><td>{lr}</td><td>{_html_escape(com)}</td><td>{r['complete']} of {r['runs']}</td>"
+                    f"<td>{cost}</td></tr>")
+        desc = prof.description.removeprefix(f"{r['rung']}: ")
+        words.append(f"<li><b>{r['rung']}</b>: {_html_escape(desc)}</li>")
     note_table()
-    display(HTML("<table class='fb-ladder'>" + head + "".join(body) + "</table>"
+    display(HTML("<table class='fb-ladder'>" + head + "".join(body) + "</table><ul>" + "".join(words) + "</ul>"
                  "<p>The cost is the rung's agent-updates at its measured sweep rate on this project's 2-core CPU "
                  "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
                  "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"))
