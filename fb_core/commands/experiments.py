@@ -170,6 +170,9 @@ def status_cmd(args) -> int:
 
     slices = slice_status(profile, store, rate.agent_updates_per_s if rate and device == "cpu" else None) \
         if profile.slices else []
+    if slices and slice_name is None and rate and device == "cpu" and all(sl["missing_hours"] is not None for sl in slices):
+        estimate["estimated_seconds"] = 3600 * sum(sl["missing_hours"] for sl in slices)  # each slice at its rate
+        estimate["estimate_by_slice"] = True
     if args.json:
         print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "slices": slices, "runs": rows}, indent=1))
@@ -188,15 +191,19 @@ def status_cmd(args) -> int:
             cost = _duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"
             print(f"  {sl['slice']:8} {sl['runs']:>4} {sl['done']:>8}  {'yes' if sl['committed'] else 'no':9} "
                   f"{sl['agent_updates']:>13.3g}  {cost:>12}  {sl['why']}")
-        own = [sl for sl in slices if sl["rate_measured"]]
         if rate and device == "cpu":
-            print(f"  cost at {_rate_words(rate)}" + ("; " if own else ""), end="")
-        for sl in own:
-            print(f"  {sl['slice']}: its own rate (measured: {sl['rate_measured']})", end="")
-        print()
+            print(f"  cost at {_rate_words(rate)}")
+        own = {}
+        for sl in slices:
+            if sl["rate_measured"]:
+                own.setdefault(sl["rate_measured"], []).append(sl["slice"])
+        for text, names in own.items():
+            print(f"  {', '.join(names)} at their own rate (measured: {text})")
+
     if todo and rate:
+        how = ("the sum of the slices' costs above" if estimate.get("estimate_by_slice") else _rate_words(rate))
         print(f"missing: {todo:.3g} agent-updates, about {_duration(estimate['estimated_seconds'])} on {device} at "
-              f"{_rate_words(rate)}; --measure measures this machine")
+              f"{how}; --measure measures this machine")
     elif todo:
         print(f"missing: {todo:.3g} agent-updates; no estimate on {device}: this profile's rate there is unmeasured "
               "(--measure measures this machine)")

@@ -332,7 +332,34 @@ LONG_COVERAGE_BASE_STEPS = 60_000  # equal base steps per coverage run, 3x the e
 
 
 def _slices(*slices) -> tuple:
-    return tuple(Slice(name, _ro(match), why) for name, match, why in slices)
+    return tuple(Slice(s[0], _ro(s[1]), *s[2:]) for s in slices)
+
+
+# measured: `python cli.py status --profile long --slice long-4 --measure --workers 2` on an empty store
+D100_RATE = Throughput("cpu", 152.0, "status --measure's probe of the d 100 runs: 2 workers x 1 thread, each training a "
+                                     "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
+                                     "CONFIG_VERSION 3, 2026-12-18")
+# measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
+# update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
+# convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of this CPU's fp32 ceiling (110 GFLOP/s); there are no
+# bf16 matrix units here (AVX2 only), so neither layout nor precision can make it 3x faster.
+PIXEL_UPDATE_S = 0.457
+
+
+def _pixel_hours(runs: int, updates: int) -> float:
+    return runs * updates * PIXEL_UPDATE_S / 3600.0
+
+
+PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-core CPU at 84 % of its fp32 "
+              f"ceiling (`python cli.py train bench --ceiling-only`, setting pixels:1:2): k 1 and 10 at 3 seeds and "
+              f"15,000 updates would take about {_pixel_hours(6, 15_000):.0f} hours, at 5 seeds and 45,000 updates "
+              f"about {_pixel_hours(10, 45_000):.0f} hours, far past a slice of about 2 hours; claim 12 stays not "
+              "testable on this CPU (the full profile's image runs are for a GPU)")
+
+# measured: `python cli.py status --profile long --slice long-5 --measure --workers 2` on an empty store
+D400_RATE = Throughput("cpu", 40.0, "status --measure's probe of the d 400 runs: 2 workers x 1 thread, each training a "
+                                    "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
+                                    "CONFIG_VERSION 3, 2026-12-18")
 
 
 LONG = Profile(
@@ -360,8 +387,7 @@ LONG = Profile(
               LONG_SEEDS, (5, 8, 11),
               "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect) "
               "and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claim 11)"),
-        Study("pixels", (), (0,), (12,),
-              "no image runs in this rung: see the profile's reasons ('image runs') for the measured cost"),
+        Study("pixels", (), (0,), (12,), "no image runs in this rung: " + PIXEL_COST),
         Study("coverage", tuple({"env": "large-maze", "gamma": 0.95, "d": 50,
                                  **equal_base_steps(k, LONG_COVERAGE_BASE_STEPS)} for k in (1, 3, 10, 50)),
               LONG_SEEDS, (13,),
@@ -379,12 +405,14 @@ LONG = Profile(
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d"),
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (100,)},
-         "d 100 at k 1 and 10 (claim 7)"),
-        ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
-         "d 400 at k 1 and 10 (claim 7; d 400 costs more per update than d 50)"),
-        ("long-6", {"env": ("four-rooms",)},
+         "d 100 at k 1 and 10 (claim 7)", D100_RATE),
+        ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,), "k": (1,)},
+         "d 400 at k 1 (claim 7; d 400 costs about 4x d 50 per update: its own measured rate)", D400_RATE),
+        ("long-6", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
+         "d 400 at k 10 (claim 7's pair at k = 10)", D400_RATE),
+        ("long-7", {"env": ("four-rooms",)},
          "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11)"),
-        ("long-7", {"env": ("large-maze",)},
+        ("long-8", {"env": ("large-maze",)},
          "the Large-Maze coverage study at equal base steps (claim 13)"),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
@@ -402,8 +430,7 @@ LONG = Profile(
         "d values": "25, 50, 100 and 400 (claim 7's range)",
         "gamma values": "0.95, 0.995 (horizon match of k = 10) and 0.999",
         "environments": "Four-Rooms and Large-Maze (coverage at equal base steps)",
-        "image runs": "none: the pixel update's measured cost on this CPU (`python cli.py train bench --sizes pixels`) "
-                      "puts two k at five seeds far past a slice",
+        "image runs": "none: " + PIXEL_COST,
         "runs": "the points each claim needs, at five seeds, in slices of at most about 2 hours each",
     }),
     max_population=16,  # the fastest plan measured on 2 cores: 2 workers x 1 thread, populations of at most 16

@@ -115,11 +115,14 @@ def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED
     out = []
     for s in getattr(prof, "slices", ()):
         runs = slice_runs(prof, s.name)
-        done = sum(store.state(r.run_id).status in ("done", "diverged") for r in runs)
+        states = [store.state(r.run_id).status for r in runs]
+        done = sum(st in ("done", "diverged") for st in states)
         updates = sum(int(r.config["steps"]) for r in runs)
+        missing = sum(int(r.config["steps"]) for r, st in zip(runs, states) if st == "missing")
         own = getattr(s, "throughput", None)
         r = own.agent_updates_per_s if own else rate
         out.append({"slice": s.name, "runs": len(runs), "done": done, "committed": bundle_path(s.name, root).is_file(),
                     "agent_updates": updates, "hours": updates / r / 3600 if r else None,
+                    "missing_hours": missing / r / 3600 if r else None,
                     "rate_measured": own.measured if own else None, "why": s.why})
     return out
