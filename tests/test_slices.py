@@ -112,3 +112,19 @@ def test_budget_lines_give_lr_times_updates_against_the_papers():
     rows = {r["rung"]: r for r in ladder_rows(RunStore("/nonexistent-store"))}
     assert list(rows) == ["reduced", "extended", "long", "full"]
     assert rows["long"]["bundles"] == S.slice_names(LONG) and rows["full"]["budget"].startswith("100 %")
+
+
+def test_a_page_never_leads_with_a_partial_sliced_rung(tmp_path, monkeypatch):
+    """Every run of a figure of the long rung in the store is not enough: the rung counts only
+    once all of its slices are (the coverage figure's runs are exactly one slice)."""
+    from fb_core.analysis import rungs
+
+    cov = {r.run_id for r in profile_runs(LONG, ["fig:coverage"])}
+    every = {r.run_id for r in profile_runs(LONG)}
+    assert cov and cov < every
+    import fb_core.analysis.tables as T
+
+    monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: [] if labels else sorted(every - cov))
+    assert not rungs.complete_for("long", ["fig:coverage"])
+    monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: [])
+    assert rungs.complete_for("long", ["fig:coverage"])
