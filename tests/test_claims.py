@@ -290,15 +290,19 @@ def test_every_continuous_verdict_carries_its_budget():
 # --------------------------------------------------------------------- the committed bundles
 @pytest.fixture(scope="module")
 def bundles(tmp_path_factory):
-    """{profile: (decision table, page verdicts)} of every committed bundle, each imported into
-    its own temporary store."""
+    """{profile: (decision table, page verdicts)} of every committed bundle of a whole rung,
+    each imported into its own temporary store (a slice of a long rung is judged with its rung,
+    once every slice is committed; the golden file keeps each slice's verdicts on its own)."""
     from fb_core.analysis.golden import committed_bundles
     from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
     out = {}
     for path in committed_bundles():
-        profile = read_bundle(path)[0]["profile"]
+        manifest = read_bundle(path)[0]
+        if manifest.get("slice"):
+            continue
+        profile = manifest["profile"]
         store = RunStore(tmp_path_factory.mktemp(profile) / "runs")
         report = import_bundle(path, store)
         assert not report.stale, report.stale

@@ -128,3 +128,19 @@ def test_a_page_never_leads_with_a_partial_sliced_rung(tmp_path, monkeypatch):
     assert not rungs.complete_for("long", ["fig:coverage"])
     monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: [])
     assert rungs.complete_for("long", ["fig:coverage"])
+
+
+def test_every_committed_slice_bundle_holds_exactly_its_slice(tmp_path):
+    """results/SLICE.tar.gz of a long rung: its manifest names the slice, its runs are the
+    slice's runs under today's code (none stale)."""
+    from fb_core.results.bundle import import_bundle
+
+    for name in S.slice_names(LONG):
+        path = S.bundle_path(name)
+        if not path.is_file():
+            continue
+        manifest, _ = read_bundle(path)
+        assert manifest["profile"] == "long" and manifest["slice"] == name
+        rep = import_bundle(path, RunStore(tmp_path / name))
+        assert rep.stale == [], rep.stale[:3]
+        assert set(rep.imported) == {r.run_id for r in S.slice_runs(LONG, name)}
