@@ -30,8 +30,8 @@ def test_every_run_of_the_long_rung_is_in_exactly_one_slice():
 def test_each_slice_fits_about_two_hours_at_the_measured_rate(tmp_path):
     rows = S.slice_status(LONG, RunStore(tmp_path / "r"), LONG.throughput("cpu").agent_updates_per_s)
     assert rows and all(r["hours"] is not None and r["hours"] <= 2.25 for r in rows), rows
-    assert all(r["done"] == 0 and not r["committed"] for r in rows if r["slice"] not in
-               [p.name.split(".")[0] for p in S.shipped_bundles(LONG)])
+    assert all(r["done"] == 0 for r in rows)  # an empty store
+    assert [r["committed"] for r in rows] == [S.bundle_path(r["slice"]).is_file() for r in rows]
 
 
 def test_a_crafted_profile_with_a_run_in_no_slice_is_reported():

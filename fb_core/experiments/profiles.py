@@ -256,6 +256,11 @@ def equal_base_steps(k: int, base_steps: int, warmup: int = 1000) -> dict:
     return {"k": k, "warmup_steps": w, "steps": agent_steps - w}
 
 
+#: gamma 0.999 at k 1 and 10 (claims 5, 8) and k = 1 at gamma 0.995, the horizon match of k = 10
+#: at 0.95 (claim 11): the extended and long rungs' k_x_gamma points
+K_X_GAMMA_POINTS = ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
+                    {"k": 1, "gamma": 0.995, "d": 50})
+
 EXTENDED = Profile(
     name="extended",
     train_profile="extended",
@@ -276,8 +281,7 @@ EXTENDED = Profile(
               "above [5, 10], which claim 10 ('across moderate gamma and d') needs to be decidable, and a "
               "second d at k = 1 for claim 7 (d 25 against study k's 50; the paper goes to 400, which did "
               "not fit: d 400 costs several times d 50 per update)"),
-        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
-                            {"k": 1, "gamma": 0.995, "d": 50}),
+        Study("k_x_gamma", K_X_GAMMA_POINTS,
               REDUCED_SEEDS, (5, 8, 11),
               "(3) gamma 0.999 at k 1 and 10 (claims 5, 8) and k = 1 at gamma 0.995, the horizon "
               "match of k = 10 at 0.95 (effective horizons 1 / (1 - gamma^(1/k)) within 3 %: claim 11 "
@@ -344,13 +348,15 @@ D100_RATE = Throughput("cpu", 152.0, "status --measure's probe of the d 100 runs
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of this CPU's fp32 ceiling (110 GFLOP/s); there are no
 # bf16 matrix units here (AVX2 only), so neither layout nor precision can make it 3x faster.
 PIXEL_UPDATE_S = 0.457
+PIXEL_CEILING_FRACTION = 0.84  # its convolutions and products: 93 of 110 GFLOP/s
 
 
 def _pixel_hours(runs: int, updates: int) -> float:
     return runs * updates * PIXEL_UPDATE_S / 3600.0
 
 
-PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-core CPU at 84 % of its fp32 "
+PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-core CPU at "
+              f"{PIXEL_CEILING_FRACTION:.0%} of its fp32 "
               f"ceiling (`python cli.py train bench --ceiling-only`, setting pixels:1:2): k 1 and 10 at 3 seeds and "
               f"15,000 updates would take about {_pixel_hours(6, 15_000):.0f} hours, at 5 seeds and 45,000 updates "
               f"about {_pixel_hours(10, 45_000):.0f} hours, far past a slice of about 2 hours; claim 12 stays not "
@@ -382,8 +388,7 @@ LONG = Profile(
               LONG_SEEDS, (7, 10),
               "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 100 and 400 at k 1 and 10 (claim 7: "
               "d from 25 to 400 at k = 1, and the same d at k = 10)"),
-        Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
-                            {"k": 1, "gamma": 0.995, "d": 50}),
+        Study("k_x_gamma", K_X_GAMMA_POINTS,
               LONG_SEEDS, (5, 8, 11),
               "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect) "
               "and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claim 11)"),
@@ -407,7 +412,7 @@ LONG = Profile(
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (100,)},
          "d 100 at k 1 and 10 (claim 7)", D100_RATE),
         ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,), "k": (1,)},
-         "d 400 at k 1 (claim 7; d 400 costs about 4x d 50 per update: its own measured rate)", D400_RATE),
+         "d 400 at k 1 (claim 7; d 400 costs more per update than d 50: its own measured rate)", D400_RATE),
         ("long-6", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
          "d 400 at k 10 (claim 7's pair at k = 10)", D400_RATE),
         ("long-7", {"env": ("four-rooms",)},

@@ -59,7 +59,12 @@ def orth_loss(B: torch.Tensor, form: str = "metamotivo"):
     G, N, d = B.shape
     C = bmm(B, B.transpose(1, 2))  # (G, N, N)
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
-    offdiag = (C.square().sum(dim=(-2, -1)) - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
+    return _orth_from(C.square().sum(dim=(-2, -1)), c_diag, N, d, form)
+
+
+def _orth_from(c2: torch.Tensor, c_diag: torch.Tensor, N: int, d: int, form: str):
+    """The orthonormality loss and error from sum_ij C_ij^2 (G,) and C's diagonal (G, N)."""
+    offdiag = (c2 - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
     diag = c_diag.mean(dim=-1)  # (G,)
     full = offdiag - 2.0 * diag  # controllable_agent's form
     if form == "controllable_agent":
@@ -126,13 +131,4 @@ def orth_loss_gram(B: torch.Tensor, form: str = "metamotivo"):
     G, N, d = B.shape
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
     c2 = bmm(B.transpose(1, 2), B, fp32=True).square().sum(dim=(-2, -1))  # (G,) sum_ij C_ij^2
-    offdiag = (c2 - c_diag.square().sum(-1)) / (N * (N - 1))  # (G,)
-    diag = c_diag.mean(dim=-1)  # (G,)
-    full = offdiag - 2.0 * diag  # controllable_agent's form
-    if form == "controllable_agent":
-        loss = full
-    elif form == "metamotivo":
-        loss = 0.5 * offdiag - diag
-    else:
-        raise ValueError(f"invalid orth form {form!r}: choose from {ORTH_FORMS}")
-    return loss, full.detach() + d
+    return _orth_from(c2, c_diag, N, d, form)
