@@ -28,8 +28,13 @@ def test_every_run_of_the_long_rung_is_in_exactly_one_slice():
 
 
 def test_each_slice_fits_about_two_hours_at_the_measured_rate(tmp_path):
-    rows = S.slice_status(LONG, RunStore(tmp_path / "r"), LONG.throughput("cpu").agent_updates_per_s)
+    rate = LONG.throughput("cpu")
+    rows = S.slice_status(LONG, RunStore(tmp_path / "r"), rate)
     assert rows and all(r["hours"] is not None and r["hours"] <= 2.25 for r in rows), rows
+    # the cost is the critical path over the rate's workers, never below perfect balance
+    for r, sl in zip(rows, LONG.slices):
+        own = sl.throughput or rate
+        assert r["hours"] >= r["agent_updates"] / own.agent_updates_per_s / 3600 * (1 - 1e-9), r
     assert all(r["done"] == 0 for r in rows)  # an empty store
     assert [r["committed"] for r in rows] == [S.bundle_path(r["slice"]).is_file() for r in rows]
 

@@ -95,6 +95,74 @@ def test_plan_populations_orders_each_group_by_k():
     assert [c["seed"] for c in pops[0]] == [0, 1, 2, 0, 1, 2]  # stable within a k
 
 
+def _brute_force_bottleneck(works, n, cap):
+    """The smallest possible largest chunk sum over every cut of `works` into n contiguous
+    chunks of 1..cap items: itertools over the cut points (the independent check of
+    executors._partition)."""
+    import itertools
+
+    best = None
+    for cuts in itertools.combinations(range(1, len(works)), n - 1):
+        bounds = (0, *cuts, len(works))
+        sizes = [b - a for a, b in zip(bounds, bounds[1:])]
+        if max(sizes) > cap:
+            continue
+        worst = max(sum(works[a:b]) for a, b in zip(bounds, bounds[1:]))
+        best = worst if best is None else min(best, worst)
+    return best
+
+
+def test_partition_matches_brute_force():
+    import random
+
+    from fb_core.experiments.executors import _partition
+
+    rng = random.Random(0)
+    for _ in range(200):
+        m = rng.randint(1, 9)
+        works = [rng.choice((600, 5000, 19000, 45000, 59000)) for _ in range(m)]
+        n = rng.randint(1, m)
+        cap = rng.randint(-(-m // n), m)
+        sizes = _partition(works, n, cap)
+        assert len(sizes) == n and sum(sizes) == m and all(1 <= x <= cap for x in sizes), (works, n, cap, sizes)
+        bounds = [0]
+        for x in sizes:
+            bounds.append(bounds[-1] + x)
+        got = max(sum(works[a:b]) for a, b in zip(bounds, bounds[1:]))
+        assert got == _brute_force_bottleneck(works, n, cap), (works, n, cap, sizes)
+
+
+def test_plan_populations_gives_every_worker_a_population_balanced_by_work():
+    """A slice of 15 equal runs under a cap of 16 is one population unless there are two
+    workers to feed; runs of unequal length are cut so that the heaviest population is as light
+    as the k order allows (the long rung's coverage slice: k = 1 runs are 10x longer), while no
+    population holds more than a worker's share of the work."""
+    base = [r.config for r in profile_runs(tiny_profile(), backend=SYNTHETIC_BACKEND)][0]
+    equal = [{**base, "k": k, "seed": s, "steps": 45000} for k in (1, 10, 50) for s in range(5)]
+    assert [len(p) for p in plan_populations(equal, SYNTHETIC_BACKEND, 16)] == [15]
+    two = plan_populations(equal, SYNTHETIC_BACKEND, 16, min_populations=2)
+    assert sorted(len(p) for p in two) == [7, 8] and sum(map(len, two)) == 15
+    steps = {1: 59000, 3: 19000, 10: 5000, 50: 600}
+    cover = [{**base, "k": k, "seed": s, "steps": steps[k]} for k in steps for s in range(5)]
+    pops = plan_populations(cover, SYNTHETIC_BACKEND, 16, min_populations=2)
+    works = [sum(c["steps"] for c in p) for p in pops]
+    # (synthetic and real backends alike put steps in the shape key: one group per k here) the
+    # k = 1 group, 295,000 of 418,000 updates, would keep one worker busy alone: it is cut in two
+    assert sorted(works, reverse=True) == [3 * 59000, 2 * 59000, 5 * 19000, 5 * 5000, 5 * 600], works
+    assert sorted(len(p) for p in plan_populations(cover, SYNTHETIC_BACKEND, 16)) == [5, 5, 5, 5]  # one worker
+    assert len(plan_populations(cover[:1], SYNTHETIC_BACKEND, 16, min_populations=4)) == 1  # one run: one population
+
+
+def test_critical_path_is_the_longest_worker():
+    from fb_core.experiments.executors import critical_path_seconds
+
+    pops = [[{"steps": 100}] * 3, [{"steps": 100}] * 2, [{"steps": 100}]]  # work 300, 200, 100
+    assert critical_path_seconds(pops, agent_updates_per_s=20.0, workers=2) == pytest.approx(300 / 10)
+    assert critical_path_seconds(pops, agent_updates_per_s=20.0, workers=1) == pytest.approx(600 / 20)
+    assert critical_path_seconds(pops[:1], agent_updates_per_s=20.0, workers=2) == pytest.approx(300 / 10)
+    assert critical_path_seconds([], 20.0, 2) == 0.0
+
+
 def test_sweep_trains_once_then_nothing(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path / "runs")

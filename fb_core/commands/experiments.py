@@ -30,6 +30,12 @@ def _rate_words(t) -> str:
     return f"{t.agent_updates_per_s:g} agent-updates/s (measured: {t.measured})"
 
 
+def _path_words(t) -> str:
+    """How a wall-time estimate is made from a measured rate."""
+    return (f"the critical path: each population at its worker's share of the rate, {t.workers} worker(s), the "
+            "longest worker's total")
+
+
 def register(sub) -> None:
     s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing")
     s.add_argument("--profile", required=True, help=PROFILE_HELP)
@@ -131,6 +137,7 @@ def _measure_workers(text):
 
 def status_cmd(args) -> int:
     from fb_core.experiments import status, status_counts
+    from fb_core.experiments.sweep import missing_wall_seconds
 
     profile, only, store = _common(args)
     workers = _measure_workers(args.workers)
@@ -152,7 +159,7 @@ def status_cmd(args) -> int:
     estimate = {"missing_agent_updates": todo, "device": device,
                 "assumed_agent_updates_per_s": rate.agent_updates_per_s if rate else None,
                 "rate_measured": rate.measured if rate else None,
-                "estimated_seconds": todo / rate.agent_updates_per_s if rate else None}
+                "estimated_seconds": missing_wall_seconds(profile, store, rate, only, slice_name) if rate else None}
     if args.measure and todo:
         from fb_core.experiments.sweep import Plan, measure_plans
 
@@ -168,7 +175,7 @@ def status_cmd(args) -> int:
             **m["estimate"]}
     from fb_core.experiments.slices import slice_status
 
-    slices = slice_status(profile, store, rate.agent_updates_per_s if rate and device == "cpu" else None) \
+    slices = slice_status(profile, store, rate if rate and device == "cpu" else None) \
         if profile.slices else []
     if slices and slice_name is None and rate and device == "cpu" and all(sl["missing_hours"] is not None for sl in slices):
         estimate["estimated_seconds"] = 3600 * sum(sl["missing_hours"] for sl in slices)  # each slice at its rate
@@ -192,7 +199,7 @@ def status_cmd(args) -> int:
             print(f"  {sl['slice']:8} {sl['runs']:>4} {sl['done']:>8}  {'yes' if sl['committed'] else 'no':9} "
                   f"{sl['agent_updates']:>13.3g}  {cost:>12}  {sl['why']}")
         if rate and device == "cpu":
-            print(f"  cost at {_rate_words(rate)}")
+            print(f"  cost at {_rate_words(rate)}; {_path_words(rate)}")
         own = {}
         for sl in slices:
             if sl["rate_measured"]:
@@ -276,7 +283,9 @@ def sweep_cmd(args) -> int:
                                  f"profile's rate on {device} is unmeasured; status --profile {profile.name} --device "
                                  f"{device} --measure measures it); add --yes to start it anyway")
         else:
-            hours = todo / rate.agent_updates_per_s / 3600.0
+            from fb_core.experiments.sweep import missing_wall_seconds
+
+            hours = missing_wall_seconds(profile, store, rate, only, args.slice, max_pop) / 3600.0
             if hours > LONG_SWEEP_HOURS and not args.yes:
                 raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about "
                                  f"{_duration(hours * 3600)} at {_rate_words(rate)}, more than {LONG_SWEEP_HOURS:g} "

@@ -102,10 +102,51 @@ def train_populations(root, populations: Sequence[Sequence[dict]], backend: Back
     return out
 
 
-def plan_populations(configs: Sequence[dict], backend: Backend, max_population: int) -> list[list[dict]]:
+def _work(cfg: dict) -> int:
+    """A member's share of a population's cost: its gradient updates."""
+    return int(cfg.get("steps", 1))
+
+
+def _partition(works: Sequence[int], n: int, cap: int) -> list[int]:
+    """Cut the ordered list `works` into `n` contiguous chunks of at most `cap` items each,
+    with the largest chunk sum as small as possible (ties: the chunk sizes as equal as
+    possible); returns the chunk sizes. Dynamic programming, O(n len^2): len is a few tens."""
+    m = len(works)
+    prefix = [0]
+    for w in works:
+        prefix.append(prefix[-1] + w)
+    inf = (float("inf"), float("inf"))
+    # best[j][i]: (largest sum, largest size) of cutting the first i items into j chunks
+    best = [[inf] * (m + 1) for _ in range(n + 1)]
+    cut = [[0] * (m + 1) for _ in range(n + 1)]
+    best[0][0] = (0, 0)
+    for j in range(1, n + 1):
+        for i in range(j, m + 1):
+            for h in range(max(j - 1, i - cap), i):  # the last chunk is items h..i-1
+                prev = best[j - 1][h]
+                if prev == inf:
+                    continue
+                cand = (max(prev[0], prefix[i] - prefix[h]), max(prev[1], i - h))
+                if cand < best[j][i]:
+                    best[j][i], cut[j][i] = cand, h
+    sizes, i = [], m
+    for j in range(n, 0, -1):
+        h = cut[j][i]
+        sizes.append(i - h)
+        i = h
+    return sizes[::-1]
+
+
+def plan_populations(configs: Sequence[dict], backend: Backend, max_population: int,
+                     min_populations: int = 1) -> list[list[dict]]:
     """Group configs by the trainer's shape_key (groups in the order of first appearance),
-    order each group by action repeat k (stable), and split it into chunks of at most
-    max_population (as equal as possible).
+    order each group by action repeat k (stable), and cut it into contiguous chunks of at most
+    max_population, balanced by work (the members' updates: a chunk's largest total as small
+    as possible). While there are fewer chunks than `min_populations` (the executor's
+    workers), or while cutting the group of the heaviest chunk once more shortens the longest
+    worker (the populations handed out longest first), that group is cut once more: parallel
+    workers each get a population, and a slice of few, long runs does not leave a worker idle
+    while another trains them all (with one worker nothing is cut beyond max_population).
 
     Ordering by k makes each chunk as k-homogeneous as the sizes allow: the batched simulation
     (sim='device') steps every environment of a population kmax base steps per agent step,
@@ -116,13 +157,53 @@ def plan_populations(configs: Sequence[dict], backend: Backend, max_population: 
     groups: dict[tuple, list[dict]] = {}
     for cfg in configs:
         groups.setdefault(backend.key(cfg), []).append(cfg)
+    members = [sorted(g, key=lambda c: int(c.get("k", 1))) for g in groups.values()]
+    n_chunks = [-(-len(g) // max_population) for g in members]
+
+    def chunks(i: int, n: int) -> list[int]:  # the works of group i's chunks when cut in n
+        sizes, start, out = _partition([_work(c) for c in members[i]], n, max_population), 0, []
+        for size in sizes:
+            out.append(sum(_work(c) for c in members[i][start:start + size]))
+            start += size
+        return out
+
+    def makespan(counts) -> int:  # the longest worker under longest-first handout (critical_path_seconds)
+        loads = [0] * max(1, min_populations)
+        for w in sorted((w for i, n in enumerate(counts) for w in chunks(i, n)), reverse=True):
+            loads[loads.index(min(loads))] += w
+        return max(loads)
+
+    while True:
+        can = [i for i, g in enumerate(members) if len(g) > n_chunks[i]]
+        if not can:
+            break
+        i = max(can, key=lambda j: max(chunks(j, n_chunks[j])))
+        more = [n + (j == i) for j, n in enumerate(n_chunks)]
+        # too few populations for the workers, or a cut that shortens the longest worker
+        if sum(n_chunks) >= min_populations and makespan(more) >= makespan(n_chunks):
+            break
+        n_chunks = more
     out = []
-    for members in groups.values():
-        members = sorted(members, key=lambda c: int(c.get("k", 1)))
-        n_chunks = -(-len(members) // max_population)
-        size = -(-len(members) // n_chunks)
-        out += [members[i:i + size] for i in range(0, len(members), size)]
+    for g, n in zip(members, n_chunks):
+        start = 0
+        for size in _partition([_work(c) for c in g], n, max_population):
+            out.append(g[start:start + size])
+            start += size
     return out
+
+
+def critical_path_seconds(populations: Sequence[Sequence[dict]], agent_updates_per_s: float, workers: int) -> float:
+    """The wall time of training `populations` on `workers` parallel workers whose aggregate
+    rate is `agent_updates_per_s` (each worker at its share of it): the longest worker's work,
+    the populations handed out longest first to whichever worker is free first (what the
+    executors do). A slice of few, long runs is bounded by its longest population, not by its
+    total over the aggregate rate."""
+    per_worker = agent_updates_per_s / max(1, workers)
+    loads = [0.0] * max(1, workers)
+    for w in sorted((sum(_work(c) for c in p) for p in populations), reverse=True):
+        i = loads.index(min(loads))
+        loads[i] += w / per_worker
+    return max(loads) if populations else 0.0
 
 
 # --- executors -------------------------------------------------------------------------------

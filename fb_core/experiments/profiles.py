@@ -55,6 +55,7 @@ class Throughput:
     device: str  # 'cpu' | 'cuda'
     agent_updates_per_s: float
     measured: str  # what was timed, on which machine, with which plan, when (printed beside every estimate)
+    workers: int = 1  # the parallel workers of the measured plan: the rate is their sum, each worker at its share
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,7 @@ FULL = Profile(
     throughputs=(Throughput("cpu", 12.3, "status --measure's probe at the paper's sizes: a population of 8 runs "
                                          "in each of 2 workers x 1 thread at once, 20 updates after a 50-step "
                                          "warm-up, on this project's 2-core CPU (AMD EPYC, AVX2), CONFIG_VERSION 3, "
-                                         "2026-12-17"),),
+                                         "2026-12-17", workers=2),),
     conventions=("Meta Motivo's, the paper's code base (the first choice of every convention field): the "
                  "paper takes its hyperparameters and its z sampling from Meta Motivo"),
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
@@ -239,7 +240,7 @@ REDUCED = Profile(
     # empty store (CONFIG_VERSION 2 before it: 107/s, 8.2e4 agent-updates in 766 s, 2 x 1 x 8, Xeon)
     throughputs=(Throughput("cpu", 140.0, "the reduced profile's sweep from an empty store, 8.2e4 agent-updates in "
                                           "586 s, 2 workers x 1 thread, populations of at most 16, on this project's "
-                                          "2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18"),),
+                                          "2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18", workers=2),),
     book_uses_bundle=False,  # `make book` / `make test` regenerate every reduced run (what CI checks)
 )
 
@@ -325,7 +326,7 @@ EXTENDED = Profile(
     throughputs=(Throughput("cpu", 171.0, "the extended profile's sweep from an empty store, 7.53e5 agent-updates in "
                                           "4400 s, 2 workers x 1 thread, populations of at most 16, on this "
                                           "project's 2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18 "
-                                          "(results/extended.tar.gz)"),),
+                                          "(results/extended.tar.gz)", workers=2),),
 )
 
 #: Updates per run of the long rung's state runs: 3x the extended rung's 15,000 (issue 19: whether
@@ -342,7 +343,7 @@ def _slices(*slices) -> tuple:
 # measured: `python cli.py status --profile long --slice long-4 --measure --workers 2` on an empty store
 D100_RATE = Throughput("cpu", 152.0, "status --measure's probe of the d 100 runs: 2 workers x 1 thread, each training a "
                                      "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
-                                     "CONFIG_VERSION 3, 2026-12-18")
+                                     "CONFIG_VERSION 3, 2026-12-18", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of this CPU's fp32 ceiling (110 GFLOP/s); there are no
@@ -365,7 +366,7 @@ PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-
 # measured: `python cli.py status --profile long --slice long-5 --measure --workers 2` on an empty store
 D400_RATE = Throughput("cpu", 40.0, "status --measure's probe of the d 400 runs: 2 workers x 1 thread, each training a "
                                     "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
-                                    "CONFIG_VERSION 3, 2026-12-18")
+                                    "CONFIG_VERSION 3, 2026-12-18", workers=2)
 
 
 LONG = Profile(
@@ -423,7 +424,7 @@ LONG = Profile(
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
     # sweep rate is this rung's estimate, except where a slice measured its own (d 400)
     throughputs=tuple(Throughput(t.device, t.agent_updates_per_s, "the extended rung's, at the same sizes: "
-                                 + t.measured) for t in EXTENDED.throughputs),
+                                 + t.measured, t.workers) for t in EXTENDED.throughputs),
     reasons=_ro({
         **{k: v for k, v in EXTENDED.reasons.items() if k in ("hidden", "lr_f", "lr_b", "lr_actor", "batch_size",
                                                                    "rbf_per_axis", "replay_size", "d")},

@@ -104,11 +104,15 @@ def shipped_bundles(profile, root: Path = SHIPPED_DIR) -> list[Path]:
     return [p for p in (bundle_path(n, root) for n in names) if p.is_file()]
 
 
-def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED_DIR) -> list[dict]:
+def slice_status(profile, store, rate=None, root: Path = SHIPPED_DIR) -> list[dict]:
     """One row per slice: name, runs, done (complete in the store), committed (its bundle is
-    in results/), agent-updates, and the estimated hours at `rate` agent-updates/s (None: not
-    estimated; a slice's own measured rate, ``Slice.throughput``, wins over `rate`)."""
+    in results/), agent-updates, and the estimated wall hours on the CPU at `rate` (a
+    profiles.Throughput, or a bare agent-updates/s of one worker; None: not estimated; a
+    slice's own measured rate, ``Slice.throughput``, wins over `rate`). The hours are the
+    critical path of the slice's populations over the rate's workers
+    (sweep.wall_seconds): a slice of few, long runs costs its longest population."""
     from fb_core.experiments.store import RunStore
+    from fb_core.experiments.sweep import wall_seconds
 
     store = store if isinstance(store, RunStore) else RunStore(store)
     prof = get_profile(profile)
@@ -118,11 +122,18 @@ def slice_status(profile, store, rate: float | None = None, root: Path = SHIPPED
         states = [store.state(r.run_id).status for r in runs]
         done = sum(st in ("done", "diverged") for st in states)
         updates = sum(int(r.config["steps"]) for r in runs)
-        missing = sum(int(r.config["steps"]) for r, st in zip(runs, states) if st == "missing")
-        own = getattr(s, "throughput", None)
-        r = own.agent_updates_per_s if own else rate
+        own = getattr(s, "throughput", None) or rate
+        per_s = getattr(own, "agent_updates_per_s", own)
+        workers = getattr(own, "workers", 1)
+
+        def hours(reqs):
+            if not per_s:
+                return None
+            return wall_seconds([r.config for r in reqs], per_s, workers, prof.max_population) / 3600
+
         out.append({"slice": s.name, "runs": len(runs), "done": done, "committed": bundle_path(s.name, root).is_file(),
-                    "agent_updates": updates, "hours": updates / r / 3600 if r else None,
-                    "missing_hours": missing / r / 3600 if r else None,
-                    "rate_measured": own.measured if own else None, "why": s.why})
+                    "agent_updates": updates, "hours": hours(runs),
+                    "missing_hours": hours([r for r, st in zip(runs, states) if st == "missing"]),
+                    "rate_measured": s.throughput.measured if getattr(s, "throughput", None) else None,
+                    "why": s.why})
     return out

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
-from fb_core.experiments.executors import InlineExecutor, plan_populations
+from fb_core.experiments.executors import InlineExecutor, critical_path_seconds, plan_populations
 from fb_core.experiments.figures import RunRequest, profile_runs
 from fb_core.experiments.profiles import get_profile
 from fb_core.experiments.store import RunStore
@@ -114,7 +114,9 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     t0 = time.perf_counter()
     requests: list[RunRequest] = _requests(prof, only, backend, slice_name)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"]
-    pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population)
+    # at least one population per parallel worker, where the runs allow it
+    pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population,
+                            min_populations=int(getattr(executor, "workers", 1) or 1))
     # longest first (members x updates), so that parallel workers finish together
     pops.sort(key=lambda p: -sum(int(c.get("steps", 0)) for c in p))
     report = SweepReport(prof.name, len(requests), len(missing), len(pops))
@@ -220,7 +222,7 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
     store = _store(store)
     requests = _requests(prof, None, backend, slice_name)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
-    pops = plan_populations([r.config for r in missing], backend, plan.max_population)
+    pops = plan_populations([r.config for r in missing], backend, plan.max_population, plan.workers)
     probe = _probe_configs(max(pops, key=len), updates, backend)
     G = len(probe)
     ctx = mp.get_context("spawn")
@@ -257,17 +259,42 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
             "eval_s_per_member": sum(evals) / len(evals)}
 
 
+def wall_seconds(configs: Sequence[dict], agent_updates_per_s: float, workers: int, max_population: int,
+                 backend: Backend = DEFAULT_BACKEND) -> float:
+    """The wall time of training `configs` as the sweep would (its populations under
+    `max_population`, at least one per worker) on `workers` parallel workers whose aggregate
+    rate is `agent_updates_per_s`: the critical path (executors.critical_path_seconds), which
+    for a few long runs is well above sum(steps) / rate."""
+    if not configs or agent_updates_per_s <= 0:
+        return 0.0 if not configs else float("inf")
+    pops = plan_populations(list(configs), backend, max_population, min_populations=workers)
+    return critical_path_seconds(pops, agent_updates_per_s, workers)
+
+
+def missing_wall_seconds(profile, store, rate, only: Sequence[str] | None = None, slice_name: str | None = None,
+                         max_population: int | None = None, backend: Backend = DEFAULT_BACKEND) -> float:
+    """`wall_seconds` of the profile's (or its slice's) missing runs at a measured rate (a
+    profiles.Throughput: its aggregate agent-updates/s and the workers it was measured with),
+    under the profile's max_population unless another is given."""
+    prof, store = get_profile(profile), _store(store)
+    todo = [r.config for r in _requests(prof, only, backend, slice_name) if store.state(r.run_id).status == "missing"]
+    return wall_seconds(todo, rate.agent_updates_per_s, rate.workers, max_population or prof.max_population, backend)
+
+
 def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: int, store=None,
-                     backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None) -> dict:
-    """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan):
-    sum(steps) / rate + evaluations x seconds per member evaluation / workers. It ignores how
-    the cost per update changes with d, k or the environment across populations (a few tens of
-    percent) and the last populations' imbalance between workers."""
+                     backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None,
+                     max_population: int | None = None) -> dict:
+    """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan): the
+    critical path of their populations over the workers (`wall_seconds`) + evaluations x
+    seconds per member evaluation / workers. It ignores how the cost per update changes with d,
+    k or the environment across populations (a few tens of percent)."""
+    prof = get_profile(profile)
     store = _store(store)
-    todo = [r for r in _requests(profile, None, backend, slice_name) if store.state(r.run_id).status == "missing"]
+    todo = [r for r in _requests(prof, None, backend, slice_name) if store.state(r.run_id).status == "missing"]
     updates_todo = sum(int(r.config["steps"]) for r in todo)
     evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
-    seconds = (updates_todo / rate + evals * eval_s_per_member / max(1, workers)) if rate > 0 else float("inf")
+    train_s = wall_seconds([r.config for r in todo], rate, workers, max_population or prof.max_population, backend)
+    seconds = (train_s + evals * eval_s_per_member / max(1, workers)) if rate > 0 else float("inf")
     return {"missing_runs": len(todo), "missing_agent_updates": updates_todo, "evaluations": evals,
             "estimated_seconds": seconds}
 
@@ -293,7 +320,7 @@ def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, devic
     out.sort(key=lambda m: -m["agent_updates_per_s"])
     best = out[0]
     est = estimate_seconds(prof, best["agent_updates_per_s"], best["eval_s_per_member"], best["plan"].workers, store,
-                           backend, slice_name)
+                           backend, slice_name, best["plan"].max_population)
     return {"plans": out, "best": best, "estimate": est}
 
 
