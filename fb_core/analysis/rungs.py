@@ -125,9 +125,20 @@ def ladder_rows(store=None) -> list[dict]:
         committed = [n for n in names if bundle_path(n).is_file()]
         rate = prof.throughput("cpu")
         todo = sum(int(r.config["steps"]) for r in runs)
+        if rate and prof.slices:  # each slice at its own rate, on the critical path of its populations
+            from fb_core.experiments.slices import slice_status
+
+            hours = sum(sl["hours"] for sl in slice_status(prof, store, rate))
+        elif rate:
+            from fb_core.experiments.sweep import wall_seconds
+
+            hours = wall_seconds([r.config for r in runs], rate.agent_updates_per_s, rate.workers,
+                                 prof.max_population) / 3600
+        else:
+            hours = None
         rows.append({"rung": rung, "runs": len(runs), "updates": b["updates"], "seeds": b["seeds"],
                      "budget": step_text(rung), "bundles": names, "committed": committed,
                      "complete": sum(store.is_complete(r.run_id) for r in runs),
                      "agent_updates": todo,
-                     "cpu_hours": todo / rate.agent_updates_per_s / 3600 if rate else None})
+                     "cpu_hours": hours})
     return rows

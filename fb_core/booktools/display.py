@@ -166,7 +166,8 @@ def show_ladder(profile: str) -> None:
         words.append(f"<li><b>{r['rung']}</b>: {_html_escape(desc)}</li>")
     note_table()
     display(HTML("<table class='fb-ladder'>" + head + "".join(body) + "</table><ul>" + "".join(words) + "</ul>"
-                 "<p>The cost is the rung's agent-updates at its measured sweep rate on this project's 2-core CPU "
+                 "<p>The cost is the wall time of the rung's populations handed to the measured plan's workers at "
+                 "its measured sweep rate on this project's 2-core CPU (a slice at its own rate where it has one) "
                  "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
                  "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"))
 
