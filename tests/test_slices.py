@@ -120,7 +120,10 @@ def test_budget_lines_give_lr_times_updates_against_the_papers():
     # a sliced rung costs the sum of its slices, each at its own rate on its critical path
     hours = sum(r["hours"] for r in S.slice_status(LONG, RunStore("/nonexistent-store"), LONG.throughput("cpu")))
     assert rows["long"]["cpu_hours"] == pytest.approx(hours)
-    assert rows["extended"]["cpu_hours"] >= rows["extended"]["agent_updates"] / 171.0 / 3600 * (1 - 1e-9)
+    from fb_core.experiments import get_profile
+
+    ext_rate = get_profile("extended").throughput("cpu").agent_updates_per_s
+    assert rows["extended"]["cpu_hours"] >= rows["extended"]["agent_updates"] / ext_rate / 3600 * (1 - 1e-9)
 
 
 def test_a_page_never_leads_with_a_partial_sliced_rung(tmp_path, monkeypatch):
