@@ -156,3 +156,41 @@ def test_every_committed_slice_bundle_holds_exactly_its_slice(tmp_path):
         rep = import_bundle(path, RunStore(tmp_path / name))
         assert rep.stale == [], rep.stale[:3]
         assert set(rep.imported) == {r.run_id for r in S.slice_runs(LONG, name)}
+
+
+def test_a_slice_is_judged_on_its_own_runs(tmp_path, capsys):
+    """`claims --profile long --slice S`: the parts whose groups the slice holds are decided
+    on its runs alone, the others are not testable; the whole rung's verdicts still wait for
+    every slice ("not yet reproduced"). On the first committed slice bundle."""
+    from fb_core.analysis.claims import continuous_claims, slice_claims
+    from fb_core.results.bundle import import_bundle
+
+    committed = [n for n in S.slice_names(LONG) if S.bundle_path(n).is_file()]
+    assert committed, "no slice of the long rung is committed"
+    name = committed[0]
+    store = RunStore(tmp_path / "runs")
+    import_bundle(S.bundle_path(name), store)
+    by = {v["claim"]: v for v in slice_claims(store, LONG, name)}
+    assert set(by) == set(range(4, 14))
+    held = {n for n, v in by.items() if v["verdict"] not in ("not testable", "not yet reproduced")}
+    assert held, by  # the slice decides something or is inconclusive on some claim
+    for n, v in by.items():  # a claim is judged only where the slice holds runs of it
+        assert v["verdict"] != "not yet reproduced", (n, v)
+        if n in held:
+            assert any(n in r.claims for r in S.slice_runs(LONG, name)), n
+    whole = {v["claim"]: v["verdict"] for v in continuous_claims(store, LONG)}
+    assert set(whole.values()) <= {"not yet reproduced", "not testable"}, whole
+    assert cli.main(["claims", "--profile", "long", "--slice", name, "--runs-dir", str(store.root)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"slice {name} of long, judged on its own runs") and "partial reading" in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["claims", "--profile", "long", "--slice", "long-99"],
+    ["claims", "--profile", "extended", "--slice", "long-1"],
+    ["claims", "--results", "x.csv", "--slice", "long-1"],
+])
+def test_claims_slice_bad_input_exits_2(argv, tmp_path, capsys):
+    assert cli.main(argv + (["--runs-dir", str(tmp_path)] if "--results" not in argv else [])) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "slice" in err, err

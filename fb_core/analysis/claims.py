@@ -472,6 +472,21 @@ def results_rows(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dic
     return out
 
 
+def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """Claims 4-13 judged on one slice of a sliced rung alone: the decision table
+    (``results_rows``) cut to the slice's runs, judged as a table (``judge_results``), so a
+    part whose two groups the slice holds is decided and the others are "not testable". A
+    partial reading of the rung (its verdicts wait for every slice: ``continuous_claims``
+    gives "not yet reproduced" until then), at the slice's budget and seeds."""
+    from fb_core.experiments.slices import slice_runs
+
+    prof = get_profile(profile)
+    store = store if isinstance(store, RunStore) else RunStore(store)
+    ids = {r.run_id for r in slice_runs(prof, slice_name, backend)}
+    rows = [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
+    return judge_results(rows, prof, name=f"slice {slice_name}")
+
+
 def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
     """Claims 4-13 (or those in `claims`) from the complete runs of the profile in the store
     (None: the default store), judged on the decision table (``results_rows``). While some of

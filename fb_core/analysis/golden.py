@@ -42,8 +42,9 @@ def committed_bundles(root: Path = BUNDLE_DIR) -> list[Path]:
 
 
 def bundle_verdicts(path) -> tuple[str, list[dict]]:
-    """(profile, verdicts of claims 4-13) of one bundle, judged in a temporary store."""
-    from fb_core.analysis.claims import continuous_claims
+    """(profile, verdicts of claims 4-13) of one bundle, judged in a temporary store (a slice's
+    bundle on its own runs: claims.slice_claims)."""
+    from fb_core.analysis.claims import continuous_claims, slice_claims
     from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
@@ -52,6 +53,8 @@ def bundle_verdicts(path) -> tuple[str, list[dict]]:
     with tempfile.TemporaryDirectory() as tmp:
         store = RunStore(Path(tmp) / "runs")
         import_bundle(path, store)
+        if manifest.get("slice"):
+            return profile, slice_claims(store, profile, manifest["slice"])
         return profile, continuous_claims(store, profile)
 
 

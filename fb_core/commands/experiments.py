@@ -88,6 +88,9 @@ def register(sub) -> None:
     c.add_argument("--profile", help=PROFILE_HELP + "; required unless --results is given (then it sets the "
                                      "default slice; without it the paper's)")
     c.add_argument("--runs-dir", help=RUNS_DIR_HELP)
+    c.add_argument("--slice", help="judge claims 4-13 on this slice of a sliced profile alone (the long rung: long-1, "
+                                   "...): the parts whose groups the slice holds are decided, the others are 'not "
+                                   "testable'; a partial reading, the rung's verdicts wait for every slice")
     c.add_argument("--json", action="store_true",
                    help="a JSON list of {claim, verdict, reason, evidence, parts, budget}")
     c.add_argument("--export-results", metavar="FILE.csv",
@@ -363,6 +366,8 @@ def claims_cmd(args) -> int:
         if args.export_results:
             raise UsageError("invalid option --export-results: it exports a store's table; with --results the "
                              "table is given")
+        if args.slice:
+            raise UsageError("invalid option --slice: it cuts a store's table; with --results the table is given")
         from fb_core.experiments.profiles import PROFILES
 
         profile = get_profile(validate.choice("profile", args.profile, PROFILES)) if args.profile else None
@@ -372,7 +377,18 @@ def claims_cmd(args) -> int:
             raise UsageError("missing --profile: choose 'reduced', 'extended' or 'full' (or give --results FILE.csv)")
         profile, _, store = _common(args)
         out = validate.writable_file("export-results", args.export_results) if args.export_results else None
-        rows = all_claims(store, profile)
+        if args.slice is not None:
+            from fb_core.analysis.claims import slice_claims
+            from fb_core.experiments.slices import slice_runs
+
+            runs = slice_runs(profile, args.slice)
+            done = sum(store.is_complete(r.run_id) for r in runs)
+            if not args.json:
+                print(f"slice {args.slice} of {profile.name}, judged on its own runs ({done} of {len(runs)} complete "
+                      f"in {store.root}): a partial reading; the {profile.name} rung's verdicts wait for every slice")
+            rows = slice_claims(store, profile, args.slice)
+        else:
+            rows = all_claims(store, profile)
         if out is not None:
             try:
                 out.parent.mkdir(parents=True, exist_ok=True)

@@ -37,6 +37,7 @@ class DiscreteSettings:
 PROFILES: dict[str, DiscreteSettings] = {
     "reduced": DiscreteSettings(),
     "extended": DiscreteSettings(),  # the exact SR costs seconds: the extended rung changes only training
+    "long": DiscreteSettings(),  # likewise the long rung
     "full": DiscreteSettings(resolution=3, theory_resolution=2, realisation_ds=(4, 8, 16, 32, 64),
                              realisation_ks=(1, 5), realisation_steps=6000),
 }

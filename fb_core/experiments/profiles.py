@@ -344,6 +344,13 @@ def _slices(*slices) -> tuple:
 D100_RATE = Throughput("cpu", 152.0, "status --measure's probe of the d 100 runs: 2 workers x 1 thread, each training a "
                                      "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
                                      "CONFIG_VERSION 3, 2026-12-18", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-1 --workers 2 --threads 1 --max-population 8` from an
+# empty store: 15 runs, populations of 8 (k 1, 10; kmax 10) and 7 (k 10, 50; kmax 50); the kmax-50 population took
+# 5366 s (its collection 36 % of its time: 50 base steps per agent step), the other 4140 s
+K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty store: 6.75e5 agent-updates in 5366 s, 2 "
+                                    "workers x 1 thread, populations of 8 and 7 (the k = 50 one the longest; its last "
+                                    "20 min shared the 2 cores with another sweep), on this project's 2-core CPU (AMD "
+                                    "EPYC), CONFIG_VERSION 3, 2026-12-18 (results/long-1.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of this CPU's fp32 ceiling (110 GFLOP/s); there are no
@@ -405,11 +412,13 @@ LONG = Profile(
     slices=_slices(
         ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50)},
          "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
-         "and claims 4, 5, 9 at five seeds"),
+         "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
+         K50_RATE),
         ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,)},
          "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10)"),
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
-         "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d"),
+         "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
+         "same k and sizes)", K50_RATE),
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (100,)},
          "d 100 at k 1 and 10 (claim 7)", D100_RATE),
         ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,), "k": (1,)},
