@@ -56,6 +56,20 @@ display(HTML(glance_html(by_profile, CLAIMS)))
 display(HTML(budget_html(profile, others)))
 
 # %% [markdown]
+# ## Slices of a rung still in training
+#
+# A longer rung is trained in slices, each committed as its own bundle; the rung gets a column
+# above once every slice is in. Until then each committed slice is judged on its own runs
+# alone (`python cli.py claims --profile long --slice NAME`): the comparisons whose two groups
+# the slice holds are decided by the same rules, at the slice's budget; this is a partial
+# reading, not the rung's verdict.
+
+# %% tags=["full-width"]
+from fb_core.analysis.claims_report import slice_readings, slices_html
+
+display(HTML(slices_html(slice_readings(None), CLAIMS)))
+
+# %% [markdown]
 # The unit of analysis is the seed: every interval is over the seeds of a group, and the
 # evaluation tasks are the same for every run, so they are not a source of replication:
 

@@ -140,6 +140,49 @@ def glance_html(by_profile: dict, claims_text: dict) -> str:
             f'{"".join(rows)}</table>')
 
 
+def slice_readings(store=None) -> dict:
+    """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
+    for every slice of a sliced rung of the ladder that is not complete in the store, where
+    all of the slice's runs are: the partial readings a rung in training already gives."""
+    from fb_core.analysis.claims import slice_claims
+    from fb_core.experiments.profiles import get_profile
+    from fb_core.experiments.slices import slice_names, slice_runs
+    from fb_core.experiments.store import RunStore
+
+    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
+    done = set(complete_profiles(store))
+    out = {}
+    for rung in LADDER:
+        prof = get_profile(rung)
+        if not prof.slices or rung in done:
+            continue
+        for name in slice_names(prof):
+            if all(store.is_complete(r.run_id) for r in slice_runs(prof, name)):
+                out[name] = slice_claims(store, prof, name)
+    return out
+
+
+def slices_html(readings: dict, claims_text: dict) -> str:
+    """The committed slices of a rung still in training, one column each: every claim the
+    slice can judge on its own runs (the others omitted), the verdict with its budget."""
+    if not readings:
+        return "<p>No slice of a rung still in training has all its runs in this store.</p>"
+    names = list(readings)
+    judged = sorted({v["claim"] for vs in readings.values() for v in vs if v["verdict"] != NOT_TESTABLE})
+    head = "".join(f"<th>{_e(n)}<br><small>{int((main_updates(readings[n]) or [0])[0]):,} updates per run</small></th>"
+                   for n in names)
+    rows = []
+    for k in judged:
+        cells = []
+        for n in names:
+            v = next(x for x in readings[n] if x["claim"] == k)
+            cells.append("<td>—</td>" if v["verdict"] == NOT_TESTABLE
+                         else f"<td>{badge(v['verdict'], v.get('reason'), _short_budget(v))}</td>")
+        rows.append(f"<tr><td><a href='#claim-{k}'>{k}</a></td><td>{_e(claims_text.get(k, ''))}</td>{''.join(cells)}</tr>")
+    return (_STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th>{head}</tr>{"".join(rows)}</table>'
+            "<p>— : the slice holds no runs of that comparison. Claims no slice can judge are left out.</p>")
+
+
 def _short_budget(v: dict) -> str:
     b = v.get("budget") or {}
     if not b.get("updates"):
