@@ -12,6 +12,10 @@ PROFILE_HELP = ("the budget: reduced (a sparse 2-core CPU budget, what CI trains
                 "sizes, more updates, seeds and points; long in slices) or full (the paper's settings; GPU or Slurm); "
                 "`status --profile P` lists a profile's runs and what the missing ones cost")
 RUNS_DIR_HELP = "the run store (default: $FB_RUNS_DIR, else runs/ at the repository root)"
+WHERE_HELP = ("only the runs whose configuration field FIELD takes one of these values (repeatable, e.g. --where seed=0 "
+              "--where k=1,10); their ids are the profile's own")
+SET_HELP = ("write VALUE over field FIELD of every selected run (repeatable, e.g. --set steps=300): other runs, with "
+            "their own ids (a smoke test of a cluster; status takes the same --where/--set to list them)")
 #: A local sweep estimated to take longer than this on its device (three working days) says
 #: so and needs --yes before it starts.
 LONG_SWEEP_HOURS = 24.0
@@ -42,6 +46,8 @@ def register(sub) -> None:
     s.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures (e.g. fig:coverage)")
     s.add_argument("--slice", help="only the runs of this slice of a sliced profile (the long rung: long-1, ...; status --profile long "
                         "lists them)")
+    s.add_argument("--where", action="append", metavar="FIELD=V1,V2", help=WHERE_HELP)
+    s.add_argument("--set", action="append", metavar="FIELD=VALUE", help=SET_HELP)
     s.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     s.add_argument("--json", action="store_true", help="one JSON object: profile, counts, runs")
     s.add_argument("--measure", action="store_true",
@@ -60,6 +66,8 @@ def register(sub) -> None:
     w.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures")
     w.add_argument("--slice", help="only the runs of this slice of a sliced profile (the long rung: long-1, ...; status --profile long "
                         "lists them)")
+    w.add_argument("--where", action="append", metavar="FIELD=V1,V2", help=WHERE_HELP)
+    w.add_argument("--set", action="append", metavar="FIELD=VALUE", help=SET_HELP)
     w.add_argument("--runs-dir", help=RUNS_DIR_HELP)
     w.add_argument("--executor", default="local", help="local (a pool of worker processes, default) or slurm (submitit job arrays)")
     w.add_argument("--workers", default="1",
@@ -132,6 +140,20 @@ def _common(args, *, writes: bool = False):
     return profile, only, RunStore(runs_dir)
 
 
+def _selection(args, profile, only):
+    """--where / --set as a Selection (checked against the profile's runs: a --where that
+    keeps nothing is a UsageError naming the values there are)."""
+    from fb_core.experiments.selection import parse, train_config_fields
+    from fb_core.experiments.sweep import _requests
+
+    sel = parse(getattr(args, "where", None), getattr(args, "set", None), train_config_fields())
+    if sel:
+        from fb_core.experiments import DEFAULT_BACKEND
+
+        _requests(profile, only, DEFAULT_BACKEND, getattr(args, "slice", None), sel)
+    return sel
+
+
 def _measure_workers(text):
     if str(text).strip().lower() == "auto":
         return "auto"
@@ -143,6 +165,7 @@ def status_cmd(args) -> int:
     from fb_core.experiments.sweep import missing_wall_seconds
 
     profile, only, store = _common(args)
+    selection = _selection(args, profile, only)
     workers = _measure_workers(args.workers)
     device = validate.choice("device", args.device, ("cpu", "cuda"))
     if args.measure and device == "cuda":
@@ -151,9 +174,9 @@ def status_cmd(args) -> int:
         if not torch.cuda.is_available():
             raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
     slice_name = getattr(args, "slice", None)
-    rows = status(profile, store, only, slice_name=slice_name)
+    rows = status(profile, store, only, slice_name=slice_name, selection=selection)
     counts = status_counts(rows)
-    todo = sum(r["steps"] for r in rows if r["status"] == "missing")
+    todo = sum(r["steps"] for r in rows if r["status"] in ("missing", "failed"))
     rate = assumed_throughput(profile, device)
     if slice_name is not None:
         from fb_core.experiments.slices import get_slice
@@ -162,7 +185,8 @@ def status_cmd(args) -> int:
     estimate = {"missing_agent_updates": todo, "device": device,
                 "assumed_agent_updates_per_s": rate.agent_updates_per_s if rate else None,
                 "rate_measured": rate.measured if rate else None,
-                "estimated_seconds": missing_wall_seconds(profile, store, rate, only, slice_name) if rate else None}
+                "estimated_seconds": missing_wall_seconds(profile, store, rate, only, slice_name,
+                                                          selection=selection) if rate else None}
     if args.measure and todo:
         from fb_core.experiments.sweep import Plan, measure_plans
 
@@ -187,12 +211,16 @@ def status_cmd(args) -> int:
         print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "slices": slices, "runs": rows}, indent=1))
         return 0
-    print(f"profile {profile.name}" + (f", slice {slice_name}" if slice_name else "") + f": {len(rows)} runs in {store.root}")
-    print(f"{'run id':16}  {'status':8}  {'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
+    print(f"profile {profile.name}" + (f", slice {slice_name}" if slice_name else "")
+          + (f", {selection.describe()}" if selection else "") + f": {len(rows)} runs in {store.root}")
+    jobs = any(r["job_id"] for r in rows)
+    print(f"{'run id':16}  {'status':8}  " + (f"{'job':10}  " if jobs else "")
+          + f"{'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
     for r in rows:
-        print(f"{r['run_id']:16}  {r['status']:8}  {r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
+        print(f"{r['run_id']:16}  {r['status']:8}  " + (f"{r['job_id'] or '-':10}  " if jobs else "")
+              + f"{r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
-    print(", ".join(f"{n} {s}" for s, n in counts.items()))
+    print(", ".join(f"{n} {s}" for s, n in counts.items() if n or s in ("done", "diverged", "running", "missing")))
     if slices:
         print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; the book uses the rung once "
               "every slice's runs are in the store):")
@@ -238,6 +266,7 @@ def sweep_cmd(args) -> int:
     from fb_core.experiments import LocalExecutor, SlurmExecutor, InlineExecutor, sweep
 
     profile, only, store = _common(args, writes=True)
+    selection = _selection(args, profile, only)
     kind = validate.choice("executor", args.executor, ("local", "slurm"))
     device = validate.choice("device", args.device, ("cpu", "cuda"))
     auto = str(args.workers).strip().lower() == "auto"
@@ -274,7 +303,8 @@ def sweep_cmd(args) -> int:
     if kind == "local":
         from fb_core.experiments import status
 
-        todo = sum(r["steps"] for r in status(profile, store, only, slice_name=args.slice) if r["status"] == "missing")
+        todo = sum(r["steps"] for r in status(profile, store, only, slice_name=args.slice, selection=selection)
+                   if r["status"] in ("missing", "failed"))
         rate = assumed_throughput(profile, device)
         if args.slice is not None:
             from fb_core.experiments.slices import get_slice
@@ -288,7 +318,7 @@ def sweep_cmd(args) -> int:
         else:
             from fb_core.experiments.sweep import missing_wall_seconds
 
-            hours = missing_wall_seconds(profile, store, rate, only, args.slice, max_pop) / 3600.0
+            hours = missing_wall_seconds(profile, store, rate, only, args.slice, max_pop, selection=selection) / 3600.0
             if hours > LONG_SWEEP_HOURS and not args.yes:
                 raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about "
                                  f"{_duration(hours * 3600)} at {_rate_words(rate)}, more than {LONG_SWEEP_HOURS:g} "
@@ -306,7 +336,7 @@ def sweep_cmd(args) -> int:
         elif auto:
             executor = LocalExecutor(workers=1, device=device, threads=threads)
     report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
-                   log=lambda m: print(m, flush=True), slice_name=args.slice)
+                   log=lambda m: print(m, flush=True), slice_name=args.slice, selection=selection)
     counts = report.counts()
     if report.missing and not report.outcomes:
         print(f"sweep {profile.name}: {report.missing} missing runs handed to the {kind} executor "

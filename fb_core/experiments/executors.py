@@ -92,13 +92,58 @@ def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAUL
     return outcomes
 
 
+def _slurm_job_header() -> str | None:
+    """Under Slurm: this job's id, node and restart count (None elsewhere)."""
+    env = os.environ
+    if "SLURM_JOB_ID" not in env:
+        return None
+    jid = env["SLURM_JOB_ID"]
+    if env.get("SLURM_ARRAY_JOB_ID") and env.get("SLURM_ARRAY_TASK_ID"):
+        jid = f"{env['SLURM_ARRAY_JOB_ID']}_{env['SLURM_ARRAY_TASK_ID']}"
+    return (f"job {jid} on {env.get('SLURMD_NODENAME', '?')}, restart {env.get('SLURM_RESTART_COUNT', '0')}, "
+            f"{env.get('SLURM_CPUS_PER_TASK', '?')} CPU(s)")
+
+
+def _on_end_warning(signum, frame) -> None:
+    print(f"signal {signal.Signals(signum).name}: Slurm's warning before the job's time limit; training goes on "
+          "until the limit, a run it interrupts keeps its last checkpoint and `sweep` again resumes it", flush=True)
+
+
 def train_populations(root, populations: Sequence[Sequence[dict]], backend: Backend = DEFAULT_BACKEND,
                       device: str = "cpu") -> list[dict]:
-    """Several populations one after the other (one Slurm job of the array)."""
+    """Several populations one after the other (one Slurm job of the array). Prints a line per
+    population and per run's outcome (the job's stdout, in its logs folder).
+
+    Under Slurm, submitit's handler of the warning signal before the time limit (SIGUSR2,
+    sbatch --signal) is replaced: submitit would end a job that cannot checkpoint itself there
+    and then (with a time limit under 50 minutes, as soon as the signal comes, which Slurm may
+    send up to a minute early); our runs checkpoint themselves and resume, so the job trains
+    on until Slurm stops it at its limit (the scheduler then reports TIMEOUT, and `status`
+    names the job and its runs)."""
+    header = _slurm_job_header()
+    if header is not None:
+        print(header, flush=True)
+        cpus = os.environ.get("SLURM_CPUS_PER_TASK", "")
+        if cpus.isdigit():  # torch would take every core of the node, not the job's share
+            try:
+                import torch
+
+                torch.set_num_threads(int(cpus))
+            except ImportError:
+                pass
+        try:
+            signal.signal(signal.SIGUSR2, _on_end_warning)
+        except ValueError:  # not the main thread (submitit's local executors)
+            pass
     out = []
-    for pop in populations:
-        out += train_population(root, pop, backend=backend, device=device, progress=False,
-                                log=lambda m: print(m, flush=True))
+    for i, pop in enumerate(populations):
+        print(f"population {i + 1} of {len(populations)}: {len(pop)} run(s): "
+              f"{', '.join(run_id(c) for c in pop)}", flush=True)
+        outcomes = train_population(root, pop, backend=backend, device=device, progress=False,
+                                    log=lambda m: print(m, flush=True))
+        for o in outcomes:
+            print(f"run {o['run_id']}: {o['outcome']}" + (f" ({o['detail']})" if o["detail"] else ""), flush=True)
+        out += outcomes
     return out
 
 
@@ -302,7 +347,11 @@ class LocalExecutor:
 
 @dataclass
 class SlurmExecutor:
-    """submitit job arrays. `cluster=None` auto-detects Slurm; 'local'/'debug' for tests."""
+    """submitit job arrays. `cluster=None` auto-detects Slurm; 'local'/'debug' for tests.
+
+    Every submitted job is recorded with its runs in the store
+    (fb_core.experiments.slurm_jobs), which `status` and the next `sweep` read: a run whose
+    job is pending or running is not submitted again."""
 
     logs_dir: Path
     partition: str | None = None
@@ -314,6 +363,7 @@ class SlurmExecutor:
     array_parallelism: int = 64
     cluster: str | None = None
     wait: bool = False  # block until the jobs end (the debug/local clusters always wait)
+    poll_s: float = 10.0  # with wait on a real cluster: seconds between squeue calls
 
     def pack(self, populations) -> list[list[list[dict]]]:
         """Consecutive populations into jobs of at most runs_per_job runs (at least one each)."""
@@ -348,15 +398,38 @@ class SlurmExecutor:
         ex = self.executor()
         n = len(jobs_args)
         jobs = ex.map_array(train_populations, [str(root)] * n, jobs_args, [backend] * n, [self.device] * n)
+        if self.cluster not in ("local", "debug"):
+            from fb_core.experiments.slurm_jobs import record_jobs
+
+            record_jobs(root, {j.job_id: [run_id(c) for pop in pops for c in pop] for j, pops in zip(jobs, jobs_args)},
+                        logs=str(Path(self.logs_dir).resolve()), time_min=int(self.time_min),
+                        partition=self.partition, cpus=int(self.cpus_per_task))
         return jobs, jobs_args
 
     def run(self, root, populations, backend, *, on_done, log) -> None:
         jobs, jobs_args = self.submit(root, populations, backend)
-        log(f"submitted {len(jobs)} job(s): {', '.join(j.job_id for j in jobs)}; logs in {self.logs_dir}")
-        if not (self.wait or self.cluster in ("local", "debug")):
-            log("not waiting: `python cli.py status --profile ...` shows progress; run `sweep` "
-                "again to resubmit what a timed-out or failed job left missing")
+        ids = [j.job_id for j in jobs]
+        array = ids[0].split("_")[0] if ids and "_" in ids[0] else None
+        log(f"submitted {len(jobs)} job(s)" + (f" (job array {array})" if array else "") + f": {', '.join(ids)}; "
+            f"logs in {self.logs_dir}")
+        for j, pops in zip(jobs, jobs_args):
+            log(f"  job {j.job_id}: {len(pops)} population(s), {sum(map(len, pops))} run(s): "
+                + ", ".join(run_id(c) for pop in pops for c in pop))
+        script = getattr(getattr(jobs[0], "paths", None), "submission_file", None) if jobs else None
+        if script is not None and Path(script).is_file():
+            log(f"  sbatch script: {script}")
+        if self.cluster in ("local", "debug"):
+            self._collect_submitit(jobs, jobs_args, on_done)
             return
+        if not self.wait:
+            log("not waiting: `python cli.py status --profile ... --runs-dir ...` lists each run as pending, running, "
+                "failed or done with its job id; run `sweep` again to resubmit what a timed-out, cancelled or failed "
+                "job left missing (it resumes from its checkpoints)")
+            return
+        self._wait_slurm(root, jobs, jobs_args, on_done, log)
+
+    @staticmethod
+    def _collect_submitit(jobs, jobs_args, on_done) -> None:
         for job, pops in zip(jobs, jobs_args):
             try:
                 outcomes = job.result()
@@ -364,5 +437,44 @@ class SlurmExecutor:
                 outcomes = [{"run_id": run_id(c), "outcome": "failed",
                              "detail": f"job {job.job_id}: {type(exc).__name__}: {str(exc)[:200]}"}
                             for pop in pops for c in pop]
-            allc = [c for pop in pops for c in pop]
-            on_done(allc, outcomes)
+            on_done([c for pop in pops for c in pop], outcomes)
+
+    def _wait_slurm(self, root, jobs, jobs_args, on_done, log) -> None:
+        """Poll squeue (then sacct, then the jobs' files: slurm_jobs.job_states) until every job
+        has ended, printing each change of state; then each job's outcomes: its function's
+        (submitit's result) where it returned, else the store's word on each of its runs."""
+        from fb_core.experiments.slurm_jobs import job_states
+
+        entries = {j.job_id: {"logs": str(self.logs_dir)} for j in jobs}
+        seen: dict[str, str] = {}
+        pending = {j.job_id: (j, pops) for j, pops in zip(jobs, jobs_args)}
+        store = RunStore(root)
+        while pending:
+            states = job_states({jid: entries[jid] for jid in pending})
+            for jid, st in states.items():
+                if seen.get(jid) != st.words():
+                    seen[jid] = st.words()
+                    log(st.words())
+            for jid in [j for j, st in states.items() if not st.live]:
+                job, pops = pending.pop(jid)
+                st = states[jid]
+                configs = [c for pop in pops for c in pop]
+                outcomes = None
+                if st.state in ("COMPLETED", "ENDED") and job.paths.result_pickle.is_file():
+                    try:
+                        outcomes = job.result()
+                    except Exception as exc:
+                        log(f"job {jid}: {type(exc).__name__}: {str(exc)[:300]}")
+                if outcomes is None:
+                    outcomes = [{"run_id": run_id(c), "outcome": "trained", "detail": f"job {jid}"}
+                                if store.is_complete(run_id(c)) else
+                                {"run_id": run_id(c), "outcome": "failed",
+                                 "detail": f"{st.words()}, run {store.check(run_id(c))[0]}"} for c in configs]
+                    left = [o["run_id"] for o in outcomes if o["outcome"] == "failed"]
+                    if left:
+                        why = f" (time limit {self.time_min} min)" if st.state == "TIMEOUT" else ""
+                        log(f"{st.words()}{why}: run(s) {', '.join(left)} not finished; `sweep` again resumes them "
+                            "from their checkpoints")
+                on_done(configs, outcomes)
+            if pending:
+                time.sleep(self.poll_s)

@@ -23,25 +23,38 @@ def _store(store) -> RunStore:
     return store if isinstance(store, RunStore) else RunStore(store)
 
 
-def _requests(profile, only, backend, slice_name):
+def _requests(profile, only, backend, slice_name, selection=None):
     requests = profile_runs(profile, only, backend)
-    if slice_name is None:
-        return requests
-    from fb_core.experiments.slices import select
+    if slice_name is not None:
+        from fb_core.experiments.slices import select
 
-    return select(profile, requests, slice_name)
+        requests = select(profile, requests, slice_name)
+    if selection:
+        what = f"profile {get_profile(profile).name}" + (f", slice {slice_name}" if slice_name else "") \
+            + (f", figures {', '.join(only)}" if only else "")
+        requests = selection.apply(requests, backend, what)
+    return requests
 
 
 def status(profile, store=None, only: Sequence[str] | None = None,
-           backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None) -> list[dict]:
-    """One row per run of the profile (or of its slice `slice_name`): run_id, status, detail,
-    the point (env, obs, k, gamma, d, seed, steps), its studies, figures and claims."""
+           backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None, selection=None) -> list[dict]:
+    """One row per run of the profile (or of its slice `slice_name`, or of a `selection`,
+    fb_core.experiments.selection): run_id, status, detail, the point (env, obs, k, gamma, d,
+    seed, steps), its studies, figures and claims."""
+    from fb_core.experiments.slurm_jobs import overlay
+
     store = _store(store)
     rows = []
-    for req in _requests(profile, only, backend, slice_name):
-        st = store.state(req.run_id)
+    requests = _requests(profile, only, backend, slice_name, selection)
+    jobs = overlay(store, [r.run_id for r in requests])  # runs a Slurm sweep submitted
+    for req in requests:
+        if req.run_id in jobs:
+            status_, detail, job_id = jobs[req.run_id]
+        else:
+            st = store.state(req.run_id)
+            status_, detail, job_id = st.status, st.detail, None
         c = req.config
-        rows.append({"run_id": req.run_id, "status": st.status, "detail": st.detail,
+        rows.append({"run_id": req.run_id, "status": status_, "detail": detail, "job_id": job_id,
                      **{k: c.get(k) for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")},
                      "studies": list(req.studies), "figures": list(req.figures), "claims": list(req.claims),
                      "path": str(store.run_dir(req.run_id))})
@@ -51,7 +64,7 @@ def status(profile, store=None, only: Sequence[str] | None = None,
 
 def status_counts(rows) -> dict:
     counts = Counter(r["status"] for r in rows)
-    return {s: counts.get(s, 0) for s in ("done", "diverged", "running", "missing")}
+    return {s: counts.get(s, 0) for s in ("done", "diverged", "pending", "running", "failed", "missing")}
 
 
 @dataclass
@@ -103,7 +116,8 @@ class _Progress:
 
 def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
           backend: Backend = DEFAULT_BACKEND, max_population: int | None = None,
-          progress: bool = True, log: Callable = print, slice_name: str | None = None) -> SweepReport:
+          progress: bool = True, log: Callable = print, slice_name: str | None = None,
+          selection=None) -> SweepReport:
     """Train every missing run of the profile's figures (or of `only`, or of the profile's
     slice `slice_name`, fb_core.experiments.slices). Runs that are done,
     diverged, or running elsewhere are left alone; partial ones resume; corrupted ones are
@@ -112,17 +126,33 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     store = _store(store)
     executor = executor or InlineExecutor()
     t0 = time.perf_counter()
-    requests: list[RunRequest] = _requests(prof, only, backend, slice_name)
-    missing = [r for r in requests if store.state(r.run_id).status == "missing"]
+    requests: list[RunRequest] = _requests(prof, only, backend, slice_name, selection)
+    from fb_core.experiments.slurm_jobs import overlay
+
+    jobs = overlay(store, [r.run_id for r in requests])  # runs of Slurm jobs: pending/running ones are left alone
+    queued = [r for r in requests if jobs.get(r.run_id, ("",))[0] in ("pending", "running")]
+    failed = [r for r in requests if jobs.get(r.run_id, ("",))[0] == "failed"]
+    missing = [r for r in requests if jobs.get(r.run_id, ("",))[0] == "failed"
+               or (r.run_id not in jobs and store.state(r.run_id).status == "missing")]
     # at least one population per parallel worker, where the runs allow it
     pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population,
                             min_populations=int(getattr(executor, "workers", 1) or 1))
     # longest first (members x updates), so that parallel workers finish together
     pops.sort(key=lambda p: -sum(int(c.get("steps", 0)) for c in p))
     report = SweepReport(prof.name, len(requests), len(missing), len(pops))
+    if progress and queued:
+        by_job: dict = {}
+        for r in queued:
+            by_job.setdefault(jobs[r.run_id][2], []).append(r.run_id)
+        log(f"sweep {prof.name}: {len(queued)} run(s) left to their Slurm jobs, pending or running: "
+            + "; ".join(f"job {j}: {', '.join(ids)}" for j, ids in by_job.items()))
+    if progress and failed:
+        for r in failed:
+            log(f"run {r.run_id}: {jobs[r.run_id][1].split(';')[0]}; handed out again (a partial run resumes "
+                "from its checkpoint)")
     if not pops:
         if progress:
-            log(f"sweep {prof.name}: all {len(requests)} runs are done, diverged or running")
+            log(f"sweep {prof.name}: all {len(requests)} runs are done, diverged, pending or running")
         return report
     store.root.mkdir(parents=True, exist_ok=True)
     bar = _Progress(len(missing), progress, log)
@@ -272,12 +302,14 @@ def wall_seconds(configs: Sequence[dict], agent_updates_per_s: float, workers: i
 
 
 def missing_wall_seconds(profile, store, rate, only: Sequence[str] | None = None, slice_name: str | None = None,
-                         max_population: int | None = None, backend: Backend = DEFAULT_BACKEND) -> float:
+                         max_population: int | None = None, backend: Backend = DEFAULT_BACKEND,
+                         selection=None) -> float:
     """`wall_seconds` of the profile's (or its slice's) missing runs at a measured rate (a
     profiles.Throughput: its aggregate agent-updates/s and the workers it was measured with),
     under the profile's max_population unless another is given."""
     prof, store = get_profile(profile), _store(store)
-    todo = [r.config for r in _requests(prof, only, backend, slice_name) if store.state(r.run_id).status == "missing"]
+    todo = [r.config for r in _requests(prof, only, backend, slice_name, selection)
+            if store.state(r.run_id).status == "missing"]
     return wall_seconds(todo, rate.agent_updates_per_s, rate.workers, max_population or prof.max_population, backend)
 
 

@@ -1,0 +1,268 @@
+"""Sweeps on a real Slurm scheduler: a one-node cluster on this machine (tests/slurm_cluster.py:
+munged, slurmctld and slurmd started in a temporary folder, stopped at the end, also when the
+test fails).
+
+Through the same CLI a user types: `sweep --executor slurm` submits a small slice of the
+reduced profile (six Large-Maze runs of 200 updates, `--where`/`--set`) as a job array of
+three populations, with `--slurm-partition`, `--slurm-time` and `--slurm-cpus` in the sbatch
+script submitit writes; `status` lists each run as pending, running, failed or done with its
+job id; a second `sweep` while the jobs are queued submits nothing; one array task is
+cancelled mid-run (scancel), one requeued (scontrol requeue), and both resume from their
+checkpoints; a job that exceeds its time limit (1 minute) is reported with its run id; and
+the gathered summaries are identical to those of the same runs trained by the local executor.
+
+Skipped, with one line saying why, only where no cluster can run (not root, no Slurm);
+`.ci/run` sets FB_REQUIRE_SLURM=1, which turns that skip into a failure. With
+FB_SLURM_EVIDENCE=DIR the sbatch script, the squeue captures, the commands' outputs and the
+compared summaries are copied to DIR."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import slurm_cluster  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+#: summary fields that depend on the plan or the machine, not on the run (tests/test_train.py)
+VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
+SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "checkpoint_interval=50"]
+#: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 200 updates
+SLICE = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0,1", "--where", "k=1,3,10",
+         "--set", "steps=200", *SMALL]
+#: one run long enough to outlive a 1-minute time limit
+LONG = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0", "--where", "k=1",
+        "--set", "steps=5000", *SMALL]
+WAIT_S = 240  # the most any one wait below may take
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    why = slurm_cluster.cannot_run()
+    if why:
+        if os.environ.get(slurm_cluster.REQUIRE_ENV):
+            pytest.fail(f"{slurm_cluster.REQUIRE_ENV} is set but no Slurm cluster can run here: {why}")
+        pytest.skip(f"no one-node Slurm cluster here: {why}")
+    c = slurm_cluster.start_cluster(tmp_path_factory.mktemp("slurm"))
+    try:
+        yield c
+    finally:
+        c.stop()
+
+
+class Session:
+    """The CLI and the scheduler's commands against the cluster; every output kept."""
+
+    def __init__(self, cluster, tmp: Path):
+        self.cluster, self.tmp = cluster, tmp
+        self.runs, self.logs = tmp / "runs", tmp / "slurm-logs"
+        self.env = {**cluster.env, "PYTHONPATH": str(ROOT), "FB_PROGRESS": "0"}
+        self.transcript: list[str] = []
+        self.background = None  # the long run's sweep, waiting for its job
+
+    def note(self, title: str, text: str) -> None:
+        self.transcript.append(f"$ {title}\n{text.rstrip()}\n")
+
+    def cli(self, *args, check_rc: int | None = 0) -> str:
+        cmd = [sys.executable, "cli.py", *args]
+        r = subprocess.run(cmd, cwd=ROOT, env=self.env, capture_output=True, text=True, timeout=WAIT_S)
+        out = r.stdout + r.stderr
+        self.note("python cli.py " + " ".join(args), out + f"(exit {r.returncode})")
+        if check_rc is not None:
+            assert r.returncode == check_rc, out
+        return out
+
+    def slurm(self, *args) -> str:
+        out = self.cluster.run(*args, timeout=30).stdout
+        self.note(" ".join(args), out)
+        return out
+
+    def status(self, which) -> list[dict]:
+        r = subprocess.run([sys.executable, "cli.py", "status", *which, "--runs-dir", str(self.runs), "--json"],
+                           cwd=ROOT, env=self.env, capture_output=True, text=True, timeout=WAIT_S)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout)["runs"]
+
+    def squeue(self) -> dict:
+        """{job id: state} of the jobs the scheduler knows (ended ones too)."""
+        out = self.cluster.run("squeue", "-h", "-r", "-t", "all", "-o", "%i|%T", timeout=30).stdout
+        return dict(line.split("|", 1) for line in out.split())
+
+    def wait(self, what: str, cond, timeout: float = WAIT_S, every: float = 0.25):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = cond()
+            if value:
+                return value
+            time.sleep(every)
+        raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+
+    def job_log(self, job_id: str) -> str:
+        return "".join(p.read_text(errors="replace") for p in sorted(self.logs.glob(f"{job_id}_0_log.*")))
+
+
+def _stable(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in VOLATILE}
+
+
+def _checkpointed(run_dir: Path) -> bool:
+    """Mid-run: a checkpoint written, the run not finished."""
+    return (run_dir / "checkpoint.pt").is_file() and not (run_dir / "summary.json").is_file()
+
+
+def test_sweep_on_a_one_node_slurm_cluster(cluster, tmp_path):
+    s = Session(cluster, tmp_path)
+    try:
+        _scenario(s)
+    except BaseException:
+        print(cluster.logs())
+        for p in sorted(s.logs.glob("*_log.*")) if s.logs.is_dir() else []:
+            print(f"--- {p}\n" + p.read_text(errors="replace")[-3000:])
+        raise
+    finally:
+        if s.background is not None and s.background.poll() is None:
+            s.background.kill()
+        evidence = os.environ.get("FB_SLURM_EVIDENCE")
+        if evidence:
+            out = Path(evidence)
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "transcript.txt").write_text("\n".join(s.transcript))
+            for p in s.logs.glob("*_submission.sh") if s.logs.is_dir() else []:
+                shutil.copy(p, out / p.name)
+            for name in ("slurm.conf", "jobcomp.txt"):
+                if (cluster.dir / name).is_file():
+                    shutil.copy(cluster.dir / name, out / name)
+            if (s.runs / ".slurm-jobs.json").is_file():
+                shutil.copy(s.runs / ".slurm-jobs.json", out / "slurm-jobs.json")
+            for p in s.tmp.glob("*.json"):
+                shutil.copy(p, out / p.name)
+
+
+def _scenario(s: Session) -> None:
+    runs = ["--runs-dir", str(s.runs)]
+    slurm = ["--executor", "slurm", "--slurm-partition", "debug", "--slurm-cpus", "1", "--slurm-logs", str(s.logs)]
+    t0 = time.monotonic()
+
+    # 1. The time-limit job first (it takes one of the node's two cores for a minute and more),
+    #    submitted by a sweep that waits for its job and reports it.
+    long_out = s.tmp / "long_sweep.txt"
+    with open(long_out, "w") as fh:
+        s.background = background = subprocess.Popen([sys.executable, "cli.py", "sweep", *LONG, *runs, *slurm, "--slurm-time", "1",
+                                       "--slurm-wait"], cwd=ROOT, env=s.env, stdout=fh, stderr=subprocess.STDOUT)
+    long_rows = s.wait("the long run's job to be submitted",
+                       lambda: [r for r in s.status(LONG) if r["job_id"]], timeout=60)
+    long_job = long_rows[0]["job_id"]
+
+    # 2. The slice: three populations of two runs, one array task each.
+    out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2")
+    assert "submitted 3 job(s) (job array" in out, out
+    rows = s.status(SLICE)
+    assert len(rows) == 6 and all(r["job_id"] for r in rows)
+    jobs = sorted({r["job_id"] for r in rows})
+    array = jobs[0].split("_")[0]
+    assert jobs == [f"{array}_{i}" for i in range(3)]
+    by_job = {j: [r["run_id"] for r in rows if r["job_id"] == j] for j in jobs}
+    assert all(len(v) == 2 for v in by_job.values())
+    script = (s.logs / f"{array}_submission.sh").read_text()
+    s.note(f"cat {s.logs}/{array}_submission.sh", script)
+    for flag in ("--partition=debug", "--time=5", "--cpus-per-task=1", "--array=0-2%3", "--job-name=fb-sweep"):
+        assert f"#SBATCH {flag}\n" in script, (flag, script)
+
+    # 3. While jobs are queued: status says pending/running with the job ids; a second sweep
+    #    submits nothing twice.
+    s.slurm("squeue", "-r")
+    rows = s.status(SLICE)
+    s.note("status (right after submitting)", json.dumps([[r["run_id"], r["status"], r["job_id"], r["detail"]]
+                                                         for r in rows], indent=0))
+    assert {r["status"] for r in rows} <= {"pending", "running"}
+    assert sum(r["status"] == "pending" for r in rows) >= 2  # two cores: at most two jobs run at once
+    known = set(s.squeue())
+    record = (s.runs / ".slurm-jobs.json").read_text()
+    out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2")
+    assert "left to their Slurm jobs" in out and "submitted" not in out, out
+    assert set(s.squeue()) == known and (s.runs / ".slurm-jobs.json").read_text() == record
+
+    # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary).
+    cancelled = jobs[0]
+    s.wait(f"a checkpoint of job {cancelled}'s runs",
+           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]))
+    s.slurm("squeue", "-r")
+    s.slurm("scancel", cancelled)
+    s.wait(f"job {cancelled} to end", lambda: s.squeue().get(cancelled) == "CANCELLED")
+    rows = {r["run_id"]: r for r in s.status(SLICE)}
+    for rid in by_job[cancelled]:
+        assert rows[rid]["status"] == "failed" and rows[rid]["job_id"] == cancelled, rows[rid]
+        assert "cancelled" in rows[rid]["detail"] and "partial" in rows[rid]["detail"], rows[rid]
+    s.note("status (after scancel)", json.dumps([[r["run_id"], r["status"], r["job_id"], r["detail"]]
+                                                 for r in rows.values()], indent=0))
+
+    # 5. Requeue the second task mid-run: Slurm puts it back in the queue, it starts again and
+    #    resumes its runs from their checkpoints.
+    requeued = jobs[1]
+    s.wait(f"a checkpoint of job {requeued}'s runs",
+           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]))
+    s.slurm("squeue", "-r")
+    s.slurm("scontrol", "requeue", requeued)
+    s.slurm("squeue", "-r")
+
+    # 6. Sweep again and wait: only the cancelled task's runs are submitted; they resume.
+    out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2",
+                "--slurm-wait")
+    assert "submitted 1 job(s)" in out and "2 resumed" in out, out
+    for rid in by_job[cancelled]:
+        assert f"run {rid}" in out
+    s.slurm("squeue", "-r")
+
+    # 7. The local executor trains the same six runs into a store of its own (one population).
+    ref = s.tmp / "local-runs"
+    s.cli("sweep", *SLICE, "--runs-dir", str(ref), "--executor", "local", "--workers", "1", "--threads", "1")
+
+    # 8. Every job ends: the slice is done (the requeued task resumed), the long run's job
+    #    exceeded its time limit and is reported with its run id.
+    s.wait("every job to end", lambda: all(v not in ("PENDING", "RUNNING", "COMPLETING", "CONFIGURING")
+                                           for v in s.squeue().values()), every=2)
+    s.slurm("squeue", "-r", "-t", "all")
+    rows = s.status(SLICE)
+    assert all(r["status"] == "done" for r in rows), rows
+    text = s.cli("status", *SLICE, *runs)
+    assert "6 done" in text
+    log = s.job_log(requeued)
+    s.note(f"cat {s.logs}/{requeued}_0_log.out", log)
+    assert "restart 1" in log and "resumed 2 run(s) at step" in log, log
+    resumed_job = {r["job_id"] for r in rows if r["run_id"] in by_job[cancelled]}
+    assert len(resumed_job) == 1 and resumed_job != {cancelled}
+    assert "resumed 2 run(s) at step" in s.job_log(resumed_job.pop())
+
+    long_rows = s.status(LONG)
+    assert long_rows[0]["status"] == "failed" and long_rows[0]["job_id"] == long_job, long_rows
+    assert "exceeded its time limit (TIMEOUT), time limit 1 min" in long_rows[0]["detail"], long_rows
+    s.cli("status", *LONG, *runs)
+    s.wait("the long sweep to report", lambda: background.poll() is not None, timeout=60)
+    report = long_out.read_text()
+    s.note("python cli.py sweep " + " ".join([*LONG, *runs, *slurm, "--slurm-time", "1", "--slurm-wait"]),
+           report + f"(exit {background.returncode})")
+    assert background.returncode == 1, report
+    assert f"job {long_job} exceeded its time limit (TIMEOUT) (time limit 1 min): run(s) " \
+           f"{long_rows[0]['run_id']} not finished" in report, report
+
+    # 9. The gathered summaries (and metrics) are those of the local executor.
+    from fb_core.experiments import RunStore
+
+    a, b = RunStore(s.runs), RunStore(ref)
+    ids = [r["run_id"] for r in rows]
+    slurm_s = {rid: _stable(a.summary(rid)) for rid in ids}
+    local_s = {rid: _stable(b.summary(rid)) for rid in ids}
+    (s.tmp / "summaries_slurm.json").write_text(json.dumps(slurm_s, indent=1, sort_keys=True))
+    (s.tmp / "summaries_local.json").write_text(json.dumps(local_s, indent=1, sort_keys=True))
+    assert slurm_s == local_s
+    for rid in ids:
+        assert a.metrics(rid) == b.metrics(rid)
+    s.note("wall time", f"{time.monotonic() - t0:.0f} s")
