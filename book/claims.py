@@ -28,8 +28,8 @@ from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
 from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_numbers_html, complete_profiles, glance_html,
-                                            ladder_verdicts, oc_curves, oc_summary, rules_html, strongest,
-                                            summary_text, thresholds_html, vocabulary_html)
+                                            ladder_verdicts, oc_inputs, rules_html, summary_text, thresholds_html,
+                                            vocabulary_html)
 from fb_core.booktools import show_figure, show_table, show_text
 from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
@@ -113,19 +113,36 @@ for n in sorted(CLAIMS):
 # %% [markdown]
 # ## How the rules behave
 #
-# A rule that cannot fail is no test. The operating characteristic below is computed by
-# simulating each claim's rule itself (the same code as the verdicts), with the spread of its
-# first part observed on the strongest rung: the chance that the claim holds (solid) or does
-# not hold (dashed) against the true effect in units of the part's threshold, with 3, 5 and 10
-# seeds per group. Every part of a claim is given the same effect.
+# A rule that cannot fail is no test. Each claim's operating characteristic below is computed
+# by running *that claim's own rule* (the same code as its verdict) on simulated tables of its
+# own layout: the groups it compares, the groups its parts share (claim 5's k = 10 group is in
+# every part; claim 13 compares every k with k = 10), the kinds of its parts, the seeds of each
+# group, the spread of each metric on the rung, and each run's value rounded to whole episodes
+# or cells as a run reports it (`fb_core.analysis.operating`; a test checks, table by table,
+# that the simulation's decision is the rule's). The x-axis is s, the distance of every part's
+# true effect from its threshold toward the claim, in thresholds: at s = 0 every part sits on
+# its threshold (there "holds" must stay at or under 2.5 %), at s = +1 every "greater" part is
+# at twice its threshold and every "no gain" or equivalence part at no effect, at s = -1 the
+# reverse. Curves: the layout's own seeds, then 5 and 8 seeds per group.
 
 # %%
-curves = oc_curves(by_profile[strongest(by_profile)])
-show_figure(operating_characteristics(curves), curves, "P(holds) and P(does not hold) of each claim's rule against "
-            "the true effect, by simulation of the rule (2,000 repetitions per point).", name="claims_oc",
-            profile=profile, interval=None)
-show_table(oc_summary(curves), caption="claims 5, 6 and 13: the chance of each verdict at no effect, at the "
-           "threshold and at twice the threshold")
+from fb_core.analysis.operating import REPS, curves as oc_curves, layouts_by_rung, oc_table, power_table, strongest_layouts
+
+layouts = layouts_by_rung(oc_inputs(None, [profile, *others]))
+strong = strongest_layouts(layouts)
+curves = oc_curves(strong)
+show_figure(operating_characteristics(curves), curves, "P(holds) (solid) and P(does not hold) (dashed) of each "
+            f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
+            name="claims_oc", profile=profile, interval=None)
+show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1: on each rung's layout at its own seeds, and "
+           "on the strongest layout at 5 and 8 seeds per group")
+
+# %% [markdown]
+# How many seeds per group would give a claim an 80 % chance of "holds" at s = +1, on its
+# strongest layout; the spread of one run, in thresholds, is what sets it.
+
+# %%
+show_table(power_table(strong), caption="seeds per group for an 80 % chance of 'holds' at s = +1")
 
 # %% [markdown]
 # ## The rules

@@ -28,8 +28,11 @@ from scipy import stats
 import cli
 from fb_core.analysis import claims as C
 from fb_core.analysis import decide as D
+from fb_core.analysis import operating as O
 from fb_core.analysis.stats import proportion_ci, success_ci, welch
 from fb_core.analysis.tables import export_results, read_results
+from fb_core.errors import UsageError
+from fb_core.analysis.decide import AT_BOUND
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, OVERLAP, TOO_FEW_SEEDS,
                                        TOO_FEW_SETTINGS, VACUOUS, VERDICTS, rules_hash)
 from fb_core.experiments.profiles import REDUCED
@@ -70,9 +73,10 @@ def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_stand
     # the crafted claim-6 table of the issue: k = 10 at 0.22 x 3 against k = 50 at 0.20 x 3 is not "holds"
     rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k]) for k in (1, 10, 50) for sd in (0, 1, 2)]
     assert judge(rows)[6]["verdict"] != HOLDS
-    # coverage at its ceiling everywhere cannot fail: vacuous, not "holds"
+    # coverage at its ceiling everywhere is a ceiling effect: not informative, never "vacuous" nor "holds"
     cov = [_row(k, sd, env="large-maze", cov=1.0) for k in (1, 3, 10) for sd in (0, 1, 2)]
-    assert judge(cov + rows)[13]["verdict"] == VACUOUS
+    res = judge(cov + rows)[13]
+    assert res["verdict"] == INCONCLUSIVE and res["reason"] == AT_BOUND
     # a success rate of 0 everywhere says nothing about "k improves return"
     zero = [_row(k, sd, ret=0.0) for k in (1, 10) for sd in (0, 1, 2)]
     res = judge(zero)[5]
@@ -183,7 +187,8 @@ def table(fn, seeds=(0, 1, 2, 3, 4), steps=5000, noise=0.0, rng=None, extra_slic
             if noise:
                 m = {"ret": float(np.clip(m["ret"] + noise * rng.standard_normal(), 0, 1)),
                      "cov": float(np.clip(m["cov"] + noise * rng.standard_normal(), 0, 1)),
-                     **{key: m[key] * float(np.exp(noise * rng.standard_normal())) for key in ("be", "nbe", "sr")},
+                     **{key: m[key] * float(np.exp(noise * rng.standard_normal())) for key in ("be", "nbe")},
+                     "sr": max(1.0, m["sr"] * float(np.exp(noise * rng.standard_normal()))),
                      "ent": float(np.clip(m["ent"] + noise * rng.standard_normal(), 0, 1))}
             rows.append(_row(seed=s, steps=steps, **p, **m))
     return rows
@@ -204,7 +209,7 @@ def paper_world(p):
     if p.get("env") == "large-maze":
         return {"cov": 0.8}
     return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
-            "nbe": (0.5 / k) * (0.2 if g == 0.999 else 1.0), "sr": 10.0 / k * (0.3 if g == 0.999 else 1.0),
+            "nbe": (0.5 / k) * (0.2 if g == 0.999 else 1.0), "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
             "ent": 0.8 - 0.05 * k ** 0.5}
 
 
@@ -363,17 +368,22 @@ def test_tables_crafted_against_the_claim_do_not_hold_at_the_bundles_budgets(bun
 
 
 def _shuffled(rows, rng):
-    """k labels permuted within strata (claim, env, obs, gamma, d): no effect of k by construction."""
+    """k labels (with their budgets) permuted within strata (claim, env, obs, gamma, d): no effect
+    of k by construction."""
     strata = {}
     for i, r in enumerate(rows):
         strata.setdefault((r["claim"], r["env"], r["obs"], r["gamma"], r["d"]), []).append(i)
     out = [dict(r) for r in rows]
-    for idx in strata.values():
-        ks = [rows[i]["k"] for i in idx]
+    for idx in strata.values():  # a run's label is its k with its budget (claim 13's updates vary with k)
+        ks = [(rows[i]["k"], rows[i]["steps"], rows[i].get("env_steps")) for i in idx]
         rng.shuffle(ks)
-        for i, k in zip(idx, ks):
-            out[i]["k"] = k
+        for i, (k, steps, env_steps) in zip(idx, ks):
+            out[i].update(k=k, steps=steps, env_steps=env_steps)
             out[i]["effective_horizon"] = 1 / (1 - out[i]["gamma"] ** (1 / k))
+    seeds = {}  # each new group numbers its seeds 0, 1, ... (one run per point and seed, as the rules require)
+    for r in out:
+        key = (r["claim"], *(r[c] for c in C.POINT_KEY))
+        r["seed"] = seeds[key] = seeds.get(key, -1) + 1
     return out
 
 
@@ -463,7 +473,7 @@ def test_cli_judges_a_results_table(capsys):
     (lambda h, r: (h[1:], [x[1:] for x in r]), "missing column 'env'"),
     (lambda h, r: (h, [r[0], [*r[1][:2], "three", *r[1][3:]]]), "row 2, column 'k'"),
     (lambda h, r: (h, [["moon", *r[0][1:]], r[1]]), "row 1, column 'env': unknown env 'moon'"),
-    (lambda h, r: (h, [r[0], [*r[1][:-1], "nan?"]]), "row 2, column"),
+    (lambda h, r: (h, [r[0], [*r[1][:14], "nan?", *r[1][15:]]]), "row 2, column 'coverage'"),
 ])
 def test_a_malformed_table_exits_2_naming_row_and_column(tmp_path, capsys, edit, needle):
     with open(DATA, newline="") as fh:
@@ -499,8 +509,8 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
 # ------------------------------------------------------------------------------- the page
 def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.analysis.claims_report import (COLOURS, budget_html, claim_numbers_html, glance_html, oc_curves,
-                                                oc_summary, rules_html, summary_text, vocabulary_html)
+    from fb_core.analysis.claims_report import (COLOURS, budget_html, claim_numbers_html, glance_html, rules_html,
+                                                summary_text, vocabulary_html)
     from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
     good = C.judge_results(table(paper_world, noise=0.01, extra_slices=True), REDUCED)
@@ -517,10 +527,11 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     assert {r["rung"] for r in rows} == {"reduced", "extended"} and all(
         math.isclose(r["effect_over_threshold"] * r["threshold"], r["effect"]) for r in rows)
     assert forest(rows).axes
-    curves = oc_curves(good, seeds=(3, 5), reps=300)
-    assert {c["claim"] for c in curves} >= {5, 6, 13} and operating_characteristics(curves).axes
-    summ = oc_summary(curves)
-    assert {(s["claim"], s["seeds"]) for s in summ} == {(n, s) for n in (5, 6, 13) for s in (3, 5)}
+    lays = O.layouts_by_rung({"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05,
+                                                                                    extra_slices=True)]})
+    curves = O.curves(O.strongest_layouts(lays), seeds=(None, 5), reps=200)
+    assert {c["claim"] for c in curves} == set(range(4, 14)) and operating_characteristics(curves).axes
+    assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in range(4, 14) for s in (-1, 0, 1)}
     rules = rules_html()
     assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
     assert rules_hash() in rules
@@ -542,7 +553,241 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
     out = {c["claim"]: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     assert sorted(out) == list(range(4, 14))
-    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [12]
+    # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide)
+    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [11, 12]
     assert "2 qualifying slice(s)" in out[10]["evidence"]
     # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
     assert len(out[13]["parts"]) == 3 and all(p["what"].startswith("large-maze") for p in out[13]["parts"])
+
+
+# --------------------------------------------------- tables the rules refuse, and labels that say what happened
+@pytest.fixture(scope="module")
+def slices(tmp_path_factory):
+    """{slice: decision table} of every committed slice bundle (its runs alone)."""
+    from fb_core.analysis.golden import committed_bundles
+    from fb_core.results.bundle import import_bundle, read_bundle
+    from fb_core.experiments.store import RunStore
+
+    out = {}
+    for path in committed_bundles():
+        manifest = read_bundle(path)[0]
+        if manifest.get("slice"):
+            store = RunStore(tmp_path_factory.mktemp(manifest["slice"]) / "runs")
+            import_bundle(path, store)
+            out[manifest["slice"]] = C.slice_rows(store, manifest["profile"], manifest["slice"])
+    assert {"long-1", "long-8"} <= set(out)
+    return out
+
+
+def _refused(tmp_path, capsys, rows, needle):
+    """The CLI refuses the table with exit 2 and one line naming the problem, writing nothing."""
+    path = tmp_path / "t.csv"
+    export_results(rows, path)
+    before = sorted(tmp_path.rglob("*"))
+    assert cli.main(["claims", "--results", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1, err
+    assert sorted(tmp_path.rglob("*")) == before
+    with pytest.raises(UsageError):
+        C.judge_results(rows)
+    return err
+
+
+def test_a_repeated_run_is_refused_not_counted_as_more_seeds(bundles, tmp_path, capsys):
+    rows = bundles["reduced"][0]
+    five = [r for r in rows if r["claim"] == 5]
+    err = _refused(tmp_path, capsys, five * 3, "repeats row 1 within claim 5")
+    assert f"run {five[0]['run_id']!r}" in err
+    # the decision table without its claim column lists each run once per claim: refused at the first repeat
+    _refused(tmp_path, capsys, [{k: v for k, v in r.items() if k != "claim"} for r in rows], "a run counts once")
+    # the same point and seed under another run id is the same run counted twice
+    twin = [*five, {**five[0], "run_id": "another-implementation-0"}]
+    err = _refused(tmp_path, capsys, twin, f"seed {five[0]['seed']} at (env=four-rooms")
+    assert f"row {len(twin)}" in err
+
+
+@pytest.mark.parametrize("column, value, needle", [
+    ("episodic_return", 1.5, "outside its range [0, 1]"), ("success_rate", -0.1, "outside its range [0, 1]"),
+    ("coverage", -0.3, "outside its range [0, 1]"), ("stable_rank", 0.5, "outside its range [1, inf)"),
+    ("spectral_entropy", 1.3, "outside its range [0, 1]"), ("bellman_error", 0.0, "outside its range (0, inf)"),
+    ("normalized_bellman_error", -2.0, "outside its range (0, inf)"),
+])
+def test_a_value_outside_its_metrics_range_is_refused_naming_row_column_and_range(bundles, tmp_path, capsys, column,
+                                                                                  value, needle):
+    rows = [dict(r) for r in bundles["reduced"][0] if r["claim"] in (4, 5, 9, 13)]
+    i = next(j for j, r in enumerate(rows) if r.get(column) is not None)
+    rows[i][column] = value
+    _refused(tmp_path, capsys, rows, f"row {i + 1}, column {column!r}: {value!r} is {needle}")
+
+
+def test_runs_at_different_budgets_are_never_pooled_nor_compared(bundles, slices, tmp_path, capsys):
+    ext, long1 = bundles["extended"][0], slices["long-1"]
+    _refused(tmp_path, capsys, ext + long1, "a group is one budget; judge each budget's table on its own")
+    # k = 10 at 45,000 updates against k = 50 at 15,000: a comparison across budgets
+    six = [r for r in long1 if r["claim"] == 6 and r["k"] != 50] + [r for r in ext if r["claim"] == 6 and r["k"] == 50]
+    _refused(tmp_path, capsys, six, "compares k=10 at 45,000 updates with k=50 at 15,000")
+    # claim 13's coverage study varies the updates by k (equal base steps): stated per group, not refused
+    v = {c["claim"]: c for c in C.judge_results(ext)}[13]
+    assert "19,000 (k=1)" in v["budget_text"] and "200 (k=50)" in v["budget_text"]
+
+
+@pytest.mark.parametrize("cell, needle", [("-4", "'eval_episodes': -4 is not a whole number of at least 10"),
+                                          ("0", "'eval_episodes': 0 is not a whole number"),
+                                          ("1", "'eval_episodes': 1 is not a whole number"),
+                                          ("many", "'eval_episodes': 'many' is not a number")])
+def test_a_bad_eval_episodes_exits_2(tmp_path, capsys, cell, needle):
+    with open(DATA, newline="") as fh:
+        rows = list(csv.reader(fh))
+    col = rows[0].index("eval_episodes")
+    rows[2][col] = cell
+    _write(tmp_path / "bad.csv", rows[0], rows[1:])
+    assert cli.main(["claims", "--results", str(tmp_path / "bad.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "row 2" in err and len(err.splitlines()) == 1, err
+
+
+def test_a_file_that_is_not_utf8_text_exits_2_with_one_line(tmp_path, capsys):
+    from fb_core.analysis.golden import committed_bundles
+
+    gz = tmp_path / "bundle.csv"
+    gz.write_bytes(committed_bundles()[0].read_bytes())  # a gzip bundle named .csv
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(DATA.read_bytes().replace(b"four-rooms", "four-r\xf6oms".encode("latin-1"), 1))
+    for path, needle in ((gz, "not UTF-8 text"), (latin, "not UTF-8 text (byte 0xf6")):
+        assert cli.main(["claims", "--results", str(path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert needle in err and len(err.splitlines()) == 1, err
+
+
+def test_another_implementations_table_with_its_own_labels_and_only_success_rates(tmp_path, capsys):
+    """Unknown text columns are kept, never read; success_rate stands in for episodic_return."""
+    path = tmp_path / "jax.csv"
+    header = ["env", "obs", "k", "gamma", "d", "seed", "steps", "implementation", "success_rate"]
+    _write(path, header, [["four-rooms", "state", k, 0.95, 50, s, 5000, "fb-jax", v]
+                          for k, vals in ((1, (0.04, 0.06, 0.02)), (10, (0.62, 0.7, 0.66))) for s, v in enumerate(vals)])
+    out = {c["claim"]: c for c in C.judge_results(read_results(path))}
+    assert out[5]["verdict"] == HOLDS and "read from its alias 'success_rate'" in out[5]["evidence"]
+    assert out[5]["reason"] == "on (a); (b) not in this table"
+    assert cli.main(["claims", "--results", str(path)]) == 0
+    assert "claim  5: holds (on (a); (b) not in this table)" in capsys.readouterr().out
+    # with neither column the message names what the rule reads and the alias it accepts
+    _write(path, header[:-1] + ["coverage"], [["four-rooms", "state", 1, 0.95, 50, 0, 5000, "fb-jax", 0.5]])
+    msg = {c["claim"]: c for c in C.judge_results(read_results(path))}[6]["evidence"]
+    assert "no values of column 'episodic_return' (nor of its alias 'success_rate')" in msg, msg
+
+
+def _cov_edit(rows, fn):
+    return [dict(r, coverage=fn(r)) if r["claim"] == 13 else dict(r) for r in rows]
+
+
+def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices):
+    from fb_core.maps import free_cells
+
+    long8 = slices["long-8"]
+    assert all(r["coverage"] == 1.0 for r in long8 if r["claim"] == 13)
+    exact = C.judge_results(long8, claims=[13])[0]
+    assert exact["verdict"] == INCONCLUSIVE and exact["reason"] == AT_BOUND == "not informative at this budget"
+    # one cell short in one run of each k group: the same verdict (within the measurement floor of the bound)
+    cells = len(free_cells("large-maze"))
+    first = {}
+    for r in long8:
+        first.setdefault(r["k"], r["run_id"])
+    near = C.judge_results(_cov_edit(long8, lambda r: 1 - 1 / cells if r["run_id"] in first.values() else 1.0),
+                           claims=[13])[0]
+    assert (near["verdict"], near["reason"]) == (exact["verdict"], exact["reason"])
+    # every k = 1 run at 0.93: that part is undecided for another reason, and the claim's reason says both
+    mixed = C.judge_results(_cov_edit(long8, lambda r: 0.93 if r["k"] == 1 else 1.0), claims=[13])[0]
+    assert mixed["verdict"] == INCONCLUSIVE
+    assert mixed["reason"] == f"{AT_BOUND} on (2), (3); {OVERLAP} on (1)", mixed["reason"]
+    # return: 0 of 150 episodes against 0 of 150, and 1 of 150 against 0: the same verdict
+    zero = [_row(k, s, ret=0.0) for k in (1, 10, 50) for s in (0, 1, 2)]
+    one = [dict(r, episodic_return=0.02, success_rate=0.02) if (r["k"], r["seed"]) == (10, 0) else r for r in zero]
+    for rows in (zero, one):
+        v = judge(rows)[6]
+        assert (v["verdict"], v["reason"]) == (INCONCLUSIVE, AT_BOUND), v["evidence"]
+    # claim 3 (an exact bound that cannot fail by logic) keeps "vacuous"
+    from fb_core.analysis.claims_discrete import discrete_claims
+    from fb_core.discrete.settings import discrete_settings
+
+    assert discrete_claims(discrete_settings("reduced"))[2]["verdict"] == VACUOUS
+
+
+def test_claim11_is_never_decided_by_a_pair_against_k1(bundles):
+    ext = {c["claim"]: c for c in C.judge_results(bundles["extended"][0])}[11]
+    assert ext["verdict"] == NOT_TESTABLE and ext["parts"] == []
+    assert "k = 50 at gamma 0.95" in ext["evidence"] and "k = 10 at gamma 0.99" in ext["evidence"]
+    assert "pairs against k = 1 (not deciding" in ext["evidence"]
+    red = {c["claim"]: c for c in C.judge_results(bundles["reduced"][0])}[11]
+    assert [(p["a"], p["b"]) for p in red["parts"]] == [("k=50 gamma=0.95", "k=10 gamma=0.99")]
+
+
+def test_a_claim_judged_on_some_of_its_parts_says_which(slices, capsys, tmp_path):
+    long1 = {c["claim"]: c for c in C.judge_results(slices["long-1"])}
+    assert (long1[4]["verdict"], long1[4]["reason"]) == (HOLDS, "on (a), (b); (c) not in this table")
+    assert (long1[5]["verdict"], long1[5]["reason"]) == (HOLDS, "on (a); (b) not in this table")
+    assert long1[5]["absent_parts"] == ["(b)"] and "not in this table: (b) k=1 poor" in long1[5]["evidence"]
+    from fb_core.analysis.claims_report import badge
+
+    assert "on (a); (b) not in this table" in badge(long1[5]["verdict"], long1[5]["reason"])
+    path = tmp_path / "long1.csv"
+    export_results(slices["long-1"], path)
+    assert cli.main(["claims", "--results", str(path)]) == 0
+    assert "claim  4: holds (on (a), (b); (c) not in this table)" in capsys.readouterr().out
+
+
+def test_the_statistic_sentence_is_written_from_the_rules_settings():
+    assert not D.PAIRED and "unpaired" in C.STATISTIC and "paired by seed where" not in C.STATISTIC
+    v = judge(table(paper_world, noise=0.01))[5]
+    assert v["budget"]["statistic"] == C.STATISTIC and "(Welch" in v["parts"][0]["text"]
+
+
+# ------------------------------------------------------------ the operating characteristic of the real rules
+@pytest.fixture(scope="module")
+def layouts(bundles):
+    return O.layouts_by_rung({n: bundles[n][0] for n in ("reduced", "extended")})
+
+
+def test_every_claims_layout_is_read_from_its_own_rule(layouts):
+    strong = O.strongest_layouts(layouts)
+    assert sorted(strong) == list(range(4, 14))
+    assert strong[11].source == "reduced" and "image runs" in strong[12].source  # extended has no claim-11 pair
+    five = strong[5]
+    assert len({p.a for p in five.parts}) == 1 and len(five.parts) >= 2  # claim 5's k = 10 group is in every part
+    assert {p.kind for p in strong[7].parts} == {"greater", "no_gain"}
+    assert len({p.b for p in strong[13].parts}) == 1  # every k against k = 10
+
+
+def test_the_simulation_decides_each_table_as_the_claims_rule_does(layouts):
+    """The vectorised decision equals claims.judge_results on the same simulated table, for
+    every claim, at every s where all three verdicts occur."""
+    for rung, lays in layouts.items():
+        for n, lay in lays.items():
+            for s in (-1.0, 0.0, 1.0):
+                for verdict, h, f in O.simulate_tables(O.with_seeds(lay, 5 if rung == "extended" else None), s, 12,
+                                                       seed=n):
+                    assert verdict == O.verdict_of(h, f), (rung, n, s)
+
+
+def test_the_real_rules_hold_at_most_at_the_level_at_the_threshold_and_gain_power_away_from_it(layouts):
+    strong = O.strongest_layouts(layouts)
+    reps = 1500
+    slack = ALPHA + 3 * math.sqrt(ALPHA * (1 - ALPHA) / reps)
+    for n, lay in strong.items():
+        for k in (None, 5, 8):
+            at0 = O.simulate(O.with_seeds(lay, k), [0.0, -1.0], reps, seed=n)
+            assert at0[0]["holds"] <= slack and at0[1]["holds"] <= slack, (n, k, at0)
+        big = O.simulate(O.with_seeds(lay, 150), [1.5, -1.5], 300, seed=n)
+        assert big[0]["holds"] > 0.8 or lay.cap, (n, big)
+        assert big[1]["fails"] > 0.8, (n, big)
+
+
+def test_a_shared_group_makes_claim5s_parts_correlated(layouts):
+    """The rule's own layout (one k = 10 group in every part) against independent parts of the
+    same kind, seeds and spread: at twice the threshold the shared group holds more often."""
+    lay = O.strongest_layouts(layouts)[5]
+    own = O.simulate(O.with_seeds(lay, 5), [1.0], 4000, seed=1)[0]["holds"]
+    sd = dict(lay.sd)["episodic_return"]
+    floor = D.METRICS["episodic_return"].floor_var(0.5, {"eval_episodes": 50})  # the floor at the simulation's centre
+    indep = D.operating_characteristic("greater", lay.parts[0].margin, sd, [2 * lay.parts[0].margin], seeds=(5,),
+                                       parts=len(lay.parts), floor_var=floor, reps=4000)[0]["holds"]
+    assert own > indep + 0.03, (own, indep)

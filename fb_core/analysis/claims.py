@@ -31,11 +31,13 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from fb_core.analysis.decide import LEVEL, METRICS
+from fb_core.analysis.decide import LEVEL, METRICS, PAIRED
+from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.stats import mean_ci, success_ci
 from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
-                                       combine, failed_parts, rules_id)
+                                       combine, failed_parts, rules_id, scope_text)
+from fb_core.errors import UsageError
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.profiles import FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
 from fb_core.experiments.store import RunStore
@@ -43,10 +45,25 @@ from fb_core.experiments.store import RunStore
 HORIZON_TOLERANCE = 0.10
 REGION = (5, 10)  # claim 10: "around 5 to 10" is the closed interval [5, 10] of k
 MIN_SLICES = 2  # claim 10: "across moderate gamma and d" needs at least two (gamma, d) slices
-STATISTIC = (f"per part: the effect's {100 * LEVEL:.0f} % interval over seeds (paired by seed where the groups share "
-             "their seeds, else Welch), its standard error floored by the metric's measurement error, against one "
+STATISTIC = (f"per part: the effect's {100 * LEVEL:.0f} % interval over seeds ("
+             + ("paired by seed where the groups share their seeds, else Welch" if PAIRED else
+                "Welch's t on the two groups' seeds, unpaired")
+             + "), its standard error floored by the metric's measurement error, against one "
              "threshold per part (the smallest effect of interest) on both sides; parts combined by "
              "intersection-union (holds) and Holm (does not hold)")
+#: Claims whose design compares groups trained for different numbers of updates (claim 13's
+#: coverage study at equal base environment steps: steps vary with k); every other part
+#: compares groups of one budget, and its budget states each group's updates.
+STEPS_BY_GROUP = frozenset({13})
+#: Columns a rule may read under another name: the return here is the success rate (reward 1
+#: at the goal, the episode ends there), so a table with only ``success_rate`` is judged on it.
+ALIASES: dict[str, tuple] = {"episodic_return": ("success_rate",)}
+#: The fewest evaluation episodes a run's rate may come from: the success-rate threshold (0.10)
+#: must be at least one episode.
+MIN_EVAL_EPISODES = math.ceil(1.0 / METRICS["success_rate"].sesoi - 1e-9)
+#: What identifies a run's training point in a table (with its seed): two rows of one claim
+#: with the same point and seed are the same run counted twice.
+POINT_KEY = ("env", "obs", "k", "gamma", "d", "steps")
 
 #: The metrics each claim needs: a table without values of one of them makes the claim "not testable".
 NEEDS: dict[int, tuple] = {4: ("stable_rank", "spectral_entropy"), 5: ("episodic_return",), 6: ("episodic_return",),
@@ -102,11 +119,14 @@ class Ctx:
         for r in used:
             if r.get("env_steps") is not None:
                 steps.setdefault(r["k"], []).append(r["env_steps"])
-        seeds = {}
+        seeds, group_steps = {}, {}
         for p in parts:
             seeds[p.a_label] = len(p.values(p.rows_a))
             seeds[p.b_label] = len(p.values(p.rows_b))
+            for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b)):
+                group_steps[label] = sorted({r["steps"] for r in rows})
         return {"updates": sorted({r["steps"] for r in used}), "paper_updates": self.paper_updates,
+                "updates_by_group": group_steps,
                 "paper_seeds": len(PAPER_SEEDS),
                 "base_env_steps": {str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
                 "seeds": seeds, "statistic": STATISTIC, "level": LEVEL}
@@ -119,35 +139,72 @@ def budget_text(budget: dict) -> str:
     if not ups:
         return ""
     paper = budget["paper_updates"]
-    upd = " / ".join(f"{int(u):,}" for u in ups)
-    share = " / ".join(f"{100 * u / paper:.2g} %" for u in ups)
+    by_group = budget.get("updates_by_group") or {}
+    if len(ups) > 1 and by_group:  # a design that varies the updates by group (claim 13) states them per group
+        groups = sorted(by_group.items(), key=lambda x: -x[1][0])
+        upd = " / ".join(f"{int(v[0]):,} ({label})" for label, v in groups)
+        share = " / ".join(f"{100 * v[0] / paper:.2g} %" for _, v in groups)
+    else:
+        upd = " / ".join(f"{int(u):,}" for u in ups)
+        share = " / ".join(f"{100 * u / paper:.2g} %" for u in ups)
     seeds = sorted(set(budget.get("seeds", {}).values()))
     st = "/".join(map(str, seeds)) if seeds else "?"
     return (f"at {upd} updates per run ({share} of the paper's {paper:,}) and {st} seeds per group "
             f"(the paper: {budget.get('paper_seeds', len(PAPER_SEEDS))})")
 
 
-def _lab(**kv) -> str:
-    return ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in kv.items())
+def _point(rows) -> dict | None:
+    """The training point a group of rows shares (POINT_KEY columns), or None if they differ."""
+    keys = {tuple(r.get(k) for k in POINT_KEY) for r in rows}
+    return dict(zip(POINT_KEY, keys.pop())) if len(keys) == 1 else None
 
 
-def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None) -> dict:
-    """Combine the parts into the claim's verdict and write the evidence (budget first)."""
+def _check_budgets(n: int, parts: list) -> None:
+    """A part compares two groups of one budget (updates per run), unless its claim's design
+    varies the updates by group (STEPS_BY_GROUP)."""
+    if n in STEPS_BY_GROUP:
+        return
+    for p in parts:
+        sa, sb = {r["steps"] for r in p.rows_a}, {r["steps"] for r in p.rows_b}
+        if sa != sb:
+            raise UsageError(f"invalid results: claim {n} part {p.name} compares {p.a_label} at "
+                             f"{'/'.join(f'{s:,}' for s in sorted(sa))} updates with {p.b_label} at "
+                             f"{'/'.join(f'{s:,}' for s in sorted(sb))}: the groups of a comparison share their "
+                             "budget; judge each budget's table on its own")
+
+
+def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, absent=(), cap=None) -> dict:
+    """Combine the parts into the claim's verdict and write the evidence (budget first).
+    `absent`: the designed parts (name, what) the table has no runs for; a "holds" then says
+    on which parts it holds. `cap`: the reason a "holds" of every part is only "inconclusive"
+    (claim 10's too few settings)."""
+    _check_budgets(n, parts)
     v, r, decided = combine(parts, power=c.power)
+    for p, d in zip(parts, decided):  # which training points each group is (the simulations of the rules read them)
+        d["group_a"], d["group_b"] = _point(p.rows_a), _point(p.rows_b)
     if verdict is None:
         verdict, reason = v, r
+        if cap and verdict == HOLDS:
+            verdict, reason = INCONCLUSIVE, cap
+    absent = list(absent)
+    if verdict == HOLDS and absent:
+        reason = scope_text(decided, absent)
     budget = c.budget(parts)
     which = failed_parts(decided) if verdict != HOLDS else ""
-    ev = "; ".join([*(d["text"] for d in decided), *([extra] if extra else [])])
+    bits = [*(d["text"] for d in decided), *([extra] if extra else [])]
+    if absent:
+        bits.append("not in this table: " + ", ".join(f"{name} {what}" for name, what in absent))
+    ev = "; ".join(bits)
     if which:
         ev += f" [{which}]"
     bt = budget_text(budget)
     return {"claim": n, "verdict": verdict, "reason": reason, "evidence": f"{bt}: {ev}", "parts": decided,
-            "budget": budget, "budget_text": bt}
+            "budget": budget, "budget_text": bt, "absent_parts": [name for name, _ in absent], "cap": cap}
 
 
 def _untestable(n, why, c: Ctx | None = None) -> dict:
     return {"claim": n, "verdict": NOT_TESTABLE, "reason": None, "evidence": why, "parts": [], "budget_text": "",
+            "absent_parts": [], "cap": None,
             "budget": {"updates": [], "paper_updates": c.paper_updates if c else paper_updates(),
                        "paper_seeds": len(PAPER_SEEDS), "base_env_steps": {}, "seeds": {}, "statistic": STATISTIC,
                        "level": LEVEL}}
@@ -161,7 +218,8 @@ def claim4(c: Ctx) -> dict:
     """Holds when, on the default slice, (a) the stable rank and (b) the normalised spectral
     entropy of F B^T are lower at the paper's default k (10) than at k = 1, and (c) at k = 1
     and the default d the stable rank is lower at the high gamma (0.999) than at the default
-    gamma; (c) is dropped where no high-gamma run at k = 1 exists. Each part: k = 1 (or the
+    gamma; where no high-gamma run at k = 1 exists, (c) is not in the table and a "holds" says
+    it holds on (a), (b) only. Each part: k = 1 (or the
     default gamma) exceeds the other by at least the metric's threshold (stable ranks as
     ratios); a flat trend is against it."""
     k0, g_hi = c.fd["k"], float(c.fd["high_gamma"])
@@ -171,17 +229,21 @@ def claim4(c: Ctx) -> dict:
     parts = [Part("(a)", "stable rank falls with k", "stable_rank", "greater", "k=1", f"k={k0}", k1, kd),
              Part("(b)", "spectral entropy falls with k", "spectral_entropy", "greater", "k=1", f"k={k0}", k1, kd)]
     hi = _sel(c.state, k=1, d=c.fd["d"], gamma=g_hi)
+    what_c = "stable rank falls with gamma at k=1"
+    absent = []
     if hi:
-        parts.append(Part("(c)", "stable rank falls with gamma at k=1", "stable_rank", "greater",
-                          f"gamma={c.fd['gamma']:g}", f"gamma={g_hi:g}", k1, hi))
-    return _result(4, c, parts)
+        parts.append(Part("(c)", what_c, "stable_rank", "greater", f"gamma={c.fd['gamma']:g}", f"gamma={g_hi:g}", k1, hi))
+    else:
+        absent.append(("(c)", f"{what_c} (needs k = 1 at gamma {g_hi:g})"))
+    return _result(4, c, parts, absent=absent)
 
 
 def claim5(c: Ctx) -> dict:
     """Pre-specified: (a) on the default slice, return at the paper's default k (10) exceeds
     return at k = 1 by at least the threshold; (b) "k = 1 is poor regardless of d and gamma":
     for every other (gamma, d) with k = 1 runs, return at k = 10 on the default slice exceeds
-    return at k = 1 there by at least the threshold."""
+    return at k = 1 there by at least the threshold. Where no other (gamma, d) has k = 1 runs,
+    (b) is not in the table and a "holds" says it holds on (a) only."""
     k0 = c.fd["k"]
     base, k1 = _sel(c.default, k=k0), _sel(c.default, k=1)
     if not base or not k1:
@@ -196,6 +258,8 @@ def claim5(c: Ctx) -> dict:
             parts.append(_return_part(f"({chr(letter)})", f"k=1 poor at gamma {g:g}, d {d}", f"k={k0} default", base,
                                       f"k=1 gamma={g:g} d={d}", r1))
             letter += 1
+    absent = [] if len(parts) > 1 else [("(b)", "k=1 poor regardless of d and gamma (needs k = 1 runs at another "
+                                                "gamma or d)")]
     extra = ""
     if any(r.get("random_success_rate") is not None for r in c.default):
         eps = c.default[0].get("eval_episodes")
@@ -212,7 +276,7 @@ def claim5(c: Ctx) -> dict:
             extra = ("descriptive, not deciding: default slice success rate against random actions held k steps, "
                      "with Wilson 95 % intervals over the pooled evaluation episodes (they treat the episodes as "
                      "independent trials, so they describe the evaluation, not the seeds): " + ", ".join(bits))
-    return _result(5, c, parts, extra)
+    return _result(5, c, parts, extra, absent=absent)
 
 
 def claim6(c: Ctx) -> dict:
@@ -307,22 +371,23 @@ def claim10(c: Ctx) -> dict:
                                           f"k={kout}", _sel(rows, k=kout), f"k={kin}", rin, "no_gain"))
     if not slices:
         return _untestable(10, "no (gamma, d) slice has a k in [5, 10] and trained k below and above it", c)
-    verdict, reason, _ = combine(parts, power=False)
     extra = f"{len(slices)} qualifying slice(s): " + ", ".join(f"gamma {g:g}, d {d}" for g, d in slices)
-    if verdict == HOLDS and len(slices) < MIN_SLICES:
-        verdict, reason = INCONCLUSIVE, TOO_FEW_SETTINGS
-        extra += f" (every part holds, but the claim spans several gamma and d: at least {MIN_SLICES} slices needed)"
-    return _result(10, c, parts, extra, verdict, reason)
+    cap = None
+    if len(slices) < MIN_SLICES:
+        cap = TOO_FEW_SETTINGS
+        extra += (f" (the claim spans several gamma and d: at least {MIN_SLICES} slices are needed for it to hold, "
+                  "one slice against it is enough to refute it)")
+    return _result(10, c, parts, extra, cap=cap)
 
 
 def claim11(c: Ctx) -> dict:
     """Every pair of trained (gamma, k) groups at the same d whose effective horizons agree
     within 10 % (the paper plots return against the horizon on a log scale, where 10 % is a small
-    step), one with larger k and lower gamma than the other: the one with
-    the larger k has the greater return, by at least the threshold. Every matched pair is a
-    part (none is chosen after the fact); pairs whose high-gamma side has k = 1 are listed but,
-    where a pair without k = 1 exists, only those decide, since against k = 1 the comparison
-    restates claim 5's "k = 1 is poor"."""
+    step), one with larger k and lower gamma than the other, neither at k = 1: the one with
+    the larger k has the greater return, by at least the threshold. Every such pair is a part
+    (none is chosen after the fact). A pair against k = 1 never decides: it restates claim 5's
+    "k = 1 is poor" (the evidence lists such pairs, descriptively); a table with no pair
+    without k = 1 makes the claim "not testable", naming the pair it needs."""
     groups = {}
     for r in c.state:
         groups.setdefault((r["d"], r["gamma"], r["k"]), []).append(r)
@@ -335,12 +400,7 @@ def claim11(c: Ctx) -> dict:
             if abs(h1 - h2) > HORIZON_TOLERANCE * max(h1, h2):
                 continue
             pairs.append(((d, g1, k1, h1), a, (g2, k2, h2), b))
-    if not pairs:
-        return _untestable(11, "no two trained (gamma, k) points share an effective horizon within 10 %", c)
-    deciding = [p for p in pairs if p[2][1] > 1] or pairs
-    parts = [_return_part(f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a,
-                          f"k={k2} gamma={g2:g}", b)
-             for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)]
+    deciding = [p for p in pairs if p[2][1] > 1]
     rest = [p for p in pairs if p not in deciding]
     extra = ""
     if rest:
@@ -350,6 +410,14 @@ def claim11(c: Ctx) -> dict:
             bits.append(f"k={k1} gamma={g1:g} {ma['mean']:.3g} (n={ma['n']}) vs k={k2} gamma={g2:g} {mb['mean']:.3g} "
                         f"(n={mb['n']})")
         extra = "pairs against k = 1 (not deciding; claim 5's effect): " + "; ".join(bits)
+    if not deciding:
+        need = (f"no two trained (gamma, k) points without k = 1 share an effective horizon within 10 %; the claim "
+                f"needs such a pair, e.g. k = 50 at gamma 0.95 (horizon {effective_horizon(0.95, 50):.0f} base steps) "
+                f"against k = 10 at gamma 0.99 (horizon {effective_horizon(0.99, 10):.0f})")
+        return _untestable(11, need + (f"; {extra}" if extra else ""), c)
+    parts = [_return_part(f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a,
+                          f"k={k2} gamma={g2:g}", b)
+             for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)]
     return _result(11, c, parts, extra)
 
 
@@ -370,11 +438,13 @@ def claim13(c: Ctx) -> dict:
     holds only the coverage study's runs, fig:coverage: Large-Maze), coverage (share of free
     cells visited during training) at every trained k is within the threshold of coverage at
     the paper's default k (10): an equivalence, every k a part. Where every run of both groups
-    visits every cell (coverage 1), the part cannot fail: "vacuous". The reduced rung compares
+    visits every cell (coverage 1) or all but its measurement floor (one cell), the part is
+    "not informative at this budget" (a ceiling effect). The reduced rung compares
     at equal gradient updates, the paper's protocol ("one interaction in the k-repeat
     environment per training step"), under which k = 1 sees a k-th of the base steps of k; the
-    extended rung's coverage study compares at equal base steps (about 20k per run); the
-    budget's base steps per k show which."""
+    extended rung's coverage study compares at equal base steps (about 20k per run), so its
+    groups differ in updates (STEPS_BY_GROUP); the budget states each group's updates and base
+    steps."""
     k0 = c.fd["k"]
     parts = []
     for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
@@ -429,14 +499,89 @@ def _table_profile(rows) -> Profile | None:
     return PROFILES[names.pop()] if len(names) == 1 and next(iter(names)) in PROFILES else None
 
 
+def check_table(rows: list, name: str = "results") -> None:
+    """Refuse a table the rules cannot judge honestly (UsageError, one line naming the first
+    offending row (1 = the first data row), column and the valid values; nothing is judged):
+
+    - a run counted twice: a repeated ``run_id``, or a repeated training point (POINT_KEY)
+      and seed, within a claim (in the whole table when it has no ``claim`` column; the
+      decision table lists a run once per claim it serves);
+    - a value outside what its metric can take (``intervals.METRIC_RANGES``; a metric compared
+      as a ratio must be positive);
+    - ``eval_episodes`` that is not a whole number of at least MIN_EVAL_EPISODES;
+    - one training point at several budgets (``steps``) within a claim: a group is one budget
+      (judge each budget's table on its own).
+    """
+    by_claim = any(r.get("claim") is not None for r in rows)
+    ids, points, budgets = {}, {}, {}
+
+    def bad(i, col, why):
+        return UsageError(f"invalid results {name!r}: row {i}, column {col!r}: {why}")
+
+    for i, r in enumerate(rows, start=1):
+        scope = r.get("claim") if by_claim else None
+        within = f" within claim {scope}" if by_claim else ""
+        rid = r.get("run_id")
+        if rid:
+            if (scope, rid) in ids:
+                raise bad(i, "run_id", f"run {rid!r} repeats row {ids[(scope, rid)]}{within}: a run counts once "
+                                       "(a table without a 'claim' column lists each run once)")
+            ids[(scope, rid)] = i
+        point = tuple(r.get(k) for k in POINT_KEY)
+        key = (scope, point, r.get("seed"))
+        if key in points:
+            where = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in zip(POINT_KEY, point))
+            raise bad(i, "seed", f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
+                                 "training point and seed (a repeated run would count as an extra seed)")
+        points[key] = i
+        group = (scope, *point[:-1])
+        if group in budgets and budgets[group][0] != r.get("steps"):
+            raise bad(i, "steps", f"{r.get('steps')} updates, where row {budgets[group][1]} has the same point at "
+                                  f"{budgets[group][0]}{within}: a group is one budget; judge each budget's table "
+                                  "on its own")
+        budgets.setdefault(group, (r.get("steps"), i))
+        e = r.get("eval_episodes")
+        if e is not None:
+            if isinstance(e, bool) or not isinstance(e, (int, float)) or e != int(e) or e < MIN_EVAL_EPISODES:
+                raise bad(i, "eval_episodes", f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
+                                              "success-rate threshold 0.10 must be at least one episode)")
+        for col, v in r.items():
+            lo, hi = metric_range(col)
+            if (lo is None and hi is None) or v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            strict = col in METRICS and METRICS[col].log and lo == 0.0
+            if (lo is not None and (v < lo or (strict and v <= lo))) or (hi is not None and v > hi):
+                rng = (f"({lo:g}, inf)" if strict else f"[{lo:g}, inf)") if hi is None else f"[{lo:g}, {hi:g}]"
+                raise bad(i, col, f"{v!r} is outside its range {rng}")
+
+
+def _aliased(sub: list, n: int) -> tuple[list, list]:
+    """The claim's rows with each needed column that has no values read from its alias
+    (ALIASES) where the alias has values; and the (column, alias) pairs used."""
+    used = []
+    for m in NEEDS[n]:
+        if _has_values(sub, m):
+            continue
+        alt = next((a for a in ALIASES.get(m, ()) if _has_values(sub, a)), None)
+        if alt:
+            sub = [{**r, m: r.get(alt)} for r in sub]
+            used.append((m, alt))
+    return sub, used
+
+
 def judge_results(rows: list, profile: Profile | str | None = None, claims=None, name: str = "results",
                   power: bool = True) -> list[dict]:
     """Claims 4-13 (or those in `claims`) from a per-run results table alone (``results_rows``
-    or tables.read_results rows): no store, no training. A table with a ``claim`` column (the
+    or tables.read_results rows): no store, no training. The table is checked first
+    (``check_table``: a repeated run, a value out of range, a bad eval_episodes or one point at
+    several budgets is refused with a UsageError). A table with a ``claim`` column (the
     decision table) judges claim n on its rows of claim n only; a table with a ``profile``
-    column naming one profile is judged at that profile's defaults when `profile` is None.
-    Diverged runs count with the metrics they have (divergence is a result). power=False skips
-    the seeds-for-a-decision search of undecided parts (for simulations)."""
+    column naming one profile is judged at that profile's defaults when `profile` is None. A
+    column a claim reads may come from its alias (ALIASES: ``success_rate`` for
+    ``episodic_return``), said in the evidence. Diverged runs count with the metrics they have
+    (divergence is a result). power=False skips the seeds-for-a-decision search of undecided
+    parts (for simulations)."""
+    check_table(rows, name)
     prof = get_profile(profile) if profile is not None else _table_profile(rows)
     by_claim = any(r.get("claim") is not None for r in rows)
     out = []
@@ -444,16 +589,26 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
         if claims is not None and n not in claims:
             continue
         sub = [r for r in rows if r.get("claim") == n] if by_claim else rows
-        missing = [m for m in NEEDS[n] if not _has_values(sub, m)]
         if not sub:
             out.append(_untestable(n, f"the table has no rows of claim {n}"))
             continue
+        sub, aliased = _aliased(sub, n)
+        missing = [m for m in NEEDS[n] if not _has_values(sub, m)]
         if missing:
-            out.append(_untestable(n, f"the table has no values of column {missing[0]!r} (claim {n} needs "
-                                      f"{', '.join(NEEDS[n])})"))
+            alias = ALIASES.get(missing[0], ())
+            also = f" (nor of its alias {', '.join(map(repr, alias))})" if alias else ""
+            out.append(_untestable(n, f"the table has no values of column {missing[0]!r}{also}: claim {n} reads "
+                                      f"{', '.join(map(repr, NEEDS[n]))}"
+                                      + (f"; {missing[0]!r} may also be given as "
+                                         f"{' or '.join(map(repr, alias))}" if alias else "")))
             continue
         c = Ctx(sub, table_defaults(sub, prof), name, power)
-        out.append(fn(c))
+        res = fn(c)
+        if aliased:
+            res["evidence"] += "; " + "; ".join(f"column {m!r} read from its alias {a!r} (the return is the success "
+                                                "rate here: reward 1 at the goal, the episode ends there)"
+                                                for m, a in aliased)
+        out.append(res)
     return out
 
 
@@ -478,13 +633,18 @@ def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BAC
     part whose two groups the slice holds is decided and the others are "not testable". A
     partial reading of the rung (its verdicts wait for every slice: ``continuous_claims``
     gives "not yet reproduced" until then), at the slice's budget and seeds."""
+    prof = get_profile(profile)
+    return judge_results(slice_rows(store, prof, slice_name, backend), prof, name=f"slice {slice_name}")
+
+
+def slice_rows(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """The decision table (``results_rows``) cut to one slice's runs."""
     from fb_core.experiments.slices import slice_runs
 
     prof = get_profile(profile)
     store = store if isinstance(store, RunStore) else RunStore(store)
     ids = {r.run_id for r in slice_runs(prof, slice_name, backend)}
-    rows = [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
-    return judge_results(rows, prof, name=f"slice {slice_name}")
+    return [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
 
 
 def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:

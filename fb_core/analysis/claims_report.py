@@ -13,7 +13,7 @@ import html
 import inspect
 import math
 
-from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T, operating_characteristic
+from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY,
                                        rules_hash, RULES_VERSION, threshold_text)
 from fb_core.experiments.profiles import LADDER
@@ -245,45 +245,13 @@ def claim_numbers_html(n: int, by_profile: dict) -> str:
     return _STYLE + "".join(html_)
 
 
-def oc_curves(verdicts: list, seeds=(3, 5, 10), reps: int = 2000) -> list[dict]:
-    """The operating characteristic of each continuous claim's rule with the spread these
-    verdicts' runs show: the rule of the claim's first part (its kind and threshold, the
-    observed per-seed spread of its effect, floored), over as many parts as the claim has (all
-    given the same true effect and spread), simulated by fb_core.analysis.decide."""
-    from fb_core.plots.claims import effect_grid
+def oc_inputs(store=None, profiles=None) -> dict:
+    """{rung: decision table} of the complete rungs (ladder order): what the operating
+    characteristic reads its layouts from (fb_core.analysis.operating)."""
+    from fb_core.analysis.claims import results_rows
 
-    out = []
-    for v in verdicts:
-        parts = [p for p in _stat_parts(v) if p["statistic"].get("sd") is not None
-                 and math.isfinite(p["statistic"]["sd"]) and p["statistic"]["sd"] > 0]
-        if not parts:
-            continue
-        p = parts[0]
-        m, sd = p["margin"], p["statistic"]["sd"]
-        grid = effect_grid(p["test"])
-        title = (f"claim {v['claim']}: {p['a']} vs {p['b']}\n{p['test']}, {len(v['parts'])} part"
-                 f"{'s' if len(v['parts']) > 1 else ''}, spread {sd:.2g}")
-        for row in operating_characteristic(p["test"], m, sd, grid * m, seeds, parts=len(v["parts"]), reps=reps):
-            out.append({**row, "claim": v["claim"], "test": p["test"], "threshold": m, "sd": sd,
-                        "effect_over_threshold": row["effect"] / m, "title": title, "metric": p["metric"]})
-    return out
-
-
-def oc_summary(curves: list[dict], claims=(5, 6, 13), seeds=(3, 5)) -> list[dict]:
-    """P(holds) and P(does not hold) of some claims at a true effect of 0 (no effect), at the
-    threshold, and at twice the threshold (for the text beside the plot)."""
-    out = []
-    for n in claims:
-        for s in seeds:
-            for at in (0.0, 1.0, 2.0):
-                rows = [c for c in curves if c["claim"] == n and c["seeds"] == s]
-                if not rows:
-                    continue
-                r = min(rows, key=lambda c: abs(c["effect_over_threshold"] - at))
-                out.append({"claim": n, "seeds": s, "effect / threshold": round(r["effect_over_threshold"], 2),
-                            "P(holds)": r["holds"], "P(does not hold)": r["fails"],
-                            "P(inconclusive)": r["inconclusive"]})
-    return out
+    names = complete_profiles(store) if profiles is None else [n for n in LADDER if n in profiles]
+    return {n: results_rows(store, n) for n in names}
 
 
 def budget_html(profile, others=()) -> str:
@@ -340,7 +308,7 @@ def rules_html() -> str:
     fns = {1: claims_discrete.claim1, 2: claims_discrete.claim2, 3: claims_discrete.claim3, **claims.CLAIM_FUNCTIONS}
     body = "".join(f"<p><b>Claim {n}.</b> {_e(inspect.getdoc(f))}</p>" for n, f in fns.items())
     common = "".join(f"<pre style='white-space:pre-wrap;font-size:0.85em'>{_e(inspect.getdoc(m))}</pre>"
-                     for m in (decide, verdicts, claims))
+                     for m in (decide, verdicts, claims, claims.check_table))
     return (f"<details><summary><b>The rules (version {RULES_VERSION}, hash {rules_hash()}; click to open)</b>"
             f"</summary>{body}<p><b>Why Student's t over seeds.</b> {_e(WHY_T)}</p>{common}</details>")
 

@@ -46,9 +46,15 @@ fb_core.analysis.verdicts):
   between the two; a flat trend (theta = 0) is "against" a part that says "greater", and a
   gain smaller than Delta is against it too (an effect too small to be the one the claim is
   about).
-- **At a bound.** When every run of both groups sits at the same bound of the metric (a
-  success rate of 0 everywhere, coverage 1 everywhere), the part is *not informative*: the
-  metric cannot show a difference there, whatever the claim.
+- **At a bound.** When every run of both groups sits at the same bound of the metric or
+  within its measurement floor of it (a success rate of 0 everywhere, or one success in a
+  group's 150 episodes; coverage 1 everywhere, or one cell short in a run), the part is *not
+  informative at this budget*: the metric cannot show a difference there, whatever the claim
+  (a ceiling or floor effect, not a logical emptiness: "vacuous" is kept for checks that
+  cannot fail by logic, claim 3). The floor of a run is the one its standard error is
+  floored by (``Metric.floor_sd_at``): for a rate, the binomial standard deviation at the
+  bound over the run's episodes (about 1.3 episodes of 50); for coverage, one free cell; for
+  the other metrics, ``floor_sd`` on the compared scale.
 - **Combination** (fb_core.analysis.verdicts.combine): a claim holds when every part is for
   (intersection-union test, level 2.5 % without correction); it does not hold when some part
   is against after Holm's step-down correction over its parts (level 2.5 % for the family);
@@ -66,7 +72,8 @@ from scipy import stats
 LEVEL = 0.95  # every interval on the claims page and the figure pages: two-sided 95 %
 ALPHA = (1.0 - LEVEL) / 2.0  # each one-sided decision: 2.5 %
 FOR, AGAINST, UNDECIDED = "for", "against", "undecided"
-TOO_FEW_SEEDS, OVERLAP, AT_BOUND = "too few seeds", "intervals overlap", "not informative (both groups at the metric's bound)"
+TOO_FEW_SEEDS, OVERLAP = "too few seeds", "intervals overlap"
+AT_BOUND = "not informative at this budget"  # both groups at a bound of the metric or within its floor of it
 KINDS = ("greater", "no_gain", "equivalent")
 PAIRED = False  # compare two groups paired by seed (module doc: unpaired, and why)
 POWER_TARGET = 0.8  # "seeds for an 80 % chance of a decision"
@@ -94,7 +101,7 @@ class Metric:
     def floor_var(self, value: float, row: dict | None = None) -> float:
         """The per-run measurement variance of one run's value, on the compared scale."""
         if self.binomial:
-            episodes = int((row or {}).get("eval_episodes") or DEFAULT_EPISODES)
+            episodes = episodes_of(row)
             x = round(float(value) * episodes)
             p = (x + 2.0) / (episodes + 4.0)  # Agresti-Coull: never 0 at a rate of 0 or 1
             return p * (1.0 - p) / (episodes + 4.0)
@@ -103,7 +110,31 @@ class Metric:
         return self.floor_sd ** 2
 
 
+    def floor_sd_at(self, bound: float, row: dict | None = None) -> float:
+        """How close to `bound` (raw scale) a run's value must be to count as at the bound: the
+        run's measurement floor there (module doc, "At a bound"); on the raw scale."""
+        if self.log:  # the floor is on the log scale: the raw band is bound * (exp(floor) - 1)
+            return abs(bound) * math.expm1(self.floor_sd) if bound > 0 else 0.0
+        return math.sqrt(self.floor_var(bound, row))
+
+    def near_bound(self, values, rows) -> float | None:
+        """The bound of the metric that every value lies at or within its floor of, or None."""
+        for b in self.bounds:
+            if b is None or (self.log and b <= 0):
+                continue
+            if values and all(abs(v - b) <= self.floor_sd_at(b, r) + 1e-9 for v, r in zip(values, rows)):
+                return b
+        return None
+
+
 DEFAULT_EPISODES = 50  # the paper's evaluation episodes, assumed where a table does not say
+
+
+def episodes_of(row: dict | None) -> int:
+    """A run's evaluation episodes: its ``eval_episodes``, DEFAULT_EPISODES where the table has
+    none (a table's value is checked before it is judged: claims.check_table)."""
+    e = (row or {}).get("eval_episodes")
+    return DEFAULT_EPISODES if e is None else int(e)
 
 
 def _free_cells(env: str) -> int:
@@ -216,18 +247,21 @@ def holm(p: np.ndarray, alpha: float = ALPHA) -> np.ndarray:
 
 # --------------------------------------------------------------------------- one comparison
 def _finite_pairs(rows, name, log):
-    vals, seeds, floors = [], [], []
+    """The finite values of `name` (a table's values are checked before they are judged:
+    claims.check_table refuses a value outside the metric's range, e.g. a Bellman error <= 0)."""
+    vals, seeds, floors, kept = [], [], [], []
     m = METRICS.get(name)
     for r in rows:
         v = r.get(name)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             continue
         if log and v <= 0:
-            continue
+            raise ValueError(f"{name} = {v} is not positive: it is compared as a ratio")
         vals.append(float(v))
         seeds.append(r.get("seed"))
         floors.append(m.floor_var(v, r) if m else 0.0)
-    return vals, seeds, floors
+        kept.append(r)
+    return vals, seeds, floors, kept
 
 
 def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None = None) -> dict:
@@ -238,14 +272,13 @@ def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None
     paired, floored, at_bound, var_a, var_b, sd (per-seed spread of the effect: the paired
     differences' standard deviation, or the pooled one)."""
     m = METRICS[name]
-    va, sa, fa = _finite_pairs(rows_a, name, m.log)
-    vb, sb, fb = _finite_pairs(rows_b, name, m.log)
+    va, sa, fa, ra = _finite_pairs(rows_a, name, m.log)
+    vb, sb, fb, rb = _finite_pairs(rows_b, name, m.log)
     out = {"n_a": len(va), "n_b": len(vb), "mean_a": float(np.mean(va)) if va else math.nan,
            "mean_b": float(np.mean(vb)) if vb else math.nan, "diff": math.nan, "se": math.nan, "df": math.nan,
            "t": math.nan, "lower": math.nan, "upper": math.nan, "paired": False, "floored": False,
            "at_bound": False, "sd": math.nan, "log": m.log}
-    bound = [b for b in m.bounds if b is not None]
-    out["at_bound"] = bool(va and vb and any(all(abs(x - b) <= 1e-9 for x in va + vb) for b in bound))
+    out["at_bound"] = bool(va and vb and m.near_bound(va + vb, ra + rb) is not None)
     tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
     if va and vb:
         out["diff"] = float(np.mean(tx(va)) - np.mean(tx(vb)))

@@ -117,68 +117,96 @@ def export_results(rows: Sequence[dict], path) -> int:
 
 def read_results(path) -> list[dict]:
     """Read and check a results table (CSV with a header). Returns one dict per row with the
-    point columns typed (k, d, seed, steps int; gamma float) and every other non-empty cell a
-    float (run_id and status stay text). Raises UsageError naming the row (1 = the first data
-    row) and the column on a missing column, an unparsable or non-finite number, an unknown
-    env or obs, or a k, d, steps or gamma out of range; and for an empty table."""
+    point columns typed (k, d, seed, steps int; gamma float), every known numeric column a
+    float, the known text columns (run_id, status, ...) text, and a column this project does
+    not know kept as a number where it parses and as text otherwise (another implementation's
+    table may carry its own labels; the rules never read them). Raises UsageError naming the
+    row (1 = the first data row) and the column on a missing column, an unparsable or
+    non-finite number in a known column, an unknown env or obs, or a k, d, steps or gamma out
+    of range; for a file that is not UTF-8 text or not CSV; and for an empty table. The
+    values' ranges, repeats and budgets are checked when the table is judged
+    (fb_core.analysis.claims.check_table)."""
     import csv
+    import io
+
+    from fb_core.errors import UsageError
+
+    try:
+        with open(path, "rb") as fb:
+            data = fb.read()
+    except OSError as exc:
+        raise UsageError(f"invalid results {str(path)!r}: cannot be read ({exc.strerror})") from None
+    try:
+        text_ = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"invalid results {str(path)!r}: not UTF-8 text (byte {data[exc.start]:#04x} at offset "
+                         f"{exc.start}; a results table is a CSV file, e.g. from `claims --export-results`)") from None
+    if "\0" in text_:
+        raise UsageError(f"invalid results {str(path)!r}: not a text file (it holds NUL bytes; a results table is a "
+                         "CSV file, e.g. from `claims --export-results`)")
+    known = set(RESULT_POINT) | set(RESULT_METRICS) | set(RESULT_OPTIONAL)
+    try:
+        return _parse_results(csv.DictReader(io.StringIO(text_, newline="")), path, known)
+    except csv.Error as exc:
+        raise UsageError(f"invalid results {str(path)!r}: not a CSV table ({exc})") from None
+
+
+def _parse_results(reader, path, known) -> list[dict]:
+    """The rows of read_results (its docstring) from a csv.DictReader."""
     import math
 
     from fb_core.errors import UsageError
     from fb_core.maps import MAP_NAMES
 
-    try:
-        fh = open(path, newline="")
-    except OSError as exc:
-        raise UsageError(f"invalid results {str(path)!r}: cannot be read ({exc.strerror})") from None
-    with fh:
-        reader = csv.DictReader(fh)
-        header = reader.fieldnames or []
-        missing = [c for c in RESULT_POINT if c not in header]
-        if missing:
-            raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
-                             f"{', '.join(RESULT_POINT)}; optional: {', '.join(RESULT_METRICS + RESULT_OPTIONAL)})")
-        out = []
-        for i, raw in enumerate(reader, start=1):
-            def bad(col, why):
-                return UsageError(f"invalid results {str(path)!r}: row {i}, column {col!r}: {why}")
+    header = reader.fieldnames or []
+    missing = [c for c in RESULT_POINT if c not in header]
+    if missing:
+        raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
+                         f"{', '.join(RESULT_POINT)}; optional: {', '.join(RESULT_METRICS + RESULT_OPTIONAL)})")
+    out = []
+    for i, raw in enumerate(reader, start=1):
+        def bad(col, why):
+            return UsageError(f"invalid results {str(path)!r}: row {i}, column {col!r}: {why}")
 
-            row: dict = {}
-            for col, text in raw.items():
-                if col is None:
-                    raise bad("(extra cell)", "more cells than header columns")
-                text = (text or "").strip()
-                if col in _TEXT_COLUMNS:
-                    row[col] = text or None if col not in ("env", "obs") else text
+        row: dict = {}
+        for col, text in raw.items():
+            if col is None:
+                raise bad("(extra cell)", "more cells than header columns")
+            text = (text or "").strip()
+            if col in _TEXT_COLUMNS:
+                row[col] = text or None if col not in ("env", "obs") else text
+                continue
+            if text == "":
+                if col in RESULT_POINT:
+                    raise bad(col, "empty")
+                row[col] = None
+                continue
+            try:
+                v = float(text)
+            except ValueError:
+                if col not in known:  # another implementation's own label: kept, never read
+                    row[col] = text
                     continue
-                if text == "":
-                    if col in RESULT_POINT:
-                        raise bad(col, "empty")
-                    row[col] = None
-                    continue
-                try:
-                    v = float(text)
-                except ValueError:
-                    raise bad(col, f"{text!r} is not a number") from None
-                if not math.isfinite(v):
-                    raise bad(col, f"{text!r} is not finite (leave the cell empty for a missing value)")
-                if col in _INT_COLUMNS:
-                    if v != int(v):
-                        raise bad(col, f"{text!r} is not an integer")
-                    v = int(v)
-                row[col] = v
-            if row["env"] not in MAP_NAMES:
-                raise bad("env", f"unknown env {row['env']!r}: choose from {', '.join(MAP_NAMES)}")
-            if row["obs"] not in _OBS:
-                raise bad("obs", f"unknown obs {row['obs']!r}: choose from {', '.join(_OBS)}")
-            for col in ("k", "d", "steps"):
-                if row[col] < 1:
-                    raise bad(col, f"{row[col]} is below 1")
-            if not 0.0 < row["gamma"] < 1.0:
-                raise bad("gamma", f"{row['gamma']} is not in (0, 1)")
-            row["gamma"] = float(row["gamma"])
-            row["effective_horizon"] = effective_horizon(row["gamma"], row["k"])
-            out.append(row)
+                raise bad(col, f"{text!r} is not a number") from None
+            if not math.isfinite(v):
+                raise bad(col, f"{text!r} is not finite (leave the cell empty for a missing value)")
+            if col in _INT_COLUMNS:
+                if v != int(v):
+                    raise bad(col, f"{text!r} is not an integer")
+                v = int(v)
+            row[col] = v
+        if row["env"] not in MAP_NAMES:
+            raise bad("env", f"unknown env {row['env']!r}: choose from {', '.join(MAP_NAMES)}")
+        if row["obs"] not in _OBS:
+            raise bad("obs", f"unknown obs {row['obs']!r}: choose from {', '.join(_OBS)}")
+        for col in ("k", "d", "steps"):
+            if row[col] < 1:
+                raise bad(col, f"{row[col]} is below 1")
+        if not 0.0 < row["gamma"] < 1.0:
+            raise bad("gamma", f"{row['gamma']} is not in (0, 1)")
+        row["gamma"] = float(row["gamma"])
+        row["effective_horizon"] = effective_horizon(row["gamma"], row["k"])
+        out.append(row)
     if not out:
         raise UsageError(f"invalid results {str(path)!r}: no data rows")
     return out

@@ -9,14 +9,18 @@ Vocabulary (``VOCABULARY`` holds the definitions the claims page prints):
   correction over its parts).
 - **inconclusive**: neither, with the reason the data give: *too few seeds* (a group has
   fewer than two seeds, so no interval exists), *intervals overlap* (the interval of an effect
-  contains the part's threshold), *not informative* (every run of both groups sits at the
-  same bound of the metric, e.g. a success rate of 0), or *too few settings* (the claim spans
-  several settings and fewer were trained).
+  contains the part's threshold), *not informative at this budget* (every run of both groups
+  sits at the same bound of the metric or within its measurement floor of it, e.g. a success
+  rate of 0), or *too few settings* (the claim spans several settings and fewer were
+  trained); parts undecided for different reasons give each reason with its parts.
+- A claim judged on some of its designed parts only (the others need runs the table does not
+  have) says so: a "holds" carries the reason "on (a); (b) not in this table".
 - **not testable**: the table has no runs of the kind the claim needs, or no values of a
   metric it needs (the evidence names the column).
-- **vacuous**: a check that holds but cannot fail where it was made (a bound on an
-  eigenvalue modulus that is >= 1 for a stochastic matrix; an equivalence of coverages that
-  are all at the ceiling 1).
+- **vacuous**: a check that cannot fail by logic (a bound on an eigenvalue modulus that is
+  >= 1 for a stochastic matrix: claim 3). A comparison at or near a metric's bound (coverages
+  all at the ceiling 1, success rates all 0) is not vacuous but *not informative at this
+  budget*: an inconclusive part.
 - *not yet reproduced* is not a verdict: the profile has the runs but the store does not (yet).
 
 Every verdict is a verdict *at its budget*: the budget (updates per run against the paper's
@@ -60,7 +64,11 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
 
 #: Version 1: Welch's t at one-sided 5 % with a margin on the "against" side only and a budget
 #: gate on claims 6, 8, 10, 13 (until 2026-12-17). Version 2: this module's rules (issue 17).
-RULES_VERSION = 2
+#: Version 3 (2026-12-21): a table is checked before it is judged (repeats, ranges, budgets:
+#: claims.check_table); "not informative at this budget" within the measurement floor of a
+#: bound, never "vacuous" for a comparison; claim 11 decided only by pairs without k = 1; a
+#: claim judged on some of its designed parts says which.
+RULES_VERSION = 3
 _RULE_FILES = ("verdicts.py", "decide.py", "claims.py", "claims_discrete.py")
 
 
@@ -85,10 +93,12 @@ VOCABULARY: dict[str, str] = {
     INCONCLUSIVE: "the data cannot decide; the reason is one of: " + "; ".join([
         f"{TOO_FEW_SEEDS} (a group has fewer than two seeds, so it has no interval)",
         f"{OVERLAP} (the interval of an effect contains the part's threshold)",
-        f"{AT_BOUND}: every run of both groups at the same bound, e.g. a success rate of 0",
+        f"{AT_BOUND} (every run of both groups at the same bound of the metric, or within its measurement floor "
+        "of it: a success rate of 0 in every run, or one success in a group's episodes; a coverage of every cell, "
+        "or all but one)",
         f"{TOO_FEW_SETTINGS} (the claim spans several settings and fewer were trained)"]),
     NOT_TESTABLE: "the table has no runs of the kind the claim needs, or no values of a metric it needs",
-    VACUOUS: "a check that holds but cannot fail where it was made",
+    VACUOUS: "a check that cannot fail by logic where it was made (claim 3's bound, >= 1 for a stochastic matrix)",
     NOT_YET: "(not a verdict) the profile has the runs but the store does not yet",
 }
 
@@ -183,9 +193,9 @@ def part_text(d: dict) -> str:
 def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
     """Decide every part and combine: (verdict, reason, decided parts). Holds when all parts
     are for; does not hold when Holm's step-down procedure over the parts' against-p-values
-    rejects some part at family level alpha; vacuous when every part is for or at the metric's
-    bound and the parts at the bound are equivalences; else inconclusive with the reason
-    (too few seeds first, then not informative, then intervals overlap)."""
+    rejects some part at family level alpha; else inconclusive with the reason of every
+    undecided part (``undecided_reason``). A continuous claim is never "vacuous": a part at a
+    metric's bound is "not informative at this budget", an undecided part."""
     decided = [p.decide(power) for p in parts]
     pa = np.array([d["p_against"] if math.isfinite(d["p_against"]) else 1.0 for d in decided])
     rejected = holm(pa, alpha) if len(pa) else np.zeros(0, dtype=bool)
@@ -201,14 +211,30 @@ def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
         return HOLDS, None, decided
     if any(o == AGAINST for o in outs):
         return FAILS, None, decided
-    reasons = [d["reason"] for d in decided if d["outcome"] == UNDECIDED]
-    if decided and all(d["outcome"] == FOR or (d["reason"] == AT_BOUND and d["test"] == "equivalent")
-                       for d in decided):
-        return VACUOUS, None, decided
-    for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP):
-        if r in reasons:
-            return INCONCLUSIVE, r, decided
-    return INCONCLUSIVE, OVERLAP, decided
+    return INCONCLUSIVE, undecided_reason(decided), decided
+
+
+def undecided_reason(decided: list) -> str:
+    """The reason of an inconclusive claim: the one reason its undecided parts share, or each
+    reason with the parts it holds for ("intervals overlap on (1); not informative at this
+    budget (...) on (2), (3)"), in the order too few seeds, not informative, intervals overlap."""
+    by = {}
+    for d in decided:
+        if d["outcome"] == UNDECIDED:
+            by.setdefault(d["reason"] or OVERLAP, []).append(d["part"])
+    order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP) if r in by] + [r for r in by if r not in REASONS]
+    if len(order) == 1:
+        return order[0]
+    return "; ".join(f"{r} on {', '.join(by[r])}" for r in order) if order else OVERLAP
+
+
+def scope_text(decided: list, absent: list) -> str | None:
+    """The scope of a claim judged on some of its designed parts: "on (a); (b), (c) not in this
+    table" (None when every designed part is in the table). `absent`: (name, what) pairs."""
+    if not absent:
+        return None
+    return (f"on {', '.join(d['part'] for d in decided)}; "
+            f"{', '.join(name for name, _ in absent)} not in this table")
 
 
 def failed_parts(decided: list) -> str:

@@ -88,18 +88,19 @@ def _train_one(cfg: SyntheticConfig, run_dir: Path, log) -> dict:
         if sleep:
             time.sleep(sleep)
         if step % cfg.eval_every == 0 or step == cfg.steps:
-            rows.append({"step": step, "success_rate": value, "episodic_return": 10 * value})
+            rate = min(max(value, 0.0), 1.0)  # a rate, as the real trainer's (the return is the success rate)
+            rows.append({"step": step, "success_rate": rate, "episodic_return": rate})
         if step % cfg.checkpoint_every == 0 or step == cfg.steps:
             atomic_write_text(run_dir / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
             atomic_write_json(ckpt_path, {"step": step, "value": value, "rows": rows,
                                           "rng": rng.bit_generator.state})
     summary = {
         "k": cfg.k, "gamma": cfg.gamma, "d": cfg.d, "seed": cfg.seed, "steps": cfg.steps,
-        "success_rate": value, "random_success_rate": 0.02 * cfg.k ** 0.5,
-        "episodic_return": 10 * value, "coverage": 0.5 + 0.01 * cfg.k,
+        "success_rate": min(max(value, 0.0), 1.0), "random_success_rate": min(0.02 * cfg.k ** 0.5, 1.0),
+        "episodic_return": min(max(value, 0.0), 1.0), "coverage": min(0.5 + 0.01 * cfg.k, 1.0),
         "diverged": bool(cfg.gamma >= 0.999 and cfg.k == 1 and cfg.seed == 2),
         "diverged_step": None, "bellman_error": cfg.gamma / (1 - cfg.gamma) * 0.01 * cfg.d / 50,
-        "normalized_bellman_error": 0.1 / cfg.k, "stable_rank": 10.0 / cfg.k,
+        "normalized_bellman_error": 0.1 / cfg.k, "stable_rank": 1.0 + 10.0 / cfg.k,
         "spectral_entropy": 1.0 / (1 + math.log(cfg.k)), "mean_abs_q": 1.0,
     }
     atomic_write_json(run_dir / "summary.json", summary)

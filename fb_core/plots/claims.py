@@ -15,6 +15,8 @@ import numpy as np
 
 from fb_core.analysis.claims_report import _stat_parts
 from fb_core.analysis.decide import AGAINST, FOR, UNDECIDED
+from matplotlib.lines import Line2D
+
 from fb_core.plots import style
 
 OUTCOME_COLOURS = {FOR: "#1a7f37", AGAINST: "#cf222e", UNDECIDED: "#9a6700"}
@@ -83,31 +85,36 @@ def forest(rows: list[dict], title: str = ""):
 
 
 def operating_characteristics(curves: list[dict]):
-    """The rules' operating characteristic: one panel per claim (curves grouped by `claim`),
-    P(holds) (solid) and P(does not hold) (dashed) against the true effect in units of the
-    threshold, one colour per number of seeds. `curves`: rows of
-    fb_core.analysis.decide.operating_characteristic with claim, effect_over_threshold and
-    title added."""
+    """The rules' operating characteristic: one panel per claim, P(holds) (solid) and P(does
+    not hold) (dashed) against s, the distance of every part's true effect from its threshold
+    toward the claim (fb_core.analysis.operating), one colour per number of seeds (the rung's,
+    then 5 and 8). `curves`: rows of fb_core.analysis.operating.curves."""
     claims = list(dict.fromkeys(c["claim"] for c in curves))
     fig, axes = style.panels(len(claims), ncols=2, height=2.3)
-    seeds = sorted({c["seeds"] for c in curves})
-    colours = style.sequential(len(seeds), "plasma")
+    keys = list(dict.fromkeys(c["seeds_key"] for c in curves))
+    colours = dict(zip(keys, style.sequential(len(keys), "plasma")))
     for ax, n in zip(axes, claims):
         rows = [c for c in curves if c["claim"] == n]
-        for colour, s in zip(colours, seeds):
-            pts = sorted((c for c in rows if c["seeds"] == s), key=lambda c: c["effect_over_threshold"])
-            x = [c["effect_over_threshold"] for c in pts]
-            ax.plot(x, [c["holds"] for c in pts], color=colour, lw=1.6, label=f"{s} seeds: holds")
-            ax.plot(x, [c["fails"] for c in pts], color=colour, lw=1.2, ls="--", label=f"{s} seeds: does not hold")
-        ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
-        if rows and rows[0].get("test") == "equivalent":
-            ax.axvline(-1.0, color="0.5", lw=0.8, ls=":")
+        for key in keys:
+            pts = sorted((c for c in rows if c["seeds_key"] == key), key=lambda c: c["s"])
+            if not pts:
+                continue
+            x = [c["s"] for c in pts]
+            ax.plot(x, [c["holds"] for c in pts], color=colours[key], lw=1.6)
+            ax.plot(x, [c["fails"] for c in pts], color=colours[key], lw=1.2, ls="--")
+        ax.axvline(0.0, color="0.5", lw=0.8, ls=":")
         ax.set_ylim(-0.02, 1.02)
-        ax.set_title(rows[0]["title"] if rows else f"claim {n}", fontsize=8.5, loc="left")
-        ax.set_xlabel("true effect / threshold", fontsize=9)
+        r0 = rows[0] if rows else {}
+        own = next((c["seeds"] for c in rows if c["seeds_key"] == "own"), "?")
+        ax.set_title(f"claim {n}: {r0.get('parts', '?')} part{'s' if r0.get('parts', 1) > 1 else ''} "
+                     f"({r0.get('kinds', '')}); {r0.get('source', '')} layout, {own} seeds", fontsize=8.5, loc="left")
+        ax.set_xlabel("s (thresholds toward the claim)", fontsize=8.5)
         ax.set_ylabel("probability", fontsize=9)
-    if axes:
-        axes[0].legend(fontsize=7.5, loc="center left", frameon=False)
+    handles = [Line2D([], [], color=colours[k], lw=1.6, label="the rung's seeds" if k == "own" else f"{k} seeds")
+               for k in keys]
+    handles += [Line2D([], [], color="0.3", lw=1.6, label="P(holds)"),
+                Line2D([], [], color="0.3", lw=1.2, ls="--", label="P(does not hold)")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
     return fig
 
 

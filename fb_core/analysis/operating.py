@@ -1,0 +1,467 @@
+"""The operating characteristic of each claim's own rule: the chance that claim n "holds" or
+"does not hold" against how true it is, found by running claim n's rule on simulated tables of
+claim n's own layout.
+
+A claim's **layout** (``claim_layout``) is read from a real decision table by running the
+claim's rule on it once: the groups (training points) its parts compare, which parts share a
+group (claim 5's k = 10 group is in every part; claim 10 compares one in-region k with several
+outside it), each part's metric, kind and threshold, the seeds each group has and the cap a
+"holds" meets (claim 10's too few settings). Nothing about a claim is restated here: a change to
+a rule changes its layout.
+
+**How true the claim is** is one number s, the distance of every part's true effect from its
+threshold, toward the claim, in thresholds Delta (the effect on the part's compared scale):
+
+==============  ======================  =========================================
+kind            true effect theta       s = -1 / 0 / +1
+==============  ======================  =========================================
+greater         Delta (1 + s)           no effect / at the threshold / twice it
+no_gain         Delta (1 - s)           twice the threshold / at it / no effect
+equivalent      Delta max(1 - s, 0)     twice the threshold / at it / no effect
+==============  ======================  =========================================
+
+so s = 0 puts every part on its threshold at once (the least favourable null of the
+intersection-union test: "holds" must stay at or under 2.5 % there), s < 0 makes the claim false
+and s > 0 true, by the same margin in every part. For a claim of "greater" parts only, s = -1 is
+"no effect" and s = +1 "twice the threshold".
+
+**The simulated tables** (``simulate``): every seed of every group draws its values on the
+metric's compared scale (log for ratios) as N(mean, sd^2), with the group means solved from the
+parts' true effects (a group shared by parts gets one mean that satisfies them all, centred on
+the middle of the metric's range, or for a ratio on the rung's own level), sd the rung's spread
+of that metric (pooled over the claim's groups, on the compared scale), and each value then made
+what a run reports: a rate rounded to whole episodes, coverage to whole cells, everything clipped
+to the metric's range. The decision is the claim's own: each part's interval and the rule's
+error floor and bounds (fb_core.analysis.decide), Holm over the claim's parts, intersection-union
+for "holds", the claim's cap. ``simulate`` decides the tables vectorised; ``simulate_tables``
+writes the same draws as results tables and judges each with ``claims.judge_results``, and a
+test checks that both give the same verdict on every table (the vectorised path is the rule's
+path, not a model of it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fb_core.analysis import claims as C
+from fb_core.analysis.decide import (ALPHA, FOR, METRICS, compare_arrays, episodes_of, holm, p_values, region)
+from fb_core.analysis.intervals import metric_range
+from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
+
+S_GRID = np.round(np.linspace(-1.5, 1.5, 25), 6)  # s in steps of 1/8 threshold: -1, 0, +1 are on it
+REPS = 2000
+
+
+@dataclass(frozen=True)
+class LayoutPart:
+    """One part of a claim's layout: group `a` against group `b` (indices into the groups)."""
+
+    name: str
+    metric: str
+    kind: str
+    margin: float
+    a: int
+    b: int
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What a claim's rule reads of a table: its groups (training points, each with its rows in
+    the real table), its parts, and the real table's rows of the claim."""
+
+    claim: int
+    groups: tuple  # point dicts (claims.POINT_KEY)
+    rows: tuple  # per group: the real rows of that point (seeds)
+    parts: tuple  # LayoutPart
+    cap: str | None
+    table: tuple  # every real row of the claim (the rest of the table the rule sees)
+    profile: object
+    source: str  # where the layout came from, in words
+    sd: tuple = ()  # (metric, spread of one run on the compared scale) of the real table (``spreads``)
+    centre: tuple = ()  # (metric, centre of the simulated group means, compared scale) (``_centre``)
+
+    def seeds(self) -> list[int]:
+        return [len(r) for r in self.rows]
+
+
+def _same_point(r: dict, p: dict) -> bool:
+    return all(r.get(k) == v if not isinstance(v, float) else
+               (r.get(k) is not None and math.isclose(float(r[k]), v, rel_tol=1e-9)) for k, v in p.items())
+
+
+def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layout | None:
+    """The layout of claim `claim` on a decision table (rows with a ``claim`` column, or a
+    table of one claim), read by running the claim's rule on it; None where the claim is not
+    testable on that table."""
+    sub = [r for r in rows if r.get("claim") == claim] if any(r.get("claim") is not None for r in rows) else rows
+    if not sub:
+        return None
+    v = C.judge_results(sub, profile, [claim], power=False)[0]
+    if v["verdict"] == NOT_TESTABLE or not v["parts"]:
+        return None
+    groups, index, parts = [], {}, []
+    for p in v["parts"]:
+        ids = []
+        for g in (p["group_a"], p["group_b"]):
+            if g is None:
+                raise ValueError(f"claim {claim} part {p['part']}: a group of several training points")
+            key = tuple(sorted(g.items()))
+            if key not in index:
+                index[key] = len(groups)
+                groups.append(g)
+            ids.append(index[key])
+        parts.append(LayoutPart(p["part"], p["metric"], p["test"], float(p["margin"]), ids[0], ids[1]))
+    grows = tuple(tuple(r for r in sub if _same_point(r, g)) for g in groups)
+    metrics = sorted({p.metric for p in parts})
+    sd = tuple((m, _spread(grows, m)) for m in metrics)
+    centre = tuple((m, _centre(grows, m)) for m in metrics)
+    return Layout(claim, tuple(groups), grows, tuple(parts), v.get("cap"), tuple(sub), profile, source, sd, centre)
+
+
+def with_seeds(layout: Layout, n: int | None) -> Layout:
+    """The layout with every group at n seeds (the first row of each group repeated with seeds
+    0 .. n-1); n None: the layout's own seeds."""
+    if n is None:
+        return layout
+    rows = tuple(tuple({**g[0], "seed": j, "run_id": f"sim-{i}-{j}"} for j in range(n)) for i, g in enumerate(layout.rows))
+    return Layout(layout.claim, layout.groups, rows, layout.parts, layout.cap, layout.table, layout.profile,
+                  layout.source, layout.sd, layout.centre)
+
+
+# ----------------------------------------------------------------------------- the draws
+def _tx(metric, x):
+    return np.log(x) if METRICS[metric].log else np.asarray(x, dtype=float)
+
+
+def _spread(group_rows, m: str) -> float:
+    """The spread of one run of metric m on the compared scale, pooled over the groups with two
+    seeds or more (degrees-of-freedom weighted); 0 where no group has two seeds (the rule's
+    floor then sets the standard error)."""
+    ss = df = 0.0
+    for rows in group_rows:
+        v = [r.get(m) for r in rows if isinstance(r.get(m), (int, float)) and math.isfinite(r.get(m))]
+        if len(v) >= 2 and (not METRICS[m].log or min(v) > 0):
+            x = _tx(m, np.asarray(v, dtype=float))
+            ss += float(((x - x.mean()) ** 2).sum())
+            df += len(v) - 1
+    return math.sqrt(ss / df) if df else 0.0
+
+
+def spreads(layout: Layout) -> dict:
+    """{metric: spread of one run on the compared scale} of the real table the layout was read
+    from (``_spread``)."""
+    return dict(layout.sd)
+
+
+def effects(layout: Layout, s) -> np.ndarray:
+    """(S, parts) true effect of every part at each s (module doc's table)."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    cols = []
+    for p in layout.parts:
+        if p.kind == "greater":
+            cols.append(p.margin * (1.0 + s))
+        elif p.kind == "no_gain":
+            cols.append(p.margin * (1.0 - s))
+        else:
+            cols.append(p.margin * np.maximum(1.0 - s, 0.0))
+    return np.stack(cols, axis=-1)
+
+
+def _centre(group_rows, metric: str) -> float:
+    """Where the simulated group means are centred, on the compared scale: the middle of a
+    bounded metric's range; for a ratio (no middle) the rung's own level, its groups' mean log."""
+    lo, hi = metric_range(metric)
+    if METRICS[metric].log:
+        v = [r.get(metric) for rows in group_rows for r in rows
+             if isinstance(r.get(metric), (int, float)) and math.isfinite(r.get(metric)) and r.get(metric) > 0]
+        return float(np.mean(np.log(v))) if v else 0.0
+    return (lo + hi) / 2.0 if lo is not None and hi is not None else 0.0
+
+
+def means(layout: Layout, s) -> dict:
+    """{(group, metric): (S,) mean on the compared scale}: every part's constraint mean_a -
+    mean_b = theta solved over the groups it links (breadth first from the first group of each
+    connected set; a constraint that closes a cycle is checked), each set centred (``_centre``)."""
+    th = effects(layout, s)  # (S, P)
+    out = {}
+    for m in sorted({p.metric for p in layout.parts}):
+        edges = [(j, p) for j, p in enumerate(layout.parts) if p.metric == m]
+        nodes = sorted({i for _, p in edges for i in (p.a, p.b)})
+        seen: dict[int, np.ndarray] = {}
+        for start in nodes:
+            if start in seen:
+                continue
+            comp = {start: np.zeros(th.shape[0])}
+            todo = [start]
+            while todo:
+                g = todo.pop(0)
+                for j, p in edges:
+                    for x, y, sign in ((p.a, p.b, -1.0), (p.b, p.a, 1.0)):
+                        if x == g:
+                            val = comp[g] + sign * th[:, j]
+                            if y not in comp:
+                                comp[y] = val
+                                todo.append(y)
+                            elif not np.allclose(comp[y], val):
+                                raise ValueError(f"claim {layout.claim}: parts {p.name} close an inconsistent cycle")
+            shift = dict(layout.centre)[m] - np.mean(list(comp.values()), axis=0)
+            for g, val in comp.items():
+                seen[g] = val + shift
+        for g, val in seen.items():
+            out[(g, m)] = val
+    return out
+
+
+def _finish(metric: str, raw: np.ndarray, row: dict) -> np.ndarray:
+    """What a run reports: whole episodes for a rate, whole cells for coverage, the range."""
+    lo, hi = metric_range(metric)
+    if METRICS[metric].binomial:
+        e = episodes_of(row)
+        raw = np.round(raw * e) / e
+    elif metric == "coverage" and row.get("env"):
+        cells = _cells(row["env"])
+        raw = np.round(raw * cells) / cells
+    if lo is not None:
+        raw = np.maximum(raw, lo)
+    if hi is not None:
+        raw = np.minimum(raw, hi)
+    return raw
+
+
+def _cells(env: str) -> int:
+    from fb_core.analysis.decide import _free_cells
+
+    return _free_cells(env)
+
+
+def draw(layout: Layout, s, reps: int, seed: int = 0) -> dict:
+    """{(group, metric): (S, reps, n) raw values}: the simulated runs (module doc)."""
+    rng = np.random.default_rng(seed)
+    sd = spreads(layout)
+    mu = means(layout, s)
+    out = {}
+    for (g, m), mean in sorted(mu.items()):
+        n = len(layout.rows[g])
+        z = rng.standard_normal((mean.shape[0], reps, n))
+        x = mean[:, None, None] + sd[m] * z
+        raw = np.exp(x) if METRICS[m].log else x
+        out[(g, m)] = _finish(m, raw, layout.rows[g][0])
+    return out
+
+
+# ----------------------------------------------------------------------------- the decision
+def _floors(metric: str, x: np.ndarray, rows) -> np.ndarray:
+    """Per-run floor variances of raw values x (..., n), as Metric.floor_var."""
+    m = METRICS[metric]
+    if m.binomial:
+        e = np.array([episodes_of(r) for r in rows], dtype=float)
+        p = (np.round(x * e) + 2.0) / (e + 4.0)
+        return p * (1.0 - p) / (e + 4.0)
+    return np.broadcast_to(np.array([m.floor_var(0.5, r) for r in rows], dtype=float), x.shape)
+
+
+def _at_bound(metric: str, xa, xb, ra, rb) -> np.ndarray:
+    m = METRICS[metric]
+    x = np.concatenate([xa, xb], axis=-1)
+    rows = [*ra, *rb]
+    out = np.zeros(x.shape[:-1], dtype=bool)
+    for b in m.bounds:
+        if b is None or (m.log and b <= 0):
+            continue
+        tol = np.array([m.floor_sd_at(b, r) + 1e-9 for r in rows])
+        out |= (np.abs(x - b) <= tol).all(-1)
+    return out
+
+
+def decide_draws(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(holds, fails) boolean arrays (S, reps) of claim n's rule on the drawn tables."""
+    outs, pas = [], []
+    for p in layout.parts:
+        xa, xb = values[(p.a, p.metric)], values[(p.b, p.metric)]
+        ra, rb = layout.rows[p.a], layout.rows[p.b]
+        bound = _at_bound(p.metric, xa, xb, ra, rb)
+        if xa.shape[-1] < 2 or xb.shape[-1] < 2:
+            outs.append(np.zeros(xa.shape[:-1], dtype=bool))
+            pas.append(np.ones(xa.shape[:-1]))
+            continue
+        r = compare_arrays(_tx(p.metric, xa), _tx(p.metric, xb), _floors(p.metric, xa, ra), _floors(p.metric, xb, rb),
+                           False)
+        o = region(p.kind, r["lower"], r["upper"], p.margin)
+        outs.append((o == FOR) & ~bound)
+        _, pa = p_values(p.kind, r["diff"], r["se"], r["df"], p.margin)
+        pas.append(np.where(bound | ~np.isfinite(pa), 1.0, pa))
+    ok = np.stack(outs, -1)  # (S, reps, P)
+    pa = np.stack(pas, -1)
+    holds = ok.all(-1)
+    fails = holm(pa, ALPHA).any(-1) & ~holds
+    if layout.cap:
+        holds = np.zeros_like(holds)
+    return holds, fails
+
+
+def simulate(layout: Layout, s=S_GRID, reps: int = REPS, seed: int = 0) -> list[dict]:
+    """One row per s: P(holds), P(does not hold), P(inconclusive) of the claim's rule on `reps`
+    simulated tables of the layout (with its seeds per group)."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    holds, fails = decide_draws(layout, draw(layout, s, reps, seed))
+    seeds = sorted(set(layout.seeds()))
+    return [{"claim": layout.claim, "s": float(x), "seeds": "/".join(map(str, seeds)), "holds": float(h.mean()),
+             "fails": float(f.mean()), "inconclusive": float(1.0 - h.mean() - f.mean()), "reps": reps}
+            for x, h, f in zip(s, holds, fails)]
+
+
+def simulate_tables(layout: Layout, s: float, reps: int, seed: int = 0):
+    """The same draws as ``simulate`` (same seed) at one s, written as results tables and judged
+    by the claim's rule (claims.judge_results): yields (verdict, holds, fails) per table, where
+    holds and fails are the vectorised decision of the same table."""
+    values = draw(layout, [s], reps, seed)
+    holds, fails = decide_draws(layout, values)
+    part_groups = set(range(len(layout.groups)))
+    rest = [r for r in layout.table if not any(_same_point(r, layout.groups[g]) for g in part_groups)]
+    for i in range(reps):
+        rows = list(rest)
+        for g, grows in enumerate(layout.rows):
+            for j, r in enumerate(grows):
+                new = {**r, "run_id": f"sim-{g}-{j}"}
+                for (gg, m), v in values.items():
+                    if gg == g:
+                        new[m] = float(v[0, i, j])
+                        if m == "episodic_return" and "success_rate" in new:
+                            new["success_rate"] = new[m]
+                rows.append(new)
+        v = C.judge_results(rows, layout.profile, [layout.claim], power=False)[0]["verdict"]
+        yield v, bool(holds[0, i]), bool(fails[0, i])
+
+
+def verdict_of(holds: bool, fails: bool) -> str:
+    return HOLDS if holds else FAILS if fails else INCONCLUSIVE
+
+
+# ----------------------------------------------------------------------------- the page's layouts
+def image_layout(rows: list, profile=None, source: str = "") -> Layout | None:
+    """Claim 12 where no image run exists: its rule on claim 5 (a)'s two groups relabelled as
+    image runs (the state runs' seeds and spread stand in for the images')."""
+    base = claim_layout(rows, 5, profile)
+    if base is None:
+        return None
+    a, b = base.parts[0].a, base.parts[0].b
+    img = [{**r, "obs": "pixels", "claim": 12, "run_id": f"img-{g}-{j}"} for g in (a, b) for j, r in enumerate(base.rows[g])]
+    return claim_layout(img, 12, profile, source or "claim 5 (a)'s state groups as image runs (no image run exists)")
+
+
+def layouts_by_rung(tables: dict) -> dict:
+    """{rung: {claim: Layout}} from {rung: decision table}: every claim 4-13 testable on the
+    rung, and claim 12, where the rung has no image runs, on claim 5 (a)'s groups
+    (``image_layout``)."""
+    out = {}
+    for rung, rows in tables.items():
+        lays = {}
+        for n in C.CLAIM_FUNCTIONS:
+            lay = claim_layout(rows, n, None, f"{rung}")
+            if lay is not None:
+                lays[n] = lay
+        if 12 not in lays:
+            lay = image_layout(rows, None, f"{rung}, claim 5 (a)'s groups as image runs")
+            if lay is not None:
+                lays[12] = lay
+        out[rung] = dict(sorted(lays.items()))
+    return out
+
+
+def strongest_layouts(by_rung: dict) -> dict:
+    """{claim: Layout} on the last rung (ladder order) where the claim is testable."""
+    out = {}
+    for lays in by_rung.values():
+        out.update(lays)
+    return dict(sorted(out.items()))
+
+
+def curves(layouts: dict, seeds=(None, 5, 8), reps: int = REPS, s=S_GRID) -> list[dict]:
+    """Every layout's operating characteristic at its own seeds (None) and at each n of `seeds`."""
+    out = []
+    for n, lay in layouts.items():
+        for k in seeds:
+            for row in simulate(with_seeds(lay, k), s, reps, seed=1000 * n + (k or 0)):
+                out.append({**row, "seeds_key": "own" if k is None else str(k),
+                            "source": lay.source, "parts": len(lay.parts),
+                            "kinds": "/".join(sorted({p.kind for p in lay.parts}))})
+    return out
+
+
+def oc_table(by_rung: dict, reps: int = REPS, extra_seeds=(5, 8)) -> list[dict]:
+    """The page's table: for every claim, one row per rung it is testable on (at that rung's
+    seeds) and one per n of `extra_seeds` (on the strongest rung's layout), with P(holds) and
+    P(does not hold) at s = -1, 0, +1 (module doc)."""
+    strong = strongest_layouts(by_rung)
+    out = []
+    for n in sorted(strong):
+        specs = [(rung, lays[n], None) for rung, lays in by_rung.items() if n in lays]
+        specs += [(strong[n].source, strong[n], k) for k in extra_seeds]
+        for rung, lay, k in specs:
+            rows = simulate(with_seeds(lay, k), [-1.0, 0.0, 1.0], reps, seed=1000 * n + (k or 0))
+            row = {"claim": n, "layout": rung, "seeds per group": rows[0]["seeds"]}
+            for r, name in zip(rows, ("s=-1", "s=0", "s=+1")):
+                row[f"P(holds) {name}"] = r["holds"]
+                row[f"P(does not hold) {name}"] = r["fails"]
+            out.append(row)
+    return out
+
+
+def summary(curves_: list[dict], at=(-1.0, 0.0, 1.0)) -> list[dict]:
+    """P(holds) and P(does not hold) of every claim at s = -1, 0, +1 (module doc)."""
+    out = []
+    for c in curves_:
+        if any(math.isclose(c["s"], a) for a in at):
+            out.append({"claim": c["claim"], "seeds per group": c["seeds"], "s": c["s"],
+                        "P(holds)": c["holds"], "P(does not hold)": c["fails"], "P(inconclusive)": c["inconclusive"]})
+    return out
+
+
+#: The most seeds per group this project can train at a rung's budget: the long rung trains the
+#: paper's 5; 8 would cost 1.6x its slices (about 14 h on 2 cores), the most a rung here plans for.
+TRAINABLE_SEEDS = 8
+
+
+def power_table(layouts: dict, most: int = 40, trainable: int = TRAINABLE_SEEDS) -> list[dict]:
+    """Per claim: the fewest seeds per group for an 80 % chance of "holds" at s = +1, whether
+    the project can train that many (`trainable`), and the spread of one run in thresholds
+    (the reason a claim cannot reach it: a spread of several thresholds needs many seeds)."""
+    out = []
+    for n, lay in layouts.items():
+        need = seeds_for_power(lay, most=most)
+        if lay.cap:
+            why = f"capped: {lay.cap} (the layout cannot hold, whatever the seeds)"
+        elif need is None:
+            why = f"more than {most} seeds per group"
+        elif need > trainable:
+            why = f"{need} seeds per group, more than the {trainable} this project can train"
+        else:
+            why = ""
+        sd = dict(lay.sd)
+        ratio = ", ".join(f"{m} {sd[m] / min(p.margin for p in lay.parts if p.metric == m):.2g}" for m in sorted(sd))
+        out.append({"claim": n, "layout": lay.source, "parts": len(lay.parts), "spread / threshold": ratio,
+                    "seeds for 80 % P(holds) at s=+1": need if need is not None else f"> {most}",
+                    "reachable": bool(need is not None and need <= trainable), "why not": why})
+    return out
+
+
+def seeds_for_power(layout: Layout, target: float = 0.8, s: float = 1.0, most: int = 40, reps: int = 1000) -> int | None:
+    """The fewest seeds per group (2 .. most) at which the claim holds with chance >= target
+    at s (default: every part one threshold beyond its threshold, toward the claim); None if
+    more than `most` (or never: a capped claim)."""
+    if layout.cap:
+        return None
+
+    def power(n):
+        return simulate(with_seeds(layout, n), [s], reps, seed=7 + n)[0]["holds"]
+
+    if power(most) < target:
+        return None
+    lo, hi = 1, most
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if power(mid) >= target else (mid, hi)
+    return hi
