@@ -16,7 +16,8 @@ $(VENV)/.installed: environment.lock
 
 venv: $(VENV)/.installed
 
-# System packages (headless Chromium for the browser test, EGL/OSMesa for MuJoCo rendering);
+# System packages (headless Chromium for the browser test, EGL/OSMesa for MuJoCo rendering, Slurm
+# and munge for tests/test_slurm.py);
 # installs only what is missing. Needs root and Debian's apt.
 sysdeps:
 	bash .ci/sysdeps

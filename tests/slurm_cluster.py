@@ -34,7 +34,7 @@ def cannot_run() -> str | None:
         return "not root (the Slurm daemons run as root here; `sudo make sysdeps` installs Slurm)"
     missing = [b for b in BINARIES if shutil.which(b) is None]
     if missing:
-        return (f"no Slurm here: {', '.join(missing)} missing (Debian: apt-get install slurmctld slurmd "
+        return (f"Slurm is not installed ({', '.join(missing)} missing; Debian: apt-get install slurmctld slurmd "
                 "slurm-client munge, or `sudo make sysdeps`)")
     return None
 
@@ -64,7 +64,9 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket={dir}/munge/munge.socket.2
+# cred_expire: how long a job credential lives, and how long a requeued job waits before it may
+# start again (default 120 s; 10 here keeps the requeue test short)
+AuthInfo=socket={dir}/munge/munge.socket.2,cred_expire=10
 StateSaveLocation={dir}/state
 SlurmdSpoolDir={dir}/spool
 SlurmctldPidFile={dir}/slurmctld.pid

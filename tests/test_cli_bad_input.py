@@ -66,6 +66,17 @@ CASES = [
     ("status-only", ["status", "--profile", "reduced", "--only", "fig:nope", "--runs-dir", "{tmp}"], "fig:nope"),
     ("sweep-device", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--device", "tpu"], "device"),
     ("sweep-executor", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "cloud"], "executor"),
+    # selections (--where / --set): an unknown field, a malformed value, a value no run takes
+    ("sweep-where-field", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--where", "nope=1"], "nope"),
+    ("sweep-where-value", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--where", "k=abc"], "k="),
+    ("sweep-where-no-value", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--where", "k="], "k="),
+    ("sweep-where-no-run", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--where", "seed=9"], "seed=9"),
+    ("sweep-set-field", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--set", "bogus=1"], "bogus"),
+    ("sweep-set-no-equals", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--set", "steps"], "steps"),
+    ("sweep-set-value", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--set", "steps=1.5"], "steps"),
+    ("sweep-set-zero", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--set", "steps=0"], "steps"),
+    ("status-where-no-run", ["status", "--profile", "reduced", "--runs-dir", "{tmp}", "--where", "k=7"], "k=7"),
+    ("status-set-value", ["status", "--profile", "reduced", "--runs-dir", "{tmp}", "--set", "gamma=x"], "gamma"),
     # a sweep far beyond a working day on this device
     ("sweep-full-on-cpu-without-yes", ["sweep", "--profile", "full", "--runs-dir", "{tmp}/s"], "--yes"),
 ]

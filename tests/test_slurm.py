@@ -34,13 +34,13 @@ import slurm_cluster  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 #: summary fields that depend on the plan or the machine, not on the run (tests/test_train.py)
 VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
-SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "checkpoint_interval=50"]
+SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "checkpoint_interval=25"]
 #: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 200 updates
 SLICE = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0,1", "--where", "k=1,3,10",
          "--set", "steps=200", *SMALL]
 #: one run long enough to outlive a 1-minute time limit
 LONG = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0", "--where", "k=1",
-        "--set", "steps=5000", *SMALL]
+        "--set", "steps=5000", *SMALL, "--set", "checkpoint_interval=500"]
 WAIT_S = 240  # the most any one wait below may take
 
 
@@ -50,7 +50,7 @@ def cluster(tmp_path_factory):
     if why:
         if os.environ.get(slurm_cluster.REQUIRE_ENV):
             pytest.fail(f"{slurm_cluster.REQUIRE_ENV} is set but no Slurm cluster can run here: {why}")
-        pytest.skip(f"no one-node Slurm cluster here: {why}")
+        pytest.skip(f"a one-node Slurm cluster cannot run here: {why}")
     c = slurm_cluster.start_cluster(tmp_path_factory.mktemp("slurm"))
     try:
         yield c
@@ -67,6 +67,7 @@ class Session:
         self.env = {**cluster.env, "PYTHONPATH": str(ROOT), "FB_PROGRESS": "0"}
         self.transcript: list[str] = []
         self.background = None  # the long run's sweep, waiting for its job
+        self.reference = None  # the local executor's sweep of the same runs
 
     def note(self, title: str, text: str) -> None:
         self.transcript.append(f"$ {title}\n{text.rstrip()}\n")
@@ -128,8 +129,10 @@ def test_sweep_on_a_one_node_slurm_cluster(cluster, tmp_path):
             print(f"--- {p}\n" + p.read_text(errors="replace")[-3000:])
         raise
     finally:
-        if s.background is not None and s.background.poll() is None:
-            s.background.kill()
+        for proc in (s.background, s.reference):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.wait()
         evidence = os.environ.get("FB_SLURM_EVIDENCE")
         if evidence:
             out = Path(evidence)
@@ -176,12 +179,20 @@ def _scenario(s: Session) -> None:
     for flag in ("--partition=debug", "--time=5", "--cpus-per-task=1", "--array=0-2%3", "--job-name=fb-sweep"):
         assert f"#SBATCH {flag}\n" in script, (flag, script)
 
+    # The local executor trains the same six runs into a store of its own (one population of
+    # six), meanwhile: the reference of step 9.
+    ref = s.tmp / "local-runs"
+    ref_cmd = ["sweep", *SLICE, "--runs-dir", str(ref), "--executor", "local", "--workers", "1", "--threads", "1"]
+    with open(s.tmp / "local_sweep.txt", "w") as fh:
+        s.reference = subprocess.Popen([sys.executable, "cli.py", *ref_cmd], cwd=ROOT, env=s.env, stdout=fh,
+                                       stderr=subprocess.STDOUT)
+
     # 3. While jobs are queued: status says pending/running with the job ids; a second sweep
     #    submits nothing twice.
     s.slurm("squeue", "-r")
     rows = s.status(SLICE)
-    s.note("status (right after submitting)", json.dumps([[r["run_id"], r["status"], r["job_id"], r["detail"]]
-                                                         for r in rows], indent=0))
+    s.note("status (right after submitting)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} "
+                                                        f"{r['detail']}" for r in rows))
     assert {r["status"] for r in rows} <= {"pending", "running"}
     assert sum(r["status"] == "pending" for r in rows) >= 2  # two cores: at most two jobs run at once
     known = set(s.squeue())
@@ -195,14 +206,19 @@ def _scenario(s: Session) -> None:
     s.wait(f"a checkpoint of job {cancelled}'s runs",
            lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]))
     s.slurm("squeue", "-r")
+    rows = {r["run_id"]: r for r in s.status(SLICE)}
+    for rid in by_job[cancelled]:  # trained now: its job holds the run's lock
+        assert rows[rid]["status"] == "running" and rows[rid]["job_id"] == cancelled, rows[rid]
+    s.note("status (job running)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
+                                             for r in rows.values()))
     s.slurm("scancel", cancelled)
     s.wait(f"job {cancelled} to end", lambda: s.squeue().get(cancelled) == "CANCELLED")
     rows = {r["run_id"]: r for r in s.status(SLICE)}
     for rid in by_job[cancelled]:
         assert rows[rid]["status"] == "failed" and rows[rid]["job_id"] == cancelled, rows[rid]
         assert "cancelled" in rows[rid]["detail"] and "partial" in rows[rid]["detail"], rows[rid]
-    s.note("status (after scancel)", json.dumps([[r["run_id"], r["status"], r["job_id"], r["detail"]]
-                                                 for r in rows.values()], indent=0))
+    s.note("status (after scancel)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
+                                               for r in rows.values()))
 
     # 5. Requeue the second task mid-run: Slurm puts it back in the queue, it starts again and
     #    resumes its runs from their checkpoints.
@@ -221,9 +237,11 @@ def _scenario(s: Session) -> None:
         assert f"run {rid}" in out
     s.slurm("squeue", "-r")
 
-    # 7. The local executor trains the same six runs into a store of its own (one population).
-    ref = s.tmp / "local-runs"
-    s.cli("sweep", *SLICE, "--runs-dir", str(ref), "--executor", "local", "--workers", "1", "--threads", "1")
+    # 7. The local executor's sweep (started in step 2) has trained the same six runs.
+    s.wait("the local sweep", lambda: s.reference.poll() is not None, every=1)
+    s.note("python cli.py " + " ".join(ref_cmd), (s.tmp / "local_sweep.txt").read_text()
+           + f"(exit {s.reference.returncode})")
+    assert s.reference.returncode == 0
 
     # 8. Every job ends: the slice is done (the requeued task resumed), the long run's job
     #    exceeded its time limit and is reported with its run id.
@@ -266,3 +284,93 @@ def _scenario(s: Session) -> None:
     for rid in ids:
         assert a.metrics(rid) == b.metrics(rid)
     s.note("wall time", f"{time.monotonic() - t0:.0f} s")
+
+
+# --- without a scheduler: the selection, the job record and the states it gives (milliseconds) ---
+def test_where_keeps_the_profiles_ids_and_set_makes_runs_of_their_own():
+    from fb_core.experiments import profile_runs
+    from fb_core.experiments.selection import Selection
+    from fb_core.experiments.sweep import _requests
+
+    ids = {r.run_id for r in profile_runs("reduced")}
+    kept = _requests("reduced", None, _backend(), None, Selection.of({"seed": [0], "k": [1, 10]}))
+    assert kept and {r.run_id for r in kept} <= ids and {r.config["seed"] for r in kept} == {0}
+    changed = _requests("reduced", None, _backend(), None, Selection.of({"seed": [0], "k": [1, 10]}, {"steps": 200}))
+    assert len(changed) == len(kept) and not ({r.run_id for r in changed} & ids)
+    assert {r.config["steps"] for r in changed} == {200}
+
+
+def _backend():
+    from fb_core.experiments import DEFAULT_BACKEND
+
+    return DEFAULT_BACKEND
+
+
+class _Capture:
+    """An executor that records what it is handed and trains nothing."""
+
+    workers = 1
+
+    def __init__(self):
+        self.populations = []
+
+    def run(self, root, populations, backend, *, on_done, log):
+        self.populations += populations
+
+
+def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
+    """A pending and a running job's runs are left alone by a sweep; a timed-out job's runs are
+    listed as failed with its job id (from the job's own log where squeue and sacct know
+    nothing) and handed out again; a run done whatever its job did is done."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_store import tiny_profile
+
+    from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, run_id, slurm_jobs, status, status_counts, sweep
+
+    prof = tiny_profile()
+    store = RunStore(tmp_path / "runs")
+    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    rids = [r["run_id"] for r in rows]
+    assert len(rids) >= 6
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "7_2_0_log.err").write_text("slurmstepd-vm: error: *** JOB 9 ON vm CANCELLED AT 2026-12-21T13:38:40 "
+                                        "DUE TO TIME LIMIT ***\n")
+    slurm_jobs.record_jobs(store.root, {"7_0": rids[0:2], "7_1": rids[2:4], "7_2": rids[4:6]}, logs=str(logs),
+                           time_min=1, partition="debug", cpus=1)
+    monkeypatch.setattr(slurm_jobs, "squeue_states", lambda ids: {
+        j: slurm_jobs.JobState(j, s, "Resources" if s == "PENDING" else "", "vm" if s == "RUNNING" else "", "squeue")
+        for j, s in (("7_0", "PENDING"), ("7_1", "RUNNING")) if j in ids})
+    monkeypatch.setattr(slurm_jobs, "sacct_states", lambda ids: {})
+    lock = store.lock(rids[2])
+    lock.acquire()  # the running job trains its first run now
+    try:
+        by_id = {r["run_id"]: r for r in status(prof, store, backend=SYNTHETIC_BACKEND)}
+        assert [by_id[r]["status"] for r in rids[:6]] == ["pending", "pending", "running", "pending", "failed",
+                                                          "failed"]
+        assert [by_id[r]["job_id"] for r in rids[:6]] == ["7_0", "7_0", "7_1", "7_1", "7_2", "7_2"]
+        assert "pending (Resources)" in by_id[rids[0]]["detail"]
+        assert "exceeded its time limit (TIMEOUT), time limit 1 min" in by_id[rids[4]]["detail"]
+        assert all(by_id[r]["job_id"] is None and by_id[r]["status"] == "missing" for r in rids[6:])
+        counts = status_counts(by_id.values())
+        assert (counts["pending"], counts["running"], counts["failed"]) == (3, 1, 2)
+        cap, lines = _Capture(), []
+        sweep(prof, store=store, executor=cap, backend=SYNTHETIC_BACKEND, log=lines.append)
+        handed = {run_id(c) for p in cap.populations for c in p}
+        assert handed == set(rids[4:])  # the failed and the never submitted, nothing queued twice
+        assert any("left to their Slurm jobs" in m for m in lines)
+        assert any(f"run {rids[4]}: job 7_2 exceeded its time limit" in m for m in lines)
+    finally:
+        lock.release()
+
+
+def test_a_job_state_from_its_log_when_the_scheduler_forgot_it(tmp_path):
+    from fb_core.experiments.slurm_jobs import log_state
+
+    (tmp_path / "3_0_log.err").write_text("slurmstepd-vm: error: *** JOB 3 ON vm CANCELLED AT 2026-12-21T13:40:15 ***\n")
+    (tmp_path / "4_1_0_log.err").write_text("*** JOB 9 ON n1 CANCELLED AT 2026-12-21T13:40:15 DUE TO PREEMPTION ***\n")
+    (tmp_path / "5_0_result.pkl").write_bytes(b"")
+    assert log_state("3", tmp_path).state == "CANCELLED"
+    assert log_state("4_1", tmp_path).state == "PREEMPTED"
+    assert log_state("5", tmp_path).state == "ENDED"
+    assert log_state("6", tmp_path).state == "UNKNOWN" and log_state("6", None).state == "UNKNOWN"
