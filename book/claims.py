@@ -33,8 +33,25 @@ from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_
 from fb_core.booktools import show_figure, show_table, show_text
 from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
+from fb_core.analysis.claims_report import scorecard_html, slice_readings
+from fb_core.analysis.scorecard import scorecard
+
 others = [n for n in complete_profiles(None) if n != profile]
 by_profile = {profile: all_claims(None, profile), **ladder_verdicts(None, others)}  # None: the default store
+readings = slice_readings(None)  # the committed slices of a rung still in training, each on its own runs
+
+# %% [markdown]
+# ## Scorecard
+#
+# One row per claim; one column per complete rung of the budget ladder and per committed slice
+# of a rung still in training. Each cell: the verdict, and the effect that decided it with its
+# 95 % interval over seeds (a difference, or x a ratio). Under each row, one computed line of
+# why, from the strongest column that judges the claim.
+
+# %% tags=["full-width"]
+display(HTML(scorecard_html(scorecard(by_profile, readings))))
+
+# %%
 for sentence in summary_text(by_profile):
     show_text(sentence)
 
@@ -65,9 +82,9 @@ display(HTML(budget_html(profile, others)))
 # reading, not the rung's verdict.
 
 # %% tags=["full-width"]
-from fb_core.analysis.claims_report import slice_readings, slices_html
+from fb_core.analysis.claims_report import slices_html
 
-display(HTML(slices_html(slice_readings(None), CLAIMS)))
+display(HTML(slices_html(readings, CLAIMS)))
 
 # %% [markdown]
 # The unit of analysis is the seed: every interval is over the seeds of a group, and the

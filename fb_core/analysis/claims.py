@@ -1,4 +1,4 @@
-"""Verdicts on the continuous claims (4 to 13 of shared/reference/figures.md), computed from
+"""Verdicts on the continuous claims (4 to 13 of docs/claims.md), computed from
 a per-run results table, never typed by hand. ``results_rows(store, profile)`` is the
 decision table: for every claim, one row per run it is judged on, with a ``claim`` column;
 ``continuous_claims(store, profile)`` judges it, and ``judge_results(rows)`` judges any table

@@ -1,4 +1,4 @@
-"""The paper's 13 claims (shared/reference/figures.md) and the verdicts of the discrete ones
+"""The paper's 13 claims (docs/claims.md) and the verdicts of the discrete ones
 (1 to 3), computed from the exact spectra and the theory checks, never typed by hand.
 
 A verdict is one of fb_core.analysis.verdicts.VERDICTS; the evidence says which numbers decided

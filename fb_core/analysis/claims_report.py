@@ -18,7 +18,7 @@ from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE,
                                        rules_hash, RULES_VERSION, threshold_text)
 from fb_core.experiments.profiles import LADDER
 
-#: The paper's own words for each claim (quoted from the LaTeX source, shared/paper).
+#: The paper's own words for each claim (quoted from its LaTeX source).
 PAPER_WORDS: dict[int, str] = {
     1: "Effective rank decreases by increasing k or gamma in both discrete (top) and continuous (bottom).",
     2: "Discount-driven compression is abrupt and unstable, often causing collapse in stable rank and entropy. "
@@ -138,6 +138,39 @@ def glance_html(by_profile: dict, claims_text: dict) -> str:
                     f"<td><i>{_e(PAPER_WORDS.get(k, ''))}</i></td>{cells}</tr>")
     return (_STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th><th>the paper\'s words</th>{head}</tr>'
             f'{"".join(rows)}</table>')
+
+
+_CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
+         "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
+         ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
+         "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333}"
+         ".fbscw{overflow-x:auto;max-width:100%}</style>")
+
+
+def scorecard_html(card: dict) -> str:
+    """The scorecard (fb_core.analysis.scorecard) as HTML: a row per claim (linking to its
+    section), a column per rung and committed slice, each cell the verdict badge with its
+    deciding effect and interval; under each row its computed line of why. Fits a phone's
+    width (cells wrap; the table scrolls sideways rather than cut a column off)."""
+    cols = card["columns"]
+    head = "".join(f"<th>{_e(c)}</th>" for c in cols)
+    body = []
+    for r in card["rows"]:
+        cells = []
+        for c in cols:
+            x = r["cells"].get(c)
+            if x is None or x["verdict"] == NOT_TESTABLE:
+                cells.append("<td><small>—</small></td>" if x is None else
+                             f"<td>{badge(x['verdict'])}</td>")
+                continue
+            eff = f"<br><small>{_e(x['part'])} {_e(x['effect'])}</small>" if x.get("effect") else ""
+            why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") else ""
+            cells.append(f"<td>{badge(x['verdict'])}{why}{eff}</td>")
+        body.append(f"<tr><td><a href='claims.html#claim-{r['claim']}'><b>{r['claim']}</b></a> "
+                    f"{_e(r['statement'])}</td>{''.join(cells)}</tr>"
+                    f"<tr class='why'><td colspan='{len(cols) + 1}'>Why: {_e(r['why'])}</td></tr>")
+    return (_STYLE + _CARD + f"<div class='fbscw'><table class='fbsc'><tr><th>claim</th>{head}</tr>{''.join(body)}"
+            "</table></div>")
 
 
 def slice_readings(store=None) -> dict:

@@ -420,6 +420,12 @@ def summary(curves_: list[dict], at=(-1.0, 0.0, 1.0)) -> list[dict]:
     return out
 
 
+def _floor_sd(metric: str, centre: float, row: dict) -> float:
+    """The rule's per-run error floor at the simulation's centre, on the compared scale."""
+    raw = math.exp(centre) if METRICS[metric].log else centre
+    return math.sqrt(METRICS[metric].floor_var(raw, row))
+
+
 #: The most seeds per group this project can train at a rung's budget: the long rung trains the
 #: paper's 5; 8 would cost 1.6x its slices (about 14 h on 2 cores), the most a rung here plans for.
 TRAINABLE_SEEDS = 8
@@ -427,8 +433,10 @@ TRAINABLE_SEEDS = 8
 
 def power_table(layouts: dict, most: int = 40, trainable: int = TRAINABLE_SEEDS) -> list[dict]:
     """Per claim: the fewest seeds per group for an 80 % chance of "holds" at s = +1, whether
-    the project can train that many (`trainable`), and the spread of one run in thresholds
-    (the reason a claim cannot reach it: a spread of several thresholds needs many seeds)."""
+    the project can train that many (`trainable`), the spread of one run and the rule's per-run
+    error floor, each in thresholds (the reason a claim cannot reach it: a spread or floor near
+    a threshold or above needs many seeds; for a rate the floor is the binomial error of the
+    run's evaluation episodes, which seeds do not shrink per run)."""
     out = []
     for n, lay in layouts.items():
         need = seeds_for_power(lay, most=most)
@@ -440,9 +448,13 @@ def power_table(layouts: dict, most: int = 40, trainable: int = TRAINABLE_SEEDS)
             why = f"{need} seeds per group, more than the {trainable} this project can train"
         else:
             why = ""
-        sd = dict(lay.sd)
-        ratio = ", ".join(f"{m} {sd[m] / min(p.margin for p in lay.parts if p.metric == m):.2g}" for m in sorted(sd))
+        sd, centre = dict(lay.sd), dict(lay.centre)
+        margin = {m: min(p.margin for p in lay.parts if p.metric == m) for m in sd}
+        ratio = ", ".join(f"{m} {sd[m] / margin[m]:.2g}" for m in sorted(sd))
+        row0 = lay.rows[0][0]
+        floor = ", ".join(f"{m} {_floor_sd(m, centre[m], row0) / margin[m]:.2g}" for m in sorted(sd))
         out.append({"claim": n, "layout": lay.source, "parts": len(lay.parts), "spread / threshold": ratio,
+                    "floor / threshold": floor,
                     "seeds for 80 % P(holds) at s=+1": need if need is not None else f"> {most}",
                     "reachable": bool(need is not None and need <= trainable), "why not": why})
     return out

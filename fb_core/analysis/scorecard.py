@@ -1,0 +1,146 @@
+"""The scorecard: the book's findings at a glance. One row per claim of the paper, one column
+per complete rung of the budget ladder and per committed slice of a rung still in training;
+each cell the verdict with the effect that decided it and its 95 % interval, and one computed
+line per claim saying why (the deciding comparison on the strongest column that judges it, and
+whether every budget trained agrees).
+
+Everything is read from the verdict objects of fb_core.analysis.claims and claims_discrete
+(nothing is typed here). ``deciding_part`` picks the part a cell shows: for "does not hold"
+the first part decided against, for "holds" the part whose interval lies closest to its
+threshold (the weakest link of the intersection-union test), for "inconclusive" the first
+undecided part with an interval.
+"""
+
+from __future__ import annotations
+
+import math
+
+from fb_core.analysis.decide import AGAINST, UNDECIDED
+from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET
+
+
+def _stat(p) -> bool:
+    s = p.get("statistic") if isinstance(p, dict) else None
+    return bool(s) and s.get("lower") is not None and math.isfinite(s["lower"])
+
+
+def deciding_part(v: dict) -> dict | None:
+    """The part a scorecard cell shows (module doc), or None (no statistical part)."""
+    parts = [p for p in (v.get("parts") or []) if _stat(p)]
+    if not parts:
+        return None
+    if v["verdict"] == FAILS:
+        return next((p for p in parts if p["outcome"] == AGAINST), parts[0])
+    if v["verdict"] == HOLDS:
+        def room(p):  # distance of the interval from the threshold on the claim's side, in thresholds
+            s, m = p["statistic"], p["margin"]
+            if p["test"] == "greater":
+                return (s["lower"] - m) / m
+            if p["test"] == "no_gain":
+                return (m - s["upper"]) / m
+            return min(s["lower"] + m, m - s["upper"]) / m
+        return min(parts, key=room)
+    return next((p for p in parts if p["outcome"] == UNDECIDED), parts[0])
+
+
+def effect_text(p: dict) -> str:
+    """The effect and its interval on the metric's own scale: a difference, or a ratio for the
+    metrics compared as ratios ("x1.23 [1.08, 1.41]")."""
+    s = p["statistic"]
+    if p.get("log_scale"):
+        return f"x{math.exp(s['diff']):.3g} [{math.exp(s['lower']):.3g}, {math.exp(s['upper']):.3g}]"
+    return f"{s['diff']:+.3g} [{s['lower']:+.3g}, {s['upper']:+.3g}]"
+
+
+def _updates(v: dict) -> str:
+    ups = (v.get("budget") or {}).get("updates") or []
+    return " / ".join(f"{int(u):,}" for u in ups)
+
+
+def cell(v: dict) -> dict:
+    """One scorecard cell: verdict, reason, the deciding part's label and effect text."""
+    p = deciding_part(v)
+    out = {"verdict": v["verdict"], "reason": v.get("reason"), "part": None, "effect": None, "comparison": None}
+    if p is not None:
+        out.update(part=p["part"], effect=effect_text(p), comparison=f"{p['a']} vs {p['b']}", metric=p["metric"])
+    return out
+
+
+def columns(by_profile: dict, readings: dict | None = None, ladder=None) -> list[tuple[str, list]]:
+    """[(column name, verdicts)]: the complete rungs in ladder order, then each committed slice
+    of a rung in training (its own runs, ``claims_report.slice_readings``)."""
+    from fb_core.experiments.profiles import LADDER
+
+    order = [n for n in (ladder or LADDER) if n in by_profile] + [n for n in by_profile if n not in (ladder or LADDER)]
+    out = [(n, by_profile[n]) for n in order]
+    for name, vs in (readings or {}).items():
+        out.append((name, vs))
+    return out
+
+
+def why(n: int, cols: list[tuple[str, list]]) -> str:
+    """One computed line of why for claim n: the deciding comparison on the strongest column
+    that judges the claim, and whether every column that judges it agrees ("at every budget
+    trained"), else each column's verdict."""
+    judged = []
+    for name, vs in cols:
+        v = next((x for x in vs if x["claim"] == n), None)
+        if v is not None and v["verdict"] not in (NOT_TESTABLE, NOT_YET):
+            judged.append((name, v))
+    if not judged:
+        v = next((x for _, vs in cols for x in vs if x["claim"] == n), None)
+        return (v or {}).get("evidence", "")[:200] if v else ""
+    name, v = judged[-1]  # the strongest column that judges the claim (the most updates and seeds)
+    p = deciding_part(v)
+    verdicts = {x["verdict"] for _, x in judged}
+    every = ""
+    if len(judged) > 1 and len(verdicts) == 1:
+        every = f"{v['verdict']} at every budget trained ({', '.join(nm for nm, _ in judged)})"
+    elif len(judged) > 1:
+        every = "; ".join(f"{nm}: {x['verdict']}" for nm, x in judged)
+    if p is None:  # an exact (discrete) claim: the first clause of its evidence
+        first = v.get("evidence", "").split(";")[0].strip()
+        return "; ".join(b for b in (first[:180], every) if b)
+    s = p["statistic"]
+    line = (f"{p['what']}: {p['a']} vs {p['b']} {effect_text(p)} at {_updates(v)} updates, "
+            f"n = {s['n_a']}/{s['n_b']} seeds ({name})")
+    if v["verdict"] == INCONCLUSIVE and v.get("reason"):
+        line += f", {v['reason']}"
+    return "; ".join(b for b in (line, every) if b)
+
+
+def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
+    """{columns: [names], rows: [{claim, statement, cells: {column: cell}, why}]} for claims
+    1-13 (rows in claim order)."""
+    from fb_core.analysis.claims_discrete import CLAIMS
+
+    cols = columns(by_profile, readings)
+    rows = []
+    for n in sorted(CLAIMS):
+        cells = {}
+        for name, vs in cols:
+            v = next((x for x in vs if x["claim"] == n), None)
+            if v is not None:
+                cells[name] = cell(v)
+        rows.append({"claim": n, "statement": CLAIMS[n], "cells": cells, "why": why(n, cols)})
+    return {"columns": [c for c, _ in cols], "rows": rows}
+
+
+def scorecard_text(card: dict) -> str:
+    """The scorecard as plain text (the CLI and the closing notes): one line per claim and
+    column, then its why."""
+    lines = []
+    for r in card["rows"]:
+        lines.append(f"claim {r['claim']}: {r['statement']}")
+        for c in card["columns"]:
+            x = r["cells"].get(c)
+            if x is None:
+                continue
+            bits = x["verdict"] + (f" ({x['reason']})" if x["reason"] else "")
+            if x["effect"]:
+                bits += f"; {x['part']} {x['effect']}"
+            lines.append(f"  {c}: {bits}")
+        lines.append(f"  why: {r['why']}")
+    return "\n".join(lines)
+
+
