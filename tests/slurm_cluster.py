@@ -124,7 +124,21 @@ class Cluster:
         return "\n".join(out)
 
     def stop(self) -> None:
-        """Kill slurmd, slurmctld and munged (their whole process groups), in that order."""
+        """Cancel every job left (and wait a little for their steps to end), kill slurmd,
+        slurmctld and munged (their whole process groups), then any process still running
+        with this cluster's SLURM_CONF (a job step slurmd left behind: slurmstepd detaches)."""
+        ctld = self.procs.get("slurmctld")
+        if ctld is not None and ctld.poll() is None:
+            try:
+                ids = self.run("squeue", "-h", "-o", "%A", check=False, timeout=10).stdout.split()
+                if ids:
+                    self.run("scancel", *sorted(set(ids)), check=False, timeout=10)
+                    deadline = time.monotonic() + 20
+                    while time.monotonic() < deadline and self.run("squeue", "-h", check=False,
+                                                                   timeout=10).stdout.strip():
+                        time.sleep(0.5)
+            except (subprocess.SubprocessError, OSError):
+                pass
         for name in ("slurmd", "slurmctld", "munged"):
             proc = self.procs.get(name)
             if proc is None:
@@ -139,8 +153,25 @@ class Cluster:
                     break
                 except subprocess.TimeoutExpired:
                     continue
-        # job steps that slurmd started are children of slurmstepd (its own session): any left
-        # over were killed with slurmd's group or die with their parent's pipes
+        for pid in self.leftovers():
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+    def leftovers(self) -> list[int]:
+        """Processes (other than this one) whose environment names this cluster's slurm.conf."""
+        mark = f"SLURM_CONF={self.conf}".encode()
+        out = []
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit() or int(entry.name) == os.getpid():
+                continue
+            try:
+                if mark in (entry / "environ").read_bytes().split(b"\0"):
+                    out.append(int(entry.name))
+            except OSError:
+                continue
+        return out
 
 
 def _start(cluster: Cluster, name: str, cmd: list[str]) -> None:

@@ -56,6 +56,10 @@ def cluster(tmp_path_factory):
         yield c
     finally:
         c.stop()
+    deadline = time.monotonic() + 10
+    while c.leftovers() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not c.leftovers(), "processes of the test cluster outlived it"
 
 
 class Session:

@@ -41,7 +41,8 @@ def _path_words(t) -> str:
 
 
 def register(sub) -> None:
-    s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing")
+    s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing (and, for "
+                                       "runs a Slurm sweep submitted, pending, running, failed or done with the job id)")
     s.add_argument("--profile", required=True, help=PROFILE_HELP)
     s.add_argument("--only", nargs="+", metavar="FIGURE", help="only the runs of these figures (e.g. fig:coverage)")
     s.add_argument("--slice", help="only the runs of this slice of a sliced profile (the long rung: long-1, ...; status --profile long "

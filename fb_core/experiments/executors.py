@@ -12,7 +12,10 @@ finished, wipes corrupted ones, trains the rest, and writes each completion mark
   parent (PR_SET_PDEATHSIG), so a SIGKILL of the sweep leaves no orphan holding locks.
 - ``SlurmExecutor``: submitit job arrays (``AutoExecutor``), several populations packed into
   each job up to ``runs_per_job`` runs, logs folder, time limit and partition from the
-  command line. ``cluster='local'`` or ``'debug'`` runs the same path without Slurm (tests).
+  command line; every job is recorded with its runs in the store
+  (``fb_core.experiments.slurm_jobs``), which ``status`` and the next sweep read.
+  ``cluster='local'`` or ``'debug'`` runs the same path without Slurm (tests);
+  tests/test_slurm.py runs it against a one-node Slurm cluster.
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.executors import InlineExecutor, critical_path_seconds, plan_populations
 from fb_core.experiments.figures import RunRequest, profile_runs
 from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.slurm_jobs import overlay
 from fb_core.experiments.store import RunStore
 
 
@@ -39,10 +40,10 @@ def _requests(profile, only, backend, slice_name, selection=None):
 def status(profile, store=None, only: Sequence[str] | None = None,
            backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None, selection=None) -> list[dict]:
     """One row per run of the profile (or of its slice `slice_name`, or of a `selection`,
-    fb_core.experiments.selection): run_id, status, detail, the point (env, obs, k, gamma, d,
-    seed, steps), its studies, figures and claims."""
-    from fb_core.experiments.slurm_jobs import overlay
-
+    fb_core.experiments.selection): run_id, status, detail, job_id, the point (env, obs, k,
+    gamma, d, seed, steps), its studies, figures and claims. The status is the store's (done,
+    diverged, running, missing), or, for a run a Slurm sweep submitted, pending / running /
+    failed / done by its job's state (fb_core.experiments.slurm_jobs.overlay)."""
     store = _store(store)
     rows = []
     requests = _requests(profile, only, backend, slice_name, selection)
@@ -119,16 +120,16 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
           progress: bool = True, log: Callable = print, slice_name: str | None = None,
           selection=None) -> SweepReport:
     """Train every missing run of the profile's figures (or of `only`, or of the profile's
-    slice `slice_name`, fb_core.experiments.slices). Runs that are done,
-    diverged, or running elsewhere are left alone; partial ones resume; corrupted ones are
-    retrained. `executor` defaults to InlineExecutor() (this process)."""
+    slice `slice_name`, fb_core.experiments.slices, or of a `selection`,
+    fb_core.experiments.selection). Runs that are done, diverged, running elsewhere, or
+    pending or running in a Slurm job are left alone; partial ones resume (also those of a
+    job that ended early); corrupted ones are retrained. `executor` defaults to
+    InlineExecutor() (this process)."""
     prof = get_profile(profile)
     store = _store(store)
     executor = executor or InlineExecutor()
     t0 = time.perf_counter()
     requests: list[RunRequest] = _requests(prof, only, backend, slice_name, selection)
-    from fb_core.experiments.slurm_jobs import overlay
-
     jobs = overlay(store, [r.run_id for r in requests])  # runs of Slurm jobs: pending/running ones are left alone
     queued = [r for r in requests if jobs.get(r.run_id, ("",))[0] in ("pending", "running")]
     failed = [r for r in requests if jobs.get(r.run_id, ("",))[0] == "failed"]
