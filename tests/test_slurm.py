@@ -123,6 +123,7 @@ def _checkpointed(run_dir: Path) -> bool:
     return (run_dir / "checkpoint.pt").is_file() and not (run_dir / "summary.json").is_file()
 
 
+@pytest.mark.slow
 def test_sweep_on_a_one_node_slurm_cluster(cluster, tmp_path):
     s = Session(cluster, tmp_path)
     try:
