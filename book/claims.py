@@ -27,7 +27,7 @@ from IPython.display import HTML, display
 from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
-from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_numbers_html, complete_profiles, glance_html,
+from fb_core.analysis.claims_report import (budget_html, claim_head_html, claim_numbers_html, complete_profiles,
                                             ladder_verdicts, oc_inputs, rules_html, summary_text, thresholds_html,
                                             vocabulary_html)
 from fb_core.booktools import show_figure, show_table, show_text
@@ -56,16 +56,6 @@ for sentence in summary_text(by_profile):
     show_text(sentence)
 
 # %% [markdown]
-# ## At a glance
-#
-# One row per claim; one column per rung of the budget ladder whose runs are all in the store
-# (the book imports the committed results bundles), with the seeds per group under each
-# verdict. The numbers behind each verdict are in the claim's section below.
-
-# %% tags=["full-width"]
-display(HTML(glance_html(by_profile, CLAIMS)))
-
-# %% [markdown]
 # The budget of each rung against the paper's: updates per run, seeds, and the step-size budget
 # (learning rate times updates) of F, B and the actor.
 
@@ -73,18 +63,11 @@ display(HTML(glance_html(by_profile, CLAIMS)))
 display(HTML(budget_html(profile, others)))
 
 # %% [markdown]
-# ## Slices of a rung still in training
-#
-# A longer rung is trained in slices, each committed as its own bundle; the rung gets a column
-# above once every slice is in. Until then each committed slice is judged on its own runs
-# alone (`python cli.py claims --profile long --slice NAME`): the comparisons whose two groups
-# the slice holds are decided by the same rules, at the slice's budget; this is a partial
-# reading, not the rung's verdict.
-
-# %% tags=["full-width"]
-from fb_core.analysis.claims_report import slices_html
-
-display(HTML(slices_html(readings, CLAIMS)))
+# A longer rung is trained in slices, each committed as its own bundle; the rung gets a
+# column once every slice is in. Until then each committed slice has a column of its own in the
+# scorecard, judged on its own runs alone (`python cli.py claims --profile long --slice
+# NAME`): the comparisons whose two groups the slice holds are decided by the same rules, at
+# the slice's budget; a partial reading, not the rung's verdict.
 
 # %% [markdown]
 # The unit of analysis is the seed: every interval is over the seeds of a group, and the
@@ -98,11 +81,9 @@ show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal)
           f"evaluation seed {cfg.eval_seed}; a run's success rate over them has a binomial error, which sets the "
           "floor of every standard error of a success rate (the identical-seeds case is not certainty).")
 
-# %% [markdown]
-# ## What a verdict means
-
 # %%
-display(HTML(vocabulary_html()))
+display(HTML("<details><summary><b>What a verdict means</b> (click to open)</summary>" + vocabulary_html()
+             + "</details>"))
 
 # %% [markdown]
 # ## Claim by claim
@@ -115,7 +96,7 @@ display(HTML(vocabulary_html()))
 # gain" part when it lies left of it, an equivalence when it lies between -1 and 1. Under each
 # plot: the group means with their seeds, the effect, its interval and, for an undecided part,
 # how many seeds per group would give an 80 % chance of a decision at the effect and spread
-# observed.
+# observed (folded under each plot).
 
 # %%
 for n in sorted(CLAIMS):
@@ -125,7 +106,8 @@ for n in sorted(CLAIMS):
         show_figure(forest(rows, f"claim {n}"), rows, "Each part's effect divided by the part's threshold, per rung "
                     "of the ladder; colour: the part's outcome.", name=f"claims_forest_{n}", profile=profile,
                     interval="lines: the 95 % interval over seeds of each part's effect")
-    display(HTML(claim_numbers_html(n, by_profile)))
+    display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, by_profile)
+                 + "</details>"))
 
 # %% [markdown]
 # ## How the rules behave
@@ -152,7 +134,8 @@ show_figure(operating_characteristics(curves), curves, "P(holds) (solid) and P(d
             f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
             name="claims_oc", profile=profile, interval=None)
 show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1: on each rung's layout at its own seeds, and "
-           "on the strongest layout at 5 and 8 seeds per group")
+           "on the strongest layout at 5 and 8 seeds per group",
+           folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1, rung by rung (click to open)")
 
 # %% [markdown]
 # How many seeds per group would give a claim an 80 % chance of "holds" at s = +1, on its
@@ -167,7 +150,8 @@ show_table(power_table(strong), caption="seeds per group for an 80 % chance of '
 # The smallest effect of interest of each metric, used on both sides of every comparison:
 
 # %%
-display(HTML(thresholds_html()))
+display(HTML("<details><summary>The thresholds, metric by metric (click to open)</summary>" + thresholds_html()
+             + "</details>"))
 
 # %% [markdown]
 # The comparisons are unpaired (Welch's t), although runs of one seed share their random

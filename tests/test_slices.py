@@ -197,18 +197,20 @@ def test_claims_slice_bad_input_exits_2(argv, tmp_path, capsys):
 
 
 def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_path):
-    from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.analysis.claims_report import slice_readings, slices_html
+    from fb_core.analysis.claims_report import scorecard_html, slice_readings
+    from fb_core.analysis.scorecard import scorecard
     from fb_core.experiments.profiles import LONG_STEPS
     from fb_core.results.bundle import import_bundle
 
     empty = RunStore(tmp_path / "empty")
-    assert slice_readings(empty) == {} and "No slice" in slices_html({}, CLAIMS)
+    assert slice_readings(empty) == {} and scorecard({}, {})["columns"] == []
     committed = [n for n in S.slice_names(LONG) if S.bundle_path(n).is_file()]
     store = RunStore(tmp_path / "runs")
     for n in committed:
         import_bundle(S.bundle_path(n), store)
     readings = slice_readings(store)
     assert list(readings) == committed
-    page = slices_html(readings, CLAIMS)
-    assert all(n in page for n in committed) and f"{LONG_STEPS:,} updates per run" in page
+    card = scorecard({}, readings)
+    assert card["columns"] == committed  # each committed slice is a column of the scorecard
+    page = scorecard_html(card)
+    assert all(f"<th>{n}" in page for n in committed) and f"{LONG_STEPS:,} updates" in page

@@ -1,6 +1,5 @@
-"""The claims page as HTML and figure data: a plain summary and an at-a-glance table (claim,
-the paper's words, a verdict per rung of the budget ladder with its budget beside it), one
-section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
+"""The claims page as HTML and figure data: the scorecard (fb_core.analysis.scorecard), a
+plain summary, one section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
 need), the rules' operating characteristic, the budget of each rung against the paper's, the
 verdict vocabulary and the rules with their version and hash.
 
@@ -121,25 +120,6 @@ def _singular(words: str) -> str:
             "are not yet reproduced": "is not yet reproduced"}[words]
 
 
-def glance_html(by_profile: dict, claims_text: dict) -> str:
-    """The at-a-glance table: one row per claim (linking to its section), the paper's words
-    and one column per rung (ladder order), each cell the verdict with its budget."""
-    names = rung_names(by_profile)
-    if not names:
-        return "<p>No profile's runs are complete in this store.</p>"
-    head = "".join(f"<th>{_e(n)}<br><small>{int((main_updates(by_profile[n]) or [0])[0]):,} updates per run</small></th>"
-                   for n in names)
-    rows = []
-    for i, v0 in enumerate(by_profile[names[0]]):
-        k = v0["claim"]
-        cells = "".join(f"<td>{badge(by_profile[n][i]['verdict'], by_profile[n][i].get('reason'), _short_budget(by_profile[n][i]))}</td>"
-                        for n in names)
-        rows.append(f"<tr><td><a href='#claim-{k}'>{k}</a></td><td>{_e(claims_text.get(k, ''))}</td>"
-                    f"<td><i>{_e(PAPER_WORDS.get(k, ''))}</i></td>{cells}</tr>")
-    return (_STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th><th>the paper\'s words</th>{head}</tr>'
-            f'{"".join(rows)}</table>')
-
-
 _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
          "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
          ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
@@ -153,7 +133,9 @@ def scorecard_html(card: dict) -> str:
     deciding effect and interval; under each row its computed line of why. Fits a phone's
     width (cells wrap; the table scrolls sideways rather than cut a column off)."""
     cols = card["columns"]
-    head = "".join(f"<th>{_e(c)}</th>" for c in cols)
+    ups = card.get("updates", {})
+    head = "".join(f"<th>{_e(c)}" + (f"<br><small>{int(ups[c]):,} updates</small>" if ups.get(c) else "") + "</th>"
+                   for c in cols)
     body = []
     for r in card["rows"]:
         cells = []
@@ -193,35 +175,6 @@ def slice_readings(store=None) -> dict:
             if all(store.is_complete(r.run_id) for r in slice_runs(prof, name)):
                 out[name] = slice_claims(store, prof, name)
     return out
-
-
-def slices_html(readings: dict, claims_text: dict) -> str:
-    """The committed slices of a rung still in training, one column each: every claim the
-    slice can judge on its own runs (the others omitted), the verdict with its budget."""
-    if not readings:
-        return "<p>No slice of a rung still in training has all its runs in this store.</p>"
-    names = list(readings)
-    judged = sorted({v["claim"] for vs in readings.values() for v in vs if v["verdict"] != NOT_TESTABLE})
-    head = "".join(f"<th>{_e(n)}<br><small>{int((main_updates(readings[n]) or [0])[0]):,} updates per run</small></th>"
-                   for n in names)
-    rows = []
-    for k in judged:
-        cells = []
-        for n in names:
-            v = next(x for x in readings[n] if x["claim"] == k)
-            cells.append("<td>—</td>" if v["verdict"] == NOT_TESTABLE
-                         else f"<td>{badge(v['verdict'], v.get('reason'), _short_budget(v))}</td>")
-        rows.append(f"<tr><td><a href='#claim-{k}'>{k}</a></td><td>{_e(claims_text.get(k, ''))}</td>{''.join(cells)}</tr>")
-    return (_STYLE + f'<table class="fbc"><tr><th>#</th><th>claim</th>{head}</tr>{"".join(rows)}</table>'
-            "<p>— : the slice holds no runs of that comparison. Claims no slice can judge are left out.</p>")
-
-
-def _short_budget(v: dict) -> str:
-    b = v.get("budget") or {}
-    if not b.get("updates"):
-        return "exact (no seeds)" if v["claim"] <= 3 else ""
-    seeds = sorted(set(b.get("seeds", {}).values()))
-    return f"{'/'.join(map(str, seeds))} seeds per group"
 
 
 def parts_html(v: dict) -> str:

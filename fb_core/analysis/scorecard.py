@@ -110,11 +110,17 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
 
 
 def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
-    """{columns: [names], rows: [{claim, statement, cells: {column: cell}, why}]} for claims
-    1-13 (rows in claim order)."""
+    """{columns: [names], updates: {column: updates per run}, rows: [{claim, statement, cells:
+    {column: cell}, why}]} for claims 1-13 (rows in claim order)."""
     from fb_core.analysis.claims_discrete import CLAIMS
 
+    from collections import Counter
+
     cols = columns(by_profile, readings)
+    updates = {}
+    for name, vs in cols:  # a column's main budget: the updates per run most of its verdicts use
+        c = Counter(u for v in vs for u in (v.get("budget") or {}).get("updates", []))
+        updates[name] = c.most_common(1)[0][0] if c else None
     rows = []
     for n in sorted(CLAIMS):
         cells = {}
@@ -123,7 +129,7 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
             if v is not None:
                 cells[name] = cell(v)
         rows.append({"claim": n, "statement": CLAIMS[n], "cells": cells, "why": why(n, cols)})
-    return {"columns": [c for c, _ in cols], "rows": rows}
+    return {"columns": [c for c, _ in cols], "updates": updates, "rows": rows}
 
 
 def scorecard_text(card: dict) -> str:

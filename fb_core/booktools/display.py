@@ -262,12 +262,14 @@ def _interval_caption(ns) -> str:
     return "mean over the seeds; interval: " + describe_rule(ns)
 
 
-def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3):
+def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3,
+               folded: str | None = None):
     """Display rows as a rendered HTML table (pandas Styler, no index). Seed-interval rows
     (``fb_core.analysis.intervals.summarise``: n, mean, ci_low, ci_high, rule) show their
     grouping columns (`columns`, default: the others), the seeds, the mean and the interval,
     with a caption saying how the intervals were made; other rows show `columns` (default:
-    every scalar column)."""
+    every scalar column). `folded`: the table is folded under this summary line (a long
+    table the reader opens on demand)."""
     import pandas as pd
     from IPython.display import display
 
@@ -286,6 +288,11 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     if caption:
         styler = styler.set_caption(caption)
     note_table()
+    if folded:
+        from IPython.display import HTML
+
+        display(HTML(f"<details><summary>{_html_escape(folded)}</summary>{styler.to_html()}</details>"))
+        return
     display(styler)
 
 
