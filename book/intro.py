@@ -13,6 +13,28 @@
 # %% [markdown]
 # # Introduction
 #
+# *Spectral Alignment in Forward–Backward Representations via Temporal Abstraction* argues
+# that repeating each action k times makes Forward-Backward representations learnable, more
+# than a larger embedding or discount. The scorecard is what this book's runs say, claim by
+# claim, on every rung of the budget ladder and every committed slice: each cell the verdict
+# with its deciding effect and 95 % interval over seeds (the rules: [claims page](claims)).
+
+# %% tags=["parameters"]
+profile = "reduced"
+
+# %% tags=["full-width"]
+from fb_core.analysis.claims import all_claims
+from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, scorecard_html, slice_readings
+from fb_core.analysis.scorecard import scorecard
+from IPython.display import HTML, display
+
+_others = [n for n in complete_profiles(None) if n != profile]
+display(HTML(scorecard_html(scorecard({profile: all_claims(None, profile), **ladder_verdicts(None, _others)},
+                                      slice_readings(None)))))
+
+# %% [markdown]
+# ## The paper and this book
+#
 # This book is the reference reproduction of the paper *Spectral Alignment in
 # Forward–Backward Representations via Temporal Abstraction* (its LaTeX source is in the
 # project's shared folder). Forward-Backward (FB) representations learn a low-rank
@@ -57,9 +79,6 @@
 # base steps. The [theory page](theory) follows the paper's theory section instead: a base
 # discount $\gamma$ and the discount $\gamma^k$ for the $k$-repeat MDP. Every figure says
 # which one it uses.
-
-# %% tags=["parameters"]
-profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
