@@ -26,6 +26,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import coverage_data, figure_table
+from fb_core.analysis.panels import coverage_panels, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
@@ -36,13 +37,14 @@ LABEL = "fig:coverage"
 built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
 rung = lead_rung(LABEL, profile)  # the longest rung with every run of this figure in the store
 show_rung(LABEL, rung, profile)
-rows, positions, cells = coverage_data(None, rung)
+rows, positions, _ = coverage_data(None, rung)
+panels = coverage_panels(rows)  # one per maze: the runs of each figure, and the groups of the table
 show_header(LABEL, rung)
-for env in sorted(cells):
-    env_rows = [r for r in rows if r["env"] == env]
-    fig = coverage(env_rows, positions, env)
+for p in panels:
+    env = p.fixed["env"]
+    fig = coverage(list(p.rows), positions, env)
     fig.suptitle(env)
-    show_figure(fig, env_rows, coverage, name=f"continuous_coverage_{env}", profile=rung, interval=None)
+    show_figure(fig, list(p.rows), coverage, name=f"continuous_coverage_{env}", profile=rung, interval=None)
 
 # %% [markdown]
 # ## Paper / Here
@@ -58,21 +60,22 @@ show_departures(rung, LABEL, rows)
 
 # %% [markdown]
 # ## The numbers
+# Per maze (the panel) and $k$, from the same runs as the figures above.
 
 # %%
-show_summary(rows, ["env", "k"], ("coverage",))
+show_summary(panel_table(panels), panel_columns(panels), ("coverage",))
 
 # %% [markdown]
 # ## The rung this book regenerated
 
 # %%
 if rung != profile:
-    built, positions, cells = coverage_data(None, profile)
-    for env in sorted(cells):
-        env_rows = [r for r in built if r["env"] == env]
-        fig = coverage(env_rows, positions, env)
+    built, positions, _ = coverage_data(None, profile)
+    for p in coverage_panels(built):
+        env = p.fixed["env"]
+        fig = coverage(list(p.rows), positions, env)
         fig.suptitle(env)
-        show_figure(fig, env_rows, coverage, name=f"continuous_coverage_{env}_{profile}", profile=profile,
+        show_figure(fig, list(p.rows), coverage, name=f"continuous_coverage_{env}_{profile}", profile=profile,
                     interval=None)
     show_paper_here(figure_verdicts(LABEL, profile))
 else:

@@ -25,6 +25,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
+from fb_core.analysis.panels import extra_panels, figure_rows, panel, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
@@ -36,15 +37,17 @@ LABEL = "fig:ablations_extra"
 built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
 rung = lead_rung(LABEL, profile)  # the longest rung with every run of this figure in the store
 show_rung(LABEL, rung, profile)
-prof = get_profile(rung)
+fd = get_profile(rung).figure_defaults
 rows = figure_table(LABEL, rung)
-n_img = sum(r["obs"] == "pixels" for r in rows)
+panels = extra_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
+inputs = panel(panels, "(a)")  # None without image runs at the default slice
+n_img = len(inputs.where(obs="pixels")) if inputs else 0
 show_header(LABEL, rung)
-show_text(f"Image runs in this profile: {n_img}" + ("" if n_img else "; panel (a), input type, needs them and is "
-                                                      "left out (the full profile trains them)") + ".")
-show_figure(ablations_extra(rows, prof.figure_defaults), rows,
-            ablations_extra if n_img else "(b) Every trained (gamma, k) pair at the default d placed at its effective "
-            "horizon 1 / (1 - gamma^(1/k)), marker area proportional to its mean return.",
+show_text(f"Image runs at the default gamma and d in this profile: {n_img}" + (
+    "" if n_img else "; panel (a), input type, needs them and is left out (the full profile trains them)") + ".")
+HORIZON = ("(b) Every trained (gamma, k) pair at the default d placed at its effective horizon 1 / (1 - gamma^(1/k)), "
+           "marker area proportional to its mean return.")
+show_figure(ablations_extra(rows, fd), figure_rows(panels), ablations_extra if n_img else HORIZON,
             name="continuous_extra", profile=rung,
             interval="seeds" if n_img else "each marker is the mean over the seeds, without an interval")
 
@@ -62,23 +65,24 @@ show_departures(rung, LABEL, rows)
 
 # %% [markdown]
 # ## The numbers
-# State inputs at the default $d$; the horizon is $1 / (1 - \gamma^{1/k})$ base steps.
+# Every group of the figure, from the same runs: panel (a) per input type and $k$ (where the
+# profile trains image runs), panel (b) per $(\gamma, k)$ pair with its horizon
+# $1 / (1 - \gamma^{1/k})$ in base steps.
 
 # %%
-state = [dict(r, horizon=round(r["effective_horizon"])) for r in rows
-         if r["obs"] == "state" and r["d"] == prof.figure_defaults["d"]]
-show_summary(state, ["gamma", "k", "horizon"], ("episodic_return", "success_rate"),
-             caption=f"state inputs at d {prof.figure_defaults['d']}")
+table = [dict(r, horizon=round(r["effective_horizon"])) for r in panel_table(panels)]
+show_summary(table, panel_columns(panels, extra=("horizon",)), ("episodic_return", "success_rate"),
+             caption=f"{fd['env']}, d {fd['d']}")
 
 # %% [markdown]
 # ## The rung this book regenerated
 
 # %%
 if rung != profile:
-    img = sum(r["obs"] == "pixels" for r in built)
-    show_figure(ablations_extra(built, get_profile(profile).figure_defaults), built,
-                ablations_extra if img else "(b) Every trained (gamma, k) pair at the default d placed at its "
-                "effective horizon 1 / (1 - gamma^(1/k)), marker area proportional to its mean return.",
+    built_fd = get_profile(profile).figure_defaults
+    built_panels = extra_panels(built, built_fd)
+    img = panel(built_panels, "(a)") is not None
+    show_figure(ablations_extra(built, built_fd), figure_rows(built_panels), ablations_extra if img else HORIZON,
                 name=f"continuous_extra_{profile}", profile=profile,
                 interval="seeds" if img else "each marker is the mean over the seeds, without an interval")
     show_paper_here(figure_verdicts(LABEL, profile))

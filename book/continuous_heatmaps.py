@@ -24,6 +24,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
+from fb_core.analysis.panels import figure_rows, heatmap_panels, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
@@ -35,10 +36,11 @@ LABEL = "fig:k_z_gamma_heatmap"
 built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
 rung = lead_rung(LABEL, profile)  # the longest rung with every run of this figure in the store
 show_rung(LABEL, rung, profile)
-prof = get_profile(rung)
+fd = get_profile(rung).figure_defaults
 rows = figure_table(LABEL, rung)
+panels = heatmap_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
 show_header(LABEL, rung)
-show_figure(heatmaps(rows, prof.figure_defaults), rows, heatmaps, name="continuous_heatmaps", profile=rung,
+show_figure(heatmaps(rows, fd), figure_rows(panels), heatmaps, name="continuous_heatmaps", profile=rung,
             interval="each cell is the mean over the seeds (intervals in the table below)")
 
 # %% [markdown]
@@ -55,17 +57,20 @@ show_departures(rung, LABEL, rows)
 
 # %% [markdown]
 # ## The numbers
+# Every cell of the two panels, from the same runs as the figure: its seeds, the mean and the
+# seed interval.
 
 # %%
-state = [r for r in rows if r["obs"] == "state"]
-show_summary(state, ["gamma", "d", "k"], ("episodic_return",))
+show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
+             caption=f"{fd['env']}, {fd['obs']} inputs")
 
 # %% [markdown]
 # ## The rung this book regenerated
 
 # %%
 if rung != profile:
-    show_figure(heatmaps(built, get_profile(profile).figure_defaults), built, heatmaps,
+    built_fd = get_profile(profile).figure_defaults
+    show_figure(heatmaps(built, built_fd), figure_rows(heatmap_panels(built, built_fd)), heatmaps,
                 name=f"continuous_heatmaps_{profile}", profile=profile,
                 interval="each cell is the mean over the seeds")
     show_paper_here(figure_verdicts(LABEL, profile))

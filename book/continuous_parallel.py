@@ -23,6 +23,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
+from fb_core.analysis.panels import default_rows
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
@@ -37,8 +38,8 @@ show_rung(LABEL, rung, profile)
 prof = get_profile(rung)
 rows = figure_table(LABEL, rung)
 show_header(LABEL, rung)
-show_figure(parallel_plot(rows, prof.figure_defaults), rows, parallel_plot, name="continuous_parallel",
-            profile=rung, interval=None)
+show_figure(parallel_plot(rows, prof.figure_defaults), default_rows(rows, prof.figure_defaults), parallel_plot,
+            name="continuous_parallel", profile=rung, interval=None)
 
 # %% [markdown]
 # ## Paper / Here
@@ -57,7 +58,8 @@ show_departures(rung, LABEL, rows)
 
 # %%
 if rung != profile:
-    show_figure(parallel_plot(built, get_profile(profile).figure_defaults), built, parallel_plot,
+    built_fd = get_profile(profile).figure_defaults
+    show_figure(parallel_plot(built, built_fd), default_rows(built, built_fd), parallel_plot,
                 name=f"continuous_parallel_{profile}", profile=profile, interval=None)
     show_paper_here(figure_verdicts(LABEL, profile))
 else:

@@ -27,12 +27,12 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import figure_table, select
-from fb_core.analysis.intervals import summarise
+from fb_core.analysis import figure_table
+from fb_core.analysis.panels import figure_rows, panel, panel_columns, panel_table, return_panels
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
-                               show_summary, show_table, show_text)
+                               show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import return_ablations
 
@@ -42,8 +42,10 @@ rung = lead_rung(LABEL, profile)  # the longest rung with every run of this figu
 show_rung(LABEL, rung, profile)
 fd = get_profile(rung).figure_defaults
 rows = figure_table(LABEL, rung)
+panels = return_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
 show_header(LABEL, rung)
-show_figure(return_ablations(rows, fd), rows, return_ablations, name="continuous_returns", profile=rung)
+show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns",
+            profile=rung)
 
 # %% [markdown]
 # ## Paper / Here
@@ -63,23 +65,24 @@ show_departures(rung, LABEL, rows)
 # free cells the training data visited (coverage).
 
 # %%
-state = [r for r in rows if r["obs"] == "state" and r["env"] == fd["env"]]
-default = select(state, gamma=float(fd["gamma"]), d=fd["d"])
-show_summary(default, ["k"], ("episodic_return", "random_episodic_return", "success_rate", "random_success_rate", "coverage"),
-             caption=f"gamma {fd['gamma']}, d {fd['d']}")
+show_summary(panel(panels, "(a)").rows, ["k"], ("episodic_return", "random_episodic_return", "success_rate",
+                                                "random_success_rate", "coverage"),
+             caption=f"{fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']}")
 
 # %% [markdown]
-# Every point of the figure (return):
+# Every bar of the three panels (return), from the same runs as the figure:
 
 # %%
-show_table(summarise(state, ["gamma", "d", "k"], "episodic_return"), ["gamma", "d", "k"])
+show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
+             caption=f"{fd['env']}, {fd['obs']} inputs")
 
 # %% [markdown]
 # ## The rung this book regenerated
 
 # %%
 if rung != profile:
-    show_figure(return_ablations(built, get_profile(profile).figure_defaults), built, return_ablations,
+    built_fd = get_profile(profile).figure_defaults
+    show_figure(return_ablations(built, built_fd), figure_rows(return_panels(built, built_fd)), return_ablations,
                 name=f"continuous_returns_{profile}", profile=profile)
     show_paper_here(figure_verdicts(LABEL, profile))
 else:

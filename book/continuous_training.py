@@ -26,6 +26,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import curves_table, figure_table
+from fb_core.analysis.panels import figure_rows, ladder_panels, training_panels
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
@@ -44,10 +45,11 @@ show_header(LABEL, rung)
 RETURN = ("Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
           "d with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
           "the same k.")
-show_figure(training_curves(curves, prof.figure_defaults), curves, RETURN, name="continuous_training", profile=rung)
+drawn = figure_rows(training_panels(curves, prof.figure_defaults))  # the curves' rows: every point column fixed
+show_figure(training_curves(curves, prof.figure_defaults), drawn, RETURN, name="continuous_training", profile=rung)
 
 # %%
-show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), curves,
+show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), drawn,
             "Success rate during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default d "
             "with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
             "the same k.", name="continuous_training_success", profile=rung)
@@ -81,7 +83,7 @@ from fb_core.plots.continuous import ladder_curves
 
 present = [p for p in LADDER if complete_for(p, [LABEL])]  # every rung with all of this figure's runs
 ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
-show_figure(ladder_curves(ladder, prof.figure_defaults), ladder,
+show_figure(ladder_curves(ladder, prof.figure_defaults), figure_rows(ladder_panels(ladder, prof.figure_defaults)),
             "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
             "complete (line style: reduced solid, extended dashed, full dotted).", name="continuous_training_ladder",
             profile=profile)
@@ -92,7 +94,8 @@ show_figure(ladder_curves(ladder, prof.figure_defaults), ladder,
 # %%
 if rung != profile:
     built_curves = curves_table(None, profile, [LABEL])
-    show_figure(training_curves(built_curves, get_profile(profile).figure_defaults), built_curves, RETURN,
+    built_fd = get_profile(profile).figure_defaults
+    show_figure(training_curves(built_curves, built_fd), figure_rows(training_panels(built_curves, built_fd)), RETURN,
                 name=f"continuous_training_{profile}", profile=profile)
     show_paper_here(figure_verdicts(LABEL, profile))
 else:

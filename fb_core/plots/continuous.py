@@ -8,7 +8,9 @@ the book writes beside the figure's data; return figures draw each k's random-ac
 tick where the table has it (``random_<metric>``). Cells or bars with no runs in the profile
 are left empty: a reduced profile draws only the points it trained.
 
-``defaults`` is the profile's ``figure_defaults`` (k, gamma, d of the default slice)."""
+``defaults`` is the profile's ``figure_defaults`` (env, obs, k, gamma, d of the default slice).
+Which runs each panel draws is chosen by ``fb_core.analysis.panels`` (one function per figure,
+every point column fixed, the maze included), which the tables under the figures use too."""
 
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fb_core.analysis import panels as P
 from fb_core.analysis.intervals import error_bar, summarise
 from fb_core.analysis.stats import select
 from fb_core.analysis.tables import effective_horizon
@@ -35,10 +38,6 @@ METRIC_LABELS = {
 
 def _label(metric):
     return METRIC_LABELS.get(metric, metric)
-
-
-def _state(rows, defaults):
-    return [r for r in rows if r["env"] == defaults["env"] and r["obs"] == "state"]
 
 
 def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=0.8):
@@ -95,24 +94,23 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
     """fig:abtations_k_vs_z_vs_gamma: (a) return vs k on the default slice; (b) vs k and d at
     the default gamma; (c) vs k and gamma at the default d. Dashed grey: random actions held
     for k steps (same episodes)."""
-    rows = _state(rows, defaults)
+    a, b, c = P.return_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    base = _baseline_key(rows, metric)
+    base = _baseline_key(P.figure_rows([a, b, c]), metric)
     fig, axes = style.panels(3, first_wide=True, height=3.0)
-    ks = sorted({r["k"] for r in rows})
+    ks = sorted({r["k"] for p in (a, b, c) for r in p.rows})
     # (a)
-    groups = [(str(k), [_agg_at(rows, metric, axes[0], "(a)", k=k, gamma=g0, d=d0)]) for k in ks]
-    bl = [[_agg_at(rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
+    groups = [(str(k), [_agg_at(a.rows, metric, axes[0], a.name, k=k, gamma=g0, d=d0)]) for k in ks]
+    bl = [[_agg_at(a.rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
     _bars(axes[0], groups, metric, baseline=bl)
     axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0}); dashed: random actions held k steps", xlabel="k")
     # (b) and (c)
-    for ax, axis, fixed, title in ((axes[1], "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
-                                   (axes[2], "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
-        sel = select(rows, **fixed)
-        vals = sorted({r[axis] for r in sel})
+    for ax, p, axis, fixed, title in ((axes[1], b, "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
+                                      (axes[2], c, "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
+        vals = p.values(axis)
         colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
-        groups = [(str(k), [_agg_at(sel, metric, ax, title[:3], k=k, **fixed, **{axis: v}) for v in vals]) for k in ks]
-        bl = [[_agg_at(sel, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
+        groups = [(str(k), [_agg_at(p.rows, metric, ax, p.name, k=k, **fixed, **{axis: v}) for v in vals]) for k in ks]
+        bl = [[_agg_at(p.rows, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
         _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
         ax.set(title=title, xlabel="k")
         ax.legend(fontsize=8.5)
@@ -123,16 +121,13 @@ def bellman_ablations(rows, defaults, metric: str = "bellman_error"):
     """fig:bellman_ablations (metric='bellman_error') and fig:normalized_bellman_ablations
     (metric='normalized_bellman_error'): (a) vs d at k = 1; (b) vs gamma at k = 1; (c) vs k on
     the default slice."""
-    rows = _state(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(3, height=2.9, last_wide=True)
-    panels = ((axes[0], "d", dict(k=1, gamma=g0), f"(a) vs d (k=1, gamma {g0:g})"),
-              (axes[1], "gamma", dict(k=1, d=d0), f"(b) vs gamma (k=1, d {d0})"),
-              (axes[2], "k", dict(gamma=g0, d=d0), f"(c) vs k (gamma {g0:g}, d {d0})"))
-    for ax, axis, fixed, title in panels:
-        sel = select(rows, **fixed)
-        vals = sorted({r[axis] for r in sel})
-        groups = [(f"{v:g}", [_agg_at(sel, metric, ax, title[:3], **fixed, **{axis: v})]) for v in vals]
+    titles = (f"(a) vs d (k=1, gamma {g0:g})", f"(b) vs gamma (k=1, d {d0})", f"(c) vs k (gamma {g0:g}, d {d0})")
+    for ax, p, title in zip(axes, P.bellman_panels(rows, defaults), titles):
+        (axis,) = p.by
+        fixed = {c: v for c, v in p.fixed.items() if c not in ("env", "obs")}
+        groups = [(f"{v:g}", [_agg_at(p.rows, metric, ax, p.name, **fixed, **{axis: v})]) for v in p.values(axis)]
         _bars(ax, groups, metric)
         ax.set(title=title, xlabel=axis)
     return fig
@@ -142,16 +137,14 @@ def spectral_continuous(rows, defaults):
     """Continuous row of fig:spectral_analysis: stable rank and normalised spectral entropy of
     F B^T (a, b) against k on the default slice, (c, d) against gamma at k = 1; and, where
     the summaries carry them (``singular_values``), the normalised spectra for several k."""
-    rows = _state(rows, defaults)
+    vs_k, vs_gamma = P.spectral_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    has_sv = any("singular_values" in r for r in rows)
+    has_sv = any("singular_values" in r for r in P.figure_rows([vs_k, vs_gamma]))
     fig, axes = style.panels(5 if has_sv else 4, first_wide=has_sv, height=2.9)
     if has_sv:
         ax = axes.pop(0)
-        sel = select(rows, gamma=g0, d=d0)
-        ks = sorted({r["k"] for r in sel})
-        for c, k in zip(style.sequential(len(ks)), ks):
-            svs = [np.asarray(r["singular_values"], float) for r in select(sel, k=k) if "singular_values" in r]
+        for c, k in zip(style.sequential(len(vs_k.values("k"))), vs_k.values("k")):
+            svs = [np.asarray(r["singular_values"], float) for r in vs_k.where(k=k) if "singular_values" in r]
             if svs:
                 sv = np.mean([s / s[0] for s in svs], axis=0)
                 ax.semilogy(np.arange(1, sv.size + 1), sv, color=c, label=f"k={k}")
@@ -159,11 +152,12 @@ def spectral_continuous(rows, defaults):
         ax.set_ylim(bottom=1e-12)  # below: float64 round-off of an SVD of a rank-<=d matrix
         ax.legend(ncol=2)
     letters = "bcde" if has_sv else "abcd"
-    for i, (ax, axis, fixed, metric) in enumerate(((axes[0], "k", dict(gamma=g0, d=d0), "stable_rank"),
-                                                   (axes[1], "k", dict(gamma=g0, d=d0), "spectral_entropy"),
-                                                   (axes[2], "gamma", dict(k=1, d=d0), "stable_rank"),
-                                                   (axes[3], "gamma", dict(k=1, d=d0), "spectral_entropy"))):
-        agg = summarise(select(rows, **fixed), [axis], metric)
+    for i, (ax, p, fixed, metric) in enumerate(((axes[0], vs_k, dict(gamma=g0, d=d0), "stable_rank"),
+                                                (axes[1], vs_k, dict(gamma=g0, d=d0), "spectral_entropy"),
+                                                (axes[2], vs_gamma, dict(k=1, d=d0), "stable_rank"),
+                                                (axes[3], vs_gamma, dict(k=1, d=d0), "spectral_entropy"))):
+        (axis,) = p.by
+        agg = [a for a in summarise(p.rows, [axis], metric) if a["n"]]
         x = [a[axis] for a in agg]
         y = [a["mean"] for a in agg]
         e = np.array([error_bar(a) for a in agg]).T.reshape(2, -1)
@@ -181,23 +175,21 @@ def spectral_continuous(rows, defaults):
 def heatmaps(rows, defaults, metric: str = "episodic_return"):
     """fig:k_z_gamma_heatmap: mean return over (a) k x d at the default gamma, (b) k x gamma at
     the default d. Blank cells: not trained in this profile."""
-    rows = _state(rows, defaults)
+    panels = P.heatmap_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(2, height=3.6)
-    ks = sorted({r["k"] for r in rows})
-    all_vals = [r[metric] for r in rows if isinstance(r.get(metric), (int, float))]
+    drawn = P.figure_rows(panels)
+    ks = sorted({r["k"] for r in drawn})
+    all_vals = [a["mean"] for a in P.panel_groups(panels, metric)]
     vmin, vmax = (min(all_vals), max(all_vals)) if all_vals else (0, 1)
-    for ax, axis, fixed, title in ((axes[0], "d", {"gamma": g0}, f"(a) k x d (gamma {g0:g})"),
-                                   (axes[1], "gamma", {"d": d0}, f"(b) k x gamma (d {d0})")):
-        sel = select(rows, **fixed)
-        vals = sorted({r[axis] for r in sel})
+    for ax, p, title in zip(axes, panels, (f"(a) k x d (gamma {g0:g})", f"(b) k x gamma (d {d0})")):
+        axis = p.by[0]  # the rows of the grid; its columns are k
+        vals = p.values(axis)
         grid = np.full((len(vals), len(ks)), np.nan)
-        for i, v in enumerate(vals):
-            for j, k in enumerate(ks):
-                a = _agg_at(sel, metric, k=k, **{axis: v})
-                if a is not None and a["n"]:
-                    grid[i, j] = a["mean"]
-                    ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=9, color="w")
+        for a in P.panel_groups([p], metric):
+            i, j = vals.index(a[axis]), ks.index(a["k"])
+            grid[i, j] = a["mean"]
+            ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=9, color="w")
         im = ax.imshow(grid, origin="lower", cmap="magma", vmin=vmin, vmax=vmax, aspect="auto")
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
@@ -212,21 +204,19 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return. Without
     image runs panel (a) is left out (it would repeat the return figure's state bars)."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    env_rows = [r for r in rows if r["env"] == defaults["env"]]
-    img = select([r for r in env_rows if r["obs"] == "pixels"], gamma=g0)
-    fig, axes = style.panels(2 if img else 1, ncols=2 if img else 1, height=3.6)
-    if img:
+    panels = P.extra_panels(rows, defaults)
+    inputs, horizon = P.panel(panels, "(a)"), P.panel(panels, "(b)")
+    fig, axes = style.panels(2 if inputs else 1, ncols=2 if inputs else 1, height=3.6)
+    if inputs:
         ax = axes.pop(0)
-        ks = sorted({r["k"] for r in img})
-        st = select([r for r in env_rows if r["obs"] == "state"], gamma=g0, d=d0)
-        groups = [(str(k), [_agg_at(st, metric, ax, "(a)", k=k, obs="state"),
-                            _agg_at(img, metric, ax, "(a)", k=k, obs="pixels")]) for k in ks]
+        ks = sorted({r["k"] for r in inputs.where(obs="pixels")})
+        groups = [(str(k), [_agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="state"),
+                            _agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="pixels")]) for k in ks]
         _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
         ax.set(title="(a) input type", xlabel="k")
         ax.legend()
     ax = axes[0]
-    sel = select([r for r in env_rows if r["obs"] == "state"], d=d0)
-    agg = summarise(sel, ["gamma", "k"], metric)
+    agg = P.panel_groups([horizon], metric)
     if agg:
         means = np.array([a["mean"] for a in agg])
         lo, hi = float(np.nanmin(means)), float(np.nanmax(means))
@@ -247,7 +237,7 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
 def parallel_plot(rows, defaults, metric: str = "episodic_return"):
     """fig:supplement-parallel_plot: one line per run through k, gamma, d (ranks of the values
     trained) to the final return, coloured by the return."""
-    rows = [r for r in _state(rows, defaults) if isinstance(r.get(metric), (int, float))]
+    rows = [r for r in P.default_rows(rows, defaults) if isinstance(r.get(metric), (int, float))]
     fig, (ax,) = style.panels(1, ncols=1, height=3.8)
     axes_names = ["k", "gamma", "d", metric]
     if rows:
@@ -287,13 +277,13 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
     training: (a) k = 1, default gamma, varying d; (b) k = 1, default d, varying gamma; (c)
     default gamma and d, varying k. Dashed: the random-action baseline of the same k (where the
     metric rows carry ``random_<metric>``)."""
-    curves = _state(curves, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(3, height=2.9, last_wide=True)
-    for ax, axis, fixed, title in ((axes[0], "d", dict(k=1, gamma=g0), f"(a) k=1, gamma {g0:g}, vary d"),
-                                   (axes[1], "gamma", dict(k=1, d=d0), f"(b) k=1, d {d0}, vary gamma"),
-                                   (axes[2], "k", dict(gamma=g0, d=d0), f"(c) gamma {g0:g}, d {d0}, vary k")):
-        sel = [r for r in select(curves, **fixed) if metric in r]
+    titles = (f"(a) k=1, gamma {g0:g}, vary d", f"(b) k=1, d {d0}, vary gamma", f"(c) gamma {g0:g}, d {d0}, vary k")
+    for ax, p, title in zip(axes, P.training_panels(curves, defaults), titles):
+        (axis,) = p.by
+        fixed = {c: v for c, v in p.fixed.items() if c not in ("env", "obs")}
+        sel = [r for r in p.rows if metric in r]
         vals = sorted({r[axis] for r in sel})
         for c, v in zip(style.sequential(len(vals), "viridis" if axis != "gamma" else "plasma"), vals):
             agg = summarise(select(sel, **{axis: v}), ["step"], metric)
@@ -301,7 +291,7 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
             ax.plot(x, y, color=c, label=f"{axis}={v:g}")
             ax.fill_between(x, lo, hi, color=c, alpha=0.2)
             for a in agg:
-                _record(ax, title[:3], a, **fixed, **{axis: v, "step": a["step"]})
+                _record(ax, p.name, a, **fixed, **{axis: v, "step": a["step"]})
             base = f"random_{metric}"
             if any(base in r for r in select(sel, **{axis: v})):  # random actions held k steps
                 b = summarise([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
@@ -355,7 +345,8 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
     dashed, full dotted), so that a reader sees whether a longer budget continues the same
     curve and whether the order of the k changes."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    sel = [r for r in select(_state(curves, defaults), gamma=g0, d=d0) if metric in r]
+    (ladder,) = P.ladder_panels(curves, defaults)
+    sel = [r for r in ladder.rows if metric in r]
     profiles = [p for p in LADDER_STYLES if any(r.get("profile") == p for r in sel)]
     ks = sorted({r["k"] for r in sel})
     fig, axes = style.panels(1, ncols=1, height=3.6)
