@@ -36,9 +36,10 @@ display(HTML(scorecard_html(scorecard({profile: all_claims(None, profile), **lad
 # ## The paper and this book
 #
 # This book is the reference reproduction of the paper *Spectral Alignment in
-# Forward–Backward Representations via Temporal Abstraction* (its LaTeX source is in the
-# project's shared folder). Forward-Backward (FB) representations learn a low-rank
-# factorisation $F B^\top$ of the successor representation (SR)
+# Forward–Backward Representations via Temporal Abstraction* (Azad, Hoffmann, Nematollahi,
+# Zhu, Valada and Bödecker); the repository's `docs/` folder describes the FB algorithm, the
+# maze model and the paper's claims as this code implements them. Forward-Backward (FB)
+# representations learn a low-rank factorisation $F B^\top$ of the successor representation (SR)
 # $M^\pi = (I - \gamma P^\pi)^{-1}$. The paper argues that **action repetition** (repeat
 # each action $k$ times) acts as a low-pass filter on the transition spectrum, reduces the
 # effective rank of the SR, and so makes FB learning stable, more than a larger embedding

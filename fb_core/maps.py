@@ -8,7 +8,8 @@ x = 4 j - 4, y = 4 i - 4, so row index grows with y: plots use ``origin="lower"`
 - ``four-rooms``: ours (OGBench has no four-rooms map). A 9 x 9 map: a 7 x 7 interior split by
   a plus-shaped wall into four rooms of 3 x 3 cells, with one door in the middle of each arm
   of the plus. The paper calls it the easiest of the three tasks; a probe trained FB on this
-  layout in minutes on a 2-core CPU (``shared/reference/fb-algorithm.md``).
+  layout in minutes on a 2-core CPU (``docs/fb-algorithm.md``, "The probe behind the reduced
+  sizes").
 - ``maze``: OGBench's ``medium`` map (8 x 8), copied from ogbench 1.2.2
   ``ogbench/locomaze/maze.py``.
 - ``large-maze``: OGBench's ``large`` map (9 x 12), from the same file.

@@ -1,5 +1,5 @@
 """An independent reference FB agent for the tests: one agent, unbatched, ordinary torch.nn
-modules and torch.optim.Adam, written from shared/reference/fb-algorithm.md and from reading
+modules and torch.optim.Adam, written from docs/fb-algorithm.md and from reading
 the reference code bases (facebookresearch/metamotivo: metamotivo/fb/agent.py and
 metamotivo/nn_models.py; facebookresearch/controllable_agent: url_benchmark/agent/fb_ddpg.py
 and url_benchmark/utils.py), NOT from fb_core: it imports nothing from fb_core.

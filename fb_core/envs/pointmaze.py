@@ -2,8 +2,8 @@
 
 N environments are stepped at once as tensors (CPU or CUDA), with no Python loop over
 environments. The geometry and dynamics are OGBench 1.2.2's ``pointmaze`` (files
-``ogbench/locomaze/maze.py``, ``point.py``, ``assets/point.xml``; see
-``shared/reference/pointmaze.md``):
+``ogbench/locomaze/maze.py``, ``point.py``, ``assets/point.xml``; the model is described in
+``docs/pointmaze.md``):
 
 - maze cell (i, j) is a square of side 4 centred at x = 4 j - 4, y = 4 i - 4; a wall cell is
   a box of half-size 2; the ball has radius 0.7;
@@ -15,7 +15,7 @@ environments. The geometry and dynamics are OGBench 1.2.2's ``pointmaze`` (files
   between boxes) the push is the smallest one that gives each contact at least its
   single-contact push along its normal (``PointMaze.physics``): the per-axis max of the
   pushes in a concave corner, the face push alone at a seam. (A per-axis max over all
-  boxes, as first proposed in shared/reference/pointmaze.md, snags the ball on the corner of
+  boxes, the first rule tried (docs/pointmaze.md), snags the ball on the corner of
   the next box when it slides along a flat wall made of two boxes: 2.0 off MuJoCo's
   trajectory within 60 steps; the minimal push stays within 0.16 over 1000 steps, and halves
   the mean one-step error at multiple contacts, 0.005 against 0.011.) One step moves the ball at

@@ -43,7 +43,7 @@ class Study:
     name: str  # one of STUDY_NAMES
     points: tuple  # config overrides (env, obs, k, gamma, d, steps ...), one dict per point
     seeds: tuple  # seeds of every point
-    claims: tuple  # the claims (1-13, shared/reference/figures.md) this study carries
+    claims: tuple  # the claims (1-13, docs/claims.md) this study carries
     why: str  # why these points (and, in the reduced profile, why so few)
 
 

@@ -1,4 +1,4 @@
-"""FB losses (shared/reference/fb-algorithm.md, "Losses"), per population member.
+"""FB losses (docs/fb-algorithm.md, "Losses"), per population member.
 
 Notation: G members, K forward-ensemble copies, N batch rows; row i is a transition
 (s_i, a_i, s'_i) with its z_i; gamma_i the member's nominal discount (terminations are not

@@ -1,4 +1,4 @@
-"""The FB networks (shared/reference/fb-algorithm.md, "Networks") as functions of batched
+"""The FB networks (docs/fb-algorithm.md, "Networks") as functions of batched
 parameters (fb_core/fb/layers.py). Reading of the paper's "[256, 256]" (h = hidden):
 
 - B(s) -> R^d: Linear(o, h) -> LayerNorm -> tanh -> Linear(h, h) -> ReLU -> Linear(h, d) ->

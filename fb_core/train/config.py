@@ -2,7 +2,7 @@
 
 A `TrainConfig` resolves everything a run needs. Values marked "paper" come from the
 appendix "Hyperparameters" of the paper (table tab:hyperparameters) or its experimental
-setup; "reference" from the public FB implementations (shared/reference/fb-algorithm.md);
+setup; "reference" from the public FB implementations (docs/fb-algorithm.md);
 "ours" are our choices, and "reduced" marks the reduced profile's deviations (a 2-core CPU
 budget; a probe showed the paper's learning rates learn nothing within 10k updates).
 
@@ -321,7 +321,7 @@ def shape_key(cfg: TrainConfig) -> tuple:
 
 # --- profiles ----------------------------------------------------------------------------
 # "full": the paper's table. "reduced": a 2-core CPU budget; the probe of
-# shared/reference/fb-algorithm.md learned at 5k updates with hidden 64, lr 3e-4, 121 RBF
+# docs/fb-algorithm.md ("The probe behind the reduced sizes") learned at 5k updates with hidden 64, lr 3e-4, 121 RBF
 # features, batch 256, d 50 on Four-Rooms; the reduced rung trains 3000 of them (the CI budget,
 # fb_core/experiments/profiles.py REDUCED.reasons['steps']).
 _PROFILE_DEFAULTS = {

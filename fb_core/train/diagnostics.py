@@ -23,7 +23,7 @@ softmax-normalised and scaled to sum to 1 / (1 - gamma), then its singular value
 - spectral_entropy = -sum_i p_i log p_i / log(beta), p_i = sigma_i^2 / sum_j sigma_j^2,
   beta = the number of singular values (N).
 Also logged: fb_row_mean, the mean of the raw Mhat (expected about 1 / (1 - gamma) when the
-columns follow the data distribution; logged, not a pass/fail, see fb-algorithm.md).
+columns follow the data distribution; logged, not a pass/fail, see docs/fb-algorithm.md).
 """
 
 from __future__ import annotations
