@@ -18,3 +18,4 @@ chapters:
   - file: book/continuous_coverage
   - file: book/continuous_cover
   - file: book/claims
+  - file: book/rules

@@ -510,7 +510,7 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
 def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.analysis.claims_discrete import CLAIMS
     from fb_core.analysis.claims_report import (COLOURS, budget_html, claim_numbers_html, rules_html, scorecard_html,
-                                                summary_text, vocabulary_html)
+                                                vocabulary_html)
     from fb_core.analysis.scorecard import scorecard
     from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
@@ -520,9 +520,6 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     page = scorecard_html(scorecard(by))
     assert page.count("<tr class='why'>") == len(CLAIMS) and COLOURS[HOLDS] in page and COLOURS[FAILS] in page
     assert "href='claims.html#claim-5'" in page and "15,000 updates" in page
-    text = summary_text(by)
-    assert text[0].startswith("On the extended rung (15,000 updates per run)") and "does not hold" in text[0] \
-        or "do not hold" in text[0]
     assert "holds" in claim_numbers_html(5, by) and "does not hold" in claim_numbers_html(5, by)
     rows = forest_rows(by, 5)
     assert {r["rung"] for r in rows} == {"reduced", "extended"} and all(

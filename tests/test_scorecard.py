@@ -32,12 +32,14 @@ def test_every_claim_has_a_row_and_every_column_a_cell_with_the_deciding_effect(
     p = deciding_part(v)
     assert p["outcome"] == "against" and six["cells"]["extended"]["effect"] == effect_text(p)
     s = p["statistic"]
-    assert effect_text(p) == f"{s['diff']:+.3g} [{s['lower']:+.3g}, {s['upper']:+.3g}]"
+    assert effect_text(p) == f"{s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]"
     # the why line reads the strongest column that judges the claim, and lists each column's verdict
-    assert "(long-1)" in six["why"] and "extended: does not hold" in six["why"]
+    assert "(long-1)" in six["why"] and "at every budget" not in six["why"]  # the columns disagree
+    same = {r["claim"]: r for r in scorecard({"reduced": by["reduced"], "extended": by["reduced"]})["rows"]}
+    assert same[6]["why"].endswith("holds at every budget trained (reduced, extended)")
     # a ratio metric's effect is shown as a ratio
     q = next(p for x in by["reduced"] for p in x["parts"] if isinstance(p, dict) and p.get("log_scale"))
-    assert effect_text(q).startswith(f"x{math.exp(q['statistic']['diff']):.3g} [")
+    assert effect_text(q).startswith(f"x{math.exp(q['statistic']['diff']):.2g} [")
 
 
 def test_a_holds_cell_shows_its_weakest_part():

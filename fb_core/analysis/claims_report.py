@@ -1,5 +1,5 @@
-"""The claims page as HTML and figure data: the scorecard (fb_core.analysis.scorecard), a
-plain summary, one section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
+"""The claims page as HTML and figure data: the scorecard (fb_core.analysis.scorecard), one
+section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
 need), the rules' operating characteristic, the budget of each rung against the paper's, the
 verdict vocabulary and the rules with their version and hash.
 
@@ -89,37 +89,6 @@ def strongest(by_profile: dict) -> str:
     return rung_names(by_profile)[-1]
 
 
-def summary_text(by_profile: dict) -> list[str]:
-    """The plain summary at the top of the page, one sentence per rung (strongest first):
-    which claims hold, which go against the paper, which the data cannot decide, at what
-    budget."""
-    out = []
-    for name in reversed(rung_names(by_profile)):
-        vs = by_profile[name]
-        ups = main_updates(vs)
-        groups = {}
-        for v in vs:
-            groups.setdefault(v["verdict"], []).append(v["claim"])
-        bits = []
-        for verdict, words in ((HOLDS, "hold"), (FAILS, "do not hold (against the paper)"),
-                               (INCONCLUSIVE, "are inconclusive"), (VACUOUS, "are vacuous"),
-                               (NOT_TESTABLE, "are not testable"), (NOT_YET, "are not yet reproduced")):
-            if groups.get(verdict):
-                ns = groups[verdict]
-                bits.append(f"claim{'s' if len(ns) > 1 else ''} {', '.join(map(str, ns))} "
-                            f"{words if len(ns) > 1 else _singular(words)}")
-        budget = (f"{int(ups[0]):,} updates per run" + (f", coverage runs {' / '.join(f'{int(u):,}' for u in sorted(ups[1:]))}"
-                                                          if len(ups) > 1 else "") if ups else "no training runs")
-        out.append(f"On the {name} rung ({budget}): " + "; ".join(bits) + ".")
-    return out
-
-
-def _singular(words: str) -> str:
-    return {"hold": "holds", "do not hold (against the paper)": "does not hold (against the paper)",
-            "are inconclusive": "is inconclusive", "are vacuous": "is vacuous", "are not testable": "is not testable",
-            "are not yet reproduced": "is not yet reproduced"}[words]
-
-
 _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
          "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
          ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
@@ -134,7 +103,7 @@ def scorecard_html(card: dict) -> str:
     width (cells wrap; the table scrolls sideways rather than cut a column off)."""
     cols = card["columns"]
     ups = card.get("updates", {})
-    head = "".join(f"<th>{_e(c)}" + (f"<br><small>{int(ups[c]):,} updates</small>" if ups.get(c) else "") + "</th>"
+    head = "".join(f"<th>{_e(c)}" + (f"<br><small>{_e(ups[c])} updates</small>" if ups.get(c) else "") + "</th>"
                    for c in cols)
     body = []
     for r in card["rows"]:
@@ -146,7 +115,8 @@ def scorecard_html(card: dict) -> str:
                              f"<td>{badge(x['verdict'])}</td>")
                 continue
             eff = f"<br><small>{_e(x['part'])} {_e(x['effect'])}</small>" if x.get("effect") else ""
-            why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") else ""
+            # "intervals overlap" is what an inconclusive cell's interval shows; other reasons are said
+            why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") and x["reason"] != OVERLAP else ""
             cells.append(f"<td>{badge(x['verdict'])}{why}{eff}</td>")
         body.append(f"<tr><td><a href='claims.html#claim-{r['claim']}'><b>{r['claim']}</b></a> "
                     f"{_e(r['statement'])}</td>{''.join(cells)}</tr>"
@@ -207,16 +177,19 @@ def parts_html(v: dict) -> str:
 def claim_head_html(n: int, claims_text: dict) -> str:
     """The heading of claim n's section (an anchor the at-a-glance table links to) and the
     paper's words."""
-    return (f"<h3 id='claim-{n}' style='font-size:1.15em;margin-top:1.6em'>Claim {n}: {_e(claims_text.get(n, ''))}</h3>"
+    return (f"<h3 id='claim-{n}' style='font-size:1.1em;margin-top:1.1em'>Claim {n}: {_e(claims_text.get(n, ''))}</h3>"
             f"<p><i>The paper: \u201c{_e(PAPER_WORDS.get(n, ''))}\u201d</i></p>")
 
 
 def claim_numbers_html(n: int, by_profile: dict) -> str:
-    """Claim n's verdict on every rung (strongest first) with the deciding numbers; rungs with
-    the same evidence (the exact discrete claims) are shown once."""
+    """Claim n's verdict on every rung and slice (strongest first) with the deciding numbers;
+    rungs with the same evidence (the exact discrete claims) are shown once; a slice that cannot
+    judge the claim is left out."""
     out, seen = [], {}
     for name in reversed(rung_names(by_profile)):
-        v = next(x for x in by_profile[name] if x["claim"] == n)
+        v = next((x for x in by_profile[name] if x["claim"] == n), None)
+        if v is None or (name not in LADDER and v["verdict"] == NOT_TESTABLE):  # a slice that cannot judge it
+            continue
         key = (v["verdict"], v.get("reason"), v["evidence"].split("] ", 1)[-1])
         if key in seen:
             seen[key].append(name)

@@ -441,21 +441,20 @@ def power_table(layouts: dict, most: int = 40, trainable: int = TRAINABLE_SEEDS)
     for n, lay in layouts.items():
         need = seeds_for_power(lay, most=most)
         if lay.cap:
-            why = f"capped: {lay.cap} (the layout cannot hold, whatever the seeds)"
+            why = f"capped: {lay.cap}"
         elif need is None:
-            why = f"more than {most} seeds per group"
+            why = f"> {most} seeds"
         elif need > trainable:
-            why = f"{need} seeds per group, more than the {trainable} this project can train"
+            why = f"more than {trainable} seeds"
         else:
             why = ""
         sd, centre = dict(lay.sd), dict(lay.centre)
         margin = {m: min(p.margin for p in lay.parts if p.metric == m) for m in sd}
-        ratio = ", ".join(f"{m} {sd[m] / margin[m]:.2g}" for m in sorted(sd))
         row0 = lay.rows[0][0]
-        floor = ", ".join(f"{m} {_floor_sd(m, centre[m], row0) / margin[m]:.2g}" for m in sorted(sd))
-        out.append({"claim": n, "layout": lay.source, "parts": len(lay.parts), "spread / threshold": ratio,
-                    "floor / threshold": floor,
-                    "seeds for 80 % P(holds) at s=+1": need if need is not None else f"> {most}",
+        spread = "; ".join(f"{m}: {sd[m] / margin[m]:.2g} / {_floor_sd(m, centre[m], row0) / margin[m]:.2g}"
+                           for m in sorted(sd))
+        out.append({"claim": n, "layout": lay.source, "parts": len(lay.parts), "spread / floor": spread,
+                    "seeds for 80 %": need if need is not None else f"> {most}",
                     "reachable": bool(need is not None and need <= trainable), "why not": why})
     return out
 

@@ -48,8 +48,8 @@ def effect_text(p: dict) -> str:
     metrics compared as ratios ("x1.23 [1.08, 1.41]")."""
     s = p["statistic"]
     if p.get("log_scale"):
-        return f"x{math.exp(s['diff']):.3g} [{math.exp(s['lower']):.3g}, {math.exp(s['upper']):.3g}]"
-    return f"{s['diff']:+.3g} [{s['lower']:+.3g}, {s['upper']:+.3g}]"
+        return f"x{math.exp(s['diff']):.2g} [{math.exp(s['lower']):.2g}, {math.exp(s['upper']):.2g}]"
+    return f"{s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]"
 
 
 def _updates(v: dict) -> str:
@@ -81,7 +81,7 @@ def columns(by_profile: dict, readings: dict | None = None, ladder=None) -> list
 def why(n: int, cols: list[tuple[str, list]]) -> str:
     """One computed line of why for claim n: the deciding comparison on the strongest column
     that judges the claim, and whether every column that judges it agrees ("at every budget
-    trained"), else each column's verdict."""
+    trained"; where they disagree, the row's cells show how)."""
     judged = []
     for name, vs in cols:
         v = next((x for x in vs if x["claim"] == n), None)
@@ -93,11 +93,9 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
     name, v = judged[-1]  # the strongest column that judges the claim (the most updates and seeds)
     p = deciding_part(v)
     verdicts = {x["verdict"] for _, x in judged}
-    every = ""
+    every = ""  # where the columns disagree, the cells say how
     if len(judged) > 1 and len(verdicts) == 1:
         every = f"{v['verdict']} at every budget trained ({', '.join(nm for nm, _ in judged)})"
-    elif len(judged) > 1:
-        every = "; ".join(f"{nm}: {x['verdict']}" for nm, x in judged)
     if p is None:  # an exact (discrete) claim: the first clause of its evidence
         first = v.get("evidence", "").split(";")[0].strip()
         return "; ".join(b for b in (first[:180], every) if b)
@@ -110,7 +108,7 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
 
 
 def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
-    """{columns: [names], updates: {column: updates per run}, rows: [{claim, statement, cells:
+    """{columns: [names], updates: {column: updates per run, as text}, rows: [{claim, statement, cells:
     {column: cell}, why}]} for claims 1-13 (rows in claim order)."""
     from fb_core.analysis.claims_discrete import CLAIMS
 
@@ -120,7 +118,13 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
     updates = {}
     for name, vs in cols:  # a column's main budget: the updates per run most of its verdicts use
         c = Counter(u for v in vs for u in (v.get("budget") or {}).get("updates", []))
-        updates[name] = c.most_common(1)[0][0] if c else None
+        top = c.most_common()
+        if not top:
+            updates[name] = None
+        elif len(top) > 1 and top[0][1] == top[1][1]:  # no main budget (one design that varies it by group)
+            updates[name] = f"{min(c):,}-{max(c):,}"
+        else:
+            updates[name] = f"{top[0][0]:,}"
     rows = []
     for n in sorted(CLAIMS):
         cells = {}

@@ -52,19 +52,23 @@ def forest(rows: list[dict], title: str = ""):
     equivalences) and no effect at 0."""
     parts = list(dict.fromkeys((r["part"], r["what"]) for r in rows))
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
-    height = 0.9 + 0.32 * max(1, len(parts) * len(rungs))
+    present = {((r["part"], r["what"]), r["rung"]) for r in rows}  # a row per part and rung that has it
+    height = 0.8 + 0.24 * max(1, len(present))
     fig, axes = style.figure(1, 1, width=style.PAGE_WIDTH, height=height)
     ax = axes[0, 0]
     y, ticks, labels = 0.0, [], []
     for part in parts:
+        first = True
         for j, rung in enumerate(rungs):
             r = next((x for x in rows if (x["part"], x["what"]) == part and x["rung"] == rung), None)
-            if r is not None:
-                c = OUTCOME_COLOURS[r["outcome"]]
-                ax.plot([r["lower_over_threshold"], r["upper_over_threshold"]], [y, y], color=c, lw=2)
-                ax.plot(r["effect_over_threshold"], y, MARKERS[j % len(MARKERS)], color=c, ms=6)
+            if r is None:
+                continue
+            c = OUTCOME_COLOURS[r["outcome"]]
+            ax.plot([r["lower_over_threshold"], r["upper_over_threshold"]], [y, y], color=c, lw=2)
+            ax.plot(r["effect_over_threshold"], y, MARKERS[j % len(MARKERS)], color=c, ms=6)
             ticks.append(y)
-            labels.append(f"{part[0]} {rung}")
+            labels.append(f"{part[0]} {part[1][:38]}, {rung}" if first else rung)  # the part named once, on its first row
+            first = False
             y -= 1.0
         y -= 0.5
     tests = {r["test"] for r in rows}
