@@ -14,9 +14,9 @@
 # # The paper's claims, checked one by one
 #
 # Each verdict is a statistical decision computed here from the runs (`fb_core.analysis.claims`),
-# at its budget. Scorecard: a column per complete rung and committed slice; each cell the
-# verdict and the effect that decided it (95 % interval over seeds; x: a ratio); under each
-# row, a computed line of why. The rules are at the bottom.
+# at its budget. Scorecard: a column per rung (a rung in training: its committed slices); each
+# cell the verdict and the effect that decided it (95 % interval over seeds; x: a ratio); under
+# each row, a computed line of why. How the rules decide: [the rules page](rules).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -28,39 +28,42 @@ from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims
 from fb_core.analysis.claims_discrete import CLAIMS
 from fb_core.analysis.claims_report import (claim_head_html, claim_numbers_html, complete_profiles, ladder_verdicts,
-                                            scorecard_html, slice_readings)
+                                            rung_so_far, scorecard_html)
 from fb_core.analysis.scorecard import scorecard
 from fb_core.booktools import show_figure, show_text
 from fb_core.plots.claims import forest, forest_rows
 
 others = [n for n in complete_profiles(None) if n != profile]
 by_profile = {profile: all_claims(None, profile), **ladder_verdicts(None, others)}  # None: the default store
-readings = slice_readings(None)  # the committed slices of a rung still in training, each on its own runs
+readings = rung_so_far(None)  # a rung still in training: its committed slices' runs, judged together
 display(HTML(scorecard_html(scorecard(by_profile, readings))))
 
 # %% [markdown]
-# A rung trained in slices gets a column once every slice is in; until then each committed
-# slice has its own column, judged on its own runs (`python cli.py claims --profile long
-# --slice NAME`): a partial reading at the slice's budget, not the rung's verdict.
+# A rung trained in slices gets its full column once every slice is in; until then its column
+# judges the runs of its committed slices together (one slice alone: `python cli.py claims
+# --profile long --slice NAME`): a partial reading at the rung's budget, in which a
+# comparison whose groups the committed slices do not hold is "not testable".
 
 # %% [markdown]
 # ## Claim by claim
 #
 # Claims 1-3 are exact computations on the discrete mazes. Claims 4-13 compare groups of
 # training runs, one pre-specified comparison per *part*. Each forest plot shows every part's
-# effect and 95 % interval divided by its threshold (the smallest effect of interest), a marker
-# per rung and committed slice: a "greater" part is for the claim right of the dashed line at 1, a "no gain" part
-# left of it, an equivalence between -1 and 1. Folded under each plot: the group means, the
-# effect, its interval and, for an undecided part, the seeds a decision would need.
+# effect and 95 % interval as its distance from the part's threshold (the smallest effect of
+# interest) toward the claim, in thresholds, a marker per rung: whatever
+# the part's kind ("greater", "no gain", an equivalence), it is for the claim when its whole
+# line lies right of the dashed 0 and against it when the whole line lies left of it. Folded
+# under each plot: the group means, the effect, its interval and, for an undecided part, the
+# seeds a decision would need.
 
 # %%
-columns = {**by_profile, **readings}  # every rung, then every committed slice, as the scorecard's columns
+columns = {**by_profile, **readings}  # every complete rung, then a rung in training so far: the scorecard's columns
 for n in sorted(CLAIMS):
     display(HTML(claim_head_html(n, CLAIMS)))
     rows = forest_rows(columns, n)
     if rows:
-        show_figure(forest(rows, f"claim {n}"), rows, "Each part's effect / its threshold, per rung; colour: the "
-                    "part's outcome.", name=f"claims_forest_{n}", profile=profile,
+        show_figure(forest(rows, f"claim {n}"), rows, "Each part's distance from its threshold toward the claim, "
+                    "per rung; colour: the part's outcome.", name=f"claims_forest_{n}", profile=profile,
                     interval="lines: the 95 % interval over seeds of each part's effect")
     display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
                  + "</details>"))

@@ -16,21 +16,22 @@
 # *Spectral Alignment in Forward–Backward Representations via Temporal Abstraction* argues
 # that repeating each action k times makes Forward-Backward representations learnable, more
 # than a larger embedding or discount. The scorecard is what this book's runs say, claim by
-# claim, on every rung of the budget ladder and every committed slice: each cell the verdict
-# with its deciding effect and 95 % interval over seeds (the rules: [claims page](claims)).
+# claim, on every rung of the budget ladder (a rung in training: its committed slices), each
+# cell the verdict with its deciding effect and 95 % interval over seeds (the rules: the
+# [claims page](claims)).
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %% tags=["full-width"]
 from fb_core.analysis.claims import all_claims
-from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, scorecard_html, slice_readings
+from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far, scorecard_html
 from fb_core.analysis.scorecard import scorecard
 from IPython.display import HTML, display
 
 _others = [n for n in complete_profiles(None) if n != profile]
 display(HTML(scorecard_html(scorecard({profile: all_claims(None, profile), **ladder_verdicts(None, _others)},
-                                      slice_readings(None)))))
+                                      rung_so_far(None)))))
 
 # %% [markdown]
 # ## The paper and this book

@@ -66,7 +66,7 @@ show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal)
 # at twice its threshold and every "no gain" or equivalence part at no effect, at s = -1 the
 # reverse. Curves: the layout's own seeds, then 5 and 8 seeds per group.
 
-# %%
+# %% tags=["full-width"]
 from fb_core.analysis.operating import REPS, curves as oc_curves, layouts_by_rung, oc_table, power_table, strongest_layouts
 
 layouts = layouts_by_rung(oc_inputs(None, [profile, *others]))

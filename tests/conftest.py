@@ -8,6 +8,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 os.environ.setdefault("FB_PROGRESS", "0")
+import fb_core  # noqa: E402,F401 (pins ATen's CPU kernels for plan-independent numbers before any test runs torch)
 
 
 @pytest.fixture

@@ -748,7 +748,7 @@ def layouts(bundles):
 def test_every_claims_layout_is_read_from_its_own_rule(layouts):
     strong = O.strongest_layouts(layouts)
     assert sorted(strong) == list(range(4, 14))
-    assert strong[11].source == "reduced" and "image runs" in strong[12].source  # extended has no claim-11 pair
+    assert strong[11].source == "reduced" and "as images" in strong[12].source  # extended has no claim-11 pair
     five = strong[5]
     assert len({p.a for p in five.parts}) == 1 and len(five.parts) >= 2  # claim 5's k = 10 group is in every part
     assert {p.kind for p in strong[7].parts} == {"greater", "no_gain"}
@@ -789,3 +789,18 @@ def test_a_shared_group_makes_claim5s_parts_correlated(layouts):
     indep = D.operating_characteristic("greater", lay.parts[0].margin, sd, [2 * lay.parts[0].margin], seeds=(5,),
                                        parts=len(lay.parts), floor_var=floor, reps=4000)[0]["holds"]
     assert own > indep + 0.03, (own, indep)
+
+
+def test_the_forest_axis_turns_every_part_to_its_claims_direction():
+    """For every kind, a part is for the claim exactly when its turned interval lies right of
+    0 and against it exactly when it lies left of 0 (the decision regions of decide.region)."""
+    from fb_core.plots.claims import toward_claim
+
+    rng = np.random.default_rng(0)
+    for kind in D.KINDS:
+        for _ in range(2000):
+            lo, hi = np.sort(rng.normal(0, 2, 2))
+            out = str(D.region(kind, lo, hi, 1.0))
+            s_lo, s_e, s_hi = toward_claim(kind, lo, (lo + hi) / 2, hi, 1.0)
+            assert s_lo <= s_e <= s_hi + 1e-12
+            assert (out == D.FOR) == (s_lo > 0) and (out == D.AGAINST) == (s_hi < 0), (kind, lo, hi, out)

@@ -67,7 +67,7 @@ def test_status_lists_the_slices_with_their_cost(tmp_path, capsys):
     assert cli.main(["status", "--profile", "long", "--slice", "long-5", "--json",
                      "--runs-dir", str(tmp_path / "r")]) == 0
     js = json.loads(capsys.readouterr().out)
-    assert js["slice"] == "long-5" and {r["d"] for r in js["runs"]} == {400}
+    assert js["slice"] == "long-5" and {r["d"] for r in js["runs"]} == {32, 64}
     assert len(js["runs"]) == len(S.slice_runs(LONG, "long-5"))
     assert [s["slice"] for s in js["slices"]] == S.slice_names(LONG)
 
@@ -211,6 +211,17 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
     readings = slice_readings(store)
     assert list(readings) == committed
     card = scorecard({}, readings)
-    assert card["columns"] == committed  # each committed slice is a column of the scorecard
+    assert card["columns"] == committed  # each committed slice as a column
     page = scorecard_html(card)
     assert all(f"<th>{n}" in page for n in committed) and f"{LONG_STEPS:,} updates" in page
+    # the rung so far: its committed slices judged together, one column
+    from fb_core.analysis.claims_report import rung_so_far
+
+    so_far = rung_so_far(store)
+    label = f"long ({len(committed)} of {len(S.slice_names(LONG))} slices)"
+    assert list(so_far) == [label]
+    together = {v["claim"]: v for v in so_far[label]}
+    for n in committed:  # every claim a slice decides alone is judged on the union too, with at least its parts
+        for v in readings[n]:
+            if v["verdict"] != "not testable":
+                assert len(together[v["claim"]]["parts"]) >= len(v["parts"]), (n, v["claim"])

@@ -2,6 +2,7 @@
 checkpoint/resume, divergence as a result, files for the figures, CLI."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -201,3 +202,17 @@ def test_cli_bench_quick_json():
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["population_speedup"] > 0 and out["update"][0]["agent_updates_per_s"] > 0
+
+
+def test_aten_runs_its_avx2_kernels_on_x86_so_numbers_do_not_depend_on_the_plan():
+    """fb_core pins ATEN_CPU_CAPABILITY to avx2 on x86 (fb_core/__init__.py): with AVX-512
+    kernels a member's last bits depend on its population's size (the tests above fail)."""
+    import platform
+
+    import torch
+
+    import fb_core  # noqa: F401
+
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        assert os.environ.get("ATEN_CPU_CAPABILITY") == "avx2"
+        assert torch.backends.cpu.get_cpu_capability() in ("AVX2", "DEFAULT")

@@ -304,7 +304,8 @@ def claim7(c: Ctx) -> dict:
     parts = [_return_part("(a)", "larger d brings no gain", f"d={ds[-1]}", hi, f"d={ds[0]}", lo, "no_gain"),
              Part("(b)", "larger d raises the Bellman error", "bellman_error", "greater", f"d={ds[-1]}", f"d={ds[0]}",
                   hi, lo)]
-    note = "" if ds[-1] >= 400 else f"d up to {ds[-1]} only (the paper goes to 400)"
+    note = (f"d from {ds[0]} to {ds[-1]} (the paper: 25 to 400 at width 256); F B^T's rank is at most min(d, the "
+            "networks' width), so a d above the width adds no rank")
     return _result(7, c, parts, note)
 
 
@@ -637,14 +638,25 @@ def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BAC
     return judge_results(slice_rows(store, prof, slice_name, backend), prof, name=f"slice {slice_name}")
 
 
-def slice_rows(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
-    """The decision table (``results_rows``) cut to one slice's runs."""
+def slice_rows(store, profile, slice_name, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """The decision table (``results_rows``) cut to one slice's runs (or, given a list of
+    names, to the runs of those slices together)."""
     from fb_core.experiments.slices import slice_runs
 
     prof = get_profile(profile)
     store = store if isinstance(store, RunStore) else RunStore(store)
-    ids = {r.run_id for r in slice_runs(prof, slice_name, backend)}
+    names = [slice_name] if isinstance(slice_name, str) else list(slice_name)
+    ids = {r.run_id for n in names for r in slice_runs(prof, n, backend)}
     return [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
+
+
+def slices_claims(store, profile, names, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+    """Claims 4-13 judged on several slices of a sliced rung together (the committed slices
+    so far): as ``slice_claims`` on the union of their runs, so that a comparison whose groups
+    lie in two slices (claim 11: k = 50 at gamma 0.95 in long-1, k = 10 at gamma 0.99 in
+    long-6) is decided. A partial reading of the rung at its budget."""
+    prof = get_profile(profile)
+    return judge_results(slice_rows(store, prof, list(names), backend), prof, name=f"slices {', '.join(names)}")
 
 
 def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:

@@ -93,14 +93,16 @@ _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc
          "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
          ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
          "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333}"
-         ".fbscw{overflow-x:auto;max-width:100%}</style>")
+         ".fbscw{overflow-x:auto;max-width:100%}"
+         "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc{font-size:0.74em}}</style>")  # a phone: the number
 
 
 def scorecard_html(card: dict) -> str:
     """The scorecard (fb_core.analysis.scorecard) as HTML: a row per claim (linking to its
     section), a column per rung and committed slice, each cell the verdict badge with its
     deciding effect and interval; under each row its computed line of why. Fits a phone's
-    width (cells wrap; the table scrolls sideways rather than cut a column off)."""
+    width: below 600 px the statements are hidden (the claim's number links to its section),
+    cells wrap, and the table scrolls sideways rather than cut a column off."""
     cols = card["columns"]
     ups = card.get("updates", {})
     head = "".join(f"<th>{_e(c)}" + (f"<br><small>{_e(ups[c])} updates</small>" if ups.get(c) else "") + "</th>"
@@ -119,7 +121,7 @@ def scorecard_html(card: dict) -> str:
             why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") and x["reason"] != OVERLAP else ""
             cells.append(f"<td>{badge(x['verdict'])}{why}{eff}</td>")
         body.append(f"<tr><td><a href='claims.html#claim-{r['claim']}'><b>{r['claim']}</b></a> "
-                    f"{_e(r['statement'])}</td>{''.join(cells)}</tr>"
+                    f"<span class='stmt'>{_e(r['statement'])}</span></td>{''.join(cells)}</tr>"
                     f"<tr class='why'><td colspan='{len(cols) + 1}'>Why: {_e(r['why'])}</td></tr>")
     return (_STYLE + _CARD + f"<div class='fbscw'><table class='fbsc'><tr><th>claim</th>{head}</tr>{''.join(body)}"
             "</table></div>")
@@ -144,6 +146,30 @@ def slice_readings(store=None) -> dict:
         for name in slice_names(prof):
             if all(store.is_complete(r.run_id) for r in slice_runs(prof, name)):
                 out[name] = slice_claims(store, prof, name)
+    return out
+
+
+def rung_so_far(store=None) -> dict:
+    """{"RUNG (k of n slices)": verdicts of claims 4-13 on the runs of every slice of that
+    rung complete in the store, judged together (claims.slices_claims)} for every sliced rung of
+    the ladder still in training with at least one complete slice: the partial reading the
+    scorecard and the forest plots show beside the complete rungs."""
+    from fb_core.analysis.claims import slices_claims
+    from fb_core.experiments.profiles import get_profile
+    from fb_core.experiments.slices import slice_names, slice_runs
+    from fb_core.experiments.store import RunStore
+
+    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
+    done = set(complete_profiles(store))
+    out = {}
+    for rung in LADDER:
+        prof = get_profile(rung)
+        if not prof.slices or rung in done:
+            continue
+        names = slice_names(prof)
+        have = [n for n in names if all(store.is_complete(r.run_id) for r in slice_runs(prof, n))]
+        if have:
+            out[f"{rung} ({len(have)} of {len(names)} slices)"] = slices_claims(store, prof, have)
     return out
 
 
@@ -259,14 +285,27 @@ def thresholds_html() -> str:
             f"<th>why</th></tr>{rows}</table>")
 
 
+def rst_html(text: str) -> str:
+    """A docstring (reStructuredText) as formatted HTML: its lists, tables and literals rendered
+    by docutils, system messages suppressed (a page never shows a parser's warning)."""
+    from docutils.core import publish_parts
+
+    parts = publish_parts(text, writer_name="html5",
+                          settings_overrides={"report_level": 5, "halt_level": 5, "warning_stream": False,
+                                              "input_encoding": "unicode", "output_encoding": "unicode",
+                                              "embed_stylesheet": False, "doctitle_xform": False})
+    return parts["body"]
+
+
 def rules_html() -> str:
     """Each claim's rule (its function's docstring), the shared definitions and the rules'
-    version and hash, folded."""
+    version and hash, folded; the docstrings rendered as formatted text (``rst_html``)."""
     from fb_core.analysis import claims, claims_discrete, decide, verdicts
 
     fns = {1: claims_discrete.claim1, 2: claims_discrete.claim2, 3: claims_discrete.claim3, **claims.CLAIM_FUNCTIONS}
-    body = "".join(f"<p><b>Claim {n}.</b> {_e(inspect.getdoc(f))}</p>" for n, f in fns.items())
-    common = "".join(f"<pre style='white-space:pre-wrap;font-size:0.85em'>{_e(inspect.getdoc(m))}</pre>"
+    body = "".join(f"<div class='fb-rule'><p><b>Claim {n}.</b></p>{rst_html(inspect.getdoc(f))}</div>"
+                   for n, f in fns.items())
+    common = "".join(f"<div class='fb-rule' style='font-size:0.92em'>{rst_html(inspect.getdoc(m))}</div>"
                      for m in (decide, verdicts, claims, claims.check_table))
     return (f"<details><summary><b>The rules (version {RULES_VERSION}, hash {rules_hash()}; click to open)</b>"
             f"</summary>{body}<p><b>Why Student's t over seeds.</b> {_e(WHY_T)}</p>{common}</details>")

@@ -364,7 +364,7 @@ def layouts_by_rung(tables: dict) -> dict:
             if lay is not None:
                 lays[n] = lay
         if 12 not in lays:
-            lay = image_layout(rows, None, f"{rung}, claim 5 (a)'s groups as image runs")
+            lay = image_layout(rows, None, f"{rung}, 5 (a) as images")
             if lay is not None:
                 lays[12] = lay
         out[rung] = dict(sorted(lays.items()))
@@ -402,10 +402,9 @@ def oc_table(by_rung: dict, reps: int = REPS, extra_seeds=(5, 8)) -> list[dict]:
         specs += [(strong[n].source, strong[n], k) for k in extra_seeds]
         for rung, lay, k in specs:
             rows = simulate(with_seeds(lay, k), [-1.0, 0.0, 1.0], reps, seed=1000 * n + (k or 0))
-            row = {"claim": n, "layout": rung, "seeds per group": rows[0]["seeds"]}
-            for r, name in zip(rows, ("s=-1", "s=0", "s=+1")):
-                row[f"P(holds) {name}"] = r["holds"]
-                row[f"P(does not hold) {name}"] = r["fails"]
+            row = {"claim": n, "layout": rung, "seeds": rows[0]["seeds"]}
+            for r, name in zip(rows, ("s = -1", "s = 0", "s = +1")):
+                row[f"{name}: holds / not"] = f"{r['holds']:.3f} / {r['fails']:.3f}"
             out.append(row)
     return out
 

@@ -334,16 +334,14 @@ EXTENDED = Profile(
 LONG_STEPS = 45_000
 LONG_SEEDS = (0, 1, 2, 3, 4)  # the paper's five: the power figures of the extended rung ask for 5 or more
 LONG_COVERAGE_BASE_STEPS = 60_000  # equal base steps per coverage run, 3x the extended rung's
+#: claim 7's d at k = 1 beside the default 50 and long-3's 25: every d at or below the width (hidden 64)
+LONG_CLAIM7_D = (8, 16, 32, 64)
 
 
 def _slices(*slices) -> tuple:
     return tuple(Slice(s[0], _ro(s[1]), *s[2:]) for s in slices)
 
 
-# measured: `python cli.py status --profile long --slice long-4 --measure --workers 2` on an empty store
-D100_RATE = Throughput("cpu", 152.0, "status --measure's probe of the d 100 runs: 2 workers x 1 thread, each training a "
-                                     "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
-                                     "CONFIG_VERSION 3, 2026-12-18", workers=2)
 # measured: `python cli.py sweep --profile long --slice long-1 --workers 2 --threads 1 --max-population 8` from an
 # empty store: 15 runs, populations of 8 (k 1, 10; kmax 10) and 7 (k 10, 50; kmax 50); the kmax-50 population took
 # 5366 s (its collection 36 % of its time: 50 base steps per agent step), the other 4140 s
@@ -370,12 +368,6 @@ PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-
               f"about {_pixel_hours(10, 45_000):.0f} hours, far past a slice of about 2 hours; claim 12 stays not "
               "testable on this CPU (the full profile's image runs are for a GPU)")
 
-# measured: `python cli.py status --profile long --slice long-5 --measure --workers 2` on an empty store
-D400_RATE = Throughput("cpu", 40.0, "status --measure's probe of the d 400 runs: 2 workers x 1 thread, each training a "
-                                    "population of 10 for 200 updates at once, on this project's 2-core CPU (AMD EPYC), "
-                                    "CONFIG_VERSION 3, 2026-12-18", workers=2)
-
-
 LONG = Profile(
     name="long",
     train_profile="extended",
@@ -392,14 +384,19 @@ LONG = Profile(
               "question whether k = 10 overtakes k = 50 with training (claims 6, 10), and the spectral and "
               "Bellman claims with the seeds their power asks for (extended: claim 6 needs about 6 seeds, claim "
               "4 (b) 5, at the effects and spreads seen at 15,000 updates)"),
-        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)) + _grid(k=(1, 10), d=(100, 400), gamma=(0.95,)),
+        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)) + _grid(k=(1,), d=LONG_CLAIM7_D, gamma=(0.95,)),
               LONG_SEEDS, (7, 10),
-              "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 100 and 400 at k 1 and 10 (claim 7: "
-              "d from 25 to 400 at k = 1, and the same d at k = 10)"),
-        Study("k_x_gamma", K_X_GAMMA_POINTS,
+              "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 8, 16, 32 and 64 at k = 1 (claim 7, "
+              "smallest against largest d): every d at or below the networks' width. F's and B's output layers "
+              "are Linear(hidden, d), so rank(F B^T) <= min(d, hidden = 64): a d above the width cannot use its "
+              "extra dimensions and would build 'no gain from d' in (the retired d 100 and 400 points). d / width "
+              "spans 8/64 to 64/64, the paper's 25/256 to 256/256"),
+        Study("k_x_gamma", K_X_GAMMA_POINTS + ({"k": 10, "gamma": 0.99, "d": 50},),
               LONG_SEEDS, (5, 8, 11),
-              "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect) "
-              "and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claim 11)"),
+              "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect), "
+              "k = 1 at gamma 0.995 (the horizon match of k = 10 at 0.95, against k = 1: listed, never deciding "
+              "claim 11), and k = 10 at gamma 0.99 (effective horizon 995 base steps), claim 11's horizon-matched "
+              "pair without k = 1 against k = 50 at gamma 0.95 (975)"),
         Study("pixels", (), (0,), (12,), "no image runs in this rung: " + PIXEL_COST),
         Study("coverage", tuple({"env": "large-maze", "gamma": 0.95, "d": 50,
                                  **equal_base_steps(k, LONG_COVERAGE_BASE_STEPS)} for k in (1, 3, 10, 50)),
@@ -419,12 +416,14 @@ LONG = Profile(
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
          "same k and sizes)", K50_RATE),
-        ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (100,)},
-         "d 100 at k 1 and 10 (claim 7)", D100_RATE),
-        ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,), "k": (1,)},
-         "d 400 at k 1 (claim 7; d 400 costs more per update than d 50: its own measured rate)", D400_RATE),
-        ("long-6", {"env": ("four-rooms",), "gamma": (0.95,), "d": (400,)},
-         "d 400 at k 10 (claim 7's pair at k = 10)", D400_RATE),
+        ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (8, 16)},
+         "d 8 and 16 at k = 1 (claim 7's smallest d, within the width 64)"),
+        ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (32, 64)},
+         "d 32 and 64 at k = 1 (claim 7's largest d, at the width 64)"),
+        ("long-6", {"env": ("four-rooms",), "gamma": (0.99,)},
+         "k = 10 at gamma 0.99: claim 11's horizon-matched pair (995 base steps) against long-1's k = 50 at gamma "
+         "0.95 (975), the pair without k = 1 that decides the claim; long-1's measured rate (the same sizes)",
+         K50_RATE),
         ("long-7", {"env": ("four-rooms",)},
          "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11)"),
         ("long-8", {"env": ("large-maze",)},
@@ -441,9 +440,11 @@ LONG = Profile(
                  "5,000 updates to 20 at 15,000 and k = 10 gained most; whether the order settles is the question",
         "seeds": "five seeds per point, the paper's: the extended rung's intervals ask for 5 or more where a claim "
                  "is close to a decision (the claims page gives the seeds each undecided part needs)",
-        "k values": "every paper k on the default slice; 1, 10, 50 at d 25; 1 and 10 elsewhere",
-        "d values": "25, 50, 100 and 400 (claim 7's range)",
-        "gamma values": "0.95, 0.995 (horizon match of k = 10) and 0.999",
+        "k values": "every paper k on the default slice; 1, 10, 50 at d 25; 1 and 10 at gamma 0.999; 1 at the "
+                    "other d; 10 at gamma 0.99",
+        "d values": "8, 16, 25, 32, 50 and 64: claim 7's range within the width 64 (rank(F B^T) <= min(d, 64); the "
+                    "paper's 25 to 400 at width 256 is 0.1 to 1.6 times its width, 8 to 64 here 0.125 to 1)",
+        "gamma values": "0.95, 0.99 (claim 11's pair with k = 50 at 0.95), 0.995 and 0.999",
         "environments": "Four-Rooms and Large-Maze (coverage at equal base steps)",
         "image runs": "none: " + PIXEL_COST,
         "runs": "the points each claim needs, at five seeds, in slices of at most about 2 hours each",

@@ -2,10 +2,10 @@
 threshold, one row per part and rung of the budget ladder) and the operating characteristic
 of the rules (P(holds), P(does not hold) against the true effect, by simulation of the rule).
 
-The forest plot puts every part on one axis by dividing the effect and its interval by the
-part's threshold (the smallest effect of interest): a "greater" part holds when its interval
-lies right of 1, a "no gain" part when it lies left of 1, an equivalence when it lies inside
-(-1, 1)."""
+The forest plot puts every part on one axis turned to the claim's direction (``toward_claim``):
+the distance of its effect and interval from its threshold toward the claim, in thresholds,
+the same s as the operating characteristic's. A part is for the claim when its whole interval
+lies right of 0, whatever its kind ("greater", "no gain" or an equivalence)."""
 
 from __future__ import annotations
 
@@ -24,9 +24,25 @@ OUTCOME_TEXT = {FOR: "for the claim", AGAINST: "against the claim", UNDECIDED: "
 MARKERS = ("o", "s", "D", "^", "v")
 
 
+def toward_claim(test: str, lower: float, effect: float, upper: float, margin: float) -> tuple:
+    """(lower, effect, upper) of a part's interval as distances from its threshold toward the
+    claim, in thresholds (the operating characteristic's s): greater theta / Delta - 1, no gain
+    1 - theta / Delta, equivalence 1 - |theta| / Delta. The part is for the claim exactly when
+    the whole interval lies right of 0, against when it lies left of 0 (an equivalence: when
+    the interval lies beyond one threshold on either side, i.e. its nearest end is left of 0)."""
+    lo, e, hi = lower / margin, effect / margin, upper / margin
+    if test == "greater":
+        return lo - 1.0, e - 1.0, hi - 1.0
+    if test == "no_gain":
+        return 1.0 - hi, 1.0 - e, 1.0 - lo
+    near = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))  # the interval's end nearest no effect
+    return 1.0 - max(abs(lo), abs(hi)), 1.0 - abs(e), 1.0 - near
+
+
 def forest_rows(by_profile: dict, claim: int) -> list[dict]:
     """The rows of claim `claim`'s forest plot: one per part and rung with an interval (the
-    effect, its 95 % interval and both divided by the part's threshold)."""
+    effect, its 95 % interval, both divided by the part's threshold, and both as distances from
+    the threshold toward the claim: ``toward_claim``)."""
     rows = []
     for rung, verdicts in by_profile.items():
         for v in verdicts:
@@ -37,7 +53,9 @@ def forest_rows(by_profile: dict, claim: int) -> list[dict]:
                 if s.get("lower") is None or not math.isfinite(s["lower"]):
                     continue
                 m = p["margin"]
+                s_lo, s_eff, s_hi = toward_claim(p["test"], s["lower"], s["diff"], s["upper"], m)
                 rows.append({"rung": rung, "claim": claim, "part": p["part"], "what": p["what"], "test": p["test"],
+                             "s_lower": s_lo, "s_effect": s_eff, "s_upper": s_hi,
                              "metric": p["metric"], "log_scale": p["log_scale"], "threshold": m,
                              "effect": s["diff"], "lower": s["lower"], "upper": s["upper"],
                              "effect_over_threshold": s["diff"] / m, "lower_over_threshold": s["lower"] / m,
@@ -64,20 +82,17 @@ def forest(rows: list[dict], title: str = ""):
             if r is None:
                 continue
             c = OUTCOME_COLOURS[r["outcome"]]
-            ax.plot([r["lower_over_threshold"], r["upper_over_threshold"]], [y, y], color=c, lw=2)
-            ax.plot(r["effect_over_threshold"], y, MARKERS[j % len(MARKERS)], color=c, ms=6)
+            ax.plot([r["s_lower"], r["s_upper"]], [y, y], color=c, lw=2)
+            ax.plot(r["s_effect"], y, MARKERS[j % len(MARKERS)], color=c, ms=6)
             ticks.append(y)
             labels.append(f"{part[0]} {part[1][:38]}, {rung}" if first else rung)  # the part named once, on its first row
             first = False
             y -= 1.0
         y -= 0.5
-    tests = {r["test"] for r in rows}
-    ax.axvline(1.0, color="0.3", ls="--", lw=1)
-    if "equivalent" in tests:
-        ax.axvline(-1.0, color="0.3", ls="--", lw=1)
-    ax.axvline(0.0, color="0.7", lw=1)
+    ax.axvline(0.0, color="0.3", ls="--", lw=1)  # the threshold: right of it, toward the claim
     ax.set_yticks(ticks, labels, fontsize=8.5)
-    ax.set_xlabel("effect / threshold (dashed: the smallest effect of interest; 0: no effect)")
+    ax.set_xlabel("distance from the threshold toward the claim, in thresholds (for the claim: the whole line right of "
+                  "the dashed 0)", fontsize=8.5)
     handles = [ax.plot([], [], color=c, lw=2, label=OUTCOME_TEXT[o])[0] for o, c in OUTCOME_COLOURS.items()
                if any(r["outcome"] == o for r in rows)]
     handles += [ax.plot([], [], MARKERS[j % len(MARKERS)], color="0.3", label=rung)[0] for j, rung in enumerate(rungs)]
