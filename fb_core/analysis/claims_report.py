@@ -127,26 +127,31 @@ def scorecard_html(card: dict) -> str:
             "</table></div>")
 
 
-def slice_readings(store=None) -> dict:
-    """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
-    for every slice of a sliced rung of the ladder that is not complete in the store, where
-    all of the slice's runs are: the partial readings a rung in training already gives."""
-    from fb_core.analysis.claims import slice_claims
+def _rungs_in_training(store=None):
+    """(store, [(profile, its slice names, the names whose runs are all complete)]) for every
+    sliced rung of the ladder that is not complete in the store."""
     from fb_core.experiments.profiles import get_profile
     from fb_core.experiments.slices import slice_names, slice_runs
     from fb_core.experiments.store import RunStore
 
     store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
     done = set(complete_profiles(store))
-    out = {}
+    out = []
     for rung in LADDER:
         prof = get_profile(rung)
-        if not prof.slices or rung in done:
-            continue
-        for name in slice_names(prof):
-            if all(store.is_complete(r.run_id) for r in slice_runs(prof, name)):
-                out[name] = slice_claims(store, prof, name)
-    return out
+        if prof.slices and rung not in done:
+            names = slice_names(prof)
+            out.append((prof, names, [n for n in names if all(store.is_complete(r.run_id) for r in slice_runs(prof, n))]))
+    return store, out
+
+
+def slice_readings(store=None) -> dict:
+    """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
+    for every complete slice of a sliced rung still in training (``claims --slice``'s reading)."""
+    from fb_core.analysis.claims import slice_claims
+
+    store, rungs = _rungs_in_training(store)
+    return {name: slice_claims(store, prof, name) for prof, _, have in rungs for name in have}
 
 
 def rung_so_far(store=None) -> dict:
@@ -155,22 +160,10 @@ def rung_so_far(store=None) -> dict:
     the ladder still in training with at least one complete slice: the partial reading the
     scorecard and the forest plots show beside the complete rungs."""
     from fb_core.analysis.claims import slices_claims
-    from fb_core.experiments.profiles import get_profile
-    from fb_core.experiments.slices import slice_names, slice_runs
-    from fb_core.experiments.store import RunStore
 
-    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
-    done = set(complete_profiles(store))
-    out = {}
-    for rung in LADDER:
-        prof = get_profile(rung)
-        if not prof.slices or rung in done:
-            continue
-        names = slice_names(prof)
-        have = [n for n in names if all(store.is_complete(r.run_id) for r in slice_runs(prof, n))]
-        if have:
-            out[f"{rung} ({len(have)} of {len(names)} slices)"] = slices_claims(store, prof, have)
-    return out
+    store, rungs = _rungs_in_training(store)
+    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have)
+            for prof, names, have in rungs if have}
 
 
 def parts_html(v: dict) -> str:
