@@ -1,6 +1,6 @@
 """The device check for the day a GPU is at hand (at most 8 minutes on one GPU; JSON written
 after each section): `python benchmarks/device_check.py --out device_check.json [--device cuda]
-[--budget-s 480] [--tiny]`. What it measures and the tolerances: fb_core/train/device_check.py."""
+[--budget-s 480] [--tiny]`. What it measures and the tolerances: fb_core/measure/device_check.py."""
 
 import argparse
 import pathlib
@@ -8,7 +8,7 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from fb_core.train.device_check import run_check  # noqa: E402
+from fb_core.measure.device_check import run_check  # noqa: E402
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)

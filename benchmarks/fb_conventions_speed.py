@@ -25,7 +25,7 @@ import torch  # noqa: E402
 
 from fb_core.fb.agent import FBAgent  # noqa: E402
 from fb_core.fb.networks import NetShape  # noqa: E402
-from fb_core.train.bench import SIZES  # noqa: E402
+from fb_core.measure.bench import SIZES  # noqa: E402
 from fb_core.train.config import LEGACY_CONVENTIONS, agent_hparams, make_config  # noqa: E402
 
 

@@ -1,5 +1,5 @@
 """Benchmark of the FB trainer: `python benchmarks/train_bench.py [--json] [--device cuda]`
-(the same as `python cli.py train bench`). See fb_core/train/bench.py for what is measured."""
+(the same as `python cli.py train bench`). See fb_core/measure/bench.py for what is measured."""
 
 import sys
 

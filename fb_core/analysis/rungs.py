@@ -130,7 +130,7 @@ def ladder_rows(store=None) -> list[dict]:
 
             hours = sum(sl["hours"] for sl in slice_status(prof, store, rate))
         elif rate:
-            from fb_core.experiments.sweep import wall_seconds
+            from fb_core.experiments.executors import wall_seconds
 
             hours = wall_seconds([r.config for r in runs], rate.agent_updates_per_s, rate.workers,
                                  prof.max_population) / 3600

@@ -381,7 +381,7 @@ def claims_cmd(args) -> int:
     from fb_core.experiments import get_profile
 
     if args.write_golden or args.check_golden:
-        from fb_core.analysis.golden import GOLDEN, golden_differences, write_golden
+        from fb_core.results.golden import GOLDEN, golden_differences, write_golden
 
         if args.write_golden:
             rec = write_golden()

@@ -18,7 +18,7 @@ def register(sub) -> None:
         "(one batched model per group of equal network shapes). Each run gets a folder under --out with config.json, "
         "metrics.jsonl, summary.json, checkpoint.pt, model.pt and replay.pt; an existing checkpoint is resumed. "
         "'train bench [--json]' runs the throughput benchmark instead.")
-    p.add_argument("action", nargs="?", choices=["bench"], help="'bench': run the benchmark (fb_core/train/bench.py)")
+    p.add_argument("action", nargs="?", choices=["bench"], help="'bench': run the benchmark (fb_core/measure/bench.py)")
     p.add_argument("--env", default="four-rooms", help="maze: four-rooms, maze or large-maze (default four-rooms)")
     p.add_argument("--obs", default="state", help="observations: state (RBF of x, y) or pixels (default state)")
     p.add_argument("--k", default="10", help="action repeats, integers >= 1, comma-separated (default 10)")
@@ -54,7 +54,7 @@ def register(sub) -> None:
 
 def _ceiling_settings(text) -> tuple:
     """'reduced:7:1,paper:8:2' -> (('reduced', 7, 1), ('paper', 8, 2)); 'none' -> ()."""
-    from fb_core.train.bench import SIZES
+    from fb_core.measure.bench import SIZES
 
     if str(text).strip().lower() == "none":
         return ()
@@ -158,9 +158,9 @@ def train_cmd(args) -> int:
     if args.threads is not None:
         torch.set_num_threads(validate.positive_int("threads", args.threads))
     if args.action == "bench":
-        from fb_core.train.bench import run_bench
+        from fb_core.measure.bench import run_bench
 
-        from fb_core.train.bench import CEILING_SETTINGS
+        from fb_core.measure.bench import CEILING_SETTINGS
 
         kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5,
                   ceiling_settings=(("tiny", 2, 1),), ceiling_time=0.2) if args.quick else \
@@ -168,7 +168,7 @@ def train_cmd(args) -> int:
         if args.populations is not None:
             kw["populations"] = tuple(validate.int_list("populations", args.populations))
         if args.sizes is not None:
-            from fb_core.train.bench import SIZES
+            from fb_core.measure.bench import SIZES
 
             kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
         if args.ceiling is not None:
@@ -178,7 +178,7 @@ def train_cmd(args) -> int:
         log = (lambda *a: None) if args.json else print
         out = run_bench(device=device, log=log, **kw)
         if args.compiled:
-            from fb_core.train.bench import bench_compiled
+            from fb_core.measure.bench import bench_compiled
 
             out["compiled"] = [bench_compiled(size, 1, device, log=log) for size in kw.get("sizes", ("reduced", "paper"))]
         if args.json:

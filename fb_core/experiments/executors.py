@@ -481,3 +481,15 @@ class SlurmExecutor:
                 on_done(configs, outcomes)
             if pending:
                 time.sleep(self.poll_s)
+
+
+def wall_seconds(configs: Sequence[dict], agent_updates_per_s: float, workers: int, max_population: int,
+                 backend: Backend = DEFAULT_BACKEND) -> float:
+    """The wall time of training `configs` as the sweep would (its populations under
+    `max_population`, at least one per worker) on `workers` parallel workers whose aggregate
+    rate is `agent_updates_per_s`: the critical path (critical_path_seconds), which
+    for a few long runs is well above sum(steps) / rate."""
+    if not configs or agent_updates_per_s <= 0:
+        return 0.0 if not configs else float("inf")
+    pops = plan_populations(list(configs), backend, max_population, min_populations=workers)
+    return critical_path_seconds(pops, agent_updates_per_s, workers)

@@ -110,9 +110,9 @@ def slice_status(profile, store, rate=None, root: Path = SHIPPED_DIR) -> list[di
     profiles.Throughput, or a bare agent-updates/s of one worker; None: not estimated; a
     slice's own measured rate, ``Slice.throughput``, wins over `rate`). The hours are the
     critical path of the slice's populations over the rate's workers
-    (sweep.wall_seconds): a slice of few, long runs costs its longest population."""
+    (executors.wall_seconds): a slice of few, long runs costs its longest population."""
     from fb_core.experiments.store import RunStore
-    from fb_core.experiments.sweep import wall_seconds
+    from fb_core.experiments.executors import wall_seconds
 
     store = store if isinstance(store, RunStore) else RunStore(store)
     prof = get_profile(profile)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
-from fb_core.experiments.executors import InlineExecutor, critical_path_seconds, plan_populations
+from fb_core.experiments.executors import InlineExecutor, critical_path_seconds, plan_populations, wall_seconds  # noqa: F401 (wall_seconds: re-exported)
 from fb_core.experiments.figures import RunRequest, profile_runs
 from fb_core.experiments.profiles import get_profile
 from fb_core.experiments.slurm_jobs import overlay
@@ -288,18 +288,6 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
     return {"plan": plan, "measured_population": G, "measured_updates": updates, "device": device,
             "agent_updates_per_s": sum(rates), "agent_updates_per_s_per_worker": rates,
             "eval_s_per_member": sum(evals) / len(evals)}
-
-
-def wall_seconds(configs: Sequence[dict], agent_updates_per_s: float, workers: int, max_population: int,
-                 backend: Backend = DEFAULT_BACKEND) -> float:
-    """The wall time of training `configs` as the sweep would (its populations under
-    `max_population`, at least one per worker) on `workers` parallel workers whose aggregate
-    rate is `agent_updates_per_s`: the critical path (executors.critical_path_seconds), which
-    for a few long runs is well above sum(steps) / rate."""
-    if not configs or agent_updates_per_s <= 0:
-        return 0.0 if not configs else float("inf")
-    pops = plan_populations(list(configs), backend, max_population, min_populations=workers)
-    return critical_path_seconds(pops, agent_updates_per_s, workers)
 
 
 def missing_wall_seconds(profile, store, rate, only: Sequence[str] | None = None, slice_name: str | None = None,

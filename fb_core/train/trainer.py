@@ -57,7 +57,7 @@ from fb_core.train.config import TrainConfig, agent_hparams, config_to_dict
 from fb_core.train.diagnostics import compute_diagnostics
 from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes, run_episodes_device
 from fb_core.train.options import TrainerOptions
-from fb_core.train.proxies import host_read, host_side
+from fb_core.train.hooks import host_read, host_side
 from fb_core.train.rng import CounterRNG
 
 CHECKPOINT = "checkpoint.pt"

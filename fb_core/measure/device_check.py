@@ -129,7 +129,7 @@ def agreement_run(device, tiny: bool) -> dict:
 
 
 def throughput(device, tiny: bool, populations=(1, 8, 32, 64), min_time: float = 2.0) -> dict:
-    from fb_core.train import bench
+    from fb_core.measure import bench
 
     size = "tiny" if tiny else "paper"
     if torch.device(device).type == "cuda":
@@ -152,7 +152,7 @@ def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", 
     path, no code generation); otherwise inductor."""
     import torch._dynamo
 
-    from fb_core.train import bench
+    from fb_core.measure import bench
 
     size, backend = ("tiny", "eager") if tiny else ("paper", "inductor")
     torch._dynamo.reset()

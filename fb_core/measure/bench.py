@@ -1,5 +1,5 @@
 """Throughput benchmark of the FB update and of the trainer (issue "Speed"), and the
-hardware-free proxies of GPU cost (fb_core/train/proxies.py), for today's code path
+hardware-free proxies of GPU cost (fb_core/measure/proxies.py), for today's code path
 ('baseline': every TrainerOptions off, sim='host', adam='v1', version-1 FB conventions) and the
 new one ('lean': the default options, sim='device', adam='onepass', Meta Motivo's conventions)
 side by side in the same run:
@@ -37,7 +37,7 @@ from fb_core.envs import PointMaze, RBFEncoder
 from fb_core.fb.agent import AgentHParams, FBAgent
 from fb_core.fb.networks import NetShape
 from fb_core.train.options import TrainerOptions
-from fb_core.train.proxies import CostCounter
+from fb_core.measure.proxies import CostCounter
 
 PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions(), "v2": TrainerOptions(), "bf16": TrainerOptions()}
 SIMS = {"baseline": "host", "lean": "device", "v2": "device", "bf16": "device"}
@@ -155,7 +155,7 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     from torch._functorch import config as functorch_config
     from torch._inductor import metrics as inductor_metrics
 
-    from fb_core.train.proxies import profiled_launches
+    from fb_core.measure.proxies import profiled_launches
 
     out = {"size": size, "G": G, "device": str(device), "mode": mode, "backend": backend}
     for name in ("baseline", "lean"):

@@ -26,38 +26,11 @@ import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils._pytree import tree_flatten
 
+from fb_core.train.hooks import _active, host_read, host_side  # noqa: F401 (the trainer's hooks, re-exported)
+
 _SYNC_OPS = {"_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique", "_unique2", "unique_consecutive",
              "unique_dim", "repeat_interleave", "nonzero_static_dummy", "equal", "is_nonzero", "allclose"}
 _FREE = {"detach", "alias", "lift_fresh", "_unsafe_view", "_to_copy_noop", "empty", "empty_like", "empty_strided", "set_", "resize_"}
-
-_active: list["CostCounter"] = []
-
-
-def host_read(x):
-    """Mark a host read of a (possibly device) tensor: counted as one sync by the active
-    counters; returns x unchanged (the caller then calls .cpu()/.tolist())."""
-    for c in _active:
-        if c.paused:
-            continue
-        c.syncs += 1
-        c.sync_names["host_read"] = c.sync_names.get("host_read", 0) + 1
-    return x
-
-
-@contextlib.contextmanager
-def host_side():
-    """A block that works on host (CPU) tensors by design, e.g. sim='host''s CPU
-    environments: its operations would not touch the device on CUDA, so the active counters
-    ignore it."""
-    paused = list(_active)
-    for c in paused:
-        c.paused += 1
-    try:
-        yield
-    finally:
-        for c in paused:
-            c.paused -= 1
-
 
 def _nbytes(t) -> int:
     return t.numel() * t.element_size() if isinstance(t, torch.Tensor) else 0
