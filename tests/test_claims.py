@@ -298,7 +298,7 @@ def bundles(tmp_path_factory):
     """{profile: (decision table, page verdicts)} of every committed bundle of a whole rung,
     each imported into its own temporary store (a slice of a long rung is judged with its rung,
     once every slice is committed; the golden file keeps each slice's verdicts on its own)."""
-    from fb_core.analysis.golden import committed_bundles
+    from fb_core.results.golden import committed_bundles
     from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
@@ -331,7 +331,7 @@ def test_the_exported_decision_table_alone_gives_the_page_verdicts(bundles, tmp_
 
 
 def test_the_golden_file_holds_the_verdicts_of_every_committed_bundle():
-    from fb_core.analysis.golden import golden_differences
+    from fb_core.results.golden import golden_differences
 
     diffs = golden_differences()
     assert diffs == [], ("results/verdicts.json is out of date; if the rule change is meant, run "
@@ -562,7 +562,7 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
 @pytest.fixture(scope="module")
 def slices(tmp_path_factory):
     """{slice: decision table} of every committed slice bundle (its runs alone)."""
-    from fb_core.analysis.golden import committed_bundles
+    from fb_core.results.golden import committed_bundles
     from fb_core.results.bundle import import_bundle, read_bundle
     from fb_core.experiments.store import RunStore
 
@@ -645,7 +645,7 @@ def test_a_bad_eval_episodes_exits_2(tmp_path, capsys, cell, needle):
 
 
 def test_a_file_that_is_not_utf8_text_exits_2_with_one_line(tmp_path, capsys):
-    from fb_core.analysis.golden import committed_bundles
+    from fb_core.results.golden import committed_bundles
 
     gz = tmp_path / "bundle.csv"
     gz.write_bytes(committed_bundles()[0].read_bytes())  # a gzip bundle named .csv

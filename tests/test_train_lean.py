@@ -13,7 +13,7 @@ import torch
 
 from fb_core.fb.agent import AgentHParams, FBAgent
 from fb_core.fb.networks import NetShape
-from fb_core.train.proxies import CostCounter, cuda_sync_debug
+from fb_core.measure.proxies import CostCounter, cuda_sync_debug
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
@@ -214,7 +214,7 @@ def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_60_perc
     (445 -> 504 at these sizes: tanh in three passes, the Gram losses' small products; on CUDA
     tanh stays one kernel), traded for CPU time (1.07x at these sizes, 1.34x at the reduced
     sizes with 7 agents): still fewer ops than the baseline, fewer bytes allocated."""
-    from fb_core.train.bench import run_bench
+    from fb_core.measure.bench import run_bench
 
     out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
                     warmup=1)
@@ -244,7 +244,7 @@ def test_resume_equals_uninterrupted_device_sim(tmp_path):
 
 
 def test_device_check_runs_end_to_end_tiny(tmp_path):
-    from fb_core.train.device_check import run_check
+    from fb_core.measure.device_check import run_check
 
     out = tmp_path / "check.json"
     res = run_check(out, device="cpu", tiny=True, log=lambda *a: None)
@@ -348,8 +348,8 @@ def test_compiled_trainer_step_same_numbers(tmp_path):
 def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
     """The profiler-based launch count (the one that also sees compiled code) gives
     CostCounter's op count on the eager update, within 5 % (it counts a composite op once)."""
-    from fb_core.train import bench
-    from fb_core.train.proxies import profiled_launches
+    from fb_core.measure import bench
+    from fb_core.measure.proxies import profiled_launches
 
     for path in ("baseline", "lean"):
         agent, args = bench._setup_update("tiny", 2, "cpu", path)
@@ -368,7 +368,7 @@ def test_inductor_compiled_update_halves_launches_and_bytes_and_stays_close():
     rounding of the eager ones after three updates (fusion reorders the arithmetic)."""
     import torch._dynamo
 
-    from fb_core.train import bench
+    from fb_core.measure import bench
 
     r = bench.bench_compiled("tiny", 1, log=lambda *a: None)
     assert r["ratio_compiled"] <= 0.5 and r["bytes_ratio_compiled"] <= 0.5 and not r["recompiled"], r
