@@ -32,8 +32,12 @@ figures: venv
 book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
+# the suite on up to 4 cores (pytest-xdist): the book's module (it trains the reduced profile) on one
+# worker, everything else beside it; TEST_JOBS=0 runs it in one process
+TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 2); [ $$n -gt 4 ] && n=4; echo $$n)
+
 test: venv sysdeps-auto
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup
 
 bench: venv
 	for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -14,7 +14,7 @@
 # # Fig. 9: Training curves
 # <small>paper label: fig:supplement-training</small>
 #
-# Episodic return and success rate during training: (a) $k = 1$ at the default $\gamma$
+# Episodic return (the share of the 50 evaluation tasks reached: the success rate) during training: (a) $k = 1$ at the default $\gamma$
 # with several $d$; (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default
 # $\gamma$ and $d$ with several $k$. Lines: the mean over seeds at each evaluation (50
 # episodes with random start and goal cells, the same for every run); bands: the seed
@@ -49,10 +49,14 @@ drawn = figure_rows(training_panels(curves, prof.figure_defaults))  # the curves
 show_figure(training_curves(curves, prof.figure_defaults), drawn, RETURN, name="continuous_training", profile=rung)
 
 # %%
-show_figure(training_curves(curves, prof.figure_defaults, "success_rate"), drawn,
-            "Success rate during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default d "
-            "with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
-            "the same k.", name="continuous_training_success", profile=rung)
+# the return is the success rate: the reward is 1 at the goal and the episode ends there
+evals = [r for r in curves if r.get("episodic_return") is not None and r.get("success_rate") is not None]
+same = sum(abs(r["episodic_return"] - r["success_rate"]) < 1e-12 for r in evals)
+show_text(f"An episode's return is 1 when the agent reaches its goal and 0 otherwise (the reward is sparse and the "
+          f"episode ends at the goal), so the mean return over the 50 evaluation episodes is the share of the tasks "
+          f"reached, the success rate: the two agree in {same} of the {len(evals)} evaluations drawn above"
+          + (", so one figure shows both." if same == len(evals) else
+             f"; they differ in {len(evals) - same}, so read the return as its own metric."))
 
 # %% [markdown]
 # ## Paper / Here

@@ -17,6 +17,8 @@ from fb_core.analysis.intervals import out_of_range
 from fb_core.booktools import browser, build
 
 NOTEBOOKS = build.notebook_names()
+# one worker of `make test` (pytest-xdist) runs the whole module: its fixtures train and execute once
+pytestmark = pytest.mark.xdist_group("book")
 
 
 @pytest.fixture(scope="module")
@@ -28,14 +30,25 @@ def reduced_store():
     return report
 
 
+@pytest.fixture(scope="module")
+def executed(reduced_store, tmp_path_factory):
+    """Every notebook executed once, two kernels side by side (build.execute_notebooks, as
+    `cli.py figures` runs them; the intro after the others), each in a scratch working folder
+    of its own so that a notebook writing a stray file is caught. Output into book/ (what the
+    book renders). {name: (NotebookResult or the exception raised, its working folder)}."""
+    cwd = {n: tmp_path_factory.mktemp(f"cwd-{n}") for n in NOTEBOOKS}
+    done = build.execute_notebooks(NOTEBOOKS, "reduced", cwd_for=cwd.get, log=lambda m: print(m, flush=True))
+    return {n: (done[n], cwd[n]) for n in NOTEBOOKS}
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("name", build.execution_order(NOTEBOOKS))  # the intro last: it shows the others
-def test_notebook_executes(name, tmp_path, reduced_store):
-    # Output into book/ (what the book renders); cwd is a scratch folder so that a notebook
-    # writing a stray file is caught by the check below.
-    result = build.execute_notebook(name, "reduced", cwd=tmp_path)
+def test_notebook_executes(name, executed):
+    result, cwd = executed[name]
+    if isinstance(result, BaseException):
+        raise result
     assert result.output.exists()
-    assert list(tmp_path.iterdir()) == [], f"{name} wrote files into its working folder"
+    assert list(cwd.iterdir()) == [], f"{name} wrote files into its working folder"
 
 
 def _executed_all():
@@ -100,6 +113,14 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
                     check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+    from fb_core.booktools.records import page_records
+
+    for rec in page_records():  # every figure as matplotlib drew it (fb_core.plots.legibility)
+        for f in rec["figures"]:
+            check(not f.get("legend_overlaps"), f"book/{rec['page']}.html",
+                  f"{f['png']}: a legend over the data: {f.get('legend_overlaps')}")
+            check(not f.get("low_contrast"), f"book/{rec['page']}.html",
+                  f"{f['png']}: text below WCAG AA contrast: {f.get('low_contrast')}")
     for path in sorted((html / "book" / "data").glob("*.csv")):  # every figure CSV, linked or not
         with open(path, newline="") as fh:
             table = list(csv.DictReader(fh))

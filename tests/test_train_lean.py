@@ -360,6 +360,7 @@ def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
         assert n["generated_kernels"] == 0 and abs(n["launches"] - cost.ops) <= 0.05 * cost.ops, (path, n["launches"], cost.ops)
 
 
+@pytest.mark.slow
 def test_inductor_compiled_update_halves_launches_and_bytes_and_stays_close():
     """TrainerOptions.compile with inductor (C++ kernels on CPU, compiled here: about 20 s):
     the lean update's kernel launches and bytes moved per update at most half the
@@ -373,13 +374,7 @@ def test_inductor_compiled_update_halves_launches_and_bytes_and_stays_close():
     r = bench.bench_compiled("tiny", 1, log=lambda *a: None)
     assert r["ratio_compiled"] <= 0.5 and r["bytes_ratio_compiled"] <= 0.5 and not r["recompiled"], r
     assert r["launches_compiled"]["generated_kernels"] > 0
-    eager, args = bench._setup_update("tiny", 1, "cpu", "lean")
-    comp, _ = bench._setup_update("tiny", 1, "cpu", "lean", compile_mode="default")
-    for _ in range(3):
-        me, _ = eager.update(*args)
-        mc, _ = comp.update(*args)
-    for k in me:
-        torch.testing.assert_close(mc[k], me[k], rtol=1e-3, atol=1e-4)
-    for g in eager.model.flat:
-        torch.testing.assert_close(comp.model.flat[g], eager.model.flat[g], rtol=1e-4, atol=1e-5)
+    # the compiled agent's third update against a fresh eager agent's (one compilation, not two)
+    agree = r["eager_agreement"]
+    assert agree["updates"] == 3 and agree["metrics_within"] and agree["params_within"], agree
     torch._dynamo.reset()

@@ -10,6 +10,7 @@ injected parameters; the ``parameters`` and ``injected-parameters`` cells are th
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -102,10 +103,31 @@ class NotebookResult:
     output: Path
 
 
-def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cwd: Path | None = None,
-                     extra_parameters: dict | None = None) -> NotebookResult:
-    """Execute ``book/NAME.py`` with papermill (parameters: profile, plus extra_parameters) into
-    ``out_dir/NAME.ipynb``; a failing cell raises papermill's PapermillExecutionError with its traceback."""
+@contextlib.contextmanager
+def _kernel_environment():
+    """The environment every notebook kernel starts in: the repository on PYTHONPATH, no
+    progress bars, the inline backend, no debugger warning. Set once around a batch of
+    executions (not per notebook), so that kernels started side by side see the same one."""
+    saved = {k: os.environ.get(k) for k in ("PYTHONPATH", "FB_PROGRESS", "MPLBACKEND", "PYDEVD_DISABLE_FILE_VALIDATION")}
+    before = saved["PYTHONPATH"]
+    os.environ["PYTHONPATH"] = str(ROOT) + (os.pathsep + before if before else "")
+    os.environ.setdefault("FB_PROGRESS", "0")  # no progress bars inside the book
+    os.environ.pop("MPLBACKEND", None)  # keep the inline backend: Agg would drop every image
+    # ipykernel's debugger warns at start-up that frozen modules may break breakpoints: the book
+    # does not debug, and the warning would land in the `figures` log
+    os.environ.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
+               extra_parameters: dict | None) -> NotebookResult:
     import jupytext
     import nbformat
     import papermill as pm
@@ -113,25 +135,12 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
     src = BOOK_DIR / f"{name}.py"
     out_dir = BOOK_DIR if out_dir is None else Path(out_dir)
     out = out_dir / f"{name}.ipynb"
-    env_before = os.environ.get("PYTHONPATH")
-    os.environ["PYTHONPATH"] = str(ROOT) + (os.pathsep + env_before if env_before else "")
-    os.environ.setdefault("FB_PROGRESS", "0")  # no progress bars inside the book
-    os.environ.pop("MPLBACKEND", None)  # keep the inline backend: Agg would drop every image
-    # ipykernel's debugger warns at start-up that frozen modules may break breakpoints: the book
-    # does not debug, and the warning would land in the `figures` log
-    os.environ.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")
     t0 = time.perf_counter()
-    try:
-        pm.execute_notebook(
-            jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
-            kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
-            kernel_manager_class=_ipc_kernel_manager(),
-        )
-    finally:
-        if env_before is None:
-            os.environ.pop("PYTHONPATH", None)
-        else:
-            os.environ["PYTHONPATH"] = env_before
+    pm.execute_notebook(
+        jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
+        kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
+        kernel_manager_class=_ipc_kernel_manager(),
+    )
     nb = nbformat.read(out, as_version=4)
     for cell in nb.cells:
         tags = cell.metadata.setdefault("tags", [])
@@ -142,6 +151,55 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
             tags.append("hide-input")
     nbformat.write(nb, out)
     return NotebookResult(name, time.perf_counter() - t0, out)
+
+
+def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cwd: Path | None = None,
+                     extra_parameters: dict | None = None) -> NotebookResult:
+    """Execute ``book/NAME.py`` with papermill (parameters: profile, plus extra_parameters) into
+    ``out_dir/NAME.ipynb``; a failing cell raises papermill's PapermillExecutionError with its traceback."""
+    with _kernel_environment():
+        return _papermill(name, profile, out_dir, cwd, extra_parameters)
+
+
+def default_jobs() -> int:
+    """Notebooks executed side by side: one per core, at most 2 (each kernel is one process,
+    mostly single-threaded plotting; the pages read the run store and write their own files)."""
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def execute_notebooks(names: list[str], profile: str, *, jobs: int | None = None, cwd_for=None,
+                      log=None) -> dict:
+    """Execute the notebooks `names` in `execution_order`, `jobs` kernels side by side; the intro
+    (which reads what the other pages recorded) starts after all the others have finished.
+    ``cwd_for(name)`` gives each notebook's working folder (default book/). Returns
+    {name: NotebookResult or the exception its execution raised}, so that one failing page does
+    not hide the others. Each page writes only its own files (book/NAME.ipynb, book/data/NAME.*),
+    so the order of the others does not change what they show."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    jobs = jobs or default_jobs()
+    order = execution_order(list(names))
+    first, last = [n for n in order if n != "intro"], [n for n in order if n == "intro"]
+    done: dict = {}
+
+    def one(name):
+        try:
+            r = _papermill(name, profile, None, cwd_for(name) if cwd_for else None, None)
+        except Exception as e:  # noqa: BLE001 (returned to the caller, which raises it)
+            r = e
+        done[name] = r
+        if log:
+            what = (f"done in {r.seconds:.1f} s -> {r.output.relative_to(ROOT)}" if isinstance(r, NotebookResult)
+                    else f"FAILED: {type(r).__name__}")
+            log(f"[{len(done)}/{len(order)}] {name} {what}")
+        return r
+
+    with _kernel_environment():
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            list(pool.map(one, first))
+        for name in last:
+            one(name)
+    return {n: done[n] for n in order}
 
 
 def train_runs_for_book(profile: str, workers: int | None = None, log=print):
@@ -181,13 +239,14 @@ def run_figures(profile: str, only: list[str] | None = None, log=print, workers:
         t_train = time.perf_counter()
         train_runs_for_book(profile, workers, log=log)
         log(f"run store ready in {time.perf_counter() - t_train:.1f} s")
-    results = []
     t0 = time.perf_counter()
-    for i, name in enumerate(execution_order(selected), 1):
-        log(f"[{i}/{len(selected)}] {name} (profile {profile}) ...")
-        r = execute_notebook(name, profile)
-        log(f"[{i}/{len(selected)}] {name} done in {r.seconds:.1f} s -> {r.output.relative_to(ROOT)}")
-        results.append(r)
+    jobs = default_jobs()
+    log(f"executing {len(selected)} notebook(s), {jobs} side by side (profile {profile}) ...")
+    done = execute_notebooks(selected, profile, jobs=jobs, log=log)
+    failed = [r for r in done.values() if not isinstance(r, NotebookResult)]
+    if failed:
+        raise failed[0]
+    results = list(done.values())
     log(f"{len(results)} notebook(s) executed in {time.perf_counter() - t0:.1f} s (profile {profile})")
     return results
 

@@ -210,6 +210,9 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
         iframe = pd.DataFrame([{c: r.get(c) for c in icols} for r in drawn], columns=icols)
         iframe.to_csv(icsv, index=False)
         links.append("the intervals drawn: " + _csv_link(icsv, iframe, "intervals"))
+    from fb_core.plots.legibility import figure_problems
+
+    legibility = figure_problems(fig)  # legends over data, texts below WCAG AA contrast: the tests fail a page on them
     png = build.DATA_DIR / f"{name}.png"  # the intro page's thumbnail
     fig.savefig(png, dpi=40, bbox_inches="tight")
     display(fig)
@@ -219,7 +222,7 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
                f"{_html_escape(seeds)}. Data: {'; '.join(links)}.</p>")
     display(HTML(caption))
-    note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what})
+    note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, **legibility})
 
 
 def _fmt(v, digits: int = 3):

@@ -186,6 +186,8 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
             graphs_bytes = inductor_metrics.num_bytes_accessed
             agent.update(*args)
             out["recompiled"] = inductor_metrics.num_bytes_accessed != graphs_bytes
+            mc, _ = agent.update(*args)  # its third update, compared with a fresh eager agent's third
+            out["eager_agreement"] = _agreement(mc, agent, *_setup_update(size, G, device, "lean"), updates=3)
             out["launches_compiled"] = profiled_launches(lambda: agent.update(*args))
     finally:
         metrics_log.setLevel(saved[0])
@@ -212,6 +214,28 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
         f"medians) baseline {out['agent_updates_per_s_baseline']:.1f}, lean eager {out['agent_updates_per_s_lean']:.1f}, "
         f"lean compiled {out['agent_updates_per_s_compiled']:.1f}")
     return out
+
+
+#: fusion reorders the arithmetic: a compiled update agrees with the eager one within fp32 rounding
+AGREE_METRICS = dict(rtol=1e-3, atol=1e-4)
+AGREE_PARAMS = dict(rtol=1e-4, atol=1e-5)
+
+
+def _agreement(metrics, agent, eager, args, updates: int) -> dict:
+    """The compiled `agent` after `updates` updates (its last `metrics`) against a fresh eager
+    agent of the same seed after as many: the largest differences of the losses and of the
+    parameters, and whether each is within fp32 rounding (AGREE_METRICS, AGREE_PARAMS)."""
+    for _ in range(updates):
+        me, _ = eager.update(*args)
+
+    def worst(a, b, tol):
+        a, b = a.detach().double(), b.detach().double()
+        return float((a - b).abs().max()), bool(torch.allclose(a, b, **tol))
+
+    m = [worst(metrics[k], me[k], AGREE_METRICS) for k in me]
+    p = [worst(agent.model.flat[g], eager.model.flat[g], AGREE_PARAMS) for g in eager.model.flat]
+    return {"updates": updates, "metrics_max_abs_diff": max(x for x, _ in m), "metrics_within": all(ok for _, ok in m),
+            "params_max_abs_diff": max(x for x, _ in p), "params_within": all(ok for _, ok in p)}
 
 
 def _interleaved_medians(agents: dict, device, min_time: float, max_rounds: int = 30) -> tuple[dict, int]:

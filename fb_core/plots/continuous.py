@@ -24,9 +24,10 @@ from fb_core.analysis.intervals import error_bar, summarise
 from fb_core.analysis.stats import select
 from fb_core.analysis.tables import effective_horizon
 from fb_core.plots import style
+from fb_core.plots.legibility import readable_on
 
 METRIC_LABELS = {
-    "episodic_return": "episodic return",
+    "episodic_return": "return (share of tasks reached)",
     "success_rate": "success rate",
     "bellman_error": "absolute Bellman error",
     "normalized_bellman_error": "normalised Bellman error",
@@ -186,11 +187,14 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
         axis = p.by[0]  # the rows of the grid; its columns are k
         vals = p.values(axis)
         grid = np.full((len(vals), len(ks)), np.nan)
+        cells = []
         for a in P.panel_groups([p], metric):
             i, j = vals.index(a[axis]), ks.index(a["k"])
             grid[i, j] = a["mean"]
-            ax.text(j, i, f"{a['mean']:.2g}", ha="center", va="center", fontsize=9, color="w")
+            cells.append((i, j, a["mean"]))
         im = ax.imshow(grid, origin="lower", cmap="magma", vmin=vmin, vmax=vmax, aspect="auto")
+        for i, j, v in cells:  # each label in black or white, whichever reads on its cell's colour
+            ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=9, color=readable_on(im.to_rgba(v)))
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
         ax.set(title=title, xlabel="k", ylabel=axis)
@@ -297,8 +301,8 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
                 b = summarise([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
                 ax.plot([a["step"] for a in b], [a["mean"] for a in b], color=c, ls="--", lw=0.8)
         ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
-        if vals:
-            ax.legend(fontsize=8.5)
+        if vals:  # beside the axes, never over the curves
+            ax.legend(fontsize=8.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return fig
 
 

@@ -52,9 +52,11 @@ def environments(map_names, tasks: dict | None = None):
         draw_map(ax, name)
         if tasks and name in tasks:
             _pairs(ax, *tasks[name])
-    if tasks:
-        axes[0][-1].legend(loc="upper right", framealpha=0.9)
-    fig.tight_layout()
+    if tasks:  # one legend under the panels, clear of every maze
+        fig.legend(*axes[0][-1].get_legend_handles_labels(), loc="lower center", ncol=2, frameon=False)
+        fig.tight_layout(rect=(0, 0.07, 1, 1))
+    else:
+        fig.tight_layout()
     return fig
 
 
@@ -78,7 +80,7 @@ def backend_trajectories(map_name: str, trajectories: dict):
         ax.plot(traj[:, 0], traj[:, 1], label=label, zorder=3, **st)
     first = np.asarray(next(iter(trajectories.values())))
     ax.scatter(first[:1, 0], first[:1, 1], s=16, color="k", zorder=4, label="start")
-    ax.legend(loc="upper right", framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=3, frameon=False)  # under the maze
     fig.tight_layout()
     return fig
 
