@@ -7,6 +7,7 @@ rung's other bundles, and the budget lines give lr x updates against the paper's
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from dataclasses import replace
 
 import pytest
@@ -225,3 +226,17 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
         for v in readings[n]:
             if v["verdict"] != "not testable":
                 assert len(together[v["claim"]]["parts"]) >= len(v["parts"]), (n, v["claim"])
+
+
+def test_no_long_run_has_d_above_its_width_and_status_says_so(capsys):
+    """Claim 7's points are uncapped: rank(F B^T) <= min(d, hidden), so the long rung trains no d
+    above its width (64); the paper's own grid (full: d 400 at width 256) is reported as capped."""
+    import cli
+    from fb_core.experiments.figures import profile_runs, width_check
+
+    assert width_check(profile_runs("long"))["above"] == []
+    assert width_check(profile_runs("long"))["largest"] == (64, 64)
+    full = width_check(profile_runs("full"))["above"]
+    assert full and {(d, h) for _, d, h in full} == {(400, 256)}
+    assert cli.main(["status", "--profile", "long", "--runs-dir", str(Path(__file__).parent / "no-such-store")]) == 0
+    assert "every run's d is within its networks' width" in capsys.readouterr().out

@@ -208,9 +208,15 @@ def status_cmd(args) -> int:
     if slices and slice_name is None and rate and device == "cpu" and all(sl["missing_hours"] is not None for sl in slices):
         estimate["estimated_seconds"] = 3600 * sum(sl["missing_hours"] for sl in slices)  # each slice at its rate
         estimate["estimate_by_slice"] = True
+    from fb_core.experiments.figures import profile_runs, width_check, width_line
+    from fb_core.experiments.slices import select
+
+    planned = select(profile, profile_runs(profile, only), slice_name)
+    width = width_check(planned)
     if args.json:
         print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
-                          "estimate": estimate, "slices": slices, "runs": rows}, indent=1))
+                          "estimate": estimate, "slices": slices, "runs": rows,
+                          "width": {"above": width["above"], "largest_d_width": width["largest"]}}, indent=1))
         return 0
     print(f"profile {profile.name}" + (f", slice {slice_name}" if slice_name else "")
           + (f", {selection.describe()}" if selection else "") + f": {len(rows)} runs in {store.root}")
@@ -222,6 +228,7 @@ def status_cmd(args) -> int:
               + f"{r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
     print(", ".join(f"{n} {s}" for s, n in counts.items() if n or s in ("done", "diverged", "running", "missing")))
+    print(width_line(planned))
     if slices:
         print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; the book uses the rung once "
               "every slice's runs are in the store):")

@@ -141,6 +141,32 @@ def profile_runs(profile, only: Sequence[str] | None = None,
                        tuple(sorted(e["artifacts"]))) for rid, e in merged.items()]
 
 
+def width_check(runs: Iterable[RunRequest]) -> dict:
+    """Whether every run's embedding d is at most its networks' width: F's and B's output layers
+    are Linear(hidden, d), so rank(F B^T) <= min(d, hidden) and a d above the width cannot use
+    its extra dimensions. {'above': [(run_id, d, hidden)...], 'largest': (d, hidden) of the
+    largest d / hidden among the runs}."""
+    runs = list(runs)
+    above = [(r.run_id, int(r.config["d"]), int(r.config["hidden"])) for r in runs
+             if int(r.config["d"]) > int(r.config["hidden"])]
+    largest = max(((int(r.config["d"]), int(r.config["hidden"])) for r in runs),
+                  key=lambda dh: dh[0] / dh[1], default=None)
+    return {"above": above, "largest": largest}
+
+
+def width_line(runs: Iterable[RunRequest]) -> str:
+    """One line of `width_check` for `status`."""
+    w = width_check(runs)
+    if w["largest"] is None:
+        return "no runs"
+    if not w["above"]:
+        return (f"every run's d is within its networks' width (rank(F B^T) <= min(d, hidden)); the largest d / width "
+                f"is {w['largest'][0]}/{w['largest'][1]}")
+    shown = ", ".join(f"{rid} (d {d} > width {h})" for rid, d, h in w["above"][:5])
+    return (f"{len(w['above'])} run(s) with d above their networks' width, which cannot use their extra dimensions "
+            f"(rank(F B^T) <= min(d, hidden)): {shown}" + (", ..." if len(w["above"]) > 5 else ""))
+
+
 def figure_runs(label: str, profile, backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:
     return profile_runs(profile, [label], backend)
 
