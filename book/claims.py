@@ -13,10 +13,10 @@
 # %% [markdown]
 # # The paper's claims, checked one by one
 #
-# Each verdict is a statistical decision computed here from the runs (`fb_core.analysis.claims`),
-# at its budget. Scorecard: a column per rung (a rung in training: its committed slices); each
-# cell the verdict and the effect that decided it (95 % interval over seeds; x: a ratio); under
-# each row, a computed line of why. How the rules decide: [the rules page](rules).
+# Each verdict is a statistical decision computed here from the runs, at its budget: a column
+# per rung (a rung in training: its committed slices), each cell the verdict and the effect that
+# decided it (95 % interval over seeds; x: a ratio), under each row a computed line of why. How
+# the rules decide: [the rules page](rules).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -39,22 +39,15 @@ readings = rung_so_far(None)  # a rung still in training: its committed slices' 
 display(HTML(scorecard_html(scorecard(by_profile, readings))))
 
 # %% [markdown]
-# A rung trained in slices gets its full column once every slice is in; until then its column
-# judges the runs of its committed slices together (one slice alone: `python cli.py claims
-# --profile long --slice NAME`): a partial reading at the rung's budget, in which a
-# comparison whose groups the committed slices do not hold is "not testable".
-
-# %% [markdown]
 # ## Claim by claim
 #
-# Claims 1-3 are exact computations on the discrete mazes. Claims 4-13 compare groups of
-# training runs, one pre-specified comparison per *part*. Each forest plot shows every part's
-# effect and 95 % interval as its distance from the part's threshold (the smallest effect of
-# interest) toward the claim, in thresholds, a marker per rung: whatever
-# the part's kind ("greater", "no gain", an equivalence), it is for the claim when its whole
-# line lies right of the dashed 0 and against it when the whole line lies left of it. Folded
-# under each plot: the group means, the effect, its interval and, for an undecided part, the
-# seeds a decision would need.
+# Claims 1-3 are exact computations on the discrete mazes; claims 4-13 compare groups of
+# training runs, one pre-specified comparison per *part*. Every forest plot below shows each
+# part's effect as its distance from the part's threshold toward the claim, in thresholds, a
+# marker per rung, a line for its 95 % interval over seeds, coloured by the part's outcome: for
+# the claim when the whole line lies right of the dashed 0, against it when wholly left. A rung
+# in training (long) is judged on its committed slices together; a comparison they do not hold
+# is "not testable" there.
 
 # %%
 columns = {**by_profile, **readings}  # every complete rung, then a rung in training so far: the scorecard's columns
@@ -62,9 +55,8 @@ for n in sorted(CLAIMS):
     display(HTML(claim_head_html(n, CLAIMS)))
     rows = forest_rows(columns, n)
     if rows:
-        show_figure(forest(rows, f"claim {n}"), rows, "Each part's distance from its threshold toward the claim, "
-                    "per rung; colour: the part's outcome.", name=f"claims_forest_{n}", profile=profile,
-                    interval="lines: the 95 % interval over seeds of each part's effect")
+        show_figure(forest(rows, f"claim {n}"), rows, f"Claim {n}'s parts, per rung.", name=f"claims_forest_{n}",
+                    profile=profile, interval="lines: the 95 % interval over seeds of each part's effect", brief=True)
     display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
                  + "</details>"))
 

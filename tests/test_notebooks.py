@@ -113,6 +113,8 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
                     check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+    for r in browser.check_book_in_browser(html, width=390):  # a phone: no page scrolls sideways
+        check(not r["page_scrolls_sideways"], r["page"], "wider than a 390 px phone screen")
     from fb_core.booktools.records import page_records
 
     for rec in page_records():  # every figure as matplotlib drew it (fb_core.plots.legibility)

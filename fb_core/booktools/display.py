@@ -172,14 +172,17 @@ def show_ladder(profile: str) -> None:
                  "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"))
 
 
-def _csv_link(path, frame, kind: str) -> str:
+def _csv_link(path, frame, kind: str, brief: bool = False) -> str:
     cols = [str(c) for c in frame.columns]
-    return (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
-            f"data-columns='{_html_escape(','.join(cols))}'>{path.name}</a> ({len(frame)} rows, {len(cols)} columns: "
-            f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})")
+    link = (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
+            f"data-columns='{_html_escape(','.join(cols))}'>{path.name}</a>")
+    if brief:
+        return link
+    return link + (f" ({len(frame)} rows, {len(cols)} columns: "
+                   f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})")
 
 
-def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS) -> None:
+def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS, brief: bool = False) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
@@ -190,7 +193,8 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     as ``fig.fb_intervals``: they are written to ``book/data/NAME.intervals.csv``, linked too,
     and the caption says how they were made; None when every run is drawn on its own,
     "exact" for exact computations, or text). Returns None (a notebook's last expression would
-    otherwise print it)."""
+    otherwise print it). `brief`: a one-line caption (what is plotted and the CSV link only), for a
+    page of many figures of one kind whose shared caption the page gives once."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from IPython.display import HTML, display
@@ -202,7 +206,7 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     csv = build.DATA_DIR / f"{name}.csv"
     frame = pd.DataFrame([{c: r.get(c) for c in cols} for r in records], columns=cols)
     frame.to_csv(csv, index=False)
-    links = [_csv_link(csv, frame, "rows")]
+    links = [_csv_link(csv, frame, "rows", brief)]
     drawn = list(getattr(fig, "fb_intervals", []))
     if drawn:
         icsv = build.DATA_DIR / f"{name}.intervals.csv"
@@ -219,8 +223,11 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     plt.close(fig)
     seeds = _seed_text(records, interval, drawn)
     what = describe(what)
-    caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
-               f"{_html_escape(seeds)}. Data: {'; '.join(links)}.</p>")
+    if brief:
+        caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}.</p>"
+    else:
+        caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
+                   f"{_html_escape(seeds)}. Data: {'; '.join(links)}.</p>")
     display(HTML(caption))
     note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, **legibility})
 
