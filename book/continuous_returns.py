@@ -35,6 +35,7 @@ from fb_core.booktools import (provenance, show_departures, show_figure, show_he
                                show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import return_ablations
+from fb_core.analysis.intervals import best_k_text
 
 LABEL = "fig:abtations_k_vs_z_vs_gamma"
 built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
@@ -46,6 +47,7 @@ panels = return_panels(rows, fd)  # the runs of each panel: every point column f
 show_header(LABEL, rung)
 show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns",
             profile=rung)
+show_text(best_k_text(panel(panels, "(a)").rows) + " (panel (a): the default slice)")
 
 # %% [markdown]
 # ## Paper / Here

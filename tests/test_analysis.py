@@ -120,3 +120,20 @@ def test_conventions_table_lists_every_convention_with_its_source():
                 assert row[column]["mean"] == pytest.approx(cell[metric])
         assert 0.0 <= row["success"]["ci_low"] <= row["success"]["ci_high"] <= 1.0
     assert any(m["commit"] in n for n in notes) and any("acceptance check" in n for n in notes)
+
+
+def test_landscape_reading_says_where_the_maps_go_against_the_paper():
+    from fb_core.analysis.landscape import landscape_reading
+
+    def row(col, maxima, reach):
+        return {"column": col, "local_maxima": maxima, "reach": reach}
+
+    good = [row("Baseline", 6, 0.4), row("High gamma", 9, 0.3), row("Temp. Abs.", 2, 0.9)]
+    bad = [row("Baseline", 2, 0.8), row("High gamma", 9, 0.3), row("Temp. Abs.", 7, 0.5)]
+    assert "As the paper says" in landscape_reading(good, "continuous")
+    text = landscape_reading(bad, "continuous")
+    assert "Against the paper's reading" in text and "the baseline's" in text and "more local maxima" in text
+    assert "7 local maxima, 50 %" in text
+    assert "rougher than the baseline's (more local maxima and fewer cells" in landscape_reading(bad, "discrete")
+    assert "at least as smooth" in landscape_reading(good, "discrete")
+    assert "cannot be compared" in landscape_reading(good[:1], "discrete")

@@ -94,3 +94,16 @@ def test_q_landscape_counts_local_maxima_and_where_ascent_ends():
     assert got["free_cells"] == 24 and got["local_maxima"] == 2 and not got["max_at_goal"] and got["reach"] < 1.0
     assert goal_cell((10, 10), (3.2, 7.0)) == (7, 3)
     assert goal_cell((10, 10), (0.5, 9.9), extent=(0.0, 10.0, 0.0, 10.0)) == (9, 0)
+
+
+def test_best_k_text_names_the_best_k_against_the_papers_optimum():
+    from fb_core.analysis.intervals import best_k_text
+
+    rows = [{"k": k, "episodic_return": v + 0.01 * s, "seed": s} for s in range(3)
+            for k, v in ((1, 0.1), (10, 0.5), (20, 0.7))]
+    text = best_k_text(rows)
+    assert text.startswith("The best k here is 20: 0.71") and "at k = 10, the paper's optimum" in text
+    assert "do not overlap" in text
+    assert "the paper's optimum." in best_k_text([r for r in rows if r["k"] != 20])
+    assert "was not trained" in best_k_text([r for r in rows if r["k"] != 10])
+    assert best_k_text([]) == "No runs on this slice: no best k."

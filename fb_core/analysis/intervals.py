@@ -156,3 +156,31 @@ def out_of_range(rows: Iterable[dict]) -> list[dict]:
                 bad.append(r)
                 break
     return bad
+
+
+def best_k_text(rows: Sequence[dict], paper_k: int = 10, metric: str = "episodic_return") -> str:
+    """One computed sentence on the best k of one slice of runs (rows at a fixed gamma, d, maze):
+    the k with the highest mean `metric` over seeds, its interval, and how it stands against
+    the paper's optimum `paper_k` (claims 6 and 10 are written with k = 10 as the optimum):
+    whether the two intervals overlap."""
+    agg = [a for a in summarise(rows, ["k"], metric) if a["n"]]
+    if not agg:
+        return "No runs on this slice: no best k."
+    best = max(agg, key=lambda a: a["mean"])
+    ref = next((a for a in agg if a["k"] == paper_k), None)
+
+    def at(a):
+        ci = (f" [{a['ci_low']:.2f}, {a['ci_high']:.2f}]" if math.isfinite(a.get("ci_low", math.nan)) else "")
+        return f"{a['mean']:.2f}{ci} (n = {a['n']})"
+
+    text = f"The best k here is {best['k']}: {at(best)}"
+    if ref is None:
+        return text + f"; k = {paper_k}, the paper's optimum, was not trained on this slice."
+    if best["k"] == paper_k:
+        return text + ", the paper's optimum."
+    overlap = (math.isfinite(best.get("ci_low", math.nan)) and math.isfinite(ref.get("ci_high", math.nan))
+               and best["ci_low"] <= ref["ci_high"])
+    return text + (f", against {at(ref)} at k = {paper_k}, the paper's optimum (claims 6 and 10 are written with "
+                   f"k = {paper_k} as the optimum); the two intervals "
+                   + ("overlap, so the order of the two is not decided by these seeds." if overlap
+                      else "do not overlap."))

@@ -90,3 +90,40 @@ def cover_landscapes(columns, goal_xy, extent=None) -> list[dict]:
         out.append({"column": get("title"), "setting": get("label"),
                     **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius)})
     return out
+
+
+def landscape_reading(landscapes: list[dict], kind: str) -> str:
+    """One computed sentence on the cover figure's Q maps against the paper's reading of them:
+    the temporal-abstraction column ("Temp. Abs.") against the baseline and, on the continuous
+    maps, against the high-gamma column, by their local maxima and the share of cells whose
+    steepest ascent ends at the goal. Says where the maps go against the paper (for the
+    continuous maps the paper says only temporal abstraction lets the policy follow Q to the
+    goal, and high gamma gets stuck in local maxima)."""
+    by = {r["column"]: r for r in landscapes}
+    ta, base, hg = by.get("Temp. Abs."), by.get("Baseline"), by.get("High gamma")
+    if ta is None or base is None:
+        return "No temporal-abstraction column beside a baseline here: the maps cannot be compared."
+
+    def desc(r):
+        maxima = "local maximum" if r["local_maxima"] == 1 else "local maxima"
+        return f"{r['local_maxima']} {maxima}, {100 * r['reach']:.0f} % of cells ascending to the goal"
+
+    fewer = ta["local_maxima"] <= base["local_maxima"]
+    maxima = f"{'no more' if fewer else 'more'} local maxima than the baseline's"
+    text = f"Here temporal abstraction has {desc(ta)}; the baseline {desc(base)}"
+    if kind == "continuous":
+        others = [("the baseline's", base)] + ([("high gamma's", hg)] if hg is not None else [])
+        text += f"; high gamma {desc(hg)}" if hg is not None else ""
+        beaten = [name for name, r in others if r["reach"] >= ta["reach"]]
+        if not beaten:
+            return text + (f". As the paper says, a greedy ascent reaches the goal from more cells on temporal "
+                           f"abstraction's map than on any other; it has {maxima}.")
+        return text + (f". Against the paper's reading, a greedy ascent on temporal abstraction's map reaches the goal "
+                       f"from no more cells than on {' and '.join(beaten)}; it has {maxima}.")
+    reach = ta["reach"] >= base["reach"]
+    if fewer and reach:
+        return text + ". Temporal abstraction's map is at least as smooth toward the goal as the baseline's."
+    worse = [w for w, bad in (("more local maxima", not fewer), ("fewer cells whose ascent reaches the goal",
+                                                                   not reach)) if bad]
+    return text + (f". Temporal abstraction's map is rougher than the baseline's ({' and '.join(worse)}), where the "
+                   "paper calls the three paths similar.")

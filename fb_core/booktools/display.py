@@ -366,6 +366,9 @@ def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
                  "largest Q at the goal": "yes" if r["max_at_goal"] else "no"} for r in landscapes],
                caption="local maxima: free cells above every free 4-neighbour; ascent: steepest ascent over free "
                        "4-neighbours, ending within the goal's radius")
+    from fb_core.analysis.landscape import landscape_reading
+
+    show_text(landscape_reading(landscapes, kind))
 
 
 def show_departures(profile: str, label: str | None = None, rows=None, *, top: int | None = None) -> None:
