@@ -64,3 +64,18 @@ def test_white_labels_on_pale_cells_fail_and_labels_chosen_by_readable_on_pass()
     assert all(b["contrast"] < 4.5 for b in bad)
     assert figure_problems(_heatmap(None)) == {"legend_overlaps": [], "low_contrast": []}
     plt.close("all")
+
+
+def test_the_gamma_axis_spaces_high_discounts_apart():
+    from fb_core.plots.style import gamma_axis
+
+    fig, ax = plt.subplots()
+    gammas = [0.9, 0.95, 0.99, 0.995, 0.999]
+    ax.plot(gammas, range(5), "o-")
+    gamma_axis(ax, gammas)
+    fig.canvas.draw()
+    x = ax.transData.transform(np.column_stack([gammas, np.zeros(5)]))[:, 0]
+    gaps = np.diff(x)
+    assert gaps.min() > 0.3 * gaps.max()  # 0.995 -> 0.999 is no longer crushed against 0.9 -> 0.95
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.9", "0.95", "0.99", "0.995", "0.999"]
+    plt.close(fig)

@@ -167,6 +167,8 @@ def spectral_continuous(rows, defaults):
             _record(ax, f"({letters[i]})", a, **fixed, **{axis: a[axis]})
         if axis == "k":
             ax.set_xscale("log")
+        elif axis == "gamma":  # spaced by horizon: 0.995 and 0.999 apart
+            style.gamma_axis(ax, x)
         short = "stable rank" if metric == "stable_rank" else "entropy (NSE)"
         ax.set(xlabel=axis, ylabel=_label(metric),
                title=f"({letters[i]}) {short} vs {axis}" + (f", gamma {g0:g}" if axis == "k" else ", k=1"))

@@ -101,3 +101,24 @@ def cover_grid(columns, start, goal, kind: str, power: float = 0.35, extent=None
                 ax.set_ylabel(f"{kind} {name}")
     fig.tight_layout()
     return fig
+
+
+def gamma_axis(ax, gammas) -> None:
+    """A discount on the x axis spaced by its horizon, -log10(1 - gamma), so that 0.99, 0.995 and
+    0.999 stand apart as 0.9 and 0.95 do (on a linear axis the last three crowd together), with a
+    tick at each of `gammas`."""
+    import numpy as np
+
+    def fwd(g):
+        return -np.log10(np.clip(1.0 - np.asarray(g, dtype=float), 1e-12, None))
+
+    def inv(y):
+        return 1.0 - 10.0 ** (-np.asarray(y, dtype=float))
+
+    ax.set_xscale("function", functions=(fwd, inv))
+    gammas = sorted({float(g) for g in gammas})
+    if gammas:
+        ax.set_xticks(gammas, [f"{g:g}" for g in gammas])
+        lo, hi = fwd(gammas[0]), fwd(gammas[-1])
+        pad = 0.08 * max(hi - lo, 0.5)
+        ax.set_xlim(inv(lo - pad), inv(hi + pad))
