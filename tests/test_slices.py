@@ -240,3 +240,17 @@ def test_no_long_run_has_d_above_its_width_and_status_says_so(capsys):
     assert full and {(d, h) for _, d, h in full} == {(400, 256)}
     assert cli.main(["status", "--profile", "long", "--runs-dir", str(Path(__file__).parent / "no-such-store")]) == 0
     assert "every run's d is within its networks' width" in capsys.readouterr().out
+
+
+def test_the_image_pilot_decides_the_long_rungs_image_study():
+    """Claim 12's design reads its pilot (data/pixel_pilot.json): a k = 10 image run still at the
+    floor cannot be trailed by k = 1 by the return threshold, so the long rung trains no image
+    study and says why, with the pilot's own numbers."""
+    from fb_core.experiments.profiles import LONG, PIXEL_COST, pixel_pilot
+
+    pilot = pixel_pilot()
+    assert pilot["config"]["obs"] == "pixels" and pilot["config"]["k"] == 10 and pilot["config"]["batch_size"] == 32
+    last = pilot["evaluations"][-1]
+    assert last["step"] == pilot["config"]["steps"] and last["episodic_return"] < 0.1
+    assert LONG.study("pixels").points == ()
+    assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST and "not testable" in PIXEL_COST

@@ -351,22 +351,45 @@ K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty stor
                                     "EPYC), CONFIG_VERSION 3, 2026-12-18 (results/long-1.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
-# convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of this CPU's fp32 ceiling (110 GFLOP/s); there are no
-# bf16 matrix units here (AVX2 only), so neither layout nor precision can make it 3x faster.
+# convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
+# project's earlier AVX2-only 2-core EPYC (no bf16 matrix units there; this session's EPYC has AVX512-BF16, unmeasured).
 PIXEL_UPDATE_S = 0.457
 PIXEL_CEILING_FRACTION = 0.84  # its convolutions and products: 93 of 110 GFLOP/s
 
 
-def _pixel_hours(runs: int, updates: int) -> float:
-    return runs * updates * PIXEL_UPDATE_S / 3600.0
+def _pixel_hours(runs: int, updates: int, seconds_per_update: float = PIXEL_UPDATE_S) -> float:
+    return runs * updates * seconds_per_update / 3600.0
 
 
-PIXEL_COST = (f"one image update costs {PIXEL_UPDATE_S * 1000:.0f} ms on this 2-core CPU at "
-              f"{PIXEL_CEILING_FRACTION:.0%} of its fp32 "
-              f"ceiling (`python cli.py train bench --ceiling-only`, setting pixels:1:2): k 1 and 10 at 3 seeds and "
-              f"15,000 updates would take about {_pixel_hours(6, 15_000):.0f} hours, at 5 seeds and 45,000 updates "
-              f"about {_pixel_hours(10, 45_000):.0f} hours, far past a slice of about 2 hours; claim 12 stays not "
-              "testable on this CPU (the full profile's image runs are for a GPU)")
+def pixel_pilot() -> dict:
+    """Claim 12's image pilot, measured before any image study was designed: one k = 10 image
+    run of the long rung's sizes at batch 32 for 3,000 updates (its command, CPU, evaluations and
+    timings: fb_core/experiments/data/pixel_pilot.json)."""
+    import json
+    from pathlib import Path
+
+    return json.loads((Path(__file__).with_name("data") / "pixel_pilot.json").read_text(encoding="utf-8"))
+
+
+def _pixel_cost() -> str:
+    pilot = pixel_pilot()
+    last, steps = pilot["evaluations"][-1], pilot["config"]["steps"]
+    per_update = pilot["timing_s"]["update"] / steps
+    best = max(e["episodic_return"] for e in pilot["evaluations"])
+    study = _pixel_hours(6, steps, pilot["wall_s"] / steps)  # k 1 and 10 at 3 seeds, at the pilot's wall per update
+    return (f"the pilot (fb_core/experiments/data/pixel_pilot.json: one k = 10 image run at batch "
+            f"{pilot['config']['batch_size']}, {steps:,} updates, one thread of a 2-core {pilot['cpu']['model']}) "
+            f"took {pilot['wall_s'] / 60:.0f} min ({1000 * per_update:.0f} ms per update) and ended at return "
+            f"{last['episodic_return']:.2f} (its best evaluation {best:.2f}; random actions held 10 steps "
+            f"{last['random_success_rate']:.2f}): k = 10 with images has not left the floor, so k = 1 cannot trail it "
+            f"by the claims' return threshold and a study at this budget (k 1 and 10 at 3 seeds: about {study:.1f} "
+            f"core-hours) cannot decide claim 12's part; the paper's batch 128 costs {PIXEL_UPDATE_S * 1000:.0f} ms per "
+            f"update on 2 threads (`python cli.py train bench --ceiling-only`, setting pixels:1:2), so a budget where "
+            "images learn is beyond a slice of about 2 hours. Claim 12 stays not testable on this CPU (the full "
+            "profile's image runs are for a GPU)")
+
+
+PIXEL_COST = _pixel_cost()
 
 LONG = Profile(
     name="long",
