@@ -38,9 +38,10 @@ SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "che
 #: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 200 updates
 SLICE = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0,1", "--where", "k=1,3,10",
          "--set", "steps=200", *SMALL]
-#: one run long enough to outlive a 1-minute time limit
+#: one run that outlives a 1-minute time limit whatever the machine's load: 100,000 updates take
+#: well over ten minutes on a free core, and Slurm kills the job a minute or two after its limit
 LONG = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0", "--where", "k=1",
-        "--set", "steps=5000", *SMALL, "--set", "checkpoint_interval=500"]
+        "--set", "steps=100000", *SMALL, "--set", "checkpoint_interval=500"]
 WAIT_S = 240  # the most any one wait below may take
 
 

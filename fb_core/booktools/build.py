@@ -31,6 +31,9 @@ BOOK_DIR = ROOT / "book"
 DATA_DIR = BOOK_DIR / "data"
 PROFILE_NAMES = ("reduced", "extended", "long", "full")
 HIDDEN_TAGS = ("parameters", "injected-parameters")
+#: how long a notebook's kernel may take to start (papermill's default, 60 s, is too short for two
+#: kernels importing torch side by side on a loaded 2-core machine)
+KERNEL_START_S = 600
 
 
 def _toc_files(toc_path: Path) -> list[str]:
@@ -140,6 +143,7 @@ def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
         jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
         kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
         kernel_manager_class=_ipc_kernel_manager(),
+        start_timeout=KERNEL_START_S,
     )
     nb = nbformat.read(out, as_version=4)
     for cell in nb.cells:
