@@ -32,9 +32,11 @@ figures: venv
 book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
-# the suite on up to 4 cores (pytest-xdist): the book's module (it trains the reduced profile) on one
-# worker, everything else beside it; TEST_JOBS=0 runs it in one process
-TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 2); [ $$n -gt 4 ] && n=4; echo $$n)
+# TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
+# two pytest-xdist workers, the book's module (it trains the reduced profile) on one and everything
+# else beside it: 28.5 min against 31.8 on this project's 2-core CPU, but the Slurm test's
+# cancel-mid-run step then races its own 200-update jobs on the loaded cores (2 runs of 2 failed)
+TEST_JOBS ?= 0
 
 test: venv sysdeps-auto
 	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup

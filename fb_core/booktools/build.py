@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import sys
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,6 +78,14 @@ def notebook_names(root: Path = ROOT) -> list[str]:
     return names
 
 
+def _runtime_dir() -> str:
+    from jupyter_core.paths import jupyter_runtime_dir
+
+    path = jupyter_runtime_dir()
+    os.makedirs(path, exist_ok=True)
+    return path
+
+
 def _ipc_kernel_manager():
     """A local kernel manager on IPC sockets (files in Jupyter's runtime folder) instead of
     TCP ports on 127.0.0.1: the kernel then starts without ipykernel's warning about
@@ -86,6 +95,10 @@ def _ipc_kernel_manager():
     class IPCKernelManager(KernelManager):
         def __init__(self, **kwargs):
             kwargs.setdefault("transport", "ipc")
+            # a socket path of its own: jupyter_client's default ("kernel-ipc" in the current folder,
+            # the first free numbers after it) lets two kernels started at once pick the same
+            # sockets, and one notebook then waits forever on the other's kernel
+            kwargs.setdefault("ip", os.path.join(_runtime_dir(), f"fb-kernel-{uuid.uuid4().hex[:12]}"))
             super().__init__(**kwargs)
 
         async def _async_interrupt_kernel(self) -> None:
@@ -166,9 +179,11 @@ def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cw
 
 
 def default_jobs() -> int:
-    """Notebooks executed side by side: one per core, at most 2 (each kernel is one process,
-    mostly single-threaded plotting; the pages read the run store and write their own files)."""
-    return max(1, min(2, os.cpu_count() or 1))
+    """Notebooks executed side by side by default: one at a time. `execute_notebooks(jobs=2)` runs
+    two kernels at once (each page reads the run store and writes its own files); two kernels
+    started together once shared jupyter_client's default IPC sockets and hung, which each
+    kernel's own socket path now prevents, but that is not yet proven on a full build."""
+    return 1
 
 
 def execute_notebooks(names: list[str], profile: str, *, jobs: int | None = None, cwd_for=None,
