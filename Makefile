@@ -34,7 +34,7 @@ book: venv sysdeps-auto
 
 # TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
 # two pytest-xdist workers, the book's module (it trains the reduced profile) on one and everything
-# else beside it: 28.5 min against 31.8 on this project's 2-core CPU, but the Slurm test's
+# else beside it: 28.5 min against 31.8 on the 2-core AVX-512 AMD EPYC of 2026-12-21, but the Slurm test's
 # cancel-mid-run step then races its own 200-update jobs on the loaded cores (2 runs of 2 failed)
 TEST_JOBS ?= 0
 

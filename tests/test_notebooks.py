@@ -32,8 +32,8 @@ def reduced_store():
 
 @pytest.fixture(scope="module")
 def executed(reduced_store, tmp_path_factory):
-    """Every notebook executed once, two kernels side by side (build.execute_notebooks, as
-    `cli.py figures` runs them; the intro after the others), each in a scratch working folder
+    """Every notebook executed once (build.execute_notebooks, as `cli.py figures` runs them:
+    build.default_jobs() kernels side by side, the intro after the others), each in a scratch working folder
     of its own so that a notebook writing a stray file is caught. Output into book/ (what the
     book renders). {name: (NotebookResult or the exception raised, its working folder)}."""
     cwd = {n: tmp_path_factory.mktemp(f"cwd-{n}") for n in NOTEBOOKS}

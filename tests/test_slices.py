@@ -251,6 +251,8 @@ def test_the_image_pilot_decides_the_long_rungs_image_study():
     pilot = pixel_pilot()
     assert pilot["config"]["obs"] == "pixels" and pilot["config"]["k"] == 10 and pilot["config"]["batch_size"] == 32
     last = pilot["evaluations"][-1]
-    assert last["step"] == pilot["config"]["steps"] and last["episodic_return"] < 0.1
+    assert last["step"] == pilot["config"]["steps"]
     assert LONG.study("pixels").points == ()
-    assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST and "not testable" in PIXEL_COST
+    assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST
+    learned = max(e["episodic_return"] for e in pilot["evaluations"]) > last["random_success_rate"]
+    assert ("not testable" in PIXEL_COST) == (not learned) and ("next slice to design" in PIXEL_COST) == learned

@@ -208,11 +208,11 @@ def status_cmd(args) -> int:
     if slices and slice_name is None and rate and device == "cpu" and all(sl["missing_hours"] is not None for sl in slices):
         estimate["estimated_seconds"] = 3600 * sum(sl["missing_hours"] for sl in slices)  # each slice at its rate
         estimate["estimate_by_slice"] = True
-    from fb_core.experiments.figures import profile_runs, width_check, width_line
-    from fb_core.experiments.slices import select
+    from fb_core.experiments import DEFAULT_BACKEND
+    from fb_core.experiments.figures import width_check, width_line
+    from fb_core.experiments.sweep import _requests
 
-    planned = select(profile, profile_runs(profile, only), slice_name)
-    width = width_check(planned)
+    width = width_check(_requests(profile, only, DEFAULT_BACKEND, slice_name, selection))  # the rows' runs
     if args.json:
         print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "slices": slices, "runs": rows,
@@ -228,7 +228,7 @@ def status_cmd(args) -> int:
               + f"{r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
               f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
     print(", ".join(f"{n} {s}" for s, n in counts.items() if n or s in ("done", "diverged", "running", "missing")))
-    print(width_line(planned))
+    print(width_line(width))
     if slices:
         print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; the book uses the rung once "
               "every slice's runs are in the store):")

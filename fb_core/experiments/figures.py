@@ -154,9 +154,8 @@ def width_check(runs: Iterable[RunRequest]) -> dict:
     return {"above": above, "largest": largest}
 
 
-def width_line(runs: Iterable[RunRequest]) -> str:
-    """One line of `width_check` for `status`."""
-    w = width_check(runs)
+def width_line(w: dict) -> str:
+    """`width_check`'s result in one line, for `status`."""
     if w["largest"] is None:
         return "no runs"
     if not w["above"]:

@@ -354,11 +354,6 @@ K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty stor
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
 # project's earlier AVX2-only 2-core EPYC (no bf16 matrix units there; this session's EPYC has AVX512-BF16, unmeasured).
 PIXEL_UPDATE_S = 0.457
-PIXEL_CEILING_FRACTION = 0.84  # its convolutions and products: 93 of 110 GFLOP/s
-
-
-def _pixel_hours(runs: int, updates: int, seconds_per_update: float = PIXEL_UPDATE_S) -> float:
-    return runs * updates * seconds_per_update / 3600.0
 
 
 def pixel_pilot() -> dict:
@@ -372,21 +367,27 @@ def pixel_pilot() -> dict:
 
 
 def _pixel_cost() -> str:
+    """Why the long rung trains no image study, from the pilot's own numbers: a k = 10 image run
+    that never beat random actions held 10 steps has no effect for k = 1 to trail."""
     pilot = pixel_pilot()
-    last, steps = pilot["evaluations"][-1], pilot["config"]["steps"]
-    per_update = pilot["timing_s"]["update"] / steps
-    best = max(e["episodic_return"] for e in pilot["evaluations"])
-    study = _pixel_hours(6, steps, pilot["wall_s"] / steps)  # k 1 and 10 at 3 seeds, at the pilot's wall per update
-    return (f"the pilot (fb_core/experiments/data/pixel_pilot.json: one k = 10 image run at batch "
-            f"{pilot['config']['batch_size']}, {steps:,} updates, one thread of a 2-core {pilot['cpu']['model']}) "
-            f"took {pilot['wall_s'] / 60:.0f} min ({1000 * per_update:.0f} ms per update) and ended at return "
-            f"{last['episodic_return']:.2f} (its best evaluation {best:.2f}; random actions held 10 steps "
-            f"{last['random_success_rate']:.2f}): k = 10 with images has not left the floor, so k = 1 cannot trail it "
-            f"by the claims' return threshold and a study at this budget (k 1 and 10 at 3 seeds: about {study:.1f} "
-            f"core-hours) cannot decide claim 12's part; the paper's batch 128 costs {PIXEL_UPDATE_S * 1000:.0f} ms per "
-            f"update on 2 threads (`python cli.py train bench --ceiling-only`, setting pixels:1:2), so a budget where "
-            "images learn is beyond a slice of about 2 hours. Claim 12 stays not testable on this CPU (the full "
-            "profile's image runs are for a GPU)")
+    evals, steps = pilot["evaluations"], pilot["config"]["steps"]
+    last, best = evals[-1], max(e["episodic_return"] for e in evals)
+    random = last["random_success_rate"]
+    core_hours = 6 * pilot["wall_s"] / 3600.0  # k 1 and 10 at 3 seeds, each at the pilot's wall time
+    measured = (f"the pilot (data/pixel_pilot.json: one k = 10 image run at batch {pilot['config']['batch_size']}, "
+                f"{steps:,} updates, one thread of a 2-core {pilot['cpu']['model']}) took {pilot['wall_s'] / 60:.0f} min "
+                f"({1000 * pilot['timing_s']['update'] / steps:.0f} ms per update) and ended at return "
+                f"{last['episodic_return']:.2f} (its best evaluation {best:.2f}; random actions held 10 steps "
+                f"{random:.2f})")
+    if best > random:
+        return (measured + ": k = 10 with images learns at this budget, so an image study (k 1 and 10 at 3 seeds: "
+                f"about {core_hours:.1f} core-hours) is the next slice to design; none is trained yet")
+    return (measured + ": k = 10 with images never beat random actions, so k = 1 has no effect to trail and a study "
+            f"at this budget (k 1 and 10 at 3 seeds: about {core_hours:.1f} core-hours) cannot decide claim 12's "
+            f"part; the paper's batch 128 costs {PIXEL_UPDATE_S * 1000:.0f} ms per update on 2 threads (`python "
+            "cli.py train bench --ceiling-only`, setting pixels:1:2), so a budget where images learn is beyond a "
+            "slice of about 2 hours. Claim 12 stays not testable on this CPU (the full profile's image runs are "
+            "for a GPU)")
 
 
 PIXEL_COST = _pixel_cost()

@@ -40,11 +40,6 @@ def readable_on(bg) -> str:
     return "black" if contrast_ratio("black", bg) >= contrast_ratio("white", bg) else "white"
 
 
-def _renderer(fig):
-    fig.canvas.draw()
-    return fig.canvas.get_renderer()
-
-
 def _line_points(line, per_segment: int = 24) -> np.ndarray:
     xy = np.asarray(line.get_transform().transform(np.column_stack([line.get_xdata(orig=False),
                                                                      line.get_ydata(orig=False)])), dtype=float)
@@ -90,13 +85,14 @@ def _title(ax) -> str:
     return ax.get_title() or ax.get_ylabel() or "axes"
 
 
-def legend_overlaps(fig, pad: float = 1.0) -> list[dict]:
+def legend_overlaps(fig, pad: float = 1.0, draw: bool = True) -> list[dict]:
     """One entry per legend that covers plotted data of its own axes (or, for a figure legend,
     of any axes): the axes' title, how many data points lie inside the legend's box and how many
     bars it overlaps. An empty list: every legend sits clear of the data."""
     from matplotlib.transforms import Bbox
 
-    _renderer(fig)
+    if draw:
+        fig.canvas.draw()
     out = []
     legends = [(ax, ax.get_legend(), [ax]) for ax in fig.axes if ax.get_legend() is not None]
     legends += [(None, lg, list(fig.axes)) for lg in fig.legends]
@@ -147,12 +143,13 @@ def _background(ax, x: float, y: float):
     return ax.get_facecolor()[:3]
 
 
-def low_contrast_texts(fig, ratio: float = AA_RATIO) -> list[dict]:
+def low_contrast_texts(fig, ratio: float = AA_RATIO, draw: bool = True) -> list[dict]:
     """Texts drawn in the axes (ax.text, annotations) whose contrast with what lies under their
     centre is below `ratio`: one entry each with the text, its contrast and the two colours."""
     from matplotlib.colors import to_hex
 
-    _renderer(fig)
+    if draw:
+        fig.canvas.draw()
     out = []
     for ax in fig.axes:
         for t in ax.texts:
@@ -169,5 +166,7 @@ def low_contrast_texts(fig, ratio: float = AA_RATIO) -> list[dict]:
 
 
 def figure_problems(fig) -> dict:
-    """{'legend_overlaps': [...], 'low_contrast': [...]}: both empty for a legible figure."""
-    return {"legend_overlaps": legend_overlaps(fig), "low_contrast": low_contrast_texts(fig)}
+    """{'legend_overlaps': [...], 'low_contrast': [...]}: both empty for a legible figure (one draw
+    gives both their extents)."""
+    fig.canvas.draw()
+    return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False)}
