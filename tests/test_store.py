@@ -75,6 +75,16 @@ def test_real_profiles_resolve_and_reduced_is_sparse():
     assert {r.config["k"] for r in full} == {1, 3, 5, 10, 20, 50}
     with pytest.raises(UsageError):
         profile_runs("medium")
+    # computed once per profile and figures (fb_core.experiments.figures._PROFILE_RUNS); every
+    # caller gets its own dicts, and the cached answer is the computed one
+    from fb_core.experiments import figures
+
+    again = profile_runs("reduced")
+    assert again == reduced and again[0].config is not reduced[0].config
+    again[0].config["k"] = 999
+    assert profile_runs("reduced") == reduced
+    figures._PROFILE_RUNS.clear()
+    assert profile_runs("reduced") == reduced
 
 
 def test_plan_populations_groups_by_shape_and_chunks():

@@ -1,6 +1,7 @@
 """Population trainer: config round trip, member independence inside the trainer,
 checkpoint/resume, divergence as a result, files for the figures, CLI."""
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -43,6 +44,9 @@ def test_config_round_trip_and_shape_key():
     c = make_config("full", k=3, gamma=0.99, seed=4)
     d = json.loads(json.dumps(config_to_dict(c)))
     assert config_from_dict(d) == c
+    for cfg in (c, TrainConfig(), make_config("reduced", obs="pixels", k=50)):  # the fast dict is asdict's
+        assert config_to_dict(cfg) == dataclasses.asdict(cfg)
+        assert list(config_to_dict(cfg)) == list(dataclasses.asdict(cfg))  # same order: same JSON, same run ids
     assert c.lr_f == 1e-5 and c.lr_b == 1e-6 and c.hidden == 256 and c.batch_size == 512  # the paper's table
     assert shape_key(c) == shape_key(make_config("full", k=50, gamma=0.9, seed=0, lr_f=1e-4))
     assert shape_key(c) != shape_key(make_config("full", d=50))

@@ -10,6 +10,8 @@ once, with every figure and study that uses it.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Iterable, Mapping, Sequence
 
@@ -123,6 +125,24 @@ def profile_runs(profile, only: Sequence[str] | None = None,
     deduplicated by run id, in a stable order (first appearance)."""
     profile = get_profile(profile)
     labels = [figure_label(n) for n in only] if only else list(FIGURES)
+    key = (id(profile), tuple(labels), tuple(id(FIGURES[label]) for label in labels), backend)
+    hit = _PROFILE_RUNS.get(key)
+    if hit is None or hit[0] is not profile:  # the profile is held by the entry: its id is not reused
+        hit = _PROFILE_RUNS[key] = (profile, _profile_runs(profile, labels, backend))
+    return [dataclasses.replace(r, config=_copy(r.config)) for r in hit[1]]  # the caller's own dicts
+
+
+#: profile_runs' results by (profile, figures, backend): a book page asks for the same lists
+#: dozens of times, and resolving the full profile's points costs seconds each time.
+_PROFILE_RUNS: dict[tuple, tuple] = {}
+
+
+def _copy(config: Mapping) -> dict:
+    """A config dict the caller may change: its nested values copied (the trainer's are flat)."""
+    return {k: copy.deepcopy(v) if isinstance(v, (dict, list)) else v for k, v in config.items()}
+
+
+def _profile_runs(profile: Profile, labels: list[str], backend: Backend) -> list[RunRequest]:
     merged: dict[str, dict] = {}
     for label in labels:
         for study, overrides, seed in FIGURES[label].points(profile):

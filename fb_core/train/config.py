@@ -299,13 +299,23 @@ def validate_config(cfg: TrainConfig) -> None:
             raise UsageError(f"invalid {name} {getattr(cfg, name)!r}: must be finite")
 
 
+_FIELD_NAMES = tuple(f.name for f in dataclasses.fields(TrainConfig))
+_FIELD_SET = frozenset(_FIELD_NAMES)
+
+
 def config_to_dict(cfg: TrainConfig) -> dict:
-    """JSON-able dict; `config_from_dict(config_to_dict(c)) == c` exactly (floats via repr)."""
-    return dataclasses.asdict(cfg)
+    """JSON-able dict; `config_from_dict(config_to_dict(c)) == c` exactly (floats via repr).
+    The same dict as `dataclasses.asdict` (every field is a str, int or float: the config is
+    flat), read field by field: asdict's recursive copy made resolving the full profile's runs
+    most of a book page's time."""
+    return {name: getattr(cfg, name) for name in _FIELD_NAMES}
+
+
+_DEFAULTS = config_to_dict(TrainConfig())  # every field at its default (make_config's base)
 
 
 def config_from_dict(d: dict) -> TrainConfig:
-    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    names = _FIELD_SET
     unknown = sorted(set(d) - names)
     if unknown:
         raise UsageError(f"unknown config fields {unknown}: valid fields are {sorted(names)}")
@@ -350,4 +360,4 @@ def make_config(profile: str = "reduced", **overrides) -> TrainConfig:
     if overrides.get("obs") == "pixels" and "batch_size" not in overrides:
         values["batch_size"] = 128
     values.update(overrides)
-    return config_from_dict({**config_to_dict(TrainConfig()), **values})
+    return config_from_dict({**_DEFAULTS, **values})
