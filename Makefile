@@ -39,7 +39,7 @@ book: venv sysdeps-auto
 TEST_JOBS ?= 0
 
 test: venv sysdeps-auto
-	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup --durations=25
 
 bench: venv
 	for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
