@@ -36,10 +36,12 @@ show_departures(profile)
 
 # %% [markdown]
 # ## Every setting against the paper's
+# One table per part of the configuration, folded (click a line to open it): every field's
+# value in the paper's setting and here, with the reason for each departure.
 
 # %%
 for section, rows in hyperparameter_sections(profile).items():
-    show_table(rows, caption=section)
+    show_table(rows, caption=section, folded=f"{section}: {len(rows)} settings (click to open)")
 
 # %% [markdown]
 # ## FB conventions: where the reference code bases differ
@@ -52,7 +54,8 @@ for section, rows in hyperparameter_sections(profile).items():
 
 # %%
 rows, notes = conventions_display()
-show_table(rows, ["field", "choice", "source", "full", "reduced"])
+show_table(rows, ["field", "choice", "source", "full", "reduced"],
+           folded=f"{len({r['field'] for r in rows})} conventions, {len(rows)} choices with their sources (click to open)")
 for note in notes:
     show_text(note)
 
@@ -82,5 +85,6 @@ for note in notes:
 for name in PROFILES:
     p = get_profile(name)
     show_table([{"study": s.name, "points": len(s.points), "seeds": len(s.seeds), "claims": ", ".join(map(str, s.claims)),
-                 "why": s.why} for s in p.studies], caption=f"{name}: {p.budget}")
+                 "why": s.why} for s in p.studies], caption=f"{name}: {p.budget}",
+               folded=f"{name}: {len(p.studies)} studies (click to open)")
 provenance("continuous_hyperparameters", profile)

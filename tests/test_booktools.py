@@ -70,6 +70,45 @@ def test_tables_show_seed_intervals(data_dir, monkeypatch):
         assert "95 % Student-t interval" in html
 
 
+def test_a_table_under_a_figure_is_checked_against_the_figures_runs(data_dir, monkeypatch):
+    """records.summary_problems, on crafted pages: the table of the figure's own points passes;
+    a table that pools two mazes into one row, one with a run the figure does not hold, and one
+    whose means come from other numbers each fail, naming the row; a table before any figure
+    is not a figure's table."""
+    from fb_core.booktools import records
+    from fb_core.plots.continuous import return_ablations
+
+    _displayed(monkeypatch)
+    fd = {"env": "four-rooms", "gamma": 0.95, "d": 50}
+
+    def run(env, k, s, ret):
+        return {"run_id": f"{env}-{k}-{s}", "seed": s, "k": k, "env": env, "obs": "state", "gamma": 0.95, "d": 50,
+                "steps": 3000, "episodic_return": ret, "studies": ["k"]}
+
+    four = [run("four-rooms", k, s, 0.1 * k / 10 + 0.01 * s) for s in (0, 1, 2) for k in (1, 10)]
+    maze = [run("maze", k, s, 0.5 + 0.01 * s) for s in (0, 1, 2) for k in (1, 10)]
+
+    def page(table_rows, by=("k",), before=False):
+        records.PAGE.update(figures=[], tables=0, summaries=[])
+        if before:
+            booktools.show_summary(table_rows, list(by), ("episodic_return",))
+        booktools.show_figure(return_ablations(four + maze, fd), four + maze, "Return against k.", name="unit",
+                              profile="reduced")
+        if not before:
+            booktools.show_summary(table_rows, list(by), ("episodic_return",))
+        return records.summary_problems({"summaries": records.PAGE["summaries"]}, data_dir)
+
+    assert page(four) == [] and page(four + maze, ("env", "k")) == []
+    pooled = page(four + maze)  # grouped by k alone: two mazes in a row
+    assert len(pooled) == 2 and all("pools 2 training points" in p for p in pooled), pooled
+    stranger = page(four + [run("four-rooms", 1, 7, 0.3)], ("env", "k"))
+    assert any("1 run(s) not in the figure's data" in p and "'k': 1" in p for p in stranger), stranger
+    other = [{**r, "episodic_return": r["episodic_return"] + 0.1} for r in four]
+    wrong = page(other, ("env", "k"))
+    assert len(wrong) == 2 and all("episodic_return shows 3 seeds" in p for p in wrong), wrong
+    assert page(four + maze, before=True) == []
+
+
 def test_one_seed_and_exact_figures_say_there_is_no_interval(data_dir, monkeypatch):
     shown = _displayed(monkeypatch)
     booktools.show_figure(plt.subplots()[0], [{"run_id": "a", "seed": 3, "k": 1}], "x", name="one", profile="full")
@@ -112,6 +151,7 @@ def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
         "<html><head><meta charset='utf-8'></head><body><p>| field | choice | |\u2014|\u2014| | a | b |</p>"
         "<p>| x | |---|</p>"
         "<p>regenerate with --before-store /work/store-v0 or C:\\\\runs\\\\x</p>"
+        "<p>the paper's source is in ../sh" "ared/paper/main.tex (see the sh" "ared folder; RUNS=/shared/fb-runs)</p>"
         "<a href='/etc/passwd'>x</a><img src='file:///tmp/a.png'></body></html>")
     (tmp_path / "good.html").write_text(
         "<html><body><p>horizon 1 / (1 - gamma^(1/k)), 3 agent-updates/s, see "
@@ -121,4 +161,5 @@ def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
     assert len(bad["raw_markdown_tables"]) >= 2
     assert "/work/store-v0" in bad["absolute_paths"] and any(p.startswith("C:") for p in bad["absolute_paths"])
     assert bad["file_links"] == ["/etc/passwd", "file:///tmp/a.png"]
-    assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == []
+    assert bad["outside_refs"] == ["../sh" "ared/", "sh" "ared folder"], bad["outside_refs"]  # not the cluster example
+    assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == good["outside_refs"] == []

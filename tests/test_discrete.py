@@ -136,6 +136,11 @@ def test_spectra_change_as_k_grows_on_the_default_layout():
     srank = [r.stable_rank for r in rows]
     assert all(b < a for a, b in zip(srank, srank[1:]))  # including k = 20 -> 50: not saturated
     assert not np.allclose(rows[2].singular_values, rows[3].singular_values, rtol=1e-3)
+    # computed once per arguments (fb_core.discrete.analysis._SPECTRA); each call its own arrays
+    again = spectra_table("four-rooms", (1, 10, 20, 50), (0.95,))
+    assert [a.stable_rank for a in again] == srank
+    again[0].singular_values[:] = 0
+    assert spectra_table("four-rooms", [1, 10, 20, 50], [0.95])[0].singular_values[0] > 0
 
 
 def test_without_slip_large_k_saturates():

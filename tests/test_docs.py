@@ -17,15 +17,15 @@ from pathlib import Path
 
 import pytest
 
+from fb_core.booktools.browser import CLUSTER_EXAMPLE_REF, OUTSIDE_REF
+
 ROOT = Path(__file__).resolve().parents[1]
 TEXT_SUFFIXES = (".py", ".md", ".yml", ".toml", ".txt")
 
-#: A reference to a place outside the repository: a relative path into a ``shared`` folder (or
-#: ``../shared``, ``../paper``), or the words "shared folder".
-OUTSIDE = re.compile(r"(?<![\w.-])(?:\.\./)*shared/|\.\./paper/|\bshared folder\b", re.IGNORECASE)
-#: Example paths on a cluster's shared file system (docs/running-at-scale.md: ``/shared/fb-runs``,
-#: ``/shared/fb-logs``): absolute paths the reader types on their own cluster, not files of ours.
-CLUSTER_EXAMPLE = re.compile(r"(?<![\w.-])/shared/fb-[\w-]+")
+#: A reference to a place outside the repository, and the cluster example paths left out of it:
+#: the patterns the book's browser check applies to every built page (fb_core/booktools/browser.py).
+OUTSIDE = re.compile(OUTSIDE_REF, re.IGNORECASE)
+CLUSTER_EXAMPLE = re.compile(CLUSTER_EXAMPLE_REF)
 
 #: Files owned by others that still cite a path outside the repository, with what they cite.
 #: Their owners fix them, then remove the entry; empty this once every owner has.

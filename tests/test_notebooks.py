@@ -98,6 +98,7 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
         check(not [m for m in machine if m in text], p, f"paths of the build machine: {[m for m in machine if m in text]}")
         check(r["raw_markdown_tables"] == [], p, f"markdown table text not rendered: {r['raw_markdown_tables']}")
         check(r["absolute_paths"] == [], p, f"absolute paths on the page: {r['absolute_paths']}")
+        check(r["outside_refs"] == [], p, f"references to places outside the repository: {r['outside_refs']}")
         check(r["file_links"] == [] and "file://" not in text, p, f"links into the file system: {r['file_links']}")
         for link in r["csv"]:  # every data link resolves and has the columns the page names
             rows = list(csv.reader(io.StringIO(link["text"]))) if link["status"] == 200 else []
@@ -115,8 +116,11 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
     for r in browser.check_book_in_browser(html, width=390):  # a phone: no page scrolls sideways
         check(not r["page_scrolls_sideways"], r["page"], "wider than a 390 px phone screen")
-    from fb_core.booktools.records import page_records
+    from fb_core.booktools.records import page_records, summary_problems
 
+    for rec in page_records():  # every table under a figure holds the figure's runs, points and means
+        for what in summary_problems(rec):
+            check(False, f"book/{rec['page']}.html", what)
     for rec in page_records():  # every figure as matplotlib drew it (fb_core.plots.legibility)
         for f in rec["figures"]:
             check(not f.get("legend_overlaps"), f"book/{rec['page']}.html",

@@ -7,8 +7,6 @@ failure is a fact, and the rules only need to be able to fail."""
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import scipy.stats
 
@@ -187,18 +185,7 @@ def claim3(checks) -> dict:
 
 
 def discrete_claims(settings) -> list[dict]:
-    """Claims 1 to 3 for a DiscreteSettings (fb_core.discrete.settings): exact linear algebra,
-    the same for equal settings, so computed once per settings in a process (a page judges
-    every rung, and the rungs share their discrete settings); each call gets its own copy."""
-    if settings not in _DISCRETE:
-        _DISCRETE[settings] = _discrete_claims(settings)
-    return copy.deepcopy(_DISCRETE[settings])
-
-
-_DISCRETE: dict = {}  # DiscreteSettings (frozen, hashable) -> discrete_claims' result
-
-
-def _discrete_claims(settings) -> list[dict]:
+    """Claims 1 to 3 for a DiscreteSettings (fb_core.discrete.settings)."""
     from fb_core.discrete import check_bounds, make_grid_mdp, spectra_table
 
     rows = spectra_table(settings.env, settings.ks, settings.gammas, settings.resolution, settings.slip)

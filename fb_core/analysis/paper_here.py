@@ -99,13 +99,15 @@ def paper_here_text(entry: dict) -> str:
 
 
 STYLE = ("<style>.fb-paper-here{border-left:4px solid #d0d7de;padding:0.2em 0 0.2em 0.8em;margin:0.8em 0}"
-         ".fb-paper-here p{margin:0.25em 0}.fb-paper-here ul{margin:0.2em 0 0.4em 0;font-size:0.9em}"
+         ".fb-paper-here p{margin:0.25em 0}.fb-paper-here ul{margin:0.2em 0 0.4em 0;font-size:0.9em}.fb-paper-here summary{font-size:0.9em;cursor:pointer}"
          ".fb-paper-here .fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;font-weight:600}"
          "</style>")
 
 
 def paper_here_html(entries: list[dict]) -> str:
-    """The entries of ``paper_here`` as the HTML block shown under a figure."""
+    """The entries of ``paper_here`` as the HTML block shown under a figure: the paper's
+    sentence and the verdict open, the numbers of its parts folded (the same claim's block sits
+    under every figure that carries it; its full rule is on the claims page)."""
     blocks = []
     for e in entries:
         items = "".join(f"<li>{_e(n)}</li>" for n in e["numbers"])
@@ -113,7 +115,8 @@ def paper_here_html(entries: list[dict]) -> str:
         blocks.append(f"<div class='fb-paper-here'><p><b>Paper</b> (claim {e['claim']}): <i>\u201c{_e(e['paper'])}"
                       f"\u201d</i></p><p><b>Here</b> ({_e(e['budget'])}): {badge(e['verdict'])}"
                       + (f" <small>{_e(e['reason'])}</small>" if e["reason"] else "")
-                      + (f"</p><ul>{items}</ul>" if items else "</p>") + f"{note}</div>")
+                      + (f"</p><details><summary>the deciding numbers, part by part ({len(e['numbers'])})</summary>"
+                         f"<ul>{items}</ul></details>" if items else "</p>") + f"{note}</div>")
     return STYLE + "".join(blocks)
 
 

@@ -15,13 +15,22 @@ CHROMIUM = "/usr/bin/chromium"
 SCREENSHOT_PAGES = ("book/intro.html", "book/continuous_hyperparameters.html", "book/continuous_returns.html",
                     "book/continuous_training.html", "book/theory.html", "book/claims.html")
 
+#: A reference to a place outside the repository (which a reader who cloned it does not have):
+#: a relative path into a ``shared`` folder (or ``../shared``, ``../paper``) or the words "shared
+#: folder". The same pattern checks every tracked file (tests/test_docs.py) and every built page.
+OUTSIDE_REF = r"(?<![\w.-])(?:\.\./)*shared[/]|\.\./paper[/]|\bshared\sfolder\b"  # [/], \s: not a hit itself
+#: Example paths on a cluster's shared file system (docs/running-at-scale.md: ``/shared/fb-runs``):
+#: absolute paths a reader types on their own cluster, not files of ours; left out of OUTSIDE_REF.
+CLUSTER_EXAMPLE_REF = r"(?<![\w.-])/shared[/]fb-[\w-]+"  # [/]: not a hit of OUTSIDE_REF itself
+
 # Evaluated in each page: what a reader would see wrong. Output cells (.cell_output) and their
 # tables/pre blocks wider than their box, text matching Warning/Traceback in outputs, the CSV
 # links with the columns the page names, images that did not load, code inputs shown unfolded,
 # markdown table syntax that was not rendered (a row separator |---| or, after the smartquotes
-# pass, |—|), absolute paths in the visible text (any, not only the build machine's) and
-# links or sources that point at the file system.
-_PAGE_CHECK_JS = r"""() => {
+# pass, |—|), absolute paths in the visible text (any, not only the build machine's), references
+# to places outside the repository (OUTSIDE_REF, passed in) and links or sources that point at
+# the file system.
+_PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const outs = Array.from(document.querySelectorAll('.cell_output'));
   const overflow = [];
   for (const o of outs) {
@@ -37,12 +46,14 @@ _PAGE_CHECK_JS = r"""() => {
   const rawTables = (text.match(/\|\s*[-\u2012\u2013\u2014:]+\s*\|/g) || []).slice(0, 5);
   const paths = Array.from(text.matchAll(/(?:^|[\s(\[{'"=,;])((?:\/[A-Za-z0-9_.+~-]+){2,}\/?)/g)).map(m => m[1])
     .concat(text.match(/\b[A-Za-z]:\\[^\s]+/g) || []).slice(0, 5);
+  const outside = (text.replace(new RegExp(clusterRef, 'gi'), '').match(new RegExp(outsideRef, 'gi')) || []).slice(0, 5);
   const fileLinks = Array.from(document.querySelectorAll('[href],[src]')).map(e => e.getAttribute('href') || e.getAttribute('src'))
     .filter(v => /^(\/(?!\/)|file:)/i.test(v)).slice(0, 5);
   const inputs = Array.from(document.querySelectorAll('.cell .cell_input'));
   const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null).map(i => i.innerText.slice(0, 80));
   const docWide = document.documentElement.scrollWidth > document.documentElement.clientWidth + 1;
-  return {overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, file_links: fileLinks,
+  return {overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, outside_refs: outside,
+          file_links: fileLinks,
           code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
           captions: document.querySelectorAll('.fb-caption').length,
@@ -111,7 +122,8 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
     (naturalWidth == 0), the number of math elements and how many of them MathJax typeset, the
     requests that left the machine, and what `_PAGE_CHECK_JS` finds (overflowing outputs,
     Warning/Traceback text, CSV links with their kind and named columns, fetched, code inputs
-    not folded, raw markdown table text, absolute paths, links into the file system).
+    not folded, raw markdown table text, absolute paths, references outside the repository,
+    links into the file system).
     Uses Debian's chromium through playwright; nothing leaves the machine."""
     html_dir = Path(html_dir or ROOT / "_build" / "html")
     pages = sorted(p.relative_to(html_dir).as_posix() for p in html_dir.glob("**/*.html")
@@ -126,7 +138,7 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
             typeset = page.evaluate("document.querySelectorAll('.math mjx-container, mjx-container').length")
             broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
             n_img = page.evaluate("document.images.length")
-            checks = page.evaluate(_PAGE_CHECK_JS)
+            checks = page.evaluate(_PAGE_CHECK_JS, [OUTSIDE_REF, CLUSTER_EXAMPLE_REF])
             for link in checks["csv"]:  # fetch each CSV as the reader's browser would
                 r = page.request.get(link["href"])
                 link["status"] = r.status

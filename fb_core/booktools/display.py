@@ -10,7 +10,7 @@ from __future__ import annotations
 from fb_core import validate
 from fb_core.booktools import build
 from fb_core.booktools.build import PROFILE_NAMES, notebook_names, page_title
-from fb_core.booktools.records import note_figure, note_table, page_records, tidy_records
+from fb_core.booktools.records import note_figure, note_summary, note_table, page_records, tidy_records
 
 
 def _html_escape(text) -> str:
@@ -306,6 +306,11 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     display(styler)
 
 
+def _plain(v):
+    """A table key's value as JSON keeps it (NumPy scalars as Python numbers)."""
+    return v.item() if hasattr(v, "item") else v
+
+
 def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, digits: int = 3):
     """One HTML table of several metrics over seeds: a row per group of `by`, the number of
     seeds, and for each metric present in `rows` its mean with its seed interval
@@ -319,11 +324,20 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
     present = [m for m in metrics if any(isinstance(r.get(m), (int, float)) for r in records)]
     out: dict[tuple, dict] = {}
     ns = []
+    groups: dict[tuple, dict] = {}  # what the book's test compares with the figure above (records.summary_problems)
+    for r in records:
+        key = tuple(r.get(b) for b in by)
+        groups.setdefault(key, {"key": {b: _plain(v) for b, v in zip(by, key)}, "run_ids": [], "metrics": {}})
+        if r.get("run_id"):
+            groups[key]["run_ids"].append(str(r["run_id"]))
     for m in present:
         for a in summarise(records, by, m):
-            row = out.setdefault(tuple(a[b] for b in by), {**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"]})
+            key = tuple(a[b] for b in by)
+            row = out.setdefault(key, {**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"]})
             row[m] = _fmt(a, digits)
             ns.append(a["n"])
+            groups[key]["metrics"][m] = {"n": int(a["n"]), "mean": float(a["mean"])}
+    note_summary({"by": list(by), "groups": list(groups.values())})
     frame = pd.DataFrame(list(out.values()))
     styler = _styled(frame)
     rule = _interval_caption(ns)
@@ -374,7 +388,8 @@ def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
 def show_departures(profile: str, label: str | None = None, rows=None, *, top: int | None = None) -> None:
     """Where this profile's runs of figure `label` (every figure with None) depart from the
     paper's (fb_core.analysis.departures), as an HTML table: the setting, the paper's value,
-    this profile's, and the recorded reason; `top` keeps the first ones (the intro's five)."""
+    this profile's, and the recorded reason; `top` keeps the first ones (the intro's five). With
+    a `label` (a figure page) the table is folded under one line naming the settings."""
     from fb_core.analysis.departures import departures
 
     validate.choice("profile", profile, PROFILE_NAMES)
@@ -382,10 +397,18 @@ def show_departures(profile: str, label: str | None = None, rows=None, *, top: i
     if not deps:
         show_text(f"The {profile} profile uses the paper's settings: no departures.")
         return
+    # a figure page folds its table under one line that names the settings (the same table sat
+    # open on nine pages); the hyperparameters page and the intro show theirs open
+    folded = None
+    if label:
+        names = ", ".join(d["what"] for d in deps)
+        folded = (f"The {profile} runs of this figure depart from the paper in {len(deps)} setting"
+                  f"{'s' if len(deps) != 1 else ''}: {names} (click for the paper's values, ours and why)")
     show_table([{"setting": d["what"], "the paper": d["paper"], profile: d["here"], "why": d["why"]} for d in deps],
                ["setting", "the paper", profile, "why"],
                caption=f"where the {profile} profile departs from the paper"
-                       + (f" in the runs of {label}" if label else "") + " (every setting: the hyperparameters page)")
+                       + (f" in the runs of {label}" if label else "") + " (every setting: the hyperparameters page)",
+               folded=folded)
 
 
 def show_overview(profile: str) -> None:

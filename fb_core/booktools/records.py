@@ -15,11 +15,62 @@ from fb_core.booktools.build import PROFILE_NAMES, ROOT, notebook_names, page_ti
 
 #: What the current page has shown so far (display.show_figure and the tables add to it); the
 #: footer records it and starts the next page afresh.
-PAGE: dict = {"figures": [], "tables": 0}
+PAGE: dict = {"figures": [], "tables": 0, "summaries": []}
 
 
 def note_figure(entry: dict) -> None:
     PAGE["figures"].append(entry)
+
+
+def note_summary(entry: dict) -> None:
+    """A seed-summary table (display.show_summary): its grouping columns and, per group, the
+    run ids and each metric's seeds and mean; ``after`` names the CSV of the figure shown last
+    before it on the page (the figure the table sits under), None before any figure."""
+    PAGE["summaries"].append({**entry, "after": PAGE["figures"][-1]["csv"] if PAGE["figures"] else None})
+
+
+def summary_problems(record: dict, data_dir: Path | None = None) -> list[str]:
+    """What is wrong with the tables under a page's figures (its provenance `record`): a table
+    row whose runs are not all in the figure above it (its CSV in `data_dir`), whose runs are
+    more than one training point of the figure (claims.POINT_KEY: a table that pools, say, two
+    mazes into one row), or whose seeds or mean of a metric differ from the figure's rows of
+    those runs. Tables shown before any figure are not a figure's table and are not checked."""
+    import csv
+    import math
+
+    from fb_core.analysis.claims import POINT_KEY
+
+    data_dir = Path(data_dir or build.DATA_DIR)
+    problems = []
+    for table in record.get("summaries", []):
+        if not table.get("after"):
+            continue
+        with open(data_dir / table["after"], newline="") as fh:
+            by_id = {r["run_id"]: r for r in csv.DictReader(fh) if r.get("run_id")}
+        for group in table["groups"]:
+            where = f"table under {table['after']}, row {group['key']}"
+            runs = [by_id[i] for i in group["run_ids"] if i in by_id]
+            if len(runs) < len(group["run_ids"]):
+                problems.append(f"{where}: {len(group['run_ids']) - len(runs)} run(s) not in the figure's data")
+            points = {tuple(r.get(c) for c in POINT_KEY if c in r) for r in runs}
+            if len(points) > 1:
+                problems.append(f"{where}: pools {len(points)} training points of the figure: {sorted(points)[:3]}")
+            for metric, shown in group["metrics"].items():
+                vals = []
+                for r in runs:
+                    try:
+                        v = float(r.get(metric, ""))
+                    except ValueError:
+                        continue
+                    if math.isfinite(v):
+                        vals.append(v)
+                mean = sum(vals) / len(vals) if vals else math.nan
+                same_mean = (not vals and not math.isfinite(shown["mean"])) or math.isclose(
+                    mean, shown["mean"], rel_tol=1e-9, abs_tol=1e-12)
+                if len(vals) != shown["n"] or not same_mean:
+                    problems.append(f"{where}: {metric} shows {shown['n']} seeds, mean {shown['mean']:.6g}; "
+                                    f"the figure's runs give {len(vals)}, {mean:.6g}")
+    return problems
 
 
 def note_table() -> None:
@@ -78,7 +129,7 @@ def provenance_record(name: str, profile: str, rows=None, *, title: str | None =
             "steps": steps, "paper_steps": int(make_config("full").steps), "commit": _git_commit(),
             "environment_lock": lock_hash(),
             "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "figures": list(PAGE["figures"]), "bundles": _bundles(runs)}
+            "figures": list(PAGE["figures"]), "summaries": list(PAGE["summaries"]), "bundles": _bundles(runs)}
 
 
 def _bundles(run_ids) -> list[dict]:
@@ -123,6 +174,7 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
     atomic_write_text(build.DATA_DIR / f"{name}.provenance.json", json.dumps(rec, indent=1))
     PAGE["figures"] = []
     PAGE["tables"] = 0
+    PAGE["summaries"] = []
 
 
 def page_records(names: list[str] | None = None) -> list[dict]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,9 +42,21 @@ def sr_spectrum(env="four-rooms", k=1, gamma=0.95, resolution=DEFAULT_RESOLUTION
 
 def spectra_table(env="four-rooms", ks=(1,), gammas=(0.95,), resolution=DEFAULT_RESOLUTION, slip=DEFAULT_SLIP) -> list[SpectraRow]:
     """Spectra of M = (I - gamma P~^pi)^-1 (uniform policy) for every k in ks and gamma in gammas.
-    P_a^k and P~^pi are computed once per k."""
+    P_a^k and P~^pi are computed once per k. Exact linear algebra, so each table is computed
+    once per process (a book page judges every rung, and the rungs share their discrete
+    settings); each call gets rows of its own (their arrays copied)."""
     ks = [validate.positive_int("k", k) for k in ks]
     gammas = [validate.discount(g) for g in gammas]
+    key = (env, tuple(ks), tuple(gammas), resolution, slip)
+    if key not in _SPECTRA:
+        _SPECTRA[key] = _spectra_table(env, ks, gammas, resolution, slip)
+    return [dataclasses.replace(r, singular_values=r.singular_values.copy()) for r in _SPECTRA[key]]
+
+
+_SPECTRA: dict[tuple, list[SpectraRow]] = {}  # spectra_table's rows by its arguments
+
+
+def _spectra_table(env, ks, gammas, resolution, slip) -> list[SpectraRow]:
     mdp = make_grid_mdp(env, resolution, slip)
     pi = uniform_policy(mdp)
     rows = []
