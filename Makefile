@@ -32,11 +32,11 @@ figures: venv
 book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
-# TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
-# two pytest-xdist workers, the book's module (it trains the reduced profile) on one and everything
-# else beside it: 28.5 min against 31.8 on the 2-core AVX-512 AMD EPYC of 2026-12-21, but the Slurm test's
-# cancel-mid-run step then races its own 200-update jobs on the loaded cores (2 runs of 2 failed)
-TEST_JOBS ?= 0
+# TEST_JOBS: pytest-xdist workers, two on a machine with two cores or more (0: the suite in one
+# process). The book's module (it trains the reduced profile) runs on one worker, the rest beside
+# it: the suite is CPU-bound, and the second worker fills the core that the sequential suite left
+# idle outside the training (README, "Tests" in CONTRIBUTING.md).
+TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); [ $$n -ge 2 ] && echo 2 || echo 0)
 
 test: venv sysdeps-auto
 	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup --durations=25

@@ -169,6 +169,12 @@ def _scenario(s: Session) -> None:
     long_rows = s.wait("the long run's job to be submitted",
                        lambda: [r for r in s.status(LONG) if r["job_id"]], timeout=60)
     long_job = long_rows[0]["job_id"]
+    # status while a job trains (before the slice is submitted, so that no short job races it):
+    # the long run's job holds its run's lock for minutes
+    long_rows = s.wait("the long run's job to run", lambda: [r for r in s.status(LONG) if r["status"] == "running"])
+    assert long_rows[0]["job_id"] == long_job, long_rows
+    s.note("status (job running)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
+                                             for r in long_rows))
 
     # 2. The slice: three populations of two runs, one array task each.
     out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2")
@@ -207,17 +213,14 @@ def _scenario(s: Session) -> None:
     assert "left to their Slurm jobs" in out and "submitted" not in out, out
     assert set(s.squeue()) == known and (s.runs / ".slurm-jobs.json").read_text() == record
 
-    # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary).
+    # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary), as soon as the
+    #    checkpoint is there: its 200-update runs end seconds later, sooner than one status call
+    #    takes on a loaded machine (the check above used to sit in between and lost that race).
     cancelled = jobs[0]
     s.wait(f"a checkpoint of job {cancelled}'s runs",
-           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]))
-    s.slurm("squeue", "-r")
-    rows = {r["run_id"]: r for r in s.status(SLICE)}
-    for rid in by_job[cancelled]:  # trained now: its job holds the run's lock
-        assert rows[rid]["status"] == "running" and rows[rid]["job_id"] == cancelled, rows[rid]
-    s.note("status (job running)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
-                                             for r in rows.values()))
+           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]), every=0.1)
     s.slurm("scancel", cancelled)
+    s.slurm("squeue", "-r")
     s.wait(f"job {cancelled} to end", lambda: s.squeue().get(cancelled) == "CANCELLED")
     rows = {r["run_id"]: r for r in s.status(SLICE)}
     for rid in by_job[cancelled]:
@@ -226,12 +229,11 @@ def _scenario(s: Session) -> None:
     s.note("status (after scancel)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
                                                for r in rows.values()))
 
-    # 5. Requeue the second task mid-run: Slurm puts it back in the queue, it starts again and
-    #    resumes its runs from their checkpoints.
+    # 5. Requeue the second task mid-run (as soon as its checkpoint is there): Slurm puts it
+    #    back in the queue, it starts again and resumes its runs from their checkpoints.
     requeued = jobs[1]
     s.wait(f"a checkpoint of job {requeued}'s runs",
-           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]))
-    s.slurm("squeue", "-r")
+           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]), every=0.1)
     s.slurm("scontrol", "requeue", requeued)
     s.slurm("squeue", "-r")
 
