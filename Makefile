@@ -32,11 +32,12 @@ figures: venv
 book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
-# TEST_JOBS: pytest-xdist workers, two on a machine with two cores or more (0: the suite in one
-# process). The book's module (it trains the reduced profile) runs on one worker, the rest beside
-# it: the suite is CPU-bound, and the second worker fills the core that the sequential suite left
-# idle outside the training (README, "Tests" in CONTRIBUTING.md).
-TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); [ $$n -ge 2 ] && echo 2 || echo 0)
+# TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
+# two pytest-xdist workers, the book's module (it trains the reduced profile) on one and everything
+# else beside it. The suite is CPU-bound: from a fresh clone on the 2-core AVX-512 AMD EPYC of
+# 2026-12-21, one process took 26 min 2 s (39.6 CPU-minutes) and two workers 29 min 19 s (49.9: the
+# tests beside the training slow it more than they gain; 632 of 632 passed there)
+TEST_JOBS ?= 0
 
 test: venv sysdeps-auto
 	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup --durations=25

@@ -166,10 +166,13 @@ REDUCED = Profile(
               "four k at the default slice: 1 (no abstraction), 3 (already helps in the paper), "
               "10 (the paper's default and best region), 50 (past the optimum, claim 6); "
               "5 and 20 dropped for budget"),
-        Study("k_x_d", _grid(k=(1,), d=(25, 100), gamma=(0.95,)), REDUCED_SEEDS[:2], (7,),
-              "claim 7 at k = 1: d 25 and 100 beside study k's d 50 (three d values), two seeds "
-              "(the fewest with an interval); 200 and 400 dropped for budget (cost grows with d); "
-              "no k x d grid"),
+        Study("k_x_d", _grid(k=(1,), d=(25, 64), gamma=(0.95,)), REDUCED_SEEDS[:2], (7,),
+              "claim 7 at k = 1: d 25 and 64 beside study k's d 50 (three d values), two seeds "
+              "(the fewest with an interval). Every d within the networks' width 64: F's and B's "
+              "output layers are Linear(64, d), so rank(F B^T) <= min(d, 64), and a larger d could not "
+              "use its extra dimensions and would build 'no gain from d' in (d 100, trained until "
+              "2026-12-21, was retired for that reason; the paper's d 25 to 256 at its width 256 is "
+              "25/256 to 256/256 of the width, here 25/64 to 64/64); no k x d grid"),
         Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
                             {"k": 10, "gamma": 0.99, "d": 50}),
               REDUCED_SEEDS[:2], (5, 8, 11),
@@ -219,7 +222,7 @@ REDUCED = Profile(
                  "runs (the fewest that give an interval at all, and a wide one: the claims page "
                  "prints each interval with its n): the 20-minute budget",
         "k values": "1, 3, 10, 50: one point below, in and past the paper's best region",
-        "d values": "25, 50, 100 and only at k = 1, where claim 7 is made",
+        "d values": "25, 50 and 64 (every d within the width 64) and only at k = 1, where claim 7 is made",
         "gamma values": "0.95 and 0.999; 0.99 only at k = 10 (claim 11); 0.9 dropped (and 0.995, "
                         "the horizon match of k = 10)",
         "environments": "Four-Rooms and Large-Maze (coverage only); Maze dropped",
