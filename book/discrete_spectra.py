@@ -39,6 +39,7 @@ profile = "reduced"
 from fb_core.analysis.claims_discrete import claim1, claim2
 from fb_core.booktools import provenance, show_figure, show_paper_here, show_table, show_text
 from fb_core.discrete import spectra_table
+from fb_core.discrete.analysis import entropy_trend_text
 from fb_core.discrete.settings import discrete_settings
 from fb_core.plots.discrete import spectral_analysis_discrete, spectra_records
 
@@ -56,6 +57,7 @@ show_figure(spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_
 
 # %%
 show_paper_here([claim1(rows, s.gamma_default), claim2(rows, s.gamma_default)])
+show_text(entropy_trend_text(rows))
 show_text("Normalised spectral entropy from the smallest to the largest k, per nominal gamma: " + "; ".join(
     f"gamma {g:g}: " + ", ".join(f"{r.nse:.3f} (k={r.k})" for r in sorted((r for r in rows if r.gamma == g),
                                                                            key=lambda r: r.k))

@@ -108,3 +108,26 @@ def cover_columns(settings) -> tuple[list[CoverColumn], tuple[float, float], tup
     cols = [CoverColumn(t, lab, sr_row_grid(M, mdp, start), q_grid(M, mdp, goal)) for t, lab, M in variants]
     pos = lambda s: (float(mdp.cells[s, 1]), float(mdp.cells[s, 0]))  # noqa: E731 (x = col, y = row)
     return cols, pos(start), pos(goal)
+
+
+def entropy_trend_text(rows: list[SpectraRow]) -> str:
+    """One sentence on how the normalised spectral entropy moves from the smallest to the largest
+    k at each nominal gamma of `rows` (falls, rises, or neither throughout), naming the gammas
+    where it does not fall: claim 1 says it falls with k."""
+    by_gamma: dict[float, list[SpectraRow]] = {}
+    for r in rows:
+        by_gamma.setdefault(r.gamma, []).append(r)
+    falls, other = [], []
+    for g in sorted(by_gamma):
+        series = [r.nse for r in sorted(by_gamma[g], key=lambda r: r.k)]
+        if len(series) < 2:
+            continue
+        steps = [b - a for a, b in zip(series, series[1:])]
+        if all(s < 0 for s in steps):
+            falls.append(f"{g:g}")
+        else:
+            trend = "rises throughout" if all(s > 0 for s in steps) else "does not fall throughout"
+            other.append(f"at gamma {g:g} it {trend} ({series[0]:.3f} at the smallest k, {series[-1]:.3f} at the largest)")
+    text = (f"The normalised spectral entropy falls with every step of k at gamma {', '.join(falls)}"
+            if falls else "The normalised spectral entropy falls with k at no gamma")
+    return text + ("; " + "; ".join(other) + ", against claim 1's direction." if other else ".")
