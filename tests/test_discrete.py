@@ -190,20 +190,21 @@ def test_bad_mdp_arguments(kwargs):
 
 
 def test_the_entropy_trend_sentence_names_the_gammas_against_claim_1():
-    """discrete.analysis.entropy_trend_text on crafted rows (falls at one gamma, rises at another)
-    and on the default layout's rows, where it agrees with the rows it reads."""
+    """discrete.analysis.entropy_trend_text on crafted rows (falling, bumpy, rising) and on the
+    default layout's rows, where each gamma lands in the clause its series says."""
     from fb_core.discrete.analysis import SpectraRow, entropy_trend_text
 
     def row(k, g, nse):
         return SpectraRow("four-rooms", 1, 0.1, k, g, g, 1.0, 10, 4, 1.0, nse, np.ones(3))
 
-    text = entropy_trend_text([row(1, 0.95, 0.5), row(10, 0.95, 0.4), row(1, 0.9, 0.3), row(10, 0.9, 0.35)])
-    assert text.startswith("The normalised spectral entropy falls with every step of k at gamma 0.95;")
-    assert "at gamma 0.9 it rises throughout (0.300 at the smallest k, 0.350 at the largest), against" in text
-    assert entropy_trend_text([row(1, 0.95, 0.5), row(10, 0.95, 0.4)]).endswith("at gamma 0.95.")
+    text = entropy_trend_text([row(1, 0.95, 0.5), row(10, 0.95, 0.4), row(1, 0.9, 0.3), row(10, 0.9, 0.35),
+                               row(1, 0.99, 0.5), row(5, 0.99, 0.55), row(10, 0.99, 0.3)])
+    assert text == ("The normalised spectral entropy falls with every step of k at gamma 0.95; it falls overall "
+                    "but rises at some step of k at gamma 0.99 (0.500 at the smallest k, 0.300 at the largest); it "
+                    "rises overall, against claim 1's direction, at gamma 0.9 (0.300 at the smallest k, 0.350 at "
+                    "the largest)."), text
     rows = spectra_table("four-rooms", [1, 10, 50], [0.9, 0.95])
     real = entropy_trend_text(rows)
     for g in (0.9, 0.95):
         series = [r.nse for r in sorted((r for r in rows if r.gamma == g), key=lambda r: r.k)]
-        falling = all(b < a for a, b in zip(series, series[1:]))
-        assert (f"at gamma {g:g} it" in real) != falling, (g, series, real)
+        assert (f"against claim 1's direction, at gamma {g:g}" in real) == (series[-1] > series[0]), (g, series, real)

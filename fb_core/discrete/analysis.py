@@ -112,22 +112,26 @@ def cover_columns(settings) -> tuple[list[CoverColumn], tuple[float, float], tup
 
 def entropy_trend_text(rows: list[SpectraRow]) -> str:
     """One sentence on how the normalised spectral entropy moves from the smallest to the largest
-    k at each nominal gamma of `rows` (falls, rises, or neither throughout), naming the gammas
-    where it does not fall: claim 1 says it falls with k."""
+    k at each nominal gamma of `rows`: falls at every step of k, falls overall with a rise at
+    some step, or rises overall (against claim 1, which says it falls with k)."""
     by_gamma: dict[float, list[SpectraRow]] = {}
     for r in rows:
         by_gamma.setdefault(r.gamma, []).append(r)
-    falls, other = [], []
+    falls, bumpy, rises = [], [], []
     for g in sorted(by_gamma):
         series = [r.nse for r in sorted(by_gamma[g], key=lambda r: r.k)]
         if len(series) < 2:
             continue
-        steps = [b - a for a, b in zip(series, series[1:])]
-        if all(s < 0 for s in steps):
+        span = f"gamma {g:g} ({series[0]:.3f} at the smallest k, {series[-1]:.3f} at the largest)"
+        if all(b < a for a, b in zip(series, series[1:])):
             falls.append(f"{g:g}")
+        elif series[-1] < series[0]:
+            bumpy.append(span)
         else:
-            trend = "rises throughout" if all(s > 0 for s in steps) else "does not fall throughout"
-            other.append(f"at gamma {g:g} it {trend} ({series[0]:.3f} at the smallest k, {series[-1]:.3f} at the largest)")
-    text = (f"The normalised spectral entropy falls with every step of k at gamma {', '.join(falls)}"
-            if falls else "The normalised spectral entropy falls with k at no gamma")
-    return text + ("; " + "; ".join(other) + ", against claim 1's direction." if other else ".")
+            rises.append(span)
+    bits = [f"falls with every step of k at gamma {', '.join(falls)}"] if falls else []
+    if bumpy:
+        bits.append(f"falls overall but rises at some step of k at {'; '.join(bumpy)}")
+    if rises:
+        bits.append(f"rises overall, against claim 1's direction, at {'; '.join(rises)}")
+    return "The normalised spectral entropy " + "; it ".join(bits) + "." if bits else "No gamma has two k values."
