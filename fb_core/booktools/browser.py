@@ -15,12 +15,12 @@ CHROMIUM = "/usr/bin/chromium"
 SCREENSHOT_PAGES = ("book/intro.html", "book/continuous_hyperparameters.html", "book/continuous_returns.html",
                     "book/continuous_training.html", "book/theory.html", "book/claims.html")
 
-#: A reference to a place outside the repository (which a reader who cloned it does not have):
-#: a relative path into a ``shared`` folder (or ``../shared``, ``../paper``) or the words "shared
-#: folder". The same pattern checks every tracked file (tests/test_docs.py) and every built page.
+#: A reference to a place outside the repository, which a reader who cloned it does not have
+#: (docs/book-checks.md, "References outside the repository"). The same pattern checks every
+#: tracked file (tests/test_docs.py) and every built page.
 OUTSIDE_REF = r"(?<![\w.-])(?:\.\./)*shared[/]|\.\./paper[/]|\bshared\sfolder\b"  # [/], \s: not a hit itself
-#: Example paths on a cluster's shared file system (docs/running-at-scale.md: ``/shared/fb-runs``):
-#: absolute paths a reader types on their own cluster, not files of ours; left out of OUTSIDE_REF.
+#: The example paths of a cluster's file system that docs/running-at-scale.md uses, left out of
+#: OUTSIDE_REF (docs/book-checks.md).
 CLUSTER_EXAMPLE_REF = r"(?<![\w.-])/shared[/]fb-[\w-]+"  # [/]: not a hit of OUTSIDE_REF itself
 
 # Evaluated in each page: what a reader would see wrong. Output cells (.cell_output) and their
