@@ -16,7 +16,7 @@
 #
 # Each panel scatters the positions in a subsample of one run's replay buffer on
 # Large-Maze (walls grey, as on the environments page); the title gives the share of free
-# cells the training data visited. Coverage is logged for every run (it is also in the
+# cells the training data reached by a move. Coverage is logged for every run (it is also in the
 # tables of the return page), so the exploration share of the $k$ effect can be read beside
 # the return. A run of $N$ agent steps covers $N k$ base steps of the maze: at a small
 # budget, $k$ changes how far the data reaches.
@@ -29,9 +29,10 @@ from fb_core.analysis import coverage_data, figure_table
 from fb_core.analysis.panels import coverage_panels, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
+from fb_core.analysis.tables import coverage_curve_table, coverage_curve_text
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
                                show_summary, show_text)
-from fb_core.plots.continuous import coverage
+from fb_core.plots.continuous import coverage, coverage_curves
 
 LABEL = "fig:coverage"
 built = figure_table(LABEL, profile, train_missing=True)  # the runs this book regenerates
@@ -45,6 +46,24 @@ for p in panels:
     fig = coverage(list(p.rows), positions, env)
     fig.suptitle(env)
     show_figure(fig, list(p.rows), coverage, name=f"continuous_coverage_{env}", profile=rung, interval=None)
+
+# %% [markdown]
+# ## Coverage against experience
+# Claim 13's rule reads this view: the share of free cells reached by a move (reset starts not
+# counted) against base environment steps, so every $k$ is compared at the same experience.
+# The dotted lines are the rule's checkpoints, fixed before any FB run was seen: where uniform
+# random actions at $k = 1$ cover a quarter, a half and three quarters of the maze. Late in a
+# run every $k$ has reached every cell, so only the early checkpoints can tell the $k$ apart.
+
+# %%
+curves = coverage_curve_table(rows)
+for env in sorted({r["env"] for r in curves}):
+    fig = coverage_curves(curves, env)
+    show_figure(fig, [r for r in curves if r["env"] == env], coverage_curves,
+                name=f"continuous_coverage_curves_{env}", profile=rung)
+    show_text(coverage_curve_text(curves, env))
+if not curves:
+    show_text("The runs of this rung carry no coverage curve, so the rule compares their final coverage.")
 
 # %% [markdown]
 # ## Paper / Here

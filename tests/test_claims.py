@@ -561,19 +561,22 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
 # --------------------------------------------------- tables the rules refuse, and labels that say what happened
 @pytest.fixture(scope="module")
 def slices(tmp_path_factory):
-    """{slice: decision table} of every committed slice bundle (its runs alone)."""
-    from fb_core.results.golden import committed_bundles
-    from fb_core.results.bundle import import_bundle, read_bundle
-    from fb_core.experiments.store import RunStore
+    """{slice: decision table} of the long rung's slices long-1 (k 1, 10, 50 at 45,000 updates)
+    and long-8 (the coverage study), each its runs alone, trained by the synthetic stand-in (the
+    mechanics of a slice's reading do not depend on which slices are committed)."""
+    from dataclasses import replace
 
+    from fb_core.experiments import SYNTHETIC_BACKEND, InlineExecutor, RunStore, sweep
+    from fb_core.experiments.profiles import LONG
+
+    prof = replace(LONG, overrides={"steps": LONG.overrides["steps"], "eval_every": 5000, "checkpoint_every": 45000})
+    store = RunStore(tmp_path_factory.mktemp("slices") / "runs")
     out = {}
-    for path in committed_bundles():
-        manifest = read_bundle(path)[0]
-        if manifest.get("slice"):
-            store = RunStore(tmp_path_factory.mktemp(manifest["slice"]) / "runs")
-            import_bundle(path, store)
-            out[manifest["slice"]] = C.slice_rows(store, manifest["profile"], manifest["slice"])
-    assert {"long-1", "long-8"} <= set(out)
+    for name in ("long-1", "long-8"):
+        sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None,
+              slice_name=name)
+        out[name] = C.slice_rows(store, prof, name, SYNTHETIC_BACKEND)
+    assert all(out.values())
     return out
 
 
@@ -626,7 +629,7 @@ def test_runs_at_different_budgets_are_never_pooled_nor_compared(bundles, slices
     _refused(tmp_path, capsys, six, "compares k=10 at 45,000 updates with k=50 at 15,000")
     # claim 13's coverage study varies the updates by k (equal base steps): stated per group, not refused
     v = {c["claim"]: c for c in C.judge_results(ext)}[13]
-    assert "19,000 (k=1)" in v["budget_text"] and "200 (k=50)" in v["budget_text"]
+    assert "19,000 (k=1)" in v["budget_text"] and "380 (k=50)" in v["budget_text"]
 
 
 @pytest.mark.parametrize("cell, needle", [("-4", "'eval_episodes': -4 is not a whole number of at least 10"),
@@ -681,8 +684,7 @@ def _cov_edit(rows, fn):
 def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices):
     from fb_core.maps import free_cells
 
-    long8 = slices["long-8"]
-    assert all(r["coverage"] == 1.0 for r in long8 if r["claim"] == 13)
+    long8 = _cov_edit(slices["long-8"], lambda r: 1.0)  # every run covered every cell
     exact = C.judge_results(long8, claims=[13])[0]
     assert exact["verdict"] == INCONCLUSIVE and exact["reason"] == AT_BOUND == "not informative at this budget"
     # one cell short in one run of each k group: the same verdict (within the measurement floor of the bound)
@@ -804,3 +806,48 @@ def test_the_forest_axis_turns_every_part_to_its_claims_direction():
             s_lo, s_e, s_hi = toward_claim(kind, lo, (lo + hi) / 2, hi, 1.0)
             assert s_lo <= s_e <= s_hi + 1e-12
             assert (out == D.FOR) == (s_lo > 0) and (out == D.AGAINST) == (s_hi < 0), (kind, lo, hi, out)
+
+
+# ------------------------------------------------------------------ claim 13 at its checkpoints
+def _coverage_rows(at: dict, final: float = 1.0, seeds=(0, 1, 2, 3, 4)):
+    """Large-Maze coverage rows at equal base steps: at {k: (c@6k, c@15k, c@25k)}; every
+    run's final coverage `final` (1: the ceiling that made the old rule uninformative)."""
+    rows = []
+    for k, covs in at.items():
+        for s in seeds:
+            r = _row(k, s, env="large-maze", cov=final, steps=60_000 // k - -(-1000 // k))
+            for b, c in zip((6_000, 15_000, 25_000), covs):
+                r[f"coverage_at_{b}"] = c + 0.004 * (s - 2)  # a small spread over seeds
+            rows.append(r)
+    return rows
+
+
+def test_claim13_compares_at_its_prestated_checkpoints_not_at_the_ceiling():
+    """With coverage curves, claim 13 compares each k with k = 10 at the checkpoints where
+    random actions at k = 1 cover 25, 50 and 75 % of Large-Maze (fixed in the profile before
+    any FB run): k = 50 ahead by 0.22 at 6k base steps goes against 'not much affected' even
+    though every run ends at coverage 1; equal curves hold; and a table without the columns
+    falls back to the final coverage, where the ceiling decides nothing."""
+    from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
+
+    assert COVERAGE_CHECKPOINTS["large-maze"] == {0.25: 6_000, 0.50: 15_000, 0.75: 25_000}
+    ahead = _coverage_rows({1: (0.50, 0.80, 0.95), 10: (0.54, 0.85, 0.97), 50: (0.76, 0.90, 0.98)})
+    v = C.judge_results(ahead, REDUCED)[-1]
+    assert v["claim"] == 13 and v["verdict"] == FAILS, v["evidence"]
+    assert len(v["parts"]) == 6 and "at 6,000 base steps (random k = 1: 25 %)" in v["parts"][3]["what"]
+    assert [p["outcome"] for p in v["parts"]][3] == "against"
+    assert "59,000 (k=1) / 5,900 (k=10) / 1,180 (k=50) updates per run" in v["budget_text"]
+    same = _coverage_rows({1: (0.55, 0.85, 0.97), 10: (0.54, 0.85, 0.97), 50: (0.56, 0.86, 0.98)})
+    assert C.judge_results(same, REDUCED)[-1]["verdict"] == HOLDS
+    bare = [{k: x for k, x in r.items() if not k.startswith("coverage_at_")} for r in ahead]
+    v = C.judge_results(bare, REDUCED)[-1]
+    assert len(v["parts"]) == 2 and all(p["reason"] == AT_BOUND for p in v["parts"])
+
+
+def test_claim13s_checkpoints_are_where_random_actions_cover_a_quarter_half_and_three_quarters():
+    """COVERAGE_CHECKPOINTS recomputed from uniform random actions at k = 1 under the trainer's
+    protocol (fb_core.envs.exploration), Large-Maze the study's maze."""
+    from fb_core.envs.exploration import checkpoints_at_shares
+    from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
+
+    assert checkpoints_at_shares("large-maze", 100_000) == COVERAGE_CHECKPOINTS["large-maze"]

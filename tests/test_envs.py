@@ -88,6 +88,50 @@ def test_corner_shortcut_gives_the_same_bits():
         assert torch.equal(short, full), map_name
 
 
+def _face_and_corner_states(env):
+    """Two float32 states with zero action: a ball whose penetration into the wall on its left is
+    5e-6 (below the program's rounding slack of 100 epsilons) and a ball deep in a wall corner."""
+    from fb_core.envs.pointmaze import BALL_RADIUS, MAZE_UNIT, OFFSET
+    h = MAZE_UNIT / 2
+    nb = env._nbr_walls.numpy()  # (R*C, 8): L, R, D, U, LD, RD, LU, RU
+    cols = env.shape[1]
+    cells = [tuple(c) for c in env.free_cells.tolist()]
+    face = next(c for c in cells if nb[c[0] * cols + c[1], 0] == 1)  # a wall on the left
+    corner = next(c for c in cells if nb[c[0] * cols + c[1], 4] == 1 and nb[c[0] * cols + c[1], [0, 2]].sum() == 0)
+    centre = lambda c: (MAZE_UNIT * c[1] - OFFSET, MAZE_UNIT * c[0] - OFFSET)  # noqa: E731
+    fx, fy = centre(face)
+    cx, cy = centre(corner)
+    xy = torch.tensor([[fx - h + BALL_RADIUS - 5e-6, fy], [cx - h + 0.3, cy - h + 0.3]], dtype=torch.float32)
+    return xy, torch.zeros_like(xy)
+
+
+@pytest.mark.parametrize("map_name", MAP_NAMES)
+def test_a_rows_push_does_not_depend_on_its_batch(map_name):
+    """A ball with a face contact and no corner contact gets the face push f whether or not
+    another row of the batch touches a corner (CONFIG_VERSION 4: before, the corner program let
+    a zero push win for penetrations below its slack, so a population member's trajectory
+    depended, rarely, on its companions). Checked on the three paths: the program with and
+    without the shortcut, and the NumPy step."""
+    env = PointMaze(map_name, num_envs=1)
+    xy, a = _face_and_corner_states(env)
+    alone = env.physics(xy[:1], a[:1], shortcut=True)  # no corner in the batch: p + f
+    assert not torch.equal(alone, xy[:1])  # the face push moves it
+    for shortcut in (True, False):
+        both = env.physics(xy, a, shortcut=shortcut)  # the corner row runs the program for both
+        assert torch.equal(both[:1], alone), (map_name, shortcut)
+        assert torch.equal(env.physics(xy[:1], a[:1], shortcut=shortcut), alone)
+    assert torch.equal(torch.from_numpy(env.physics_numpy(xy.numpy(), a.numpy()))[:1], alone)
+    # the masked step of a population: member 0's position alone and beside the corner ball
+    outs = []
+    for rows in (xy[:1], xy):
+        e = PointMaze(map_name, num_envs=len(rows), auto_reset=False)
+        e.reset_to(rows, torch.full_like(rows, 100.0))
+        n = len(rows)
+        res = e.step_masked(torch.zeros(n, 2), torch.full((n,), 3), 3, torch.full((n,), 1000))
+        outs.append(res.final_obs[:1])
+    assert torch.equal(outs[0], outs[1])
+
+
 @pytest.mark.parametrize("dtype", [torch.float32, F64])
 def test_numpy_cpu_path_equals_torch_physics(dtype):
     for map_name in MAP_NAMES:

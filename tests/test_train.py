@@ -220,3 +220,28 @@ def test_aten_runs_its_avx2_kernels_on_x86_so_numbers_do_not_depend_on_the_plan(
     if platform.machine().lower() in ("x86_64", "amd64"):
         assert os.environ.get("ATEN_CPU_CAPABILITY") == "avx2"
         assert torch.backends.cpu.get_cpu_capability() in ("AVX2", "DEFAULT")
+
+
+def test_coverage_curve_counts_moves_at_fixed_base_steps(tmp_path):
+    """The coverage curve is recorded at the trainer's base-step grid (every 1,000 base steps
+    here), the same for every k; reset starts are not counted (coverage 0 before any move);
+    the curve is non-decreasing and its last point is the coverage after those base steps;
+    a member's curve does not depend on its population companions."""
+    from fb_core.train.trainer import PopulationTrainer, coverage_checkpoints
+
+    assert coverage_checkpoints(3_500) == [1_000, 2_000, 3_000]
+    assert coverage_checkpoints(100_000)[-1] == 100_000 and coverage_checkpoints(120_000)[-2:] == [110_000, 120_000]
+    cfgs = [tiny(env="large-maze", k=k, warmup_steps=300, steps=24) for k in (10, 5)]
+    tr = PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
+    assert tr.coverage().tolist() == [0.0, 0.0]  # the reset starts are not exploration
+    for _ in range(300):  # warm-up steps only: random actions
+        tr.collect()
+    curves = [tr.coverage_curve(g) for g in range(2)]
+    assert curves[0]["base_steps"] == [1_000, 2_000, 3_000] and curves[1]["base_steps"] == [1_000]
+    for g, cv in enumerate(curves):
+        assert cv["coverage"] == sorted(cv["coverage"]) and cv["coverage"][0] > 0
+    assert curves[0]["coverage"][-1] == pytest.approx(float(tr.coverage()[0]), abs=1e-6)
+    alone = PopulationTrainer(cfgs[:1], [tmp_path / "c"], log=lambda *a: None)
+    for _ in range(300):
+        alone.collect()
+    assert alone.coverage_curve(0) == curves[0]

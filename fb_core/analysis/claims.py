@@ -34,12 +34,12 @@ from typing import Callable
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.stats import mean_ci, success_ci
-from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
+from fb_core.analysis.tables import coverage_column, effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
                                        combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
-from fb_core.experiments.profiles import FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
+from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
 from fb_core.experiments.store import RunStore
 
 HORIZON_TOLERANCE = 0.10
@@ -437,26 +437,41 @@ def claim12(c: Ctx) -> dict:
 def claim13(c: Ctx) -> dict:
     """On each maze of the table other than the default env (the store's table for this claim
     holds only the coverage study's runs, fig:coverage: Large-Maze), coverage (share of free
-    cells visited during training) at every trained k is within the threshold of coverage at
-    the paper's default k (10): an equivalence, every k a part. Where every run of both groups
-    visits every cell (coverage 1) or all but its measurement floor (one cell), the part is
-    "not informative at this budget" (a ceiling effect). The reduced rung compares
-    at equal gradient updates, the paper's protocol ("one interaction in the k-repeat
-    environment per training step"), under which k = 1 sees a k-th of the base steps of k; the
-    extended rung's coverage study compares at equal base steps (about 20k per run), so its
-    groups differ in updates (STEPS_BY_GROUP); the budget states each group's updates and base
-    steps."""
+    cells reached by a move, reset starts not counted) at every trained k is within the
+    threshold of coverage at the paper's default k (10): an equivalence, every k a part.
+
+    Where the runs carry coverage at claim 13's checkpoints (``coverage_at_B`` columns, from
+    the trainer's coverage curve; COVERAGE_CHECKPOINTS, fixed before any FB run was seen: the
+    base steps at which random actions at k = 1 cover a quarter, a half and three quarters of
+    the maze), the parts compare at every checkpoint that every run of both groups reached:
+    equal experience, early enough that coverage is not yet 1 everywhere. Otherwise (a table
+    without curves, or a rung whose runs stop before the first checkpoint) they compare the
+    final coverage of the runs as trained: the reduced rung at equal gradient updates, the
+    paper's protocol ("one interaction in the k-repeat environment per training step"), under
+    which k = 1 sees a k-th of the base steps of k. Where every run of both groups visits every
+    cell (coverage 1) or all but its measurement floor (one cell), the part is "not informative
+    at this budget" (a ceiling effect). The extended and long rungs' coverage studies train at
+    equal base steps (20k and 60k per run, with the same random warm-up in base steps), so
+    their groups differ in updates (STEPS_BY_GROUP); the budget states each group's updates."""
     k0 = c.fd["k"]
     parts = []
     for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
         rows = [r for r in c.rows if r["env"] == env and r["obs"] == "state"]
         if k0 not in _ks(rows):
             continue
-        ref = _sel(rows, k=k0)
+        checkpoints = [(share, b) for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items())
+                       if all(isinstance(r.get(coverage_column(b)), (int, float)) for r in rows)]
         for k in _ks(rows):
-            if k != k0:
+            if k == k0:
+                continue
+            if not checkpoints:
                 parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected", "coverage",
-                                  "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), ref))
+                                  "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
+            for share, b in checkpoints:
+                at = [{**r, "coverage": r[coverage_column(b)]} for r in rows]  # coverage at b base steps
+                parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected at {b:,} base steps "
+                                  f"(random k = 1: {100 * share:.0f} %)", "coverage", "equivalent",
+                                  f"k={k}", f"k={k0}", _sel(at, k=k), _sel(at, k=k0)))
     if not parts:
         return _untestable(13, f"no coverage runs at k = {k0} beside another k on a maze other than the default", c)
     return _result(13, c, parts)

@@ -127,42 +127,49 @@ def scorecard_html(card: dict) -> str:
             "</table></div>")
 
 
-def _rungs_in_training(store=None):
+def _rungs_in_training(store=None, backend=None):
     """(store, [(profile, its slice names, the names whose runs are all complete)]) for every
-    sliced rung of the ladder that is not complete in the store."""
+    sliced rung of the ladder that is not complete in the store (run ids of `backend`, None:
+    the trainer's)."""
+    from fb_core.experiments.backend import DEFAULT_BACKEND
     from fb_core.experiments.profiles import get_profile
     from fb_core.experiments.slices import slice_names, slice_runs
     from fb_core.experiments.store import RunStore
 
     store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
-    done = set(complete_profiles(store))
+    backend = backend or DEFAULT_BACKEND
+    sliced = [rung for rung in LADDER if get_profile(rung).slices]
+    done = set(complete_profiles(store, sliced, backend=backend))
     out = []
-    for rung in LADDER:
+    for rung in sliced:
         prof = get_profile(rung)
-        if prof.slices and rung not in done:
+        if rung not in done:
             names = slice_names(prof)
-            out.append((prof, names, [n for n in names if all(store.is_complete(r.run_id) for r in slice_runs(prof, n))]))
+            out.append((prof, names, [n for n in names
+                                      if all(store.is_complete(r.run_id) for r in slice_runs(prof, n, backend))]))
     return store, out
 
 
-def slice_readings(store=None) -> dict:
+def slice_readings(store=None, backend=None) -> dict:
     """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
     for every complete slice of a sliced rung still in training (``claims --slice``'s reading)."""
     from fb_core.analysis.claims import slice_claims
 
-    store, rungs = _rungs_in_training(store)
-    return {name: slice_claims(store, prof, name) for prof, _, have in rungs for name in have}
+    store, rungs = _rungs_in_training(store, backend)
+    kw = {"backend": backend} if backend else {}
+    return {name: slice_claims(store, prof, name, **kw) for prof, _, have in rungs for name in have}
 
 
-def rung_so_far(store=None) -> dict:
+def rung_so_far(store=None, backend=None) -> dict:
     """{"RUNG (k of n slices)": verdicts of claims 4-13 on the runs of every slice of that
     rung complete in the store, judged together (claims.slices_claims)} for every sliced rung of
     the ladder still in training with at least one complete slice: the partial reading the
     scorecard and the forest plots show beside the complete rungs."""
     from fb_core.analysis.claims import slices_claims
 
-    store, rungs = _rungs_in_training(store)
-    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have)
+    store, rungs = _rungs_in_training(store, backend)
+    kw = {"backend": backend} if backend else {}
+    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have, **kw)
             for prof, names, have in rungs if have}
 
 
@@ -304,11 +311,12 @@ def rules_html() -> str:
             f"</summary>{body}<p><b>Why Student's t over seeds.</b> {_e(WHY_T)}</p>{common}</details>")
 
 
-def complete_profiles(store=None, names=LADDER) -> list[str]:
+def complete_profiles(store=None, names=LADDER, backend=None) -> list[str]:
     """The profiles (of `names`, in ladder order) whose every run is complete in the store."""
     from fb_core.analysis.tables import missing_runs
 
-    return [n for n in names if not missing_runs(store, n)]
+    kw = {"backend": backend} if backend else {}
+    return [n for n in names if not missing_runs(store, n, **kw)]
 
 
 def ladder_verdicts(store=None, profiles=None) -> dict:

@@ -6,7 +6,8 @@ Columns of ``runs_table``: run_id, status (done | diverged), studies, figures, t
 effective_horizon = 1 / (1 - gamma ** (1 / k)) in base environment steps, then every number
 of the trainer's summary.json (success_rate, random_success_rate, episodic_return, coverage,
 diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
-spectral_entropy, mean_abs_q, ...).
+spectral_entropy, mean_abs_q, ...), and for a run with a coverage curve its coverage at each
+of claim 13's checkpoints it reached (``coverage_at_6000``: coverage_columns).
 
 A notebook gets the table of a figure with::
 
@@ -21,7 +22,7 @@ from typing import Sequence
 
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import figure_label, profile_runs
-from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, get_profile
 from fb_core.experiments.store import RunStore
 
 POINT = ("env", "obs", "k", "gamma", "d", "seed", "steps")
@@ -38,6 +39,51 @@ def effective_discount(gamma: float, k: int) -> float:
 def effective_horizon(gamma: float, k: int) -> float:
     """1 / (1 - gamma ** (1 / k)): the k-repeat MDP's horizon in base environment steps."""
     return 1.0 / (1.0 - effective_discount(gamma, k))
+
+
+def coverage_column(base_steps: int) -> str:
+    """The table column of coverage at `base_steps` base environment steps."""
+    return f"coverage_at_{int(base_steps)}"
+
+
+def coverage_columns(row: dict) -> dict:
+    """{coverage_at_B: value} for each of claim 13's checkpoints B of the row's maze
+    (fb_core.experiments.profiles.COVERAGE_CHECKPOINTS) that its coverage curve (the summary's
+    ``coverage_curve``) reached; {} for a run without a curve."""
+    curve = row.get("coverage_curve") or {}
+    at = dict(zip(curve.get("base_steps", []), curve.get("coverage", [])))
+    return {coverage_column(b): float(at[b]) for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at}
+
+
+def coverage_curve_table(rows: Sequence[dict]) -> list[dict]:
+    """One row per run and point of its coverage curve: run_id, env, obs, k, gamma, d, seed,
+    steps, base_steps, coverage (runs without a curve give none)."""
+    out = []
+    for r in rows:
+        curve = r.get("coverage_curve") or {}
+        for b, c in zip(curve.get("base_steps", []), curve.get("coverage", [])):
+            out.append({"run_id": r.get("run_id"), **{k: r.get(k) for k in POINT}, "base_steps": int(b),
+                        "coverage": float(c)})
+    return out
+
+
+def coverage_curve_text(curve_rows: Sequence[dict], env: str) -> str:
+    """One computed sentence per checkpoint of claim 13 that every k's runs reached: the mean
+    coverage of each k there (the numbers the rule compares)."""
+    from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
+
+    sel = [r for r in curve_rows if r.get("env") == env]
+    ks = sorted({r["k"] for r in sel})
+    bits = []
+    for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items()):
+        at = {k: [r["coverage"] for r in sel if r["k"] == k and r["base_steps"] == b] for k in ks}
+        if ks and all(at.values()):
+            bits.append(f"at {b:,} base steps (random actions at k = 1 cover {100 * share:.0f} %): "
+                        + ", ".join(f"k = {k} {sum(v) / len(v):.2f}" for k, v in at.items()))
+    if not bits:
+        return (f"On {env} no checkpoint of claim 13 was reached by every k's runs, so the rule compares "
+                "their final coverage.")
+    return f"Coverage of {env} (mean over seeds) " + "; ".join(bits) + "."
 
 
 def _requests(profile, figures, backend):
@@ -62,6 +108,7 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
                "effective_horizon": effective_horizon(c["gamma"], c["k"])}
         for key, value in store.summary(req.run_id).items():
             row.setdefault(key, value)
+        row.update(coverage_columns(row))
         row.setdefault("eval_episodes", c.get("eval_episodes"))
         if "env_steps" not in row:  # base environment steps of the run (its last metrics row)
             last = store.metrics(req.run_id)[-1:] if hasattr(store, "metrics") else []

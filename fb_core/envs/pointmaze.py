@@ -237,7 +237,8 @@ class PointMaze:
         a concave corner (two faces) this is the per-axis max of the two pushes; at the seam
         of two boxes forming a flat wall it is the face push alone, so the ball slides along
         the wall as in MuJoCo, where a per-axis max with the seam corner would snag it.
-        shortcut=False: never skip the corner program on CPU (no data-dependent branch)."""
+        shortcut=False: never skip the corner program on CPU (no data-dependent branch); a row's
+        push is the same either way and whatever the other rows (CONFIG_VERSION 4)."""
         a = action.to(device=pos.device, dtype=pos.dtype).clamp(-1.0, 1.0)
         p = pos + ACTION_SCALE * a  # (M, 2)
         ij = self.cell_of(p)  # (M, 2)
@@ -278,7 +279,10 @@ class PointMaze:
         ok = ~ax[:, None] | (cands[..., 0] * f[:, None, 0].sign() >= f[:, None, 0].abs() - eps)
         ok &= ~ay[:, None] | (cands[..., 1] * f[:, None, 1].sign() >= f[:, None, 1].abs() - eps)
         ok &= ~ac[:, None] | ((cands * n[:, None, :]).sum(-1) >= b[:, None] - eps)
-        ok &= torch.stack([torch.ones_like(ax), torch.ones_like(ax), ax, ay], dim=1)
+        # The corner candidates exist only where there is a corner: without one the push is f,
+        # the shortcut's and physics_numpy's answer, whatever the batch's other rows (a face
+        # penetration below the slack eps would otherwise let the zero 'corner alone' win).
+        ok &= torch.stack([torch.ones_like(ax), ac, ax & ac, ay & ac], dim=1)
         size = torch.where(ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype))
         best = size.argmin(dim=1)  # (M,)
         return p + cands.gather(1, best[:, None, None].expand(-1, 1, 2))[:, 0]

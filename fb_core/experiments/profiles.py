@@ -251,13 +251,29 @@ REDUCED = Profile(
 EXTENDED_COVERAGE_BASE_STEPS = 20_000
 
 
-def equal_base_steps(k: int, base_steps: int, warmup: int = 1000) -> dict:
+def equal_base_steps(k: int, base_steps: int, warmup_base_steps: int = 1000) -> dict:
     """Overrides giving a run of action repeat k about `base_steps` base environment steps in
-    all: A = base_steps // k agent steps, of which min(warmup, A // 2) are the random warm-up
-    and the rest one gradient step each (k = 50 at 20k base steps: 200 + 200)."""
+    all, with the same random warm-up in base steps for every k: A = base_steps // k agent
+    steps, of which ceil(warmup_base_steps / k) are the random warm-up and the rest one
+    gradient step each (k = 50 at 20k base steps: 20 warm-up steps and 380 updates; k = 1:
+    1,000 and 19,000). A warm-up equal in agent steps would give k = 50 fifty times the random
+    base steps of k = 1, so random actions, not the agent, would explain its coverage."""
     agent_steps = max(2, base_steps // k)
-    w = min(warmup, agent_steps // 2)
+    w = min(-(-warmup_base_steps // k), agent_steps // 2)
     return {"k": k, "warmup_steps": w, "steps": agent_steps - w}
+
+
+#: Claim 13's checkpoints, written before any FB run was seen: the base steps (of a run, on
+#: the trainer's grid of fb_core.train.trainer.coverage_checkpoints) at which uniform random
+#: actions at k = 1, under the trainer's episode protocol and counting only cells reached by a
+#: move, cover a quarter, a half and three quarters of the maze's free cells (mean of 5
+#: environments; fb_core.envs.exploration.checkpoints_at_shares, recomputed by
+#: tests/test_claims.py). Early checkpoints are where exploration can differ at all: by 60,000
+#: base steps every run of the long rung's study reached every cell.
+COVERAGE_CHECKPOINTS: dict[str, dict[float, int]] = {
+    "large-maze": {0.25: 6_000, 0.50: 15_000, 0.75: 25_000},
+    "maze": {0.25: 3_000, 0.50: 7_000, 0.75: 15_000},
+}
 
 
 #: gamma 0.999 at k 1 and 10 (claims 5, 8) and k = 1 at gamma 0.995, the horizon match of k = 10
@@ -300,8 +316,9 @@ EXTENDED = Profile(
                                 for k in (1, 3, 10, 50)),
               REDUCED_SEEDS, (13,),
               "(4) fig:coverage on Large-Maze at EQUAL BASE STEPS (20k base environment steps per "
-              "run, so k = 1 gets 19k updates and k = 50 200), three seeds: coverage compared at "
-              "the same amount of experience, not the same number of updates"),
+              "run, so k = 1 gets 19k updates and k = 50 380, after the same 1,000 random base steps of "
+              "warm-up for every k), three seeds: coverage compared at the same amount of experience, "
+              "not the same number of updates"),
     ),
     reasons=_ro({
         **{k: v for k, v in REDUCED.reasons.items()
@@ -351,7 +368,7 @@ def _slices(*slices) -> tuple:
 K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty store: 6.75e5 agent-updates in 5366 s, 2 "
                                     "workers x 1 thread, populations of 8 and 7 (the k = 50 one the longest; its last "
                                     "20 min shared the 2 cores with another sweep), on this project's 2-core CPU (AMD "
-                                    "EPYC), CONFIG_VERSION 3, 2026-12-18 (results/long-1.tar.gz)", workers=2)
+                                    "EPYC), CONFIG_VERSION 3, 2026-12-18 (its bundle retired with version 4)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the

@@ -331,6 +331,40 @@ def coverage(rows, positions, env: str | None = None):
     return fig
 
 
+def coverage_curves(curve_rows, env: str):
+    """Claim 13's view of coverage: the share of the maze's free cells reached by a move
+    against base environment steps, mean over seeds (band: the seed interval) per k, from
+    ``fb_core.analysis.tables.coverage_curve_table`` rows of one maze; dotted verticals at the
+    rule's checkpoints (COVERAGE_CHECKPOINTS: where random actions at k = 1 cover 25, 50 and
+    75 % of the maze), whose intervals are recorded."""
+    from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
+
+    sel = select(curve_rows, env=env)
+    ks = sorted({r["k"] for r in sel})
+    fig, axes = style.panels(1, ncols=1, height=3.4)
+    ax = axes[0]
+    colours = dict(zip(ks, style.sequential(len(ks), "viridis")))
+    for k in ks:
+        agg = summarise(select(sel, k=k), ["base_steps"], "coverage")
+        x = [a["base_steps"] for a in agg]
+        ax.plot(x, [a["mean"] for a in agg], color=colours[k], lw=1.4, label=f"k={k}")
+        ax.fill_between(x, [a["ci_low"] for a in agg], [a["ci_high"] for a in agg], color=colours[k], alpha=0.18, lw=0)
+    top = max((r["base_steps"] for r in sel), default=0)
+    for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items()):
+        if b > top:
+            continue
+        ax.axvline(b, color="0.35", ls=":", lw=0.9, zorder=1)
+        ax.annotate(f"{100 * share:.0f} %", (b, 0.02), xytext=(3, 0), textcoords="offset points", fontsize=8.5,
+                    color="0.25")
+        for k in ks:
+            _agg_at(sel, "coverage", ax, "coverage_curves", k=k, base_steps=b)
+    ax.set(xlabel="base environment steps", ylabel="share of free cells reached", ylim=(0, 1.02),
+           title=f"{env}: coverage against experience (dotted: random k = 1 covers 25 / 50 / 75 %)")
+    if ks:  # beside the axes, never over the curves
+        ax.legend(fontsize=8.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    return fig
+
+
 def cover_continuous(cover: dict, power: float = 0.35):
     """Continuous half of fig:cover_full from ``fb_core.analysis.models.cover_grids``: the SR
     slice F(s0, a, z)^T B(s') (top, star: the start s0) and Q for the goal (bottom, star: the

@@ -39,7 +39,11 @@ PROFILES = ("reduced", "extended", "full")
 # arith='v2' gives version 2's arithmetic (version 2 itself gave a member other numbers at other
 # positions of a population and with other thread counts; version 3 gives the member-alone,
 # one-thread numbers whatever the plan).
-CONFIG_VERSION = 3
+# 4: a wall contact's push no longer depends on the batch's other rows (PointMaze.physics: the
+# corner candidates only where there is a corner; before, a face penetration below the program's
+# rounding slack got no push when another environment of the population touched a corner, and
+# the face push otherwise): version 3's "whatever the plan" held except for that rare event.
+CONFIG_VERSION = 4
 SIMS = ("device", "host")
 ADAMS = ("onepass", "v1")
 ARITHS = ("v3", "v2")

@@ -40,6 +40,7 @@ checkpoint.pt with everything needed to resume exactly.
 
 from __future__ import annotations
 
+import bisect
 import math
 import pathlib
 import time
@@ -67,6 +68,19 @@ METRICS = "metrics.jsonl"
 SUMMARY = "summary.json"
 CONFIG = "config.json"
 REPLAY_SAMPLE = 20_000  # visited positions saved for the coverage scatter
+
+
+def coverage_checkpoints(total_base_steps: int) -> list[int]:
+    """The base environment steps (of one member, all its environments together) at which the
+    trainer records its coverage curve: every 1,000 up to 100,000, every 10,000 up to 1,000,000,
+    then every 100,000 (about 700 points for the paper's 1e6 updates at k = 50). The same grid
+    for every k, so curves of different k compare at equal base steps."""
+    out, b = [], 0
+    while True:
+        b += 1_000 if b < 100_000 else 10_000 if b < 1_000_000 else 100_000
+        if b > total_base_steps:
+            return out
+        out.append(b)
 TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor",
                  "train_mean_abs_q", "fb_mean")
 
@@ -190,8 +204,12 @@ class PopulationTrainer:
         self.z_act = torch.zeros(G, n, c.d, device=self.device)  # (G, n, d)
         self.hold = torch.zeros(G, n, dtype=torch.long, device=sdev)  # agent steps since z was drawn
         self.new_episode = torch.ones(G, n, dtype=torch.bool, device=sdev)
+        # cells reached by a move (a reset start is not exploration: uniform starts alone would
+        # cover most cells), and the coverage curve at fixed base steps (coverage_checkpoints)
         self.visited = torch.zeros(G, rows * cols, dtype=torch.bool, device=sdev)
-        self._visit(self.obs_xy)
+        self.base_per_step = [cfg.k * n for cfg in self.cfgs]  # nominal base steps per agent step
+        self.cov_at = [coverage_checkpoints(b * (c.warmup_steps + c.steps)) for b in self.base_per_step]
+        self.cov_curve = torch.full((G, max(1, max(len(x) for x in self.cov_at))), -1.0, device=sdev)  # (G, C)
         self.active = torch.ones(G, dtype=torch.bool, device=self.device)
         self.all_diverged = False  # sim='device': updated at each evaluation (a host read)
         self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=sdev)
@@ -224,8 +242,29 @@ class PopulationTrainer:
         self.visited.scatter_(1, flat, True)
 
     def coverage(self) -> torch.Tensor:
-        """Share of free maze cells visited by each member's replay (G,)."""
+        """Share of free maze cells reached by a move of each member (G,): the cells of the
+        replay's next states (reset starts are not counted)."""
         return (self.visited & self.free).sum(1).float() / self.free.sum()
+
+    def _record_coverage(self) -> None:
+        """After agent step self.agent_step: write the coverage of each member whose base steps
+        passed one or more of its checkpoints (a host-side schedule: no device sync)."""
+        t, cov = self.agent_step, None
+        for g, per in enumerate(self.base_per_step):
+            lo, hi = (t - 1) * per // 1_000, t * per // 1_000  # checkpoints are multiples of 1,000
+            if hi == lo:
+                continue
+            i, j = bisect.bisect_right(self.cov_at[g], (t - 1) * per), bisect.bisect_right(self.cov_at[g], t * per)
+            if j > i:  # checkpoints i..j-1 passed during this step
+                cov = self.coverage() if cov is None else cov
+                self.cov_curve[g, i:j] = cov[g]
+
+    def coverage_curve(self, g: int) -> dict:
+        """Member g's coverage curve: {"base_steps": [...], "coverage": [...]} at the checkpoints
+        reached so far."""
+        vals = self.cov_curve[g].cpu().tolist()
+        pts = [(b, v) for b, v in zip(self.cov_at[g], vals) if v >= 0]
+        return {"base_steps": [b for b, _ in pts], "coverage": [round(v, 6) for _, v in pts]}
 
     def _draw(self, n_normal: int, n_uniform: int) -> tuple[torch.Tensor, torch.Tensor]:
         """(G, n_normal) normals and (G, n_uniform) uniforms from the members' generators."""
@@ -286,9 +325,9 @@ class PopulationTrainer:
         with host_side():
             self._visit(final)
             self.obs_xy = torch.stack(nxt)
-            self._visit(self.obs_xy)
             self.new_episode = torch.stack(done)
         self.agent_step += 1
+        self._record_coverage()
 
     def _collect_device(self) -> None:
         """One agent step of every member on the device (sim='device'): no host sync, no
@@ -321,9 +360,9 @@ class PopulationTrainer:
         self.buffer.add(obs=obs, action=action, next_obs=final)
         self._visit(final)
         self.obs_xy = res.obs.reshape(G, n, 2)
-        self._visit(self.obs_xy)
         self.new_episode = (res.terminated | res.truncated).reshape(G, n)
         self.agent_step += 1
+        self._record_coverage()
 
     def model_features(self, xy: torch.Tensor) -> torch.Tensor:
         """Positions (G, N, 2) -> the model's input features (G, N, o) (pixels: encoded)."""
@@ -452,6 +491,7 @@ class PopulationTrainer:
             "env": self._env_state(g),
             "obs_xy": self.obs_xy[g].cpu().clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].cpu().clone(),
             "new_episode": self.new_episode[g].cpu().clone(), "visited": self.visited[g].cpu().clone(),
+            "cov_curve": self.cov_curve[g].cpu().clone(),
             "active": bool(self.active[g]), "diverged_step": int(self.diverged_step[g]),
             "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS}, "acc_n": self.acc_n,
             "history": self.history[g],
@@ -479,6 +519,7 @@ class PopulationTrainer:
         self.hold[g] = ck["hold"].to(dev)
         self.new_episode[g] = ck["new_episode"].to(dev)
         self.visited[g] = ck["visited"].to(dev)
+        self.cov_curve[g] = ck["cov_curve"].to(dev)
         self.active[g] = bool(ck["active"])
         self.diverged_step[g] = int(ck["diverged_step"])
         for m in TRAIN_METRICS:
@@ -596,6 +637,7 @@ class PopulationTrainer:
                         "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length"):
                 v = last.get(key)
                 summary[key] = None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+            summary["coverage_curve"] = self.coverage_curve(g)  # at fixed base steps (coverage_checkpoints)
             # model weights and a replay subsample for the figures
             sl = {grp: t[g].detach().cpu().clone() for grp, t in self.agent.model.flat.items()}  # group -> (P,)
             atomic_torch_save(d / MODEL, {"version": 1, "config": config_to_dict(cfg), "flat_params": sl,
