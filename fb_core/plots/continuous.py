@@ -333,10 +333,9 @@ def coverage(rows, positions, env: str | None = None):
 
 def coverage_curves(curve_rows, env: str):
     """Claim 13's view of coverage: the share of the maze's free cells reached by a move
-    against base environment steps, mean over seeds (band: the seed interval) per k, from
-    ``fb_core.analysis.tables.coverage_curve_table`` rows of one maze; dotted verticals at the
-    rule's checkpoints (COVERAGE_CHECKPOINTS: where random actions at k = 1 cover 25, 50 and
-    75 % of the maze), whose intervals are recorded."""
+    against base environment steps (log scale), the mean over seeds per k with its seed
+    interval as a band; dotted verticals at the rule's checkpoints, where random actions at
+    k = 1 cover 25, 50 and 75 % of the maze (fixed before any FB run was seen)."""
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
     sel = select(curve_rows, env=env)
@@ -354,12 +353,13 @@ def coverage_curves(curve_rows, env: str):
         if b > top:
             continue
         ax.axvline(b, color="0.35", ls=":", lw=0.9, zorder=1)
-        ax.annotate(f"{100 * share:.0f} %", (b, 0.02), xytext=(3, 0), textcoords="offset points", fontsize=8.5,
-                    color="0.25")
+        ax.text(b, 1.04, f"{100 * share:.0f} %", ha="center", va="bottom", fontsize=8.5, color="0.25",
+                transform=ax.get_xaxis_transform())
         for k in ks:
             _agg_at(sel, "coverage", ax, "coverage_curves", k=k, base_steps=b)
-    ax.set(xlabel="base environment steps", ylabel="share of free cells reached", ylim=(0, 1.02),
-           title=f"{env}: coverage against experience (dotted: random k = 1 covers 25 / 50 / 75 %)")
+    ax.set_xscale("log")
+    ax.set(xlabel="base environment steps (log scale)", ylabel="share of free cells reached", ylim=(0, 1.02))
+    ax.set_title(f"{env}: coverage against base steps", pad=16)
     if ks:  # beside the axes, never over the curves
         ax.legend(fontsize=8.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return fig
