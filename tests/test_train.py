@@ -227,7 +227,8 @@ def test_coverage_curve_counts_moves_at_fixed_base_steps(tmp_path):
     here), the same for every k; reset starts are not counted (coverage 0 before any move);
     the curve is non-decreasing and its last point is the coverage after those base steps;
     a member's curve does not depend on its population companions."""
-    from fb_core.train.trainer import PopulationTrainer, coverage_checkpoints
+    from fb_core.envs.exploration import coverage_checkpoints
+    from fb_core.train.trainer import PopulationTrainer
 
     assert coverage_checkpoints(3_500) == [1_000, 2_000, 3_000]
     assert coverage_checkpoints(100_000)[-1] == 100_000 and coverage_checkpoints(120_000)[-2:] == [110_000, 120_000]

@@ -1,10 +1,10 @@
 """Coverage of a maze by uniform random actions, measured as the trainer measures an agent's:
 the share of free cells reached by a move (reset starts not counted), at the trainer's
-coverage checkpoints (fb_core.train.trainer.coverage_checkpoints), with the trainer's episode
+coverage checkpoints (coverage_checkpoints), with the trainer's episode
 protocol (uniform start and goal cells, an episode ends at the goal or after max_steps base
 steps). It calibrates claim 13's rule before any FB run is seen: the checkpoints at which
 random actions at k = 1 cover a quarter, a half and three quarters of the maze are where the
-rule compares the coverage of the k values (fb_core.analysis.claims.COVERAGE_CHECKPOINTS)."""
+rule compares the coverage of the k values (fb_core.experiments.profiles.COVERAGE_CHECKPOINTS)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,20 @@ import numpy as np
 import torch
 
 from fb_core.envs.pointmaze import MAX_STEPS, PointMaze
+
+
+def coverage_checkpoints(total_base_steps: int) -> list[int]:
+    """The base environment steps (of one member, all its environments together) at which the
+    trainer records its coverage curve: every 1,000 up to 100,000, every 10,000 up to 1,000,000,
+    then every 100,000 (about 700 points for the paper's 1e6 updates at k = 50). The same grid
+    for every k, so curves of different k compare at equal base steps."""
+    out, b = [], 0
+    while True:
+        b += 1_000 if b < 100_000 else 10_000 if b < 1_000_000 else 100_000
+        if b > total_base_steps:
+            return out
+        out.append(b)
+
 
 #: The shares of the maze at which claim 13 compares coverage (a quarter, half, three quarters).
 COVERAGE_SHARES = (0.25, 0.50, 0.75)
@@ -23,8 +37,6 @@ def random_coverage_curve(map_name: str, base_steps: int, k: int = 1, seeds: int
     environments (one row each) for `base_steps` base steps (or until the mean coverage over
     the rows reaches `stop_at`). Returns (the checkpoints of coverage_checkpoints(base_steps)
     reached, coverage (seeds, C) at each)."""
-    from fb_core.train.trainer import coverage_checkpoints
-
     env = PointMaze(map_name, num_envs=seeds, seed=seed, max_steps=max_steps)
     gen = torch.Generator().manual_seed(seed + 1)
     rows, cols = env.shape

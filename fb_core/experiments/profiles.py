@@ -264,7 +264,7 @@ def equal_base_steps(k: int, base_steps: int, warmup_base_steps: int = 1000) -> 
 
 
 #: Claim 13's checkpoints, written before any FB run was seen: the base steps (of a run, on
-#: the trainer's grid of fb_core.train.trainer.coverage_checkpoints) at which uniform random
+#: the trainer's grid of fb_core.envs.exploration.coverage_checkpoints) at which uniform random
 #: actions at k = 1, under the trainer's episode protocol and counting only cells reached by a
 #: move, cover a quarter, a half and three quarters of the maze's free cells (mean of 5
 #: environments; fb_core.envs.exploration.checkpoints_at_shares, recomputed by

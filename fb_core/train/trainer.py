@@ -48,6 +48,7 @@ import time
 import torch
 
 from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
+from fb_core.envs.exploration import coverage_checkpoints
 from fb_core.envs.pointmaze import tasks_from_draws
 from fb_core.fb.agent import FBAgent
 from fb_core.fb.buffer import PopulationReplay
@@ -68,19 +69,6 @@ METRICS = "metrics.jsonl"
 SUMMARY = "summary.json"
 CONFIG = "config.json"
 REPLAY_SAMPLE = 20_000  # visited positions saved for the coverage scatter
-
-
-def coverage_checkpoints(total_base_steps: int) -> list[int]:
-    """The base environment steps (of one member, all its environments together) at which the
-    trainer records its coverage curve: every 1,000 up to 100,000, every 10,000 up to 1,000,000,
-    then every 100,000 (about 700 points for the paper's 1e6 updates at k = 50). The same grid
-    for every k, so curves of different k compare at equal base steps."""
-    out, b = [], 0
-    while True:
-        b += 1_000 if b < 100_000 else 10_000 if b < 1_000_000 else 100_000
-        if b > total_base_steps:
-            return out
-        out.append(b)
 TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor",
                  "train_mean_abs_q", "fb_mean")
 
