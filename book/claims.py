@@ -25,7 +25,7 @@ profile = "reduced"
 from IPython.display import HTML, display
 
 from fb_core.analysis import runs_table
-from fb_core.analysis.claims import all_claims
+from fb_core.analysis.claims import all_claims, lr_sensitivity_reading
 from fb_core.analysis.claims_discrete import CLAIMS
 from fb_core.analysis.claims_report import (claim_head_html, claim_numbers_html, complete_profiles, ladder_verdicts,
                                             rung_so_far, scorecard_html)
@@ -59,6 +59,11 @@ for n in sorted(CLAIMS):
                     profile=profile, interval="lines: the 95 % interval over seeds of each part's effect", brief=True)
     display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
                  + "</details>"))
+    if n == 6:  # a sensitivity study under claim 6, not one of its parts (claims.lr_sensitivity)
+        lr = lr_sensitivity_reading(None, "long")
+        show_text(f"Sensitivity ({lr['profile']} rung): {lr['text']}. The rungs train F, B and the actor at one "
+                  "learning rate where the paper gives B and the actor a tenth of F's; the long rung's slice "
+                  "long-9 retrains k = 10 and k = 50 with the paper's ratio.")
 
 # %% [markdown]
 # How each verdict is decided, each rung's budget against the paper's, the rules' operating

@@ -31,7 +31,7 @@ def tiny_profile() -> Profile:
                  Study("k_x_d", pts(1, gamma=0.95, d=25), (0,), (7,), "test"),
                  Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
                  Study("pixels", (), (0,), (12,), "test"),
-                 Study("coverage", (), (0,), (13,), "test")),
+                 Study("coverage", (), (0,), (13,), "test"), Study("lr_ratio", (), (0,), (), "test")),
         max_population=4)
 
 

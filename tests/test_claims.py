@@ -851,3 +851,51 @@ def test_claim13s_checkpoints_are_where_random_actions_cover_a_quarter_half_and_
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
     assert checkpoints_at_shares("large-maze", 100_000) == COVERAGE_CHECKPOINTS["large-maze"]
+
+
+# ------------------------------------------------------------- claim 6's learning-rate sensitivity
+def _lr_rows(m10, m50, seeds=(0, 1, 2, 3, 4), spread=0.02):
+    return [_row(k, s, ret=float(np.clip(m + spread * (s - 2), 0, 1))) for k, m in ((10, m10), (50, m50))
+            for s in seeds]
+
+
+def test_lr_sensitivity_reads_for_against_null_and_malformed_tables():
+    """Claim 6's sign at the rung's learning rates against B and the actor at a tenth of F's:
+    a flip decided on both sides 'depends'; one sign decided on both sides 'does not depend';
+    a difference near zero or wide spreads are inconclusive; a missing group is 'not trained'."""
+    fd = REDUCED.figure_defaults
+    same = C.lr_sensitivity(_lr_rows(0.50, 0.70), _lr_rows(0.45, 0.62), fd)
+    assert same["reading"] == C.LR_SAME, same["text"]
+    near = C.lr_sensitivity(_lr_rows(0.60, 0.65), _lr_rows(0.58, 0.63), fd)
+    assert near["reading"] == C.LR_UNDECIDED, near["text"]
+    flip = C.lr_sensitivity(_lr_rows(0.45, 0.70), _lr_rows(0.75, 0.45), fd)
+    assert flip["reading"] == C.LR_DEPENDS and flip["change"]["lower"] > 0, flip["text"]
+    assert "k = 10 0.45 vs k = 50 0.70" in flip["text"] and "change +0.55" in flip["text"]
+    noisy = C.lr_sensitivity(_lr_rows(0.5, 0.55, spread=0.15), _lr_rows(0.6, 0.5, spread=0.15), fd)
+    assert noisy["reading"] == C.LR_UNDECIDED, noisy["text"]
+    missing = C.lr_sensitivity(_lr_rows(0.5, 0.6), [r for r in _lr_rows(0.6, 0.5) if r["k"] == 10], fd)
+    assert missing["reading"] == C.LR_NOT_TRAINED and "not trained" in missing["text"]
+
+
+def test_lr_sensitivity_operating_characteristic():
+    """Simulated at five seeds a group (each run's return a binomial rate over 50 episodes
+    around its seed's mean, seed spread 0.05): with no change in the difference 'depends'
+    comes at most at the level of the two one-sided 2.5 % tests, and a flip of 0.4 is found
+    'depends' about three times in four (the power at five seeds)."""
+    rng = np.random.default_rng(7)
+    fd = REDUCED.figure_defaults
+
+    def rows(m10, m50):
+        out = []
+        for k, m in ((10, m10), (50, m50)):
+            for s in range(5):
+                p = float(np.clip(m + 0.05 * rng.standard_normal(), 0.01, 0.99))
+                out.append(_row(k, s, ret=rng.binomial(50, p) / 50))
+        return out
+
+    null = [C.lr_sensitivity(rows(0.60, 0.63), rows(0.60, 0.63), fd)["reading"] for _ in range(150)]
+    flips = [C.lr_sensitivity(rows(0.45, 0.65), rows(0.65, 0.45), fd)["reading"] for _ in range(150)]
+    kept = [C.lr_sensitivity(rows(0.45, 0.65), rows(0.45, 0.65), fd)["reading"] for _ in range(150)]
+    assert null.count(C.LR_DEPENDS) / len(null) <= 0.03
+    assert kept.count(C.LR_SAME) / len(kept) >= 0.5 and kept.count(C.LR_DEPENDS) == 0
+    assert flips.count(C.LR_DEPENDS) / len(flips) >= 0.7  # 115 of 150 (77 %) with this generator

@@ -33,6 +33,7 @@ def tiny_profile(steps: int = 20) -> Profile:
             Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
             Study("pixels", (), (0,), (12,), "test"),
             Study("coverage", pts(1, 10, env="large-maze", gamma=0.95, d=50), (0,), (13,), "test"),
+            Study("lr_ratio", (), (0,), (), "test"),
         ),
         max_population=3,
     )

@@ -31,7 +31,8 @@ def real_tiny_profile() -> Profile:
         studies=(Study("k", ({"k": 1}, {"k": 5}), (0,), (5,), "test"),
                  Study("k_x_d", (), (0,), (7,), "test"),
                  Study("k_x_gamma", ({"k": 1, "gamma": 0.99},), (0,), (8,), "test"),
-                 Study("pixels", (), (0,), (12,), "test"), Study("coverage", (), (0,), (13,), "test")),
+                 Study("pixels", (), (0,), (12,), "test"), Study("coverage", (), (0,), (13,), "test"),
+                 Study("lr_ratio", (), (0,), (), "test")),
         max_population=2,
     )
 

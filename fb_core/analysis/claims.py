@@ -477,6 +477,86 @@ def claim13(c: Ctx) -> dict:
     return _result(13, c, parts)
 
 
+#: Claim 6's learning-rate sensitivity (the long rung's lr_ratio study): its two k and its
+#: readings. Written before any of its runs was seen.
+LR_RATIO_K = (10, 50)
+LR_DEPENDS, LR_SAME, LR_UNDECIDED, LR_NOT_TRAINED = ("the sign depends on the learning rates",
+                                                     "the sign does not depend on the learning rates",
+                                                     "inconclusive", "not trained")
+
+
+def lr_sensitivity(rows: list, ratio_rows: list, defaults: dict) -> dict:
+    """Does the sign of claim 6's k = 10 - k = 50 (return) depend on the learning rates? `rows`:
+    runs at the rung's learning rates (all three networks at one rate), whose default slice
+    (env, state inputs, gamma, d of `defaults`) holds claim 6's k = 10 and k = 50 groups;
+    `ratio_rows`: the same points with B and the actor at a tenth of F's rate (the paper's
+    ratio; the lr_ratio study). Each difference is claim 6's comparison (decide.compare:
+    Welch over seeds, each run's variance floored by its binomial evaluation error); the change
+    between them is their difference, standard error sqrt(se1^2 + se2^2), Welch-Satterthwaite
+    degrees of freedom, 95 % interval (reported beside the reading):
+
+    - "the sign depends on the learning rates": the two differences' 95 % intervals lie on
+      opposite sides of zero;
+    - "the sign does not depend on the learning rates": they lie on the same side of zero;
+    - otherwise "inconclusive" (a difference whose interval holds zero has no decided sign);
+      "not trained" where a group is missing or has fewer than two seeds.
+
+    Both readings are reachable at five seeds a group (an equivalence of the change within the
+    return's threshold 0.10 is not: the binomial floor of 50 evaluation episodes alone gives the
+    change a standard error near 0.06 there, an interval wider than +-0.10).
+
+    A reading under claim 6, not a verdict of it (claim 6's verdict is judged at the rung's
+    learning rates)."""
+    from scipy import stats as st
+
+    from fb_core.analysis.decide import compare
+
+    margin = METRICS["episodic_return"].sesoi
+
+    def groups(rs):
+        state = _sel([r for r in rs if r["env"] == defaults["env"] and r["obs"] == "state"],
+                     gamma=float(defaults["gamma"]), d=defaults["d"])
+        return [_sel(state, k=k) for k in LR_RATIO_K]
+
+    (a1, b1), (a2, b2) = groups(rows), groups(ratio_rows)
+    if min(len(a1), len(b1), len(a2), len(b2)) < 2:
+        return {"reading": LR_NOT_TRAINED, "text": f"claim 6's learning-rate sensitivity: {LR_NOT_TRAINED} "
+                f"(k = {LR_RATIO_K[0]} and k = {LR_RATIO_K[1]} at both learning-rate ratios, two seeds or more each)"}
+    s1 = compare(a1, b1, "episodic_return", paired=False)
+    s2 = compare(a2, b2, "episodic_return", paired=False)
+    diff = s2["diff"] - s1["diff"]
+    se = math.sqrt(s1["se"] ** 2 + s2["se"] ** 2)
+    df = se ** 4 / (s1["se"] ** 4 / s1["df"] + s2["se"] ** 4 / s2["df"]) if se > 0 else math.inf
+    q = float(st.t.ppf(1.0 - (1.0 - LEVEL) / 2.0, df))
+    lower, upper = diff - q * se, diff + q * se
+    if (s1["lower"] > 0 and s2["upper"] < 0) or (s1["upper"] < 0 and s2["lower"] > 0):
+        reading = LR_DEPENDS
+    elif (s1["lower"] > 0 and s2["lower"] > 0) or (s1["upper"] < 0 and s2["upper"] < 0):
+        reading = LR_SAME
+    else:
+        reading = LR_UNDECIDED
+    k10, k50 = LR_RATIO_K
+
+    def part(s, what):
+        return (f"{what}: k = {k10} {s['mean_a']:.2f} vs k = {k50} {s['mean_b']:.2f} (n = {s['n_a']}/{s['n_b']}), "
+                f"difference {s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]")
+
+    text = (f"claim 6's learning-rate sensitivity: {reading}. " + part(s1, "all networks at one rate") + "; "
+            + part(s2, "B and the actor at a tenth of F's") + f"; change {diff:+.2f} [{lower:+.2f}, {upper:+.2f}]")
+    return {"reading": reading, "text": text, "at_rung_rates": s1, "at_paper_ratio": s2,
+            "change": {"diff": diff, "se": se, "df": df, "lower": lower, "upper": upper}, "margin": margin}
+
+
+def lr_sensitivity_reading(store=None, profile="long", backend: Backend = DEFAULT_BACKEND) -> dict:
+    """``lr_sensitivity`` on a rung's complete runs in the store: claim 6's k = 10 and k = 50 of
+    the return figure against the same points of its lr_ratio study (the long rung's slice
+    long-9); "not trained" until both are in the store."""
+    prof = get_profile(profile)
+    rows = runs_table(store, prof, ["fig:abtations_k_vs_z_vs_gamma"], backend=backend)
+    ratio = runs_table(store, prof, ["fig:lr_ratio"], backend=backend)
+    return {**lr_sensitivity(rows, ratio, prof.figure_defaults), "profile": prof.name}
+
+
 CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: claim7, 8: claim8, 9: claim9,
                                         10: claim10, 11: claim11, 12: claim12, 13: claim13}
 

@@ -67,8 +67,11 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
 #: Version 3 (2026-12-21): a table is checked before it is judged (repeats, ranges, budgets:
 #: claims.check_table); "not informative at this budget" within the measurement floor of a
 #: bound, never "vacuous" for a comparison; claim 11 decided only by pairs without k = 1; a
-#: claim judged on some of its designed parts says which.
-RULES_VERSION = 3
+#: claim judged on some of its designed parts says which. Version 4 (2026-12-22): claim 13
+#: compares coverage at its checkpoints fixed before any FB run (where random actions at k = 1
+#: cover 25, 50 and 75 % of the maze) where the runs carry coverage curves, final coverage
+#: otherwise; coverage counts cells reached by a move, not reset starts.
+RULES_VERSION = 4
 _RULE_FILES = ("verdicts.py", "decide.py", "claims.py", "claims_discrete.py")
 
 

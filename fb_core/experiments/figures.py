@@ -102,6 +102,10 @@ FIGURES: dict[str, Figure] = {f.label: f for f in (
            from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:coverage", "states visited during training on Large-Maze for each k", (13,),
            from_studies("coverage"), artifacts=("replay.pt",)),
+    # not a paper figure: the runs of claim 6's learning-rate sensitivity (the long rung's
+    # lr_ratio study), read under claim 6 on the claims page, carrying no claim's verdict
+    Figure("fig:lr_ratio", "return of k = 10 and k = 50 with B and the actor at a tenth of F's learning rate "
+           "(claim 6's sensitivity; ours, not the paper's)", (), from_studies("lr_ratio")),
 )}
 
 

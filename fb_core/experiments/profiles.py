@@ -107,8 +107,12 @@ class Profile:
         raise KeyError(f"profile {self.name!r} has no study {name!r}")
 
 
+#: The lr_ratio study where a rung has none (its reason).
+NO_LR_RATIO = ("not in this rung: claim 6's learning-rate sensitivity (B and the actor at a tenth of F's rate, the "
+               "paper's ratio) is a slice of the long rung (long-9)")
+
 #: Every profile defines these studies (possibly empty).
-STUDY_NAMES = ("k", "k_x_d", "k_x_gamma", "pixels", "coverage")
+STUDY_NAMES = ("k", "k_x_d", "k_x_gamma", "pixels", "coverage", "lr_ratio")
 
 
 def _grid(**axes) -> tuple:
@@ -147,6 +151,8 @@ FULL = Profile(
               "runs; ours); the state counterparts are in study k"),
         Study("coverage", _grid(env=("large-maze", "maze"), k=PAPER_K, gamma=(0.95,), d=(100,)),
               PAPER_SEEDS, (13,), "fig:coverage: Large-Maze (and Maze), every k"),
+        Study("lr_ratio", (), (0,), (), "no sensitivity runs: this profile trains the paper's own learning rates "
+              "(F 1e-5, B and the actor 1e-6), the ratio the long rung's sensitivity study tests"),
     ),
 )
 
@@ -194,6 +200,7 @@ REDUCED = Profile(
               "a property of data collection, cheap to measure; the scatter needs one run per k, "
               "and claim 13's equivalence test needs a second seed for a variance (one seed "
               "cannot decide 'not much affected')"),
+        Study("lr_ratio", (), (0,), (), NO_LR_RATIO),
     ),
     reasons=_ro({
         "steps": "3000 updates (coverage runs 2000): the CI budget (the whole test suite, which trains "
@@ -319,6 +326,7 @@ EXTENDED = Profile(
               "run, so k = 1 gets 19k updates and k = 50 380, after the same 1,000 random base steps of "
               "warm-up for every k), three seeds: coverage compared at the same amount of experience, "
               "not the same number of updates"),
+        Study("lr_ratio", (), (0,), (), NO_LR_RATIO),
     ),
     reasons=_ro({
         **{k: v for k, v in REDUCED.reasons.items()
@@ -352,6 +360,8 @@ EXTENDED = Profile(
 #: Updates per run of the long rung's state runs: 3x the extended rung's 15,000 (issue 19: whether
 #: k = 10 overtakes k = 50 past 15,000 is the open question of the k study).
 LONG_STEPS = 45_000
+RUNG_LR = 3e-4  # every network's learning rate on the reduced, extended and long rungs (fb_core.train.config)
+LR_RATIO_LR = 3e-5  # B's and the actor's rate in the long rung's lr_ratio study: F's / 10, the paper's ratio
 LONG_SEEDS = (0, 1, 2, 3, 4)  # the paper's five: the power figures of the extended rung ask for 5 or more
 LONG_COVERAGE_BASE_STEPS = 60_000  # equal base steps per coverage run, 3x the extended rung's
 #: claim 7's d at k = 1 beside the default 50 and long-3's 25: every d at or below the width (hidden 64)
@@ -447,15 +457,23 @@ LONG = Profile(
               LONG_SEEDS, (13,),
               "fig:coverage on Large-Maze at equal base steps (60k per run), five seeds (extended: claim 13's "
               "parts need 11 or more seeds at their spread)"),
+        Study("lr_ratio", tuple({"k": k, "gamma": 0.95, "d": 50, "lr_b": LR_RATIO_LR, "lr_actor": LR_RATIO_LR}
+                                for k in (10, 50)),
+              LONG_SEEDS, (),
+              "claim 6's sensitivity to the learning rates: k = 10 and k = 50 with B and the actor at a tenth of F's "
+              "rate (3e-5 against 3e-4), the paper's ratio (1e-6 against 1e-5), where every rung trains all three at "
+              "one rate; beside long-1's k = 10 and k = 50 at the rung's rates, does the sign of k = 10 - k = 50 "
+              "change? (claims.lr_sensitivity, written before these runs). Not a claim's verdict: a reading under "
+              "claim 6"),
     ),
     # slices of at most about 2 hours each at the extended rung's measured sweep rate on 2 cores
     # (`status --profile long` prints each slice's agent-updates and cost)
     slices=_slices(
-        ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50)},
+        ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50), "lr_b": (RUNG_LR,)},
          "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
          "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
          K50_RATE),
-        ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,)},
+        ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
          "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10)"),
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
@@ -468,10 +486,13 @@ LONG = Profile(
          "k = 10 at gamma 0.99: claim 11's horizon-matched pair (995 base steps) against long-1's k = 50 at gamma "
          "0.95 (975), the pair without k = 1 that decides the claim; long-1's measured rate (the same sizes)",
          K50_RATE),
-        ("long-7", {"env": ("four-rooms",)},
+        ("long-7", {"env": ("four-rooms",), "lr_b": (RUNG_LR,)},
          "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11)"),
         ("long-8", {"env": ("large-maze",)},
          "the Large-Maze coverage study at equal base steps (claim 13)"),
+        ("long-9", {"lr_b": (LR_RATIO_LR,)},
+         "claim 6's learning-rate sensitivity: k 10 and 50 with B and the actor at a tenth of F's rate "
+         "(long-1's measured rate: the same sizes)", K50_RATE),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
     # sweep rate is this rung's estimate, except where a slice measured its own (d 400)

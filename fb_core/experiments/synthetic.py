@@ -35,6 +35,9 @@ class SyntheticConfig:
     checkpoint_every: int = 5  # steps between checkpoints
     eval_every: int = 5  # steps between metric rows
     warmup_steps: int = 0  # accepted for the profiles' points (equal_base_steps); not simulated
+    lr_f: float = 3e-4  # learning rates, accepted for the profiles' points (the rungs' rate); not simulated
+    lr_b: float = 3e-4
+    lr_actor: float = 3e-4
 
 
 def config_to_dict(cfg: SyntheticConfig) -> dict:
