@@ -127,20 +127,24 @@ def test_budget_lines_give_lr_times_updates_against_the_papers():
     assert rows["extended"]["cpu_hours"] >= rows["extended"]["agent_updates"] / ext_rate / 3600 * (1 - 1e-9)
 
 
-def test_a_page_never_leads_with_a_partial_sliced_rung(tmp_path, monkeypatch):
-    """Every run of a figure of the long rung in the store is not enough: the rung counts only
-    once all of its slices are (the coverage figure's runs are exactly one slice)."""
+def test_a_page_leads_with_a_sliced_rung_once_its_figures_runs_are_in(tmp_path, monkeypatch):
+    """A page leads with the long rung once every run of its figures is in the store (the
+    coverage figure's runs are exactly one slice, long-8), whatever the rung's other slices;
+    never with some of its figure's runs missing."""
     from fb_core.analysis import rungs
 
     cov = {r.run_id for r in profile_runs(LONG, ["fig:coverage"])}
     every = {r.run_id for r in profile_runs(LONG)}
-    assert cov and cov < every
+    assert cov and cov < every and cov == {r.run_id for r in S.slice_runs(LONG, "long-8")}
     import fb_core.analysis.tables as T
 
+    # every coverage run in, the other slices missing: the coverage page leads with long
     monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: [] if labels else sorted(every - cov))
-    assert not rungs.complete_for("long", ["fig:coverage"])
-    monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: [])
     assert rungs.complete_for("long", ["fig:coverage"])
+    # one coverage run missing: not
+    one = sorted(cov)[:1]
+    monkeypatch.setattr(T, "missing_runs", lambda store, rung, labels=None: one)
+    assert not rungs.complete_for("long", ["fig:coverage"])
 
 
 def test_every_committed_slice_bundle_holds_exactly_its_slice(tmp_path):

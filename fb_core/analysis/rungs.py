@@ -11,13 +11,14 @@ from fb_core.experiments.profiles import LADDER, get_profile
 
 def complete_for(rung: str, labels, store=None) -> bool:
     """Whether every run of the figures `labels` of profile `rung` is complete in the store
-    (and the rung has runs for them). A rung trained in slices (``Profile.slices``) counts
-    only once every run of it is complete: a page never leads with a partial long rung."""
+    (and the rung has runs for them). A rung trained in slices (``Profile.slices``) counts for
+    a page once the slices holding that page's runs are in, whatever its other slices: the
+    coverage page leads with the long rung once its slice long-8 is committed, the return page
+    once every slice of its points is. A page never draws a figure with some of its points
+    missing."""
     from fb_core.analysis.tables import missing_runs
 
     labels = [figure_label(x) for x in labels]
-    if getattr(get_profile(rung), "slices", ()) and missing_runs(store, rung):
-        return False
     return bool(profile_runs(rung, labels)) and not missing_runs(store, rung, labels)
 
 

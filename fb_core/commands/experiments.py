@@ -230,8 +230,8 @@ def status_cmd(args) -> int:
     print(", ".join(f"{n} {s}" for s, n in counts.items() if n or s in ("done", "diverged", "running", "missing")))
     print(width_line(width))
     if slices:
-        print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; the book uses the rung once "
-              "every slice's runs are in the store):")
+        print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; a figure page leads with the "
+              "rung once the slices of its runs are in the store, the claims page reads each slice):")
         print(f"  {'slice':8} {'runs':>4} {'in store':>8}  {'committed':9} {'agent-updates':>13}  {'cost (cpu)':>12}  holds")
         for sl in slices:
             cost = _duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"

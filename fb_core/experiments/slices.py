@@ -4,8 +4,9 @@ A profile may list ``slices`` (``Slice``): named lists of whole runs, each small
 train in one sitting (about 2 hours on 2 CPU cores) and committed as its own results bundle,
 ``results/SLICE.tar.gz``. A run belongs to the first slice whose ``match`` it satisfies (every
 listed config field takes one of the listed values); every run of the profile belongs to
-exactly one slice (``check_slices``, a test). The rung is complete, and the book uses it,
-once every slice's runs are in the store; ``slice_status`` says which slices are committed,
+exactly one slice (``check_slices``, a test). The rung is complete once every slice's runs
+are in the store; a figure page leads with it once the slices holding that figure's runs are
+(fb_core.analysis.rungs), and the claims page reads each committed slice; ``slice_status`` says which slices are committed,
 which are in the store and what the missing ones cost.
 
 A profile without slices is one bundle, ``results/PROFILE.tar.gz``."""
