@@ -899,3 +899,23 @@ def test_lr_sensitivity_operating_characteristic():
     assert null.count(C.LR_DEPENDS) / len(null) <= 0.03
     assert kept.count(C.LR_SAME) / len(kept) >= 0.5 and kept.count(C.LR_DEPENDS) == 0
     assert flips.count(C.LR_DEPENDS) / len(flips) >= 0.7  # 115 of 150 (77 %) with this generator
+
+
+def test_every_claim_is_defined_once_in_the_registry():
+    """The registry holds each claim's statement, the paper's words and its metrics; its rule
+    is the named function, its figures those that list it; the page's, the CLI's and the rules'
+    dictionaries are read from it."""
+    import importlib
+
+    from fb_core.analysis import claims_discrete, claims_report
+    from fb_core.analysis.registry import REGISTRY, claim_figures
+
+    assert sorted(REGISTRY) == list(range(1, 14))
+    for n, c in REGISTRY.items():
+        mod, fn = c.rule.rsplit(".", 1)
+        assert callable(getattr(importlib.import_module(mod), fn)), c.rule
+        assert claims_discrete.CLAIMS[n] == c.statement and claims_report.PAPER_WORDS[n] == c.paper
+        assert (C.NEEDS.get(n, ()) == c.needs) and (bool(c.needs) == (n >= 4))
+        assert n <= 3 or C.CLAIM_FUNCTIONS[n] is getattr(C, f"claim{n}")
+        if n >= 4:
+            assert claim_figures(n), n

@@ -33,6 +33,7 @@ from typing import Callable
 
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED
 from fb_core.analysis.intervals import metric_range
+from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
 from fb_core.analysis.stats import mean_ci, success_ci
 from fb_core.analysis.tables import coverage_column, effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
@@ -65,12 +66,9 @@ MIN_EVAL_EPISODES = math.ceil(1.0 / METRICS["success_rate"].sesoi - 1e-9)
 #: with the same point and seed are the same run counted twice.
 POINT_KEY = ("env", "obs", "k", "gamma", "d", "steps")
 
-#: The metrics each claim needs: a table without values of one of them makes the claim "not testable".
-NEEDS: dict[int, tuple] = {4: ("stable_rank", "spectral_entropy"), 5: ("episodic_return",), 6: ("episodic_return",),
-                           7: ("episodic_return", "bellman_error"),
-                           8: ("episodic_return", "bellman_error", "normalized_bellman_error"),
-                           9: ("bellman_error", "normalized_bellman_error"), 10: ("episodic_return",),
-                           11: ("episodic_return",), 12: ("episodic_return",), 13: ("coverage",)}
+#: The metrics each claim needs: a table without values of one of them makes the claim "not
+#: testable" (defined once, in fb_core.analysis.registry).
+NEEDS: dict[int, tuple] = {n: c.needs for n, c in REGISTRY.items() if c.needs}
 
 
 def paper_updates() -> int:
@@ -559,13 +557,6 @@ def lr_sensitivity_reading(store=None, profile="long", backend: Backend = DEFAUL
 
 CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: claim7, 8: claim8, 9: claim9,
                                         10: claim10, 11: claim11, 12: claim12, 13: claim13}
-
-
-def claim_figures(n: int) -> list[str]:
-    """The figures whose runs claim n is judged on (those that list the claim)."""
-    from fb_core.experiments.figures import FIGURES
-
-    return [label for label, f in FIGURES.items() if n in f.claims]
 
 
 def table_defaults(rows: list, profile: Profile | None = None) -> dict:

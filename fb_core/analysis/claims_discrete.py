@@ -1,5 +1,6 @@
-"""The paper's 13 claims (docs/claims.md) and the verdicts of the discrete ones
-(1 to 3), computed from the exact spectra and the theory checks, never typed by hand.
+"""The verdicts of the discrete claims of the paper (docs/claims.md; every claim is defined in
+fb_core.analysis.registry)
+1 to 3, computed from the exact spectra and the theory checks, never typed by hand.
 
 A verdict is one of fb_core.analysis.verdicts.VERDICTS; the evidence says which numbers decided
 it. The discrete quantities are exact (no seeds), so no statistical test is needed: a rule's
@@ -10,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.stats
 
+from fb_core.analysis.registry import REGISTRY
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VERDICTS  # noqa: F401
 
 #: Claim 2 (b): "near rank-one collapse" is a stable rank below this. The stable rank is
@@ -17,23 +19,8 @@ from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, 
 #: the first carries together less than a tenth of the first one's energy.
 NEAR_RANK_ONE = 1.1
 
-CLAIMS: dict[int, str] = {
-    1: "Discrete: increasing k lowers the stable rank and the spectral entropy of the SR.",
-    2: "Discrete: increasing gamma lowers the effective rank too, abruptly (near rank-one collapse as gamma -> 1), "
-       "while k gives a controlled decay with higher entropy.",
-    3: "Theory: |lambda_{d+1}(P~^pi)| <= C_rep |lambda_{d+1}(P_A)|^k (Lemma 'Eigenvalue Contraction') and "
-       "sigma_{d+1}(M~) <= kappa(S) / (1 - gamma^k |lambda_{d+1}(P~^pi)|); the worst-case constants are loose.",
-    4: "Continuous: the same spectral trends hold for F B^T.",
-    5: "k > 1 improves return; k = 1 is poor regardless of d and gamma.",
-    6: "Past an optimal k (k = 50) return degrades.",
-    7: "Raising d from 25 to 400 at k = 1 brings no gain, and raises the Bellman error.",
-    8: "gamma = 0.999 gives poor return; the absolute Bellman error grows with gamma while the normalised one falls.",
-    9: "Increasing k does not raise the Bellman error and lowers the normalised one.",
-    10: "The best k lies around 5 to 10 across moderate gamma and d.",
-    11: "At a fixed effective horizon, lower gamma with larger k beats high gamma.",
-    12: "The k effect holds with image observations (CNN encoder).",
-    13: "Exploration coverage is not much affected by k.",
-}
+#: Each claim's statement (defined once, in fb_core.analysis.registry).
+CLAIMS: dict[int, str] = {n: c.statement for n, c in REGISTRY.items()}
 
 
 def _by(rows, key, value):

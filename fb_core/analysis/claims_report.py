@@ -13,32 +13,13 @@ import inspect
 import math
 
 from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T
+from fb_core.analysis.registry import REGISTRY
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY,
                                        rules_hash, RULES_VERSION, threshold_text)
 from fb_core.experiments.profiles import LADDER
 
-#: The paper's own words for each claim (quoted from its LaTeX source).
-PAPER_WORDS: dict[int, str] = {
-    1: "Effective rank decreases by increasing k or gamma in both discrete (top) and continuous (bottom).",
-    2: "Discount-driven compression is abrupt and unstable, often causing collapse in stable rank and entropy. "
-       "Temporal abstraction instead induces a controlled spectral decay [...] maintaining higher spectral entropy.",
-    3: "The constant C_rep > 0 is a worst-case bound [...] In practice, we believe the spectral decay of P~^pi "
-       "to be significantly faster than suggested by the worst-case bound derived here.",
-    4: "Across both discrete and continuous settings, larger k accelerates the decay of tail singular values.",
-    5: "Addition of temporal abstraction (k>1) boosts performance, whereas increasing d or gamma alone does not.",
-    6: "Empirically, Figure [k ablation] shows performance degrading beyond an optimal k.",
-    7: "larger d increases Bellman error, while [...] shows no performance gain without temporal abstraction "
-       "(k=1), even when scaling d from 25 to 400.",
-    8: "the absolute Bellman error grows with gamma [...] the relative Bellman error decreases, while the episodic "
-       "return simultaneously deteriorates.",
-    9: "Increasing k (c) does not increase the Bellman error. [...] increasing the degree of temporal abstraction "
-       "consistently reduces [the relative Bellman error].",
-    10: "Performance is highest in the magenta region around k in [5,10] across moderate gamma and d.",
-    11: "A higher return (larger radius) for a similar task horizon can be achieved by combining a lower nominal "
-        "gamma with a higher k.",
-    12: "similar results hold with learned CNN encoders",
-    13: "increasing action repetition did not significantly influence the exploration coverage of the state space",
-}
+#: The paper's own words for each claim (defined once, in fb_core.analysis.registry).
+PAPER_WORDS: dict[int, str] = {n: c.paper for n, c in REGISTRY.items()}
 
 COLOURS = {HOLDS: "#1a7f37", FAILS: "#cf222e", INCONCLUSIVE: "#9a6700", NOT_TESTABLE: "#6e7781", VACUOUS: "#8250df",
            NOT_YET: "#6e7781"}

@@ -72,7 +72,7 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
 #: cover 25, 50 and 75 % of the maze) where the runs carry coverage curves, final coverage
 #: otherwise; coverage counts cells reached by a move, not reset starts.
 RULES_VERSION = 4
-_RULE_FILES = ("verdicts.py", "decide.py", "claims.py", "claims_discrete.py")
+_RULE_FILES = ("verdicts.py", "decide.py", "registry.py", "claims.py", "claims_discrete.py")
 
 
 def rules_hash() -> str:
