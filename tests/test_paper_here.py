@@ -34,8 +34,11 @@ def test_the_line_gives_the_paper_then_the_budget_verdict_and_deciding_numbers()
     text = paper_here_text(e)
     assert text.startswith(f"Paper (claim 5): \u201c{PAPER_WORDS[5]}\u201d Here (3,000 updates per run, 2-3 seeds;")
     assert "inconclusive (intervals overlap)" in text
+    # the page shows the deciding comparison (the scorecard's: the first undecided part with an interval)
+    assert e["deciding"] == b
     html = paper_here_html([e])
-    assert "fb-paper-here" in html and "<li>(a) k &gt; 1 improves return" in html and "(long text)" not in html
+    assert "fb-paper-here" in html and "(long text)" not in html and "<li>" not in html
+    assert "Deciding: (b) k=1 poor at d 25" in html and "href='claims.html#claim-5'" in html
 
 
 def test_discrete_not_yet_and_untestable_claims():

@@ -16,9 +16,7 @@ import html
 import math
 
 from fb_core.analysis.claims_report import PAPER_WORDS, badge
-from fb_core.analysis.verdicts import threshold_text
-
-NOT_YET = "not yet reproduced"
+from fb_core.analysis.verdicts import NOT_YET, threshold_text
 
 
 def _e(x) -> str:
@@ -69,10 +67,13 @@ def part_text(p: dict) -> str:
 
 
 def paper_here(verdicts: list[dict], seeds_paper: int | None = None) -> list[dict]:
-    """One entry per verdict: {claim, paper, budget, verdict, reason, numbers, note}, where
-    `paper` is the paper's sentence, `budget` the 'Here (...)' text, `numbers` the deciding
-    comparisons as text (one per part) and `note` the evidence where there are no parts (a
-    discrete claim, a claim not testable on this profile), or what is missing."""
+    """One entry per verdict: {claim, paper, budget, verdict, reason, numbers, deciding, note},
+    where `paper` is the paper's sentence, `budget` the 'Here (...)' text, `numbers` the
+    deciding comparisons as text (one per part), `deciding` the one the scorecard shows
+    (scorecard.deciding_part) and `note` the evidence where there are no parts (a discrete
+    claim, a claim not testable on this profile), or what is missing."""
+    from fb_core.analysis.scorecard import deciding_part
+
     seeds_paper = paper_seeds() if seeds_paper is None else seeds_paper
     out = []
     for v in verdicts:
@@ -84,9 +85,10 @@ def paper_here(verdicts: list[dict], seeds_paper: int | None = None) -> list[dic
         else:
             note = "" if parts else v.get("evidence", "")
             btext = budget_text(budget, seeds_paper)
+        top = deciding_part(v) if parts else None
         out.append({"claim": v["claim"], "paper": PAPER_WORDS.get(v["claim"], ""), "budget": btext,
                     "verdict": v["verdict"], "reason": v.get("reason"), "numbers": [part_text(p) for p in parts],
-                    "note": note})
+                    "deciding": part_text(top) if top else "", "note": note})
     return out
 
 
@@ -106,17 +108,20 @@ STYLE = ("<style>.fb-paper-here{border-left:4px solid #d0d7de;padding:0.2em 0 0.
 
 def paper_here_html(entries: list[dict]) -> str:
     """The entries of ``paper_here`` as the HTML block shown under a figure: the paper's
-    sentence and the verdict open, the numbers of its parts folded (the same claim's block sits
-    under every figure that carries it; its full rule is on the claims page)."""
+    sentence, the verdict with its budget, the one comparison that decided it, and a link to
+    the claim's section of the claims page, the one place that lists every part of every rung
+    (a claim sits under several figures; its numbers are written out once)."""
     blocks = []
     for e in entries:
-        items = "".join(f"<li>{_e(n)}</li>" for n in e["numbers"])
+        n = e["claim"]
+        deciding = (f"<p><small>Deciding: {_e(e['deciding'])}</small></p>" if e.get("deciding") else "")
         note = f"<p><small>{_e(e['note'])}</small></p>" if e["note"] else ""
-        blocks.append(f"<div class='fb-paper-here'><p><b>Paper</b> (claim {e['claim']}): <i>\u201c{_e(e['paper'])}"
+        more = (f" <small><a href='claims.html#claim-{n}'>every part, every rung: claim {n} on the claims "
+                "page</a></small>" if e["numbers"] else "")
+        blocks.append(f"<div class='fb-paper-here'><p><b>Paper</b> (claim {n}): <i>\u201c{_e(e['paper'])}"
                       f"\u201d</i></p><p><b>Here</b> ({_e(e['budget'])}): {badge(e['verdict'])}"
-                      + (f" <small>{_e(e['reason'])}</small>" if e["reason"] else "")
-                      + (f"</p><details><summary>the deciding numbers, part by part ({len(e['numbers'])})</summary>"
-                         f"<ul>{items}</ul></details>" if items else "</p>") + f"{note}</div>")
+                      + (f" <small>{_e(e['reason'])}</small>" if e["reason"] else "") + f"{more}</p>"
+                      + deciding + note + "</div>")
     return STYLE + "".join(blocks)
 
 
