@@ -27,8 +27,8 @@ from IPython.display import HTML, display
 from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims, lr_sensitivity_reading
 from fb_core.analysis.claims_discrete import CLAIMS
-from fb_core.analysis.claims_report import (claim_head_html, claim_numbers_html, complete_profiles, ladder_verdicts,
-                                            rung_so_far, scorecard_html)
+from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far
+from fb_core.booktools.claims_html import claim_head_html, claim_numbers_html, scorecard_html
 from fb_core.analysis.scorecard import scorecard
 from fb_core.booktools import show_figure, show_text
 from fb_core.plots.claims import forest, forest_rows

@@ -25,7 +25,8 @@ profile = "reduced"
 
 # %% tags=["full-width"]
 from fb_core.analysis.claims import all_claims
-from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far, scorecard_html
+from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far
+from fb_core.booktools.claims_html import scorecard_html
 from fb_core.analysis.scorecard import scorecard
 from IPython.display import HTML, display
 

@@ -24,8 +24,8 @@ profile = "reduced"
 from IPython.display import HTML, display
 
 from fb_core.analysis import runs_table
-from fb_core.analysis.claims_report import (budget_html, complete_profiles, oc_inputs, rules_html, thresholds_html,
-                                            vocabulary_html)
+from fb_core.analysis.claims_report import complete_profiles, oc_inputs
+from fb_core.booktools.claims_html import budget_html, rules_html, thresholds_html, vocabulary_html
 from fb_core.booktools import show_figure, show_table, show_text
 from fb_core.plots.claims import operating_characteristics
 

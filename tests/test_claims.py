@@ -509,8 +509,8 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
 # ------------------------------------------------------------------------------- the page
 def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.analysis.claims_report import (COLOURS, budget_html, claim_numbers_html, rules_html, scorecard_html,
-                                                vocabulary_html)
+    from fb_core.booktools.claims_html import (COLOURS, budget_html, claim_numbers_html, rules_html, scorecard_html,
+                                               vocabulary_html)
     from fb_core.analysis.scorecard import scorecard
     from fb_core.plots.claims import forest, forest_rows, operating_characteristics
 
@@ -726,7 +726,7 @@ def test_a_claim_judged_on_some_of_its_parts_says_which(slices, capsys, tmp_path
     assert (long1[4]["verdict"], long1[4]["reason"]) == (HOLDS, "on (a), (b); (c) not in this table")
     assert (long1[5]["verdict"], long1[5]["reason"]) == (HOLDS, "on (a); (b) not in this table")
     assert long1[5]["absent_parts"] == ["(b)"] and "not in this table: (b) k=1 poor" in long1[5]["evidence"]
-    from fb_core.analysis.claims_report import badge
+    from fb_core.booktools.claims_html import badge
 
     assert "on (a); (b) not in this table" in badge(long1[5]["verdict"], long1[5]["reason"])
     path = tmp_path / "long1.csv"

@@ -5,7 +5,8 @@ parts (part, what, metric, a, b, outcome, statistic) and budget (updates, paper_
 import math
 
 from fb_core.analysis.claims_report import PAPER_WORDS
-from fb_core.analysis.paper_here import figure_verdicts, paper_here, paper_here_html, paper_here_text
+from fb_core.analysis.paper_here import figure_verdicts, paper_here, paper_here_text
+from fb_core.booktools.claims_html import paper_here_html
 
 
 def _part(name, what, a, b, ma, mb, na, nb, lo, hi, outcome, metric="episodic_return"):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from fb_core.analysis import claims as C
-from fb_core.analysis.claims_report import scorecard_html
+from fb_core.booktools.claims_html import scorecard_html
 from fb_core.analysis.scorecard import deciding_part, effect_text, scorecard, scorecard_text
 from fb_core.analysis.verdicts import FAILS, HOLDS
 from fb_core.experiments.profiles import REDUCED

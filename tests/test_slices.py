@@ -215,7 +215,8 @@ def test_claims_slice_bad_input_exits_2(argv, tmp_path, capsys):
 
 def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_path, monkeypatch):
     import fb_core.experiments.profiles as P
-    from fb_core.analysis.claims_report import rung_so_far, scorecard_html, slice_readings
+    from fb_core.analysis.claims_report import rung_so_far, slice_readings
+    from fb_core.booktools.claims_html import scorecard_html
     from fb_core.analysis.scorecard import scorecard
     from fb_core.experiments.profiles import LONG_STEPS
 

@@ -1,48 +1,15 @@
-"""The claims page as HTML and figure data: the scorecard (fb_core.analysis.scorecard), one
-section per claim (its forest plot's rows, the deciding numbers, the seeds a decision would
-need), the rules' operating characteristic, the budget of each rung against the paper's, the
-verdict vocabulary and the rules with their version and hash.
-
-Every function returns an HTML string or rows built from the verdict objects of
-fb_core.analysis.claims (nothing is typed here but the paper's quotations)."""
+"""The claims page's data: the verdicts of every complete rung of the ladder and of each
+committed slice of a rung in training (judged alone and together), the operating
+characteristic's inputs, and small readings of verdict objects (the deciding parts, the
+strongest rung). Data only: fb_core.booktools.claims_html renders them."""
 
 from __future__ import annotations
 
-import html
-import inspect
-import math
-
-from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T
 from fb_core.analysis.registry import REGISTRY
-from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY,
-                                       rules_hash, RULES_VERSION, threshold_text)
 from fb_core.experiments.profiles import LADDER
 
 #: The paper's own words for each claim (defined once, in fb_core.analysis.registry).
 PAPER_WORDS: dict[int, str] = {n: c.paper for n, c in REGISTRY.items()}
-
-COLOURS = {HOLDS: "#1a7f37", FAILS: "#cf222e", INCONCLUSIVE: "#9a6700", NOT_TESTABLE: "#6e7781", VACUOUS: "#8250df",
-           NOT_YET: "#6e7781"}
-_STYLE = ("<style>.fbc{border-collapse:collapse;font-size:0.85em;width:100%;table-layout:auto}"
-          ".fbc td,.fbc th{border:1px solid #d0d7de;padding:4px 6px;vertical-align:top;text-align:left}"
-          ".fbc th{background:#f6f8fa}.fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;"
-          "font-weight:600}.fbc ul{margin:0;padding-left:1.1em}.fbc small{color:#444}</style>")
-
-
-def _e(x) -> str:
-    return html.escape(str(x))
-
-
-def badge(verdict: str, reason: str | None = None, budget: str | None = None) -> str:
-    """A verdict's coloured badge, its reason and (when given) its budget under it."""
-    col = COLOURS.get(verdict, "#6e7781")
-    r = f"<br><small>{_e(reason)}</small>" if reason else ""
-    b = f"<br><small>{_e(budget)}</small>" if budget else ""
-    return f'<span class="fbv" style="background:{col}">{_e(verdict)}</span>{r}{b}'
-
-
-def _num(x, fmt=".3g") -> str:
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
 def verdict_line(v: dict) -> str:
@@ -68,44 +35,6 @@ def rung_names(by_profile: dict) -> list:
 def strongest(by_profile: dict) -> str:
     """The rung with the most updates per run (the last of the ladder present)."""
     return rung_names(by_profile)[-1]
-
-
-_CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
-         "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
-         ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
-         "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333}"
-         ".fbscw{overflow-x:auto;max-width:100%}"
-         "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc{font-size:0.74em}}</style>")  # a phone: the number
-
-
-def scorecard_html(card: dict) -> str:
-    """The scorecard (fb_core.analysis.scorecard) as HTML: a row per claim (linking to its
-    section), a column per rung and committed slice, each cell the verdict badge with its
-    deciding effect and interval; under each row its computed line of why. Fits a phone's
-    width: below 600 px the statements are hidden (the claim's number links to its section),
-    cells wrap, and the table scrolls sideways rather than cut a column off."""
-    cols = card["columns"]
-    ups = card.get("updates", {})
-    head = "".join(f"<th>{_e(c)}" + (f"<br><small>{_e(ups[c])} updates</small>" if ups.get(c) else "") + "</th>"
-                   for c in cols)
-    body = []
-    for r in card["rows"]:
-        cells = []
-        for c in cols:
-            x = r["cells"].get(c)
-            if x is None or x["verdict"] == NOT_TESTABLE:
-                cells.append("<td><small>—</small></td>" if x is None else
-                             f"<td>{badge(x['verdict'])}</td>")
-                continue
-            eff = f"<br><small>{_e(x['part'])} {_e(x['effect'])}</small>" if x.get("effect") else ""
-            # "intervals overlap" is what an inconclusive cell's interval shows; other reasons are said
-            why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") and x["reason"] != OVERLAP else ""
-            cells.append(f"<td>{badge(x['verdict'])}{why}{eff}</td>")
-        body.append(f"<tr><td><a href='claims.html#claim-{r['claim']}'><b>{r['claim']}</b></a> "
-                    f"<span class='stmt'>{_e(r['statement'])}</span></td>{''.join(cells)}</tr>"
-                    f"<tr class='why'><td colspan='{len(cols) + 1}'>Why: {_e(r['why'])}</td></tr>")
-    return (_STYLE + _CARD + f"<div class='fbscw'><table class='fbsc'><tr><th>claim</th>{head}</tr>{''.join(body)}"
-            "</table></div>")
 
 
 def _rungs_in_training(store=None, backend=None):
@@ -154,63 +83,6 @@ def rung_so_far(store=None, backend=None) -> dict:
             for prof, names, have in rungs if have}
 
 
-def parts_html(v: dict) -> str:
-    """The deciding numbers of one verdict: each part's groups (mean, n), the effect and its
-    95 % interval against the threshold, the outcome, and for an undecided part the seeds per
-    group that would give an 80 % chance of a decision."""
-    parts = _stat_parts(v)
-    if not parts:
-        return f"<p><small>{_e(v['evidence'])}</small></p>"
-    items = []
-    for p in parts:
-        s = p["statistic"]
-        scale = "log " if p.get("log_scale") else ""
-        if s["lower"] is not None and math.isfinite(s["lower"]):
-            ci = (f"{scale}effect {_num(s['diff'])}, {100 * LEVEL:.0f} % interval [{_num(s['lower'])}, "
-                  f"{_num(s['upper'])}] ({'paired by seed' if s.get('paired') else 'Welch'}), threshold "
-                  f"{_e(threshold_text(p['metric'], p['margin']))}")
-        else:
-            ci = "no interval"
-        out = f"<b>{_e(p['outcome'])}</b>" + (f" ({_e(p['reason'])})" if p.get("reason") else "")
-        if p["outcome"] == UNDECIDED and p.get("reason") == OVERLAP:
-            need = p.get("seeds_needed")
-            out += (f"; about {need} seeds per group for an 80 % chance of a decision" if need else
-                    "; at the threshold: more than 200 seeds for an 80 % chance of a decision")
-        items.append(f"<li>{_e(p['part'])} {_e(p['what'])} [{_e(p['metric'])}]: {_e(p['a'])} {_num(s['mean_a'])} "
-                     f"(n={s['n_a']}) vs {_e(p['b'])} {_num(s['mean_b'])} (n={s['n_b']}); {ci}: {out}</li>")
-    return "<ul>" + "".join(items) + "</ul>"
-
-
-def claim_head_html(n: int, claims_text: dict) -> str:
-    """The heading of claim n's section (an anchor the at-a-glance table links to) and the
-    paper's words."""
-    return (f"<h3 id='claim-{n}' style='font-size:1.1em;margin-top:1.1em'>Claim {n}: {_e(claims_text.get(n, ''))}</h3>"
-            f"<p><i>The paper: \u201c{_e(PAPER_WORDS.get(n, ''))}\u201d</i></p>")
-
-
-def claim_numbers_html(n: int, by_profile: dict) -> str:
-    """Claim n's verdict on every rung and slice (strongest first) with the deciding numbers;
-    rungs with the same evidence (the exact discrete claims) are shown once; a slice that cannot
-    judge the claim is left out."""
-    out, seen = [], {}
-    for name in reversed(rung_names(by_profile)):
-        v = next((x for x in by_profile[name] if x["claim"] == n), None)
-        if v is None or (name not in LADDER and v["verdict"] == NOT_TESTABLE):  # a slice that cannot judge it
-            continue
-        key = (v["verdict"], v.get("reason"), v["evidence"].split("] ", 1)[-1])
-        if key in seen:
-            seen[key].append(name)
-            continue
-        seen[key] = [name]
-        out.append((key, v))
-    html_ = []
-    for key, v in out:
-        names = " and ".join(seen[key])
-        html_.append(f"<p><b>{_e(names)}</b>: {badge(v['verdict'], v.get('reason'))} "
-                     f"<small>{_e(v.get('budget_text') or '')}</small></p>" + parts_html(v))
-    return _STYLE + "".join(html_)
-
-
 def oc_inputs(store=None, profiles=None) -> dict:
     """{rung: decision table} of the complete rungs (ladder order): what the operating
     characteristic reads its layouts from (fb_core.analysis.operating)."""
@@ -218,78 +90,6 @@ def oc_inputs(store=None, profiles=None) -> dict:
 
     names = complete_profiles(store) if profiles is None else [n for n in LADDER if n in profiles]
     return {n: results_rows(store, n) for n in names}
-
-
-def budget_html(profile, others=()) -> str:
-    """Each rung's budget against the paper's: runs, updates per run (and their share of the
-    paper's), seeds per point, updates in all, and learning rate x updates for F, B and the
-    actor (the step-size budget: the paper's F gets 1e-5 x 1e6 = 10)."""
-    from fb_core.analysis.claims import paper_updates
-    from fb_core.experiments.figures import profile_runs
-    from fb_core.experiments.profiles import FULL, get_profile
-    from fb_core.train.config import make_config
-
-    def row(p, label):
-        runs = profile_runs(p)
-        steps = sorted({r.config["steps"] for r in runs})
-        seeds = sorted({len(s.seeds) for s in p.studies if s.points})
-        total = sum(r.config["steps"] for r in runs)
-        cfg = make_config(p.train_profile)
-        main = max(steps, key=lambda s: sum(r.config["steps"] == s for r in runs)) if steps else cfg.steps
-        lr = " / ".join(f"{getattr(cfg, f) * main:.3g}" for f in ("lr_f", "lr_b", "lr_actor"))
-        share = " / ".join(f"{100 * s / paper_updates():.2g} %" for s in steps)
-        return (f"<tr><td>{_e(label)}</td><td>{len(runs)}</td><td>{'/'.join(f'{s:,}' for s in steps)}<br>"
-                f"<small>{share} of the paper's</small></td><td>{'/'.join(map(str, seeds))}</td>"
-                f"<td>{total:.2g}</td><td>{lr}</td></tr>")
-
-    prof = get_profile(profile)
-    names = [prof.name, *[o for o in others if o != prof.name]]
-    body = "".join(row(get_profile(n), n + (" (this book)" if n == prof.name else "")) for n in names)
-    return (_STYLE + '<table class="fbc"><tr><th>rung</th><th>runs</th><th>gradient updates per run</th>'
-            "<th>seeds per point</th><th>updates in all</th><th>learning rate x updates (F / B / actor)</th></tr>"
-            + body + row(FULL, "full (the paper)")
-            + f"</table><p><small>The paper trains {paper_updates():,} updates per run; this book's profile: "
-              f"{_e(prof.budget)}.</small></p>")
-
-
-def vocabulary_html() -> str:
-    items = "".join(f"<li>{badge(v)} {_e(text)}</li>" for v, text in VOCABULARY.items())
-    return f"<ul style='list-style:none;padding-left:0'>{items}</ul>"
-
-
-def thresholds_html() -> str:
-    from fb_core.analysis.claims import metric_thresholds
-
-    rows = "".join(f"<tr><td>{_e(r['metric'])}</td><td>{_e(r['scale'])}</td><td>{_e(r['threshold'])}</td>"
-                   f"<td><small>{_e(r['why'])}</small></td></tr>" for r in metric_thresholds())
-    return (_STYLE + "<table class='fbc'><tr><th>metric</th><th>compared as</th><th>smallest effect of interest</th>"
-            f"<th>why</th></tr>{rows}</table>")
-
-
-def rst_html(text: str) -> str:
-    """A docstring (reStructuredText) as formatted HTML: its lists, tables and literals rendered
-    by docutils, system messages suppressed (a page never shows a parser's warning)."""
-    from docutils.core import publish_parts
-
-    parts = publish_parts(text, writer_name="html5",
-                          settings_overrides={"report_level": 5, "halt_level": 5, "warning_stream": False,
-                                              "input_encoding": "unicode", "output_encoding": "unicode",
-                                              "embed_stylesheet": False, "doctitle_xform": False})
-    return parts["body"]
-
-
-def rules_html() -> str:
-    """Each claim's rule (its function's docstring), the shared definitions and the rules'
-    version and hash, folded; the docstrings rendered as formatted text (``rst_html``)."""
-    from fb_core.analysis import claims, claims_discrete, decide, verdicts
-
-    fns = {1: claims_discrete.claim1, 2: claims_discrete.claim2, 3: claims_discrete.claim3, **claims.CLAIM_FUNCTIONS}
-    body = "".join(f"<div class='fb-rule'><p><b>Claim {n}.</b></p>{rst_html(inspect.getdoc(f))}</div>"
-                   for n, f in fns.items())
-    common = "".join(f"<div class='fb-rule' style='font-size:0.92em'>{rst_html(inspect.getdoc(m))}</div>"
-                     for m in (decide, verdicts, claims, claims.check_table))
-    return (f"<details><summary><b>The rules (version {RULES_VERSION}, hash {rules_hash()}; click to open)</b>"
-            f"</summary>{body}<p><b>Why Student's t over seeds.</b> {_e(WHY_T)}</p>{common}</details>")
 
 
 def complete_profiles(store=None, names=LADDER, backend=None) -> list[str]:

@@ -7,20 +7,16 @@ through these keys only: ``claim``, ``verdict``, ``reason``, ``evidence``, ``par
 with ``part``, ``what``, ``metric``, ``a``, ``b``, ``outcome`` and ``statistic`` = n_a, n_b,
 mean_a, mean_b, diff, lower, upper) and ``budget`` (updates, paper_updates, seeds per group).
 A discrete claim (exact computations) has no parts and no budget: its evidence is shown.
-Nothing here is typed but the words around the numbers.
+Nothing here is typed but the words around the numbers. This module returns data and text;
+the HTML block is fb_core.booktools.claims_html.paper_here_html.
 """
 
 from __future__ import annotations
 
-import html
 import math
 
-from fb_core.analysis.claims_report import PAPER_WORDS, badge
+from fb_core.analysis.claims_report import PAPER_WORDS
 from fb_core.analysis.verdicts import NOT_YET, threshold_text
-
-
-def _e(x) -> str:
-    return html.escape(str(x), quote=True)
 
 
 def _num(x) -> str:
@@ -100,29 +96,6 @@ def paper_here_text(entry: dict) -> str:
             + (f". {tail}" if tail else "."))
 
 
-STYLE = ("<style>.fb-paper-here{border-left:4px solid #d0d7de;padding:0.2em 0 0.2em 0.8em;margin:0.8em 0}"
-         ".fb-paper-here p{margin:0.25em 0}.fb-paper-here ul{margin:0.2em 0 0.4em 0;font-size:0.9em}.fb-paper-here summary{font-size:0.9em;cursor:pointer}"
-         ".fb-paper-here .fbv{color:#fff;border-radius:4px;padding:1px 6px;white-space:nowrap;font-weight:600}"
-         "</style>")
-
-
-def paper_here_html(entries: list[dict]) -> str:
-    """The entries of ``paper_here`` as the HTML block shown under a figure: the paper's
-    sentence, the verdict with its budget, the one comparison that decided it, and a link to
-    the claim's section of the claims page, the one place that lists every part of every rung
-    (a claim sits under several figures; its numbers are written out once)."""
-    blocks = []
-    for e in entries:
-        n = e["claim"]
-        deciding = (f"<p><small>Deciding: {_e(e['deciding'])}</small></p>" if e.get("deciding") else "")
-        note = f"<p><small>{_e(e['note'])}</small></p>" if e["note"] else ""
-        more = (f" <small><a href='claims.html#claim-{n}'>every part, every rung: claim {n} on the claims "
-                "page</a></small>" if e["numbers"] else "")
-        blocks.append(f"<div class='fb-paper-here'><p><b>Paper</b> (claim {n}): <i>\u201c{_e(e['paper'])}"
-                      f"\u201d</i></p><p><b>Here</b> ({_e(e['budget'])}): {badge(e['verdict'])}"
-                      + (f" <small>{_e(e['reason'])}</small>" if e["reason"] else "") + f"{more}</p>"
-                      + deciding + note + "</div>")
-    return STYLE + "".join(blocks)
 
 
 def figure_verdicts(label: str, profile, store=None) -> list[dict]:

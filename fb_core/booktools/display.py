@@ -352,7 +352,8 @@ def show_paper_here(verdicts) -> None:
     budget and the deciding numbers; a link to the claims page, where every rule is written."""
     from IPython.display import HTML, display
 
-    from fb_core.analysis.paper_here import paper_here, paper_here_html
+    from fb_core.analysis.paper_here import paper_here
+    from fb_core.booktools.claims_html import paper_here_html
 
     entries = paper_here(verdicts)
     if not entries:
@@ -369,7 +370,7 @@ def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
     from IPython.display import HTML, display
 
     from fb_core.analysis.landscape import PAPER_COVER
-    from fb_core.analysis.paper_here import STYLE
+    from fb_core.booktools.claims_html import STYLE
 
     display(HTML(STYLE + f"<div class='fb-paper-here'><p><b>Paper</b> (appendix, the cover figure's {kind} rows): "
                  f"<i>\u201c{_html_escape(PAPER_COVER[kind])}\u201d</i></p><p><b>Here</b> ({_html_escape(what)}): the Q map "
