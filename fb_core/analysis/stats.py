@@ -84,8 +84,9 @@ def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
     return "\n".join(fmt.format(*row) for row in [head, *body])
 
 
-# Welch's t (descriptive; the claims' decisions are fb_core.analysis.decide)
-ALPHA = 0.025  # one-sided level of welch()'s bounds: together the two-sided 95 % interval
+# Welch's t (descriptive; the claims' decisions are fb_core.analysis.decide, whose one-sided
+# level ALPHA, 2.5 %, welch()'s bounds share: together the two-sided 95 % interval)
+from fb_core.analysis.decide import ALPHA  # noqa: E402
 
 
 def _finite(values) -> np.ndarray:
