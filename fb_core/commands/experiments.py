@@ -162,57 +162,19 @@ def _measure_workers(text):
 
 
 def status_cmd(args) -> int:
-    from fb_core.experiments import status, status_counts
-    from fb_core.experiments.sweep import missing_wall_seconds
+    from fb_core.experiments.figures import width_line
+    from fb_core.experiments.report import status_report
 
     profile, only, store = _common(args)
     selection = _selection(args, profile, only)
     workers = _measure_workers(args.workers)
     device = validate.choice("device", args.device, ("cpu", "cuda"))
-    if args.measure and device == "cuda":
-        import torch
-
-        if not torch.cuda.is_available():
-            raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
     slice_name = getattr(args, "slice", None)
-    rows = status(profile, store, only, slice_name=slice_name, selection=selection)
-    counts = status_counts(rows)
-    todo = sum(r["steps"] for r in rows if r["status"] in ("missing", "failed"))
-    rate = assumed_throughput(profile, device)
-    if slice_name is not None:
-        from fb_core.experiments.slices import get_slice
-
-        rate = get_slice(profile, slice_name).throughput or rate
-    estimate = {"missing_agent_updates": todo, "device": device,
-                "assumed_agent_updates_per_s": rate.agent_updates_per_s if rate else None,
-                "rate_measured": rate.measured if rate else None,
-                "estimated_seconds": missing_wall_seconds(profile, store, rate, only, slice_name,
-                                                          selection=selection) if rate else None}
-    if args.measure and todo:
-        from fb_core.experiments.sweep import Plan, measure_plans
-
-        log = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
-        plans = None if workers == "auto" else [Plan(workers, 1, profile.max_population)]
-        m = measure_plans(profile, store, device=device, plans=plans, log=log, slice_name=slice_name)
-        estimate["measured"] = {
-            "plans": [{**{k: v for k, v in x.items() if k != "plan"}, "workers": x["plan"].workers,
-                       "threads": x["plan"].threads, "max_population": x["plan"].max_population} for x in m["plans"]],
-            "best": {"workers": m["best"]["plan"].workers, "threads": m["best"]["plan"].threads,
-                     "max_population": m["best"]["plan"].max_population,
-                     "agent_updates_per_s": m["best"]["agent_updates_per_s"]},
-            **m["estimate"]}
-    from fb_core.experiments.slices import slice_status
-
-    slices = slice_status(profile, store, rate if rate and device == "cpu" else None) \
-        if profile.slices else []
-    if slices and slice_name is None and rate and device == "cpu" and all(sl["missing_hours"] is not None for sl in slices):
-        estimate["estimated_seconds"] = 3600 * sum(sl["missing_hours"] for sl in slices)  # each slice at its rate
-        estimate["estimate_by_slice"] = True
-    from fb_core.experiments import DEFAULT_BACKEND
-    from fb_core.experiments.figures import width_check, width_line
-    from fb_core.experiments.sweep import _requests
-
-    width = width_check(_requests(profile, only, DEFAULT_BACKEND, slice_name, selection))  # the rows' runs
+    log = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+    rep = status_report(profile, store, only, slice_name=slice_name, selection=selection, device=device,
+                        measure=args.measure, workers=workers, log=log)
+    rows, counts, estimate, slices, width = (rep[k] for k in ("runs", "counts", "estimate", "slices", "width"))
+    rate, todo = rep["rate"], estimate["missing_agent_updates"]
     if args.json:
         print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
                           "estimate": estimate, "slices": slices, "runs": rows,
