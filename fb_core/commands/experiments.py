@@ -271,24 +271,16 @@ def sweep_cmd(args) -> int:
                 raise UsageError("invalid executor 'slurm': no sbatch on this machine; run it on a Slurm "
                                  "login node, or use --slurm-cluster local to test the path here")
     if kind == "local":
-        from fb_core.experiments import status
+        from fb_core.experiments.report import missing_cost
 
-        todo = sum(r["steps"] for r in status(profile, store, only, slice_name=args.slice, selection=selection)
-                   if r["status"] in ("missing", "failed"))
-        rate = assumed_throughput(profile, device)
-        if args.slice is not None:
-            from fb_core.experiments.slices import get_slice
-
-            rate = get_slice(profile, args.slice).throughput or rate
+        todo, rate, hours = missing_cost(profile, store, only, slice_name=args.slice, selection=selection,
+                                         device=device, max_population=max_pop)
         if rate is None:
             if todo and not args.yes:
                 raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates and no estimate (this "
                                  f"profile's rate on {device} is unmeasured; status --profile {profile.name} --device "
                                  f"{device} --measure measures it); add --yes to start it anyway")
         else:
-            from fb_core.experiments.sweep import missing_wall_seconds
-
-            hours = missing_wall_seconds(profile, store, rate, only, args.slice, max_pop, selection=selection) / 3600.0
             if hours > LONG_SWEEP_HOURS and not args.yes:
                 raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about "
                                  f"{_duration(hours * 3600)} at {_rate_words(rate)}, more than {LONG_SWEEP_HOURS:g} "

@@ -56,3 +56,23 @@ def status_report(profile, store, only=None, *, slice_name=None, selection=None,
     width = width_check(_requests(profile, only, DEFAULT_BACKEND, slice_name, selection))  # the rows' runs
     return {"profile": profile, "runs": rows, "counts": counts, "rate": rate, "estimate": estimate,
             "slices": slices, "width": width}
+
+
+def missing_cost(profile, store, only=None, *, slice_name=None, selection=None, device: str = "cpu",
+                 max_population=None) -> tuple:
+    """(missing agent-updates, the Throughput assumed (the slice's own where it has one; None:
+    unmeasured on this device), the estimated hours on the critical path or None): what a
+    local sweep checks before it starts."""
+    from fb_core.experiments import get_profile, status
+    from fb_core.experiments.slices import get_slice
+    from fb_core.experiments.sweep import missing_wall_seconds
+
+    profile = get_profile(profile)
+    todo = sum(r["steps"] for r in status(profile, store, only, slice_name=slice_name, selection=selection)
+               if r["status"] in ("missing", "failed"))
+    rate = profile.throughput(device)
+    if slice_name is not None:
+        rate = get_slice(profile, slice_name).throughput or rate
+    hours = (missing_wall_seconds(profile, store, rate, only, slice_name, max_population, selection=selection) / 3600.0
+             if rate is not None else None)
+    return todo, rate, hours
