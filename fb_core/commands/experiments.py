@@ -21,15 +21,6 @@ SET_HELP = ("write VALUE over field FIELD of every selected run (repeatable, e.g
 LONG_SWEEP_HOURS = 24.0
 
 
-def assumed_throughput(profile, device: str):
-    """The measured rate a cost estimate of `profile` on `device` uses (a
-    fb_core.experiments.profiles.Throughput, which names its measurement), or None where this
-    profile was never measured on that kind of device."""
-    from fb_core.experiments import get_profile
-
-    return get_profile(profile).throughput(device)
-
-
 def _rate_words(t) -> str:
     return f"{t.agent_updates_per_s:g} agent-updates/s (measured: {t.measured})"
 
