@@ -34,7 +34,7 @@ from typing import Callable
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
-from fb_core.analysis.stats import mean_ci, success_ci
+from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.tables import coverage_column, effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
                                        combine, failed_parts, rules_id, scope_text)
@@ -78,13 +78,7 @@ def paper_updates() -> int:
     return int(make_config(FULL.train_profile).steps)
 
 
-def _sel(rows, **eq):
-    out = []
-    for r in rows:
-        if all((r.get(k) is not None and math.isclose(float(r[k]), float(v), rel_tol=1e-9)) if isinstance(v, float)
-               else r.get(k) == v for k, v in eq.items()):
-            out.append(r)
-    return out
+_sel = select  # the rows matching a point (one row selector: fb_core.analysis.stats.select)
 
 
 def _ks(rows) -> list:
