@@ -203,6 +203,8 @@ def rules_html() -> str:
     fns = {1: claims_discrete.claim1, 2: claims_discrete.claim2, 3: claims_discrete.claim3, **claims.CLAIM_FUNCTIONS}
     body = "".join(f"<div class='fb-rule'><p><b>Claim {n}.</b></p>{rst_html(inspect.getdoc(f))}</div>"
                    for n, f in fns.items())
+    body += (f"<div class='fb-rule'><p><b>Claim 6's learning-rate sensitivity</b> (a reading under claim 6, not a "
+             f"verdict).</p>{rst_html(inspect.getdoc(claims.lr_sensitivity))}</div>")
     common = "".join(f"<div class='fb-rule' style='font-size:0.92em'>{rst_html(inspect.getdoc(m))}</div>"
                      for m in (decide, verdicts, claims, claims.check_table))
     return (f"<details><summary><b>The rules (version {RULES_VERSION}, hash {rules_hash()}; click to open)</b>"
