@@ -36,7 +36,7 @@ from fb_core.analysis.panels import bellman_panels, figure_rows, panel_columns, 
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
-                               show_summary, show_text)
+                               show_rung_so_far, show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import bellman_ablations
 
@@ -58,6 +58,8 @@ NORMALISED = ("Normalised Bellman error mean |delta| / mean |Q| at the end of tr
               "k = 1, (b) against gamma at k = 1, (c) against k on the default slice; dots are the seeds.")
 show_figure(bellman_ablations(rows, fd, "normalized_bellman_error"), figure_rows(panels), NORMALISED,
             name="continuous_bellman_normalized", profile=rung)
+show_rung_so_far(LABEL, rung, lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
+                 lambda rs, fd: figure_rows(bellman_panels(rs, fd)), name="continuous_bellman", what=ABSOLUTE)
 
 # %% [markdown]
 # ## Paper / Here

@@ -28,7 +28,7 @@ from fb_core.analysis.panels import figure_rows, heatmap_panels, panel_columns, 
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
-                               show_summary, show_text)
+                               show_rung_so_far, show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import heatmaps
 
@@ -42,6 +42,8 @@ panels = heatmap_panels(rows, fd)  # the runs of each panel: every point column 
 show_header(LABEL, rung)
 show_figure(heatmaps(rows, fd), figure_rows(panels), heatmaps, name="continuous_heatmaps", profile=rung,
             interval="each cell is the mean over the seeds (intervals in the table below)")
+show_rung_so_far(LABEL, rung, heatmaps, lambda rs, fd: figure_rows(heatmap_panels(rs, fd)),
+                 name="continuous_heatmaps", what=heatmaps, interval="each cell is the mean over the seeds")
 
 # %% [markdown]
 # ## Paper / Here

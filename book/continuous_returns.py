@@ -32,7 +32,7 @@ from fb_core.analysis.panels import figure_rows, panel, panel_columns, panel_tab
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
-                               show_summary, show_text)
+                               show_rung_so_far, show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import return_ablations
 from fb_core.analysis.intervals import best_k_text
@@ -48,6 +48,8 @@ show_header(LABEL, rung)
 show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns",
             profile=rung)
 show_text(best_k_text(panel(panels, "(a)").rows) + " (panel (a): the default slice)")
+show_rung_so_far(LABEL, rung, return_ablations, lambda rs, fd: figure_rows(return_panels(rs, fd)),
+                 name="continuous_returns", what=return_ablations)
 
 # %% [markdown]
 # ## Paper / Here

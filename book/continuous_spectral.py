@@ -38,7 +38,7 @@ from fb_core.analysis.panels import figure_rows, spectral_panels
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (provenance, show_departures, show_figure, show_header, show_paper_here, show_rung,
-                               show_summary, show_text)
+                               show_rung_so_far, show_summary, show_text)
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import spectral_continuous
 
@@ -52,6 +52,9 @@ panels = spectral_panels(rows, fd)  # the runs of each panel: every point column
 show_header(LABEL, rung)
 show_figure(spectral_continuous(rows, fd), figure_rows(panels), spectral_continuous, name="continuous_spectral",
             profile=rung)
+show_rung_so_far(LABEL, rung, lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
+                 lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)), name="continuous_spectral",
+                 what=spectral_continuous)
 
 # %% [markdown]
 # ## Paper / Here

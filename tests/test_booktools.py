@@ -163,3 +163,28 @@ def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
     assert bad["file_links"] == ["/etc/passwd", "file:///tmp/a.png"]
     assert bad["outside_refs"] == ["../sh" "ared/", "sh" "ared folder"], bad["outside_refs"]  # not the cluster example
     assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == good["outside_refs"] == []
+
+
+def test_a_rung_in_training_is_drawn_beside_the_lead_figure(data_dir, monkeypatch):
+    """show_rung_so_far: a heading and a line naming the runs and slices it has, then the
+    figure from those runs with its CSV (under the rung's own name); nothing without such runs."""
+    import fb_core.analysis.rungs as R
+    from fb_core.analysis.panels import figure_rows, return_panels
+    from fb_core.plots.continuous import return_ablations
+
+    shown = _displayed(monkeypatch)
+    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50,
+             "steps": 45000, "episodic_return": 0.1 * k / 10 + 0.01 * s, "studies": ["k"]}
+            for s in range(5) for k in (1, 10, 50)]
+    monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [
+        {"rung": "long", "rows": rows, "total": 60, "slices": ["long-1"]}])
+    booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations,
+                               lambda rs, fd: figure_rows(return_panels(rs, fd)), name="unit", what=return_ablations)
+    text = " ".join(getattr(x, "data", "") for x in shown)
+    assert "The long rung so far" in text and "15 of the 60 runs" in text and "long-1" in text
+    assert (data_dir / "unit_long_so_far.csv").is_file()
+    shown.clear()
+    monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [])
+    booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit",
+                               what=return_ablations)
+    assert shown == []

@@ -272,3 +272,26 @@ def test_the_image_pilot_decides_the_long_rungs_image_study():
     assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST
     learned = max(e["episodic_return"] for e in pilot["evaluations"]) > last["random_success_rate"]
     assert ("not testable" in PIXEL_COST) == (not learned) and ("next slice to design" in PIXEL_COST) == learned
+
+
+def test_a_page_draws_a_rung_in_training_from_the_slices_it_has(monkeypatch):
+    """rungs_so_far: with only long-1's runs of the return figure in the store, the page leads
+    with extended and draws the long rung's 15 runs beside it, naming the slice they come from;
+    with none, or with all of them, nothing extra."""
+    from fb_core.analysis import rungs
+    import fb_core.analysis.tables as T
+
+    label = "fig:abtations_k_vs_z_vs_gamma"
+    long1 = {r.run_id for r in S.slice_runs(LONG, "long-1")}
+    fig_runs = [r for r in profile_runs(LONG, [label])]
+    have = [r for r in fig_runs if r.run_id in long1]
+    assert have and len(have) < len(fig_runs)
+    rows = [{"run_id": r.run_id, **{k: r.config[k] for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")}}
+            for r in have]
+    monkeypatch.setattr(T, "figure_table", lambda lab, rung, store=None: rows if rung == "long" else [])
+    (got,) = rungs.rungs_so_far(label, "extended")
+    assert got["rung"] == "long" and got["slices"] == ["long-1"] and got["total"] == len(fig_runs)
+    assert len(got["rows"]) == len(have)
+    assert rungs.rungs_so_far(label, "long") == []  # a page that leads with long draws nothing more
+    monkeypatch.setattr(T, "figure_table", lambda lab, rung, store=None: [])
+    assert rungs.rungs_so_far(label, "extended") == []

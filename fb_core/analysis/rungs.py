@@ -35,6 +35,32 @@ def lead_rung(labels, profile, store=None) -> str:
     return best
 
 
+def rungs_so_far(labels, lead: str, store=None) -> list[dict]:
+    """The sliced rungs of the ladder above `lead` (the rung a page leads with) that hold some,
+    not all, of the runs of the figures `labels` in the store: for each {rung, rows (the
+    figures' table of its complete runs), total (the figures' runs in the rung), slices (the
+    slices those runs come from)}. What a page draws beside its lead figure: the strongest data
+    it has, the points it lacks named by the slices still to train."""
+    from fb_core.analysis.tables import figure_table
+    from fb_core.experiments.slices import slice_of
+
+    labels = [labels] if isinstance(labels, str) else list(labels)
+    out = []
+    for rung in LADDER[LADDER.index(lead) + 1:] if lead in LADDER else []:
+        prof = get_profile(rung)
+        if not prof.slices:
+            continue
+        reqs = profile_runs(rung, [figure_label(x) for x in labels])
+        rows = [r for label in labels for r in figure_table(label, rung, store=store)]
+        rows = list({r["run_id"]: r for r in rows}.values())
+        if not rows or len(rows) == len(reqs):
+            continue
+        have = {r["run_id"] for r in rows}
+        slices = sorted({slice_of(prof, q) for q in reqs if q.run_id in have}, key=str)
+        out.append({"rung": rung, "rows": rows, "total": len(reqs), "slices": slices})
+    return out
+
+
 def rung_budget(rung: str, labels=None) -> dict:
     """The budget of a rung's runs (of `labels`): updates per run (most common first), seeds per
     point, runs."""

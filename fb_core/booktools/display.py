@@ -130,6 +130,29 @@ def show_rung(labels, rung: str, profile: str) -> None:
     display(HTML(f"<div class='admonition note'><p>{_html_escape(text)}</p></div>"))
 
 
+def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, interval: str | None = SEEDS) -> None:
+    """Beside a page's lead figure, each sliced rung in training that holds some of this
+    figure's runs (fb_core.analysis.rungs.rungs_so_far): a line saying which of its runs and
+    slices are in, then the figure drawn from them, `draw(rows, figure_defaults)` (`data(rows,
+    figure_defaults)`: the rows written as its CSV, default the rows). Nothing where no such
+    rung has runs."""
+    from IPython.display import HTML, display
+
+    from fb_core.analysis.rungs import rungs_so_far
+    from fb_core.experiments.profiles import get_profile
+
+    for r in rungs_so_far(labels, lead):
+        fd = get_profile(r["rung"]).figure_defaults
+        seeds = sorted({x["seed"] for x in r["rows"]})
+        display(HTML(f"<h3>The {_html_escape(r['rung'])} rung so far</h3><p class='fb-text'>"
+                     f"{len(r['rows'])} of the {r['total']} runs of this figure in the {_html_escape(r['rung'])} rung "
+                     f"are in, from its committed slice(s) {_html_escape(', '.join(map(str, r['slices'])))} (seeds "
+                     f"{', '.join(map(str, seeds))}); the points the figure lacks are in slices still to train "
+                     f"(<code>python cli.py status --profile {_html_escape(r['rung'])}</code>).</p>"))
+        show_figure(draw(r["rows"], fd), data(r["rows"], fd) if data else r["rows"], what,
+                    name=f"{name}_{r['rung']}_so_far", profile=r["rung"], interval=interval)
+
+
 def show_ladder(profile: str) -> None:
     """The budget ladder as a table (fb_core.analysis.rungs.ladder_rows): each rung's runs,
     updates per run, seeds, its share of the paper's updates and lr x updates, its committed
