@@ -355,8 +355,9 @@ AGAINST_TABLES = {
     6: lambda r: _ret(r, 0.9 if r["k"] == 50 else 0.2) if r["env"] == "four-rooms" and r["k"] in (10, 50) else None,
     8: lambda r: _ret(r, 0.9 if r["gamma"] == 0.999 else 0.1) if r["env"] == "four-rooms" and r["k"] == 10 else None,
     10: lambda r: _ret(r, 0.05 + 0.018 * r["k"]) if r["env"] == "four-rooms" else None,
-    13: lambda r: r.update(coverage=(0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"]) if r["env"] == "large-maze" else None,
-}
+    13: lambda r: r.update({c: (0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"] for c in r
+                            if c == "coverage" or c.startswith("coverage_at_")}) if r["env"] == "large-maze" else None,
+}  # claim 13: the final coverage and the coverage at each checkpoint
 
 
 @pytest.mark.parametrize("claim", sorted(AGAINST_TABLES))

@@ -459,11 +459,10 @@ def claim13(c: Ctx) -> dict:
             if not checkpoints:
                 parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected", "coverage",
                                   "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
-            for share, b in checkpoints:
-                at = [{**r, "coverage": r[coverage_column(b)]} for r in rows]  # coverage at b base steps
+            for share, b in checkpoints:  # coverage after b base steps: its own column and metric
                 parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected at {b:,} base steps "
-                                  f"(random k = 1: {100 * share:.0f} %)", "coverage", "equivalent",
-                                  f"k={k}", f"k={k0}", _sel(at, k=k), _sel(at, k=k0)))
+                                  f"(random k = 1: {100 * share:.0f} %)", coverage_column(b), "equivalent",
+                                  f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
     if not parts:
         return _untestable(13, f"no coverage runs at k = {k0} beside another k on a maze other than the default", c)
     return _result(13, c, parts)
@@ -778,4 +777,4 @@ def metric_thresholds() -> list[dict]:
     """The smallest effect of interest of every metric, with its reason (the rules page)."""
     return [{"metric": m.name, "scale": "log (ratio)" if m.log else "absolute",
              "threshold": (f"x{math.exp(m.sesoi):.3g}" if m.log else f"{m.sesoi:g}"), "why": m.why}
-            for m in METRICS.values()]
+            for m in METRICS.values() if not m.name.startswith("coverage_at_")]  # checkpoints: as coverage

@@ -105,7 +105,7 @@ class Metric:
             x = round(float(value) * episodes)
             p = (x + 2.0) / (episodes + 4.0)  # Agresti-Coull: never 0 at a rate of 0 or 1
             return p * (1.0 - p) / (episodes + 4.0)
-        if self.name == "coverage" and row and row.get("env"):
+        if is_coverage(self.name) and row and row.get("env"):
             return (1.0 / _free_cells(row["env"])) ** 2  # one free cell
         return self.floor_sd ** 2
 
@@ -165,6 +165,24 @@ METRICS: dict[str, Metric] = {m.name: m for m in (
            "normalised entropy in [0, 1]: 0.05 is a twentieth of its range; floor 0.01 per run"),
 )}
 
+
+#: Claim 13's coverage at each of its checkpoints (fb_core.experiments.profiles.COVERAGE_CHECKPOINTS,
+#: the table's ``coverage_at_B`` columns): coverage's scale, threshold and floor, one column each.
+def _checkpoint_metrics() -> dict:
+    from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
+
+    base = METRICS["coverage"]
+    return {f"coverage_at_{b}": Metric(f"coverage_at_{b}", base.log, base.sesoi, base.floor_sd, base.binomial,
+                                       f"coverage after {b:,} base steps; as coverage")
+            for at in COVERAGE_CHECKPOINTS.values() for b in sorted(at.values())}
+
+
+def is_coverage(name: str) -> bool:
+    """Coverage, final or at a checkpoint (its floor is one free cell of the row's maze)."""
+    return name == "coverage" or name.startswith("coverage_at_")
+
+
+METRICS.update(_checkpoint_metrics())
 
 def metric(name: str) -> Metric:
     return METRICS[name]

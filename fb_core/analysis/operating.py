@@ -221,7 +221,7 @@ def _finish(metric: str, raw: np.ndarray, row: dict) -> np.ndarray:
     if METRICS[metric].binomial:
         e = episodes_of(row)
         raw = np.round(raw * e) / e
-    elif metric == "coverage" and row.get("env"):
+    elif (metric == "coverage" or metric.startswith("coverage_at_")) and row.get("env"):
         cells = _cells(row["env"])
         raw = np.round(raw * cells) / cells
     if lo is not None:
