@@ -48,24 +48,6 @@ for p in panels:
     show_figure(fig, list(p.rows), coverage, name=f"continuous_coverage_{env}", profile=rung, interval=None)
 
 # %% [markdown]
-# ## Coverage against experience
-# Claim 13's rule reads this view: the share of free cells reached by a move (reset starts not
-# counted) against base environment steps, so every $k$ is compared at the same experience.
-# The dotted lines are the rule's checkpoints, fixed before any FB run was seen: where uniform
-# random actions at $k = 1$ cover a quarter, a half and three quarters of the maze. Late in a
-# run every $k$ has reached every cell, so only the early checkpoints can tell the $k$ apart.
-
-# %%
-curves = coverage_curve_table(rows)
-for env in sorted({r["env"] for r in curves}):
-    fig = coverage_curves(curves, env)
-    show_figure(fig, [r for r in curves if r["env"] == env], coverage_curves,
-                name=f"continuous_coverage_curves_{env}", profile=rung)
-    show_text(coverage_curve_text(curves, env))
-if not curves:
-    show_text("The runs of this rung carry no coverage curve, so the rule compares their final coverage.")
-
-# %% [markdown]
 # ## Paper / Here
 
 # %%
@@ -83,6 +65,24 @@ show_departures(rung, LABEL, rows)
 
 # %%
 show_summary(panel_table(panels), panel_columns(panels), ("coverage",))
+
+# %% [markdown]
+# ## Coverage against experience
+# Claim 13's rule reads this view: the share of free cells reached by a move (reset starts not
+# counted) against base environment steps, so every $k$ is compared at the same experience.
+# The dotted lines are the rule's checkpoints, fixed before any FB run was seen: where uniform
+# random actions at $k = 1$ cover a quarter, a half and three quarters of the maze. Late in a
+# run every $k$ has reached every cell, so only the early checkpoints can tell the $k$ apart.
+
+# %%
+curves = coverage_curve_table(rows)
+for env in sorted({r["env"] for r in curves}):
+    fig = coverage_curves(curves, env)
+    show_figure(fig, [r for r in curves if r["env"] == env], coverage_curves,
+                name=f"continuous_coverage_curves_{env}", profile=rung)
+    show_text(coverage_curve_text(curves, env))
+if not curves:
+    show_text("The runs of this rung carry no coverage curve, so the rule compares their final coverage.")
 
 # %% [markdown]
 # ## The rung this book regenerated
