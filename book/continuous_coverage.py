@@ -78,8 +78,8 @@ show_summary(panel_table(panels), panel_columns(panels), ("coverage",))
 curves = coverage_curve_table(rows)
 for env in sorted({r["env"] for r in curves}):
     fig = coverage_curves(curves, env)
-    show_figure(fig, [r for r in curves if r["env"] == env], coverage_curves,
-                name=f"continuous_coverage_curves_{env}", profile=rung)
+    show_figure(fig, coverage_curve_table(rows, env), coverage_curves, name=f"continuous_coverage_curves_{env}",
+                profile=rung)
     show_text(coverage_curve_text(curves, env))
 if not curves:
     show_text("The runs of this rung carry no coverage curve, so the rule compares their final coverage.")

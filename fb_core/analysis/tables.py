@@ -55,11 +55,13 @@ def coverage_columns(row: dict) -> dict:
     return {coverage_column(b): float(at[b]) for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at}
 
 
-def coverage_curve_table(rows: Sequence[dict]) -> list[dict]:
-    """One row per run and point of its coverage curve: run_id, env, obs, k, gamma, d, seed,
-    steps, base_steps, coverage (runs without a curve give none)."""
+def coverage_curve_table(rows: Sequence[dict], env: str | None = None) -> list[dict]:
+    """One row per run (of maze `env`, or every maze) and point of its coverage curve: run_id,
+    env, obs, k, gamma, d, seed, steps, base_steps, coverage (runs without a curve give none)."""
     out = []
     for r in rows:
+        if env is not None and r.get("env") != env:
+            continue
         curve = r.get("coverage_curve") or {}
         for b, c in zip(curve.get("base_steps", []), curve.get("coverage", [])):
             out.append({"run_id": r.get("run_id"), **{k: r.get(k) for k in POINT}, "base_steps": int(b),
