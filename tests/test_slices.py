@@ -194,12 +194,12 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
 
 
 def test_claims_slice_prints_a_partial_reading(tmp_path, capsys):
-    """The CLI's slice reading on an empty store: it says what it is, and that the slice's runs
-    are not in the store."""
-    code = cli.main(["claims", "--profile", "long", "--slice", "long-1", "--runs-dir", str(tmp_path)])
-    out, err = capsys.readouterr()
-    assert code in (0, 2), (out, err)
-    assert "long-1" in out + err
+    """The CLI's slice reading on an empty store: it says what it is and that none of the
+    slice's runs are in, and judges nothing."""
+    assert cli.main(["claims", "--profile", "long", "--slice", "long-1", "--runs-dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("slice long-1 of long, judged on its own runs (0 of 15 complete") and "partial reading" in out
+    assert "claim  4: not testable" in out and "holds" not in out
 
 
 @pytest.mark.parametrize("argv", [

@@ -31,11 +31,12 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from fb_core.analysis.decide import LEVEL, METRICS, PAIRED
+from fb_core.analysis.decide import LEVEL, METRICS, PAIRED, is_coverage
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
 from fb_core.analysis.stats import mean_ci, select, success_ci
-from fb_core.analysis.tables import coverage_column, effective_horizon, missing_runs, runs_table
+from fb_core.analysis.decide import coverage_column
+from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
                                        combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
@@ -777,4 +778,4 @@ def metric_thresholds() -> list[dict]:
     """The smallest effect of interest of every metric, with its reason (the rules page)."""
     return [{"metric": m.name, "scale": "log (ratio)" if m.log else "absolute",
              "threshold": (f"x{math.exp(m.sesoi):.3g}" if m.log else f"{m.sesoi:g}"), "why": m.why}
-            for m in METRICS.values() if not m.name.startswith("coverage_at_")]  # checkpoints: as coverage
+            for m in METRICS.values() if not is_coverage(m.name) or m.name == "coverage"]  # checkpoints: as coverage

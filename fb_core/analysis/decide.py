@@ -172,9 +172,14 @@ def _checkpoint_metrics() -> dict:
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
     base = METRICS["coverage"]
-    return {f"coverage_at_{b}": Metric(f"coverage_at_{b}", base.log, base.sesoi, base.floor_sd, base.binomial,
+    return {coverage_column(b): Metric(coverage_column(b), base.log, base.sesoi, base.floor_sd, base.binomial,
                                        f"coverage after {b:,} base steps; as coverage")
             for at in COVERAGE_CHECKPOINTS.values() for b in sorted(at.values())}
+
+
+def coverage_column(base_steps: int) -> str:
+    """The table column (and metric) of coverage at `base_steps` base environment steps."""
+    return f"coverage_at_{int(base_steps)}"
 
 
 def is_coverage(name: str) -> bool:

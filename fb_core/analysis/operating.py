@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fb_core.analysis import claims as C
-from fb_core.analysis.decide import (ALPHA, FOR, METRICS, compare_arrays, episodes_of, holm, p_values, region)
+from fb_core.analysis.decide import (ALPHA, FOR, METRICS, compare_arrays, episodes_of, holm, is_coverage, p_values, region)
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
 
@@ -221,7 +221,7 @@ def _finish(metric: str, raw: np.ndarray, row: dict) -> np.ndarray:
     if METRICS[metric].binomial:
         e = episodes_of(row)
         raw = np.round(raw * e) / e
-    elif (metric == "coverage" or metric.startswith("coverage_at_")) and row.get("env"):
+    elif is_coverage(metric) and row.get("env"):
         cells = _cells(row["env"])
         raw = np.round(raw * cells) / cells
     if lo is not None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from fb_core.analysis.decide import coverage_column
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import figure_label, profile_runs
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, get_profile
@@ -39,11 +40,6 @@ def effective_discount(gamma: float, k: int) -> float:
 def effective_horizon(gamma: float, k: int) -> float:
     """1 / (1 - gamma ** (1 / k)): the k-repeat MDP's horizon in base environment steps."""
     return 1.0 / (1.0 - effective_discount(gamma, k))
-
-
-def coverage_column(base_steps: int) -> str:
-    """The table column of coverage at `base_steps` base environment steps."""
-    return f"coverage_at_{int(base_steps)}"
 
 
 def coverage_columns(row: dict) -> dict:

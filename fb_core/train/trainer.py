@@ -239,9 +239,6 @@ class PopulationTrainer:
         passed one or more of its checkpoints (a host-side schedule: no device sync)."""
         t, cov = self.agent_step, None
         for g, per in enumerate(self.base_per_step):
-            lo, hi = (t - 1) * per // 1_000, t * per // 1_000  # checkpoints are multiples of 1,000
-            if hi == lo:
-                continue
             i, j = bisect.bisect_right(self.cov_at[g], (t - 1) * per), bisect.bisect_right(self.cov_at[g], t * per)
             if j > i:  # checkpoints i..j-1 passed during this step
                 cov = self.coverage() if cov is None else cov
