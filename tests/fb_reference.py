@@ -101,32 +101,27 @@ class Encoder(nn.Module):
         return x.flatten(1)
 
 
-def sample_action(mu, eps, std, clip, straight_through=True):
+def sample_action(mu, eps, std, clip):
     """TruncatedNormal.sample(clip) of the references: mu + clip(std eps), then the
-    straight-through clamp to [-1 + 1e-6, 1 - 1e-6]; plain clamp to [-1, 1] if not."""
+    straight-through clamp to [-1 + 1e-6, 1 - 1e-6]."""
     noise = std * eps
     if clip is not None:
         noise = torch.clamp(noise, -clip, clip)
     x = mu + noise
-    if not straight_through:
-        return torch.clamp(x, -1.0, 1.0)
     return x - x.detach() + torch.clamp(x, -1.0 + 1e-6, 1.0 - 1e-6).detach()
 
 
 class ReferenceFB:
     """One FB agent. conventions: fb_target_agg 'mean' | 'min', orth_form 'metamotivo' |
-    'controllable_agent', actor_update 'after_f' | 'joint', straight_through, z_other_state
-    'permutation' | 'with_replacement'."""
+    'controllable_agent'; the actor updates after F and B (both references)."""
 
     def __init__(self, o, d, h, K, *, gamma, lr_f, lr_b, lr_actor, tau=0.01, orth_coef=1.0, z_ratio=0.5,
-                 std=0.2, clip=0.3, pixels_channels=None, fb_target_agg="mean", orth_form="metamotivo",
-                 actor_update="after_f", straight_through=True, z_other_state="permutation"):
+                 std=0.2, clip=0.3, pixels_channels=None, fb_target_agg="mean", orth_form="metamotivo"):
         self.enc = Encoder(pixels_channels) if pixels_channels else None
         self.F, self.B, self.actor = Forward(o, d, h, K), Backward(o, d, h), Actor(o, d, h)
         self.F_target, self.B_target = Forward(o, d, h, K), Backward(o, d, h)
         self.gamma, self.tau, self.orth_coef, self.z_ratio = gamma, tau, orth_coef, z_ratio
         self.std, self.clip, self.agg, self.orth_form = std, clip, fb_target_agg, orth_form
-        self.actor_update, self.straight_through, self.z_other_state = actor_update, straight_through, z_other_state
         self.lrs = (lr_f, lr_b, lr_actor)
 
     def make_optimisers(self):
@@ -146,14 +141,11 @@ class ReferenceFB:
         s, s2 = self.features(obs), self.features(next_obs)
         s2d = s2.detach()
         with torch.no_grad():  # training z
-            if self.z_other_state == "permutation":
-                other = torch.argsort(noise["u_perm"])
-            else:
-                other = torch.clamp((noise["u_perm"] * N).long(), max=N - 1)
+            other = torch.argsort(noise["u_perm"])
             z_goal = proj(self.B(s2d[other]))
             z = torch.where((noise["u_mix"] < self.z_ratio)[:, None], z_goal, proj(noise["z_normal"]))
         with torch.no_grad():  # target
-            a2 = sample_action(self.actor(s2d, z), noise["eps_target"], self.std, self.clip, self.straight_through)
+            a2 = sample_action(self.actor(s2d, z), noise["eps_target"], self.std, self.clip)
             Mt = torch.stack([Fk @ self.B_target(s2d).T for Fk in self.F_target(s2d, a2, z)])  # (K, N, N)
             T = Mt.mean(0) if self.agg == "mean" else Mt.min(0).values
         Fs = self.F(s, action, z)  # (K, N, d)
@@ -171,28 +163,19 @@ class ReferenceFB:
         nets = [self.opt_f, self.opt_b] + ([self.opt_e] if self.opt_e else [])
 
         def actor_loss():
-            a = sample_action(self.actor(s.detach(), z), noise["eps_actor"], self.std, self.clip, self.straight_through)
+            a = sample_action(self.actor(s.detach(), z), noise["eps_actor"], self.std, self.clip)
             q = torch.stack([(Fk * z).sum(-1) for Fk in self.F(s.detach(), a, z)]).min(0).values  # (N,)
             return -q.mean(), q
 
         for opt in nets + [self.opt_a]:
             opt.zero_grad(set_to_none=True)
-        if self.actor_update == "joint":  # F from before the step; only the actor's gradient
-            l_actor, q = actor_loss()
-            actor_grads = torch.autograd.grad(l_actor, list(self.actor.parameters()))
-            loss.backward()
-            for p, g in zip(self.actor.parameters(), actor_grads):
-                p.grad = g
-            for opt in nets + [self.opt_a]:
-                opt.step()
-        else:  # both references: update_fb, then update_actor
-            loss.backward()
-            for opt in nets:
-                opt.step()
-            l_actor, q = actor_loss()
-            self.opt_a.zero_grad(set_to_none=True)
-            l_actor.backward()
-            self.opt_a.step()
+        loss.backward()  # both references: update_fb, then update_actor
+        for opt in nets:
+            opt.step()
+        l_actor, q = actor_loss()
+        self.opt_a.zero_grad(set_to_none=True)
+        l_actor.backward()
+        self.opt_a.step()
         with torch.no_grad():  # Polyak averaging of the targets
             for net, tgt in ((self.F, self.F_target), (self.B, self.B_target)):
                 for p, pt in zip(net.parameters(), tgt.parameters()):

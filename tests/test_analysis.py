@@ -92,22 +92,25 @@ def test_conventions_table_lists_every_convention_with_its_source():
 
     from fb_core.analysis.hyperparameters import (EFFECT_METRICS, conventions_display, conventions_effect,
                                                   conventions_table, load_conventions_measurement)
-    from fb_core.train.config import CONVENTION_CHOICES, LEGACY_CONVENTIONS, TrainConfig
+    from fb_core.train.config import CONVENTION_CHOICES, RETIRED_CONVENTIONS, TrainConfig
 
     rows = conventions_table()
     fields = [f.name for f in dataclasses.fields(TrainConfig) if "convention" in f.metadata]
     assert len(fields) >= 8 and {r["field"] for r in rows} == set(fields) == set(CONVENTION_CHOICES)
     for name in fields:
         mine = [r for r in rows if r["field"] == name]
-        assert [r["choice"] for r in mine] == list(CONVENTION_CHOICES[name])
+        assert [r["choice"] for r in mine if not r["retired"]] == list(CONVENTION_CHOICES[name])
+        assert [r["choice"] for r in mine if r["retired"]] == list(RETIRED_CONVENTIONS.get(name, ()))
         assert all(r["source"] and r["what"] for r in mine)
         assert [r["full"] for r in mine] == [True] + [False] * (len(mine) - 1)  # Meta Motivo's
-        assert sum(r["reduced"] for r in mine) == 1
-        assert LEGACY_CONVENTIONS[name] == mine[-1]["choice"]
+        assert sum(r["reduced"] for r in mine) == 1 and not any(r["reduced"] and r["retired"] for r in mine)
+    # the version-1 choices that no reference uses are retired; the references' alternatives stay
+    assert set(RETIRED_CONVENTIONS) == {"actor_update", "conv_init_gain", "action_clamp", "acting_noise", "z_other_state"}
+    assert CONVENTION_CHOICES["fb_target_agg"] == ("mean", "min") and CONVENTION_CHOICES["f_init_gain"] == ("relu", "linear")
     shown, notes = conventions_display(rows)
     assert len(shown) == len(rows) and any("Meta Motivo" in n for n in notes)
     m = load_conventions_measurement()
-    assert m is not None, "commit fb_core/experiments/data/fb_conventions.json (benchmarks/fb_conventions.py)"
+    assert m is not None, "fb_core/experiments/data/fb_conventions.json (benchmarks/fb_conventions.py at its commit)"
     assert len(m["runs"]) == 2 * len(m["ks"]) * len(m["gammas"]) * len(m["seeds"])
     assert not re.search(r"(^|\s)/[\w.-]+/", m["command"]), m["command"]  # no path of the measuring machine
     effect, notes = conventions_effect(m)

@@ -920,3 +920,31 @@ def test_every_claim_is_defined_once_in_the_registry():
         assert n <= 3 or C.CLAIM_FUNCTIONS[n] is getattr(C, f"claim{n}")
         if n >= 4:
             assert claim_figures(n), n
+
+
+def test_rules_hash_moves_with_a_rule_and_not_with_plumbing():
+    """rules_hash covers the rules' code only: a docstring, a comment, the formatting or a
+    function no rule reaches leave it; a threshold a rule reads, a rule's code or a metric a
+    claim needs move it."""
+    import importlib
+    import pathlib
+
+    from fb_core.analysis.verdicts import RULE_MODULES, rules_hash
+
+    src = {m: pathlib.Path(importlib.import_module(m).__file__).read_text(encoding="utf-8") for m in RULE_MODULES}
+    base = rules_hash(src)
+    assert base == rules_hash()
+
+    def edited(mod, old, new):
+        assert src[mod].count(old) == 1, old
+        return rules_hash({**src, mod: src[mod].replace(old, new)})
+
+    claims, decide = "fb_core.analysis.claims", "fb_core.analysis.decide"
+    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:\n    # a comment\n") == base
+    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:  # formatting\n") == base
+    plumbing = "\n\ndef slice_claims("
+    assert edited(claims, plumbing, "\n\ndef _unused_helper():\n    return 1\n" + plumbing) == base
+    doc = src[claims].split("def claim6(c: Ctx) -> dict:\n", 1)[1].split('"""', 2)[1]
+    assert edited(claims, doc, doc + " (reworded)") == base
+    assert edited(decide, "ALPHA = (1.0 - LEVEL) / 2.0", "ALPHA = (1.0 - LEVEL) / 4.0") != base
+    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:\n    c = c\n") != base

@@ -88,12 +88,10 @@ def test_member_alone_equals_member_in_population():
         assert torch.equal(pop.target_flat.get(g, pop.model.flat[g])[1], alone.target_flat.get(g, alone.model.flat[g])[0])
 
 
-@pytest.mark.parametrize("actor_update", ["after_f", "joint"])
-def test_divergence_freezes_member(actor_update):
-    """'joint': a member over its |Q| bound is frozen in this very update. 'after_f': |Q| is
-    known only after F's step, so F and B take that step, the actor and the targets do not;
-    every later update leaves the member unchanged."""
-    agent = _agent([0, 1], [0.95, 0.95], [1e-3, 1e-3], bound=1e5, actor_update=actor_update)
+def test_divergence_freezes_member():
+    """A member over its |Q| bound: |Q| is known only after F's step, so F and B take that
+    step, the actor and the targets do not; every later update leaves the member unchanged."""
+    agent = _agent([0, 1], [0.95, 0.95], [1e-3, 1e-3], bound=1e5)
     agent.bound[1] = 1e-9  # member 1's |Q| is above this at once
     before = {g: t.detach().clone() for g, t in agent.model.flat.items()}
     target_before = {g: t.clone() for g, t in agent.target_flat.items()}
@@ -101,7 +99,7 @@ def test_divergence_freezes_member(actor_update):
     _, active = agent.update(obs, a, nxt, noise, torch.ones(2, dtype=torch.bool))
     assert active.tolist() == [True, False]
     for g, t in agent.model.flat.items():
-        stepped = actor_update == "after_f" and g != "actor"
+        stepped = g != "actor"
         assert torch.equal(t[1], before[g][1]) != stepped, g  # frozen (or F / B stepped once)
         assert not torch.equal(t[0], before[g][0])  # trained
     for g, t in agent.target_flat.items():
@@ -175,7 +173,7 @@ def test_spectral_metrics_of_rank_one_and_identity():
 def test_chunked_update_changes_no_number():
     whole = _agent([3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4])
     chunked = _agent([3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4])
-    chunked.chunk_size = lambda N: 2  # chunks of 2 and 1 members
+    chunked.chunks = lambda N: [slice(0, 2), slice(2, 3)]  # chunks of 2 and 1 members
     act_w, act_c = torch.ones(3, dtype=torch.bool), torch.ones(3, dtype=torch.bool)
     for step in range(3):
         obs, a, nxt, noise = _batch(3, 16, step, whole)
@@ -185,7 +183,7 @@ def test_chunked_update_changes_no_number():
             assert torch.equal(mw[k], mc[k]), k
     for g in whole.model.flat:
         assert torch.equal(whole.model.flat[g], chunked.model.flat[g])
-        assert torch.equal(whole.opt[g].m["flat"], chunked.opt[g].m["flat"])
+        assert torch.equal(whole.opt[g].m, chunked.opt[g].m)
 
 
 def test_member_products_do_not_depend_on_the_batch_around_them():
@@ -210,8 +208,8 @@ def test_member_products_do_not_depend_on_the_batch_around_them():
 
 
 def test_gram_losses_equal_the_dense_ones_within_rounding():
-    """fb_loss_gram / orth_loss_gram (arith 'v3') against fb_loss / orth_loss on the N x N
-    matrices (arith 'v2'): values and gradients within fp32 rounding."""
+    """fb_loss_gram / orth_loss_gram (the 'mean' target's path) against fb_loss / orth_loss on
+    the N x N matrices (the 'min' target's path): values and gradients within fp32 rounding."""
     from fb_core.fb.losses import fb_loss_gram, measure, measure_diag, orth_loss_gram
 
     g = torch.Generator().manual_seed(1)
@@ -235,8 +233,8 @@ def test_gram_losses_equal_the_dense_ones_within_rounding():
         torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-6)
 
 
-def test_v3_tanh_and_layernorm_close_to_torch_and_v2_is_torch():
-    from fb_core.fb.layers import arith, layernorm, tanh
+def test_tanh_and_layernorm_close_to_torch():
+    from fb_core.fb.layers import layernorm, tanh
 
     x = (torch.randn(4096, generator=torch.Generator().manual_seed(2)) * 3).requires_grad_()
     y = tanh(x)
@@ -247,8 +245,6 @@ def test_v3_tanh_and_layernorm_close_to_torch_and_v2_is_torch():
     h = torch.randn(1, 1, 5, 8)
     ref = torch.nn.functional.layer_norm(h, (8,)) * p["n.g"] + p["n.b"]
     torch.testing.assert_close(layernorm(p, "n", h), ref, rtol=1e-6, atol=1e-6)
-    with arith("v2"):
-        assert torch.equal(tanh(x), torch.tanh(x)) and torch.equal(layernorm(p, "n", h), ref)
 
 
 def test_bf16_update_stays_close_to_fp32_over_a_few_updates():
@@ -257,22 +253,19 @@ def test_bf16_update_stays_close_to_fp32_over_a_few_updates():
     to bf16 operands multiplied and rounded to bf16 within rounding); the first update's
     gradients within 10 % of fp32's in norm for every member and group (measured 0.4-6 %: the
     actor's, through F and Q, the least precise); over 4 updates the losses within 3 %."""
-    from fb_core.fb.layers import bmm, matmul_precision, round_bf16
+    from fb_core.fb.layers import bmm, round_bf16
 
     g = torch.Generator().manual_seed(3)
     a, b = torch.randn(2, 16, 32, generator=g), torch.randn(2, 32, 8, generator=g)
-    with matmul_precision("bf16"):
-        y16 = bmm(a, b)
+    y16 = bmm(a, b, precision="bf16")
     assert not torch.equal(y16, bmm(a, b))
     torch.testing.assert_close(y16, round_bf16(round_bf16(a) @ round_bf16(b)), rtol=1e-2, atol=1e-2)
     fp, bf = (_agent([0, 1], [0.95, 0.9], [1e-3, 3e-3], precision=p) for p in ("fp32", "bf16"))
     obs, action, nxt, noise = _batch(2, 32, 0, fp)
     grads = {}
     for name, ag in (("fp32", fp), ("bf16", bf)):
-        with matmul_precision(ag.hp.precision):
-            _, _, gr, _, carry = ag._over_chunks(["F", "B"], obs, action, nxt, noise, with_actor=False)
-            leaf = ag._leaves({"actor": ag.model.flat["actor"]})["actor"]
-            grads[name] = {**gr, "actor": ag._actor_step(leaf, *carry, noise["eps_actor"])[2]}
+        _, _, gr, feat, z = ag.fb_grads({g: ag.leaves(g) for g in ("F", "B")}, slice(None), obs, action, nxt, noise)
+        grads[name] = {"F": gr[0], "B": gr[1], "actor": ag.actor_grad(ag.leaves("actor"), feat, z, noise["eps_actor"])[2]}
     for k, g32 in grads["fp32"].items():
         assert ((grads["bf16"][k] - g32).norm(dim=1) <= 0.1 * g32.norm(dim=1)).all(), k
     act = torch.ones(2, dtype=torch.bool)

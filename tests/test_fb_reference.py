@@ -15,14 +15,16 @@ from torch import nn
 
 from fb_core.fb.agent import AgentHParams, FBAgent
 from fb_core.fb.networks import NetShape, noisy_action
-from fb_core.train.config import INIT_GAINS, LEGACY_CONVENTIONS, agent_hparams, make_config
+from fb_core.train.config import INIT_GAINS, agent_hparams, make_config
 from tests.fb_reference import ReferenceFB, proj
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 MM = {}  # the defaults: Meta Motivo's conventions
-LEGACY = {k: v for k, v in agent_hparams(make_config("reduced", **LEGACY_CONVENTIONS)).__dict__.items()
-          if k in ("fb_target_agg", "orth_form", "actor_update", "straight_through", "z_other_state")}
+#: controllable_agent's conventions where the references differ (the min target, its orthonormality form, F's gain 1)
+CA_CONFIG = dict(fb_target_agg="min", orth_form="controllable_agent", f_init_gain="linear")
+CA = {k: v for k, v in agent_hparams(make_config("reduced", **CA_CONFIG)).__dict__.items()
+      if k in ("fb_target_agg", "orth_form")}
 
 
 # ------------------------------------------------------------------ the bridge: names and copies
@@ -97,8 +99,7 @@ def _reference(agent: FBAgent, g: int, conv: dict, gamma=None, lrs=None) -> Refe
     ref = ReferenceFB(s.feat_dim, s.d, s.hidden, s.ensemble, gamma=gamma, lr_f=lr_f, lr_b=lr_b,
                       lr_actor=lr_actor, tau=hp.tau, orth_coef=hp.orth_coef, z_ratio=hp.z_buffer_ratio,
                       std=hp.actor_std, clip=hp.actor_clip, pixels_channels=s.cnn_channels if s.pixels else None,
-                      **{**dict(fb_target_agg="mean", orth_form="metamotivo", actor_update="after_f",
-                                straight_through=True, z_other_state="permutation"), **conv})
+                      **{**dict(fb_target_agg="mean", orth_form="metamotivo"), **conv})
     load_member(ref, agent, g)
     return ref
 
@@ -122,8 +123,8 @@ def _member_noise(noise: dict, g: int) -> dict:
 
 
 CASES = {
-    "metamotivo": (MM, False), "legacy": (LEGACY, False), "metamotivo-pixels": (MM, True),
-    "min-target": (dict(fb_target_agg="min"), False), "joint-pixels": (dict(actor_update="joint"), True),
+    "metamotivo": (MM, False), "controllable_agent": (CA, False), "metamotivo-pixels": (MM, True),
+    "min-target-pixels": (dict(fb_target_agg="min"), True),
 }
 
 
@@ -151,21 +152,20 @@ def test_population_equals_reference_member_by_member(case, updates):
         assert_member_equal(ref, agent, g, atol=2e-5 * updates)
 
 
-@pytest.mark.parametrize("legacy", [False, True], ids=["metamotivo", "legacy"])
-def test_trainer_members_with_different_k_equal_reference(tmp_path, legacy):
+@pytest.mark.parametrize("ca", [False, True], ids=["metamotivo", "controllable_agent"])
+def test_trainer_members_with_different_k_equal_reference(tmp_path, ca):
     """Inside the trainer (its own data collection, replay sampling and noise), members with
     k = 1 and k = 10, different seeds, gammas and learning rates: the reference fed the
     batches and noise the trainer hands to `FBAgent.update` ends with the same parameters."""
-    from fb_core.train.config import LEGACY_CONVENTIONS
     from fb_core.train.trainer import PopulationTrainer
 
     small = dict(steps=3, warmup_steps=30, eval_interval=3, checkpoint_interval=3, batch_size=16, eval_episodes=2,
-                 diag_batch=16, hidden=16, d=6, rbf_per_axis=5, **(LEGACY_CONVENTIONS if legacy else {}))
+                 diag_batch=16, hidden=16, d=6, rbf_per_axis=5, **(CA_CONFIG if ca else {}))
     cfgs = [make_config("reduced", k=1, gamma=0.95, seed=0, lr_f=1e-3, **small),
             make_config("reduced", k=10, gamma=0.99, seed=4, lr_b=1e-3, lr_actor=2e-3, **small)]
     trainer = PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
     agent, real, refs = trainer.agent, trainer.agent.update, []
-    conv = LEGACY if legacy else MM
+    conv = CA if ca else MM
 
     def spy(obs, action, nxt, noise, active):
         if not refs:
@@ -186,30 +186,26 @@ def test_trainer_members_with_different_k_equal_reference(tmp_path, legacy):
 
 def test_the_action_clamp_passes_the_gradient():
     """mu + noise beyond the box: the straight-through clamp (both references) keeps d a / d mu
-    = 1 and clamps the value to 1 - 1e-6; the plain clamp (legacy) has zero gradient."""
+    = 1 and clamps the value to 1 - 1e-6."""
     mu = torch.tensor([0.95, -0.95, 0.1], requires_grad=True)
     eps = torch.tensor([1.0, -1.0, 1.0])  # 0.2 noise: beyond +-1 for the first two
-    a = noisy_action(mu, eps, 0.2, 0.3, straight_through=True)
+    a = noisy_action(mu, eps, 0.2, 0.3)
     torch.testing.assert_close(a.detach(), torch.tensor([1 - 1e-6, -1 + 1e-6, 0.3]))
     (g,) = torch.autograd.grad(a.sum(), [mu])
     assert g.tolist() == [1.0, 1.0, 1.0]
-    a = noisy_action(mu, eps, 0.2, 0.3, straight_through=False)
-    (g,) = torch.autograd.grad(a.sum(), [mu])
-    assert g.tolist() == [0.0, 0.0, 1.0]
     # acting noise: unclipped (clip None) vs clipped at 0.3
     big = torch.tensor([5.0, 5.0, -5.0])
     assert noisy_action(torch.zeros(3), big, 0.2, None).tolist() == pytest.approx([1 - 1e-6, 1 - 1e-6, -1 + 1e-6])
     assert noisy_action(torch.zeros(3), big, 0.2, 0.3).tolist() == pytest.approx([0.3, 0.3, -0.3])
 
 
-@pytest.mark.parametrize("actor_update", ["after_f", "joint"])
-def test_one_actor_step_raises_q_on_its_batch(actor_update):
+def test_one_actor_step_raises_q_on_its_batch():
     """With F and B frozen (learning rate 0), one update raises the actor's objective on its
     batch: mean_i min_k F_k(s_i, mu(s_i, z_i), z_i) . z_i with the deterministic action, and
     the noisy-action loss that it minimised (same noise) falls. z = proj(normal) (no buffer z)."""
     shape = NetShape(obs_dim=7, d=6, hidden=16, ensemble=2)
     gens = [torch.Generator().manual_seed(s) for s in (1, 2)]
-    agent = FBAgent(shape, AgentHParams(z_buffer_ratio=0.0, actor_update=actor_update), gens, gamma=0.95, lr_f=0.0,
+    agent = FBAgent(shape, AgentHParams(z_buffer_ratio=0.0), gens, gamma=0.95, lr_f=0.0,
                     lr_b=0.0, lr_actor=1e-3, divergence_bound=1e9)
     obs, action, nxt, noise = _batch(agent, 64, 0)
     z = proj(noise["z_normal"])
@@ -274,12 +270,12 @@ def test_diagonal_fast_path_equals_full_matrix_path():
     torch.testing.assert_close(full[0], ref, rtol=1e-5, atol=1e-5)
 
 
-@pytest.mark.parametrize("conv", [MM, LEGACY], ids=["metamotivo", "legacy"])
+@pytest.mark.parametrize("conv", [MM, CA], ids=["metamotivo", "controllable_agent"])
 def test_init_gains(conv):
     """Orthogonal init: F's weights have all singular values equal to the gain (Meta Motivo:
-    sqrt(2) for its ensemble layers; legacy 1), B's and the actor's 1, conv kernels (as
-    (c_out, c_in * 9) matrices) the conv gain; biases 0."""
-    cfg = make_config("reduced", **({} if conv is MM else LEGACY_CONVENTIONS))
+    sqrt(2) for its ensemble layers; controllable_agent 1), B's and the actor's 1, conv kernels
+    (as (c_out, c_in * 9) matrices) the conv gain sqrt(2); biases 0."""
+    cfg = make_config("reduced", **({} if conv is MM else CA_CONFIG))
     hp = agent_hparams(cfg)
     assert hp.f_init_gain == INIT_GAINS[cfg.f_init_gain] and hp.conv_init_gain == INIT_GAINS[cfg.conv_init_gain]
     shape = NetShape(obs_dim=0, d=6, hidden=16, ensemble=2, pixels=True, pixel_size=20, cnn_channels=3)
@@ -299,25 +295,23 @@ def test_init_gains(conv):
         assert math.isclose(gains["F"], math.sqrt(2))
 
 
-@pytest.mark.parametrize("sim", ["device", "host"])
-def test_evaluation_acts_with_goal_inference(tmp_path, monkeypatch, sim):
+def test_evaluation_acts_with_goal_inference(tmp_path, monkeypatch):
     """The evaluation policy is mu(s, z) with z = proj(B(goal)) of each episode's goal
     (recomputed here with the reference's proj from the member's B): the actions the trainer's
-    evaluation asks for equal the reference computation, member by member (both the batched
-    device evaluation and the per-member host one)."""
+    batched evaluation asks for equal the reference computation, member by member."""
     import fb_core.train.trainer as tr
     from fb_core.fb.networks import actor_mean, backward_net
 
     cfg = make_config("reduced", steps=2, warmup_steps=20, eval_interval=2, checkpoint_interval=2, eval_episodes=6,
-                      batch_size=16, diag_batch=16, sim=sim)
+                      batch_size=16, diag_batch=16)
     cfgs = [cfg, make_config("reduced", **{**{k: getattr(cfg, k) for k in ("steps", "warmup_steps", "eval_interval",
-                             "checkpoint_interval", "eval_episodes", "batch_size", "diag_batch", "sim")},
+                             "checkpoint_interval", "eval_episodes", "batch_size", "diag_batch")},
                                            "seed": 3, "k": 1})]
     trainer = tr.PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
     for _ in range(25):
         trainer.collect()
     captured = {}
-    name = "run_episodes_device" if sim == "device" else "run_episodes"
+    name = "run_episodes_device"
     real = getattr(tr, name)
 
     def spy(env, ks, max_steps, starts, goals, policy, *rest):

@@ -1,10 +1,9 @@
-"""The lean, device-resident trainer (issue 12): the lean update gives the baseline's numbers
-bit for bit, the one-pass Adam is Adam (against torch.optim.Adam) and keeps members
-independent and frozen members frozen, the counter-based streams are independent of the
-population, the masked environment step equals the per-member one, a training step has no
-host sync, the cost proxies (counts, not timings) drop (bytes allocated at least halved,
-bytes moved to at most 55 %, fewer ops), compiled with inductor the launches and bytes at
-most half the baseline's, and the device check runs end to end at tiny sizes."""
+"""The device-resident trainer and its one-path update: Adam is Adam (against
+torch.optim.Adam) and keeps members independent and frozen members frozen, the counter-based
+streams are independent of the population, the masked environment step equals the
+per-member one, a training step and an update have no host sync, the cost proxies are
+counted, compiled with inductor the launches and bytes drop, and the device check runs end
+to end at tiny sizes."""
 
 import json
 
@@ -38,55 +37,33 @@ def _batch(G, N, seed, agent):
 def _state(agent):
     out = {}
     for g, t in agent.model.flat.items():
-        out[g] = (t.detach().clone(), agent.opt[g].m["flat"].clone(), agent.opt[g].v["flat"].clone(), agent.opt[g].t.clone())
+        out[g] = (t.detach().clone(), agent.opt[g].m.clone(), agent.opt[g].v.clone(), agent.opt[g].t.clone())
     return out
 
 
-@pytest.mark.parametrize("chunk", [None, 2])
-def test_lean_grads_and_foreach_adam_equal_baseline_bit_for_bit(chunk):
-    """lean_grads + fused_adam (v1 arithmetic) == the baseline, with a member frozen at step 1;
-    whole and chunked (chunks of 2 and 1 members)."""
-    base, lean = _agent(), _agent(lean_grads=True, fused_adam=True)
-    if chunk:
-        base.chunk_size = lean.chunk_size = lambda N: chunk
-    base.bound[2] = lean.bound[2] = 1e-9  # member 2 diverges at once
-    ab = al = torch.ones(3, dtype=torch.bool)
-    for step in range(4):
-        b = _batch(3, 16, step, base)
-        mb, ab = base.update(*b, ab)
-        ml, al = lean.update(*b, al)
-        assert all(torch.equal(mb[k], ml[k]) for k in mb)
-    assert ab.tolist() == al.tolist() == [True, True, False]
-    sb, sl = _state(base), _state(lean)
-    for g in sb:
-        assert all(torch.equal(x, y) for x, y in zip(sb[g], sl[g])), g
-    for g in base.target_flat:
-        assert torch.equal(base.target_flat[g], lean.target_flat[g])
-
-
-def test_onepass_adam_is_adam():
-    """onepass_step on one member == torch.optim.Adam (foreach=False) on the same tensors
+def test_adam_step_is_adam():
+    """adam_step on one member == torch.optim.Adam (foreach=False) on the same tensors
     within float rounding; an independent implementation."""
-    from fb_core.fb.optim import BatchedAdam, onepass_step
+    from fb_core.fb.optim import AdamState, adam_step
 
     g = torch.Generator().manual_seed(0)
     p0 = torch.randn(1, 50, generator=g)
     ref = p0.clone().requires_grad_(True)
     opt_ref = torch.optim.Adam([ref], lr=1e-2, foreach=False)
     p = p0.clone()
-    opt = BatchedAdam({"flat": p}, torch.tensor([1e-2]))
+    opt = AdamState(p, torch.tensor([1e-2]))
     active = torch.ones(1, dtype=torch.bool)
     for _ in range(20):
         grad = torch.randn(1, 50, generator=g)
         ref.grad = grad.clone()
         opt_ref.step()
-        onepass_step([opt], [0], [p], [grad.clone()], [opt.m["flat"]], [opt.v["flat"]], active)
+        adam_step([opt], [p], [grad.clone()], active)
     torch.testing.assert_close(p, ref.detach(), rtol=1e-5, atol=1e-7)
 
 
-def test_onepass_member_independence_and_frozen_member():
-    pop = _agent(adam="onepass", lean_grads=True, fused_adam=True)
-    alone = _agent(seeds=[7], gammas=[0.9], lrs=[1e-3], adam="onepass", lean_grads=True, fused_adam=True)
+def test_update_member_independence_and_frozen_member():
+    pop = _agent()
+    alone = _agent(seeds=[7], gammas=[0.9], lrs=[1e-3])
     pop.bound[2] = 1e-9
     a3, a1 = torch.ones(3, dtype=torch.bool), torch.ones(1, dtype=torch.bool)
     frozen = None
@@ -100,14 +77,6 @@ def test_onepass_member_independence_and_frozen_member():
     for g, s in _state(pop).items():
         assert torch.equal(s[0][1], alone.model.flat[g][0].detach()), g
         assert all(torch.equal(x[2], y) for x, y in zip(s[:3], frozen[g])), g  # parameters and moments frozen
-    # close to the v1 arithmetic (the same algorithm, other roundings)
-    v1 = _agent(seeds=[7], gammas=[0.9], lrs=[1e-3])
-    act = torch.ones(1, dtype=torch.bool)
-    for step in range(4):
-        obs, a, nxt, noise = _batch(3, 16, step, pop)
-        _, act = v1.update(obs[1:2], a[1:2], nxt[1:2], {k: v[1:2] for k, v in noise.items()}, act)
-    for g in v1.model.flat:
-        torch.testing.assert_close(v1.model.flat[g], alone.model.flat[g], rtol=1e-4, atol=1e-6)
 
 
 def test_counter_rng_independent_of_population_and_distributed():
@@ -165,23 +134,20 @@ def test_masked_step_equals_per_member_action_repeat():
     assert bool(res.truncated.any())
 
 
-def _trainer(tmp_path, sim, options=None, ks=(1, 5), device="cpu", adam="onepass", **extra):
+def _trainer(tmp_path, options=None, ks=(1, 5), device="cpu", **extra):
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", sim=sim, adam=adam, k=k, seed=i, **TINY, **extra) for i, k in enumerate(ks)]
+    cfgs = [make_config("reduced", k=k, seed=i, **TINY, **extra) for i, k in enumerate(ks)]
     return PopulationTrainer(cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None,
                              device=device)
 
 
 def test_training_step_has_no_host_sync(tmp_path):
-    """sim='device': zero host syncs and host reads in a training step (collect + update),
-    after warm-up and with a replay to sample z from; on cuda also under
-    torch.cuda.set_sync_debug_mode('error'). The v1 path ('host') has them."""
-    from fb_core.train.options import TrainerOptions
-
+    """Zero host syncs and host reads in a training step (collect + update), after warm-up and
+    with a replay to sample z from; on cuda also under torch.cuda.set_sync_debug_mode('error')."""
     device = "cuda" if torch.cuda.is_available() else "cpu"
-    tr = _trainer(tmp_path / "d", "device", device=device)
+    tr = _trainer(tmp_path / "d", device=device)
     tr.env.cpu_corner_shortcut = False  # the GPU's branch-free path (the CPU's skip is one free host read)
     for _ in range(TINY["warmup_steps"] + 1):
         tr.collect()
@@ -191,38 +157,29 @@ def test_training_step_has_no_host_sync(tmp_path):
             tr.collect()
             tr.update()
     assert c.syncs == 0, c.sync_names
-    from fb_core.train.config import LEGACY_CONVENTIONS
-
-    base = _trainer(tmp_path / "h", "host", TrainerOptions.baseline(), adam="v1", **LEGACY_CONVENTIONS)  # version 1
-    for _ in range(TINY["warmup_steps"] + 1):
-        base.collect()
-    with CostCounter() as cb:
-        base.collect()
-        base.update()
-    # v1: action.cpu() for the CPU environments, bool(active.all()) in the update, newly.cpu()
-    assert cb.syncs == 3 and cb.sync_names == {"host_read": 2, "_local_scalar_dense": 1}, cb.sync_names
 
 
-def test_bench_proxies_at_paper_sizes_bytes_allocated_halved_moved_below_60_percent():
-    """Counted (deterministic) proxies of one update at the paper's sizes, G = 1, today's code
-    (version 1: baseline options, version-1 FB conventions) against the default path (lean
-    options, Meta Motivo's conventions, whose actor step after F's costs a second pass through
-    F): the lean path allocates at most half of the baseline's bytes and moves at most 60 %,
-    with fewer ops and no host sync (run_bench side by side, as `train bench --json` reports
-    them). A regression guard: the issue's halving of bytes moved and ops is not met. Since
-    CONFIG_VERSION 3 (issue 18) the default path has about 60 more ops than version 2's on CPU
-    (445 -> 504 at these sizes: tanh in three passes, the Gram losses' small products; on CUDA
-    tanh stays one kernel), traded for CPU time (1.07x at these sizes, 1.34x at the reduced
-    sizes with 7 agents): still fewer ops than the baseline, fewer bytes allocated."""
+def test_bench_proxies_at_paper_sizes_are_counted_with_no_host_sync():
+    """Counted (deterministic) proxies of one update at the paper's sizes, G = 1, for both paths
+    side by side (run_bench, as `train bench --json` reports them): no host sync on either, the
+    bf16 path's operation count within a few of fp32's (its casts), and the fp32 update's op
+    count and bytes moved at most what the one-path update measured (a regression guard:
+    OPS_PAPER_G1 and MOVED_PAPER_G1 below, counted by this test's own call)."""
     from fb_core.measure.bench import run_bench
 
     out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
-                    warmup=1)
-    r = out["ratios"][0]
-    assert r["bytes_moved_per_update"] <= 0.6 and r["bytes_allocated_per_update"] <= 0.5, r
-    assert r["ops_per_update"] < 1.0, r
+                    warmup=1, paths=("fp32", "bf16"))
     rows = {x["path"]: x for x in out["update"]}
-    assert rows["lean"]["syncs_per_update"] == 0 and rows["baseline"]["syncs_per_update"] == 1
+    assert rows["fp32"]["syncs_per_update"] == 0 and rows["bf16"]["syncs_per_update"] == 0
+    assert rows["fp32"]["ops_per_update"] <= OPS_PAPER_G1, rows["fp32"]["ops_per_update"]
+    assert rows["fp32"]["bytes_moved_per_update"] <= MOVED_PAPER_G1, rows["fp32"]["bytes_moved_per_update"]
+    assert out["ratios"][0]["ops_per_update"] >= 1.0
+
+
+#: The one-path update's counts at the paper's sizes, G = 1 (CPU): 504 operations and 511.1 MB
+#: moved (137.5 MB allocated), the same as the default path it replaced; with a margin of 2 %.
+OPS_PAPER_G1 = 514
+MOVED_PAPER_G1 = 521_300_000
 
 
 def test_resume_equals_uninterrupted_device_sim(tmp_path):
@@ -258,7 +215,7 @@ def test_device_check_runs_end_to_end_tiny(tmp_path):
     proj = saved["projection"]
     assert proj["runs"] == 310 and proj["complete"] and proj["gpu_hours"] > 0
     assert sum(p["G"] for p in proj["populations"]) == 310
-    assert [r["G"] for r in saved["throughput"]["lean"]] == [1, 2] and saved["env"]["env_steps_per_s"] > 0
+    assert [r["G"] for r in saved["throughput"]["fp32"]] == [1, 2] and saved["env"]["env_steps_per_s"] > 0
 
 
 def test_batched_evaluation_equals_per_member_loop(monkeypatch):
@@ -299,16 +256,16 @@ def test_grouped_pixel_convolution_close_to_loop():
 
 
 def test_compiled_update_traces_with_one_graph_break_and_same_numbers():
-    """TrainerOptions.compile: the losses and their backward, the actor's step and the
-    one-pass Adam trace under torch.compile (backend 'eager': dynamo's tracing without code
+    """TrainerOptions.compile: the FB losses and their backward, the actor's step and Adam
+    trace under torch.compile (backend 'eager': dynamo's tracing without code
     generation, quick on CPU) with the two gradient calls (losses, actor) as the only graph
     breaks, and give the eager update's numbers."""
     import torch._dynamo
 
     torch._dynamo.reset()
     torch._dynamo.utils.counters.clear()
-    eager = _agent(lean_grads=True, fused_adam=True, adam="onepass")
-    comp = _agent(lean_grads=True, fused_adam=True, adam="onepass", compile_mode="default", compile_backend="eager")
+    eager = _agent()
+    comp = _agent(compile_mode="default", compile_backend="eager")
     act = torch.ones(3, dtype=torch.bool)
     for step in range(2):
         b = _batch(3, 16, step, eager)
@@ -332,7 +289,7 @@ def test_compiled_trainer_step_same_numbers(tmp_path):
     torch._dynamo.reset()
     runs = {}
     for name, opts in (("eager", TrainerOptions()), ("compiled", TrainerOptions(compile="default", compile_backend="eager"))):
-        tr = _trainer(tmp_path / name, "device", opts)
+        tr = _trainer(tmp_path / name, opts)
         for _ in range(TINY["warmup_steps"] + 3):
             tr.collect()
             if tr.agent_step > TINY["warmup_steps"]:
@@ -351,7 +308,7 @@ def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
     from fb_core.measure import bench
     from fb_core.measure.proxies import profiled_launches
 
-    for path in ("baseline", "lean"):
+    for path in ("fp32", "bf16"):
         agent, args = bench._setup_update("tiny", 2, "cpu", path)
         agent.update(*args)
         with CostCounter() as cost:
@@ -362,17 +319,18 @@ def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
 
 @pytest.mark.slow
 def test_inductor_compiled_update_halves_launches_and_bytes_and_stays_close():
-    """TrainerOptions.compile with inductor (C++ kernels on CPU, compiled here: about 20 s):
-    the lean update's kernel launches and bytes moved per update at most half the
-    baseline's (the issue's target; eager lean alone: 0.84 and 0.56 at the paper's sizes),
-    no recompilation on the next update, and the compiled update's numbers within fp32
-    rounding of the eager ones after three updates (fusion reorders the arithmetic)."""
+    """TrainerOptions.compile with inductor (C++ kernels on CPU, compiled here: about 20 s on an
+    idle machine): the update's kernel launches per update at most half the eager update's
+    (measured at these tiny sizes: 163 against 495, 0.33x) and fewer bytes moved (0.92x: at tiny
+    sizes the tensors the graphs must read and write dominate), no recompilation on the next
+    update, and the compiled update's numbers within fp32 rounding of the eager ones after three
+    updates (fusion reorders the arithmetic)."""
     import torch._dynamo
 
     from fb_core.measure import bench
 
     r = bench.bench_compiled("tiny", 1, log=lambda *a: None)
-    assert r["ratio_compiled"] <= 0.5 and r["bytes_ratio_compiled"] <= 0.5 and not r["recompiled"], r
+    assert r["ratio_compiled"] <= 0.5 and r["bytes_ratio_compiled"] < 1.0 and not r["recompiled"], r
     assert r["launches_compiled"]["generated_kernels"] > 0
     # the compiled agent's third update against a fresh eager agent's (one compilation, not two)
     agree = r["eager_agreement"]

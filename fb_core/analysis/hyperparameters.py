@@ -107,14 +107,15 @@ def hyperparameter_sections(profile="reduced", backend: Backend = DEFAULT_BACKEN
 
 
 # ------------------------------------------------------------------ FB conventions
-#: The measurement of benchmarks/fb_conventions.py (regenerate: its `COMMAND`).
+#: The measurement of benchmarks/fb_conventions.py, made with the version-1 code paths before the
+#: one-path update retired them (its command runs at the commit recorded in the JSON).
 CONVENTIONS_DATA = Path(__file__).resolve().parents[1] / "experiments" / "data" / "fb_conventions.json"
 
 
 def summarise_conventions(data: dict) -> dict:
     """Per (arm, k, gamma): n, mean and sd over seeds of success, random success, coverage and
     the stable rank of F B^T; the decision rule for the reduced profile's conventions and
-    the acceptance check of the new conventions (both written in benchmarks/fb_conventions.py
+    the acceptance check of the new conventions (both written in benchmarks/fb_conventions.py, at the JSON's commit,
     before the numbers were seen)."""
     rows = data["runs"]
     cells = []
@@ -159,10 +160,11 @@ def load_conventions_measurement(path=CONVENTIONS_DATA) -> dict | None:
 
 
 def conventions_table(measurement: dict | None = None) -> list[dict]:
-    """Rows {field, what, choice, source, full, reduced, reduced_reason}: every FB convention
-    field of the trainer's config with every choice and its source, read from the field
-    metadata (fb_core/train/config.py), the full and the reduced profile's values, and the
-    recorded reason for the reduced one."""
+    """Rows {field, what, choice, source, retired, full, reduced, reduced_reason}: every FB
+    convention field of the trainer's config with every documented choice and its source,
+    read from the field metadata (fb_core/train/config.py; `retired`: the choice's code left
+    the trainer), the full and the reduced profile's values, and the recorded reason for the
+    reduced one."""
     import dataclasses
 
     from fb_core.train.config import TrainConfig, make_config
@@ -174,7 +176,7 @@ def conventions_table(measurement: dict | None = None) -> list[dict]:
             continue
         for choice, source in f.metadata["choices"].items():
             rows.append({"field": f.name, "what": f.metadata["convention"], "choice": choice, "source": source,
-                         "full": getattr(full, f.name) == choice, "reduced": getattr(reduced, f.name) == choice,
+                         "retired": choice in f.metadata["retired"], "full": getattr(full, f.name) == choice, "reduced": getattr(reduced, f.name) == choice,
                          "reduced_reason": REDUCED.conventions})
     return rows
 
@@ -186,7 +188,8 @@ def conventions_display(rows=None) -> tuple[list[dict], list[str]]:
     rows = rows if rows is not None else conventions_table()
     out, last = [], None
     for r in rows:
-        out.append({"field": r["field"] if r["field"] != last else "", "choice": r["choice"], "source": r["source"],
+        out.append({"field": r["field"] if r["field"] != last else "",
+                    "choice": r["choice"] + (" (retired)" if r["retired"] else ""), "source": r["source"],
                     "full": "yes" if r["full"] else "", "reduced": "yes" if r["reduced"] else ""})
         last = r["field"]
     notes = []
@@ -213,7 +216,7 @@ def conventions_effect(measurement: dict | None = None) -> tuple[list[dict], lis
 
     m = measurement if measurement is not None else load_conventions_measurement()
     if m is None:
-        return [], ["no measurement committed: run python benchmarks/fb_conventions.py"]
+        return [], ["no measurement committed (benchmarks/fb_conventions.py, at the commit before the one-path update)"]
     runs = m["runs"]
     rows: dict = {}
     ns = []

@@ -36,9 +36,10 @@ part is decided against it by Holm's step-down procedure over the m parts at fam
 ALPHA, so that a claim with more parts is not more likely to be rejected by chance.
 Otherwise it is inconclusive.
 
-RULES_VERSION counts the versions of these rules; ``rules_hash()`` is a hash of the files that
-define them (this module, fb_core.analysis.decide, fb_core.analysis.claims,
-fb_core.analysis.claims_discrete). Both are printed on the claims page and stored with every
+RULES_VERSION counts the versions of these rules; ``rules_hash()`` is a hash of the rules' code
+only (each claim's rule and what it reaches in this module, fb_core.analysis.decide,
+fb_core.analysis.claims, fb_core.analysis.claims_discrete, fb_core.analysis.stats and
+fb_core.analysis.intervals, without docstrings, comments or formatting). Both are printed on the claims page and stored with every
 results export and bundle; results/verdicts.json holds the verdicts every committed bundle
 gets under them, and a test fails when the rules change without that file (so a rule change
 shows its effect as a diff, with its reason in the commit).
@@ -46,6 +47,7 @@ shows its effect as a diff, with its reason in the commit).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -72,16 +74,130 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
 #: cover 25, 50 and 75 % of the maze) where the runs carry coverage curves, final coverage
 #: otherwise; coverage counts cells reached by a move, not reset starts.
 RULES_VERSION = 4
-_RULE_FILES = ("verdicts.py", "decide.py", "registry.py", "claims.py", "claims_discrete.py")
+#: The modules whose code the rules are (their other definitions are plumbing, outside the hash
+#: unless a rule reaches them), and the roots: each claim's rule, the table check, the
+#: learning-rate check of claim 6 and the combination of parts.
+RULE_MODULES = ("fb_core.analysis.verdicts", "fb_core.analysis.decide", "fb_core.analysis.claims",
+                "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals")
+RULE_ROOTS = tuple(f"fb_core.analysis.claims_discrete:claim{n}" for n in (1, 2, 3)) + tuple(
+    f"fb_core.analysis.claims:claim{n}" for n in range(4, 14)) + (
+    "fb_core.analysis.claims:check_table", "fb_core.analysis.claims:lr_sensitivity", "fb_core.analysis.verdicts:combine")
 
 
-def rules_hash() -> str:
-    """sha256 (first 16 hex digits) of the files that define the rules, in a fixed order."""
+def _rule_definitions(sources: dict) -> dict:
+    """module -> (name -> top-level AST node, local name -> (module, name) of `from M import x`
+    within the rule modules, local name -> module of `from fb_core.analysis import M`)."""
+    import ast
+
+    out = {}
+    for mod, text in sources.items():
+        defs, imported, modules = {}, {}, {}
+        for node in ast.parse(text).body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                defs[node.name] = node
+            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+                for t in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                    for n in ast.walk(t):
+                        if isinstance(n, ast.Name):
+                            defs[n.id] = node
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                for al in node.names:
+                    local = al.asname or al.name
+                    if node.module in sources:
+                        imported[local] = (node.module, al.name)
+                    elif f"{node.module}.{al.name}" in sources:
+                        modules[local] = f"{node.module}.{al.name}"
+                    else:
+                        imported[local] = (node.module, al.name)
+        out[mod] = (defs, imported, modules)
+    return out
+
+
+def _strip_docstrings(node):
+    import ast
+    import copy
+
+    node = copy.deepcopy(node)
+    for n in ast.walk(node):
+        body = getattr(n, "body", None)
+        if (isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            n.body = body[1:] or [ast.Pass()]
+    return node
+
+
+def _plain(value) -> bool:
+    if isinstance(value, (bool, int, float, str, type(None))):
+        return True
+    if isinstance(value, (tuple, list)):
+        return all(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return all(_plain(k) and _plain(v) for k, v in value.items())
+    return False
+
+
+def rules_hash(sources: dict | None = None) -> str:
+    """The hash of `rule_parts` (see there)."""
+    if sources is None:
+        return _installed_rules_hash()
+    return _hash_parts(rule_parts(sources))
+
+
+@functools.lru_cache(maxsize=1)
+def _installed_rules_hash() -> str:
+    return _hash_parts(rule_parts())
+
+
+def _hash_parts(parts: list) -> str:
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in _RULE_FILES:
-        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+    for part in parts:
+        h.update(part.encode() + b"\0")
     return h.hexdigest()[:16]
+
+
+def rule_parts(sources: dict | None = None) -> list:
+    """What `rules_hash` hashes (sha256, first 16 hex digits): the rules' code only. Starting from `RULE_ROOTS`, every
+    top-level definition of `RULE_MODULES` that the rules reach by name (helpers, thresholds,
+    the tests of fb_core.analysis.decide), each as `ast.unparse` of its tree with docstrings
+    removed, in a fixed order; plain constants a rule imports from elsewhere (e.g. claim 13's
+    checkpoints) by value; and the metrics each claim needs (the registry). Comments,
+    docstrings, formatting and code no rule reaches leave it unchanged. `sources`: module ->
+    source text (default: the installed files), for tests."""
+    import ast
+    import importlib
+
+    from fb_core.analysis.registry import REGISTRY
+
+    if sources is None:
+        sources = {m: Path(importlib.import_module(m).__file__).read_text(encoding="utf-8") for m in RULE_MODULES}
+    defs = _rule_definitions(sources)
+    seen, todo, parts = set(), [tuple(r.split(":")) for r in RULE_ROOTS], []
+    while todo:
+        mod, name = todo.pop()
+        if (mod, name) in seen:
+            continue
+        seen.add((mod, name))
+        if mod not in defs:  # imported from outside the rule modules: plain data by value
+            value = getattr(importlib.import_module(mod), name, None)
+            if _plain(value):
+                parts.append(f"{mod}:{name}={value!r}")
+            continue
+        mdefs, imported, modules = defs[mod]
+        if name in imported:
+            todo.append(imported[name])
+            continue
+        node = mdefs.get(name)
+        if node is None:
+            continue
+        parts.append(f"{mod}:{name}\n" + ast.unparse(_strip_docstrings(node)))
+        for n in ast.walk(node):
+            if isinstance(n, ast.Name):
+                todo.append((mod, n.id))
+            elif isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) and n.value.id in modules:
+                todo.append((modules[n.value.id], n.attr))
+    parts += [f"needs {c.number}: {c.needs!r}" for c in REGISTRY.values()]
+    return sorted(parts)
 
 
 def rules_id() -> dict:

@@ -38,13 +38,13 @@ def register(sub) -> None:
     p.add_argument("--populations", default=None,
                    help="bench only: population sizes G, comma-separated (default 1,8,32,64; --quick: 1,2)")
     p.add_argument("--compiled", action="store_true",
-                   help="bench only: also count the kernel launches of the lean update under torch.compile (inductor) at "
-                        "G = 1 for each size, beside eager and the baseline (compiles C++: about a minute per size on CPU)")
+                   help="bench only: also count the kernel launches of the update under torch.compile (inductor) at "
+                        "G = 1 for each size, beside eager (compiles C++: about a minute per size on CPU)")
     p.add_argument("--sizes", default=None, help="bench only: reduced, paper and/or pixels, comma-separated (default reduced,paper; --quick: reduced)")
     p.add_argument("--ceiling", default=None, metavar="SIZE:G:THREADS,...",
                    help="bench only: the settings of the matrix-unit ceiling table (each path's update beside its own "
-                        "products and convolutions replayed alone in fp32 and bf16; paths v2 = CONFIG_VERSION 2's update, "
-                        "lean = the default, bf16 = precision bf16), e.g. reduced:7:1,paper:8:2; sizes reduced, paper, "
+                        "products and convolutions replayed alone in fp32 and bf16; paths fp32 = the default, "
+                        "bf16 = precision bf16), e.g. reduced:7:1,paper:8:2; sizes reduced, paper, "
                         "pixels, tiny (default: reduced:7:1,reduced:14:2,reduced:32:2,paper:8:2,pixels:1:2; --quick: "
                         "tiny:2:1; 'none': no table)")
     p.add_argument("--ceiling-only", action="store_true",
@@ -185,7 +185,7 @@ def train_cmd(args) -> int:
             print(json.dumps(out))
         else:
             for r in out["ratios"]:
-                print(f"lean / baseline, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
+                print(f"{' / '.join(reversed(list(out['paths'])))}, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
                       f"bytes moved {r['bytes_moved_per_update']:.2f}x, bytes allocated {r['bytes_allocated_per_update']:.2f}x, "
                       f"agent-updates/s {r['agent_updates_per_s']:.2f}x (interleaved medians {r['agent_updates_per_s_interleaved']:.2f}x)")
             for key in [k for k in out if k.startswith("population_speedup") and k != "population_speedup_G"]:

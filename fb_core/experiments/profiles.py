@@ -379,7 +379,7 @@ K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty stor
                                     "workers x 1 thread, populations of 8 and 7 (the k = 50 one the longest; its last "
                                     "20 min shared the 2 cores with another sweep), on this project's 2-core CPU (AMD "
                                     "EPYC), CONFIG_VERSION 3, 2026-12-18 (its bundle retired with version 4)", workers=2)
-# measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default 'lean' path): one image
+# measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
 # project's earlier AVX2-only 2-core EPYC (no bf16 matrix units there; this session's EPYC has AVX512-BF16, unmeasured).

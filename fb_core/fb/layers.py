@@ -114,14 +114,13 @@ class ParamSpec:
 
 
 # ------------------------------------------------------------------ batched matrix products
-#: Products in bf16: on the matrix units (AMX / AVX512-BF16 on a CPU, tensor cores on CUDA)
-#: where there are some; elsewhere emulated with the same numbers up to the order of the fp32
-#: accumulation (exact bf16 x bf16 products summed in fp32, then rounded to bf16).
+#: The update's matrix products: 'fp32', or 'bf16' = operands rounded to bfloat16, products
+#: accumulated in fp32, the result rounded to bfloat16 and returned as fp32 (what the matrix
+#: units compute: AMX / AVX512-BF16 on a CPU, tensor cores on CUDA; elsewhere emulated with
+#: the same numbers up to the order of the fp32 accumulation). An explicit `precision`
+#: argument of every product (`bmm`, `linear`, `conv` and the networks above them), 'fp32' by
+#: default: inference, collection and diagnostics never pass another.
 PRECISIONS = ("fp32", "bf16")
-_precision = "fp32"  # set by matmul_precision (a plain global: torch.compile traces and guards it)
-#: The networks' and losses' arithmetic (TrainConfig.arith): 'v3' or 'v2' (CONFIG_VERSION 2's).
-ARITHS = ("v3", "v2")
-_arith = "v3"  # set by `arith`
 #: CPU BLAS (MKL) rounds a member's product differently when its block of the batched output
 #: does not start on a 64-byte boundary (measured: (1 x 64) @ (64 x 50) products of the odd
 #: members of a population differ from the member alone in the last bit), so a product whose
@@ -130,41 +129,10 @@ _arith = "v3"  # set by `arith`
 _ALIGN_BYTES = 64
 
 
-@contextlib.contextmanager
-def matmul_precision(precision: str):
-    """Within the block, `bmm` (every linear layer, F B^T, the Gram matrices of the losses)
-    multiplies in `precision`: 'fp32', or 'bf16' = operands rounded to bfloat16, products
-    accumulated in fp32, the result rounded to bfloat16 and returned as fp32 (what the matrix
-    units compute). Every elementwise operation, the losses, the parameters, their gradients
-    and Adam stay fp32; the products of the backward pass are bf16 products as well."""
-    global _precision
+def check_precision(precision: str) -> str:
     if precision not in PRECISIONS:
         raise ValueError(f"invalid precision {precision!r}: choose from {PRECISIONS}")
-    old, _precision = _precision, precision
-    try:
-        yield
-    finally:
-        _precision = old
-
-
-@contextlib.contextmanager
-def arith(name: str):
-    """Within the block the networks and losses use arithmetic `name` (TrainConfig.arith): 'v3'
-    = tanh as 2 sigmoid(2x) - 1 (`tanh`), LayerNorm's affine in one addcmul, the FB and
-    orthonormality losses from Gram matrices (fb_core/fb/losses.py); 'v2' = CONFIG_VERSION 2's
-    (torch.tanh, a multiply and an add, the N x N losses). The same functions, other roundings."""
-    global _arith
-    if name not in ARITHS:
-        raise ValueError(f"invalid arith {name!r}: choose from {ARITHS}")
-    old, _arith = _arith, name
-    try:
-        yield
-    finally:
-        _arith = old
-
-
-def current_arith() -> str:
-    return _arith
+    return precision
 
 
 class _Tanh(torch.autograd.Function):
@@ -185,9 +153,9 @@ class _Tanh(torch.autograd.Function):
 
 
 def tanh(x: torch.Tensor) -> torch.Tensor:
-    """The networks' tanh in the arithmetic of `arith` (on CUDA torch's: one kernel launch
+    """The networks' tanh: `_Tanh` on CPU float32, torch's elsewhere (on CUDA one kernel launch
     instead of four, and CUDA's roundings are not CPU's anyway)."""
-    if _arith == "v2" or x.dtype != torch.float32 or x.device.type != "cpu":
+    if x.dtype != torch.float32 or x.device.type != "cpu":
         return torch.tanh(x)
     return _Tanh.apply(x)
 
@@ -270,11 +238,10 @@ def _bmm_fp(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None) -> torc
     return _bmm_padded(a, b, bias)
 
 
-def bmm(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None = None, fp32: bool = False) -> torch.Tensor:
+def bmm(a: torch.Tensor, b: torch.Tensor, bias: torch.Tensor | None = None, precision: str = "fp32") -> torch.Tensor:
     """Batched a (B, M, K) @ b (B, K, N) (+ bias (B, 1, N)): a member's result does not depend
-    on the batch around it (CPU: see `_ALIGN_BYTES`), in the precision set by
-    `matmul_precision` (fp32 outside it, and with fp32=True)."""
-    if fp32 or _precision == "fp32" or a.dtype != torch.float32:
+    on the batch around it (CPU: see `_ALIGN_BYTES`), in `precision` (`PRECISIONS`)."""
+    if precision == "fp32" or a.dtype != torch.float32:
         return _bmm_fp(a, b, bias)
     if has_bf16_units(a.device):  # bf16 operands on the matrix units, fp32 accumulation, bf16 result
         y = _bmm_fp(a.to(torch.bfloat16), b.to(torch.bfloat16), None).to(torch.float32)
@@ -288,37 +255,35 @@ def expand_k(x: torch.Tensor, K: int) -> torch.Tensor:
     return x.unsqueeze(1).expand(x.shape[0], K, *x.shape[1:])
 
 
-def linear(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
+def linear(p: dict, name: str, x: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """x (G, K, N, in) -> (G, K, N, out) with weight (G, K, in, out), bias (G, K, 1, out)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, fin, fout = w.shape
-    y = bmm(x.reshape(G * K, -1, fin), w.reshape(G * K, fin, fout), b.reshape(G * K, 1, fout))
+    y = bmm(x.reshape(G * K, -1, fin), w.reshape(G * K, fin, fout), b.reshape(G * K, 1, fout), precision)
     return y.view(G, K, -1, fout)
 
 
-def linear_shared(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
+def linear_shared(p: dict, name: str, x: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """The same input for all K copies: x (G, N, in) -> (G, K, N, out) with one (N, in) x
     (in, K * out) product per member (no K-fold copy of the input)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, fin, fout = w.shape
     if K == 1:
-        return linear(p, name, x.unsqueeze(1))
+        return linear(p, name, x.unsqueeze(1), precision)
     wk = w.permute(0, 2, 1, 3).reshape(G, fin, K * fout)  # (G, in, K*out)
     bk = b.permute(0, 2, 1, 3).reshape(G, 1, K * fout)  # (G, 1, K*out)
-    y = bmm(x, wk, bk)  # (G, N, K*out)
+    y = bmm(x, wk, bk, precision)  # (G, N, K*out)
     return y.view(G, -1, K, fout).transpose(1, 2)  # (G, K, N, out)
 
 
 def layernorm(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.Tensor:
-    """LayerNorm over the last dim with per-network affine (G, K, 1, h) (v3: one addcmul)."""
+    """LayerNorm over the last dim with per-network affine (G, K, 1, h), in one addcmul."""
     y = nnf.layer_norm(x, x.shape[-1:], eps=eps)
-    if _arith == "v2":
-        return y * p[f"{name}.g"] + p[f"{name}.b"]
     return torch.addcmul(p[f"{name}.b"], y, p[f"{name}.g"])
 
 
 class _AffineTanh(torch.autograd.Function):
-    """tanh(y * g + b) (v3) as 2 sigmoid(2 (y * g + b)) - 1 in place after one addcmul: the same
+    """tanh(y * g + b) as 2 sigmoid(2 (y * g + b)) - 1 in place after one addcmul: the same
     bits as `tanh(torch.addcmul(b, y, g))` with one temporary instead of three. y (..., h)
     normalised activations, g and b broadcastable to y."""
 
@@ -341,19 +306,20 @@ class _AffineTanh(torch.autograd.Function):
 
 def layernorm_tanh(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> torch.Tensor:
     """tanh(layernorm(x)) (every LayerNorm of the networks is followed by tanh)."""
-    if _arith == "v2" or x.dtype != torch.float32 or x.device.type != "cpu":
+    if x.dtype != torch.float32 or x.device.type != "cpu":
         return tanh(layernorm(p, name, x, eps))
     return _AffineTanh.apply(nnf.layer_norm(x, x.shape[-1:], eps=eps), p[f"{name}.g"], p[f"{name}.b"])
 
 
-def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1) -> torch.Tensor:
-    """nnf.conv2d in the precision of `matmul_precision` (as `bmm`: bf16 operands and result,
-    fp32 accumulation; the bias added in fp32). v3: the kernel in channels-last layout like the
-    images (the encoder's input is a channels-last view of (N, H, W, 3) frames): measured 4-5 %
-    faster for the encoder's forward and backward at batch 128 and 256 on 2 CPU threads."""
-    if _arith == "v3" and x.dim() == 4 and x.is_contiguous(memory_format=torch.channels_last):
+def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1,
+         precision: str = "fp32") -> torch.Tensor:
+    """nnf.conv2d in `precision` (as `bmm`: bf16 operands and result, fp32 accumulation; the
+    bias added in fp32). The kernel in channels-last layout like the images (the encoder's
+    input is a channels-last view of (N, H, W, 3) frames): measured 4-5 % faster for the
+    encoder's forward and backward at batch 128 and 256 on 2 CPU threads."""
+    if x.dim() == 4 and x.is_contiguous(memory_format=torch.channels_last):
         w = w.contiguous(memory_format=torch.channels_last)
-    if _precision == "fp32" or x.dtype != torch.float32:
+    if precision == "fp32" or x.dtype != torch.float32:
         return nnf.conv2d(x, w, b, stride=stride, groups=groups)
     if has_bf16_units(x.device):
         y = nnf.conv2d(x.to(torch.bfloat16), w.to(torch.bfloat16), None, stride=stride, groups=groups).to(torch.float32)
@@ -362,12 +328,13 @@ def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int =
     return y if b is None else y + b.view(1, -1, 1, 1)
 
 
-def conv2d(p: dict, name: str, x: torch.Tensor, stride: int = 1) -> torch.Tensor:
+def conv2d(p: dict, name: str, x: torch.Tensor, stride: int = 1, precision: str = "fp32") -> torch.Tensor:
     """Grouped convolution of G * K networks: x (N, G*K*c_in, H, W) -> (N, G*K*c_out, H', W');
     weight (G, K, c_out, c_in, k, k)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, co, ci, kh, kw = w.shape
-    return conv(x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K)
+    return conv(x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K,
+                precision=precision)
 
 
 def project(x: torch.Tensor) -> torch.Tensor:

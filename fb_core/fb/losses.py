@@ -54,10 +54,10 @@ def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor, M_diag: to
 ORTH_FORMS = ("metamotivo", "controllable_agent")
 
 
-def orth_loss(B: torch.Tensor, form: str = "metamotivo"):
+def orth_loss(B: torch.Tensor, form: str = "metamotivo", precision: str = "fp32"):
     """B (G, N, d) -> (loss (G,), orth_error (G,)) as in the module docstring."""
     G, N, d = B.shape
-    C = bmm(B, B.transpose(1, 2))  # (G, N, N)
+    C = bmm(B, B.transpose(1, 2), precision=precision)  # (G, N, N)
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
     return _orth_from(C.square().sum(dim=(-2, -1)), c_diag, N, d, form)
 
@@ -76,10 +76,10 @@ def _orth_from(c2: torch.Tensor, c_diag: torch.Tensor, N: int, d: int, form: str
     return loss, full.detach() + d
 
 
-def measure(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
+def measure(F: torch.Tensor, B: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """F (G, K, N, d), B (G, M, d) -> (G, K, N, M), entries F_k(row i) . B(col j)."""
     G, K, N, d = F.shape
-    return bmm(F.reshape(G, K * N, d), B.transpose(1, 2)).view(G, K, N, B.shape[1])
+    return bmm(F.reshape(G, K * N, d), B.transpose(1, 2), precision=precision).view(G, K, N, B.shape[1])
 
 
 def measure_diag(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
@@ -98,7 +98,7 @@ def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.T
     and no elementwise pass over N x N entries (at the reduced sizes, G = 7, the loss and its
     backward took 26 ms in the N x N form and 8 ms in this one). The same loss and gradient in
     exact arithmetic; other fp32 roundings (about 1e-7 relative, tests/test_fb.py). The Gram
-    matrices are fp32 products whatever `matmul_precision` says: the three terms nearly cancel.
+    matrices are fp32 products whatever the update's precision: the three terms nearly cancel.
 
     F (G, K, N, d) and B (G, N, d) with grad; Ft (G, N, d) the ensemble mean of the target F,
     Bt (G, N, d) the target B (no grad); discount (G, N). Returns (loss (G,), offdiag (G,),
@@ -107,11 +107,11 @@ def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.T
     Ft_d = discount[:, :, None] * Ft  # (G, N, d) rows of D Ft
     Bt_T = Bt.transpose(1, 2)  # (G, d, N)
     F2 = F.reshape(G * K, N, d)
-    gF = bmm(F2.transpose(1, 2), F2, fp32=True).view(G, K, d, d)  # F_k^T F_k
-    gFD = bmm(F.transpose(2, 3).reshape(G, K * d, N), Ft_d, fp32=True).view(G, K, d, d)  # F_k^T D Ft
-    gB = bmm(B.transpose(1, 2), B, fp32=True)  # (G, d, d) B^T B
-    gBBt = bmm(B.transpose(1, 2), Bt, fp32=True)  # (G, d, d) B^T Bt
-    gT = bmm(Ft_d.transpose(1, 2), Ft_d, fp32=True) * bmm(Bt_T, Bt, fp32=True)  # (G, d, d), sums to ||D T||^2
+    gF = bmm(F2.transpose(1, 2), F2).view(G, K, d, d)  # F_k^T F_k
+    gFD = bmm(F.transpose(2, 3).reshape(G, K * d, N), Ft_d).view(G, K, d, d)  # F_k^T D Ft
+    gB = bmm(B.transpose(1, 2), B)  # (G, d, d) B^T B
+    gBBt = bmm(B.transpose(1, 2), Bt)  # (G, d, d) B^T Bt
+    gT = bmm(Ft_d.transpose(1, 2), Ft_d) * bmm(Bt_T, Bt)  # (G, d, d), sums to ||D T||^2
     full = (gF * gB[:, None]).sum(dim=(-2, -1)) - 2.0 * (gFD * gBBt[:, None]).sum(dim=(-2, -1)) \
         + gT.sum(dim=(-2, -1))[:, None]  # (G, K) sum_ij (M_k - D T)_ij^2
     M_diag = (F * B.unsqueeze(1)).sum(-1)  # (G, K, N)
@@ -130,5 +130,5 @@ def orth_loss_gram(B: torch.Tensor, form: str = "metamotivo"):
     products, as in `fb_loss_gram`)."""
     G, N, d = B.shape
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
-    c2 = bmm(B.transpose(1, 2), B, fp32=True).square().sum(dim=(-2, -1))  # (G,) sum_ij C_ij^2
+    c2 = bmm(B.transpose(1, 2), B).square().sum(dim=(-2, -1))  # (G,) sum_ij C_ij^2
     return _orth_from(c2, c_diag, N, d, form)

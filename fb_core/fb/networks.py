@@ -58,9 +58,10 @@ def _embedding(spec: ParamSpec, name: str, fan_in: int, h: int, copies: int) -> 
     spec.linear(f"{name}.l1", h, h // 2, copies)
 
 
-def _embed(p: dict, name: str, x: torch.Tensor) -> torch.Tensor:
+def _embed(p: dict, name: str, x: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """x (G, N, in), shared by the K copies -> (G, K, N, h/2)."""
-    return torch.relu(linear(p, f"{name}.l1", layernorm_tanh(p, f"{name}.ln", linear_shared(p, f"{name}.l0", x))))
+    x = layernorm_tanh(p, f"{name}.ln", linear_shared(p, f"{name}.l0", x, precision))
+    return torch.relu(linear(p, f"{name}.l1", x, precision))
 
 
 def param_specs(shape: NetShape) -> dict[str, ParamSpec]:
@@ -115,7 +116,7 @@ def init_params(shape: NetShape, generators: list[torch.Generator], device="cpu"
     return flat
 
 
-def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch.Tensor:
+def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False, precision: str = "fp32") -> torch.Tensor:
     """images (G, N, H, W, 3) uint8 (or float in [0, 255]) -> features (G, N, o).
 
     Default: one convolution chain per member (a member's numbers do not depend on the
@@ -125,9 +126,9 @@ def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch
     x = images.to(torch.float32) / 255.0 - 0.5
     if grouped:
         x = x.permute(1, 0, 4, 2, 3).reshape(N, G * C, H, W)  # (N, G*3, H, W)
-        x = torch.relu(conv2d(p, "E.c0", x, stride=2))
+        x = torch.relu(conv2d(p, "E.c0", x, stride=2, precision=precision))
         for i in range(1, 4):
-            x = torch.relu(conv2d(p, f"E.c{i}", x))
+            x = torch.relu(conv2d(p, f"E.c{i}", x, precision=precision))
         return x.reshape(N, G, -1).transpose(0, 1)  # (G, N, o)
     x = x.permute(0, 1, 4, 2, 3)  # (G, N, 3, H, W)
     out = []
@@ -135,39 +136,34 @@ def encode_pixels(p: dict, images: torch.Tensor, grouped: bool = False) -> torch
         h = x[g]  # (N, 3, H, W)
         for i in range(4):
             w, b = p[f"E.c{i}.w"][g, 0], p[f"E.c{i}.b"][g, 0]
-            h = torch.relu(conv(h, w, b, stride=2 if i == 0 else 1))
+            h = torch.relu(conv(h, w, b, stride=2 if i == 0 else 1, precision=precision))
         out.append(h.reshape(N, -1))
     return torch.stack(out)  # (G, N, o)
 
 
-def backward_net(p: dict, obs: torch.Tensor) -> torch.Tensor:
+def backward_net(p: dict, obs: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """B: obs (G, N, o) -> (G, N, d) on the sqrt(d) sphere."""
     x = obs.unsqueeze(1)  # (G, 1, N, o)
-    x = layernorm_tanh(p, "B.ln", linear(p, "B.l0", x))
-    x = torch.relu(linear(p, "B.l1", x))
-    return project(linear(p, "B.out", x)).squeeze(1)  # (G, N, d)
+    x = layernorm_tanh(p, "B.ln", linear(p, "B.l0", x, precision))
+    x = torch.relu(linear(p, "B.l1", x, precision))
+    return project(linear(p, "B.out", x, precision)).squeeze(1)  # (G, N, d)
 
 
-def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tensor, e_sz: torch.Tensor | None = None,
-                return_e_sz: bool = False):
-    """F: obs (G, N, o), action (G, N, 2), z (G, N, d) -> (G, K, N, d).
-    e_sz: a precomputed Emb(s ++ z) (G, K, N, h/2) to reuse (it does not depend on the action);
-    return_e_sz: also return it."""
+def forward_net(p: dict, obs: torch.Tensor, action: torch.Tensor, z: torch.Tensor, precision: str = "fp32"):
+    """F: obs (G, N, o), action (G, N, 2), z (G, N, d) -> (G, K, N, d)."""
     sa = torch.cat([obs, action], dim=-1)  # (G, N, o+2)
-    if e_sz is None:
-        e_sz = _embed(p, "F.sz", torch.cat([obs, z], dim=-1))  # (G, K, N, h/2)
-    x = torch.cat([_embed(p, "F.sa", sa), e_sz], dim=-1)  # (G, K, N, h)
-    x = torch.relu(linear(p, "F.h0", x))
-    out = linear(p, "F.out", x)  # (G, K, N, d)
-    return (out, e_sz) if return_e_sz else out
+    e_sz = _embed(p, "F.sz", torch.cat([obs, z], dim=-1), precision)  # (G, K, N, h/2)
+    x = torch.cat([_embed(p, "F.sa", sa, precision), e_sz], dim=-1)  # (G, K, N, h)
+    x = torch.relu(linear(p, "F.h0", x, precision))
+    return linear(p, "F.out", x, precision)  # (G, K, N, d)
 
 
-def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor, precision: str = "fp32") -> torch.Tensor:
     """Deterministic action mu(s, z): obs (G, N, o), z (G, N, d) -> (G, N, 2) in [-1, 1]."""
     sz = torch.cat([obs, z], dim=-1)  # (G, N, o+d)
-    x = torch.cat([_embed(p, "A.s", obs), _embed(p, "A.sz", sz)], dim=-1)  # (G, 1, N, h)
-    x = torch.relu(linear(p, "A.h0", x))
-    return tanh(linear(p, "A.out", x)).squeeze(1)  # (G, N, 2)
+    x = torch.cat([_embed(p, "A.s", obs, precision), _embed(p, "A.sz", sz, precision)], dim=-1)  # (G, 1, N, h)
+    x = torch.relu(linear(p, "A.h0", x, precision))
+    return tanh(linear(p, "A.out", x, precision)).squeeze(1)  # (G, N, 2)
 
 
 #: Straight-through clamp bounds: both references clamp to [-1 + 1e-6, 1 - 1e-6]
@@ -176,21 +172,18 @@ def actor_mean(p: dict, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
 CLAMP_EPS = 1e-6
 
 
-def noisy_action(mu: torch.Tensor, eps: torch.Tensor, std: float, clip: float | None,
-                 straight_through: bool = True) -> torch.Tensor:
-    """mu + clip(std * eps, -clip, clip) (clip None: unclipped noise), kept in the action box.
-    eps is standard normal noise of mu's shape, drawn by the caller from member generators.
+def noisy_action(mu: torch.Tensor, eps: torch.Tensor, std: float, clip: float | None) -> torch.Tensor:
+    """mu + clip(std * eps, -clip, clip) (clip None: unclipped noise, as both references act),
+    kept in the action box. eps is standard normal noise of mu's shape, drawn by the caller
+    from member generators.
 
-    straight_through=True (both references' TruncatedNormal): the value is clamp(x, -1 + 1e-6,
-    1 - 1e-6) but the gradient is that of x (x - x.detach() + clamp(x).detach()), so a sample
-    that lands outside the box still passes the actor's gradient. straight_through=False (our
-    legacy): a plain clamp to [-1, 1], whose gradient is zero for every clamped sample."""
+    The clamp is straight-through (both references' TruncatedNormal): the value is clamp(x,
+    -1 + 1e-6, 1 - 1e-6) but the gradient is that of x (x - x.detach() + clamp(x).detach()),
+    so a sample that lands outside the box still passes the actor's gradient."""
     noise = std * eps
     if clip is not None:
         noise = noise.clamp(-clip, clip)
     x = mu + noise
-    if not straight_through:
-        return x.clamp(-1.0, 1.0)
     clamped = x.detach().clamp(-1.0 + CLAMP_EPS, 1.0 - CLAMP_EPS)
     return x - x.detach() + clamped
 

@@ -1,18 +1,17 @@
 """Throughput benchmark of the FB update and of the trainer (issue "Speed"), and the
-hardware-free proxies of GPU cost (fb_core/measure/proxies.py), for today's code path
-('baseline': every TrainerOptions off, sim='host', adam='v1', version-1 FB conventions) and the
-new one ('lean': the default options, sim='device', adam='onepass', Meta Motivo's conventions)
-side by side in the same run:
+hardware-free proxies of GPU cost (fb_core/measure/proxies.py), for the update's paths side by
+side in the same run: 'fp32' (the default) and 'bf16' (`precision='bf16'`: bf16 products on the
+matrix units, emulated where a machine has none):
 
 - per update (one gradient step of the whole population, counted once after warm-up): ops
   (non-view aten operations = kernel launches on CUDA), bytes allocated and moved, host
   syncs; and per agent-update (divided by G);
 - per training step (one agent step + one update of the trainer): host syncs;
-- CPU agent-updates/s of both paths;
-- with `bench_compiled` (`train bench --compiled`): the lean update under torch.compile
+- CPU agent-updates/s of each path;
+- with `bench_compiled` (`train bench --compiled`): the update under torch.compile
   (inductor), its kernel launches counted from the profiler (generated kernels + aten ops)
-  and its bytes from inductor's own per-graph count, beside eager lean and the baseline
-  counted the same way.
+  and its bytes from inductor's own per-graph count, beside the eager update counted the
+  same way.
 
 agent-updates/s = G * gradient steps / wall time, for one agent alone and populations of
 8 and 32, at the reduced sizes (hidden 64, batch 256, d 50, 121 RBF features) and at the
@@ -39,21 +38,9 @@ from fb_core.fb.networks import NetShape
 from fb_core.train.options import TrainerOptions
 from fb_core.measure.proxies import CostCounter
 
-PATHS = {"baseline": TrainerOptions.baseline(), "lean": TrainerOptions(), "v2": TrainerOptions(), "bf16": TrainerOptions()}
-SIMS = {"baseline": "host", "lean": "device", "v2": "device", "bf16": "device"}
-ADAMS = {"baseline": "v1", "lean": "onepass", "v2": "onepass", "bf16": "onepass"}
-# FB conventions: today's code before issues 9 and 12 (our version-1 conventions) against the
-# defaults (Meta Motivo's), so the baseline is exactly CONFIG_VERSION 1's update; Meta Motivo's
-# 'after_f' actor order costs a second pass through F (benchmarks/fb_conventions_speed.py
-# measures the conventions alone).
-HPARAMS = {"baseline": AgentHParams(fb_target_agg="min", orth_form="controllable_agent", actor_update="joint",
-                                    straight_through=False, z_other_state="with_replacement", f_init_gain=1.0,
-                                    conv_init_gain=1.0, arith="v2"),
-           "lean": AgentHParams(),
-           # CONFIG_VERSION 2's update arithmetic (issue 12's lean path), for before / after
-           "v2": AgentHParams(arith="v2"),
-           # the default with precision='bf16' (bf16 products on the matrix units, or emulated)
-           "bf16": AgentHParams(precision="bf16")}
+#: The update's paths: the default (fp32 products) and precision='bf16' (bf16 products on the
+#: matrix units, or emulated with the same numbers where there are none).
+PATHS = {"fp32": AgentHParams(), "bf16": AgentHParams(precision="bf16")}
 
 SIZES = {
     "reduced": dict(hidden=64, batch=256, d=50, rbf=11),
@@ -68,7 +55,7 @@ SIZES = {
 MATMUL_OPS = ("bmm", "baddbmm", "mm", "addmm", "convolution", "convolution_backward")
 #: The settings of issue 18's table: (size, G, torch threads); `train bench` measures these.
 CEILING_SETTINGS = (("reduced", 7, 1), ("reduced", 14, 2), ("reduced", 32, 2), ("paper", 8, 2), ("pixels", 1, 2))
-CEILING_PATHS = ("v2", "lean", "bf16")
+CEILING_PATHS = ("fp32", "bf16")
 
 
 def _sync(device):
@@ -79,7 +66,6 @@ def _sync(device):
 def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off", compile_backend: str = "inductor"):
     """An agent of `path` and a synthetic batch: (agent, (obs, action, next_obs, noise, active))."""
     s = SIZES[size]
-    opts = PATHS[path]
     env = PointMaze("four-rooms", num_envs=1, seed=0)
     N = s["batch"]
     gen = torch.Generator().manual_seed(0)
@@ -96,10 +82,9 @@ def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off
         xy = lambda: (lo + span * torch.rand(G, N, 2, generator=gen)).to(device)  # noqa: E731
         obs, nxt = rbf(xy()), rbf(xy())
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
-    agent = FBAgent(shape, HPARAMS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
-                    divergence_bound=1e9, device=device, lean_grads=opts.lean_grads, fused_adam=opts.fused_adam,
-                    grouped_conv=opts.use_grouped_conv(device), adam=ADAMS[path], compile_mode=compile_mode,
-                    compile_backend=compile_backend)
+    agent = FBAgent(shape, PATHS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
+                    divergence_bound=1e9, device=device, grouped_conv=TrainerOptions().use_grouped_conv(device),
+                    compile_mode=compile_mode, compile_backend=compile_backend)
     action = (torch.rand(G, N, 2, generator=gen) * 2 - 1).to(device)
     nn_, nu = agent.noise_sizes(N)
     noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
@@ -108,7 +93,7 @@ def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off
 
 
 def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50,
-                 path: str = "lean", warmup: int = 2) -> dict:
+                 path: str = "fp32", warmup: int = 2) -> dict:
     """Agent-updates/s and the proxies of one update of G agents at `size` on `path`."""
     agent, (obs, action, nxt, noise, active) = _setup_update(size, G, device, path)
     N = action.shape[1]
@@ -125,7 +110,7 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
     _sync(device)
     wall = time.perf_counter() - t0
     return {"size": size, "G": G, "path": path, "updates": reps, "wall_s": wall, "agent_updates_per_s": G * reps / wall,
-            "ms_per_agent_update": 1e3 * wall / (G * reps), "chunks": -(-G // agent.chunk_size(N)),
+            "ms_per_agent_update": 1e3 * wall / (G * reps), "chunks": len(agent.chunks(N)),
             "ops_per_update": cost.ops, "bytes_allocated_per_update": cost.bytes_allocated,
             "bytes_moved_per_update": cost.bytes_moved, "syncs_per_update": cost.syncs,
             "bytes_moved_per_agent_update": cost.bytes_moved / G, "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
@@ -134,16 +119,16 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
 
 def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "default", backend: str = "inductor",
                    log=print) -> dict:
-    """Kernel launches per update of the lean path compiled with torch.compile (`compile_mode`:
-    the losses and their backward, the actor's step, the one-pass Adam) beside the same path
-    eager and the baseline, all counted the same way (`proxies.profiled_launches`: generated
+    """Kernel launches per update of the fp32 path compiled with torch.compile (`compile_mode`:
+    the FB losses and their backward, the actor's step, Adam) beside the same path eager,
+    both counted the same way (`proxies.profiled_launches`: generated
     kernels + aten operations outside them), plus the compile time and agent-updates/s.
     Bytes moved: CostCounter's for the eager paths; for the compiled one, inductor's count of
     each compiled graph's buffer reads and writes (its `inductor_metrics`, per graph, summed
     over the graphs of one update: at G = 1 each runs once) plus the profiler's estimate of
-    the aten operations outside the graphs (`profiled_launches`). Agent-updates/s of the three
+    the aten operations outside the graphs (`profiled_launches`). Agent-updates/s of both
     from interleaved rounds (one update of each per round, medians: a changing machine load
-    affects all three alike). Slow on CPU: inductor compiles C++ for every graph (about a
+    affects both alike). Slow on CPU: inductor compiles C++ for every graph (about a
     minute at the paper's sizes), so `train bench` runs it only with --compiled."""
     agents = {}
 
@@ -158,8 +143,8 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     from fb_core.measure.proxies import profiled_launches
 
     out = {"size": size, "G": G, "device": str(device), "mode": mode, "backend": backend}
-    for name in ("baseline", "lean"):
-        agent, args = _setup_update(size, G, device, name)
+    for name in ("eager",):
+        agent, args = _setup_update(size, G, device, "fp32")
         for _ in range(2):
             agent.update(*args)
         out[f"launches_{name}"] = profiled_launches(lambda: agent.update(*args))
@@ -178,7 +163,7 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
         with inductor_config.patch({"cpp.enable_kernel_profile": True, "fx_graph_cache": False}), \
                 functorch_config.patch(enable_autograd_cache=False):
             inductor_metrics.reset()
-            agent, args = _setup_update(size, G, device, "lean", compile_mode=mode, compile_backend=backend)
+            agent, args = _setup_update(size, G, device, "fp32", compile_mode=mode, compile_backend=backend)
             t0 = time.perf_counter()
             agent.update(*args)
             _sync(device)
@@ -187,7 +172,7 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
             agent.update(*args)
             out["recompiled"] = inductor_metrics.num_bytes_accessed != graphs_bytes
             mc, _ = agent.update(*args)  # its third update, compared with a fresh eager agent's third
-            out["eager_agreement"] = _agreement(mc, agent, *_setup_update(size, G, device, "lean"), updates=3)
+            out["eager_agreement"] = _agreement(mc, agent, *_setup_update(size, G, device, "fp32"), updates=3)
             out["launches_compiled"] = profiled_launches(lambda: agent.update(*args))
     finally:
         metrics_log.setLevel(saved[0])
@@ -199,20 +184,15 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     for name, m in med.items():
         out[f"agent_updates_per_s_{name}"] = G / m
     torch._dynamo.reset()
-    b = out["launches_baseline"]["launches"]
+    b = out["launches_eager"]["launches"]
     out["ratio_compiled"] = out["launches_compiled"]["launches"] / b
-    out["ratio_lean"] = out["launches_lean"]["launches"] / b
-    out["bytes_ratio_compiled"] = out["bytes_moved_compiled"] / out["bytes_moved_baseline"]
-    out["bytes_ratio_lean"] = out["bytes_moved_lean"] / out["bytes_moved_baseline"]
-    log(f"compiled {size} G={G} ({backend}, {mode}): launches per update baseline {b}, lean eager "
-        f"{out['launches_lean']['launches']} ({out['ratio_lean']:.2f}x), lean compiled "
+    out["bytes_ratio_compiled"] = out["bytes_moved_compiled"] / out["bytes_moved_eager"]
+    log(f"compiled {size} G={G} ({backend}, {mode}): launches per update eager {b}, compiled "
         f"{out['launches_compiled']['launches']} ({out['ratio_compiled']:.2f}x: "
         f"{out['launches_compiled']['generated_kernels']} generated kernels + {out['launches_compiled']['aten_ops']} aten ops); "
-        f"bytes moved baseline {out['bytes_moved_baseline'] / 1e6:.1f} MB, lean eager {out['bytes_moved_lean'] / 1e6:.1f} MB "
-        f"({out['bytes_ratio_lean']:.2f}x), lean compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
+        f"bytes moved eager {out['bytes_moved_eager'] / 1e6:.1f} MB, compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
         f"({out['bytes_ratio_compiled']:.2f}x); compile {out['compile_s']:.0f} s; agent-updates/s (interleaved "
-        f"medians) baseline {out['agent_updates_per_s_baseline']:.1f}, lean eager {out['agent_updates_per_s_lean']:.1f}, "
-        f"lean compiled {out['agent_updates_per_s_compiled']:.1f}")
+        f"medians) eager {out['agent_updates_per_s_eager']:.1f}, compiled {out['agent_updates_per_s_compiled']:.1f}")
     return out
 
 
@@ -255,30 +235,30 @@ def _interleaved_medians(agents: dict, device, min_time: float, max_rounds: int 
     return {name: sorted(t)[len(t) // 2] for name, t in times.items()}, rounds
 
 
-def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30) -> dict:
-    """Throughput ratio lean / baseline from alternating updates of the two paths (one each per
-    round, after one warm-up each): the median time per update of each path, so a load that
-    changes during the run (a shared machine) affects both alike."""
-    agents = {p: _setup_update(size, G, device, p) for p in ("baseline", "lean")}
+def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30,
+                      paths=("fp32", "bf16")) -> dict:
+    """Throughput ratio paths[1] / paths[0] from alternating updates of the two paths (one each
+    per round, after one warm-up each): the median time per update of each path, so a load
+    that changes during the run (a shared machine) affects both alike."""
+    agents = {p: _setup_update(size, G, device, p) for p in paths}
     for a, args in agents.values():
         a.update(*args)
     med, rounds = _interleaved_medians(agents, device, min_time, max_rounds)
     return {"size": size, "G": G, "rounds": rounds, "median_s_per_update": med,
-            "agent_updates_per_s": {p: G / m for p, m in med.items()}, "speedup": med["baseline"] / med["lean"]}
+            "agent_updates_per_s": {p: G / m for p, m in med.items()}, "speedup": med[paths[0]] / med[paths[1]]}
 
 
-def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> dict:
+def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "fp32") -> dict:
     """Reduced-size trainer on Four-Rooms, k = 10: ms per agent step in collection, update,
     and one evaluation (50 episodes) of the whole population; host syncs (and ops) of one
     training step (collect + update), counted."""
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, sim=SIMS[path],
-                        adam=ADAMS[path]) for i in range(G)]
+    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, precision=PATHS[path].precision)
+            for i in range(G)]
     with tempfile.TemporaryDirectory() as tmp:
-        tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None,
-                               options=PATHS[path])
+        tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None)
         for _ in range(25):
             tr.collect()
         tr.update()
@@ -301,10 +281,10 @@ def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "lean") -> 
 
 
 def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper"), min_time: float = 1.0,
-              log=print, trainer_populations=(1, 8), trainer_steps: int = 60, paths=("baseline", "lean"),
+              log=print, trainer_populations=(1, 8), trainer_steps: int = 60, paths=("fp32",),
               warmup: int = 2, ceiling_settings=(), ceiling_paths=CEILING_PATHS, ceiling_time: float = 3.0) -> dict:
-    """Both paths side by side for every size and population; `ratios` holds lean / baseline
-    of every proxy and of the throughput per (size, G). `ceiling_settings` ((size, G, threads),
+    """The paths side by side for every size and population; with two paths, `ratios` holds
+    paths[1] / paths[0] of every proxy and of the throughput per (size, G). `ceiling_settings` ((size, G, threads),
     ...): `bench_ceiling` of `ceiling_paths` for each, in `ceiling` (`train bench` measures
     CEILING_SETTINGS)."""
     torch.set_flush_denormal(True)
@@ -315,7 +295,7 @@ def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper
         out["load_average_end"] = list(os.getloadavg())
         return out
     out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-           "load_average_start": list(os.getloadavg()), "paths": {p: PATHS[p].as_dict() | {"sim": SIMS[p], "adam": ADAMS[p]} for p in paths},
+           "load_average_start": list(os.getloadavg()), "paths": {p: {"precision": PATHS[p].precision} for p in paths},
            "update": [], "trainer": [], "ratios": []}
     for size in sizes:
         for G in populations:
@@ -327,10 +307,10 @@ def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper
                     f"{r['bytes_allocated_per_agent_update'] / 1e6:8.1f} MB allocated per agent-update, {r['syncs_per_update']} syncs")
                 out["update"].append(r)
                 rows[path] = r
-            if "baseline" in rows and "lean" in rows:
-                b, n = rows["baseline"], rows["lean"]
-                ab = bench_interleaved(size, G, device, min_time)
-                log(f"interleaved {size:7s} G={G:3d}: lean / baseline throughput {ab['speedup']:.2f}x "
+            if len(paths) == 2:
+                b, n = rows[paths[0]], rows[paths[1]]
+                ab = bench_interleaved(size, G, device, min_time, paths=paths)
+                log(f"interleaved {size:7s} G={G:3d}: {paths[1]} / {paths[0]} throughput {ab['speedup']:.2f}x "
                     f"({ab['rounds']} rounds, medians)")
                 out["ratios"].append({"size": size, "G": G, **{k: n[k] / b[k] for k in (
                     "ops_per_update", "bytes_moved_per_update", "bytes_allocated_per_update", "agent_updates_per_s")},

@@ -11,11 +11,11 @@ Sections:
 2. `agreement_run`: a short reduced-size training run (sim='device': the same random integers
    on both devices, so only float rounding differs) on the device and on CPU; the means of
    the training losses over the run must agree within 2e-2 (fp32) and 2e-1 (TF32), relative.
-3. `throughput`: agent-updates/s of the update (lean path) for G = 1, 8, 32, 64 at the
-   paper's sizes, with the baseline path at G = 8 beside it; peak device memory.
+3. `throughput`: agent-updates/s of the update (fp32 path) for G = 1, 8, 32, 64 at the
+   paper's sizes, with the bf16 path at G = 8 beside it; peak device memory.
 4. `env`: base environment steps/s of the batched PointMaze at N = 65536 (k = 1 steps of
    `step_masked`, every environment active).
-4b. `throughput_compiled`: agent-updates/s of the lean update under torch.compile
+4b. `throughput_compiled`: agent-updates/s of the update under torch.compile
    (inductor, mode 'default') at G = 64, paper sizes, and its compile time.
 5. `projection`: for every population of the full profile (as the sweep plans them, at
    most 64 members), a few trainer steps of that very population (its k's, d, obs), one
@@ -66,8 +66,7 @@ def agreement_update(device, tiny: bool) -> dict:
 
     def agent(dev):
         return FBAgent(shape, AgentHParams(), [torch.Generator().manual_seed(s) for s in range(G)], gamma=0.95,
-                       lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4, divergence_bound=1e9, device=dev, lean_grads=True,
-                       fused_adam=True, adam="onepass")
+                       lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4, divergence_bound=1e9, device=dev)
 
     g = torch.Generator().manual_seed(0)
     obs, nxt = torch.rand(G, N, o, generator=g), torch.rand(G, N, o, generator=g)
@@ -78,10 +77,13 @@ def agreement_update(device, tiny: bool) -> dict:
 
     def grads(a, dev):
         noise = a.split_noise(nrm.to(dev), uni.to(dev), N)
-        # the losses of every group (the actor's too: with_actor) and their gradients, one pass
-        m, ok, gr, _ = a._chunk(a._leaves(dict(a.model.flat)), a.target_flat, slice(None), obs.to(dev), act.to(dev),
-                                nxt.to(dev), noise, True)
-        return {k: v.detach().cpu() for k, v in m.items()}, [a._flat_grad(x).detach().cpu() for x in gr]
+        # the losses of every group and their gradients from the same parameters (no step between)
+        groups = [g for g in a.model.flat if g != "actor"]
+        m, ok, gr, feat, z = a.fb_grads({g: a.leaves(g) for g in groups}, slice(None), obs.to(dev), act.to(dev),
+                                        nxt.to(dev), noise)
+        m_actor, _, g_actor = a.actor_grad(a.leaves("actor"), feat, z, noise["eps_actor"])
+        return ({k: v.detach().cpu() for k, v in {**m, **m_actor}.items()},
+                [x.detach().cpu() for x in [*gr, g_actor]])
 
     m_cpu, g_cpu = grads(ref, "cpu")
     out = {"sizes": {"obs": o, "d": d, "hidden": h, "batch": N, "G": G}, "device": str(device)}
@@ -136,18 +138,18 @@ def throughput(device, tiny: bool, populations=(1, 8, 32, 64), min_time: float =
         torch.cuda.reset_peak_memory_stats()
     rows = []
     for G in populations:
-        rows.append(bench.bench_update(size, G, device, min_time, path="lean", warmup=1 if tiny else 2))
+        rows.append(bench.bench_update(size, G, device, min_time, path="fp32", warmup=1 if tiny else 2))
     g_base = populations[min(1, len(populations) - 1)]
-    base = bench.bench_update(size, g_base, device, min_time, path="baseline", warmup=1 if tiny else 2)
+    base = bench.bench_update(size, g_base, device, min_time, path="bf16", warmup=1 if tiny else 2)
     peak = torch.cuda.max_memory_allocated() if torch.device(device).type == "cuda" else None
     keep = ("G", "path", "agent_updates_per_s", "ms_per_agent_update", "ops_per_update", "bytes_moved_per_agent_update")
-    return {"size": size, "lean": [{k: r[k] for k in keep} for r in rows], "baseline": {k: base[k] for k in keep},
+    return {"size": size, "fp32": [{k: r[k] for k in keep} for r in rows], "bf16": {k: base[k] for k in keep},
             "peak_memory_bytes": peak}
 
 
 def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", min_time: float = 2.0) -> dict:
-    """Agent-updates/s of the lean update under torch.compile (TrainerOptions.compile: the
-    losses and their backward, the actor's step, the one-pass Adam) at the paper's sizes,
+    """Agent-updates/s of the update under torch.compile (TrainerOptions.compile: the FB
+    losses and their backward, the actor's step, Adam) at the paper's sizes,
     and the compile time (the first update). Tiny: traced with the 'eager' backend (the code
     path, no code generation); otherwise inductor."""
     import torch._dynamo
@@ -156,7 +158,7 @@ def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", 
 
     size, backend = ("tiny", "eager") if tiny else ("paper", "inductor")
     torch._dynamo.reset()
-    agent, args = bench._setup_update(size, G, device, "lean", compile_mode=mode, compile_backend=backend)
+    agent, args = bench._setup_update(size, G, device, "fp32", compile_mode=mode, compile_backend=backend)
     t0 = time.perf_counter()
     agent.update(*args)
     _sync(device)

@@ -9,10 +9,9 @@
   the counted operations: the memory traffic when nothing stays in cache;
 - syncs: operations that make the host wait for the device on CUDA: a tensor value read by
   the host (`aten._local_scalar_dense`: `item()`, `bool(t)`, `float(t)`, `if t:`) and
-  data-dependent shapes (`nonzero`, `masked_select`, `unique`, ...), plus every host
-  transfer the code reports through `host_read` (`.cpu()`, `.tolist()`, `.numpy()` of a
-  device tensor: on a CPU tensor these do not dispatch, so the trainer's new path routes its
-  few host reads through `host_read`, which counts them).
+  data-dependent shapes (`nonzero`, `masked_select`, `unique`, ...). (`.cpu()` of a CPU
+  tensor does not dispatch: a host copy shows as a sync on CUDA only, where
+  `cuda_sync_debug` catches it.)
 
 The counts are deterministic (the same program issues the same operations), so tests may
 assert them; timings are not.
@@ -26,7 +25,6 @@ import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils._pytree import tree_flatten
 
-from fb_core.train.hooks import _active, host_read, host_side  # noqa: F401 (the trainer's hooks, re-exported)
 
 _SYNC_OPS = {"_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique", "_unique2", "unique_consecutive",
              "unique_dim", "repeat_interleave", "nonzero_static_dummy", "equal", "is_nonzero", "allclose"}
@@ -49,26 +47,15 @@ class CostCounter(TorchDispatchMode):
         self.syncs = 0
         self.sync_names: dict[str, int] = {}
         self.by_op: dict[str, int] = {}
-        self.paused = 0
         self.bytes_by_op: dict[str, int] = {}
 
     @property
     def bytes_moved(self) -> int:
         return self.bytes_read + self.bytes_written
 
-    def __enter__(self):
-        _active.append(self)
-        return super().__enter__()
-
-    def __exit__(self, *exc):
-        _active.remove(self)
-        return super().__exit__(*exc)
-
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):
         kwargs = kwargs or {}
         out = func(*args, **kwargs)
-        if self.paused:
-            return out
         name = func.overloadpacket.__name__
         if name in _SYNC_OPS:
             self.syncs += 1

@@ -31,8 +31,8 @@ OBS_TYPES = ("state", "pixels")
 EVAL_Z = ("goal", "reward")
 PROFILES = ("reduced", "extended", "full")
 # 2: FB conventions of Meta Motivo by default (issue 9); sim='device' (batched device environments,
-# counter-based random streams) and adam='onepass' (issue 12). sim='host', adam='v1', the
-# LEGACY_CONVENTIONS and fb_core.train.options.TrainerOptions.baseline() give version 1's numbers.
+# counter-based random streams) and adam='onepass' (issue 12). (sim='host', adam='v1' and our
+# version-1 conventions gave version 1's numbers; retired, see below.)
 # 3 (issue 18): a run's numbers no longer depend on how it is trained (threads, population,
 # position in it: fb_core/fb/layers.py one_thread and _ALIGN_BYTES), arith='v3' (the losses
 # without N x N matrices, a faster tanh, one addcmul per LayerNorm) and the precision field.
@@ -44,17 +44,22 @@ PROFILES = ("reduced", "extended", "full")
 # rounding slack got no push when another environment of the population touched a corner, and
 # the face push otherwise): version 3's "whatever the plan" held except for that rare event.
 CONFIG_VERSION = 4
-SIMS = ("device", "host")
-ADAMS = ("onepass", "v1")
-ARITHS = ("v3", "v2")
+# The one-path update (issue 26) retired the code of sim='host', adam='v1', arith='v2' and of our
+# version-1 conventions that neither reference code base uses (`RETIRED_CONVENTIONS`): each field
+# stays, pinned to its one value, so that run ids do not change; the retired code is in git history
+# (`git log -S "def _collect_device"` finds the last commit that had it).
+SIMS = ("device",)
+ADAMS = ("onepass",)
+ARITHS = ("v3",)
 PRECISIONS = ("fp32", "bf16")
 
 
-def _convention(what: str, **choices: str) -> dict:
+def _convention(what: str, retired: tuple[str, ...] = (), **choices: str) -> dict:
     """Field metadata of an FB convention: what it is, and its choices (the first is the default
-    of the full profile, Meta Motivo's) with their sources. The last choice is our version-1
-    convention. Read by fb_core/analysis/hyperparameters.py (the book's conventions table)."""
-    return {"convention": what, "choices": dict(choices)}
+    of the full profile, Meta Motivo's) with their sources; `retired`: the choices whose code
+    left the trainer (our version-1 conventions with no reference behind them), still
+    documented. Read by fb_core/analysis/hyperparameters.py (the book's conventions table)."""
+    return {"convention": what, "choices": dict(choices), "retired": tuple(retired)}
 
 
 @dataclass(frozen=True)
@@ -109,7 +114,7 @@ class TrainConfig:
     # (facebookresearch/metamotivo: metamotivo/fb/agent.py, metamotivo/nn_models.py, and its
     # point-mass configuration examples/fb_train_dmc.py). controllable_agent =
     # facebookresearch/controllable_agent url_benchmark/agent/fb_ddpg.py, url_benchmark/utils.py.
-    # `LEGACY_CONVENTIONS` below gives our version-1 choices.
+    # Choices of our version 1 that no reference uses are retired (documented, no longer valid).
     fb_target_agg: str = field(default="mean", metadata=_convention(
         "FB target: aggregate of the F ensemble in T = agg_k Fbar_k(s', a', z) . Bbar(s'_j); the "
         "actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty = 0.5 is the min "
@@ -126,7 +131,8 @@ class TrainConfig:
         "Order of the actor's update within one update step",
         after_f="both references (update_fb, then update_actor): F, B and the pixel encoder take "
                 "their Adam step, then the actor's loss uses the updated F",
-        joint="one backward pass, the actor's loss with F from before the step; our version 1"))
+        joint="one backward pass, the actor's loss with F from before the step; our version 1",
+        retired=("joint",)))
     f_init_gain: str = field(default="relu", metadata=_convention(
         "Gain of the orthogonal init of F's weights (B and the actor: gain 1 in both references)",
         relu="sqrt(2): Meta Motivo's weight_init gives its parallel ensemble layers (DenseParallel) "
@@ -135,22 +141,22 @@ class TrainConfig:
     conv_init_gain: str = field(default="relu", metadata=_convention(
         "Gain of the orthogonal init of the pixel encoder's convolutions (Meta Motivo has none)",
         relu="sqrt(2): controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2",
-        linear="1: our version 1"))
+        linear="1: our version 1", retired=("linear",)))
     action_clamp: str = field(default="straight_through", metadata=_convention(
         "Clamp of noisy actions to the box (acting, target policy, actor's loss)",
         straight_through="both references (TruncatedNormal._clamp): the value clamp(x, -1 + 1e-6, "
                          "1 - 1e-6), the gradient of x, so clamped samples still train the actor",
-        plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1"))
+        plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1", retired=("plain",)))
     acting_noise: str = field(default="unclipped", metadata=_convention(
         "Exploration noise when collecting data (target-policy and actor-loss noise: clipped to "
         "actor_clip in both references)",
         unclipped="both references act with dist.sample(), clip = None: mu + actor_std * eps",
-        clipped="noise clipped to +-actor_clip; our version 1"))
+        clipped="noise clipped to +-actor_clip; our version 1", retired=("clipped",)))
     z_other_state: str = field(default="permutation", metadata=_convention(
         "The other batch state whose B gives a training z (share z_buffer_ratio of the rows)",
         permutation="a random permutation of the batch: Meta Motivo sample_mixed_z, "
                     "B(next_obs[randperm]) (controllable_agent permutes obs instead of next_obs)",
-        with_replacement="independent uniform indices; our version 1"))
+        with_replacement="independent uniform indices; our version 1", retired=("with_replacement",)))
 
     # --- networks ------------------------------------------------------------------------
     hidden: int = 256
@@ -209,28 +215,27 @@ class TrainConfig:
     diag_batch: int = 512
     """Replay transitions used for the Bellman errors and the spectral metrics (ours)."""
     adam: str = "onepass"
-    """Adam's arithmetic (ours; the same algorithm, other roundings): 'onepass' = PyTorch's
-    foreach-Adam form, in place over every parameter tensor (fb_core.fb.optim.onepass_step,
-    CONFIG_VERSION 2); 'v1' = m * b1 + g * (1 - b1), ... as in CONFIG_VERSION 1."""
+    """Adam's arithmetic (ours), pinned: 'onepass' = PyTorch's foreach-Adam form, in place
+    (fb_core.fb.optim.adam_step, CONFIG_VERSION 2; version 1's 'v1' is retired)."""
     arith: str = "v3"
-    """The networks' and losses' arithmetic (ours; the same functions, other roundings): 'v3'
-    (CONFIG_VERSION 3) = the FB and orthonormality losses from d x d Gram matrices, no N x N
-    matrix (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N
-    target and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the
-    LayerNorm affine in one addcmul (fb_core.fb.layers.arith); 'v2' = CONFIG_VERSION 2's."""
+    """The networks' and losses' arithmetic (ours), pinned: 'v3' (CONFIG_VERSION 3) = the FB
+    and orthonormality losses from d x d Gram matrices, no N x N matrix
+    (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N target
+    and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the LayerNorm
+    affine in one addcmul (fb_core/fb/layers.py; version 2's 'v2' is retired)."""
     precision: str = "fp32"
     """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
     fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
     AVX512-BF16 CPUs, CUDA; emulated with the same numbers elsewhere: slower than fp32 there);
     parameters, Adam, losses, gradients and every elementwise operation stay fp32, and
-    collection, evaluation and diagnostics run in fp32 (fb_core.fb.layers.matmul_precision)."""
+    collection, evaluation and diagnostics run in fp32 (the `precision` argument of
+    fb_core.fb.layers.bmm)."""
     sim: str = "device"
     """How environments and random numbers run (ours; it fixes the numbers, so it is part of
-    the run): 'device' = all members' environments batched in one PointMaze on the trainer's
-    device (per-member k by masking) and counter-based random streams per member on the device
-    (fb_core/train/rng.py), no host sync inside a training step (CONFIG_VERSION 2); 'host' =
-    one CPU PointMaze (NumPy loop) and CPU generators per member, the streams of
-    CONFIG_VERSION 1."""
+    the run), pinned: 'device' = all members' environments batched in one PointMaze on the
+    trainer's device (per-member k by masking) and counter-based random streams per member on
+    the device (fb_core/train/rng.py), no host sync inside a training step (CONFIG_VERSION 2;
+    version 1's 'host' is retired)."""
     trainer_version: int = CONFIG_VERSION
     """The trainer's version (CONFIG_VERSION), part of the resolved config and so of the run
     id: a run or bundle of another version never resolves to today's run id (reported stale,
@@ -240,12 +245,12 @@ class TrainConfig:
         validate_config(self)
 
 
-#: The FB convention fields -> their choices and sources (field metadata, see `_convention`).
-CONVENTION_CHOICES = {f.name: tuple(f.metadata["choices"]) for f in dataclasses.fields(TrainConfig)
-                      if "convention" in f.metadata}
-#: Our version-1 conventions (before issue 9), the last choice of each field:
-#: `make_config(..., **LEGACY_CONVENTIONS)` gives version 1's numbers bit for bit.
-LEGACY_CONVENTIONS = {name: choices[-1] for name, choices in CONVENTION_CHOICES.items()}
+#: The FB convention fields -> their valid choices (field metadata, see `_convention`).
+CONVENTION_CHOICES = {f.name: tuple(c for c in f.metadata["choices"] if c not in f.metadata["retired"])
+                      for f in dataclasses.fields(TrainConfig) if "convention" in f.metadata}
+#: The FB convention fields -> their retired choices (documented; their code left the trainer).
+RETIRED_CONVENTIONS = {f.name: f.metadata["retired"] for f in dataclasses.fields(TrainConfig)
+                       if "convention" in f.metadata and f.metadata["retired"]}
 INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
 
 
@@ -255,10 +260,9 @@ def agent_hparams(cfg: "TrainConfig"):
 
     return AgentHParams(ensemble=cfg.ensemble, actor_std=cfg.actor_std, actor_clip=cfg.actor_clip,
                         orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
-                        fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form, actor_update=cfg.actor_update,
-                        straight_through=cfg.action_clamp == "straight_through", z_other_state=cfg.z_other_state,
+                        fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form,
                         f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
-                        arith=cfg.arith, precision=cfg.precision)
+                        precision=cfg.precision)
 
 
 # Fields in which members of one population may differ.
@@ -278,6 +282,9 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("arith", cfg.arith, ARITHS)
     validate.choice("precision", cfg.precision, PRECISIONS)
     for name, choices in CONVENTION_CHOICES.items():
+        if getattr(cfg, name) in RETIRED_CONVENTIONS.get(name, ()):
+            raise UsageError(f"invalid {name} {getattr(cfg, name)!r}: retired (our version 1's, no reference uses it; "
+                             f"its code is in git history): choose from {', '.join(choices)}")
         validate.choice(name, getattr(cfg, name), choices)
     for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
                  "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",

@@ -53,12 +53,7 @@ def compute_diagnostics(model, gamma: torch.Tensor, obs_f: torch.Tensor, action:
                         goal_f: torch.Tensor, z_spec_normal: torch.Tensor) -> dict[str, torch.Tensor]:
     """model: FBModel; gamma (G,); obs_f/next_f (G, N, o) features; action (G, N, 2);
     goal_f (G, E, o) features of the evaluation goals; z_spec_normal (G, d) standard normals.
-    Returns name -> (G,) tensors."""
-    with model.numerics():
-        return _diagnostics(model, gamma, obs_f, action, next_f, goal_f, z_spec_normal)
-
-
-def _diagnostics(model, gamma, obs_f, action, next_f, goal_f, z_spec_normal) -> dict[str, torch.Tensor]:
+    Returns name -> (G,) tensors (inference: fp32 products)."""
     p = model.params
     G, N, _ = obs_f.shape
     E = goal_f.shape[1]

@@ -48,7 +48,7 @@ def load_run(run_dir) -> LoadedRun:
     shape = NetShape(obs_dim=feat.obs_dim, d=cfg.d, hidden=cfg.hidden, ensemble=cfg.ensemble, pixels=cfg.obs == "pixels",
                      pixel_size=cfg.pixel_size, cnn_channels=cfg.cnn_channels)
     flat = {g: t[None].clone() for g, t in blob["flat_params"].items()}  # (1, P)
-    return LoadedRun(cfg=cfg, model=FBModel(shape, flat, arith_name=cfg.arith), featurize=feat)
+    return LoadedRun(cfg=cfg, model=FBModel(shape, flat), featurize=feat)
 
 
 def grid_points(env_name: str, n: int = 64) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

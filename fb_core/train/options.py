@@ -2,9 +2,7 @@
 
 Every option changes no number of a run unless its docstring says so; the ones that do
 are part of the run's identity only through their effect on fp rounding on CUDA, which is
-never bit-for-bit reproducible anyway. `TrainerOptions.baseline()` turns every option off:
-the code path of CONFIG_VERSION 1, kept runnable side by side for the benchmark
-(`python cli.py train bench`) and for the equality tests.
+never bit-for-bit reproducible anyway.
 """
 
 from __future__ import annotations
@@ -14,18 +12,8 @@ from dataclasses import dataclass, fields, replace
 
 @dataclass(frozen=True)
 class TrainerOptions:
-    """Execution options of `FBAgent` / `PopulationTrainer` (all documented, all off = baseline)."""
+    """Execution options of `FBAgent` / `PopulationTrainer` (all documented)."""
 
-    lean_grads: bool = True
-    """Take the gradient with respect to each named parameter tensor (a leaf that is a view of
-    the flat (G, P) storage) instead of the flat tensor, so backward builds no full-size zero
-    tensor per view (about 40 per update) and adds none of them; the four gradients are
-    concatenated once into the flat layout. Bit-for-bit the same numbers (tested)."""
-    fused_adam: bool = True
-    """The batched Adam in place over the four parameter groups at once (`torch._foreach_*`),
-    the divergence mask folded into per-member coefficients (no host sync, no masked copies of
-    parameters and moments). The same arithmetic as the baseline Adam, so the same numbers
-    for active members (tested); a frozen member's parameters and moments stay unchanged."""
     tf32: bool = False
     """CUDA only: TF32 matmuls and convolutions (torch.backends 'high' precision). Changes the
     numbers at about 1e-3 relative; off by default; no effect on CPU. Effect measured by the
@@ -38,24 +26,19 @@ class TrainerOptions:
     on CPU."""
 
     compile: str = "off"
-    """torch.compile of the update (the losses and their backward, `FBAgent._chunk`; the
-    actor's step; the one-pass Adam) and, with sim='device', of the masked environment step
+    """torch.compile of the update (the FB losses and their backward, `FBAgent.fb_grads`; the
+    actor's step, `FBAgent.actor_grad`; Adam) and of the masked environment step
     (`PointMaze.step_masked`: kmax x about 45 small kernels per agent step eagerly,
     launch-bound on a GPU): 'off', 'default', 'reduce-overhead' (CUDA graphs) or
-    'max-autotune'. The two gradient calls are the only graph breaks. Counted on CPU with
-    inductor at the paper's sizes, G = 1 (`python cli.py train bench --compiled`): 161 kernel
-    launches and about 421 MB moved per update against the baseline's 517 and 916 MB (eager
-    lean: 436 and 513 MB), at 12.9 agent-updates/s against 9.9 (baseline) and 12.2 (eager
-    lean), interleaved medians. Off by default: on CPU it compiles for a minute or more per
-    population shape for a few percent, and its GPU speed is unmeasured.
-    Changes the numbers at fp32 rounding (fusion reorders arithmetic; tested against eager)."""
+    'max-autotune'. The gradient calls are the only graph breaks. Counted on CPU with inductor
+    at the paper's sizes, G = 1 (`python cli.py train bench --compiled`, before the one-path
+    update): 161 kernel launches and about 421 MB moved per update against eager's 436 and
+    513 MB, at 12.9 agent-updates/s against 12.2, interleaved medians. Off by default: on CPU
+    it compiles for a minute or more per population shape for a few percent, and its GPU
+    speed is unmeasured. Changes the numbers at fp32 rounding (fusion reorders arithmetic;
+    tested against eager)."""
     compile_backend: str = "inductor"
     """The torch.compile backend of `compile` ('eager' traces without generating code: tests)."""
-
-    @classmethod
-    def baseline(cls) -> "TrainerOptions":
-        """Every option off: today's (CONFIG_VERSION 1) code path."""
-        return cls(lean_grads=False, fused_adam=False, tf32=False, grouped_conv="loop", compile="off")
 
     def use_grouped_conv(self, device) -> bool:
         import torch

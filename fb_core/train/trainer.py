@@ -6,8 +6,8 @@ Per agent step (all members at once):
 1. acting z: held for `z_hold` agent steps, redrawn at episode start; drawn like the training
    z (proj(N(0, I)), or with prob. `z_buffer_ratio` B of a random replay state);
 2. actions: uniform random during the `warmup_steps` first agent steps, then the actor's mean
-   plus Gaussian noise (std `actor_std`; unclipped as in both references, or clipped to
-   `actor_clip` if `acting_noise` = 'clipped'), clamped to the box (`action_clamp`);
+   plus Gaussian noise (std `actor_std`, unclipped as in both references), clamped to the box
+   (straight-through, `noisy_action`);
 3. one k-repeat environment step per environment; the transition (s, a, s') goes to the
    member's replay (s' = the true next position, before any auto-reset);
 4. after warm-up, one gradient step (`FBAgent.update`) on `batch_size` replay transitions.
@@ -16,21 +16,18 @@ Random numbers: member g has its own streams (network init, agent noise, environ
 diagnostics), seeded from its `seed` only, and draws the same amounts whatever the
 population, so a member trained alone and in a population gives the same numbers (CPU).
 
-Two simulations (TrainConfig.sim, part of the run):
-- 'device' (CONFIG_VERSION 2): all members' environments are one PointMaze of G * num_envs
-  environments on the trainer's device, stepped with a per-environment k by masking
-  (`PointMaze.step_masked`); the agent's and the environments' random numbers come from
-  counter-based streams on the device (fb_core/train/rng.py; the counter is the agent step or
-  the gradient step, so a resume needs no generator state); the replay, the visited cells
-  and the divergence bookkeeping stay on the device. A training step has no host sync and
-  no host-to-device copy: the host reads values only at evaluations, checkpoints and the
-  all-diverged check (made at each evaluation). Evaluation runs every member's episodes
-  in one batched PointMaze on the device too.
-- 'host' (CONFIG_VERSION 1): one CPU PointMaze per member (NumPy loop) and per-member CPU
-  generators whose draws are copied to the device.
+The simulation (TrainConfig.sim = 'device'): all members' environments are one PointMaze of
+G * num_envs environments on the trainer's device, stepped with a per-environment k by masking
+(`PointMaze.step_masked`); the agent's and the environments' random numbers come from
+counter-based streams on the device (fb_core/train/rng.py; the counter is the agent step or
+the gradient step, so a resume needs no generator state); the replay, the visited cells and
+the divergence bookkeeping stay on the device. A training step has no host sync and no
+host-to-device copy: the host reads values only at evaluations, checkpoints and the
+all-diverged check (made at each evaluation). Evaluation runs every member's episodes in one
+batched PointMaze on the device too.
 
-Execution options (fb_core/train/options.py: lean gradients, in-place Adam, TF32, grouped
-pixel convolutions) change how, not what, except TF32 on CUDA.
+Execution options (fb_core/train/options.py: TF32, grouped pixel convolutions, torch.compile)
+change how, not what, except TF32 on CUDA.
 
 Every `eval_interval` gradient steps (and at the end): evaluation (fb_core/train/evaluation.py),
 diagnostics (fb_core/train/diagnostics.py), the means of the training losses since the last
@@ -47,7 +44,7 @@ import time
 
 import torch
 
-from fb_core.envs import ActionRepeat, PointMaze, RBFEncoder
+from fb_core.envs import PointMaze, RBFEncoder
 from fb_core.envs.exploration import coverage_checkpoints
 from fb_core.envs.pointmaze import tasks_from_draws
 from fb_core.fb.agent import FBAgent
@@ -57,9 +54,8 @@ from fb_core.fb.networks import NetShape, backward_net, noisy_action
 from fb_core.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from fb_core.train.config import TrainConfig, agent_hparams, config_to_dict
 from fb_core.train.diagnostics import compute_diagnostics
-from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes, run_episodes_device
+from fb_core.train.evaluation import derive_seed, eval_tasks, random_baseline, run_episodes_device
 from fb_core.train.options import TrainerOptions
-from fb_core.train.hooks import host_read, host_side
 from fb_core.train.rng import CounterRNG
 
 CHECKPOINT = "checkpoint.pt"
@@ -71,10 +67,14 @@ CONFIG = "config.json"
 REPLAY_SAMPLE = 20_000  # visited positions saved for the coverage scatter
 TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor",
                  "train_mean_abs_q", "fb_mean")
+#: The last evaluation's values that a run's summary.json carries (non-finite -> None).
+SUMMARY_METRICS = ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
+                   "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
+                   "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length")
 
 # Seeds of a member's independent random streams.
 _INIT, _AGENT, _ENV, _DIAG = 1, 2, 3, 4
-# Streams of the counter-based generators (sim='device').
+# Streams of the counter-based generators.
 S_ZACT, S_EPS, S_MIX, S_ZIDX, S_ACT, S_IDX, S_UPD_N, S_UPD_U = range(8)
 S_CELL_A, S_CELL_B, S_NOISE = range(3)
 
@@ -134,7 +134,6 @@ class PopulationTrainer:
         c = self.cfgs[0]
         self.c = c
         self.G = G = len(self.cfgs)
-        self.resident = c.sim == "device"
         if self.device.type == "cuda":  # TF32 is process-wide in torch
             torch.backends.cuda.matmul.allow_tf32 = bool(self.opts.tf32)
             torch.backends.cudnn.allow_tf32 = bool(self.opts.tf32)
@@ -147,33 +146,25 @@ class PopulationTrainer:
                              lr_f=[x.lr_f for x in self.cfgs], lr_b=[x.lr_b for x in self.cfgs],
                              lr_actor=[x.lr_actor for x in self.cfgs],
                              divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device,
-                             lean_grads=self.opts.lean_grads, fused_adam=self.opts.fused_adam,
-                             grouped_conv=self.opts.use_grouped_conv(self.device), adam=c.adam,
+                             grouped_conv=self.opts.use_grouped_conv(self.device),
                              compile_mode=self.opts.compile, compile_backend=self.opts.compile_backend)
         n = c.num_envs
-        sdev = self.device if self.resident else torch.device("cpu")  # where the simulation's state lives
-        if self.resident:
-            self.rng = CounterRNG([derive_seed(cfg.seed, _AGENT) for cfg in self.cfgs], self.device)
-            self.env_rng = CounterRNG([derive_seed(cfg.seed, _ENV) for cfg in self.cfgs], self.device)
-            self.env = PointMaze(c.env, num_envs=G * n, device=self.device, seed=0, max_steps=c.max_steps)
-            self.k_env = torch.tensor([cfg.k for cfg in self.cfgs], device=self.device).repeat_interleave(n)  # (G*n,)
-            self.kmax = max(cfg.k for cfg in self.cfgs)
-            self.max_steps_env = torch.full((G * n,), c.max_steps, dtype=torch.long, device=self.device)
-            start, goal = self._env_tasks(-1)
-            self.env.pos, self.env.goal = start, goal
-            self.env.steps = torch.zeros(G * n, dtype=torch.long, device=self.device)
-            geo = self.env
-            self._env_step = self.env.step_masked
-            if self.opts.compile != "off":
-                mode = None if self.opts.compile == "default" else self.opts.compile
-                self._env_step = torch.compile(self.env.step_masked, mode=mode, backend=self.opts.compile_backend,
-                                               dynamic=False)
-        else:
-            self.gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _AGENT)) for cfg in self.cfgs]
-            self.envs = [ActionRepeat(PointMaze(c.env, num_envs=n, seed=derive_seed(cfg.seed, _ENV), max_steps=c.max_steps),
-                                      cfg.k) for cfg in self.cfgs]
-            geo = self.envs[0]
-        self.geo = geo
+        sdev = self.device  # where the simulation's state lives
+        self.rng = CounterRNG([derive_seed(cfg.seed, _AGENT) for cfg in self.cfgs], self.device)
+        self.env_rng = CounterRNG([derive_seed(cfg.seed, _ENV) for cfg in self.cfgs], self.device)
+        self.env = PointMaze(c.env, num_envs=G * n, device=self.device, seed=0, max_steps=c.max_steps)
+        self.k_env = torch.tensor([cfg.k for cfg in self.cfgs], device=self.device).repeat_interleave(n)  # (G*n,)
+        self.kmax = max(cfg.k for cfg in self.cfgs)
+        self.max_steps_env = torch.full((G * n,), c.max_steps, dtype=torch.long, device=self.device)
+        start, goal = self._env_tasks(-1)
+        self.env.pos, self.env.goal = start, goal
+        self.env.steps = torch.zeros(G * n, dtype=torch.long, device=self.device)
+        geo = self.geo = self.env
+        self._env_step = self.env.step_masked
+        if self.opts.compile != "off":
+            mode = None if self.opts.compile == "default" else self.opts.compile
+            self._env_step = torch.compile(self.env.step_masked, mode=mode, backend=self.opts.compile_backend,
+                                           dynamic=False)
         cap = min(c.replay_size, (c.warmup_steps + c.steps) * n)
         self.buffer = PopulationReplay(G, cap, {"obs": 2, "action": 2, "next_obs": 2}, device=self.device)
         rows, cols = geo.shape
@@ -185,10 +176,7 @@ class PopulationTrainer:
         # mutable training state
         self.step = 0  # gradient steps done
         self.agent_step = 0  # agent (environment) steps done
-        if self.resident:
-            self.obs_xy = self.env.pos.reshape(G, n, 2).clone()  # (G, n, 2)
-        else:
-            self.obs_xy = torch.stack([e.pos.clone() for e in self.envs])  # (G, n, 2)
+        self.obs_xy = self.env.pos.reshape(G, n, 2).clone()  # (G, n, 2)
         self.z_act = torch.zeros(G, n, c.d, device=self.device)  # (G, n, d)
         self.hold = torch.zeros(G, n, dtype=torch.long, device=sdev)  # agent steps since z was drawn
         self.new_episode = torch.ones(G, n, dtype=torch.bool, device=sdev)
@@ -199,7 +187,7 @@ class PopulationTrainer:
         self.cov_at = [coverage_checkpoints(b * (c.warmup_steps + c.steps)) for b in self.base_per_step]
         self.cov_curve = torch.full((G, max(1, max(len(x) for x in self.cov_at))), -1.0, device=sdev)  # (G, C)
         self.active = torch.ones(G, dtype=torch.bool, device=self.device)
-        self.all_diverged = False  # sim='device': updated at each evaluation (a host read)
+        self.all_diverged = False  # updated at each evaluation (a host read)
         self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=sdev)
         self.acc = {m: torch.zeros(G, dtype=torch.float64, device=self.device) for m in TRAIN_METRICS}
         self.acc_n = 0
@@ -213,7 +201,7 @@ class PopulationTrainer:
 
     # ------------------------------------------------------------------ helpers
     def _env_tasks(self, t: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """sim='device': the reset draws of agent step t (for every environment; used where one
+        """The reset draws of agent step t (for every environment; used where one
         finishes): (start (G*n, 2), goal (G*n, 2)) from the members' environment streams."""
         n, F = self.c.num_envs, self.env.free_cells.shape[0]
         t = t + 1  # counter >= 0 (t = -1: the first episodes)
@@ -224,7 +212,7 @@ class PopulationTrainer:
         return start.reshape(-1, 2), goal.reshape(-1, 2)
 
     def _visit(self, xy: torch.Tensor) -> None:
-        cells = self.geo.cell_of(xy)  # (G, n, 2), on the simulation's device (sim='host': CPU)
+        cells = self.geo.cell_of(xy)  # (G, n, 2)
         rows, cols = self.grid_shape
         flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
         self.visited.scatter_(1, flat, True)
@@ -251,12 +239,6 @@ class PopulationTrainer:
         pts = [(b, v) for b, v in zip(self.cov_at[g], vals) if v >= 0]
         return {"base_steps": [b for b, _ in pts], "coverage": [round(v, 6) for _, v in pts]}
 
-    def _draw(self, n_normal: int, n_uniform: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """(G, n_normal) normals and (G, n_uniform) uniforms from the members' generators."""
-        nrm = torch.stack([torch.randn(n_normal, generator=g) for g in self.gens])
-        uni = torch.stack([torch.rand(n_uniform, generator=g, dtype=torch.float64) for g in self.gens])
-        return nrm.to(self.device, non_blocking=True), uni.to(self.device, non_blocking=True)
-
     def _features(self, xy: torch.Tensor, u_shift: torch.Tensor | None = None) -> torch.Tensor:
         """(G, N, 2) -> (G, N, o) RBF features, or (G, N, H, W, 3) (augmented if u_shift)."""
         f = self.feat(xy)
@@ -270,53 +252,7 @@ class PopulationTrainer:
     @torch.no_grad()
     @one_thread()  # small products whose MKL roundings depend on the thread count; too small to gain from 2
     def collect(self) -> None:
-        with self.agent.model.numerics():
-            self._collect()
-
-    def _collect(self) -> None:
-        if self.resident:
-            return self._collect_device()
-        c, G, n, d = self.c, self.G, self.c.num_envs, self.c.d
-        nrm, uni = self._draw(n * (d + 2), n * 4)
-        z_normal = nrm[:, : n * d].reshape(G, n, d)
-        eps = nrm[:, n * d:].reshape(G, n, 2)
-        u_mix, u_idx, u_act = uni[:, :n], uni[:, n: 2 * n], uni[:, 2 * n:].reshape(G, n, 2)
-        need = self.new_episode | (self.hold >= c.z_hold)  # (G, n)
-        z_new = project(z_normal)
-        if self.buffer.size > 0:
-            idx = self.buffer.indices(u_idx)  # (G, n)
-            zb = backward_net(self.agent.params["B"], self.model_features(self.buffer.gather("next_obs", idx)))
-            z_new = torch.where((u_mix < c.z_buffer_ratio).unsqueeze(-1), zb, z_new)
-        needd = need.to(self.device).unsqueeze(-1)
-        self.z_act = torch.where(needd, z_new, self.z_act)
-        self.hold = torch.where(need, torch.ones_like(self.hold), self.hold + 1)
-        obs = self.obs_xy.to(self.device)
-        if self.agent_step < c.warmup_steps:
-            action = (u_act * 2.0 - 1.0).float()
-        else:
-            mu = self.agent.model.act(self.model_features(obs), self.z_act)
-            clip = c.actor_clip if c.acting_noise == "clipped" else None
-            action = noisy_action(mu, eps, c.actor_std, clip, c.action_clamp == "straight_through")
-        a_cpu = host_read(action).cpu()
-        nxt, final, done = [], [], []
-        with host_side():  # CPU environments and bookkeeping, by design of sim='host'
-            for g, env in enumerate(self.envs):
-                res = env.step(a_cpu[g])
-                nxt.append(res.obs)
-                final.append(res.final_obs)
-                done.append(res.terminated | res.truncated)
-            final = torch.stack(final)  # (G, n, 2)
-        self.buffer.add(obs=obs, action=action, next_obs=final.to(self.device))
-        with host_side():
-            self._visit(final)
-            self.obs_xy = torch.stack(nxt)
-            self.new_episode = torch.stack(done)
-        self.agent_step += 1
-        self._record_coverage()
-
-    def _collect_device(self) -> None:
-        """One agent step of every member on the device (sim='device'): no host sync, no
-        host-to-device copy."""
+        """One agent step of every member on the device: no host sync, no host-to-device copy."""
         c, G, n, d, t = self.c, self.G, self.c.num_envs, self.c.d, self.agent_step
         need = self.new_episode | (self.hold >= c.z_hold)  # (G, n)
         warm = t < c.warmup_steps
@@ -337,8 +273,7 @@ class PopulationTrainer:
             action = drawn[1].reshape(G, n, 2) * 2.0 - 1.0
         else:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
-            clip = c.actor_clip if c.acting_noise == "clipped" else None
-            action = noisy_action(mu, drawn[1].reshape(G, n, 2), c.actor_std, clip, c.action_clamp == "straight_through")
+            action = noisy_action(mu, drawn[1].reshape(G, n, 2), c.actor_std, None)  # unclipped (both references)
         start, goal = self._env_tasks(t)
         res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
         final = res.final_obs.reshape(G, n, 2)
@@ -358,14 +293,9 @@ class PopulationTrainer:
         c, G, N = self.c, self.G, self.c.batch_size
         nn_, nu = self.agent.noise_sizes(N)
         n_shift = 4 * N if self.shape.pixels else 0
-        if self.resident:
-            t = self.step
-            idx, nrm, uni = self.rng.draws([("index", S_IDX, t, N, self.buffer.size), ("normal", S_UPD_N, t, nn_),
-                                            ("uniform", S_UPD_U, t, nu + n_shift)])  # (G, N), (G, nn_), (G, nu')
-        else:
-            nrm, uni = self._draw(nn_, N + nu + n_shift)
-            idx = self.buffer.indices(uni[:, :N])
-            uni = uni[:, N:]
+        t = self.step
+        idx, nrm, uni = self.rng.draws([("index", S_IDX, t, N, self.buffer.size), ("normal", S_UPD_N, t, nn_),
+                                        ("uniform", S_UPD_U, t, nu + n_shift)])  # (G, N), (G, nn_), (G, nu')
         noise = self.agent.split_noise(nrm, uni[:, :nu].float(), N)
         obs_xy, action, next_xy = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
         if self.shape.pixels:
@@ -376,8 +306,6 @@ class PopulationTrainer:
         metrics, new_active = self.agent.update(obs, action, nxt, noise, self.active)
         self.step += 1
         newly = self.active & ~new_active
-        if not self.resident:
-            newly = host_read(newly).cpu()
         self.diverged_step = torch.where(newly, torch.full_like(self.diverged_step, self.step), self.diverged_step)
         self.active = new_active
         for m in TRAIN_METRICS:
@@ -388,10 +316,6 @@ class PopulationTrainer:
     @torch.no_grad()
     @one_thread()  # as collect: MKL rounds the (E x h) products of the episodes differently with 2 threads
     def evaluate(self) -> list[dict]:
-        with self.agent.model.numerics():
-            return self._evaluate()
-
-    def _evaluate(self) -> list[dict]:
         c, G = self.c, self.G
         model = self.agent.model
         goals = self.eval_goals.to(self.device).expand(G, -1, -1)  # (G, E, 2)
@@ -399,18 +323,12 @@ class PopulationTrainer:
         if c.eval_z == "reward":
             z_goal = self.reward_z(goals, z_goal)
 
-        if self.resident:
-            def policy(t, obs, running):
-                return model.act(self.model_features(obs), z_goal)
+        def policy(t, obs, running):
+            return model.act(self.model_features(obs), z_goal)
 
-            out = run_episodes_device(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals,
-                                      policy, self.device)
-            out = {k: v.cpu() for k, v in out.items()}
-        else:
-            def policy(t, obs, running):
-                return model.act(self.model_features(obs.to(self.device)), z_goal).cpu()
-
-            out = run_episodes(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals, policy)
+        out = run_episodes_device(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals,
+                                  policy, self.device)
+        out = {k: v.cpu() for k, v in out.items()}
         # diagnostics batch: per member, seeded by (seed, step)
         Nd = min(c.diag_batch, self.buffer.size)
         dg = [torch.Generator().manual_seed(derive_seed(x.seed, _DIAG, self.step)) for x in self.cfgs]
@@ -458,21 +376,18 @@ class PopulationTrainer:
 
     # ------------------------------------------------------------------ checkpoints
     def _env_state(self, g: int) -> dict:
-        if self.resident:  # member g's rows of the batched environment; the streams are stateless
-            n = self.c.num_envs
-            sl = slice(g * n, (g + 1) * n)
-            return {"pos": self.env.pos[sl].cpu().clone(), "goal": self.env.goal[sl].cpu().clone(),
-                    "steps": self.env.steps[sl].cpu().clone()}
-        env = self.envs[g].base_env
-        return {"pos": env.pos.clone(), "goal": env.goal.clone(), "steps": env.steps.clone(),
-                "gen": env.generator.get_state()}
+        """Member g's rows of the batched environment (the random streams are stateless)."""
+        n = self.c.num_envs
+        sl = slice(g * n, (g + 1) * n)
+        return {"pos": self.env.pos[sl].cpu().clone(), "goal": self.env.goal[sl].cpu().clone(),
+                "steps": self.env.steps[sl].cpu().clone()}
 
     def member_checkpoint(self, g: int) -> dict:
         return {
             "version": 1, "config": config_to_dict(self.cfgs[g]), "step": self.step, "agent_step": self.agent_step,
             "finished": self.finished,
             "agent": self.agent.member_state(g), "buffer": self.buffer.state(g),
-            "gen": None if self.resident else self.gens[g].get_state(),
+            "gen": None,  # version-1 checkpoints held CPU generator states here; the streams are stateless
             "env": self._env_state(g),
             "obs_xy": self.obs_xy[g].cpu().clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].cpu().clone(),
             "new_episode": self.new_episode[g].cpu().clone(), "visited": self.visited[g].cpu().clone(),
@@ -486,18 +401,12 @@ class PopulationTrainer:
         self.step, self.agent_step, self.finished = int(ck["step"]), int(ck["agent_step"]), bool(ck["finished"])
         self.agent.load_member_state(g, ck["agent"])
         self.buffer.load_state(g, ck["buffer"])
-        if self.resident:
-            n = self.c.num_envs
-            sl = slice(g * n, (g + 1) * n)
-            for key in ("pos", "goal", "steps"):
-                t = getattr(self.env, key).clone()
-                t[sl] = ck["env"][key].to(t.device)
-                setattr(self.env, key, t)
-        else:
-            self.gens[g].set_state(ck["gen"])
-            env = self.envs[g].base_env
-            env.pos, env.goal, env.steps = ck["env"]["pos"].clone(), ck["env"]["goal"].clone(), ck["env"]["steps"].clone()
-            env.generator.set_state(ck["env"]["gen"])
+        n = self.c.num_envs
+        sl = slice(g * n, (g + 1) * n)
+        for key in ("pos", "goal", "steps"):
+            t = getattr(self.env, key).clone()
+            t[sl] = ck["env"][key].to(t.device)
+            setattr(self.env, key, t)
         dev = self.obs_xy.device
         self.obs_xy[g] = ck["obs_xy"].to(dev)
         self.z_act[g] = ck["z_act"].to(self.device)
@@ -552,9 +461,8 @@ class PopulationTrainer:
         t_start = time.perf_counter()
         start_step = self.step
         while not self.finished and self.agent_step < total:
-            # all diverged: sim='device' checks at evaluations only (no host sync in a step)
-            stop = self.all_diverged if self.resident else not bool(self.active.any())
-            if stop and self.agent_step >= c.warmup_steps:
+            # all diverged: checked at evaluations only (no host sync in a step)
+            if self.all_diverged and self.agent_step >= c.warmup_steps:
                 self.step = c.steps  # every member diverged: nothing left to train
                 self.agent_step = total
                 break
@@ -617,9 +525,7 @@ class PopulationTrainer:
                 "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
                 "timing_s": dict(self.timing), "timing_by_interval": list(self.timing_intervals),
             }
-            for key in ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
-                        "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
-                        "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length"):
+            for key in SUMMARY_METRICS:
                 v = last.get(key)
                 summary[key] = None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
             summary["coverage_curve"] = self.coverage_curve(g)  # at fixed base steps (coverage_checkpoints)
