@@ -58,8 +58,6 @@ NORMALISED = ("Normalised Bellman error mean |delta| / mean |Q| at the end of tr
               "k = 1, (b) against gamma at k = 1, (c) against k on the default slice; dots are the seeds.")
 show_figure(bellman_ablations(rows, fd, "normalized_bellman_error"), figure_rows(panels), NORMALISED,
             name="continuous_bellman_normalized", profile=rung)
-show_rung_so_far(LABEL, rung, lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
-                 lambda rs, fd: figure_rows(bellman_panels(rs, fd)), name="continuous_bellman", what=ABSOLUTE)
 
 # %% [markdown]
 # ## Paper / Here
@@ -82,6 +80,15 @@ show_departures(rung, LABEL, rows)
 # %%
 show_summary(panel_table(panels), panel_columns(panels), ("bellman_error", "normalized_bellman_error", "mean_abs_q"),
              caption=f"{fd['env']}, {fd['obs']} inputs")
+
+# %% [markdown]
+# ## The rung still in training
+# The longest rung's runs of this figure from its committed slices, while some are still to
+# train (nothing here once the rung is complete, or before its first slice).
+
+# %%
+show_rung_so_far(LABEL, rung, lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
+                 lambda rs, fd: figure_rows(bellman_panels(rs, fd)), name="continuous_bellman", what=ABSOLUTE)
 
 # %% [markdown]
 # ## The rung this book regenerated

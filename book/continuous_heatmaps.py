@@ -42,8 +42,6 @@ panels = heatmap_panels(rows, fd)  # the runs of each panel: every point column 
 show_header(LABEL, rung)
 show_figure(heatmaps(rows, fd), figure_rows(panels), heatmaps, name="continuous_heatmaps", profile=rung,
             interval="each cell is the mean over the seeds (intervals in the table below)")
-show_rung_so_far(LABEL, rung, heatmaps, lambda rs, fd: figure_rows(heatmap_panels(rs, fd)),
-                 name="continuous_heatmaps", what=heatmaps, interval="each cell is the mean over the seeds")
 
 # %% [markdown]
 # ## Paper / Here
@@ -65,6 +63,15 @@ show_departures(rung, LABEL, rows)
 # %%
 show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
              caption=f"{fd['env']}, {fd['obs']} inputs")
+
+# %% [markdown]
+# ## The rung still in training
+# The longest rung's runs of this figure from its committed slices, while some are still to
+# train (nothing here once the rung is complete, or before its first slice).
+
+# %%
+show_rung_so_far(LABEL, rung, heatmaps, lambda rs, fd: figure_rows(heatmap_panels(rs, fd)),
+                 name="continuous_heatmaps", what=heatmaps, interval="each cell is the mean over the seeds")
 
 # %% [markdown]
 # ## The rung this book regenerated

@@ -48,8 +48,6 @@ show_header(LABEL, rung)
 show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns",
             profile=rung)
 show_text(best_k_text(panel(panels, "(a)").rows) + " (panel (a): the default slice)")
-show_rung_so_far(LABEL, rung, return_ablations, lambda rs, fd: figure_rows(return_panels(rs, fd)),
-                 name="continuous_returns", what=return_ablations)
 
 # %% [markdown]
 # ## Paper / Here
@@ -79,6 +77,15 @@ show_summary(panel(panels, "(a)").rows, ["k"], ("episodic_return", "random_episo
 # %%
 show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
              caption=f"{fd['env']}, {fd['obs']} inputs")
+
+# %% [markdown]
+# ## The rung still in training
+# The longest rung's runs of this figure from its committed slices, while some are still to
+# train (nothing here once the rung is complete, or before its first slice).
+
+# %%
+show_rung_so_far(LABEL, rung, return_ablations, lambda rs, fd: figure_rows(return_panels(rs, fd)),
+                 name="continuous_returns", what=return_ablations)
 
 # %% [markdown]
 # ## The rung this book regenerated

@@ -52,9 +52,6 @@ panels = spectral_panels(rows, fd)  # the runs of each panel: every point column
 show_header(LABEL, rung)
 show_figure(spectral_continuous(rows, fd), figure_rows(panels), spectral_continuous, name="continuous_spectral",
             profile=rung)
-show_rung_so_far(LABEL, rung, lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
-                 lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)), name="continuous_spectral",
-                 what=spectral_continuous)
 
 # %% [markdown]
 # ## Paper / Here
@@ -77,6 +74,16 @@ show_summary(vs_k.rows, list(vs_k.by), ("stable_rank", "spectral_entropy"),
              caption=f"against k ({fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']})")
 show_summary(vs_gamma.rows, list(vs_gamma.by), ("stable_rank", "spectral_entropy"),
              caption=f"against gamma ({fd['env']}, {fd['obs']} inputs, k = 1, d {fd['d']})")
+
+# %% [markdown]
+# ## The rung still in training
+# The longest rung's runs of this figure from its committed slices, while some are still to
+# train (nothing here once the rung is complete, or before its first slice).
+
+# %%
+show_rung_so_far(LABEL, rung, lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
+                 lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)), name="continuous_spectral",
+                 what=spectral_continuous)
 
 # %% [markdown]
 # ## The rung this book regenerated

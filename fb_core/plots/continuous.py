@@ -114,7 +114,9 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
         bl = [[_agg_at(p.rows, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
         _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
         ax.set(title=title, xlabel="k")
-        ax.legend(fontsize=8.5)
+        lo, hi = ax.get_ylim()  # headroom for the legend's rows above the bars, never over them
+        ax.set_ylim(lo, hi + (0.12 + 0.14 * -(-len(vals) // 2)) * (hi - lo))
+        ax.legend(fontsize=8.5, loc="upper left", ncol=2)
     return fig
 
 
