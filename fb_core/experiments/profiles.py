@@ -372,13 +372,15 @@ def _slices(*slices) -> tuple:
     return tuple(Slice(s[0], _ro(s[1]), *s[2:]) for s in slices)
 
 
-# measured: `python cli.py sweep --profile long --slice long-1 --workers 2 --threads 1 --max-population 8` from an
-# empty store: 15 runs, populations of 8 (k 1, 10; kmax 10) and 7 (k 10, 50; kmax 50); the kmax-50 population took
-# 5366 s (its collection 36 % of its time: 50 base steps per agent step), the other 4140 s
-K50_RATE = Throughput("cpu", 126.0, "the long-1 slice's sweep from an empty store: 6.75e5 agent-updates in 5366 s, 2 "
-                                    "workers x 1 thread, populations of 8 and 7 (the k = 50 one the longest; its last "
-                                    "20 min shared the 2 cores with another sweep), on this project's 2-core CPU (AMD "
-                                    "EPYC), CONFIG_VERSION 3, 2026-12-18 (its bundle retired with version 4)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-1 --workers 2 --threads 1`, the slice's 15 runs
+# trained fresh under CONFIG_VERSION 4: populations of 7 (k 1 and 10; kmax 10, done after about 70 min) and 8
+# (k 10 and 50; kmax 50), the kmax-50 one the critical path at 5686 s. For about 40 of those minutes other jobs
+# (tests, a second sweep) shared the 2 cores, so the clean rate is higher; version 3's clean-ish run on the earlier
+# AVX-512 machine took 5366 s.
+K50_RATE = Throughput("cpu", 118.7, "the long-1 slice's sweep (15 runs trained fresh): 6.75e5 agent-updates in 5686 "
+                                    "s, 2 workers x 1 thread, populations of 7 and 8 (the k = 50 one the longest; "
+                                    "other jobs shared the 2 cores for about 40 min), on a 2-core AMD EPYC with AVX2 "
+                                    "and no AVX-512, CONFIG_VERSION 4, 2026-12-22 (results/long-1.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
