@@ -103,11 +103,9 @@ def _rule_definitions(sources: dict) -> dict:
             elif isinstance(node, ast.ImportFrom) and node.module:
                 for al in node.names:
                     local = al.asname or al.name
-                    if node.module in sources:
-                        imported[local] = (node.module, al.name)
-                    elif f"{node.module}.{al.name}" in sources:
+                    if f"{node.module}.{al.name}" in sources:  # from fb_core.analysis import decide
                         modules[local] = f"{node.module}.{al.name}"
-                    else:
+                    else:  # a name: a rule module's definition, or a value from elsewhere
                         imported[local] = (node.module, al.name)
         out[mod] = (defs, imported, modules)
     return out

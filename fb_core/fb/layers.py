@@ -129,12 +129,6 @@ PRECISIONS = ("fp32", "bf16")
 _ALIGN_BYTES = 64
 
 
-def check_precision(precision: str) -> str:
-    if precision not in PRECISIONS:
-        raise ValueError(f"invalid precision {precision!r}: choose from {PRECISIONS}")
-    return precision
-
-
 class _Tanh(torch.autograd.Function):
     """tanh(x) = 2 sigmoid(2x) - 1 in three passes (on this project's AVX2 CPU torch.tanh took
     4.4 ns per float32, this 1.7 ns; absolute error at most 2e-7, about 2 ulp of 1), backward

@@ -149,7 +149,6 @@ class PopulationTrainer:
                              grouped_conv=self.opts.use_grouped_conv(self.device),
                              compile_mode=self.opts.compile, compile_backend=self.opts.compile_backend)
         n = c.num_envs
-        sdev = self.device  # where the simulation's state lives
         self.rng = CounterRNG([derive_seed(cfg.seed, _AGENT) for cfg in self.cfgs], self.device)
         self.env_rng = CounterRNG([derive_seed(cfg.seed, _ENV) for cfg in self.cfgs], self.device)
         self.env = PointMaze(c.env, num_envs=G * n, device=self.device, seed=0, max_steps=c.max_steps)
@@ -159,7 +158,6 @@ class PopulationTrainer:
         start, goal = self._env_tasks(-1)
         self.env.pos, self.env.goal = start, goal
         self.env.steps = torch.zeros(G * n, dtype=torch.long, device=self.device)
-        geo = self.geo = self.env
         self._env_step = self.env.step_masked
         if self.opts.compile != "off":
             mode = None if self.opts.compile == "default" else self.opts.compile
@@ -167,10 +165,10 @@ class PopulationTrainer:
                                            dynamic=False)
         cap = min(c.replay_size, (c.warmup_steps + c.steps) * n)
         self.buffer = PopulationReplay(G, cap, {"obs": 2, "action": 2, "next_obs": 2}, device=self.device)
-        rows, cols = geo.shape
+        rows, cols = self.env.shape
         self.grid_shape = (rows, cols)
-        self.free = torch.zeros(rows * cols, dtype=torch.bool, device=sdev)
-        fc = geo.free_cells.to(sdev)
+        self.free = torch.zeros(rows * cols, dtype=torch.bool, device=self.device)
+        fc = self.env.free_cells
         self.free[fc[:, 0] * cols + fc[:, 1]] = True
         self.eval_starts, self.eval_goals = eval_tasks(c.env, c.eval_episodes, c.eval_seed)
         # mutable training state
@@ -178,17 +176,17 @@ class PopulationTrainer:
         self.agent_step = 0  # agent (environment) steps done
         self.obs_xy = self.env.pos.reshape(G, n, 2).clone()  # (G, n, 2)
         self.z_act = torch.zeros(G, n, c.d, device=self.device)  # (G, n, d)
-        self.hold = torch.zeros(G, n, dtype=torch.long, device=sdev)  # agent steps since z was drawn
-        self.new_episode = torch.ones(G, n, dtype=torch.bool, device=sdev)
+        self.hold = torch.zeros(G, n, dtype=torch.long, device=self.device)  # agent steps since z was drawn
+        self.new_episode = torch.ones(G, n, dtype=torch.bool, device=self.device)
         # cells reached by a move (a reset start is not exploration: uniform starts alone would
         # cover most cells), and the coverage curve at fixed base steps (coverage_checkpoints)
-        self.visited = torch.zeros(G, rows * cols, dtype=torch.bool, device=sdev)
+        self.visited = torch.zeros(G, rows * cols, dtype=torch.bool, device=self.device)
         self.base_per_step = [cfg.k * n for cfg in self.cfgs]  # nominal base steps per agent step
         self.cov_at = [coverage_checkpoints(b * (c.warmup_steps + c.steps)) for b in self.base_per_step]
-        self.cov_curve = torch.full((G, max(1, max(len(x) for x in self.cov_at))), -1.0, device=sdev)  # (G, C)
+        self.cov_curve = torch.full((G, max(1, max(len(x) for x in self.cov_at))), -1.0, device=self.device)  # (G, C)
         self.active = torch.ones(G, dtype=torch.bool, device=self.device)
         self.all_diverged = False  # updated at each evaluation (a host read)
-        self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=sdev)
+        self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=self.device)
         self.acc = {m: torch.zeros(G, dtype=torch.float64, device=self.device) for m in TRAIN_METRICS}
         self.acc_n = 0
         self.history: list[list[dict]] = [[] for _ in range(G)]
@@ -212,7 +210,7 @@ class PopulationTrainer:
         return start.reshape(-1, 2), goal.reshape(-1, 2)
 
     def _visit(self, xy: torch.Tensor) -> None:
-        cells = self.geo.cell_of(xy)  # (G, n, 2)
+        cells = self.env.cell_of(xy)  # (G, n, 2)
         rows, cols = self.grid_shape
         flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
         self.visited.scatter_(1, flat, True)
