@@ -72,16 +72,16 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path)
     pending = continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)
-    assert [c["claim"] for c in pending] == list(range(4, 14)) and {c["verdict"] for c in pending} == {NOT_YET}
-    assert [c["claim"] for c in continuous_claims(store, prof, claims=[5, 13], backend=SYNTHETIC_BACKEND)] == [5, 13]
+    assert [c.claim for c in pending] == list(range(4, 14)) and {c.verdict for c in pending} == {NOT_YET}
+    assert [c.claim for c in continuous_claims(store, prof, claims=[5, 13], backend=SYNTHETIC_BACKEND)] == [5, 13]
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    res = {c["claim"]: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    res = {c.claim: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     from fb_core.analysis.verdicts import VERDICTS
 
-    assert all(c["verdict"] in VERDICTS and c["evidence"] for c in res.values())
-    assert res[12]["verdict"] == "not testable"  # no image runs
-    assert res[5]["parts"][0]["outcome"] == "for"  # the synthetic target favours k = 10 over k = 1
-    assert "k=10" in res[5]["evidence"]
+    assert all(c.verdict in VERDICTS and c.evidence for c in res.values())
+    assert res[12].verdict == "not testable"  # no image runs
+    assert res[5].parts[0].outcome == "for"  # the synthetic target favours k = 10 over k = 1
+    assert "k=10" in res[5].evidence
 
 
 def test_conventions_table_lists_every_convention_with_its_source():

@@ -267,4 +267,4 @@ def test_the_extended_books_claims_page_has_both_rungs_from_the_bundles(tmp_path
     assert rep.missing == 0  # nothing trained
     assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended"]
     by = ladder_verdicts(RunStore(tmp_path / "runs"))
-    assert [c["claim"] for c in by["extended"]] == list(range(1, 14))
+    assert [c.claim for c in by["extended"]] == list(range(1, 14))

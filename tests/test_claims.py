@@ -72,15 +72,15 @@ def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_stand
     assert D.decide(s, "greater", 0.05)[0] == D.UNDECIDED
     # the crafted claim-6 table of the issue: k = 10 at 0.22 x 3 against k = 50 at 0.20 x 3 is not "holds"
     rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k]) for k in (1, 10, 50) for sd in (0, 1, 2)]
-    assert judge(rows)[6]["verdict"] != HOLDS
+    assert judge(rows)[6].verdict != HOLDS
     # coverage at its ceiling everywhere is a ceiling effect: not informative, never "vacuous" nor "holds"
     cov = [_row(k, sd, env="large-maze", cov=1.0) for k in (1, 3, 10) for sd in (0, 1, 2)]
     res = judge(cov + rows)[13]
-    assert res["verdict"] == INCONCLUSIVE and res["reason"] == AT_BOUND
+    assert res.verdict == INCONCLUSIVE and res.reason == AT_BOUND
     # a success rate of 0 everywhere says nothing about "k improves return"
     zero = [_row(k, sd, ret=0.0) for k in (1, 10) for sd in (0, 1, 2)]
     res = judge(zero)[5]
-    assert res["verdict"] == INCONCLUSIVE and "not informative" in res["reason"]
+    assert res.verdict == INCONCLUSIVE and "not informative" in res.reason
 
 
 @pytest.mark.parametrize("kind, lower, upper, margin, expected", [
@@ -195,7 +195,7 @@ def table(fn, seeds=(0, 1, 2, 3, 4), steps=5000, noise=0.0, rng=None, extra_slic
 
 
 def judge(rows, profile=REDUCED, power=True) -> dict:
-    return {c["claim"]: c for c in C.judge_results(rows, profile, power=power)}
+    return {c.claim: c for c in C.judge_results(rows, profile, power=power)}
 
 
 def paper_world(p):
@@ -231,40 +231,40 @@ def test_every_rule_can_hold():
     rows = table(paper_world, noise=0.01, extra_slices=True)
     res = judge(rows)
     for n in (4, 5, 6, 7, 8, 9, 10, 11, 13):
-        assert res[n]["verdict"] == HOLDS, (n, res[n]["evidence"])
-    assert res[12]["verdict"] == NOT_TESTABLE  # no image runs
+        assert res[n].verdict == HOLDS, (n, res[n].evidence)
+    assert res[12].verdict == NOT_TESTABLE  # no image runs
     img = rows + [_row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s) for k in (1, 10) for s in (0, 1, 2)]
-    assert judge(img)[12]["verdict"] == HOLDS
+    assert judge(img)[12].verdict == HOLDS
 
 
 @pytest.mark.parametrize("steps", [3000, 15_000, PAPER])
 def test_every_rule_can_fail_at_every_budget_and_says_its_budget(steps):
     res = judge(table(anti_world, noise=0.01, steps=steps, extra_slices=True))
     for n in (4, 5, 6, 7, 8, 9, 10, 11, 13):
-        assert res[n]["verdict"] == FAILS, (n, res[n]["evidence"])
-        assert "decided against" in res[n]["evidence"]  # the failing part is named
-        assert res[n]["budget_text"].startswith(f"at {steps:,} updates per run")
-        assert f"at {steps:,} updates" in res[n]["evidence"]
+        assert res[n].verdict == FAILS, (n, res[n].evidence)
+        assert "decided against" in res[n].evidence  # the failing part is named
+        assert res[n].budget_text.startswith(f"at {steps:,} updates per run")
+        assert f"at {steps:,} updates" in res[n].evidence
 
 
 def test_a_flat_trend_fails_a_lowers_or_raises_part():
     res = judge(table(lambda p: {}, noise=0.01))  # no effect anywhere, tiny noise
     for n in (4, 8, 9):
-        assert res[n]["verdict"] == FAILS, (n, res[n]["evidence"])
+        assert res[n].verdict == FAILS, (n, res[n].evidence)
 
 
 def test_every_rule_can_be_inconclusive():
     one = judge(table(paper_world, seeds=(0,)))
     for n in (4, 5, 7, 9, 11):
-        assert one[n]["verdict"] == INCONCLUSIVE and one[n]["reason"] == TOO_FEW_SEEDS, (n, one[n]["evidence"])
+        assert one[n].verdict == INCONCLUSIVE and one[n].reason == TOO_FEW_SEEDS, (n, one[n].evidence)
     noisy = judge(table(paper_world, seeds=(0, 1), noise=0.5, rng=np.random.default_rng(3), steps=PAPER))
-    assert any(noisy[n]["verdict"] == INCONCLUSIVE and noisy[n]["reason"] == OVERLAP for n in (4, 5, 7, 9, 11))
+    assert any(noisy[n].verdict == INCONCLUSIVE and noisy[n].reason == OVERLAP for n in (4, 5, 7, 9, 11))
     one_slice = judge(table(paper_world, noise=0.01))  # claim 10 holds on one slice only
-    assert one_slice[10]["verdict"] == INCONCLUSIVE and one_slice[10]["reason"] == TOO_FEW_SETTINGS
+    assert one_slice[10].verdict == INCONCLUSIVE and one_slice[10].reason == TOO_FEW_SETTINGS
     # an undecided part says how many seeds a decision would need
-    parts = [p for c in noisy.values() for p in c["parts"] if p["reason"] == OVERLAP]
-    assert parts and all(p["seeds_needed"] is None or p["seeds_needed"] >= 2 for p in parts)
-    assert any("seeds per group would give an 80 % chance" in p["text"] for p in parts)
+    parts = [p for c in noisy.values() for p in c.parts if p.reason == OVERLAP]
+    assert parts and all(p.seeds_needed is None or p.seeds_needed >= 2 for p in parts)
+    assert any("seeds per group would give an 80 % chance" in p.text for p in parts)
 
 
 def test_claim10_fails_when_a_k_outside_the_region_is_clearly_better():
@@ -272,7 +272,7 @@ def test_claim10_fails_when_a_k_outside_the_region_is_clearly_better():
         return {"ret": {1: 0.05, 3: 0.3, 10: 0.5, 50: 0.95}[p["k"]]} if p.get("gamma", 0.95) == 0.95 else {}
 
     res = judge(table(k50_best, noise=0.01, extra_slices=True))[10]
-    assert res["verdict"] == FAILS and "k=50" in res["evidence"]
+    assert res.verdict == FAILS and "k=50" in res.evidence
 
 
 def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
@@ -280,16 +280,18 @@ def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
         return {"ret": {1: 0.1, 3: 0.9, 10: 0.1, 50: 0.1}[p["k"]]} if p.get("gamma", 0.95) == 0.95 else {"ret": 0.0}
 
     res = judge(table(k3_best, noise=0.01))
-    assert res[5]["verdict"] != HOLDS and res[5]["parts"][0]["a"] == "k=10"
+    assert res[5].verdict != HOLDS and res[5].parts[0].a == "k=10"
 
 
 def test_every_continuous_verdict_carries_its_budget():
     res = judge(table(paper_world, noise=0.01))
     for n in range(4, 14):
-        b = res[n]["budget"]
-        assert {"updates", "paper_updates", "paper_seeds", "base_env_steps", "seeds", "statistic", "level"} <= set(b), n
-        assert b["paper_updates"] == PAPER and res[n]["verdict"] in VERDICTS
-    assert res[5]["budget"]["base_env_steps"]["10"] == 10 * 6000 and res[5]["budget"]["seeds"]["k=1"] == 5
+        b = res[n].budget
+        assert b.paper_seeds == 5 and b.statistic == C.STATISTIC and b.level == 0.95, n
+        if res[n].verdict != NOT_TESTABLE:  # an untestable claim judged no runs: its budget has none
+            assert b.updates and b.base_env_steps and b.seeds, n
+        assert b.paper_updates == PAPER and res[n].verdict in VERDICTS
+    assert res[5].budget.base_env_steps["10"] == 10 * 6000 and res[5].budget.seeds["k=1"] == 5
 
 
 # --------------------------------------------------------------------- the committed bundles
@@ -317,7 +319,7 @@ def bundles(tmp_path_factory):
 
 
 def _key(vs):
-    return [(v["claim"], v["verdict"], v["reason"], [(p["part"], p["outcome"]) for p in v["parts"]]) for v in vs]
+    return [(v.claim, v.verdict, v.reason, [(p.part, p.outcome) for p in v.parts]) for v in vs]
 
 
 def test_the_exported_decision_table_alone_gives_the_page_verdicts(bundles, tmp_path):
@@ -364,8 +366,8 @@ AGAINST_TABLES = {
 def test_tables_crafted_against_the_claim_do_not_hold_at_the_bundles_budgets(bundles, claim):
     for profile, (rows, _) in bundles.items():
         res = judge(_edit(rows, AGAINST_TABLES[claim]), None)[claim]
-        assert res["verdict"] == FAILS, (profile, claim, res["evidence"])
-        assert res["budget_text"] and "updates per run" in res["budget_text"]
+        assert res.verdict == FAILS, (profile, claim, res.evidence)
+        assert res.budget_text and "updates per run" in res.budget_text
 
 
 def _shuffled(rows, rng):
@@ -402,7 +404,7 @@ def test_null_tables_hold_at_most_at_the_stated_level(bundles):
         for _ in range(reps):
             res = judge(_shuffled(rows, rng), None, power=False)
             for n in counts:
-                counts[n] += res[n]["verdict"] == HOLDS
+                counts[n] += res[n].verdict == HOLDS
         assert all(counts[n] <= slack(reps) for n in range(4, 13)), (profile, counts)
         # claim 13 at its threshold: each seed's k = 1 coverage 0.10 above the seed's k = 10 coverage
         ref = {(r["seed"]): r["coverage"] for r in rows if r["claim"] == 13 and r["k"] == 10}
@@ -411,7 +413,7 @@ def test_null_tables_hold_at_most_at_the_stated_level(bundles):
             r2 = np.random.default_rng(1000 + i)
             edited = _edit(rows, lambda r: r.update(coverage=min(1.0, ref[r["seed"]] + 0.10 + 0.03 * r2.standard_normal()))
                            if r["claim"] == 13 and r["k"] != 10 else None)
-            held += judge(edited, None, power=False)[13]["verdict"] == HOLDS
+            held += judge(edited, None, power=False)[13].verdict == HOLDS
         assert held <= slack(reps), (profile, held)
 
 
@@ -490,8 +492,10 @@ def test_a_malformed_table_exits_2_naming_row_and_column(tmp_path, capsys, edit,
 def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path, capsys, monkeypatch):
     import fb_core.analysis.claims_discrete as cd
 
+    from fb_core.analysis.schema import Verdict
+
     monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
-        {"claim": n, "verdict": "holds", "evidence": "exact"} for n in (1, 2, 3)])
+        Verdict(claim=n, verdict="holds", reason=None, evidence="exact") for n in (1, 2, 3)])
     out = tmp_path / "sub" / "r.csv"
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", str(out)]) == 2  # an output file's folder must exist
@@ -550,13 +554,13 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     prof = replace(EXTENDED, overrides={"eval_every": 1000, "checkpoint_every": 5000})  # few synthetic rows
     store = RunStore(tmp_path / "runs")
     sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    out = {c["claim"]: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    out = {c.claim: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     assert sorted(out) == list(range(4, 14))
     # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide)
-    assert [n for n, c in out.items() if c["verdict"] == NOT_TESTABLE] == [11, 12]
-    assert "2 qualifying slice(s)" in out[10]["evidence"]
+    assert [n for n, c in out.items() if c.verdict == NOT_TESTABLE] == [11, 12]
+    assert "2 qualifying slice(s)" in out[10].evidence
     # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
-    assert len(out[13]["parts"]) == 3 and all(p["what"].startswith("large-maze") for p in out[13]["parts"])
+    assert len(out[13].parts) == 3 and all(p.what.startswith("large-maze") for p in out[13].parts)
 
 
 # --------------------------------------------------- tables the rules refuse, and labels that say what happened
@@ -629,8 +633,8 @@ def test_runs_at_different_budgets_are_never_pooled_nor_compared(bundles, slices
     six = [r for r in long1 if r["claim"] == 6 and r["k"] != 50] + [r for r in ext if r["claim"] == 6 and r["k"] == 50]
     _refused(tmp_path, capsys, six, "compares k=10 at 45,000 updates with k=50 at 15,000")
     # claim 13's coverage study varies the updates by k (equal base steps): stated per group, not refused
-    v = {c["claim"]: c for c in C.judge_results(ext)}[13]
-    assert "19,000 (k=1)" in v["budget_text"] and "380 (k=50)" in v["budget_text"]
+    v = {c.claim: c for c in C.judge_results(ext)}[13]
+    assert "19,000 (k=1)" in v.budget_text and "380 (k=50)" in v.budget_text
 
 
 @pytest.mark.parametrize("cell, needle", [("-4", "'eval_episodes': -4 is not a whole number of at least 10"),
@@ -667,14 +671,14 @@ def test_another_implementations_table_with_its_own_labels_and_only_success_rate
     header = ["env", "obs", "k", "gamma", "d", "seed", "steps", "implementation", "success_rate"]
     _write(path, header, [["four-rooms", "state", k, 0.95, 50, s, 5000, "fb-jax", v]
                           for k, vals in ((1, (0.04, 0.06, 0.02)), (10, (0.62, 0.7, 0.66))) for s, v in enumerate(vals)])
-    out = {c["claim"]: c for c in C.judge_results(read_results(path))}
-    assert out[5]["verdict"] == HOLDS and "read from its alias 'success_rate'" in out[5]["evidence"]
-    assert out[5]["reason"] == "on (a); (b) not in this table"
+    out = {c.claim: c for c in C.judge_results(read_results(path))}
+    assert out[5].verdict == HOLDS and "read from its alias 'success_rate'" in out[5].evidence
+    assert out[5].reason == "on (a); (b) not in this table"
     assert cli.main(["claims", "--results", str(path)]) == 0
     assert "claim  5: holds (on (a); (b) not in this table)" in capsys.readouterr().out
     # with neither column the message names what the rule reads and the alias it accepts
     _write(path, header[:-1] + ["coverage"], [["four-rooms", "state", 1, 0.95, 50, 0, 5000, "fb-jax", 0.5]])
-    msg = {c["claim"]: c for c in C.judge_results(read_results(path))}[6]["evidence"]
+    msg = {c.claim: c for c in C.judge_results(read_results(path))}[6].evidence
     assert "no values of column 'episodic_return' (nor of its alias 'success_rate')" in msg, msg
 
 
@@ -687,7 +691,7 @@ def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices
 
     long8 = _cov_edit(slices["long-8"], lambda r: 1.0)  # every run covered every cell
     exact = C.judge_results(long8, claims=[13])[0]
-    assert exact["verdict"] == INCONCLUSIVE and exact["reason"] == AT_BOUND == "not informative at this budget"
+    assert exact.verdict == INCONCLUSIVE and exact.reason == AT_BOUND == "not informative at this budget"
     # one cell short in one run of each k group: the same verdict (within the measurement floor of the bound)
     cells = len(free_cells("large-maze"))
     first = {}
@@ -695,41 +699,41 @@ def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices
         first.setdefault(r["k"], r["run_id"])
     near = C.judge_results(_cov_edit(long8, lambda r: 1 - 1 / cells if r["run_id"] in first.values() else 1.0),
                            claims=[13])[0]
-    assert (near["verdict"], near["reason"]) == (exact["verdict"], exact["reason"])
+    assert (near.verdict, near.reason) == (exact.verdict, exact.reason)
     # every k = 1 run at 0.93: that part is undecided for another reason, and the claim's reason says both
     mixed = C.judge_results(_cov_edit(long8, lambda r: 0.93 if r["k"] == 1 else 1.0), claims=[13])[0]
-    assert mixed["verdict"] == INCONCLUSIVE
-    assert mixed["reason"] == f"{AT_BOUND} on (2), (3); {OVERLAP} on (1)", mixed["reason"]
+    assert mixed.verdict == INCONCLUSIVE
+    assert mixed.reason == f"{AT_BOUND} on (2), (3); {OVERLAP} on (1)", mixed.reason
     # return: 0 of 150 episodes against 0 of 150, and 1 of 150 against 0: the same verdict
     zero = [_row(k, s, ret=0.0) for k in (1, 10, 50) for s in (0, 1, 2)]
     one = [dict(r, episodic_return=0.02, success_rate=0.02) if (r["k"], r["seed"]) == (10, 0) else r for r in zero]
     for rows in (zero, one):
         v = judge(rows)[6]
-        assert (v["verdict"], v["reason"]) == (INCONCLUSIVE, AT_BOUND), v["evidence"]
+        assert (v.verdict, v.reason) == (INCONCLUSIVE, AT_BOUND), v.evidence
     # claim 3 (an exact bound that cannot fail by logic) keeps "vacuous"
     from fb_core.analysis.claims_discrete import discrete_claims
     from fb_core.discrete.settings import discrete_settings
 
-    assert discrete_claims(discrete_settings("reduced"))[2]["verdict"] == VACUOUS
+    assert discrete_claims(discrete_settings("reduced"))[2].verdict == VACUOUS
 
 
 def test_claim11_is_never_decided_by_a_pair_against_k1(bundles):
-    ext = {c["claim"]: c for c in C.judge_results(bundles["extended"][0])}[11]
-    assert ext["verdict"] == NOT_TESTABLE and ext["parts"] == []
-    assert "k = 50 at gamma 0.95" in ext["evidence"] and "k = 10 at gamma 0.99" in ext["evidence"]
-    assert "pairs against k = 1 (not deciding" in ext["evidence"]
-    red = {c["claim"]: c for c in C.judge_results(bundles["reduced"][0])}[11]
-    assert [(p["a"], p["b"]) for p in red["parts"]] == [("k=50 gamma=0.95", "k=10 gamma=0.99")]
+    ext = {c.claim: c for c in C.judge_results(bundles["extended"][0])}[11]
+    assert ext.verdict == NOT_TESTABLE and ext.parts == ()
+    assert "k = 50 at gamma 0.95" in ext.evidence and "k = 10 at gamma 0.99" in ext.evidence
+    assert "pairs against k = 1 (not deciding" in ext.evidence
+    red = {c.claim: c for c in C.judge_results(bundles["reduced"][0])}[11]
+    assert [(p.a, p.b) for p in red.parts] == [("k=50 gamma=0.95", "k=10 gamma=0.99")]
 
 
 def test_a_claim_judged_on_some_of_its_parts_says_which(slices, capsys, tmp_path):
-    long1 = {c["claim"]: c for c in C.judge_results(slices["long-1"])}
-    assert (long1[4]["verdict"], long1[4]["reason"]) == (HOLDS, "on (a), (b); (c) not in this table")
-    assert (long1[5]["verdict"], long1[5]["reason"]) == (HOLDS, "on (a); (b) not in this table")
-    assert long1[5]["absent_parts"] == ["(b)"] and "not in this table: (b) k=1 poor" in long1[5]["evidence"]
+    long1 = {c.claim: c for c in C.judge_results(slices["long-1"])}
+    assert (long1[4].verdict, long1[4].reason) == (HOLDS, "on (a), (b); (c) not in this table")
+    assert (long1[5].verdict, long1[5].reason) == (HOLDS, "on (a); (b) not in this table")
+    assert long1[5].absent_parts == ("(b)",) and "not in this table: (b) k=1 poor" in long1[5].evidence
     from fb_core.booktools.claims_html import badge
 
-    assert "on (a); (b) not in this table" in badge(long1[5]["verdict"], long1[5]["reason"])
+    assert "on (a); (b) not in this table" in badge(long1[5].verdict, long1[5].reason)
     path = tmp_path / "long1.csv"
     export_results(slices["long-1"], path)
     assert cli.main(["claims", "--results", str(path)]) == 0
@@ -739,7 +743,7 @@ def test_a_claim_judged_on_some_of_its_parts_says_which(slices, capsys, tmp_path
 def test_the_statistic_sentence_is_written_from_the_rules_settings():
     assert not D.PAIRED and "unpaired" in C.STATISTIC and "paired by seed where" not in C.STATISTIC
     v = judge(table(paper_world, noise=0.01))[5]
-    assert v["budget"]["statistic"] == C.STATISTIC and "(Welch" in v["parts"][0]["text"]
+    assert v.budget.statistic == C.STATISTIC and "(Welch" in v.parts[0].text
 
 
 # ------------------------------------------------------------ the operating characteristic of the real rules
@@ -834,15 +838,15 @@ def test_claim13_compares_at_its_prestated_checkpoints_not_at_the_ceiling():
     assert COVERAGE_CHECKPOINTS["large-maze"] == {0.25: 6_000, 0.50: 15_000, 0.75: 25_000}
     ahead = _coverage_rows({1: (0.50, 0.80, 0.95), 10: (0.54, 0.85, 0.97), 50: (0.76, 0.90, 0.98)})
     v = C.judge_results(ahead, REDUCED)[-1]
-    assert v["claim"] == 13 and v["verdict"] == FAILS, v["evidence"]
-    assert len(v["parts"]) == 6 and "at 6,000 base steps (random k = 1: 25 %)" in v["parts"][3]["what"]
-    assert [p["outcome"] for p in v["parts"]][3] == "against"
-    assert "59,000 (k=1) / 5,900 (k=10) / 1,180 (k=50) updates per run" in v["budget_text"]
+    assert v.claim == 13 and v.verdict == FAILS, v.evidence
+    assert len(v.parts) == 6 and "at 6,000 base steps (random k = 1: 25 %)" in v.parts[3].what
+    assert [p.outcome for p in v.parts][3] == "against"
+    assert "59,000 (k=1) / 5,900 (k=10) / 1,180 (k=50) updates per run" in v.budget_text
     same = _coverage_rows({1: (0.55, 0.85, 0.97), 10: (0.54, 0.85, 0.97), 50: (0.56, 0.86, 0.98)})
-    assert C.judge_results(same, REDUCED)[-1]["verdict"] == HOLDS
+    assert C.judge_results(same, REDUCED)[-1].verdict == HOLDS
     bare = [{k: x for k, x in r.items() if not k.startswith("coverage_at_")} for r in ahead]
     v = C.judge_results(bare, REDUCED)[-1]
-    assert len(v["parts"]) == 2 and all(p["reason"] == AT_BOUND for p in v["parts"])
+    assert len(v.parts) == 2 and all(p.reason == AT_BOUND for p in v.parts)
 
 
 def test_claim13s_checkpoints_are_where_random_actions_cover_a_quarter_half_and_three_quarters():
@@ -940,11 +944,11 @@ def test_rules_hash_moves_with_a_rule_and_not_with_plumbing():
         return rules_hash({**src, mod: src[mod].replace(old, new)})
 
     claims, decide = "fb_core.analysis.claims", "fb_core.analysis.decide"
-    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:\n    # a comment\n") == base
-    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:  # formatting\n") == base
+    assert edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:\n    # a comment\n") == base
+    assert edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:  # formatting\n") == base
     plumbing = "\n\ndef slice_claims("
     assert edited(claims, plumbing, "\n\ndef _unused_helper():\n    return 1\n" + plumbing) == base
-    doc = src[claims].split("def claim6(c: Ctx) -> dict:\n", 1)[1].split('"""', 2)[1]
+    doc = src[claims].split("def claim6(c: Ctx) -> Verdict:\n", 1)[1].split('"""', 2)[1]
     assert edited(claims, doc, doc + " (reworded)") == base
     assert edited(decide, "ALPHA = (1.0 - LEVEL) / 2.0", "ALPHA = (1.0 - LEVEL) / 4.0") != base
-    assert edited(claims, "def claim6(c: Ctx) -> dict:\n", "def claim6(c: Ctx) -> dict:\n    c = c\n") != base
+    assert edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:\n    c = c\n") != base

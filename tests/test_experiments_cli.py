@@ -75,12 +75,15 @@ def test_sweep_with_nothing_missing_trains_nothing(tmp_path, capsys, monkeypatch
 def test_claims_json_lists_the_13_claims(tmp_path, capsys, monkeypatch):
     import fb_core.analysis.claims_discrete as cd
 
+    from fb_core.analysis.schema import SCHEMA_VERSION, Verdict
+
     monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
-        {"claim": n, "verdict": "holds", "evidence": "stub"} for n in (1, 2, 3)])
+        Verdict(claim=n, verdict="holds", reason=None, evidence="stub") for n in (1, 2, 3)])
     assert cli.main(["claims", "--profile", "reduced", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [c["claim"] for c in out] == list(range(1, 14))
-    assert all({"claim", "verdict", "evidence"} <= set(c) for c in out)
+    assert all({"schema", "claim", "verdict", "evidence"} <= set(c) and c["schema"] == SCHEMA_VERSION for c in out)
+    assert [Verdict.from_json(c).to_json() for c in out] == out  # the one JSON form reads back to itself
     assert all({"updates", "paper_updates", "base_env_steps", "seeds", "statistic"} <= set(c["budget"]) for c in out[3:])
     assert out[3]["verdict"] == "not yet reproduced" and "sweep --profile reduced" in out[3]["evidence"]
 

@@ -28,25 +28,25 @@ def test_every_claim_has_a_row_and_every_column_a_cell_with_the_deciding_effect(
     assert sorted(rows) == list(range(1, 14))
     six = rows[6]
     assert six["cells"]["reduced"]["verdict"] == HOLDS and six["cells"]["extended"]["verdict"] == FAILS
-    v = next(x for x in by["extended"] if x["claim"] == 6)
+    v = next(x for x in by["extended"] if x.claim == 6)
     p = deciding_part(v)
-    assert p["outcome"] == "against" and six["cells"]["extended"]["effect"] == effect_text(p)
-    s = p["statistic"]
-    assert effect_text(p) == f"{s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]"
+    assert p.outcome == "against" and six["cells"]["extended"]["effect"] == effect_text(p)
+    s = p.statistic
+    assert effect_text(p) == f"{s.diff:+.2f} [{s.lower:+.2f}, {s.upper:+.2f}]"
     # the why line reads the strongest column that judges the claim, and lists each column's verdict
     assert "(long-1)" in six["why"] and "at every budget" not in six["why"]  # the columns disagree
     same = {r["claim"]: r for r in scorecard({"reduced": by["reduced"], "extended": by["reduced"]})["rows"]}
     assert same[6]["why"].endswith("holds at every budget trained (reduced, extended)")
     # a ratio metric's effect is shown as a ratio
-    q = next(p for x in by["reduced"] for p in x["parts"] if isinstance(p, dict) and p.get("log_scale"))
-    assert effect_text(q).startswith(f"x{math.exp(q['statistic']['diff']):.2g} [")
+    q = next(p for x in by["reduced"] for p in x.parts if p.log_scale)
+    assert effect_text(q).startswith(f"x{math.exp(q.statistic.diff):.2g} [")
 
 
 def test_a_holds_cell_shows_its_weakest_part():
-    v = next(x for x in _worlds()["reduced"] if x["claim"] == 5)
+    v = next(x for x in _worlds()["reduced"] if x.claim == 5)
     p = deciding_part(v)
-    rooms = [(q["statistic"]["lower"] - q["margin"]) for q in v["parts"]]
-    assert p["statistic"]["lower"] - p["margin"] == min(rooms)
+    rooms = [(q.statistic.lower - q.margin) for q in v.parts]
+    assert p.statistic.lower - p.margin == min(rooms)
 
 
 def test_the_html_and_text_forms():

@@ -181,15 +181,15 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
 
     name = "long-1"
     prof, store = _synthetic_long(tmp_path / "runs", [name])
-    by = {v["claim"]: v for v in slice_claims(store, prof, name, SYNTHETIC_BACKEND)}
+    by = {v.claim: v for v in slice_claims(store, prof, name, SYNTHETIC_BACKEND)}
     assert set(by) == set(range(4, 14))
-    held = {n for n, v in by.items() if v["verdict"] not in ("not testable", "not yet reproduced")}
+    held = {n for n, v in by.items() if v.verdict not in ("not testable", "not yet reproduced")}
     assert held, by  # the slice decides something or is inconclusive on some claim
     for n, v in by.items():  # a claim is judged only where the slice holds runs of it
-        assert v["verdict"] != "not yet reproduced", (n, v)
+        assert v.verdict != "not yet reproduced", (n, v)
         if n in held:
             assert any(n in r.claims for r in S.slice_runs(LONG, name)), n
-    whole = {v["claim"]: v["verdict"] for v in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    whole = {v.claim: v.verdict for v in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
     assert set(whole.values()) <= {"not yet reproduced", "not testable"}, whole
 
 
@@ -235,12 +235,12 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
     so_far = rung_so_far(store, SYNTHETIC_BACKEND)
     label = f"long ({len(committed)} of {len(S.slice_names(LONG))} slices)"
     assert list(so_far) == [label]
-    together = {v["claim"]: v for v in so_far[label]}
+    together = {v.claim: v for v in so_far[label]}
     for n in committed:  # every claim a slice decides alone is judged on the union too, with at least its parts
         for v in readings[n]:
-            if v["verdict"] != "not testable":
-                assert len(together[v["claim"]]["parts"]) >= len(v["parts"]), (n, v["claim"])
-    assert together[11]["parts"] and all(v["verdict"] == "not testable" for v in (readings["long-1"][7],
+            if v.verdict != "not testable":
+                assert len(together[v.claim].parts) >= len(v.parts), (n, v.claim)
+    assert together[11].parts and all(v.verdict == "not testable" for v in (readings["long-1"][7],
                                                                                   readings["long-6"][7]))
 
 

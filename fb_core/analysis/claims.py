@@ -6,10 +6,9 @@ of the same columns (``python cli.py claims --results FILE.csv``; e.g. runs of a
 implementation, whose table may carry only some metrics: a claim whose metric has no values
 is "not testable", naming the column).
 
-Each claim returns ``{claim, verdict, reason, evidence, parts, budget, budget_text}``: the
-verdict from the vocabulary of fb_core.analysis.verdicts, the reason of an "inconclusive",
-the evidence as text, every part's decision with its statistic, and the budget (as data and
-in words). The rule of each claim is the docstring of its function: which groups are
+Each claim returns a ``Verdict`` (fb_core.analysis.schema): the verdict from the vocabulary
+of fb_core.analysis.verdicts, the reason of an "inconclusive", the evidence as text, every
+part's decision with its statistic (``PartResult``), and the budget (``Budget``, and in words). The rule of each claim is the docstring of its function: which groups are
 compared (pre-specified: never the best of several), by which kind of comparison. The
 comparison itself (unit, pairing, error floor, the smallest effect of interest of each
 metric, the decision regions) is fb_core.analysis.decide; the combination of parts (Holm) is
@@ -29,11 +28,13 @@ group, the unit of analysis.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable
 
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED, is_coverage
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
+from fb_core.analysis.schema import Budget, Verdict
 from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
 from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
@@ -102,7 +103,7 @@ class Ctx:
             out.setdefault((r["gamma"], r["d"]), []).append(r)
         return out
 
-    def budget(self, parts: list) -> dict:
+    def budget(self, parts: list) -> Budget:
         used = {}
         for p in parts:
             for r in [*p.rows_a, *p.rows_b]:
@@ -118,21 +119,20 @@ class Ctx:
             seeds[p.b_label] = len(p.values(p.rows_b))
             for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b)):
                 group_steps[label] = sorted({r["steps"] for r in rows})
-        return {"updates": sorted({r["steps"] for r in used}), "paper_updates": self.paper_updates,
-                "updates_by_group": group_steps,
-                "paper_seeds": len(PAPER_SEEDS),
-                "base_env_steps": {str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
-                "seeds": seeds, "statistic": STATISTIC, "level": LEVEL}
+        return Budget(updates=tuple(sorted({int(r["steps"]) for r in used})), paper_updates=self.paper_updates,
+                      updates_by_group=group_steps, paper_seeds=len(PAPER_SEEDS),
+                      base_env_steps={str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
+                      seeds=seeds, statistic=STATISTIC, level=LEVEL)
 
 
-def budget_text(budget: dict) -> str:
+def budget_text(budget: Budget) -> str:
     """The budget of a verdict in words, the same for every outcome: "at 15,000 updates per run
     (1.5 % of the paper's 1,000,000) and 3 seeds per group (the paper: 5)"."""
-    ups = budget.get("updates") or []
+    ups = budget.updates
     if not ups:
         return ""
-    paper = budget["paper_updates"]
-    by_group = budget.get("updates_by_group") or {}
+    paper = budget.paper_updates
+    by_group = budget.updates_by_group
     if len(ups) > 1 and by_group:  # a design that varies the updates by group (claim 13) states them per group
         groups = sorted(by_group.items(), key=lambda x: -x[1][0])
         upd = " / ".join(f"{int(v[0]):,} ({label})" for label, v in groups)
@@ -140,10 +140,10 @@ def budget_text(budget: dict) -> str:
     else:
         upd = " / ".join(f"{int(u):,}" for u in ups)
         share = " / ".join(f"{100 * u / paper:.2g} %" for u in ups)
-    seeds = sorted(set(budget.get("seeds", {}).values()))
+    seeds = sorted(set(budget.seeds.values()))
     st = "/".join(map(str, seeds)) if seeds else "?"
     return (f"at {upd} updates per run ({share} of the paper's {paper:,}) and {st} seeds per group "
-            f"(the paper: {budget.get('paper_seeds', len(PAPER_SEEDS))})")
+            f"(the paper: {budget.paper_seeds or len(PAPER_SEEDS)})")
 
 
 def _point(rows) -> dict | None:
@@ -166,15 +166,15 @@ def _check_budgets(n: int, parts: list) -> None:
                              "budget; judge each budget's table on its own")
 
 
-def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, absent=(), cap=None) -> dict:
+def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, absent=(), cap=None) -> Verdict:
     """Combine the parts into the claim's verdict and write the evidence (budget first).
     `absent`: the designed parts (name, what) the table has no runs for; a "holds" then says
     on which parts it holds. `cap`: the reason a "holds" of every part is only "inconclusive"
     (claim 10's too few settings)."""
     _check_budgets(n, parts)
     v, r, decided = combine(parts, power=c.power)
-    for p, d in zip(parts, decided):  # which training points each group is (the simulations of the rules read them)
-        d["group_a"], d["group_b"] = _point(p.rows_a), _point(p.rows_b)
+    # which training points each group is (the simulations of the rules read them)
+    decided = [replace(d, group_a=_point(p.rows_a), group_b=_point(p.rows_b)) for p, d in zip(parts, decided)]
     if verdict is None:
         verdict, reason = v, r
         if cap and verdict == HOLDS:
@@ -184,30 +184,32 @@ def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, 
         reason = scope_text(decided, absent)
     budget = c.budget(parts)
     which = failed_parts(decided) if verdict != HOLDS else ""
-    bits = [*(d["text"] for d in decided), *([extra] if extra else [])]
+    bits = [*(d.text for d in decided), *([extra] if extra else [])]
     if absent:
         bits.append("not in this table: " + ", ".join(f"{name} {what}" for name, what in absent))
     ev = "; ".join(bits)
     if which:
         ev += f" [{which}]"
     bt = budget_text(budget)
-    return {"claim": n, "verdict": verdict, "reason": reason, "evidence": f"{bt}: {ev}", "parts": decided,
-            "budget": budget, "budget_text": bt, "absent_parts": [name for name, _ in absent], "cap": cap}
+    return Verdict(claim=n, verdict=verdict, reason=reason, evidence=f"{bt}: {ev}", parts=tuple(decided),
+                   budget=budget, budget_text=bt, absent_parts=tuple(name for name, _ in absent), cap=cap)
 
 
-def _untestable(n, why, c: Ctx | None = None) -> dict:
-    return {"claim": n, "verdict": NOT_TESTABLE, "reason": None, "evidence": why, "parts": [], "budget_text": "",
-            "absent_parts": [], "cap": None,
-            "budget": {"updates": [], "paper_updates": c.paper_updates if c else paper_updates(),
-                       "paper_seeds": len(PAPER_SEEDS), "base_env_steps": {}, "seeds": {}, "statistic": STATISTIC,
-                       "level": LEVEL}}
+def _no_budget(c: Ctx | None = None) -> Budget:
+    """The budget of a verdict that judged no runs."""
+    return Budget(paper_updates=c.paper_updates if c else paper_updates(), paper_seeds=len(PAPER_SEEDS),
+                  statistic=STATISTIC, level=LEVEL)
+
+
+def _untestable(n, why, c: Ctx | None = None) -> Verdict:
+    return Verdict(claim=n, verdict=NOT_TESTABLE, reason=None, evidence=why, budget=_no_budget(c))
 
 
 def _return_part(name, what, la, ra, lb, rb, kind="greater") -> Part:
     return Part(name, what, "episodic_return", kind, la, lb, ra, rb)
 
 
-def claim4(c: Ctx) -> dict:
+def claim4(c: Ctx) -> Verdict:
     """Holds when, on the default slice, (a) the stable rank and (b) the normalised spectral
     entropy of F B^T are lower at the paper's default k (10) than at k = 1, and (c) at k = 1
     and the default d the stable rank is lower at the high gamma (0.999) than at the default
@@ -231,7 +233,7 @@ def claim4(c: Ctx) -> dict:
     return _result(4, c, parts, absent=absent)
 
 
-def claim5(c: Ctx) -> dict:
+def claim5(c: Ctx) -> Verdict:
     """Pre-specified: (a) on the default slice, return at the paper's default k (10) exceeds
     return at k = 1 by at least the threshold; (b) "k = 1 is poor regardless of d and gamma":
     for every other (gamma, d) with k = 1 runs, return at k = 10 on the default slice exceeds
@@ -272,7 +274,7 @@ def claim5(c: Ctx) -> dict:
     return _result(5, c, parts, extra, absent=absent)
 
 
-def claim6(c: Ctx) -> dict:
+def claim6(c: Ctx) -> Verdict:
     """Pre-specified: on the default slice, return at the paper's default k (10) exceeds
     return at the largest k trained, which must be at least 50 (the paper's "k = 50"), by at
     least the threshold."""
@@ -285,7 +287,7 @@ def claim6(c: Ctx) -> dict:
                                        _sel(c.default, k=k0), f"k={kmax}", _sel(c.default, k=kmax))])
 
 
-def claim7(c: Ctx) -> dict:
+def claim7(c: Ctx) -> Verdict:
     """At k = 1 and the default gamma, smallest d trained against the largest: (a) "no gain":
     return at the largest d exceeds return at the smallest by less than the threshold, and (b) the absolute Bellman error is higher at the largest d by at least the
     threshold (a ratio)."""
@@ -302,7 +304,7 @@ def claim7(c: Ctx) -> dict:
     return _result(7, c, parts, note)
 
 
-def claim8(c: Ctx) -> dict:
+def claim8(c: Ctx) -> Verdict:
     """At the default d: (a) return at the paper's default k (10) is lower at gamma = 0.999
     than at the default gamma by at least the threshold (pre-specified at k = 10, where the
     default gamma learns; at k = 1 both are poor by claim 5); at k = 1, (b) the absolute
@@ -322,7 +324,7 @@ def claim8(c: Ctx) -> dict:
     return _result(8, c, parts)
 
 
-def claim9(c: Ctx) -> dict:
+def claim9(c: Ctx) -> Verdict:
     """Pre-specified: on the default slice, k = 10 (the default) against k = 1: (a) the
     absolute Bellman error does not rise by the threshold or more (the ratio of the error at
     k = 10 to the error at k = 1 stays below the threshold ratio) and (b) the normalised one falls by at least the threshold (a ratio)."""
@@ -336,7 +338,7 @@ def claim9(c: Ctx) -> dict:
     return _result(9, c, parts)
 
 
-def claim10(c: Ctx) -> dict:
+def claim10(c: Ctx) -> Verdict:
     """"Around 5 to 10" is the closed interval [5, 10] of k. A (gamma, d) slice qualifies when
     it has a k in the region and trained k below and above it; its in-region k is pre-specified
     (the paper's default 10 if trained, else the largest in-region k). Per qualifying slice:
@@ -374,7 +376,7 @@ def claim10(c: Ctx) -> dict:
     return _result(10, c, parts, extra, cap=cap)
 
 
-def claim11(c: Ctx) -> dict:
+def claim11(c: Ctx) -> Verdict:
     """Every pair of trained (gamma, k) groups at the same d whose effective horizons agree
     within 10 % (the paper plots return against the horizon on a log scale, where 10 % is a small
     step), one with larger k and lower gamma than the other, neither at k = 1: the one with
@@ -415,7 +417,7 @@ def claim11(c: Ctx) -> dict:
     return _result(11, c, parts, extra)
 
 
-def claim12(c: Ctx) -> dict:
+def claim12(c: Ctx) -> Verdict:
     """Holds when, with image inputs at the default gamma and d, return at the paper's default
     k (10) exceeds return at k = 1 by at least the threshold, as claim 5 (a) with state inputs."""
     k0 = c.fd["k"]
@@ -427,7 +429,7 @@ def claim12(c: Ctx) -> dict:
                                         "images k=1", _sel(img, k=1))])
 
 
-def claim13(c: Ctx) -> dict:
+def claim13(c: Ctx) -> Verdict:
     """On each maze of the table other than the default env (the store's table for this claim
     holds only the coverage study's runs, fig:coverage: Large-Maze), coverage (share of free
     cells reached by a move, reset starts not counted) at every trained k is within the
@@ -651,7 +653,7 @@ def _aliased(sub: list, n: int) -> tuple[list, list]:
 
 
 def judge_results(rows: list, profile: Profile | str | None = None, claims=None, name: str = "results",
-                  power: bool = True) -> list[dict]:
+                  power: bool = True) -> list[Verdict]:
     """Claims 4-13 (or those in `claims`) from a per-run results table alone (``results_rows``
     or tables.read_results rows): no store, no training. The table is checked first
     (``check_table``: a repeated run, a value out of range, a bad eval_episodes or one point at
@@ -686,9 +688,9 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
         c = Ctx(sub, table_defaults(sub, prof), name, power)
         res = fn(c)
         if aliased:
-            res["evidence"] += "; " + "; ".join(f"column {m!r} read from its alias {a!r} (the return is the success "
+            res = res.with_evidence(res.evidence + "; " + "; ".join(f"column {m!r} read from its alias {a!r} (the return is the success "
                                                 "rate here: reward 1 at the goal, the episode ends there)"
-                                                for m, a in aliased)
+                                                for m, a in aliased))
         out.append(res)
     return out
 
@@ -708,7 +710,7 @@ def results_rows(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dic
     return out
 
 
-def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
     """Claims 4-13 judged on one slice of a sliced rung alone: the decision table
     (``results_rows``) cut to the slice's runs, judged as a table (``judge_results``), so a
     part whose two groups the slice holds is decided and the others are "not testable". A
@@ -730,7 +732,7 @@ def slice_rows(store, profile, slice_name, backend: Backend = DEFAULT_BACKEND) -
     return [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
 
 
-def slices_claims(store, profile, names, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def slices_claims(store, profile, names, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
     """Claims 4-13 judged on several slices of a sliced rung together (the committed slices
     so far): as ``slice_claims`` on the union of their runs, so that a comparison whose groups
     lie in two slices (claim 11: k = 50 at gamma 0.95 in long-1, k = 10 at gamma 0.99 in
@@ -739,7 +741,7 @@ def slices_claims(store, profile, names, backend: Backend = DEFAULT_BACKEND) -> 
     return judge_results(slice_rows(store, prof, list(names), backend), prof, name=f"slices {', '.join(names)}")
 
 
-def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
     """Claims 4-13 (or those in `claims`) from the complete runs of the profile in the store
     (None: the default store), judged on the decision table (``results_rows``). While some of
     a claim's runs are not in the store it gets "not yet reproduced" with the number missing
@@ -754,18 +756,17 @@ def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BA
         figures = claim_figures(n)
         missing = missing_runs(store, prof, figures, backend=backend)
         if missing:
-            out.append({"claim": n, "verdict": NOT_YET, "reason": None, "parts": [], "budget_text": "",
-                        "evidence": f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the store; "
-                                    f"run `python cli.py sweep --profile {prof.name}`",
-                        "budget": _untestable(n, "")["budget"]})
+            out.append(Verdict(claim=n, verdict=NOT_YET, reason=None, budget=_no_budget(),
+                               evidence=f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the "
+                                        f"store; run `python cli.py sweep --profile {prof.name}`"))
             continue
         res = judge_results(table, prof, [n], prof.name)[0]
-        res["evidence"] = f"[{prof.name}] " + res["evidence"]
+        res = res.with_evidence(f"[{prof.name}] " + res.evidence)
         out.append(res)
     return out
 
 
-def all_claims(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def all_claims(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
     """Claims 1-13: the discrete ones (fb_core.analysis.claims_discrete) and the continuous ones."""
     from fb_core.analysis.claims_discrete import discrete_claims
     from fb_core.discrete.settings import discrete_settings

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.stats
 
 from fb_core.analysis.registry import REGISTRY
+from fb_core.analysis.schema import Verdict
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VERDICTS  # noqa: F401
 
 #: Claim 2 (b): "near rank-one collapse" is a stable rank below this. The stable rank is
@@ -36,7 +37,7 @@ def _falls(ks, v) -> tuple:
     return bool(v[-1] < v[0] and rho < 0), rho, bool(np.all(np.diff(v) <= 1e-12))
 
 
-def claim1(rows, gamma_default: float = 0.95) -> dict:
+def claim1(rows, gamma_default: float = 0.95) -> Verdict:
     """Judged at the paper's gamma (0.95): holds when both the stable rank and
     the normalised spectral entropy fall with k (lower at the largest k than at k = 1, and a
     negative Spearman rho over k; monotonicity is reported, not required); does not hold when
@@ -61,9 +62,9 @@ def claim1(rows, gamma_default: float = 0.95) -> dict:
         if paper:
             verdict = HOLDS if ok_g else FAILS
     if verdict is None:
-        return {"claim": 1, "verdict": NOT_TESTABLE, "reason": None, "series": series,
-                "evidence": f"no series at the paper's gamma {gamma_default:g}"}
-    return {"claim": 1, "verdict": verdict, "reason": None, "series": series, "evidence": " | ".join(parts)}
+        return Verdict(claim=1, verdict=NOT_TESTABLE, reason=None, checks={"series": series},
+                       evidence=f"no series at the paper's gamma {gamma_default:g}")
+    return Verdict(claim=1, verdict=verdict, reason=None, checks={"series": series}, evidence=" | ".join(parts))
 
 
 def _entropy_at_rank(sweep, rank: float) -> float:
@@ -78,7 +79,7 @@ def _entropy_at_rank(sweep, rank: float) -> float:
     return float(np.interp(lr, x, y))
 
 
-def claim2(rows, gamma_default: float = 0.95) -> dict:
+def claim2(rows, gamma_default: float = 0.95) -> Verdict:
     """Three parts, each reported: (a) at k = 1 both metrics fall monotonically with gamma;
     (b) near rank-one collapse: the stable rank at the largest gamma is below 1.1 (every
     direction but the first together carries less than a tenth of the first one's energy);
@@ -119,8 +120,8 @@ def claim2(rows, gamma_default: float = 0.95) -> dict:
         verdict, reason = INCONCLUSIVE, "no matched stable ranks"
     else:
         verdict, reason = HOLDS, None
-    return {"claim": 2, "verdict": verdict, "reason": reason, "evidence": ev,
-            "parts": {p: (None if v is None else bool(v)) for p, v in parts.items()}}
+    return Verdict(claim=2, verdict=verdict, reason=reason, evidence=ev,
+                   checks={"parts": {p: (None if v is None else bool(v)) for p, v in parts.items()}})
 
 
 def _decay_rates(checks) -> dict:
@@ -136,7 +137,7 @@ def _decay_rates(checks) -> dict:
     return out
 
 
-def claim3(checks) -> dict:
+def claim3(checks) -> Verdict:
     """The two inequalities are exact statements, checked at every (k, d): a single violation
     is a counterexample ("does not hold"). The lemma is *informative* at a point only when its
     right-hand side is below 1 (|lambda| <= 1 for a stochastic matrix anyway) and d >= |A|.
@@ -167,11 +168,11 @@ def claim3(checks) -> dict:
         verdict = VACUOUS
     else:
         verdict = HOLDS
-    return {"claim": 3, "verdict": verdict, "reason": None, "evidence": ev, "decay_rates": rates,
-            "informative_points": len(informative), "points": len(checks)}
+    return Verdict(claim=3, verdict=verdict, reason=None, evidence=ev,
+                   checks={"decay_rates": rates, "informative_points": len(informative), "points": len(checks)})
 
 
-def discrete_claims(settings) -> list[dict]:
+def discrete_claims(settings) -> list[Verdict]:
     """Claims 1 to 3 for a DiscreteSettings (fb_core.discrete.settings)."""
     from fb_core.discrete import check_bounds, make_grid_mdp, spectra_table
 

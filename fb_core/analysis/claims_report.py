@@ -12,11 +12,10 @@ from fb_core.experiments.profiles import LADDER
 PAPER_WORDS: dict[int, str] = {n: c.paper for n, c in REGISTRY.items()}
 
 
-def verdict_line(v: dict) -> str:
+def verdict_line(v) -> str:
     """A verdict at its budget, in words: "does not hold at 15,000 updates per run (...)"."""
-    reason = f" ({v['reason']})" if v.get("reason") else ""
-    bt = v.get("budget_text") or ""
-    return f"{v['verdict']}{reason}" + (f" {bt}" if bt else "")
+    reason = f" ({v.reason})" if v.reason else ""
+    return f"{v.verdict}{reason}" + (f" {v.budget_text}" if v.budget_text else "")
 
 
 def main_updates(verdicts: list) -> list:
@@ -24,7 +23,7 @@ def main_updates(verdicts: list) -> list:
     some rungs train other budgets)."""
     from collections import Counter
 
-    c = Counter(u for v in verdicts for u in (v.get("budget") or {}).get("updates", []))
+    c = Counter(u for v in verdicts for u in (v.budget.updates if v.budget is not None else ()))
     return [u for u, _ in c.most_common()]
 
 
@@ -110,7 +109,7 @@ def ladder_verdicts(store=None, profiles=None) -> dict:
 
 
 
-def _stat_parts(v: dict) -> list:
+def _stat_parts(v) -> list:
     """The parts of a verdict that are statistical comparisons (the continuous claims'; the
-    discrete claims' parts are exact checks in words)."""
-    return [p for p in (v.get("parts") or []) if isinstance(p, dict) and "statistic" in p]
+    discrete claims have exact checks instead)."""
+    return list(v.parts)

@@ -100,25 +100,25 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
     if not sub:
         return None
     v = C.judge_results(sub, profile, [claim], power=False)[0]
-    if v["verdict"] == NOT_TESTABLE or not v["parts"]:
+    if v.verdict == NOT_TESTABLE or not v.parts:
         return None
     groups, index, parts = [], {}, []
-    for p in v["parts"]:
+    for p in v.parts:
         ids = []
-        for g in (p["group_a"], p["group_b"]):
+        for g in (p.group_a, p.group_b):
             if g is None:
-                raise ValueError(f"claim {claim} part {p['part']}: a group of several training points")
+                raise ValueError(f"claim {claim} part {p.part}: a group of several training points")
             key = tuple(sorted(g.items()))
             if key not in index:
                 index[key] = len(groups)
                 groups.append(g)
             ids.append(index[key])
-        parts.append(LayoutPart(p["part"], p["metric"], p["test"], float(p["margin"]), ids[0], ids[1]))
+        parts.append(LayoutPart(p.part, p.metric, p.test, float(p.margin), ids[0], ids[1]))
     grows = tuple(tuple(r for r in sub if _same_point(r, g)) for g in groups)
     metrics = sorted({p.metric for p in parts})
     sd = tuple((m, _spread(grows, m)) for m in metrics)
     centre = tuple((m, _centre(grows, m)) for m in metrics)
-    return Layout(claim, tuple(groups), grows, tuple(parts), v.get("cap"), tuple(sub), profile, source, sd, centre)
+    return Layout(claim, tuple(groups), grows, tuple(parts), v.cap, tuple(sub), profile, source, sd, centre)
 
 
 def with_seeds(layout: Layout, n: int | None) -> Layout:
@@ -332,7 +332,7 @@ def simulate_tables(layout: Layout, s: float, reps: int, seed: int = 0):
                         if m == "episodic_return" and "success_rate" in new:
                             new["success_rate"] = new[m]
                 rows.append(new)
-        v = C.judge_results(rows, layout.profile, [layout.claim], power=False)[0]["verdict"]
+        v = C.judge_results(rows, layout.profile, [layout.claim], power=False)[0].verdict
         yield v, bool(holds[0, i]), bool(fails[0, i])
 
 

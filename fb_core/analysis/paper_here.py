@@ -1,26 +1,21 @@
 """The "Paper / Here" result under every figure: the paper's sentence for each claim the figure
-carries, then what this profile's data show, the verdict and the numbers that decided it.
+carries, then what this profile's data show, the verdict and the numbers that decided it (each
+part in the rules' own words, fb_core.analysis.verdicts.part_text, as the CLI and the claims
+page write it).
 
-Everything is read from the verdict objects of fb_core.analysis.claims (``continuous_claims``,
-``all_claims``) and fb_core.analysis.claims_discrete, the same objects the claims page shows,
-through these keys only: ``claim``, ``verdict``, ``reason``, ``evidence``, ``parts`` (each
-with ``part``, ``what``, ``metric``, ``a``, ``b``, ``outcome`` and ``statistic`` = n_a, n_b,
-mean_a, mean_b, diff, lower, upper) and ``budget`` (updates, paper_updates, seeds per group).
-A discrete claim (exact computations) has no parts and no budget: its evidence is shown.
+Everything is read from the verdict objects (fb_core.analysis.schema.Verdict) of
+fb_core.analysis.claims (``continuous_claims``, ``all_claims``) and
+fb_core.analysis.claims_discrete, the same objects the claims page shows. A discrete claim
+(exact computations) has no parts and no budget: its evidence is shown.
 Nothing here is typed but the words around the numbers. This module returns data and text;
 the HTML block is fb_core.booktools.claims_html.paper_here_html.
 """
 
 from __future__ import annotations
 
-import math
-
 from fb_core.analysis.claims_report import PAPER_WORDS
-from fb_core.analysis.verdicts import NOT_YET, threshold_text
-
-
-def _num(x) -> str:
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.3g}"
+from fb_core.analysis.schema import Budget, Verdict
+from fb_core.analysis.verdicts import NOT_YET, part_text
 
 
 def paper_seeds() -> int:
@@ -34,35 +29,19 @@ def _updates(n) -> str:
     return f"{n:,}" if n < 1e5 else f"{n:.0e}".replace("e+0", "e")
 
 
-def budget_text(budget: dict | None, seeds_paper: int) -> str:
+def budget_text(budget: Budget | None, seeds_paper: int) -> str:
     """'3,000 updates per run, 2-3 seeds; the paper: 1e6 updates, 5 seeds' from a verdict's
     budget; 'exact computation (no training, no seeds)' without one."""
-    if not budget or not budget.get("updates"):
-        return "exact computation, no training and no seeds" if not budget else "no runs judged"
-    upd = "/".join(_updates(u) for u in budget["updates"])
-    ns = sorted(set(budget.get("seeds", {}).values()))
+    if budget is None or not budget.updates:
+        return "exact computation, no training and no seeds" if budget is None else "no runs judged"
+    upd = "/".join(_updates(u) for u in budget.updates)
+    ns = sorted(set(budget.seeds.values()))
     seeds = (f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}-{ns[-1]}") if ns else "?"
     return (f"{upd} updates per run, {seeds} seed{'s' if ns != [1] else ''}; the paper: "
-            f"{_updates(budget['paper_updates'])} updates, {seeds_paper} seeds")
+            f"{_updates(budget.paper_updates)} updates, {seeds_paper} seeds")
 
 
-def part_text(p: dict) -> str:
-    """One deciding comparison: what it tests, the two group means with their seeds, the
-    difference and its interval, the outcome."""
-    s = p["statistic"]
-    scale = "log " if p.get("log_scale") else ""
-    level = p.get("level")
-    interval = f"{100 * level:.0f} % interval" if isinstance(level, float) else "interval"
-    head = (f"{p['part']} {p['what']} ({p['metric'].replace('_', ' ')}): {p['a']} {_num(s['mean_a'])} (n={s['n_a']}) "
-            f"vs {p['b']} {_num(s['mean_b'])} (n={s['n_b']})")
-    if s.get("lower") is not None and math.isfinite(s["lower"]):
-        thr = f", threshold {threshold_text(p['metric'], p['margin'])}" if p.get("margin") is not None else ""
-        return (f"{head}; {scale}difference {_num(s['diff'])}, {interval} [{_num(s['lower'])}, {_num(s['upper'])}]"
-                f"{thr}: {p['outcome']}")
-    return f"{head}; no interval: {p['outcome']}"
-
-
-def paper_here(verdicts: list[dict], seeds_paper: int | None = None) -> list[dict]:
+def paper_here(verdicts: list[Verdict], seeds_paper: int | None = None) -> list[dict]:
     """One entry per verdict: {claim, paper, budget, verdict, reason, numbers, deciding, note},
     where `paper` is the paper's sentence, `budget` the 'Here (...)' text, `numbers` the
     deciding comparisons as text (one per part), `deciding` the one the scorecard shows
@@ -73,17 +52,15 @@ def paper_here(verdicts: list[dict], seeds_paper: int | None = None) -> list[dic
     seeds_paper = paper_seeds() if seeds_paper is None else seeds_paper
     out = []
     for v in verdicts:
-        parts = v.get("parts")
-        parts = parts if isinstance(parts, list) else []
-        budget = v.get("budget")
-        if v["verdict"] == NOT_YET:  # its evidence names the store's folder: not for a page
+        parts = v.parts
+        if v.verdict == NOT_YET:  # its evidence names the store's folder: not for a page
             note, btext = "the run store lacks runs of this claim; `python cli.py sweep` trains them", "no runs judged"
         else:
-            note = "" if parts else v.get("evidence", "")
-            btext = budget_text(budget, seeds_paper)
+            note = "" if parts else v.evidence
+            btext = budget_text(v.budget, seeds_paper)
         top = deciding_part(v) if parts else None
-        out.append({"claim": v["claim"], "paper": PAPER_WORDS.get(v["claim"], ""), "budget": btext,
-                    "verdict": v["verdict"], "reason": v.get("reason"), "numbers": [part_text(p) for p in parts],
+        out.append({"claim": v.claim, "paper": PAPER_WORDS.get(v.claim, ""), "budget": btext,
+                    "verdict": v.verdict, "reason": v.reason, "numbers": [part_text(p) for p in parts],
                     "deciding": part_text(top) if top else "", "note": note})
     return out
 
@@ -98,7 +75,7 @@ def paper_here_text(entry: dict) -> str:
 
 
 
-def figure_verdicts(label: str, profile, store=None) -> list[dict]:
+def figure_verdicts(label: str, profile, store=None) -> list[Verdict]:
     """The verdicts of the claims a figure carries (``FIGURES[label].claims``), from the run
     store (None: the default one), as the claims page computes them."""
     from fb_core.analysis.claims import continuous_claims

@@ -4,8 +4,8 @@ each cell the verdict with the effect that decided it and its 95 % interval, and
 line per claim saying why (the deciding comparison on the strongest column that judges it, and
 whether every budget trained agrees).
 
-Everything is read from the verdict objects of fb_core.analysis.claims and claims_discrete
-(nothing is typed here). ``deciding_part`` picks the part a cell shows: for "does not hold"
+Everything is read from the verdict objects (fb_core.analysis.schema.Verdict) of
+fb_core.analysis.claims and claims_discrete (nothing is typed here). ``deciding_part`` picks the part a cell shows: for "does not hold"
 the first part decided against, for "holds" the part whose interval lies closest to its
 threshold (the weakest link of the intersection-union test), for "inconclusive" the first
 undecided part with an interval.
@@ -16,53 +16,49 @@ from __future__ import annotations
 import math
 
 from fb_core.analysis.decide import AGAINST, UNDECIDED
+from fb_core.analysis.schema import PartResult, Verdict
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET
 
 
-def _stat(p) -> bool:
-    s = p.get("statistic") if isinstance(p, dict) else None
-    return bool(s) and s.get("lower") is not None and math.isfinite(s["lower"])
-
-
-def deciding_part(v: dict) -> dict | None:
-    """The part a scorecard cell shows (module doc), or None (no statistical part)."""
-    parts = [p for p in (v.get("parts") or []) if _stat(p)]
+def deciding_part(v: Verdict) -> PartResult | None:
+    """The part a scorecard cell shows (module doc), or None (no part with an interval)."""
+    parts = [p for p in v.parts if p.statistic.has_interval]
     if not parts:
         return None
-    if v["verdict"] == FAILS:
-        return next((p for p in parts if p["outcome"] == AGAINST), parts[0])
-    if v["verdict"] == HOLDS:
+    if v.verdict == FAILS:
+        return next((p for p in parts if p.outcome == AGAINST), parts[0])
+    if v.verdict == HOLDS:
         def room(p):  # distance of the interval from the threshold on the claim's side, in thresholds
-            s, m = p["statistic"], p["margin"]
-            if p["test"] == "greater":
-                return (s["lower"] - m) / m
-            if p["test"] == "no_gain":
-                return (m - s["upper"]) / m
-            return min(s["lower"] + m, m - s["upper"]) / m
+            s, m = p.statistic, p.margin
+            if p.test == "greater":
+                return (s.lower - m) / m
+            if p.test == "no_gain":
+                return (m - s.upper) / m
+            return min(s.lower + m, m - s.upper) / m
         return min(parts, key=room)
-    return next((p for p in parts if p["outcome"] == UNDECIDED), parts[0])
+    return next((p for p in parts if p.outcome == UNDECIDED), parts[0])
 
 
-def effect_text(p: dict) -> str:
+def effect_text(p: PartResult) -> str:
     """The effect and its interval on the metric's own scale: a difference, or a ratio for the
     metrics compared as ratios ("x1.23 [1.08, 1.41]")."""
-    s = p["statistic"]
-    if p.get("log_scale"):
-        return f"x{math.exp(s['diff']):.2g} [{math.exp(s['lower']):.2g}, {math.exp(s['upper']):.2g}]"
-    return f"{s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]"
+    s = p.statistic
+    if p.log_scale:
+        return f"x{math.exp(s.diff):.2g} [{math.exp(s.lower):.2g}, {math.exp(s.upper):.2g}]"
+    return f"{s.diff:+.2f} [{s.lower:+.2f}, {s.upper:+.2f}]"
 
 
-def _updates(v: dict) -> str:
-    ups = (v.get("budget") or {}).get("updates") or []
+def _updates(v: Verdict) -> str:
+    ups = v.budget.updates if v.budget is not None else ()
     return " / ".join(f"{int(u):,}" for u in ups)
 
 
-def cell(v: dict) -> dict:
+def cell(v: Verdict) -> dict:
     """One scorecard cell: verdict, reason, the deciding part's label and effect text."""
     p = deciding_part(v)
-    out = {"verdict": v["verdict"], "reason": v.get("reason"), "part": None, "effect": None, "comparison": None}
+    out = {"verdict": v.verdict, "reason": v.reason, "part": None, "effect": None, "comparison": None}
     if p is not None:
-        out.update(part=p["part"], effect=effect_text(p), comparison=f"{p['a']} vs {p['b']}", metric=p["metric"])
+        out.update(part=p.part, effect=effect_text(p), comparison=f"{p.a} vs {p.b}", metric=p.metric)
     return out
 
 
@@ -84,26 +80,26 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
     trained"; where they disagree, the row's cells show how)."""
     judged = []
     for name, vs in cols:
-        v = next((x for x in vs if x["claim"] == n), None)
-        if v is not None and v["verdict"] not in (NOT_TESTABLE, NOT_YET):
+        v = next((x for x in vs if x.claim == n), None)
+        if v is not None and v.verdict not in (NOT_TESTABLE, NOT_YET):
             judged.append((name, v))
     if not judged:
-        v = next((x for _, vs in cols for x in vs if x["claim"] == n), None)
-        return (v or {}).get("evidence", "")[:200] if v else ""
+        v = next((x for _, vs in cols for x in vs if x.claim == n), None)
+        return v.evidence[:200] if v else ""
     name, v = judged[-1]  # the strongest column that judges the claim (the most updates and seeds)
     p = deciding_part(v)
-    verdicts = {x["verdict"] for _, x in judged}
+    verdicts = {x.verdict for _, x in judged}
     every = ""  # where the columns disagree, the cells say how
     if len(judged) > 1 and len(verdicts) == 1:
-        every = f"{v['verdict']} at every budget trained ({', '.join(nm for nm, _ in judged)})"
+        every = f"{v.verdict} at every budget trained ({', '.join(nm for nm, _ in judged)})"
     if p is None:  # an exact (discrete) claim: the first clause of its evidence
-        first = v.get("evidence", "").split(";")[0].strip()
+        first = v.evidence.split(";")[0].strip()
         return "; ".join(b for b in (first[:180], every) if b)
-    s = p["statistic"]
-    line = (f"{p['what']}: {p['a']} vs {p['b']} {effect_text(p)} at {_updates(v)} updates, "
-            f"n = {s['n_a']}/{s['n_b']} seeds ({name})")
-    if v["verdict"] == INCONCLUSIVE and v.get("reason"):
-        line += f", {v['reason']}"
+    s = p.statistic
+    line = (f"{p.what}: {p.a} vs {p.b} {effect_text(p)} at {_updates(v)} updates, "
+            f"n = {s.n_a}/{s.n_b} seeds ({name})")
+    if v.verdict == INCONCLUSIVE and v.reason:
+        line += f", {v.reason}"
     return "; ".join(b for b in (line, every) if b)
 
 
@@ -117,7 +113,7 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
     cols = columns(by_profile, readings)
     updates = {}
     for name, vs in cols:  # a column's main budget: the updates per run most of its verdicts use
-        c = Counter(u for v in vs for u in (v.get("budget") or {}).get("updates", []))
+        c = Counter(u for v in vs for u in (v.budget.updates if v.budget is not None else ()))
         top = c.most_common()
         if not top:
             updates[name] = None
@@ -129,7 +125,7 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
     for n in sorted(CLAIMS):
         cells = {}
         for name, vs in cols:
-            v = next((x for x in vs if x["claim"] == n), None)
+            v = next((x for x in vs if x.claim == n), None)
             if v is not None:
                 cells[name] = cell(v)
         rows.append({"claim": n, "statement": CLAIMS[n], "cells": cells, "why": why(n, cols)})

@@ -50,13 +50,14 @@ from __future__ import annotations
 import functools
 import hashlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, TOO_FEW_SEEDS, UNDECIDED,
                                      compare, decide, holm, p_values, seeds_for_decision)
+from fb_core.analysis.schema import PartResult, Statistic
 
 HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS = "holds", "does not hold", "inconclusive", "not testable", "vacuous"
 NOT_YET = "not yet reproduced"
@@ -259,7 +260,7 @@ class Part:
         return [r.get(self.metric) for r in rows if isinstance(r.get(self.metric), (int, float))
                 and math.isfinite(r.get(self.metric))]
 
-    def decide(self, power: bool = True) -> dict:
+    def decide(self, power: bool = True) -> PartResult:
         """The part's statistic and its outcome at level ALPHA before Holm's correction (see
         `combine`), with the seeds per group a decision would need when it is undecided (unless
         power=False: the simulations of the rules skip it)."""
@@ -272,38 +273,36 @@ class Part:
         need = None
         if power and outcome == UNDECIDED and reason == OVERLAP:
             need = seeds_for_decision(self.kind, s["diff"], s["sd"], self.margin, s["paired"])
-        return {"part": self.name, "what": self.what, "metric": self.metric, "test": self.kind,
-                "a": self.a_label, "b": self.b_label, "outcome": outcome, "reason": reason,
-                "margin": self.margin, "log_scale": s["log"], "level": LEVEL, "p_for": p_for, "p_against": p_against,
-                "seeds_needed": need, "statistic": {k: s.get(k) for k in (
-                    "n_a", "n_b", "mean_a", "mean_b", "diff", "se", "df", "t", "lower", "upper", "paired",
-                    "floored", "at_bound", "sd")},
-                "seeds_a": _rng(self.values(self.rows_a)), "seeds_b": _rng(self.values(self.rows_b))}
+        return PartResult(part=self.name, what=self.what, metric=self.metric, test=self.kind, a=self.a_label,
+                          b=self.b_label, outcome=outcome, reason=reason, margin=self.margin, log_scale=s["log"],
+                          level=LEVEL, p_for=p_for, p_against=p_against, seeds_needed=need,
+                          statistic=Statistic.of(s), seeds_a=_rng(self.values(self.rows_a)),
+                          seeds_b=_rng(self.values(self.rows_b)))
 
 
-def part_text(d: dict) -> str:
+def part_text(d: PartResult) -> str:
     """One decided part in words: the groups, the effect and its interval against the
     threshold, the outcome (and, undecided, the seeds a decision would need)."""
-    s = d["statistic"]
-    scale = "log " if d["log_scale"] else ""
-    text = (f"{d['part']} {d['what']}: {d['a']} {s['mean_a']:.3g} (seeds {d['seeds_a']}, n={s['n_a']}) vs "
-            f"{d['b']} {s['mean_b']:.3g} (seeds {d['seeds_b']}, n={s['n_b']}); ")
-    if s["lower"] is not None and math.isfinite(s["lower"]):
-        how = "paired by seed" if s["paired"] else "Welch"
-        text += (f"{scale}difference {s['diff']:.3g}, {100 * LEVEL:.0f} % interval [{s['lower']:.3g}, {s['upper']:.3g}] "
-                 f"({how}{', error floor binding' if s['floored'] else ''}), threshold "
-                 f"{threshold_text(d['metric'], d['margin'])}: {d['outcome']}")
-        if d.get("reason"):
-            text += f" ({d['reason']})"
-        if d.get("note"):
-            text += f" ({d['note']})"
-        if d["outcome"] == UNDECIDED and d.get("reason") == OVERLAP:
-            need = d.get("seeds_needed")
+    s = d.statistic
+    scale = "log " if d.log_scale else ""
+    text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} (seeds {d.seeds_a}, n={s.n_a}) vs "
+            f"{d.b} {s.mean_b:.3g} (seeds {d.seeds_b}, n={s.n_b}); ")
+    if s.has_interval:
+        how = "paired by seed" if s.paired else "Welch"
+        text += (f"{scale}difference {s.diff:.3g}, {100 * LEVEL:.0f} % interval [{s.lower:.3g}, {s.upper:.3g}] "
+                 f"({how}{', error floor binding' if s.floored else ''}), threshold "
+                 f"{threshold_text(d.metric, d.margin)}: {d.outcome}")
+        if d.reason:
+            text += f" ({d.reason})"
+        if d.note:
+            text += f" ({d.note})"
+        if d.outcome == UNDECIDED and d.reason == OVERLAP:
+            need = d.seeds_needed
             text += (f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and "
                      "spread" if need else "; the effect sits at the threshold: no number of seeds up to 200 gives "
                      "an 80 % chance of a decision")
     else:
-        text += f"no interval: {d['reason']}"
+        text += f"no interval: {d.reason}"
     return text
 
 
@@ -314,16 +313,18 @@ def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
     undecided part (``undecided_reason``). A continuous claim is never "vacuous": a part at a
     metric's bound is "not informative at this budget", an undecided part."""
     decided = [p.decide(power) for p in parts]
-    pa = np.array([d["p_against"] if math.isfinite(d["p_against"]) else 1.0 for d in decided])
+    pa = np.array([d.p_against if math.isfinite(d.p_against) else 1.0 for d in decided])
     rejected = holm(pa, alpha) if len(pa) else np.zeros(0, dtype=bool)
+    out = []
     for d, rej in zip(decided, rejected):
-        if d["outcome"] == AGAINST and not rej:
-            d["outcome"], d["reason"] = UNDECIDED, OVERLAP
-            d["note"] = f"against at level {alpha:g} alone, not after Holm's correction over {len(decided)} parts"
+        if d.outcome == AGAINST and not rej:
+            d = replace(d, outcome=UNDECIDED, reason=OVERLAP,
+                        note=f"against at level {alpha:g} alone, not after Holm's correction over {len(decided)} parts")
         elif rej:
-            d["outcome"], d["reason"] = AGAINST, None
-        d["text"] = part_text(d)
-    outs = [d["outcome"] for d in decided]
+            d = replace(d, outcome=AGAINST, reason=None)
+        out.append(replace(d, text=part_text(d)))
+    decided = out
+    outs = [d.outcome for d in decided]
     if decided and all(o == FOR for o in outs):
         return HOLDS, None, decided
     if any(o == AGAINST for o in outs):
@@ -337,8 +338,8 @@ def undecided_reason(decided: list) -> str:
     budget (...) on (2), (3)"), in the order too few seeds, not informative, intervals overlap."""
     by = {}
     for d in decided:
-        if d["outcome"] == UNDECIDED:
-            by.setdefault(d["reason"] or OVERLAP, []).append(d["part"])
+        if d.outcome == UNDECIDED:
+            by.setdefault(d.reason or OVERLAP, []).append(d.part)
     order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP) if r in by] + [r for r in by if r not in REASONS]
     if len(order) == 1:
         return order[0]
@@ -350,13 +351,13 @@ def scope_text(decided: list, absent: list) -> str | None:
     table" (None when every designed part is in the table). `absent`: (name, what) pairs."""
     if not absent:
         return None
-    return (f"on {', '.join(d['part'] for d in decided)}; "
+    return (f"on {', '.join(d.part for d in decided)}; "
             f"{', '.join(name for name, _ in absent)} not in this table")
 
 
 def failed_parts(decided: list) -> str:
-    bad = [d["part"] for d in decided if d["outcome"] == AGAINST]
-    open_ = [d["part"] for d in decided if d["outcome"] == UNDECIDED]
+    bad = [d.part for d in decided if d.outcome == AGAINST]
+    open_ = [d.part for d in decided if d.outcome == UNDECIDED]
     bits = []
     if bad:
         bits.append("decided against: " + ", ".join(bad))

@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import html
 import inspect
-import math
 
-from fb_core.analysis.claims_report import PAPER_WORDS, _stat_parts, rung_names, strongest  # noqa: F401
-from fb_core.analysis.decide import LEVEL, OVERLAP, UNDECIDED, WHY_T
+from fb_core.analysis.claims_report import PAPER_WORDS, rung_names, strongest  # noqa: F401
+from fb_core.analysis.decide import OVERLAP, WHY_T
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, VACUOUS, VOCABULARY,
-                                       RULES_VERSION, rules_hash, threshold_text)
+                                       RULES_VERSION, part_text, rules_hash)
 from fb_core.experiments.profiles import LADDER
 
 
@@ -36,10 +35,6 @@ def badge(verdict: str, reason: str | None = None, budget: str | None = None) ->
     r = f"<br><small>{_e(reason)}</small>" if reason else ""
     b = f"<br><small>{_e(budget)}</small>" if budget else ""
     return f'<span class="fbv" style="background:{col}">{_e(verdict)}</span>{r}{b}'
-
-
-def _num(x, fmt=".3g") -> str:
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
 _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
@@ -80,31 +75,14 @@ def scorecard_html(card: dict) -> str:
             "</table></div>")
 
 
-def parts_html(v: dict) -> str:
-    """The deciding numbers of one verdict: each part's groups (mean, n), the effect and its
-    95 % interval against the threshold, the outcome, and for an undecided part the seeds per
-    group that would give an 80 % chance of a decision."""
-    parts = _stat_parts(v)
-    if not parts:
-        return f"<p><small>{_e(v['evidence'])}</small></p>"
-    items = []
-    for p in parts:
-        s = p["statistic"]
-        scale = "log " if p.get("log_scale") else ""
-        if s["lower"] is not None and math.isfinite(s["lower"]):
-            ci = (f"{scale}effect {_num(s['diff'])}, {100 * LEVEL:.0f} % interval [{_num(s['lower'])}, "
-                  f"{_num(s['upper'])}] ({'paired by seed' if s.get('paired') else 'Welch'}), threshold "
-                  f"{_e(threshold_text(p['metric'], p['margin']))}")
-        else:
-            ci = "no interval"
-        out = f"<b>{_e(p['outcome'])}</b>" + (f" ({_e(p['reason'])})" if p.get("reason") else "")
-        if p["outcome"] == UNDECIDED and p.get("reason") == OVERLAP:
-            need = p.get("seeds_needed")
-            out += (f"; about {need} seeds per group for an 80 % chance of a decision" if need else
-                    "; at the threshold: more than 200 seeds for an 80 % chance of a decision")
-        items.append(f"<li>{_e(p['part'])} {_e(p['what'])} [{_e(p['metric'])}]: {_e(p['a'])} {_num(s['mean_a'])} "
-                     f"(n={s['n_a']}) vs {_e(p['b'])} {_num(s['mean_b'])} (n={s['n_b']}); {ci}: {out}</li>")
-    return "<ul>" + "".join(items) + "</ul>"
+def parts_html(v) -> str:
+    """The deciding numbers of one verdict: each part in the rules' own words
+    (verdicts.part_text: the groups' means and seeds, the effect and its 95 % interval against
+    the threshold, the outcome, and for an undecided part the seeds per group that would give
+    an 80 % chance of a decision); the evidence of a claim without parts."""
+    if not v.parts:
+        return f"<p><small>{_e(v.evidence)}</small></p>"
+    return "<ul>" + "".join(f"<li>{_e(part_text(p))}</li>" for p in v.parts) + "</ul>"
 
 
 def claim_head_html(n: int, claims_text: dict) -> str:
@@ -120,10 +98,10 @@ def claim_numbers_html(n: int, by_profile: dict) -> str:
     judge the claim is left out."""
     out, seen = [], {}
     for name in reversed(rung_names(by_profile)):
-        v = next((x for x in by_profile[name] if x["claim"] == n), None)
-        if v is None or (name not in LADDER and v["verdict"] == NOT_TESTABLE):  # a slice that cannot judge it
+        v = next((x for x in by_profile[name] if x.claim == n), None)
+        if v is None or (name not in LADDER and v.verdict == NOT_TESTABLE):  # a slice that cannot judge it
             continue
-        key = (v["verdict"], v.get("reason"), v["evidence"].split("] ", 1)[-1])
+        key = (v.verdict, v.reason, v.evidence.split("] ", 1)[-1])
         if key in seen:
             seen[key].append(name)
             continue
@@ -132,8 +110,8 @@ def claim_numbers_html(n: int, by_profile: dict) -> str:
     html_ = []
     for key, v in out:
         names = " and ".join(seen[key])
-        html_.append(f"<p><b>{_e(names)}</b>: {badge(v['verdict'], v.get('reason'))} "
-                     f"<small>{_e(v.get('budget_text') or '')}</small></p>" + parts_html(v))
+        html_.append(f"<p><b>{_e(names)}</b>: {badge(v.verdict, v.reason)} "
+                     f"<small>{_e(v.budget_text)}</small></p>" + parts_html(v))
     return _STYLE + "".join(html_)
 
 

@@ -468,7 +468,7 @@ def show_overview(profile: str) -> None:
 
     display(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
             .set_caption("the pages of this book and the profile each was executed with"))
-    counts = Counter(c["verdict"] for c in all_claims(None, profile))
+    counts = Counter(c.verdict for c in all_claims(None, profile))
     display(pd.DataFrame([{"verdict": v, "claims": n} for v, n in counts.most_common()]).style.hide(axis="index")
             .set_table_attributes("class='fb-table table'")
             .set_caption(f"the claims page's verdicts on profile {profile}: number of claims per verdict"))

@@ -301,34 +301,18 @@ def sweep_cmd(args) -> int:
     return 1 if report.failed else 0
 
 
-def _jsonable(x):
-    """NaN and infinities as null (strict JSON); tuples as lists; numpy scalars as floats."""
-    import math
-
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, bool) or x is None or isinstance(x, (str, int)):
-        return x
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    return v if math.isfinite(v) else None
-
-
 def _print_claims(rows) -> None:
     from fb_core.analysis.verdicts import RULES_VERSION, rules_hash
 
     print(f"rules version {RULES_VERSION} (hash {rules_hash()}); every interval 95 %, over seeds")
     for r in rows:
-        reason = f" ({r['reason']})" if r.get("reason") else ""
-        print(f"claim {r['claim']:>2}: {r['verdict']}{reason}\n          {r['evidence']}")
+        reason = f" ({r.reason})" if r.reason else ""
+        print(f"claim {r.claim:>2}: {r.verdict}{reason}\n          {r.evidence}")
 
 
 def claims_cmd(args) -> int:
     from fb_core.analysis.claims import all_claims, judge_results, results_rows
+    from fb_core.analysis.schema import verdicts_json
     from fb_core.analysis.tables import export_results, read_results
     from fb_core.experiments import get_profile
 
@@ -380,7 +364,7 @@ def claims_cmd(args) -> int:
                 raise UsageError(f"invalid export-results {str(out)!r}: cannot be written ({exc.strerror})") from None
             print(f"wrote {n} runs to {out}", file=__import__("sys").stderr)
     if args.json:
-        print(json.dumps(_jsonable(rows), indent=1))
+        print(json.dumps(verdicts_json(rows), indent=1))
         return 0
     _print_claims(rows)
     return 0

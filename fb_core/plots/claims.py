@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from fb_core.analysis.claims_report import _stat_parts
 from fb_core.analysis.decide import AGAINST, FOR, UNDECIDED
 from matplotlib.lines import Line2D
 
@@ -46,21 +45,21 @@ def forest_rows(by_profile: dict, claim: int) -> list[dict]:
     rows = []
     for rung, verdicts in by_profile.items():
         for v in verdicts:
-            if v["claim"] != claim:
+            if v.claim != claim:
                 continue
-            for p in _stat_parts(v):
-                s = p["statistic"]
-                if s.get("lower") is None or not math.isfinite(s["lower"]):
+            for p in v.parts:
+                s = p.statistic
+                if not s.has_interval:
                     continue
-                m = p["margin"]
-                s_lo, s_eff, s_hi = toward_claim(p["test"], s["lower"], s["diff"], s["upper"], m)
-                rows.append({"rung": rung, "claim": claim, "part": p["part"], "what": p["what"], "test": p["test"],
+                m = p.margin
+                s_lo, s_eff, s_hi = toward_claim(p.test, s.lower, s.diff, s.upper, m)
+                rows.append({"rung": rung, "claim": claim, "part": p.part, "what": p.what, "test": p.test,
                              "s_lower": s_lo, "s_effect": s_eff, "s_upper": s_hi,
-                             "metric": p["metric"], "log_scale": p["log_scale"], "threshold": m,
-                             "effect": s["diff"], "lower": s["lower"], "upper": s["upper"],
-                             "effect_over_threshold": s["diff"] / m, "lower_over_threshold": s["lower"] / m,
-                             "upper_over_threshold": s["upper"] / m, "outcome": p["outcome"],
-                             "n_a": s["n_a"], "n_b": s["n_b"], "paired": s.get("paired")})
+                             "metric": p.metric, "log_scale": p.log_scale, "threshold": m,
+                             "effect": s.diff, "lower": s.lower, "upper": s.upper,
+                             "effect_over_threshold": s.diff / m, "lower_over_threshold": s.lower / m,
+                             "upper_over_threshold": s.upper / m, "outcome": p.outcome,
+                             "n_a": s.n_a, "n_b": s.n_b, "paired": s.paired})
     return rows
 
 

@@ -26,14 +26,11 @@ def _round(x, digits: int = 6):
     return x
 
 
-def verdict_record(v: dict) -> dict:
-    """What the golden file keeps of a verdict: the verdict, its reason, the budget and every
-    part's outcome with its deciding numbers (6 significant digits)."""
-    return {"claim": v["claim"], "verdict": v["verdict"], "reason": v.get("reason"),
-            "budget": v.get("budget_text", ""),
-            "parts": [{"part": p["part"], "what": p["what"], "outcome": p["outcome"], "reason": p.get("reason"),
-                       **{k: _round(p["statistic"].get(k)) for k in ("n_a", "n_b", "diff", "lower", "upper")}}
-                      for p in (v.get("parts") or []) if isinstance(p, dict) and "statistic" in p]}
+def verdict_record(v) -> dict:
+    """What the golden file keeps of a verdict (fb_core.analysis.schema.Verdict.record): the
+    verdict, its reason, the budget and every part's outcome with its deciding numbers (6
+    significant digits)."""
+    return v.record()
 
 
 def committed_bundles(root: Path = BUNDLE_DIR) -> list[Path]:
