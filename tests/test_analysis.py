@@ -34,16 +34,16 @@ def test_effective_horizon():
 
 def test_tables_from_the_store(tmp_path):
     prof = tiny_profile()
-    store = RunStore(tmp_path)
-    assert runs_table(store, prof, backend=SYNTHETIC_BACKEND) == []  # nothing complete, nothing read
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    rows = runs_table(store, prof, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
+    assert runs_table(store, prof) == []  # nothing complete, nothing read
+    sweep(prof, store=store, progress=False)
+    rows = runs_table(store, prof)
     assert len(rows) == 9 and {"success_rate", "effective_horizon", "k", "seed"} <= set(rows[0])
-    k_rows = runs_table(store, prof, studies=["k"], backend=SYNTHETIC_BACKEND)
+    k_rows = runs_table(store, prof, studies=["k"])
     agg = aggregate(select(k_rows, gamma=0.95, d=50), by=["k"], value="success_rate")
     assert [a["k"] for a in agg] == [1, 10] and all(a["n"] == 2 for a in agg)
     assert agg[1]["mean"] > agg[0]["mean"]
-    curves = curves_table(store, prof, figures=["fig:supplement-training"], backend=SYNTHETIC_BACKEND)
+    curves = curves_table(store, prof, figures=["fig:supplement-training"])
     assert curves and {"step", "success_rate", "k"} <= set(curves[0])
 
 
@@ -70,12 +70,12 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     from fb_core.analysis.claims import NOT_YET, continuous_claims
 
     prof = tiny_profile()
-    store = RunStore(tmp_path)
-    pending = continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
+    pending = continuous_claims(store, prof)
     assert [c.claim for c in pending] == list(range(4, 14)) and {c.verdict for c in pending} == {NOT_YET}
-    assert [c.claim for c in continuous_claims(store, prof, claims=[5, 13], backend=SYNTHETIC_BACKEND)] == [5, 13]
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    res = {c.claim: c for c in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    assert [c.claim for c in continuous_claims(store, prof, claims=[5, 13])] == [5, 13]
+    sweep(prof, store=store, progress=False)
+    res = {c.claim: c for c in continuous_claims(store, prof)}
     from fb_core.analysis.verdicts import VERDICTS
 
     assert all(c.verdict in VERDICTS and c.evidence for c in res.values())

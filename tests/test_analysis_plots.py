@@ -19,10 +19,10 @@ from test_store import tiny_profile  # noqa: E402
 @pytest.fixture(scope="module")
 def tables(tmp_path_factory):
     prof = tiny_profile()
-    store = RunStore(tmp_path_factory.mktemp("runs"))
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    rows = runs_table(store, prof, backend=SYNTHETIC_BACKEND)
-    curves = curves_table(store, prof, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path_factory.mktemp("runs"), backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=store, progress=False)
+    rows = runs_table(store, prof)
+    curves = curves_table(store, prof)
     return prof, rows, curves
 
 

@@ -37,9 +37,9 @@ def tiny_profile() -> Profile:
 
 @pytest.fixture
 def trained(tmp_path):
-    store = RunStore(tmp_path / "src")
+    store = RunStore(tmp_path / "src", backend=SYNTHETIC_BACKEND)
     prof = tiny_profile()
-    sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None)
+    sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None)
     return prof, store
 
 
@@ -48,7 +48,7 @@ def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
     ids = [r.run_id for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)]
     assert set(src.complete_ids()) == set(ids)
     path = tmp_path / "b.tar.gz"
-    rep = export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    rep = export_bundle(prof, src, path)
     assert sorted(rep.runs) == sorted(ids) and rep.missing == []
     manifest, members = read_bundle(path)
     assert manifest["profile"] == "tiny" and manifest["environment_lock_sha256"]
@@ -56,8 +56,8 @@ def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
     from fb_core.analysis.verdicts import rules_id
     assert manifest["claims_rules"] == rules_id()  # the claims' rules version and hash travel with the runs
     assert not any(name.endswith(("checkpoint.json", "checkpoint.pt", "train_calls.log")) for name in members)
-    dst = RunStore(tmp_path / "dst")
-    out = import_bundle(path, dst, backend=SYNTHETIC_BACKEND)
+    dst = RunStore(tmp_path / "dst", backend=SYNTHETIC_BACKEND)
+    out = import_bundle(path, dst)
     assert sorted(out.imported) == sorted(ids) and out.stale == [] and out.present == []
     for rid in ids:
         assert dst.summary(rid) == src.summary(rid) and dst.metrics(rid) == src.metrics(rid)
@@ -65,19 +65,19 @@ def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
     prov = provenance(dst, ids)
     assert len(prov) == 1 and prov[0]["profile"] == "tiny" and prov[0]["bundle"] == "b.tar.gz"
     assert provenance(src, ids) == []  # trained here: no bundle provenance
-    again = import_bundle(path, dst, backend=SYNTHETIC_BACKEND)  # idempotent
+    again = import_bundle(path, dst)  # idempotent
     assert again.imported == [] and sorted(again.present) == sorted(ids)
     # the same runs give the same bytes (no timestamps inside the archive but the manifest's)
     path2 = tmp_path / "b2.tar.gz"
-    export_bundle(prof, src, path2, backend=SYNTHETIC_BACKEND)
+    export_bundle(prof, src, path2)
     assert read_bundle(path2)[1] == members
 
 
 def test_export_refuses_a_profile_with_missing_runs(tmp_path):
-    store = RunStore(tmp_path / "empty")
+    store = RunStore(tmp_path / "empty", backend=SYNTHETIC_BACKEND)
     store.root.mkdir()
     with pytest.raises(Exception, match="not complete"):
-        export_bundle(tiny_profile(), store, tmp_path / "b.tar.gz", backend=SYNTHETIC_BACKEND)
+        export_bundle(tiny_profile(), store, tmp_path / "b.tar.gz")
     assert not (tmp_path / "b.tar.gz").exists()
 
 
@@ -107,7 +107,7 @@ def _flip_summary(name, data):
 def test_a_damaged_or_foreign_bundle_imports_nothing(trained, tmp_path, damage):
     prof, src = trained
     good = tmp_path / "good.tar.gz"
-    export_bundle(prof, src, good, backend=SYNTHETIC_BACKEND)
+    export_bundle(prof, src, good)
     bad = tmp_path / "bad.tar.gz"
     if damage == "truncated":
         bad.write_bytes(good.read_bytes()[:-200])
@@ -123,9 +123,9 @@ def test_a_damaged_or_foreign_bundle_imports_nothing(trained, tmp_path, damage):
         _rewrite(good, bad, lambda n, d: None if n == MANIFEST else (n, d))
     elif damage == "foreign":
         _rewrite(good, bad, lambda n, d: (n, json.dumps({"kind": "something else"}).encode()) if n == MANIFEST else (n, d))
-    dst = RunStore(tmp_path / "dst")
+    dst = RunStore(tmp_path / "dst", backend=SYNTHETIC_BACKEND)
     with pytest.raises(BundleError):
-        import_bundle(bad, dst, backend=SYNTHETIC_BACKEND)
+        import_bundle(bad, dst)
     assert not dst.root.exists() or dst.complete_ids() == []
 
 
@@ -148,9 +148,9 @@ NEWER = Backend(train_runs=SYNTHETIC_BACKEND.train_runs, config_to_dict=f"{__nam
 def test_runs_stale_under_todays_code_are_reported_not_imported(trained, tmp_path):
     prof, src = trained
     path = tmp_path / "b.tar.gz"
-    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
-    dst = RunStore(tmp_path / "dst")
-    out = import_bundle(path, dst, backend=NEWER)
+    export_bundle(prof, src, path)
+    dst = RunStore(tmp_path / "dst", backend=NEWER)
+    out = import_bundle(path, dst)
     assert out.imported == [] and len(out.stale) == len(src.complete_ids())
     assert "hashes to" in out.stale[0]["why"]
     assert not dst.root.exists() or dst.complete_ids() == []
@@ -212,7 +212,7 @@ def test_export_packs_the_large_files_only_for_the_figures_that_load_them(traine
     import fb_core.results.bundle as bundle
 
     monkeypatch.setattr(bundle, "_spectrum_bytes", lambda run_dir: b'{"n": 256, "singular_values": [1.0]}')  # no model
-    export_bundle(prof, src, path, backend=SYNTHETIC_BACKEND)
+    export_bundle(prof, src, path)
     manifest, _ = read_bundle(path)
     cover_only = [r for r in reqs if r.figures == ("fig:cover_full",)]
     assert cover_only and all(r.artifacts == ("model.pt",) for r in cover_only)

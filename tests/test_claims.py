@@ -453,11 +453,11 @@ def test_export_then_judge_gives_the_store_verdicts(tmp_path):
     from test_store import tiny_profile
 
     prof = tiny_profile()
-    store = RunStore(tmp_path / "runs")
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    from_store = C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=store, progress=False)
+    from_store = C.continuous_claims(store, prof)
     path = tmp_path / "r.csv"
-    export_results(C.results_rows(store, prof, backend=SYNTHETIC_BACKEND), path)
+    export_results(C.results_rows(store, prof), path)
     from_csv = C.judge_results(read_results(path), prof)
     assert _key(from_store) == _key(from_csv)
     rows = read_results(DATA)  # a table without the optional columns reads back to itself
@@ -552,9 +552,9 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     from fb_core.experiments.profiles import EXTENDED
 
     prof = replace(EXTENDED, overrides={"eval_every": 1000, "checkpoint_every": 5000})  # few synthetic rows
-    store = RunStore(tmp_path / "runs")
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
-    out = {c.claim: c for c in C.continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=store, progress=False)
+    out = {c.claim: c for c in C.continuous_claims(store, prof)}
     assert sorted(out) == list(range(4, 14))
     # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide)
     assert [n for n, c in out.items() if c.verdict == NOT_TESTABLE] == [11, 12]
@@ -575,12 +575,12 @@ def slices(tmp_path_factory):
     from fb_core.experiments.profiles import LONG
 
     prof = replace(LONG, overrides={"steps": LONG.overrides["steps"], "eval_every": 5000, "checkpoint_every": 45000})
-    store = RunStore(tmp_path_factory.mktemp("slices") / "runs")
+    store = RunStore(tmp_path_factory.mktemp("slices") / "runs", backend=SYNTHETIC_BACKEND)
     out = {}
     for name in ("long-1", "long-8"):
-        sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None,
+        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
               slice_name=name)
-        out[name] = C.slice_rows(store, prof, name, SYNTHETIC_BACKEND)
+        out[name] = C.slice_rows(store, prof, name)
     assert all(out.values())
     return out
 

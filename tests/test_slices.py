@@ -82,15 +82,15 @@ def _sliced_tiny():
 
 def test_a_slice_sweeps_exports_and_imports_on_its_own(tmp_path, monkeypatch):
     prof = _sliced_tiny()
-    store = RunStore(tmp_path / "src")
-    rep = sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None,
+    store = RunStore(tmp_path / "src", backend=SYNTHETIC_BACKEND)
+    rep = sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
                 slice_name="tiny-1")
     one = {r.run_id for r in S.select(prof, profile_runs(prof, backend=SYNTHETIC_BACKEND), "tiny-1")}
     assert rep.missing == len(one) and set(store.complete_ids()) == one
     with pytest.raises(Exception, match="slice 'tiny-2'.*not complete"):
-        export_bundle(prof, store, tmp_path / "x.tar.gz", backend=SYNTHETIC_BACKEND, slice_name="tiny-2")
+        export_bundle(prof, store, tmp_path / "x.tar.gz", slice_name="tiny-2")
     path = tmp_path / "results" / "tiny-1.tar.gz"
-    export_bundle(prof, store, path, backend=SYNTHETIC_BACKEND, slice_name="tiny-1")
+    export_bundle(prof, store, path, slice_name="tiny-1")
     manifest, _ = read_bundle(path)
     assert manifest["slice"] == "tiny-1" and set(manifest["runs"]) == one and "--slice tiny-1" in manifest["regenerate"]
     # the shipped bundles of a sliced profile are its committed slices
@@ -100,8 +100,8 @@ def test_a_slice_sweeps_exports_and_imports_on_its_own(tmp_path, monkeypatch):
     monkeypatch.setitem(P.PROFILES, "tiny", prof)
     monkeypatch.setattr(B, "SHIPPED_DIR", tmp_path / "results")
     assert S.shipped_bundles("tiny", tmp_path / "results") == [path]
-    dst = RunStore(tmp_path / "dst")
-    out = import_shipped("tiny", dst, backend=SYNTHETIC_BACKEND)
+    dst = RunStore(tmp_path / "dst", backend=SYNTHETIC_BACKEND)
+    out = import_shipped("tiny", dst)
     assert set(out.imported) == one and set(dst.complete_ids()) == one
 
 
@@ -166,9 +166,9 @@ def test_every_committed_slice_bundle_holds_exactly_its_slice(tmp_path):
 def _synthetic_long(root, names):
     """A store holding the long rung's slices `names`, trained by the synthetic stand-in."""
     prof = replace(LONG, overrides={"steps": LONG.overrides["steps"], "eval_every": 5000, "checkpoint_every": 45000})
-    store = RunStore(root)
+    store = RunStore(root, backend=SYNTHETIC_BACKEND)
     for name in names:
-        sweep(prof, None, store, InlineExecutor(), SYNTHETIC_BACKEND, progress=False, log=lambda m: None,
+        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
               slice_name=name)
     return prof, store
 
@@ -181,7 +181,7 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
 
     name = "long-1"
     prof, store = _synthetic_long(tmp_path / "runs", [name])
-    by = {v.claim: v for v in slice_claims(store, prof, name, SYNTHETIC_BACKEND)}
+    by = {v.claim: v for v in slice_claims(store, prof, name)}
     assert set(by) == set(range(4, 14))
     held = {n for n, v in by.items() if v.verdict not in ("not testable", "not yet reproduced")}
     assert held, by  # the slice decides something or is inconclusive on some claim
@@ -189,7 +189,7 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
         assert v.verdict != "not yet reproduced", (n, v)
         if n in held:
             assert any(n in r.claims for r in S.slice_runs(LONG, name)), n
-    whole = {v.claim: v.verdict for v in continuous_claims(store, prof, backend=SYNTHETIC_BACKEND)}
+    whole = {v.claim: v.verdict for v in continuous_claims(store, prof)}
     assert set(whole.values()) <= {"not yet reproduced", "not testable"}, whole
 
 
@@ -223,16 +223,16 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
     committed = ["long-1", "long-6"]  # claim 11's pair lies across the two
     prof, store = _synthetic_long(tmp_path / "runs", committed)
     monkeypatch.setitem(P.PROFILES, "long", prof)  # the rung's synthetic run ids
-    empty = RunStore(tmp_path / "empty")
-    assert slice_readings(empty, SYNTHETIC_BACKEND) == {} and scorecard({}, {})["columns"] == []
-    readings = slice_readings(store, SYNTHETIC_BACKEND)
+    empty = RunStore(tmp_path / "empty", backend=SYNTHETIC_BACKEND)
+    assert slice_readings(empty) == {} and scorecard({}, {})["columns"] == []
+    readings = slice_readings(store)
     assert list(readings) == committed
     card = scorecard({}, readings)
     assert card["columns"] == committed  # each committed slice as a column
     page = scorecard_html(card)
     assert all(f"<th>{n}" in page for n in committed) and f"{LONG_STEPS:,} updates" in page
     # the rung so far: its committed slices judged together, one column
-    so_far = rung_so_far(store, SYNTHETIC_BACKEND)
+    so_far = rung_so_far(store)
     label = f"long ({len(committed)} of {len(S.slice_names(LONG))} slices)"
     assert list(so_far) == [label]
     together = {v.claim: v for v in so_far[label]}

@@ -336,8 +336,8 @@ def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
     from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, run_id, slurm_jobs, status, status_counts, sweep
 
     prof = tiny_profile()
-    store = RunStore(tmp_path / "runs")
-    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
+    rows = status(prof, store)
     rids = [r["run_id"] for r in rows]
     assert len(rids) >= 6
     logs = tmp_path / "logs"
@@ -353,7 +353,7 @@ def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
     lock = store.lock(rids[2])
     lock.acquire()  # the running job trains its first run now
     try:
-        by_id = {r["run_id"]: r for r in status(prof, store, backend=SYNTHETIC_BACKEND)}
+        by_id = {r["run_id"]: r for r in status(prof, store)}
         assert [by_id[r]["status"] for r in rids[:6]] == ["pending", "pending", "running", "pending", "failed",
                                                           "failed"]
         assert [by_id[r]["job_id"] for r in rids[:6]] == ["7_0", "7_0", "7_1", "7_1", "7_2", "7_2"]
@@ -363,7 +363,7 @@ def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
         counts = status_counts(by_id.values())
         assert (counts["pending"], counts["running"], counts["failed"]) == (3, 1, 2)
         cap, lines = _Capture(), []
-        sweep(prof, store=store, executor=cap, backend=SYNTHETIC_BACKEND, log=lines.append)
+        sweep(prof, store=store, executor=cap, log=lines.append)
         handed = {run_id(c) for p in cap.populations for c in p}
         assert handed == set(rids[4:])  # the failed and the never submitted, nothing queued twice
         assert any("left to their Slurm jobs" in m for m in lines)

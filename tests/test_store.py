@@ -176,21 +176,21 @@ def test_critical_path_is_the_longest_worker():
 
 def test_sweep_trains_once_then_nothing(tmp_path):
     prof = tiny_profile()
-    store = RunStore(tmp_path / "runs")
-    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
+    rows = status(prof, store)
     assert status_counts(rows)["missing"] == len(rows)
-    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rep = sweep(prof, store=store, progress=False)
     assert rep.counts() == {"trained": len(rows)}
-    counts = status_counts(status(prof, store, backend=SYNTHETIC_BACKEND))
+    counts = status_counts(status(prof, store))
     assert counts["done"] + counts["diverged"] == len(rows) and counts["diverged"] == 0
-    again = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    again = sweep(prof, store=store, progress=False)
     assert again.missing == 0 and again.outcomes == []
 
 
 def test_corrupted_run_is_detected_never_read_and_retrained(tmp_path):
     prof = tiny_profile()
-    store = RunStore(tmp_path)
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=store, progress=False)
     before = summaries(store)
     rid = sorted(before)[0]
     path = store.run_dir(rid) / "summary.json"
@@ -201,7 +201,7 @@ def test_corrupted_run_is_detected_never_read_and_retrained(tmp_path):
     rid2 = sorted(before)[1]
     (store.run_dir(rid2) / "summary.json").unlink()
     assert "missing" in store.state(rid2).detail
-    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rep = sweep(prof, store=store, progress=False)
     assert rep.counts() == {"retrained": 2}
     assert summaries(store) == before
     calls = (store.run_dir(rid) / "train_calls.log").read_text().split()
@@ -210,21 +210,21 @@ def test_corrupted_run_is_detected_never_read_and_retrained(tmp_path):
 
 def test_partial_run_resumes_from_its_checkpoint(tmp_path):
     prof = tiny_profile()
-    ref = RunStore(tmp_path / "ref")
-    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
-    store = RunStore(tmp_path / "s")
-    sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    ref = RunStore(tmp_path / "ref", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=ref, progress=False)
+    store = RunStore(tmp_path / "s", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=store, progress=False)
     rid = store.complete_ids()[0]
     (store.run_dir(rid) / "COMPLETE.json").unlink()  # as if killed after the trainer's last write
     assert store.state(rid).detail == "partial"
-    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rep = sweep(prof, store=store, progress=False)
     assert rep.counts() == {"resumed": 1}
     assert summaries(store) == summaries(ref)
 
 
 def test_a_held_lock_means_running_and_is_not_trained_twice(tmp_path):
     prof = tiny_profile()
-    store = RunStore(tmp_path)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     req = profile_runs(prof, backend=SYNTHETIC_BACKEND)[0]
     code = ("import sys, time, filelock; l = filelock.FileLock(sys.argv[1]); l.acquire(); "
             "print('locked', flush=True); time.sleep(30)")
@@ -236,7 +236,7 @@ def test_a_held_lock_means_running_and_is_not_trained_twice(tmp_path):
         assert store.state(req.run_id).status == "running"
         out = train_population(tmp_path, [req.config], backend=SYNTHETIC_BACKEND, log=lambda m: None)
         assert out[0]["outcome"] == "held by another process"
-        rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+        rep = sweep(prof, store=store, progress=False)
         assert req.run_id not in {o["run_id"] for o in rep.outcomes}  # planned as running, skipped
     finally:
         holder.kill()
@@ -246,10 +246,10 @@ def test_a_held_lock_means_running_and_is_not_trained_twice(tmp_path):
 
 def test_local_pool_gives_the_same_numbers_as_inline(tmp_path):
     prof = tiny_profile()
-    a, b = RunStore(tmp_path / "a"), RunStore(tmp_path / "b")
-    sweep(prof, store=a, backend=SYNTHETIC_BACKEND, progress=False)
+    a, b = RunStore(tmp_path / "a", backend=SYNTHETIC_BACKEND), RunStore(tmp_path / "b", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=a, progress=False)
     lines = []
-    rep = sweep(prof, store=b, executor=LocalExecutor(workers=2), backend=SYNTHETIC_BACKEND, log=lines.append)
+    rep = sweep(prof, store=b, executor=LocalExecutor(workers=2), log=lines.append)
     assert rep.counts() == {"trained": rep.missing} and not rep.failed
     assert summaries(a) == summaries(b)
     assert any("[worker" in m for m in lines) and any("runs]" in m for m in lines)
@@ -257,16 +257,16 @@ def test_local_pool_gives_the_same_numbers_as_inline(tmp_path):
 
 def test_slurm_path_through_submitit_local_executor(tmp_path):
     prof = tiny_profile()
-    ref = RunStore(tmp_path / "ref")
-    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
+    ref = RunStore(tmp_path / "ref", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=ref, progress=False)
     ex = SlurmExecutor(logs_dir=tmp_path / "logs", runs_per_job=4, time_min=5, device="cpu",
                        cpus_per_task=1, cluster="local", partition="gpu")
     pops = plan_populations([r.config for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)],
                             SYNTHETIC_BACKEND, prof.max_population)
     jobs = ex.pack(pops)
     assert len(jobs) >= 2 and all(sum(map(len, j)) <= 4 for j in jobs)
-    store = RunStore(tmp_path / "s")
-    rep = sweep(prof, store=store, executor=ex, backend=SYNTHETIC_BACKEND, log=lambda m: None)
+    store = RunStore(tmp_path / "s", backend=SYNTHETIC_BACKEND)
+    rep = sweep(prof, store=store, executor=ex, log=lambda m: None)
     assert not rep.failed and rep.counts() == {"trained": rep.missing}
     assert summaries(store) == summaries(ref)
     assert any((tmp_path / "logs").iterdir())
@@ -277,20 +277,20 @@ import sys
 from fb_core.experiments import SYNTHETIC_BACKEND, LocalExecutor, RunStore, sweep
 sys.path.insert(0, {tests!r})
 from test_store import tiny_profile
-sweep(tiny_profile(steps=40), store=RunStore(sys.argv[1]), executor=LocalExecutor(workers=1),
-      backend=SYNTHETIC_BACKEND, max_population=1, log=lambda m: print(m, flush=True))
+sweep(tiny_profile(steps=40), store=RunStore(sys.argv[1], backend=SYNTHETIC_BACKEND),
+      executor=LocalExecutor(workers=1), max_population=1, log=lambda m: print(m, flush=True))
 """
 
 
 def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path):
     prof = tiny_profile(steps=40)
-    ref = RunStore(tmp_path / "ref")
-    sweep(prof, store=ref, backend=SYNTHETIC_BACKEND, progress=False)
+    ref = RunStore(tmp_path / "ref", backend=SYNTHETIC_BACKEND)
+    sweep(prof, store=ref, progress=False)
     root = tmp_path / "killed"
     env = {**os.environ, "FB_SYNTHETIC_STEP_SLEEP": "0.01", "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen([sys.executable, "-c", SWEEP_SCRIPT.format(tests=str(REPO / "tests")), str(root)],
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    store = RunStore(root)
+    store = RunStore(root, backend=SYNTHETIC_BACKEND)
     deadline = time.time() + 60
     while time.time() < deadline and len(store.complete_ids()) < 2:
         time.sleep(0.05)
@@ -300,9 +300,9 @@ def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path)
     finished = store.complete_ids()
     assert 2 <= len(finished) < len(ref.complete_ids())
     time.sleep(0.5)
-    rows = status(prof, store, backend=SYNTHETIC_BACKEND)
+    rows = status(prof, store)
     assert status_counts(rows)["running"] == 0  # no orphan worker holds a lock
-    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rep = sweep(prof, store=store, progress=False)
     assert {o["run_id"] for o in rep.outcomes}.isdisjoint(finished)  # finished runs not retrained
     assert "resumed" in rep.counts()
     for rid in finished:
@@ -312,14 +312,14 @@ def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path)
 
 def test_a_trainer_that_fails_leaves_runs_missing_and_the_sweep_goes_on(tmp_path, monkeypatch):
     prof = tiny_profile()
-    store = RunStore(tmp_path)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     monkeypatch.setenv("FB_SYNTHETIC_FAIL_K", "10")
-    rep = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    rep = sweep(prof, store=store, progress=False)
     failed = {o["run_id"] for o in rep.failed}
     assert failed and len(failed) < rep.missing
     assert all(store.state(rid).status == "missing" for rid in failed)
     monkeypatch.delenv("FB_SYNTHETIC_FAIL_K")
-    again = sweep(prof, store=store, backend=SYNTHETIC_BACKEND, progress=False)
+    again = sweep(prof, store=store, progress=False)
     assert not again.failed and {o["run_id"] for o in again.outcomes} >= failed
 
 
@@ -328,8 +328,8 @@ import sys
 from fb_core.experiments import SYNTHETIC_BACKEND, InlineExecutor, RunStore, sweep
 sys.path.insert(0, {tests!r})
 from test_store import tiny_profile
-sweep(tiny_profile(steps=20), store=RunStore(sys.argv[1]), executor=InlineExecutor(),
-      backend=SYNTHETIC_BACKEND, max_population=1, progress=False)
+sweep(tiny_profile(steps=20), store=RunStore(sys.argv[1], backend=SYNTHETIC_BACKEND),
+      executor=InlineExecutor(), max_population=1, progress=False)
 """
 
 
@@ -338,9 +338,9 @@ def test_two_concurrent_sweeps_train_every_run_exactly_once(tmp_path):
     cmd = [sys.executable, "-c", CONCURRENT_SCRIPT.format(tests=str(REPO / "tests")), str(tmp_path)]
     procs = [subprocess.Popen(cmd, env=env) for _ in range(2)]
     assert [p.wait(timeout=120) for p in procs] == [0, 0]
-    store = RunStore(tmp_path)
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     prof = tiny_profile(steps=20)
-    assert status_counts(status(prof, store, backend=SYNTHETIC_BACKEND))["done"] == len(store.complete_ids()) == 9
+    assert status_counts(status(prof, store))["done"] == len(store.complete_ids()) == 9
     for rid in store.complete_ids():
         assert (store.run_dir(rid) / "train_calls.log").read_text().count("start") == 1, rid
 

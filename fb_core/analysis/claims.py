@@ -41,7 +41,6 @@ from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
                                        combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
 from fb_core.experiments.store import RunStore
 
@@ -541,13 +540,14 @@ def lr_sensitivity(rows: list, ratio_rows: list, defaults: dict) -> dict:
             "change": {"diff": diff, "se": se, "df": df, "lower": lower, "upper": upper}, "margin": margin}
 
 
-def lr_sensitivity_reading(store=None, profile="long", backend: Backend = DEFAULT_BACKEND) -> dict:
+def lr_sensitivity_reading(store=None, profile="long") -> dict:
     """``lr_sensitivity`` on a rung's complete runs in the store: claim 6's k = 10 and k = 50 of
     the return figure against the same points of its lr_ratio study (the long rung's slice
     long-9); "not trained" until both are in the store."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    rows = runs_table(store, prof, ["fig:abtations_k_vs_z_vs_gamma"], backend=backend)
-    ratio = runs_table(store, prof, ["fig:lr_ratio"], backend=backend)
+    rows = runs_table(store, prof, ["fig:abtations_k_vs_z_vs_gamma"])
+    ratio = runs_table(store, prof, ["fig:lr_ratio"])
     return {**lr_sensitivity(rows, ratio, prof.figure_defaults), "profile": prof.name}
 
 
@@ -695,66 +695,69 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
     return out
 
 
-def results_rows(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def results_rows(store, profile) -> list[dict]:
     """The decision table: for every claim 4-13, one row per complete run of the figures that
     carry it (the runs it is judged on), with the columns ``claim``, ``profile`` and the rules'
     version and hash; a run appears once per claim it serves. What ``claims --export-results``
     writes, and what ``continuous_claims`` judges."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    store = store if isinstance(store, RunStore) else RunStore(store)
     rid = rules_id()
     out = []
     for n in CLAIM_FUNCTIONS:
-        for r in runs_table(store, prof, claim_figures(n), backend=backend):
+        for r in runs_table(store, prof, claim_figures(n)):
             out.append({**r, "claim": n, "profile": prof.name, **rid})
     return out
 
 
-def slice_claims(store, profile, slice_name: str, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
+def slice_claims(store, profile, slice_name: str) -> list[Verdict]:
     """Claims 4-13 judged on one slice of a sliced rung alone: the decision table
     (``results_rows``) cut to the slice's runs, judged as a table (``judge_results``), so a
     part whose two groups the slice holds is decided and the others are "not testable". A
     partial reading of the rung (its verdicts wait for every slice: ``continuous_claims``
     gives "not yet reproduced" until then), at the slice's budget and seeds."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    return judge_results(slice_rows(store, prof, slice_name, backend), prof, name=f"slice {slice_name}")
+    return judge_results(slice_rows(store, prof, slice_name), prof, name=f"slice {slice_name}")
 
 
-def slice_rows(store, profile, slice_name, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def slice_rows(store, profile, slice_name) -> list[dict]:
     """The decision table (``results_rows``) cut to one slice's runs (or, given a list of
     names, to the runs of those slices together)."""
+    store = RunStore.of(store)
+    backend = store.backend
     from fb_core.experiments.slices import slice_runs
 
     prof = get_profile(profile)
-    store = store if isinstance(store, RunStore) else RunStore(store)
     names = [slice_name] if isinstance(slice_name, str) else list(slice_name)
     ids = {r.run_id for n in names for r in slice_runs(prof, n, backend)}
-    return [r for r in results_rows(store, prof, backend) if r.get("run_id") in ids]
+    return [r for r in results_rows(store, prof) if r.get("run_id") in ids]
 
 
-def slices_claims(store, profile, names, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
+def slices_claims(store, profile, names) -> list[Verdict]:
     """Claims 4-13 judged on several slices of a sliced rung together (the committed slices
     so far): as ``slice_claims`` on the union of their runs, so that a comparison whose groups
     lie in two slices (claim 11: k = 50 at gamma 0.95 in long-1, k = 10 at gamma 0.99 in
     long-6) is decided. A partial reading of the rung at its budget."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    return judge_results(slice_rows(store, prof, list(names), backend), prof, name=f"slices {', '.join(names)}")
+    return judge_results(slice_rows(store, prof, list(names)), prof, name=f"slices {', '.join(names)}")
 
 
-def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
+def continuous_claims(store, profile, claims=None) -> list[Verdict]:
     """Claims 4-13 (or those in `claims`) from the complete runs of the profile in the store
     (None: the default store), judged on the decision table (``results_rows``). While some of
     a claim's runs are not in the store it gets "not yet reproduced" with the number missing
     (a verdict on a partial sweep would change as runs arrive)."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    store = store if isinstance(store, RunStore) else RunStore(store)
-    table = results_rows(store, prof, backend)
+    table = results_rows(store, prof)
     out = []
     for n in CLAIM_FUNCTIONS:
         if claims is not None and n not in claims:
             continue
         figures = claim_figures(n)
-        missing = missing_runs(store, prof, figures, backend=backend)
+        missing = missing_runs(store, prof, figures)
         if missing:
             out.append(Verdict(claim=n, verdict=NOT_YET, reason=None, budget=_no_budget(),
                                evidence=f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the "
@@ -766,13 +769,14 @@ def continuous_claims(store, profile, claims=None, backend: Backend = DEFAULT_BA
     return out
 
 
-def all_claims(store, profile, backend: Backend = DEFAULT_BACKEND) -> list[Verdict]:
+def all_claims(store, profile) -> list[Verdict]:
     """Claims 1-13: the discrete ones (fb_core.analysis.claims_discrete) and the continuous ones."""
+    store = RunStore.of(store)
     from fb_core.analysis.claims_discrete import discrete_claims
     from fb_core.discrete.settings import discrete_settings
 
     prof = get_profile(profile)
-    return list(discrete_claims(discrete_settings(prof.name))) + continuous_claims(store, prof, backend=backend)
+    return list(discrete_claims(discrete_settings(prof.name))) + continuous_claims(store, prof)
 
 
 def metric_thresholds() -> list[dict]:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from fb_core.analysis.registry import REGISTRY
 from fb_core.experiments.profiles import LADDER
+from fb_core.experiments.store import RunStore
 
 #: The paper's own words for each claim (defined once, in fb_core.analysis.registry).
 PAPER_WORDS: dict[int, str] = {n: c.paper for n, c in REGISTRY.items()}
@@ -36,49 +37,44 @@ def strongest(by_profile: dict) -> str:
     return rung_names(by_profile)[-1]
 
 
-def _rungs_in_training(store=None, backend=None):
+def _rungs_in_training(store=None):
     """(store, [(profile, its slice names, the names whose runs are all complete)]) for every
-    sliced rung of the ladder that is not complete in the store (run ids of `backend`, None:
-    the trainer's)."""
-    from fb_core.experiments.backend import DEFAULT_BACKEND
+    sliced rung of the ladder that is not complete in the store (run ids of the store's
+    backend)."""
     from fb_core.experiments.profiles import get_profile
     from fb_core.experiments.slices import slice_names, slice_runs
-    from fb_core.experiments.store import RunStore
 
-    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
-    backend = backend or DEFAULT_BACKEND
+    store = RunStore.of(store)
     sliced = [rung for rung in LADDER if get_profile(rung).slices]
-    done = set(complete_profiles(store, sliced, backend=backend))
+    done = set(complete_profiles(store, sliced))
     out = []
     for rung in sliced:
         prof = get_profile(rung)
         if rung not in done:
             names = slice_names(prof)
-            out.append((prof, names, [n for n in names
-                                      if all(store.is_complete(r.run_id) for r in slice_runs(prof, n, backend))]))
+            out.append((prof, names, [n for n in names if all(store.is_complete(r.run_id)
+                                                              for r in slice_runs(prof, n, store.backend))]))
     return store, out
 
 
-def slice_readings(store=None, backend=None) -> dict:
+def slice_readings(store=None) -> dict:
     """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
     for every complete slice of a sliced rung still in training (``claims --slice``'s reading)."""
     from fb_core.analysis.claims import slice_claims
 
-    store, rungs = _rungs_in_training(store, backend)
-    kw = {"backend": backend} if backend else {}
-    return {name: slice_claims(store, prof, name, **kw) for prof, _, have in rungs for name in have}
+    store, rungs = _rungs_in_training(store)
+    return {name: slice_claims(store, prof, name) for prof, _, have in rungs for name in have}
 
 
-def rung_so_far(store=None, backend=None) -> dict:
+def rung_so_far(store=None) -> dict:
     """{"RUNG (k of n slices)": verdicts of claims 4-13 on the runs of every slice of that
     rung complete in the store, judged together (claims.slices_claims)} for every sliced rung of
     the ladder still in training with at least one complete slice: the partial reading the
     scorecard and the forest plots show beside the complete rungs."""
     from fb_core.analysis.claims import slices_claims
 
-    store, rungs = _rungs_in_training(store, backend)
-    kw = {"backend": backend} if backend else {}
-    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have, **kw)
+    store, rungs = _rungs_in_training(store)
+    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have)
             for prof, names, have in rungs if have}
 
 
@@ -91,12 +87,12 @@ def oc_inputs(store=None, profiles=None) -> dict:
     return {n: results_rows(store, n) for n in names}
 
 
-def complete_profiles(store=None, names=LADDER, backend=None) -> list[str]:
+def complete_profiles(store=None, names=LADDER) -> list[str]:
     """The profiles (of `names`, in ladder order) whose every run is complete in the store."""
     from fb_core.analysis.tables import missing_runs
 
-    kw = {"backend": backend} if backend else {}
-    return [n for n in names if not missing_runs(store, n, **kw)]
+    store = RunStore.of(store)
+    return [n for n in names if not missing_runs(store, n)]
 
 
 def ladder_verdicts(store=None, profiles=None) -> dict:

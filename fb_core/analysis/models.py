@@ -4,10 +4,10 @@ slice and Q of fig:cover_full's continuous rows, and the singular values of F B^
 
 from __future__ import annotations
 
-from fb_core.analysis.tables import _store
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, run_id
+from fb_core.experiments.backend import run_id
 from fb_core.experiments.figures import COVER_COLUMNS, FIGURES, resolve
 from fb_core.experiments.profiles import get_profile
+from fb_core.experiments.store import RunStore
 
 
 def cell_xy(cell) -> tuple[float, float]:
@@ -16,17 +16,18 @@ def cell_xy(cell) -> tuple[float, float]:
     return 4.0 * j - 4.0, 4.0 * i - 4.0
 
 
-def cover_grids(store=None, profile="reduced", n: int = 48, backend: Backend = DEFAULT_BACKEND) -> dict:
+def cover_grids(store=None, profile="reduced", n: int = 48) -> dict:
     """The continuous half of fig:cover_full from the four cover runs (first seed): for each
     column {title, label, run_id, sr, q} with sr = F(s0, a, z)^T B(s') over an n x n grid of s'
     (z = proj(B(goal)), mean over the four cardinal actions) and q = min_e F_e(s, a, z)^T z (e: the
     members of the forward ensemble; mean over the four actions); NaN inside walls. Start and goal are the discrete pages'
     cells (fb_core.discrete.settings), so both halves of the figure share them."""
+    store = RunStore.of(store)
+    backend = store.backend
     from fb_core.discrete.settings import discrete_settings
     from fb_core.train.inference import grid_points, load_run, q_grid, sr_slice_grid
 
     prof = get_profile(profile)
-    store = _store(store)
     ds = discrete_settings(prof.train_profile)  # same names: reduced, full
     start, goal = cell_xy(ds.start_cell), cell_xy(ds.goal_cell)
     columns = []
@@ -66,7 +67,7 @@ def add_spectra(store, rows, n: int = SPECTRUM_N) -> list[dict]:
     exporter computed with the same function; rows with neither are kept as they are."""
     import json
 
-    store = _store(store)
+    store = RunStore.of(store)
     out = []
     for r in rows:
         r = dict(r)

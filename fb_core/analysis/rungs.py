@@ -142,7 +142,7 @@ def ladder_rows(store=None) -> list[dict]:
     from fb_core.experiments.slices import bundle_path, slice_names
     from fb_core.experiments.store import RunStore
 
-    store = store if isinstance(store, RunStore) else RunStore(store) if store is not None else RunStore()
+    store = RunStore.of(store)
     rows = []
     for rung in LADDER:
         prof = get_profile(rung)

@@ -21,16 +21,12 @@ from __future__ import annotations
 from typing import Sequence
 
 from fb_core.analysis.decide import coverage_column
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import figure_label, profile_runs
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, get_profile
 from fb_core.experiments.store import RunStore
 
 POINT = ("env", "obs", "k", "gamma", "d", "seed", "steps")
 
-
-def _store(store) -> RunStore:
-    return store if isinstance(store, RunStore) else RunStore(store)
 
 
 def effective_discount(gamma: float, k: int) -> float:
@@ -89,9 +85,10 @@ def _requests(profile, figures, backend):
 
 
 def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
-               studies: Sequence[str] | None = None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+               studies: Sequence[str] | None = None) -> list[dict]:
     """One row per complete run of the profile (of `figures`, of `studies`)."""
-    store = _store(store)
+    store = RunStore.of(store)
+    backend = store.backend
     rows = []
     for req in _requests(profile, figures, backend):
         if studies and not set(studies) & set(req.studies):
@@ -258,34 +255,35 @@ def _parse_results(reader, path, known) -> list[dict]:
 
 
 def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
-                 studies: Sequence[str] | None = None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+                 studies: Sequence[str] | None = None) -> list[dict]:
     """One row per complete run and logged step: the point columns, then the metric row."""
-    store = _store(store)
+    store = RunStore.of(store)
     out = []
-    for run in runs_table(store, profile, figures, studies, backend):
+    for run in runs_table(store, profile, figures, studies):
         for m in store.metrics(run["run_id"]):
             out.append({"run_id": run["run_id"], **{k: run[k] for k in POINT}, **m})
     return out
 
 
-def missing_runs(store=None, profile="reduced", figures: Sequence[str] | None = None,
-                 backend: Backend = DEFAULT_BACKEND) -> list[str]:
-    store = _store(store)
+def missing_runs(store=None, profile="reduced", figures: Sequence[str] | None = None) -> list[str]:
+    store = RunStore.of(store)
+    backend = store.backend
     return [r.run_id for r in _requests(profile, figures, backend)
             if store.state(r.run_id).status not in ("done", "diverged")]
 
 
 def figure_table(label: str, profile="reduced", store=None, *, train_missing: bool = False,
-                 device: str = "cpu", backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+                 device: str = "cpu") -> list[dict]:
     """The runs table of one figure. With train_missing=True, first trains (in this process,
     through the sweep, no progress bars) whatever the figure needs and the store lacks."""
+    store = RunStore.of(store)
     label = figure_label(label)
     get_profile(profile)
     if train_missing:
         from fb_core.experiments.sweep import ensure_runs
 
-        ensure_runs(profile, [label], store, backend, device)
-    return runs_table(store, profile, [label], backend=backend)
+        ensure_runs(profile, [label], store, device)
+    return runs_table(store, profile, [label])
 
 
 def free_cell_centres(env: str):
@@ -303,16 +301,17 @@ def replay_positions(store, rid: str, name: str = "replay.pt"):
     columns), (N, 2) numpy; loaded with ``torch.load(weights_only=True)``."""
     import torch
 
-    store = _store(store)
+    store = RunStore.of(store)
     data = torch.load(store.artifact(rid, name), weights_only=True, map_location="cpu")
     xy = data["next_obs"] if "next_obs" in data else data["obs"]
     return xy[:, :2].double().numpy()
 
 
-def coverage_data(store=None, profile="reduced", backend: Backend = DEFAULT_BACKEND):
+def coverage_data(store=None, profile="reduced"):
     """The fig:coverage table, each run's visited positions and the maze's free cells:
     (rows, {run_id: (N, 2)}, {env: (n_free, 2)})."""
-    rows = runs_table(store, profile, ["fig:coverage"], backend=backend)
+    store = RunStore.of(store)
+    rows = runs_table(store, profile, ["fig:coverage"])
     positions = {}
     for r in rows:
         try:
@@ -323,15 +322,16 @@ def coverage_data(store=None, profile="reduced", backend: Backend = DEFAULT_BACK
     return rows, positions, cells
 
 
-def page_header(label: str, profile="reduced", store=None, backend: Backend = DEFAULT_BACKEND) -> str:
+def page_header(label: str, profile="reduced", store=None) -> str:
     """The lines every figure page prints: the profile and its budget, the figure's runs and
     their status in the store."""
+    store = RunStore.of(store)
+    backend = store.backend
     from collections import Counter
 
     from fb_core.experiments.figures import FIGURES
 
     prof = get_profile(profile)
-    store = _store(store)
     label = figure_label(label)
     reqs = profile_runs(prof, [label], backend)
     counts = Counter(store.state(r.run_id).status for r in reqs)

@@ -7,6 +7,13 @@ Typical use::
     runs = profile_runs("reduced")              # every run the figures need, deduplicated
     sweep("reduced", executor=LocalExecutor(workers=1))
     status("reduced")                           # done / diverged / running / missing
+
+A ``RunStore`` carries its folder and its backend (the trainer whose configurations name its
+runs): every function that reads or fills a store takes the store alone (a folder or None is
+read as ``RunStore.of(...)``, the default backend), e.g. a test's stand-in trainer::
+
+    store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
+    sweep("reduced", store=store); runs_table(store, "reduced")
 """
 
 from fb_core.experiments.backend import DEFAULT_BACKEND, SYNTHETIC_BACKEND, Backend, run_id

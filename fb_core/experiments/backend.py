@@ -5,7 +5,9 @@ A backend is four functions: ``config_to_dict(cfg) -> dict`` and ``config_from_d
 cfg`` (a JSON round trip), ``shape_key(cfg) -> tuple`` (equal keys: trainable together as one
 population) and ``train_runs(configs, run_dirs, *, device, progress, log) -> list[dict]``.
 The default is the real trainer (``fb_core.train``); ``fb_core.experiments.synthetic`` is a
-small deterministic stand-in with the same contract, used by the store's tests."""
+small deterministic stand-in with the same contract, used by the store's tests. A run store
+carries its backend (``RunStore(root, backend=...)``), so that the functions over a store take
+no backend of their own."""
 
 from __future__ import annotations
 

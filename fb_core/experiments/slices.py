@@ -115,7 +115,7 @@ def slice_status(profile, store, rate=None, root: Path = SHIPPED_DIR) -> list[di
     from fb_core.experiments.store import RunStore
     from fb_core.experiments.executors import wall_seconds
 
-    store = store if isinstance(store, RunStore) else RunStore(store)
+    store = RunStore.of(store)
     prof = get_profile(profile)
     out = []
     for s in getattr(prof, "slices", ()):

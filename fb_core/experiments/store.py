@@ -34,7 +34,7 @@ from typing import Iterable, Mapping
 
 import filelock
 
-from fb_core.experiments.backend import canonical_json, run_id as compute_run_id
+from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, canonical_json, run_id as compute_run_id
 from fb_core.io import atomic_write_json, read_json
 
 RUNS_DIR_ENV = "FB_RUNS_DIR"
@@ -76,11 +76,23 @@ class RunState:
 class RunStore:
     """A folder of runs. The same API serves the CLI, the notebooks and the tests."""
 
-    def __init__(self, root=None):
+    def __init__(self, root=None, backend: Backend | None = None):
         self.root = Path(root) if root is not None else default_runs_dir()
+        #: The trainer whose configurations name this store's runs (run ids are hashes of its
+        #: resolved configurations): what every function that reads or fills the store uses.
+        self.backend = backend if backend is not None else DEFAULT_BACKEND
+
+    @classmethod
+    def of(cls, store=None, backend: Backend | None = None) -> "RunStore":
+        """A RunStore from a RunStore (itself, or the same root with another backend), a folder
+        or None (the default folder, ``default_runs_dir``)."""
+        if isinstance(store, RunStore):
+            return store if backend is None or backend == store.backend else cls(store.root, backend)
+        return cls(store, backend)
 
     def __repr__(self) -> str:
-        return f"RunStore({str(self.root)!r})"
+        other = "" if self.backend == DEFAULT_BACKEND else f", backend={self.backend!r}"
+        return f"RunStore({str(self.root)!r}{other})"
 
     # -- paths and locks -------------------------------------------------------------------
     def run_dir(self, rid: str) -> Path:

@@ -12,16 +12,13 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
+from fb_core.experiments.backend import Backend
 from fb_core.experiments.executors import InlineExecutor, critical_path_seconds, plan_populations, wall_seconds  # noqa: F401 (wall_seconds: re-exported)
 from fb_core.experiments.figures import RunRequest, profile_runs
 from fb_core.experiments.profiles import get_profile
 from fb_core.experiments.slurm_jobs import overlay
 from fb_core.experiments.store import RunStore
 
-
-def _store(store) -> RunStore:
-    return store if isinstance(store, RunStore) else RunStore(store)
 
 
 def _requests(profile, only, backend, slice_name, selection=None):
@@ -37,14 +34,15 @@ def _requests(profile, only, backend, slice_name, selection=None):
     return requests
 
 
-def status(profile, store=None, only: Sequence[str] | None = None,
-           backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None, selection=None) -> list[dict]:
+def status(profile, store=None, only: Sequence[str] | None = None, slice_name: str | None = None,
+           selection=None) -> list[dict]:
     """One row per run of the profile (or of its slice `slice_name`, or of a `selection`,
     fb_core.experiments.selection): run_id, status, detail, job_id, the point (env, obs, k,
     gamma, d, seed, steps), its studies, figures and claims. The status is the store's (done,
     diverged, running, missing), or, for a run a Slurm sweep submitted, pending / running /
     failed / done by its job's state (fb_core.experiments.slurm_jobs.overlay)."""
-    store = _store(store)
+    store = RunStore.of(store)
+    backend = store.backend
     rows = []
     requests = _requests(profile, only, backend, slice_name, selection)
     jobs = overlay(store, [r.run_id for r in requests])  # runs a Slurm sweep submitted
@@ -115,8 +113,7 @@ class _Progress:
             self.bar.close()
 
 
-def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
-          backend: Backend = DEFAULT_BACKEND, max_population: int | None = None,
+def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None, max_population: int | None = None,
           progress: bool = True, log: Callable = print, slice_name: str | None = None,
           selection=None) -> SweepReport:
     """Train every missing run of the profile's figures (or of `only`, or of the profile's
@@ -125,8 +122,9 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     pending or running in a Slurm job are left alone; partial ones resume (also those of a
     job that ended early); corrupted ones are retrained. `executor` defaults to
     InlineExecutor() (this process)."""
+    store = RunStore.of(store)
+    backend = store.backend
     prof = get_profile(profile)
-    store = _store(store)
     executor = executor or InlineExecutor()
     t0 = time.perf_counter()
     requests: list[RunRequest] = _requests(prof, only, backend, slice_name, selection)
@@ -176,12 +174,10 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     return report
 
 
-def ensure_runs(profile, figures: Sequence[str] | None = None, store=None,
-                backend: Backend = DEFAULT_BACKEND, device: str = "cpu") -> SweepReport:
+def ensure_runs(profile, figures: Sequence[str] | None = None, store=None, device: str = "cpu") -> SweepReport:
     """For notebooks: train (in this process, no progress bars) whatever the figures need and
     the store lacks; a no-op when everything is done."""
-    return sweep(profile, figures, store, InlineExecutor(device=device), backend, progress=False,
-                 log=lambda m: None)
+    return sweep(profile, figures, store, InlineExecutor(device=device), progress=False, log=lambda m: None)
 
 
 @dataclass(frozen=True)
@@ -239,18 +235,19 @@ def _probe_configs(pop: list[dict], updates: int, backend: Backend) -> list[dict
     return probe
 
 
-def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
+def measure_plan(profile, plan: Plan, store=None, device: str = "cpu",
                  updates: int = 200, slice_name: str | None = None) -> dict:
     """Train, in `plan.workers` processes at once (`plan.threads` threads each), the largest
     population the sweep would train under the plan (the profile's sizes, `updates` gradient
     steps, in scratch folders) and return the aggregate rate: the sum over the workers of
     members x updates / (collection + update seconds), and the seconds of one member's
     evaluation. The workers run together, so the rate includes what they cost each other."""
+    store = RunStore.of(store)
+    backend = store.backend
     import multiprocessing as mp
     import tempfile
 
     prof = get_profile(profile)
-    store = _store(store)
     requests = _requests(prof, None, backend, slice_name)
     missing = [r for r in requests if store.state(r.run_id).status == "missing"] or requests
     pops = plan_populations([r.config for r in missing], backend, plan.max_population, plan.workers)
@@ -291,26 +288,28 @@ def measure_plan(profile, plan: Plan, store=None, backend: Backend = DEFAULT_BAC
 
 
 def missing_wall_seconds(profile, store, rate, only: Sequence[str] | None = None, slice_name: str | None = None,
-                         max_population: int | None = None, backend: Backend = DEFAULT_BACKEND,
+                         max_population: int | None = None,
                          selection=None) -> float:
     """`wall_seconds` of the profile's (or its slice's) missing runs at a measured rate (a
     profiles.Throughput: its aggregate agent-updates/s and the workers it was measured with),
     under the profile's max_population unless another is given."""
-    prof, store = get_profile(profile), _store(store)
+    prof, store = get_profile(profile), RunStore.of(store)
+    backend = store.backend
     todo = [r.config for r in _requests(prof, only, backend, slice_name, selection)
             if store.state(r.run_id).status == "missing"]
     return wall_seconds(todo, rate.agent_updates_per_s, rate.workers, max_population or prof.max_population, backend)
 
 
 def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: int, store=None,
-                     backend: Backend = DEFAULT_BACKEND, slice_name: str | None = None,
+                     slice_name: str | None = None,
                      max_population: int | None = None) -> dict:
     """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan): the
     critical path of their populations over the workers (`wall_seconds`) + evaluations x
     seconds per member evaluation / workers. It ignores how the cost per update changes with d,
     k or the environment across populations (a few tens of percent)."""
+    store = RunStore.of(store)
+    backend = store.backend
     prof = get_profile(profile)
-    store = _store(store)
     todo = [r for r in _requests(prof, None, backend, slice_name) if store.state(r.run_id).status == "missing"]
     updates_todo = sum(int(r.config["steps"]) for r in todo)
     evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
@@ -320,20 +319,21 @@ def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: in
             "estimated_seconds": seconds}
 
 
-def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu", updates: int = 200,
+def measure_plans(profile, store=None, device: str = "cpu", updates: int = 200,
                   plans: Sequence[Plan] | None = None, log: Callable = lambda m: None,
                   slice_name: str | None = None) -> dict:
     """`measure_plan` for every candidate plan (`candidate_plans`; on a GPU one worker of one
     thread at the profile's population and twice it), one after the other, and the fastest:
     {'plans': [measurements, fastest first], 'best': the fastest, 'estimate': the missing runs'
     cost under it (`estimate_seconds`)}."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
     if plans is None:
         plans = candidate_plans(prof) if device == "cpu" else [Plan(1, 1, m) for m in (prof.max_population,
                                                                                      2 * prof.max_population)]
     out = []
     for plan in plans:
-        m = measure_plan(prof, plan, store, backend, device, updates, slice_name)
+        m = measure_plan(prof, plan, store, device, updates, slice_name)
         log(f"measured {plan.describe()}: {m['agent_updates_per_s']:.0f} agent-updates/s in all "
             f"(population of {m['measured_population']}, {updates} updates), "
             f"{m['eval_s_per_member']:.2f} s per member evaluation")
@@ -341,18 +341,19 @@ def measure_plans(profile, store=None, backend: Backend = DEFAULT_BACKEND, devic
     out.sort(key=lambda m: -m["agent_updates_per_s"])
     best = out[0]
     est = estimate_seconds(prof, best["agent_updates_per_s"], best["eval_s_per_member"], best["plan"].workers, store,
-                           backend, slice_name, best["plan"].max_population)
+                           slice_name, best["plan"].max_population)
     return {"plans": out, "best": best, "estimate": est}
 
 
-def measure_throughput(profile, store=None, backend: Backend = DEFAULT_BACKEND, device: str = "cpu",
+def measure_throughput(profile, store=None, device: str = "cpu",
                        updates: int = 200, workers: int = 1, log: Callable = lambda m: None) -> dict:
     """The cost of the profile's missing runs HERE with `workers` processes of one thread each
     at the profile's max_population (`measure_plan`, its workers running together), in the
     flat form `status --measure --json` reported before plans were measured."""
+    store = RunStore.of(store)
     prof = get_profile(profile)
-    m = measure_plan(prof, Plan(workers, 1, prof.max_population), store, backend, device, updates)
-    est = estimate_seconds(prof, m["agent_updates_per_s"], m["eval_s_per_member"], workers, store, backend)
+    m = measure_plan(prof, Plan(workers, 1, prof.max_population), store, device, updates)
+    est = estimate_seconds(prof, m["agent_updates_per_s"], m["eval_s_per_member"], workers, store)
     log(f"measured here: {m['agent_updates_per_s']:.0f} agent-updates/s for {workers} worker(s) of 1 thread, "
         f"population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per member evaluation")
     return {"measured_population": m["measured_population"], "measured_updates": updates, "device": device,

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Callable
 
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import profile_runs
 from fb_core.experiments.store import RunStore
 
@@ -53,9 +52,10 @@ def population_timings(summaries: list[dict]) -> list[dict]:
     return rows
 
 
-def store_timings(profile, store=None, backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def store_timings(profile, store=None) -> list[dict]:
     """`population_timings` of the complete runs of `profile` in `store`."""
-    store = store if isinstance(store, RunStore) else RunStore(store)
+    store = RunStore.of(store)
+    backend = store.backend
     summaries = [store.summary(r.run_id) for r in profile_runs(profile, None, backend) if store.is_complete(r.run_id)]
     return population_timings(summaries)
 

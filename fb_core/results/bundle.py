@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from fb_core.errors import UsageError
-from fb_core.experiments.backend import DEFAULT_BACKEND, Backend, run_id as compute_run_id
+from fb_core.experiments.backend import Backend, run_id as compute_run_id
 from fb_core.experiments.figures import profile_runs
 from fb_core.experiments.profiles import get_profile
 from fb_core.experiments.store import MARKER, REPO_ROOT, RunStore
@@ -127,13 +127,14 @@ class ImportReport:
     manifest: dict = field(default_factory=dict)
 
 
-def export_bundle(profile, store: RunStore, path, *, backend: Backend = DEFAULT_BACKEND,
-                  allow_missing: bool = False, log: Callable = lambda m: None,
+def export_bundle(profile, store: RunStore, path, *, allow_missing: bool = False, log: Callable = lambda m: None,
                   slice_name: str | None = None) -> ExportReport:
     """Pack the complete runs of `profile` (or of its slice `slice_name`,
     fb_core.experiments.slices) from `store` into the bundle file `path` (written atomically).
     Raises UsageError if some of those runs are not complete, unless allow_missing (then they
     are left out and listed)."""
+    store = RunStore.of(store)
+    backend = store.backend
     from fb_core.experiments.slices import select
 
     prof = get_profile(profile)
@@ -291,12 +292,13 @@ def _stale_reason(config: dict, rid: str, backend: Backend) -> str | None:
     return None
 
 
-def import_bundle(path, store: RunStore, *, backend: Backend = DEFAULT_BACKEND,
-                  log: Callable = lambda m: None) -> ImportReport:
+def import_bundle(path, store: RunStore, *, log: Callable = lambda m: None) -> ImportReport:
     """Check the bundle whole (BundleError before anything is written if it is damaged or
     foreign), then add its runs that are current under today's code and not yet complete in
     `store`. Stale runs are reported, never imported. Each run is staged and checked by the
     store's own completeness check, then moved into place (atomic rename)."""
+    store = RunStore.of(store)
+    backend = store.backend
     manifest, members = read_bundle(path)
     report = ImportReport(manifest={k: v for k, v in manifest.items() if k != "runs"})
     todo = []
@@ -375,19 +377,19 @@ def shipped_bundle(profile: str) -> Path | None:
     return path if path.is_file() else None
 
 
-def import_shipped(profile: str, store: RunStore, *, backend: Backend = DEFAULT_BACKEND,
-                   log: Callable = lambda m: None) -> ImportReport | None:
+def import_shipped(profile: str, store: RunStore, *, log: Callable = lambda m: None) -> ImportReport | None:
     """Import the profile's committed bundles into `store` (results/PROFILE.tar.gz, or one
     results/SLICE.tar.gz per committed slice of a sliced profile; runs already there are left
     alone, stale ones reported): `make book PROFILE=extended` builds from it without training.
     None when the repository ships no bundle for the profile; else the last bundle's report,
     its ``imported`` and ``stale`` lists holding those of every bundle."""
+    store = RunStore.of(store)
     from fb_core.experiments.slices import shipped_bundles
 
     last = None
     imported, stale = [], []
     for path in shipped_bundles(profile, SHIPPED_DIR):
-        report = import_bundle(path, store, backend=backend, log=log)
+        report = import_bundle(path, store, log=log)
         for s in report.stale:
             log(f"shipped bundle {path.name}: run {s['run_id']} is stale ({s['why']}); it will be retrained")
         imported += list(report.imported)
