@@ -56,3 +56,13 @@ def test_the_html_and_text_forms():
     assert "overflow-x:auto" in html  # on a phone the table scrolls rather than cut a column off
     text = scorecard_text(card)
     assert text.count("why:") == 13 and "claim 6:" in text
+
+
+def test_an_exact_claims_why_quotes_its_deciding_series():
+    from fb_core.analysis.schema import Verdict
+
+    v = Verdict(claim=1, verdict=HOLDS, reason=None,
+                evidence="gamma=0.9: stable rank 17.1 (k=1) -> 3.89 (k=50); entropy 0.796 -> 0.811: does not hold | "
+                         "gamma=0.95 (the paper's, deciding): stable rank 7.85 (k=1) -> 1.69 (k=50); entropy falls: holds")
+    row = scorecard({"reduced": [v]})["rows"][0]
+    assert row["why"].startswith("gamma=0.95 (the paper's, deciding): stable rank 7.85") and "0.9:" not in row["why"]

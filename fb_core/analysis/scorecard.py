@@ -92,8 +92,9 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
     every = ""  # where the columns disagree, the cells say how
     if len(judged) > 1 and len(verdicts) == 1:
         every = f"{v.verdict} at every budget trained ({', '.join(nm for nm, _ in judged)})"
-    if p is None:  # an exact (discrete) claim: the first clause of its evidence
-        first = v.evidence.split(";")[0].strip()
+    if p is None:  # an exact (discrete) claim: the first clause of its evidence (of its deciding series: claim 1)
+        series = v.evidence.split(" | ")
+        first = next((x for x in series if "deciding" in x), series[0]).split(";")[0].strip()
         return "; ".join(b for b in (first[:180], every) if b)
     s = p.statistic
     line = (f"{p.what}: {p.a} vs {p.b} {effect_text(p)} at {_updates(v)} updates, "
