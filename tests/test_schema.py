@@ -64,3 +64,20 @@ def test_an_unknown_schema_is_refused_with_its_version():
     d = _verdicts()[5].to_json()
     with pytest.raises(ValueError, match=r"unknown verdict schema 99: this code reads version 1"):
         Verdict.from_json({**d, "schema": 99})
+
+
+def test_a_part_holm_left_undecided_gets_no_seeds_line():
+    """A part decided against at level alpha alone but not after Holm's correction is undecided
+    by the correction, not by its spread: its text says so and gives no power line."""
+    from dataclasses import replace
+
+    from fb_core.analysis.verdicts import part_text
+
+    p = next(p for v in _verdicts() for p in v.parts if p.statistic.has_interval)
+    held = replace(p, outcome="undecided", reason="intervals overlap", seeds_needed=None,
+                   note="against at level 0.025 alone, not after Holm's correction over 9 parts")
+    text = part_text(held)
+    assert "not after Holm's correction over 9 parts" in text
+    assert "seeds per group" not in text and "sits at the threshold" not in text
+    plain = part_text(replace(held, note=None))
+    assert "sits at the threshold" in plain  # an undecided part without a decision at any seeds says so

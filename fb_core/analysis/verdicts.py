@@ -296,7 +296,7 @@ def part_text(d: PartResult) -> str:
             text += f" ({d.reason})"
         if d.note:
             text += f" ({d.note})"
-        if d.outcome == UNDECIDED and d.reason == OVERLAP:
+        if d.outcome == UNDECIDED and d.reason == OVERLAP and not d.note:  # not a part Holm left undecided
             need = d.seeds_needed
             text += (f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and "
                      "spread" if need else "; the effect sits at the threshold: no number of seeds up to 200 gives "
