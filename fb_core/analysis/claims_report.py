@@ -13,21 +13,6 @@ from fb_core.experiments.store import RunStore
 PAPER_WORDS: dict[int, str] = {n: c.paper for n, c in REGISTRY.items()}
 
 
-def verdict_line(v) -> str:
-    """A verdict at its budget, in words: "does not hold at 15,000 updates per run (...)"."""
-    reason = f" ({v.reason})" if v.reason else ""
-    return f"{v.verdict}{reason}" + (f" {v.budget_text}" if v.budget_text else "")
-
-
-def main_updates(verdicts: list) -> list:
-    """The updates per run of the claims' deciding runs, most used first (the coverage runs of
-    some rungs train other budgets)."""
-    from collections import Counter
-
-    c = Counter(u for v in verdicts for u in (v.budget.updates if v.budget is not None else ()))
-    return [u for u, _ in c.most_common()]
-
-
 def rung_names(by_profile: dict) -> list:
     return [n for n in LADDER if n in by_profile] + [n for n in by_profile if n not in LADDER]
 
@@ -102,10 +87,3 @@ def ladder_verdicts(store=None, profiles=None) -> dict:
 
     names = complete_profiles(store) if profiles is None else list(profiles)
     return {n: all_claims(store, n) for n in names}
-
-
-
-def _stat_parts(v) -> list:
-    """The parts of a verdict that are statistical comparisons (the continuous claims'; the
-    discrete claims have exact checks instead)."""
-    return list(v.parts)

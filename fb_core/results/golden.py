@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import tempfile
 from pathlib import Path
 
@@ -18,12 +17,6 @@ from fb_core.analysis.verdicts import rules_id
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "results" / "verdicts.json"
 BUNDLE_DIR = ROOT / "results"
-
-
-def _round(x, digits: int = 6):
-    if isinstance(x, float):
-        return None if not math.isfinite(x) else float(f"{x:.{digits}g}")
-    return x
 
 
 def verdict_record(v) -> dict:
