@@ -85,10 +85,36 @@ def measure(setting: tuple, trees: dict, python: str, rounds: int, log=print) ->
     for (label, path), t in times.items():
         med = statistics.median(t)
         rows.append({"size": size, "G": G, "threads": threads, "code": label, "path": path, "rounds": rounds,
-                     "median_ms_per_update": 1e3 * med, "agent_updates_per_s": G / med})
+                     "median_ms_per_update": 1e3 * med, "agent_updates_per_s": G / med, "seconds": t})
         log(f"{size:8s} G={G:2d} threads={threads}  {label:6s} {path:5s} {1e3 * med:9.1f} ms/update "
             f"{G / med:8.1f} agent-updates/s")
+    if "before" in trees:
+        c = compare(rows)
+        rows.append(c)
+        log(f"{size:8s} G={G:2d} threads={threads}  after {c['after_path']} / fastest before ({c['before_path']}): "
+            f"speed ratio {c['ratio']:.3f} [{c['low']:.3f}, {c['high']:.3f}] (95 %, paired rounds): {c['reading']}")
     return rows
+
+
+def compare(rows: list[dict], after_path: str = "fp32", confidence: float = 0.95) -> dict:
+    """The default path after against the fastest path before (by median), from the rounds they
+    shared: the speed ratio t_before / t_after of each round (both timed in the same round, one
+    right after the other, so a load that drifts affects both), its median and a 95 % bootstrap
+    interval of that median (scipy.stats.bootstrap, percentile). The reading is 'faster' or
+    'slower' when the interval excludes 1, else 'no measurable difference'."""
+    import numpy as np
+    from scipy.stats import bootstrap
+
+    before = min((r for r in rows if r.get("code") == "before"), key=lambda r: r["median_ms_per_update"])
+    after = next(r for r in rows if r.get("code") == "after" and r["path"] == after_path)
+    ratio = np.asarray(before["seconds"]) / np.asarray(after["seconds"])  # > 1: after is faster
+    ci = bootstrap((ratio,), np.median, confidence_level=confidence, method="percentile", n_resamples=4000,
+                   random_state=np.random.default_rng(0)).confidence_interval
+    low, high = float(ci.low), float(ci.high)
+    reading = "faster" if low > 1 else "slower" if high < 1 else "no measurable difference"
+    return {"size": after["size"], "G": after["G"], "threads": after["threads"], "code": "compare",
+            "after_path": after_path, "before_path": before["path"], "ratio": float(np.median(ratio)),
+            "low": low, "high": high, "rounds": int(ratio.size), "reading": reading}
 
 
 def _cpu() -> str:
