@@ -21,10 +21,6 @@ SET_HELP = ("write VALUE over field FIELD of every selected run (repeatable, e.g
 LONG_SWEEP_HOURS = 24.0
 
 
-def _rate_words(t) -> str:
-    return f"{t.agent_updates_per_s:g} agent-updates/s (measured: {t.measured})"
-
-
 def _path_words(t) -> str:
     """How a wall-time estimate is made from a measured rate."""
     return (f"the critical path: each population at its worker's share of the rate, {t.workers} worker(s), the "
@@ -154,6 +150,7 @@ def _measure_workers(text):
 
 def status_cmd(args) -> int:
     from fb_core.experiments.figures import width_line
+    from fb_core.experiments.launch import duration, rate_words
     from fb_core.experiments.report import status_report
 
     profile, only, store = _common(args)
@@ -187,11 +184,11 @@ def status_cmd(args) -> int:
               "rung once the slices of its runs are in the store, the claims page reads each slice):")
         print(f"  {'slice':8} {'runs':>4} {'in store':>8}  {'committed':9} {'agent-updates':>13}  {'cost (cpu)':>12}  holds")
         for sl in slices:
-            cost = _duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"
+            cost = duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"
             print(f"  {sl['slice']:8} {sl['runs']:>4} {sl['done']:>8}  {'yes' if sl['committed'] else 'no':9} "
                   f"{sl['agent_updates']:>13.3g}  {cost:>12}  {sl['why']}")
         if rate and device == "cpu":
-            print(f"  cost at {_rate_words(rate)}; {_path_words(rate)}")
+            print(f"  cost at {rate_words(rate)}; {_path_words(rate)}")
         own = {}
         for sl in slices:
             if sl["rate_measured"]:
@@ -200,8 +197,8 @@ def status_cmd(args) -> int:
             print(f"  {', '.join(names)} at their own rate (measured: {text})")
 
     if todo and rate:
-        how = ("the sum of the slices' costs above" if estimate.get("estimate_by_slice") else _rate_words(rate))
-        print(f"missing: {todo:.3g} agent-updates, about {_duration(estimate['estimated_seconds'])} on {device} at "
+        how = ("the sum of the slices' costs above" if estimate.get("estimate_by_slice") else rate_words(rate))
+        print(f"missing: {todo:.3g} agent-updates, about {duration(estimate['estimated_seconds'])} on {device} at "
               f"{how}; --measure measures this machine")
     elif todo:
         print(f"missing: {todo:.3g} agent-updates; no estimate on {device}: this profile's rate there is unmeasured "
@@ -210,21 +207,14 @@ def status_cmd(args) -> int:
         m, b = estimate["measured"], estimate["measured"]["best"]
         print(f"fastest plan measured here ({device}): {b['workers']} worker(s) x {b['threads']} thread(s), populations "
               f"of at most {b['max_population']}: {b['agent_updates_per_s']:.0f} agent-updates/s in all, about "
-              f"{_duration(m['estimated_seconds'])} for the missing runs: python cli.py sweep --profile {profile.name} "
+              f"{duration(m['estimated_seconds'])} for the missing runs: python cli.py sweep --profile {profile.name} "
               f"--workers {b['workers']} --threads {b['threads']} --max-population {b['max_population']}")
     return 0
 
 
-def _duration(seconds: float) -> str:
-    minutes = seconds / 60.0
-    if minutes < 120:
-        return f"{minutes:.0f} min"
-    hours = minutes / 60.0
-    return f"{hours:,.0f} hours ({hours / 24:,.1f} days)" if hours >= 48 else f"{hours:.1f} hours"
-
-
 def sweep_cmd(args) -> int:
-    from fb_core.experiments import LocalExecutor, SlurmExecutor, InlineExecutor, sweep
+    from fb_core.experiments import sweep
+    from fb_core.experiments.launch import SlurmOptions, check_cost, make_executor, measured_executor
 
     profile, only, store = _common(args, writes=True)
     selection = _selection(args, profile, only)
@@ -234,62 +224,25 @@ def sweep_cmd(args) -> int:
     workers = None if auto else validate.positive_int("workers", args.workers, minimum=0)
     threads = validate.positive_int("threads", args.threads) if args.threads is not None else None
     max_pop = validate.positive_int("max-population", args.max_population) if args.max_population is not None else None
-    if kind == "local":
-        if device == "cuda":
-            import torch
-
-            if not torch.cuda.is_available():
-                raise UsageError("invalid device 'cuda': no CUDA device is available here; choose 'cpu'")
-        if auto:
-            executor = None  # chosen after the estimate below, by measurement
-        elif workers == 0:
-            executor = InlineExecutor(device=device)
-        else:
-            executor = LocalExecutor(workers=workers, device=device, threads=threads)
-    else:
+    slurm = None
+    if kind == "slurm":
         cluster = validate.choice("slurm-cluster", args.slurm_cluster, ("slurm", "local", "debug"))
         logs = validate.writable_dir("slurm-logs", args.slurm_logs) if args.slurm_logs else store.root / "_slurm"
-        executor = SlurmExecutor(
-            logs_dir=Path(logs), partition=args.slurm_partition,
-            time_min=validate.positive_int("slurm-time", args.slurm_time),
-            runs_per_job=validate.positive_int("runs-per-job", args.runs_per_job),
-            cpus_per_task=validate.positive_int("slurm-cpus", args.slurm_cpus), device=device,
-            cluster=None if cluster == "slurm" else cluster, wait=args.slurm_wait)
-        if cluster == "slurm":
-            import shutil
-
-            if shutil.which("sbatch") is None:
-                raise UsageError("invalid executor 'slurm': no sbatch on this machine; run it on a Slurm "
-                                 "login node, or use --slurm-cluster local to test the path here")
-    if kind == "local":
-        from fb_core.experiments.report import missing_cost
-
-        todo, rate, hours = missing_cost(profile, store, only, slice_name=args.slice, selection=selection,
-                                         device=device, max_population=max_pop)
-        if rate is None:
-            if todo and not args.yes:
-                raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates and no estimate (this "
-                                 f"profile's rate on {device} is unmeasured; status --profile {profile.name} --device "
-                                 f"{device} --measure measures it); add --yes to start it anyway")
-        else:
-            if hours > LONG_SWEEP_HOURS and not args.yes:
-                raise UsageError(f"sweep {profile.name} on {device}: {todo:.3g} missing agent-updates, about "
-                                 f"{_duration(hours * 3600)} at {_rate_words(rate)}, more than {LONG_SWEEP_HOURS:g} "
-                                 "hours; add --yes to start it anyway, or see docs/running-at-scale.md")
-        if auto and todo:
-            from fb_core.experiments.sweep import measure_plans
-
-            m = measure_plans(profile, store, device=device, log=lambda x: print(x, flush=True), slice_name=args.slice)
-            plan = m["best"]["plan"]
-            print(f"sweep {profile.name}: the fastest plan measured here is {plan.describe()} "
-                  f"({m['best']['agent_updates_per_s']:.0f} agent-updates/s in all, about "
-                  f"{_duration(m['estimate']['estimated_seconds'])})", flush=True)
-            executor = LocalExecutor(workers=plan.workers, device=device, threads=threads or plan.threads)
-            max_pop = max_pop or plan.max_population
-        elif auto:
-            executor = LocalExecutor(workers=1, device=device, threads=threads)
-    report = sweep(profile, only, store, executor, max_population=max_pop, progress=True,
-                   log=lambda m: print(m, flush=True), slice_name=args.slice, selection=selection)
+        slurm = SlurmOptions(logs_dir=Path(logs), partition=args.slurm_partition,
+                             time_min=validate.positive_int("slurm-time", args.slurm_time),
+                             runs_per_job=validate.positive_int("runs-per-job", args.runs_per_job),
+                             cpus_per_task=validate.positive_int("slurm-cpus", args.slurm_cpus), cluster=cluster,
+                             wait=args.slurm_wait)
+    executor = make_executor(kind, device, workers, threads, slurm)
+    log = lambda m: print(m, flush=True)  # noqa: E731
+    if kind == "local":  # a local sweep says what it costs first (and refuses an unknown or huge one)
+        todo, _, _ = check_cost(profile, store, only, slice_name=args.slice, selection=selection, device=device,
+                                max_population=max_pop, yes=args.yes, limit_hours=LONG_SWEEP_HOURS)
+        if auto:
+            executor, max_pop = measured_executor(profile, store, device=device, threads=threads,
+                                                  max_population=max_pop, slice_name=args.slice, todo=todo, log=log)
+    report = sweep(profile, only, store, executor, max_population=max_pop, progress=True, log=log,
+                   slice_name=args.slice, selection=selection)
     counts = report.counts()
     if report.missing and not report.outcomes:
         print(f"sweep {profile.name}: {report.missing} missing runs handed to the {kind} executor "
