@@ -17,6 +17,7 @@ from fb_core.analysis.intervals import out_of_range
 from fb_core.booktools import browser, build
 
 NOTEBOOKS = build.notebook_names()
+FIRST_SCREEN_PX = 900  # the browser's viewport height (fb_core.booktools.browser._book_browser)
 # one worker of `make test` (pytest-xdist) runs the whole module: its fixtures train and execute once
 pytestmark = pytest.mark.xdist_group("book")
 
@@ -114,8 +115,14 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
                     check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+        if p == "book/intro.html":  # findings first: the scorecard starts on the first screen (900 px high)
+            check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, p,
+                  f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen")
     for r in browser.check_book_in_browser(html, width=390):  # a phone: no page scrolls sideways
         check(not r["page_scrolls_sideways"], r["page"], "wider than a 390 px phone screen")
+        if r["page"] in ("book/intro.html", "book/claims.html"):  # the scorecard on a phone's first screen too
+            check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, r["page"],
+                  f"the scorecard starts at {r['scorecard_top']} px at 390 px, below the first screen")
     from fb_core.booktools.records import page_records, summary_problems
 
     for rec in page_records():  # every table under a figure holds the figure's runs, points and means

@@ -52,7 +52,10 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const inputs = Array.from(document.querySelectorAll('.cell .cell_input'));
   const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null).map(i => i.innerText.slice(0, 80));
   const docWide = document.documentElement.scrollWidth > document.documentElement.clientWidth + 1;
-  return {overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, outside_refs: outside,
+  const card = document.querySelector('table.fbsc');
+  return {scorecard_top: card ? card.getBoundingClientRect().top + window.scrollY : null,
+          page_height: document.documentElement.scrollHeight,
+          overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, outside_refs: outside,
           file_links: fileLinks,
           code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
@@ -123,7 +126,8 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
     requests that left the machine, and what `_PAGE_CHECK_JS` finds (overflowing outputs,
     Warning/Traceback text, CSV links with their kind and named columns, fetched, code inputs
     not folded, raw markdown table text, absolute paths, references outside the repository,
-    links into the file system).
+    links into the file system, the page's height and where its scorecard table starts, in px
+    from the top; None without one).
     Uses Debian's chromium through playwright; nothing leaves the machine."""
     html_dir = Path(html_dir or ROOT / "_build" / "html")
     pages = sorted(p.relative_to(html_dir).as_posix() for p in html_dir.glob("**/*.html")
