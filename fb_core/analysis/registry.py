@@ -67,7 +67,7 @@ REGISTRY: dict[int, Claim] = {c.number: c for c in (
         ('episodic_return',)),
     Claim(
         7,
-        'Raising d from 25 to 400 at k = 1 brings no gain, and raises the Bellman error.',
+        'Raising d at k = 1 (the paper: 25 to 400) brings no gain, and raises the Bellman error.',
         'larger d increases Bellman error, while [...] shows no performance gain without temporal'
         ' abstraction (k=1), even when scaling d from 25 to 400.',
         ('episodic_return', 'bellman_error')),
