@@ -18,6 +18,9 @@ from fb_core.booktools import browser, build
 
 NOTEBOOKS = build.notebook_names()
 FIRST_SCREEN_PX = 900  # the browser's viewport height (fb_core.booktools.browser._book_browser)
+# the claims page at 1280 px before the findings-first book (73d5a2f, docs/screenshots/claims_before_desktop.jpg):
+# 23,530 px high; it is to be at most a third of that
+CLAIMS_BEFORE_PX = 23_530
 # one worker of `make test` (pytest-xdist) runs the whole module: its fixtures train and execute once
 pytestmark = pytest.mark.xdist_group("book")
 
@@ -115,6 +118,9 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
                     check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+        if p == "book/claims.html":
+            check(r["page_height"] <= CLAIMS_BEFORE_PX / 3, p,
+                  f"{r['page_height']} px high at 1280 px, more than a third of the {CLAIMS_BEFORE_PX:,} px before")
         if p == "book/intro.html":  # findings first: the scorecard starts on the first screen (900 px high)
             check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, p,
                   f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen")
