@@ -381,6 +381,12 @@ K50_RATE = Throughput("cpu", 118.7, "the long-1 slice's sweep (15 runs trained f
                                     "s, 2 workers x 1 thread, populations of 7 and 8 (the k = 50 one the longest; "
                                     "other jobs shared the 2 cores for about 40 min), on a 2-core AMD EPYC with AVX2 "
                                     "and no AVX-512, CONFIG_VERSION 4, 2026-12-22 (results/long-1.tar.gz)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-4 --workers 2 --threads 1`, the slice's 10 runs (d 8
+# and 16 at k = 1) trained fresh under CONFIG_VERSION 4: two populations of 5, one per worker, nothing else on the
+# cores but light reading (a shared machine: its speed varies from day to day, so a rate is its slice's own)
+K1_RATE = Throughput("cpu", 102.9, "the long-4 slice's sweep (10 runs trained fresh, k = 1): 4.5e5 agent-updates in "
+                                   "4371 s, 2 workers x 1 thread, populations of 5 and 5, on a 2-core AMD EPYC with "
+                                   "AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 (results/long-4.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -481,9 +487,10 @@ LONG = Profile(
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
          "same k and sizes)", K50_RATE),
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (8, 16)},
-         "d 8 and 16 at k = 1 (claim 7's smallest d, within the width 64)"),
+         "d 8 and 16 at k = 1 (claim 7's smallest d, within the width 64; its own measured rate)", K1_RATE),
         ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (32, 64)},
-         "d 32 and 64 at k = 1 (claim 7's largest d, at the width 64)"),
+         "d 32 and 64 at k = 1 (claim 7's largest d, at the width 64; long-4's measured rate: the same k and "
+         "sizes)", K1_RATE),
         ("long-6", {"env": ("four-rooms",), "gamma": (0.99,)},
          "k = 10 at gamma 0.99: claim 11's horizon-matched pair (995 base steps) against long-1's k = 50 at gamma "
          "0.95 (975), the pair without k = 1 that decides the claim; long-1's measured rate (the same sizes)",
