@@ -70,7 +70,11 @@ def forest(rows: list[dict], title: str = ""):
     parts = list(dict.fromkeys((r["part"], r["what"]) for r in rows))
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     present = {((r["part"], r["what"]), r["rung"]) for r in rows}  # a row per part and rung that has it
-    height = 0.8 + 0.24 * max(1, len(present))
+    gap = 0.3  # between parts, in rows
+    n_legend = len({r["outcome"] for r in rows}) + len(rungs)  # the legend's entries: outcomes, then rungs
+    # 0.17 in a row (a 8.5 pt label and its leading), never shorter than the legend beside the axes
+    # (it would run into the x label)
+    height = max(0.6 + 0.17 * (max(1, len(present)) + gap * (len(parts) - 1)), 0.75 + 0.19 * n_legend)
     fig, axes = style.figure(1, 1, width=style.PAGE_WIDTH, height=height)
     ax = axes[0, 0]
     y, ticks, labels = 0.0, [], []
@@ -87,7 +91,7 @@ def forest(rows: list[dict], title: str = ""):
             labels.append(f"{part[0]} {part[1][:38]}, {rung}" if first else rung)  # the part named once, on its first row
             first = False
             y -= 1.0
-        y -= 0.5
+        y -= gap
     ax.axvline(0.0, color="0.3", ls="--", lw=1)  # the threshold: right of it, toward the claim
     ax.set_yticks(ticks, labels, fontsize=8.5)
     ax.set_xlabel("distance from the threshold toward the claim, in thresholds (for the claim: the whole line right of "
