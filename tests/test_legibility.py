@@ -79,3 +79,22 @@ def test_the_gamma_axis_spaces_high_discounts_apart():
     assert gaps.min() > 0.3 * gaps.max()  # 0.995 -> 0.999 is no longer crushed against 0.9 -> 0.95
     assert [t.get_text() for t in ax.get_xticklabels()] == ["0.9", "0.95", "0.99", "0.995", "0.999"]
     plt.close(fig)
+
+
+def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend():
+    """A forest plot is never shorter than the legend beside its axes: with two rows and four legend
+    entries (claim 11's) the legend used to run into the x label."""
+    import matplotlib.pyplot as plt
+
+    from fb_core.plots.claims import forest
+
+    rows = [{"part": "(1)", "what": "d 50, horizon 975 vs 995", "rung": rung, "outcome": outcome,
+             "s_lower": lo, "s_upper": hi, "s_effect": (lo + hi) / 2}
+            for rung, outcome, lo, hi in (("reduced", "undecided", -0.5, 4.4), ("long", "for", 0.7, 2.6))]
+    fig = forest(rows, "claim 11")
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent()
+    xlabel = ax.xaxis.label.get_window_extent()
+    assert legend.y0 >= xlabel.y1, (legend, xlabel)
+    plt.close(fig)
