@@ -98,3 +98,33 @@ def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend():
     xlabel = ax.xaxis.label.get_window_extent()
     assert legend.y0 >= xlabel.y1, (legend, xlabel)
     plt.close(fig)
+
+
+def test_forest_labels_tell_the_parts_of_a_rung_apart_and_keep_to_their_width():
+    """Claim 13's parts share their words and differ in k and checkpoint: cut at 38 characters
+    every label read "large-maze: coverage not much affected". Each part's label now names its
+    groups where two parts of a rung would read the same, keeps the words' distinguishing end,
+    never cuts "[5, 10]" in two, and fits its width."""
+    import matplotlib.pyplot as plt
+
+    from fb_core.plots.claims import LABEL_WIDTH, forest, part_label
+
+    words = "large-maze: coverage not much affected at {:,} base steps (random k = 1: {} %)"
+    rows = [{"part": f"({i + 1})", "what": words.format(b, share), "a": f"k={k}", "b": "k=1", "rung": "long",
+             "outcome": "undecided", "s_lower": -1.0, "s_upper": 0.5, "s_effect": -0.2}
+            for i, (k, (b, share)) in enumerate((k, c) for k in (3, 10) for c in ((6000, 25), (15000, 50)))]
+    rows.append({"part": "(1)", "what": "gamma 0.95, d 50: k=10 beats k=1 (below)", "a": "k=10", "b": "k=1",
+                 "rung": "reduced", "outcome": "for", "s_lower": 0.1, "s_upper": 0.9, "s_effect": 0.5})
+    fig = forest(rows, "claim 13")
+    labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    plt.close(fig)
+    assert labels[:4] == ["(1) k=3 vs k=1: \u2026 at 6,000 base steps, long", "(2) k=3 vs k=1: \u2026 at 15,000 base steps, long",
+                          "(3) k=10 vs k=1: \u2026 at 6,000 base steps, long", "(4) k=10 vs k=1: \u2026 at 15,000 base steps, long"]
+    assert labels[4] == "(1) gamma 0.95, d 50: k=10 beats k=1 (below), reduced"  # alone on its rung: its words whole
+    long = "gamma 0.95, d 50: k=3 outside [5, 10] no better than k=10"
+    assert part_label(long, "k=3", "k=10") == "gamma 0.95, d 50: \u2026 no better than k=10"
+    assert part_label(long, "k=3", "k=10", named=True) == "k=3 vs k=10: \u2026 no better than k=10"
+    for what in (long, words.format(6000, 25), "x" * 90):
+        for named in (False, True):
+            label = part_label(what, "k=20", "k=10", named)
+            assert len(label) <= LABEL_WIDTH + 2 and label.strip("\u2026 ").rstrip(":"), label

@@ -10,6 +10,7 @@ lies right of 0, whatever its kind ("greater", "no gain" or an equivalence)."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -38,6 +39,35 @@ def toward_claim(test: str, lower: float, effect: float, upper: float, margin: f
     return 1.0 - max(abs(lo), abs(hi)), 1.0 - abs(e), 1.0 - near
 
 
+LABEL_WIDTH = 40  # characters of a part's words beside its first row (8.5 pt): the axes keep most of the page
+
+
+def part_label(what: str, a: str, b: str, named: bool = False, width: int = LABEL_WIDTH) -> str:
+    """A part's row label in at most about `width` characters: its words, with its groups put
+    first when `named` (the forest plot names them where two parts' labels would read the same,
+    as claim 13's, which differ in k).
+    Too long, it drops a closing parenthesis, then keeps the words' start and end around
+    "...", where the parts of one claim differ ("k=3 ... no better than k=10"); with its groups
+    first, the end alone ("k=3 vs k=1: ... at 6,000 base steps"). The part's whole text is in
+    the deciding numbers under the plot."""
+    head = f"{a} vs {b}: " if named else ""
+    text = what
+    if len(head + text) > width and text.endswith(")") and " (" in text:
+        text = text[:text.rindex(" (")]
+    if len(head + text) <= width:
+        return head + text
+    words, room = re.findall(r"\[[^\]]*\]|\([^)]*\)|\S+", text), width - len(head) - 2  # "[5, 10]" one word
+    start, end = [], []
+    while words and len(" ".join(end + words[-1:])) <= (room if head else room // 2):
+        end = words[-1:] + end
+        words = words[:-1]
+    while not head and words and len(" ".join(start + words[:1])) <= room - len(" ".join(end)):
+        start.append(words.pop(0))
+    if not start and not end:  # one word longer than the room: cut it
+        return head + text[:room] + "\u2026"
+    return head + " ".join(start + ["\u2026"] + end)
+
+
 def forest_rows(by_profile: dict, claim: int) -> list[dict]:
     """The rows of claim `claim`'s forest plot: one per part and rung with an interval (the
     effect, its 95 % interval, both divided by the part's threshold, and both as distances from
@@ -54,6 +84,7 @@ def forest_rows(by_profile: dict, claim: int) -> list[dict]:
                 m = p.margin
                 s_lo, s_eff, s_hi = toward_claim(p.test, s.lower, s.diff, s.upper, m)
                 rows.append({"rung": rung, "claim": claim, "part": p.part, "what": p.what, "test": p.test,
+                             "a": p.a, "b": p.b,
                              "s_lower": s_lo, "s_effect": s_eff, "s_upper": s_hi,
                              "metric": p.metric, "log_scale": p.log_scale, "threshold": m,
                              "effect": s.diff, "lower": s.lower, "upper": s.upper,
@@ -68,6 +99,11 @@ def forest(rows: list[dict], title: str = ""):
     marker and interval per rung, coloured by its outcome, the threshold at 1 (and -1 for
     equivalences) and no effect at 0."""
     parts = list(dict.fromkeys((r["part"], r["what"]) for r in rows))
+    groups = {(r["part"], r["what"]): (r.get("a", ""), r.get("b", "")) for r in rows}
+    label = {p: part_label(p[1], *groups[p]) for p in parts}
+    on = {p: {r["rung"] for r in rows if (r["part"], r["what"]) == p} for p in parts}
+    label.update({p: part_label(p[1], *groups[p], named=True) for p in parts  # two parts of a rung alike: groups first
+                  if any(q != p and label[q] == label[p] and on[q] & on[p] for q in parts)})
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     present = {((r["part"], r["what"]), r["rung"]) for r in rows}  # a row per part and rung that has it
     gap = 0.3  # between parts, in rows
@@ -88,7 +124,7 @@ def forest(rows: list[dict], title: str = ""):
             ax.plot([r["s_lower"], r["s_upper"]], [y, y], color=c, lw=2)
             ax.plot(r["s_effect"], y, MARKERS[j % len(MARKERS)], color=c, ms=6)
             ticks.append(y)
-            labels.append(f"{part[0]} {part[1][:38]}, {rung}" if first else rung)  # the part named once, on its first row
+            labels.append(f"{part[0]} {label[part]}, {rung}" if first else rung)  # the part named once, on its first row
             first = False
             y -= 1.0
         y -= gap
