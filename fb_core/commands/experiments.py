@@ -194,7 +194,7 @@ def status_cmd(args) -> int:
             if sl["rate_measured"]:
                 own.setdefault(sl["rate_measured"], []).append(sl["slice"])
         for text, names in own.items():
-            print(f"  {', '.join(names)} at their own rate (measured: {text})")
+            print(f"  {', '.join(names)} at a slice's measured rate ({text})")
 
     if todo and rate:
         how = ("the sum of the slices' costs above" if estimate.get("estimate_by_slice") else rate_words(rate))

@@ -387,6 +387,14 @@ K50_RATE = Throughput("cpu", 118.7, "the long-1 slice's sweep (15 runs trained f
 K1_RATE = Throughput("cpu", 102.9, "the long-4 slice's sweep (10 runs trained fresh, k = 1): 4.5e5 agent-updates in "
                                    "4371 s, 2 workers x 1 thread, populations of 5 and 5, on a 2-core AMD EPYC with "
                                    "AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 (results/long-4.tar.gz)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-5 --workers 2 --threads 1`, the slice's 10 runs (d 32
+# and 64 at k = 1) trained fresh under CONFIG_VERSION 4: two populations of 5 (d 32 done at 5931 s, d 64 the critical
+# path at 6568 s), nothing else on the cores but light reading and tests for about 3 min. d 32 and 64 took 1.5x
+# long-4's time (d 8 and 16) at the same k and sizes: a larger d costs more per update here
+K1_WIDE_RATE = Throughput("cpu", 68.5, "the long-5 slice's sweep (10 runs trained fresh, k = 1, d 32 and 64): 4.5e5 "
+                                       "agent-updates in 6568 s, 2 workers x 1 thread, populations of 5 and 5, on a "
+                                       "2-core AMD EPYC with AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 "
+                                       "(results/long-5.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -474,29 +482,30 @@ LONG = Profile(
               "change? (claims.lr_sensitivity, written before these runs). Not a claim's verdict: a reading under "
               "claim 6"),
     ),
-    # slices of at most about 2 hours each at the extended rung's measured sweep rate on 2 cores
-    # (`status --profile long` prints each slice's agent-updates and cost)
+    # slices of at most about 2 hours each on 2 cores, each at a measured sweep rate (its own, or a committed slice's
+    # of the same sizes; the extended rung's where none is): `status --profile long` prints each one's updates and cost
     slices=_slices(
         ("long-1", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50), "lr_b": (RUNG_LR,)},
          "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
          "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
          K50_RATE),
         ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
-         "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10)"),
+         "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (long-1's measured rate: "
+         "the same sizes, its k between long-1's)", K50_RATE),
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
          "same k and sizes)", K50_RATE),
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (8, 16)},
          "d 8 and 16 at k = 1 (claim 7's smallest d, within the width 64; its own measured rate)", K1_RATE),
         ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (32, 64)},
-         "d 32 and 64 at k = 1 (claim 7's largest d, at the width 64; long-4's measured rate: the same k and "
-         "sizes)", K1_RATE),
+         "d 32 and 64 at k = 1 (claim 7's largest d, at the width 64; its own measured rate)", K1_WIDE_RATE),
         ("long-6", {"env": ("four-rooms",), "gamma": (0.99,)},
          "k = 10 at gamma 0.99: claim 11's horizon-matched pair (995 base steps) against long-1's k = 50 at gamma "
          "0.95 (975), the pair without k = 1 that decides the claim; long-1's measured rate (the same sizes)",
          K50_RATE),
         ("long-7", {"env": ("four-rooms",), "lr_b": (RUNG_LR,)},
-         "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11)"),
+         "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11) "
+         "(long-4's measured k = 1 rate: 10 of its 15 runs are at k = 1)", K1_RATE),
         ("long-8", {"env": ("large-maze",)},
          "the Large-Maze coverage study at equal base steps (claim 13)"),
         ("long-9", {"lr_b": (LR_RATIO_LR,)},
