@@ -27,7 +27,7 @@ from IPython.display import HTML, display
 from fb_core.analysis import runs_table
 from fb_core.analysis.claims import all_claims, lr_sensitivity_reading
 from fb_core.analysis.claims_discrete import CLAIMS
-from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far
+from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far, rung_so_far_rows
 from fb_core.booktools.claims_html import claim_head_html, claim_numbers_html, scorecard_html
 from fb_core.analysis.scorecard import scorecard
 from fb_core.booktools import show_figure, show_text
@@ -75,5 +75,6 @@ for n in sorted(CLAIMS):
 # %%
 from fb_core.booktools import provenance
 
-# the runs of every column: the footer names each results bundle they were imported from
-provenance("claims", profile, [r for n in [profile, *others] for r in runs_table(None, n)])
+# the runs of every column (a rung in training: its committed slices'): the footer names each results bundle they
+# were imported from
+provenance("claims", profile, [r for n in [profile, *others] for r in runs_table(None, n)] + rung_so_far_rows(None))

@@ -84,7 +84,8 @@ display(HTML(scorecard_html(scorecard({profile: all_claims(None, profile), **lad
 # which one it uses.
 
 # %%
-from fb_core.analysis import figure_table
+from fb_core.analysis import figure_table, runs_table
+from fb_core.analysis.claims_report import rung_so_far_rows
 from fb_core.booktools import provenance, show_departures, show_ladder, show_overview, show_text
 from fb_core.discrete.settings import discrete_settings
 from fb_core.experiments import profile_runs
@@ -117,4 +118,6 @@ show_departures(profile, rows=figure_table("fig:abtations_k_vs_z_vs_gamma", prof
 
 # %%
 show_overview(profile)
-provenance("intro", profile)
+
+# the scorecard's runs, every column's (a rung in training: its committed slices'): the footer names their bundles
+provenance("intro", profile, [r for n in [profile, *_others] for r in runs_table(None, n)] + rung_so_far_rows(None))

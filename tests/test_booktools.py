@@ -130,6 +130,27 @@ def test_provenance_record(data_dir, monkeypatch):
     assert rec["commit"] and rec["executed"].endswith("UTC")
 
 
+def test_provenance_names_several_bundles_in_a_line_and_folds_how_each_was_made(data_dir, monkeypatch):
+    """A page whose runs come from many results bundles (the claims page: a bundle per slice)
+    lists their names in one line, each one's commit, date and command folded under it; one
+    bundle stays one line."""
+    from fb_core.booktools import records
+
+    shown = _displayed(monkeypatch)
+    made = [{"bundle": f"{n}.tar.gz", "commit": "0123456789abcdef", "created": "2026-12-23T00:00:00Z",
+             "devices": ["cpu"], "regenerate": f"python cli.py sweep --profile long --slice {n}"}
+            for n in ("long-1", "long-4")]
+    for bundles, head in ((made, "runs from 2 results bundles"), (made[:1], "runs from a results bundle")):
+        shown.clear()
+        monkeypatch.setattr(records, "_bundles", lambda ids, b=bundles: b)
+        booktools.provenance("unitpage", "long", [{"run_id": "a", "seed": 0, "steps": 45000}])
+        (html,) = [o.data for o in shown if "fb-provenance" in getattr(o, "data", "")]
+        assert f"<b>{head}</b>" in html and all(f"--slice {b['bundle'][:-7]}" in html for b in bundles)
+        assert html.count("<details") == (len(bundles) > 1)
+        if len(bundles) > 1:
+            assert "<summary><code>long-1.tar.gz</code>, <code>long-4.tar.gz</code></summary>" in html
+
+
 def test_bad_profile_is_a_usage_error(data_dir):
     from fb_core.errors import UsageError
 
@@ -178,13 +199,15 @@ def test_a_rung_in_training_is_drawn_beside_the_lead_figure(data_dir, monkeypatc
             for s in range(5) for k in (1, 10, 50)]
     monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [
         {"rung": "long", "rows": rows, "total": 60, "slices": ["long-1"]}])
-    booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations,
-                               lambda rs, fd: figure_rows(return_panels(rs, fd)), name="unit", what=return_ablations)
+    drawn = booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations,
+                                       lambda rs, fd: figure_rows(return_panels(rs, fd)), name="unit",
+                                       what=return_ablations)
+    assert drawn == rows  # the runs it drew, for the page's provenance footer
     text = " ".join(getattr(x, "data", "") for x in shown)
     assert "The long rung so far" in text and "15 of the 60 runs" in text and "long-1" in text
     assert (data_dir / "unit_long_so_far.csv").is_file()
     shown.clear()
     monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [])
-    booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit",
-                               what=return_ablations)
+    assert booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit",
+                                      what=return_ablations) == []
     assert shown == []

@@ -215,7 +215,7 @@ def test_claims_slice_bad_input_exits_2(argv, tmp_path, capsys):
 
 def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_path, monkeypatch):
     import fb_core.experiments.profiles as P
-    from fb_core.analysis.claims_report import rung_so_far, slice_readings
+    from fb_core.analysis.claims_report import rung_so_far, rung_so_far_rows, slice_readings
     from fb_core.booktools.claims_html import scorecard_html
     from fb_core.analysis.scorecard import scorecard
     from fb_core.experiments.profiles import LONG_STEPS
@@ -242,6 +242,9 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
                 assert len(together[v.claim].parts) >= len(v.parts), (n, v.claim)
     assert together[11].parts and all(v.verdict == "not testable" for v in (readings["long-1"][7],
                                                                                   readings["long-6"][7]))
+    # the runs behind that column, for the page's provenance footer: every run of the committed slices, no other
+    ids = {r.run_id for n in committed for r in S.slice_runs(prof, n, store.backend)}
+    assert {r["run_id"] for r in rung_so_far_rows(store)} == ids and rung_so_far_rows(empty) == []
 
 
 def test_no_long_run_has_d_above_its_width_and_status_says_so(capsys):

@@ -63,6 +63,20 @@ def rung_so_far(store=None) -> dict:
             for prof, names, have in rungs if have}
 
 
+def rung_so_far_rows(store=None) -> list[dict]:
+    """The run rows (tables.runs_table) behind `rung_so_far`: the runs of every complete slice
+    of each rung in training, for the provenance footer of a page that shows its reading."""
+    from fb_core.analysis.tables import runs_table
+    from fb_core.experiments.slices import slice_runs
+
+    store, rungs = _rungs_in_training(store)
+    out = []
+    for prof, _, have in rungs:
+        ids = {r.run_id for name in have for r in slice_runs(prof, name, store.backend)}
+        out += [row for row in runs_table(store, prof.name) if row["run_id"] in ids]
+    return out
+
+
 def oc_inputs(store=None, profiles=None) -> dict:
     """{rung: decision table} of the complete rungs (ladder order): what the operating
     characteristic reads its layouts from (fb_core.analysis.operating)."""

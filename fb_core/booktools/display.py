@@ -130,18 +130,20 @@ def show_rung(labels, rung: str, profile: str) -> None:
     display(HTML(f"<div class='admonition note'><p>{_html_escape(text)}</p></div>"))
 
 
-def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, interval: str | None = SEEDS) -> None:
+def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, interval: str | None = SEEDS) -> list:
     """Beside a page's lead figure, each sliced rung in training that holds some of this
     figure's runs (fb_core.analysis.rungs.rungs_so_far): a line saying which of its runs and
     slices are in, then the figure drawn from them, `draw(rows, figure_defaults)` (`data(rows,
     figure_defaults)`: the rows written as its CSV, default the rows). Nothing where no such
-    rung has runs."""
+    rung has runs. Returns the run rows it drew, for the page's provenance footer."""
     from IPython.display import HTML, display
 
     from fb_core.analysis.rungs import rungs_so_far
     from fb_core.experiments.profiles import get_profile
 
+    shown = []
     for r in rungs_so_far(labels, lead):
+        shown += r["rows"]
         fd = get_profile(r["rung"]).figure_defaults
         seeds = sorted({x["seed"] for x in r["rows"]})
         display(HTML(f"<h3>The {_html_escape(r['rung'])} rung so far</h3><p class='fb-text'>"
@@ -151,6 +153,7 @@ def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, int
                      f"(<code>python cli.py status --profile {_html_escape(r['rung'])}</code>).</p>"))
         show_figure(draw(r["rows"], fd), data(r["rows"], fd) if data else r["rows"], what,
                     name=f"{name}_{r['rung']}_so_far", profile=r["rung"], interval=interval)
+    return shown
 
 
 def show_ladder(profile: str) -> None:

@@ -162,11 +162,16 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
              ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
              ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
              ("executed", _e(rec["executed"]))]
-    for b in rec["bundles"]:
-        items.append(("runs from a results bundle",
-                      f"<code>{_e(b['bundle'])}</code>, made {_e(b['created'])} by commit "
-                      f"<code>{_e(str(b['commit'])[:12])}</code> on {_e(', '.join(b['devices'] or []))}; "
-                      f"regenerate: <code>{_e(b['regenerate'])}</code>"))
+    lines = [f"<code>{_e(b['bundle'])}</code>, made {_e(b['created'])} by commit "
+             f"<code>{_e(str(b['commit'])[:12])}</code> on {_e(', '.join(b['devices'] or []))}; "
+             f"regenerate: <code>{_e(b['regenerate'])}</code>" for b in rec["bundles"]]
+    if len(lines) == 1:
+        items.append(("runs from a results bundle", lines[0]))
+    elif lines:  # several: their names in a line, each one's making folded under it
+        names = ", ".join(f"<code>{_e(b['bundle'])}</code>" for b in rec["bundles"])
+        items.append((f"runs from {len(lines)} results bundles",
+                      f"<details class='fb-bundles'><summary>{names}</summary><ul>"
+                      + "".join(f"<li>{x}</li>" for x in lines) + "</ul></details>"))
     body = "".join(f"<li><b>{k}</b>: {v}</li>" for k, v in items)
     display(HTML(f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
                  f"<ul>{body}</ul></div>"))
