@@ -395,6 +395,15 @@ K1_WIDE_RATE = Throughput("cpu", 68.5, "the long-5 slice's sweep (10 runs traine
                                        "agent-updates in 6568 s, 2 workers x 1 thread, populations of 5 and 5, on a "
                                        "2-core AMD EPYC with AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 "
                                        "(results/long-5.tar.gz)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-7 --workers 2 --threads 1`, the slice's 15 runs
+# (gamma 0.999 at k 1 and 10, k = 1 at gamma 0.995) trained fresh under CONFIG_VERSION 4: populations of 7 (kmax 1)
+# and 8 (kmax 10, the critical path at 1904 s), nothing else on the cores but light reading and short tests. This
+# machine (a 2-core AMD EPYC with AVX-512 and AVX512-BF16, no AMX; ATen pinned to AVX2 as everywhere) ran 3.4x
+# long-4's rate at the same sizes: the machine kind changes between sessions, so a rate names its CPU
+GAMMA_RATE = Throughput("cpu", 354.5, "the long-7 slice's sweep (15 runs trained fresh, k 1 and 10, gamma 0.995 and "
+                                      "0.999): 6.75e5 agent-updates in 1904 s, 2 workers x 1 thread, populations of 7 "
+                                      "and 8, on a 2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, "
+                                      "CONFIG_VERSION 4, 2026-12-23 (results/long-7.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -505,7 +514,7 @@ LONG = Profile(
          K50_RATE),
         ("long-7", {"env": ("four-rooms",), "lr_b": (RUNG_LR,)},
          "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11) "
-         "(long-4's measured k = 1 rate: 10 of its 15 runs are at k = 1)", K1_RATE),
+         "(its own measured rate)", GAMMA_RATE),
         ("long-8", {"env": ("large-maze",)},
          "the Large-Maze coverage study at equal base steps (claim 13)"),
         ("long-9", {"lr_b": (LR_RATIO_LR,)},
