@@ -3,7 +3,7 @@ munged, slurmctld and slurmd started in a temporary folder, stopped at the end, 
 test fails).
 
 Through the same CLI a user types: `sweep --executor slurm` submits a small slice of the
-reduced profile (six Large-Maze runs of 200 updates, `--where`/`--set`) as a job array of
+reduced profile (six Large-Maze runs of 1,000 updates, `--where`/`--set`) as a job array of
 three populations, with `--slurm-partition`, `--slurm-time` and `--slurm-cpus` in the sbatch
 script submitit writes; `status` lists each run as pending, running, failed or done with its
 job id; a second `sweep` while the jobs are queued submits nothing; one array task is
@@ -35,9 +35,11 @@ ROOT = Path(__file__).resolve().parents[1]
 #: summary fields that depend on the plan or the machine, not on the run (tests/test_train.py)
 VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
 SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "checkpoint_interval=25"]
-#: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 200 updates
+#: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 1,000 updates: long enough that a job is still
+#: running when the test, having seen its first checkpoint, cancels or requeues it (200 updates ended within that
+#: moment on a 2-core AVX-512 EPYC, and the cancelled runs were found done)
 SLICE = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0,1", "--where", "k=1,3,10",
-         "--set", "steps=200", *SMALL]
+         "--set", "steps=1000", *SMALL]
 #: one run that outlives a 1-minute time limit whatever the machine's load: 100,000 updates take
 #: well over ten minutes on a free core, and Slurm kills the job a minute or two after its limit
 LONG = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0", "--where", "k=1",
@@ -214,7 +216,7 @@ def _scenario(s: Session) -> None:
     assert set(s.squeue()) == known and (s.runs / ".slurm-jobs.json").read_text() == record
 
     # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary), as soon as the
-    #    checkpoint is there: its 200-update runs end seconds later, sooner than one status call
+    #    checkpoint is there: its 1,000-update runs end seconds later, sooner than one status call
     #    takes on a loaded machine (the check above used to sit in between and lost that race).
     cancelled = jobs[0]
     s.wait(f"a checkpoint of job {cancelled}'s runs",

@@ -404,6 +404,14 @@ GAMMA_RATE = Throughput("cpu", 354.5, "the long-7 slice's sweep (15 runs trained
                                       "0.999): 6.75e5 agent-updates in 1904 s, 2 workers x 1 thread, populations of 7 "
                                       "and 8, on a 2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, "
                                       "CONFIG_VERSION 4, 2026-12-23 (results/long-7.tar.gz)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-2 --workers 2 --threads 1`, the slice's 15 runs (k 3, 5
+# and 20 at gamma 0.95, d 50) trained fresh under CONFIG_VERSION 4 on the same machine as long-7, right after it:
+# populations of 7 (kmax 5, done at about 1950 s) and 8 (kmax 20, the critical path at 2215 s), nothing else on the
+# cores but light reading
+MID_K_RATE = Throughput("cpu", 304.7, "the long-2 slice's sweep (15 runs trained fresh, k 3, 5 and 20): 6.75e5 "
+                                      "agent-updates in 2215 s, 2 workers x 1 thread, populations of 7 and 8, on a "
+                                      "2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, CONFIG_VERSION "
+                                      "4, 2026-12-24 (results/long-2.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -499,8 +507,8 @@ LONG = Profile(
          "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
          K50_RATE),
         ("long-2", {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
-         "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (long-1's measured rate: "
-         "the same sizes, its k between long-1's)", K50_RATE),
+         "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (its own measured rate)",
+         MID_K_RATE),
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
          "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
          "same k and sizes)", K50_RATE),
