@@ -143,12 +143,17 @@ def test_provenance_names_several_bundles_in_a_line_and_folds_how_each_was_made(
     for bundles, head in ((made, "runs from 2 results bundles"), (made[:1], "runs from a results bundle")):
         shown.clear()
         monkeypatch.setattr(records, "_bundles", lambda ids, b=bundles: b)
-        booktools.provenance("unitpage", "long", [{"run_id": "a", "seed": 0, "steps": 45000}])
+        booktools.provenance("unitpage", "long", [{"run_id": "a", "seed": 0, "steps": 45000},
+                                                  {"run_id": "b", "seed": 0, "steps": 3000}])
         (html,) = [o.data for o in shown if "fb-provenance" in getattr(o, "data", "")]
+        assert "3,000 / 45,000 gradient steps per run" in html  # spaced: a long list of budgets wraps
         assert f"<b>{head}</b>" in html and all(f"--slice {b['bundle'][:-7]}" in html for b in bundles)
         assert html.count("<details") == (len(bundles) > 1)
         if len(bundles) > 1:
             assert "<summary><code>long-1.tar.gz</code>, <code>long-4.tar.gz</code></summary>" in html
+    names = ["long-10.tar.gz", "long-2.tar.gz", "extended.tar.gz", "reduced.tar.gz", "long-1.tar.gz"]
+    assert sorted(names, key=records._bundle_order) == ["reduced.tar.gz", "extended.tar.gz", "long-1.tar.gz",
+                                                        "long-2.tar.gz", "long-10.tar.gz"]  # the ladder's order
 
 
 def test_bad_profile_is_a_usage_error(data_dir):

@@ -138,9 +138,18 @@ def _bundles(run_ids) -> list[dict]:
     from fb_core.experiments import RunStore
     from fb_core.results.bundle import provenance as bundle_provenance
 
-    return [{"bundle": b.get("bundle"), "commit": (b.get("code") or {}).get("commit"), "created": b.get("created"),
-             "devices": b.get("devices"), "regenerate": b.get("regenerate")}
-            for b in bundle_provenance(RunStore(), run_ids)]
+    out = [{"bundle": b.get("bundle"), "commit": (b.get("code") or {}).get("commit"), "created": b.get("created"),
+            "devices": b.get("devices"), "regenerate": b.get("regenerate")}
+           for b in bundle_provenance(RunStore(), run_ids)]
+    return sorted(out, key=lambda b: _bundle_order(str(b["bundle"])))
+
+
+def _bundle_order(name: str) -> tuple:
+    """Ladder order, a rung's slices by number: reduced, extended, long-1, long-2, ..., long-10."""
+    from fb_core.experiments.profiles import LADDER
+
+    rung, _, number = name.removesuffix(".tar.gz").partition("-")
+    return (LADDER.index(rung) if rung in LADDER else len(LADDER), int(number) if number.isdigit() else -1, name)
 
 
 def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> None:
@@ -152,7 +161,7 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
 
     rec = provenance_record(name, profile, rows, title=title or page_title(name))
     if rec["steps"]:
-        budget = (f"{'/'.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
+        budget = (f"{' / '.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
                   f"(the paper: {rec['paper_steps']:,})")
         runs = f"{rec['runs']} training runs, seeds {', '.join(map(str, rec['seeds']))}"
     else:
