@@ -55,7 +55,8 @@ for n in sorted(CLAIMS):
     display(HTML(claim_head_html(n, CLAIMS)))
     rows = forest_rows(columns, n)
     if rows:
-        show_figure(forest(rows, f"claim {n}"), rows, f"Claim {n}'s parts, per rung.", name=f"claims_forest_{n}",
+        # untitled: the heading above names the claim
+        show_figure(forest(rows), rows, f"Claim {n}'s parts, per rung.", name=f"claims_forest_{n}",
                     profile=profile, interval="lines: the 95 % interval over seeds of each part's effect", brief=True)
     display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
                  + "</details>"))

@@ -81,9 +81,11 @@ def test_the_gamma_axis_spaces_high_discounts_apart():
     plt.close(fig)
 
 
-def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend():
+@pytest.mark.parametrize("title", ["claim 11", ""])
+def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend(title):
     """A forest plot is never shorter than the legend beside its axes: with two rows and four legend
-    entries (claim 11's) the legend used to run into the x label."""
+    entries (claim 11's) the legend used to run into the x label. Untitled (the claims page: its
+    heading names the claim) it is shorter, and its x label and legend still fit inside it."""
     import matplotlib.pyplot as plt
 
     from fb_core.plots.claims import forest
@@ -91,12 +93,13 @@ def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend():
     rows = [{"part": "(1)", "what": "d 50, horizon 975 vs 995", "rung": rung, "outcome": outcome,
              "s_lower": lo, "s_upper": hi, "s_effect": (lo + hi) / 2}
             for rung, outcome, lo, hi in (("reduced", "undecided", -0.5, 4.4), ("long", "for", 0.7, 2.6))]
-    fig = forest(rows, "claim 11")
+    fig = forest(rows, title)
     fig.canvas.draw()
     ax = fig.axes[0]
     legend = ax.get_legend().get_window_extent()
     xlabel = ax.xaxis.label.get_window_extent()
     assert legend.y0 >= xlabel.y1, (legend, xlabel)
+    assert xlabel.y0 >= 0 and legend.y1 <= fig.bbox.height, (xlabel, legend, fig.bbox)
     plt.close(fig)
 
 

@@ -108,9 +108,10 @@ def forest(rows: list[dict], title: str = ""):
     present = {((r["part"], r["what"]), r["rung"]) for r in rows}  # a row per part and rung that has it
     gap = 0.3  # between parts, in rows
     n_legend = len({r["outcome"] for r in rows}) + len(rungs)  # the legend's entries: outcomes, then rungs
-    # 0.17 in a row (a 8.5 pt label and its leading), never shorter than the legend beside the axes
-    # (it would run into the x label)
-    height = max(0.6 + 0.17 * (max(1, len(present)) + gap * (len(parts) - 1)), 0.75 + 0.19 * n_legend)
+    # 0.17 in a row (a 8.5 pt label and its leading) and the x axis (0.15 in more for a title), never shorter than
+    # the legend beside the axes (it would run into the x label)
+    base = 0.6 if title else 0.45
+    height = max(base + 0.17 * (max(1, len(present)) + gap * (len(parts) - 1)), base + 0.15 + 0.19 * n_legend)
     fig, axes = style.figure(1, 1, width=style.PAGE_WIDTH, height=height)
     ax = axes[0, 0]
     y, ticks, labels = 0.0, [], []
