@@ -412,6 +412,14 @@ MID_K_RATE = Throughput("cpu", 304.7, "the long-2 slice's sweep (15 runs trained
                                       "agent-updates in 2215 s, 2 workers x 1 thread, populations of 7 and 8, on a "
                                       "2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, CONFIG_VERSION "
                                       "4, 2026-12-24 (results/long-2.tar.gz)", workers=2)
+# measured: `python cli.py sweep --profile long --slice long-3 --workers 2 --threads 1`, the slice's 15 runs (d 25 at
+# k 1, 10 and 50) trained fresh under CONFIG_VERSION 4 on the same machine as long-2, after it: populations of 7
+# (kmax 10, done at about 1900 s) and 8 (kmax 50, the critical path at 2533 s); the book test shared the cores for
+# 4 min while only the kmax-50 population was left
+D25_RATE = Throughput("cpu", 266.5, "the long-3 slice's sweep (15 runs trained fresh, d 25 at k 1, 10 and 50): "
+                                    "6.75e5 agent-updates in 2533 s, 2 workers x 1 thread, populations of 7 and 8, on "
+                                    "a 2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, CONFIG_VERSION "
+                                    "4, 2026-12-24 (results/long-3.tar.gz)", workers=2)
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -510,8 +518,7 @@ LONG = Profile(
          "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (its own measured rate)",
          MID_K_RATE),
         ("long-3", {"env": ("four-rooms",), "gamma": (0.95,), "d": (25,)},
-         "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (long-1's measured rate: the "
-         "same k and sizes)", K50_RATE),
+         "d 25 at k 1, 10 and 50: claim 10's second slice, claim 7's smallest d (its own measured rate)", D25_RATE),
         ("long-4", {"env": ("four-rooms",), "gamma": (0.95,), "d": (8, 16)},
          "d 8 and 16 at k = 1 (claim 7's smallest d, within the width 64; its own measured rate)", K1_RATE),
         ("long-5", {"env": ("four-rooms",), "gamma": (0.95,), "d": (32, 64)},
