@@ -256,15 +256,16 @@ def test_the_committed_bundles_import_cleanly_into_an_empty_store(profile, tmp_p
     assert set(rep.imported) == want
 
 
-def test_the_extended_books_claims_page_has_both_rungs_from_the_bundles(tmp_path, monkeypatch):
+def test_the_extended_books_claims_page_has_every_committed_rung_from_the_bundles(tmp_path, monkeypatch):
     """`make book PROFILE=extended` from a fresh clone: the bundles fill the store (no training)
-    and the claims page's ladder has a reduced and an extended column."""
+    and the claims page's ladder has a reduced, an extended and a long column (every slice of the
+    long rung is committed, so it is complete from its bundles alone)."""
     from fb_core.booktools import build
     from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts
 
     monkeypatch.setenv("FB_RUNS_DIR", str(tmp_path / "runs"))
     rep = build.train_runs_for_book("extended", workers=1, log=lambda m: None)
     assert rep.missing == 0  # nothing trained
-    assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended"]
+    assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended", "long"]
     by = ladder_verdicts(RunStore(tmp_path / "runs"))
-    assert [c.claim for c in by["extended"]] == list(range(1, 14))
+    assert [c.claim for c in by["extended"]] == [c.claim for c in by["long"]] == list(range(1, 14))
