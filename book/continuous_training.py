@@ -76,7 +76,7 @@ show_departures(rung, LABEL, rows)
 # ## The same curves up the budget ladder
 #
 # Success during training at the default slice for every profile of the ladder (reduced,
-# extended, full) whose runs are all in the store, one line style per profile: whether a
+# extended, long, full) whose runs are all in the store, one line style per profile: whether a
 # longer budget continues the short curves, and whether the order of the $k$ changes with
 # training.
 
@@ -89,7 +89,8 @@ present = [p for p in LADDER if complete_for(p, [LABEL])]  # every rung with all
 ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
 show_figure(ladder_curves(ladder, prof.figure_defaults), figure_rows(ladder_panels(ladder, prof.figure_defaults)),
             "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
-            "complete (line style: reduced solid, extended dashed, full dotted).", name="continuous_training_ladder",
+            "complete (line style: reduced solid, extended dashed, long dash-dot, full dotted).",
+            name="continuous_training_ladder",
             profile=profile)
 
 # %% [markdown]

@@ -52,4 +52,11 @@ def test_ladder_curves_draw_one_line_per_profile_and_k(tables):
     lines = [ln for ln in fig.axes[0].get_lines()]
     assert len(lines) == 2 * len(sel_ks) > 0
     assert {ln.get_linestyle() for ln in lines} == {"-", "--"}
+    # the legend: a colour per k and a style per profile, beside the axes (18 entries of 6 k x 3 rungs sat over the
+    # long rung's curves inside them)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels == [f"k={k}" for k in sorted(sel_ks)] + ["reduced", "extended"]
+    from fb_core.plots.legibility import legend_overlaps
+
+    assert legend_overlaps(fig) == []
     plt.close(fig)

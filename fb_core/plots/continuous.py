@@ -384,7 +384,7 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
     """Training curves up the budget ladder: mean (band: the seed interval) over seeds of `metric`
     against gradient steps at the default slice (env, state inputs, gamma, d), one colour per
     k and one line style per profile (`profile` column of the rows: reduced solid, extended
-    dashed, full dotted), so that a reader sees whether a longer budget continues the same
+    dashed, long dash-dot, full dotted), so that a reader sees whether a longer budget continues the same
     curve and whether the order of the k changes."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     (ladder,) = P.ladder_panels(curves, defaults)
@@ -407,6 +407,10 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
                 _record(ax, "", a, profile=p, k=k, gamma=g0, d=d0, step=a["step"])
     ax.set(title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}", xlabel="gradient step",
            ylabel=_label(metric))
-    if profiles:
-        ax.legend(fontsize=8, ncol=2 if len(ks) * len(profiles) > 6 else 1)
+    if profiles:  # one entry per k (colour) and one per profile (line style), beside the axes: never over a curve
+        from matplotlib.lines import Line2D
+
+        handles = [Line2D([], [], color=colours[k], label=f"k={k}") for k in ks]
+        handles += [Line2D([], [], color="0.3", ls=LADDER_STYLES[p], label=p) for p in profiles]
+        ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return fig
