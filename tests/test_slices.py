@@ -298,3 +298,19 @@ def test_a_page_draws_a_rung_in_training_from_the_slices_it_has(monkeypatch):
     assert rungs.rungs_so_far(label, "long") == []  # a page that leads with long draws nothing more
     monkeypatch.setattr(T, "figure_table", lambda lab, rung, store=None: [])
     assert rungs.rungs_so_far(label, "extended") == []
+
+
+def test_a_slice_measured_on_itself_names_its_own_updates():
+    """A slice whose rate is its own sweep's (profiles._sweep_rate: the rate computed from the
+    updates and seconds it names) names the agent-updates its runs really take: steps x runs."""
+    import re
+
+    from fb_core.experiments.profiles import LONG
+
+    own = [sl for sl in LONG.slices if sl.throughput and f"the {sl.name} slice's sweep" in sl.throughput.measured]
+    assert {sl.name for sl in own} >= {"long-1", "long-2", "long-3", "long-4", "long-5", "long-7"}
+    for sl in own:
+        m = re.search(r"([\d.]+)e5 agent-updates in (\d+) s", sl.throughput.measured)
+        updates, seconds = float(m.group(1)) * 1e5, int(m.group(2))
+        assert updates == sum(r.config["steps"] for r in S.slice_runs(LONG, sl.name)), sl.name
+        assert sl.throughput.agent_updates_per_s == round(updates / seconds, 1), sl.name

@@ -372,54 +372,57 @@ def _slices(*slices) -> tuple:
     return tuple(Slice(s[0], _ro(s[1]), *s[2:]) for s in slices)
 
 
+AVX2_EPYC = "2-core AMD EPYC with AVX2 and no AVX-512"
+AVX512_EPYC = "2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX"
+
+
+def _sweep_rate(name: str, what: str, updates: float, seconds: float, populations: str, cpu: str, date: str,
+                aside: str = "") -> Throughput:
+    """A slice's measured rate: `python cli.py sweep --profile long --slice NAME --workers 2 --threads 1`, its runs
+    trained fresh under CONFIG_VERSION 4, `updates` agent-updates in `seconds` of wall time (the rate is their
+    ratio, computed here), with what was measured written out for every estimate that uses it."""
+    return Throughput("cpu", round(updates / seconds, 1),
+                      f"the {name} slice's sweep ({what}): {updates / 1e5:g}e5 agent-updates in {seconds} s, 2 "
+                      f"workers x 1 thread, populations of {populations}{aside}, on a {cpu}, CONFIG_VERSION 4, {date} "
+                      f"(results/{name}.tar.gz)", workers=2)
+
+
 # measured: `python cli.py sweep --profile long --slice long-1 --workers 2 --threads 1`, the slice's 15 runs
 # trained fresh under CONFIG_VERSION 4: populations of 7 (k 1 and 10; kmax 10, done after about 70 min) and 8
 # (k 10 and 50; kmax 50), the kmax-50 one the critical path at 5686 s. For about 40 of those minutes other jobs
 # (tests, a second sweep) shared the 2 cores, so the clean rate is higher; version 3's clean-ish run on the earlier
 # AVX-512 machine took 5366 s.
-K50_RATE = Throughput("cpu", 118.7, "the long-1 slice's sweep (15 runs trained fresh): 6.75e5 agent-updates in 5686 "
-                                    "s, 2 workers x 1 thread, populations of 7 and 8 (the k = 50 one the longest; "
-                                    "other jobs shared the 2 cores for about 40 min), on a 2-core AMD EPYC with AVX2 "
-                                    "and no AVX-512, CONFIG_VERSION 4, 2026-12-22 (results/long-1.tar.gz)", workers=2)
+K50_RATE = _sweep_rate("long-1", "15 runs trained fresh", 6.75e5, 5686, "7 and 8", AVX2_EPYC, "2026-12-22",
+                       " (the k = 50 one the longest; other jobs shared the 2 cores for about 40 min)")
 # measured: `python cli.py sweep --profile long --slice long-4 --workers 2 --threads 1`, the slice's 10 runs (d 8
 # and 16 at k = 1) trained fresh under CONFIG_VERSION 4: two populations of 5, one per worker, nothing else on the
 # cores but light reading (a shared machine: its speed varies from day to day, so a rate is its slice's own)
-K1_RATE = Throughput("cpu", 102.9, "the long-4 slice's sweep (10 runs trained fresh, k = 1): 4.5e5 agent-updates in "
-                                   "4371 s, 2 workers x 1 thread, populations of 5 and 5, on a 2-core AMD EPYC with "
-                                   "AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 (results/long-4.tar.gz)", workers=2)
+K1_RATE = _sweep_rate("long-4", "10 runs trained fresh, k = 1", 4.5e5, 4371, "5 and 5", AVX2_EPYC, "2026-12-23")
 # measured: `python cli.py sweep --profile long --slice long-5 --workers 2 --threads 1`, the slice's 10 runs (d 32
 # and 64 at k = 1) trained fresh under CONFIG_VERSION 4: two populations of 5 (d 32 done at 5931 s, d 64 the critical
 # path at 6568 s), nothing else on the cores but light reading and tests for about 3 min. d 32 and 64 took 1.5x
 # long-4's time (d 8 and 16) at the same k and sizes: a larger d costs more per update here
-K1_WIDE_RATE = Throughput("cpu", 68.5, "the long-5 slice's sweep (10 runs trained fresh, k = 1, d 32 and 64): 4.5e5 "
-                                       "agent-updates in 6568 s, 2 workers x 1 thread, populations of 5 and 5, on a "
-                                       "2-core AMD EPYC with AVX2 and no AVX-512, CONFIG_VERSION 4, 2026-12-23 "
-                                       "(results/long-5.tar.gz)", workers=2)
+K1_WIDE_RATE = _sweep_rate("long-5", "10 runs trained fresh, k = 1, d 32 and 64", 4.5e5, 6568, "5 and 5",
+                            AVX2_EPYC, "2026-12-23")
 # measured: `python cli.py sweep --profile long --slice long-7 --workers 2 --threads 1`, the slice's 15 runs
 # (gamma 0.999 at k 1 and 10, k = 1 at gamma 0.995) trained fresh under CONFIG_VERSION 4: populations of 7 (kmax 1)
 # and 8 (kmax 10, the critical path at 1904 s), nothing else on the cores but light reading and short tests. This
 # machine (a 2-core AMD EPYC with AVX-512 and AVX512-BF16, no AMX; ATen pinned to AVX2 as everywhere) ran 3.4x
 # long-4's rate at the same sizes: the machine kind changes between sessions, so a rate names its CPU
-GAMMA_RATE = Throughput("cpu", 354.5, "the long-7 slice's sweep (15 runs trained fresh, k 1 and 10, gamma 0.995 and "
-                                      "0.999): 6.75e5 agent-updates in 1904 s, 2 workers x 1 thread, populations of 7 "
-                                      "and 8, on a 2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, "
-                                      "CONFIG_VERSION 4, 2026-12-23 (results/long-7.tar.gz)", workers=2)
+GAMMA_RATE = _sweep_rate("long-7", "15 runs trained fresh, k 1 and 10, gamma 0.995 and 0.999", 6.75e5, 1904,
+                          "7 and 8", AVX512_EPYC, "2026-12-23")
 # measured: `python cli.py sweep --profile long --slice long-2 --workers 2 --threads 1`, the slice's 15 runs (k 3, 5
 # and 20 at gamma 0.95, d 50) trained fresh under CONFIG_VERSION 4 on the same machine as long-7, right after it:
 # populations of 7 (kmax 5, done at about 1950 s) and 8 (kmax 20, the critical path at 2215 s), nothing else on the
 # cores but light reading
-MID_K_RATE = Throughput("cpu", 304.7, "the long-2 slice's sweep (15 runs trained fresh, k 3, 5 and 20): 6.75e5 "
-                                      "agent-updates in 2215 s, 2 workers x 1 thread, populations of 7 and 8, on a "
-                                      "2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, CONFIG_VERSION "
-                                      "4, 2026-12-24 (results/long-2.tar.gz)", workers=2)
+MID_K_RATE = _sweep_rate("long-2", "15 runs trained fresh, k 3, 5 and 20", 6.75e5, 2215, "7 and 8", AVX512_EPYC,
+                          "2026-12-24")
 # measured: `python cli.py sweep --profile long --slice long-3 --workers 2 --threads 1`, the slice's 15 runs (d 25 at
 # k 1, 10 and 50) trained fresh under CONFIG_VERSION 4 on the same machine as long-2, after it: populations of 7
 # (kmax 10, done at about 1900 s) and 8 (kmax 50, the critical path at 2533 s); the book test shared the cores for
 # 4 min while only the kmax-50 population was left
-D25_RATE = Throughput("cpu", 266.5, "the long-3 slice's sweep (15 runs trained fresh, d 25 at k 1, 10 and 50): "
-                                    "6.75e5 agent-updates in 2533 s, 2 workers x 1 thread, populations of 7 and 8, on "
-                                    "a 2-core AMD EPYC with AVX-512 (avx512f, avx512_bf16) and no AMX, CONFIG_VERSION "
-                                    "4, 2026-12-24 (results/long-3.tar.gz)", workers=2)
+D25_RATE = _sweep_rate("long-3", "15 runs trained fresh, d 25 at k 1, 10 and 50", 6.75e5, 2533, "7 and 8",
+                        AVX512_EPYC, "2026-12-24")
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
