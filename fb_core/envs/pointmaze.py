@@ -71,6 +71,11 @@ class StepResult(NamedTuple):
     truncated: torch.Tensor  # (N,) bool: time limit reached without success
     success: torch.Tensor  # (N,) bool: ||final_obs - goal|| <= 1.0
     goal: torch.Tensor  # (N, 2) goal of the episode that produced this step
+    #: (kmax, N, 2) the position after every base step of the repeat, and (kmax, N) bool whether
+    #: environment m took base step j (False once its episode ended or past its own k); only from
+    #: ``step_masked(..., path=True)``, else None. The last True row of m is final_obs[m].
+    path_obs: torch.Tensor | None = None
+    path_active: torch.Tensor | None = None
 
 
 def check_map_name(map_name: str) -> str:
@@ -438,13 +443,17 @@ class PointMaze:
         )
 
     def step_masked(self, action: torch.Tensor, k: torch.Tensor, kmax: int, max_steps: torch.Tensor,
-                    new_start: torch.Tensor | None = None, new_goal: torch.Tensor | None = None) -> StepResult:
+                    new_start: torch.Tensor | None = None, new_goal: torch.Tensor | None = None,
+                    path: bool = False) -> StepResult:
         """A per-environment action repeat with no host sync: environment m applies its action
         for up to k[m] base steps (k (N,) long, kmax = max(k) a Python int), stops early at
         success or at its time limit max_steps (N,) long, as ``step_repeat``; every
         environment runs the same kmax masked base steps (the torch loop on every device).
         Finished environments restart at new_start/new_goal (N, 2) (drawn by the caller for
-        every environment; None: no reset). Used by the device-resident trainer."""
+        every environment; None: no reset). path=True also returns every base step's position
+        (``StepResult.path_obs``, ``path_active``), for coverage along the path; it reads the
+        positions only, so every other field is the same bits. Used by the device-resident
+        trainer."""
         a = action.detach().to(self.dtype).clamp(-1.0, 1.0)  # (N, 2)
         pos, goal, steps = self.pos, self.goal, self.steps
         active = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
@@ -454,9 +463,13 @@ class PointMaze:
         # step where no environment touches a corner: the same bits (tests/test_envs.py), about
         # half the operations of most base steps; never while torch.compile traces.
         shortcut = self.cpu_corner_shortcut and self.device.type == "cpu" and not torch.compiler.is_compiling()
+        trace_pos, trace_act = [], []
         for j in range(int(kmax)):
             active = active & (k > j)
             pos = torch.where(active[:, None], self.physics(pos, a, shortcut=shortcut), pos)
+            if path:
+                trace_pos.append(pos)
+                trace_act.append(active)
             steps = steps + active.long()
             hit = active & (torch.linalg.vector_norm(pos - goal, dim=-1) <= GOAL_TOL)
             out = active & ~hit & (steps >= max_steps)
@@ -472,7 +485,9 @@ class PointMaze:
             steps = torch.where(done, torch.zeros_like(steps), steps)
         self.pos, self.steps = obs, steps
         return StepResult(obs=obs, final_obs=final, reward=success.to(self.dtype), terminated=success,
-                          truncated=truncated, success=success, goal=goal)
+                          truncated=truncated, success=success, goal=goal,
+                          path_obs=torch.stack(trace_pos) if path else None,
+                          path_active=torch.stack(trace_act) if path else None)
 
     def _repeat_numpy(self, pos, goal, steps, a, k: int):
         """``step_repeat``'s loop on CPU tensors through NumPy views (same numbers as the torch

@@ -366,6 +366,17 @@ LONG_SEEDS = (0, 1, 2, 3, 4)  # the paper's five: the power figures of the exten
 LONG_COVERAGE_BASE_STEPS = 60_000  # equal base steps per coverage run, 3x the extended rung's
 #: claim 7's d at k = 1 beside the default 50 and long-3's 25: every d at or below the width (hidden 64)
 LONG_CLAIM7_D = (8, 16, 32, 64)
+#: issue 38: the k of claims 5, 6 and 10 on the two other maps (long-10 Maze, long-11 Large-Maze): k = 1 (claim
+#: 5's baseline), 10 (inside the paper's best range 5 to 10), 20 (the best k on Four-Rooms' long rung) and 50
+#: (claim 6's largest k), at the default gamma 0.95 and d 50
+OTHER_MAP_K = (1, 10, 20, 50)
+#: issue 38: k = 50 at the nominal discount that gives it k = 10's horizon at 0.95: gamma_eff = 0.95^(1/10) for
+#: both, 1 / (1 - 0.95^0.1) = 195.5 base steps (0.95^5 = 0.7737809375 exactly in decimal). Does k = 50's edge over
+#: k = 10 on Four-Rooms come from its longer horizon (975 base steps at 0.95) rather than from its stride?
+K50_AT_K10_HORIZON = 0.7737809375
+#: the long rung's coverage runs at equal base steps (long-8): each k's updates, what tells them from long-11's
+#: Large-Maze return runs (45,000 updates every k)
+LONG_COVERAGE_STEPS = tuple(equal_base_steps(k, LONG_COVERAGE_BASE_STEPS)["steps"] for k in (1, 3, 10, 50))
 
 
 def _slices(*slices) -> tuple:
@@ -477,11 +488,16 @@ LONG = Profile(
     figure_defaults=REDUCED.figure_defaults,
     overrides=_ro({"steps": LONG_STEPS, "eval_interval": 5000, "checkpoint_interval": 5000}),
     studies=(
-        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,)), LONG_SEEDS, (4, 5, 6, 9, 10),
+        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,))
+              + _grid(env=("maze", "large-maze"), k=OTHER_MAP_K, gamma=(0.95,), d=(50,)), LONG_SEEDS, (4, 5, 6, 9, 10, 13),
               "every paper k on the default Four-Rooms slice, five seeds, 3x extended's updates: the open "
               "question whether k = 10 overtakes k = 50 with training (claims 6, 10), and the spectral and "
               "Bellman claims with the seeds their power asks for (extended: claim 6 needs about 6 seeds, claim "
-              "4 (b) 5, at the effects and spreads seen at 15,000 updates)"),
+              "4 (b) 5, at the effects and spreads seen at 15,000 updates). Then k 1, 10, 20 and 50 on Maze "
+              "(long-10) and on Large-Maze (long-11), the same sizes: the paper says the best k depends on the "
+              "environment, so claims 5, 6 and 10 are read on every map (issue 38; each point's design check: "
+              "fb_core.experiments.design.map_point_checks). Large-Maze's runs also give claim 13 as the paper "
+              "measures coverage: one interaction per training step, the same updates for every k"),
         Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)) + _grid(k=(1,), d=LONG_CLAIM7_D, gamma=(0.95,)),
               LONG_SEEDS, (7, 10),
               "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 8, 16, 32 and 64 at k = 1 (claim 7, "
@@ -489,12 +505,15 @@ LONG = Profile(
               "are Linear(hidden, d), so rank(F B^T) <= min(d, hidden = 64): a d above the width cannot use its "
               "extra dimensions and would build 'no gain from d' in (the retired d 100 and 400 points). d / width "
               "spans 8/64 to 64/64, the paper's 25/256 to 256/256"),
-        Study("k_x_gamma", K_X_GAMMA_POINTS + ({"k": 10, "gamma": 0.99, "d": 50},),
+        Study("k_x_gamma", K_X_GAMMA_POINTS + ({"k": 10, "gamma": 0.99, "d": 50},
+                                                {"k": 50, "gamma": K50_AT_K10_HORIZON, "d": 50}),
               LONG_SEEDS, (5, 8, 11),
               "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect), "
               "k = 1 at gamma 0.995 (the horizon match of k = 10 at 0.95, against k = 1: listed, never deciding "
               "claim 11), and k = 10 at gamma 0.99 (effective horizon 995 base steps), claim 11's horizon-matched "
-              "pair without k = 1 against k = 50 at gamma 0.95 (975)"),
+              "pair without k = 1 against k = 50 at gamma 0.95 (975), and k = 50 at gamma 0.95^5 = 0.774, k = 10's "
+              "horizon at 0.95 (195 base steps: long-12, issue 38), which asks whether k = 50's edge over k = 10 "
+              "is its horizon"),
         Study("pixels", (), (0,), (12,), "no image runs in this rung: " + PIXEL_COST),
         Study("coverage", tuple({"env": "large-maze", "gamma": 0.95, "d": 50,
                                  **equal_base_steps(k, LONG_COVERAGE_BASE_STEPS)} for k in (1, 3, 10, 50)),
@@ -530,14 +549,23 @@ LONG = Profile(
          "k = 10 at gamma 0.99: claim 11's horizon-matched pair (995 base steps) against long-1's k = 50 at gamma "
          "0.95 (975), the pair without k = 1 that decides the claim; long-1's measured rate (the same sizes)",
          K50_RATE),
-        ("long-7", {"env": ("four-rooms",), "lr_b": (RUNG_LR,)},
+        ("long-7", {"env": ("four-rooms",), "gamma": (0.995, 0.999), "lr_b": (RUNG_LR,)},
          "gamma 0.999 at k 1 and 10 and k = 1 at gamma 0.995, the horizon match of k = 10 at 0.95 (claims 5, 8, 11) "
          "(its own measured rate)", GAMMA_RATE),
-        ("long-8", {"env": ("large-maze",)},
+        ("long-8", {"env": ("large-maze",), "steps": LONG_COVERAGE_STEPS},
          "the Large-Maze coverage study at equal base steps (claim 13)"),
         ("long-9", {"lr_b": (LR_RATIO_LR,)},
          "claim 6's learning-rate sensitivity: k 10 and 50 with B and the actor at a tenth of F's rate "
          "(long-1's measured rate: the same sizes)", K50_RATE),
+        ("long-10", {"env": ("maze",)},
+         "k 1, 10, 20 and 50 on Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a second map (issue 38; long-1's "
+         "measured rate, the same sizes and k up to 50)", K50_RATE),
+        ("long-11", {"env": ("large-maze",), "steps": (LONG_STEPS,)},
+         "k 1, 10, 20 and 50 on Large-Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a third map, and claim 13 at "
+         "equal agent steps, the paper's way (issue 38; long-1's measured rate)", K50_RATE),
+        ("long-12", {"env": ("four-rooms",), "gamma": (K50_AT_K10_HORIZON,)},
+         "k = 50 at gamma 0.95^5 = 0.774, k = 10's horizon at 0.95 (195 base steps): is k = 50's edge over k = 10 "
+         "its horizon? (issue 38; long-1's measured rate)", K50_RATE),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
     # sweep rate is this rung's estimate, except where a slice measured its own (d 400)

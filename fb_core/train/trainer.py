@@ -69,6 +69,7 @@ TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", 
                  "train_mean_abs_q", "fb_mean")
 #: The last evaluation's values that a run's summary.json carries (non-finite -> None).
 SUMMARY_METRICS = ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
+                   "path_coverage",
                    "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
                    "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length")
 
@@ -180,10 +181,23 @@ class PopulationTrainer:
         self.new_episode = torch.ones(G, n, dtype=torch.bool, device=self.device)
         # cells reached by a move (a reset start is not exploration: uniform starts alone would
         # cover most cells), and the coverage curve at fixed base steps (coverage_checkpoints)
+        # Two counts of the cells reached (issue 38): `visited`, the position at the end of each agent step
+        # (the replay's next states: one position per decision, so at equal base steps a k = 50 run records a
+        # fiftieth of k = 1's positions), and `visited_path`, the position after every base step of every
+        # repeat (coverage along the path; its last column is a sink for base steps not taken). The path
+        # metric only reads positions: every other number of a run is the same bits with or without it.
         self.visited = torch.zeros(G, rows * cols, dtype=torch.bool, device=self.device)
+        self.visited_path = torch.zeros(G, rows * cols + 1, dtype=torch.bool, device=self.device)
         self.base_per_step = [cfg.k * n for cfg in self.cfgs]  # nominal base steps per agent step
         self.cov_at = [coverage_checkpoints(b * (c.warmup_steps + c.steps)) for b in self.base_per_step]
-        self.cov_curve = torch.full((G, max(1, max(len(x) for x in self.cov_at))), -1.0, device=self.device)  # (G, C)
+        C = max(1, max(len(x) for x in self.cov_at))
+        self.cov_curve = torch.full((G, C), -1.0, device=self.device)  # (G, C) endpoint metric at base steps
+        self.cov_curve_path = torch.full((G, C), -1.0, device=self.device)  # (G, C) path metric at base steps
+        # the same two metrics at equal AGENT steps (the paper's way: one interaction in the k-repeat
+        # environment per training step), on the same grid counted in agent steps (all environments together)
+        self.cov_at_agent = coverage_checkpoints(n * (c.warmup_steps + c.steps))
+        Ca = max(1, len(self.cov_at_agent))
+        self.cov_agent = torch.full((G, 2, Ca), -1.0, device=self.device)  # (G, [endpoint, path], Ca)
         self.active = torch.ones(G, dtype=torch.bool, device=self.device)
         self.all_diverged = False  # updated at each evaluation (a host read)
         self.diverged_step = torch.full((G,), -1, dtype=torch.long, device=self.device)
@@ -215,10 +229,22 @@ class PopulationTrainer:
         flat = (cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)).reshape(self.G, -1)
         self.visited.scatter_(1, flat, True)
 
-    def coverage(self) -> torch.Tensor:
+    def _visit_path(self, path_obs: torch.Tensor, path_active: torch.Tensor) -> None:
+        """Mark the cell of every base step taken: path_obs (kmax, G*n, 2), path_active (kmax, G*n)."""
+        rows, cols = self.grid_shape
+        cells = self.env.cell_of(path_obs)  # (kmax, G*n, 2)
+        flat = cells[..., 0].clamp(0, rows - 1) * cols + cells[..., 1].clamp(0, cols - 1)  # (kmax, G*n)
+        flat = torch.where(path_active, flat, torch.full_like(flat, rows * cols))  # not taken -> the sink column
+        kmax, n = flat.shape[0], self.c.num_envs
+        flat = flat.reshape(kmax, self.G, n).permute(1, 0, 2).reshape(self.G, kmax * n)  # (G, kmax*n)
+        self.visited_path.scatter_(1, flat, True)
+
+    def coverage(self, path: bool = False) -> torch.Tensor:
         """Share of free maze cells reached by a move of each member (G,): the cells of the
-        replay's next states (reset starts are not counted)."""
-        return (self.visited & self.free).sum(1).float() / self.free.sum()
+        replay's next states (reset starts are not counted), or with path=True the cells of every
+        base step's position (coverage along the path)."""
+        vis = self.visited_path[:, :-1] if path else self.visited
+        return (vis & self.free).sum(1).float() / self.free.sum()
 
     def _record_coverage(self) -> None:
         """After agent step self.agent_step: write the coverage of each member whose base steps
@@ -227,8 +253,15 @@ class PopulationTrainer:
         for g, per in enumerate(self.base_per_step):
             i, j = bisect.bisect_right(self.cov_at[g], (t - 1) * per), bisect.bisect_right(self.cov_at[g], t * per)
             if j > i:  # checkpoints i..j-1 passed during this step
-                cov = self.coverage() if cov is None else cov
-                self.cov_curve[g, i:j] = cov[g]
+                cov = (self.coverage(), self.coverage(path=True)) if cov is None else cov
+                self.cov_curve[g, i:j] = cov[0][g]
+                self.cov_curve_path[g, i:j] = cov[1][g]
+        n = self.c.num_envs
+        i, j = bisect.bisect_right(self.cov_at_agent, (t - 1) * n), bisect.bisect_right(self.cov_at_agent, t * n)
+        if j > i:  # agent-step checkpoints (the same for every member)
+            cov = (self.coverage(), self.coverage(path=True)) if cov is None else cov
+            self.cov_agent[:, 0, i:j] = cov[0][:, None]
+            self.cov_agent[:, 1, i:j] = cov[1][:, None]
 
     def coverage_curve(self, g: int) -> dict:
         """Member g's coverage curve: {"base_steps": [...], "coverage": [...]} at the checkpoints
@@ -236,6 +269,20 @@ class PopulationTrainer:
         vals = self.cov_curve[g].cpu().tolist()
         pts = [(b, v) for b, v in zip(self.cov_at[g], vals) if v >= 0]
         return {"base_steps": [b for b, _ in pts], "coverage": [round(v, 6) for _, v in pts]}
+
+    def path_coverage_curve(self, g: int) -> dict:
+        """Member g's coverage along the path at the same base-step checkpoints."""
+        vals = self.cov_curve_path[g].cpu().tolist()
+        pts = [(b, v) for b, v in zip(self.cov_at[g], vals) if v >= 0]
+        return {"base_steps": [b for b, _ in pts], "coverage": [round(v, 6) for _, v in pts]}
+
+    def agent_coverage_curve(self, g: int) -> dict:
+        """Member g's two coverage metrics at equal agent steps: {"agent_steps", "coverage" (the
+        endpoint metric), "path_coverage"} at the agent-step checkpoints reached so far."""
+        end, path = self.cov_agent[g].cpu().tolist()
+        pts = [(a, e, p) for a, e, p in zip(self.cov_at_agent, end, path) if e >= 0]
+        return {"agent_steps": [a for a, _, _ in pts], "coverage": [round(e, 6) for _, e, _ in pts],
+                "path_coverage": [round(p, 6) for _, _, p in pts]}
 
     def _features(self, xy: torch.Tensor, u_shift: torch.Tensor | None = None) -> torch.Tensor:
         """(G, N, 2) -> (G, N, o) RBF features, or (G, N, H, W, 3) (augmented if u_shift)."""
@@ -273,10 +320,12 @@ class PopulationTrainer:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
             action = noisy_action(mu, drawn[1].reshape(G, n, 2), c.actor_std, None)  # unclipped (both references)
         start, goal = self._env_tasks(t)
-        res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal)
+        res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal,
+                             path=True)
         final = res.final_obs.reshape(G, n, 2)
         self.buffer.add(obs=obs, action=action, next_obs=final)
         self._visit(final)
+        self._visit_path(res.path_obs, res.path_active)
         self.obs_xy = res.obs.reshape(G, n, 2)
         self.new_episode = (res.terminated | res.truncated).reshape(G, n)
         self.agent_step += 1
@@ -336,7 +385,7 @@ class PopulationTrainer:
         o, a, s2 = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
         diag = compute_diagnostics(model, self.agent.gamma, self.model_features(o), a, self.model_features(s2),
                                    self.model_features(goals), zn)
-        cov = self.coverage().cpu()
+        cov, cov_path = self.coverage().cpu(), self.coverage(path=True).cpu()
         train = {m: (self.acc[m] / max(self.acc_n, 1)).tolist() for m in TRAIN_METRICS}
         diag = {k: v.tolist() for k, v in diag.items()}
         rows = []
@@ -347,7 +396,7 @@ class PopulationTrainer:
                    "success_rate": float(out["success"][g].float().mean()),
                    "episodic_return": float(out["ret"][g].mean()),
                    "mean_episode_length": float(out["length"][g].float().mean()),
-                   **rb, "coverage": float(cov[g]),
+                   **rb, "coverage": float(cov[g]), "path_coverage": float(cov_path[g]),
                    **{m: (train[m][g] if self.acc_n else None) for m in TRAIN_METRICS},
                    **{k: v[g] for k, v in diag.items()}}
             rows.append(row)
@@ -390,6 +439,8 @@ class PopulationTrainer:
             "obs_xy": self.obs_xy[g].cpu().clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].cpu().clone(),
             "new_episode": self.new_episode[g].cpu().clone(), "visited": self.visited[g].cpu().clone(),
             "cov_curve": self.cov_curve[g].cpu().clone(),
+            "visited_path": self.visited_path[g].cpu().clone(), "cov_curve_path": self.cov_curve_path[g].cpu().clone(),
+            "cov_agent": self.cov_agent[g].cpu().clone(),
             "active": bool(self.active[g]), "diverged_step": int(self.diverged_step[g]),
             "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS}, "acc_n": self.acc_n,
             "history": self.history[g],
@@ -412,6 +463,10 @@ class PopulationTrainer:
         self.new_episode[g] = ck["new_episode"].to(dev)
         self.visited[g] = ck["visited"].to(dev)
         self.cov_curve[g] = ck["cov_curve"].to(dev)
+        if "visited_path" in ck:  # checkpoints before the path metric (issue 38) resume without it
+            self.visited_path[g] = ck["visited_path"].to(dev)
+            self.cov_curve_path[g] = ck["cov_curve_path"].to(dev)
+            self.cov_agent[g] = ck["cov_agent"].to(dev)
         self.active[g] = bool(ck["active"])
         self.diverged_step[g] = int(ck["diverged_step"])
         for m in TRAIN_METRICS:
@@ -527,6 +582,8 @@ class PopulationTrainer:
                 v = last.get(key)
                 summary[key] = None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
             summary["coverage_curve"] = self.coverage_curve(g)  # at fixed base steps (coverage_checkpoints)
+            summary["path_coverage_curve"] = self.path_coverage_curve(g)  # the path metric, the same base steps
+            summary["coverage_curve_agent"] = self.agent_coverage_curve(g)  # both metrics at equal agent steps
             # model weights and a replay subsample for the figures
             sl = {grp: t[g].detach().cpu().clone() for grp, t in self.agent.model.flat.items()}  # group -> (P,)
             atomic_torch_save(d / MODEL, {"version": 1, "config": config_to_dict(cfg), "flat_params": sl,
@@ -535,7 +592,8 @@ class PopulationTrainer:
             gen = torch.Generator().manual_seed(derive_seed(cfg.seed, 5))
             pick = torch.randperm(size, generator=gen)[: min(REPLAY_SAMPLE, size)].to(self.buffer.data["obs"].device)
             rep = {k: self.buffer.data[k][g, pick].cpu().clone() for k in ("obs", "action", "next_obs")}
-            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape).cpu()})
+            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape).cpu(),
+                                           "visited_cells_path": self.visited_path[g, :-1].reshape(self.grid_shape).cpu()})
             # JSON cannot hold NaN/inf reliably across tools: map non-finite to None
             atomic_write_json(d / SUMMARY, summary)
             summaries.append(summary)

@@ -1,0 +1,78 @@
+"""Design checks of training points, run before they are trained (issue 38): can the point decide
+its claim as the paper words it? For a return point on a map, two things can make it unable to:
+goals that the time limit does not let any policy reach, and a success rate at its bound for every
+k (then no comparison of k is informative). ``map_point_checks`` measures both without a network:
+
+- reachability: for each evaluation episode of the map (the trainer's protocol, eval_tasks), the
+  shortest path between the start's and the goal's cells through free cells (breadth-first, cell
+  centre to cell centre, 4 units a cell), against the farthest a ball can move within the time
+  limit (max_steps base steps x 0.2 units a base step);
+- the random floor of each k at 2,000 episodes (fb_core.train.random_floor): a k whose random
+  actions already succeed in most episodes leaves no room above the floor.
+
+The result is written beside each point (fb_core/experiments/data/design_checks.json, with the
+command that regenerates it: ``python cli.py design --json``), and the long rung's Maze and
+Large-Maze slices were checked with it before they were trained."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from fb_core.envs.pointmaze import ACTION_SCALE, MAX_STEPS, MAZE_UNIT
+from fb_core.maps import maze_map
+from fb_core.train.evaluation import eval_tasks
+from fb_core.train.random_floor import FLOOR_EPISODES, random_floor
+
+
+def _bfs(walls: np.ndarray, start: tuple) -> np.ndarray:
+    """Cells from `start` (4-neighbour moves through free cells); -1 where unreachable."""
+    dist = np.full(walls.shape, -1, dtype=np.int64)
+    dist[start] = 0
+    q = deque([start])
+    while q:
+        i, j = q.popleft()
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a, b = i + di, j + dj
+            if 0 <= a < walls.shape[0] and 0 <= b < walls.shape[1] and not walls[a, b] and dist[a, b] < 0:
+                dist[a, b] = dist[i, j] + 1
+                q.append((a, b))
+    return dist
+
+
+def _cell(xy) -> tuple:
+    # cell (i, j) is centred at x = 4 j - 4, y = 4 i - 4 (fb_core.envs.pointmaze)
+    return int(round((float(xy[1]) + 4.0) / MAZE_UNIT)), int(round((float(xy[0]) + 4.0) / MAZE_UNIT))
+
+
+def reachability(env: str, episodes: int = 50, eval_seed: int = 0, max_steps: int = MAX_STEPS) -> dict:
+    """The evaluation episodes' shortest paths (units) against the time limit's reach."""
+    walls = maze_map(env).astype(bool)
+    starts, goals = eval_tasks(env, episodes, eval_seed)
+    lengths = []
+    for s, g in zip(starts.tolist(), goals.tolist()):
+        d = _bfs(walls, _cell(s))[_cell(g)]
+        lengths.append(float("inf") if d < 0 else MAZE_UNIT * float(d))
+    reach = max_steps * ACTION_SCALE
+    return {"episodes": episodes, "reach_units": reach, "longest_path_units": max(lengths),
+            "median_path_units": float(np.median(lengths)),
+            "share_reachable": float(np.mean([x <= reach for x in lengths]))}
+
+
+def map_point_checks(env: str, ks, episodes: int = FLOOR_EPISODES) -> dict:
+    """Reachability of env's evaluation goals and the random floor of every k, with a verdict
+    line per point: 'can decide' when every goal is reachable within the time limit and the
+    floor leaves room (its upper 95 % bound below 0.9), else the reason it cannot."""
+    reach = reachability(env)
+    points = []
+    for k in ks:
+        fl = random_floor(env, k, episodes=episodes)
+        why = []
+        if reach["share_reachable"] < 1.0:
+            why.append(f"{1 - reach['share_reachable']:.0%} of the goals lie beyond the time limit's reach")
+        if fl["ci"][1] >= 0.9:
+            why.append(f"random actions already succeed in {fl['success_rate']:.0%} of episodes")
+        points.append({"env": env, "k": int(k), "random_floor": fl,
+                       "check": "can decide" if not why else "cannot decide: " + "; ".join(why)})
+    return {"env": env, "reachability": reach, "points": points}
