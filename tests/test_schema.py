@@ -66,18 +66,27 @@ def test_an_unknown_schema_is_refused_with_its_version():
         Verdict.from_json({**d, "schema": 99})
 
 
-def test_a_part_holm_left_undecided_gets_no_seeds_line():
+def test_a_part_holm_withheld_says_so_with_the_seeds_at_holms_level():
     """A part decided against at level alpha alone but not after Holm's correction is undecided
-    by the correction, not by its spread: its text says so and gives no power line."""
+    by the correction, not by its spread: its reason says so (not "intervals overlap"), its note
+    gives the parts, and its power line the seeds at the level Holm sets it (tests/test_holm_label.py
+    crafts one). A record in the older form (reason "intervals overlap" with such a note, from a
+    verdict JSON written before) still prints no power line."""
     from dataclasses import replace
 
-    from fb_core.analysis.verdicts import part_text
+    from fb_core.analysis.verdicts import HOLM_WITHHELD, part_text
 
     p = next(p for v in _verdicts() for p in v.parts if p.statistic.has_interval)
-    held = replace(p, outcome="undecided", reason="intervals overlap", seeds_needed=None,
-                   note="against at level 0.025 alone, not after Holm's correction over 9 parts")
+    held = replace(p, outcome="undecided", reason=HOLM_WITHHELD, seeds_needed=7,
+                   note="against at level 0.025 alone (p = 0.004), withheld by Holm's correction over 9 parts: at "
+                        "rank 1 of 9 its p-value must fall below 0.025/9 = 0.00278")
     text = part_text(held)
+    assert "withheld by Holm's correction over 9 parts" in text and "intervals overlap" not in text
+    assert "about 7 seeds per group" in text and "Holm's procedure sets it" in text
+    old = replace(p, outcome="undecided", reason="intervals overlap", seeds_needed=None,
+                  note="against at level 0.025 alone, not after Holm's correction over 9 parts")
+    text = part_text(old)
     assert "not after Holm's correction over 9 parts" in text
     assert "seeds per group" not in text and "sits at the threshold" not in text
-    plain = part_text(replace(held, note=None))
+    plain = part_text(replace(old, note=None))
     assert "sits at the threshold" in plain  # an undecided part without a decision at any seeds says so

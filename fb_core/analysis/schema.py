@@ -105,11 +105,12 @@ class PartResult:
     level: float  # the interval's coverage
     p_for: float  # one-sided p-values of the two decisions (NaN: no interval)
     p_against: float
-    seeds_needed: int | None  # seeds per group a decision would need (undecided, intervals overlap)
+    seeds_needed: int | None  # seeds per group a decision would need (undecided: intervals overlap, or
+    # withheld by Holm's correction, at the level Holm's procedure sets the part: verdicts.holm_seeds)
     statistic: Statistic
     seeds_a: str  # the group's range of values in words ("0.41..0.62")
     seeds_b: str
-    note: str | None = None  # e.g. against at level alpha alone, not after Holm's correction
+    note: str | None = None  # e.g. against at level alpha alone, withheld by Holm's correction (verdicts.holm_note)
     text: str = ""  # the part in words (verdicts.part_text)
     group_a: dict | None = None  # the training point a group shares (env, obs, k, gamma, d, steps), if one
     group_b: dict | None = None

@@ -9,7 +9,10 @@ Vocabulary (``VOCABULARY`` holds the definitions the claims page prints):
   correction over its parts).
 - **inconclusive**: neither, with the reason the data give: *too few seeds* (a group has
   fewer than two seeds, so no interval exists), *intervals overlap* (the interval of an effect
-  contains the part's threshold), *not informative at this budget* (every run of both groups
+  contains the part's threshold), *withheld by Holm's correction* (a part whose interval lies
+  on the against side, decided against at level ALPHA alone but not after Holm's correction
+  over the claim's parts: its text gives the number of parts, the threshold it faces and the
+  seeds per group that would decide it there), *not informative at this budget* (every run of both groups
   sits at the same bound of the metric or within its measurement floor of it, e.g. a success
   rate of 0), or *too few settings* (the claim spans several settings and fewer were
   trained); parts undecided for different reasons give each reason with its parts.
@@ -55,15 +58,19 @@ from pathlib import Path
 
 import numpy as np
 
-from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, TOO_FEW_SEEDS, UNDECIDED,
-                                     compare, decide, holm, p_values, seeds_for_decision)
+from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, POWER_MAX_SEEDS,
+                                     TOO_FEW_SEEDS, UNDECIDED, compare, decide, holm, p_values, seeds_for_decision)
 from fb_core.analysis.schema import PartResult, Statistic
 
 HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS = "holds", "does not hold", "inconclusive", "not testable", "vacuous"
 NOT_YET = "not yet reproduced"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS)
 TOO_FEW_SETTINGS = "too few settings"
-REASONS = (TOO_FEW_SEEDS, OVERLAP, AT_BOUND, TOO_FEW_SETTINGS)
+#: A part against at level ALPHA alone whose against-p-value Holm's step-down correction over
+#: the claim's parts does not reject: its interval lies wholly on the against side, so "intervals
+#: overlap" would misdescribe it (``combine``, ``holm_note``).
+HOLM_WITHHELD = "withheld by Holm's correction"
+REASONS = (TOO_FEW_SEEDS, OVERLAP, HOLM_WITHHELD, AT_BOUND, TOO_FEW_SETTINGS)
 
 #: Version 1: Welch's t at one-sided 5 % with a margin on the "against" side only and a budget
 #: gate on claims 6, 8, 10, 13 (until 2026-12-17). Version 2: this module's rules (issue 17).
@@ -211,6 +218,9 @@ VOCABULARY: dict[str, str] = {
     INCONCLUSIVE: "the data cannot decide; the reason is one of: " + "; ".join([
         f"{TOO_FEW_SEEDS} (a group has fewer than two seeds, so it has no interval)",
         f"{OVERLAP} (the interval of an effect contains the part's threshold)",
+        f"{HOLM_WITHHELD} (a part's interval lies on the against side of its threshold, against at level "
+        f"{ALPHA:g} alone, but Holm's correction over the claim's parts does not reject it; its text gives the "
+        "number of parts and the seeds per group that would decide it at the level Holm's procedure sets it)",
         f"{AT_BOUND} (every run of both groups at the same bound of the metric, or within its measurement floor "
         "of it: a success rate of 0 in every run, or one success in a group's episodes; a coverage of every cell, "
         "or all but one)",
@@ -292,12 +302,20 @@ def part_text(d: PartResult) -> str:
         text += (f"{scale}difference {s.diff:.3g}, {100 * LEVEL:.0f} % interval [{s.lower:.3g}, {s.upper:.3g}] "
                  f"({how}{', error floor binding' if s.floored else ''}), threshold "
                  f"{threshold_text(d.metric, d.margin)}: {d.outcome}")
-        if d.reason:
-            text += f" ({d.reason})"
-        if d.note:
+        if d.reason == HOLM_WITHHELD and d.note:  # the note says it: against alone, withheld by Holm
             text += f" ({d.note})"
-        if d.outcome == UNDECIDED and d.reason == OVERLAP and not d.note:  # not a part Holm left undecided
-            need = d.seeds_needed
+        else:
+            if d.reason:
+                text += f" ({d.reason})"
+            if d.note:
+                text += f" ({d.note})"
+        need = d.seeds_needed
+        if d.outcome == UNDECIDED and d.reason == HOLM_WITHHELD:
+            text += (f"; about {need} seeds per group would give an 80 % chance of a decision at the level Holm's "
+                     "procedure sets it, at this effect and spread" if need else
+                     f"; no number of seeds up to {POWER_MAX_SEEDS} gives an 80 % chance of a decision at the level "
+                     "Holm's procedure sets it")
+        elif d.outcome == UNDECIDED and d.reason == OVERLAP and not d.note:  # not a part an older Holm note held
             text += (f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and "
                      "spread" if need else "; the effect sits at the threshold: no number of seeds up to 200 gives "
                      "an 80 % chance of a decision")
@@ -310,16 +328,21 @@ def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
     """Decide every part and combine: (verdict, reason, decided parts). Holds when all parts
     are for; does not hold when Holm's step-down procedure over the parts' against-p-values
     rejects some part at family level alpha; else inconclusive with the reason of every
-    undecided part (``undecided_reason``). A continuous claim is never "vacuous": a part at a
-    metric's bound is "not informative at this budget", an undecided part."""
+    undecided part (``undecided_reason``). A part against at level alpha alone that Holm's
+    procedure does not reject is undecided with the reason HOLM_WITHHELD (its interval lies on
+    the against side: it does not overlap the threshold), a note that says so (``holm_note``)
+    and the seeds per group that would decide it at the level it faces (``holm_seeds``). A
+    continuous claim is never "vacuous": a part at a metric's bound is "not informative at this
+    budget", an undecided part."""
     decided = [p.decide(power) for p in parts]
     pa = np.array([d.p_against if math.isfinite(d.p_against) else 1.0 for d in decided])
     rejected = holm(pa, alpha) if len(pa) else np.zeros(0, dtype=bool)
     out = []
-    for d, rej in zip(decided, rejected):
-        if d.outcome == AGAINST and not rej:
-            d = replace(d, outcome=UNDECIDED, reason=OVERLAP,
-                        note=f"against at level {alpha:g} alone, not after Holm's correction over {len(decided)} parts")
+    for i, (d, rej) in enumerate(zip(decided, rejected)):
+        if d.outcome == AGAINST and not rej:  # its interval lies on the against side: not an overlap
+            note, level = holm_note(pa, i, [x.part for x in decided], alpha)
+            need = holm_seeds(d, level) if power else None
+            d = replace(d, outcome=UNDECIDED, reason=HOLM_WITHHELD, note=note, seeds_needed=need)
         elif rej:
             d = replace(d, outcome=AGAINST, reason=None)
         out.append(replace(d, text=part_text(d)))
@@ -332,15 +355,55 @@ def combine(parts: list, alpha: float = ALPHA, power: bool = True) -> tuple:
     return INCONCLUSIVE, undecided_reason(decided), decided
 
 
+def holm_position(p_against, i: int, alpha: float = ALPHA) -> tuple:
+    """Where part i stands in Holm's step-down procedure over the against-p-values `p_against`
+    (ordered as ``decide.holm`` orders them): (rank, level, stopped_at), with its rank (1: the
+    smallest p-value), the level alpha / (m - rank + 1) its p-value must fall below to be
+    rejected at that rank, and the index of the first part earlier in that order the procedure
+    did not reject (None where none did: then the part's own p-value is what withholds it)."""
+    pa = np.asarray(p_against, dtype=float)
+    m = pa.size
+    order = np.argsort(pa)
+    pos = int(np.flatnonzero(order == i)[0])
+    levels = alpha / (m - np.arange(m))
+    stop = next((j for j in range(pos) if not pa[order[j]] < levels[j]), None)
+    return pos + 1, float(levels[pos]), (None if stop is None else int(order[stop]))
+
+
+def holm_note(p_against, i: int, names: list, alpha: float = ALPHA) -> tuple:
+    """(note, level) of part i, against at level alpha alone but not rejected by Holm's
+    correction over the m parts: the note says so, with its p-value, its rank among the m parts
+    and the level it faces there (``holm_position``), and names the earlier part at which the
+    procedure stopped where one did."""
+    m = len(p_against)
+    rank, level, stop = holm_position(p_against, i, alpha)
+    note = (f"against at level {alpha:g} alone (p = {float(p_against[i]):.3g}), withheld by Holm's correction over "
+            f"{m} parts: at rank {rank} of {m} its p-value must fall below {alpha:g}/{m - rank + 1} = {level:.3g}")
+    if stop is not None:
+        note += f", and the procedure stopped before it, at part {names[stop]}"
+    return note, level
+
+
+def holm_seeds(d: PartResult, level: float) -> int | None:
+    """The seeds per group that would decide a part Holm's correction withheld: the fewest with
+    an 80 % chance of a decision (decide.seeds_for_decision) at the one-sided `level` it faces in
+    Holm's order (``holm_position``) instead of alpha, at its observed effect and per-seed spread
+    (the true effect taken to be the observed one; at an effect on the against side that
+    decision is against). None: more than POWER_MAX_SEEDS, or no spread to compute it from."""
+    s = d.statistic
+    return seeds_for_decision(d.test, s.diff, s.sd, d.margin, s.paired, alpha=level)
+
+
 def undecided_reason(decided: list) -> str:
     """The reason of an inconclusive claim: the one reason its undecided parts share, or each
     reason with the parts it holds for ("intervals overlap on (1); not informative at this
-    budget (...) on (2), (3)"), in the order too few seeds, not informative, intervals overlap."""
+    budget (...) on (2), (3)"), in the order too few seeds, not informative, intervals overlap,
+    withheld by Holm's correction."""
     by = {}
     for d in decided:
         if d.outcome == UNDECIDED:
             by.setdefault(d.reason or OVERLAP, []).append(d.part)
-    order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP) if r in by] + [r for r in by if r not in REASONS]
+    order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP, HOLM_WITHHELD) if r in by] + [r for r in by if r not in REASONS]
     if len(order) == 1:
         return order[0]
     return "; ".join(f"{r} on {', '.join(by[r])}" for r in order) if order else OVERLAP
