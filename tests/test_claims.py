@@ -206,8 +206,8 @@ def paper_world(p):
         ret = 0.05 if k == 1 else 0.3
     if g == 0.99:
         ret = 0.15  # k = 10 at 0.99 (horizon 995) below k = 50 at 0.95 (horizon 975)
-    if p.get("env") == "large-maze":
-        return {"cov": 0.8}
+    if p.get("env") == "large-maze":  # a second map (claims 5, 6 and 10 read every map): the same k effect
+        return {"cov": 0.8, "ret": ret}
     return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
             "nbe": (0.5 / k) * (0.2 if g == 0.999 else 1.0), "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
             "ent": 0.8 - 0.05 * k ** 0.5}
@@ -217,7 +217,7 @@ def anti_world(p):
     """Every claim clearly false (k = 1 best, d helps, gamma 0.999 good, coverage varies)."""
     k, g, d = p["k"], p.get("gamma", 0.95), p.get("d", 50)
     if p.get("env") == "large-maze":
-        return {"cov": 0.2 + 0.01 * k}
+        return {"cov": 0.2 + 0.01 * k, "ret": {1: 0.9, 3: 0.6, 10: 0.2, 50: 0.95}[k]}
     ret = {1: 0.9, 3: 0.6, 10: 0.2, 50: 0.95}[k] if d == 50 else 0.9 + 0.001 * d / 100
     if d == 25:
         ret = 0.2

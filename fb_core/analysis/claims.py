@@ -1,4 +1,4 @@
-"""Verdicts on the continuous claims (4 to 13 of docs/claims.md), computed from
+"""Verdicts on the continuous claims (4 to 16 of docs/claims.md), computed from
 a per-run results table, never typed by hand. ``results_rows(store, profile)`` is the
 decision table: for every claim, one row per run it is judged on, with a ``claim`` column;
 ``continuous_claims(store, profile)`` judges it, and ``judge_results(rows)`` judges any table
@@ -28,7 +28,7 @@ group, the unit of analysis.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED, is_coverage
@@ -37,9 +37,9 @@ from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (cla
 from fb_core.analysis.schema import Budget, Verdict
 from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
-from fb_core.analysis.tables import effective_horizon, missing_runs, runs_table
-from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET, TOO_FEW_SETTINGS, Part,
-                                       combine, failed_parts, rules_id, scope_text)
+from fb_core.analysis.tables import DESIGNS, effective_horizon, missing_runs, runs_table
+from fb_core.analysis.verdicts import (FAILS, FLOOR_SENSITIVE, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET,
+                                       TOO_FEW_SETTINGS, Part, combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
 from fb_core.experiments.store import RunStore
@@ -47,6 +47,23 @@ from fb_core.experiments.store import RunStore
 HORIZON_TOLERANCE = 0.10
 REGION = (5, 10)  # claim 10: "around 5 to 10" is the closed interval [5, 10] of k
 MIN_SLICES = 2  # claim 10: "across moderate gamma and d" needs at least two (gamma, d) slices
+#: Claims whose return parts are also read on the excess over each group's own random floor (the
+#: success rate of uniform random actions held k base steps on the same map, 2,000 episodes:
+#: fb_core.experiments.design.random_floors), issue 38. The rule, written before any excess was
+#: computed: where the raw and the excess readings give the same verdict it stands; where they
+#: differ the verdict is "inconclusive" for the reason FLOOR_SENSITIVE, the evidence naming both.
+FLOOR_CLAIMS = frozenset({5, 6, 7, 10, 11})
+#: Claims judged on every map of the table with state inputs (issue 38: "the optimal k is
+#: environment-dependent"): each map's parts by the claim's rule at that map's default slice
+#: (the default gamma and d), every map's parts then one family. The rule, written before the
+#: Maze and Large-Maze runs: the claim holds when every part on every map is for, does not hold
+#: when Holm's correction over all of them rejects a part, else inconclusive; each map's own
+#: verdict is a reading beside it (``Verdict.readings["map ENV"]``).
+MAPPED_CLAIMS = frozenset({5, 6, 10})
+#: Claim 15 pairs a k > 1 point with the k = 1 gamma point whose stable rank is nearest (in
+#: log); a pair counts only where the two mean stable ranks agree within this ratio (the
+#: stable rank's own threshold, 1.25: closer than the smallest difference of interest).
+RANK_MATCH = 1.25
 STATISTIC = (f"per part: the effect's {100 * LEVEL:.0f} % interval over seeds ("
              + ("paired by seed where the groups share their seeds, else Welch" if PAIRED else
                 "Welch's t on the two groups' seeds, unpaired")
@@ -94,6 +111,10 @@ class Ctx:
         self.state = [r for r in rows if r["env"] == self.fd["env"] and r["obs"] == "state"]
         self.default = _sel(self.state, gamma=float(self.fd["gamma"]), d=self.fd["d"])
         self.paper_updates = paper_updates()
+
+    def for_env(self, env: str) -> "Ctx":
+        """The same table judged at the same defaults on another map."""
+        return Ctx(self.rows, {**self.fd, "env": env}, self.name, self.power)
 
     def slices(self) -> dict:
         """(gamma, d) -> rows on the default env with state inputs."""
@@ -208,6 +229,164 @@ def _return_part(name, what, la, ra, lb, rb, kind="greater") -> Part:
     return Part(name, what, "episodic_return", kind, la, lb, ra, rb)
 
 
+# ----------------------------------------------------------------------------- issue 38: floors and maps
+@dataclass
+class Build:
+    """What a claim's rule designs on one map, before it is judged: its parts, the evidence's
+    extra text, the designed parts the table lacks (name, what) and claim 10's (gamma, d) slices."""
+
+    parts: list
+    extra: str = ""
+    absent: list = field(default_factory=list)
+    slices: tuple = ()
+
+
+def _floor_of(rows, floors: dict):
+    """The random floor (success rate, its sampling variance, its record) of a group's map and k,
+    or None where the group spans several (map, k) or none is committed."""
+    keys = {(r.get("env"), r.get("k")) for r in rows}
+    if len(keys) != 1:
+        return None
+    fl = floors.get(keys.pop())
+    if fl is None:
+        return None
+    p = float(fl["success_rate"])
+    return p, p * (1.0 - p) / float(fl["episodes"]), fl
+
+
+def excess_parts(parts: list, floors: dict | None = None) -> tuple[list, list]:
+    """The parts read on the excess over random (issue 38): every return part with each group's
+    own random floor subtracted (``Part.floors``: decide.shift_by_floor), the other parts as
+    they are; and the groups that have no committed floor (label, (env, k)); a part of such a
+    group is left out of the excess reading's parts."""
+    from fb_core.experiments.design import random_floors
+
+    floors = random_floors() if floors is None else floors
+    out, missing = [], []
+    for p in parts:
+        if p.metric != "episodic_return":
+            out.append(p)
+            continue
+        fa, fb = _floor_of(p.rows_a, floors), _floor_of(p.rows_b, floors)
+        if fa is None or fb is None:
+            missing += [lab for lab, f in ((p.a_label, fa), (p.b_label, fb)) if f is None]
+            continue
+        out.append(replace(p, floors=(fa[0], fa[1], fb[0], fb[1])))
+    return out, sorted(set(missing))
+
+
+def within_floor(parts: list, floors: dict | None = None) -> tuple:
+    """The return groups of the parts whose 95 % t-interval over seeds reaches their random
+    floor's upper 95 % Wilson bound (issue 38: "where a group sits within the random floor, the
+    verdict says so"), each in words."""
+    from fb_core.experiments.design import random_floors
+
+    floors = random_floors() if floors is None else floors
+    out, seen = [], set()
+    for p in parts:
+        if p.metric != "episodic_return":
+            continue
+        for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b)):
+            if label in seen:
+                continue
+            seen.add(label)
+            f = _floor_of(rows, floors)
+            if f is None:
+                continue
+            m = mean_ci([r.get("episodic_return") for r in rows])
+            low = m["ci_low"] if math.isfinite(m["ci_low"]) else m["mean"]
+            if m["n"] and low <= f[2]["ci"][1]:
+                out.append(f"{label} {m['mean']:.3f} [{low:.3f}, {m['ci_high']:.3f}] (n={m['n']}) reaches random "
+                           f"{f[0]:.3f} [{f[2]['ci'][0]:.3f}, {f[2]['ci'][1]:.3f}]")
+    return tuple(out)
+
+
+def _judge(n, c: Ctx, b: Build, cap=None, floors: dict | None = None) -> Verdict:
+    """A claim's verdict from its parts: `_result`, and for FLOOR_CLAIMS the reading on the
+    excess over random beside it with the rule of FLOOR_CLAIMS (the same verdict stands; two
+    verdicts give "inconclusive", FLOOR_SENSITIVE) and the groups within their floor."""
+    raw = _result(n, c, b.parts, b.extra, absent=b.absent, cap=cap)
+    if n not in FLOOR_CLAIMS:
+        return raw
+    xparts, missing = excess_parts(b.parts, floors)
+    within = within_floor(b.parts, floors)
+    ev = raw.evidence
+    if within:
+        ev += "; within the random floor: " + "; ".join(within)
+    if missing or not any(p.floors is not None for p in xparts):
+        why = ("no committed random floor for " + ", ".join(missing)) if missing else "no return part"
+        return replace(raw, evidence=ev + f"; the excess over random is not read ({why})", within_floor=within)
+    xv = _result(n, c, xparts, absent=b.absent, cap=cap)
+    readings = {**raw.readings, "excess over random": {"verdict": xv.verdict, "reason": xv.reason,
+                                                       "parts": xv.parts}}
+    xtext = "; ".join(d.text for d in xv.parts if d.metric == "episodic_return")
+    ev += f"; on the excess over random ({xv.verdict}): {xtext}"
+    if xv.verdict == raw.verdict:
+        return replace(raw, evidence=ev, readings=readings, within_floor=within)
+    ev += (f"; {FLOOR_SENSITIVE}: {raw.verdict} on raw returns, {xv.verdict} on the excess over random")
+    return replace(raw, verdict=INCONCLUSIVE, reason=FLOOR_SENSITIVE, evidence=ev, readings=readings,
+                   within_floor=within)
+
+
+def _state_envs(c: Ctx) -> list:
+    """The maps of the table with state inputs, the default first; a map whose runs train equal
+    base steps (claim 13's coverage design: updates that vary with k) is no return study."""
+    other = {}
+    for r in c.rows:
+        if r["obs"] == "state" and r["env"] != c.fd["env"]:
+            other.setdefault(r["env"], []).append(r)
+    return [c.fd["env"]] + sorted(e for e, rows in other.items()
+                                  if (rows[0].get("design") or coverage_design(rows)) != EQUAL_BASE_STEPS)
+
+
+def _on_map(env: str, p: Part) -> Part:
+    """A part of another map than the default, its name and groups prefixed with the map."""
+    return replace(p, name=f"{env} {p.name}", what=f"{env}: {p.what}", a_label=f"{env} {p.a_label}",
+                   b_label=f"{env} {p.b_label}")
+
+
+def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdict:
+    """Claim n (MAPPED_CLAIMS) on every map of the table: `build(ctx)` designs the claim's parts
+    on one map (a Build, or the reason it is not testable there); `cap_of(builds)` the cap of a
+    "holds" over the maps judged (claim 10's too few settings). One map: its verdict. Several:
+    each map's own verdict as a reading, and the verdict of every map's parts as one family
+    (MAPPED_CLAIMS' rule); the excess-over-random rule applies to both."""
+    envs = _state_envs(c)
+    builds = {env: build(c if env == c.fd["env"] else c.for_env(env)) for env in envs}
+    ok = {e: b for e, b in builds.items() if isinstance(b, Build)}
+    skipped = "; ".join(f"{e} not judged: {why}" for e, why in builds.items() if not isinstance(why, Build)
+                        and e != c.fd["env"])
+    if not ok:
+        return _untestable(n, builds[c.fd["env"]], c)
+    if len(ok) == 1:
+        env, b = next(iter(ok.items()))
+        ce = c if env == c.fd["env"] else c.for_env(env)
+        if env != c.fd["env"]:
+            b = Build([_on_map(env, p) for p in b.parts], b.extra, [(f"{env} {a}", w) for a, w in b.absent], b.slices)
+        v = _judge(n, ce, b, cap_of({env: b}) if cap_of else None)
+        if env != c.fd["env"]:
+            v = replace(v, evidence=v.evidence + f"; {c.fd['env']} not judged: {builds[c.fd['env']]}")
+        return replace(v, evidence=v.evidence + (f"; {skipped}" if skipped else ""))
+    readings = {}
+    for env, b in ok.items():
+        ce = c if env == c.fd["env"] else c.for_env(env)
+        mv = _judge(n, ce, b, cap_of({env: b}) if cap_of else None)
+        readings[f"map {env}"] = {"verdict": mv.verdict, "reason": mv.reason, "parts": mv.parts}
+    parts, absent, extras = [], [], []
+    for env, b in ok.items():
+        d = env == c.fd["env"]
+        parts += b.parts if d else [_on_map(env, p) for p in b.parts]
+        absent += b.absent if d else [(f"{env} {a}", w) for a, w in b.absent]
+        if b.extra:
+            extras.append(b.extra if d else f"{env}: {b.extra}")
+    extras.append("per map: " + ", ".join(f"{k[4:]} {r['verdict']}" for k, r in readings.items())
+                  + " (one family over the maps: holds when every part on every map is for)")
+    if skipped:
+        extras.append(skipped)
+    v = _judge(n, c, Build(parts, "; ".join(extras), absent), cap_of(ok) if cap_of else None)
+    return replace(v, readings={**readings, **v.readings})
+
+
 def claim4(c: Ctx) -> Verdict:
     """Holds when, on the default slice, (a) the stable rank and (b) the normalised spectral
     entropy of F B^T are lower at the paper's default k (10) than at k = 1, and (c) at k = 1
@@ -237,11 +416,16 @@ def claim5(c: Ctx) -> Verdict:
     return at k = 1 by at least the threshold; (b) "k = 1 is poor regardless of d and gamma":
     for every other (gamma, d) with k = 1 runs, return at k = 10 on the default slice exceeds
     return at k = 1 there by at least the threshold. Where no other (gamma, d) has k = 1 runs,
-    (b) is not in the table and a "holds" says it holds on (a) only."""
+    (b) is not in the table and a "holds" says it holds on (a) only. On every map of the table
+    (MAPPED_CLAIMS), and on the excess over random too (FLOOR_CLAIMS)."""
+    return _mapped(5, c, _build5)
+
+
+def _build5(c: Ctx):
     k0 = c.fd["k"]
     base, k1 = _sel(c.default, k=k0), _sel(c.default, k=1)
     if not base or not k1:
-        return _untestable(5, f"the default slice lacks k = 1 or k = {k0}", c)
+        return f"the default slice lacks k = 1 or k = {k0}"
     parts = [_return_part("(a)", "k > 1 improves return", f"k={k0}", base, "k=1", k1)]
     letter = ord("b")
     for (g, d), rows in sorted(c.slices().items()):
@@ -270,20 +454,25 @@ def claim5(c: Ctx) -> Verdict:
             extra = ("descriptive, not deciding: default slice success rate against random actions held k steps, "
                      "with Wilson 95 % intervals over the pooled evaluation episodes (they treat the episodes as "
                      "independent trials, so they describe the evaluation, not the seeds): " + ", ".join(bits))
-    return _result(5, c, parts, extra, absent=absent)
+    return Build(parts, extra, absent)
 
 
 def claim6(c: Ctx) -> Verdict:
     """Pre-specified: on the default slice, return at the paper's default k (10) exceeds
     return at the largest k trained, which must be at least 50 (the paper's "k = 50"), by at
-    least the threshold."""
+    least the threshold. On every map of the table (MAPPED_CLAIMS), and on the excess over
+    random too (FLOOR_CLAIMS)."""
+    return _mapped(6, c, _build6)
+
+
+def _build6(c: Ctx):
     k0 = c.fd["k"]
     ks = _ks(c.default)
     if not ks or max(ks) < 50 or k0 not in ks:
-        return _untestable(6, f"the default slice lacks k = {k0} or a k >= 50", c)
+        return f"the default slice lacks k = {k0} or a k >= 50"
     kmax = max(ks)
-    return _result(6, c, [_return_part("(a)", f"return degrades past the optimum at k={kmax}", f"k={k0}",
-                                       _sel(c.default, k=k0), f"k={kmax}", _sel(c.default, k=kmax))])
+    return Build([_return_part("(a)", f"return degrades past the optimum at k={kmax}", f"k={k0}",
+                               _sel(c.default, k=k0), f"k={kmax}", _sel(c.default, k=kmax))])
 
 
 def claim7(c: Ctx) -> Verdict:
@@ -300,7 +489,7 @@ def claim7(c: Ctx) -> Verdict:
                   hi, lo)]
     note = (f"d from {ds[0]} to {ds[-1]} (the paper: 25 to 400 at width 256); F B^T's rank is at most min(d, the "
             "networks' width), so a d above the width adds no rank")
-    return _result(7, c, parts, note)
+    return _judge(7, c, Build(parts, note))
 
 
 def claim8(c: Ctx) -> Verdict:
@@ -324,16 +513,24 @@ def claim8(c: Ctx) -> Verdict:
 
 
 def claim9(c: Ctx) -> Verdict:
-    """Pre-specified: on the default slice, k = 10 (the default) against k = 1: (a) the
-    absolute Bellman error does not rise by the threshold or more (the ratio of the error at
-    k = 10 to the error at k = 1 stays below the threshold ratio) and (b) the normalised one falls by at least the threshold (a ratio)."""
+    """Pre-specified: on the default slice, every trained k > 1 against k = 1, the paper's
+    default k (10) first: (a) the absolute Bellman error does not rise by the threshold or more
+    (the ratio of the error at k to the error at k = 1 stays below the threshold ratio) and (b)
+    the normalised one falls by at least the threshold (a ratio); then the same two parts for
+    each other k > 1 in increasing order ((c), (d), ...). "Increasing k" is every k the slice
+    trains (issue 38), one family: Holm's correction over all parts decides "does not hold"."""
     k0 = c.fd["k"]
     k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
     if not k1 or not kd:
         return _untestable(9, f"the default slice lacks k = 1 or k = {k0}", c)
-    parts = [Part("(a)", "k does not raise the Bellman error", "bellman_error", "no_gain", f"k={k0}", "k=1", kd, k1),
-             Part("(b)", "k lowers the normalised Bellman error", "normalized_bellman_error", "greater", "k=1",
-                  f"k={k0}", k1, kd)]
+    parts = []
+    for k in [k0] + [k for k in _ks(c.default) if k > 1 and k != k0]:
+        rk = _sel(c.default, k=k)
+        la, lb = chr(ord("a") + len(parts)), chr(ord("a") + len(parts) + 1)
+        parts += [Part(f"({la})", f"k={k} does not raise the Bellman error", "bellman_error", "no_gain", f"k={k}",
+                       "k=1", rk, k1),
+                  Part(f"({lb})", f"k={k} lowers the normalised Bellman error", "normalized_bellman_error", "greater",
+                       "k=1", f"k={k}", k1, rk)]
     return _result(9, c, parts)
 
 
@@ -346,7 +543,18 @@ def claim10(c: Ctx) -> Verdict:
     k by the threshold. All parts of all slices are one family: Holm's correction
     over them decides "does not hold". The claim is "across moderate gamma and d": it holds
     when every part is for on at least two slices; with fewer the best it can be is
-    "inconclusive (too few settings)", while one slice against it is enough to refute it."""
+    "inconclusive (too few settings)", while one slice against it is enough to refute it. On
+    every map of the table (MAPPED_CLAIMS: the slices counted are the distinct (gamma, d) over
+    the maps judged), and on the excess over random too (FLOOR_CLAIMS)."""
+    return _mapped(10, c, _build10, _cap10)
+
+
+def _cap10(builds: dict):
+    slices = {s for b in builds.values() for s in b.slices}
+    return TOO_FEW_SETTINGS if len(slices) < MIN_SLICES else None
+
+
+def _build10(c: Ctx):
     parts, slices = [], []
     for (g, d), rows in sorted(c.slices().items()):
         ks = _ks(rows)
@@ -365,14 +573,12 @@ def claim10(c: Ctx) -> Verdict:
                                           f"gamma {g:g}, d {d}: k={kout} outside [5, 10] no better than k={kin}",
                                           f"k={kout}", _sel(rows, k=kout), f"k={kin}", rin, "no_gain"))
     if not slices:
-        return _untestable(10, "no (gamma, d) slice has a k in [5, 10] and trained k below and above it", c)
+        return "no (gamma, d) slice has a k in [5, 10] and trained k below and above it"
     extra = f"{len(slices)} qualifying slice(s): " + ", ".join(f"gamma {g:g}, d {d}" for g, d in slices)
-    cap = None
     if len(slices) < MIN_SLICES:
-        cap = TOO_FEW_SETTINGS
         extra += (f" (the claim spans several gamma and d: at least {MIN_SLICES} slices are needed for it to hold, "
                   "one slice against it is enough to refute it)")
-    return _result(10, c, parts, extra, cap=cap)
+    return Build(parts, extra, slices=tuple(slices))
 
 
 def claim11(c: Ctx) -> Verdict:
@@ -413,7 +619,7 @@ def claim11(c: Ctx) -> Verdict:
     parts = [_return_part(f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a,
                           f"k={k2} gamma={g2:g}", b)
              for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)]
-    return _result(11, c, parts, extra)
+    return _judge(11, c, Build(parts, extra))
 
 
 def claim12(c: Ctx) -> Verdict:
@@ -428,46 +634,184 @@ def claim12(c: Ctx) -> Verdict:
                                         "images k=1", _sel(img, k=1))])
 
 
-def claim13(c: Ctx) -> Verdict:
-    """On each maze of the table other than the default env (the store's table for this claim
-    holds only the coverage study's runs, fig:coverage: Large-Maze), coverage (share of free
-    cells reached by a move, reset starts not counted) at every trained k is within the
-    threshold of coverage at the paper's default k (10): an equivalence, every k a part.
+#: Claim 13's two designs (issue 38): the runs of one table row's ``design`` column, or, where a
+#: table has none, each map's runs read as one design (steps that vary with k: equal base steps).
+EQUAL_UPDATES, EQUAL_BASE_STEPS = DESIGNS
+#: Claim 13's readings, in the order the verdict takes them: the paper's ("one interaction in
+#: the k-repeat environment per training step", so every k trains the same updates: the
+#: endpoint metric, the positions the replay holds, at the checkpoints read as agent steps),
+#: and, stated before the runs, the same k at equal base steps on the path metric (every base
+#: step's cell), with the endpoint metric at base steps (the rung's earlier reading) beside it.
+COVERAGE_READINGS = (
+    (EQUAL_UPDATES, "agent", "equal updates, agent steps (the paper's)"),
+    (EQUAL_BASE_STEPS, "path", "equal base steps, path metric"),
+    (EQUAL_BASE_STEPS, "endpoint", "equal base steps, endpoint metric"),
+)
+_COVERAGE_WORDS = {"agent": "coverage (the replay's positions) not much affected after {b:,} agent steps",
+                   "path": "coverage along the path not much affected at {b:,} base steps",
+                   "endpoint": "coverage not much affected at {b:,} base steps"}
 
-    Where the runs carry coverage at claim 13's checkpoints (``coverage_at_B`` columns, from
-    the trainer's coverage curve; COVERAGE_CHECKPOINTS, fixed before any FB run was seen: the
-    base steps at which random actions at k = 1 cover a quarter, a half and three quarters of
-    the maze), the parts compare at every checkpoint that every run of both groups reached:
-    equal experience, early enough that coverage is not yet 1 everywhere. Otherwise (a table
-    without curves, or a rung whose runs stop before the first checkpoint) they compare the
-    final coverage of the runs as trained: the reduced rung at equal gradient updates, the
-    paper's protocol ("one interaction in the k-repeat environment per training step"), under
-    which k = 1 sees a k-th of the base steps of k. Where every run of both groups visits every
-    cell (coverage 1) or all but its measurement floor (one cell), the part is "not informative
-    at this budget" (a ceiling effect). The extended and long rungs' coverage studies train at
-    equal base steps (20k and 60k per run, with the same random warm-up in base steps), so
-    their groups differ in updates (STEPS_BY_GROUP); the budget states each group's updates."""
+
+def coverage_design(rows: list) -> str:
+    """A map's coverage runs' design where the table does not say: equal base steps when their
+    updates vary with k, else equal updates."""
+    by_k = {}
+    for r in rows:
+        by_k.setdefault(r["k"], set()).add(r["steps"])
+    return EQUAL_BASE_STEPS if len({s for v in by_k.values() for s in v}) > 1 else EQUAL_UPDATES
+
+
+def _coverage_parts(c: Ctx, rows_all: list, kind: str) -> list:
     k0 = c.fd["k"]
     parts = []
-    for env in sorted({r["env"] for r in c.rows if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
-        rows = [r for r in c.rows if r["env"] == env and r["obs"] == "state"]
+    for env in sorted({r["env"] for r in rows_all if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
+        rows = [r for r in rows_all if r["env"] == env and r["obs"] == "state"]
         if k0 not in _ks(rows):
             continue
         checkpoints = [(share, b) for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items())
-                       if all(isinstance(r.get(coverage_column(b)), (int, float)) for r in rows)]
+                       if all(isinstance(r.get(coverage_column(b, kind)), (int, float)) for r in rows)]
         for k in _ks(rows):
             if k == k0:
                 continue
             if not checkpoints:
                 parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected", "coverage",
                                   "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
-            for share, b in checkpoints:  # coverage after b base steps: its own column and metric
-                parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected at {b:,} base steps "
-                                  f"(random k = 1: {100 * share:.0f} %)", coverage_column(b), "equivalent",
-                                  f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
+            for share, b in checkpoints:  # coverage at checkpoint b: its own column and metric
+                parts.append(Part(f"({len(parts) + 1})", f"{env}: " + _COVERAGE_WORDS[kind].format(b=b)
+                                  + f" (random k = 1: {100 * share:.0f} % at {b:,} base steps)",
+                                  coverage_column(b, kind), "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k),
+                                  _sel(rows, k=k0)))
+    return parts
+
+
+def claim13(c: Ctx) -> Verdict:
+    """On each maze of the table other than the default env, coverage (share of free cells
+    reached by a move, reset starts not counted) at every trained k is within the threshold of
+    coverage at the paper's default k (10): an equivalence, every k a part.
+
+    The runs of each design are judged apart (issue 38; COVERAGE_READINGS): at equal updates
+    (the paper's protocol, "one interaction in the k-repeat environment per training step":
+    the long rung's Large-Maze and Maze return runs, the reduced rung's coverage study), the
+    endpoint metric (the positions the replay holds) at the checkpoints read as agent steps;
+    at equal base steps (the extended and long rungs' coverage studies, whose groups differ in
+    updates: STEPS_BY_GROUP), the path metric (every base step's cell) at the checkpoints as
+    base steps, and the endpoint metric beside it. The checkpoints (COVERAGE_CHECKPOINTS, fixed
+    before any FB run was seen: where random actions at k = 1 cover a quarter, a half and three
+    quarters of the maze) are compared where every run of both groups reached them (a run
+    without the reading's curve, or that stops before the first checkpoint, is compared on its
+    final coverage). Where every run of both groups visits every cell or all but one, the part
+    is "not informative at this budget" (a ceiling). The verdict is the first reading of
+    COVERAGE_READINGS that the table can judge (the paper's where its runs exist); the others
+    are readings beside it (``Verdict.readings``). A path-metric reading falls back to the
+    endpoint metric on runs trained before the path metric existed (named in the evidence)."""
+    groups = {}
+    for r in c.rows:
+        if r["env"] == c.fd["env"]:
+            continue
+        groups.setdefault(r.get("design") or coverage_design([x for x in c.rows if x["env"] == r["env"]]),
+                          []).append(r)
+    judged = {}
+    for design, kind, name in COVERAGE_READINGS:
+        rows = groups.get(design, [])
+        if not rows:
+            continue
+        if kind == "path" and not any(k.startswith("path_coverage_at_") for r in rows for k in r):
+            continue  # runs trained before the path metric: their endpoint reading is the one they give
+        parts = _coverage_parts(c, rows, kind)
+        if parts:
+            judged[name] = _result(13, c, parts)
+    if not judged:
+        return _untestable(13, f"no coverage runs at k = {c.fd['k']} beside another k on a maze other than the "
+                               "default", c)
+    first = next(iter(judged))
+    v = judged[first]
+    readings = {name: {"verdict": x.verdict, "reason": x.reason, "parts": x.parts}
+                for name, x in judged.items() if name != first}
+    ev = v.evidence + f" [reading: {first}]"
+    for name, x in judged.items():
+        if name != first:
+            ev += f"; reading {name}: {x.verdict}" + (f" ({x.reason})" if x.reason else "") + f": {x.evidence}"
+    if not any(n_ == "equal base steps, path metric" for n_ in judged) and EQUAL_BASE_STEPS in groups:
+        ev += "; the path metric is not in these runs (trained before it existed): endpoint metric only"
+    return replace(v, evidence=ev, readings=readings)
+
+
+def claim14(c: Ctx) -> Verdict:
+    """The paper's appendix on d: "d has a negligible effect on the relative (normalised)
+    Bellman error". For every k on the default map with state inputs at the default gamma that
+    has two or more d trained, the normalised Bellman error at the largest d is equivalent to
+    the one at the smallest d (within the metric's threshold ratio, 1.25, on both sides): one
+    part per such k, in increasing k; Holm over the parts."""
+    g0 = float(c.fd["gamma"])
+    parts = []
+    for k in _ks(c.state):
+        rows = _sel(c.state, k=k, gamma=g0)
+        ds = sorted({r["d"] for r in rows})
+        if len(ds) < 2:
+            continue
+        parts.append(Part(f"({chr(ord('a') + len(parts))})", f"k={k}: d {ds[0]} to {ds[-1]} leaves the normalised "
+                          "Bellman error unchanged", "normalized_bellman_error", "equivalent", f"k={k} d={ds[-1]}",
+                          f"k={k} d={ds[0]}", _sel(rows, d=ds[-1]), _sel(rows, d=ds[0])))
     if not parts:
-        return _untestable(13, f"no coverage runs at k = {k0} beside another k on a maze other than the default", c)
-    return _result(13, c, parts)
+        return _untestable(14, "no k with two or more d at the default gamma", c)
+    return _result(14, c, parts)
+
+
+def _mean_rank(rows) -> float:
+    v = [math.log(r["stable_rank"]) for r in rows if isinstance(r.get("stable_rank"), (int, float))
+         and r["stable_rank"] > 0]
+    return math.exp(sum(v) / len(v)) if v else math.nan
+
+
+def claim15(c: Ctx) -> Verdict:
+    """The paper's Fig. 2 for F B^T: "temporal abstraction [...] maintaining higher spectral
+    entropy" than the discount at a comparable compression. Each k > 1 at the default gamma
+    and d is paired with the k = 1 point of another gamma (same d) whose mean stable rank
+    (geometric mean over seeds) is nearest to its own in log, when the two agree within
+    RANK_MATCH (1.25); a part per pair: the normalised spectral entropy along k exceeds the one
+    along gamma by at least the metric's threshold (0.05). The matching reads the stable rank
+    only (a covariate), never the entropy it compares. Holm over the parts."""
+    g0, d0 = float(c.fd["gamma"]), c.fd["d"]
+    gam = {g: rows for g in sorted({r["gamma"] for r in c.state}) if not math.isclose(g, g0)
+           for rows in [_sel(c.state, k=1, gamma=g, d=d0)] if rows}
+    if not gam:
+        return _untestable(15, f"no k = 1 runs at a gamma other than {g0:g} (d {d0})", c)
+    parts, unmatched = [], []
+    for k in [k for k in _ks(c.default) if k > 1]:
+        rk = _sel(c.default, k=k)
+        sr = _mean_rank(rk)
+        if not math.isfinite(sr):
+            continue
+        g, rows = min(gam.items(), key=lambda x: abs(math.log(_mean_rank(x[1]) / sr))
+                      if math.isfinite(_mean_rank(x[1])) else math.inf)
+        ratio = _mean_rank(rows) / sr
+        if not (math.isfinite(ratio) and 1 / RANK_MATCH <= ratio <= RANK_MATCH):
+            unmatched.append(f"k={k} (stable rank {sr:.3g}; nearest k=1 gamma={g:g} {_mean_rank(rows):.3g})")
+            continue
+        parts.append(Part(f"({chr(ord('a') + len(parts))})", f"k={k} keeps more entropy than gamma={g:g} at a stable "
+                          f"rank within {RANK_MATCH:g}x ({sr:.3g} vs {_mean_rank(rows):.3g})", "spectral_entropy",
+                          "greater", f"k={k} gamma={g0:g}", f"k=1 gamma={g:g}", rk, rows))
+    extra = ("no comparable stable rank along gamma for " + ", ".join(unmatched)) if unmatched else ""
+    if not parts:
+        return _untestable(15, "no k > 1 point has a k = 1 gamma point within a stable-rank ratio of "
+                               f"{RANK_MATCH:g}: " + ", ".join(unmatched), c)
+    return _result(15, c, parts, extra)
+
+
+def claim16(c: Ctx) -> Verdict:
+    """The paper's Fig. 11: the effect of k on the normalised Bellman error "is more pronounced"
+    at a larger gamma. At the default d on the default map: the log ratio of the normalised
+    Bellman error at k = 1 to the one at the paper's default k (10) is larger at the high gamma
+    (0.999) than at the default gamma (0.95) by at least the metric's threshold (log 1.25): an
+    interaction of four independent groups (decide.compare_interaction)."""
+    hg, g0, d, k0 = float(c.fd["high_gamma"]), float(c.fd["gamma"]), c.fd["d"], c.fd["k"]
+    a1, ak = _sel(c.state, k=1, gamma=hg, d=d), _sel(c.state, k=k0, gamma=hg, d=d)
+    b1, bk = _sel(c.state, k=1, gamma=g0, d=d), _sel(c.state, k=k0, gamma=g0, d=d)
+    if not (a1 and ak and b1 and bk):
+        return _untestable(16, f"needs k = 1 and k = {k0} at both gamma {g0:g} and {hg:g} (d {d})", c)
+    return _result(16, c, [Part("(a)", f"k's effect on the normalised Bellman error grows from gamma {g0:g} to {hg:g}",
+                                "normalized_bellman_error", "greater", f"k=1/k={k0} at gamma={hg:g}",
+                                f"k=1/k={k0} at gamma={g0:g}", a1, ak, interaction=(b1, bk))])
 
 
 #: Claim 6's learning-rate sensitivity (the long rung's lr_ratio study): its two k and its
@@ -552,7 +896,8 @@ def lr_sensitivity_reading(store=None, profile="long") -> dict:
 
 
 CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: claim7, 8: claim8, 9: claim9,
-                                        10: claim10, 11: claim11, 12: claim12, 13: claim13}
+                                        10: claim10, 11: claim11, 12: claim12, 13: claim13,
+                                        14: claim14, 15: claim15, 16: claim16}
 
 
 def table_defaults(rows: list, profile: Profile | None = None) -> dict:
@@ -602,8 +947,8 @@ def check_table(rows: list, name: str = "results") -> None:
         return UsageError(f"invalid results {name!r}: row {i}, column {col!r}: {why}")
 
     for i, r in enumerate(rows, start=1):
-        scope = r.get("claim") if by_claim else None
-        within = f" within claim {scope}" if by_claim else ""
+        scope = (r.get("claim") if by_claim else None, r.get("design"))  # claim 13's designs are judged apart
+        within = (f" within claim {scope[0]}" if by_claim else "") + (f" ({scope[1]})" if scope[1] else "")
         rid = r.get("run_id")
         if rid:
             if (scope, rid) in ids:
@@ -703,10 +1048,14 @@ def results_rows(store, profile) -> list[dict]:
     store = RunStore.of(store)
     prof = get_profile(profile)
     rid = rules_id()
+    by_steps = {s.name for s in prof.studies if len({p.get("steps") for p in s.points}) > 1}
     out = []
     for n in CLAIM_FUNCTIONS:
         for r in runs_table(store, prof, claim_figures(n)):
-            out.append({**r, "claim": n, "profile": prof.name, **rid})
+            row = {**r, "claim": n, "profile": prof.name, **rid}
+            if n == 13:  # its two designs (claim13): a study whose points vary the updates trains equal base steps
+                row["design"] = EQUAL_BASE_STEPS if set(r.get("studies") or ()) & by_steps else EQUAL_UPDATES
+            out.append(row)
     return out
 
 

@@ -43,7 +43,7 @@ def _rungs_in_training(store=None):
 
 
 def slice_readings(store=None) -> dict:
-    """{slice name: verdicts of claims 4-13 on that slice's runs alone (claims.slice_claims)}
+    """{slice name: verdicts of claims 4-16 on that slice's runs alone (claims.slice_claims)}
     for every complete slice of a sliced rung still in training (``claims --slice``'s reading)."""
     from fb_core.analysis.claims import slice_claims
 
@@ -52,7 +52,7 @@ def slice_readings(store=None) -> dict:
 
 
 def rung_so_far(store=None) -> dict:
-    """{"RUNG (k of n slices)": verdicts of claims 4-13 on the runs of every slice of that
+    """{"RUNG (k of n slices)": verdicts of claims 4-16 on the runs of every slice of that
     rung complete in the store, judged together (claims.slices_claims)} for every sliced rung of
     the ladder still in training with at least one complete slice: the partial reading the
     scorecard and the forest plots show beside the complete rungs."""

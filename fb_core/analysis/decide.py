@@ -172,19 +172,31 @@ def _checkpoint_metrics() -> dict:
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
     base = METRICS["coverage"]
-    return {coverage_column(b): Metric(coverage_column(b), base.log, base.sesoi, base.floor_sd, base.binomial,
-                                       f"coverage after {b:,} base steps; as coverage")
-            for at in COVERAGE_CHECKPOINTS.values() for b in sorted(at.values())}
+    words = {"endpoint": "coverage after {b:,} base steps; as coverage",
+             "path": "coverage along the path (every base step's cell) after {b:,} base steps; as coverage",
+             "agent": "coverage (the replay's positions) after {b:,} agent steps; as coverage"}
+    return {coverage_column(b, kind): Metric(coverage_column(b, kind), base.log, base.sesoi, base.floor_sd,
+                                             base.binomial, words[kind].format(b=b))
+            for at in COVERAGE_CHECKPOINTS.values() for b in sorted(at.values()) for kind in COVERAGE_KINDS}
 
 
-def coverage_column(base_steps: int) -> str:
-    """The table column (and metric) of coverage at `base_steps` base environment steps."""
-    return f"coverage_at_{int(base_steps)}"
+#: The coverage readings at a checkpoint (issue 38): the endpoint metric (the positions the replay
+#: holds) at base steps, the path metric (every base step's cell) at base steps, and the endpoint
+#: metric at agent steps (the paper's "one interaction per training step").
+COVERAGE_KINDS = ("endpoint", "path", "agent")
+_COVERAGE_PREFIX = {"endpoint": "coverage_at_", "path": "path_coverage_at_", "agent": "coverage_agent_at_"}
+
+
+def coverage_column(steps: int, kind: str = "endpoint") -> str:
+    """The table column (and metric) of coverage at a checkpoint: `kind` 'endpoint' (after `steps`
+    base environment steps), 'path' (the path metric at base steps) or 'agent' (the endpoint
+    metric after `steps` agent steps)."""
+    return f"{_COVERAGE_PREFIX[kind]}{int(steps)}"
 
 
 def is_coverage(name: str) -> bool:
     """Coverage, final or at a checkpoint (its floor is one free cell of the row's maze)."""
-    return name == "coverage" or name.startswith("coverage_at_")
+    return name == "coverage" or any(name.startswith(p) for p in _COVERAGE_PREFIX.values())
 
 
 METRICS.update(_checkpoint_metrics())
@@ -322,6 +334,67 @@ def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None
                t=float(r["diff"] / r["se"]) if r["se"] > 0 else math.nan, lower=float(r["lower"]),
                upper=float(r["upper"]), paired=bool(paired), floored=bool(r["floored"]), sd=sd,
                var_a=float(r["var_a"]), var_b=float(r["var_b"]), n=n)
+    return out
+
+
+def shift_by_floor(stat: dict, floor_a: float, var_a: float, floor_b: float, var_b: float,
+                   alpha: float = ALPHA) -> dict:
+    """`compare`'s statistic read on the excess over each group's own random floor (issue 38):
+    group a's mean less `floor_a`, b's less `floor_b`, so the effect moves by floor_a - floor_b,
+    and the floors' own sampling variances (`var_a`, `var_b`, from their episodes) add to the
+    effect's variance (the floors are independent of the runs). The degrees of freedom stay the
+    runs' (Welch's), which only widens the interval where the floors' variance matters. Only an
+    absolute metric (a rate) can be shifted; a ratio metric is refused."""
+    if stat["log"]:
+        raise ValueError("a floor is subtracted from an absolute metric (a rate), not a ratio")
+    out = dict(stat)
+    shift = float(floor_a) - float(floor_b)
+    out["mean_a"], out["mean_b"] = stat["mean_a"] - floor_a, stat["mean_b"] - floor_b
+    out["diff"] = stat["diff"] - shift
+    if math.isfinite(stat["se"]):
+        se = math.sqrt(stat["se"] ** 2 + var_a + var_b)
+        q = float(_t(1.0 - alpha, stat["df"]))
+        out.update(se=se, lower=out["diff"] - q * se, upper=out["diff"] + q * se,
+                   t=out["diff"] / se if se > 0 else math.nan)
+    return out
+
+
+def compare_interaction(a_hi, a_lo, b_hi, b_lo, name: str, alpha: float = ALPHA) -> dict:
+    """The interaction of two factors in metric `name` (issue 38, claim 16): the effect
+    mean(a_hi) - mean(a_lo) (on the compared scale: log for ratio metrics) at one level of the
+    second factor, less the same effect mean(b_hi) - mean(b_lo) at the other. Four independent
+    groups (unpaired, as every comparison here): each group's variance is its seeds' variance,
+    floored by the metric's measurement variance; se = sqrt(sum var_i / n_i) and Welch-
+    Satterthwaite degrees of freedom over the four groups. `mean_a` and `mean_b` are the two
+    effects; `sd` is the per-seed spread that gives this se with two groups of the mean size
+    (what seeds_for_decision reads)."""
+    m = METRICS[name]
+    tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
+    groups = [_finite_pairs(rows, name, m.log) for rows in (a_hi, a_lo, b_hi, b_lo)]
+    ns = [len(g[0]) for g in groups]
+    out = {"n_a": min(ns[0], ns[1]), "n_b": min(ns[2], ns[3]), "mean_a": math.nan, "mean_b": math.nan,
+           "diff": math.nan, "se": math.nan, "df": math.nan, "t": math.nan, "lower": math.nan, "upper": math.nan,
+           "paired": False, "floored": False, "at_bound": False, "sd": math.nan, "log": m.log}
+    if min(ns) == 0:
+        return out
+    means = [float(np.mean(tx(g[0]))) for g in groups]
+    out["mean_a"], out["mean_b"] = means[0] - means[1], means[2] - means[3]
+    out["diff"] = out["mean_a"] - out["mean_b"]
+    out["at_bound"] = all(m.near_bound(g[0], g[3]) is not None for g in groups)
+    if min(ns) < 2:
+        return out
+    v, floored = [], False
+    for g, n in zip(groups, ns):
+        obs = float(np.var(tx(g[0]), ddof=1))
+        fl = float(np.mean(g[2]))
+        floored |= fl > obs
+        v.append(max(obs, fl) / n)
+    se = math.sqrt(sum(v))
+    df = sum(v) ** 2 / sum(x ** 2 / (n - 1) for x, n in zip(v, ns)) if se > 0 else math.inf
+    q = float(_t(1.0 - alpha, df))
+    nbar = sum(ns) / 4.0
+    out.update(se=se, df=df, t=out["diff"] / se if se > 0 else math.nan, lower=out["diff"] - q * se,
+               upper=out["diff"] + q * se, floored=floored, sd=se * math.sqrt(nbar / 2.0))
     return out
 
 

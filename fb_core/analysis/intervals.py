@@ -65,7 +65,7 @@ EQUAL_RULE = "no spread"  # every seed equal
 def metric_range(metric: str) -> tuple:
     """(lowest, highest) of a metric (None: unbounded); (None, None) for an unknown metric.
     Coverage at a checkpoint (``coverage_at_B``) has coverage's range."""
-    if metric.startswith("coverage_at_"):
+    if metric.startswith(("coverage_at_", "path_coverage_at_", "coverage_agent_at_")):
         metric = "coverage"
     return METRIC_RANGES.get(metric, (None, None))
 

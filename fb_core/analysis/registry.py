@@ -1,4 +1,4 @@
-"""The paper's 13 claims, each defined once: its number, its statement in this project's
+"""The paper's claims (1-13, and 14-16: statements of its appendices checked since issue 38), each defined once: its number, its statement in this project's
 words, the paper's own words (quoted from its LaTeX source), the metrics a continuous claim's
 rule needs, and where its rule and figures live. Data only: the rules are the functions of
 fb_core.analysis.claims_discrete (claims 1-3, exact) and fb_core.analysis.claims (4-13, over
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 class Claim:
     """One claim of the paper."""
 
-    number: int  # 1-13, as docs/claims.md numbers them
+    number: int  # 1-16, as docs/claims.md numbers them
     statement: str  # what is checked, in the project's words
     paper: str  # the paper's own words
     needs: tuple = ()  # the summary metrics its rule reads (a table without one: "not testable"); () for 1-3
@@ -107,6 +107,26 @@ REGISTRY: dict[int, Claim] = {c.number: c for c in (
         'increasing action repetition did not significantly influence the exploration coverage of'
         ' the state space',
         ('coverage',)),
+    # issue 38: the paper's statements the book did not check; numbered after 13 (1-13 keep their meaning)
+    Claim(
+        14,
+        'Raising d has a negligible effect on the normalised Bellman error.',
+        'We observe that increasing the embedding dimension has a negligible effect on the relative '
+        'Bellman error',
+        ('normalized_bellman_error',)),
+    Claim(
+        15,
+        'Continuous: at a comparable stable rank, F B^T keeps a higher spectral entropy along k than '
+        'along gamma.',
+        'Entropy decreases more smoothly as k increases, suggesting a more stable reduction in '
+        'effective rank as compared to increasing gamma.',
+        ('stable_rank', 'spectral_entropy')),
+    Claim(
+        16,
+        "k's reduction of the normalised Bellman error grows with gamma.",
+        'increasing the degree of temporal abstraction consistently reduces it. This reduction becomes '
+        'more pronounced as the discount factor gamma increases',
+        ('normalized_bellman_error',)),
 )}
 
 

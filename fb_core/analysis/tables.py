@@ -44,7 +44,18 @@ def coverage_columns(row: dict) -> dict:
     ``coverage_curve``) reached; {} for a run without a curve."""
     curve = row.get("coverage_curve") or {}
     at = dict(zip(curve.get("base_steps", []), curve.get("coverage", [])))
-    return {coverage_column(b): float(at[b]) for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at}
+    out = {coverage_column(b): float(at[b]) for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at}
+    # issue 38: the path metric at the same base steps, and both metrics at equal agent steps (the
+    # checkpoints' numbers read as agent steps: the paper's "one interaction per training step")
+    path = row.get("path_coverage_curve") or {}
+    at = dict(zip(path.get("base_steps", []), path.get("coverage", [])))
+    out.update({coverage_column(b, "path"): float(at[b])
+                for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at})
+    agent = row.get("coverage_curve_agent") or {}
+    at = dict(zip(agent.get("agent_steps", []), agent.get("coverage", [])))
+    out.update({coverage_column(b, "agent"): float(at[b])
+                for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at})
+    return out
 
 
 def coverage_curve_table(rows: Sequence[dict], env: str | None = None) -> list[dict]:
@@ -114,7 +125,7 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
 
 # ----------------------------------------------------------------------------- results tables
 #: Columns a results table must have: the point of each run. The summary metrics the
-#: continuous claims read (claims 4-13) are optional: a table may carry only some of them (a
+#: continuous claims read (claims 4-16) are optional: a table may carry only some of them (a
 #: claim whose metric has no values is "not testable", naming the column), and empty cells are
 #: allowed (a metric not measured, e.g. after divergence); every other cell must parse.
 RESULT_POINT = POINT
@@ -125,8 +136,10 @@ RESULT_METRICS = ("episodic_return", "success_rate", "coverage", "bellman_error"
 #: version and hash it was exported under, base environment steps of the run, evaluation
 #: episodes per run, the success rate of random actions held k steps, the run's status.
 RESULT_OPTIONAL = ("claim", "profile", "rules_version", "rules_hash", "env_steps", "eval_episodes",
-                   "random_success_rate", "status", "run_id")
-_TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash")
+                   "random_success_rate", "status", "run_id", "design")
+#: claim 13's designs (``design``: fb_core.analysis.claims.EQUAL_UPDATES / EQUAL_BASE_STEPS)
+DESIGNS = ("equal updates", "equal base steps")
+_TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash", "design")
 _INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version")
 _OBS = ("state", "pixels")
 
@@ -217,6 +230,8 @@ def _parse_results(reader, path, known) -> list[dict]:
             text = (text or "").strip()
             if col in _TEXT_COLUMNS:
                 row[col] = text or None if col not in ("env", "obs") else text
+                if col == "design" and text and text not in DESIGNS:
+                    raise bad(col, f"{text!r} is not a design (valid: {', '.join(map(repr, DESIGNS))}, or empty)")
                 continue
             if text == "":
                 if col in RESULT_POINT:

@@ -59,7 +59,8 @@ from pathlib import Path
 import numpy as np
 
 from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, POWER_MAX_SEEDS,
-                                     TOO_FEW_SEEDS, UNDECIDED, compare, decide, holm, p_values, seeds_for_decision)
+                                     TOO_FEW_SEEDS, UNDECIDED, compare, compare_interaction, decide, holm, p_values, seeds_for_decision,
+                                     shift_by_floor)
 from fb_core.analysis.schema import PartResult, Statistic
 
 HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS = "holds", "does not hold", "inconclusive", "not testable", "vacuous"
@@ -70,7 +71,10 @@ TOO_FEW_SETTINGS = "too few settings"
 #: the claim's parts does not reject: its interval lies wholly on the against side, so "intervals
 #: overlap" would misdescribe it (``combine``, ``holm_note``).
 HOLM_WITHHELD = "withheld by Holm's correction"
-REASONS = (TOO_FEW_SEEDS, OVERLAP, HOLM_WITHHELD, AT_BOUND, TOO_FEW_SETTINGS)
+#: A claim whose verdict on raw returns and on the excess over the random floor differ (issue 38,
+#: claims.FLOOR_CLAIMS): neither reading is taken.
+FLOOR_SENSITIVE = "sensitive to the random floor"
+REASONS = (TOO_FEW_SEEDS, OVERLAP, HOLM_WITHHELD, AT_BOUND, TOO_FEW_SETTINGS, FLOOR_SENSITIVE)
 
 #: Version 1: Welch's t at one-sided 5 % with a margin on the "against" side only and a budget
 #: gate on claims 6, 8, 10, 13 (until 2026-12-17). Version 2: this module's rules (issue 17).
@@ -80,15 +84,21 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, HOLM_WITHHELD, AT_BOUND, TOO_FEW_SETTINGS)
 #: claim judged on some of its designed parts says which. Version 4 (2026-12-22): claim 13
 #: compares coverage at its checkpoints fixed before any FB run (where random actions at k = 1
 #: cover 25, 50 and 75 % of the maze) where the runs carry coverage curves, final coverage
-#: otherwise; coverage counts cells reached by a move, not reset starts.
-RULES_VERSION = 4
+#: otherwise; coverage counts cells reached by a move, not reset starts. Version 5 (2026-12-24,
+#: issue 38): claims 5, 6, 7, 10 and 11 also read on the excess over each k's random floor (2,000
+#: episodes), a disagreement "inconclusive (sensitive to the random floor)"; claims 5, 6 and 10 on
+#: every map, one family; claim 9 over every trained k; claim 13 by design (equal updates, the
+#: paper's, at agent steps; equal base steps on the path metric); new claims 14 (d and the
+#: normalised Bellman error), 15 (F B^T's entropy along k and gamma at matched stable rank) and 16
+#: (the k x gamma interaction of the normalised error); a part Holm's correction withholds says so.
+RULES_VERSION = 5
 #: The modules whose code the rules are (their other definitions are plumbing, outside the hash
 #: unless a rule reaches them), and the roots: each claim's rule, the table check, the
 #: learning-rate check of claim 6 and the combination of parts.
 RULE_MODULES = ("fb_core.analysis.verdicts", "fb_core.analysis.decide", "fb_core.analysis.claims",
                 "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals")
 RULE_ROOTS = tuple(f"fb_core.analysis.claims_discrete:claim{n}" for n in (1, 2, 3)) + tuple(
-    f"fb_core.analysis.claims:claim{n}" for n in range(4, 14)) + (
+    f"fb_core.analysis.claims:claim{n}" for n in range(4, 17)) + (
     "fb_core.analysis.claims:check_table", "fb_core.analysis.claims:lr_sensitivity", "fb_core.analysis.verdicts:combine")
 
 
@@ -261,6 +271,12 @@ class Part:
     rows_a: list
     rows_b: list
     margin: float | None = None
+    #: the excess-over-random reading (claims.excess_parts): (floor_a, var_a, floor_b, var_b), each
+    #: group's own random floor and its sampling variance, subtracted before the decision
+    floors: tuple | None = None
+    #: an interaction part (claim 16): the second factor's groups (b_hi, b_lo) beside rows_a, rows_b
+    #: (a_hi, a_lo); the effect is (a_hi - a_lo) - (b_hi - b_lo) (decide.compare_interaction)
+    interaction: tuple | None = None
 
     def __post_init__(self):
         if self.margin is None:
@@ -274,7 +290,12 @@ class Part:
         """The part's statistic and its outcome at level ALPHA before Holm's correction (see
         `combine`), with the seeds per group a decision would need when it is undecided (unless
         power=False: the simulations of the rules skip it)."""
-        s = compare(self.rows_a, self.rows_b, self.metric)
+        if self.interaction is not None:
+            s = compare_interaction(self.rows_a, self.rows_b, *self.interaction, self.metric)
+        else:
+            s = compare(self.rows_a, self.rows_b, self.metric)
+        if self.floors is not None:
+            s = shift_by_floor(s, *self.floors)
         outcome, reason = decide(s, self.kind, self.margin)
         p_for = p_against = math.nan
         if math.isfinite(s["lower"]) and not s["at_bound"]:  # a part at the bound decides nothing

@@ -400,7 +400,7 @@ def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
 
     display(HTML(STYLE + f"<div class='fb-paper-here'><p><b>Paper</b> (appendix, the cover figure's {kind} rows): "
                  f"<i>\u201c{_html_escape(PAPER_COVER[kind])}\u201d</i></p><p><b>Here</b> ({_html_escape(what)}): the Q map "
-                 "of each column, counted as a policy climbing it meets it (none of the 13 claims is judged on this "
+                 "of each column, counted as a policy climbing it meets it (none of the claims is judged on this "
                  "figure).</p></div>"))
     show_table([{"column": r["column"], "setting": r["setting"], "free grid cells": r["free_cells"],
                  "local maxima of Q": r["local_maxima"], "cells whose ascent ends at the goal": f"{100 * r['reach']:.0f} %",

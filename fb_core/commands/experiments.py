@@ -84,7 +84,7 @@ def register(sub) -> None:
     c.add_argument("--profile", help=PROFILE_HELP + "; required unless --results is given (then it sets the "
                                      "default slice; without it the paper's)")
     c.add_argument("--runs-dir", help=RUNS_DIR_HELP)
-    c.add_argument("--slice", help="judge claims 4-13 on this slice of a sliced profile alone (the long rung: long-1, "
+    c.add_argument("--slice", help="judge claims 4-16 on this slice of a sliced profile alone (the long rung: long-1, "
                                    "...): the parts whose groups the slice holds are decided, the others are 'not "
                                    "testable'; a partial reading, the rung's verdicts wait for every slice")
     c.add_argument("--json", action="store_true",
@@ -92,7 +92,7 @@ def register(sub) -> None:
     c.add_argument("--export-results", metavar="FILE.csv",
                    help="also write the store's per-run results table (one row per run) to FILE.csv")
     c.add_argument("--results", metavar="FILE.csv",
-                   help="judge claims 4-13 from this results table alone (no store, no training); required columns: "
+                   help="judge claims 4-16 from this results table alone (no store, no training); required columns: "
                         "env, obs, k, gamma, d, seed, steps; then any of the summary metrics (a claim whose metric "
                         "has no values is 'not testable'); a 'claim' column (as --export-results writes) judges "
                         "each claim on its own rows")
@@ -103,6 +103,40 @@ def register(sub) -> None:
                    help="compare results/verdicts.json with today's verdicts of the committed bundles; exit 1 if "
                         "they differ")
     c.set_defaults(func=claims_cmd)
+
+    g = sub.add_parser("design", help="design checks run before training (no network): each map's evaluation goals "
+                                      "against the time limit's reach, and the random-action floor of every k "
+                                      "(2,000 episodes, 95 %% Wilson intervals)")
+    g.add_argument("--write", action="store_true",
+                   help="rewrite fb_core/experiments/data/design_checks.json (the floors the claims read)")
+    g.add_argument("--json", action="store_true", help="print the checks as one JSON object")
+    g.set_defaults(func=design_cmd)
+
+
+def design_cmd(args) -> int:
+    import torch
+
+    from fb_core.experiments.design import DESIGN_FILE, design_checks, write_design_checks
+
+    # one thread: the random walks are small batched tensors, and beside a training job the default
+    # threads wait on each other (measured: under a minute at one thread, stalled for minutes at two);
+    # the floors do not depend on it
+    torch.set_num_threads(1)
+    rec = write_design_checks() if args.write else design_checks()
+    if args.json:
+        print(json.dumps(rec, indent=1, sort_keys=True))
+        return 0
+    for env, m in rec["maps"].items():
+        r = m["reachability"]
+        print(f"{env}: {100 * r['share_reachable']:.0f} % of the evaluation goals reachable (longest shortest path "
+              f"{r['longest_path_units']:g} units, reach {r['reach_units']:g})")
+        for pt in m["points"]:
+            fl = pt["random_floor"]
+            print(f"  k={pt['k']:<3d} random floor {fl['success_rate']:.3f} [{fl['ci'][0]:.3f}, {fl['ci'][1]:.3f}] "
+                  f"({fl['episodes']} episodes): {pt['check']}")
+    if args.write:
+        print(f"wrote {DESIGN_FILE}")
+    return 0
 
 
 def _common(args, *, writes: bool = False):

@@ -76,3 +76,46 @@ def map_point_checks(env: str, ks, episodes: int = FLOOR_EPISODES) -> dict:
         points.append({"env": env, "k": int(k), "random_floor": fl,
                        "check": "can decide" if not why else "cannot decide: " + "; ".join(why)})
     return {"env": env, "reachability": reach, "points": points}
+
+
+#: The committed design checks: every map's reachability and the random floor of every paper k
+#: (``python cli.py design --write`` regenerates it; ``random_floors`` reads it).
+DESIGN_FILE = __import__("pathlib").Path(__file__).resolve().parent / "data" / "design_checks.json"
+DESIGN_COMMAND = "python cli.py design --write"
+
+
+def design_checks(envs=None, ks=None, episodes: int = FLOOR_EPISODES) -> dict:
+    """``map_point_checks`` of every map (default: the three point mazes) at every paper k, with
+    the command that made it: what DESIGN_FILE holds."""
+    from fb_core.experiments.profiles import PAPER_K
+    from fb_core.maps import MAP_NAMES
+
+    envs = tuple(envs or MAP_NAMES)
+    ks = tuple(ks or PAPER_K)
+    return {"command": DESIGN_COMMAND, "episodes": int(episodes),
+            "what": "per map: the evaluation goals' shortest paths against the time limit's reach, and per k the "
+                    "success rate of uniform random actions held k base steps on fresh evaluation episodes of the "
+                    "trainer's protocol, with its 95 % Wilson interval (fb_core.train.random_floor); the floor is a "
+                    "property of the map and k (no network), the same for every gamma, d and budget",
+            "maps": {env: map_point_checks(env, ks, episodes=episodes) for env in envs}}
+
+
+def write_design_checks(path=DESIGN_FILE, **kw) -> dict:
+    from fb_core.io import atomic_write_json
+
+    rec = design_checks(**kw)
+    atomic_write_json(path, rec)
+    return rec
+
+
+def random_floors(path=DESIGN_FILE) -> dict:
+    """(env, k) -> the committed random floor of that map and k (``random_floor``'s record);
+    empty when the file is absent."""
+    import json
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.exists():
+        return {}
+    rec = json.loads(p.read_text(encoding="utf-8"))
+    return {(env, int(pt["k"])): pt["random_floor"] for env, m in rec["maps"].items() for pt in m["points"]}

@@ -80,18 +80,18 @@ PAPER_NUMBERS = {
 }
 
 FIGURES: dict[str, Figure] = {f.label: f for f in (
-    # the cover figure carries none of the 13 claims: its reading (the Q landscape) is checked on
+    # the cover figure carries none of the claims: its reading (the Q landscape) is checked on
     # its own page (fb_core.analysis.landscape)
     Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
            "temporal abstraction", (), _cover_points, artifacts=("model.pt",)),
     Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
-           (4,), from_studies("k", "k_x_gamma"), artifacts=("spectrum.json",)),
+           (4, 15), from_studies("k", "k_x_gamma"), artifacts=("spectrum.json",)),
     Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",
            (5, 6, 7, 8), from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:bellman_ablations", "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
            (7, 8, 9), from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:normalized_bellman_ablations", "normalised Bellman error vs d, gamma, k",
-           (7, 8, 9), from_studies("k", "k_x_d", "k_x_gamma")),
+           (7, 8, 9, 14, 16), from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:ablations_extra", "return for image and state inputs; return vs effective horizon",
            (11, 12), from_studies("k", "pixels", "k_x_gamma")),
     Figure("fig:k_z_gamma_heatmap", "return heatmaps k x d and k x gamma", (10,),
