@@ -193,8 +193,11 @@ def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, 
     (claim 10's too few settings)."""
     _check_budgets(n, parts)
     v, r, decided = combine(parts, power=c.power)
-    # which training points each group is (the simulations of the rules read them)
-    decided = [replace(d, group_a=_point(p.rows_a), group_b=_point(p.rows_b)) for p, d in zip(parts, decided)]
+    # which training points each group is, an interaction part's second pair too, and the floors of
+    # the excess-over-random reading (the simulations of the rules read them: fb_core.analysis.operating)
+    decided = [replace(d, group_a=_point(p.rows_a), group_b=_point(p.rows_b), floors=p.floors,
+                       interaction=None if p.interaction is None else tuple(_point(r) for r in p.interaction))
+               for p, d in zip(parts, decided)]
     if verdict is None:
         verdict, reason = v, r
         if cap and verdict == HOLDS:

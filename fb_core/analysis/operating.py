@@ -7,7 +7,13 @@ claim's rule on it once: the groups (training points) its parts compare, which p
 group (claim 5's k = 10 group is in every part; claim 10 compares one in-region k with several
 outside it), each part's metric, kind and threshold, the seeds each group has and the cap a
 "holds" meets (claim 10's too few settings). Nothing about a claim is restated here: a change to
-a rule changes its layout.
+a rule changes its layout. Since issue 38 the layout also carries what the rule's decided parts
+record of the new rules: the parts of every map a claim of claims.MAPPED_CLAIMS is judged on (one
+family, "large-maze (a)" beside "(a)"); an interaction part's four groups (claim 16: a_hi, a_lo,
+b_hi, b_lo, ``PartResult.group_a``, ``group_b`` and ``interaction``); and, for a claim of
+claims.FLOOR_CLAIMS whose verdict read the excess over random, each return part's floors as the
+rule subtracted them (floor_a, var_a, floor_b, var_b: the excess reading's ``PartResult.floors``,
+from fb_core.experiments.design.random_floors).
 
 **How true the claim is** is one number s, the distance of every part's true effect from its
 threshold, toward the claim, in thresholds Delta (the effect on the part's compared scale):
@@ -25,15 +31,38 @@ intersection-union test: "holds" must stay at or under 2.5 % there), s < 0 makes
 and s > 0 true, by the same margin in every part. For a claim of "greater" parts only, s = -1 is
 "no effect" and s = +1 "twice the threshold".
 
+- An **interaction part** (claim 16) has the effect (a_hi - a_lo) - (b_hi - b_lo) on the compared
+  scale, and theta is that effect (the table above, its kind's row); the simulation splits it
+  evenly, a_hi - a_lo = theta / 2 and b_hi - b_lo = -theta / 2, each pair centred as any group
+  (no main effect: on a ratio's log scale, where the rule's floor is a constant, the decision
+  reads the interaction only).
+- A part the rule also reads on the **excess over random** has two effects: the raw one, and the
+  raw one less delta = floor_a - floor_b on the excess. Its verdict is taken only where both
+  readings give the same (claims._judge: "holds" needs both to hold, "does not hold" both to
+  fail), so theta is the effect of the reading less favourable to the claim (``raw_effects``):
+  for 'greater' the raw effect is theta + max(delta, 0) (the smaller of the two is theta), for
+  'no_gain' theta + min(delta, 0) (the larger is theta); no rule reads an equivalence on the
+  excess, and the simulation refuses one. So s = 0 is again the least favourable null of
+  "holds"; at s < 0 the other reading lies |delta| nearer the claim, and "does not hold", which
+  needs both readings against, comes more rarely than without the floors (the rule's own
+  caution). The floors are the committed numbers, not redrawn: their variances widen each
+  interval as they do in the rule.
+
 **The simulated tables** (``simulate``): every seed of every group draws its values on the
 metric's compared scale (log for ratios) as N(mean, sd^2), with the group means solved from the
 parts' true effects (a group shared by parts gets one mean that satisfies them all, centred on
 the middle of the metric's range, or for a ratio on the rung's own level), sd the rung's spread
 of that metric (pooled over the claim's groups, on the compared scale), and each value then made
 what a run reports: a rate rounded to whole episodes, coverage to whole cells, everything clipped
-to the metric's range. The decision is the claim's own: each part's interval and the rule's
-error floor and bounds (fb_core.analysis.decide), Holm over the claim's parts, intersection-union
-for "holds", the claim's cap. ``simulate`` decides the tables vectorised; ``simulate_tables``
+to the metric's range; a group's metrics that are not drawn keep the group's mean over its real
+runs at any number of seeds (``with_seeds``: claim 15's rule matches its groups on the mean
+stable rank). The decision is the claim's own: each part's interval and the rule's error floor
+and bounds (fb_core.analysis.decide: ``compare``, for an interaction part
+``compare_interaction``, four independent groups with Welch-Satterthwaite degrees of freedom),
+Holm over the claim's parts, intersection-union for "holds", the claim's cap, and for a claim
+read on the excess over random the same again on the parts shifted by their floors
+(``shift_by_floor``: the effect less delta, the floors' variances added, the runs' degrees of
+freedom kept), the two readings combined as claims._judge combines them. ``simulate`` decides the tables vectorised; ``simulate_tables``
 writes the same draws as results tables and judges each with ``claims.judge_results``, and a
 test checks that both give the same verdict on every table (the vectorised path is the rule's
 path, not a model of it).
@@ -42,12 +71,13 @@ path, not a model of it).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from fb_core.analysis import claims as C
-from fb_core.analysis.decide import (ALPHA, FOR, METRICS, compare_arrays, episodes_of, holm, is_coverage, p_values, region)
+from fb_core.analysis.decide import (ALPHA, FOR, METRICS, _t, compare_arrays, episodes_of, holm, is_coverage, p_values,
+                                     region)
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
 
@@ -57,7 +87,10 @@ REPS = 2000
 
 @dataclass(frozen=True)
 class LayoutPart:
-    """One part of a claim's layout: group `a` against group `b` (indices into the groups)."""
+    """One part of a claim's layout: group `a` against group `b` (indices into the groups); an
+    interaction part (claim 16) also has `c` and `d`, its effect (a - b) - (c - d); a part the
+    rule also reads on the excess over random carries that reading's `floors` (floor_a, var_a,
+    floor_b, var_b: verdicts.Part.floors, as the rule read them)."""
 
     name: str
     metric: str
@@ -65,6 +98,13 @@ class LayoutPart:
     margin: float
     a: int
     b: int
+    c: int | None = None
+    d: int | None = None
+    floors: tuple | None = None
+
+    @property
+    def interaction(self) -> bool:
+        return self.c is not None
 
 
 @dataclass(frozen=True)
@@ -86,6 +126,12 @@ class Layout:
     def seeds(self) -> list[int]:
         return [len(r) for r in self.rows]
 
+    @property
+    def excess(self) -> bool:
+        """The rule also reads the parts on the excess over random (claims.FLOOR_CLAIMS, where
+        the table has every return group's floor): its parts with ``floors``."""
+        return any(p.floors is not None for p in self.parts)
+
 
 def _same_point(r: dict, p: dict) -> bool:
     return all(r.get(k) == v if not isinstance(v, float) else
@@ -102,10 +148,15 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
     v = C.judge_results(sub, profile, [claim], power=False)[0]
     if v.verdict == NOT_TESTABLE or not v.parts:
         return None
+    # the excess-over-random reading (claims._judge): the same parts in the same order, the
+    # return parts with the floors the rule subtracted
+    excess = (v.readings.get("excess over random") or {}).get("parts") or ()
+    if excess and [x.part for x in excess] != [p.part for p in v.parts]:
+        raise ValueError(f"claim {claim}: the excess-over-random reading's parts are not the verdict's")
     groups, index, parts = [], {}, []
-    for p in v.parts:
+    for i, p in enumerate(v.parts):
         ids = []
-        for g in (p.group_a, p.group_b):
+        for g in (p.group_a, p.group_b, *(p.interaction or ())):
             if g is None:
                 raise ValueError(f"claim {claim} part {p.part}: a group of several training points")
             key = tuple(sorted(g.items()))
@@ -113,7 +164,9 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
                 index[key] = len(groups)
                 groups.append(g)
             ids.append(index[key])
-        parts.append(LayoutPart(p.part, p.metric, p.test, float(p.margin), ids[0], ids[1]))
+        floors = tuple(float(x) for x in excess[i].floors) if excess and excess[i].floors is not None else None
+        parts.append(LayoutPart(p.part, p.metric, p.test, float(p.margin), *ids[:2],
+                                *(ids[2:] if p.interaction else (None, None)), floors=floors))
     grows = tuple(tuple(r for r in sub if _same_point(r, g)) for g in groups)
     metrics = sorted({p.metric for p in parts})
     sd = tuple((m, _spread(grows, m)) for m in metrics)
@@ -123,12 +176,31 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
 
 def with_seeds(layout: Layout, n: int | None) -> Layout:
     """The layout with every group at n seeds (the first row of each group repeated with seeds
-    0 .. n-1); n None: the layout's own seeds."""
+    0 .. n-1, its other metrics at the group's mean: ``_group_means``); n None: the layout's
+    own seeds."""
     if n is None:
         return layout
-    rows = tuple(tuple({**g[0], "seed": j, "run_id": f"sim-{i}-{j}"} for j in range(n)) for i, g in enumerate(layout.rows))
-    return Layout(layout.claim, layout.groups, rows, layout.parts, layout.cap, layout.table, layout.profile,
-                  layout.source, layout.sd, layout.centre)
+    rows = tuple(tuple({**g[0], **_group_means(g), "seed": j, "run_id": f"sim-{i}-{j}"} for j in range(n))
+                 for i, g in enumerate(layout.rows))
+    return replace(layout, rows=rows)
+
+
+def _group_means(rows) -> dict:
+    """{metric: the group's mean over its real runs} of every metric column (decide.METRICS) the
+    rows carry, on the compared scale (a ratio's geometric mean): the metrics the simulation does
+    not draw keep their group's mean at any number of seeds, so that a rule reading one as a
+    covariate (claim 15 matches its groups on the mean stable rank) reads the real table's."""
+    out = {}
+    for m, spec in METRICS.items():
+        v = [r.get(m) for r in rows]
+        if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v):
+            continue
+        if spec.log:
+            if min(v) > 0:
+                out[m] = float(np.exp(np.mean(np.log(v))))
+        else:
+            out[m] = float(np.mean(v))
+    return out
 
 
 # ----------------------------------------------------------------------------- the draws
@@ -157,7 +229,9 @@ def spreads(layout: Layout) -> dict:
 
 
 def effects(layout: Layout, s) -> np.ndarray:
-    """(S, parts) true effect of every part at each s (module doc's table)."""
+    """(S, parts) true effect theta of every part at each s (module doc's table): of a part the
+    rule also reads on the excess over random, the effect of its reading less favourable to
+    the claim (``raw_effects``)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
     cols = []
     for p in layout.parts:
@@ -168,6 +242,26 @@ def effects(layout: Layout, s) -> np.ndarray:
         else:
             cols.append(p.margin * np.maximum(1.0 - s, 0.0))
     return np.stack(cols, axis=-1)
+
+
+def raw_effects(layout: Layout, s) -> np.ndarray:
+    """(S, parts) true effect of every part on the runs' own values (the raw reading): theta
+    (``effects``), and for a part the rule also reads on the excess over random, whose effect
+    there is the raw one less delta = floor_a - floor_b, the raw effect that puts the less
+    favourable of the two readings at theta: theta + max(delta, 0) for 'greater' (the smaller
+    of the two is theta), theta + min(delta, 0) for 'no_gain' (the larger is theta)."""
+    th = effects(layout, s).copy()
+    for j, p in enumerate(layout.parts):
+        if p.floors is None:
+            continue
+        delta = p.floors[0] - p.floors[2]
+        if p.kind == "greater":
+            th[:, j] += max(delta, 0.0)
+        elif p.kind == "no_gain":
+            th[:, j] += min(delta, 0.0)
+        else:  # no rule reads an equivalence on the excess over random: its s is not defined here
+            raise ValueError(f"claim {layout.claim} part {p.name}: an equivalence read on the excess over random")
+    return th
 
 
 def _centre(group_rows, metric: str) -> float:
@@ -183,13 +277,24 @@ def _centre(group_rows, metric: str) -> float:
 
 def means(layout: Layout, s) -> dict:
     """{(group, metric): (S,) mean on the compared scale}: every part's constraint mean_a -
-    mean_b = theta solved over the groups it links (breadth first from the first group of each
-    connected set; a constraint that closes a cycle is checked), each set centred (``_centre``)."""
-    th = effects(layout, s)  # (S, P)
+    mean_b = its raw effect (``raw_effects``; an interaction part's two, mean_a - mean_b = theta /
+    2 and mean_c - mean_d = -theta / 2) solved over the groups it links (breadth first from the
+    first group of each connected set; a constraint that closes a cycle is checked), each set
+    centred (``_centre``)."""
+    th = raw_effects(layout, s)  # (S, P)
     out = {}
     for m in sorted({p.metric for p in layout.parts}):
-        edges = [(j, p) for j, p in enumerate(layout.parts) if p.metric == m]
-        nodes = sorted({i for _, p in edges for i in (p.a, p.b)})
+        # (a, b, effect) constraints mean_a - mean_b = effect; an interaction part (a - b) - (c - d)
+        # = theta is two: a - b = theta / 2 and c - d = -theta / 2 (module doc)
+        edges = []
+        for j, p in enumerate(layout.parts):
+            if p.metric != m:
+                continue
+            if p.interaction:
+                edges += [(p.a, p.b, th[:, j] / 2.0), (p.c, p.d, -th[:, j] / 2.0)]
+            else:
+                edges.append((p.a, p.b, th[:, j]))
+        nodes = sorted({i for a, b, _ in edges for i in (a, b)})
         seen: dict[int, np.ndarray] = {}
         for start in nodes:
             if start in seen:
@@ -198,15 +303,16 @@ def means(layout: Layout, s) -> dict:
             todo = [start]
             while todo:
                 g = todo.pop(0)
-                for j, p in edges:
-                    for x, y, sign in ((p.a, p.b, -1.0), (p.b, p.a, 1.0)):
+                for a, b, eff in edges:
+                    for x, y, sign in ((a, b, -1.0), (b, a, 1.0)):
                         if x == g:
-                            val = comp[g] + sign * th[:, j]
+                            val = comp[g] + sign * eff
                             if y not in comp:
                                 comp[y] = val
                                 todo.append(y)
                             elif not np.allclose(comp[y], val):
-                                raise ValueError(f"claim {layout.claim}: parts {p.name} close an inconsistent cycle")
+                                raise ValueError(f"claim {layout.claim}: parts close an inconsistent cycle "
+                                                 f"(groups {a}, {b})")
             shift = dict(layout.centre)[m] - np.mean(list(comp.values()), axis=0)
             for g, val in comp.items():
                 seen[g] = val + shift
@@ -263,10 +369,10 @@ def _floors(metric: str, x: np.ndarray, rows) -> np.ndarray:
     return np.broadcast_to(np.array([m.floor_var(0.5, r) for r in rows], dtype=float), x.shape)
 
 
-def _at_bound(metric: str, xa, xb, ra, rb) -> np.ndarray:
+def _near_bound(metric: str, x, rows) -> np.ndarray:
+    """Whether every raw value of x (..., n) lies at one bound of the metric or within its floor
+    of it (Metric.near_bound, vectorised)."""
     m = METRICS[metric]
-    x = np.concatenate([xa, xb], axis=-1)
-    rows = [*ra, *rb]
     out = np.zeros(x.shape[:-1], dtype=bool)
     for b in m.bounds:
         if b is None or (m.log and b <= 0):
@@ -276,29 +382,91 @@ def _at_bound(metric: str, xa, xb, ra, rb) -> np.ndarray:
     return out
 
 
-def decide_draws(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(holds, fails) boolean arrays (S, reps) of claim n's rule on the drawn tables."""
+def _at_bound(metric: str, xa, xb, ra, rb) -> np.ndarray:
+    """decide.compare's at_bound: both groups' runs together at one bound."""
+    return _near_bound(metric, np.concatenate([xa, xb], axis=-1), [*ra, *rb])
+
+
+def _interaction_arrays(xs, fs, alpha: float = ALPHA) -> dict:
+    """decide.compare_interaction vectorised: xs, four (..., n_i) arrays on the compared scale
+    (a_hi, a_lo, b_hi, b_lo), fs their per-run floor variances; diff (a_hi - a_lo) - (b_hi -
+    b_lo), se from each group's variance floored by its mean floor variance, Welch-Satterthwaite
+    df over the four groups (infinite at se 0), the 1 - 2 alpha interval."""
+    ns = [x.shape[-1] for x in xs]
+    mu = [x.mean(-1) for x in xs]
+    diff = (mu[0] - mu[1]) - (mu[2] - mu[3])
+    v = [np.maximum(x.var(-1, ddof=1), f.mean(-1)) / n for x, f, n in zip(xs, fs, ns)]
+    tot = sum(v)
+    se = np.sqrt(tot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df = np.where(se > 0, tot ** 2 / sum(x ** 2 / (n - 1) for x, n in zip(v, ns)), np.inf)
+    q = _t(1.0 - alpha, df)
+    return {"diff": diff, "se": se, "df": df, "lower": diff - q * se, "upper": diff + q * se}
+
+
+def _part_stat(layout: Layout, p: LayoutPart, values: dict) -> dict | None:
+    """One part's statistic on the drawn tables (diff, se, df: arrays (S, reps)) and `bound`
+    (every run at a bound: the part decides nothing), as the rule's decide.compare or, for an
+    interaction part, decide.compare_interaction computes it; None where a group has fewer
+    than two seeds (no interval: too few seeds)."""
+    ids = (p.a, p.b, p.c, p.d) if p.interaction else (p.a, p.b)
+    xs = [values[(g, p.metric)] for g in ids]
+    rs = [layout.rows[g] for g in ids]
+    if p.interaction:
+        bound = np.logical_and.reduce([_near_bound(p.metric, x, r) for x, r in zip(xs, rs)])
+    else:
+        bound = _at_bound(p.metric, *xs, *rs)
+    if min(x.shape[-1] for x in xs) < 2:
+        return None
+    tx = [_tx(p.metric, x) for x in xs]
+    fl = [_floors(p.metric, x, r) for x, r in zip(xs, rs)]
+    r = _interaction_arrays(tx, fl) if p.interaction else compare_arrays(*tx, *fl, False)
+    return {"diff": r["diff"], "se": r["se"], "df": r["df"], "bound": bound}
+
+
+def _shift(st: dict, floors: tuple) -> dict:
+    """decide.shift_by_floor on the arrays: the effect less floor_a - floor_b, the floors'
+    variances added to the effect's, the runs' degrees of freedom kept."""
+    fa, va, fb, vb = floors
+    return {**st, "diff": st["diff"] - (fa - fb), "se": np.sqrt(st["se"] ** 2 + va + vb)}
+
+
+def _family(layout: Layout, stats: list, shape) -> tuple[np.ndarray, np.ndarray]:
+    """(holds, fails) of one reading: every part for (intersection-union), or Holm over the
+    parts' against p-values rejecting one; the claim's cap turns a holds to inconclusive."""
     outs, pas = [], []
-    for p in layout.parts:
-        xa, xb = values[(p.a, p.metric)], values[(p.b, p.metric)]
-        ra, rb = layout.rows[p.a], layout.rows[p.b]
-        bound = _at_bound(p.metric, xa, xb, ra, rb)
-        if xa.shape[-1] < 2 or xb.shape[-1] < 2:
-            outs.append(np.zeros(xa.shape[:-1], dtype=bool))
-            pas.append(np.ones(xa.shape[:-1]))
+    for p, st in zip(layout.parts, stats):
+        if st is None:  # too few seeds: undecided, decides nothing
+            outs.append(np.zeros(shape, dtype=bool))
+            pas.append(np.ones(shape))
             continue
-        r = compare_arrays(_tx(p.metric, xa), _tx(p.metric, xb), _floors(p.metric, xa, ra), _floors(p.metric, xb, rb),
-                           False)
-        o = region(p.kind, r["lower"], r["upper"], p.margin)
-        outs.append((o == FOR) & ~bound)
-        _, pa = p_values(p.kind, r["diff"], r["se"], r["df"], p.margin)
-        pas.append(np.where(bound | ~np.isfinite(pa), 1.0, pa))
+        q = _t(1.0 - ALPHA, st["df"])
+        o = region(p.kind, st["diff"] - q * st["se"], st["diff"] + q * st["se"], p.margin)
+        outs.append((o == FOR) & ~st["bound"])
+        _, pa = p_values(p.kind, st["diff"], st["se"], st["df"], p.margin)
+        pas.append(np.where(st["bound"] | ~np.isfinite(pa), 1.0, pa))
     ok = np.stack(outs, -1)  # (S, reps, P)
     pa = np.stack(pas, -1)
     holds = ok.all(-1)
     fails = holm(pa, ALPHA).any(-1) & ~holds
     if layout.cap:
         holds = np.zeros_like(holds)
+    return holds, fails
+
+
+def decide_draws(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(holds, fails) boolean arrays (S, reps) of claim n's rule on the drawn tables. Where the
+    rule also reads the parts on the excess over random (``Layout.excess``: claims._judge), the
+    same parts are decided again with the floors subtracted (``_shift``), and the verdict is the
+    two readings' where they agree, else inconclusive: holds = holds on both, does not hold =
+    does not hold on both."""
+    shape = next(iter(values.values())).shape[:-1]
+    raw = [_part_stat(layout, p, values) for p in layout.parts]
+    holds, fails = _family(layout, raw, shape)
+    if layout.excess:
+        shifted = [st if st is None or p.floors is None else _shift(st, p.floors) for p, st in zip(layout.parts, raw)]
+        hx, fx = _family(layout, shifted, shape)
+        holds, fails = holds & hx, fails & fx
     return holds, fails
 
 
@@ -353,7 +521,7 @@ def image_layout(rows: list, profile=None, source: str = "") -> Layout | None:
 
 
 def layouts_by_rung(tables: dict) -> dict:
-    """{rung: {claim: Layout}} from {rung: decision table}: every claim 4-13 testable on the
+    """{rung: {claim: Layout}} from {rung: decision table}: every claim 4-16 testable on the
     rung, and claim 12, where the rung has no image runs, on claim 5 (a)'s groups
     (``image_layout``)."""
     out = {}

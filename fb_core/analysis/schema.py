@@ -114,6 +114,14 @@ class PartResult:
     text: str = ""  # the part in words (verdicts.part_text)
     group_a: dict | None = None  # the training point a group shares (env, obs, k, gamma, d, steps), if one
     group_b: dict | None = None
+    #: an interaction part (claim 16: verdicts.Part.interaction): the training points of the second
+    #: factor's two groups (b_hi, b_lo), each as group_a (None where a group spans several); group_a and
+    #: group_b are then a_hi and a_lo. None: a comparison of two groups
+    interaction: tuple | None = None
+    #: the excess-over-random reading's floors (verdicts.Part.floors: floor_a, var_a, floor_b, var_b,
+    #: each group's random floor and its sampling variance, subtracted before the decision); None on
+    #: the raw reading and on a part no floor applies to
+    floors: tuple | None = None
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -126,6 +134,9 @@ class PartResult:
         kw["statistic"] = Statistic.from_json(d["statistic"])
         for k in ("margin", "level", "p_for", "p_against"):
             kw[k] = _num(kw[k])
+        # JSON written before these fields existed lacks them (None); lists read back as tuples
+        kw["interaction"] = tuple(kw["interaction"]) if kw.get("interaction") is not None else None
+        kw["floors"] = tuple(_num(x) for x in kw["floors"]) if kw.get("floors") is not None else None
         return cls(**kw)
 
 
