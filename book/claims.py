@@ -41,7 +41,7 @@ display(HTML(scorecard_html(scorecard(by_profile, readings))))
 # %% [markdown]
 # ## Claim by claim
 #
-# Claims 1-3 are exact computations on the discrete mazes; claims 4-13 compare groups of
+# Claims 1-3 are exact computations on the discrete mazes; claims 4-16 compare groups of
 # training runs, one pre-specified comparison per *part*. Every forest plot below shows each
 # part's effect as its distance from the part's threshold toward the claim, in thresholds, a
 # marker per rung, a line for its 95 % interval over seeds, coloured by the part's outcome: for
@@ -70,7 +70,7 @@ for n in sorted(CLAIMS):
 # How each verdict is decided, each rung's budget against the paper's, the rules' operating
 # characteristic and their version: [the rules page](rules). The same verdicts, with every statistic, come from
 # `python cli.py claims --profile reduced --json`; `--export-results FILE.csv` writes the
-# decision table, and `python cli.py claims --results FILE.csv` judges claims 4-13 from such a
+# decision table, and `python cli.py claims --results FILE.csv` judges claims 4-16 from such a
 # table alone, e.g. the runs of another FB implementation.
 
 # %%

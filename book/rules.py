@@ -114,7 +114,7 @@ display(HTML(rules_html()))
 # %% [markdown]
 # The same verdicts, with every statistic, come from `python cli.py claims --profile reduced
 # --json`; `--export-results FILE.csv` writes the decision table (one row per run and claim
-# it is judged for), and `python cli.py claims --results FILE.csv` judges claims 4-13 from such
+# it is judged for), and `python cli.py claims --results FILE.csv` judges claims 4-16 from such
 # a table alone, e.g. the runs of another FB implementation (a table with only some metrics
 # makes the claims that need the others "not testable").
 

@@ -82,7 +82,17 @@ def parts_html(v) -> str:
     an 80 % chance of a decision); the evidence of a claim without parts."""
     if not v.parts:
         return f"<p><small>{_e(v.evidence)}</small></p>"
-    return "<ul>" + "".join(f"<li>{_e(part_text(p))}</li>" for p in v.parts) + "</ul>"
+    out = "<ul>" + "".join(f"<li>{_e(part_text(p))}</li>" for p in v.parts) + "</ul>"
+    within = getattr(v, "within_floor", ())
+    if within:
+        out += f"<p><small>Within the random floor (its k's random actions, 2,000 episodes): {_e('; '.join(within))}</small></p>"
+    # the claim's other readings (issue 38): each map's own verdict, the excess over random, claim 13's second design
+    for name, r in sorted(getattr(v, "readings", {}).items()):
+        parts = r.get("parts") or ()
+        out += (f"<p><small>Reading <i>{_e(name)}</i>: </small>{badge(r['verdict'], r.get('reason'))}</p>"
+                + ("<ul>" + "".join(f"<li><small>{_e(part_text(p))}</small></li>" for p in parts) + "</ul>"
+                   if parts else ""))
+    return out
 
 
 def claim_head_html(n: int, claims_text: dict) -> str:

@@ -42,7 +42,7 @@ def committed_bundles(root: Path = BUNDLE_DIR) -> list[Path]:
 
 
 def bundle_verdicts(path) -> tuple[str, list[dict]]:
-    """(profile, verdicts of claims 4-13) of one bundle, judged in a temporary store (a slice's
+    """(profile, verdicts of claims 4-16) of one bundle, judged in a temporary store (a slice's
     bundle on its own runs: claims.slice_claims)."""
     from fb_core.analysis.claims import continuous_claims, slice_claims
     from fb_core.results.bundle import import_bundle, read_bundle
@@ -83,7 +83,7 @@ def sliced_bundles(bundles) -> dict:
 
 
 def combined_verdicts(profile: str, pieces: list) -> list:
-    """The verdicts of claims 4-13 of a sliced rung read across the slices of `pieces`
+    """The verdicts of claims 4-16 of a sliced rung read across the slices of `pieces`
     ([(slice name, bundle path)]) together: each bundle imported once into one temporary store,
     judged by claims.slices_claims on the union of those slices' runs."""
     from fb_core.analysis.claims import slices_claims
