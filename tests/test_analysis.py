@@ -72,7 +72,7 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     pending = continuous_claims(store, prof)
-    assert [c.claim for c in pending] == list(range(4, 14)) and {c.verdict for c in pending} == {NOT_YET}
+    assert [c.claim for c in pending] == list(range(4, 17)) and {c.verdict for c in pending} == {NOT_YET}
     assert [c.claim for c in continuous_claims(store, prof, claims=[5, 13])] == [5, 13]
     sweep(prof, store=store, progress=False)
     res = {c.claim: c for c in continuous_claims(store, prof)}

@@ -268,4 +268,4 @@ def test_the_extended_books_claims_page_has_every_committed_rung_from_the_bundle
     assert rep.missing == 0  # nothing trained
     assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended", "long"]
     by = ladder_verdicts(RunStore(tmp_path / "runs"))
-    assert [c.claim for c in by["extended"]] == [c.claim for c in by["long"]] == list(range(1, 14))
+    assert [c.claim for c in by["extended"]] == [c.claim for c in by["long"]] == list(range(1, 17))

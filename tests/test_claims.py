@@ -208,9 +208,13 @@ def paper_world(p):
         ret = 0.15  # k = 10 at 0.99 (horizon 995) below k = 50 at 0.95 (horizon 975)
     if p.get("env") == "large-maze":  # a second map (claims 5, 6 and 10 read every map): the same k effect
         return {"cov": 0.8, "ret": ret}
+    # nbe: k's reduction grows with gamma (claim 16: k = 1 / k = 10 is 10 at 0.95, 31.6 at 0.999), no d in it
+    # (claim 14); ent: gamma 0.999 at k = 1 (stable rank 4.0) keeps less entropy than k = 3 at 0.95 (stable
+    # rank 4.33, a comparable compression: claim 15)
     return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
-            "nbe": (0.5 / k) * (0.2 if g == 0.999 else 1.0), "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
-            "ent": 0.8 - 0.05 * k ** 0.5}
+            "nbe": (0.5 / k ** (1.5 if g == 0.999 else 1.0)) * (0.2 if g == 0.999 else 1.0),
+            "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
+            "ent": 0.8 - 0.05 * k ** 0.5 - (0.2 if g == 0.999 else 0.0)}
 
 
 def anti_world(p):
@@ -223,14 +227,17 @@ def anti_world(p):
         ret = 0.2
     if g > 0.95:
         ret = 0.95
-    return {"ret": ret, "be": 1.0 / (d / 50) * (0.1 if g == 0.999 else 1.0) * k, "nbe": 0.1 * k * (3 if g == 0.999 else 1),
-            "sr": 1.0 * k * (3 if g == 0.999 else 1), "ent": 0.2 + 0.01 * k}
+    # nbe doubles with d (claim 14) and k's effect on it is the same at both gamma (claim 16); at a matched stable
+    # rank (k = 3 at 0.95 and k = 1 at 0.999: 3.0) the gamma point keeps more entropy (claim 15)
+    return {"ret": ret, "be": 1.0 / (d / 50) * (0.1 if g == 0.999 else 1.0) * k,
+            "nbe": 0.1 * k * (3 if g == 0.999 else 1) * (d / 50),
+            "sr": 1.0 * k * (3 if g == 0.999 else 1), "ent": 0.2 + 0.01 * k + (0.3 if g == 0.999 else 0.0)}
 
 
 def test_every_rule_can_hold():
     rows = table(paper_world, noise=0.01, extra_slices=True)
     res = judge(rows)
-    for n in (4, 5, 6, 7, 8, 9, 10, 11, 13):
+    for n in (4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16):
         assert res[n].verdict == HOLDS, (n, res[n].evidence)
     assert res[12].verdict == NOT_TESTABLE  # no image runs
     img = rows + [_row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s) for k in (1, 10) for s in (0, 1, 2)]
@@ -240,7 +247,7 @@ def test_every_rule_can_hold():
 @pytest.mark.parametrize("steps", [3000, 15_000, PAPER])
 def test_every_rule_can_fail_at_every_budget_and_says_its_budget(steps):
     res = judge(table(anti_world, noise=0.01, steps=steps, extra_slices=True))
-    for n in (4, 5, 6, 7, 8, 9, 10, 11, 13):
+    for n in (4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16):
         assert res[n].verdict == FAILS, (n, res[n].evidence)
         assert "decided against" in res[n].evidence  # the failing part is named
         assert res[n].budget_text.startswith(f"at {steps:,} updates per run")
@@ -249,16 +256,19 @@ def test_every_rule_can_fail_at_every_budget_and_says_its_budget(steps):
 
 def test_a_flat_trend_fails_a_lowers_or_raises_part():
     res = judge(table(lambda p: {}, noise=0.01))  # no effect anywhere, tiny noise
-    for n in (4, 8, 9):
+    for n in (4, 8, 9, 15, 16):
         assert res[n].verdict == FAILS, (n, res[n].evidence)
+    assert res[14].verdict == HOLDS, res[14].evidence  # an equivalence: no effect of d is what it says
 
 
 def test_every_rule_can_be_inconclusive():
     one = judge(table(paper_world, seeds=(0,)))
-    for n in (4, 5, 7, 9, 11):
+    for n in (4, 5, 7, 9, 11, 14, 15, 16):
         assert one[n].verdict == INCONCLUSIVE and one[n].reason == TOO_FEW_SEEDS, (n, one[n].evidence)
     noisy = judge(table(paper_world, seeds=(0, 1), noise=0.5, rng=np.random.default_rng(3), steps=PAPER))
     assert any(noisy[n].verdict == INCONCLUSIVE and noisy[n].reason == OVERLAP for n in (4, 5, 7, 9, 11))
+    for n in (14, 15, 16):  # an equivalence, a matched comparison and an interaction: each undecided
+        assert noisy[n].verdict == INCONCLUSIVE and noisy[n].reason == OVERLAP, (n, noisy[n].evidence)
     one_slice = judge(table(paper_world, noise=0.01))  # claim 10 holds on one slice only
     assert one_slice[10].verdict == INCONCLUSIVE and one_slice[10].reason == TOO_FEW_SETTINGS
     # an undecided part says how many seeds a decision would need
@@ -285,7 +295,7 @@ def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
 
 def test_every_continuous_verdict_carries_its_budget():
     res = judge(table(paper_world, noise=0.01))
-    for n in range(4, 14):
+    for n in range(4, 17):
         b = res[n].budget
         assert b.paper_seeds == 5 and b.statistic == C.STATISTIC and b.level == 0.95, n
         if res[n].verdict != NOT_TESTABLE:  # an untestable claim judged no runs: its budget has none
@@ -327,7 +337,7 @@ def test_the_exported_decision_table_alone_gives_the_page_verdicts(bundles, tmp_
         path = tmp_path / f"{profile}.csv"
         export_results(rows, path)
         back = read_results(path)
-        assert {r["claim"] for r in back} == set(range(4, 14)) and {r["profile"] for r in back} == {profile}
+        assert {r["claim"] for r in back} == set(range(4, 17)) and {r["profile"] for r in back} == {profile}
         assert {r["rules_hash"] for r in back} == {rules_hash()}
         assert _key(C.judge_results(back)) == _key(page), profile  # no --profile: the table names it
 
@@ -391,21 +401,22 @@ def _shuffled(rows, rng):
 
 
 def test_null_tables_hold_at_most_at_the_stated_level(bundles):
-    """Shuffled k labels: for every claim whose parts say "greater" (all but 13) "holds" stays
-    at or under the level (one-sided 2.5 % per part) with binomial slack. Claim 13 is an
-    equivalence, which a table without any k effect satisfies; its null is an effect AT the
-    threshold: the k = 1 coverage moved by the threshold, where "holds" must stay at the level
-    too."""
+    """Shuffled k labels: for every claim whose parts say "greater" and compare k (4-12 and 16,
+    the k x gamma interaction) "holds" stays at or under the level (one-sided 2.5 % per part)
+    with binomial slack. Claims 13 and 14 are equivalences, which a table without any k (or d)
+    effect satisfies; 13's null is an effect AT the threshold: the k = 1 coverage moved by the
+    threshold, where "holds" must stay at the level too. Claim 15 compares k > 1 at one gamma
+    with k = 1 at another, a contrast across the strata the shuffle keeps: no null here."""
     reps = 150
     slack = lambda n: ALPHA * n + 3 * math.sqrt(ALPHA * (1 - ALPHA) * n) + 1  # noqa: E731
     for profile, (rows, _) in bundles.items():
         rng = np.random.default_rng(0)
-        counts = {n: 0 for n in range(4, 14)}
+        counts = {n: 0 for n in range(4, 17)}
         for _ in range(reps):
             res = judge(_shuffled(rows, rng), None, power=False)
             for n in counts:
                 counts[n] += res[n].verdict == HOLDS
-        assert all(counts[n] <= slack(reps) for n in range(4, 13)), (profile, counts)
+        assert all(counts[n] <= slack(reps) for n in (*range(4, 13), 16)), (profile, counts)
         # claim 13 at its threshold: each seed's k = 1 coverage 0.10 above the seed's k = 10 coverage
         ref = {(r["seed"]): r["coverage"] for r in rows if r["claim"] == 13 and r["k"] == 10}
         held = 0
@@ -468,7 +479,7 @@ def test_export_then_judge_gives_the_store_verdicts(tmp_path):
 def test_cli_judges_a_results_table(capsys):
     assert cli.main(["claims", "--results", str(DATA), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert [c["claim"] for c in out] == list(range(4, 14))
+    assert [c["claim"] for c in out] == list(range(4, 17))
     assert all({"claim", "verdict", "evidence", "budget"} <= set(c) and c["verdict"] in VERDICTS for c in out)
 
 
@@ -533,10 +544,10 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     lays = O.layouts_by_rung({"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05,
                                                                                     extra_slices=True)]})
     curves = O.curves(O.strongest_layouts(lays), seeds=(None, 5), reps=200)
-    assert {c["claim"] for c in curves} == set(range(4, 14)) and operating_characteristics(curves).axes
-    assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in range(4, 14) for s in (-1, 0, 1)}
+    assert {c["claim"] for c in curves} == set(range(4, 17)) and operating_characteristics(curves).axes
+    assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in range(4, 17) for s in (-1, 0, 1)}
     rules = rules_html()
-    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 14))
+    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 17))
     assert rules_hash() in rules
     assert all(v in vocabulary_html() for v in VERDICTS)
     assert "full (the paper)" in budget_html("reduced") and "10 / 1 / 1" in budget_html("reduced")
@@ -544,7 +555,8 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
 
 def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     """The extended profile's points reach each claim's rule: on a synthetic store, no
-    continuous claim but 12 (no image runs) is 'not testable', and claim 10 has the two
+    continuous claim but 11 (no horizon-matched pair), 12 (no image runs) and 15 (the synthetic
+    stand-in's stable ranks give no match) is 'not testable', and claim 10 has the two
     qualifying slices its rule needs."""
     from dataclasses import replace
 
@@ -555,9 +567,12 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
     sweep(prof, store=store, progress=False)
     out = {c.claim: c for c in C.continuous_claims(store, prof)}
-    assert sorted(out) == list(range(4, 14))
-    # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide)
-    assert [n for n, c in out.items() if c.verdict == NOT_TESTABLE] == [11, 12]
+    assert sorted(out) == list(range(4, 17))
+    # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide);
+    # 15: the points reach its matching (k = 1 at gamma 0.995 and 0.999 beside k > 1), but the synthetic
+    # stand-in's stable rank does not move with gamma (1 + 10 / k), so no k > 1 point has a k = 1 match
+    assert [n for n, c in out.items() if c.verdict == NOT_TESTABLE] == [11, 12, 15]
+    assert "within a stable-rank ratio of 1.25" in out[15].evidence and "k=1 gamma=0.995" in out[15].evidence
     assert "2 qualifying slice(s)" in out[10].evidence
     # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
     assert len(out[13].parts) == 3 and all(p.what.startswith("large-maze") for p in out[13].parts)
@@ -837,15 +852,16 @@ def test_claim13_compares_at_its_prestated_checkpoints_not_at_the_ceiling():
 
     assert COVERAGE_CHECKPOINTS["large-maze"] == {0.25: 6_000, 0.50: 15_000, 0.75: 25_000}
     ahead = _coverage_rows({1: (0.50, 0.80, 0.95), 10: (0.54, 0.85, 0.97), 50: (0.76, 0.90, 0.98)})
-    v = C.judge_results(ahead, REDUCED)[-1]
+    v = C.judge_results(ahead, REDUCED, claims=[13])[0]
     assert v.claim == 13 and v.verdict == FAILS, v.evidence
-    assert len(v.parts) == 6 and "at 6,000 base steps (random k = 1: 25 %)" in v.parts[3].what
+    assert len(v.parts) == 6
+    assert "affected at 6,000 base steps (random k = 1: 25 % at 6,000 base steps)" in v.parts[3].what
     assert [p.outcome for p in v.parts][3] == "against"
     assert "59,000 (k=1) / 5,900 (k=10) / 1,180 (k=50) updates per run" in v.budget_text
     same = _coverage_rows({1: (0.55, 0.85, 0.97), 10: (0.54, 0.85, 0.97), 50: (0.56, 0.86, 0.98)})
-    assert C.judge_results(same, REDUCED)[-1].verdict == HOLDS
+    assert C.judge_results(same, REDUCED, claims=[13])[0].verdict == HOLDS
     bare = [{k: x for k, x in r.items() if not k.startswith("coverage_at_")} for r in ahead]
-    v = C.judge_results(bare, REDUCED)[-1]
+    v = C.judge_results(bare, REDUCED, claims=[13])[0]
     assert len(v.parts) == 2 and all(p.reason == AT_BOUND for p in v.parts)
 
 
@@ -915,7 +931,7 @@ def test_every_claim_is_defined_once_in_the_registry():
     from fb_core.analysis import claims_discrete, claims_report
     from fb_core.analysis.registry import REGISTRY, claim_figures
 
-    assert sorted(REGISTRY) == list(range(1, 14))
+    assert sorted(REGISTRY) == list(range(1, 17))
     for n, c in REGISTRY.items():
         mod, fn = c.rule.rsplit(".", 1)
         assert callable(getattr(importlib.import_module(mod), fn)), c.rule

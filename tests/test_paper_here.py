@@ -69,4 +69,4 @@ def test_figure_verdicts_are_the_claims_of_the_figure(tmp_path):
 
     got = figure_verdicts("fig:coverage", "reduced", store=tmp_path)  # an empty store: not yet reproduced
     assert [v.claim for v in got] == list(FIGURES["fig:coverage"].claims)
-    assert figure_verdicts("fig:cover_full", "reduced", store=tmp_path) == []  # carries none of the 13 claims
+    assert figure_verdicts("fig:cover_full", "reduced", store=tmp_path) == []  # carries none of the 16 claims

@@ -27,7 +27,7 @@ def _verdicts():
 
 def test_every_claim_returns_the_one_typed_schema():
     vs = _verdicts()
-    assert all(isinstance(v, Verdict) for v in vs) and sorted({v.claim for v in vs}) == list(range(1, 14))
+    assert all(isinstance(v, Verdict) for v in vs) and sorted({v.claim for v in vs}) == list(range(1, 17))
     for v in vs:
         assert all(isinstance(p, PartResult) and isinstance(p.statistic, Statistic) for p in v.parts)
         if v.claim >= 4:

@@ -25,7 +25,7 @@ def test_every_claim_has_a_row_and_every_column_a_cell_with_the_deciding_effect(
     card = scorecard(by, {"long-1": by["reduced"]})
     assert card["columns"] == ["reduced", "extended", "long-1"]
     rows = {r["claim"]: r for r in card["rows"]}
-    assert sorted(rows) == list(range(1, 14))
+    assert sorted(rows) == list(range(1, 17))
     six = rows[6]
     assert six["cells"]["reduced"]["verdict"] == HOLDS and six["cells"]["extended"]["verdict"] == FAILS
     v = next(x for x in by["extended"] if x.claim == 6)
@@ -52,10 +52,10 @@ def test_a_holds_cell_shows_its_weakest_part():
 def test_the_html_and_text_forms():
     card = scorecard(_worlds())
     html = scorecard_html(card)
-    assert html.count("<tr class='why'>") == 13 and "href='claims.html#claim-6'" in html
+    assert html.count("<tr class='why'>") == 16 and "href='claims.html#claim-6'" in html
     assert "overflow-x:auto" in html  # on a phone the table scrolls rather than cut a column off
     text = scorecard_text(card)
-    assert text.count("why:") == 13 and "claim 6:" in text
+    assert text.count("why:") == 16 and "claim 6:" in text
 
 
 def test_an_exact_claims_why_quotes_its_deciding_series():

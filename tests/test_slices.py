@@ -182,7 +182,7 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
     name = "long-1"
     prof, store = _synthetic_long(tmp_path / "runs", [name])
     by = {v.claim: v for v in slice_claims(store, prof, name)}
-    assert set(by) == set(range(4, 14))
+    assert set(by) == set(range(4, 17))
     held = {n for n, v in by.items() if v.verdict not in ("not testable", "not yet reproduced")}
     assert held, by  # the slice decides something or is inconclusive on some claim
     for n, v in by.items():  # a claim is judged only where the slice holds runs of it
