@@ -53,7 +53,8 @@ for c in cover["columns"]:
     r = next(x for x in rows if x["run_id"] == c["run_id"])
     used.append({"column": c["title"], "setting": c["label"], "seed": r["seed"], "run_id": r["run_id"],
                  "episodic_return": r["episodic_return"], "success_rate": r["success_rate"],
-                 "random_success_rate": r["random_success_rate"]})
+                 "random_success_rate": r["random_success_rate"],
+                 **{c: r.get(c) for c in ("random_floor", "random_floor_low", "random_floor_high")}})
 data = [{**g, "seed": u["seed"], "run_id": u["run_id"]} for u in used for g in grid_records([c for c in cover["columns"] if c["title"] == u["column"]])]
 show_figure(cover_continuous(cover), data, cover_continuous, name="continuous_cover", profile=rung, interval=None)
 
@@ -75,8 +76,11 @@ show_departures(rung, LABEL, rows)
 # ## The runs behind the columns
 
 # %%
-show_table(used, ["column", "setting", "seed", "episodic_return", "success_rate", "random_success_rate"],
-           caption="the run behind each column (random success rate: uniform random actions held k steps)")
+show_table(used, ["column", "setting", "seed", "episodic_return", "success_rate", "random_success_rate",
+                  "random_floor", "random_floor_low", "random_floor_high"],
+           caption="the run behind each column (random success rate: uniform random actions held k steps on the "
+                   "run's 50 evaluation episodes; random floor: random actions held k steps, 2,000 episodes, with "
+                   "the bounds of its 95 % Wilson interval)")
 
 # %% [markdown]
 # ## The rung this book regenerated

@@ -15,10 +15,12 @@
 # <small>paper label: fig:ablations_extra</small>
 #
 # (a) The return against $k$ with image observations (a DrQ-style CNN encoder) beside
-# state observations (RBF features of $(x, y)$), where the profile trains image runs.
+# state observations (RBF features of $(x, y)$), where the profile trains image runs; the grey
+# tick with its light band: the random floor of that $k$ (random actions held $k$ steps, 2,000
+# episodes, 95 % Wilson interval).
 # (b) Every trained $(\gamma, k)$ pair at the default $d$, placed at its effective horizon
 # $1 / (1 - \gamma^{1/k})$ in base environment steps, with a marker area proportional to
-# its mean return.
+# its mean return (a marker's area has no place for the floor: the table below gives it).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -67,11 +69,13 @@ show_departures(rung, LABEL, rows)
 # ## The numbers
 # Every group of the figure, from the same runs: panel (a) per input type and $k$ (where the
 # profile trains image runs), panel (b) per $(\gamma, k)$ pair with its horizon
-# $1 / (1 - \gamma^{1/k})$ in base steps.
+# $1 / (1 - \gamma^{1/k})$ in base steps; beside each, the random floor of its $k$ (random
+# actions held $k$ steps, 2,000 episodes) and the bounds of its 95 % Wilson interval.
 
 # %%
 table = [dict(r, horizon=round(r["effective_horizon"])) for r in panel_table(panels)]
-show_summary(table, panel_columns(panels, extra=("horizon",)), ("episodic_return", "success_rate"),
+show_summary(table, panel_columns(panels, extra=("horizon",)),
+             ("episodic_return", "success_rate", "random_floor", "random_floor_low", "random_floor_high"),
              caption=f"{fd['env']}, d {fd['d']}")
 
 # %% [markdown]

@@ -17,7 +17,9 @@
 # Heatmaps of the mean final episodic return over seeds: (a) $k \times d$ at the default
 # $\gamma$; (b) $k \times \gamma$ at the default $d$. A blank cell was not trained in this
 # profile (the reduced profile trains a sparse set of points; the hyperparameters page lists
-# them); the table below gives every cell's seeds and interval.
+# them); the table below gives every cell's seeds and interval. A cell's colour has no place
+# for a random floor: the table gives the floor of each cell's $k$ (random actions held $k$
+# steps, 2,000 episodes, 95 % Wilson interval), as does the return figure.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -58,10 +60,11 @@ show_departures(rung, LABEL, rows)
 # %% [markdown]
 # ## The numbers
 # Every cell of the two panels, from the same runs as the figure: its seeds, the mean and the
-# seed interval.
+# seed interval, and the random floor of its $k$ with the bounds of its 95 % Wilson interval.
 
 # %%
-show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
+show_summary(panel_table(panels), panel_columns(panels),
+             ("episodic_return", "random_floor", "random_floor_low", "random_floor_high"),
              caption=f"{fd['env']}, {fd['obs']} inputs")
 
 # %% [markdown]

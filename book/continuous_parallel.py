@@ -16,7 +16,9 @@
 #
 # Parallel coordinates from $k$, $\gamma$ and $d$ to the final episodic return, one line
 # per run (each seed its own line), coloured by the return. The axes show the values this
-# profile trained, evenly spaced.
+# profile trained, evenly spaced; on the return axis a grey tick per $k$ with a light band:
+# the random floor of that $k$ (random actions held $k$ steps, 2,000 episodes, 95 % Wilson
+# interval).
 
 # %% tags=["parameters"]
 profile = "reduced"

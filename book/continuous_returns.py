@@ -17,9 +17,11 @@
 # Final episodic return on Four-Rooms, state inputs: (a) against the action repeat $k$ on
 # the default slice of $\gamma$ and $d$; (b) against $k$ for several embedding dimensions
 # $d$; (c) against $k$ for several nominal discounts $\gamma$. Bars: the mean over seeds;
-# dots: the seeds; the dashed grey tick: the random-action baseline of that $k$ (uniform
-# random actions held for $k$ steps, on the same evaluation episodes), which separates what
-# the representation adds from what repetition reaches by exploring further. A profile
+# dots: the seeds; the grey tick with its light band: the random floor of that $k$ (uniform
+# random actions held for $k$ steps, 2,000 episodes, 95 % Wilson interval; committed by
+# `python cli.py design --write`), which separates what the representation adds from what
+# repetition reaches by exploring further (where a map and $k$ have no committed floor, a
+# dashed tick: the runs' own random actions on their 50 evaluation episodes). A profile
 # trains only the points it lists, so panels (b) and (c) show the points that carry a
 # claim, not the paper's full grids.
 
@@ -63,19 +65,24 @@ show_departures(rung, LABEL, rows)
 
 # %% [markdown]
 # ## The numbers
-# Panel (a): return, success rate, the random-action baseline of each $k$ and the share of
-# free cells the training data visited (coverage).
+# Panel (a): return, success rate, the random-action baseline of each $k$ (the runs' own, 50
+# evaluation episodes each, and the committed random floor: random actions held $k$ steps,
+# 2,000 episodes, with the bounds of its 95 % Wilson interval) and the share of free cells the
+# training data visited (coverage).
 
 # %%
 show_summary(panel(panels, "(a)").rows, ["k"], ("episodic_return", "random_episodic_return", "success_rate",
-                                                "random_success_rate", "coverage"),
+                                                "random_success_rate", "random_floor", "random_floor_low",
+                                                "random_floor_high", "coverage"),
              caption=f"{fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']}")
 
 # %% [markdown]
-# Every bar of the three panels (return), from the same runs as the figure:
+# Every bar of the three panels (return, and the random floor of its $k$ with its 95 % Wilson
+# interval), from the same runs as the figure:
 
 # %%
-show_summary(panel_table(panels), panel_columns(panels), ("episodic_return",),
+show_summary(panel_table(panels), panel_columns(panels),
+             ("episodic_return", "random_floor", "random_floor_low", "random_floor_high"),
              caption=f"{fd['env']}, {fd['obs']} inputs")
 
 # %% [markdown]

@@ -18,8 +18,11 @@
 # with several $d$; (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default
 # $\gamma$ and $d$ with several $k$. Lines: the mean over seeds at each evaluation (50
 # episodes with random start and goal cells, the same for every run); bands: the seed
-# interval (the caption says how it was made); dashed: the random-action baseline of the
-# same $k$.
+# interval (the caption says how it was made); the horizontal line over a light band: the
+# random floor of the curves' $k$ (random actions held $k$ steps, 2,000 episodes, 95 % Wilson
+# interval), grey where a panel's curves share one $k$, else dashed in the $k$'s colour; where
+# a map and $k$ have no committed floor, a dashed line without a band: the runs' own random
+# actions on their 50 evaluation episodes.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -43,8 +46,11 @@ rows = figure_table(LABEL, rung)
 curves = curves_table(None, rung, [LABEL])
 show_header(LABEL, rung)
 RETURN = ("Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
-          "d with several gamma, (c) the default gamma and d with several k; dashed: the random-action baseline of "
-          "the same k.")
+          "d with several gamma, (c) the default gamma and d with several k; the horizontal line over a light "
+          "band: the random floor of the curves' k, random actions held k steps, 2,000 episodes, 95 % Wilson "
+          "interval (grey where a panel's curves share one k, else dashed in the k's colour; where a map and k have "
+          "no committed floor, a dashed line without a band: the runs' own random actions on their 50 evaluation "
+          "episodes).")
 drawn = figure_rows(training_panels(curves, prof.figure_defaults))  # the curves' rows: every point column fixed
 show_figure(training_curves(curves, prof.figure_defaults), drawn, RETURN, name="continuous_training", profile=rung)
 
@@ -89,7 +95,9 @@ present = [p for p in LADDER if complete_for(p, [LABEL])]  # every rung with all
 ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
 show_figure(ladder_curves(ladder, prof.figure_defaults), figure_rows(ladder_panels(ladder, prof.figure_defaults)),
             "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
-            "complete (line style: reduced solid, extended dashed, long dash-dot, full dotted).",
+            "complete (line style: reduced solid, extended dashed, long dash-dot, full dotted); the thin "
+            "dash-dot-dot line over a light band in each k's colour: the random floor of that k, random actions "
+            "held k steps, 2,000 episodes, 95 % Wilson interval.",
             name="continuous_training_ladder",
             profile=profile)
 

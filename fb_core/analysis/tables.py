@@ -6,8 +6,11 @@ Columns of ``runs_table``: run_id, status (done | diverged), studies, figures, t
 effective_horizon = 1 / (1 - gamma ** (1 / k)) in base environment steps, then every number
 of the trainer's summary.json (success_rate, random_success_rate, episodic_return, coverage,
 diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
-spectral_entropy, mean_abs_q, ...), and for a run with a coverage curve its coverage at each
-of claim 13's checkpoints it reached (``coverage_at_6000``: coverage_columns).
+spectral_entropy, mean_abs_q, ...), for a run with a coverage curve its coverage at each
+of claim 13's checkpoints it reached (``coverage_at_6000``: coverage_columns), and where the
+committed design file has the run's (env, k) that map and k's random floor (FLOOR_COLUMNS:
+random actions held k steps, 2,000 episodes, 95 % Wilson interval; ``floor_columns``), beside
+the run's own 50-episode ``random_success_rate``, which stays as recorded.
 
 A notebook gets the table of a figure with::
 
@@ -36,6 +39,33 @@ def effective_discount(gamma: float, k: int) -> float:
 def effective_horizon(gamma: float, k: int) -> float:
     """1 / (1 - gamma ** (1 / k)): the k-repeat MDP's horizon in base environment steps."""
     return 1.0 / (1.0 - effective_discount(gamma, k))
+
+
+#: The committed random floor of a row's (env, k) (fb_core.experiments.design.random_floors, from
+#: ``python cli.py design --write``): the success rate of uniform random actions held k base steps
+#: on 2,000 fresh evaluation episodes of the map (the return equals it: reward 1 at the goal, the
+#: episode ends), its 95 % Wilson interval and its episodes. A property of the map and k, the same
+#: for every gamma, d, seed and budget; what the return figures draw as each k's baseline.
+FLOOR_COLUMNS = ("random_floor", "random_floor_low", "random_floor_high", "random_floor_episodes")
+
+
+def floor_columns(env: str, k: int, floors: dict | None = None) -> dict:
+    """{random_floor, random_floor_low, random_floor_high, random_floor_episodes} of map `env`
+    at action repeat `k` from `floors` ((env, k) -> record, default the committed design file:
+    ``random_floors()``); {} where it has no such (env, k)."""
+    if floors is None:
+        from fb_core.experiments.design import random_floors
+
+        floors = random_floors()
+    try:
+        fl = floors.get((env, int(k)))
+    except (TypeError, ValueError):
+        return {}
+    if not fl:
+        return {}
+    lo, hi = fl["ci"]
+    return {"random_floor": float(fl["success_rate"]), "random_floor_low": float(lo),
+            "random_floor_high": float(hi), "random_floor_episodes": int(fl["episodes"])}
 
 
 def coverage_columns(row: dict) -> dict:
@@ -98,8 +128,11 @@ def _requests(profile, figures, backend):
 def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
                studies: Sequence[str] | None = None) -> list[dict]:
     """One row per complete run of the profile (of `figures`, of `studies`)."""
+    from fb_core.experiments.design import random_floors
+
     store = RunStore.of(store)
     backend = store.backend
+    floors = random_floors()  # read once: the committed floor of every (env, k)
     rows = []
     for req in _requests(profile, figures, backend):
         if studies and not set(studies) & set(req.studies):
@@ -115,6 +148,8 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
         for key, value in store.summary(req.run_id).items():
             row.setdefault(key, value)
         row.update(coverage_columns(row))
+        for key, value in floor_columns(c["env"], c["k"], floors).items():  # the run's own random_* untouched
+            row.setdefault(key, value)
         row.setdefault("eval_episodes", c.get("eval_episodes"))
         if "env_steps" not in row:  # base environment steps of the run (its last metrics row)
             last = store.metrics(req.run_id)[-1:] if hasattr(store, "metrics") else []
@@ -134,13 +169,16 @@ RESULT_METRICS = ("episodic_return", "success_rate", "coverage", "bellman_error"
 #: Optional columns, read when present: the claim a row is judged for (the decision table
 #: of ``claims --export-results``), the profile whose defaults it is judged at, the rules'
 #: version and hash it was exported under, base environment steps of the run, evaluation
-#: episodes per run, the success rate of random actions held k steps, the run's status.
+#: episodes per run, the success rate of random actions held k steps, the run's status, and the
+#: committed random floor of the row's (env, k) (FLOOR_COLUMNS; never read by the rules, which
+#: read the design file itself).
 RESULT_OPTIONAL = ("claim", "profile", "rules_version", "rules_hash", "env_steps", "eval_episodes",
-                   "random_success_rate", "status", "run_id", "design")
+                   "random_success_rate", "status", "run_id", "design", *FLOOR_COLUMNS)
 #: claim 13's designs (``design``: fb_core.analysis.claims.EQUAL_UPDATES / EQUAL_BASE_STEPS)
 DESIGNS = ("equal updates", "equal base steps")
 _TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash", "design")
-_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version")
+_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version",
+                "random_floor_episodes")
 _OBS = ("state", "pixels")
 
 
@@ -271,12 +309,14 @@ def _parse_results(reader, path, known) -> list[dict]:
 
 def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
                  studies: Sequence[str] | None = None) -> list[dict]:
-    """One row per complete run and logged step: the point columns, then the metric row."""
+    """One row per complete run and logged step: the point columns, the metric row, then the
+    run's committed random floor (FLOOR_COLUMNS) where it has one."""
     store = RunStore.of(store)
     out = []
     for run in runs_table(store, profile, figures, studies):
+        floor = {k: run[k] for k in FLOOR_COLUMNS if k in run}  # each k's baseline on the curves
         for m in store.metrics(run["run_id"]):
-            out.append({"run_id": run["run_id"], **{k: run[k] for k in POINT}, **m})
+            out.append({"run_id": run["run_id"], **{k: run[k] for k in POINT}, **m, **floor})
     return out
 
 

@@ -2,28 +2,41 @@
 state kept): notebooks, the CLI and tests call the same function. Shared style in
 ``fb_core.plots.style``."""
 
+#: How a return figure's random floor is described under it: the committed floor of each (env, k)
+#: (fb_core.experiments.design.random_floors; fb_core.plots.continuous.FLOOR_TEXT).
+FLOOR_CAPTION = ("the grey tick or line, its light band the interval: the random floor of that k, random actions "
+                 "held k steps, 2,000 episodes, 95 % Wilson interval (where a run's map and k have no committed "
+                 "floor, a dashed tick: the run's own random actions on its 50 evaluation episodes)")
+
 #: What each figure function plots, for the caption under it in the book (the book adds the
 #: profile, the runs and seeds found in the data and what the interval is).
 CAPTIONS = {
     "return_ablations": "Final episodic return on Four-Rooms against the action repeat k: (a) on the default "
                         "slice of gamma and d, (b) for several embedding dimensions d, (c) for several nominal "
-                        "discounts gamma; dots are the seeds, the dashed grey tick the random-action baseline of "
-                        "that k (uniform random actions held k steps, same evaluation episodes).",
+                        "discounts gamma; dots are the seeds; " + FLOOR_CAPTION + ".",
     "bellman_ablations": "Bellman error at the end of training: (a) against d at k = 1, (b) against gamma at "
                          "k = 1, (c) against k on the default slice; dots are the seeds.",
     "spectral_continuous": "Spectrum of the learned F B^T at the end of training: the normalised singular values "
                            "per k (seed mean), then its stable rank and normalised spectral entropy against k (default "
                            "slice) and against gamma (k = 1).",
     "heatmaps": "Mean final episodic return over (a) k x d at the default gamma and (b) k x gamma at the default d; "
-                "a blank cell was not trained in this profile.",
-    "ablations_extra": "(a) Final return with state (RBF) and image (CNN) inputs per k; (b) every trained (gamma, k) "
-                       "pair at the default d placed at its effective horizon 1 / (1 - gamma^(1/k)), marker area "
-                       "proportional to its mean return.",
+                "a blank cell was not trained in this profile. A cell has no place for a random floor: the floor of "
+                "each k (random actions held k steps, 2,000 episodes, 95 % Wilson interval) is in the data table and "
+                "on the return figure.",
+    "ablations_extra": "(a) Final return with state (RBF) and image (CNN) inputs per k, " + FLOOR_CAPTION + "; (b) "
+                       "every trained (gamma, k) pair at the default d placed at its effective horizon "
+                       "1 / (1 - gamma^(1/k)), marker area proportional to its mean return (no floor there: it is in "
+                       "the data table).",
     "parallel_plot": "Every run as one line from its k, gamma and d (the values trained, evenly spaced) to its final "
-                     "episodic return, coloured by the return.",
+                     "episodic return, coloured by the return; on the return axis, a grey tick per k with its interval "
+                     "as a light band: the random floor of that k, random actions held k steps, 2,000 episodes, 95 % "
+                     "Wilson interval.",
     "training_curves": "Mean over seeds during training, with the seed interval as a band: (a) k = 1 at the default "
                        "gamma with several d, (b) k = 1 at the default d with several gamma, (c) the default gamma and "
-                       "d with several k; dashed: the random-action baseline of the same k.",
+                       "d with several k; the horizontal line over a light band: the random floor of the curves' k, "
+                       "random actions held k steps, 2,000 episodes, 95 % Wilson interval (grey where a panel's curves "
+                       "share one k, else dashed in the k's colour; where a run's map and k have no committed floor, "
+                       "a dashed line without a band: the runs' own random actions on their 50 evaluation episodes).",
     "coverage": "Positions in a subsample of each run's replay buffer on the maze (walls grey, as on the "
                 "environments page), one panel per run, with the share of free cells the training data visited.",
     "cover_continuous": "From the first seed's final FB model: the SR slice F(s0, a, z)^T B(s') from the start s0 "

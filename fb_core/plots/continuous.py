@@ -4,9 +4,14 @@ point is the mean over seeds with its seed interval (``fb_core.analysis.interval
 t-interval on the metric's unbounded scale with 3 or more seeds, the seeds' range with 2),
 inside the metric's range; every interval drawn is also recorded on the figure as
 ``fig.fb_intervals`` (rows: panel, the group, metric, n, mean, ci_low, ci_high, rule), which
-the book writes beside the figure's data; return figures draw each k's random-action baseline (same evaluation episodes) as a grey
-tick where the table has it (``random_<metric>``). Cells or bars with no runs in the profile
-are left empty: a reduced profile draws only the points it trained.
+the book writes beside the figure's data. Return figures (episodic_return, success_rate: the
+same number here, reward 1 at the goal and the episode ends) draw each k's random floor:
+random actions held k steps, 2,000 episodes, 95 % Wilson interval (the committed design file,
+``runs_table``'s FLOOR_COLUMNS), a grey tick or line with its interval as a light band; a group
+whose rows have no floor falls back to the runs' own 50-episode baseline (``random_<metric>``,
+a dashed tick without a band). Drawn floors are recorded as ``fig.fb_floors`` (panel, k, env,
+random_floor, random_floor_low, random_floor_high, random_floor_episodes). Cells or bars with no
+runs in the profile are left empty: a reduced profile draws only the points it trained.
 
 ``defaults`` is the profile's ``figure_defaults`` (env, obs, k, gamma, d of the default slice).
 Which runs each panel draws is chosen by ``fb_core.analysis.panels`` (one function per figure,
@@ -41,6 +46,78 @@ def _label(metric):
     return METRIC_LABELS.get(metric, metric)
 
 
+#: The metrics a random floor is drawn for: the return is the success rate here.
+FLOOR_METRICS = ("episodic_return", "success_rate")
+#: What the floor is, for titles, captions and docstrings.
+FLOOR_TEXT = "random actions held k steps, 2,000 episodes, 95 % Wilson interval"
+FLOOR_COLOUR = "0.35"
+BAND_COLOUR = "0.55"
+
+
+def _floor_of(rows, metric):
+    """(floor, low, high, episodes) of the committed random floor the rows share (their env and
+    k: ``runs_table``'s random_floor columns), for a return metric; None where the rows carry no
+    floor, or several (a group of more than one (env, k))."""
+    if metric not in FLOOR_METRICS:
+        return None
+    seen = set()
+    for r in rows:
+        f = r.get("random_floor")
+        lo, hi = r.get("random_floor_low"), r.get("random_floor_high")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (f, lo, hi)):
+            continue
+        e = r.get("random_floor_episodes")
+        seen.add((float(f), float(lo), float(hi), int(e) if isinstance(e, (int, float)) and math.isfinite(e) else None))
+    return seen.pop() if len(seen) == 1 else None
+
+
+def _note_floor(ax, panel: str, floor, rows) -> None:
+    """Note a floor drawn on `ax` (its figure's ``fb_floors``), with the env and k of its rows."""
+    fig = ax.figure
+    if not hasattr(fig, "fb_floors"):
+        fig.fb_floors = []
+    envs, ks = {r.get("env") for r in rows}, {r.get("k") for r in rows}
+    rec = {"panel": panel, "env": envs.pop() if len(envs) == 1 else None, "k": ks.pop() if len(ks) == 1 else None,
+           "random_floor": floor[0], "random_floor_low": floor[1], "random_floor_high": floor[2],
+           "random_floor_episodes": floor[3]}
+    if rec not in fig.fb_floors:
+        fig.fb_floors.append(rec)
+
+
+def _baseline_at(rows, metric, ax=None, panel: str = "", **where):
+    """The baseline of the group of rows matching `where`: ("floor", mean, low, high) of its
+    committed random floor where the rows carry one (noted on `ax`'s figure), else ("runs",
+    mean, None, None) of the runs' own ``random_<metric>`` over seeds, else None."""
+    sel = select(rows, **where)
+    fl = _floor_of(sel, metric)
+    if fl is not None:
+        if ax is not None:
+            _note_floor(ax, panel, fl, sel)
+        return ("floor", fl[0], fl[1], fl[2])
+    key = f"random_{metric}"
+    vals = [r for r in sel if isinstance(r.get(key), (int, float))]
+    if not vals:
+        return None
+    agg = summarise(vals, [], key)[0]
+    return ("runs", agg["mean"], None, None) if agg["n"] else None
+
+
+def _draw_baseline(ax, base, x0, x1, colour=None, ls="-"):
+    """One group's baseline from x0 to x1: the floor as a tick or line (grey, or `colour`, line
+    style `ls`) over its 95 % interval as a light band; the runs' own baseline as a dashed tick
+    without a band."""
+    if base is None:
+        return
+    kind, y, lo, hi = base
+    if kind == "floor":
+        ax.fill_between([x0, x1], [lo, lo], [hi, hi], color=colour or BAND_COLOUR,
+                        alpha=0.3 if colour is None else 0.15, lw=0, zorder=2.4, gid="random_floor_band")
+        ax.hlines(y, x0, x1, colors=colour or FLOOR_COLOUR, linestyles=ls, lw=1.2 if colour is None else 0.9,
+                  zorder=2.5, gid="random_floor")
+    else:
+        ax.hlines(y, x0, x1, colors=colour or "0.4", linestyles="--", lw=1, zorder=2.5, gid="random_baseline")
+
+
 def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=0.8):
     """groups: list of (x-label, [series aggregates...]) drawn as grouped bars with CI."""
     n_series = max((len(s) for _, s in groups), default=1)
@@ -57,8 +134,8 @@ def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=
             labelled.add(j)
             ax.bar(x, agg["mean"], w * 0.9, yerr=err, color=color, capsize=2, label=label)
             ax.plot(np.full(len(agg["values"]), x), agg["values"], ".", color="k", ms=2)
-            if baseline is not None and baseline[i][j] is not None and baseline[i][j]["n"]:
-                ax.hlines(baseline[i][j]["mean"], x - w * 0.45, x + w * 0.45, colors="0.4", linestyles="--", lw=1)
+            if baseline is not None:
+                _draw_baseline(ax, baseline[i][j], x - w * 0.45, x + w * 0.45)
     ax.set_xticks(range(len(groups)), [g for g, _ in groups])
     ax.set_ylabel(_label(metric))
 
@@ -86,32 +163,36 @@ def _agg_at(rows, metric, ax=None, panel: str = "", **where):
     return agg
 
 
-def _baseline_key(rows, metric):
-    key = f"random_{metric}"
-    return key if any(key in r for r in rows) else None
+def _baseline_title(rows, metric) -> str:
+    """What the panel's baseline ticks are, for its title: the committed floor, or the runs' own."""
+    if metric in FLOOR_METRICS and any(_floor_of([r], metric) for r in rows):
+        return "grey: random floor of k"
+    return "dashed: random actions held k steps" if any(f"random_{metric}" in r for r in rows) else ""
 
 
 def return_ablations(rows, defaults, metric: str = "episodic_return"):
     """fig:abtations_k_vs_z_vs_gamma: (a) return vs k on the default slice; (b) vs k and d at
-    the default gamma; (c) vs k and gamma at the default d. Dashed grey: random actions held
-    for k steps (same episodes)."""
+    the default gamma; (c) vs k and gamma at the default d. Grey tick on each bar, its light band
+    the interval: the random floor of the bar's map and k (random actions held k steps, 2,000
+    episodes, 95 % Wilson interval); where the rows carry no floor, a dashed tick: the runs' own
+    random-action baseline (50 evaluation episodes)."""
     a, b, c = P.return_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
-    base = _baseline_key(P.figure_rows([a, b, c]), metric)
     fig, axes = style.panels(3, first_wide=True, height=3.0)
     ks = sorted({r["k"] for p in (a, b, c) for r in p.rows})
     # (a)
     groups = [(str(k), [_agg_at(a.rows, metric, axes[0], a.name, k=k, gamma=g0, d=d0)]) for k in ks]
-    bl = [[_agg_at(a.rows, base, k=k, gamma=g0, d=d0)] for k in ks] if base else None
+    bl = [[_baseline_at(a.rows, metric, axes[0], a.name, k=k, gamma=g0, d=d0)] for k in ks]
     _bars(axes[0], groups, metric, baseline=bl)
-    axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0}); dashed: random actions held k steps", xlabel="k")
+    note = _baseline_title(a.rows, metric)
+    axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0})" + (f"; {note}" if note else ""), xlabel="k")
     # (b) and (c)
     for ax, p, axis, fixed, title in ((axes[1], b, "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
                                       (axes[2], c, "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
         vals = p.values(axis)
         colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
         groups = [(str(k), [_agg_at(p.rows, metric, ax, p.name, k=k, **fixed, **{axis: v}) for v in vals]) for k in ks]
-        bl = [[_agg_at(p.rows, base, k=k, **{axis: v}) for v in vals] for k in ks] if base else None
+        bl = [[_baseline_at(p.rows, metric, ax, p.name, k=k, **fixed, **{axis: v}) for v in vals] for k in ks]
         _bars(ax, groups, metric, labels=[f"{axis}={v:g}" for v in vals], colors=colors, baseline=bl)
         ax.set(title=title, xlabel="k")
         lo, hi = ax.get_ylim()  # headroom for the legend's rows above the bars, never over them
@@ -179,7 +260,10 @@ def spectral_continuous(rows, defaults):
 
 def heatmaps(rows, defaults, metric: str = "episodic_return"):
     """fig:k_z_gamma_heatmap: mean return over (a) k x d at the default gamma, (b) k x gamma at
-    the default d. Blank cells: not trained in this profile."""
+    the default d. Blank cells: not trained in this profile. No random floor is drawn: a cell's
+    colour has no place for a second value and its interval. The floor of each k (random actions
+    held k steps, 2,000 episodes, 95 % Wilson interval) is in the figure's data table (the rows'
+    random_floor columns) and on the return figure."""
     panels = P.heatmap_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(2, height=3.6)
@@ -208,9 +292,13 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
 
 def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     """fig:ablations_extra: (a) return for image (CNN) and state (RBF) inputs per k, default
-    gamma and d; (b) every (gamma, k) pair at the default d: effective horizon
-    1 / (1 - gamma^(1/k)) against k, marker area proportional to the mean return. Without
-    image runs panel (a) is left out (it would repeat the return figure's state bars)."""
+    gamma and d, a grey tick with a light band on each bar: the random floor of its map and k
+    (random actions held k steps, 2,000 episodes, 95 % Wilson interval; where the rows carry
+    none, a dashed tick: the runs' own 50-episode baseline); (b) every (gamma, k) pair at the
+    default d: effective horizon 1 / (1 - gamma^(1/k)) against k, marker area proportional to
+    the mean return (no floor: an area has no place for it; the rows' random_floor columns
+    carry it). Without image runs panel (a) is left out (it would repeat the return figure's
+    state bars)."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     panels = P.extra_panels(rows, defaults)
     inputs, horizon = P.panel(panels, "(a)"), P.panel(panels, "(b)")
@@ -220,8 +308,10 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
         ks = sorted({r["k"] for r in inputs.where(obs="pixels")})
         groups = [(str(k), [_agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="state"),
                             _agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="pixels")]) for k in ks]
-        _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"])
-        ax.set(title="(a) input type", xlabel="k")
+        bl = [[_baseline_at(inputs.rows, metric, ax, inputs.name, k=k, obs=o) for o in ("state", "pixels")]
+              for k in ks]
+        _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"], baseline=bl)
+        ax.set(title="(a) input type", xlabel="k")  # the ticks are named in the caption (no room here)
         ax.legend()
     ax = axes[0]
     agg = P.panel_groups([horizon], metric)
@@ -244,10 +334,20 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
 
 def parallel_plot(rows, defaults, metric: str = "episodic_return"):
     """fig:supplement-parallel_plot: one line per run through k, gamma, d (ranks of the values
-    trained) to the final return, coloured by the return."""
+    trained) to the final return, coloured by the return. On the return axis, a grey tick per k
+    with its interval as a light band, labelled with the k: the random floor of that k on the
+    runs' map (random actions held k steps, 2,000 episodes, 95 % Wilson interval; the return
+    axis spans the runs and the floors); where the rows carry no floor, none is drawn (the
+    runs' own 50-episode baseline is one value per run, not per k)."""
     rows = [r for r in P.default_rows(rows, defaults) if isinstance(r.get(metric), (int, float))]
     fig, (ax,) = style.panels(1, ncols=1, height=3.8)
     axes_names = ["k", "gamma", "d", metric]
+    floors = {}
+    for k in sorted({r["k"] for r in rows}):
+        fl = _floor_of(select(rows, k=k), metric)
+        if fl is not None:
+            floors[k] = fl
+            _note_floor(ax, "", fl, select(rows, k=k))
     if rows:
         scales = {}
         for a in axes_names[:-1]:
@@ -256,14 +356,26 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
             for v, y in scales[a].items():
                 ax.text(axes_names.index(a), y, f" {v:g}", fontsize=10, va="center")
         m = np.array([r[metric] for r in rows], float)
-        lo, hi = float(m.min()), float(m.max())
+        lo = min([float(m.min())] + [f[1] for f in floors.values()])
+        hi = max([float(m.max())] + [f[2] for f in floors.values()])
+
+        def scale(v):
+            return (v - lo) / (hi - lo) if hi > lo else 0.5
+
         cmap = plt.get_cmap("viridis")
         for r in rows:
-            t = (r[metric] - lo) / (hi - lo) if hi > lo else 0.5
+            t = scale(r[metric])
             ys = [scales[a][r[a]] for a in axes_names[:-1]] + [t]
             ax.plot(range(4), ys, color=cmap(t), alpha=0.6, lw=1)
         ax.text(3, 0, f" {lo:.2g}", fontsize=10, va="center")
         ax.text(3, 1, f" {hi:.2g}", fontsize=10, va="center")
+        label_y = -1.0
+        for k, fl in sorted(floors.items(), key=lambda kv: kv[1][0]):  # each k's floor, labels kept apart
+            ax.fill_between([2.9, 3.1], [scale(fl[1])] * 2, [scale(fl[2])] * 2, color=BAND_COLOUR, alpha=0.35, lw=0,
+                            zorder=3, gid="random_floor_band")
+            ax.hlines(scale(fl[0]), 2.9, 3.1, colors=FLOOR_COLOUR, lw=1.4, zorder=3.5, gid="random_floor")
+            label_y = max(scale(fl[0]), label_y + 0.06)
+            ax.text(2.88, label_y, f"random k={k}", fontsize=8, ha="right", va="center", color="0.25", zorder=4)
     ax.set_xticks(range(4), ["k", "gamma", "d", _label(metric)])
     ax.set_yticks([])
     ax.set_title(f"every run: k, gamma, d -> {_label(metric)}")
@@ -283,8 +395,12 @@ def _band(agg):
 def training_curves(curves, defaults, metric: str = "episodic_return"):
     """fig:supplement-training: mean (band: the seed interval) over seeds of the return during
     training: (a) k = 1, default gamma, varying d; (b) k = 1, default d, varying gamma; (c)
-    default gamma and d, varying k. Dashed: the random-action baseline of the same k (where the
-    metric rows carry ``random_<metric>``)."""
+    default gamma and d, varying k. Horizontal line over a light band: the random floor of the
+    curves' k (random actions held k steps, 2,000 episodes, 95 % Wilson interval: the rows'
+    random_floor columns), grey where the panel's curves share one k, else dashed in each k's
+    colour;
+    where the rows carry no floor, dashed: the runs' own random-action baseline at each
+    evaluation (``random_<metric>``, 50 episodes)."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(3, height=2.9, last_wide=True)
     titles = (f"(a) k=1, gamma {g0:g}, vary d", f"(b) k=1, d {d0}, vary gamma", f"(c) gamma {g0:g}, d {d0}, vary k")
@@ -293,6 +409,8 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
         fixed = {c: v for c, v in p.fixed.items() if c not in ("env", "obs")}
         sel = [r for r in p.rows if metric in r]
         vals = sorted({r[axis] for r in sel})
+        steps = [r["step"] for r in sel]
+        drawn = set()
         for c, v in zip(style.sequential(len(vals), "viridis" if axis != "gamma" else "plasma"), vals):
             agg = summarise(select(sel, **{axis: v}), ["step"], metric)
             x, y, lo, hi = _band(agg)
@@ -300,9 +418,18 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
             ax.fill_between(x, lo, hi, color=c, alpha=0.2)
             for a in agg:
                 _record(ax, p.name, a, **fixed, **{axis: v, "step": a["step"]})
+            mine = select(sel, **{axis: v})
+            fl = _floor_of(mine, metric)
+            if fl is not None:  # the committed floor of the curve's k, once per panel and floor
+                if fl not in drawn:
+                    drawn.add(fl)
+                    _note_floor(ax, p.name, fl, mine)
+                    _draw_baseline(ax, ("floor", *fl[:3]), min(steps), max(steps), *((c, (0, (4, 2))) if axis == "k"
+                                                                                      else ()))
+                continue
             base = f"random_{metric}"
-            if any(base in r for r in select(sel, **{axis: v})):  # random actions held k steps
-                b = summarise([r for r in select(sel, **{axis: v}) if base in r], ["step"], base)
+            if any(base in r for r in mine):  # the runs' own baseline: random actions held k steps
+                b = summarise([r for r in mine if base in r], ["step"], base)
                 ax.plot([a["step"] for a in b], [a["mean"] for a in b], color=c, ls="--", lw=0.8)
         ax.set(title=title, xlabel="gradient step", ylabel=_label(metric))
         if vals:  # beside the axes, never over the curves
@@ -378,6 +505,7 @@ def cover_continuous(cover: dict, power: float = 0.35):
 
 
 LADDER_STYLES = {"reduced": "-", "extended": "--", "long": "-.", "full": ":"}
+FLOOR_LADDER_STYLE = (0, (7, 2, 1, 2, 1, 2))  # dash-dot-dot: the random floor, apart from every profile's style
 
 
 def ladder_curves(curves, defaults, metric: str = "success_rate"):
@@ -385,7 +513,10 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
     against gradient steps at the default slice (env, state inputs, gamma, d), one colour per
     k and one line style per profile (`profile` column of the rows: reduced solid, extended
     dashed, long dash-dot, full dotted), so that a reader sees whether a longer budget continues the same
-    curve and whether the order of the k changes."""
+    curve and whether the order of the k changes. Thin dash-dot-dot line (no profile's style) in
+    each k's colour over a light band: that k's random floor (random actions held k steps, 2,000 episodes, 95 % Wilson
+    interval: the rows' random_floor columns), the same for every profile; none where the rows
+    carry no floor."""
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     (ladder,) = P.ladder_panels(curves, defaults)
     sel = [r for r in ladder.rows if metric in r]
@@ -405,6 +536,13 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
             ax.fill_between(x, lo, hi, color=colours[k], alpha=0.12)
             for a in agg:
                 _record(ax, "", a, profile=p, k=k, gamma=g0, d=d0, step=a["step"])
+    xs = [r["step"] for r in sel]
+    for k in ks:  # each k's committed floor, once for every profile
+        mine = select(sel, k=k)
+        fl = _floor_of(mine, metric)
+        if fl is not None and xs:
+            _note_floor(ax, "", fl, mine)
+            _draw_baseline(ax, ("floor", *fl[:3]), min(xs), max(xs), colours[k], FLOOR_LADDER_STYLE)
     ax.set(title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}", xlabel="gradient step",
            ylabel=_label(metric))
     if profiles:  # one entry per k (colour) and one per profile (line style), beside the axes: never over a curve
