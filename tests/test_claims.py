@@ -769,10 +769,13 @@ def layouts(bundles):
 
 def test_every_claims_layout_is_read_from_its_own_rule(layouts):
     strong = O.strongest_layouts(layouts)
-    assert sorted(strong) == list(range(4, 14))
+    assert sorted(strong) == list(range(4, 17))
     assert strong[11].source == "reduced" and "as images" in strong[12].source  # extended has no claim-11 pair
     five = strong[5]
-    assert len({p.a for p in five.parts}) == 1 and len(five.parts) >= 2  # claim 5's k = 10 group is in every part
+    by_map = {}
+    for p in five.parts:  # "(a)" on the default map, "maze (a)" on another (claims 5, 6, 10 read every map)
+        by_map.setdefault(p.name.rsplit(" ", 1)[0] if " " in p.name else "", set()).add(p.a)
+    assert all(len(a) == 1 for a in by_map.values()) and len(five.parts) >= 2  # each map's k = 10 group in its parts
     assert {p.kind for p in strong[7].parts} == {"greater", "no_gain"}
     assert len({p.b for p in strong[13].parts}) == 1  # every k against k = 10
 

@@ -181,10 +181,14 @@ def test_every_map_is_one_family_each_map_a_reading():
 
 
 def test_a_map_of_the_equal_base_steps_design_is_not_a_return_map():
-    cov = [row(k, s, env="large-maze", steps=59_000 // k, ret=0.9 if k == 1 else 0.1) for k in (1, 10) for s in SEEDS]
+    cov = [{**row(k, s, env="large-maze", steps=59_000 // k, ret=0.9 if k == 1 else 0.1), "design": "equal base steps"}
+           for k in (1, 10) for s in SEEDS]
     v = judge(five("four-rooms", 0.05, 0.9) + cov, [5])[5]
     assert v.verdict == HOLDS and not any(name.startswith("map ") for name in v.readings), v.readings
     assert all(not p.part.startswith("large-maze") for p in v.parts)
+    # without the design column the same runs are never guessed to be a design: a comparison across budgets
+    with pytest.raises(UsageError, match="compares k=10 at 5,900 updates with k=1 at 59,000"):
+        judge(five("four-rooms", 0.05, 0.9) + [{k: v for k, v in r.items() if k != "design"} for r in cov], [5])
 
 
 def test_a_map_without_the_claims_groups_is_said_not_judged():
@@ -381,14 +385,11 @@ def test_a_design_that_is_not_valid_is_refused_with_exit_2(tmp_path, capsys):
     assert "'equal agent steps' is not a design (valid: 'equal updates', 'equal base steps', or empty)" in err
 
 
-@pytest.mark.xfail(strict=True, reason="issue 38 rule bug: claims 5, 6 and 10 read a map as one design from its "
-                                       "first row (claims._state_envs), and pool both designs' runs of one map")
 def test_both_designs_on_one_map_do_not_stop_the_other_claims():
     """A table without a claim column (another implementation's) with Large-Maze return runs at
     equal updates beside its equal-base-steps coverage runs: claims 5, 6 and 10 should read the
-    equal-updates runs of Large-Maze whichever rows come first. Today the equal-updates rows
-    first make claim 5 pool both designs' k = 10 runs and refuse the table ("compares k=10 at
-    5,000/5,900 updates"), and the equal-base-steps rows first drop Large-Maze from claim 5."""
+    equal-updates runs of Large-Maze whichever rows come first (the design is read row by row,
+    claims._return_rows: a map's first row once decided it for the whole map)."""
     base = five("four-rooms", 0.05, 0.9)
     for rows in (base + EQUAL_UPDATES + EQUAL_BASE_STEPS, base + EQUAL_BASE_STEPS + EQUAL_UPDATES):
         v = judge(rows)[5]

@@ -331,15 +331,17 @@ def _judge(n, c: Ctx, b: Build, cap=None, floors: dict | None = None) -> Verdict
                    within_floor=within)
 
 
+def _return_rows(rows: list) -> list:
+    """The rows of a return study: a run whose ``design`` column says it trained at equal base
+    steps (claim 13's coverage design: updates that vary with k) is left out, row by row (a map
+    may hold both designs). A table without the column keeps every row (updates that vary with k
+    there are refused as a comparison across budgets, never guessed to be a design)."""
+    return [r for r in rows if r.get("design") != EQUAL_BASE_STEPS]
+
+
 def _state_envs(c: Ctx) -> list:
-    """The maps of the table with state inputs, the default first; a map whose runs train equal
-    base steps (claim 13's coverage design: updates that vary with k) is no return study."""
-    other = {}
-    for r in c.rows:
-        if r["obs"] == "state" and r["env"] != c.fd["env"]:
-            other.setdefault(r["env"], []).append(r)
-    return [c.fd["env"]] + sorted(e for e, rows in other.items()
-                                  if (rows[0].get("design") or coverage_design(rows)) != EQUAL_BASE_STEPS)
+    """The maps of the table with state inputs, the default first."""
+    return [c.fd["env"]] + sorted({r["env"] for r in c.rows if r["obs"] == "state"} - {c.fd["env"]})
 
 
 def _on_map(env: str, p: Part) -> Part:
@@ -354,6 +356,7 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
     "holds" over the maps judged (claim 10's too few settings). One map: its verdict. Several:
     each map's own verdict as a reading, and the verdict of every map's parts as one family
     (MAPPED_CLAIMS' rule); the excess-over-random rule applies to both."""
+    c = Ctx(_return_rows(c.rows), c.fd, c.name, c.power)
     envs = _state_envs(c)
     builds = {env: build(c if env == c.fd["env"] else c.for_env(env)) for env in envs}
     ok = {e: b for e, b in builds.items() if isinstance(b, Build)}
@@ -681,7 +684,7 @@ def _coverage_parts(c: Ctx, rows_all: list, kind: str) -> list:
                                   "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
             for share, b in checkpoints:  # coverage at checkpoint b: its own column and metric
                 parts.append(Part(f"({len(parts) + 1})", f"{env}: " + _COVERAGE_WORDS[kind].format(b=b)
-                                  + f" (random k = 1: {100 * share:.0f} % at {b:,} base steps)",
+                                  + f" (random k = 1 covers {100 * share:.0f} % by {b:,} base steps)",
                                   coverage_column(b, kind), "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k),
                                   _sel(rows, k=k0)))
     return parts

@@ -316,8 +316,16 @@ def part_text(d: PartResult) -> str:
     threshold, the outcome (and, undecided, the seeds a decision would need)."""
     s = d.statistic
     scale = "log " if d.log_scale else ""
-    text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} (seeds {d.seeds_a}, n={s.n_a}) vs "
-            f"{d.b} {s.mean_b:.3g} (seeds {d.seeds_b}, n={s.n_b}); ")
+    fl, inter = getattr(d, "floors", None), getattr(d, "interaction", None)
+    if inter is not None:  # claim 16: two effects of the first factor, each a log ratio of two groups
+        text = (f"{d.part} {d.what}: {scale}effect {s.mean_a:.3g} ({d.a}, n={s.n_a}) vs {s.mean_b:.3g} ({d.b}, "
+                f"n={s.n_b}); ")
+    elif fl is not None:  # the excess over random: each mean less its own random floor; the seeds' raw values
+        text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} over random {fl[0]:.3g} (raw seeds {d.seeds_a}, "
+                f"n={s.n_a}) vs {d.b} {s.mean_b:.3g} over random {fl[2]:.3g} (raw seeds {d.seeds_b}, n={s.n_b}); ")
+    else:
+        text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} (seeds {d.seeds_a}, n={s.n_a}) vs "
+                f"{d.b} {s.mean_b:.3g} (seeds {d.seeds_b}, n={s.n_b}); ")
     if s.has_interval:
         how = "paired by seed" if s.paired else "Welch"
         text += (f"{scale}difference {s.diff:.3g}, {100 * LEVEL:.0f} % interval [{s.lower:.3g}, {s.upper:.3g}] "
