@@ -43,7 +43,7 @@ class Study:
     name: str  # one of STUDY_NAMES
     points: tuple  # config overrides (env, obs, k, gamma, d, steps ...), one dict per point
     seeds: tuple  # seeds of every point
-    claims: tuple  # the claims (1-13, docs/claims.md) this study carries
+    claims: tuple  # the claims (1-16, docs/claims.md) this study carries
     why: str  # why these points (and, in the reduced profile, why so few)
 
 
@@ -139,11 +139,11 @@ FULL = Profile(
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=100, low_rank_d=25,
                              high_gamma=0.999)),
     studies=(
-        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(100,)), PAPER_SEEDS, (4, 5, 6, 9, 10),
+        Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(100,)), PAPER_SEEDS, (4, 5, 6, 9, 10, 15, 16),
               "the paper's default slice (Four-Rooms, gamma 0.95, d 100), every k"),
-        Study("k_x_d", _grid(k=PAPER_K, d=PAPER_D, gamma=(0.95,)), PAPER_SEEDS, (5, 7, 10),
+        Study("k_x_d", _grid(k=PAPER_K, d=PAPER_D, gamma=(0.95,)), PAPER_SEEDS, (5, 7, 10, 14),
               "the k x d grid of fig:k_z_gamma_heatmap a at gamma 0.95"),
-        Study("k_x_gamma", _grid(k=PAPER_K, gamma=PAPER_GAMMA, d=(100,)), PAPER_SEEDS, (4, 5, 8, 10, 11),
+        Study("k_x_gamma", _grid(k=PAPER_K, gamma=PAPER_GAMMA, d=(100,)), PAPER_SEEDS, (4, 5, 8, 10, 11, 15, 16),
               "the k x gamma grid of fig:k_z_gamma_heatmap b at d 100; its (gamma, k) pairs give "
               "fig:ablations_extra b"),
         Study("pixels", _grid(obs=("pixels",), k=(1, 10), gamma=(0.95,), d=(100,)), PAPER_SEEDS, (12,),
@@ -168,11 +168,11 @@ REDUCED = Profile(
     figure_defaults=_ro(dict(env="four-rooms", obs="state", k=10, gamma=0.95, d=50, low_rank_d=25,
                              high_gamma=0.999)),
     studies=(
-        Study("k", _grid(k=(1, 3, 10, 50), gamma=(0.95,), d=(50,)), REDUCED_SEEDS, (4, 5, 6, 9, 10),
+        Study("k", _grid(k=(1, 3, 10, 50), gamma=(0.95,), d=(50,)), REDUCED_SEEDS, (4, 5, 6, 9, 10, 15, 16),
               "four k at the default slice: 1 (no abstraction), 3 (already helps in the paper), "
               "10 (the paper's default and best region), 50 (past the optimum, claim 6); "
               "5 and 20 dropped for budget"),
-        Study("k_x_d", _grid(k=(1,), d=(25, 64), gamma=(0.95,)), REDUCED_SEEDS[:2], (7,),
+        Study("k_x_d", _grid(k=(1,), d=(25, 64), gamma=(0.95,)), REDUCED_SEEDS[:2], (7, 14),
               "claim 7 at k = 1: d 25 and 64 beside study k's d 50 (three d values), two seeds "
               "(the fewest with an interval). Every d within the networks' width 64: F's and B's "
               "output layers are Linear(64, d), so rank(F B^T) <= min(d, 64), and a larger d could not "
@@ -181,7 +181,7 @@ REDUCED = Profile(
               "25/256 to 256/256 of the width, here 25/64 to 64/64); no k x d grid"),
         Study("k_x_gamma", ({"k": 1, "gamma": 0.999, "d": 50}, {"k": 10, "gamma": 0.999, "d": 50},
                             {"k": 10, "gamma": 0.99, "d": 50}),
-              REDUCED_SEEDS[:2], (5, 8, 11),
+              REDUCED_SEEDS[:2], (5, 8, 11, 15, 16),
               "gamma 0.999 at k = 1 and k = 10, two seeds (claims 5 and 8: high gamma alone is "
               "poor; with study k, two gamma at k = 1 and at k = 10). k = 1 at 0.999 has the "
               "effective horizon of k = 50 at 0.95 (claim 11). k = 10 at 0.99 was added for claim "
@@ -299,17 +299,17 @@ EXTENDED = Profile(
     studies=(
         Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,)) + _grid(env=("maze",), k=(1, 10, 50),
                                                                    gamma=(0.95,), d=(50,)),
-              REDUCED_SEEDS, (4, 5, 6, 9, 10),
+              REDUCED_SEEDS, (4, 5, 6, 9, 10, 15, 16),
               "(1) every paper k on the default Four-Rooms slice, three seeds: where the best k lies "
               "(claims 6, 10); (2) k 1, 10 and 50 on Maze, three seeds: whether the best k moves "
               "with the map's scale (the paper does not give its maps' sizes)"),
-        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)), REDUCED_SEEDS, (7, 10),
+        Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)), REDUCED_SEEDS, (7, 10, 14),
               "(5) d 25 at k 1, 10 and 50, three seeds: a second (gamma, d) slice with k below, in and "
               "above [5, 10], which claim 10 ('across moderate gamma and d') needs to be decidable, and a "
               "second d at k = 1 for claim 7 (d 25 against study k's 50; the paper goes to 400, which did "
               "not fit: d 400 costs several times d 50 per update)"),
         Study("k_x_gamma", K_X_GAMMA_POINTS,
-              REDUCED_SEEDS, (5, 8, 11),
+              REDUCED_SEEDS, (5, 8, 11, 15, 16),
               "(3) gamma 0.999 at k 1 and 10 (claims 5, 8) and k = 1 at gamma 0.995, the horizon "
               "match of k = 10 at 0.95 (effective horizons 1 / (1 - gamma^(1/k)) within 3 %: claim 11 "
               "with k > 1 on the low-gamma side), three seeds"),
@@ -489,7 +489,7 @@ LONG = Profile(
     overrides=_ro({"steps": LONG_STEPS, "eval_interval": 5000, "checkpoint_interval": 5000}),
     studies=(
         Study("k", _grid(k=PAPER_K, gamma=(0.95,), d=(50,))
-              + _grid(env=("maze", "large-maze"), k=OTHER_MAP_K, gamma=(0.95,), d=(50,)), LONG_SEEDS, (4, 5, 6, 9, 10, 13),
+              + _grid(env=("maze", "large-maze"), k=OTHER_MAP_K, gamma=(0.95,), d=(50,)), LONG_SEEDS, (4, 5, 6, 9, 10, 13, 15, 16),
               "every paper k on the default Four-Rooms slice, five seeds, 3x extended's updates: the open "
               "question whether k = 10 overtakes k = 50 with training (claims 6, 10), and the spectral and "
               "Bellman claims with the seeds their power asks for (extended: claim 6 needs about 6 seeds, claim "
@@ -499,7 +499,7 @@ LONG = Profile(
               "fb_core.experiments.design.map_point_checks). Large-Maze's runs also give claim 13 as the paper "
               "measures coverage: one interaction per training step, the same updates for every k"),
         Study("k_x_d", _grid(k=(1, 10, 50), d=(25,), gamma=(0.95,)) + _grid(k=(1,), d=LONG_CLAIM7_D, gamma=(0.95,)),
-              LONG_SEEDS, (7, 10),
+              LONG_SEEDS, (7, 10, 14),
               "d 25 at k 1, 10 and 50 (claim 10's second slice), and d 8, 16, 32 and 64 at k = 1 (claim 7, "
               "smallest against largest d): every d at or below the networks' width. F's and B's output layers "
               "are Linear(hidden, d), so rank(F B^T) <= min(d, hidden = 64): a d above the width cannot use its "
@@ -507,7 +507,7 @@ LONG = Profile(
               "spans 8/64 to 64/64, the paper's 25/256 to 256/256"),
         Study("k_x_gamma", K_X_GAMMA_POINTS + ({"k": 10, "gamma": 0.99, "d": 50},
                                                 {"k": 50, "gamma": K50_AT_K10_HORIZON, "d": 50}),
-              LONG_SEEDS, (5, 8, 11),
+              LONG_SEEDS, (5, 8, 11, 15, 16),
               "gamma 0.999 at k 1 and 10 (claims 5, 8; extended: claim 8 (a) needs about 13 seeds at its effect), "
               "k = 1 at gamma 0.995 (the horizon match of k = 10 at 0.95, against k = 1: listed, never deciding "
               "claim 11), and k = 10 at gamma 0.99 (effective horizon 995 base steps), claim 11's horizon-matched "
