@@ -858,7 +858,7 @@ def test_claim13_compares_at_its_prestated_checkpoints_not_at_the_ceiling():
     v = C.judge_results(ahead, REDUCED, claims=[13])[0]
     assert v.claim == 13 and v.verdict == FAILS, v.evidence
     assert len(v.parts) == 6
-    assert "affected at 6,000 base steps (random k = 1: 25 % at 6,000 base steps)" in v.parts[3].what
+    assert "affected at 6,000 base steps (random k = 1 covers 25 % by 6,000 base steps)" in v.parts[3].what
     assert [p.outcome for p in v.parts][3] == "against"
     assert "59,000 (k=1) / 5,900 (k=10) / 1,180 (k=50) updates per run" in v.budget_text
     same = _coverage_rows({1: (0.55, 0.85, 0.97), 10: (0.54, 0.85, 0.97), 50: (0.56, 0.86, 0.98)})
