@@ -71,14 +71,16 @@ def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_stand
     assert s["floored"] and s["se"] > 0.03  # about the binomial error of 50-episode rates
     assert D.decide(s, "greater", 0.05)[0] == D.UNDECIDED
     # the crafted claim-6 table of the issue: k = 10 at 0.22 x 3 against k = 50 at 0.20 x 3 is not "holds"
-    rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k]) for k in (1, 10, 50) for sd in (0, 1, 2)]
+    # (identical rates, each run's own diagnostics: identical ones too are one run copied, issue 40)
+    rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k], be=1.0 + 0.01 * sd)
+            for k in (1, 10, 50) for sd in (0, 1, 2)]
     assert judge(rows)[6].verdict != HOLDS
     # coverage at its ceiling everywhere is a ceiling effect: not informative, never "vacuous" nor "holds"
-    cov = [_row(k, sd, env="large-maze", cov=1.0) for k in (1, 3, 10) for sd in (0, 1, 2)]
+    cov = [_row(k, sd, env="large-maze", cov=1.0, be=1.0 + 0.01 * sd) for k in (1, 3, 10) for sd in (0, 1, 2)]
     res = judge(cov + rows)[13]
     assert res.verdict == INCONCLUSIVE and res.reason == AT_BOUND
     # a success rate of 0 everywhere says nothing about "k improves return"
-    zero = [_row(k, sd, ret=0.0) for k in (1, 10) for sd in (0, 1, 2)]
+    zero = [_row(k, sd, ret=0.0, be=1.0 + 0.01 * sd) for k in (1, 10) for sd in (0, 1, 2)]
     res = judge(zero)[5]
     assert res.verdict == INCONCLUSIVE and "not informative" in res.reason
 
@@ -240,7 +242,8 @@ def test_every_rule_can_hold():
     for n in (4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16):
         assert res[n].verdict == HOLDS, (n, res[n].evidence)
     assert res[12].verdict == NOT_TESTABLE  # no image runs
-    img = rows + [_row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s) for k in (1, 10) for s in (0, 1, 2)]
+    img = rows + [_row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s, be=1.0 + 0.01 * s)  # a run's own
+                  for k in (1, 10) for s in (0, 1, 2)]  # diagnostics (identical ones: a copied run, issue 40)
     assert judge(img)[12].verdict == HOLDS
 
 
@@ -397,6 +400,7 @@ def _shuffled(rows, rng):
     for r in out:
         key = (r["claim"], *(r[c] for c in C.POINT_KEY))
         r["seed"] = seeds[key] = seeds.get(key, -1) + 1
+        r["run_id"] = f"{r['run_id']}/claim {r['claim']}"  # relabelled within its claim: no longer the run (issue 40)
     return out
 
 
@@ -515,8 +519,9 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", str(out)]) == 0
     assert out.read_text().splitlines()[0].startswith("env,obs,k,gamma,d,seed,steps")
-    assert cli.main(["claims", "--results", str(out)]) == 2  # an empty store: no data rows
-    assert "no data rows" in capsys.readouterr().err
+    capsys.readouterr()
+    assert cli.main(["claims", "--results", str(out)]) == 0  # an empty store: no data rows, nothing testable (issue 40)
+    assert capsys.readouterr().out.count("not testable") == 13
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", "/proc/none/r.csv"]) == 2
     assert cli.main(["claims"]) == 2
@@ -720,7 +725,7 @@ def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices
     assert mixed.verdict == INCONCLUSIVE
     assert mixed.reason == f"{AT_BOUND} on (2), (3); {OVERLAP} on (1)", mixed.reason
     # return: 0 of 150 episodes against 0 of 150, and 1 of 150 against 0: the same verdict
-    zero = [_row(k, s, ret=0.0) for k in (1, 10, 50) for s in (0, 1, 2)]
+    zero = [_row(k, s, ret=0.0, be=1.0 + 0.01 * s) for k in (1, 10, 50) for s in (0, 1, 2)]  # each run's own be
     one = [dict(r, episodic_return=0.02, success_rate=0.02) if (r["k"], r["seed"]) == (10, 0) else r for r in zero]
     for rows in (zero, one):
         v = judge(rows)[6]
@@ -838,7 +843,7 @@ def _coverage_rows(at: dict, final: float = 1.0, seeds=(0, 1, 2, 3, 4)):
     rows = []
     for k, covs in at.items():
         for s in seeds:
-            r = _row(k, s, env="large-maze", cov=final, steps=60_000 // k - -(-1000 // k))
+            r = _row(k, s, env="large-maze", cov=final, steps=60_000 // k - -(-1000 // k), be=1.0 + 0.01 * s)  # own be
             for b, c in zip((6_000, 15_000, 25_000), covs):
                 r[f"coverage_at_{b}"] = c + 0.004 * (s - 2)  # a small spread over seeds
             rows.append(r)

@@ -28,6 +28,7 @@ group, the unit of analysis.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -37,7 +38,8 @@ from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (cla
 from fb_core.analysis.schema import Budget, Verdict
 from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
-from fb_core.analysis.tables import DESIGNS, effective_horizon, missing_runs, runs_table
+from fb_core.analysis.tables import (DESIGNS, MAX_K, RESULT_METRICS, effective_discount, effective_horizon,
+                                     missing_runs, runs_table)
 from fb_core.analysis.verdicts import (FAILS, FLOOR_SENSITIVE, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET,
                                        TOO_FEW_SETTINGS, Part, combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
@@ -80,6 +82,26 @@ ALIASES: dict[str, tuple] = {"episodic_return": ("success_rate",)}
 #: The fewest evaluation episodes a run's rate may come from: the success-rate threshold (0.10)
 #: must be at least one episode.
 MIN_EVAL_EPISODES = math.ceil(1.0 / METRICS["success_rate"].sesoi - 1e-9)
+#: The most evaluation episodes a run's rate may come from. The trainer evaluates 50 per run (the
+#: paper's count) and the committed random floors use 2,000; 100,000 episodes of up to 1,000 base
+#: steps (the time limit) are 10^8 base steps for one evaluation, a hundred times the paper's whole
+#: training (1,000,000 updates), so no run's table plausibly says more. A larger count would only
+#: shrink the success rate's measurement floor (its binomial error over the episodes) towards
+#: nothing, so that identical seeds read as certainty.
+MAX_EVAL_EPISODES = 100_000
+#: The continuous diagnostics: real-valued statistics of a run's networks (a Bellman error on a
+#: sample of 512 replay transitions, a spectrum), never a count. Two runs of one training point do
+#: not agree on one of them to every digit unless they are one run (at a bound they can: a stable
+#: rank of exactly 1 after a collapse). The rates cannot tell: a success rate over 50 episodes and a
+#: coverage in whole cells coincide between honest seeds (two seeds at success 0.0 with the same
+#: coverage, or both at 1.0). So a metric vector is distinctive (check_table's repeated runs by
+#: content) when it holds one of these strictly inside its range.
+CONTINUOUS_METRICS = ("bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy")
+#: Columns that label a row of the decision table rather than its run (the claim it is judged for,
+#: claim 13's design, the claim's figures and studies it is in): the only ones one run may carry
+#: differently in different rows.
+ROW_LABELS = ("claim", "design", "figures", "studies")
+_COVERAGE_AT = ("coverage_at_", "path_coverage_at_", "coverage_agent_at_")
 #: What identifies a run's training point in a table (with its seed): two rows of one claim
 #: with the same point and seed are the same run counted twice.
 POINT_KEY = ("env", "obs", "k", "gamma", "d", "steps")
@@ -933,21 +955,70 @@ def _table_profile(rows) -> Profile | None:
     return PROFILES[names.pop()] if len(names) == 1 and next(iter(names)) in PROFILES else None
 
 
+def _cell(v):
+    """A cell as the table check compares it: None for a missing or non-finite number."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return None
+    return v
+
+
+def _metric_vector(r: dict) -> tuple:
+    """A row's metric vector: (column, value) of every metric of RESULT_METRICS and every coverage
+    column at a checkpoint (coverage_at_, path_coverage_at_, coverage_agent_at_) that has a value in
+    the row, sorted by column; () when every metric is missing."""
+    cols = set(RESULT_METRICS) | {c for c in r if isinstance(c, str) and c.startswith(_COVERAGE_AT)}
+    return tuple(sorted((c, _cell(r.get(c))) for c in cols if _cell(r.get(c)) is not None))
+
+
+def _distinctive(vector: tuple) -> str | None:
+    """The first continuous diagnostic (CONTINUOUS_METRICS) of a metric vector whose value lies
+    strictly inside its range, or None (rates and bounds alone can coincide between seeds)."""
+    have = dict(vector)
+    for c in CONTINUOUS_METRICS:
+        v = have.get(c)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            lo, hi = metric_range(c)
+            if (lo is None or v > lo) and (hi is None or v < hi):
+                return c
+    return None
+
+
+def _run_values(r: dict) -> dict:
+    """What one run carries in a row: every scalar cell but the row's labels (ROW_LABELS),
+    a missing or non-finite number as None."""
+    return {c: _cell(v) for c, v in r.items()
+            if c not in ROW_LABELS and (v is None or isinstance(v, (str, int, float)))}
+
+
 def check_table(rows: list, name: str = "results") -> None:
     """Refuse a table the rules cannot judge honestly (UsageError, one line naming the first
-    offending row (1 = the first data row), column and the valid values; nothing is judged):
+    offending row (1 = the first data row), column and the valid values or the other row;
+    nothing is judged):
 
     - a run counted twice: a repeated ``run_id``, or a repeated training point (POINT_KEY)
       and seed, within a claim (in the whole table when it has no ``claim`` column; the
-      decision table lists a run once per claim it serves);
+      decision table lists a run once per claim it serves), claim 13's designs apart;
+    - a run copied under another seed or run id: two rows of one training point, in the same
+      scope, whose metric vectors are identical (every metric of RESULT_METRICS and every
+      coverage-at-checkpoint column they carry, compared exactly), unless every metric is
+      missing. A vector counts only where it holds a continuous diagnostic (CONTINUOUS_METRICS:
+      Bellman error, normalised Bellman error, stable rank, spectral entropy) strictly inside its
+      range: success rates over a few episodes and coverage in whole cells coincide between
+      honest seeds (both 0.0, both at the ceiling), a real-valued diagnostic does not. A table of
+      rates alone is therefore not checked by content (its run ids and seeds are);
+    - one run id with different values in different rows (across claims: a run's metrics do not
+      depend on the claim it is judged for; only ROW_LABELS may differ);
     - a value outside what its metric can take (``intervals.METRIC_RANGES``; a metric compared
       as a ratio must be positive);
-    - ``eval_episodes`` that is not a whole number of at least MIN_EVAL_EPISODES;
+    - ``eval_episodes`` that is not a whole number of at least MIN_EVAL_EPISODES, or above
+      MAX_EVAL_EPISODES (no plausible evaluation: the bound's reason is there);
+    - a k above tables.MAX_K (the episode length), or a gamma whose gamma ** (1 / k) is 1 in
+      floating point (no finite horizon);
     - one training point at several budgets (``steps``) within a claim: a group is one budget
       (judge each budget's table on its own).
     """
     by_claim = any(r.get("claim") is not None for r in rows)
-    ids, points, budgets = {}, {}, {}
+    ids, points, budgets, runs, contents = {}, {}, {}, {}, {}
 
     def bad(i, col, why):
         return UsageError(f"invalid results {name!r}: row {i}, column {col!r}: {why}")
@@ -962,12 +1033,36 @@ def check_table(rows: list, name: str = "results") -> None:
                                        "(a table without a 'claim' column lists each run once)")
             ids[(scope, rid)] = i
         point = tuple(r.get(k) for k in POINT_KEY)
+        where = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in zip(POINT_KEY, point))
         key = (scope, point, r.get("seed"))
         if key in points:
-            where = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in zip(POINT_KEY, point))
             raise bad(i, "seed", f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
                                  "training point and seed (a repeated run would count as an extra seed)")
         points[key] = i
+        if rid:  # one run, one set of values, in whichever claim's rows it appears
+            mine = _run_values(r)
+            if rid in runs:
+                j, theirs = runs[rid]
+                col = next((c for c in [*mine, *(c for c in theirs if c not in mine)]
+                            if mine.get(c) != theirs.get(c)), None)
+                if col is not None:
+                    raise bad(i, col, f"run {rid!r} has {mine.get(col)!r} here and {theirs.get(col)!r} in row {j}: "
+                                      "one run carries the same values in every row it appears in (its metrics do "
+                                      "not depend on the claim it is judged for)")
+            else:
+                runs[rid] = (i, mine)
+        vector = _metric_vector(r)
+        col = _distinctive(vector)
+        if col is not None:  # a copied run: identical metrics under another seed or run id
+            same = (scope, point, vector)
+            if same in contents:
+                j, seed = contents[same]
+                raise bad(i, col, f"the metrics of seed {r.get('seed')} at ({where}) equal those of row {j} (seed "
+                                  f"{seed}) to every digit{within}, {len(vector)} values with {col} "
+                                  f"{dict(vector)[col]!r} among them: one run copied under another seed or run id, "
+                                  "not another seed (seeds may share rates and coverage, never a continuous "
+                                  "diagnostic such as the Bellman error or the stable rank as well)")
+            contents[same] = (i, r.get("seed"))
         group = (scope, *point[:-1])
         if group in budgets and budgets[group][0] != r.get("steps"):
             raise bad(i, "steps", f"{r.get('steps')} updates, where row {budgets[group][1]} has the same point at "
@@ -979,6 +1074,19 @@ def check_table(rows: list, name: str = "results") -> None:
             if isinstance(e, bool) or not isinstance(e, (int, float)) or e != int(e) or e < MIN_EVAL_EPISODES:
                 raise bad(i, "eval_episodes", f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
                                               "success-rate threshold 0.10 must be at least one episode)")
+            if e > MAX_EVAL_EPISODES:
+                raise bad(i, "eval_episodes", f"{e!r} is more than {MAX_EVAL_EPISODES:,} evaluation episodes (10^8 "
+                                              "base steps at the 1,000-step time limit, a hundred times the paper's "
+                                              "training; no run evaluates that many, and the success rate's "
+                                              "measurement floor would vanish)")
+        k, gamma = r.get("k"), r.get("gamma")
+        if isinstance(k, (int, float)) and not isinstance(k, bool) and k > MAX_K:
+            raise bad(i, "k", f"{k!r} is above {MAX_K:,}, the episode length in base steps (a longer action repeat "
+                              "holds one action for more than a whole episode)")
+        if (isinstance(k, (int, float)) and isinstance(gamma, float) and k >= 1 and 0.0 < gamma < 1.0
+                and effective_discount(gamma, k) >= 1.0):
+            raise bad(i, "gamma", f"{gamma!r} at k = {k} has gamma ** (1 / k) equal to 1 in floating point: no "
+                                  "finite effective horizon")
         for col, v in r.items():
             lo, hi = metric_range(col)
             if (lo is None and hi is None) or v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -987,6 +1095,24 @@ def check_table(rows: list, name: str = "results") -> None:
             if (lo is not None and (v < lo or (strict and v <= lo))) or (hi is not None and v > hi):
                 rng = (f"({lo:g}, inf)" if strict else f"[{lo:g}, inf)") if hi is None else f"[{lo:g}, {hi:g}]"
                 raise bad(i, col, f"{v!r} is outside its range {rng}")
+
+
+def rules_warning(rows: list, name: str = "results") -> str | None:
+    """The one-line warning for a table exported under other rules than today's
+    (fb_core.analysis.verdicts.rules_id): the rules_version and rules_hash its rows carry, where
+    present and different from today's, and today's; None when they match or it carries
+    neither. judge_results prints it on stderr and judges the table under today's rules."""
+    today = rules_id()
+    theirs = {(r.get("rules_version"), r.get("rules_hash")) for r in rows
+              if r.get("rules_version") is not None or r.get("rules_hash") is not None}
+    other = sorted(((v, h) for v, h in theirs if (v is not None and v != today["rules_version"])
+                    or (h is not None and h != today["rules_hash"])), key=str)
+    if not other:
+        return None
+    made = " and ".join(f"rules version {'?' if v is None else v} (hash {h or '?'})" for v, h in other)
+    return (f"warning: results {name!r} were exported under {made}; judged under today's rules version "
+            f"{today['rules_version']} (hash {today['rules_hash']}), its verdicts may differ from those it was "
+            "exported with")
 
 
 def _aliased(sub: list, n: int) -> tuple[list, list]:
@@ -1008,7 +1134,10 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
     """Claims 4-13 (or those in `claims`) from a per-run results table alone (``results_rows``
     or tables.read_results rows): no store, no training. The table is checked first
     (``check_table``: a repeated run, a value out of range, a bad eval_episodes or one point at
-    several budgets is refused with a UsageError). A table with a ``claim`` column (the
+    several budgets is refused with a UsageError); a table whose rules_version or rules_hash
+    differs from today's is judged with a one-line warning on stderr naming both
+    (``rules_warning``); a table without rows gives "not testable" for every claim. A table with
+    a ``claim`` column (the
     decision table) judges claim n on its rows of claim n only; a table with a ``profile``
     column naming one profile is judged at that profile's defaults when `profile` is None. A
     column a claim reads may come from its alias (ALIASES: ``success_rate`` for
@@ -1016,6 +1145,9 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
     (divergence is a result). power=False skips the seeds-for-a-decision search of undecided
     parts (for simulations)."""
     check_table(rows, name)
+    warning = rules_warning(rows, name)
+    if warning:
+        print(warning, file=sys.stderr)
     prof = get_profile(profile) if profile is not None else _table_profile(rows)
     by_claim = any(r.get("claim") is not None for r in rows)
     out = []
@@ -1024,7 +1156,8 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
             continue
         sub = [r for r in rows if r.get("claim") == n] if by_claim else rows
         if not sub:
-            out.append(_untestable(n, f"the table has no rows of claim {n}"))
+            out.append(_untestable(n, f"the table has no rows of claim {n}" if rows else
+                                      "the table has no data rows (a header only)"))
             continue
         sub, aliased = _aliased(sub, n)
         missing = [m for m in NEEDS[n] if not _has_values(sub, m)]

@@ -176,13 +176,29 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
 
 def with_seeds(layout: Layout, n: int | None) -> Layout:
     """The layout with every group at n seeds (the first row of each group repeated with seeds
-    0 .. n-1, its other metrics at the group's mean: ``_group_means``); n None: the layout's
-    own seeds."""
+    0 .. n-1, its other metrics at the group's mean: ``_group_means``, each simulated seed's
+    continuous diagnostics apart from the others': ``_apart``); n None: the layout's own seeds."""
     if n is None:
         return layout
-    rows = tuple(tuple({**g[0], **_group_means(g), "seed": j, "run_id": f"sim-{i}-{j}"} for j in range(n))
+    rows = tuple(tuple(_apart({**g[0], **_group_means(g), "seed": j, "run_id": f"sim-{i}-{j}"}, j) for j in range(n))
                  for i, g in enumerate(layout.rows))
     return replace(layout, rows=rows)
+
+
+def _apart(row: dict, j: int) -> dict:
+    """Simulated seed j's row with each continuous diagnostic (claims.CONTINUOUS_METRICS) that lies
+    strictly inside its range moved by j parts in 10^12 towards the inside: n seeds at one group
+    mean would otherwise carry identical metric vectors wherever their drawn rates coincide, which
+    claims.check_table refuses as one run copied; a shift a billion times below any threshold
+    changes no decision."""
+    out = dict(row)
+    for m in C.CONTINUOUS_METRICS:
+        v = out.get(m)
+        if isinstance(v, float) and math.isfinite(v):
+            lo, hi = metric_range(m)
+            if (lo is None or v > lo) and (hi is None or v < hi):
+                out[m] = v * (1.0 - 1e-12 * j) if hi is not None else v * (1.0 + 1e-12 * j)
+    return out
 
 
 def _group_means(rows) -> dict:

@@ -180,6 +180,24 @@ _TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash", "des
 _INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version",
                 "random_floor_episodes")
 _OBS = ("state", "pixels")
+#: The largest action repeat a results table may carry: OGBench's time limit, MAX_STEPS = 1,000
+#: base steps (fb_core.envs.pointmaze; kept here as a number so that reading a table imports no
+#: simulator, and a test pins the two equal). A larger k holds one action for longer than a whole
+#: episode, so no run of it is a k-repeat agent at all; and an absurd k (1e17) makes gamma ** (1 / k)
+#: round to 1, an infinite effective horizon. The paper's largest k is 50.
+MAX_K = 1000
+
+
+def _read_by_rules(col: str, known) -> bool:
+    """Whether the rules or the table check read column `col`: a column of the results schema
+    (`known`: point, metrics, optional columns), a metric of fb_core.analysis.decide (claim 13's
+    coverage at a checkpoint among them) or a column with a range (intervals.METRIC_RANGES).
+    Every other column is another implementation's or the trainer's own (``wall_s``, timings):
+    kept, never read, and a non-finite value there is read as missing."""
+    from fb_core.analysis.decide import METRICS
+    from fb_core.analysis.intervals import metric_range
+
+    return col in known or col in METRICS or metric_range(col) != (None, None)
 
 
 def export_results(rows: Sequence[dict], path) -> int:
@@ -214,11 +232,16 @@ def read_results(path) -> list[dict]:
     float, the known text columns (run_id, status, ...) text, and a column this project does
     not know kept as a number where it parses and as text otherwise (another implementation's
     table may carry its own labels; the rules never read them). Raises UsageError naming the
-    row (1 = the first data row) and the column on a missing column, an unparsable or
-    non-finite number in a known column, an unknown env or obs, or a k, d, steps or gamma out
-    of range; for a file that is not UTF-8 text or not CSV; and for an empty table. The
-    values' ranges, repeats and budgets are checked when the table is judged
-    (fb_core.analysis.claims.check_table)."""
+    row (1 = the first data row) and the column on a missing column, a column named twice in
+    the header (which one a rule would read is ambiguous), an unparsable or non-finite number
+    in a column the rules read, an unknown env or obs, a k, d or steps below 1, a k above MAX_K
+    (the episode length: a longer repeat is no k-repeat agent, and gamma ** (1 / k) must stay
+    below 1), or a gamma outside (0, 1); for a file that is not UTF-8 text or not CSV. A
+    non-finite number in a column no rule reads (``wall_s``, another implementation's own) is
+    read as missing. A header without data rows is an empty table (every claim "not testable",
+    as for a rung slice without runs), not an error; a file without a header is refused (no
+    column 'env'). The values' ranges, repeats and budgets are checked when the table is
+    judged (fb_core.analysis.claims.check_table)."""
     import csv
     import io
 
@@ -252,6 +275,11 @@ def _parse_results(reader, path, known) -> list[dict]:
     from fb_core.maps import MAP_NAMES
 
     header = reader.fieldnames or []
+    for j, col in enumerate(header):
+        if col in header[:j]:
+            raise UsageError(f"invalid results {str(path)!r}: column {col!r} appears twice in the header (columns "
+                             f"{header.index(col) + 1} and {j + 1}): a table has one column per name (which of the "
+                             "two a rule reads would be a guess)")
     missing = [c for c in RESULT_POINT if c not in header]
     if missing:
         raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
@@ -279,11 +307,14 @@ def _parse_results(reader, path, known) -> list[dict]:
             try:
                 v = float(text)
             except ValueError:
-                if col not in known:  # another implementation's own label: kept, never read
+                if not _read_by_rules(col, known):  # another implementation's own label: kept, never read
                     row[col] = text
                     continue
                 raise bad(col, f"{text!r} is not a number") from None
             if not math.isfinite(v):
+                if not _read_by_rules(col, known):  # no rule reads it (wall_s, another implementation's own)
+                    row[col] = None
+                    continue
                 raise bad(col, f"{text!r} is not finite (leave the cell empty for a missing value)")
             if col in _INT_COLUMNS:
                 if v != int(v):
@@ -297,14 +328,18 @@ def _parse_results(reader, path, known) -> list[dict]:
         for col in ("k", "d", "steps"):
             if row[col] < 1:
                 raise bad(col, f"{row[col]} is below 1")
+        if row["k"] > MAX_K:
+            raise bad("k", f"{row['k']} is above {MAX_K:,}, the episode length in base steps (a longer action "
+                           "repeat holds one action for more than a whole episode)")
         if not 0.0 < row["gamma"] < 1.0:
             raise bad("gamma", f"{row['gamma']} is not in (0, 1)")
         row["gamma"] = float(row["gamma"])
+        if effective_discount(row["gamma"], row["k"]) >= 1.0:
+            raise bad("gamma", f"{row['gamma']!r} at k = {row['k']} has gamma ** (1 / k) equal to 1 in floating "
+                               "point: no finite effective horizon")
         row["effective_horizon"] = effective_horizon(row["gamma"], row["k"])
         out.append(row)
-    if not out:
-        raise UsageError(f"invalid results {str(path)!r}: no data rows")
-    return out
+    return out  # a header without rows: an empty table, every claim "not testable" (judge_results)
 
 
 def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
