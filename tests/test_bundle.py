@@ -258,14 +258,25 @@ def test_the_committed_bundles_import_cleanly_into_an_empty_store(profile, tmp_p
 
 def test_the_extended_books_claims_page_has_every_committed_rung_from_the_bundles(tmp_path, monkeypatch):
     """`make book PROFILE=extended` from a fresh clone: the bundles fill the store (no training)
-    and the claims page's ladder has a reduced, an extended and a long column (every slice of the
-    long rung is committed, so it is complete from its bundles alone)."""
+    and the claims page's ladder has a reduced, an extended and a long column when every slice
+    of the long rung is committed (complete from its bundles alone); while some slice is not
+    (issue 38's long-10 to long-12 train in later sessions), long is a rung in training, read
+    on its committed slices together."""
     from fb_core.booktools import build
-    from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts
+    from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, rung_so_far
+    from fb_core.experiments.profiles import LONG
+    from fb_core.results.golden import BUNDLE_DIR
 
     monkeypatch.setenv("FB_RUNS_DIR", str(tmp_path / "runs"))
     rep = build.train_runs_for_book("extended", workers=1, log=lambda m: None)
     assert rep.missing == 0  # nothing trained
-    assert complete_profiles(RunStore(tmp_path / "runs")) == ["reduced", "extended", "long"]
-    by = ladder_verdicts(RunStore(tmp_path / "runs"))
-    assert [c.claim for c in by["extended"]] == [c.claim for c in by["long"]] == list(range(1, 17))
+    every_slice = all((BUNDLE_DIR / f"{s.name}.tar.gz").exists() for s in LONG.slices)
+    store = RunStore(tmp_path / "runs")
+    assert complete_profiles(store) == ["reduced", "extended"] + (["long"] if every_slice else [])
+    by = ladder_verdicts(store)
+    assert [c.claim for c in by["extended"]] == list(range(1, 17))
+    if every_slice:
+        assert [c.claim for c in by["long"]] == list(range(1, 17))
+    else:
+        (so_far,) = rung_so_far(store).values()  # "long (k of n slices)"
+        assert [c.claim for c in so_far] == list(range(4, 17))
