@@ -31,6 +31,7 @@ from fb_core.analysis.claims_report import complete_profiles, ladder_verdicts, r
 from fb_core.booktools.claims_html import claim_head_html, claim_numbers_html, scorecard_html
 from fb_core.analysis.scorecard import scorecard
 from fb_core.booktools import show_figure, show_text
+from fb_core.booktools.origins import claim_runs
 from fb_core.plots.claims import forest, forest_rows
 
 others = [n for n in complete_profiles(None) if n != profile]
@@ -51,13 +52,16 @@ display(HTML(scorecard_html(scorecard(by_profile, readings))))
 
 # %%
 columns = {**by_profile, **readings}  # every complete rung, then a rung in training so far: the scorecard's columns
+# the runs of every column (a rung in training: its committed slices'), for each figure's provenance and the footer
+page_runs = [r for n in [profile, *others] for r in runs_table(None, n)] + rung_so_far_rows(None)
 for n in sorted(CLAIMS):
     display(HTML(claim_head_html(n, CLAIMS)))
     rows = forest_rows(columns, n)
     if rows:
         # untitled: the heading above names the claim
         show_figure(forest(rows), rows, f"Claim {n}'s parts, per rung.", name=f"claims_forest_{n}",
-                    profile=profile, interval="lines: the 95 % interval over seeds of each part's effect", brief=True)
+                    profile=profile, interval="lines: the 95 % interval over seeds of each part's effect", brief=True,
+                    runs=claim_runs(page_runs, n))  # the runs that carry claim n: the figure's rungs and bundles
     display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
                  + "</details>"))
     if n == 6:  # a sensitivity study under claim 6, not one of its parts (claims.lr_sensitivity)
@@ -78,4 +82,4 @@ from fb_core.booktools import provenance
 
 # the runs of every column (a rung in training: its committed slices'): the footer names each results bundle they
 # were imported from
-provenance("claims", profile, [r for n in [profile, *others] for r in runs_table(None, n)] + rung_so_far_rows(None))
+provenance("claims", profile, page_runs)

@@ -74,7 +74,8 @@ strong = strongest_layouts(layouts)
 curves = oc_curves(strong)
 show_figure(operating_characteristics(curves), curves, "P(holds) (solid) and P(does not hold) (dashed) of each "
             f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
-            name="claims_oc", profile=profile, interval=None)
+            name="claims_oc", profile=profile, interval=None,
+            computed=f"simulated decision tables ({REPS:,} per point) on each claim's strongest rung's layout: no training")
 show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1: on each rung's layout at its own seeds, and "
            "on the strongest layout at 5 and 8 seeds per group",
            folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1, rung by rung (click to open)")

@@ -6,6 +6,7 @@ every interval in the figures' CSVs inside its metric's range."""
 import csv
 import io
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -118,6 +119,16 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
                     check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
                           f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+                # issue 39: every figure's provenance names the rung of the runs it draws and no other, its
+                # caption the same rungs, and links its provenance file
+                check(len(r["figure_provenance"]) == r["captions"], p,
+                      f"{r['captions']} captions, {len(r['figure_provenance'])} figure provenance records")
+                for f in r["figure_provenance"]:
+                    told = f["summary"].split("; regenerate:")[0]
+                    others = [x for x in build.PROFILE_NAMES if x not in f["rungs"] and re.search(rf"\b{x}\b", told)]
+                    check(not others and f["link"], p, f"figure provenance naming {others or 'no file'}: {told}")
+                    check(not f["rungs"] or not f["caption_rungs"] or set(f["caption_rungs"]) == set(f["rungs"]), p,
+                          f"a caption naming {f['caption_rungs']} over a figure of the rungs {f['rungs']}")
         if p == "book/claims.html":
             check(r["page_height"] <= CLAIMS_BEFORE_PX / 3, p,
                   f"{r['page_height']} px high at 1280 px, more than a third of the {CLAIMS_BEFORE_PX:,} px before")

@@ -29,7 +29,8 @@ CLUSTER_EXAMPLE_REF = r"(?<![\w.-])/shared[/]fb-[\w-]+"  # [/]: not a hit of OUT
 # markdown table syntax that was not rendered (a row separator |---| or, after the smartquotes
 # pass, |—|), absolute paths in the visible text (any, not only the build machine's), references
 # to places outside the repository (OUTSIDE_REF, passed in) and links or sources that point at
-# the file system.
+# the file system; and each figure's folded provenance (origins.figure_html): its rungs, the
+# rungs its caption names and its summary line.
 _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const outs = Array.from(document.querySelectorAll('.cell_output'));
   const overflow = [];
@@ -60,6 +61,12 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
           code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
           captions: document.querySelectorAll('.fb-caption').length,
+          figure_provenance: Array.from(document.querySelectorAll('details.fb-figprov')).map(d => {
+            const cap = d.previousElementSibling, summary = d.querySelector('summary');
+            return {rungs: (d.dataset.rungs || '').split(',').filter(x => x),
+                    caption_rungs: cap && cap.classList.contains('fb-caption') ? Array.from(cap.querySelectorAll('code')).map(c => c.innerText) : [],
+                    summary: summary ? summary.innerText : '', link: !!(summary && summary.querySelector('a.fb-prov'))};
+          }),
           figures: Array.from(document.querySelectorAll('.cell_output img')).length};
 }"""
 

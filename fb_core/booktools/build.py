@@ -86,13 +86,20 @@ def _runtime_dir() -> str:
     return path
 
 
-def _ipc_kernel_manager():
+def _ipc_kernel_manager(env: dict | None = None):
     """A local kernel manager on IPC sockets (files in Jupyter's runtime folder) instead of
     TCP ports on 127.0.0.1: the kernel then starts without ipykernel's warning about
-    unencrypted TCP, which would otherwise land in the `figures` log."""
+    unencrypted TCP, which would otherwise land in the `figures` log. `env`: variables added to
+    this kernel's environment alone (the page it executes and the book's profile, for each
+    figure's provenance: origins.BOOK_PAGE_ENV; kernels started side by side share os.environ)."""
     from jupyter_client.manager import KernelManager
 
     class IPCKernelManager(KernelManager):
+        async def _async_pre_start_kernel(self, **kw):
+            if env:
+                kw["env"] = {**(kw.get("env") or os.environ), **env}
+            return await super()._async_pre_start_kernel(**kw)
+
         def __init__(self, **kwargs):
             kwargs.setdefault("transport", "ipc")
             # a socket path of its own: jupyter_client's default ("kernel-ipc" in the current folder,
@@ -155,7 +162,7 @@ def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
     pm.execute_notebook(
         jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
         kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
-        kernel_manager_class=_ipc_kernel_manager(),
+        kernel_manager_class=_ipc_kernel_manager({"FB_BOOK_PAGE": name, "FB_BOOK_PROFILE": profile}),
         start_timeout=KERNEL_START_S,
     )
     nb = nbformat.read(out, as_version=4)

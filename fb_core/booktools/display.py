@@ -208,7 +208,8 @@ def _csv_link(path, frame, kind: str, brief: bool = False) -> str:
                    f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})")
 
 
-def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS, brief: bool = False) -> None:
+def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS, brief: bool = False,
+                runs=None, computed: str | None = None) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
@@ -220,7 +221,14 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     and the caption says how they were made; None when every run is drawn on its own,
     "exact" for exact computations, or text). Returns None (a notebook's last expression would
     otherwise print it). `brief`: a one-line caption (what is plotted and the CSV link only), for a
-    page of many figures of one kind whose shared caption the page gives once."""
+    page of many figures of one kind whose shared caption the page gives once.
+
+    Its provenance (fb_core.booktools.origins) is written beside the CSV as
+    ``book/data/NAME.provenance.json``, linked next to the CSV link and shown folded under the
+    caption: the rung of the runs it draws (the caption names it, not `profile`, where the runs
+    name one), their results bundles and commits, the CPUs, the command that regenerates it.
+    `runs`: the run rows behind a figure whose rows name no run (default: the rows' run ids);
+    `computed`: what a figure drawn without runs of the store computes."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from IPython.display import HTML, display
@@ -249,13 +257,26 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     plt.close(fig)
     seeds = _seed_text(records, interval, drawn)
     what = describe(what)
+    from fb_core.booktools import origins
+
+    if computed is None and interval == "exact":
+        computed = "an exact computation on the page (no training, no seeds; no run of the run store)"
+    prov = origins.figure_provenance(name, profile, records, runs=runs, computed=computed,
+                                     files=[p.name for p in (build.DATA_DIR / f"{name}.intervals.csv",) if drawn])
+    prov_file = origins.write(prov)
+    prov_link = "provenance: " + origins.link(name)
+    # the caption names the rung of the runs drawn (the page's `profile` where they name none)
+    rungs = [e["rung"] for e in prov["rungs"]] or [profile]
+    rung = (f"Profile <code>{_html_escape(rungs[0])}</code>" if len(rungs) == 1 else
+            "Rungs " + ", ".join(f"<code>{_html_escape(r)}</code>" for r in rungs))
     if brief:
-        caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}.</p>"
+        caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}; {prov_link}.</p>"
     else:
-        caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Profile <code>{profile}</code>; "
-                   f"{_html_escape(seeds)}. Data: {'; '.join(links)}.</p>")
-    display(HTML(caption))
-    note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, **legibility})
+        caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} {rung}; "
+                   f"{_html_escape(seeds)}. Data: {'; '.join(links)}; {prov_link}.</p>")
+    display(HTML(caption + origins.figure_html(prov)))
+    note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, "provenance": prov_file,
+                 "rung": prov["rung"], "rungs": [e["rung"] for e in prov["rungs"]], **legibility})
 
 
 def _fmt(v, digits: int = 3):

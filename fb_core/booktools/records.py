@@ -1,7 +1,9 @@
-"""Provenance: what built a page (profile, runs and seeds, budget against the paper's, git
-commit, environment.lock hash, execution time, the results bundles its runs came from, the
-figures it showed), shown as the footer every page ends with and saved as
-``book/data/NAME.provenance.json`` for the intro's list of pages (``page_records``)."""
+"""Provenance: what built a page (the profile the book was built with, the rungs its figures
+draw, runs and seeds, budget against the paper's, git commit, environment.lock hash, the CPU,
+execution time, the results bundles its runs came from, the figures it showed), shown as the
+footer every page ends with and saved as ``book/data/NAME.page.provenance.json`` for the
+intro's list of pages (``page_records``). Each figure's own record, beside its CSV as
+``book/data/FIGURE.provenance.json``: fb_core.booktools.origins."""
 
 from __future__ import annotations
 
@@ -11,7 +13,9 @@ from pathlib import Path
 
 from fb_core import validate
 from fb_core.booktools import build
-from fb_core.booktools.build import PROFILE_NAMES, ROOT, notebook_names, page_title
+from fb_core.booktools.build import PROFILE_NAMES, notebook_names, page_title
+from fb_core.booktools.origins import (bundle_order as _bundle_order, git_commit as _git_commit,  # noqa: F401
+                                       lock_hash, tidy_records)
 
 #: What the current page has shown so far (display.show_figure and the tables add to it); the
 #: footer records it and starts the next page afresh.
@@ -81,43 +85,20 @@ def _e(text) -> str:
     return html.escape(str(text), quote=True)
 
 
-def tidy_records(data) -> list[dict]:
-    """Rows of a figure's data as plain dicts: a list of dicts, of dataclasses, or a DataFrame."""
-    import dataclasses
-
-    if hasattr(data, "to_dict") and hasattr(data, "columns"):  # pandas DataFrame
-        return data.to_dict("records")
-    out = []
-    for r in data:
-        if dataclasses.is_dataclass(r):
-            r = dataclasses.asdict(r)
-        out.append(dict(r))
-    return out
+#: The page record's file in book/data (a figure's is FIGURE.provenance.json: origins.SUFFIX).
+PAGE_SUFFIX = ".page.provenance.json"
 
 
-def _git_commit(root: Path = ROOT) -> str:
-    """The checkout's commit (12 hex digits), marked when tracked files were modified."""
-    from fb_core.results.bundle import code_version
-
-    v = code_version(root)
-    if v["commit"] is None:
-        return "unknown (not a git checkout, or git unavailable)"
-    return v["commit"][:12] + (" (with uncommitted changes)" if v["dirty"] else "")
-
-
-def lock_hash(root: Path = ROOT) -> str:
-    """The first 12 hex digits of the SHA-256 of environment.lock."""
-    from fb_core.results.bundle import lock_hash as full_lock_hash
-
-    return (full_lock_hash(root) or "none")[:12]
-
-
-def provenance_record(name: str, profile: str, rows=None, *, title: str | None = None) -> dict:
-    """What built a page: profile, runs and seeds behind it (from `rows`, the tidy run rows the
-    page read; None for a page without training runs), gradient steps per run against the
-    paper's, git commit, environment.lock hash, execution time (UTC) and the figures shown."""
+def provenance_record(name: str, profile: str, rows=None, *, title: str | None = None,
+                      computed: str | None = None) -> dict:
+    """What built a page: the profile the book was built with (`profile`, the notebook's
+    parameter), the rungs its figures draw (each figure's own record: ``figures``), runs and
+    seeds behind it (from `rows`, the tidy run rows the page read; None for a page without runs
+    of the store, then `computed` says what it computes), gradient steps per run against the
+    paper's, git commit, environment.lock hash, the CPU that drew it, execution time (UTC)."""
     from datetime import datetime, timezone
 
+    from fb_core.booktools import origins
     from fb_core.train.config import make_config
 
     validate.choice("profile", profile, PROFILE_NAMES)
@@ -125,55 +106,65 @@ def provenance_record(name: str, profile: str, rows=None, *, title: str | None =
     runs = sorted({r["run_id"] for r in records if r.get("run_id")})
     seeds = sorted({r["seed"] for r in records if r.get("seed") is not None})
     steps = sorted({int(r["steps"]) for r in records if r.get("steps") is not None})
-    return {"page": name, "title": title or name, "profile": profile, "runs": len(runs), "seeds": seeds,
-            "steps": steps, "paper_steps": int(make_config("full").steps), "commit": _git_commit(),
-            "environment_lock": lock_hash(),
+    figures = list(PAGE["figures"])
+    rungs = sorted({r for f in figures for r in f.get("rungs", [])}, key=origins.rung_order)
+    from fb_core.machine import cpu_info
+
+    return {"page": name, "title": title or name, "profile": profile, "rungs": rungs, "runs": len(runs),
+            "seeds": seeds, "steps": steps, "computed": computed, "paper_steps": int(make_config("full").steps),
+            "commit": _git_commit(), "environment_lock": lock_hash(), "cpu": cpu_info(),
             "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "figures": list(PAGE["figures"]), "summaries": list(PAGE["summaries"]), "bundles": _bundles(runs)}
+            "figures": figures, "summaries": list(PAGE["summaries"]), "bundles": _bundles(runs)}
 
 
 def _bundles(run_ids) -> list[dict]:
     """Where the page's runs came from when they were imported from a results bundle: the
-    bundle's file, commit, creation date, devices and the command that regenerates it."""
-    from fb_core.experiments import RunStore
-    from fb_core.results.bundle import provenance as bundle_provenance
+    bundle's file, commit, creation date, devices, the CPU its runs were trained on, how many
+    of the page's runs it holds and the command that regenerates it (origins.bundle_entries)."""
+    from fb_core.booktools.origins import bundle_entries, run_origins
 
-    out = [{"bundle": b.get("bundle"), "commit": (b.get("code") or {}).get("commit"), "created": b.get("created"),
-            "devices": b.get("devices"), "regenerate": b.get("regenerate")}
-           for b in bundle_provenance(RunStore(), run_ids)]
-    return sorted(out, key=lambda b: _bundle_order(str(b["bundle"])))
+    return bundle_entries(run_origins(run_ids))
 
 
-def _bundle_order(name: str) -> tuple:
-    """Ladder order, a rung's slices by number: reduced, extended, long-1, long-2, ..., long-10."""
-    from fb_core.experiments.profiles import LADDER
-
-    rung, _, number = name.removesuffix(".tar.gz").partition("-")
-    return (LADDER.index(rung) if rung in LADDER else len(LADDER), int(number) if number.isdigit() else -1, name)
-
-
-def provenance(name: str, profile: str, rows=None, *, title: str | None = None) -> None:
+def provenance(name: str, profile: str, rows=None, *, title: str | None = None, computed: str | None = None) -> None:
     """The provenance footer every page ends with (`provenance_record`), shown as a note and
-    saved as ``book/data/NAME.provenance.json`` for the intro page's list of pages."""
+    saved as ``book/data/NAME.page.provenance.json`` for the intro page's list of pages.
+    `computed`: what a page without runs of the store computes (it replaces "no training runs")."""
     from IPython.display import HTML, display
 
+    from fb_core.booktools import origins
     from fb_core.io import atomic_write_text
+    from fb_core.machine import cpu_text
 
-    rec = provenance_record(name, profile, rows, title=title or page_title(name))
+    rec = provenance_record(name, profile, rows, title=title or page_title(name), computed=computed)
     if rec["steps"]:
         budget = (f"{' / '.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
                   f"(the paper: {rec['paper_steps']:,})")
         runs = f"{rec['runs']} training runs, seeds {', '.join(map(str, rec['seeds']))}"
+    elif computed:
+        budget = computed
+        runs = "no runs of the run store: computed on this page"
     else:
         budget = "no training runs on this page"
         runs = "exact or closed-form computations only (no seeds)"
-    items = [("profile", f"<code>{rec['profile']}</code>"), ("runs", _e(runs)), ("budget", _e(budget)),
-             ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
-             ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
-             ("executed", _e(rec["executed"]))]
-    lines = [f"<code>{_e(b['bundle'])}</code>, made {_e(b['created'])} by commit "
-             f"<code>{_e(str(b['commit'])[:12])}</code> on {_e(', '.join(b['devices'] or []))}; "
-             f"regenerate: <code>{_e(b['regenerate'])}</code>" for b in rec["bundles"]]
+    by_rung: dict = {}
+    for f in rec["figures"]:
+        fig = f.get("provenance", "").removesuffix(origins.SUFFIX)
+        for r in f.get("rungs") or ["computed on the page"]:
+            by_rung.setdefault(r, []).append(origins.link(fig) if fig else _e(f["csv"]))
+    drawn = "; ".join(f"<b>{_e(r)}</b>: {', '.join(links)}" for r, links in by_rung.items())
+    items = [("built with", f"<code>--profile {rec['profile']}</code>, the rung this book regenerates"
+                            + (" (the rung each figure draws: under it, and here)" if rec["figures"] else ""))]
+    if drawn:
+        items.append(("rungs drawn, figure by figure", drawn))
+    items += [("runs", _e(runs)), ("budget", _e(budget)),
+              ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
+              ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
+              ("drawn on", _e(cpu_text(rec["cpu"]))),
+              ("executed", _e(rec["executed"])),
+              ("this page's record", f"<a class='fb-prov' data-kind='provenance' href='data/{_e(name)}{PAGE_SUFFIX}'>"
+                                     f"{_e(name)}{PAGE_SUFFIX}</a>")]
+    lines = [origins.bundle_line(b) for b in rec["bundles"]]
     if len(lines) == 1:
         items.append(("runs from a results bundle", lines[0]))
     elif lines:  # several: their names in a line, each one's making folded under it
@@ -185,7 +176,7 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None) 
     display(HTML(f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
                  f"<ul>{body}</ul></div>"))
     build.DATA_DIR.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(build.DATA_DIR / f"{name}.provenance.json", json.dumps(rec, indent=1))
+    atomic_write_text(build.DATA_DIR / f"{name}{PAGE_SUFFIX}", json.dumps(rec, indent=1))
     PAGE["figures"] = []
     PAGE["tables"] = 0
     PAGE["summaries"] = []
@@ -196,7 +187,7 @@ def page_records(names: list[str] | None = None) -> list[dict]:
     executed so far."""
     out = []
     for n in names or notebook_names():
-        p = build.DATA_DIR / f"{n}.provenance.json"
+        p = build.DATA_DIR / f"{n}{PAGE_SUFFIX}"
         if p.exists():
             out.append(json.loads(p.read_text()))
     return out

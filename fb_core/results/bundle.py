@@ -5,8 +5,9 @@ A bundle is a gzip-compressed tar archive holding
 
     MANIFEST.json           bundle format version, profile, provenance (git commit of the code,
                             sha256 of environment.lock, trainer version, creation time, the
-                            devices the runs were trained on, the command that regenerates the
-                            runs) and, per run, the sha256 of every file packed
+                            devices the runs were trained on, the machine and CPU (model and
+                            AVX2 / AVX-512 / AMX flags) it was exported on, the command that
+                            regenerates the runs) and, per run, the sha256 of every file packed
     runs/RUN_ID/NAME        per run: the store's completion marker (COMPLETE.json), config,
                             summary, metrics and, only for the runs of figures that load them
                             (``Figure.artifacts``), model.pt (the weights only), replay.pt
@@ -53,6 +54,7 @@ from fb_core.experiments.figures import profile_runs
 from fb_core.experiments.profiles import get_profile
 from fb_core.experiments.store import MARKER, REPO_ROOT, RunStore
 from fb_core.io import atomic_write_json
+from fb_core.machine import cpu_info
 
 BUNDLE_VERSION = 1
 MANIFEST = "MANIFEST.json"
@@ -180,7 +182,9 @@ def export_bundle(profile, store: RunStore, path, *, allow_missing: bool = False
         "claims_rules": _rules_id(),  # the claims' rules the exporting code judged with (fb_core.analysis.verdicts)
         "environment_lock_sha256": lock_hash(),
         "devices": sorted(devices),
-        "exported_on": {"machine": platform.machine(), "python": platform.python_version()},
+        # the CPU the bundle was exported on (its model and AVX2 / AVX-512 / AMX flags, fb_core.machine): the one
+        # that trained its runs where `regenerate` ran on one machine (the summaries record the device, "cpu", only)
+        "exported_on": {"machine": platform.machine(), "python": platform.python_version(), "cpu": cpu_info()},
         "regenerate": f"python cli.py sweep --profile {prof.name}{flag} && "
                       f"python cli.py results export --profile {prof.name}{flag} FILE",
         "runs": runs,
