@@ -14,7 +14,7 @@
 # # The paper's claims, checked one by one
 #
 # Each verdict is a statistical decision computed here from the runs, at its budget: a column
-# per rung (a rung in training: its committed slices), each cell the verdict and the effect that
+# per rung, each cell the verdict and the effect that
 # decided it (95 % interval over seeds; x: a ratio), under each row a computed line of why. How
 # the rules decide: [the rules page](rules).
 
@@ -42,13 +42,11 @@ display(HTML(scorecard_html(scorecard(by_profile, readings))))
 # %% [markdown]
 # ## Claim by claim
 #
-# Claims 1-3 are exact computations on the discrete mazes; claims 4-16 compare groups of
-# training runs, one pre-specified comparison per *part*. Every forest plot below shows each
-# part's effect as its distance from the part's threshold toward the claim, in thresholds, a
-# marker per rung, a line for its 95 % interval over seeds, coloured by the part's outcome: for
-# the claim when the whole line lies right of the dashed 0, against it when wholly left. A rung
-# in training (long) is judged on its committed slices together; a comparison they do not hold
-# is "not testable" there.
+# Claims 1-3 are exact computations on the discrete mazes; claims 4-16 compare groups of runs,
+# one pre-specified comparison per *part*. Each forest plot shows every part's effect as its
+# distance from its threshold toward the claim, in thresholds (right of the dashed 0: for the
+# claim), a marker per rung and a line for its 95 % interval over seeds, coloured by the part's
+# outcome after Holm's correction; a rung in training (long) is read on its committed slices.
 
 # %%
 columns = {**by_profile, **readings}  # every complete rung, then a rung in training so far: the scorecard's columns
@@ -66,18 +64,14 @@ for n in sorted(CLAIMS):
                  + "</details>"))
     if n == 6:  # a sensitivity study under claim 6, not one of its parts (claims.lr_sensitivity)
         lr = lr_sensitivity_reading(None, "long")
-        show_text(f"Sensitivity ({lr['profile']} rung): {lr['text']}. The rungs train F, B and the actor at one "
-                  "learning rate where the paper gives B and the actor a tenth of F's; the long rung's slice "
-                  "long-9 retrains k = 10 and k = 50 with the paper's ratio.")
+        show_text(f"Sensitivity ({lr['profile']} rung, long-9: B and the actor at a tenth of F's learning rate, the "
+                  f"paper's ratio, where the rungs use one rate): {lr['text']}.")
 
 # %% [markdown]
-# How each verdict is decided, each rung's budget against the paper's, the rules' operating
-# characteristic and their version: [the rules page](rules). The same verdicts, with every statistic, come from
-# `python cli.py claims --profile reduced --json`; `--export-results FILE.csv` writes the
-# decision table, and `python cli.py claims --results FILE.csv` judges claims 4-16 from such a
-# table alone, e.g. the runs of another FB implementation.
+# How the verdicts are decided: [the rules page](rules). Every statistic: `python cli.py claims
+# --profile reduced --json`; another implementation's runs: `python cli.py claims --results FILE.csv`.
 
-# %%
+# %% tags=["remove-input"]
 from fb_core.booktools import provenance
 
 # the runs of every column (a rung in training: its committed slices'): the footer names each results bundle they

@@ -371,8 +371,10 @@ AGAINST_TABLES = {
     8: lambda r: _ret(r, 0.9 if r["gamma"] == 0.999 else 0.1) if r["env"] == "four-rooms" and r["k"] == 10 else None,
     10: lambda r: _ret(r, 0.05 + 0.018 * r["k"]) if r["env"] == "four-rooms" else None,
     13: lambda r: r.update({c: (0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"] for c in r
-                            if c == "coverage" or c.startswith("coverage_at_")}) if r["env"] == "large-maze" else None,
-}  # claim 13: the final coverage and the coverage at each checkpoint
+                            if c == "coverage" or c.startswith(("coverage_at_", "path_coverage_at_",
+                                                                 "coverage_agent_at_"))})
+    if r["env"] != "four-rooms" else None,
+}  # claim 13: the final coverage and the coverage at each checkpoint, on every map it reads, in both designs
 
 
 @pytest.mark.parametrize("claim", sorted(AGAINST_TABLES))
@@ -579,8 +581,11 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     assert [n for n, c in out.items() if c.verdict == NOT_TESTABLE] == [11, 12, 15]
     assert "within a stable-rank ratio of 1.25" in out[15].evidence and "k=1 gamma=0.995" in out[15].evidence
     assert "2 qualifying slice(s)" in out[10].evidence
-    # claim 13 on the coverage study only: Large-Maze k 1, 3, 50 against 10 (Maze's study-k runs are not in it)
-    assert len(out[13].parts) == 3 and all(p.what.startswith("large-maze") for p in out[13].parts)
+    # claim 13 as the paper measures it first: Maze's study-k runs at equal updates, k 1 and 50 against 10; the
+    # coverage study (Large-Maze k 1, 3, 50 against 10 at equal base steps) a reading beside it
+    assert len(out[13].parts) == 2 and all(p.what.startswith("maze") for p in out[13].parts)
+    (base,) = [r for name, r in out[13].readings.items() if name.startswith("equal base steps")]
+    assert len(base["parts"]) == 3 and all(p.what.startswith("large-maze") for p in base["parts"])
 
 
 # --------------------------------------------------- tables the rules refuse, and labels that say what happened
@@ -652,9 +657,11 @@ def test_runs_at_different_budgets_are_never_pooled_nor_compared(bundles, slices
     # k = 10 at 45,000 updates against k = 50 at 15,000: a comparison across budgets
     six = [r for r in long1 if r["claim"] == 6 and r["k"] != 50] + [r for r in ext if r["claim"] == 6 and r["k"] == 50]
     _refused(tmp_path, capsys, six, "compares k=10 at 45,000 updates with k=50 at 15,000")
-    # claim 13's coverage study varies the updates by k (equal base steps): stated per group, not refused
+    # claim 13's coverage study varies the updates by k (equal base steps): stated per group, not refused (its
+    # reading beside the paper's, equal updates on Maze's study-k runs)
     v = {c.claim: c for c in C.judge_results(ext)}[13]
-    assert "19,000 (k=1)" in v.budget_text and "380 (k=50)" in v.budget_text
+    base = v.evidence.split("reading equal base steps, endpoint metric: ", 1)[1]
+    assert "19,000 (k=1)" in base and "380 (k=50)" in base
 
 
 @pytest.mark.parametrize("cell, needle", [("-4", "'eval_episodes': -4 is not a whole number of at least 10"),

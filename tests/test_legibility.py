@@ -83,9 +83,10 @@ def test_the_gamma_axis_spaces_high_discounts_apart():
 
 @pytest.mark.parametrize("title", ["claim 11", ""])
 def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend(title):
-    """A forest plot is never shorter than the legend beside its axes: with two rows and four legend
-    entries (claim 11's) the legend used to run into the x label. Untitled (the claims page: its
-    heading names the claim) it is shorter, and its x label and legend still fit inside it."""
+    """A forest plot's legend never runs into its x label: with two rows and four legend entries
+    (claim 11's) the legend beside the axes used to. The legend is now one row under the x label
+    (a plot of few parts is no longer as tall as a legend beside it). Untitled (the claims page:
+    its heading names the claim) it is shorter, and its x label and legend still fit inside it."""
     import matplotlib.pyplot as plt
 
     from fb_core.plots.claims import forest
@@ -96,10 +97,11 @@ def test_a_forest_plot_of_two_rows_is_tall_enough_for_its_legend(title):
     fig = forest(rows, title)
     fig.canvas.draw()
     ax = fig.axes[0]
-    legend = ax.get_legend().get_window_extent()
+    legend = fig.legends[0].get_window_extent()
     xlabel = ax.xaxis.label.get_window_extent()
-    assert legend.y0 >= xlabel.y1, (legend, xlabel)
-    assert xlabel.y0 >= 0 and legend.y1 <= fig.bbox.height, (xlabel, legend, fig.bbox)
+    assert legend.y1 <= xlabel.y0, (legend, xlabel)  # under the x label, not over it
+    assert legend.y0 >= 0 and xlabel.y1 <= fig.bbox.height, (xlabel, legend, fig.bbox)
+    assert legend.x0 >= 0 and legend.x1 <= fig.bbox.width, (legend, fig.bbox)  # one row that fits the width
     plt.close(fig)
 
 

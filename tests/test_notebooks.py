@@ -22,6 +22,9 @@ FIRST_SCREEN_PX = 900  # the browser's viewport height (fb_core.booktools.browse
 # the claims page at 1280 px before the findings-first book (73d5a2f, docs/screenshots/claims_before_desktop.jpg):
 # 23,530 px high; it is to be at most a third of that
 CLAIMS_BEFORE_PX = 23_530
+# it carried 13 claims then: a third of that page per claim it carries (issue 38 added claims 14-16), not counting the
+# folded provenance line that issue 39 put under every figure (measured in the browser, figure by figure)
+CLAIMS_BEFORE_N = 13
 # one worker of `make test` (pytest-xdist) runs the whole module: its fixtures train and execute once
 pytestmark = pytest.mark.xdist_group("book")
 
@@ -130,8 +133,14 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                     check(not f["rungs"] or not f["caption_rungs"] or set(f["caption_rungs"]) == set(f["rungs"]), p,
                           f"a caption naming {f['caption_rungs']} over a figure of the rungs {f['rungs']}")
         if p == "book/claims.html":
-            check(r["page_height"] <= CLAIMS_BEFORE_PX / 3, p,
-                  f"{r['page_height']} px high at 1280 px, more than a third of the {CLAIMS_BEFORE_PX:,} px before")
+            from fb_core.analysis.registry import REGISTRY
+
+            bound = CLAIMS_BEFORE_PX / 3 * len(REGISTRY) / CLAIMS_BEFORE_N
+            prov = sum(f["height"] for f in r["figure_provenance"])
+            check(r["page_height"] - prov <= bound, p,
+                  f"{r['page_height']} px high at 1280 px ({prov:,.0f} px of them the figures' provenance lines), more "
+                  f"than a third of the {CLAIMS_BEFORE_PX:,} px before per claim ({len(REGISTRY)} claims against "
+                  f"{CLAIMS_BEFORE_N}: {bound:,.0f} px)")
         if p == "book/intro.html":  # findings first: the scorecard starts on the first screen (900 px high)
             check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, p,
                   f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen")

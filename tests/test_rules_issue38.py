@@ -229,11 +229,11 @@ def test_claim9_judges_every_k_the_default_k_first():
     assert v.verdict == HOLDS, v.evidence
     assert [(p.part, p.a, p.b, p.metric) for p in v.parts] == [
         ("(a)", "k=10", "k=1", "bellman_error"), ("(b)", "k=1", "k=10", "normalized_bellman_error"),
-        ("(c)", "k=3", "k=1", "bellman_error"), ("(d)", "k=1", "k=3", "normalized_bellman_error"),
-        ("(e)", "k=50", "k=1", "bellman_error"), ("(f)", "k=1", "k=50", "normalized_bellman_error")]
+        ("(k3 a)", "k=3", "k=1", "bellman_error"), ("(k3 b)", "k=1", "k=3", "normalized_bellman_error"),
+        ("(k50 a)", "k=50", "k=1", "bellman_error"), ("(k50 b)", "k=1", "k=50", "normalized_bellman_error")]
     # k = 3 raises the normalised error: against, though k = 10 and k = 50 are for
     v = judge(nine(nbe3=0.8), [9])[9]
-    assert v.verdict == FAILS and "decided against: (d)" in v.evidence, v.evidence
+    assert v.verdict == FAILS and "decided against: (k3 b)" in v.evidence, v.evidence
     assert [p.outcome for p in v.parts] == ["for", "for", "for", "against", "for", "for"]
     # only k = 1 and k = 10: the two parts of the paper's default
     assert len(judge([r for r in nine() if r["k"] in (1, 10)], [9])[9].parts) == 2
@@ -244,7 +244,7 @@ def test_claim9s_holm_family_is_every_part():
     """k = 3's Bellman error 1.285 times k = 1's (the threshold ratio 1.25): against it at 2.5 %
     on its own, not after Holm's correction over the six parts (it would need p < 2.5 % / 6)."""
     v = judge(nine(be3=1.285), [9])[9]
-    (c,) = [p for p in v.parts if p.part == "(c)"]
+    (c,) = [p for p in v.parts if p.part == "(k3 a)"]
     assert D.ALPHA / 6 < c.p_against < D.ALPHA, c.p_against
     assert v.verdict == INCONCLUSIVE and HOLM_WITHHELD in v.reason, (v.reason, v.evidence)
 

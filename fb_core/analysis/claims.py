@@ -545,7 +545,7 @@ def claim9(c: Ctx) -> Verdict:
     default k (10) first: (a) the absolute Bellman error does not rise by the threshold or more
     (the ratio of the error at k to the error at k = 1 stays below the threshold ratio) and (b)
     the normalised one falls by at least the threshold (a ratio); then the same two parts for
-    each other k > 1 in increasing order ((c), (d), ...). "Increasing k" is every k the slice
+    each other k > 1 in increasing order, named by their k ((k3 a), (k3 b), ...). "Increasing k" is every k the slice
     trains (issue 38), one family: Holm's correction over all parts decides "does not hold"."""
     k0 = c.fd["k"]
     k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
@@ -554,7 +554,8 @@ def claim9(c: Ctx) -> Verdict:
     parts = []
     for k in [k0] + [k for k in _ks(c.default) if k > 1 and k != k0]:
         rk = _sel(c.default, k=k)
-        la, lb = chr(ord("a") + len(parts)), chr(ord("a") + len(parts) + 1)
+        # named by their k beyond the default's (a), (b): the same comparison has one name on every rung
+        la, lb = ("a", "b") if k == k0 else (f"k{k} a", f"k{k} b")
         parts += [Part(f"({la})", f"k={k} does not raise the Bellman error", "bellman_error", "no_gain", f"k={k}",
                        "k=1", rk, k1),
                   Part(f"({lb})", f"k={k} lowers the normalised Bellman error", "normalized_bellman_error", "greater",

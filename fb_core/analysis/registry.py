@@ -110,20 +110,19 @@ REGISTRY: dict[int, Claim] = {c.number: c for c in (
     # issue 38: the paper's statements the book did not check; numbered after 13 (1-13 keep their meaning)
     Claim(
         14,
-        'Raising d has a negligible effect on the normalised Bellman error.',
+        'd has a negligible effect on the normalised Bellman error.',
         'We observe that increasing the embedding dimension has a negligible effect on the relative '
         'Bellman error',
         ('normalized_bellman_error',)),
     Claim(
         15,
-        'Continuous: at a comparable stable rank, F B^T keeps a higher spectral entropy along k than '
-        'along gamma.',
+        'F B^T keeps more spectral entropy along k than along gamma at a like stable rank.',
         'Entropy decreases more smoothly as k increases, suggesting a more stable reduction in '
         'effective rank as compared to increasing gamma.',
         ('stable_rank', 'spectral_entropy')),
     Claim(
         16,
-        "k's reduction of the normalised Bellman error grows with gamma.",
+        "k's cut of the normalised Bellman error grows with gamma.",
         'increasing the degree of temporal abstraction consistently reduces it. This reduction becomes '
         'more pronounced as the discount factor gamma increases',
         ('normalized_bellman_error',)),

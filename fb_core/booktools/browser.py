@@ -65,7 +65,8 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
             const cap = d.previousElementSibling, summary = d.querySelector('summary');
             return {rungs: (d.dataset.rungs || '').split(',').filter(x => x),
                     caption_rungs: cap && cap.classList.contains('fb-caption') ? Array.from(cap.querySelectorAll('code')).map(c => c.innerText) : [],
-                    summary: summary ? summary.innerText : '', link: !!(summary && summary.querySelector('a.fb-prov'))};
+                    summary: summary ? summary.innerText : '', link: !!(summary && summary.querySelector('a.fb-prov')),
+                    height: d.getBoundingClientRect().height};
           }),
           figures: Array.from(document.querySelectorAll('.cell_output img')).length};
 }"""

@@ -270,7 +270,9 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     rung = (f"Profile <code>{_html_escape(rungs[0])}</code>" if len(rungs) == 1 else
             "Rungs " + ", ".join(f"<code>{_html_escape(r)}</code>" for r in rungs))
     if brief:
-        caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}; {prov_link}.</p>"
+        # a brief caption (the claims page's forest plots): its provenance file is linked once, on the folded
+        # record's line right under it
+        caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}.</p>"
     else:
         caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} {rung}; "
                    f"{_html_escape(seeds)}. Data: {'; '.join(links)}; {prov_link}.</p>")

@@ -366,8 +366,8 @@ def figure_html(rec: dict) -> str:
     n = len(rec["bundles"])
     src = (f", from {n} results bundle{'s' if n != 1 else ''}" if n else
            ", trained into this run store" if rec["runs"] else "")
-    summary = (f"<b>Provenance</b>: {_e(rung)}{_e(src)}; regenerate: <code>{_e(rec['regenerate']['figure'])}</code>; "
-               f"{link(rec['figure'])}")
+    # one short line (the rung, and the file); the command, bundles and machine folded under it
+    summary = f"<b>Provenance</b>: {_e(rung)}{_e(src)}; {link(rec['figure'])}"
     items = [("rung", _e(detail) + f" <small>(found from {_e(rec['rungs_from'])})</small>")]
     if rec["computed"]:
         items.append(("computed", _e(rec["computed"])))

@@ -155,8 +155,10 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None, 
     drawn = "; ".join(f"<b>{_e(r)}</b>: {', '.join(links)}" for r, links in by_rung.items())
     items = [("built with", f"<code>--profile {rec['profile']}</code>, the rung this book regenerates"
                             + (" (the rung each figure draws: under it, and here)" if rec["figures"] else ""))]
-    if drawn:
-        items.append(("rungs drawn, figure by figure", drawn))
+    if drawn:  # folded: a line per rung of file links would fill a screen on the claims page
+        items.append(("rungs drawn, figure by figure",
+                      f"<details class='fb-drawn'><summary>{_e(', '.join(by_rung))} (the figures' files)</summary>"
+                      f"{drawn}</details>"))
     items += [("runs", _e(runs)), ("budget", _e(budget)),
               ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
               ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),

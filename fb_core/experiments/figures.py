@@ -53,6 +53,14 @@ def from_studies(*names: str) -> Callable:
     return points
 
 
+def _other_map_points(profile: Profile) -> list:
+    """The k study's points on the maps other than the default one, every seed: the runs claim 13
+    reads at equal updates, as the paper measures coverage (issue 38)."""
+    env = profile.figure_defaults["env"]
+    st = profile.study("k")
+    return [("k", dict(p), seed) for p in st.points if p.get("env", env) != env for seed in st.seeds]
+
+
 def _cover_points(profile: Profile) -> list:
     """The four columns of the continuous half of fig:cover_full, first seed of study k."""
     fd = profile.figure_defaults
@@ -102,6 +110,10 @@ FIGURES: dict[str, Figure] = {f.label: f for f in (
            from_studies("k", "k_x_d", "k_x_gamma")),
     Figure("fig:coverage", "states visited during training on Large-Maze for each k", (13,),
            from_studies("coverage"), artifacts=("replay.pt",)),
+    # not a paper figure: claim 13 at equal updates (the paper's "one interaction in the k-repeat environment per
+    # training step"), on the k study's runs of the maps other than the default (long-10, long-11)
+    Figure("fig:coverage_updates", "coverage at equal updates on the other maps (claim 13 as the paper measures it; "
+           "ours, not a paper figure)", (13,), _other_map_points),
     # not a paper figure: the runs of claim 6's learning-rate sensitivity (the long rung's
     # lr_ratio study), read under claim 6 on the claims page, carrying no claim's verdict
     Figure("fig:lr_ratio", "return of k = 10 and k = 50 with B and the actor at a tenth of F's learning rate "

@@ -434,6 +434,13 @@ MID_K_RATE = _sweep_rate("long-2", "15 runs trained fresh, k 3, 5 and 20", 6.75e
 # 4 min while only the kmax-50 population was left
 D25_RATE = _sweep_rate("long-3", "15 runs trained fresh, d 25 at k 1, 10 and 50", 6.75e5, 2533, "7 and 8",
                         AVX512_EPYC, "2026-12-24")
+# measured: `python cli.py sweep --profile long --slice long-11 --workers 2 --threads 1`, the slice's 20 runs (k 1,
+# 10, 20 and 50 on Large-Maze at gamma 0.95, d 50, 45,000 updates) trained fresh under CONFIG_VERSION 4 (issue 38):
+# populations of 10 (k 1 and 10; kmax 10, done after about 5,500 s) and 10 (k 20 and 50; kmax 50, the critical path
+# at 6,541 s). Tests, book builds and helpers' jobs shared the 2 cores for most of it, so the clean rate is higher.
+LARGE_MAZE_RATE = _sweep_rate("long-11", "20 runs trained fresh, k 1, 10, 20 and 50 on Large-Maze", 9e5, 6541,
+                              "10 and 10", AVX512_EPYC, "2026-12-24",
+                              " (tests and book builds shared the 2 cores for most of it)")
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -562,7 +569,7 @@ LONG = Profile(
          "measured rate, the same sizes and k up to 50)", K50_RATE),
         ("long-11", {"env": ("large-maze",), "steps": (LONG_STEPS,)},
          "k 1, 10, 20 and 50 on Large-Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a third map, and claim 13 at "
-         "equal agent steps, the paper's way (issue 38; long-1's measured rate)", K50_RATE),
+         "equal agent steps, the paper's way (issue 38; its own measured rate)", LARGE_MAZE_RATE),
         ("long-12", {"env": ("four-rooms",), "gamma": (K50_AT_K10_HORIZON,)},
          "k = 50 at gamma 0.95^5 = 0.774, k = 10's horizon at 0.95 (195 base steps): is k = 50's edge over k = 10 "
          "its horizon? (issue 38; long-1's measured rate)", K50_RATE),

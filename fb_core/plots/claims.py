@@ -110,8 +110,11 @@ def forest(rows: list[dict], title: str = ""):
     n_legend = len({r["outcome"] for r in rows}) + len(rungs)  # the legend's entries: outcomes, then rungs
     # 0.17 in a row (a 8.5 pt label and its leading) and the x axis (0.15 in more for a title), never shorter than
     # the legend beside the axes (it would run into the x label)
-    base = 0.6 if title else 0.45
-    height = max(base + 0.17 * (max(1, len(present)) + gap * (len(parts) - 1)), base + 0.15 + 0.19 * n_legend)
+    base = 0.8 if title else 0.45
+    # the legend in one row under the axes (0.3 in): beside them it set the least height of a plot of few parts and
+    # took the axes' width
+    legend_h = 0.3
+    height = base + legend_h + 0.17 * (max(1, len(present)) + gap * (len(parts) - 1))
     fig, axes = style.figure(1, 1, width=style.PAGE_WIDTH, height=height)
     ax = axes[0, 0]
     y, ticks, labels = 0.0, [], []
@@ -136,10 +139,11 @@ def forest(rows: list[dict], title: str = ""):
     handles = [ax.plot([], [], color=c, lw=2, label=OUTCOME_TEXT[o])[0] for o, c in OUTCOME_COLOURS.items()
                if any(r["outcome"] == o for r in rows)]
     handles += [ax.plot([], [], MARKERS[j % len(MARKERS)], color="0.3", label=rung)[0] for j, rung in enumerate(rungs)]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8.5, frameon=False)
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=n_legend, fontsize=8.5,
+               frameon=False, columnspacing=1.2, handlelength=1.6)
     if title:
         ax.set_title(title, loc="left", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, legend_h / height, 1.0, 1.0))
     return fig
 
 
