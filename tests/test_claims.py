@@ -423,13 +423,16 @@ def test_null_tables_hold_at_most_at_the_stated_level(bundles):
             for n in counts:
                 counts[n] += res[n].verdict == HOLDS
         assert all(counts[n] <= slack(reps) for n in (*range(4, 13), 16)), (profile, counts)
-        # claim 13 at its threshold: each seed's k = 1 coverage 0.10 above the seed's k = 10 coverage
-        ref = {(r["seed"]): r["coverage"] for r in rows if r["claim"] == 13 and r["k"] == 10}
+        # claim 13 at its threshold: each seed's k != 10 coverage 0.10 above the same map's and design's k = 10 seed,
+        # in every row of that run (a run carries one set of values in every claim it serves)
+        c13 = [r for r in rows if r["claim"] == 13]
+        ref = {(r["env"], r.get("design"), r["seed"]): r["coverage"] for r in c13 if r["k"] == 10}
         held = 0
         for i in range(reps):
             r2 = np.random.default_rng(1000 + i)
-            edited = _edit(rows, lambda r: r.update(coverage=min(1.0, ref[r["seed"]] + 0.10 + 0.03 * r2.standard_normal()))
-                           if r["claim"] == 13 and r["k"] != 10 else None)
+            new = {r["run_id"]: min(1.0, ref[(r["env"], r.get("design"), r["seed"])] + 0.10 + 0.03 * r2.standard_normal())
+                   for r in c13 if r["k"] != 10 and (r["env"], r.get("design"), r["seed"]) in ref}
+            edited = _edit(rows, lambda r: r.update(coverage=new[r["run_id"]]) if r.get("run_id") in new else None)
             held += judge(edited, None, power=False)[13].verdict == HOLDS
         assert held <= slack(reps), (profile, held)
 
