@@ -13,10 +13,8 @@
 # %% [markdown]
 # # The paper's claims, checked one by one
 #
-# Each verdict is a statistical decision computed here from the runs, at its budget: a column
-# per rung, each cell the verdict and the effect that
-# decided it (95 % interval over seeds; x: a ratio), under each row a computed line of why. How
-# the rules decide: [the rules page](rules).
+# Each verdict is computed here from the runs: a column per rung, each cell the verdict and the
+# effect that decided it (95 % interval over seeds; x: a ratio). The rules: [the rules page](rules).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -42,11 +40,9 @@ display(HTML(scorecard_html(scorecard(by_profile, readings))))
 # %% [markdown]
 # ## Claim by claim
 #
-# Claims 1-3 are exact computations on the discrete mazes; claims 4-16 compare groups of runs,
-# one pre-specified comparison per *part*. Each forest plot shows every part's effect as its
-# distance from its threshold toward the claim, in thresholds (right of the dashed 0: for the
-# claim), a marker per rung and a line for its 95 % interval over seeds, coloured by the part's
-# outcome after Holm's correction; a rung in training (long) is read on its committed slices.
+# Claims 1-3 are exact; 4-16 compare groups of runs, one comparison per *part*. A forest plot shows
+# each part's effect and 95 % interval per rung, in thresholds from its threshold (right of the
+# dashed 0: for the claim), coloured by its outcome after Holm's correction.
 
 # %%
 columns = {**by_profile, **readings}  # every complete rung, then a rung in training so far: the scorecard's columns
