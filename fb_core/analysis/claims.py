@@ -372,6 +372,11 @@ def _on_map(env: str, p: Part) -> Part:
                    b_label=f"{env} {p.b_label}")
 
 
+def _prefixed(env: str, b: Build) -> Build:
+    """A map's Build with its parts and absent parts named by the map (``_on_map``)."""
+    return Build([_on_map(env, p) for p in b.parts], b.extra, [(f"{env} {a}", w) for a, w in b.absent], b.slices)
+
+
 def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdict:
     """Claim n (MAPPED_CLAIMS) on every map of the table: `build(ctx)` designs the claim's parts
     on one map (a Build, or the reason it is not testable there); `cap_of(builds)` the cap of a
@@ -390,7 +395,7 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
         env, b = next(iter(ok.items()))
         ce = c if env == c.fd["env"] else c.for_env(env)
         if env != c.fd["env"]:
-            b = Build([_on_map(env, p) for p in b.parts], b.extra, [(f"{env} {a}", w) for a, w in b.absent], b.slices)
+            b = _prefixed(env, b)
         v = _judge(n, ce, b, cap_of({env: b}) if cap_of else None)
         if env != c.fd["env"]:
             v = replace(v, evidence=v.evidence + f"; {c.fd['env']} not judged: {builds[c.fd['env']]}")
@@ -403,8 +408,9 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
     parts, absent, extras = [], [], []
     for env, b in ok.items():
         d = env == c.fd["env"]
-        parts += b.parts if d else [_on_map(env, p) for p in b.parts]
-        absent += b.absent if d else [(f"{env} {a}", w) for a, w in b.absent]
+        named = b if d else _prefixed(env, b)
+        parts += named.parts
+        absent += named.absent
         if b.extra:
             extras.append(b.extra if d else f"{env}: {b.extra}")
     extras.append("per map: " + ", ".join(f"{k[4:]} {r['verdict']}" for k, r in readings.items())
@@ -733,12 +739,15 @@ def claim13(c: Ctx) -> Verdict:
     COVERAGE_READINGS that the table can judge (the paper's where its runs exist); the others
     are readings beside it (``Verdict.readings``). A path-metric reading falls back to the
     endpoint metric on runs trained before the path metric existed (named in the evidence)."""
-    groups = {}
+    by_env = {}
     for r in c.rows:
-        if r["env"] == c.fd["env"]:
-            continue
-        groups.setdefault(r.get("design") or coverage_design([x for x in c.rows if x["env"] == r["env"]]),
-                          []).append(r)
+        if r["env"] != c.fd["env"]:
+            by_env.setdefault(r["env"], []).append(r)
+    inferred = {env: coverage_design(rows) for env, rows in by_env.items()}  # a table without a design column
+    groups = {}
+    for env, rows in by_env.items():
+        for r in rows:
+            groups.setdefault(r.get("design") or inferred[env], []).append(r)
     judged = {}
     for design, kind, name in COVERAGE_READINGS:
         rows = groups.get(design, [])
@@ -760,7 +769,7 @@ def claim13(c: Ctx) -> Verdict:
     for name, x in judged.items():
         if name != first:
             ev += f"; reading {name}: {x.verdict}" + (f" ({x.reason})" if x.reason else "") + f": {x.evidence}"
-    if not any(n_ == "equal base steps, path metric" for n_ in judged) and EQUAL_BASE_STEPS in groups:
+    if "equal base steps, path metric" not in judged and EQUAL_BASE_STEPS in groups:
         ev += "; the path metric is not in these runs (trained before it existed): endpoint metric only"
     return replace(v, evidence=ev, readings=readings)
 
@@ -805,20 +814,20 @@ def claim15(c: Ctx) -> Verdict:
            for rows in [_sel(c.state, k=1, gamma=g, d=d0)] if rows}
     if not gam:
         return _untestable(15, f"no k = 1 runs at a gamma other than {g0:g} (d {d0})", c)
+    ranks = {g: _mean_rank(rows) for g, rows in gam.items()}  # each gamma point's stable rank, once
     parts, unmatched = [], []
     for k in [k for k in _ks(c.default) if k > 1]:
         rk = _sel(c.default, k=k)
         sr = _mean_rank(rk)
         if not math.isfinite(sr):
             continue
-        g, rows = min(gam.items(), key=lambda x: abs(math.log(_mean_rank(x[1]) / sr))
-                      if math.isfinite(_mean_rank(x[1])) else math.inf)
-        ratio = _mean_rank(rows) / sr
+        g = min(ranks, key=lambda x: abs(math.log(ranks[x] / sr)) if math.isfinite(ranks[x]) else math.inf)
+        rows, ratio = gam[g], ranks[g] / sr
         if not (math.isfinite(ratio) and 1 / RANK_MATCH <= ratio <= RANK_MATCH):
-            unmatched.append(f"k={k} (stable rank {sr:.3g}; nearest k=1 gamma={g:g} {_mean_rank(rows):.3g})")
+            unmatched.append(f"k={k} (stable rank {sr:.3g}; nearest k=1 gamma={g:g} {ranks[g]:.3g})")
             continue
         parts.append(Part(f"({chr(ord('a') + len(parts))})", f"k={k} keeps more entropy than gamma={g:g} at a stable "
-                          f"rank within {RANK_MATCH:g}x ({sr:.3g} vs {_mean_rank(rows):.3g})", "spectral_entropy",
+                          f"rank within {RANK_MATCH:g}x ({sr:.3g} vs {ranks[g]:.3g})", "spectral_entropy",
                           "greater", f"k={k} gamma={g0:g}", f"k=1 gamma={g:g}", rk, rows))
     extra = ("no comparable stable rank along gamma for " + ", ".join(unmatched)) if unmatched else ""
     if not parts:

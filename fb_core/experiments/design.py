@@ -16,6 +16,7 @@ Large-Maze slices were checked with it before they were trained."""
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 
 import numpy as np
@@ -110,12 +111,20 @@ def write_design_checks(path=DESIGN_FILE, **kw) -> dict:
 
 def random_floors(path=DESIGN_FILE) -> dict:
     """(env, k) -> the committed random floor of that map and k (``random_floor``'s record);
-    empty when the file is absent."""
-    import json
+    empty when the file is absent. Read once per version of the file (every claim of every
+    simulated table asks for it)."""
     from pathlib import Path
 
     p = Path(path)
     if not p.exists():
         return {}
-    rec = json.loads(p.read_text(encoding="utf-8"))
+    return dict(_read_floors(str(p.resolve()), p.stat().st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=4)
+def _read_floors(path: str, mtime_ns: int) -> dict:
+    import json
+    from pathlib import Path
+
+    rec = json.loads(Path(path).read_text(encoding="utf-8"))
     return {(env, int(pt["k"])): pt["random_floor"] for env, m in rec["maps"].items() for pt in m["points"]}
