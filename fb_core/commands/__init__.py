@@ -9,5 +9,6 @@ COMMAND_MODULES = [
     "fb_core.commands.book",  # figures, book
     "fb_core.commands.experiments",  # status, sweep, claims
     "fb_core.commands.train",  # train, train bench
-    "fb_core.commands.results",  # results export, results import
+    "fb_core.commands.results",  # results export, results import, results verify
+    "fb_core.commands.readme",  # readme: the README's scorecard from the golden file
 ]
