@@ -34,6 +34,10 @@ from typing import Callable
 
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED, is_coverage
 from fb_core.analysis.intervals import metric_range
+#: What identifies a run's training point in a table (with its seed): the one notion of
+#: fb_core.analysis.points (POINT_KEY and the settings a table carries, floats within its one
+#: tolerance); two rows of one claim with the same point and seed are the same run counted twice.
+from fb_core.analysis.points import POINT_KEY, check_points, point_of, point_text, same_value
 from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
 from fb_core.analysis.schema import Budget, Verdict
 from fb_core.analysis.stats import mean_ci, select, success_ci
@@ -102,9 +106,6 @@ CONTINUOUS_METRICS = ("bellman_error", "normalized_bellman_error", "stable_rank"
 #: differently in different rows.
 ROW_LABELS = ("claim", "design", "figures", "studies")
 _COVERAGE_AT = ("coverage_at_", "path_coverage_at_", "coverage_agent_at_")
-#: What identifies a run's training point in a table (with its seed): two rows of one claim
-#: with the same point and seed are the same run counted twice.
-POINT_KEY = ("env", "obs", "k", "gamma", "d", "steps")
 
 #: The metrics each claim needs: a table without values of one of them makes the claim "not
 #: testable" (defined once, in fb_core.analysis.registry).
@@ -126,17 +127,28 @@ def _ks(rows) -> list:
 
 
 class Ctx:
-    """The rows of a results table and the defaults they are judged at."""
+    """The rows of a results table and the defaults they are judged at. `choose`: the table
+    names no profile, so claim `claim`'s d is chosen on the rows it reads (``choose_d``; its
+    reason is ``slice_note``), on each map it is judged on."""
 
-    def __init__(self, rows: list, defaults: dict, name: str = "results", power: bool = True):
+    def __init__(self, rows: list, defaults: dict, name: str = "results", power: bool = True,
+                 claim: int | None = None, choose: bool = False):
         self.rows, self.fd, self.name, self.power = rows, dict(defaults), name, power
+        self.claim, self.choose, self.slice_note = claim, choose, ""
+        if choose and claim in SLICE_NEEDS:
+            self.fd["d"], self.slice_note = choose_d(claim, rows, self.fd)
         self.state = [r for r in rows if r["env"] == self.fd["env"] and r["obs"] == "state"]
         self.default = _sel(self.state, gamma=float(self.fd["gamma"]), d=self.fd["d"])
         self.paper_updates = paper_updates()
 
+    def with_rows(self, rows: list) -> "Ctx":
+        """The same claim and defaults on other rows (its d chosen again on them where chosen)."""
+        return Ctx(rows, self.fd, self.name, self.power, self.claim, self.choose)
+
     def for_env(self, env: str) -> "Ctx":
-        """The same table judged at the same defaults on another map."""
-        return Ctx(self.rows, {**self.fd, "env": env}, self.name, self.power)
+        """The same table judged at the same defaults on another map (its d chosen again there
+        where the table names no profile)."""
+        return Ctx(self.rows, {**self.fd, "env": env}, self.name, self.power, self.claim, self.choose)
 
     def slices(self) -> dict:
         """(gamma, d) -> rows on the default env with state inputs."""
@@ -189,14 +201,25 @@ def budget_text(budget: Budget) -> str:
 
 
 def _point(rows) -> dict | None:
-    """The training point a group of rows shares (POINT_KEY columns), or None if they differ."""
-    keys = {tuple(r.get(k) for k in POINT_KEY) for r in rows}
+    """The training point a group of rows shares (POINT_KEY columns: in a checked table they
+    identify the point, fb_core.analysis.points), or None if they differ."""
+    keys = {point_of(r) for r in rows}
     return dict(zip(POINT_KEY, keys.pop())) if len(keys) == 1 else None
 
 
 def _check_budgets(n: int, parts: list) -> None:
-    """A part compares two groups of one budget (updates per run), unless its claim's design
-    varies the updates by group (STEPS_BY_GROUP)."""
+    """Every group of a part is one training point at one budget (issue 40: runs of several
+    points are never pooled as more seeds of one; fb_core.analysis.points), and a part compares
+    two groups of one budget (updates per run), unless its claim's design varies the updates by
+    group (STEPS_BY_GROUP: claim 13 checks its design's budgets itself, ``_coverage_budget``)."""
+    for p in parts:
+        for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b),
+                            *((f"{p.b_label} ({i})", r) for i, r in enumerate(p.interaction or (), start=1))):
+            if rows and _point(rows) is None:
+                pts = sorted({point_text(dict(zip(POINT_KEY, point_of(r)))) for r in rows})
+                raise UsageError(f"invalid results: claim {n} part {p.name}: group {label} holds runs of {len(pts)} "
+                                 f"training points ({'; '.join(pts)}): a group is one training point at one budget, "
+                                 "its runs differing in the seed alone")
     if n in STEPS_BY_GROUP:
         return
     for p in parts:
@@ -383,7 +406,7 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
     "holds" over the maps judged (claim 10's too few settings). One map: its verdict. Several:
     each map's own verdict as a reading, and the verdict of every map's parts as one family
     (MAPPED_CLAIMS' rule); the excess-over-random rule applies to both."""
-    c = Ctx(_return_rows(c.rows), c.fd, c.name, c.power)
+    c = c.with_rows(_return_rows(c.rows))
     envs = _state_envs(c)
     builds = {env: build(c if env == c.fd["env"] else c.for_env(env)) for env in envs}
     ok = {e: b for e, b in builds.items() if isinstance(b, Build)}
@@ -463,7 +486,7 @@ def _build5(c: Ctx):
     parts = [_return_part("(a)", "k > 1 improves return", f"k={k0}", base, "k=1", k1)]
     letter = ord("b")
     for (g, d), rows in sorted(c.slices().items()):
-        if math.isclose(g, float(c.fd["gamma"])) and d == c.fd["d"]:
+        if same_value("gamma", g, float(c.fd["gamma"])) and d == c.fd["d"]:
             continue
         r1 = _sel(rows, k=1)
         if r1:
@@ -696,26 +719,76 @@ def coverage_design(rows: list) -> str:
     return EQUAL_BASE_STEPS if len({s for v in by_k.values() for s in v}) > 1 else EQUAL_UPDATES
 
 
-def _coverage_parts(c: Ctx, rows_all: list, kind: str) -> list:
+#: Claim 13 at equal base steps: two groups' base steps of updates (k x updates) agree within this
+#: share of the larger. This project's equal_base_steps (fb_core.experiments.profiles) gives each k
+#: base_steps // k agent steps less a warm-up of ceil(1,000 / k), so k x updates falls short of
+#: base_steps - 1,000 by less than 2 k: 0.02 % at k = 3 (18,996 against 19,000); 1 % leaves room for
+#: another implementation's rounding and none for a different budget.
+BASE_STEPS_TOLERANCE = 0.01
+
+
+def _coverage_slices(rows_all: list, default_env: str) -> dict:
+    """Claim 13's training slices: (env, gamma, d) -> the rows of a map other than the default
+    with state inputs at that gamma and d (a map with coverage values only). Each slice is
+    judged on its own: a k's group is one training point, never runs of several d or gamma."""
+    envs = {r["env"] for r in rows_all if r["env"] != default_env and r.get("coverage") is not None}
+    out = {}
+    for r in rows_all:
+        if r["env"] in envs and r["obs"] == "state":
+            out.setdefault((r["env"], r["gamma"], r["d"]), []).append(r)
+    return dict(sorted(out.items(), key=lambda x: (x[0][0], x[0][1], x[0][2])))
+
+
+def _coverage_budget(design: str, p: Part) -> None:
+    """Claim 13's groups differ in k and, by its design, in nothing but the updates that k sets:
+    at equal updates both groups train the same updates; at equal base steps their updates
+    times k agree within BASE_STEPS_TOLERANCE. Else UsageError, one line."""
+    (ka, sa), (kb, sb) = ({(r["k"], r["steps"]) for r in rows}.pop() for rows in (p.rows_a, p.rows_b))
+    if design == EQUAL_UPDATES:
+        ok, want = sa == sb, "the same updates"
+    else:
+        ba, bb = ka * sa, kb * sb
+        ok, want = abs(ba - bb) <= BASE_STEPS_TOLERANCE * max(ba, bb), (
+            f"k x updates within {100 * BASE_STEPS_TOLERANCE:g} % ({ba:,} and {bb:,} here)")
+    if not ok:
+        raise UsageError(f"invalid results: claim 13 ({design}) part {p.name} compares {p.a_label} at {sa:,} updates "
+                         f"with {p.b_label} at {sb:,}: that design needs {want}; a comparison at another budget is "
+                         "not this design (judge each budget's table on its own)")
+
+
+def _coverage_parts(c: Ctx, slices: dict, kind: str, design: str) -> list:
+    """Claim 13's parts of one design's slices ((env, gamma, d) -> rows): every k against k0 on
+    each slice that trains k0, each group one training point; a map with several slices names
+    the slice in its parts and groups."""
     k0 = c.fd["k"]
     parts = []
-    for env in sorted({r["env"] for r in rows_all if r["env"] != c.fd["env"] and r.get("coverage") is not None}):
-        rows = [r for r in rows_all if r["env"] == env and r["obs"] == "state"]
-        if k0 not in _ks(rows):
+    per_env = {}
+    for env, _, _ in slices:
+        per_env[env] = per_env.get(env, 0) + 1
+    measured = {env for (env, _, _), rows in slices.items() if any(r.get("coverage") is not None for r in rows)}
+    for (env, g, d), rows in slices.items():
+        if env not in measured or k0 not in _ks(rows):
             continue
+        named = per_env[env] > 1
+        where = f"{env} gamma {g:g} d {d}" if named else env
+        tag = f" gamma={g:g} d={d}" if named else ""
         checkpoints = [(share, b) for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items())
                        if all(isinstance(r.get(coverage_column(b, kind)), (int, float)) for r in rows)]
         for k in _ks(rows):
             if k == k0:
                 continue
+            new = []
             if not checkpoints:
-                parts.append(Part(f"({len(parts) + 1})", f"{env}: coverage not much affected", "coverage",
-                                  "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k), _sel(rows, k=k0)))
+                new.append(Part(f"({len(parts) + 1})", f"{where}: coverage not much affected", "coverage",
+                                "equivalent", f"k={k}{tag}", f"k={k0}{tag}", _sel(rows, k=k), _sel(rows, k=k0)))
             for share, b in checkpoints:  # coverage at checkpoint b: its own column and metric
-                parts.append(Part(f"({len(parts) + 1})", f"{env}: " + _COVERAGE_WORDS[kind].format(b=b)
-                                  + f" (random k = 1 covers {100 * share:.0f} % by {b:,} base steps)",
-                                  coverage_column(b, kind), "equivalent", f"k={k}", f"k={k0}", _sel(rows, k=k),
-                                  _sel(rows, k=k0)))
+                new.append(Part(f"({len(parts) + len(new) + 1})", f"{where}: " + _COVERAGE_WORDS[kind].format(b=b)
+                                + f" (random k = 1 covers {100 * share:.0f} % by {b:,} base steps)",
+                                coverage_column(b, kind), "equivalent", f"k={k}{tag}", f"k={k0}{tag}", _sel(rows, k=k),
+                                _sel(rows, k=k0)))
+            for p in new:
+                _coverage_budget(design, p)
+            parts += new
     return parts
 
 
@@ -739,23 +812,20 @@ def claim13(c: Ctx) -> Verdict:
     COVERAGE_READINGS that the table can judge (the paper's where its runs exist); the others
     are readings beside it (``Verdict.readings``). A path-metric reading falls back to the
     endpoint metric on runs trained before the path metric existed (named in the evidence)."""
-    by_env = {}
-    for r in c.rows:
-        if r["env"] != c.fd["env"]:
-            by_env.setdefault(r["env"], []).append(r)
-    inferred = {env: coverage_design(rows) for env, rows in by_env.items()}  # a table without a design column
-    groups = {}
-    for env, rows in by_env.items():
+    groups = {}  # design -> (env, gamma, d) -> rows
+    for key, rows in _coverage_slices(c.rows, c.fd["env"]).items():
+        inferred = coverage_design([r for r in rows if not r.get("design")])  # a table without a design column
         for r in rows:
-            groups.setdefault(r.get("design") or inferred[env], []).append(r)
+            groups.setdefault(r.get("design") or inferred, {}).setdefault(key, []).append(r)
     judged = {}
     for design, kind, name in COVERAGE_READINGS:
-        rows = groups.get(design, [])
-        if not rows:
+        slices = groups.get(design, {})
+        if not slices:
             continue
-        if kind == "path" and not any(k.startswith("path_coverage_at_") for r in rows for k in r):
+        if kind == "path" and not any(k.startswith("path_coverage_at_") for rs in slices.values() for r in rs
+                                      for k in r):
             continue  # runs trained before the path metric: their endpoint reading is the one they give
-        parts = _coverage_parts(c, rows, kind)
+        parts = _coverage_parts(c, slices, kind, design)
         if parts:
             judged[name] = _result(13, c, parts)
     if not judged:
@@ -810,7 +880,7 @@ def claim15(c: Ctx) -> Verdict:
     along gamma by at least the metric's threshold (0.05). The matching reads the stable rank
     only (a covariate), never the entropy it compares. Holm over the parts."""
     g0, d0 = float(c.fd["gamma"]), c.fd["d"]
-    gam = {g: rows for g in sorted({r["gamma"] for r in c.state}) if not math.isclose(g, g0)
+    gam = {g: rows for g in sorted({r["gamma"] for r in c.state}) if not same_value("gamma", g, g0)
            for rows in [_sel(c.state, k=1, gamma=g, d=d0)] if rows}
     if not gam:
         return _untestable(15, f"no k = 1 runs at a gamma other than {g0:g} (d {d0})", c)
@@ -940,19 +1010,83 @@ CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: clai
 
 def table_defaults(rows: list, profile: Profile | None = None) -> dict:
     """The defaults a table is judged at: the profile's figure_defaults, or (no profile) the
-    paper's (full profile) with d the one that has the most k on Four-Rooms, state inputs,
-    gamma 0.95 (the paper's d on a tie), so that another implementation's table is judged at
-    its own default slice."""
-    fd = dict((profile or FULL).figure_defaults)
-    if profile is None:
-        sl = [r for r in rows if r["env"] == fd["env"] and r["obs"] == "state"
-              and math.isclose(r["gamma"], float(fd["gamma"]))]
-        by_d = {}
-        for r in sl:
-            by_d.setdefault(r["d"], set()).add(r["k"])
-        if by_d:  # the d with the most k (the paper's d on a tie)
-            fd["d"] = max(sorted(by_d), key=lambda d: (len(by_d[d]), d == fd["d"]))
-    return fd
+    paper's (the full profile's: Four-Rooms, state inputs, k 10, gamma 0.95, high gamma 0.999),
+    whose d each claim then chooses on the rows it reads (``choose_d``), never on rows it does
+    not read (issue 40: the d with the most k let an unrelated slice move claims 8 and 9)."""
+    return dict((profile or FULL).figure_defaults)
+
+
+#: What each claim that reads the default slice needs there (issue 40): with no profile column, its
+#: d is chosen among the d whose slice holds these groups, on the claim's map (``choose_d``). The
+#: other claims read no default d: claim 7 and 14 every d at the default gamma, 10 every slice, 11
+#: every pair at one d, 13 every slice of the other maps (``SLICE_READS``).
+SLICE_NEEDS = {4: "k = 1 and k = {k0} at gamma {g0:g}", 5: "k = 1 and k = {k0} at gamma {g0:g}",
+               6: "k = {k0} and a k of 50 or more at gamma {g0:g}",
+               8: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}",
+               9: "k = 1 and k = {k0} at gamma {g0:g}", 12: "k = 1 and k = {k0} at gamma {g0:g}",
+               15: "a k above 1 at gamma {g0:g} and k = 1 at another gamma",
+               16: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}"}
+SLICE_READS = {7: "k = 1 at gamma {g0:g} on {env} with state inputs, every d",
+               10: "every (gamma, d) slice of every map with state inputs",
+               11: "every (gamma, k) group on {env} with state inputs, pairs at one d",
+               13: "every (gamma, d) slice of each map other than {env}, state inputs",
+               14: "every k at gamma {g0:g} on {env} with state inputs, each with two or more d"}
+
+
+def _holds_needs(n: int, rows: list, fd: dict, d) -> bool:
+    """Whether the slice of d on fd's map holds what claim n reads there (SLICE_NEEDS)."""
+    g0, hg, k0 = float(fd["gamma"]), float(fd["high_gamma"]), fd["k"]
+    obs = "pixels" if n == 12 else "state"
+    mine = _sel([r for r in rows if r["env"] == fd["env"] and r["obs"] == obs], d=d)
+
+    def ks(g):
+        return {r["k"] for r in _sel(mine, gamma=g)}
+
+    if n in (4, 5, 9, 12):
+        return {1, k0} <= ks(g0)
+    if n == 6:
+        return k0 in ks(g0) and max(ks(g0)) >= 50
+    if n in (8, 16):
+        return {1, k0} <= ks(g0) and {1, k0} <= ks(hg)
+    if n == 15:
+        return any(k > 1 for k in ks(g0)) and any(r["k"] == 1 and not same_value("gamma", r["gamma"], g0) for r in mine)
+    raise KeyError(n)
+
+
+def choose_d(n: int, rows: list, fd: dict) -> tuple:
+    """(d, why) of claim n's default slice on fd's map in a table that names no profile: among
+    the d whose slice holds what the claim reads there (SLICE_NEEDS), the paper's d (the full
+    profile's) if it is one, else the one nearest it in log (ties to the larger). Rows the claim
+    does not read there (another d without its groups, another gamma or map) cannot move it."""
+    paper = FULL.figure_defaults["d"]
+    need = SLICE_NEEDS[n].format(k0=fd["k"], g0=float(fd["gamma"]), hg=float(fd["high_gamma"]))
+    obs = "image" if n == 12 else "state"
+    ds = sorted({r["d"] for r in rows if r["env"] == fd["env"]})
+    cands = [d for d in ds if _holds_needs(n, rows, fd, d)]
+    if not cands:
+        return paper, (f"no d on {fd['env']} has {need} with {obs} inputs, so the paper's d {paper} (the table names "
+                       "no profile)")
+    d = max(cands, key=lambda x: (-abs(math.log(x / paper)), x))
+    return d, (f"the table names no profile: of the d with {need} on {fd['env']} with {obs} inputs "
+               f"({', '.join(map(str, cands))}), the one nearest the paper's d {paper} (in log, ties to the larger)")
+
+
+def claim_slice(n: int, c: "Ctx", profile: Profile | None) -> str:
+    """The slice claim n reads, in words, and why (issue 40): its default slice (map, inputs,
+    gamma, d) on each map it is judged on, or what it reads where it has no default d; the
+    profile's defaults, or with no profile the reason of each chosen d (``choose_d``)."""
+    fd = c.fd
+    if n in SLICE_READS:
+        what = SLICE_READS[n].format(env=fd["env"], g0=float(fd["gamma"]))
+        return what + (f" (profile {profile.name})" if profile else " (its rule reads no default d, so none is chosen)")
+    cr = c.with_rows(_return_rows(c.rows)) if n in MAPPED_CLAIMS else c  # the rows its rule reads (_mapped)
+    bits = []
+    for env in (_state_envs(cr) if n in MAPPED_CLAIMS else [fd["env"]]):
+        ce = cr if env == fd["env"] else cr.for_env(env)
+        obs = "image" if n == 12 else "state"
+        why = f"profile {profile.name}'s defaults" if profile else ce.slice_note
+        bits.append(f"{env}, {obs} inputs, gamma {float(fd['gamma']):g}, d {ce.fd['d']} ({why})")
+    return "; ".join(bits)
 
 
 def _has_values(rows, metric) -> bool:
@@ -1025,7 +1159,11 @@ def check_table(rows: list, name: str = "results") -> None:
     - a k above tables.MAX_K (the episode length), or a gamma whose gamma ** (1 / k) is 1 in
       floating point (no finite horizon);
     - one training point at several budgets (``steps``) within a claim: a group is one budget
-      (judge each budget's table on its own).
+      (judge each budget's table on its own);
+    - and, once every row's own values are read, training points the rules cannot tell apart
+      (fb_core.analysis.points check_points): two values of a point column within the one
+      tolerance of each other (gamma 0.95 and 0.95 + 1e-10: refused as ambiguous, never merged), a
+      setting of the run that differs between rows of one (env, obs, k, gamma, d, steps).
     """
     by_claim = any(r.get("claim") is not None for r in rows)
     ids, points, budgets, runs, contents = {}, {}, {}, {}, {}
@@ -1042,8 +1180,8 @@ def check_table(rows: list, name: str = "results") -> None:
                 raise bad(i, "run_id", f"run {rid!r} repeats row {ids[(scope, rid)]}{within}: a run counts once "
                                        "(a table without a 'claim' column lists each run once)")
             ids[(scope, rid)] = i
-        point = tuple(r.get(k) for k in POINT_KEY)
-        where = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in zip(POINT_KEY, point))
+        point = point_of(r)
+        where = point_text(dict(zip(POINT_KEY, point)))
         key = (scope, point, r.get("seed"))
         if key in points:
             raise bad(i, "seed", f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
@@ -1105,6 +1243,7 @@ def check_table(rows: list, name: str = "results") -> None:
             if (lo is not None and (v < lo or (strict and v <= lo))) or (hi is not None and v > hi):
                 rng = (f"({lo:g}, inf)" if strict else f"[{lo:g}, inf)") if hi is None else f"[{lo:g}, {hi:g}]"
                 raise bad(i, col, f"{v!r} is outside its range {rng}")
+    check_points(rows, name)
 
 
 def rules_warning(rows: list, name: str = "results") -> str | None:
@@ -1179,8 +1318,10 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
                                       + (f"; {missing[0]!r} may also be given as "
                                          f"{' or '.join(map(repr, alias))}" if alias else "")))
             continue
-        c = Ctx(sub, table_defaults(sub, prof), name, power)
-        res = fn(c)
+        c = Ctx(sub, table_defaults(sub, prof), name, power, claim=n, choose=prof is None)
+        res = replace(fn(c), slice=claim_slice(n, c, prof))
+        if prof is None:  # the slice it chose, and why, in its evidence (issue 40)
+            res = res.with_evidence(res.evidence + f"; slice: {res.slice}")
         if aliased:
             res = res.with_evidence(res.evidence + "; " + "; ".join(f"column {m!r} read from its alias {a!r} (the return is the success "
                                                 "rate here: reward 1 at the goal, the episode ends there)"

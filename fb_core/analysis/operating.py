@@ -79,6 +79,7 @@ from fb_core.analysis import claims as C
 from fb_core.analysis.decide import (ALPHA, FOR, METRICS, _t, compare_arrays, episodes_of, holm, is_coverage, p_values,
                                      region)
 from fb_core.analysis.intervals import metric_range
+from fb_core.analysis.points import same_point
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
 
 S_GRID = np.round(np.linspace(-1.5, 1.5, 25), 6)  # s in steps of 1/8 threshold: -1, 0, +1 are on it
@@ -134,8 +135,8 @@ class Layout:
 
 
 def _same_point(r: dict, p: dict) -> bool:
-    return all(r.get(k) == v if not isinstance(v, float) else
-               (r.get(k) is not None and math.isclose(float(r[k]), v, rel_tol=1e-9)) for k, v in p.items())
+    """The one notion of a training point (fb_core.analysis.points.same_point)."""
+    return same_point(r, p)
 
 
 def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layout | None:

@@ -189,6 +189,9 @@ class Verdict:
     #: second design ("equal base steps, path metric"); the verdict above is the rule's combination of them
     readings: dict = field(default_factory=dict)
     within_floor: tuple = ()  # return groups whose interval over seeds reaches their k's random floor
+    #: the slice the claim read, in words, and why (issue 40: a profile's defaults, or with no profile
+    #: column the d it chose on its own rows: claims.claim_slice)
+    slice: str = ""
 
     def with_evidence(self, evidence: str) -> "Verdict":
         return replace(self, evidence=evidence)

@@ -10,6 +10,8 @@ from typing import Iterable, Sequence
 import numpy as np
 from scipy import stats
 
+from fb_core.analysis.points import same_value
+
 
 def mean_ci(values: Iterable[float], confidence: float = 0.95) -> dict:
     """Mean and the two-sided Student-t interval of the mean: mean +- t_{(1+c)/2, n-1} s / sqrt(n),
@@ -51,17 +53,9 @@ def aggregate(rows: Sequence[dict], by: Sequence[str], value: str, confidence: f
 
 
 def select(rows: Sequence[dict], **equals) -> list[dict]:
-    """Rows whose columns equal the given values (floats compared with a relative 1e-9)."""
-    def match(r):
-        for k, v in equals.items():
-            got = r.get(k)
-            if isinstance(v, float) or isinstance(got, float):
-                if got is None or v is None or not math.isclose(float(got), float(v), rel_tol=1e-9):
-                    return False
-            elif got != v:
-                return False
-        return True
-    return [r for r in rows if match(r)]
+    """Rows whose columns equal the given values, as one training point does
+    (fb_core.analysis.points.same_value: floats within its one tolerance)."""
+    return [r for r in rows if all(same_value(k, r.get(k), v) for k, v in equals.items())]
 
 
 def welch_t(a: Sequence[float], b: Sequence[float]) -> dict:

@@ -268,8 +268,12 @@ def read_results(path) -> list[dict]:
 
 
 def _parse_results(reader, path, known) -> list[dict]:
-    """The rows of read_results (its docstring) from a csv.DictReader."""
+    """The rows of read_results (its docstring) from a csv.DictReader. A column of a run's
+    setting (fb_core.analysis.points.SETTINGS: ``lr_b``, ``batch_size``, ...) is part of the
+    training point: a number where it parses, else its text; a non-finite number is refused."""
     import math
+
+    from fb_core.analysis.points import SETTINGS
 
     from fb_core.errors import UsageError
     from fb_core.maps import MAP_NAMES
@@ -307,12 +311,12 @@ def _parse_results(reader, path, known) -> list[dict]:
             try:
                 v = float(text)
             except ValueError:
-                if not _read_by_rules(col, known):  # another implementation's own label: kept, never read
-                    row[col] = text
+                if (col in SETTINGS and col not in known) or not _read_by_rules(col, known):
+                    row[col] = text  # a setting in words ('fp32'), or another implementation's own label
                     continue
                 raise bad(col, f"{text!r} is not a number") from None
             if not math.isfinite(v):
-                if not _read_by_rules(col, known):  # no rule reads it (wall_s, another implementation's own)
+                if col not in SETTINGS and not _read_by_rules(col, known):  # no rule reads it (wall_s, ...)
                     row[col] = None
                     continue
                 raise bad(col, f"{text!r} is not finite (leave the cell empty for a missing value)")

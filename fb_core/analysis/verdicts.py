@@ -41,8 +41,8 @@ Otherwise it is inconclusive.
 
 RULES_VERSION counts the versions of these rules; ``rules_hash()`` is a hash of the rules' code
 only (each claim's rule and what it reaches in this module, fb_core.analysis.decide,
-fb_core.analysis.claims, fb_core.analysis.claims_discrete, fb_core.analysis.stats and
-fb_core.analysis.intervals, without docstrings, comments or formatting). Both are printed on the claims page and stored with every
+fb_core.analysis.claims, fb_core.analysis.claims_discrete, fb_core.analysis.stats,
+fb_core.analysis.intervals and fb_core.analysis.points, without docstrings, comments or formatting). Both are printed on the claims page and stored with every
 results export and bundle; results/verdicts.json holds the verdicts every committed bundle
 gets under them, and a test fails when the rules change without that file (so a rule change
 shows its effect as a diff, with its reason in the commit).
@@ -91,12 +91,17 @@ REASONS = (TOO_FEW_SEEDS, OVERLAP, HOLM_WITHHELD, AT_BOUND, TOO_FEW_SETTINGS, FL
 #: paper's, at agent steps; equal base steps on the path metric); new claims 14 (d and the
 #: normalised Bellman error), 15 (F B^T's entropy along k and gamma at matched stable rank) and 16
 #: (the k x gamma interaction of the normalised error); a part Holm's correction withholds says so.
-RULES_VERSION = 5
+#: Version 6 (2026-12-25, issue 40): one notion of the same training point (fb_core.analysis.points: its
+#: settings, one float tolerance of 1e-5, a near-equal value refused as ambiguous); every group one
+#: training point at one budget (claim 13 judged per (map, gamma, d) slice, its designs' budgets
+#: checked); with no profile column each claim chooses its default d on its own rows and says why.
+RULES_VERSION = 6
 #: The modules whose code the rules are (their other definitions are plumbing, outside the hash
 #: unless a rule reaches them), and the roots: each claim's rule, the table check, the
 #: learning-rate check of claim 6 and the combination of parts.
 RULE_MODULES = ("fb_core.analysis.verdicts", "fb_core.analysis.decide", "fb_core.analysis.claims",
-                "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals")
+                "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals",
+                "fb_core.analysis.points")
 RULE_ROOTS = tuple(f"fb_core.analysis.claims_discrete:claim{n}" for n in (1, 2, 3)) + tuple(
     f"fb_core.analysis.claims:claim{n}" for n in range(4, 17)) + (
     "fb_core.analysis.claims:check_table", "fb_core.analysis.claims:lr_sensitivity", "fb_core.analysis.verdicts:combine")
