@@ -31,8 +31,8 @@ from fb_core.analysis.scorecard import scorecard
 from IPython.display import HTML, display
 
 _others = [n for n in complete_profiles(None) if n != profile]
-display(HTML(scorecard_html(scorecard({profile: all_claims(None, profile), **ladder_verdicts(None, _others)},
-                                      rung_so_far(None)))))
+_by, _so_far = {profile: all_claims(None, profile), **ladder_verdicts(None, _others)}, rung_so_far(None)
+display(HTML(scorecard_html(scorecard(_by, _so_far))))
 
 # %% [markdown]
 # ## The paper and this book
@@ -117,7 +117,9 @@ show_departures(profile, rows=figure_table("fig:abtations_k_vs_z_vs_gamma", prof
 # and how many of the paper's claims got each verdict on the [claims page](claims).
 
 # %%
-show_overview(profile)
+from fb_core.analysis.scorecard import columns as _card_columns
+
+show_overview(profile, _card_columns(_by, _so_far))
 
 # the scorecard's runs, every column's (a rung in training: its committed slices'): the footer names their bundles
 provenance("intro", profile, [r for n in [profile, *_others] for r in runs_table(None, n)] + rung_so_far_rows(None))

@@ -62,7 +62,8 @@ def test_white_labels_on_pale_cells_fail_and_labels_chosen_by_readable_on_pass()
     bad = low_contrast_texts(_heatmap("white"))
     assert {b["text"] for b in bad} >= {"1.0", "0.9"} and "0.0" not in {b["text"] for b in bad}
     assert all(b["contrast"] < 4.5 for b in bad)
-    assert figure_problems(_heatmap(None)) == {"legend_overlaps": [], "low_contrast": []}
+    probs = figure_problems(_heatmap(None))
+    assert probs["legend_overlaps"] == [] and probs["low_contrast"] == [] and probs["phone"]["label_px_phone"] > 0
     plt.close("all")
 
 

@@ -34,9 +34,9 @@ def test_every_claim_has_a_row_and_every_column_a_cell_with_the_deciding_effect(
     s = p.statistic
     assert effect_text(p) == f"{s.diff:+.2f} [{s.lower:+.2f}, {s.upper:+.2f}]"
     # the why line reads the strongest column that judges the claim, and lists each column's verdict
-    assert "(long-1)" in six["why"] and "at every budget" not in six["why"]  # the columns disagree
+    assert six["why"].startswith("On long-1 (") and "at every budget" not in six["why"]  # the columns disagree
     same = {r["claim"]: r for r in scorecard({"reduced": by["reduced"], "extended": by["reduced"]})["rows"]}
-    assert same[6]["why"].endswith("holds at every budget trained (reduced, extended)")
+    assert same[6]["why"].endswith("holds at every budget trained (reduced, extended).")
     # a ratio metric's effect is shown as a ratio
     q = next(p for x in by["reduced"] for p in x.parts if p.log_scale)
     assert effect_text(q).startswith(f"x{math.exp(q.statistic.diff):.2g} [")
@@ -65,4 +65,4 @@ def test_an_exact_claims_why_quotes_its_deciding_series():
                 evidence="gamma=0.9: stable rank 17.1 (k=1) -> 3.89 (k=50); entropy 0.796 -> 0.811: does not hold | "
                          "gamma=0.95 (the paper's, deciding): stable rank 7.85 (k=1) -> 1.69 (k=50); entropy falls: holds")
     row = scorecard({"reduced": [v]})["rows"][0]
-    assert row["why"].startswith("gamma=0.95 (the paper's, deciding): stable rank 7.85") and "0.9:" not in row["why"]
+    assert row["why"].startswith("Holds: gamma=0.95 (the paper's, deciding): stable rank 7.85") and "0.9:" not in row["why"]

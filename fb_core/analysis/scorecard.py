@@ -5,7 +5,8 @@ line per claim saying why (the deciding comparison on the strongest column that 
 whether every budget trained agrees).
 
 Everything is read from the verdict objects (fb_core.analysis.schema.Verdict) of
-fb_core.analysis.claims and claims_discrete (nothing is typed here). ``deciding_part`` picks the part a cell shows: for "does not hold"
+fb_core.analysis.claims and claims_discrete (nothing is typed here). ``deciding_part`` (fb_core.analysis.plainwords)
+picks the part a cell shows: for "does not hold"
 the first part decided against, for "holds" the part whose interval lies closest to its
 threshold (the weakest link of the intersection-union test), for "inconclusive" the first
 undecided part with an interval.
@@ -15,28 +16,9 @@ from __future__ import annotations
 
 import math
 
-from fb_core.analysis.decide import AGAINST, UNDECIDED
+from fb_core.analysis.plainwords import comparison_name, deciding_part, findings_sentence, trend_sentence, verdict_sentence
 from fb_core.analysis.schema import PartResult, Verdict
-from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET
-
-
-def deciding_part(v: Verdict) -> PartResult | None:
-    """The part a scorecard cell shows (module doc), or None (no part with an interval)."""
-    parts = [p for p in v.parts if p.statistic.has_interval]
-    if not parts:
-        return None
-    if v.verdict == FAILS:
-        return next((p for p in parts if p.outcome == AGAINST), parts[0])
-    if v.verdict == HOLDS:
-        def room(p):  # distance of the interval from the threshold on the claim's side, in thresholds
-            s, m = p.statistic, p.margin
-            if p.test == "greater":
-                return (s.lower - m) / m
-            if p.test == "no_gain":
-                return (m - s.upper) / m
-            return min(s.lower + m, m - s.upper) / m
-        return min(parts, key=room)
-    return next((p for p in parts if p.outcome == UNDECIDED), parts[0])
+from fb_core.analysis.verdicts import FAILS, HOLDS, NOT_TESTABLE, NOT_YET
 
 
 def effect_text(p: PartResult) -> str:
@@ -54,11 +36,16 @@ def _updates(v: Verdict) -> str:
 
 
 def cell(v: Verdict) -> dict:
-    """One scorecard cell: verdict, reason, the deciding part's label and effect text."""
+    """One scorecard cell: verdict, reason, the deciding part's name by what it compares
+    (plainwords.comparison_name without the settings its groups share: "return: k 10 vs k 50,
+    Four-Rooms"; the rule's letter beside it, which means another comparison on another rung),
+    its effect text and its whole comparison name (``scorecard`` compares the columns on it)."""
     p = deciding_part(v)
-    out = {"verdict": v.verdict, "reason": v.reason, "part": None, "effect": None, "comparison": None}
+    out = {"verdict": v.verdict, "reason": v.reason, "part": None, "letter": None, "effect": None,
+           "comparison": None, "same_comparison": True}
     if p is not None:
-        out.update(part=p.part, effect=effect_text(p), comparison=f"{p.a} vs {p.b}", metric=p.metric)
+        out.update(part=comparison_name(p, shared=False), letter=p.part, effect=effect_text(p),
+                   comparison=comparison_name(p), metric=p.metric)
     return out
 
 
@@ -74,10 +61,13 @@ def columns(by_profile: dict, readings: dict | None = None, ladder=None) -> list
     return out
 
 
-def why(n: int, cols: list[tuple[str, list]]) -> str:
-    """One computed line of why for claim n: the deciding comparison on the strongest column
-    that judges the claim, and whether every column that judges it agrees ("at every budget
-    trained"; where they disagree, the row's cells show how)."""
+def why(n: int, cols: list[tuple[str, list]], trend: bool = False) -> str:
+    """One computed line of why for claim n: the verdict of the strongest column that judges the
+    claim in plain words (plainwords.verdict_sentence), the deciding comparison's effect on every
+    column that has the same comparison (plainwords.trend_sentence; with `trend`), and whether every column
+    that judges it agrees ("at every budget trained"; where they disagree, the row's cells show
+    how)."""
+
     judged = []
     for name, vs in cols:
         v = next((x for x in vs if x.claim == n), None)
@@ -92,21 +82,21 @@ def why(n: int, cols: list[tuple[str, list]]) -> str:
     every = ""  # where the columns disagree, the cells say how
     if len(judged) > 1 and len(verdicts) == 1:
         every = f"{v.verdict} at every budget trained ({', '.join(nm for nm, _ in judged)})"
+    said = verdict_sentence(v)
     if p is None:  # an exact (discrete) claim: the first clause of its evidence (of its deciding series: claim 1)
-        series = v.evidence.split(" | ")
-        first = next((x for x in series if "deciding" in x), series[0]).split(";")[0].strip()
-        return "; ".join(b for b in (first[:180], every) if b)
+        return " ".join(b for b in (said, every and f"{every[0].upper()}{every[1:]}.") if b)
     s = p.statistic
-    line = (f"{p.what}: {p.a} vs {p.b} {effect_text(p)} at {_updates(v)} updates, "
-            f"n = {s.n_a}/{s.n_b} seeds ({name})")
-    if v.verdict == INCONCLUSIVE and v.reason:
-        line += f", {v.reason}"
-    return "; ".join(b for b in (line, every) if b)
+    line = f"On {name} ({_updates(v)} updates, {s.n_a}/{s.n_b} seeds), {said[0].lower()}{said[1:]}"
+    trend = trend_sentence(cols, n) if trend else None
+    if trend:  # the deciding comparison on every rung that makes it (the claims page says it under the claim too)
+        line += f" Across the rungs, {trend}"
+    return "; ".join(b.rstrip(".") for b in (line, every) if b) + "."
 
 
 def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
     """{columns: [names], updates: {column: updates per run, as text}, rows: [{claim, statement, cells:
-    {column: cell}, why}]} for claims 1-13 (rows in claim order)."""
+    {column: cell}, why}], findings: the findings in one sentence (plainwords.findings_sentence)} for
+    every claim (rows in claim order)."""
     from fb_core.analysis.claims_discrete import CLAIMS
 
     from collections import Counter
@@ -129,8 +119,12 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
             v = next((x for x in vs if x.claim == n), None)
             if v is not None:
                 cells[name] = cell(v)
+        ref = next((c["comparison"] for c in reversed(list(cells.values())) if c.get("comparison")), None)
+        for c in cells.values():  # a cell deciding on another comparison than the strongest column's says so
+            c["same_comparison"] = c.get("comparison") in (None, ref)
         rows.append({"claim": n, "statement": CLAIMS[n], "cells": cells, "why": why(n, cols)})
-    return {"columns": [c for c, _ in cols], "updates": updates, "rows": rows}
+    return {"columns": [c for c, _ in cols], "updates": updates, "rows": rows,
+            "findings": findings_sentence(cols) if cols else ""}
 
 
 def scorecard_text(card: dict) -> str:

@@ -54,10 +54,24 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null).map(i => i.innerText.slice(0, 80));
   const docWide = document.documentElement.scrollWidth > document.documentElement.clientWidth + 1;
   const card = document.querySelector('table.fbsc');
+  // tables wider than the text column they sit in (read at a phone's width: a table that scrolls sideways)
+  const article = document.querySelector('article') || document.querySelector('main') || document.body;
+  const col = article.getBoundingClientRect();
+  const wideTables = Array.from(article.querySelectorAll('table')).filter(t => {
+    const r = t.getBoundingClientRect();
+    return r.width > 0 && (r.right > col.right + 1 || r.width > col.width + 1);
+  }).map(t => (t.querySelector('caption') ? t.querySelector('caption').innerText : t.innerText).slice(0, 60));
+  // sections with a heading and nothing under it
+  const emptySections = Array.from(article.querySelectorAll('section')).filter(sec => {
+    const h = sec.querySelector(':scope > h1, :scope > h2, :scope > h3, :scope > h4');
+    if (!h) return false;
+    const rest = Array.from(sec.children).filter(c => c !== h && !c.matches('span[id], a.headerlink'));
+    return rest.every(c => !c.innerText.trim() && !c.querySelector('img, svg, table, iframe'));
+  }).map(sec => sec.querySelector('h1, h2, h3, h4').innerText.slice(0, 60));
   return {scorecard_top: card ? card.getBoundingClientRect().top + window.scrollY : null,
           page_height: document.documentElement.scrollHeight,
           overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, outside_refs: outside,
-          file_links: fileLinks,
+          file_links: fileLinks, wide_tables: wideTables, empty_sections: emptySections,
           code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
           captions: document.querySelectorAll('.fb-caption').length,

@@ -42,15 +42,30 @@ _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc
          ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
          "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333}"
          ".fbscw{overflow-x:auto;max-width:100%}"
-         "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc{font-size:0.74em}}</style>")  # a phone: the number
+         ".fbsc .stmt-short{display:none}"
+         # a phone: the statement shortened (not hidden), the cells wrap so that the table fits the column
+         "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc .stmt-short{display:inline}.fbsc{font-size:0.74em}"
+         ".fbsc tr>td:first-child{width:34%}"
+         ".fbsc .fbv{font-size:0.95em;padding:1px 3px}}</style>")
+
+SHORT_STATEMENT = 40  # characters of a claim's statement kept on a phone (the whole one in its tooltip and section)
+
+
+def short_statement(text: str, width: int = SHORT_STATEMENT) -> str:
+    """A claim's statement cut at a word boundary to about `width` characters, with an ellipsis."""
+    if len(text) <= width:
+        return text
+    cut = text[:width].rsplit(" ", 1)[0].rstrip(",;:")
+    return cut + "…"
 
 
 def scorecard_html(card: dict) -> str:
     """The scorecard (fb_core.analysis.scorecard) as HTML: a row per claim (linking to its
     section), a column per rung and committed slice, each cell the verdict badge with its
-    deciding effect and interval; under each row its computed line of why. Fits a phone's
-    width: below 600 px the statements are hidden (the claim's number links to its section),
-    cells wrap, and the table scrolls sideways rather than cut a column off."""
+    deciding comparison (named by what it compares; "another comparison" where it is not the
+    strongest column's), its effect and interval; under each row its computed line of why in plain
+    words. Fits a phone's width: below 600 px the statements are shortened (``short_statement``;
+    the claim's number links to its section) and the cells wrap."""
     cols = card["columns"]
     ups = card.get("updates", {})
     head = "".join(f"<th>{_e(c)}" + (f"<br><small>{_e(ups[c])} updates</small>" if ups.get(c) else "") + "</th>"
@@ -64,14 +79,23 @@ def scorecard_html(card: dict) -> str:
                 cells.append("<td><small>—</small></td>" if x is None else
                              f"<td>{badge(x['verdict'])}</td>")
                 continue
-            eff = f"<br><small>{_e(x['part'])} {_e(x['effect'])}</small>" if x.get("effect") else ""
+            # the effect only: the comparison's name is its tooltip, and a cell deciding on another comparison than
+            # the strongest column's says so (the why line under the row names that one)
+            other = "" if x.get("same_comparison", True) else " <i>other comparison</i>"
+            eff = (f"<br><small title='{_e(x['part'])}'>{_e(x['effect'])}{other}</small>" if x.get("effect") else "")
             # "intervals overlap" is what an inconclusive cell's interval shows; other reasons are said
-            why = f"<br><small>{_e(x['reason'])}</small>" if x.get("reason") and x["reason"] != OVERLAP else ""
+            reason = x.get("reason") or ""
+            if x["verdict"] == HOLDS and reason.startswith("on ") and "; " in reason:  # the parts left out, not the list
+                reason = reason.split("; ", 1)[1]
+            why = f"<br><small>{_e(reason)}</small>" if reason and reason != OVERLAP else ""
             cells.append(f"<td>{badge(x['verdict'])}{why}{eff}</td>")
         body.append(f"<tr><td><a href='claims.html#claim-{r['claim']}'><b>{r['claim']}</b></a> "
-                    f"<span class='stmt'>{_e(r['statement'])}</span></td>{''.join(cells)}</tr>"
+                    f"<span class='stmt'>{_e(r['statement'])}</span>"
+                    f"<span class='stmt-short' title='{_e(r['statement'])}'>{_e(short_statement(r['statement']))}"
+                    f"</span></td>{''.join(cells)}</tr>"
                     f"<tr class='why'><td colspan='{len(cols) + 1}'>Why: {_e(r['why'])}</td></tr>")
-    return (_STYLE + _CARD + f"<div class='fbscw'><table class='fbsc'><tr><th>claim</th>{head}</tr>{''.join(body)}"
+    findings = f"<p class='fb-findings'><b>Findings.</b> {_e(card['findings'])}</p>" if card.get("findings") else ""
+    return (_STYLE + _CARD + findings + f"<div class='fbscw'><table class='fbsc'><tr><th>claim</th>{head}</tr>{''.join(body)}"
             "</table></div>")
 
 
@@ -100,6 +124,13 @@ def claim_head_html(n: int, claims_text: dict) -> str:
     paper's words."""
     return (f"<h3 id='claim-{n}' style='font-size:1.1em;margin-top:1.1em'>Claim {n}: {_e(claims_text.get(n, ''))}</h3>"
             f"<p><i>The paper: \u201c{_e(PAPER_WORDS.get(n, ''))}\u201d</i></p>")
+
+
+def verdict_words_html(column: str, sentence: str, trend: str | None = None) -> str:
+    """A claim's verdict in plain words (fb_core.analysis.plainwords.verdict_sentence) on the column
+    that decides it, and the deciding comparison across the rungs (trend_sentence), if any."""
+    more = f"<br><small>Across the rungs, {_e(trend)}</small>" if trend else ""
+    return f"<p class='fb-words'><b>{_e(column)}</b>: {_e(sentence)}{more}</p>"
 
 
 def claim_numbers_html(n: int, by_profile: dict) -> str:

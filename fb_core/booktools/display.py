@@ -209,7 +209,7 @@ def _csv_link(path, frame, kind: str, brief: bool = False) -> str:
 
 
 def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS, brief: bool = False,
-                runs=None, computed: str | None = None) -> None:
+                runs=None, computed: str | None = None, fold: str | None = None) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
@@ -228,7 +228,10 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     caption: the rung of the runs it draws (the caption names it, not `profile`, where the runs
     name one), their results bundles and commits, the CPUs, the command that regenerates it.
     `runs`: the run rows behind a figure whose rows name no run (default: the rows' run ids);
-    `computed`: what a figure drawn without runs of the store computes."""
+    `computed`: what a figure drawn without runs of the store computes; `fold`: the figure, its
+    caption and provenance folded under a summary line of these words (the claims page's forest
+    plots, under each claim's verdict in plain words), shown at its own size (at most the column's
+    width)."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from IPython.display import HTML, display
@@ -253,7 +256,21 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     legibility = figure_problems(fig)  # legends over data, texts below WCAG AA contrast: the tests fail a page on them
     png = build.DATA_DIR / f"{name}.png"  # the intro page's thumbnail
     fig.savefig(png, dpi=40, bbox_inches="tight")
-    display(fig)
+    folded_img = None
+    if fold is None:
+        display(fig)
+    else:  # the figure as an image inside the folded block: its own size at figure.dpi, at most the column's width
+        import base64
+        import io
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=2 * fig.dpi, bbox_inches="tight")
+        from PIL import Image
+
+        buf.seek(0)
+        w_px = Image.open(buf).size[0] / 2
+        folded_img = (f"<img src='data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}' "
+                      f"width='{w_px:.0f}' style='max-width:100%;height:auto' alt='{_html_escape(what)}'>")
     plt.close(fig)
     seeds = _seed_text(records, interval, drawn)
     what = describe(what)
@@ -276,7 +293,11 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
     else:
         caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} {rung}; "
                    f"{_html_escape(seeds)}. Data: {'; '.join(links)}; {prov_link}.</p>")
-    display(HTML(caption + origins.figure_html(prov)))
+    if folded_img is None:
+        display(HTML(caption + origins.figure_html(prov)))
+    else:
+        display(HTML(f"<details class='fb-fold'><summary>{_html_escape(fold)}</summary>{folded_img}{caption}"
+                     f"{origins.figure_html(prov)}</details>"))
     note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, "provenance": prov_file,
                  "rung": prov["rung"], "rungs": [e["rung"] for e in prov["rungs"]], **legibility})
 
@@ -461,10 +482,11 @@ def show_departures(profile: str, label: str | None = None, rows=None, *, top: i
                folded=folded)
 
 
-def show_overview(profile: str) -> None:
+def show_overview(profile: str, columns: list | None = None) -> None:
     """The intro page's overview: a thumbnail grid of the figures (each linking to its page),
-    the list of pages with the profile each was executed with, and the claims table's counts
-    per verdict (``fb_core.analysis.claims.all_claims``, whatever verdicts it returns)."""
+    the list of pages with the profile each was executed with, and the claims' counts per
+    verdict on every column of the scorecard (`columns`: [(name, verdicts)], in ladder order;
+    default: the profile's own, ``fb_core.analysis.claims.all_claims``)."""
     from collections import Counter
 
     from IPython.display import HTML, display
@@ -494,7 +516,10 @@ def show_overview(profile: str) -> None:
 
     display(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
             .set_caption("the pages of this book and the profile each was executed with"))
-    counts = Counter(c.verdict for c in all_claims(None, profile))
-    display(pd.DataFrame([{"verdict": v, "claims": n} for v, n in counts.most_common()]).style.hide(axis="index")
-            .set_table_attributes("class='fb-table table'")
-            .set_caption(f"the claims page's verdicts on profile {profile}: number of claims per verdict"))
+    columns = columns or [(profile, all_claims(None, profile))]
+    counts = {name: Counter(c.verdict for c in vs) for name, vs in columns}
+    verdicts = list(dict.fromkeys(v for c in counts.values() for v, _ in c.most_common()))
+    display(pd.DataFrame([{"verdict": v, **{name: counts[name].get(v, 0) for name, _ in columns}} for v in verdicts])
+            .style.hide(axis="index").set_table_attributes("class='fb-table table'")
+            .set_caption("the claims page's verdicts on every rung (a rung in training: its committed slices "
+                         "together): number of claims per verdict"))

@@ -165,8 +165,35 @@ def low_contrast_texts(fig, ratio: float = AA_RATIO, draw: bool = True) -> list[
     return out
 
 
+PHONE_COLUMN_PX = 358  # the book's text column on a 390 px phone screen (measured in headless Chromium)
+PHONE_MIN_LABEL_PX = 9.0  # the smallest label a phone reader is asked to read (issue 39)
+
+
+def smallest_label(fig, column_px: float = PHONE_COLUMN_PX, draw: bool = True) -> dict:
+    """The smallest visible text of a figure and the px it is shown at in a column of `column_px`:
+    a figure is shown at its own size (its tight bounding box at figure.dpi), scaled down to fit
+    the column. {'smallest_font_pt', 'natural_width_px', 'label_px_phone', 'smallest_text'}."""
+    from matplotlib.text import Text
+
+    if draw:
+        fig.canvas.draw()
+    texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip() and t.figure is fig]
+    if not texts:
+        return {"smallest_font_pt": None, "natural_width_px": None, "label_px_phone": None, "smallest_text": None}
+    small = min(texts, key=lambda t: t.get_fontsize())
+    renderer = fig.canvas.get_renderer()
+    width_in = fig.get_tightbbox(renderer).width  # inches
+    dpi = fig.dpi
+    natural = width_in * dpi
+    pt = float(small.get_fontsize())
+    return {"smallest_font_pt": pt, "natural_width_px": round(float(natural), 1),
+            "label_px_phone": round(float(pt * dpi / 72.0 * min(1.0, column_px / natural)), 2),
+            "smallest_text": small.get_text()[:40]}
+
+
 def figure_problems(fig) -> dict:
-    """{'legend_overlaps': [...], 'low_contrast': [...]}: both empty for a legible figure (one draw
-    gives both their extents)."""
+    """{'legend_overlaps': [...], 'low_contrast': [...], 'phone': smallest_label(fig)}: the lists empty
+    for a legible figure (one draw gives every extent)."""
     fig.canvas.draw()
-    return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False)}
+    return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False),
+            "phone": smallest_label(fig, draw=False)}
