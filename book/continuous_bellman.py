@@ -81,12 +81,8 @@ show_departures(rung, LABEL, rows)
 show_summary(panel_table(panels), panel_columns(panels), ("bellman_error", "normalized_bellman_error", "mean_abs_q"),
              caption=f"{fd['env']}, {fd['obs']} inputs")
 
-# %% [markdown]
-# ## The rung still in training
-# The longest rung's runs of this figure from its committed slices, while some are still to
-# train (nothing here once the rung is complete, or before its first slice).
-
 # %%
+# a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
 so_far = show_rung_so_far(LABEL, rung, lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
                           lambda rs, fd: figure_rows(bellman_panels(rs, fd)), name="continuous_bellman", what=ABSOLUTE)
 

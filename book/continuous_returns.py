@@ -85,12 +85,8 @@ show_summary(panel_table(panels), panel_columns(panels),
              ("episodic_return", "random_floor", "random_floor_low", "random_floor_high"),
              caption=f"{fd['env']}, {fd['obs']} inputs")
 
-# %% [markdown]
-# ## The rung still in training
-# The longest rung's runs of this figure from its committed slices, while some are still to
-# train (nothing here once the rung is complete, or before its first slice).
-
 # %%
+# a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
 so_far = show_rung_so_far(LABEL, rung, return_ablations, lambda rs, fd: figure_rows(return_panels(rs, fd)),
                           name="continuous_returns", what=return_ablations)
 

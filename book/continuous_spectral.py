@@ -75,12 +75,8 @@ show_summary(vs_k.rows, list(vs_k.by), ("stable_rank", "spectral_entropy"),
 show_summary(vs_gamma.rows, list(vs_gamma.by), ("stable_rank", "spectral_entropy"),
              caption=f"against gamma ({fd['env']}, {fd['obs']} inputs, k = 1, d {fd['d']})")
 
-# %% [markdown]
-# ## The rung still in training
-# The longest rung's runs of this figure from its committed slices, while some are still to
-# train (nothing here once the rung is complete, or before its first slice).
-
 # %%
+# a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
 so_far = show_rung_so_far(LABEL, rung, lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
                           lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)),
                           name="continuous_spectral", what=spectral_continuous)

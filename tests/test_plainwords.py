@@ -138,3 +138,17 @@ def test_the_forest_is_on_the_claims_scale_and_reads_on_a_phone():
     fig6 = forest(forest_rows(cols, 6))
     xs = sorted(round(ln.get_xdata()[0], 6) for ln in fig6.axes[0].lines if tuple(ln.get_ydata()) == (0, 1))
     assert xs == [0.0, 0.1]  # zero and the threshold on the return's own scale
+
+
+def test_a_wide_table_is_stacked_on_a_phone():
+    """The budget ladder (intro) and the budget table (rules page) were 646 px wide in a 358 px
+    column: on a phone each row becomes a block of "header: value" lines."""
+    from fb_core.booktools.claims_html import budget_html
+    from fb_core.booktools.tables_html import stack_on_phone
+
+    out = stack_on_phone("<table class='x'><tr><th>rung</th><th>runs <small>all</small></th></tr>"
+                         "<tr><td>long</td><td>135</td></tr></table>", "fb-stack")
+    assert "<table class='x fb-stack'>" in out and "<td data-label='rung'>long</td>" in out
+    assert "<td data-label='runs all'>135</td>" in out and "@media (max-width:600px)" in out
+    page = budget_html("reduced")
+    assert "fb-stack" in page and "data-label='gradient updates per run'" in page

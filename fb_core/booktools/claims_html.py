@@ -181,10 +181,12 @@ def budget_html(profile, others=()) -> str:
     prof = get_profile(profile)
     names = [prof.name, *[o for o in others if o != prof.name]]
     body = "".join(row(get_profile(n), n + (" (this book)" if n == prof.name else "")) for n in names)
-    return (_STYLE + '<table class="fbc"><tr><th>rung</th><th>runs</th><th>gradient updates per run</th>'
-            "<th>seeds per point</th><th>updates in all</th><th>learning rate x updates (F / B / actor)</th></tr>"
-            + body + row(FULL, "full (the paper)")
-            + f"</table><p><small>The paper trains {paper_updates():,} updates per run; this book's profile: "
+    from fb_core.booktools.tables_html import stack_on_phone
+
+    table = stack_on_phone("<table class='fbc'><tr><th>rung</th><th>runs</th><th>gradient updates per run</th>"
+                           "<th>seeds per point</th><th>updates in all</th><th>learning rate x updates (F / B / actor)"
+                           "</th></tr>" + body + row(FULL, "full (the paper)") + "</table>", "fb-stack")
+    return (_STYLE + table + f"<p><small>The paper trains {paper_updates():,} updates per run; this book's profile: "
               f"{_e(prof.budget)}.</small></p>")
 
 

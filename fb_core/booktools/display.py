@@ -134,8 +134,9 @@ def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, int
     """Beside a page's lead figure, each sliced rung in training that holds some of this
     figure's runs (fb_core.analysis.rungs.rungs_so_far): a line saying which of its runs and
     slices are in, then the figure drawn from them, `draw(rows, figure_defaults)` (`data(rows,
-    figure_defaults)`: the rows written as its CSV, default the rows). Nothing where no such
-    rung has runs. Returns the run rows it drew, for the page's provenance footer."""
+    figure_defaults)`: the rows written as its CSV, default the rows), under a heading of its own.
+    Where no such rung has runs, one line says so (never an empty section). Returns the run rows
+    it drew, for the page's provenance footer."""
     from IPython.display import HTML, display
 
     from fb_core.analysis.rungs import rungs_so_far
@@ -153,6 +154,9 @@ def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, int
                      f"(<code>python cli.py status --profile {_html_escape(r['rung'])}</code>).</p>"))
         show_figure(draw(r["rows"], fd), data(r["rows"], fd) if data else r["rows"], what,
                     name=f"{name}_{r['rung']}_so_far", profile=r["rung"], interval=interval)
+    if not shown:
+        display(HTML("<p class='fb-text'>No rung in training holds runs of this figure that the figure above "
+                     "lacks (a sliced rung's figure is shown here while some of its slices are still to train).</p>"))
     return shown
 
 
@@ -191,7 +195,10 @@ def show_ladder(profile: str) -> None:
         desc = prof.description.removeprefix(f"{r['rung']}: ")
         words.append(f"<li><b>{r['rung']}</b>: {_html_escape(desc)}</li>")
     note_table()
-    display(HTML("<table class='fb-ladder'>" + head + "".join(body) + "</table><ul>" + "".join(words) + "</ul>"
+    from fb_core.booktools.tables_html import stack_on_phone
+
+    table = stack_on_phone("<table class='fb-ladder'>" + head + "".join(body) + "</table>", "fb-stack")  # a phone: stacked
+    display(HTML(table + "<ul>" + "".join(words) + "</ul>"
                  "<p>The cost is the wall time of the rung's populations handed to the measured plan's workers at "
                  "its measured sweep rate on this project's 2-core CPU (a slice at its own rate where it has one) "
                  "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
