@@ -134,3 +134,17 @@ def test_forest_labels_tell_the_parts_of_a_rung_apart_and_keep_to_their_width():
         for named in (False, True):
             label = part_label(what, "k=20", "k=10", named)
             assert len(label) <= LABEL_WIDTH + 2 and label.strip("\u2026 ").rstrip(":"), label
+
+
+def test_texts_that_run_into_each_other_are_found():
+    """A tick label running into a cell's value (Fig. 7's "-0.092"), a checkpoint label into a
+    title: two texts whose extents overlap. Texts apart are not reported."""
+    from fb_core.plots.legibility import text_overlaps
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.set_title("coverage at checkpoints")
+    ax.text(0.5, 1.0, "6,000 steps", transform=ax.transAxes, ha="center", va="bottom")  # into the title
+    ax.text(0.1, 0.1, "apart", transform=ax.transAxes)
+    found = text_overlaps(fig)
+    assert {frozenset((f["a"], f["b"])) for f in found} == {frozenset(("coverage at checkpoints", "6,000 steps"))}
+    plt.close(fig)

@@ -191,9 +191,38 @@ def smallest_label(fig, column_px: float = PHONE_COLUMN_PX, draw: bool = True) -
             "smallest_text": small.get_text()[:40]}
 
 
+def text_overlaps(fig, draw: bool = True, tolerance: float = 1.0) -> list[dict]:
+    """Pairs of visible texts of a figure whose drawn extents overlap by more than `tolerance` px
+    each way (a tick label running into a value, a label into a title): [{'a', 'b'}] of their
+    texts. Texts are tick labels, axis labels, titles, legend entries, annotations and free texts."""
+    from matplotlib.text import Text
+
+    if draw:
+        fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    texts = []
+    for t in fig.findobj(Text):
+        if not t.get_visible() or not t.get_text().strip() or t.figure is not fig:
+            continue
+        try:
+            bb = t.get_window_extent(renderer)
+        except (RuntimeError, ValueError):
+            continue
+        if bb.width > 0 and bb.height > 0 and all(np.isfinite([bb.x0, bb.y0, bb.x1, bb.y1])):
+            texts.append((t, bb))
+    out = []
+    for i, (t, a) in enumerate(texts):
+        for u, b in texts[i + 1:]:
+            w = min(a.x1, b.x1) - max(a.x0, b.x0)
+            h = min(a.y1, b.y1) - max(a.y0, b.y0)
+            if w > tolerance and h > tolerance:
+                out.append({"a": t.get_text()[:40], "b": u.get_text()[:40]})
+    return out
+
+
 def figure_problems(fig) -> dict:
-    """{'legend_overlaps': [...], 'low_contrast': [...], 'phone': smallest_label(fig)}: the lists empty
-    for a legible figure (one draw gives every extent)."""
+    """{'legend_overlaps': [...], 'low_contrast': [...], 'phone': smallest_label(fig), 'text_overlaps':
+    [...]}: the lists empty for a legible figure (one draw gives every extent)."""
     fig.canvas.draw()
     return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False),
-            "phone": smallest_label(fig, draw=False)}
+            "phone": smallest_label(fig, draw=False), "text_overlaps": text_overlaps(fig, draw=False)}
