@@ -58,17 +58,23 @@ show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal)
 # by running *that claim's own rule* (the same code as its verdict) on simulated tables of its
 # own layout: the groups it compares, the groups its parts share (claim 5's k = 10 group is in
 # every part; claim 13 compares every k with k = 10), the kinds of its parts, the seeds of each
-# group, the spread of each metric on the rung, and each run's value rounded to whole episodes
-# or cells as a run reports it (`fb_core.analysis.operating`; a test checks, table by table,
-# that the simulation's decision is the rule's). The x-axis is s, the distance of every part's
-# true effect from its threshold toward the claim, in thresholds: at s = 0 every part sits on
-# its threshold (there "holds" must stay at or under 2.5 %), at s = +1 every "greater" part is
-# at twice its threshold and every "no gain" or equivalence part at no effect, at s = -1 the
-# reverse. Curves: the layout's own seeds, then 5 and 8 seeds per group.
+# group, and each group's spread and mean on the rung (`fb_core.analysis.operating`; a test
+# checks, table by table, that the simulation's decision is the rule's). The x-axis is s, the
+# distance of every part's true effect from its threshold toward the claim, in thresholds: at
+# s = 0 every part sits on its threshold (there "holds" must stay at or under 2.5 %), at s = +1
+# every "greater" part is at twice its threshold and every "no gain" or equivalence part at no
+# effect, at s = -1 the reverse. Curves: the layout's own seeds, then 5 and 8 seeds per group.
+# The table adds the worst case for "holds" over the parts' positions: one part at its
+# threshold, every other part clearly true. The model of the simulated runs:
 
 # %% tags=["full-width"]
-from fb_core.analysis.operating import REPS, curves as oc_curves, layouts_by_rung, oc_table, power_table, strongest_layouts
+from fb_core.analysis.operating import MODEL_TEXT, REPS, WORST, layouts_by_rung, oc_table, power_table, strongest_layouts
+from fb_core.analysis.operating import S_TRUE, curves as oc_curves
 
+show_text("The simulated runs: " + MODEL_TEXT["own"] + f". The worst case over part positions puts one part at "
+          f"its threshold and every other part {S_TRUE:g} thresholds beyond it toward the claim, and gives the "
+          "chance that this part is decided for (what P(holds) approaches as the other parts become certain), "
+          "the largest over the parts, with the part named.")
 layouts = layouts_by_rung(oc_inputs(None, [profile, *others]))
 strong = strongest_layouts(layouts)
 curves = oc_curves(strong)
@@ -76,9 +82,10 @@ show_figure(operating_characteristics(curves), curves, "P(holds) (solid) and P(d
             f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
             name="claims_oc", profile=profile, interval=None,
             computed=f"simulated decision tables ({REPS:,} per point) on each claim's strongest rung's layout: no training")
-show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1: on each rung's layout at its own seeds, and "
-           "on the strongest layout at 5 and 8 seeds per group",
-           folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1, rung by rung (click to open)")
+show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1, and the worst case over part positions "
+           f"('{WORST}'): on each rung's layout at its own seeds, and on the strongest layout at 5 and 8 seeds per group",
+           folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1 and the worst case, rung by rung "
+                  "(click to open)")
 
 # %% [markdown]
 # How many seeds per group would give a claim an 80 % chance of "holds" at s = +1, on its

@@ -822,7 +822,7 @@ def test_the_real_rules_hold_at_most_at_the_level_at_the_threshold_and_gain_powe
 def test_a_shared_group_makes_claim5s_parts_correlated(layouts):
     """The rule's own layout (one k = 10 group in every part) against independent parts of the
     same kind, seeds and spread: at twice the threshold the shared group holds more often."""
-    lay = O.strongest_layouts(layouts)[5]
+    lay = O.with_model(O.strongest_layouts(layouts)[5], "pooled")  # one spread, as the independent parts'
     own = O.simulate(O.with_seeds(lay, 5), [1.0], 4000, seed=1)[0]["holds"]
     sd = dict(lay.sd)["episodic_return"]
     floor = D.METRICS["episodic_return"].floor_var(0.5, {"eval_episodes": 50})  # the floor at the simulation's centre

@@ -49,14 +49,31 @@ and s > 0 true, by the same margin in every part. For a claim of "greater" parts
   interval as they do in the rule.
 
 **The simulated tables** (``simulate``): every seed of every group draws its values on the
-metric's compared scale (log for ratios) as N(mean, sd^2), with the group means solved from the
-parts' true effects (a group shared by parts gets one mean that satisfies them all, centred on
-the middle of the metric's range, or for a ratio on the rung's own level), sd the rung's spread
-of that metric (pooled over the claim's groups, on the compared scale), and each value then made
-what a run reports: a rate rounded to whole episodes, coverage to whole cells, everything clipped
-to the metric's range; a group's metrics that are not drawn keep the group's mean over its real
-runs at any number of seeds (``with_seeds``: claim 15's rule matches its groups on the mean
-stable rank). The decision is the claim's own: each part's interval and the rule's error floor
+metric's compared scale (log for ratios) as N(mean, sd^2), each value then made what a run
+reports: a rate rounded to whole episodes, coverage to whole cells, everything clipped to the
+metric's range; a group's metrics that are not drawn keep the group's mean over its real runs at
+any number of seeds (``with_seeds``: claim 15's rule matches its groups on the mean stable rank).
+The model (``Layout.model``, MODELS; issue 40) says where mean and sd come from:
+
+- **"own"** (the page's): each group's own spread, the standard deviation of its real seeds on the
+  compared scale (a group with fewer than two values takes the metric's spread pooled over the
+  claim's groups), and the rung's means: the group means that give every part its true effect
+  (solved over the groups the parts link, breadth first; a constraint that closes a cycle is
+  checked) and lie nearest, in least squares, to the groups' own means over their real runs (each
+  connected set of groups shifted so that its average is its real groups' average). Groups near a
+  bound of their metric stay near it, so that the bounds, the rounding and each group's own spread
+  act as they do on the rung's runs.
+- **"pooled"** (the page's model until issue 40): one spread per metric pooled over the claim's
+  groups (degrees-of-freedom weighted), and each connected set of groups centred on the middle of
+  the metric's range (for a ratio, on the rung's own level, its runs' mean log).
+
+**The worst case over part positions** (``worst_case``): "holds" needs every part for, so its
+chance is largest when all parts but one are certainly true; for each part j, the tables with part
+j at its threshold (s = 0) and every other part clearly true (S_TRUE = +2) give the chance that
+part j is decided for on every reading the rule takes, what P(holds) approaches as the other parts
+become certain (an upper bound on P(holds) at any position of the others); the largest over the
+parts, with its part named (a capped claim never holds: 0).
+The decision is the claim's own: each part's interval and the rule's error floor
 and bounds (fb_core.analysis.decide: ``compare``, for an interaction part
 ``compare_interaction``, four independent groups with Welch-Satterthwaite degrees of freedom),
 Holm over the claim's parts, intersection-union for "holds", the claim's cap, and for a claim
@@ -82,7 +99,7 @@ from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.points import same_point
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
 
-S_GRID = np.round(np.linspace(-1.5, 1.5, 25), 6)  # s in steps of 1/8 threshold: -1, 0, +1 are on it
+S_GRID = np.round(np.linspace(-1.5, 1.5, 19), 6)  # s in steps of 1/6 threshold: -1, 0, +1 are on it
 REPS = 2000
 
 
@@ -121,8 +138,13 @@ class Layout:
     table: tuple  # every real row of the claim (the rest of the table the rule sees)
     profile: object
     source: str  # where the layout came from, in words
-    sd: tuple = ()  # (metric, spread of one run on the compared scale) of the real table (``spreads``)
+    sd: tuple = ()  # (metric, spread of one run on the compared scale), pooled over the groups (``_spread``)
     centre: tuple = ()  # (metric, centre of the simulated group means, compared scale) (``_centre``)
+    #: per group: ((metric, its own spread of one run on the compared scale, or None with fewer than
+    #: two values), ...) and ((metric, its mean over its real runs on the compared scale), ...)
+    group_sd: tuple = ()
+    group_mean: tuple = ()
+    model: str = "own"  # MODELS: each group's own spread and the rung's means, or the pooled model
 
     def seeds(self) -> list[int]:
         return [len(r) for r in self.rows]
@@ -172,7 +194,11 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
     metrics = sorted({p.metric for p in parts})
     sd = tuple((m, _spread(grows, m)) for m in metrics)
     centre = tuple((m, _centre(grows, m)) for m in metrics)
-    return Layout(claim, tuple(groups), grows, tuple(parts), v.cap, tuple(sub), profile, source, sd, centre)
+    used = [sorted({p.metric for p in parts if g in (p.a, p.b, p.c, p.d)}) for g in range(len(groups))]
+    group_sd = tuple(tuple((m, _own_spread(r, m)) for m in ms) for r, ms in zip(grows, used))
+    group_mean = tuple(tuple((m, _own_mean(r, m)) for m in ms) for r, ms in zip(grows, used))
+    return Layout(claim, tuple(groups), grows, tuple(parts), v.cap, tuple(sub), profile, source, sd, centre,
+                  group_sd, group_mean)
 
 
 def with_seeds(layout: Layout, n: int | None) -> Layout:
@@ -239,26 +265,94 @@ def _spread(group_rows, m: str) -> float:
     return math.sqrt(ss / df) if df else 0.0
 
 
+def _values(rows, m: str) -> np.ndarray:
+    """A group's finite values of metric m on the compared scale (a ratio's positive ones, in log)."""
+    v = [r.get(m) for r in rows if isinstance(r.get(m), (int, float)) and not isinstance(r.get(m), bool)
+         and math.isfinite(r.get(m)) and (not METRICS[m].log or r.get(m) > 0)]
+    return _tx(m, np.asarray(v, dtype=float)) if v else np.zeros(0)
+
+
+def _own_spread(rows, m: str) -> float | None:
+    """One group's own spread of one run of metric m on the compared scale (its seeds' standard
+    deviation, ddof 1); None with fewer than two values."""
+    x = _values(rows, m)
+    return float(x.std(ddof=1)) if x.size >= 2 else None
+
+
+def _own_mean(rows, m: str) -> float | None:
+    """One group's mean of metric m over its real runs on the compared scale; None without values."""
+    x = _values(rows, m)
+    return float(x.mean()) if x.size else None
+
+
+#: The models of the simulated runs (module doc): "own", each group with its own spread and the
+#: rung's group means (what the page shows); "pooled", one spread per metric pooled over the claim's
+#: groups and the means centred on the middle of the metric's range (the page's model until issue 40).
+MODELS = ("own", "pooled")
+
+
+#: Each model in words (the rules page says which one its numbers come from).
+MODEL_TEXT = {
+    "own": ("each group drawn with its own spread (the standard deviation of its seeds on the rung, on the "
+            "compared scale; the claim's pooled spread for a group with fewer than two seeds) around the rung's "
+            "means (the group means nearest, in least squares, to the groups' own means on the rung that give "
+            "every part its true effect), each value rounded to whole episodes or cells and kept inside its "
+            "metric's range as a run reports it"),
+    "pooled": ("every group drawn with one spread per metric pooled over the claim's groups, its means centred "
+               "on the middle of the metric's range (a ratio on the rung's own level)"),
+}
+
+
+def with_model(layout: Layout, model: str) -> Layout:
+    """The layout simulated under another model of MODELS."""
+    if model not in MODELS:
+        raise ValueError(f"unknown model {model!r}: choose from {', '.join(MODELS)}")
+    return replace(layout, model=model)
+
+
 def spreads(layout: Layout) -> dict:
-    """{metric: spread of one run on the compared scale} of the real table the layout was read
-    from (``_spread``)."""
-    return dict(layout.sd)
+    """{(group, metric): spread of one run on the compared scale} the simulation draws with: the
+    group's own (``_own_spread``) under the "own" model, the pooled one (``_spread``) under
+    "pooled". A group with fewer than two values, or whose seeds all sit at one value (a success
+    rate of 0 in every seed, coverage at its ceiling: a bound or the rounding hides its spread),
+    takes the metric's pooled spread: none seen is not none there, once the simulation moves it."""
+    pooled = dict(layout.sd)
+    own = [dict(g) for g in layout.group_sd] if layout.model == "own" else [{} for _ in layout.groups]
+    out = {}
+    for p in layout.parts:
+        for g in (p.a, p.b, p.c, p.d):
+            if g is not None:
+                sd = own[g].get(p.metric) if g < len(own) else None
+                out[(g, p.metric)] = pooled[p.metric] if not sd else sd  # none seen: the pooled spread
+    return out
 
 
 def effects(layout: Layout, s) -> np.ndarray:
     """(S, parts) true effect theta of every part at each s (module doc's table): of a part the
     rule also reads on the excess over random, the effect of its reading less favourable to
     the claim (``raw_effects``)."""
-    s = np.atleast_1d(np.asarray(s, dtype=float))
+    s = _per_part(layout, s)
     cols = []
-    for p in layout.parts:
+    for j, p in enumerate(layout.parts):
         if p.kind == "greater":
-            cols.append(p.margin * (1.0 + s))
+            cols.append(p.margin * (1.0 + s[:, j]))
         elif p.kind == "no_gain":
-            cols.append(p.margin * (1.0 - s))
+            cols.append(p.margin * (1.0 - s[:, j]))
         else:
-            cols.append(p.margin * np.maximum(1.0 - s, 0.0))
+            cols.append(p.margin * np.maximum(1.0 - s[:, j], 0.0))
     return np.stack(cols, axis=-1)
+
+
+def _per_part(layout: Layout, s) -> np.ndarray:
+    """s as (S, parts): one s for every part (a number or (S,)), or one per part ((S, parts):
+    ``worst_case`` puts one part at its threshold and the others clearly true)."""
+    s = np.asarray(s, dtype=float)
+    if s.ndim == 2:
+        if s.shape[1] != len(layout.parts):
+            raise ValueError(f"claim {layout.claim}: s has {s.shape[1]} columns for {len(layout.parts)} parts")
+        return s
+    s = np.atleast_1d(s)
+    return np.repeat(s[:, None], len(layout.parts), axis=1)
 
 
 def raw_effects(layout: Layout, s) -> np.ndarray:
@@ -292,12 +386,37 @@ def _centre(group_rows, metric: str) -> float:
     return (lo + hi) / 2.0 if lo is not None and hi is not None else 0.0
 
 
+def _inside(m: str, vals: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """The shift (S,) of a set of group means `vals` (groups, S) on the compared scale moved the
+    least that puts every mean inside metric m's range (on the compared scale: a ratio's in log);
+    where the set is wider than the range, its middle at the range's middle."""
+    lo, hi = metric_range(m)
+    if METRICS[m].log:
+        lo = math.log(lo) if lo is not None and lo > 0 else None
+        hi = math.log(hi) if hi is not None and hi > 0 else None
+    top, bottom = vals.max(axis=0) + shift, vals.min(axis=0) + shift
+    out = shift.copy()
+    if hi is not None:
+        out = np.where(top > hi, out - (top - hi), out)
+    if lo is not None:
+        out = np.where(bottom + (out - shift) < lo, out + (lo - bottom - (out - shift)), out)
+    if lo is not None and hi is not None:
+        wide = vals.max(axis=0) - vals.min(axis=0) > hi - lo
+        out = np.where(wide, (lo + hi) / 2 - (vals.max(axis=0) + vals.min(axis=0)) / 2, out)
+    return out
+
+
+def _mean_of(layout: Layout, g: int, m: str) -> float | None:
+    return dict(layout.group_mean[g]).get(m) if g < len(layout.group_mean) else None
+
+
 def means(layout: Layout, s) -> dict:
     """{(group, metric): (S,) mean on the compared scale}: every part's constraint mean_a -
     mean_b = its raw effect (``raw_effects``; an interaction part's two, mean_a - mean_b = theta /
     2 and mean_c - mean_d = -theta / 2) solved over the groups it links (breadth first from the
     first group of each connected set; a constraint that closes a cycle is checked), each set
-    centred (``_centre``)."""
+    placed by the layout's model (module doc): under "own" nearest its groups' own means in least
+    squares, under "pooled" centred (``_centre``)."""
     th = raw_effects(layout, s)  # (S, P)
     out = {}
     for m in sorted({p.metric for p in layout.parts}):
@@ -330,7 +449,14 @@ def means(layout: Layout, s) -> dict:
                             elif not np.allclose(comp[y], val):
                                 raise ValueError(f"claim {layout.claim}: parts close an inconsistent cycle "
                                                  f"(groups {a}, {b})")
-            shift = dict(layout.centre)[m] - np.mean(list(comp.values()), axis=0)
+            if layout.model == "own" and all(_mean_of(layout, g, m) is not None for g in comp):
+                # the rung's means: the shift that brings the set's solved means nearest (least squares)
+                # to its groups' own means over their real runs, every part's effect kept, then moved
+                # the least that keeps every mean inside the metric's range (a true mean lies inside it)
+                shift = np.mean([_mean_of(layout, g, m) - val for g, val in comp.items()], axis=0)
+                shift = _inside(m, np.stack(list(comp.values())), shift)
+            else:
+                shift = dict(layout.centre)[m] - np.mean(list(comp.values()), axis=0)
             for g, val in comp.items():
                 seen[g] = val + shift
         for g, val in seen.items():
@@ -369,7 +495,7 @@ def draw(layout: Layout, s, reps: int, seed: int = 0) -> dict:
     for (g, m), mean in sorted(mu.items()):
         n = len(layout.rows[g])
         z = rng.standard_normal((mean.shape[0], reps, n))
-        x = mean[:, None, None] + sd[m] * z
+        x = mean[:, None, None] + sd[(g, m)] * z
         raw = np.exp(x) if METRICS[m].log else x
         out[(g, m)] = _finish(m, raw, layout.rows[g][0])
     return out
@@ -448,9 +574,10 @@ def _shift(st: dict, floors: tuple) -> dict:
     return {**st, "diff": st["diff"] - (fa - fb), "se": np.sqrt(st["se"] ** 2 + va + vb)}
 
 
-def _family(layout: Layout, stats: list, shape) -> tuple[np.ndarray, np.ndarray]:
-    """(holds, fails) of one reading: every part for (intersection-union), or Holm over the
-    parts' against p-values rejecting one; the claim's cap turns a holds to inconclusive."""
+def _family(layout: Layout, stats: list, shape) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(holds, fails, for) of one reading: every part for (intersection-union), or Holm over the
+    parts' against p-values rejecting one; the claim's cap turns a holds to inconclusive; `for`
+    (S, reps, parts), each part decided for."""
     outs, pas = [], []
     for p, st in zip(layout.parts, stats):
         if st is None:  # too few seeds: undecided, decides nothing
@@ -468,7 +595,20 @@ def _family(layout: Layout, stats: list, shape) -> tuple[np.ndarray, np.ndarray]
     fails = holm(pa, ALPHA).any(-1) & ~holds
     if layout.cap:
         holds = np.zeros_like(holds)
-    return holds, fails
+    return holds, fails, ok
+
+
+def _decide(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``decide_draws`` with, third, each part decided for on every reading the rule takes
+    (S, reps, parts)."""
+    shape = next(iter(values.values())).shape[:-1]
+    raw = [_part_stat(layout, p, values) for p in layout.parts]
+    holds, fails, ok = _family(layout, raw, shape)
+    if layout.excess:
+        shifted = [st if st is None or p.floors is None else _shift(st, p.floors) for p, st in zip(layout.parts, raw)]
+        hx, fx, okx = _family(layout, shifted, shape)
+        holds, fails, ok = holds & hx, fails & fx, ok & okx
+    return holds, fails, ok
 
 
 def decide_draws(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -477,14 +617,31 @@ def decide_draws(layout: Layout, values: dict) -> tuple[np.ndarray, np.ndarray]:
     same parts are decided again with the floors subtracted (``_shift``), and the verdict is the
     two readings' where they agree, else inconclusive: holds = holds on both, does not hold =
     does not hold on both."""
-    shape = next(iter(values.values())).shape[:-1]
-    raw = [_part_stat(layout, p, values) for p in layout.parts]
-    holds, fails = _family(layout, raw, shape)
-    if layout.excess:
-        shifted = [st if st is None or p.floors is None else _shift(st, p.floors) for p, st in zip(layout.parts, raw)]
-        hx, fx = _family(layout, shifted, shape)
-        holds, fails = holds & hx, fails & fx
+    holds, fails, _ = _decide(layout, values)
     return holds, fails
+
+
+#: "Clearly true" in the worst case over part positions: every other part two thresholds beyond its
+#: threshold toward the claim (a 'greater' part at three times it, a 'no gain' part at minus the
+#: threshold, an equivalence at no difference).
+S_TRUE = 2.0
+
+
+def worst_case(layout: Layout, reps: int = REPS, seed: int = 0, others: float = S_TRUE) -> dict:
+    """The least favourable position of the parts for "holds" (issue 40): for each part j, the
+    tables with part j's true effect at its threshold (s = 0) and every other part clearly true
+    (s = `others`); the chance that part j is decided for on every reading the rule takes, which
+    is the chance the claim holds as the other parts become certain (holds needs every part for:
+    intersection-union), the claim's cap aside. Returns {"holds": the largest over the parts,
+    "part": its name, "by_part": {name: chance}}; a capped claim (claim 10's too few settings)
+    never holds: 0. A claim of one part: its chance at s = 0."""
+    P = len(layout.parts)
+    s = np.full((P, P), float(others))
+    np.fill_diagonal(s, 0.0)
+    _, _, ok = _decide(layout, draw(layout, s, reps, seed))
+    by = {p.name: (0.0 if layout.cap else float(ok[j, :, j].mean())) for j, p in enumerate(layout.parts)}
+    part = max(by, key=lambda n: by[n])
+    return {"holds": by[part], "part": part, "by_part": by}
 
 
 def simulate(layout: Layout, s=S_GRID, reps: int = REPS, seed: int = 0) -> list[dict]:
@@ -498,11 +655,12 @@ def simulate(layout: Layout, s=S_GRID, reps: int = REPS, seed: int = 0) -> list[
             for x, h, f in zip(s, holds, fails)]
 
 
-def simulate_tables(layout: Layout, s: float, reps: int, seed: int = 0):
-    """The same draws as ``simulate`` (same seed) at one s, written as results tables and judged
-    by the claim's rule (claims.judge_results): yields (verdict, holds, fails) per table, where
-    holds and fails are the vectorised decision of the same table."""
-    values = draw(layout, [s], reps, seed)
+def simulate_tables(layout: Layout, s, reps: int, seed: int = 0):
+    """The same draws as ``simulate`` (same seed) at one s (a number, or one s per part as
+    ``worst_case`` places them), written as results tables and judged by the claim's rule
+    (claims.judge_results): yields (verdict, holds, fails) per table, where holds and fails are
+    the vectorised decision of the same table."""
+    values = draw(layout, np.atleast_2d(np.asarray(s, dtype=float)) if np.ndim(s) else [s], reps, seed)
     holds, fails = decide_draws(layout, values)
     part_groups = set(range(len(layout.groups)))
     rest = [r for r in layout.table if not any(_same_point(r, layout.groups[g]) for g in part_groups)]
@@ -576,20 +734,28 @@ def curves(layouts: dict, seeds=(None, 5, 8), reps: int = REPS, s=S_GRID) -> lis
     return out
 
 
-def oc_table(by_rung: dict, reps: int = REPS, extra_seeds=(5, 8)) -> list[dict]:
+#: The oc_table's column of the worst case over part positions (``worst_case``).
+WORST = "worst case: holds"
+
+
+def oc_table(by_rung: dict, reps: int = REPS, extra_seeds=(5, 8), model: str = "own") -> list[dict]:
     """The page's table: for every claim, one row per rung it is testable on (at that rung's
     seeds) and one per n of `extra_seeds` (on the strongest rung's layout), with P(holds) and
-    P(does not hold) at s = -1, 0, +1 (module doc)."""
+    P(does not hold) at s = -1, 0, +1 (module doc) and the worst case over part positions for
+    "holds" (``worst_case``: its chance and the part at its threshold), under `model` (MODELS)."""
     strong = strongest_layouts(by_rung)
     out = []
     for n in sorted(strong):
         specs = [(rung, lays[n], None) for rung, lays in by_rung.items() if n in lays]
         specs += [(strong[n].source, strong[n], k) for k in extra_seeds]
         for rung, lay, k in specs:
-            rows = simulate(with_seeds(lay, k), [-1.0, 0.0, 1.0], reps, seed=1000 * n + (k or 0))
+            lay = with_model(with_seeds(lay, k), model)
+            rows = simulate(lay, [-1.0, 0.0, 1.0], reps, seed=1000 * n + (k or 0))
             row = {"claim": n, "layout": rung, "seeds": rows[0]["seeds"]}
             for r, name in zip(rows, ("s = -1", "s = 0", "s = +1")):
                 row[f"{name}: holds / not"] = f"{r['holds']:.3f} / {r['fails']:.3f}"
+            w = worst_case(lay, reps, seed=1000 * n + 500 + (k or 0))
+            row[WORST] = f"{w['holds']:.3f}" + (f" {w['part']}" if len(lay.parts) > 1 else "")
             out.append(row)
     return out
 
