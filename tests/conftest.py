@@ -44,3 +44,59 @@ def torch_one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(old)
+
+
+REDUCED_BUNDLE = ROOT / "results" / "reduced.tar.gz"
+
+
+class ReducedBundleCheck:
+    """The covering sample of results/reduced.tar.gz retrained and compared bit for bit
+    (fb_core.results.verify, as `python cli.py results verify results/reduced.tar.gz`), in a
+    background thread whose populations train in worker processes: the book's module executes
+    its notebooks meanwhile on the other core. `report` waits for it."""
+
+    def __init__(self, scratch: Path):
+        import threading
+
+        from fb_core.results import verify as V
+
+        self.path = REDUCED_BUNDLE
+        self.manifest, self.runs, _ = V.bundle_runs(self.path)
+        self.chosen, self.sample = V.select_runs(self.runs)
+        self.lines: list[str] = []  # one outcome line per run
+        self.progress: list[str] = []  # the populations' progress (printed by a test that reads the report)
+        self._report, self._error = None, None
+        self._thread = threading.Thread(target=self._run, args=(scratch,), name="verify-reduced", daemon=True)
+        self._thread.start()
+
+    def _run(self, scratch: Path) -> None:
+        from fb_core.results import verify as V
+
+        try:
+            self._report = V.verify_runs(self.path, self.chosen, bundle_size=len(self.runs), scratch=scratch,
+                                         workers=max(1, min(2, os.cpu_count() or 1)), log=self.lines.append,
+                                         progress=self.progress.append)
+        except BaseException as exc:  # noqa: BLE001 (raised where the report is read)
+            self._error = exc
+
+    @property
+    def report(self):
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._report
+
+
+@pytest.fixture(scope="session")
+def reduced_bundle_check(tmp_path_factory):
+    """Issue 42: the committed results/reduced.tar.gz reproduced, once per session. Its default
+    covering sample (every k, env, observation type, precision and kind of recorded file, the
+    weights included, at the least recorded cost; its Large-Maze runs as the population of 8 the
+    bundle records them in, fb_core/results/verify.py) is retrained into a scratch store, two
+    populations side by side, and compared with the bundle bit for bit. The book's module
+    imports the bundle instead of training it and executes its notebooks meanwhile
+    (tests/test_notebooks.py); it and tests/test_results_verify.py read the same report, so no
+    run is trained twice."""
+    check = ReducedBundleCheck(tmp_path_factory.mktemp("verify-reduced"))
+    yield check
+    check._thread.join()  # never leave its workers behind

@@ -16,6 +16,7 @@ import pytest
 
 from fb_core.analysis.intervals import out_of_range
 from fb_core.booktools import browser, build
+from fb_core.results import verify as V
 
 NOTEBOOKS = build.notebook_names()
 FIRST_SCREEN_PX = 900  # the browser's viewport height (fb_core.booktools.browser._book_browser)
@@ -30,12 +31,26 @@ pytestmark = pytest.mark.xdist_group("book")
 
 
 @pytest.fixture(scope="module")
-def reduced_store():
-    """Train the reduced profile's missing runs first (as `cli.py figures` does), in a local
-    pool, so that the notebooks only read the store. A no-op when the store is complete."""
-    report = build.train_runs_for_book("reduced", log=lambda m: print(m, flush=True))
-    assert not report.failed
-    return report
+def reduced_store(reduced_bundle_check, tmp_path_factory):
+    """The book's run store: a scratch folder of this module (FB_RUNS_DIR, which the notebooks'
+    kernels inherit; never the repository's runs/, which holds anything on a developer's
+    machine and nothing on a fresh clone). Issue 42: CI checks reproduction, not only training:
+    results/reduced.tar.gz is imported, and its covering sample is retrained and compared bit
+    for bit meanwhile (conftest's reduced_bundle_check, in worker processes beside the
+    notebooks; test_the_committed_reduced_runs_the_book_reads_are_reproduced waits for it). Then
+    what `cli.py figures` does runs (every other committed bundle imported, the sweep), which
+    must train nothing: the figures are read from the committed reduced runs. `make book` on a
+    store without the reduced runs still trains them (Profile.book_uses_bundle)."""
+    from fb_core.experiments import RunStore, profile_runs
+    from fb_core.results.bundle import import_bundle
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("FB_RUNS_DIR", str(tmp_path_factory.mktemp("book-runs")))
+        imported = import_bundle(reduced_bundle_check.path, RunStore(), log=lambda m: print(m, flush=True))
+        assert imported.stale == [] and set(imported.imported) == {r.run_id for r in profile_runs("reduced")}
+        report = build.train_runs_for_book("reduced", log=lambda m: print(m, flush=True))
+        assert not report.failed and report.missing == 0, "the sweep trained runs the bundle holds"
+        yield report
 
 
 @pytest.fixture(scope="module")
@@ -175,3 +190,18 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
     from PIL import Image
 
     assert all(Image.open(p).size[0] == 1280 for p in shots)
+
+
+@pytest.mark.notebook
+def test_the_committed_reduced_runs_the_book_reads_are_reproduced(reduced_store, reduced_bundle_check):
+    """The runs the pages above were drawn from are today's code's: the covering sample of
+    results/reduced.tar.gz, retrained while the notebooks executed, equals the bundle bit for
+    bit (a trainer change that moves a number without a CONFIG_VERSION bump fails here;
+    tests/test_results_verify.py checks what the sample covers)."""
+    check = reduced_bundle_check
+    report = check.report
+    by_id = {r.run_id: r for r in check.runs}
+    bad = [V.outcome_line(c, by_id[c.run_id].config) for c in report.checks if c.outcome != "equal"]
+    assert report.ok and not bad, ("results/reduced.tar.gz is not reproduced by today's code:\n" + "\n".join(bad)
+                                   + "\n" + "\n".join(check.progress[-20:]))
+    assert len(report.checks) == len(check.chosen)

@@ -2,8 +2,9 @@
 a trainer change that moves a number, or a bundle whose number was edited, fails with the
 field named; bad input exits 2 with one line; a covering sample covers every code path.
 
-The committed-bundle check retrains the cheapest run of results/reduced.tar.gz that carries
-weights (about 70 s of one CPU core); the others use a bundle of two tiny runs made here."""
+The committed-bundle check reads conftest's reduced_bundle_check (results/reduced.tar.gz's
+covering sample, retrained once per session and shared with the book's fixture); the others use
+a bundle of two tiny runs made here."""
 
 import itertools
 import json
@@ -20,7 +21,6 @@ from fb_core.results import verify as V
 from fb_core.train.config import config_to_dict, make_config
 
 ROOT = Path(__file__).resolve().parents[1]
-REDUCED = ROOT / "results" / "reduced.tar.gz"
 TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
             eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
 
@@ -144,12 +144,107 @@ def test_a_run_stale_under_todays_code_is_a_difference_and_is_not_trained(tiny_b
 
 
 @pytest.mark.slow
-def test_the_cheapest_reduced_run_with_weights_is_retrained_bit_for_bit(capsys, tmp_path):
-    _, runs, _ = V.bundle_runs(REDUCED)
-    cheapest = min((r for r in runs if "model.pt" in r.files), key=lambda r: (r.cost, r.run_id))
-    code, out, err = verify([REDUCED, "--runs", cheapest.run_id, "--scratch", tmp_path], capsys)
-    assert code == 0, out + err
-    assert f"run {cheapest.run_id} (" in out and "model.pt 3 tensors" in out, out
+@pytest.mark.xdist_group("book")  # the worker of the book's module, which reads the same session fixture
+def test_the_reduced_bundles_covering_sample_is_retrained_bit_for_bit(reduced_bundle_check):
+    """The committed results/reduced.tar.gz reproduces under today's code: its default covering
+    sample, retrained once per session by conftest's reduced_bundle_check (the book's fixture
+    imports the bundle only after it), equals the bundle in every recorded number, the weights,
+    the replay subsample and the spectrum among them; it covers every code path of the bundle,
+    and its Large-Maze runs are retrained as the population of 8 they were trained in."""
+    check = reduced_bundle_check
+    every = set().union(*(r.paths for r in check.runs))
+    assert check.sample is not None and check.sample.uncovered == set() and check.sample.covered == every
+    assert {("file", n) for n in ("model.pt", "replay.pt", "spectrum.json")} <= every
+    assert {f for f, _ in every} >= {"k", "env", "obs", "precision", "file"}
+    assert [c.run_id for c in check.report.checks] == [r.run_id for r in check.chosen]
+    pops = {r.population for r in check.chosen if r.population}
+    assert [len(p) for p in pops] == [8] and all(r.config["env"] == "large-maze" for p in pops for r in check.runs
+                                                 if r.run_id in p)
+    assert check.report.ok, "\n".join(check.lines)
+    compared = " ".join(x for c in check.report.checks for x in c.compared)
+    assert "model.pt 3 tensors" in compared and "replay.pt" in compared and "spectrum.json" in compared, compared
+    assert all(line.startswith(f"run {c.run_id} (") and ": equal (" in line
+               for c, line in zip(sorted(check.report.checks, key=lambda c: c.run_id), sorted(check.lines)))
+
+
+def test_a_population_of_8_environments_is_where_a_members_actions_depend_on_it():
+    """Why verify retrains a run of a recorded population of at least PLAN_SENSITIVE_ENVS
+    environments in that population (fb_core/results/verify.py): the actor's tanh of a member's
+    action (one environment: 2 values) equals the member's own alone in every population below 8
+    members, and not in every one from 8 on (ATen's vector code takes chunks of 16 float32
+    values). When the trainer stops depending on it, this fails: lower the rule then."""
+    import torch
+
+    from fb_core.fb.layers import tanh
+
+    g = torch.Generator().manual_seed(0)
+    differ = {}
+    for G in (1, 2, V.PLAN_SENSITIVE_ENVS - 1, V.PLAN_SENSITIVE_ENVS, 2 * V.PLAN_SENSITIVE_ENVS):
+        xs = [torch.randn(G, 1, 2, generator=g) * 2 for _ in range(200)]
+        differ[G] = sum(not torch.equal(tanh(x)[i], tanh(x[i:i + 1].clone())[0]) for x in xs for i in range(G))
+    assert differ[1] == differ[2] == differ[V.PLAN_SENSITIVE_ENVS - 1] == 0, differ
+    assert differ[V.PLAN_SENSITIVE_ENVS] > 0 and differ[2 * V.PLAN_SENSITIVE_ENVS] > 0, differ
+
+
+def _summary_files(size, wall, cost=10.0):
+    return {"summary.json": json.dumps({"population_size": size, "wall_s": wall}).encode(), B.MARKER: b"{}"}
+
+
+def test_recorded_populations_are_found_whole_and_in_training_order():
+    """A plan-sensitive population is the runs of one population_size and wall_s (and shape) when
+    the bundle holds all of them, ordered by k (stably, as the sweep orders a population); a
+    smaller population, or one the bundle holds only in part, is none."""
+    cfg = lambda k, seed, **kw: {"env": "maze", "k": k, "seed": seed, "d": 50, **kw}  # noqa: E731
+    ks = [50, 1, 10, 1, 3, 50, 10, 3]
+    runs = [(f"{i:016x}", cfg(k, i), _summary_files(8, 100.0)) for i, k in enumerate(ks)]
+    runs += [(f"{100 + i:016x}", cfg(1, i), _summary_files(7, 50.0)) for i in range(7)]  # 7 environments: alone
+    runs += [(f"{200 + i:016x}", cfg(1, i), _summary_files(8, 60.0)) for i in range(5)]  # a part of a population
+    runs += [(f"{300 + i:016x}", cfg(1, i, num_envs=2), _summary_files(4, 70.0)) for i in range(4)]  # 8 environments
+    pops = V.recorded_populations({"profile": None}, runs)
+    first = tuple(rid for rid, c, _ in sorted(runs[:8], key=lambda r: (r[1]["k"], r[0])))
+    assert [pops[rid] for rid, _, _ in runs[:8]] == [first] * 8 and [runs[int(r, 16)][1]["k"] for r in first] == sorted(ks)
+    assert not any(r in pops for r, _, _ in runs[8:20])
+    assert all(len(pops[r]) == 4 for r, _, _ in runs[20:])
+
+
+def test_a_recorded_population_is_one_pick_of_the_sample_and_named_runs_bring_their_companions():
+    pop = tuple(f"{i:016x}" for i in range(8))
+    runs = [V.BundleRun(rid, {"env": "large-maze", "k": 1 + i % 3}, {"summary.json": b"{}"}, 1.0, pop)
+            for i, rid in enumerate(pop)]
+    runs += [V.BundleRun(f"{20:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}", "model.pt": b""}, 3.0),
+             V.BundleRun(f"{21:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}"}, 1.0)]
+    chosen, s = V.select_runs(runs)
+    assert [r.run_id for r in chosen] == list(pop) + [f"{20:016x}"] and s.cost == 11.0 and s.uncovered == set()
+    one, s1 = V.select_runs(runs, sample=1)  # one pick: the population (the most paths), all 8 of it
+    assert [r.run_id for r in one] == list(pop) and s.cover_size == 2 and s1.uncovered == {("env", "four-rooms"), ("file", "model.pt")}
+    named, _ = V.select_runs(runs, ids=[pop[3], f"{21:016x}"])
+    assert [r.run_id for r in named] == list(pop) + [f"{21:016x}"]
+    # what verify trains: a recorded population whole and in order; others by k, below 8 environments each
+    tiny = [config_to_dict(make_config("reduced", **TINY, k=k, seed=s)) for k, s in [(1, i) for i in range(9)] + [(3, 0)]]
+    recorded = [V.BundleRun(run_id(c), c, {}, 1.0) for c in tiny]
+    trained = V._populations(recorded, V.DEFAULT_BACKEND)
+    assert [len(p) for p in trained] == [V.PLAN_SENSITIVE_ENVS - 1, 2, 1] and trained[2][0]["k"] == 3
+    ids = tuple(run_id(c) for c in reversed(tiny[:8]))
+    as_trained = [V.BundleRun(run_id(c), c, {}, 1.0, ids if run_id(c) in ids else ()) for c in tiny]
+    trained = V._populations(as_trained, V.DEFAULT_BACKEND)
+    assert [tuple(run_id(c) for c in p) for p in trained][0] == ids and [len(p) for p in trained] == [8, 1, 1]
+
+
+def test_each_kind_of_recorded_file_is_a_code_path_of_the_sample():
+    """A run recording weights is chosen over a cheaper one that does not: model.pt and replay.pt
+    are compared tensor by tensor and spectrum.json derived again, code no other run exercises."""
+    cands = [(f"{i:016x}", {"env": "four-rooms", "k": 1}, c) for i, c in enumerate((1.0, 6.0, 2.0, 3.0))]
+    files = {f"{0:016x}": ["config.json", "summary.json", B.MARKER],
+             f"{1:016x}": ["config.json", "summary.json", "model.pt", "spectrum.json", B.MARKER],
+             f"{2:016x}": ["config.json", "summary.json", "model.pt", B.MARKER],
+             f"{3:016x}": ["config.json", "summary.json", "spectrum.json", B.MARKER]}
+    assert V.choose_sample(cands).chosen == [f"{0:016x}"]  # without the files: the cheapest
+    paths = {rid: V.code_paths(cfg, files[rid]) for rid, cfg, _ in cands}
+    s = V.choose_sample(cands, paths=paths)
+    assert sorted(s.chosen) == [f"{2:016x}", f"{3:016x}"] and s.cost == 5.0 and s.uncovered == set()
+    assert ("file", B.MARKER) not in s.covered and ("file", "model.pt") in s.covered
+    one = V.choose_sample(cands, 1, paths=paths)  # one run: the most paths (the one with both files)
+    assert one.chosen == [f"{1:016x}"] and one.uncovered == set() and one.cover_size == 1
 
 
 @pytest.mark.parametrize("argv,names", [

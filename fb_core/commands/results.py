@@ -47,8 +47,9 @@ def register(sub) -> None:
         "run's outcome (equal, or the first differing field with the bundle's and the retrained value) and a final "
         "line; exit 0 when every run is equal, 1 on a difference, 2 on bad input. Without --sample, --all or "
         "--runs it checks a covering sample: the runs of least total cost that together exercise every k, environment, "
-        "observation type, precision and other categorical setting of the bundle's configurations at the least "
-        "cost (an exact set cover; cost: each run's share of the training time the bundle records).")
+        "observation type, precision and other categorical setting of the bundle's configurations, and every kind "
+        "of file it records (weights, replay subsample, spectrum), at the least cost (an exact set cover; cost: "
+        "each run's share of the training time the bundle records).")
     v.add_argument("file", metavar="FILE", help="a bundle written by `results export` (e.g. results/reduced.tar.gz)")
     which = v.add_mutually_exclusive_group()
     which.add_argument("--sample", metavar="N", default=None,
@@ -60,6 +61,9 @@ def register(sub) -> None:
     v.add_argument("--threads", default="1",
                    help="torch CPU threads (default 1, the fastest on a loaded machine; the numbers do not depend "
                         "on it)")
+    v.add_argument("--workers", default="1",
+                   help="processes that retrain populations side by side, one torch thread each (default 1: "
+                        "one after the other in this process, with --threads; the numbers do not depend on it)")
     v.add_argument("--scratch", default=None, metavar="DIR",
                    help="where the scratch store is made (default: the system's temporary folder)")
     v.add_argument("--dry-run", action="store_true",
@@ -124,6 +128,7 @@ def verify_cmd(args) -> int:
     path = validate.readable_file("FILE", args.file)
     sample = validate.positive_int("sample", args.sample) if args.sample is not None else None
     threads = validate.positive_int("threads", args.threads)
+    workers = validate.positive_int("workers", args.workers)
     scratch = validate.writable_dir("scratch", args.scratch) if args.scratch is not None else None
     ids = [x.strip() for x in args.runs.split(",") if x.strip()] if args.runs is not None else None
     manifest, runs, unit = V.bundle_runs(path)  # BundleError (exit 2) for a damaged or foreign file
@@ -142,7 +147,7 @@ def verify_cmd(args) -> int:
     proxy = ("each run's share of the training time the bundle records, wall_s / population_size, on the "
              "machine that trained it" if unit == "s" else "updates x k (the bundle records no wall_s)")
     cost = {r.run_id: r.cost for r in runs}
-    every = set().union(*(V.code_paths(r.config) for r in runs))
+    every = set().union(*(r.paths for r in runs))
     if sample_ is not None:
         how = "the cheapest cover" if sample is None else f"at most {sample}: the most paths, then the least cost"
         say(f"sample of {len(chosen)} run(s) chosen to cover every code path ({how}, "
@@ -153,6 +158,11 @@ def verify_cmd(args) -> int:
                   f"has {sample_.cover_size} runs: --sample {sample_.cover_size})")
         else:
             say("  leaves uncovered: nothing")
+    pops = list(dict.fromkeys(r.population for r in chosen if r.population))
+    for pop in pops:
+        say(f"  retrained as trained: the population of {len(pop)} ({V._label(next(r.config for r in runs if r.run_id == pop[0])).split(', k ')[0]}) "
+            f"that the bundle records {', '.join(pop)} in (at least {V.PLAN_SENSITIVE_ENVS} environments: the plan changes "
+            "a member's numbers there; fb_core/results/verify.py)")
     say(f"cost: {fmt(sum(cost[r.run_id] for r in chosen))} for the {len(chosen)} run(s) checked; "
           f"{fmt(sum(cost.values()))} for all {len(runs)} runs (--all); cost proxy: {proxy}"
           + ("; a run retrained alone, not in a population, takes longer" if unit == "s" else ""))
@@ -161,7 +171,7 @@ def verify_cmd(args) -> int:
             say(f"run {r.run_id} ({V._label(r.config)}): cost {fmt(r.cost)}")
         say(f"verify {path}: dry run, {len(chosen)} run(s) chosen, nothing trained")
         return 0
-    report = V.verify_runs(path, chosen, bundle_size=len(runs), scratch=scratch, log=say)
+    report = V.verify_runs(path, chosen, bundle_size=len(runs), scratch=scratch, workers=workers, log=say)
     new = sorted({f for c in report.checks for f in c.new_fields})
     if new:
         say(f"fields today's trainer writes that the bundle does not record (not compared): {', '.join(new)}")

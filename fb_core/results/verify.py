@@ -19,9 +19,24 @@ and is not one: the recorded numbers are what is checked. A run whose configurat
 resolves to its id under today's code (``results import`` calls it stale) cannot be retrained
 as recorded and counts as a difference.
 
+Which plan: a run is retrained alone, or with runs of its own k and shape in a population of
+fewer than ``PLAN_SENSITIVE_ENVS`` environments, except a run the bundle records in a
+population of at least that many environments: that population is retrained whole, its
+members in the order the sweep trained them, and every member is compared. The trainer's
+numbers do not depend on the plan below that size, and do at it (measured on
+results/reduced.tar.gz: of its Large-Maze population of 8, two members retrained alone differ
+from the bundle from their first evaluation on, and all 8 retrained as that population equal
+it bit for bit; its Four-Rooms members of populations of 2 and 6 equal it alone). The cause:
+ATen runs an element-wise op (the actor's tanh, a sigmoid) in vector code on chunks of 16
+float32 values and in scalar code on the rest, and the two round differently in about 4 % of
+values; a population's per-step action tensor (members x environments x 2) reaches a chunk at
+8 environments, so from there a member's actions, and with them everything after, depend on
+its companions and its place among them.
+
 Which runs: all of them, those named, or a sample that covers every code path the bundle's
-configurations exercise (``code_paths``: each value of k, env, obs, precision and of every
-other categorical setting) at the least cost (``choose_sample``: an exact search, or greedy set
+runs exercise (``code_paths``: each value of k, env, obs, precision and of every other
+categorical setting, and each kind of file recorded: the weights, the replay subsample and the
+spectrum are compared by their own code) at the least cost (``choose_sample``: an exact search, or greedy set
 cover when many paths vary; the cost of a run is its share of the wall-clock time recorded in
 the bundle, ``run_cost``).
 """
@@ -61,7 +76,10 @@ IGNORED_FIELDS = {
 #: (besides these, every other categorical setting: ``code_paths``).
 COVER_FIELDS = ("k", "env", "obs", "precision")
 _SKIPPED_FILES = (MARKER,)  # checksums of timing-bearing files; its config is config.json's
-MAX_POPULATION = 16  # largest population a verify trains as one batched model (the plan, not the numbers)
+#: A population of at least this many environments (members x num_envs) is plan-sensitive (module
+#: doc): a run recorded in one is retrained in it, whole; a population verify forms itself stays
+#: below it.
+PLAN_SENSITIVE_ENVS = 8
 
 
 # --- comparison ------------------------------------------------------------------------------
@@ -221,6 +239,14 @@ class BundleRun:
     config: dict  # the resolved configuration recorded in its marker
     files: dict  # {name: bytes} of the bundle's files of this run
     cost: float  # run_cost
+    #: the ids of the plan-sensitive population the bundle records it in, in training order (itself
+    #: included), which a retrain must reproduce (recorded_populations); () when it is retrained alone
+    population: tuple = ()
+
+    @property
+    def paths(self) -> set:
+        """The code paths it exercises (code_paths of its configuration and its files)."""
+        return code_paths(self.config, self.files)
 
 
 def run_cost(summary: Mapping, config: Mapping) -> float | None:
@@ -255,14 +281,63 @@ def bundle_runs(path) -> tuple[dict, list[BundleRun], str]:
     else:
         unit = "updates x k"
         costs = [float(int(c.get("steps", 1)) * int(c.get("k", 1))) for _, c, _ in runs]
-    return manifest, [BundleRun(r, c, f, cost) for (r, c, f), cost in zip(runs, costs)], unit
+    pops = recorded_populations(manifest, [(r, c, f) for r, c, f in runs])
+    return manifest, [BundleRun(r, c, f, cost, pops.get(r, ())) for (r, c, f), cost in zip(runs, costs)], unit
 
 
-def code_paths(config: Mapping) -> set:
+def recorded_populations(manifest: Mapping, runs: Sequence[tuple[str, Mapping, Mapping]],
+                         backend: Backend = DEFAULT_BACKEND) -> dict[str, tuple]:
+    """{run_id: its population's run ids in training order} for the runs the bundle records in a
+    plan-sensitive population (at least PLAN_SENSITIVE_ENVS environments). A population is the
+    runs whose summaries record the same population_size and wall_s (the seconds of the
+    population, shared by its members) and whose configurations share the trainer's shape key;
+    only a group of exactly population_size runs is one (else its runs are retrained as any
+    other). Training order: the sweep's (fb_core.experiments.executors.plan_populations: the
+    profile's runs in their order, fb_core.experiments.profile_runs, sorted by k, stably); a run
+    that today's profile does not list comes after those, by id."""
+    groups: dict = {}
+    for rid, cfg, files in runs:
+        try:
+            summary = json.loads(files["summary.json"].decode("utf-8"))
+        except (KeyError, ValueError, UnicodeDecodeError):
+            continue
+        size, wall = summary.get("population_size"), summary.get("wall_s")
+        if not isinstance(size, int) or isinstance(size, bool) or not isinstance(wall, (int, float)):
+            continue
+        envs = size * int(cfg.get("num_envs", 1) or 1)
+        if envs >= PLAN_SENSITIVE_ENVS:
+            groups.setdefault((size, float(wall), repr(backend.key(dict(cfg)))), []).append((rid, cfg))
+    order = _training_order(manifest.get("profile"), backend)
+    out = {}
+    for (size, _, _), members in groups.items():
+        if len(members) != size:
+            continue
+        ids = tuple(rid for rid, _ in sorted(members, key=lambda m: (int(m[1].get("k", 1)),
+                                                                   order.get(m[0], len(order)), m[0])))
+        out.update({rid: ids for rid in ids})
+    return out
+
+
+def _training_order(profile, backend: Backend) -> dict[str, int]:
+    """{run_id: its place among the profile's runs} (fb_core.experiments.profile_runs); empty for
+    a profile today's code does not know."""
+    from fb_core.experiments import profile_runs
+    from fb_core.experiments.profiles import PROFILES
+
+    if profile not in PROFILES:
+        return {}
+    return {r.run_id: i for i, r in enumerate(profile_runs(profile, backend=backend))}
+
+
+def code_paths(config: Mapping, files: Iterable[str] = ()) -> set:
     """The code paths a run exercises, as (field, value) pairs: its k, env, obs and precision,
-    and its value of every other categorical (string or boolean) setting."""
+    its value of every other categorical (string or boolean) setting, and ("file", NAME) for
+    each file the bundle records of it (the marker aside): model.pt and replay.pt are compared
+    tensor by tensor, spectrum.json is derived again from them, so a sample that checks the
+    committed weights must hold a run that records them."""
     items = {(f, config.get(f)) for f in COVER_FIELDS}
     items |= {(f, v) for f, v in config.items() if f not in COVER_FIELDS and isinstance(v, (str, bool))}
+    items |= {("file", n) for n in files if n not in _SKIPPED_FILES}
     return items
 
 
@@ -282,16 +357,19 @@ class Sample:
 EXACT_PATHS = 14
 
 
-def choose_sample(candidates: Sequence[tuple[str, Mapping, float]], n: int | None = None) -> Sample:
-    """Runs among `candidates` ((run_id, config, cost)) that cover the code paths
-    (``code_paths``) of them all. n=None: the cheapest cover (least total cost; ties: fewer
+def choose_sample(candidates: Sequence[tuple[str, Mapping, float]], n: int | None = None,
+                  paths: Mapping[str, set] | None = None) -> Sample:
+    """Runs among `candidates` ((run_id, config, cost)) that cover the code paths of them all
+    (``code_paths`` of each config, or `paths[run_id]` where given: a run's recorded files, a
+    population's members together). n=None: the cheapest cover (least total cost; ties: fewer
     runs, then the smaller ids). n given: among the samples of at most n runs, those that cover
     the most paths, the cheapest of them; if it covers every path with fewer than n runs, the
     cheapest other runs are added up to n. Exact (a dynamic programme over the sets of paths
     covered) while at most EXACT_PATHS paths vary among the runs; above that, greedy weighted
     set cover (each step the run of the most new paths per unit of cost)."""
     ids = [rid for rid, _, _ in candidates]
-    paths = {rid: code_paths(cfg) for rid, cfg, _ in candidates}
+    given = paths or {}
+    paths = {rid: set(given[rid]) if rid in given else code_paths(cfg) for rid, cfg, _ in candidates}
     cost = {rid: float(c) for rid, _, c in candidates}
     universe = set().union(*paths.values()) if paths else set()
     shared = set.intersection(*paths.values()) if paths else set()
@@ -425,22 +503,37 @@ def outcome_line(check: RunCheck, cfg: Mapping) -> str:
         + (f" (and {more} more field{'s' if more != 1 else ''})" if more else "")
 
 
-def _populations(configs: Sequence[dict], backend: Backend, max_population: int) -> list[list[dict]]:
-    """The runs grouped as the trainer batches them (equal shape_key) and by k (a population
-    steps kmax base steps per agent step for every member), in chunks of max_population."""
-    groups: dict = {}
-    for cfg in configs:
-        groups.setdefault((backend.key(cfg), int(cfg.get("k", 1))), []).append(cfg)
-    return [g[i:i + max_population] for g in groups.values() for i in range(0, len(g), max_population)]
+def _populations(runs: Sequence[BundleRun], backend: Backend) -> list[list[dict]]:
+    """The populations a verify trains: each recorded plan-sensitive population whole, in its
+    training order; the other runs grouped as the trainer batches them (equal shape_key) and by
+    k (a population steps kmax base steps per agent step for every member), in chunks of fewer
+    than PLAN_SENSITIVE_ENVS environments (so that each computes as alone)."""
+    out, groups, seen = [], {}, set()
+    by_id = {r.run_id: r for r in runs}
+    for r in runs:
+        if r.population and all(m in by_id for m in r.population):
+            if r.population not in seen:
+                seen.add(r.population)
+                out.append([by_id[m].config for m in r.population])
+        else:
+            groups.setdefault((repr(backend.key(r.config)), int(r.config.get("k", 1))), []).append(r.config)
+    for g in groups.values():
+        size = max(1, (PLAN_SENSITIVE_ENVS - 1) // int(g[0].get("num_envs", 1) or 1))
+        out += [g[i:i + size] for i in range(0, len(g), size)]
+    return out
 
 
 def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: Backend = DEFAULT_BACKEND,
-                device: str = "cpu", scratch=None, log: Callable = print,
+                device: str = "cpu", scratch=None, workers: int = 1, log: Callable = print,
                 progress: Callable = lambda m: print(m, file=sys.stderr, flush=True)) -> VerifyReport:
     """Retrain `runs` (of the bundle at `path`) into a scratch store (a temporary folder under
     `scratch`, removed after) with their recorded configurations and compare (compare_run).
-    `log` gets one outcome line per run; `progress` a line per population and per evaluation."""
-    from fb_core.experiments.executors import train_population
+    workers=1 trains the populations one after the other in this process (with its torch
+    threads); more trains them in a pool of that many processes of one torch thread each, the
+    costliest first (the plan never changes a number: tests/test_train.py). `log` gets one
+    outcome line per run as its population ends; `progress` a line per population and per
+    evaluation."""
+    from fb_core.experiments.executors import LocalExecutor, train_population
     from fb_core.results.bundle import _stale_reason
 
     t0 = time.perf_counter()
@@ -453,18 +546,15 @@ def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: B
             checks[r.run_id] = RunCheck(r.run_id, "stale", detail=f"cannot be retrained as recorded: {why}")
             log(outcome_line(checks[r.run_id], r.config))
         else:
-            todo.append(r.config)
+            todo.append(r)
     root = Path(tempfile.mkdtemp(prefix="fb-verify-", dir=scratch))
     try:
-        pops = _populations(todo, backend, MAX_POPULATION)
-        done = 0
-        for i, pop in enumerate(pops):
-            ids = [compute_run_id(c) for c in pop]
-            progress(f"[{done}/{len(todo)} runs retrained] population {i + 1} of {len(pops)}: {len(pop)} run(s) "
-                     f"({_label(pop[0]).split(', gamma')[0]}): {', '.join(ids)}")
-            tp = time.perf_counter()
-            outcomes = train_population(root, pop, backend=backend, device=device, progress=False,
-                                        log=lambda m: progress(f"  {m}"))
+        pops = _populations(todo, backend)
+        if workers > 1:  # the costliest first, so that the pool's last population is a short one
+            pops.sort(key=lambda pop: -sum(by_id[compute_run_id(c)].cost for c in pop))
+        state = {"done": 0, "t": time.perf_counter()}
+
+        def finished(pop, outcomes) -> None:
             for o in outcomes:
                 rid = o["run_id"]
                 if o["outcome"] not in ("trained",):
@@ -472,10 +562,23 @@ def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: B
                     continue
                 diffs, new, compared = compare_run(by_id[rid].files, root / rid)
                 checks[rid] = RunCheck(rid, "differs" if diffs else "equal", diffs, new, compared)
-            done += len(pop)
-            progress(f"[{done}/{len(todo)} runs retrained] population {i + 1} took {time.perf_counter() - tp:.0f} s")
-            for rid in ids:
+            state["done"] += len(pop)
+            progress(f"[{state['done']}/{len(todo)} runs retrained] a population of {len(pop)} run(s) ended, "
+                     f"{time.perf_counter() - state['t']:.0f} s since the previous")
+            state["t"] = time.perf_counter()
+            for c in pop:
+                rid = compute_run_id(c)
                 log(outcome_line(checks[rid], by_id[rid].config))
+
+        for i, pop in enumerate(pops):
+            progress(f"population {i + 1} of {len(pops)}: {len(pop)} run(s) ({_label(pop[0]).split(', gamma')[0]}): "
+                     + ", ".join(compute_run_id(c) for c in pop))
+            if workers <= 1:
+                finished(pop, train_population(root, pop, backend=backend, device=device, progress=False,
+                                               log=lambda m: progress(f"  {m}")))
+        if workers > 1 and pops:
+            LocalExecutor(workers=min(workers, len(pops)), device=device, threads=1).run(
+                root, pops, backend, on_done=finished, log=lambda m: progress(f"  {m}"))
     finally:
         shutil.rmtree(root, ignore_errors=True)
     report.checks = [checks[r.run_id] for r in runs]
@@ -502,9 +605,24 @@ def select_runs(runs: Sequence[BundleRun], *, ids: Sequence[str] | None = None, 
                              + ", ".join(sorted(by_id)))
         pool = [by_id[i] for i in dict.fromkeys(ids)]
         if sample is None:
-            all_runs = True
+            all_runs = True  # the named runs, with their populations' other members
     if all_runs:
-        return pool, None
-    s = choose_sample([(r.run_id, r.config, r.cost) for r in pool], sample)
-    chosen = {rid: by_id[rid] for rid in s.chosen}
-    return [chosen[rid] for rid in s.chosen], s
+        return _with_populations(pool, by_id), None
+    # a plan-sensitive population is one pick: its members are retrained together (cost and paths summed)
+    units: dict = {}
+    for r in pool:
+        units.setdefault(r.population[0] if r.population else r.run_id, r.population or (r.run_id,))
+    cands = [(uid, {}, sum(by_id[m].cost for m in members)) for uid, members in units.items()]
+    paths = {uid: set().union(*(by_id[m].paths for m in members)) for uid, members in units.items()}
+    s = choose_sample(cands, sample, paths=paths)
+    return [by_id[m] for uid in s.chosen for m in units[uid]], s
+
+
+def _with_populations(runs: Sequence[BundleRun], by_id: Mapping[str, BundleRun]) -> list[BundleRun]:
+    """`runs` with the other members of every plan-sensitive population among them (after the
+    first member named), each run once."""
+    out: dict = {}
+    for r in runs:
+        for m in r.population or (r.run_id,):
+            out.setdefault(m, by_id[m])
+    return list(out.values())
