@@ -51,6 +51,16 @@ def tables():
     return out
 
 
+@pytest.fixture(scope="module")
+def judged(tables):
+    """{(name, 'profile column' | 'no profile column'): (table, its verdict records)}."""
+    out = {}
+    for name, (_, rows) in tables.items():
+        for label, table in (("profile column", rows), ("no profile column", _unlabelled(rows))):
+            out[(name, label)] = (table, _key(C.judge_results(table)))
+    return out
+
+
 def _key(verdicts) -> dict:
     return {v.claim: v.record() for v in verdicts}
 
@@ -95,11 +105,11 @@ def _with(table, name):
     return table + [{**r, "claim": n, **{c: table[0][c] for c in LABELS if c in table[0]}} for n in claims for r in runs]
 
 
-def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judges_as_the_profile_does(tables):
+def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judges_as_the_profile_does(tables, judged):
     for name, (profile, rows) in tables.items():
         named = C.judge_results(rows)  # the table's profile column names its defaults
         bare = C.judge_results(_unlabelled(rows))
-        assert _key(bare) == _key(named), name
+        assert _key(bare) == _key(named) == judged[(name, "profile column")][1], name
         for v in bare:
             assert v.slice and f"; slice: {v.slice}" in v.evidence, (name, v.claim)
             if v.claim == 12:  # no image runs: no d holds them
@@ -119,20 +129,12 @@ def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judge
 
 
 @pytest.mark.parametrize("added", sorted(ADDED))
-def test_groups_added_for_one_claim_leave_every_other_claim_unchanged(tables, added):
+def test_groups_added_for_one_claim_leave_every_other_claim_unchanged(judged, added):
     _, readers = ADDED[added]
-    for name, (_, rows) in tables.items():
-        for label, table in (("profile column", rows), ("no profile column", _unlabelled(rows))):
-            before, after = _key(C.judge_results(table)), _key(C.judge_results(_with(table, added)))
-            moved = {n for n in before if before[n] != after[n]}
-            assert moved <= readers, (name, label, added, sorted(moved - readers),
-                                      [(before[n]["verdict"], after[n]["verdict"]) for n in sorted(moved - readers)])
-
-
-def test_a_claim_reads_its_own_added_groups(tables):
-    """The added groups do reach the claims said to read them (the test above has teeth)."""
-    _, rows = tables["long"]
-    for added, expect in (("d 25 slice at gamma 0.95", {10, 14}), ("image runs", {12}), ("gamma 0.98 slice", {10}),
-                          ("k = 1 at gamma 0.98", {5, 15})):
-        before, after = _key(C.judge_results(rows)), _key(C.judge_results(_with(rows, added)))
-        assert {n for n in before if before[n] != after[n]} == expect, added
+    for (name, label), (table, before) in judged.items():
+        after = _key(C.judge_results(_with(table, added)))
+        moved = {n for n in before if before[n] != after[n]}
+        assert moved <= readers, (name, label, added, sorted(moved - readers),
+                                  [(before[n]["verdict"], after[n]["verdict"]) for n in sorted(moved - readers)])
+        if name == "long" and label == "no profile column":  # the added groups reach their readers (teeth)
+            assert moved == readers - {11}, (added, moved)  # claim 11 lists a pair against k = 1, deciding nothing
