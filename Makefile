@@ -33,7 +33,7 @@ book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
 # TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
-# two pytest-xdist workers, the book's module (it trains the reduced profile) on one and everything
+# two pytest-xdist workers, the book's module (it retrains a covering sample of the reduced bundle) on one and everything
 # else beside it. The suite is CPU-bound: from a fresh clone on the 2-core AVX-512 AMD EPYC of
 # 2026-12-21, one process took 26 min 2 s (39.6 CPU-minutes) and two workers 29 min 19 s (49.9: the
 # tests beside the training slow it more than they gain; 632 of 632 passed there)

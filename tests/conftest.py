@@ -21,7 +21,7 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 def pytest_collection_modifyitems(config, items):
     """The longest work first, so that `make test`'s workers (pytest-xdist, --dist loadgroup)
     start it at once and the rest fills the other cores beside it: the book's module (its
-    notebook tests, one xdist group: it trains the reduced profile, executes every notebook and
+    notebook tests, one xdist group: it retrains the reduced bundle's covering sample, executes every notebook and
     builds the book), then the tests marked slow, then the others in their usual order."""
     def rank(item):
         return 0 if item.get_closest_marker("notebook") else 1 if item.get_closest_marker("slow") else 2
