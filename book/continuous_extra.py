@@ -15,8 +15,8 @@
 # <small>paper label: fig:ablations_extra</small>
 #
 # (a) The return against $k$ with image observations (a DrQ-style CNN encoder) beside
-# state observations (RBF features of $(x, y)$), where the profile trains image runs; the grey
-# tick with its light band: the random floor of that $k$ (random actions held $k$ steps, 2,000
+# state observations (RBF features of $(x, y)$), where the profile trains image runs; the black
+# tick outlined in white, with its light band: the random floor of that $k$ (random actions held $k$ steps, 2,000
 # episodes, 95 % Wilson interval).
 # (b) Every trained $(\gamma, k)$ pair at the default $d$, placed at its effective horizon
 # $1 / (1 - \gamma^{1/k})$ in base environment steps, with a marker area proportional to

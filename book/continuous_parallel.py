@@ -15,10 +15,11 @@
 # <small>paper label: fig:supplement-parallel_plot</small>
 #
 # Parallel coordinates from $k$, $\gamma$ and $d$ to the final episodic return, one line
-# per run (each seed its own line), coloured by the return. The axes show the values this
-# profile trained, evenly spaced; on the return axis a grey tick per $k$ with a light band:
-# the random floor of that $k$ (random actions held $k$ steps, 2,000 episodes, 95 % Wilson
-# interval).
+# per run (each seed its own line), coloured by the return (the colour bar on the right). The
+# $k$, $\gamma$ and $d$ axes show the values this rung trained, evenly spaced, each in a box
+# the lines enter and leave; the return axis is numeric. Beside it, on the same scale, a grey
+# tick per $k$ with a light band: the random floor of that $k$ (random actions held $k$ steps,
+# 2,000 episodes, 95 % Wilson interval).
 
 # %% tags=["parameters"]
 profile = "reduced"

@@ -17,7 +17,8 @@
 # Final episodic return on Four-Rooms, state inputs: (a) against the action repeat $k$ on
 # the default slice of $\gamma$ and $d$; (b) against $k$ for several embedding dimensions
 # $d$; (c) against $k$ for several nominal discounts $\gamma$. Bars: the mean over seeds;
-# dots: the seeds; the grey tick with its light band: the random floor of that $k$ (uniform
+# dots: the seeds; the black tick outlined in white (it reads on any bar's colour), with its
+# light band: the random floor of that $k$ (uniform
 # random actions held for $k$ steps, 2,000 episodes, 95 % Wilson interval; committed by
 # `python cli.py design --write`), which separates what the representation adds from what
 # repetition reaches by exploring further (where a map and $k$ have no committed floor, a

@@ -159,7 +159,8 @@ def test_return_ablations_draw_each_ks_committed_floor_with_its_interval():
     assert {(f["panel"], f["k"]) for f in fig.fb_floors} >= {("(a)", k) for k in (1, 3, 10, 50)}
     assert all(f["random_floor_episodes"] == 2000 and f["env"] == "four-rooms" for f in fig.fb_floors)
     assert "random floor" in fig.axes[0].get_title()
-    assert figure_problems(fig) == {"legend_overlaps": [], "low_contrast": []}
+    problems = figure_problems(fig)
+    assert (problems["legend_overlaps"], problems["low_contrast"], problems["text_overlaps"]) == ([], [], [])
     plt.close(fig)
 
 
@@ -232,21 +233,19 @@ def test_ladder_curves_draw_each_ks_floor_once_in_a_style_no_profile_has():
     plt.close(fig)
 
 
-def test_parallel_plot_marks_each_ks_floor_on_the_return_axis():
+def test_parallel_plot_marks_each_ks_floor_beside_the_return_axis():
     rows = crafted()
     fig = cp.parallel_plot(rows, FD)
-    ax = fig.axes[0]
+    ax, fax = fig.axes[:2]  # the lines and their return axis; the floors' panel on the same scale
     ks = (1, 3, 10, 50)
-    default = [r for r in rows if r["obs"] == "state"]
-    lo = min([r["episodic_return"] for r in default] + [committed()[("four-rooms", k)][1] for k in ks])
-    hi = max([r["episodic_return"] for r in default] + [committed()[("four-rooms", k)][2] for k in ks])
-    scaled = sorted(round((committed()[("four-rooms", k)][0] - lo) / (hi - lo), 9) for k in ks)
-    assert tick_ys(ax, "random_floor") == pytest.approx(scaled)
-    assert {t.get_text() for t in ax.texts} >= {f"random k={k}" for k in ks}
-    assert len(artists(ax, "random_floor_band")) == 4
+    assert fax.get_shared_y_axes().joined(ax, fax)
+    assert tick_ys(fax, "random_floor") == want_floors(ks)[0] and band_spans(fax) == want_floors(ks)[1]
+    assert [t.get_text() for t in fax.get_xticklabels()] == [str(k) for k in ks]
+    assert not artists(ax, "random_floor")
     plt.close(fig)
     fig = cp.parallel_plot(crafted(floor=False), FD)
-    assert not artists(fig.axes[0], "random_floor") and not any("random" in t.get_text() for t in fig.axes[0].texts)
+    assert not any(artists(a, "random_floor") for a in fig.axes)
+    assert not any("random" in a.get_title() for a in fig.axes)
     plt.close(fig)
 
 

@@ -113,6 +113,51 @@ def heatmap_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
             _panel("(b)", rows, ("gamma", "k"), **base, d=d0)]
 
 
+def heatmap_cells_text(panels: Sequence[Panel], rung: str | None = None,
+                       planned: Sequence[Panel] | None = None) -> str:
+    """Which cells of each heatmap panel (``heatmap_panels``) were trained, in one sentence: the
+    panel's cells (its own rows and k columns) and, per row value, the k it has ("d 50 at
+    every k; d 25 at k = 1, 10, 50"), and why the rest are blank (hatched). `planned`: the same
+    panels of every run the rung lists (``heatmap_panels`` of its run configurations), for a
+    rung still in training: its cells not yet in the store are counted apart, as still to train.
+    `rung` names the rung at the sentence's start."""
+    parts, blank, waiting = [], 0, 0
+    for n, p in enumerate(panels):
+        axis = p.by[0]
+        vals, ks = p.values(axis), p.values("k")
+        if not vals:
+            parts.append(f"panel {p.name} has no trained cell")
+            continue
+        have = {v: sorted({r["k"] for r in p.rows if r[axis] == v}) for v in vals}
+        cells = len(vals) * len(ks)
+        trained = sum(len(x) for x in have.values())
+        later = 0
+        if planned is not None:
+            listed = {(r[axis], r["k"]) for r in planned[n].rows}
+            later = sum(1 for v in vals for k in ks if k not in have[v] and (v, k) in listed)
+        blank += cells - trained - later
+        waiting += later
+        by_ks: dict = {}
+        for v in vals:
+            by_ks.setdefault(tuple(have[v]), []).append(v)
+        rows = []
+        for got, vs in sorted(by_ks.items(), key=lambda kv: (-len(kv[0]), kv[1])):
+            where = ("at every k" if len(got) == len(ks) else
+                     f"at k = {got[0]} only" if len(got) == 1 else "at k = " + ", ".join(map(str, got)))
+            rows.append(f"{axis} {', '.join(f'{v:g}' for v in vs)} {where}")
+        parts.append(f"panel {p.name} has {trained} of its {cells} cells trained ({'; '.join(rows)})"
+                     + (f", {later} more in slices still to train" if later else ""))
+    text = "; ".join(parts)
+    text = (f"In the {rung} rung, " + text if rung else text[0].upper() + text[1:]) + "."
+    if blank:
+        text += (" A hatched cell was not trained: a rung trains the points of its studies (the k sweep on the "
+                 "default slice, d and gamma at a few k; the hyperparameters page lists them), not the paper's full "
+                 "grid, and each panel keeps only the rows and columns it trained.")
+    if waiting:
+        text += " A cell still to train is hatched too until its slice is committed."
+    return text
+
+
 def extra_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     """fig:ablations_extra: (a) state and image inputs side by side at the default gamma and d,
     at each k with image runs there (the panel exists only where there are some); (b) every

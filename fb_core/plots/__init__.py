@@ -4,9 +4,9 @@ state kept): notebooks, the CLI and tests call the same function. Shared style i
 
 #: How a return figure's random floor is described under it: the committed floor of each (env, k)
 #: (fb_core.experiments.design.random_floors; fb_core.plots.continuous.FLOOR_TEXT).
-FLOOR_CAPTION = ("the grey tick or line, its light band the interval: the random floor of that k, random actions "
-                 "held k steps, 2,000 episodes, 95 % Wilson interval (where a run's map and k have no committed "
-                 "floor, a dashed tick: the run's own random actions on its 50 evaluation episodes)")
+FLOOR_CAPTION = ("the black tick outlined in white, its light band the interval: the random floor of that k, "
+                 "random actions held k steps, 2,000 episodes, 95 % Wilson interval (where a run's map and k have no "
+                 "committed floor, a dashed tick: the run's own random actions on its 50 evaluation episodes)")
 
 #: What each figure function plots, for the caption under it in the book (the book adds the
 #: profile, the runs and seeds found in the data and what the interval is).
@@ -19,18 +19,21 @@ CAPTIONS = {
     "spectral_continuous": "Spectrum of the learned F B^T at the end of training: the normalised singular values "
                            "per k (seed mean), then its stable rank and normalised spectral entropy against k (default "
                            "slice) and against gamma (k = 1).",
-    "heatmaps": "Mean final episodic return over (a) k x d at the default gamma and (b) k x gamma at the default d; "
-                "a blank cell was not trained in this profile. A cell has no place for a random floor: the floor of "
+    "heatmaps": "Mean final episodic return over (a) k x d at the default gamma and (b) k x gamma at the default d, "
+                "on one perceptually ordered colour scale (viridis), each cell's mean written in it; each panel keeps "
+                "the rows and columns it trained, a hatched cell was not trained in this profile. A cell has no place "
+                "for a random floor: the floor of "
                 "each k (random actions held k steps, 2,000 episodes, 95 % Wilson interval) is in the data table and "
                 "on the return figure.",
     "ablations_extra": "(a) Final return with state (RBF) and image (CNN) inputs per k, " + FLOOR_CAPTION + "; (b) "
                        "every trained (gamma, k) pair at the default d placed at its effective horizon "
                        "1 / (1 - gamma^(1/k)), marker area proportional to its mean return (no floor there: it is in "
                        "the data table).",
-    "parallel_plot": "Every run as one line from its k, gamma and d (the values trained, evenly spaced) to its final "
-                     "episodic return, coloured by the return; on the return axis, a grey tick per k with its interval "
-                     "as a light band: the random floor of that k, random actions held k steps, 2,000 episodes, 95 % "
-                     "Wilson interval.",
+    "parallel_plot": "Every run as one line from its k, gamma and d (the values trained, evenly spaced, each in a "
+                     "box the lines enter and leave) to its final episodic return on the numeric return axis, "
+                     "coloured by the return (colour bar on the right); beside the return axis, on its scale, a grey "
+                     "tick per k with its interval as a light band: the random floor of that k, random actions held "
+                     "k steps, 2,000 episodes, 95 % Wilson interval.",
     "training_curves": "Mean over seeds during training, with the seed interval as a band: (a) k = 1 at the default "
                        "gamma with several d, (b) k = 1 at the default d with several gamma, (c) the default gamma and "
                        "d with several k; the horizontal line over a light band: the random floor of the curves' k, "

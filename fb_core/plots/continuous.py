@@ -7,11 +7,12 @@ inside the metric's range; every interval drawn is also recorded on the figure a
 the book writes beside the figure's data. Return figures (episodic_return, success_rate: the
 same number here, reward 1 at the goal and the episode ends) draw each k's random floor:
 random actions held k steps, 2,000 episodes, 95 % Wilson interval (the committed design file,
-``runs_table``'s FLOOR_COLUMNS), a grey tick or line with its interval as a light band; a group
-whose rows have no floor falls back to the runs' own 50-episode baseline (``random_<metric>``,
-a dashed tick without a band). Drawn floors are recorded as ``fig.fb_floors`` (panel, k, env,
-random_floor, random_floor_low, random_floor_high, random_floor_episodes). Cells or bars with no
-runs in the profile are left empty: a reduced profile draws only the points it trained.
+``runs_table``'s FLOOR_COLUMNS), a tick (black outlined in white on a bar) or grey line with its
+interval as a light band; a group whose rows have no floor falls back to the runs' own
+50-episode baseline (``random_<metric>``, a dashed tick without a band). Drawn floors are
+recorded as ``fig.fb_floors`` (panel, k, env, random_floor, random_floor_low,
+random_floor_high, random_floor_episodes). Bars with no runs in the profile are left out and
+heatmap cells hatched: a reduced profile draws only the points it trained.
 
 ``defaults`` is the profile's ``figure_defaults`` (env, obs, k, gamma, d of the default slice).
 Which runs each panel draws is chosen by ``fb_core.analysis.panels`` (one function per figure,
@@ -102,14 +103,24 @@ def _baseline_at(rows, metric, ax=None, panel: str = "", **where):
     return ("runs", agg["mean"], None, None) if agg["n"] else None
 
 
-def _draw_baseline(ax, base, x0, x1, colour=None, ls="-"):
+def _draw_baseline(ax, base, x0, x1, colour=None, ls="-", bar=None):
     """One group's baseline from x0 to x1: the floor as a tick or line (grey, or `colour`, line
     style `ls`) over its 95 % interval as a light band; the runs' own baseline as a dashed tick
-    without a band."""
+    without a band. `bar`: (face colour, top) of the bar the tick is drawn on (None: no bar): the
+    floor is then a black tick outlined in white, which reads on any bar colour and on the axes
+    (one of black and white has a WCAG contrast of at least 4.5 with any colour), over a band
+    in black or white, whichever reads on the bar (grey above the bar's top)."""
     if base is None:
         return
     kind, y, lo, hi = base
-    if kind == "floor":
+    if kind == "floor" and bar is not None and colour is None:
+        from matplotlib import patheffects
+
+        band = readable_on(bar[0]) if hi <= bar[1] else BAND_COLOUR
+        ax.fill_between([x0, x1], [lo, lo], [hi, hi], color=band, alpha=0.3, lw=0, zorder=2.4, gid="random_floor_band")
+        tick = ax.hlines(y, x0, x1, colors="black", lw=1.4, zorder=2.5, gid="random_floor")
+        tick.set_path_effects([patheffects.Stroke(linewidth=3.4, foreground="white"), patheffects.Normal()])
+    elif kind == "floor":
         ax.fill_between([x0, x1], [lo, lo], [hi, hi], color=colour or BAND_COLOUR,
                         alpha=0.3 if colour is None else 0.15, lw=0, zorder=2.4, gid="random_floor_band")
         ax.hlines(y, x0, x1, colors=colour or FLOOR_COLOUR, linestyles=ls, lw=1.2 if colour is None else 0.9,
@@ -134,8 +145,8 @@ def _bars(ax, groups, metric, *, labels=None, colors=None, baseline=None, width=
             labelled.add(j)
             ax.bar(x, agg["mean"], w * 0.9, yerr=err, color=color, capsize=2, label=label)
             ax.plot(np.full(len(agg["values"]), x), agg["values"], ".", color="k", ms=2)
-            if baseline is not None:
-                _draw_baseline(ax, baseline[i][j], x - w * 0.45, x + w * 0.45)
+            if baseline is not None:  # drawn on the bar: outlined, readable on its colour
+                _draw_baseline(ax, baseline[i][j], x - w * 0.45, x + w * 0.45, bar=(color, agg["mean"]))
     ax.set_xticks(range(len(groups)), [g for g, _ in groups])
     ax.set_ylabel(_label(metric))
 
@@ -166,15 +177,15 @@ def _agg_at(rows, metric, ax=None, panel: str = "", **where):
 def _baseline_title(rows, metric) -> str:
     """What the panel's baseline ticks are, for its title: the committed floor, or the runs' own."""
     if metric in FLOOR_METRICS and any(_floor_of([r], metric) for r in rows):
-        return "grey: random floor of k"
+        return "outlined black: random floor of k"
     return "dashed: random actions held k steps" if any(f"random_{metric}" in r for r in rows) else ""
 
 
 def return_ablations(rows, defaults, metric: str = "episodic_return"):
     """fig:abtations_k_vs_z_vs_gamma: (a) return vs k on the default slice; (b) vs k and d at
-    the default gamma; (c) vs k and gamma at the default d. Grey tick on each bar, its light band
-    the interval: the random floor of the bar's map and k (random actions held k steps, 2,000
-    episodes, 95 % Wilson interval); where the rows carry no floor, a dashed tick: the runs' own
+    the default gamma; (c) vs k and gamma at the default d. A black tick outlined in white on
+    each bar (readable on any bar colour), its light band the interval: the random floor of the
+    bar's map and k (random actions held k steps, 2,000 episodes, 95 % Wilson interval); where the rows carry no floor, a dashed tick: the runs' own
     random-action baseline (50 evaluation episodes)."""
     a, b, c = P.return_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
@@ -258,43 +269,66 @@ def spectral_continuous(rows, defaults):
     return fig
 
 
+HEATMAP_CMAP = "viridis"  # perceptually ordered: lightness rises with the return, no mid-range hue stands out
+UNTRAINED_HATCH = "////"
+
+
 def heatmaps(rows, defaults, metric: str = "episodic_return"):
     """fig:k_z_gamma_heatmap: mean return over (a) k x d at the default gamma, (b) k x gamma at
-    the default d. Blank cells: not trained in this profile. No random floor is drawn: a cell's
-    colour has no place for a second value and its interval. The floor of each k (random actions
-    held k steps, 2,000 episodes, 95 % Wilson interval) is in the figure's data table (the rows'
-    random_floor columns) and on the return figure."""
+    the default d, on a perceptually ordered colour map (viridis; each cell's value written in
+    black or white, whichever reads on its colour). Each panel has only the rows and columns it
+    trained (its d or gamma, its k); a hatched cell inside them was not trained in this profile
+    (``heatmap_cells_text`` says which cells are). No tick marks: the labels sit clear of the
+    cells' values. No random floor is drawn: a cell's colour has no place for a second value and
+    its interval. The floor of each k (random actions held k steps, 2,000 episodes, 95 % Wilson
+    interval) is in the figure's data table (the rows' random_floor columns) and on the return
+    figure."""
+    from matplotlib.patches import Rectangle
+
     panels = P.heatmap_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
     fig, axes = style.panels(2, height=3.6)
-    drawn = P.figure_rows(panels)
-    ks = sorted({r["k"] for r in drawn})
     all_vals = [a["mean"] for a in P.panel_groups(panels, metric)]
     vmin, vmax = (min(all_vals), max(all_vals)) if all_vals else (0, 1)
+    cmap = plt.get_cmap(HEATMAP_CMAP)
     for ax, p, title in zip(axes, panels, (f"(a) k x d (gamma {g0:g})", f"(b) k x gamma (d {d0})")):
         axis = p.by[0]  # the rows of the grid; its columns are k
-        vals = p.values(axis)
+        vals, ks = p.values(axis), p.values("k")  # the panel's own trained rows and columns
         grid = np.full((len(vals), len(ks)), np.nan)
         cells = []
         for a in P.panel_groups([p], metric):
             i, j = vals.index(a[axis]), ks.index(a["k"])
             grid[i, j] = a["mean"]
             cells.append((i, j, a["mean"]))
-        im = ax.imshow(grid, origin="lower", cmap="magma", vmin=vmin, vmax=vmax, aspect="auto")
+        im = ax.imshow(grid, origin="lower", cmap=cmap, vmin=vmin, vmax=vmax, aspect="auto", interpolation="nearest")
+        for i, j in zip(*np.nonzero(np.isnan(grid))):  # not trained: hatched, never a colour of the scale
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch=UNTRAINED_HATCH, ec="0.7", lw=0,
+                                   gid="untrained_cell"))
         for i, j, v in cells:  # each label in black or white, whichever reads on its cell's colour
-            ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=9, color=readable_on(im.to_rgba(v)))
+            ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=10, color=readable_on(im.to_rgba(v)),
+                    gid="cell_value")
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
+        ax.set_xticks(np.arange(len(ks) + 1) - 0.5, minor=True)  # white lines between the cells
+        ax.set_yticks(np.arange(len(vals) + 1) - 0.5, minor=True)
+        ax.grid(which="minor", color="white", lw=1.5)
+        ax.tick_params(which="both", length=0, pad=4)  # no tick marks: a mark beside a value read as its minus sign
+        for side in ("left", "bottom"):
+            ax.spines[side].set_visible(False)
         ax.set(title=title, xlabel="k", ylabel=axis)
-        fig.colorbar(im, ax=ax, label=_label(metric))
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    # one colour bar: both panels share the scale
+    fig.colorbar(ScalarMappable(Normalize(vmin, vmax), cmap), ax=axes, label=_label(metric), aspect=25, pad=0.02)
     return fig
 
 
 def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     """fig:ablations_extra: (a) return for image (CNN) and state (RBF) inputs per k, default
-    gamma and d, a grey tick with a light band on each bar: the random floor of its map and k
-    (random actions held k steps, 2,000 episodes, 95 % Wilson interval; where the rows carry
-    none, a dashed tick: the runs' own 50-episode baseline); (b) every (gamma, k) pair at the
+    gamma and d, a black tick outlined in white with a light band on each bar: the random floor
+    of its map and k (random actions held k steps, 2,000 episodes, 95 % Wilson interval; where
+    the rows carry none, a dashed tick: the runs' own 50-episode baseline); (b) every (gamma, k) pair at the
     default d: effective horizon 1 / (1 - gamma^(1/k)) against k, marker area proportional to
     the mean return (no floor: an area has no place for it; the rows' random_floor columns
     carry it). Without image runs panel (a) is left out (it would repeat the return figure's
@@ -333,52 +367,88 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
 
 
 def parallel_plot(rows, defaults, metric: str = "episodic_return"):
-    """fig:supplement-parallel_plot: one line per run through k, gamma, d (ranks of the values
-    trained) to the final return, coloured by the return. On the return axis, a grey tick per k
-    with its interval as a light band, labelled with the k: the random floor of that k on the
-    runs' map (random actions held k steps, 2,000 episodes, 95 % Wilson interval; the return
-    axis spans the runs and the floors); where the rows carry no floor, none is drawn (the
-    runs' own 50-episode baseline is one value per run, not per k)."""
+    """fig:supplement-parallel_plot: one line per run through k, gamma, d (the values trained,
+    evenly spaced) to the final return, coloured by the return (the colour bar on the right).
+    Each value of k, gamma and d is a boxed label on its axis that the lines enter and leave at
+    its edges (never drawn over); the return axis is a numeric axis, its ticks outside the
+    lines. Beside it, sharing its scale, a panel of each k's random floor on the runs' map: a
+    grey tick per k with its interval as a light band (random actions held k steps, 2,000
+    episodes, 95 % Wilson interval); where the rows carry no floor, no panel (the runs' own
+    50-episode baseline is one value per run, not per k)."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.ticker import MaxNLocator
+
     rows = [r for r in P.default_rows(rows, defaults) if isinstance(r.get(metric), (int, float))]
-    fig, (ax,) = style.panels(1, ncols=1, height=3.8)
-    axes_names = ["k", "gamma", "d", metric]
+    axes_names = ["k", "gamma", "d"]
     floors = {}
     for k in sorted({r["k"] for r in rows}):
         fl = _floor_of(select(rows, k=k), metric)
         if fl is not None:
             floors[k] = fl
-            _note_floor(ax, "", fl, select(rows, k=k))
-    if rows:
-        scales = {}
-        for a in axes_names[:-1]:
-            vals = sorted({r[a] for r in rows})
-            scales[a] = {v: (i / (len(vals) - 1) if len(vals) > 1 else 0.5) for i, v in enumerate(vals)}
-            for v, y in scales[a].items():
-                ax.text(axes_names.index(a), y, f" {v:g}", fontsize=10, va="center")
-        m = np.array([r[metric] for r in rows], float)
-        lo = min([float(m.min())] + [f[1] for f in floors.values()])
-        hi = max([float(m.max())] + [f[2] for f in floors.values()])
-
-        def scale(v):
-            return (v - lo) / (hi - lo) if hi > lo else 0.5
-
-        cmap = plt.get_cmap("viridis")
-        for r in rows:
-            t = scale(r[metric])
-            ys = [scales[a][r[a]] for a in axes_names[:-1]] + [t]
-            ax.plot(range(4), ys, color=cmap(t), alpha=0.6, lw=1)
-        ax.text(3, 0, f" {lo:.2g}", fontsize=10, va="center")
-        ax.text(3, 1, f" {hi:.2g}", fontsize=10, va="center")
-        label_y = -1.0
-        for k, fl in sorted(floors.items(), key=lambda kv: kv[1][0]):  # each k's floor, labels kept apart
-            ax.fill_between([2.9, 3.1], [scale(fl[1])] * 2, [scale(fl[2])] * 2, color=BAND_COLOUR, alpha=0.35, lw=0,
-                            zorder=3, gid="random_floor_band")
-            ax.hlines(scale(fl[0]), 2.9, 3.1, colors=FLOOR_COLOUR, lw=1.4, zorder=3.5, gid="random_floor")
-            label_y = max(scale(fl[0]), label_y + 0.06)
-            ax.text(2.88, label_y, f"random k={k}", fontsize=8, ha="right", va="center", color="0.25", zorder=4)
-    ax.set_xticks(range(4), ["k", "gamma", "d", _label(metric)])
-    ax.set_yticks([])
-    ax.set_title(f"every run: k, gamma, d -> {_label(metric)}")
+    style.apply()
+    fig = plt.figure(figsize=(style.PAGE_WIDTH, 3.9), layout="constrained")
+    gs = fig.add_gridspec(1, 2 if floors else 1, width_ratios=[3.9, 1.5] if floors else [1.0])
+    ax = fig.add_subplot(gs[0, 0])
+    fax = fig.add_subplot(gs[0, 1], sharey=ax) if floors else None
+    for k, fl in floors.items():
+        _note_floor(ax, "", fl, select(rows, k=k))
+    m = np.array([r[metric] for r in rows], float)
+    lo = min(([float(m.min())] if len(m) else [0.0]) + [f[1] for f in floors.values()])
+    hi = max(([float(m.max())] if len(m) else [1.0]) + [f[2] for f in floors.values()])
+    y0 = min(0.0, lo)  # a share: the axis starts at 0
+    y1 = hi + 0.05 * (hi - y0) if hi > y0 else y0 + 1.0
+    ax.set_ylim(y0, y1)
+    ax.set_xlim(-0.22, 3.0)
+    norm = Normalize(vmin=float(m.min()) if len(m) else 0.0, vmax=float(m.max()) if len(m) else 1.0)
+    cmap = plt.get_cmap("viridis")
+    # the return axis: the right spine at x = 3, its ticks and labels outside the lines
+    ax.spines["left"].set_visible(False)
+    ax.spines["bottom"].set_visible(False)
+    ax.spines["right"].set_visible(True)
+    ax.yaxis.tick_right()
+    ax.yaxis.set_major_locator(MaxNLocator(6, steps=[1, 2, 2.5, 5, 10]))
+    ax.set_xticks(range(4), ["k", "gamma", "d", "return"])
+    ax.tick_params(axis="x", length=0, pad=6)
+    ax.set_title(f"every run: k, gamma, d -> {_label(metric)}", loc="left", pad=10)  # clear of the top tick
+    # each value of k, gamma and d: a boxed label on its axis, evenly spaced over the return axis's span
+    pos, labels = {}, {}
+    for i, a in enumerate(axes_names):
+        ax.vlines(i, y0, y1, colors="0.75", lw=0.8, zorder=1, gid="parallel_axis")
+        vals = sorted({r[a] for r in rows})
+        for j, v in enumerate(vals):
+            t = j / (len(vals) - 1) if len(vals) > 1 else 0.5
+            pos[a, v] = y0 + (0.05 + 0.9 * t) * (y1 - y0)
+            labels[a, v] = ax.text(i, pos[a, v], f"{v:g}", ha="center", va="center", fontsize=10, zorder=4,
+                                   gid="parallel_value",
+                                   bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.55", "lw": 0.7})
+    if fax is not None:
+        ks = sorted(floors)
+        for x, k in enumerate(ks):
+            fl = floors[k]
+            fax.fill_between([x - 0.32, x + 0.32], [fl[1]] * 2, [fl[2]] * 2, color=BAND_COLOUR, alpha=0.35, lw=0,
+                             zorder=2, gid="random_floor_band")
+            fax.hlines(fl[0], x - 0.32, x + 0.32, colors=FLOOR_COLOUR, lw=1.6, zorder=3, gid="random_floor")
+        fax.set_xlim(-0.6, len(ks) - 0.4)
+        fax.set_xticks(range(len(ks)), [str(k) for k in ks])
+        fax.tick_params(axis="y", labelleft=False)
+        fax.spines["left"].set_visible(True)
+        fax.set(xlabel="k", title="random floor")
+    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=[ax] + ([fax] if fax is not None else []),
+                 label="line colour: return", pad=0.02, aspect=30)
+    # the lines enter and leave each value's box at its edges: measured once the layout is set
+    fig.canvas.draw()
+    fig.set_layout_engine("none")  # keep the measured layout (the lines are drawn in it)
+    per_unit = ax.transData.transform((1.0, 0.0))[0] - ax.transData.transform((0.0, 0.0))[0]  # px per x unit
+    half = {key: (t.get_bbox_patch().get_window_extent().width / 2 + 1.0) / per_unit for key, t in labels.items()}
+    segments, colours = [], []
+    for r in rows:
+        pts = [(i, pos[a, r[a]], half[a, r[a]]) for i, a in enumerate(axes_names)] + [(3, r[metric], 0.0)]
+        for (xa, ya, ha), (xb, yb, hb) in zip(pts[:-1], pts[1:]):
+            segments.append([(xa + ha, ya), (xb - hb, yb)])
+            colours.append(cmap(norm(r[metric])))
+    ax.add_collection(LineCollection(segments, colors=colours, alpha=0.7, lw=1, zorder=2, gid="parallel_runs"))
     return fig
 
 
@@ -478,17 +548,23 @@ def coverage_curves(curve_rows, env: str):
         ax.plot(x, [a["mean"] for a in agg], color=colours[k], lw=1.4, label=f"k={k}")
         ax.fill_between(x, [a["ci_low"] for a in agg], [a["ci_high"] for a in agg], color=colours[k], alpha=0.18, lw=0)
     top = max((r["base_steps"] for r in sel), default=0)
+    marks = []
     for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items()):
         if b > top:
             continue
         ax.axvline(b, color="0.35", ls=":", lw=0.9, zorder=1)
-        ax.text(b, 1.04, f"{100 * share:.0f} %", ha="center", va="bottom", fontsize=8.5, color="0.25",
-                transform=ax.get_xaxis_transform())
+        marks.append((b, f"{100 * share:.0f} %"))
         for k in ks:
             _agg_at(sel, "coverage", ax, "coverage_curves", k=k, base_steps=b)
     ax.set_xscale("log")
     ax.set(xlabel="base environment steps (log scale)", ylabel="share of free cells reached", ylim=(0, 1.02))
-    ax.set_title(f"{env}: coverage against base steps", pad=16)
+    if marks:  # the checkpoints as ticks of a top axis: the layout keeps the title above them
+        top_axis = ax.secondary_xaxis("top")
+        top_axis.set_xticks([b for b, _ in marks], [t for _, t in marks], minor=False)
+        top_axis.set_xticks([], minor=True)
+        top_axis.tick_params(labelsize=9.5, colors="0.25", length=3)
+        top_axis.set_xlabel("checkpoints: random actions at k = 1 cover", fontsize=9.5, color="0.25")
+    ax.set_title(f"{env}: coverage against base steps")
     if ks:  # beside the axes, never over the curves
         ax.legend(fontsize=8.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return fig
