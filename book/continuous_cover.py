@@ -29,7 +29,7 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis import figure_table
-from fb_core.analysis.landscape import cover_landscapes
+from fb_core.analysis.landscape import ascent_against_success, cover_landscapes
 from fb_core.analysis.models import cover_grids
 from fb_core.analysis.rungs import lead_rung
 from fb_core.booktools import (grid_records, provenance, show_departures, show_figure, show_header, show_landscape,
@@ -62,9 +62,10 @@ show_figure(cover_continuous(cover), data, cover_continuous, name="continuous_co
 # ## Paper / Here
 
 # %%
-show_landscape("continuous", cover_landscapes(cover["columns"], cover["goal"], cover["extent"]),
-               f"the {rung} rung's four runs, first seed, on a grid of "
+landscapes = cover_landscapes(cover["columns"], cover["goal"], cover["extent"])
+show_landscape("continuous", landscapes, f"the {rung} rung's four runs, first seed, on a grid of "
                + " x ".join(map(str, cover["columns"][0]["q"].shape)) + " points")
+show_text(ascent_against_success(landscapes, used))
 
 # %% [markdown]
 # ## Departures from the paper

@@ -15,6 +15,7 @@ matplotlib's own extents (display pixels after a draw), as a reader would see it
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import matplotlib
 
@@ -220,3 +221,76 @@ def test_floor_ticks_read_on_every_bar():
 def test_black_and_white_outline_reads_on_any_colour():
     for g in np.linspace(0, 1, 101):  # the worst background is a mid grey: 4.58 either way
         assert max(contrast_ratio("black", (g, g, g)), contrast_ratio("white", (g, g, g))) >= AA_RATIO
+
+
+# ----------------------------------------------------------------------------- the training ladder's caption
+from test_provenance_issue39 import _html, book  # noqa: E402,F401  (the fixture: a data folder and store of its own)
+
+
+def _ladder_rows(rungs) -> list[dict]:
+    """Curve rows of today's run ids of each rung's training figure at its default slice, two
+    evaluations each, tagged with the rung as the page tags them."""
+    from fb_core.experiments import get_profile
+    from fb_core.experiments.figures import profile_runs
+
+    rows = []
+    for rung in rungs:
+        fd = get_profile(rung).figure_defaults
+        for q in profile_runs(rung, ["fig:supplement-training"]):
+            c = q.config
+            if (c["env"], c["obs"], c["gamma"], c["d"]) != (fd["env"], "state", fd["gamma"], fd["d"]):
+                continue
+            rows += [{"run_id": q.run_id, "profile": rung, "env": c["env"], "obs": c["obs"], "k": c["k"],
+                      "gamma": c["gamma"], "d": c["d"], "seed": c["seed"], "steps": c["steps"], "step": s,
+                      "success_rate": 0.1 + 0.01 * c["k"] * s / c["steps"]} for s in (c["steps"] // 2, c["steps"])]
+    return rows
+
+
+@pytest.mark.parametrize("rungs", [("reduced", "extended"), ("reduced", "extended", "long")])
+def test_the_ladder_caption_names_every_rung_it_draws(book, rungs):  # noqa: F811
+    from fb_core import booktools
+    from fb_core.analysis.panels import figure_rows, ladder_panels
+    from fb_core.experiments import get_profile
+
+    _, shown = book
+    fd = get_profile("reduced").figure_defaults
+    rows = _ladder_rows(rungs)
+    fig = cp.ladder_curves(rows, fd)
+    assert fig.axes[0].get_title().endswith(", ".join(rungs))
+    # as book/continuous_training.py calls it: the page's own profile (reduced) passed, the runs naming their rungs
+    booktools.show_figure(fig, figure_rows(ladder_panels(rows, fd)), "Success rate up the ladder.",
+                          name="continuous_training_ladder", profile="reduced")
+    html = _html(shown)
+    assert "Rungs " + ", ".join(f"<code>{r}</code>" for r in rungs) + ";" in html
+    assert "Profile <code>reduced</code>" not in html
+
+
+# ----------------------------------------------------------------------------- the cover page's Q ascent
+def test_an_ascent_through_the_goal_reaches_it_as_an_episode_does():
+    from fb_core.analysis.landscape import q_landscape
+
+    # a corridor 1 x 9 whose Q rises past the goal (column 4) to a peak at its end, as the trained FB maps do:
+    # every ascent from the left passes the goal on its way to the peak; the episode would have ended there
+    q = np.arange(9, dtype=float)[None, :]
+    got = q_landscape(q, (0, 4), radius=0.0)
+    assert got["local_maxima"] == 1 and not got["max_at_goal"]
+    assert got["reach"] == pytest.approx(5 / 9)  # columns 0-4 reach it; 5-8 climb away from it
+    # a trap before the goal still fails: a local maximum at column 2
+    q = np.array([[0.0, 1.0, 5.0, 2.0, 3.0, 4.0, 6.0]])
+    assert q_landscape(q, (0, 6), radius=0.0)["reach"] == pytest.approx(3 / 7)  # columns 4-6; 0-3 end at 2
+
+
+def test_the_cover_page_says_what_the_ascent_measures_beside_the_success_rate():
+    from fb_core.analysis.landscape import ascent_against_success, cover_landscapes
+
+    q = np.tile(np.arange(8, dtype=float), (8, 1))  # Q rises to the right
+    cols = [{"title": t, "label": t, "q": q} for t in ("Baseline", "Temp. Abs.")]
+    lands = cover_landscapes(cols, (6.0, 4.0), extent=(0.0, 8.0, 0.0, 8.0))
+    assert lands[0]["grid"] == (8, 8) and lands[0]["radius_cells"] == pytest.approx(1.0)
+    text = ascent_against_success(lands, [{"column": "Baseline", "success_rate": 0.04},
+                                          {"column": "Temp. Abs.", "success_rate": 0.62}])
+    assert "8 x 8 grid" in text and "1.0 grid cells" in text and "It is not the success rate" in text
+    pct = f"{100 * lands[1]['reach']:.0f} %"
+    assert f"Temp. Abs. {pct} of cells against 62 % success" in text
+    page = (Path(__file__).parents[1] / "book" / "continuous_cover.py").read_text()
+    assert "show_text(ascent_against_success(landscapes, used))" in page

@@ -7,9 +7,12 @@ cells (NaN: a wall) this is counted directly:
 
 - local maxima: free cells whose Q exceeds that of every free 4-neighbour;
 - reach: the share of free cells from which steepest ascent (move to the best free
-  4-neighbour while it is higher) ends at the goal: within `radius` grid cells of the goal's
-  cell (the discrete maps: 1, its 4-neighbours; the continuous ones: the environment's
-  success distance, GOAL_TOL = 1.0, in grid cells);
+  4-neighbour while it is higher) reaches the goal: comes within `radius` grid cells of the
+  goal's cell (the discrete maps: 1, its 4-neighbours; the continuous ones: the environment's
+  success distance, GOAL_TOL = 1.0, in grid cells), where it stops as an episode stops on
+  success. (An ascent that passed through the goal and climbed on to a maximum beyond it
+  counted as a failure before: on the trained FB maps Q's peak lies a few cells past the goal,
+  and every column read 0 %.)
 - whether the map's largest value lies at the goal (within the same radius).
 """
 
@@ -64,7 +67,7 @@ def q_landscape(q, goal: tuple[int, int], radius: float = 1.0) -> dict:
     reached = 0
     for p in free:
         seen = set()
-        while p not in seen:
+        while p not in seen and p not in near:  # at the goal the episode ends: so does the ascent
             seen.add(p)
             best = max(_neighbours(q, *p), key=lambda n: q[n], default=None)
             if best is None or q[best] <= q[p]:
@@ -88,8 +91,34 @@ def cover_landscapes(columns, goal_xy, extent=None) -> list[dict]:
         q = np.asarray(get("q"), float)
         radius = 1.0 if extent is None else GOAL_TOL / ((extent[1] - extent[0]) / q.shape[1])
         out.append({"column": get("title"), "setting": get("label"),
-                    **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius)})
+                    **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius),
+                    "grid": tuple(int(n) for n in q.shape), "radius_cells": float(radius)})
     return out
+
+
+def ascent_against_success(landscapes: list[dict], runs: list[dict]) -> str:
+    """One computed sentence on what the continuous cover page's ascent share measures and why
+    it is not the column's success rate: `landscapes` from ``cover_landscapes`` (with an
+    extent), `runs` the run behind each column ({column, success_rate}). The ascent is a greedy
+    walk over grid cells on Q for the figure's one goal, from every free cell; the success rate
+    is the trained actor on its 50 evaluation tasks."""
+    from fb_core.envs.pointmaze import GOAL_TOL
+
+    if not landscapes:
+        return ""
+    rate = {r["column"]: r.get("success_rate") for r in runs}
+    first = landscapes[0]
+    rows, cols = first.get("grid", ("?", "?"))
+    pairs = "; ".join(f"{r['column']} {100 * r['reach']:.0f} % of cells against "
+                      + (f"{100 * rate[r['column']]:.0f} % success" if isinstance(rate.get(r["column"]), float)
+                         else "no success rate") for r in landscapes)
+    return (f"What the ascent column measures: on this {rows} x {cols} grid of Q for the figure's one goal (the mean "
+            "over four action directions), a walk from every free cell that moves to its best free 4-neighbour while "
+            f"Q rises and counts as reaching the goal on coming within the success distance ({GOAL_TOL:.1f}, "
+            f"{first.get('radius_cells', float('nan')):.1f} grid cells), where an episode ends; it fails at a local "
+            "maximum. It is not the success rate: that is the trained actor mu(s, z) acting in continuous space on "
+            "the 50 evaluation tasks (a random start and goal each, up to 1,000 base steps), not a walk over this "
+            f"grid: the policy, the goals and the starts all differ. Here: {pairs}.")
 
 
 def landscape_reading(landscapes: list[dict], kind: str) -> str:
