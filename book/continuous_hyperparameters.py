@@ -16,31 +16,49 @@
 #
 # Generated from the code: the full profile's resolved training configuration (the paper's
 # appendix table, with where each value comes from in the trainer's configuration) beside
-# this book's profile, with the reason for every departure, recorded in the profile data. A
-# test fails if a value differs without a reason. The first table lists the departures
-# that matter most to a reader of the figures; the last ones describe the sweeps: which
-# runs each profile trains.
+# a rung of the budget ladder, with the reason for every departure, recorded in the profile
+# data. A test fails if a value differs without a reason. The page leads with the strongest
+# rung a figure page leads with (the longest rung with every run of some figure in the
+# store), as those pages do; the departures of the other rungs the pages lead with, and of the
+# rung this book regenerated, are folded under it. The first table lists the departures that
+# matter most to a reader of the figures; the last ones describe the sweeps: which runs each
+# profile trains.
 
 # %% tags=["parameters"]
 profile = "reduced"
 
 # %%
+from fb_core.analysis.departures import departures
 from fb_core.analysis.hyperparameters import (conventions_display, conventions_effect, hyperparameter_sections,
                                               EFFECT_METRICS)
+from fb_core.analysis.rungs import page_leads, rung_text
 from fb_core.booktools import provenance, show_departures, show_table, show_text
 from fb_core.experiments import get_profile
 from fb_core.experiments.profiles import PROFILES
 
-show_text(f"This book was built with the profile {get_profile(profile).description}.")
-show_departures(profile)
+leads = page_leads(profile)  # the rungs the figure pages lead with, strongest first; the built rung last
+rung = leads[0]["rung"]
+led = "; ".join(f"{e['rung']}: {', '.join(e['figures'])}" for e in leads if e["figures"])
+show_text(f"This book was built with the profile {get_profile(profile).description}. The figure pages lead with "
+          f"the longest rung whose runs of their figure are all in the store ({led}); this page leads with "
+          f"{rung_text(rung)}" + (f", the {profile} rung's departures folded below it." if rung != profile else "."))
+show_departures(rung)
+for other in leads[1:]:  # the other rungs a page leads with, and the rung this book regenerated
+    deps = departures(other["rung"])
+    why = (f"the rung of {', '.join(other['figures'])}" if other["figures"] else "the rung this book regenerated")
+    show_table([{"setting": d["what"], "the paper": d["paper"], other["rung"]: d["here"], "why": d["why"]}
+                for d in deps], ["setting", "the paper", other["rung"], "why"],
+               caption=f"where the {other['rung']} profile departs from the paper ({why})",
+               folded=f"The {other['rung']} rung ({why}): {len(deps)} departures from the paper (click to open)")
 
 # %% [markdown]
 # ## Every setting against the paper's
 # One table per part of the configuration, folded (click a line to open it): every field's
-# value in the paper's setting and here, with the reason for each departure.
+# value in the paper's setting and in the rung this page leads with, with the reason for each
+# departure.
 
 # %%
-for section, rows in hyperparameter_sections(profile).items():
+for section, rows in hyperparameter_sections(rung).items():
     show_table(rows, caption=section, folded=f"{section}: {len(rows)} settings (click to open)")
 
 # %% [markdown]

@@ -12,7 +12,7 @@
 
 # %% [markdown]
 # # Fig. 3: The environments
-# <small>paper label: fig:environments</small>
+# <small>The paper's Fig. 3, the three mazes (LaTeX label <code>fig:environments</code>): no claim rests on it</small>
 #
 # The continuous tasks are OGBench's point maze. The state is the ball's position $(x, y)$; an
 # action $a \in [-1, 1]^2$ moves it by $0.2\,a$, and MuJoCo's soft contact pushes it partly back

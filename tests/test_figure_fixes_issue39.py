@@ -294,3 +294,38 @@ def test_the_cover_page_says_what_the_ascent_measures_beside_the_success_rate():
     assert f"Temp. Abs. {pct} of cells against 62 % success" in text
     page = (Path(__file__).parents[1] / "book" / "continuous_cover.py").read_text()
     assert "show_text(ascent_against_success(landscapes, used))" in page
+
+
+# ----------------------------------------------------------------------------- the environments page's label
+def test_the_environments_page_names_its_figure_in_words_not_a_raw_label():
+    import re
+
+    page = (Path(__file__).parents[1] / "book" / "environments.py").read_text()
+    small = re.search(r"<small>(.*?)</small>", page).group(1)
+    assert "paper label:" not in small and small.startswith("The paper's Fig. 3")
+    assert "<code>fig:environments</code>" in small  # the label kept, as code, for a reader who greps the source
+
+
+# ----------------------------------------------------------------------------- the hyperparameters page's lead rung
+def test_page_leads_put_the_strongest_rung_a_figure_page_leads_with_first(monkeypatch):
+    from fb_core.analysis import rungs
+
+    # the store as the default book's: the long rung complete for the coverage and cover figures only, extended
+    # for every figure
+    long_done = {"fig:coverage", "fig:cover_full"}
+    monkeypatch.setattr(rungs, "complete_for", lambda rung, labels, store=None: rung == "extended" or (
+        rung == "long" and set(labels) <= long_done))
+    leads = rungs.page_leads("reduced")
+    assert [e["rung"] for e in leads] == ["long", "extended", "reduced"]
+    assert leads[0]["figures"] == ["Fig. 10", "Fig. 12"] and "Fig. 4" in leads[1]["figures"]
+    assert leads[2]["figures"] == []  # the rung this book regenerated, kept: no page leads with it
+    monkeypatch.setattr(rungs, "complete_for", lambda rung, labels, store=None: False)
+    assert [e["rung"] for e in rungs.page_leads("reduced")] == ["reduced"]
+
+
+def test_the_hyperparameters_page_leads_with_that_rung_and_keeps_the_built_one():
+    page = (Path(__file__).parents[1] / "book" / "continuous_hyperparameters.py").read_text()
+    assert "leads = page_leads(profile)" in page and 'rung = leads[0]["rung"]' in page
+    assert "show_departures(rung)" in page and "show_departures(profile)" not in page
+    assert "for other in leads[1:]:" in page and "departures(other[\"rung\"])" in page  # the reduced one kept, folded
+    assert "hyperparameter_sections(rung)" in page

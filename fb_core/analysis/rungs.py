@@ -35,6 +35,25 @@ def lead_rung(labels, profile, store=None) -> str:
     return best
 
 
+def page_leads(profile, store=None) -> list[dict]:
+    """The rungs the paper's figure pages lead with (``lead_rung`` of each figure of the paper
+    that has training runs), strongest first, the book's `profile` last where no page leads
+    with it: [{rung, figures (the paper's numbers, "Fig. 4", ...)}]. The first is the strongest
+    rung whose runs of some figure are all in the store: what a page about every figure (the
+    hyperparameters page) leads with."""
+    from fb_core.experiments.figures import FIGURES, PAPER_NUMBERS
+
+    prof = get_profile(profile).name
+    by: dict = {}
+    for label in FIGURES:
+        if label in PAPER_NUMBERS and profile_runs(prof, [label]):
+            by.setdefault(lead_rung(label, prof, store), []).append(PAPER_NUMBERS[label])
+    by.setdefault(prof, [])
+    order = sorted(by, key=lambda r: LADDER.index(r) if r in LADDER else -1, reverse=True)
+    return [{"rung": r, "figures": sorted(set(by[r]), key=lambda f: (f.split()[0], int(f.split()[-1])))}
+            for r in order]
+
+
 def rungs_so_far(labels, lead: str, store=None) -> list[dict]:
     """The sliced rungs of the ladder above `lead` (the rung a page leads with) that hold some,
     not all, of the runs of the figures `labels` in the store: for each {rung, rows (the
