@@ -590,8 +590,10 @@ def select_runs(runs: Sequence[BundleRun], *, ids: Sequence[str] | None = None, 
                 all_runs: bool = False) -> tuple[list[BundleRun], Sample | None]:
     """The runs to verify: those named by `ids` (UsageError naming the valid ids for an
     unknown one), then all of them (all_runs, or ids without sample) or a covering sample of
-    `sample` runs (default: the whole greedy cover). UsageError for sample < 1 or both
-    sample and all_runs."""
+    `sample` picks (default: the cheapest cover; choose_sample). A run of a recorded
+    plan-sensitive population (BundleRun.population) brings the population's other members: a
+    population is one pick, at the cost and with the paths of all its members. UsageError for
+    sample < 1 or both sample and all_runs."""
     if sample is not None and all_runs:
         raise UsageError(f"invalid --sample {sample}: give --sample N or --all, not both")
     if sample is not None and (isinstance(sample, bool) or not isinstance(sample, int) or sample < 1):
