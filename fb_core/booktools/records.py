@@ -194,3 +194,43 @@ def page_records(names: list[str] | None = None) -> list[dict]:
             out.append(json.loads(p.read_text()))
     return out
 
+
+
+#: Figures that do not yet read on a phone (issue 39), measured on 2026-12-25 from every page executed on a store
+#: with every committed bundle: per page, how many of its figures show their smallest label below
+#: legibility.PHONE_MIN_LABEL_PX (9 px) in a 390 px screen's 358 px column, and how many have texts that run into
+#: each other (legibility.text_overlaps). A page-wide figure (6.9 in at 8.5-10 pt) shows 5.8-8.3 px there: it needs
+#: a layout of its own for a phone (larger type or stacked panels), which these pages do not have yet. The claims
+#: page's forest plots (fb_core.plots.forest) read at 11 px. ``phone_problems`` fails a page that gets worse than
+#: this; a page not listed may have none.
+PHONE_PENDING = {  # page: (figures under 9 px, figures with overlapping texts)
+    "environments": (2, 0), "discrete_spectra": (1, 1), "cover_discrete": (1, 0), "theory": (1, 1),
+    "fb_exact_sr": (1, 0), "continuous_returns": (3, 2), "continuous_training": (3, 2), "continuous_bellman": (4, 0),
+    "continuous_spectral": (3, 3), "continuous_heatmaps": (3, 0), "continuous_parallel": (2, 1),
+    "continuous_extra": (2, 0), "continuous_coverage": (3, 0), "continuous_cover": (2, 0), "rules": (1, 1),
+}
+
+
+def phone_counts(record: dict) -> tuple[int, int]:
+    """(figures whose smallest label is under 9 px on a phone, figures with texts that overlap) of a page record."""
+    from fb_core.plots.legibility import PHONE_MIN_LABEL_PX
+
+    figs = record.get("figures", [])
+    small = sum(1 for f in figs if (f.get("phone") or {}).get("label_px_phone") is not None
+                and f["phone"]["label_px_phone"] < PHONE_MIN_LABEL_PX)
+    return small, sum(1 for f in figs if f.get("text_overlaps"))
+
+
+def phone_problems(record: dict) -> list[str]:
+    """A page's figures that read worse on a phone than PHONE_PENDING allows it (none listed: 0, 0)."""
+    small, overlap = phone_counts(record)
+    allowed = PHONE_PENDING.get(record.get("page"), (0, 0))
+    out = []
+    if small > allowed[0]:
+        low = [f"{f['png']} {f['phone']['label_px_phone']:.1f} px" for f in record.get("figures", [])
+               if (f.get("phone") or {}).get("label_px_phone") is not None and f["phone"]["label_px_phone"] < 9]
+        out.append(f"{small} figures with labels under 9 px on a 390 px phone (at most {allowed[0]}): {low}")
+    if overlap > allowed[1]:
+        out.append(f"{overlap} figures with texts running into each other (at most {allowed[1]}): "
+                   f"{[(f['png'], f['text_overlaps'][:2]) for f in record.get('figures', []) if f.get('text_overlaps')]}")
+    return out

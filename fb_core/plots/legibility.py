@@ -200,9 +200,18 @@ def text_overlaps(fig, draw: bool = True, tolerance: float = 1.0) -> list[dict]:
     if draw:
         fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
+    tick_labels, drawn = set(), set()  # a tick outside the view keeps a visible label that is never drawn
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                tick_labels.update((id(tick.label1), id(tick.label2)))
+            for tick in axis._update_ticks():  # matplotlib's own list of the ticks it draws
+                drawn.update((id(tick.label1), id(tick.label2)))
     texts = []
     for t in fig.findobj(Text):
         if not t.get_visible() or not t.get_text().strip() or t.figure is not fig:
+            continue
+        if id(t) in tick_labels and id(t) not in drawn:
             continue
         try:
             bb = t.get_window_extent(renderer)
