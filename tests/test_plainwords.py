@@ -152,3 +152,23 @@ def test_a_wide_table_is_stacked_on_a_phone():
     assert "<td data-label='runs all'>135</td>" in out and "@media (max-width:600px)" in out
     page = budget_html("reduced")
     assert "fb-stack" in page and "data-label='gradient updates per run'" in page
+
+
+def test_every_forest_of_crafted_verdicts_is_legible():
+    """Contrast (texts over the shaded side of the threshold), legends, overlapping texts: none, on the
+    claims page's forest of crafted verdicts of every claim."""
+    from test_claims import anti_world, paper_world, table
+
+    from fb_core.analysis import claims as C
+    from fb_core.experiments.profiles import REDUCED
+    from fb_core.plots.forest import forest, forest_rows
+    from fb_core.plots.legibility import figure_problems
+
+    by = {"reduced": C.judge_results(table(paper_world, noise=0.01, extra_slices=True), REDUCED),
+          "extended": C.judge_results(table(anti_world, noise=0.01, steps=15_000, extra_slices=True), REDUCED)}
+    for n in range(4, 17):
+        rows = forest_rows(by, n)
+        if rows:
+            p = figure_problems(forest(rows))
+            assert not p["low_contrast"] and not p["legend_overlaps"] and not p["text_overlaps"], (n, p)
+            assert p["phone"]["label_px_phone"] >= 9, (n, p["phone"])

@@ -45,7 +45,8 @@ _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc
          ".fbsc .stmt-short{display:none}"
          # a phone: the statement shortened (not hidden), the cells wrap so that the table fits the column
          "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc .stmt-short{display:inline}.fbsc{font-size:0.74em}"
-         ".fbsc tr>td:first-child{width:34%}"
+         # fixed columns of a quarter each: the cells wrap inside them and the table keeps to the column
+         ".fbsc{table-layout:fixed}.fbsc td,.fbsc th{padding:2px 3px}.fbsc small{overflow-wrap:anywhere}"
          ".fbsc .fbv{font-size:0.95em;padding:1px 3px}}</style>")
 
 SHORT_STATEMENT = 40  # characters of a claim's statement kept on a phone (the whole one in its tooltip and section)
@@ -200,8 +201,10 @@ def thresholds_html() -> str:
 
     rows = "".join(f"<tr><td>{_e(r['metric'])}</td><td>{_e(r['scale'])}</td><td>{_e(r['threshold'])}</td>"
                    f"<td><small>{_e(r['why'])}</small></td></tr>" for r in metric_thresholds())
-    return (_STYLE + "<table class='fbc'><tr><th>metric</th><th>compared as</th><th>smallest effect of interest</th>"
-            f"<th>why</th></tr>{rows}</table>")
+    from fb_core.booktools.tables_html import stack_on_phone
+
+    return _STYLE + stack_on_phone("<table class='fbc'><tr><th>metric</th><th>compared as</th><th>smallest effect of "
+                                   f"interest</th><th>why</th></tr>{rows}</table>", "fb-stack")
 
 
 def rst_html(text: str) -> str:

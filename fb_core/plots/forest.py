@@ -25,6 +25,8 @@ from fb_core.plots import style
 OUTCOME_COLOURS = {FOR: "#1a7f37", AGAINST: "#cf222e", UNDECIDED: "#9a6700"}
 OUTCOME_TEXT = {FOR: "for the claim", AGAINST: "against", UNDECIDED: "undecided"}
 MARKERS = ("o", "s", "D", "^", "v")
+FOR_SHADE = "#eef5f0"  # the claim's side of the threshold: the outcome's green at 7 % on white, opaque (texts over it
+# keep their contrast, fb_core.plots.legibility reads it as drawn)
 FOREST_WIDTH = 4.6  # inches: at figure.dpi 100, 460 px; a phone's 358 px column shows it at 0.78 of its size
 FOREST_FONT = 10.5  # pt: 14.6 px at its own size, 11.4 px on a phone
 ROW = 0.2  # inches per rung row
@@ -147,7 +149,7 @@ def forest(rows: list[dict], title: str = ""):
         if len(tests) == 1:  # the side (or band) of the threshold that is for the claim, lightly
             lo, hi = _for_region(tests.pop(), m)
             ax.axvspan(conv(lo) if math.isfinite(lo) else (1e-9 if log else -1e9),
-                       conv(hi) if math.isfinite(hi) else 1e9, color=OUTCOME_COLOURS[FOR], alpha=0.07, lw=0)
+                       conv(hi) if math.isfinite(hi) else 1e9, color=FOR_SHADE, lw=0, zorder=0)
         xs = [conv(v) for r in mine for v in (r["lower"], r["upper"])] + [conv(0.0), conv(m)]
         if any(r["test"] == "equivalent" for r in mine):
             xs.append(conv(-m))
@@ -168,6 +170,9 @@ def forest(rows: list[dict], title: str = ""):
         else:
             pad = 0.06 * (hi_x - lo_x or 1.0)
             ax.set_xlim(lo_x - pad, hi_x + pad)
+            from matplotlib.ticker import MaxNLocator
+
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=5))  # tick labels at 10.5 pt apart on a 4.6 in axis
         ax.set_ylim(y + 0.25 + 0.5, 0.6)
         ax.set_yticks(ticks, labels, fontsize=FOREST_FONT)
         ax.tick_params(axis="x", labelsize=FOREST_FONT)
