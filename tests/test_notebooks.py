@@ -161,10 +161,17 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                   f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen")
     for r in browser.check_book_in_browser(html, width=390):  # a phone: no page scrolls sideways
         check(not r["page_scrolls_sideways"], r["page"], "wider than a 390 px phone screen")
+        # issue 39: no table wider than the text column (one that scrolls sideways inside it), no section left empty
+        check(r["wide_tables"] == [], r["page"], f"tables wider than the 390 px phone's column: {r['wide_tables']}")
+        check(r["empty_sections"] == [], r["page"], f"sections with a heading and nothing under it: {r['empty_sections']}")
         if r["page"] in ("book/intro.html", "book/claims.html"):  # the scorecard on a phone's first screen too
             check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, r["page"],
                   f"the scorecard starts at {r['scorecard_top']} px at 390 px, below the first screen")
-    from fb_core.booktools.records import page_records, summary_problems
+    from fb_core.booktools.records import page_records, phone_problems, summary_problems
+
+    for rec in page_records():  # issue 39: labels of 9 px or more on a phone, no texts running into each other
+        for what in phone_problems(rec):  # a page may not read worse than records.PHONE_PENDING measured it
+            check(False, f"book/{rec['page']}.html", what)
 
     for rec in page_records():  # every table under a figure holds the figure's runs, points and means
         for what in summary_problems(rec):

@@ -201,7 +201,13 @@ def plan_populations(configs: Sequence[dict], backend: Backend, max_population: 
     masking those of smaller k, so a chunk that mixes k = 1 and k = 50 pays 50 base steps for
     its k = 1 members (measured on the reduced sweep: collection 224 s against 71 s for the
     same 5000 steps of a population of 6, kmax 50 against kmax 10). A member's numbers do not
-    depend on its population (tested), so the plan changes the cost, never the results."""
+    depend on its population below 8 environments (tested), so there the plan changes the cost,
+    never the results. From 8 environments on they do, in the last bits: the actor's tanh over a
+    collection step's members x envs x 2 actions fills one of ATen's vector blocks, whose rounding
+    differs from the scalar code that computes a shorter tail (docs/running-at-scale.md, "A
+    population of 8 environments or more"; `results verify` retrains such a run in its recorded
+    population). A fix changes the numbers of every bundle on one side of that line: it waits for
+    a CONFIG_VERSION bump and the retraining it asks."""
     groups: dict[tuple, list[dict]] = {}
     for cfg in configs:
         groups.setdefault(backend.key(cfg), []).append(cfg)

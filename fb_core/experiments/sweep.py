@@ -184,7 +184,9 @@ def ensure_runs(profile, figures: Sequence[str] | None = None, store=None, devic
 class Plan:
     """How a local sweep uses the machine: `workers` processes of `threads` torch threads, each
     training populations of at most `max_population` runs. It changes the time only: a run's
-    numbers do not depend on its plan (tests/test_train.py)."""
+    numbers do not depend on its plan (tests/test_train.py) while its population holds fewer than
+    8 environments; from 8 on they depend on the population in their last bits (executors.plan_populations
+    and docs/running-at-scale.md say why)."""
 
     workers: int
     threads: int
