@@ -538,7 +538,8 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.booktools.claims_html import (COLOURS, budget_html, claim_numbers_html, rules_html, scorecard_html,
                                                vocabulary_html)
     from fb_core.analysis.scorecard import scorecard
-    from fb_core.plots.claims import forest, forest_rows, operating_characteristics
+    from fb_core.plots.claims import operating_characteristics
+    from fb_core.plots.forest import forest, forest_rows
 
     good = C.judge_results(table(paper_world, noise=0.01, extra_slices=True), REDUCED)
     bad = C.judge_results(table(anti_world, noise=0.01, steps=15_000, extra_slices=True), REDUCED)
@@ -549,7 +550,7 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     assert "holds" in claim_numbers_html(5, by) and "does not hold" in claim_numbers_html(5, by)
     rows = forest_rows(by, 5)
     assert {r["rung"] for r in rows} == {"reduced", "extended"} and all(
-        math.isclose(r["effect_over_threshold"] * r["threshold"], r["effect"]) for r in rows)
+        r["lower"] <= r["effect"] <= r["upper"] for r in rows)  # on the claim's own scale
     assert forest(rows).axes
     lays = O.layouts_by_rung({"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05,
                                                                                     extra_slices=True)]})
