@@ -302,7 +302,8 @@ def test_a_page_draws_a_rung_in_training_from_the_slices_it_has(monkeypatch):
 
 def test_a_slice_measured_on_itself_names_its_own_updates():
     """A slice whose rate is its own sweep's (profiles._sweep_rate: the rate computed from the
-    updates and seconds it names) names the agent-updates its runs really take: steps x runs."""
+    updates and seconds it names) names the agent-updates its runs really take: steps x runs (a sweep
+    that resumed its runs from checkpoints: the updates it trained, fewer)."""
     import re
 
     from fb_core.experiments.profiles import LONG
@@ -312,5 +313,9 @@ def test_a_slice_measured_on_itself_names_its_own_updates():
     for sl in own:
         m = re.search(r"([\d.]+)e5 agent-updates in (\d+) s", sl.throughput.measured)
         updates, seconds = float(m.group(1)) * 1e5, int(m.group(2))
-        assert updates == sum(r.config["steps"] for r in S.slice_runs(LONG, sl.name)), sl.name
+        total = sum(r.config["steps"] for r in S.slice_runs(LONG, sl.name))
+        if "resumed from checkpoints" in sl.throughput.measured:  # a sweep that resumed: the updates it trained
+            assert 0 < updates < total, sl.name
+        else:
+            assert updates == total, sl.name
         assert sl.throughput.agent_updates_per_s == round(updates / seconds, 1), sl.name

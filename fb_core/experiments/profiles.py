@@ -245,9 +245,13 @@ REDUCED = Profile(
                  "only if they beat these on mean success at k = 10, gamma 0.95, with a Welch 95 % interval "
                  "of the difference above 0); the committed measurement (the table below) did not find "
                  "version 1's better"),
-    max_population=16,  # the fastest plan measured on 2 cores: 2 workers x 1 thread, populations of at most 16
+    # populations of at most 7 runs: from 8 environments on, a member's last bits depend on its population (the
+    # actor's tanh fills an ATen vector block; docs/running-at-scale.md), so the rung CI trains stays below it and
+    # its numbers are its runs' own whatever the plan (the committed bundle was retrained so on 2026-12-25: the
+    # Large-Maze population of 8 it recorded before is two of 4). Before: 16, the fastest plan measured on 2 cores;
     # measured: `time python cli.py sweep --profile reduced --workers 2 --threads 1 --max-population 16` from an
     # empty store (CONFIG_VERSION 2 before it: 107/s, 8.2e4 agent-updates in 766 s, 2 x 1 x 8, Xeon)
+    max_population=7,
     throughputs=(Throughput("cpu", 140.0, "the reduced profile's sweep from an empty store, 8.2e4 agent-updates in "
                                           "586 s, 2 workers x 1 thread, populations of at most 16, on this project's "
                                           "2-core CPU (AMD EPYC), CONFIG_VERSION 3, 2026-12-18", workers=2),),
@@ -441,6 +445,10 @@ D25_RATE = _sweep_rate("long-3", "15 runs trained fresh, d 25 at k 1, 10 and 50"
 LARGE_MAZE_RATE = _sweep_rate("long-11", "20 runs trained fresh, k 1, 10, 20 and 50 on Large-Maze", 9e5, 6541,
                               "10 and 10", AVX512_EPYC, "2026-12-24",
                               " (tests and book builds shared the 2 cores for most of it)")
+HORIZON_K50_RATE = _sweep_rate("long-12", "5 runs resumed from checkpoints at 5,000 and 10,000 updates, k = 50 at gamma "
+                               "0.774", 1.9e5, 3771, "3 and 2", AVX512_EPYC, "2026-12-25",
+                               " (helpers' tests and book builds shared the 2 cores; the slice's first 3.5e4 "
+                               "updates were trained in two earlier, interrupted sessions)")
 # measured: `python cli.py train bench --ceiling-only` (setting pixels:1:2, the default path): one image
 # update (batch 128, 64 x 64 frames, 4 conv layers of 32 channels) of one agent on 2 threads takes 457 ms, its
 # convolutions and products 42.5 GFLOP at 93 GFLOP/s, 84 % of that CPU's fp32 ceiling (110 GFLOP/s), on the
@@ -572,7 +580,7 @@ LONG = Profile(
          "equal agent steps, the paper's way (issue 38; its own measured rate)", LARGE_MAZE_RATE),
         ("long-12", {"env": ("four-rooms",), "gamma": (K50_AT_K10_HORIZON,)},
          "k = 50 at gamma 0.95^5 = 0.774, k = 10's horizon at 0.95 (195 base steps): is k = 50's edge over k = 10 "
-         "its horizon? (issue 38; long-1's measured rate)", K50_RATE),
+         "its horizon? (issue 38; its own measured rate)", HORIZON_K50_RATE),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
     # sweep rate is this rung's estimate, except where a slice measured its own (d 400)
