@@ -247,8 +247,10 @@ REDUCED = Profile(
                  "version 1's better"),
     # populations of at most 7 runs: from 8 environments on, a member's last bits depend on its population (the
     # actor's tanh fills an ATen vector block; docs/running-at-scale.md), so the rung CI trains stays below it and
-    # its numbers are its runs' own whatever the plan (the committed bundle was retrained so on 2026-12-25: the
-    # Large-Maze population of 8 it recorded before is two of 4). Before: 16, the fastest plan measured on 2 cores;
+    # its numbers are its runs' own whatever the plan (the committed bundle was retrained so on 2026-12-25, 494 s on
+    # 2 workers x 1 thread: populations of 2, 2, 4, 4, 5, 5 on Four-Rooms, whose 22 runs came out bit for bit as
+    # before, and 4 and 4 on Large-Maze, whose 8 runs, a population of 8 before, differ from step 1,000 on).
+    # Before: 16, the fastest plan measured on 2 cores;
     # measured: `time python cli.py sweep --profile reduced --workers 2 --threads 1 --max-population 16` from an
     # empty store (CONFIG_VERSION 2 before it: 107/s, 8.2e4 agent-updates in 766 s, 2 x 1 x 8, Xeon)
     max_population=7,
