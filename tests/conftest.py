@@ -91,8 +91,8 @@ class ReducedBundleCheck:
 def reduced_bundle_check(tmp_path_factory):
     """Issue 42: the committed results/reduced.tar.gz reproduced, once per session. Its default
     covering sample (every k, env, observation type, precision and kind of recorded file, the
-    weights included, at the least recorded cost; its Large-Maze runs as the population of 8 the
-    bundle records them in, fb_core/results/verify.py) is retrained into a scratch store, two
+    weights included, at the least recorded cost, fb_core/results/verify.py: 4 runs, every one
+    trained below 8 environments a population) is retrained into a scratch store, two
     populations side by side, and compared with the bundle bit for bit. The book's module
     imports the bundle instead of training it and executes its notebooks meanwhile
     (tests/test_notebooks.py); it and tests/test_results_verify.py read the same report, so no

@@ -150,16 +150,16 @@ def test_the_reduced_bundles_covering_sample_is_retrained_bit_for_bit(reduced_bu
     sample, retrained once per session by conftest's reduced_bundle_check (the book's fixture
     imports the bundle only after it), equals the bundle in every recorded number, the weights,
     the replay subsample and the spectrum among them; it covers every code path of the bundle,
-    and its Large-Maze runs are retrained as the population of 8 they were trained in."""
+    and none of its runs needs its recorded population (all were trained below 8 environments)."""
     check = reduced_bundle_check
     every = set().union(*(r.paths for r in check.runs))
     assert check.sample is not None and check.sample.uncovered == set() and check.sample.covered == every
     assert {("file", n) for n in ("model.pt", "replay.pt", "spectrum.json")} <= every
     assert {f for f, _ in every} >= {"k", "env", "obs", "precision", "file"}
     assert [c.run_id for c in check.report.checks] == [r.run_id for r in check.chosen]
-    pops = {r.population for r in check.chosen if r.population}
-    assert [len(p) for p in pops] == [8] and all(r.config["env"] == "large-maze" for p in pops for r in check.runs
-                                                 if r.run_id in p)
+    # the bundle's runs were trained in populations below 8 environments (profiles.REDUCED.max_population 7): no
+    # run of it is retrained as a recorded population (tests of recorded_populations craft one)
+    assert {r.population for r in check.chosen if r.population} == set()
     assert check.report.ok, "\n".join(check.lines)
     compared = " ".join(x for c in check.report.checks for x in c.compared)
     assert "model.pt 3 tensors" in compared and "replay.pt" in compared and "spectrum.json" in compared, compared
