@@ -193,7 +193,7 @@ def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
 
 def test_a_rung_in_training_is_drawn_beside_the_lead_figure(data_dir, monkeypatch):
     """show_rung_so_far: a heading and a line naming the runs and slices it has, then the
-    figure from those runs with its CSV (under the rung's own name); nothing without such runs."""
+    figure from those runs with its CSV (under the rung's own name); one line without such runs."""
     import fb_core.analysis.rungs as R
     from fb_core.analysis.panels import figure_rows, return_panels
     from fb_core.plots.continuous import return_ablations
@@ -215,4 +215,5 @@ def test_a_rung_in_training_is_drawn_beside_the_lead_figure(data_dir, monkeypatc
     monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [])
     assert booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit",
                                       what=return_ablations) == []
-    assert shown == []
+    # no empty section (issue 39): one line says that no rung in training has runs for the figure
+    assert len(shown) == 1 and "No rung in training holds runs of this figure" in shown[0].data
