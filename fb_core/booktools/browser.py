@@ -59,7 +59,8 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const col = article.getBoundingClientRect();
   const wideTables = Array.from(article.querySelectorAll('table')).filter(t => {
     const r = t.getBoundingClientRect();
-    return r.width > 0 && (r.right > col.right + 1 || r.width > col.width + 1);
+    const box = (t.closest('.cell_output') || t.parentElement || article).getBoundingClientRect();  // the column
+    return r.width > 0 && (r.right > Math.min(col.right, box.right) + 1 || r.width > box.width + 1);
   }).map(t => (t.querySelector('caption') ? t.querySelector('caption').innerText : t.innerText).slice(0, 60));
   // sections with a heading and nothing under it
   const emptySections = Array.from(article.querySelectorAll('section')).filter(sec => {

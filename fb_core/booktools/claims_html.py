@@ -46,7 +46,8 @@ _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc
          # a phone: the statement shortened (not hidden), the cells wrap so that the table fits the column
          "@media (max-width:600px){.fbsc .stmt{display:none}.fbsc .stmt-short{display:inline}.fbsc{font-size:0.74em}"
          # fixed columns of a quarter each: the cells wrap inside them and the table keeps to the column
-         ".fbsc{table-layout:fixed}.fbsc td,.fbsc th{padding:2px 3px}.fbsc small{overflow-wrap:anywhere}"
+         ".fbsc{table-layout:fixed !important;width:100% !important}.fbsc td,.fbsc th{padding:2px 3px}"
+         ".fbsc td,.fbsc th{overflow-wrap:anywhere}"
          ".fbsc .fbv{font-size:0.95em;padding:1px 3px}}</style>")
 
 SHORT_STATEMENT = 40  # characters of a claim's statement kept on a phone (the whole one in its tooltip and section)
