@@ -16,6 +16,7 @@ import pytest
 
 from fb_core.analysis.intervals import out_of_range
 from fb_core.booktools import browser, build
+from fb_core.plots.legibility import PHONE_FIGURE_MAX_PX
 from fb_core.results import verify as V
 
 NOTEBOOKS = build.notebook_names()
@@ -164,6 +165,11 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
         # issue 39: no table wider than the text column (one that scrolls sideways inside it), no section left empty
         check(r["wide_tables"] == [], r["page"], f"tables wider than the 390 px phone's column: {r['wide_tables']}")
         check(r["empty_sections"] == [], r["page"], f"sections with a heading and nothing under it: {r['empty_sections']}")
+        # a page's figure is shown at its own size (at most PHONE_FIGURE_MAX_PX) in a box that scrolls sideways, as
+        # the labels' phone sizes in the page records assume (fb_core.plots.legibility)
+        small = [f for f in r["figure_widths"] if f["natural"] and f["shown"] < min(f["natural"], PHONE_FIGURE_MAX_PX) - 2]
+        check(small == [], r["page"], f"figures shown below their own size on a phone: {small[:3]}")
+        check(all(f["box"] <= 390 for f in r["figure_widths"]), r["page"], "a figure's box wider than the phone")
         if r["page"] in ("book/intro.html", "book/claims.html"):  # the scorecard on a phone's first screen too
             check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, r["page"],
                   f"the scorecard starts at {r['scorecard_top']} px at 390 px, below the first screen")

@@ -83,7 +83,11 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
                     summary: summary ? summary.innerText : '', link: !!(summary && summary.querySelector('a.fb-prov')),
                     height: d.getBoundingClientRect().height};
           }),
-          figures: Array.from(document.querySelectorAll('.cell_output img')).length};
+          figures: Array.from(document.querySelectorAll('.cell_output img')).length,
+          // a page's figures (not folded ones): the width each is shown at against its own (issue 39's phone box)
+          figure_widths: Array.from(document.querySelectorAll('div.cell_output > img')).map(i => ({
+            src: (i.getAttribute('src') || '').slice(-40), natural: i.naturalWidth, shown: i.getBoundingClientRect().width,
+            box: i.parentElement.getBoundingClientRect().width}))};
 }"""
 
 

@@ -258,9 +258,11 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
         iframe = pd.DataFrame([{c: r.get(c) for c in icols} for r in drawn], columns=icols)
         iframe.to_csv(icsv, index=False)
         links.append("the intervals drawn: " + _csv_link(icsv, iframe, "intervals"))
-    from fb_core.plots.legibility import figure_problems
+    from fb_core.plots.legibility import PHONE_COLUMN_PX, PHONE_FIGURE_MAX_PX, figure_problems
 
-    legibility = figure_problems(fig)  # legends over data, texts below WCAG AA contrast: the tests fail a page on them
+    # legends over data, texts below WCAG AA contrast, labels under 9 px on a phone (a folded figure fits the column,
+    # a page's figure is shown on a phone at its own size in a box that scrolls sideways): the tests fail a page on them
+    legibility = figure_problems(fig, PHONE_COLUMN_PX if fold is not None else PHONE_FIGURE_MAX_PX)
     png = build.DATA_DIR / f"{name}.png"  # the intro page's thumbnail
     fig.savefig(png, dpi=40, bbox_inches="tight")
     folded_img = None

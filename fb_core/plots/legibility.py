@@ -167,12 +167,18 @@ def low_contrast_texts(fig, ratio: float = AA_RATIO, draw: bool = True) -> list[
 
 PHONE_COLUMN_PX = 358  # the book's text column on a 390 px phone screen (measured in headless Chromium)
 PHONE_MIN_LABEL_PX = 9.0  # the smallest label a phone reader is asked to read (issue 39)
+#: On a phone (the book's CSS, _static/fb.css, below 600 px) a figure of a page is shown at its own size in a box that
+#: scrolls sideways, at most 230 % of the screen's width: 897 px on a 390 px phone (the page itself never scrolls
+#: sideways; the browser test checks both). A folded figure (the claims page's forest plots) fits the column instead.
+PHONE_SCREEN_PX = 390
+PHONE_FIGURE_MAX_PX = 2.3 * PHONE_SCREEN_PX
 
 
 def smallest_label(fig, column_px: float = PHONE_COLUMN_PX, draw: bool = True) -> dict:
-    """The smallest visible text of a figure and the px it is shown at in a column of `column_px`:
+    """The smallest visible text of a figure and the px it is shown at in a box of `column_px`:
     a figure is shown at its own size (its tight bounding box at figure.dpi), scaled down to fit
-    the column. {'smallest_font_pt', 'natural_width_px', 'label_px_phone', 'smallest_text'}."""
+    the box (the column, PHONE_COLUMN_PX, for a folded figure; PHONE_FIGURE_MAX_PX, the phone's
+    sideways-scrolling figure box, for a page's figure). {'smallest_font_pt', 'natural_width_px', 'label_px_phone', 'smallest_text'}."""
     from matplotlib.text import Text
 
     if draw:
@@ -229,9 +235,11 @@ def text_overlaps(fig, draw: bool = True, tolerance: float = 1.0) -> list[dict]:
     return out
 
 
-def figure_problems(fig) -> dict:
-    """{'legend_overlaps': [...], 'low_contrast': [...], 'phone': smallest_label(fig), 'text_overlaps':
-    [...]}: the lists empty for a legible figure (one draw gives every extent)."""
+def figure_problems(fig, phone_px: float = PHONE_COLUMN_PX) -> dict:
+    """{'legend_overlaps': [...], 'low_contrast': [...], 'phone': smallest_label(fig, phone_px), 'text_overlaps':
+    [...]}: the lists empty for a legible figure (one draw gives every extent). `phone_px`: the widest the figure
+    is shown on a 390 px phone (PHONE_COLUMN_PX: it fits the column; PHONE_FIGURE_MAX_PX: a page's figure box)."""
     fig.canvas.draw()
     return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False),
-            "phone": smallest_label(fig, draw=False), "text_overlaps": text_overlaps(fig, draw=False)}
+            "phone": {**smallest_label(fig, phone_px, draw=False), "shown_max_px": round(float(phone_px), 1)},
+            "text_overlaps": text_overlaps(fig, draw=False)}
