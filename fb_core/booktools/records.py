@@ -196,19 +196,14 @@ def page_records(names: list[str] | None = None) -> list[dict]:
 
 
 
-#: Figures that do not yet read on a phone (issue 39), measured on 2026-12-25 from every page executed on a store
-#: with every committed bundle: per page, how many of its figures show their smallest label below
-#: legibility.PHONE_MIN_LABEL_PX (9 px) in a 390 px screen's 358 px column, and how many have texts that run into
-#: each other (legibility.text_overlaps). A page-wide figure (6.9 in at 8.5-10 pt) shows 5.8-8.3 px there: it needs
-#: a layout of its own for a phone (larger type or stacked panels), which these pages do not have yet. The claims
-#: page's forest plots (fb_core.plots.forest) read at 11 px. ``phone_problems`` fails a page that gets worse than
-#: this; a page not listed may have none.
-PHONE_PENDING = {  # page: (figures under 9 px, figures with overlapping texts)
-    "environments": (2, 0), "discrete_spectra": (1, 1), "cover_discrete": (1, 0), "theory": (1, 1),
-    "fb_exact_sr": (1, 0), "continuous_returns": (3, 2), "continuous_training": (3, 2), "continuous_bellman": (4, 0),
-    "continuous_spectral": (3, 3), "continuous_heatmaps": (3, 0), "continuous_parallel": (2, 1),
-    "continuous_extra": (2, 0), "continuous_coverage": (3, 0), "continuous_cover": (2, 0), "rules": (1, 1),
-}
+#: Figures allowed to read worse on a phone than legibility asks (issue 39): per page, (figures whose smallest label
+#: is below legibility.PHONE_MIN_LABEL_PX, 9 px, as shown on a 390 px phone; figures with texts that run into each
+#: other, legibility.text_overlaps). None: measured on 2026-12-25 on every page executed on a store with every
+#: committed bundle (45 figures: 0 and 0; they were 32 and 11 in the 358 px column before a page's figure was shown
+#: at its own size in a box that scrolls sideways, _static/fb.css, and before the operating characteristic's panel
+#: titles took two lines) and on the reduced book the tests build (0 and 0). ``phone_problems`` fails a page that
+#: gets worse than this; a page that needs an exception is listed here with its reason.
+PHONE_PENDING: dict[str, tuple[int, int]] = {}
 
 
 def phone_counts(record: dict) -> tuple[int, int]:
