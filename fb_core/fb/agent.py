@@ -6,7 +6,8 @@ One `FBAgent.update` is one gradient step of every active member, read top to bo
    state (online B, no gradient), perm a random permutation of the batch (Meta Motivo).
 2. Target T = agg_k Fbar_k(s', a', z) . Bbar(s'_j), a' = mu(s', z) + clipped noise, agg the
    ensemble mean (Meta Motivo's configuration) or min (controllable_agent), `fb_target_agg`.
-3. FB loss + orth_coef * orthonormality loss, and its gradients for F, B and the pixel encoder.
+3. FB loss + orth_coef * orthonormality loss (`fb_core.fb.losses.fb_losses`, its dense or Gram form:
+   `loss_form`), and its gradients for F, B and the pixel encoder.
 4. F's, B's and the encoder's Adam step (separate learning rates for F and the encoder, B).
 5. The actor's loss with the F just updated, on the features computed before the step
    (detached, as DrQ-v2 does for its encoder; both references update F, then the actor), and
@@ -39,17 +40,17 @@ Tensors: G members (g of one chunk), K ensemble copies, N batch rows, o features
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 
 from fb_core.fb.layers import PRECISIONS, project
-from fb_core.fb.losses import ORTH_FORMS, fb_loss, fb_loss_gram, measure, measure_diag, orth_loss, orth_loss_gram
+from fb_core.fb.losses import FB_TARGET_AGGS, LOSS_FORMS, ORTH_FORMS, fb_losses, loss_form_of, measure
 from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
                                  noisy_action, param_specs, q_value)
 from fb_core.fb.optim import AdamState, adam_step
 
 
-FB_TARGET_AGGS = ("mean", "min")
 COMPILE_MODES = ("off", "default", "reduce-overhead", "max-autotune")
 
 
@@ -70,13 +71,34 @@ class AgentHParams:
     f_init_gain: float = 2.0**0.5  # gain of F's orthogonal init (Meta Motivo: ReLU gain; controllable_agent: 1)
     conv_init_gain: float = 2.0**0.5  # gain of the conv kernels' orthogonal init (DrQ-v2 / controllable_agent)
     precision: str = "fp32"  # the update's matrix products: 'fp32' | 'bf16' (fb_core.fb.layers.bmm)
+    loss_form: str = "auto"  # the losses' form, fb_core.fb.losses.LOSS_FORMS: 'auto' (Gram under 'mean') | 'dense' | 'gram'
 
     def __post_init__(self):
         for name, value, valid in (("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
                                    ("orth_form", self.orth_form, ORTH_FORMS),
-                                   ("precision", self.precision, PRECISIONS)):
+                                   ("precision", self.precision, PRECISIONS),
+                                   ("loss_form", self.loss_form, LOSS_FORMS)):
             if value not in valid:
                 raise ValueError(f"invalid {name} {value!r}: choose from {valid}")
+        loss_form_of(self.fb_target_agg, self.loss_form)  # 'gram' needs the mean target
+
+
+class FBGrads(NamedTuple):
+    """Steps 1-3 of one chunk of members (g of them), `FBAgent.fb_grads`' result."""
+
+    metrics: dict  # name -> (g,) detached
+    ok: torch.Tensor  # (g,) bool: finite FB and orthonormality losses
+    grads: list  # the gradients, one (g, P) tensor per group of the leaves ('enc', 'F', 'B')
+    feat: torch.Tensor  # (g, N, o) detached features of obs
+    z: torch.Tensor  # (g, N, d) the training z
+
+    @staticmethod
+    def join(parts: list) -> "FBGrads":
+        """The chunks' results along the member dimension (one chunk: itself, no copy)."""
+        return FBGrads({n: _cat([p.metrics[n] for p in parts]) for n in parts[0].metrics},
+                       _cat([p.ok for p in parts]),
+                       [_cat([p.grads[i] for p in parts]) for i in range(len(parts[0].grads))],
+                       _cat([p.feat for p in parts]), _cat([p.z for p in parts]))
 
 
 class FBModel:
@@ -219,28 +241,25 @@ class FBAgent:
         flat = self.model.flat
         fb_groups = [g for g in flat if g != "actor"]  # ['enc' (pixels),] 'F', 'B'
         # 1-3. z, targets, FB + orthonormality losses and their gradients, chunk by chunk of members
-        parts = [self._fb_grads({g: self.leaves(g, sl) for g in fb_groups}, sl, obs[sl], action[sl], next_obs[sl],
-                                {n: x[sl] for n, x in noise.items()}) for sl in self.chunks(action.shape[1])]
-        metrics = {n: _cat([p[0][n] for p in parts]) for n in parts[0][0]}  # name -> (G,)
-        ok = _cat([p[1] for p in parts])  # (G,) finite losses
-        grads = [_cat([p[2][i] for p in parts]) for i in range(len(fb_groups))]  # per group (G, P)
-        feat, z = (_cat([p[j] for p in parts]) for j in (3, 4))  # (G, N, o) detached, (G, N, d)
+        fb = FBGrads.join([self._fb_grads({g: self.leaves(g, sl) for g in fb_groups}, sl, obs[sl], action[sl],
+                                          next_obs[sl], {n: x[sl] for n, x in noise.items()})
+                           for sl in self.chunks(action.shape[1])])  # each field (G, ...)
         # 4. the F, B (and encoder) step
-        active = active & ok
-        self._adam([self.opt[g] for g in fb_groups], [flat[g] for g in fb_groups], grads, active)
+        active = active & fb.ok
+        self._adam([self.opt[g] for g in fb_groups], [flat[g] for g in fb_groups], fb.grads, active)
         # 5. the actor's loss with the F just updated, and its step
-        m_actor, ok_actor, g_actor = self._actor_grad(self.leaves("actor"), feat, z, noise["eps_actor"])
+        m_actor, ok_actor, g_actor = self._actor_grad(self.leaves("actor"), fb.feat, fb.z, noise["eps_actor"])
         active = active & ok_actor
         self._adam([self.opt["actor"]], [flat["actor"]], [g_actor], active)
         # 6. soft update of the targets (frozen members: tau 0)
         tau = torch.where(active, torch.full_like(self.gamma, self.hp.tau), torch.zeros_like(self.gamma))[:, None]
         torch._foreach_lerp_([self.target_flat["F"], self.target_flat["B"]], [flat["F"], flat["B"]], [tau, tau])
-        return {**metrics, **m_actor}, active
+        return {**fb.metrics, **m_actor}, active
 
-    def fb_grads(self, leaves: dict, sl: slice, obs, action, next_obs, noise: dict):
+    def fb_grads(self, leaves: dict, sl: slice, obs, action, next_obs, noise: dict) -> FBGrads:
         """Steps 1-3 for the members `sl` (g of them), their F, B (and encoder) parameters as
-        `leaves` (group -> name -> leaf). Returns (metrics: name -> (g,), ok (g,), the gradients
-        [(g, P) per group of `leaves`], detached features (g, N, o), z (g, N, d))."""
+        `leaves` (group -> name -> leaf). Returns an `FBGrads` (metrics: name -> (g,), ok (g,),
+        the gradients [(g, P) per group of `leaves`], detached features (g, N, o), z (g, N, d))."""
         hp, prec, specs = self.hp, self.hp.precision, self.model.specs
         p = {**leaves, "actor": specs["actor"].views(self.model.flat["actor"][sl])}
         target = {g: specs[g].views(self.target_flat[g][sl]) for g in ("F", "B")}
@@ -257,25 +276,17 @@ class FBAgent:
             Bt = backward_net(target["B"], fn, prec)  # (g, N, d)
         F = forward_net(p["F"], f_obs, action, z, prec)  # (g, K, N, d)
         discount = self.gamma[sl, None].expand(-1, N)  # (g, N)
-        if hp.fb_target_agg == "mean":  # T = (mean_k Fbar_k) . Bbar: d x d Gram matrices, no N x N matrix
-            l_fb, offdiag, diag, fb_mean = fb_loss_gram(F, Bn, Ft.mean(dim=1), Bt, discount)
-            l_orth, orth_err = orth_loss_gram(Bn, hp.orth_form)
-        else:  # 'min': T = min_k Fbar_k . Bbar (g, N, N)
-            with torch.no_grad():
-                T, T_diag = measure(Ft, Bt, prec).amin(dim=1), measure_diag(Ft, Bt).amin(dim=1)  # (g, N, N), (g, N)
-            M = measure(F, Bn, prec)  # (g, K, N, N)
-            l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, Bn), T_diag)
-            l_orth, orth_err = orth_loss(Bn, hp.orth_form, prec)
-            fb_mean = M.detach().mean(dim=(1, 2, 3))
+        L = fb_losses(F, Bn, Ft, Bt, discount, agg=hp.fb_target_agg, form=hp.loss_form, orth_form=hp.orth_form,
+                      precision=prec)
         wrt = [x for g in leaves for x in leaves[g].values()]
-        grads = torch.autograd.grad((l_fb + hp.orth_coef * l_orth).sum(), wrt, allow_unused=True)
+        grads = torch.autograd.grad((L.fb + hp.orth_coef * L.orth).sum(), wrt, allow_unused=True)
         grads = iter([torch.zeros_like(w) if x is None else x for x, w in zip(grads, wrt)])
         flat_grads = [_flat([next(grads) for _ in leaves[g]]) for g in leaves]  # (g, P) per group
         with torch.no_grad():
-            ok = torch.isfinite(l_fb) & torch.isfinite(l_orth)
-            metrics = {"loss_fb": l_fb.detach(), "fb_offdiag": offdiag.detach(), "fb_diag": diag.detach(),
-                       "loss_orth": l_orth.detach(), "orth_error": orth_err.detach(), "fb_mean": fb_mean}
-        return metrics, ok, flat_grads, f_obs.detach(), z
+            ok = torch.isfinite(L.fb) & torch.isfinite(L.orth)
+            metrics = {"loss_fb": L.fb.detach(), "fb_offdiag": L.offdiag.detach(), "fb_diag": L.diag.detach(),
+                       "loss_orth": L.orth.detach(), "orth_error": L.orth_error.detach(), "fb_mean": L.fb_mean}
+        return FBGrads(metrics, ok, flat_grads, f_obs.detach(), z)
 
     def actor_grad(self, leaves: dict, feat: torch.Tensor, z: torch.Tensor, eps: torch.Tensor):
         """Step 5's gradient: the actor loss -mean_i min_k F_k(s_i, a_i, z_i) . z_i with a_i =

@@ -19,9 +19,17 @@ cut: see fb_core/fb/agent.py).
   distribution), whatever the form.
 - Actor loss (TD3-style): -mean_i min_k F_k(s_i, a_i, z_i) . z_i, a_i ~ pi(s_i, z_i)
   reparameterised, F's parameters detached.
+
+Two forms of the FB and orthonormality losses, the same functions in exact arithmetic:
+'dense' (`fb_loss`, `orth_loss`: the N x N matrices M, T and C) and 'gram' (`fb_loss_gram`,
+`orth_loss_gram`: d x d Gram products, for a target that is a product, the ensemble mean).
+`fb_losses` is the one entry point of the update; `LOSS_FORMS` its choices. A new term goes into
+the dense form first; tests/test_fb_loss_forms.py then says whether the Gram form still equals it.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import torch
 
@@ -132,3 +140,53 @@ def orth_loss_gram(B: torch.Tensor, form: str = "metamotivo"):
     c_diag = B.square().sum(-1)  # (G, N) = C_ii
     c2 = bmm(B.transpose(1, 2), B).square().sum(dim=(-2, -1))  # (G,) sum_ij C_ij^2
     return _orth_from(c2, c_diag, N, d, form)
+
+
+#: The loss forms of the update: 'auto' (the Gram form under the mean target, the dense form
+#: under the min target, which is no product: what every run so far trained), 'dense' (N x N
+#: matrices under every target aggregate) and 'gram' (d x d products; the mean target only).
+LOSS_FORMS = ("auto", "dense", "gram")
+FB_TARGET_AGGS = ("mean", "min")
+
+
+class FBLosses(NamedTuple):
+    """The FB and orthonormality losses of one chunk of members, each (g,): `fb` and `orth` with
+    their gradients, the rest detached (the logged metrics)."""
+
+    fb: torch.Tensor  # FB loss = K (offdiag - diag)
+    offdiag: torch.Tensor  # mean over K of 1/2 mean_{i != j} (M - gamma T)^2
+    diag: torch.Tensor  # mean over K of mean_i M_ii
+    fb_mean: torch.Tensor  # mean of M over k, i, j
+    orth: torch.Tensor  # the orthonormality loss of `orth_form`
+    orth_error: torch.Tensor  # the estimate of ||E[B B^T] - I||_F^2
+
+
+def loss_form_of(agg: str, form: str) -> str:
+    """The form ('dense' | 'gram') that `fb_losses` computes for a target aggregate and a form."""
+    if agg not in FB_TARGET_AGGS:
+        raise ValueError(f"invalid fb_target_agg {agg!r}: choose from {FB_TARGET_AGGS}")
+    if form not in LOSS_FORMS:
+        raise ValueError(f"invalid loss_form {form!r}: choose from {LOSS_FORMS}")
+    if form == "auto":
+        return "gram" if agg == "mean" else "dense"
+    if form == "gram" and agg != "mean":
+        raise ValueError(f"loss_form 'gram' needs the mean target (a product of F and B), not {agg!r}: use 'dense'")
+    return form
+
+
+def fb_losses(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.Tensor, discount: torch.Tensor, *,
+              agg: str = "mean", form: str = "auto", orth_form: str = "metamotivo",
+              precision: str = "fp32") -> FBLosses:
+    """The FB and orthonormality losses of the update (docs/fb-algorithm.md, "Losses").
+    F (g, K, N, d) and B (g, N, d) online, with grad; Ft (g, K, N, d) and Bt (g, N, d) the
+    targets' (no grad); discount (g, N); agg the target's aggregate over K ('mean' | 'min');
+    form one of `LOSS_FORMS`. The dense products run in `precision`, the Gram ones in fp32."""
+    if loss_form_of(agg, form) == "gram":  # T = (mean_k Fbar_k) . Bbar: d x d Gram matrices, no N x N matrix
+        l_fb, offdiag, diag, fb_mean = fb_loss_gram(F, B, Ft.mean(dim=1), Bt, discount)
+        return FBLosses(l_fb, offdiag, diag, fb_mean, *orth_loss_gram(B, orth_form))
+    with torch.no_grad():  # T = agg_k Fbar_k . Bbar (g, N, N) and its diagonal (g, N)
+        T, T_diag = measure(Ft, Bt, precision), measure_diag(Ft, Bt)  # (g, K, N, N), (g, K, N)
+        T, T_diag = (T.mean(dim=1), T_diag.mean(dim=1)) if agg == "mean" else (T.amin(dim=1), T_diag.amin(dim=1))
+    M = measure(F, B, precision)  # (g, K, N, N)
+    l_fb, offdiag, diag = fb_loss(M, T, discount, measure_diag(F, B), T_diag)
+    return FBLosses(l_fb, offdiag, diag, M.detach().mean(dim=(1, 2, 3)), *orth_loss(B, orth_form, precision))

@@ -50,7 +50,9 @@ CONFIG_VERSION = 4
 # (`git log -S "def _collect_device"` finds the last commit that had it).
 SIMS = ("device",)
 ADAMS = ("onepass",)
-ARITHS = ("v3",)
+ARITHS = ("v3", "v3-dense")
+#: arith -> the agent's loss form (fb_core.fb.losses.LOSS_FORMS)
+LOSS_FORM_OF_ARITH = {"v3": "auto", "v3-dense": "dense"}
 PRECISIONS = ("fp32", "bf16")
 
 
@@ -218,11 +220,16 @@ class TrainConfig:
     """Adam's arithmetic (ours), pinned: 'onepass' = PyTorch's foreach-Adam form, in place
     (fb_core.fb.optim.adam_step, CONFIG_VERSION 2; version 1's 'v1' is retired)."""
     arith: str = "v3"
-    """The networks' and losses' arithmetic (ours), pinned: 'v3' (CONFIG_VERSION 3) = the FB
+    """The networks' and losses' arithmetic (ours): 'v3' (CONFIG_VERSION 3, every run so far) = the FB
     and orthonormality losses from d x d Gram matrices, no N x N matrix
     (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N target
     and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the LayerNorm
-    affine in one addcmul (fb_core/fb/layers.py; version 2's 'v2' is retired)."""
+    affine in one addcmul (fb_core/fb/layers.py; version 2's 'v2' is retired); 'v3-dense' =
+    'v3' with both losses in their dense N x N form under every target aggregate (the agent's
+    loss_form 'dense', fb_core.fb.losses.fb_losses: the form a new loss term goes into first;
+    under 'min' the same numbers as 'v3', under 'mean' other float roundings, about 1e-7
+    relative per update). A choice of this field, not a field of its own, so that no
+    existing run id moves (the run id hashes every field)."""
     precision: str = "fp32"
     """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
     fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
@@ -262,7 +269,7 @@ def agent_hparams(cfg: "TrainConfig"):
                         orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
                         fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form,
                         f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
-                        precision=cfg.precision)
+                        precision=cfg.precision, loss_form=LOSS_FORM_OF_ARITH[cfg.arith])
 
 
 # Fields in which members of one population may differ.
