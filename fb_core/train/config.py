@@ -44,6 +44,14 @@ PROFILES = ("reduced", "extended", "full")
 # rounding slack got no push when another environment of the population touched a corner, and
 # the face push otherwise): version 3's "whatever the plan" held except for that rare event.
 CONFIG_VERSION = 4
+#: The modules of the FB update (FBAgent.update and what it runs), and (CONFIG_VERSION, the hash of
+#: their code) as last confirmed: tests/test_update_version.py fails when `update_code_hash()` or
+#: CONFIG_VERSION differs from this record, so a change of the update's code is a decision: bump
+#: CONFIG_VERSION when a number moves, or record the new hash under the same version when none
+#: does (docs/fb-algorithm.md, "Changing the FB update").
+UPDATE_MODULES = ("fb_core.fb.agent", "fb_core.fb.losses", "fb_core.fb.networks", "fb_core.fb.layers",
+                  "fb_core.fb.optim")
+UPDATE_CODE = (4, "838a4d1286c73df2")
 # The one-path update (issue 26) retired the code of sim='host', adam='v1', arith='v2' and of our
 # version-1 conventions that neither reference code base uses (`RETIRED_CONVENTIONS`): each field
 # stays, pinned to its one value, so that run ids do not change; the retired code is in git history
@@ -259,6 +267,31 @@ CONVENTION_CHOICES = {f.name: tuple(c for c in f.metadata["choices"] if c not in
 RETIRED_CONVENTIONS = {f.name: f.metadata["retired"] for f in dataclasses.fields(TrainConfig)
                        if "convention" in f.metadata and f.metadata["retired"]}
 INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
+
+
+def update_code_hash(sources: dict | None = None) -> str:
+    """The first 16 hex digits of sha256 of the code of `UPDATE_MODULES`: each module's syntax
+    tree without its bare strings (docstrings, attribute docstrings), written back by
+    `ast.unparse`, so that comments, docstrings and formatting do not count and every other edit
+    does. `sources`: module -> source text (default: the installed files), for tests."""
+    import ast
+    import hashlib
+    import importlib.util
+
+    def bare_string(stmt) -> bool:
+        return isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Constant) and isinstance(stmt.value.value, str)
+
+    h = hashlib.sha256()
+    for mod in UPDATE_MODULES:
+        text = sources[mod] if sources is not None else open(importlib.util.find_spec(mod).origin, encoding="utf-8").read()
+        tree = ast.parse(text)
+        for node in ast.walk(tree):
+            for name in ("body", "orelse", "finalbody"):
+                stmts = getattr(node, name, None)
+                if isinstance(stmts, list) and any(bare_string(x) for x in stmts):
+                    setattr(node, name, [x for x in stmts if not bare_string(x)] or [ast.Pass()])
+        h.update(f"{mod}\n{ast.unparse(tree)}\0".encode())
+    return h.hexdigest()[:16]
 
 
 def agent_hparams(cfg: "TrainConfig"):
