@@ -44,13 +44,23 @@ PROFILES = ("reduced", "extended", "full")
 # rounding slack got no push when another environment of the population touched a corner, and
 # the face push otherwise): version 3's "whatever the plan" held except for that rare event.
 CONFIG_VERSION = 4
+#: The modules of the FB update (FBAgent.update and what it runs), and (CONFIG_VERSION, the hash of
+#: their code) as last confirmed: tests/test_update_version.py fails when `update_code_hash()` or
+#: CONFIG_VERSION differs from this record, so a change of the update's code is a decision: bump
+#: CONFIG_VERSION when a number moves, or record the new hash under the same version when none
+#: does (docs/fb-algorithm.md, "Changing the FB update").
+UPDATE_MODULES = ("fb_core.fb.agent", "fb_core.fb.losses", "fb_core.fb.networks", "fb_core.fb.layers",
+                  "fb_core.fb.optim")
+UPDATE_CODE = (4, "838a4d1286c73df2")
 # The one-path update (issue 26) retired the code of sim='host', adam='v1', arith='v2' and of our
 # version-1 conventions that neither reference code base uses (`RETIRED_CONVENTIONS`): each field
 # stays, pinned to its one value, so that run ids do not change; the retired code is in git history
 # (`git log -S "def _collect_device"` finds the last commit that had it).
 SIMS = ("device",)
 ADAMS = ("onepass",)
-ARITHS = ("v3",)
+ARITHS = ("v3", "v3-dense")
+#: arith -> the agent's loss form (fb_core.fb.losses.LOSS_FORMS)
+LOSS_FORM_OF_ARITH = {"v3": "auto", "v3-dense": "dense"}
 PRECISIONS = ("fp32", "bf16")
 
 
@@ -218,11 +228,16 @@ class TrainConfig:
     """Adam's arithmetic (ours), pinned: 'onepass' = PyTorch's foreach-Adam form, in place
     (fb_core.fb.optim.adam_step, CONFIG_VERSION 2; version 1's 'v1' is retired)."""
     arith: str = "v3"
-    """The networks' and losses' arithmetic (ours), pinned: 'v3' (CONFIG_VERSION 3) = the FB
+    """The networks' and losses' arithmetic (ours): 'v3' (CONFIG_VERSION 3, every run so far) = the FB
     and orthonormality losses from d x d Gram matrices, no N x N matrix
     (fb_core.fb.losses.fb_loss_gram; with fb_target_agg 'mean': 'min' needs the N x N target
     and stays dense), tanh as 2 sigmoid(2x) - 1 (absolute error at most 2e-7), the LayerNorm
-    affine in one addcmul (fb_core/fb/layers.py; version 2's 'v2' is retired)."""
+    affine in one addcmul (fb_core/fb/layers.py; version 2's 'v2' is retired); 'v3-dense' =
+    'v3' with both losses in their dense N x N form under every target aggregate (the agent's
+    loss_form 'dense', fb_core.fb.losses.fb_losses: the form a new loss term goes into first;
+    under 'min' the same numbers as 'v3', under 'mean' other float roundings, about 1e-7
+    relative per update). A choice of this field, not a field of its own, so that no
+    existing run id moves (the run id hashes every field)."""
     precision: str = "fp32"
     """The update's matrix products (ours): 'fp32', or 'bf16' = operands rounded to bfloat16,
     fp32 accumulation, bf16 results, on the matrix units where the machine has them (AMX /
@@ -254,6 +269,31 @@ RETIRED_CONVENTIONS = {f.name: f.metadata["retired"] for f in dataclasses.fields
 INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
 
 
+def update_code_hash(sources: dict | None = None) -> str:
+    """The first 16 hex digits of sha256 of the code of `UPDATE_MODULES`: each module's syntax
+    tree without its bare strings (docstrings, attribute docstrings), written back by
+    `ast.unparse`, so that comments, docstrings and formatting do not count and every other edit
+    does. `sources`: module -> source text (default: the installed files), for tests."""
+    import ast
+    import hashlib
+    import importlib.util
+
+    def bare_string(stmt) -> bool:
+        return isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Constant) and isinstance(stmt.value.value, str)
+
+    h = hashlib.sha256()
+    for mod in UPDATE_MODULES:
+        text = sources[mod] if sources is not None else open(importlib.util.find_spec(mod).origin, encoding="utf-8").read()
+        tree = ast.parse(text)
+        for node in ast.walk(tree):
+            for name in ("body", "orelse", "finalbody"):
+                stmts = getattr(node, name, None)
+                if isinstance(stmts, list) and any(bare_string(x) for x in stmts):
+                    setattr(node, name, [x for x in stmts if not bare_string(x)] or [ast.Pass()])
+        h.update(f"{mod}\n{ast.unparse(tree)}\0".encode())
+    return h.hexdigest()[:16]
+
+
 def agent_hparams(cfg: "TrainConfig"):
     """The agent's settings (fb_core.fb.agent.AgentHParams) of a config."""
     from fb_core.fb.agent import AgentHParams
@@ -262,7 +302,7 @@ def agent_hparams(cfg: "TrainConfig"):
                         orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
                         fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form,
                         f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
-                        precision=cfg.precision)
+                        precision=cfg.precision, loss_form=LOSS_FORM_OF_ARITH[cfg.arith])
 
 
 # Fields in which members of one population may differ.
