@@ -165,6 +165,8 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
         # issue 39: no table wider than the text column (one that scrolls sideways inside it), no section left empty
         check(r["wide_tables"] == [], r["page"], f"tables wider than the 390 px phone's column: {r['wide_tables']}")
         check(r["empty_sections"] == [], r["page"], f"sections with a heading and nothing under it: {r['empty_sections']}")
+        # no table squeezed into the column so that its cells break words a few letters a line (stacked instead)
+        check(r["squeezed_cells"] == [], r["page"], f"table cells under 44 px wide at 390 px: {r['squeezed_cells']}")
         # a page's figure is shown at its own size (at most PHONE_FIGURE_MAX_PX) in a box that scrolls sideways, as
         # the labels' phone sizes in the page records assume (fb_core.plots.legibility)
         small = [f for f in r["figure_widths"] if f["natural"] and f["shown"] < min(f["natural"], PHONE_FIGURE_MAX_PX) - 2]

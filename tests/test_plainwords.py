@@ -154,6 +154,28 @@ def test_a_wide_table_is_stacked_on_a_phone():
     assert "fb-stack" in page and "data-label='gradient updates per run'" in page
 
 
+def test_a_pandas_table_of_four_or_more_columns_is_stacked_on_a_phone():
+    """The tables under figures (show_summary, show_table: pandas Stylers) of 4 to 11 columns were
+    squeezed into the 358 px column, their headers broken a letter a line ("e pi s o di c"): on a
+    phone each row is a block of "header: value" lines, the header row hidden; a table of 3
+    columns fits as it is. The browser test refuses any cell under 44 px wide at 390 px."""
+    import pandas as pd
+
+    from fb_core.booktools.tables_html import STYLER_STACK_CLASS, stack_styler_on_phone
+
+    def styled(cols):
+        return (pd.DataFrame({c: [i, i + 1] for i, c in enumerate(cols)}).style.hide(axis="index")
+                .set_table_attributes("class='fb-table table'").set_caption("cap").to_html())
+
+    out = stack_styler_on_phone(styled(["k", "seeds", "episodic return", "random floor"]))
+    assert f"class='fb-table table {STYLER_STACK_CLASS}'" in out
+    assert out.count("data-label='episodic return'") == 2 and out.count("data-label='k'") == 2
+    assert f"table.{STYLER_STACK_CLASS} thead{{display:none}}" in out and "@media (max-width:600px)" in out
+    assert "<caption>cap</caption>" in out  # the caption stays, shown above the stacked rows
+    narrow = styled(["k", "seeds", "mean"])
+    assert stack_styler_on_phone(narrow) == narrow
+
+
 def test_every_forest_of_crafted_verdicts_is_legible():
     """Contrast (texts over the shaded side of the threshold), legends, overlapping texts: none, on the
     claims page's forest of crafted verdicts of every claim."""

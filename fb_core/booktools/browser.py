@@ -62,6 +62,12 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
     const box = (t.closest('.cell_output') || t.parentElement || article).getBoundingClientRect();  // the column
     return r.width > 0 && (r.right > Math.min(col.right, box.right) + 1 || r.width > box.width + 1);
   }).map(t => (t.querySelector('caption') ? t.querySelector('caption').innerText : t.innerText).slice(0, 60));
+  // table cells squeezed below a readable width (a header or number broken a letter or two a line on a phone)
+  const squeezed = Array.from(article.querySelectorAll('table td, table th')).filter(c => {
+    const w = c.getBoundingClientRect().width, t = (c.innerText || '').trim();
+    const longest = Math.max(0, ...t.split(/\s+/).map(x => x.length));
+    return w > 0 && longest >= 5 && w < 44;
+  }).slice(0, 5).map(c => (c.innerText || '').trim().slice(0, 30));
   // sections with a heading and nothing under it
   const emptySections = Array.from(article.querySelectorAll('section')).filter(sec => {
     const h = sec.querySelector(':scope > h1, :scope > h2, :scope > h3, :scope > h4');
@@ -72,7 +78,7 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   return {scorecard_top: card ? card.getBoundingClientRect().top + window.scrollY : null,
           page_height: document.documentElement.scrollHeight,
           overflow, noisy, csv, raw_markdown_tables: rawTables, absolute_paths: paths, outside_refs: outside,
-          file_links: fileLinks, wide_tables: wideTables, empty_sections: emptySections,
+          file_links: fileLinks, wide_tables: wideTables, squeezed_cells: squeezed, empty_sections: emptySections,
           code_cells: inputs.length, code_shown: shown, page_scrolls_sideways: docWide,
           provenance: document.querySelectorAll('.fb-provenance').length,
           captions: document.querySelectorAll('.fb-caption').length,

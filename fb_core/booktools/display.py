@@ -324,6 +324,18 @@ def _fmt(v, digits: int = 3):
     return str(v)
 
 
+def _display_styler(styler, folded: str | None = None) -> None:
+    """Display a Styler table as HTML, stacked on a phone (a row a block of "header: value" lines,
+    tables_html.stack_styler_on_phone: a table of 4 or more columns squeezed into a 358 px column
+    broke its headers a letter a line), optionally folded under the summary line `folded`."""
+    from IPython.display import HTML, display
+
+    from fb_core.booktools.tables_html import stack_styler_on_phone
+
+    table = stack_styler_on_phone(styler.to_html())
+    display(HTML(f"<details><summary>{_html_escape(folded)}</summary>{table}</details>" if folded else table))
+
+
 def _styled(frame):
     """A DataFrame as a theme-styled HTML table without index; column names with spaces for
     underscores, so that headers can wrap inside the page width."""
@@ -377,12 +389,7 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     if caption:
         styler = styler.set_caption(caption)
     note_table()
-    if folded:
-        from IPython.display import HTML
-
-        display(HTML(f"<details><summary>{_html_escape(folded)}</summary>{styler.to_html()}</details>"))
-        return
-    display(styler)
+    _display_styler(styler, folded)
 
 
 def _plain(v):
@@ -422,7 +429,7 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
     rule = _interval_caption(ns)
     styler = styler.set_caption(f"{caption}; {rule}" if caption else rule)
     note_table()
-    display(styler)
+    _display_styler(styler)
 
 
 def show_paper_here(verdicts) -> None:
@@ -523,12 +530,12 @@ def show_overview(profile: str, columns: list | None = None) -> None:
                      "executed": r["executed"] if r else ""})
     import pandas as pd
 
-    display(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
-            .set_caption("the pages of this book and the profile each was executed with"))
+    _display_styler(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
+                    .set_caption("the pages of this book and the profile each was executed with"))
     columns = columns or [(profile, all_claims(None, profile))]
     counts = {name: Counter(c.verdict for c in vs) for name, vs in columns}
     verdicts = list(dict.fromkeys(v for c in counts.values() for v, _ in c.most_common()))
-    display(pd.DataFrame([{"verdict": v, **{name: counts[name].get(v, 0) for name, _ in columns}} for v in verdicts])
-            .style.hide(axis="index").set_table_attributes("class='fb-table table'")
-            .set_caption("the claims page's verdicts on every rung (a rung in training: its committed slices "
+    _display_styler(pd.DataFrame([{"verdict": v, **{name: counts[name].get(v, 0) for name, _ in columns}} for v in verdicts])
+                    .style.hide(axis="index").set_table_attributes("class='fb-table table'")
+                    .set_caption("the claims page's verdicts on every rung (a rung in training: its committed slices "
                          "together): number of claims per verdict"))
