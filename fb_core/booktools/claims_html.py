@@ -40,7 +40,8 @@ def badge(verdict: str, reason: str | None = None, budget: str | None = None) ->
 _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc td,.fbsc th{border-top:1px solid "
          "#d0d7de;padding:3px 4px;vertical-align:top;text-align:left}.fbsc th{background:#f6f8fa;font-size:0.95em}"
          ".fbsc .fbv{white-space:normal;display:inline-block;line-height:1.25}.fbsc .why td{border-top:none;"
-         "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333}"
+         "color:#333;font-size:0.92em;padding-top:0;padding-bottom:6px}.fbsc small{color:#333;font-size:0.9em}"
+         # <small> in em: the theme's is in rem, larger than a phone's table text
          ".fbscw{overflow-x:auto;max-width:100%}"
          ".fbsc .stmt-short{display:none}"
          # a phone: the statement shortened (not hidden), the cells wrap so that the table fits the column
@@ -48,7 +49,9 @@ _CARD = ("<style>.fbsc{border-collapse:collapse;font-size:0.8em;width:100%}.fbsc
          # fixed columns of a quarter each: the cells wrap inside them and the table keeps to the column
          ".fbsc{table-layout:fixed !important;width:100% !important}.fbsc td,.fbsc th{padding:2px 3px}"
          ".fbsc td,.fbsc th{overflow-wrap:anywhere}"
-         ".fbsc .fbv{font-size:0.95em;padding:1px 3px}}</style>")
+         # a verdict's word is never cut ("inconclusiv|e"): the pill a little smaller, the claim's column narrower
+         ".fbsc .fbv{font-size:0.85em;padding:1px 2px;overflow-wrap:normal;word-break:keep-all}"
+         ".fbsc tr:first-child th:first-child{width:22%}}</style>")
 
 SHORT_STATEMENT = 40  # characters of a claim's statement kept on a phone (the whole one in its tooltip and section)
 
