@@ -959,6 +959,11 @@ def test_every_claim_is_defined_once_in_the_registry():
         assert n <= 3 or C.CLAIM_FUNCTIONS[n] is getattr(C, f"claim{n}")
         if n >= 4:
             assert claim_figures(n), n
+    # the rules' hash starts from every registry claim's rule (it was a hand-written range(4, 17): a claim 17 would
+    # have been left out of the hash, and no test noticed; issue 43)
+    from fb_core.analysis.verdicts import RULE_ROOTS
+
+    assert {":".join(c.rule.rsplit(".", 1)) for c in REGISTRY.values()} <= set(RULE_ROOTS)
 
 
 def test_rules_hash_moves_with_a_rule_and_not_with_plumbing():

@@ -61,6 +61,7 @@ import numpy as np
 from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, POWER_MAX_SEEDS,
                                      TOO_FEW_SEEDS, UNDECIDED, compare, compare_interaction, decide, holm, p_values, seeds_for_decision,
                                      shift_by_floor)
+from fb_core.analysis.registry import REGISTRY  # every claim's rule is a root of the rules' hash
 from fb_core.analysis.schema import PartResult, Statistic
 
 HOLDS, FAILS, INCONCLUSIVE, NOT_TESTABLE, VACUOUS = "holds", "does not hold", "inconclusive", "not testable", "vacuous"
@@ -102,8 +103,7 @@ RULES_VERSION = 6
 RULE_MODULES = ("fb_core.analysis.verdicts", "fb_core.analysis.decide", "fb_core.analysis.claims",
                 "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals",
                 "fb_core.analysis.points")
-RULE_ROOTS = tuple(f"fb_core.analysis.claims_discrete:claim{n}" for n in (1, 2, 3)) + tuple(
-    f"fb_core.analysis.claims:claim{n}" for n in range(4, 17)) + (
+RULE_ROOTS = tuple(":".join(_claim.rule.rsplit(".", 1)) for _claim in REGISTRY.values()) + (
     "fb_core.analysis.claims:check_table", "fb_core.analysis.claims:lr_sensitivity", "fb_core.analysis.verdicts:combine")
 
 
