@@ -15,6 +15,7 @@ from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, sweep
 from fb_core.experiments.profiles import REDUCED
 
 from test_store import tiny_profile
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 
 def test_mean_ci_is_the_student_t_interval():
@@ -72,7 +73,7 @@ def test_continuous_claims_are_computed_from_the_store(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     pending = continuous_claims(store, prof)
-    assert [c.claim for c in pending] == list(range(4, 17)) and {c.verdict for c in pending} == {NOT_YET}
+    assert [c.claim for c in pending] == list(CONTINUOUS_CLAIMS) and {c.verdict for c in pending} == {NOT_YET}
     assert [c.claim for c in continuous_claims(store, prof, claims=[5, 13])] == [5, 13]
     sweep(prof, store=store, progress=False)
     res = {c.claim: c for c in continuous_claims(store, prof)}

@@ -19,6 +19,7 @@ from fb_core.experiments import synthetic
 from fb_core.results.bundle import (MANIFEST, PROVENANCE_FILE, BundleError, export_bundle, import_bundle,
                                         provenance, read_bundle)
 from fb_core.experiments.figures import profile_runs
+from fb_core.analysis.registry import CLAIM_NUMBERS, CONTINUOUS_CLAIMS
 
 
 def tiny_profile() -> Profile:
@@ -274,9 +275,9 @@ def test_the_extended_books_claims_page_has_every_committed_rung_from_the_bundle
     store = RunStore(tmp_path / "runs")
     assert complete_profiles(store) == ["reduced", "extended"] + (["long"] if every_slice else [])
     by = ladder_verdicts(store)
-    assert [c.claim for c in by["extended"]] == list(range(1, 17))
+    assert [c.claim for c in by["extended"]] == list(CLAIM_NUMBERS)
     if every_slice:
-        assert [c.claim for c in by["long"]] == list(range(1, 17))
+        assert [c.claim for c in by["long"]] == list(CLAIM_NUMBERS)
     else:
         (so_far,) = rung_so_far(store).values()  # "long (k of n slices)"
-        assert [c.claim for c in so_far] == list(range(4, 17))
+        assert [c.claim for c in so_far] == list(CONTINUOUS_CLAIMS)

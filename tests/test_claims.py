@@ -36,6 +36,7 @@ from fb_core.analysis.decide import AT_BOUND
 from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, OVERLAP, TOO_FEW_SEEDS,
                                        TOO_FEW_SETTINGS, VACUOUS, VERDICTS, rules_hash)
 from fb_core.experiments.profiles import REDUCED
+from fb_core.analysis.registry import CLAIM_NUMBERS, CONTINUOUS_CLAIMS
 
 DATA = Path(__file__).parent / "data" / "reduced_results.csv"
 PAPER = C.paper_updates()
@@ -298,7 +299,7 @@ def test_claim5_is_the_prespecified_k10_against_k1_not_the_best_k():
 
 def test_every_continuous_verdict_carries_its_budget():
     res = judge(table(paper_world, noise=0.01))
-    for n in range(4, 17):
+    for n in CONTINUOUS_CLAIMS:
         b = res[n].budget
         assert b.paper_seeds == 5 and b.statistic == C.STATISTIC and b.level == 0.95, n
         if res[n].verdict != NOT_TESTABLE:  # an untestable claim judged no runs: its budget has none
@@ -340,7 +341,7 @@ def test_the_exported_decision_table_alone_gives_the_page_verdicts(bundles, tmp_
         path = tmp_path / f"{profile}.csv"
         export_results(rows, path)
         back = read_results(path)
-        assert {r["claim"] for r in back} == set(range(4, 17)) and {r["profile"] for r in back} == {profile}
+        assert {r["claim"] for r in back} == set(CONTINUOUS_CLAIMS) and {r["profile"] for r in back} == {profile}
         assert {r["rules_hash"] for r in back} == {rules_hash()}
         assert _key(C.judge_results(back)) == _key(page), profile  # no --profile: the table names it
 
@@ -417,7 +418,7 @@ def test_null_tables_hold_at_most_at_the_stated_level(bundles):
     slack = lambda n: ALPHA * n + 3 * math.sqrt(ALPHA * (1 - ALPHA) * n) + 1  # noqa: E731
     for profile, (rows, _) in bundles.items():
         rng = np.random.default_rng(0)
-        counts = {n: 0 for n in range(4, 17)}
+        counts = {n: 0 for n in CONTINUOUS_CLAIMS}
         for _ in range(reps):
             res = judge(_shuffled(rows, rng), None, power=False)
             for n in counts:
@@ -488,7 +489,7 @@ def test_export_then_judge_gives_the_store_verdicts(tmp_path):
 def test_cli_judges_a_results_table(capsys):
     assert cli.main(["claims", "--results", str(DATA), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert [c["claim"] for c in out] == list(range(4, 17))
+    assert [c["claim"] for c in out] == list(CONTINUOUS_CLAIMS)
     assert all({"claim", "verdict", "evidence", "budget"} <= set(c) and c["verdict"] in VERDICTS for c in out)
 
 
@@ -526,7 +527,7 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
     assert out.read_text().splitlines()[0].startswith("env,obs,k,gamma,d,seed,steps")
     capsys.readouterr()
     assert cli.main(["claims", "--results", str(out)]) == 0  # an empty store: no data rows, nothing testable (issue 40)
-    assert capsys.readouterr().out.count("not testable") == 13
+    assert capsys.readouterr().out.count("not testable") == len(CONTINUOUS_CLAIMS)
     assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
                      "--export-results", "/proc/none/r.csv"]) == 2
     assert cli.main(["claims"]) == 2
@@ -555,10 +556,10 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     lays = O.layouts_by_rung({"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05,
                                                                                     extra_slices=True)]})
     curves = O.curves(O.strongest_layouts(lays), seeds=(None, 5), reps=200)
-    assert {c["claim"] for c in curves} == set(range(4, 17)) and operating_characteristics(curves).axes
-    assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in range(4, 17) for s in (-1, 0, 1)}
+    assert {c["claim"] for c in curves} == set(CONTINUOUS_CLAIMS) and operating_characteristics(curves).axes
+    assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in CONTINUOUS_CLAIMS for s in (-1, 0, 1)}
     rules = rules_html()
-    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in range(1, 17))
+    assert rules.startswith("<details>") and all(f"<b>Claim {n}.</b>" in rules for n in CLAIM_NUMBERS)
     assert rules_hash() in rules
     assert all(v in vocabulary_html() for v in VERDICTS)
     assert "full (the paper)" in budget_html("reduced") and "10 / 1 / 1" in budget_html("reduced")
@@ -578,7 +579,7 @@ def test_every_claim_is_judged_on_the_extended_profiles_points(tmp_path):
     store = RunStore(tmp_path / "runs", backend=SYNTHETIC_BACKEND)
     sweep(prof, store=store, progress=False)
     out = {c.claim: c for c in C.continuous_claims(store, prof)}
-    assert sorted(out) == list(range(4, 17))
+    assert sorted(out) == list(CONTINUOUS_CLAIMS)
     # 12: no image runs; 11: the rung has no horizon-matched pair without k = 1 (pairs against k = 1 never decide);
     # 15: the points reach its matching (k = 1 at gamma 0.995 and 0.999 beside k > 1), but the synthetic
     # stand-in's stable rank does not move with gamma (1 + 10 / k), so no k > 1 point has a k = 1 match
@@ -785,7 +786,7 @@ def layouts(bundles):
 
 def test_every_claims_layout_is_read_from_its_own_rule(layouts):
     strong = O.strongest_layouts(layouts)
-    assert sorted(strong) == list(range(4, 17))
+    assert sorted(strong) == list(CONTINUOUS_CLAIMS)
     assert strong[11].source == "reduced" and "as images" in strong[12].source  # extended has no claim-11 pair
     five = strong[5]
     by_map = {}
@@ -950,7 +951,7 @@ def test_every_claim_is_defined_once_in_the_registry():
     from fb_core.analysis import claims_discrete, claims_report
     from fb_core.analysis.registry import REGISTRY, claim_figures
 
-    assert sorted(REGISTRY) == list(range(1, 17))
+    assert sorted(REGISTRY) == list(range(1, len(REGISTRY) + 1))  # numbered 1, 2, ... without gaps
     for n, c in REGISTRY.items():
         mod, fn = c.rule.rsplit(".", 1)
         assert callable(getattr(importlib.import_module(mod), fn)), c.rule

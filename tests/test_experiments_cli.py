@@ -8,6 +8,7 @@ import json
 import pytest
 
 import cli
+from fb_core.analysis.registry import CLAIM_NUMBERS
 
 
 @pytest.mark.parametrize("argv", [
@@ -81,7 +82,7 @@ def test_claims_json_lists_the_16_claims(tmp_path, capsys, monkeypatch):
         Verdict(claim=n, verdict="holds", reason=None, evidence="stub") for n in (1, 2, 3)])
     assert cli.main(["claims", "--profile", "reduced", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert [c["claim"] for c in out] == list(range(1, 17))
+    assert [c["claim"] for c in out] == list(CLAIM_NUMBERS)
     assert all({"schema", "claim", "verdict", "evidence"} <= set(c) and c["schema"] == SCHEMA_VERSION for c in out)
     assert [Verdict.from_json(c).to_json() for c in out] == out  # the one JSON form reads back to itself
     assert all({"updates", "paper_updates", "base_env_steps", "seeds", "statistic"} <= set(c["budget"]) for c in out[3:])

@@ -10,6 +10,7 @@ import json
 import pytest
 
 from fb_core.results import golden as G
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 BUNDLES = [G.BUNDLE_DIR / "long-1.tar.gz", G.BUNDLE_DIR / "long-6.tar.gz"]
 
@@ -30,7 +31,7 @@ def test_the_record_holds_the_long_rung_across_its_slices(written):
     assert c["slices"] == ["long-1", "long-6"]
     assert set(c["bundles_sha256"]) == {"long-1.tar.gz", "long-6.tar.gz"}
     assert c["bundles_sha256"]["long-6.tar.gz"] == rec["bundles"]["long-6.tar.gz"]["sha256"]
-    assert [v["claim"] for v in c["verdicts"]] == list(range(4, 17))
+    assert [v["claim"] for v in c["verdicts"]] == list(CONTINUOUS_CLAIMS)
     by = {v["claim"]: v for v in c["verdicts"]}
     for name in c["bundles_sha256"]:  # what a slice alone can judge, the two together judge too
         for w in rec["bundles"][name]["verdicts"]:

@@ -22,6 +22,7 @@ import pytest
 from fb_core.analysis import decide as D
 from fb_core.analysis import operating as O
 from fb_core.experiments.profiles import REDUCED
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 
 def _run(k, seed, ret, be, d=50):
@@ -166,7 +167,7 @@ def test_the_simulation_decides_as_the_rule_under_the_pages_model_at_the_worst_c
 
 def test_the_pages_table_has_the_worst_case_for_every_claim(layouts):
     rows = O.oc_table(layouts, reps=150, extra_seeds=(5,))
-    assert {r["claim"] for r in rows} == set(range(4, 17))
+    assert {r["claim"] for r in rows} == set(CONTINUOUS_CLAIMS)
     for r in rows:
         cell = r[O.WORST].split()
         assert 0.0 <= float(cell[0]) <= 1.0 and set(r) == {"claim", "layout", "seeds", "s = -1: holds / not",

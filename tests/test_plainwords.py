@@ -16,6 +16,7 @@ from fb_core.analysis.plainwords import (comparison_name, effect_words, findings
                                          trend_sentence, verdict_sentence)
 from fb_core.analysis.schema import Budget, PartResult, Statistic, Verdict
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 G10 = {"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50, "steps": 45000}
 G50 = {**G10, "k": 50}
@@ -188,7 +189,7 @@ def test_every_forest_of_crafted_verdicts_is_legible():
 
     by = {"reduced": C.judge_results(table(paper_world, noise=0.01, extra_slices=True), REDUCED),
           "extended": C.judge_results(table(anti_world, noise=0.01, steps=15_000, extra_slices=True), REDUCED)}
-    for n in range(4, 17):
+    for n in CONTINUOUS_CLAIMS:
         rows = forest_rows(by, n)
         if rows:
             p = figure_problems(forest(rows))

@@ -16,6 +16,7 @@ from fb_core.discrete.settings import discrete_settings
 from fb_core.experiments.profiles import REDUCED
 
 from test_claims import anti_world, paper_world, table
+from fb_core.analysis.registry import CLAIM_NUMBERS
 
 
 @functools.lru_cache(maxsize=1)
@@ -27,7 +28,7 @@ def _verdicts():
 
 def test_every_claim_returns_the_one_typed_schema():
     vs = _verdicts()
-    assert all(isinstance(v, Verdict) for v in vs) and sorted({v.claim for v in vs}) == list(range(1, 17))
+    assert all(isinstance(v, Verdict) for v in vs) and sorted({v.claim for v in vs}) == list(CLAIM_NUMBERS)
     for v in vs:
         assert all(isinstance(p, PartResult) and isinstance(p.statistic, Statistic) for p in v.parts)
         if v.claim >= 4:

@@ -12,6 +12,7 @@ from fb_core.analysis.verdicts import FAILS, HOLDS
 from fb_core.experiments.profiles import REDUCED
 
 from test_claims import anti_world, paper_world, table
+from fb_core.analysis.registry import CLAIM_NUMBERS
 
 
 def _worlds():
@@ -25,7 +26,7 @@ def test_every_claim_has_a_row_and_every_column_a_cell_with_the_deciding_effect(
     card = scorecard(by, {"long-1": by["reduced"]})
     assert card["columns"] == ["reduced", "extended", "long-1"]
     rows = {r["claim"]: r for r in card["rows"]}
-    assert sorted(rows) == list(range(1, 17))
+    assert sorted(rows) == list(CLAIM_NUMBERS)
     six = rows[6]
     assert six["cells"]["reduced"]["verdict"] == HOLDS and six["cells"]["extended"]["verdict"] == FAILS
     v = next(x for x in by["extended"] if x.claim == 6)

@@ -18,6 +18,7 @@ from fb_core.experiments import slices as S
 from fb_core.experiments.figures import profile_runs
 from fb_core.experiments.profiles import LONG, Slice
 from fb_core.results.bundle import export_bundle, import_shipped, read_bundle
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 
 def test_every_run_of_the_long_rung_is_in_exactly_one_slice():
@@ -182,7 +183,7 @@ def test_a_slice_is_judged_on_its_own_runs(tmp_path):
     name = "long-1"
     prof, store = _synthetic_long(tmp_path / "runs", [name])
     by = {v.claim: v for v in slice_claims(store, prof, name)}
-    assert set(by) == set(range(4, 17))
+    assert set(by) == set(CONTINUOUS_CLAIMS)
     held = {n for n, v in by.items() if v.verdict not in ("not testable", "not yet reproduced")}
     assert held, by  # the slice decides something or is inconclusive on some claim
     for n, v in by.items():  # a claim is judged only where the slice holds runs of it

@@ -25,6 +25,7 @@ from fb_core.analysis import claims as C
 from fb_core.analysis.tables import MAX_K, export_results, read_results
 from fb_core.analysis.verdicts import NOT_TESTABLE, RULES_VERSION, rules_hash
 from fb_core.errors import UsageError
+from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 COLUMNS = ["env", "obs", "k", "gamma", "d", "seed", "steps", "run_id", "eval_episodes", "episodic_return",
            "success_rate", "coverage", "bellman_error", "normalized_bellman_error", "stable_rank",
@@ -232,7 +233,7 @@ def test_a_header_without_rows_is_not_testable_for_every_claim(tmp_path, capsys)
     path = _write(tmp_path / "empty.csv", [])
     assert read_results(path) == []
     out, err = _judged(capsys, path)
-    assert sorted(out) == list(range(4, 17)) and err == ""
+    assert sorted(out) == list(CONTINUOUS_CLAIMS) and err == ""
     assert all(c["verdict"] == NOT_TESTABLE and "no data rows" in c["evidence"] for c in out.values()), out
     assert all(v.verdict == NOT_TESTABLE and not v.parts for v in C.judge_results([]))
     export_results([], tmp_path / "exported.csv")  # the export of an empty decision table reads the same

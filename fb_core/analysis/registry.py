@@ -129,6 +129,13 @@ REGISTRY: dict[int, Claim] = {c.number: c for c in (
 )}
 
 
+#: Every claim's number, and those of the continuous claims (4 on; 1-3 are the discrete ones, judged
+#: by fb_core.analysis.claims_discrete): what the pages, the rules' hash and the tests read, so that a
+#: new claim is its registry entry and its rule.
+CLAIM_NUMBERS = tuple(sorted(REGISTRY))
+CONTINUOUS_CLAIMS = tuple(n for n in CLAIM_NUMBERS if n > 3)
+
+
 def claim_figures(n: int) -> list[str]:
     """The figures whose runs claim n is judged on (those of fb_core.experiments.figures that list it)."""
     from fb_core.experiments.figures import FIGURES
