@@ -93,3 +93,12 @@ def test_the_check_catches_the_sentences_the_issue_found():
                      "to hurt.", "a larger $k$ (c) does not", "fall as $k$ grows", "the best $k$ lies around 5"):
         assert TRIGGERS.search(_prose(sentence)), sentence
     assert not TRIGGERS.search(_prose("```\npython cli.py --help\n```\nrun `cli.py --help`"))
+
+
+@pytest.mark.parametrize("name", [n for n in NOTEBOOKS if n.startswith("continuous_") and n != "continuous_hyperparameters"])
+def test_every_continuous_figure_page_opens_and_closes_with_the_page_helpers(name):
+    """One call opens a figure page (train what the regenerated rung lacks, pick the lead rung) and one closes it (the
+    regenerated rung, the provenance footer): fb_core.booktools.pages (issue 43). Analysis never trains."""
+    code = _code(name)
+    assert code.count("open_figure_page(") == 1 and code.count("close_figure_page(") == 1, name
+    assert "train_missing" not in code and "lead_rung(" not in code and "provenance(" not in code, name

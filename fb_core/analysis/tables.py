@@ -12,10 +12,10 @@ committed design file has the run's (env, k) that map and k's random floor (FLOO
 random actions held k steps, 2,000 episodes, 95 % Wilson interval; ``floor_columns``), beside
 the run's own 50-episode ``random_success_rate``, which stays as recorded.
 
-A notebook gets the table of a figure with::
+A notebook gets the table of a figure with (analysis never trains: a figure page trains what
+its rung lacks through fb_core.booktools.pages.open_figure_page)::
 
-    rows = figure_table("fig:abtations_k_vs_z_vs_gamma", profile)            # trains nothing
-    rows = figure_table("fig:abtations_k_vs_z_vs_gamma", profile, train_missing=True)
+    rows = figure_table("fig:abtations_k_vs_z_vs_gamma", profile)
     agg = aggregate(select(rows, gamma=0.95, d=50), by=["k"], value="episodic_return")
 """
 
@@ -366,17 +366,13 @@ def missing_runs(store=None, profile="reduced", figures: Sequence[str] | None = 
             if store.state(r.run_id).status not in ("done", "diverged")]
 
 
-def figure_table(label: str, profile="reduced", store=None, *, train_missing: bool = False,
-                 device: str = "cpu") -> list[dict]:
-    """The runs table of one figure. With train_missing=True, first trains (in this process,
-    through the sweep, no progress bars) whatever the figure needs and the store lacks."""
+def figure_table(label: str, profile="reduced", store=None) -> list[dict]:
+    """The runs table of one figure: its complete runs in the store (analysis reads, never trains;
+    a page trains what it lacks through fb_core.booktools.pages.open_figure_page, the CLI through
+    `sweep`)."""
     store = RunStore.of(store)
     label = figure_label(label)
     get_profile(profile)
-    if train_missing:
-        from fb_core.experiments.sweep import ensure_runs
-
-        ensure_runs(profile, [label], store, device)
     return runs_table(store, profile, [label])
 
 

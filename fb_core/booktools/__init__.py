@@ -5,7 +5,9 @@
 - ``browser``: the built book in headless Chromium: the reader's checks and screenshots;
 - ``display``: the display kit the notebooks call (figures with captions and CSVs, HTML
   tables, computed text, the Paper / Here results and departures from the paper);
-- ``records``: provenance: the footer every page ends with and the page records.
+- ``records``: provenance: the footer every page ends with and the page records;
+- ``pages``: a figure page's opening (``open_figure_page``: the training its rung needs, the rung
+  it leads with) and closing (``close_figure_page``: the regenerated rung, the provenance footer).
 
 The notebooks' kit is offered here too (``from fb_core.booktools import show_figure,
 provenance``); the CLI and the tests import ``build`` and ``browser`` by name.
