@@ -152,46 +152,62 @@ def run_name(cfg) -> str:
 
 
 def train_cmd(args) -> int:
+    """`train`: `train bench` measures the update and the trainer (`bench_cmd`), `train` trains the
+    runs its lists name, one population per shape (`runs_cmd`)."""
     import torch
 
     device = _device(args.device)
     if args.threads is not None:
         torch.set_num_threads(validate.positive_int("threads", args.threads))
-    if args.action == "bench":
-        from fb_core.measure.bench import run_bench
+    return bench_cmd(args, device) if args.action == "bench" else runs_cmd(args, device)
 
-        from fb_core.measure.bench import CEILING_SETTINGS
 
-        kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5,
-                  ceiling_settings=(("tiny", 2, 1),), ceiling_time=0.2) if args.quick else \
-            dict(ceiling_settings=CEILING_SETTINGS)
-        if args.populations is not None:
-            kw["populations"] = tuple(validate.int_list("populations", args.populations))
-        if args.sizes is not None:
-            from fb_core.measure.bench import SIZES
+def _bench_options(args) -> dict:
+    """The keyword arguments of fb_core.measure.bench.run_bench that the flags ask for."""
+    from fb_core.measure.bench import CEILING_SETTINGS, SIZES
 
-            kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
-        if args.ceiling is not None:
-            kw["ceiling_settings"] = _ceiling_settings(args.ceiling)
-        if args.ceiling_only:
-            kw.update(populations=(), trainer_populations=())
-        log = (lambda *a: None) if args.json else print
-        out = run_bench(device=device, log=log, **kw)
-        if args.compiled:
-            from fb_core.measure.bench import bench_compiled
+    kw = dict(populations=(1, 2), sizes=("reduced",), min_time=0.05, trainer_populations=(1,), trainer_steps=5,
+              ceiling_settings=(("tiny", 2, 1),), ceiling_time=0.2) if args.quick else \
+        dict(ceiling_settings=CEILING_SETTINGS)
+    if args.populations is not None:
+        kw["populations"] = tuple(validate.int_list("populations", args.populations))
+    if args.sizes is not None:
+        kw["sizes"] = tuple(validate.choice("sizes", x.strip(), SIZES) for x in args.sizes.split(","))
+    if args.ceiling is not None:
+        kw["ceiling_settings"] = _ceiling_settings(args.ceiling)
+    if args.ceiling_only:
+        kw.update(populations=(), trainer_populations=())
+    return kw
 
-            out["compiled"] = [bench_compiled(size, 1, device, log=log) for size in kw.get("sizes", ("reduced", "paper"))]
-        if args.json:
-            print(json.dumps(out))
-        else:
-            for r in out["ratios"]:
-                print(f"{' / '.join(reversed(list(out['paths'])))}, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
-                      f"bytes moved {r['bytes_moved_per_update']:.2f}x, bytes allocated {r['bytes_allocated_per_update']:.2f}x, "
-                      f"agent-updates/s {r['agent_updates_per_s']:.2f}x (interleaved medians {r['agent_updates_per_s_interleaved']:.2f}x)")
-            for key in [k for k in out if k.startswith("population_speedup") and k != "population_speedup_G"]:
-                print(f"{key} ({out['population_speedup_G']} agents / 1 agent, {device}, {out['torch_threads']} threads): "
-                      f"{out[key]:.2f}x")
+
+def bench_cmd(args, device: str) -> int:
+    """`train bench`: the benchmark's ratios and population speed-ups, as lines or one JSON object."""
+    from fb_core.measure.bench import bench_compiled, run_bench
+
+    kw = _bench_options(args)
+    log = (lambda *a: None) if args.json else print
+    out = run_bench(device=device, log=log, **kw)
+    if args.compiled:
+        out["compiled"] = [bench_compiled(size, 1, device, log=log) for size in kw.get("sizes", ("reduced", "paper"))]
+    if args.json:
+        print(json.dumps(out))
         return 0
+    for r in out["ratios"]:
+        print(f"{' / '.join(reversed(list(out['paths'])))}, {r['size']} sizes, G={r['G']}: ops {r['ops_per_update']:.2f}x, "
+              f"bytes moved {r['bytes_moved_per_update']:.2f}x, bytes allocated {r['bytes_allocated_per_update']:.2f}x, "
+              f"agent-updates/s {r['agent_updates_per_s']:.2f}x (interleaved medians {r['agent_updates_per_s_interleaved']:.2f}x)")
+    for key in [k for k in out if k.startswith("population_speedup") and k != "population_speedup_G"]:
+        print(f"{key} ({out['population_speedup_G']} agents / 1 agent, {device}, {out['torch_threads']} threads): "
+              f"{out[key]:.2f}x")
+    return 0
+
+
+def runs_cmd(args, device: str) -> int:
+    """`train --out DIR ...`: the runs of the flags' lists, one population per shape
+    (fb_core.train.config.shape_key), each printed as a line or a JSON object."""
+    from fb_core.train.api import train_runs
+    from fb_core.train.config import shape_key
+
     if args.out is None:
         raise UsageError("missing --out DIR: the folder that receives the runs")
     cfgs = build_configs(args)
@@ -200,9 +216,6 @@ def train_cmd(args) -> int:
     names = [run_name(c) for c in cfgs]
     if len(set(names)) != len(names):
         raise UsageError("invalid lists: the same run appears twice (repeated values in --k/--gamma/--d/--seed)")
-    from fb_core.train.api import train_runs
-    from fb_core.train.config import shape_key
-
     groups: dict = {}
     for c, n in zip(cfgs, names):
         groups.setdefault(shape_key(c), []).append((c, n))
