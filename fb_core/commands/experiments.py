@@ -21,12 +21,6 @@ SET_HELP = ("write VALUE over field FIELD of every selected run (repeatable, e.g
 LONG_SWEEP_HOURS = 24.0
 
 
-def _path_words(t) -> str:
-    """How a wall-time estimate is made from a measured rate."""
-    return (f"the critical path: each population at its worker's share of the rate, {t.workers} worker(s), the "
-            "longest worker's total")
-
-
 def register(sub) -> None:
     s = sub.add_parser("status", help="list the runs of a profile as done, diverged, running or missing (and, for "
                                        "runs a Slurm sweep submitted, pending, running, failed or done with the job id)")
@@ -183,9 +177,7 @@ def _measure_workers(text):
 
 
 def status_cmd(args) -> int:
-    from fb_core.experiments.figures import width_line
-    from fb_core.experiments.launch import duration, rate_words
-    from fb_core.experiments.report import status_report
+    from fb_core.experiments.report import status_json, status_lines, status_report
 
     profile, only, store = _common(args)
     selection = _selection(args, profile, only)
@@ -195,54 +187,11 @@ def status_cmd(args) -> int:
     log = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
     rep = status_report(profile, store, only, slice_name=slice_name, selection=selection, device=device,
                         measure=args.measure, workers=workers, log=log)
-    rows, counts, estimate, slices, width = (rep[k] for k in ("runs", "counts", "estimate", "slices", "width"))
-    rate, todo = rep["rate"], estimate["missing_agent_updates"]
     if args.json:
-        print(json.dumps({"profile": profile.name, "slice": slice_name, "runs_dir": str(store.root), "counts": counts,
-                          "estimate": estimate, "slices": slices, "runs": rows,
-                          "width": {"above": width["above"], "largest_d_width": width["largest"]}}, indent=1))
+        print(json.dumps(status_json(rep, profile, store, slice_name), indent=1))
         return 0
-    print(f"profile {profile.name}" + (f", slice {slice_name}" if slice_name else "")
-          + (f", {selection.describe()}" if selection else "") + f": {len(rows)} runs in {store.root}")
-    jobs = any(r["job_id"] for r in rows)
-    print(f"{'run id':16}  {'status':8}  " + (f"{'job':10}  " if jobs else "")
-          + f"{'env':10} {'obs':6} {'k':>3} {'gamma':>6} {'d':>4} {'seed':>4} {'steps':>8}  detail")
-    for r in rows:
-        print(f"{r['run_id']:16}  {r['status']:8}  " + (f"{r['job_id'] or '-':10}  " if jobs else "")
-              + f"{r['env']:10} {r['obs']:6} {r['k']:>3} {r['gamma']:>6} "
-              f"{r['d']:>4} {r['seed']:>4} {r['steps']:>8}  {r['detail']}")
-    print(", ".join(f"{n} {s}" for s, n in counts.items() if n or s in ("done", "diverged", "running", "missing")))
-    print(width_line(width))
-    if slices:
-        print(f"slices of {profile.name} (each its own bundle, results/SLICE.tar.gz; a figure page leads with the "
-              "rung once the slices of its runs are in the store, the claims page reads each slice):")
-        print(f"  {'slice':8} {'runs':>4} {'in store':>8}  {'committed':9} {'agent-updates':>13}  {'cost (cpu)':>12}  holds")
-        for sl in slices:
-            cost = duration(sl["hours"] * 3600) if sl["hours"] is not None else "unmeasured"
-            print(f"  {sl['slice']:8} {sl['runs']:>4} {sl['done']:>8}  {'yes' if sl['committed'] else 'no':9} "
-                  f"{sl['agent_updates']:>13.3g}  {cost:>12}  {sl['why']}")
-        if rate and device == "cpu":
-            print(f"  cost at {rate_words(rate)}; {_path_words(rate)}")
-        own = {}
-        for sl in slices:
-            if sl["rate_measured"]:
-                own.setdefault(sl["rate_measured"], []).append(sl["slice"])
-        for text, names in own.items():
-            print(f"  {', '.join(names)} at a slice's measured rate ({text})")
-
-    if todo and rate:
-        how = ("the sum of the slices' costs above" if estimate.get("estimate_by_slice") else rate_words(rate))
-        print(f"missing: {todo:.3g} agent-updates, about {duration(estimate['estimated_seconds'])} on {device} at "
-              f"{how}; --measure measures this machine")
-    elif todo:
-        print(f"missing: {todo:.3g} agent-updates; no estimate on {device}: this profile's rate there is unmeasured "
-              "(--measure measures this machine)")
-    if "measured" in estimate:
-        m, b = estimate["measured"], estimate["measured"]["best"]
-        print(f"fastest plan measured here ({device}): {b['workers']} worker(s) x {b['threads']} thread(s), populations "
-              f"of at most {b['max_population']}: {b['agent_updates_per_s']:.0f} agent-updates/s in all, about "
-              f"{duration(m['estimated_seconds'])} for the missing runs: python cli.py sweep --profile {profile.name} "
-              f"--workers {b['workers']} --threads {b['threads']} --max-population {b['max_population']}")
+    for line in status_lines(rep, profile, store, slice_name=slice_name, selection=selection, device=device):
+        print(line)
     return 0
 
 

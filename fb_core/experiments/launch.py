@@ -25,20 +25,6 @@ class SlurmOptions:
     wait: bool = False  # wait for the jobs and report their outcomes
 
 
-def duration(seconds: float) -> str:
-    """'42 min', '3.5 hours' or '120 hours (5.0 days)'."""
-    minutes = seconds / 60.0
-    if minutes < 120:
-        return f"{minutes:.0f} min"
-    hours = minutes / 60.0
-    return f"{hours:,.0f} hours ({hours / 24:,.1f} days)" if hours >= 48 else f"{hours:.1f} hours"
-
-
-def rate_words(rate) -> str:
-    """A measured rate as the commands print it."""
-    return f"{rate.agent_updates_per_s:g} agent-updates/s (measured: {rate.measured})"
-
-
 def make_executor(kind: str, device: str, workers: int | None = 1, threads: int | None = None,
                   slurm: SlurmOptions | None = None):
     """The executor of a sweep: kind 'local' with `workers` processes (0: in this process; None:
@@ -72,7 +58,7 @@ def check_cost(profile, store, only=None, *, slice_name=None, selection=None, de
     """The missing runs' cost of a local sweep, (agent-updates, rate or None, hours or None);
     a UsageError when the rate on `device` is unmeasured or the estimate exceeds `limit_hours`,
     unless `yes`."""
-    from fb_core.experiments.report import missing_cost
+    from fb_core.experiments.report import duration, missing_cost, rate_words
 
     todo, rate, hours = missing_cost(profile, store, only, slice_name=slice_name, selection=selection,
                                      device=device, max_population=max_population)
@@ -96,6 +82,7 @@ def measured_executor(profile, store, *, device: str = "cpu", threads: int | Non
     and return (the fastest plan's LocalExecutor, its population size unless `max_population`
     is given). With nothing to train, one worker and nothing measured."""
     from fb_core.experiments import LocalExecutor
+    from fb_core.experiments.report import duration
     from fb_core.experiments.sweep import measure_plans
 
     if not todo:
