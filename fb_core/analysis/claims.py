@@ -1003,9 +1003,8 @@ def lr_sensitivity_reading(store=None, profile="long") -> dict:
     return {**lr_sensitivity(rows, ratio, prof.figure_defaults), "profile": prof.name}
 
 
-CLAIM_FUNCTIONS: dict[int, Callable] = {4: claim4, 5: claim5, 6: claim6, 7: claim7, 8: claim8, 9: claim9,
-                                        10: claim10, 11: claim11, 12: claim12, 13: claim13,
-                                        14: claim14, 15: claim15, 16: claim16}
+#: Each continuous claim's rule, read from the registry (a claim is its registry entry and its rule, claimN here).
+CLAIM_FUNCTIONS: dict[int, Callable] = {n: globals()[f"claim{n}"] for n in sorted(REGISTRY) if n > 3}
 
 
 def table_defaults(rows: list, profile: Profile | None = None) -> dict:
