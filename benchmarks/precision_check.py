@@ -25,7 +25,6 @@ means and standard deviations, the verdicts). About 12 minutes on a free 2-core 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import sys

@@ -35,7 +35,7 @@ from fb_core.analysis import figure_table
 from fb_core.analysis.panels import bellman_panels, figure_rows, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_rung_so_far, show_summary, show_text)
+                               show_rung_so_far, show_summary)
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import bellman_ablations
 

@@ -25,7 +25,7 @@
 profile = "reduced"
 
 # %%
-from fb_core.analysis import coverage_data, figure_table
+from fb_core.analysis import coverage_data
 from fb_core.analysis.panels import coverage_panels, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.tables import coverage_curve_table, coverage_curve_text

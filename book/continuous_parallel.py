@@ -28,8 +28,7 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.panels import default_rows
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_text)
+from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here)
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import parallel_plot

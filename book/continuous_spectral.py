@@ -37,7 +37,7 @@ from fb_core.analysis.models import add_spectra
 from fb_core.analysis.panels import figure_rows, spectral_panels
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_rung_so_far, show_summary, show_text)
+                               show_rung_so_far, show_summary)
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import spectral_continuous
 

@@ -7,8 +7,6 @@ import sys
 import numpy as np
 import pytest
 
-from fb_core.discrete import make_grid_mdp, policy_transition, repeat_transitions, singular_values, successor_representation
-
 
 def cli(root, *args, cwd=None):
     return subprocess.run([sys.executable, str(root / "cli.py"), *args], capture_output=True, text=True, cwd=cwd or root)

@@ -4,7 +4,6 @@ its endpoint coverage and equals a hand count of the cells crossed; the trainer'
 the same bits with or without the path metric."""
 
 import json
-from pathlib import Path
 
 import pytest
 import torch
@@ -77,7 +76,6 @@ def test_path_metric_changes_no_other_number(tmp_path, monkeypatch):
     """A run's numbers with the path metric equal those of the same run with the path metric
     switched off (every base step's position not even computed), the added fields apart."""
     from fb_core.envs.pointmaze import PointMaze as PM
-    from fb_core.train import trainer as tr_mod
 
     with_path = _train(tmp_path, "with")
     real_step = PM.step_masked

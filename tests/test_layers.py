@@ -15,3 +15,14 @@ def test_import_contracts_are_kept(monkeypatch, capsys):
     out = capsys.readouterr().out
     assert code == 0, out
     assert "2 kept, 0 broken" in out, out
+
+
+def test_ruff_lint_is_clean():
+    """pyproject.toml's [tool.ruff]: pyflakes and syntax errors over the package, the notebooks' sources,
+    the tests, the benchmarks and cli.py (issue 43). `ruff check --fix` mends most of what it finds."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "fb_core", "book", "tests", "benchmarks",
+                        "cli.py"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-1000:]

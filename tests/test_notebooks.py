@@ -7,7 +7,6 @@ import csv
 import io
 import os
 import re
-import shutil
 import sys
 import tempfile
 from pathlib import Path

@@ -44,7 +44,7 @@ from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
 from fb_core.analysis.tables import (DESIGNS, MAX_K, RESULT_METRICS, effective_discount, effective_horizon,
                                      missing_runs, runs_table)
-from fb_core.analysis.verdicts import (FAILS, FLOOR_SENSITIVE, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET,
+from fb_core.analysis.verdicts import (FLOOR_SENSITIVE, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET,
                                        TOO_FEW_SETTINGS, Part, combine, failed_parts, rules_id, scope_text)
 from fb_core.errors import UsageError
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, FULL, PAPER_SEEDS, PROFILES, Profile, get_profile

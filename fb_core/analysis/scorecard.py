@@ -18,7 +18,7 @@ import math
 
 from fb_core.analysis.plainwords import comparison_name, deciding_part, findings_sentence, trend_sentence, verdict_sentence
 from fb_core.analysis.schema import PartResult, Verdict
-from fb_core.analysis.verdicts import FAILS, HOLDS, NOT_TESTABLE, NOT_YET
+from fb_core.analysis.verdicts import NOT_TESTABLE, NOT_YET
 
 
 def effect_text(p: PartResult) -> str:

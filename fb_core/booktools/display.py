@@ -372,7 +372,6 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
     every scalar column). `folded`: the table is folded under this summary line (a long
     table the reader opens on demand)."""
     import pandas as pd
-    from IPython.display import display
 
     records = tidy_records(rows)
     if records and {"mean", "ci_low", "ci_high", "n", "rule"} <= set(records[0]):
@@ -402,7 +401,6 @@ def show_summary(rows, by: list[str], metrics, *, caption: str | None = None, di
     seeds, and for each metric present in `rows` its mean with its seed interval
     (``fb_core.analysis.intervals``: inside the metric's range; the two seeds' range with 2)."""
     import pandas as pd
-    from IPython.display import display
 
     from fb_core.analysis.intervals import summarise
 

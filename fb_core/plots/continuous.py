@@ -333,7 +333,7 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     the mean return (no floor: an area has no place for it; the rows' random_floor columns
     carry it). Without image runs panel (a) is left out (it would repeat the return figure's
     state bars)."""
-    g0, d0 = float(defaults["gamma"]), defaults["d"]
+    d0 = defaults["d"]
     panels = P.extra_panels(rows, defaults)
     inputs, horizon = P.panel(panels, "(a)"), P.panel(panels, "(b)")
     fig, axes = style.panels(2 if inputs else 1, ncols=2 if inputs else 1, height=3.6)

@@ -337,7 +337,7 @@ class PopulationTrainer:
         return self.agent.model.features(f)
 
     def update(self) -> None:
-        c, G, N = self.c, self.G, self.c.batch_size
+        G, N = self.G, self.c.batch_size
         nn_, nu = self.agent.noise_sizes(N)
         n_shift = 4 * N if self.shape.pixels else 0
         t = self.step
@@ -564,7 +564,6 @@ class PopulationTrainer:
 
     def finalise(self, wall: float, updates: int) -> list[dict]:
         summaries = []
-        xy_all = None
         for g, (cfg, d) in enumerate(zip(self.cfgs, self.dirs)):
             last = self.history[g][-1]
             summary = {
