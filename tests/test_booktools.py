@@ -64,8 +64,8 @@ def test_tables_show_seed_intervals(data_dir, monkeypatch):
     rows = [{"k": 1, "success_rate": v} for v in (0.02, 0.06)] + [{"k": 10, "success_rate": v} for v in (0.2, 0.25, 0.3)]
     booktools.show_table(summarise(rows, ["k"], "success_rate"), ["k"])
     booktools.show_summary(rows, ["k"], ("success_rate",))
-    for styler in shown:
-        html = styler.to_html()
+    for table in shown:  # HTML (a Styler's, stacked on a phone: display._display_styler)
+        html = table.data if hasattr(table, "data") else table.to_html()
         assert "0.02 to 0.06 (2 seeds)" in html and re.search(r"\[0\.1\d*, 0\.3\d*\]", html), html
         assert "95 % Student-t interval" in html
 
