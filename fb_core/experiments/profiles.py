@@ -447,6 +447,13 @@ D25_RATE = _sweep_rate("long-3", "15 runs trained fresh, d 25 at k 1, 10 and 50"
 LARGE_MAZE_RATE = _sweep_rate("long-11", "20 runs trained fresh, k 1, 10, 20 and 50 on Large-Maze", 9e5, 6541,
                               "10 and 10", AVX512_EPYC, "2026-12-24",
                               " (tests and book builds shared the 2 cores for most of it)")
+# measured: `python cli.py sweep --profile long --slice long-10 --workers 2 --threads 1`, the slice's 20 runs (k 1,
+# 10, 20 and 50 on Maze at gamma 0.95, d 50, 45,000 updates) trained fresh under CONFIG_VERSION 4 (issue 38):
+# populations of 10 (k 1 and 10; kmax 10, done after about 6,110 s) and 10 (k 20 and 50; kmax 50, the critical path
+# at 6,967 s). Book builds, tests and a clean-clone CI run (26 min of it) shared the 2 cores for most of it.
+MAZE_RATE = _sweep_rate("long-10", "20 runs trained fresh, k 1, 10, 20 and 50 on Maze", 9e5, 6967, "10 and 10",
+                        AVX512_EPYC, "2026-12-25",
+                        " (book builds, tests and a clean-clone CI run shared the 2 cores for most of it)")
 HORIZON_K50_RATE = _sweep_rate("long-12", "5 runs resumed from checkpoints at 5,000 and 10,000 updates, k = 50 at gamma "
                                "0.774", 1.9e5, 3771, "3 and 2", AVX512_EPYC, "2026-12-25",
                                " (helpers' tests and book builds shared the 2 cores; the slice's first 3.5e4 "
@@ -575,8 +582,8 @@ LONG = Profile(
          "claim 6's learning-rate sensitivity: k 10 and 50 with B and the actor at a tenth of F's rate "
          "(long-1's measured rate: the same sizes)", K50_RATE),
         ("long-10", {"env": ("maze",)},
-         "k 1, 10, 20 and 50 on Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a second map (issue 38; long-1's "
-         "measured rate, the same sizes and k up to 50)", K50_RATE),
+         "k 1, 10, 20 and 50 on Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a second map (issue 38; its own "
+         "measured rate)", MAZE_RATE),
         ("long-11", {"env": ("large-maze",), "steps": (LONG_STEPS,)},
          "k 1, 10, 20 and 50 on Large-Maze at gamma 0.95, d 50: claims 5, 6 and 10 on a third map, and claim 13 at "
          "equal agent steps, the paper's way (issue 38; its own measured rate)", LARGE_MAZE_RATE),
