@@ -360,7 +360,8 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
                        edgecolor="k", lw=0.5)
         for g in gammas:
             ax.scatter([], [], color=colors[g], label=f"gamma={g:g}")
-        ax.legend()
+        # beside the axes, never over a marker (on the long rung's pairs it sat on one)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax.set(xscale="log", yscale="log", xlabel="k", ylabel="effective horizon (base steps)",
            title=f"(b) area ~ {_label(metric)} (d {d0})")
     return fig
