@@ -42,7 +42,9 @@ def main(argv=None) -> int:
 if __name__ == "__main__":
     try:
         sys.exit(main())
-    except BrokenPipeError:  # the reader left early (`status | head`): no traceback (the recipe of Python's signal docs)
+    except (
+        BrokenPipeError
+    ):  # the reader left early (`status | head`): no traceback (the recipe of Python's signal docs)
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -32,14 +32,23 @@ def main() -> None:
             rows = spectra_table(s.env, s.ks, s.gammas, s.resolution, s.slip)
             times.append(time.perf_counter() - t0)
         best = min(times)
-        results[profile] = {"resolution": s.resolution, "state_actions": rows[0].num_states * rows[0].num_actions,
-                            "spectra": len(rows), "best_s": best, "per_spectrum_s": best / len(rows), "target_ratio": TARGET_S / best}
+        results[profile] = {
+            "resolution": s.resolution,
+            "state_actions": rows[0].num_states * rows[0].num_actions,
+            "spectra": len(rows),
+            "best_s": best,
+            "per_spectrum_s": best / len(rows),
+            "target_ratio": TARGET_S / best,
+        }
     if args.json:
         print(json.dumps(results))
         return
     print(f"{'profile':>8} {'|S||A|':>7} {'spectra':>7} {'best s':>8} {'s/spectrum':>10} {'target/actual':>13}")
     for p, r in results.items():
-        print(f"{p:>8} {r['state_actions']:>7} {r['spectra']:>7} {r['best_s']:>8.2f} {r['per_spectrum_s']:>10.3f} {r['target_ratio']:>12.1f}x")
+        print(
+            f"{p:>8} {r['state_actions']:>7} {r['spectra']:>7} {r['best_s']:>8.2f} "
+            f"{r['per_spectrum_s']:>10.3f} {r['target_ratio']:>12.1f}x"
+        )
     print(f"target: all {results['reduced']['spectra']} spectra of the default Four-Rooms in < {TARGET_S:.0f} s")
 
 

@@ -43,8 +43,11 @@ OUT = ROOT / "fb_core" / "experiments" / "data" / "precision_check.json"
 def configs(precision: str, steps: int) -> list:
     from fb_core.train.config import make_config
 
-    return [make_config("extended", env="four-rooms", k=k, gamma=0.95, d=50, seed=s, steps=steps, precision=precision)
-            for k in KS for s in SEEDS]
+    return [
+        make_config("extended", env="four-rooms", k=k, gamma=0.95, d=50, seed=s, steps=steps, precision=precision)
+        for k in KS
+        for s in SEEDS
+    ]
 
 
 def verdicts(rows: list[dict]) -> list[dict]:
@@ -52,12 +55,24 @@ def verdicts(rows: list[dict]) -> list[dict]:
     out = []
     for k in KS:
         for m in METRICS:
-            v = {p: [r[m] for r in rows if r["precision"] == p and r["k"] == k and r[m] is not None] for p in PRECISIONS}
+            v = {
+                p: [r[m] for r in rows if r["precision"] == p and r["k"] == k and r[m] is not None] for p in PRECISIONS
+            }
             mean32, sd32 = statistics.mean(v["fp32"]), statistics.stdev(v["fp32"])
             mean16 = statistics.mean(v["bf16"])
-            out.append({"k": k, "metric": m, "fp32_mean": mean32, "fp32_sd": sd32, "bf16_mean": mean16,
-                        "bf16_sd": statistics.stdev(v["bf16"]), "lo": mean32 - 2 * sd32, "hi": mean32 + 2 * sd32,
-                        "within": mean32 - 2 * sd32 <= mean16 <= mean32 + 2 * sd32})
+            out.append(
+                {
+                    "k": k,
+                    "metric": m,
+                    "fp32_mean": mean32,
+                    "fp32_sd": sd32,
+                    "bf16_mean": mean16,
+                    "bf16_sd": statistics.stdev(v["bf16"]),
+                    "lo": mean32 - 2 * sd32,
+                    "hi": mean32 + 2 * sd32,
+                    "within": mean32 - 2 * sd32 <= mean16 <= mean32 + 2 * sd32,
+                }
+            )
     return out
 
 
@@ -79,31 +94,50 @@ def main(argv=None) -> int:
     pops = [[backend.to_dict(c) for c in configs(p, args.steps)] for p in PRECISIONS]
     t0 = time.perf_counter()
     done = []
-    LocalExecutor(workers=2, threads=1).run(root, pops, backend, on_done=lambda pop, o: done.append(o),
-                                            log=lambda m: print(m, flush=True))
+    LocalExecutor(workers=2, threads=1).run(
+        root, pops, backend, on_done=lambda pop, o: done.append(o), log=lambda m: print(m, flush=True)
+    )
     rows = []
     for p, pop in zip(PRECISIONS, pops):
         for cfg in pop:
             rid = backend_run_id(cfg)
             s = store.summary(rid)
-            rows.append({"precision": p, "k": cfg["k"], "seed": cfg["seed"], "run_id": rid,
-                         **{m: s.get(m) for m in METRICS}, "random_success_rate": s.get("random_success_rate"),
-                         "wall_s": s.get("wall_s"), "torch_threads": s.get("torch_threads")})
+            rows.append(
+                {
+                    "precision": p,
+                    "k": cfg["k"],
+                    "seed": cfg["seed"],
+                    "run_id": rid,
+                    **{m: s.get(m) for m in METRICS},
+                    "random_success_rate": s.get("random_success_rate"),
+                    "wall_s": s.get("wall_s"),
+                    "torch_threads": s.get("torch_threads"),
+                }
+            )
     ver = verdicts(rows)
-    result = {"subset": f"extended Four-Rooms k study, k {list(KS)}, gamma 0.95, d 50, seeds {list(SEEDS)}, "
-                        f"the first {args.steps} updates",
-              "rule": "bf16 3-seed mean within fp32 mean +- 2 fp32 sample sd, for every (k, metric)",
-              "bf16_units": has_bf16_units("cpu"), "torch": torch.__version__, "seconds": time.perf_counter() - t0,
-              "load_average_end": list(os.getloadavg()), "runs": rows, "verdicts": ver,
-              "holds": all(v["within"] for v in ver), "command": "nice -n 5 python benchmarks/precision_check.py"}
+    result = {
+        "subset": f"extended Four-Rooms k study, k {list(KS)}, gamma 0.95, d 50, seeds {list(SEEDS)}, "
+        f"the first {args.steps} updates",
+        "rule": "bf16 3-seed mean within fp32 mean +- 2 fp32 sample sd, for every (k, metric)",
+        "bf16_units": has_bf16_units("cpu"),
+        "torch": torch.__version__,
+        "seconds": time.perf_counter() - t0,
+        "load_average_end": list(os.getloadavg()),
+        "runs": rows,
+        "verdicts": ver,
+        "holds": all(v["within"] for v in ver),
+        "command": "nice -n 5 python benchmarks/precision_check.py",
+    }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     from fb_core.io import atomic_write_json
 
     atomic_write_json(out, result)
     for v in ver:
-        print(f"k={v['k']:2d} {v['metric']:14s} fp32 {v['fp32_mean']:9.4g} +- {2 * v['fp32_sd']:8.3g} (2 sd), bf16 "
-              f"{v['bf16_mean']:9.4g}: {'within' if v['within'] else 'OUTSIDE'}")
+        print(
+            f"k={v['k']:2d} {v['metric']:14s} fp32 {v['fp32_mean']:9.4g} +- {2 * v['fp32_sd']:8.3g} (2 sd), bf16 "
+            f"{v['bf16_mean']:9.4g}: {'within' if v['within'] else 'OUTSIDE'}"
+        )
     print(f"learning check {'holds' if result['holds'] else 'does not hold'} ({result['seconds']:.0f} s); wrote {out}")
     return 0
 

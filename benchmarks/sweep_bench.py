@@ -36,21 +36,40 @@ from fb_core.experiments import InlineExecutor, LocalExecutor, RunStore, get_pro
 PAPER_SECONDS_PER_RUN = 12 * 3600.0  # the paper: about 12 hours per 1e6-step run on an RTX 2080 Ti
 
 
-def end_to_end(profile: str, only, workers: int, runs_dir, threads: int | None = None,
-               max_population: int | None = None) -> dict:
+def end_to_end(
+    profile: str, only, workers: int, runs_dir, threads: int | None = None, max_population: int | None = None
+) -> dict:
     prof = get_profile(profile)
     runs = profile_runs(prof, only)
     updates = sum(r.config["steps"] for r in runs)
     root = Path(runs_dir) if runs_dir else Path(tempfile.mkdtemp(prefix="sweep-bench-"))
     ex = InlineExecutor() if workers == 0 else LocalExecutor(workers=workers, threads=threads)
     t0 = time.perf_counter()
-    rep = sweep(prof, only, RunStore(root), ex, max_population=max_population,
-                log=lambda m: print(m, file=sys.stderr, flush=True))
+    rep = sweep(
+        prof,
+        only,
+        RunStore(root),
+        ex,
+        max_population=max_population,
+        log=lambda m: print(m, file=sys.stderr, flush=True),
+    )
     wall = time.perf_counter() - t0
-    return {"mode": "end-to-end", "profile": prof.name, "only": only, "workers": workers, "threads": threads,
-            "max_population": max_population or prof.max_population, "runs": len(runs), "trained": rep.missing,
-            "agent_updates": updates, "wall_s": wall, "agent_updates_per_s": updates / wall if rep.missing else None,
-            "outcomes": rep.counts(), "runs_dir": str(root), "load_avg": os.getloadavg()}
+    return {
+        "mode": "end-to-end",
+        "profile": prof.name,
+        "only": only,
+        "workers": workers,
+        "threads": threads,
+        "max_population": max_population or prof.max_population,
+        "runs": len(runs),
+        "trained": rep.missing,
+        "agent_updates": updates,
+        "wall_s": wall,
+        "agent_updates_per_s": updates / wall if rep.missing else None,
+        "outcomes": rep.counts(),
+        "runs_dir": str(root),
+        "load_avg": os.getloadavg(),
+    }
 
 
 def project(device: str, population: int, steps: int) -> dict:
@@ -58,13 +77,24 @@ def project(device: str, population: int, steps: int) -> dict:
     from fb_core.train.config import make_config
 
     def timed(n_steps: int) -> float:
-        cfgs = [make_config("full", steps=n_steps, seed=i, k=(1, 3, 5, 10, 20, 50)[i % 6], warmup_steps=100,
-                            eval_interval=n_steps, checkpoint_interval=10 * n_steps, replay_size=10 * n_steps + 1000)
-                for i in range(population)]
+        cfgs = [
+            make_config(
+                "full",
+                steps=n_steps,
+                seed=i,
+                k=(1, 3, 5, 10, 20, 50)[i % 6],
+                warmup_steps=100,
+                eval_interval=n_steps,
+                checkpoint_interval=10 * n_steps,
+                replay_size=10 * n_steps + 1000,
+            )
+            for i in range(population)
+        ]
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
-            train_runs(cfgs, [Path(d) / str(i) for i in range(population)], device=device, progress=False,
-                       log=lambda m: None)
+            train_runs(
+                cfgs, [Path(d) / str(i) for i in range(population)], device=device, progress=False, log=lambda m: None
+            )
             return time.perf_counter() - t0
 
     t1, t2 = timed(steps), timed(2 * steps)
@@ -75,13 +105,22 @@ def project(device: str, population: int, steps: int) -> dict:
     else:
         per_s = population * steps / (t2 - t1)
         hours = updates / per_s / 3600.0
-    return {"mode": "projection", "device": device, "population": population, "steps": [steps, 2 * steps],
-            "wall_s": [t1, t2], "agent_updates_per_s": per_s, "full_profile_runs": len(full),
-            "full_profile_agent_updates": updates, "projected_gpu_hours": hours,
-            "paper_gpu_hours_same_runs": len(full) * PAPER_SECONDS_PER_RUN / 3600.0,
-            "target_gpu_hours": 24.0, "meets_target": None if hours is None else hours <= 24.0,
-            "note": None if hours is not None else "2S steps took no longer than S: raise --steps",
-            "load_avg": os.getloadavg()}
+    return {
+        "mode": "projection",
+        "device": device,
+        "population": population,
+        "steps": [steps, 2 * steps],
+        "wall_s": [t1, t2],
+        "agent_updates_per_s": per_s,
+        "full_profile_runs": len(full),
+        "full_profile_agent_updates": updates,
+        "projected_gpu_hours": hours,
+        "paper_gpu_hours_same_runs": len(full) * PAPER_SECONDS_PER_RUN / 3600.0,
+        "target_gpu_hours": 24.0,
+        "meets_target": None if hours is None else hours <= 24.0,
+        "note": None if hours is not None else "2S steps took no longer than S: raise --steps",
+        "load_avg": os.getloadavg(),
+    }
 
 
 def main(argv=None) -> int:
@@ -98,12 +137,20 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", default="200")
     a = ap.parse_args(argv)
     if a.project:
-        out = project(validate.choice("device", a.device, ("cpu", "cuda")),
-                      validate.positive_int("population", a.population), validate.positive_int("steps", a.steps))
+        out = project(
+            validate.choice("device", a.device, ("cpu", "cuda")),
+            validate.positive_int("population", a.population),
+            validate.positive_int("steps", a.steps),
+        )
     else:
-        out = end_to_end(a.profile, a.only, validate.positive_int("workers", a.workers, 0), a.runs_dir,
-                         validate.positive_int("threads", a.threads) if a.threads else None,
-                         validate.positive_int("max-population", a.max_population) if a.max_population else None)
+        out = end_to_end(
+            a.profile,
+            a.only,
+            validate.positive_int("workers", a.workers, 0),
+            a.runs_dir,
+            validate.positive_int("threads", a.threads) if a.threads else None,
+            validate.positive_int("max-population", a.max_population) if a.max_population else None,
+        )
     print(json.dumps(out, indent=1))
     return 0
 

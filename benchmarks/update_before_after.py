@@ -48,15 +48,27 @@ for line in sys.stdin:
 
 def _paths(tree: pathlib.Path, python: str) -> list[str]:
     code = "from fb_core.measure import bench; print(' '.join(bench.CEILING_PATHS))"
-    out = subprocess.run([python, "-c", code], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [python, "-c", code],
+        cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return out.stdout.split()
 
 
 def _settings(tree: pathlib.Path, python: str) -> list[tuple]:
     code = "import json; from fb_core.measure import bench; print(json.dumps(bench.CEILING_SETTINGS))"
-    out = subprocess.run([python, "-c", code], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [python, "-c", code],
+        cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return [tuple(s) for s in json.loads(out.stdout)]
 
 
@@ -65,9 +77,14 @@ def measure(setting: tuple, trees: dict, python: str, rounds: int, log=print) ->
     workers = {}
     for label, tree in trees.items():
         for path in _paths(tree, python):
-            p = subprocess.Popen([python, "-c", WORKER, size, str(G), str(threads), path], cwd=tree, text=True,
-                                 env={**os.environ, "PYTHONPATH": str(tree)}, stdin=subprocess.PIPE,
-                                 stdout=subprocess.PIPE)
+            p = subprocess.Popen(
+                [python, "-c", WORKER, size, str(G), str(threads), path],
+                cwd=tree,
+                text=True,
+                env={**os.environ, "PYTHONPATH": str(tree)},
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+            )
             workers[(label, path)] = p
     for key, p in workers.items():  # built one after another: each waits in its loop
         assert p.stdout.readline().strip() == "ready", key
@@ -84,15 +101,30 @@ def measure(setting: tuple, trees: dict, python: str, rounds: int, log=print) ->
     rows = []
     for (label, path), t in times.items():
         med = statistics.median(t)
-        rows.append({"size": size, "G": G, "threads": threads, "code": label, "path": path, "rounds": rounds,
-                     "median_ms_per_update": 1e3 * med, "agent_updates_per_s": G / med, "seconds": t})
-        log(f"{size:8s} G={G:2d} threads={threads}  {label:6s} {path:5s} {1e3 * med:9.1f} ms/update "
-            f"{G / med:8.1f} agent-updates/s")
+        rows.append(
+            {
+                "size": size,
+                "G": G,
+                "threads": threads,
+                "code": label,
+                "path": path,
+                "rounds": rounds,
+                "median_ms_per_update": 1e3 * med,
+                "agent_updates_per_s": G / med,
+                "seconds": t,
+            }
+        )
+        log(
+            f"{size:8s} G={G:2d} threads={threads}  {label:6s} {path:5s} {1e3 * med:9.1f} ms/update "
+            f"{G / med:8.1f} agent-updates/s"
+        )
     if "before" in trees:
         c = compare(rows)
         rows.append(c)
-        log(f"{size:8s} G={G:2d} threads={threads}  after {c['after_path']} / fastest before ({c['before_path']}): "
-            f"speed ratio {c['ratio']:.3f} [{c['low']:.3f}, {c['high']:.3f}] (95 %, paired rounds): {c['reading']}")
+        log(
+            f"{size:8s} G={G:2d} threads={threads}  after {c['after_path']} / fastest before ({c['before_path']}): "
+            f"speed ratio {c['ratio']:.3f} [{c['low']:.3f}, {c['high']:.3f}] (95 %, paired rounds): {c['reading']}"
+        )
     return rows
 
 
@@ -108,13 +140,29 @@ def compare(rows: list[dict], after_path: str = "fp32", confidence: float = 0.95
     before = min((r for r in rows if r.get("code") == "before"), key=lambda r: r["median_ms_per_update"])
     after = next(r for r in rows if r.get("code") == "after" and r["path"] == after_path)
     ratio = np.asarray(before["seconds"]) / np.asarray(after["seconds"])  # > 1: after is faster
-    ci = bootstrap((ratio,), np.median, confidence_level=confidence, method="percentile", n_resamples=4000,
-                   random_state=np.random.default_rng(0)).confidence_interval
+    ci = bootstrap(
+        (ratio,),
+        np.median,
+        confidence_level=confidence,
+        method="percentile",
+        n_resamples=4000,
+        random_state=np.random.default_rng(0),
+    ).confidence_interval
     low, high = float(ci.low), float(ci.high)
     reading = "faster" if low > 1 else "slower" if high < 1 else "no measurable difference"
-    return {"size": after["size"], "G": after["G"], "threads": after["threads"], "code": "compare",
-            "after_path": after_path, "before_path": before["path"], "ratio": float(np.median(ratio)),
-            "low": low, "high": high, "rounds": int(ratio.size), "reading": reading}
+    return {
+        "size": after["size"],
+        "G": after["G"],
+        "threads": after["threads"],
+        "code": "compare",
+        "after_path": after_path,
+        "before_path": before["path"],
+        "ratio": float(np.median(ratio)),
+        "low": low,
+        "high": high,
+        "rounds": int(ratio.size),
+        "reading": reading,
+    }
 
 
 def _cpu() -> str:
@@ -132,16 +180,22 @@ def _cpu() -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--before", default=None,
-                    help="a checkout of the code before (git worktree add DIR COMMIT); without it, this tree's paths alone")
+    ap.add_argument(
+        "--before",
+        default=None,
+        help="a checkout of the code before (git worktree add DIR COMMIT); without it, this tree's paths alone",
+    )
     ap.add_argument("--rounds", type=int, default=15, help="timed updates per worker (medians; default 15)")
     ap.add_argument("--settings", default=None, help="SIZE:G:THREADS,... (default: the bench's CEILING_SETTINGS)")
     ap.add_argument("--json", default=None, help="write the rows to this file")
     args = ap.parse_args(argv)
     trees = {"before": pathlib.Path(args.before).resolve(), "after": ROOT} if args.before else {"after": ROOT}
     python = sys.executable
-    settings = ([(s.split(":")[0], int(s.split(":")[1]), int(s.split(":")[2])) for s in args.settings.split(",")]
-                if args.settings else _settings(ROOT, python))
+    settings = (
+        [(s.split(":")[0], int(s.split(":")[1]), int(s.split(":")[2])) for s in args.settings.split(",")]
+        if args.settings
+        else _settings(ROOT, python)
+    )
     print(f"CPU: {_cpu()}; load average at start {os.getloadavg()[0]:.2f}")
     t0, rows = time.time(), []
     for setting in settings:

@@ -63,17 +63,31 @@ for n in sorted(CLAIMS):
     rows = forest_rows(columns, n)
     if rows:
         # untitled: the heading above names the claim; folded under the sentence that says what it shows
-        show_figure(forest(rows), rows, f"Claim {n}'s parts, per rung, on the claim's own scale.",
-                    name=f"claims_forest_{n}", profile=profile, brief=True,
-                    interval="lines: each part's 95 % interval over seeds before Holm's correction; colour: its "
-                             "outcome after it", runs=claim_runs(page_runs, n),  # the runs that carry claim n
-                    fold=f"Forest plot: claim {n}'s {len({r['comparison'] for r in rows})} comparisons, every rung")
-    display(HTML("<details><summary>The deciding numbers, rung by rung</summary>" + claim_numbers_html(n, columns)
-                 + "</details>"))
+        show_figure(
+            forest(rows),
+            rows,
+            f"Claim {n}'s parts, per rung, on the claim's own scale.",
+            name=f"claims_forest_{n}",
+            profile=profile,
+            brief=True,
+            interval="lines: each part's 95 % interval over seeds before Holm's correction; colour: its "
+            "outcome after it",
+            runs=claim_runs(page_runs, n),  # the runs that carry claim n
+            fold=f"Forest plot: claim {n}'s {len({r['comparison'] for r in rows})} comparisons, every rung",
+        )
+    display(
+        HTML(
+            "<details><summary>The deciding numbers, rung by rung</summary>"
+            + claim_numbers_html(n, columns)
+            + "</details>"
+        )
+    )
     if n == 6:  # a sensitivity study under claim 6, not one of its parts (claims.lr_sensitivity)
         lr = lr_sensitivity_reading(None, "long")
-        show_text(f"Sensitivity ({lr['profile']} rung, long-9: B and the actor at a tenth of F's learning rate, the "
-                  f"paper's ratio, where the rungs use one rate): {lr['text']}.")
+        show_text(
+            f"Sensitivity ({lr['profile']} rung, long-9: B and the actor at a tenth of F's learning rate, the "
+            f"paper's ratio, where the rungs use one rate): {lr['text']}."
+        )
 
 # %% [markdown]
 # How the verdicts are decided: [the rules page](rules). Every statistic: `python cli.py claims

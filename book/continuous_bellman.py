@@ -34,8 +34,7 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.panels import bellman_panels, figure_rows, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_rung_so_far, show_summary)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here, show_rung_so_far, show_summary
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import bellman_ablations
 
@@ -46,16 +45,26 @@ fd = page.fd  # the lead rung's default slice (gamma, d, map, inputs)
 rows = figure_table(LABEL, rung)
 panels = bellman_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
 show_header(LABEL, rung)
-ABSOLUTE = ("Absolute Bellman error mean |delta| at the end of training (Fig. 5): (a) against d at k = 1, (b) against "
-            "gamma at k = 1, (c) against k on the default slice; dots are the seeds.")
-show_figure(bellman_ablations(rows, fd, "bellman_error"), figure_rows(panels), ABSOLUTE, name="continuous_bellman",
-            profile=rung)
+ABSOLUTE = (
+    "Absolute Bellman error mean |delta| at the end of training (Fig. 5): (a) against d at k = 1, (b) against "
+    "gamma at k = 1, (c) against k on the default slice; dots are the seeds."
+)
+show_figure(
+    bellman_ablations(rows, fd, "bellman_error"), figure_rows(panels), ABSOLUTE, name="continuous_bellman", profile=rung
+)
 
 # %%
-NORMALISED = ("Normalised Bellman error mean |delta| / mean |Q| at the end of training (Fig. 11): (a) against d at "
-              "k = 1, (b) against gamma at k = 1, (c) against k on the default slice; dots are the seeds.")
-show_figure(bellman_ablations(rows, fd, "normalized_bellman_error"), figure_rows(panels), NORMALISED,
-            name="continuous_bellman_normalized", profile=rung)
+NORMALISED = (
+    "Normalised Bellman error mean |delta| / mean |Q| at the end of training (Fig. 11): (a) against d at "
+    "k = 1, (b) against gamma at k = 1, (c) against k on the default slice; dots are the seeds."
+)
+show_figure(
+    bellman_ablations(rows, fd, "normalized_bellman_error"),
+    figure_rows(panels),
+    NORMALISED,
+    name="continuous_bellman_normalized",
+    profile=rung,
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -76,22 +85,37 @@ show_departures(rung, LABEL, rows)
 # normalises the error.
 
 # %%
-show_summary(panel_table(panels), panel_columns(panels), ("bellman_error", "normalized_bellman_error", "mean_abs_q"),
-             caption=f"{fd['env']}, {fd['obs']} inputs")
+show_summary(
+    panel_table(panels),
+    panel_columns(panels),
+    ("bellman_error", "normalized_bellman_error", "mean_abs_q"),
+    caption=f"{fd['env']}, {fd['obs']} inputs",
+)
 
 # %%
 # a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
-so_far = show_rung_so_far(LABEL, rung, lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
-                          lambda rs, fd: figure_rows(bellman_panels(rs, fd)), name="continuous_bellman", what=ABSOLUTE)
+so_far = show_rung_so_far(
+    LABEL,
+    rung,
+    lambda rs, fd: bellman_ablations(rs, fd, "bellman_error"),
+    lambda rs, fd: figure_rows(bellman_panels(rs, fd)),
+    name="continuous_bellman",
+    what=ABSOLUTE,
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
-    show_figure(bellman_ablations(page.built, page.built_fd, "bellman_error"),
-                figure_rows(bellman_panels(page.built, page.built_fd)), ABSOLUTE,
-                name=f"continuous_bellman_{profile}", profile=profile)
+    show_figure(
+        bellman_ablations(page.built, page.built_fd, "bellman_error"),
+        figure_rows(bellman_panels(page.built, page.built_fd)),
+        ABSOLUTE,
+        name=f"continuous_bellman_{profile}",
+        profile=profile,
+    )
 
 
 close_figure_page(page, "continuous_bellman", rows + so_far, built_figure, plural=True)

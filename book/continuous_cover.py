@@ -31,8 +31,15 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.landscape import ascent_against_success, cover_landscapes
 from fb_core.analysis.models import cover_grids
-from fb_core.booktools import (grid_records, show_departures, show_figure, show_header, show_landscape,
-                               show_table, show_text)
+from fb_core.booktools import (
+    grid_records,
+    show_departures,
+    show_figure,
+    show_header,
+    show_landscape,
+    show_table,
+    show_text,
+)
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.experiments.profiles import FULL
 from fb_core.plots.continuous import cover_continuous
@@ -44,17 +51,31 @@ rows = figure_table(LABEL, rung)
 show_header(LABEL, rung)
 cover = cover_grids(None, rung)
 base = cover["columns"][0]["config"]
-show_text(f"Baseline here: k = {base['k']}, gamma = {base['gamma']:g}, d = {base['d']}; the paper's baseline: "
-          f"k = 1, gamma = {FULL.figure_defaults['gamma']:g}, d = {FULL.figure_defaults['d']}. Low-Rank here: "
-          f"d = {cover['columns'][1]['config']['d']} (the paper: d = {FULL.figure_defaults['low_rank_d']}).")
+show_text(
+    f"Baseline here: k = {base['k']}, gamma = {base['gamma']:g}, d = {base['d']}; the paper's baseline: "
+    f"k = 1, gamma = {FULL.figure_defaults['gamma']:g}, d = {FULL.figure_defaults['d']}. Low-Rank here: "
+    f"d = {cover['columns'][1]['config']['d']} (the paper: d = {FULL.figure_defaults['low_rank_d']})."
+)
 used = []
 for c in cover["columns"]:
     r = next(x for x in rows if x["run_id"] == c["run_id"])
-    used.append({"column": c["title"], "setting": c["label"], "seed": r["seed"], "run_id": r["run_id"],
-                 "episodic_return": r["episodic_return"], "success_rate": r["success_rate"],
-                 "random_success_rate": r["random_success_rate"],
-                 **{c: r.get(c) for c in ("random_floor", "random_floor_low", "random_floor_high")}})
-data = [{**g, "seed": u["seed"], "run_id": u["run_id"]} for u in used for g in grid_records([c for c in cover["columns"] if c["title"] == u["column"]])]
+    used.append(
+        {
+            "column": c["title"],
+            "setting": c["label"],
+            "seed": r["seed"],
+            "run_id": r["run_id"],
+            "episodic_return": r["episodic_return"],
+            "success_rate": r["success_rate"],
+            "random_success_rate": r["random_success_rate"],
+            **{c: r.get(c) for c in ("random_floor", "random_floor_low", "random_floor_high")},
+        }
+    )
+data = [
+    {**g, "seed": u["seed"], "run_id": u["run_id"]}
+    for u in used
+    for g in grid_records([c for c in cover["columns"] if c["title"] == u["column"]])
+]
 show_figure(cover_continuous(cover), data, cover_continuous, name="continuous_cover", profile=rung, interval=None)
 
 # %% [markdown]
@@ -62,8 +83,13 @@ show_figure(cover_continuous(cover), data, cover_continuous, name="continuous_co
 
 # %%
 landscapes = cover_landscapes(cover["columns"], cover["goal"], cover["extent"])
-show_landscape("continuous", landscapes, f"the {rung} rung's four runs, first seed, on a grid of "
-               + " x ".join(map(str, cover["columns"][0]["q"].shape)) + " points")
+show_landscape(
+    "continuous",
+    landscapes,
+    f"the {rung} rung's four runs, first seed, on a grid of "
+    + " x ".join(map(str, cover["columns"][0]["q"].shape))
+    + " points",
+)
 show_text(ascent_against_success(landscapes, used))
 
 # %% [markdown]
@@ -76,20 +102,39 @@ show_departures(rung, LABEL, rows)
 # ## The runs behind the columns
 
 # %%
-show_table(used, ["column", "setting", "seed", "episodic_return", "success_rate", "random_success_rate",
-                  "random_floor", "random_floor_low", "random_floor_high"],
-           caption="the run behind each column (random success rate: uniform random actions held k steps on the "
-                   "run's 50 evaluation episodes; random floor: random actions held k steps, 2,000 episodes, with "
-                   "the bounds of its 95 % Wilson interval)")
+show_table(
+    used,
+    [
+        "column",
+        "setting",
+        "seed",
+        "episodic_return",
+        "success_rate",
+        "random_success_rate",
+        "random_floor",
+        "random_floor_low",
+        "random_floor_high",
+    ],
+    caption="the run behind each column (random success rate: uniform random actions held k steps on the "
+    "run's 50 evaluation episodes; random floor: random actions held k steps, 2,000 episodes, with "
+    "the bounds of its 95 % Wilson interval)",
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
     built_cover = cover_grids(None, page.profile)
-    show_figure(cover_continuous(built_cover), grid_records(built_cover["columns"]), cover_continuous,
-                name=f"continuous_cover_{profile}", profile=profile, interval=None)
+    show_figure(
+        cover_continuous(built_cover),
+        grid_records(built_cover["columns"]),
+        cover_continuous,
+        name=f"continuous_cover_{profile}",
+        profile=profile,
+        interval=None,
+    )
 
 
 close_figure_page(page, "continuous_cover", rows, built_figure, paper_here=False)

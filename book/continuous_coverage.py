@@ -29,8 +29,7 @@ from fb_core.analysis import coverage_data
 from fb_core.analysis.panels import coverage_panels, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
 from fb_core.analysis.tables import coverage_curve_table, coverage_curve_text
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_summary, show_text)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here, show_summary, show_text
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import coverage, coverage_curves
 
@@ -77,14 +76,16 @@ show_summary(panel_table(panels), panel_columns(panels), ("coverage",))
 curves = coverage_curve_table(rows)
 for env in sorted({r["env"] for r in curves}):
     fig = coverage_curves(curves, env)
-    show_figure(fig, coverage_curve_table(rows, env), coverage_curves, name=f"continuous_coverage_curves_{env}",
-                profile=rung)
+    show_figure(
+        fig, coverage_curve_table(rows, env), coverage_curves, name=f"continuous_coverage_curves_{env}", profile=rung
+    )
     show_text(coverage_curve_text(curves, env))
 if not curves:
     show_text("The runs of this rung carry no coverage curve, so the rule compares their final coverage.")
 
 # %% [markdown]
 # ## The rung this book regenerated
+
 
 # %%
 def built_figure(page):
@@ -93,8 +94,9 @@ def built_figure(page):
         env = p.fixed["env"]
         fig = coverage(list(p.rows), positions, env)
         fig.suptitle(env)
-        show_figure(fig, list(p.rows), coverage, name=f"continuous_coverage_{env}_{profile}", profile=profile,
-                    interval=None)
+        show_figure(
+            fig, list(p.rows), coverage, name=f"continuous_coverage_{env}_{profile}", profile=profile, interval=None
+        )
     return built
 
 

@@ -29,8 +29,7 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.panels import extra_panels, figure_rows, panel, panel_columns, panel_table
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_summary, show_text)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here, show_summary, show_text
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import ablations_extra
 
@@ -43,13 +42,23 @@ panels = extra_panels(rows, fd)  # the runs of each panel: every point column fi
 inputs = panel(panels, "(a)")  # None without image runs at the default slice
 n_img = len(inputs.where(obs="pixels")) if inputs else 0
 show_header(LABEL, rung)
-show_text(f"Image runs at the default gamma and d in this profile: {n_img}" + (
-    "" if n_img else "; panel (a), input type, needs them and is left out (the full profile trains them)") + ".")
-HORIZON = ("(b) Every trained (gamma, k) pair at the default d placed at its effective horizon 1 / (1 - gamma^(1/k)), "
-           "marker area proportional to its mean return.")
-show_figure(ablations_extra(rows, fd), figure_rows(panels), ablations_extra if n_img else HORIZON,
-            name="continuous_extra", profile=rung,
-            interval="seeds" if n_img else "each marker is the mean over the seeds, without an interval")
+show_text(
+    f"Image runs at the default gamma and d in this profile: {n_img}"
+    + ("" if n_img else "; panel (a), input type, needs them and is left out (the full profile trains them)")
+    + "."
+)
+HORIZON = (
+    "(b) Every trained (gamma, k) pair at the default d placed at its effective horizon 1 / (1 - gamma^(1/k)), "
+    "marker area proportional to its mean return."
+)
+show_figure(
+    ablations_extra(rows, fd),
+    figure_rows(panels),
+    ablations_extra if n_img else HORIZON,
+    name="continuous_extra",
+    profile=rung,
+    interval="seeds" if n_img else "each marker is the mean over the seeds, without an interval",
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -72,20 +81,29 @@ show_departures(rung, LABEL, rows)
 
 # %%
 table = [dict(r, horizon=round(r["effective_horizon"])) for r in panel_table(panels)]
-show_summary(table, panel_columns(panels, extra=("horizon",)),
-             ("episodic_return", "success_rate", "random_floor", "random_floor_low", "random_floor_high"),
-             caption=f"{fd['env']}, d {fd['d']}")
+show_summary(
+    table,
+    panel_columns(panels, extra=("horizon",)),
+    ("episodic_return", "success_rate", "random_floor", "random_floor_low", "random_floor_high"),
+    caption=f"{fd['env']}, d {fd['d']}",
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
+
 
 # %%
 def built_figure(page):
     built_panels = extra_panels(page.built, page.built_fd)
     img = panel(built_panels, "(a)") is not None
-    show_figure(ablations_extra(page.built, page.built_fd), figure_rows(built_panels),
-                ablations_extra if img else HORIZON, name=f"continuous_extra_{profile}", profile=profile,
-                interval="seeds" if img else "each marker is the mean over the seeds, without an interval")
+    show_figure(
+        ablations_extra(page.built, page.built_fd),
+        figure_rows(built_panels),
+        ablations_extra if img else HORIZON,
+        name=f"continuous_extra_{profile}",
+        profile=profile,
+        interval="seeds" if img else "each marker is the mean over the seeds, without an interval",
+    )
 
 
 close_figure_page(page, "continuous_extra", rows, built_figure)

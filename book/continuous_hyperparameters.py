@@ -29,8 +29,12 @@ profile = "reduced"
 
 # %%
 from fb_core.analysis.departures import departures
-from fb_core.analysis.hyperparameters import (conventions_display, conventions_effect, hyperparameter_sections,
-                                              EFFECT_METRICS)
+from fb_core.analysis.hyperparameters import (
+    conventions_display,
+    conventions_effect,
+    hyperparameter_sections,
+    EFFECT_METRICS,
+)
 from fb_core.analysis.rungs import page_leads, rung_text
 from fb_core.booktools import provenance, show_departures, show_table, show_text
 from fb_core.experiments import get_profile
@@ -39,17 +43,21 @@ from fb_core.experiments.profiles import PROFILES
 leads = page_leads(profile)  # the rungs the figure pages lead with, strongest first; the built rung last
 rung = leads[0]["rung"]
 led = "; ".join(f"{e['rung']}: {', '.join(e['figures'])}" for e in leads if e["figures"])
-show_text(f"This book was built with the profile {get_profile(profile).description}. The figure pages lead with "
-          f"the longest rung whose runs of their figure are all in the store ({led}); this page leads with "
-          f"{rung_text(rung)}" + (f", the {profile} rung's departures folded below it." if rung != profile else "."))
+show_text(
+    f"This book was built with the profile {get_profile(profile).description}. The figure pages lead with "
+    f"the longest rung whose runs of their figure are all in the store ({led}); this page leads with "
+    f"{rung_text(rung)}" + (f", the {profile} rung's departures folded below it." if rung != profile else ".")
+)
 show_departures(rung)
 for other in leads[1:]:  # the other rungs a page leads with, and the rung this book regenerated
     deps = departures(other["rung"])
-    why = (f"the rung of {', '.join(other['figures'])}" if other["figures"] else "the rung this book regenerated")
-    show_table([{"setting": d["what"], "the paper": d["paper"], other["rung"]: d["here"], "why": d["why"]}
-                for d in deps], ["setting", "the paper", other["rung"], "why"],
-               caption=f"where the {other['rung']} profile departs from the paper ({why})",
-               folded=f"The {other['rung']} rung ({why}): {len(deps)} departures from the paper (click to open)")
+    why = f"the rung of {', '.join(other['figures'])}" if other["figures"] else "the rung this book regenerated"
+    show_table(
+        [{"setting": d["what"], "the paper": d["paper"], other["rung"]: d["here"], "why": d["why"]} for d in deps],
+        ["setting", "the paper", other["rung"], "why"],
+        caption=f"where the {other['rung']} profile departs from the paper ({why})",
+        folded=f"The {other['rung']} rung ({why}): {len(deps)} departures from the paper (click to open)",
+    )
 
 # %% [markdown]
 # ## Every setting against the paper's
@@ -72,8 +80,11 @@ for section, rows in hyperparameter_sections(rung).items():
 
 # %%
 rows, notes = conventions_display()
-show_table(rows, ["field", "choice", "source", "full", "reduced"],
-           folded=f"{len({r['field'] for r in rows})} conventions, {len(rows)} choices with their sources (click to open)")
+show_table(
+    rows,
+    ["field", "choice", "source", "full", "reduced"],
+    folded=f"{len({r['field'] for r in rows})} conventions, {len(rows)} choices with their sources (click to open)",
+)
 for note in notes:
     show_text(note)
 
@@ -88,9 +99,13 @@ for note in notes:
 # %%
 effect, notes = conventions_effect()
 if effect:
-    show_table(effect, ["arm", "k", "gamma", "diverged", *EFFECT_METRICS.values()], digits=2,
-               caption="legacy: version 1's conventions, new: the defaults; mean over the seeds with the seed "
-                       "interval (random: actions held k steps)")
+    show_table(
+        effect,
+        ["arm", "k", "gamma", "diverged", *EFFECT_METRICS.values()],
+        digits=2,
+        caption="legacy: version 1's conventions, new: the defaults; mean over the seeds with the seed "
+        "interval (random: actions held k steps)",
+    )
 for note in notes:
     show_text(note)
 
@@ -102,7 +117,18 @@ for note in notes:
 # %%
 for name in PROFILES:
     p = get_profile(name)
-    show_table([{"study": s.name, "points": len(s.points), "seeds": len(s.seeds), "claims": ", ".join(map(str, s.claims)),
-                 "why": s.why} for s in p.studies], caption=f"{name}: {p.budget}",
-               folded=f"{name}: {len(p.studies)} studies (click to open)")
+    show_table(
+        [
+            {
+                "study": s.name,
+                "points": len(s.points),
+                "seeds": len(s.seeds),
+                "claims": ", ".join(map(str, s.claims)),
+                "why": s.why,
+            }
+            for s in p.studies
+        ],
+        caption=f"{name}: {p.budget}",
+        folded=f"{name}: {len(p.studies)} studies (click to open)",
+    )
 provenance("continuous_hyperparameters", profile)

@@ -28,7 +28,7 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.panels import default_rows
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import parallel_plot
@@ -39,8 +39,14 @@ built, rung = page.built, page.rung  # the regenerated rung's runs; the longest 
 prof = get_profile(rung)
 rows = figure_table(LABEL, rung)
 show_header(LABEL, rung)
-show_figure(parallel_plot(rows, prof.figure_defaults), default_rows(rows, prof.figure_defaults), parallel_plot,
-            name="continuous_parallel", profile=rung, interval=None)
+show_figure(
+    parallel_plot(rows, prof.figure_defaults),
+    default_rows(rows, prof.figure_defaults),
+    parallel_plot,
+    name="continuous_parallel",
+    profile=rung,
+    interval=None,
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -57,10 +63,17 @@ show_departures(rung, LABEL, rows)
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
-    show_figure(parallel_plot(page.built, page.built_fd), default_rows(page.built, page.built_fd), parallel_plot,
-                name=f"continuous_parallel_{profile}", profile=profile, interval=None)
+    show_figure(
+        parallel_plot(page.built, page.built_fd),
+        default_rows(page.built, page.built_fd),
+        parallel_plot,
+        name=f"continuous_parallel_{profile}",
+        profile=profile,
+        interval=None,
+    )
 
 
 close_figure_page(page, "continuous_parallel", rows, built_figure)

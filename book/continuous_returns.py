@@ -33,8 +33,15 @@ profile = "reduced"
 from fb_core.analysis import figure_table
 from fb_core.analysis.panels import figure_rows, panel, panel_columns, panel_table, return_panels
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_rung_so_far, show_summary, show_text)
+from fb_core.booktools import (
+    show_departures,
+    show_figure,
+    show_header,
+    show_paper_here,
+    show_rung_so_far,
+    show_summary,
+    show_text,
+)
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import return_ablations
 from fb_core.analysis.intervals import best_k_text
@@ -46,8 +53,7 @@ fd = page.fd  # the lead rung's default slice (gamma, d, map, inputs)
 rows = figure_table(LABEL, rung)
 panels = return_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
 show_header(LABEL, rung)
-show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns",
-            profile=rung)
+show_figure(return_ablations(rows, fd), figure_rows(panels), return_ablations, name="continuous_returns", profile=rung)
 show_text(best_k_text(panel(panels, "(a)").rows) + " (panel (a): the default slice)")
 
 # %% [markdown]
@@ -70,32 +76,58 @@ show_departures(rung, LABEL, rows)
 # training data visited (coverage).
 
 # %%
-show_summary(panel(panels, "(a)").rows, ["k"], ("episodic_return", "random_episodic_return", "success_rate",
-                                                "random_success_rate", "random_floor", "random_floor_low",
-                                                "random_floor_high", "coverage"),
-             caption=f"{fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']}")
+show_summary(
+    panel(panels, "(a)").rows,
+    ["k"],
+    (
+        "episodic_return",
+        "random_episodic_return",
+        "success_rate",
+        "random_success_rate",
+        "random_floor",
+        "random_floor_low",
+        "random_floor_high",
+        "coverage",
+    ),
+    caption=f"{fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']}",
+)
 
 # %% [markdown]
 # Every bar of the three panels (return, and the random floor of its $k$ with its 95 % Wilson
 # interval), from the same runs as the figure:
 
 # %%
-show_summary(panel_table(panels), panel_columns(panels),
-             ("episodic_return", "random_floor", "random_floor_low", "random_floor_high"),
-             caption=f"{fd['env']}, {fd['obs']} inputs")
+show_summary(
+    panel_table(panels),
+    panel_columns(panels),
+    ("episodic_return", "random_floor", "random_floor_low", "random_floor_high"),
+    caption=f"{fd['env']}, {fd['obs']} inputs",
+)
 
 # %%
 # a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
-so_far = show_rung_so_far(LABEL, rung, return_ablations, lambda rs, fd: figure_rows(return_panels(rs, fd)),
-                          name="continuous_returns", what=return_ablations)
+so_far = show_rung_so_far(
+    LABEL,
+    rung,
+    return_ablations,
+    lambda rs, fd: figure_rows(return_panels(rs, fd)),
+    name="continuous_returns",
+    what=return_ablations,
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
-    show_figure(return_ablations(page.built, page.built_fd), figure_rows(return_panels(page.built, page.built_fd)),
-                return_ablations, name=f"continuous_returns_{profile}", profile=profile)
+    show_figure(
+        return_ablations(page.built, page.built_fd),
+        figure_rows(return_panels(page.built, page.built_fd)),
+        return_ablations,
+        name=f"continuous_returns_{profile}",
+        profile=profile,
+    )
 
 
 close_figure_page(page, "continuous_returns", rows + so_far, built_figure)

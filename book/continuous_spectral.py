@@ -36,8 +36,7 @@ from fb_core.analysis import figure_table
 from fb_core.analysis.models import add_spectra
 from fb_core.analysis.panels import figure_rows, spectral_panels
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_rung_so_far, show_summary)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here, show_rung_so_far, show_summary
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.plots.continuous import spectral_continuous
 
@@ -48,8 +47,9 @@ fd = page.fd  # the lead rung's default slice (gamma, d, map, inputs)
 rows = add_spectra(None, figure_table(LABEL, rung))  # singular values of F B^T from each saved model (or a bundle's)
 panels = spectral_panels(rows, fd)  # the runs of each panel: every point column fixed, the maze included
 show_header(LABEL, rung)
-show_figure(spectral_continuous(rows, fd), figure_rows(panels), spectral_continuous, name="continuous_spectral",
-            profile=rung)
+show_figure(
+    spectral_continuous(rows, fd), figure_rows(panels), spectral_continuous, name="continuous_spectral", profile=rung
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -68,25 +68,44 @@ show_departures(rung, LABEL, rows)
 
 # %%
 vs_k, vs_gamma = panels  # the same runs as the figure's panels
-show_summary(vs_k.rows, list(vs_k.by), ("stable_rank", "spectral_entropy"),
-             caption=f"against k ({fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']})")
-show_summary(vs_gamma.rows, list(vs_gamma.by), ("stable_rank", "spectral_entropy"),
-             caption=f"against gamma ({fd['env']}, {fd['obs']} inputs, k = 1, d {fd['d']})")
+show_summary(
+    vs_k.rows,
+    list(vs_k.by),
+    ("stable_rank", "spectral_entropy"),
+    caption=f"against k ({fd['env']}, {fd['obs']} inputs, gamma {fd['gamma']}, d {fd['d']})",
+)
+show_summary(
+    vs_gamma.rows,
+    list(vs_gamma.by),
+    ("stable_rank", "spectral_entropy"),
+    caption=f"against gamma ({fd['env']}, {fd['obs']} inputs, k = 1, d {fd['d']})",
+)
 
 # %%
 # a rung still in training: its committed slices' runs of this figure under a heading of their own; none: one line
-so_far = show_rung_so_far(LABEL, rung, lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
-                          lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)),
-                          name="continuous_spectral", what=spectral_continuous)
+so_far = show_rung_so_far(
+    LABEL,
+    rung,
+    lambda rs, fd: spectral_continuous(add_spectra(None, rs), fd),
+    lambda rs, fd: figure_rows(spectral_panels(add_spectra(None, rs), fd)),
+    name="continuous_spectral",
+    what=spectral_continuous,
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
     built = add_spectra(None, page.built)  # singular values of F B^T of each saved model
-    show_figure(spectral_continuous(built, page.built_fd), figure_rows(spectral_panels(built, page.built_fd)),
-                spectral_continuous, name=f"continuous_spectral_{profile}", profile=profile)
+    show_figure(
+        spectral_continuous(built, page.built_fd),
+        figure_rows(spectral_panels(built, page.built_fd)),
+        spectral_continuous,
+        name=f"continuous_spectral_{profile}",
+        profile=profile,
+    )
     return built
 
 

@@ -14,7 +14,8 @@
 # # Fig. 9: Training curves
 # <small>paper label: fig:supplement-training</small>
 #
-# Episodic return (the share of the 50 evaluation tasks reached: the success rate) during training: (a) $k = 1$ at the default $\gamma$
+# Episodic return (the share of the 50 evaluation tasks reached: the success rate) during training:
+# (a) $k = 1$ at the default $\gamma$
 # with several $d$; (b) $k = 1$ at the default $d$ with several $\gamma$; (c) the default
 # $\gamma$ and $d$ with several $k$. Lines: the mean over seeds at each evaluation (50
 # episodes with random start and goal cells, the same for every run); bands: the seed
@@ -31,8 +32,7 @@ profile = "reduced"
 from fb_core.analysis import curves_table, figure_table
 from fb_core.analysis.panels import figure_rows, ladder_panels, training_panels
 from fb_core.analysis.paper_here import figure_verdicts
-from fb_core.booktools import (show_departures, show_figure, show_header, show_paper_here,
-                               show_text)
+from fb_core.booktools import show_departures, show_figure, show_header, show_paper_here, show_text
 from fb_core.booktools.pages import close_figure_page, open_figure_page
 from fb_core.experiments import get_profile
 from fb_core.plots.continuous import training_curves
@@ -44,12 +44,14 @@ prof = get_profile(rung)
 rows = figure_table(LABEL, rung)
 curves = curves_table(None, rung, [LABEL])
 show_header(LABEL, rung)
-RETURN = ("Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
-          "d with several gamma, (c) the default gamma and d with several k; the horizontal line over a light "
-          "band: the random floor of the curves' k, random actions held k steps, 2,000 episodes, 95 % Wilson "
-          "interval (grey where a panel's curves share one k, else dashed in the k's colour; where a map and k have "
-          "no committed floor, a dashed line without a band: the runs' own random actions on their 50 evaluation "
-          "episodes).")
+RETURN = (
+    "Episodic return during training: (a) k = 1 at the default gamma with several d, (b) k = 1 at the default "
+    "d with several gamma, (c) the default gamma and d with several k; the horizontal line over a light "
+    "band: the random floor of the curves' k, random actions held k steps, 2,000 episodes, 95 % Wilson "
+    "interval (grey where a panel's curves share one k, else dashed in the k's colour; where a map and k have "
+    "no committed floor, a dashed line without a band: the runs' own random actions on their 50 evaluation "
+    "episodes)."
+)
 drawn = figure_rows(training_panels(curves, prof.figure_defaults))  # the curves' rows: every point column fixed
 show_figure(training_curves(curves, prof.figure_defaults), drawn, RETURN, name="continuous_training", profile=rung)
 
@@ -57,11 +59,16 @@ show_figure(training_curves(curves, prof.figure_defaults), drawn, RETURN, name="
 # the return is the success rate: the reward is 1 at the goal and the episode ends there
 evals = [r for r in curves if r.get("episodic_return") is not None and r.get("success_rate") is not None]
 same = sum(abs(r["episodic_return"] - r["success_rate"]) < 1e-12 for r in evals)
-show_text(f"An episode's return is 1 when the agent reaches its goal and 0 otherwise (the reward is sparse and the "
-          f"episode ends at the goal), so the mean return over the 50 evaluation episodes is the share of the tasks "
-          f"reached, the success rate: the two agree in {same} of the {len(evals)} evaluations drawn above"
-          + (", so one figure shows both." if same == len(evals) else
-             f"; they differ in {len(evals) - same}, so read the return as its own metric."))
+show_text(
+    f"An episode's return is 1 when the agent reaches its goal and 0 otherwise (the reward is sparse and the "
+    f"episode ends at the goal), so the mean return over the 50 evaluation episodes is the share of the tasks "
+    f"reached, the success rate: the two agree in {same} of the {len(evals)} evaluations drawn above"
+    + (
+        ", so one figure shows both."
+        if same == len(evals)
+        else f"; they differ in {len(evals) - same}, so read the return as its own metric."
+    )
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -92,23 +99,31 @@ from fb_core.plots.continuous import ladder_curves
 
 present = [p for p in LADDER if complete_for(p, [LABEL])]  # every rung with all of this figure's runs
 ladder = [{**r, "profile": p} for p in present for r in curves_table(None, p, [LABEL])]
-show_figure(ladder_curves(ladder, prof.figure_defaults), figure_rows(ladder_panels(ladder, prof.figure_defaults)),
-            "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
-            "complete (line style: reduced solid, extended dashed, long dash-dot, full dotted); the thin "
-            "dash-dot-dot line over a light band in each k's colour: the random floor of that k, random actions "
-            "held k steps, 2,000 episodes, 95 % Wilson interval.",
-            name="continuous_training_ladder",
-            profile=profile)
+show_figure(
+    ladder_curves(ladder, prof.figure_defaults),
+    figure_rows(ladder_panels(ladder, prof.figure_defaults)),
+    "Success rate during training at the default gamma and d, every k, for each profile whose runs are "
+    "complete (line style: reduced solid, extended dashed, long dash-dot, full dotted); the thin "
+    "dash-dot-dot line over a light band in each k's colour: the random floor of that k, random actions "
+    "held k steps, 2,000 episodes, 95 % Wilson interval.",
+    name="continuous_training_ladder",
+    profile=profile,
+)
 
 # %% [markdown]
 # ## The rung this book regenerated
 
+
 # %%
 def built_figure(page):
     built_curves = curves_table(None, profile, [LABEL])
-    show_figure(training_curves(built_curves, page.built_fd),
-                figure_rows(training_panels(built_curves, page.built_fd)), RETURN,
-                name=f"continuous_training_{profile}", profile=profile)
+    show_figure(
+        training_curves(built_curves, page.built_fd),
+        figure_rows(training_panels(built_curves, page.built_fd)),
+        RETURN,
+        name=f"continuous_training_{profile}",
+        profile=profile,
+    )
 
 
 close_figure_page(page, "continuous_training", rows, built_figure)

@@ -34,11 +34,19 @@ from fb_core.plots.discrete import cover_discrete
 
 s = discrete_settings(profile)
 columns, start, goal = cover_columns(s)
-show_figure(cover_discrete(columns, start, goal), grid_records(columns), cover_discrete, name="cover_discrete",
-            profile=profile, interval="exact")
-show_table([{"column": c.title, "setting": c.label} for c in columns],
-           caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}; start maze cell {s.start_cell}, "
-                   f"goal maze cell {s.goal_cell}")
+show_figure(
+    cover_discrete(columns, start, goal),
+    grid_records(columns),
+    cover_discrete,
+    name="cover_discrete",
+    profile=profile,
+    interval="exact",
+)
+show_table(
+    [{"column": c.title, "setting": c.label} for c in columns],
+    caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}; start maze cell {s.start_cell}, "
+    f"goal maze cell {s.goal_cell}",
+)
 
 # %% [markdown]
 # ## Paper / Here

@@ -45,10 +45,18 @@ from fb_core.plots.discrete import spectral_analysis_discrete, spectra_records
 
 s = discrete_settings(profile)
 rows = spectra_table(s.env, s.ks, s.gammas, s.resolution, s.slip)
-show_text(f"{s.env}, resolution {s.resolution}, slip {s.slip}: {rows[0].num_states} states x {rows[0].num_actions} "
-          f"actions = {rows[0].num_states * rows[0].num_actions} state-action pairs, the size of the SR's side.")
-show_figure(spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_gamma=1), spectra_records(rows),
-            spectral_analysis_discrete, name="discrete_spectra", profile=profile, interval="exact")
+show_text(
+    f"{s.env}, resolution {s.resolution}, slip {s.slip}: {rows[0].num_states} states x {rows[0].num_actions} "
+    f"actions = {rows[0].num_states * rows[0].num_actions} state-action pairs, the size of the SR's side."
+)
+show_figure(
+    spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_gamma=1),
+    spectra_records(rows),
+    spectral_analysis_discrete,
+    name="discrete_spectra",
+    profile=profile,
+    interval="exact",
+)
 
 # %% [markdown]
 # ## Paper / Here
@@ -58,10 +66,15 @@ show_figure(spectral_analysis_discrete(rows, gamma_for_k=s.gamma_default, k_for_
 # %%
 show_paper_here([claim1(rows, s.gamma_default), claim2(rows, s.gamma_default)])
 show_text(entropy_trend_text(rows))
-show_text("Normalised spectral entropy from the smallest to the largest k, per nominal gamma: " + "; ".join(
-    f"gamma {g:g}: " + ", ".join(f"{r.nse:.3f} (k={r.k})" for r in sorted((r for r in rows if r.gamma == g),
-                                                                           key=lambda r: r.k))
-    for g in sorted({r.gamma for r in rows})) + ".")
+show_text(
+    "Normalised spectral entropy from the smallest to the largest k, per nominal gamma: "
+    + "; ".join(
+        f"gamma {g:g}: "
+        + ", ".join(f"{r.nse:.3f} (k={r.k})" for r in sorted((r for r in rows if r.gamma == g), key=lambda r: r.k))
+        for g in sorted({r.gamma for r in rows})
+    )
+    + "."
+)
 
 # %% [markdown]
 # ## The numbers
@@ -69,10 +82,22 @@ show_text("Normalised spectral entropy from the smallest to the largest k, per n
 # the effective discount $\gamma_\text{eff} = \gamma^{1/k}$ and horizon.
 
 # %%
-show_table([{"k": r.k, "gamma": r.gamma, "gamma_eff": r.gamma_eff, "horizon": r.horizon_eff,
-             "stable rank": r.stable_rank, "NSE": r.nse} for r in rows], digits=5,
-           caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}, {rows[0].num_states} states x "
-                   f"{rows[0].num_actions} actions")
+show_table(
+    [
+        {
+            "k": r.k,
+            "gamma": r.gamma,
+            "gamma_eff": r.gamma_eff,
+            "horizon": r.horizon_eff,
+            "stable rank": r.stable_rank,
+            "NSE": r.nse,
+        }
+        for r in rows
+    ],
+    digits=5,
+    caption=f"{s.env}, resolution {s.resolution}, slip {s.slip}, {rows[0].num_states} states x "
+    f"{rows[0].num_actions} actions",
+)
 
 # %% [markdown]
 # **Why the slip.** The stable rank at the two largest $k$, without slip and with the
@@ -80,6 +105,11 @@ show_table([{"k": r.k, "gamma": r.gamma, "gamma_eff": r.gamma_eff, "horizon": r.
 
 # %%
 sat = {slip: spectra_table(s.env, (20, 50), (s.gamma_default,), s.resolution, slip) for slip in (0.0, s.slip)}
-show_table([{"slip": slip, "stable rank at k = 20": v[0].stable_rank, "stable rank at k = 50": v[1].stable_rank}
-            for slip, v in sat.items()], digits=5)
+show_table(
+    [
+        {"slip": slip, "stable rank at k = 20": v[0].stable_rank, "stable rank at k = 50": v[1].stable_rank}
+        for slip, v in sat.items()
+    ],
+    digits=5,
+)
 provenance("discrete_spectra", profile)

@@ -44,17 +44,34 @@ from fb_core.plots.envs import backend_trajectories, environments
 ag = agreement_settings(profile)
 n_states, n_pairs = ag.n_states, ag.n_pairs
 show_text(f"profile {profile}: {n_states} one-step checks per map, {n_pairs} start/goal pairs shown")
-tasks = {name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES}
-task_rows = [{"map": name, "pair": i, "start_x": float(st[i, 0]), "start_y": float(st[i, 1]),
-              "goal_x": float(gl[i, 0]), "goal_y": float(gl[i, 1])}
-             for name, (st, gl) in tasks.items() for i in range(len(st))]
+tasks = {
+    name: PointMaze(name, num_envs=1).sample_tasks(n_pairs, torch.Generator().manual_seed(0)) for name in MAP_NAMES
+}
+task_rows = [
+    {
+        "map": name,
+        "pair": i,
+        "start_x": float(st[i, 0]),
+        "start_y": float(st[i, 1]),
+        "goal_x": float(gl[i, 0]),
+        "goal_y": float(gl[i, 1]),
+    }
+    for name, (st, gl) in tasks.items()
+    for i in range(len(st))
+]
 
 # %% [markdown]
 # ## The mazes
 
 # %%
-show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="environments", profile=profile,
-            interval="one sample of the reset protocol (seed 0): no interval")
+show_figure(
+    environments(MAP_NAMES, tasks),
+    task_rows,
+    environments,
+    name="environments",
+    profile=profile,
+    interval="one sample of the reset protocol (seed 0): no interval",
+)
 
 # %% [markdown]
 # ## The dynamics, and how closely the batched model follows MuJoCo
@@ -78,11 +95,18 @@ show_figure(environments(MAP_NAMES, tasks), task_rows, environments, name="envir
 from fb_core.envs.ogbench_backend import measure_contact_residual
 
 c = measure_contact_residual()
-show_text(f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. "
-          f"{c['c_max']:.7f}); the torch model uses {CONTACT_RESIDUAL}")
-show_table([{"map": name, "contacts": label, "steps": count, "mean error": mean, "max error": worst}
-            for name in MAP_NAMES for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items()],
-           caption="one step from the same states with the same actions: max-norm distance between the backends")
+show_text(
+    f"contact residual c measured in MuJoCo: {c['c']:.7f} (range over depths {c['c_min']:.7f} .. "
+    f"{c['c_max']:.7f}); the torch model uses {CONTACT_RESIDUAL}"
+)
+show_table(
+    [
+        {"map": name, "contacts": label, "steps": count, "mean error": mean, "max error": worst}
+        for name in MAP_NAMES
+        for label, (count, mean, worst) in one_step_agreement(name, n_states, seed=1).items()
+    ],
+    caption="one step from the same states with the same actions: max-norm distance between the backends",
+)
 
 # %% [markdown]
 # The table separates free moves, single contacts and multiple contacts: a single contact is
@@ -98,16 +122,27 @@ runs, drift = {}, []
 starts = {"four-rooms": (4.0, 4.0), "maze": (0.0, 0.0), "large-maze": (12.0, 8.0)}
 for name in MAP_NAMES:
     random_run = open_loop(name, starts[name], held_random_actions(1000, 10, seed=2))
-    sliding = open_loop(name, starts[name], torch.cat([slide.repeat_interleave(60, 0), held_random_actions(640, 10, seed=3)]))
+    sliding = open_loop(
+        name, starts[name], torch.cat([slide.repeat_interleave(60, 0), held_random_actions(640, 10, seed=3)])
+    )
     runs[name] = sliding
     drift.append({"map": name, "random actions": random_run["max_distance"], "wall sliding": sliding["max_distance"]})
 show_table(drift, caption="largest distance between the backends over 1000 base steps")
 
 # %%
 traj = {"torch (batched)": runs["maze"]["torch"], "OGBench (MuJoCo)": runs["maze"]["ogbench"]}
-show_figure(backend_trajectories("maze", traj),
-            [{"backend": b, "step": t, "x": float(p[0]), "y": float(p[1])} for b, tr in traj.items() for t, p in enumerate(np.asarray(tr))],
-            backend_trajectories, name="environments_backends", profile=profile, interval="one rollout: no interval")
+show_figure(
+    backend_trajectories("maze", traj),
+    [
+        {"backend": b, "step": t, "x": float(p[0]), "y": float(p[1])}
+        for b, tr in traj.items()
+        for t, p in enumerate(np.asarray(tr))
+    ],
+    backend_trajectories,
+    name="environments_backends",
+    profile=profile,
+    interval="one rollout: no interval",
+)
 
 # %% [markdown]
 # ## Pixels
@@ -126,10 +161,22 @@ xy = PointMaze("maze", num_envs=4, seed=3).pos
 ref = render_ogbench("maze", xy.double().numpy())
 ours = PixelRenderer("maze").render(xy).numpy()
 show_text(f"mean absolute difference over the frames: {np.abs(ours.astype(int) - ref.astype(int)).mean():.3f} of 255")
-show_figure(pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours}),
-            [{"frame": i, "x": float(p[0]), "y": float(p[1]),
-              "mean_abs_difference": float(np.abs(ours[i].astype(int) - ref[i].astype(int)).mean())} for i, p in enumerate(xy.numpy())],
-            pixel_frames, name="environments_pixels", profile=profile, interval="one frame per position: no interval")
+show_figure(
+    pixel_frames({"OGBench (MuJoCo)": ref, "batched": ours}),
+    [
+        {
+            "frame": i,
+            "x": float(p[0]),
+            "y": float(p[1]),
+            "mean_abs_difference": float(np.abs(ours[i].astype(int) - ref[i].astype(int)).mean()),
+        }
+        for i, p in enumerate(xy.numpy())
+    ],
+    pixel_frames,
+    name="environments_pixels",
+    profile=profile,
+    interval="one frame per position: no interval",
+)
 
 # %% [markdown]
 # ## Speed

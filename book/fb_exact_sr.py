@@ -51,24 +51,38 @@ settings = dict(ds=ds_.realisation_ds, ks=ds_.realisation_ks, steps=ds_.realisat
 GAMMA = 0.9
 rows = realisation_sweep(gamma=GAMMA, **settings)
 # what the page computes, for the figure's provenance and the footer (it trains, but no run of the run store)
-COMPUTED = (f"tabular FB trained on this page against the exact SR of {rows[0]['env']} (gamma {GAMMA:g}): {len(rows)} "
-            f"trainings, one per (k, d) for k in {list(settings['ks'])} and d in {list(settings['ds'])}, "
-            f"{settings['steps']} Adam steps of 512 sampled transitions each, seed 0 (no run of the run store)")
-show_table(rows, ["k", "d", "error_2", "sigma_d1", "realisation_error", "relative"],
-           caption=f"gamma = {GAMMA:g}, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 "
-                   "transitions (error_2 = ||M^ - M||_2, sigma_d1 = sigma_d+1(M), relative = realisation error / ||M||_2)")
+COMPUTED = (
+    f"tabular FB trained on this page against the exact SR of {rows[0]['env']} (gamma {GAMMA:g}): {len(rows)} "
+    f"trainings, one per (k, d) for k in {list(settings['ks'])} and d in {list(settings['ds'])}, "
+    f"{settings['steps']} Adam steps of 512 sampled transitions each, seed 0 (no run of the run store)"
+)
+show_table(
+    rows,
+    ["k", "d", "error_2", "sigma_d1", "realisation_error", "relative"],
+    caption=f"gamma = {GAMMA:g}, {rows[0]['pairs']} state-action pairs, {settings['steps']} Adam steps of 512 "
+    "transitions (error_2 = ||M^ - M||_2, sigma_d1 = sigma_d+1(M), relative = realisation error / ||M||_2)",
+)
 
 # %%
-show_figure(realisation_errors(rows, profile), rows, realisation_errors, name="fb_exact_sr", profile=profile,
-            interval="one tabular FB training per point (the sweep's seed): no interval", computed=COMPUTED)
+show_figure(
+    realisation_errors(rows, profile),
+    rows,
+    realisation_errors,
+    name="fb_exact_sr",
+    profile=profile,
+    interval="one tabular FB training per point (the sweep's seed): no interval",
+    computed=COMPUTED,
+)
 
 # %% [markdown]
 # The realisation error is to be read against $\|M\|_2 = 1/(1-\gamma)$:
 
 # %%
 lo, hi = min(rows, key=lambda r: r["relative"]), max(rows, key=lambda r: r["relative"])
-show_text(f"Realisation error / ||M||_2 over the sweep: from {lo['relative']:.3f} (k = {lo['k']}, d = {lo['d']}) to "
-          f"{hi['relative']:.3f} (k = {hi['k']}, d = {hi['d']}); ||M||_2 = {1 / (1 - GAMMA):.0f} at gamma {GAMMA:g}.")
+show_text(
+    f"Realisation error / ||M||_2 over the sweep: from {lo['relative']:.3f} (k = {lo['k']}, d = {lo['d']}) to "
+    f"{hi['relative']:.3f} (k = {hi['k']}, d = {hi['d']}); ||M||_2 = {1 / (1 - GAMMA):.0f} at gamma {GAMMA:g}."
+)
 
 # %% [markdown]
 # ## Definitions used by the continuous FB runs

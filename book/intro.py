@@ -92,9 +92,11 @@ from fb_core.experiments import profile_runs
 
 s = discrete_settings(profile)
 runs = profile_runs(profile)
-show_text(f"This book was built with the {profile} profile: {len(runs)} training runs, of which "
-          f"{sum(r.config['obs'] == 'pixels' for r in runs)} with image inputs. Discrete pages: {s.env}, resolution "
-          f"{s.resolution} grid cells per maze cell, slip {s.slip}, k in {list(s.ks)}, nominal gamma in {list(s.gammas)}.")
+show_text(
+    f"This book was built with the {profile} profile: {len(runs)} training runs, of which "
+    f"{sum(r.config['obs'] == 'pixels' for r in runs)} with image inputs. Discrete pages: {s.env}, resolution "
+    f"{s.resolution} grid cells per maze cell, slip {s.slip}, k in {list(s.ks)}, nominal gamma in {list(s.gammas)}."
+)
 
 # %% [markdown]
 # ## The rungs of the ladder

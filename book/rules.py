@@ -47,9 +47,11 @@ display(HTML(budget_html(profile, others)))
 from fb_core.train.config import make_config
 
 cfg = make_config(profile)
-show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal) tasks, drawn once from the "
-          f"evaluation seed {cfg.eval_seed}; a run's success rate over them has a binomial error, which sets the "
-          "floor of every standard error of a success rate (the identical-seeds case is not certainty).")
+show_text(
+    f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal) tasks, drawn once from the "
+    f"evaluation seed {cfg.eval_seed}; a run's success rate over them has a binomial error, which sets the "
+    "floor of every standard error of a success rate (the identical-seeds case is not certainty)."
+)
 
 # %% [markdown]
 # ## How the rules behave
@@ -68,24 +70,43 @@ show_text(f"Every run is evaluated on the same {cfg.eval_episodes} (start, goal)
 # threshold, every other part clearly true. The model of the simulated runs:
 
 # %% tags=["full-width"]
-from fb_core.analysis.operating import MODEL_TEXT, REPS, WORST, layouts_by_rung, oc_table, power_table, strongest_layouts
+from fb_core.analysis.operating import (
+    MODEL_TEXT,
+    REPS,
+    WORST,
+    layouts_by_rung,
+    oc_table,
+    power_table,
+    strongest_layouts,
+)
 from fb_core.analysis.operating import S_TRUE, curves as oc_curves
 
-show_text("The simulated runs: " + MODEL_TEXT["own"] + f". The worst case over part positions puts one part at "
-          f"its threshold and every other part {S_TRUE:g} thresholds beyond it toward the claim, and gives the "
-          "chance that this part is decided for (what P(holds) approaches as the other parts become certain), "
-          "the largest over the parts, with the part named.")
+show_text(
+    "The simulated runs: " + MODEL_TEXT["own"] + f". The worst case over part positions puts one part at "
+    f"its threshold and every other part {S_TRUE:g} thresholds beyond it toward the claim, and gives the "
+    "chance that this part is decided for (what P(holds) approaches as the other parts become certain), "
+    "the largest over the parts, with the part named."
+)
 layouts = layouts_by_rung(oc_inputs(None, [profile, *others]))
 strong = strongest_layouts(layouts)
 curves = oc_curves(strong)
-show_figure(operating_characteristics(curves), curves, "P(holds) (solid) and P(does not hold) (dashed) of each "
-            f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
-            name="claims_oc", profile=profile, interval=None,
-            computed=f"simulated decision tables ({REPS:,} per point) on each claim's strongest rung's layout: no training")
-show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1, and the worst case over part positions "
-           f"('{WORST}'): on each rung's layout at its own seeds, and on the strongest layout at 5 and 8 seeds per group",
-           folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1 and the worst case, rung by rung "
-                  "(click to open)")
+show_figure(
+    operating_characteristics(curves),
+    curves,
+    "P(holds) (solid) and P(does not hold) (dashed) of each "
+    f"claim's own rule against s, on its strongest rung's layout ({REPS:,} simulated tables per point).",
+    name="claims_oc",
+    profile=profile,
+    interval=None,
+    computed=f"simulated decision tables ({REPS:,} per point) on each claim's strongest rung's layout: no training",
+)
+show_table(
+    oc_table(layouts),
+    caption="every claim at s = -1, 0 and +1, and the worst case over part positions "
+    f"('{WORST}'): on each rung's layout at its own seeds, and on the strongest layout at 5 and 8 seeds per group",
+    folded="P(holds) and P(does not hold) of every claim at s = -1, 0, +1 and the worst case, rung by rung "
+    "(click to open)",
+)
 
 # %% [markdown]
 # How many seeds per group would give a claim an 80 % chance of "holds" at s = +1, on its
@@ -93,8 +114,10 @@ show_table(oc_table(layouts), caption="every claim at s = -1, 0 and +1, and the 
 # (for a success rate, the binomial error of its evaluation episodes), both in thresholds.
 
 # %% tags=["full-width"]
-show_table(power_table(strong), caption="seeds per group for an 80 % chance of 'holds' at s = +1; spread and floor "
-           "of one run in thresholds")
+show_table(
+    power_table(strong),
+    caption="seeds per group for an 80 % chance of 'holds' at s = +1; spread and floor of one run in thresholds",
+)
 
 # %% [markdown]
 # ## The rules
@@ -102,8 +125,13 @@ show_table(power_table(strong), caption="seeds per group for an 80 % chance of '
 # The smallest effect of interest of each metric, used on both sides of every comparison:
 
 # %%
-display(HTML("<details><summary>The thresholds, metric by metric (click to open)</summary>" + thresholds_html()
-             + "</details>"))
+display(
+    HTML(
+        "<details><summary>The thresholds, metric by metric (click to open)</summary>"
+        + thresholds_html()
+        + "</details>"
+    )
+)
 
 # %% [markdown]
 # The comparisons are unpaired (Welch's t), although runs of one seed share their random
@@ -114,9 +142,11 @@ display(HTML("<details><summary>The thresholds, metric by metric (click to open)
 # %%
 from fb_core.analysis.decide import seed_pairing_correlation
 
-show_table([{"rung": n, **c} for n in [profile, *others] for c in seed_pairing_correlation(runs_table(None, n))],
-           caption="pooled within-seed correlation between training points (0: pairing by seed gains nothing)",
-           folded="The within-seed correlation, rung by rung (click to open)")
+show_table(
+    [{"rung": n, **c} for n in [profile, *others] for c in seed_pairing_correlation(runs_table(None, n))],
+    caption="pooled within-seed correlation between training points (0: pairing by seed gains nothing)",
+    folded="The within-seed correlation, rung by rung (click to open)",
+)
 display(HTML(rules_html()))
 
 # %% [markdown]

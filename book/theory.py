@@ -43,9 +43,11 @@ from fb_core.plots.discrete import theory_bounds
 s = discrete_settings(profile)
 mdp = make_grid_mdp(s.env, s.theory_resolution, s.slip)
 checks = check_bounds(mdp, s.theory_ks, s.theory_ds, s.theory_gamma)
-show_text(f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} "
-          f"actions; base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k); k in {list(s.theory_ks)}, "
-          f"d in {list(s.theory_ds)}.")
+show_text(
+    f"{s.env}, resolution {s.theory_resolution}, slip {s.slip}, {mdp.num_states} states x {mdp.num_actions} "
+    f"actions; base gamma {s.theory_gamma} (the k-repeat MDP uses gamma^k); k in {list(s.theory_ks)}, "
+    f"d in {list(s.theory_ds)}."
+)
 show_figure(theory_bounds(checks), checks, theory_bounds, name="theory", profile=profile, interval="exact")
 
 # %% [markdown]
@@ -65,12 +67,39 @@ show_paper_here([claim3(checks)])
 # ## Both sides of both inequalities
 
 # %%
-show_table([{"k": c.k, "d": c.d, "|λ_d+1(P~)|": c.lambda_pt, "|λ_d+1(P_A)|": c.lambda_pa, "κ(S)": c.kappa_S,
-             "C_rep": c.c_rep, "lemma rhs": c.contraction_rhs, "holds": c.contraction_holds,
-             "note": ("d<|A|; " if c.d_below_actions else "") + ("S defective; " if c.defective_S else "")
-                     + ("U defective" if c.defective_U else "")} for c in checks], digits=3,
-           caption="Lemma 'Eigenvalue Contraction': |λ_d+1(P~)| <= C_rep |λ_d+1(P_A)|^k")
-show_table([{"k": c.k, "d": c.d, "σ_d+1(M~)": c.sigma_m, "κ(S)": c.kappa_S, "step-1 rhs": c.sigma_rhs,
-             "holds": c.sigma_holds} for c in checks], digits=4,
-           caption="Step 1 of the optimality-gap lemma: σ_d+1(M~) <= κ(S) / (1 - γ^k |λ_d+1(P~)|)")
+show_table(
+    [
+        {
+            "k": c.k,
+            "d": c.d,
+            "|λ_d+1(P~)|": c.lambda_pt,
+            "|λ_d+1(P_A)|": c.lambda_pa,
+            "κ(S)": c.kappa_S,
+            "C_rep": c.c_rep,
+            "lemma rhs": c.contraction_rhs,
+            "holds": c.contraction_holds,
+            "note": ("d<|A|; " if c.d_below_actions else "")
+            + ("S defective; " if c.defective_S else "")
+            + ("U defective" if c.defective_U else ""),
+        }
+        for c in checks
+    ],
+    digits=3,
+    caption="Lemma 'Eigenvalue Contraction': |λ_d+1(P~)| <= C_rep |λ_d+1(P_A)|^k",
+)
+show_table(
+    [
+        {
+            "k": c.k,
+            "d": c.d,
+            "σ_d+1(M~)": c.sigma_m,
+            "κ(S)": c.kappa_S,
+            "step-1 rhs": c.sigma_rhs,
+            "holds": c.sigma_holds,
+        }
+        for c in checks
+    ],
+    digits=4,
+    caption="Step 1 of the optimality-gap lemma: σ_d+1(M~) <= κ(S) / (1 - γ^k |λ_d+1(P~)|)",
+)
 provenance("theory", profile)

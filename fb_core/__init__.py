@@ -39,5 +39,9 @@ if "ATEN_CPU_CAPABILITY" in _os.environ:
         _user = _getpass.getuser()
     except Exception:  # no user name (a container without one)
         _user = "user"
-    _os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", _os.path.join(
-        _tempfile.gettempdir(), f"torchinductor_{_user}_aten-{_os.environ['ATEN_CPU_CAPABILITY'].lower()}"))
+    _os.environ.setdefault(
+        "TORCHINDUCTOR_CACHE_DIR",
+        _os.path.join(
+            _tempfile.gettempdir(), f"torchinductor_{_user}_aten-{_os.environ['ATEN_CPU_CAPABILITY'].lower()}"
+        ),
+    )

@@ -24,9 +24,13 @@ def isa_text(flags, read: bool = True) -> str:
     order = {f: i for i, f in enumerate(ISA_FLAGS)}
     avx512 = sorted((f for f in flags if f.startswith("avx512")), key=lambda f: (order.get(f, len(order)), f))
     amx = sorted((f for f in flags if f.startswith("amx")), key=lambda f: (order.get(f, len(order)), f))
-    return ", ".join(["AVX2" if "avx2" in flags else "no AVX2",
-                      f"AVX-512 ({', '.join(avx512)})" if avx512 else "no AVX-512",
-                      f"AMX ({', '.join(amx)})" if amx else "no AMX"])
+    return ", ".join(
+        [
+            "AVX2" if "avx2" in flags else "no AVX2",
+            f"AVX-512 ({', '.join(avx512)})" if avx512 else "no AVX-512",
+            f"AMX ({', '.join(amx)})" if amx else "no AMX",
+        ]
+    )
 
 
 def cpu_info(cpuinfo: Path | str = CPUINFO) -> dict:
@@ -47,8 +51,14 @@ def cpu_info(cpuinfo: Path | str = CPUINFO) -> dict:
             present = set(value.split())
             flags, read = [f for f in ISA_FLAGS if f in present], True
     model = model or platform.processor() or "unrecorded"
-    return {"model": model, "flags": flags, "flags_read": read, "isa": isa_text(flags, read),
-            "cores": os.cpu_count(), "machine": platform.machine()}
+    return {
+        "model": model,
+        "flags": flags,
+        "flags_read": read,
+        "isa": isa_text(flags, read),
+        "cores": os.cpu_count(),
+        "machine": platform.machine(),
+    }
 
 
 def cpu_text(info: dict) -> str:

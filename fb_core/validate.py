@@ -98,8 +98,9 @@ def _creatable_in(name: str, path: Path, shown: Path | None = None) -> Path:
         with tempfile.TemporaryFile(dir=probe):
             pass
     except OSError as exc:
-        raise UsageError(f"invalid {name} {str(shown)!r}: cannot write in folder {str(probe)!r} "
-                         f"({exc.strerror or exc})") from None
+        raise UsageError(
+            f"invalid {name} {str(shown)!r}: cannot write in folder {str(probe)!r} ({exc.strerror or exc})"
+        ) from None
     return probe
 
 

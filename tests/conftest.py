@@ -23,6 +23,7 @@ def pytest_collection_modifyitems(config, items):
     start it at once and the rest fills the other cores beside it: the book's module (its
     notebook tests, one xdist group: it retrains the reduced bundle's covering sample, executes every notebook and
     builds the book), then the tests marked slow, then the others in their usual order."""
+
     def rank(item):
         return 0 if item.get_closest_marker("notebook") else 1 if item.get_closest_marker("slow") else 2
 
@@ -73,9 +74,15 @@ class ReducedBundleCheck:
         from fb_core.results import verify as V
 
         try:
-            self._report = V.verify_runs(self.path, self.chosen, bundle_size=len(self.runs), scratch=scratch,
-                                         workers=max(1, min(2, os.cpu_count() or 1)), log=self.lines.append,
-                                         progress=self.progress.append)
+            self._report = V.verify_runs(
+                self.path,
+                self.chosen,
+                bundle_size=len(self.runs),
+                scratch=scratch,
+                workers=max(1, min(2, os.cpu_count() or 1)),
+                log=self.lines.append,
+                progress=self.progress.append,
+            )
         except BaseException as exc:  # noqa: BLE001 (raised where the report is read)
             self._error = exc
 

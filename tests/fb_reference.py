@@ -115,8 +115,26 @@ class ReferenceFB:
     """One FB agent. conventions: fb_target_agg 'mean' | 'min', orth_form 'metamotivo' |
     'controllable_agent'; the actor updates after F and B (both references)."""
 
-    def __init__(self, o, d, h, K, *, gamma, lr_f, lr_b, lr_actor, tau=0.01, orth_coef=1.0, z_ratio=0.5,
-                 std=0.2, clip=0.3, pixels_channels=None, fb_target_agg="mean", orth_form="metamotivo"):
+    def __init__(
+        self,
+        o,
+        d,
+        h,
+        K,
+        *,
+        gamma,
+        lr_f,
+        lr_b,
+        lr_actor,
+        tau=0.01,
+        orth_coef=1.0,
+        z_ratio=0.5,
+        std=0.2,
+        clip=0.3,
+        pixels_channels=None,
+        fb_target_agg="mean",
+        orth_form="metamotivo",
+    ):
         self.enc = Encoder(pixels_channels) if pixels_channels else None
         self.F, self.B, self.actor = Forward(o, d, h, K), Backward(o, d, h), Actor(o, d, h)
         self.F_target, self.B_target = Forward(o, d, h, K), Backward(o, d, h)
@@ -182,6 +200,14 @@ class ReferenceFB:
                     pt.mul_(1.0 - self.tau).add_(p, alpha=self.tau)
         K = Fs.shape[0]
         val = lambda x: float(x.detach())  # noqa: E731
-        return {"loss_fb": val(fb_off + fb_diag), "fb_offdiag": val(fb_off) / K, "fb_diag": -val(fb_diag) / K,
-                "loss_orth": val(orth), "orth_error": val(c_off - 2.0 * c_diag) + Bn.shape[1],
-                "loss_actor": val(l_actor), "train_mean_abs_q": val(q.abs().mean()), "T": T, "z": z}
+        return {
+            "loss_fb": val(fb_off + fb_diag),
+            "fb_offdiag": val(fb_off) / K,
+            "fb_diag": -val(fb_diag) / K,
+            "loss_orth": val(orth),
+            "orth_error": val(c_off - 2.0 * c_diag) + Bn.shape[1],
+            "loss_actor": val(l_actor),
+            "train_mean_abs_q": val(q.abs().mean()),
+            "T": T,
+            "z": z,
+        }

@@ -34,8 +34,10 @@ def cannot_run() -> str | None:
         return "not root (the Slurm daemons run as root here; `sudo make sysdeps` installs Slurm)"
     missing = [b for b in BINARIES if shutil.which(b) is None]
     if missing:
-        return (f"Slurm is not installed ({', '.join(missing)} missing; Debian: apt-get install slurmctld slurmd "
-                "slurm-client munge, or `sudo make sysdeps`)")
+        return (
+            f"Slurm is not installed ({', '.join(missing)} missing; Debian: apt-get install slurmctld slurmd "
+            "slurm-client munge, or `sudo make sysdeps`)"
+        )
     return None
 
 
@@ -134,8 +136,9 @@ class Cluster:
                 if ids:
                     self.run("scancel", *sorted(set(ids)), check=False, timeout=10)
                     deadline = time.monotonic() + 20
-                    while time.monotonic() < deadline and self.run("squeue", "-h", check=False,
-                                                                   timeout=10).stdout.strip():
+                    while (
+                        time.monotonic() < deadline and self.run("squeue", "-h", check=False, timeout=10).stdout.strip()
+                    ):
                         time.sleep(0.5)
             except (subprocess.SubprocessError, OSError):
                 pass
@@ -176,8 +179,9 @@ class Cluster:
 
 def _start(cluster: Cluster, name: str, cmd: list[str]) -> None:
     out = open(cluster.dir / f"{name}.out", "wb")
-    cluster.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=cluster.env,
-                                           start_new_session=True)
+    cluster.procs[name] = subprocess.Popen(
+        cmd, stdout=out, stderr=subprocess.STDOUT, env=cluster.env, start_new_session=True
+    )
     out.close()
 
 
@@ -186,8 +190,9 @@ def _wait(what: str, cond, cluster: Cluster, timeout: float) -> None:
     while time.monotonic() < deadline:
         for name, proc in cluster.procs.items():
             if proc.poll() is not None:
-                raise RuntimeError(f"{name} exited with code {proc.returncode} while waiting for {what}\n"
-                                   + cluster.logs())
+                raise RuntimeError(
+                    f"{name} exited with code {proc.returncode} while waiting for {what}\n" + cluster.logs()
+                )
         try:
             if cond():
                 return
@@ -211,22 +216,36 @@ def start_cluster(tmp, timeout: float = 60) -> Cluster:
     os.chmod(key, 0o400)
     node, line = node_line()
     conf = tmp / "slurm.conf"
-    conf.write_text(CONF.format(node=node, node_line=line, dir=tmp, ctld_port=_free_port(),
-                                slurmd_port=_free_port()))
+    conf.write_text(CONF.format(node=node, node_line=line, dir=tmp, ctld_port=_free_port(), slurmd_port=_free_port()))
     cluster = Cluster(tmp, conf, node)
     try:
         sock = tmp / "munge" / "munge.socket.2"
-        _start(cluster, "munged", ["munged", "-F", "--force", f"--socket={sock}", f"--key-file={key}",
-                                   f"--log-file={tmp / 'munged.log'}", f"--pid-file={tmp / 'munge' / 'munged.pid'}",
-                                   f"--seed-file={tmp / 'munge' / 'munged.seed'}"])
+        _start(
+            cluster,
+            "munged",
+            [
+                "munged",
+                "-F",
+                "--force",
+                f"--socket={sock}",
+                f"--key-file={key}",
+                f"--log-file={tmp / 'munged.log'}",
+                f"--pid-file={tmp / 'munge' / 'munged.pid'}",
+                f"--seed-file={tmp / 'munge' / 'munged.seed'}",
+            ],
+        )
         _wait("munged's socket", sock.exists, cluster, timeout)
         _start(cluster, "slurmctld", ["slurmctld", "-D", "-f", str(conf)])
-        _wait("slurmctld", lambda: cluster.run("scontrol", "ping", check=False).stdout.count("UP") > 0,
-              cluster, timeout)
+        _wait(
+            "slurmctld", lambda: cluster.run("scontrol", "ping", check=False).stdout.count("UP") > 0, cluster, timeout
+        )
         _start(cluster, "slurmd", ["slurmd", "-D", "-f", str(conf), "-N", node])
-        _wait("the node to be idle in sinfo",
-              lambda: cluster.run("sinfo", "-h", "-N", "-o", "%T", check=False).stdout.strip() == "idle",
-              cluster, timeout)
+        _wait(
+            "the node to be idle in sinfo",
+            lambda: cluster.run("sinfo", "-h", "-N", "-o", "%T", check=False).stdout.strip() == "idle",
+            cluster,
+            timeout,
+        )
     except BaseException:
         cluster.stop()
         raise

@@ -30,7 +30,7 @@ def test_mean_ci_is_the_student_t_interval():
 
 def test_effective_horizon():
     assert effective_horizon(0.95, 1) == pytest.approx(20.0)
-    assert effective_horizon(0.95, 10) == pytest.approx(1 / (1 - 0.95 ** 0.1))
+    assert effective_horizon(0.95, 10) == pytest.approx(1 / (1 - 0.95**0.1))
 
 
 def test_tables_from_the_store(tmp_path):
@@ -91,8 +91,13 @@ def test_conventions_table_lists_every_convention_with_its_source():
     committed measurement."""
     import dataclasses
 
-    from fb_core.analysis.hyperparameters import (EFFECT_METRICS, conventions_display, conventions_effect,
-                                                  conventions_table, load_conventions_measurement)
+    from fb_core.analysis.hyperparameters import (
+        EFFECT_METRICS,
+        conventions_display,
+        conventions_effect,
+        conventions_table,
+        load_conventions_measurement,
+    )
     from fb_core.train.config import CONVENTION_CHOICES, RETIRED_CONVENTIONS, TrainConfig
 
     rows = conventions_table()
@@ -106,8 +111,17 @@ def test_conventions_table_lists_every_convention_with_its_source():
         assert [r["full"] for r in mine] == [True] + [False] * (len(mine) - 1)  # Meta Motivo's
         assert sum(r["reduced"] for r in mine) == 1 and not any(r["reduced"] and r["retired"] for r in mine)
     # the version-1 choices that no reference uses are retired; the references' alternatives stay
-    assert set(RETIRED_CONVENTIONS) == {"actor_update", "conv_init_gain", "action_clamp", "acting_noise", "z_other_state"}
-    assert CONVENTION_CHOICES["fb_target_agg"] == ("mean", "min") and CONVENTION_CHOICES["f_init_gain"] == ("relu", "linear")
+    assert set(RETIRED_CONVENTIONS) == {
+        "actor_update",
+        "conv_init_gain",
+        "action_clamp",
+        "acting_noise",
+        "z_other_state",
+    }
+    assert CONVENTION_CHOICES["fb_target_agg"] == ("mean", "min") and CONVENTION_CHOICES["f_init_gain"] == (
+        "relu",
+        "linear",
+    )
     shown, notes = conventions_display(rows)
     assert len(shown) == len(rows) and any("Meta Motivo" in n for n in notes)
     m = load_conventions_measurement()

@@ -29,10 +29,16 @@ def tables(tmp_path_factory):
 def test_every_plot_returns_a_figure(tables):
     prof, rows, curves = tables
     fd = dict(prof.figure_defaults)
-    figs = [cp.return_ablations(rows, fd), cp.bellman_ablations(rows, fd),
-            cp.bellman_ablations(rows, fd, "normalized_bellman_error"), cp.spectral_continuous(rows, fd),
-            cp.heatmaps(rows, fd), cp.ablations_extra(rows, fd), cp.parallel_plot(rows, fd),
-            cp.training_curves(curves, fd)]
+    figs = [
+        cp.return_ablations(rows, fd),
+        cp.bellman_ablations(rows, fd),
+        cp.bellman_ablations(rows, fd, "normalized_bellman_error"),
+        cp.spectral_continuous(rows, fd),
+        cp.heatmaps(rows, fd),
+        cp.ablations_extra(rows, fd),
+        cp.parallel_plot(rows, fd),
+        cp.training_curves(curves, fd),
+    ]
     cov = [r for r in rows if "coverage" in r["studies"]]
     pos = {r["run_id"]: np.random.default_rng(0).uniform(0, 10, (50, 2)) for r in cov}
     figs.append(cp.coverage(cov, pos, "large-maze"))
@@ -44,10 +50,18 @@ def test_every_plot_returns_a_figure(tables):
 def test_ladder_curves_draw_one_line_per_profile_and_k(tables):
     prof, rows, curves = tables
     fd = dict(prof.figure_defaults)
-    both = [{**r, "profile": "reduced"} for r in curves] + [{**r, "profile": "extended", "step": 4 * r["step"]}
-                                                             for r in curves]
-    sel_ks = {r["k"] for r in curves if r["env"] == fd["env"] and r["obs"] == "state"
-              and r["gamma"] == fd["gamma"] and r["d"] == fd["d"] and "success_rate" in r}
+    both = [{**r, "profile": "reduced"} for r in curves] + [
+        {**r, "profile": "extended", "step": 4 * r["step"]} for r in curves
+    ]
+    sel_ks = {
+        r["k"]
+        for r in curves
+        if r["env"] == fd["env"]
+        and r["obs"] == "state"
+        and r["gamma"] == fd["gamma"]
+        and r["d"] == fd["d"]
+        and "success_rate" in r
+    }
     fig = cp.ladder_curves(both, fd)
     lines = [ln for ln in fig.axes[0].get_lines()]
     assert len(lines) == 2 * len(sel_ks) > 0

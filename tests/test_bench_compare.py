@@ -19,10 +19,12 @@ def _module():
 
 def _rows(before_s, slow_before_s, after_s):
     base = {"size": "reduced", "G": 14, "threads": 2, "rounds": len(after_s)}
-    rows = [{**base, "code": "before", "path": "lean", "seconds": list(before_s)},
-            {**base, "code": "before", "path": "v2", "seconds": list(slow_before_s)},
-            {**base, "code": "after", "path": "fp32", "seconds": list(after_s)},
-            {**base, "code": "after", "path": "bf16", "seconds": list(slow_before_s)}]
+    rows = [
+        {**base, "code": "before", "path": "lean", "seconds": list(before_s)},
+        {**base, "code": "before", "path": "v2", "seconds": list(slow_before_s)},
+        {**base, "code": "after", "path": "fp32", "seconds": list(after_s)},
+        {**base, "code": "after", "path": "bf16", "seconds": list(slow_before_s)},
+    ]
     for r in rows:
         r["median_ms_per_update"] = 1e3 * float(np.median(r["seconds"]))
     return rows

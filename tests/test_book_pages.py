@@ -15,8 +15,9 @@ NOTEBOOKS = build.notebook_names()
 
 #: Words that state a result ("k helps", "the error falls", "the best k"): allowed in computed
 #: output (the Paper / Here lines quote the paper there), never in a page's fixed prose.
-TRIGGERS = re.compile(r"\b(helps?|hurts?|falls?|rises?|best|does not|improves?|degrades?|beats?|boosts?|raises?)\b",
-                      re.IGNORECASE)
+TRIGGERS = re.compile(
+    r"\b(helps?|hurts?|falls?|rises?|best|does not|improves?|degrades?|beats?|boosts?|raises?)\b", re.IGNORECASE
+)
 
 
 def _cells(name):
@@ -36,7 +37,7 @@ def test_no_fixed_sentence_describes_the_data(name):
     for cell in _cells(name):
         if cell.cell_type == "markdown":
             prose = _prose(cell.source)
-            hits += [prose[max(0, m.start() - 50):m.end() + 30].replace("\n", " ") for m in TRIGGERS.finditer(prose)]
+            hits += [prose[max(0, m.start() - 50) : m.end() + 30].replace("\n", " ") for m in TRIGGERS.finditer(prose)]
     assert hits == [], f"{name}: fixed prose that states a result: {hits}"
 
 
@@ -47,8 +48,9 @@ def _code(name) -> str:
 def _title(name):
     md = [c.source for c in _cells(name) if c.cell_type == "markdown"][0]
     heading = re.search(r"^# (.+)$", md, re.M).group(1)
-    labels = re.findall(r"(?:fig|tab):[\w-]+", (re.search(r"<small>(.*?)</small>", md) or [""])[0]
-                        if "<small>" in md else "")
+    labels = re.findall(
+        r"(?:fig|tab):[\w-]+", (re.search(r"<small>(.*?)</small>", md) or [""])[0] if "<small>" in md else ""
+    )
     return heading, labels
 
 
@@ -89,13 +91,19 @@ def test_the_intro_names_the_paper_and_lists_the_departures():
 
 
 def test_the_check_catches_the_sentences_the_issue_found():
-    for sentence in ("Without abstraction neither $d$ nor $\\gamma$ helps; $k = 3$ already helps; $k = 50$ starts "
-                     "to hurt.", "a larger $k$ (c) does not", "fall as $k$ grows", "the best $k$ lies around 5"):
+    for sentence in (
+        "Without abstraction neither $d$ nor $\\gamma$ helps; $k = 3$ already helps; $k = 50$ starts to hurt.",
+        "a larger $k$ (c) does not",
+        "fall as $k$ grows",
+        "the best $k$ lies around 5",
+    ):
         assert TRIGGERS.search(_prose(sentence)), sentence
     assert not TRIGGERS.search(_prose("```\npython cli.py --help\n```\nrun `cli.py --help`"))
 
 
-@pytest.mark.parametrize("name", [n for n in NOTEBOOKS if n.startswith("continuous_") and n != "continuous_hyperparameters"])
+@pytest.mark.parametrize(
+    "name", [n for n in NOTEBOOKS if n.startswith("continuous_") and n != "continuous_hyperparameters"]
+)
 def test_every_continuous_figure_page_opens_and_closes_with_the_page_helpers(name):
     """One call opens a figure page (train what the regenerated rung lacks, pick the lead rung) and one closes it (the
     regenerated rung, the provenance footer): fb_core.booktools.pages (issue 43). Analysis never trains."""

@@ -21,7 +21,6 @@ def data_dir(tmp_path, monkeypatch):
     return tmp_path
 
 
-
 def _displayed(monkeypatch):
     shown = []
     import IPython.display as d
@@ -34,11 +33,34 @@ def test_caption_and_csv_come_from_the_rows(data_dir, monkeypatch):
     from fb_core.plots.continuous import return_ablations
 
     shown = _displayed(monkeypatch)
-    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50,
-             "episodic_return": 0.1 * k / 10 + 0.01 * s, "studies": ["k"]}
-            for s in (0, 1, 2) for k in (1, 10)] + [
-            {"run_id": f"q{s}", "seed": s, "k": 1, "env": "four-rooms", "obs": "state", "gamma": 0.999, "d": 50,
-             "episodic_return": 0.02 * s, "studies": ["k_x_gamma"]} for s in (0, 1)]
+    rows = [
+        {
+            "run_id": f"r{s}{k}",
+            "seed": s,
+            "k": k,
+            "env": "four-rooms",
+            "obs": "state",
+            "gamma": 0.95,
+            "d": 50,
+            "episodic_return": 0.1 * k / 10 + 0.01 * s,
+            "studies": ["k"],
+        }
+        for s in (0, 1, 2)
+        for k in (1, 10)
+    ] + [
+        {
+            "run_id": f"q{s}",
+            "seed": s,
+            "k": 1,
+            "env": "four-rooms",
+            "obs": "state",
+            "gamma": 0.999,
+            "d": 50,
+            "episodic_return": 0.02 * s,
+            "studies": ["k_x_gamma"],
+        }
+        for s in (0, 1)
+    ]
     fig = return_ablations(rows, {"env": "four-rooms", "gamma": 0.95, "d": 50})
     booktools.show_figure(fig, rows, "Return against k.", name="unit", profile="reduced")
     caption = next(o.data for o in shown if hasattr(o, "data") and "fb-caption" in o.data)
@@ -52,7 +74,9 @@ def test_caption_and_csv_come_from_the_rows(data_dir, monkeypatch):
     assert (data_dir / "unit.png").exists()
     with open(data_dir / "unit.intervals.csv") as f:  # every interval drawn, inside the metric's range
         drawn = list(csv.DictReader(f))
-    assert "unit.intervals.csv" in caption and {"panel", "metric", "n", "mean", "ci_low", "ci_high", "rule"} <= set(drawn[0])
+    assert "unit.intervals.csv" in caption and {"panel", "metric", "n", "mean", "ci_low", "ci_high", "rule"} <= set(
+        drawn[0]
+    )
     assert all(0.0 <= float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) <= 1.0 for r in drawn)
     assert {r["rule"] for r in drawn} == {"t", "range"}
 
@@ -61,7 +85,9 @@ def test_tables_show_seed_intervals(data_dir, monkeypatch):
     from fb_core.analysis.intervals import summarise
 
     shown = _displayed(monkeypatch)
-    rows = [{"k": 1, "success_rate": v} for v in (0.02, 0.06)] + [{"k": 10, "success_rate": v} for v in (0.2, 0.25, 0.3)]
+    rows = [{"k": 1, "success_rate": v} for v in (0.02, 0.06)] + [
+        {"k": 10, "success_rate": v} for v in (0.2, 0.25, 0.3)
+    ]
     booktools.show_table(summarise(rows, ["k"], "success_rate"), ["k"])
     booktools.show_summary(rows, ["k"], ("success_rate",))
     for table in shown:  # HTML (a Styler's, stacked on a phone: display._display_styler)
@@ -82,8 +108,18 @@ def test_a_table_under_a_figure_is_checked_against_the_figures_runs(data_dir, mo
     fd = {"env": "four-rooms", "gamma": 0.95, "d": 50}
 
     def run(env, k, s, ret):
-        return {"run_id": f"{env}-{k}-{s}", "seed": s, "k": k, "env": env, "obs": "state", "gamma": 0.95, "d": 50,
-                "steps": 3000, "episodic_return": ret, "studies": ["k"]}
+        return {
+            "run_id": f"{env}-{k}-{s}",
+            "seed": s,
+            "k": k,
+            "env": env,
+            "obs": "state",
+            "gamma": 0.95,
+            "d": 50,
+            "steps": 3000,
+            "episodic_return": ret,
+            "studies": ["k"],
+        }
 
     four = [run("four-rooms", k, s, 0.1 * k / 10 + 0.01 * s) for s in (0, 1, 2) for k in (1, 10)]
     maze = [run("maze", k, s, 0.5 + 0.01 * s) for s in (0, 1, 2) for k in (1, 10)]
@@ -92,8 +128,9 @@ def test_a_table_under_a_figure_is_checked_against_the_figures_runs(data_dir, mo
         records.PAGE.update(figures=[], tables=0, summaries=[])
         if before:
             booktools.show_summary(table_rows, list(by), ("episodic_return",))
-        booktools.show_figure(return_ablations(four + maze, fd), four + maze, "Return against k.", name="unit",
-                              profile="reduced")
+        booktools.show_figure(
+            return_ablations(four + maze, fd), four + maze, "Return against k.", name="unit", profile="reduced"
+        )
         if not before:
             booktools.show_summary(table_rows, list(by), ("episodic_return",))
         return records.summary_problems({"summaries": records.PAGE["summaries"]}, data_dir)
@@ -112,8 +149,9 @@ def test_a_table_under_a_figure_is_checked_against_the_figures_runs(data_dir, mo
 def test_one_seed_and_exact_figures_say_there_is_no_interval(data_dir, monkeypatch):
     shown = _displayed(monkeypatch)
     booktools.show_figure(plt.subplots()[0], [{"run_id": "a", "seed": 3, "k": 1}], "x", name="one", profile="full")
-    booktools.show_figure(plt.subplots()[0], [{"k": 1, "stable_rank": 2.0}], "y", name="exact", profile="full",
-                          interval="exact")
+    booktools.show_figure(
+        plt.subplots()[0], [{"k": 1, "stable_rank": 2.0}], "y", name="exact", profile="full", interval="exact"
+    )
     caps = [o.data for o in shown if hasattr(o, "data") and "fb-caption" in o.data]
     assert "one seed per point: no interval" in caps[0]
     assert "exact computation" in caps[1]
@@ -121,8 +159,9 @@ def test_one_seed_and_exact_figures_say_there_is_no_interval(data_dir, monkeypat
 
 def test_provenance_record(data_dir, monkeypatch):
     _displayed(monkeypatch)
-    booktools.provenance("unitpage", "reduced", [{"run_id": "a", "seed": 0, "steps": 5000},
-                                                 {"run_id": "b", "seed": 1, "steps": 5000}])
+    booktools.provenance(
+        "unitpage", "reduced", [{"run_id": "a", "seed": 0, "steps": 5000}, {"run_id": "b", "seed": 1, "steps": 5000}]
+    )
     (rec,) = booktools.page_records(["unitpage"])
     assert rec["profile"] == "reduced" and rec["runs"] == 2 and rec["seeds"] == [0, 1]
     assert rec["steps"] == [5000] and rec["paper_steps"] == 1_000_000
@@ -137,14 +176,22 @@ def test_provenance_names_several_bundles_in_a_line_and_folds_how_each_was_made(
     from fb_core.booktools import records
 
     shown = _displayed(monkeypatch)
-    made = [{"bundle": f"{n}.tar.gz", "commit": "0123456789abcdef", "created": "2026-12-23T00:00:00Z",
-             "devices": ["cpu"], "regenerate": f"python cli.py sweep --profile long --slice {n}"}
-            for n in ("long-1", "long-4")]
+    made = [
+        {
+            "bundle": f"{n}.tar.gz",
+            "commit": "0123456789abcdef",
+            "created": "2026-12-23T00:00:00Z",
+            "devices": ["cpu"],
+            "regenerate": f"python cli.py sweep --profile long --slice {n}",
+        }
+        for n in ("long-1", "long-4")
+    ]
     for bundles, head in ((made, "runs from 2 results bundles"), (made[:1], "runs from a results bundle")):
         shown.clear()
         monkeypatch.setattr(records, "_bundles", lambda ids, b=bundles: b)
-        booktools.provenance("unitpage", "long", [{"run_id": "a", "seed": 0, "steps": 45000},
-                                                  {"run_id": "b", "seed": 0, "steps": 3000}])
+        booktools.provenance(
+            "unitpage", "long", [{"run_id": "a", "seed": 0, "steps": 45000}, {"run_id": "b", "seed": 0, "steps": 3000}]
+        )
         (html,) = [o.data for o in shown if "fb-provenance" in getattr(o, "data", "")]
         assert "3,000 / 45,000 gradient steps per run" in html  # spaced: a long list of budgets wraps
         assert f"<b>{head}</b>" in html and all(f"--slice {b['bundle'][:-7]}" in html for b in bundles)
@@ -152,8 +199,13 @@ def test_provenance_names_several_bundles_in_a_line_and_folds_how_each_was_made(
         if len(bundles) > 1:
             assert "<summary><code>long-1.tar.gz</code>, <code>long-4.tar.gz</code></summary>" in html
     names = ["long-10.tar.gz", "long-2.tar.gz", "extended.tar.gz", "reduced.tar.gz", "long-1.tar.gz"]
-    assert sorted(names, key=records._bundle_order) == ["reduced.tar.gz", "extended.tar.gz", "long-1.tar.gz",
-                                                        "long-2.tar.gz", "long-10.tar.gz"]  # the ladder's order
+    assert sorted(names, key=records._bundle_order) == [
+        "reduced.tar.gz",
+        "extended.tar.gz",
+        "long-1.tar.gz",
+        "long-2.tar.gz",
+        "long-10.tar.gz",
+    ]  # the ladder's order
 
 
 def test_bad_profile_is_a_usage_error(data_dir):
@@ -177,17 +229,22 @@ def test_the_browser_check_finds_raw_tables_paths_and_file_links(tmp_path):
         "<html><head><meta charset='utf-8'></head><body><p>| field | choice | |\u2014|\u2014| | a | b |</p>"
         "<p>| x | |---|</p>"
         "<p>regenerate with --before-store /work/store-v0 or C:\\\\runs\\\\x</p>"
-        "<p>the paper's source is in ../sh" "ared/paper/main.tex (see the sh" "ared folder; RUNS=/shared/fb-runs)</p>"
-        "<a href='/etc/passwd'>x</a><img src='file:///tmp/a.png'></body></html>")
+        "<p>the paper's source is in ../sh"
+        "ared/paper/main.tex (see the sh"
+        "ared folder; RUNS=/shared/fb-runs)</p>"
+        "<a href='/etc/passwd'>x</a><img src='file:///tmp/a.png'></body></html>"
+    )
     (tmp_path / "good.html").write_text(
         "<html><body><p>horizon 1 / (1 - gamma^(1/k)), 3 agent-updates/s, see "
-        "<a href='https://example.org/a/b'>https://example.org/a/b</a> and book/data/x.csv</p></body></html>")
+        "<a href='https://example.org/a/b'>https://example.org/a/b</a> and book/data/x.csv</p></body></html>"
+    )
     report = {r["page"]: r for r in browser.check_book_in_browser(tmp_path, timeout_ms=30000)}
     bad, good = report["bad.html"], report["good.html"]
     assert len(bad["raw_markdown_tables"]) >= 2
     assert "/work/store-v0" in bad["absolute_paths"] and any(p.startswith("C:") for p in bad["absolute_paths"])
     assert bad["file_links"] == ["/etc/passwd", "file:///tmp/a.png"]
-    assert bad["outside_refs"] == ["../sh" "ared/", "sh" "ared folder"], bad["outside_refs"]  # not the cluster example
+    sh = "sh" + "ared"  # spelt in two pieces: tests/test_docs.py scans this file for such references
+    assert bad["outside_refs"] == [f"../{sh}/", f"{sh} folder"], bad["outside_refs"]  # not the cluster example
     assert good["raw_markdown_tables"] == good["absolute_paths"] == good["file_links"] == good["outside_refs"] == []
 
 
@@ -199,21 +256,46 @@ def test_a_rung_in_training_is_drawn_beside_the_lead_figure(data_dir, monkeypatc
     from fb_core.plots.continuous import return_ablations
 
     shown = _displayed(monkeypatch)
-    rows = [{"run_id": f"r{s}{k}", "seed": s, "k": k, "env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50,
-             "steps": 45000, "episodic_return": 0.1 * k / 10 + 0.01 * s, "studies": ["k"]}
-            for s in range(5) for k in (1, 10, 50)]
-    monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [
-        {"rung": "long", "rows": rows, "total": 60, "slices": ["long-1"]}])
-    drawn = booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations,
-                                       lambda rs, fd: figure_rows(return_panels(rs, fd)), name="unit",
-                                       what=return_ablations)
+    rows = [
+        {
+            "run_id": f"r{s}{k}",
+            "seed": s,
+            "k": k,
+            "env": "four-rooms",
+            "obs": "state",
+            "gamma": 0.95,
+            "d": 50,
+            "steps": 45000,
+            "episodic_return": 0.1 * k / 10 + 0.01 * s,
+            "studies": ["k"],
+        }
+        for s in range(5)
+        for k in (1, 10, 50)
+    ]
+    monkeypatch.setattr(
+        R,
+        "rungs_so_far",
+        lambda labels, lead, store=None: [{"rung": "long", "rows": rows, "total": 60, "slices": ["long-1"]}],
+    )
+    drawn = booktools.show_rung_so_far(
+        "fig:abtations_k_vs_z_vs_gamma",
+        "extended",
+        return_ablations,
+        lambda rs, fd: figure_rows(return_panels(rs, fd)),
+        name="unit",
+        what=return_ablations,
+    )
     assert drawn == rows  # the runs it drew, for the page's provenance footer
     text = " ".join(getattr(x, "data", "") for x in shown)
     assert "The long rung so far" in text and "15 of the 60 runs" in text and "long-1" in text
     assert (data_dir / "unit_long_so_far.csv").is_file()
     shown.clear()
     monkeypatch.setattr(R, "rungs_so_far", lambda labels, lead, store=None: [])
-    assert booktools.show_rung_so_far("fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit",
-                                      what=return_ablations) == []
+    assert (
+        booktools.show_rung_so_far(
+            "fig:abtations_k_vs_z_vs_gamma", "extended", return_ablations, name="unit", what=return_ablations
+        )
+        == []
+    )
     # no empty section (issue 39): one line says that no rung in training has runs for the figure
     assert len(shown) == 1 and "No rung in training holds runs of this figure" in shown[0].data

@@ -16,8 +16,15 @@ import pytest
 import cli
 from fb_core.experiments import SYNTHETIC_BACKEND, Backend, InlineExecutor, Profile, RunStore, Study, sweep
 from fb_core.experiments import synthetic
-from fb_core.results.bundle import (MANIFEST, PROVENANCE_FILE, BundleError, export_bundle, import_bundle,
-                                        provenance, read_bundle)
+from fb_core.results.bundle import (
+    MANIFEST,
+    PROVENANCE_FILE,
+    BundleError,
+    export_bundle,
+    import_bundle,
+    provenance,
+    read_bundle,
+)
 from fb_core.experiments.figures import profile_runs
 from fb_core.analysis.registry import CLAIM_NUMBERS, CONTINUOUS_CLAIMS
 
@@ -25,15 +32,29 @@ from fb_core.analysis.registry import CLAIM_NUMBERS, CONTINUOUS_CLAIMS
 def tiny_profile() -> Profile:
     pts = lambda *ks, **kw: tuple({"k": k, "steps": 10, **kw} for k in ks)  # noqa: E731
     return Profile(
-        name="tiny", train_profile="reduced", description="tiny", budget="tests",
-        figure_defaults={"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50,
-                         "low_rank_d": 25, "high_gamma": 0.999},
-        studies=(Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
-                 Study("k_x_d", pts(1, gamma=0.95, d=25), (0,), (7,), "test"),
-                 Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
-                 Study("pixels", (), (0,), (12,), "test"),
-                 Study("coverage", (), (0,), (13,), "test"), Study("lr_ratio", (), (0,), (), "test")),
-        max_population=4)
+        name="tiny",
+        train_profile="reduced",
+        description="tiny",
+        budget="tests",
+        figure_defaults={
+            "env": "four-rooms",
+            "obs": "state",
+            "k": 10,
+            "gamma": 0.95,
+            "d": 50,
+            "low_rank_d": 25,
+            "high_gamma": 0.999,
+        },
+        studies=(
+            Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
+            Study("k_x_d", pts(1, gamma=0.95, d=25), (0,), (7,), "test"),
+            Study("k_x_gamma", pts(1, 10, gamma=0.999, d=50), (0,), (8,), "test"),
+            Study("pixels", (), (0,), (12,), "test"),
+            Study("coverage", (), (0,), (13,), "test"),
+            Study("lr_ratio", (), (0,), (), "test"),
+        ),
+        max_population=4,
+    )
 
 
 @pytest.fixture
@@ -55,6 +76,7 @@ def test_round_trip_gives_the_same_runs_without_checkpoints(trained, tmp_path):
     assert manifest["profile"] == "tiny" and manifest["environment_lock_sha256"]
     assert "commit" in manifest["code"] and "regenerate" in manifest
     from fb_core.analysis.verdicts import rules_id
+
     assert manifest["claims_rules"] == rules_id()  # the claims' rules version and hash travel with the runs
     assert not any(name.endswith(("checkpoint.json", "checkpoint.pt", "train_calls.log")) for name in members)
     dst = RunStore(tmp_path / "dst", backend=SYNTHETIC_BACKEND)
@@ -103,8 +125,9 @@ def _flip_summary(name, data):
     return name, data
 
 
-@pytest.mark.parametrize("damage", ["truncated", "not_gzip", "checksum", "traversal", "unlisted", "no_manifest",
-                                    "foreign"])
+@pytest.mark.parametrize(
+    "damage", ["truncated", "not_gzip", "checksum", "traversal", "unlisted", "no_manifest", "foreign"]
+)
 def test_a_damaged_or_foreign_bundle_imports_nothing(trained, tmp_path, damage):
     prof, src = trained
     good = tmp_path / "good.tar.gz"
@@ -119,11 +142,15 @@ def test_a_damaged_or_foreign_bundle_imports_nothing(trained, tmp_path, damage):
     elif damage == "traversal":
         _rewrite(good, bad, lambda n, d: (n.replace("runs/", "runs/../../", 1) if n.endswith("summary.json") else n, d))
     elif damage == "unlisted":
-        _rewrite(good, bad, lambda n, d: (n.replace("config.json", "extra.json"), d) if n.endswith("config.json") else (n, d))
+        _rewrite(
+            good, bad, lambda n, d: (n.replace("config.json", "extra.json"), d) if n.endswith("config.json") else (n, d)
+        )
     elif damage == "no_manifest":
         _rewrite(good, bad, lambda n, d: None if n == MANIFEST else (n, d))
     elif damage == "foreign":
-        _rewrite(good, bad, lambda n, d: (n, json.dumps({"kind": "something else"}).encode()) if n == MANIFEST else (n, d))
+        _rewrite(
+            good, bad, lambda n, d: (n, json.dumps({"kind": "something else"}).encode()) if n == MANIFEST else (n, d)
+        )
     dst = RunStore(tmp_path / "dst", backend=SYNTHETIC_BACKEND)
     with pytest.raises(BundleError):
         import_bundle(bad, dst)
@@ -141,9 +168,13 @@ def config_from_dict_v2(d: dict):
     return synthetic.config_from_dict(d)
 
 
-NEWER = Backend(train_runs=SYNTHETIC_BACKEND.train_runs, config_to_dict=f"{__name__}:config_to_dict_v2",
-                config_from_dict=f"{__name__}:config_from_dict_v2", shape_key=SYNTHETIC_BACKEND.shape_key,
-                make_config=SYNTHETIC_BACKEND.make_config)
+NEWER = Backend(
+    train_runs=SYNTHETIC_BACKEND.train_runs,
+    config_to_dict=f"{__name__}:config_to_dict_v2",
+    config_from_dict=f"{__name__}:config_from_dict_v2",
+    shape_key=SYNTHETIC_BACKEND.shape_key,
+    make_config=SYNTHETIC_BACKEND.make_config,
+)
 
 
 def test_runs_stale_under_todays_code_are_reported_not_imported(trained, tmp_path):
@@ -158,13 +189,16 @@ def test_runs_stale_under_todays_code_are_reported_not_imported(trained, tmp_pat
 
 
 # --- the command line ----------------------------------------------------------------------
-@pytest.mark.parametrize("argv", [
-    ["results", "export", "--profile", "medium", "X.tar.gz"],
-    ["results", "export", "--profile", "reduced", "/proc/nope/x.tar.gz"],
-    ["results", "export", "--profile", "reduced", "X.zip"],
-    ["results", "export", "--profile", "reduced", "X.tar.gz"],  # the store has no runs
-    ["results", "import", "nope.tar.gz"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["results", "export", "--profile", "medium", "X.tar.gz"],
+        ["results", "export", "--profile", "reduced", "/proc/nope/x.tar.gz"],
+        ["results", "export", "--profile", "reduced", "X.zip"],
+        ["results", "export", "--profile", "reduced", "X.tar.gz"],  # the store has no runs
+        ["results", "import", "nope.tar.gz"],
+    ],
+)
 def test_results_cli_bad_input_is_one_line_exit_2(argv, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     runs = tmp_path / "runs"
@@ -224,9 +258,14 @@ def test_export_packs_the_large_files_only_for_the_figures_that_load_them(traine
         assert packed == set(r.artifacts), r.config
 
 
-@pytest.mark.parametrize("profile, imported", [("reduced", ["extended", "long", "full"]),
-                                               ("extended", ["reduced", "extended", "long", "full"]),
-                                               ("full", ["reduced", "extended", "long", "full"])])
+@pytest.mark.parametrize(
+    "profile, imported",
+    [
+        ("reduced", ["extended", "long", "full"]),
+        ("extended", ["reduced", "extended", "long", "full"]),
+        ("full", ["reduced", "extended", "long", "full"]),
+    ],
+)
 def test_a_book_imports_every_committed_bundle(profile, imported, monkeypatch):
     """The pages lead with the longest complete rung: every book imports the committed bundles
     of every rung (import_shipped of a rung without one is a no-op); the reduced book

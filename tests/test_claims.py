@@ -33,8 +33,18 @@ from fb_core.analysis.stats import proportion_ci, success_ci, welch
 from fb_core.analysis.tables import export_results, read_results
 from fb_core.errors import UsageError
 from fb_core.analysis.decide import AT_BOUND
-from fb_core.analysis.verdicts import (FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE, OVERLAP, TOO_FEW_SEEDS,
-                                       TOO_FEW_SETTINGS, VACUOUS, VERDICTS, rules_hash)
+from fb_core.analysis.verdicts import (
+    FAILS,
+    HOLDS,
+    INCONCLUSIVE,
+    NOT_TESTABLE,
+    OVERLAP,
+    TOO_FEW_SEEDS,
+    TOO_FEW_SETTINGS,
+    VACUOUS,
+    VERDICTS,
+    rules_hash,
+)
 from fb_core.experiments.profiles import REDUCED
 from fb_core.analysis.registry import CLAIM_NUMBERS, CONTINUOUS_CLAIMS
 
@@ -45,8 +55,10 @@ ALPHA = D.ALPHA
 
 # ------------------------------------------------------------------------------ statistics
 def _rows(metric, values, seeds=None, **kw):
-    return [{metric: v, "seed": s, "eval_episodes": 50, **kw}
-            for v, s in zip(values, seeds if seeds is not None else range(len(values)))]
+    return [
+        {metric: v, "seed": s, "eval_episodes": 50, **kw}
+        for v, s in zip(values, seeds if seeds is not None else range(len(values)))
+    ]
 
 
 def test_paired_and_welch_intervals_match_scipy_when_the_floor_does_not_bind():
@@ -63,7 +75,9 @@ def test_paired_and_welch_intervals_match_scipy_when_the_floor_does_not_bind():
     assert math.isclose(w["lower"], ref.low, rel_tol=1e-9)
     # log metrics are compared as ratios
     s = D.compare(_rows("bellman_error", [2.0, 4.0, 3.0]), _rows("bellman_error", [1.0, 1.5, 1.2]), "bellman_error")
-    ref = stats.ttest_ind(np.log([2.0, 4.0, 3.0]), np.log([1.0, 1.5, 1.2]), equal_var=False).confidence_interval(D.LEVEL)
+    ref = stats.ttest_ind(np.log([2.0, 4.0, 3.0]), np.log([1.0, 1.5, 1.2]), equal_var=False).confidence_interval(
+        D.LEVEL
+    )
     assert s["log"] and math.isclose(s["lower"], ref.low, rel_tol=1e-9)
 
 
@@ -73,8 +87,9 @@ def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_stand
     assert D.decide(s, "greater", 0.05)[0] == D.UNDECIDED
     # the crafted claim-6 table of the issue: k = 10 at 0.22 x 3 against k = 50 at 0.20 x 3 is not "holds"
     # (identical rates, each run's own diagnostics: identical ones too are one run copied, issue 40)
-    rows = [_row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k], be=1.0 + 0.01 * sd)
-            for k in (1, 10, 50) for sd in (0, 1, 2)]
+    rows = [
+        _row(k, sd, ret={1: 0.05, 10: 0.22, 50: 0.20}[k], be=1.0 + 0.01 * sd) for k in (1, 10, 50) for sd in (0, 1, 2)
+    ]
     assert judge(rows)[6].verdict != HOLDS
     # coverage at its ceiling everywhere is a ceiling effect: not informative, never "vacuous" nor "holds"
     cov = [_row(k, sd, env="large-maze", cov=1.0, be=1.0 + 0.01 * sd) for k in (1, 3, 10) for sd in (0, 1, 2)]
@@ -86,12 +101,21 @@ def test_identical_seeds_are_not_certainty_the_evaluation_error_floors_the_stand
     assert res.verdict == INCONCLUSIVE and "not informative" in res.reason
 
 
-@pytest.mark.parametrize("kind, lower, upper, margin, expected", [
-    ("greater", 0.2, 0.5, 0.1, "for"), ("greater", -0.3, 0.05, 0.1, "against"), ("greater", 0.0, 0.2, 0.1, "undecided"),
-    ("no_gain", -0.3, 0.05, 0.1, "for"), ("no_gain", 0.2, 0.5, 0.1, "against"), ("no_gain", 0.0, 0.2, 0.1, "undecided"),
-    ("equivalent", -0.05, 0.05, 0.1, "for"), ("equivalent", 0.15, 0.3, 0.1, "against"),
-    ("equivalent", -0.3, -0.15, 0.1, "against"), ("equivalent", 0.05, 0.15, 0.1, "undecided"),
-])
+@pytest.mark.parametrize(
+    "kind, lower, upper, margin, expected",
+    [
+        ("greater", 0.2, 0.5, 0.1, "for"),
+        ("greater", -0.3, 0.05, 0.1, "against"),
+        ("greater", 0.0, 0.2, 0.1, "undecided"),
+        ("no_gain", -0.3, 0.05, 0.1, "for"),
+        ("no_gain", 0.2, 0.5, 0.1, "against"),
+        ("no_gain", 0.0, 0.2, 0.1, "undecided"),
+        ("equivalent", -0.05, 0.05, 0.1, "for"),
+        ("equivalent", 0.15, 0.3, 0.1, "against"),
+        ("equivalent", -0.3, -0.15, 0.1, "against"),
+        ("equivalent", 0.05, 0.15, 0.1, "undecided"),
+    ],
+)
 def test_decision_regions(kind, lower, upper, margin, expected):
     assert str(D.region(kind, lower, upper, margin)) == expected
 
@@ -122,15 +146,22 @@ def test_holm_matches_a_direct_step_down():
 
 
 def test_the_power_formula_agrees_with_a_simulation_of_the_rule():
-    for kind, effect, sd, m in (("greater", 0.2, 0.1, 0.05), ("no_gain", 0.0, 0.1, 0.05),
-                                ("equivalent", 0.0, 0.1, 0.1), ("equivalent", 0.3, 0.1, 0.1)):
+    for kind, effect, sd, m in (
+        ("greater", 0.2, 0.1, 0.05),
+        ("no_gain", 0.0, 0.1, 0.05),
+        ("equivalent", 0.0, 0.1, 0.1),
+        ("equivalent", 0.3, 0.1, 0.1),
+    ):
         for n in (3, 5, 10):
             p = D.decision_probability(kind, effect, sd, m, n)
             oc = D.operating_characteristic(kind, m, sd, [effect], seeds=(n,), reps=20000)[0]
             assert abs(p - (1 - oc["inconclusive"])) < 0.02, (kind, effect, n, p, oc)
     need = D.seeds_for_decision("greater", 0.2, 0.1, 0.05)
-    assert D.decision_probability("greater", 0.2, 0.1, 0.05, need) >= 0.8 > \
-        D.decision_probability("greater", 0.2, 0.1, 0.05, need - 1)
+    assert (
+        D.decision_probability("greater", 0.2, 0.1, 0.05, need)
+        >= 0.8
+        > D.decision_probability("greater", 0.2, 0.1, 0.05, need - 1)
+    )
     assert D.seeds_for_decision("greater", 0.05, 0.1, 0.05) is None  # at the threshold: never
 
 
@@ -156,23 +187,55 @@ def test_a_true_effect_converges_to_one_decision_and_none_flips(kind):
         h = max(at(e, n)["holds"] for n in (3, 10, 40))
         f = max(at(e, n)["fails"] for n in (3, 10, 40))
         assert not (h > 0.5 and f > 0.5), (kind, e, h, f)
-    for edge in ((1.0,) if kind != "equivalent" else (1.0, -1.0)):
+    for edge in (1.0,) if kind != "equivalent" else (1.0, -1.0):
         row = D.operating_characteristic(kind, 1.0, 1.0, [edge], seeds=(3, 10, 40), reps=6000)
         assert all(r["holds"] <= ALPHA + 0.01 for r in row), row
 
 
 # ----------------------------------------------------------------------- synthetic tables
-def _row(k, seed, *, env="four-rooms", obs="state", gamma=0.95, d=50, steps=5000, ret=0.0, cov=0.5, be=1.0,
-         nbe=0.5, sr=5.0, ent=0.6):
-    return {"env": env, "obs": obs, "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
-            "env_steps": (steps + 1000) * k, "eval_episodes": 50, "episodic_return": ret, "success_rate": ret,
-            "coverage": cov, "bellman_error": be, "normalized_bellman_error": nbe, "stable_rank": sr,
-            "spectral_entropy": ent, "effective_horizon": 1 / (1 - gamma ** (1 / k))}
+def _row(
+    k,
+    seed,
+    *,
+    env="four-rooms",
+    obs="state",
+    gamma=0.95,
+    d=50,
+    steps=5000,
+    ret=0.0,
+    cov=0.5,
+    be=1.0,
+    nbe=0.5,
+    sr=5.0,
+    ent=0.6,
+):
+    return {
+        "env": env,
+        "obs": obs,
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "env_steps": (steps + 1000) * k,
+        "eval_episodes": 50,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "coverage": cov,
+        "bellman_error": be,
+        "normalized_bellman_error": nbe,
+        "stable_rank": sr,
+        "spectral_entropy": ent,
+        "effective_horizon": 1 / (1 - gamma ** (1 / k)),
+    }
 
 
 #: The reduced profile's points (slices of studies k, k_x_d, k_x_gamma, coverage).
-POINTS = ([dict(k=k) for k in (1, 3, 10, 50)] + [dict(k=1, d=25), dict(k=1, d=100)]
-          + [dict(k=1, gamma=0.999), dict(k=10, gamma=0.999), dict(k=10, gamma=0.99)])
+POINTS = (
+    [dict(k=k) for k in (1, 3, 10, 50)]
+    + [dict(k=1, d=25), dict(k=1, d=100)]
+    + [dict(k=1, gamma=0.999), dict(k=10, gamma=0.999), dict(k=10, gamma=0.99)]
+)
 COVER = [dict(k=k, env="large-maze") for k in (1, 3, 10, 50)]
 
 
@@ -188,11 +251,13 @@ def table(fn, seeds=(0, 1, 2, 3, 4), steps=5000, noise=0.0, rng=None, extra_slic
         for s in seeds:
             m = {"ret": 0.3, "cov": 0.5, "be": 1.0, "nbe": 0.5, "sr": 5.0, "ent": 0.6, **fn(p)}
             if noise:
-                m = {"ret": float(np.clip(m["ret"] + noise * rng.standard_normal(), 0, 1)),
-                     "cov": float(np.clip(m["cov"] + noise * rng.standard_normal(), 0, 1)),
-                     **{key: m[key] * float(np.exp(noise * rng.standard_normal())) for key in ("be", "nbe")},
-                     "sr": max(1.0, m["sr"] * float(np.exp(noise * rng.standard_normal()))),
-                     "ent": float(np.clip(m["ent"] + noise * rng.standard_normal(), 0, 1))}
+                m = {
+                    "ret": float(np.clip(m["ret"] + noise * rng.standard_normal(), 0, 1)),
+                    "cov": float(np.clip(m["cov"] + noise * rng.standard_normal(), 0, 1)),
+                    **{key: m[key] * float(np.exp(noise * rng.standard_normal())) for key in ("be", "nbe")},
+                    "sr": max(1.0, m["sr"] * float(np.exp(noise * rng.standard_normal()))),
+                    "ent": float(np.clip(m["ent"] + noise * rng.standard_normal(), 0, 1)),
+                }
             rows.append(_row(seed=s, steps=steps, **p, **m))
     return rows
 
@@ -214,10 +279,13 @@ def paper_world(p):
     # nbe: k's reduction grows with gamma (claim 16: k = 1 / k = 10 is 10 at 0.95, 31.6 at 0.999), no d in it
     # (claim 14); ent: gamma 0.999 at k = 1 (stable rank 4.0) keeps less entropy than k = 3 at 0.95 (stable
     # rank 4.33, a comparable compression: claim 15)
-    return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
-            "nbe": (0.5 / k ** (1.5 if g == 0.999 else 1.0)) * (0.2 if g == 0.999 else 1.0),
-            "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
-            "ent": 0.8 - 0.05 * k ** 0.5 - (0.2 if g == 0.999 else 0.0)}
+    return {
+        "ret": ret,
+        "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
+        "nbe": (0.5 / k ** (1.5 if g == 0.999 else 1.0)) * (0.2 if g == 0.999 else 1.0),
+        "sr": 1.0 + 10.0 / k * (0.3 if g == 0.999 else 1.0),
+        "ent": 0.8 - 0.05 * k**0.5 - (0.2 if g == 0.999 else 0.0),
+    }
 
 
 def anti_world(p):
@@ -232,9 +300,13 @@ def anti_world(p):
         ret = 0.95
     # nbe doubles with d (claim 14) and k's effect on it is the same at both gamma (claim 16); at a matched stable
     # rank (k = 3 at 0.95 and k = 1 at 0.999: 3.0) the gamma point keeps more entropy (claim 15)
-    return {"ret": ret, "be": 1.0 / (d / 50) * (0.1 if g == 0.999 else 1.0) * k,
-            "nbe": 0.1 * k * (3 if g == 0.999 else 1) * (d / 50),
-            "sr": 1.0 * k * (3 if g == 0.999 else 1), "ent": 0.2 + 0.01 * k + (0.3 if g == 0.999 else 0.0)}
+    return {
+        "ret": ret,
+        "be": 1.0 / (d / 50) * (0.1 if g == 0.999 else 1.0) * k,
+        "nbe": 0.1 * k * (3 if g == 0.999 else 1) * (d / 50),
+        "sr": 1.0 * k * (3 if g == 0.999 else 1),
+        "ent": 0.2 + 0.01 * k + (0.3 if g == 0.999 else 0.0),
+    }
 
 
 def test_every_rule_can_hold():
@@ -243,8 +315,11 @@ def test_every_rule_can_hold():
     for n in (4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16):
         assert res[n].verdict == HOLDS, (n, res[n].evidence)
     assert res[12].verdict == NOT_TESTABLE  # no image runs
-    img = rows + [_row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s, be=1.0 + 0.01 * s)  # a run's own
-                  for k in (1, 10) for s in (0, 1, 2)]  # diagnostics (identical ones: a copied run, issue 40)
+    img = rows + [
+        _row(k, s, obs="pixels", ret=0.05 if k == 1 else 0.8 + 0.01 * s, be=1.0 + 0.01 * s)  # a run's own
+        for k in (1, 10)
+        for s in (0, 1, 2)
+    ]  # diagnostics (identical ones: a copied run, issue 40)
     assert judge(img)[12].verdict == HOLDS
 
 
@@ -350,8 +425,10 @@ def test_the_golden_file_holds_the_verdicts_of_every_committed_bundle():
     from fb_core.results.golden import golden_differences
 
     diffs = golden_differences()
-    assert diffs == [], ("results/verdicts.json is out of date; if the rule change is meant, run "
-                         "`python cli.py claims --write-golden` and commit it with the reason: " + "; ".join(diffs))
+    assert diffs == [], (
+        "results/verdicts.json is out of date; if the rule change is meant, run "
+        "`python cli.py claims --write-golden` and commit it with the reason: " + "; ".join(diffs)
+    )
 
 
 def _edit(rows, fn):
@@ -371,10 +448,17 @@ AGAINST_TABLES = {
     6: lambda r: _ret(r, 0.9 if r["k"] == 50 else 0.2) if r["env"] == "four-rooms" and r["k"] in (10, 50) else None,
     8: lambda r: _ret(r, 0.9 if r["gamma"] == 0.999 else 0.1) if r["env"] == "four-rooms" and r["k"] == 10 else None,
     10: lambda r: _ret(r, 0.05 + 0.018 * r["k"]) if r["env"] == "four-rooms" else None,
-    13: lambda r: r.update({c: (0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"] for c in r
-                            if c == "coverage" or c.startswith(("coverage_at_", "path_coverage_at_",
-                                                                 "coverage_agent_at_"))})
-    if r["env"] != "four-rooms" else None,
+    13: lambda r: (
+        r.update(
+            {
+                c: (0.3 if r["k"] == 1 else 0.9) + 0.01 * r["seed"]
+                for c in r
+                if c == "coverage" or c.startswith(("coverage_at_", "path_coverage_at_", "coverage_agent_at_"))
+            }
+        )
+        if r["env"] != "four-rooms"
+        else None
+    ),
 }  # claim 13: the final coverage and the coverage at each checkpoint, on every map it reads, in both designs
 
 
@@ -431,8 +515,11 @@ def test_null_tables_hold_at_most_at_the_stated_level(bundles):
         held = 0
         for i in range(reps):
             r2 = np.random.default_rng(1000 + i)
-            new = {r["run_id"]: min(1.0, ref[(r["env"], r.get("design"), r["seed"])] + 0.10 + 0.03 * r2.standard_normal())
-                   for r in c13 if r["k"] != 10 and (r["env"], r.get("design"), r["seed"]) in ref}
+            new = {
+                r["run_id"]: min(1.0, ref[(r["env"], r.get("design"), r["seed"])] + 0.10 + 0.03 * r2.standard_normal())
+                for r in c13
+                if r["k"] != 10 and (r["env"], r.get("design"), r["seed"]) in ref
+            }
             edited = _edit(rows, lambda r: r.update(coverage=new[r["run_id"]]) if r.get("run_id") in new else None)
             held += judge(edited, None, power=False)[13].verdict == HOLDS
         assert held <= slack(reps), (profile, held)
@@ -451,8 +538,15 @@ def test_a_partial_table_makes_the_claims_that_need_a_missing_metric_not_testabl
     diagnostics and no coverage."""
     path = tmp_path / "mm.csv"
     header = ["env", "obs", "k", "gamma", "d", "seed", "steps", "episodic_return", "success_rate"]
-    _write(path, header, [["four-rooms", "state", k, 0.95, 50, s, 5000, v, v]
-                          for k, vals in ((1, (0.04, 0.06, 0.1)), (10, (0.5, 0.62, 0.55))) for s, v in enumerate(vals)])
+    _write(
+        path,
+        header,
+        [
+            ["four-rooms", "state", k, 0.95, 50, s, 5000, v, v]
+            for k, vals in ((1, (0.04, 0.06, 0.1)), (10, (0.5, 0.62, 0.55)))
+            for s, v in enumerate(vals)
+        ],
+    )
     assert cli.main(["claims", "--results", str(path), "--json"]) == 0
     out = {c["claim"]: c for c in json.loads(capsys.readouterr().out)}
     assert out[5]["verdict"] == HOLDS
@@ -493,12 +587,15 @@ def test_cli_judges_a_results_table(capsys):
     assert all({"claim", "verdict", "evidence", "budget"} <= set(c) and c["verdict"] in VERDICTS for c in out)
 
 
-@pytest.mark.parametrize("edit, needle", [
-    (lambda h, r: (h[1:], [x[1:] for x in r]), "missing column 'env'"),
-    (lambda h, r: (h, [r[0], [*r[1][:2], "three", *r[1][3:]]]), "row 2, column 'k'"),
-    (lambda h, r: (h, [["moon", *r[0][1:]], r[1]]), "row 1, column 'env': unknown env 'moon'"),
-    (lambda h, r: (h, [r[0], [*r[1][:14], "nan?", *r[1][15:]]]), "row 2, column 'coverage'"),
-])
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        (lambda h, r: (h[1:], [x[1:] for x in r]), "missing column 'env'"),
+        (lambda h, r: (h, [r[0], [*r[1][:2], "three", *r[1][3:]]]), "row 2, column 'k'"),
+        (lambda h, r: (h, [["moon", *r[0][1:]], r[1]]), "row 1, column 'env': unknown env 'moon'"),
+        (lambda h, r: (h, [r[0], [*r[1][:14], "nan?", *r[1][15:]]]), "row 2, column 'coverage'"),
+    ],
+)
 def test_a_malformed_table_exits_2_naming_row_and_column(tmp_path, capsys, edit, needle):
     with open(DATA, newline="") as fh:
         rows = list(csv.reader(fh))
@@ -515,29 +612,54 @@ def test_cli_exports_the_decision_table_and_refuses_an_unwritable_path(tmp_path,
 
     from fb_core.analysis.schema import Verdict
 
-    monkeypatch.setattr(cd, "discrete_claims", lambda settings: [
-        Verdict(claim=n, verdict="holds", reason=None, evidence="exact") for n in (1, 2, 3)])
+    monkeypatch.setattr(
+        cd,
+        "discrete_claims",
+        lambda settings: [Verdict(claim=n, verdict="holds", reason=None, evidence="exact") for n in (1, 2, 3)],
+    )
     out = tmp_path / "sub" / "r.csv"
-    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
-                     "--export-results", str(out)]) == 2  # an output file's folder must exist
+    assert (
+        cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"), "--export-results", str(out)])
+        == 2
+    )  # an output file's folder must exist
     assert not out.parent.exists()
     out.parent.mkdir()
-    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
-                     "--export-results", str(out)]) == 0
+    assert (
+        cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"), "--export-results", str(out)])
+        == 0
+    )
     assert out.read_text().splitlines()[0].startswith("env,obs,k,gamma,d,seed,steps")
     capsys.readouterr()
     assert cli.main(["claims", "--results", str(out)]) == 0  # an empty store: no data rows, nothing testable (issue 40)
     assert capsys.readouterr().out.count("not testable") == len(CONTINUOUS_CLAIMS)
-    assert cli.main(["claims", "--profile", "reduced", "--runs-dir", str(tmp_path / "runs"),
-                     "--export-results", "/proc/none/r.csv"]) == 2
+    assert (
+        cli.main(
+            [
+                "claims",
+                "--profile",
+                "reduced",
+                "--runs-dir",
+                str(tmp_path / "runs"),
+                "--export-results",
+                "/proc/none/r.csv",
+            ]
+        )
+        == 2
+    )
     assert cli.main(["claims"]) == 2
 
 
 # ------------------------------------------------------------------------------- the page
 def test_the_claims_page_pieces_from_crafted_verdicts():
     from fb_core.analysis.claims_discrete import CLAIMS
-    from fb_core.booktools.claims_html import (COLOURS, budget_html, claim_numbers_html, rules_html, scorecard_html,
-                                               vocabulary_html)
+    from fb_core.booktools.claims_html import (
+        COLOURS,
+        budget_html,
+        claim_numbers_html,
+        rules_html,
+        scorecard_html,
+        vocabulary_html,
+    )
     from fb_core.analysis.scorecard import scorecard
     from fb_core.plots.claims import operating_characteristics
     from fb_core.plots.forest import forest, forest_rows
@@ -551,10 +673,12 @@ def test_the_claims_page_pieces_from_crafted_verdicts():
     assert "holds" in claim_numbers_html(5, by) and "does not hold" in claim_numbers_html(5, by)
     rows = forest_rows(by, 5)
     assert {r["rung"] for r in rows} == {"reduced", "extended"} and all(
-        r["lower"] <= r["effect"] <= r["upper"] for r in rows)  # on the claim's own scale
+        r["lower"] <= r["effect"] <= r["upper"] for r in rows
+    )  # on the claim's own scale
     assert forest(rows).axes
-    lays = O.layouts_by_rung({"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05,
-                                                                                    extra_slices=True)]})
+    lays = O.layouts_by_rung(
+        {"reduced": [dict(r, profile="reduced") for r in table(paper_world, noise=0.05, extra_slices=True)]}
+    )
     curves = O.curves(O.strongest_layouts(lays), seeds=(None, 5), reps=200)
     assert {c["claim"] for c in curves} == set(CONTINUOUS_CLAIMS) and operating_characteristics(curves).axes
     assert {(r["claim"], r["s"]) for r in O.summary(curves)} == {(n, s) for n in CONTINUOUS_CLAIMS for s in (-1, 0, 1)}
@@ -608,8 +732,7 @@ def slices(tmp_path_factory):
     store = RunStore(tmp_path_factory.mktemp("slices") / "runs", backend=SYNTHETIC_BACKEND)
     out = {}
     for name in ("long-1", "long-8"):
-        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
-              slice_name=name)
+        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None, slice_name=name)
         out[name] = C.slice_rows(store, prof, name)
     assert all(out.values())
     return out
@@ -642,14 +765,21 @@ def test_a_repeated_run_is_refused_not_counted_as_more_seeds(bundles, tmp_path, 
     assert f"row {len(twin)}" in err
 
 
-@pytest.mark.parametrize("column, value, needle", [
-    ("episodic_return", 1.5, "outside its range [0, 1]"), ("success_rate", -0.1, "outside its range [0, 1]"),
-    ("coverage", -0.3, "outside its range [0, 1]"), ("stable_rank", 0.5, "outside its range [1, inf)"),
-    ("spectral_entropy", 1.3, "outside its range [0, 1]"), ("bellman_error", 0.0, "outside its range (0, inf)"),
-    ("normalized_bellman_error", -2.0, "outside its range (0, inf)"),
-])
-def test_a_value_outside_its_metrics_range_is_refused_naming_row_column_and_range(bundles, tmp_path, capsys, column,
-                                                                                  value, needle):
+@pytest.mark.parametrize(
+    "column, value, needle",
+    [
+        ("episodic_return", 1.5, "outside its range [0, 1]"),
+        ("success_rate", -0.1, "outside its range [0, 1]"),
+        ("coverage", -0.3, "outside its range [0, 1]"),
+        ("stable_rank", 0.5, "outside its range [1, inf)"),
+        ("spectral_entropy", 1.3, "outside its range [0, 1]"),
+        ("bellman_error", 0.0, "outside its range (0, inf)"),
+        ("normalized_bellman_error", -2.0, "outside its range (0, inf)"),
+    ],
+)
+def test_a_value_outside_its_metrics_range_is_refused_naming_row_column_and_range(
+    bundles, tmp_path, capsys, column, value, needle
+):
     rows = [dict(r) for r in bundles["reduced"][0] if r["claim"] in (4, 5, 9, 13)]
     i = next(j for j, r in enumerate(rows) if r.get(column) is not None)
     rows[i][column] = value
@@ -669,10 +799,15 @@ def test_runs_at_different_budgets_are_never_pooled_nor_compared(bundles, slices
     assert "19,000 (k=1)" in base and "380 (k=50)" in base
 
 
-@pytest.mark.parametrize("cell, needle", [("-4", "'eval_episodes': -4 is not a whole number of at least 10"),
-                                          ("0", "'eval_episodes': 0 is not a whole number"),
-                                          ("1", "'eval_episodes': 1 is not a whole number"),
-                                          ("many", "'eval_episodes': 'many' is not a number")])
+@pytest.mark.parametrize(
+    "cell, needle",
+    [
+        ("-4", "'eval_episodes': -4 is not a whole number of at least 10"),
+        ("0", "'eval_episodes': 0 is not a whole number"),
+        ("1", "'eval_episodes': 1 is not a whole number"),
+        ("many", "'eval_episodes': 'many' is not a number"),
+    ],
+)
 def test_a_bad_eval_episodes_exits_2(tmp_path, capsys, cell, needle):
     with open(DATA, newline="") as fh:
         rows = list(csv.reader(fh))
@@ -701,8 +836,15 @@ def test_another_implementations_table_with_its_own_labels_and_only_success_rate
     """Unknown text columns are kept, never read; success_rate stands in for episodic_return."""
     path = tmp_path / "jax.csv"
     header = ["env", "obs", "k", "gamma", "d", "seed", "steps", "implementation", "success_rate"]
-    _write(path, header, [["four-rooms", "state", k, 0.95, 50, s, 5000, "fb-jax", v]
-                          for k, vals in ((1, (0.04, 0.06, 0.02)), (10, (0.62, 0.7, 0.66))) for s, v in enumerate(vals)])
+    _write(
+        path,
+        header,
+        [
+            ["four-rooms", "state", k, 0.95, 50, s, 5000, "fb-jax", v]
+            for k, vals in ((1, (0.04, 0.06, 0.02)), (10, (0.62, 0.7, 0.66)))
+            for s, v in enumerate(vals)
+        ],
+    )
     out = {c.claim: c for c in C.judge_results(read_results(path))}
     assert out[5].verdict == HOLDS and "read from its alias 'success_rate'" in out[5].evidence
     assert out[5].reason == "on (a); (b) not in this table"
@@ -729,8 +871,9 @@ def test_a_comparison_at_or_near_a_bound_is_not_informative_never_vacuous(slices
     first = {}
     for r in long8:
         first.setdefault(r["k"], r["run_id"])
-    near = C.judge_results(_cov_edit(long8, lambda r: 1 - 1 / cells if r["run_id"] in first.values() else 1.0),
-                           claims=[13])[0]
+    near = C.judge_results(
+        _cov_edit(long8, lambda r: 1 - 1 / cells if r["run_id"] in first.values() else 1.0), claims=[13]
+    )[0]
     assert (near.verdict, near.reason) == (exact.verdict, exact.reason)
     # every k = 1 run at 0.93: that part is undecided for another reason, and the claim's reason says both
     mixed = C.judge_results(_cov_edit(long8, lambda r: 0.93 if r["k"] == 1 else 1.0), claims=[13])[0]
@@ -803,8 +946,9 @@ def test_the_simulation_decides_each_table_as_the_claims_rule_does(layouts):
     for rung, lays in layouts.items():
         for n, lay in lays.items():
             for s in (-1.0, 0.0, 1.0):
-                for verdict, h, f in O.simulate_tables(O.with_seeds(lay, 5 if rung == "extended" else None), s, 12,
-                                                       seed=n):
+                for verdict, h, f in O.simulate_tables(
+                    O.with_seeds(lay, 5 if rung == "extended" else None), s, 12, seed=n
+                ):
                     assert verdict == O.verdict_of(h, f), (rung, n, s)
 
 
@@ -828,8 +972,16 @@ def test_a_shared_group_makes_claim5s_parts_correlated(layouts):
     own = O.simulate(O.with_seeds(lay, 5), [1.0], 4000, seed=1)[0]["holds"]
     sd = dict(lay.sd)["episodic_return"]
     floor = D.METRICS["episodic_return"].floor_var(0.5, {"eval_episodes": 50})  # the floor at the simulation's centre
-    indep = D.operating_characteristic("greater", lay.parts[0].margin, sd, [2 * lay.parts[0].margin], seeds=(5,),
-                                       parts=len(lay.parts), floor_var=floor, reps=4000)[0]["holds"]
+    indep = D.operating_characteristic(
+        "greater",
+        lay.parts[0].margin,
+        sd,
+        [2 * lay.parts[0].margin],
+        seeds=(5,),
+        parts=len(lay.parts),
+        floor_var=floor,
+        reps=4000,
+    )[0]["holds"]
     assert own > indep + 0.03, (own, indep)
 
 
@@ -896,8 +1048,9 @@ def test_claim13s_checkpoints_are_where_random_actions_cover_a_quarter_half_and_
 
 # ------------------------------------------------------------- claim 6's learning-rate sensitivity
 def _lr_rows(m10, m50, seeds=(0, 1, 2, 3, 4), spread=0.02):
-    return [_row(k, s, ret=float(np.clip(m + spread * (s - 2), 0, 1))) for k, m in ((10, m10), (50, m50))
-            for s in seeds]
+    return [
+        _row(k, s, ret=float(np.clip(m + spread * (s - 2), 0, 1))) for k, m in ((10, m10), (50, m50)) for s in seeds
+    ]
 
 
 def test_lr_sensitivity_reads_for_against_null_and_malformed_tables():
@@ -985,7 +1138,9 @@ def test_rules_hash_moves_with_a_rule_and_not_with_plumbing():
         return rules_hash({**src, mod: src[mod].replace(old, new)})
 
     claims, decide = "fb_core.analysis.claims", "fb_core.analysis.decide"
-    assert edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:\n    # a comment\n") == base
+    assert (
+        edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:\n    # a comment\n") == base
+    )
     assert edited(claims, "def claim6(c: Ctx) -> Verdict:\n", "def claim6(c: Ctx) -> Verdict:  # formatting\n") == base
     plumbing = "\n\ndef slice_claims("
     assert edited(claims, plumbing, "\n\ndef _unused_helper():\n    return 1\n" + plumbing) == base

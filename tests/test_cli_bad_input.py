@@ -26,11 +26,31 @@ CASES = [
     ("env-show-unwritable", ["env", "show", "--out", "/proc/nope.png"], "out"),
     ("env-show-missing-folder", ["env", "show", "--out", "{tmp}/no/x.png"], "out"),
     ("env-show-bad-suffix", ["env", "show", "--out", "{tmp}/x.txt"], "out"),
-    ("env-rollout-missing-actions", ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/none.npy", "--out", "{tmp}/o.npy"], "actions"),
-    ("env-rollout-actions-folder", ["env", "rollout", "--start", "4,4", "--actions", "{tmp}", "--out", "{tmp}/o.npy"], "actions"),
-    ("env-rollout-actions-not-npy", ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/file.txt", "--out", "{tmp}/o.npy"], "actions"),
-    ("env-rollout-unwritable", ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/a.npy", "--out", "/proc/o.npy"], "out"),
-    ("env-rollout-bad-start", ["env", "rollout", "--start", "x,4", "--actions", "{tmp}/a.npy", "--out", "{tmp}/o.npy"], "start"),
+    (
+        "env-rollout-missing-actions",
+        ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/none.npy", "--out", "{tmp}/o.npy"],
+        "actions",
+    ),
+    (
+        "env-rollout-actions-folder",
+        ["env", "rollout", "--start", "4,4", "--actions", "{tmp}", "--out", "{tmp}/o.npy"],
+        "actions",
+    ),
+    (
+        "env-rollout-actions-not-npy",
+        ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/file.txt", "--out", "{tmp}/o.npy"],
+        "actions",
+    ),
+    (
+        "env-rollout-unwritable",
+        ["env", "rollout", "--start", "4,4", "--actions", "{tmp}/a.npy", "--out", "/proc/o.npy"],
+        "out",
+    ),
+    (
+        "env-rollout-bad-start",
+        ["env", "rollout", "--start", "x,4", "--actions", "{tmp}/a.npy", "--out", "{tmp}/o.npy"],
+        "start",
+    ),
     ("train-unwritable", ["train", "--out", UNWRITABLE_DIR, "--steps", "10"], "out"),
     ("train-out-is-file", ["train", "--out", "{tmp}/file.txt", "--steps", "10"], "out"),
     ("train-out-empty", ["train", "--out", "", "--steps", "10"], "out"),
@@ -41,25 +61,61 @@ CASES = [
     ("claims-store-nul", ["claims", "--profile", "reduced", "--runs-dir", "{tmp}/a\x00b"], "runs-dir"),
     ("sweep-unwritable-store", ["sweep", "--profile", "reduced", "--runs-dir", UNWRITABLE_DIR], "runs-dir"),
     ("sweep-store-is-file", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/file.txt"], "runs-dir"),
-    ("sweep-slurm-logs-unwritable", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm",
-                                     "--slurm-cluster", "local", "--slurm-logs", UNWRITABLE_DIR], "slurm-logs"),
-    ("results-export-unwritable", ["results", "export", "--profile", "reduced", "/proc/nope.tar.gz",
-                                   "--runs-dir", "{tmp}"], "FILE"),
-    ("results-export-missing-folder", ["results", "export", "--profile", "reduced", "{tmp}/no/b.tar.gz",
-                                       "--runs-dir", "{tmp}"], "FILE"),
-    ("results-export-bad-suffix", ["results", "export", "--profile", "reduced", "{tmp}/b.zip", "--runs-dir", "{tmp}"],
-     "FILE"),
-    ("results-export-store-is-file", ["results", "export", "--profile", "reduced", "{tmp}/b.tar.gz",
-                                      "--runs-dir", "{tmp}/file.txt"], "runs-dir"),
+    (
+        "sweep-slurm-logs-unwritable",
+        [
+            "sweep",
+            "--profile",
+            "reduced",
+            "--runs-dir",
+            "{tmp}/s",
+            "--executor",
+            "slurm",
+            "--slurm-cluster",
+            "local",
+            "--slurm-logs",
+            UNWRITABLE_DIR,
+        ],
+        "slurm-logs",
+    ),
+    (
+        "results-export-unwritable",
+        ["results", "export", "--profile", "reduced", "/proc/nope.tar.gz", "--runs-dir", "{tmp}"],
+        "FILE",
+    ),
+    (
+        "results-export-missing-folder",
+        ["results", "export", "--profile", "reduced", "{tmp}/no/b.tar.gz", "--runs-dir", "{tmp}"],
+        "FILE",
+    ),
+    (
+        "results-export-bad-suffix",
+        ["results", "export", "--profile", "reduced", "{tmp}/b.zip", "--runs-dir", "{tmp}"],
+        "FILE",
+    ),
+    (
+        "results-export-store-is-file",
+        ["results", "export", "--profile", "reduced", "{tmp}/b.tar.gz", "--runs-dir", "{tmp}/file.txt"],
+        "runs-dir",
+    ),
     ("results-import-missing", ["results", "import", "{tmp}/none.tar.gz", "--runs-dir", "{tmp}/s"], "FILE"),
     ("results-import-not-a-bundle", ["results", "import", "{tmp}/file.txt", "--runs-dir", "{tmp}/s"], "bundle"),
-    ("results-import-unwritable-store", ["results", "import", "{tmp}/file.txt", "--runs-dir", UNWRITABLE_DIR],
-     "runs-dir"),
+    (
+        "results-import-unwritable-store",
+        ["results", "import", "{tmp}/file.txt", "--runs-dir", UNWRITABLE_DIR],
+        "runs-dir",
+    ),
     # choices
-    ("results-export-profile", ["results", "export", "--profile", "huge", "{tmp}/b.tar.gz", "--runs-dir", "{tmp}"],
-     "profile"),
-    ("status-measure-device", ["status", "--profile", "reduced", "--measure", "--device", "tpu", "--runs-dir", "{tmp}"],
-     "device"),
+    (
+        "results-export-profile",
+        ["results", "export", "--profile", "huge", "{tmp}/b.tar.gz", "--runs-dir", "{tmp}"],
+        "profile",
+    ),
+    (
+        "status-measure-device",
+        ["status", "--profile", "reduced", "--measure", "--device", "tpu", "--runs-dir", "{tmp}"],
+        "device",
+    ),
     ("spectra-env", ["spectra", "--env", "nowhere"], "env"),
     ("figures-profile", ["figures", "--profile", "huge"], "profile"),
     ("figures-only", ["figures", "--profile", "reduced", "--only", "no_such_page"], "notebook"),
@@ -96,9 +152,18 @@ NUMBER_ARGS = [
     (["train", "--out", "{tmp}/runs"], "--steps"),
     (["train", "--out", "{tmp}/runs"], "--threads"),
     (["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s"], "--max-population"),
-    (["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"], "--slurm-time"),
-    (["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"], "--runs-per-job"),
-    (["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"], "--slurm-cpus"),
+    (
+        ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"],
+        "--slurm-time",
+    ),
+    (
+        ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"],
+        "--runs-per-job",
+    ),
+    (
+        ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--executor", "slurm", "--slurm-cluster", "local"],
+        "--slurm-cpus",
+    ),
     (["figures", "--profile", "reduced"], "--workers"),
     (["status", "--profile", "reduced", "--measure", "--runs-dir", "{tmp}/s"], "--workers"),
     (["book", "--profile", "reduced"], "--workers"),
@@ -109,10 +174,19 @@ for prefix, flag in NUMBER_ARGS:
     for value in BAD_NUMBERS:
         if value in VALID_FOR.get(flag, set()):
             continue
-        CASES.append((f"{'-'.join(w for w in prefix if not w.startswith(('-', '{')))}{flag}={value or 'empty'}",
-                      [*prefix, flag, value], flag.lstrip("-")))
-CASES.append(("sweep--workers=-1", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--workers", "-1"], "workers"))
-CASES.append(("sweep--workers=abc", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--workers", "abc"], "workers"))
+        CASES.append(
+            (
+                f"{'-'.join(w for w in prefix if not w.startswith(('-', '{')))}{flag}={value or 'empty'}",
+                [*prefix, flag, value],
+                flag.lstrip("-"),
+            )
+        )
+CASES.append(
+    ("sweep--workers=-1", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--workers", "-1"], "workers")
+)
+CASES.append(
+    ("sweep--workers=abc", ["sweep", "--profile", "reduced", "--runs-dir", "{tmp}/s", "--workers", "abc"], "workers")
+)
 
 
 def _tree(root: Path) -> set:
@@ -120,7 +194,9 @@ def _tree(root: Path) -> set:
 
 
 @pytest.mark.parametrize("argv,names", [pytest.param(a, n, id=i) for i, a, n in CASES])
-def test_bad_input_exits_2_with_one_line_and_writes_nothing(argv, names, tmp_path, capsys, monkeypatch, torch_one_thread):
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(
+    argv, names, tmp_path, capsys, monkeypatch, torch_one_thread
+):
     import numpy as np
 
     (tmp_path / "file.txt").write_text("not a folder, not an array\n")

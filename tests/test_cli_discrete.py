@@ -9,7 +9,9 @@ import pytest
 
 
 def cli(root, *args, cwd=None):
-    return subprocess.run([sys.executable, str(root / "cli.py"), *args], capture_output=True, text=True, cwd=cwd or root)
+    return subprocess.run(
+        [sys.executable, str(root / "cli.py"), *args], capture_output=True, text=True, cwd=cwd or root
+    )
 
 
 def test_spectra_json(root):
@@ -78,7 +80,13 @@ def test_bad_input_one_line_exit_2_nothing_written(root, tmp_path, args, needle)
 
 
 def test_every_command_has_help(root):
-    for args in (["--help"], ["spectra", "--help"], ["mdp", "export", "--help"], ["figures", "--help"], ["book", "--help"]):
+    for args in (
+        ["--help"],
+        ["spectra", "--help"],
+        ["mdp", "export", "--help"],
+        ["figures", "--help"],
+        ["book", "--help"],
+    ):
         out = cli(root, *args)
         assert out.returncode == 0 and "usage" in out.stdout
 
@@ -86,8 +94,12 @@ def test_every_command_has_help(root):
 def test_a_reader_that_leaves_early_gets_no_traceback(root, tmp_path):
     """`python cli.py status ... | head`: the reader closes the pipe before the command writes;
     the command stops quietly (exit 1, Python's recipe for SIGPIPE), no traceback on stderr."""
-    p = subprocess.Popen([sys.executable, str(root / "cli.py"), "status", "--profile", "long", "--runs-dir",
-                          str(tmp_path / "store")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=root)
+    p = subprocess.Popen(
+        [sys.executable, str(root / "cli.py"), "status", "--profile", "long", "--runs-dir", str(tmp_path / "store")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=root,
+    )
     p.stdout.close()  # before the interpreter has even imported the command
     err = p.stderr.read().decode()
     assert p.wait() == 1 and "Traceback" not in err and "BrokenPipeError" not in err, err

@@ -34,7 +34,11 @@ def test_ogbench_maps_match_the_installed_package():
         if maze_type is None:
             continue
         block = src.split(f"elif self._maze_type == '{maze_type}':")[1].split("elif")[0]
-        rows = [list(map(int, line.strip().strip("[],").split(","))) for line in block.splitlines() if line.strip().startswith("[1")]
+        rows = [
+            list(map(int, line.strip().strip("[],").split(",")))
+            for line in block.splitlines()
+            if line.strip().startswith("[1")
+        ]
         assert np.array_equal(np.array(rows), maps.maze_map(name)), name
 
 
@@ -43,7 +47,12 @@ def test_four_rooms_layout():
     assert m.shape == (9, 9)
     assert (m[0] == 1).all() and (m[-1] == 1).all() and (m[:, 0] == 1).all() and (m[:, -1] == 1).all()
     assert (m == 0).sum() == 4 * 9 + 4  # four 3 x 3 rooms and four doors
-    assert [tuple(c) for c in np.argwhere(m[1:8, 1:8] == 0) if c[0] == 3 or c[1] == 3] == [(1, 3), (3, 1), (3, 5), (5, 3)]
+    assert [tuple(c) for c in np.argwhere(m[1:8, 1:8] == 0) if c[0] == 3 or c[1] == 3] == [
+        (1, 3),
+        (3, 1),
+        (3, 5),
+        (5, 3),
+    ]
 
 
 @pytest.mark.parametrize("env", maps.MAP_NAMES)
@@ -150,8 +159,8 @@ def test_without_slip_large_k_saturates():
 
 def test_effective_discount_in_the_table():
     (r,) = spectra_table("four-rooms", [10], [0.95], resolution=1)
-    assert r.gamma_eff == pytest.approx(0.95 ** 0.1)
-    assert r.horizon_eff == pytest.approx(1 / (1 - 0.95 ** 0.1))
+    assert r.gamma_eff == pytest.approx(0.95**0.1)
+    assert r.horizon_eff == pytest.approx(1 / (1 - 0.95**0.1))
 
 
 def test_sr_and_q_grids(mdp):
@@ -197,12 +206,23 @@ def test_the_entropy_trend_sentence_names_the_gammas_against_claim_1():
     def row(k, g, nse):
         return SpectraRow("four-rooms", 1, 0.1, k, g, g, 1.0, 10, 4, 1.0, nse, np.ones(3))
 
-    text = entropy_trend_text([row(1, 0.95, 0.5), row(10, 0.95, 0.4), row(1, 0.9, 0.3), row(10, 0.9, 0.35),
-                               row(1, 0.99, 0.5), row(5, 0.99, 0.55), row(10, 0.99, 0.3)])
-    assert text == ("The normalised spectral entropy falls with every step of k at gamma 0.95; it falls overall "
-                    "but rises at some step of k at gamma 0.99 (0.500 at the smallest k, 0.300 at the largest); it "
-                    "rises overall, against claim 1's direction, at gamma 0.9 (0.300 at the smallest k, 0.350 at "
-                    "the largest)."), text
+    text = entropy_trend_text(
+        [
+            row(1, 0.95, 0.5),
+            row(10, 0.95, 0.4),
+            row(1, 0.9, 0.3),
+            row(10, 0.9, 0.35),
+            row(1, 0.99, 0.5),
+            row(5, 0.99, 0.55),
+            row(10, 0.99, 0.3),
+        ]
+    )
+    assert text == (
+        "The normalised spectral entropy falls with every step of k at gamma 0.95; it falls overall "
+        "but rises at some step of k at gamma 0.99 (0.500 at the smallest k, 0.300 at the largest); it "
+        "rises overall, against claim 1's direction, at gamma 0.9 (0.300 at the smallest k, 0.350 at "
+        "the largest)."
+    ), text
     rows = spectra_table("four-rooms", [1, 10, 50], [0.9, 0.95])
     real = entropy_trend_text(rows)
     for g in (0.9, 0.95):

@@ -34,12 +34,13 @@ CLUSTER_EXAMPLE = re.compile(CLUSTER_EXAMPLE_REF)
 #: fb_core/plots/claims.py, book/claims.py, tests/test_claims.py, fb_core/commands/experiments.py,
 #: fb_core/experiments/executors.py, sweep.py, .ci/*, tests/test_slurm.py,
 #: tests/slurm_cluster.py; docs/running-at-scale.md holds only CLUSTER_EXAMPLE paths.)
-ALLOWED_OUTSIDE: dict[str, str] = {
-}
+ALLOWED_OUTSIDE: dict[str, str] = {}
 
 #: A citation of a file of docs/, optionally with a #anchor and a quoted section name after it.
-DOC_CITE = re.compile(r"(?<![\w/.-])(docs/[\w./-]+?\.md)(?:#([\w-]+))?`{0,2}"
-                      r"(?:(?:,\s*|\s*\(\s*)\"([^\"]+)\")?")
+DOC_CITE = re.compile(
+    r"(?<![\w/.-])(docs/[\w./-]+?\.md)(?:#([\w-]+))?`{0,2}"
+    r"(?:(?:,\s*|\s*\(\s*)\"([^\"]+)\")?"
+)
 #: A Markdown link to a relative target: [text](target) with no scheme.
 MD_LINK = re.compile(r"\[[^\]]*\]\((?![a-z][\w+.-]*:)([^)\s]*)\)")
 
@@ -110,7 +111,8 @@ def test_no_tracked_file_cites_a_place_outside_the_repository():
     if stale:
         warnings.warn(f"ALLOWED_OUTSIDE lists files that no longer need it: {stale}", stacklevel=1)
     assert found == {}, "references to paths outside the repository (cite docs/ or the paper's title):\n" + "\n".join(
-        f"{f}:{no}: {line}" for f, hits in found.items() for no, line in hits)
+        f"{f}:{no}: {line}" for f, hits in found.items() for no, line in hits
+    )
 
 
 def citation_problems(rel: str, text: str) -> list[str]:
@@ -132,7 +134,7 @@ def citation_problems(rel: str, text: str) -> list[str]:
 
 
 def test_a_citation_of_a_missing_doc_or_section_is_caught():
-    assert citation_problems("x", 'see docs/nowhere.md') == ["x:1: docs/nowhere.md does not exist"]
+    assert citation_problems("x", "see docs/nowhere.md") == ["x:1: docs/nowhere.md does not exist"]
     assert citation_problems("x", '(docs/fb-algorithm.md, "No such\n    # section")')
     assert citation_problems("x", "docs/fb-algorithm.md#no-such-anchor")
     assert citation_problems("x", '(docs/fb-algorithm.md, "The task\n    vector z")') == []

@@ -64,7 +64,9 @@ def test_clipping_and_free_move():
     start = torch.tensor([[0.0, 0.0], [8.0, 8.0], [20.0, 4.0]], dtype=F64)
     env.reset_to(start, torch.full((3, 2), 100.0, dtype=F64))
     res = env.step(torch.tensor([[0.5, -0.25], [3.0, -7.0], [-1.0, 1.0]], dtype=F64))
-    assert torch.allclose(res.final_obs, start + 0.2 * torch.tensor([[0.5, -0.25], [1.0, -1.0], [-1.0, 1.0]], dtype=F64))
+    assert torch.allclose(
+        res.final_obs, start + 0.2 * torch.tensor([[0.5, -0.25], [1.0, -1.0], [-1.0, 1.0]], dtype=F64)
+    )
 
 
 def test_physics_equals_generic_3x3_form():
@@ -84,7 +86,7 @@ def test_corner_shortcut_gives_the_same_bits():
         xy, a = near_wall_states(env, 2000, seed=11)
         xy, a = xy.float(), a.float()
         full = env.physics(xy, a, shortcut=False)
-        short = torch.cat([env.physics(xy[i:i + 4], a[i:i + 4], shortcut=True) for i in range(0, len(xy), 4)])
+        short = torch.cat([env.physics(xy[i : i + 4], a[i : i + 4], shortcut=True) for i in range(0, len(xy), 4)])
         assert torch.equal(short, full), map_name
 
 
@@ -92,6 +94,7 @@ def _face_and_corner_states(env):
     """Two float32 states with zero action: a ball whose penetration into the wall on its left is
     5e-6 (below the program's rounding slack of 100 epsilons) and a ball deep in a wall corner."""
     from fb_core.envs.pointmaze import BALL_RADIUS, MAZE_UNIT, OFFSET
+
     h = MAZE_UNIT / 2
     nb = env._nbr_walls.numpy()  # (R*C, 8): L, R, D, U, LD, RD, LU, RU
     cols = env.shape[1]
@@ -233,7 +236,9 @@ def test_rbf_encoder():
     assert torch.allclose(f.sum(-1), torch.ones(1000), atol=1e-5)
     assert ((f == 0) | (f >= 1e-6)).all()  # no subnormals, no tiny features
     # the largest feature sits at the centre nearest to the position
-    u = (env.pos - torch.tensor(env.bounds[::2])) / torch.tensor([env.bounds[1] - env.bounds[0], env.bounds[3] - env.bounds[2]])
+    u = (env.pos - torch.tensor(env.bounds[::2])) / torch.tensor(
+        [env.bounds[1] - env.bounds[0], env.bounds[3] - env.bounds[2]]
+    )
     nearest = (u * 20).round().long().clamp(0, 20)
     assert torch.equal(f.argmax(-1), nearest[:, 0] * 21 + nearest[:, 1])
     assert enc(torch.zeros(3, 5, 2)).shape == (3, 5, 441)
@@ -270,7 +275,9 @@ def test_maps_equal_installed_ogbench_maps():
     four = make_raw_env("four-rooms")
     blocks = {four.model.geom(g).name for g in range(four.model.ngeom)} - {"floor", "pointbody", "target"}
     assert blocks == {f"block_{i}_{j}" for i, j in np.argwhere(np.array(four.maze_map) == 1)}
-    assert np.array_equal(four.maze_map, np.array([[1 if ch == "#" else 0 for ch in row] for row in MAPS["four-rooms"]]))
+    assert np.array_equal(
+        four.maze_map, np.array([[1 if ch == "#" else 0 for ch in row] for row in MAPS["four-rooms"]])
+    )
 
 
 def test_contact_residual_measured_in_mujoco():

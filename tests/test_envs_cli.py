@@ -31,8 +31,23 @@ def test_rollout(tmp_path, capsys, backend):
     actions[60:] = [[-0.5, 2.0]]  # clipped to [-0.5, 1]
     np.save(tmp_path / "a.npy", actions)
     out = tmp_path / "t.npy"
-    code, _, err = run(["env", "rollout", "--env", "maze", "--backend", backend, "--start", "0,0",
-                        "--actions", str(tmp_path / "a.npy"), "--out", str(out)], capsys)
+    code, _, err = run(
+        [
+            "env",
+            "rollout",
+            "--env",
+            "maze",
+            "--backend",
+            backend,
+            "--start",
+            "0,0",
+            "--actions",
+            str(tmp_path / "a.npy"),
+            "--out",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 0, err
     traj = np.load(out)
     assert traj.shape == (120, 2)

@@ -43,7 +43,9 @@ def test_fb_loss_and_orth_loss_match_loops():
     for g in range(G):
         tot = 0.0
         for k in range(K):
-            o = sum((M[g, k, i, j] - 0.9 * T[g, i, j]) ** 2 for i in range(N) for j in range(N) if i != j) / (N * (N - 1))
+            o = sum((M[g, k, i, j] - 0.9 * T[g, i, j]) ** 2 for i in range(N) for j in range(N) if i != j) / (
+                N * (N - 1)
+            )
             tot += 0.5 * o - M[g, k].diagonal().mean()
         assert float(loss[g]) == pytest.approx(float(tot), rel=1e-5)
     B = torch.randn(G, N, d)
@@ -62,14 +64,20 @@ def test_fb_loss_and_orth_loss_match_loops():
 def _agent(seeds, gammas, lrs, bound=1e5, **hp):
     shape = NetShape(obs_dim=9, d=4, hidden=8, ensemble=2)
     gens = [torch.Generator().manual_seed(s) for s in seeds]
-    return FBAgent(shape, AgentHParams(**hp), gens, gamma=gammas, lr_f=lrs, lr_b=lrs, lr_actor=lrs, divergence_bound=bound)
+    return FBAgent(
+        shape, AgentHParams(**hp), gens, gamma=gammas, lr_f=lrs, lr_b=lrs, lr_actor=lrs, divergence_bound=bound
+    )
 
 
 def _batch(G, N, seed, agent):
     g = torch.Generator().manual_seed(seed)
     nn_, nu = agent.noise_sizes(N)
-    return (torch.rand(G, N, 9, generator=g), torch.rand(G, N, 2, generator=g) * 2 - 1, torch.rand(G, N, 9, generator=g),
-            agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N))
+    return (
+        torch.rand(G, N, 9, generator=g),
+        torch.rand(G, N, 2, generator=g) * 2 - 1,
+        torch.rand(G, N, 9, generator=g),
+        agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N),
+    )
 
 
 def test_member_alone_equals_member_in_population():
@@ -85,7 +93,9 @@ def test_member_alone_equals_member_in_population():
         assert torch.equal(m3["loss_fb"][1:2], m1["loss_fb"])
     for g in pop.model.flat:
         assert torch.equal(pop.model.flat[g][1], alone.model.flat[g][0]), g
-        assert torch.equal(pop.target_flat.get(g, pop.model.flat[g])[1], alone.target_flat.get(g, alone.model.flat[g])[0])
+        assert torch.equal(
+            pop.target_flat.get(g, pop.model.flat[g])[1], alone.target_flat.get(g, alone.model.flat[g])[0]
+        )
 
 
 def test_divergence_freezes_member():
@@ -120,7 +130,13 @@ def test_fb_approaches_best_rank_d_approximation_of_exact_sr():
     uniform policy, gamma 0.9, 160 state-action pairs), d = 16: the realisation error
     ||F B^T diag(rho) - M||_2 - sigma_17(M) is below 8 % of ||M||_2 (measured: about 2-3 %;
     an untrained model is at about 100 %)."""
-    from fb_core.discrete import make_grid_mdp, policy_transition, repeat_transitions, successor_representation, uniform_policy
+    from fb_core.discrete import (
+        make_grid_mdp,
+        policy_transition,
+        repeat_transitions,
+        successor_representation,
+        uniform_policy,
+    )
     from fb_core.fb.tabular import realisation_error, train_tabular_fb
 
     mdp = make_grid_mdp("four-rooms", resolution=1, slip=0.1)
@@ -200,11 +216,11 @@ def test_member_products_do_not_depend_on_the_batch_around_them():
         y = bmm(a, w, c)
         ga, gw, gc = torch.autograd.grad(y.square().sum(), [a, w, c])
         for j in range(8):
-            aj, wj, cj = (t[j:j + 1].detach().clone().requires_grad_() for t in (a, w, c))
+            aj, wj, cj = (t[j : j + 1].detach().clone().requires_grad_() for t in (a, w, c))
             yj = bmm(aj, wj, cj)
-            assert torch.equal(yj, y[j:j + 1]), (M, K, N, j)
+            assert torch.equal(yj, y[j : j + 1]), (M, K, N, j)
             for x, xj in zip((ga, gw, gc), torch.autograd.grad(yj.square().sum(), [aj, wj, cj])):
-                assert torch.equal(x[j:j + 1], xj), (M, K, N, j)
+                assert torch.equal(x[j : j + 1], xj), (M, K, N, j)
 
 
 def test_gram_losses_equal_the_dense_ones_within_rounding():
@@ -265,7 +281,11 @@ def test_bf16_update_stays_close_to_fp32_over_a_few_updates():
     grads = {}
     for name, ag in (("fp32", fp), ("bf16", bf)):
         _, _, gr, feat, z = ag.fb_grads({g: ag.leaves(g) for g in ("F", "B")}, slice(None), obs, action, nxt, noise)
-        grads[name] = {"F": gr[0], "B": gr[1], "actor": ag.actor_grad(ag.leaves("actor"), feat, z, noise["eps_actor"])[2]}
+        grads[name] = {
+            "F": gr[0],
+            "B": gr[1],
+            "actor": ag.actor_grad(ag.leaves("actor"), feat, z, noise["eps_actor"])[2],
+        }
     for k, g32 in grads["fp32"].items():
         assert ((grads["bf16"][k] - g32).norm(dim=1) <= 0.1 * g32.norm(dim=1)).all(), k
     act = torch.ones(2, dtype=torch.bool)

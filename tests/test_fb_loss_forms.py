@@ -22,8 +22,12 @@ DISCOUNTS = ("per-row", "constant", "zero", "one")
 
 
 def _discount(kind: str, G: int, N: int, gen) -> torch.Tensor:
-    return {"per-row": lambda: torch.rand(G, N, generator=gen), "constant": lambda: torch.full((G, N), 0.99),
-            "zero": lambda: torch.zeros(G, N), "one": lambda: torch.ones(G, N)}[kind]()
+    return {
+        "per-row": lambda: torch.rand(G, N, generator=gen),
+        "constant": lambda: torch.full((G, N), 0.99),
+        "zero": lambda: torch.zeros(G, N),
+        "one": lambda: torch.ones(G, N),
+    }[kind]()
 
 
 def _inputs(K: int, discount: str, G=3, N=48, d=10, seed=1):
@@ -82,11 +86,22 @@ def test_dense_min_target_is_the_min_over_the_ensemble():
 
 
 def _agent(loss_form: str, pixels: bool, orth_form: str, **hp) -> FBAgent:
-    shape = (NetShape(obs_dim=0, d=6, hidden=16, ensemble=2, pixels=True, pixel_size=20, cnn_channels=3) if pixels
-             else NetShape(obs_dim=7, d=6, hidden=16, ensemble=2))
+    shape = (
+        NetShape(obs_dim=0, d=6, hidden=16, ensemble=2, pixels=True, pixel_size=20, cnn_channels=3)
+        if pixels
+        else NetShape(obs_dim=7, d=6, hidden=16, ensemble=2)
+    )
     gens = [torch.Generator().manual_seed(s) for s in (0, 5, 9)]
-    return FBAgent(shape, AgentHParams(loss_form=loss_form, orth_form=orth_form, **hp), gens,
-                   gamma=[0.9, 0.95, 0.99], lr_f=1e-3, lr_b=5e-4, lr_actor=1e-3, divergence_bound=1e9)
+    return FBAgent(
+        shape,
+        AgentHParams(loss_form=loss_form, orth_form=orth_form, **hp),
+        gens,
+        gamma=[0.9, 0.95, 0.99],
+        lr_f=1e-3,
+        lr_b=5e-4,
+        lr_actor=1e-3,
+        divergence_bound=1e9,
+    )
 
 
 def _batch(agent: FBAgent, N: int, seed: int):

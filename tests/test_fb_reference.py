@@ -23,8 +23,11 @@ pytestmark = pytest.mark.usefixtures("torch_one_thread")
 MM = {}  # the defaults: Meta Motivo's conventions
 #: controllable_agent's conventions where the references differ (the min target, its orthonormality form, F's gain 1)
 CA_CONFIG = dict(fb_target_agg="min", orth_form="controllable_agent", f_init_gain="linear")
-CA = {k: v for k, v in agent_hparams(make_config("reduced", **CA_CONFIG)).__dict__.items()
-      if k in ("fb_target_agg", "orth_form")}
+CA = {
+    k: v
+    for k, v in agent_hparams(make_config("reduced", **CA_CONFIG)).__dict__.items()
+    if k in ("fb_target_agg", "orth_form")
+}
 
 
 # ------------------------------------------------------------------ the bridge: names and copies
@@ -68,7 +71,9 @@ def load_member(ref: ReferenceFB, agent: FBAgent, g: int) -> None:
 def assert_member_equal(ref: ReferenceFB, agent: FBAgent, g: int, atol: float, rtol: float = 1e-4) -> None:
     for mod, tmod, group, name, k in _leaves(ref):
         for r, x in _pairs(mod, agent.params[group], name, g, k):
-            torch.testing.assert_close(x.detach(), r.detach(), atol=atol, rtol=rtol, msg=lambda m: f"{name} member {g}: {m}")
+            torch.testing.assert_close(
+                x.detach(), r.detach(), atol=atol, rtol=rtol, msg=lambda m: f"{name} member {g}: {m}"
+            )
         if tmod is not None:
             for r, x in _pairs(tmod, agent.target[group], name, g, k):
                 torch.testing.assert_close(x, r.detach(), atol=atol, rtol=rtol, msg=lambda m: f"target {name} {g}: {m}")
@@ -84,8 +89,16 @@ def _population(conv: dict, pixels: bool = False, saturate: bool = True, **hp):
     else:
         shape = NetShape(obs_dim=7, d=6, hidden=16, ensemble=2)
     gens = [torch.Generator().manual_seed(s) for s in SEEDS]
-    agent = FBAgent(shape, AgentHParams(**{**conv, **hp}), gens, gamma=list(GAMMAS), lr_f=list(LRS),
-                    lr_b=[x / 2 for x in LRS], lr_actor=[x * 2 for x in LRS], divergence_bound=1e9)
+    agent = FBAgent(
+        shape,
+        AgentHParams(**{**conv, **hp}),
+        gens,
+        gamma=list(GAMMAS),
+        lr_f=list(LRS),
+        lr_b=[x / 2 for x in LRS],
+        lr_actor=[x * 2 for x in LRS],
+        divergence_bound=1e9,
+    )
     if saturate:  # a larger last actor layer: many |mu| near 1, so the action clamp matters
         with torch.no_grad():
             agent.params["actor"]["A.out.w"].mul_(8.0)
@@ -96,10 +109,23 @@ def _reference(agent: FBAgent, g: int, conv: dict, gamma=None, lrs=None) -> Refe
     s, hp = agent.shape, agent.hp
     gamma = GAMMAS[g] if gamma is None else gamma
     lr_f, lr_b, lr_actor = (LRS[g], LRS[g] / 2, LRS[g] * 2) if lrs is None else lrs
-    ref = ReferenceFB(s.feat_dim, s.d, s.hidden, s.ensemble, gamma=gamma, lr_f=lr_f, lr_b=lr_b,
-                      lr_actor=lr_actor, tau=hp.tau, orth_coef=hp.orth_coef, z_ratio=hp.z_buffer_ratio,
-                      std=hp.actor_std, clip=hp.actor_clip, pixels_channels=s.cnn_channels if s.pixels else None,
-                      **{**dict(fb_target_agg="mean", orth_form="metamotivo"), **conv})
+    ref = ReferenceFB(
+        s.feat_dim,
+        s.d,
+        s.hidden,
+        s.ensemble,
+        gamma=gamma,
+        lr_f=lr_f,
+        lr_b=lr_b,
+        lr_actor=lr_actor,
+        tau=hp.tau,
+        orth_coef=hp.orth_coef,
+        z_ratio=hp.z_buffer_ratio,
+        std=hp.actor_std,
+        clip=hp.actor_clip,
+        pixels_channels=s.cnn_channels if s.pixels else None,
+        **{**dict(fb_target_agg="mean", orth_form="metamotivo"), **conv},
+    )
     load_member(ref, agent, g)
     return ref
 
@@ -111,10 +137,15 @@ def _batch(agent: FBAgent, N: int, seed: int):
         obs = torch.randint(0, 256, (G, N, side, side, 3), generator=gen, dtype=torch.uint8)
         nxt = torch.randint(0, 256, (G, N, side, side, 3), generator=gen, dtype=torch.uint8)
     else:
-        obs, nxt = torch.rand(G, N, agent.shape.obs_dim, generator=gen), torch.rand(G, N, agent.shape.obs_dim, generator=gen)
+        obs, nxt = (
+            torch.rand(G, N, agent.shape.obs_dim, generator=gen),
+            torch.rand(G, N, agent.shape.obs_dim, generator=gen),
+        )
     action = torch.rand(G, N, 2, generator=gen) * 2 - 1
     nn_, nu = agent.noise_sizes(N)
-    noise = agent.split_noise(torch.randn(G, nn_, generator=gen), torch.rand(G, nu, generator=gen, dtype=torch.float64), N)
+    noise = agent.split_noise(
+        torch.randn(G, nn_, generator=gen), torch.rand(G, nu, generator=gen, dtype=torch.float64), N
+    )
     return obs, action, nxt, noise
 
 
@@ -123,7 +154,9 @@ def _member_noise(noise: dict, g: int) -> dict:
 
 
 CASES = {
-    "metamotivo": (MM, False), "controllable_agent": (CA, False), "metamotivo-pixels": (MM, True),
+    "metamotivo": (MM, False),
+    "controllable_agent": (CA, False),
+    "metamotivo-pixels": (MM, True),
     "min-target-pixels": (dict(fb_target_agg="min"), True),
 }
 
@@ -146,7 +179,15 @@ def test_population_equals_reference_member_by_member(case, updates):
         assert active.all()
         for g, ref in enumerate(refs):
             out = ref.update(obs[g], action[g], nxt[g], _member_noise(noise, g))
-            for key in ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor", "train_mean_abs_q"):
+            for key in (
+                "loss_fb",
+                "fb_offdiag",
+                "fb_diag",
+                "loss_orth",
+                "orth_error",
+                "loss_actor",
+                "train_mean_abs_q",
+            ):
                 assert float(metrics[key][g]) == pytest.approx(out[key], rel=2e-4, abs=2e-4), (key, g, step)
     for g, ref in enumerate(refs):
         assert_member_equal(ref, agent, g, atol=2e-5 * updates)
@@ -159,10 +200,23 @@ def test_trainer_members_with_different_k_equal_reference(tmp_path, ca):
     batches and noise the trainer hands to `FBAgent.update` ends with the same parameters."""
     from fb_core.train.trainer import PopulationTrainer
 
-    small = dict(steps=3, warmup_steps=30, eval_interval=3, checkpoint_interval=3, batch_size=16, eval_episodes=2,
-                 diag_batch=16, hidden=16, d=6, rbf_per_axis=5, **(CA_CONFIG if ca else {}))
-    cfgs = [make_config("reduced", k=1, gamma=0.95, seed=0, lr_f=1e-3, **small),
-            make_config("reduced", k=10, gamma=0.99, seed=4, lr_b=1e-3, lr_actor=2e-3, **small)]
+    small = dict(
+        steps=3,
+        warmup_steps=30,
+        eval_interval=3,
+        checkpoint_interval=3,
+        batch_size=16,
+        eval_episodes=2,
+        diag_batch=16,
+        hidden=16,
+        d=6,
+        rbf_per_axis=5,
+        **(CA_CONFIG if ca else {}),
+    )
+    cfgs = [
+        make_config("reduced", k=1, gamma=0.95, seed=0, lr_f=1e-3, **small),
+        make_config("reduced", k=10, gamma=0.99, seed=4, lr_b=1e-3, lr_actor=2e-3, **small),
+    ]
     trainer = PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
     agent, real, refs = trainer.agent, trainer.agent.update, []
     conv = CA if ca else MM
@@ -205,8 +259,16 @@ def test_one_actor_step_raises_q_on_its_batch():
     the noisy-action loss that it minimised (same noise) falls. z = proj(normal) (no buffer z)."""
     shape = NetShape(obs_dim=7, d=6, hidden=16, ensemble=2)
     gens = [torch.Generator().manual_seed(s) for s in (1, 2)]
-    agent = FBAgent(shape, AgentHParams(z_buffer_ratio=0.0), gens, gamma=0.95, lr_f=0.0,
-                    lr_b=0.0, lr_actor=1e-3, divergence_bound=1e9)
+    agent = FBAgent(
+        shape,
+        AgentHParams(z_buffer_ratio=0.0),
+        gens,
+        gamma=0.95,
+        lr_f=0.0,
+        lr_b=0.0,
+        lr_actor=1e-3,
+        divergence_bound=1e9,
+    )
     obs, action, nxt, noise = _batch(agent, 64, 0)
     z = proj(noise["z_normal"])
     from fb_core.fb.networks import actor_mean, forward_net, q_value
@@ -265,8 +327,11 @@ def test_diagonal_fast_path_equals_full_matrix_path():
         torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
     # the full path against an explicit masked sum (the references' form)
     off = 1 - torch.eye(12)
-    ref = sum(0.5 * ((M[:, k] - disc[:, :, None] * T) ** 2 * off).sum((1, 2)) / off.sum()
-              - M[:, k].diagonal(dim1=-2, dim2=-1).mean(-1) for k in range(2))
+    ref = sum(
+        0.5 * ((M[:, k] - disc[:, :, None] * T) ** 2 * off).sum((1, 2)) / off.sum()
+        - M[:, k].diagonal(dim1=-2, dim2=-1).mean(-1)
+        for k in range(2)
+    )
     torch.testing.assert_close(full[0], ref, rtol=1e-5, atol=1e-5)
 
 
@@ -279,8 +344,16 @@ def test_init_gains(conv):
     hp = agent_hparams(cfg)
     assert hp.f_init_gain == INIT_GAINS[cfg.f_init_gain] and hp.conv_init_gain == INIT_GAINS[cfg.conv_init_gain]
     shape = NetShape(obs_dim=0, d=6, hidden=16, ensemble=2, pixels=True, pixel_size=20, cnn_channels=3)
-    agent = FBAgent(shape, hp, [torch.Generator().manual_seed(0)], gamma=0.9, lr_f=1e-3, lr_b=1e-3,
-                    lr_actor=1e-3, divergence_bound=1e9)
+    agent = FBAgent(
+        shape,
+        hp,
+        [torch.Generator().manual_seed(0)],
+        gamma=0.9,
+        lr_f=1e-3,
+        lr_b=1e-3,
+        lr_actor=1e-3,
+        divergence_bound=1e9,
+    )
     gains = {"F": hp.f_init_gain, "B": 1.0, "actor": 1.0, "enc": hp.conv_init_gain}
     for grp, views in agent.params.items():
         for n, t in views.items():
@@ -302,11 +375,38 @@ def test_evaluation_acts_with_goal_inference(tmp_path, monkeypatch):
     import fb_core.train.trainer as tr
     from fb_core.fb.networks import actor_mean, backward_net
 
-    cfg = make_config("reduced", steps=2, warmup_steps=20, eval_interval=2, checkpoint_interval=2, eval_episodes=6,
-                      batch_size=16, diag_batch=16)
-    cfgs = [cfg, make_config("reduced", **{**{k: getattr(cfg, k) for k in ("steps", "warmup_steps", "eval_interval",
-                             "checkpoint_interval", "eval_episodes", "batch_size", "diag_batch")},
-                                           "seed": 3, "k": 1})]
+    cfg = make_config(
+        "reduced",
+        steps=2,
+        warmup_steps=20,
+        eval_interval=2,
+        checkpoint_interval=2,
+        eval_episodes=6,
+        batch_size=16,
+        diag_batch=16,
+    )
+    cfgs = [
+        cfg,
+        make_config(
+            "reduced",
+            **{
+                **{
+                    k: getattr(cfg, k)
+                    for k in (
+                        "steps",
+                        "warmup_steps",
+                        "eval_interval",
+                        "checkpoint_interval",
+                        "eval_episodes",
+                        "batch_size",
+                        "diag_batch",
+                    )
+                },
+                "seed": 3,
+                "k": 1,
+            },
+        ),
+    ]
     trainer = tr.PopulationTrainer(cfgs, [tmp_path / "a", tmp_path / "b"], log=lambda *a: None)
     for _ in range(25):
         trainer.collect()
@@ -326,9 +426,9 @@ def test_evaluation_acts_with_goal_inference(tmp_path, monkeypatch):
     p = trainer.agent.params
     for g in range(2):
         feat_goal = trainer.feat(goals)[None]  # (1, E, o)
-        raw = backward_net({n: t[g: g + 1] for n, t in p["B"].items()}, feat_goal)
+        raw = backward_net({n: t[g : g + 1] for n, t in p["B"].items()}, feat_goal)
         z = proj(raw)  # reference projection of B(goal)
-        mu = actor_mean({n: t[g: g + 1] for n, t in p["actor"].items()}, trainer.feat(obs[g])[None], z)
+        mu = actor_mean({n: t[g : g + 1] for n, t in p["actor"].items()}, trainer.feat(obs[g])[None], z)
         torch.testing.assert_close(acts[g], mu[0], atol=1e-6, rtol=1e-5)
 
 
@@ -346,10 +446,14 @@ def test_evaluation_success_on_episodes_with_known_outcome():
         def act(t, obs, running):
             a = ((goals - obs) / 4.0).clamp(-1, 1)
             return torch.where(mask[None, :, None], a, torch.zeros_like(a))
+
         return act
 
-    for mask, expected in ((torch.ones(4, dtype=torch.bool), 1.0), (torch.zeros(4, dtype=torch.bool), 0.0),
-                           (heading, 0.75)):
+    for mask, expected in (
+        (torch.ones(4, dtype=torch.bool), 1.0),
+        (torch.zeros(4, dtype=torch.bool), 0.0),
+        (heading, 0.75),
+    ):
         out = run_episodes("four-rooms", [1, 10], 1000, starts, goals, policy(mask))
         assert out["success"].float().mean(1).tolist() == [expected, expected]
         assert torch.equal(out["success"][0], mask) and torch.equal(out["success"][1], mask)

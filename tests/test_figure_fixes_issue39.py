@@ -43,8 +43,14 @@ def _along(segments, transform, n: int = 40) -> np.ndarray:
 
 
 def _inside(pts, box, pad: float = 0.5) -> int:
-    return int(((pts[:, 0] > box.x0 + pad) & (pts[:, 0] < box.x1 - pad) & (pts[:, 1] > box.y0 + pad)
-                & (pts[:, 1] < box.y1 - pad)).sum())
+    return int(
+        (
+            (pts[:, 0] > box.x0 + pad)
+            & (pts[:, 0] < box.x1 - pad)
+            & (pts[:, 1] > box.y0 + pad)
+            & (pts[:, 1] < box.y1 - pad)
+        ).sum()
+    )
 
 
 def _colour_bars(fig):
@@ -105,8 +111,11 @@ def test_parallel_floors_share_the_return_scale():
 def _heat_rows():
     """crafted() plus a k = 5 run at gamma 0.999 only: a column panel (b) has and (a) lacks."""
     rows = crafted()
-    extra = [dict(r, k=5, run_id=r["run_id"] + "-k5") for r in rows
-             if r["obs"] == "state" and r["k"] == 10 and r["gamma"] == 0.999]
+    extra = [
+        dict(r, k=5, run_id=r["run_id"] + "-k5")
+        for r in rows
+        if r["obs"] == "state" and r["k"] == 10 and r["gamma"] == 0.999
+    ]
     return rows + extra
 
 
@@ -171,10 +180,24 @@ def test_heatmap_ticks_never_run_into_a_value():
 def test_coverage_checkpoint_labels_clear_the_title():
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
-    steps = [1_000 * 2 ** i for i in range(7)]  # up to 64,000 base steps: past every checkpoint
-    rows = [{"run_id": f"r{k}-{s}", "env": "large-maze", "obs": "state", "k": k, "gamma": 0.95, "d": 50, "seed": s,
-             "steps": 1000, "base_steps": b, "coverage": min(1.0, 0.1 + 0.15 * math.log2(b / 1000) + 0.01 * s)}
-            for k in (1, 10) for s in (0, 1, 2) for b in steps]
+    steps = [1_000 * 2**i for i in range(7)]  # up to 64,000 base steps: past every checkpoint
+    rows = [
+        {
+            "run_id": f"r{k}-{s}",
+            "env": "large-maze",
+            "obs": "state",
+            "k": k,
+            "gamma": 0.95,
+            "d": 50,
+            "seed": s,
+            "steps": 1000,
+            "base_steps": b,
+            "coverage": min(1.0, 0.1 + 0.15 * math.log2(b / 1000) + 0.01 * s),
+        }
+        for k in (1, 10)
+        for s in (0, 1, 2)
+        for b in steps
+    ]
     fig = cp.coverage_curves(rows, "large-maze")
     fig.canvas.draw()
     ax = fig.axes[0]
@@ -240,9 +263,22 @@ def _ladder_rows(rungs) -> list[dict]:
             c = q.config
             if (c["env"], c["obs"], c["gamma"], c["d"]) != (fd["env"], "state", fd["gamma"], fd["d"]):
                 continue
-            rows += [{"run_id": q.run_id, "profile": rung, "env": c["env"], "obs": c["obs"], "k": c["k"],
-                      "gamma": c["gamma"], "d": c["d"], "seed": c["seed"], "steps": c["steps"], "step": s,
-                      "success_rate": 0.1 + 0.01 * c["k"] * s / c["steps"]} for s in (c["steps"] // 2, c["steps"])]
+            rows += [
+                {
+                    "run_id": q.run_id,
+                    "profile": rung,
+                    "env": c["env"],
+                    "obs": c["obs"],
+                    "k": c["k"],
+                    "gamma": c["gamma"],
+                    "d": c["d"],
+                    "seed": c["seed"],
+                    "steps": c["steps"],
+                    "step": s,
+                    "success_rate": 0.1 + 0.01 * c["k"] * s / c["steps"],
+                }
+                for s in (c["steps"] // 2, c["steps"])
+            ]
     return rows
 
 
@@ -258,8 +294,13 @@ def test_the_ladder_caption_names_every_rung_it_draws(book, rungs):  # noqa: F81
     fig = cp.ladder_curves(rows, fd)
     assert fig.axes[0].get_title().endswith(", ".join(rungs))
     # as book/continuous_training.py calls it: the page's own profile (reduced) passed, the runs naming their rungs
-    booktools.show_figure(fig, figure_rows(ladder_panels(rows, fd)), "Success rate up the ladder.",
-                          name="continuous_training_ladder", profile="reduced")
+    booktools.show_figure(
+        fig,
+        figure_rows(ladder_panels(rows, fd)),
+        "Success rate up the ladder.",
+        name="continuous_training_ladder",
+        profile="reduced",
+    )
     html = _html(shown)
     assert "Rungs " + ", ".join(f"<code>{r}</code>" for r in rungs) + ";" in html
     assert "Profile <code>reduced</code>" not in html
@@ -287,8 +328,9 @@ def test_the_cover_page_says_what_the_ascent_measures_beside_the_success_rate():
     cols = [{"title": t, "label": t, "q": q} for t in ("Baseline", "Temp. Abs.")]
     lands = cover_landscapes(cols, (6.0, 4.0), extent=(0.0, 8.0, 0.0, 8.0))
     assert lands[0]["grid"] == (8, 8) and lands[0]["radius_cells"] == pytest.approx(1.0)
-    text = ascent_against_success(lands, [{"column": "Baseline", "success_rate": 0.04},
-                                          {"column": "Temp. Abs.", "success_rate": 0.62}])
+    text = ascent_against_success(
+        lands, [{"column": "Baseline", "success_rate": 0.04}, {"column": "Temp. Abs.", "success_rate": 0.62}]
+    )
     assert "8 x 8 grid" in text and "1.0 grid cells" in text and "It is not the success rate" in text
     pct = f"{100 * lands[1]['reach']:.0f} %"
     assert f"Temp. Abs. {pct} of cells against 62 % success" in text
@@ -313,8 +355,11 @@ def test_page_leads_put_the_strongest_rung_a_figure_page_leads_with_first(monkey
     # the store as the default book's: the long rung complete for the coverage and cover figures only, extended
     # for every figure
     long_done = {"fig:coverage", "fig:cover_full"}
-    monkeypatch.setattr(rungs, "complete_for", lambda rung, labels, store=None: rung == "extended" or (
-        rung == "long" and set(labels) <= long_done))
+    monkeypatch.setattr(
+        rungs,
+        "complete_for",
+        lambda rung, labels, store=None: rung == "extended" or (rung == "long" and set(labels) <= long_done),
+    )
     leads = rungs.page_leads("reduced")
     assert [e["rung"] for e in leads] == ["long", "extended", "reduced"]
     assert leads[0]["figures"] == ["Fig. 10", "Fig. 12"] and "Fig. 4" in leads[1]["figures"]
@@ -327,5 +372,5 @@ def test_the_hyperparameters_page_leads_with_that_rung_and_keeps_the_built_one()
     page = (Path(__file__).parents[1] / "book" / "continuous_hyperparameters.py").read_text()
     assert "leads = page_leads(profile)" in page and 'rung = leads[0]["rung"]' in page
     assert "show_departures(rung)" in page and "show_departures(profile)" not in page
-    assert "for other in leads[1:]:" in page and "departures(other[\"rung\"])" in page  # the reduced one kept, folded
+    assert "for other in leads[1:]:" in page and 'departures(other["rung"])' in page  # the reduced one kept, folded
     assert "hyperparameter_sections(rung)" in page

@@ -68,7 +68,8 @@ def test_a_moved_combined_verdict_reason_or_number_is_reported(written, tmp_path
     assert G.golden_differences(edited, bundles=BUNDLES) == [
         f"combined long claim {old['combined']['long']['verdicts'][1]['claim']}: "
         f"{(rec['combined']['long']['verdicts'][1]['verdict'], 'too few seeds')} -> "
-        f"{(rec['combined']['long']['verdicts'][1]['verdict'], rec['combined']['long']['verdicts'][1]['reason'])}"]
+        f"{(rec['combined']['long']['verdicts'][1]['verdict'], rec['combined']['long']['verdicts'][1]['reason'])}"
+    ]
 
     old = json.loads(path.read_text())  # a golden file from before the combined entry: it is missing
     del old["combined"]
@@ -99,6 +100,7 @@ def test_check_golden_exits_non_zero_when_a_combined_verdict_moved(written, tmp_
 
 
 def test_only_slices_of_a_sliced_rung_are_combined():
-    pieces = G.sliced_bundles([G.BUNDLE_DIR / "long-9.tar.gz", G.BUNDLE_DIR / "reduced.tar.gz",
-                               G.BUNDLE_DIR / "long-6.tar.gz"])
+    pieces = G.sliced_bundles(
+        [G.BUNDLE_DIR / "long-9.tar.gz", G.BUNDLE_DIR / "reduced.tar.gz", G.BUNDLE_DIR / "long-6.tar.gz"]
+    )
     assert list(pieces) == ["long"] and [s for s, _ in pieces["long"]] == ["long-6", "long-9"]  # the profile's order

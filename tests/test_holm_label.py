@@ -10,8 +10,16 @@ import math
 import numpy as np
 
 from fb_core.analysis.decide import ALPHA, OVERLAP, UNDECIDED, seeds_for_decision
-from fb_core.analysis.verdicts import (HOLM_WITHHELD, INCONCLUSIVE, REASONS, VOCABULARY, Part, combine, holm_position,
-                                       part_text)
+from fb_core.analysis.verdicts import (
+    HOLM_WITHHELD,
+    INCONCLUSIVE,
+    REASONS,
+    VOCABULARY,
+    Part,
+    combine,
+    holm_position,
+    part_text,
+)
 
 _Z = np.array([-1.2649, -0.6325, 0.0, 0.6325, 1.2649])  # five seeds, sample standard deviation 1
 
@@ -23,12 +31,24 @@ def _rows(mean, sd):
 def _claim():
     """Three parts "k exceeds k = 1 by at least 0.05": (1) no gain with a small spread, against at
     2.5 % alone (p about 0.02) but above Holm's 0.025/3; (2) and (3) intervals that contain 0.05."""
-    return [Part("(1)", "k=10 exceeds k=1", "spectral_entropy", "greater", "k=10", "k=1",
-                 _rows(0.5, 0.032), _rows(0.5, 0.032)),
-            Part("(2)", "k=20 exceeds k=1", "spectral_entropy", "greater", "k=20", "k=1",
-                 _rows(0.55, 0.03), _rows(0.5, 0.03)),
-            Part("(3)", "k=50 exceeds k=1", "spectral_entropy", "greater", "k=50", "k=1",
-                 _rows(0.56, 0.03), _rows(0.5, 0.03))]
+    return [
+        Part(
+            "(1)",
+            "k=10 exceeds k=1",
+            "spectral_entropy",
+            "greater",
+            "k=10",
+            "k=1",
+            _rows(0.5, 0.032),
+            _rows(0.5, 0.032),
+        ),
+        Part(
+            "(2)", "k=20 exceeds k=1", "spectral_entropy", "greater", "k=20", "k=1", _rows(0.55, 0.03), _rows(0.5, 0.03)
+        ),
+        Part(
+            "(3)", "k=50 exceeds k=1", "spectral_entropy", "greater", "k=50", "k=1", _rows(0.56, 0.03), _rows(0.5, 0.03)
+        ),
+    ]
 
 
 def test_a_part_withheld_by_holm_says_so_with_the_parts_and_the_seeds():
@@ -57,10 +77,12 @@ def test_a_part_withheld_by_holm_says_so_with_the_parts_and_the_seeds():
 
 def test_a_withheld_part_alone_is_the_claims_reason_and_the_vocabulary_defines_it():
     parts = _claim()
-    parts[1] = Part("(2)", "k=20 exceeds k=1", "spectral_entropy", "greater", "k=20", "k=1",
-                    _rows(0.7, 0.03), _rows(0.5, 0.03))  # for
-    parts[2] = Part("(3)", "k=50 exceeds k=1", "spectral_entropy", "greater", "k=50", "k=1",
-                    _rows(0.72, 0.03), _rows(0.5, 0.03))  # for
+    parts[1] = Part(
+        "(2)", "k=20 exceeds k=1", "spectral_entropy", "greater", "k=20", "k=1", _rows(0.7, 0.03), _rows(0.5, 0.03)
+    )  # for
+    parts[2] = Part(
+        "(3)", "k=50 exceeds k=1", "spectral_entropy", "greater", "k=50", "k=1", _rows(0.72, 0.03), _rows(0.5, 0.03)
+    )  # for
     verdict, reason, decided = combine(parts)
     assert [d.outcome for d in decided] == [UNDECIDED, "for", "for"]
     assert (verdict, reason) == (INCONCLUSIVE, HOLM_WITHHELD)
@@ -70,8 +92,10 @@ def test_a_withheld_part_alone_is_the_claims_reason_and_the_vocabulary_defines_i
 def test_the_withheld_part_names_the_part_at_which_holm_stopped():
     """Two parts against alone at p about 0.02: the smaller p faces 0.025/2 and is not rejected,
     so the procedure stops there; the other part's text names it."""
-    parts = [Part("(1)", "a", "spectral_entropy", "greater", "k=10", "k=1", _rows(0.5, 0.032), _rows(0.5, 0.032)),
-             Part("(2)", "b", "spectral_entropy", "greater", "k=20", "k=1", _rows(0.501, 0.0325), _rows(0.5, 0.0325))]
+    parts = [
+        Part("(1)", "a", "spectral_entropy", "greater", "k=10", "k=1", _rows(0.5, 0.032), _rows(0.5, 0.032)),
+        Part("(2)", "b", "spectral_entropy", "greater", "k=20", "k=1", _rows(0.501, 0.0325), _rows(0.5, 0.0325)),
+    ]
     _, _, decided = combine(parts)
     assert all(d.reason == HOLM_WITHHELD for d in decided)
     pa = [d.p_against for d in decided]

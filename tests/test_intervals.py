@@ -7,8 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from fb_core.analysis.intervals import (LEVEL, RANGE_RULE, T_RULE, describe_rule, error_bar, out_of_range,
-                                        seed_interval, summarise)
+from fb_core.analysis.intervals import (
+    LEVEL,
+    RANGE_RULE,
+    T_RULE,
+    describe_rule,
+    error_bar,
+    out_of_range,
+    seed_interval,
+    summarise,
+)
 
 
 def test_rates_stay_in_the_unit_interval_where_a_plain_t_interval_leaves_it():
@@ -52,16 +60,21 @@ def test_the_t_interval_is_at_the_one_level_on_the_transformed_scale():
 
 
 def test_summarise_groups_and_describes_and_out_of_range_finds_bad_bounds():
-    rows = [{"k": k, "seed": s, "success_rate": v} for k, vals in ((1, (0.0, 0.02)), (10, (0.2, 0.25, 0.3)))
-            for s, v in enumerate(vals)]
+    rows = [
+        {"k": k, "seed": s, "success_rate": v}
+        for k, vals in ((1, (0.0, 0.02)), (10, (0.2, 0.25, 0.3)))
+        for s, v in enumerate(vals)
+    ]
     aggs = summarise(rows, ["k"], "success_rate")
     assert [(a["k"], a["n"], a["rule"]) for a in aggs] == [(1, 2, RANGE_RULE), (10, 3, T_RULE)]
     text = describe_rule(a["n"] for a in aggs)
     assert "95 %" in text and "2 seeds the range" in text
     assert out_of_range(aggs) == []
-    bad = [{"metric": "success_rate", "ci_low": -0.43, "ci_high": 0.59},
-           {"metric": "stable_rank", "ci_low": -2.5, "ci_high": 7.8},
-           {"metric": "coverage", "ci_low": 0.1, "ci_high": 2.12}]
+    bad = [
+        {"metric": "success_rate", "ci_low": -0.43, "ci_high": 0.59},
+        {"metric": "stable_rank", "ci_low": -2.5, "ci_high": 7.8},
+        {"metric": "coverage", "ci_low": 0.1, "ci_high": 2.12},
+    ]
     assert out_of_range(bad) == bad
     assert out_of_range([{"metric": "whatever", "ci_low": -5.0, "ci_high": 5.0}]) == []
 
@@ -69,9 +82,20 @@ def test_summarise_groups_and_describes_and_out_of_range_finds_bad_bounds():
 def test_departures_name_the_settings_that_differ_from_the_paper():
     from fb_core.analysis.departures import TOP, departures
 
-    rows = [{"env": "four-rooms", "obs": "state", "gamma": 0.95, "d": 50, "k": k, "seed": s,
-             "success_rate": fb, "random_success_rate": rnd}
-            for k, fb, rnd in ((1, 0.05, 0.06), (10, 0.25, 0.06)) for s in (0, 1)]
+    rows = [
+        {
+            "env": "four-rooms",
+            "obs": "state",
+            "gamma": 0.95,
+            "d": 50,
+            "k": k,
+            "seed": s,
+            "success_rate": fb,
+            "random_success_rate": rnd,
+        }
+        for k, fb, rnd in ((1, 0.05, 0.06), (10, 0.25, 0.06))
+        for s in (0, 1)
+    ]
     deps = departures("reduced", "fig:abtations_k_vs_z_vs_gamma", rows)
     by = {d["key"]: d for d in deps}
     assert by["steps"]["paper"] == "1,000,000" and by["hidden"]["paper"] == "256" and by["hidden"]["here"] == "64"
@@ -99,8 +123,11 @@ def test_q_landscape_counts_local_maxima_and_where_ascent_ends():
 def test_best_k_text_names_the_best_k_against_the_papers_optimum():
     from fb_core.analysis.intervals import best_k_text
 
-    rows = [{"k": k, "episodic_return": v + 0.01 * s, "seed": s} for s in range(3)
-            for k, v in ((1, 0.1), (10, 0.5), (20, 0.7))]
+    rows = [
+        {"k": k, "episodic_return": v + 0.01 * s, "seed": s}
+        for s in range(3)
+        for k, v in ((1, 0.1), (10, 0.5), (20, 0.7))
+    ]
     text = best_k_text(rows)
     assert text.startswith("The best k here is 20: 0.71") and "at k = 10, the paper's optimum" in text
     assert "do not overlap" in text

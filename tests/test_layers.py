@@ -17,12 +17,25 @@ def test_import_contracts_are_kept(monkeypatch, capsys):
     assert "2 kept, 0 broken" in out, out
 
 
-def test_ruff_lint_is_clean():
-    """pyproject.toml's [tool.ruff]: pyflakes and syntax errors over the package, the notebooks' sources,
-    the tests, the benchmarks and cli.py (issue 43). `ruff check --fix` mends most of what it finds."""
+PY_PATHS = ("fb_core", "book", "tests", "benchmarks", "cli.py")
+
+
+def _ruff(*args):
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "fb_core", "book", "tests", "benchmarks",
-                        "cli.py"], cwd=ROOT, capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "ruff", *args, *PY_PATHS], cwd=ROOT, capture_output=True, text=True)
+
+
+def test_ruff_lint_is_clean():
+    """pyproject.toml's [tool.ruff]: pyflakes, syntax errors and lines over 120 characters over the
+    package, the notebooks' sources, the tests, the benchmarks and cli.py (issue 43). `ruff check
+    --fix` mends most of what it finds."""
+    r = _ruff("check", "--no-cache")
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-1000:]
+
+
+def test_ruff_format_is_kept():
+    """The same files as `ruff format` writes them (line length 120): `ruff format` mends it."""
+    r = _ruff("format", "--check", "--no-cache")
+    assert r.returncode == 0, "run `ruff format " + " ".join(PY_PATHS) + "`:\n" + r.stdout[-3000:] + r.stderr[-1000:]

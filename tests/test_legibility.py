@@ -53,8 +53,14 @@ def _heatmap(color):
     im = ax.imshow(grid, origin="lower", cmap="magma", vmin=0, vmax=1)
     for i in range(2):
         for j in range(2):
-            ax.text(j, i, f"{grid[i, j]:.1f}", ha="center", va="center",
-                    color=color if color else readable_on(im.to_rgba(grid[i, j])))
+            ax.text(
+                j,
+                i,
+                f"{grid[i, j]:.1f}",
+                ha="center",
+                va="center",
+                color=color if color else readable_on(im.to_rgba(grid[i, j])),
+            )
     return fig
 
 

@@ -84,8 +84,13 @@ def _machine_paths() -> list[str]:
     """Absolute paths of the machine that built the book, which no page may show."""
     from fb_core.experiments import default_runs_dir
 
-    paths = {str(build.ROOT), sys.prefix, str(Path(sys.executable).parent), str(default_runs_dir()),
-             tempfile.gettempdir() + os.sep}
+    paths = {
+        str(build.ROOT),
+        sys.prefix,
+        str(Path(sys.executable).parent),
+        str(default_runs_dir()),
+        tempfile.gettempdir() + os.sep,
+    }
     home = str(Path.home())
     if home not in ("/", ""):
         paths.add(home + os.sep)
@@ -95,8 +100,10 @@ def _machine_paths() -> list[str]:
 @pytest.mark.notebook
 def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
     if not Path(browser.CHROMIUM).exists():
-        pytest.fail("chromium is missing: `make test` installs it when it runs as root with apt-get; "
-                    "otherwise `sudo make sysdeps`")
+        pytest.fail(
+            "chromium is missing: `make test` installs it when it runs as root with apt-get; "
+            "otherwise `sudo make sysdeps`"
+        )
     _executed_all()
     html = build.build_book(log=lambda m: None)
     report = browser.check_book_in_browser(html, width=1280)
@@ -115,10 +122,16 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
         check(r["broken_images"] == [], p, f"images that did not load: {r['broken_images']}")
         check(r["typeset"] >= r["math"], p, "math not typeset by the local MathJax")
         check(r["external_requests"] == [], p, f"requests leaving the machine: {r['external_requests']}")
-        check(r["overflow"] == [] and not r["page_scrolls_sideways"], p, f"wider than the page at 1280 px: {r['overflow']}")
+        check(
+            r["overflow"] == [] and not r["page_scrolls_sideways"],
+            p,
+            f"wider than the page at 1280 px: {r['overflow']}",
+        )
         check(r["noisy"] == [], p, f"Warning/Traceback in outputs: {[n[:120] for n in r['noisy']]}")
         text = (html / p).read_text()
-        check(not [m for m in machine if m in text], p, f"paths of the build machine: {[m for m in machine if m in text]}")
+        check(
+            not [m for m in machine if m in text], p, f"paths of the build machine: {[m for m in machine if m in text]}"
+        )
         check(r["raw_markdown_tables"] == [], p, f"markdown table text not rendered: {r['raw_markdown_tables']}")
         check(r["absolute_paths"] == [], p, f"absolute paths on the page: {r['absolute_paths']}")
         check(r["outside_refs"] == [], p, f"references to places outside the repository: {r['outside_refs']}")
@@ -135,45 +148,67 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
                 check(r["code_shown"] == [], p, f"code inputs not folded: {r['code_shown']}")
                 if p != "book/intro.html":  # the intro's images are thumbnails of the others
                     rows_links = [c for c in r["csv"] if c["kind"] == "rows"]
-                    check(r["captions"] >= r["figures"] and len(rows_links) == r["captions"], p,
-                          f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links")
+                    check(
+                        r["captions"] >= r["figures"] and len(rows_links) == r["captions"],
+                        p,
+                        f"{r['figures']} figures, {r['captions']} captions, {len(rows_links)} data links",
+                    )
                 # issue 39: every figure's provenance names the rung of the runs it draws and no other, its
                 # caption the same rungs, and links its provenance file
-                check(len(r["figure_provenance"]) == r["captions"], p,
-                      f"{r['captions']} captions, {len(r['figure_provenance'])} figure provenance records")
+                check(
+                    len(r["figure_provenance"]) == r["captions"],
+                    p,
+                    f"{r['captions']} captions, {len(r['figure_provenance'])} figure provenance records",
+                )
                 for f in r["figure_provenance"]:
                     told = f["summary"].split("; regenerate:")[0]
                     others = [x for x in build.PROFILE_NAMES if x not in f["rungs"] and re.search(rf"\b{x}\b", told)]
                     check(not others and f["link"], p, f"figure provenance naming {others or 'no file'}: {told}")
-                    check(not f["rungs"] or not f["caption_rungs"] or set(f["caption_rungs"]) == set(f["rungs"]), p,
-                          f"a caption naming {f['caption_rungs']} over a figure of the rungs {f['rungs']}")
+                    check(
+                        not f["rungs"] or not f["caption_rungs"] or set(f["caption_rungs"]) == set(f["rungs"]),
+                        p,
+                        f"a caption naming {f['caption_rungs']} over a figure of the rungs {f['rungs']}",
+                    )
         if p == "book/claims.html":
             from fb_core.analysis.registry import REGISTRY
 
             bound = CLAIMS_BEFORE_PX / 3 * len(REGISTRY) / CLAIMS_BEFORE_N
             prov = sum(f["height"] for f in r["figure_provenance"])
-            check(r["page_height"] - prov <= bound, p,
-                  f"{r['page_height']} px high at 1280 px ({prov:,.0f} px of them the figures' provenance lines), more "
-                  f"than a third of the {CLAIMS_BEFORE_PX:,} px before per claim ({len(REGISTRY)} claims against "
-                  f"{CLAIMS_BEFORE_N}: {bound:,.0f} px)")
+            check(
+                r["page_height"] - prov <= bound,
+                p,
+                f"{r['page_height']} px high at 1280 px ({prov:,.0f} px of them the figures' provenance lines), more "
+                f"than a third of the {CLAIMS_BEFORE_PX:,} px before per claim ({len(REGISTRY)} claims against "
+                f"{CLAIMS_BEFORE_N}: {bound:,.0f} px)",
+            )
         if p == "book/intro.html":  # findings first: the scorecard starts on the first screen (900 px high)
-            check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, p,
-                  f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen")
+            check(
+                r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX,
+                p,
+                f"the scorecard starts at {r['scorecard_top']} px at 1280 px, below the first screen",
+            )
     for r in browser.check_book_in_browser(html, width=390):  # a phone: no page scrolls sideways
         check(not r["page_scrolls_sideways"], r["page"], "wider than a 390 px phone screen")
         # issue 39: no table wider than the text column (one that scrolls sideways inside it), no section left empty
         check(r["wide_tables"] == [], r["page"], f"tables wider than the 390 px phone's column: {r['wide_tables']}")
-        check(r["empty_sections"] == [], r["page"], f"sections with a heading and nothing under it: {r['empty_sections']}")
+        check(
+            r["empty_sections"] == [], r["page"], f"sections with a heading and nothing under it: {r['empty_sections']}"
+        )
         # no table squeezed into the column so that its cells break words a few letters a line (stacked instead)
         check(r["squeezed_cells"] == [], r["page"], f"table cells under 44 px wide at 390 px: {r['squeezed_cells']}")
         # a page's figure is shown at its own size (at most PHONE_FIGURE_MAX_PX) in a box that scrolls sideways, as
         # the labels' phone sizes in the page records assume (fb_core.plots.legibility)
-        small = [f for f in r["figure_widths"] if f["natural"] and f["shown"] < min(f["natural"], PHONE_FIGURE_MAX_PX) - 2]
+        small = [
+            f for f in r["figure_widths"] if f["natural"] and f["shown"] < min(f["natural"], PHONE_FIGURE_MAX_PX) - 2
+        ]
         check(small == [], r["page"], f"figures shown below their own size on a phone: {small[:3]}")
         check(all(f["box"] <= 390 for f in r["figure_widths"]), r["page"], "a figure's box wider than the phone")
         if r["page"] in ("book/intro.html", "book/claims.html"):  # the scorecard on a phone's first screen too
-            check(r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX, r["page"],
-                  f"the scorecard starts at {r['scorecard_top']} px at 390 px, below the first screen")
+            check(
+                r["scorecard_top"] is not None and r["scorecard_top"] < FIRST_SCREEN_PX,
+                r["page"],
+                f"the scorecard starts at {r['scorecard_top']} px at 390 px, below the first screen",
+            )
     from fb_core.booktools.records import page_records, phone_problems, summary_problems
 
     for rec in page_records():  # issue 39: labels of 9 px or more on a phone, no texts running into each other
@@ -185,10 +220,16 @@ def test_book_builds_strictly_and_works_in_a_browser(reduced_store, tmp_path):
             check(False, f"book/{rec['page']}.html", what)
     for rec in page_records():  # every figure as matplotlib drew it (fb_core.plots.legibility)
         for f in rec["figures"]:
-            check(not f.get("legend_overlaps"), f"book/{rec['page']}.html",
-                  f"{f['png']}: a legend over the data: {f.get('legend_overlaps')}")
-            check(not f.get("low_contrast"), f"book/{rec['page']}.html",
-                  f"{f['png']}: text below WCAG AA contrast: {f.get('low_contrast')}")
+            check(
+                not f.get("legend_overlaps"),
+                f"book/{rec['page']}.html",
+                f"{f['png']}: a legend over the data: {f.get('legend_overlaps')}",
+            )
+            check(
+                not f.get("low_contrast"),
+                f"book/{rec['page']}.html",
+                f"{f['png']}: text below WCAG AA contrast: {f.get('low_contrast')}",
+            )
     for path in sorted((html / "book" / "data").glob("*.csv")):  # every figure CSV, linked or not
         with open(path, newline="") as fh:
             table = list(csv.DictReader(fh))
@@ -216,6 +257,10 @@ def test_the_committed_reduced_runs_the_book_reads_are_reproduced(reduced_store,
     report = check.report
     by_id = {r.run_id: r for r in check.runs}
     bad = [V.outcome_line(c, by_id[c.run_id].config) for c in report.checks if c.outcome != "equal"]
-    assert report.ok and not bad, ("results/reduced.tar.gz is not reproduced by today's code:\n" + "\n".join(bad)
-                                   + "\n" + "\n".join(check.progress[-20:]))
+    assert report.ok and not bad, (
+        "results/reduced.tar.gz is not reproduced by today's code:\n"
+        + "\n".join(bad)
+        + "\n"
+        + "\n".join(check.progress[-20:])
+    )
     assert len(report.checks) == len(check.chosen)

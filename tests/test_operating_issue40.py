@@ -26,11 +26,25 @@ from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
 
 def _run(k, seed, ret, be, d=50):
-    return {"env": "four-rooms", "obs": "state", "k": k, "gamma": 0.95, "d": d, "seed": seed, "steps": 5000,
-            "run_id": f"r-{k}-{seed}", "eval_episodes": 50, "episodic_return": ret, "success_rate": ret,
-            "bellman_error": be, "normalized_bellman_error": 0.3 + 0.01 * seed + 0.001 * k,
-            "stable_rank": 5.0 + 0.1 * seed + 0.01 * k, "spectral_entropy": 0.6 + 0.01 * seed, "claim": 6,
-            "profile": "reduced"}
+    return {
+        "env": "four-rooms",
+        "obs": "state",
+        "k": k,
+        "gamma": 0.95,
+        "d": d,
+        "seed": seed,
+        "steps": 5000,
+        "run_id": f"r-{k}-{seed}",
+        "eval_episodes": 50,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "bellman_error": be,
+        "normalized_bellman_error": 0.3 + 0.01 * seed + 0.001 * k,
+        "stable_rank": 5.0 + 0.1 * seed + 0.01 * k,
+        "spectral_entropy": 0.6 + 0.01 * seed,
+        "claim": 6,
+        "profile": "reduced",
+    }
 
 
 def six_table():
@@ -77,9 +91,12 @@ def test_a_group_at_a_bound_takes_the_pooled_spread_and_every_mean_stays_in_rang
     """k = 10 at a success rate of 1 in every seed (no spread seen: the bound hides it) and k = 50
     near 0.9: the rung's means would put k = 10 above 1 at twice the threshold; they move the least
     that keeps both inside [0, 1], the effect kept, and k = 10 is drawn with the pooled spread."""
-    rows = [{**r, "episodic_return": 1.0, "success_rate": 1.0} if r["k"] == 10 else
-            {**r, "episodic_return": r["episodic_return"] + 0.6, "success_rate": r["episodic_return"] + 0.6}
-            for r in six_table()]
+    rows = [
+        {**r, "episodic_return": 1.0, "success_rate": 1.0}
+        if r["k"] == 10
+        else {**r, "episodic_return": r["episodic_return"] + 0.6, "success_rate": r["episodic_return"] + 0.6}
+        for r in six_table()
+    ]
     lay = O.claim_layout(rows, 6, REDUCED)
     (part,) = lay.parts
     assert dict(lay.group_sd[part.a])["episodic_return"] == 0.0
@@ -127,12 +144,15 @@ def test_the_pooled_model_reproduces_the_pages_earlier_numbers(layouts):
     """Under "pooled" the draws are those of the page until issue 40 (recorded at 5 seeds from that
     code, 2,000 tables per point, the page's seeds)."""
     strong = O.strongest_layouts(layouts)
-    before = {4: ((0.000, 0.084), (0.001, 0.021), (0.003, 0.003)),
-              11: ((0.000, 0.117), (0.013, 0.004), (0.280, 0.000)),
-              16: ((0.001, 0.182), (0.021, 0.025), (0.174, 0.001))}
+    before = {
+        4: ((0.000, 0.084), (0.001, 0.021), (0.003, 0.003)),
+        11: ((0.000, 0.117), (0.013, 0.004), (0.280, 0.000)),
+        16: ((0.001, 0.182), (0.021, 0.025), (0.174, 0.001)),
+    }
     for n, want in before.items():
-        got = O.simulate(O.with_model(O.with_seeds(strong[n], 5), "pooled"), [-1.0, 0.0, 1.0], O.REPS,
-                         seed=1000 * n + 5)
+        got = O.simulate(
+            O.with_model(O.with_seeds(strong[n], 5), "pooled"), [-1.0, 0.0, 1.0], O.REPS, seed=1000 * n + 5
+        )
         assert [(round(r["holds"], 3), round(r["fails"], 3)) for r in got] == list(want), n
 
 
@@ -170,6 +190,13 @@ def test_the_pages_table_has_the_worst_case_for_every_claim(layouts):
     assert {r["claim"] for r in rows} == set(CONTINUOUS_CLAIMS)
     for r in rows:
         cell = r[O.WORST].split()
-        assert 0.0 <= float(cell[0]) <= 1.0 and set(r) == {"claim", "layout", "seeds", "s = -1: holds / not",
-                                                           "s = 0: holds / not", "s = +1: holds / not", O.WORST}
+        assert 0.0 <= float(cell[0]) <= 1.0 and set(r) == {
+            "claim",
+            "layout",
+            "seeds",
+            "s = -1: holds / not",
+            "s = 0: holds / not",
+            "s = +1: holds / not",
+            O.WORST,
+        }
     assert "own spread" in O.MODEL_TEXT["own"] and set(O.MODEL_TEXT) == set(O.MODELS)

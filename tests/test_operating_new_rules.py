@@ -33,20 +33,39 @@ FLOOR = (5, 6, 7, 10, 11)
 CLAIMS = (*FLOOR, 16)
 
 
-def _row(k, seed, *, env="four-rooms", gamma=0.95, d=50, steps=5000, ret=0.3, cov=0.5, be=1.0, nbe=0.5, sr=5.0,
-         ent=0.6):
-    return {"env": env, "obs": "state", "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
-            "env_steps": (steps + 1000) * k, "eval_episodes": 50, "episodic_return": ret, "success_rate": ret,
-            "coverage": cov, "bellman_error": be, "normalized_bellman_error": nbe, "stable_rank": sr,
-            "spectral_entropy": ent, "effective_horizon": 1 / (1 - gamma ** (1 / k))}
+def _row(
+    k, seed, *, env="four-rooms", gamma=0.95, d=50, steps=5000, ret=0.3, cov=0.5, be=1.0, nbe=0.5, sr=5.0, ent=0.6
+):
+    return {
+        "env": env,
+        "obs": "state",
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "env_steps": (steps + 1000) * k,
+        "eval_episodes": 50,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "coverage": cov,
+        "bellman_error": be,
+        "normalized_bellman_error": nbe,
+        "stable_rank": sr,
+        "spectral_entropy": ent,
+        "effective_horizon": 1 / (1 - gamma ** (1 / k)),
+    }
 
 
 #: The reduced rung's points on Four-Rooms (two (gamma, d) slices for claim 10, k = 1 and 10 at
 #: gamma 0.999 for claim 16, k = 10 at 0.99 for claim 11) and a second map with returns.
-POINTS = ([dict(k=k) for k in (1, 3, 10, 50)] + [dict(k=1, d=25), dict(k=1, d=100)]
-          + [dict(k=k, d=100) for k in (3, 10, 50)]
-          + [dict(k=1, gamma=0.999), dict(k=10, gamma=0.999), dict(k=10, gamma=0.99)]
-          + [dict(k=k, env="large-maze") for k in (1, 3, 10, 50)])
+POINTS = (
+    [dict(k=k) for k in (1, 3, 10, 50)]
+    + [dict(k=1, d=25), dict(k=1, d=100)]
+    + [dict(k=k, d=100) for k in (3, 10, 50)]
+    + [dict(k=1, gamma=0.999), dict(k=10, gamma=0.999), dict(k=10, gamma=0.99)]
+    + [dict(k=k, env="large-maze") for k in (1, 3, 10, 50)]
+)
 
 
 def _world(p):
@@ -58,9 +77,13 @@ def _world(p):
         ret = 0.05 if k == 1 else 0.3
     if g == 0.99:
         ret = 0.15
-    return {"ret": ret, "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
-            "nbe": (0.5 / k) * (0.1 if g == 0.999 and k == 10 else 1.0), "sr": 1.0 + 10.0 / k,
-            "ent": 0.8 - 0.05 * k ** 0.5}
+    return {
+        "ret": ret,
+        "be": (1 + d / 50) * (10.0 if g == 0.999 else 1.0) / (1 + 0.01 * k),
+        "nbe": (0.5 / k) * (0.1 if g == 0.999 and k == 10 else 1.0),
+        "sr": 1.0 + 10.0 / k,
+        "ent": 0.8 - 0.05 * k**0.5,
+    }
 
 
 def crafted(seeds=range(5), noise=0.08, log_noise=0.15, seed=0) -> list:
@@ -72,9 +95,17 @@ def crafted(seeds=range(5), noise=0.08, log_noise=0.15, seed=0) -> list:
         m = _world(p)
         for s in seeds:
             ret = round(float(np.clip(m["ret"] + noise * rng.standard_normal(), 0, 1)) * 50) / 50
-            rows.append(_row(seed=s, **p, ret=ret, be=m["be"] * float(np.exp(log_noise * rng.standard_normal())),
-                             nbe=m["nbe"] * float(np.exp(log_noise * rng.standard_normal())), sr=m["sr"],
-                             ent=float(np.clip(m["ent"] + 0.02 * rng.standard_normal(), 0, 1))))
+            rows.append(
+                _row(
+                    seed=s,
+                    **p,
+                    ret=ret,
+                    be=m["be"] * float(np.exp(log_noise * rng.standard_normal())),
+                    nbe=m["nbe"] * float(np.exp(log_noise * rng.standard_normal())),
+                    sr=m["sr"],
+                    ent=float(np.clip(m["ent"] + 0.02 * rng.standard_normal(), 0, 1)),
+                )
+            )
     return rows
 
 
@@ -156,7 +187,9 @@ def test_the_vectorised_interaction_and_floor_shift_are_decides_arithmetic():
                 groups.append([{metric: float(x), "seed": j, "eval_episodes": 50} for j, x in enumerate(v)])
             ref = D.compare_interaction(*groups, metric)
             xs = [np.array([[r[metric] for r in g]]) for g in groups]
-            got = O._interaction_arrays([O._tx(metric, x) for x in xs], [O._floors(metric, x, g) for x, g in zip(xs, groups)])
+            got = O._interaction_arrays(
+                [O._tx(metric, x) for x in xs], [O._floors(metric, x, g) for x, g in zip(xs, groups)]
+            )
             for key in ("diff", "se", "df", "lower", "upper"):
                 assert math.isclose(float(got[key][0]), ref[key], rel_tol=1e-9, abs_tol=1e-12), (metric, key)
         if metric == "episodic_return":  # the excess over random: decide.shift_by_floor

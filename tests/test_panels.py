@@ -30,8 +30,16 @@ from fb_core.plots import continuous as cp  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 FD = {"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50, "low_rank_d": 25, "high_gamma": 0.999}
 SEEDS = (0, 1, 2)
-METRICS = ("episodic_return", "success_rate", "bellman_error", "normalized_bellman_error", "mean_abs_q",
-           "stable_rank", "spectral_entropy", "coverage")
+METRICS = (
+    "episodic_return",
+    "success_rate",
+    "bellman_error",
+    "normalized_bellman_error",
+    "mean_abs_q",
+    "stable_rank",
+    "spectral_entropy",
+    "coverage",
+)
 
 
 def _row(env, obs, k, gamma, d, seed, steps=3000):
@@ -39,12 +47,27 @@ def _row(env, obs, k, gamma, d, seed, steps=3000):
     shift = 0.3 if env == "maze" else 0.0
     base = 0.1 + 0.05 * math.log(k) + (0.1 if gamma < 0.99 else 0.0) + d / 1000 + 0.01 * seed + shift
     ret = min(base, 0.99)
-    return {"run_id": f"{env}-{obs}-{k}-{gamma}-{d}-{seed}", "env": env, "obs": obs, "k": k, "gamma": gamma, "d": d,
-            "seed": seed, "steps": steps, "effective_horizon": effective_horizon(gamma, k),
-            "episodic_return": ret, "success_rate": ret, "random_episodic_return": ret / 3,
-            "random_success_rate": ret / 3, "coverage": min(0.5 + ret / 2, 1.0),
-            "bellman_error": 1.0 + base, "normalized_bellman_error": 0.5 + base / 2, "mean_abs_q": 2.0 + base,
-            "stable_rank": 1.0 + 10 * base, "spectral_entropy": min(0.2 + base / 2, 0.99)}
+    return {
+        "run_id": f"{env}-{obs}-{k}-{gamma}-{d}-{seed}",
+        "env": env,
+        "obs": obs,
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "effective_horizon": effective_horizon(gamma, k),
+        "episodic_return": ret,
+        "success_rate": ret,
+        "random_episodic_return": ret / 3,
+        "random_success_rate": ret / 3,
+        "coverage": min(0.5 + ret / 2, 1.0),
+        "bellman_error": 1.0 + base,
+        "normalized_bellman_error": 0.5 + base / 2,
+        "mean_abs_q": 2.0 + base,
+        "stable_rank": 1.0 + 10 * base,
+        "spectral_entropy": min(0.2 + base / 2, 0.99),
+    }
 
 
 def crafted_rows() -> list[dict]:
@@ -62,8 +85,13 @@ def crafted_rows() -> list[dict]:
 
 
 ROWS = crafted_rows()
-PANELS = {"returns": P.return_panels, "bellman": P.bellman_panels, "spectral": P.spectral_panels,
-          "heatmaps": P.heatmap_panels, "extra": P.extra_panels}
+PANELS = {
+    "returns": P.return_panels,
+    "bellman": P.bellman_panels,
+    "spectral": P.spectral_panels,
+    "heatmaps": P.heatmap_panels,
+    "extra": P.extra_panels,
+}
 
 
 def _key(d: dict, cols) -> tuple:
@@ -83,7 +111,7 @@ def drawn_intervals(fig, cols, metric=None) -> dict:
 
 
 def assert_same(drawn: dict, tab: dict):
-    assert set(drawn) == set(tab), (sorted(set(drawn) ^ set(tab), key=str))
+    assert set(drawn) == set(tab), sorted(set(drawn) ^ set(tab), key=str)
     for key, (n, mean) in drawn.items():
         assert tab[key][0] == n == len(SEEDS), key  # one maze: three seeds, never six
         assert tab[key][1] == pytest.approx(mean, rel=1e-12), key
@@ -95,8 +123,9 @@ def test_every_panel_fixes_every_point_column_of_its_figure(name):
         assert p.rows, p.name
         assert {r["env"] for r in p.rows} == {"four-rooms"}, p.name  # the Maze runs are never pooled in
         for col, value in p.fixed.items():
-            assert all(r[col] == pytest.approx(value) if isinstance(value, float) else r[col] == value
-                       for r in p.rows), (p.name, col)
+            assert all(
+                r[col] == pytest.approx(value) if isinstance(value, float) else r[col] == value for r in p.rows
+            ), (p.name, col)
         assert "env" in p.fixed and ("obs" in p.fixed or "obs" in p.by)
         for agg in P.panel_groups([p], "episodic_return"):
             assert agg["n"] == len(SEEDS)
@@ -122,19 +151,27 @@ def test_heatmap_cells_are_the_rows_of_its_table():
     tab = table(panels, "episodic_return")
     assert_same(cells, tab)
     # the selection the issue found (the input type only) pools the Maze runs: other means, six seeds
-    pooled = {_key(a, ["gamma", "d", "k"]): (a["n"], a["mean"])
-              for a in summarise([r for r in ROWS if r["obs"] == "state"], ["gamma", "d", "k"], "episodic_return")}
+    pooled = {
+        _key(a, ["gamma", "d", "k"]): (a["n"], a["mean"])
+        for a in summarise([r for r in ROWS if r["obs"] == "state"], ["gamma", "d", "k"], "episodic_return")
+    }
     ours = {key[1:]: v for key, v in tab.items()}
     assert any(pooled[key] != v for key, v in ours.items())
     assert all(pooled[key][0] == 2 * len(SEEDS) for key in ours)
 
 
-@pytest.mark.parametrize("plot, panels, metric", [
-    (cp.return_ablations, P.return_panels, "episodic_return"),
-    (cp.bellman_ablations, P.bellman_panels, "bellman_error"),
-    (lambda r, fd: cp.bellman_ablations(r, fd, "normalized_bellman_error"), P.bellman_panels,
-     "normalized_bellman_error"),
-])
+@pytest.mark.parametrize(
+    "plot, panels, metric",
+    [
+        (cp.return_ablations, P.return_panels, "episodic_return"),
+        (cp.bellman_ablations, P.bellman_panels, "bellman_error"),
+        (
+            lambda r, fd: cp.bellman_ablations(r, fd, "normalized_bellman_error"),
+            P.bellman_panels,
+            "normalized_bellman_error",
+        ),
+    ],
+)
 def test_bar_figures_draw_the_groups_of_their_table(plot, panels, metric):
     ps = panels(ROWS, FD)
     fig = plot(ROWS, FD)
@@ -151,9 +188,12 @@ def test_spectral_figure_draws_the_groups_of_its_tables(metric):
     plt.close(fig)
     for p in (vs_k, vs_gamma):  # the page shows one table per panel, grouped by its own column
         (axis,) = p.by
-        mine = {_key(r, [axis]): (r["n"], r["mean"]) for r in drawn
-                if all(r.get(c) == pytest.approx(v) for c, v in p.fixed.items() if c in ("k", "gamma", "d"))
-                and len({x[axis] for x in drawn if x["panel"] == r["panel"]}) > 1}
+        mine = {
+            _key(r, [axis]): (r["n"], r["mean"])
+            for r in drawn
+            if all(r.get(c) == pytest.approx(v) for c, v in p.fixed.items() if c in ("k", "gamma", "d"))
+            and len({x[axis] for x in drawn if x["panel"] == r["panel"]}) > 1
+        }
         tab = {_key(a, [axis]): (a["n"], a["mean"]) for a in summarise(p.rows, list(p.by), metric)}
         assert_same(mine, tab)
 
@@ -166,8 +206,13 @@ def test_input_and_horizon_figure_draws_the_groups_of_its_table():
     tab = table(panels, "episodic_return")
     bars = drawn_intervals(fig, ["panel", "k", "obs"])
     assert {key[1:] for key in bars} == {(k, o) for k in (1, 10) for o in ("state", "pixels")}
-    assert_same({_key({"panel": "(a)", "gamma": FD["gamma"], "d": FD["d"], "k": k, "obs": o}, cols): v
-                 for (_, k, o), v in bars.items()}, {k: v for k, v in tab.items() if k[0] == "(a)"})
+    assert_same(
+        {
+            _key({"panel": "(a)", "gamma": FD["gamma"], "d": FD["d"], "k": k, "obs": o}, cols): v
+            for (_, k, o), v in bars.items()
+        },
+        {k: v for k, v in tab.items() if k[0] == "(a)"},
+    )
     # (b): one marker per (gamma, k) of the table, at its horizon, its area an affine map of the mean
     ax = fig.axes[1]
     offsets = [c.get_offsets() for c in ax.collections if len(c.get_offsets())]
@@ -205,8 +250,10 @@ def test_training_and_ladder_curves_read_their_panels():
     ps = P.training_panels(curves, FD)
     drawn = drawn_intervals(fig, ["panel", "gamma", "d", "k", "step"])
     plt.close(fig)
-    tab = {_key(a, ["panel", "gamma", "d", "k", "step"]): (a["n"], a["mean"])
-           for a in summarise(P.panel_table(ps), ["panel", "gamma", "d", "k", "step"], "episodic_return")}
+    tab = {
+        _key(a, ["panel", "gamma", "d", "k", "step"]): (a["n"], a["mean"])
+        for a in summarise(P.panel_table(ps), ["panel", "gamma", "d", "k", "step"], "episodic_return")
+    }
     assert_same(drawn, tab)
     assert {r["env"] for r in P.figure_rows(P.ladder_panels(curves, FD))} == {"four-rooms"}
 
@@ -222,8 +269,11 @@ def test_no_book_page_selects_runs_itself():
     found = []
     for path in sorted((ROOT / "book").glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
-            if (isinstance(node, ast.Compare) and isinstance(node.left, ast.Subscript)
-                    and isinstance(node.left.value, ast.Name)):  # a table row's column (not a run's config)
+            if (
+                isinstance(node, ast.Compare)
+                and isinstance(node.left, ast.Subscript)
+                and isinstance(node.left.value, ast.Name)
+            ):  # a table row's column (not a run's config)
                 key = node.left.slice
                 if isinstance(key, ast.Constant) and key.value in _POINT:
                     found.append(f"{path.name}:{node.lineno}")

@@ -20,11 +20,18 @@ import pytest  # noqa: E402
 from fb_core import booktools  # noqa: E402
 from fb_core.booktools import build, origins, records  # noqa: E402
 
-LONG_1 = {"bundle": "long-1.tar.gz", "profile": "long", "slice": "long-1", "bundle_version": 1,
-          "code": {"commit": "060c6ff97667" + "0" * 28, "dirty": False}, "created": "2026-12-22T10:00:00Z",
-          "devices": ["cpu"], "exported_on": {"machine": "x86_64", "python": "3.11.7"},
-          "regenerate": "python cli.py sweep --profile long --slice long-1 && "
-                        "python cli.py results export --profile long --slice long-1 FILE"}
+LONG_1 = {
+    "bundle": "long-1.tar.gz",
+    "profile": "long",
+    "slice": "long-1",
+    "bundle_version": 1,
+    "code": {"commit": "060c6ff97667" + "0" * 28, "dirty": False},
+    "created": "2026-12-22T10:00:00Z",
+    "devices": ["cpu"],
+    "exported_on": {"machine": "x86_64", "python": "3.11.7"},
+    "regenerate": "python cli.py sweep --profile long --slice long-1 && "
+    "python cli.py results export --profile long --slice long-1 FILE",
+}
 
 
 @pytest.fixture
@@ -57,8 +64,19 @@ def _long_runs(n_bundled: int, n_here: int, store_root) -> list[dict]:
         if i < n_bundled:
             (d / "BUNDLE.json").write_text(json.dumps(LONG_1))
         c = r.config
-        rows.append({"run_id": r.run_id, "seed": c["seed"], "k": c["k"], "env": c["env"], "obs": c["obs"],
-                     "gamma": c["gamma"], "d": c["d"], "steps": c["steps"], "episodic_return": 0.1 * i})
+        rows.append(
+            {
+                "run_id": r.run_id,
+                "seed": c["seed"],
+                "k": c["k"],
+                "env": c["env"],
+                "obs": c["obs"],
+                "gamma": c["gamma"],
+                "d": c["d"],
+                "steps": c["steps"],
+                "episodic_return": 0.1 * i,
+            }
+        )
     return rows
 
 
@@ -79,7 +97,9 @@ def test_a_figure_of_long_runs_names_long_not_the_pages_reduced(book):
     summary = re.search(r"<summary><b>Provenance</b>: (.*?)</summary>", html).group(1)
     assert summary.startswith("the long rung") and "data-rungs='long'" in html
     cmd = rec["regenerate"]["figure"]
-    told = html[:html.index("<li><b>regenerate</b>")].replace(f"<code>{cmd}</code>", "")  # the command names the book's
+    told = html[: html.index("<li><b>regenerate</b>")].replace(
+        f"<code>{cmd}</code>", ""
+    )  # the command names the book's
     assert "reduced" not in told, "the provenance names a rung other than the figure's"
     # the bundle and its commit, the run trained into the store and how to retrain it
     (b,) = rec["bundles"]
@@ -100,13 +120,21 @@ def test_a_figure_of_long_runs_names_long_not_the_pages_reduced(book):
 def test_rows_without_runs_take_the_rungs_they_name_and_computed_figures_say_what_they_compute(book):
     _, shown = book
     forest = [{"rung": r, "claim": 6, "part": "a", "effect": 0.1} for r in ("long", "reduced", "extended")]
-    booktools.show_figure(plt.subplots()[0], forest, "Claim 6.", name="claims_forest_6", profile="reduced",
-                          interval=None, brief=True)
+    booktools.show_figure(
+        plt.subplots()[0], forest, "Claim 6.", name="claims_forest_6", profile="reduced", interval=None, brief=True
+    )
     rec = json.loads((build.DATA_DIR / "claims_forest_6.provenance.json").read_text())
     assert [e["rung"] for e in rec["rungs"]] == ["reduced", "extended", "long"]  # the ladder's order
     what = "tabular FB trained on this page against the exact SR of four-rooms (no run of the run store)"
-    booktools.show_figure(plt.subplots()[0], [{"k": 1, "d": 4, "relative": 0.1}], "Realisation error.",
-                          name="fb_exact_sr", profile="reduced", interval="no interval", computed=what)
+    booktools.show_figure(
+        plt.subplots()[0],
+        [{"k": 1, "d": 4, "relative": 0.1}],
+        "Realisation error.",
+        name="fb_exact_sr",
+        profile="reduced",
+        interval="no interval",
+        computed=what,
+    )
     rec = json.loads((build.DATA_DIR / "fb_exact_sr.provenance.json").read_text())
     assert rec["rungs"] == [] and rec["rung"] == what and rec["computed"] == what
     booktools.provenance("fb_exact_sr", "reduced", computed=what)
@@ -120,9 +148,11 @@ def test_cpu_model_and_flags_of_the_drawing_and_the_training_machines(book, tmp_
     from fb_core.machine import cpu_info, cpu_text
 
     fake = tmp_path / "cpuinfo"
-    fake.write_text("processor\t: 0\nmodel name\t: Intel(R) Xeon(R) Platinum 8480+\n"
-                    "flags\t\t: fpu sse2 avx avx2 avx512f avx512bw avx512_bf16 amx_tile amx_bf16\n\n"
-                    "processor\t: 1\nmodel name\t: Intel(R) Xeon(R) Platinum 8480+\nflags\t\t: fpu\n")
+    fake.write_text(
+        "processor\t: 0\nmodel name\t: Intel(R) Xeon(R) Platinum 8480+\n"
+        "flags\t\t: fpu sse2 avx avx2 avx512f avx512bw avx512_bf16 amx_tile amx_bf16\n\n"
+        "processor\t: 1\nmodel name\t: Intel(R) Xeon(R) Platinum 8480+\nflags\t\t: fpu\n"
+    )
     info = cpu_info(fake)
     assert info["model"] == "Intel(R) Xeon(R) Platinum 8480+"
     assert info["flags"] == ["avx2", "avx512f", "avx512_bf16", "amx_tile", "amx_bf16"]
@@ -168,8 +198,9 @@ def test_the_regenerating_command_is_a_real_cli_command(book):
     from fb_core.booktools.build import PROFILE_NAMES, notebook_names
 
     tmp, shown = book
-    booktools.show_figure(plt.subplots()[0], _long_runs(2, 1, tmp / "store"), "x", name="continuous_returns_long_so_far",
-                          profile="long")
+    booktools.show_figure(
+        plt.subplots()[0], _long_runs(2, 1, tmp / "store"), "x", name="continuous_returns_long_so_far", profile="long"
+    )
     rec = json.loads((build.DATA_DIR / "continuous_returns_long_so_far.provenance.json").read_text())
     cmd = rec["regenerate"]["figure"]
     assert f"<code>{cmd}</code>" in _html(shown)
@@ -182,7 +213,9 @@ def test_the_regenerating_command_is_a_real_cli_command(book):
         for part in full.split("&&"):
             argv = shlex.split(part)
             assert argv[:2] == ["python", "cli.py"] and cli.build_parser().parse_args(argv[2:]).command in (
-                "sweep", "results")
+                "sweep",
+                "results",
+            )
     # outside the build (no page in the kernel's environment): the page whose name starts the figure's
     import os
 
@@ -194,14 +227,15 @@ def test_the_regenerating_command_is_a_real_cli_command(book):
 
 def test_the_page_links_the_figures_provenance_beside_its_csv(book):
     tmp, shown = book
-    booktools.show_figure(plt.subplots()[0], _long_runs(1, 0, tmp / "store"), "x", name="continuous_returns",
-                          profile="long")
+    booktools.show_figure(
+        plt.subplots()[0], _long_runs(1, 0, tmp / "store"), "x", name="continuous_returns", profile="long"
+    )
     caption = next(o.data for o in shown if "fb-caption" in getattr(o, "data", ""))
     csv_at = caption.index("href='data/continuous_returns.csv'")
     prov_at = caption.index("href='data/continuous_returns.provenance.json'")
     assert csv_at < prov_at < caption.index("</p>")  # in the caption's data line, after the CSV link
     assert caption.count("href='data/continuous_returns.provenance.json'") == 2  # and in the folded record's line
-    assert "class='fb-csv'" not in caption[prov_at - 80:prov_at]  # not counted as a CSV by the browser check
+    assert "class='fb-csv'" not in caption[prov_at - 80 : prov_at]  # not counted as a CSV by the browser check
     linked = json.loads((build.DATA_DIR / "continuous_returns.provenance.json").read_text())
     assert linked["files"][0] == "continuous_returns.csv" and linked["figure"] == "continuous_returns"
     (fig,) = records.PAGE["figures"]

@@ -26,8 +26,13 @@ import pytest  # noqa: E402
 from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 
 from fb_core.analysis import curves_table, runs_table  # noqa: E402
-from fb_core.analysis.tables import (FLOOR_COLUMNS, effective_horizon, export_results, floor_columns,  # noqa: E402
-                                     read_results)
+from fb_core.analysis.tables import (
+    FLOOR_COLUMNS,
+    effective_horizon,
+    export_results,
+    floor_columns,  # noqa: E402
+    read_results,
+)
 from fb_core.experiments import SYNTHETIC_BACKEND, RunStore, design, sweep  # noqa: E402
 from fb_core.plots import CAPTIONS  # noqa: E402
 from fb_core.plots import continuous as cp  # noqa: E402
@@ -42,9 +47,11 @@ SEEDS = (0, 1, 2)
 def committed() -> dict:
     """(env, k) -> (success_rate, lo, hi, episodes) straight from the committed JSON."""
     rec = json.loads(design.DESIGN_FILE.read_text(encoding="utf-8"))
-    return {(env, int(p["k"])): (p["random_floor"]["success_rate"], *p["random_floor"]["ci"],
-                                 p["random_floor"]["episodes"])
-            for env, m in rec["maps"].items() for p in m["points"]}
+    return {
+        (env, int(p["k"])): (p["random_floor"]["success_rate"], *p["random_floor"]["ci"], p["random_floor"]["episodes"])
+        for env, m in rec["maps"].items()
+        for p in m["points"]
+    }
 
 
 # ----------------------------------------------------------------------------- tables
@@ -63,8 +70,12 @@ def test_runs_table_rows_carry_the_committed_floor_and_keep_their_own_baseline(s
     assert rows and {(r["env"], r["k"]) for r in rows} <= set(want)
     for r in rows:
         f, lo, hi, n = want[(r["env"], r["k"])]
-        assert (r["random_floor"], r["random_floor_low"], r["random_floor_high"], r["random_floor_episodes"]) == \
-            (f, lo, hi, n)
+        assert (r["random_floor"], r["random_floor_low"], r["random_floor_high"], r["random_floor_episodes"]) == (
+            f,
+            lo,
+            hi,
+            n,
+        )
         assert n >= 1000 and lo <= f <= hi
         assert r["random_success_rate"] == store.summary(r["run_id"])["random_success_rate"]  # untouched
     curves = curves_table(store, prof)
@@ -102,10 +113,22 @@ def test_floor_columns_survive_export_read_and_check_table(store_tables, tmp_pat
 # ----------------------------------------------------------------------------- figures
 def _row(env, obs, k, gamma, d, seed, floor=True):
     ret = min(0.2 + 0.05 * math.log(k) + d / 1000 + 0.01 * seed + (0.1 if gamma < 0.99 else 0.0), 0.99)
-    r = {"run_id": f"{env}-{obs}-{k}-{gamma}-{d}-{seed}", "env": env, "obs": obs, "k": k, "gamma": gamma, "d": d,
-         "seed": seed, "steps": 3000, "effective_horizon": effective_horizon(gamma, k), "episodic_return": ret,
-         "success_rate": ret, "random_episodic_return": 0.3 + 0.01 * seed, "random_success_rate": 0.3 + 0.01 * seed,
-         "coverage": 0.5}
+    r = {
+        "run_id": f"{env}-{obs}-{k}-{gamma}-{d}-{seed}",
+        "env": env,
+        "obs": obs,
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": 3000,
+        "effective_horizon": effective_horizon(gamma, k),
+        "episodic_return": ret,
+        "success_rate": ret,
+        "random_episodic_return": 0.3 + 0.01 * seed,
+        "random_success_rate": 0.3 + 0.01 * seed,
+        "coverage": 0.5,
+    }
     return {**r, **(floor_columns(env, k) if floor else {})}
 
 
@@ -118,9 +141,18 @@ def crafted(floor=True):
 
 
 def _curves(rows):
-    return [{**r, "step": step, "profile": "reduced", "random_episodic_return": r["random_episodic_return"],
-             "random_success_rate": r["random_success_rate"]} for r in rows if r["obs"] == "state"
-            for step in (1000, 2000)]
+    return [
+        {
+            **r,
+            "step": step,
+            "profile": "reduced",
+            "random_episodic_return": r["random_episodic_return"],
+            "random_success_rate": r["random_success_rate"],
+        }
+        for r in rows
+        if r["obs"] == "state"
+        for step in (1000, 2000)
+    ]
 
 
 def artists(ax, gid):
@@ -128,8 +160,14 @@ def artists(ax, gid):
 
 
 def tick_ys(ax, gid):
-    return sorted({round(float(seg[0][1]), 9) for c in artists(ax, gid) if isinstance(c, LineCollection)
-                   for seg in c.get_segments()})
+    return sorted(
+        {
+            round(float(seg[0][1]), 9)
+            for c in artists(ax, gid)
+            if isinstance(c, LineCollection)
+            for seg in c.get_segments()
+        }
+    )
 
 
 def band_spans(ax):
@@ -143,8 +181,9 @@ def band_spans(ax):
 
 def want_floors(ks, env="four-rooms"):
     c = committed()
-    return sorted(round(c[(env, k)][0], 9) for k in ks), sorted((round(c[(env, k)][1], 9), round(c[(env, k)][2], 9))
-                                                                  for k in ks)
+    return sorted(round(c[(env, k)][0], 9) for k in ks), sorted(
+        (round(c[(env, k)][1], 9), round(c[(env, k)][2], 9)) for k in ks
+    )
 
 
 def test_return_ablations_draw_each_ks_committed_floor_with_its_interval():
@@ -263,6 +302,12 @@ def test_captions_and_docstrings_name_the_floor():
     assert text == f"random actions held k steps, {n:,} episodes, 95 % Wilson interval"
     for name in ("return_ablations", "ablations_extra", "parallel_plot", "training_curves", "heatmaps"):
         assert text in CAPTIONS[name], name
-    for f in (cp.return_ablations, cp.ablations_extra, cp.parallel_plot, cp.training_curves, cp.ladder_curves,
-              cp.heatmaps):
+    for f in (
+        cp.return_ablations,
+        cp.ablations_extra,
+        cp.parallel_plot,
+        cp.training_curves,
+        cp.ladder_curves,
+        cp.heatmaps,
+    ):
         assert text in " ".join(f.__doc__.split()), f.__name__

@@ -27,8 +27,10 @@ def test_the_readmes_table_equals_the_golden_files_longest_rung():
     `python cli.py readme --write`), or when someone edited the table by hand."""
     text = README.read_text()
     diff = R.differences(text, golden())
-    assert diff == [], "README.md's scorecard differs from results/verdicts.json: run `python cli.py readme " \
+    assert diff == [], (
+        "README.md's scorecard differs from results/verdicts.json: run `python cli.py readme "
         "--write`\n" + "\n".join(diff)
+    )
     rung = R.longest_reading(golden())
     shown = R.table_verdicts(text)  # read as a reader reads the table, claim by claim
     assert sorted(shown) == [v["claim"] for v in rung.verdicts]
@@ -83,7 +85,10 @@ def test_a_moved_verdict_fails_the_check_and_write_fixes_it(tmp_path, capsys):
     after = path.read_text()
     assert after != before and R.table_verdicts(after)[first["claim"]] == "inconclusive (intervals overlap)"
     for t in (before, after):  # the rest of the README untouched
-        assert t[: t.index(R.BEGIN)] == before[: before.index(R.BEGIN)] and t[t.index(R.END):] == before[before.index(R.END):]
+        assert (
+            t[: t.index(R.BEGIN)] == before[: before.index(R.BEGIN)]
+            and t[t.index(R.END) :] == before[before.index(R.END) :]
+        )
     assert cli.main(["readme", "--check", "--readme", str(path), "--golden", str(gold)]) == 0
     capsys.readouterr()
     assert cli.main(["readme", "--write", "--readme", str(path), "--golden", str(gold)]) == 0
@@ -92,8 +97,9 @@ def test_a_moved_verdict_fails_the_check_and_write_fixes_it(tmp_path, capsys):
     assert capsys.readouterr().out.strip() == R.render(moved)
 
 
-@pytest.mark.parametrize("case", ["no-readme", "no-markers", "two-markers", "no-golden", "not-json", "foreign",
-                                  "no-rung", "bad-verdicts"])
+@pytest.mark.parametrize(
+    "case", ["no-readme", "no-markers", "two-markers", "no-golden", "not-json", "foreign", "no-rung", "bad-verdicts"]
+)
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(case, tmp_path, capsys):
     path, gold = tmp_path / "README.md", tmp_path / "verdicts.json"
     path.write_text(README.read_text())
@@ -118,8 +124,9 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(case, tmp_path, caps
             entry["verdicts"] = [{"verdict": "holds"}]
         gold.write_text(json.dumps(g))
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    for flag in ("--write", "--check") + ((None,) if case in ("no-golden", "not-json", "foreign", "no-rung",
-                                                            "bad-verdicts") else ()):  # printing reads no README
+    for flag in ("--write", "--check") + (
+        (None,) if case in ("no-golden", "not-json", "foreign", "no-rung", "bad-verdicts") else ()
+    ):  # printing reads no README
         code = cli.main(["readme", *([flag] if flag else []), "--readme", str(path), "--golden", str(gold)])
         out, err = capsys.readouterr()
         assert code == 2, (case, flag, out, err)

@@ -21,8 +21,20 @@ from fb_core.results import verify as V
 from fb_core.train.config import config_to_dict, make_config
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
-            eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
+TINY = dict(
+    steps=24,
+    warmup_steps=8,
+    hidden=16,
+    d=8,
+    batch_size=16,
+    eval_interval=12,
+    checkpoint_interval=12,
+    eval_episodes=4,
+    diag_batch=32,
+    max_steps=40,
+    rbf_per_axis=5,
+    replay_size=1000,
+)
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
@@ -34,8 +46,9 @@ def write_bundle(path: Path, store_root: Path, rids, edit=None) -> Path:
     runs, payload = {}, []
     for rid in rids:
         d = store_root / rid
-        data = {n: (d / n).read_bytes() for n in ("config.json", "summary.json", "metrics.jsonl", "model.pt",
-                                                  "replay.pt")}
+        data = {
+            n: (d / n).read_bytes() for n in ("config.json", "summary.json", "metrics.jsonl", "model.pt", "replay.pt")
+        }
         data["spectrum.json"] = B._spectrum_bytes(d)
         if edit:
             data = {n: edit(n, b) for n, b in data.items()}
@@ -44,9 +57,17 @@ def write_bundle(path: Path, store_root: Path, rids, edit=None) -> Path:
         data[B.MARKER] = edit(B.MARKER, json.dumps(marker).encode()) if edit else json.dumps(marker).encode()
         runs[rid] = {"files": {n: B._sha256(b) for n, b in data.items()}, "studies": []}
         payload += [(f"runs/{rid}/{n}", b) for n, b in data.items()]
-    manifest = {"bundle_version": B.BUNDLE_VERSION, "kind": "fb-core results bundle", "profile": "reduced",
-                "slice": None, "code": {"commit": None}, "trainer_version": 4, "devices": ["cpu"], "runs": runs,
-                "missing": []}
+    manifest = {
+        "bundle_version": B.BUNDLE_VERSION,
+        "kind": "fb-core results bundle",
+        "profile": "reduced",
+        "slice": None,
+        "code": {"commit": None},
+        "trainer_version": 4,
+        "devices": ["cpu"],
+        "runs": runs,
+        "missing": [],
+    }
     with tarfile.open(path, "w:gz") as tar:
         B._add(tar, B.MANIFEST, json.dumps(manifest).encode())
         for name, data in payload:
@@ -85,8 +106,13 @@ def test_a_retrain_equals_the_tiny_bundle_in_every_file(tiny_bundle, capsys, tmp
     assert code == 0, out + err
     for rid in rids:
         line = next(x for x in out.splitlines() if x.startswith(f"run {rid}"))
-        assert ": equal (" in line and "model.pt 3 tensors" in line and "replay.pt" in line \
-            and "spectrum.json" in line and "metrics.jsonl 2 rows" in line, line
+        assert (
+            ": equal (" in line
+            and "model.pt 3 tensors" in line
+            and "replay.pt" in line
+            and "spectrum.json" in line
+            and "metrics.jsonl 2 rows" in line
+        ), line
     assert out.splitlines()[-1].startswith(f"verify {path}: all 2 run(s) checked equal the bundle bit for bit")
     assert "population 1 of 2" in err  # progress, on stderr
     assert list(tmp_path.iterdir()) == []  # the scratch store is gone
@@ -99,14 +125,18 @@ def test_a_trainer_change_that_moves_a_number_makes_verify_fail(tiny_bundle, cap
 
     path, _, rids = tiny_bundle
     real = agent.adam_step
-    monkeypatch.setattr(agent, "adam_step", lambda states, params, grads, active: real(
-        states, params, [g * (1 + 2**-10) for g in grads], active))
+    monkeypatch.setattr(
+        agent,
+        "adam_step",
+        lambda states, params, grads, active: real(states, params, [g * (1 + 2**-10) for g in grads], active),
+    )
     code, out, err = verify([path, "--runs", rids[0], "--scratch", tmp_path], capsys)
     assert code == 1, out + err
     line = next(x for x in out.splitlines() if x.startswith(f"run {rids[0]}"))
     assert ": differs at " in line and " vs retrained " in line and "more field" in line, line
-    assert out.splitlines()[-1].startswith(f"verify {path}: 1 of 1 run(s) checked differ from the bundle: "
-                                           f"{rids[0]} (differs)"), out
+    assert out.splitlines()[-1].startswith(
+        f"verify {path}: 1 of 1 run(s) checked differ from the bundle: {rids[0]} (differs)"
+    ), out
 
 
 def test_an_edited_number_in_a_bundle_is_reported_with_both_values(tiny_bundle, capsys, tmp_path):
@@ -163,8 +193,10 @@ def test_the_reduced_bundles_covering_sample_is_retrained_bit_for_bit(reduced_bu
     assert check.report.ok, "\n".join(check.lines)
     compared = " ".join(x for c in check.report.checks for x in c.compared)
     assert "model.pt 3 tensors" in compared and "replay.pt" in compared and "spectrum.json" in compared, compared
-    assert all(line.startswith(f"run {c.run_id} (") and ": equal (" in line
-               for c, line in zip(sorted(check.report.checks, key=lambda c: c.run_id), sorted(check.lines)))
+    assert all(
+        line.startswith(f"run {c.run_id} (") and ": equal (" in line
+        for c, line in zip(sorted(check.report.checks, key=lambda c: c.run_id), sorted(check.lines))
+    )
 
 
 def test_a_population_of_8_environments_is_where_a_members_actions_depend_on_it():
@@ -181,7 +213,7 @@ def test_a_population_of_8_environments_is_where_a_members_actions_depend_on_it(
     differ = {}
     for G in (1, 2, V.PLAN_SENSITIVE_ENVS - 1, V.PLAN_SENSITIVE_ENVS, 2 * V.PLAN_SENSITIVE_ENVS):
         xs = [torch.randn(G, 1, 2, generator=g) * 2 for _ in range(200)]
-        differ[G] = sum(not torch.equal(tanh(x)[i], tanh(x[i:i + 1].clone())[0]) for x in xs for i in range(G))
+        differ[G] = sum(not torch.equal(tanh(x)[i], tanh(x[i : i + 1].clone())[0]) for x in xs for i in range(G))
     assert differ[1] == differ[2] == differ[V.PLAN_SENSITIVE_ENVS - 1] == 0, differ
     assert differ[V.PLAN_SENSITIVE_ENVS] > 0 and differ[2 * V.PLAN_SENSITIVE_ENVS] > 0, differ
 
@@ -202,25 +234,37 @@ def test_recorded_populations_are_found_whole_and_in_training_order():
     runs += [(f"{300 + i:016x}", cfg(1, i, num_envs=2), _summary_files(4, 70.0)) for i in range(4)]  # 8 environments
     pops = V.recorded_populations({"profile": None}, runs)
     first = tuple(rid for rid, c, _ in sorted(runs[:8], key=lambda r: (r[1]["k"], r[0])))
-    assert [pops[rid] for rid, _, _ in runs[:8]] == [first] * 8 and [runs[int(r, 16)][1]["k"] for r in first] == sorted(ks)
+    assert [pops[rid] for rid, _, _ in runs[:8]] == [first] * 8 and [runs[int(r, 16)][1]["k"] for r in first] == sorted(
+        ks
+    )
     assert not any(r in pops for r, _, _ in runs[8:20])
     assert all(len(pops[r]) == 4 for r, _, _ in runs[20:])
 
 
 def test_a_recorded_population_is_one_pick_of_the_sample_and_named_runs_bring_their_companions():
     pop = tuple(f"{i:016x}" for i in range(8))
-    runs = [V.BundleRun(rid, {"env": "large-maze", "k": 1 + i % 3}, {"summary.json": b"{}"}, 1.0, pop)
-            for i, rid in enumerate(pop)]
-    runs += [V.BundleRun(f"{20:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}", "model.pt": b""}, 3.0),
-             V.BundleRun(f"{21:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}"}, 1.0)]
+    runs = [
+        V.BundleRun(rid, {"env": "large-maze", "k": 1 + i % 3}, {"summary.json": b"{}"}, 1.0, pop)
+        for i, rid in enumerate(pop)
+    ]
+    runs += [
+        V.BundleRun(f"{20:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}", "model.pt": b""}, 3.0),
+        V.BundleRun(f"{21:016x}", {"env": "four-rooms", "k": 1}, {"summary.json": b"{}"}, 1.0),
+    ]
     chosen, s = V.select_runs(runs)
     assert [r.run_id for r in chosen] == list(pop) + [f"{20:016x}"] and s.cost == 11.0 and s.uncovered == set()
     one, s1 = V.select_runs(runs, sample=1)  # one pick: the population (the most paths), all 8 of it
-    assert [r.run_id for r in one] == list(pop) and s.cover_size == 2 and s1.uncovered == {("env", "four-rooms"), ("file", "model.pt")}
+    assert (
+        [r.run_id for r in one] == list(pop)
+        and s.cover_size == 2
+        and s1.uncovered == {("env", "four-rooms"), ("file", "model.pt")}
+    )
     named, _ = V.select_runs(runs, ids=[pop[3], f"{21:016x}"])
     assert [r.run_id for r in named] == list(pop) + [f"{21:016x}"]
     # what verify trains: a recorded population whole and in order; others by k, below 8 environments each
-    tiny = [config_to_dict(make_config("reduced", **TINY, k=k, seed=s)) for k, s in [(1, i) for i in range(9)] + [(3, 0)]]
+    tiny = [
+        config_to_dict(make_config("reduced", **TINY, k=k, seed=s)) for k, s in [(1, i) for i in range(9)] + [(3, 0)]
+    ]
     recorded = [V.BundleRun(run_id(c), c, {}, 1.0) for c in tiny]
     trained = V._populations(recorded, V.DEFAULT_BACKEND)
     assert [len(p) for p in trained] == [V.PLAN_SENSITIVE_ENVS - 1, 2, 1] and trained[2][0]["k"] == 3
@@ -234,10 +278,12 @@ def test_each_kind_of_recorded_file_is_a_code_path_of_the_sample():
     """A run recording weights is chosen over a cheaper one that does not: model.pt and replay.pt
     are compared tensor by tensor and spectrum.json derived again, code no other run exercises."""
     cands = [(f"{i:016x}", {"env": "four-rooms", "k": 1}, c) for i, c in enumerate((1.0, 6.0, 2.0, 3.0))]
-    files = {f"{0:016x}": ["config.json", "summary.json", B.MARKER],
-             f"{1:016x}": ["config.json", "summary.json", "model.pt", "spectrum.json", B.MARKER],
-             f"{2:016x}": ["config.json", "summary.json", "model.pt", B.MARKER],
-             f"{3:016x}": ["config.json", "summary.json", "spectrum.json", B.MARKER]}
+    files = {
+        f"{0:016x}": ["config.json", "summary.json", B.MARKER],
+        f"{1:016x}": ["config.json", "summary.json", "model.pt", "spectrum.json", B.MARKER],
+        f"{2:016x}": ["config.json", "summary.json", "model.pt", B.MARKER],
+        f"{3:016x}": ["config.json", "summary.json", "spectrum.json", B.MARKER],
+    }
     assert V.choose_sample(cands).chosen == [f"{0:016x}"]  # without the files: the cheapest
     paths = {rid: V.code_paths(cfg, files[rid]) for rid, cfg, _ in cands}
     s = V.choose_sample(cands, paths=paths)
@@ -247,15 +293,18 @@ def test_each_kind_of_recorded_file_is_a_code_path_of_the_sample():
     assert one.chosen == [f"{1:016x}"] and one.uncovered == set() and one.cover_size == 1
 
 
-@pytest.mark.parametrize("argv,names", [
-    (["{tmp}/none.tar.gz"], "FILE"),
-    (["{tmp}/file.txt"], "bundle"),
-    (["{tiny}", "--runs", "0123456789abcdef"], "--runs"),
-    (["{tiny}", "--sample", "0"], "sample"),
-    (["{tiny}", "--sample", "x"], "sample"),
-    (["{tiny}", "--sample", "2", "--all"], "--all"),
-    (["{tiny}", "--threads", "0"], "threads"),
-])
+@pytest.mark.parametrize(
+    "argv,names",
+    [
+        (["{tmp}/none.tar.gz"], "FILE"),
+        (["{tmp}/file.txt"], "bundle"),
+        (["{tiny}", "--runs", "0123456789abcdef"], "--runs"),
+        (["{tiny}", "--sample", "0"], "sample"),
+        (["{tiny}", "--sample", "x"], "sample"),
+        (["{tiny}", "--sample", "2", "--all"], "--all"),
+        (["{tiny}", "--threads", "0"], "threads"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(argv, names, tiny_bundle, capsys, tmp_path):
     (tmp_path / "file.txt").write_text("not a bundle\n")
     before = sorted(tmp_path.rglob("*"))
@@ -276,11 +325,25 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(argv, names, tiny_bu
 def _configs():
     """A crafted bundle of 18 runs: 3 environments, 2 observation types, 3 k, 2 precisions."""
     out = []
-    for i, (env, obs, k) in enumerate(itertools.product(("four-rooms", "maze", "large-maze"), ("state", "pixels"),
-                                                        (1, 10, 50))):
-        cost = 10.0 * k ** 0.5 * (3 if obs == "pixels" else 1) * (1 + i % 4)
-        out.append((f"{i:016x}", {"env": env, "obs": obs, "k": k, "precision": ("fp32", "bf16")[i % 2],
-                                  "seed": i % 3, "gamma": 0.95, "sim": "device"}, cost))
+    for i, (env, obs, k) in enumerate(
+        itertools.product(("four-rooms", "maze", "large-maze"), ("state", "pixels"), (1, 10, 50))
+    ):
+        cost = 10.0 * k**0.5 * (3 if obs == "pixels" else 1) * (1 + i % 4)
+        out.append(
+            (
+                f"{i:016x}",
+                {
+                    "env": env,
+                    "obs": obs,
+                    "k": k,
+                    "precision": ("fp32", "bf16")[i % 2],
+                    "seed": i % 3,
+                    "gamma": 0.95,
+                    "sim": "device",
+                },
+                cost,
+            )
+        )
     return out
 
 
@@ -316,15 +379,20 @@ def test_the_sample_covers_every_k_env_obs_and_precision_at_the_least_cost():
         most = max(len(cov) for cov, (_, k) in brute.items() if k <= n)
         assert len(few.chosen) == n and len(few.covered) == most and few.uncovered == every - few.covered
         # (the least cost of covering `most` paths with exactly n runs: subsets of n runs, brute force)
-        least = min(sum(c for _, _, c in sub) for sub in itertools.combinations(cands, n)
-                    if len(set().union(*(V.code_paths(x) for _, x, _ in sub))) == most)
+        least = min(
+            sum(c for _, _, c in sub)
+            for sub in itertools.combinations(cands, n)
+            if len(set().union(*(V.code_paths(x) for _, x, _ in sub))) == most
+        )
         assert few.cost == pytest.approx(least)
     text = V.describe_paths(V.choose_sample(cands, 1).uncovered, every)
     assert all(f"{f} " in text for f in ("k", "env", "obs", "precision")), text
     # more: the cheapest cover, then the cheapest others
     more = V.choose_sample(cands, len(s.chosen) + 2)
     assert more.chosen[: len(s.chosen)] == s.chosen and len(more.chosen) == len(s.chosen) + 2
-    assert more.chosen[len(s.chosen):] == sorted((r for r in cost if r not in s.chosen), key=lambda r: (cost[r], r))[:2]
+    assert (
+        more.chosen[len(s.chosen) :] == sorted((r for r in cost if r not in s.chosen), key=lambda r: (cost[r], r))[:2]
+    )
     # greedy (many varying paths) still covers everything
     V_exact, V.EXACT_PATHS = V.EXACT_PATHS, 0
     try:
@@ -350,10 +418,19 @@ def test_only_timings_and_the_plan_are_ignored():
     import ast
 
     tree = ast.parse((ROOT / "tests" / "test_train.py").read_text())
-    volatile = next(ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
-                    and getattr(n.targets[0], "id", "") == "VOLATILE")
+    volatile = next(
+        ast.literal_eval(n.value)
+        for n in tree.body
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "VOLATILE"
+    )
     assert set(V.IGNORED_FIELDS) == set(volatile)
     diffs, new = [], []
-    V.diff_values({"a": 1.0, "wall_s": 3, "b": [1, 2], "c": {"x": True}}, {"a": 1.0, "wall_s": 4, "b": [1, 3],
-                  "c": {"x": 1}, "d": 0}, "summary.json:", diffs, new, ignore=V.IGNORED_FIELDS)
+    V.diff_values(
+        {"a": 1.0, "wall_s": 3, "b": [1, 2], "c": {"x": True}},
+        {"a": 1.0, "wall_s": 4, "b": [1, 3], "c": {"x": 1}, "d": 0},
+        "summary.json:",
+        diffs,
+        new,
+        ignore=V.IGNORED_FIELDS,
+    )
     assert diffs == [("summary.json: b[1]", 2, 3), ("summary.json: c.x", True, 1)] and new == ["summary.json: d"]

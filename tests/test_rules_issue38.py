@@ -27,8 +27,16 @@ import cli
 from fb_core.analysis import claims as C
 from fb_core.analysis import decide as D
 from fb_core.analysis.tables import export_results, read_results
-from fb_core.analysis.verdicts import (FAILS, FLOOR_SENSITIVE, HOLDS, HOLM_WITHHELD, INCONCLUSIVE, NOT_TESTABLE,
-                                       OVERLAP, TOO_FEW_SETTINGS)
+from fb_core.analysis.verdicts import (
+    FAILS,
+    FLOOR_SENSITIVE,
+    HOLDS,
+    HOLM_WITHHELD,
+    INCONCLUSIVE,
+    NOT_TESTABLE,
+    OVERLAP,
+    TOO_FEW_SETTINGS,
+)
 from fb_core.errors import UsageError
 from fb_core.experiments import design
 from fb_core.experiments.profiles import REDUCED
@@ -37,17 +45,45 @@ SEEDS = (0, 1, 2, 3, 4)
 EXCESS = "excess over random"
 
 
-def row(k, seed, *, env="four-rooms", gamma=0.95, d=50, steps=5000, ret=0.3, be=1.0, nbe=0.5, sr=5.0, ent=0.6,
-        spread=0.01, **extra):
+def row(
+    k,
+    seed,
+    *,
+    env="four-rooms",
+    gamma=0.95,
+    d=50,
+    steps=5000,
+    ret=0.3,
+    be=1.0,
+    nbe=0.5,
+    sr=5.0,
+    ent=0.6,
+    spread=0.01,
+    **extra,
+):
     """One run; the return moves by `spread` per seed around its mean, the positive metrics by
     the same share (a small, fixed spread: the verdicts below do not hang on a random draw)."""
     u = spread * (seed - 2)
-    return {"env": env, "obs": "state", "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
-            "env_steps": (steps + 1000) * k, "eval_episodes": 50,
-            "episodic_return": min(1.0, max(0.0, ret + u)), "success_rate": min(1.0, max(0.0, ret + u)),
-            "coverage": 0.5, "bellman_error": be * (1 + u), "normalized_bellman_error": nbe * (1 + u),
-            "stable_rank": max(1.0, sr * (1 + u)), "spectral_entropy": min(1.0, max(0.0, ent + u)),
-            "effective_horizon": 1 / (1 - gamma ** (1 / k)), **extra}
+    return {
+        "env": env,
+        "obs": "state",
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "env_steps": (steps + 1000) * k,
+        "eval_episodes": 50,
+        "episodic_return": min(1.0, max(0.0, ret + u)),
+        "success_rate": min(1.0, max(0.0, ret + u)),
+        "coverage": 0.5,
+        "bellman_error": be * (1 + u),
+        "normalized_bellman_error": nbe * (1 + u),
+        "stable_rank": max(1.0, sr * (1 + u)),
+        "spectral_entropy": min(1.0, max(0.0, ent + u)),
+        "effective_horizon": 1 / (1 - gamma ** (1 / k)),
+        **extra,
+    }
 
 
 def group(k, seeds=SEEDS, **kw):
@@ -126,8 +162,9 @@ def test_a_group_without_a_committed_floor_leaves_the_excess_unread(floors):
     v = judge(six(0.9, 0.4), [6])[6]
     assert v.verdict == HOLDS and EXCESS not in v.readings
     assert "the excess over random is not read (no committed random floor for k=50)" in v.evidence
-    parts, missing = C.excess_parts([C._return_part("(a)", "x", "k=10", group(10), "k=50", group(50))],
-                                    {("four-rooms", 10): floor(0.15)})
+    parts, missing = C.excess_parts(
+        [C._return_part("(a)", "x", "k=10", group(10), "k=50", group(50))], {("four-rooms", 10): floor(0.15)}
+    )
     assert parts == [] and missing == ["k=50"]
     # a ratio metric has no floor to subtract
     s = D.compare(group(10), group(50), "bellman_error")
@@ -154,7 +191,8 @@ def test_a_group_at_its_random_floor_is_named():
     # by the function, with explicit floors: the group whose lower bound is at or below the floor's upper one
     parts = [C._return_part("(a)", "x", "k=10", group(10, ret=0.5), "k=50", group(50, ret=0.3))]
     assert C.within_floor(parts, {("four-rooms", 10): floor(0.2), ("four-rooms", 50): floor(0.3)})[0].startswith(
-        "k=50 0.300")
+        "k=50 0.300"
+    )
     assert C.within_floor(parts, {}) == ()
 
 
@@ -181,8 +219,11 @@ def test_every_map_is_one_family_each_map_a_reading():
 
 
 def test_a_map_of_the_equal_base_steps_design_is_not_a_return_map():
-    cov = [{**row(k, s, env="large-maze", steps=59_000 // k, ret=0.9 if k == 1 else 0.1), "design": "equal base steps"}
-           for k in (1, 10) for s in SEEDS]
+    cov = [
+        {**row(k, s, env="large-maze", steps=59_000 // k, ret=0.9 if k == 1 else 0.1), "design": "equal base steps"}
+        for k in (1, 10)
+        for s in SEEDS
+    ]
     v = judge(five("four-rooms", 0.05, 0.9) + cov, [5])[5]
     assert v.verdict == HOLDS and not any(name.startswith("map ") for name in v.readings), v.readings
     assert all(not p.part.startswith("large-maze") for p in v.parts)
@@ -220,17 +261,20 @@ def test_claim10_counts_the_distinct_slices_over_the_maps():
 
 # --------------------------------------------------------------------- claim 9 over every k
 def nine(nbe3=0.5 / 3, be3=1.0):
-    return [r for k in (1, 3, 10, 50)
-            for r in group(k, be=be3 if k == 3 else 1.0, nbe=nbe3 if k == 3 else 0.5 / k)]
+    return [r for k in (1, 3, 10, 50) for r in group(k, be=be3 if k == 3 else 1.0, nbe=nbe3 if k == 3 else 0.5 / k)]
 
 
 def test_claim9_judges_every_k_the_default_k_first():
     v = judge(nine(), [9])[9]
     assert v.verdict == HOLDS, v.evidence
     assert [(p.part, p.a, p.b, p.metric) for p in v.parts] == [
-        ("(a)", "k=10", "k=1", "bellman_error"), ("(b)", "k=1", "k=10", "normalized_bellman_error"),
-        ("(k3 a)", "k=3", "k=1", "bellman_error"), ("(k3 b)", "k=1", "k=3", "normalized_bellman_error"),
-        ("(k50 a)", "k=50", "k=1", "bellman_error"), ("(k50 b)", "k=1", "k=50", "normalized_bellman_error")]
+        ("(a)", "k=10", "k=1", "bellman_error"),
+        ("(b)", "k=1", "k=10", "normalized_bellman_error"),
+        ("(k3 a)", "k=3", "k=1", "bellman_error"),
+        ("(k3 b)", "k=1", "k=3", "normalized_bellman_error"),
+        ("(k50 a)", "k=50", "k=1", "bellman_error"),
+        ("(k50 b)", "k=1", "k=50", "normalized_bellman_error"),
+    ]
     # k = 3 raises the normalised error: against, though k = 10 and k = 50 are for
     v = judge(nine(nbe3=0.8), [9])[9]
     assert v.verdict == FAILS and "decided against: (k3 b)" in v.evidence, v.evidence
@@ -253,8 +297,12 @@ def test_claim9s_holm_family_is_every_part():
 def fourteen(nbe_big=0.5, spread=0.01, seeds=SEEDS):
     """d 25 and 100 at k = 1 and k = 10, gamma 0.95: the normalised error at d = 100 is `nbe_big`
     (at d = 25: 0.5)."""
-    return [r for k in (1, 10) for d, m in ((25, 0.5), (100, nbe_big))
-            for r in group(k, d=d, nbe=m / k, spread=spread, seeds=seeds)]
+    return [
+        r
+        for k in (1, 10)
+        for d, m in ((25, 0.5), (100, nbe_big))
+        for r in group(k, d=d, nbe=m / k, spread=spread, seeds=seeds)
+    ]
 
 
 def test_claim14_for_against_inconclusive_and_not_testable():
@@ -274,9 +322,11 @@ def test_claim14_for_against_inconclusive_and_not_testable():
 
 def fifteen(ent_k=0.7, ent_g=0.5, sr_k=4.0, sr_g=4.2, spread=0.01, seeds=SEEDS):
     """k = 3 at gamma 0.95 against k = 1 at gamma 0.999 (and a far k = 1 point at 0.99), d 50."""
-    return (group(3, sr=sr_k, ent=ent_k, spread=spread, seeds=seeds)
-            + group(1, gamma=0.999, sr=sr_g, ent=ent_g, spread=spread, seeds=seeds)
-            + group(1, gamma=0.99, sr=20.0, ent=0.1, spread=spread, seeds=seeds))
+    return (
+        group(3, sr=sr_k, ent=ent_k, spread=spread, seeds=seeds)
+        + group(1, gamma=0.999, sr=sr_g, ent=ent_g, spread=spread, seeds=seeds)
+        + group(1, gamma=0.99, sr=20.0, ent=0.1, spread=spread, seeds=seeds)
+    )
 
 
 def test_claim15_for_against_inconclusive_and_not_testable():
@@ -298,9 +348,12 @@ def test_claim15_for_against_inconclusive_and_not_testable():
 
 def sixteen(nbe_hi10=0.1 / 30, spread=0.01, seeds=SEEDS):
     """k = 1 and k = 10 at gamma 0.95 (a ratio of 10) and 0.999 (k = 1 at 0.1, k = 10 at `nbe_hi10`)."""
-    return (group(1, nbe=0.5, spread=spread, seeds=seeds) + group(10, nbe=0.05, spread=spread, seeds=seeds)
-            + group(1, gamma=0.999, nbe=0.1, spread=spread, seeds=seeds)
-            + group(10, gamma=0.999, nbe=nbe_hi10, spread=spread, seeds=seeds))
+    return (
+        group(1, nbe=0.5, spread=spread, seeds=seeds)
+        + group(10, nbe=0.05, spread=spread, seeds=seeds)
+        + group(1, gamma=0.999, nbe=0.1, spread=spread, seeds=seeds)
+        + group(10, gamma=0.999, nbe=nbe_hi10, spread=spread, seeds=seeds)
+    )
 
 
 def test_claim16_for_against_inconclusive_and_not_testable():
@@ -318,8 +371,11 @@ def test_claim16_for_against_inconclusive_and_not_testable():
 
 
 def test_claims_14_to_16_without_their_metric_are_not_testable_naming_it():
-    for n, rows, col in ((14, fourteen(), "normalized_bellman_error"), (15, fifteen(), "spectral_entropy"),
-                         (16, sixteen(), "normalized_bellman_error")):
+    for n, rows, col in (
+        (14, fourteen(), "normalized_bellman_error"),
+        (15, fifteen(), "spectral_entropy"),
+        (16, sixteen(), "normalized_bellman_error"),
+    ):
         bare = [{k: x for k, x in r.items() if k != col} for r in rows]
         v = judge(bare, [n])[n]
         assert v.verdict == NOT_TESTABLE and f"no values of column {col!r}" in v.evidence, v.evidence
@@ -425,6 +481,7 @@ def test_the_committed_design_file_is_what_random_floor_computes(one_thread):
     committed = design.random_floors()[("four-rooms", 50)]
     assert committed["episodes"] == FLOOR_EPISODES == 2000
     assert random_floor("four-rooms", 50) == committed
-    assert set(design.random_floors()) >= {(env, k) for env in ("four-rooms", "maze", "large-maze")
-                                           for k in (1, 3, 5, 10, 20, 50)}
+    assert set(design.random_floors()) >= {
+        (env, k) for env in ("four-rooms", "maze", "large-maze") for k in (1, 3, 5, 10, 20, 50)
+    }
     assert design.random_floors(design.DESIGN_FILE.parent / "no-such-file.json") == {}

@@ -31,9 +31,24 @@ from fb_core.analysis.verdicts import INCONCLUSIVE, TOO_FEW_SETTINGS
 from fb_core.errors import UsageError
 from fb_core.experiments.profiles import REDUCED
 
-COLUMNS = ["env", "obs", "k", "gamma", "d", "seed", "steps", "run_id", "eval_episodes", "episodic_return",
-           "success_rate", "coverage", "bellman_error", "normalized_bellman_error", "stable_rank",
-           "spectral_entropy"]
+COLUMNS = [
+    "env",
+    "obs",
+    "k",
+    "gamma",
+    "d",
+    "seed",
+    "steps",
+    "run_id",
+    "eval_episodes",
+    "episodic_return",
+    "success_rate",
+    "coverage",
+    "bellman_error",
+    "normalized_bellman_error",
+    "stable_rank",
+    "spectral_entropy",
+]
 
 
 def run(k, seed, *, env="four-rooms", gamma=0.95, d=50, steps=5000, ret=None, cov=0.7, **kw) -> dict:
@@ -41,11 +56,25 @@ def run(k, seed, *, env="four-rooms", gamma=0.95, d=50, steps=5000, ret=None, co
     runs' do (identical ones are one run copied: issue 40 item 2)."""
     ret = ((0.06 if k == 1 else 0.6) + 0.02 * seed) if ret is None else ret + 0.01 * seed
     u = seed + 0.1 * k + 0.01 * d + 10 * (gamma - 0.95) + 1e-5 * steps
-    return {"env": env, "obs": "state", "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
-            "run_id": f"{env}-{k}-{gamma!r}-{d}-{steps}-{seed}", "eval_episodes": 50, "episodic_return": ret,
-            "success_rate": ret, "coverage": cov, "bellman_error": 8.25 + 0.37 * u,
-            "normalized_bellman_error": 0.12 + 0.013 * u, "stable_rank": 6.6 + 0.41 * u,
-            "spectral_entropy": 0.63 + 0.017 * u, **kw}
+    return {
+        "env": env,
+        "obs": "state",
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "run_id": f"{env}-{k}-{gamma!r}-{d}-{steps}-{seed}",
+        "eval_episodes": 50,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "coverage": cov,
+        "bellman_error": 8.25 + 0.37 * u,
+        "normalized_bellman_error": 0.12 + 0.013 * u,
+        "stable_rank": 6.6 + 0.41 * u,
+        "spectral_entropy": 0.63 + 0.017 * u,
+        **kw,
+    }
 
 
 def write(path: Path, rows: list[dict], columns=COLUMNS) -> Path:
@@ -69,8 +98,9 @@ def refused(tmp_path, capsys, path: Path, message: str) -> None:
 
 def slice10(gamma=0.95, d=50, seeds=(0, 1, 2)) -> list[dict]:
     """One claim-10 slice: k 1, 5, 10, 50 with the in-region k well ahead."""
-    return [run(k, s, gamma=gamma, d=d, ret={1: 0.05, 5: 0.7, 10: 0.8, 50: 0.2}[k]) for k in (1, 5, 10, 50)
-            for s in seeds]
+    return [
+        run(k, s, gamma=gamma, d=d, ret={1: 0.05, 5: 0.7, 10: 0.8, 50: 0.2}[k]) for k in (1, 5, 10, 50) for s in seeds
+    ]
 
 
 # ----------------------------------------------------------------------- item 1: one notion of a point
@@ -98,13 +128,18 @@ def test_a_near_equal_gamma_is_refused_as_ambiguous_with_one_line(tmp_path, caps
     alone = {v.claim: v for v in C.judge_results(one, REDUCED, claims=[10])}[10]
     assert (alone.verdict, alone.reason) == (INCONCLUSIVE, TOO_FEW_SETTINGS), alone.evidence
     nudged = 0.95 + 1e-10
-    copy = [{**r, "gamma": nudged, "run_id": r["run_id"] + "-copy", "bellman_error": r["bellman_error"] + 1e-3}
-            for r in one]
+    copy = [
+        {**r, "gamma": nudged, "run_id": r["run_id"] + "-copy", "bellman_error": r["bellman_error"] + 1e-3} for r in one
+    ]
     path = write(tmp_path / "t.csv", one + copy)
-    refused(tmp_path, capsys, path,
-            f"invalid results 't.csv': row 13, column 'gamma': {nudged!r} and 0.95 (row 1) are within the relative "
-            "tolerance 1e-05 that makes two values one training point: one value written two ways, or two points the "
-            "rules cannot tell apart (write each point's value once)")
+    refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results 't.csv': row 13, column 'gamma': {nudged!r} and 0.95 (row 1) are within the relative "
+        "tolerance 1e-05 that makes two values one training point: one value written two ways, or two points the "
+        "rules cannot tell apart (write each point's value once)",
+    )
     with pytest.raises(UsageError, match="within the relative tolerance 1e-05"):
         C.judge_results(read_results(path))
     # the same, as the issue's second example: two budgets pooled through a gamma nudge
@@ -140,11 +175,15 @@ def test_a_setting_the_table_carries_is_part_of_the_point(tmp_path, capsys):
     rows = [run(k, s, lr_b=3e-4) for k in (1, 10) for s in (0, 1, 2)]
     rows[4] = {**rows[4], "lr_b": 3e-5}  # k = 10, seed 1 at a tenth of the rate
     path = write(tmp_path / "t.csv", rows, [*COLUMNS, "lr_b"])
-    refused(tmp_path, capsys, path,
-            "invalid results 't.csv': row 5, column 'lr_b': 3e-05 where row 4 has 0.0003 at the same (env=four-rooms, "
-            "obs=state, k=10, gamma=0.95, d=50, steps=5000): runs that differ in a setting are different training "
-            "points, and the rules' groups are chosen by env, obs, k, gamma, d and steps (judge each setting's table "
-            "on its own)")
+    refused(
+        tmp_path,
+        capsys,
+        path,
+        "invalid results 't.csv': row 5, column 'lr_b': 3e-05 where row 4 has 0.0003 at the same (env=four-rooms, "
+        "obs=state, k=10, gamma=0.95, d=50, steps=5000): runs that differ in a setting are different training "
+        "points, and the rules' groups are chosen by env, obs, k, gamma, d and steps (judge each setting's table "
+        "on its own)",
+    )
     missing = [{**r, "lr_b": None} if i == 4 else r for i, r in enumerate(rows)]
     with pytest.raises(UsageError, match="row 5, column 'lr_b': None where row 4 has 0.0003"):
         C.check_table(missing)
@@ -152,11 +191,18 @@ def test_a_setting_the_table_carries_is_part_of_the_point(tmp_path, capsys):
     back = read_results(write(tmp_path / "ok.csv", ok, [*COLUMNS, "lr_b", "precision"]))
     assert back[0]["precision"] == "fp32" and back[0]["lr_b"] == 3e-4
     C.check_table(back)
-    assert P.point_columns(back) == (*P.POINT_KEY, *(c for c in P.SETTINGS if c in ("lr_b", "precision",
-                                                                                     "eval_episodes")))
+    assert P.point_columns(back) == (
+        *P.POINT_KEY,
+        *(c for c in P.SETTINGS if c in ("lr_b", "precision", "eval_episodes")),
+    )
     nan = write(tmp_path / "nan.csv", [{**r, "lr_b": "nan"} for r in ok], [*COLUMNS, "lr_b"])
-    refused(tmp_path, capsys, nan, f"invalid results {str(nan)!r}: row 1, column 'lr_b': 'nan' is not finite (leave "
-                                   "the cell empty for a missing value)")
+    refused(
+        tmp_path,
+        capsys,
+        nan,
+        f"invalid results {str(nan)!r}: row 1, column 'lr_b': 'nan' is not finite (leave "
+        "the cell empty for a missing value)",
+    )
 
 
 # ----------------------------------------------------------------------- item 3: one point per group
@@ -169,8 +215,9 @@ def test_claim13_never_pools_a_k10_group_from_runs_of_different_d_gamma_and_step
     apart) was judged as 9 seeds with one budget named. Each (map, gamma, d) slice is its own
     group now: k = 1 against the three k = 10 runs of its own point only."""
     base = [_coverage(k, s, steps=2000) for k in (1, 10) for s in (0, 1, 2)]
-    other = [_coverage(10, s, gamma=g, d=d, steps=st) for g, d, st in ((0.99, 50, 2000), (0.95, 25, 5000))
-             for s in (0, 1, 2)]
+    other = [
+        _coverage(10, s, gamma=g, d=d, steps=st) for g, d, st in ((0.99, 50, 2000), (0.95, 25, 5000)) for s in (0, 1, 2)
+    ]
     v = C.judge_results(base + other, REDUCED, claims=[13])[0]
     assert v.parts, v.evidence
     for p in v.parts:
@@ -193,9 +240,11 @@ def test_claim13s_design_varies_the_updates_by_k_at_equal_base_steps_and_nothing
     C.judge_results(table("equal base steps", {1: 18_996, 10: 1_900}), REDUCED, claims=[13])  # within 1 %
     with pytest.raises(UsageError) as e:
         C.judge_results(table("equal updates", {1: 2000, 10: 45_000}), REDUCED, claims=[13])
-    assert str(e.value) == ("invalid results: claim 13 (equal updates) part (1) compares k=1 at 2,000 updates with k=10 "
-                            "at 45,000: that design needs the same updates; a comparison at another budget is not this "
-                            "design (judge each budget's table on its own)")
+    assert str(e.value) == (
+        "invalid results: claim 13 (equal updates) part (1) compares k=1 at 2,000 updates with k=10 "
+        "at 45,000: that design needs the same updates; a comparison at another budget is not this "
+        "design (judge each budget's table on its own)"
+    )
     with pytest.raises(UsageError) as e:
         C.judge_results(table("equal base steps", {1: 59_000, 10: 2_000}), REDUCED, claims=[13])
     assert "that design needs k x updates within 1 % (59,000 and 20,000 here)" in str(e.value)
@@ -210,7 +259,9 @@ def test_a_group_of_two_points_is_refused_naming_them():
     C.check_table(rows)
     with pytest.raises(UsageError) as e:
         C.judge_results(rows, REDUCED, claims=[4])
-    assert str(e.value) == ("invalid results: claim 4 part (a): group k=1 holds runs of 2 training points (env=four-rooms, "
-                            "obs=state, k=1, gamma=0.95, d=50, steps=1900; env=four-rooms, obs=state, k=1, gamma=0.95, "
-                            "d=50, steps=5000): a group is one training point at one budget, its runs differing in the "
-                            "seed alone")
+    assert str(e.value) == (
+        "invalid results: claim 4 part (a): group k=1 holds runs of 2 training points (env=four-rooms, "
+        "obs=state, k=1, gamma=0.95, d=50, steps=1900; env=four-rooms, obs=state, k=1, gamma=0.95, "
+        "d=50, steps=5000): a group is one training point at one budget, its runs differing in the "
+        "seed alone"
+    )

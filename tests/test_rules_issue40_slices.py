@@ -73,12 +73,27 @@ def _run(table, k, seed, *, gamma=0.95, d=50, obs="state", tag="", rank=4.2):
     """A run of the table's budget at (k, gamma, d, obs) on Four-Rooms, with its own diagnostics."""
     steps = next(r["steps"] for r in table if r["env"] == "four-rooms" and r["k"] == 10)
     u = 0.013 * seed + 0.002 * k + 0.001 * d
-    ret = min(1.0, 0.05 + 0.04 * k ** 0.5 + 0.03 * seed)
-    return {"env": "four-rooms", "obs": obs, "k": k, "gamma": gamma, "d": d, "seed": seed, "steps": steps,
-            "run_id": f"added-{tag}-{obs}-{k}-{gamma}-{d}-{seed}", "status": "done", "eval_episodes": 50,
-            "env_steps": (steps + 1000) * k, "episodic_return": ret, "success_rate": ret, "coverage": 0.61 + u,
-            "bellman_error": 3.1 * (1 + u), "normalized_bellman_error": 0.41 * (1 + u), "stable_rank": rank * (1 + u),
-            "spectral_entropy": 0.55 + u}
+    ret = min(1.0, 0.05 + 0.04 * k**0.5 + 0.03 * seed)
+    return {
+        "env": "four-rooms",
+        "obs": obs,
+        "k": k,
+        "gamma": gamma,
+        "d": d,
+        "seed": seed,
+        "steps": steps,
+        "run_id": f"added-{tag}-{obs}-{k}-{gamma}-{d}-{seed}",
+        "status": "done",
+        "eval_episodes": 50,
+        "env_steps": (steps + 1000) * k,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "coverage": 0.61 + u,
+        "bellman_error": 3.1 * (1 + u),
+        "normalized_bellman_error": 0.41 * (1 + u),
+        "stable_rank": rank * (1 + u),
+        "spectral_entropy": 0.55 + u,
+    }
 
 
 #: name -> (the added groups' (k, gamma, d, obs), the claims whose rules read them)
@@ -99,10 +114,15 @@ def _with(table, name):
     groups, _ = ADDED[name]
     ten = [r["stable_rank"] for r in C.select(table, env="four-rooms", obs="state", k=10, gamma=0.95, d=50)]
     rank = math.exp(sum(math.log(x) for x in ten) / len(ten))
-    runs = [_run(table, k, s, gamma=g, d=d, obs=obs, tag=name[:3], rank=rank if k == 1 else 4.2)
-            for k, g, d, obs in groups for s in range(3)]
+    runs = [
+        _run(table, k, s, gamma=g, d=d, obs=obs, tag=name[:3], rank=rank if k == 1 else 4.2)
+        for k, g, d, obs in groups
+        for s in range(3)
+    ]
     claims = sorted({r["claim"] for r in table})
-    return table + [{**r, "claim": n, **{c: table[0][c] for c in LABELS if c in table[0]}} for n in claims for r in runs]
+    return table + [
+        {**r, "claim": n, **{c: table[0][c] for c in LABELS if c in table[0]}} for n in claims for r in runs
+    ]
 
 
 def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judges_as_the_profile_does(tables, judged):
@@ -113,8 +133,10 @@ def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judge
         for v in bare:
             assert v.slice and f"; slice: {v.slice}" in v.evidence, (name, v.claim)
             if v.claim == 12:  # no image runs: no d holds them
-                assert v.slice.startswith("four-rooms, image inputs, gamma 0.95, d 100 (no d on four-rooms has k = 1 "
-                                          "and k = 10 at gamma 0.95 with image inputs"), v.slice
+                assert v.slice.startswith(
+                    "four-rooms, image inputs, gamma 0.95, d 100 (no d on four-rooms has k = 1 "
+                    "and k = 10 at gamma 0.95 with image inputs"
+                ), v.slice
             elif v.claim in C.SLICE_NEEDS:
                 assert "the table names no profile" in v.slice and "nearest the paper's d 100" in v.slice, v.slice
                 assert "d 50 (" in v.slice, (name, v.claim, v.slice)
@@ -122,7 +144,7 @@ def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judge
                 assert v.slice.endswith("(its rule reads no default d, so none is chosen)"), v.slice
         for v in named:
             assert v.slice and "slice:" not in v.evidence  # the page's evidence is unchanged
-            assert (f"profile {profile}" in v.slice), (name, v.claim, v.slice)
+            assert f"profile {profile}" in v.slice, (name, v.claim, v.slice)
     # the reason names the candidates: extended's d 25 also holds k = 1 and k = 10, the paper's d 100 is nearer 50
     v9 = {v.claim: v for v in C.judge_results(_unlabelled(tables["extended.tar.gz"][1]))}[9]
     assert "four-rooms with state inputs (25, 50), the one nearest the paper's d 100" in v9.slice
@@ -134,7 +156,12 @@ def test_groups_added_for_one_claim_leave_every_other_claim_unchanged(judged, ad
     for (name, label), (table, before) in judged.items():
         after = _key(C.judge_results(_with(table, added)))
         moved = {n for n in before if before[n] != after[n]}
-        assert moved <= readers, (name, label, added, sorted(moved - readers),
-                                  [(before[n]["verdict"], after[n]["verdict"]) for n in sorted(moved - readers)])
+        assert moved <= readers, (
+            name,
+            label,
+            added,
+            sorted(moved - readers),
+            [(before[n]["verdict"], after[n]["verdict"]) for n in sorted(moved - readers)],
+        )
         if name == "long" and label == "no profile column":  # the added groups reach their readers (teeth)
             assert moved == readers - {11}, (added, moved)  # claim 11 lists a pair against k = 1, deciding nothing

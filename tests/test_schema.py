@@ -21,9 +21,11 @@ from fb_core.analysis.registry import CLAIM_NUMBERS
 
 @functools.lru_cache(maxsize=1)
 def _verdicts():
-    return tuple(list(discrete_claims(discrete_settings("reduced")))
-            + C.judge_results(table(paper_world, noise=0.01), REDUCED)
-            + C.judge_results(table(anti_world, noise=0.3, seeds=(0, 1)), REDUCED))  # computed once
+    return tuple(
+        list(discrete_claims(discrete_settings("reduced")))
+        + C.judge_results(table(paper_world, noise=0.01), REDUCED)
+        + C.judge_results(table(anti_world, noise=0.3, seeds=(0, 1)), REDUCED)
+    )  # computed once
 
 
 def test_every_claim_returns_the_one_typed_schema():
@@ -44,8 +46,13 @@ def test_the_json_form_is_strict_json_and_reads_back_to_the_same_object():
     assert [b.to_json() for b in back] == verdicts_json(vs)
     assert all(d["schema"] == SCHEMA_VERSION for d in json.loads(text))
     # an object without NaN reads back equal, field by field
-    clean = [v for v in vs if v.claim >= 4 and v.parts
-             and all(math.isfinite(p.statistic.lower) and math.isfinite(p.p_for) for p in v.parts)]
+    clean = [
+        v
+        for v in vs
+        if v.claim >= 4
+        and v.parts
+        and all(math.isfinite(p.statistic.lower) and math.isfinite(p.p_for) for p in v.parts)
+    ]
     assert clean
     for v, b in zip(vs, back):
         if v in clean:
@@ -55,7 +62,9 @@ def test_the_json_form_is_strict_json_and_reads_back_to_the_same_object():
 def test_the_golden_record_is_a_subset_of_the_json_form():
     for v in _verdicts():
         rec, full = v.record(), v.to_json()
-        assert {k: full[k] for k in ("claim", "verdict", "reason")} == {k: rec[k] for k in ("claim", "verdict", "reason")}
+        assert {k: full[k] for k in ("claim", "verdict", "reason")} == {
+            k: rec[k] for k in ("claim", "verdict", "reason")
+        }
         assert rec["budget"] == full["budget_text"] and len(rec["parts"]) == len(full["parts"])
         for r, p in zip(rec["parts"], full["parts"]):
             assert (r["part"], r["outcome"], r["n_a"]) == (p["part"], p["outcome"], p["statistic"]["n_a"])
@@ -78,14 +87,24 @@ def test_a_part_holm_withheld_says_so_with_the_seeds_at_holms_level():
     from fb_core.analysis.verdicts import HOLM_WITHHELD, part_text
 
     p = next(p for v in _verdicts() for p in v.parts if p.statistic.has_interval)
-    held = replace(p, outcome="undecided", reason=HOLM_WITHHELD, seeds_needed=7,
-                   note="against at level 0.025 alone (p = 0.004), withheld by Holm's correction over 9 parts: at "
-                        "rank 1 of 9 its p-value must fall below 0.025/9 = 0.00278")
+    held = replace(
+        p,
+        outcome="undecided",
+        reason=HOLM_WITHHELD,
+        seeds_needed=7,
+        note="against at level 0.025 alone (p = 0.004), withheld by Holm's correction over 9 parts: at "
+        "rank 1 of 9 its p-value must fall below 0.025/9 = 0.00278",
+    )
     text = part_text(held)
     assert "withheld by Holm's correction over 9 parts" in text and "intervals overlap" not in text
     assert "about 7 seeds per group" in text and "Holm's procedure sets it" in text
-    old = replace(p, outcome="undecided", reason="intervals overlap", seeds_needed=None,
-                  note="against at level 0.025 alone, not after Holm's correction over 9 parts")
+    old = replace(
+        p,
+        outcome="undecided",
+        reason="intervals overlap",
+        seeds_needed=None,
+        note="against at level 0.025 alone, not after Holm's correction over 9 parts",
+    )
     text = part_text(old)
     assert "not after Holm's correction over 9 parts" in text
     assert "seeds per group" not in text and "sits at the threshold" not in text

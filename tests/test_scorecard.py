@@ -62,8 +62,15 @@ def test_the_html_and_text_forms():
 def test_an_exact_claims_why_quotes_its_deciding_series():
     from fb_core.analysis.schema import Verdict
 
-    v = Verdict(claim=1, verdict=HOLDS, reason=None,
-                evidence="gamma=0.9: stable rank 17.1 (k=1) -> 3.89 (k=50); entropy 0.796 -> 0.811: does not hold | "
-                         "gamma=0.95 (the paper's, deciding): stable rank 7.85 (k=1) -> 1.69 (k=50); entropy falls: holds")
+    v = Verdict(
+        claim=1,
+        verdict=HOLDS,
+        reason=None,
+        evidence="gamma=0.9: stable rank 17.1 (k=1) -> 3.89 (k=50); entropy 0.796 -> 0.811: does not hold | "
+        "gamma=0.95 (the paper's, deciding): stable rank 7.85 (k=1) -> 1.69 (k=50); entropy falls: holds",
+    )
     row = scorecard({"reduced": [v]})["rows"][0]
-    assert row["why"].startswith("Holds: gamma=0.95 (the paper's, deciding): stable rank 7.85") and "0.9:" not in row["why"]
+    assert (
+        row["why"].startswith("Holds: gamma=0.95 (the paper's, deciding): stable rank 7.85")
+        and "0.9:" not in row["why"]
+    )

@@ -47,11 +47,14 @@ def test_a_crafted_profile_with_a_run_in_no_slice_is_reported():
     assert any("no slice" in p for p in problems), problems
 
 
-@pytest.mark.parametrize("argv", [
-    ["status", "--profile", "long", "--slice", "long-99"],
-    ["sweep", "--profile", "long", "--slice", "nope"],
-    ["status", "--profile", "extended", "--slice", "long-1"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["status", "--profile", "long", "--slice", "long-99"],
+        ["sweep", "--profile", "long", "--slice", "nope"],
+        ["status", "--profile", "extended", "--slice", "long-1"],
+    ],
+)
 def test_a_bad_slice_is_one_line_naming_the_valid_ones_exit_2(argv, tmp_path, capsys):
     runs = tmp_path / "runs"
     assert cli.main(argv + ["--runs-dir", str(runs)]) == 2
@@ -66,8 +69,9 @@ def test_status_lists_the_slices_with_their_cost(tmp_path, capsys):
     for name in S.slice_names(LONG):
         assert f"  {name} " in out
     assert "measured:" in out
-    assert cli.main(["status", "--profile", "long", "--slice", "long-5", "--json",
-                     "--runs-dir", str(tmp_path / "r")]) == 0
+    assert (
+        cli.main(["status", "--profile", "long", "--slice", "long-5", "--json", "--runs-dir", str(tmp_path / "r")]) == 0
+    )
     js = json.loads(capsys.readouterr().out)
     assert js["slice"] == "long-5" and {r["d"] for r in js["runs"]} == {32, 64}
     assert len(js["runs"]) == len(S.slice_runs(LONG, "long-5"))
@@ -77,15 +81,16 @@ def test_status_lists_the_slices_with_their_cost(tmp_path, capsys):
 def _sliced_tiny():
     from tests.test_bundle import tiny_profile
 
-    return replace(tiny_profile(), slices=(Slice("tiny-1", {"gamma": (0.95,)}, "gamma 0.95"),
-                                           Slice("tiny-2", {"gamma": (0.999,)}, "gamma 0.999")))
+    return replace(
+        tiny_profile(),
+        slices=(Slice("tiny-1", {"gamma": (0.95,)}, "gamma 0.95"), Slice("tiny-2", {"gamma": (0.999,)}, "gamma 0.999")),
+    )
 
 
 def test_a_slice_sweeps_exports_and_imports_on_its_own(tmp_path, monkeypatch):
     prof = _sliced_tiny()
     store = RunStore(tmp_path / "src", backend=SYNTHETIC_BACKEND)
-    rep = sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
-                slice_name="tiny-1")
+    rep = sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None, slice_name="tiny-1")
     one = {r.run_id for r in S.select(prof, profile_runs(prof, backend=SYNTHETIC_BACKEND), "tiny-1")}
     assert rep.missing == len(one) and set(store.complete_ids()) == one
     with pytest.raises(Exception, match="slice 'tiny-2'.*not complete"):
@@ -110,7 +115,9 @@ def test_budget_lines_give_lr_times_updates_against_the_papers():
     from fb_core.analysis.rungs import ladder_rows, paper_budget, rung_text, step_budget
 
     paper = paper_budget()
-    assert paper["updates"] == 1_000_000 and paper["lr_f"] == pytest.approx(1e-5) and paper["lr_b"] == pytest.approx(1e-6)
+    assert (
+        paper["updates"] == 1_000_000 and paper["lr_f"] == pytest.approx(1e-5) and paper["lr_b"] == pytest.approx(1e-6)
+    )
     ext = step_budget("extended")
     assert ext["updates"] == 15_000 and ext["percent"] == pytest.approx(1.5)
     assert ext["lr_f"] == pytest.approx((4.5, 10.0)) and ext["lr_b"] == pytest.approx((4.5, 1.0))
@@ -169,8 +176,7 @@ def _synthetic_long(root, names):
     prof = replace(LONG, overrides={"steps": LONG.overrides["steps"], "eval_every": 5000, "checkpoint_every": 45000})
     store = RunStore(root, backend=SYNTHETIC_BACKEND)
     for name in names:
-        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None,
-              slice_name=name)
+        sweep(prof, None, store, InlineExecutor(), progress=False, log=lambda m: None, slice_name=name)
     return prof, store
 
 
@@ -203,11 +209,14 @@ def test_claims_slice_prints_a_partial_reading(tmp_path, capsys):
     assert "claim  4: not testable" in out and "holds" not in out
 
 
-@pytest.mark.parametrize("argv", [
-    ["claims", "--profile", "long", "--slice", "long-99"],
-    ["claims", "--profile", "extended", "--slice", "long-1"],
-    ["claims", "--results", "x.csv", "--slice", "long-1"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["claims", "--profile", "long", "--slice", "long-99"],
+        ["claims", "--profile", "extended", "--slice", "long-1"],
+        ["claims", "--results", "x.csv", "--slice", "long-1"],
+    ],
+)
 def test_claims_slice_bad_input_exits_2(argv, tmp_path, capsys):
     assert cli.main(argv + (["--runs-dir", str(tmp_path)] if "--results" not in argv else [])) == 2
     err = capsys.readouterr().err
@@ -241,8 +250,9 @@ def test_the_claims_page_shows_each_complete_slice_of_a_rung_in_training(tmp_pat
         for v in readings[n]:
             if v.verdict != "not testable":
                 assert len(together[v.claim].parts) >= len(v.parts), (n, v.claim)
-    assert together[11].parts and all(v.verdict == "not testable" for v in (readings["long-1"][7],
-                                                                                  readings["long-6"][7]))
+    assert together[11].parts and all(
+        v.verdict == "not testable" for v in (readings["long-1"][7], readings["long-6"][7])
+    )
     # the runs behind that column, for the page's provenance footer: every run of the committed slices, no other
     ids = {r.run_id for n in committed for r in S.slice_runs(prof, n, store.backend)}
     assert {r["run_id"] for r in rung_so_far_rows(store)} == ids and rung_so_far_rows(empty) == []
@@ -290,8 +300,10 @@ def test_a_page_draws_a_rung_in_training_from_the_slices_it_has(monkeypatch):
     fig_runs = [r for r in profile_runs(LONG, [label])]
     have = [r for r in fig_runs if r.run_id in long1]
     assert have and len(have) < len(fig_runs)
-    rows = [{"run_id": r.run_id, **{k: r.config[k] for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")}}
-            for r in have]
+    rows = [
+        {"run_id": r.run_id, **{k: r.config[k] for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")}}
+        for r in have
+    ]
     monkeypatch.setattr(T, "figure_table", lambda lab, rung, store=None: rows if rung == "long" else [])
     (got,) = rungs.rungs_so_far(label, "extended")
     assert got["rung"] == "long" and got["slices"] == ["long-1"] and got["total"] == len(fig_runs)

@@ -38,12 +38,36 @@ SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "che
 #: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 1,000 updates: long enough that a job is still
 #: running when the test, having seen its first checkpoint, cancels or requeues it (200 updates ended within that
 #: moment on a 2-core AVX-512 EPYC, and the cancelled runs were found done)
-SLICE = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0,1", "--where", "k=1,3,10",
-         "--set", "steps=1000", *SMALL]
+SLICE = [
+    "--profile",
+    "reduced",
+    "--only",
+    "fig:coverage",
+    "--where",
+    "seed=0,1",
+    "--where",
+    "k=1,3,10",
+    "--set",
+    "steps=1000",
+    *SMALL,
+]
 #: one run that outlives a 1-minute time limit whatever the machine's load: 100,000 updates take
 #: well over ten minutes on a free core, and Slurm kills the job a minute or two after its limit
-LONG = ["--profile", "reduced", "--only", "fig:coverage", "--where", "seed=0", "--where", "k=1",
-        "--set", "steps=100000", *SMALL, "--set", "checkpoint_interval=500"]
+LONG = [
+    "--profile",
+    "reduced",
+    "--only",
+    "fig:coverage",
+    "--where",
+    "seed=0",
+    "--where",
+    "k=1",
+    "--set",
+    "steps=100000",
+    *SMALL,
+    "--set",
+    "checkpoint_interval=500",
+]
 WAIT_S = 240  # the most any one wait below may take
 
 
@@ -94,8 +118,14 @@ class Session:
         return out
 
     def status(self, which) -> list[dict]:
-        r = subprocess.run([sys.executable, "cli.py", "status", *which, "--runs-dir", str(self.runs), "--json"],
-                           cwd=ROOT, env=self.env, capture_output=True, text=True, timeout=WAIT_S)
+        r = subprocess.run(
+            [sys.executable, "cli.py", "status", *which, "--runs-dir", str(self.runs), "--json"],
+            cwd=ROOT,
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=WAIT_S,
+        )
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout)["runs"]
 
@@ -166,17 +196,25 @@ def _scenario(s: Session) -> None:
     #    submitted by a sweep that waits for its job and reports it.
     long_out = s.tmp / "long_sweep.txt"
     with open(long_out, "w") as fh:
-        s.background = background = subprocess.Popen([sys.executable, "cli.py", "sweep", *LONG, *runs, *slurm, "--slurm-time", "1",
-                                       "--slurm-wait"], cwd=ROOT, env=s.env, stdout=fh, stderr=subprocess.STDOUT)
-    long_rows = s.wait("the long run's job to be submitted",
-                       lambda: [r for r in s.status(LONG) if r["job_id"]], timeout=60)
+        s.background = background = subprocess.Popen(
+            [sys.executable, "cli.py", "sweep", *LONG, *runs, *slurm, "--slurm-time", "1", "--slurm-wait"],
+            cwd=ROOT,
+            env=s.env,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+        )
+    long_rows = s.wait(
+        "the long run's job to be submitted", lambda: [r for r in s.status(LONG) if r["job_id"]], timeout=60
+    )
     long_job = long_rows[0]["job_id"]
     # status while a job trains (before the slice is submitted, so that no short job races it):
     # the long run's job holds its run's lock for minutes
     long_rows = s.wait("the long run's job to run", lambda: [r for r in s.status(LONG) if r["status"] == "running"])
     assert long_rows[0]["job_id"] == long_job, long_rows
-    s.note("status (job running)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
-                                             for r in long_rows))
+    s.note(
+        "status (job running)",
+        "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}" for r in long_rows),
+    )
 
     # 2. The slice: three populations of two runs, one array task each.
     out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2")
@@ -198,15 +236,18 @@ def _scenario(s: Session) -> None:
     ref = s.tmp / "local-runs"
     ref_cmd = ["sweep", *SLICE, "--runs-dir", str(ref), "--executor", "local", "--workers", "1", "--threads", "1"]
     with open(s.tmp / "local_sweep.txt", "w") as fh:
-        s.reference = subprocess.Popen([sys.executable, "cli.py", *ref_cmd], cwd=ROOT, env=s.env, stdout=fh,
-                                       stderr=subprocess.STDOUT)
+        s.reference = subprocess.Popen(
+            [sys.executable, "cli.py", *ref_cmd], cwd=ROOT, env=s.env, stdout=fh, stderr=subprocess.STDOUT
+        )
 
     # 3. While jobs are queued: status says pending/running with the job ids; a second sweep
     #    submits nothing twice.
     s.slurm("squeue", "-r")
     rows = s.status(SLICE)
-    s.note("status (right after submitting)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} "
-                                                        f"{r['detail']}" for r in rows))
+    s.note(
+        "status (right after submitting)",
+        "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}" for r in rows),
+    )
     assert {r["status"] for r in rows} <= {"pending", "running"}
     assert sum(r["status"] == "pending" for r in rows) >= 2  # two cores: at most two jobs run at once
     known = set(s.squeue())
@@ -219,8 +260,11 @@ def _scenario(s: Session) -> None:
     #    checkpoint is there: its 1,000-update runs end seconds later, sooner than one status call
     #    takes on a loaded machine (the check above used to sit in between and lost that race).
     cancelled = jobs[0]
-    s.wait(f"a checkpoint of job {cancelled}'s runs",
-           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]), every=0.1)
+    s.wait(
+        f"a checkpoint of job {cancelled}'s runs",
+        lambda: all(_checkpointed(s.runs / rid) for rid in by_job[cancelled]),
+        every=0.1,
+    )
     s.slurm("scancel", cancelled)
     s.slurm("squeue", "-r")
     s.wait(f"job {cancelled} to end", lambda: s.squeue().get(cancelled) == "CANCELLED")
@@ -228,20 +272,36 @@ def _scenario(s: Session) -> None:
     for rid in by_job[cancelled]:
         assert rows[rid]["status"] == "failed" and rows[rid]["job_id"] == cancelled, rows[rid]
         assert "cancelled" in rows[rid]["detail"] and "partial" in rows[rid]["detail"], rows[rid]
-    s.note("status (after scancel)", "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}"
-                                               for r in rows.values()))
+    s.note(
+        "status (after scancel)",
+        "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}" for r in rows.values()),
+    )
 
     # 5. Requeue the second task mid-run (as soon as its checkpoint is there): Slurm puts it
     #    back in the queue, it starts again and resumes its runs from their checkpoints.
     requeued = jobs[1]
-    s.wait(f"a checkpoint of job {requeued}'s runs",
-           lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]), every=0.1)
+    s.wait(
+        f"a checkpoint of job {requeued}'s runs",
+        lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]),
+        every=0.1,
+    )
     s.slurm("scontrol", "requeue", requeued)
     s.slurm("squeue", "-r")
 
     # 6. Sweep again and wait: only the cancelled task's runs are submitted; they resume.
-    out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2",
-                "--slurm-wait")
+    out = s.cli(
+        "sweep",
+        *SLICE,
+        *runs,
+        *slurm,
+        "--slurm-time",
+        "5",
+        "--max-population",
+        "2",
+        "--runs-per-job",
+        "2",
+        "--slurm-wait",
+    )
     assert "submitted 1 job(s)" in out and "2 resumed" in out, out
     for rid in by_job[cancelled]:
         assert f"run {rid}" in out
@@ -249,14 +309,19 @@ def _scenario(s: Session) -> None:
 
     # 7. The local executor's sweep (started in step 2) has trained the same six runs.
     s.wait("the local sweep", lambda: s.reference.poll() is not None, every=1)
-    s.note("python cli.py " + " ".join(ref_cmd), (s.tmp / "local_sweep.txt").read_text()
-           + f"(exit {s.reference.returncode})")
+    s.note(
+        "python cli.py " + " ".join(ref_cmd),
+        (s.tmp / "local_sweep.txt").read_text() + f"(exit {s.reference.returncode})",
+    )
     assert s.reference.returncode == 0
 
     # 8. Every job ends: the slice is done (the requeued task resumed), the long run's job
     #    exceeded its time limit and is reported with its run id.
-    s.wait("every job to end", lambda: all(v not in ("PENDING", "RUNNING", "COMPLETING", "CONFIGURING")
-                                           for v in s.squeue().values()), every=2)
+    s.wait(
+        "every job to end",
+        lambda: all(v not in ("PENDING", "RUNNING", "COMPLETING", "CONFIGURING") for v in s.squeue().values()),
+        every=2,
+    )
     s.slurm("squeue", "-r", "-t", "all")
     rows = s.status(SLICE)
     assert all(r["status"] == "done" for r in rows), rows
@@ -275,11 +340,15 @@ def _scenario(s: Session) -> None:
     s.cli("status", *LONG, *runs)
     s.wait("the long sweep to report", lambda: background.poll() is not None, timeout=60)
     report = long_out.read_text()
-    s.note("python cli.py sweep " + " ".join([*LONG, *runs, *slurm, "--slurm-time", "1", "--slurm-wait"]),
-           report + f"(exit {background.returncode})")
+    s.note(
+        "python cli.py sweep " + " ".join([*LONG, *runs, *slurm, "--slurm-time", "1", "--slurm-wait"]),
+        report + f"(exit {background.returncode})",
+    )
     assert background.returncode == 1, report
-    assert f"job {long_job} exceeded its time limit (TIMEOUT) (time limit 1 min): run(s) " \
-           f"{long_rows[0]['run_id']} not finished" in report, report
+    assert (
+        f"job {long_job} exceeded its time limit (TIMEOUT) (time limit 1 min): run(s) "
+        f"{long_rows[0]['run_id']} not finished" in report
+    ), report
 
     # 9. The gathered summaries (and metrics) are those of the local executor.
     from fb_core.experiments import RunStore
@@ -344,20 +413,41 @@ def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
     assert len(rids) >= 6
     logs = tmp_path / "logs"
     logs.mkdir()
-    (logs / "7_2_0_log.err").write_text("slurmstepd-vm: error: *** JOB 9 ON vm CANCELLED AT 2026-12-21T13:38:40 "
-                                        "DUE TO TIME LIMIT ***\n")
-    slurm_jobs.record_jobs(store.root, {"7_0": rids[0:2], "7_1": rids[2:4], "7_2": rids[4:6]}, logs=str(logs),
-                           time_min=1, partition="debug", cpus=1)
-    monkeypatch.setattr(slurm_jobs, "squeue_states", lambda ids: {
-        j: slurm_jobs.JobState(j, s, "Resources" if s == "PENDING" else "", "vm" if s == "RUNNING" else "", "squeue")
-        for j, s in (("7_0", "PENDING"), ("7_1", "RUNNING")) if j in ids})
+    (logs / "7_2_0_log.err").write_text(
+        "slurmstepd-vm: error: *** JOB 9 ON vm CANCELLED AT 2026-12-21T13:38:40 DUE TO TIME LIMIT ***\n"
+    )
+    slurm_jobs.record_jobs(
+        store.root,
+        {"7_0": rids[0:2], "7_1": rids[2:4], "7_2": rids[4:6]},
+        logs=str(logs),
+        time_min=1,
+        partition="debug",
+        cpus=1,
+    )
+    monkeypatch.setattr(
+        slurm_jobs,
+        "squeue_states",
+        lambda ids: {
+            j: slurm_jobs.JobState(
+                j, s, "Resources" if s == "PENDING" else "", "vm" if s == "RUNNING" else "", "squeue"
+            )
+            for j, s in (("7_0", "PENDING"), ("7_1", "RUNNING"))
+            if j in ids
+        },
+    )
     monkeypatch.setattr(slurm_jobs, "sacct_states", lambda ids: {})
     lock = store.lock(rids[2])
     lock.acquire()  # the running job trains its first run now
     try:
         by_id = {r["run_id"]: r for r in status(prof, store)}
-        assert [by_id[r]["status"] for r in rids[:6]] == ["pending", "pending", "running", "pending", "failed",
-                                                          "failed"]
+        assert [by_id[r]["status"] for r in rids[:6]] == [
+            "pending",
+            "pending",
+            "running",
+            "pending",
+            "failed",
+            "failed",
+        ]
         assert [by_id[r]["job_id"] for r in rids[:6]] == ["7_0", "7_0", "7_1", "7_1", "7_2", "7_2"]
         assert "pending (Resources)" in by_id[rids[0]]["detail"]
         assert "exceeded its time limit (TIMEOUT), time limit 1 min" in by_id[rids[4]]["detail"]
@@ -377,7 +467,9 @@ def test_status_and_sweep_read_the_job_record(tmp_path, monkeypatch):
 def test_a_job_state_from_its_log_when_the_scheduler_forgot_it(tmp_path):
     from fb_core.experiments.slurm_jobs import log_state
 
-    (tmp_path / "3_0_log.err").write_text("slurmstepd-vm: error: *** JOB 3 ON vm CANCELLED AT 2026-12-21T13:40:15 ***\n")
+    (tmp_path / "3_0_log.err").write_text(
+        "slurmstepd-vm: error: *** JOB 3 ON vm CANCELLED AT 2026-12-21T13:40:15 ***\n"
+    )
     (tmp_path / "4_1_0_log.err").write_text("*** JOB 9 ON n1 CANCELLED AT 2026-12-21T13:40:15 DUE TO PREEMPTION ***\n")
     (tmp_path / "5_0_result.pkl").write_bytes(b"")
     assert log_state("3", tmp_path).state == "CANCELLED"

@@ -12,9 +12,21 @@ from pathlib import Path
 import pytest
 
 from fb_core.errors import UsageError
-from fb_core.experiments import (SYNTHETIC_BACKEND, LocalExecutor, Profile, RunStore,
-                                 SlurmExecutor, Study, figure_label, plan_populations, profile_runs,
-                                 run_id, status, status_counts, sweep)
+from fb_core.experiments import (
+    SYNTHETIC_BACKEND,
+    LocalExecutor,
+    Profile,
+    RunStore,
+    SlurmExecutor,
+    Study,
+    figure_label,
+    plan_populations,
+    profile_runs,
+    run_id,
+    status,
+    status_counts,
+    sweep,
+)
 from fb_core.experiments.executors import train_population
 
 REPO = Path(__file__).resolve().parents[1]
@@ -24,8 +36,19 @@ def tiny_profile(steps: int = 20) -> Profile:
     """Every study name, a few synthetic points; duplicates across studies on purpose."""
     pts = lambda *ks, **kw: tuple({"k": k, "steps": steps, **kw} for k in ks)  # noqa: E731
     return Profile(
-        name="tiny", train_profile="reduced", description="tiny", budget="tests",
-        figure_defaults={"env": "four-rooms", "obs": "state", "k": 10, "gamma": 0.95, "d": 50, "low_rank_d": 25, "high_gamma": 0.999},
+        name="tiny",
+        train_profile="reduced",
+        description="tiny",
+        budget="tests",
+        figure_defaults={
+            "env": "four-rooms",
+            "obs": "state",
+            "k": 10,
+            "gamma": 0.95,
+            "d": 50,
+            "low_rank_d": 25,
+            "high_gamma": 0.999,
+        },
         studies=(
             Study("k", pts(1, 10, gamma=0.95, d=50), (0, 1), (5,), "test"),
             Study("k_x_d", pts(1, gamma=0.95, d=25) + pts(1, gamma=0.95, d=50), (0,), (7,), "test"),
@@ -56,8 +79,15 @@ def test_figures_declare_runs_and_the_union_is_deduplicated():
     assert len(ids) == len(set(ids))
     # k: 2 points x 2 seeds; k_x_d: d25 new, d50 k1 seed0 duplicates k; k_x_gamma 2; coverage 2
     assert len(runs) == 4 + 1 + 2 + 2
-    dup = next(r for r in runs if r.config["k"] == 1 and r.config["d"] == 50 and r.config["gamma"] == 0.95
-               and r.config["seed"] == 0 and r.config["env"] == "four-rooms")
+    dup = next(
+        r
+        for r in runs
+        if r.config["k"] == 1
+        and r.config["d"] == 50
+        and r.config["gamma"] == 0.95
+        and r.config["seed"] == 0
+        and r.config["env"] == "four-rooms"
+    )
     assert set(dup.studies) == {"k", "k_x_d"} and "fig:cover_full" in dup.figures
     cover = profile_runs(prof, ["cover_full"], backend=SYNTHETIC_BACKEND)
     assert len(cover) == 4
@@ -225,11 +255,14 @@ def test_a_held_lock_means_running_and_is_not_trained_twice(tmp_path):
     prof = tiny_profile()
     store = RunStore(tmp_path, backend=SYNTHETIC_BACKEND)
     req = profile_runs(prof, backend=SYNTHETIC_BACKEND)[0]
-    code = ("import sys, time, filelock; l = filelock.FileLock(sys.argv[1]); l.acquire(); "
-            "print('locked', flush=True); time.sleep(30)")
+    code = (
+        "import sys, time, filelock; l = filelock.FileLock(sys.argv[1]); l.acquire(); "
+        "print('locked', flush=True); time.sleep(30)"
+    )
     (tmp_path / ".locks").mkdir(parents=True)
-    holder = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / ".locks" / f"{req.run_id}.lock")],
-                              stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", code, str(tmp_path / ".locks" / f"{req.run_id}.lock")], stdout=subprocess.PIPE, text=True
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         assert store.state(req.run_id).status == "running"
@@ -258,10 +291,18 @@ def test_slurm_path_through_submitit_local_executor(tmp_path):
     prof = tiny_profile()
     ref = RunStore(tmp_path / "ref", backend=SYNTHETIC_BACKEND)
     sweep(prof, store=ref, progress=False)
-    ex = SlurmExecutor(logs_dir=tmp_path / "logs", runs_per_job=4, time_min=5, device="cpu",
-                       cpus_per_task=1, cluster="local", partition="gpu")
-    pops = plan_populations([r.config for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)],
-                            SYNTHETIC_BACKEND, prof.max_population)
+    ex = SlurmExecutor(
+        logs_dir=tmp_path / "logs",
+        runs_per_job=4,
+        time_min=5,
+        device="cpu",
+        cpus_per_task=1,
+        cluster="local",
+        partition="gpu",
+    )
+    pops = plan_populations(
+        [r.config for r in profile_runs(prof, backend=SYNTHETIC_BACKEND)], SYNTHETIC_BACKEND, prof.max_population
+    )
     jobs = ex.pack(pops)
     assert len(jobs) >= 2 and all(sum(map(len, j)) <= 4 for j in jobs)
     store = RunStore(tmp_path / "s", backend=SYNTHETIC_BACKEND)
@@ -287,8 +328,12 @@ def test_sigkill_mid_sweep_then_resume_gives_the_uninterrupted_numbers(tmp_path)
     sweep(prof, store=ref, progress=False)
     root = tmp_path / "killed"
     env = {**os.environ, "FB_SYNTHETIC_STEP_SLEEP": "0.01", "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen([sys.executable, "-c", SWEEP_SCRIPT.format(tests=str(REPO / "tests")), str(root)],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SWEEP_SCRIPT.format(tests=str(REPO / "tests")), str(root)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     store = RunStore(root, backend=SYNTHETIC_BACKEND)
     deadline = time.time() + 60
     while time.time() < deadline and len(store.complete_ids()) < 2:
@@ -355,12 +400,16 @@ def test_a_diverged_run_is_complete_and_reported_as_diverged(tmp_path):
 def test_population_timings_group_members_and_find_a_slowdown():
     from fb_core.experiments.timing import population_timings
 
-    iv = [{"step": 100, "collect_s": 1.0, "update_s": 2.0, "eval_s": 0.1, "checkpoint_s": 0.0},
-          {"step": 200, "collect_s": 1.0, "update_s": 4.0, "eval_s": 0.1, "checkpoint_s": 0.0}]
+    iv = [
+        {"step": 100, "collect_s": 1.0, "update_s": 2.0, "eval_s": 0.1, "checkpoint_s": 0.0},
+        {"step": 200, "collect_s": 1.0, "update_s": 4.0, "eval_s": 0.1, "checkpoint_s": 0.0},
+    ]
     other = [{"step": 100, "collect_s": 1.0, "update_s": 2.0, "eval_s": 0.1, "checkpoint_s": 0.0}]
     sums = [{"env": "maze", "k": k, "population_size": 2, "timing_by_interval": iv, "wall_s": 8.0} for k in (1, 10)]
-    sums += [{"env": "maze", "k": 3, "population_size": 1, "timing_by_interval": other},
-             {"env": "maze", "k": 5, "population_size": 1}]  # trained before interval timings: skipped
+    sums += [
+        {"env": "maze", "k": 3, "population_size": 1, "timing_by_interval": other},
+        {"env": "maze", "k": 5, "population_size": 1},
+    ]  # trained before interval timings: skipped
     rows = population_timings(sums)
     assert [(r["G"], r["ks"]) for r in rows] == [(1, [3]), (2, [1, 10])]
     two = rows[1]

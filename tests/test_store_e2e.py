@@ -21,25 +21,49 @@ TIMING_KEYS = {"wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval"
 
 def real_tiny_profile() -> Profile:
     """Three runs of the real trainer at toy sizes (seconds each on a CPU)."""
-    tiny = dict(steps=40, hidden=8, d=4, batch_size=16, rbf_per_axis=5, eval_episodes=2, eval_interval=20,
-                checkpoint_interval=20, warmup_steps=10, replay_size=1000, max_steps=50, diag_batch=32)
+    tiny = dict(
+        steps=40,
+        hidden=8,
+        d=4,
+        batch_size=16,
+        rbf_per_axis=5,
+        eval_episodes=2,
+        eval_interval=20,
+        checkpoint_interval=20,
+        warmup_steps=10,
+        replay_size=1000,
+        max_steps=50,
+        diag_batch=32,
+    )
     return Profile(
-        name="tiny-real", train_profile="reduced", description="tiny", budget="tests",
-        figure_defaults={"env": "four-rooms", "obs": "state", "k": 5, "gamma": 0.95, "d": 4,
-                         "low_rank_d": 2, "high_gamma": 0.999},
+        name="tiny-real",
+        train_profile="reduced",
+        description="tiny",
+        budget="tests",
+        figure_defaults={
+            "env": "four-rooms",
+            "obs": "state",
+            "k": 5,
+            "gamma": 0.95,
+            "d": 4,
+            "low_rank_d": 2,
+            "high_gamma": 0.999,
+        },
         overrides=tiny,
-        studies=(Study("k", ({"k": 1}, {"k": 5}), (0,), (5,), "test"),
-                 Study("k_x_d", (), (0,), (7,), "test"),
-                 Study("k_x_gamma", ({"k": 1, "gamma": 0.99},), (0,), (8,), "test"),
-                 Study("pixels", (), (0,), (12,), "test"), Study("coverage", (), (0,), (13,), "test"),
-                 Study("lr_ratio", (), (0,), (), "test")),
+        studies=(
+            Study("k", ({"k": 1}, {"k": 5}), (0,), (5,), "test"),
+            Study("k_x_d", (), (0,), (7,), "test"),
+            Study("k_x_gamma", ({"k": 1, "gamma": 0.99},), (0,), (8,), "test"),
+            Study("pixels", (), (0,), (12,), "test"),
+            Study("coverage", (), (0,), (13,), "test"),
+            Study("lr_ratio", (), (0,), (), "test"),
+        ),
         max_population=2,
     )
 
 
 def numbers(store: RunStore) -> dict:
-    return {rid: {k: v for k, v in store.summary(rid).items() if k not in TIMING_KEYS}
-            for rid in store.complete_ids()}
+    return {rid: {k: v for k, v in store.summary(rid).items() if k not in TIMING_KEYS} for rid in store.complete_ids()}
 
 
 SCRIPT = """
@@ -61,9 +85,12 @@ def test_real_trainer_sigkill_then_resume_matches_uninterrupted(tmp_path):
 
     root = tmp_path / "killed"
     store = RunStore(root)
-    proc = subprocess.Popen([sys.executable, "-c", SCRIPT.format(tests=str(REPO / "tests")), str(root)],
-                            env={**os.environ, "PYTHONPATH": str(REPO)},
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT.format(tests=str(REPO / "tests")), str(root)],
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
     def mid_run():  # one population finished, a run of the next one has a checkpoint
         done = store.complete_ids()
@@ -96,11 +123,13 @@ def test_plans_are_measured_with_their_workers_running_at_once(tmp_path):
     names the fastest; the estimate uses its aggregate rate (real trainer, toy sizes)."""
     from fb_core.experiments.sweep import Plan, measure_plans
 
-    m = measure_plans(real_tiny_profile(), tmp_path / "store", updates=10,
-                      plans=[Plan(1, 1, 2), Plan(2, 1, 2), Plan(1, 1, 1)])
+    m = measure_plans(
+        real_tiny_profile(), tmp_path / "store", updates=10, plans=[Plan(1, 1, 2), Plan(2, 1, 2), Plan(1, 1, 1)]
+    )
     assert len(m["plans"]) == 3 and m["best"] is m["plans"][0]
-    assert [x["agent_updates_per_s"] for x in m["plans"]] == sorted((x["agent_updates_per_s"] for x in m["plans"]),
-                                                                    reverse=True)
+    assert [x["agent_updates_per_s"] for x in m["plans"]] == sorted(
+        (x["agent_updates_per_s"] for x in m["plans"]), reverse=True
+    )
     two = next(x for x in m["plans"] if x["plan"].workers == 2)
     assert len(two["agent_updates_per_s_per_worker"]) == 2 and two["measured_population"] == 2
     assert next(x for x in m["plans"] if x["plan"].max_population == 1)["measured_population"] == 1

@@ -27,20 +27,51 @@ from fb_core.analysis.verdicts import NOT_TESTABLE, RULES_VERSION, rules_hash
 from fb_core.errors import UsageError
 from fb_core.analysis.registry import CONTINUOUS_CLAIMS
 
-COLUMNS = ["env", "obs", "k", "gamma", "d", "seed", "steps", "run_id", "eval_episodes", "episodic_return",
-           "success_rate", "coverage", "bellman_error", "normalized_bellman_error", "stable_rank",
-           "spectral_entropy", "wall_s"]
+COLUMNS = [
+    "env",
+    "obs",
+    "k",
+    "gamma",
+    "d",
+    "seed",
+    "steps",
+    "run_id",
+    "eval_episodes",
+    "episodic_return",
+    "success_rate",
+    "coverage",
+    "bellman_error",
+    "normalized_bellman_error",
+    "stable_rank",
+    "spectral_entropy",
+    "wall_s",
+]
 
 
 def _run(k, seed, **kw) -> dict:
     """One run of a crafted table: Four-Rooms, state inputs, gamma 0.95, d 50, 5,000 updates; its
     continuous diagnostics differ from seed to seed, as real runs' do."""
     ret = (0.06 if k == 1 else 0.6) + 0.02 * seed
-    return {"env": "four-rooms", "obs": "state", "k": k, "gamma": 0.95, "d": 50, "seed": seed, "steps": 5000,
-            "run_id": f"run-{k}-{seed}", "eval_episodes": 50, "episodic_return": ret, "success_rate": ret,
-            "coverage": 0.7, "bellman_error": 8.25 + 0.37 * seed + 0.011 * k,
-            "normalized_bellman_error": 0.12 + 0.013 * seed,
-            "stable_rank": 6.6 + 0.41 * seed, "spectral_entropy": 0.63 + 0.017 * seed, "wall_s": 150.0 + seed, **kw}
+    return {
+        "env": "four-rooms",
+        "obs": "state",
+        "k": k,
+        "gamma": 0.95,
+        "d": 50,
+        "seed": seed,
+        "steps": 5000,
+        "run_id": f"run-{k}-{seed}",
+        "eval_episodes": 50,
+        "episodic_return": ret,
+        "success_rate": ret,
+        "coverage": 0.7,
+        "bellman_error": 8.25 + 0.37 * seed + 0.011 * k,
+        "normalized_bellman_error": 0.12 + 0.013 * seed,
+        "stable_rank": 6.6 + 0.41 * seed,
+        "spectral_entropy": 0.63 + 0.017 * seed,
+        "wall_s": 150.0 + seed,
+        **kw,
+    }
 
 
 def _table(seeds=(0, 1, 2)) -> list[dict]:
@@ -84,12 +115,16 @@ def test_a_run_copied_under_another_seed_and_run_id_is_refused(tmp_path, capsys)
     rows = _table()
     copy = {**rows[1], "seed": 7, "run_id": "another-implementation-7"}  # k = 1, seed 1's metrics as seed 7
     path = _write(tmp_path / "t.csv", [*rows, copy])
-    _refused(tmp_path, capsys, path,
-             "invalid results 't.csv': row 7, column 'bellman_error': the metrics of seed 7 at (env=four-rooms, "
-             "obs=state, k=1, gamma=0.95, d=50, steps=5000) equal those of row 2 (seed 1) to every digit, 7 values "
-             f"with bellman_error {rows[1]['bellman_error']!r} among them: one run copied under another seed or run "
-             "id, not another seed (seeds may share rates and coverage, never a continuous diagnostic such as the "
-             "Bellman error or the stable rank as well)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        "invalid results 't.csv': row 7, column 'bellman_error': the metrics of seed 7 at (env=four-rooms, "
+        "obs=state, k=1, gamma=0.95, d=50, steps=5000) equal those of row 2 (seed 1) to every digit, 7 values "
+        f"with bellman_error {rows[1]['bellman_error']!r} among them: one run copied under another seed or run "
+        "id, not another seed (seeds may share rates and coverage, never a continuous diagnostic such as the "
+        "Bellman error or the stable rank as well)",
+    )
     with pytest.raises(UsageError, match="one run copied"):
         C.judge_results(read_results(path))
     # doubling every row under new seed labels (the issue's example) is refused at the first copy
@@ -110,8 +145,10 @@ def test_coinciding_rates_bounds_and_missing_metrics_are_not_a_copied_run(tmp_pa
     rates = ("episodic_return", "success_rate", "coverage")
     zero = [{**_run(1, s), "episodic_return": 0.0, "success_rate": 0.0, "coverage": 0.42} for s in (0, 1, 2)]
     only_rates = [{c: v for c, v in r.items() if c not in C.CONTINUOUS_METRICS} for r in zero]
-    at_bounds = [{**r, "stable_rank": 1.0, "spectral_entropy": 0.0, "bellman_error": None,
-                  "normalized_bellman_error": None} for r in zero]
+    at_bounds = [
+        {**r, "stable_rank": 1.0, "spectral_entropy": 0.0, "bellman_error": None, "normalized_bellman_error": None}
+        for r in zero
+    ]
     no_metrics = [{c: v for c, v in r.items() if c not in (*rates, *C.CONTINUOUS_METRICS)} for r in zero]
     for rows in (only_rates, at_bounds, no_metrics):
         C.check_table(rows)
@@ -130,13 +167,19 @@ def test_one_run_id_with_different_values_in_two_claims_is_refused(tmp_path, cap
     i = next(j for j, r in enumerate(rows) if r["claim"] == 6 and r["run_id"] == "run-10-2")
     rows[i] = {**rows[i], "episodic_return": 0.95}
     path = _write(tmp_path / "t.csv", rows, ["claim", *COLUMNS])
-    _refused(tmp_path, capsys, path,
-             f"invalid results 't.csv': row {i + 1}, column 'episodic_return': run 'run-10-2' has 0.95 here and "
-             f"{_run(10, 2)['episodic_return']!r} in row 6: one run carries the same values in every row it appears "
-             "in (its metrics do not depend on the claim it is judged for)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results 't.csv': row {i + 1}, column 'episodic_return': run 'run-10-2' has 0.95 here and "
+        f"{_run(10, 2)['episodic_return']!r} in row 6: one run carries the same values in every row it appears "
+        "in (its metrics do not depend on the claim it is judged for)",
+    )
     # the row's labels (claim, claim 13's design) may differ; a missing cell equals a NaN one
-    C.check_table([{**r, "claim": 13, "design": "equal updates", "wall_s": float("nan")} for r in _table()]
-                  + [{**r, "claim": 5, "wall_s": None} for r in _table()])
+    C.check_table(
+        [{**r, "claim": 13, "design": "equal updates", "wall_s": float("nan")} for r in _table()]
+        + [{**r, "claim": 5, "wall_s": None} for r in _table()]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -155,8 +198,11 @@ def committed_tables():
         with tempfile.TemporaryDirectory() as tmp:
             store = RunStore(Path(tmp) / "runs")
             import_bundle(path, store)
-            out[path.name] = (C.slice_rows(store, manifest["profile"], manifest["slice"]) if manifest.get("slice")
-                              else C.results_rows(store, manifest["profile"]))
+            out[path.name] = (
+                C.slice_rows(store, manifest["profile"], manifest["slice"])
+                if manifest.get("slice")
+                else C.results_rows(store, manifest["profile"])
+            )
     assert {"reduced.tar.gz", "extended.tar.gz"} <= set(out)
     return out
 
@@ -186,9 +232,13 @@ def test_a_column_named_twice_is_refused(tmp_path, capsys):
         w.writerow(cols)
         for r in _table():
             w.writerow([r[c] for c in COLUMNS] + [0.99])
-    _refused(tmp_path, capsys, path,
-             f"invalid results {str(path)!r}: column 'episodic_return' appears twice in the header (columns 10 and "
-             "18): a table has one column per name (which of the two a rule reads would be a guess)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results {str(path)!r}: column 'episodic_return' appears twice in the header (columns 10 and "
+        "18): a table has one column per name (which of the two a rule reads would be a guess)",
+    )
 
 
 def test_an_absurd_k_is_refused_not_a_traceback(tmp_path, capsys):
@@ -199,19 +249,27 @@ def test_an_absurd_k_is_refused_not_a_traceback(tmp_path, capsys):
         rows = _table()
         rows[3] = {**rows[3], "k": cell}
         path = _write(tmp_path / f"k{shown}.csv", rows)
-        _refused(tmp_path, capsys, path,
-                 f"invalid results {str(path)!r}: row 4, column 'k': {shown} is above 1,000, the episode length in "
-                 "base steps (a longer action repeat holds one action for more than a whole episode)")
+        _refused(
+            tmp_path,
+            capsys,
+            path,
+            f"invalid results {str(path)!r}: row 4, column 'k': {shown} is above 1,000, the episode length in "
+            "base steps (a longer action repeat holds one action for more than a whole episode)",
+        )
     with pytest.raises(UsageError, match="row 1, column 'k': 100000000000000000 is above 1,000"):
-        C.judge_results([_run(10 ** 17, 0)])  # an in-memory table is checked the same
+        C.judge_results([_run(10**17, 0)])  # an in-memory table is checked the same
     # at the bound it is read; a gamma whose gamma ** (1 / k) rounds to 1 has no finite horizon
     rows = [_run(MAX_K, s) for s in (0, 1)]
     assert read_results(_write(tmp_path / "edge.csv", rows))[0]["k"] == MAX_K
     rows[1] = {**rows[1], "gamma": 0.9999999999999999}
     path = _write(tmp_path / "gamma.csv", rows)
-    _refused(tmp_path, capsys, path,
-             f"invalid results {str(path)!r}: row 2, column 'gamma': 0.9999999999999999 at k = 1000 has gamma ** "
-             "(1 / k) equal to 1 in floating point: no finite effective horizon")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results {str(path)!r}: row 2, column 'gamma': 0.9999999999999999 at k = 1000 has gamma ** "
+        "(1 / k) equal to 1 in floating point: no finite effective horizon",
+    )
     with pytest.raises(UsageError, match="row 2, column 'gamma': 0.9999999999999999 at k = 1000"):
         C.check_table(rows)
 
@@ -220,10 +278,14 @@ def test_more_evaluation_episodes_than_plausible_are_refused(tmp_path, capsys):
     assert C.MAX_EVAL_EPISODES == 100_000
     rows = [{**r, "eval_episodes": 1_000_000} for r in _table()]  # the issue's 10^6 on every seed
     path = _write(tmp_path / "t.csv", rows)
-    _refused(tmp_path, capsys, path,
-             "invalid results 't.csv': row 1, column 'eval_episodes': 1000000 is more than 100,000 evaluation "
-             "episodes (10^8 base steps at the 1,000-step time limit, a hundred times the paper's training; no run "
-             "evaluates that many, and the success rate's measurement floor would vanish)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        "invalid results 't.csv': row 1, column 'eval_episodes': 1000000 is more than 100,000 evaluation "
+        "episodes (10^8 base steps at the 1,000-step time limit, a hundred times the paper's training; no run "
+        "evaluates that many, and the success rate's measurement floor would vanish)",
+    )
     C.check_table([{**r, "eval_episodes": 100_000} for r in _table()])  # the bound itself is read
 
 
@@ -254,12 +316,22 @@ def test_a_nan_in_a_column_no_rule_reads_is_ignored(tmp_path, capsys):
     # a column a rule reads is still refused: the return, and claim 13's coverage at a checkpoint
     bad = [{**r, "episodic_return": "nan" if i == 2 else r["episodic_return"]} for i, r in enumerate(rows)]
     path = _write(tmp_path / "ret.csv", bad)
-    _refused(tmp_path, capsys, path, f"invalid results {str(path)!r}: row 3, column 'episodic_return': 'nan' is not "
-                                     "finite (leave the cell empty for a missing value)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results {str(path)!r}: row 3, column 'episodic_return': 'nan' is not "
+        "finite (leave the cell empty for a missing value)",
+    )
     cov = [{**r, "coverage_at_6000": "nan" if i == 0 else 0.5} for i, r in enumerate(rows)]
     path = _write(tmp_path / "cov.csv", cov, [*COLUMNS, "coverage_at_6000"])
-    _refused(tmp_path, capsys, path, f"invalid results {str(path)!r}: row 1, column 'coverage_at_6000': 'nan' is not "
-                                     "finite (leave the cell empty for a missing value)")
+    _refused(
+        tmp_path,
+        capsys,
+        path,
+        f"invalid results {str(path)!r}: row 1, column 'coverage_at_6000': 'nan' is not "
+        "finite (leave the cell empty for a missing value)",
+    )
 
 
 def test_a_table_of_other_rules_is_judged_with_a_warning_naming_both(tmp_path, capsys):
@@ -270,12 +342,15 @@ def test_a_table_of_other_rules_is_judged_with_a_warning_naming_both(tmp_path, c
     out, err = _judged(capsys, _write(tmp_path / "today" / "old.csv", today, cols))
     assert err == "" and _key(out) == ref
     for version, digest, made in (
-            (RULES_VERSION - 1, "0123456789abcdef", f"rules version {RULES_VERSION - 1} (hash 0123456789abcdef)"),
-            (RULES_VERSION, "0123456789abcdef", f"rules version {RULES_VERSION} (hash 0123456789abcdef)"),
-            (RULES_VERSION - 1, None, f"rules version {RULES_VERSION - 1} (hash ?)")):
+        (RULES_VERSION - 1, "0123456789abcdef", f"rules version {RULES_VERSION - 1} (hash 0123456789abcdef)"),
+        (RULES_VERSION, "0123456789abcdef", f"rules version {RULES_VERSION} (hash 0123456789abcdef)"),
+        (RULES_VERSION - 1, None, f"rules version {RULES_VERSION - 1} (hash ?)"),
+    ):
         old = [{**r, "rules_version": version, "rules_hash": digest} for r in rows]
         out, err = _judged(capsys, _write(tmp_path / "old.csv", old, cols))
-        assert err == (f"warning: results 'old.csv' were exported under {made}; judged under today's rules version "
-                       f"{RULES_VERSION} (hash {rules_hash()}), its verdicts may differ from those it was exported "
-                       "with\n"), err
+        assert err == (
+            f"warning: results 'old.csv' were exported under {made}; judged under today's rules version "
+            f"{RULES_VERSION} (hash {rules_hash()}), its verdicts may differ from those it was exported "
+            "with\n"
+        ), err
         assert _key(out) == ref  # judged all the same, under today's rules

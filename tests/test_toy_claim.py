@@ -13,13 +13,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-REGISTRY_ENTRY = '''
+REGISTRY_ENTRY = """
 REGISTRY[17] = Claim(
     17,
     "Toy: k = 10 returns more than k = 1 on the default slice.",
     "a toy statement",
     ("episodic_return",))
-'''
+"""
 
 RULE = '''
 
@@ -30,7 +30,7 @@ def claim17(c: Ctx) -> Verdict:
     return _result(17, c, parts, "")
 '''
 
-PROBE = r'''
+PROBE = r"""
 import json, re
 from fb_core.analysis import claims as C
 from fb_core.analysis import verdicts as V
@@ -43,13 +43,19 @@ out = {"functions": sorted(C.CLAIM_FUNCTIONS), "needs": list(C.NEEDS.get(17, ())
        "page": "<b>Claim 17.</b>" in rules_html(),
        "judged": [v.claim for v in C.judge_results(rows, "reduced")], "docs_list": sorted(CLAIMS)}
 print(json.dumps(out))
-'''
+"""
 
 
 def _probe(root: Path) -> dict:
     env = {**os.environ, "PYTHONPATH": str(root), "OMP_NUM_THREADS": "1"}
-    r = subprocess.run([sys.executable, "-c", PROBE, str(ROOT / "tests" / "data" / "reduced_results.csv")],
-                       capture_output=True, text=True, env=env, cwd=root, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-c", PROBE, str(ROOT / "tests" / "data" / "reduced_results.csv")],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=root,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     return json.loads(r.stdout.strip().splitlines()[-1])
 

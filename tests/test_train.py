@@ -16,8 +16,20 @@ from fb_core.train.api import train_runs
 from fb_core.train.config import TrainConfig, config_from_dict, config_to_dict, make_config, shape_key
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
-            eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
+TINY = dict(
+    steps=24,
+    warmup_steps=8,
+    hidden=16,
+    d=8,
+    batch_size=16,
+    eval_interval=12,
+    checkpoint_interval=12,
+    eval_episodes=4,
+    diag_batch=32,
+    max_steps=40,
+    rbf_per_axis=5,
+    replay_size=1000,
+)
 VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
 
 
@@ -68,9 +80,24 @@ def test_population_member_equals_member_alone(tmp_path):
     for g, t in weights(tmp_path / "p1").items():
         assert torch.equal(t, weights(tmp_path / "alone")[g])
     s = s_pop[0]
-    for key in ("k", "gamma", "d", "seed", "steps", "success_rate", "random_success_rate", "episodic_return", "coverage",
-                "diverged", "diverged_step", "bellman_error", "normalized_bellman_error", "stable_rank",
-                "spectral_entropy", "mean_abs_q"):
+    for key in (
+        "k",
+        "gamma",
+        "d",
+        "seed",
+        "steps",
+        "success_rate",
+        "random_success_rate",
+        "episodic_return",
+        "coverage",
+        "diverged",
+        "diverged_step",
+        "bellman_error",
+        "normalized_bellman_error",
+        "stable_rank",
+        "spectral_entropy",
+        "mean_abs_q",
+    ):
         assert key in s
     assert 0 < s["coverage"] <= 1 and 1 <= s["stable_rank"] <= TINY["diag_batch"]
     assert 0 <= s["spectral_entropy"] <= 1
@@ -153,12 +180,24 @@ def test_inference_helpers(tmp_path):
 
 def _cli(*args):
     env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
-    return subprocess.run([sys.executable, str(ROOT / "cli.py"), "train", *args], capture_output=True, text=True, env=env,
-                          cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "train", *args], capture_output=True, text=True, env=env, cwd=ROOT
+    )
 
 
-@pytest.mark.parametrize("bad", [["--env", "nowhere"], ["--obs", "rgb"], ["--k", "0"], ["--gamma", "1.5"], ["--d", "0"],
-                                 ["--steps", "0"], ["--k", "1,x"], ["--set", "bogus=1"]])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ["--env", "nowhere"],
+        ["--obs", "rgb"],
+        ["--k", "0"],
+        ["--gamma", "1.5"],
+        ["--d", "0"],
+        ["--steps", "0"],
+        ["--k", "1,x"],
+        ["--set", "bogus=1"],
+    ],
+)
 def test_cli_bad_input(tmp_path, bad):
     out = tmp_path / "out"
     r = _cli(*bad, "--out", str(out))
@@ -176,8 +215,21 @@ def test_cli_unwritable_out(tmp_path):
 
 def test_cli_trains_population_json(tmp_path):
     sets = [x for k, v in TINY.items() if k != "steps" for x in ("--set", f"{k}={v}")]
-    r = _cli("--k", "1,3", "--seed", "0", "--steps", "12", "--threads", "1", "--no-progress", "--json", *sets,
-             "--out", str(tmp_path))
+    r = _cli(
+        "--k",
+        "1,3",
+        "--seed",
+        "0",
+        "--steps",
+        "12",
+        "--threads",
+        "1",
+        "--no-progress",
+        "--json",
+        *sets,
+        "--out",
+        str(tmp_path),
+    )
     assert r.returncode == 0, r.stderr
     rows = [json.loads(x) for x in r.stdout.splitlines()]
     assert [x["k"] for x in rows] == [1, 3] and all(x["steps"] == 12 for x in rows)
@@ -191,8 +243,20 @@ def test_reward_inference_evaluation(tmp_path):
 
 
 def test_pixel_runs_and_member_independence(tmp_path):
-    kw = dict(steps=6, warmup_steps=4, hidden=16, d=8, batch_size=8, eval_interval=6, checkpoint_interval=6,
-              eval_episodes=2, diag_batch=8, max_steps=20, cnn_channels=4, obs="pixels")
+    kw = dict(
+        steps=6,
+        warmup_steps=4,
+        hidden=16,
+        d=8,
+        batch_size=8,
+        eval_interval=6,
+        checkpoint_interval=6,
+        eval_episodes=2,
+        diag_batch=8,
+        max_steps=20,
+        cnn_channels=4,
+        obs="pixels",
+    )
     a, b = make_config("reduced", seed=0, **kw), make_config("reduced", seed=1, k=3, **kw)
     s = train_runs([a, b], [tmp_path / "a", tmp_path / "b"], progress=False)
     alone = train_runs([b], [tmp_path / "alone"], progress=False)

@@ -16,22 +16,47 @@ from fb_core.measure.proxies import CostCounter, cuda_sync_debug
 
 pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
-TINY = dict(steps=24, warmup_steps=8, hidden=16, d=8, batch_size=16, eval_interval=12, checkpoint_interval=12,
-            eval_episodes=4, diag_batch=32, max_steps=40, rbf_per_axis=5, replay_size=1000)
+TINY = dict(
+    steps=24,
+    warmup_steps=8,
+    hidden=16,
+    d=8,
+    batch_size=16,
+    eval_interval=12,
+    checkpoint_interval=12,
+    eval_episodes=4,
+    diag_batch=32,
+    max_steps=40,
+    rbf_per_axis=5,
+    replay_size=1000,
+)
 SEEDS, GAMMAS, LRS = [3, 7, 11], [0.99, 0.9, 0.95], [1e-4, 1e-3, 3e-4]
 
 
 def _agent(seeds=SEEDS, gammas=GAMMAS, lrs=LRS, **kw):
     shape = NetShape(obs_dim=9, d=4, hidden=8, ensemble=2)
-    return FBAgent(shape, AgentHParams(), [torch.Generator().manual_seed(s) for s in seeds], gamma=gammas, lr_f=lrs,
-                   lr_b=lrs, lr_actor=lrs, divergence_bound=1e5, **kw)
+    return FBAgent(
+        shape,
+        AgentHParams(),
+        [torch.Generator().manual_seed(s) for s in seeds],
+        gamma=gammas,
+        lr_f=lrs,
+        lr_b=lrs,
+        lr_actor=lrs,
+        divergence_bound=1e5,
+        **kw,
+    )
 
 
 def _batch(G, N, seed, agent):
     g = torch.Generator().manual_seed(seed)
     nn_, nu = agent.noise_sizes(N)
-    return (torch.rand(G, N, 9, generator=g), torch.rand(G, N, 2, generator=g) * 2 - 1, torch.rand(G, N, 9, generator=g),
-            agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N))
+    return (
+        torch.rand(G, N, 9, generator=g),
+        torch.rand(G, N, 2, generator=g) * 2 - 1,
+        torch.rand(G, N, 9, generator=g),
+        agent.split_noise(torch.randn(G, nn_, generator=g), torch.rand(G, nu, generator=g), N),
+    )
 
 
 def _state(agent):
@@ -83,8 +108,11 @@ def test_counter_rng_independent_of_population_and_distributed():
     from fb_core.train.rng import CounterRNG
 
     pop, alone = CounterRNG([5, 99, 123456789012345]), CounterRNG([99])
-    for fn, args in ((CounterRNG.normal, (3, 17, 1001)), (CounterRNG.uniform, (1, 4, 77)),
-                     (CounterRNG.index, (2, 9, 33, 1000))):
+    for fn, args in (
+        (CounterRNG.normal, (3, 17, 1001)),
+        (CounterRNG.uniform, (1, 4, 77)),
+        (CounterRNG.index, (2, 9, 33, 1000)),
+    ):
         assert torch.equal(fn(pop, *args)[1:2], fn(alone, *args)), fn.__name__
     z = CounterRNG([1]).normal(0, 0, 200_000)[0].double()
     assert abs(float(z.mean())) < 0.01 and abs(float(z.std()) - 1) < 0.01
@@ -96,8 +124,13 @@ def test_counter_rng_independent_of_population_and_distributed():
     assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(0, 1, 64))  # counters differ
     assert not torch.equal(CounterRNG([1]).uniform(0, 0, 64), CounterRNG([1]).uniform(1, 0, 64))  # streams differ
     # several draws at once (the trainer's collection and update) give each one's numbers
-    req = [("normal", 0, 7, 50), ("uniform", 4, 7, 2), ("index", 3, 7, 1, 777), ("normal", 6, 7, 13_824),
-           ("index", 5, 7, 256, 99_999)]
+    req = [
+        ("normal", 0, 7, 50),
+        ("uniform", 4, 7, 2),
+        ("index", 3, 7, 1, 777),
+        ("normal", 6, 7, 13_824),
+        ("index", 5, 7, 256, 99_999),
+    ]
     for a, q in zip(pop.draws(req), req):
         one = {"normal": pop.normal, "uniform": pop.uniform, "index": pop.index}[q[0]](*q[1:])
         assert torch.equal(a, one), q
@@ -127,7 +160,7 @@ def test_masked_step_equals_per_member_action_repeat():
         act = torch.rand(len(ks) * n, 2, generator=g) * 2 - 1
         res = batched.step_masked(act, k_env, max(ks), mx)
         for i, (k, env) in enumerate(zip(ks, ref)):
-            r = env.step_repeat(act[i * n:(i + 1) * n], k)
+            r = env.step_repeat(act[i * n : (i + 1) * n], k)
             sl = slice(i * n, (i + 1) * n)
             assert torch.equal(r.final_obs, res.final_obs[sl]) and torch.equal(env.steps, batched.steps[sl])
             assert torch.equal(r.terminated, res.terminated[sl]) and torch.equal(r.truncated, res.truncated[sl])
@@ -139,8 +172,9 @@ def _trainer(tmp_path, options=None, ks=(1, 5), device="cpu", **extra):
     from fb_core.train.trainer import PopulationTrainer
 
     cfgs = [make_config("reduced", k=k, seed=i, **TINY, **extra) for i, k in enumerate(ks)]
-    return PopulationTrainer(cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None,
-                             device=device)
+    return PopulationTrainer(
+        cfgs, [tmp_path / str(i) for i in range(len(cfgs))], options=options, log=lambda *a: None, device=device
+    )
 
 
 def test_training_step_has_no_host_sync(tmp_path):
@@ -167,8 +201,15 @@ def test_bench_proxies_at_paper_sizes_are_counted_with_no_host_sync():
     OPS_PAPER_G1 and MOVED_PAPER_G1 below, counted by this test's own call)."""
     from fb_core.measure.bench import run_bench
 
-    out = run_bench(populations=(1,), sizes=("paper",), min_time=0.0, log=lambda *a: None, trainer_populations=(),
-                    warmup=1, paths=("fp32", "bf16"))
+    out = run_bench(
+        populations=(1,),
+        sizes=("paper",),
+        min_time=0.0,
+        log=lambda *a: None,
+        trainer_populations=(),
+        warmup=1,
+        paths=("fp32", "bf16"),
+    )
     rows = {x["path"]: x for x in out["update"]}
     assert rows["fp32"]["syncs_per_update"] == 0 and rows["bf16"]["syncs_per_update"] == 0
     assert rows["fp32"]["ops_per_update"] <= OPS_PAPER_G1, rows["fp32"]["ops_per_update"]
@@ -206,8 +247,14 @@ def test_device_check_runs_end_to_end_tiny(tmp_path):
     out = tmp_path / "check.json"
     res = run_check(out, device="cpu", tiny=True, log=lambda *a: None)
     saved = json.loads(out.read_text())
-    assert saved["sections_done"] == ["agreement_update", "agreement_run", "throughput", "env", "throughput_compiled",
-                                     "projection"]
+    assert saved["sections_done"] == [
+        "agreement_update",
+        "agreement_run",
+        "throughput",
+        "env",
+        "throughput_compiled",
+        "projection",
+    ]
     assert saved["throughput_compiled"]["agent_updates_per_s"] > 0
     for name in saved["sections_done"]:
         assert "error" not in saved[name], saved[name]
@@ -288,7 +335,10 @@ def test_compiled_trainer_step_same_numbers(tmp_path):
 
     torch._dynamo.reset()
     runs = {}
-    for name, opts in (("eager", TrainerOptions()), ("compiled", TrainerOptions(compile="default", compile_backend="eager"))):
+    for name, opts in (
+        ("eager", TrainerOptions()),
+        ("compiled", TrainerOptions(compile="default", compile_backend="eager")),
+    ):
         tr = _trainer(tmp_path / name, opts)
         for _ in range(TINY["warmup_steps"] + 3):
             tr.collect()
@@ -314,7 +364,11 @@ def test_profiled_launches_agree_with_the_dispatch_counter_on_the_eager_path():
         with CostCounter() as cost:
             agent.update(*args)
         n = profiled_launches(lambda: agent.update(*args))
-        assert n["generated_kernels"] == 0 and abs(n["launches"] - cost.ops) <= 0.05 * cost.ops, (path, n["launches"], cost.ops)
+        assert n["generated_kernels"] == 0 and abs(n["launches"] - cost.ops) <= 0.05 * cost.ops, (
+            path,
+            n["launches"],
+            cost.ops,
+        )
 
 
 @pytest.mark.slow

@@ -20,7 +20,8 @@ def test_the_update_code_is_recorded_beside_config_version():
         "and compare them (fb_core.results.verify.compare_run). If any number moved, bump CONFIG_VERSION "
         f"(with its note) and set UPDATE_CODE = ({CONFIG_VERSION + 1}, {now!r}), and update tests/fb_reference.py "
         f"to the new update; if none moved, set UPDATE_CODE = ({CONFIG_VERSION}, {now!r}) and say in the commit "
-        "how you showed it. See docs/fb-algorithm.md, 'Changing the FB update'.")
+        "how you showed it. See docs/fb-algorithm.md, 'Changing the FB update'."
+    )
 
 
 def _sources() -> dict:
@@ -40,8 +41,14 @@ def test_update_code_hash_moves_with_code_not_with_comments_docstrings_or_format
     assert edited("    G, K, N, _ = M.shape\n", "    G, K, N, _ = M.shape  # a comment\n") == base
     assert edited('"""FB losses', '"""The FB losses') == base
     assert edited("    diag = M_diag.mean(dim=-1)  # (G, K)\n", "    diag = M_diag.mean(\n        dim=-1)\n") == base
-    assert edited("    loss_form: str = \"auto\"", "    loss_form: str = \"auto\"\n    \"\"\"an attribute docstring\"\"\"",
-                  "fb_core.fb.agent") == base
+    assert (
+        edited(
+            '    loss_form: str = "auto"',
+            '    loss_form: str = "auto"\n    """an attribute docstring"""',
+            "fb_core.fb.agent",
+        )
+        == base
+    )
     # code: another hash (a constant of the FB loss, an operation of the agent, a new helper)
     assert edited("offdiag = 0.5 * off_sum / (N * (N - 1))", "offdiag = 0.25 * off_sum / (N * (N - 1))") != base
     assert edited("(L.fb + hp.orth_coef * L.orth)", "(L.fb + 2 * hp.orth_coef * L.orth)", "fb_core.fb.agent") != base

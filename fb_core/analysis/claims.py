@@ -8,7 +8,8 @@ is "not testable", naming the column).
 
 Each claim returns a ``Verdict`` (fb_core.analysis.schema): the verdict from the vocabulary
 of fb_core.analysis.verdicts, the reason of an "inconclusive", the evidence as text, every
-part's decision with its statistic (``PartResult``), and the budget (``Budget``, and in words). The rule of each claim is the docstring of its function: which groups are
+part's decision with its statistic (``PartResult``), and the budget (``Budget``, and in words).
+The rule of each claim is the docstring of its function: which groups are
 compared (pre-specified: never the best of several), by which kind of comparison. The
 comparison itself (unit, pairing, error floor, the smallest effect of interest of each
 metric, the decision regions) is fb_core.analysis.decide; the combination of parts (Holm) is
@@ -34,6 +35,7 @@ from typing import Callable
 
 from fb_core.analysis.decide import LEVEL, METRICS, PAIRED, is_coverage
 from fb_core.analysis.intervals import metric_range
+
 #: What identifies a run's training point in a table (with its seed): the one notion of
 #: fb_core.analysis.points (POINT_KEY and the settings a table carries, floats within its one
 #: tolerance); two rows of one claim with the same point and seed are the same run counted twice.
@@ -42,10 +44,28 @@ from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (cla
 from fb_core.analysis.schema import Budget, Verdict
 from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
-from fb_core.analysis.tables import (DESIGNS, MAX_K, RESULT_METRICS, effective_discount, effective_horizon,
-                                     missing_runs, runs_table)
-from fb_core.analysis.verdicts import (FLOOR_SENSITIVE, HOLDS, INCONCLUSIVE, NOT_TESTABLE, NOT_YET,
-                                       TOO_FEW_SETTINGS, Part, combine, failed_parts, rules_id, scope_text)
+from fb_core.analysis.tables import (
+    DESIGNS,
+    MAX_K,
+    RESULT_METRICS,
+    effective_discount,
+    effective_horizon,
+    missing_runs,
+    runs_table,
+)
+from fb_core.analysis.verdicts import (
+    FLOOR_SENSITIVE,
+    HOLDS,
+    INCONCLUSIVE,
+    NOT_TESTABLE,
+    NOT_YET,
+    TOO_FEW_SETTINGS,
+    Part,
+    combine,
+    failed_parts,
+    rules_id,
+    scope_text,
+)
 from fb_core.errors import UsageError
 from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS, FULL, PAPER_SEEDS, PROFILES, Profile, get_profile
 from fb_core.experiments.store import RunStore
@@ -70,12 +90,17 @@ MAPPED_CLAIMS = frozenset({5, 6, 10})
 #: log); a pair counts only where the two mean stable ranks agree within this ratio (the
 #: stable rank's own threshold, 1.25: closer than the smallest difference of interest).
 RANK_MATCH = 1.25
-STATISTIC = (f"per part: the effect's {100 * LEVEL:.0f} % interval over seeds ("
-             + ("paired by seed where the groups share their seeds, else Welch" if PAIRED else
-                "Welch's t on the two groups' seeds, unpaired")
-             + "), its standard error floored by the metric's measurement error, against one "
-             "threshold per part (the smallest effect of interest) on both sides; parts combined by "
-             "intersection-union (holds) and Holm (does not hold)")
+STATISTIC = (
+    f"per part: the effect's {100 * LEVEL:.0f} % interval over seeds ("
+    + (
+        "paired by seed where the groups share their seeds, else Welch"
+        if PAIRED
+        else "Welch's t on the two groups' seeds, unpaired"
+    )
+    + "), its standard error floored by the metric's measurement error, against one "
+    "threshold per part (the smallest effect of interest) on both sides; parts combined by "
+    "intersection-union (holds) and Holm (does not hold)"
+)
 #: Claims whose design compares groups trained for different numbers of updates (claim 13's
 #: coverage study at equal base environment steps: steps vary with k); every other part
 #: compares groups of one budget, and its budget states each group's updates.
@@ -131,8 +156,15 @@ class Ctx:
     names no profile, so claim `claim`'s d is chosen on the rows it reads (``choose_d``; its
     reason is ``slice_note``), on each map it is judged on."""
 
-    def __init__(self, rows: list, defaults: dict, name: str = "results", power: bool = True,
-                 claim: int | None = None, choose: bool = False):
+    def __init__(
+        self,
+        rows: list,
+        defaults: dict,
+        name: str = "results",
+        power: bool = True,
+        claim: int | None = None,
+        choose: bool = False,
+    ):
         self.rows, self.fd, self.name, self.power = rows, dict(defaults), name, power
         self.claim, self.choose, self.slice_note = claim, choose, ""
         if choose and claim in SLICE_NEEDS:
@@ -173,10 +205,16 @@ class Ctx:
             seeds[p.b_label] = len(p.values(p.rows_b))
             for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b)):
                 group_steps[label] = sorted({r["steps"] for r in rows})
-        return Budget(updates=tuple(sorted({int(r["steps"]) for r in used})), paper_updates=self.paper_updates,
-                      updates_by_group=group_steps, paper_seeds=len(PAPER_SEEDS),
-                      base_env_steps={str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
-                      seeds=seeds, statistic=STATISTIC, level=LEVEL)
+        return Budget(
+            updates=tuple(sorted({int(r["steps"]) for r in used})),
+            paper_updates=self.paper_updates,
+            updates_by_group=group_steps,
+            paper_seeds=len(PAPER_SEEDS),
+            base_env_steps={str(k): float(sum(v) / len(v)) for k, v in sorted(steps.items())},
+            seeds=seeds,
+            statistic=STATISTIC,
+            level=LEVEL,
+        )
 
 
 def budget_text(budget: Budget) -> str:
@@ -196,8 +234,10 @@ def budget_text(budget: Budget) -> str:
         share = " / ".join(f"{100 * u / paper:.2g} %" for u in ups)
     seeds = sorted(set(budget.seeds.values()))
     st = "/".join(map(str, seeds)) if seeds else "?"
-    return (f"at {upd} updates per run ({share} of the paper's {paper:,}) and {st} seeds per group "
-            f"(the paper: {budget.paper_seeds or len(PAPER_SEEDS)})")
+    return (
+        f"at {upd} updates per run ({share} of the paper's {paper:,}) and {st} seeds per group "
+        f"(the paper: {budget.paper_seeds or len(PAPER_SEEDS)})"
+    )
 
 
 def _point(rows) -> dict | None:
@@ -213,22 +253,29 @@ def _check_budgets(n: int, parts: list) -> None:
     two groups of one budget (updates per run), unless its claim's design varies the updates by
     group (STEPS_BY_GROUP: claim 13 checks its design's budgets itself, ``_coverage_budget``)."""
     for p in parts:
-        for label, rows in ((p.a_label, p.rows_a), (p.b_label, p.rows_b),
-                            *((f"{p.b_label} ({i})", r) for i, r in enumerate(p.interaction or (), start=1))):
+        for label, rows in (
+            (p.a_label, p.rows_a),
+            (p.b_label, p.rows_b),
+            *((f"{p.b_label} ({i})", r) for i, r in enumerate(p.interaction or (), start=1)),
+        ):
             if rows and _point(rows) is None:
                 pts = sorted({point_text(dict(zip(POINT_KEY, point_of(r)))) for r in rows})
-                raise UsageError(f"invalid results: claim {n} part {p.name}: group {label} holds runs of {len(pts)} "
-                                 f"training points ({'; '.join(pts)}): a group is one training point at one budget, "
-                                 "its runs differing in the seed alone")
+                raise UsageError(
+                    f"invalid results: claim {n} part {p.name}: group {label} holds runs of {len(pts)} "
+                    f"training points ({'; '.join(pts)}): a group is one training point at one budget, "
+                    "its runs differing in the seed alone"
+                )
     if n in STEPS_BY_GROUP:
         return
     for p in parts:
         sa, sb = {r["steps"] for r in p.rows_a}, {r["steps"] for r in p.rows_b}
         if sa != sb:
-            raise UsageError(f"invalid results: claim {n} part {p.name} compares {p.a_label} at "
-                             f"{'/'.join(f'{s:,}' for s in sorted(sa))} updates with {p.b_label} at "
-                             f"{'/'.join(f'{s:,}' for s in sorted(sb))}: the groups of a comparison share their "
-                             "budget; judge each budget's table on its own")
+            raise UsageError(
+                f"invalid results: claim {n} part {p.name} compares {p.a_label} at "
+                f"{'/'.join(f'{s:,}' for s in sorted(sa))} updates with {p.b_label} at "
+                f"{'/'.join(f'{s:,}' for s in sorted(sb))}: the groups of a comparison share their "
+                "budget; judge each budget's table on its own"
+            )
 
 
 def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, absent=(), cap=None) -> Verdict:
@@ -240,9 +287,16 @@ def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, 
     v, r, decided = combine(parts, power=c.power)
     # which training points each group is, an interaction part's second pair too, and the floors of
     # the excess-over-random reading (the simulations of the rules read them: fb_core.analysis.operating)
-    decided = [replace(d, group_a=_point(p.rows_a), group_b=_point(p.rows_b), floors=p.floors,
-                       interaction=None if p.interaction is None else tuple(_point(r) for r in p.interaction))
-               for p, d in zip(parts, decided)]
+    decided = [
+        replace(
+            d,
+            group_a=_point(p.rows_a),
+            group_b=_point(p.rows_b),
+            floors=p.floors,
+            interaction=None if p.interaction is None else tuple(_point(r) for r in p.interaction),
+        )
+        for p, d in zip(parts, decided)
+    ]
     if verdict is None:
         verdict, reason = v, r
         if cap and verdict == HOLDS:
@@ -259,14 +313,27 @@ def _result(n, c: Ctx, parts: list, extra: str = "", verdict=None, reason=None, 
     if which:
         ev += f" [{which}]"
     bt = budget_text(budget)
-    return Verdict(claim=n, verdict=verdict, reason=reason, evidence=f"{bt}: {ev}", parts=tuple(decided),
-                   budget=budget, budget_text=bt, absent_parts=tuple(name for name, _ in absent), cap=cap)
+    return Verdict(
+        claim=n,
+        verdict=verdict,
+        reason=reason,
+        evidence=f"{bt}: {ev}",
+        parts=tuple(decided),
+        budget=budget,
+        budget_text=bt,
+        absent_parts=tuple(name for name, _ in absent),
+        cap=cap,
+    )
 
 
 def _no_budget(c: Ctx | None = None) -> Budget:
     """The budget of a verdict that judged no runs."""
-    return Budget(paper_updates=c.paper_updates if c else paper_updates(), paper_seeds=len(PAPER_SEEDS),
-                  statistic=STATISTIC, level=LEVEL)
+    return Budget(
+        paper_updates=c.paper_updates if c else paper_updates(),
+        paper_seeds=len(PAPER_SEEDS),
+        statistic=STATISTIC,
+        level=LEVEL,
+    )
 
 
 def _untestable(n, why, c: Ctx | None = None) -> Verdict:
@@ -344,8 +411,10 @@ def within_floor(parts: list, floors: dict | None = None) -> tuple:
             m = mean_ci([r.get("episodic_return") for r in rows])
             low = m["ci_low"] if math.isfinite(m["ci_low"]) else m["mean"]
             if m["n"] and low <= f[2]["ci"][1]:
-                out.append(f"{label} {m['mean']:.3f} [{low:.3f}, {m['ci_high']:.3f}] (n={m['n']}) reaches random "
-                           f"{f[0]:.3f} [{f[2]['ci'][0]:.3f}, {f[2]['ci'][1]:.3f}]")
+                out.append(
+                    f"{label} {m['mean']:.3f} [{low:.3f}, {m['ci_high']:.3f}] (n={m['n']}) reaches random "
+                    f"{f[0]:.3f} [{f[2]['ci'][0]:.3f}, {f[2]['ci'][1]:.3f}]"
+                )
     return tuple(out)
 
 
@@ -365,15 +434,15 @@ def _judge(n, c: Ctx, b: Build, cap=None, floors: dict | None = None) -> Verdict
         why = ("no committed random floor for " + ", ".join(missing)) if missing else "no return part"
         return replace(raw, evidence=ev + f"; the excess over random is not read ({why})", within_floor=within)
     xv = _result(n, c, xparts, absent=b.absent, cap=cap)
-    readings = {**raw.readings, "excess over random": {"verdict": xv.verdict, "reason": xv.reason,
-                                                       "parts": xv.parts}}
+    readings = {**raw.readings, "excess over random": {"verdict": xv.verdict, "reason": xv.reason, "parts": xv.parts}}
     xtext = "; ".join(d.text for d in xv.parts if d.metric == "episodic_return")
     ev += f"; on the excess over random ({xv.verdict}): {xtext}"
     if xv.verdict == raw.verdict:
         return replace(raw, evidence=ev, readings=readings, within_floor=within)
-    ev += (f"; {FLOOR_SENSITIVE}: {raw.verdict} on raw returns, {xv.verdict} on the excess over random")
-    return replace(raw, verdict=INCONCLUSIVE, reason=FLOOR_SENSITIVE, evidence=ev, readings=readings,
-                   within_floor=within)
+    ev += f"; {FLOOR_SENSITIVE}: {raw.verdict} on raw returns, {xv.verdict} on the excess over random"
+    return replace(
+        raw, verdict=INCONCLUSIVE, reason=FLOOR_SENSITIVE, evidence=ev, readings=readings, within_floor=within
+    )
 
 
 def _return_rows(rows: list) -> list:
@@ -391,8 +460,9 @@ def _state_envs(c: Ctx) -> list:
 
 def _on_map(env: str, p: Part) -> Part:
     """A part of another map than the default, its name and groups prefixed with the map."""
-    return replace(p, name=f"{env} {p.name}", what=f"{env}: {p.what}", a_label=f"{env} {p.a_label}",
-                   b_label=f"{env} {p.b_label}")
+    return replace(
+        p, name=f"{env} {p.name}", what=f"{env}: {p.what}", a_label=f"{env} {p.a_label}", b_label=f"{env} {p.b_label}"
+    )
 
 
 def _prefixed(env: str, b: Build) -> Build:
@@ -410,8 +480,9 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
     envs = _state_envs(c)
     builds = {env: build(c if env == c.fd["env"] else c.for_env(env)) for env in envs}
     ok = {e: b for e, b in builds.items() if isinstance(b, Build)}
-    skipped = "; ".join(f"{e} not judged: {why}" for e, why in builds.items() if not isinstance(why, Build)
-                        and e != c.fd["env"])
+    skipped = "; ".join(
+        f"{e} not judged: {why}" for e, why in builds.items() if not isinstance(why, Build) and e != c.fd["env"]
+    )
     if not ok:
         return _untestable(n, builds[c.fd["env"]], c)
     if len(ok) == 1:
@@ -436,8 +507,11 @@ def _mapped(n, c: Ctx, build: Callable, cap_of: Callable | None = None) -> Verdi
         absent += named.absent
         if b.extra:
             extras.append(b.extra if d else f"{env}: {b.extra}")
-    extras.append("per map: " + ", ".join(f"{k[4:]} {r['verdict']}" for k, r in readings.items())
-                  + " (one family over the maps: holds when every part on every map is for)")
+    extras.append(
+        "per map: "
+        + ", ".join(f"{k[4:]} {r['verdict']}" for k, r in readings.items())
+        + " (one family over the maps: holds when every part on every map is for)"
+    )
     if skipped:
         extras.append(skipped)
     v = _judge(n, c, Build(parts, "; ".join(extras), absent), cap_of(ok) if cap_of else None)
@@ -456,13 +530,17 @@ def claim4(c: Ctx) -> Verdict:
     k1, kd = _sel(c.default, k=1), _sel(c.default, k=k0)
     if not k1 or not kd:
         return _untestable(4, f"the default slice lacks k = 1 or k = {k0}", c)
-    parts = [Part("(a)", "stable rank falls with k", "stable_rank", "greater", "k=1", f"k={k0}", k1, kd),
-             Part("(b)", "spectral entropy falls with k", "spectral_entropy", "greater", "k=1", f"k={k0}", k1, kd)]
+    parts = [
+        Part("(a)", "stable rank falls with k", "stable_rank", "greater", "k=1", f"k={k0}", k1, kd),
+        Part("(b)", "spectral entropy falls with k", "spectral_entropy", "greater", "k=1", f"k={k0}", k1, kd),
+    ]
     hi = _sel(c.state, k=1, d=c.fd["d"], gamma=g_hi)
     what_c = "stable rank falls with gamma at k=1"
     absent = []
     if hi:
-        parts.append(Part("(c)", what_c, "stable_rank", "greater", f"gamma={c.fd['gamma']:g}", f"gamma={g_hi:g}", k1, hi))
+        parts.append(
+            Part("(c)", what_c, "stable_rank", "greater", f"gamma={c.fd['gamma']:g}", f"gamma={g_hi:g}", k1, hi)
+        )
     else:
         absent.append(("(c)", f"{what_c} (needs k = 1 at gamma {g_hi:g})"))
     return _result(4, c, parts, absent=absent)
@@ -490,11 +568,22 @@ def _build5(c: Ctx):
             continue
         r1 = _sel(rows, k=1)
         if r1:
-            parts.append(_return_part(f"({chr(letter)})", f"k=1 poor at gamma {g:g}, d {d}", f"k={k0} default", base,
-                                      f"k=1 gamma={g:g} d={d}", r1))
+            parts.append(
+                _return_part(
+                    f"({chr(letter)})",
+                    f"k=1 poor at gamma {g:g}, d {d}",
+                    f"k={k0} default",
+                    base,
+                    f"k=1 gamma={g:g} d={d}",
+                    r1,
+                )
+            )
             letter += 1
-    absent = [] if len(parts) > 1 else [("(b)", "k=1 poor regardless of d and gamma (needs k = 1 runs at another "
-                                                "gamma or d)")]
+    absent = (
+        []
+        if len(parts) > 1
+        else [("(b)", "k=1 poor regardless of d and gamma (needs k = 1 runs at another gamma or d)")]
+    )
     extra = ""
     if any(r.get("random_success_rate") is not None for r in c.default):
         eps = c.default[0].get("eval_episodes")
@@ -505,12 +594,16 @@ def _build5(c: Ctx):
             rnd = [r.get("random_success_rate") for r in rows]
             if eps and all(v is not None for v in s + rnd):
                 a, b = success_ci(s, int(eps)), success_ci(rnd, int(eps))
-                bits.append(f"k={k}: {a['mean']:.2f} [{a['ci_low']:.2f}, {a['ci_high']:.2f}] vs random "
-                            f"{b['mean']:.2f} [{b['ci_low']:.2f}, {b['ci_high']:.2f}]")
+                bits.append(
+                    f"k={k}: {a['mean']:.2f} [{a['ci_low']:.2f}, {a['ci_high']:.2f}] vs random "
+                    f"{b['mean']:.2f} [{b['ci_low']:.2f}, {b['ci_high']:.2f}]"
+                )
         if bits:
-            extra = ("descriptive, not deciding: default slice success rate against random actions held k steps, "
-                     "with Wilson 95 % intervals over the pooled evaluation episodes (they treat the episodes as "
-                     "independent trials, so they describe the evaluation, not the seeds): " + ", ".join(bits))
+            extra = (
+                "descriptive, not deciding: default slice success rate against random actions held k steps, "
+                "with Wilson 95 % intervals over the pooled evaluation episodes (they treat the episodes as "
+                "independent trials, so they describe the evaluation, not the seeds): " + ", ".join(bits)
+            )
     return Build(parts, extra, absent)
 
 
@@ -528,24 +621,40 @@ def _build6(c: Ctx):
     if not ks or max(ks) < 50 or k0 not in ks:
         return f"the default slice lacks k = {k0} or a k >= 50"
     kmax = max(ks)
-    return Build([_return_part("(a)", f"return degrades past the optimum at k={kmax}", f"k={k0}",
-                               _sel(c.default, k=k0), f"k={kmax}", _sel(c.default, k=kmax))])
+    return Build(
+        [
+            _return_part(
+                "(a)",
+                f"return degrades past the optimum at k={kmax}",
+                f"k={k0}",
+                _sel(c.default, k=k0),
+                f"k={kmax}",
+                _sel(c.default, k=kmax),
+            )
+        ]
+    )
 
 
 def claim7(c: Ctx) -> Verdict:
     """At k = 1 and the default gamma, smallest d trained against the largest: (a) "no gain":
-    return at the largest d exceeds return at the smallest by less than the threshold, and (b) the absolute Bellman error is higher at the largest d by at least the
+    return at the largest d exceeds return at the smallest by less than the threshold, and (b) the absolute
+    Bellman error is higher at the largest d by at least the
     threshold (a ratio)."""
     rows = _sel(c.state, k=1, gamma=float(c.fd["gamma"]))
     ds = sorted({r["d"] for r in rows})
     if len(ds) < 2:
         return _untestable(7, "fewer than two d at k = 1", c)
     lo, hi = _sel(rows, d=ds[0]), _sel(rows, d=ds[-1])
-    parts = [_return_part("(a)", "larger d brings no gain", f"d={ds[-1]}", hi, f"d={ds[0]}", lo, "no_gain"),
-             Part("(b)", "larger d raises the Bellman error", "bellman_error", "greater", f"d={ds[-1]}", f"d={ds[0]}",
-                  hi, lo)]
-    note = (f"d from {ds[0]} to {ds[-1]} (the paper: 25 to 400 at width 256); F B^T's rank is at most min(d, the "
-            "networks' width), so a d above the width adds no rank")
+    parts = [
+        _return_part("(a)", "larger d brings no gain", f"d={ds[-1]}", hi, f"d={ds[0]}", lo, "no_gain"),
+        Part(
+            "(b)", "larger d raises the Bellman error", "bellman_error", "greater", f"d={ds[-1]}", f"d={ds[0]}", hi, lo
+        ),
+    ]
+    note = (
+        f"d from {ds[0]} to {ds[-1]} (the paper: 25 to 400 at width 256); F B^T's rank is at most min(d, the "
+        "networks' width), so a d above the width adds no rank"
+    )
     return _judge(7, c, Build(parts, note))
 
 
@@ -560,12 +669,31 @@ def claim8(c: Ctx) -> Verdict:
     b_hi, b_lo = _sel(c.state, k=1, gamma=hg, d=d), _sel(c.state, k=1, gamma=g0, d=d)
     if not (a_hi and a_lo and b_hi and b_lo):
         return _untestable(8, f"no gamma {hg:g} runs at k = {k0} and k = 1 beside default-gamma runs", c)
-    parts = [_return_part("(a)", f"gamma {hg:g} gives poor return", f"k={k0} gamma={g0:g}", a_lo,
-                          f"k={k0} gamma={hg:g}", a_hi),
-             Part("(b)", "Bellman error grows with gamma", "bellman_error", "greater", f"k=1 gamma={hg:g}",
-                  f"k=1 gamma={g0:g}", b_hi, b_lo),
-             Part("(c)", "normalised Bellman error falls with gamma", "normalized_bellman_error", "greater",
-                  f"k=1 gamma={g0:g}", f"k=1 gamma={hg:g}", b_lo, b_hi)]
+    parts = [
+        _return_part(
+            "(a)", f"gamma {hg:g} gives poor return", f"k={k0} gamma={g0:g}", a_lo, f"k={k0} gamma={hg:g}", a_hi
+        ),
+        Part(
+            "(b)",
+            "Bellman error grows with gamma",
+            "bellman_error",
+            "greater",
+            f"k=1 gamma={hg:g}",
+            f"k=1 gamma={g0:g}",
+            b_hi,
+            b_lo,
+        ),
+        Part(
+            "(c)",
+            "normalised Bellman error falls with gamma",
+            "normalized_bellman_error",
+            "greater",
+            f"k=1 gamma={g0:g}",
+            f"k=1 gamma={hg:g}",
+            b_lo,
+            b_hi,
+        ),
+    ]
     return _result(8, c, parts)
 
 
@@ -585,15 +713,33 @@ def claim9(c: Ctx) -> Verdict:
         rk = _sel(c.default, k=k)
         # named by their k beyond the default's (a), (b): the same comparison has one name on every rung
         la, lb = ("a", "b") if k == k0 else (f"k{k} a", f"k{k} b")
-        parts += [Part(f"({la})", f"k={k} does not raise the Bellman error", "bellman_error", "no_gain", f"k={k}",
-                       "k=1", rk, k1),
-                  Part(f"({lb})", f"k={k} lowers the normalised Bellman error", "normalized_bellman_error", "greater",
-                       "k=1", f"k={k}", k1, rk)]
+        parts += [
+            Part(
+                f"({la})",
+                f"k={k} does not raise the Bellman error",
+                "bellman_error",
+                "no_gain",
+                f"k={k}",
+                "k=1",
+                rk,
+                k1,
+            ),
+            Part(
+                f"({lb})",
+                f"k={k} lowers the normalised Bellman error",
+                "normalized_bellman_error",
+                "greater",
+                "k=1",
+                f"k={k}",
+                k1,
+                rk,
+            ),
+        ]
     return _result(9, c, parts)
 
 
 def claim10(c: Ctx) -> Verdict:
-    """"Around 5 to 10" is the closed interval [5, 10] of k. A (gamma, d) slice qualifies when
+    """ "Around 5 to 10" is the closed interval [5, 10] of k. A (gamma, d) slice qualifies when
     it has a k in the region and trained k below and above it; its in-region k is pre-specified
     (the paper's default 10 if trained, else the largest in-region k). Per qualifying slice:
     the in-region k's return exceeds (1) the smallest k's and (2) the largest k's by at least
@@ -623,19 +769,37 @@ def _build10(c: Ctx):
         rin = _sel(rows, k=kin)
         slices.append((g, d))
         for side, kout in (("below", min(ks)), ("above", max(ks))):
-            parts.append(_return_part(f"({len(parts) + 1})", f"gamma {g:g}, d {d}: k={kin} beats k={kout} ({side})",
-                                      f"k={kin}", rin, f"k={kout}", _sel(rows, k=kout)))
+            parts.append(
+                _return_part(
+                    f"({len(parts) + 1})",
+                    f"gamma {g:g}, d {d}: k={kin} beats k={kout} ({side})",
+                    f"k={kin}",
+                    rin,
+                    f"k={kout}",
+                    _sel(rows, k=kout),
+                )
+            )
         for kout in ks:
             if not REGION[0] <= kout <= REGION[1] and kout not in (min(ks), max(ks)):
-                parts.append(_return_part(f"({len(parts) + 1})",
-                                          f"gamma {g:g}, d {d}: k={kout} outside [5, 10] no better than k={kin}",
-                                          f"k={kout}", _sel(rows, k=kout), f"k={kin}", rin, "no_gain"))
+                parts.append(
+                    _return_part(
+                        f"({len(parts) + 1})",
+                        f"gamma {g:g}, d {d}: k={kout} outside [5, 10] no better than k={kin}",
+                        f"k={kout}",
+                        _sel(rows, k=kout),
+                        f"k={kin}",
+                        rin,
+                        "no_gain",
+                    )
+                )
     if not slices:
         return "no (gamma, d) slice has a k in [5, 10] and trained k below and above it"
     extra = f"{len(slices)} qualifying slice(s): " + ", ".join(f"gamma {g:g}, d {d}" for g, d in slices)
     if len(slices) < MIN_SLICES:
-        extra += (f" (the claim spans several gamma and d: at least {MIN_SLICES} slices are needed for it to hold, "
-                  "one slice against it is enough to refute it)")
+        extra += (
+            f" (the claim spans several gamma and d: at least {MIN_SLICES} slices are needed for it to hold, "
+            "one slice against it is enough to refute it)"
+        )
     return Build(parts, extra, slices=tuple(slices))
 
 
@@ -666,17 +830,24 @@ def claim11(c: Ctx) -> Verdict:
         bits = []
         for (d, g1, k1, h1), a, (g2, k2, h2), b in rest:
             ma, mb = mean_ci([r["episodic_return"] for r in a]), mean_ci([r["episodic_return"] for r in b])
-            bits.append(f"k={k1} gamma={g1:g} {ma['mean']:.3g} (n={ma['n']}) vs k={k2} gamma={g2:g} {mb['mean']:.3g} "
-                        f"(n={mb['n']})")
+            bits.append(
+                f"k={k1} gamma={g1:g} {ma['mean']:.3g} (n={ma['n']}) vs k={k2} gamma={g2:g} {mb['mean']:.3g} "
+                f"(n={mb['n']})"
+            )
         extra = "pairs against k = 1 (not deciding; claim 5's effect): " + "; ".join(bits)
     if not deciding:
-        need = (f"no two trained (gamma, k) points without k = 1 share an effective horizon within 10 %; the claim "
-                f"needs such a pair, e.g. k = 50 at gamma 0.95 (horizon {effective_horizon(0.95, 50):.0f} base steps) "
-                f"against k = 10 at gamma 0.99 (horizon {effective_horizon(0.99, 10):.0f})")
+        need = (
+            f"no two trained (gamma, k) points without k = 1 share an effective horizon within 10 %; the claim "
+            f"needs such a pair, e.g. k = 50 at gamma 0.95 (horizon {effective_horizon(0.95, 50):.0f} base steps) "
+            f"against k = 10 at gamma 0.99 (horizon {effective_horizon(0.99, 10):.0f})"
+        )
         return _untestable(11, need + (f"; {extra}" if extra else ""), c)
-    parts = [_return_part(f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a,
-                          f"k={k2} gamma={g2:g}", b)
-             for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)]
+    parts = [
+        _return_part(
+            f"({i + 1})", f"d {d}, horizon {h1:.0f} vs {h2:.0f}", f"k={k1} gamma={g1:g}", a, f"k={k2} gamma={g2:g}", b
+        )
+        for i, ((d, g1, k1, h1), a, (g2, k2, h2), b) in enumerate(deciding)
+    ]
     return _judge(11, c, Build(parts, extra))
 
 
@@ -684,12 +855,20 @@ def claim12(c: Ctx) -> Verdict:
     """Holds when, with image inputs at the default gamma and d, return at the paper's default
     k (10) exceeds return at k = 1 by at least the threshold, as claim 5 (a) with state inputs."""
     k0 = c.fd["k"]
-    img = _sel([r for r in c.rows if r["obs"] == "pixels" and r["env"] == c.fd["env"]], gamma=float(c.fd["gamma"]),
-               d=c.fd["d"])
+    img = _sel(
+        [r for r in c.rows if r["obs"] == "pixels" and r["env"] == c.fd["env"]], gamma=float(c.fd["gamma"]), d=c.fd["d"]
+    )
     if not _sel(img, k=1) or not _sel(img, k=k0):
         return _untestable(12, f"no image runs at k = 1 beside k = {k0} ({c.name})", c)
-    return _result(12, c, [_return_part("(a)", "k improves return with images", f"images k={k0}", _sel(img, k=k0),
-                                        "images k=1", _sel(img, k=1))])
+    return _result(
+        12,
+        c,
+        [
+            _return_part(
+                "(a)", "k improves return with images", f"images k={k0}", _sel(img, k=k0), "images k=1", _sel(img, k=1)
+            )
+        ],
+    )
 
 
 #: Claim 13's two designs (issue 38): the runs of one table row's ``design`` column, or, where a
@@ -705,9 +884,11 @@ COVERAGE_READINGS = (
     (EQUAL_BASE_STEPS, "path", "equal base steps, path metric"),
     (EQUAL_BASE_STEPS, "endpoint", "equal base steps, endpoint metric"),
 )
-_COVERAGE_WORDS = {"agent": "coverage (the replay's positions) not much affected after {b:,} agent steps",
-                   "path": "coverage along the path not much affected at {b:,} base steps",
-                   "endpoint": "coverage not much affected at {b:,} base steps"}
+_COVERAGE_WORDS = {
+    "agent": "coverage (the replay's positions) not much affected after {b:,} agent steps",
+    "path": "coverage along the path not much affected at {b:,} base steps",
+    "endpoint": "coverage not much affected at {b:,} base steps",
+}
 
 
 def coverage_design(rows: list) -> str:
@@ -748,12 +929,16 @@ def _coverage_budget(design: str, p: Part) -> None:
         ok, want = sa == sb, "the same updates"
     else:
         ba, bb = ka * sa, kb * sb
-        ok, want = abs(ba - bb) <= BASE_STEPS_TOLERANCE * max(ba, bb), (
-            f"k x updates within {100 * BASE_STEPS_TOLERANCE:g} % ({ba:,} and {bb:,} here)")
+        ok, want = (
+            abs(ba - bb) <= BASE_STEPS_TOLERANCE * max(ba, bb),
+            (f"k x updates within {100 * BASE_STEPS_TOLERANCE:g} % ({ba:,} and {bb:,} here)"),
+        )
     if not ok:
-        raise UsageError(f"invalid results: claim 13 ({design}) part {p.name} compares {p.a_label} at {sa:,} updates "
-                         f"with {p.b_label} at {sb:,}: that design needs {want}; a comparison at another budget is "
-                         "not this design (judge each budget's table on its own)")
+        raise UsageError(
+            f"invalid results: claim 13 ({design}) part {p.name} compares {p.a_label} at {sa:,} updates "
+            f"with {p.b_label} at {sb:,}: that design needs {want}; a comparison at another budget is "
+            "not this design (judge each budget's table on its own)"
+        )
 
 
 def _coverage_parts(c: Ctx, slices: dict, kind: str, design: str) -> list:
@@ -772,20 +957,43 @@ def _coverage_parts(c: Ctx, slices: dict, kind: str, design: str) -> list:
         named = per_env[env] > 1
         where = f"{env} gamma {g:g} d {d}" if named else env
         tag = f" gamma={g:g} d={d}" if named else ""
-        checkpoints = [(share, b) for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items())
-                       if all(isinstance(r.get(coverage_column(b, kind)), (int, float)) for r in rows)]
+        checkpoints = [
+            (share, b)
+            for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items())
+            if all(isinstance(r.get(coverage_column(b, kind)), (int, float)) for r in rows)
+        ]
         for k in _ks(rows):
             if k == k0:
                 continue
             new = []
             if not checkpoints:
-                new.append(Part(f"({len(parts) + 1})", f"{where}: coverage not much affected", "coverage",
-                                "equivalent", f"k={k}{tag}", f"k={k0}{tag}", _sel(rows, k=k), _sel(rows, k=k0)))
+                new.append(
+                    Part(
+                        f"({len(parts) + 1})",
+                        f"{where}: coverage not much affected",
+                        "coverage",
+                        "equivalent",
+                        f"k={k}{tag}",
+                        f"k={k0}{tag}",
+                        _sel(rows, k=k),
+                        _sel(rows, k=k0),
+                    )
+                )
             for share, b in checkpoints:  # coverage at checkpoint b: its own column and metric
-                new.append(Part(f"({len(parts) + len(new) + 1})", f"{where}: " + _COVERAGE_WORDS[kind].format(b=b)
-                                + f" (random k = 1 covers {100 * share:.0f} % by {b:,} base steps)",
-                                coverage_column(b, kind), "equivalent", f"k={k}{tag}", f"k={k0}{tag}", _sel(rows, k=k),
-                                _sel(rows, k=k0)))
+                new.append(
+                    Part(
+                        f"({len(parts) + len(new) + 1})",
+                        f"{where}: "
+                        + _COVERAGE_WORDS[kind].format(b=b)
+                        + f" (random k = 1 covers {100 * share:.0f} % by {b:,} base steps)",
+                        coverage_column(b, kind),
+                        "equivalent",
+                        f"k={k}{tag}",
+                        f"k={k0}{tag}",
+                        _sel(rows, k=k),
+                        _sel(rows, k=k0),
+                    )
+                )
             for p in new:
                 _coverage_budget(design, p)
             parts += new
@@ -822,19 +1030,24 @@ def claim13(c: Ctx) -> Verdict:
         slices = groups.get(design, {})
         if not slices:
             continue
-        if kind == "path" and not any(k.startswith("path_coverage_at_") for rs in slices.values() for r in rs
-                                      for k in r):
+        if kind == "path" and not any(
+            k.startswith("path_coverage_at_") for rs in slices.values() for r in rs for k in r
+        ):
             continue  # runs trained before the path metric: their endpoint reading is the one they give
         parts = _coverage_parts(c, slices, kind, design)
         if parts:
             judged[name] = _result(13, c, parts)
     if not judged:
-        return _untestable(13, f"no coverage runs at k = {c.fd['k']} beside another k on a maze other than the "
-                               "default", c)
+        return _untestable(
+            13, f"no coverage runs at k = {c.fd['k']} beside another k on a maze other than the default", c
+        )
     first = next(iter(judged))
     v = judged[first]
-    readings = {name: {"verdict": x.verdict, "reason": x.reason, "parts": x.parts}
-                for name, x in judged.items() if name != first}
+    readings = {
+        name: {"verdict": x.verdict, "reason": x.reason, "parts": x.parts}
+        for name, x in judged.items()
+        if name != first
+    }
     ev = v.evidence + f" [reading: {first}]"
     for name, x in judged.items():
         if name != first:
@@ -857,17 +1070,29 @@ def claim14(c: Ctx) -> Verdict:
         ds = sorted({r["d"] for r in rows})
         if len(ds) < 2:
             continue
-        parts.append(Part(f"({chr(ord('a') + len(parts))})", f"k={k}: d {ds[0]} to {ds[-1]} leaves the normalised "
-                          "Bellman error unchanged", "normalized_bellman_error", "equivalent", f"k={k} d={ds[-1]}",
-                          f"k={k} d={ds[0]}", _sel(rows, d=ds[-1]), _sel(rows, d=ds[0])))
+        parts.append(
+            Part(
+                f"({chr(ord('a') + len(parts))})",
+                f"k={k}: d {ds[0]} to {ds[-1]} leaves the normalised Bellman error unchanged",
+                "normalized_bellman_error",
+                "equivalent",
+                f"k={k} d={ds[-1]}",
+                f"k={k} d={ds[0]}",
+                _sel(rows, d=ds[-1]),
+                _sel(rows, d=ds[0]),
+            )
+        )
     if not parts:
         return _untestable(14, "no k with two or more d at the default gamma", c)
     return _result(14, c, parts)
 
 
 def _mean_rank(rows) -> float:
-    v = [math.log(r["stable_rank"]) for r in rows if isinstance(r.get("stable_rank"), (int, float))
-         and r["stable_rank"] > 0]
+    v = [
+        math.log(r["stable_rank"])
+        for r in rows
+        if isinstance(r.get("stable_rank"), (int, float)) and r["stable_rank"] > 0
+    ]
     return math.exp(sum(v) / len(v)) if v else math.nan
 
 
@@ -880,8 +1105,13 @@ def claim15(c: Ctx) -> Verdict:
     along gamma by at least the metric's threshold (0.05). The matching reads the stable rank
     only (a covariate), never the entropy it compares. Holm over the parts."""
     g0, d0 = float(c.fd["gamma"]), c.fd["d"]
-    gam = {g: rows for g in sorted({r["gamma"] for r in c.state}) if not same_value("gamma", g, g0)
-           for rows in [_sel(c.state, k=1, gamma=g, d=d0)] if rows}
+    gam = {
+        g: rows
+        for g in sorted({r["gamma"] for r in c.state})
+        if not same_value("gamma", g, g0)
+        for rows in [_sel(c.state, k=1, gamma=g, d=d0)]
+        if rows
+    }
     if not gam:
         return _untestable(15, f"no k = 1 runs at a gamma other than {g0:g} (d {d0})", c)
     ranks = {g: _mean_rank(rows) for g, rows in gam.items()}  # each gamma point's stable rank, once
@@ -896,13 +1126,27 @@ def claim15(c: Ctx) -> Verdict:
         if not (math.isfinite(ratio) and 1 / RANK_MATCH <= ratio <= RANK_MATCH):
             unmatched.append(f"k={k} (stable rank {sr:.3g}; nearest k=1 gamma={g:g} {ranks[g]:.3g})")
             continue
-        parts.append(Part(f"({chr(ord('a') + len(parts))})", f"k={k} keeps more entropy than gamma={g:g} at a stable "
-                          f"rank within {RANK_MATCH:g}x ({sr:.3g} vs {ranks[g]:.3g})", "spectral_entropy",
-                          "greater", f"k={k} gamma={g0:g}", f"k=1 gamma={g:g}", rk, rows))
+        parts.append(
+            Part(
+                f"({chr(ord('a') + len(parts))})",
+                f"k={k} keeps more entropy than gamma={g:g} at a stable "
+                f"rank within {RANK_MATCH:g}x ({sr:.3g} vs {ranks[g]:.3g})",
+                "spectral_entropy",
+                "greater",
+                f"k={k} gamma={g0:g}",
+                f"k=1 gamma={g:g}",
+                rk,
+                rows,
+            )
+        )
     extra = ("no comparable stable rank along gamma for " + ", ".join(unmatched)) if unmatched else ""
     if not parts:
-        return _untestable(15, "no k > 1 point has a k = 1 gamma point within a stable-rank ratio of "
-                               f"{RANK_MATCH:g}: " + ", ".join(unmatched), c)
+        return _untestable(
+            15,
+            "no k > 1 point has a k = 1 gamma point within a stable-rank ratio of "
+            f"{RANK_MATCH:g}: " + ", ".join(unmatched),
+            c,
+        )
     return _result(15, c, parts, extra)
 
 
@@ -917,17 +1161,34 @@ def claim16(c: Ctx) -> Verdict:
     b1, bk = _sel(c.state, k=1, gamma=g0, d=d), _sel(c.state, k=k0, gamma=g0, d=d)
     if not (a1 and ak and b1 and bk):
         return _untestable(16, f"needs k = 1 and k = {k0} at both gamma {g0:g} and {hg:g} (d {d})", c)
-    return _result(16, c, [Part("(a)", f"k's effect on the normalised Bellman error grows from gamma {g0:g} to {hg:g}",
-                                "normalized_bellman_error", "greater", f"k=1/k={k0} at gamma={hg:g}",
-                                f"k=1/k={k0} at gamma={g0:g}", a1, ak, interaction=(b1, bk))])
+    return _result(
+        16,
+        c,
+        [
+            Part(
+                "(a)",
+                f"k's effect on the normalised Bellman error grows from gamma {g0:g} to {hg:g}",
+                "normalized_bellman_error",
+                "greater",
+                f"k=1/k={k0} at gamma={hg:g}",
+                f"k=1/k={k0} at gamma={g0:g}",
+                a1,
+                ak,
+                interaction=(b1, bk),
+            )
+        ],
+    )
 
 
 #: Claim 6's learning-rate sensitivity (the long rung's lr_ratio study): its two k and its
 #: readings. Written before any of its runs was seen.
 LR_RATIO_K = (10, 50)
-LR_DEPENDS, LR_SAME, LR_UNDECIDED, LR_NOT_TRAINED = ("the sign depends on the learning rates",
-                                                     "the sign does not depend on the learning rates",
-                                                     "inconclusive", "not trained")
+LR_DEPENDS, LR_SAME, LR_UNDECIDED, LR_NOT_TRAINED = (
+    "the sign depends on the learning rates",
+    "the sign does not depend on the learning rates",
+    "inconclusive",
+    "not trained",
+)
 
 
 def lr_sensitivity(rows: list, ratio_rows: list, defaults: dict) -> dict:
@@ -959,19 +1220,25 @@ def lr_sensitivity(rows: list, ratio_rows: list, defaults: dict) -> dict:
     margin = METRICS["episodic_return"].sesoi
 
     def groups(rs):
-        state = _sel([r for r in rs if r["env"] == defaults["env"] and r["obs"] == "state"],
-                     gamma=float(defaults["gamma"]), d=defaults["d"])
+        state = _sel(
+            [r for r in rs if r["env"] == defaults["env"] and r["obs"] == "state"],
+            gamma=float(defaults["gamma"]),
+            d=defaults["d"],
+        )
         return [_sel(state, k=k) for k in LR_RATIO_K]
 
     (a1, b1), (a2, b2) = groups(rows), groups(ratio_rows)
     if min(len(a1), len(b1), len(a2), len(b2)) < 2:
-        return {"reading": LR_NOT_TRAINED, "text": f"claim 6's learning-rate sensitivity: {LR_NOT_TRAINED} "
-                f"(k = {LR_RATIO_K[0]} and k = {LR_RATIO_K[1]} at both learning-rate ratios, two seeds or more each)"}
+        return {
+            "reading": LR_NOT_TRAINED,
+            "text": f"claim 6's learning-rate sensitivity: {LR_NOT_TRAINED} "
+            f"(k = {LR_RATIO_K[0]} and k = {LR_RATIO_K[1]} at both learning-rate ratios, two seeds or more each)",
+        }
     s1 = compare(a1, b1, "episodic_return", paired=False)
     s2 = compare(a2, b2, "episodic_return", paired=False)
     diff = s2["diff"] - s1["diff"]
     se = math.sqrt(s1["se"] ** 2 + s2["se"] ** 2)
-    df = se ** 4 / (s1["se"] ** 4 / s1["df"] + s2["se"] ** 4 / s2["df"]) if se > 0 else math.inf
+    df = se**4 / (s1["se"] ** 4 / s1["df"] + s2["se"] ** 4 / s2["df"]) if se > 0 else math.inf
     q = float(st.t.ppf(1.0 - (1.0 - LEVEL) / 2.0, df))
     lower, upper = diff - q * se, diff + q * se
     if (s1["lower"] > 0 and s2["upper"] < 0) or (s1["upper"] < 0 and s2["lower"] > 0):
@@ -983,13 +1250,26 @@ def lr_sensitivity(rows: list, ratio_rows: list, defaults: dict) -> dict:
     k10, k50 = LR_RATIO_K
 
     def part(s, what):
-        return (f"{what}: k = {k10} {s['mean_a']:.2f} vs k = {k50} {s['mean_b']:.2f} (n = {s['n_a']}/{s['n_b']}), "
-                f"difference {s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]")
+        return (
+            f"{what}: k = {k10} {s['mean_a']:.2f} vs k = {k50} {s['mean_b']:.2f} (n = {s['n_a']}/{s['n_b']}), "
+            f"difference {s['diff']:+.2f} [{s['lower']:+.2f}, {s['upper']:+.2f}]"
+        )
 
-    text = (f"claim 6's learning-rate sensitivity: {reading}. " + part(s1, "all networks at one rate") + "; "
-            + part(s2, "B and the actor at a tenth of F's") + f"; change {diff:+.2f} [{lower:+.2f}, {upper:+.2f}]")
-    return {"reading": reading, "text": text, "at_rung_rates": s1, "at_paper_ratio": s2,
-            "change": {"diff": diff, "se": se, "df": df, "lower": lower, "upper": upper}, "margin": margin}
+    text = (
+        f"claim 6's learning-rate sensitivity: {reading}. "
+        + part(s1, "all networks at one rate")
+        + "; "
+        + part(s2, "B and the actor at a tenth of F's")
+        + f"; change {diff:+.2f} [{lower:+.2f}, {upper:+.2f}]"
+    )
+    return {
+        "reading": reading,
+        "text": text,
+        "at_rung_rates": s1,
+        "at_paper_ratio": s2,
+        "change": {"diff": diff, "se": se, "df": df, "lower": lower, "upper": upper},
+        "margin": margin,
+    }
 
 
 def lr_sensitivity_reading(store=None, profile="long") -> dict:
@@ -1019,17 +1299,23 @@ def table_defaults(rows: list, profile: Profile | None = None) -> dict:
 #: d is chosen among the d whose slice holds these groups, on the claim's map (``choose_d``). The
 #: other claims read no default d: claim 7 and 14 every d at the default gamma, 10 every slice, 11
 #: every pair at one d, 13 every slice of the other maps (``SLICE_READS``).
-SLICE_NEEDS = {4: "k = 1 and k = {k0} at gamma {g0:g}", 5: "k = 1 and k = {k0} at gamma {g0:g}",
-               6: "k = {k0} and a k of 50 or more at gamma {g0:g}",
-               8: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}",
-               9: "k = 1 and k = {k0} at gamma {g0:g}", 12: "k = 1 and k = {k0} at gamma {g0:g}",
-               15: "a k above 1 at gamma {g0:g} and k = 1 at another gamma",
-               16: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}"}
-SLICE_READS = {7: "k = 1 at gamma {g0:g} on {env} with state inputs, every d",
-               10: "every (gamma, d) slice of every map with state inputs",
-               11: "every (gamma, k) group on {env} with state inputs, pairs at one d",
-               13: "every (gamma, d) slice of each map other than {env}, state inputs",
-               14: "every k at gamma {g0:g} on {env} with state inputs, each with two or more d"}
+SLICE_NEEDS = {
+    4: "k = 1 and k = {k0} at gamma {g0:g}",
+    5: "k = 1 and k = {k0} at gamma {g0:g}",
+    6: "k = {k0} and a k of 50 or more at gamma {g0:g}",
+    8: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}",
+    9: "k = 1 and k = {k0} at gamma {g0:g}",
+    12: "k = 1 and k = {k0} at gamma {g0:g}",
+    15: "a k above 1 at gamma {g0:g} and k = 1 at another gamma",
+    16: "k = 1 and k = {k0} at gamma {g0:g} and at gamma {hg:g}",
+}
+SLICE_READS = {
+    7: "k = 1 at gamma {g0:g} on {env} with state inputs, every d",
+    10: "every (gamma, d) slice of every map with state inputs",
+    11: "every (gamma, k) group on {env} with state inputs, pairs at one d",
+    13: "every (gamma, d) slice of each map other than {env}, state inputs",
+    14: "every k at gamma {g0:g} on {env} with state inputs, each with two or more d",
+}
 
 
 def _holds_needs(n: int, rows: list, fd: dict, d) -> bool:
@@ -1063,11 +1349,14 @@ def choose_d(n: int, rows: list, fd: dict) -> tuple:
     ds = sorted({r["d"] for r in rows if r["env"] == fd["env"]})
     cands = [d for d in ds if _holds_needs(n, rows, fd, d)]
     if not cands:
-        return paper, (f"no d on {fd['env']} has {need} with {obs} inputs, so the paper's d {paper} (the table names "
-                       "no profile)")
+        return paper, (
+            f"no d on {fd['env']} has {need} with {obs} inputs, so the paper's d {paper} (the table names no profile)"
+        )
     d = max(cands, key=lambda x: (-abs(math.log(x / paper)), x))
-    return d, (f"the table names no profile: of the d with {need} on {fd['env']} with {obs} inputs "
-               f"({', '.join(map(str, cands))}), the one nearest the paper's d {paper} (in log, ties to the larger)")
+    return d, (
+        f"the table names no profile: of the d with {need} on {fd['env']} with {obs} inputs "
+        f"({', '.join(map(str, cands))}), the one nearest the paper's d {paper} (in log, ties to the larger)"
+    )
 
 
 def claim_slice(n: int, c: "Ctx", profile: Profile | None) -> str:
@@ -1080,7 +1369,7 @@ def claim_slice(n: int, c: "Ctx", profile: Profile | None) -> str:
         return what + (f" (profile {profile.name})" if profile else " (its rule reads no default d, so none is chosen)")
     cr = c.with_rows(_return_rows(c.rows)) if n in MAPPED_CLAIMS else c  # the rows its rule reads (_mapped)
     bits = []
-    for env in (_state_envs(cr) if n in MAPPED_CLAIMS else [fd["env"]]):
+    for env in _state_envs(cr) if n in MAPPED_CLAIMS else [fd["env"]]:
         ce = cr if env == fd["env"] else cr.for_env(env)
         obs = "image" if n == 12 else "state"
         why = f"profile {profile.name}'s defaults" if profile else ce.slice_note
@@ -1089,8 +1378,10 @@ def claim_slice(n: int, c: "Ctx", profile: Profile | None) -> str:
 
 
 def _has_values(rows, metric) -> bool:
-    return any(isinstance(r.get(metric), (int, float)) and not isinstance(r.get(metric), bool)
-               and math.isfinite(r.get(metric)) for r in rows)
+    return any(
+        isinstance(r.get(metric), (int, float)) and not isinstance(r.get(metric), bool) and math.isfinite(r.get(metric))
+        for r in rows
+    )
 
 
 def _table_profile(rows) -> Profile | None:
@@ -1129,8 +1420,9 @@ def _distinctive(vector: tuple) -> str | None:
 def _run_values(r: dict) -> dict:
     """What one run carries in a row: every scalar cell but the row's labels (ROW_LABELS),
     a missing or non-finite number as None."""
-    return {c: _cell(v) for c, v in r.items()
-            if c not in ROW_LABELS and (v is None or isinstance(v, (str, int, float)))}
+    return {
+        c: _cell(v) for c, v in r.items() if c not in ROW_LABELS and (v is None or isinstance(v, (str, int, float)))
+    }
 
 
 def check_table(rows: list, name: str = "results") -> None:
@@ -1176,26 +1468,39 @@ def check_table(rows: list, name: str = "results") -> None:
         rid = r.get("run_id")
         if rid:
             if (scope, rid) in ids:
-                raise bad(i, "run_id", f"run {rid!r} repeats row {ids[(scope, rid)]}{within}: a run counts once "
-                                       "(a table without a 'claim' column lists each run once)")
+                raise bad(
+                    i,
+                    "run_id",
+                    f"run {rid!r} repeats row {ids[(scope, rid)]}{within}: a run counts once "
+                    "(a table without a 'claim' column lists each run once)",
+                )
             ids[(scope, rid)] = i
         point = point_of(r)
         where = point_text(dict(zip(POINT_KEY, point)))
         key = (scope, point, r.get("seed"))
         if key in points:
-            raise bad(i, "seed", f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
-                                 "training point and seed (a repeated run would count as an extra seed)")
+            raise bad(
+                i,
+                "seed",
+                f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
+                "training point and seed (a repeated run would count as an extra seed)",
+            )
         points[key] = i
         if rid:  # one run, one set of values, in whichever claim's rows it appears
             mine = _run_values(r)
             if rid in runs:
                 j, theirs = runs[rid]
-                col = next((c for c in [*mine, *(c for c in theirs if c not in mine)]
-                            if mine.get(c) != theirs.get(c)), None)
+                col = next(
+                    (c for c in [*mine, *(c for c in theirs if c not in mine)] if mine.get(c) != theirs.get(c)), None
+                )
                 if col is not None:
-                    raise bad(i, col, f"run {rid!r} has {mine.get(col)!r} here and {theirs.get(col)!r} in row {j}: "
-                                      "one run carries the same values in every row it appears in (its metrics do "
-                                      "not depend on the claim it is judged for)")
+                    raise bad(
+                        i,
+                        col,
+                        f"run {rid!r} has {mine.get(col)!r} here and {theirs.get(col)!r} in row {j}: "
+                        "one run carries the same values in every row it appears in (its metrics do "
+                        "not depend on the claim it is judged for)",
+                    )
             else:
                 runs[rid] = (i, mine)
         vector = _metric_vector(r)
@@ -1204,36 +1509,64 @@ def check_table(rows: list, name: str = "results") -> None:
             same = (scope, point, vector)
             if same in contents:
                 j, seed = contents[same]
-                raise bad(i, col, f"the metrics of seed {r.get('seed')} at ({where}) equal those of row {j} (seed "
-                                  f"{seed}) to every digit{within}, {len(vector)} values with {col} "
-                                  f"{dict(vector)[col]!r} among them: one run copied under another seed or run id, "
-                                  "not another seed (seeds may share rates and coverage, never a continuous "
-                                  "diagnostic such as the Bellman error or the stable rank as well)")
+                raise bad(
+                    i,
+                    col,
+                    f"the metrics of seed {r.get('seed')} at ({where}) equal those of row {j} (seed "
+                    f"{seed}) to every digit{within}, {len(vector)} values with {col} "
+                    f"{dict(vector)[col]!r} among them: one run copied under another seed or run id, "
+                    "not another seed (seeds may share rates and coverage, never a continuous "
+                    "diagnostic such as the Bellman error or the stable rank as well)",
+                )
             contents[same] = (i, r.get("seed"))
         group = (scope, *point[:-1])
         if group in budgets and budgets[group][0] != r.get("steps"):
-            raise bad(i, "steps", f"{r.get('steps')} updates, where row {budgets[group][1]} has the same point at "
-                                  f"{budgets[group][0]}{within}: a group is one budget; judge each budget's table "
-                                  "on its own")
+            raise bad(
+                i,
+                "steps",
+                f"{r.get('steps')} updates, where row {budgets[group][1]} has the same point at "
+                f"{budgets[group][0]}{within}: a group is one budget; judge each budget's table "
+                "on its own",
+            )
         budgets.setdefault(group, (r.get("steps"), i))
         e = r.get("eval_episodes")
         if e is not None:
             if isinstance(e, bool) or not isinstance(e, (int, float)) or e != int(e) or e < MIN_EVAL_EPISODES:
-                raise bad(i, "eval_episodes", f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
-                                              "success-rate threshold 0.10 must be at least one episode)")
+                raise bad(
+                    i,
+                    "eval_episodes",
+                    f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
+                    "success-rate threshold 0.10 must be at least one episode)",
+                )
             if e > MAX_EVAL_EPISODES:
-                raise bad(i, "eval_episodes", f"{e!r} is more than {MAX_EVAL_EPISODES:,} evaluation episodes (10^8 "
-                                              "base steps at the 1,000-step time limit, a hundred times the paper's "
-                                              "training; no run evaluates that many, and the success rate's "
-                                              "measurement floor would vanish)")
+                raise bad(
+                    i,
+                    "eval_episodes",
+                    f"{e!r} is more than {MAX_EVAL_EPISODES:,} evaluation episodes (10^8 "
+                    "base steps at the 1,000-step time limit, a hundred times the paper's "
+                    "training; no run evaluates that many, and the success rate's "
+                    "measurement floor would vanish)",
+                )
         k, gamma = r.get("k"), r.get("gamma")
         if isinstance(k, (int, float)) and not isinstance(k, bool) and k > MAX_K:
-            raise bad(i, "k", f"{k!r} is above {MAX_K:,}, the episode length in base steps (a longer action repeat "
-                              "holds one action for more than a whole episode)")
-        if (isinstance(k, (int, float)) and isinstance(gamma, float) and k >= 1 and 0.0 < gamma < 1.0
-                and effective_discount(gamma, k) >= 1.0):
-            raise bad(i, "gamma", f"{gamma!r} at k = {k} has gamma ** (1 / k) equal to 1 in floating point: no "
-                                  "finite effective horizon")
+            raise bad(
+                i,
+                "k",
+                f"{k!r} is above {MAX_K:,}, the episode length in base steps (a longer action repeat "
+                "holds one action for more than a whole episode)",
+            )
+        if (
+            isinstance(k, (int, float))
+            and isinstance(gamma, float)
+            and k >= 1
+            and 0.0 < gamma < 1.0
+            and effective_discount(gamma, k) >= 1.0
+        ):
+            raise bad(
+                i,
+                "gamma",
+                f"{gamma!r} at k = {k} has gamma ** (1 / k) equal to 1 in floating point: no finite effective horizon",
+            )
         for col, v in r.items():
             lo, hi = metric_range(col)
             if (lo is None and hi is None) or v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -1251,16 +1584,27 @@ def rules_warning(rows: list, name: str = "results") -> str | None:
     present and different from today's, and today's; None when they match or it carries
     neither. judge_results prints it on stderr and judges the table under today's rules."""
     today = rules_id()
-    theirs = {(r.get("rules_version"), r.get("rules_hash")) for r in rows
-              if r.get("rules_version") is not None or r.get("rules_hash") is not None}
-    other = sorted(((v, h) for v, h in theirs if (v is not None and v != today["rules_version"])
-                    or (h is not None and h != today["rules_hash"])), key=str)
+    theirs = {
+        (r.get("rules_version"), r.get("rules_hash"))
+        for r in rows
+        if r.get("rules_version") is not None or r.get("rules_hash") is not None
+    }
+    other = sorted(
+        (
+            (v, h)
+            for v, h in theirs
+            if (v is not None and v != today["rules_version"]) or (h is not None and h != today["rules_hash"])
+        ),
+        key=str,
+    )
     if not other:
         return None
     made = " and ".join(f"rules version {'?' if v is None else v} (hash {h or '?'})" for v, h in other)
-    return (f"warning: results {name!r} were exported under {made}; judged under today's rules version "
-            f"{today['rules_version']} (hash {today['rules_hash']}), its verdicts may differ from those it was "
-            "exported with")
+    return (
+        f"warning: results {name!r} were exported under {made}; judged under today's rules version "
+        f"{today['rules_version']} (hash {today['rules_hash']}), its verdicts may differ from those it was "
+        "exported with"
+    )
 
 
 def _aliased(sub: list, n: int) -> tuple[list, list]:
@@ -1277,8 +1621,9 @@ def _aliased(sub: list, n: int) -> tuple[list, list]:
     return sub, used
 
 
-def judge_results(rows: list, profile: Profile | str | None = None, claims=None, name: str = "results",
-                  power: bool = True) -> list[Verdict]:
+def judge_results(
+    rows: list, profile: Profile | str | None = None, claims=None, name: str = "results", power: bool = True
+) -> list[Verdict]:
     """Claims 4-13 (or those in `claims`) from a per-run results table alone (``results_rows``
     or tables.read_results rows): no store, no training. The table is checked first
     (``check_table``: a repeated run, a value out of range, a bad eval_episodes or one point at
@@ -1304,27 +1649,40 @@ def judge_results(rows: list, profile: Profile | str | None = None, claims=None,
             continue
         sub = [r for r in rows if r.get("claim") == n] if by_claim else rows
         if not sub:
-            out.append(_untestable(n, f"the table has no rows of claim {n}" if rows else
-                                      "the table has no data rows (a header only)"))
+            out.append(
+                _untestable(
+                    n, f"the table has no rows of claim {n}" if rows else "the table has no data rows (a header only)"
+                )
+            )
             continue
         sub, aliased = _aliased(sub, n)
         missing = [m for m in NEEDS[n] if not _has_values(sub, m)]
         if missing:
             alias = ALIASES.get(missing[0], ())
             also = f" (nor of its alias {', '.join(map(repr, alias))})" if alias else ""
-            out.append(_untestable(n, f"the table has no values of column {missing[0]!r}{also}: claim {n} reads "
-                                      f"{', '.join(map(repr, NEEDS[n]))}"
-                                      + (f"; {missing[0]!r} may also be given as "
-                                         f"{' or '.join(map(repr, alias))}" if alias else "")))
+            out.append(
+                _untestable(
+                    n,
+                    f"the table has no values of column {missing[0]!r}{also}: claim {n} reads "
+                    f"{', '.join(map(repr, NEEDS[n]))}"
+                    + (f"; {missing[0]!r} may also be given as {' or '.join(map(repr, alias))}" if alias else ""),
+                )
+            )
             continue
         c = Ctx(sub, table_defaults(sub, prof), name, power, claim=n, choose=prof is None)
         res = replace(fn(c), slice=claim_slice(n, c, prof))
         if prof is None:  # the slice it chose, and why, in its evidence (issue 40)
             res = res.with_evidence(res.evidence + f"; slice: {res.slice}")
         if aliased:
-            res = res.with_evidence(res.evidence + "; " + "; ".join(f"column {m!r} read from its alias {a!r} (the return is the success "
-                                                "rate here: reward 1 at the goal, the episode ends there)"
-                                                for m, a in aliased))
+            res = res.with_evidence(
+                res.evidence
+                + "; "
+                + "; ".join(
+                    f"column {m!r} read from its alias {a!r} (the return is the success "
+                    "rate here: reward 1 at the goal, the episode ends there)"
+                    for m, a in aliased
+                )
+            )
         out.append(res)
     return out
 
@@ -1397,9 +1755,16 @@ def continuous_claims(store, profile, claims=None) -> list[Verdict]:
         figures = claim_figures(n)
         missing = missing_runs(store, prof, figures)
         if missing:
-            out.append(Verdict(claim=n, verdict=NOT_YET, reason=None, budget=_no_budget(),
-                               evidence=f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the "
-                                        f"store; run `python cli.py sweep --profile {prof.name}`"))
+            out.append(
+                Verdict(
+                    claim=n,
+                    verdict=NOT_YET,
+                    reason=None,
+                    budget=_no_budget(),
+                    evidence=f"[{prof.name}] {len(missing)} runs of {', '.join(figures)} are not in the "
+                    f"store; run `python cli.py sweep --profile {prof.name}`",
+                )
+            )
             continue
         res = judge_results(table, prof, [n], prof.name)[0]
         res = res.with_evidence(f"[{prof.name}] " + res.evidence)
@@ -1419,6 +1784,13 @@ def all_claims(store, profile) -> list[Verdict]:
 
 def metric_thresholds() -> list[dict]:
     """The smallest effect of interest of every metric, with its reason (the rules page)."""
-    return [{"metric": m.name, "scale": "log (ratio)" if m.log else "absolute",
-             "threshold": (f"x{math.exp(m.sesoi):.3g}" if m.log else f"{m.sesoi:g}"), "why": m.why}
-            for m in METRICS.values() if not is_coverage(m.name) or m.name == "coverage"]  # checkpoints: as coverage
+    return [
+        {
+            "metric": m.name,
+            "scale": "log (ratio)" if m.log else "absolute",
+            "threshold": (f"x{math.exp(m.sesoi):.3g}" if m.log else f"{m.sesoi:g}"),
+            "why": m.why,
+        }
+        for m in METRICS.values()
+        if not is_coverage(m.name) or m.name == "coverage"
+    ]  # checkpoints: as coverage

@@ -53,17 +53,26 @@ def claim1(rows, gamma_default: float = 0.95) -> Verdict:
             v = [getattr(r, attr) for r in sel]
             falls, rho, mono = _falls(ks, v)
             ok_g &= falls
-            bits.append(f"{name} {v[0]:.3g} (k={ks[0]}) -> {v[-1]:.3g} (k={ks[-1]}), Spearman rho {rho:.2f}, "
-                        f"{'monotone' if mono else 'not monotone'}")
+            bits.append(
+                f"{name} {v[0]:.3g} (k={ks[0]}) -> {v[-1]:.3g} (k={ks[-1]}), Spearman rho {rho:.2f}, "
+                f"{'monotone' if mono else 'not monotone'}"
+            )
         paper = bool(np.isclose(g, gamma_default))
         series.append({"gamma": float(g), "paper_gamma": paper, "outcome": HOLDS if ok_g else FAILS})
-        parts.append(f"gamma={g:g}{' (the paper' + chr(39) + 's, deciding)' if paper else ''}: "
-                     f"{'; '.join(bits)}: {HOLDS if ok_g else FAILS}")
+        parts.append(
+            f"gamma={g:g}{' (the paper' + chr(39) + 's, deciding)' if paper else ''}: "
+            f"{'; '.join(bits)}: {HOLDS if ok_g else FAILS}"
+        )
         if paper:
             verdict = HOLDS if ok_g else FAILS
     if verdict is None:
-        return Verdict(claim=1, verdict=NOT_TESTABLE, reason=None, checks={"series": series},
-                       evidence=f"no series at the paper's gamma {gamma_default:g}")
+        return Verdict(
+            claim=1,
+            verdict=NOT_TESTABLE,
+            reason=None,
+            checks={"series": series},
+            evidence=f"no series at the paper's gamma {gamma_default:g}",
+        )
     return Verdict(claim=1, verdict=verdict, reason=None, checks={"series": series}, evidence=" | ".join(parts))
 
 
@@ -104,14 +113,21 @@ def claim2(rows, gamma_default: float = 0.95) -> Verdict:
             matched.append((r, ref))
     controlled = bool(matched) and all(r.nse > ref for r, ref in matched)
     parts = {"(a)": falls, "(b)": collapse, "(c)": controlled if matched else None}
-    ev = (f"(a) k=1: stable rank {k1[0].stable_rank:.3g} (gamma={k1[0].gamma:g}) -> {g_hi.stable_rank:.3g} "
-          f"(gamma={g_hi.gamma:g}), entropy {k1[0].nse:.3g} -> {g_hi.nse:.3g}: "
-          f"{'both fall monotonically' if falls else 'not both monotone'}; "
-          f"(b) stable rank at gamma={g_hi.gamma:g} {g_hi.stable_rank:.3g} "
-          f"{'<' if collapse else '>='} {NEAR_RANK_ONE:g}: {'near rank one' if collapse else 'no rank-one collapse'}; "
-          f"(c) k sweep at gamma={g_def:g} against the gamma sweep at matched stable rank: "
-          + (", ".join(f"k={r.k} (stable rank {r.stable_rank:.3g}): entropy {r.nse:.3g} vs {ref:.3g}"
-                       for r, ref in matched) if matched else "no k-sweep point within the gamma sweep's stable ranks"))
+    ev = (
+        f"(a) k=1: stable rank {k1[0].stable_rank:.3g} (gamma={k1[0].gamma:g}) -> {g_hi.stable_rank:.3g} "
+        f"(gamma={g_hi.gamma:g}), entropy {k1[0].nse:.3g} -> {g_hi.nse:.3g}: "
+        f"{'both fall monotonically' if falls else 'not both monotone'}; "
+        f"(b) stable rank at gamma={g_hi.gamma:g} {g_hi.stable_rank:.3g} "
+        f"{'<' if collapse else '>='} {NEAR_RANK_ONE:g}: {'near rank one' if collapse else 'no rank-one collapse'}; "
+        f"(c) k sweep at gamma={g_def:g} against the gamma sweep at matched stable rank: "
+        + (
+            ", ".join(
+                f"k={r.k} (stable rank {r.stable_rank:.3g}): entropy {r.nse:.3g} vs {ref:.3g}" for r, ref in matched
+            )
+            if matched
+            else "no k-sweep point within the gamma sweep's stable ranks"
+        )
+    )
     failed = [p for p, v in parts.items() if v is False]
     if failed:
         verdict, reason = FAILS, None
@@ -120,8 +136,13 @@ def claim2(rows, gamma_default: float = 0.95) -> Verdict:
         verdict, reason = INCONCLUSIVE, "no matched stable ranks"
     else:
         verdict, reason = HOLDS, None
-    return Verdict(claim=2, verdict=verdict, reason=reason, evidence=ev,
-                   checks={"parts": {p: (None if v is None else bool(v)) for p, v in parts.items()}})
+    return Verdict(
+        claim=2,
+        verdict=verdict,
+        reason=reason,
+        evidence=ev,
+        checks={"parts": {p: (None if v is None else bool(v)) for p, v in parts.items()}},
+    )
 
 
 def _decay_rates(checks) -> dict:
@@ -155,21 +176,29 @@ def claim3(checks) -> Verdict:
     defective = sorted({c.k for c in checks if c.defective_S})
     below = sorted({c.d for c in checks if c.d_below_actions})
     rates = _decay_rates(checks)
-    ev = (f"lemma holds at {sum(c.contraction_holds for c in checks)}/{len(checks)} (k, d) points, median slack "
-          f"{lem_slack:.2g}x, and its right-hand side is >= 1 (vacuous for a stochastic matrix) at {vacuous}/{len(checks)}; "
-          f"step-1 bound holds at {sum(c.sigma_holds for c in checks)}/{len(checks)}, median slack {st_slack:.2g}x; "
-          f"kappa(S) from {min(c.kappa_S for c in checks):.2g} to {max(c.kappa_S for c in checks):.2g}; "
-          f"defective P~^pi at k in {defective or 'none'}; d < |A| (lemma vacuous) at d in {below or 'none'}; "
-          "decay of |lambda_d+1(P~)| per unit k, measured vs the bound's rate: "
-          + (", ".join(f"d={d}: {r['measured_rate']:.3g} vs {r['bound_rate']:.4g}" for d, r in rates.items()) or "none"))
+    ev = (
+        f"lemma holds at {sum(c.contraction_holds for c in checks)}/{len(checks)} (k, d) points, median slack "
+        f"{lem_slack:.2g}x, and its right-hand side is >= 1 (vacuous for a stochastic matrix) "
+        f"at {vacuous}/{len(checks)}; "
+        f"step-1 bound holds at {sum(c.sigma_holds for c in checks)}/{len(checks)}, median slack {st_slack:.2g}x; "
+        f"kappa(S) from {min(c.kappa_S for c in checks):.2g} to {max(c.kappa_S for c in checks):.2g}; "
+        f"defective P~^pi at k in {defective or 'none'}; d < |A| (lemma vacuous) at d in {below or 'none'}; "
+        "decay of |lambda_d+1(P~)| per unit k, measured vs the bound's rate: "
+        + (", ".join(f"d={d}: {r['measured_rate']:.3g} vs {r['bound_rate']:.4g}" for d, r in rates.items()) or "none")
+    )
     if not (lemma and step1):
         verdict = FAILS
     elif not informative:
         verdict = VACUOUS
     else:
         verdict = HOLDS
-    return Verdict(claim=3, verdict=verdict, reason=None, evidence=ev,
-                   checks={"decay_rates": rates, "informative_points": len(informative), "points": len(checks)})
+    return Verdict(
+        claim=3,
+        verdict=verdict,
+        reason=None,
+        evidence=ev,
+        checks={"decay_rates": rates, "informative_points": len(informative), "points": len(checks)},
+    )
 
 
 def discrete_claims(settings) -> list[Verdict]:

@@ -37,8 +37,13 @@ def _rungs_in_training(store=None):
         prof = get_profile(rung)
         if rung not in done:
             names = slice_names(prof)
-            out.append((prof, names, [n for n in names if all(store.is_complete(r.run_id)
-                                                              for r in slice_runs(prof, n, store.backend))]))
+            out.append(
+                (
+                    prof,
+                    names,
+                    [n for n in names if all(store.is_complete(r.run_id) for r in slice_runs(prof, n, store.backend))],
+                )
+            )
     return store, out
 
 
@@ -59,8 +64,11 @@ def rung_so_far(store=None) -> dict:
     from fb_core.analysis.claims import slices_claims
 
     store, rungs = _rungs_in_training(store)
-    return {f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have)
-            for prof, names, have in rungs if have}
+    return {
+        f"{prof.name} ({len(have)} of {len(names)} slices)": slices_claims(store, prof, have)
+        for prof, names, have in rungs
+        if have
+    }
 
 
 def rung_so_far_rows(store=None) -> list[dict]:

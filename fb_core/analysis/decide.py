@@ -107,8 +107,7 @@ class Metric:
             return p * (1.0 - p) / (episodes + 4.0)
         if is_coverage(self.name) and row and row.get("env"):
             return (1.0 / _free_cells(row["env"])) ** 2  # one free cell
-        return self.floor_sd ** 2
-
+        return self.floor_sd**2
 
     def floor_sd_at(self, bound: float, row: dict | None = None) -> float:
         """How close to `bound` (raw scale) a run's value must be to count as at the bound: the
@@ -143,27 +142,55 @@ def _free_cells(env: str) -> int:
     return int(len(free_cells(env)))
 
 
-_RATE = ("a success rate over the run's evaluation episodes (reward 1 at the goal, the episode ends "
-         "there, so the return is the success rate): 0.10 is 5 of 50 episodes, about 1.4 binomial standard "
-         "errors of one run's rate at 0.5, so a smaller difference cannot be resolved run by run; the paper's "
-         "return bars differ by tenths")
-METRICS: dict[str, Metric] = {m.name: m for m in (
-    Metric("episodic_return", False, 0.10, 0.0, True, _RATE),
-    Metric("success_rate", False, 0.10, 0.0, True, _RATE),
-    Metric("coverage", False, 0.10, 0.0, False,
-           "the share of a maze's free cells visited: 'not much affected' is a difference below a tenth of "
-           "the maze, about one of Large-Maze's corridors; the per-run floor is one cell"),
-    Metric("bellman_error", True, math.log(1.25), 0.01, False,
-           "a ratio: the paper's Bellman figures show several-fold effects, so a change below a quarter is "
-           "'no change' at the scale it draws; computed on 512 replay transitions, floor 1 % per run"),
-    Metric("normalized_bellman_error", True, math.log(1.25), 0.01, False,
-           "as the Bellman error"),
-    Metric("stable_rank", True, math.log(1.25), 0.01, False,
-           "a ratio (stable rank >= 1, rank one at the bound): a change below a quarter is not the "
-           "collapse or spread the spectral figures show; floor 1 % per run"),
-    Metric("spectral_entropy", False, 0.05, 0.01, False,
-           "normalised entropy in [0, 1]: 0.05 is a twentieth of its range; floor 0.01 per run"),
-)}
+_RATE = (
+    "a success rate over the run's evaluation episodes (reward 1 at the goal, the episode ends "
+    "there, so the return is the success rate): 0.10 is 5 of 50 episodes, about 1.4 binomial standard "
+    "errors of one run's rate at 0.5, so a smaller difference cannot be resolved run by run; the paper's "
+    "return bars differ by tenths"
+)
+METRICS: dict[str, Metric] = {
+    m.name: m
+    for m in (
+        Metric("episodic_return", False, 0.10, 0.0, True, _RATE),
+        Metric("success_rate", False, 0.10, 0.0, True, _RATE),
+        Metric(
+            "coverage",
+            False,
+            0.10,
+            0.0,
+            False,
+            "the share of a maze's free cells visited: 'not much affected' is a difference below a tenth of "
+            "the maze, about one of Large-Maze's corridors; the per-run floor is one cell",
+        ),
+        Metric(
+            "bellman_error",
+            True,
+            math.log(1.25),
+            0.01,
+            False,
+            "a ratio: the paper's Bellman figures show several-fold effects, so a change below a quarter is "
+            "'no change' at the scale it draws; computed on 512 replay transitions, floor 1 % per run",
+        ),
+        Metric("normalized_bellman_error", True, math.log(1.25), 0.01, False, "as the Bellman error"),
+        Metric(
+            "stable_rank",
+            True,
+            math.log(1.25),
+            0.01,
+            False,
+            "a ratio (stable rank >= 1, rank one at the bound): a change below a quarter is not the "
+            "collapse or spread the spectral figures show; floor 1 % per run",
+        ),
+        Metric(
+            "spectral_entropy",
+            False,
+            0.05,
+            0.01,
+            False,
+            "normalised entropy in [0, 1]: 0.05 is a twentieth of its range; floor 0.01 per run",
+        ),
+    )
+}
 
 
 #: Claim 13's coverage at each of its checkpoints (fb_core.experiments.profiles.COVERAGE_CHECKPOINTS,
@@ -172,12 +199,19 @@ def _checkpoint_metrics() -> dict:
     from fb_core.experiments.profiles import COVERAGE_CHECKPOINTS
 
     base = METRICS["coverage"]
-    words = {"endpoint": "coverage after {b:,} base steps; as coverage",
-             "path": "coverage along the path (every base step's cell) after {b:,} base steps; as coverage",
-             "agent": "coverage (the replay's positions) after {b:,} agent steps; as coverage"}
-    return {coverage_column(b, kind): Metric(coverage_column(b, kind), base.log, base.sesoi, base.floor_sd,
-                                             base.binomial, words[kind].format(b=b))
-            for at in COVERAGE_CHECKPOINTS.values() for b in sorted(at.values()) for kind in COVERAGE_KINDS}
+    words = {
+        "endpoint": "coverage after {b:,} base steps; as coverage",
+        "path": "coverage along the path (every base step's cell) after {b:,} base steps; as coverage",
+        "agent": "coverage (the replay's positions) after {b:,} agent steps; as coverage",
+    }
+    return {
+        coverage_column(b, kind): Metric(
+            coverage_column(b, kind), base.log, base.sesoi, base.floor_sd, base.binomial, words[kind].format(b=b)
+        )
+        for at in COVERAGE_CHECKPOINTS.values()
+        for b in sorted(at.values())
+        for kind in COVERAGE_KINDS
+    }
 
 
 #: The coverage readings at a checkpoint (issue 38): the endpoint metric (the positions the replay
@@ -201,6 +235,7 @@ def is_coverage(name: str) -> bool:
 
 METRICS.update(_checkpoint_metrics())
 
+
 def metric(name: str) -> Metric:
     return METRICS[name]
 
@@ -210,8 +245,9 @@ def _t(q, df):
     return stats.t.ppf(q, df)
 
 
-def compare_arrays(xa: np.ndarray, xb: np.ndarray, fa: np.ndarray, fb: np.ndarray, paired: bool,
-                   alpha: float = ALPHA) -> dict:
+def compare_arrays(
+    xa: np.ndarray, xb: np.ndarray, fa: np.ndarray, fb: np.ndarray, paired: bool, alpha: float = ALPHA
+) -> dict:
     """Vectorised over leading axes: xa (..., n_a), xb (..., n_b) values on the compared scale,
     fa, fb their per-run floor variances (same shapes). Paired: n_a == n_b, seed-aligned.
     Returns arrays: diff, se, df, lower, upper (the 1 - 2 alpha interval), var_a, var_b (the
@@ -235,8 +271,16 @@ def compare_arrays(xa: np.ndarray, xb: np.ndarray, fa: np.ndarray, fb: np.ndarra
         se = np.sqrt(va / na + vb / nb)
         df = (va / na + vb / nb) ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
     q = _t(1.0 - alpha, df)
-    return {"diff": diff, "se": se, "df": df, "lower": diff - q * se, "upper": diff + q * se,
-            "var_a": va, "var_b": vb, "floored": floored}
+    return {
+        "diff": diff,
+        "se": se,
+        "df": df,
+        "lower": diff - q * se,
+        "upper": diff + q * se,
+        "var_a": va,
+        "var_b": vb,
+        "floored": floored,
+    }
 
 
 def region(kind: str, lower, upper, margin: float):
@@ -309,18 +353,32 @@ def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None
     m = METRICS[name]
     va, sa, fa, ra = _finite_pairs(rows_a, name, m.log)
     vb, sb, fb, rb = _finite_pairs(rows_b, name, m.log)
-    out = {"n_a": len(va), "n_b": len(vb), "mean_a": float(np.mean(va)) if va else math.nan,
-           "mean_b": float(np.mean(vb)) if vb else math.nan, "diff": math.nan, "se": math.nan, "df": math.nan,
-           "t": math.nan, "lower": math.nan, "upper": math.nan, "paired": False, "floored": False,
-           "at_bound": False, "sd": math.nan, "log": m.log}
+    out = {
+        "n_a": len(va),
+        "n_b": len(vb),
+        "mean_a": float(np.mean(va)) if va else math.nan,
+        "mean_b": float(np.mean(vb)) if vb else math.nan,
+        "diff": math.nan,
+        "se": math.nan,
+        "df": math.nan,
+        "t": math.nan,
+        "lower": math.nan,
+        "upper": math.nan,
+        "paired": False,
+        "floored": False,
+        "at_bound": False,
+        "sd": math.nan,
+        "log": m.log,
+    }
     out["at_bound"] = bool(va and vb and m.near_bound(va + vb, ra + rb) is not None)
     tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
     if va and vb:
         out["diff"] = float(np.mean(tx(va)) - np.mean(tx(vb)))
     if len(va) < 2 or len(vb) < 2:
         return out
-    paired = (PAIRED if paired is None else paired) and (None not in sa and sorted(sa) == sorted(sb)
-                                                          and len(set(sa)) == len(sa))
+    paired = (PAIRED if paired is None else paired) and (
+        None not in sa and sorted(sa) == sorted(sb) and len(set(sa)) == len(sa)
+    )
     if paired:
         ia, ib = np.argsort(sa), np.argsort(sb)
         xa, xb = tx(np.asarray(va)[ia]), tx(np.asarray(vb)[ib])
@@ -330,15 +388,26 @@ def compare(rows_a, rows_b, name: str, alpha: float = ALPHA, paired: bool | None
     r = compare_arrays(xa, xb, ffa, ffb, paired, alpha)
     n = len(va)
     sd = math.sqrt(2.0 * float(r["var_a"])) if paired else math.sqrt((float(r["var_a"]) + float(r["var_b"])) / 2.0)
-    out.update(diff=float(r["diff"]), se=float(r["se"]), df=float(r["df"]),
-               t=float(r["diff"] / r["se"]) if r["se"] > 0 else math.nan, lower=float(r["lower"]),
-               upper=float(r["upper"]), paired=bool(paired), floored=bool(r["floored"]), sd=sd,
-               var_a=float(r["var_a"]), var_b=float(r["var_b"]), n=n)
+    out.update(
+        diff=float(r["diff"]),
+        se=float(r["se"]),
+        df=float(r["df"]),
+        t=float(r["diff"] / r["se"]) if r["se"] > 0 else math.nan,
+        lower=float(r["lower"]),
+        upper=float(r["upper"]),
+        paired=bool(paired),
+        floored=bool(r["floored"]),
+        sd=sd,
+        var_a=float(r["var_a"]),
+        var_b=float(r["var_b"]),
+        n=n,
+    )
     return out
 
 
-def shift_by_floor(stat: dict, floor_a: float, var_a: float, floor_b: float, var_b: float,
-                   alpha: float = ALPHA) -> dict:
+def shift_by_floor(
+    stat: dict, floor_a: float, var_a: float, floor_b: float, var_b: float, alpha: float = ALPHA
+) -> dict:
     """`compare`'s statistic read on the excess over each group's own random floor (issue 38):
     group a's mean less `floor_a`, b's less `floor_b`, so the effect moves by floor_a - floor_b,
     and the floors' own sampling variances (`var_a`, `var_b`, from their episodes) add to the
@@ -354,8 +423,9 @@ def shift_by_floor(stat: dict, floor_a: float, var_a: float, floor_b: float, var
     if math.isfinite(stat["se"]):
         se = math.sqrt(stat["se"] ** 2 + var_a + var_b)
         q = float(_t(1.0 - alpha, stat["df"]))
-        out.update(se=se, lower=out["diff"] - q * se, upper=out["diff"] + q * se,
-                   t=out["diff"] / se if se > 0 else math.nan)
+        out.update(
+            se=se, lower=out["diff"] - q * se, upper=out["diff"] + q * se, t=out["diff"] / se if se > 0 else math.nan
+        )
     return out
 
 
@@ -372,9 +442,23 @@ def compare_interaction(a_hi, a_lo, b_hi, b_lo, name: str, alpha: float = ALPHA)
     tx = np.log if m.log else (lambda x: np.asarray(x, dtype=float))
     groups = [_finite_pairs(rows, name, m.log) for rows in (a_hi, a_lo, b_hi, b_lo)]
     ns = [len(g[0]) for g in groups]
-    out = {"n_a": min(ns[0], ns[1]), "n_b": min(ns[2], ns[3]), "mean_a": math.nan, "mean_b": math.nan,
-           "diff": math.nan, "se": math.nan, "df": math.nan, "t": math.nan, "lower": math.nan, "upper": math.nan,
-           "paired": False, "floored": False, "at_bound": False, "sd": math.nan, "log": m.log}
+    out = {
+        "n_a": min(ns[0], ns[1]),
+        "n_b": min(ns[2], ns[3]),
+        "mean_a": math.nan,
+        "mean_b": math.nan,
+        "diff": math.nan,
+        "se": math.nan,
+        "df": math.nan,
+        "t": math.nan,
+        "lower": math.nan,
+        "upper": math.nan,
+        "paired": False,
+        "floored": False,
+        "at_bound": False,
+        "sd": math.nan,
+        "log": m.log,
+    }
     if min(ns) == 0:
         return out
     means = [float(np.mean(tx(g[0]))) for g in groups]
@@ -390,11 +474,18 @@ def compare_interaction(a_hi, a_lo, b_hi, b_lo, name: str, alpha: float = ALPHA)
         floored |= fl > obs
         v.append(max(obs, fl) / n)
     se = math.sqrt(sum(v))
-    df = sum(v) ** 2 / sum(x ** 2 / (n - 1) for x, n in zip(v, ns)) if se > 0 else math.inf
+    df = sum(v) ** 2 / sum(x**2 / (n - 1) for x, n in zip(v, ns)) if se > 0 else math.inf
     q = float(_t(1.0 - alpha, df))
     nbar = sum(ns) / 4.0
-    out.update(se=se, df=df, t=out["diff"] / se if se > 0 else math.nan, lower=out["diff"] - q * se,
-               upper=out["diff"] + q * se, floored=floored, sd=se * math.sqrt(nbar / 2.0))
+    out.update(
+        se=se,
+        df=df,
+        t=out["diff"] / se if se > 0 else math.nan,
+        lower=out["diff"] - q * se,
+        upper=out["diff"] + q * se,
+        floored=floored,
+        sd=se * math.sqrt(nbar / 2.0),
+    )
     return out
 
 
@@ -409,8 +500,16 @@ def decide(stat: dict, kind: str, margin: float) -> tuple:
 
 
 # --------------------------------------------------------------------------------- power
-def decision_probability(kind: str, effect: float, sd: float, margin: float, n: int, paired: bool | None = None,
-                         alpha: float = ALPHA, nodes: int = 400) -> float:
+def decision_probability(
+    kind: str,
+    effect: float,
+    sd: float,
+    margin: float,
+    n: int,
+    paired: bool | None = None,
+    alpha: float = ALPHA,
+    nodes: int = 400,
+) -> float:
     """P(the part is decided, for or against) with n seeds per group, a true effect `effect`
     and a per-seed spread `sd` of the effect (the paired differences' sd; for unpaired groups
     the per-group sd), under the normal model the t interval assumes: the estimate is
@@ -431,7 +530,7 @@ def decision_probability(kind: str, effect: float, sd: float, margin: float, n: 
         v = stats.chi2.ppf((np.arange(k) + 0.5) / k, n - 1.0) / (n - 1.0)  # s^2 / sd^2 of one group
         va, vb = np.meshgrid(v, v)
         u = np.sqrt((va + vb) / 2.0).ravel()
-        dfw = ((va + vb) ** 2 / ((va ** 2 + vb ** 2) / (n - 1.0))).ravel()
+        dfw = ((va + vb) ** 2 / ((va**2 + vb**2) / (n - 1.0))).ravel()
         h = _t(1.0 - alpha, dfw) * u
     a, m = effect / se, margin / se
     cdf = stats.norm.cdf
@@ -443,8 +542,15 @@ def decision_probability(kind: str, effect: float, sd: float, margin: float, n: 
     return float(np.clip(p, 0.0, 1.0).mean())
 
 
-def seeds_for_decision(kind: str, effect: float, sd: float, margin: float, paired: bool | None = None,
-                       target: float = POWER_TARGET, alpha: float = ALPHA) -> int | None:
+def seeds_for_decision(
+    kind: str,
+    effect: float,
+    sd: float,
+    margin: float,
+    paired: bool | None = None,
+    target: float = POWER_TARGET,
+    alpha: float = ALPHA,
+) -> int | None:
     """The fewest seeds per group giving a `target` chance of a decision at this effect and
     spread; None if more than POWER_MAX_SEEDS (the effect sits at the threshold)."""
     if not (math.isfinite(effect) and math.isfinite(sd)):
@@ -464,8 +570,17 @@ def seeds_for_decision(kind: str, effect: float, sd: float, margin: float, paire
 
 
 # ------------------------------------------------------------------ operating characteristic
-def operating_characteristic(kind: str, margin: float, sd: float, effects, seeds=(3, 5, 10), parts: int = 1,
-                             floor_var: float = 0.0, reps: int = 4000, seed: int = 0) -> list[dict]:
+def operating_characteristic(
+    kind: str,
+    margin: float,
+    sd: float,
+    effects,
+    seeds=(3, 5, 10),
+    parts: int = 1,
+    floor_var: float = 0.0,
+    reps: int = 4000,
+    seed: int = 0,
+) -> list[dict]:
     """P(holds), P(does not hold), P(inconclusive) of a claim of `parts` parts of one kind,
     each with the same true effect, against the true effect, by simulation of the rule itself
     (compare_arrays, region, p_values, holm): per seed the two groups' values ~ N(effect, sd^2)
@@ -489,8 +604,7 @@ def operating_characteristic(kind: str, margin: float, sd: float, effects, seeds
         fails = holm(pa).any(-1) & ~holds
         for i, e in enumerate(effects):
             ph, pfl = float(holds[i].mean()), float(fails[i].mean())
-            out.append({"seeds": int(n), "effect": float(e), "holds": ph, "fails": pfl,
-                        "inconclusive": 1.0 - ph - pfl})
+            out.append({"seeds": int(n), "effect": float(e), "holds": ph, "fails": pfl, "inconclusive": 1.0 - ph - pfl})
     return out
 
 

@@ -35,8 +35,7 @@ TOP = 5
 
 def _fmt(values) -> str:
     values = sorted(set(values))
-    return ", ".join(f"{v:g}" if isinstance(v, float) else f"{v:,}" if isinstance(v, int) else str(v)
-                     for v in values)
+    return ", ".join(f"{v:g}" if isinstance(v, float) else f"{v:,}" if isinstance(v, int) else str(v) for v in values)
 
 
 def _configs(profile, label, backend):
@@ -78,12 +77,19 @@ def random_level(rows, defaults: dict) -> list[dict]:
     over seeds of FB's success rate, of the random baseline's and their difference."""
     from fb_core.analysis.stats import select
 
-    sel = select([r for r in rows if r.get("env") == defaults["env"] and r.get("obs") == "state"],
-                 gamma=float(defaults["gamma"]), d=defaults["d"])
+    sel = select(
+        [r for r in rows if r.get("env") == defaults["env"] and r.get("obs") == "state"],
+        gamma=float(defaults["gamma"]),
+        d=defaults["d"],
+    )
     out = []
     for k in sorted({r["k"] for r in sel}):
-        pts = [r for r in select(sel, k=k) if isinstance(r.get("success_rate"), (int, float))
-               and isinstance(r.get("random_success_rate"), (int, float))]
+        pts = [
+            r
+            for r in select(sel, k=k)
+            if isinstance(r.get("success_rate"), (int, float))
+            and isinstance(r.get("random_success_rate"), (int, float))
+        ]
         if pts:
             fb = sum(r["success_rate"] for r in pts) / len(pts)
             rnd = sum(r["random_success_rate"] for r in pts) / len(pts)
@@ -115,10 +121,16 @@ def departures(profile, label: str | None = None, rows=None, backend: Backend = 
             level = random_level(rows or [], prof.figure_defaults)
             if level:
                 here = ", ".join(f"k={x['k']}: {x['fb']:.2f} vs {x['random']:.2f} ({x['above']:+.2f})" for x in level)
-                out.append({"key": key, "what": what, "paper": "not reported",
-                            "here": f"mean over seeds, FB vs random (difference): {here}",
-                            "why": "uniform random actions held k steps, on the same evaluation episodes: what "
-                                   "repetition reaches without a representation"})
+                out.append(
+                    {
+                        "key": key,
+                        "what": what,
+                        "paper": "not reported",
+                        "here": f"mean over seeds, FB vs random (difference): {here}",
+                        "why": "uniform random actions held k steps, on the same evaluation episodes: what "
+                        "repetition reaches without a representation",
+                    }
+                )
             continue
         here, there = _setting(key, mine, prof.figure_defaults), _setting(key, paper, FULL.figure_defaults)
         if here is None or there is None or here == there:

@@ -35,9 +35,14 @@ PAPER_ROWS = (
 
 #: Rows describing the sweep (derived from the profile's runs).
 SWEEP_ROWS = (
-    ("Seeds", "seeds"), ("k values (Four-Rooms)", "k values"), ("d values (Four-Rooms)", "d values"),
-    ("Nominal gamma values (Four-Rooms)", "gamma values"), ("Environments", "environments"),
-    ("Image runs", "image runs"), ("Runs", "runs"), ("Agent-updates in all", "agent updates"),
+    ("Seeds", "seeds"),
+    ("k values (Four-Rooms)", "k values"),
+    ("d values (Four-Rooms)", "d values"),
+    ("Nominal gamma values (Four-Rooms)", "gamma values"),
+    ("Environments", "environments"),
+    ("Image runs", "image runs"),
+    ("Runs", "runs"),
+    ("Agent-updates in all", "agent updates"),
 )
 
 
@@ -69,25 +74,33 @@ def _values(profile: Profile, backend: Backend) -> dict:
     return vals
 
 
-def hyperparameter_table(full: Profile = FULL, reduced: Profile = REDUCED,
-                         backend: Backend = DEFAULT_BACKEND) -> list[dict]:
+def hyperparameter_table(
+    full: Profile = FULL, reduced: Profile = REDUCED, backend: Backend = DEFAULT_BACKEND
+) -> list[dict]:
     """Rows {section, parameter, field, full, reduced, reason}: the paper's rows, then every
     other field of the trainer's config, then the sweep. `reason` is '' where equal."""
     fv, rv = _values(full, backend), _values(reduced, backend)
     listed = {f for _, f in PAPER_ROWS}
     per_run = ("env", "obs", "k", "gamma", "seed")  # vary within a profile: see the sweep rows
-    other = [(name, name) for name in fv if name not in listed and name in rv
-             and name not in per_run and name not in dict(SWEEP_ROWS).values()]
+    other = [
+        (name, name)
+        for name in fv
+        if name not in listed and name in rv and name not in per_run and name not in dict(SWEEP_ROWS).values()
+    ]
     rows = []
     for section, entries in (("paper table", PAPER_ROWS), ("other settings", other), ("sweep", SWEEP_ROWS)):
         for label, key in entries:
             f, r = _fmt(fv[key]), _fmt(rv[key])
             reason = ""
             if f != r:
-                reason = reduced.reasons.get(key) or reduced.reasons.get(key.removesuffix("_image")) \
+                reason = (
+                    reduced.reasons.get(key)
+                    or reduced.reasons.get(key.removesuffix("_image"))
                     or "(no reason recorded)"
-            rows.append({"section": section, "parameter": label, "field": key, "full": f,
-                         "reduced": r, "reason": reason})
+                )
+            rows.append(
+                {"section": section, "parameter": label, "field": key, "full": f, "reduced": r, "reason": reason}
+            )
     return rows
 
 
@@ -101,8 +114,9 @@ def hyperparameter_sections(profile="reduced", backend: Backend = DEFAULT_BACKEN
     other = REDUCED if prof.name == FULL.name else prof
     out: dict = {}
     for r in hyperparameter_table(FULL, other, backend):
-        out.setdefault(r["section"], []).append({"parameter": r["parameter"], "full (the paper)": r["full"],
-                                                 other.name: r["reduced"], "why": r["reason"]})
+        out.setdefault(r["section"], []).append(
+            {"parameter": r["parameter"], "full (the paper)": r["full"], other.name: r["reduced"], "why": r["reason"]}
+        )
     return out
 
 
@@ -123,8 +137,13 @@ def summarise_conventions(data: dict) -> dict:
         for k in data["ks"]:
             for g in data["gammas"]:
                 sel = [r for r in rows if r["arm"] == arm and r["k"] == k and r["gamma"] == g]
-                cell = {"arm": arm, "k": k, "gamma": g, "n": len(sel),
-                        "diverged": sum(bool(r["diverged"]) for r in sel)}
+                cell = {
+                    "arm": arm,
+                    "k": k,
+                    "gamma": g,
+                    "n": len(sel),
+                    "diverged": sum(bool(r["diverged"]) for r in sel),
+                }
                 for key in ("success_rate", "random_success_rate", "coverage", "stable_rank"):
                     v = [r[key] for r in sel if r[key] is not None]
                     cell[key] = float(np.mean(v)) if v else None
@@ -145,11 +164,16 @@ def summarise_conventions(data: dict) -> dict:
         "cells": cells,
         "reduced_choice": {
             "metric": f"mean success at k = {kmax}, gamma {g0:g}, {len(a)} seeds",
-            "legacy_minus_new": float(np.mean(a) - np.mean(b)), "welch_ci95": [float(ci.low), float(ci.high)],
-            "legacy_better": legacy_better, "choice": "legacy" if legacy_better else "new",
+            "legacy_minus_new": float(np.mean(a) - np.mean(b)),
+            "welch_ci95": [float(ci.low), float(ci.high)],
+            "legacy_better": legacy_better,
+            "choice": "legacy" if legacy_better else "new",
         },
-        "done_when": {"k10_minus_k1": margin_k1, "k10_minus_random": margin_random,
-                      "holds": bool(margin_k1 >= 0.2 and margin_random >= 0.15)},
+        "done_when": {
+            "k10_minus_k1": margin_k1,
+            "k10_minus_random": margin_random,
+            "holds": bool(margin_k1 >= 0.2 and margin_random >= 0.15),
+        },
     }
 
 
@@ -175,9 +199,18 @@ def conventions_table(measurement: dict | None = None) -> list[dict]:
         if "convention" not in f.metadata:
             continue
         for choice, source in f.metadata["choices"].items():
-            rows.append({"field": f.name, "what": f.metadata["convention"], "choice": choice, "source": source,
-                         "retired": choice in f.metadata["retired"], "full": getattr(full, f.name) == choice, "reduced": getattr(reduced, f.name) == choice,
-                         "reduced_reason": REDUCED.conventions})
+            rows.append(
+                {
+                    "field": f.name,
+                    "what": f.metadata["convention"],
+                    "choice": choice,
+                    "source": source,
+                    "retired": choice in f.metadata["retired"],
+                    "full": getattr(full, f.name) == choice,
+                    "reduced": getattr(reduced, f.name) == choice,
+                    "reduced_reason": REDUCED.conventions,
+                }
+            )
     return rows
 
 
@@ -188,9 +221,15 @@ def conventions_display(rows=None) -> tuple[list[dict], list[str]]:
     rows = rows if rows is not None else conventions_table()
     out, last = [], None
     for r in rows:
-        out.append({"field": r["field"] if r["field"] != last else "",
-                    "choice": r["choice"] + (" (retired)" if r["retired"] else ""), "source": r["source"],
-                    "full": "yes" if r["full"] else "", "reduced": "yes" if r["reduced"] else ""})
+        out.append(
+            {
+                "field": r["field"] if r["field"] != last else "",
+                "choice": r["choice"] + (" (retired)" if r["retired"] else ""),
+                "source": r["source"],
+                "full": "yes" if r["full"] else "",
+                "reduced": "yes" if r["reduced"] else "",
+            }
+        )
         last = r["field"]
     notes = []
     if FULL.conventions:
@@ -201,8 +240,12 @@ def conventions_display(rows=None) -> tuple[list[dict], list[str]]:
 
 
 #: The measured metrics and their column names in the effect table.
-EFFECT_METRICS = {"success_rate": "success", "random_success_rate": "random", "coverage": "coverage",
-                  "stable_rank": "stable rank"}
+EFFECT_METRICS = {
+    "success_rate": "success",
+    "random_success_rate": "random",
+    "coverage": "coverage",
+    "stable_rank": "stable rank",
+}
 
 
 def conventions_effect(measurement: dict | None = None) -> tuple[list[dict], list[str]]:
@@ -210,7 +253,8 @@ def conventions_effect(measurement: dict | None = None) -> tuple[list[dict], lis
     committed measurement, every number read from its JSON): per (conventions, k, gamma) the
     seeds, diverged runs, and each metric's mean over the seeds with its seed interval
     (fb_core.analysis.intervals), and the sentences of the two decisions written before the
-    numbers were seen (columns: arm (legacy: version 1's conventions; new), k, gamma, diverged and EFFECT_METRICS' names).
+    numbers were seen (columns: arm (legacy: version 1's conventions; new), k, gamma, diverged and
+    EFFECT_METRICS' names).
     ([], [why]) when no measurement is committed."""
     from fb_core.analysis.intervals import describe_rule, summarise
 
@@ -224,19 +268,29 @@ def conventions_effect(measurement: dict | None = None) -> tuple[list[dict], lis
         for a in summarise(runs, ["arm", "k", "gamma"], metric):
             key = (a["arm"], a["k"], a["gamma"])
             sel = [r for r in runs if (r["arm"], r["k"], r["gamma"]) == key]
-            row = rows.setdefault(key, {"arm": a["arm"], "k": a["k"], "gamma": a["gamma"],
-                                        "diverged": f"{sum(bool(r['diverged']) for r in sel)} of {len(sel)}"})
+            row = rows.setdefault(
+                key,
+                {
+                    "arm": a["arm"],
+                    "k": a["k"],
+                    "gamma": a["gamma"],
+                    "diverged": f"{sum(bool(r['diverged']) for r in sel)} of {len(sel)}",
+                },
+            )
             row[EFFECT_METRICS[metric]] = a
             ns.append(a["n"])
     rc, dw = m["summary"]["reduced_choice"], m["summary"]["done_when"]
     legacy = [r for r in runs if r["arm"] == "legacy"]
     from_store = sum(r.get("source", "").startswith("version-1 store") for r in legacy)
-    notes = [f"Seeds {', '.join(map(str, m['seeds']))} ({m['profile']} profile, commit {m['commit']}, "
-             f"command: {m['command']}); interval: {describe_rule(ns)}. Legacy runs: {from_store} of {len(legacy)} read from "
-             "a run store of version 1 (the same numbers as the legacy options), the others trained by the command.",
-             f"The reduced profile's choice ({rc['metric']}): legacy - new = {rc['legacy_minus_new']:.3f}, Welch 95 % "
-             f"interval [{rc['welch_ci95'][0]:.3f}, {rc['welch_ci95'][1]:.3f}], so {rc['choice']}.",
-             f"The acceptance check of the new conventions at gamma {m['gammas'][0]:g}: k = 10 - k = 1 = "
-             f"{dw['k10_minus_k1']:.3f} (needs >= 0.2), k = 10 - random = {dw['k10_minus_random']:.3f} (needs >= 0.15): "
-             f"{'met' if dw['holds'] else 'not met'}."]
+    notes = [
+        f"Seeds {', '.join(map(str, m['seeds']))} ({m['profile']} profile, commit {m['commit']}, "
+        f"command: {m['command']}); interval: {describe_rule(ns)}. "
+        f"Legacy runs: {from_store} of {len(legacy)} read from "
+        "a run store of version 1 (the same numbers as the legacy options), the others trained by the command.",
+        f"The reduced profile's choice ({rc['metric']}): legacy - new = {rc['legacy_minus_new']:.3f}, Welch 95 % "
+        f"interval [{rc['welch_ci95'][0]:.3f}, {rc['welch_ci95'][1]:.3f}], so {rc['choice']}.",
+        f"The acceptance check of the new conventions at gamma {m['gammas'][0]:g}: k = 10 - k = 1 = "
+        f"{dw['k10_minus_k1']:.3f} (needs >= 0.2), k = 10 - random = {dw['k10_minus_random']:.3f} (needs >= 0.15): "
+        f"{'met' if dw['holds'] else 'not met'}.",
+    ]
     return list(rows.values()), notes

@@ -92,8 +92,14 @@ def seed_interval(values: Iterable[float], metric: str | None = None, level: flo
     ci_low and ci_high are NaN with one seed or none; with two they are the seeds' range."""
     x = _finite(values)
     n = int(x.size)
-    out = {"n": n, "mean": float(x.mean()) if n else math.nan, "ci_low": math.nan, "ci_high": math.nan,
-           "rule": ONE_RULE, "values": [float(v) for v in x]}
+    out = {
+        "n": n,
+        "mean": float(x.mean()) if n else math.nan,
+        "ci_low": math.nan,
+        "ci_high": math.nan,
+        "rule": ONE_RULE,
+        "values": [float(v) for v in x],
+    }
     if n < 2:
         return out
     if np.ptp(x) == 0:
@@ -134,8 +140,10 @@ def describe_rule(ns: Iterable[int], level: float = LEVEL) -> str:
     pct = f"{100 * level:.0f} %"
     bits = []
     if any(n >= 3 for n in ns):
-        bits.append(f"with 3 or more seeds the {pct} Student-t interval of the mean on the metric's unbounded scale "
-                    "(logit for rates and shares in [0, 1], log for positive metrics), mapped back")
+        bits.append(
+            f"with 3 or more seeds the {pct} Student-t interval of the mean on the metric's unbounded scale "
+            "(logit for rates and shares in [0, 1], log for positive metrics), mapped back"
+        )
     if 2 in ns:
         bits.append("with 2 seeds the range of the two (no t-interval)")
     if 1 in ns:
@@ -173,7 +181,7 @@ def best_k_text(rows: Sequence[dict], paper_k: int = 10, metric: str = "episodic
     ref = next((a for a in agg if a["k"] == paper_k), None)
 
     def at(a):
-        ci = (f" [{a['ci_low']:.2f}, {a['ci_high']:.2f}]" if math.isfinite(a.get("ci_low", math.nan)) else "")
+        ci = f" [{a['ci_low']:.2f}, {a['ci_high']:.2f}]" if math.isfinite(a.get("ci_low", math.nan)) else ""
         return f"{a['mean']:.2f}{ci} (n = {a['n']})"
 
     text = f"The best k here is {best['k']}: {at(best)}"
@@ -181,9 +189,13 @@ def best_k_text(rows: Sequence[dict], paper_k: int = 10, metric: str = "episodic
         return text + f"; k = {paper_k}, the paper's optimum, was not trained on this slice."
     if best["k"] == paper_k:
         return text + ", the paper's optimum."
-    overlap = (math.isfinite(best.get("ci_low", math.nan)) and math.isfinite(ref.get("ci_high", math.nan))
-               and best["ci_low"] <= ref["ci_high"])
-    return text + (f", against {at(ref)} at k = {paper_k}, the paper's optimum (claims 6 and 10 are written with "
-                   f"k = {paper_k} as the optimum); the two intervals "
-                   + ("overlap, so the order of the two is not decided by these seeds." if overlap
-                      else "do not overlap."))
+    overlap = (
+        math.isfinite(best.get("ci_low", math.nan))
+        and math.isfinite(ref.get("ci_high", math.nan))
+        and best["ci_low"] <= ref["ci_high"]
+    )
+    return text + (
+        f", against {at(ref)} at k = {paper_k}, the paper's optimum (claims 6 and 10 are written with "
+        f"k = {paper_k} as the optimum); the two intervals "
+        + ("overlap, so the order of the two is not decided by these seeds." if overlap else "do not overlap.")
+    )

@@ -26,12 +26,12 @@ import numpy as np
 #: discrete and continuous Four-Rooms environment").
 PAPER_COVER = {
     "discrete": "In the absence of function approximation and bootstrapping all three paths lead to an overall similar "
-                "result where a low-rank structure can remove the high frequency dynamical modes and create shared "
-                "future topology (rooms, corridors,...) where states with similar reachability are grouped together "
-                "and have similar values.",
+    "result where a low-rank structure can remove the high frequency dynamical modes and create shared "
+    "future topology (rooms, corridors,...) where states with similar reachability are grouped together "
+    "and have similar values.",
     "continuous": "only temporal abstraction can smoothly distribute the Q values as the states move away from the "
-                  "goal (start marker). The policy based on increased gamma will be stuck in local maxima while the "
-                  "policy based on increased k can follow the Q gradients to the goal.",
+    "goal (start marker). The policy based on increased gamma will be stuck in local maxima while the "
+    "policy based on increased k can follow the Q gradients to the goal.",
 }
 
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1))
@@ -75,8 +75,12 @@ def q_landscape(q, goal: tuple[int, int], radius: float = 1.0) -> dict:
             p = best
         reached += p in near
     top = max(free, key=lambda p: q[p]) if free else None
-    return {"free_cells": len(free), "local_maxima": len(maxima), "reach": reached / len(free) if free else math.nan,
-            "max_at_goal": bool(top in near) if top else False}
+    return {
+        "free_cells": len(free),
+        "local_maxima": len(maxima),
+        "reach": reached / len(free) if free else math.nan,
+        "max_at_goal": bool(top in near) if top else False,
+    }
 
 
 def cover_landscapes(columns, goal_xy, extent=None) -> list[dict]:
@@ -90,9 +94,15 @@ def cover_landscapes(columns, goal_xy, extent=None) -> list[dict]:
         get = (lambda k: col[k]) if isinstance(col, dict) else (lambda k: getattr(col, k))
         q = np.asarray(get("q"), float)
         radius = 1.0 if extent is None else GOAL_TOL / ((extent[1] - extent[0]) / q.shape[1])
-        out.append({"column": get("title"), "setting": get("label"),
-                    **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius),
-                    "grid": tuple(int(n) for n in q.shape), "radius_cells": float(radius)})
+        out.append(
+            {
+                "column": get("title"),
+                "setting": get("label"),
+                **q_landscape(q, goal_cell(q.shape, goal_xy, extent), radius),
+                "grid": tuple(int(n) for n in q.shape),
+                "radius_cells": float(radius),
+            }
+        )
     return out
 
 
@@ -109,16 +119,24 @@ def ascent_against_success(landscapes: list[dict], runs: list[dict]) -> str:
     rate = {r["column"]: r.get("success_rate") for r in runs}
     first = landscapes[0]
     rows, cols = first.get("grid", ("?", "?"))
-    pairs = "; ".join(f"{r['column']} {100 * r['reach']:.0f} % of cells against "
-                      + (f"{100 * rate[r['column']]:.0f} % success" if isinstance(rate.get(r["column"]), float)
-                         else "no success rate") for r in landscapes)
-    return (f"What the ascent column measures: on this {rows} x {cols} grid of Q for the figure's one goal (the mean "
-            "over four action directions), a walk from every free cell that moves to its best free 4-neighbour while "
-            f"Q rises and counts as reaching the goal on coming within the success distance ({GOAL_TOL:.1f}, "
-            f"{first.get('radius_cells', float('nan')):.1f} grid cells), where an episode ends; it fails at a local "
-            "maximum. It is not the success rate: that is the trained actor mu(s, z) acting in continuous space on "
-            "the 50 evaluation tasks (a random start and goal each, up to 1,000 base steps), not a walk over this "
-            f"grid: the policy, the goals and the starts all differ. Here: {pairs}.")
+    pairs = "; ".join(
+        f"{r['column']} {100 * r['reach']:.0f} % of cells against "
+        + (
+            f"{100 * rate[r['column']]:.0f} % success"
+            if isinstance(rate.get(r["column"]), float)
+            else "no success rate"
+        )
+        for r in landscapes
+    )
+    return (
+        f"What the ascent column measures: on this {rows} x {cols} grid of Q for the figure's one goal (the mean "
+        "over four action directions), a walk from every free cell that moves to its best free 4-neighbour while "
+        f"Q rises and counts as reaching the goal on coming within the success distance ({GOAL_TOL:.1f}, "
+        f"{first.get('radius_cells', float('nan')):.1f} grid cells), where an episode ends; it fails at a local "
+        "maximum. It is not the success rate: that is the trained actor mu(s, z) acting in continuous space on "
+        "the 50 evaluation tasks (a random start and goal each, up to 1,000 base steps), not a walk over this "
+        f"grid: the policy, the goals and the starts all differ. Here: {pairs}."
+    )
 
 
 def landscape_reading(landscapes: list[dict], kind: str) -> str:
@@ -145,14 +163,23 @@ def landscape_reading(landscapes: list[dict], kind: str) -> str:
         text += f"; high gamma {desc(hg)}" if hg is not None else ""
         beaten = [name for name, r in others if r["reach"] >= ta["reach"]]
         if not beaten:
-            return text + (f". As the paper says, a greedy ascent reaches the goal from more cells on temporal "
-                           f"abstraction's map than on any other; it has {maxima}.")
-        return text + (f". Against the paper's reading, a greedy ascent on temporal abstraction's map reaches the goal "
-                       f"from no more cells than on {' and '.join(beaten)}; it has {maxima}.")
+            return text + (
+                f". As the paper says, a greedy ascent reaches the goal from more cells on temporal "
+                f"abstraction's map than on any other; it has {maxima}."
+            )
+        return text + (
+            f". Against the paper's reading, a greedy ascent on temporal abstraction's map reaches the goal "
+            f"from no more cells than on {' and '.join(beaten)}; it has {maxima}."
+        )
     reach = ta["reach"] >= base["reach"]
     if fewer and reach:
         return text + ". Temporal abstraction's map is at least as smooth toward the goal as the baseline's."
-    worse = [w for w, bad in (("more local maxima", not fewer), ("fewer cells whose ascent reaches the goal",
-                                                                   not reach)) if bad]
-    return text + (f". Temporal abstraction's map is rougher than the baseline's ({' and '.join(worse)}), where the "
-                   "paper calls the three paths similar.")
+    worse = [
+        w
+        for w, bad in (("more local maxima", not fewer), ("fewer cells whose ascent reaches the goal", not reach))
+        if bad
+    ]
+    return text + (
+        f". Temporal abstraction's map is rougher than the baseline's ({' and '.join(worse)}), where the "
+        "paper calls the three paths similar."
+    )

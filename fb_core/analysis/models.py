@@ -20,7 +20,8 @@ def cover_grids(store=None, profile="reduced", n: int = 48) -> dict:
     """The continuous half of fig:cover_full from the four cover runs (first seed): for each
     column {title, label, run_id, sr, q} with sr = F(s0, a, z)^T B(s') over an n x n grid of s'
     (z = proj(B(goal)), mean over the four cardinal actions) and q = min_e F_e(s, a, z)^T z (e: the
-    members of the forward ensemble; mean over the four actions); NaN inside walls. Start and goal are the discrete pages'
+    members of the forward ensemble; mean over the four actions); NaN inside walls.
+    Start and goal are the discrete pages'
     cells (fb_core.discrete.settings), so both halves of the figure share them."""
     store = RunStore.of(store)
     backend = store.backend
@@ -36,8 +37,16 @@ def cover_grids(store=None, profile="reduced", n: int = 48) -> dict:
         rid = run_id(cfg)
         run = load_run(store.artifact(rid, "model.pt").parent)
         label = f"k={cfg['k']}, gamma={cfg['gamma']:g}, d={cfg['d']}"
-        columns.append({"title": title, "label": label, "run_id": rid, "config": cfg,
-                        "sr": sr_slice_grid(run, start, goal_xy=goal, n=n), "q": q_grid(run, goal, n=n)})
+        columns.append(
+            {
+                "title": title,
+                "label": label,
+                "run_id": rid,
+                "config": cfg,
+                "sr": sr_slice_grid(run, start, goal_xy=goal, n=n),
+                "q": q_grid(run, goal, n=n),
+            }
+        )
     xs, ys, _ = grid_points(prof.figure_defaults["env"], n)
     dx, dy = xs[1] - xs[0], ys[1] - ys[0]
     extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)

@@ -79,7 +79,8 @@ and bounds (fb_core.analysis.decide: ``compare``, for an interaction part
 Holm over the claim's parts, intersection-union for "holds", the claim's cap, and for a claim
 read on the excess over random the same again on the parts shifted by their floors
 (``shift_by_floor``: the effect less delta, the floors' variances added, the runs' degrees of
-freedom kept), the two readings combined as claims._judge combines them. ``simulate`` decides the tables vectorised; ``simulate_tables``
+freedom kept), the two readings combined as claims._judge combines them. ``simulate`` decides the tables
+vectorised; ``simulate_tables``
 writes the same draws as results tables and judges each with ``claims.judge_results``, and a
 test checks that both give the same verdict on every table (the vectorised path is the rule's
 path, not a model of it).
@@ -93,8 +94,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fb_core.analysis import claims as C
-from fb_core.analysis.decide import (ALPHA, FOR, METRICS, _t, compare_arrays, episodes_of, holm, is_coverage, p_values,
-                                     region)
+from fb_core.analysis.decide import (
+    ALPHA,
+    FOR,
+    METRICS,
+    _t,
+    compare_arrays,
+    episodes_of,
+    holm,
+    is_coverage,
+    p_values,
+    region,
+)
 from fb_core.analysis.intervals import metric_range
 from fb_core.analysis.points import same_point
 from fb_core.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_TESTABLE
@@ -188,8 +199,17 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
                 groups.append(g)
             ids.append(index[key])
         floors = tuple(float(x) for x in excess[i].floors) if excess and excess[i].floors is not None else None
-        parts.append(LayoutPart(p.part, p.metric, p.test, float(p.margin), *ids[:2],
-                                *(ids[2:] if p.interaction else (None, None)), floors=floors))
+        parts.append(
+            LayoutPart(
+                p.part,
+                p.metric,
+                p.test,
+                float(p.margin),
+                *ids[:2],
+                *(ids[2:] if p.interaction else (None, None)),
+                floors=floors,
+            )
+        )
     grows = tuple(tuple(r for r in sub if _same_point(r, g)) for g in groups)
     metrics = sorted({p.metric for p in parts})
     sd = tuple((m, _spread(grows, m)) for m in metrics)
@@ -197,8 +217,9 @@ def claim_layout(rows: list, claim: int, profile=None, source: str = "") -> Layo
     used = [sorted({p.metric for p in parts if g in (p.a, p.b, p.c, p.d)}) for g in range(len(groups))]
     group_sd = tuple(tuple((m, _own_spread(r, m)) for m in ms) for r, ms in zip(grows, used))
     group_mean = tuple(tuple((m, _own_mean(r, m)) for m in ms) for r, ms in zip(grows, used))
-    return Layout(claim, tuple(groups), grows, tuple(parts), v.cap, tuple(sub), profile, source, sd, centre,
-                  group_sd, group_mean)
+    return Layout(
+        claim, tuple(groups), grows, tuple(parts), v.cap, tuple(sub), profile, source, sd, centre, group_sd, group_mean
+    )
 
 
 def with_seeds(layout: Layout, n: int | None) -> Layout:
@@ -207,8 +228,10 @@ def with_seeds(layout: Layout, n: int | None) -> Layout:
     continuous diagnostics apart from the others': ``_apart``); n None: the layout's own seeds."""
     if n is None:
         return layout
-    rows = tuple(tuple(_apart({**g[0], **_group_means(g), "seed": j, "run_id": f"sim-{i}-{j}"}, j) for j in range(n))
-                 for i, g in enumerate(layout.rows))
+    rows = tuple(
+        tuple(_apart({**g[0], **_group_means(g), "seed": j, "run_id": f"sim-{i}-{j}"}, j) for j in range(n))
+        for i, g in enumerate(layout.rows)
+    )
     return replace(layout, rows=rows)
 
 
@@ -267,8 +290,14 @@ def _spread(group_rows, m: str) -> float:
 
 def _values(rows, m: str) -> np.ndarray:
     """A group's finite values of metric m on the compared scale (a ratio's positive ones, in log)."""
-    v = [r.get(m) for r in rows if isinstance(r.get(m), (int, float)) and not isinstance(r.get(m), bool)
-         and math.isfinite(r.get(m)) and (not METRICS[m].log or r.get(m) > 0)]
+    v = [
+        r.get(m)
+        for r in rows
+        if isinstance(r.get(m), (int, float))
+        and not isinstance(r.get(m), bool)
+        and math.isfinite(r.get(m))
+        and (not METRICS[m].log or r.get(m) > 0)
+    ]
     return _tx(m, np.asarray(v, dtype=float)) if v else np.zeros(0)
 
 
@@ -293,13 +322,17 @@ MODELS = ("own", "pooled")
 
 #: Each model in words (the rules page says which one its numbers come from).
 MODEL_TEXT = {
-    "own": ("each group drawn with its own spread (the standard deviation of its seeds on the rung, on the "
-            "compared scale; the claim's pooled spread for a group with fewer than two seeds) around the rung's "
-            "means (the group means nearest, in least squares, to the groups' own means on the rung that give "
-            "every part its true effect), each value rounded to whole episodes or cells and kept inside its "
-            "metric's range as a run reports it"),
-    "pooled": ("every group drawn with one spread per metric pooled over the claim's groups, its means centred "
-               "on the middle of the metric's range (a ratio on the rung's own level)"),
+    "own": (
+        "each group drawn with its own spread (the standard deviation of its seeds on the rung, on the "
+        "compared scale; the claim's pooled spread for a group with fewer than two seeds) around the rung's "
+        "means (the group means nearest, in least squares, to the groups' own means on the rung that give "
+        "every part its true effect), each value rounded to whole episodes or cells and kept inside its "
+        "metric's range as a run reports it"
+    ),
+    "pooled": (
+        "every group drawn with one spread per metric pooled over the claim's groups, its means centred "
+        "on the middle of the metric's range (a ratio on the rung's own level)"
+    ),
 }
 
 
@@ -380,8 +413,12 @@ def _centre(group_rows, metric: str) -> float:
     bounded metric's range; for a ratio (no middle) the rung's own level, its groups' mean log."""
     lo, hi = metric_range(metric)
     if METRICS[metric].log:
-        v = [r.get(metric) for rows in group_rows for r in rows
-             if isinstance(r.get(metric), (int, float)) and math.isfinite(r.get(metric)) and r.get(metric) > 0]
+        v = [
+            r.get(metric)
+            for rows in group_rows
+            for r in rows
+            if isinstance(r.get(metric), (int, float)) and math.isfinite(r.get(metric)) and r.get(metric) > 0
+        ]
         return float(np.mean(np.log(v))) if v else 0.0
     return (lo + hi) / 2.0 if lo is not None and hi is not None else 0.0
 
@@ -447,8 +484,9 @@ def means(layout: Layout, s) -> dict:
                                 comp[y] = val
                                 todo.append(y)
                             elif not np.allclose(comp[y], val):
-                                raise ValueError(f"claim {layout.claim}: parts close an inconsistent cycle "
-                                                 f"(groups {a}, {b})")
+                                raise ValueError(
+                                    f"claim {layout.claim}: parts close an inconsistent cycle (groups {a}, {b})"
+                                )
             if layout.model == "own" and all(_mean_of(layout, g, m) is not None for g in comp):
                 # the rung's means: the shift that brings the set's solved means nearest (least squares)
                 # to its groups' own means over their real runs, every part's effect kept, then moved
@@ -542,7 +580,7 @@ def _interaction_arrays(xs, fs, alpha: float = ALPHA) -> dict:
     tot = sum(v)
     se = np.sqrt(tot)
     with np.errstate(divide="ignore", invalid="ignore"):
-        df = np.where(se > 0, tot ** 2 / sum(x ** 2 / (n - 1) for x, n in zip(v, ns)), np.inf)
+        df = np.where(se > 0, tot**2 / sum(x**2 / (n - 1) for x, n in zip(v, ns)), np.inf)
     q = _t(1.0 - alpha, df)
     return {"diff": diff, "se": se, "df": df, "lower": diff - q * se, "upper": diff + q * se}
 
@@ -650,9 +688,18 @@ def simulate(layout: Layout, s=S_GRID, reps: int = REPS, seed: int = 0) -> list[
     s = np.atleast_1d(np.asarray(s, dtype=float))
     holds, fails = decide_draws(layout, draw(layout, s, reps, seed))
     seeds = sorted(set(layout.seeds()))
-    return [{"claim": layout.claim, "s": float(x), "seeds": "/".join(map(str, seeds)), "holds": float(h.mean()),
-             "fails": float(f.mean()), "inconclusive": float(1.0 - h.mean() - f.mean()), "reps": reps}
-            for x, h, f in zip(s, holds, fails)]
+    return [
+        {
+            "claim": layout.claim,
+            "s": float(x),
+            "seeds": "/".join(map(str, seeds)),
+            "holds": float(h.mean()),
+            "fails": float(f.mean()),
+            "inconclusive": float(1.0 - h.mean() - f.mean()),
+            "reps": reps,
+        }
+        for x, h, f in zip(s, holds, fails)
+    ]
 
 
 def simulate_tables(layout: Layout, s, reps: int, seed: int = 0):
@@ -691,7 +738,11 @@ def image_layout(rows: list, profile=None, source: str = "") -> Layout | None:
     if base is None:
         return None
     a, b = base.parts[0].a, base.parts[0].b
-    img = [{**r, "obs": "pixels", "claim": 12, "run_id": f"img-{g}-{j}"} for g in (a, b) for j, r in enumerate(base.rows[g])]
+    img = [
+        {**r, "obs": "pixels", "claim": 12, "run_id": f"img-{g}-{j}"}
+        for g in (a, b)
+        for j, r in enumerate(base.rows[g])
+    ]
     return claim_layout(img, 12, profile, source or "claim 5 (a)'s state groups as image runs (no image run exists)")
 
 
@@ -728,9 +779,15 @@ def curves(layouts: dict, seeds=(None, 5, 8), reps: int = REPS, s=S_GRID) -> lis
     for n, lay in layouts.items():
         for k in seeds:
             for row in simulate(with_seeds(lay, k), s, reps, seed=1000 * n + (k or 0)):
-                out.append({**row, "seeds_key": "own" if k is None else str(k),
-                            "source": lay.source, "parts": len(lay.parts),
-                            "kinds": "/".join(sorted({p.kind for p in lay.parts}))})
+                out.append(
+                    {
+                        **row,
+                        "seeds_key": "own" if k is None else str(k),
+                        "source": lay.source,
+                        "parts": len(lay.parts),
+                        "kinds": "/".join(sorted({p.kind for p in lay.parts})),
+                    }
+                )
     return out
 
 
@@ -765,8 +822,16 @@ def summary(curves_: list[dict], at=(-1.0, 0.0, 1.0)) -> list[dict]:
     out = []
     for c in curves_:
         if any(math.isclose(c["s"], a) for a in at):
-            out.append({"claim": c["claim"], "seeds per group": c["seeds"], "s": c["s"],
-                        "P(holds)": c["holds"], "P(does not hold)": c["fails"], "P(inconclusive)": c["inconclusive"]})
+            out.append(
+                {
+                    "claim": c["claim"],
+                    "seeds per group": c["seeds"],
+                    "s": c["s"],
+                    "P(holds)": c["holds"],
+                    "P(does not hold)": c["fails"],
+                    "P(inconclusive)": c["inconclusive"],
+                }
+            )
     return out
 
 
@@ -801,15 +866,26 @@ def power_table(layouts: dict, most: int = 40, trainable: int = TRAINABLE_SEEDS)
         sd, centre = dict(lay.sd), dict(lay.centre)
         margin = {m: min(p.margin for p in lay.parts if p.metric == m) for m in sd}
         row0 = lay.rows[0][0]
-        spread = "; ".join(f"{m}: {sd[m] / margin[m]:.2g} / {_floor_sd(m, centre[m], row0) / margin[m]:.2g}"
-                           for m in sorted(sd))
-        out.append({"claim": n, "layout": lay.source, "parts": len(lay.parts), "spread / floor": spread,
-                    "seeds for 80 %": need if need is not None else f"> {most}",
-                    "reachable": bool(need is not None and need <= trainable), "why not": why})
+        spread = "; ".join(
+            f"{m}: {sd[m] / margin[m]:.2g} / {_floor_sd(m, centre[m], row0) / margin[m]:.2g}" for m in sorted(sd)
+        )
+        out.append(
+            {
+                "claim": n,
+                "layout": lay.source,
+                "parts": len(lay.parts),
+                "spread / floor": spread,
+                "seeds for 80 %": need if need is not None else f"> {most}",
+                "reachable": bool(need is not None and need <= trainable),
+                "why not": why,
+            }
+        )
     return out
 
 
-def seeds_for_power(layout: Layout, target: float = 0.8, s: float = 1.0, most: int = 40, reps: int = 1000) -> int | None:
+def seeds_for_power(
+    layout: Layout, target: float = 0.8, s: float = 1.0, most: int = 40, reps: int = 1000
+) -> int | None:
     """The fewest seeds per group (2 .. most) at which the claim holds with chance >= target
     at s (default: every part one threshold beyond its threshold, toward the claim); None if
     more than `most` (or never: a capped claim)."""

@@ -75,18 +75,22 @@ def return_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     """fig:abtations_k_vs_z_vs_gamma: (a) every k on the default slice; (b) k and d at the
     default gamma; (c) k and gamma at the default d."""
     base, g0, d0 = _slice(defaults)
-    return [_panel("(a)", rows, ("k",), **base, gamma=g0, d=d0),
-            _panel("(b)", rows, ("k", "d"), **base, gamma=g0),
-            _panel("(c)", rows, ("k", "gamma"), **base, d=d0)]
+    return [
+        _panel("(a)", rows, ("k",), **base, gamma=g0, d=d0),
+        _panel("(b)", rows, ("k", "d"), **base, gamma=g0),
+        _panel("(c)", rows, ("k", "gamma"), **base, d=d0),
+    ]
 
 
 def bellman_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     """fig:bellman_ablations and fig:normalized_bellman_ablations: (a) d at k = 1 and the
     default gamma; (b) gamma at k = 1 and the default d; (c) k on the default slice."""
     base, g0, d0 = _slice(defaults)
-    return [_panel("(a)", rows, ("d",), **base, k=1, gamma=g0),
-            _panel("(b)", rows, ("gamma",), **base, k=1, d=d0),
-            _panel("(c)", rows, ("k",), **base, gamma=g0, d=d0)]
+    return [
+        _panel("(a)", rows, ("d",), **base, k=1, gamma=g0),
+        _panel("(b)", rows, ("gamma",), **base, k=1, d=d0),
+        _panel("(c)", rows, ("k",), **base, gamma=g0, d=d0),
+    ]
 
 
 def training_panels(curves: Sequence[dict], defaults: Mapping) -> list[Panel]:
@@ -101,20 +105,20 @@ def spectral_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     gamma at k = 1 and the default d (stable rank and entropy against gamma). The figure's
     letters depend on whether it draws the singular values; these names do not."""
     base, g0, d0 = _slice(defaults)
-    return [_panel("against k", rows, ("k",), **base, gamma=g0, d=d0),
-            _panel("against gamma", rows, ("gamma",), **base, k=1, d=d0)]
+    return [
+        _panel("against k", rows, ("k",), **base, gamma=g0, d=d0),
+        _panel("against gamma", rows, ("gamma",), **base, k=1, d=d0),
+    ]
 
 
 def heatmap_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     """fig:k_z_gamma_heatmap: (a) the k x d cells at the default gamma; (b) the k x gamma cells
     at the default d."""
     base, g0, d0 = _slice(defaults)
-    return [_panel("(a)", rows, ("d", "k"), **base, gamma=g0),
-            _panel("(b)", rows, ("gamma", "k"), **base, d=d0)]
+    return [_panel("(a)", rows, ("d", "k"), **base, gamma=g0), _panel("(b)", rows, ("gamma", "k"), **base, d=d0)]
 
 
-def heatmap_cells_text(panels: Sequence[Panel], rung: str | None = None,
-                       planned: Sequence[Panel] | None = None) -> str:
+def heatmap_cells_text(panels: Sequence[Panel], rung: str | None = None, planned: Sequence[Panel] | None = None) -> str:
     """Which cells of each heatmap panel (``heatmap_panels``) were trained, in one sentence: the
     panel's cells (its own rows and k columns) and, per row value, the k it has ("d 50 at
     every k; d 25 at k = 1, 10, 50"), and why the rest are blank (hatched). `planned`: the same
@@ -142,17 +146,26 @@ def heatmap_cells_text(panels: Sequence[Panel], rung: str | None = None,
             by_ks.setdefault(tuple(have[v]), []).append(v)
         rows = []
         for got, vs in sorted(by_ks.items(), key=lambda kv: (-len(kv[0]), kv[1])):
-            where = ("at every k" if len(got) == len(ks) else
-                     f"at k = {got[0]} only" if len(got) == 1 else "at k = " + ", ".join(map(str, got)))
+            where = (
+                "at every k"
+                if len(got) == len(ks)
+                else f"at k = {got[0]} only"
+                if len(got) == 1
+                else "at k = " + ", ".join(map(str, got))
+            )
             rows.append(f"{axis} {', '.join(f'{v:g}' for v in vs)} {where}")
-        parts.append(f"panel {p.name} has {trained} of its {cells} cells trained ({'; '.join(rows)})"
-                     + (f", {later} more in slices still to train" if later else ""))
+        parts.append(
+            f"panel {p.name} has {trained} of its {cells} cells trained ({'; '.join(rows)})"
+            + (f", {later} more in slices still to train" if later else "")
+        )
     text = "; ".join(parts)
     text = (f"In the {rung} rung, " + text if rung else text[0].upper() + text[1:]) + "."
     if blank:
-        text += (" A hatched cell was not trained: a rung trains the points of its studies (the k sweep on the "
-                 "default slice, d and gamma at a few k; the hyperparameters page lists them), not the paper's full "
-                 "grid, and each panel keeps only the rows and columns it trained.")
+        text += (
+            " A hatched cell was not trained: a rung trains the points of its studies (the k sweep on the "
+            "default slice, d and gamma at a few k; the hyperparameters page lists them), not the paper's full "
+            "grid, and each panel keeps only the rows and columns it trained."
+        )
     if waiting:
         text += " A cell still to train is hatched too until its slice is committed."
     return text
@@ -168,8 +181,14 @@ def extra_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     both = select(rows, env=env, gamma=g0, d=d0)
     ks = {r["k"] for r in both if r["obs"] == "pixels"}
     if ks:
-        out.append(Panel("(a)", MappingProxyType({"env": env, "gamma": g0, "d": d0}), ("k", "obs"),
-                         tuple(r for r in both if r["k"] in ks and r["obs"] in ("state", "pixels"))))
+        out.append(
+            Panel(
+                "(a)",
+                MappingProxyType({"env": env, "gamma": g0, "d": d0}),
+                ("k", "obs"),
+                tuple(r for r in both if r["k"] in ks and r["obs"] in ("state", "pixels")),
+            )
+        )
     out.append(_panel("(b)", rows, ("gamma", "k"), **base, d=d0))
     return out
 

@@ -37,8 +37,10 @@ def budget_text(budget: Budget | None, seeds_paper: int) -> str:
     upd = "/".join(_updates(u) for u in budget.updates)
     ns = sorted(set(budget.seeds.values()))
     seeds = (f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}-{ns[-1]}") if ns else "?"
-    return (f"{upd} updates per run, {seeds} seed{'s' if ns != [1] else ''}; the paper: "
-            f"{_updates(budget.paper_updates)} updates, {seeds_paper} seeds")
+    return (
+        f"{upd} updates per run, {seeds} seed{'s' if ns != [1] else ''}; the paper: "
+        f"{_updates(budget.paper_updates)} updates, {seeds_paper} seeds"
+    )
 
 
 def paper_here(verdicts: list[Verdict], seeds_paper: int | None = None) -> list[dict]:
@@ -59,9 +61,18 @@ def paper_here(verdicts: list[Verdict], seeds_paper: int | None = None) -> list[
             note = "" if parts else v.evidence
             btext = budget_text(v.budget, seeds_paper)
         top = deciding_part(v) if parts else None
-        out.append({"claim": v.claim, "paper": PAPER_WORDS.get(v.claim, ""), "budget": btext,
-                    "verdict": v.verdict, "reason": v.reason, "numbers": [part_text(p) for p in parts],
-                    "deciding": part_text(top) if top else "", "note": note})
+        out.append(
+            {
+                "claim": v.claim,
+                "paper": PAPER_WORDS.get(v.claim, ""),
+                "budget": btext,
+                "verdict": v.verdict,
+                "reason": v.reason,
+                "numbers": [part_text(p) for p in parts],
+                "deciding": part_text(top) if top else "",
+                "note": note,
+            }
+        )
     return out
 
 
@@ -69,10 +80,9 @@ def paper_here_text(entry: dict) -> str:
     """An entry of ``paper_here`` as plain text: 'Paper: ... Here (...): verdict (reason); numbers'."""
     verdict = entry["verdict"] + (f" ({entry['reason']})" if entry["reason"] else "")
     tail = "; ".join(entry["numbers"]) or entry["note"]
-    return (f"Paper (claim {entry['claim']}): \u201c{entry['paper']}\u201d Here ({entry['budget']}): {verdict}"
-            + (f". {tail}" if tail else "."))
-
-
+    return f"Paper (claim {entry['claim']}): \u201c{entry['paper']}\u201d Here ({entry['budget']}): {verdict}" + (
+        f". {tail}" if tail else "."
+    )
 
 
 def figure_verdicts(label: str, profile, store=None) -> list[Verdict]:

@@ -23,13 +23,28 @@ import math
 
 from fb_core.analysis.decide import AGAINST, AT_BOUND, FOR, UNDECIDED, is_coverage
 from fb_core.analysis.schema import PartResult, Verdict
-from fb_core.analysis.verdicts import (FAILS, FLOOR_SENSITIVE, HOLDS, HOLM_WITHHELD, INCONCLUSIVE, NOT_TESTABLE,
-                                       NOT_YET, OVERLAP, TOO_FEW_SEEDS, TOO_FEW_SETTINGS, VACUOUS)
+from fb_core.analysis.verdicts import (
+    FAILS,
+    FLOOR_SENSITIVE,
+    HOLDS,
+    HOLM_WITHHELD,
+    INCONCLUSIVE,
+    NOT_TESTABLE,
+    NOT_YET,
+    OVERLAP,
+    TOO_FEW_SEEDS,
+    TOO_FEW_SETTINGS,
+    VACUOUS,
+)
 
 METRIC_WORDS = {  # the metric as a reader names it
-    "episodic_return": "return", "success_rate": "success rate", "bellman_error": "Bellman error",
-    "normalized_bellman_error": "normalised Bellman error", "stable_rank": "stable rank",
-    "spectral_entropy": "spectral entropy", "coverage": "coverage",
+    "episodic_return": "return",
+    "success_rate": "success rate",
+    "bellman_error": "Bellman error",
+    "normalized_bellman_error": "normalised Bellman error",
+    "stable_rank": "stable rank",
+    "spectral_entropy": "spectral entropy",
+    "coverage": "coverage",
 }
 MAP_WORDS = {"four-rooms": "Four-Rooms", "maze": "Maze", "large-maze": "Large-Maze"}
 #: the settings a comparison is named by, in this order (the budget is not one: see the module doc)
@@ -87,9 +102,13 @@ def _group_words(p: PartResult) -> tuple[str, str]:
     if ga and gb and p.interaction is None:
         differ = [key for key in ("env", *NAME_KEYS) if key in ga and key in gb and ga[key] != gb[key]]
         if differ:
+
             def words(g):
-                return ", ".join(f"{MAP_WORDS.get(g[key], g[key])}" if key == "env" else f"{key} = {_value(key, g[key])}"
-                                 for key in differ)
+                return ", ".join(
+                    f"{MAP_WORDS.get(g[key], g[key])}" if key == "env" else f"{key} = {_value(key, g[key])}"
+                    for key in differ
+                )
+
             return words(ga), words(gb)
     return p.a, p.b
 
@@ -168,8 +187,11 @@ def part_sentence(p: PartResult, context: bool = False) -> str:
         if p.outcome == AGAINST:
             return f"{m}: {a} and {b} differ {by} ({eff}; {_sign_words(p, a, b)})"
         q = f"whether {a} and {b} agree within {within} is not decided"
-    why = ("decided alone, withheld by Holm's correction over the claim's parts" if p.reason == HOLM_WITHHELD
-           else f"the {diff}'s interval reaches both sides of the threshold")
+    why = (
+        "decided alone, withheld by Holm's correction over the claim's parts"
+        if p.reason == HOLM_WITHHELD
+        else f"the {diff}'s interval reaches both sides of the threshold"
+    )
     return f"{m}: {q} ({eff}: {why})"
 
 
@@ -181,6 +203,7 @@ def deciding_part(v: Verdict) -> PartResult | None:
     if v.verdict == FAILS:
         return next((p for p in parts if p.outcome == AGAINST), parts[0])
     if v.verdict == HOLDS:
+
         def room(p):  # distance of the interval from the threshold on the claim's side, in thresholds
             s, m = p.statistic, p.margin
             if p.test == "greater":
@@ -188,6 +211,7 @@ def deciding_part(v: Verdict) -> PartResult | None:
             if p.test == "no_gain":
                 return (m - s.upper) / m
             return min(s.lower + m, m - s.upper) / m
+
         return min(parts, key=room)
     return next((p for p in parts if p.outcome == UNDECIDED), parts[0])
 
@@ -226,8 +250,11 @@ def verdict_sentence(v: Verdict) -> str:
     said = _list(sentences)
     if v.verdict == HOLDS:
         n = len(parts)
-        head = ("Holds: the one part is decided for the claim" if n == 1 else
-                f"Holds: all {n} parts are decided for the claim; the closest to its threshold")
+        head = (
+            "Holds: the one part is decided for the claim"
+            if n == 1
+            else f"Holds: all {n} parts are decided for the claim; the closest to its threshold"
+        )
         return f"{head}: {said}."
     if v.verdict == FAILS:
         n = len(deciding)
@@ -235,8 +262,10 @@ def verdict_sentence(v: Verdict) -> str:
     head = "Inconclusive"
     if v.reason == FLOOR_SENSITIVE:
         excess = (v.readings.get("excess over random") or {}).get("verdict")
-        head += (f" (sensitive to the random floor: the raw returns and their excess over random actions disagree"
-                 f"{f', the excess reading {excess}' if excess else ''})")
+        head += (
+            f" (sensitive to the random floor: the raw returns and their excess over random actions disagree"
+            f"{f', the excess reading {excess}' if excess else ''})"
+        )
     elif v.reason == TOO_FEW_SETTINGS or v.cap:
         head += f" ({v.cap or v.reason})"
     elif v.reason and v.reason != OVERLAP:
@@ -276,8 +305,16 @@ def trend_sentence(columns: list[tuple[str, list]], claim: int) -> str | None:
     return f"{name}: {steps}; {how}{also}."
 
 
-__all__ = ["comparison_name", "part_sentence", "verdict_sentence", "trend_sentence", "effect_words",
-           "metric_words", "deciding_parts", "INCONCLUSIVE"]
+__all__ = [
+    "comparison_name",
+    "part_sentence",
+    "verdict_sentence",
+    "trend_sentence",
+    "effect_words",
+    "metric_words",
+    "deciding_parts",
+    "INCONCLUSIVE",
+]
 
 
 def findings_sentence(columns: list[tuple[str, list]]) -> str:
@@ -314,14 +351,22 @@ def findings_sentence(columns: list[tuple[str, list]]) -> str:
         ns = by.get(v, [])
         return f"{len(ns)} ({', '.join(map(str, ns))})"
 
-    bits = [f"{listed(HOLDS)} hold" if by.get(HOLDS) else "none holds",
-            f"{listed(FAILS)} do not hold" if by.get(FAILS) else "none fails",
-            f"{listed(INCONCLUSIVE)} {'is' if len(by.get(INCONCLUSIVE, [])) == 1 else 'are'} inconclusive"
-            if by.get(INCONCLUSIVE) else "none is inconclusive"]
+    bits = [
+        f"{listed(HOLDS)} hold" if by.get(HOLDS) else "none holds",
+        f"{listed(FAILS)} do not hold" if by.get(FAILS) else "none fails",
+        f"{listed(INCONCLUSIVE)} {'is' if len(by.get(INCONCLUSIVE, [])) == 1 else 'are'} inconclusive"
+        if by.get(INCONCLUSIVE)
+        else "none is inconclusive",
+    ]
     bits += [f"{listed(x)} {'is' if len(by[x]) == 1 else 'are'} {x}" for x in (NOT_TESTABLE, VACUOUS) if by.get(x)]
     ex = sorted(exact)
-    tail = ("" if not ex else f"; claim {ex[0]} is an exact computation on the gridworld" if len(ex) == 1 else
-            f"; claims {', '.join(map(str, ex))} are exact computations on the gridworld")
+    tail = (
+        ""
+        if not ex
+        else f"; claim {ex[0]} is an exact computation on the gridworld"
+        if len(ex) == 1
+        else f"; claims {', '.join(map(str, ex))} are exact computations on the gridworld"
+    )
     base, _, inner = name.partition(" (")  # "long (10 of 12 slices)": a rung in training so far
     inner = inner.rstrip(")")
     where = f"On the {base} rung" + (f" ({'; '.join(x for x in (inner, share) if x)})" if inner or share else "")

@@ -116,11 +116,13 @@ def check_points(rows: list, name: str = "results") -> None:
             if lo != hi and same_value(col, lo, hi):
                 i, j = sorted((first[lo], first[hi]))
                 a, b = (lo, hi) if first[lo] == i else (hi, lo)
-                raise UsageError(f"invalid results {name!r}: row {j}, column {col!r}: {b!r} and {a!r} (row {i}) are "
-                                 f"within the relative tolerance {TOLERANCE:g} that makes two values one training point: "
-                                 "one value written two ways, or two points the rules cannot tell apart (write each "
-                                 "point's value once)")
-    settings = cols[len(POINT_KEY):]
+                raise UsageError(
+                    f"invalid results {name!r}: row {j}, column {col!r}: {b!r} and {a!r} (row {i}) are "
+                    f"within the relative tolerance {TOLERANCE:g} that makes two values one training point: "
+                    "one value written two ways, or two points the rules cannot tell apart (write each "
+                    "point's value once)"
+                )
+    settings = cols[len(POINT_KEY) :]
     if not settings:
         return
     seen: dict = {}
@@ -133,7 +135,9 @@ def check_points(rows: list, name: str = "results") -> None:
         for col in settings:
             if not same_value(col, r.get(col), other.get(col)):
                 where = point_text(dict(zip(POINT_KEY, key)))
-                raise UsageError(f"invalid results {name!r}: row {i}, column {col!r}: {r.get(col)!r} where row {j} has "
-                                 f"{other.get(col)!r} at the same ({where}): runs that differ in a setting are different "
-                                 "training points, and the rules' groups are chosen by env, obs, k, gamma, d and steps "
-                                 "(judge each setting's table on its own)")
+                raise UsageError(
+                    f"invalid results {name!r}: row {i}, column {col!r}: {r.get(col)!r} where row {j} has "
+                    f"{other.get(col)!r} at the same ({where}): runs that differ in a setting are different "
+                    "training points, and the rules' groups are chosen by env, obs, k, gamma, d and steps "
+                    "(judge each setting's table on its own)"
+                )

@@ -50,8 +50,7 @@ def page_leads(profile, store=None) -> list[dict]:
             by.setdefault(lead_rung(label, prof, store), []).append(PAPER_NUMBERS[label])
     by.setdefault(prof, [])
     order = sorted(by, key=lambda r: LADDER.index(r) if r in LADDER else -1, reverse=True)
-    return [{"rung": r, "figures": sorted(set(by[r]), key=lambda f: (f.split()[0], int(f.split()[-1])))}
-            for r in order]
+    return [{"rung": r, "figures": sorted(set(by[r]), key=lambda f: (f.split()[0], int(f.split()[-1])))} for r in order]
 
 
 def rungs_so_far(labels, lead: str, store=None) -> list[dict]:
@@ -65,7 +64,7 @@ def rungs_so_far(labels, lead: str, store=None) -> list[dict]:
 
     labels = [labels] if isinstance(labels, str) else list(labels)
     out = []
-    for rung in LADDER[LADDER.index(lead) + 1:] if lead in LADDER else []:
+    for rung in LADDER[LADDER.index(lead) + 1 :] if lead in LADDER else []:
         prof = get_profile(rung)
         if not prof.slices:
             continue
@@ -94,8 +93,7 @@ def rung_budget(rung: str, labels=None) -> dict:
         points.setdefault(key, set()).add(r.config["seed"])
     for s in points.values():
         seeds[len(s)] += 1
-    return {"rung": rung, "runs": len(runs), "updates": [u for u, _ in steps.most_common()],
-            "seeds": sorted(seeds)}
+    return {"rung": rung, "runs": len(runs), "updates": [u for u, _ in steps.most_common()], "seeds": sorted(seeds)}
 
 
 #: The paper's budget per run: 1e6 updates, F at lr 1e-5, B and the actor at 1e-6 (the full
@@ -136,8 +134,10 @@ def step_text(rung: str, labels=None) -> str:
     sb = step_budget(rung, labels)
     if not sb:
         return ""
-    parts = ", ".join(f"{name} {sb[key][0]:.3g} (paper {sb[key][1]:.3g})"
-                      for name, key in (("F", "lr_f"), ("B", "lr_b"), ("actor", "lr_actor")))
+    parts = ", ".join(
+        f"{name} {sb[key][0]:.3g} (paper {sb[key][1]:.3g})"
+        for name, key in (("F", "lr_f"), ("B", "lr_b"), ("actor", "lr_actor"))
+    )
     return f"{_pct(sb['percent'])} of the paper's updates per run; lr x updates: {parts}"
 
 
@@ -148,8 +148,9 @@ def rung_text(rung: str, labels=None) -> str:
     if not b["runs"]:
         return f"the {rung} rung: no runs"
     ups = b["updates"]
-    upd = f"{int(ups[0]):,} updates per run" + (f" (some runs {', '.join(f'{int(u):,}' for u in ups[1:])})"
-                                                 if len(ups) > 1 else "")
+    upd = f"{int(ups[0]):,} updates per run" + (
+        f" (some runs {', '.join(f'{int(u):,}' for u in ups[1:])})" if len(ups) > 1 else ""
+    )
     seeds = "/".join(map(str, b["seeds"]))
     return f"the {rung} rung: {upd}, {seeds} seeds per point, {b['runs']} runs ({step_text(rung, labels)})"
 
@@ -178,13 +179,24 @@ def ladder_rows(store=None) -> list[dict]:
         elif rate:
             from fb_core.experiments.executors import wall_seconds
 
-            hours = wall_seconds([r.config for r in runs], rate.agent_updates_per_s, rate.workers,
-                                 prof.max_population) / 3600
+            hours = (
+                wall_seconds([r.config for r in runs], rate.agent_updates_per_s, rate.workers, prof.max_population)
+                / 3600
+            )
         else:
             hours = None
-        rows.append({"rung": rung, "runs": len(runs), "updates": b["updates"], "seeds": b["seeds"],
-                     "budget": step_text(rung), "bundles": names, "committed": committed,
-                     "complete": sum(store.is_complete(r.run_id) for r in runs),
-                     "agent_updates": todo,
-                     "cpu_hours": hours})
+        rows.append(
+            {
+                "rung": rung,
+                "runs": len(runs),
+                "updates": b["updates"],
+                "seeds": b["seeds"],
+                "budget": step_text(rung),
+                "bundles": names,
+                "committed": committed,
+                "complete": sum(store.is_complete(r.run_id) for r in runs),
+                "agent_updates": todo,
+                "cpu_hours": hours,
+            }
+        )
     return rows

@@ -84,8 +84,12 @@ class Statistic:
     @classmethod
     def from_json(cls, d: dict) -> "Statistic":
         ints, bools = ("n_a", "n_b"), ("paired", "floored", "at_bound")
-        return cls(**{k: (int(d[k]) if k in ints else bool(d[k]) if k in bools else _num(d[k]))
-                      for k in (f.name for f in fields(cls))})
+        return cls(
+            **{
+                k: (int(d[k]) if k in ints else bool(d[k]) if k in bools else _num(d[k]))
+                for k in (f.name for f in fields(cls))
+            }
+        )
 
 
 @dataclass(frozen=True)
@@ -200,9 +204,10 @@ class Verdict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}
         out["parts"] = [p.to_json() for p in self.parts]
         out["budget"] = self.budget.to_json() if self.budget is not None else None
-        out["readings"] = {name: {**{k: v for k, v in r.items() if k != "parts"},
-                                  "parts": [p.to_json() for p in r.get("parts", ())]}
-                           for name, r in self.readings.items()}
+        out["readings"] = {
+            name: {**{k: v for k, v in r.items() if k != "parts"}, "parts": [p.to_json() for p in r.get("parts", ())]}
+            for name, r in self.readings.items()
+        }
         return {"schema": SCHEMA_VERSION, **_json(out)}
 
     @classmethod
@@ -211,8 +216,10 @@ class Verdict:
             raise ValueError(f"unknown verdict schema {d.get('schema')!r}: this code reads version {SCHEMA_VERSION}")
         kw = {f.name: d.get(f.name, f.default) for f in fields(cls) if f.name in d}
         kw["parts"] = tuple(PartResult.from_json(p) for p in d.get("parts") or [])
-        kw["readings"] = {name: {**r, "parts": tuple(PartResult.from_json(p) for p in r.get("parts") or [])}
-                          for name, r in (d.get("readings") or {}).items()}
+        kw["readings"] = {
+            name: {**r, "parts": tuple(PartResult.from_json(p) for p in r.get("parts") or [])}
+            for name, r in (d.get("readings") or {}).items()
+        }
         kw["budget"] = Budget.from_json(d.get("budget"))
         kw["absent_parts"] = tuple(d.get("absent_parts") or ())
         kw["within_floor"] = tuple(d.get("within_floor") or ())
@@ -221,12 +228,22 @@ class Verdict:
     def record(self) -> dict:
         """The golden file's subset of ``to_json``: the verdict, its reason, the budget in words
         and every part's outcome with its deciding numbers (6 significant digits)."""
-        out = {"claim": self.claim, "verdict": self.verdict, "reason": self.reason, "budget": self.budget_text,
-               "parts": [part_record(p) for p in self.parts]}
+        out = {
+            "claim": self.claim,
+            "verdict": self.verdict,
+            "reason": self.reason,
+            "budget": self.budget_text,
+            "parts": [part_record(p) for p in self.parts],
+        }
         if self.readings:
-            out["readings"] = {name: {"verdict": r["verdict"], "reason": r["reason"],
-                                      "parts": [part_record(p) for p in r.get("parts", ())]}
-                               for name, r in sorted(self.readings.items())}
+            out["readings"] = {
+                name: {
+                    "verdict": r["verdict"],
+                    "reason": r["reason"],
+                    "parts": [part_record(p) for p in r.get("parts", ())],
+                }
+                for name, r in sorted(self.readings.items())
+            }
         if self.within_floor:
             out["within_floor"] = list(self.within_floor)
         return out
@@ -234,8 +251,13 @@ class Verdict:
 
 def part_record(p: "PartResult") -> dict:
     """A part in the golden file: its outcome and deciding numbers (6 significant digits)."""
-    return {"part": p.part, "what": p.what, "outcome": p.outcome, "reason": p.reason,
-            **{k: _round(getattr(p.statistic, k)) for k in ("n_a", "n_b", "diff", "lower", "upper")}}
+    return {
+        "part": p.part,
+        "what": p.what,
+        "outcome": p.outcome,
+        "reason": p.reason,
+        **{k: _round(getattr(p.statistic, k)) for k in ("n_a", "n_b", "diff", "lower", "upper")},
+    }
 
 
 def verdicts_json(verdicts) -> list[dict]:

@@ -16,7 +16,13 @@ from __future__ import annotations
 
 import math
 
-from fb_core.analysis.plainwords import comparison_name, deciding_part, findings_sentence, trend_sentence, verdict_sentence
+from fb_core.analysis.plainwords import (
+    comparison_name,
+    deciding_part,
+    findings_sentence,
+    trend_sentence,
+    verdict_sentence,
+)
 from fb_core.analysis.schema import PartResult, Verdict
 from fb_core.analysis.verdicts import NOT_TESTABLE, NOT_YET
 
@@ -41,11 +47,23 @@ def cell(v: Verdict) -> dict:
     Four-Rooms"; the rule's letter beside it, which means another comparison on another rung),
     its effect text and its whole comparison name (``scorecard`` compares the columns on it)."""
     p = deciding_part(v)
-    out = {"verdict": v.verdict, "reason": v.reason, "part": None, "letter": None, "effect": None,
-           "comparison": None, "same_comparison": True}
+    out = {
+        "verdict": v.verdict,
+        "reason": v.reason,
+        "part": None,
+        "letter": None,
+        "effect": None,
+        "comparison": None,
+        "same_comparison": True,
+    }
     if p is not None:
-        out.update(part=comparison_name(p, shared=False), letter=p.part, effect=effect_text(p),
-                   comparison=comparison_name(p), metric=p.metric)
+        out.update(
+            part=comparison_name(p, shared=False),
+            letter=p.part,
+            effect=effect_text(p),
+            comparison=comparison_name(p),
+            metric=p.metric,
+        )
     return out
 
 
@@ -123,8 +141,12 @@ def scorecard(by_profile: dict, readings: dict | None = None) -> dict:
         for c in cells.values():  # a cell deciding on another comparison than the strongest column's says so
             c["same_comparison"] = c.get("comparison") in (None, ref)
         rows.append({"claim": n, "statement": CLAIMS[n], "cells": cells, "why": why(n, cols)})
-    return {"columns": [c for c, _ in cols], "updates": updates, "rows": rows,
-            "findings": findings_sentence(cols) if cols else ""}
+    return {
+        "columns": [c for c, _ in cols],
+        "updates": updates,
+        "rows": rows,
+        "findings": findings_sentence(cols) if cols else "",
+    }
 
 
 def scorecard_text(card: dict) -> str:
@@ -143,5 +165,3 @@ def scorecard_text(card: dict) -> str:
             lines.append(f"  {c}: {bits}")
         lines.append(f"  why: {r['why']}")
     return "\n".join(lines)
-
-

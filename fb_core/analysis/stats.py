@@ -20,17 +20,38 @@ def mean_ci(values: Iterable[float], confidence: float = 0.95) -> dict:
     x = np.asarray([float(v) for v in values if v is not None and math.isfinite(float(v))], dtype=float)
     n = int(x.size)
     if n == 0:
-        return {"n": 0, "mean": math.nan, "std": math.nan, "sem": math.nan, "half_width": math.nan,
-                "ci_low": math.nan, "ci_high": math.nan}
+        return {
+            "n": 0,
+            "mean": math.nan,
+            "std": math.nan,
+            "sem": math.nan,
+            "half_width": math.nan,
+            "ci_low": math.nan,
+            "ci_high": math.nan,
+        }
     mean = float(x.mean())
     if n == 1:
-        return {"n": 1, "mean": mean, "std": math.nan, "sem": math.nan, "half_width": math.nan,
-                "ci_low": math.nan, "ci_high": math.nan}
+        return {
+            "n": 1,
+            "mean": mean,
+            "std": math.nan,
+            "sem": math.nan,
+            "half_width": math.nan,
+            "ci_low": math.nan,
+            "ci_high": math.nan,
+        }
     std = float(x.std(ddof=1))
     sem = std / math.sqrt(n)
     half = float(stats.t.ppf(0.5 + confidence / 2.0, df=n - 1)) * sem
-    return {"n": n, "mean": mean, "std": std, "sem": sem, "half_width": half,
-            "ci_low": mean - half, "ci_high": mean + half}
+    return {
+        "n": n,
+        "mean": mean,
+        "std": std,
+        "sem": sem,
+        "half_width": half,
+        "ci_low": mean - half,
+        "ci_high": mean + half,
+    }
 
 
 def _key(row: dict, by: Sequence[str]) -> tuple:
@@ -47,8 +68,9 @@ def aggregate(rows: Sequence[dict], by: Sequence[str], value: str, confidence: f
     out = []
     for key in sorted(groups, key=lambda k: tuple((v is None, v) for v in k)):
         vals = [v for v in groups[key] if v is not None]
-        out.append({**dict(zip(by, key)), "metric": value, **mean_ci(vals, confidence),
-                    "values": [float(v) for v in vals]})
+        out.append(
+            {**dict(zip(by, key)), "metric": value, **mean_ci(vals, confidence), "values": [float(v) for v in vals]}
+        )
     return out
 
 
@@ -70,9 +92,15 @@ def table_text(aggs: Sequence[dict], by: Sequence[str], digits: int = 3) -> str:
     head = [*by, "n", "mean", "95% CI"]
     body = []
     for a in aggs:
-        ci = (f"[{a['ci_low']:.{digits}g}, {a['ci_high']:.{digits}g}]" if math.isfinite(a["half_width"]) else "-")
-        body.append([*(f"{a[b]:g}" if isinstance(a[b], float) else str(a[b]) for b in by), str(a["n"]),
-                     f"{a['mean']:.{digits}g}", ci])
+        ci = f"[{a['ci_low']:.{digits}g}, {a['ci_high']:.{digits}g}]" if math.isfinite(a["half_width"]) else "-"
+        body.append(
+            [
+                *(f"{a[b]:g}" if isinstance(a[b], float) else str(a[b]) for b in by),
+                str(a["n"]),
+                f"{a['mean']:.{digits}g}",
+                ci,
+            ]
+        )
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
     return "\n".join(fmt.format(*row) for row in [head, *body])
@@ -101,10 +129,22 @@ def welch(a: Sequence[float], b: Sequence[float], log: bool = False, alpha: floa
     if log:
         ra, rb = ra[ra > 0], rb[rb > 0]
     xa, xb = (np.log(ra), np.log(rb)) if log else (ra, rb)
-    out = {"n_a": int(xa.size), "n_b": int(xb.size),
-           "mean_a": float(ra.mean()) if ra.size else math.nan, "mean_b": float(rb.mean()) if rb.size else math.nan,
-           "diff": math.nan, "se": math.nan, "df": math.nan, "t": math.nan, "p_greater": math.nan,
-           "p_less": math.nan, "lower": math.nan, "upper": math.nan, "log": log, "alpha": alpha}
+    out = {
+        "n_a": int(xa.size),
+        "n_b": int(xb.size),
+        "mean_a": float(ra.mean()) if ra.size else math.nan,
+        "mean_b": float(rb.mean()) if rb.size else math.nan,
+        "diff": math.nan,
+        "se": math.nan,
+        "df": math.nan,
+        "t": math.nan,
+        "p_greater": math.nan,
+        "p_less": math.nan,
+        "lower": math.nan,
+        "upper": math.nan,
+        "log": log,
+        "alpha": alpha,
+    }
     if xa.size and xb.size:
         out["diff"] = float(xa.mean() - xb.mean())
     if xa.size < 2 or xb.size < 2:
@@ -121,8 +161,15 @@ def welch(a: Sequence[float], b: Sequence[float], log: bool = False, alpha: floa
     df = (va + vb) ** 2 / (va**2 / (xa.size - 1) + vb**2 / (xb.size - 1))
     t = diff / se
     q = float(stats.t.ppf(1.0 - alpha, df))
-    out.update(se=se, df=float(df), t=float(t), p_greater=float(stats.t.sf(t, df)), p_less=float(stats.t.cdf(t, df)),
-               lower=diff - q * se, upper=diff + q * se)
+    out.update(
+        se=se,
+        df=float(df),
+        t=float(t),
+        p_greater=float(stats.t.sf(t, df)),
+        p_less=float(stats.t.cdf(t, df)),
+        lower=diff - q * se,
+        upper=diff + q * se,
+    )
     return out
 
 

@@ -31,7 +31,6 @@ from fb_core.experiments.store import RunStore
 POINT = ("env", "obs", "k", "gamma", "d", "seed", "steps")
 
 
-
 def effective_discount(gamma: float, k: int) -> float:
     return float(gamma) ** (1.0 / int(k))
 
@@ -64,8 +63,12 @@ def floor_columns(env: str, k: int, floors: dict | None = None) -> dict:
     if not fl:
         return {}
     lo, hi = fl["ci"]
-    return {"random_floor": float(fl["success_rate"]), "random_floor_low": float(lo),
-            "random_floor_high": float(hi), "random_floor_episodes": int(fl["episodes"])}
+    return {
+        "random_floor": float(fl["success_rate"]),
+        "random_floor_low": float(lo),
+        "random_floor_high": float(hi),
+        "random_floor_episodes": int(fl["episodes"]),
+    }
 
 
 def coverage_columns(row: dict) -> dict:
@@ -79,12 +82,22 @@ def coverage_columns(row: dict) -> dict:
     # checkpoints' numbers read as agent steps: the paper's "one interaction per training step")
     path = row.get("path_coverage_curve") or {}
     at = dict(zip(path.get("base_steps", []), path.get("coverage", [])))
-    out.update({coverage_column(b, "path"): float(at[b])
-                for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at})
+    out.update(
+        {
+            coverage_column(b, "path"): float(at[b])
+            for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values()
+            if b in at
+        }
+    )
     agent = row.get("coverage_curve_agent") or {}
     at = dict(zip(agent.get("agent_steps", []), agent.get("coverage", [])))
-    out.update({coverage_column(b, "agent"): float(at[b])
-                for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values() if b in at})
+    out.update(
+        {
+            coverage_column(b, "agent"): float(at[b])
+            for b in COVERAGE_CHECKPOINTS.get(row.get("env"), {}).values()
+            if b in at
+        }
+    )
     return out
 
 
@@ -97,8 +110,9 @@ def coverage_curve_table(rows: Sequence[dict], env: str | None = None) -> list[d
             continue
         curve = r.get("coverage_curve") or {}
         for b, c in zip(curve.get("base_steps", []), curve.get("coverage", [])):
-            out.append({"run_id": r.get("run_id"), **{k: r.get(k) for k in POINT}, "base_steps": int(b),
-                        "coverage": float(c)})
+            out.append(
+                {"run_id": r.get("run_id"), **{k: r.get(k) for k in POINT}, "base_steps": int(b), "coverage": float(c)}
+            )
     return out
 
 
@@ -113,11 +127,15 @@ def coverage_curve_text(curve_rows: Sequence[dict], env: str) -> str:
     for share, b in sorted(COVERAGE_CHECKPOINTS.get(env, {}).items()):
         at = {k: [r["coverage"] for r in sel if r["k"] == k and r["base_steps"] == b] for k in ks}
         if ks and all(at.values()):
-            bits.append(f"at {b:,} base steps (random actions at k = 1 cover {100 * share:.0f} %): "
-                        + ", ".join(f"k = {k} {sum(v) / len(v):.2f}" for k, v in at.items()))
+            bits.append(
+                f"at {b:,} base steps (random actions at k = 1 cover {100 * share:.0f} %): "
+                + ", ".join(f"k = {k} {sum(v) / len(v):.2f}" for k, v in at.items())
+            )
     if not bits:
-        return (f"On {env} no checkpoint of claim 13 was reached by every k's runs, so the rule compares "
-                "their final coverage.")
+        return (
+            f"On {env} no checkpoint of claim 13 was reached by every k's runs, so the rule compares "
+            "their final coverage."
+        )
     return f"Coverage of {env} (mean over seeds) " + "; ".join(bits) + "."
 
 
@@ -125,8 +143,9 @@ def _requests(profile, figures, backend):
     return profile_runs(profile, [figure_label(f) for f in figures] if figures else None, backend)
 
 
-def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
-               studies: Sequence[str] | None = None) -> list[dict]:
+def runs_table(
+    store=None, profile="reduced", figures: Sequence[str] | None = None, studies: Sequence[str] | None = None
+) -> list[dict]:
     """One row per complete run of the profile (of `figures`, of `studies`)."""
     from fb_core.experiments.design import random_floors
 
@@ -141,10 +160,15 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
         if state.status not in ("done", "diverged"):
             continue
         c = req.config
-        row = {"run_id": req.run_id, "status": state.status, "studies": list(req.studies),
-               "figures": list(req.figures), **{k: c[k] for k in POINT},
-               "effective_discount": effective_discount(c["gamma"], c["k"]),
-               "effective_horizon": effective_horizon(c["gamma"], c["k"])}
+        row = {
+            "run_id": req.run_id,
+            "status": state.status,
+            "studies": list(req.studies),
+            "figures": list(req.figures),
+            **{k: c[k] for k in POINT},
+            "effective_discount": effective_discount(c["gamma"], c["k"]),
+            "effective_horizon": effective_horizon(c["gamma"], c["k"]),
+        }
         for key, value in store.summary(req.run_id).items():
             row.setdefault(key, value)
         row.update(coverage_columns(row))
@@ -164,21 +188,48 @@ def runs_table(store=None, profile="reduced", figures: Sequence[str] | None = No
 #: claim whose metric has no values is "not testable", naming the column), and empty cells are
 #: allowed (a metric not measured, e.g. after divergence); every other cell must parse.
 RESULT_POINT = POINT
-RESULT_METRICS = ("episodic_return", "success_rate", "coverage", "bellman_error", "normalized_bellman_error",
-                  "stable_rank", "spectral_entropy")
+RESULT_METRICS = (
+    "episodic_return",
+    "success_rate",
+    "coverage",
+    "bellman_error",
+    "normalized_bellman_error",
+    "stable_rank",
+    "spectral_entropy",
+)
 #: Optional columns, read when present: the claim a row is judged for (the decision table
 #: of ``claims --export-results``), the profile whose defaults it is judged at, the rules'
 #: version and hash it was exported under, base environment steps of the run, evaluation
 #: episodes per run, the success rate of random actions held k steps, the run's status, and the
 #: committed random floor of the row's (env, k) (FLOOR_COLUMNS; never read by the rules, which
 #: read the design file itself).
-RESULT_OPTIONAL = ("claim", "profile", "rules_version", "rules_hash", "env_steps", "eval_episodes",
-                   "random_success_rate", "status", "run_id", "design", *FLOOR_COLUMNS)
+RESULT_OPTIONAL = (
+    "claim",
+    "profile",
+    "rules_version",
+    "rules_hash",
+    "env_steps",
+    "eval_episodes",
+    "random_success_rate",
+    "status",
+    "run_id",
+    "design",
+    *FLOOR_COLUMNS,
+)
 #: claim 13's designs (``design``: fb_core.analysis.claims.EQUAL_UPDATES / EQUAL_BASE_STEPS)
 DESIGNS = ("equal updates", "equal base steps")
 _TEXT_COLUMNS = ("env", "obs", "run_id", "status", "profile", "rules_hash", "design")
-_INT_COLUMNS = ("k", "d", "seed", "steps", "env_steps", "eval_episodes", "claim", "rules_version",
-                "random_floor_episodes")
+_INT_COLUMNS = (
+    "k",
+    "d",
+    "seed",
+    "steps",
+    "env_steps",
+    "eval_episodes",
+    "claim",
+    "rules_version",
+    "random_floor_episodes",
+)
 _OBS = ("state", "pixels")
 #: The largest action repeat a results table may carry: OGBench's time limit, MAX_STEPS = 1,000
 #: base steps (fb_core.envs.pointmaze; kept here as a number so that reading a table imports no
@@ -207,9 +258,12 @@ def export_results(rows: Sequence[dict], path) -> int:
     import csv
     import math
 
-    extra = sorted({k for r in rows for k, v in r.items()
-                    if isinstance(v, (int, float)) and not isinstance(v, bool)} - set(RESULT_POINT)
-                   - set(RESULT_METRICS) - set(RESULT_OPTIONAL))
+    extra = sorted(
+        {k for r in rows for k, v in r.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+        - set(RESULT_POINT)
+        - set(RESULT_METRICS)
+        - set(RESULT_OPTIONAL)
+    )
     optional = [c for c in RESULT_OPTIONAL if any(r.get(c) is not None for r in rows)]
     cols = [*RESULT_POINT, *optional, *RESULT_METRICS, *extra]
 
@@ -255,11 +309,15 @@ def read_results(path) -> list[dict]:
     try:
         text_ = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise UsageError(f"invalid results {str(path)!r}: not UTF-8 text (byte {data[exc.start]:#04x} at offset "
-                         f"{exc.start}; a results table is a CSV file, e.g. from `claims --export-results`)") from None
+        raise UsageError(
+            f"invalid results {str(path)!r}: not UTF-8 text (byte {data[exc.start]:#04x} at offset "
+            f"{exc.start}; a results table is a CSV file, e.g. from `claims --export-results`)"
+        ) from None
     if "\0" in text_:
-        raise UsageError(f"invalid results {str(path)!r}: not a text file (it holds NUL bytes; a results table is a "
-                         "CSV file, e.g. from `claims --export-results`)")
+        raise UsageError(
+            f"invalid results {str(path)!r}: not a text file (it holds NUL bytes; a results table is a "
+            "CSV file, e.g. from `claims --export-results`)"
+        )
     known = set(RESULT_POINT) | set(RESULT_METRICS) | set(RESULT_OPTIONAL)
     try:
         return _parse_results(csv.DictReader(io.StringIO(text_, newline="")), path, known)
@@ -281,15 +339,20 @@ def _parse_results(reader, path, known) -> list[dict]:
     header = reader.fieldnames or []
     for j, col in enumerate(header):
         if col in header[:j]:
-            raise UsageError(f"invalid results {str(path)!r}: column {col!r} appears twice in the header (columns "
-                             f"{header.index(col) + 1} and {j + 1}): a table has one column per name (which of the "
-                             "two a rule reads would be a guess)")
+            raise UsageError(
+                f"invalid results {str(path)!r}: column {col!r} appears twice in the header (columns "
+                f"{header.index(col) + 1} and {j + 1}): a table has one column per name (which of the "
+                "two a rule reads would be a guess)"
+            )
     missing = [c for c in RESULT_POINT if c not in header]
     if missing:
-        raise UsageError(f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
-                         f"{', '.join(RESULT_POINT)}; optional: {', '.join(RESULT_METRICS + RESULT_OPTIONAL)})")
+        raise UsageError(
+            f"invalid results {str(path)!r}: missing column {missing[0]!r} (required: "
+            f"{', '.join(RESULT_POINT)}; optional: {', '.join(RESULT_METRICS + RESULT_OPTIONAL)})"
+        )
     out = []
     for i, raw in enumerate(reader, start=1):
+
         def bad(col, why):
             return UsageError(f"invalid results {str(path)!r}: row {i}, column {col!r}: {why}")
 
@@ -333,21 +396,28 @@ def _parse_results(reader, path, known) -> list[dict]:
             if row[col] < 1:
                 raise bad(col, f"{row[col]} is below 1")
         if row["k"] > MAX_K:
-            raise bad("k", f"{row['k']} is above {MAX_K:,}, the episode length in base steps (a longer action "
-                           "repeat holds one action for more than a whole episode)")
+            raise bad(
+                "k",
+                f"{row['k']} is above {MAX_K:,}, the episode length in base steps (a longer action "
+                "repeat holds one action for more than a whole episode)",
+            )
         if not 0.0 < row["gamma"] < 1.0:
             raise bad("gamma", f"{row['gamma']} is not in (0, 1)")
         row["gamma"] = float(row["gamma"])
         if effective_discount(row["gamma"], row["k"]) >= 1.0:
-            raise bad("gamma", f"{row['gamma']!r} at k = {row['k']} has gamma ** (1 / k) equal to 1 in floating "
-                               "point: no finite effective horizon")
+            raise bad(
+                "gamma",
+                f"{row['gamma']!r} at k = {row['k']} has gamma ** (1 / k) equal to 1 in floating "
+                "point: no finite effective horizon",
+            )
         row["effective_horizon"] = effective_horizon(row["gamma"], row["k"])
         out.append(row)
     return out  # a header without rows: an empty table, every claim "not testable" (judge_results)
 
 
-def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = None,
-                 studies: Sequence[str] | None = None) -> list[dict]:
+def curves_table(
+    store=None, profile="reduced", figures: Sequence[str] | None = None, studies: Sequence[str] | None = None
+) -> list[dict]:
     """One row per complete run and logged step: the point columns, the metric row, then the
     run's committed random floor (FLOOR_COLUMNS) where it has one."""
     store = RunStore.of(store)
@@ -362,8 +432,11 @@ def curves_table(store=None, profile="reduced", figures: Sequence[str] | None = 
 def missing_runs(store=None, profile="reduced", figures: Sequence[str] | None = None) -> list[str]:
     store = RunStore.of(store)
     backend = store.backend
-    return [r.run_id for r in _requests(profile, figures, backend)
-            if store.state(r.run_id).status not in ("done", "diverged")]
+    return [
+        r.run_id
+        for r in _requests(profile, figures, backend)
+        if store.state(r.run_id).status not in ("done", "diverged")
+    ]
 
 
 def figure_table(label: str, profile="reduced", store=None) -> list[dict]:
@@ -427,9 +500,12 @@ def page_header(label: str, profile="reduced", store=None) -> str:
     counts = Counter(store.state(r.run_id).status for r in reqs)
     seeds = sorted({r.config["seed"] for r in reqs})
     steps = sorted({r.config["steps"] for r in reqs})
-    return "\n".join([
-        f"profile: {prof.description}",
-        f"budget: {prof.budget}",
-        f"{label} ({FIGURES[label].title}): {len(reqs)} runs, seeds {seeds}, {'/'.join(map(str, steps))} "
-        f"gradient steps; " + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "diverged", "running", "missing")),
-    ])  # no path of the store: the book must not show the build machine's folders
+    return "\n".join(
+        [
+            f"profile: {prof.description}",
+            f"budget: {prof.budget}",
+            f"{label} ({FIGURES[label].title}): {len(reqs)} runs, seeds {seeds}, {'/'.join(map(str, steps))} "
+            f"gradient steps; "
+            + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "diverged", "running", "missing")),
+        ]
+    )  # no path of the store: the book must not show the build machine's folders

@@ -42,7 +42,8 @@ Otherwise it is inconclusive.
 RULES_VERSION counts the versions of these rules; ``rules_hash()`` is a hash of the rules' code
 only (each claim's rule and what it reaches in this module, fb_core.analysis.decide,
 fb_core.analysis.claims, fb_core.analysis.claims_discrete, fb_core.analysis.stats,
-fb_core.analysis.intervals and fb_core.analysis.points, without docstrings, comments or formatting). Both are printed on the claims page and stored with every
+fb_core.analysis.intervals and fb_core.analysis.points, without docstrings, comments or formatting). Both are
+printed on the claims page and stored with every
 results export and bundle; results/verdicts.json holds the verdicts every committed bundle
 gets under them, and a test fails when the rules change without that file (so a rule change
 shows its effect as a diff, with its reason in the commit).
@@ -58,9 +59,25 @@ from pathlib import Path
 
 import numpy as np
 
-from fb_core.analysis.decide import (AGAINST, ALPHA, AT_BOUND, FOR, LEVEL, METRICS, OVERLAP, POWER_MAX_SEEDS,
-                                     TOO_FEW_SEEDS, UNDECIDED, compare, compare_interaction, decide, holm, p_values, seeds_for_decision,
-                                     shift_by_floor)
+from fb_core.analysis.decide import (
+    AGAINST,
+    ALPHA,
+    AT_BOUND,
+    FOR,
+    LEVEL,
+    METRICS,
+    OVERLAP,
+    POWER_MAX_SEEDS,
+    TOO_FEW_SEEDS,
+    UNDECIDED,
+    compare,
+    compare_interaction,
+    decide,
+    holm,
+    p_values,
+    seeds_for_decision,
+    shift_by_floor,
+)
 from fb_core.analysis.registry import REGISTRY  # every claim's rule is a root of the rules' hash
 from fb_core.analysis.schema import PartResult, Statistic
 
@@ -100,11 +117,20 @@ RULES_VERSION = 6
 #: The modules whose code the rules are (their other definitions are plumbing, outside the hash
 #: unless a rule reaches them), and the roots: each claim's rule, the table check, the
 #: learning-rate check of claim 6 and the combination of parts.
-RULE_MODULES = ("fb_core.analysis.verdicts", "fb_core.analysis.decide", "fb_core.analysis.claims",
-                "fb_core.analysis.claims_discrete", "fb_core.analysis.stats", "fb_core.analysis.intervals",
-                "fb_core.analysis.points")
+RULE_MODULES = (
+    "fb_core.analysis.verdicts",
+    "fb_core.analysis.decide",
+    "fb_core.analysis.claims",
+    "fb_core.analysis.claims_discrete",
+    "fb_core.analysis.stats",
+    "fb_core.analysis.intervals",
+    "fb_core.analysis.points",
+)
 RULE_ROOTS = tuple(":".join(_claim.rule.rsplit(".", 1)) for _claim in REGISTRY.values()) + (
-    "fb_core.analysis.claims:check_table", "fb_core.analysis.claims:lr_sensitivity", "fb_core.analysis.verdicts:combine")
+    "fb_core.analysis.claims:check_table",
+    "fb_core.analysis.claims:lr_sensitivity",
+    "fb_core.analysis.verdicts:combine",
+)
 
 
 def _rule_definitions(sources: dict) -> dict:
@@ -119,7 +145,7 @@ def _rule_definitions(sources: dict) -> dict:
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
                 defs[node.name] = node
             elif isinstance(node, (ast.Assign, ast.AnnAssign)):
-                for t in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
                     for n in ast.walk(t):
                         if isinstance(n, ast.Name):
                             defs[n.id] = node
@@ -141,9 +167,13 @@ def _strip_docstrings(node):
     node = copy.deepcopy(node)
     for n in ast.walk(node):
         body = getattr(n, "body", None)
-        if (isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and body
-                and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant)
-                and isinstance(body[0].value.value, str)):
+        if (
+            isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(getattr(body[0], "value", None), ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
             n.body = body[1:] or [ast.Pass()]
     return node
 
@@ -227,26 +257,33 @@ def rules_id() -> dict:
 
 VOCABULARY: dict[str, str] = {
     HOLDS: f"the data decide for the claim: every part's {100 * LEVEL:.0f} % interval lies on the claim's side of "
-           "its threshold",
+    "its threshold",
     FAILS: f"the data decide against the claim: some part's interval lies on the other side of its threshold "
-           f"(Holm's correction over the parts, family level {ALPHA:g})",
-    INCONCLUSIVE: "the data cannot decide; the reason is one of: " + "; ".join([
-        f"{TOO_FEW_SEEDS} (a group has fewer than two seeds, so it has no interval)",
-        f"{OVERLAP} (the interval of an effect contains the part's threshold)",
-        f"{HOLM_WITHHELD} (a part's interval lies on the against side of its threshold, against at level "
-        f"{ALPHA:g} alone, but Holm's correction over the claim's parts does not reject it; its text gives the "
-        "number of parts and the seeds per group that would decide it at the level Holm's procedure sets it)",
-        f"{AT_BOUND} (every run of both groups at the same bound of the metric, or within its measurement floor "
-        "of it: a success rate of 0 in every run, or one success in a group's episodes; a coverage of every cell, "
-        "or all but one)",
-        f"{TOO_FEW_SETTINGS} (the claim spans several settings and fewer were trained)"]),
+    f"(Holm's correction over the parts, family level {ALPHA:g})",
+    INCONCLUSIVE: "the data cannot decide; the reason is one of: "
+    + "; ".join(
+        [
+            f"{TOO_FEW_SEEDS} (a group has fewer than two seeds, so it has no interval)",
+            f"{OVERLAP} (the interval of an effect contains the part's threshold)",
+            f"{HOLM_WITHHELD} (a part's interval lies on the against side of its threshold, against at level "
+            f"{ALPHA:g} alone, but Holm's correction over the claim's parts does not reject it; its text gives the "
+            "number of parts and the seeds per group that would decide it at the level Holm's procedure sets it)",
+            f"{AT_BOUND} (every run of both groups at the same bound of the metric, or within its measurement floor "
+            "of it: a success rate of 0 in every run, or one success in a group's episodes; a coverage of every cell, "
+            "or all but one)",
+            f"{TOO_FEW_SETTINGS} (the claim spans several settings and fewer were trained)",
+        ]
+    ),
     NOT_TESTABLE: "the table has no runs of the kind the claim needs, or no values of a metric it needs",
     VACUOUS: "a check that cannot fail by logic where it was made (claim 3's bound, >= 1 for a stochastic matrix)",
     NOT_YET: "(not a verdict) the profile has the runs but the store does not yet",
 }
 
-KIND_TEXT = {"greater": "{a} exceeds {b} by at least the threshold", "no_gain": "{a} no better than {b} by the threshold",
-             "equivalent": "{a} within the threshold of {b}"}
+KIND_TEXT = {
+    "greater": "{a} exceeds {b} by at least the threshold",
+    "no_gain": "{a} no better than {b} by the threshold",
+    "equivalent": "{a} within the threshold of {b}",
+}
 
 
 def _rng(values) -> str:
@@ -288,8 +325,11 @@ class Part:
             self.margin = METRICS[self.metric].sesoi
 
     def values(self, rows):
-        return [r.get(self.metric) for r in rows if isinstance(r.get(self.metric), (int, float))
-                and math.isfinite(r.get(self.metric))]
+        return [
+            r.get(self.metric)
+            for r in rows
+            if isinstance(r.get(self.metric), (int, float)) and math.isfinite(r.get(self.metric))
+        ]
 
     def decide(self, power: bool = True) -> PartResult:
         """The part's statistic and its outcome at level ALPHA before Holm's correction (see
@@ -309,11 +349,25 @@ class Part:
         need = None
         if power and outcome == UNDECIDED and reason == OVERLAP:
             need = seeds_for_decision(self.kind, s["diff"], s["sd"], self.margin, s["paired"])
-        return PartResult(part=self.name, what=self.what, metric=self.metric, test=self.kind, a=self.a_label,
-                          b=self.b_label, outcome=outcome, reason=reason, margin=self.margin, log_scale=s["log"],
-                          level=LEVEL, p_for=p_for, p_against=p_against, seeds_needed=need,
-                          statistic=Statistic.of(s), seeds_a=_rng(self.values(self.rows_a)),
-                          seeds_b=_rng(self.values(self.rows_b)))
+        return PartResult(
+            part=self.name,
+            what=self.what,
+            metric=self.metric,
+            test=self.kind,
+            a=self.a_label,
+            b=self.b_label,
+            outcome=outcome,
+            reason=reason,
+            margin=self.margin,
+            log_scale=s["log"],
+            level=LEVEL,
+            p_for=p_for,
+            p_against=p_against,
+            seeds_needed=need,
+            statistic=Statistic.of(s),
+            seeds_a=_rng(self.values(self.rows_a)),
+            seeds_b=_rng(self.values(self.rows_b)),
+        )
 
 
 def part_text(d: PartResult) -> str:
@@ -323,19 +377,26 @@ def part_text(d: PartResult) -> str:
     scale = "log " if d.log_scale else ""
     fl, inter = getattr(d, "floors", None), getattr(d, "interaction", None)
     if inter is not None:  # claim 16: two effects of the first factor, each a log ratio of two groups
-        text = (f"{d.part} {d.what}: {scale}effect {s.mean_a:.3g} ({d.a}, n={s.n_a}) vs {s.mean_b:.3g} ({d.b}, "
-                f"n={s.n_b}); ")
+        text = (
+            f"{d.part} {d.what}: {scale}effect {s.mean_a:.3g} ({d.a}, n={s.n_a}) vs {s.mean_b:.3g} ({d.b}, n={s.n_b}); "
+        )
     elif fl is not None:  # the excess over random: each mean less its own random floor; the seeds' raw values
-        text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} over random {fl[0]:.3g} (raw seeds {d.seeds_a}, "
-                f"n={s.n_a}) vs {d.b} {s.mean_b:.3g} over random {fl[2]:.3g} (raw seeds {d.seeds_b}, n={s.n_b}); ")
+        text = (
+            f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} over random {fl[0]:.3g} (raw seeds {d.seeds_a}, "
+            f"n={s.n_a}) vs {d.b} {s.mean_b:.3g} over random {fl[2]:.3g} (raw seeds {d.seeds_b}, n={s.n_b}); "
+        )
     else:
-        text = (f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} (seeds {d.seeds_a}, n={s.n_a}) vs "
-                f"{d.b} {s.mean_b:.3g} (seeds {d.seeds_b}, n={s.n_b}); ")
+        text = (
+            f"{d.part} {d.what}: {d.a} {s.mean_a:.3g} (seeds {d.seeds_a}, n={s.n_a}) vs "
+            f"{d.b} {s.mean_b:.3g} (seeds {d.seeds_b}, n={s.n_b}); "
+        )
     if s.has_interval:
         how = "paired by seed" if s.paired else "Welch"
-        text += (f"{scale}difference {s.diff:.3g}, {100 * LEVEL:.0f} % interval [{s.lower:.3g}, {s.upper:.3g}] "
-                 f"({how}{', error floor binding' if s.floored else ''}), threshold "
-                 f"{threshold_text(d.metric, d.margin)}: {d.outcome}")
+        text += (
+            f"{scale}difference {s.diff:.3g}, {100 * LEVEL:.0f} % interval [{s.lower:.3g}, {s.upper:.3g}] "
+            f"({how}{', error floor binding' if s.floored else ''}), threshold "
+            f"{threshold_text(d.metric, d.margin)}: {d.outcome}"
+        )
         if d.reason == HOLM_WITHHELD and d.note:  # the note says it: against alone, withheld by Holm
             text += f" ({d.note})"
         else:
@@ -345,14 +406,20 @@ def part_text(d: PartResult) -> str:
                 text += f" ({d.note})"
         need = d.seeds_needed
         if d.outcome == UNDECIDED and d.reason == HOLM_WITHHELD:
-            text += (f"; about {need} seeds per group would give an 80 % chance of a decision at the level Holm's "
-                     "procedure sets it, at this effect and spread" if need else
-                     f"; no number of seeds up to {POWER_MAX_SEEDS} gives an 80 % chance of a decision at the level "
-                     "Holm's procedure sets it")
+            text += (
+                f"; about {need} seeds per group would give an 80 % chance of a decision at the level Holm's "
+                "procedure sets it, at this effect and spread"
+                if need
+                else f"; no number of seeds up to {POWER_MAX_SEEDS} gives an 80 % chance of a decision at the level "
+                "Holm's procedure sets it"
+            )
         elif d.outcome == UNDECIDED and d.reason == OVERLAP and not d.note:  # not a part an older Holm note held
-            text += (f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and "
-                     "spread" if need else "; the effect sits at the threshold: no number of seeds up to 200 gives "
-                     "an 80 % chance of a decision")
+            text += (
+                f"; about {need} seeds per group would give an 80 % chance of a decision at this effect and spread"
+                if need
+                else "; the effect sits at the threshold: no number of seeds up to 200 gives "
+                "an 80 % chance of a decision"
+            )
     else:
         text += f"no interval: {d.reason}"
     return text
@@ -411,8 +478,10 @@ def holm_note(p_against, i: int, names: list, alpha: float = ALPHA) -> tuple:
     procedure stopped where one did."""
     m = len(p_against)
     rank, level, stop = holm_position(p_against, i, alpha)
-    note = (f"against at level {alpha:g} alone (p = {float(p_against[i]):.3g}), withheld by Holm's correction over "
-            f"{m} parts: at rank {rank} of {m} its p-value must fall below {alpha:g}/{m - rank + 1} = {level:.3g}")
+    note = (
+        f"against at level {alpha:g} alone (p = {float(p_against[i]):.3g}), withheld by Holm's correction over "
+        f"{m} parts: at rank {rank} of {m} its p-value must fall below {alpha:g}/{m - rank + 1} = {level:.3g}"
+    )
     if stop is not None:
         note += f", and the procedure stopped before it, at part {names[stop]}"
     return note, level
@@ -437,7 +506,9 @@ def undecided_reason(decided: list) -> str:
     for d in decided:
         if d.outcome == UNDECIDED:
             by.setdefault(d.reason or OVERLAP, []).append(d.part)
-    order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP, HOLM_WITHHELD) if r in by] + [r for r in by if r not in REASONS]
+    order = [r for r in (TOO_FEW_SEEDS, AT_BOUND, OVERLAP, HOLM_WITHHELD) if r in by] + [
+        r for r in by if r not in REASONS
+    ]
     if len(order) == 1:
         return order[0]
     return "; ".join(f"{r} on {', '.join(by[r])}" for r in order) if order else OVERLAP
@@ -448,8 +519,7 @@ def scope_text(decided: list, absent: list) -> str | None:
     table" (None when every designed part is in the table). `absent`: (name, what) pairs."""
     if not absent:
         return None
-    return (f"on {', '.join(d.part for d in decided)}; "
-            f"{', '.join(name for name, _ in absent)} not in this table")
+    return f"on {', '.join(d.part for d in decided)}; {', '.join(name for name, _ in absent)} not in this table"
 
 
 def failed_parts(decided: list) -> str:

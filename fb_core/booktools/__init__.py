@@ -13,8 +13,44 @@ The notebooks' kit is offered here too (``from fb_core.booktools import show_fig
 provenance``); the CLI and the tests import ``build`` and ``browser`` by name.
 """
 
-from fb_core.booktools.display import (SEEDS, describe, grid_records, show_departures, show_figure,  # noqa: F401
-                                       show_header, show_ladder, show_landscape, show_overview, show_paper_here, show_rung, show_rung_so_far,
-                                       show_summary,
-                                       show_table, show_text)
-from fb_core.booktools.records import page_records, provenance, provenance_record, tidy_records  # noqa: F401
+from fb_core.booktools.display import (
+    SEEDS,
+    describe,
+    grid_records,
+    show_departures,
+    show_figure,
+    show_header,
+    show_ladder,
+    show_landscape,
+    show_overview,
+    show_paper_here,
+    show_rung,
+    show_rung_so_far,
+    show_summary,
+    show_table,
+    show_text,
+)
+from fb_core.booktools.records import page_records, provenance, provenance_record, tidy_records
+
+#: the notebooks' kit, offered here (re-exported)
+__all__ = [
+    "SEEDS",
+    "describe",
+    "grid_records",
+    "show_departures",
+    "show_figure",
+    "show_header",
+    "show_ladder",
+    "show_landscape",
+    "show_overview",
+    "show_paper_here",
+    "show_rung",
+    "show_rung_so_far",
+    "show_summary",
+    "show_table",
+    "show_text",
+    "page_records",
+    "provenance",
+    "provenance_record",
+    "tidy_records",
+]

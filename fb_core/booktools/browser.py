@@ -12,8 +12,14 @@ from fb_core.booktools.build import ROOT
 
 CHROMIUM = "/usr/bin/chromium"
 #: The pages `make book` screenshots for a reviewer without a browser.
-SCREENSHOT_PAGES = ("book/intro.html", "book/continuous_hyperparameters.html", "book/continuous_returns.html",
-                    "book/continuous_training.html", "book/theory.html", "book/claims.html")
+SCREENSHOT_PAGES = (
+    "book/intro.html",
+    "book/continuous_hyperparameters.html",
+    "book/continuous_returns.html",
+    "book/continuous_training.html",
+    "book/theory.html",
+    "book/claims.html",
+)
 
 #: A reference to a place outside the repository, which a reader who cloned it does not have
 #: (docs/book-checks.md, "References outside the repository"). The same pattern checks every
@@ -36,22 +42,27 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
   const overflow = [];
   for (const o of outs) {
     for (const el of [o, ...o.querySelectorAll('pre, table, img, .output')]) {
-      if (el.scrollWidth > el.clientWidth + 1 && getComputedStyle(el).overflowX !== 'visible' || el.getBoundingClientRect().right > o.getBoundingClientRect().right + 1) {
+      if (el.scrollWidth > el.clientWidth + 1 && getComputedStyle(el).overflowX !== 'visible' ||
+          el.getBoundingClientRect().right > o.getBoundingClientRect().right + 1) {
         overflow.push((el.tagName + ': ' + (el.innerText || el.src || '').slice(0, 60)).trim()); break; }
     }
   }
   const noisy = outs.map(o => o.innerText).filter(t => /Warning|Traceback/.test(t)).map(t => t.slice(0, 200));
   const csv = Array.from(document.querySelectorAll('a.fb-csv')).map(a => ({href: a.href, kind: a.dataset.kind || 'rows',
-                                                                         columns: (a.dataset.columns || '').split(',')}));
+                                                                         columns: (a.dataset.columns ||
+                                                                                   '').split(',')}));
   const text = document.body.innerText;
   const rawTables = (text.match(/\|\s*[-\u2012\u2013\u2014:]+\s*\|/g) || []).slice(0, 5);
   const paths = Array.from(text.matchAll(/(?:^|[\s(\[{'"=,;])((?:\/[A-Za-z0-9_.+~-]+){2,}\/?)/g)).map(m => m[1])
     .concat(text.match(/\b[A-Za-z]:\\[^\s]+/g) || []).slice(0, 5);
-  const outside = (text.replace(new RegExp(clusterRef, 'gi'), '').match(new RegExp(outsideRef, 'gi')) || []).slice(0, 5);
-  const fileLinks = Array.from(document.querySelectorAll('[href],[src]')).map(e => e.getAttribute('href') || e.getAttribute('src'))
+  const outside = (text.replace(new RegExp(clusterRef, 'gi'), '').match(new RegExp(outsideRef, 'gi')) ||
+                   []).slice(0, 5);
+  const fileLinks = Array.from(document.querySelectorAll('[href],[src]')).map(e => e.getAttribute('href') ||
+                                                                                   e.getAttribute('src'))
     .filter(v => /^(\/(?!\/)|file:)/i.test(v)).slice(0, 5);
   const inputs = Array.from(document.querySelectorAll('.cell .cell_input'));
-  const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null).map(i => i.innerText.slice(0, 80));
+  const shown = inputs.filter(i => i.checkVisibility ? i.checkVisibility() : i.offsetParent !== null)
+    .map(i => i.innerText.slice(0, 80));
   const docWide = document.documentElement.scrollWidth > document.documentElement.clientWidth + 1;
   const card = document.querySelector('table.fbsc');
   // tables wider than the text column they sit in (read at a phone's width: a table that scrolls sideways)
@@ -85,14 +96,16 @@ _PAGE_CHECK_JS = r"""([outsideRef, clusterRef]) => {
           figure_provenance: Array.from(document.querySelectorAll('details.fb-figprov')).map(d => {
             const cap = d.previousElementSibling, summary = d.querySelector('summary');
             return {rungs: (d.dataset.rungs || '').split(',').filter(x => x),
-                    caption_rungs: cap && cap.classList.contains('fb-caption') ? Array.from(cap.querySelectorAll('code')).map(c => c.innerText) : [],
+                    caption_rungs: cap && cap.classList.contains('fb-caption') ?
+                      Array.from(cap.querySelectorAll('code')).map(c => c.innerText) : [],
                     summary: summary ? summary.innerText : '', link: !!(summary && summary.querySelector('a.fb-prov')),
                     height: d.getBoundingClientRect().height};
           }),
           figures: Array.from(document.querySelectorAll('.cell_output img')).length,
           // a page's figures (not folded ones): the width each is shown at against its own (issue 39's phone box)
           figure_widths: Array.from(document.querySelectorAll('div.cell_output > img')).map(i => ({
-            src: (i.getAttribute('src') || '').slice(-40), natural: i.naturalWidth, shown: i.getBoundingClientRect().width,
+            src: (i.getAttribute('src') || '').slice(-40), natural: i.naturalWidth,
+            shown: i.getBoundingClientRect().width,
             box: i.parentElement.getBoundingClientRect().width}))};
 }"""
 
@@ -111,8 +124,15 @@ def _serve(html_dir: Path):
     return server, f"http://127.0.0.1:{server.server_address[1]}/"
 
 
-_BROWSER_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync"]
+_BROWSER_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 @contextlib.contextmanager
@@ -151,8 +171,9 @@ def _open(page, url: str, timeout_ms: int):
     return resp, n_math
 
 
-def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM, timeout_ms: int = 120000,
-                          width: int = 1280) -> list[dict]:
+def check_book_in_browser(
+    html_dir: Path | None = None, chromium: str = CHROMIUM, timeout_ms: int = 120000, width: int = 1280
+) -> list[dict]:
     """Open every page of the built book in headless Chromium at `width` px (served on
     127.0.0.1) and report, per page: whether it loaded, the images that did not load
     (naturalWidth == 0), the number of math elements and how many of them MathJax typeset, the
@@ -163,31 +184,55 @@ def check_book_in_browser(html_dir: Path | None = None, chromium: str = CHROMIUM
     from the top; None without one).
     Uses Debian's chromium through playwright; nothing leaves the machine."""
     html_dir = Path(html_dir or ROOT / "_build" / "html")
-    pages = sorted(p.relative_to(html_dir).as_posix() for p in html_dir.glob("**/*.html")
-                   if p.name not in ("genindex.html", "search.html") and "_static" not in p.parts)
+    pages = sorted(
+        p.relative_to(html_dir).as_posix()
+        for p in html_dir.glob("**/*.html")
+        if p.name not in ("genindex.html", "search.html") and "_static" not in p.parts
+    )
     report = []
     with _book_browser(html_dir, chromium, width) as (page, base):
         external = []
-        page.on("request", lambda r: external.append(r.url) if not r.url.startswith(base) and not r.url.startswith("data:") else None)
+        page.on(
+            "request",
+            lambda r: external.append(r.url) if not r.url.startswith(base) and not r.url.startswith("data:") else None,
+        )
         for rel in pages:
             external.clear()
             resp, n_math = _open(page, base + rel, timeout_ms)
             typeset = page.evaluate("document.querySelectorAll('.math mjx-container, mjx-container').length")
-            broken = page.evaluate("Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
+            broken = page.evaluate(
+                "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
+            )
             n_img = page.evaluate("document.images.length")
             checks = page.evaluate(_PAGE_CHECK_JS, [OUTSIDE_REF, CLUSTER_EXAMPLE_REF])
             for link in checks["csv"]:  # fetch each CSV as the reader's browser would
                 r = page.request.get(link["href"])
                 link["status"] = r.status
                 link["text"] = r.text() if r.ok else ""
-            report.append({"page": rel, "final_url": page.url[len(base):], "status": resp.status if resp else None,
-                           "images": n_img, "broken_images": broken, "math": n_math, "typeset": typeset,
-                           "external_requests": list(external), **checks})
+            report.append(
+                {
+                    "page": rel,
+                    "final_url": page.url[len(base) :],
+                    "status": resp.status if resp else None,
+                    "images": n_img,
+                    "broken_images": broken,
+                    "math": n_math,
+                    "typeset": typeset,
+                    "external_requests": list(external),
+                    **checks,
+                }
+            )
     return report
 
 
-def screenshots(html_dir: Path | None = None, out_dir: Path | None = None, pages=SCREENSHOT_PAGES,
-                chromium: str = CHROMIUM, width: int = 1280, log=print) -> list[Path]:
+def screenshots(
+    html_dir: Path | None = None,
+    out_dir: Path | None = None,
+    pages=SCREENSHOT_PAGES,
+    chromium: str = CHROMIUM,
+    width: int = 1280,
+    log=print,
+) -> list[Path]:
     """Full-page PNG screenshots of `pages` at `width` px into _build/screenshots/ (for a
     reviewer without a browser). Returns the files written; none when chromium is missing."""
     html_dir = Path(html_dir or ROOT / "_build" / "html")
@@ -205,5 +250,8 @@ def screenshots(html_dir: Path | None = None, out_dir: Path | None = None, pages
             path = out_dir / (Path(rel).stem + ".png")
             page.screenshot(path=str(path), full_page=True)
             written.append(path)
-    log(f"{len(written)} screenshots at {width} px in {out_dir.relative_to(ROOT) if out_dir.is_relative_to(ROOT) else out_dir}")
+    log(
+        f"{len(written)} screenshots at {width} px in "
+        f"{out_dir.relative_to(ROOT) if out_dir.is_relative_to(ROOT) else out_dir}"
+    )
     return written

@@ -55,7 +55,7 @@ def _toc_files(toc_path: Path) -> list[str]:
 def page_title(name: str) -> str:
     """The title of book/NAME.py: its first markdown heading."""
     src = BOOK_DIR / f"{name}.py"
-    for line in (src.read_text().splitlines() if src.exists() else []):
+    for line in src.read_text().splitlines() if src.exists() else []:
         if line.startswith("# # "):
             return line[4:].strip()
     return name
@@ -131,7 +131,9 @@ def _kernel_environment():
     """The environment every notebook kernel starts in: the repository on PYTHONPATH, no
     progress bars, the inline backend, no debugger warning. Set once around a batch of
     executions (not per notebook), so that kernels started side by side see the same one."""
-    saved = {k: os.environ.get(k) for k in ("PYTHONPATH", "FB_PROGRESS", "MPLBACKEND", "PYDEVD_DISABLE_FILE_VALIDATION")}
+    saved = {
+        k: os.environ.get(k) for k in ("PYTHONPATH", "FB_PROGRESS", "MPLBACKEND", "PYDEVD_DISABLE_FILE_VALIDATION")
+    }
     before = saved["PYTHONPATH"]
     os.environ["PYTHONPATH"] = str(ROOT) + (os.pathsep + before if before else "")
     os.environ.setdefault("FB_PROGRESS", "0")  # no progress bars inside the book
@@ -149,8 +151,9 @@ def _kernel_environment():
                 os.environ[k] = v
 
 
-def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
-               extra_parameters: dict | None) -> NotebookResult:
+def _papermill(
+    name: str, profile: str, out_dir: Path | None, cwd: Path | None, extra_parameters: dict | None
+) -> NotebookResult:
     import jupytext
     import nbformat
     import papermill as pm
@@ -160,8 +163,14 @@ def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
     out = out_dir / f"{name}.ipynb"
     t0 = time.perf_counter()
     pm.execute_notebook(
-        jupytext.read(src), str(out), parameters={"profile": profile, **(extra_parameters or {})},
-        kernel_name="python3", language="python", cwd=str(cwd or BOOK_DIR), progress_bar=False, log_output=False,
+        jupytext.read(src),
+        str(out),
+        parameters={"profile": profile, **(extra_parameters or {})},
+        kernel_name="python3",
+        language="python",
+        cwd=str(cwd or BOOK_DIR),
+        progress_bar=False,
+        log_output=False,
         kernel_manager_class=_ipc_kernel_manager({"FB_BOOK_PAGE": name, "FB_BOOK_PROFILE": profile}),
         start_timeout=KERNEL_START_S,
     )
@@ -177,8 +186,14 @@ def _papermill(name: str, profile: str, out_dir: Path | None, cwd: Path | None,
     return NotebookResult(name, time.perf_counter() - t0, out)
 
 
-def execute_notebook(name: str, profile: str, *, out_dir: Path | None = None, cwd: Path | None = None,
-                     extra_parameters: dict | None = None) -> NotebookResult:
+def execute_notebook(
+    name: str,
+    profile: str,
+    *,
+    out_dir: Path | None = None,
+    cwd: Path | None = None,
+    extra_parameters: dict | None = None,
+) -> NotebookResult:
     """Execute ``book/NAME.py`` with papermill (parameters: profile, plus extra_parameters) into
     ``out_dir/NAME.ipynb``; a failing cell raises papermill's PapermillExecutionError with its traceback."""
     with _kernel_environment():
@@ -196,8 +211,7 @@ def default_jobs() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
-def execute_notebooks(names: list[str], profile: str, *, jobs: int | None = None, cwd_for=None,
-                      log=None) -> dict:
+def execute_notebooks(names: list[str], profile: str, *, jobs: int | None = None, cwd_for=None, log=None) -> dict:
     """Execute the notebooks `names` in `execution_order`, `jobs` kernels side by side; the intro
     (which reads what the other pages recorded) starts after all the others have finished.
     ``cwd_for(name)`` gives each notebook's working folder (default book/). Returns
@@ -218,8 +232,11 @@ def execute_notebooks(names: list[str], profile: str, *, jobs: int | None = None
             r = e
         done[name] = r
         if log:
-            what = (f"done in {r.seconds:.1f} s -> {r.output.relative_to(ROOT)}" if isinstance(r, NotebookResult)
-                    else f"FAILED: {type(r).__name__}")
+            what = (
+                f"done in {r.seconds:.1f} s -> {r.output.relative_to(ROOT)}"
+                if isinstance(r, NotebookResult)
+                else f"FAILED: {type(r).__name__}"
+            )
             log(f"[{len(done)}/{len(order)}] {name} {what}")
         return r
 
@@ -257,8 +274,9 @@ def train_runs_for_book(profile: str, workers: int | None = None, log=print):
     return report
 
 
-def run_figures(profile: str, only: list[str] | None = None, log=print, workers: int | None = None,
-                train: bool = True) -> list[NotebookResult]:
+def run_figures(
+    profile: str, only: list[str] | None = None, log=print, workers: int | None = None, train: bool = True
+) -> list[NotebookResult]:
     """Train the missing runs of the profile (unless train=False), then execute the book's
     notebooks (all, or those named in ``only``)."""
     profile = validate.choice("profile", profile, PROFILE_NAMES)

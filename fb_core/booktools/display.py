@@ -43,8 +43,15 @@ def grid_records(columns, value_names=("sr", "q")) -> list[dict]:
         shape = next(iter(grids.values())).shape
         for i in range(shape[0]):
             for j in range(shape[1]):
-                rows.append({"column": get("title"), "setting": get("label"), "row": i, "col": j,
-                             **{v: float(g[i, j]) for v, g in grids.items()}})
+                rows.append(
+                    {
+                        "column": get("title"),
+                        "setting": get("label"),
+                        "row": i,
+                        "col": j,
+                        **{v: float(g[i, j]) for v, g in grids.items()},
+                    }
+                )
     return rows
 
 
@@ -58,8 +65,12 @@ def _seed_text(records: list[dict], interval: str | None, drawn: list[dict] | No
     if interval == "exact":
         return "exact computation (no training, no seeds): no interval"
     if interval == SEEDS:
-        interval = ("bars, points and lines: the mean over the seeds; intervals and bands: "
-                    + describe_rule(a["n"] for a in drawn) if drawn else "no interval drawn")
+        interval = (
+            "bars, points and lines: the mean over the seeds; intervals and bands: "
+            + describe_rule(a["n"] for a in drawn)
+            if drawn
+            else "no interval drawn"
+        )
     if not seeds:
         return interval or "no interval"
     n = len(seeds)
@@ -121,12 +132,16 @@ def show_rung(labels, rung: str, profile: str) -> None:
 
     labels = [labels] if isinstance(labels, str) else list(labels)
     if rung == profile:
-        text = (f"This page shows {rung_text(rung, labels)}: the rung this book built. No longer rung of the ladder "
-                "has every run of this figure in the store.")
+        text = (
+            f"This page shows {rung_text(rung, labels)}: the rung this book built. No longer rung of the ladder "
+            "has every run of this figure in the store."
+        )
     else:
-        text = (f"This page leads with {rung_text(rung, labels)}, the longest rung of the ladder whose runs of this "
-                f"figure are all in the store (imported from its committed results bundle). The {profile} rung this "
-                "book regenerated is at the bottom of the page.")
+        text = (
+            f"This page leads with {rung_text(rung, labels)}, the longest rung of the ladder whose runs of this "
+            f"figure are all in the store (imported from its committed results bundle). The {profile} rung this "
+            "book regenerated is at the bottom of the page."
+        )
     display(HTML(f"<div class='admonition note'><p>{_html_escape(text)}</p></div>"))
 
 
@@ -147,16 +162,30 @@ def show_rung_so_far(labels, lead: str, draw, data=None, *, name: str, what, int
         shown += r["rows"]
         fd = get_profile(r["rung"]).figure_defaults
         seeds = sorted({x["seed"] for x in r["rows"]})
-        display(HTML(f"<h3>The {_html_escape(r['rung'])} rung so far</h3><p class='fb-text'>"
-                     f"{len(r['rows'])} of the {r['total']} runs of this figure in the {_html_escape(r['rung'])} rung "
-                     f"are in, from its committed slice(s) {_html_escape(', '.join(map(str, r['slices'])))} (seeds "
-                     f"{', '.join(map(str, seeds))}); the points the figure lacks are in slices still to train "
-                     f"(<code>python cli.py status --profile {_html_escape(r['rung'])}</code>).</p>"))
-        show_figure(draw(r["rows"], fd), data(r["rows"], fd) if data else r["rows"], what,
-                    name=f"{name}_{r['rung']}_so_far", profile=r["rung"], interval=interval)
+        display(
+            HTML(
+                f"<h3>The {_html_escape(r['rung'])} rung so far</h3><p class='fb-text'>"
+                f"{len(r['rows'])} of the {r['total']} runs of this figure in the {_html_escape(r['rung'])} rung "
+                f"are in, from its committed slice(s) {_html_escape(', '.join(map(str, r['slices'])))} (seeds "
+                f"{', '.join(map(str, seeds))}); the points the figure lacks are in slices still to train "
+                f"(<code>python cli.py status --profile {_html_escape(r['rung'])}</code>).</p>"
+            )
+        )
+        show_figure(
+            draw(r["rows"], fd),
+            data(r["rows"], fd) if data else r["rows"],
+            what,
+            name=f"{name}_{r['rung']}_so_far",
+            profile=r["rung"],
+            interval=interval,
+        )
     if not shown:
-        display(HTML("<p class='fb-text'>No rung in training holds runs of this figure that the figure above "
-                     "lacks (a sliced rung's figure is shown here while some of its slices are still to train).</p>"))
+        display(
+            HTML(
+                "<p class='fb-text'>No rung in training holds runs of this figure that the figure above "
+                "lacks (a sliced rung's figure is shown here while some of its slices are still to train).</p>"
+            )
+        )
     return shown
 
 
@@ -174,9 +203,11 @@ def show_ladder(profile: str) -> None:
     rows = ladder_rows()
     pb = paper_budget()
     paper_lr = " / ".join(f"{pb[k] * pb['updates']:.2g}" for k in ("lr_f", "lr_b", "lr_actor"))
-    head = ("<tr><th>rung</th><th>runs</th><th>updates per run</th><th>seeds</th><th>of the paper's updates</th>"
-            f"<th>lr x updates, F / B / actor (paper {paper_lr})</th><th>committed bundles</th><th>in this book</th>"
-            "<th>cost, 2 CPU cores</th></tr>")
+    head = (
+        "<tr><th>rung</th><th>runs</th><th>updates per run</th><th>seeds</th><th>of the paper's updates</th>"
+        f"<th>lr x updates, F / B / actor (paper {paper_lr})</th><th>committed bundles</th><th>in this book</th>"
+        "<th>cost, 2 CPU cores</th></tr>"
+    )
     body, words = [], []
     for r in rows:
         prof = get_profile(r["rung"])
@@ -184,39 +215,67 @@ def show_ladder(profile: str) -> None:
         ups = ", ".join(f"{int(u):,}" for u in r["updates"][:2]) + (" ..." if len(r["updates"]) > 2 else "")
         lr = " / ".join(f"{sb[k][0]:.3g}" for k in ("lr_f", "lr_b", "lr_actor")) if sb else ""
         pct = (f"{sb['percent']:.2g} %" if sb["percent"] < 10 else f"{sb['percent']:.0f} %") if sb else ""
-        com = (", ".join(r["committed"]) or "none") + (f" (of {len(r['bundles'])} slices)" if len(r["bundles"]) > 1 else "")
+        com = (", ".join(r["committed"]) or "none") + (
+            f" (of {len(r['bundles'])} slices)" if len(r["bundles"]) > 1 else ""
+        )
         if r["rung"] == profile:
             com += "; regenerated here"
-        cost = "unmeasured" if r["cpu_hours"] is None else (
-            f"{r['cpu_hours'] * 60:.0f} min" if r["cpu_hours"] < 2 else f"{r['cpu_hours']:,.1f} h")
-        body.append(f"<tr><td>{r['rung']}</td><td>{r['runs']}</td><td>{ups}</td><td>{'/'.join(map(str, r['seeds']))}"
-                    f"</td><td>{pct}</td><td>{lr}</td><td>{_html_escape(com)}</td><td>{r['complete']} of {r['runs']}</td>"
-                    f"<td>{cost}</td></tr>")
+        cost = (
+            "unmeasured"
+            if r["cpu_hours"] is None
+            else (f"{r['cpu_hours'] * 60:.0f} min" if r["cpu_hours"] < 2 else f"{r['cpu_hours']:,.1f} h")
+        )
+        body.append(
+            f"<tr><td>{r['rung']}</td><td>{r['runs']}</td><td>{ups}</td><td>{'/'.join(map(str, r['seeds']))}"
+            f"</td><td>{pct}</td><td>{lr}</td><td>{_html_escape(com)}</td><td>{r['complete']} of {r['runs']}</td>"
+            f"<td>{cost}</td></tr>"
+        )
         desc = prof.description.removeprefix(f"{r['rung']}: ")
         words.append(f"<li><b>{r['rung']}</b>: {_html_escape(desc)}</li>")
     note_table()
     from fb_core.booktools.tables_html import stack_on_phone
 
-    table = stack_on_phone("<table class='fb-ladder'>" + head + "".join(body) + "</table>", "fb-stack")  # a phone: stacked
-    display(HTML(table + "<ul>" + "".join(words) + "</ul>"
-                 "<p>The cost is the wall time of the rung's populations handed to the measured plan's workers at "
-                 "its measured sweep rate on this project's 2-core CPU (a slice at its own rate where it has one) "
-                 "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
-                 "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"))
+    table = stack_on_phone(
+        "<table class='fb-ladder'>" + head + "".join(body) + "</table>", "fb-stack"
+    )  # a phone: stacked
+    display(
+        HTML(
+            table + "<ul>" + "".join(words) + "</ul>"
+            "<p>The cost is the wall time of the rung's populations handed to the measured plan's workers at "
+            "its measured sweep rate on this project's 2-core CPU (a slice at its own rate where it has one) "
+            "(<code>python cli.py status --profile RUNG</code> names the measurement; the full rung's rate is "
+            "the paper-size update probe, and it is meant for a GPU or a Slurm cluster).</p>"
+        )
+    )
 
 
 def _csv_link(path, frame, kind: str, brief: bool = False) -> str:
     cols = [str(c) for c in frame.columns]
-    link = (f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
-            f"data-columns='{_html_escape(','.join(cols))}'>{path.name}</a>")
+    link = (
+        f"<a class='fb-csv' data-kind='{kind}' href='data/{path.name}' download "
+        f"data-columns='{_html_escape(','.join(cols))}'>{path.name}</a>"
+    )
     if brief:
         return link
-    return link + (f" ({len(frame)} rows, {len(cols)} columns: "
-                   f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})")
+    return link + (
+        f" ({len(frame)} rows, {len(cols)} columns: "
+        f"{_html_escape(', '.join(cols[:10]) + (', ...' if len(cols) > 10 else ''))})"
+    )
 
 
-def show_figure(fig, data, what, *, name: str, profile: str, interval: str | None = SEEDS, brief: bool = False,
-                runs=None, computed: str | None = None, fold: str | None = None) -> None:
+def show_figure(
+    fig,
+    data,
+    what,
+    *,
+    name: str,
+    profile: str,
+    interval: str | None = SEEDS,
+    brief: bool = False,
+    runs=None,
+    computed: str | None = None,
+    fold: str | None = None,
+) -> None:
     """Show `fig` with a caption under it and offer the tidy table it was drawn from as CSV.
 
     `data`: the rows the figure was drawn from (one per run, or per point for the exact
@@ -278,8 +337,10 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
 
         buf.seek(0)
         w_px = Image.open(buf).size[0] / 2
-        folded_img = (f"<img src='data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}' "
-                      f"width='{w_px:.0f}' style='max-width:100%;height:auto' alt='{_html_escape(what)}'>")
+        folded_img = (
+            f"<img src='data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}' "
+            f"width='{w_px:.0f}' style='max-width:100%;height:auto' alt='{_html_escape(what)}'>"
+        )
     plt.close(fig)
     seeds = _seed_text(records, interval, drawn)
     what = describe(what)
@@ -287,28 +348,53 @@ def show_figure(fig, data, what, *, name: str, profile: str, interval: str | Non
 
     if computed is None and interval == "exact":
         computed = "an exact computation on the page (no training, no seeds; no run of the run store)"
-    prov = origins.figure_provenance(name, profile, records, runs=runs, computed=computed,
-                                     files=[p.name for p in (build.DATA_DIR / f"{name}.intervals.csv",) if drawn])
+    prov = origins.figure_provenance(
+        name,
+        profile,
+        records,
+        runs=runs,
+        computed=computed,
+        files=[p.name for p in (build.DATA_DIR / f"{name}.intervals.csv",) if drawn],
+    )
     prov_file = origins.write(prov)
     prov_link = "provenance: " + origins.link(name)
     # the caption names the rung of the runs drawn (the page's `profile` where they name none)
     rungs = [e["rung"] for e in prov["rungs"]] or [profile]
-    rung = (f"Profile <code>{_html_escape(rungs[0])}</code>" if len(rungs) == 1 else
-            "Rungs " + ", ".join(f"<code>{_html_escape(r)}</code>" for r in rungs))
+    rung = (
+        f"Profile <code>{_html_escape(rungs[0])}</code>"
+        if len(rungs) == 1
+        else "Rungs " + ", ".join(f"<code>{_html_escape(r)}</code>" for r in rungs)
+    )
     if brief:
         # a brief caption (the claims page's forest plots): its provenance file is linked once, on the folded
         # record's line right under it
         caption = f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} Data: {links[0]}.</p>"
     else:
-        caption = (f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} {rung}; "
-                   f"{_html_escape(seeds)}. Data: {'; '.join(links)}; {prov_link}.</p>")
+        caption = (
+            f"<p class='fb-caption'><b>Figure.</b> {_html_escape(what)} {rung}; "
+            f"{_html_escape(seeds)}. Data: {'; '.join(links)}; {prov_link}.</p>"
+        )
     if folded_img is None:
         display(HTML(caption + origins.figure_html(prov)))
     else:
-        display(HTML(f"<details class='fb-fold'><summary>{_html_escape(fold)}</summary>{folded_img}{caption}"
-                     f"{origins.figure_html(prov)}</details>"))
-    note_figure({"csv": csv.name, "columns": cols, "png": png.name, "what": what, "provenance": prov_file,
-                 "rung": prov["rung"], "rungs": [e["rung"] for e in prov["rungs"]], **legibility})
+        display(
+            HTML(
+                f"<details class='fb-fold'><summary>{_html_escape(fold)}</summary>{folded_img}{caption}"
+                f"{origins.figure_html(prov)}</details>"
+            )
+        )
+    note_figure(
+        {
+            "csv": csv.name,
+            "columns": cols,
+            "png": png.name,
+            "what": what,
+            "provenance": prov_file,
+            "rung": prov["rung"],
+            "rungs": [e["rung"] for e in prov["rungs"]],
+            **legibility,
+        }
+    )
 
 
 def _fmt(v, digits: int = 3):
@@ -363,8 +449,9 @@ def _interval_caption(ns) -> str:
     return "mean over the seeds; interval: " + describe_rule(ns)
 
 
-def show_table(rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3,
-               folded: str | None = None):
+def show_table(
+    rows, columns: list[str] | None = None, *, caption: str | None = None, digits: int = 3, folded: str | None = None
+):
     """Display rows as a rendered HTML table (pandas Styler, no index). Seed-interval rows
     (``fb_core.analysis.intervals.summarise``: n, mean, ci_low, ci_high, rule) show their
     grouping columns (`columns`, default: the others), the seeds, the mean and the interval,
@@ -375,10 +462,20 @@ def show_table(rows, columns: list[str] | None = None, *, caption: str | None = 
 
     records = tidy_records(rows)
     if records and {"mean", "ci_low", "ci_high", "n", "rule"} <= set(records[0]):
-        by = columns or [c for c in records[0] if c not in ("metric", "n", "mean", "ci_low", "ci_high", "rule",
-                                                            "values")]
-        frame = pd.DataFrame([{**{b: _fmt(a[b], digits) for b in by}, "seeds": a["n"], "mean": _fmt(a["mean"], digits),
-                               "interval": _interval_text(a, digits)} for a in records])
+        by = columns or [
+            c for c in records[0] if c not in ("metric", "n", "mean", "ci_low", "ci_high", "rule", "values")
+        ]
+        frame = pd.DataFrame(
+            [
+                {
+                    **{b: _fmt(a[b], digits) for b in by},
+                    "seeds": a["n"],
+                    "mean": _fmt(a["mean"], digits),
+                    "interval": _interval_text(a, digits),
+                }
+                for a in records
+            ]
+        )
         rule = _interval_caption(a["n"] for a in records)
         caption = f"{caption}; {rule}" if caption else rule
     else:
@@ -443,8 +540,13 @@ def show_paper_here(verdicts) -> None:
     if not entries:
         display(HTML("<p class='fb-text'>This figure carries none of the paper's claims that the book checks.</p>"))
         return
-    display(HTML(paper_here_html(entries) + "<p class='fb-text'><small>The rule of each verdict, with its version and a hash of "
-                 "its definition, is on the <a href='claims.html'>claims page</a>.</small></p>"))
+    display(
+        HTML(
+            paper_here_html(entries)
+            + "<p class='fb-text'><small>The rule of each verdict, with its version and a hash of "
+            "its definition, is on the <a href='claims.html'>claims page</a>.</small></p>"
+        )
+    )
 
 
 def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
@@ -456,15 +558,29 @@ def show_landscape(kind: str, landscapes: list[dict], what: str) -> None:
     from fb_core.analysis.landscape import PAPER_COVER
     from fb_core.booktools.claims_html import STYLE
 
-    display(HTML(STYLE + f"<div class='fb-paper-here'><p><b>Paper</b> (appendix, the cover figure's {kind} rows): "
-                 f"<i>\u201c{_html_escape(PAPER_COVER[kind])}\u201d</i></p><p><b>Here</b> ({_html_escape(what)}): the Q map "
-                 "of each column, counted as a policy climbing it meets it (none of the claims is judged on this "
-                 "figure).</p></div>"))
-    show_table([{"column": r["column"], "setting": r["setting"], "free grid cells": r["free_cells"],
-                 "local maxima of Q": r["local_maxima"], "cells whose ascent ends at the goal": f"{100 * r['reach']:.0f} %",
-                 "largest Q at the goal": "yes" if r["max_at_goal"] else "no"} for r in landscapes],
-               caption="local maxima: free cells above every free 4-neighbour; ascent: steepest ascent over free "
-                       "4-neighbours, ending within the goal's radius")
+    display(
+        HTML(
+            STYLE + f"<div class='fb-paper-here'><p><b>Paper</b> (appendix, the cover figure's {kind} rows): "
+            f"<i>\u201c{_html_escape(PAPER_COVER[kind])}\u201d</i></p><p><b>Here</b> ({_html_escape(what)}): the Q map "
+            "of each column, counted as a policy climbing it meets it (none of the claims is judged on this "
+            "figure).</p></div>"
+        )
+    )
+    show_table(
+        [
+            {
+                "column": r["column"],
+                "setting": r["setting"],
+                "free grid cells": r["free_cells"],
+                "local maxima of Q": r["local_maxima"],
+                "cells whose ascent ends at the goal": f"{100 * r['reach']:.0f} %",
+                "largest Q at the goal": "yes" if r["max_at_goal"] else "no",
+            }
+            for r in landscapes
+        ],
+        caption="local maxima: free cells above every free 4-neighbour; ascent: steepest ascent over free "
+        "4-neighbours, ending within the goal's radius",
+    )
     from fb_core.analysis.landscape import landscape_reading
 
     show_text(landscape_reading(landscapes, kind))
@@ -487,13 +603,18 @@ def show_departures(profile: str, label: str | None = None, rows=None, *, top: i
     folded = None
     if label:
         names = ", ".join(d["what"] for d in deps)
-        folded = (f"The {profile} runs of this figure depart from the paper in {len(deps)} setting"
-                  f"{'s' if len(deps) != 1 else ''}: {names} (click for the paper's values, ours and why)")
-    show_table([{"setting": d["what"], "the paper": d["paper"], profile: d["here"], "why": d["why"]} for d in deps],
-               ["setting", "the paper", profile, "why"],
-               caption=f"where the {profile} profile departs from the paper"
-                       + (f" in the runs of {label}" if label else "") + " (every setting: the hyperparameters page)",
-               folded=folded)
+        folded = (
+            f"The {profile} runs of this figure depart from the paper in {len(deps)} setting"
+            f"{'s' if len(deps) != 1 else ''}: {names} (click for the paper's values, ours and why)"
+        )
+    show_table(
+        [{"setting": d["what"], "the paper": d["paper"], profile: d["here"], "why": d["why"]} for d in deps],
+        ["setting", "the paper", profile, "why"],
+        caption=f"where the {profile} profile departs from the paper"
+        + (f" in the runs of {label}" if label else "")
+        + " (every setting: the hyperparameters page)",
+        folded=folded,
+    )
 
 
 def show_overview(profile: str, columns: list | None = None) -> None:
@@ -513,27 +634,50 @@ def show_overview(profile: str, columns: list | None = None) -> None:
     for n in names:
         for f in recs.get(n, {}).get("figures", []):
             if (build.DATA_DIR / f["png"]).exists():
-                thumbs.append(f"<a href='{n}.html' title='{_html_escape(page_title(n))}'>"
-                              f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}'></a>")
-    style = ("<style>.fb-thumbs{display:grid;grid-template-columns:repeat(4,1fr);gap:8px;margin:0.5em 0}"
-             ".fb-thumbs img{width:100%;height:120px;object-fit:contain;border:1px solid #ddd;background:#fff}</style>")
-    display(HTML(style + "<div class='fb-thumbs'>" + "".join(thumbs) + "</div>" if thumbs else
-                 "<p>No figure page has been executed yet (<code>python cli.py figures</code>).</p>"))
+                thumbs.append(
+                    f"<a href='{n}.html' title='{_html_escape(page_title(n))}'>"
+                    f"<img src='data/{f['png']}' alt='{_html_escape(page_title(n))}'></a>"
+                )
+    style = (
+        "<style>.fb-thumbs{display:grid;grid-template-columns:repeat(4,1fr);gap:8px;margin:0.5em 0}"
+        ".fb-thumbs img{width:100%;height:120px;object-fit:contain;border:1px solid #ddd;background:#fff}</style>"
+    )
+    display(
+        HTML(
+            style + "<div class='fb-thumbs'>" + "".join(thumbs) + "</div>"
+            if thumbs
+            else "<p>No figure page has been executed yet (<code>python cli.py figures</code>).</p>"
+        )
+    )
     rows = []
     for n in names:
         r = recs.get(n)
-        rows.append({"page": f"<a href='{n}.html'>{_html_escape(page_title(n))}</a>",
-                     "profile": r["profile"] if r else "not executed",
-                     "runs": r["runs"] if r else "", "figures": len(r["figures"]) if r else "",
-                     "executed": r["executed"] if r else ""})
+        rows.append(
+            {
+                "page": f"<a href='{n}.html'>{_html_escape(page_title(n))}</a>",
+                "profile": r["profile"] if r else "not executed",
+                "runs": r["runs"] if r else "",
+                "figures": len(r["figures"]) if r else "",
+                "executed": r["executed"] if r else "",
+            }
+        )
     import pandas as pd
 
-    _display_styler(pd.DataFrame(rows).style.hide(axis="index").set_table_attributes("class='fb-table table'")
-                    .set_caption("the pages of this book and the profile each was executed with"))
+    _display_styler(
+        pd.DataFrame(rows)
+        .style.hide(axis="index")
+        .set_table_attributes("class='fb-table table'")
+        .set_caption("the pages of this book and the profile each was executed with")
+    )
     columns = columns or [(profile, all_claims(None, profile))]
     counts = {name: Counter(c.verdict for c in vs) for name, vs in columns}
     verdicts = list(dict.fromkeys(v for c in counts.values() for v, _ in c.most_common()))
-    _display_styler(pd.DataFrame([{"verdict": v, **{name: counts[name].get(v, 0) for name, _ in columns}} for v in verdicts])
-                    .style.hide(axis="index").set_table_attributes("class='fb-table table'")
-                    .set_caption("the claims page's verdicts on every rung (a rung in training: its committed slices "
-                         "together): number of claims per verdict"))
+    _display_styler(
+        pd.DataFrame([{"verdict": v, **{name: counts[name].get(v, 0) for name, _ in columns}} for v in verdicts])
+        .style.hide(axis="index")
+        .set_table_attributes("class='fb-table table'")
+        .set_caption(
+            "the claims page's verdicts on every rung (a rung in training: its committed slices "
+            "together): number of claims per verdict"
+        )
+    )

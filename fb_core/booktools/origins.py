@@ -191,7 +191,9 @@ def _measured_cpu(bundle_name: str) -> str | None:
         prof = get_profile(rung)
         for t in [*prof.throughputs, *[s.throughput for s in prof.slices if s.throughput]]:
             m = t.measured
-            if f"results/{bundle_name}" in m and (f"the {stem} slice's sweep" in m or f"the {stem} profile's sweep" in m):
+            if f"results/{bundle_name}" in m and (
+                f"the {stem} slice's sweep" in m or f"the {stem} profile's sweep" in m
+            ):
                 cpu = re.search(r"\bon (?:a |an |this project's )(.+?), CONFIG_VERSION", m)
                 if cpu:
                     return cpu.group(1)
@@ -208,16 +210,25 @@ def trained_on(bundle: dict) -> dict:
 
     exported = bundle.get("exported_on") or {}
     if isinstance(exported.get("cpu"), dict):
-        return {"text": cpu_text(exported["cpu"]), "source": "the bundle's manifest (the CPU it was exported on)",
-                "cpu": exported["cpu"]}
+        return {
+            "text": cpu_text(exported["cpu"]),
+            "source": "the bundle's manifest (the CPU it was exported on)",
+            "cpu": exported["cpu"],
+        }
     measured = _measured_cpu(str(bundle.get("bundle")))
-    recorded = (f"the bundle itself records only the device \"{', '.join(bundle.get('devices') or ['?'])}\" and the "
-                f"machine type \"{exported.get('machine', '?')}\"")
+    recorded = (
+        f'the bundle itself records only the device "{", ".join(bundle.get("devices") or ["?"])}" and the '
+        f'machine type "{exported.get("machine", "?")}"'
+    )
     if measured:
         if "AVX" not in measured and "AMX" not in measured:
             measured += ", instruction-set flags not named"
-        return {"text": measured, "source": "as the measured sweep that made the bundle names it, in "
-                                            "fb_core/experiments/profiles.py; " + recorded, "cpu": None}
+        return {
+            "text": measured,
+            "source": "as the measured sweep that made the bundle names it, in "
+            "fb_core/experiments/profiles.py; " + recorded,
+            "cpu": None,
+        }
     return {"text": UNRECORDED, "source": recorded, "cpu": None}
 
 
@@ -229,11 +240,22 @@ def bundle_entries(origins: dict) -> list[dict]:
         b = o["bundle"]
         if not b:
             continue
-        e = seen.setdefault(b.get("bundle"), {
-            "bundle": b.get("bundle"), "profile": b.get("profile"), "slice": b.get("slice"),
-            "commit": (b.get("code") or {}).get("commit"), "dirty": (b.get("code") or {}).get("dirty"),
-            "created": b.get("created"), "devices": b.get("devices"), "exported_on": b.get("exported_on"),
-            "trained_on": trained_on(b), "regenerate": b.get("regenerate"), "runs": 0})
+        e = seen.setdefault(
+            b.get("bundle"),
+            {
+                "bundle": b.get("bundle"),
+                "profile": b.get("profile"),
+                "slice": b.get("slice"),
+                "commit": (b.get("code") or {}).get("commit"),
+                "dirty": (b.get("code") or {}).get("dirty"),
+                "created": b.get("created"),
+                "devices": b.get("devices"),
+                "exported_on": b.get("exported_on"),
+                "trained_on": trained_on(b),
+                "regenerate": b.get("regenerate"),
+                "runs": 0,
+            },
+        )
         e["runs"] += 1
     return sorted(seen.values(), key=lambda b: bundle_order(str(b["bundle"])))
 
@@ -260,7 +282,8 @@ def _rungs(ids, records, profile: str, computed: str | None, origins: dict) -> t
     if computed or not ids:
         return [], "the figure's rows, which name no run: computed on the page"
     return [{"rung": profile, "runs": len(ids), "slices": []}], (
-        "the page, as it names it: the figure's runs are in no rung of today's code")
+        "the page, as it names it: the figure's runs are in no rung of today's code"
+    )
 
 
 def rung_text(rungs: list[dict], computed: str | None = None) -> str:
@@ -276,12 +299,17 @@ def _drawn_on() -> dict:
 
     from fb_core.machine import cpu_info
 
-    return {"cpu": cpu_info(), "python": platform.python_version(), "code": git_commit(),
-            "environment_lock": lock_hash()}
+    return {
+        "cpu": cpu_info(),
+        "python": platform.python_version(),
+        "code": git_commit(),
+        "environment_lock": lock_hash(),
+    }
 
 
-def figure_provenance(name: str, profile: str, records: list[dict], *, runs=None, computed: str | None = None,
-                      files=(), store=None) -> dict:
+def figure_provenance(
+    name: str, profile: str, records: list[dict], *, runs=None, computed: str | None = None, files=(), store=None
+) -> dict:
     """The provenance record of figure `name` (module docstring): `records` are the rows it was
     drawn from (its CSV), `runs` the run rows behind it where those rows name no run (default:
     the records' run ids), `computed` what a figure drawn without runs of the store computes,
@@ -299,23 +327,39 @@ def figure_provenance(name: str, profile: str, records: list[dict], *, runs=None
     rerun = []
     for b in bundles:
         rerun.append(b["regenerate"])
-    here = sorted({(o["rung"], o["slice"]) for o in origins.values() if not o["bundle"] and o["rung"]},
-                  key=lambda x: rung_order(x[0]))
+    here = sorted(
+        {(o["rung"], o["slice"]) for o in origins.values() if not o["bundle"] and o["rung"]},
+        key=lambda x: rung_order(x[0]),
+    )
     for rung, sl in here:
         rerun.append(f"python cli.py sweep --profile {rung}" + (f" --slice {sl}" if sl else ""))
     seeds = sorted({r["seed"] for r in source if r.get("seed") is not None})
     steps = sorted({int(r["steps"]) for r in source if isinstance(r.get("steps"), (int, float))})
     cmd = figure_command(page, built)
-    what = ("re-executes " + (f"the {page} page's notebook" if page else "every notebook")
-            + " (the CLI's finest unit: every figure of the page is redrawn), after importing the committed results "
-            f"bundles and training the {built} rung's missing runs")
+    what = (
+        "re-executes "
+        + (f"the {page} page's notebook" if page else "every notebook")
+        + " (the CLI's finest unit: every figure of the page is redrawn), after importing the committed results "
+        f"bundles and training the {built} rung's missing runs"
+    )
     if rungs and ids:
         what += f"; it draws this figure from the run store's {rung_text(rungs)} runs"
     return {
-        "figure": name, "page": page, "files": [f"{name}.csv", *files], "rung": rung_text(rungs, computed),
-        "rungs": rungs, "rungs_from": how, "caption_profile": profile, "book_profile": built,
-        "computed": computed, "runs": len(ids), "run_ids": ids, "seeds": seeds, "steps": steps,
-        "bundles": bundles, "trained_in_this_store": sum(1 for o in origins.values() if not o["bundle"]),
+        "figure": name,
+        "page": page,
+        "files": [f"{name}.csv", *files],
+        "rung": rung_text(rungs, computed),
+        "rungs": rungs,
+        "rungs_from": how,
+        "caption_profile": profile,
+        "book_profile": built,
+        "computed": computed,
+        "runs": len(ids),
+        "run_ids": ids,
+        "seeds": seeds,
+        "steps": steps,
+        "bundles": bundles,
+        "trained_in_this_store": sum(1 for o in origins.values() if not o["bundle"]),
         "drawn_on": {**_drawn_on(), "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")},
         "regenerate": {"figure": cmd, "what": what, "runs": rerun},
     }
@@ -344,9 +388,11 @@ def bundle_line(b: dict, runs: bool = True) -> str:
     commit = str(b.get("commit") or "unknown")[:12] + (" (with uncommitted changes)" if b.get("dirty") else "")
     t = b.get("trained_on") or {}
     held = f": {b['runs']} of these runs" if runs and b.get("runs") else ""
-    return (f"<code>{_e(b['bundle'])}</code>{held}, made {_e(b.get('created'))} by commit <code>{_e(commit)}</code>; "
-            f"trained on: {_e(t.get('text', UNRECORDED))} ({_e(t.get('source', ''))}); "
-            f"retrain: <code>{_e(b.get('regenerate'))}</code>")
+    return (
+        f"<code>{_e(b['bundle'])}</code>{held}, made {_e(b.get('created'))} by commit <code>{_e(commit)}</code>; "
+        f"trained on: {_e(t.get('text', UNRECORDED))} ({_e(t.get('source', ''))}); "
+        f"retrain: <code>{_e(b.get('regenerate'))}</code>"
+    )
 
 
 def figure_html(rec: dict) -> str:
@@ -356,16 +402,24 @@ def figure_html(rec: dict) -> str:
 
     rungs = rec["rungs"]
     if rungs:
-        counts = [f"{e['rung']}" + (f", {e['runs']} run{'s' if e['runs'] != 1 else ''}" if e["runs"] else "")
-                  + (f", slice{'s' if len(e['slices']) != 1 else ''} {', '.join(e['slices'])}" if e["slices"] else "")
-                  for e in rungs]
-        rung = (f"the {rungs[0]['rung']} rung" if len(rungs) == 1 else "the rungs " + rung_text(rungs))
+        counts = [
+            f"{e['rung']}"
+            + (f", {e['runs']} run{'s' if e['runs'] != 1 else ''}" if e["runs"] else "")
+            + (f", slice{'s' if len(e['slices']) != 1 else ''} {', '.join(e['slices'])}" if e["slices"] else "")
+            for e in rungs
+        ]
+        rung = f"the {rungs[0]['rung']} rung" if len(rungs) == 1 else "the rungs " + rung_text(rungs)
         detail = "; ".join(counts)
     else:
         rung, detail = rec["rung"], "none: no run of the run store"
     n = len(rec["bundles"])
-    src = (f", from {n} results bundle{'s' if n != 1 else ''}" if n else
-           ", trained into this run store" if rec["runs"] else "")
+    src = (
+        f", from {n} results bundle{'s' if n != 1 else ''}"
+        if n
+        else ", trained into this run store"
+        if rec["runs"]
+        else ""
+    )
     # one short line (the rung, and the file); the command, bundles and machine folded under it
     summary = f"<b>Provenance</b>: {_e(rung)}{_e(src)}; {link(rec['figure'])}"
     items = [("rung", _e(detail) + f" <small>(found from {_e(rec['rungs_from'])})</small>")]
@@ -374,15 +428,30 @@ def figure_html(rec: dict) -> str:
     if n:
         items.append(("runs from", "<ul>" + "".join(f"<li>{bundle_line(b)}</li>" for b in rec["bundles"]) + "</ul>"))
     if rec["trained_in_this_store"] and rec["runs"]:
-        items.append(("trained into this store", f"{rec['trained_in_this_store']} run(s), imported from no bundle "
-                                                 "(their summaries record the device only); retrain: "
-                      + ", ".join(f"<code>{_e(c)}</code>" for c in rec["regenerate"]["runs"]
-                                  if c.startswith("python cli.py sweep") and "&&" not in c)))
+        items.append(
+            (
+                "trained into this store",
+                f"{rec['trained_in_this_store']} run(s), imported from no bundle "
+                "(their summaries record the device only); retrain: "
+                + ", ".join(
+                    f"<code>{_e(c)}</code>"
+                    for c in rec["regenerate"]["runs"]
+                    if c.startswith("python cli.py sweep") and "&&" not in c
+                ),
+            )
+        )
     d = rec["drawn_on"]
-    items.append(("drawn on", f"{_e(cpu_text(d['cpu']))}, Python {_e(d['python'])}, git commit "
-                              f"<code>{_e(d['code'])}</code>, environment.lock sha256 <code>{_e(d['environment_lock'])}</code>, "
-                              f"{_e(d['executed'])}"))
+    items.append(
+        (
+            "drawn on",
+            f"{_e(cpu_text(d['cpu']))}, Python {_e(d['python'])}, git commit "
+            f"<code>{_e(d['code'])}</code>, environment.lock sha256 <code>{_e(d['environment_lock'])}</code>, "
+            f"{_e(d['executed'])}",
+        )
+    )
     items.append(("regenerate", f"<code>{_e(rec['regenerate']['figure'])}</code>: {_e(rec['regenerate']['what'])}"))
     body = "".join(f"<li><b>{k}</b>: {v}</li>" for k, v in items)
-    return (f"<details class='fb-figprov' data-rungs='{_e(','.join(e['rung'] for e in rungs))}'>"
-            f"<summary>{summary}</summary><ul>{body}</ul></details>")
+    return (
+        f"<details class='fb-figprov' data-rungs='{_e(','.join(e['rung'] for e in rungs))}'>"
+        f"<summary>{summary}</summary><ul>{body}</ul></details>"
+    )

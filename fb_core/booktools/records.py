@@ -14,8 +14,12 @@ from pathlib import Path
 from fb_core import validate
 from fb_core.booktools import build
 from fb_core.booktools.build import PROFILE_NAMES, notebook_names, page_title
-from fb_core.booktools.origins import (bundle_order as _bundle_order, git_commit as _git_commit,  # noqa: F401
-                                       lock_hash, tidy_records)
+from fb_core.booktools.origins import (
+    bundle_order as _bundle_order,  # noqa: F401
+    git_commit as _git_commit,  # noqa: F401
+    lock_hash,
+    tidy_records,
+)
 
 #: What the current page has shown so far (display.show_figure and the tables add to it); the
 #: footer records it and starts the next page afresh.
@@ -70,10 +74,13 @@ def summary_problems(record: dict, data_dir: Path | None = None) -> list[str]:
                         vals.append(v)
                 mean = sum(vals) / len(vals) if vals else math.nan
                 same_mean = (not vals and not math.isfinite(shown["mean"])) or math.isclose(
-                    mean, shown["mean"], rel_tol=1e-9, abs_tol=1e-12)
+                    mean, shown["mean"], rel_tol=1e-9, abs_tol=1e-12
+                )
                 if len(vals) != shown["n"] or not same_mean:
-                    problems.append(f"{where}: {metric} shows {shown['n']} seeds, mean {shown['mean']:.6g}; "
-                                    f"the figure's runs give {len(vals)}, {mean:.6g}")
+                    problems.append(
+                        f"{where}: {metric} shows {shown['n']} seeds, mean {shown['mean']:.6g}; "
+                        f"the figure's runs give {len(vals)}, {mean:.6g}"
+                    )
     return problems
 
 
@@ -89,8 +96,9 @@ def _e(text) -> str:
 PAGE_SUFFIX = ".page.provenance.json"
 
 
-def provenance_record(name: str, profile: str, rows=None, *, title: str | None = None,
-                      computed: str | None = None) -> dict:
+def provenance_record(
+    name: str, profile: str, rows=None, *, title: str | None = None, computed: str | None = None
+) -> dict:
     """What built a page: the profile the book was built with (`profile`, the notebook's
     parameter), the rungs its figures draw (each figure's own record: ``figures``), runs and
     seeds behind it (from `rows`, the tidy run rows the page read; None for a page without runs
@@ -110,11 +118,24 @@ def provenance_record(name: str, profile: str, rows=None, *, title: str | None =
     rungs = sorted({r for f in figures for r in f.get("rungs", [])}, key=origins.rung_order)
     from fb_core.machine import cpu_info
 
-    return {"page": name, "title": title or name, "profile": profile, "rungs": rungs, "runs": len(runs),
-            "seeds": seeds, "steps": steps, "computed": computed, "paper_steps": int(make_config("full").steps),
-            "commit": _git_commit(), "environment_lock": lock_hash(), "cpu": cpu_info(),
-            "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "figures": figures, "summaries": list(PAGE["summaries"]), "bundles": _bundles(runs)}
+    return {
+        "page": name,
+        "title": title or name,
+        "profile": profile,
+        "rungs": rungs,
+        "runs": len(runs),
+        "seeds": seeds,
+        "steps": steps,
+        "computed": computed,
+        "paper_steps": int(make_config("full").steps),
+        "commit": _git_commit(),
+        "environment_lock": lock_hash(),
+        "cpu": cpu_info(),
+        "executed": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "figures": figures,
+        "summaries": list(PAGE["summaries"]),
+        "bundles": _bundles(runs),
+    }
 
 
 def _bundles(run_ids) -> list[dict]:
@@ -138,8 +159,9 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None, 
 
     rec = provenance_record(name, profile, rows, title=title or page_title(name), computed=computed)
     if rec["steps"]:
-        budget = (f"{' / '.join(f'{s:,}' for s in rec['steps'])} gradient steps per run "
-                  f"(the paper: {rec['paper_steps']:,})")
+        budget = (
+            f"{' / '.join(f'{s:,}' for s in rec['steps'])} gradient steps per run (the paper: {rec['paper_steps']:,})"
+        )
         runs = f"{rec['runs']} training runs, seeds {', '.join(map(str, rec['seeds']))}"
     elif computed:
         budget = computed
@@ -153,30 +175,54 @@ def provenance(name: str, profile: str, rows=None, *, title: str | None = None, 
         for r in f.get("rungs") or ["computed on the page"]:
             by_rung.setdefault(r, []).append(origins.link(fig) if fig else _e(f["csv"]))
     drawn = "; ".join(f"<b>{_e(r)}</b>: {', '.join(links)}" for r, links in by_rung.items())
-    items = [("built with", f"<code>--profile {rec['profile']}</code>, the rung this book regenerates"
-                            + (" (the rung each figure draws: under it, and here)" if rec["figures"] else ""))]
+    items = [
+        (
+            "built with",
+            f"<code>--profile {rec['profile']}</code>, the rung this book regenerates"
+            + (" (the rung each figure draws: under it, and here)" if rec["figures"] else ""),
+        )
+    ]
     if drawn:  # folded: a line per rung of file links would fill a screen on the claims page
-        items.append(("rungs drawn, figure by figure",
-                      f"<details class='fb-drawn'><summary>{_e(', '.join(by_rung))} (the figures' files)</summary>"
-                      f"{drawn}</details>"))
-    items += [("runs", _e(runs)), ("budget", _e(budget)),
-              ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
-              ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
-              ("drawn on", _e(cpu_text(rec["cpu"]))),
-              ("executed", _e(rec["executed"])),
-              ("this page's record", f"<a class='fb-prov' data-kind='provenance' href='data/{_e(name)}{PAGE_SUFFIX}'>"
-                                     f"{_e(name)}{PAGE_SUFFIX}</a>")]
+        items.append(
+            (
+                "rungs drawn, figure by figure",
+                f"<details class='fb-drawn'><summary>{_e(', '.join(by_rung))} (the figures' files)</summary>"
+                f"{drawn}</details>",
+            )
+        )
+    items += [
+        ("runs", _e(runs)),
+        ("budget", _e(budget)),
+        ("code", f"git commit <code>{_e(rec['commit'])}</code>"),
+        ("environment", f"environment.lock sha256 <code>{rec['environment_lock']}</code>"),
+        ("drawn on", _e(cpu_text(rec["cpu"]))),
+        ("executed", _e(rec["executed"])),
+        (
+            "this page's record",
+            f"<a class='fb-prov' data-kind='provenance' href='data/{_e(name)}{PAGE_SUFFIX}'>"
+            f"{_e(name)}{PAGE_SUFFIX}</a>",
+        ),
+    ]
     lines = [origins.bundle_line(b) for b in rec["bundles"]]
     if len(lines) == 1:
         items.append(("runs from a results bundle", lines[0]))
     elif lines:  # several: their names in a line, each one's making folded under it
         names = ", ".join(f"<code>{_e(b['bundle'])}</code>" for b in rec["bundles"])
-        items.append((f"runs from {len(lines)} results bundles",
-                      f"<details class='fb-bundles'><summary>{names}</summary><ul>"
-                      + "".join(f"<li>{x}</li>" for x in lines) + "</ul></details>"))
+        items.append(
+            (
+                f"runs from {len(lines)} results bundles",
+                f"<details class='fb-bundles'><summary>{names}</summary><ul>"
+                + "".join(f"<li>{x}</li>" for x in lines)
+                + "</ul></details>",
+            )
+        )
     body = "".join(f"<li><b>{k}</b>: {v}</li>" for k, v in items)
-    display(HTML(f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
-                 f"<ul>{body}</ul></div>"))
+    display(
+        HTML(
+            f"<div class='admonition note fb-provenance'><p class='admonition-title'>Provenance</p>"
+            f"<ul>{body}</ul></div>"
+        )
+    )
     build.DATA_DIR.mkdir(parents=True, exist_ok=True)
     atomic_write_text(build.DATA_DIR / f"{name}{PAGE_SUFFIX}", json.dumps(rec, indent=1))
     PAGE["figures"] = []
@@ -195,7 +241,6 @@ def page_records(names: list[str] | None = None) -> list[dict]:
     return out
 
 
-
 #: Figures allowed to read worse on a phone than legibility asks (issue 39): per page, (figures whose smallest label
 #: is below legibility.PHONE_MIN_LABEL_PX, 9 px, as shown on a 390 px phone; figures with texts that run into each
 #: other, legibility.text_overlaps). None: measured on 2026-12-25 on every page executed on a store with every
@@ -211,8 +256,12 @@ def phone_counts(record: dict) -> tuple[int, int]:
     from fb_core.plots.legibility import PHONE_MIN_LABEL_PX
 
     figs = record.get("figures", [])
-    small = sum(1 for f in figs if (f.get("phone") or {}).get("label_px_phone") is not None
-                and f["phone"]["label_px_phone"] < PHONE_MIN_LABEL_PX)
+    small = sum(
+        1
+        for f in figs
+        if (f.get("phone") or {}).get("label_px_phone") is not None
+        and f["phone"]["label_px_phone"] < PHONE_MIN_LABEL_PX
+    )
     return small, sum(1 for f in figs if f.get("text_overlaps"))
 
 
@@ -222,10 +271,15 @@ def phone_problems(record: dict) -> list[str]:
     allowed = PHONE_PENDING.get(record.get("page"), (0, 0))
     out = []
     if small > allowed[0]:
-        low = [f"{f['png']} {f['phone']['label_px_phone']:.1f} px" for f in record.get("figures", [])
-               if (f.get("phone") or {}).get("label_px_phone") is not None and f["phone"]["label_px_phone"] < 9]
+        low = [
+            f"{f['png']} {f['phone']['label_px_phone']:.1f} px"
+            for f in record.get("figures", [])
+            if (f.get("phone") or {}).get("label_px_phone") is not None and f["phone"]["label_px_phone"] < 9
+        ]
         out.append(f"{small} figures with labels under 9 px on a 390 px phone (at most {allowed[0]}): {low}")
     if overlap > allowed[1]:
-        out.append(f"{overlap} figures with texts running into each other (at most {allowed[1]}): "
-                   f"{[(f['png'], f['text_overlaps'][:2]) for f in record.get('figures', []) if f.get('text_overlaps')]}")
+        out.append(
+            f"{overlap} figures with texts running into each other (at most {allowed[1]}): "
+            f"{[(f['png'], f['text_overlaps'][:2]) for f in record.get('figures', []) if f.get('text_overlaps')]}"
+        )
     return out

@@ -9,12 +9,19 @@ def register(sub) -> None:
     p = sub.add_parser("figures", help="execute the book's notebooks with papermill (regenerates every figure)")
     p.add_argument("--profile", required=True, help=PROFILE_HELP)
     p.add_argument("--only", nargs="+", metavar="NAME", help="only these notebooks (names of book/NAME.py)")
-    p.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
+    p.add_argument(
+        "--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))"
+    )
     p.set_defaults(func=figures_cmd)
-    b = sub.add_parser("book", help="run the figures, build the HTML book strictly (-W) into _build/html, and "
-                                    "screenshot three pages at 1280 px into _build/screenshots")
+    b = sub.add_parser(
+        "book",
+        help="run the figures, build the HTML book strictly (-W) into _build/html, and "
+        "screenshot three pages at 1280 px into _build/screenshots",
+    )
     b.add_argument("--profile", required=True, help=PROFILE_HELP)
-    b.add_argument("--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))")
+    b.add_argument(
+        "--workers", default=None, help="worker processes training the missing runs first (default: min(2, cores))"
+    )
     b.set_defaults(func=book_cmd)
 
 

@@ -25,10 +25,13 @@ def register(sub) -> None:
     s.add_argument("--out", required=True, help=f"output image path ({', '.join(FIGURE_FORMATS)})")
     s.set_defaults(func=show_cmd)
 
-    r = esub.add_parser("rollout", help="apply actions from a start position; write the position after every base step",
-                        description="From position (X, Y), apply the actions of A.npy (shape (T, 2), one per base step, "
-                        "clipped to [-1, 1]) and write the T positions after each step as a (T, 2) float64 .npy file. "
-                        "No goal: the rollout never ends early.")
+    r = esub.add_parser(
+        "rollout",
+        help="apply actions from a start position; write the position after every base step",
+        description="From position (X, Y), apply the actions of A.npy (shape (T, 2), one per base step, "
+        "clipped to [-1, 1]) and write the T positions after each step as a (T, 2) float64 .npy file. "
+        "No goal: the rollout never ends early.",
+    )
     r.add_argument("--env", default="four-rooms", help=f"maze, one of {', '.join(MAP_NAMES)} (default four-rooms)")
     r.add_argument("--backend", default="torch", help=f"one of {', '.join(BACKENDS)} (default torch)")
     r.add_argument("--start", required=True, help="start position X,Y (in a free cell)")
@@ -65,7 +68,9 @@ def load_actions(path) -> np.ndarray:
     except (ValueError, OSError) as exc:
         raise UsageError(f"invalid actions {str(path)!r}: not a numeric .npy file ({exc})") from None
     if not isinstance(a, np.ndarray) or a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 1:
-        raise UsageError(f"invalid actions {str(path)!r}: shape {getattr(a, 'shape', None)}, expected (T, 2) with T >= 1")
+        raise UsageError(
+            f"invalid actions {str(path)!r}: shape {getattr(a, 'shape', None)}, expected (T, 2) with T >= 1"
+        )
     if not np.issubdtype(a.dtype, np.number) or not np.isfinite(a).all():
         raise UsageError(f"invalid actions {str(path)!r}: must be finite numbers")
     return a.astype(np.float64)
@@ -78,7 +83,9 @@ def show_cmd(args) -> int:
     out = validate.writable_file("out", args.out)
     fmt = out.suffix.lstrip(".").lower()
     if fmt not in FIGURE_FORMATS:
-        raise UsageError(f"invalid out {str(out)!r}: the suffix must be one of {', '.join('.' + f for f in FIGURE_FORMATS)}")
+        raise UsageError(
+            f"invalid out {str(out)!r}: the suffix must be one of {', '.join('.' + f for f in FIGURE_FORMATS)}"
+        )
     import matplotlib
 
     matplotlib.use("Agg")

@@ -6,13 +6,15 @@ from __future__ import annotations
 
 def register(sub) -> None:
     r = sub.add_parser(
-        "readme", help="print, write or check the README's scorecard (generated from results/verdicts.json)",
+        "readme",
+        help="print, write or check the README's scorecard (generated from results/verdicts.json)",
         description="The README's table of what reproduces (the verdicts of the longest rung of the ladder, a sliced "
         "rung read across its committed slices together) is generated from the golden file results/verdicts.json "
         "and sits between two marker lines of README.md. Without an option: print the block. --write: put it into "
         "the README (nothing else changes). --check: exit 1, with a diff, when the README's block differs from the "
         "golden file's; 0 when they agree. Bad input (a missing file, a golden file that is not one, a README "
-        "without its markers) exits 2 and writes nothing.")
+        "without its markers) exits 2 and writes nothing.",
+    )
     how = r.add_mutually_exclusive_group()
     how.add_argument("--write", action="store_true", help="regenerate the README's block from the golden file")
     how.add_argument("--check", action="store_true", help="exit 1 when the README's block and the golden file differ")

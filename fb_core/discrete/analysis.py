@@ -10,7 +10,13 @@ import numpy as np
 from fb_core import validate
 from fb_core.discrete.gridworld import DEFAULT_RESOLUTION, DEFAULT_SLIP, make_grid_mdp, uniform_policy
 from fb_core.discrete.spectra import spectrum
-from fb_core.discrete.sr import effective_discount, effective_horizon, policy_transition, repeat_transitions, successor_representation
+from fb_core.discrete.sr import (
+    effective_discount,
+    effective_horizon,
+    policy_transition,
+    repeat_transitions,
+    successor_representation,
+)
 
 
 @dataclass(frozen=True)
@@ -40,7 +46,9 @@ def sr_spectrum(env="four-rooms", k=1, gamma=0.95, resolution=DEFAULT_RESOLUTION
     return spectra_table(env, [k], [gamma], resolution, slip)[0]
 
 
-def spectra_table(env="four-rooms", ks=(1,), gammas=(0.95,), resolution=DEFAULT_RESOLUTION, slip=DEFAULT_SLIP) -> list[SpectraRow]:
+def spectra_table(
+    env="four-rooms", ks=(1,), gammas=(0.95,), resolution=DEFAULT_RESOLUTION, slip=DEFAULT_SLIP
+) -> list[SpectraRow]:
     """Spectra of M = (I - gamma P~^pi)^-1 (uniform policy) for every k in ks and gamma in gammas.
     P_a^k and P~^pi are computed once per k. Exact linear algebra, so each table is computed
     once per process (a book page judges every rung, and the rungs share their discrete
@@ -66,10 +74,18 @@ def _spectra_table(env, ks, gammas, resolution, slip) -> list[SpectraRow]:
             sp = spectrum(successor_representation(Pt, g))
             rows.append(
                 SpectraRow(
-                    env=env, resolution=mdp.resolution, slip=mdp.slip, k=k, gamma=g,
-                    gamma_eff=effective_discount(g, k), horizon_eff=effective_horizon(g, k),
-                    num_states=mdp.num_states, num_actions=mdp.num_actions,
-                    stable_rank=sp.stable_rank, nse=sp.nse, singular_values=sp.singular_values,
+                    env=env,
+                    resolution=mdp.resolution,
+                    slip=mdp.slip,
+                    k=k,
+                    gamma=g,
+                    gamma_eff=effective_discount(g, k),
+                    horizon_eff=effective_horizon(g, k),
+                    num_states=mdp.num_states,
+                    num_actions=mdp.num_actions,
+                    stable_rank=sp.stable_rank,
+                    nse=sp.nse,
+                    singular_values=sp.singular_values,
                 )
             )
     return rows
@@ -103,7 +119,12 @@ def cover_columns(settings) -> tuple[list[CoverColumn], tuple[float, float], tup
         ("Baseline", f"k = 1, gamma = {g}", M_base),
         ("Low-Rank", f"k = 1, gamma = {g}, SVD rank {settings.low_rank}", truncated_svd(M_base, settings.low_rank)),
         ("High gamma", f"k = 1, gamma = {settings.gamma_high}", successor_representation(P1, settings.gamma_high)),
-        ("Temp. Abs.", f"k = {settings.k_default}, gamma = {g} (nominal; gamma_eff = {effective_discount(g, settings.k_default):.4f})", successor_representation(Pk, g)),
+        (
+            "Temp. Abs.",
+            f"k = {settings.k_default}, gamma = {g} "
+            f"(nominal; gamma_eff = {effective_discount(g, settings.k_default):.4f})",
+            successor_representation(Pk, g),
+        ),
     ]
     cols = [CoverColumn(t, lab, sr_row_grid(M, mdp, start), q_grid(M, mdp, goal)) for t, lab, M in variants]
     pos = lambda s: (float(mdp.cells[s, 1]), float(mdp.cells[s, 0]))  # noqa: E731 (x = col, y = row)

@@ -11,7 +11,8 @@ Defaults, and why (also on the book's spectra page):
   640 state-action pairs; every spectrum of the k x gamma grid is computed in seconds.
 - ``slip = 0.2``: with a deterministic move, repeating an action for more steps than a room is
   wide always ends at the same wall, so every large k gives the same SR (saturated rooms:
-  docs/claims.md, "Choices the paper leaves open"). The slip adds perpendicular diffusion that keeps growing with k (about sqrt(k slip / 2)
+  docs/claims.md, "Choices the paper leaves open"). The slip adds perpendicular diffusion that keeps growing
+  with k (about sqrt(k slip / 2)
   cells) and lets repeated moves pass doors, so the k sweep up to 50 keeps changing the SR.
   A test checks that the spectra still change between k = 20 and k = 50 on the default layout.
 """

@@ -38,8 +38,13 @@ PROFILES: dict[str, DiscreteSettings] = {
     "reduced": DiscreteSettings(),
     "extended": DiscreteSettings(),  # the exact SR costs seconds: the extended rung changes only training
     "long": DiscreteSettings(),  # likewise the long rung
-    "full": DiscreteSettings(resolution=3, theory_resolution=2, realisation_ds=(4, 8, 16, 32, 64),
-                             realisation_ks=(1, 5), realisation_steps=6000),
+    "full": DiscreteSettings(
+        resolution=3,
+        theory_resolution=2,
+        realisation_ds=(4, 8, 16, 32, 64),
+        realisation_ks=(1, 5),
+        realisation_steps=6000,
+    ),
 }
 
 PROFILE_NAMES = tuple(PROFILES)

@@ -129,12 +129,24 @@ def check_bounds(mdp: GridMDP, ks, ds, gamma: float, pi: np.ndarray | None = Non
             s_rhs = ept.kappa / (1.0 - gamma**k * lam_pt)
             rows.append(
                 BoundCheck(
-                    k=int(k), d=int(d), gamma=float(gamma), lambda_pt=lam_pt, lambda_pa=lam_pa,
-                    kappa_S=ept.kappa, kappa_U=pa.kappa, c_rep=float(c_rep), contraction_rhs=float(c_rhs),
+                    k=int(k),
+                    d=int(d),
+                    gamma=float(gamma),
+                    lambda_pt=lam_pt,
+                    lambda_pa=lam_pa,
+                    kappa_S=ept.kappa,
+                    kappa_U=pa.kappa,
+                    c_rep=float(c_rep),
+                    contraction_rhs=float(c_rhs),
                     contraction_holds=bool(lam_pt <= c_rhs * (1 + tol) + tol),
-                    contraction_slack=_ratio(c_rhs, lam_pt), sigma_m=s_lhs, sigma_rhs=float(s_rhs),
-                    sigma_holds=bool(s_lhs <= s_rhs * (1 + tol) + tol), sigma_slack=_ratio(s_rhs, s_lhs),
-                    defective_S=ept.defective, defective_U=pa.defective, d_below_actions=bool(d < A),
+                    contraction_slack=_ratio(c_rhs, lam_pt),
+                    sigma_m=s_lhs,
+                    sigma_rhs=float(s_rhs),
+                    sigma_holds=bool(s_lhs <= s_rhs * (1 + tol) + tol),
+                    sigma_slack=_ratio(s_rhs, s_lhs),
+                    defective_S=ept.defective,
+                    defective_U=pa.defective,
+                    d_below_actions=bool(d < A),
                 )
             )
     return rows

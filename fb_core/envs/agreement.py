@@ -20,14 +20,18 @@ class AgreementSettings:
 
 
 #: reduced and extended: a few seconds; full: ten times more states
-AGREEMENT_SETTINGS = {"reduced": AgreementSettings(600, 12), "extended": AgreementSettings(600, 12),
-                      "full": AgreementSettings(6000, 30)}
+AGREEMENT_SETTINGS = {
+    "reduced": AgreementSettings(600, 12),
+    "extended": AgreementSettings(600, 12),
+    "full": AgreementSettings(6000, 30),
+}
 
 
 def agreement_settings(profile: str) -> AgreementSettings:
     from fb_core import validate
 
     return AGREEMENT_SETTINGS[validate.choice("profile", profile, tuple(AGREEMENT_SETTINGS))]
+
 
 F64 = torch.float64
 
@@ -66,7 +70,11 @@ def one_step_agreement(map_name: str, n: int = 1000, seed: int = 0) -> dict:
     out = {}
     for c, label in ((0, "0"), (1, "1"), (2, "2+")):
         sel = contacts == c
-        out[label] = (int(sel.sum()), float(err[sel].mean()) if sel.any() else float("nan"), float(err[sel].max()) if sel.any() else float("nan"))
+        out[label] = (
+            int(sel.sum()),
+            float(err[sel].mean()) if sel.any() else float("nan"),
+            float(err[sel].max()) if sel.any() else float("nan"),
+        )
     return out
 
 

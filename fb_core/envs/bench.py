@@ -59,7 +59,9 @@ def ogbench_rate(map_name: str, min_seconds: float = 1.0, seed: int = 0) -> floa
     return _rate(step, 1, min_seconds, min_steps=200)
 
 
-def bench(map_name: str = "maze", ns=(1, 256, 4096), device="cpu", min_seconds: float = 1.0, threads: int | None = 1) -> dict:
+def bench(
+    map_name: str = "maze", ns=(1, 256, 4096), device="cpu", min_seconds: float = 1.0, threads: int | None = 1
+) -> dict:
     """Steps per second of the batched backend at each N and of one OGBench env, same run.
     ``threads``: torch intra-op threads during the measurement (None: leave as is)."""
     before = torch.get_num_threads()
@@ -90,7 +92,10 @@ def bench(map_name: str = "maze", ns=(1, 256, 4096), device="cpu", min_seconds: 
 def format_table(result: dict) -> str:
     og = result["ogbench_steps_per_s"]
     lines = [
-        f"map {result['map']}, device {result['device']}, torch threads {result['torch_threads']}; base steps per second",
+        (
+            f"map {result['map']}, device {result['device']}, torch threads {result['torch_threads']}; "
+            "base steps per second"
+        ),
         f"{'backend':<28}{'steps/s':>14}{'x one OGBench env':>20}",
         f"{'OGBench (MuJoCo), 1 env':<28}{og:>14,.0f}{1.0:>20.1f}",
     ]

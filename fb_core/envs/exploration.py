@@ -31,8 +31,15 @@ def coverage_checkpoints(total_base_steps: int) -> list[int]:
 COVERAGE_SHARES = (0.25, 0.50, 0.75)
 
 
-def random_coverage_curve(map_name: str, base_steps: int, k: int = 1, seeds: int = 5, seed: int = 0,
-                          max_steps: int = MAX_STEPS, stop_at: float | None = None) -> tuple[list[int], np.ndarray]:
+def random_coverage_curve(
+    map_name: str,
+    base_steps: int,
+    k: int = 1,
+    seeds: int = 5,
+    seed: int = 0,
+    max_steps: int = MAX_STEPS,
+    stop_at: float | None = None,
+) -> tuple[list[int], np.ndarray]:
     """Uniform random actions in [-1, 1]^2, each held for k base steps, in `seeds` independent
     environments (one row each) for `base_steps` base steps (or until the mean coverage over
     the rows reaches `stop_at`). Returns (the checkpoints of coverage_checkpoints(base_steps)
@@ -62,8 +69,9 @@ def random_coverage_curve(map_name: str, base_steps: int, k: int = 1, seeds: int
     return at, out
 
 
-def checkpoints_at_shares(map_name: str, base_steps: int, shares=COVERAGE_SHARES, seeds: int = 5,
-                          seed: int = 0) -> dict[float, int | None]:
+def checkpoints_at_shares(
+    map_name: str, base_steps: int, shares=COVERAGE_SHARES, seeds: int = 5, seed: int = 0
+) -> dict[float, int | None]:
     """For each share, the first checkpoint at which random actions at k = 1 cover at least
     that share of the maze's free cells (mean over `seeds` environments), or None if they do
     not within `base_steps`."""

@@ -131,7 +131,9 @@ class PixelRenderer:
         bg = self.background[r_idx, c_idx].float()  # (N, K, K, 3)
         if return_terms:
             return rows, cols, cover, shade, visible
-        patch = bg * (1 - cover[..., None]) + cover[..., None] * self.ball_rgb + shade[..., None] * self.ball_shade  # (N, K, K, 3)
+        patch = (
+            bg * (1 - cover[..., None]) + cover[..., None] * self.ball_rgb + shade[..., None] * self.ball_shade
+        )  # (N, K, K, 3)
         frames = self.background.expand(n, S, S, 3).clone()  # (N, S, S, 3) uint8
         b_idx = torch.arange(n, device=self.device)[:, None, None].expand(n, K, K)
         keep = visible  # off-image window pixels are not written

@@ -102,7 +102,12 @@ def arena_bounds(map_name: str) -> tuple[float, float, float, float]:
     (free cells and inner walls). Every position the ball's centre can reach lies inside."""
     rows, cols = maze_map(map_name).shape
     h = MAZE_UNIT / 2
-    return (-OFFSET + MAZE_UNIT - h, MAZE_UNIT * (cols - 2) - OFFSET + h, -OFFSET + MAZE_UNIT - h, MAZE_UNIT * (rows - 2) - OFFSET + h)
+    return (
+        -OFFSET + MAZE_UNIT - h,
+        MAZE_UNIT * (cols - 2) - OFFSET + h,
+        -OFFSET + MAZE_UNIT - h,
+        MAZE_UNIT * (rows - 2) - OFFSET + h,
+    )
 
 
 def tasks_from_draws(free: torch.Tensor, cell_a: torch.Tensor, cell_b: torch.Tensor, noise: torch.Tensor):
@@ -288,7 +293,9 @@ class PointMaze:
         # the shortcut's and physics_numpy's answer, whatever the batch's other rows (a face
         # penetration below the slack eps would otherwise let the zero 'corner alone' win).
         ok &= torch.stack([torch.ones_like(ax), ac, ax & ac, ay & ac], dim=1)
-        size = torch.where(ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype))
+        size = torch.where(
+            ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype)
+        )
         best = size.argmin(dim=1)  # (M,)
         return p + cands.gather(1, best[:, None, None].expand(-1, 1, 2))[:, 0]
 
@@ -303,7 +310,9 @@ class PointMaze:
         cells = self.cell_of(p)[:, None, :] + self._nbr[None]  # (M, 9, 2)
         inside = (cells[..., 0] >= 0) & (cells[..., 0] < rows) & (cells[..., 1] >= 0) & (cells[..., 1] < cols)
         wall = self.walls[cells[..., 0].clamp(0, rows - 1), cells[..., 1].clamp(0, cols - 1)] | ~inside  # (M, 9)
-        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(p.dtype)
+        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(
+            p.dtype
+        )
         h = MAZE_UNIT / 2
         closest = torch.maximum(torch.minimum(p[:, None, :], centre + h), centre - h)  # (M, 9, 2)
         diff = p[:, None, :] - closest  # (M, 9, 2)
@@ -323,9 +332,13 @@ class PointMaze:
                 pair_ok = active[:, k] & active[:, l]
                 cands.append(torch.where(pair_ok[:, None], torch.stack([x, y], -1), torch.zeros_like(p))[:, None, :])
         cands = torch.cat(cands, dim=1)  # (M, 46, 2)
-        meets = ((cands[:, :, None, :] * n[:, None, :, :]).sum(-1) >= b[:, None, :] - 100 * torch.finfo(p.dtype).eps) | ~active[:, None, :]
+        meets = (
+            (cands[:, :, None, :] * n[:, None, :, :]).sum(-1) >= b[:, None, :] - 100 * torch.finfo(p.dtype).eps
+        ) | ~active[:, None, :]
         ok = meets.all(dim=-1)  # (M, 46)
-        size = torch.where(ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype))
+        size = torch.where(
+            ok, torch.linalg.vector_norm(cands, dim=-1), torch.full_like(ok, float("inf"), dtype=p.dtype)
+        )
         best = size.argmin(dim=1)
         return p + cands.gather(1, best[:, None, None].expand(-1, 1, 2))[:, 0]
 
@@ -336,7 +349,9 @@ class PointMaze:
         cells = self.cell_of(xy)[:, None, :] + self._nbr[None]  # (M, 9, 2)
         inside = (cells[..., 0] >= 0) & (cells[..., 0] < rows) & (cells[..., 1] >= 0) & (cells[..., 1] < cols)
         wall = self.walls[cells[..., 0].clamp(0, rows - 1), cells[..., 1].clamp(0, cols - 1)] | ~inside
-        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(xy.dtype)
+        centre = torch.stack([MAZE_UNIT * cells[..., 1] - OFFSET, MAZE_UNIT * cells[..., 0] - OFFSET], dim=-1).to(
+            xy.dtype
+        )
         h = MAZE_UNIT / 2
         closest = torch.maximum(torch.minimum(xy[:, None, :], centre + h), centre - h)
         dist = torch.linalg.vector_norm(xy[:, None, :] - closest, dim=-1)  # (M, 9)
@@ -442,9 +457,16 @@ class PointMaze:
             goal=goal,
         )
 
-    def step_masked(self, action: torch.Tensor, k: torch.Tensor, kmax: int, max_steps: torch.Tensor,
-                    new_start: torch.Tensor | None = None, new_goal: torch.Tensor | None = None,
-                    path: bool = False) -> StepResult:
+    def step_masked(
+        self,
+        action: torch.Tensor,
+        k: torch.Tensor,
+        kmax: int,
+        max_steps: torch.Tensor,
+        new_start: torch.Tensor | None = None,
+        new_goal: torch.Tensor | None = None,
+        path: bool = False,
+    ) -> StepResult:
         """A per-environment action repeat with no host sync: environment m applies its action
         for up to k[m] base steps (k (N,) long, kmax = max(k) a Python int), stops early at
         success or at its time limit max_steps (N,) long, as ``step_repeat``; every
@@ -484,10 +506,17 @@ class PointMaze:
             self.goal = torch.where(done[:, None], new_goal.to(self.dtype), goal)
             steps = torch.where(done, torch.zeros_like(steps), steps)
         self.pos, self.steps = obs, steps
-        return StepResult(obs=obs, final_obs=final, reward=success.to(self.dtype), terminated=success,
-                          truncated=truncated, success=success, goal=goal,
-                          path_obs=torch.stack(trace_pos) if path else None,
-                          path_active=torch.stack(trace_act) if path else None)
+        return StepResult(
+            obs=obs,
+            final_obs=final,
+            reward=success.to(self.dtype),
+            terminated=success,
+            truncated=truncated,
+            success=success,
+            goal=goal,
+            path_obs=torch.stack(trace_pos) if path else None,
+            path_active=torch.stack(trace_act) if path else None,
+        )
 
     def _repeat_numpy(self, pos, goal, steps, a, k: int):
         """``step_repeat``'s loop on CPU tensors through NumPy views (same numbers as the torch

@@ -1,5 +1,6 @@
 """Radial-basis-function encoding of a position (x, y) (docs/pointmaze.md, "State
-observations: RBF features"; after Touati & Ollivier 2021): a grid of n x n Gaussian centres laid over the arena rescaled to the unit
+observations: RBF features"; after Touati & Ollivier 2021): a grid of n x n Gaussian centres laid over the arena
+rescaled to the unit
 square (spacing 1 / (n - 1), 0.05 for n = 21), bandwidth equal to the spacing, features
 exp(-||u - mu_k||^2 / (2 sigma^2)) normalised to sum to 1. Features below 1e-6 are set to 0
 (then renormalised): the far-away centres would otherwise underflow to subnormal floats,

@@ -56,9 +56,13 @@ def reachability(env: str, episodes: int = 50, eval_seed: int = 0, max_steps: in
         d = _bfs(walls, _cell(s))[_cell(g)]
         lengths.append(float("inf") if d < 0 else MAZE_UNIT * float(d))
     reach = max_steps * ACTION_SCALE
-    return {"episodes": episodes, "reach_units": reach, "longest_path_units": max(lengths),
-            "median_path_units": float(np.median(lengths)),
-            "share_reachable": float(np.mean([x <= reach for x in lengths]))}
+    return {
+        "episodes": episodes,
+        "reach_units": reach,
+        "longest_path_units": max(lengths),
+        "median_path_units": float(np.median(lengths)),
+        "share_reachable": float(np.mean([x <= reach for x in lengths])),
+    }
 
 
 def map_point_checks(env: str, ks, episodes: int = FLOOR_EPISODES) -> dict:
@@ -74,8 +78,14 @@ def map_point_checks(env: str, ks, episodes: int = FLOOR_EPISODES) -> dict:
             why.append(f"{1 - reach['share_reachable']:.0%} of the goals lie beyond the time limit's reach")
         if fl["ci"][1] >= 0.9:
             why.append(f"random actions already succeed in {fl['success_rate']:.0%} of episodes")
-        points.append({"env": env, "k": int(k), "random_floor": fl,
-                       "check": "can decide" if not why else "cannot decide: " + "; ".join(why)})
+        points.append(
+            {
+                "env": env,
+                "k": int(k),
+                "random_floor": fl,
+                "check": "can decide" if not why else "cannot decide: " + "; ".join(why),
+            }
+        )
     return {"env": env, "reachability": reach, "points": points}
 
 
@@ -93,12 +103,15 @@ def design_checks(envs=None, ks=None, episodes: int = FLOOR_EPISODES) -> dict:
 
     envs = tuple(envs or MAP_NAMES)
     ks = tuple(ks or PAPER_K)
-    return {"command": DESIGN_COMMAND, "episodes": int(episodes),
-            "what": "per map: the evaluation goals' shortest paths against the time limit's reach, and per k the "
-                    "success rate of uniform random actions held k base steps on fresh evaluation episodes of the "
-                    "trainer's protocol, with its 95 % Wilson interval (fb_core.train.random_floor); the floor is a "
-                    "property of the map and k (no network), the same for every gamma, d and budget",
-            "maps": {env: map_point_checks(env, ks, episodes=episodes) for env in envs}}
+    return {
+        "command": DESIGN_COMMAND,
+        "episodes": int(episodes),
+        "what": "per map: the evaluation goals' shortest paths against the time limit's reach, and per k the "
+        "success rate of uniform random actions held k base steps on fresh evaluation episodes of the "
+        "trainer's protocol, with its 95 % Wilson interval (fb_core.train.random_floor); the floor is a "
+        "property of the map and k (no network), the same for every gamma, d and budget",
+        "maps": {env: map_point_checks(env, ks, episodes=episodes) for env in envs},
+    }
 
 
 def write_design_checks(path=DESIGN_FILE, **kw) -> dict:

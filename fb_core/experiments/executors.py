@@ -39,8 +39,15 @@ from fb_core.experiments.store import RunStore
 
 
 # --- the work of one population ------------------------------------------------------------
-def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAULT_BACKEND,
-                     device: str = "cpu", progress: bool = False, log: Callable = print) -> list[dict]:
+def train_population(
+    root,
+    configs: Sequence[dict],
+    *,
+    backend: Backend = DEFAULT_BACKEND,
+    device: str = "cpu",
+    progress: bool = False,
+    log: Callable = print,
+) -> list[dict]:
     """Train the runs of one population into the store at `root`. Returns one outcome per
     config: {'run_id', 'outcome': trained | resumed | retrained | done already | held by
     another process | failed, 'detail'}. Never raises for a training failure (the outcome
@@ -70,22 +77,31 @@ def train_population(root, configs: Sequence[dict], *, backend: Backend = DEFAUL
                 objs = [backend.from_dict(cfg) for _, cfg, _ in todo]
                 for (rid, cfg, _), obj in zip(todo, objs):
                     if backend.to_dict(obj) != dict(cfg):
-                        raise ValueError(f"run {rid}: the trainer resolves its configuration differently "
-                                         "now than when the sweep was planned (trainer code changed?)")
-                backend.train()(objs, [store.run_dir(rid) for rid, _, _ in todo], device=device,
-                                progress=progress, log=log)
+                        raise ValueError(
+                            f"run {rid}: the trainer resolves its configuration differently "
+                            "now than when the sweep was planned (trainer code changed?)"
+                        )
+                backend.train()(
+                    objs, [store.run_dir(rid) for rid, _, _ in todo], device=device, progress=progress, log=log
+                )
             except Exception as exc:  # a failed population must not stop the sweep
                 tb = traceback.format_exc(limit=3)
                 log(f"population of {len(todo)} runs failed: {type(exc).__name__}: {exc}\n{tb}")
-                outcomes += [{"run_id": rid, "outcome": "failed", "detail": f"{type(exc).__name__}: {exc}"}
-                             for rid, _, _ in todo]
+                outcomes += [
+                    {"run_id": rid, "outcome": "failed", "detail": f"{type(exc).__name__}: {exc}"} for rid, _, _ in todo
+                ]
                 return outcomes
             for rid, cfg, before in todo:
                 try:
                     store.mark_complete(rid, cfg)
                 except (OSError, ValueError) as exc:  # no valid summary.json: stays missing
-                    outcomes.append({"run_id": rid, "outcome": "failed",
-                                     "detail": f"no valid summary after training: {type(exc).__name__}: {exc}"})
+                    outcomes.append(
+                        {
+                            "run_id": rid,
+                            "outcome": "failed",
+                            "detail": f"no valid summary after training: {type(exc).__name__}: {exc}",
+                        }
+                    )
                     continue
                 word = {"absent": "trained", "partial": "resumed"}.get(before, "retrained")
                 outcomes.append({"run_id": rid, "outcome": word, "detail": before})
@@ -103,17 +119,23 @@ def _slurm_job_header() -> str | None:
     jid = env["SLURM_JOB_ID"]
     if env.get("SLURM_ARRAY_JOB_ID") and env.get("SLURM_ARRAY_TASK_ID"):
         jid = f"{env['SLURM_ARRAY_JOB_ID']}_{env['SLURM_ARRAY_TASK_ID']}"
-    return (f"job {jid} on {env.get('SLURMD_NODENAME', '?')}, restart {env.get('SLURM_RESTART_COUNT', '0')}, "
-            f"{env.get('SLURM_CPUS_PER_TASK', '?')} CPU(s)")
+    return (
+        f"job {jid} on {env.get('SLURMD_NODENAME', '?')}, restart {env.get('SLURM_RESTART_COUNT', '0')}, "
+        f"{env.get('SLURM_CPUS_PER_TASK', '?')} CPU(s)"
+    )
 
 
 def _on_end_warning(signum, frame) -> None:
-    print(f"signal {signal.Signals(signum).name}: Slurm's warning before the job's time limit; training goes on "
-          "until the limit, a run it interrupts keeps its last checkpoint and `sweep` again resumes it", flush=True)
+    print(
+        f"signal {signal.Signals(signum).name}: Slurm's warning before the job's time limit; training goes on "
+        "until the limit, a run it interrupts keeps its last checkpoint and `sweep` again resumes it",
+        flush=True,
+    )
 
 
-def train_populations(root, populations: Sequence[Sequence[dict]], backend: Backend = DEFAULT_BACKEND,
-                      device: str = "cpu") -> list[dict]:
+def train_populations(
+    root, populations: Sequence[Sequence[dict]], backend: Backend = DEFAULT_BACKEND, device: str = "cpu"
+) -> list[dict]:
     """Several populations one after the other (one Slurm job of the array). Prints a line per
     population and per run's outcome (the job's stdout, in its logs folder).
 
@@ -140,10 +162,13 @@ def train_populations(root, populations: Sequence[Sequence[dict]], backend: Back
             pass
     out = []
     for i, pop in enumerate(populations):
-        print(f"population {i + 1} of {len(populations)}: {len(pop)} run(s): "
-              f"{', '.join(run_id(c) for c in pop)}", flush=True)
-        outcomes = train_population(root, pop, backend=backend, device=device, progress=False,
-                                    log=lambda m: print(m, flush=True))
+        print(
+            f"population {i + 1} of {len(populations)}: {len(pop)} run(s): {', '.join(run_id(c) for c in pop)}",
+            flush=True,
+        )
+        outcomes = train_population(
+            root, pop, backend=backend, device=device, progress=False, log=lambda m: print(m, flush=True)
+        )
         for o in outcomes:
             print(f"run {o['run_id']}: {o['outcome']}" + (f" ({o['detail']})" if o["detail"] else ""), flush=True)
         out += outcomes
@@ -185,8 +210,9 @@ def _partition(works: Sequence[int], n: int, cap: int) -> list[int]:
     return sizes[::-1]
 
 
-def plan_populations(configs: Sequence[dict], backend: Backend, max_population: int,
-                     min_populations: int = 1) -> list[list[dict]]:
+def plan_populations(
+    configs: Sequence[dict], backend: Backend, max_population: int, min_populations: int = 1
+) -> list[list[dict]]:
     """Group configs by the trainer's shape_key (groups in the order of first appearance),
     order each group by action repeat k (stable), and cut it into contiguous chunks of at most
     max_population, balanced by work (the members' updates: a chunk's largest total as small
@@ -217,7 +243,7 @@ def plan_populations(configs: Sequence[dict], backend: Backend, max_population: 
     def chunks(i: int, n: int) -> list[int]:  # the works of group i's chunks when cut in n
         sizes, start, out = _partition([_work(c) for c in members[i]], n, max_population), 0, []
         for size in sizes:
-            out.append(sum(_work(c) for c in members[i][start:start + size]))
+            out.append(sum(_work(c) for c in members[i][start : start + size]))
             start += size
         return out
 
@@ -241,7 +267,7 @@ def plan_populations(configs: Sequence[dict], backend: Backend, max_population: 
     for g, n in zip(members, n_chunks):
         start = 0
         for size in _partition([_work(c) for c in g], n, max_population):
-            out.append(g[start:start + size])
+            out.append(g[start : start + size])
             start += size
     return out
 
@@ -331,10 +357,13 @@ class LocalExecutor:
         drainer = threading.Thread(target=drain, daemon=True)
         drainer.start()
         try:
-            with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_worker_init,
-                                     initargs=(log_queue, threads, os.getpid())) as pool:
-                futures = {pool.submit(_worker_train, str(root), pop, backend, self.device): pop
-                           for pop in populations}
+            with ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=ctx,
+                initializer=_worker_init,
+                initargs=(log_queue, threads, os.getpid()),
+            ) as pool:
+                futures = {pool.submit(_worker_train, str(root), pop, backend, self.device): pop for pop in populations}
                 pending = set(futures)
                 t0 = time.perf_counter()
                 while pending:
@@ -346,8 +375,14 @@ class LocalExecutor:
                         try:
                             outcomes = fut.result()
                         except Exception as exc:  # a worker crashed (e.g. killed for memory)
-                            outcomes = [{"run_id": run_id(c), "outcome": "failed",
-                                         "detail": f"worker: {type(exc).__name__}: {exc}"} for c in pop]
+                            outcomes = [
+                                {
+                                    "run_id": run_id(c),
+                                    "outcome": "failed",
+                                    "detail": f"worker: {type(exc).__name__}: {exc}",
+                                }
+                                for c in pop
+                            ]
                         on_done(pop, outcomes)
         finally:
             stop.set()
@@ -391,8 +426,12 @@ class SlurmExecutor:
         import submitit
 
         ex = submitit.AutoExecutor(folder=str(self.logs_dir), cluster=self.cluster)
-        params = dict(timeout_min=int(self.time_min), cpus_per_task=int(self.cpus_per_task),
-                      name="fb-sweep", slurm_array_parallelism=int(self.array_parallelism))
+        params = dict(
+            timeout_min=int(self.time_min),
+            cpus_per_task=int(self.cpus_per_task),
+            name="fb-sweep",
+            slurm_array_parallelism=int(self.array_parallelism),
+        )
         if self.device == "cuda":
             params["gpus_per_node"] = 1
         if self.mem_gb:
@@ -410,20 +449,29 @@ class SlurmExecutor:
         if self.cluster not in ("local", "debug"):
             from fb_core.experiments.slurm_jobs import record_jobs
 
-            record_jobs(root, {j.job_id: [run_id(c) for pop in pops for c in pop] for j, pops in zip(jobs, jobs_args)},
-                        logs=str(Path(self.logs_dir).resolve()), time_min=int(self.time_min),
-                        partition=self.partition, cpus=int(self.cpus_per_task))
+            record_jobs(
+                root,
+                {j.job_id: [run_id(c) for pop in pops for c in pop] for j, pops in zip(jobs, jobs_args)},
+                logs=str(Path(self.logs_dir).resolve()),
+                time_min=int(self.time_min),
+                partition=self.partition,
+                cpus=int(self.cpus_per_task),
+            )
         return jobs, jobs_args
 
     def run(self, root, populations, backend, *, on_done, log) -> None:
         jobs, jobs_args = self.submit(root, populations, backend)
         ids = [j.job_id for j in jobs]
         array = ids[0].split("_")[0] if ids and "_" in ids[0] else None
-        log(f"submitted {len(jobs)} job(s)" + (f" (job array {array})" if array else "") + f": {', '.join(ids)}; "
-            f"logs in {self.logs_dir}")
+        log(
+            f"submitted {len(jobs)} job(s)" + (f" (job array {array})" if array else "") + f": {', '.join(ids)}; "
+            f"logs in {self.logs_dir}"
+        )
         for j, pops in zip(jobs, jobs_args):
-            log(f"  job {j.job_id}: {len(pops)} population(s), {sum(map(len, pops))} run(s): "
-                + ", ".join(run_id(c) for pop in pops for c in pop))
+            log(
+                f"  job {j.job_id}: {len(pops)} population(s), {sum(map(len, pops))} run(s): "
+                + ", ".join(run_id(c) for pop in pops for c in pop)
+            )
         script = getattr(getattr(jobs[0], "paths", None), "submission_file", None) if jobs else None
         if script is not None and Path(script).is_file():
             log(f"  sbatch script: {script}")
@@ -431,9 +479,11 @@ class SlurmExecutor:
             self._collect_submitit(jobs, jobs_args, on_done)
             return
         if not self.wait:
-            log("not waiting: `python cli.py status --profile ... --runs-dir ...` lists each run as pending, running, "
+            log(
+                "not waiting: `python cli.py status --profile ... --runs-dir ...` lists each run as pending, running, "
                 "failed or done with its job id; run `sweep` again to resubmit what a timed-out, cancelled or failed "
-                "job left missing (it resumes from its checkpoints)")
+                "job left missing (it resumes from its checkpoints)"
+            )
             return
         self._wait_slurm(root, jobs, jobs_args, on_done, log)
 
@@ -443,9 +493,15 @@ class SlurmExecutor:
             try:
                 outcomes = job.result()
             except Exception as exc:
-                outcomes = [{"run_id": run_id(c), "outcome": "failed",
-                             "detail": f"job {job.job_id}: {type(exc).__name__}: {str(exc)[:200]}"}
-                            for pop in pops for c in pop]
+                outcomes = [
+                    {
+                        "run_id": run_id(c),
+                        "outcome": "failed",
+                        "detail": f"job {job.job_id}: {type(exc).__name__}: {str(exc)[:200]}",
+                    }
+                    for pop in pops
+                    for c in pop
+                ]
             on_done([c for pop in pops for c in pop], outcomes)
 
     def _wait_slurm(self, root, jobs, jobs_args, on_done, log) -> None:
@@ -475,22 +531,35 @@ class SlurmExecutor:
                     except Exception as exc:
                         log(f"job {jid}: {type(exc).__name__}: {str(exc)[:300]}")
                 if outcomes is None:
-                    outcomes = [{"run_id": run_id(c), "outcome": "trained", "detail": f"job {jid}"}
-                                if store.is_complete(run_id(c)) else
-                                {"run_id": run_id(c), "outcome": "failed",
-                                 "detail": f"{st.words()}, run {store.check(run_id(c))[0]}"} for c in configs]
+                    outcomes = [
+                        {"run_id": run_id(c), "outcome": "trained", "detail": f"job {jid}"}
+                        if store.is_complete(run_id(c))
+                        else {
+                            "run_id": run_id(c),
+                            "outcome": "failed",
+                            "detail": f"{st.words()}, run {store.check(run_id(c))[0]}",
+                        }
+                        for c in configs
+                    ]
                     left = [o["run_id"] for o in outcomes if o["outcome"] == "failed"]
                     if left:
                         why = f" (time limit {self.time_min} min)" if st.state == "TIMEOUT" else ""
-                        log(f"{st.words()}{why}: run(s) {', '.join(left)} not finished; `sweep` again resumes them "
-                            "from their checkpoints")
+                        log(
+                            f"{st.words()}{why}: run(s) {', '.join(left)} not finished; `sweep` again resumes them "
+                            "from their checkpoints"
+                        )
                 on_done(configs, outcomes)
             if pending:
                 time.sleep(self.poll_s)
 
 
-def wall_seconds(configs: Sequence[dict], agent_updates_per_s: float, workers: int, max_population: int,
-                 backend: Backend = DEFAULT_BACKEND) -> float:
+def wall_seconds(
+    configs: Sequence[dict],
+    agent_updates_per_s: float,
+    workers: int,
+    max_population: int,
+    backend: Backend = DEFAULT_BACKEND,
+) -> float:
     """The wall time of training `configs` as the sweep would (its populations under
     `max_population`, at least one per worker) on `workers` parallel workers whose aggregate
     rate is `agent_updates_per_s`: the critical path (critical_path_seconds), which

@@ -47,8 +47,13 @@ class RunRequest:
 
 def from_studies(*names: str) -> Callable:
     def points(profile: Profile) -> list:
-        return [(name, dict(p), seed) for name in names
-                for p in profile.study(name).points for seed in profile.study(name).seeds]
+        return [
+            (name, dict(p), seed)
+            for name in names
+            for p in profile.study(name).points
+            for seed in profile.study(name).seeds
+        ]
+
     points.__doc__ = f"every point and seed of the studies {', '.join(names)}"
     return points
 
@@ -80,45 +85,108 @@ COVER_COLUMNS = ("Baseline", "Low-Rank", "High gamma", "Temp. Abs.")
 #: main text and the appendix's first sections, 10-12 after them; one table). The book's page
 #: titles use them ("Fig. 4: ..."), with the label in small type.
 PAPER_NUMBERS = {
-    "fig:cover": "Fig. 1", "fig:spectral_analysis": "Fig. 2", "fig:environments": "Fig. 3",
-    "fig:abtations_k_vs_z_vs_gamma": "Fig. 4", "fig:bellman_ablations": "Fig. 5", "fig:ablations_extra": "Fig. 6",
-    "fig:k_z_gamma_heatmap": "Fig. 7", "fig:supplement-parallel_plot": "Fig. 8", "fig:supplement-training": "Fig. 9",
-    "fig:cover_full": "Fig. 10", "fig:normalized_bellman_ablations": "Fig. 11", "fig:coverage": "Fig. 12",
+    "fig:cover": "Fig. 1",
+    "fig:spectral_analysis": "Fig. 2",
+    "fig:environments": "Fig. 3",
+    "fig:abtations_k_vs_z_vs_gamma": "Fig. 4",
+    "fig:bellman_ablations": "Fig. 5",
+    "fig:ablations_extra": "Fig. 6",
+    "fig:k_z_gamma_heatmap": "Fig. 7",
+    "fig:supplement-parallel_plot": "Fig. 8",
+    "fig:supplement-training": "Fig. 9",
+    "fig:cover_full": "Fig. 10",
+    "fig:normalized_bellman_ablations": "Fig. 11",
+    "fig:coverage": "Fig. 12",
     "tab:hyperparameters": "Table 1",
 }
 
-FIGURES: dict[str, Figure] = {f.label: f for f in (
-    # the cover figure carries none of the claims: its reading (the Q landscape) is checked on
-    # its own page (fb_core.analysis.landscape)
-    Figure("fig:cover_full", "SR slice and Q of trained FB models: baseline, low rank, high gamma, "
-           "temporal abstraction", (), _cover_points, artifacts=("model.pt",)),
-    Figure("fig:spectral_analysis", "effective rank of F B^T for several k and gamma (continuous row)",
-           (4, 15), from_studies("k", "k_x_gamma"), artifacts=("spectrum.json",)),
-    Figure("fig:abtations_k_vs_z_vs_gamma", "episodic return vs k; vs k and d; vs k and gamma",
-           (5, 6, 7, 8), from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:bellman_ablations", "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
-           (7, 8, 9), from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:normalized_bellman_ablations", "normalised Bellman error vs d, gamma, k",
-           (7, 8, 9, 14, 16), from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:ablations_extra", "return for image and state inputs; return vs effective horizon",
-           (11, 12), from_studies("k", "pixels", "k_x_gamma")),
-    Figure("fig:k_z_gamma_heatmap", "return heatmaps k x d and k x gamma", (10,),
-           from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:supplement-parallel_plot", "parallel coordinates k, gamma, d -> return", (5, 8),
-           from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:supplement-training", "training curves of return varying d, gamma, k", (5, 6, 7, 8),
-           from_studies("k", "k_x_d", "k_x_gamma")),
-    Figure("fig:coverage", "states visited during training on Large-Maze for each k", (13,),
-           from_studies("coverage"), artifacts=("replay.pt",)),
-    # not a paper figure: claim 13 at equal updates (the paper's "one interaction in the k-repeat environment per
-    # training step"), on the k study's runs of the maps other than the default (long-10, long-11)
-    Figure("fig:coverage_updates", "coverage at equal updates on the other maps (claim 13 as the paper measures it; "
-           "ours, not a paper figure)", (13,), _other_map_points),
-    # not a paper figure: the runs of claim 6's learning-rate sensitivity (the long rung's
-    # lr_ratio study), read under claim 6 on the claims page, carrying no claim's verdict
-    Figure("fig:lr_ratio", "return of k = 10 and k = 50 with B and the actor at a tenth of F's learning rate "
-           "(claim 6's sensitivity; ours, not the paper's)", (), from_studies("lr_ratio")),
-)}
+FIGURES: dict[str, Figure] = {
+    f.label: f
+    for f in (
+        # the cover figure carries none of the claims: its reading (the Q landscape) is checked on
+        # its own page (fb_core.analysis.landscape)
+        Figure(
+            "fig:cover_full",
+            "SR slice and Q of trained FB models: baseline, low rank, high gamma, temporal abstraction",
+            (),
+            _cover_points,
+            artifacts=("model.pt",),
+        ),
+        Figure(
+            "fig:spectral_analysis",
+            "effective rank of F B^T for several k and gamma (continuous row)",
+            (4, 15),
+            from_studies("k", "k_x_gamma"),
+            artifacts=("spectrum.json",),
+        ),
+        Figure(
+            "fig:abtations_k_vs_z_vs_gamma",
+            "episodic return vs k; vs k and d; vs k and gamma",
+            (5, 6, 7, 8),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:bellman_ablations",
+            "absolute Bellman error vs d (k = 1), vs gamma (k = 1), vs k",
+            (7, 8, 9),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:normalized_bellman_ablations",
+            "normalised Bellman error vs d, gamma, k",
+            (7, 8, 9, 14, 16),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:ablations_extra",
+            "return for image and state inputs; return vs effective horizon",
+            (11, 12),
+            from_studies("k", "pixels", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:k_z_gamma_heatmap",
+            "return heatmaps k x d and k x gamma",
+            (10,),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:supplement-parallel_plot",
+            "parallel coordinates k, gamma, d -> return",
+            (5, 8),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:supplement-training",
+            "training curves of return varying d, gamma, k",
+            (5, 6, 7, 8),
+            from_studies("k", "k_x_d", "k_x_gamma"),
+        ),
+        Figure(
+            "fig:coverage",
+            "states visited during training on Large-Maze for each k",
+            (13,),
+            from_studies("coverage"),
+            artifacts=("replay.pt",),
+        ),
+        # not a paper figure: claim 13 at equal updates (the paper's "one interaction in the k-repeat environment per
+        # training step"), on the k study's runs of the maps other than the default (long-10, long-11)
+        Figure(
+            "fig:coverage_updates",
+            "coverage at equal updates on the other maps (claim 13 as the paper measures it; ours, not a paper figure)",
+            (13,),
+            _other_map_points,
+        ),
+        # not a paper figure: the runs of claim 6's learning-rate sensitivity (the long rung's
+        # lr_ratio study), read under claim 6 on the claims page, carrying no claim's verdict
+        Figure(
+            "fig:lr_ratio",
+            "return of k = 10 and k = 50 with B and the actor at a tenth of F's learning rate "
+            "(claim 6's sensitivity; ours, not the paper's)",
+            (),
+            from_studies("lr_ratio"),
+        ),
+    )
+}
 
 
 def figure_label(name: str) -> str:
@@ -135,8 +203,7 @@ def resolve(profile: Profile, overrides: Mapping, seed: int, backend: Backend = 
     return backend.make(profile.train_profile, values)
 
 
-def profile_runs(profile, only: Sequence[str] | None = None,
-                 backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:
+def profile_runs(profile, only: Sequence[str] | None = None, backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:
     """Every run the figures of a profile need (or only those of the figures `only`),
     deduplicated by run id, in a stable order (first appearance)."""
     profile = get_profile(profile)
@@ -164,8 +231,7 @@ def _profile_runs(profile: Profile, labels: list[str], backend: Backend) -> list
         for study, overrides, seed in FIGURES[label].points(profile):
             cfg = resolve(profile, overrides, seed, backend)
             rid = run_id(cfg)
-            entry = merged.setdefault(rid, {"config": cfg, "studies": [], "figures": [], "claims": [],
-                                            "artifacts": []})
+            entry = merged.setdefault(rid, {"config": cfg, "studies": [], "figures": [], "claims": [], "artifacts": []})
             for key, value in (("studies", study), ("figures", label)):
                 if value not in entry[key]:
                     entry[key].append(value)
@@ -173,8 +239,17 @@ def _profile_runs(profile: Profile, labels: list[str], backend: Backend) -> list
             for c in profile.study(study).claims:
                 if c not in entry["claims"]:
                     entry["claims"].append(c)
-    return [RunRequest(rid, e["config"], tuple(e["studies"]), tuple(e["figures"]), tuple(sorted(e["claims"])),
-                       tuple(sorted(e["artifacts"]))) for rid, e in merged.items()]
+    return [
+        RunRequest(
+            rid,
+            e["config"],
+            tuple(e["studies"]),
+            tuple(e["figures"]),
+            tuple(sorted(e["claims"])),
+            tuple(sorted(e["artifacts"])),
+        )
+        for rid, e in merged.items()
+    ]
 
 
 def width_check(runs: Iterable[RunRequest]) -> dict:
@@ -183,10 +258,14 @@ def width_check(runs: Iterable[RunRequest]) -> dict:
     its extra dimensions. {'above': [(run_id, d, hidden)...], 'largest': (d, hidden) of the
     largest d / hidden among the runs}."""
     runs = list(runs)
-    above = [(r.run_id, int(r.config["d"]), int(r.config["hidden"])) for r in runs
-             if int(r.config["d"]) > int(r.config["hidden"])]
-    largest = max(((int(r.config["d"]), int(r.config["hidden"])) for r in runs),
-                  key=lambda dh: dh[0] / dh[1], default=None)
+    above = [
+        (r.run_id, int(r.config["d"]), int(r.config["hidden"]))
+        for r in runs
+        if int(r.config["d"]) > int(r.config["hidden"])
+    ]
+    largest = max(
+        ((int(r.config["d"]), int(r.config["hidden"])) for r in runs), key=lambda dh: dh[0] / dh[1], default=None
+    )
     return {"above": above, "largest": largest}
 
 
@@ -195,11 +274,15 @@ def width_line(w: dict) -> str:
     if w["largest"] is None:
         return "no runs"
     if not w["above"]:
-        return (f"every run's d is within its networks' width (rank(F B^T) <= min(d, hidden)); the largest d / width "
-                f"is {w['largest'][0]}/{w['largest'][1]}")
+        return (
+            f"every run's d is within its networks' width (rank(F B^T) <= min(d, hidden)); the largest d / width "
+            f"is {w['largest'][0]}/{w['largest'][1]}"
+        )
     shown = ", ".join(f"{rid} (d {d} > width {h})" for rid, d, h in w["above"][:5])
-    return (f"{len(w['above'])} run(s) with d above their networks' width, which cannot use their extra dimensions "
-            f"(rank(F B^T) <= min(d, hidden)): {shown}" + (", ..." if len(w["above"]) > 5 else ""))
+    return (
+        f"{len(w['above'])} run(s) with d above their networks' width, which cannot use their extra dimensions "
+        f"(rank(F B^T) <= min(d, hidden)): {shown}" + (", ..." if len(w["above"]) > 5 else "")
+    )
 
 
 def figure_runs(label: str, profile, backend: Backend = DEFAULT_BACKEND) -> list[RunRequest]:

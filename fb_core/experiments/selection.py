@@ -44,8 +44,10 @@ class Selection:
         kept = [r for r in requests if _matches(dict(r.config), dict(self.where))]
         if self.where and not kept:
             values = {k: sorted({r.config.get(k) for r in requests}, key=str) for k, _ in self.where}
-            raise UsageError(f"invalid --where {self.describe_where()}: no run of {what} matches; its values are "
-                             + "; ".join(f"{k} {', '.join(map(str, v))}" for k, v in values.items()))
+            raise UsageError(
+                f"invalid --where {self.describe_where()}: no run of {what} matches; its values are "
+                + "; ".join(f"{k} {', '.join(map(str, v))}" for k, v in values.items())
+            )
         if not self.overrides:
             return kept
         merged: dict[str, RunRequest] = {}
@@ -56,12 +58,18 @@ class Selection:
             if old is None:
                 merged[rid] = RunRequest(rid, cfg, r.studies, r.figures, r.claims, r.artifacts)
             else:
+
                 def union(a, b):
                     return tuple(dict.fromkeys((*a, *b)))
 
-                merged[rid] = RunRequest(rid, cfg, union(old.studies, r.studies), union(old.figures, r.figures),
-                                         tuple(sorted(set(old.claims) | set(r.claims))),
-                                         tuple(sorted(set(old.artifacts) | set(r.artifacts))))
+                merged[rid] = RunRequest(
+                    rid,
+                    cfg,
+                    union(old.studies, r.studies),
+                    union(old.figures, r.figures),
+                    tuple(sorted(set(old.claims) | set(r.claims))),
+                    tuple(sorted(set(old.artifacts) | set(r.artifacts))),
+                )
         return list(merged.values())
 
     def describe_where(self) -> str:

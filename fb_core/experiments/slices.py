@@ -6,7 +6,8 @@ train in one sitting (about 2 hours on 2 CPU cores) and committed as its own res
 listed config field takes one of the listed values); every run of the profile belongs to
 exactly one slice (``check_slices``, a test). The rung is complete once every slice's runs
 are in the store; a figure page leads with it once the slices holding that figure's runs are
-(fb_core.analysis.rungs), and the claims page reads each committed slice; ``slice_status`` says which slices are committed,
+(fb_core.analysis.rungs), and the claims page reads each committed slice;
+``slice_status`` says which slices are committed,
 which are in the store and what the missing ones cost.
 
 A profile without slices is one bundle, ``results/PROFILE.tar.gz``."""
@@ -28,8 +29,13 @@ SHIPPED_DIR = REPO_ROOT / "results"
 def _matches(config: dict, match: Mapping) -> bool:
     for key, values in match.items():
         v = config.get(key)
-        if not any((isinstance(x, float) or isinstance(v, float)) and v is not None and math.isclose(float(v), float(x))
-                   or v == x for x in values):
+        if not any(
+            (isinstance(x, float) or isinstance(v, float))
+            and v is not None
+            and math.isclose(float(v), float(x))
+            or v == x
+            for x in values
+        ):
             return False
     return True
 
@@ -85,8 +91,10 @@ def check_slices(profile) -> list[str]:
     for r in profile_runs(prof):
         name = slice_of(prof, r)
         if name is None:
-            problems.append(f"run {r.run_id} ({r.config['env']}, k {r.config['k']}, d {r.config['d']}, gamma "
-                            f"{r.config['gamma']}, seed {r.config['seed']}) is in no slice")
+            problems.append(
+                f"run {r.run_id} ({r.config['env']}, k {r.config['k']}, d {r.config['d']}, gamma "
+                f"{r.config['gamma']}, seed {r.config['seed']}) is in no slice"
+            )
         else:
             counts[name] += 1
     problems += [f"slice {n} has no runs" for n, c in counts.items() if c == 0]
@@ -132,9 +140,17 @@ def slice_status(profile, store, rate=None, root: Path = SHIPPED_DIR) -> list[di
                 return None
             return wall_seconds([r.config for r in reqs], per_s, workers, prof.max_population) / 3600
 
-        out.append({"slice": s.name, "runs": len(runs), "done": done, "committed": bundle_path(s.name, root).is_file(),
-                    "agent_updates": updates, "hours": hours(runs),
-                    "missing_hours": hours([r for r, st in zip(runs, states) if st == "missing"]),
-                    "rate_measured": s.throughput.measured if getattr(s, "throughput", None) else None,
-                    "why": s.why})
+        out.append(
+            {
+                "slice": s.name,
+                "runs": len(runs),
+                "done": done,
+                "committed": bundle_path(s.name, root).is_file(),
+                "agent_updates": updates,
+                "hours": hours(runs),
+                "missing_hours": hours([r for r, st in zip(runs, states) if st == "missing"]),
+                "rate_measured": s.throughput.measured if getattr(s, "throughput", None) else None,
+                "why": s.why,
+            }
+        )
     return out

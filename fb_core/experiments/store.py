@@ -61,8 +61,11 @@ def sha256_file(path: Path) -> str:
 
 def _manifest_files(run_dir: Path) -> list[str]:
     """The small result files whose checksums the marker records."""
-    names = [p.name for p in run_dir.iterdir() if p.is_file()
-             and (p.name in ("summary.json", "config.json") or p.name.startswith("metrics."))]
+    names = [
+        p.name
+        for p in run_dir.iterdir()
+        if p.is_file() and (p.name in ("summary.json", "config.json") or p.name.startswith("metrics."))
+    ]
     return sorted(names)
 
 
@@ -192,8 +195,11 @@ class RunStore:
     def complete_ids(self) -> list[str]:
         if not self.root.is_dir():
             return []
-        return sorted(p.name for p in self.root.iterdir()
-                      if p.is_dir() and not p.name.startswith(".") and self.is_complete(p.name))
+        return sorted(
+            p.name
+            for p in self.root.iterdir()
+            if p.is_dir() and not p.name.startswith(".") and self.is_complete(p.name)
+        )
 
     # -- writing ---------------------------------------------------------------------------
     def prepare(self, rid: str) -> str:

@@ -20,7 +20,6 @@ from fb_core.experiments.slurm_jobs import overlay
 from fb_core.experiments.store import RunStore
 
 
-
 def _requests(profile, only, backend, slice_name, selection=None):
     requests = profile_runs(profile, only, backend)
     if slice_name is not None:
@@ -28,14 +27,18 @@ def _requests(profile, only, backend, slice_name, selection=None):
 
         requests = select(profile, requests, slice_name)
     if selection:
-        what = f"profile {get_profile(profile).name}" + (f", slice {slice_name}" if slice_name else "") \
+        what = (
+            f"profile {get_profile(profile).name}"
+            + (f", slice {slice_name}" if slice_name else "")
             + (f", figures {', '.join(only)}" if only else "")
+        )
         requests = selection.apply(requests, backend, what)
     return requests
 
 
-def status(profile, store=None, only: Sequence[str] | None = None, slice_name: str | None = None,
-           selection=None) -> list[dict]:
+def status(
+    profile, store=None, only: Sequence[str] | None = None, slice_name: str | None = None, selection=None
+) -> list[dict]:
     """One row per run of the profile (or of its slice `slice_name`, or of a `selection`,
     fb_core.experiments.selection): run_id, status, detail, job_id, the point (env, obs, k,
     gamma, d, seed, steps), its studies, figures and claims. The status is the store's (done,
@@ -53,10 +56,19 @@ def status(profile, store=None, only: Sequence[str] | None = None, slice_name: s
             st = store.state(req.run_id)
             status_, detail, job_id = st.status, st.detail, None
         c = req.config
-        rows.append({"run_id": req.run_id, "status": status_, "detail": detail, "job_id": job_id,
-                     **{k: c.get(k) for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")},
-                     "studies": list(req.studies), "figures": list(req.figures), "claims": list(req.claims),
-                     "path": str(store.run_dir(req.run_id))})
+        rows.append(
+            {
+                "run_id": req.run_id,
+                "status": status_,
+                "detail": detail,
+                "job_id": job_id,
+                **{k: c.get(k) for k in ("env", "obs", "k", "gamma", "d", "seed", "steps")},
+                "studies": list(req.studies),
+                "figures": list(req.figures),
+                "claims": list(req.claims),
+                "path": str(store.run_dir(req.run_id)),
+            }
+        )
     rows.sort(key=lambda r: (r["env"], r["obs"], r["d"], r["gamma"], r["k"], r["seed"], r["steps"]))
     return rows
 
@@ -113,9 +125,17 @@ class _Progress:
             self.bar.close()
 
 
-def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None, max_population: int | None = None,
-          progress: bool = True, log: Callable = print, slice_name: str | None = None,
-          selection=None) -> SweepReport:
+def sweep(
+    profile,
+    only: Sequence[str] | None = None,
+    store=None,
+    executor=None,
+    max_population: int | None = None,
+    progress: bool = True,
+    log: Callable = print,
+    slice_name: str | None = None,
+    selection=None,
+) -> SweepReport:
     """Train every missing run of the profile's figures (or of `only`, or of the profile's
     slice `slice_name`, fb_core.experiments.slices, or of a `selection`,
     fb_core.experiments.selection). Runs that are done, diverged, running elsewhere, or
@@ -131,11 +151,19 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
     jobs = overlay(store, [r.run_id for r in requests])  # runs of Slurm jobs: pending/running ones are left alone
     queued = [r for r in requests if jobs.get(r.run_id, ("",))[0] in ("pending", "running")]
     failed = [r for r in requests if jobs.get(r.run_id, ("",))[0] == "failed"]
-    missing = [r for r in requests if jobs.get(r.run_id, ("",))[0] == "failed"
-               or (r.run_id not in jobs and store.state(r.run_id).status == "missing")]
+    missing = [
+        r
+        for r in requests
+        if jobs.get(r.run_id, ("",))[0] == "failed"
+        or (r.run_id not in jobs and store.state(r.run_id).status == "missing")
+    ]
     # at least one population per parallel worker, where the runs allow it
-    pops = plan_populations([r.config for r in missing], backend, max_population or prof.max_population,
-                            min_populations=int(getattr(executor, "workers", 1) or 1))
+    pops = plan_populations(
+        [r.config for r in missing],
+        backend,
+        max_population or prof.max_population,
+        min_populations=int(getattr(executor, "workers", 1) or 1),
+    )
     # longest first (members x updates), so that parallel workers finish together
     pops.sort(key=lambda p: -sum(int(c.get("steps", 0)) for c in p))
     report = SweepReport(prof.name, len(requests), len(missing), len(pops))
@@ -143,20 +171,26 @@ def sweep(profile, only: Sequence[str] | None = None, store=None, executor=None,
         by_job: dict = {}
         for r in queued:
             by_job.setdefault(jobs[r.run_id][2], []).append(r.run_id)
-        log(f"sweep {prof.name}: {len(queued)} run(s) left to their Slurm jobs, pending or running: "
-            + "; ".join(f"job {j}: {', '.join(ids)}" for j, ids in by_job.items()))
+        log(
+            f"sweep {prof.name}: {len(queued)} run(s) left to their Slurm jobs, pending or running: "
+            + "; ".join(f"job {j}: {', '.join(ids)}" for j, ids in by_job.items())
+        )
     if progress and failed:
         for r in failed:
-            log(f"run {r.run_id}: {jobs[r.run_id][1].split(';')[0]}; handed out again (a partial run resumes "
-                "from its checkpoint)")
+            log(
+                f"run {r.run_id}: {jobs[r.run_id][1].split(';')[0]}; handed out again (a partial run resumes "
+                "from its checkpoint)"
+            )
     if not pops:
         if progress:
             log(f"sweep {prof.name}: all {len(requests)} runs are done, diverged, pending or running")
         return report
     store.root.mkdir(parents=True, exist_ok=True)
     bar = _Progress(len(missing), progress, log)
-    bar.write(f"sweep {prof.name}: {len(missing)} of {len(requests)} runs to train in {len(pops)} "
-              f"population(s), store {store.root}")
+    bar.write(
+        f"sweep {prof.name}: {len(missing)} of {len(requests)} runs to train in {len(pops)} "
+        f"population(s), store {store.root}"
+    )
 
     def on_done(pop, outcomes):
         report.outcomes.extend(outcomes)
@@ -193,8 +227,7 @@ class Plan:
     max_population: int
 
     def describe(self) -> str:
-        return (f"{self.workers} worker(s) x {self.threads} thread(s), populations of at most "
-                f"{self.max_population}")
+        return f"{self.workers} worker(s) x {self.threads} thread(s), populations of at most {self.max_population}"
 
 
 def candidate_plans(profile, cpus: int | None = None) -> list[Plan]:
@@ -231,14 +264,19 @@ def _probe_configs(pop: list[dict], updates: int, backend: Backend) -> list[dict
     probe = []
     for cfg in pop:
         c = copy.deepcopy(dict(cfg))
-        c.update(steps=updates, warmup_steps=min(int(c.get("warmup_steps", 0)), 50),
-                 eval_interval=updates, checkpoint_interval=updates)
+        c.update(
+            steps=updates,
+            warmup_steps=min(int(c.get("warmup_steps", 0)), 50),
+            eval_interval=updates,
+            checkpoint_interval=updates,
+        )
         probe.append(backend.to_dict(backend.from_dict(c)))
     return probe
 
 
-def measure_plan(profile, plan: Plan, store=None, device: str = "cpu",
-                 updates: int = 200, slice_name: str | None = None) -> dict:
+def measure_plan(
+    profile, plan: Plan, store=None, device: str = "cpu", updates: int = 200, slice_name: str | None = None
+) -> dict:
     """Train, in `plan.workers` processes at once (`plan.threads` threads each), the largest
     population the sweep would train under the plan (the profile's sizes, `updates` gradient
     steps, in scratch folders) and return the aggregate rate: the sum over the workers of
@@ -258,9 +296,14 @@ def measure_plan(profile, plan: Plan, store=None, device: str = "cpu",
     ctx = mp.get_context("spawn")
     queue, barrier = ctx.Queue(), ctx.Barrier(plan.workers)
     with tempfile.TemporaryDirectory(prefix="fb-measure-") as tmp:
-        procs = [ctx.Process(target=_probe_process, args=(queue, barrier, probe, backend, device, plan.threads,
-                                                          os.path.join(tmp, str(w))), daemon=True)
-                 for w in range(plan.workers)]
+        procs = [
+            ctx.Process(
+                target=_probe_process,
+                args=(queue, barrier, probe, backend, device, plan.threads, os.path.join(tmp, str(w))),
+                daemon=True,
+            )
+            for w in range(plan.workers)
+        ]
         for p in procs:
             p.start()
         results = []
@@ -284,27 +327,48 @@ def measure_plan(profile, plan: Plan, store=None, device: str = "cpu",
         train_s = float(t.get("collect", 0.0)) + float(t.get("update", 0.0))
         rates.append(G * updates / train_s if train_s > 0 else 0.0)
         evals.append(float(t.get("eval", 0.0)) / G)  # one final evaluation per member
-    return {"plan": plan, "measured_population": G, "measured_updates": updates, "device": device,
-            "agent_updates_per_s": sum(rates), "agent_updates_per_s_per_worker": rates,
-            "eval_s_per_member": sum(evals) / len(evals)}
+    return {
+        "plan": plan,
+        "measured_population": G,
+        "measured_updates": updates,
+        "device": device,
+        "agent_updates_per_s": sum(rates),
+        "agent_updates_per_s_per_worker": rates,
+        "eval_s_per_member": sum(evals) / len(evals),
+    }
 
 
-def missing_wall_seconds(profile, store, rate, only: Sequence[str] | None = None, slice_name: str | None = None,
-                         max_population: int | None = None,
-                         selection=None) -> float:
+def missing_wall_seconds(
+    profile,
+    store,
+    rate,
+    only: Sequence[str] | None = None,
+    slice_name: str | None = None,
+    max_population: int | None = None,
+    selection=None,
+) -> float:
     """`wall_seconds` of the profile's (or its slice's) missing runs at a measured rate (a
     profiles.Throughput: its aggregate agent-updates/s and the workers it was measured with),
     under the profile's max_population unless another is given."""
     prof, store = get_profile(profile), RunStore.of(store)
     backend = store.backend
-    todo = [r.config for r in _requests(prof, only, backend, slice_name, selection)
-            if store.state(r.run_id).status == "missing"]
+    todo = [
+        r.config
+        for r in _requests(prof, only, backend, slice_name, selection)
+        if store.state(r.run_id).status == "missing"
+    ]
     return wall_seconds(todo, rate.agent_updates_per_s, rate.workers, max_population or prof.max_population, backend)
 
 
-def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: int, store=None,
-                     slice_name: str | None = None,
-                     max_population: int | None = None) -> dict:
+def estimate_seconds(
+    profile,
+    rate: float,
+    eval_s_per_member: float,
+    workers: int,
+    store=None,
+    slice_name: str | None = None,
+    max_population: int | None = None,
+) -> dict:
     """The missing runs' cost at an aggregate `rate` (agent-updates/s of the whole plan): the
     critical path of their populations over the workers (`wall_seconds`) + evaluations x
     seconds per member evaluation / workers. It ignores how the cost per update changes with d,
@@ -317,13 +381,23 @@ def estimate_seconds(profile, rate: float, eval_s_per_member: float, workers: in
     evals = sum(-(-int(r.config["steps"]) // int(r.config.get("eval_interval", r.config["steps"]))) for r in todo)
     train_s = wall_seconds([r.config for r in todo], rate, workers, max_population or prof.max_population, backend)
     seconds = (train_s + evals * eval_s_per_member / max(1, workers)) if rate > 0 else float("inf")
-    return {"missing_runs": len(todo), "missing_agent_updates": updates_todo, "evaluations": evals,
-            "estimated_seconds": seconds}
+    return {
+        "missing_runs": len(todo),
+        "missing_agent_updates": updates_todo,
+        "evaluations": evals,
+        "estimated_seconds": seconds,
+    }
 
 
-def measure_plans(profile, store=None, device: str = "cpu", updates: int = 200,
-                  plans: Sequence[Plan] | None = None, log: Callable = lambda m: None,
-                  slice_name: str | None = None) -> dict:
+def measure_plans(
+    profile,
+    store=None,
+    device: str = "cpu",
+    updates: int = 200,
+    plans: Sequence[Plan] | None = None,
+    log: Callable = lambda m: None,
+    slice_name: str | None = None,
+) -> dict:
     """`measure_plan` for every candidate plan (`candidate_plans`; on a GPU one worker of one
     thread at the profile's population and twice it), one after the other, and the fastest:
     {'plans': [measurements, fastest first], 'best': the fastest, 'estimate': the missing runs'
@@ -331,24 +405,37 @@ def measure_plans(profile, store=None, device: str = "cpu", updates: int = 200,
     store = RunStore.of(store)
     prof = get_profile(profile)
     if plans is None:
-        plans = candidate_plans(prof) if device == "cpu" else [Plan(1, 1, m) for m in (prof.max_population,
-                                                                                     2 * prof.max_population)]
+        plans = (
+            candidate_plans(prof)
+            if device == "cpu"
+            else [Plan(1, 1, m) for m in (prof.max_population, 2 * prof.max_population)]
+        )
     out = []
     for plan in plans:
         m = measure_plan(prof, plan, store, device, updates, slice_name)
-        log(f"measured {plan.describe()}: {m['agent_updates_per_s']:.0f} agent-updates/s in all "
+        log(
+            f"measured {plan.describe()}: {m['agent_updates_per_s']:.0f} agent-updates/s in all "
             f"(population of {m['measured_population']}, {updates} updates), "
-            f"{m['eval_s_per_member']:.2f} s per member evaluation")
+            f"{m['eval_s_per_member']:.2f} s per member evaluation"
+        )
         out.append(m)
     out.sort(key=lambda m: -m["agent_updates_per_s"])
     best = out[0]
-    est = estimate_seconds(prof, best["agent_updates_per_s"], best["eval_s_per_member"], best["plan"].workers, store,
-                           slice_name, best["plan"].max_population)
+    est = estimate_seconds(
+        prof,
+        best["agent_updates_per_s"],
+        best["eval_s_per_member"],
+        best["plan"].workers,
+        store,
+        slice_name,
+        best["plan"].max_population,
+    )
     return {"plans": out, "best": best, "estimate": est}
 
 
-def measure_throughput(profile, store=None, device: str = "cpu",
-                       updates: int = 200, workers: int = 1, log: Callable = lambda m: None) -> dict:
+def measure_throughput(
+    profile, store=None, device: str = "cpu", updates: int = 200, workers: int = 1, log: Callable = lambda m: None
+) -> dict:
     """The cost of the profile's missing runs HERE with `workers` processes of one thread each
     at the profile's max_population (`measure_plan`, its workers running together), in the
     flat form `status --measure --json` reported before plans were measured."""
@@ -356,8 +443,16 @@ def measure_throughput(profile, store=None, device: str = "cpu",
     prof = get_profile(profile)
     m = measure_plan(prof, Plan(workers, 1, prof.max_population), store, device, updates)
     est = estimate_seconds(prof, m["agent_updates_per_s"], m["eval_s_per_member"], workers, store)
-    log(f"measured here: {m['agent_updates_per_s']:.0f} agent-updates/s for {workers} worker(s) of 1 thread, "
-        f"population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per member evaluation")
-    return {"measured_population": m["measured_population"], "measured_updates": updates, "device": device,
-            "agent_updates_per_s": m["agent_updates_per_s"], "eval_s_per_member": m["eval_s_per_member"],
-            "workers": workers, **est}
+    log(
+        f"measured here: {m['agent_updates_per_s']:.0f} agent-updates/s for {workers} worker(s) of 1 thread, "
+        f"population of {m['measured_population']}, {m['eval_s_per_member']:.2f} s per member evaluation"
+    )
+    return {
+        "measured_population": m["measured_population"],
+        "measured_updates": updates,
+        "device": device,
+        "agent_updates_per_s": m["agent_updates_per_s"],
+        "eval_s_per_member": m["eval_s_per_member"],
+        "workers": workers,
+        **est,
+    }

@@ -95,19 +95,26 @@ def _train_one(cfg: SyntheticConfig, run_dir: Path, log) -> dict:
             rows.append({"step": step, "success_rate": rate, "episodic_return": rate})
         if step % cfg.checkpoint_every == 0 or step == cfg.steps:
             atomic_write_text(run_dir / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in rows))
-            atomic_write_json(ckpt_path, {"step": step, "value": value, "rows": rows,
-                                          "rng": rng.bit_generator.state})
+            atomic_write_json(ckpt_path, {"step": step, "value": value, "rows": rows, "rng": rng.bit_generator.state})
     summary = {
-        "k": cfg.k, "gamma": cfg.gamma, "d": cfg.d, "seed": cfg.seed, "steps": cfg.steps,
-        "success_rate": min(max(value, 0.0), 1.0), "random_success_rate": min(0.02 * cfg.k ** 0.5, 1.0),
-        "episodic_return": min(max(value, 0.0), 1.0), "coverage": min(0.5 + 0.01 * cfg.k, 1.0),
+        "k": cfg.k,
+        "gamma": cfg.gamma,
+        "d": cfg.d,
+        "seed": cfg.seed,
+        "steps": cfg.steps,
+        "success_rate": min(max(value, 0.0), 1.0),
+        "random_success_rate": min(0.02 * cfg.k**0.5, 1.0),
+        "episodic_return": min(max(value, 0.0), 1.0),
+        "coverage": min(0.5 + 0.01 * cfg.k, 1.0),
         "diverged": bool(cfg.gamma >= 0.999 and cfg.k == 1 and cfg.seed == 2),
         # the Bellman error a seed's own (a part in 1,000 per seed), as a real run's diagnostics are: runs of one
         # point with equal rates would otherwise carry identical metrics, a copied run (claims.check_table)
         "diverged_step": None,
         "bellman_error": cfg.gamma / (1 - cfg.gamma) * 0.01 * cfg.d / 50 * (1 + 0.001 * cfg.seed),
-        "normalized_bellman_error": 0.1 / cfg.k, "stable_rank": 1.0 + 10.0 / cfg.k,
-        "spectral_entropy": 1.0 / (1 + math.log(cfg.k)), "mean_abs_q": 1.0,
+        "normalized_bellman_error": 0.1 / cfg.k,
+        "stable_rank": 1.0 + 10.0 / cfg.k,
+        "spectral_entropy": 1.0 / (1 + math.log(cfg.k)),
+        "mean_abs_q": 1.0,
     }
     atomic_write_json(run_dir / "summary.json", summary)
     log(f"synthetic run {run_dir.name} finished at step {step}")

@@ -27,8 +27,16 @@ def population_timings(summaries: list[dict]) -> list[dict]:
         if not iv:
             continue
         key = (s.get("env"), s.get("population_size"), tuple(tuple(sorted(x.items())) for x in iv))
-        p = pops.setdefault(key, {"env": s.get("env"), "G": int(s.get("population_size") or 0), "ks": [],
-                                  "intervals": iv, "wall_s": s.get("wall_s")})
+        p = pops.setdefault(
+            key,
+            {
+                "env": s.get("env"),
+                "G": int(s.get("population_size") or 0),
+                "ks": [],
+                "intervals": iv,
+                "wall_s": s.get("wall_s"),
+            },
+        )
         p["ks"].append(int(s["k"]))
     rows = []
     for p in pops.values():
@@ -43,11 +51,20 @@ def population_timings(summaries: list[dict]) -> list[dict]:
             per_step.append(1e3 * (float(x["update_s"]) + float(x["collect_s"])) / (G * n))
         if not per_update:
             continue
-        rows.append({"env": p["env"], "G": G, "members": len(p["ks"]), "ks": sorted(p["ks"]), "kmax": max(p["ks"]),
-                     "interval_steps": steps, "update_ms_per_agent_update": per_update,
-                     "train_ms_per_agent_update": per_step,
-                     "update_ratio_last_first": per_update[-1] / per_update[0] if per_update[0] > 0 else None,
-                     "wall_s": p["wall_s"]})
+        rows.append(
+            {
+                "env": p["env"],
+                "G": G,
+                "members": len(p["ks"]),
+                "ks": sorted(p["ks"]),
+                "kmax": max(p["ks"]),
+                "interval_steps": steps,
+                "update_ms_per_agent_update": per_update,
+                "train_ms_per_agent_update": per_step,
+                "update_ratio_last_first": per_update[-1] / per_update[0] if per_update[0] > 0 else None,
+                "wall_s": p["wall_s"],
+            }
+        )
     rows.sort(key=lambda r: (r["env"], r["kmax"], r["G"]))
     return rows
 
@@ -64,5 +81,7 @@ def format_timings(rows: list[dict], log: Callable = print) -> None:
     for r in rows:
         upd = " ".join(f"{x:.1f}" for x in r["update_ms_per_agent_update"])
         ratio = r["update_ratio_last_first"]
-        log(f"{r['env']:10s} G={r['G']:2d} k={','.join(map(str, sorted(set(r['ks']))))} (kmax {r['kmax']}): "
-            f"update ms per agent-update by interval {upd}; last / first {ratio:.2f}")
+        log(
+            f"{r['env']:10s} G={r['G']:2d} k={','.join(map(str, sorted(set(r['ks']))))} (kmax {r['kmax']}): "
+            f"update ms per agent-update by interval {upd}; last / first {ratio:.2f}"
+        )

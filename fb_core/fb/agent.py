@@ -46,8 +46,17 @@ import torch
 
 from fb_core.fb.layers import PRECISIONS, project
 from fb_core.fb.losses import FB_TARGET_AGGS, LOSS_FORMS, ORTH_FORMS, fb_losses, loss_form_of, measure
-from fb_core.fb.networks import (NetShape, actor_mean, backward_net, encode_pixels, forward_net, init_params,
-                                 noisy_action, param_specs, q_value)
+from fb_core.fb.networks import (
+    NetShape,
+    actor_mean,
+    backward_net,
+    encode_pixels,
+    forward_net,
+    init_params,
+    noisy_action,
+    param_specs,
+    q_value,
+)
 from fb_core.fb.optim import AdamState, adam_step
 
 
@@ -71,13 +80,16 @@ class AgentHParams:
     f_init_gain: float = 2.0**0.5  # gain of F's orthogonal init (Meta Motivo: ReLU gain; controllable_agent: 1)
     conv_init_gain: float = 2.0**0.5  # gain of the conv kernels' orthogonal init (DrQ-v2 / controllable_agent)
     precision: str = "fp32"  # the update's matrix products: 'fp32' | 'bf16' (fb_core.fb.layers.bmm)
-    loss_form: str = "auto"  # the losses' form, fb_core.fb.losses.LOSS_FORMS: 'auto' (Gram under 'mean') | 'dense' | 'gram'
+    # the losses' form, fb_core.fb.losses.LOSS_FORMS: 'auto' (Gram under 'mean') | 'dense' | 'gram'
+    loss_form: str = "auto"
 
     def __post_init__(self):
-        for name, value, valid in (("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
-                                   ("orth_form", self.orth_form, ORTH_FORMS),
-                                   ("precision", self.precision, PRECISIONS),
-                                   ("loss_form", self.loss_form, LOSS_FORMS)):
+        for name, value, valid in (
+            ("fb_target_agg", self.fb_target_agg, FB_TARGET_AGGS),
+            ("orth_form", self.orth_form, ORTH_FORMS),
+            ("precision", self.precision, PRECISIONS),
+            ("loss_form", self.loss_form, LOSS_FORMS),
+        ):
             if value not in valid:
                 raise ValueError(f"invalid {name} {value!r}: choose from {valid}")
         loss_form_of(self.fb_target_agg, self.loss_form)  # 'gram' needs the mean target
@@ -95,10 +107,13 @@ class FBGrads(NamedTuple):
     @staticmethod
     def join(parts: list) -> "FBGrads":
         """The chunks' results along the member dimension (one chunk: itself, no copy)."""
-        return FBGrads({n: _cat([p.metrics[n] for p in parts]) for n in parts[0].metrics},
-                       _cat([p.ok for p in parts]),
-                       [_cat([p.grads[i] for p in parts]) for i in range(len(parts[0].grads))],
-                       _cat([p.feat for p in parts]), _cat([p.z for p in parts]))
+        return FBGrads(
+            {n: _cat([p.metrics[n] for p in parts]) for n in parts[0].metrics},
+            _cat([p.ok for p in parts]),
+            [_cat([p.grads[i] for p in parts]) for i in range(len(parts[0].grads))],
+            _cat([p.feat for p in parts]),
+            _cat([p.z for p in parts]),
+        )
 
 
 class FBModel:
@@ -130,8 +145,9 @@ class FBModel:
     def features(self, obs: torch.Tensor, enc: dict | None = None, precision: str = "fp32") -> torch.Tensor:
         """(G, N, o) features (state) or (G, N, H, W, 3) images -> (G, N, o)."""
         if self.shape.pixels:
-            return encode_pixels(self.params["enc"] if enc is None else enc, obs, grouped=self.grouped_conv,
-                                 precision=precision)
+            return encode_pixels(
+                self.params["enc"] if enc is None else enc, obs, grouped=self.grouped_conv, precision=precision
+            )
         return obs
 
     @torch.no_grad()
@@ -165,9 +181,22 @@ class FBModel:
 class FBAgent:
     """Training agent of a population: FBModel + targets + Adam states + the update step."""
 
-    def __init__(self, shape: NetShape, hp: AgentHParams, generators: list[torch.Generator], *,
-                 gamma, lr_f, lr_b, lr_actor, divergence_bound, device="cpu", grouped_conv: bool = False,
-                 compile_mode: str = "off", compile_backend: str = "inductor"):
+    def __init__(
+        self,
+        shape: NetShape,
+        hp: AgentHParams,
+        generators: list[torch.Generator],
+        *,
+        gamma,
+        lr_f,
+        lr_b,
+        lr_actor,
+        divergence_bound,
+        device="cpu",
+        grouped_conv: bool = False,
+        compile_mode: str = "off",
+        compile_backend: str = "inductor",
+    ):
         """gamma, lr_f, lr_b, lr_actor, divergence_bound: a value or one per member.
         grouped_conv: pixels, one grouped convolution for the population (fb_core/train/options.py).
         compile_mode: 'off', or a torch.compile mode ('default', 'reduce-overhead' = CUDA graphs,
@@ -186,8 +215,9 @@ class FBAgent:
         self._fb_grads, self._actor_grad, self._adam = self.fb_grads, self.actor_grad, adam_step
         if compile_mode != "off":
             kw = dict(mode=None if compile_mode == "default" else compile_mode, backend=compile_backend, dynamic=False)
-            self._fb_grads, self._actor_grad, self._adam = (torch.compile(f, **kw) for f in
-                                                            (self.fb_grads, self.actor_grad, adam_step))
+            self._fb_grads, self._actor_grad, self._adam = (
+                torch.compile(f, **kw) for f in (self.fb_grads, self.actor_grad, adam_step)
+            )
 
     @property
     def params(self):
@@ -205,11 +235,18 @@ class FBAgent:
         """normal (G, N*(d+4)), uniform (G, 2N) -> the named noise tensors."""
         G, d = normal.shape[0], self.shape.d
         z = normal[:, : N * d].reshape(G, N, d)
-        eps = normal[:, N * d:].reshape(G, N, 4)
-        return {"z_normal": z, "eps_target": eps[..., :2], "eps_actor": eps[..., 2:],
-                "u_mix": uniform[:, :N], "u_perm": uniform[:, N:]}
+        eps = normal[:, N * d :].reshape(G, N, 4)
+        return {
+            "z_normal": z,
+            "eps_target": eps[..., :2],
+            "eps_actor": eps[..., 2:],
+            "u_mix": uniform[:, :N],
+            "u_perm": uniform[:, N:],
+        }
 
-    def sample_z(self, B_cols: torch.Tensor, z_normal: torch.Tensor, u_mix: torch.Tensor, u_perm: torch.Tensor) -> torch.Tensor:
+    def sample_z(
+        self, B_cols: torch.Tensor, z_normal: torch.Tensor, u_mix: torch.Tensor, u_perm: torch.Tensor
+    ) -> torch.Tensor:
         """Training z (G, N, d): proj(normal), or with prob. z_buffer_ratio B of another batch
         state, row perm(i) with perm = argsort(u_perm) a uniformly random permutation of the batch
         (Meta Motivo: next_obs[randperm(N)]; controllable_agent permutes obs)."""
@@ -232,8 +269,9 @@ class FBAgent:
         views = self.model.specs[group].views(self.model.flat[group][sl].detach())
         return {n: v.detach().requires_grad_(True) for n, v in views.items()}
 
-    def update(self, obs: torch.Tensor, action: torch.Tensor, next_obs: torch.Tensor, noise: dict,
-               active: torch.Tensor) -> tuple[dict, torch.Tensor]:
+    def update(
+        self, obs: torch.Tensor, action: torch.Tensor, next_obs: torch.Tensor, noise: dict, active: torch.Tensor
+    ) -> tuple[dict, torch.Tensor]:
         """One gradient step of every active member (steps 1-6 of the module docstring).
         obs/next_obs: (G, N, o) features or (G, N, H, W, 3) images (already augmented); action
         (G, N, 2); noise from `split_noise`; active (G,) bool.
@@ -241,9 +279,19 @@ class FBAgent:
         flat = self.model.flat
         fb_groups = [g for g in flat if g != "actor"]  # ['enc' (pixels),] 'F', 'B'
         # 1-3. z, targets, FB + orthonormality losses and their gradients, chunk by chunk of members
-        fb = FBGrads.join([self._fb_grads({g: self.leaves(g, sl) for g in fb_groups}, sl, obs[sl], action[sl],
-                                          next_obs[sl], {n: x[sl] for n, x in noise.items()})
-                           for sl in self.chunks(action.shape[1])])  # each field (G, ...)
+        fb = FBGrads.join(
+            [
+                self._fb_grads(
+                    {g: self.leaves(g, sl) for g in fb_groups},
+                    sl,
+                    obs[sl],
+                    action[sl],
+                    next_obs[sl],
+                    {n: x[sl] for n, x in noise.items()},
+                )
+                for sl in self.chunks(action.shape[1])
+            ]
+        )  # each field (G, ...)
         # 4. the F, B (and encoder) step
         active = active & fb.ok
         self._adam([self.opt[g] for g in fb_groups], [flat[g] for g in fb_groups], fb.grads, active)
@@ -270,22 +318,30 @@ class FBAgent:
         with torch.no_grad():
             fn = f_next.detach()
             z = self.sample_z(Bn.detach(), noise["z_normal"], noise["u_mix"], noise["u_perm"])  # (g, N, d)
-            a_next = noisy_action(actor_mean(p["actor"], fn, z, prec), noise["eps_target"], hp.actor_std,
-                                  hp.actor_clip)  # (g, N, 2)
+            a_next = noisy_action(
+                actor_mean(p["actor"], fn, z, prec), noise["eps_target"], hp.actor_std, hp.actor_clip
+            )  # (g, N, 2)
             Ft = forward_net(target["F"], fn, a_next, z, prec)  # (g, K, N, d)
             Bt = backward_net(target["B"], fn, prec)  # (g, N, d)
         F = forward_net(p["F"], f_obs, action, z, prec)  # (g, K, N, d)
         discount = self.gamma[sl, None].expand(-1, N)  # (g, N)
-        L = fb_losses(F, Bn, Ft, Bt, discount, agg=hp.fb_target_agg, form=hp.loss_form, orth_form=hp.orth_form,
-                      precision=prec)
+        L = fb_losses(
+            F, Bn, Ft, Bt, discount, agg=hp.fb_target_agg, form=hp.loss_form, orth_form=hp.orth_form, precision=prec
+        )
         wrt = [x for g in leaves for x in leaves[g].values()]
         grads = torch.autograd.grad((L.fb + hp.orth_coef * L.orth).sum(), wrt, allow_unused=True)
         grads = iter([torch.zeros_like(w) if x is None else x for x, w in zip(grads, wrt)])
         flat_grads = [_flat([next(grads) for _ in leaves[g]]) for g in leaves]  # (g, P) per group
         with torch.no_grad():
             ok = torch.isfinite(L.fb) & torch.isfinite(L.orth)
-            metrics = {"loss_fb": L.fb.detach(), "fb_offdiag": L.offdiag.detach(), "fb_diag": L.diag.detach(),
-                       "loss_orth": L.orth.detach(), "orth_error": L.orth_error.detach(), "fb_mean": L.fb_mean}
+            metrics = {
+                "loss_fb": L.fb.detach(),
+                "fb_offdiag": L.offdiag.detach(),
+                "fb_diag": L.diag.detach(),
+                "loss_orth": L.orth.detach(),
+                "orth_error": L.orth_error.detach(),
+                "fb_mean": L.fb_mean,
+            }
         return FBGrads(metrics, ok, flat_grads, f_obs.detach(), z)
 
     def actor_grad(self, leaves: dict, feat: torch.Tensor, z: torch.Tensor, eps: torch.Tensor):
@@ -309,8 +365,10 @@ class FBAgent:
         return {
             "params": {grp: t[g].detach().cpu().clone() for grp, t in self.model.flat.items()},
             "target": {grp: t[g].cpu().clone() for grp, t in self.target_flat.items()},
-            "opt": {grp: {"t": o.t[g].cpu().clone(), "m": o.m[g].cpu().clone(), "v": o.v[g].cpu().clone()}
-                    for grp, o in self.opt.items()},
+            "opt": {
+                grp: {"t": o.t[g].cpu().clone(), "m": o.m[g].cpu().clone(), "v": o.v[g].cpu().clone()}
+                for grp, o in self.opt.items()
+            },
         }
 
     @torch.no_grad()

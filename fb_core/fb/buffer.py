@@ -35,8 +35,11 @@ class PopulationReplay:
 
     def state(self, g: int) -> dict:
         """Member g's contents (only the filled part) for a checkpoint."""
-        return {"ptr": self.ptr, "size": self.size,
-                "data": {n: t[g, : self.size].clone().cpu() for n, t in self.data.items()}}
+        return {
+            "ptr": self.ptr,
+            "size": self.size,
+            "data": {n: t[g, : self.size].clone().cpu() for n, t in self.data.items()},
+        }
 
     def load_state(self, g: int, state: dict) -> None:
         self.ptr, self.size = int(state["ptr"]), int(state["size"])

@@ -41,7 +41,6 @@ def one_thread():
         torch.set_num_threads(old)
 
 
-
 class ParamSpec:
     """An ordered list of parameter shapes (without the leading (G, K)) and their init."""
 
@@ -78,7 +77,7 @@ class ParamSpec:
             n = K
             for x in shape:
                 n *= x
-            out[name] = flat[:, off: off + n].view(G, K, *shape)
+            out[name] = flat[:, off : off + n].view(G, K, *shape)
             off += n
         return out
 
@@ -163,8 +162,10 @@ def has_bf16_units(device) -> bool:
     if dev.type != "cpu":
         return False
     cpu = torch.cpu
-    return bool(getattr(cpu, "_is_amx_tile_supported", lambda: False)()
-                or getattr(cpu, "_is_avx512_bf16_supported", lambda: False)())
+    return bool(
+        getattr(cpu, "_is_amx_tile_supported", lambda: False)()
+        or getattr(cpu, "_is_avx512_bf16_supported", lambda: False)()
+    )
 
 
 def round_bf16(x: torch.Tensor) -> torch.Tensor:
@@ -305,8 +306,9 @@ def layernorm_tanh(p: dict, name: str, x: torch.Tensor, eps: float = 1e-5) -> to
     return _AffineTanh.apply(nnf.layer_norm(x, x.shape[-1:], eps=eps), p[f"{name}.g"], p[f"{name}.b"])
 
 
-def conv(x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1,
-         precision: str = "fp32") -> torch.Tensor:
+def conv(
+    x: torch.Tensor, w: torch.Tensor, b: torch.Tensor | None, stride: int = 1, groups: int = 1, precision: str = "fp32"
+) -> torch.Tensor:
     """nnf.conv2d in `precision` (as `bmm`: bf16 operands and result, fp32 accumulation; the
     bias added in fp32). The kernel in channels-last layout like the images (the encoder's
     input is a channels-last view of (N, H, W, 3) frames): measured 4-5 % faster for the
@@ -327,8 +329,9 @@ def conv2d(p: dict, name: str, x: torch.Tensor, stride: int = 1, precision: str 
     weight (G, K, c_out, c_in, k, k)."""
     w, b = p[f"{name}.w"], p[f"{name}.b"]
     G, K, co, ci, kh, kw = w.shape
-    return conv(x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K,
-                precision=precision)
+    return conv(
+        x, w.reshape(G * K * co, ci, kh, kw), b.reshape(G * K * co), stride=stride, groups=G * K, precision=precision
+    )
 
 
 def project(x: torch.Tensor) -> torch.Tensor:

@@ -36,8 +36,13 @@ import torch
 from fb_core.fb.layers import bmm
 
 
-def fb_loss(M: torch.Tensor, T: torch.Tensor, discount: torch.Tensor, M_diag: torch.Tensor | None = None,
-            T_diag: torch.Tensor | None = None):
+def fb_loss(
+    M: torch.Tensor,
+    T: torch.Tensor,
+    discount: torch.Tensor,
+    M_diag: torch.Tensor | None = None,
+    T_diag: torch.Tensor | None = None,
+):
     """M (G, K, N, N) with grad, T (G, N, N) target, discount (G, N) per row; optionally the
     diagonals M_diag (G, K, N) (computed as F_i . B_i, cheaper to differentiate than
     M.diagonal()) and T_diag (G, N).
@@ -95,7 +100,6 @@ def measure_diag(F: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     return (F * B.unsqueeze(1)).sum(-1)
 
 
-
 def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.Tensor, discount: torch.Tensor):
     """`fb_loss` for the ensemble-mean target T = Ft Bt^T (fb_target_agg 'mean') without an
     N x N matrix. With M_k = F_k B^T and D = diag(discount),
@@ -120,8 +124,11 @@ def fb_loss_gram(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.T
     gB = bmm(B.transpose(1, 2), B)  # (G, d, d) B^T B
     gBBt = bmm(B.transpose(1, 2), Bt)  # (G, d, d) B^T Bt
     gT = bmm(Ft_d.transpose(1, 2), Ft_d) * bmm(Bt_T, Bt)  # (G, d, d), sums to ||D T||^2
-    full = (gF * gB[:, None]).sum(dim=(-2, -1)) - 2.0 * (gFD * gBBt[:, None]).sum(dim=(-2, -1)) \
-        + gT.sum(dim=(-2, -1))[:, None]  # (G, K) sum_ij (M_k - D T)_ij^2
+    full = (
+        (gF * gB[:, None]).sum(dim=(-2, -1))
+        - 2.0 * (gFD * gBBt[:, None]).sum(dim=(-2, -1))
+        + gT.sum(dim=(-2, -1))[:, None]
+    )  # (G, K) sum_ij (M_k - D T)_ij^2
     M_diag = (F * B.unsqueeze(1)).sum(-1)  # (G, K, N)
     ddiff = M_diag - (discount * (Ft * Bt).sum(-1))[:, None]  # (G, K, N)
     off_sum = full - ddiff.square().sum(dim=-1)  # (G, K)
@@ -174,9 +181,18 @@ def loss_form_of(agg: str, form: str) -> str:
     return form
 
 
-def fb_losses(F: torch.Tensor, B: torch.Tensor, Ft: torch.Tensor, Bt: torch.Tensor, discount: torch.Tensor, *,
-              agg: str = "mean", form: str = "auto", orth_form: str = "metamotivo",
-              precision: str = "fp32") -> FBLosses:
+def fb_losses(
+    F: torch.Tensor,
+    B: torch.Tensor,
+    Ft: torch.Tensor,
+    Bt: torch.Tensor,
+    discount: torch.Tensor,
+    *,
+    agg: str = "mean",
+    form: str = "auto",
+    orth_form: str = "metamotivo",
+    precision: str = "fp32",
+) -> FBLosses:
     """The FB and orthonormality losses of the update (docs/fb-algorithm.md, "Losses").
     F (g, K, N, d) and B (g, N, d) online, with grad; Ft (g, K, N, d) and Bt (g, N, d) the
     targets' (no grad); discount (g, N); agg the target's aggregate over K ('mean' | 'min');

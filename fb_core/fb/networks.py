@@ -96,8 +96,9 @@ def param_specs(shape: NetShape) -> dict[str, ParamSpec]:
     return specs
 
 
-def init_params(shape: NetShape, generators: list[torch.Generator], device="cpu", f_gain: float = 1.0,
-                conv_gain: float = 1.0) -> dict[str, torch.Tensor]:
+def init_params(
+    shape: NetShape, generators: list[torch.Generator], device="cpu", f_gain: float = 1.0, conv_gain: float = 1.0
+) -> dict[str, torch.Tensor]:
     """group -> flat (G, P) parameters. Groups are initialised in a fixed order from each
     member's generator (enc, F, B, actor): orthogonal weights, zero biases, LayerNorm 1 / 0.
     f_gain scales every weight matrix of F (Meta Motivo: its ensemble layers, DenseParallel,

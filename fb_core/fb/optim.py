@@ -22,8 +22,9 @@ class AdamState:
 
 
 @torch.no_grad()
-def adam_step(states: list[AdamState], params: list[torch.Tensor], grads: list[torch.Tensor],
-              active: torch.Tensor) -> None:
+def adam_step(
+    states: list[AdamState], params: list[torch.Tensor], grads: list[torch.Tensor], active: torch.Tensor
+) -> None:
     """One Adam step of several groups at once, in place (PyTorch's foreach-Adam form):
 
         m <- lerp(m, g, 1 - b1);  v <- v * b2 + (1 - b2) g^2

@@ -48,9 +48,20 @@ class TabularFBResult:
     losses: list  # FB loss every 100 steps
 
 
-def train_tabular_fb(Pt: np.ndarray, gamma: float, d: int, *, steps: int = 3000, batch: int = 512,
-                     lr: float = 1e-2, tau: float = 0.05, orth_coef: float = 1.0, seed: int = 0,
-                     rho: np.ndarray | None = None, threads: int | None = 1) -> TabularFBResult:
+def train_tabular_fb(
+    Pt: np.ndarray,
+    gamma: float,
+    d: int,
+    *,
+    steps: int = 3000,
+    batch: int = 512,
+    lr: float = 1e-2,
+    tau: float = 0.05,
+    orth_coef: float = 1.0,
+    seed: int = 0,
+    rho: np.ndarray | None = None,
+    threads: int | None = 1,
+) -> TabularFBResult:
     """Train tabular F, B on transitions sampled from the chain Pt (SA x SA, rows sum to 1).
     `threads`: torch CPU threads during training (restored after); the matrices are tiny, and
     one thread is the fastest (on a loaded 2-core machine, two were 10x slower)."""
@@ -111,15 +122,36 @@ def realisation_error(M_hat: np.ndarray, M: np.ndarray, d: int) -> dict:
     sigma = np.linalg.svd(M, compute_uv=False)
     s_next = float(sigma[d]) if d < len(sigma) else 0.0
     err = float(np.linalg.norm(M_hat - M, 2))
-    return {"error_2": err, "sigma_d1": s_next, "realisation_error": err - s_next,
-            "norm_M": float(sigma[0]), "relative": (err - s_next) / float(sigma[0])}
+    return {
+        "error_2": err,
+        "sigma_d1": s_next,
+        "realisation_error": err - s_next,
+        "norm_M": float(sigma[0]),
+        "relative": (err - s_next) / float(sigma[0]),
+    }
 
 
-def realisation_sweep(env: str = "four-rooms", ds=(4, 8, 16, 32), ks=(1,), gamma: float = 0.9, resolution: int = 1,
-                      slip: float = 0.1, steps: int = 1000, batch: int = 512, lr: float = 2e-2, seed: int = 0) -> list[dict]:
+def realisation_sweep(
+    env: str = "four-rooms",
+    ds=(4, 8, 16, 32),
+    ks=(1,),
+    gamma: float = 0.9,
+    resolution: int = 1,
+    slip: float = 0.1,
+    steps: int = 1000,
+    batch: int = 512,
+    lr: float = 2e-2,
+    seed: int = 0,
+) -> list[dict]:
     """Tabular FB against the exact SR for every (k, d): one row per pair with
     error_2 = ||M^ - M||_2, sigma_d1 = sigma_{d+1}(M), realisation_error, norm_M, relative."""
-    from fb_core.discrete import make_grid_mdp, policy_transition, repeat_transitions, successor_representation, uniform_policy
+    from fb_core.discrete import (
+        make_grid_mdp,
+        policy_transition,
+        repeat_transitions,
+        successor_representation,
+        uniform_policy,
+    )
 
     mdp = make_grid_mdp(env, resolution=resolution, slip=slip)
     rows = []
@@ -128,6 +160,14 @@ def realisation_sweep(env: str = "four-rooms", ds=(4, 8, 16, 32), ks=(1,), gamma
         M = successor_representation(Pt, gamma)
         for d in ds:
             res = train_tabular_fb(Pt, gamma, d, steps=steps, batch=batch, lr=lr, seed=seed)
-            rows.append({"env": env, "k": int(k), "d": int(d), "gamma": float(gamma), "pairs": int(Pt.shape[0]),
-                         **realisation_error(res.M_hat, M, d)})
+            rows.append(
+                {
+                    "env": env,
+                    "k": int(k),
+                    "d": int(d),
+                    "gamma": float(gamma),
+                    "pairs": int(Pt.shape[0]),
+                    **realisation_error(res.M_hat, M, d),
+                }
+            )
     return rows

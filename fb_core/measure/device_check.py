@@ -65,8 +65,17 @@ def agreement_update(device, tiny: bool) -> dict:
     G = 2
 
     def agent(dev):
-        return FBAgent(shape, AgentHParams(), [torch.Generator().manual_seed(s) for s in range(G)], gamma=0.95,
-                       lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4, divergence_bound=1e9, device=dev)
+        return FBAgent(
+            shape,
+            AgentHParams(),
+            [torch.Generator().manual_seed(s) for s in range(G)],
+            gamma=0.95,
+            lr_f=1e-4,
+            lr_b=1e-4,
+            lr_actor=1e-4,
+            divergence_bound=1e9,
+            device=dev,
+        )
 
     g = torch.Generator().manual_seed(0)
     obs, nxt = torch.rand(G, N, o, generator=g), torch.rand(G, N, o, generator=g)
@@ -79,11 +88,11 @@ def agreement_update(device, tiny: bool) -> dict:
         noise = a.split_noise(nrm.to(dev), uni.to(dev), N)
         # the losses of every group and their gradients from the same parameters (no step between)
         groups = [g for g in a.model.flat if g != "actor"]
-        m, ok, gr, feat, z = a.fb_grads({g: a.leaves(g) for g in groups}, slice(None), obs.to(dev), act.to(dev),
-                                        nxt.to(dev), noise)
+        m, ok, gr, feat, z = a.fb_grads(
+            {g: a.leaves(g) for g in groups}, slice(None), obs.to(dev), act.to(dev), nxt.to(dev), noise
+        )
         m_actor, _, g_actor = a.actor_grad(a.leaves("actor"), feat, z, noise["eps_actor"])
-        return ({k: v.detach().cpu() for k, v in {**m, **m_actor}.items()},
-                [x.detach().cpu() for x in [*gr, g_actor]])
+        return ({k: v.detach().cpu() for k, v in {**m, **m_actor}.items()}, [x.detach().cpu() for x in [*gr, g_actor]])
 
     m_cpu, g_cpu = grads(ref, "cpu")
     out = {"sizes": {"obs": o, "d": d, "hidden": h, "batch": N, "G": G}, "device": str(device)}
@@ -93,8 +102,12 @@ def agreement_update(device, tiny: bool) -> dict:
         loss_err = {k: float(((m_dev[k] - m_cpu[k]).abs() / m_cpu[k].abs().clamp_min(1e-6)).max()) for k in m_cpu}
         grad_err = [_rel(x, y) for x, y in zip(g_dev, g_cpu)]
         tol = TOL[prec]
-        out[prec] = {"loss_rel_err": loss_err, "grad_rel_err": grad_err, "tol": tol,
-                     "ok": max(loss_err.values()) <= tol["loss"] and max(grad_err) <= tol["grad"]}
+        out[prec] = {
+            "loss_rel_err": loss_err,
+            "grad_rel_err": grad_err,
+            "tol": tol,
+            "ok": max(loss_err.values()) <= tol["loss"] and max(grad_err) <= tol["grad"],
+        }
     _set_tf32(device, False)
     return out
 
@@ -104,15 +117,35 @@ def agreement_run(device, tiny: bool) -> dict:
     from fb_core.train.options import TrainerOptions
     from fb_core.train.trainer import TRAIN_METRICS, PopulationTrainer
 
-    kw = dict(steps=3, warmup_steps=4, hidden=16, d=8, batch_size=16, eval_interval=10, checkpoint_interval=10,
-              eval_episodes=2, diag_batch=16, max_steps=20, rbf_per_axis=5, replay_size=1000) if tiny else \
-        dict(steps=30, warmup_steps=50, eval_interval=30, checkpoint_interval=30, eval_episodes=4, max_steps=100)
+    kw = (
+        dict(
+            steps=3,
+            warmup_steps=4,
+            hidden=16,
+            d=8,
+            batch_size=16,
+            eval_interval=10,
+            checkpoint_interval=10,
+            eval_episodes=2,
+            diag_batch=16,
+            max_steps=20,
+            rbf_per_axis=5,
+            replay_size=1000,
+        )
+        if tiny
+        else dict(steps=30, warmup_steps=50, eval_interval=30, checkpoint_interval=30, eval_episodes=4, max_steps=100)
+    )
     cfgs = [make_config("reduced", k=k, seed=s, **kw) for s, k in ((0, 1), (1, 10))]
 
     def run(dev, tf32):
         with tempfile.TemporaryDirectory() as tmp:
-            tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(len(cfgs))], device=dev,
-                                   log=lambda *a: None, options=TrainerOptions(tf32=tf32))
+            tr = PopulationTrainer(
+                cfgs,
+                [pathlib.Path(tmp) / str(i) for i in range(len(cfgs))],
+                device=dev,
+                log=lambda *a: None,
+                options=TrainerOptions(tf32=tf32),
+            )
             total = cfgs[0].warmup_steps + cfgs[0].steps
             while tr.agent_step < total:
                 tr.collect()
@@ -143,8 +176,12 @@ def throughput(device, tiny: bool, populations=(1, 8, 32, 64), min_time: float =
     base = bench.bench_update(size, g_base, device, min_time, path="bf16", warmup=1 if tiny else 2)
     peak = torch.cuda.max_memory_allocated() if torch.device(device).type == "cuda" else None
     keep = ("G", "path", "agent_updates_per_s", "ms_per_agent_update", "ops_per_update", "bytes_moved_per_agent_update")
-    return {"size": size, "fp32": [{k: r[k] for k in keep} for r in rows], "bf16": {k: base[k] for k in keep},
-            "peak_memory_bytes": peak}
+    return {
+        "size": size,
+        "fp32": [{k: r[k] for k in keep} for r in rows],
+        "bf16": {k: base[k] for k in keep},
+        "peak_memory_bytes": peak,
+    }
 
 
 def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", min_time: float = 2.0) -> dict:
@@ -172,8 +209,15 @@ def throughput_compiled(device, tiny: bool, G: int = 64, mode: str = "default", 
     _sync(device)
     rate = G * reps / (time.perf_counter() - t0)
     torch._dynamo.reset()
-    return {"size": size, "G": G, "mode": mode, "backend": backend, "compile_s": compile_s, "updates": reps,
-            "agent_updates_per_s": rate}
+    return {
+        "size": size,
+        "G": G,
+        "mode": mode,
+        "backend": backend,
+        "compile_s": compile_s,
+        "updates": reps,
+        "agent_updates_per_s": rate,
+    }
 
 
 def env_rate(device, tiny: bool, steps: int = 50) -> dict:
@@ -231,8 +275,14 @@ def _population_cost(configs, device, steps: int = 8) -> dict:
     return {"collect_s": t_collect, "step_s": t_step, "eval_s": t_eval, "checkpoint_s": t_ckpt}
 
 
-def projection(device, tiny: bool, deadline: float, profile: str = "full", max_population: int = 64,
-               max_measured: int | None = None) -> dict:
+def projection(
+    device,
+    tiny: bool,
+    deadline: float,
+    profile: str = "full",
+    max_population: int = 64,
+    max_measured: int | None = None,
+) -> dict:
     from fb_core.experiments.backend import DEFAULT_BACKEND
     from fb_core.experiments.executors import plan_populations
     from fb_core.experiments.figures import profile_runs
@@ -245,35 +295,70 @@ def projection(device, tiny: bool, deadline: float, profile: str = "full", max_p
         cfgs = [config_from_dict(c) for c in pop]
         c0 = cfgs[0]
         shape = (c0.obs, c0.d, c0.hidden, c0.batch_size, len(cfgs))
-        row = {"G": len(cfgs), "obs": c0.obs, "env": c0.env, "d": c0.d, "steps": c0.steps, "ks": sorted({c.k for c in cfgs}),
-               "evaluations": math.ceil(c0.steps / c0.eval_interval), "checkpoints": math.ceil(c0.steps / c0.checkpoint_interval)}
+        row = {
+            "G": len(cfgs),
+            "obs": c0.obs,
+            "env": c0.env,
+            "d": c0.d,
+            "steps": c0.steps,
+            "ks": sorted({c.k for c in cfgs}),
+            "evaluations": math.ceil(c0.steps / c0.eval_interval),
+            "checkpoints": math.ceil(c0.steps / c0.checkpoint_interval),
+        }
         run_cfgs = cfgs
         if tiny:  # the same population structure (G, k's) at tiny sizes
             import dataclasses
 
-            run_cfgs = [dataclasses.replace(c, hidden=16, d=8, batch_size=16, eval_episodes=2, diag_batch=16, max_steps=10,
-                                            rbf_per_axis=5, replay_size=1000, cnn_channels=4, pixel_size=16, warmup_steps=4)
-                        for c in cfgs[:3]]
+            run_cfgs = [
+                dataclasses.replace(
+                    c,
+                    hidden=16,
+                    d=8,
+                    batch_size=16,
+                    eval_episodes=2,
+                    diag_batch=16,
+                    max_steps=10,
+                    rbf_per_axis=5,
+                    replay_size=1000,
+                    cnn_channels=4,
+                    pixel_size=16,
+                    warmup_steps=4,
+                )
+                for c in cfgs[:3]
+            ]
         if shape in measured:
             cost, row["estimated"] = measured[shape], False
         elif time.perf_counter() < deadline and (max_measured is None or len(measured) < max_measured):
             cost = measured[shape] = _population_cost(run_cfgs, device, steps=2 if tiny else 8)
             row["estimated"] = False
         else:
-            near = min(measured, key=lambda s: (s[0] != shape[0], abs(math.log(s[1] / shape[1])), abs(s[4] - shape[4])),
-                       default=None)
+            near = min(
+                measured,
+                key=lambda s: (s[0] != shape[0], abs(math.log(s[1] / shape[1])), abs(s[4] - shape[4])),
+                default=None,
+            )
             if near is None:
                 row["estimated"] = True
                 rows.append(row)
                 continue
             cost, row["estimated"] = measured[near], True
-        hours = (c0.warmup_steps * cost["collect_s"] + c0.steps * cost["step_s"] + row["evaluations"] * cost["eval_s"]
-                 + row["checkpoints"] * cost["checkpoint_s"]) / 3600
+        hours = (
+            c0.warmup_steps * cost["collect_s"]
+            + c0.steps * cost["step_s"]
+            + row["evaluations"] * cost["eval_s"]
+            + row["checkpoints"] * cost["checkpoint_s"]
+        ) / 3600
         row.update(cost, hours=hours, agent_updates_per_s=len(cfgs) / cost["step_s"])
         rows.append(row)
     total = sum(r.get("hours", 0.0) for r in rows)
-    return {"profile": profile, "runs": len(runs), "populations": rows, "gpu_hours": total,
-            "complete": all("hours" in r for r in rows), "tiny_sizes": tiny}
+    return {
+        "profile": profile,
+        "runs": len(runs),
+        "populations": rows,
+        "gpu_hours": total,
+        "complete": all("hours" in r for r in rows),
+        "tiny_sizes": tiny,
+    }
 
 
 def run_check(out_path, device=None, tiny: bool = False, budget_s: float = 480.0, log=print) -> dict:
@@ -281,8 +366,14 @@ def run_check(out_path, device=None, tiny: bool = False, budget_s: float = 480.0
     t_start = time.perf_counter()
     device = device or ("cuda" if torch.cuda.is_available() else "cpu")
     out_path = pathlib.Path(out_path)
-    res = {"device": str(device), "device_name": torch.cuda.get_device_name() if str(device).startswith("cuda") else "cpu",
-           "torch": torch.__version__, "tiny": tiny, "budget_s": budget_s, "sections_done": []}
+    res = {
+        "device": str(device),
+        "device_name": torch.cuda.get_device_name() if str(device).startswith("cuda") else "cpu",
+        "torch": torch.__version__,
+        "tiny": tiny,
+        "budget_s": budget_s,
+        "sections_done": [],
+    }
     if str(device).startswith("cuda"):
         torch.backends.cuda.matmul.allow_tf32 = False
         torch.backends.cudnn.allow_tf32 = False
@@ -301,11 +392,17 @@ def run_check(out_path, device=None, tiny: bool = False, budget_s: float = 480.0
 
     section("agreement_update", lambda: agreement_update(device, tiny))
     section("agreement_run", lambda: agreement_run(device, tiny))
-    section("throughput", lambda: throughput(device, tiny, populations=(1, 2) if tiny else (1, 8, 32, 64),
-                                             min_time=0.0 if tiny else 2.0))
+    section(
+        "throughput",
+        lambda: throughput(device, tiny, populations=(1, 2) if tiny else (1, 8, 32, 64), min_time=0.0 if tiny else 2.0),
+    )
     section("env", lambda: env_rate(device, tiny, steps=5 if tiny else 50))
-    section("throughput_compiled", lambda: throughput_compiled(device, tiny, G=2 if tiny else 64,
-                                                               min_time=0.0 if tiny else 2.0))
-    section("projection", lambda: projection(device, tiny, deadline=t_start + budget_s * 0.95,
-                                             max_measured=2 if tiny else None))
+    section(
+        "throughput_compiled",
+        lambda: throughput_compiled(device, tiny, G=2 if tiny else 64, min_time=0.0 if tiny else 2.0),
+    )
+    section(
+        "projection",
+        lambda: projection(device, tiny, deadline=t_start + budget_s * 0.95, max_measured=2 if tiny else None),
+    )
     return res

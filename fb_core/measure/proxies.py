@@ -26,9 +26,34 @@ from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils._pytree import tree_flatten
 
 
-_SYNC_OPS = {"_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique", "_unique2", "unique_consecutive",
-             "unique_dim", "repeat_interleave", "nonzero_static_dummy", "equal", "is_nonzero", "allclose"}
-_FREE = {"detach", "alias", "lift_fresh", "_unsafe_view", "_to_copy_noop", "empty", "empty_like", "empty_strided", "set_", "resize_"}
+_SYNC_OPS = {
+    "_local_scalar_dense",
+    "nonzero",
+    "masked_select",
+    "unique",
+    "_unique",
+    "_unique2",
+    "unique_consecutive",
+    "unique_dim",
+    "repeat_interleave",
+    "nonzero_static_dummy",
+    "equal",
+    "is_nonzero",
+    "allclose",
+}
+_FREE = {
+    "detach",
+    "alias",
+    "lift_fresh",
+    "_unsafe_view",
+    "_to_copy_noop",
+    "empty",
+    "empty_like",
+    "empty_strided",
+    "set_",
+    "resize_",
+}
+
 
 def _nbytes(t) -> int:
     return t.numel() * t.element_size() if isinstance(t, torch.Tensor) else 0
@@ -83,9 +108,13 @@ class CostCounter(TorchDispatchMode):
 
     def summary(self, per: int = 1) -> dict:
         """The counts divided by `per` (e.g. the number of updates counted)."""
-        return {"ops": self.ops / per, "bytes_allocated": self.bytes_allocated / per,
-                "bytes_moved": self.bytes_moved / per, "bytes_written": self.bytes_written / per,
-                "syncs": self.syncs / per}
+        return {
+            "ops": self.ops / per,
+            "bytes_allocated": self.bytes_allocated / per,
+            "bytes_moved": self.bytes_moved / per,
+            "bytes_written": self.bytes_written / per,
+            "syncs": self.syncs / per,
+        }
 
 
 @contextlib.contextmanager
@@ -108,12 +137,55 @@ def cuda_sync_debug(device):
 # TorchDispatchMode makes torch.compile fall back to eager).
 
 #: aten operations that launch no kernel (metadata, allocation, host-side dtype logic)
-_NO_KERNEL = {"view", "reshape", "as_strided", "slice", "detach", "expand", "transpose", "unsqueeze", "squeeze",
-              "permute", "select", "t", "alias", "_unsafe_view", "empty", "empty_strided", "empty_like",
-              "resolve_conj", "resolve_neg", "lift_fresh", "result_type", "split", "unbind", "narrow", "view_as",
-              "expand_as", "_reshape_alias", "chunk", "contiguous", "to", "type_as", "flatten", "unflatten",
-              "movedim", "diagonal", "split_with_sizes", "_local_scalar_dense", "item", "is_nonzero",
-              "set_", "resize_", "lift_fresh_copy", "_to_copy_noop", "size", "stride", "numel", "dim"}
+_NO_KERNEL = {
+    "view",
+    "reshape",
+    "as_strided",
+    "slice",
+    "detach",
+    "expand",
+    "transpose",
+    "unsqueeze",
+    "squeeze",
+    "permute",
+    "select",
+    "t",
+    "alias",
+    "_unsafe_view",
+    "empty",
+    "empty_strided",
+    "empty_like",
+    "resolve_conj",
+    "resolve_neg",
+    "lift_fresh",
+    "result_type",
+    "split",
+    "unbind",
+    "narrow",
+    "view_as",
+    "expand_as",
+    "_reshape_alias",
+    "chunk",
+    "contiguous",
+    "to",
+    "type_as",
+    "flatten",
+    "unflatten",
+    "movedim",
+    "diagonal",
+    "split_with_sizes",
+    "_local_scalar_dense",
+    "item",
+    "is_nonzero",
+    "set_",
+    "resize_",
+    "lift_fresh_copy",
+    "_to_copy_noop",
+    "size",
+    "stride",
+    "numel",
+    "dim",
+}
 
 
 def _kernel_event(name: str) -> bool:
@@ -179,5 +251,10 @@ def profiled_launches(fn) -> dict:
             if sizes:
                 outside += 4 * (sum(sizes) + (sizes[0] if name.endswith("_") else max(sizes)))
     aten = sum(by.values())
-    return {"launches": kernels + aten, "generated_kernels": kernels, "aten_ops": aten, "by_name": dict(by),
-            "bytes_outside_graphs": outside}
+    return {
+        "launches": kernels + aten,
+        "generated_kernels": kernels,
+        "aten_ops": aten,
+        "by_name": dict(by),
+        "bytes_outside_graphs": outside,
+    }

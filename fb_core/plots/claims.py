@@ -50,15 +50,22 @@ def operating_characteristics(curves: list[dict]):
         ax.set_ylim(-0.02, 1.02)
         r0 = rows[0] if rows else {}
         own = next((c["seeds"] for c in rows if c["seeds_key"] == "own"), "?")
-        ax.set_title(f"claim {n}: {r0.get('parts', '?')} part{'s' if r0.get('parts', 1) > 1 else ''} "
-                     f"({r0.get('kinds', '')})\n{r0.get('source', '')} layout, {own} seeds", fontsize=8.5, loc="left")  # two lines: one
+        ax.set_title(
+            f"claim {n}: {r0.get('parts', '?')} part{'s' if r0.get('parts', 1) > 1 else ''} "
+            f"({r0.get('kinds', '')})\n{r0.get('source', '')} layout, {own} seeds",
+            fontsize=8.5,
+            loc="left",
+        )  # two lines: one
         # ran into the next panel's title
         ax.set_xlabel("s (thresholds toward the claim)", fontsize=8.5)
         ax.set_ylabel("probability", fontsize=9)
-    handles = [Line2D([], [], color=colours[k], lw=1.6, label="the rung's seeds" if k == "own" else f"{k} seeds")
-               for k in keys]
-    handles += [Line2D([], [], color="0.3", lw=1.6, label="P(holds)"),
-                Line2D([], [], color="0.3", lw=1.2, ls="--", label="P(does not hold)")]
+    handles = [
+        Line2D([], [], color=colours[k], lw=1.6, label="the rung's seeds" if k == "own" else f"{k} seeds") for k in keys
+    ]
+    handles += [
+        Line2D([], [], color="0.3", lw=1.6, label="P(holds)"),
+        Line2D([], [], color="0.3", lw=1.2, ls="--", label="P(does not hold)"),
+    ]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
     return fig
 

@@ -78,9 +78,15 @@ def _note_floor(ax, panel: str, floor, rows) -> None:
     if not hasattr(fig, "fb_floors"):
         fig.fb_floors = []
     envs, ks = {r.get("env") for r in rows}, {r.get("k") for r in rows}
-    rec = {"panel": panel, "env": envs.pop() if len(envs) == 1 else None, "k": ks.pop() if len(ks) == 1 else None,
-           "random_floor": floor[0], "random_floor_low": floor[1], "random_floor_high": floor[2],
-           "random_floor_episodes": floor[3]}
+    rec = {
+        "panel": panel,
+        "env": envs.pop() if len(envs) == 1 else None,
+        "k": ks.pop() if len(ks) == 1 else None,
+        "random_floor": floor[0],
+        "random_floor_low": floor[1],
+        "random_floor_high": floor[2],
+        "random_floor_episodes": floor[3],
+    }
     if rec not in fig.fb_floors:
         fig.fb_floors.append(rec)
 
@@ -121,10 +127,26 @@ def _draw_baseline(ax, base, x0, x1, colour=None, ls="-", bar=None):
         tick = ax.hlines(y, x0, x1, colors="black", lw=1.4, zorder=2.5, gid="random_floor")
         tick.set_path_effects([patheffects.Stroke(linewidth=3.4, foreground="white"), patheffects.Normal()])
     elif kind == "floor":
-        ax.fill_between([x0, x1], [lo, lo], [hi, hi], color=colour or BAND_COLOUR,
-                        alpha=0.3 if colour is None else 0.15, lw=0, zorder=2.4, gid="random_floor_band")
-        ax.hlines(y, x0, x1, colors=colour or FLOOR_COLOUR, linestyles=ls, lw=1.2 if colour is None else 0.9,
-                  zorder=2.5, gid="random_floor")
+        ax.fill_between(
+            [x0, x1],
+            [lo, lo],
+            [hi, hi],
+            color=colour or BAND_COLOUR,
+            alpha=0.3 if colour is None else 0.15,
+            lw=0,
+            zorder=2.4,
+            gid="random_floor_band",
+        )
+        ax.hlines(
+            y,
+            x0,
+            x1,
+            colors=colour or FLOOR_COLOUR,
+            linestyles=ls,
+            lw=1.2 if colour is None else 0.9,
+            zorder=2.5,
+            gid="random_floor",
+        )
     else:
         ax.hlines(y, x0, x1, colors=colour or "0.4", linestyles="--", lw=1, zorder=2.5, gid="random_baseline")
 
@@ -158,8 +180,9 @@ def _record(ax, panel: str, agg: dict, **where) -> None:
     fig = ax.figure
     if not hasattr(fig, "fb_intervals"):
         fig.fb_intervals = []
-    fig.fb_intervals.append({"panel": panel, **where, **{k: agg[k] for k in ("metric", "n", "mean", "ci_low",
-                                                                               "ci_high", "rule")}})
+    fig.fb_intervals.append(
+        {"panel": panel, **where, **{k: agg[k] for k in ("metric", "n", "mean", "ci_low", "ci_high", "rule")}}
+    )
 
 
 def _agg_at(rows, metric, ax=None, panel: str = "", **where):
@@ -185,7 +208,8 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
     """fig:abtations_k_vs_z_vs_gamma: (a) return vs k on the default slice; (b) vs k and d at
     the default gamma; (c) vs k and gamma at the default d. A black tick outlined in white on
     each bar (readable on any bar colour), its light band the interval: the random floor of the
-    bar's map and k (random actions held k steps, 2,000 episodes, 95 % Wilson interval); where the rows carry no floor, a dashed tick: the runs' own
+    bar's map and k (random actions held k steps, 2,000 episodes, 95 % Wilson interval);
+    where the rows carry no floor, a dashed tick: the runs' own
     random-action baseline (50 evaluation episodes)."""
     a, b, c = P.return_panels(rows, defaults)
     g0, d0 = float(defaults["gamma"]), defaults["d"]
@@ -198,8 +222,10 @@ def return_ablations(rows, defaults, metric: str = "episodic_return"):
     note = _baseline_title(a.rows, metric)
     axes[0].set(title=f"(a) vs k (gamma {g0:g}, d {d0})" + (f"; {note}" if note else ""), xlabel="k")
     # (b) and (c)
-    for ax, p, axis, fixed, title in ((axes[1], b, "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
-                                      (axes[2], c, "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})")):
+    for ax, p, axis, fixed, title in (
+        (axes[1], b, "d", {"gamma": g0}, f"(b) vs k and d (gamma {g0:g})"),
+        (axes[2], c, "gamma", {"d": d0}, f"(c) vs k and gamma (d {d0})"),
+    ):
         vals = p.values(axis)
         colors = style.sequential(len(vals), "viridis" if axis == "d" else "plasma")
         groups = [(str(k), [_agg_at(p.rows, metric, ax, p.name, k=k, **fixed, **{axis: v}) for v in vals]) for k in ks]
@@ -247,10 +273,14 @@ def spectral_continuous(rows, defaults):
         ax.set_ylim(bottom=1e-12)  # below: float64 round-off of an SVD of a rank-<=d matrix
         ax.legend(ncol=2)
     letters = "bcde" if has_sv else "abcd"
-    for i, (ax, p, fixed, metric) in enumerate(((axes[0], vs_k, dict(gamma=g0, d=d0), "stable_rank"),
-                                                (axes[1], vs_k, dict(gamma=g0, d=d0), "spectral_entropy"),
-                                                (axes[2], vs_gamma, dict(k=1, d=d0), "stable_rank"),
-                                                (axes[3], vs_gamma, dict(k=1, d=d0), "spectral_entropy"))):
+    for i, (ax, p, fixed, metric) in enumerate(
+        (
+            (axes[0], vs_k, dict(gamma=g0, d=d0), "stable_rank"),
+            (axes[1], vs_k, dict(gamma=g0, d=d0), "spectral_entropy"),
+            (axes[2], vs_gamma, dict(k=1, d=d0), "stable_rank"),
+            (axes[3], vs_gamma, dict(k=1, d=d0), "spectral_entropy"),
+        )
+    ):
         (axis,) = p.by
         agg = [a for a in summarise(p.rows, [axis], metric) if a["n"]]
         x = [a[axis] for a in agg]
@@ -264,8 +294,11 @@ def spectral_continuous(rows, defaults):
         elif axis == "gamma":  # spaced by horizon: 0.995 and 0.999 apart
             style.gamma_axis(ax, x)
         short = "stable rank" if metric == "stable_rank" else "entropy (NSE)"
-        ax.set(xlabel=axis, ylabel=_label(metric),
-               title=f"({letters[i]}) {short} vs {axis}" + (f", gamma {g0:g}" if axis == "k" else ", k=1"))
+        ax.set(
+            xlabel=axis,
+            ylabel=_label(metric),
+            title=f"({letters[i]}) {short} vs {axis}" + (f", gamma {g0:g}" if axis == "k" else ", k=1"),
+        )
     return fig
 
 
@@ -302,11 +335,22 @@ def heatmaps(rows, defaults, metric: str = "episodic_return"):
             cells.append((i, j, a["mean"]))
         im = ax.imshow(grid, origin="lower", cmap=cmap, vmin=vmin, vmax=vmax, aspect="auto", interpolation="nearest")
         for i, j in zip(*np.nonzero(np.isnan(grid))):  # not trained: hatched, never a colour of the scale
-            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch=UNTRAINED_HATCH, ec="0.7", lw=0,
-                                   gid="untrained_cell"))
+            ax.add_patch(
+                Rectangle(
+                    (j - 0.5, i - 0.5), 1, 1, fill=False, hatch=UNTRAINED_HATCH, ec="0.7", lw=0, gid="untrained_cell"
+                )
+            )
         for i, j, v in cells:  # each label in black or white, whichever reads on its cell's colour
-            ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=10, color=readable_on(im.to_rgba(v)),
-                    gid="cell_value")
+            ax.text(
+                j,
+                i,
+                f"{v:.2f}",
+                ha="center",
+                va="center",
+                fontsize=10,
+                color=readable_on(im.to_rgba(v)),
+                gid="cell_value",
+            )
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(vals)), [f"{v:g}" for v in vals])
         ax.set_xticks(np.arange(len(ks) + 1) - 0.5, minor=True)  # white lines between the cells
@@ -340,10 +384,17 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
     if inputs:
         ax = axes.pop(0)
         ks = sorted({r["k"] for r in inputs.where(obs="pixels")})
-        groups = [(str(k), [_agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="state"),
-                            _agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="pixels")]) for k in ks]
-        bl = [[_baseline_at(inputs.rows, metric, ax, inputs.name, k=k, obs=o) for o in ("state", "pixels")]
-              for k in ks]
+        groups = [
+            (
+                str(k),
+                [
+                    _agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="state"),
+                    _agg_at(inputs.rows, metric, ax, inputs.name, k=k, obs="pixels"),
+                ],
+            )
+            for k in ks
+        ]
+        bl = [[_baseline_at(inputs.rows, metric, ax, inputs.name, k=k, obs=o) for o in ("state", "pixels")] for k in ks]
         _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"], baseline=bl)
         ax.set(title="(a) input type", xlabel="k")  # the ticks are named in the caption (no room here)
         ax.legend()
@@ -356,14 +407,26 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
         colors = dict(zip(gammas, style.sequential(len(gammas), "plasma")))
         for a in agg:
             size = 20 + 300 * ((a["mean"] - lo) / (hi - lo) if hi > lo else 0.5)
-            ax.scatter(a["k"], effective_horizon(a["gamma"], a["k"]), s=size, color=colors[a["gamma"]], alpha=0.7,
-                       edgecolor="k", lw=0.5)
+            ax.scatter(
+                a["k"],
+                effective_horizon(a["gamma"], a["k"]),
+                s=size,
+                color=colors[a["gamma"]],
+                alpha=0.7,
+                edgecolor="k",
+                lw=0.5,
+            )
         for g in gammas:
             ax.scatter([], [], color=colors[g], label=f"gamma={g:g}")
         # beside the axes, never over a marker (on the long rung's pairs it sat on one)
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    ax.set(xscale="log", yscale="log", xlabel="k", ylabel="effective horizon (base steps)",
-           title=f"(b) area ~ {_label(metric)} (d {d0})")
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="k",
+        ylabel="effective horizon (base steps)",
+        title=f"(b) area ~ {_label(metric)} (d {d0})",
+    )
     return fig
 
 
@@ -421,23 +484,44 @@ def parallel_plot(rows, defaults, metric: str = "episodic_return"):
         for j, v in enumerate(vals):
             t = j / (len(vals) - 1) if len(vals) > 1 else 0.5
             pos[a, v] = y0 + (0.05 + 0.9 * t) * (y1 - y0)
-            labels[a, v] = ax.text(i, pos[a, v], f"{v:g}", ha="center", va="center", fontsize=10, zorder=4,
-                                   gid="parallel_value",
-                                   bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.55", "lw": 0.7})
+            labels[a, v] = ax.text(
+                i,
+                pos[a, v],
+                f"{v:g}",
+                ha="center",
+                va="center",
+                fontsize=10,
+                zorder=4,
+                gid="parallel_value",
+                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.55", "lw": 0.7},
+            )
     if fax is not None:
         ks = sorted(floors)
         for x, k in enumerate(ks):
             fl = floors[k]
-            fax.fill_between([x - 0.32, x + 0.32], [fl[1]] * 2, [fl[2]] * 2, color=BAND_COLOUR, alpha=0.35, lw=0,
-                             zorder=2, gid="random_floor_band")
+            fax.fill_between(
+                [x - 0.32, x + 0.32],
+                [fl[1]] * 2,
+                [fl[2]] * 2,
+                color=BAND_COLOUR,
+                alpha=0.35,
+                lw=0,
+                zorder=2,
+                gid="random_floor_band",
+            )
             fax.hlines(fl[0], x - 0.32, x + 0.32, colors=FLOOR_COLOUR, lw=1.6, zorder=3, gid="random_floor")
         fax.set_xlim(-0.6, len(ks) - 0.4)
         fax.set_xticks(range(len(ks)), [str(k) for k in ks])
         fax.tick_params(axis="y", labelleft=False)
         fax.spines["left"].set_visible(True)
         fax.set(xlabel="k", title="random floor")
-    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=[ax] + ([fax] if fax is not None else []),
-                 label="line colour: return", pad=0.02, aspect=30)
+    fig.colorbar(
+        ScalarMappable(norm=norm, cmap=cmap),
+        ax=[ax] + ([fax] if fax is not None else []),
+        label="line colour: return",
+        pad=0.02,
+        aspect=30,
+    )
     # the lines enter and leave each value's box at its edges: measured once the layout is set
     fig.canvas.draw()
     fig.set_layout_engine("none")  # keep the measured layout (the lines are drawn in it)
@@ -495,8 +579,9 @@ def training_curves(curves, defaults, metric: str = "episodic_return"):
                 if fl not in drawn:
                     drawn.add(fl)
                     _note_floor(ax, p.name, fl, mine)
-                    _draw_baseline(ax, ("floor", *fl[:3]), min(steps), max(steps), *((c, (0, (4, 2))) if axis == "k"
-                                                                                      else ()))
+                    _draw_baseline(
+                        ax, ("floor", *fl[:3]), min(steps), max(steps), *((c, (0, (4, 2))) if axis == "k" else ())
+                    )
                 continue
             base = f"random_{metric}"
             if any(base in r for r in mine):  # the runs' own baseline: random actions held k steps
@@ -577,8 +662,9 @@ def cover_continuous(cover: dict, power: float = 0.35):
     goal) for Baseline, Low-Rank, High gamma and Temp. Abs. Each panel on its own colour
     scale (values clipped at 0, power norm, as the discrete half); walls are blank."""
 
-    return style.cover_grid(cover["columns"], cover["start"], cover["goal"], "continuous", power,
-                            extent=cover["extent"])
+    return style.cover_grid(
+        cover["columns"], cover["start"], cover["goal"], "continuous", power, extent=cover["extent"]
+    )
 
 
 LADDER_STYLES = {"reduced": "-", "extended": "--", "long": "-.", "full": ":"}
@@ -620,8 +706,11 @@ def ladder_curves(curves, defaults, metric: str = "success_rate"):
         if fl is not None and xs:
             _note_floor(ax, "", fl, mine)
             _draw_baseline(ax, ("floor", *fl[:3]), min(xs), max(xs), colours[k], FLOOR_LADDER_STYLE)
-    ax.set(title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}", xlabel="gradient step",
-           ylabel=_label(metric))
+    ax.set(
+        title=f"gamma {g0:g}, d {d0}: {', '.join(profiles) or 'no profile'}",
+        xlabel="gradient step",
+        ylabel=_label(metric),
+    )
     if profiles:  # one entry per k (colour) and one per profile (line style), beside the axes: never over a curve
         from matplotlib.lines import Line2D
 

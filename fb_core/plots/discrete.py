@@ -28,19 +28,27 @@ def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: 
     ax = axes[0]
     for k in ks:
         (r,) = _select(rows, k=k, gamma=gamma_for_k)
-        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0],
-                    color=k_colours[k], label=f"k={k}")
-    ax.set(title=f"(a) singular values, gamma {gamma_for_k:g}", xlabel=pairs,
-           ylabel=r"$\sigma_i / \sigma_1$")
+        ax.semilogy(
+            np.arange(1, r.singular_values.size + 1),
+            r.singular_values / r.singular_values[0],
+            color=k_colours[k],
+            label=f"k={k}",
+        )
+    ax.set(title=f"(a) singular values, gamma {gamma_for_k:g}", xlabel=pairs, ylabel=r"$\sigma_i / \sigma_1$")
     ax = axes[1]
     for g in gammas:
         (r,) = _select(rows, k=k_for_gamma, gamma=g)
-        ax.semilogy(np.arange(1, r.singular_values.size + 1), r.singular_values / r.singular_values[0],
-                    color=g_colours[g], label=f"gamma={g:g}")
-    ax.set(title=f"(b) singular values, k = {k_for_gamma}", xlabel=pairs,
-           ylabel=r"$\sigma_i / \sigma_1$")
-    for ax, attr, title, ylabel in ((axes[2], "stable_rank", "(c) stable rank", "stable rank"),
-                                    (axes[3], "nse", "(d) normalised spectral entropy", "entropy (NSE)")):
+        ax.semilogy(
+            np.arange(1, r.singular_values.size + 1),
+            r.singular_values / r.singular_values[0],
+            color=g_colours[g],
+            label=f"gamma={g:g}",
+        )
+    ax.set(title=f"(b) singular values, k = {k_for_gamma}", xlabel=pairs, ylabel=r"$\sigma_i / \sigma_1$")
+    for ax, attr, title, ylabel in (
+        (axes[2], "stable_rank", "(c) stable rank", "stable rank"),
+        (axes[3], "nse", "(d) normalised spectral entropy", "entropy (NSE)"),
+    ):
         for g in gammas:
             sel = sorted(_select(rows, gamma=g), key=lambda r: r.k)
             ax.plot([r.k for r in sel], [getattr(r, attr) for r in sel], "o-", color=g_colours[g], ms=3)
@@ -48,10 +56,22 @@ def spectral_analysis_discrete(rows, *, gamma_for_k: float = 0.95, k_for_gamma: 
         ax.set(title=title, xlabel="k (action repeats)", ylabel=ylabel)
         ax.set_xticks(ks, [str(k) for k in ks])
     axes[2].set_yscale("log")
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=len(ks), fontsize=9,
-               title=f"(a): action repeat k at gamma {gamma_for_k:g}", title_fontsize=9)
-    fig.legend(*axes[1].get_legend_handles_labels(), loc="outside lower center", ncol=len(gammas), fontsize=9,
-               title="(b), (c), (d): nominal gamma", title_fontsize=9)
+    fig.legend(
+        *axes[0].get_legend_handles_labels(),
+        loc="outside upper center",
+        ncol=len(ks),
+        fontsize=9,
+        title=f"(a): action repeat k at gamma {gamma_for_k:g}",
+        title_fontsize=9,
+    )
+    fig.legend(
+        *axes[1].get_legend_handles_labels(),
+        loc="outside lower center",
+        ncol=len(gammas),
+        fontsize=9,
+        title="(b), (c), (d): nominal gamma",
+        title_fontsize=9,
+    )
     return fig
 
 
@@ -84,8 +104,10 @@ def theory_bounds(checks):
         axes[1].plot(k, [c.contraction_slack for c in sel], "o-", color=color, ms=3)
         axes[2].plot(k, [c.sigma_m for c in sel], "o-", color=color, ms=3)
         axes[2].plot(k, [c.sigma_rhs for c in sel], "--", color=color)
-    axes[0].set(title=r"(a) measured $|\lambda_{d+1}(\tilde P^\pi)|$ (solid), rate $|\lambda_{d+1}(P_A)|^k$ (dashed)",
-                ylabel="eigenvalue modulus")
+    axes[0].set(
+        title=r"(a) measured $|\lambda_{d+1}(\tilde P^\pi)|$ (solid), rate $|\lambda_{d+1}(P_A)|^k$ (dashed)",
+        ylabel="eigenvalue modulus",
+    )
     axes[1].set(title="(b) lemma: bound / measured", ylabel="slack (ratio)")
     axes[2].set(title=r"(c) $\sigma_{d+1}(\tilde M)$ (solid), step-1 bound (dashed)", ylabel="singular value")
     for ax in axes:
@@ -101,8 +123,18 @@ def spectra_records(rows) -> list[dict]:
     for r in rows:
         sv = np.asarray(r.singular_values, float)
         for i, s in enumerate(sv, 1):
-            out.append({"env": r.env, "k": r.k, "gamma": r.gamma, "index": i, "sigma": float(s),
-                        "sigma_over_sigma1": float(s / sv[0]), "stable_rank": r.stable_rank, "nse": r.nse})
+            out.append(
+                {
+                    "env": r.env,
+                    "k": r.k,
+                    "gamma": r.gamma,
+                    "index": i,
+                    "sigma": float(s),
+                    "sigma_over_sigma1": float(s / sv[0]),
+                    "stable_rank": r.stable_rank,
+                    "nse": r.nse,
+                }
+            )
     return out
 
 
@@ -118,6 +150,10 @@ def realisation_errors(rows, profile: str):
         ax.plot(ds, [r["error_2"] for r in sel], "o-", label=f"FB ||M^ - M||_2, k={k}")
         ax.plot(ds, [r["sigma_d1"] for r in sel], "k--" if k == 1 else "k:", label=f"sigma_d+1(M) (best rank d), k={k}")
     ax.set_xscale("log", base=2)
-    ax.set(xlabel="embedding dimension d", ylabel="spectral-norm error", title=f"tabular FB vs exact SR ({profile} profile)")
+    ax.set(
+        xlabel="embedding dimension d",
+        ylabel="spectral-norm error",
+        title=f"tabular FB vs exact SR ({profile} profile)",
+    )
     ax.legend()
     return fig

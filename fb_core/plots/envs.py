@@ -46,8 +46,9 @@ def environments(map_names, tasks: dict | None = None):
     from fb_core.maps import maze_map
 
     cols = [maze_map(name).shape[1] for name in map_names]
-    fig, axes = style.figure(1, len(map_names), width=style.PAGE_WIDTH / len(map_names), height=3.4,
-                             gridspec_kw={"width_ratios": cols})
+    fig, axes = style.figure(
+        1, len(map_names), width=style.PAGE_WIDTH / len(map_names), height=3.4, gridspec_kw={"width_ratios": cols}
+    )
     for ax, name in zip(axes[0], map_names):
         draw_map(ax, name)
         if tasks and name in tasks:

@@ -68,11 +68,29 @@ def forest_rows(by_profile: dict, claim: int) -> list[dict]:
                     continue
                 name = comparison_name(p)
                 head = family(p.metric)
-                rows.append({"rung": rung, "claim": claim, "part": p.part, "comparison": name, "family": head,
-                             "what": p.what, "test": p.test, "a": p.a, "b": p.b, "metric": p.metric,
-                             "log_scale": p.log_scale, "threshold": p.margin, "effect": s.diff, "lower": s.lower,
-                             "upper": s.upper, "outcome": p.outcome, "n_a": s.n_a, "n_b": s.n_b,
-                             "paired": s.paired})
+                rows.append(
+                    {
+                        "rung": rung,
+                        "claim": claim,
+                        "part": p.part,
+                        "comparison": name,
+                        "family": head,
+                        "what": p.what,
+                        "test": p.test,
+                        "a": p.a,
+                        "b": p.b,
+                        "metric": p.metric,
+                        "log_scale": p.log_scale,
+                        "threshold": p.margin,
+                        "effect": s.diff,
+                        "lower": s.lower,
+                        "upper": s.upper,
+                        "outcome": p.outcome,
+                        "n_a": s.n_a,
+                        "n_b": s.n_b,
+                        "paired": s.paired,
+                    }
+                )
     return rows
 
 
@@ -80,9 +98,9 @@ def _block_name(row: dict) -> str:
     """The comparison's name within its panel: without the panel's metric words."""
     name, head = row["comparison"], row["family"]
     if name.startswith(head + ": "):
-        return name[len(head) + 2:]
+        return name[len(head) + 2 :]
     if name.startswith(head + " at "):  # a coverage checkpoint: "at 6,000 base steps: k 1 vs k 10, ..."
-        return name[len(head) + 1:]
+        return name[len(head) + 1 :]
     return name
 
 
@@ -104,9 +122,13 @@ def forest(rows: list[dict], title: str = ""):
     fams = list(dict.fromkeys(r["family"] for r in rows))
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     blocks = {f: list(dict.fromkeys(r["comparison"] for r in rows if r["family"] == f)) for f in fams}
-    n_rows = {f: sum(len({r["rung"] for r in rows if r["comparison"] == c and r["family"] == f}) for c in blocks[f])
-              for f in fams}
-    heights = [0.9 + HEAD * len(blocks[f]) + ROW * n_rows[f] for f in fams]  # 0.9 in: the x axis and its label of up to three lines
+    n_rows = {
+        f: sum(len({r["rung"] for r in rows if r["comparison"] == c and r["family"] == f}) for c in blocks[f])
+        for f in fams
+    }
+    heights = [
+        0.9 + HEAD * len(blocks[f]) + ROW * n_rows[f] for f in fams
+    ]  # 0.9 in: the x axis and its label of up to three lines
     legend_h = 0.32
     fig = plt.figure(figsize=(FOREST_WIDTH, sum(heights) + legend_h + (0.3 if title else 0.0)), layout="constrained")
     axes = fig.subplots(len(fams), 1, squeeze=False, gridspec_kw={"height_ratios": heights})[:, 0]
@@ -119,13 +141,23 @@ def forest(rows: list[dict], title: str = ""):
         # the settings every comparison of the panel shares are said once, in its axis label
         tails = [n.split(", ")[1:] for n in names.values()]
         common = [t for t in tails[0] if all(t in x for x in tails)] if tails else []
-        names = {c: ", ".join([n.split(", ")[0], *[t for t in n.split(", ")[1:] if t not in common]])
-                 for c, n in names.items()}
+        names = {
+            c: ", ".join([n.split(", ")[0], *[t for t in n.split(", ")[1:] if t not in common]])
+            for c, n in names.items()
+        }
         for comp in blocks[fam]:
             # the comparison's name on a line of its own, from the axes' left edge
-            ax.annotate(names[comp], xy=(0.01, y), xycoords=("figure fraction", "data"), ha="left",
-                        va="center", fontsize=FOREST_FONT, color="0.1", annotation_clip=False,
-                        bbox={"boxstyle": "square,pad=0.05", "fc": "white", "ec": "none", "alpha": 0.85})
+            ax.annotate(
+                names[comp],
+                xy=(0.01, y),
+                xycoords=("figure fraction", "data"),
+                ha="left",
+                va="center",
+                fontsize=FOREST_FONT,
+                color="0.1",
+                annotation_clip=False,
+                bbox={"boxstyle": "square,pad=0.05", "fc": "white", "ec": "none", "alpha": 0.85},
+            )
             y -= HEAD / ROW
             for j, rung in enumerate(rungs):
                 r = next((x for x in mine if x["comparison"] == comp and x["rung"] == rung), None)
@@ -148,8 +180,13 @@ def forest(rows: list[dict], title: str = ""):
                     ax.axvline(conv(edge), color="0.25", lw=1.1, ls="--")  # the threshold
         if len(tests) == 1:  # the side (or band) of the threshold that is for the claim, lightly
             lo, hi = _for_region(tests.pop(), m)
-            ax.axvspan(conv(lo) if math.isfinite(lo) else (1e-9 if log else -1e9),
-                       conv(hi) if math.isfinite(hi) else 1e9, color=FOR_SHADE, lw=0, zorder=0)
+            ax.axvspan(
+                conv(lo) if math.isfinite(lo) else (1e-9 if log else -1e9),
+                conv(hi) if math.isfinite(hi) else 1e9,
+                color=FOR_SHADE,
+                lw=0,
+                zorder=0,
+            )
         xs = [conv(v) for r in mine for v in (r["lower"], r["upper"])] + [conv(0.0), conv(m)]
         if any(r["test"] == "equivalent" for r in mine):
             xs.append(conv(-m))
@@ -163,8 +200,12 @@ def forest(rows: list[dict], title: str = ""):
             from matplotlib.ticker import LogLocator
 
             span = hi_x / lo_x
-            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0,) if span > 200 else (1.0, 2.0, 5.0)
-                                                  if span > 6 else (1.0, 1.5, 2.0, 3.0, 5.0, 7.0)))
+            ax.xaxis.set_major_locator(
+                LogLocator(
+                    base=10,
+                    subs=(1.0,) if span > 200 else (1.0, 2.0, 5.0) if span > 6 else (1.0, 1.5, 2.0, 3.0, 5.0, 7.0),
+                )
+            )
             ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"x{v:.3g}"))
             ax.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
         else:
@@ -179,16 +220,29 @@ def forest(rows: list[dict], title: str = ""):
         scale = "ratio a / b (log axis)" if log else "difference a - b"
         thr = f"x{math.exp(m):.3g}" if log else f"{m:.3g}"
         every = f"; every comparison at {', '.join(common)}" if common else ""
-        ax.set_xlabel(textwrap.fill(f"{fam}: {scale}; threshold {thr} (dashed){every}", LABEL_CHARS),
-                      fontsize=FOREST_FONT)
+        ax.set_xlabel(
+            textwrap.fill(f"{fam}: {scale}; threshold {thr} (dashed){every}", LABEL_CHARS), fontsize=FOREST_FONT
+        )
         ax.spines["left"].set_visible(False)
         ax.tick_params(axis="y", length=0)
-    handles = [Line2D([], [], color=c, lw=2.2, label=OUTCOME_TEXT[o]) for o, c in OUTCOME_COLOURS.items()
-               if any(r["outcome"] == o for r in rows)]
-    handles += [Line2D([], [], ls="", marker=MARKERS[j % len(MARKERS)], color="0.3", label=_short_rung(rung))
-                for j, rung in enumerate(rungs)]
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3), fontsize=FOREST_FONT - 0.5,
-               frameon=False, columnspacing=1.0, handlelength=1.4)
+    handles = [
+        Line2D([], [], color=c, lw=2.2, label=OUTCOME_TEXT[o])
+        for o, c in OUTCOME_COLOURS.items()
+        if any(r["outcome"] == o for r in rows)
+    ]
+    handles += [
+        Line2D([], [], ls="", marker=MARKERS[j % len(MARKERS)], color="0.3", label=_short_rung(rung))
+        for j, rung in enumerate(rungs)
+    ]
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=min(len(handles), 3),
+        fontsize=FOREST_FONT - 0.5,
+        frameon=False,
+        columnspacing=1.0,
+        handlelength=1.4,
+    )
     if title:
         fig.suptitle(title, x=0.02, ha="left", fontsize=FOREST_FONT + 0.5)
     return fig

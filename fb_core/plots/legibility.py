@@ -41,8 +41,10 @@ def readable_on(bg) -> str:
 
 
 def _line_points(line, per_segment: int = 24) -> np.ndarray:
-    xy = np.asarray(line.get_transform().transform(np.column_stack([line.get_xdata(orig=False),
-                                                                     line.get_ydata(orig=False)])), dtype=float)
+    xy = np.asarray(
+        line.get_transform().transform(np.column_stack([line.get_xdata(orig=False), line.get_ydata(orig=False)])),
+        dtype=float,
+    )
     xy = xy[np.isfinite(xy).all(1)]
     if len(xy) < 2 or line.get_linestyle() in ("None", "none", "", " "):
         return xy
@@ -77,8 +79,11 @@ def _data_points(ax) -> np.ndarray:
 def _bars(ax) -> list:
     from matplotlib.patches import Rectangle
 
-    return [p for p in ax.patches if isinstance(p, Rectangle) and p.get_visible() and p.get_width() != 0
-            and p.get_height() != 0]
+    return [
+        p
+        for p in ax.patches
+        if isinstance(p, Rectangle) and p.get_visible() and p.get_width() != 0 and p.get_height() != 0
+    ]
 
 
 def _title(ax) -> str:
@@ -106,13 +111,17 @@ def legend_overlaps(fig, pad: float = 1.0, draw: bool = True) -> list[dict]:
             pts = _data_points(ax)
             clip = ax.get_window_extent()
             if len(pts):
-                pts = pts[(pts[:, 0] >= clip.x0) & (pts[:, 0] <= clip.x1) & (pts[:, 1] >= clip.y0) & (pts[:, 1] <= clip.y1)]
-                inside += int(((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
-                               & (pts[:, 1] < box.y1)).sum())
+                pts = pts[
+                    (pts[:, 0] >= clip.x0) & (pts[:, 0] <= clip.x1) & (pts[:, 1] >= clip.y0) & (pts[:, 1] <= clip.y1)
+                ]
+                inside += int(
+                    ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1)).sum()
+                )
             bars += sum(1 for p in _bars(ax) if p.get_window_extent().overlaps(box))
         if inside or bars:
-            out.append({"axes": _title(owner) if owner is not None else "figure legend", "points": inside,
-                        "bars": bars})
+            out.append(
+                {"axes": _title(owner) if owner is not None else "figure legend", "points": inside, "bars": bars}
+            )
     return out
 
 
@@ -135,7 +144,9 @@ def _background(ax, x: float, y: float):
         v = arr[row, col]
         if np.ma.is_masked(v):
             continue
-        rgba = im.to_rgba(v) if arr.ndim == 2 else (np.asarray(v, dtype=float) / (255.0 if arr.dtype == np.uint8 else 1.0))
+        rgba = (
+            im.to_rgba(v) if arr.ndim == 2 else (np.asarray(v, dtype=float) / (255.0 if arr.dtype == np.uint8 else 1.0))
+        )
         return tuple(np.asarray(rgba, dtype=float)[:3])
     for p in reversed(_bars(ax)):
         if p.get_window_extent().contains(x, y) and p.get_fill():
@@ -160,8 +171,15 @@ def low_contrast_texts(fig, ratio: float = AA_RATIO, draw: bool = True) -> list[
             bg = _background(ax, x, y)
             r = contrast_ratio(t.get_color(), bg)
             if r < ratio:
-                out.append({"axes": _title(ax), "text": t.get_text().strip(), "contrast": round(r, 2),
-                            "color": to_hex(t.get_color()), "background": to_hex(bg)})
+                out.append(
+                    {
+                        "axes": _title(ax),
+                        "text": t.get_text().strip(),
+                        "contrast": round(r, 2),
+                        "color": to_hex(t.get_color()),
+                        "background": to_hex(bg),
+                    }
+                )
     return out
 
 
@@ -178,7 +196,8 @@ def smallest_label(fig, column_px: float = PHONE_COLUMN_PX, draw: bool = True) -
     """The smallest visible text of a figure and the px it is shown at in a box of `column_px`:
     a figure is shown at its own size (its tight bounding box at figure.dpi), scaled down to fit
     the box (the column, PHONE_COLUMN_PX, for a folded figure; PHONE_FIGURE_MAX_PX, the phone's
-    sideways-scrolling figure box, for a page's figure). {'smallest_font_pt', 'natural_width_px', 'label_px_phone', 'smallest_text'}."""
+    sideways-scrolling figure box, for a page's figure). {'smallest_font_pt', 'natural_width_px',
+    'label_px_phone', 'smallest_text'}."""
     from matplotlib.text import Text
 
     if draw:
@@ -192,9 +211,12 @@ def smallest_label(fig, column_px: float = PHONE_COLUMN_PX, draw: bool = True) -
     dpi = fig.dpi
     natural = width_in * dpi
     pt = float(small.get_fontsize())
-    return {"smallest_font_pt": pt, "natural_width_px": round(float(natural), 1),
-            "label_px_phone": round(float(pt * dpi / 72.0 * min(1.0, column_px / natural)), 2),
-            "smallest_text": small.get_text()[:40]}
+    return {
+        "smallest_font_pt": pt,
+        "natural_width_px": round(float(natural), 1),
+        "label_px_phone": round(float(pt * dpi / 72.0 * min(1.0, column_px / natural)), 2),
+        "smallest_text": small.get_text()[:40],
+    }
 
 
 def text_overlaps(fig, draw: bool = True, tolerance: float = 1.0) -> list[dict]:
@@ -227,7 +249,7 @@ def text_overlaps(fig, draw: bool = True, tolerance: float = 1.0) -> list[dict]:
             texts.append((t, bb))
     out = []
     for i, (t, a) in enumerate(texts):
-        for u, b in texts[i + 1:]:
+        for u, b in texts[i + 1 :]:
             w = min(a.x1, b.x1) - max(a.x0, b.x0)
             h = min(a.y1, b.y1) - max(a.y0, b.y0)
             if w > tolerance and h > tolerance:
@@ -240,6 +262,9 @@ def figure_problems(fig, phone_px: float = PHONE_COLUMN_PX) -> dict:
     [...]}: the lists empty for a legible figure (one draw gives every extent). `phone_px`: the widest the figure
     is shown on a 390 px phone (PHONE_COLUMN_PX: it fits the column; PHONE_FIGURE_MAX_PX: a page's figure box)."""
     fig.canvas.draw()
-    return {"legend_overlaps": legend_overlaps(fig, draw=False), "low_contrast": low_contrast_texts(fig, draw=False),
-            "phone": {**smallest_label(fig, phone_px, draw=False), "shown_max_px": round(float(phone_px), 1)},
-            "text_overlaps": text_overlaps(fig, draw=False)}
+    return {
+        "legend_overlaps": legend_overlaps(fig, draw=False),
+        "low_contrast": low_contrast_texts(fig, draw=False),
+        "phone": {**smallest_label(fig, phone_px, draw=False), "shown_max_px": round(float(phone_px), 1)},
+        "text_overlaps": text_overlaps(fig, draw=False),
+    }

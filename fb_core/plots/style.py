@@ -73,8 +73,14 @@ def heatmap_panel(ax, grid, star, power: float = 0.35, extent=None) -> None:
     vals = np.clip(np.asarray(grid, float), 0, None)
     top = float(np.nanmax(vals)) if np.isfinite(vals).any() else 1.0
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.6")  # walls grey
-    ax.imshow(np.ma.masked_invalid(vals), origin="lower", cmap=cmap, interpolation="nearest", extent=extent,
-              norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)))
+    ax.imshow(
+        np.ma.masked_invalid(vals),
+        origin="lower",
+        cmap=cmap,
+        interpolation="nearest",
+        extent=extent,
+        norm=colors.PowerNorm(power, vmin=0.0, vmax=max(top, 1e-12)),
+    )
     ax.plot(*star, marker="*", color="red", ms=12, mec="white")
     ax.set_xticks([])
     ax.set_yticks([])
@@ -90,7 +96,9 @@ def cover_grid(columns, start, goal, kind: str, power: float = 0.35, extent=None
     """The 2 x n grid of the cover figures (fig:cover_full): for each column (a mapping with
     title, label, sr, q) the SR map with a star at `start` (top) and the Q map with a star at
     `goal` (bottom); `kind` ('discrete' | 'continuous') labels the rows."""
-    fig, axes = figure(2, len(columns), width=PAGE_WIDTH / max(len(columns), 1), height=PAGE_WIDTH / max(len(columns), 1) + 0.2)
+    fig, axes = figure(
+        2, len(columns), width=PAGE_WIDTH / max(len(columns), 1), height=PAGE_WIDTH / max(len(columns), 1) + 0.2
+    )
     for j, col in enumerate(columns):
         for i, (grid, star, name) in enumerate(((col["sr"], start, "SR"), (col["q"], goal, "Q"))):
             ax = axes[i, j]

@@ -90,10 +90,19 @@ def code_version(root: Path = REPO_ROOT) -> dict:
     """The git commit of the checkout (and whether its tracked files were modified), as far as
     git can tell; {'commit': None} outside a git checkout."""
     try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10, check=True).stdout.strip() != ""
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = (
+            subprocess.run(
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+            ).stdout.strip()
+            != ""
+        )
     except (OSError, subprocess.SubprocessError):
         return {"commit": None, "dirty": None}
     return {"commit": commit, "dirty": dirty}
@@ -129,8 +138,15 @@ class ImportReport:
     manifest: dict = field(default_factory=dict)
 
 
-def export_bundle(profile, store: RunStore, path, *, allow_missing: bool = False, log: Callable = lambda m: None,
-                  slice_name: str | None = None) -> ExportReport:
+def export_bundle(
+    profile,
+    store: RunStore,
+    path,
+    *,
+    allow_missing: bool = False,
+    log: Callable = lambda m: None,
+    slice_name: str | None = None,
+) -> ExportReport:
     """Pack the complete runs of `profile` (or of its slice `slice_name`,
     fb_core.experiments.slices) from `store` into the bundle file `path` (written atomically).
     Raises UsageError if some of those runs are not complete, unless allow_missing (then they
@@ -147,9 +163,11 @@ def export_bundle(profile, store: RunStore, path, *, allow_missing: bool = False
     for req in requests:
         (complete if store.is_complete(req.run_id) else missing).append(req)
     if missing and not allow_missing:
-        raise UsageError(f"invalid {what} for export: {len(missing)} of its {len(requests)} "
-                         f"runs are not complete in {store.root} (run `cli.py sweep --profile {prof.name}{flag}` "
-                         "first, or pass --allow-missing)")
+        raise UsageError(
+            f"invalid {what} for export: {len(missing)} of its {len(requests)} "
+            f"runs are not complete in {store.root} (run `cli.py sweep --profile {prof.name}{flag}` "
+            "first, or pass --allow-missing)"
+        )
     if not complete:
         raise UsageError(f"invalid {what} for export: no complete run in {store.root}")
     runs, devices = {}, set()
@@ -186,7 +204,7 @@ def export_bundle(profile, store: RunStore, path, *, allow_missing: bool = False
         # that trained its runs where `regenerate` ran on one machine (the summaries record the device, "cpu", only)
         "exported_on": {"machine": platform.machine(), "python": platform.python_version(), "cpu": cpu_info()},
         "regenerate": f"python cli.py sweep --profile {prof.name}{flag} && "
-                      f"python cli.py results export --profile {prof.name}{flag} FILE",
+        f"python cli.py results export --profile {prof.name}{flag} FILE",
         "runs": runs,
         "missing": [r.run_id for r in missing],
     }
@@ -243,8 +261,13 @@ def read_bundle(path) -> tuple[dict, dict]:
                 if not info.isfile():
                     raise BundleError(f"invalid bundle {str(path)!r}: member {name!r} is not a regular file")
                 parts = name.split("/")
-                ok = name == MANIFEST or (len(parts) == 3 and parts[0] == "runs" and _RID.match(parts[1])
-                                          and _NAME.match(parts[2]) and parts[2] not in (".", ".."))
+                ok = name == MANIFEST or (
+                    len(parts) == 3
+                    and parts[0] == "runs"
+                    and _RID.match(parts[1])
+                    and _NAME.match(parts[2])
+                    and parts[2] not in (".", "..")
+                )
                 if not ok:
                     raise BundleError(f"invalid bundle {str(path)!r}: unexpected member {name!r}")
                 if name in members:
@@ -261,8 +284,10 @@ def read_bundle(path) -> tuple[dict, dict]:
     if not isinstance(manifest, dict) or manifest.get("kind") != "fb-core results bundle":
         raise BundleError(f"invalid bundle {str(path)!r}: not an fb-core results bundle")
     if manifest.get("bundle_version") != BUNDLE_VERSION:
-        raise BundleError(f"invalid bundle {str(path)!r}: bundle_version {manifest.get('bundle_version')!r}, "
-                          f"this code reads {BUNDLE_VERSION}")
+        raise BundleError(
+            f"invalid bundle {str(path)!r}: bundle_version {manifest.get('bundle_version')!r}, "
+            f"this code reads {BUNDLE_VERSION}"
+        )
     runs = manifest.get("runs")
     if not isinstance(runs, dict):
         raise BundleError(f"invalid bundle {str(path)!r}: manifest has no runs")
@@ -348,8 +373,10 @@ def import_bundle(path, store: RunStore, *, log: Callable = lambda m: None) -> I
             finally:
                 shutil.rmtree(parent, ignore_errors=True)
         report.imported.append(rid)
-    log(f"bundle {Path(path).name}: {len(report.imported)} runs imported, {len(report.present)} already "
-        f"present, {len(report.stale)} stale")
+    log(
+        f"bundle {Path(path).name}: {len(report.imported)} runs imported, {len(report.present)} already "
+        f"present, {len(report.stale)} stale"
+    )
     return report
 
 

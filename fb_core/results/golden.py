@@ -106,12 +106,17 @@ def golden_record(bundles=None) -> dict:
     out = {**rules_id(), "bundles": {}, "combined": {}}
     for path in paths:
         profile, verdicts = bundle_verdicts(path)
-        out["bundles"][path.name] = {"profile": profile, "sha256": _sha(path),
-                                     "verdicts": [verdict_record(v) for v in verdicts]}
+        out["bundles"][path.name] = {
+            "profile": profile,
+            "sha256": _sha(path),
+            "verdicts": [verdict_record(v) for v in verdicts],
+        }
     for profile, pieces in sliced_bundles(paths).items():
-        out["combined"][profile] = {"slices": list(dict.fromkeys(piece for piece, _ in pieces)),
-                                    "bundles_sha256": {path.name: _sha(path) for _, path in pieces},
-                                    "verdicts": [verdict_record(v) for v in combined_verdicts(profile, pieces)]}
+        out["combined"][profile] = {
+            "slices": list(dict.fromkeys(piece for piece, _ in pieces)),
+            "bundles_sha256": {path.name: _sha(path) for _, path in pieces},
+            "verdicts": [verdict_record(v) for v in combined_verdicts(profile, pieces)],
+        }
     return out
 
 
@@ -151,8 +156,11 @@ def golden_differences(path: Path = GOLDEN, bundles=None) -> list[str]:
         if a.get("slices") != b["slices"]:
             diffs.append(f"{label}: slices changed ({', '.join(a.get('slices') or [])} -> {', '.join(b['slices'])})")
         if a.get("bundles_sha256") != b["bundles_sha256"]:
-            changed = sorted(n for n in set(a.get("bundles_sha256") or {}) | set(b["bundles_sha256"])
-                             if (a.get("bundles_sha256") or {}).get(n) != b["bundles_sha256"].get(n))
+            changed = sorted(
+                n
+                for n in set(a.get("bundles_sha256") or {}) | set(b["bundles_sha256"])
+                if (a.get("bundles_sha256") or {}).get(n) != b["bundles_sha256"].get(n)
+            )
             diffs.append(f"{label}: bundles changed ({', '.join(changed)})")
         diffs += _verdict_differences(label, a.get("verdicts", []), b["verdicts"])
     return diffs
@@ -167,8 +175,9 @@ def _verdict_differences(label: str, old: list, new: list) -> list[str]:
     for v in new:
         w = va.get(v["claim"])
         if w is None or (w["verdict"], w["reason"]) != (v["verdict"], v["reason"]):
-            diffs.append(f"{label} claim {v['claim']}: {w and (w['verdict'], w['reason'])} -> "
-                         f"{(v['verdict'], v['reason'])}")
+            diffs.append(
+                f"{label} claim {v['claim']}: {w and (w['verdict'], w['reason'])} -> {(v['verdict'], v['reason'])}"
+            )
         elif w != v:
             diffs.append(f"{label} claim {v['claim']}: deciding numbers changed")
     for n in sorted(set(va) - {v["claim"] for v in new}):

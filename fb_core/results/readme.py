@@ -34,8 +34,12 @@ END = "<!-- end of the generated scorecard -->"
 #: in bold so that a claim that fails stands out).
 _SHOWN = {"does not hold": "**does not hold**"}
 #: The verdicts in the order the summary line counts them, each with its plural.
-_PLURAL = {"holds": "hold", "does not hold": "do not hold", "inconclusive": "inconclusive",
-           "not testable": "not testable"}
+_PLURAL = {
+    "holds": "hold",
+    "does not hold": "do not hold",
+    "inconclusive": "inconclusive",
+    "not testable": "not testable",
+}
 WHAT_WIDTH = 90  # a part's words in the table, cut at this many characters
 WIDTH = 96  # the block's prose lines (the table's rows are one line each)
 
@@ -56,23 +60,30 @@ def load_golden(path) -> dict:
     """The golden file as a dict; UsageError (exit 2) for a missing, unreadable or foreign file."""
     path = Path(path)
     if not path.is_file():
-        raise UsageError(f"invalid golden file {str(path)!r}: no such file (`python cli.py claims --write-golden` "
-                         "writes results/verdicts.json)")
+        raise UsageError(
+            f"invalid golden file {str(path)!r}: no such file (`python cli.py claims --write-golden` "
+            "writes results/verdicts.json)"
+        )
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, ValueError) as exc:
         raise UsageError(f"invalid golden file {str(path)!r}: not JSON ({exc})") from None
-    if not isinstance(data, dict) or not isinstance(data.get("bundles"), dict) \
-            or not isinstance(data.get("combined", {}), dict):
-        raise UsageError(f"invalid golden file {str(path)!r}: no 'bundles' and 'combined' readings "
-                         "(fb_core/results/golden.py)")
+    if (
+        not isinstance(data, dict)
+        or not isinstance(data.get("bundles"), dict)
+        or not isinstance(data.get("combined", {}), dict)
+    ):
+        raise UsageError(
+            f"invalid golden file {str(path)!r}: no 'bundles' and 'combined' readings (fb_core/results/golden.py)"
+        )
     return data
 
 
 def _verdicts(entry, where: str) -> tuple[dict, ...]:
     vs = entry.get("verdicts") if isinstance(entry, dict) else None
-    if not isinstance(vs, list) or not all(isinstance(v, dict) and isinstance(v.get("claim"), int)
-                                           and isinstance(v.get("verdict"), str) for v in vs):
+    if not isinstance(vs, list) or not all(
+        isinstance(v, dict) and isinstance(v.get("claim"), int) and isinstance(v.get("verdict"), str) for v in vs
+    ):
         raise UsageError(f"invalid golden file: {where} has no list of verdicts with a claim and a verdict each")
     return tuple(sorted(vs, key=lambda v: v["claim"]))
 
@@ -88,11 +99,22 @@ def rung_readings(golden: dict) -> list[Reading]:
         combined = (golden.get("combined") or {}).get(name)
         own = golden["bundles"].get(f"{name}.tar.gz")
         if combined is not None:
-            out.append(Reading(name, "combined", tuple(combined.get("slices") or ()), planned,
-                               golden.get("rules_version"), _verdicts(combined, f"combined {name}")))
+            out.append(
+                Reading(
+                    name,
+                    "combined",
+                    tuple(combined.get("slices") or ()),
+                    planned,
+                    golden.get("rules_version"),
+                    _verdicts(combined, f"combined {name}"),
+                )
+            )
         elif own is not None and not planned:
-            out.append(Reading(name, f"{name}.tar.gz", (), (), golden.get("rules_version"),
-                               _verdicts(own, f"bundle {name}.tar.gz")))
+            out.append(
+                Reading(
+                    name, f"{name}.tar.gz", (), (), golden.get("rules_version"), _verdicts(own, f"bundle {name}.tar.gz")
+                )
+            )
     return out
 
 
@@ -116,8 +138,10 @@ def budget_text(r: Reading) -> str:
 def tally(r: Reading) -> str:
     """'5 hold, 4 do not hold, 3 inconclusive, 1 not testable'."""
     counts = Counter(v["verdict"] for v in r.verdicts)
-    return ", ".join([f"{counts[k]} {_PLURAL[k] if counts[k] != 1 else k}" for k in _PLURAL if counts.get(k)]
-                     + [f"{c} {k}" for k, c in sorted(counts.items()) if k not in _PLURAL])
+    return ", ".join(
+        [f"{counts[k]} {_PLURAL[k] if counts[k] != 1 else k}" for k in _PLURAL if counts.get(k)]
+        + [f"{c} {k}" for k, c in sorted(counts.items()) if k not in _PLURAL]
+    )
 
 
 def _cell(text) -> str:
@@ -141,8 +165,11 @@ def deciding_text(v: dict) -> str:
     if v["verdict"] == "does not hold":
         against = [p for p in parts if p.get("outcome") == "against"]
         shown = "; ".join(_what(p) for p in against[:2]) + ("; ..." if len(against) > 2 else "")
-        return f"{len(against)} of {n} part{'s' if n != 1 else ''} against: {shown}" if against else \
-            f"{by.get('for', 0)} of {n} parts for"
+        return (
+            f"{len(against)} of {n} part{'s' if n != 1 else ''} against: {shown}"
+            if against
+            else f"{by.get('for', 0)} of {n} parts for"
+        )
     if v["verdict"] == "holds":
         if by.get("for", 0) == n:
             return "its one part for" if n == 1 else f"all {n} parts for"
@@ -174,36 +201,57 @@ def render(golden: dict) -> str:
     budget = budget_text(r)
     if r.source == "combined":
         missing = [s for s in r.planned if s not in r.slices]
-        where = (f"read across all {len(r.slices)} of its slices together" if not missing else
-                 f"read across its {len(r.slices)} committed slices of {len(r.planned)} together "
-                 f"({_join(missing)} not yet committed)")
+        where = (
+            f"read across all {len(r.slices)} of its slices together"
+            if not missing
+            else f"read across its {len(r.slices)} committed slices of {len(r.planned)} together "
+            f"({_join(missing)} not yet committed)"
+        )
     else:
         where = f"read from results/{r.source}"
     lines = [
         BEGIN,
-        *_wrap(f"The **{r.profile}** rung, {where}, {budget}; rules version {r.rules_version}. "
-        f"Of claims {r.verdicts[0]['claim']}-{r.verdicts[-1]['claim']}: {tally(r)}. "
-        "Claims 1-3 are exact computations on the discrete MDPs, checked on the book's claims page."),
+        *_wrap(
+            f"The **{r.profile}** rung, {where}, {budget}; rules version {r.rules_version}. "
+            f"Of claims {r.verdicts[0]['claim']}-{r.verdicts[-1]['claim']}: {tally(r)}. "
+            "Claims 1-3 are exact computations on the discrete MDPs, checked on the book's claims page."
+        ),
         "",
         "| # | The paper says | Here | Deciding parts |",
         "|---:|---|---|---|",
     ]
     for v in r.verdicts:
         shown = _SHOWN.get(v["verdict"], v["verdict"]) + (f" ({v['reason']})" if v.get("reason") else "")
-        lines.append(f"| {v['claim']} | {_cell(CLAIMS.get(v['claim'], ''))} | {_cell(shown)} | "
-                     f"{_cell(deciding_text(v))} |")
+        lines.append(
+            f"| {v['claim']} | {_cell(CLAIMS.get(v['claim'], ''))} | {_cell(shown)} | {_cell(deciding_text(v))} |"
+        )
     from fb_core.experiments.profiles import LADDER
 
-    lines += ["", *_wrap("The budget ladder against the paper's (each rung's verdicts of claims "
-                         f"{r.verdicts[0]['claim']}-{r.verdicts[-1]['claim']} from the golden file):"), ""]
+    lines += [
+        "",
+        *_wrap(
+            "The budget ladder against the paper's (each rung's verdicts of claims "
+            f"{r.verdicts[0]['claim']}-{r.verdicts[-1]['claim']} from the golden file):"
+        ),
+        "",
+    ]
     judged = {x.profile: x for x in readings}
     for name in LADDER:
         x = judged.get(name)
-        lines += _wrap(f"- **{name}**: " + (f"{budget_text(x)}: {tally(x)}" if x is not None else
-                                            "no committed bundle, not judged here"), indent="  ")
-    lines += ["", *_wrap("Each part's numbers (the difference, its 95 % interval over seeds, the threshold) and "
-                         "the other rungs beside this one are on the book's claims page. This block is generated: "
-                         "`python cli.py readme --write` after `python cli.py claims --write-golden`."), END]
+        lines += _wrap(
+            f"- **{name}**: "
+            + (f"{budget_text(x)}: {tally(x)}" if x is not None else "no committed bundle, not judged here"),
+            indent="  ",
+        )
+    lines += [
+        "",
+        *_wrap(
+            "Each part's numbers (the difference, its 95 % interval over seeds, the threshold) and "
+            "the other rungs beside this one are on the book's claims page. This block is generated: "
+            "`python cli.py readme --write` after `python cli.py claims --write-golden`."
+        ),
+        END,
+    ]
     return "\n".join(lines)
 
 
@@ -240,8 +288,11 @@ def differences(readme_text: str, golden: dict, where: str = "README.md") -> lis
     have, want = readme_text[a:b], render(golden)
     if have == want:
         return []
-    return list(difflib.unified_diff(have.splitlines(), want.splitlines(), f"{where} (now)",
-                                     "from the golden file", lineterm=""))
+    return list(
+        difflib.unified_diff(
+            have.splitlines(), want.splitlines(), f"{where} (now)", "from the golden file", lineterm=""
+        )
+    )
 
 
 def updated(readme_text: str, golden: dict, where: str = "README.md") -> str:

@@ -110,8 +110,10 @@ def diff_values(bundle, retrained, path: str, out: list, new: list | None = None
             else:
                 diff_values(bundle[key], retrained[key], sub, out, new)
         if new is not None:
-            new += [f"{path} {k}" if path.endswith(":") else f"{path}.{k}"
-                    for k in sorted(set(retrained) - set(bundle) - ignore, key=str)]
+            new += [
+                f"{path} {k}" if path.endswith(":") else f"{path}.{k}"
+                for k in sorted(set(retrained) - set(bundle) - ignore, key=str)
+            ]
         return
     if isinstance(bundle, list) and isinstance(retrained, list):
         if len(bundle) != len(retrained):
@@ -211,14 +213,18 @@ def compare_run(files: Mapping[str, bytes], run_dir: Path) -> tuple[list, list, 
             _diff_torch(a, b, f"{name}:", diffs)
             compared.append(f"{name} {_tensors(a)} tensors")
         elif name.endswith((".jsonl", ".csv")):
-            rows_a, rows_b = (_rows_jsonl(data), _rows_jsonl(mine)) if name.endswith(".jsonl") \
+            rows_a, rows_b = (
+                (_rows_jsonl(data), _rows_jsonl(mine))
+                if name.endswith(".jsonl")
                 else (_rows_csv(data), _rows_csv(mine))
+            )
             if len(rows_a) != len(rows_b):
                 diffs.append((f"{name} (rows)", len(rows_a), len(rows_b)))
             row_new: list = []
             for i, (ra, rb) in enumerate(zip(rows_a, rows_b)):
-                diff_values(ra, rb, f"{name} row {i + 1} (step {ra.get('step', '?')}):", diffs, row_new,
-                            ignore=IGNORED_FIELDS)
+                diff_values(
+                    ra, rb, f"{name} row {i + 1} (step {ra.get('step', '?')}):", diffs, row_new, ignore=IGNORED_FIELDS
+                )
             new += sorted({f"{name}: {p.rsplit(':', 1)[1].strip()}" for p in row_new})
             compared.append(f"{name} {len(rows_a)} rows")
         elif name.endswith(".json"):
@@ -285,8 +291,9 @@ def bundle_runs(path) -> tuple[dict, list[BundleRun], str]:
     return manifest, [BundleRun(r, c, f, cost, pops.get(r, ())) for (r, c, f), cost in zip(runs, costs)], unit
 
 
-def recorded_populations(manifest: Mapping, runs: Sequence[tuple[str, Mapping, Mapping]],
-                         backend: Backend = DEFAULT_BACKEND) -> dict[str, tuple]:
+def recorded_populations(
+    manifest: Mapping, runs: Sequence[tuple[str, Mapping, Mapping]], backend: Backend = DEFAULT_BACKEND
+) -> dict[str, tuple]:
     """{run_id: its population's run ids in training order} for the runs the bundle records in a
     plan-sensitive population (at least PLAN_SENSITIVE_ENVS environments). A population is the
     runs whose summaries record the same population_size and wall_s (the seconds of the
@@ -312,8 +319,9 @@ def recorded_populations(manifest: Mapping, runs: Sequence[tuple[str, Mapping, M
     for (size, _, _), members in groups.items():
         if len(members) != size:
             continue
-        ids = tuple(rid for rid, _ in sorted(members, key=lambda m: (int(m[1].get("k", 1)),
-                                                                   order.get(m[0], len(order)), m[0])))
+        ids = tuple(
+            rid for rid, _ in sorted(members, key=lambda m: (int(m[1].get("k", 1)), order.get(m[0], len(order)), m[0]))
+        )
         out.update({rid: ids for rid in ids})
     return out
 
@@ -357,8 +365,9 @@ class Sample:
 EXACT_PATHS = 14
 
 
-def choose_sample(candidates: Sequence[tuple[str, Mapping, float]], n: int | None = None,
-                  paths: Mapping[str, set] | None = None) -> Sample:
+def choose_sample(
+    candidates: Sequence[tuple[str, Mapping, float]], n: int | None = None, paths: Mapping[str, set] | None = None
+) -> Sample:
     """Runs among `candidates` ((run_id, config, cost)) that cover the code paths of them all
     (``code_paths`` of each config, or `paths[run_id]` where given: a run's recorded files, a
     population's members together). n=None: the cheapest cover (least total cost; ties: fewer
@@ -396,8 +405,9 @@ def choose_sample(candidates: Sequence[tuple[str, Mapping, float]], n: int | Non
         if n is None:
             _, best = min((lay[full][0], j, lay[full][1]) for j, lay in enumerate(layers) if full in lay)[1:]
         else:
-            _, _, _, best = min((-bin(mask).count("1"), c, j, ch) for j, lay in enumerate(layers)
-                                for mask, (c, ch) in lay.items())
+            _, _, _, best = min(
+                (-bin(mask).count("1"), c, j, ch) for j, lay in enumerate(layers) for mask, (c, ch) in lay.items()
+            )
         chosen = [ids[i] for i in best]
         if fewest is None:  # n smaller than any cover: the fewest runs that cover all, by the greedy count
             fewest = len(_greedy(paths, cost, universe))
@@ -442,8 +452,9 @@ def describe_paths(items: Iterable, every: Iterable = ()) -> str:
     for f, v in items:
         by_field.setdefault(f, set()).add(v)
     varying = {f for f, v in _group(every).items() if len(v) > 1}
-    shown = [f for f in COVER_FIELDS if f in by_field] + sorted(f for f in by_field if f not in COVER_FIELDS
-                                                                and f in varying)
+    shown = [f for f in COVER_FIELDS if f in by_field] + sorted(
+        f for f in by_field if f not in COVER_FIELDS and f in varying
+    )
     return "; ".join(f"{f} " + ", ".join(str(v) for v in sorted(by_field[f], key=_order)) for f in shown) or "nothing"
 
 
@@ -487,8 +498,10 @@ def _short(v, width: int = 48) -> str:
 
 
 def _label(cfg: Mapping) -> str:
-    return (f"{cfg.get('env')}, {cfg.get('obs')}, k {cfg.get('k')}, {cfg.get('precision')}, gamma {cfg.get('gamma')}, "
-            f"d {cfg.get('d')}, seed {cfg.get('seed')}, {cfg.get('steps')} updates")
+    return (
+        f"{cfg.get('env')}, {cfg.get('obs')}, k {cfg.get('k')}, {cfg.get('precision')}, gamma {cfg.get('gamma')}, "
+        f"d {cfg.get('d')}, seed {cfg.get('seed')}, {cfg.get('steps')} updates"
+    )
 
 
 def outcome_line(check: RunCheck, cfg: Mapping) -> str:
@@ -499,8 +512,11 @@ def outcome_line(check: RunCheck, cfg: Mapping) -> str:
         return head + f"{check.outcome}: {check.detail}"
     f, a, b = check.differences[0]
     more = len(check.differences) - 1
-    return head + f"differs at {f}: bundle {_short(a)} vs retrained {_short(b)}" \
+    return (
+        head
+        + f"differs at {f}: bundle {_short(a)} vs retrained {_short(b)}"
         + (f" (and {more} more field{'s' if more != 1 else ''})" if more else "")
+    )
 
 
 def _populations(runs: Sequence[BundleRun], backend: Backend) -> list[list[dict]]:
@@ -519,13 +535,22 @@ def _populations(runs: Sequence[BundleRun], backend: Backend) -> list[list[dict]
             groups.setdefault((repr(backend.key(r.config)), int(r.config.get("k", 1))), []).append(r.config)
     for g in groups.values():
         size = max(1, (PLAN_SENSITIVE_ENVS - 1) // int(g[0].get("num_envs", 1) or 1))
-        out += [g[i:i + size] for i in range(0, len(g), size)]
+        out += [g[i : i + size] for i in range(0, len(g), size)]
     return out
 
 
-def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: Backend = DEFAULT_BACKEND,
-                device: str = "cpu", scratch=None, workers: int = 1, log: Callable = print,
-                progress: Callable = lambda m: print(m, file=sys.stderr, flush=True)) -> VerifyReport:
+def verify_runs(
+    path,
+    runs: Sequence[BundleRun],
+    *,
+    bundle_size: int,
+    backend: Backend = DEFAULT_BACKEND,
+    device: str = "cpu",
+    scratch=None,
+    workers: int = 1,
+    log: Callable = print,
+    progress: Callable = lambda m: print(m, file=sys.stderr, flush=True),
+) -> VerifyReport:
     """Retrain `runs` (of the bundle at `path`) into a scratch store (a temporary folder under
     `scratch`, removed after) with their recorded configurations and compare (compare_run).
     workers=1 trains the populations one after the other in this process (with its torch
@@ -563,22 +588,31 @@ def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: B
                 diffs, new, compared = compare_run(by_id[rid].files, root / rid)
                 checks[rid] = RunCheck(rid, "differs" if diffs else "equal", diffs, new, compared)
             state["done"] += len(pop)
-            progress(f"[{state['done']}/{len(todo)} runs retrained] a population of {len(pop)} run(s) ended, "
-                     f"{time.perf_counter() - state['t']:.0f} s since the previous")
+            progress(
+                f"[{state['done']}/{len(todo)} runs retrained] a population of {len(pop)} run(s) ended, "
+                f"{time.perf_counter() - state['t']:.0f} s since the previous"
+            )
             state["t"] = time.perf_counter()
             for c in pop:
                 rid = compute_run_id(c)
                 log(outcome_line(checks[rid], by_id[rid].config))
 
         for i, pop in enumerate(pops):
-            progress(f"population {i + 1} of {len(pops)}: {len(pop)} run(s) ({_label(pop[0]).split(', gamma')[0]}): "
-                     + ", ".join(compute_run_id(c) for c in pop))
+            progress(
+                f"population {i + 1} of {len(pops)}: {len(pop)} run(s) ({_label(pop[0]).split(', gamma')[0]}): "
+                + ", ".join(compute_run_id(c) for c in pop)
+            )
             if workers <= 1:
-                finished(pop, train_population(root, pop, backend=backend, device=device, progress=False,
-                                               log=lambda m: progress(f"  {m}")))
+                finished(
+                    pop,
+                    train_population(
+                        root, pop, backend=backend, device=device, progress=False, log=lambda m: progress(f"  {m}")
+                    ),
+                )
         if workers > 1 and pops:
             LocalExecutor(workers=min(workers, len(pops)), device=device, threads=1).run(
-                root, pops, backend, on_done=finished, log=lambda m: progress(f"  {m}"))
+                root, pops, backend, on_done=finished, log=lambda m: progress(f"  {m}")
+            )
     finally:
         shutil.rmtree(root, ignore_errors=True)
     report.checks = [checks[r.run_id] for r in runs]
@@ -586,8 +620,9 @@ def verify_runs(path, runs: Sequence[BundleRun], *, bundle_size: int, backend: B
     return report
 
 
-def select_runs(runs: Sequence[BundleRun], *, ids: Sequence[str] | None = None, sample: int | None = None,
-                all_runs: bool = False) -> tuple[list[BundleRun], Sample | None]:
+def select_runs(
+    runs: Sequence[BundleRun], *, ids: Sequence[str] | None = None, sample: int | None = None, all_runs: bool = False
+) -> tuple[list[BundleRun], Sample | None]:
     """The runs to verify: those named by `ids` (UsageError naming the valid ids for an
     unknown one), then all of them (all_runs, or ids without sample) or a covering sample of
     `sample` picks (default: the cheapest cover; choose_sample). A run of a recorded
@@ -603,8 +638,9 @@ def select_runs(runs: Sequence[BundleRun], *, ids: Sequence[str] | None = None, 
     if ids is not None:
         bad = [i for i in ids if i not in by_id]
         if bad or not ids:
-            raise UsageError(f"invalid --runs {','.join(bad) if bad else ''!r}: the bundle's runs are "
-                             + ", ".join(sorted(by_id)))
+            raise UsageError(
+                f"invalid --runs {','.join(bad) if bad else ''!r}: the bundle's runs are " + ", ".join(sorted(by_id))
+            )
         pool = [by_id[i] for i in dict.fromkeys(ids)]
         if sample is None:
             all_runs = True  # the named runs, with their populations' other members

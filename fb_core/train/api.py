@@ -19,8 +19,15 @@ def _checkpoint_state(run_dir: pathlib.Path) -> tuple[int, bool]:
     return int(ck["step"]), bool(ck["finished"])
 
 
-def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, device: str = "cpu",
-               progress: bool = True, log=print, options=None) -> list[dict]:
+def train_runs(
+    configs: list[TrainConfig],
+    run_dirs: list[pathlib.Path],
+    *,
+    device: str = "cpu",
+    progress: bool = True,
+    log=print,
+    options=None,
+) -> list[dict]:
     """Train these runs as one population (all share `shape_key`; ValueError otherwise).
 
     Each run_dirs[i] receives (atomically, fb_core.io): config.json; metrics.jsonl (one JSON
@@ -41,7 +48,8 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
     diverged, diverged_step, bellman_error, normalized_bellman_error, stable_rank,
     spectral_entropy, mean_abs_q, fb_row_mean, fb_diag_mean, orth_error, loss_fb,
     mean_episode_length, population_size, device, torch_threads (the CPU threads it trained
-    with), wall_s, agent_updates_per_s, timing_s (definitions: fb_core/train/diagnostics.py, fb_core/train/evaluation.py).
+    with), wall_s, agent_updates_per_s, timing_s (definitions: fb_core/train/diagnostics.py,
+    fb_core/train/evaluation.py).
 
     CPU threads: on a busy 2-core machine, torch's 2 threads made the updates 10-20x slower
     than 1 thread (oversubscription); call torch.set_num_threads(1) in each worker there.
@@ -60,8 +68,10 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
         raise ValueError("configs must be fb_core.train.config.TrainConfig instances")
     keys = {shape_key(c) for c in configs}
     if len(keys) != 1:
-        raise ValueError("configs of one population must share shape_key (they differ in "
-                         "fields other than seed, k, gamma, learning rates, divergence_bound)")
+        raise ValueError(
+            "configs of one population must share shape_key (they differ in "
+            "fields other than seed, k, gamma, learning rates, divergence_bound)"
+        )
     from fb_core.train.trainer import SUMMARY, PopulationTrainer
 
     summaries: list[dict | None] = [None] * len(configs)
@@ -73,8 +83,9 @@ def train_runs(configs: list[TrainConfig], run_dirs: list[pathlib.Path], *, devi
         else:
             groups.setdefault(step, []).append(i)
     for step, idx in sorted(groups.items()):
-        trainer = PopulationTrainer([configs[i] for i in idx], [run_dirs[i] for i in idx], device=device, log=log,
-                                    options=options)
+        trainer = PopulationTrainer(
+            [configs[i] for i in idx], [run_dirs[i] for i in idx], device=device, log=log, options=options
+        )
         for i, s in zip(idx, trainer.run(progress=progress)):
             summaries[i] = s
     return summaries  # type: ignore[return-value]

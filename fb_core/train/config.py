@@ -49,8 +49,13 @@ CONFIG_VERSION = 4
 #: CONFIG_VERSION differs from this record, so a change of the update's code is a decision: bump
 #: CONFIG_VERSION when a number moves, or record the new hash under the same version when none
 #: does (docs/fb-algorithm.md, "Changing the FB update").
-UPDATE_MODULES = ("fb_core.fb.agent", "fb_core.fb.losses", "fb_core.fb.networks", "fb_core.fb.layers",
-                  "fb_core.fb.optim")
+UPDATE_MODULES = (
+    "fb_core.fb.agent",
+    "fb_core.fb.losses",
+    "fb_core.fb.networks",
+    "fb_core.fb.layers",
+    "fb_core.fb.optim",
+)
 UPDATE_CODE = (4, "838a4d1286c73df2")
 # The one-path update (issue 26) retired the code of sim='host', adam='v1', arith='v2' and of our
 # version-1 conventions that neither reference code base uses (`RETIRED_CONVENTIONS`): each field
@@ -125,48 +130,83 @@ class TrainConfig:
     # point-mass configuration examples/fb_train_dmc.py). controllable_agent =
     # facebookresearch/controllable_agent url_benchmark/agent/fb_ddpg.py, url_benchmark/utils.py.
     # Choices of our version 1 that no reference uses are retired (documented, no longer valid).
-    fb_target_agg: str = field(default="mean", metadata=_convention(
-        "FB target: aggregate of the F ensemble in T = agg_k Fbar_k(s', a', z) . Bbar(s'_j); the "
-        "actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty = 0.5 is the min "
-        "for two members; controllable_agent: torch.min(Q1, Q2))",
-        mean="Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 "
-             "(examples/fb_train_dmc.py)",
-        min="controllable_agent: torch.min(target_M1, target_M2) (fb_ddpg.py update_fb); our version 1"))
-    orth_form: str = field(default="metamotivo", metadata=_convention(
-        "Orthonormality loss of B, C = B B^T over the batch",
-        metamotivo="Meta Motivo update_fb: 1/2 mean_{i!=j} C_ij^2 - mean_i C_ii",
-        controllable_agent="controllable_agent update_fb: mean_{i!=j} C_ij^2 - 2 mean_i C_ii, twice "
-                           "Meta Motivo's at the same orth_coef; our version 1"))
-    actor_update: str = field(default="after_f", metadata=_convention(
-        "Order of the actor's update within one update step",
-        after_f="both references (update_fb, then update_actor): F, B and the pixel encoder take "
-                "their Adam step, then the actor's loss uses the updated F",
-        joint="one backward pass, the actor's loss with F from before the step; our version 1",
-        retired=("joint",)))
-    f_init_gain: str = field(default="relu", metadata=_convention(
-        "Gain of the orthogonal init of F's weights (B and the actor: gain 1 in both references)",
-        relu="sqrt(2): Meta Motivo's weight_init gives its parallel ensemble layers (DenseParallel) "
-             "calculate_gain('relu')",
-        linear="1: controllable_agent (nn.Linear, orthogonal_ with gain 1); our version 1"))
-    conv_init_gain: str = field(default="relu", metadata=_convention(
-        "Gain of the orthogonal init of the pixel encoder's convolutions (Meta Motivo has none)",
-        relu="sqrt(2): controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2",
-        linear="1: our version 1", retired=("linear",)))
-    action_clamp: str = field(default="straight_through", metadata=_convention(
-        "Clamp of noisy actions to the box (acting, target policy, actor's loss)",
-        straight_through="both references (TruncatedNormal._clamp): the value clamp(x, -1 + 1e-6, "
-                         "1 - 1e-6), the gradient of x, so clamped samples still train the actor",
-        plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1", retired=("plain",)))
-    acting_noise: str = field(default="unclipped", metadata=_convention(
-        "Exploration noise when collecting data (target-policy and actor-loss noise: clipped to "
-        "actor_clip in both references)",
-        unclipped="both references act with dist.sample(), clip = None: mu + actor_std * eps",
-        clipped="noise clipped to +-actor_clip; our version 1", retired=("clipped",)))
-    z_other_state: str = field(default="permutation", metadata=_convention(
-        "The other batch state whose B gives a training z (share z_buffer_ratio of the rows)",
-        permutation="a random permutation of the batch: Meta Motivo sample_mixed_z, "
-                    "B(next_obs[randperm]) (controllable_agent permutes obs instead of next_obs)",
-        with_replacement="independent uniform indices; our version 1", retired=("with_replacement",)))
+    fb_target_agg: str = field(
+        default="mean",
+        metadata=_convention(
+            "FB target: aggregate of the F ensemble in T = agg_k Fbar_k(s', a', z) . Bbar(s'_j); the "
+            "actor's Q is the min in every case (Meta Motivo's actor_pessimism_penalty = 0.5 is the min "
+            "for two members; controllable_agent: torch.min(Q1, Q2))",
+            mean="Meta Motivo: get_targets_uncertainty with fb_pessimism_penalty = 0 (examples/fb_train_dmc.py)",
+            min="controllable_agent: torch.min(target_M1, target_M2) (fb_ddpg.py update_fb); our version 1",
+        ),
+    )
+    orth_form: str = field(
+        default="metamotivo",
+        metadata=_convention(
+            "Orthonormality loss of B, C = B B^T over the batch",
+            metamotivo="Meta Motivo update_fb: 1/2 mean_{i!=j} C_ij^2 - mean_i C_ii",
+            controllable_agent="controllable_agent update_fb: mean_{i!=j} C_ij^2 - 2 mean_i C_ii, twice "
+            "Meta Motivo's at the same orth_coef; our version 1",
+        ),
+    )
+    actor_update: str = field(
+        default="after_f",
+        metadata=_convention(
+            "Order of the actor's update within one update step",
+            after_f="both references (update_fb, then update_actor): F, B and the pixel encoder take "
+            "their Adam step, then the actor's loss uses the updated F",
+            joint="one backward pass, the actor's loss with F from before the step; our version 1",
+            retired=("joint",),
+        ),
+    )
+    f_init_gain: str = field(
+        default="relu",
+        metadata=_convention(
+            "Gain of the orthogonal init of F's weights (B and the actor: gain 1 in both references)",
+            relu="sqrt(2): Meta Motivo's weight_init gives its parallel ensemble layers (DenseParallel) "
+            "calculate_gain('relu')",
+            linear="1: controllable_agent (nn.Linear, orthogonal_ with gain 1); our version 1",
+        ),
+    )
+    conv_init_gain: str = field(
+        default="relu",
+        metadata=_convention(
+            "Gain of the orthogonal init of the pixel encoder's convolutions (Meta Motivo has none)",
+            relu="sqrt(2): controllable_agent utils.weight_init for nn.Conv2d, as DrQ-v2",
+            linear="1: our version 1",
+            retired=("linear",),
+        ),
+    )
+    action_clamp: str = field(
+        default="straight_through",
+        metadata=_convention(
+            "Clamp of noisy actions to the box (acting, target policy, actor's loss)",
+            straight_through="both references (TruncatedNormal._clamp): the value clamp(x, -1 + 1e-6, "
+            "1 - 1e-6), the gradient of x, so clamped samples still train the actor",
+            plain="torch.clamp to [-1, 1]: a clamped sample passes no gradient; our version 1",
+            retired=("plain",),
+        ),
+    )
+    acting_noise: str = field(
+        default="unclipped",
+        metadata=_convention(
+            "Exploration noise when collecting data (target-policy and actor-loss noise: clipped to "
+            "actor_clip in both references)",
+            unclipped="both references act with dist.sample(), clip = None: mu + actor_std * eps",
+            clipped="noise clipped to +-actor_clip; our version 1",
+            retired=("clipped",),
+        ),
+    )
+    z_other_state: str = field(
+        default="permutation",
+        metadata=_convention(
+            "The other batch state whose B gives a training z (share z_buffer_ratio of the rows)",
+            permutation="a random permutation of the batch: Meta Motivo sample_mixed_z, "
+            "B(next_obs[randperm]) (controllable_agent permutes obs instead of next_obs)",
+            with_replacement="independent uniform indices; our version 1",
+            retired=("with_replacement",),
+        ),
+    )
 
     # --- networks ------------------------------------------------------------------------
     hidden: int = 256
@@ -261,11 +301,17 @@ class TrainConfig:
 
 
 #: The FB convention fields -> their valid choices (field metadata, see `_convention`).
-CONVENTION_CHOICES = {f.name: tuple(c for c in f.metadata["choices"] if c not in f.metadata["retired"])
-                      for f in dataclasses.fields(TrainConfig) if "convention" in f.metadata}
+CONVENTION_CHOICES = {
+    f.name: tuple(c for c in f.metadata["choices"] if c not in f.metadata["retired"])
+    for f in dataclasses.fields(TrainConfig)
+    if "convention" in f.metadata
+}
 #: The FB convention fields -> their retired choices (documented; their code left the trainer).
-RETIRED_CONVENTIONS = {f.name: f.metadata["retired"] for f in dataclasses.fields(TrainConfig)
-                       if "convention" in f.metadata and f.metadata["retired"]}
+RETIRED_CONVENTIONS = {
+    f.name: f.metadata["retired"]
+    for f in dataclasses.fields(TrainConfig)
+    if "convention" in f.metadata and f.metadata["retired"]
+}
 INIT_GAINS = {"relu": 2.0**0.5, "linear": 1.0}  # torch.nn.init.calculate_gain of each name
 
 
@@ -283,7 +329,9 @@ def update_code_hash(sources: dict | None = None) -> str:
 
     h = hashlib.sha256()
     for mod in UPDATE_MODULES:
-        text = sources[mod] if sources is not None else open(importlib.util.find_spec(mod).origin, encoding="utf-8").read()
+        text = (
+            sources[mod] if sources is not None else open(importlib.util.find_spec(mod).origin, encoding="utf-8").read()
+        )
         tree = ast.parse(text)
         for node in ast.walk(tree):
             for name in ("body", "orelse", "finalbody"):
@@ -298,11 +346,20 @@ def agent_hparams(cfg: "TrainConfig"):
     """The agent's settings (fb_core.fb.agent.AgentHParams) of a config."""
     from fb_core.fb.agent import AgentHParams
 
-    return AgentHParams(ensemble=cfg.ensemble, actor_std=cfg.actor_std, actor_clip=cfg.actor_clip,
-                        orth_coef=cfg.orth_coef, z_buffer_ratio=cfg.z_buffer_ratio, tau=cfg.tau,
-                        fb_target_agg=cfg.fb_target_agg, orth_form=cfg.orth_form,
-                        f_init_gain=INIT_GAINS[cfg.f_init_gain], conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
-                        precision=cfg.precision, loss_form=LOSS_FORM_OF_ARITH[cfg.arith])
+    return AgentHParams(
+        ensemble=cfg.ensemble,
+        actor_std=cfg.actor_std,
+        actor_clip=cfg.actor_clip,
+        orth_coef=cfg.orth_coef,
+        z_buffer_ratio=cfg.z_buffer_ratio,
+        tau=cfg.tau,
+        fb_target_agg=cfg.fb_target_agg,
+        orth_form=cfg.orth_form,
+        f_init_gain=INIT_GAINS[cfg.f_init_gain],
+        conv_init_gain=INIT_GAINS[cfg.conv_init_gain],
+        precision=cfg.precision,
+        loss_form=LOSS_FORM_OF_ARITH[cfg.arith],
+    )
 
 
 # Fields in which members of one population may differ.
@@ -315,20 +372,41 @@ def validate_config(cfg: TrainConfig) -> None:
     validate.choice("obs", cfg.obs, OBS_TYPES)
     validate.choice("eval_z", cfg.eval_z, EVAL_Z)
     if cfg.trainer_version != CONFIG_VERSION:
-        raise UsageError(f"invalid trainer_version {cfg.trainer_version!r}: this code is version {CONFIG_VERSION} "
-                         "(a run of another version cannot be resumed or reused; retrain it)")
+        raise UsageError(
+            f"invalid trainer_version {cfg.trainer_version!r}: this code is version {CONFIG_VERSION} "
+            "(a run of another version cannot be resumed or reused; retrain it)"
+        )
     validate.choice("sim", cfg.sim, SIMS)
     validate.choice("adam", cfg.adam, ADAMS)
     validate.choice("arith", cfg.arith, ARITHS)
     validate.choice("precision", cfg.precision, PRECISIONS)
     for name, choices in CONVENTION_CHOICES.items():
         if getattr(cfg, name) in RETIRED_CONVENTIONS.get(name, ()):
-            raise UsageError(f"invalid {name} {getattr(cfg, name)!r}: retired (our version 1's, no reference uses it; "
-                             f"its code is in git history): choose from {', '.join(choices)}")
+            raise UsageError(
+                f"invalid {name} {getattr(cfg, name)!r}: retired (our version 1's, no reference uses it; "
+                f"its code is in git history): choose from {', '.join(choices)}"
+            )
         validate.choice(name, getattr(cfg, name), choices)
-    for name in ("k", "max_steps", "num_envs", "rbf_per_axis", "pixel_size", "d", "ensemble",
-                 "z_hold", "hidden", "cnn_channels", "batch_size", "replay_size", "steps",
-                 "eval_interval", "eval_episodes", "checkpoint_interval", "diag_batch", "reward_samples"):
+    for name in (
+        "k",
+        "max_steps",
+        "num_envs",
+        "rbf_per_axis",
+        "pixel_size",
+        "d",
+        "ensemble",
+        "z_hold",
+        "hidden",
+        "cnn_channels",
+        "batch_size",
+        "replay_size",
+        "steps",
+        "eval_interval",
+        "eval_episodes",
+        "checkpoint_interval",
+        "diag_batch",
+        "reward_samples",
+    ):
         value = getattr(cfg, name)
         if isinstance(value, bool) or not isinstance(value, int):
             raise UsageError(f"invalid {name} {value!r}: must be an integer >= 1")
@@ -376,8 +454,7 @@ def config_from_dict(d: dict) -> TrainConfig:
 def shape_key(cfg: TrainConfig) -> tuple:
     """Configs with equal shape_key can be trained together as one population: every field
     except the per-member ones (`MEMBER_FIELDS`)."""
-    return tuple((f.name, getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
-                 if f.name not in MEMBER_FIELDS)
+    return tuple((f.name, getattr(cfg, f.name)) for f in dataclasses.fields(cfg) if f.name not in MEMBER_FIELDS)
 
 
 # --- profiles ----------------------------------------------------------------------------
@@ -387,14 +464,34 @@ def shape_key(cfg: TrainConfig) -> tuple:
 # fb_core/experiments/profiles.py REDUCED.reasons['steps']).
 _PROFILE_DEFAULTS = {
     "full": dict(),
-    "reduced": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
-                    rbf_per_axis=11, steps=3000, replay_size=100_000, eval_interval=1000,
-                    checkpoint_interval=1000, d=50),
+    "reduced": dict(
+        hidden=64,
+        lr_f=3e-4,
+        lr_b=3e-4,
+        lr_actor=3e-4,
+        batch_size=256,
+        rbf_per_axis=11,
+        steps=3000,
+        replay_size=100_000,
+        eval_interval=1000,
+        checkpoint_interval=1000,
+        d=50,
+    ),
     # "extended": the reduced sizes at 15,000 updates, 5x the reduced rung's 3000 (the budget
     # ladder's middle rung; fb_core/experiments/profiles.py EXTENDED says why 15,000).
-    "extended": dict(hidden=64, lr_f=3e-4, lr_b=3e-4, lr_actor=3e-4, batch_size=256,
-                     rbf_per_axis=11, steps=15_000, replay_size=100_000, eval_interval=2500,
-                     checkpoint_interval=2500, d=50),
+    "extended": dict(
+        hidden=64,
+        lr_f=3e-4,
+        lr_b=3e-4,
+        lr_actor=3e-4,
+        batch_size=256,
+        rbf_per_axis=11,
+        steps=15_000,
+        replay_size=100_000,
+        eval_interval=2500,
+        checkpoint_interval=2500,
+        d=50,
+    ),
 }
 
 

@@ -49,8 +49,15 @@ def spectral_metrics(M: torch.Tensor, gamma: torch.Tensor) -> dict[str, torch.Te
 
 
 @torch.no_grad()
-def compute_diagnostics(model, gamma: torch.Tensor, obs_f: torch.Tensor, action: torch.Tensor, next_f: torch.Tensor,
-                        goal_f: torch.Tensor, z_spec_normal: torch.Tensor) -> dict[str, torch.Tensor]:
+def compute_diagnostics(
+    model,
+    gamma: torch.Tensor,
+    obs_f: torch.Tensor,
+    action: torch.Tensor,
+    next_f: torch.Tensor,
+    goal_f: torch.Tensor,
+    z_spec_normal: torch.Tensor,
+) -> dict[str, torch.Tensor]:
     """model: FBModel; gamma (G,); obs_f/next_f (G, N, o) features; action (G, N, 2);
     goal_f (G, E, o) features of the evaluation goals; z_spec_normal (G, d) standard normals.
     Returns name -> (G,) tensors (inference: fp32 products)."""
@@ -72,7 +79,12 @@ def compute_diagnostics(model, gamma: torch.Tensor, obs_f: torch.Tensor, action:
     bellman = delta.abs().mean(-1)
     zs = project(z_spec_normal)[:, None, :].expand(G, N, -1)  # (G, N, d), one z per member
     M = measure(forward_net(p["F"], obs_f, action, zs), backward_net(p["B"], next_f)).mean(1)  # (G, N, N)
-    out = {"bellman_error": bellman, "normalized_bellman_error": bellman / abs_q.clamp_min(1e-12),
-           "mean_abs_q": abs_q, "fb_row_mean": M.mean(dim=(1, 2)), "fb_diag_mean": M.diagonal(dim1=1, dim2=2).mean(-1)}
+    out = {
+        "bellman_error": bellman,
+        "normalized_bellman_error": bellman / abs_q.clamp_min(1e-12),
+        "mean_abs_q": abs_q,
+        "fb_row_mean": M.mean(dim=(1, 2)),
+        "fb_diag_mean": M.diagonal(dim1=1, dim2=2).mean(-1),
+    }
     out.update(spectral_metrics(M, gamma))
     return out

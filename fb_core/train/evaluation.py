@@ -33,8 +33,9 @@ def eval_tasks(env_name: str, n: int, seed: int) -> tuple[torch.Tensor, torch.Te
     return env.sample_tasks(n, torch.Generator().manual_seed(derive_seed(seed, 777)))
 
 
-def run_episodes(env_name: str, ks: list[int], max_steps: int, starts: torch.Tensor, goals: torch.Tensor,
-                 policy) -> dict[str, torch.Tensor]:
+def run_episodes(
+    env_name: str, ks: list[int], max_steps: int, starts: torch.Tensor, goals: torch.Tensor, policy
+) -> dict[str, torch.Tensor]:
     """Run G agents (one k each) on the same E episodes. policy(t, obs (G, E, 2), active (G,))
     -> actions (G, E, 2). Returns success (G, E) bool, ret (G, E) float, length (G, E) agent
     steps."""
@@ -64,8 +65,16 @@ def run_episodes(env_name: str, ks: list[int], max_steps: int, starts: torch.Ten
     return {"success": success, "ret": ret, "length": length}
 
 
-def run_episodes_device(env_name: str, ks: list[int], max_steps: int, starts: torch.Tensor, goals: torch.Tensor,
-                        policy, device="cpu", check_every: int = 16) -> dict[str, torch.Tensor]:
+def run_episodes_device(
+    env_name: str,
+    ks: list[int],
+    max_steps: int,
+    starts: torch.Tensor,
+    goals: torch.Tensor,
+    policy,
+    device="cpu",
+    check_every: int = 16,
+) -> dict[str, torch.Tensor]:
     """`run_episodes` with every member's E episodes in one PointMaze of G * E environments on
     `device`, stepped with a per-environment k by masking (`PointMaze.step_masked`): one
     batched step for the population per agent step (no Python loop over members). The host
@@ -103,8 +112,9 @@ def run_episodes_device(env_name: str, ks: list[int], max_steps: int, starts: to
 _RANDOM_CACHE: dict = {}
 
 
-def random_baseline(env_name: str, k: int, max_steps: int, starts: torch.Tensor, goals: torch.Tensor,
-                    seed: int) -> dict[str, float]:
+def random_baseline(
+    env_name: str, k: int, max_steps: int, starts: torch.Tensor, goals: torch.Tensor, seed: int
+) -> dict[str, float]:
     """Success rate and mean return of uniform random actions held for k steps (cached)."""
     key = (env_name, k, max_steps, seed, starts.numpy().tobytes(), goals.numpy().tobytes())
     if key not in _RANDOM_CACHE:
@@ -115,6 +125,8 @@ def random_baseline(env_name: str, k: int, max_steps: int, starts: torch.Tensor,
             return torch.rand(1, E, 2, generator=gen) * 2.0 - 1.0
 
         out = run_episodes(env_name, [k], max_steps, starts, goals, policy)
-        _RANDOM_CACHE[key] = {"random_success_rate": float(out["success"].float().mean()),
-                              "random_episodic_return": float(out["ret"].mean())}
+        _RANDOM_CACHE[key] = {
+            "random_success_rate": float(out["success"].float().mean()),
+            "random_episodic_return": float(out["ret"].mean()),
+        }
     return dict(_RANDOM_CACHE[key])

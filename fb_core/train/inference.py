@@ -45,8 +45,15 @@ def load_run(run_dir) -> LoadedRun:
     blob = torch.load(run_dir / MODEL, weights_only=True)
     cfg = config_from_dict(blob["config"])
     feat = Featurizer(cfg, "cpu")
-    shape = NetShape(obs_dim=feat.obs_dim, d=cfg.d, hidden=cfg.hidden, ensemble=cfg.ensemble, pixels=cfg.obs == "pixels",
-                     pixel_size=cfg.pixel_size, cnn_channels=cfg.cnn_channels)
+    shape = NetShape(
+        obs_dim=feat.obs_dim,
+        d=cfg.d,
+        hidden=cfg.hidden,
+        ensemble=cfg.ensemble,
+        pixels=cfg.obs == "pixels",
+        pixel_size=cfg.pixel_size,
+        cnn_channels=cfg.cnn_channels,
+    )
     flat = {g: t[None].clone() for g, t in blob["flat_params"].items()}  # (1, P)
     return LoadedRun(cfg=cfg, model=FBModel(shape, flat), featurize=feat)
 

@@ -19,8 +19,9 @@ FLOOR_EPISODES = 2_000
 FLOOR_SEED = 2026  # the floor's own episodes and actions (not the runs' evaluation seed)
 
 
-def random_floor(env: str, k: int, episodes: int = FLOOR_EPISODES, max_steps: int = MAX_STEPS,
-                 seed: int = FLOOR_SEED) -> dict:
+def random_floor(
+    env: str, k: int, episodes: int = FLOOR_EPISODES, max_steps: int = MAX_STEPS, seed: int = FLOOR_SEED
+) -> dict:
     """Random actions held k base steps on `episodes` fresh evaluation episodes of map `env`:
     {"env", "k", "episodes", "successes", "success_rate", "ci" [lo, hi] (95 %, Wilson),
     "episodic_return" (= success_rate: one reward at the goal, then the episode ends)}."""
@@ -41,5 +42,12 @@ def random_floor(env: str, k: int, episodes: int = FLOOR_EPISODES, max_steps: in
     s = int(out["success"].sum())
     ci = stats.binomtest(s, episodes).proportion_ci(confidence_level=0.95, method="wilson")
     lo, hi = ci.low, ci.high
-    return {"env": env, "k": int(k), "episodes": int(episodes), "successes": s, "success_rate": s / episodes,
-            "ci": [round(float(lo), 6), round(float(hi), 6)], "episodic_return": float(out["ret"].mean())}
+    return {
+        "env": env,
+        "k": int(k),
+        "episodes": int(episodes),
+        "successes": s,
+        "success_rate": s / episodes,
+        "ci": [round(float(lo), 6), round(float(hi), 6)],
+        "episodic_return": float(out["ret"].mean()),
+    }

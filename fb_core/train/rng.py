@@ -53,7 +53,9 @@ class CounterRNG:
         """(G, n) int64 in [0, 2^32): draw `counter` of stream `stream` (Python ints)."""
         c = (int(counter) * 1024 + int(stream)) & ((1 << 62) - 1)
         k = self.keys if rows is None else self.keys[rows]
-        key = _mix(k[:, 0] ^ _mix(torch.full_like(k[:, 0], c & _M32) ^ _mix(torch.full_like(k[:, 0], (c >> 32) & _M32))))
+        key = _mix(
+            k[:, 0] ^ _mix(torch.full_like(k[:, 0], c & _M32) ^ _mix(torch.full_like(k[:, 0], (c >> 32) & _M32)))
+        )
         key2 = _mix(k[:, 1] ^ key)  # (G,)
         idx = torch.arange(n, device=self.device, dtype=torch.long)
         return _mix(_mix(idx[None, :] ^ key[:, None]) ^ key2[:, None])  # (G, n)
@@ -94,7 +96,7 @@ class CounterRNG:
         out = []
         for r, b in zip(requests, self.bits_many(spec)):
             if r[0] == "uniform":
-                out.append((b >> 8).to(torch.float32) * (2.0 ** -24))
+                out.append((b >> 8).to(torch.float32) * (2.0**-24))
             elif r[0] == "index":
                 out.append((b * int(r[4])) >> 32)
             elif r[0] == "normal":
@@ -105,7 +107,7 @@ class CounterRNG:
 
     def uniform(self, stream: int, counter: int, n: int) -> torch.Tensor:
         """(G, n) float32 uniforms in [0, 1), 24 bits."""
-        return (self.bits(stream, counter, n) >> 8).to(torch.float32) * (2.0 ** -24)
+        return (self.bits(stream, counter, n) >> 8).to(torch.float32) * (2.0**-24)
 
     def index(self, stream: int, counter: int, n: int, size: int) -> torch.Tensor:
         """(G, n) int64 uniform in [0, size) (size < 2^31), multiply-shift of 32 bits."""
@@ -120,8 +122,8 @@ class CounterRNG:
     def _box_muller(b: torch.Tensor, n: int) -> torch.Tensor:
         """(G, 2 * half) bits -> (G, n) normals."""
         half = b.shape[1] // 2
-        u1 = ((b[:, :half] >> 8).to(torch.float32) + 1.0) * (2.0 ** -24)  # (0, 1]
-        u2 = (b[:, half:] >> 8).to(torch.float32) * (2.0 ** -24)
+        u1 = ((b[:, :half] >> 8).to(torch.float32) + 1.0) * (2.0**-24)  # (0, 1]
+        u2 = (b[:, half:] >> 8).to(torch.float32) * (2.0**-24)
         r = torch.sqrt(-2.0 * torch.log(u1))
         t = (2.0 * math.pi) * u2
         return torch.cat([r * torch.cos(t), r * torch.sin(t)], dim=1)[:, :n]

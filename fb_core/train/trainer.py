@@ -65,13 +65,35 @@ METRICS = "metrics.jsonl"
 SUMMARY = "summary.json"
 CONFIG = "config.json"
 REPLAY_SAMPLE = 20_000  # visited positions saved for the coverage scatter
-TRAIN_METRICS = ("loss_fb", "fb_offdiag", "fb_diag", "loss_orth", "orth_error", "loss_actor",
-                 "train_mean_abs_q", "fb_mean")
+TRAIN_METRICS = (
+    "loss_fb",
+    "fb_offdiag",
+    "fb_diag",
+    "loss_orth",
+    "orth_error",
+    "loss_actor",
+    "train_mean_abs_q",
+    "fb_mean",
+)
 #: The last evaluation's values that a run's summary.json carries (non-finite -> None).
-SUMMARY_METRICS = ("success_rate", "random_success_rate", "episodic_return", "random_episodic_return", "coverage",
-                   "path_coverage",
-                   "bellman_error", "normalized_bellman_error", "stable_rank", "spectral_entropy", "mean_abs_q",
-                   "fb_row_mean", "fb_diag_mean", "orth_error", "loss_fb", "mean_episode_length")
+SUMMARY_METRICS = (
+    "success_rate",
+    "random_success_rate",
+    "episodic_return",
+    "random_episodic_return",
+    "coverage",
+    "path_coverage",
+    "bellman_error",
+    "normalized_bellman_error",
+    "stable_rank",
+    "spectral_entropy",
+    "mean_abs_q",
+    "fb_row_mean",
+    "fb_diag_mean",
+    "orth_error",
+    "loss_fb",
+    "mean_episode_length",
+)
 
 # Seeds of a member's independent random streams.
 _INIT, _AGENT, _ENV, _DIAG = 1, 2, 3, 4
@@ -124,8 +146,14 @@ def random_shift(img: torch.Tensor, u: torch.Tensor, pad: int) -> torch.Tensor:
 
 
 class PopulationTrainer:
-    def __init__(self, configs: list[TrainConfig], run_dirs: list[pathlib.Path], device="cpu", log=print,
-                 options: TrainerOptions | None = None):
+    def __init__(
+        self,
+        configs: list[TrainConfig],
+        run_dirs: list[pathlib.Path],
+        device="cpu",
+        log=print,
+        options: TrainerOptions | None = None,
+    ):
         torch.set_flush_denormal(True)
         self.opts = TrainerOptions() if options is None else options
         self.cfgs = list(configs)
@@ -139,16 +167,31 @@ class PopulationTrainer:
             torch.backends.cuda.matmul.allow_tf32 = bool(self.opts.tf32)
             torch.backends.cudnn.allow_tf32 = bool(self.opts.tf32)
         self.feat = Featurizer(c, self.device)
-        self.shape = NetShape(obs_dim=self.feat.obs_dim, d=c.d, hidden=c.hidden, ensemble=c.ensemble,
-                              pixels=c.obs == "pixels", pixel_size=c.pixel_size, cnn_channels=c.cnn_channels)
+        self.shape = NetShape(
+            obs_dim=self.feat.obs_dim,
+            d=c.d,
+            hidden=c.hidden,
+            ensemble=c.ensemble,
+            pixels=c.obs == "pixels",
+            pixel_size=c.pixel_size,
+            cnn_channels=c.cnn_channels,
+        )
         hp = agent_hparams(c)
         init_gens = [torch.Generator().manual_seed(derive_seed(cfg.seed, _INIT)) for cfg in self.cfgs]
-        self.agent = FBAgent(self.shape, hp, init_gens, gamma=[x.gamma for x in self.cfgs],
-                             lr_f=[x.lr_f for x in self.cfgs], lr_b=[x.lr_b for x in self.cfgs],
-                             lr_actor=[x.lr_actor for x in self.cfgs],
-                             divergence_bound=[x.divergence_bound for x in self.cfgs], device=self.device,
-                             grouped_conv=self.opts.use_grouped_conv(self.device),
-                             compile_mode=self.opts.compile, compile_backend=self.opts.compile_backend)
+        self.agent = FBAgent(
+            self.shape,
+            hp,
+            init_gens,
+            gamma=[x.gamma for x in self.cfgs],
+            lr_f=[x.lr_f for x in self.cfgs],
+            lr_b=[x.lr_b for x in self.cfgs],
+            lr_actor=[x.lr_actor for x in self.cfgs],
+            divergence_bound=[x.divergence_bound for x in self.cfgs],
+            device=self.device,
+            grouped_conv=self.opts.use_grouped_conv(self.device),
+            compile_mode=self.opts.compile,
+            compile_backend=self.opts.compile_backend,
+        )
         n = c.num_envs
         self.rng = CounterRNG([derive_seed(cfg.seed, _AGENT) for cfg in self.cfgs], self.device)
         self.env_rng = CounterRNG([derive_seed(cfg.seed, _ENV) for cfg in self.cfgs], self.device)
@@ -162,8 +205,9 @@ class PopulationTrainer:
         self._env_step = self.env.step_masked
         if self.opts.compile != "off":
             mode = None if self.opts.compile == "default" else self.opts.compile
-            self._env_step = torch.compile(self.env.step_masked, mode=mode, backend=self.opts.compile_backend,
-                                           dynamic=False)
+            self._env_step = torch.compile(
+                self.env.step_masked, mode=mode, backend=self.opts.compile_backend, dynamic=False
+            )
         cap = min(c.replay_size, (c.warmup_steps + c.steps) * n)
         self.buffer = PopulationReplay(G, cap, {"obs": 2, "action": 2, "next_obs": 2}, device=self.device)
         rows, cols = self.env.shape
@@ -217,8 +261,9 @@ class PopulationTrainer:
         finishes): (start (G*n, 2), goal (G*n, 2)) from the members' environment streams."""
         n, F = self.c.num_envs, self.env.free_cells.shape[0]
         t = t + 1  # counter >= 0 (t = -1: the first episodes)
-        a, b, u = self.env_rng.draws([("index", S_CELL_A, t, n, F), ("index", S_CELL_B, t, n, F - 1),
-                                      ("uniform", S_NOISE, t, 4 * n)])  # (G, n), (G, n), (G, 4n)
+        a, b, u = self.env_rng.draws(
+            [("index", S_CELL_A, t, n, F), ("index", S_CELL_B, t, n, F - 1), ("uniform", S_NOISE, t, 4 * n)]
+        )  # (G, n), (G, n), (G, 4n)
         u = u.reshape(self.G, n, 4)
         start, goal = tasks_from_draws(self.env.free_cells, a, b, u)  # (G, n, 2)
         return start.reshape(-1, 2), goal.reshape(-1, 2)
@@ -281,8 +326,11 @@ class PopulationTrainer:
         endpoint metric), "path_coverage"} at the agent-step checkpoints reached so far."""
         end, path = self.cov_agent[g].cpu().tolist()
         pts = [(a, e, p) for a, e, p in zip(self.cov_at_agent, end, path) if e >= 0]
-        return {"agent_steps": [a for a, _, _ in pts], "coverage": [round(e, 6) for _, e, _ in pts],
-                "path_coverage": [round(p, 6) for _, _, p in pts]}
+        return {
+            "agent_steps": [a for a, _, _ in pts],
+            "coverage": [round(e, 6) for _, e, _ in pts],
+            "path_coverage": [round(p, 6) for _, _, p in pts],
+        }
 
     def _features(self, xy: torch.Tensor, u_shift: torch.Tensor | None = None) -> torch.Tensor:
         """(G, N, 2) -> (G, N, o) RBF features, or (G, N, H, W, 3) (augmented if u_shift)."""
@@ -320,8 +368,9 @@ class PopulationTrainer:
             mu = self.agent.model.act(self.model_features(obs), self.z_act)
             action = noisy_action(mu, drawn[1].reshape(G, n, 2), c.actor_std, None)  # unclipped (both references)
         start, goal = self._env_tasks(t)
-        res = self._env_step(action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal,
-                             path=True)
+        res = self._env_step(
+            action.reshape(G * n, 2), self.k_env, self.kmax, self.max_steps_env, start, goal, path=True
+        )
         final = res.final_obs.reshape(G, n, 2)
         self.buffer.add(obs=obs, action=action, next_obs=final)
         self._visit(final)
@@ -341,8 +390,13 @@ class PopulationTrainer:
         nn_, nu = self.agent.noise_sizes(N)
         n_shift = 4 * N if self.shape.pixels else 0
         t = self.step
-        idx, nrm, uni = self.rng.draws([("index", S_IDX, t, N, self.buffer.size), ("normal", S_UPD_N, t, nn_),
-                                        ("uniform", S_UPD_U, t, nu + n_shift)])  # (G, N), (G, nn_), (G, nu')
+        idx, nrm, uni = self.rng.draws(
+            [
+                ("index", S_IDX, t, N, self.buffer.size),
+                ("normal", S_UPD_N, t, nn_),
+                ("uniform", S_UPD_U, t, nu + n_shift),
+            ]
+        )  # (G, N), (G, nn_), (G, nu')
         noise = self.agent.split_noise(nrm, uni[:, :nu].float(), N)
         obs_xy, action, next_xy = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
         if self.shape.pixels:
@@ -373,8 +427,9 @@ class PopulationTrainer:
         def policy(t, obs, running):
             return model.act(self.model_features(obs), z_goal)
 
-        out = run_episodes_device(c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals,
-                                  policy, self.device)
+        out = run_episodes_device(
+            c.env, [x.k for x in self.cfgs], c.max_steps, self.eval_starts, self.eval_goals, policy, self.device
+        )
         out = {k: v.cpu() for k, v in out.items()}
         # diagnostics batch: per member, seeded by (seed, step)
         Nd = min(c.diag_batch, self.buffer.size)
@@ -383,22 +438,28 @@ class PopulationTrainer:
         zn = torch.stack([torch.randn(c.d, generator=g) for g in dg]).to(self.device)
         idx = self.buffer.indices(u)
         o, a, s2 = (self.buffer.gather(k, idx) for k in ("obs", "action", "next_obs"))
-        diag = compute_diagnostics(model, self.agent.gamma, self.model_features(o), a, self.model_features(s2),
-                                   self.model_features(goals), zn)
+        diag = compute_diagnostics(
+            model, self.agent.gamma, self.model_features(o), a, self.model_features(s2), self.model_features(goals), zn
+        )
         cov, cov_path = self.coverage().cpu(), self.coverage(path=True).cpu()
         train = {m: (self.acc[m] / max(self.acc_n, 1)).tolist() for m in TRAIN_METRICS}
         diag = {k: v.tolist() for k, v in diag.items()}
         rows = []
         for g, cfg in enumerate(self.cfgs):
             rb = random_baseline(c.env, cfg.k, c.max_steps, self.eval_starts, self.eval_goals, c.eval_seed)
-            row = {"step": self.step, "agent_steps": self.agent_step,
-                   "env_steps": self.agent_step * c.num_envs * cfg.k,
-                   "success_rate": float(out["success"][g].float().mean()),
-                   "episodic_return": float(out["ret"][g].mean()),
-                   "mean_episode_length": float(out["length"][g].float().mean()),
-                   **rb, "coverage": float(cov[g]), "path_coverage": float(cov_path[g]),
-                   **{m: (train[m][g] if self.acc_n else None) for m in TRAIN_METRICS},
-                   **{k: v[g] for k, v in diag.items()}}
+            row = {
+                "step": self.step,
+                "agent_steps": self.agent_step,
+                "env_steps": self.agent_step * c.num_envs * cfg.k,
+                "success_rate": float(out["success"][g].float().mean()),
+                "episodic_return": float(out["ret"][g].mean()),
+                "mean_episode_length": float(out["length"][g].float().mean()),
+                **rb,
+                "coverage": float(cov[g]),
+                "path_coverage": float(cov_path[g]),
+                **{m: (train[m][g] if self.acc_n else None) for m in TRAIN_METRICS},
+                **{k: v[g] for k, v in diag.items()},
+            }
             rows.append(row)
         for m in TRAIN_METRICS:
             self.acc[m].zero_()
@@ -426,23 +487,36 @@ class PopulationTrainer:
         """Member g's rows of the batched environment (the random streams are stateless)."""
         n = self.c.num_envs
         sl = slice(g * n, (g + 1) * n)
-        return {"pos": self.env.pos[sl].cpu().clone(), "goal": self.env.goal[sl].cpu().clone(),
-                "steps": self.env.steps[sl].cpu().clone()}
+        return {
+            "pos": self.env.pos[sl].cpu().clone(),
+            "goal": self.env.goal[sl].cpu().clone(),
+            "steps": self.env.steps[sl].cpu().clone(),
+        }
 
     def member_checkpoint(self, g: int) -> dict:
         return {
-            "version": 1, "config": config_to_dict(self.cfgs[g]), "step": self.step, "agent_step": self.agent_step,
+            "version": 1,
+            "config": config_to_dict(self.cfgs[g]),
+            "step": self.step,
+            "agent_step": self.agent_step,
             "finished": self.finished,
-            "agent": self.agent.member_state(g), "buffer": self.buffer.state(g),
+            "agent": self.agent.member_state(g),
+            "buffer": self.buffer.state(g),
             "gen": None,  # version-1 checkpoints held CPU generator states here; the streams are stateless
             "env": self._env_state(g),
-            "obs_xy": self.obs_xy[g].cpu().clone(), "z_act": self.z_act[g].cpu().clone(), "hold": self.hold[g].cpu().clone(),
-            "new_episode": self.new_episode[g].cpu().clone(), "visited": self.visited[g].cpu().clone(),
+            "obs_xy": self.obs_xy[g].cpu().clone(),
+            "z_act": self.z_act[g].cpu().clone(),
+            "hold": self.hold[g].cpu().clone(),
+            "new_episode": self.new_episode[g].cpu().clone(),
+            "visited": self.visited[g].cpu().clone(),
             "cov_curve": self.cov_curve[g].cpu().clone(),
-            "visited_path": self.visited_path[g].cpu().clone(), "cov_curve_path": self.cov_curve_path[g].cpu().clone(),
+            "visited_path": self.visited_path[g].cpu().clone(),
+            "cov_curve_path": self.cov_curve_path[g].cpu().clone(),
             "cov_agent": self.cov_agent[g].cpu().clone(),
-            "active": bool(self.active[g]), "diverged_step": int(self.diverged_step[g]),
-            "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS}, "acc_n": self.acc_n,
+            "active": bool(self.active[g]),
+            "diverged_step": int(self.diverged_step[g]),
+            "acc": {m: float(self.acc[m][g]) for m in TRAIN_METRICS},
+            "acc_n": self.acc_n,
             "history": self.history[g],
         }
 
@@ -499,8 +573,10 @@ class PopulationTrainer:
             loaded = [torch.load(p, weights_only=True) if p.exists() else None for p in cks]
             steps = {ck["step"] if ck else 0 for ck in loaded}
             if len(steps) != 1 or any(ck is None for ck in loaded):
-                raise ValueError("run dirs of one population hold checkpoints of different steps; "
-                                 "train them in groups of equal step (fb_core.train.api.train_runs does)")
+                raise ValueError(
+                    "run dirs of one population hold checkpoints of different steps; "
+                    "train them in groups of equal step (fb_core.train.api.train_runs does)"
+                )
             for g, ck in enumerate(loaded):
                 self.load_member_checkpoint(g, ck)
             self.all_diverged = not bool(self.active.any())
@@ -559,23 +635,36 @@ class PopulationTrainer:
         spent = {k: self.timing[k] - self._timing_mark[k] for k in self.timing}
         self._timing_mark = dict(self.timing)
         self.timing_intervals.append({"step": self.step, **{f"{k}_s": round(v, 3) for k, v in spent.items()}})
-        self.log(f"step {self.step}/{self.c.steps} (G={self.G}, kmax={max(x.k for x in self.cfgs)}): "
-                 + ", ".join(f"{k} {v:.1f} s" for k, v in spent.items()) + " since the last evaluation")
+        self.log(
+            f"step {self.step}/{self.c.steps} (G={self.G}, kmax={max(x.k for x in self.cfgs)}): "
+            + ", ".join(f"{k} {v:.1f} s" for k, v in spent.items())
+            + " since the last evaluation"
+        )
 
     def finalise(self, wall: float, updates: int) -> list[dict]:
         summaries = []
         for g, (cfg, d) in enumerate(zip(self.cfgs, self.dirs)):
             last = self.history[g][-1]
             summary = {
-                "env": cfg.env, "obs": cfg.obs, "k": cfg.k, "gamma": cfg.gamma, "d": cfg.d, "seed": cfg.seed,
-                "steps": cfg.steps, "gamma_eff": cfg.gamma ** (1.0 / cfg.k),
+                "env": cfg.env,
+                "obs": cfg.obs,
+                "k": cfg.k,
+                "gamma": cfg.gamma,
+                "d": cfg.d,
+                "seed": cfg.seed,
+                "steps": cfg.steps,
+                "gamma_eff": cfg.gamma ** (1.0 / cfg.k),
                 "effective_horizon": 1.0 / (1.0 - cfg.gamma ** (1.0 / cfg.k)),
                 "diverged": bool(self.diverged_step[g] >= 0),
                 "diverged_step": int(self.diverged_step[g]) if self.diverged_step[g] >= 0 else None,
                 # the plan that trained it (none of it changes the numbers on CPU: tests/test_train.py)
-                "population_size": self.G, "device": str(self.device), "torch_threads": torch.get_num_threads(),
-                "wall_s": wall, "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
-                "timing_s": dict(self.timing), "timing_by_interval": list(self.timing_intervals),
+                "population_size": self.G,
+                "device": str(self.device),
+                "torch_threads": torch.get_num_threads(),
+                "wall_s": wall,
+                "agent_updates_per_s": (updates * self.G / wall) if wall > 0 and updates else None,
+                "timing_s": dict(self.timing),
+                "timing_by_interval": list(self.timing_intervals),
             }
             for key in SUMMARY_METRICS:
                 v = last.get(key)
@@ -585,14 +674,23 @@ class PopulationTrainer:
             summary["coverage_curve_agent"] = self.agent_coverage_curve(g)  # both metrics at equal agent steps
             # model weights and a replay subsample for the figures
             sl = {grp: t[g].detach().cpu().clone() for grp, t in self.agent.model.flat.items()}  # group -> (P,)
-            atomic_torch_save(d / MODEL, {"version": 1, "config": config_to_dict(cfg), "flat_params": sl,
-                                          "obs_dim": self.shape.obs_dim})
+            atomic_torch_save(
+                d / MODEL,
+                {"version": 1, "config": config_to_dict(cfg), "flat_params": sl, "obs_dim": self.shape.obs_dim},
+            )
             size = self.buffer.size
             gen = torch.Generator().manual_seed(derive_seed(cfg.seed, 5))
             pick = torch.randperm(size, generator=gen)[: min(REPLAY_SAMPLE, size)].to(self.buffer.data["obs"].device)
             rep = {k: self.buffer.data[k][g, pick].cpu().clone() for k in ("obs", "action", "next_obs")}
-            atomic_torch_save(d / REPLAY, {"version": 1, **rep, "visited_cells": self.visited[g].reshape(self.grid_shape).cpu(),
-                                           "visited_cells_path": self.visited_path[g, :-1].reshape(self.grid_shape).cpu()})
+            atomic_torch_save(
+                d / REPLAY,
+                {
+                    "version": 1,
+                    **rep,
+                    "visited_cells": self.visited[g].reshape(self.grid_shape).cpu(),
+                    "visited_cells_path": self.visited_path[g, :-1].reshape(self.grid_shape).cpu(),
+                },
+            )
             # JSON cannot hold NaN/inf reliably across tools: map non-finite to None
             atomic_write_json(d / SUMMARY, summary)
             summaries.append(summary)
