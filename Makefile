@@ -32,12 +32,12 @@ figures: venv
 book: venv sysdeps-auto
 	$(PY) cli.py book --profile $(PROFILE)
 
-# TEST_JOBS=0 (the default): the suite in one process, the book's module first. TEST_JOBS=2 runs it on
-# two pytest-xdist workers, the book's module (it retrains a covering sample of the reduced bundle) on one and everything
-# else beside it. The suite is CPU-bound: from a fresh clone on the 2-core AVX-512 AMD EPYC of
-# 2026-12-21, one process took 26 min 2 s (39.6 CPU-minutes) and two workers 29 min 19 s (49.9: the
-# tests beside the training slow it more than they gain; 632 of 632 passed there)
-TEST_JOBS ?= 0
+# TEST_JOBS=2 (the default): the suite on two pytest-xdist workers, the book's module (one xdist group: it
+# imports the reduced bundle, retrains its covering sample and executes every notebook) on one, everything
+# else beside it on the other; TEST_JOBS=0 runs it in one process. Since the book's module stopped training
+# the reduced rung (issue 42), one process left a core idle for most of the suite (1.3 cores busy on
+# average); when it trained the rung, two workers were slower (docs/timings.md has both measurements)
+TEST_JOBS ?= 2
 
 test: venv sysdeps-auto
 	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup --durations=25
