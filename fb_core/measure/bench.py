@@ -48,6 +48,11 @@ SIZES = {
     "tiny": dict(hidden=16, batch=16, d=8, rbf=5),  # tests
     # image observations at the reduced sizes: 64x64x3, the paper's image batch 128, hidden 64, d 50
     "pixels": dict(hidden=64, batch=128, d=50, pixels=True, pixel_size=64, cnn_channels=32),
+    # issue 41's cost table: the image update at 32 x 32 (the encoder's output 32 x 9 x 9 against
+    # 32 x 25 x 25) and at the pilot's batch 32, each beside the paper's 64 x 64 and batch 128
+    "pixels-32": dict(hidden=64, batch=128, d=50, pixels=True, pixel_size=32, cnn_channels=32),
+    "pixels-b32": dict(hidden=64, batch=32, d=50, pixels=True, pixel_size=64, cnn_channels=32),
+    "pixels-32-b32": dict(hidden=64, batch=32, d=50, pixels=True, pixel_size=32, cnn_channels=32),
     "pixels-tiny": dict(hidden=16, batch=8, d=8, pixels=True, pixel_size=16, cnn_channels=4),  # tests
 }
 
@@ -70,9 +75,18 @@ def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off
     N = s["batch"]
     gen = torch.Generator().manual_seed(0)
     if s.get("pixels"):  # augmented images as the trainer passes them: float (G, N, H, W, 3) in [0, 255]
-        shape = NetShape(obs_dim=0, d=s["d"], hidden=s["hidden"], ensemble=2, pixels=True, pixel_size=s["pixel_size"],
-                         cnn_channels=s["cnn_channels"])
-        img = lambda: torch.randint(0, 256, (G, N, s["pixel_size"], s["pixel_size"], 3), generator=gen).float().to(device)  # noqa: E731
+        shape = NetShape(
+            obs_dim=0,
+            d=s["d"],
+            hidden=s["hidden"],
+            ensemble=2,
+            pixels=True,
+            pixel_size=s["pixel_size"],
+            cnn_channels=s["cnn_channels"],
+        )
+        img = lambda: (
+            torch.randint(0, 256, (G, N, s["pixel_size"], s["pixel_size"], 3), generator=gen).float().to(device)
+        )  # noqa: E731
         obs, nxt = img(), img()
     else:
         rbf = RBFEncoder(env.bounds, s["rbf"]).to(device)
@@ -82,18 +96,32 @@ def _setup_update(size: str, G: int, device, path: str, compile_mode: str = "off
         xy = lambda: (lo + span * torch.rand(G, N, 2, generator=gen)).to(device)  # noqa: E731
         obs, nxt = rbf(xy()), rbf(xy())
     gens = [torch.Generator().manual_seed(i) for i in range(G)]
-    agent = FBAgent(shape, PATHS[path], gens, gamma=0.95, lr_f=1e-4, lr_b=1e-4, lr_actor=1e-4,
-                    divergence_bound=1e9, device=device, grouped_conv=TrainerOptions().use_grouped_conv(device),
-                    compile_mode=compile_mode, compile_backend=compile_backend)
+    agent = FBAgent(
+        shape,
+        PATHS[path],
+        gens,
+        gamma=0.95,
+        lr_f=1e-4,
+        lr_b=1e-4,
+        lr_actor=1e-4,
+        divergence_bound=1e9,
+        device=device,
+        grouped_conv=TrainerOptions().use_grouped_conv(device),
+        compile_mode=compile_mode,
+        compile_backend=compile_backend,
+    )
     action = (torch.rand(G, N, 2, generator=gen) * 2 - 1).to(device)
     nn_, nu = agent.noise_sizes(N)
-    noise = agent.split_noise(torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N)
+    noise = agent.split_noise(
+        torch.randn(G, nn_, generator=gen).to(device), torch.rand(G, nu, generator=gen).to(device), N
+    )
     active = torch.ones(G, dtype=torch.bool, device=device)
     return agent, (obs, action, nxt, noise, active)
 
 
-def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50,
-                 path: str = "fp32", warmup: int = 2) -> dict:
+def bench_update(
+    size: str, G: int, device="cpu", min_time: float = 1.0, max_reps: int = 50, path: str = "fp32", warmup: int = 2
+) -> dict:
     """Agent-updates/s and the proxies of one update of G agents at `size` on `path`."""
     agent, (obs, action, nxt, noise, active) = _setup_update(size, G, device, path)
     N = action.shape[1]
@@ -109,16 +137,28 @@ def bench_update(size: str, G: int, device="cpu", min_time: float = 1.0, max_rep
         reps += 1
     _sync(device)
     wall = time.perf_counter() - t0
-    return {"size": size, "G": G, "path": path, "updates": reps, "wall_s": wall, "agent_updates_per_s": G * reps / wall,
-            "ms_per_agent_update": 1e3 * wall / (G * reps), "chunks": len(agent.chunks(N)),
-            "ops_per_update": cost.ops, "bytes_allocated_per_update": cost.bytes_allocated,
-            "bytes_moved_per_update": cost.bytes_moved, "syncs_per_update": cost.syncs,
-            "bytes_moved_per_agent_update": cost.bytes_moved / G, "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
-            "ops_per_agent_update": cost.ops / G}
+    return {
+        "size": size,
+        "G": G,
+        "path": path,
+        "updates": reps,
+        "wall_s": wall,
+        "agent_updates_per_s": G * reps / wall,
+        "ms_per_agent_update": 1e3 * wall / (G * reps),
+        "chunks": len(agent.chunks(N)),
+        "ops_per_update": cost.ops,
+        "bytes_allocated_per_update": cost.bytes_allocated,
+        "bytes_moved_per_update": cost.bytes_moved,
+        "syncs_per_update": cost.syncs,
+        "bytes_moved_per_agent_update": cost.bytes_moved / G,
+        "bytes_allocated_per_agent_update": cost.bytes_allocated / G,
+        "ops_per_agent_update": cost.ops / G,
+    }
 
 
-def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "default", backend: str = "inductor",
-                   log=print) -> dict:
+def bench_compiled(
+    size: str = "paper", G: int = 1, device="cpu", mode: str = "default", backend: str = "inductor", log=print
+) -> dict:
     """Kernel launches per update of the fp32 path compiled with torch.compile (`compile_mode`:
     the FB losses and their backward, the actor's step, Adam) beside the same path eager,
     both counted the same way (`proxies.profiled_launches`: generated
@@ -160,8 +200,10 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     metrics_log.propagate, metrics_log.handlers = False, [logging.NullHandler()]
     try:
         # no cached graphs: a cache hit skips the lowering that counts the bytes
-        with inductor_config.patch({"cpp.enable_kernel_profile": True, "fx_graph_cache": False}), \
-                functorch_config.patch(enable_autograd_cache=False):
+        with (
+            inductor_config.patch({"cpp.enable_kernel_profile": True, "fx_graph_cache": False}),
+            functorch_config.patch(enable_autograd_cache=False),
+        ):
             inductor_metrics.reset()
             agent, args = _setup_update(size, G, device, "fp32", compile_mode=mode, compile_backend=backend)
             t0 = time.perf_counter()
@@ -187,12 +229,16 @@ def bench_compiled(size: str = "paper", G: int = 1, device="cpu", mode: str = "d
     b = out["launches_eager"]["launches"]
     out["ratio_compiled"] = out["launches_compiled"]["launches"] / b
     out["bytes_ratio_compiled"] = out["bytes_moved_compiled"] / out["bytes_moved_eager"]
-    log(f"compiled {size} G={G} ({backend}, {mode}): launches per update eager {b}, compiled "
+    log(
+        f"compiled {size} G={G} ({backend}, {mode}): launches per update eager {b}, compiled "
         f"{out['launches_compiled']['launches']} ({out['ratio_compiled']:.2f}x: "
-        f"{out['launches_compiled']['generated_kernels']} generated kernels + {out['launches_compiled']['aten_ops']} aten ops); "
-        f"bytes moved eager {out['bytes_moved_eager'] / 1e6:.1f} MB, compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
+        f"{out['launches_compiled']['generated_kernels']} generated kernels + "
+        f"{out['launches_compiled']['aten_ops']} aten ops); "
+        f"bytes moved eager {out['bytes_moved_eager'] / 1e6:.1f} MB, "
+        f"compiled about {out['bytes_moved_compiled'] / 1e6:.1f} MB "
         f"({out['bytes_ratio_compiled']:.2f}x); compile {out['compile_s']:.0f} s; agent-updates/s (interleaved "
-        f"medians) eager {out['agent_updates_per_s_eager']:.1f}, compiled {out['agent_updates_per_s_compiled']:.1f}")
+        f"medians) eager {out['agent_updates_per_s_eager']:.1f}, compiled {out['agent_updates_per_s_compiled']:.1f}"
+    )
     return out
 
 
@@ -214,8 +260,13 @@ def _agreement(metrics, agent, eager, args, updates: int) -> dict:
 
     m = [worst(metrics[k], me[k], AGREE_METRICS) for k in me]
     p = [worst(agent.model.flat[g], eager.model.flat[g], AGREE_PARAMS) for g in eager.model.flat]
-    return {"updates": updates, "metrics_max_abs_diff": max(x for x, _ in m), "metrics_within": all(ok for _, ok in m),
-            "params_max_abs_diff": max(x for x, _ in p), "params_within": all(ok for _, ok in p)}
+    return {
+        "updates": updates,
+        "metrics_max_abs_diff": max(x for x, _ in m),
+        "metrics_within": all(ok for _, ok in m),
+        "params_max_abs_diff": max(x for x, _ in p),
+        "params_within": all(ok for _, ok in p),
+    }
 
 
 def _interleaved_medians(agents: dict, device, min_time: float, max_rounds: int = 30) -> tuple[dict, int]:
@@ -235,8 +286,9 @@ def _interleaved_medians(agents: dict, device, min_time: float, max_rounds: int 
     return {name: sorted(t)[len(t) // 2] for name, t in times.items()}, rounds
 
 
-def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30,
-                      paths=("fp32", "bf16")) -> dict:
+def bench_interleaved(
+    size: str, G: int, device="cpu", min_time: float = 1.0, max_rounds: int = 30, paths=("fp32", "bf16")
+) -> dict:
     """Throughput ratio paths[1] / paths[0] from alternating updates of the two paths (one each
     per round, after one warm-up each): the median time per update of each path, so a load
     that changes during the run (a shared machine) affects both alike."""
@@ -244,8 +296,14 @@ def bench_interleaved(size: str, G: int, device="cpu", min_time: float = 1.0, ma
     for a, args in agents.values():
         a.update(*args)
     med, rounds = _interleaved_medians(agents, device, min_time, max_rounds)
-    return {"size": size, "G": G, "rounds": rounds, "median_s_per_update": med,
-            "agent_updates_per_s": {p: G / m for p, m in med.items()}, "speedup": med[paths[0]] / med[paths[1]]}
+    return {
+        "size": size,
+        "G": G,
+        "rounds": rounds,
+        "median_s_per_update": med,
+        "agent_updates_per_s": {p: G / m for p, m in med.items()},
+        "speedup": med[paths[0]] / med[paths[1]],
+    }
 
 
 def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "fp32") -> dict:
@@ -255,8 +313,10 @@ def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "fp32") -> 
     from fb_core.train.config import make_config
     from fb_core.train.trainer import PopulationTrainer
 
-    cfgs = [make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, precision=PATHS[path].precision)
-            for i in range(G)]
+    cfgs = [
+        make_config("reduced", k=10, seed=i, steps=steps, warmup_steps=20, precision=PATHS[path].precision)
+        for i in range(G)
+    ]
     with tempfile.TemporaryDirectory() as tmp:
         tr = PopulationTrainer(cfgs, [pathlib.Path(tmp) / str(i) for i in range(G)], device=device, log=lambda *a: None)
         for _ in range(25):
@@ -275,52 +335,106 @@ def bench_trainer(G: int, device="cpu", steps: int = 60, path: str = "fp32") -> 
         t2 = time.perf_counter()
         tr.evaluate()
         t3 = time.perf_counter()
-    return {"G": G, "path": path, "collect_ms_per_step": 1e3 * (t1 - t0) / steps, "update_ms_per_step": 1e3 * (t2 - t1) / steps,
-            "eval_s": t3 - t2, "train_agent_updates_per_s": G * steps / (t2 - t0),
-            "syncs_per_training_step": cost.syncs, "sync_kinds": dict(cost.sync_names), "ops_per_training_step": cost.ops}
+    return {
+        "G": G,
+        "path": path,
+        "collect_ms_per_step": 1e3 * (t1 - t0) / steps,
+        "update_ms_per_step": 1e3 * (t2 - t1) / steps,
+        "eval_s": t3 - t2,
+        "train_agent_updates_per_s": G * steps / (t2 - t0),
+        "syncs_per_training_step": cost.syncs,
+        "sync_kinds": dict(cost.sync_names),
+        "ops_per_training_step": cost.ops,
+    }
 
 
-def run_bench(device="cpu", populations=(1, 8, 32, 64), sizes=("reduced", "paper"), min_time: float = 1.0,
-              log=print, trainer_populations=(1, 8), trainer_steps: int = 60, paths=("fp32",),
-              warmup: int = 2, ceiling_settings=(), ceiling_paths=CEILING_PATHS, ceiling_time: float = 3.0) -> dict:
+def run_bench(
+    device="cpu",
+    populations=(1, 8, 32, 64),
+    sizes=("reduced", "paper"),
+    min_time: float = 1.0,
+    log=print,
+    trainer_populations=(1, 8),
+    trainer_steps: int = 60,
+    paths=("fp32",),
+    warmup: int = 2,
+    ceiling_settings=(),
+    ceiling_paths=CEILING_PATHS,
+    ceiling_time: float = 3.0,
+) -> dict:
     """The paths side by side for every size and population; with two paths, `ratios` holds
     paths[1] / paths[0] of every proxy and of the throughput per (size, G). `ceiling_settings` ((size, G, threads),
     ...): `bench_ceiling` of `ceiling_paths` for each, in `ceiling` (`train bench` measures
     CEILING_SETTINGS)."""
     torch.set_flush_denormal(True)
     if not populations and not trainer_populations:  # the ceiling alone
-        out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-               "load_average_start": list(os.getloadavg()), "update": [], "trainer": [], "ratios": []}
+        out = {
+            "device": str(device),
+            "torch_threads": torch.get_num_threads(),
+            "cpu_count": os.cpu_count(),
+            "load_average_start": list(os.getloadavg()),
+            "update": [],
+            "trainer": [],
+            "ratios": [],
+        }
         out["ceiling"] = _ceilings(ceiling_settings, device, ceiling_paths, ceiling_time, log)
         out["load_average_end"] = list(os.getloadavg())
         return out
-    out = {"device": str(device), "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-           "load_average_start": list(os.getloadavg()), "paths": {p: {"precision": PATHS[p].precision} for p in paths},
-           "update": [], "trainer": [], "ratios": []}
+    out = {
+        "device": str(device),
+        "torch_threads": torch.get_num_threads(),
+        "cpu_count": os.cpu_count(),
+        "load_average_start": list(os.getloadavg()),
+        "paths": {p: {"precision": PATHS[p].precision} for p in paths},
+        "update": [],
+        "trainer": [],
+        "ratios": [],
+    }
     for size in sizes:
         for G in populations:
             rows = {}
             for path in paths:  # interleaved: the same machine load for both paths
                 r = bench_update(size, G, device, min_time, path=path, warmup=warmup)
-                log(f"update {size:7s} G={G:3d} {path:8s}: {r['agent_updates_per_s']:8.1f} agent-updates/s, "
+                log(
+                    f"update {size:7s} G={G:3d} {path:8s}: {r['agent_updates_per_s']:8.1f} agent-updates/s, "
                     f"{r['ops_per_update']:5d} ops, {r['bytes_moved_per_agent_update'] / 1e6:8.1f} MB moved and "
-                    f"{r['bytes_allocated_per_agent_update'] / 1e6:8.1f} MB allocated per agent-update, {r['syncs_per_update']} syncs")
+                    f"{r['bytes_allocated_per_agent_update'] / 1e6:8.1f} MB allocated per agent-update, "
+                    f"{r['syncs_per_update']} syncs"
+                )
                 out["update"].append(r)
                 rows[path] = r
             if len(paths) == 2:
                 b, n = rows[paths[0]], rows[paths[1]]
                 ab = bench_interleaved(size, G, device, min_time, paths=paths)
-                log(f"interleaved {size:7s} G={G:3d}: {paths[1]} / {paths[0]} throughput {ab['speedup']:.2f}x "
-                    f"({ab['rounds']} rounds, medians)")
-                out["ratios"].append({"size": size, "G": G, **{k: n[k] / b[k] for k in (
-                    "ops_per_update", "bytes_moved_per_update", "bytes_allocated_per_update", "agent_updates_per_s")},
-                    "agent_updates_per_s_interleaved": ab["speedup"]})
+                log(
+                    f"interleaved {size:7s} G={G:3d}: {paths[1]} / {paths[0]} throughput {ab['speedup']:.2f}x "
+                    f"({ab['rounds']} rounds, medians)"
+                )
+                out["ratios"].append(
+                    {
+                        "size": size,
+                        "G": G,
+                        **{
+                            k: n[k] / b[k]
+                            for k in (
+                                "ops_per_update",
+                                "bytes_moved_per_update",
+                                "bytes_allocated_per_update",
+                                "agent_updates_per_s",
+                            )
+                        },
+                        "agent_updates_per_s_interleaved": ab["speedup"],
+                    }
+                )
     for G in trainer_populations:
         for path in paths:
             r = bench_trainer(G, device, trainer_steps, path=path)
-            log(f"trainer reduced G={G} {path:8s}: collect {r['collect_ms_per_step']:.1f} ms/step, update {r['update_ms_per_step']:.1f} ms/step, "
+            log(
+                f"trainer reduced G={G} {path:8s}: collect {r['collect_ms_per_step']:.1f} ms/step, "
+                f"update {r['update_ms_per_step']:.1f} ms/step, "
                 f"eval {r['eval_s']:.1f} s, {r['train_agent_updates_per_s']:.1f} agent-updates/s, "
-                f"{r['syncs_per_training_step']} host syncs per training step")
+                f"{r['syncs_per_training_step']} host syncs per training step"
+            )
             out["trainer"].append(r)
     by = {(r["size"], r["G"]): r["agent_updates_per_s"] for r in out["update"] if r["path"] == paths[-1]}
     gmax = max(populations)
@@ -378,8 +492,13 @@ class _MatmulRecorder:
                 out = func(*args, **(kwargs or {}))
                 name = func.__name__.split(".")[0]
                 if name in MATMUL_OPS and not kwargs:
-                    rec.calls.append((func, [(tuple(a.shape), a.stride(), a.dtype) if isinstance(a, torch.Tensor) else a
-                                             for a in args], _op_flops(name, list(args), out)))
+                    rec.calls.append(
+                        (
+                            func,
+                            [(tuple(a.shape), a.stride(), a.dtype) if isinstance(a, torch.Tensor) else a for a in args],
+                            _op_flops(name, list(args), out),
+                        )
+                    )
                 return out
 
         self.calls: list = []
@@ -421,8 +540,9 @@ class _Replay:
             func(*built)
 
 
-def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_PATHS, min_time: float = 3.0,
-                  max_rounds: int = 30) -> dict:
+def bench_ceiling(
+    size: str, G: int, threads: int, device="cpu", paths=CEILING_PATHS, min_time: float = 3.0, max_rounds: int = 30
+) -> dict:
     """Each path's update beside its own products and convolutions replayed alone in fp32 and in
     bf16 (`_Replay`), all in interleaved rounds (medians) with `threads` torch threads. Per path:
     agent-updates/s, the matrix work's GFLOP per update, achieved GFLOP/s (that work / the update's
@@ -457,27 +577,58 @@ def bench_ceiling(size: str, G: int, threads: int, device="cpu", paths=CEILING_P
     rows = []
     for path in paths:
         t, t32, t16 = med[path], med[f"{path}:mm_fp32"], med[f"{path}:mm_bf16"]
-        rows.append({"size": size, "G": G, "threads": threads, "path": path, "ms_per_update": 1e3 * t,
-                     "agent_updates_per_s": G / t, "matmul_gflop_per_update": flops[path] / 1e9,
-                     "achieved_gflops": flops[path] / t / 1e9,
-                     "ceiling_gflops_fp32": flops[path] / t32 / 1e9, "ceiling_gflops_bf16": flops[path] / t16 / 1e9,
-                     "fraction_of_fp32_ceiling": t32 / t, "fraction_of_bf16_ceiling": t16 / t,
-                     "ceiling_agent_updates_per_s_fp32": G / t32, "ceiling_agent_updates_per_s_bf16": G / t16})
-    return {"size": size, "G": G, "threads": threads, "rounds": rounds, "bf16_units": units,
-            "load_average": list(os.getloadavg()), "rows": rows}
+        rows.append(
+            {
+                "size": size,
+                "G": G,
+                "threads": threads,
+                "path": path,
+                "ms_per_update": 1e3 * t,
+                "agent_updates_per_s": G / t,
+                "matmul_gflop_per_update": flops[path] / 1e9,
+                "achieved_gflops": flops[path] / t / 1e9,
+                "ceiling_gflops_fp32": flops[path] / t32 / 1e9,
+                "ceiling_gflops_bf16": flops[path] / t16 / 1e9,
+                "fraction_of_fp32_ceiling": t32 / t,
+                "fraction_of_bf16_ceiling": t16 / t,
+                "ceiling_agent_updates_per_s_fp32": G / t32,
+                "ceiling_agent_updates_per_s_bf16": G / t16,
+            }
+        )
+    return {
+        "size": size,
+        "G": G,
+        "threads": threads,
+        "rounds": rounds,
+        "bf16_units": units,
+        "load_average": list(os.getloadavg()),
+        "rows": rows,
+    }
 
 
 def format_ceiling(res: dict, log=print) -> None:
     """One line per path of a `bench_ceiling` result."""
-    units = ("bf16 matrix units" if res["bf16_units"] else
-             "NO bf16 matrix units here: the bf16 path is emulated in fp32, the bf16 ceiling is torch's slow bf16 path, "
-             "timed apart from the rounds")
-    log(f"ceiling {res['size']} G={res['G']} {res['threads']} thread(s) ({res['rounds']} interleaved rounds, medians; "
-        f"load {res['load_average'][0]:.1f}; {units}):")
+    units = (
+        "bf16 matrix units"
+        if res["bf16_units"]
+        else "NO bf16 matrix units here: the bf16 path is emulated in fp32, "
+        "the bf16 ceiling is torch's slow bf16 path, "
+        "timed apart from the rounds"
+    )
+    log(
+        f"ceiling {res['size']} G={res['G']} {res['threads']} thread(s) ({res['rounds']} interleaved rounds, medians; "
+        f"load {res['load_average'][0]:.1f}; {units}):"
+    )
     for r in res["rows"]:
-        bf = (f"{r['fraction_of_bf16_ceiling']:4.0%} of it, {r['ceiling_agent_updates_per_s_bf16']:7.1f}/s" if res["bf16_units"]
-              else f"the products alone {r['fraction_of_bf16_ceiling']:.0f}x this update's time")
-        log(f"  {r['path']:5s} {r['ms_per_update']:8.1f} ms/update {r['agent_updates_per_s']:7.1f} agent-updates/s | "
+        bf = (
+            f"{r['fraction_of_bf16_ceiling']:4.0%} of it, {r['ceiling_agent_updates_per_s_bf16']:7.1f}/s"
+            if res["bf16_units"]
+            else f"the products alone {r['fraction_of_bf16_ceiling']:.0f}x this update's time"
+        )
+        log(
+            f"  {r['path']:5s} {r['ms_per_update']:8.1f} ms/update {r['agent_updates_per_s']:7.1f} agent-updates/s | "
             f"products {r['matmul_gflop_per_update']:6.2f} GFLOP/update at {r['achieved_gflops']:6.1f} GFLOP/s | "
             f"fp32 ceiling {r['ceiling_gflops_fp32']:6.1f} GFLOP/s ({r['fraction_of_fp32_ceiling']:4.0%} of it, "
-            f"{r['ceiling_agent_updates_per_s_fp32']:7.1f}/s) | bf16 ceiling {r['ceiling_gflops_bf16']:7.1f} GFLOP/s ({bf})")
+            f"{r['ceiling_agent_updates_per_s_fp32']:7.1f}/s) | "
+            f"bf16 ceiling {r['ceiling_gflops_bf16']:7.1f} GFLOP/s ({bf})"
+        )
