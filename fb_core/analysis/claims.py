@@ -41,7 +41,7 @@ from fb_core.analysis.intervals import metric_range
 #: tolerance); two rows of one claim with the same point and seed are the same run counted twice.
 from fb_core.analysis.points import POINT_KEY, check_points, point_of, point_text, same_value
 from fb_core.analysis.registry import REGISTRY, claim_figures  # noqa: F401 (claim_figures: re-exported)
-from fb_core.analysis.schema import Budget, Verdict
+from fb_core.analysis.schema import Budget, Verdict, updates_text
 from fb_core.analysis.stats import mean_ci, select, success_ci
 from fb_core.analysis.decide import coverage_column
 from fb_core.analysis.tables import (
@@ -227,15 +227,15 @@ def budget_text(budget: Budget) -> str:
     by_group = budget.updates_by_group
     if len(ups) > 1 and by_group:  # a design that varies the updates by group (claim 13) states them per group
         groups = sorted(by_group.items(), key=lambda x: -x[1][0])
-        upd = " / ".join(f"{int(v[0]):,} ({label})" for label, v in groups)
+        upd = " / ".join(f"{updates_text(v[0])} ({label})" for label, v in groups)
         share = " / ".join(f"{100 * v[0] / paper:.2g} %" for _, v in groups)
     else:
-        upd = " / ".join(f"{int(u):,}" for u in ups)
+        upd = " / ".join(updates_text(u) for u in ups)
         share = " / ".join(f"{100 * u / paper:.2g} %" for u in ups)
     seeds = sorted(set(budget.seeds.values()))
     st = "/".join(map(str, seeds)) if seeds else "?"
     return (
-        f"at {upd} updates per run ({share} of the paper's {paper:,}) and {st} seeds per group "
+        f"at {upd} updates per run ({share} of the paper's {updates_text(paper)}) and {st} seeds per group "
         f"(the paper: {budget.paper_seeds or len(PAPER_SEEDS)})"
     )
 
@@ -935,8 +935,8 @@ def _coverage_budget(design: str, p: Part) -> None:
         )
     if not ok:
         raise UsageError(
-            f"invalid results: claim 13 ({design}) part {p.name} compares {p.a_label} at {sa:,} updates "
-            f"with {p.b_label} at {sb:,}: that design needs {want}; a comparison at another budget is "
+            f"invalid results: claim 13 ({design}) part {p.name} compares {p.a_label} at {updates_text(sa)} updates "
+            f"with {p.b_label} at {updates_text(sb)}: that design needs {want}; a comparison at another budget is "
             "not this design (judge each budget's table on its own)"
         )
 
@@ -1457,125 +1457,200 @@ def check_table(rows: list, name: str = "results") -> None:
       setting of the run that differs between rows of one (env, obs, k, gamma, d, steps).
     """
     by_claim = any(r.get("claim") is not None for r in rows)
-    ids, points, budgets, runs, contents = {}, {}, {}, {}, {}
-
-    def bad(i, col, why):
-        return UsageError(f"invalid results {name!r}: row {i}, column {col!r}: {why}")
-
+    seen = _Seen()
     for i, r in enumerate(rows, start=1):
         scope = (r.get("claim") if by_claim else None, r.get("design"))  # claim 13's designs are judged apart
-        within = (f" within claim {scope[0]}" if by_claim else "") + (f" ({scope[1]})" if scope[1] else "")
-        rid = r.get("run_id")
-        if rid:
-            if (scope, rid) in ids:
-                raise bad(
-                    i,
-                    "run_id",
-                    f"run {rid!r} repeats row {ids[(scope, rid)]}{within}: a run counts once "
-                    "(a table without a 'claim' column lists each run once)",
-                )
-            ids[(scope, rid)] = i
         point = point_of(r)
-        where = point_text(dict(zip(POINT_KEY, point)))
-        key = (scope, point, r.get("seed"))
-        if key in points:
-            raise bad(
-                i,
-                "seed",
-                f"seed {r.get('seed')} at ({where}) repeats row {points[key]}{within}: one run per "
-                "training point and seed (a repeated run would count as an extra seed)",
-            )
-        points[key] = i
-        if rid:  # one run, one set of values, in whichever claim's rows it appears
-            mine = _run_values(r)
-            if rid in runs:
-                j, theirs = runs[rid]
-                col = next(
-                    (c for c in [*mine, *(c for c in theirs if c not in mine)] if mine.get(c) != theirs.get(c)), None
-                )
-                if col is not None:
-                    raise bad(
-                        i,
-                        col,
-                        f"run {rid!r} has {mine.get(col)!r} here and {theirs.get(col)!r} in row {j}: "
-                        "one run carries the same values in every row it appears in (its metrics do "
-                        "not depend on the claim it is judged for)",
-                    )
-            else:
-                runs[rid] = (i, mine)
-        vector = _metric_vector(r)
-        col = _distinctive(vector)
-        if col is not None:  # a copied run: identical metrics under another seed or run id
-            same = (scope, point, vector)
-            if same in contents:
-                j, seed = contents[same]
-                raise bad(
-                    i,
-                    col,
-                    f"the metrics of seed {r.get('seed')} at ({where}) equal those of row {j} (seed "
-                    f"{seed}) to every digit{within}, {len(vector)} values with {col} "
-                    f"{dict(vector)[col]!r} among them: one run copied under another seed or run id, "
-                    "not another seed (seeds may share rates and coverage, never a continuous "
-                    "diagnostic such as the Bellman error or the stable rank as well)",
-                )
-            contents[same] = (i, r.get("seed"))
-        group = (scope, *point[:-1])
-        if group in budgets and budgets[group][0] != r.get("steps"):
-            raise bad(
-                i,
-                "steps",
-                f"{r.get('steps')} updates, where row {budgets[group][1]} has the same point at "
-                f"{budgets[group][0]}{within}: a group is one budget; judge each budget's table "
-                "on its own",
-            )
-        budgets.setdefault(group, (r.get("steps"), i))
-        e = r.get("eval_episodes")
-        if e is not None:
-            if isinstance(e, bool) or not isinstance(e, (int, float)) or e != int(e) or e < MIN_EVAL_EPISODES:
-                raise bad(
-                    i,
-                    "eval_episodes",
-                    f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
-                    "success-rate threshold 0.10 must be at least one episode)",
-                )
-            if e > MAX_EVAL_EPISODES:
-                raise bad(
-                    i,
-                    "eval_episodes",
-                    f"{e!r} is more than {MAX_EVAL_EPISODES:,} evaluation episodes (10^8 "
-                    "base steps at the 1,000-step time limit, a hundred times the paper's "
-                    "training; no run evaluates that many, and the success rate's "
-                    "measurement floor would vanish)",
-                )
-        k, gamma = r.get("k"), r.get("gamma")
-        if isinstance(k, (int, float)) and not isinstance(k, bool) and k > MAX_K:
-            raise bad(
-                i,
-                "k",
-                f"{k!r} is above {MAX_K:,}, the episode length in base steps (a longer action repeat "
-                "holds one action for more than a whole episode)",
-            )
-        if (
-            isinstance(k, (int, float))
-            and isinstance(gamma, float)
-            and k >= 1
-            and 0.0 < gamma < 1.0
-            and effective_discount(gamma, k) >= 1.0
-        ):
-            raise bad(
-                i,
-                "gamma",
-                f"{gamma!r} at k = {k} has gamma ** (1 / k) equal to 1 in floating point: no finite effective horizon",
-            )
-        for col, v in r.items():
-            lo, hi = metric_range(col)
-            if (lo is None and hi is None) or v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
-                continue
-            strict = col in METRICS and METRICS[col].log and lo == 0.0
-            if (lo is not None and (v < lo or (strict and v <= lo))) or (hi is not None and v > hi):
-                rng = (f"({lo:g}, inf)" if strict else f"[{lo:g}, inf)") if hi is None else f"[{lo:g}, {hi:g}]"
-                raise bad(i, col, f"{v!r} is outside its range {rng}")
+        row = _Row(
+            i,
+            r,
+            name,
+            scope,
+            (f" within claim {scope[0]}" if by_claim else "") + (f" ({scope[1]})" if scope[1] else ""),
+            point,
+            point_text(dict(zip(POINT_KEY, point))),
+        )
+        for check in _ROW_CHECKS:  # in this order: the first offending check names the row
+            check(row, seen)
     check_points(rows, name)
+
+
+@dataclass
+class _Seen:
+    """What check_table has read in the rows before the current one."""
+
+    ids: dict = field(default_factory=dict)  # (scope, run_id) -> row
+    points: dict = field(default_factory=dict)  # (scope, point, seed) -> row
+    budgets: dict = field(default_factory=dict)  # (scope, point without steps) -> (steps, row)
+    runs: dict = field(default_factory=dict)  # run_id -> (row, its values)
+    contents: dict = field(default_factory=dict)  # (scope, point, metric vector) -> (row, seed)
+
+
+@dataclass(frozen=True)
+class _Row:
+    """One row of a table under check_table: its number (1 = the first data row), values, the
+    table's name, its scope (claim, design), the words for that scope, its point and the point in
+    words."""
+
+    i: int
+    r: dict
+    name: str
+    scope: tuple
+    within: str
+    point: tuple
+    where: str
+
+    def bad(self, col: str, why: str) -> UsageError:
+        return UsageError(f"invalid results {self.name!r}: row {self.i}, column {col!r}: {why}")
+
+
+def _check_run_once(row: _Row, seen: _Seen) -> None:
+    """A run counts once within its scope (its run_id)."""
+    rid = row.r.get("run_id")
+    if not rid:
+        return
+    if (row.scope, rid) in seen.ids:
+        raise row.bad(
+            "run_id",
+            f"run {rid!r} repeats row {seen.ids[(row.scope, rid)]}{row.within}: a run counts once "
+            "(a table without a 'claim' column lists each run once)",
+        )
+    seen.ids[(row.scope, rid)] = row.i
+
+
+def _check_seed_once(row: _Row, seen: _Seen) -> None:
+    """One run per training point and seed within its scope."""
+    key = (row.scope, row.point, row.r.get("seed"))
+    if key in seen.points:
+        raise row.bad(
+            "seed",
+            f"seed {row.r.get('seed')} at ({row.where}) repeats row {seen.points[key]}{row.within}: one run per "
+            "training point and seed (a repeated run would count as an extra seed)",
+        )
+    seen.points[key] = row.i
+
+
+def _check_run_values(row: _Row, seen: _Seen) -> None:
+    """One run, one set of values, in whichever claim's rows it appears."""
+    rid = row.r.get("run_id")
+    if not rid:
+        return
+    mine = _run_values(row.r)
+    if rid not in seen.runs:
+        seen.runs[rid] = (row.i, mine)
+        return
+    j, theirs = seen.runs[rid]
+    col = next((c for c in [*mine, *(c for c in theirs if c not in mine)] if mine.get(c) != theirs.get(c)), None)
+    if col is not None:
+        raise row.bad(
+            col,
+            f"run {rid!r} has {mine.get(col)!r} here and {theirs.get(col)!r} in row {j}: "
+            "one run carries the same values in every row it appears in (its metrics do "
+            "not depend on the claim it is judged for)",
+        )
+
+
+def _check_not_copied(row: _Row, seen: _Seen) -> None:
+    """A copied run: identical metrics, a continuous diagnostic among them, under another seed
+    or run id of the same point."""
+    vector = _metric_vector(row.r)
+    col = _distinctive(vector)
+    if col is None:
+        return
+    same = (row.scope, row.point, vector)
+    if same in seen.contents:
+        j, seed = seen.contents[same]
+        raise row.bad(
+            col,
+            f"the metrics of seed {row.r.get('seed')} at ({row.where}) equal those of row {j} (seed "
+            f"{seed}) to every digit{row.within}, {len(vector)} values with {col} "
+            f"{dict(vector)[col]!r} among them: one run copied under another seed or run id, "
+            "not another seed (seeds may share rates and coverage, never a continuous "
+            "diagnostic such as the Bellman error or the stable rank as well)",
+        )
+    seen.contents[same] = (row.i, row.r.get("seed"))
+
+
+def _check_one_budget(row: _Row, seen: _Seen) -> None:
+    """A group (a point without its steps, in its scope) is one budget."""
+    group = (row.scope, *row.point[:-1])
+    steps = row.r.get("steps")
+    if group in seen.budgets and seen.budgets[group][0] != steps:
+        raise row.bad(
+            "steps",
+            f"{steps} updates, where row {seen.budgets[group][1]} has the same point at "
+            f"{seen.budgets[group][0]}{row.within}: a group is one budget; judge each budget's table "
+            "on its own",
+        )
+    seen.budgets.setdefault(group, (steps, row.i))
+
+
+def _check_eval_episodes(row: _Row, seen: _Seen) -> None:
+    """eval_episodes a whole number in [MIN_EVAL_EPISODES, MAX_EVAL_EPISODES]."""
+    e = row.r.get("eval_episodes")
+    if e is None:
+        return
+    if isinstance(e, bool) or not isinstance(e, (int, float)) or e != int(e) or e < MIN_EVAL_EPISODES:
+        raise row.bad(
+            "eval_episodes",
+            f"{e!r} is not a whole number of at least {MIN_EVAL_EPISODES} (the "
+            "success-rate threshold 0.10 must be at least one episode)",
+        )
+    if e > MAX_EVAL_EPISODES:
+        raise row.bad(
+            "eval_episodes",
+            f"{e!r} is more than {MAX_EVAL_EPISODES:,} evaluation episodes (10^8 "
+            "base steps at the 1,000-step time limit, a hundred times the paper's "
+            "training; no run evaluates that many, and the success rate's "
+            "measurement floor would vanish)",
+        )
+
+
+def _check_k_and_gamma(row: _Row, seen: _Seen) -> None:
+    """k at most the episode length; gamma ** (1 / k) below 1 in floating point."""
+    k, gamma = row.r.get("k"), row.r.get("gamma")
+    if isinstance(k, (int, float)) and not isinstance(k, bool) and k > MAX_K:
+        raise row.bad(
+            "k",
+            f"{k!r} is above {MAX_K:,}, the episode length in base steps (a longer action repeat "
+            "holds one action for more than a whole episode)",
+        )
+    if (
+        isinstance(k, (int, float))
+        and isinstance(gamma, float)
+        and k >= 1
+        and 0.0 < gamma < 1.0
+        and effective_discount(gamma, k) >= 1.0
+    ):
+        raise row.bad(
+            "gamma",
+            f"{gamma!r} at k = {k} has gamma ** (1 / k) equal to 1 in floating point: no finite effective horizon",
+        )
+
+
+def _check_ranges(row: _Row, seen: _Seen) -> None:
+    """Every value within what its metric can take (a ratio-compared metric positive)."""
+    for col, v in row.r.items():
+        lo, hi = metric_range(col)
+        if (lo is None and hi is None) or v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        strict = col in METRICS and METRICS[col].log and lo == 0.0
+        if (lo is not None and (v < lo or (strict and v <= lo))) or (hi is not None and v > hi):
+            rng = (f"({lo:g}, inf)" if strict else f"[{lo:g}, inf)") if hi is None else f"[{lo:g}, {hi:g}]"
+            raise row.bad(col, f"{v!r} is outside its range {rng}")
+
+
+#: check_table's checks of one row, in the order they are made.
+_ROW_CHECKS = (
+    _check_run_once,
+    _check_seed_once,
+    _check_run_values,
+    _check_not_copied,
+    _check_one_budget,
+    _check_eval_episodes,
+    _check_k_and_gamma,
+    _check_ranges,
+)
 
 
 def rules_warning(rows: list, name: str = "results") -> str | None:

@@ -14,7 +14,7 @@ the HTML block is fb_core.booktools.claims_html.paper_here_html.
 from __future__ import annotations
 
 from fb_core.analysis.claims_report import PAPER_WORDS
-from fb_core.analysis.schema import Budget, Verdict
+from fb_core.analysis.schema import Budget, Verdict, updates_text
 from fb_core.analysis.verdicts import NOT_YET, part_text
 
 
@@ -26,7 +26,7 @@ def paper_seeds() -> int:
 
 
 def _updates(n) -> str:
-    return f"{n:,}" if n < 1e5 else f"{n:.0e}".replace("e+0", "e")
+    return updates_text(n, short=True)
 
 
 def budget_text(budget: Budget | None, seeds_paper: int) -> str:

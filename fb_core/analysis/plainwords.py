@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 
 from fb_core.analysis.decide import AGAINST, AT_BOUND, FOR, UNDECIDED, is_coverage
-from fb_core.analysis.schema import PartResult, Verdict
+from fb_core.analysis.schema import PartResult, Verdict, updates_text
 from fb_core.analysis.verdicts import (
     FAILS,
     FLOOR_SENSITIVE,
@@ -343,7 +343,11 @@ def findings_sentence(columns: list[tuple[str, list]]) -> str:
         ups = Counter(u for b in budgets for u in b.updates).most_common(1)[0][0]
         paper = budgets[0].paper_updates
         seeds = Counter(s for b in budgets for s in b.seeds.values()).most_common(1)
-        share = f"{ups:,} updates per run, {100 * ups / paper:.2g} % of the paper's {paper:,}" if paper else ""
+        share = (
+            f"{updates_text(ups)} updates per run, {100 * ups / paper:.2g} % of the paper's {updates_text(paper)}"
+            if paper
+            else ""
+        )
         if seeds:
             share += f"; {seeds[0][0]} seeds per group, the paper {budgets[0].paper_seeds}"
 

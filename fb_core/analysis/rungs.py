@@ -5,6 +5,7 @@ it."""
 
 from __future__ import annotations
 
+from fb_core.analysis.schema import updates_text
 from fb_core.experiments.figures import figure_label, profile_runs
 from fb_core.experiments.profiles import LADDER, get_profile
 
@@ -148,8 +149,8 @@ def rung_text(rung: str, labels=None) -> str:
     if not b["runs"]:
         return f"the {rung} rung: no runs"
     ups = b["updates"]
-    upd = f"{int(ups[0]):,} updates per run" + (
-        f" (some runs {', '.join(f'{int(u):,}' for u in ups[1:])})" if len(ups) > 1 else ""
+    upd = f"{updates_text(ups[0])} updates per run" + (
+        f" (some runs {', '.join(updates_text(u) for u in ups[1:])})" if len(ups) > 1 else ""
     )
     seeds = "/".join(map(str, b["seeds"]))
     return f"the {rung} rung: {upd}, {seeds} seeds per point, {b['runs']} runs ({step_text(rung, labels)})"

@@ -144,6 +144,13 @@ class PartResult:
         return cls(**kw)
 
 
+def updates_text(n, short: bool = False) -> str:
+    """An updates count as every page and verdict writes it (the one formatter, issue 43):
+    "45,000"; short=True writes counts of 1e5 and more as a power of ten ("1e6"), for tables."""
+    n = int(n)
+    return f"{n:.0e}".replace("e+0", "e") if short and n >= 1e5 else f"{n:,}"
+
+
 @dataclass(frozen=True)
 class Budget:
     """What a continuous verdict was reached at: the updates per run of its runs against the

@@ -23,7 +23,7 @@ from fb_core.analysis.plainwords import (
     trend_sentence,
     verdict_sentence,
 )
-from fb_core.analysis.schema import PartResult, Verdict
+from fb_core.analysis.schema import PartResult, Verdict, updates_text
 from fb_core.analysis.verdicts import NOT_TESTABLE, NOT_YET
 
 
@@ -38,7 +38,7 @@ def effect_text(p: PartResult) -> str:
 
 def _updates(v: Verdict) -> str:
     ups = v.budget.updates if v.budget is not None else ()
-    return " / ".join(f"{int(u):,}" for u in ups)
+    return " / ".join(updates_text(u) for u in ups)
 
 
 def cell(v: Verdict) -> dict:

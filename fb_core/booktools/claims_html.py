@@ -12,6 +12,7 @@ import inspect
 
 from fb_core.analysis.claims_report import PAPER_WORDS, rung_names, strongest  # noqa: F401
 from fb_core.analysis.decide import OVERLAP, WHY_T
+from fb_core.analysis.schema import updates_text
 from fb_core.analysis.verdicts import (
     FAILS,
     HOLDS,
@@ -216,7 +217,7 @@ def budget_html(profile, others=()) -> str:
         lr = " / ".join(f"{getattr(cfg, f) * main:.3g}" for f in ("lr_f", "lr_b", "lr_actor"))
         share = " / ".join(f"{100 * s / paper_updates():.2g} %" for s in steps)
         return (
-            f"<tr><td>{_e(label)}</td><td>{len(runs)}</td><td>{'/'.join(f'{s:,}' for s in steps)}<br>"
+            f"<tr><td>{_e(label)}</td><td>{len(runs)}</td><td>{'/'.join(updates_text(s) for s in steps)}<br>"
             f"<small>{share} of the paper's</small></td><td>{'/'.join(map(str, seeds))}</td>"
             f"<td>{total:.2g}</td><td>{lr}</td></tr>"
         )
@@ -233,7 +234,9 @@ def budget_html(profile, others=()) -> str:
         "fb-stack",
     )
     return (
-        _STYLE + table + f"<p><small>The paper trains {paper_updates():,} updates per run; this book's profile: "
+        _STYLE
+        + table
+        + f"<p><small>The paper trains {updates_text(paper_updates())} updates per run; this book's profile: "
         f"{_e(prof.budget)}.</small></p>"
     )
 
