@@ -60,3 +60,36 @@ def test_the_floor_is_the_committed_one_and_an_unknown_point_is_refused():
     assert floor_high("four-rooms", 10) == pytest.approx(0.169961)
     with pytest.raises(UsageError, match="no committed random floor"):
         floor_high("four-rooms", 7)
+
+
+def test_the_pilot_command_judges_a_finished_image_run_and_records_it(tmp_path, monkeypatch, capsys):
+    """`cli.py pilot RUN --state RUN --write` on two tiny runs (16 x 16 images, a few updates):
+    the rule's reading, the state run beside it, the record written; bad input exits 2."""
+    import json
+
+    import cli
+    from fb_core.experiments import pilots
+
+    def train(obs, out):
+        extra = ["--set", "pixel_size=16", "--set", "cnn_channels=4"] if obs == "pixels" else []
+        argv = ["train", "--obs", obs, "--k", "10", "--d", "8", "--steps", "8", "--set", "hidden=16",
+                "--set", "batch_size=8", "--set", "warmup_steps=10", "--set", "eval_interval=4",
+                "--set", "eval_episodes=2", "--set", "checkpoint_interval=4", *extra, "--threads", "1",
+                "--out", str(out), "--no-progress"]  # fmt: skip
+        assert cli.main(argv) == 0
+        (run,) = out.iterdir()
+        return run
+
+    img, state = train("pixels", tmp_path / "img"), train("state", tmp_path / "state")
+    capsys.readouterr()
+    monkeypatch.setattr(pilots, "PILOTS_FILE", tmp_path / "pilots.json")
+    assert cli.main(["pilot", str(img), "--state", str(state), "--name", "tiny", "--why", "a test", "--write"]) == 0
+    out = capsys.readouterr().out
+    assert "pilot tiny: four-rooms, k 10, 16 x 16 images, batch 8" in out
+    assert "GO: mean success of the last 2 evaluations" in out
+    assert "beside it, the state run" in out
+    (rec,) = json.loads((tmp_path / "pilots.json").read_text())["pilots"]
+    assert rec["name"] == "tiny" and rec["design"]["pixel_size"] == 16 and len(rec["curve"]) == 2
+    assert rec["decision"]["needed"] == pytest.approx(floor_high("four-rooms", 10) + PILOT_MARGIN)
+    assert cli.main(["pilot", str(state)]) == 2  # a state run is not a pilot
+    assert "a pilot is an image run" in capsys.readouterr().err

@@ -11,4 +11,5 @@ COMMAND_MODULES = [
     "fb_core.commands.train",  # train, train bench
     "fb_core.commands.results",  # results export, results import, results verify
     "fb_core.commands.readme",  # readme: the README's scorecard from the golden file
+    "fb_core.commands.pilot",  # pilot: claim 12's image pilots, judged by their rule
 ]

@@ -93,3 +93,108 @@ def pilots() -> list[dict]:
     if not PILOTS_FILE.exists():
         return []
     return json.loads(PILOTS_FILE.read_text(encoding="utf-8"))["pilots"]
+
+
+def _run(run_dir: Path) -> tuple[dict, dict, list]:
+    """(config, summary, curve) of a finished run folder; UsageError naming what is missing."""
+    d = Path(run_dir)
+    for f in ("config.json", "summary.json", "metrics.jsonl"):
+        if not (d / f).is_file():
+            raise UsageError(f"invalid pilot run {str(d)!r}: no {f} (a finished run folder of `cli.py train`)")
+    cfg = json.loads((d / "config.json").read_text(encoding="utf-8"))
+    return cfg, json.loads((d / "summary.json").read_text(encoding="utf-8")), run_curve(d)
+
+
+def _design(cfg: Mapping) -> dict:
+    keys = ("env", "obs", "k", "gamma", "d", "hidden", "batch_size", "pixel_size", "cnn_channels", "aug_pad")
+    return {k: cfg.get(k) for k in keys + ("lr_f", "lr_b", "lr_actor", "steps", "warmup_steps", "eval_episodes")}
+
+
+def pilot_record(run_dir: Path, state_dir: Path | None = None, name: str = "", why: str = "") -> dict:
+    """One pilot's record: its design, why it was run, its curve and the rule's decision, with
+    the state run of the same budget and batch beside it (its curve and the same statistic,
+    read, not decided), the cost per update and the CPU (fb_core.machine)."""
+    from fb_core.machine import cpu_info, cpu_text
+
+    cfg, summary, curve = _run(run_dir)
+    if cfg.get("obs") != "pixels":
+        raise UsageError(f"invalid pilot run {str(run_dir)!r}: obs {cfg.get('obs')!r}; a pilot is an image run")
+    decision = pilot_decision(curve, floor_high(cfg["env"], cfg["k"]))
+    timing = summary.get("timing_s") or {}
+    updates = max(1, int(cfg["steps"]))
+    rec = {
+        "name": name or f"k{cfg['k']}-{cfg.get('pixel_size')}px-b{cfg.get('batch_size')}-{cfg['steps']}",
+        "why": why,
+        "design": _design(cfg),
+        "run_id": Path(run_dir).name,
+        "curve": curve,
+        "rule": {
+            "statistic": f"mean success rate of the last {LAST_EVALS} evaluations",
+            "margin": PILOT_MARGIN,
+            "floor_high": floor_high(cfg["env"], cfg["k"]),
+        },
+        "decision": decision,
+        "wall_s": summary.get("wall_s"),
+        "ms_per_update": 1000.0 * float(timing.get("update", math.nan)) / updates,
+        "torch_threads": summary.get("torch_threads"),
+        "cpu": cpu_text(cpu_info()),
+    }
+    if state_dir is not None:
+        scfg, ssum, scurve = _run(state_dir)
+        same = {
+            k: (cfg.get(k), scfg.get(k))
+            for k in ("env", "k", "gamma", "d", "batch_size", "steps")
+            if cfg.get(k) != scfg.get(k)
+        }
+        if scfg.get("obs") != "state" or same:
+            raise UsageError(
+                f"invalid state run {str(state_dir)!r}: it must be a state run of the pilot's env, k, "
+                f"gamma, d, batch and budget (differs: {same or {'obs': scfg.get('obs')}})"
+            )
+        last = [e["success_rate"] for e in scurve[-LAST_EVALS:]]
+        rec["state"] = {
+            "run_id": Path(state_dir).name,
+            "curve": scurve,
+            "statistic": sum(last) / len(last) if last else None,
+            "wall_s": ssum.get("wall_s"),
+        }
+    return rec
+
+
+def write_pilot(rec: Mapping, path: Path | None = None) -> list[dict]:
+    """Add `rec` to the pilots' record (replacing one of the same name), in the order they ran."""
+    from fb_core.io import atomic_write_json
+
+    path = Path(path) if path is not None else PILOTS_FILE
+    old = json.loads(Path(path).read_text(encoding="utf-8"))["pilots"] if Path(path).exists() else []
+    out = [p for p in old if p["name"] != rec["name"]] + [dict(rec)]
+    atomic_write_json(
+        path,
+        {
+            "what": "claim 12's image pilots (issue 41): each one's design, why, curve, rule and "
+            "decision (fb_core/experiments/pilots.py)",
+            "pilots": out,
+        },
+    )
+    return out
+
+
+def pilot_lines(rec: Mapping) -> list[str]:
+    """A pilot in a few lines of text (the `pilot` command's output)."""
+    d = rec["design"]
+    out = [
+        f"pilot {rec['name']}: {d['env']}, k {d['k']}, {d['pixel_size']} x {d['pixel_size']} images, batch "
+        f"{d['batch_size']}, {d['steps']:,} updates, lr {d['lr_f']:g} ({rec['ms_per_update']:.0f} ms an update, "
+        f"{rec['torch_threads']} thread(s), {rec['cpu']})"
+    ]
+    if rec.get("why"):
+        out.append(f"  why: {rec['why']}")
+    out.append("  curve: " + ", ".join(f"{e['step']:,}: {e['success_rate']:.2f}" for e in rec["curve"]))
+    out.append("  " + rec["decision"]["reading"])
+    if rec.get("state"):
+        s = rec["state"]
+        out.append(
+            f"  beside it, the state run of the same budget and batch: last {LAST_EVALS} evaluations "
+            f"{s['statistic']:.3f} (curve " + ", ".join(f"{e['success_rate']:.2f}" for e in s["curve"]) + ")"
+        )
+    return out
