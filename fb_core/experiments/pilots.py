@@ -32,6 +32,23 @@ from fb_core.errors import UsageError
 LAST_EVALS = 2
 #: How far above the upper end of the random floor's interval the statistic must be for GO.
 PILOT_MARGIN = 0.10
+#: The pilots planned, in order, each with its design and the reason for it, written before it
+#: runs (issue 41). The first: k = 10 (the paper's default k) on Four-Rooms at 32 x 32 (the
+#: encoder's output 32 x 9 x 9 against 32 x 25 x 25 at 64 x 64: about 6 times fewer FLOPs, so
+#: a budget where state runs learn fits a slice) and the paper's image batch 128, the long
+#: rung's learning rate 3e-4, d 50, hidden 64, augmentation pad 4 (the default), 6,000 updates
+#: (state runs at k = 10 reach about 0.35 by 5,000 updates at batch 256), an evaluation every
+#: 1,000. If it is NO-GO, the next pilot changes one thing (batch, pad scaled to the image,
+#: learning rate, budget), each with its own reason here before it runs.
+PLANNED = {
+    "k10-32px-b128-6000": (
+        "python cli.py train --profile extended --obs pixels --k 10 --gamma 0.95 --d 50 --steps 6000 --seed 0 "
+        "--set batch_size=128 --set pixel_size=32 --set eval_interval=1000 --set checkpoint_interval=1000 "
+        "--threads 1 --out PILOTS --no-progress"
+    ),
+}
+#: The state run beside each pilot: the same command with --obs state (same k, gamma, d, batch, budget).
+STATE_BESIDE = "the pilot's command with --obs state"
 #: The record of every pilot that ran (its design, why, its command, rule, curve and outcome).
 PILOTS_FILE = Path(__file__).resolve().parent / "data" / "pixel_pilots.json"
 
