@@ -619,6 +619,18 @@ MAZE_RATE = _sweep_rate(
     "2026-12-25",
     " (book builds, tests and a clean-clone CI run shared the 2 cores for most of it)",
 )
+# long-8 retrained whole on 2026-12-25 for the path metric (issue 38): every recorded number equal to the
+# earlier bundle's (fb_core.results.verify.compare_run, 20 of 20), path coverage added; --max-population 3
+COVERAGE_RATE = _sweep_rate(
+    "long-8",
+    "20 runs retrained for the path metric, k 1, 3, 10 and 50 on Large-Maze at equal base steps",
+    428730,
+    3884,
+    "3 and 2 per k",
+    AVX512_EPYC,
+    "2026-12-25",
+    " (a clean-clone CI run, tests and a results verify shared the 2 cores for most of it)",
+)
 HORIZON_K50_RATE = _sweep_rate(
     "long-12",
     "5 runs resumed from checkpoints at 5,000 and 10,000 updates, k = 50 at gamma 0.774",
@@ -807,7 +819,9 @@ LONG = Profile(
         (
             "long-8",
             {"env": ("large-maze",), "steps": LONG_COVERAGE_STEPS},
-            "the Large-Maze coverage study at equal base steps (claim 13)",
+            "the Large-Maze coverage study at equal base steps (claim 13; its own measured rate, retrained "
+            "for the path metric)",
+            COVERAGE_RATE,
         ),
         (
             "long-9",
