@@ -10,8 +10,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
+from fb_core.analysis.stats import welch
 from fb_core.experiments.backend import DEFAULT_BACKEND, Backend
 from fb_core.experiments.figures import profile_runs
 from fb_core.experiments.profiles import FULL, REDUCED, Profile
@@ -155,8 +155,8 @@ def summarise_conventions(data: dict) -> dict:
 
     g0, kmax, kmin = data["gammas"][0], max(data["ks"]), min(data["ks"])
     a, b = success("legacy", kmax, g0), success("new", kmax, g0)
-    ci = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
-    legacy_better = bool(ci.low > 0)
+    w = welch(a, b)  # Welch's two-sided 95 % interval, the rules' own computation (fb_core.analysis.stats.welch)
+    legacy_better = bool(w["lower"] > 0)
     new = {c["k"]: c for c in cells if c["arm"] == "new" and c["gamma"] == g0}
     margin_k1 = new[kmax]["success_rate"] - new[kmin]["success_rate"]
     margin_random = new[kmax]["success_rate"] - new[kmax]["random_success_rate"]
@@ -165,7 +165,7 @@ def summarise_conventions(data: dict) -> dict:
         "reduced_choice": {
             "metric": f"mean success at k = {kmax}, gamma {g0:g}, {len(a)} seeds",
             "legacy_minus_new": float(np.mean(a) - np.mean(b)),
-            "welch_ci95": [float(ci.low), float(ci.high)],
+            "welch_ci95": [w["lower"], w["upper"]],
             "legacy_better": legacy_better,
             "choice": "legacy" if legacy_better else "new",
         },

@@ -158,17 +158,24 @@ def welch(a: Sequence[float], b: Sequence[float], log: bool = False, alpha: floa
         pg = 0.5 if diff == 0 else (0.0 if diff > 0 else 1.0)
         out.update(se=0.0, df=df, t=t, p_greater=pg, p_less=1.0 - pg if diff != 0 else 0.5, lower=diff, upper=diff)
         return out
-    df = (va + vb) ** 2 / (va**2 / (xa.size - 1) + vb**2 / (xb.size - 1))
+    # the interval is the rules' own (fb_core.analysis.decide.compare_arrays, without floors): one
+    # Welch path for the verdicts, the pages and this descriptive summary (issue 43)
+    from fb_core.analysis.decide import compare_arrays
+
+    zero = np.zeros(1)
+    w = compare_arrays(
+        xa[None], xb[None], zero[:, None] * xa[None], zero[:, None] * xb[None], paired=False, alpha=alpha
+    )
+    se, df = float(w["se"][0]), float(w["df"][0])
     t = diff / se
-    q = float(stats.t.ppf(1.0 - alpha, df))
     out.update(
         se=se,
-        df=float(df),
+        df=df,
         t=float(t),
         p_greater=float(stats.t.sf(t, df)),
         p_less=float(stats.t.cdf(t, df)),
-        lower=diff - q * se,
-        upper=diff + q * se,
+        lower=float(w["lower"][0]),
+        upper=float(w["upper"][0]),
     )
     return out
 
