@@ -93,3 +93,21 @@ def test_the_pilot_command_judges_a_finished_image_run_and_records_it(tmp_path, 
     assert rec["decision"]["needed"] == pytest.approx(floor_high("four-rooms", 10) + PILOT_MARGIN)
     assert cli.main(["pilot", str(state)]) == 2  # a state run is not a pilot
     assert "a pilot is an image run" in capsys.readouterr().err
+
+
+def test_the_cost_table_names_the_benchs_image_sizes_and_refuses_a_partial_one(tmp_path):
+    import json
+
+    from fb_core.experiments import pilots
+    from fb_core.measure.bench import SIZES
+
+    for name, (image, batch) in pilots.COST_SIZES.items():
+        assert (SIZES[name]["pixel_size"], SIZES[name]["batch"]) == (image, batch), name
+    row = {"threads": 1, "path": "fp32", "ms_per_update": 100.0, "matmul_gflop_per_update": 6.9,
+           "achieved_gflops": 65.0, "fraction_of_fp32_ceiling": 0.7}  # fmt: skip
+    bench = {"ceiling": [{"rows": [{**row, "size": n} for n in pilots.COST_SIZES]}], "load_average_start": [1, 1, 1]}
+    out = tmp_path / "p.json"
+    cost = pilots.write_cost(bench, "python cli.py train bench ...", out)
+    assert [r["image"] for r in cost["rows"]] == [64, 32, 64, 32] and json.loads(out.read_text())["pilots"] == []
+    with pytest.raises(UsageError, match="invalid cost table"):
+        pilots.write_cost({"ceiling": [{"rows": [{**row, "size": "pixels"}]}]}, "x", out)

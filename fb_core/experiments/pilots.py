@@ -107,9 +107,7 @@ def run_curve(run_dir: Path) -> list[dict]:
 
 def pilots() -> list[dict]:
     """Every recorded pilot, in the order they ran (empty before the first)."""
-    if not PILOTS_FILE.exists():
-        return []
-    return json.loads(PILOTS_FILE.read_text(encoding="utf-8"))["pilots"]
+    return _read(PILOTS_FILE)["pilots"]
 
 
 def _run(run_dir: Path) -> tuple[dict, dict, list]:
@@ -183,17 +181,65 @@ def write_pilot(rec: Mapping, path: Path | None = None) -> list[dict]:
     from fb_core.io import atomic_write_json
 
     path = Path(path) if path is not None else PILOTS_FILE
-    old = json.loads(Path(path).read_text(encoding="utf-8"))["pilots"] if Path(path).exists() else []
-    out = [p for p in old if p["name"] != rec["name"]] + [dict(rec)]
-    atomic_write_json(
-        path,
-        {
-            "what": "claim 12's image pilots (issue 41): each one's design, why, curve, rule and "
-            "decision (fb_core/experiments/pilots.py)",
-            "pilots": out,
-        },
+    doc = _read(path)
+    doc["pilots"] = [p for p in doc["pilots"] if p["name"] != rec["name"]] + [dict(rec)]
+    atomic_write_json(path, doc)
+    return doc["pilots"]
+
+
+def _read(path: Path) -> dict:
+    doc = json.loads(Path(path).read_text(encoding="utf-8")) if Path(path).exists() else {}
+    doc.setdefault(
+        "what",
+        "claim 12's image pilots (issue 41): the image update's cost table measured before designing, then each "
+        "pilot's design, why, curve, rule and decision (fb_core/experiments/pilots.py)",
     )
-    return out
+    doc.setdefault("pilots", [])
+    return doc
+
+
+#: The image sizes of the cost table, fb_core.measure.bench.SIZES's names: (image side, batch) each
+#: (the bench is a layer above; tests/test_pilots.py checks that the two agree).
+COST_SIZES = {"pixels": (64, 128), "pixels-32": (32, 128), "pixels-b32": (64, 32), "pixels-32-b32": (32, 32)}
+
+
+def write_cost(bench: Mapping, command: str, path: Path | None = None) -> dict:
+    """Record the image update's cost table (issue 41, step 1): the `train bench --ceiling-only`
+    JSON `bench` of the COST_SIZES, measured side by side in one run, as rows of size, image
+    side, batch, path, ms per update, GFLOP per update, achieved GFLOP/s and the fraction of the
+    fp32 ceiling, with the command, the CPU and the load it ran under."""
+    from fb_core.io import atomic_write_json
+    from fb_core.machine import cpu_info, cpu_text
+
+    rows = []
+    for c in bench.get("ceiling", []):
+        for r in c["rows"]:
+            if r["size"] not in COST_SIZES:
+                continue
+            image, batch = COST_SIZES[r["size"]]
+            rows.append(
+                {
+                    "size": r["size"],
+                    "image": image,
+                    "batch": batch,
+                    "path": r["path"],
+                    "threads": r["threads"],
+                    "ms_per_update": r["ms_per_update"],
+                    "gflop_per_update": r["matmul_gflop_per_update"],
+                    "achieved_gflops": r["achieved_gflops"],
+                    "fraction_of_fp32_ceiling": r["fraction_of_fp32_ceiling"],
+                }
+            )
+    if {r["size"] for r in rows} != set(COST_SIZES):
+        raise UsageError(
+            f"invalid cost table: it measures {sorted({r['size'] for r in rows})}; it needs {', '.join(COST_SIZES)}"
+        )
+    path = Path(path) if path is not None else PILOTS_FILE
+    doc = _read(path)
+    doc["cost"] = {"command": command, "cpu": cpu_text(cpu_info()), "load_average": bench.get("load_average_start"),
+                   "rows": rows}  # fmt: skip
+    atomic_write_json(path, doc)
+    return doc["cost"]
 
 
 def pilot_lines(rec: Mapping) -> list[str]:
