@@ -46,6 +46,16 @@ PLANNED = {
         "--set batch_size=128 --set pixel_size=32 --set eval_interval=1000 --set checkpoint_interval=1000 "
         "--threads 1 --out PILOTS --no-progress"
     ),
+    # the second, after the first was NO-GO (0.02 over its last 2 evaluations, below random actions' 0.06, while
+    # the state run of the same budget and batch reached 0.27): one change, the augmentation pad scaled to the
+    # image. The random shift of 4 pixels was set for 64 x 64 (DrQ-v2's 4 at 84); at 32 x 32 a Four-Rooms cell is
+    # about 3.5 pixels wide, so a shift of up to 4 moves the agent's picture by more than a cell and blurs the
+    # position the representation must learn; 2 pixels keeps 64 x 64's share of the image (4 / 64 = 2 / 32)
+    "k10-32px-b128-6000-pad2": (
+        "python cli.py train --profile extended --obs pixels --k 10 --gamma 0.95 --d 50 --steps 6000 --seed 0 "
+        "--set batch_size=128 --set pixel_size=32 --set aug_pad=2 --set eval_interval=1000 "
+        "--set checkpoint_interval=1000 --threads 1 --out PILOTS --no-progress"
+    ),
 }
 #: The state run beside each pilot: the same command with --obs state (same k, gamma, d, batch, budget).
 STATE_BESIDE = "the pilot's command with --obs state"
@@ -103,6 +113,11 @@ def run_curve(run_dir: Path) -> list[dict]:
             if r.get("success_rate") is not None:
                 rows.append({k: r[k] for k in ("step", "success_rate", "episodic_return") if k in r})
     return rows
+
+
+def pilots_cost() -> dict | None:
+    """The recorded cost table (write_cost), or None before it is measured."""
+    return _read(PILOTS_FILE).get("cost")
 
 
 def pilots() -> list[dict]:
