@@ -285,6 +285,13 @@ def test_the_image_pilot_decides_the_long_rungs_image_study():
     assert LONG.study("pixels").points == ()
     assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST
     learned = max(e["episodic_return"] for e in pilot["evaluations"]) > last["random_success_rate"]
+    from fb_core.experiments.pilots import pilots
+
+    later = pilots()  # issue 41's pilots, each judged by its rule: the latest one decides what follows
+    if later:
+        for p in later:
+            assert p["decision"]["reading"] in PIXEL_COST, p["name"]
+        learned = later[-1]["decision"]["go"]
     assert ("not testable" in PIXEL_COST) == (not learned) and ("next slice to design" in PIXEL_COST) == learned
 
 

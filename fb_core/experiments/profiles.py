@@ -674,6 +674,9 @@ def _pixel_cost() -> str:
         f"{last['episodic_return']:.2f} (its best evaluation {best:.2f}; random actions held 10 steps "
         f"{random:.2f})"
     )
+    later = _pixel_pilots_text()
+    if later:
+        return measured + "; " + later
     if best > random:
         return (
             measured + ": k = 10 with images learns at this budget, so an image study (k 1 and 10 at 3 seeds: "
@@ -686,6 +689,47 @@ def _pixel_cost() -> str:
         "cli.py train bench --ceiling-only`, setting pixels:1:2), so a budget where images learn is beyond a "
         "slice of about 2 hours. Claim 12 stays not testable on this CPU (the full profile's image runs are "
         "for a GPU)"
+    )
+
+
+def _pixel_pilots_text() -> str:
+    """The pilots of issue 41 (data/pixel_pilots.json: the image update's cost table, then each
+    pilot judged by the rule of fb_core/experiments/pilots.py) in words, the latest one deciding
+    what follows; empty before the first."""
+    from fb_core.experiments.pilots import LAST_EVALS, pilots, pilots_cost
+
+    runs, cost = pilots(), pilots_cost()
+    if not runs:
+        return ""
+    ms = {(r["size"], r["path"]): r["ms_per_update"] for r in cost["rows"]} if cost else {}
+    text = "then (issue 41, data/pixel_pilots.json) "
+    if ("pixels-32", "fp32") in ms and ("pixels", "fp32") in ms:
+        text += (
+            f"an image update at 32 x 32 and batch 128 cost {ms[('pixels-32', 'fp32')]:.0f} ms against "
+            f"{ms[('pixels', 'fp32')]:.0f} at 64 x 64 (one thread, `train bench --ceiling-only`), and "
+        )
+    said = []
+    for p in runs:
+        d, s = p["design"], p.get("state")
+        beside = (
+            f"; the state run of the same budget and batch {s['statistic']:.2f} over its last {LAST_EVALS}"
+            if s and s.get("statistic") is not None
+            else ""
+        )
+        said.append(
+            f"the pilot {p['name']} (k = {d['k']}, {d['pixel_size']} x {d['pixel_size']}, batch {d['batch_size']}, "
+            f"{d['steps']:,} updates, {p['ms_per_update']:.0f} ms an update) was {p['decision']['reading']}{beside}"
+        )
+    text += "; ".join(said)
+    if runs[-1]["decision"]["go"]:
+        return (
+            text
+            + ": an image study at that design (k 1 and 10, 5 seeds) is the next slice to design; none is trained yet"
+        )
+    return (
+        text + ": at this design images do not learn within a pilot's budget, so claim 12 stays not testable on this "
+        "CPU until a pilot passes (the next one changes one thing: the batch, the augmentation pad scaled to the "
+        "image, the learning rate or the budget)"
     )
 
 
