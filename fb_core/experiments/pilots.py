@@ -56,6 +56,15 @@ PLANNED = {
         "--set batch_size=128 --set pixel_size=32 --set aug_pad=2 --set eval_interval=1000 "
         "--set checkpoint_interval=1000 --threads 1 --out PILOTS --no-progress"
     ),
+    # the third, if the second is NO-GO as well: one change, the budget, 6,000 -> 15,000 updates (the pad stays
+    # scaled). The state run of 6,000 updates reached the bar only at its last evaluation, rising about 0.04 per
+    # 1,000 updates, and image encoders learn position more slowly than RBF features are given it; 15,000 is the
+    # extended rung's budget and the largest a pilot fits in about 30 minutes at 115 ms an update
+    "k10-32px-b128-15000-pad2": (
+        "python cli.py train --profile extended --obs pixels --k 10 --gamma 0.95 --d 50 --steps 15000 --seed 0 "
+        "--set batch_size=128 --set pixel_size=32 --set aug_pad=2 --set eval_interval=1000 "
+        "--set checkpoint_interval=1000 --threads 1 --out PILOTS --no-progress"
+    ),
 }
 #: The state run beside each pilot: the same command with --obs state (same k, gamma, d, batch, budget).
 STATE_BESIDE = "the pilot's command with --obs state"
