@@ -111,3 +111,28 @@ def test_the_cost_table_names_the_benchs_image_sizes_and_refuses_a_partial_one(t
     assert [r["image"] for r in cost["rows"]] == [64, 32, 64, 32] and json.loads(out.read_text())["pilots"] == []
     with pytest.raises(UsageError, match="invalid cost table"):
         pilots.write_cost({"ceiling": [{"rows": [{**row, "size": "pixels"}]}]}, "x", out)
+
+
+def test_the_32_pixel_render_is_the_64_pixel_one_downsampled_within_a_bound():
+    """Issue 41: the pilots' 32 x 32 frames show what the 64 x 64 frames show: the 64 x 64 render
+    averaged over 2 x 2 blocks is within 3 of 255 of the 32 x 32 render on average over the frame,
+    and the ball (the pixel that differs most from the empty background) lies within one pixel of
+    where the downsampled frame puts it."""
+    import numpy as np
+    import torch
+
+    from fb_core.envs.pixels import PixelRenderer
+
+    gen = torch.Generator().manual_seed(0)
+    xy = torch.rand(32, 2, generator=gen) * 24.0 - 1.0  # anywhere in Four-Rooms' arena (-2, 26)
+    big, small = PixelRenderer("four-rooms", 64), PixelRenderer("four-rooms", 32)
+    a = big.render(xy).numpy().astype(float)  # (N, 64, 64, 3)
+    b = small.render(xy).numpy().astype(float)  # (N, 32, 32, 3)
+    down = a.reshape(-1, 32, 2, 32, 2, 3).mean(axis=(2, 4))
+    assert np.abs(down - b).mean() < 3.0
+    bg_down = big.background.numpy().astype(float).reshape(32, 2, 32, 2, 3).mean(axis=(1, 3))
+    bg_small = small.background.numpy().astype(float)
+    for i in range(len(xy)):
+        where_down = np.unravel_index(np.abs(down[i] - bg_down).sum(-1).argmax(), (32, 32))
+        where_small = np.unravel_index(np.abs(b[i] - bg_small).sum(-1).argmax(), (32, 32))
+        assert max(abs(where_down[0] - where_small[0]), abs(where_down[1] - where_small[1])) <= 1, i
