@@ -16,12 +16,12 @@ Large-Maze slices were checked with it before they were trained."""
 
 from __future__ import annotations
 
-import functools
 from collections import deque
 
 import numpy as np
 
 from fb_core.envs.pointmaze import ACTION_SCALE, MAX_STEPS, MAZE_UNIT
+from fb_core.experiments.floors import DESIGN_FILE, _read_floors, random_floors  # noqa: F401 (re-exported)
 from fb_core.maps import maze_map
 from fb_core.train.evaluation import eval_tasks
 from fb_core.train.random_floor import FLOOR_EPISODES, random_floor
@@ -89,9 +89,6 @@ def map_point_checks(env: str, ks, episodes: int = FLOOR_EPISODES) -> dict:
     return {"env": env, "reachability": reach, "points": points}
 
 
-#: The committed design checks: every map's reachability and the random floor of every paper k
-#: (``python cli.py design --write`` regenerates it; ``random_floors`` reads it).
-DESIGN_FILE = __import__("pathlib").Path(__file__).resolve().parent / "data" / "design_checks.json"
 DESIGN_COMMAND = "python cli.py design --write"
 
 
@@ -120,24 +117,3 @@ def write_design_checks(path=DESIGN_FILE, **kw) -> dict:
     rec = design_checks(**kw)
     atomic_write_json(path, rec)
     return rec
-
-
-def random_floors(path=DESIGN_FILE) -> dict:
-    """(env, k) -> the committed random floor of that map and k (``random_floor``'s record);
-    empty when the file is absent. Read once per version of the file (every claim of every
-    simulated table asks for it)."""
-    from pathlib import Path
-
-    p = Path(path)
-    if not p.exists():
-        return {}
-    return dict(_read_floors(str(p.resolve()), p.stat().st_mtime_ns))
-
-
-@functools.lru_cache(maxsize=4)
-def _read_floors(path: str, mtime_ns: int) -> dict:
-    import json
-    from pathlib import Path
-
-    rec = json.loads(Path(path).read_text(encoding="utf-8"))
-    return {(env, int(pt["k"])): pt["random_floor"] for env, m in rec["maps"].items() for pt in m["points"]}

@@ -102,7 +102,7 @@ def pilot_decision(evaluations: Sequence[Mapping], floor_high: float, margin: fl
 
 def floor_high(env: str, k: int) -> float:
     """The upper end of the committed random floor of (env, k) (fb_core.experiments.design)."""
-    from fb_core.experiments.design import random_floors
+    from fb_core.experiments.floors import random_floors
 
     floors = random_floors()
     if (env, int(k)) not in floors:
