@@ -718,7 +718,8 @@ def _pixel_pilots_text() -> str:
         )
         said.append(
             f"the pilot {p['name']} (k = {d['k']}, {d['pixel_size']} x {d['pixel_size']}, batch {d['batch_size']}, "
-            f"{d['steps']:,} updates, {p['ms_per_update']:.0f} ms an update) was {p['decision']['reading']}{beside}"
+            f"augmentation pad {d['aug_pad']}, lr {d['lr_f']:g}, {d['steps']:,} updates, {p['ms_per_update']:.0f} ms "
+            f"an update) was {p['decision']['reading']}{beside}"
         )
     text += "; ".join(said)
     if runs[-1]["decision"]["go"]:
@@ -727,9 +728,9 @@ def _pixel_pilots_text() -> str:
             + ": an image study at that design (k 1 and 10, 5 seeds) is the next slice to design; none is trained yet"
         )
     return (
-        text + ": at this design images do not learn within a pilot's budget, so claim 12 stays not testable on this "
-        "CPU until a pilot passes (the next one changes one thing: the batch, the augmentation pad scaled to the "
-        "image, the learning rate or the budget)"
+        text + ": images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
+        "pilot passes (each next pilot changes one thing, its reason written before it runs: "
+        "fb_core/experiments/pilots.py)"
     )
 
 
