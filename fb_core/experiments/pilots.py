@@ -120,7 +120,8 @@ def run_curve(run_dir: Path) -> list[dict]:
         if line.strip():
             r = json.loads(line)
             if r.get("success_rate") is not None:
-                rows.append({k: r[k] for k in ("step", "success_rate", "episodic_return") if k in r})
+                keys = ("step", "success_rate", "episodic_return", "stable_rank", "spectral_entropy", "orth_error")
+                rows.append({k: r[k] for k in keys if k in r})
     return rows
 
 
@@ -206,7 +207,11 @@ def write_pilot(rec: Mapping, path: Path | None = None) -> list[dict]:
 
     path = Path(path) if path is not None else PILOTS_FILE
     doc = _read(path)
-    doc["pilots"] = [p for p in doc["pilots"] if p["name"] != rec["name"]] + [dict(rec)]
+    names = [p["name"] for p in doc["pilots"]]  # a pilot recorded again keeps its place in the order they ran
+    if rec["name"] in names:
+        doc["pilots"][names.index(rec["name"])] = dict(rec)
+    else:
+        doc["pilots"].append(dict(rec))
     atomic_write_json(path, doc)
     return doc["pilots"]
 
@@ -277,6 +282,9 @@ def pilot_lines(rec: Mapping) -> list[str]:
     if rec.get("why"):
         out.append(f"  why: {rec['why']}")
     out.append("  curve: " + ", ".join(f"{e['step']:,}: {e['success_rate']:.2f}" for e in rec["curve"]))
+    ranks = [e["stable_rank"] for e in rec["curve"] if e.get("stable_rank") is not None]
+    if ranks:
+        out.append("  stable rank of F B^T at each evaluation: " + ", ".join(f"{r:.2f}" for r in ranks))
     out.append("  " + rec["decision"]["reading"])
     if rec.get("state"):
         s = rec["state"]

@@ -716,6 +716,12 @@ def _pixel_pilots_text() -> str:
             if s and s.get("statistic") is not None
             else ""
         )
+        rank = [e.get("stable_rank") for e in p["curve"]][-1]
+        rank_state = [e.get("stable_rank") for e in s["curve"]][-1] if s and s.get("curve") else None
+        if rank is not None:  # a representation collapsed to rank 1 learns no goal
+            beside += f"; the stable rank of F B^T at its last evaluation {rank:.2f}" + (
+                f" (the state run's {rank_state:.2f})" if rank_state is not None else ""
+            )
         said.append(
             f"the pilot {p['name']} (k = {d['k']}, {d['pixel_size']} x {d['pixel_size']}, batch {d['batch_size']}, "
             f"augmentation pad {d['aug_pad']}, lr {d['lr_f']:g}, {d['steps']:,} updates, {p['ms_per_update']:.0f} ms "
