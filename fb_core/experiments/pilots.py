@@ -159,7 +159,8 @@ def pilot_record(run_dir: Path, state_dir: Path | None = None, name: str = "", w
     cfg, summary, curve = _run(run_dir)
     if cfg.get("obs") != "pixels":
         raise UsageError(f"invalid pilot run {str(run_dir)!r}: obs {cfg.get('obs')!r}; a pilot is an image run")
-    decision = pilot_decision(curve, floor_high(cfg["env"], cfg["k"]))
+    high = floor_high(cfg["env"], cfg["k"])
+    decision = pilot_decision(curve, high)
     timing = summary.get("timing_s") or {}
     updates = max(1, int(cfg["steps"]))
     rec = {
@@ -171,7 +172,7 @@ def pilot_record(run_dir: Path, state_dir: Path | None = None, name: str = "", w
         "rule": {
             "statistic": f"mean success rate of the last {LAST_EVALS} evaluations",
             "margin": PILOT_MARGIN,
-            "floor_high": floor_high(cfg["env"], cfg["k"]),
+            "floor_high": high,
         },
         "decision": decision,
         "wall_s": summary.get("wall_s"),
