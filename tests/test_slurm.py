@@ -68,7 +68,10 @@ LONG = [
     "--set",
     "checkpoint_interval=500",
 ]
-WAIT_S = 240  # the most any one wait below may take
+#: the most any one wait below may take: a guard against a hang, not a timing. On CI's 2 cores, with a
+#: pytest-xdist worker, the local reference sweep and two array tasks beside it, step 6's sweep waited 160 s
+#: for a core (the 1-minute job holds one until Slurm kills it) and was then still training at 240 s
+WAIT_S = 720
 
 
 @pytest.fixture(scope="module")
