@@ -65,6 +65,18 @@ PLANNED = {
         "--set batch_size=128 --set pixel_size=32 --set aug_pad=2 --set eval_interval=1000 "
         "--set checkpoint_interval=1000 --threads 1 --out PILOTS --no-progress"
     ),
+    # the fourth, after the third was NO-GO (0.060 over its last 2 evaluations against 0.270) but its F B^T left
+    # stable rank 1 only after 10,000 updates and its success rose to 0.10 at 13,000: one change, the budget,
+    # 15,000 -> 30,000 updates. Why the start is lost (measured, pilots.representation_spread): at init the pixel
+    # encoder's features move by 2 to 5 % of their norm across Four-Rooms' free positions (32 x 32 and 64 x 64
+    # alike: the static background dominates them, the ball covers a few pixels), so B gives every state nearly
+    # the same embedding (mean cosine 0.999); the RBF features of the state runs move by 300 %. This pilot tests
+    # whether learning follows once the representation has left that collapse; about 55 minutes at 109 ms an update
+    "k10-32px-b128-30000-pad2": (
+        "python cli.py train --profile extended --obs pixels --k 10 --gamma 0.95 --d 50 --steps 30000 --seed 0 "
+        "--set batch_size=128 --set pixel_size=32 --set aug_pad=2 --set eval_interval=1000 "
+        "--set checkpoint_interval=1000 --threads 1 --out PILOTS --no-progress"
+    ),
 }
 #: The state run beside each pilot: the same command with --obs state (same k, gamma, d, batch, budget).
 STATE_BESIDE = "the pilot's command with --obs state"
