@@ -27,6 +27,15 @@ def test_shape_dtype_and_batching():
     assert (moved.sum(dim=(1, 2)) >= 3).all()  # every ball is drawn
 
 
+def test_the_stored_32_pixel_background_is_ogbenchs_render():
+    """Four-Rooms at 32 x 32 (issue 41's image pilots and study) reads a stored background, like
+    the 64 x 64 ones, instead of starting MuJoCo in every run: it is OGBench's own render."""
+    from fb_core.envs.pixels import background_path
+
+    assert background_path("four-rooms", 32).is_file()
+    assert np.array_equal(load_background("four-rooms", 32), render_background("four-rooms", 32))
+
+
 @pytest.mark.parametrize("map_name", MAP_NAMES)
 def test_batched_render_matches_ogbench(map_name):
     """Bounds, and why. The background is OGBench's own render (checked exactly), so the two

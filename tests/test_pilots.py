@@ -91,6 +91,9 @@ def test_the_pilot_command_judges_a_finished_image_run_and_records_it(tmp_path, 
     (rec,) = json.loads((tmp_path / "pilots.json").read_text())["pilots"]
     assert rec["name"] == "tiny" and rec["design"]["pixel_size"] == 16 and len(rec["curve"]) == 2
     assert rec["decision"]["needed"] == pytest.approx(floor_high("four-rooms", 10) + PILOT_MARGIN)
+    for sp in (rec["spread"], rec["state"]["spread"]):  # the representation at init and at the end
+        assert set(sp) == {"init", "final"} and sp["init"]["points"] == 464
+    assert "over 464 free positions: at init features" in out
     assert cli.main(["pilot", str(state)]) == 2  # a state run is not a pilot
     assert "a pilot is an image run" in capsys.readouterr().err
 
@@ -136,3 +139,48 @@ def test_the_32_pixel_render_is_the_64_pixel_one_downsampled_within_a_bound():
         where_down = np.unravel_index(np.abs(down[i] - bg_down).sum(-1).argmax(), (32, 32))
         where_small = np.unravel_index(np.abs(b[i] - bg_small).sum(-1).argmax(), (32, 32))
         assert max(abs(where_down[0] - where_small[0]), abs(where_down[1] - where_small[1])) <= 1, i
+
+
+def test_the_image_representation_starts_collapsed_and_the_state_one_does_not(tmp_path):
+    """Issue 41's diagnosis of the NO-GO pilots, on the pilots' own architecture at init (no
+    training): the pixel encoder's features of Four-Rooms' free positions lie within 10 % of
+    their mean at 32 x 32 and 64 x 64 alike (the static background dominates them), so B gives
+    every state nearly the same direction (mean cosine above 0.99: F B^T starts at rank 1); the
+    RBF features of the state runs are spread (more than 100 %) and B's directions are not
+    (below 0.6). The init is the trainer's own (checked against a PopulationTrainer's), and the
+    spread is checked against a NumPy reading of the same definition."""
+    import numpy as np
+    import torch
+
+    from fb_core.fb.networks import backward_net
+    from fb_core.train.config import make_config
+    from fb_core.train.inference import grid_points, init_run, representation_spread
+    from fb_core.train.trainer import PopulationTrainer
+
+    base = dict(env="four-rooms", k=10, gamma=0.95, d=50, batch_size=128, aug_pad=2)
+    for size in (32, 64):
+        cfg = make_config("extended", obs="pixels", pixel_size=size, **base)
+        img = representation_spread(init_run(cfg), n=12)  # the free points of a 12 x 12 grid
+        assert img["feature_spread"] < 0.10 and img["b_mean_cosine"] > 0.99 and img["b_stable_rank"] < 1.01, img
+    cfg = make_config("extended", obs="state", **base)
+    run = init_run(cfg)
+    state = representation_spread(run)
+    assert state["feature_spread"] > 1.0 and state["b_mean_cosine"] < 0.6 and state["b_stable_rank"] > 2, state
+
+    trainer = PopulationTrainer([cfg], [tmp_path / "run"], log=lambda *a: None)
+    for group, flat in trainer.agent.model.flat.items():
+        assert flat.shape == run.model.flat[group].shape and torch.equal(flat, run.model.flat[group]), group
+
+    xs, ys, free = grid_points("four-rooms", 24)
+    X, Y = np.meshgrid(xs, ys)
+    xy = np.stack([X, Y], -1).reshape(-1, 2)[free.reshape(-1)]
+    feats = run.features(torch.tensor(xy, dtype=torch.float32))
+    x = feats[0].double().numpy()
+    b = backward_net(run.model.params["B"], feats)[0].double().numpy()
+    spread = np.linalg.norm(x - x.mean(0), axis=1).mean() / np.linalg.norm(x.mean(0))
+    u = b / np.linalg.norm(b, axis=1, keepdims=True)
+    sv = np.linalg.svd(b, compute_uv=False)
+    assert state["points"] == len(xy) == 464
+    assert state["feature_spread"] == pytest.approx(spread, rel=1e-9)
+    assert state["b_mean_cosine"] == pytest.approx((u @ u.T).mean(), rel=1e-9)
+    assert state["b_stable_rank"] == pytest.approx((sv**2).sum() / sv[0] ** 2, rel=1e-9)

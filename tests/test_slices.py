@@ -291,6 +291,10 @@ def test_the_image_pilot_decides_the_long_rungs_image_study():
     if later:
         for p in later:
             assert p["decision"]["reading"] in PIXEL_COST, p["name"]
+            if p.get("spread"):  # how far each left the collapsed start, and the start itself (the latest's)
+                assert f"after its last update {p['spread']['final']['b_mean_cosine']:.3f}" in PIXEL_COST
+        if later[-1].get("spread"):
+            assert f"(mean cosine {later[-1]['spread']['init']['b_mean_cosine']:.4f};" in PIXEL_COST
         learned = later[-1]["decision"]["go"]
     assert ("not testable" in PIXEL_COST) == (not learned) and ("next slice to design" in PIXEL_COST) == learned
 

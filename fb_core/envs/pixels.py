@@ -4,8 +4,9 @@
 Everything but the ball is static, so a frame is one background image and a stamped ball:
 
 - the background is OGBench's own MuJoCo render with the ball out of view, rendered once and
-  stored in ``fb_core/envs/assets/background_<map>_<size>.npy`` (``write_background_assets``
-  regenerates it; other sizes are rendered from MuJoCo on first use);
+  stored in ``fb_core/envs/assets/background_<map>_<size>.npy`` for every map at 64 x 64 and
+  for Four-Rooms at 32 x 32, the image pilots' size (``write_background_assets`` regenerates
+  them; other sizes are rendered from MuJoCo on first use);
 - the ball (radius 0.7, centre 0.7 above the floor) is projected with OGBench's camera
   (straight down, lookat (2 (cols - 3), 2 (rows - 3), 0), distance 5 (cols - 2), fovy 45
   degrees; image up = +y, right = +x) and drawn as a disc, each of 4 x 4 subsamples per pixel

@@ -191,6 +191,7 @@ def pilot_record(run_dir: Path, state_dir: Path | None = None, name: str = "", w
         "ms_per_update": 1000.0 * float(timing.get("update", math.nan)) / updates,
         "torch_threads": summary.get("torch_threads"),
         "cpu": cpu_text(cpu_info()),
+        "spread": _spread(run_dir),
     }
     if state_dir is not None:
         scfg, ssum, scurve = _run(state_dir)
@@ -210,8 +211,19 @@ def pilot_record(run_dir: Path, state_dir: Path | None = None, name: str = "", w
             "curve": scurve,
             "statistic": sum(last) / len(last) if last else None,
             "wall_s": ssum.get("wall_s"),
+            "spread": _spread(state_dir),
         }
     return rec
+
+
+def _spread(run_dir: Path) -> dict:
+    """How well the run's representation tells Four-Rooms' states apart at its initialisation and
+    after its last update (fb_core.train.inference.representation_spread): the diagnosis of an
+    image run whose F B^T starts at rank 1."""
+    from fb_core.train.inference import init_run, load_run, representation_spread
+
+    run = load_run(run_dir)
+    return {"init": representation_spread(init_run(run)), "final": representation_spread(run)}
 
 
 def write_pilot(rec: Mapping, path: Path | None = None) -> list[dict]:
@@ -298,6 +310,8 @@ def pilot_lines(rec: Mapping) -> list[str]:
     ranks = [e["stable_rank"] for e in rec["curve"] if e.get("stable_rank") is not None]
     if ranks:
         out.append("  stable rank of F B^T at each evaluation: " + ", ".join(f"{r:.2f}" for r in ranks))
+    if rec.get("spread"):
+        out.append("  " + _spread_line(rec["spread"], (rec.get("state") or {}).get("spread")))
     out.append("  " + rec["decision"]["reading"])
     if rec.get("state"):
         s = rec["state"]
@@ -306,3 +320,18 @@ def pilot_lines(rec: Mapping) -> list[str]:
             f"{s['statistic']:.3f} (curve " + ", ".join(f"{e['success_rate']:.2f}" for e in s["curve"]) + ")"
         )
     return out
+
+
+def _spread_line(sp: Mapping, state: Mapping | None = None) -> str:
+    """The representation's spread at init and at the end, in one line (the state run's beside)."""
+
+    def one(x: Mapping) -> str:
+        return (
+            f"features {100 * x['feature_spread']:.1f} % apart, B's mean cosine {x['b_mean_cosine']:.4f}, "
+            f"stable rank {x['b_stable_rank']:.2f}"
+        )
+
+    text = f"over {sp['init']['points']} free positions: at init {one(sp['init'])}; at the end {one(sp['final'])}"
+    if state:
+        text += f" (the state run: at init {one(state['init'])}; at the end {one(state['final'])})"
+    return text

@@ -722,19 +722,40 @@ def _pixel_pilots_text() -> str:
             beside += f"; the stable rank of F B^T at its last evaluation {rank:.2f}" + (
                 f" (the state run's {rank_state:.2f})" if rank_state is not None else ""
             )
+        sp, sp_state = p.get("spread"), (s or {}).get("spread")
+        if sp:  # how far the run left a collapsed start (B's embeddings of the free positions nearly parallel)
+            beside += f"; the mean cosine of its B embeddings after its last update {sp['final']['b_mean_cosine']:.3f}"
+            if sp_state:
+                beside += f" (the state run's {sp_state['final']['b_mean_cosine']:.3f})"
         said.append(
             f"the pilot {p['name']} (k = {d['k']}, {d['pixel_size']} x {d['pixel_size']}, batch {d['batch_size']}, "
             f"augmentation pad {d['aug_pad']}, lr {d['lr_f']:g}, {d['steps']:,} updates, {p['ms_per_update']:.0f} ms "
             f"an update) was {p['decision']['reading']}{beside}"
         )
     text += "; ".join(said)
+    sp, sp_state = runs[-1].get("spread"), (runs[-1].get("state") or {}).get("spread")
+    if sp:  # the diagnosis: at init the encoder's features barely move with the position, so B does not
+        from fb_core.train.inference import SPREAD_GRID
+
+        init, n = sp["init"], SPREAD_GRID
+        text += (
+            f". At init the image runs' B gives the {init['points']} free positions of a {n} x {n} grid nearly "
+            f"one direction (mean cosine {init['b_mean_cosine']:.4f}; the encoder's features "
+            f"{100 * init['feature_spread']:.1f} % apart: the static background dominates them and the ball "
+            "covers a few pixels)"
+        )
+        if sp_state:
+            text += (
+                f", the state runs' B does not ({sp_state['init']['b_mean_cosine']:.3f}; RBF features "
+                f"{100 * sp_state['init']['feature_spread']:.0f} % apart)"
+            )
     if runs[-1]["decision"]["go"]:
         return (
             text
             + ": an image study at that design (k 1 and 10, 5 seeds) is the next slice to design; none is trained yet"
         )
     return (
-        text + ": images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
+        text + ". Images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
         "pilot passes (each next pilot changes one thing, its reason written before it runs: "
         "fb_core/experiments/pilots.py)"
     )

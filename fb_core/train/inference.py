@@ -17,9 +17,10 @@ import torch
 from fb_core.envs import PointMaze
 from fb_core.fb.agent import FBModel
 from fb_core.fb.layers import one_thread, project
-from fb_core.fb.networks import NetShape
+from fb_core.fb.networks import NetShape, backward_net
 from fb_core.train.config import TrainConfig, config_from_dict
 from fb_core.train.diagnostics import spectral_metrics
+from fb_core.train.evaluation import derive_seed
 
 #: The four cardinal action directions (Q and the SR slice are averaged over them, as the
 #: paper's fig:cover does).
@@ -45,7 +46,12 @@ def load_run(run_dir) -> LoadedRun:
     blob = torch.load(run_dir / MODEL, weights_only=True)
     cfg = config_from_dict(blob["config"])
     feat = Featurizer(cfg, "cpu")
-    shape = NetShape(
+    flat = {g: t[None].clone() for g, t in blob["flat_params"].items()}  # (1, P)
+    return LoadedRun(cfg=cfg, model=FBModel(_shape(cfg, feat), flat), featurize=feat)
+
+
+def _shape(cfg: TrainConfig, feat) -> NetShape:
+    return NetShape(
         obs_dim=feat.obs_dim,
         d=cfg.d,
         hidden=cfg.hidden,
@@ -54,8 +60,6 @@ def load_run(run_dir) -> LoadedRun:
         pixel_size=cfg.pixel_size,
         cnn_channels=cfg.cnn_channels,
     )
-    flat = {g: t[None].clone() for g, t in blob["flat_params"].items()}  # (1, P)
-    return LoadedRun(cfg=cfg, model=FBModel(shape, flat), featurize=feat)
 
 
 def grid_points(env_name: str, n: int = 64) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -111,6 +115,55 @@ def sr_slice_grid(run: LoadedRun, start_xy, z=None, goal_xy=None, n: int = 64) -
     sr = run.model.sr(f0, CARDINAL_ACTIONS[None], z.expand(1, 4, -1), run.features(xy))[0]  # (4, M)
     _, _, free = grid_points(run.cfg.env, n)
     return np.where(free, sr.mean(0).reshape(n, n).numpy(), np.nan)
+
+
+def init_run(run_or_cfg) -> LoadedRun:
+    """A run's networks as the trainer initialises them (a LoadedRun, or a TrainConfig before any
+    training): the init generator it seeds from the config's seed (trainer._INIT) and the config's
+    init gains, before any update."""
+    from fb_core.fb.networks import init_params
+    from fb_core.train.config import agent_hparams
+    from fb_core.train.trainer import _INIT, Featurizer
+
+    cfg = run_or_cfg.cfg if isinstance(run_or_cfg, LoadedRun) else run_or_cfg
+    feat = run_or_cfg.featurize if isinstance(run_or_cfg, LoadedRun) else Featurizer(cfg, "cpu")
+    shape, hp = _shape(cfg, feat), agent_hparams(cfg)
+    gen = torch.Generator().manual_seed(derive_seed(cfg.seed, _INIT))
+    flat = init_params(shape, [gen], "cpu", hp.f_init_gain, hp.conv_init_gain)
+    return LoadedRun(cfg=cfg, model=FBModel(shape, flat), featurize=feat)
+
+
+#: The grid whose free cell centres representation_spread reads (24 x 24: 464 free points on Four-Rooms).
+SPREAD_GRID = 24
+
+
+@torch.no_grad()
+def representation_spread(run: LoadedRun, n: int = SPREAD_GRID) -> dict:
+    """How much a run's representation tells states apart, over the free points of an n x n grid
+    of the arena (issue 41's diagnosis of the image pilots' rank-1 start):
+
+    - feature_spread: the mean distance of the observation features (RBF, or the pixel encoder's
+      output) from their mean, over the norm of that mean (0: every state looks the same);
+    - b_mean_cosine: the mean cosine between the B embeddings of every pair of points (1: B
+      gives every state the same direction, so F B^T has rank 1);
+    - b_stable_rank: sum of squared singular values over the largest squared one, of the (M, d)
+      matrix of B embeddings (1 to d)."""
+    xs, ys, free = grid_points(run.cfg.env, n)
+    X, Y = np.meshgrid(xs, ys)
+    xy = torch.tensor(np.stack([X, Y], -1).reshape(-1, 2)[free.reshape(-1)], dtype=torch.float32)  # (M, 2)
+    x = run.features(xy)  # (1, M, o)
+    b = backward_net(run.model.params["B"], x)[0].double()  # (M, d)
+    x = x[0].double()
+    mean = x.mean(0)
+    unit = b / b.norm(dim=1, keepdim=True)
+    with one_thread():  # LAPACK's roundings depend on the thread count
+        sv = torch.linalg.svdvals(b)
+    return {
+        "points": int(xy.shape[0]),
+        "feature_spread": float((x - mean).norm(dim=1).mean() / mean.norm()),
+        "b_mean_cosine": float((unit @ unit.T).mean()),
+        "b_stable_rank": float((sv**2).sum() / sv[0] ** 2),
+    }
 
 
 def load_replay(run_dir) -> dict:
