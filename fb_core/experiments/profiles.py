@@ -18,6 +18,7 @@ is a function of the profile, not a code path.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
@@ -750,9 +751,13 @@ def _pixel_pilots_text() -> str:
                 f"{100 * sp_state['init']['feature_spread']:.0f} % apart)"
             )
     if runs[-1]["decision"]["go"]:
-        return (
-            text
-            + ": an image study at that design (k 1 and 10, 5 seeds) is the next slice to design; none is trained yet"
+        last = runs[-1]
+        core_h = 10 * last["design"]["steps"] * last["ms_per_update"] / 1000 / 3600  # k 1 and 10, 5 seeds each
+        return text + (
+            f". An image study at that design (k 1 and 10, 5 seeds: 10 runs of {last['design']['steps']:,} updates, "
+            f"about {core_h:.1f} core-hours at the pilot's {last['ms_per_update']:.0f} ms an update, so "
+            f"{math.ceil(core_h / 4):d} slices of at most 2 hours on 2 cores) is the next slice to design; none is "
+            "trained yet"
         )
     return (
         text + ". Images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
