@@ -67,7 +67,7 @@ PLANNED = {
     ),
     # the fourth, after the third was NO-GO (0.060 over its last 2 evaluations against 0.270) but its F B^T left
     # stable rank 1 only after 10,000 updates and its success rose to 0.10 at 13,000: one change, the budget,
-    # 15,000 -> 30,000 updates. Why the start is lost (measured, pilots.representation_spread): at init the pixel
+    # 15,000 -> 30,000 updates. Why the start is lost (measured, inference.representation_spread): at init the pixel
     # encoder's features move by 2 to 5 % of their norm across Four-Rooms' free positions (32 x 32 and 64 x 64
     # alike: the static background dominates them, the ball covers a few pixels), so B gives every state nearly
     # the same embedding (mean cosine 0.999); the RBF features of the state runs move by 300 %. This pilot tests
