@@ -6,10 +6,12 @@ Through the same CLI a user types: `sweep --executor slurm` submits a small slic
 reduced profile (six Large-Maze runs of 1,000 updates, `--where`/`--set`) as a job array of
 three populations, with `--slurm-partition`, `--slurm-time` and `--slurm-cpus` in the sbatch
 script submitit writes; `status` lists each run as pending, running, failed or done with its
-job id; a second `sweep` while the jobs are queued submits nothing; one array task is
-cancelled mid-run (scancel), one requeued (scontrol requeue), and both resume from their
-checkpoints; a job that exceeds its time limit (1 minute) is reported with its run id; and
-the gathered summaries are identical to those of the same runs trained by the local executor.
+job id; a second `sweep` while the jobs are queued submits nothing; one array task is cancelled
+mid-run (scancel), one requeued (scontrol requeue), and both resume from their checkpoints (the
+node drained and the later tasks held until the test is ready to catch each one mid-run, so
+that a loaded machine's slowness cannot let a task end first); a job that exceeds its time
+limit (1 minute) is reported with its run id; and the gathered summaries are identical to those
+of the same runs trained by the local executor.
 
 Skipped, with one line saying why, only where no cluster can run (not root, no Slurm);
 `.ci/run` sets FB_REQUIRE_SLURM=1, which turns that skip into a failure. With
@@ -219,7 +221,10 @@ def _scenario(s: Session) -> None:
         "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}" for r in long_rows),
     )
 
-    # 2. The slice: three populations of two runs, one array task each.
+    # 2. The slice: three populations of two runs, one array task each. The node is drained first and
+    #    the second and third tasks held, so that no task starts before the test is ready to catch it
+    #    mid-run: on a loaded machine a task's runs used to end while the test was still in step 3.
+    s.slurm("scontrol", "update", f"NodeName={s.cluster.node}", "State=DRAIN", "Reason=the-test-holds-the-slice")
     out = s.cli("sweep", *SLICE, *runs, *slurm, "--slurm-time", "5", "--max-population", "2", "--runs-per-job", "2")
     assert "submitted 3 job(s) (job array" in out, out
     rows = s.status(SLICE)
@@ -229,6 +234,8 @@ def _scenario(s: Session) -> None:
     assert jobs == [f"{array}_{i}" for i in range(3)]
     by_job = {j: [r["run_id"] for r in rows if r["job_id"] == j] for j in jobs}
     assert all(len(v) == 2 for v in by_job.values())
+    for job in jobs[1:]:
+        s.slurm("scontrol", "hold", job)
     script = (s.logs / f"{array}_submission.sh").read_text()
     s.note(f"cat {s.logs}/{array}_submission.sh", script)
     for flag in ("--partition=debug", "--time=5", "--cpus-per-task=1", "--array=0-2%3", "--job-name=fb-sweep"):
@@ -260,8 +267,9 @@ def _scenario(s: Session) -> None:
     assert set(s.squeue()) == known and (s.runs / ".slurm-jobs.json").read_text() == record
 
     # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary), as soon as the
-    #    checkpoint is there: its 1,000-update runs end seconds later, sooner than one status call
-    #    takes on a loaded machine (the check above used to sit in between and lost that race).
+    #    checkpoint is there: the node takes jobs again only now, so the wait starts before the task
+    #    does (its 1,000-update runs end seconds after their first checkpoint).
+    s.slurm("scontrol", "update", f"NodeName={s.cluster.node}", "State=RESUME")
     cancelled = jobs[0]
     s.wait(
         f"a checkpoint of job {cancelled}'s runs",
@@ -280,15 +288,18 @@ def _scenario(s: Session) -> None:
         "\n".join(f"{r['run_id']}  {r['status']:8} {r['job_id']:6} {r['detail']}" for r in rows.values()),
     )
 
-    # 5. Requeue the second task mid-run (as soon as its checkpoint is there): Slurm puts it
-    #    back in the queue, it starts again and resumes its runs from their checkpoints.
+    # 5. Requeue the second task mid-run (as soon as its checkpoint is there; it is released from its
+    #    hold only now): Slurm puts it back in the queue, it starts again and resumes its runs from
+    #    their checkpoints. Then the third task is released.
     requeued = jobs[1]
+    s.slurm("scontrol", "release", requeued)
     s.wait(
         f"a checkpoint of job {requeued}'s runs",
         lambda: all(_checkpointed(s.runs / rid) for rid in by_job[requeued]),
         every=0.1,
     )
     s.slurm("scontrol", "requeue", requeued)
+    s.slurm("scontrol", "release", jobs[2])
     s.slurm("squeue", "-r")
 
     # 6. Sweep again and wait: only the cancelled task's runs are submitted; they resume.
