@@ -3,7 +3,7 @@ munged, slurmctld and slurmd started in a temporary folder, stopped at the end, 
 test fails).
 
 Through the same CLI a user types: `sweep --executor slurm` submits a small slice of the
-reduced profile (six Large-Maze runs of 1,000 updates, `--where`/`--set`) as a job array of
+reduced profile (six Large-Maze runs of 400 updates, `--where`/`--set`) as a job array of
 three populations, with `--slurm-partition`, `--slurm-time` and `--slurm-cpus` in the sbatch
 script submitit writes; `status` lists each run as pending, running, failed or done with its
 job id; a second `sweep` while the jobs are queued submits nothing; one array task is cancelled
@@ -37,9 +37,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: summary fields that depend on the plan or the machine, not on the run (tests/test_train.py)
 VOLATILE = ("wall_s", "agent_updates_per_s", "timing_s", "timing_by_interval", "population_size", "torch_threads")
 SMALL = ["--set", "warmup_steps=100", "--set", "eval_episodes=10", "--set", "checkpoint_interval=25"]
-#: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 1,000 updates: long enough that a job is still
-#: running when the test, having seen its first checkpoint, cancels or requeues it (200 updates ended within that
-#: moment on a 2-core AVX-512 EPYC, and the cancelled runs were found done)
+#: six runs: Large-Maze coverage at k 1, 3 and 10, seeds 0 and 1, 400 updates: a task's runs checkpoint every 25
+#: and go on for 375 more, while the test, waiting for that first checkpoint from before the task starts (the node
+#: drained, the later tasks held), cancels or requeues it within a second
 SLICE = [
     "--profile",
     "reduced",
@@ -50,7 +50,7 @@ SLICE = [
     "--where",
     "k=1,3,10",
     "--set",
-    "steps=1000",
+    "steps=400",
     *SMALL,
 ]
 #: one run that outlives a 1-minute time limit whatever the machine's load: 100,000 updates take
@@ -268,8 +268,9 @@ def _scenario(s: Session) -> None:
 
     # 4. Cancel the first task mid-run (its runs have a checkpoint, no summary), as soon as the
     #    checkpoint is there: the node takes jobs again only now, so the wait starts before the task
-    #    does (its 1,000-update runs end seconds after their first checkpoint).
+    #    does (its 400-update runs end seconds after their first checkpoint).
     s.slurm("scontrol", "update", f"NodeName={s.cluster.node}", "State=RESUME")
+    s.slurm("scontrol", "release", jobs[2])  # the third task is caught by nothing: it may train from now on
     cancelled = jobs[0]
     s.wait(
         f"a checkpoint of job {cancelled}'s runs",
@@ -290,7 +291,7 @@ def _scenario(s: Session) -> None:
 
     # 5. Requeue the second task mid-run (as soon as its checkpoint is there; it is released from its
     #    hold only now): Slurm puts it back in the queue, it starts again and resumes its runs from
-    #    their checkpoints. Then the third task is released.
+    #    their checkpoints.
     requeued = jobs[1]
     s.slurm("scontrol", "release", requeued)
     s.wait(
@@ -299,7 +300,6 @@ def _scenario(s: Session) -> None:
         every=0.1,
     )
     s.slurm("scontrol", "requeue", requeued)
-    s.slurm("scontrol", "release", jobs[2])
     s.slurm("squeue", "-r")
 
     # 6. Sweep again and wait: only the cancelled task's runs are submitted; they resume.
