@@ -751,13 +751,14 @@ def _pixel_pilots_text() -> str:
                 f"{100 * sp_state['init']['feature_spread']:.0f} % apart)"
             )
     if runs[-1]["decision"]["go"]:
-        last = runs[-1]
-        core_h = 10 * last["design"]["steps"] * last["ms_per_update"] / 1000 / 3600  # k 1 and 10, 5 seeds each
+        last, ks, cores, slice_h = runs[-1], (1, 10), 2, 2  # the study's k; a slice: at most 2 hours on 2 cores
+        n = len(ks) * len(LONG_SEEDS)
+        core_h = n * last["design"]["steps"] * last["ms_per_update"] / 1000 / 3600
         return text + (
-            f". An image study at that design (k 1 and 10, 5 seeds: 10 runs of {last['design']['steps']:,} updates, "
-            f"about {core_h:.1f} core-hours at the pilot's {last['ms_per_update']:.0f} ms an update, so "
-            f"{math.ceil(core_h / 4):d} slices of at most 2 hours on 2 cores) is the next slice to design; none is "
-            "trained yet"
+            f". An image study at that design (k {ks[0]} and {ks[1]}, {len(LONG_SEEDS)} seeds: {n} runs of "
+            f"{last['design']['steps']:,} updates, about {core_h:.1f} core-hours at the pilot's "
+            f"{last['ms_per_update']:.0f} ms an update, so {math.ceil(core_h / (cores * slice_h)):d} slices of at most "
+            f"{slice_h} hours on {cores} cores) is the next slice to design; none is trained yet"
         )
     return (
         text + ". Images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
