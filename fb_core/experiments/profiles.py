@@ -769,6 +769,33 @@ def _pixel_pilots_text() -> str:
 
 PIXEL_COST = _pixel_cost()
 
+#: issue 41: the image study's design, the fourth pilot's (fb_core/experiments/data/pixel_pilots.json,
+#: "k10-32px-b128-30000-pad2", go), at the long rung's evaluation and checkpoint intervals
+IMAGE_DESIGN = {
+    "obs": "pixels",
+    "env": "four-rooms",  # the default map, the paper's image runs' (claim 12 reads fd["env"])
+    "gamma": 0.95,  # the rung's default
+    "d": 50,  # the rung's default
+    "pixel_size": 32,  # 32 x 32 x 3 frames: an update costs about a sixth of 64 x 64's here (pixel_pilots.json)
+    "batch_size": 128,  # the paper's image batch
+    "aug_pad": 2,  # the random-shift pad scaled to the frame (4 px at 64 x 64 -> 2 at 32 x 32)
+    "steps": 30_000,  # the budget the fourth pilot passed at (its third, 15,000, did not)
+}
+#: the image slices' estimate until each measures its own: the fourth pilot's image run, 30,000 updates in 3,432 s
+#: on one thread (niced beside issue 42's verify, pixel_pilots.json), one run per core on 2 workers (an image
+#: population amortises nothing: each member runs its own conv chain)
+IMAGE_PILOT_RATE = Throughput(
+    "cpu",
+    round(2 * 30_000 / 3432.19, 1),
+    "the fourth image pilot's (issue 41, data/pixel_pilots.json): 30,000 updates in 3,432 s on one thread of a "
+    f"{AVX512_EPYC}, niced beside a results verify, 2026-12-25; x 2 workers, one image run per core",
+    workers=2,
+)
+#: claim 12's k: 1 (the baseline) and 10 (the paper's default, the pilot's); k = 50 does not fit the budget
+IMAGE_K = (1, 10)
+#: five seeds, the paper's count, fresh: the pilots' seed 0 decided the design, so it stays out of the verdict
+IMAGE_SEEDS = (1, 2, 3, 4, 5)
+
 LONG = Profile(
     name="long",
     train_profile="extended",
@@ -822,7 +849,18 @@ LONG = Profile(
             "horizon at 0.95 (195 base steps: long-12, issue 38), which asks whether k = 50's edge over k = 10 "
             "is its horizon",
         ),
-        Study("pixels", (), (0,), (12,), "no image runs in this rung: " + PIXEL_COST),
+        Study(
+            "pixels",
+            tuple({**IMAGE_DESIGN, "k": k} for k in IMAGE_K),
+            IMAGE_SEEDS,
+            (12,),
+            "claim 12 (issue 41): k = 1 and k = 10 with image inputs at the design the fourth pilot passed "
+            f"({IMAGE_DESIGN['pixel_size']} x {IMAGE_DESIGN['pixel_size']} frames, batch "
+            f"{IMAGE_DESIGN['batch_size']}, augmentation pad {IMAGE_DESIGN['aug_pad']}, "
+            f"{IMAGE_DESIGN['steps']:,} updates; the paper: 64 x 64, batch 128, 1,000,000), five fresh seeds "
+            "(IMAGE_SEEDS: not the pilot's seed 0, on which the go decision was read). Each point's design "
+            "check: fb_core.experiments.design.image_point_checks. " + PIXEL_COST,
+        ),
         Study(
             "coverage",
             tuple(
@@ -851,14 +889,21 @@ LONG = Profile(
     slices=_slices(
         (
             "long-1",
-            {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "k": (1, 10, 50), "lr_b": (RUNG_LR,)},
+            {
+                "env": ("four-rooms",),
+                "obs": ("state",),
+                "gamma": (0.95,),
+                "d": (50,),
+                "k": (1, 10, 50),
+                "lr_b": (RUNG_LR,),
+            },
             "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
             "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
             K50_RATE,
         ),
         (
             "long-2",
-            {"env": ("four-rooms",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
+            {"env": ("four-rooms",), "obs": ("state",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
             "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (its own measured rate)",
             MID_K_RATE,
         ),
@@ -928,6 +973,25 @@ LONG = Profile(
             "k = 50 at gamma 0.95^5 = 0.774, k = 10's horizon at 0.95 (195 base steps): is k = 50's edge over k = 10 "
             "its horizon? (issue 38; its own measured rate)",
             HORIZON_K50_RATE,
+        ),
+        (
+            "long-13",
+            {"obs": ("pixels",), "seed": IMAGE_SEEDS[:2]},
+            "claim 12's image runs, seeds 1 and 2 at k 1 and 10 (issue 41): four runs of 30,000 updates at the "
+            "fourth pilot's measured cost, one core each, two at a time",
+            IMAGE_PILOT_RATE,
+        ),
+        (
+            "long-14",
+            {"obs": ("pixels",), "seed": IMAGE_SEEDS[2:4]},
+            "claim 12's image runs, seeds 3 and 4 at k 1 and 10 (the pilot's measured cost)",
+            IMAGE_PILOT_RATE,
+        ),
+        (
+            "long-15",
+            {"obs": ("pixels",), "seed": IMAGE_SEEDS[4:]},
+            "claim 12's image runs, seed 5 at k 1 and 10 (the pilot's measured cost)",
+            IMAGE_PILOT_RATE,
         ),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
