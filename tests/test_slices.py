@@ -273,16 +273,16 @@ def test_no_long_run_has_d_above_its_width_and_status_says_so(capsys):
 
 
 def test_the_image_pilot_decides_the_long_rungs_image_study():
-    """Claim 12's design reads its pilot (data/pixel_pilot.json): a k = 10 image run still at the
-    floor cannot be trailed by k = 1 by the return threshold, so the long rung trains no image
-    study and says why, with the pilot's own numbers."""
+    """Claim 12's design reads its pilots (data/pixel_pilot.json, then issue 41's
+    data/pixel_pilots.json): while a k = 10 image run is still at the floor, k = 1 has nothing to
+    trail, so the long rung trains no image study and says why, with the pilots' own numbers;
+    once the latest pilot passes its rule, the rung's pixels study is its design."""
     from fb_core.experiments.profiles import LONG, PIXEL_COST, pixel_pilot
 
     pilot = pixel_pilot()
     assert pilot["config"]["obs"] == "pixels" and pilot["config"]["k"] == 10 and pilot["config"]["batch_size"] == 32
     last = pilot["evaluations"][-1]
     assert last["step"] == pilot["config"]["steps"]
-    assert LONG.study("pixels").points == ()
     assert f"ended at return {last['episodic_return']:.2f}" in PIXEL_COST
     learned = max(e["episodic_return"] for e in pilot["evaluations"]) > last["random_success_rate"]
     from fb_core.experiments.pilots import pilots
@@ -296,7 +296,9 @@ def test_the_image_pilot_decides_the_long_rungs_image_study():
         if later[-1].get("spread"):
             assert f"(mean cosine {later[-1]['spread']['init']['b_mean_cosine']:.4f};" in PIXEL_COST
         learned = later[-1]["decision"]["go"]
-    assert ("not testable" in PIXEL_COST) == (not learned) and ("next slice to design" in PIXEL_COST) == learned
+    assert ("not testable" in PIXEL_COST) == (not learned) and ("this rung's study pixels" in PIXEL_COST) == learned
+    # the rung trains an image study exactly when the latest pilot passed (its design: tests/test_image_study.py)
+    assert bool(LONG.study("pixels").points) == learned
 
 
 def test_a_page_draws_a_rung_in_training_from_the_slices_it_has(monkeypatch):

@@ -179,18 +179,37 @@ def extra_panels(rows: Sequence[dict], defaults: Mapping) -> list[Panel]:
     env = base["env"]
     out = []
     both = select(rows, env=env, gamma=g0, d=d0)
-    ks = {r["k"] for r in both if r["obs"] == "pixels"}
-    if ks:
+    images = [r for r in both if r["obs"] == "pixels"]
+    if images:
+        # one budget: the image runs' longest, and the state runs trained at it (the long rung trains state runs at
+        # the image runs' updates and batch for this panel, beside its own at 45,000)
+        steps = max(r["steps"] for r in images)
+        ks = {r["k"] for r in images if r["steps"] == steps}
+        fixed = {"env": env, "gamma": g0, "d": d0}
+        if len({r["steps"] for r in both}) > 1:  # the budget is a column of the table where it is not the only one
+            fixed["steps"] = steps
         out.append(
             Panel(
                 "(a)",
-                MappingProxyType({"env": env, "gamma": g0, "d": d0}),
+                MappingProxyType(fixed),
                 ("k", "obs"),
-                tuple(r for r in both if r["k"] in ks and r["obs"] in ("state", "pixels")),
+                tuple(r for r in both if r["k"] in ks and r["steps"] == steps and r["obs"] in ("state", "pixels")),
             )
         )
-    out.append(_panel("(b)", rows, ("gamma", "k"), **base, d=d0))
+    state = select(rows, **base, d=d0)
+    out.append(_panel("(b)", rows, ("gamma", "k"), **base, d=d0, **_main_steps(state)))
     return out
+
+
+def _main_steps(rows: Sequence[dict]) -> dict:
+    """{"steps": the most common updates per run among `rows`} where they hold several (the long rung's state
+    runs at 45,000 and, for Fig. 6 (a) alone, at the image runs' 30,000), else {} (every row)."""
+    from collections import Counter
+
+    counts = Counter(r["steps"] for r in rows)
+    if len(counts) < 2:
+        return {}
+    return {"steps": max(counts, key=lambda s: (counts[s], s))}
 
 
 def coverage_panels(rows: Sequence[dict]) -> list[Panel]:

@@ -117,3 +117,68 @@ def write_design_checks(path=DESIGN_FILE, **kw) -> dict:
     rec = design_checks(**kw)
     atomic_write_json(path, rec)
     return rec
+
+
+def image_point_checks(ks=None, design=None) -> dict:
+    """Claim 12's image points (issue 41), checked before they are trained: can k = 1 against
+    k = 10 with image inputs decide the claim as the paper words it ("k > 1 helps FB learn from
+    images as well")? Read from what was committed before the study (no network): the random
+    floor of each k on the map (DESIGN_FILE) and the go pilot's evaluations at this design
+    (fb_core/experiments/data/pixel_pilots.json). Per point:
+
+    - metric bound: the floor's upper 95 % bound below 0.9 (room above random actions); for the
+      pilot's k, its statistic above the floor (the design learns: the go rule) and below 0.9
+      (not at the ceiling), so the other k can land above, level or below it;
+    - capacity: d at or below the networks' width (rank(F B^T) <= min(d, hidden)), the same
+      heads and encoder at every k, so no k is capped where another is not;
+    - comparison: images against images at one budget (the same updates for every k, the
+      paper's design for claim 5), not claim 5 restated (that one reads the state runs).
+
+    'can decide' when every check passes, else 'cannot decide: ' and the failed checks."""
+    from fb_core.experiments.figures import resolve
+    from fb_core.experiments.pilots import pilots
+    from fb_core.experiments.profiles import IMAGE_DESIGN, IMAGE_K, IMAGE_SEEDS, LONG
+
+    ks = tuple(ks or IMAGE_K)
+    design = dict(design or IMAGE_DESIGN)
+    # the go pilot whose design the points share (every field the pilot records but k)
+    same = [p for p in pilots() if p["decision"]["go"] and all(p["design"].get(f) == v for f, v in design.items())]
+    pilot = same[-1] if same else None
+    floors = random_floors()
+    points = []
+    for k in ks:
+        cfg = resolve(LONG, {**design, "k": int(k)}, IMAGE_SEEDS[0])  # the trainer's config of the point
+        hidden = int(cfg["hidden"])
+        fl = floors.get((design["env"], int(k)))
+        why, reasons = [], []
+        if fl is None:
+            why.append(f"no committed random floor of {design['env']} at k = {k} (`cli.py design --write`)")
+        elif fl["ci"][1] >= 0.9:
+            why.append(f"random actions already succeed in {fl['success_rate']:.0%} of episodes")
+        else:
+            reasons.append(f"random floor {fl['success_rate']:.3f} (upper 95 % bound {fl['ci'][1]:.3f}) leaves room")
+        if pilot is not None and int(pilot["design"]["k"]) == int(k):
+            st = pilot["decision"]["statistic"]
+            if st >= 0.9:
+                why.append(f"the pilot at this design ends at {st:.2f}, at the ceiling")
+            else:
+                reasons.append(
+                    f"the pilot {pilot['name']} at this design: {pilot['decision']['reading']}, below the ceiling 0.9"
+                )
+        elif pilot is None:
+            why.append("no pilot at this design passed its go rule")
+        if int(cfg["d"]) > hidden:
+            why.append(f"d {cfg['d']} above the width {hidden} caps rank(F B^T) below d")
+        else:
+            reasons.append(f"d {cfg['d']} <= width {hidden}: no rank cap, the same at every k")
+        reasons.append(f"images against images at {int(cfg['steps']):,} updates for every k (claim 5 reads state runs)")
+        points.append(
+            {
+                **design,
+                "k": int(k),
+                "random_floor": fl,
+                "reasons": reasons,
+                "check": "can decide" if not why else "cannot decide: " + "; ".join(why),
+            }
+        )
+    return {"pilot": None if pilot is None else pilot["name"], "points": points}

@@ -46,6 +46,10 @@ class Study:
     seeds: tuple  # seeds of every point
     claims: tuple  # the claims (1-16, docs/claims.md) this study carries
     why: str  # why these points (and, in the reduced profile, why so few)
+    #: its runs serve only this study's claims, whatever figure draws them: a study whose points sit at
+    #: another budget than the rung's (the image study's state runs at the image runs' batch and updates),
+    #: which a claim of the figure's other studies must not pool with the rung's own runs
+    own_claims_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -758,7 +762,8 @@ def _pixel_pilots_text() -> str:
             f". An image study at that design (k {ks[0]} and {ks[1]}, {len(LONG_SEEDS)} seeds: {n} runs of "
             f"{last['design']['steps']:,} updates, about {core_h:.1f} core-hours at the pilot's "
             f"{last['ms_per_update']:.0f} ms an update, so {math.ceil(core_h / (cores * slice_h)):d} slices of at most "
-            f"{slice_h} hours on {cores} cores) is the next slice to design; none is trained yet"
+            f"{slice_h} hours on {cores} cores) is this rung's study pixels: the slices long-13, long-14 and long-15, "
+            "with state runs of the same budget and batch beside it (long-16)"
         )
     return (
         text + ". Images have not learnt at any design tried, so claim 12 stays not testable on this CPU until a "
@@ -789,6 +794,20 @@ IMAGE_PILOT_RATE = Throughput(
     round(2 * 30_000 / 3432.19, 1),
     "the fourth image pilot's (issue 41, data/pixel_pilots.json): 30,000 updates in 3,432 s on one thread of a "
     f"{AVX512_EPYC}, niced beside a results verify, 2026-12-25; x 2 workers, one image run per core",
+    workers=2,
+)
+#: the state runs beside the image runs in Fig. 6 (a): the same budget and batch, state inputs (RBF features)
+IMAGE_STATE_DESIGN = {
+    "obs": "state",
+    **{f: IMAGE_DESIGN[f] for f in ("env", "gamma", "d", "batch_size", "steps")},
+}
+#: their estimate until long-16 measures its own: the fourth pilot's state run, 30,000 updates at batch 128 in
+#: 1,225 s on one thread (niced, data/pixel_pilots.json), x 2 workers (populations amortise some of it: an upper bound)
+IMAGE_STATE_PILOT_RATE = Throughput(
+    "cpu",
+    round(2 * 30_000 / 1224.92, 1),
+    "the fourth image pilot's state run (issue 41, data/pixel_pilots.json): 30,000 updates at batch 128 in "
+    f"1,225 s on one thread of a {AVX512_EPYC}, niced, 2026-12-25; x 2 workers",
     workers=2,
 )
 #: claim 12's k: 1 (the baseline) and 10 (the paper's default, the pilot's); k = 50 does not fit the budget
@@ -851,7 +870,7 @@ LONG = Profile(
         ),
         Study(
             "pixels",
-            tuple({**IMAGE_DESIGN, "k": k} for k in IMAGE_K),
+            tuple({**IMAGE_DESIGN, "k": k} for k in IMAGE_K) + tuple({**IMAGE_STATE_DESIGN, "k": k} for k in IMAGE_K),
             IMAGE_SEEDS,
             (12,),
             "claim 12 (issue 41): k = 1 and k = 10 with image inputs at the design the fourth pilot passed "
@@ -859,7 +878,10 @@ LONG = Profile(
             f"{IMAGE_DESIGN['batch_size']}, augmentation pad {IMAGE_DESIGN['aug_pad']}, "
             f"{IMAGE_DESIGN['steps']:,} updates; the paper: 64 x 64, batch 128, 1,000,000), five fresh seeds "
             "(IMAGE_SEEDS: not the pilot's seed 0, on which the go decision was read). Each point's design "
-            "check: fb_core.experiments.design.image_point_checks. " + PIXEL_COST,
+            "check: fb_core.experiments.design.image_point_checks. Beside them, state runs at the same budget and "
+            "batch (IMAGE_STATE_DESIGN), what Fig. 6 (a) sets the image runs against; they serve claim 12's figure "
+            "only (own_claims_only: claim 11 reads the rung's state runs at 45,000 updates). " + PIXEL_COST,
+            own_claims_only=True,
         ),
         Study(
             "coverage",
@@ -896,6 +918,7 @@ LONG = Profile(
                 "d": (50,),
                 "k": (1, 10, 50),
                 "lr_b": (RUNG_LR,),
+                "steps": (LONG_STEPS,),
             },
             "k 1, 10 and 50 on the default Four-Rooms slice: claim 6's open question (does k = 10 overtake k = 50?) "
             "and claims 4, 5, 9 at five seeds (its own measured rate: k = 50 collects 50 base steps per agent step)",
@@ -903,7 +926,14 @@ LONG = Profile(
         ),
         (
             "long-2",
-            {"env": ("four-rooms",), "obs": ("state",), "gamma": (0.95,), "d": (50,), "lr_b": (RUNG_LR,)},
+            {
+                "env": ("four-rooms",),
+                "obs": ("state",),
+                "gamma": (0.95,),
+                "d": (50,),
+                "lr_b": (RUNG_LR,),
+                "steps": (LONG_STEPS,),
+            },
             "k 3, 5 and 20 on the default slice: the rest of the paper's k (claims 4, 10) (its own measured rate)",
             MID_K_RATE,
         ),
@@ -993,6 +1023,13 @@ LONG = Profile(
             "claim 12's image runs, seed 5 at k 1 and 10 (the pilot's measured cost)",
             IMAGE_PILOT_RATE,
         ),
+        (
+            "long-16",
+            {"obs": ("state",), "steps": (IMAGE_DESIGN["steps"],)},
+            "the state runs beside the image runs (Fig. 6 (a)): k 1 and 10, seeds 1-5, at the image runs' budget and "
+            "batch (the pilot's state run's cost, an upper bound: populations amortise)",
+            IMAGE_STATE_PILOT_RATE,
+        ),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
     # sweep rate is this rung's estimate, except where a slice measured its own (d 400)
@@ -1018,7 +1055,12 @@ LONG = Profile(
             "paper's 25 to 400 at width 256 is 0.1 to 1.6 times its width, 8 to 64 here 0.125 to 1)",
             "gamma values": "0.95, 0.99 (claim 11's pair with k = 50 at 0.95), 0.995 and 0.999",
             "environments": "Four-Rooms and Large-Maze (coverage at equal base steps)",
-            "image runs": "none: " + PIXEL_COST,
+            "image runs": (
+                f"k {' and '.join(map(str, IMAGE_K))} at {IMAGE_DESIGN['pixel_size']} x {IMAGE_DESIGN['pixel_size']} "
+                f"frames (the paper: 64 x 64), batch {IMAGE_DESIGN['batch_size']} (the paper's), augmentation pad "
+                f"{IMAGE_DESIGN['aug_pad']} (4 at 64 x 64), {IMAGE_DESIGN['steps']:,} updates (the paper: "
+                "1,000,000, about 18 h a run on a GPU), seeds 1-5: " + PIXEL_COST
+            ),
             "runs": "the points each claim needs, at five seeds, in slices of at most about 2 hours each",
         }
     ),

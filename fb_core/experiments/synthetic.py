@@ -38,6 +38,10 @@ class SyntheticConfig:
     lr_f: float = 3e-4  # learning rates, accepted for the profiles' points (the rungs' rate); not simulated
     lr_b: float = 3e-4
     lr_actor: float = 3e-4
+    # accepted for the long rung's image study (issue 41: its frames, batch and shift pad); not simulated
+    batch_size: int = 256
+    pixel_size: int = 64
+    aug_pad: int = 4
 
 
 def config_to_dict(cfg: SyntheticConfig) -> dict:
