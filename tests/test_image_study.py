@@ -154,3 +154,26 @@ def test_the_state_runs_of_the_image_budget_serve_claim_12_alone(monkeypatch, tm
     assert {r["steps"] for r in c11} == {LONG_STEPS} and len(c11) == 9 + 4
     assert len(c12) == len(rows)  # claim 12 reads the image study's runs (and the figure's others)
     assert {r["obs"] for r in c12 if r["steps"] == 30_000} == {"state", "pixels"}
+
+
+def test_the_fig6_page_says_the_image_design_against_the_papers_from_the_runs():
+    from fb_core.analysis.images import image_design, image_runs_text
+
+    long, full = image_design("long"), image_design("full")
+    assert long == {
+        "runs": 10,
+        "ks": [1, 10],
+        "seeds": list(IMAGE_SEEDS),
+        "pixel_size": [32],
+        "batch_size": [128],
+        "aug_pad": [2],
+        "steps": [30_000],
+    }
+    assert full["pixel_size"] == [64] and full["steps"] == [1_000_000] and image_design("extended") is None
+    text = image_runs_text([], "extended")  # the lead rung has none: the longer rung that trains them, named
+    assert "The long rung trains 10 (k 1, 10, seeds 1, 2, 3, 4, 5) at 32 x 32 x 3 frames, batch 128" in text
+    assert "the paper's: 64 x 64 x 3 frames, batch 128, random-shift pad 4, 1,000,000 updates" in text
+    img = [{"obs": "pixels", "k": k, "seed": s} for k in (1, 10) for s in (1, 2)]
+    text = image_runs_text(img + [{"obs": "state", "k": 1, "seed": 1}], "long")
+    assert text.startswith("Image runs in the long rung at the default gamma and d: 4 (k 1, 10; seeds 1, 2; 10 listed)")
+    assert "the full profile trains them" in image_runs_text([], "full")

@@ -180,15 +180,16 @@ def register(sub) -> None:
 def design_cmd(args) -> int:
     import torch
 
-    from fb_core.experiments.design import DESIGN_FILE, design_checks, write_design_checks
+    from fb_core.experiments.design import DESIGN_FILE, design_checks, image_point_checks, write_design_checks
 
     # one thread: the random walks are small batched tensors, and beside a training job the default
     # threads wait on each other (measured: under a minute at one thread, stalled for minutes at two);
     # the floors do not depend on it
     torch.set_num_threads(1)
     rec = write_design_checks() if args.write else design_checks()
+    images = image_point_checks()  # claim 12's image points (issue 41): from the committed floors and pilots
     if args.json:
-        print(json.dumps(rec, indent=1, sort_keys=True))
+        print(json.dumps({**rec, "images": images}, indent=1, sort_keys=True))
         return 0
     for env, m in rec["maps"].items():
         r = m["reachability"]
@@ -202,6 +203,12 @@ def design_cmd(args) -> int:
                 f"  k={pt['k']:<3d} random floor {fl['success_rate']:.3f} [{fl['ci'][0]:.3f}, {fl['ci'][1]:.3f}] "
                 f"({fl['episodes']} episodes): {pt['check']}"
             )
+    print(f"image points of the long rung (claim 12; the go pilot {images['pilot']}):")
+    for pt in images["points"]:
+        print(
+            f"  k={pt['k']:<3d} {pt['pixel_size']} x {pt['pixel_size']}, batch {pt['batch_size']}, pad {pt['aug_pad']}, "
+            f"{pt['steps']:,} updates: {pt['check']} ({'; '.join(pt['reasons'])})"
+        )
     if args.write:
         print(f"wrote {DESIGN_FILE}")
     return 0
