@@ -206,8 +206,8 @@ def design_cmd(args) -> int:
     print(f"image points of the long rung (claim 12; the go pilot {images['pilot']}):")
     for pt in images["points"]:
         print(
-            f"  k={pt['k']:<3d} {pt['pixel_size']} x {pt['pixel_size']}, batch {pt['batch_size']}, pad {pt['aug_pad']}, "
-            f"{pt['steps']:,} updates: {pt['check']} ({'; '.join(pt['reasons'])})"
+            f"  k={pt['k']:<3d} {pt['pixel_size']} x {pt['pixel_size']}, batch {pt['batch_size']}, "
+            f"pad {pt['aug_pad']}, {pt['steps']:,} updates: {pt['check']} ({'; '.join(pt['reasons'])})"
         )
     if args.write:
         print(f"wrote {DESIGN_FILE}")
