@@ -24,12 +24,12 @@ profile = "reduced"
 from IPython.display import HTML, display
 
 from fb_core.analysis import runs_table
-from fb_core.analysis.claims_report import complete_profiles, oc_inputs
+from fb_core.analysis.claims_report import judged_profiles, oc_inputs
 from fb_core.booktools.claims_html import budget_html, rules_html, thresholds_html, vocabulary_html
 from fb_core.booktools import show_figure, show_table, show_text
 from fb_core.plots.claims import operating_characteristics
 
-others = [n for n in complete_profiles(None) if n != profile]
+others = [n for n in judged_profiles(None) if n != profile]  # complete rungs, and a rung in training so far
 display(HTML("<p><b>What a verdict means</b></p>" + vocabulary_html()))
 
 # %% [markdown]

@@ -345,3 +345,17 @@ def test_a_slice_measured_on_itself_names_its_own_updates():
         else:
             assert updates == total, sl.name
         assert sl.throughput.agent_updates_per_s == round(updates / seconds, 1), sl.name
+
+
+def test_a_rung_in_training_stays_in_the_rules_page_with_its_committed_slices(tmp_path, monkeypatch):
+    """The rules page's budgets, operating characteristic and seed pairing read every complete
+    rung and every rung in training with a complete slice (claims_report.judged_profiles): a new
+    slice in training does not take the rung's layouts off the page."""
+    import fb_core.experiments.profiles as P
+    from fb_core.analysis.claims_report import complete_profiles, judged_profiles
+
+    prof, store = _synthetic_long(tmp_path / "runs", ["long-6"])
+    monkeypatch.setitem(P.PROFILES, "long", prof)
+    empty = RunStore(tmp_path / "empty", backend=SYNTHETIC_BACKEND)
+    assert judged_profiles(empty) == [] and complete_profiles(store) == []
+    assert judged_profiles(store) == ["long"]

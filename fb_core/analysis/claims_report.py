@@ -102,6 +102,17 @@ def complete_profiles(store=None, names=LADDER) -> list[str]:
     return [n for n in names if not missing_runs(store, n)]
 
 
+def judged_profiles(store=None) -> list[str]:
+    """The rungs (ladder order) whose runs the rules read: every complete rung, and every sliced
+    rung still in training with at least one complete slice (its committed slices' runs, what the
+    scorecard reads it on so far). What the rules page's budgets, operating characteristic and
+    seed pairing read, so that a rung does not vanish from them while a new slice trains."""
+    store, rungs = _rungs_in_training(store)
+    partial = {prof.name for prof, _, have in rungs if have}
+    done = set(complete_profiles(store))
+    return [n for n in LADDER if n in done or n in partial]
+
+
 def ladder_verdicts(store=None, profiles=None) -> dict:
     """{profile: [verdict objects of claims 1-13]} for every complete profile of the ladder
     (or the given ones)."""
