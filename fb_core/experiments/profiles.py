@@ -258,7 +258,8 @@ REDUCED = Profile(
             (12,),
             "no image runs: four conv layers over 64x64x3 images (forward and backward, for F, B "
             "and the actor) cost far more per update than the small state networks, and this "
-            "budget has no room left (not measured; claim 12 is left to the full profile)",
+            "budget has no room left (not measured; claim 12 is left to the long rung's image study and the "
+            "full profile)",
         ),
         Study(
             "coverage",
@@ -425,7 +426,8 @@ EXTENDED = Profile(
             "(6) no image runs: a pixel update runs four conv layers over 64x64x3 images for F, B "
             "and the actor, an order of magnitude more FLOPs than a state update "
             "(`cli.py train bench` measures both), so two k at three seeds would cost more than "
-            "the whole rung on a CPU; claim 12 is left to the full profile",
+            "the whole rung on a CPU; claim 12 is left to the long rung's image study (32 x 32, 30,000 updates) "
+            "and the full profile",
         ),
         Study(
             "coverage",
