@@ -26,6 +26,10 @@
 # residual is $\delta_i = Q(s_i, a_i) - r_{z_i}(s'_i) - \gamma\, Q(s'_i, \mu(s'_i, z_i))$;
 # the absolute Bellman error is the mean of $|\delta_i|$ and the normalised one divides it
 # by the mean of $|Q(s_i, a_i)|$.
+#
+# State inputs only, as in the paper, which shows its image runs by their return alone (Fig. 6
+# (a)). The image runs' stable rank and Bellman errors, beside the state runs of the same budget
+# and batch, are on the [Fig. 6 page](continuous_extra) (our reading, not a paper figure).
 
 # %% tags=["parameters"]
 profile = "reduced"

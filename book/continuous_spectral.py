@@ -27,6 +27,10 @@
 # $\sigma_i / \sigma_1$ for each $k$ (mean over seeds), recomputed from each final model on
 # its saved replay transitions (for runs imported from a results bundle: the singular values
 # the exporter computed from that model and replay with the same function).
+#
+# State inputs only, as in the paper, which shows its image runs by their return alone (Fig. 6
+# (a)). The image runs' stable rank and Bellman errors, beside the state runs of the same budget
+# and batch, are on the [Fig. 6 page](continuous_extra) (our reading, not a paper figure).
 
 # %% tags=["parameters"]
 profile = "reduced"
