@@ -788,16 +788,6 @@ IMAGE_DESIGN = {
     "aug_pad": 2,  # the random-shift pad scaled to the frame (4 px at 64 x 64 -> 2 at 32 x 32)
     "steps": 30_000,  # the budget the fourth pilot passed at (its third, 15,000, did not)
 }
-#: the image slices' estimate until each measures its own: the fourth pilot's image run, 30,000 updates in 3,432 s
-#: on one thread (niced beside issue 42's verify, pixel_pilots.json), one run per core on 2 workers (an image
-#: population amortises nothing: each member runs its own conv chain)
-IMAGE_PILOT_RATE = Throughput(
-    "cpu",
-    round(2 * 30_000 / 3432.19, 1),
-    "the fourth image pilot's (issue 41, data/pixel_pilots.json): 30,000 updates in 3,432 s on one thread of a "
-    f"{AVX512_EPYC}, niced beside a results verify, 2026-12-25; x 2 workers, one image run per core",
-    workers=2,
-)
 #: the state runs beside the image runs in Fig. 6 (a): the same budget and batch, state inputs (RBF features)
 IMAGE_STATE_DESIGN = {
     "obs": "state",
@@ -811,6 +801,20 @@ IMAGE_STATE_PILOT_RATE = Throughput(
     "the fourth image pilot's state run (issue 41, data/pixel_pilots.json): 30,000 updates at batch 128 in "
     f"1,225 s on one thread of a {AVX512_EPYC}, niced, 2026-12-25; x 2 workers",
     workers=2,
+)
+# measured: `python cli.py sweep --profile long --slice long-13 --workers 2 --threads 1 --max-population 1`, the slice's
+# 4 image runs (k 1 and 10, seeds 1 and 2; 32 x 32, batch 128, 30,000 updates) trained fresh under CONFIG_VERSION 4
+# (issue 41): one run per worker, k = 1 first (both done at about 3,370 s), then k = 10; tests shared the 2 cores
+# for about 25 min of the first round and long-16's sweep for the last minutes of the second
+IMAGE_RATE = _sweep_rate(
+    "long-13",
+    "4 image runs trained fresh, k 1 and 10 at 32 x 32, batch 128",
+    1.2e5,
+    7356,
+    "1 each",
+    AVX512_EPYC,
+    "2026-12-25",
+    " (tests shared the 2 cores for part of it)",
 )
 #: claim 12's k: 1 (the baseline) and 10 (the paper's default, the pilot's); k = 50 does not fit the budget
 IMAGE_K = (1, 10)
@@ -1009,21 +1013,21 @@ LONG = Profile(
         (
             "long-13",
             {"obs": ("pixels",), "seed": IMAGE_SEEDS[:2]},
-            "claim 12's image runs, seeds 1 and 2 at k 1 and 10 (issue 41): four runs of 30,000 updates at the "
-            "fourth pilot's measured cost, one core each, two at a time",
-            IMAGE_PILOT_RATE,
+            "claim 12's image runs, seeds 1 and 2 at k 1 and 10 (issue 41): four runs of 30,000 updates, one core "
+            "each, two at a time (its own measured rate)",
+            IMAGE_RATE,
         ),
         (
             "long-14",
             {"obs": ("pixels",), "seed": IMAGE_SEEDS[2:4]},
-            "claim 12's image runs, seeds 3 and 4 at k 1 and 10 (the pilot's measured cost)",
-            IMAGE_PILOT_RATE,
+            "claim 12's image runs, seeds 3 and 4 at k 1 and 10 (long-13's measured rate: the same sizes)",
+            IMAGE_RATE,
         ),
         (
             "long-15",
             {"obs": ("pixels",), "seed": IMAGE_SEEDS[4:]},
-            "claim 12's image runs, seed 5 at k 1 and 10 (the pilot's measured cost)",
-            IMAGE_PILOT_RATE,
+            "claim 12's image runs, seed 5 at k 1 and 10 (long-13's measured rate: the same sizes)",
+            IMAGE_RATE,
         ),
         (
             "long-16",
