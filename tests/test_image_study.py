@@ -142,7 +142,9 @@ def test_one_budget_throughout_keeps_the_panels_as_before():
 
 def test_the_state_runs_of_the_image_budget_serve_claim_12_alone(monkeypatch, tmp_path):
     """results_rows gives claim 11 the rung's own state runs and claim 12 the image study's:
-    a run that only an own_claims_only study holds serves that study's claims."""
+    a run that only an own_claims_only study holds serves that study's claims, and such a
+    study's claims read its runs alone (claim 12 at 30,000 updates, never the figure's state
+    runs at 45,000: the rules refuse one point at two budgets)."""
     from fb_core.analysis import claims as C
 
     rows = _rows()
@@ -152,8 +154,9 @@ def test_the_state_runs_of_the_image_budget_serve_claim_12_alone(monkeypatch, tm
     c11 = [r for r in table if r["claim"] == 11]
     c12 = [r for r in table if r["claim"] == 12]
     assert {r["steps"] for r in c11} == {LONG_STEPS} and len(c11) == 9 + 4
-    assert len(c12) == len(rows)  # claim 12 reads the image study's runs (and the figure's others)
-    assert {r["obs"] for r in c12 if r["steps"] == 30_000} == {"state", "pixels"}
+    # claim 12 reads the image study's runs alone: one budget per point (the rules refuse two)
+    assert {r["steps"] for r in c12} == {30_000} and len(c12) == 12
+    assert {r["obs"] for r in c12} == {"state", "pixels"}
 
 
 def test_the_fig6_page_says_the_image_design_against_the_papers_from_the_runs():

@@ -1771,14 +1771,18 @@ def results_rows(store, profile) -> list[dict]:
     prof = get_profile(profile)
     rid = rules_id()
     by_steps = {s.name for s in prof.studies if len({p.get("steps") for p in s.points}) > 1}
-    # a study whose runs serve its own claims only (Study.own_claims_only: the image study's state runs at the image
-    # runs' budget, drawn by claim 11's figure too, are not claim 11's runs)
+    # a study whose runs serve its own claims only, and whose claims read its runs only (Study.own_claims_only: the
+    # image study's state runs at the image runs' budget, drawn by claim 11's figure too, are not claim 11's runs,
+    # and claim 12 reads the image study alone, not the figure's state runs at the rung's own budget)
     own = {s.name: set(s.claims) for s in prof.studies if s.own_claims_only}
     out = []
     for n in CLAIM_FUNCTIONS:
+        owners = {s for s, carried in own.items() if n in carried}
         for r in runs_table(store, prof, claim_figures(n)):
             studies = set(r.get("studies") or ())
-            if studies and studies <= set(own) and not any(n in own[s] for s in studies):
+            if studies and studies <= set(own) and not owners & studies:
+                continue
+            if owners and not owners & studies:
                 continue
             row = {**r, "claim": n, "profile": prof.name, **rid}
             if n == 13:  # its two designs (claim13): a study whose points vary the updates trains equal base steps

@@ -793,15 +793,6 @@ IMAGE_STATE_DESIGN = {
     "obs": "state",
     **{f: IMAGE_DESIGN[f] for f in ("env", "gamma", "d", "batch_size", "steps")},
 }
-#: their estimate until long-16 measures its own: the fourth pilot's state run, 30,000 updates at batch 128 in
-#: 1,225 s on one thread (niced, data/pixel_pilots.json), x 2 workers (populations amortise some of it: an upper bound)
-IMAGE_STATE_PILOT_RATE = Throughput(
-    "cpu",
-    round(2 * 30_000 / 1224.92, 1),
-    "the fourth image pilot's state run (issue 41, data/pixel_pilots.json): 30,000 updates at batch 128 in "
-    f"1,225 s on one thread of a {AVX512_EPYC}, niced, 2026-12-25; x 2 workers",
-    workers=2,
-)
 # measured: `python cli.py sweep --profile long --slice long-13 --workers 2 --threads 1 --max-population 1`, the slice's
 # 4 image runs (k 1 and 10, seeds 1 and 2; 32 x 32, batch 128, 30,000 updates) trained fresh under CONFIG_VERSION 4
 # (issue 41): one run per worker, k = 1 first (both done at about 3,370 s), then k = 10; tests shared the 2 cores
@@ -815,6 +806,19 @@ IMAGE_RATE = _sweep_rate(
     AVX512_EPYC,
     "2026-12-25",
     " (tests shared the 2 cores for part of it)",
+)
+# measured: `python cli.py sweep --profile long --slice long-16 --workers 2 --threads 1`, the slice's 10 state runs (k 1
+# and 10, seeds 1-5, batch 128, 30,000 updates) trained fresh under CONFIG_VERSION 4 (issue 41): populations of 5 and 5,
+# one per worker; long-13's last image run shared the cores for its first minutes
+IMAGE_STATE_RATE = _sweep_rate(
+    "long-16",
+    "10 state runs trained fresh at the image budget, k 1 and 10, batch 128",
+    3e5,
+    1422,
+    "5 and 5",
+    AVX512_EPYC,
+    "2026-12-25",
+    " (long-13's last image run shared the cores at first)",
 )
 #: claim 12's k: 1 (the baseline) and 10 (the paper's default, the pilot's); k = 50 does not fit the budget
 IMAGE_K = (1, 10)
@@ -1033,8 +1037,8 @@ LONG = Profile(
             "long-16",
             {"obs": ("state",), "steps": (IMAGE_DESIGN["steps"],)},
             "the state runs beside the image runs (Fig. 6 (a)): k 1 and 10, seeds 1-5, at the image runs' budget and "
-            "batch (the pilot's state run's cost, an upper bound: populations amortise)",
-            IMAGE_STATE_PILOT_RATE,
+            "batch (its own measured rate)",
+            IMAGE_STATE_RATE,
         ),
     ),
     # the same sizes as the extended rung (hidden 64, batch 256, d 50, lr 3e-4): its measured
