@@ -70,8 +70,11 @@ def _unlabelled(rows):
 
 
 def _run(table, k, seed, *, gamma=0.95, d=50, obs="state", tag="", rank=4.2):
-    """A run of the table's budget at (k, gamma, d, obs) on Four-Rooms, with its own diagnostics."""
-    steps = next(r["steps"] for r in table if r["env"] == "four-rooms" and r["k"] == 10)
+    """A run of the table's budget at (k, gamma, d, obs) on Four-Rooms, with its own diagnostics:
+    the budget of the table's runs of that input type where it has some (the long rung's image
+    runs train 30,000 updates, its state runs 45,000; the rules refuse one point at two)."""
+    same = [r["steps"] for r in table if r["env"] == "four-rooms" and r["obs"] == obs]
+    steps = same[0] if same else next(r["steps"] for r in table if r["env"] == "four-rooms" and r["k"] == 10)
     u = 0.013 * seed + 0.002 * k + 0.001 * d
     ret = min(1.0, 0.05 + 0.04 * k**0.5 + 0.03 * seed)
     return {
@@ -114,10 +117,10 @@ def _with(table, name):
     groups, _ = ADDED[name]
     ten = [r["stable_rank"] for r in C.select(table, env="four-rooms", obs="state", k=10, gamma=0.95, d=50)]
     rank = math.exp(sum(math.log(x) for x in ten) / len(ten))
-    runs = [
+    runs = [  # seeds the table's own runs of that point do not use (the long rung's image runs: seeds 1 and 2)
         _run(table, k, s, gamma=g, d=d, obs=obs, tag=name[:3], rank=rank if k == 1 else 4.2)
         for k, g, d, obs in groups
-        for s in range(3)
+        for s in (range(10, 13) if obs == "pixels" else range(3))
     ]
     claims = sorted({r["claim"] for r in table})
     return table + [
@@ -132,7 +135,7 @@ def test_without_a_profile_column_each_claim_states_the_slice_it_chose_and_judge
         assert _key(bare) == _key(named) == judged[(name, "profile column")][1], name
         for v in bare:
             assert v.slice and f"; slice: {v.slice}" in v.evidence, (name, v.claim)
-            if v.claim == 12:  # no image runs: no d holds them
+            if v.claim == 12 and not any(r["obs"] == "pixels" for r in rows):  # no image runs: no d holds them
                 assert v.slice.startswith(
                     "four-rooms, image inputs, gamma 0.95, d 100 (no d on four-rooms has k = 1 "
                     "and k = 10 at gamma 0.95 with image inputs"

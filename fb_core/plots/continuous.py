@@ -397,7 +397,8 @@ def ablations_extra(rows, defaults, metric: str = "episodic_return"):
         bl = [[_baseline_at(inputs.rows, metric, ax, inputs.name, k=k, obs=o) for o in ("state", "pixels")] for k in ks]
         _bars(ax, groups, metric, labels=["state (RBF)", "image (CNN)"], colors=["C0", "C1"], baseline=bl)
         ax.set(title="(a) input type", xlabel="k")  # the ticks are named in the caption (no room here)
-        ax.legend()
+        # below the axes: over a panel of bars a legend covers one (the long rung's k = 10 state bar)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
     ax = axes[0]
     agg = P.panel_groups([horizon], metric)
     if agg:
